@@ -1,0 +1,249 @@
+"""World: a top-down pymunk simulation of the tinyDSM millirobot in its arena.
+
+Conventions
+-----------
+* Arena frame: origin at a corner, x along the long side, y along the short side, mm.
+* psi: heading in degrees, counter-clockwise positive (psi = atan2 of the heading), 0 = +x.
+* Body frame: +x forward, +y to the robot's left. Motor 1 drives the left wheel at
+  (0, +b/2), motor 2 the right wheel at (0, -b/2); the centre of mass is on that axle.
+  Positive force drives a wheel forward, so f1 = f2 > 0 drives forward, f1 > 0 > f2 turns
+  clockwise (psi decreases) and f1 < 0 < f2 turns counter-clockwise.
+
+Model (forces are re-applied every step: pymunk clears them after each step)
+* Motor i: F_i = F_stall * (g_i * u_i - v_i / v_free) while on, and -F_stall * v_i / v_free
+  when off. u_i is the duty beyond the dead zone, rescaled to [0, 1]; v_i the wheel's
+  ground speed. At full duty this is F_stall * g_i * u_i * (1 - v_i / v_free) for g_i = 1;
+  keeping the back-EMF term apart makes a switched-off motor brake (the H-bridge shorts
+  it) instead of coasting ~50 mm. Driving straight needs g_1 u_1 = g_2 u_2, which no mass
+  term enters, so a payload changes the durations tau, not the f1/f2 ratio (Sec. V-B).
+* Rolling resistance: Coulomb friction with stiction at each wheel, total c_rr * M * g,
+  solved as a two-wheel box-constrained impulse (Gauss-Seidel) so the robot truly stops.
+* Lateral friction, bounded by mu_lat * M * g, cancels sideways slip.
+* Yaw damping (the passive wheels' cornering), applied as a force couple at the wheels.
+* Gearbox push: each driving motor stays on for an extra U(0, push_max) ms after its tau.
+* Camera: true pose + Gaussian noise, quantised, as Q16.16 integers.
+
+Timing: an interaction lasts until both motors (push included) are off and at least the
+longer tau has passed, then until the robot rests (or max_settle_ms), then the radio and
+host overhead, during which no physics runs; time_ms advances by the whole, ceiled to ms.
+The robot therefore rests whenever it is read, unless a settle phase ran out.
+Walls do not collide: the caller calls reset_if_near_wall() between interactions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pymunk
+
+from emulator.params import GRAVITY_MM_S2, WorldParams
+from tinydsm.rng import STREAM_WORLD, Rng
+from tinydsm.sas import FORCE_MAX, Action, PosePacket
+
+__all__ = ["World"]
+
+_ONE = 1 << 16
+_HALF_TURN = 180 << 16
+_FULL_TURN = 360 << 16
+_EPS_MS = 1e-9  # event times are compared in float ms
+
+
+class World:
+    """The simulated robot: motor commands in, camera pose packets out."""
+
+    def __init__(self, params: WorldParams, seed: int) -> None:
+        self.params = params
+        self._rng = Rng(seed, STREAM_WORLD)
+        self._space = pymunk.Space()  # no gravity: the arena is seen from above
+        self._body = pymunk.Body(1.0, 1.0)
+        self._body.position = (params.arena_width_mm / 2, params.arena_height_mm / 2)
+        self._space.add(self._body)
+        self._time_ms = 0
+        self._payload_g = 0.0
+        self._seq = 0
+        self._moving = False  # True only if a settle phase ran out before rest
+        self._set_mass()
+
+    @property
+    def time_ms(self) -> int:
+        """Simulated time, integer ms."""
+        return self._time_ms
+
+    @property
+    def payload_g(self) -> float:
+        """Mass added on top of the robot, g."""
+        return self._payload_g
+
+    def add_payload(self, grams: float) -> None:
+        """Add (or, negative, remove) payload spread over the body's footprint."""
+        if not math.isfinite(grams) or self._payload_g + grams < 0:
+            left = self._payload_g + grams
+            raise ValueError(f"payload change {grams!r} g would leave {left!r} g")
+        self._payload_g += grams
+        self._set_mass()
+
+    def _set_mass(self) -> None:
+        p = self.params
+        m = (p.mass_g + self._payload_g) / 1000.0  # kg; payload shares the body's footprint
+        self._body.mass = m
+        self._body.moment = m * (p.body_length_mm**2 + p.body_width_mm**2) / 12.0
+        self._mu_wheel = 0.5 * p.rolling_resistance * m * GRAVITY_MM_S2
+        self._mu_lat = p.lateral_friction * m * GRAVITY_MM_S2
+
+    def true_pose(self) -> tuple[float, float, float]:
+        """Exact pose (x mm, y mm, psi deg in [-180, 180)), for plots and metrics."""
+        x, y = self._body.position
+        return x, y, _wrap_deg(math.degrees(self._body.angle))
+
+    def read_pose(self) -> PosePacket:
+        """One camera reading: noisy, quantised, encoded as Q16.16 integers."""
+        p = self.params
+        b = self._body
+        x, y = b.position
+        a = b.angle
+        if self._moving:  # the frame is latency ms old: step back along the motion
+            lag = p.camera_latency_ms / 1000.0
+            vx, vy = b.velocity
+            x, y, a = x - vx * lag, y - vy * lag, a - b.angular_velocity * lag
+        x += p.camera_sigma_mm * self._gauss()
+        y += p.camera_sigma_mm * self._gauss()
+        psi = math.degrees(a) + p.camera_sigma_deg * self._gauss()
+        q_psi = (_q16(psi, p.camera_step_deg) + _HALF_TURN) % _FULL_TURN - _HALF_TURN
+        seq = self._seq
+        self._seq = (seq + 1) & 0xFFFF_FFFF
+        return PosePacket(_q16(x, p.camera_step_mm), _q16(y, p.camera_step_mm), q_psi, seq)
+
+    def _gauss(self) -> float:
+        """Standard normal draw by Box-Muller from the world stream (two draws each)."""
+        u1 = 1.0 - self._rng.unit_float()  # (0, 1]: log stays finite
+        u2 = self._rng.unit_float()
+        return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+    def reset_if_near_wall(self) -> bool:
+        """Carry the robot back to the arena centre, heading kept, if it nears a wall."""
+        p = self.params
+        x, y = self._body.position
+        m = p.wall_margin_mm
+        if m <= x <= p.arena_width_mm - m and m <= y <= p.arena_height_mm - m:
+            return False
+        self._body.position = (p.arena_width_mm / 2, p.arena_height_mm / 2)
+        self._body.velocity = (0.0, 0.0)
+        self._body.angular_velocity = 0.0
+        self._moving = False
+        return True
+
+    def execute(self, action: Action) -> None:
+        """Run both motor commands from time_ms, let the robot settle, add the overhead."""
+        p = self.params
+        c1, c2 = action
+        k1 = p.gain_left * _duty(c1.force, p.dead_zone)
+        k2 = p.gain_right * _duty(c2.force, p.dead_zone)
+        push1 = self._rng.unit_float() * p.push_max_ms  # always two draws: stream stays aligned
+        push2 = self._rng.unit_float() * p.push_max_ms
+        off1 = c1.tau_ms + push1 if k1 and c1.tau_ms else 0.0
+        off2 = c2.tau_ms + push2 if k2 and c2.tau_ms else 0.0
+        # The host waits out tau even when a motor sits in its dead zone.
+        drive_end = max(c1.tau_ms, c2.tau_ms, off1, off2)
+        elapsed = self._run(k1, k2, off1, off2, drive_end)
+        self._time_ms += math.ceil(elapsed + p.overhead_ms - _EPS_MS)
+
+    def _run(self, k1: float, k2: float, off1: float, off2: float, drive_end: float) -> float:
+        """Step through the motor segments and the settle phase; returns the elapsed ms."""
+        p = self.params
+        e1, e2 = p.stall_force_mn * k1, p.stall_force_mn * k2
+        rest = not self._moving
+        t = 0.0
+        for t_end in sorted({off1, off2, drive_end} - {0.0}):
+            on1, on2 = off1 >= t_end, off2 >= t_end
+            if on1 or on2 or not rest:
+                rest, t = self._advance(e1 if on1 else 0.0, e2 if on2 else 0.0, t, t_end,
+                                        stop_at_rest=not (on1 or on2))
+            t = t_end  # the host waits out tau even when the robot already rests
+        if not rest:
+            rest, t = self._advance(0.0, 0.0, t, drive_end + p.max_settle_ms, stop_at_rest=True)
+        if rest:
+            self._body.velocity = (0.0, 0.0)  # snap the sub-threshold remainder to rest
+            self._body.angular_velocity = 0.0
+        self._moving = not rest
+        return t
+
+    def _advance(self, e1: float, e2: float, t: float, t_end: float,
+                 stop_at_rest: bool) -> tuple[bool, float]:
+        """Step from t to t_end ms with motor drive forces e1, e2 (mN at stall).
+
+        The last step is shortened to end exactly at t_end, so a motor switches off at
+        its own time and the motion is smooth in tau. Returns (at rest, time reached).
+        """
+        p = self.params
+        body, space = self._body, self._space
+        m = body.mass
+        inv_m, inv_i = 1.0 / m, 1.0 / body.moment
+        c_motor = p.stall_force_mn / p.free_speed_mm_s  # back-EMF damping per wheel
+        hb = 0.5 * p.track_width_mm
+        couple = p.yaw_damping / p.track_width_mm  # yaw torque -c*w as forces -+c*w/b
+        mu, mu_lat = self._mu_wheel, self._mu_lat
+        rest_v = p.rest_speed_mm_s
+        dt = p.physics_step_ms
+        left, right = (0.0, hb), (0.0, -hb)
+        apply, step = body.apply_force_at_local_point, space.step
+        cos, sin = math.cos, math.sin
+        rest = False
+        while t < t_end - _EPS_MS:
+            h_ms = t_end - t if t_end - t < dt else dt
+            h = h_ms / 1000.0
+            vx, vy = body.velocity
+            w = body.angular_velocity
+            a = body.angle
+            c, s = cos(a), sin(a)
+            v = vx * c + vy * s
+            lat = vy * c - vx * s
+            d = couple * w
+            pl = e1 - c_motor * (v - w * hb) + d
+            pr = e2 - c_motor * (v + w * hb) - d
+            # Wheel speeds after the step without friction, then the friction impulses
+            # that stop each wheel, clamped to the Coulomb bound (stiction when they fit):
+            # two Gauss-Seidel sweeps, enough as the 2x2 problem is diagonally dominant.
+            a0 = h * inv_m
+            c0 = hb * hb * h * inv_i
+            aa, bb = a0 + c0, a0 - c0
+            vn = v + (pl + pr) * a0
+            wn = w + hb * (pr - pl) * h * inv_i
+            vl, vr = vn - wn * hb, vn + wn * hb
+            fl = -vl / aa
+            fl = mu if fl > mu else -mu if fl < -mu else fl
+            fr = -(vr + bb * fl) / aa
+            fr = mu if fr > mu else -mu if fr < -mu else fr
+            fl = -(vl + bb * fr) / aa
+            fl = mu if fl > mu else -mu if fl < -mu else fl
+            fr = -(vr + bb * fl) / aa
+            fr = mu if fr > mu else -mu if fr < -mu else fr
+            flat = -lat * m / h
+            flat = mu_lat if flat > mu_lat else -mu_lat if flat < -mu_lat else flat
+            apply((pl + fl, 0.5 * flat), left)
+            apply((pr + fr, 0.5 * flat), right)
+            step(h)
+            t += h_ms
+            rest = (-rest_v < vl + aa * fl + bb * fr < rest_v
+                    and -rest_v < vr + bb * fl + aa * fr < rest_v
+                    and -rest_v < lat + flat * a0 < rest_v)
+            if rest and stop_at_rest:
+                break
+        return rest, t
+
+
+def _duty(force_q16: int, dead_zone: float) -> float:
+    """Signed effective duty in [-1, 1]: what is left beyond the dead zone, rescaled."""
+    u = abs(force_q16) / FORCE_MAX
+    if u <= dead_zone:
+        return 0.0
+    eff = (u - dead_zone) / (1.0 - dead_zone)
+    return eff if force_q16 > 0 else -eff
+
+
+def _q16(value: float, step: float) -> int:
+    """Quantise to the camera step, then encode as Q16.16."""
+    return round(math.floor(value / step + 0.5) * step * _ONE)
+
+
+def _wrap_deg(deg: float) -> float:
+    return (deg + 180.0) % 360.0 - 180.0

@@ -1,0 +1,209 @@
+"""The simulated world: determinism, motion physics, payload, push, camera, timing."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from emulator import World, WorldParams
+from tinydsm.sas import FORCE_MAX, MotorCommand
+
+P = WorldParams()
+QUIET = dataclasses.replace(P, push_max_ms=0.0)  # the repeatable part of the motion only
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def straight_f1(p: WorldParams = P) -> float:
+    """Left duty that matches full right duty: g1 * u1 == g2 * u2 beyond the dead zone."""
+    return p.dead_zone + p.gain_right / p.gain_left * (1.0 - p.dead_zone)
+
+
+def act(f1: float, f2: float, tau1: int, tau2: int | None = None):
+    tau2 = tau1 if tau2 is None else tau2
+    return (MotorCommand(round(f1 * FORCE_MAX), tau1), MotorCommand(round(f2 * FORCE_MAX), tau2))
+
+
+def move(world: World, f1: float, f2: float, tau: int) -> tuple[float, float]:
+    """(distance mm, heading change deg) of one interaction, from the true pose."""
+    x0, y0, p0 = world.true_pose()
+    world.execute(act(f1, f2, tau))
+    x, y, p1 = world.true_pose()
+    return math.hypot(x - x0, y - y0), (p1 - p0 + 180.0) % 360.0 - 180.0
+
+
+def script(world: World) -> list:
+    out = [world.read_pose()]
+    for f1, f2, tau in ((0.93, 1.0, 450), (-0.93, 1.0, 640), (1.0, 1.0, 300), (0.5, -0.7, 200)):
+        world.execute(act(f1, f2, tau))
+        out.append((world.read_pose(), world.true_pose(), world.time_ms))
+    return out
+
+
+# (1) determinism
+def test_same_seed_identical_and_other_seed_differs():
+    assert script(World(P, 7)) == script(World(P, 7))
+    a, b = script(World(P, 7)), script(World(P, 8))
+    assert a[0] != b[0]  # camera noise differs at once
+    assert [r[1] for r in a[1:]] != [r[1] for r in b[1:]]  # the push differs too
+
+
+def test_bit_identical_across_processes():
+    code = (f"import runpy; script = runpy.run_path({str(Path(__file__))!r})['script']\n"
+            "from emulator import World, WorldParams\n"
+            "print(repr(script(World(WorldParams(), 7))))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == repr(script(World(P, 7)))
+
+
+# (2) straight vs curve
+def test_compensated_gains_drive_straight_equal_forces_curve():
+    straight = [move(World(P, s), straight_f1(), 1.0, 600) for s in range(8)]
+    curved = [move(World(P, s), 1.0, 1.0, 600) for s in range(8)]
+    assert all(d > 50 for d, _ in straight)
+    assert abs(statistics.mean(h for _, h in straight)) < 0.5
+    assert all(abs(h) < 2.0 for _, h in straight)
+    # the right motor is weaker: equal duties veer clockwise (psi decreases)
+    assert statistics.mean(h for _, h in curved) < -2.5
+    d, h = move(World(QUIET, 0), straight_f1(), 1.0, 600)
+    assert abs(h) < 0.01 and d > 50  # without the push, straight up to Q16 rounding of f1
+
+
+# (3) turn in place
+def test_opposite_forces_turn_in_place():
+    d, h = move(World(P, 1), -straight_f1(), 1.0, 640)
+    assert 80 < h < 100 and d < 1.0  # f1 < 0 < f2: counter-clockwise
+    d, h = move(World(P, 1), 1.0, -1.0, 640)
+    assert -100 < h < -70 and d < 5.0  # uncompensated: clockwise, a little drift
+
+
+# (4) dead zone
+def test_below_dead_zone_nothing_moves():
+    w = World(P, 2)
+    before = w.true_pose()
+    f = P.dead_zone * 0.95
+    w.execute(act(f, -f, 800))
+    assert w.true_pose() == before
+    assert w.time_ms == 800 + P.overhead_ms
+
+
+# (5) monotonic and smooth in tau
+@pytest.mark.parametrize("params", [QUIET, P], ids=["quiet", "push"])
+def test_longer_tau_travels_further_smoothly(params):
+    dists = [move(World(params, 3), straight_f1(), 1.0, tau)[0] for tau in range(200, 810, 10)]
+    steps = [b - a for a, b in zip(dists, dists[1:])]
+    assert all(0 < s < 2.0 for s in steps)
+    one_ms = [move(World(params, 3), straight_f1(), 1.0, tau)[0] for tau in (450, 451)]
+    assert 0 < one_ms[1] - one_ms[0] < 0.2
+
+
+# (6) payload
+def test_payload_shortens_moves_but_keeps_the_straight_ratio():
+    light = World(QUIET, 4)
+    heavy = World(QUIET, 4)
+    heavy.add_payload(380.0)
+    assert heavy.payload_g == 380.0
+    d0, h0 = move(light, straight_f1(), 1.0, 500)
+    d1, h1 = move(heavy, straight_f1(), 1.0, 500)
+    assert 0.15 < 1 - d1 / d0 < 0.35
+    assert abs(h0) < 0.01 and abs(h1) < 0.01
+    loaded = World(P, 4)
+    loaded.add_payload(380.0)
+    assert abs(move(loaded, straight_f1(), 1.0, 500)[1]) < 2.0
+    with pytest.raises(ValueError):
+        loaded.add_payload(-500.0)
+
+
+# (7) push
+def test_push_spreads_identical_commands_slightly():
+    dists = [move(World(P, s), straight_f1(), 1.0, 450)[0] for s in range(30)]
+    assert 45 < statistics.mean(dists) < 55
+    assert statistics.pstdev(dists) > 0.05
+    assert max(dists) - min(dists) < 2.0
+
+
+# (8) wall reset
+def test_wall_reset_moves_robot_to_middle_keeping_heading():
+    w = World(P, 5)
+    assert not w.reset_if_near_wall()
+    for _ in range(20):  # 880 mm arena, ~110 mm per move: the wall comes within 4 moves
+        w.execute(act(straight_f1(), 1.0, 1000))
+        x, _, psi = w.true_pose()
+        if w.reset_if_near_wall():
+            break
+    else:
+        pytest.fail("never reached the wall")
+    assert x > P.arena_width_mm - P.wall_margin_mm
+    x, y, psi2 = w.true_pose()
+    assert (x, y) == (P.arena_width_mm / 2, P.arena_height_mm / 2)
+    assert psi2 == psi
+    assert not w.reset_if_near_wall()
+
+
+# (9) camera packet
+def test_read_pose_encodes_q16_within_noise():
+    w = World(P, 6)
+    w.execute(act(-straight_f1(), 1.0, 1300))  # about 180 deg: exercises the wrap
+    x, y, psi = w.true_pose()
+    seqs = []
+    for _ in range(300):
+        pk = w.read_pose()
+        seqs.append(pk.seq)
+        assert all(isinstance(v, int) for v in (pk.x, pk.y, pk.psi, pk.seq))
+        assert -180 << 16 <= pk.psi < 180 << 16
+        assert abs(pk.x / FORCE_MAX - x) < 5 * P.camera_sigma_mm + P.camera_step_mm
+        assert abs(pk.y / FORCE_MAX - y) < 5 * P.camera_sigma_mm + P.camera_step_mm
+        dpsi = (pk.psi / FORCE_MAX - psi + 180) % 360 - 180
+        assert abs(dpsi) < 5 * P.camera_sigma_deg + P.camera_step_deg
+        steps = pk.x / FORCE_MAX / P.camera_step_mm
+        assert abs(steps - round(steps)) < 1e-3  # on the camera grid
+    assert seqs == list(range(300))
+    exact = World(dataclasses.replace(P, camera_sigma_mm=0.0, camera_sigma_deg=0.0), 6)
+    pk = exact.read_pose()
+    assert (pk.x, pk.y, pk.psi) == (440 << 16, 290 << 16, 0)
+
+
+def test_camera_lags_while_the_robot_still_moves():
+    p = dataclasses.replace(P, max_settle_ms=1.0, camera_sigma_mm=0.0, camera_sigma_deg=0.0)
+    w = World(p, 6)
+    w.execute(act(straight_f1(p), 1.0, 600))  # settle cut off: still at ~110 mm/s
+    lag_mm = w.true_pose()[0] - w.read_pose().x / FORCE_MAX
+    assert 0.8 * 110 * p.camera_latency_ms / 1000 < lag_mm < 1.2 * 120 * p.camera_latency_ms / 1000
+
+
+# (10) timing
+def test_interaction_time_is_tau_plus_settle_plus_overhead():
+    w = World(P, 9)
+    lo_extra = P.overhead_ms
+    hi_extra = P.overhead_ms + P.push_max_ms + P.max_settle_ms + 1
+    for f1, f2, tau1, tau2 in ((0.93, 1.0, 450, 450), (-0.93, 1.0, 640, 640), (1.0, 0.5, 100, 700)):
+        t0 = w.time_ms
+        w.execute(act(f1, f2, tau1, tau2))
+        dt = w.time_ms - t0
+        assert isinstance(w.time_ms, int)
+        assert max(tau1, tau2) + lo_extra + 20 <= dt <= max(tau1, tau2) + hi_extra
+        assert 1500 <= dt <= 2500  # a typical interaction, as on the real set-up
+
+
+# (11) parameter validation
+@pytest.mark.parametrize(("name", "value"), [
+    ("mass_g", 0.0), ("dead_zone", 1.0), ("gain_right", -0.5), ("physics_step_ms", 50.0),
+    ("wall_margin_mm", 400.0), ("camera_sigma_mm", float("nan")), ("push_max_ms", -1.0),
+    ("track_width_mm", "26"), ("overhead_ms", True),
+])
+def test_invalid_params_name_the_field(name, value):
+    with pytest.raises(ValueError, match=rf"world\.{name} must be .*, got {value!r}"):
+        WorldParams(**{name: value})
+
+
+def test_params_are_frozen_and_keyword_only():
+    with pytest.raises(TypeError):
+        WorldParams(40.0)  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        P.mass_g = 1.0  # type: ignore[misc]
