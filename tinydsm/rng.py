@@ -1,0 +1,90 @@
+"""The one PRNG of tinydsm: xoshiro128** seeded through SplitMix64.
+
+Chosen because it needs only 32-bit shifts, xors and one multiply by a small
+constant, so the Cortex-M0+ runs it without a 64-bit multiply in the hot path,
+and C++ reproduces it bit for bit (csrc/tinydsm/rng.hpp mirrors this file).
+
+Every random choice of the agent draws from an ``Rng`` stream; the world draws
+from its own stream of the same generator, so agent and world never share draws.
+"""
+
+from __future__ import annotations
+
+__all__ = ["Rng", "splitmix64", "STREAM_AGENT", "STREAM_WORLD"]
+
+_M32 = 0xFFFF_FFFF
+_M64 = 0xFFFF_FFFF_FFFF_FFFF
+
+#: Stream ids: the agent's decisions and the world's noise never share draws.
+STREAM_AGENT = 1
+STREAM_WORLD = 2
+
+
+def splitmix64(state: int) -> tuple[int, int]:
+    """One SplitMix64 step: returns (new_state, output)."""
+    state = (state + 0x9E37_79B9_7F4A_7C15) & _M64
+    z = state
+    z = ((z ^ (z >> 30)) * 0xBF58_476D_1CE4_E5B9) & _M64
+    z = ((z ^ (z >> 27)) * 0x94D0_49BB_1331_11EB) & _M64
+    return state, z ^ (z >> 31)
+
+
+def _rotl(x: int, k: int) -> int:
+    return ((x << k) | (x >> (32 - k))) & _M32
+
+
+class Rng:
+    """xoshiro128** generator; state is four uint32 words (16 bytes in C)."""
+
+    __slots__ = ("s",)
+
+    def __init__(self, seed: int, stream: int = STREAM_AGENT) -> None:
+        if not 0 <= seed <= _M64:
+            raise ValueError(f"seed must be in [0, 2**64), got {seed}")
+        sm = (seed ^ ((stream * 0xD1B5_4A32_D192_ED03) & _M64)) & _M64
+        sm, a = splitmix64(sm)
+        sm, b = splitmix64(sm)
+        self.s = [a & _M32, a >> 32, b & _M32, b >> 32]
+        if not any(self.s):  # the all-zero state is a fixed point of xoshiro
+            self.s[0] = 1
+
+    def next_u32(self) -> int:
+        """Next 32-bit output. O(1)."""
+        s = self.s
+        result = (_rotl((s[1] * 5) & _M32, 7) * 9) & _M32
+        t = (s[1] << 9) & _M32
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        s[3] = _rotl(s[3], 11)
+        return result
+
+    def below(self, n: int) -> int:
+        """Uniform integer in [0, n), unbiased by rejection. 1 <= n <= 2**32."""
+        if not 1 <= n <= 1 << 32:
+            raise ValueError(f"n must be in [1, 2**32], got {n}")
+        threshold = ((1 << 32) - n) % n  # reject the short tail of the u32 range
+        while True:
+            r = self.next_u32()
+            if r >= threshold:
+                return r % n
+
+    def q16_unit(self) -> int:
+        """Uniform Q16.16 value in [0, 1): the top 16 bits of one draw."""
+        return self.next_u32() >> 16
+
+    def q16_range(self, lo: int, hi: int) -> int:
+        """Uniform Q16.16 value in [lo, hi] (inclusive, lo <= hi)."""
+        if hi < lo:
+            raise ValueError(f"empty range [{lo}, {hi}]")
+        return lo + self.below(hi - lo + 1)
+
+    def unit_float(self) -> float:
+        """Uniform float in [0, 1); for the world and metrics only, never the DSM."""
+        return self.next_u32() / 4294967296.0
+
+    def state_words(self) -> tuple[int, int, int, int]:
+        """The four state words, for equality checks against C++."""
+        return tuple(self.s)  # type: ignore[return-value]
