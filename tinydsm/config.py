@@ -1,0 +1,415 @@
+"""Robot and experiment configs: TOML validated into frozen dataclasses.
+
+Numbers of the decision path are converted to Q16.16 here, once, so the model
+and the generated firmware share the same integers. Every error names its key
+(``skills[2].requires``) and the offending value.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+from .errors import ConfigError
+from .fixed import Q16_ONE, q16_from_float
+from .memory.regions import MemoryConfig
+
+__all__ = [
+    "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
+    "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
+    "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST",
+]
+
+#: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
+SKILL_KINDS = {"atomic_linear": 2, "atomic_angular": 2, "move_linear": 1, "move_angular": 1, "sequence": 0}
+LEARNER_KINDS = ("sa", "q", "random")
+#: Post-threshold progress: Appendix A literal, or (1 - f) * p_post (docs/paper-notes.md).
+PROGRESS_POST = ("complement", "literal")
+MAX_SKILLS = 32  # skill sets are uint32 bitmasks on the target
+MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
+
+
+@dataclass(frozen=True, kw_only=True)
+class ImParams:
+    """Intrinsic motivation (Appendix A, Table im-param), all Q16.16."""
+
+    N_init: int  #: novelty of a newly discovered skill
+    N_limit: int  #: novelty ceiling
+    beta: int  #: novelty decay when executed
+    gamma: int  #: novelty growth otherwise
+    p_scale: int  #: progress slope below the threshold
+    p_offset: int  #: progress offset below the threshold
+    p_post: int  #: post-threshold slope of the "complement" formula
+    f_threshold: int  #: default fitness threshold of every skill
+    progress_post: str  #: "complement" or "literal"
+
+
+@dataclass(frozen=True, kw_only=True)
+class SkillSpec:
+    """One skill of the KG (Sec. IV-C). Lengths in mm, angles in degrees, Q16.16."""
+
+    name: str
+    kind: str  #: one of SKILL_KINDS
+    requires: tuple[str, ...] = ()  #: prerequisite skills (KG edges to skills)
+    sensors: tuple[str, ...] = ()  #: KG edges to sensors
+    actuators: tuple[str, ...] = ()  #: KG edges to actuators
+    f_threshold: int  #: learned when fitness >= this (Q16.16)
+    learner: str  #: "sa" | "q" | "random" | "none"
+    tau_ms: int = 0  #: atomic kinds: the constant activation C_tau
+    min_distance: int = 20 * Q16_ONE  #: atomic_linear: t0 = max(dx, this)
+    psi_range: int = 10 * Q16_ONE  #: atomic_linear: r2
+    min_angle: int = 20 * Q16_ONE  #: atomic_angular: t2 = max(dpsi, this)
+    xy_range: int = 10 * Q16_ONE  #: atomic_angular: r0 = r1
+    distance: int = 50 * Q16_ONE  #: move_linear: d_l
+    angle: int = 90 * Q16_ONE  #: move_angular: d_a
+    tau_min_ms: int = 0  #: move kinds: the learned tau's range
+    tau_max_ms: int = 4000
+    steps: tuple[str, ...] = ()  #: sequence: the skills executed in order
+    repeat: int = 1  #: sequence: how often ``steps`` is repeated
+    range_mm: int = 150 * Q16_ONE  #: sequence: r of |dx|, |dy|
+
+    @property
+    def base(self) -> str | None:
+        """The atomic skill whose forces a move skill reuses (its first prerequisite)."""
+        return self.requires[0] if self.kind in ("move_linear", "move_angular") else None
+
+
+@dataclass(frozen=True, kw_only=True)
+class SaParams:
+    """Simulated annealing (Sec. IV-E): T falls linearly from T_start to T_end by T_step."""
+
+    T_start: int = Q16_ONE
+    T_end: int = q16_from_float(1e-3)
+    T_step: int = q16_from_float(3e-4)
+    energy_scale: int = 100 * Q16_ONE  #: fitness -> energy; accept worse with exp(scale * df / T)
+    step_gain: int = q16_from_float(0.25)  #: proposal half-width = span * gain * (1 - f) ...
+    step_min: int = q16_from_float(0.004)  #: ... but at least span * this
+
+
+@dataclass(frozen=True, kw_only=True)
+class QParams:
+    """Q-table over local moves (docs/paper-notes.md): single-step, epsilon-greedy."""
+
+    alpha: int = q16_from_float(0.011)
+    eps_start: int = Q16_ONE
+    eps_end: int = q16_from_float(1e-3)
+    eps_decay: int = q16_from_float(0.98)  #: epsilon *= this per update, down to eps_end
+    step_gain: int = q16_from_float(0.25)
+    step_min: int = q16_from_float(0.004)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearnerParams:
+    kind: str = "sa"  #: the learner of every learnable skill whose own learner is "auto"
+    sa: SaParams = field(default_factory=SaParams)
+    q: QParams = field(default_factory=QParams)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobotConfig:
+    name: str
+    sas_sensors: tuple[str, ...]  #: sensors the body has
+    sas_actuators: tuple[str, ...]  #: actuators the body has
+    kg_sensors: tuple[tuple[str, str], ...]  #: (name, type) of every sensor entity
+    kg_actuators: tuple[tuple[str, str], ...]  #: (name, type) of every actuator entity
+    skills: tuple[SkillSpec, ...]
+    im: ImParams
+    learner: LearnerParams
+    memory: MemoryConfig
+    world: Any  #: emulator.params.WorldParams (the world is not part of the DSM)
+
+    def skill(self, name: str) -> SkillSpec:
+        for s in self.skills:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def with_learner(self, kind: str) -> "RobotConfig":
+        """The same robot with every learnable skill using ``kind``."""
+        import dataclasses
+
+        if kind not in LEARNER_KINDS:
+            raise ConfigError("learner", kind, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
+        skills = tuple(
+            dataclasses.replace(s, learner=kind) if s.learner != "none" else s for s in self.skills
+        )
+        return dataclasses.replace(
+            self, skills=skills, learner=dataclasses.replace(self.learner, kind=kind)
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Event:
+    at_ms: int  #: simulated time of the event
+    kind: str  #: "payload"
+    grams: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExperimentConfig:
+    minutes: float = 15.0
+    seed: int = 1
+    events: tuple[Event, ...] = ()
+
+    @property
+    def duration_ms(self) -> int:
+        return round(self.minutes * 60_000)
+
+
+# --- reading helpers: each names the key it reads -------------------------------------------
+
+
+class _Table:
+    """A TOML table read with key paths for errors, refusing unknown keys at the end."""
+
+    def __init__(self, data: Any, path: str) -> None:
+        if not isinstance(data, Mapping):
+            raise ConfigError(path, data, "must be a table")
+        self.data, self.path, self.used = data, path, set()
+
+    def key(self, k: str) -> str:
+        return f"{self.path}.{k}" if self.path else k
+
+    def get(self, k: str, default: Any = ..., types: tuple[type, ...] = (object,)) -> Any:
+        self.used.add(k)
+        if k not in self.data:
+            if default is ...:
+                raise ConfigError(self.key(k), None, "is required")
+            return default
+        v = self.data[k]
+        if isinstance(v, bool) and bool not in types or not isinstance(v, types):
+            names = "/".join(t.__name__ for t in types)
+            raise ConfigError(self.key(k), v, f"must be {names}")
+        return v
+
+    def number(self, k: str, default: Any = ..., *, positive: bool = False,
+               lo: float | None = None, hi: float | None = None) -> float:
+        v = self.get(k, default, (int, float))
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(self.key(k), v, "must be finite")
+        if positive and not v > 0:
+            raise ConfigError(self.key(k), v, "must be positive")
+        if lo is not None and v < lo or hi is not None and v > hi:
+            raise ConfigError(self.key(k), v, f"must be in [{lo}, {hi}]")
+        return v
+
+    def q16(self, k: str, default: Any = ..., **kw: Any) -> int:
+        return q16_from_float(float(self.number(k, default, **kw)))
+
+    def names(self, k: str, default: Any = ()) -> tuple[str, ...]:
+        v = self.get(k, default if default is ... else list(default), (list,))
+        for i, item in enumerate(v):
+            if not isinstance(item, str) or not item:
+                raise ConfigError(f"{self.key(k)}[{i}]", item, "must be a non-empty name")
+        if len(set(v)) != len(v):
+            raise ConfigError(self.key(k), v, "has duplicate names")
+        return tuple(v)
+
+    def table(self, k: str) -> "_Table":
+        return _Table(self.get(k, {}, (dict,)), self.key(k))
+
+    def done(self) -> None:
+        extra = sorted(set(self.data) - self.used)
+        if extra:
+            raise ConfigError(self.key(extra[0]), self.data[extra[0]], "is not a known key")
+
+
+def _threshold(t: _Table, k: str, default: Any) -> int:
+    v = t.number(k, default)
+    if not 0 < v <= 1:
+        raise ConfigError(t.key(k), v, "must be in (0, 1]")
+    return q16_from_float(float(v))
+
+
+def _parse_im(t: _Table) -> ImParams:
+    post = t.get("progress_post", "complement", (str,))
+    if post not in PROGRESS_POST:
+        raise ConfigError(t.key("progress_post"), post, f"must be one of {', '.join(PROGRESS_POST)}")
+    p_offset = t.q16("p_offset", 20.0, lo=0)
+    im = ImParams(
+        N_init=t.q16("N_init", 50.0, lo=0, hi=10_000), N_limit=t.q16("N_limit", 100.0, positive=True, hi=10_000),
+        beta=t.q16("beta", 0.1, lo=0, hi=1), gamma=t.q16("gamma", 0.003, lo=0, hi=1),
+        p_scale=t.q16("p_scale", 80.0, lo=0, hi=10_000), p_offset=p_offset,
+        p_post=t.q16("p_post", t.data.get("p_offset", 20.0), lo=0, hi=10_000),
+        f_threshold=_threshold(t, "f_threshold", 0.95), progress_post=post,
+    )
+    t.done()
+    return im
+
+
+_SKILL_KEYS_BY_KIND = {
+    "atomic_linear": {"tau_ms", "min_distance_mm", "psi_range_deg"},
+    "atomic_angular": {"tau_ms", "min_angle_deg", "xy_range_mm"},
+    "move_linear": {"distance_mm", "tau_min_ms", "tau_max_ms"},
+    "move_angular": {"angle_deg", "tau_min_ms", "tau_max_ms"},
+    "sequence": {"steps", "repeat", "range_mm"},
+}
+
+
+def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
+    name = t.get("name", ..., (str,))
+    if not name.isidentifier():
+        raise ConfigError(t.key("name"), name, "must be an identifier")
+    kind = t.get("kind", ..., (str,))
+    if kind not in SKILL_KINDS:
+        raise ConfigError(t.key("kind"), kind, f"must be one of {', '.join(SKILL_KINDS)}")
+    foreign = sorted(set(t.data) & set().union(*_SKILL_KEYS_BY_KIND.values()) - _SKILL_KEYS_BY_KIND[kind])
+    if foreign:
+        raise ConfigError(t.key(foreign[0]), t.data[foreign[0]], f"does not apply to kind {kind}")
+    learnable = SKILL_KINDS[kind] > 0
+    learner = t.get("learner", "auto" if learnable else "none", (str,))
+    if learner == "auto":
+        learner = default_learner
+    if learner not in (LEARNER_KINDS if learnable else ("none",)):
+        allowed = ", ".join(LEARNER_KINDS) + ", auto" if learnable else "none"
+        raise ConfigError(t.key("learner"), learner, f"unknown learner for kind {kind}; choose {allowed}")
+    kw: dict[str, Any] = dict(
+        name=name, kind=kind, requires=t.names("requires"), sensors=t.names("sensors"),
+        actuators=t.names("actuators"), f_threshold=_threshold(t, "f_threshold", im.f_threshold / Q16_ONE),
+        learner=learner,
+    )
+    if kind.startswith("atomic"):
+        kw["tau_ms"] = int(t.number("tau_ms", 500, positive=True, hi=4000))
+    if kind == "atomic_linear":
+        kw["min_distance"] = t.q16("min_distance_mm", 20.0, positive=True, hi=10_000)
+        kw["psi_range"] = t.q16("psi_range_deg", 10.0, positive=True, hi=180)
+    if kind == "atomic_angular":
+        kw["min_angle"] = t.q16("min_angle_deg", 20.0, positive=True, hi=180)
+        kw["xy_range"] = t.q16("xy_range_mm", 10.0, positive=True, hi=10_000)
+    if kind == "move_linear":
+        kw["distance"] = t.q16("distance_mm", 50.0, positive=True, hi=10_000)
+    if kind == "move_angular":
+        kw["angle"] = t.q16("angle_deg", 90.0, positive=True, hi=180)
+    if kind.startswith("move"):
+        kw["tau_min_ms"] = int(t.number("tau_min_ms", 0, lo=0, hi=4000))
+        kw["tau_max_ms"] = int(t.number("tau_max_ms", 4000, positive=True, hi=4000))
+        if kw["tau_max_ms"] <= kw["tau_min_ms"]:
+            raise ConfigError(t.key("tau_max_ms"), kw["tau_max_ms"], "must exceed tau_min_ms")
+        if not kw["requires"]:
+            raise ConfigError(t.key("requires"), [], f"a {kind} skill reuses the forces of its first prerequisite")
+    if kind == "sequence":
+        kw["steps"] = t.names("steps", ...)
+        if not kw["steps"]:
+            raise ConfigError(t.key("steps"), [], "must name at least one skill")
+        kw["repeat"] = int(t.number("repeat", 1, positive=True, hi=64))
+        kw["range_mm"] = t.q16("range_mm", 150.0, positive=True, hi=10_000)
+    t.done()
+    return SkillSpec(**kw)
+
+
+def _parse_learner(t: _Table) -> LearnerParams:
+    kind = t.get("kind", "sa", (str,))
+    if kind not in LEARNER_KINDS:
+        raise ConfigError(t.key("kind"), kind, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
+    sa_t, q_t = t.table("sa"), t.table("q")
+    sa = SaParams(**{f.name: sa_t.q16(f.name, f.default / Q16_ONE, lo=0) for f in fields(SaParams)})
+    q = QParams(**{f.name: q_t.q16(f.name, f.default / Q16_ONE, lo=0) for f in fields(QParams)})
+    for tab, params in ((sa_t, sa), (q_t, q)):
+        tab.done()
+        for name in ("step_gain", "step_min"):
+            if not 0 < getattr(params, name) <= Q16_ONE:
+                raise ConfigError(tab.key(name), getattr(params, name) / Q16_ONE, "must be in (0, 1]")
+    if sa.T_step <= 0 or sa.T_end <= 0 or sa.T_start < sa.T_end:
+        raise ConfigError(sa_t.key("T_start"), sa.T_start / Q16_ONE, "needs T_start >= T_end > 0 and T_step > 0")
+    if not 0 < q.eps_decay <= Q16_ONE or q.eps_end > q.eps_start:
+        raise ConfigError(q_t.key("eps_decay"), q.eps_decay / Q16_ONE, "needs 0 < eps_decay <= 1, eps_end <= eps_start")
+    t.done()
+    return LearnerParams(kind=kind, sa=sa, q=q)
+
+
+def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
+    """Build a frozen dataclass from a table; its __post_init__ validates values."""
+    known = {f.name for f in fields(cls)}
+    for k, v in t.data.items():
+        if k not in known:
+            raise ConfigError(t.key(k), v, "is not a known key")
+    try:
+        return cls(**dict(t.data))
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(prefix, dict(t.data), str(exc)) from None
+    except ConfigError:
+        raise
+
+
+def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
+    """Validate a parsed robot TOML document into a RobotConfig (KG checks included)."""
+    from emulator.params import WorldParams  # the world is configured here but not modelled here
+
+    from . import kg
+
+    top = _Table(data, "")
+    name = top.get("name", "robot", (str,))
+    sas, kgt = top.table("sas"), top.table("kg")
+    im = _parse_im(top.table("im"))
+    learner = _parse_learner(top.table("learner"))
+    raw_skills = top.get("skills", [], (list,))
+    if len(raw_skills) > MAX_SKILLS:
+        raise ConfigError("skills", len(raw_skills), f"at most {MAX_SKILLS} skills")
+    skills = tuple(_parse_skill(_Table(s, f"skills[{i}]"), im, learner.kind) for i, s in enumerate(raw_skills))
+    kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
+    for tab in (kg_sensors, kg_actuators):
+        for k, v in tab.data.items():
+            tab.get(k, ..., (str,))
+    kgt.done()
+    memory = _parse_dataclass(MemoryConfig, top.table("memory"), "memory")
+    world = _parse_dataclass(WorldParams, top.table("world"), "world")
+    robot = RobotConfig(
+        name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
+        kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
+        skills=skills, im=im, learner=learner, memory=memory, world=world,
+    )
+    sas.done()
+    top.done()
+    kg.validate(robot)
+    return robot
+
+
+def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
+    try:
+        if path is None:
+            text = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+        else:
+            text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"--{what}", str(path), exc.strerror or "cannot be read") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"--{what}", str(path), f"malformed TOML: {exc}") from None
+
+
+def load_robot(path: str | Path | None = None) -> RobotConfig:
+    """The robot config at ``path``; None is the built-in millirobot."""
+    return parse_robot(_read_toml(path, "config"))
+
+
+def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
+                     seed: int | None = None) -> ExperimentConfig:
+    t = _Table(data, "")
+    m = minutes if minutes is not None else t.number("minutes", 15.0)
+    if not m > 0 or not math.isfinite(m):
+        raise ConfigError("minutes", m, "must be positive")
+    s = seed if seed is not None else t.get("seed", 1, (int,))
+    if not 0 <= s < 1 << 64:
+        raise ConfigError("seed", s, "must be in [0, 2**64)")
+    events = []
+    for i, raw in enumerate(t.get("events", [], (list,))):
+        e = _Table(raw, f"events[{i}]")
+        kind = e.get("kind", ..., (str,))
+        if kind != "payload":
+            raise ConfigError(e.key("kind"), kind, "must be 'payload'")
+        at = e.number("at_min", ..., lo=0)
+        if at >= m:
+            raise ConfigError(e.key("at_min"), at, f"is not before the end of the run ({m} min)")
+        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True))))
+        e.done()
+    t.done()
+    return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)))
+
+
+def load_experiment(path: str | Path | None = None, **overrides: Any) -> ExperimentConfig:
+    return parse_experiment(_read_toml(path, "experiment") if path else {}, **overrides)

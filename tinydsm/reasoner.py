@@ -1,0 +1,32 @@
+"""Kinematic reasoner (Sec. IV-B, Eq. 1): the motion between two pose readings.
+
+The paper writes dx = x_t - x_{t+1} in arena coordinates. Here the displacement
+is end minus start, expressed in the start pose's frame (docs/paper-notes.md):
+dx is forward along the start heading, dy to its left, and
+dpsi = wrap(psi_end - psi_start) in [-180, 180). A skill's observation then
+does not depend on where in the arena, or at which heading, it was executed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .fixed import q16_rotate_deg, q16_sub, q16_wrap_deg
+from .sas import PosePacket
+
+__all__ = ["Motion", "observe"]
+
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    dx: int  #: Q16.16 mm, forward in the start frame
+    dy: int  #: Q16.16 mm, left in the start frame
+    dpsi: int  #: Q16.16 degrees, counter-clockwise, [-180, 180)
+
+
+def observe(start: PosePacket, end: PosePacket) -> Motion:
+    """The motion from ``start`` to ``end`` in the start frame. O(1) (24 CORDIC steps)."""
+    gx = q16_sub(end.x, start.x)
+    gy = q16_sub(end.y, start.y)
+    dx, dy = q16_rotate_deg(gx, gy, -start.psi)
+    return Motion(dx, dy, q16_wrap_deg(end.psi - start.psi))
