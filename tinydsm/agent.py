@@ -1,0 +1,352 @@
+"""The agent loop of Sec. III-D: query the KG, select by motivation, act, assess, learn.
+
+One ``step`` is one interaction with the world:
+
+1. re-query the skill pool M_O from the learned set (a skill entering it for
+   the first time is *created*: its records are allocated, novelty = N_init);
+2. compute n, p, d and m for every pool skill and select the argmax;
+3. execute the skill's A (a learner's candidate while the skill is below its
+   threshold, the accepted A once learned: exploitation keeps being assessed);
+4. observe the motion (reasoner), compute the fitness, let the learner decide;
+5. resource balancing: release a learned skill's learner, reacquire it on
+   regression; update every pool skill's novelty.
+
+All state lives in records placed by the memory map; nothing is allocated in
+the step loop (creation happens inside it only when the pool grows).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from . import fitness as fitness_mod
+from . import learners, motivation, reasoner, skills
+from .config import RobotConfig, SkillSpec
+from .kg import KnowledgeGraph
+from .layout import INT32, UINT32, Layout, Record
+from .memory.regions import MemoryMap, Module, Request
+from .rng import STREAM_AGENT, Rng
+from .sas import Action, PosePacket
+
+__all__ = ["Agent", "SkillSlot", "StepResult", "WorldIO", "plan_allocations", "AGENT_STATE",
+           "POSE_BUFFER", "COMMAND_BUFFER", "kg_table_layout"]
+
+#: The agent's own state (Agent region, startup): PRNG words, clock, skill sets.
+AGENT_STATE = Layout("AgentState", [
+    ("rng", UINT32, 4), ("step", UINT32), ("time_ms", UINT32),
+    ("pool", UINT32), ("created", UINT32), ("learned", UINT32), ("selected", INT32),
+])
+#: SAS buffers (SAS region, startup): the start and end pose packets of an execution ...
+POSE_BUFFER = Layout("PoseBuffer", [("x", INT32, 2), ("y", INT32, 2), ("psi", INT32, 2), ("seq", UINT32, 2)])
+#: ... and the command of each motor.
+COMMAND_BUFFER = Layout("CommandBuffer", [("force", INT32, 2), ("tau_ms", UINT32, 2)])
+
+
+def kg_table_layout(n_skills: int) -> Layout:
+    """The KG as the agent queries it (Agent region, startup): pred(o) masks, body mask."""
+    return Layout(f"KgTable{n_skills}", [("pred", UINT32, max(n_skills, 1)), ("available", UINT32)])
+
+
+class WorldIO(Protocol):
+    """What the agent needs from the world: the SAS's sensor and actuators."""
+
+    def read_pose(self) -> PosePacket: ...
+    def execute(self, action: Action) -> None: ...
+
+
+def _learner_layout(robot: RobotConfig, spec: SkillSpec) -> Layout:
+    mod = learners.learner_module(spec.learner)
+    return mod.layout(skills.n_params(spec), _learner_params(robot, spec.learner))
+
+
+def _learner_params(robot: RobotConfig, kind: str) -> object:
+    return {"sa": robot.learner.sa, "q": robot.learner.q}.get(kind)
+
+
+def skill_requests(robot: RobotConfig, spec: SkillSpec, tag_prefix: str | None = None) -> list[Request]:
+    """The records one skill's creation allocates (also used for the capacity figure)."""
+    phase = f"skill:{spec.name}"
+    tag = tag_prefix or phase
+    reqs = [
+        Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec)), f"{tag}/state", phase),
+        Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{tag}/fitness", phase),
+    ]
+    if spec.kind == "sequence":
+        reqs.append(Request(Module.SKILLS, skills.sequence_layout(len(spec.steps)), f"{tag}/steps", phase))
+    reqs.append(Request(Module.SCHEDULER, motivation.SCHEDULER_ENTRY, f"{tag}/scheduler", phase))
+    if spec.learner != "none":
+        reqs.append(Request(Module.LEARNERS, _learner_layout(robot, spec), f"{tag}/learner", phase,
+                            releasable=True))
+    return reqs
+
+
+def plan_allocations(robot: RobotConfig, policy: str | None = None) -> list[Request]:
+    """Every record the agent will ever allocate: startup, then each skill's creation.
+
+    The policy does not change what is requested, only how the regions place it.
+    """
+    plan = [
+        Request(Module.AGENT, AGENT_STATE, "agent/state", "startup"),
+        Request(Module.AGENT, kg_table_layout(len(robot.skills)), "agent/kg", "startup"),
+        Request(Module.SAS, POSE_BUFFER, "sas/pose", "startup"),
+        Request(Module.SAS, COMMAND_BUFFER, "sas/command", "startup"),
+    ]
+    for spec in robot.skills:
+        plan.extend(skill_requests(robot, spec))
+    return plan
+
+
+@dataclass
+class SkillSlot:
+    """The records of one created skill (Python handles on SRAM records)."""
+
+    spec: SkillSpec
+    state: Record
+    fit: Record
+    sched: Record
+    steps: Record | None
+    learner: Record | None
+    learner_request: Request | None
+    discovered_step: int
+
+    @property
+    def k(self) -> int:
+        return skills.n_params(self.spec)
+
+    @property
+    def fitness(self) -> int:
+        return self.state.get("fitness")
+
+    def params(self) -> list[int]:
+        return [self.state.get("params", j) for j in range(self.k)]
+
+
+@dataclass
+class StepResult:
+    """What one step did, for the trace."""
+
+    step: int
+    selected: int
+    pool: int
+    learning: bool  #: the learner proposed the executed A
+    accepted: bool
+    f_new: int
+    actions: list[Action]
+    start: PosePacket
+    end: PosePacket
+    events: list[str] = field(default_factory=list)
+
+
+class Agent:
+    """The tinyDSM agent of one robot config, seeded; the Python specification of the firmware."""
+
+    def __init__(self, robot: RobotConfig, seed: int) -> None:
+        self.robot = robot
+        self.kg = KnowledgeGraph.from_robot(robot)
+        self.rng = Rng(seed, STREAM_AGENT)
+        self.memory = MemoryMap(plan_allocations(robot), robot.memory)
+        self._requests = {r.tag: r for r in plan_allocations(robot)}
+        self.state = self.memory.alloc(self._requests["agent/state"])
+        kg_rec = self.memory.alloc(self._requests["agent/kg"])
+        for i, p in enumerate(self.kg.pred):
+            kg_rec.set("pred", p, i)
+        kg_rec.set("available", self.kg.available)
+        self.pose_buf = self.memory.alloc(self._requests["sas/pose"])
+        self.cmd_buf = self.memory.alloc(self._requests["sas/command"])
+        self.slots: list[SkillSlot | None] = [None] * self.kg.n
+        self.state.set("selected", -1)
+        self._sync_rng()
+
+    # --- queries ------------------------------------------------------------------------
+
+    @property
+    def step_count(self) -> int:
+        return self.state.get("step")
+
+    def learned_mask(self) -> int:
+        mask = 0
+        for i, slot in enumerate(self.slots):
+            if slot is not None and slot.fitness >= slot.spec.f_threshold:
+                mask |= 1 << i
+        return mask
+
+    def fitness_of(self, i: int) -> int:
+        slot = self.slots[i]
+        return 0 if slot is None else slot.fitness
+
+    # --- the loop -----------------------------------------------------------------------
+
+    def step(self, io: WorldIO) -> StepResult:
+        events: list[str] = []
+        step = self.state.get("step")
+        pool = self.kg.pool(self.learned_mask())
+        for i in self.kg.members(pool & ~self.state.get("created")):
+            self._create(i, step)
+            events.append(f"discovered:{self.kg.names[i]}")
+        self.state.set("pool", pool)
+        members = self.kg.members(pool)
+        if not members:
+            raise RuntimeError("the skill pool is empty: there is nothing to develop")
+        m = [self._score(i) for i in members]
+        sel = motivation.select(members, m, self.rng)
+        self.state.set("selected", sel)
+        slot = self.slots[sel]
+        assert slot is not None
+        result = self._execute(sel, slot, io, step, pool, events)
+        self._balance(slot, events)
+        for i in members:
+            s = self.slots[i]
+            assert s is not None
+            s.sched.set("novelty", motivation.novelty_next(s.sched.get("novelty"), i == sel, self.robot.im))
+        slot.sched.set("last_selected", step)
+        slot.sched.set("count", slot.sched.get("count") + 1)
+        self.state.set("learned", self.learned_mask())
+        self.state.set("step", step + 1)
+        self._sync_rng()
+        return result
+
+    def _create(self, i: int, step: int) -> None:
+        spec = self.robot.skills[i]
+        name = self.kg.names[i]
+        alloc = lambda part: self.memory.alloc(self._requests[f"skill:{name}/{part}"])  # noqa: E731
+        state, fit = alloc("state"), alloc("fitness")
+        steps = alloc("steps") if spec.kind == "sequence" else None
+        sched = alloc("scheduler")
+        state.set("id", i)
+        for j, (lo, hi) in enumerate(skills.param_ranges(spec)):  # A starts as a random guess
+            state.set("params", lo + self.rng.below(hi - lo + 1), j)
+        if steps is not None:
+            for j, s in enumerate(spec.steps):
+                steps.set("step", self.kg.names.index(s), j)
+            steps.set("repeat", spec.repeat)
+        sched.set("novelty", self.robot.im.N_init)
+        learner_req = self._requests.get(f"skill:{name}/learner")
+        slot = SkillSlot(spec, state, fit, sched, steps, None, learner_req, step)
+        self.slots[i] = slot
+        if learner_req is not None:
+            self._acquire_learner(slot, learner_req)
+        self.state.set("created", self.state.get("created") | 1 << i)
+
+    def _acquire_learner(self, slot: SkillSlot, req: Request, *, again: bool = False) -> None:
+        rec = self.memory.reacquire(req) if again else self.memory.alloc(req)
+        learners.learner_module(slot.spec.learner).init(rec, _learner_params(self.robot, slot.spec.learner))
+        slot.learner = rec
+        slot.state.set("flags", slot.state.get("flags") | skills.FLAG_LEARNER_LIVE)
+
+    def _score(self, i: int) -> int:
+        slot = self.slots[i]
+        assert slot is not None
+        f = slot.fitness
+        p = motivation.progress(f, slot.spec.f_threshold, self.robot.im)
+        d = motivation.difficulty([self.fitness_of(j) for j in self.kg.members(self.kg.pred[i])])
+        m = motivation.motivation(slot.sched.get("novelty"), p, d)
+        slot.sched.set("progress", p)
+        slot.sched.set("difficulty", d)
+        slot.sched.set("motivation", m)
+        return m
+
+    def _actions_of(self, i: int) -> list[Action]:
+        """The A a learned (exploited) skill executes now."""
+        slot = self.slots[i]
+        assert slot is not None
+        return self._actions_for(slot, slot.params())
+
+    def _actions_for(self, slot: SkillSlot, params: list[int]) -> list[Action]:
+        """A with the given learned parameters (a move skill takes its base skill's forces)."""
+        base = slot.spec.base
+        base_slot = self.slots[self.kg.names.index(base)] if base else None
+        base_params = base_slot.params() if base_slot is not None else []
+        return skills.actions(slot.spec, params, base_params, lambda: self._sequence_actions(slot))
+
+    def _sequence_actions(self, slot: SkillSlot) -> list[Action]:
+        assert slot.steps is not None
+        out: list[Action] = []
+        n = slot.steps.layout.field("step").count
+        for _ in range(slot.steps.get("repeat")):
+            for j in range(n):
+                out.extend(self._actions_of(slot.steps.get("step", j)))
+        return out
+
+    def perform(self, name: str, io: WorldIO) -> StepResult:
+        """Execute a created skill's accepted A outside the loop (no learning, no scheduling).
+
+        Used to measure a developed skill, as Sec. V-C executes o_MS ten times.
+        """
+        i = self.kg.names.index(name)
+        slot = self.slots[i]
+        if slot is None:
+            raise ValueError(f"skill {name} has not been discovered")
+        return self._execute(i, slot, io, self.step_count, self.state.get("pool"), [], learn=False)
+
+    def _execute(self, sel: int, slot: SkillSlot, io: WorldIO, step: int, pool: int,
+                 events: list[str], learn: bool = True) -> StepResult:
+        spec = slot.spec
+        f_cur = slot.fitness
+        learning = learn and slot.learner is not None and f_cur < spec.f_threshold
+        if learning:
+            mod = learners.learner_module(spec.learner)
+            lp = _learner_params(self.robot, spec.learner)
+            cand = mod.propose(slot.learner, slot.params(), f_cur, skills.param_ranges(spec), self.rng, lp)
+            acts = self._actions_for(slot, cand)
+        else:
+            acts = self._actions_of(sel)
+        start = io.read_pose()
+        self._buffer_pose(0, start)
+        for a in acts:
+            self._buffer_command(a)
+            io.execute(a)
+        end = io.read_pose()
+        self._buffer_pose(1, end)
+        motion = reasoner.observe(start, end)
+        t, r, o = skills.fitness_vectors(spec, motion)
+        for j in range(len(t)):
+            slot.fit.set("t", t[j], j)
+            slot.fit.set("r", r[j], j)
+            slot.fit.set("o", o[j], j)
+        f_new = fitness_mod.fitness(t, r, o)
+        accepted = True
+        if learning:
+            accepted = mod.update(slot.learner, f_new, f_cur, self.rng, lp)
+            if accepted:
+                for j, v in enumerate(cand):
+                    slot.state.set("params", v, j)
+        if accepted:
+            slot.state.set("fitness", f_new)
+        slot.state.set("executions", slot.state.get("executions") + 1)
+        was, now = f_cur >= spec.f_threshold, slot.fitness >= spec.f_threshold
+        if now and not was:
+            events.append(f"learned:{spec.name}")
+        elif was and not now:
+            events.append(f"regressed:{spec.name}")
+        return StepResult(step, sel, pool, learning, accepted, f_new, acts, start, end, events)
+
+    def _balance(self, slot: SkillSlot, events: list[str]) -> None:
+        """Resource balancing (Sec. V-D): a learned skill needs no learner memory."""
+        if not self.robot.memory.resource_balancing or slot.learner_request is None:
+            return
+        learned = slot.fitness >= slot.spec.f_threshold
+        if learned and slot.learner is not None:
+            self.memory.release(slot.learner)
+            slot.learner = None
+            slot.state.set("flags", slot.state.get("flags") & ~skills.FLAG_LEARNER_LIVE)
+            events.append(f"released:{slot.spec.name}")
+        elif not learned and slot.learner is None:
+            self._acquire_learner(slot, slot.learner_request, again=True)
+            events.append(f"reacquired:{slot.spec.name}")
+
+    def _buffer_pose(self, which: int, p: PosePacket) -> None:
+        self.pose_buf.set("x", p.x, which)
+        self.pose_buf.set("y", p.y, which)
+        self.pose_buf.set("psi", p.psi, which)
+        self.pose_buf.set("seq", p.seq & 0xFFFF_FFFF, which)
+
+    def _buffer_command(self, a: Action) -> None:
+        for j, c in enumerate(a):
+            self.cmd_buf.set("force", c.force, j)
+            self.cmd_buf.set("tau_ms", c.tau_ms, j)
+
+    def _sync_rng(self) -> None:
+        for j, w in enumerate(self.rng.state_words()):
+            self.state.set("rng", w, j)
+

@@ -1,0 +1,105 @@
+"""Arguments and helpers shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Iterable
+
+from tqdm import tqdm
+
+from ..config import LEARNER_KINDS, RobotConfig, load_robot
+from ..errors import UsageError
+
+__all__ = ["add_config", "add_out", "add_seed", "add_minutes", "add_learner", "robot_from",
+           "progress", "positive", "write_json", "write_jsonl", "prepare_out"]
+
+
+def add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="F", help="robot config TOML (default: the built-in millirobot)")
+
+
+def add_out(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument("--out", metavar="DIR", default=default, help=f"results folder (default: {default})")
+
+
+def add_seed(p: argparse.ArgumentParser, default: int = 1) -> None:
+    p.add_argument("--seed", type=int, default=default, metavar="N", help=f"random seed (default: {default})")
+
+
+def add_minutes(p: argparse.ArgumentParser, default: float = 15.0) -> None:
+    p.add_argument("--minutes", type=float, default=default, metavar="M",
+                   help=f"simulated minutes per run (default: {default:g})")
+
+
+def add_learner(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--learner", metavar="sa|q|random",
+                   help="the learner of every learnable skill (default: the config's)")
+
+
+def positive(name: str, value: float | int) -> None:
+    if not value > 0:
+        raise UsageError(name, value, "must be positive")
+
+
+def robot_from(args: argparse.Namespace) -> RobotConfig:
+    robot = load_robot(args.config)
+    learner = getattr(args, "learner", None)
+    if learner is not None:
+        if learner not in LEARNER_KINDS:
+            raise UsageError("--learner", learner, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
+        robot = robot.with_learner(learner)
+    return robot
+
+
+def progress(total: float, desc: str, unit: str = "min") -> tqdm:
+    """A progress bar on a terminal, silent otherwise (CI logs, tests)."""
+    return tqdm(total=total, desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
+
+
+def prepare_out(path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError("--out", path, "exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def write_json(path: Path, data: Any) -> None:
+    path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
+    with path.open("w") as fh:
+        for r in rows:
+            fh.write(json.dumps(r, separators=(",", ":")) + "\n")
+
+
+def add_seeds(p: argparse.ArgumentParser, default: int = 10) -> None:
+    p.add_argument("--seeds", type=int, default=default, metavar="N",
+                   help=f"runs per group, seeds 1..N (default: {default})")
+
+
+def add_workers(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
+
+
+def check_counts(args: argparse.Namespace) -> None:
+    """--seeds, --runs, --minutes and --workers must be positive where given."""
+    for name in ("seeds", "runs", "minutes", "workers"):
+        v = getattr(args, name, None)
+        if v is not None:
+            positive(f"--{name}", v)
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def fmt_min(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2f}"

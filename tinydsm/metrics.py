@@ -1,0 +1,102 @@
+"""Development metrics (Appendices B and C) and the IM Score (Sec. IV-E).
+
+These summarise a run for people; they are floats and never feed back into a
+decision of the agent.
+
+- experience E_t = number of pool skills with f >= f_threshold (Appendix B);
+- maximum neglect N_max(t) = log10(max_k R_k(t) + 1e-3), R_k = steps since
+  skill k of the pool was last selected (or discovered) (Appendix C);
+- selection entropy H(t) = -sum p_k log p_k / log K over the cumulative
+  selection counts of the K discovered skills, 0 while K <= 1 (Appendix C);
+- mean fitness over all skills of the KG (an undiscovered skill counts 0);
+- IM Score = f_bar - 0.25 * Nmax_bar + 0.05 * H_bar, each time-averaged over steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+__all__ = ["experience", "max_neglect", "selection_entropy", "mean_fitness", "im_score",
+           "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS"]
+
+LAMBDA = 0.25  #: weight of the neglect penalty in the IM Score
+MU = 0.05  #: weight of the entropy reward in the IM Score
+NEGLECT_EPS = 1e-3
+
+
+def experience(fitness: Sequence[float], thresholds: Sequence[float], pool: Iterable[int]) -> int:
+    """E_t = sum over o in M_O of [f(o, t) >= f_threshold(o)]."""
+    return sum(1 for k in pool if fitness[k] >= thresholds[k])
+
+
+def max_neglect(recency: Iterable[int]) -> float:
+    """N_max = log10(max_k R_k + eps); an empty pool has no neglect (log10 eps)."""
+    return math.log10(max(recency, default=0) + NEGLECT_EPS)
+
+
+def selection_entropy(counts: Sequence[int]) -> float:
+    """Normalised Shannon entropy of the cumulative selection counts, in [0, 1]."""
+    k = len(counts)
+    total = sum(counts)
+    if k <= 1 or total == 0:
+        return 0.0
+    h = -sum(c / total * math.log(c / total) for c in counts if c > 0)
+    return h / math.log(k)
+
+
+def mean_fitness(fitness: Sequence[float]) -> float:
+    return sum(fitness) / len(fitness) if fitness else 0.0
+
+
+def im_score(f_bar: float, nmax_bar: float, h_bar: float) -> float:
+    return f_bar - LAMBDA * nmax_bar + MU * h_bar
+
+
+def time_average(values: Sequence[float]) -> float:
+    return sum(values) / len(values) if values else 0.0
+
+
+class SelectionTracker:
+    """Selection counts C_k and last-selection steps, fed one step at a time."""
+
+    def __init__(self, n_skills: int) -> None:
+        self.counts = [0] * n_skills
+        self.last = [-1] * n_skills  # step of the last selection or of the discovery
+        self.discovered = [False] * n_skills
+
+    def record(self, step: int, selected: int, pool: Iterable[int]) -> tuple[float, float]:
+        """Account one step; returns (N_max, H) after it."""
+        pool = list(pool)
+        for k in pool:
+            if not self.discovered[k]:
+                self.discovered[k], self.last[k] = True, step
+        self.counts[selected] += 1
+        self.last[selected] = step
+        n_max = max_neglect(step - self.last[k] for k in pool)
+        h = selection_entropy([c for c, d in zip(self.counts, self.discovered) if d])
+        return n_max, h
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The time-averaged figures of one run (Table im_scores columns)."""
+
+    f_bar: float
+    h_bar: float
+    nmax_bar: float
+    final_mean_fitness: float
+
+    @property
+    def score(self) -> float:
+        return im_score(self.f_bar, self.nmax_bar, self.h_bar)
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[dict]) -> "RunMetrics":
+        return cls(
+            f_bar=time_average([r["f_mean"] for r in rows]),
+            h_bar=time_average([r["H"] for r in rows]),
+            nmax_bar=time_average([r["N_max"] for r in rows]),
+            final_mean_fitness=rows[-1]["f_mean"] if rows else 0.0,
+        )

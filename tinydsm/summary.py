@@ -1,0 +1,79 @@
+"""The run summary: when each skill was discovered and first reached f_thr, and where it ended."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Sequence
+
+from .config import RobotConfig
+from .fixed import q16_to_float
+from .metrics import RunMetrics
+
+__all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary"]
+
+
+@dataclass(frozen=True)
+class SkillSummary:
+    name: str
+    discovered_min: float | None  #: simulated minutes at discovery
+    learned_min: float | None  #: first time f >= f_threshold
+    final_fitness: float
+    executions: int
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    robot: str
+    learner: str
+    seed: int
+    minutes: float
+    steps: int
+    final_experience: int
+    skills: tuple[SkillSummary, ...]
+    metrics: RunMetrics
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["metrics"]["im_score"] = self.metrics.score
+        return d
+
+
+def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: float) -> RunSummary:
+    out = []
+    for spec in robot.skills:
+        thr = q16_to_float(spec.f_threshold)
+        disc = learned = None
+        final, count = 0.0, 0
+        for r in rows:
+            s = r["skills"].get(spec.name)
+            if s is None:
+                continue
+            if disc is None:
+                disc = r["t_ms"] / 60_000
+            if learned is None and s["f"] >= thr:
+                learned = r["t_ms"] / 60_000
+            final = s["f"]
+            count += r["selected"] == spec.name
+        out.append(SkillSummary(spec.name, disc, learned, final, count))
+    learner = robot.learner.kind
+    return RunSummary(robot.name, learner, seed, minutes, len(rows), rows[-1]["E"] if rows else 0,
+                      tuple(out), RunMetrics.from_rows(rows))
+
+
+def _minutes(v: float | None) -> str:
+    return "never" if v is None else f"{v:6.2f} min"
+
+
+def format_summary(s: RunSummary) -> str:
+    lines = [
+        f"tinydsm run: robot {s.robot}, learner {s.learner}, seed {s.seed}, "
+        f"{s.minutes:g} simulated min, {s.steps} interactions",
+        f"{'skill':<8}{'discovered':>14}{'reached f_thr':>16}{'final f':>10}{'runs':>7}",
+    ]
+    for k in s.skills:
+        lines.append(f"{k.name:<8}{_minutes(k.discovered_min):>14}{_minutes(k.learned_min):>16}"
+                     f"{k.final_fitness:>10.3f}{k.executions:>7}")
+    m = s.metrics
+    lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {m.final_mean_fitness:.3f}; "
+                 f"time-averaged f {m.f_bar:.3f}, H {m.h_bar:.3f}, Nmax {m.nmax_bar:.2f}, IM Score {m.score:.3f}")
+    return "\n".join(lines)
