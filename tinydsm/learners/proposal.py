@@ -12,7 +12,7 @@ from typing import Sequence
 
 from ..fixed import Q16_ONE, q16_mul
 
-__all__ = ["half_width", "clamp"]
+__all__ = ["half_width", "clamp", "widths"]
 
 
 def half_width(lo: int, hi: int, f_cur: int, gain: int, step_min: int) -> int:
