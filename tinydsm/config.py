@@ -200,6 +200,12 @@ class _Table:
     def q16(self, k: str, default: Any = ..., **kw: Any) -> int:
         return q16_from_float(float(self.number(k, default, **kw)))
 
+    def integer(self, k: str, default: Any = ..., **kw: Any) -> int:
+        v = self.number(k, default, **kw)
+        if v != int(v):
+            raise ConfigError(self.key(k), v, "must be a whole number")
+        return int(v)
+
     def names(self, k: str, default: Any = ()) -> tuple[str, ...]:
         v = self.get(k, default if default is ... else list(default), (list,))
         for i, item in enumerate(v):
@@ -220,9 +226,10 @@ class _Table:
 
 def _threshold(t: _Table, k: str, default: Any) -> int:
     v = t.number(k, default)
-    if not 0 < v <= 1:
-        raise ConfigError(t.key(k), v, "must be in (0, 1]")
-    return q16_from_float(float(v))
+    q = q16_from_float(float(v)) if 0 < v <= 1 else 0
+    if q <= 0:  # also refuses a positive value that rounds to 0 in Q16.16
+        raise ConfigError(t.key(k), v, "must be in (0, 1] (and at least 2^-17)")
+    return q
 
 
 def _parse_im(t: _Table) -> ImParams:
@@ -273,7 +280,7 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
         learner=learner,
     )
     if kind.startswith("atomic"):
-        kw["tau_ms"] = int(t.number("tau_ms", 500, positive=True, hi=4000))
+        kw["tau_ms"] = t.integer("tau_ms", 500, positive=True, hi=4000)
     if kind == "atomic_linear":
         kw["min_distance"] = t.q16("min_distance_mm", 20.0, positive=True, hi=10_000)
         kw["psi_range"] = t.q16("psi_range_deg", 10.0, positive=True, hi=180)
@@ -285,8 +292,8 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
     if kind == "move_angular":
         kw["angle"] = t.q16("angle_deg", 90.0, positive=True, hi=180)
     if kind.startswith("move"):
-        kw["tau_min_ms"] = int(t.number("tau_min_ms", 0, lo=0, hi=4000))
-        kw["tau_max_ms"] = int(t.number("tau_max_ms", 4000, positive=True, hi=4000))
+        kw["tau_min_ms"] = t.integer("tau_min_ms", 0, lo=0, hi=4000)
+        kw["tau_max_ms"] = t.integer("tau_max_ms", 4000, positive=True, hi=4000)
         if kw["tau_max_ms"] <= kw["tau_min_ms"]:
             raise ConfigError(t.key("tau_max_ms"), kw["tau_max_ms"], "must exceed tau_min_ms")
         if not kw["requires"]:
@@ -295,7 +302,7 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
         kw["steps"] = t.names("steps", ...)
         if not kw["steps"]:
             raise ConfigError(t.key("steps"), [], "must name at least one skill")
-        kw["repeat"] = int(t.number("repeat", 1, positive=True, hi=64))
+        kw["repeat"] = t.integer("repeat", 1, positive=True, hi=64)
         kw["range_mm"] = t.q16("range_mm", 150.0, positive=True, hi=10_000)
     t.done()
     return SkillSpec(**kw)
@@ -313,10 +320,15 @@ def _parse_learner(t: _Table) -> LearnerParams:
         for name in ("step_gain", "step_min"):
             if not 0 < getattr(params, name) <= Q16_ONE:
                 raise ConfigError(tab.key(name), getattr(params, name) / Q16_ONE, "must be in (0, 1]")
-    if sa.T_step <= 0 or sa.T_end <= 0 or sa.T_start < sa.T_end:
-        raise ConfigError(sa_t.key("T_start"), sa.T_start / Q16_ONE, "needs T_start >= T_end > 0 and T_step > 0")
-    if not 0 < q.eps_decay <= Q16_ONE or q.eps_end > q.eps_start:
-        raise ConfigError(q_t.key("eps_decay"), q.eps_decay / Q16_ONE, "needs 0 < eps_decay <= 1, eps_end <= eps_start")
+    for tab, name, ok, what in (
+        (sa_t, "T_step", sa.T_step > 0, "must be positive"),
+        (sa_t, "T_end", sa.T_end > 0, "must be positive"),
+        (sa_t, "T_start", sa.T_start >= sa.T_end, "must be at least T_end"),
+        (q_t, "eps_decay", 0 < q.eps_decay <= Q16_ONE, "must be in (0, 1]"),
+        (q_t, "eps_end", q.eps_end <= q.eps_start, "must be at most eps_start"),
+    ):
+        if not ok:
+            raise ConfigError(tab.key(name), tab.data.get(name), what)
     t.done()
     return LearnerParams(kind=kind, sa=sa, q=q)
 
@@ -330,9 +342,12 @@ def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
     try:
         return cls(**dict(t.data))
     except (TypeError, ValueError) as exc:
+        # the dataclass names its field first ("world.mass_g must be ..."): report that key
+        key = str(exc).split()[0]
+        field_name = key.rpartition(".")[2]
+        if field_name in t.data:
+            raise ConfigError(t.key(field_name), t.data[field_name], str(exc).partition(" ")[2]) from None
         raise ConfigError(prefix, dict(t.data), str(exc)) from None
-    except ConfigError:
-        raise
 
 
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:

@@ -58,7 +58,7 @@ def q16_from_float(x: float) -> int:
     """
     if math.isnan(x):
         raise ValueError("NaN has no fixed-point value")
-    if math.isinf(x):
+    if math.isinf(x) or abs(x) >= 1 << 16:  # beyond the int32 range: saturate before scaling
         return Q16_MAX if x > 0 else Q16_MIN
     scaled = abs(x) * Q16_ONE
     mag = math.floor(scaled)
@@ -192,7 +192,11 @@ def q16_exp2(x: int) -> int:
 
 
 def q16_exp(x: int) -> int:
-    """e^x for Q16.16 x, in Q16.16. Error <= 2 ulp + 2^-25 relative for |x| <= 16."""
+    """e^x for Q16.16 x, in Q16.16. Error <= 2 ulp + 2^-16 relative for |x| <= 16.
+
+    The relative term comes from rounding x * log2(e) to Q16.16 before exp2; for
+    x <= 0 (the SA acceptance test) the result is below 1 and the error below 1 ulp.
+    """
     # x * log2(e) in Q16.16, rounded half up from Q16.46
     return q16_exp2((x * LOG2E_Q30 + (1 << 29)) >> 30)
 

@@ -1,0 +1,172 @@
+"""The PRNG (tinydsm.rng): a frozen stream, range and bias of below(), streams, state."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from tinydsm import rng as rng_module
+from tinydsm.fixed import Q16_ONE
+from tinydsm.rng import STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
+
+M64 = (1 << 64) - 1
+seeds = st.integers(0, M64)
+
+
+# --- the stream is frozen: csrc/tinydsm/rng.hpp must reproduce these words bit for bit ------
+
+
+def test_splitmix64_matches_the_published_first_output():
+    # SplitMix64 from state 0 (Steele, Lea, Flood 2014; Vigna's splitmix64.c)
+    assert splitmix64(0) == (0x9E37_79B9_7F4A_7C15, 0xE220_A839_7B1D_CDAF)
+
+
+def test_seed_0_agent_stream_never_changes():
+    r = Rng(0)
+    assert r.state_words() == (3890710194, 755968199, 1365635666, 1971679092)
+    assert [r.next_u32() for _ in range(8)] == [
+        3574956400, 3969478052, 2225007182, 3857306691, 1302848943, 35849750, 3928731652, 2472053636,
+    ]
+    assert r.state_words() == (3053163752, 2568533342, 3643939342, 4207369414)
+
+
+def test_seed_0_world_stream_never_changes():
+    r = Rng(0, STREAM_WORLD)
+    assert r.state_words() == (1268681348, 1012622983, 3486453092, 1511936399)
+    assert [r.next_u32() for _ in range(4)] == [142794310, 4107243564, 1463384242, 2865280140]
+
+
+def test_seed_0_below_10_never_changes():
+    r = Rng(0)
+    assert [r.below(10) for _ in range(10)] == [0, 2, 2, 1, 3, 0, 2, 6, 0, 8]
+
+
+def test_largest_seed_stream_never_changes():
+    r = Rng(M64)
+    assert r.state_words() == (3819128990, 1784455483, 3267010131, 143992704)
+    assert [r.next_u32() for _ in range(2)] == [606842833, 2601197852]
+
+
+# --- seeds and streams ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [-1, 1 << 64, -(1 << 70)])
+def test_seed_outside_u64_is_refused(seed):
+    with pytest.raises(ValueError, match="seed"):
+        Rng(seed)
+
+
+def test_default_stream_is_the_agent_stream():
+    assert Rng(7).state_words() == Rng(7, STREAM_AGENT).state_words()
+
+
+@given(seeds)
+def test_agent_and_world_streams_differ(seed):
+    a, w = Rng(seed, STREAM_AGENT), Rng(seed, STREAM_WORLD)
+    assert [a.next_u32() for _ in range(4)] != [w.next_u32() for _ in range(4)]
+
+
+@given(seeds, seeds)
+def test_different_seeds_give_different_streams(s1, s2):
+    if s1 != s2:
+        a, b = Rng(s1), Rng(s2)
+        assert [a.next_u32() for _ in range(4)] != [b.next_u32() for _ in range(4)]
+
+
+@given(seeds)
+def test_same_seed_same_stream(seed):
+    a, b = Rng(seed), Rng(seed)
+    assert [a.next_u32() for _ in range(16)] == [b.next_u32() for _ in range(16)]
+
+
+def test_seed_never_yields_the_all_zero_fixed_point(monkeypatch):
+    # The all-zero state would output 0 forever; the constructor must step off it.
+    monkeypatch.setattr(rng_module, "splitmix64", lambda state: (state, 0))
+    r = Rng(0)
+    assert any(r.state_words())
+    assert any(r.next_u32() for _ in range(8))
+
+
+# --- state words ------------------------------------------------------------------------------
+
+
+@given(seeds, st.integers(0, 50))
+def test_state_words_round_trip_continues_the_same_stream(seed, skip):
+    a = Rng(seed)
+    for _ in range(skip):
+        a.next_u32()
+    words = a.state_words()
+    assert len(words) == 4 and all(0 <= w < 1 << 32 for w in words)
+    b = Rng(0)
+    b.s = list(words)
+    assert b.state_words() == words
+    assert [a.next_u32() for _ in range(8)] == [b.next_u32() for _ in range(8)]
+
+
+# --- below(n) ---------------------------------------------------------------------------------
+
+
+@given(seeds, st.integers(1, 1 << 32))
+def test_below_is_always_in_range(seed, n):
+    r = Rng(seed)
+    for _ in range(8):
+        assert 0 <= r.below(n) < n
+
+
+@pytest.mark.parametrize("n", [0, -1, (1 << 32) + 1])
+def test_below_refuses_n_outside_1_to_2_pow_32(n):
+    with pytest.raises(ValueError):
+        Rng(0).below(n)
+
+
+def test_below_1_is_always_0():
+    r = Rng(3)
+    assert {r.below(1) for _ in range(100)} == {0}
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 7])
+def test_below_small_n_counts_are_near_uniform(n):
+    # Deterministic: a fixed seed; the bound is about 5 standard deviations.
+    draws = 42_000
+    r = Rng(2024)
+    counts = [0] * n
+    for _ in range(draws):
+        counts[r.below(n)] += 1
+    expected = draws / n
+    sigma = (draws * (1 / n) * (1 - 1 / n)) ** 0.5
+    assert all(abs(c - expected) <= 5 * sigma for c in counts), counts
+
+
+def test_below_has_no_modulo_bias_for_large_n():
+    # n = 3 * 2^30: plain r % n would land in [0, 2^30) half the time instead of a third.
+    n = 3 << 30
+    r = Rng(11)
+    draws = 6000
+    low = sum(r.below(n) < 1 << 30 for _ in range(draws))
+    assert abs(low / draws - 1 / 3) < 0.03
+
+
+# --- derived draws ----------------------------------------------------------------------------
+
+
+@given(seeds)
+def test_q16_unit_and_unit_float_are_in_the_unit_interval(seed):
+    r = Rng(seed)
+    for _ in range(8):
+        assert 0 <= r.q16_unit() < Q16_ONE
+        assert 0.0 <= r.unit_float() < 1.0
+
+
+@given(seeds, st.integers(-(1 << 31), (1 << 31) - 1), st.integers(0, 1 << 20))
+def test_q16_range_is_inclusive(seed, lo, width):
+    r = Rng(seed)
+    for _ in range(8):
+        assert lo <= r.q16_range(lo, lo + width) <= lo + width
+
+
+def test_q16_range_reaches_both_ends_and_refuses_empty():
+    r = Rng(5)
+    assert {r.q16_range(10, 12) for _ in range(200)} == {10, 11, 12}
+    with pytest.raises(ValueError):
+        r.q16_range(2, 1)
