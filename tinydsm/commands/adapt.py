@@ -1,0 +1,121 @@
+"""``tinydsm adapt``: add a payload mid-development and watch the agent relearn (Sec. V-B)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ..config import Event, ExperimentConfig
+from ..errors import UsageError
+from ..experiments import Job, RunRecord, run_jobs
+from ..plots import SKILL_COLOURS, plt
+from .common import (add_config, add_learner, add_out, add_seeds, add_workers, check_counts, fmt_min,
+                     markdown_table, prepare_out, progress, robot_from, write_json)
+
+__all__ = ["add_arguments", "run", "analyse"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_learner(p)
+    add_seeds(p, default=5)
+    p.add_argument("--minutes", type=float, default=18.0, metavar="M", help="simulated minutes (default: 18)")
+    p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
+    p.add_argument("--grams", type=float, default=380.0, metavar="G", help="payload mass (default: 380 g)")
+    add_workers(p)
+    add_out(p, "out/adapt")
+
+
+def _before(t: list[float], y: list[float], at: float) -> float:
+    vals = [v for tt, v in zip(t, y) if tt < at and not math.isnan(v)]
+    return vals[-1] if vals else math.nan
+
+
+def analyse(r: RunRecord, at: float, thresholds: dict[str, float]) -> dict[str, dict]:
+    """Per skill: fitness before the load, its minimum after, the drop, and the time to relearn."""
+    out = {}
+    for name, f in r.fitness.items():
+        before = _before(r.t_min, f, at)
+        after = [(tt, v) for tt, v in zip(r.t_min, f) if tt >= at and not math.isnan(v)]
+        low = min((v for _, v in after), default=math.nan)
+        thr = thresholds[name]
+        relearn = None
+        dropped = any(v < thr for _, v in after) and before >= thr
+        if dropped:
+            first_low = next(tt for tt, v in after if v < thr)
+            back = next((tt for tt, v in after if tt > first_low and v >= thr), None)
+            relearn = None if back is None else back - at
+        m = r.motivation[name]
+        m_before = [v for tt, v in zip(r.t_min, m) if at - 1 <= tt < at and not math.isnan(v)]
+        m_after = [v for tt, v in zip(r.t_min, m) if at <= tt < at + 2 and not math.isnan(v)]
+        out[name] = {
+            "f_before": before, "f_min_after": low, "drop": before - low if not math.isnan(before) else math.nan,
+            "fell_below_threshold": dropped, "relearn_min": relearn,
+            "m_before_mean": float(np.mean(m_before)) if m_before else math.nan,
+            "m_after_max": max(m_after) if m_after else math.nan,
+        }
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    check_counts(args)
+    if args.grams <= 0:
+        raise UsageError("--grams", args.grams, "must be positive")
+    if not 0 <= args.at < args.minutes:
+        raise UsageError("--at", args.at, f"must be within the run (0 <= at < {args.minutes:g} min)")
+    robot = robot_from(args)
+    event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
+    jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
+            for s in range(1, args.seeds + 1)]
+    out = prepare_out(args.out)
+    with progress(len(jobs), "adapt", unit="runs") as bar:
+        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
+    thresholds = {s.name: s.f_threshold / 65536 for s in robot.skills}
+    per_run = [analyse(r, args.at, thresholds) for r in records]
+    names = list(thresholds)
+
+    table = []
+    for n in names:
+        drops = [a[n]["drop"] for a in per_run if not math.isnan(a[n]["drop"])]
+        fell = sum(a[n]["fell_below_threshold"] for a in per_run)
+        rel = [a[n]["relearn_min"] for a in per_run if a[n]["relearn_min"] is not None]
+        spike = [a[n]["m_after_max"] / a[n]["m_before_mean"] for a in per_run
+                 if a[n]["m_before_mean"] and not math.isnan(a[n]["m_before_mean"]) and a[n]["m_before_mean"] > 0]
+        table.append([n, f"{np.mean(drops):.3f}" if drops else "—", f"{fell}/{len(per_run)}",
+                      fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
+                      f"{np.median(spike):.1f}×" if spike else "—"])
+    md = markdown_table(["skill", "mean fitness drop", "runs below f_thr", "mean min to relearn",
+                         "relearned", "motivation spike (median)"], table)
+    write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
+        {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
+
+    r0 = records[0]
+    fig, (ax_m, ax_f) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+    for i, n in enumerate(names):
+        c = SKILL_COLOURS.get(n, f"C{i}")
+        ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
+        ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
+    for ax in (ax_m, ax_f):
+        ax.axvspan(args.at, min(args.at + 9, args.minutes), color="grey", alpha=0.15)
+        ax.axvline(args.at, color="tab:orange", ls="--")
+        ax2 = ax.twinx()
+        ax2.step(r0.t_min, r0.experience, where="post", color="k", ls=":", lw=1.1)
+        ax2.set_ylabel("experience $E_t$")
+        ax2.set_ylim(0, len(names) + 0.5)
+    ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
+    ax_m.set_ylabel("motivation $m$")
+    ax_f.set_ylabel("fitness $f$")
+    ax_f.set_xlabel("simulated time [min]")
+    ax_m.legend(ncol=len(names), fontsize=8)
+    ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W shaded), seed {r0.seed}")
+    fig.tight_layout()
+    fig.savefig(out / "adapt.png", dpi=110)
+    plt.close(fig)
+    (out / "summary.md").write_text(
+        f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt --seeds {args.seeds} --at {args.at:g} --grams {args.grams:g}`"
+        f"\n\n{md}\n\n![adaptation](adapt.png)\n")
+    print(md)
+    print(f"wrote {out}/summary.md, results.json, adapt.png")
+    return 0

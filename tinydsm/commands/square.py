@@ -1,0 +1,115 @@
+"""``tinydsm square``: after development, execute the MOVE SQUARE skill repeatedly (Sec. V-C).
+
+The error of a run is the cumulative endpoint error of the square: the
+distance between where it started and where it ended (true positions; the
+camera's reading of it is reported too).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ..config import ExperimentConfig
+from ..development import Development
+from ..errors import UsageError
+from ..plots import plt
+from ..sas import Action, PosePacket
+from .common import (add_config, add_learner, add_minutes, add_out, add_seed, check_counts, markdown_table,
+                     prepare_out, progress, robot_from, write_json)
+
+__all__ = ["add_arguments", "run", "RecordingIO"]
+
+
+class RecordingIO:
+    """The world as the agent sees it, recording the true pose after every action."""
+
+    def __init__(self, world) -> None:  # noqa: ANN001 - emulator.World
+        self.world = world
+        self.path = [world.true_pose()]
+
+    def read_pose(self) -> PosePacket:
+        return self.world.read_pose()
+
+    def execute(self, action: Action) -> None:
+        self.world.execute(action)
+        self.path.append(self.world.true_pose())
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_learner(p)
+    add_seed(p)
+    add_minutes(p)
+    p.add_argument("--runs", type=int, default=10, metavar="N", help="squares to execute (default: 10)")
+    p.add_argument("--skill", metavar="NAME", help="the sequence skill (default: the config's first)")
+    add_out(p, "out/square")
+
+
+def _projected(path: list[tuple[float, float, float]]) -> np.ndarray:
+    """The path relative to its start, rotated so that the first segment points along +x."""
+    xy = np.array([(p[0], p[1]) for p in path]) - np.array(path[0][:2])
+    first = xy[1] if len(xy) > 1 and np.hypot(*xy[1]) > 1e-9 else np.array([1.0, 0.0])
+    a = -math.atan2(first[1], first[0])
+    rot = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+    return xy @ rot.T
+
+
+def run(args: argparse.Namespace) -> int:
+    check_counts(args)
+    robot = robot_from(args)
+    seq = [s for s in robot.skills if s.kind == "sequence"]
+    name = args.skill or (seq[0].name if seq else None)
+    if name is None or name not in [s.name for s in seq]:
+        raise UsageError("--skill", args.skill, "must name a sequence skill of the config")
+    dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=args.seed))
+    with progress(args.minutes, f"develop seed {args.seed}") as bar:
+        for _ in dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)):
+            pass
+    agent, world = dev.agent, dev.world
+    i = agent.kg.names.index(name)
+    if agent.slots[i] is None:
+        print(f"tinydsm square: {name} was not discovered within {args.minutes:g} simulated minutes")
+        return 1
+    out = prepare_out(args.out)
+    runs = []
+    for k in range(args.runs):
+        world.reset_if_near_wall()
+        io = RecordingIO(world)
+        res = agent.perform(name, io)
+        (x0, y0, _), (x1, y1, _) = io.path[0], io.path[-1]
+        measured = math.hypot((res.end.x - res.start.x) / 65536, (res.end.y - res.start.y) / 65536)
+        runs.append({"run": k + 1, "error_mm": math.hypot(x1 - x0, y1 - y0), "camera_error_mm": measured,
+                     "fitness": res.f_new / 65536, "path": [list(p) for p in io.path]})
+    errors = [r["error_mm"] for r in runs]
+    fit = {s.name: agent.fitness_of(j) / 65536 for j, s in enumerate(robot.skills)}
+    write_json(out / "results.json", {"skill": name, "seed": args.seed, "minutes": args.minutes,
+                                      "mean_error_mm": float(np.mean(errors)), "fitness_after_development": fit,
+                                      "runs": runs})
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for r in runs:
+        xy = _projected(r["path"])
+        ax.plot(xy[:, 0], xy[:, 1], lw=1, alpha=0.8)
+        ax.plot(xy[-1, 0], xy[-1, 1], "x", color="k", ms=5)
+    ax.plot(0, 0, "o", color="red", ms=8, zorder=5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm] (first segment horizontal)")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(f"{name}: {args.runs} squares, mean endpoint error {np.mean(errors):.1f} mm")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "square.png", dpi=110)
+    plt.close(fig)
+    md = markdown_table(["run", "endpoint error [mm]", "camera's reading [mm]", "fitness"],
+                        [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
+                          f"{r['fitness']:.3f}"] for r in runs])
+    text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --runs {args.runs}`\n\n"
+            f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
+            f"{md}\n\n![squares](square.png)\n")
+    (out / "summary.md").write_text(text)
+    print(md)
+    print(f"mean cumulative endpoint error {np.mean(errors):.2f} mm over {args.runs} squares (paper: ~7.5 mm)")
+    print(f"wrote {out}/summary.md, results.json, square.png")
+    return 0

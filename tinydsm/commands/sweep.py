@@ -1,0 +1,124 @@
+"""``tinydsm sweep``: the six IM configurations of Table im_configs over seeds (Sec. V-E-2)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+
+import numpy as np
+
+from ..bands import band
+from ..config import ExperimentConfig
+from ..experiments import Job, run_jobs
+from ..paper import IM_CONFIG_NAMES, figures, with_im_config
+from ..plots import plt
+from .common import (add_config, add_minutes, add_out, add_seeds, add_workers, check_counts, markdown_table,
+                     prepare_out, progress, robot_from, write_json)
+
+__all__ = ["add_arguments", "run", "rank"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_seeds(p)
+    add_minutes(p)
+    add_workers(p)
+    p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
+                   help="IM configurations to run (default: all six)")
+    add_out(p, "out/sweep")
+
+
+def rank(stats: dict[str, dict]) -> list[str]:
+    """Configurations by mean IM Score, best first."""
+    return sorted(stats, key=lambda c: -stats[c]["score"]["mean"])
+
+
+def run(args: argparse.Namespace) -> int:
+    check_counts(args)
+    base = robot_from(args)
+    names = [c for c in args.configs.split(",") if c]
+    robots = {c: with_im_config(base, c) for c in names}  # validates the names before any run
+    jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s))
+            for c in names for s in range(1, args.seeds + 1)]
+    out = prepare_out(args.out)
+    with progress(len(jobs), "sweep", unit="runs") as bar:
+        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
+
+    stats: dict[str, dict] = {}
+    for c in names:
+        runs = [r for r in records if r.label == c]
+        cols = {"f": [r.metrics.f_bar for r in runs], "H": [r.metrics.h_bar for r in runs],
+                "Nmax": [r.metrics.nmax_bar for r in runs], "score": [r.metrics.score for r in runs]}
+        stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
+                    for k, v in cols.items()}
+    order = rank(stats)
+    paper = figures()["im"]["scores"]
+    paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
+
+    with (out / "runs.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness"])
+        for r in records:
+            m = r.metrics
+            w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
+                        f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
+    write_json(out / "results.json", {"seeds": args.seeds, "minutes": args.minutes, "configs": stats,
+                                      "ranking": order, "paper_ranking": paper_order})
+
+    grid = np.linspace(0, args.minutes, 301)
+    fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, c in enumerate(names):
+        runs = [r for r in records if r.label == c]
+        for ax, attr in ((ax_n, "n_max"), (ax_h, "entropy")):
+            mean, _, _, sd = band([(r.t_min, getattr(r, attr)) for r in runs], grid)
+            ax.plot(grid, mean, color=f"C{i}", label=c)
+            ax.fill_between(grid, mean - sd, mean + sd, color=f"C{i}", alpha=0.15)
+    ax_n.set_ylabel("$N_{max}(t)$ (log10 steps)")
+    ax_h.set_ylabel("$H(t)$")
+    ax_h.set_xlabel("simulated time [min]")
+    ax_n.legend(fontsize=8, ncol=3)
+    for ax in (ax_n, ax_h):
+        ax.grid(alpha=0.3)
+    ax_n.set_title(f"IM health: mean ± sd over {args.seeds} runs")
+    fig.tight_layout()
+    fig.savefig(out / "im_health.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    xs = [stats[c]["Nmax"]["mean"] for c in names]
+    ys = [stats[c]["f"]["mean"] for c in names]
+    hs = [stats[c]["H"]["mean"] for c in names]
+    efficient = [not any(x2 <= x and y2 >= y and (x2, y2) != (x, y) for x2, y2 in zip(xs, ys))
+                 for x, y in zip(xs, ys)]
+    sc = ax.scatter(xs, ys, c=hs, cmap="viridis", s=90, edgecolors=["red" if e else "k" for e in efficient],
+                    linewidths=[2.5 if e else 0.8 for e in efficient])
+    for c, x, y in zip(names, xs, ys):
+        ax.annotate(c, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=8)
+    fig.colorbar(sc, label="$\\bar H$")
+    ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
+    ax.set_ylabel("$\\bar f$ (higher is better)")
+    ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "pareto.png", dpi=110)
+    plt.close(fig)
+
+    rows = []
+    for c in order:
+        s, p = stats[c], paper.get(c, {})
+        rows.append([c, f"{s['f']['mean']:.3f}", f"{s['H']['mean']:.3f}", f"{s['Nmax']['mean']:.2f}",
+                     f"{s['score']['mean']:.3f} ± {s['score']['sd']:.3f}",
+                     f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
+                     f"{p.get('Nmax', float('nan')):.2f}",
+                     f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}"])
+    md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
+                         "paper IM Score"], rows)
+    text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep --seeds {args.seeds} "
+            f"--minutes {args.minutes:g}`\n\nOur ranking: {' > '.join(order)}\n\n"
+            f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
+            "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n")
+    (out / "summary.md").write_text(text)
+    print(md)
+    print("ranking:", " > ".join(order))
+    print(f"wrote {out}/summary.md, results.json, runs.csv, im_health.png, pareto.png")
+    return 0

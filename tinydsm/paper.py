@@ -1,0 +1,41 @@
+"""The paper's reported numbers (data/paper_figures.toml, transcribed from the paper once).
+
+Used for side-by-side tables and for the IM configurations of Table im_configs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+from .config import RobotConfig
+from .errors import UsageError
+from .fixed import q16_from_float
+
+__all__ = ["figures", "IM_CONFIG_NAMES", "with_im_config"]
+
+
+@lru_cache(maxsize=1)
+def figures() -> dict[str, Any]:
+    text = resources.files("tinydsm").joinpath("data/paper_figures.toml").read_text()
+    return tomllib.loads(text)
+
+
+#: Table im_configs, in the paper's row order.
+IM_CONFIG_NAMES = ("baseline", "high_explore", "high_exploit", "high_Nlimit", "lower_fthr", "high_postslope")
+
+
+def with_im_config(robot: RobotConfig, name: str) -> RobotConfig:
+    """The robot with one IM configuration of Table im_configs applied (f_thr to every skill)."""
+    configs = figures()["im"]["configs"]
+    if name not in configs:
+        raise UsageError("--configs", name, f"unknown IM configuration; choose from {', '.join(IM_CONFIG_NAMES)}")
+    c = configs[name]
+    q = lambda k: q16_from_float(float(c[k]))  # noqa: E731
+    im = dataclasses.replace(robot.im, N_init=q("N_init"), N_limit=q("N_limit"), beta=q("beta"),
+                             gamma=q("gamma"), f_threshold=q("f_thr"), p_post=q("p_post"))
+    skills = tuple(dataclasses.replace(s, f_threshold=q("f_thr")) for s in robot.skills)
+    return dataclasses.replace(robot, im=im, skills=skills)
