@@ -1,0 +1,97 @@
+"""``tinydsm budget`` (tinydsm.commands.budget): report building, exit status, JSON, errors."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import pytest
+
+from tinydsm.cli import main
+from tinydsm.commands.budget import budget_report, emit
+from tinydsm.errors import BudgetError, UsageError
+from tinydsm.layout import INT32, UINT8, Layout
+from tinydsm.memory import MemoryConfig, Module, Request
+
+BIG = Layout("Big", [("w", INT32, 100)])  # 400 B
+SMALL = Layout("Small", [("b", UINT8, 16)])  # 16 B
+
+
+def plan() -> list[Request]:
+    out = [Request(Module.AGENT, BIG, "agent", "startup"),
+           Request(Module.SAS, BIG, "sas", "startup")]
+    for s in ("ML", "MA"):
+        out.append(Request(Module.SKILLS, SMALL, f"skill:{s}", f"skill:{s}"))
+        out.append(Request(Module.LEARNERS, SMALL, f"skill:{s}/sa", f"skill:{s}", releasable=True))
+    return out
+
+
+def test_a_plan_that_fits_prints_the_table_and_exits_0():
+    report = budget_report(plan(), MemoryConfig())
+    out = io.StringIO()
+    assert emit(report, as_json=False, out=out) == 0
+    text = out.getvalue()
+    assert "Total" in text and "Headroom" in text and "Capacity" in text and "ML" in text
+
+
+def test_over_budget_exits_1_and_the_last_line_names_the_region():
+    report = budget_report(plan(), MemoryConfig(), budget=900)
+    out = io.StringIO()
+    assert emit(report, as_json=False, out=out) == 1
+    assert out.getvalue().splitlines()[-1].startswith("Does not fit: region ")
+
+
+def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
+    report = budget_report(plan(), MemoryConfig(policy="paper"), budget=1100)
+    out, err = io.StringIO(), io.StringIO()
+    assert emit(report, as_json=True, out=out, err=err) == 1
+    data = json.loads(out.getvalue())
+    assert data["fits"] is False and data["overflow_region"] is not None
+    assert "does not fit: region" in err.getvalue()
+
+
+def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error():
+    assert budget_report(plan(), MemoryConfig(), capacity_skill="MA").capacity.skill == "MA"
+    with pytest.raises(UsageError) as info:
+        budget_report(plan(), MemoryConfig(), capacity_skill="NOPE")
+    assert info.value.key == "--capacity-skill"
+
+
+@pytest.mark.parametrize("budget", [0, -5, 100])
+def test_a_budget_that_cannot_hold_the_startup_is_a_budget_error(budget):
+    with pytest.raises(BudgetError) as info:
+        budget_report(plan(), MemoryConfig(), budget=budget)
+    assert info.value.key == "--budget"
+
+
+# --- end to end, through the CLI (needs tinydsm.config and tinydsm.agent) ------------------
+
+
+def test_cli_budget_of_the_built_in_millirobot_fits(capsys):
+    assert main(["budget"]) == 0
+    out = capsys.readouterr().out
+    assert "policy compact" in out and "Total" in out and "253,952" in out
+
+
+def test_cli_budget_paper_policy_as_json(capsys):
+    assert main(["budget", "--policy", "paper", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["policy"] == "paper"
+    rows = {m["name"]: m for m in data["modules"]}
+    assert rows["Learners"]["used_bytes"] >= rows["Learners"]["requested_bytes"]
+    assert data["capacity"]["skill"] == "ML"
+
+
+def test_cli_budget_over_budget_exits_1_naming_the_region(capsys):
+    assert main(["budget", "--json"]) == 0
+    total = json.loads(capsys.readouterr().out)["total_bytes"]
+    assert main(["budget", "--budget", str(total - 1)]) == 1
+    assert capsys.readouterr().out.splitlines()[-1].startswith("Does not fit: region ")
+
+
+def test_cli_bad_settings_exit_2_with_one_line(capsys):
+    assert main(["budget", "--budget", "10"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--budget" in err
+    assert main(["budget", "--sdk-reserved", "300000"]) == 2
+    assert main(["budget", "--capacity-skill", "NOPE"]) == 2

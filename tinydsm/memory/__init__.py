@@ -1,0 +1,24 @@
+"""Memory management of the model: allocators that return offsets, per-module regions, the report.
+
+- ``result``: ``AllocError`` codes and the ``Ok``/``Err`` result of every operation;
+- ``buddy``: the binary buddy allocator of the paper's MM (64 B minimum block);
+- ``arena``: the bump allocator (Skills in the paper, every module in ``compact``);
+- ``regions``: ``Request`` plans, ``MemoryConfig`` and the ``MemoryMap`` on simulated SRAM;
+- ``report``: the ``BudgetReport`` and its table / JSON forms.
+"""
+
+from .arena import ARENA_HEADER, ArenaAllocator
+from .buddy import FREE_LINK, BuddyAllocator, Fragmentation
+from .regions import (HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, MemoryMap, Module,
+                      PlanError, Request)
+from .report import BudgetReport, Capacity, ModuleRow, RegionSpan, format_table, to_json
+from .result import AllocError, AllocResult, Err, InvariantError, Ok
+
+__all__ = [
+    "AllocError", "AllocResult", "Ok", "Err", "InvariantError",
+    "BuddyAllocator", "Fragmentation", "FREE_LINK",
+    "ArenaAllocator", "ARENA_HEADER",
+    "Module", "Request", "MemoryConfig", "MemoryMap", "PlanError",
+    "POLICIES", "PLAN_MODULES", "HEAP_MODULES",
+    "BudgetReport", "ModuleRow", "RegionSpan", "Capacity", "format_table", "to_json",
+]

@@ -1,0 +1,548 @@
+"""Per-module memory regions on the simulated SRAM, under the two policies.
+
+Each paper module (Agent, Skills, Learners, SAS, Scheduler) owns a region; MM is
+the allocators' own metadata. The model allocates only at startup and at skill
+creation, and only what its plan (a list of ``Request``) announced, so the
+whole layout is fixed before the first step:
+
+- ``compact`` (default): one exact-fit arena per module, sized by allocating
+  the module's planned records in a scratch arena.
+- ``paper``: one buddy heap (64 B minimum block) for Agent, Learners, SAS and
+  Scheduler plus an arena for Skills, as Sec. V-D describes; the heap is the
+  smallest power of two the plan fits in (found by allocating it).
+
+Regions lie one after another from address 0 in ``MemoryMap.sram``, each
+aligned; records are ``Record`` views at absolute addresses, and so is every
+allocator's metadata (in the MM region).
+
+Resource balancing (Sec. V-D): a learner record (``releasable``) is released
+when its skill reaches the fitness threshold and reacquired, zeroed, when it
+regresses. The budget always counts the worst case, every learner held. In
+``compact`` each learner record keeps its slot in the Learners arena and a live
+bit in the ``LearnerSlots`` bitmap (MM) says whether it is held; in ``paper``
+the record goes back to the buddy heap and may come back at another address.
+"""
+
+from __future__ import annotations
+
+import enum
+import re
+from dataclasses import dataclass
+from typing import Sequence
+
+from ..errors import BudgetError
+from ..layout import UINT32, Layout, Record, align_up
+from .arena import ARENA_HEADER, ArenaAllocator
+from .buddy import MAX_LEAVES, BuddyAllocator
+from .report import BudgetReport, Capacity, ModuleRow, RegionSpan
+
+__all__ = ["Module", "Request", "MemoryConfig", "MemoryMap", "PlanError", "POLICIES",
+           "PLAN_MODULES", "HEAP_MODULES"]
+
+#: The allocation policies.
+POLICIES = ("paper", "compact")
+
+
+class Module(enum.Enum):
+    """The modules of Table memory-usage; MM is the allocators' metadata."""
+
+    AGENT = "Agent"
+    SKILLS = "Skills"
+    LEARNERS = "Learners"
+    SAS = "SAS"
+    SCHEDULER = "Scheduler"
+    MM = "MM"
+
+
+#: Modules a plan allocates records in, in table (and compact address) order.
+PLAN_MODULES = (Module.AGENT, Module.SKILLS, Module.LEARNERS, Module.SAS, Module.SCHEDULER)
+#: Modules that share the buddy heap under the ``paper`` policy.
+HEAP_MODULES = (Module.AGENT, Module.LEARNERS, Module.SAS, Module.SCHEDULER)
+
+_PHASE = re.compile(r"startup|skill:\S+")
+
+
+class PlanError(RuntimeError):
+    """The model asked for memory outside its plan: a bug in the model, not user error."""
+
+
+@dataclass(frozen=True)
+class Request:
+    """One record the model will allocate: which module, what layout, when."""
+
+    module: Module  #: the owning module (never MM)
+    layout: Layout  #: the record's C layout; its size is what is requested
+    tag: str  #: unique in the plan, e.g. "skill:ML/fitness"
+    phase: str  #: "startup" or "skill:<name>" (allocated when that skill is created)
+    releasable: bool = False  #: a learner record resource balancing may release
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.module, Module) or not isinstance(self.layout, Layout):
+            raise ValueError(f"request {self.tag!r}: module/layout of the wrong type")
+        if not self.tag:
+            raise ValueError("request with an empty tag")
+        if not _PHASE.fullmatch(self.phase):
+            raise ValueError(f"request {self.tag!r}: phase {self.phase!r} is not "
+                             f"'startup' or 'skill:<name>'")
+        if self.releasable and self.module is not Module.LEARNERS:
+            raise ValueError(f"request {self.tag!r}: only Learners records are releasable")
+
+    @property
+    def skill(self) -> str | None:
+        """The skill whose creation allocates this record, or None at startup."""
+        return self.phase[6:] if self.phase.startswith("skill:") else None
+
+
+def _check_int(key: str, value: object, lo: int) -> None:
+    if not isinstance(value, int) or isinstance(value, bool) or value < lo:
+        raise BudgetError(key, value, f"must be an integer >= {lo}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MemoryConfig:
+    """The ``[memory]`` table of a robot config."""
+
+    policy: str = "compact"  #: "paper" (buddy heap + Skills arena) or "compact" (arenas)
+    buddy_min_block: int = 64  #: the buddy allocator's smallest block, bytes (power of two)
+    buddy_heap_bytes: int | None = None  #: buddy heap size; None = smallest that holds the plan
+    alignment: int = 8  #: allocation granularity, bytes (power of two)
+    sram_bytes: int = 270_336  #: RP2040 SRAM: 264 KiB
+    sdk_reserved_bytes: int = 16_384  #: kept for the Pico SDK (stack, heap, .data/.bss)
+    resource_balancing: bool = True  #: release learner records at the fitness threshold
+
+    def __post_init__(self) -> None:
+        if self.policy not in POLICIES:
+            raise BudgetError("memory.policy", self.policy, f"must be one of {', '.join(POLICIES)}")
+        _check_int("memory.alignment", self.alignment, 1)
+        _check_int("memory.buddy_min_block", self.buddy_min_block, 1)
+        if self.buddy_heap_bytes is not None:
+            _check_int("memory.buddy_heap_bytes", self.buddy_heap_bytes, 1)
+        for key, value in (("memory.alignment", self.alignment),
+                           ("memory.buddy_min_block", self.buddy_min_block),
+                           ("memory.buddy_heap_bytes", self.buddy_heap_bytes)):
+            if value is not None and value & (value - 1):
+                raise BudgetError(key, value, "must be a power of two")
+        if self.policy == "paper":  # the buddy's own checks (min block >= alignment, ...)
+            BuddyAllocator.layout_for(self.buddy_heap_bytes or self.buddy_min_block,
+                                      self.buddy_min_block, self.alignment)
+        _check_int("memory.sram_bytes", self.sram_bytes, 1)
+        _check_int("memory.sdk_reserved_bytes", self.sdk_reserved_bytes, 0)
+        if self.sdk_reserved_bytes >= self.sram_bytes:
+            raise BudgetError("memory.sdk_reserved_bytes", self.sdk_reserved_bytes,
+                              f"leaves nothing of the {self.sram_bytes} B SRAM")
+        if not isinstance(self.resource_balancing, bool):
+            raise BudgetError("memory.resource_balancing", self.resource_balancing,
+                              "must be true or false")
+
+    @property
+    def budget_bytes(self) -> int:
+        """SRAM left to the DSM: sram_bytes - sdk_reserved_bytes."""
+        return self.sram_bytes - self.sdk_reserved_bytes
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The outcome of allocating a whole plan in scratch allocators."""
+
+    regions: tuple[RegionSpan, ...]  #: address order, MM last
+    used: dict[str, int]  #: tag -> bytes as allocated
+    grain: dict[Module, int]  #: arena alignment of each arena module
+    meta: tuple[tuple[str, Layout, int], ...]  #: MM contents: (what, layout, address)
+    heap_bytes: int | None  #: the buddy heap (paper policy)
+
+    @property
+    def total(self) -> int:
+        return self.regions[-1].end
+
+
+def _slots_layout(n: int) -> Layout:
+    return Layout("LearnerSlots", [("live", UINT32, (n + 31) // 32)])
+
+
+#: The largest buddy heap the automatic sizing tries (16x the RP2040's SRAM).
+AUTO_HEAP_LIMIT = 1 << 22
+
+
+class _Sizer:
+    """Allocates requests one at a time in scratch allocators of the policy.
+
+    Arenas are unbounded; regions are then cut to fit (exact fit). The
+    automatically sized buddy heap is a scratch heap of ``heap_cap`` bytes:
+    with no frees and first-fit-by-order, the allocations in a heap of size h
+    behave exactly as the first h bytes of a larger one until h would run
+    out, so the smallest power-of-two heap that holds the plan is the smallest
+    power of two >= the end of the highest block in the scratch heap.
+    ``layouts`` are all the (module, layout) pairs that will be added, so the
+    granularity of each arena is fixed before the first allocation.
+    """
+
+    def __init__(self, cfg: MemoryConfig, layouts: Sequence[tuple[Module, Layout]],
+                 heap_cap: int = AUTO_HEAP_LIMIT) -> None:
+        self.cfg = cfg
+        self.grain = {m: cfg.alignment for m in PLAN_MODULES}
+        self.region_align = max(cfg.alignment, 4)
+        for m, layout in layouts:
+            self.grain[m] = max(self.grain[m], layout.align)
+            self.region_align = max(self.region_align, layout.align)
+            if cfg.policy == "paper" and m in HEAP_MODULES and layout.align > cfg.buddy_min_block:
+                raise BudgetError("memory.buddy_min_block", cfg.buddy_min_block,
+                                  f"below the alignment {layout.align} of {layout.name}")
+        arena_modules = PLAN_MODULES if cfg.policy == "compact" else (Module.SKILLS,)
+        self.arenas = {m: ArenaAllocator(UINT32.max - UINT32.max % self.grain[m], self.grain[m])
+                       for m in arena_modules}
+        self.buddy: BuddyAllocator | None = None
+        if cfg.policy == "paper":
+            mb = cfg.buddy_min_block
+            cap = cfg.buddy_heap_bytes or max(mb, min(MAX_LEAVES * mb, heap_cap))
+            self.buddy = BuddyAllocator(cap, mb, cfg.alignment)
+        self.heap_end = 0
+        self.n_slots = 0
+
+    def add(self, r: Request) -> int | None:
+        """Allocate r; return its bytes as allocated, or None if the heap cannot hold it."""
+        if self.buddy is not None and r.module in HEAP_MODULES:
+            res = self.buddy.alloc(r.layout.size)
+            if not res.ok:
+                return None
+            used = self.buddy.block_bytes(r.layout.size)
+            self.heap_end = max(self.heap_end, res.offset + used)
+        else:
+            arena = self.arenas[r.module]
+            arena.alloc(r.layout.size)
+            used = arena.block_bytes(r.layout.size)
+        self.n_slots += r.releasable
+        return used
+
+    def heap_bytes(self) -> int | None:
+        if self.buddy is None:
+            return None
+        mb = self.cfg.buddy_min_block
+        return self.cfg.buddy_heap_bytes or max(mb, 1 << (self.heap_end - 1).bit_length())
+
+    def layout(self) -> tuple[tuple[RegionSpan, ...], tuple[tuple[str, Layout, int], ...]]:
+        """The regions (address order, MM last) and MM's contents for what was added."""
+        ra = self.region_align
+        sizes: list[tuple[str, int, str, tuple[Module, ...]]] = []
+        meta: list[tuple[str, Layout]] = []
+        heap = self.heap_bytes()
+        if heap is not None:
+            sizes.append(("Heap", heap, "buddy", HEAP_MODULES))
+            meta.append(("buddy heap", BuddyAllocator.layout_for(
+                heap, self.cfg.buddy_min_block, self.cfg.alignment)))
+        for m, arena in self.arenas.items():
+            sizes.append((m.value, align_up(arena.top, ra), "arena", (m,)))
+            meta.append((f"{m.value} arena", ARENA_HEADER))
+        if self.buddy is None and self.cfg.resource_balancing and self.n_slots:
+            meta.append(("learner slots", _slots_layout(self.n_slots)))
+        spans: list[RegionSpan] = []
+        addr = 0
+        for name, size, kind, modules in sizes:
+            addr = align_up(addr, ra)
+            spans.append(RegionSpan(name=name, base=addr, size=size, allocator=kind,
+                                    modules=tuple(m.value for m in modules)))
+            addr += size
+        mm_base = align_up(addr, ra)
+        placed: list[tuple[str, Layout, int]] = []
+        addr = mm_base
+        for what, layout in meta:
+            addr = align_up(addr, layout.align)
+            placed.append((what, layout, addr))
+            addr += layout.size
+        spans.append(RegionSpan(name="MM", base=mm_base, size=align_up(addr - mm_base, ra),
+                                allocator="metadata", modules=(Module.MM.value,)))
+        return tuple(spans), tuple(placed)
+
+    def total(self) -> int:
+        return self.layout()[0][-1].end
+
+
+def _plan(requests: Sequence[Request], cfg: MemoryConfig) -> _Plan:
+    """Size every region by allocating ``requests`` in order with the policy's allocators.
+
+    Raises BudgetError when the buddy heap (explicit, or at most
+    AUTO_HEAP_LIMIT) cannot hold the plan.
+    """
+    sizer = _Sizer(cfg, [(r.module, r.layout) for r in requests])
+    used: dict[str, int] = {}
+    for r in requests:
+        u = sizer.add(r)
+        if u is None:
+            heap = [x for x in requests if x.module in HEAP_MODULES]
+            assert sizer.buddy is not None
+            need = sum(sizer.buddy.block_bytes(x.layout.size) for x in heap
+                       if x.layout.size <= sizer.buddy.heap_bytes)
+            raise BudgetError("memory.buddy_heap_bytes", cfg.buddy_heap_bytes,
+                              f"a heap of {sizer.buddy.heap_bytes:,} B cannot hold the plan's "
+                              f"{len(heap)} heap records (at least {need:,} B as blocks)")
+        used[r.tag] = u
+    regions, meta = sizer.layout()
+    grain = {m: sizer.grain[m] for m in sizer.arenas}
+    return _Plan(regions, used, grain, meta, sizer.heap_bytes())
+
+
+class MemoryMap:
+    """The regions of a whole plan on a simulated SRAM, and the allocations in them.
+
+    Construction sizes and lays out every region (raising BudgetError for
+    settings the plan cannot live with); ``alloc`` then hands out the planned
+    records. Anything off-plan raises PlanError: that is a model bug.
+    """
+
+    def __init__(self, requests: Sequence[Request], config: MemoryConfig) -> None:
+        self.config = config
+        self.requests: tuple[Request, ...] = tuple(requests)
+        self._planned: dict[str, Request] = {}
+        for r in self.requests:
+            if r.module is Module.MM:
+                raise PlanError(f"{r.tag}: MM is the allocators' metadata; nothing is planned in it")
+            if r.tag in self._planned:
+                raise PlanError(f"duplicate tag {r.tag!r} in the plan")
+            self._planned[r.tag] = r
+        plan = _plan(self.requests, config)
+        self._plan = plan
+        self.regions: tuple[RegionSpan, ...] = plan.regions
+        self.sram = bytearray(plan.total)
+        view = memoryview(self.sram)
+        region = {r.name: r for r in plan.regions}
+        meta = {what: (layout, addr) for what, layout, addr in plan.meta}
+
+        def meta_view(what: str) -> memoryview:
+            layout, addr = meta[what]
+            return view[addr:addr + layout.size]
+
+        #: the arena of each arena module (all five in compact, Skills in paper)
+        self.arenas: dict[Module, ArenaAllocator] = {}
+        for m, g in plan.grain.items():
+            self.arenas[m] = ArenaAllocator(region[m.value].size, g, base_address=region[m.value].base,
+                                             meta=meta_view(f"{m.value} arena"))
+        #: the buddy heap of the paper policy (None in compact)
+        self.buddy: BuddyAllocator | None = None
+        if plan.heap_bytes is not None:
+            h = region["Heap"]
+            self.buddy = BuddyAllocator(plan.heap_bytes, config.buddy_min_block, config.alignment,
+                                        heap=view[h.base:h.end], meta=meta_view("buddy heap"),
+                                        base_address=h.base)
+        self._slot_of = {r.tag: i for i, r in enumerate(x for x in self.requests if x.releasable)}
+        self._slots: Record | None = None
+        if "learner slots" in meta:
+            self._slots = Record(self.sram, meta["learner slots"][1], meta["learner slots"][0])
+        self._mm_bytes = region["MM"].size
+        self._live: dict[str, Record] = {}
+        self._live_used: dict[str, int] = {}
+        self._by_base: dict[int, str] = {}
+        self._released: dict[str, int] = {}  # tag -> slot address (compact) / last address
+        self._in_use = self._mm_bytes
+        self._peak = self._in_use
+
+    # -- the plan ----------------------------------------------------------------
+
+    def planned(self, phase: str | None = None) -> tuple[Request, ...]:
+        """The plan's requests, all or those of one phase, in plan order."""
+        return tuple(r for r in self.requests if phase is None or r.phase == phase)
+
+    def _check(self, request: Request) -> Request:
+        planned = self._planned.get(request.tag)
+        if planned is None:
+            raise PlanError(f"unplanned allocation {request.tag!r} ({request.module.value})")
+        if (planned.module, planned.phase, planned.releasable, planned.layout.size,
+                planned.layout.align) != (request.module, request.phase, request.releasable,
+                                          request.layout.size, request.layout.align):
+            raise PlanError(f"request {request.tag!r} differs from the plan: {request} vs {planned}")
+        return planned
+
+    def _set_slot(self, tag: str, live: bool) -> None:
+        if self._slots is not None and tag in self._slot_of:
+            i = self._slot_of[tag]
+            word = self._slots.get("live", i // 32)
+            bit = 1 << (i % 32)
+            self._slots.set("live", word | bit if live else word & ~bit, i // 32)
+
+    # -- allocation --------------------------------------------------------------
+
+    def _take(self, r: Request) -> tuple[int, int]:
+        """Allocate r's block; return (address, bytes as allocated)."""
+        if self.buddy is not None and r.module in HEAP_MODULES:
+            res = self.buddy.alloc(r.layout.size)
+            base, used = self.buddy.base_address, self.buddy.block_bytes(r.layout.size)
+            where = "buddy heap"
+        else:
+            arena = self.arenas[r.module]
+            res = arena.alloc(r.layout.size)
+            base, used = arena.base_address, arena.block_bytes(r.layout.size)
+            where = f"{r.module.value} arena"
+        if not res.ok:
+            raise PlanError(f"{r.tag}: the {where} refused {r.layout.size} B: {res.error.meaning}")
+        return base + res.offset, used
+
+    def _hold(self, r: Request, addr: int, used: int) -> Record:
+        record = Record(self.sram, addr, r.layout)
+        record.zero()
+        self._live[r.tag] = record
+        self._live_used[r.tag] = used
+        self._by_base[addr] = r.tag
+        self._in_use += used
+        self._peak = max(self._peak, self._in_use)
+        return record
+
+    def alloc(self, request: Request) -> Record:
+        """Allocate a planned record (once), zeroed; return its view in ``sram``.
+
+        O(1) for arenas, O(log N) for the buddy heap. Aligned to the layout's
+        alignment. Raises PlanError for an unplanned or repeated request, or an
+        allocator refusal (impossible for a plan the map was built from).
+        """
+        r = self._check(request)
+        if r.tag in self._live or r.tag in self._released:
+            raise PlanError(f"{r.tag!r} is already allocated")
+        addr, used = self._take(r)
+        self._set_slot(r.tag, True)
+        return self._hold(r, addr, used)
+
+    def alloc_phase(self, phase: str) -> dict[str, Record]:
+        """Allocate every planned record of ``phase``; return them by tag."""
+        return {r.tag: self.alloc(r) for r in self.planned(phase)}
+
+    def release(self, record: Record) -> None:
+        """Give back a learner record (its skill reached the threshold).
+
+        O(1) compact (clears the slot's live bit), O(log N) paper (frees the
+        block). Raises PlanError when balancing is off or the record is not a
+        live releasable record of this map.
+        """
+        if not self.config.resource_balancing:
+            raise PlanError("resource balancing is off (memory.resource_balancing = false)")
+        tag = self._by_base.get(record.base)
+        if tag is None or self._live[tag].layout is not record.layout:
+            raise PlanError(f"release of a record at {record.base:#x} that is not live here")
+        if not self._planned[tag].releasable:
+            raise PlanError(f"{tag!r} is not releasable")
+        if self.buddy is not None:
+            res = self.buddy.free(record.base - self.buddy.base_address)
+            if not res.ok:
+                raise PlanError(f"{tag}: the buddy heap refused the free: {res.error.meaning}")
+        self._set_slot(tag, False)
+        del self._live[tag], self._by_base[record.base]
+        self._in_use -= self._live_used.pop(tag)
+        self._released[tag] = record.base
+
+    def reacquire(self, request: Request) -> Record:
+        """Hold a released learner record again (its skill regressed), zeroed.
+
+        Compact: the same slot, O(1). Paper: a fresh buddy block, O(log N),
+        possibly at another address. Raises PlanError when balancing is off,
+        the record is not released, or the heap cannot serve it.
+        """
+        if not self.config.resource_balancing:
+            raise PlanError("resource balancing is off (memory.resource_balancing = false)")
+        r = self._check(request)
+        if r.tag not in self._released:
+            raise PlanError(f"{r.tag!r} is not released")
+        if self.buddy is not None:
+            addr, used = self._take(r)
+        else:
+            addr, used = self._released[r.tag], self.arenas[r.module].block_bytes(r.layout.size)
+        del self._released[r.tag]
+        self._set_slot(r.tag, True)
+        return self._hold(r, addr, used)
+
+    # -- accounting --------------------------------------------------------------
+
+    def in_use_bytes(self) -> int:
+        """Bytes of live blocks as allocated (rounding, padding) plus the MM region."""
+        return self._in_use
+
+    def peak_bytes(self) -> int:
+        """The largest ``in_use_bytes()`` so far."""
+        return self._peak
+
+    def check_invariants(self) -> None:
+        """Run every allocator's checker and check the map's own bookkeeping. O(heap)."""
+        for a in self.arenas.values():
+            a.check_invariants()
+        if self.buddy is not None:
+            self.buddy.check_invariants()
+        addr = 0
+        for span in self.regions:
+            if span.base < addr:
+                raise AssertionError(f"region {span.name} overlaps its predecessor")
+            addr = span.end
+        if addr != len(self.sram):
+            raise AssertionError("regions do not end at the end of sram")
+        if self._in_use != self._mm_bytes + sum(self._live_used.values()):
+            raise AssertionError("in_use_bytes disagrees with the live records")
+        if self._slots is not None:
+            for tag, i in self._slot_of.items():
+                bit = (self._slots.get("live", i // 32) >> (i % 32)) & 1
+                if bit != (tag in self._live):
+                    raise AssertionError(f"learner slot {i} ({tag}) live bit {bit} is wrong")
+
+    def report(self, capacity_requests: Sequence[Request] | None = None,
+               budget_bytes: int | None = None) -> BudgetReport:
+        """The budget report of the whole plan at its worst case (every learner held).
+
+        ``capacity_requests`` are one instance of a skill kind; the report
+        counts how many more instances fit by allocating the plan and then
+        copies of the instance, one by one, with this policy's allocators.
+        Raises BudgetError when the budget is not positive or cannot hold even
+        the startup allocations.
+        """
+        cfg = self.config
+        budget = cfg.budget_bytes if budget_bytes is None else budget_bytes
+        key = "memory.sdk_reserved_bytes" if budget_bytes is None else "budget_bytes"
+        if not isinstance(budget, int) or budget <= 0:
+            raise BudgetError(key, budget, "the budget must be a positive number of bytes")
+        startup = _plan([r for r in self.requests if r.phase == "startup"], cfg)
+        if startup.total > budget:
+            raise BudgetError(key, budget, f"less than the {startup.total:,} B the startup "
+                                           f"allocations alone need")
+        plan = self._plan
+        total = plan.total
+        rows = []
+        for m in PLAN_MODULES:
+            reqs = [r for r in self.requests if r.module is m]
+            used = sum(plan.used[r.tag] for r in reqs)
+            rows.append((m.value, sum(r.layout.size for r in reqs), used, len(reqs)))
+        mm = plan.regions[-1]
+        rows.append(("MM", sum(layout.size for _, layout, _ in plan.meta), mm.size, len(plan.meta)))
+        capacity = None
+        if capacity_requests:
+            capacity = self._capacity(list(capacity_requests), budget)
+        source = ("explicit budget" if budget_bytes is not None else
+                  f"{cfg.sram_bytes:,} B SRAM - {cfg.sdk_reserved_bytes:,} B SDK reservation")
+        return BudgetReport(
+            policy=cfg.policy,
+            rows=tuple(ModuleRow(name=n, requested_bytes=q, used_bytes=u, count=c,
+                                 share=100.0 * u / total) for n, q, u, c in rows),
+            unallocated_bytes=total - sum(u for _, _, u, _ in rows),
+            total_bytes=total, budget_bytes=budget, budget_source=source,
+            regions=plan.regions, capacity=capacity,
+            resource_balancing=cfg.resource_balancing,
+            releasable_bytes=sum(plan.used[r.tag] for r in self.requests if r.releasable),
+            overflow=next((s for s in plan.regions if s.end > budget), None))
+
+    def _capacity(self, instance: list[Request], budget: int) -> Capacity:
+        """Add copies of ``instance`` after the plan, one instance at a time, until one fails
+        or the footprint exceeds the budget. O(capacity x len(instance))."""
+        skills = {r.skill for r in instance}
+        name = skills.pop() if len(skills) == 1 and None not in skills else "custom"
+        if any(r.module is Module.MM for r in instance):
+            raise PlanError("a capacity instance cannot allocate in MM")
+        layouts = [(r.module, r.layout) for r in (*self.requests, *instance)]
+        sizer = _Sizer(self.config, layouts, heap_cap=1 << (budget.bit_length() - 1))
+        for r in self.requests:
+            if sizer.add(r) is None:
+                return Capacity(skill=name, count=0, instance_bytes=0)
+        count = unit = 0
+        fits = sizer.total() <= budget
+        while fits:
+            used = [sizer.add(r) for r in instance]
+            if None in used:
+                break
+            unit = unit or sum(u for u in used if u is not None)
+            fits = sizer.total() <= budget
+            count += fits
+        if not unit:  # nothing more fits: still say what one instance would cost
+            unit = sum(sizer.buddy.block_bytes(r.layout.size)
+                       if sizer.buddy is not None and r.module in HEAP_MODULES
+                       else sizer.arenas[r.module].block_bytes(r.layout.size) for r in instance)
+        return Capacity(skill=name, count=count, instance_bytes=unit)
