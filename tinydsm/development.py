@@ -77,6 +77,7 @@ class Development:
             yield {
                 "step": res.step,
                 "t_ms": t0,
+                "t_end_ms": world.time_ms,
                 "selected": names[res.selected],
                 "learning": res.learning,
                 "accepted": res.accepted,

@@ -9,7 +9,9 @@ decision of the agent.
 - selection entropy H(t) = -sum p_k log p_k / log K over the cumulative
   selection counts of the K discovered skills, 0 while K <= 1 (Appendix C);
 - mean fitness over all skills of the KG (an undiscovered skill counts 0);
-- IM Score = f_bar - 0.25 * Nmax_bar + 0.05 * H_bar, each time-averaged over steps.
+- IM Score = f_bar - 0.25 * Nmax_bar + 0.05 * H_bar, each averaged over simulated
+  time: the value after a step holds until the next step ends (interactions
+  differ in length; a MOVE SQUARE lasts eight moves).
 """
 
 from __future__ import annotations
@@ -54,8 +56,20 @@ def im_score(f_bar: float, nmax_bar: float, h_bar: float) -> float:
     return f_bar - LAMBDA * nmax_bar + MU * h_bar
 
 
-def time_average(values: Sequence[float]) -> float:
-    return sum(values) / len(values) if values else 0.0
+def time_average(values: Sequence[float], t_end: Sequence[float], until: float) -> float:
+    """Average of a step series over simulated time.
+
+    ``values[i]`` holds from ``t_end[i]`` (when step i ended) to ``t_end[i + 1]``,
+    the last one until ``until``.
+    """
+    if not values:
+        return 0.0
+    bounds = list(t_end[1:]) + [max(until, t_end[-1])]
+    weights = [b - a for a, b in zip(t_end, bounds)]
+    total = sum(weights)
+    if total <= 0:
+        return values[-1]
+    return sum(v * w for v, w in zip(values, weights)) / total
 
 
 class SelectionTracker:
@@ -93,10 +107,10 @@ class RunMetrics:
         return im_score(self.f_bar, self.nmax_bar, self.h_bar)
 
     @classmethod
-    def from_rows(cls, rows: Sequence[dict]) -> "RunMetrics":
+    def from_rows(cls, rows: Sequence[dict], until_ms: float) -> "RunMetrics":
+        t_end = [r["t_end_ms"] for r in rows]
+        avg = lambda key: time_average([r[key] for r in rows], t_end, until_ms)  # noqa: E731
         return cls(
-            f_bar=time_average([r["f_mean"] for r in rows]),
-            h_bar=time_average([r["H"] for r in rows]),
-            nmax_bar=time_average([r["N_max"] for r in rows]),
+            f_bar=avg("f_mean"), h_bar=avg("H"), nmax_bar=avg("N_max"),
             final_mean_fitness=rows[-1]["f_mean"] if rows else 0.0,
         )

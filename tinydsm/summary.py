@@ -57,7 +57,7 @@ def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: f
         out.append(SkillSummary(spec.name, disc, learned, final, count))
     learner = robot.learner.kind
     return RunSummary(robot.name, learner, seed, minutes, len(rows), rows[-1]["E"] if rows else 0,
-                      tuple(out), RunMetrics.from_rows(rows))
+                      tuple(out), RunMetrics.from_rows(rows, minutes * 60_000))
 
 
 def _minutes(v: float | None) -> str:

@@ -111,18 +111,26 @@ def test_im_score_ranks_the_table_as_the_paper_does():
     assert ranked == list(TABLE_IM_SCORES)
 
 
-def test_run_metrics_time_averages_the_rows():
-    rows = [{"f_mean": 0.2, "H": 0.0, "N_max": -3.0}, {"f_mean": 0.6, "H": 1.0, "N_max": 1.0}]
-    m = RunMetrics.from_rows(rows)
-    assert (m.f_bar, m.h_bar, m.nmax_bar, m.final_mean_fitness) == pytest.approx((0.4, 0.5, -1.0, 0.6))
-    assert m.score == pytest.approx(0.4 - 0.25 * -1.0 + 0.05 * 0.5)
+def test_run_metrics_average_over_simulated_time_not_steps():
+    # step 0 ends at 1 s and its values hold 3 s (until step 1 ends); step 1's hold 1 s
+    rows = [{"f_mean": 0.2, "H": 0.0, "N_max": -3.0, "t_end_ms": 1000},
+            {"f_mean": 0.6, "H": 1.0, "N_max": 1.0, "t_end_ms": 4000}]
+    m = RunMetrics.from_rows(rows, until_ms=5000)
+    assert (m.f_bar, m.h_bar, m.nmax_bar, m.final_mean_fitness) == pytest.approx((0.3, 0.25, -2.0, 0.6))
+    assert m.score == pytest.approx(0.3 - 0.25 * -2.0 + 0.05 * 0.25)
+
+
+def test_time_average_holds_each_value_until_the_next_step_ends():
+    assert time_average([1.0, 0.0], [0, 10], until=20) == pytest.approx(0.5)
+    assert time_average([1.0, 0.0], [0, 10], until=10) == pytest.approx(1.0)
+    assert time_average([5.0], [7], until=7) == 5.0
 
 
 def test_averages_of_nothing_are_zero():
-    assert time_average([]) == 0.0
+    assert time_average([], [], until=1.0) == 0.0
     assert mean_fitness([]) == 0.0
     assert mean_fitness([1.0, 0.0, 0.5, 0.5]) == 0.5
-    m = RunMetrics.from_rows([])
+    m = RunMetrics.from_rows([], until_ms=1.0)
     assert (m.f_bar, m.h_bar, m.nmax_bar, m.final_mean_fitness) == (0.0, 0.0, 0.0, 0.0)
 
 
