@@ -214,8 +214,12 @@ class Agent:
         steps = alloc("steps") if spec.kind == "sequence" else None
         sched = alloc("scheduler")
         state.set("id", i)
-        for j, (lo, hi) in enumerate(skills.param_ranges(spec)):  # A starts as a random guess
-            state.set("params", lo + self.rng.below(hi - lo + 1), j)
+        if self.robot.initial_action == "random":  # else A starts empty: zero forces, tau at its minimum
+            for j, (lo, hi) in enumerate(skills.param_ranges(spec)):
+                state.set("params", lo + self.rng.below(hi - lo + 1), j)
+        else:
+            for j, (lo, hi) in enumerate(skills.param_ranges(spec)):
+                state.set("params", max(lo, min(0, hi)), j)
         if steps is not None:
             for j, s in enumerate(spec.steps):
                 steps.set("step", self.kg.names.index(s), j)

@@ -121,6 +121,7 @@ class RobotConfig:
     learner: LearnerParams
     memory: MemoryConfig
     world: Any  #: emulator.params.WorldParams (the world is not part of the DSM)
+    initial_action: str = "empty"  #: a new skill's A: "empty" (zero forces, shortest tau) or "random"
 
     def skill(self, name: str) -> SkillSpec:
         for s in self.skills:
@@ -359,6 +360,9 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     top = _Table(data, "")
     name = top.get("name", "robot", (str,))
     sas, kgt = top.table("sas"), top.table("kg")
+    initial = top.get("initial_action", "empty", (str,))
+    if initial not in ("empty", "random"):
+        raise ConfigError("initial_action", initial, "must be 'empty' or 'random'")
     im = _parse_im(top.table("im"))
     learner = _parse_learner(top.table("learner"))
     raw_skills = top.get("skills", [], (list,))
@@ -375,7 +379,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     robot = RobotConfig(
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
-        skills=skills, im=im, learner=learner, memory=memory, world=world,
+        skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
     )
     sas.done()
     top.done()
