@@ -261,16 +261,20 @@ class Agent:
         base = slot.spec.base
         base_slot = self.slots[self.kg.names.index(base)] if base else None
         base_params = base_slot.params() if base_slot is not None else []
-        return skills.actions(slot.spec, params, base_params, lambda: self._sequence_actions(slot))
+        return skills.actions(slot.spec, params, base_params)
 
-    def _sequence_actions(self, slot: SkillSlot) -> list[Action]:
-        assert slot.steps is not None
-        out: list[Action] = []
+    def _segments(self, slot: SkillSlot, params: list[int]) -> list[tuple[int | None, list[Action]]]:
+        """A split into the parts a reading may follow: (monitored step skill or None, actions).
+
+        A sequence runs each step skill's accepted A in turn; with ``monitor_steps``
+        the SAS reads the pose after each step, so every step skill is assessed too.
+        """
+        if slot.steps is None:
+            return [(None, self._actions_for(slot, params))]
         n = slot.steps.layout.field("step").count
-        for _ in range(slot.steps.get("repeat")):
-            for j in range(n):
-                out.extend(self._actions_of(slot.steps.get("step", j)))
-        return out
+        order = [slot.steps.get("step", j) for j in range(n)] * slot.steps.get("repeat")
+        segs = [(k if slot.spec.monitor_steps else None, self._actions_of(k)) for k in order]
+        return segs
 
     def perform(self, name: str, io: WorldIO) -> StepResult:
         """Execute a created skill's accepted A outside the loop (no learning, no scheduling).
@@ -292,23 +296,24 @@ class Agent:
             mod = learners.learner_module(spec.learner)
             lp = _learner_params(self.robot, spec.learner)
             cand = mod.propose(slot.learner, slot.params(), f_cur, skills.param_ranges(spec), self.rng, lp)
-            acts = self._actions_for(slot, cand)
+            segments = self._segments(slot, cand)
         else:
-            acts = self._actions_of(sel)
+            segments = self._segments(slot, slot.params())
         start = io.read_pose()
         self._buffer_pose(0, start)
-        for a in acts:
-            self._buffer_command(a)
-            io.execute(a)
-        end = io.read_pose()
+        before, acts = start, []
+        for k, seg in segments:
+            for a in seg:
+                self._buffer_command(a)
+                io.execute(a)
+            acts.extend(seg)
+            if k is not None:  # monitoring a step skill: fitness is assessed for every action
+                after = io.read_pose()
+                self._monitor(k, before, after, events)
+                before = after
+        end = before if segments[-1][0] is not None else io.read_pose()
         self._buffer_pose(1, end)
-        motion = reasoner.observe(start, end)
-        t, r, o = skills.fitness_vectors(spec, motion)
-        for j in range(len(t)):
-            slot.fit.set("t", t[j], j)
-            slot.fit.set("r", r[j], j)
-            slot.fit.set("o", o[j], j)
-        f_new = fitness_mod.fitness(t, r, o)
+        f_new = self._assess(slot, start, end)
         accepted = True
         if learning:
             accepted = mod.update(slot.learner, f_new, f_cur, self.rng, lp)
@@ -318,12 +323,36 @@ class Agent:
         if accepted:
             slot.state.set("fitness", f_new)
         slot.state.set("executions", slot.state.get("executions") + 1)
-        was, now = f_cur >= spec.f_threshold, slot.fitness >= spec.f_threshold
-        if now and not was:
-            events.append(f"learned:{spec.name}")
-        elif was and not now:
-            events.append(f"regressed:{spec.name}")
+        self._threshold_events(slot, f_cur, events)
         return StepResult(step, sel, pool, learning, accepted, f_new, acts, start, end, events)
+
+    def _assess(self, slot: SkillSlot, start: PosePacket, end: PosePacket) -> int:
+        """Reasoner and fitness of one execution; the vectors are kept in the skill's record."""
+        t, r, o = skills.fitness_vectors(slot.spec, reasoner.observe(start, end))
+        for j in range(len(t)):
+            slot.fit.set("t", t[j], j)
+            slot.fit.set("r", r[j], j)
+            slot.fit.set("o", o[j], j)
+        return fitness_mod.fitness(t, r, o)
+
+    def _monitor(self, k: int, start: PosePacket, end: PosePacket, events: list[str]) -> None:
+        """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
+        step_slot = self.slots[k]
+        assert step_slot is not None
+        f_before = step_slot.fitness
+        step_slot.state.set("fitness", self._assess(step_slot, start, end))
+        step_slot.state.set("executions", step_slot.state.get("executions") + 1)
+        self._threshold_events(step_slot, f_before, events)
+        self._balance(step_slot, events)
+
+    @staticmethod
+    def _threshold_events(slot: SkillSlot, f_before: int, events: list[str]) -> None:
+        thr = slot.spec.f_threshold
+        was, now = f_before >= thr, slot.fitness >= thr
+        if now and not was:
+            events.append(f"learned:{slot.spec.name}")
+        elif was and not now:
+            events.append(f"regressed:{slot.spec.name}")
 
     def _balance(self, slot: SkillSlot, events: list[str]) -> None:
         """Resource balancing (Sec. V-D): a learned skill needs no learner memory."""

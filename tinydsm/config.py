@@ -67,10 +67,11 @@ class SkillSpec:
     distance: int = 50 * Q16_ONE  #: move_linear: d_l
     angle: int = 90 * Q16_ONE  #: move_angular: d_a
     tau_min_ms: int = 0  #: move kinds: the learned tau's range
-    tau_max_ms: int = 4000
+    tau_max_ms: int = 8000
     steps: tuple[str, ...] = ()  #: sequence: the skills executed in order
     repeat: int = 1  #: sequence: how often ``steps`` is repeated
     range_mm: int = 150 * Q16_ONE  #: sequence: r of |dx|, |dy|
+    monitor_steps: bool = True  #: sequence: read the pose after each step and assess that step skill
 
     @property
     def base(self) -> str | None:
@@ -254,7 +255,7 @@ _SKILL_KEYS_BY_KIND = {
     "atomic_angular": {"tau_ms", "min_angle_deg", "xy_range_mm"},
     "move_linear": {"distance_mm", "tau_min_ms", "tau_max_ms"},
     "move_angular": {"angle_deg", "tau_min_ms", "tau_max_ms"},
-    "sequence": {"steps", "repeat", "range_mm"},
+    "sequence": {"steps", "repeat", "range_mm", "monitor_steps"},
 }
 
 
@@ -281,7 +282,7 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
         learner=learner,
     )
     if kind.startswith("atomic"):
-        kw["tau_ms"] = t.integer("tau_ms", 500, positive=True, hi=4000)
+        kw["tau_ms"] = t.integer("tau_ms", 500, positive=True, hi=8000)
     if kind == "atomic_linear":
         kw["min_distance"] = t.q16("min_distance_mm", 20.0, positive=True, hi=10_000)
         kw["psi_range"] = t.q16("psi_range_deg", 10.0, positive=True, hi=180)
@@ -293,8 +294,8 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
     if kind == "move_angular":
         kw["angle"] = t.q16("angle_deg", 90.0, positive=True, hi=180)
     if kind.startswith("move"):
-        kw["tau_min_ms"] = t.integer("tau_min_ms", 0, lo=0, hi=4000)
-        kw["tau_max_ms"] = t.integer("tau_max_ms", 4000, positive=True, hi=4000)
+        kw["tau_min_ms"] = t.integer("tau_min_ms", 0, lo=0, hi=8000)
+        kw["tau_max_ms"] = t.integer("tau_max_ms", 8000, positive=True, hi=8000)
         if kw["tau_max_ms"] <= kw["tau_min_ms"]:
             raise ConfigError(t.key("tau_max_ms"), kw["tau_max_ms"], "must exceed tau_min_ms")
         if not kw["requires"]:
@@ -305,6 +306,7 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
             raise ConfigError(t.key("steps"), [], "must name at least one skill")
         kw["repeat"] = t.integer("repeat", 1, positive=True, hi=64)
         kw["range_mm"] = t.q16("range_mm", 150.0, positive=True, hi=10_000)
+        kw["monitor_steps"] = t.get("monitor_steps", True, (bool,))
     t.done()
     return SkillSpec(**kw)
 

@@ -14,7 +14,7 @@ __all__ = ["PosePacket", "MotorCommand", "Action", "FORCE_MAX", "TAU_MAX_MS"]
 #: Full-scale motor force, Q16.16 (1.0 = full PWM duty).
 FORCE_MAX = 1 << 16
 #: Longest motor activation a command may ask for, in ms.
-TAU_MAX_MS = 4000
+TAU_MAX_MS = 8000
 
 
 @dataclass(frozen=True, slots=True)

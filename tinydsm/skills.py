@@ -11,7 +11,7 @@ the learner may change:
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Sequence
 
 from .config import SKILL_KINDS, SkillSpec
 from .layout import INT32, UINT8, UINT32, Layout
@@ -68,15 +68,16 @@ def _commands(f1: int, f2: int, tau: int) -> Action:
     return (MotorCommand(f1, tau), MotorCommand(f2, tau))
 
 
-def actions(spec: SkillSpec, params: Sequence[int], base_params: Sequence[int] = (),
-            step_actions: Callable[[], list[Action]] | None = None) -> list[Action]:
-    """A for one execution: the motor commands, both motors started together per element."""
+def actions(spec: SkillSpec, params: Sequence[int], base_params: Sequence[int] = ()) -> list[Action]:
+    """A of an atomic or move skill: both motors started together, for tau.
+
+    A sequence's A is its step skills' A in turn (the agent composes it).
+    """
     if spec.kind.startswith("atomic"):
         return [_commands(params[0], params[1], spec.tau_ms)]
     if spec.kind.startswith("move"):
         return [_commands(base_params[0], base_params[1], params[0])]
-    assert step_actions is not None
-    return step_actions()
+    raise ValueError(f"skill {spec.name}: a {spec.kind} skill's A is composed by the agent")
 
 
 def fitness_vectors(spec: SkillSpec, m: Motion) -> tuple[list[int], list[int], list[int]]:

@@ -33,16 +33,25 @@ def _before(t: list[float], y: list[float], at: float) -> float:
     return vals[-1] if vals else math.nan
 
 
+#: The load's immediate effect is looked for within this many minutes after it.
+RESPONSE_MIN = 2.0
+
+
 def analyse(r: RunRecord, at: float, thresholds: dict[str, float]) -> dict[str, dict]:
-    """Per skill: fitness before the load, its minimum after, the drop, and the time to relearn."""
+    """Per skill: fitness before the load, its minimum soon after, the drop, and the time to relearn.
+
+    A skill is affected when it was at its threshold before the load and fell
+    below it within RESPONSE_MIN; it is relearned when it is back at the threshold.
+    """
     out = {}
     for name, f in r.fitness.items():
         before = _before(r.t_min, f, at)
         after = [(tt, v) for tt, v in zip(r.t_min, f) if tt >= at and not math.isnan(v)]
-        low = min((v for _, v in after), default=math.nan)
+        soon = [v for tt, v in after if tt < at + RESPONSE_MIN]
+        low = min(soon, default=math.nan)
         thr = thresholds[name]
         relearn = None
-        dropped = any(v < thr for _, v in after) and before >= thr
+        dropped = before >= thr and any(v < thr for v in soon)
         if dropped:
             first_low = next(tt for tt, v in after if v < thr)
             back = next((tt for tt, v in after if tt > first_low and v >= thr), None)
@@ -82,11 +91,11 @@ def run(args: argparse.Namespace) -> int:
         fell = sum(a[n]["fell_below_threshold"] for a in per_run)
         rel = [a[n]["relearn_min"] for a in per_run if a[n]["relearn_min"] is not None]
         spike = [a[n]["m_after_max"] / a[n]["m_before_mean"] for a in per_run
-                 if a[n]["m_before_mean"] and not math.isnan(a[n]["m_before_mean"]) and a[n]["m_before_mean"] > 0]
+                 if a[n]["m_before_mean"] > 0 and not math.isnan(a[n]["m_after_max"])]
         table.append([n, f"{np.mean(drops):.3f}" if drops else "—", f"{fell}/{len(per_run)}",
                       fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
                       f"{np.median(spike):.1f}×" if spike else "—"])
-    md = markdown_table(["skill", "mean fitness drop", "runs below f_thr", "mean min to relearn",
+    md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
                          "relearned", "motivation spike (median)"], table)
     write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
         {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
