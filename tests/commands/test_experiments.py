@@ -1,0 +1,83 @@
+"""The experiment commands: their outputs, determinism across worker counts, and bad arguments."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tinydsm.cli import main
+
+pytestmark = pytest.mark.slow
+
+
+def _run(args, capsys):
+    code = main(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_learners_writes_its_table_plot_and_data(tmp_path, capsys):
+    code, out, _ = _run(["learners", "--seeds", "1", "--minutes", "2", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    for f in ("summary.md", "results.json", "runs.csv", "learners.png"):
+        assert (tmp_path / f).stat().st_size > 0
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert set(data["learners"]) == {"sa", "q", "random"}
+    assert "final mean f" in out
+
+
+def test_sweep_results_do_not_depend_on_the_number_of_workers(tmp_path, capsys):
+    args = ["sweep", "--seeds", "2", "--minutes", "2", "--configs", "baseline,high_explore"]
+    assert _run(args + ["--workers", "1", "--out", str(tmp_path / "w1")], capsys)[0] == 0
+    assert _run(args + ["--workers", "2", "--out", str(tmp_path / "w2")], capsys)[0] == 0
+    for f in ("results.json", "runs.csv"):
+        assert (tmp_path / "w1" / f).read_text() == (tmp_path / "w2" / f).read_text()
+    for f in ("summary.md", "im_health.png", "pareto.png"):
+        assert (tmp_path / "w1" / f).exists()
+    summary = (tmp_path / "w1" / "summary.md").read_text()
+    assert "paper IM Score" in summary and "Paper's ranking" in summary
+
+
+def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
+    code, out, _ = _run(["adapt", "--seeds", "1", "--minutes", "5", "--at", "3", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["grams"] == 380.0 and set(data["runs"][0]["skills"]) == {"AML", "AMA", "ML", "MA", "MS"}
+    assert (tmp_path / "adapt.png").exists()
+
+
+def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):
+    code, out, _ = _run(["square", "--runs", "3", "--minutes", "8", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert len(data["runs"]) == 3 and all(len(r["path"]) == 9 for r in data["runs"])
+    assert data["mean_error_mm"] == pytest.approx(sum(r["error_mm"] for r in data["runs"]) / 3)
+
+
+@pytest.mark.parametrize("args, key", [
+    (["learners", "--seeds", "0"], "--seeds"),
+    (["sweep", "--seeds", "-3"], "--seeds"),
+    (["learners", "--minutes", "0"], "--minutes"),
+    (["sweep", "--minutes", "-1"], "--minutes"),
+    (["square", "--runs", "0"], "--runs"),
+    (["sweep", "--configs", "baseline,warp_speed"], "--configs"),
+    (["adapt", "--at", "20", "--minutes", "18"], "--at"),
+    (["adapt", "--grams", "-5"], "--grams"),
+    (["run", "--minutes", "0"], "--minutes"),
+    (["run", "--learner", "genetic"], "--learner"),
+])
+def test_bad_arguments_name_the_argument_exit_2_and_write_nothing(tmp_path, capsys, args, key):
+    out_dir = tmp_path / "out"
+    code, _, err = _run(args + ["--out", str(out_dir)], capsys)
+    assert code == 2
+    assert key in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not out_dir.exists()
+
+
+def test_an_event_after_the_end_of_the_run_is_refused(tmp_path, capsys):
+    exp = tmp_path / "exp.toml"
+    exp.write_text('minutes = 5\n[[events]]\nkind = "payload"\nat_min = 7.5\ngrams = 380\n')
+    code, _, err = _run(["run", "--experiment", str(exp), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2 and "events[0].at_min" in err and "7.5" in err
+    assert not (tmp_path / "o").exists()
