@@ -1,4 +1,4 @@
-"""Wall time of the IM sweep: 6 configurations x 10 seeds of 15 simulated minutes.
+"""Wall time of the IM sweep: 6 configurations x 10 seeds of 30 simulated minutes (the sweep default).
 
     python bench/bench_sweep.py [--seeds 10] [--workers N]
 
@@ -19,7 +19,7 @@ from tinydsm.paper import IM_CONFIG_NAMES, with_im_config
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--minutes", type=float, default=15.0)
+    ap.add_argument("--minutes", type=float, default=30.0)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
     robot = load_robot()

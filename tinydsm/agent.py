@@ -130,6 +130,7 @@ class StepResult:
     selected: int
     pool: int
     learning: bool  #: the learner proposed the executed A
+    executed: int  #: skills executed in this step (the selected one and a sequence's steps), bitmask
     accepted: bool
     f_new: int
     actions: list[Action]
@@ -195,10 +196,11 @@ class Agent:
         assert slot is not None
         result = self._execute(sel, slot, io, step, pool, events)
         self._balance(slot, events)
-        for i in members:
+        for i in members:  # "executed at t" includes the step skills a sequence ran
             s = self.slots[i]
             assert s is not None
-            s.sched.set("novelty", motivation.novelty_next(s.sched.get("novelty"), i == sel, self.robot.im))
+            executed = bool(result.executed >> i & 1)
+            s.sched.set("novelty", motivation.novelty_next(s.sched.get("novelty"), executed, self.robot.im))
         slot.sched.set("last_selected", step)
         slot.sched.set("count", slot.sched.get("count") + 1)
         self.state.set("learned", self.learned_mask())
@@ -324,7 +326,11 @@ class Agent:
             slot.state.set("fitness", f_new)
         slot.state.set("executions", slot.state.get("executions") + 1)
         self._threshold_events(slot, f_cur, events)
-        return StepResult(step, sel, pool, learning, accepted, f_new, acts, start, end, events)
+        executed = 1 << sel
+        if slot.steps is not None:
+            for j in range(slot.steps.layout.field("step").count):
+                executed |= 1 << slot.steps.get("step", j)
+        return StepResult(step, sel, pool, learning, executed, accepted, f_new, acts, start, end, events)
 
     def _assess(self, slot: SkillSlot, start: PosePacket, end: PosePacket) -> int:
         """Reasoner and fitness of one execution; the vectors are kept in the skill's record."""

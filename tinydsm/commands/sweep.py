@@ -21,7 +21,9 @@ __all__ = ["add_arguments", "run", "rank"]
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_seeds(p)
-    add_minutes(p)
+    # 30 min: long enough that the developed regime, not the first minutes, dominates the
+    # time averages, as the paper's f-bar of 0.90-0.98 implies (docs/paper-notes.md)
+    add_minutes(p, default=30.0)
     add_workers(p)
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
                    help="IM configurations to run (default: all six)")
