@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
             mean, _, _, sd = band([(r.t_min, getattr(r, attr)) for r in runs], grid)
             ax.plot(grid, mean, color=f"C{i}", label=c)
             ax.fill_between(grid, mean - sd, mean + sd, color=f"C{i}", alpha=0.15)
+    ax_n.set_ylim(bottom=-0.2)  # the first step has no neglect yet: log10(0 + eps) = -3
     ax_n.set_ylabel("$N_{max}(t)$ (log10 steps)")
     ax_h.set_ylabel("$H(t)$")
     ax_h.set_xlabel("simulated time [min]")
