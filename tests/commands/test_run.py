@@ -1,0 +1,39 @@
+"""``tinydsm run``: the trace, the plot and the summary of one development run."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tinydsm.cli import main
+
+pytestmark = pytest.mark.slow
+
+
+def test_run_writes_a_trace_row_per_interaction_a_plot_and_a_summary(tmp_path, capsys):
+    assert main(["run", "--minutes", "3", "--seed", "5", "--learner", "q", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    rows = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]
+    assert rows and [r["step"] for r in rows] == list(range(len(rows)))
+    first = rows[0]
+    for key in ("t_ms", "selected", "skills", "E", "command", "pose_start", "pose_end", "true_pose",
+                "events", "mem_in_use", "N_max", "H", "f_mean"):
+        assert key in first
+    assert set(first["skills"]["AML"]) == {"n", "p", "d", "m", "f"}
+    assert any("discovered:AML" in e for e in first["events"])
+    assert all(a["t_ms"] < b["t_ms"] for a, b in zip(rows, rows[1:]))
+    assert (tmp_path / "development.png").stat().st_size > 10_000
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["learner"] == "q" and summary["steps"] == len(rows)
+    assert "discovered" in out and "reached f_thr" in out
+
+
+def test_run_of_a_robot_without_motors_has_no_masterable_skills(tmp_path, capsys):
+    cfg = tmp_path / "still.toml"
+    text = (__import__("importlib.resources", fromlist=["files"]).files("tinydsm")
+            .joinpath("configs/millirobot.toml").read_text())
+    cfg.write_text(text.replace('actuators = ["m1", "m2"]\n\n# The generic', 'actuators = []\n\n# The generic', 1))
+    assert main(["run", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 0
+    assert "no masterable skills" in capsys.readouterr().out
+    assert not (tmp_path / "o").exists()
