@@ -372,8 +372,8 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         raise ConfigError("skills", len(raw_skills), f"at most {MAX_SKILLS} skills")
     skills = tuple(_parse_skill(_Table(s, f"skills[{i}]"), im, learner.kind) for i, s in enumerate(raw_skills))
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
-    for tab in (kg_sensors, kg_actuators):
-        for k, v in tab.data.items():
+    for tab in (kg_sensors, kg_actuators):  # name = "type"
+        for k in tab.data:
             tab.get(k, ..., (str,))
     kgt.done()
     memory = _parse_dataclass(MemoryConfig, top.table("memory"), "memory")

@@ -7,7 +7,6 @@ person would; both are recorded in the trace. Each step gives one trace row.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable, Iterator
 
 from emulator.world import World
