@@ -25,260 +25,18 @@ the record goes back to the buddy heap and may come back at another address.
 
 from __future__ import annotations
 
-import enum
-import re
-from dataclasses import dataclass
 from typing import Sequence
 
 from ..errors import BudgetError
-from ..layout import UINT32, Layout, Record, align_up
-from .arena import ARENA_HEADER, ArenaAllocator
-from .buddy import MAX_LEAVES, BuddyAllocator
+from ..layout import Record
+from .arena import ArenaAllocator
+from .buddy import BuddyAllocator
+from .plan import HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, Module, PlanError, Request
 from .report import BudgetReport, Capacity, ModuleRow, RegionSpan
+from .sizing import Sizer, place_plan
 
 __all__ = ["Module", "Request", "MemoryConfig", "MemoryMap", "PlanError", "POLICIES",
            "PLAN_MODULES", "HEAP_MODULES"]
-
-#: The allocation policies.
-POLICIES = ("paper", "compact")
-
-
-class Module(enum.Enum):
-    """The modules of Table memory-usage; MM is the allocators' metadata."""
-
-    AGENT = "Agent"
-    SKILLS = "Skills"
-    LEARNERS = "Learners"
-    SAS = "SAS"
-    SCHEDULER = "Scheduler"
-    MM = "MM"
-
-
-#: Modules a plan allocates records in, in table (and compact address) order.
-PLAN_MODULES = (Module.AGENT, Module.SKILLS, Module.LEARNERS, Module.SAS, Module.SCHEDULER)
-#: Modules that share the buddy heap under the ``paper`` policy.
-HEAP_MODULES = (Module.AGENT, Module.LEARNERS, Module.SAS, Module.SCHEDULER)
-
-_PHASE = re.compile(r"startup|skill:\S+")
-
-
-class PlanError(RuntimeError):
-    """The model asked for memory outside its plan: a bug in the model, not user error."""
-
-
-@dataclass(frozen=True)
-class Request:
-    """One record the model will allocate: which module, what layout, when."""
-
-    module: Module  #: the owning module (never MM)
-    layout: Layout  #: the record's C layout; its size is what is requested
-    tag: str  #: unique in the plan, e.g. "skill:ML/fitness"
-    phase: str  #: "startup" or "skill:<name>" (allocated when that skill is created)
-    releasable: bool = False  #: a learner record resource balancing may release
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.module, Module) or not isinstance(self.layout, Layout):
-            raise ValueError(f"request {self.tag!r}: module/layout of the wrong type")
-        if not self.tag:
-            raise ValueError("request with an empty tag")
-        if not _PHASE.fullmatch(self.phase):
-            raise ValueError(f"request {self.tag!r}: phase {self.phase!r} is not "
-                             f"'startup' or 'skill:<name>'")
-        if self.releasable and self.module is not Module.LEARNERS:
-            raise ValueError(f"request {self.tag!r}: only Learners records are releasable")
-
-    @property
-    def skill(self) -> str | None:
-        """The skill whose creation allocates this record, or None at startup."""
-        return self.phase[6:] if self.phase.startswith("skill:") else None
-
-
-def _check_int(key: str, value: object, lo: int) -> None:
-    if not isinstance(value, int) or isinstance(value, bool) or value < lo:
-        raise BudgetError(key, value, f"must be an integer >= {lo}")
-
-
-@dataclass(frozen=True, kw_only=True)
-class MemoryConfig:
-    """The ``[memory]`` table of a robot config."""
-
-    policy: str = "compact"  #: "paper" (buddy heap + Skills arena) or "compact" (arenas)
-    buddy_min_block: int = 64  #: the buddy allocator's smallest block, bytes (power of two)
-    buddy_heap_bytes: int | None = None  #: buddy heap size; None = smallest that holds the plan
-    alignment: int = 8  #: allocation granularity, bytes (power of two)
-    sram_bytes: int = 270_336  #: RP2040 SRAM: 264 KiB
-    sdk_reserved_bytes: int = 16_384  #: kept for the Pico SDK (stack, heap, .data/.bss)
-    resource_balancing: bool = True  #: release learner records at the fitness threshold
-
-    def __post_init__(self) -> None:
-        if self.policy not in POLICIES:
-            raise BudgetError("memory.policy", self.policy, f"must be one of {', '.join(POLICIES)}")
-        _check_int("memory.alignment", self.alignment, 1)
-        _check_int("memory.buddy_min_block", self.buddy_min_block, 1)
-        if self.buddy_heap_bytes is not None:
-            _check_int("memory.buddy_heap_bytes", self.buddy_heap_bytes, 1)
-        for key, value in (("memory.alignment", self.alignment),
-                           ("memory.buddy_min_block", self.buddy_min_block),
-                           ("memory.buddy_heap_bytes", self.buddy_heap_bytes)):
-            if value is not None and value & (value - 1):
-                raise BudgetError(key, value, "must be a power of two")
-        if self.policy == "paper":  # the buddy's own checks (min block >= alignment, ...)
-            BuddyAllocator.layout_for(self.buddy_heap_bytes or self.buddy_min_block,
-                                      self.buddy_min_block, self.alignment)
-        _check_int("memory.sram_bytes", self.sram_bytes, 1)
-        _check_int("memory.sdk_reserved_bytes", self.sdk_reserved_bytes, 0)
-        if self.sdk_reserved_bytes >= self.sram_bytes:
-            raise BudgetError("memory.sdk_reserved_bytes", self.sdk_reserved_bytes,
-                              f"leaves nothing of the {self.sram_bytes} B SRAM")
-        if not isinstance(self.resource_balancing, bool):
-            raise BudgetError("memory.resource_balancing", self.resource_balancing,
-                              "must be true or false")
-
-    @property
-    def budget_bytes(self) -> int:
-        """SRAM left to the DSM: sram_bytes - sdk_reserved_bytes."""
-        return self.sram_bytes - self.sdk_reserved_bytes
-
-
-@dataclass(frozen=True)
-class _Plan:
-    """The outcome of allocating a whole plan in scratch allocators."""
-
-    regions: tuple[RegionSpan, ...]  #: address order, MM last
-    used: dict[str, int]  #: tag -> bytes as allocated
-    grain: dict[Module, int]  #: arena alignment of each arena module
-    meta: tuple[tuple[str, Layout, int], ...]  #: MM contents: (what, layout, address)
-    heap_bytes: int | None  #: the buddy heap (paper policy)
-
-    @property
-    def total(self) -> int:
-        return self.regions[-1].end
-
-
-def _slots_layout(n: int) -> Layout:
-    return Layout("LearnerSlots", [("live", UINT32, (n + 31) // 32)])
-
-
-#: The largest buddy heap the automatic sizing tries (16x the RP2040's SRAM).
-AUTO_HEAP_LIMIT = 1 << 22
-
-
-class _Sizer:
-    """Allocates requests one at a time in scratch allocators of the policy.
-
-    Arenas are unbounded; regions are then cut to fit (exact fit). The
-    automatically sized buddy heap is a scratch heap of ``heap_cap`` bytes:
-    with no frees and first-fit-by-order, the allocations in a heap of size h
-    behave exactly as the first h bytes of a larger one until h would run
-    out, so the smallest power-of-two heap that holds the plan is the smallest
-    power of two >= the end of the highest block in the scratch heap.
-    ``layouts`` are all the (module, layout) pairs that will be added, so the
-    granularity of each arena is fixed before the first allocation.
-    """
-
-    def __init__(self, cfg: MemoryConfig, layouts: Sequence[tuple[Module, Layout]],
-                 heap_cap: int = AUTO_HEAP_LIMIT) -> None:
-        self.cfg = cfg
-        self.grain = {m: cfg.alignment for m in PLAN_MODULES}
-        self.region_align = max(cfg.alignment, 4)
-        for m, layout in layouts:
-            self.grain[m] = max(self.grain[m], layout.align)
-            self.region_align = max(self.region_align, layout.align)
-            if cfg.policy == "paper" and m in HEAP_MODULES and layout.align > cfg.buddy_min_block:
-                raise BudgetError("memory.buddy_min_block", cfg.buddy_min_block,
-                                  f"below the alignment {layout.align} of {layout.name}")
-        arena_modules = PLAN_MODULES if cfg.policy == "compact" else (Module.SKILLS,)
-        self.arenas = {m: ArenaAllocator(UINT32.max - UINT32.max % self.grain[m], self.grain[m])
-                       for m in arena_modules}
-        self.buddy: BuddyAllocator | None = None
-        if cfg.policy == "paper":
-            mb = cfg.buddy_min_block
-            cap = cfg.buddy_heap_bytes or max(mb, min(MAX_LEAVES * mb, heap_cap))
-            self.buddy = BuddyAllocator(cap, mb, cfg.alignment)
-        self.heap_end = 0
-        self.n_slots = 0
-
-    def add(self, r: Request) -> int | None:
-        """Allocate r; return its bytes as allocated, or None if the heap cannot hold it."""
-        if self.buddy is not None and r.module in HEAP_MODULES:
-            res = self.buddy.alloc(r.layout.size)
-            if not res.ok:
-                return None
-            used = self.buddy.block_bytes(r.layout.size)
-            self.heap_end = max(self.heap_end, res.offset + used)
-        else:
-            arena = self.arenas[r.module]
-            arena.alloc(r.layout.size)
-            used = arena.block_bytes(r.layout.size)
-        self.n_slots += r.releasable
-        return used
-
-    def heap_bytes(self) -> int | None:
-        if self.buddy is None:
-            return None
-        mb = self.cfg.buddy_min_block
-        return self.cfg.buddy_heap_bytes or max(mb, 1 << (self.heap_end - 1).bit_length())
-
-    def layout(self) -> tuple[tuple[RegionSpan, ...], tuple[tuple[str, Layout, int], ...]]:
-        """The regions (address order, MM last) and MM's contents for what was added."""
-        ra = self.region_align
-        sizes: list[tuple[str, int, str, tuple[Module, ...]]] = []
-        meta: list[tuple[str, Layout]] = []
-        heap = self.heap_bytes()
-        if heap is not None:
-            sizes.append(("Heap", heap, "buddy", HEAP_MODULES))
-            meta.append(("buddy heap", BuddyAllocator.layout_for(
-                heap, self.cfg.buddy_min_block, self.cfg.alignment)))
-        for m, arena in self.arenas.items():
-            sizes.append((m.value, align_up(arena.top, ra), "arena", (m,)))
-            meta.append((f"{m.value} arena", ARENA_HEADER))
-        if self.buddy is None and self.cfg.resource_balancing and self.n_slots:
-            meta.append(("learner slots", _slots_layout(self.n_slots)))
-        spans: list[RegionSpan] = []
-        addr = 0
-        for name, size, kind, modules in sizes:
-            addr = align_up(addr, ra)
-            spans.append(RegionSpan(name=name, base=addr, size=size, allocator=kind,
-                                    modules=tuple(m.value for m in modules)))
-            addr += size
-        mm_base = align_up(addr, ra)
-        placed: list[tuple[str, Layout, int]] = []
-        addr = mm_base
-        for what, layout in meta:
-            addr = align_up(addr, layout.align)
-            placed.append((what, layout, addr))
-            addr += layout.size
-        spans.append(RegionSpan(name="MM", base=mm_base, size=align_up(addr - mm_base, ra),
-                                allocator="metadata", modules=(Module.MM.value,)))
-        return tuple(spans), tuple(placed)
-
-    def total(self) -> int:
-        return self.layout()[0][-1].end
-
-
-def _plan(requests: Sequence[Request], cfg: MemoryConfig) -> _Plan:
-    """Size every region by allocating ``requests`` in order with the policy's allocators.
-
-    Raises BudgetError when the buddy heap (explicit, or at most
-    AUTO_HEAP_LIMIT) cannot hold the plan.
-    """
-    sizer = _Sizer(cfg, [(r.module, r.layout) for r in requests])
-    used: dict[str, int] = {}
-    for r in requests:
-        u = sizer.add(r)
-        if u is None:
-            heap = [x for x in requests if x.module in HEAP_MODULES]
-            assert sizer.buddy is not None
-            need = sum(sizer.buddy.block_bytes(x.layout.size) for x in heap
-                       if x.layout.size <= sizer.buddy.heap_bytes)
-            raise BudgetError("memory.buddy_heap_bytes", cfg.buddy_heap_bytes,
-                              f"a heap of {sizer.buddy.heap_bytes:,} B cannot hold the plan's "
-                              f"{len(heap)} heap records (at least {need:,} B as blocks)")
-        used[r.tag] = u
-    regions, meta = sizer.layout()
-    grain = {m: sizer.grain[m] for m in sizer.arenas}
-    return _Plan(regions, used, grain, meta, sizer.heap_bytes())
-
 
 class MemoryMap:
     """The regions of a whole plan on a simulated SRAM, and the allocations in them.
@@ -298,7 +56,7 @@ class MemoryMap:
             if r.tag in self._planned:
                 raise PlanError(f"duplicate tag {r.tag!r} in the plan")
             self._planned[r.tag] = r
-        plan = _plan(self.requests, config)
+        plan = place_plan(self.requests, config)
         self._plan = plan
         self.regions: tuple[RegionSpan, ...] = plan.regions
         self.sram = bytearray(plan.total)
@@ -491,7 +249,7 @@ class MemoryMap:
         key = "memory.sdk_reserved_bytes" if budget_bytes is None else "budget_bytes"
         if not isinstance(budget, int) or budget <= 0:
             raise BudgetError(key, budget, "the budget must be a positive number of bytes")
-        startup = _plan([r for r in self.requests if r.phase == "startup"], cfg)
+        startup = place_plan([r for r in self.requests if r.phase == "startup"], cfg)
         if startup.total > budget:
             raise BudgetError(key, budget, f"less than the {startup.total:,} B the startup "
                                            f"allocations alone need")
@@ -528,7 +286,7 @@ class MemoryMap:
         if any(r.module is Module.MM for r in instance):
             raise PlanError("a capacity instance cannot allocate in MM")
         layouts = [(r.module, r.layout) for r in (*self.requests, *instance)]
-        sizer = _Sizer(self.config, layouts, heap_cap=1 << (budget.bit_length() - 1))
+        sizer = Sizer(self.config, layouts, heap_cap=1 << (budget.bit_length() - 1))
         for r in self.requests:
             if sizer.add(r) is None:
                 return Capacity(skill=name, count=0, instance_bytes=0)
