@@ -23,13 +23,14 @@ from typing import Protocol
 from . import fitness as fitness_mod
 from . import learners, motivation, reasoner, skills
 from .config import RobotConfig, SkillSpec
+from .errors import BudgetError
 from .kg import KnowledgeGraph
 from .layout import INT32, UINT32, Layout, Record
 from .memory.regions import MemoryMap, Module, Request
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket
 
-__all__ = ["Agent", "SkillSlot", "StepResult", "WorldIO", "plan_allocations", "AGENT_STATE",
+__all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_allocations", "AGENT_STATE",
            "POSE_BUFFER", "COMMAND_BUFFER", "kg_table_layout"]
 
 #: The agent's own state (Agent region, startup): PRNG words, clock, skill sets.
@@ -97,6 +98,18 @@ def plan_allocations(robot: RobotConfig, policy: str | None = None) -> list[Requ
     return plan
 
 
+def memory_map(robot: RobotConfig) -> MemoryMap:
+    """The regions of the robot's whole plan; refuses a plan over the robot's own budget.
+
+    Raises BudgetError naming the region that does not fit: the firmware would not link.
+    """
+    memory = MemoryMap(plan_allocations(robot), robot.memory)
+    overflow = memory.report().overflow_line()
+    if overflow is not None:
+        raise BudgetError("memory.sram_bytes", robot.memory.sram_bytes, overflow)
+    return memory
+
+
 @dataclass
 class SkillSlot:
     """The records of one created skill (Python handles on SRAM records)."""
@@ -146,7 +159,7 @@ class Agent:
         self.robot = robot
         self.kg = KnowledgeGraph.from_robot(robot)
         self.rng = Rng(seed, STREAM_AGENT)
-        self.memory = MemoryMap(plan_allocations(robot), robot.memory)
+        self.memory = memory_map(robot)
         self._requests = {r.tag: r for r in plan_allocations(robot)}
         self.state = self.memory.alloc(self._requests["agent/state"])
         kg_rec = self.memory.alloc(self._requests["agent/kg"])

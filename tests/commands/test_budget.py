@@ -34,17 +34,17 @@ def test_a_plan_that_fits_prints_the_table_and_exits_0():
     assert "Total" in text and "Headroom" in text and "Capacity" in text and "ML" in text
 
 
-def test_over_budget_exits_1_and_the_last_line_names_the_region():
+def test_over_budget_is_refused_with_exit_2_and_the_last_line_names_the_region():
     report = budget_report(plan(), MemoryConfig(), budget=900)
     out = io.StringIO()
-    assert emit(report, as_json=False, out=out) == 1
+    assert emit(report, as_json=False, out=out) == 2
     assert out.getvalue().splitlines()[-1].startswith("Does not fit: region ")
 
 
 def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
     report = budget_report(plan(), MemoryConfig(policy="paper"), budget=1100)
     out, err = io.StringIO(), io.StringIO()
-    assert emit(report, as_json=True, out=out, err=err) == 1
+    assert emit(report, as_json=True, out=out, err=err) == 2
     data = json.loads(out.getvalue())
     assert data["fits"] is False and data["overflow_region"] is not None
     assert "does not fit: region" in err.getvalue()
@@ -82,10 +82,10 @@ def test_cli_budget_paper_policy_as_json(capsys):
     assert data["capacity"]["skill"] == "ML"
 
 
-def test_cli_budget_over_budget_exits_1_naming_the_region(capsys):
+def test_cli_budget_too_small_for_the_config_exits_2_naming_the_region(capsys):
     assert main(["budget", "--json"]) == 0
     total = json.loads(capsys.readouterr().out)["total_bytes"]
-    assert main(["budget", "--budget", str(total - 1)]) == 1
+    assert main(["budget", "--budget", str(total - 1)]) == 2
     assert capsys.readouterr().out.splitlines()[-1].startswith("Does not fit: region ")
 
 
@@ -95,3 +95,16 @@ def test_cli_bad_settings_exit_2_with_one_line(capsys):
     assert err.count("\n") == 1 and "--budget" in err
     assert main(["budget", "--sdk-reserved", "300000"]) == 2
     assert main(["budget", "--capacity-skill", "NOPE"]) == 2
+
+
+def test_run_refuses_a_robot_whose_plan_exceeds_its_own_memory_budget(tmp_path, capsys):
+    from importlib import resources
+
+    text = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(text.replace('[memory]\npolicy = "compact"', '[memory]\npolicy = "compact"\n'
+                                'sram_bytes = 16896\nsdk_reserved_bytes = 16384'))
+    assert main(["run", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "memory.sram_bytes" in err and "does not fit" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

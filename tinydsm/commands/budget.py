@@ -3,8 +3,9 @@
 Prints requested vs used bytes per module (Agent, Skills, Learners, SAS,
 Scheduler), the allocators' metadata (MM), the total against the budget
 (264 KiB SRAM minus the SDK reservation), the headroom and how many more skills
-of a kind fit. Exit 0 when the plan fits, 1 when it does not (the last line
-names the region that overflows), 2 for bad settings.
+of a kind fit. Exit 0 when the plan fits; a budget too small for the config is
+refused with exit 2 after the report (its last line names the region that
+overflows), as are bad settings.
 """
 
 from __future__ import annotations
@@ -18,10 +19,12 @@ from typing import Sequence, TextIO
 from ..errors import BudgetError, UsageError
 from ..memory import POLICIES, BudgetReport, MemoryConfig, MemoryMap, Request, format_table, to_json
 
-__all__ = ["add_arguments", "run", "budget_report", "emit", "DEFAULT_CAPACITY_SKILL"]
+__all__ = ["add_arguments", "run", "budget_report", "emit", "DEFAULT_CAPACITY_SKILL", "OVER_BUDGET"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
 DEFAULT_CAPACITY_SKILL = "ML"
+#: Exit status of a config that does not fit its budget: refused, like any bad input.
+OVER_BUDGET = 2
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -65,7 +68,7 @@ def budget_report(plan: Sequence[Request], memory: MemoryConfig, *, budget: int 
 
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
          err: TextIO | None = None) -> int:
-    """Print the report (default: stdout); return the exit status: 0 fits, 1 over budget.
+    """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
     Over budget, the table's last line names the region that does not fit;
     with --json that line goes to stderr so stdout stays pure JSON.
@@ -79,7 +82,7 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
             err.write(f"tinydsm budget: {line}\n")
     else:
         out.write(format_table(report))
-    return 0 if report.fits else 1
+    return 0 if report.fits else OVER_BUDGET
 
 
 def run(args: argparse.Namespace) -> int:

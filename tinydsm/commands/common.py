@@ -45,7 +45,11 @@ def positive(name: str, value: float | int) -> None:
 
 
 def robot_from(args: argparse.Namespace) -> RobotConfig:
+    """The robot of --config (and --learner), refused here if its plan exceeds its budget."""
+    from ..agent import memory_map
+
     robot = load_robot(args.config)
+    memory_map(robot)
     learner = getattr(args, "learner", None)
     if learner is not None:
         if learner not in LEARNER_KINDS:
