@@ -10,9 +10,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["plot_development", "SKILL_COLOURS"]
+__all__ = ["plot_development", "save_figure", "SKILL_COLOURS"]
 
 SKILL_COLOURS = {"AML": "tab:green", "AMA": "tab:red", "ML": "tab:olive", "MA": "tab:purple", "MS": "tab:blue"}
+
+
+def save_figure(fig: "plt.Figure", path: Path) -> None:
+    """Lay out, write as PNG and free a figure (every command's plots look alike)."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _colour(name: str, i: int) -> str:
@@ -52,6 +59,4 @@ def plot_development(rows: Sequence[dict], names: Sequence[str], path: Path, tit
     ax_m.set_title(title)
     ax_m.grid(alpha=0.3)
     ax_f.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)

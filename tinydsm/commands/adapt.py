@@ -10,7 +10,7 @@ import numpy as np
 from ..config import Event, ExperimentConfig
 from ..errors import UsageError
 from ..experiments import Job, RunRecord, run_jobs
-from ..plots import SKILL_COLOURS, plt
+from ..plots import SKILL_COLOURS, plt, save_figure
 from .common import (add_config, add_learner, add_out, add_seeds, add_workers, check_counts, fmt_min,
                      markdown_table, prepare_out, progress, robot_from, write_json)
 
@@ -119,9 +119,7 @@ def run(args: argparse.Namespace) -> int:
     ax_f.set_xlabel("simulated time [min]")
     ax_m.legend(ncol=len(names), fontsize=8)
     ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W shaded), seed {r0.seed}")
-    fig.tight_layout()
-    fig.savefig(out / "adapt.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "adapt.png")
     (out / "summary.md").write_text(
         f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt --seeds {args.seeds} --at {args.at:g} --grams {args.grams:g}`"
         f"\n\n{md}\n\n![adaptation](adapt.png)\n")

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..config import LEARNER_KINDS, ExperimentConfig
 from ..experiments import Job, run_jobs
-from ..plots import plt
+from ..plots import plt, save_figure
 from ..bands import band
 from .common import (add_config, add_minutes, add_out, add_seeds, add_workers, check_counts, fmt_min,
                      markdown_table, prepare_out, progress, robot_from, write_json)
@@ -51,9 +51,7 @@ def run(args: argparse.Namespace) -> int:
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each")
-    fig.tight_layout()
-    fig.savefig(out / "learners.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "learners.png")
 
     with (out / "runs.csv").open("w", newline="") as fh:
         w = csv.writer(fh)

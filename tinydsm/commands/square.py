@@ -15,7 +15,7 @@ import numpy as np
 from ..config import ExperimentConfig
 from ..development import Development
 from ..errors import UsageError
-from ..plots import plt
+from ..plots import plt, save_figure
 from ..sas import Action, PosePacket
 from .common import (add_config, add_learner, add_minutes, add_out, add_seed, check_counts, markdown_table,
                      prepare_out, progress, robot_from, write_json)
@@ -99,9 +99,7 @@ def run(args: argparse.Namespace) -> int:
     ax.set_ylabel("y [mm]")
     ax.set_title(f"{name}: {args.runs} squares, mean endpoint error {np.mean(errors):.1f} mm")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "square.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "square.png")
     md = markdown_table(["run", "endpoint error [mm]", "camera's reading [mm]", "fitness"],
                         [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
                           f"{r['fitness']:.3f}"] for r in runs])

@@ -11,7 +11,7 @@ from ..bands import band
 from ..config import ExperimentConfig
 from ..experiments import Job, run_jobs
 from ..paper import IM_CONFIG_NAMES, figures, with_im_config
-from ..plots import plt
+from ..plots import plt, save_figure
 from .common import (add_config, add_minutes, add_out, add_seeds, add_workers, check_counts, markdown_table,
                      prepare_out, progress, robot_from, write_json)
 
@@ -83,9 +83,7 @@ def run(args: argparse.Namespace) -> int:
     for ax in (ax_n, ax_h):
         ax.grid(alpha=0.3)
     ax_n.set_title(f"IM health: mean ± sd over {args.seeds} runs")
-    fig.tight_layout()
-    fig.savefig(out / "im_health.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "im_health.png")
 
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     xs = [stats[c]["Nmax"]["mean"] for c in names]
@@ -102,9 +100,7 @@ def run(args: argparse.Namespace) -> int:
     ax.set_ylabel("$\\bar f$ (higher is better)")
     ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "pareto.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "pareto.png")
 
     rows = []
     for c in order:
