@@ -33,9 +33,9 @@ from .sas import Action, PosePacket
 __all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_allocations", "AGENT_STATE",
            "POSE_BUFFER", "COMMAND_BUFFER", "kg_table_layout"]
 
-#: The agent's own state (Agent region, startup): PRNG words, clock, skill sets.
+#: The agent's own state (Agent region, startup): PRNG words, step counter, skill sets.
 AGENT_STATE = Layout("AgentState", [
-    ("rng", UINT32, 4), ("step", UINT32), ("time_ms", UINT32),
+    ("rng", UINT32, 4), ("step", UINT32),
     ("pool", UINT32), ("created", UINT32), ("learned", UINT32), ("selected", INT32),
 ])
 #: SAS buffers (SAS region, startup): the start and end pose packets of an execution ...
@@ -65,10 +65,9 @@ def _learner_params(robot: RobotConfig, kind: str) -> object:
     return {"sa": robot.learner.sa, "q": robot.learner.q}.get(kind)
 
 
-def skill_requests(robot: RobotConfig, spec: SkillSpec, tag_prefix: str | None = None) -> list[Request]:
-    """The records one skill's creation allocates (also used for the capacity figure)."""
-    phase = f"skill:{spec.name}"
-    tag = tag_prefix or phase
+def skill_requests(robot: RobotConfig, spec: SkillSpec) -> list[Request]:
+    """The records one skill's creation allocates (its phase's part of the plan)."""
+    phase = tag = f"skill:{spec.name}"
     reqs = [
         Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec)), f"{tag}/state", phase),
         Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{tag}/fitness", phase),
@@ -82,10 +81,10 @@ def skill_requests(robot: RobotConfig, spec: SkillSpec, tag_prefix: str | None =
     return reqs
 
 
-def plan_allocations(robot: RobotConfig, policy: str | None = None) -> list[Request]:
+def plan_allocations(robot: RobotConfig) -> list[Request]:
     """Every record the agent will ever allocate: startup, then each skill's creation.
 
-    The policy does not change what is requested, only how the regions place it.
+    The memory policy does not change what is requested, only how the regions place it.
     """
     plan = [
         Request(Module.AGENT, AGENT_STATE, "agent/state", "startup"),
@@ -121,7 +120,6 @@ class SkillSlot:
     steps: Record | None
     learner: Record | None
     learner_request: Request | None
-    discovered_step: int
 
     @property
     def k(self) -> int:
@@ -160,7 +158,7 @@ class Agent:
         self.kg = KnowledgeGraph.from_robot(robot)
         self.rng = Rng(seed, STREAM_AGENT)
         self.memory = memory_map(robot)
-        self._requests = {r.tag: r for r in plan_allocations(robot)}
+        self._requests = {r.tag: r for r in self.memory.requests}
         self.state = self.memory.alloc(self._requests["agent/state"])
         kg_rec = self.memory.alloc(self._requests["agent/kg"])
         for i, p in enumerate(self.kg.pred):
@@ -196,7 +194,7 @@ class Agent:
         step = self.state.get("step")
         pool = self.kg.pool(self.learned_mask())
         for i in self.kg.members(pool & ~self.state.get("created")):
-            self._create(i, step)
+            self._create(i)
             events.append(f"discovered:{self.kg.names[i]}")
         self.state.set("pool", pool)
         members = self.kg.members(pool)
@@ -221,7 +219,7 @@ class Agent:
         self._sync_rng()
         return result
 
-    def _create(self, i: int, step: int) -> None:
+    def _create(self, i: int) -> None:
         spec = self.robot.skills[i]
         name = self.kg.names[i]
         alloc = lambda part: self.memory.alloc(self._requests[f"skill:{name}/{part}"])  # noqa: E731
@@ -241,7 +239,7 @@ class Agent:
             steps.set("repeat", spec.repeat)
         sched.set("novelty", self.robot.im.N_init)
         learner_req = self._requests.get(f"skill:{name}/learner")
-        slot = SkillSlot(spec, state, fit, sched, steps, None, learner_req, step)
+        slot = SkillSlot(spec, state, fit, sched, steps, None, learner_req)
         self.slots[i] = slot
         if learner_req is not None:
             self._acquire_learner(slot, learner_req)

@@ -26,7 +26,8 @@ def _colour(name: str, i: int) -> str:
     return SKILL_COLOURS.get(name, f"C{i % 10}")
 
 
-def plot_development(rows: Sequence[dict], names: Sequence[str], path: Path, title: str) -> None:
+def plot_development(rows: Sequence[dict], names: Sequence[str], path: Path, title: str,
+                     f_threshold: float) -> None:
     """Fig. x_A_01: motivation (top) and fitness (bottom) per skill, experience on a second axis."""
     t = [r["t_ms"] / 60_000 for r in rows]
     fig, (ax_m, ax_f) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
@@ -49,8 +50,7 @@ def plot_development(rows: Sequence[dict], names: Sequence[str], path: Path, tit
         ax2.step(t, [r["E"] for r in rows], where="post", color="k", ls=":", lw=1.2)
         ax2.set_ylabel("experience $E_t$")
         ax2.set_ylim(0, max(len(names), 1) + 0.5)
-    thr = rows[0].get("f_threshold", 0.95) if rows else 0.95
-    ax_f.axhline(thr, color="grey", ls="--", lw=0.8)
+    ax_f.axhline(f_threshold, color="grey", ls="--", lw=0.8)
     ax_m.set_ylabel("motivation $m$")
     ax_f.set_ylabel("fitness $f$")
     ax_f.set_ylim(-0.02, 1.02)

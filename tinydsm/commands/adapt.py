@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ..fixed import q16_to_float
 from ..config import Event, ExperimentConfig
 from ..errors import UsageError
 from ..experiments import Job, RunRecord, run_jobs
@@ -81,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     out = prepare_out(args.out)
     with progress(len(jobs), "adapt", unit="runs") as bar:
         records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
-    thresholds = {s.name: s.f_threshold / 65536 for s in robot.skills}
+    thresholds = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
     per_run = [analyse(r, args.at, thresholds) for r in records]
     names = list(thresholds)
 

@@ -103,6 +103,6 @@ def run(args: argparse.Namespace) -> int:
         if exc.key == "memory.sdk_reserved_bytes" and args.sdk_reserved is not None:
             raise BudgetError("--sdk-reserved", exc.value, exc.problem) from None
         raise
-    plan = plan_allocations(robot, policy)
+    plan = plan_allocations(robot)
     report = budget_report(plan, memory, budget=args.budget, capacity_skill=args.capacity_skill)
     return emit(report, args.json)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..fixed import q16_to_float
 from ..config import load_experiment
 from ..development import develop, has_masterable_skills
 from ..plots import plot_development
@@ -38,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
     summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes)
     write_json(out / "summary.json", summary.to_json())
     plot_development(rows, [s.name for s in robot.skills], out / "development.png",
-                     f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}")
+                     f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}",
+                     f_threshold=q16_to_float(robot.im.f_threshold))
     print(format_summary(summary))
     print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}")
     return 0

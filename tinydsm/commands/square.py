@@ -15,6 +15,7 @@ import numpy as np
 from ..config import ExperimentConfig
 from ..development import Development
 from ..errors import UsageError
+from ..fixed import q16_to_float
 from ..plots import plt, save_figure
 from ..sas import Action, PosePacket
 from .common import (add_config, add_learner, add_minutes, add_out, add_seed, check_counts, markdown_table,
@@ -80,11 +81,11 @@ def run(args: argparse.Namespace) -> int:
         io = RecordingIO(world)
         res = agent.perform(name, io)
         (x0, y0, _), (x1, y1, _) = io.path[0], io.path[-1]
-        measured = math.hypot((res.end.x - res.start.x) / 65536, (res.end.y - res.start.y) / 65536)
+        measured = math.hypot(q16_to_float(res.end.x - res.start.x), q16_to_float(res.end.y - res.start.y))
         runs.append({"run": k + 1, "error_mm": math.hypot(x1 - x0, y1 - y0), "camera_error_mm": measured,
-                     "fitness": res.f_new / 65536, "path": [list(p) for p in io.path]})
+                     "fitness": q16_to_float(res.f_new), "path": [list(p) for p in io.path]})
     errors = [r["error_mm"] for r in runs]
-    fit = {s.name: agent.fitness_of(j) / 65536 for j, s in enumerate(robot.skills)}
+    fit = {s.name: q16_to_float(agent.fitness_of(j)) for j, s in enumerate(robot.skills)}
     write_json(out / "results.json", {"skill": name, "seed": args.seed, "minutes": args.minutes,
                                       "mean_error_mm": float(np.mean(errors)), "fitness_after_development": fit,
                                       "runs": runs})
