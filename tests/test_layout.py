@@ -9,8 +9,20 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tinydsm import layout as layout_module
-from tinydsm.layout import (INT8, INT16, INT32, INT64, PTR, UINT8, UINT16, UINT32, UINT64,
-                            Layout, Record, align_up)
+from tinydsm.layout import (
+    INT8,
+    INT16,
+    INT32,
+    INT64,
+    PTR,
+    UINT8,
+    UINT16,
+    UINT32,
+    UINT64,
+    Layout,
+    Record,
+    align_up,
+)
 
 SCALARS = [INT8, UINT8, INT16, UINT16, INT32, UINT32, INT64, UINT64, PTR]
 

@@ -355,7 +355,9 @@ def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
 
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     """Validate a parsed robot TOML document into a RobotConfig (KG checks included)."""
-    from emulator.params import WorldParams  # the world is configured here but not modelled here
+    from emulator.params import (
+        WorldParams,  # the world is configured here but not modelled here
+    )
 
     from . import kg
 

@@ -9,7 +9,14 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, ru
 
 from tinydsm.errors import BudgetError
 from tinydsm.layout import align_up
-from tinydsm.memory import ARENA_HEADER, AllocError, ArenaAllocator, Err, InvariantError, Ok
+from tinydsm.memory import (
+    ARENA_HEADER,
+    AllocError,
+    ArenaAllocator,
+    Err,
+    InvariantError,
+    Ok,
+)
 
 
 def test_the_header_is_16_bytes_as_c_stores_it():

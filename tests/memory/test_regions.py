@@ -11,8 +11,16 @@ from hypothesis import strategies as st
 
 from tinydsm.errors import BudgetError
 from tinydsm.layout import INT32, INT64, UINT8, UINT16, UINT32, Layout, Record
-from tinydsm.memory import (BuddyAllocator, MemoryConfig, MemoryMap, Module, PlanError, Request,
-                            format_table, to_json)
+from tinydsm.memory import (
+    BuddyAllocator,
+    MemoryConfig,
+    MemoryMap,
+    Module,
+    PlanError,
+    Request,
+    format_table,
+    to_json,
+)
 
 AGENT = Layout("AgentState", [("step", UINT32), ("words", INT32, 69)])  # 280 B
 SAS = Layout("SasState", [("words", INT32, 210)])  # 840 B

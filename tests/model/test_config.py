@@ -15,7 +15,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tinydsm.config import (
-    LEARNER_KINDS, RobotConfig, load_experiment, load_robot, parse_experiment, parse_robot,
+    LEARNER_KINDS,
+    RobotConfig,
+    load_experiment,
+    load_robot,
+    parse_experiment,
+    parse_robot,
 )
 from tinydsm.errors import ConfigError
 from tinydsm.fixed import Q16_ONE, q16_from_float

@@ -15,9 +15,31 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from tinydsm.fixed import (
-    DEG_180, DEG_360, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE, Q48_MAX, Q48_MIN, isqrt64, q16_abs,
-    q16_add, q16_div, q16_exp, q16_exp2, q16_from_float, q16_from_int, q16_log2, q16_mul,
-    q16_muldiv, q16_rotate_deg, q16_sqrt, q16_sub, q16_to_float, q16_wrap_deg, q48_mul,
+    DEG_180,
+    DEG_360,
+    Q16_HALF,
+    Q16_MAX,
+    Q16_MIN,
+    Q16_ONE,
+    Q48_MAX,
+    Q48_MIN,
+    isqrt64,
+    q16_abs,
+    q16_add,
+    q16_div,
+    q16_exp,
+    q16_exp2,
+    q16_from_float,
+    q16_from_int,
+    q16_log2,
+    q16_mul,
+    q16_muldiv,
+    q16_rotate_deg,
+    q16_sqrt,
+    q16_sub,
+    q16_to_float,
+    q16_wrap_deg,
+    q48_mul,
 )
 
 ULP = Fraction(1, Q16_ONE)

@@ -9,8 +9,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tinydsm.metrics import (
-    LAMBDA, MU, NEGLECT_EPS, RunMetrics, SelectionTracker, experience, im_score, max_neglect,
-    mean_fitness, selection_entropy, time_average,
+    LAMBDA,
+    MU,
+    NEGLECT_EPS,
+    RunMetrics,
+    SelectionTracker,
+    experience,
+    im_score,
+    max_neglect,
+    mean_fitness,
+    selection_entropy,
+    time_average,
 )
 
 # --- experience -------------------------------------------------------------------------------

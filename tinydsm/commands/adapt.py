@@ -7,13 +7,25 @@ import math
 
 import numpy as np
 
-from ..fixed import q16_to_float
 from ..config import Event, ExperimentConfig
 from ..errors import UsageError
 from ..experiments import Job, RunRecord, run_jobs
+from ..fixed import q16_to_float
 from ..plots import SKILL_COLOURS, plt, save_figure
-from .common import (add_config, add_learner, add_out, add_seeds, add_workers, check_counts, fmt_min,
-                     markdown_table, prepare_out, progress, robot_from, write_json)
+from .common import (
+    add_config,
+    add_learner,
+    add_out,
+    add_seeds,
+    add_workers,
+    check_counts,
+    fmt_min,
+    markdown_table,
+    prepare_out,
+    progress,
+    robot_from,
+    write_json,
+)
 
 __all__ = ["add_arguments", "run", "analyse"]
 

@@ -17,7 +17,15 @@ import sys
 from typing import Sequence, TextIO
 
 from ..errors import BudgetError, UsageError
-from ..memory import POLICIES, BudgetReport, MemoryConfig, MemoryMap, Request, format_table, to_json
+from ..memory import (
+    POLICIES,
+    BudgetReport,
+    MemoryConfig,
+    MemoryMap,
+    Request,
+    format_table,
+    to_json,
+)
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "DEFAULT_CAPACITY_SKILL", "OVER_BUDGET"]
 

@@ -7,12 +7,24 @@ import csv
 
 import numpy as np
 
+from ..bands import band
 from ..config import LEARNER_KINDS, ExperimentConfig
 from ..experiments import Job, run_jobs
 from ..plots import plt, save_figure
-from ..bands import band
-from .common import (add_config, add_minutes, add_out, add_seeds, add_workers, check_counts, fmt_min,
-                     markdown_table, prepare_out, progress, robot_from, write_json)
+from .common import (
+    add_config,
+    add_minutes,
+    add_out,
+    add_seeds,
+    add_workers,
+    check_counts,
+    fmt_min,
+    markdown_table,
+    prepare_out,
+    progress,
+    robot_from,
+    write_json,
+)
 
 __all__ = ["add_arguments", "run"]
 

@@ -4,13 +4,23 @@ from __future__ import annotations
 
 import argparse
 
-from ..fixed import q16_to_float
 from ..config import load_experiment
 from ..development import develop, has_masterable_skills
+from ..fixed import q16_to_float
 from ..plots import plot_development
 from ..summary import format_summary, summarise
-from .common import (add_config, add_learner, add_out, add_seed, positive, prepare_out,
-                     progress, robot_from, write_json, write_jsonl)
+from .common import (
+    add_config,
+    add_learner,
+    add_out,
+    add_seed,
+    positive,
+    prepare_out,
+    progress,
+    robot_from,
+    write_json,
+    write_jsonl,
+)
 
 __all__ = ["add_arguments", "run"]
 

@@ -18,8 +18,19 @@ from ..errors import UsageError
 from ..fixed import q16_to_float
 from ..plots import plt, save_figure
 from ..sas import Action, PosePacket
-from .common import (add_config, add_learner, add_minutes, add_out, add_seed, check_counts, markdown_table,
-                     prepare_out, progress, robot_from, write_json)
+from .common import (
+    add_config,
+    add_learner,
+    add_minutes,
+    add_out,
+    add_seed,
+    check_counts,
+    markdown_table,
+    prepare_out,
+    progress,
+    robot_from,
+    write_json,
+)
 
 __all__ = ["add_arguments", "run", "RecordingIO"]
 

@@ -12,8 +12,19 @@ from ..config import ExperimentConfig
 from ..experiments import Job, run_jobs
 from ..paper import IM_CONFIG_NAMES, figures, with_im_config
 from ..plots import plt, save_figure
-from .common import (add_config, add_minutes, add_out, add_seeds, add_workers, check_counts, markdown_table,
-                     prepare_out, progress, robot_from, write_json)
+from .common import (
+    add_config,
+    add_minutes,
+    add_out,
+    add_seeds,
+    add_workers,
+    check_counts,
+    markdown_table,
+    prepare_out,
+    progress,
+    robot_from,
+    write_json,
+)
 
 __all__ = ["add_arguments", "run", "rank"]
 

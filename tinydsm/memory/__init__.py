@@ -9,8 +9,16 @@
 
 from .arena import ARENA_HEADER, ArenaAllocator
 from .buddy import FREE_LINK, BuddyAllocator, Fragmentation
-from .regions import (HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, MemoryMap, Module,
-                      PlanError, Request)
+from .regions import (
+                      HEAP_MODULES,
+                      PLAN_MODULES,
+                      POLICIES,
+                      MemoryConfig,
+                      MemoryMap,
+                      Module,
+                      PlanError,
+                      Request,
+)
 from .report import BudgetReport, Capacity, ModuleRow, RegionSpan, format_table, to_json
 from .result import AllocError, AllocResult, Err, InvariantError, Ok
 

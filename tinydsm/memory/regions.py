@@ -31,7 +31,15 @@ from ..errors import BudgetError
 from ..layout import Record
 from .arena import ArenaAllocator
 from .buddy import BuddyAllocator
-from .plan import HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, Module, PlanError, Request
+from .plan import (
+    HEAP_MODULES,
+    PLAN_MODULES,
+    POLICIES,
+    MemoryConfig,
+    Module,
+    PlanError,
+    Request,
+)
 from .report import BudgetReport, Capacity, ModuleRow, RegionSpan
 from .sizing import Sizer, place_plan
 
