@@ -413,10 +413,11 @@ def load_robot(path: str | Path | None = None) -> RobotConfig:
 def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
                      seed: int | None = None) -> ExperimentConfig:
     t = _Table(data, "")
-    m = minutes if minutes is not None else t.number("minutes", 15.0)
+    m_file, s_file = t.number("minutes", 15.0), t.get("seed", 1, (int,))
+    m = minutes if minutes is not None else m_file  # the command line overrides the file
     if not m > 0 or not math.isfinite(m):
         raise ConfigError("minutes", m, "must be positive")
-    s = seed if seed is not None else t.get("seed", 1, (int,))
+    s = seed if seed is not None else s_file
     if not 0 <= s < 1 << 64:
         raise ConfigError("seed", s, "must be in [0, 2**64)")
     events = []

@@ -13,7 +13,6 @@ from .common import (
     add_config,
     add_learner,
     add_out,
-    add_seed,
     positive,
     prepare_out,
     progress,
@@ -28,7 +27,7 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    add_seed(p)
+    p.add_argument("--seed", type=int, metavar="N", help="random seed (default: the experiment's, else 1)")
     p.add_argument("--minutes", type=float, metavar="M", help="simulated minutes (default: 15)")
     p.add_argument("--experiment", metavar="F", help="experiment TOML: minutes, seed, [[events]]")
     add_out(p, "out/run")

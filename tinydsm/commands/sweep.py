@@ -109,6 +109,7 @@ def run(args: argparse.Namespace) -> int:
     fig.colorbar(sc, label="$\\bar H$")
     ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
     ax.set_ylabel("$\\bar f$ (higher is better)")
+    ax.margins(x=0.2, y=0.15)  # room for the labels
     ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
     ax.grid(alpha=0.3)
     save_figure(fig, out / "pareto.png")

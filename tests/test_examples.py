@@ -1,0 +1,35 @@
+"""The example configs in examples/ stay valid and do what their comments say."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tinydsm.cli import main
+from tinydsm.config import load_experiment
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_the_payload_experiment_keeps_its_own_seed_unless_the_command_line_overrides_it():
+    exp = load_experiment(EXAMPLES / "payload-experiment.toml")
+    assert (exp.minutes, exp.seed, exp.events[0].at_ms, exp.events[0].grams) == (18.0, 1, 390_000, 380.0)
+    assert load_experiment(EXAMPLES / "payload-experiment.toml", seed=7, minutes=8.0).seed == 7
+
+
+@pytest.mark.slow
+def test_the_payload_experiment_adds_the_load_at_its_time(tmp_path, capsys):
+    exp = tmp_path / "exp.toml"
+    exp.write_text((EXAMPLES / "payload-experiment.toml").read_text().replace("at_min = 6.5", "at_min = 1.5")
+                   .replace("minutes = 18", "minutes = 2"))
+    assert main(["run", "--experiment", str(exp), "--out", str(tmp_path / "o")]) == 0
+    rows = [json.loads(x) for x in (tmp_path / "o" / "trace.jsonl").read_text().splitlines()]
+    loaded = [r for r in rows if "payload:380g" in r["events"]]
+    assert len(loaded) == 1 and loaded[0]["t_ms"] >= 90_000 and loaded[0]["payload_g"] == 380.0
+
+
+def test_the_robot_without_motors_has_no_masterable_skills(tmp_path, capsys):
+    assert main(["run", "--config", str(EXAMPLES / "no-motors.toml"), "--out", str(tmp_path / "o")]) == 0
+    assert "no masterable skills" in capsys.readouterr().out
