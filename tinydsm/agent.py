@@ -26,7 +26,8 @@ from .config import RobotConfig, SkillSpec
 from .errors import BudgetError
 from .kg import KnowledgeGraph
 from .layout import INT32, UINT32, Layout, Record
-from .memory.regions import MemoryMap, Module, Request
+from .memory.plan import Module, Request
+from .memory.regions import MemoryMap
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket
 

@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 from .errors import ConfigError
 from .fixed import Q16_ONE, q16_from_float
-from .memory.regions import MemoryConfig
+from .memory.plan import MemoryConfig
 
 __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",

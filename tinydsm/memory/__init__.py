@@ -3,22 +3,24 @@
 - ``result``: ``AllocError`` codes and the ``Ok``/``Err`` result of every operation;
 - ``buddy``: the binary buddy allocator of the paper's MM (64 B minimum block);
 - ``arena``: the bump allocator (Skills in the paper, every module in ``compact``);
-- ``regions``: ``Request`` plans, ``MemoryConfig`` and the ``MemoryMap`` on simulated SRAM;
+- ``plan``: the ``Module``s, ``Request`` plans and the ``MemoryConfig`` of a robot;
+- ``sizing``: the regions of a plan, sized by allocating it once in scratch allocators;
+- ``regions``: the ``MemoryMap`` on simulated SRAM (alloc, release, reacquire, report);
 - ``report``: the ``BudgetReport`` and its table / JSON forms.
 """
 
 from .arena import ARENA_HEADER, ArenaAllocator
 from .buddy import FREE_LINK, BuddyAllocator, Fragmentation
-from .regions import (
-                      HEAP_MODULES,
-                      PLAN_MODULES,
-                      POLICIES,
-                      MemoryConfig,
-                      MemoryMap,
-                      Module,
-                      PlanError,
-                      Request,
+from .plan import (
+    HEAP_MODULES,
+    PLAN_MODULES,
+    POLICIES,
+    MemoryConfig,
+    Module,
+    PlanError,
+    Request,
 )
+from .regions import MemoryMap
 from .report import BudgetReport, Capacity, ModuleRow, RegionSpan, format_table, to_json
 from .result import AllocError, AllocResult, Err, InvariantError, Ok
 

@@ -43,8 +43,10 @@ from .plan import (
 from .report import BudgetReport, Capacity, ModuleRow, RegionSpan
 from .sizing import Sizer, place_plan
 
+# The plan's types are re-exported: a region is where a Request lands.
 __all__ = ["Module", "Request", "MemoryConfig", "MemoryMap", "PlanError", "POLICIES",
            "PLAN_MODULES", "HEAP_MODULES"]
+
 
 class MemoryMap:
     """The regions of a whole plan on a simulated SRAM, and the allocations in them.
