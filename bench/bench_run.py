@@ -2,7 +2,7 @@
 
     python bench/bench_run.py [--minutes 15] [--seeds 1,2,3]
 
-Target (issue: reference model): >= 300x real time, i.e. 15 simulated minutes in <= 3 s.
+Target: >= 300x real time, i.e. 15 simulated minutes in <= 3 s.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
     python bench/bench_sweep.py [--seeds 10] [--workers N]
 
-Target (issue: experiments): <= 2 minutes on a 2-core machine.
+Target: <= 2 minutes on a 2-core machine.
 """
 
 from __future__ import annotations
