@@ -37,14 +37,12 @@ import math
 import pymunk
 
 from emulator.params import GRAVITY_MM_S2, WorldParams
+from tinydsm.fixed import Q16_ONE, q16_wrap_deg
 from tinydsm.rng import STREAM_WORLD, Rng
 from tinydsm.sas import FORCE_MAX, Action, PosePacket
 
 __all__ = ["World"]
 
-_ONE = 1 << 16
-_HALF_TURN = 180 << 16
-_FULL_TURN = 360 << 16
 _EPS_MS = 1e-9  # event times are compared in float ms
 
 
@@ -108,7 +106,7 @@ class World:
         x += p.camera_sigma_mm * self._gauss()
         y += p.camera_sigma_mm * self._gauss()
         psi = math.degrees(a) + p.camera_sigma_deg * self._gauss()
-        q_psi = (_q16(psi, p.camera_step_deg) + _HALF_TURN) % _FULL_TURN - _HALF_TURN
+        q_psi = q16_wrap_deg(_q16(psi, p.camera_step_deg))
         seq = self._seq
         self._seq = (seq + 1) & 0xFFFF_FFFF
         return PosePacket(_q16(x, p.camera_step_mm), _q16(y, p.camera_step_mm), q_psi, seq)
@@ -242,7 +240,7 @@ def _duty(force_q16: int, dead_zone: float) -> float:
 
 def _q16(value: float, step: float) -> int:
     """Quantise to the camera step, then encode as Q16.16."""
-    return round(math.floor(value / step + 0.5) * step * _ONE)
+    return round(math.floor(value / step + 0.5) * step * Q16_ONE)
 
 
 def _wrap_deg(deg: float) -> float:
