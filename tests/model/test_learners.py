@@ -1,0 +1,95 @@
+"""The learners' formulas: SA's schedule and acceptance, the Q update, random search, the neighbourhood."""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from tinydsm.config import QParams, SaParams
+from tinydsm.fixed import Q16_ONE, q16_exp, q16_from_float, q16_mul, q16_muldiv
+from tinydsm.layout import Record
+from tinydsm.learners import annealing, proposal, qlearning
+from tinydsm.learners import random as rand
+from tinydsm.rng import Rng
+
+SA = SaParams()
+Q = QParams()
+
+
+def _rec(layout):
+    return Record(bytearray(layout.size), 0, layout)
+
+
+def test_sa_temperature_falls_linearly_by_its_step_down_to_its_floor():
+    rec = _rec(annealing.layout(2, SA))
+    annealing.init(rec, SA)
+    temps = []
+    for _ in range(4000):
+        temps.append(rec.get("temperature"))
+        annealing.update(rec, Q16_ONE, 0, Rng(1), SA)  # better: no draw, always accepted
+    assert temps[0] == Q16_ONE and temps[1] == Q16_ONE - SA.T_step
+    assert temps[-1] == SA.T_end == q16_from_float(1e-3) and min(temps) == SA.T_end
+    assert SA.T_step == q16_from_float(3e-4) == 20  # 3e-4 in Q16.16
+
+
+def test_sa_accepts_a_better_candidate_without_drawing_and_a_worse_one_by_metropolis():
+    rec = _rec(annealing.layout(1, SA))
+    annealing.init(rec, SA)
+    rng = Rng(9)
+    before = rng.state_words()
+    assert annealing.update(rec, 40_000, 30_000, rng, SA) and rng.state_words() == before
+    # a drop of 0.5 at T ~ 1 with energy scale 100: exp(-50) is 0 in Q16.16, never accepted
+    assert not any(annealing.update(rec, 0, Q16_ONE // 2, rng, SA) for _ in range(200))
+
+
+@given(st.integers(1, 20_000), st.integers(66, Q16_ONE))
+def test_sa_acceptance_probability_is_exp_of_energy_over_temperature(drop, t):
+    x = q16_muldiv(-drop, SA.energy_scale, t)
+    expected = math.exp(-drop / Q16_ONE * 100 / (t / Q16_ONE))
+    assert abs(q16_exp(x) / Q16_ONE - expected) <= 2 ** -15 + 1e-3 * expected
+
+
+def test_q_update_is_alpha_times_the_error_and_epsilon_decays_to_its_floor():
+    rec = _rec(qlearning.layout(1, Q))
+    qlearning.init(rec, Q)
+    rng = Rng(3)
+    cand = qlearning.propose(rec, [100], 0, [(0, 1000)], rng, Q)
+    a = rec.get("action")
+    assert 0 <= cand[0] <= 1000 and a < qlearning.n_actions(1) == 2
+    qlearning.update(rec, 30_000, 10_000, rng, Q)  # reward r = +20,000 (Q16.16)
+    assert rec.get("q", a) == q16_mul(Q.alpha, 20_000)
+    assert rec.get("epsilon") == q16_mul(Q16_ONE, Q.eps_decay)
+    for _ in range(1000):
+        qlearning.update(rec, 0, 0, rng, Q)
+    assert rec.get("epsilon") == Q.eps_end
+
+
+def test_q_reassesses_the_current_action_after_a_full_round_of_rejections():
+    rec = _rec(qlearning.layout(2, Q))
+    qlearning.init(rec, Q)
+    rng = Rng(4)
+    for _ in range(qlearning.n_actions(2)):
+        qlearning.propose(rec, [0, 0], Q16_ONE // 2, [(-Q16_ONE, Q16_ONE)] * 2, rng, Q)
+        assert not qlearning.update(rec, 0, Q16_ONE // 2, rng, Q)  # worse: rejected
+    assert qlearning.propose(rec, [123, -45], Q16_ONE // 2, [(-Q16_ONE, Q16_ONE)] * 2, rng, Q) == [123, -45]
+    assert rec.get("action") == qlearning.REEVALUATE
+    assert qlearning.update(rec, 0, Q16_ONE // 2, rng, Q) and rec.get("rejections") == 0
+
+
+@given(st.integers(0, 2**32))
+def test_random_search_draws_within_the_ranges_and_always_keeps_its_candidate(seed):
+    rec = _rec(rand.layout(2, None))
+    ranges = [(-Q16_ONE, Q16_ONE), (0, 8000)]
+    cand = rand.propose(rec, [0, 0], 0, ranges, Rng(seed), None)
+    assert all(lo <= v <= hi for v, (lo, hi) in zip(cand, ranges, strict=True))
+    assert rand.update(rec, 0, Q16_ONE, Rng(seed), None)
+
+
+@given(st.integers(0, Q16_ONE), st.integers(1, 10_000))
+def test_the_neighbourhood_shrinks_with_the_remaining_error_down_to_its_floor(f, span):
+    w = proposal.half_width(0, span, f, SA.step_gain, SA.step_min)
+    scale = max(q16_mul(SA.step_gain, Q16_ONE - f), SA.step_min)
+    assert w == max(1, q16_mul(span, scale))
+    assert w <= proposal.half_width(0, span, max(0, f - 1000), SA.step_gain, SA.step_min)
