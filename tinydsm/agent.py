@@ -68,16 +68,16 @@ def _learner_params(robot: RobotConfig, kind: str) -> object:
 
 def skill_requests(robot: RobotConfig, spec: SkillSpec) -> list[Request]:
     """The records one skill's creation allocates (its phase's part of the plan)."""
-    phase = tag = f"skill:{spec.name}"
+    phase = f"skill:{spec.name}"
     reqs = [
-        Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec)), f"{tag}/state", phase),
-        Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{tag}/fitness", phase),
+        Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec)), f"{phase}/state", phase),
+        Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{phase}/fitness", phase),
     ]
     if spec.kind == "sequence":
-        reqs.append(Request(Module.SKILLS, skills.sequence_layout(len(spec.steps)), f"{tag}/steps", phase))
-    reqs.append(Request(Module.SCHEDULER, motivation.SCHEDULER_ENTRY, f"{tag}/scheduler", phase))
+        reqs.append(Request(Module.SKILLS, skills.sequence_layout(len(spec.steps)), f"{phase}/steps", phase))
+    reqs.append(Request(Module.SCHEDULER, motivation.SCHEDULER_ENTRY, f"{phase}/scheduler", phase))
     if spec.learner != "none":
-        reqs.append(Request(Module.LEARNERS, _learner_layout(robot, spec), f"{tag}/learner", phase,
+        reqs.append(Request(Module.LEARNERS, _learner_layout(robot, spec), f"{phase}/learner", phase,
                             releasable=True))
     return reqs
 

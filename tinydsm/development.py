@@ -16,6 +16,7 @@ from .config import ExperimentConfig, RobotConfig
 from .fixed import q16_to_float
 from .kg import KnowledgeGraph
 from .metrics import SelectionTracker, experience, mean_fitness
+from .sas import PosePacket
 
 __all__ = ["Development", "develop", "has_masterable_skills", "Row"]
 
@@ -27,7 +28,7 @@ def has_masterable_skills(robot: RobotConfig) -> bool:
     return KnowledgeGraph.from_robot(robot).pool(0) != 0
 
 
-def _pose(p) -> list[float]:  # noqa: ANN001 - a PosePacket
+def _pose(p: PosePacket) -> list[float]:
     return [q16_to_float(p.x), q16_to_float(p.y), q16_to_float(p.psi)]
 
 

@@ -15,6 +15,7 @@ from ..plots import SKILL_COLOURS, plt, save_figure
 from .common import (
     add_config,
     add_learner,
+    add_minutes,
     add_out,
     add_seeds,
     add_workers,
@@ -34,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
     add_seeds(p, default=5)
-    p.add_argument("--minutes", type=float, default=18.0, metavar="M", help="simulated minutes (default: 18)")
+    add_minutes(p, default=18.0)
     p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
     p.add_argument("--grams", type=float, default=380.0, metavar="G", help="payload mass (default: 380 g)")
     add_workers(p)
