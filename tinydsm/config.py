@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
-from .fixed import Q16_ONE, q16_from_float
+from .fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
 
 __all__ = [
@@ -28,7 +28,7 @@ __all__ = [
 SKILL_KINDS = {"atomic_linear": 2, "atomic_angular": 2, "move_linear": 1, "move_angular": 1, "sequence": 0}
 LEARNER_KINDS = ("sa", "q", "random")
 #: Post-threshold progress: Appendix A literal, or (1 - f) * p_post (docs/paper-notes.md).
-PROGRESS_POST = ("complement", "literal")
+PROGRESS_POST = ("complement", "literal", "slope")
 MAX_SKILLS = 32  # skill sets are uint32 bitmasks on the target
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
 
@@ -43,9 +43,11 @@ class ImParams:
     gamma: int  #: novelty growth otherwise
     p_scale: int  #: progress slope below the threshold
     p_offset: int  #: progress offset below the threshold
-    p_post: int  #: post-threshold slope of the "complement" formula
+    p_post: int  #: the post-threshold parameter of Table im_configs (default p_offset)
     f_threshold: int  #: default fitness threshold of every skill
-    progress_post: str  #: "complement" or "literal"
+    progress_post: str  #: "complement", "literal" or "slope"
+    #: lower bound of the post-threshold progress; Q16_MIN (the default) means none, as in the paper
+    progress_min: int = Q16_MIN
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -245,6 +247,7 @@ def _parse_im(t: _Table) -> ImParams:
         p_scale=t.q16("p_scale", 80.0, lo=0, hi=10_000), p_offset=p_offset,
         p_post=t.q16("p_post", t.data.get("p_offset", 20.0), lo=0, hi=10_000),
         f_threshold=_threshold(t, "f_threshold", 0.95), progress_post=post,
+        progress_min=t.q16("progress_min", q16_to_float(Q16_MIN), lo=q16_to_float(Q16_MIN), hi=10_000),
     )
     t.done()
     return im

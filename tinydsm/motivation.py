@@ -37,14 +37,22 @@ def progress(f: int, f_threshold: int, im: ImParams) -> int:
     Below the threshold: f * p_scale / f_threshold + p_offset (one rounding).
     At or above it, ``im.progress_post`` chooses (docs/paper-notes.md):
     "literal" 1 - f * p_post as printed (p_post = p_offset = 20 in Table
-    im-param; negative), or "complement" (1 - f) * p_post (small, positive).
-    Table im_configs names the post-threshold parameter p_post; both use it.
+    im-param; negative), "complement" (1 - f) * p_post (small, positive), or
+    "slope" 1 - (f - f_threshold) * p_post: 1 at the threshold, falling with
+    slope p_post, and negative past f_threshold + 1 / p_post.
+    Table im_configs names the post-threshold parameter p_post; all three use it.
+    ``im.progress_min`` bounds the result below (off by default): without it a
+    skill assessed at f = 1 has p = 0, so m = 0, and novelty cannot bring it back.
     """
     if f < f_threshold:
         return q16_add(q16_muldiv(f, im.p_scale, f_threshold), im.p_offset)
     if im.progress_post == "literal":
-        return q16_sub(Q16_ONE, q16_mul(f, im.p_post))
-    return q16_mul(Q16_ONE - f, im.p_post)
+        p = q16_sub(Q16_ONE, q16_mul(f, im.p_post))
+    elif im.progress_post == "slope":
+        p = q16_sub(Q16_ONE, q16_mul(f - f_threshold, im.p_post))
+    else:
+        p = q16_mul(Q16_ONE - f, im.p_post)
+    return max(p, im.progress_min)
 
 
 def difficulty(pred_fitness: Sequence[int]) -> int:

@@ -97,6 +97,28 @@ def test_a_learned_skill_is_exploited_assessed_and_its_learner_released():
     assert other.selected != res.selected  # its novelty fell: the other learned skill is next
 
 
+def _selections_of_a_perfect_skill(im_changes: dict, steps: int = 60) -> int:
+    """AML and AMA learned; AMA assessed at exactly f = 1 in the ideal world (pure rotation)."""
+    robot = _robot()
+    atomic = dataclasses.replace(robot, skills=robot.skills[:2], im=dataclasses.replace(robot.im, **im_changes))
+    agent = Agent(atomic, seed=2)
+    world = IdealWorld()
+    agent.step(world)
+    _learned(agent, "AML", fitness=q16_from_float(0.96))
+    agent.slots[agent.kg.names.index("AML")].state.set("params", Q16_ONE // 2 + 300, 1)  # a slight curve
+    _learned(agent, "AMA", fitness=Q16_ONE)
+    aml, ama = agent.kg.names.index("AML"), agent.kg.names.index("AMA")
+    selected = [agent.step(world).selected for _ in range(steps)]
+    assert Q16_ONE > agent.fitness_of(aml) >= agent.slots[aml].spec.f_threshold  # learned, not perfect
+    return selected.count(ama)
+
+
+def test_a_perfectly_assessed_skill_is_never_selected_again_unless_progress_has_a_floor():
+    # (1 - f) * p_post = 0 at f = 1, so m = 0 and novelty cannot help (docs/paper-notes.md)
+    assert _selections_of_a_perfect_skill({}) == 0
+    assert _selections_of_a_perfect_skill({"progress_min": q16_from_float(0.1)}) > 0
+
+
 def test_the_move_skills_are_discovered_once_their_base_skills_are_learned():
     agent = Agent(_robot(), seed=2)
     world = IdealWorld()

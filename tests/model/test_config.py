@@ -223,6 +223,10 @@ def test_unknown_progress_post_is_refused():
     assert_names(refused(lambda d: d["im"].update(progress_post="half")), "im.progress_post", "half")
 
 
+def test_a_progress_floor_beyond_its_range_is_refused():
+    assert_names(refused(lambda d: d["im"].update(progress_min=1e6)), "im.progress_min", 1e6)
+
+
 @pytest.mark.parametrize("where, key", [
     (lambda d: d, "colour"), (lambda d: d["im"], "im.colour"), (lambda d: d["sas"], "sas.colour"),
     (lambda d: d["kg"], "kg.colour"), (lambda d: d["skills"][0], "skills[0].colour"),

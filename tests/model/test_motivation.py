@@ -114,6 +114,39 @@ def test_progress_complement_grows_with_p_post():
     assert abs(q16_to_float(progress(q(0.96), THR, steep)) - 1.4) < 1e-3
 
 
+SLOPE = dataclasses.replace(IM, progress_post="slope")
+
+
+@pytest.mark.parametrize("f", [0.95, 0.97, 0.99, 1.0])
+def test_progress_above_threshold_slope_falls_from_one_with_slope_p_post(f):
+    p = progress(q(f), THR, SLOPE)
+    assert abs(q16_to_float(p) - (1 - (q16_to_float(q(f)) - q16_to_float(THR)) * 20)) < 1e-3
+
+
+def test_progress_slope_equals_complement_for_the_baseline():
+    # 1 - (f - 0.95) * 20 = 20 * (1 - f); they differ by 20 x the threshold's Q16.16 rounding (4 LSB)
+    for f in (0.95, 0.96, 0.975, 0.99, 1.0):
+        assert abs(progress(q(f), THR, SLOPE) - progress(q(f), THR, IM)) <= 4
+
+
+def test_progress_slope_turns_negative_past_threshold_plus_one_over_p_post():
+    # lower_fthr (0.90): a skill at 0.97 is past 0.90 + 1/20 and repels the scheduler
+    thr = q(0.90)
+    assert progress(q(0.94), thr, SLOPE) > 0 > progress(q(0.97), thr, SLOPE)
+    steep = dataclasses.replace(SLOPE, p_post=q(35.0))
+    assert progress(q(0.99), THR, steep) < 0 < progress(q(0.99), THR, SLOPE)
+
+
+def test_progress_min_is_off_by_default_and_a_floor_when_set():
+    assert progress(Q16_ONE, THR, IM) == 0  # f = 1: no progress, so m = 0 whatever the novelty
+    floored = dataclasses.replace(IM, progress_min=q(0.1))
+    assert progress(Q16_ONE, THR, floored) == q(0.1)
+    assert progress(q(0.96), THR, floored) == progress(q(0.96), THR, IM)  # 0.8 is above the floor
+    assert progress(q(0.5), THR, floored) == progress(q(0.5), THR, IM)  # below the threshold: untouched
+    # with a floor, novelty can again outweigh a perfectly assessed skill's tiny progress
+    assert motivation(q(100.0), progress(Q16_ONE, THR, floored), Q16_ONE) > 0
+
+
 def test_progress_switches_formula_exactly_at_the_threshold():
     assert progress(THR, THR, IM) == progress(THR, THR, dataclasses.replace(IM, p_scale=0, p_offset=0))
     assert progress(THR - 1, THR, IM) > 90 * Q16_ONE  # still the ramp
