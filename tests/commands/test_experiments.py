@@ -39,6 +39,19 @@ def test_sweep_results_do_not_depend_on_the_number_of_workers(tmp_path, capsys):
     assert "paper IM Score" in summary and "Paper's ranking" in summary
 
 
+def test_first_seed_runs_the_later_seeds_and_the_summary_says_so(tmp_path, capsys):
+    args = ["sweep", "--seeds", "2", "--minutes", "2", "--configs", "baseline,high_explore"]
+    assert _run(args + ["--first-seed", "2", "--out", str(tmp_path / "a")], capsys)[0] == 0
+    assert _run(args + ["--seeds", "3", "--out", str(tmp_path / "b")], capsys)[0] == 0
+    later = (tmp_path / "a" / "runs.csv").read_text().splitlines()
+    seeds_1_to_3 = (tmp_path / "b" / "runs.csv").read_text().splitlines()
+    # each run depends on its seed alone: seeds 2-3 of one sweep are seeds 2-3 of the other
+    assert later[1:] == [r for r in seeds_1_to_3[1:] if r.split(",")[1] in ("2", "3")]
+    assert "--seeds 2 --first-seed 2" in (tmp_path / "a" / "summary.md").read_text()
+    data = json.loads((tmp_path / "a" / "results.json").read_text())
+    assert data["first_seed"] == 2 and set(data["paired_vs_baseline"]) == {"high_explore"}
+
+
 def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
     code, out, _ = _run(["adapt", "--seeds", "1", "--minutes", "5", "--at", "3", "--out", str(tmp_path)], capsys)
     assert code == 0
@@ -60,6 +73,7 @@ def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):
     (["sweep", "--seeds", "-3"], "--seeds"),
     (["learners", "--minutes", "0"], "--minutes"),
     (["sweep", "--minutes", "-1"], "--minutes"),
+    (["sweep", "--first-seed", "0"], "--first-seed"),
     (["square", "--runs", "0"], "--runs"),
     (["sweep", "--configs", "baseline,warp_speed"], "--configs"),
     (["adapt", "--at", "20", "--minutes", "18"], "--at"),

@@ -18,6 +18,8 @@ from .common import (
     add_minutes,
     add_out,
     add_seeds,
+    seed_range,
+    seeds_flag,
     add_workers,
     check_counts,
     fmt_min,
@@ -91,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     robot = robot_from(args)
     event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
-            for s in range(1, args.seeds + 1)]
+            for s in seed_range(args)]
     out = prepare_out(args.out)
     with progress(len(jobs), "adapt", unit="runs") as bar:
         records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
@@ -135,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W shaded), seed {r0.seed}")
     save_figure(fig, out / "adapt.png")
     (out / "summary.md").write_text(
-        f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt --seeds {args.seeds} --at {args.at:g} --grams {args.grams:g}`"
+        f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"
         f"\n\n{md}\n\n![adaptation](adapt.png)\n")
     print(md)
     print(f"wrote {out}/summary.md, results.json, adapt.png")

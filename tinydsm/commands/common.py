@@ -84,7 +84,19 @@ def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
 
 def add_seeds(p: argparse.ArgumentParser, default: int = 10) -> None:
     p.add_argument("--seeds", type=int, default=default, metavar="N",
-                   help=f"runs per group, seeds 1..N (default: {default})")
+                   help=f"runs per group (default: {default})")
+    p.add_argument("--first-seed", type=int, default=1, metavar="S",
+                   help="seeds S..S+N-1, to repeat an experiment on fresh seeds (default: 1)")
+
+
+def seed_range(args: argparse.Namespace) -> range:
+    return range(args.first_seed, args.first_seed + args.seeds)
+
+
+def seeds_flag(args: argparse.Namespace) -> str:
+    """The --seeds (and --first-seed) part of a command line, for the summaries."""
+    first = "" if args.first_seed == 1 else f" --first-seed {args.first_seed}"
+    return f"--seeds {args.seeds}{first}"
 
 
 def add_workers(p: argparse.ArgumentParser) -> None:
@@ -92,11 +104,11 @@ def add_workers(p: argparse.ArgumentParser) -> None:
 
 
 def check_counts(args: argparse.Namespace) -> None:
-    """--seeds, --runs, --minutes and --workers must be positive where given."""
-    for name in ("seeds", "runs", "minutes", "workers"):
+    """--seeds, --first-seed, --runs, --minutes and --workers must be positive where given."""
+    for name in ("seeds", "first_seed", "runs", "minutes", "workers"):
         v = getattr(args, name, None)
         if v is not None:
-            positive(f"--{name}", v)
+            positive(f"--{name.replace('_', '-')}", v)
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:

@@ -16,6 +16,8 @@ from .common import (
     add_minutes,
     add_out,
     add_seeds,
+    seed_range,
+    seeds_flag,
     add_workers,
     check_counts,
     fmt_min,
@@ -43,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     check_counts(args)
     base = robot_from(args)
     jobs = [Job(kind, base.with_learner(kind), ExperimentConfig(minutes=args.minutes, seed=seed))
-            for kind in LEARNER_KINDS for seed in range(1, args.seeds + 1)]
+            for kind in LEARNER_KINDS for seed in seed_range(args)]
     out = prepare_out(args.out)
     with progress(len(jobs), "learners", unit="runs") as bar:
         records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
@@ -86,11 +88,11 @@ def run(args: argparse.Namespace) -> int:
         table.append([kind, f"{np.mean(final):.3f}", f"{min(final):.3f}–{max(final):.3f}"]
                      + [f"{fmt_min(data[kind]['skills'][n]['mean_time_to_f_thr_min'])} "
                         f"({len(reached[n])}/{len(runs)})" for n in names])
-    write_json(out / "results.json", {"seeds": args.seeds, "minutes": args.minutes, "learners": data})
+    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes, "learners": data})
     md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
                         table)
     (out / "summary.md").write_text(
-        f"# Learners (Sec. V-E-1)\n\n`tinydsm learners --seeds {args.seeds} --minutes {args.minutes:g}`\n\n"
+        f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}`\n\n"
         f"{md}\n\n![mean fitness](learners.png)\n")
     print(md)
     print(f"wrote {out}/summary.md, results.json, runs.csv, learners.png")

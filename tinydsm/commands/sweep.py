@@ -17,6 +17,8 @@ from .common import (
     add_minutes,
     add_out,
     add_seeds,
+    seed_range,
+    seeds_flag,
     add_workers,
     check_counts,
     markdown_table,
@@ -26,7 +28,9 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "rank"]
+__all__ = ["add_arguments", "run", "rank", "paired_against"]
+
+REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -46,13 +50,34 @@ def rank(stats: dict[str, dict]) -> list[str]:
     return sorted(stats, key=lambda c: -stats[c]["score"]["mean"])
 
 
+def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[str, dict]:
+    """Each configuration's IM Score minus the reference's, seed by seed.
+
+    Runs with the same seed share the world's noise stream and the agent's
+    stream until their decisions diverge, so the paired difference spreads less
+    than two independent means would. A difference is ``resolved`` when it lies
+    more than two standard errors from zero; otherwise this many seeds cannot
+    order the two configurations.
+    """
+    out = {}
+    ref = scores[reference]
+    for c, by_seed in scores.items():
+        if c == reference:
+            continue
+        d = np.array([by_seed[s] - ref[s] for s in sorted(by_seed) if s in ref])
+        se = float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("inf")
+        out[c] = {"mean": float(np.mean(d)), "se": se, "resolved": bool(abs(np.mean(d)) > 2 * se),
+                  "identical": bool(np.all(d == 0))}
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     base = robot_from(args)
     names = [c for c in args.configs.split(",") if c]
     robots = {c: with_im_config(base, c) for c in names}  # validates the names before any run
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s))
-            for c in names for s in range(1, args.seeds + 1)]
+            for c in names for s in seed_range(args)]
     out = prepare_out(args.out)
     with progress(len(jobs), "sweep", unit="runs") as bar:
         records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
@@ -65,6 +90,10 @@ def run(args: argparse.Namespace) -> int:
         stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
                     for k, v in cols.items()}
     order = rank(stats)
+    paired = {}
+    if REFERENCE in names:
+        paired = paired_against({c: {r.seed: r.metrics.score for r in records if r.label == c} for c in names},
+                                REFERENCE)
     paper = figures()["im"]["scores"]
     paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
@@ -75,8 +104,9 @@ def run(args: argparse.Namespace) -> int:
             m = r.metrics
             w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
                         f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
-    write_json(out / "results.json", {"seeds": args.seeds, "minutes": args.minutes, "configs": stats,
-                                      "ranking": order, "paper_ranking": paper_order})
+    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
+                                      "configs": stats, "ranking": order, "paper_ranking": paper_order,
+                                      f"paired_vs_{REFERENCE}": paired})
 
     grid = np.linspace(0, args.minutes, 301)
     fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -113,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
     ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
     ax.grid(alpha=0.3)
     save_figure(fig, out / "pareto.png")
+    if paired:
+        _plot_paired(paired, args.seeds, out / "paired.png")
 
     rows = []
     for c in order:
@@ -121,15 +153,48 @@ def run(args: argparse.Namespace) -> int:
                      f"{s['score']['mean']:.3f} ± {s['score']['sd']:.3f}",
                      f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
                      f"{p.get('Nmax', float('nan')):.2f}",
-                     f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}"])
+                     f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}",
+                     _paired_cell(paired.get(c))])
     md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
-                         "paper IM Score"], rows)
-    text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep --seeds {args.seeds} "
+                         "paper IM Score", f"Δ vs {REFERENCE} (paired)"], rows)
+    text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
             f"--minutes {args.minutes:g}`\n\nOur ranking: {' > '.join(order)}\n\n"
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
-            "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n")
+            f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
+            "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
+            "of zero, which this many seeds cannot order.\n\n"
+            "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
+            + ("\n![Paired differences](paired.png)\n" if paired else ""))
     (out / "summary.md").write_text(text)
     print(md)
     print("ranking:", " > ".join(order))
-    print(f"wrote {out}/summary.md, results.json, runs.csv, im_health.png, pareto.png")
+    unresolved = [c for c, d in paired.items() if not d["resolved"]]
+    if unresolved:
+        print(f"within noise of {REFERENCE} at {args.seeds} seeds: {', '.join(unresolved)}")
+    print(f"wrote {out}/summary.md, results.json, runs.csv, im_health.png, pareto.png"
+          + (", paired.png" if paired else ""))
     return 0
+
+
+def _plot_paired(paired: dict[str, dict], seeds: int, path) -> None:
+    """Each configuration's IM Score minus the baseline's, with a two-standard-error bar."""
+    names = sorted(paired, key=lambda c: paired[c]["mean"])
+    fig, ax = plt.subplots(figsize=(6.5, 0.5 * len(names) + 1.5))
+    for i, c in enumerate(names):
+        d = paired[c]
+        ax.errorbar(d["mean"], i, xerr=2 * d["se"], fmt="o", capsize=4,
+                    color="C3" if d["resolved"] else "0.4")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_yticks(range(len(names)), names)
+    ax.set_xlabel(f"IM Score − {REFERENCE} (same seeds), ± 2 SE")
+    ax.set_title(f"paired differences over {seeds} seeds; red = resolved")
+    ax.grid(alpha=0.3, axis="x")
+    save_figure(fig, path)
+
+
+def _paired_cell(d: dict | None) -> str:
+    if d is None:
+        return "—"
+    if d["identical"]:
+        return "0 (identical runs)"
+    return f"{d['mean']:+.3f} ± {d['se']:.3f}" + ("" if d["resolved"] else " (within noise)")

@@ -1,0 +1,43 @@
+"""The sweep's seed-by-seed comparison with the baseline."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from tinydsm.commands.sweep import paired_against, rank
+
+
+def test_paired_difference_is_the_mean_of_the_per_seed_differences():
+    scores = {"baseline": {1: 0.50, 2: 0.60, 3: 0.55}, "other": {1: 0.40, 2: 0.52, 3: 0.44}}
+    d = paired_against(scores, "baseline")["other"]
+    diffs = [-0.10, -0.08, -0.11]
+    mean = sum(diffs) / 3
+    sd = math.sqrt(sum((x - mean) ** 2 for x in diffs) / 2)
+    assert d["mean"] == pytest.approx(mean) and d["se"] == pytest.approx(sd / math.sqrt(3))
+    assert d["resolved"] and not d["identical"]
+
+
+def test_a_shift_shared_by_every_seed_is_resolved_even_when_runs_spread_widely():
+    # the runs spread by 0.3 between seeds, but the other configuration is 0.01 below on every seed
+    base = {s: 0.3 * (s % 3) for s in range(1, 11)}
+    other = {s: v - 0.01 + 0.001 * (s % 2) for s, v in base.items()}
+    assert paired_against({"baseline": base, "other": other}, "baseline")["other"]["resolved"]
+
+
+def test_a_difference_that_changes_sign_is_within_noise():
+    scores = {"baseline": {1: 0.5, 2: 0.5, 3: 0.5, 4: 0.5}, "other": {1: 0.55, 2: 0.46, 3: 0.53, 4: 0.47}}
+    d = paired_against(scores, "baseline")["other"]
+    assert not d["resolved"]
+
+
+def test_identical_runs_are_reported_as_such():
+    scores = {"baseline": {1: 0.5, 2: 0.6}, "same": {1: 0.5, 2: 0.6}}
+    d = paired_against(scores, "baseline")["same"]
+    assert d["identical"] and not d["resolved"]
+
+
+def test_rank_orders_by_mean_score_best_first():
+    stats = {c: {"score": {"mean": m}} for c, m in (("a", 0.5), ("b", 0.7), ("c", 0.6))}
+    assert rank(stats) == ["b", "c", "a"]
