@@ -74,6 +74,7 @@ def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):
     (["learners", "--minutes", "0"], "--minutes"),
     (["sweep", "--minutes", "-1"], "--minutes"),
     (["sweep", "--first-seed", "0"], "--first-seed"),
+    (["learners", "--first-seed", str(2**64 - 5)], "--first-seed"),
     (["square", "--runs", "0"], "--runs"),
     (["sweep", "--configs", "baseline,warp_speed"], "--configs"),
     (["adapt", "--at", "20", "--minutes", "18"], "--at"),

@@ -109,6 +109,9 @@ def check_counts(args: argparse.Namespace) -> None:
         v = getattr(args, name, None)
         if v is not None:
             positive(f"--{name.replace('_', '-')}", v)
+    first = getattr(args, "first_seed", None)
+    if first is not None and first + args.seeds > 2**64:
+        raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
