@@ -41,3 +41,8 @@ def test_identical_runs_are_reported_as_such():
 def test_rank_orders_by_mean_score_best_first():
     stats = {c: {"score": {"mean": m}} for c, m in (("a", 0.5), ("b", 0.7), ("c", 0.6))}
     assert rank(stats) == ["b", "c", "a"]
+
+
+def test_one_seed_has_no_standard_error_and_orders_nothing():
+    d = paired_against({"baseline": {1: 0.5}, "other": {1: 0.7}}, "baseline")["other"]
+    assert d["se"] is None and not d["resolved"] and d["mean"] == pytest.approx(0.2)

@@ -54,10 +54,10 @@ def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[
     """Each configuration's IM Score minus the reference's, seed by seed.
 
     Runs with the same seed share the world's noise stream and the agent's
-    stream until their decisions diverge, so the paired difference spreads less
-    than two independent means would. A difference is ``resolved`` when it lies
+    stream until their decisions diverge, so the paired difference can spread
+    less than two independent means. A difference is ``resolved`` when it lies
     more than two standard errors from zero; otherwise this many seeds cannot
-    order the two configurations.
+    order the two configurations. One seed gives no standard error (None).
     """
     out = {}
     ref = scores[reference]
@@ -65,8 +65,9 @@ def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[
         if c == reference:
             continue
         d = np.array([by_seed[s] - ref[s] for s in sorted(by_seed) if s in ref])
-        se = float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("inf")
-        out[c] = {"mean": float(np.mean(d)), "se": se, "resolved": bool(abs(np.mean(d)) > 2 * se),
+        se = float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None
+        out[c] = {"mean": float(np.mean(d)), "se": se,
+                  "resolved": se is not None and bool(abs(np.mean(d)) > 2 * se),
                   "identical": bool(np.all(d == 0))}
     return out
 
@@ -170,7 +171,8 @@ def run(args: argparse.Namespace) -> int:
     print("ranking:", " > ".join(order))
     unresolved = [c for c, d in paired.items() if not d["resolved"]]
     if unresolved:
-        print(f"within noise of {REFERENCE} at {args.seeds} seeds: {', '.join(unresolved)}")
+        seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
+        print(f"not resolved from {REFERENCE} by {seeds}: {', '.join(unresolved)}")
     print(f"wrote {out}/summary.md, results.json, runs.csv, im_health.png, pareto.png"
           + (", paired.png" if paired else ""))
     return 0
@@ -182,7 +184,7 @@ def _plot_paired(paired: dict[str, dict], seeds: int, path) -> None:
     fig, ax = plt.subplots(figsize=(6.5, 0.5 * len(names) + 1.5))
     for i, c in enumerate(names):
         d = paired[c]
-        ax.errorbar(d["mean"], i, xerr=2 * d["se"], fmt="o", capsize=4,
+        ax.errorbar(d["mean"], i, xerr=2 * (d["se"] or 0.0), fmt="o", capsize=4,
                     color="C3" if d["resolved"] else "0.4")
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(range(len(names)), names)
@@ -197,4 +199,6 @@ def _paired_cell(d: dict | None) -> str:
         return "—"
     if d["identical"]:
         return "0 (identical runs)"
+    if d["se"] is None:
+        return f"{d['mean']:+.3f} (one seed)"
     return f"{d['mean']:+.3f} ± {d['se']:.3f}" + ("" if d["resolved"] else " (within noise)")
