@@ -18,8 +18,6 @@ from .common import (
     add_minutes,
     add_out,
     add_seeds,
-    seed_range,
-    seeds_flag,
     add_workers,
     check_counts,
     fmt_min,
@@ -27,6 +25,8 @@ from .common import (
     prepare_out,
     progress,
     robot_from,
+    seed_range,
+    seeds_flag,
     write_json,
 )
 

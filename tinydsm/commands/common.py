@@ -13,8 +13,9 @@ from tqdm import tqdm
 from ..config import LEARNER_KINDS, RobotConfig, load_robot
 from ..errors import UsageError
 
-__all__ = ["add_config", "add_out", "add_seed", "add_minutes", "add_learner", "robot_from",
-           "progress", "positive", "write_json", "write_jsonl", "prepare_out"]
+__all__ = ["add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
+           "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "positive", "write_json",
+           "write_jsonl", "prepare_out", "markdown_table", "fmt_min"]
 
 
 def add_config(p: argparse.ArgumentParser) -> None:

@@ -16,8 +16,6 @@ from .common import (
     add_minutes,
     add_out,
     add_seeds,
-    seed_range,
-    seeds_flag,
     add_workers,
     check_counts,
     fmt_min,
@@ -25,6 +23,8 @@ from .common import (
     prepare_out,
     progress,
     robot_from,
+    seed_range,
+    seeds_flag,
     write_json,
 )
 
@@ -88,7 +88,8 @@ def run(args: argparse.Namespace) -> int:
         table.append([kind, f"{np.mean(final):.3f}", f"{min(final):.3f}–{max(final):.3f}"]
                      + [f"{fmt_min(data[kind]['skills'][n]['mean_time_to_f_thr_min'])} "
                         f"({len(reached[n])}/{len(runs)})" for n in names])
-    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes, "learners": data})
+    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed,
+                                      "minutes": args.minutes, "learners": data})
     md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
                         table)
     (out / "summary.md").write_text(

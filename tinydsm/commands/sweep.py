@@ -17,14 +17,14 @@ from .common import (
     add_minutes,
     add_out,
     add_seeds,
-    seed_range,
-    seeds_flag,
     add_workers,
     check_counts,
     markdown_table,
     prepare_out,
     progress,
     robot_from,
+    seed_range,
+    seeds_flag,
     write_json,
 )
 
