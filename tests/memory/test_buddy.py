@@ -223,11 +223,17 @@ def test_checker_catches_a_free_list_link_to_a_used_block():
         a.check_invariants()
 
 
-def test_checker_catches_a_broken_back_link():
+def _two_blocks_in_list_0() -> BuddyAllocator:
+    """Six 64 B blocks allocated, the second and fourth freed: free list 0 holds two blocks."""
     a = BuddyAllocator(1024, 64)
     offs = [a.alloc(64).offset for _ in range(6)]
     a.free(offs[1])
-    a.free(offs[3])  # list 0 now holds two blocks
+    a.free(offs[3])
+    return a
+
+
+def test_checker_catches_a_broken_back_link():
+    a = _two_blocks_in_list_0()
     second = a.link(a.free_head(0)).get("next")
     assert second != NIL
     a.link(second).set("prev", NIL)
@@ -236,10 +242,7 @@ def test_checker_catches_a_broken_back_link():
 
 
 def test_checker_catches_a_free_list_cycle():
-    a = BuddyAllocator(1024, 64)
-    offs = [a.alloc(64).offset for _ in range(6)]
-    a.free(offs[1])
-    a.free(offs[3])
+    a = _two_blocks_in_list_0()
     head = a.free_head(0)
     second = a.link(head).get("next")
     a.link(second).set("next", head)

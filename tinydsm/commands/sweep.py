@@ -83,9 +83,10 @@ def run(args: argparse.Namespace) -> int:
     with progress(len(jobs), "sweep", unit="runs") as bar:
         records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
 
+    runs_of = {c: [r for r in records if r.label == c] for c in names}
     stats: dict[str, dict] = {}
     for c in names:
-        runs = [r for r in records if r.label == c]
+        runs = runs_of[c]
         cols = {"f": [r.metrics.f_bar for r in runs], "H": [r.metrics.h_bar for r in runs],
                 "Nmax": [r.metrics.nmax_bar for r in runs], "score": [r.metrics.score for r in runs]}
         stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
@@ -93,8 +94,7 @@ def run(args: argparse.Namespace) -> int:
     order = rank(stats)
     paired = {}
     if REFERENCE in names:
-        paired = paired_against({c: {r.seed: r.metrics.score for r in records if r.label == c} for c in names},
-                                REFERENCE)
+        paired = paired_against({c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}, REFERENCE)
     paper = figures()["im"]["scores"]
     paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
     grid = np.linspace(0, args.minutes, 301)
     fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for i, c in enumerate(names):
-        runs = [r for r in records if r.label == c]
+        runs = runs_of[c]
         for ax, attr in ((ax_n, "n_max"), (ax_h, "entropy")):
             mean, _, _, sd = band([(r.t_min, getattr(r, attr)) for r in runs], grid)
             ax.plot(grid, mean, color=f"C{i}", label=c)
