@@ -17,6 +17,7 @@ from typing import Any, Mapping
 from .errors import ConfigError
 from .fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
+from .metrics import HEALTH_SCOPES
 
 __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
@@ -158,6 +159,7 @@ class ExperimentConfig:
     minutes: float = 15.0
     seed: int = 1
     events: tuple[Event, ...] = ()
+    health: str = "pool"  #: which skills the metrics of Appendix C range over (metrics.HEALTH_SCOPES)
 
     @property
     def duration_ms(self) -> int:
@@ -414,7 +416,7 @@ def load_robot(path: str | Path | None = None) -> RobotConfig:
 
 
 def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
-                     seed: int | None = None) -> ExperimentConfig:
+                     seed: int | None = None, health: str | None = None) -> ExperimentConfig:
     t = _Table(data, "")
     m_file, s_file = t.number("minutes", 15.0), t.get("seed", 1, (int,))
     m = minutes if minutes is not None else m_file  # the command line overrides the file
@@ -423,6 +425,10 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
     s = seed if seed is not None else s_file
     if not 0 <= s < 1 << 64:
         raise ConfigError("seed", s, "must be in [0, 2**64)")
+    h_file = t.get("health", "pool", (str,))
+    if h_file not in HEALTH_SCOPES:
+        raise ConfigError("health", h_file, f"must be one of {', '.join(HEALTH_SCOPES)}")
+    h = health if health is not None else h_file
     events = []
     for i, raw in enumerate(t.get("events", [], (list,))):
         e = _Table(raw, f"events[{i}]")
@@ -435,7 +441,8 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
         events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True))))
         e.done()
     t.done()
-    return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)))
+    return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)),
+                            health=h)
 
 
 def load_experiment(path: str | Path | None = None, **overrides: Any) -> ExperimentConfig:

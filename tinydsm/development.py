@@ -46,7 +46,7 @@ class Development:
         ``on_step(time_ms)`` is called after each step (for progress bars).
         """
         agent, world, robot, experiment = self.agent, self.world, self.robot, self.experiment
-        tracker = SelectionTracker(agent.kg.n)
+        tracker = SelectionTracker(agent.kg.n, experiment.health)
         names = agent.kg.names
         thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
         pending = list(experiment.events)

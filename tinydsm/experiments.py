@@ -52,7 +52,8 @@ def execute_job(job: Job) -> RunRecord:
     rows = list(develop(job.robot, job.experiment))
     names = [s.name for s in job.robot.skills]
     nan = math.nan
-    summary = summarise(job.robot, rows, seed=job.experiment.seed, minutes=job.experiment.minutes)
+    summary = summarise(job.robot, rows, seed=job.experiment.seed, minutes=job.experiment.minutes,
+                        health=job.experiment.health)
     return RunRecord(
         label=job.label,
         seed=job.experiment.seed,

@@ -5,9 +5,9 @@ decision of the agent.
 
 - experience E_t = number of pool skills with f >= f_threshold (Appendix B);
 - maximum neglect N_max(t) = log10(max_k R_k(t) + 1e-3), R_k = steps since
-  skill k of the pool was last selected (or discovered) (Appendix C);
+  skill k was last selected (Appendix C);
 - selection entropy H(t) = -sum p_k log p_k / log K over the cumulative
-  selection counts of the K discovered skills, 0 while K <= 1 (Appendix C);
+  selection counts C_k of K skills, 0 while K <= 1 (Appendix C);
 - mean fitness over all skills of the KG (an undiscovered skill counts 0);
 - IM Score = f_bar - 0.25 * Nmax_bar + 0.05 * H_bar, each averaged over simulated
   time: the value after a step holds until the next step ends (interactions
@@ -20,8 +20,15 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
+#: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
+#: "pool": N_max over the current pool, R_k counted from a skill's discovery, and H over
+#: the K skills discovered so far; "kg": every skill of the KG from t0 (a skill not yet
+#: selected has R_k = t), and H normalised by log K for all K skills of the KG.
+HEALTH_SCOPES = ("pool", "kg")
+
 __all__ = ["experience", "max_neglect", "selection_entropy", "mean_fitness", "im_score",
-           "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS"]
+           "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS",
+           "HEALTH_SCOPES"]
 
 LAMBDA = 0.25  #: weight of the neglect penalty in the IM Score
 MU = 0.05  #: weight of the entropy reward in the IM Score
@@ -75,10 +82,14 @@ def time_average(values: Sequence[float], t_end: Sequence[float], until: float) 
 class SelectionTracker:
     """Selection counts C_k and last-selection steps, fed one step at a time."""
 
-    def __init__(self, n_skills: int) -> None:
+    def __init__(self, n_skills: int, scope: str = "pool") -> None:
+        if scope not in HEALTH_SCOPES:
+            raise ValueError(f"health scope must be one of {HEALTH_SCOPES}, got {scope!r}")
+        self.scope = scope
         self.counts = [0] * n_skills
-        self.last = [-1] * n_skills  # step of the last selection or of the discovery
-        self.discovered = [False] * n_skills
+        # step of the last selection; of the discovery ("pool") or t0 ("kg") before one
+        self.last = [-1 if scope == "pool" else 0] * n_skills
+        self.discovered = [scope == "kg"] * n_skills
 
     def record(self, step: int, selected: int, pool: Iterable[int]) -> tuple[float, float]:
         """Account one step; returns (N_max, H) after it."""
@@ -88,7 +99,8 @@ class SelectionTracker:
                 self.discovered[k], self.last[k] = True, step
         self.counts[selected] += 1
         self.last[selected] = step
-        n_max = max_neglect(step - self.last[k] for k in pool)
+        watched = pool if self.scope == "pool" else range(len(self.counts))
+        n_max = max_neglect(step - self.last[k] for k in watched)
         h = selection_entropy([c for c, d in zip(self.counts, self.discovered) if d])
         return n_max, h
 

@@ -31,6 +31,7 @@ class RunSummary:
     final_experience: int
     skills: tuple[SkillSummary, ...]
     metrics: RunMetrics
+    health: str = "pool"  #: the skills H and N_max range over (metrics.HEALTH_SCOPES)
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -38,7 +39,8 @@ class RunSummary:
         return d
 
 
-def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: float) -> RunSummary:
+def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: float,
+              health: str = "pool") -> RunSummary:
     out = []
     for spec in robot.skills:
         thr = q16_to_float(spec.f_threshold)
@@ -57,7 +59,7 @@ def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: f
         out.append(SkillSummary(spec.name, disc, learned, final, count))
     learner = robot.learner.kind
     return RunSummary(robot.name, learner, seed, minutes, len(rows), rows[-1]["E"] if rows else 0,
-                      tuple(out), RunMetrics.from_rows(rows, minutes * 60_000))
+                      tuple(out), RunMetrics.from_rows(rows, minutes * 60_000), health)
 
 
 def _minutes(v: float | None) -> str:
@@ -75,5 +77,6 @@ def format_summary(s: RunSummary) -> str:
                      f"{k.final_fitness:>10.3f}{k.executions:>7}")
     m = s.metrics
     lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {m.final_mean_fitness:.3f}; "
-                 f"time-averaged f {m.f_bar:.3f}, H {m.h_bar:.3f}, Nmax {m.nmax_bar:.2f}, IM Score {m.score:.3f}")
+                 f"time-averaged f {m.f_bar:.3f}, H {m.h_bar:.3f}, Nmax {m.nmax_bar:.2f}, IM Score {m.score:.3f}"
+                 + (" (H and Nmax over every KG skill)" if s.health == "kg" else ""))
     return "\n".join(lines)

@@ -52,6 +52,18 @@ def test_first_seed_runs_the_later_seeds_and_the_summary_says_so(tmp_path, capsy
     assert data["first_seed"] == 2 and set(data["paired_vs_baseline"]) == {"high_explore"}
 
 
+def test_sweep_over_every_kg_skill_says_so_and_counts_more_neglect(tmp_path, capsys):
+    args = ["sweep", "--seeds", "1", "--minutes", "3", "--configs", "baseline"]
+    assert _run(args + ["--out", str(tmp_path / "pool")], capsys)[0] == 0
+    assert _run(args + ["--health", "kg", "--out", str(tmp_path / "kg")], capsys)[0] == 0
+    pool, kg = (json.loads((tmp_path / d / "results.json").read_text()) for d in ("pool", "kg"))
+    assert (pool["health"], kg["health"]) == ("pool", "kg")
+    # the same run: the fitness is the same, but undiscovered skills now count as neglected
+    assert kg["configs"]["baseline"]["f"] == pool["configs"]["baseline"]["f"]
+    assert kg["configs"]["baseline"]["Nmax"]["mean"] > pool["configs"]["baseline"]["Nmax"]["mean"]
+    assert "--health kg" in (tmp_path / "kg" / "summary.md").read_text()
+
+
 def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
     code, out, _ = _run(["adapt", "--seeds", "1", "--minutes", "5", "--at", "3", "--out", str(tmp_path)], capsys)
     assert code == 0
@@ -81,6 +93,8 @@ def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):
     (["adapt", "--grams", "-5"], "--grams"),
     (["run", "--minutes", "0"], "--minutes"),
     (["run", "--learner", "genetic"], "--learner"),
+    (["run", "--health", "everything"], "--health"),
+    (["sweep", "--health", "KG"], "--health"),
 ])
 def test_bad_arguments_name_the_argument_exit_2_and_write_nothing(tmp_path, capsys, args, key):
     out_dir = tmp_path / "out"

@@ -322,6 +322,12 @@ def test_default_experiment_is_15_minutes():
     assert (e.minutes, e.duration_ms, e.events) == (15.0, 900_000, ())
 
 
+def test_the_health_scope_comes_from_the_file_unless_the_command_line_gives_one():
+    assert load_experiment().health == "pool"
+    assert parse_experiment({"health": "kg"}).health == "kg"
+    assert parse_experiment({"health": "kg"}, health="pool").health == "pool"
+
+
 def test_experiment_events_are_sorted_and_converted():
     e = parse_experiment({"minutes": 20, "events": [
         {"kind": "payload", "at_min": 10, "grams": 100},
@@ -340,6 +346,7 @@ def test_experiment_events_are_sorted_and_converted():
     ({"events": [{"kind": "payload", "at_min": 1, "grams": 0}]}, "events[0].grams", 0),
     ({"events": [{"kind": "payload", "at_min": 1, "grams": 5, "colour": "red"}]}, "events[0].colour", "red"),
     ({"speed": 2}, "speed", 2),
+    ({"health": "all"}, "health", "all"),
 ])
 def test_bad_experiment_is_refused(data, key, value):
     with pytest.raises(ConfigError) as info:

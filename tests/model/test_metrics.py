@@ -185,3 +185,46 @@ def test_tracker_undiscovered_skills_do_not_dilute_entropy():
     t.record(0, 0, [0, 1])
     _, h = t.record(1, 1, [0, 1])
     assert h == pytest.approx(1.0)  # K = 2 discovered, not 5
+
+
+# --- SelectionTracker over every KG skill ("kg") -----------------------------------------------
+
+
+def test_kg_scope_counts_neglect_from_step_zero_for_every_skill():
+    t = SelectionTracker(3, "kg")
+    # skill 2 is not discovered yet, but it has been "unselected" since t0
+    assert t.record(0, 0, [0, 1]) == pytest.approx((-3.0, 0.0))
+    n_max, h = t.record(4, 1, [0, 1])
+    assert n_max == pytest.approx(math.log10(4.001))  # R = (4, 0, 4)
+    assert h == pytest.approx(selection_entropy([1, 1, 0]))  # normalised by log 3, not log 2
+    assert h == pytest.approx(math.log(2) / math.log(3))
+    n_max, _ = t.record(5, 2, [0, 1, 2])  # discovered and selected: R = (5, 1, 0)
+    assert n_max == pytest.approx(math.log10(5.001))
+
+
+def test_kg_scope_keeps_watching_a_skill_that_left_the_pool():
+    t = SelectionTracker(2, "kg")
+    t.record(0, 0, [0, 1])
+    t.record(1, 1, [0, 1])
+    n_max, _ = t.record(5, 1, [1])  # skill 0 left the pool at step 5: R_0 = 5 still counts
+    assert n_max == pytest.approx(math.log10(5.001))
+
+
+@given(st.lists(st.integers(0, 3), min_size=1, max_size=40))
+def test_kg_scope_never_sees_less_neglect_or_more_entropy_than_the_pool_scope(picks):
+    """Every KG skill is always in the pool here, once discovered in order 0, 1, 2, 3."""
+    pool_t, kg_t = SelectionTracker(4), SelectionTracker(4, "kg")
+    seen = 1
+    for step, k in enumerate(picks):
+        seen = max(seen, k + 1)
+        pool = list(range(seen))
+        n_pool, h_pool = pool_t.record(step, k, pool)
+        n_kg, h_kg = kg_t.record(step, k, pool)
+        assert n_kg >= n_pool
+        # the same counts over more (zero-count) skills: lower normalised entropy
+        assert h_kg <= h_pool + 1e-12
+
+
+def test_an_unknown_health_scope_is_refused():
+    with pytest.raises(ValueError, match="health scope"):
+        SelectionTracker(2, "everything")

@@ -12,9 +12,10 @@ from tqdm import tqdm
 
 from ..config import LEARNER_KINDS, RobotConfig, load_robot
 from ..errors import UsageError
+from ..metrics import HEALTH_SCOPES
 
 __all__ = ["add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
-           "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "positive", "write_json",
+           "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "positive", "write_json",
            "write_jsonl", "prepare_out", "markdown_table", "fmt_min"]
 
 
@@ -38,6 +39,19 @@ def add_minutes(p: argparse.ArgumentParser, default: float = 15.0) -> None:
 def add_learner(p: argparse.ArgumentParser) -> None:
     p.add_argument("--learner", metavar="sa|q|random",
                    help="the learner of every learnable skill (default: the config's)")
+
+
+def add_health(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--health", metavar="pool|kg",
+                   help="skills the neglect and entropy metrics range over: the current pool (default) "
+                        "or every skill of the KG from the start (docs/paper-notes.md)")
+
+
+def health_from(args: argparse.Namespace) -> str | None:
+    """The --health scope, refused unless it is one of HEALTH_SCOPES; None when not given."""
+    if args.health is not None and args.health not in HEALTH_SCOPES:
+        raise UsageError("--health", args.health, f"unknown scope; choose one of {', '.join(HEALTH_SCOPES)}")
+    return args.health
 
 
 def positive(name: str, value: float | int) -> None:

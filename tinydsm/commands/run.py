@@ -11,8 +11,10 @@ from ..plots import plot_development
 from ..summary import format_summary, summarise
 from .common import (
     add_config,
+    add_health,
     add_learner,
     add_out,
+    health_from,
     positive,
     prepare_out,
     progress,
@@ -29,7 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_learner(p)
     p.add_argument("--seed", type=int, metavar="N", help="random seed (default: the experiment's, else 1)")
     p.add_argument("--minutes", type=float, metavar="M", help="simulated minutes (default: 15)")
-    p.add_argument("--experiment", metavar="F", help="experiment TOML: minutes, seed, [[events]]")
+    p.add_argument("--experiment", metavar="F", help="experiment TOML: minutes, seed, health, [[events]]")
+    add_health(p)
     add_out(p, "out/run")
 
 
@@ -37,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     robot = robot_from(args)
     if args.minutes is not None:
         positive("--minutes", args.minutes)
-    experiment = load_experiment(args.experiment, minutes=args.minutes, seed=args.seed)
+    experiment = load_experiment(args.experiment, minutes=args.minutes, seed=args.seed, health=health_from(args))
     if not has_masterable_skills(robot):
         print(f"tinydsm run: robot {robot.name} has no masterable skills (its skill pool is empty)")
         return 0
@@ -45,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
         rows = list(develop(robot, experiment, on_step=lambda t: bar.update(t / 60_000 - bar.n)))
     write_jsonl(out / "trace.jsonl", rows)
-    summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes)
+    summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes,
+                        health=experiment.health)
     write_json(out / "summary.json", summary.to_json())
     plot_development(rows, [s.name for s in robot.skills], out / "development.png",
                      f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}",

@@ -14,11 +14,13 @@ from ..paper import IM_CONFIG_NAMES, figures, with_im_config
 from ..plots import plt, save_figure
 from .common import (
     add_config,
+    add_health,
     add_minutes,
     add_out,
     add_seeds,
     add_workers,
     check_counts,
+    health_from,
     markdown_table,
     prepare_out,
     progress,
@@ -40,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     # time averages, as the paper's f-bar of 0.90-0.98 implies (docs/paper-notes.md)
     add_minutes(p, default=30.0)
     add_workers(p)
+    add_health(p)
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
                    help="IM configurations to run (default: all six)")
     add_out(p, "out/sweep")
@@ -74,10 +77,11 @@ def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
+    health = health_from(args) or "pool"
     base = robot_from(args)
     names = [c for c in args.configs.split(",") if c]
     robots = {c: with_im_config(base, c) for c in names}  # validates the names before any run
-    jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s))
+    jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health))
             for c in names for s in seed_range(args)]
     out = prepare_out(args.out)
     with progress(len(jobs), "sweep", unit="runs") as bar:
@@ -106,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
             w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
                         f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                      "configs": stats, "ranking": order, "paper_ranking": paper_order,
+                                      "health": health, "configs": stats, "ranking": order, "paper_ranking": paper_order,
                                       f"paired_vs_{REFERENCE}": paired})
 
     grid = np.linspace(0, args.minutes, 301)
@@ -159,7 +163,8 @@ def run(args: argparse.Namespace) -> int:
     md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
                          "paper IM Score", f"Δ vs {REFERENCE} (paired)"], rows)
     text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
-            f"--minutes {args.minutes:g}`\n\nOur ranking: {' > '.join(order)}\n\n"
+            f"--minutes {args.minutes:g}" + (f" --health {health}" if health != "pool" else "")
+            + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
             f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
             "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
