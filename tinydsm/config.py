@@ -17,7 +17,7 @@ from typing import Any, Mapping
 from .errors import ConfigError
 from .fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
-from .metrics import HEALTH_SCOPES
+from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 
 __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
@@ -159,7 +159,7 @@ class ExperimentConfig:
     minutes: float = 15.0
     seed: int = 1
     events: tuple[Event, ...] = ()
-    health: str = "pool"  #: which skills the metrics of Appendix C range over (metrics.HEALTH_SCOPES)
+    health: str = DEFAULT_HEALTH  #: which skills the metrics of Appendix C range over (metrics.HEALTH_SCOPES)
 
     @property
     def duration_ms(self) -> int:
@@ -425,7 +425,7 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
     s = seed if seed is not None else s_file
     if not 0 <= s < 1 << 64:
         raise ConfigError("seed", s, "must be in [0, 2**64)")
-    h_file = t.get("health", "pool", (str,))
+    h_file = t.get("health", DEFAULT_HEALTH, (str,))
     if h_file not in HEALTH_SCOPES:
         raise ConfigError("health", h_file, f"must be one of {', '.join(HEALTH_SCOPES)}")
     h = health if health is not None else h_file

@@ -5,7 +5,7 @@ decision of the agent.
 
 - experience E_t = number of pool skills with f >= f_threshold (Appendix B);
 - maximum neglect N_max(t) = log10(max_k R_k(t) + 1e-3), R_k = steps since
-  skill k was last selected (Appendix C);
+  skill k was last selected (Appendix C); which skills count: HEALTH_SCOPES;
 - selection entropy H(t) = -sum p_k log p_k / log K over the cumulative
   selection counts C_k of K skills, 0 while K <= 1 (Appendix C);
 - mean fitness over all skills of the KG (an undiscovered skill counts 0);
@@ -21,14 +21,16 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 #: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
+#: "kg": every skill of the KG from t0 (a skill not yet selected has R_k = t), and H
+#: normalised by log K for all K skills of the KG, as the mean fitness is;
 #: "pool": N_max over the current pool, R_k counted from a skill's discovery, and H over
-#: the K skills discovered so far; "kg": every skill of the KG from t0 (a skill not yet
-#: selected has R_k = t), and H normalised by log K for all K skills of the KG.
-HEALTH_SCOPES = ("pool", "kg")
+#: the K skills discovered so far.
+HEALTH_SCOPES = ("kg", "pool")
+DEFAULT_HEALTH = "kg"
 
 __all__ = ["experience", "max_neglect", "selection_entropy", "mean_fitness", "im_score",
            "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS",
-           "HEALTH_SCOPES"]
+           "HEALTH_SCOPES", "DEFAULT_HEALTH"]
 
 LAMBDA = 0.25  #: weight of the neglect penalty in the IM Score
 MU = 0.05  #: weight of the entropy reward in the IM Score
@@ -82,7 +84,7 @@ def time_average(values: Sequence[float], t_end: Sequence[float], until: float) 
 class SelectionTracker:
     """Selection counts C_k and last-selection steps, fed one step at a time."""
 
-    def __init__(self, n_skills: int, scope: str = "pool") -> None:
+    def __init__(self, n_skills: int, scope: str = DEFAULT_HEALTH) -> None:
         if scope not in HEALTH_SCOPES:
             raise ValueError(f"health scope must be one of {HEALTH_SCOPES}, got {scope!r}")
         self.scope = scope

@@ -7,7 +7,7 @@ from typing import Sequence
 
 from .config import RobotConfig
 from .fixed import q16_to_float
-from .metrics import RunMetrics
+from .metrics import DEFAULT_HEALTH, RunMetrics
 
 __all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary"]
 
@@ -31,7 +31,7 @@ class RunSummary:
     final_experience: int
     skills: tuple[SkillSummary, ...]
     metrics: RunMetrics
-    health: str = "pool"  #: the skills H and N_max range over (metrics.HEALTH_SCOPES)
+    health: str = DEFAULT_HEALTH  #: the skills H and N_max range over (metrics.HEALTH_SCOPES)
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -40,7 +40,7 @@ class RunSummary:
 
 
 def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: float,
-              health: str = "pool") -> RunSummary:
+              health: str = DEFAULT_HEALTH) -> RunSummary:
     out = []
     for spec in robot.skills:
         thr = q16_to_float(spec.f_threshold)
@@ -78,5 +78,5 @@ def format_summary(s: RunSummary) -> str:
     m = s.metrics
     lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {m.final_mean_fitness:.3f}; "
                  f"time-averaged f {m.f_bar:.3f}, H {m.h_bar:.3f}, Nmax {m.nmax_bar:.2f}, IM Score {m.score:.3f}"
-                 + (" (H and Nmax over every KG skill)" if s.health == "kg" else ""))
+                 + (f" (H and Nmax over the {s.health})" if s.health != DEFAULT_HEALTH else ""))
     return "\n".join(lines)

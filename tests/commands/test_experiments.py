@@ -52,16 +52,16 @@ def test_first_seed_runs_the_later_seeds_and_the_summary_says_so(tmp_path, capsy
     assert data["first_seed"] == 2 and set(data["paired_vs_baseline"]) == {"high_explore"}
 
 
-def test_sweep_over_every_kg_skill_says_so_and_counts_more_neglect(tmp_path, capsys):
+def test_sweep_over_the_pool_says_so_and_counts_less_neglect(tmp_path, capsys):
     args = ["sweep", "--seeds", "1", "--minutes", "3", "--configs", "baseline"]
-    assert _run(args + ["--out", str(tmp_path / "pool")], capsys)[0] == 0
-    assert _run(args + ["--health", "kg", "--out", str(tmp_path / "kg")], capsys)[0] == 0
+    assert _run(args + ["--out", str(tmp_path / "kg")], capsys)[0] == 0
+    assert _run(args + ["--health", "pool", "--out", str(tmp_path / "pool")], capsys)[0] == 0
     pool, kg = (json.loads((tmp_path / d / "results.json").read_text()) for d in ("pool", "kg"))
     assert (pool["health"], kg["health"]) == ("pool", "kg")
     # the same run: the fitness is the same, but undiscovered skills now count as neglected
     assert kg["configs"]["baseline"]["f"] == pool["configs"]["baseline"]["f"]
     assert kg["configs"]["baseline"]["Nmax"]["mean"] > pool["configs"]["baseline"]["Nmax"]["mean"]
-    assert "--health kg" in (tmp_path / "kg" / "summary.md").read_text()
+    assert "--health pool" in (tmp_path / "pool" / "summary.md").read_text()
 
 
 def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):

@@ -323,9 +323,9 @@ def test_default_experiment_is_15_minutes():
 
 
 def test_the_health_scope_comes_from_the_file_unless_the_command_line_gives_one():
-    assert load_experiment().health == "pool"
-    assert parse_experiment({"health": "kg"}).health == "kg"
-    assert parse_experiment({"health": "kg"}, health="pool").health == "pool"
+    assert load_experiment().health == "kg"
+    assert parse_experiment({"health": "pool"}).health == "pool"
+    assert parse_experiment({"health": "pool"}, health="kg").health == "kg"
 
 
 def test_experiment_events_are_sorted_and_converted():

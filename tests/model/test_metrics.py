@@ -147,7 +147,7 @@ def test_averages_of_nothing_are_zero():
 
 
 def test_tracker_follows_a_hand_worked_run():
-    t = SelectionTracker(3)
+    t = SelectionTracker(3, "pool")
     # step 0: AML and AMA discovered, AML selected; only one skill ever selected -> H = 0
     assert t.record(0, 0, [0, 1]) == pytest.approx((-3.0, 0.0))
     # step 1: AMA selected; R = (1, 0); counts (1, 1) -> H = 1
@@ -161,7 +161,7 @@ def test_tracker_follows_a_hand_worked_run():
 
 
 def test_tracker_neglect_counts_from_discovery_not_from_step_zero():
-    t = SelectionTracker(2)
+    t = SelectionTracker(2, "pool")
     for step in range(10):
         t.record(step, 0, [0])
     n_max, _ = t.record(10, 0, [0, 1])  # skill 1 discovered now: R_1 = 0
@@ -171,7 +171,7 @@ def test_tracker_neglect_counts_from_discovery_not_from_step_zero():
 
 
 def test_tracker_neglect_covers_the_pool_only_but_entropy_all_discovered():
-    t = SelectionTracker(2)
+    t = SelectionTracker(2, "pool")
     t.record(0, 0, [0, 1])
     t.record(1, 1, [0, 1])
     # skill 0 leaves the pool (a prerequisite regressed): its recency no longer counts
@@ -181,7 +181,7 @@ def test_tracker_neglect_covers_the_pool_only_but_entropy_all_discovered():
 
 
 def test_tracker_undiscovered_skills_do_not_dilute_entropy():
-    t = SelectionTracker(5)
+    t = SelectionTracker(5, "pool")
     t.record(0, 0, [0, 1])
     _, h = t.record(1, 1, [0, 1])
     assert h == pytest.approx(1.0)  # K = 2 discovered, not 5
@@ -213,7 +213,7 @@ def test_kg_scope_keeps_watching_a_skill_that_left_the_pool():
 @given(st.lists(st.integers(0, 3), min_size=1, max_size=40))
 def test_kg_scope_never_sees_less_neglect_or_more_entropy_than_the_pool_scope(picks):
     """Every KG skill is always in the pool here, once discovered in order 0, 1, 2, 3."""
-    pool_t, kg_t = SelectionTracker(4), SelectionTracker(4, "kg")
+    pool_t, kg_t = SelectionTracker(4, "pool"), SelectionTracker(4, "kg")
     seen = 1
     for step, k in enumerate(picks):
         seen = max(seen, k + 1)

@@ -10,6 +10,7 @@ import numpy as np
 from ..bands import band
 from ..config import ExperimentConfig
 from ..experiments import Job, run_jobs
+from ..metrics import DEFAULT_HEALTH
 from ..paper import IM_CONFIG_NAMES, figures, with_im_config
 from ..plots import plt, save_figure
 from .common import (
@@ -77,7 +78,7 @@ def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
-    health = health_from(args) or "pool"
+    health = health_from(args) or DEFAULT_HEALTH
     base = robot_from(args)
     names = [c for c in args.configs.split(",") if c]
     robots = {c: with_im_config(base, c) for c in names}  # validates the names before any run
@@ -163,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
                          "paper IM Score", f"Δ vs {REFERENCE} (paired)"], rows)
     text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
-            f"--minutes {args.minutes:g}" + (f" --health {health}" if health != "pool" else "")
+            f"--minutes {args.minutes:g}" + (f" --health {health}" if health != DEFAULT_HEALTH else "")
             + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
             f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
