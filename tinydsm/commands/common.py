@@ -15,8 +15,8 @@ from ..errors import UsageError
 from ..metrics import HEALTH_SCOPES
 
 __all__ = ["add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
-           "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "positive", "write_json",
-           "write_jsonl", "prepare_out", "markdown_table", "fmt_min"]
+           "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
+           "positive", "write_json", "write_jsonl", "prepare_out", "markdown_table", "fmt_min"]
 
 
 def add_config(p: argparse.ArgumentParser) -> None:

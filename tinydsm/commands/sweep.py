@@ -111,8 +111,8 @@ def run(args: argparse.Namespace) -> int:
             w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
                         f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                      "health": health, "configs": stats, "ranking": order, "paper_ranking": paper_order,
-                                      f"paired_vs_{REFERENCE}": paired})
+                                      "health": health, "configs": stats, "ranking": order,
+                                      "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired})
 
     grid = np.linspace(0, args.minutes, 301)
     fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
