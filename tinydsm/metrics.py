@@ -89,21 +89,22 @@ class SelectionTracker:
             raise ValueError(f"health scope must be one of {HEALTH_SCOPES}, got {scope!r}")
         self.scope = scope
         self.counts = [0] * n_skills
-        # step of the last selection; of the discovery ("pool") or t0 ("kg") before one
+        # step of the last selection; before one, of the discovery ("pool") or t0 ("kg")
         self.last = [-1 if scope == "pool" else 0] * n_skills
-        self.discovered = [scope == "kg"] * n_skills
+        # the skills H ranges over: all of the KG ("kg"), or those discovered so far ("pool")
+        self.counted = [scope == "kg"] * n_skills
 
     def record(self, step: int, selected: int, pool: Iterable[int]) -> tuple[float, float]:
         """Account one step; returns (N_max, H) after it."""
         pool = list(pool)
         for k in pool:
-            if not self.discovered[k]:
-                self.discovered[k], self.last[k] = True, step
+            if not self.counted[k]:  # discovered now ("pool" only)
+                self.counted[k], self.last[k] = True, step
         self.counts[selected] += 1
         self.last[selected] = step
         watched = pool if self.scope == "pool" else range(len(self.counts))
         n_max = max_neglect(step - self.last[k] for k in watched)
-        h = selection_entropy([c for c, d in zip(self.counts, self.discovered) if d])
+        h = selection_entropy([c for c, d in zip(self.counts, self.counted) if d])
         return n_max, h
 
 
