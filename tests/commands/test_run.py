@@ -37,3 +37,18 @@ def test_run_of_a_robot_without_motors_has_no_masterable_skills(tmp_path, capsys
     assert main(["run", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 0
     assert "no masterable skills" in capsys.readouterr().out
     assert not (tmp_path / "o").exists()
+
+
+def test_run_over_the_pool_says_so_and_records_the_scope(tmp_path, capsys):
+    assert main(["run", "--minutes", "2", "--health", "pool", "--out", str(tmp_path / "pool")]) == 0
+    assert "(H and Nmax over the pool)" in capsys.readouterr().out
+    assert main(["run", "--minutes", "2", "--out", str(tmp_path / "kg")]) == 0
+    assert "over the pool" not in capsys.readouterr().out
+    pool, kg = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("pool", "kg"))
+    assert (pool["health"], kg["health"]) == ("pool", "kg")
+    # the same decisions: only the health metrics differ
+    trace = {d: [json.loads(x) for x in (tmp_path / d / "trace.jsonl").read_text().splitlines()]
+             for d in ("pool", "kg")}
+    assert [r["selected"] for r in trace["pool"]] == [r["selected"] for r in trace["kg"]]
+    assert all(k["N_max"] >= p["N_max"] for p, k in zip(trace["pool"], trace["kg"]))
+    assert any(k["N_max"] > p["N_max"] for p, k in zip(trace["pool"], trace["kg"]))
