@@ -62,6 +62,7 @@ def test_sweep_over_the_pool_says_so_and_counts_less_neglect(tmp_path, capsys):
     assert kg["configs"]["baseline"]["f"] == pool["configs"]["baseline"]["f"]
     assert kg["configs"]["baseline"]["Nmax"]["mean"] > pool["configs"]["baseline"]["Nmax"]["mean"]
     assert "--health pool" in (tmp_path / "pool" / "summary.md").read_text()
+    assert "range over every skill of the KG" in (tmp_path / "kg" / "summary.md").read_text()
 
 
 def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):

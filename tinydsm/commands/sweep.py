@@ -34,6 +34,7 @@ from .common import (
 __all__ = ["add_arguments", "run", "rank", "paired_against"]
 
 REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
+_SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run", "pool": "the skills of the current pool"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -169,7 +170,8 @@ def run(args: argparse.Namespace) -> int:
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
             f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
             "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
-            "of zero, which this many seeds cannot order.\n\n"
+            "of zero, which this many seeds cannot order. "
+            f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`).\n\n"
             "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
             + ("\n![Paired differences](paired.png)\n" if paired else ""))
     (out / "summary.md").write_text(text)
