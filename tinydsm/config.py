@@ -429,6 +429,8 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
     if h_file not in HEALTH_SCOPES:
         raise ConfigError("health", h_file, f"must be one of {', '.join(HEALTH_SCOPES)}")
     h = health if health is not None else h_file
+    if h not in HEALTH_SCOPES:
+        raise ConfigError("health", h, f"must be one of {', '.join(HEALTH_SCOPES)}")
     events = []
     for i, raw in enumerate(t.get("events", [], (list,))):
         e = _Table(raw, f"events[{i}]")

@@ -7,7 +7,8 @@ decision of the agent.
 - maximum neglect N_max(t) = log10(max_k R_k(t) + 1e-3), R_k = steps since
   skill k was last selected (Appendix C); which skills count: HEALTH_SCOPES;
 - selection entropy H(t) = -sum p_k log p_k / log K over the cumulative
-  selection counts C_k of K skills, 0 while K <= 1 (Appendix C);
+  selection counts C_k of K skills, 0 while at most one skill has been
+  selected (Appendix C);
 - mean fitness over all skills of the KG (an undiscovered skill counts 0);
 - IM Score = f_bar - 0.25 * Nmax_bar + 0.05 * H_bar, each averaged over simulated
   time: the value after a step holds until the next step ends (interactions

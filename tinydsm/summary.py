@@ -78,5 +78,5 @@ def format_summary(s: RunSummary) -> str:
     m = s.metrics
     lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {m.final_mean_fitness:.3f}; "
                  f"time-averaged f {m.f_bar:.3f}, H {m.h_bar:.3f}, Nmax {m.nmax_bar:.2f}, IM Score {m.score:.3f}"
-                 + (f" (H and Nmax over the {s.health})" if s.health != DEFAULT_HEALTH else ""))
+                 + (" (Nmax over the pool, H over the skills discovered so far)" if s.health == "pool" else ""))
     return "\n".join(lines)

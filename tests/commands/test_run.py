@@ -41,7 +41,7 @@ def test_run_of_a_robot_without_motors_has_no_masterable_skills(tmp_path, capsys
 
 def test_run_over_the_pool_says_so_and_records_the_scope(tmp_path, capsys):
     assert main(["run", "--minutes", "2", "--health", "pool", "--out", str(tmp_path / "pool")]) == 0
-    assert "(H and Nmax over the pool)" in capsys.readouterr().out
+    assert "(Nmax over the pool, H over the skills discovered so far)" in capsys.readouterr().out
     assert main(["run", "--minutes", "2", "--out", str(tmp_path / "kg")]) == 0
     assert "over the pool" not in capsys.readouterr().out
     pool, kg = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("pool", "kg"))
@@ -52,3 +52,15 @@ def test_run_over_the_pool_says_so_and_records_the_scope(tmp_path, capsys):
     assert [r["selected"] for r in trace["pool"]] == [r["selected"] for r in trace["kg"]]
     assert all(k["N_max"] >= p["N_max"] for p, k in zip(trace["pool"], trace["kg"]))
     assert any(k["N_max"] > p["N_max"] for p, k in zip(trace["pool"], trace["kg"]))
+
+
+def test_an_experiment_file_sets_the_health_scope(tmp_path, capsys):
+    exp = tmp_path / "exp.toml"
+    exp.write_text('minutes = 1\nhealth = "pool"\n')
+    assert main(["run", "--experiment", str(exp), "--out", str(tmp_path / "o")]) == 0
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["health"] == "pool"
+    exp.write_text('minutes = 1\nhealth = "everything"\n')
+    assert main(["run", "--experiment", str(exp), "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err
+    assert "health" in err and "everything" in err and "Traceback" not in err
+    assert not (tmp_path / "bad").exists()

@@ -326,6 +326,9 @@ def test_the_health_scope_comes_from_the_file_unless_the_command_line_gives_one(
     assert load_experiment().health == "kg"
     assert parse_experiment({"health": "pool"}).health == "pool"
     assert parse_experiment({"health": "pool"}, health="kg").health == "kg"
+    with pytest.raises(ConfigError) as info:
+        parse_experiment({}, health="everything")
+    assert_names(info.value, "health", "everything")
 
 
 def test_experiment_events_are_sorted_and_converted():
@@ -347,6 +350,7 @@ def test_experiment_events_are_sorted_and_converted():
     ({"events": [{"kind": "payload", "at_min": 1, "grams": 5, "colour": "red"}]}, "events[0].colour", "red"),
     ({"speed": 2}, "speed", 2),
     ({"health": "all"}, "health", "all"),
+    ({"health": 1}, "health", 1),
 ])
 def test_bad_experiment_is_refused(data, key, value):
     with pytest.raises(ConfigError) as info:

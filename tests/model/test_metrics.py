@@ -210,14 +210,12 @@ def test_kg_scope_keeps_watching_a_skill_that_left_the_pool():
     assert n_max == pytest.approx(math.log10(5.001))
 
 
-@given(st.lists(st.integers(0, 3), min_size=1, max_size=40))
-def test_kg_scope_never_sees_less_neglect_or_more_entropy_than_the_pool_scope(picks):
-    """Every KG skill is always in the pool here, once discovered in order 0, 1, 2, 3."""
+@given(st.lists(st.tuples(st.integers(0, 3), st.sets(st.integers(0, 3))), min_size=1, max_size=40))
+def test_kg_scope_never_sees_less_neglect_or_more_entropy_than_the_pool_scope(steps):
+    """Skills enter and leave the pool at random; the selected one is always in it."""
     pool_t, kg_t = SelectionTracker(4, "pool"), SelectionTracker(4, "kg")
-    seen = 1
-    for step, k in enumerate(picks):
-        seen = max(seen, k + 1)
-        pool = list(range(seen))
+    for step, (k, others) in enumerate(steps):
+        pool = sorted(others | {k})
         n_pool, h_pool = pool_t.record(step, k, pool)
         n_kg, h_kg = kg_t.record(step, k, pool)
         assert n_kg >= n_pool

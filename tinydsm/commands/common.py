@@ -44,7 +44,8 @@ def add_learner(p: argparse.ArgumentParser) -> None:
 def add_health(p: argparse.ArgumentParser) -> None:
     p.add_argument("--health", metavar="kg|pool",
                    help="skills the neglect and entropy metrics range over: every skill of the KG from "
-                        "the start (default), or the current pool (docs/paper-notes.md)")
+                        "the start (default), or the current pool for neglect and the skills "
+                        "discovered so far for entropy (docs/paper-notes.md)")
 
 
 def health_from(args: argparse.Namespace) -> str | None:

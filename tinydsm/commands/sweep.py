@@ -34,7 +34,8 @@ from .common import (
 __all__ = ["add_arguments", "run", "rank", "paired_against"]
 
 REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
-_SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run", "pool": "the skills of the current pool"}
+_SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run",
+               "pool": "the current pool (N̄max) and the skills discovered so far (H̄)"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
