@@ -50,6 +50,8 @@ def test_first_seed_runs_the_later_seeds_and_the_summary_says_so(tmp_path, capsy
     assert "--seeds 2 --first-seed 2" in (tmp_path / "a" / "summary.md").read_text()
     data = json.loads((tmp_path / "a" / "results.json").read_text())
     assert data["first_seed"] == 2 and set(data["paired_vs_baseline"]) == {"high_explore"}
+    assert sum(o["first"] for o in data["rank_odds"].values()) == pytest.approx(1.0)
+    assert "P(first) · P(last)" in (tmp_path / "a" / "summary.md").read_text()
 
 
 def test_sweep_over_the_pool_says_so_and_counts_less_neglect(tmp_path, capsys):

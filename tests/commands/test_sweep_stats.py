@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from tinydsm.commands.sweep import paired_against, rank
+from tinydsm.commands.sweep import paired_against, rank, rank_odds
 
 
 def test_paired_difference_is_the_mean_of_the_per_seed_differences():
@@ -46,3 +46,25 @@ def test_rank_orders_by_mean_score_best_first():
 def test_one_seed_has_no_standard_error_and_orders_nothing():
     d = paired_against({"baseline": {1: 0.5}, "other": {1: 0.7}}, "baseline")["other"]
     assert d["se"] is None and not d["resolved"] and d["mean"] == pytest.approx(0.2)
+
+
+def test_a_configuration_ahead_on_every_seed_is_always_first():
+    scores = {"a": {s: 0.6 + 0.01 * s for s in range(1, 6)}, "b": {s: 0.5 + 0.01 * s for s in range(1, 6)},
+              "c": {s: 0.4 for s in range(1, 6)}}
+    odds = rank_odds(scores)
+    assert odds["a"] == {"first": 1.0, "last": 0.0} and odds["c"] == {"first": 0.0, "last": 1.0}
+    assert odds["b"] == {"first": 0.0, "last": 0.0}
+
+
+def test_rank_odds_sum_to_one_and_identical_configurations_share_them():
+    scores = {"a": {1: 0.5, 2: 0.7, 3: 0.6}, "twin": {1: 0.5, 2: 0.7, 3: 0.6}, "b": {1: 0.65, 2: 0.55, 3: 0.6}}
+    odds = rank_odds(scores)
+    for key in ("first", "last"):
+        assert sum(o[key] for o in odds.values()) == pytest.approx(1.0)
+        assert odds["a"][key] == pytest.approx(odds["twin"][key])
+    assert 0.0 < odds["b"]["first"] < 1.0  # the order flips between resamples
+    assert rank_odds(scores) == odds  # seeded: the same odds every time
+
+
+def test_one_seed_gives_no_rank_odds():
+    assert rank_odds({"a": {1: 0.5}, "b": {1: 0.6}}) is None

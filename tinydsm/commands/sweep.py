@@ -31,7 +31,7 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "rank", "paired_against"]
+__all__ = ["add_arguments", "run", "rank", "paired_against", "rank_odds"]
 
 REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
 _SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run",
@@ -78,6 +78,29 @@ def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[
     return out
 
 
+def rank_odds(scores: dict[str, dict[int, float]], resamples: int = 2000) -> dict[str, dict] | None:
+    """How often each configuration ranks first and last when the seeds are resampled.
+
+    A paired bootstrap: each resample draws the seeds with replacement and keeps
+    every configuration's runs of the drawn seeds together. Ties share the count.
+    The resampling is seeded, so a sweep reports the same odds every time. One
+    seed gives no odds (None).
+    """
+    names = list(scores)
+    seeds = sorted(set.intersection(*(set(v) for v in scores.values())))
+    if len(seeds) < 2:
+        return None
+    table = np.array([[scores[c][s] for s in seeds] for c in names])  # configurations x seeds
+    draws = np.random.default_rng(0).integers(0, len(seeds), size=(resamples, len(seeds)))
+    means = table[:, draws].mean(axis=2)  # configurations x resamples
+    odds = {}
+    for key, best in (("first", means.max(axis=0)), ("last", means.min(axis=0))):
+        hit = means == best
+        share = (hit / hit.sum(axis=0)).mean(axis=1)
+        odds[key] = dict(zip(names, share.tolist()))
+    return {c: {"first": odds["first"][c], "last": odds["last"][c]} for c in names}
+
+
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     health = health_from(args) or DEFAULT_HEALTH
@@ -102,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
     paired = {}
     if REFERENCE in names:
         paired = paired_against({c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}, REFERENCE)
+    odds = rank_odds({c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names})
     paper = figures()["im"]["scores"]
     paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
@@ -114,7 +138,8 @@ def run(args: argparse.Namespace) -> int:
                         f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
                                       "health": health, "configs": stats, "ranking": order,
-                                      "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired})
+                                      "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired,
+                                      "rank_odds": odds})
 
     grid = np.linspace(0, args.minutes, 301)
     fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -162,16 +187,17 @@ def run(args: argparse.Namespace) -> int:
                      f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
                      f"{p.get('Nmax', float('nan')):.2f}",
                      f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}",
-                     _paired_cell(paired.get(c))])
+                     _paired_cell(paired.get(c)), _odds_cell(odds, c)])
     md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
-                         "paper IM Score", f"Δ vs {REFERENCE} (paired)"], rows)
+                         "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
     text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
             f"--minutes {args.minutes:g}" + (f" --health {health}" if health != DEFAULT_HEALTH else "")
             + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
             f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
             "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
-            "of zero, which this many seeds cannot order. "
+            "of zero, which this many seeds cannot order. P(first) · P(last): how often the configuration "
+            "ranks first and last when the seeds are resampled with replacement (a paired bootstrap). "
             f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`).\n\n"
             "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
             + ("\n![Paired differences](paired.png)\n" if paired else ""))
@@ -182,6 +208,11 @@ def run(args: argparse.Namespace) -> int:
     if unresolved:
         seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
         print(f"not resolved from {REFERENCE} by {seeds}: {', '.join(unresolved)}")
+    if odds:
+        for key in ("first", "last"):
+            likely = sorted(odds, key=lambda c: -odds[c][key])
+            print(f"odds of ranking {key} (bootstrap over seeds): "
+                  + ", ".join(f"{c} {odds[c][key]:.2f}" for c in likely if odds[c][key] >= 0.005))
     print(f"wrote {out}/summary.md, results.json, runs.csv, im_health.png, pareto.png"
           + (", paired.png" if paired else ""))
     return 0
@@ -201,6 +232,10 @@ def _plot_paired(paired: dict[str, dict], seeds: int, path) -> None:
     ax.set_title(f"paired differences over {seeds} seeds; red = resolved")
     ax.grid(alpha=0.3, axis="x")
     save_figure(fig, path)
+
+
+def _odds_cell(odds: dict[str, dict] | None, c: str) -> str:
+    return "—" if odds is None else f"{odds[c]['first']:.2f} · {odds[c]['last']:.2f}"
 
 
 def _paired_cell(d: dict | None) -> str:
