@@ -30,8 +30,9 @@ from .common import (
     seeds_flag,
     write_json,
 )
+from .sweep_stats import paired_against, rank, rank_odds
 
-__all__ = ["add_arguments", "run", "rank", "paired_against", "rank_odds"]
+__all__ = ["add_arguments", "run"]
 
 REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
 _SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run",
@@ -49,56 +50,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
                    help="IM configurations to run (default: all six)")
     add_out(p, "out/sweep")
-
-
-def rank(stats: dict[str, dict]) -> list[str]:
-    """Configurations by mean IM Score, best first."""
-    return sorted(stats, key=lambda c: -stats[c]["score"]["mean"])
-
-
-def paired_against(scores: dict[str, dict[int, float]], reference: str) -> dict[str, dict]:
-    """Each configuration's IM Score minus the reference's, seed by seed.
-
-    Runs with the same seed share the world's noise stream and the agent's
-    stream until their decisions diverge, so the paired difference can spread
-    less than two independent means. A difference is ``resolved`` when it lies
-    more than two standard errors from zero; otherwise this many seeds cannot
-    order the two configurations. One seed gives no standard error (None).
-    """
-    out = {}
-    ref = scores[reference]
-    for c, by_seed in scores.items():
-        if c == reference:
-            continue
-        d = np.array([by_seed[s] - ref[s] for s in sorted(by_seed) if s in ref])
-        se = float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None
-        out[c] = {"mean": float(np.mean(d)), "se": se,
-                  "resolved": se is not None and bool(abs(np.mean(d)) > 2 * se),
-                  "identical": bool(np.all(d == 0))}
-    return out
-
-
-def rank_odds(scores: dict[str, dict[int, float]], resamples: int = 2000) -> dict[str, dict] | None:
-    """How often each configuration ranks first and last when the seeds are resampled.
-
-    A paired bootstrap: each resample draws the seeds with replacement and keeps
-    every configuration's runs of the drawn seeds together. Ties share the count.
-    The resampling is seeded, so a sweep reports the same odds every time. One
-    seed gives no odds (None).
-    """
-    names = list(scores)
-    seeds = sorted(set.intersection(*(set(v) for v in scores.values())))
-    if len(seeds) < 2:
-        return None
-    table = np.array([[scores[c][s] for s in seeds] for c in names])  # configurations x seeds
-    draws = np.random.default_rng(0).integers(0, len(seeds), size=(resamples, len(seeds)))
-    means = table[:, draws].mean(axis=2)  # configurations x resamples
-    odds = {}
-    for key, best in (("first", means.max(axis=0)), ("last", means.min(axis=0))):
-        hit = means == best
-        share = (hit / hit.sum(axis=0)).mean(axis=1)
-        odds[key] = dict(zip(names, share.tolist()))
-    return {c: {"first": odds["first"][c], "last": odds["last"][c]} for c in names}
 
 
 def run(args: argparse.Namespace) -> int:
