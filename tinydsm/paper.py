@@ -15,7 +15,7 @@ from .config import RobotConfig
 from .errors import UsageError
 from .fixed import q16_from_float
 
-__all__ = ["figures", "IM_CONFIG_NAMES", "with_im_config"]
+__all__ = ["figures", "IM_CONFIG_NAMES", "P_POST_ROLES", "with_im_config"]
 
 
 @lru_cache(maxsize=1)
@@ -28,8 +28,16 @@ def figures() -> dict[str, Any]:
 IM_CONFIG_NAMES = ("baseline", "high_explore", "high_exploit", "high_Nlimit", "lower_fthr", "high_postslope")
 
 
-def with_im_config(robot: RobotConfig, name: str) -> RobotConfig:
+#: What the p_post column of Table im_configs sets (docs/paper-notes.md): "offset", the
+#: p_offset of Appendix A, which appears in both branches of the progress; or "post", the
+#: post-threshold parameter alone, p_offset staying at the robot's value.
+P_POST_ROLES = ("offset", "post")
+
+
+def with_im_config(robot: RobotConfig, name: str, p_post_role: str = "offset") -> RobotConfig:
     """The robot with one IM configuration of Table im_configs applied (f_thr to every skill)."""
+    if p_post_role not in P_POST_ROLES:
+        raise UsageError("--p-post", p_post_role, f"unknown role; choose one of {', '.join(P_POST_ROLES)}")
     configs = figures()["im"]["configs"]
     if name not in configs:
         raise UsageError("--configs", name, f"unknown IM configuration; choose from {', '.join(IM_CONFIG_NAMES)}")
@@ -37,5 +45,7 @@ def with_im_config(robot: RobotConfig, name: str) -> RobotConfig:
     q = lambda k: q16_from_float(float(c[k]))  # noqa: E731
     im = dataclasses.replace(robot.im, N_init=q("N_init"), N_limit=q("N_limit"), beta=q("beta"),
                              gamma=q("gamma"), f_threshold=q("f_thr"), p_post=q("p_post"))
+    if p_post_role == "offset":
+        im = dataclasses.replace(im, p_offset=q("p_post"))
     skills = tuple(dataclasses.replace(s, f_threshold=q("f_thr")) for s in robot.skills)
     return dataclasses.replace(robot, im=im, skills=skills)

@@ -11,7 +11,7 @@ from ..bands import band
 from ..config import ExperimentConfig
 from ..experiments import Job, run_jobs
 from ..metrics import DEFAULT_HEALTH
-from ..paper import IM_CONFIG_NAMES, figures, with_im_config
+from ..paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
 from ..plots import plt, save_figure
 from .common import (
     add_config,
@@ -35,6 +35,8 @@ from .sweep_stats import paired_against, rank, rank_odds
 __all__ = ["add_arguments", "run"]
 
 REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
+_P_POST_TEXT = {"offset": "p_offset, in both branches of the progress",
+                "post": "the post-threshold parameter alone"}
 _SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run",
                "pool": "the current pool (N̄max) and the skills discovered so far (H̄)"}
 
@@ -47,6 +49,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_minutes(p, default=30.0)
     add_workers(p)
     add_health(p)
+    p.add_argument("--p-post", metavar="|".join(P_POST_ROLES), default=P_POST_ROLES[0],
+                   help="what Table im_configs' p_post sets: Appendix A's p_offset, in both branches of "
+                        "the progress (default), or the post-threshold parameter alone (docs/paper-notes.md)")
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
                    help="IM configurations to run (default: all six)")
     add_out(p, "out/sweep")
@@ -57,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     health = health_from(args) or DEFAULT_HEALTH
     base = robot_from(args)
     names = [c for c in args.configs.split(",") if c]
-    robots = {c: with_im_config(base, c) for c in names}  # validates the names before any run
+    robots = {c: with_im_config(base, c, args.p_post) for c in names}  # validates before any run
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health))
             for c in names for s in seed_range(args)]
     out = prepare_out(args.out)
@@ -88,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
             w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
                         f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                      "health": health, "configs": stats, "ranking": order,
+                                      "health": health, "p_post": args.p_post, "configs": stats, "ranking": order,
                                       "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired,
                                       "rank_odds": odds})
 
@@ -143,13 +148,15 @@ def run(args: argparse.Namespace) -> int:
                          "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
     text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
             f"--minutes {args.minutes:g}" + (f" --health {health}" if health != DEFAULT_HEALTH else "")
+            + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
             + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
             f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
             "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
             "of zero, which this many seeds cannot order. P(first) · P(last): how often the configuration "
             "ranks first and last when the seeds are resampled with replacement (a paired bootstrap). "
-            f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`).\n\n"
+            f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`). "
+            f"The p_post column of Table im_configs sets {_P_POST_TEXT[args.p_post]} (`--p-post {args.p_post}`).\n\n"
             "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
             + ("\n![Paired differences](paired.png)\n" if paired else ""))
     (out / "summary.md").write_text(text)
