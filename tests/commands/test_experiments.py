@@ -99,6 +99,7 @@ def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):
     (["run", "--health", "everything"], "--health"),
     (["sweep", "--health", "KG"], "--health"),
     (["sweep", "--p-post", "both"], "--p-post"),
+    (["sweep", "--configs", ","], "--configs"),
 ])
 def test_bad_arguments_name_the_argument_exit_2_and_write_nothing(tmp_path, capsys, args, key):
     out_dir = tmp_path / "out"

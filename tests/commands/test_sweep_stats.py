@@ -68,3 +68,12 @@ def test_rank_odds_sum_to_one_and_identical_configurations_share_them():
 
 def test_one_seed_gives_no_rank_odds():
     assert rank_odds({"a": {1: 0.5}, "b": {1: 0.6}}) is None
+    assert rank_odds({}) is None
+
+
+def test_rank_odds_keep_the_runs_of_a_seed_together():
+    # seeds spread widely, but "a" is 0.001 above "b" on every seed: an unpaired resampling
+    # would often draw better seeds for "b"; a paired one never puts "b" first
+    base = {s: 0.3 * (s % 5) for s in range(1, 11)}
+    odds = rank_odds({"a": {s: v + 0.001 for s, v in base.items()}, "b": base})
+    assert odds["a"]["first"] == 1.0 and odds["b"]["last"] == 1.0

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..bands import band
 from ..config import ExperimentConfig
+from ..errors import UsageError
 from ..experiments import Job, run_jobs
 from ..metrics import DEFAULT_HEALTH
 from ..paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
@@ -62,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
     health = health_from(args) or DEFAULT_HEALTH
     base = robot_from(args)
     names = [c for c in args.configs.split(",") if c]
+    if not names:
+        raise UsageError("--configs", args.configs, "names no IM configuration")
     robots = {c: with_im_config(base, c, args.p_post) for c in names}  # validates before any run
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health))
             for c in names for s in seed_range(args)]

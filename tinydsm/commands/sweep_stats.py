@@ -44,9 +44,11 @@ def rank_odds(scores: dict[str, dict[int, float]], resamples: int = 2000) -> dic
     A paired bootstrap: each resample draws the seeds with replacement and keeps
     every configuration's runs of the drawn seeds together. Ties share the count.
     The resampling is seeded, so a sweep reports the same odds every time. One
-    seed gives no odds (None).
+    seed, or no configuration, gives no odds (None).
     """
     names = list(scores)
+    if not names:
+        return None
     seeds = sorted(set.intersection(*(set(v) for v in scores.values())))
     if len(seeds) < 2:
         return None
