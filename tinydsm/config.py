@@ -426,11 +426,10 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
     if not 0 <= s < 1 << 64:
         raise ConfigError("seed", s, "must be in [0, 2**64)")
     h_file = t.get("health", DEFAULT_HEALTH, (str,))
-    if h_file not in HEALTH_SCOPES:
-        raise ConfigError("health", h_file, f"must be one of {', '.join(HEALTH_SCOPES)}")
     h = health if health is not None else h_file
-    if h not in HEALTH_SCOPES:
-        raise ConfigError("health", h, f"must be one of {', '.join(HEALTH_SCOPES)}")
+    for value in (h_file, h):  # the file's value is checked even when the command line overrides it
+        if value not in HEALTH_SCOPES:
+            raise ConfigError("health", value, f"must be one of {', '.join(HEALTH_SCOPES)}")
     events = []
     for i, raw in enumerate(t.get("events", [], (list,))):
         e = _Table(raw, f"events[{i}]")

@@ -81,10 +81,9 @@ def run(args: argparse.Namespace) -> int:
         stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
                     for k, v in cols.items()}
     order = rank(stats)
-    paired = {}
-    if REFERENCE in names:
-        paired = paired_against({c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}, REFERENCE)
-    odds = rank_odds({c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names})
+    scores = {c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}
+    paired = paired_against(scores, REFERENCE) if REFERENCE in names else {}
+    odds = rank_odds(scores)
     paper = figures()["im"]["scores"]
     paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
