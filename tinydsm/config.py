@@ -17,6 +17,7 @@ from typing import Any, Mapping
 from .errors import ConfigError
 from .fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
+from .naming import c_identifier
 from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 
 __all__ = [
@@ -265,9 +266,7 @@ _SKILL_KEYS_BY_KIND = {
 
 
 def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
-    name = t.get("name", ..., (str,))
-    if not name.isidentifier():
-        raise ConfigError(t.key("name"), name, "must be an identifier")
+    name = c_identifier(t.key("name"), t.get("name", ..., (str,)))
     kind = t.get("kind", ..., (str,))
     if kind not in SKILL_KINDS:
         raise ConfigError(t.key("kind"), kind, f"must be one of {', '.join(SKILL_KINDS)}")
@@ -367,7 +366,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     from . import kg
 
     top = _Table(data, "")
-    name = top.get("name", "robot", (str,))
+    name = c_identifier("name", top.get("name", "robot", (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
     initial = top.get("initial_action", "empty", (str,))
     if initial not in ("empty", "random"):
@@ -381,6 +380,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
+            c_identifier(tab.key(k), k)
             tab.get(k, ..., (str,))
     kgt.done()
     memory = _parse_dataclass(MemoryConfig, top.table("memory"), "memory")
