@@ -17,37 +17,68 @@ the step loop (creation happens inside it only when the pool grows).
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from . import bitset, kg as kg_mod, learners, motivation, reasoner, skills
 from . import fitness as fitness_mod
-from . import learners, motivation, reasoner, skills
 from .config import RobotConfig, SkillSpec
-from .errors import BudgetError
+from .errors import BudgetError, ImageError
 from .kg import KnowledgeGraph
-from .layout import INT32, UINT32, Layout, Record
+from .layout import INT32, PTR, UINT32, Layout, Record
 from .memory.plan import Module, Request
 from .memory.regions import MemoryMap
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket
 
-__all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_allocations", "AGENT_STATE",
-           "POSE_BUFFER", "COMMAND_BUFFER", "kg_table_layout"]
+__all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_allocations",
+           "agent_state_layout", "skill_table_layout", "POSE_BUFFER", "COMMAND_BUFFER", "SKILL_HANDLE",
+           "NO_RECORD", "IMAGE_MAGIC", "IMAGE_VERSION", "EVENTS", "plan_hash"]
 
-#: The agent's own state (Agent region, startup): PRNG words, step counter, skill sets.
-AGENT_STATE = Layout("AgentState", [
-    ("rng", UINT32, 4), ("step", UINT32),
-    ("pool", UINT32), ("created", UINT32), ("learned", UINT32), ("selected", INT32),
+#: The first word of every image ("TDSM" in memory) and the version of its format.
+IMAGE_MAGIC = 0x4D53_4454
+IMAGE_VERSION = 1
+#: A skill table entry for a record the skill does not hold: no record starts at 2^32 - 1.
+NO_RECORD = 0xFFFF_FFFF
+#: Event codes of a step (StepResult.codes), with the skill they concern; 0 is no event.
+EVENTS = ("discovered", "learned", "regressed", "released", "reacquired")
+EV_DISCOVERED, EV_LEARNED, EV_REGRESSED, EV_RELEASED, EV_REACQUIRED = range(1, 6)
+#: PoseBuffer rows: the step's first reading, the latest reading (a sequence's segment), its last.
+POSE_START, POSE_LAST, POSE_END = 0, 1, 2
+_M32 = 0xFFFF_FFFF
+
+
+def agent_state_layout(n_skills: int) -> Layout:
+    """The agent's own state (Agent region, startup): image header, PRNG words, step, skill sets."""
+    w = bitset.words(n_skills)
+    return Layout(f"AgentState{w}", [
+        ("magic", UINT32), ("version", UINT32), ("image_bytes", UINT32), ("plan_hash", UINT32),
+        ("rng", UINT32, 4), ("step", UINT32), ("selected", INT32),
+        ("pool", UINT32, w), ("created", UINT32, w), ("learned", UINT32, w),
+    ])
+
+
+#: Where the records of one created skill are (offsets in the image; NO_RECORD for none).
+SKILL_HANDLE = Layout("SkillHandle", [
+    ("state", PTR), ("fitness", PTR), ("sched", PTR), ("steps", PTR), ("learner", PTR),
 ])
-#: SAS buffers (SAS region, startup): the start and end pose packets of an execution ...
-POSE_BUFFER = Layout("PoseBuffer", [("x", INT32, 2), ("y", INT32, 2), ("psi", INT32, 2), ("seq", UINT32, 2)])
+
+
+def skill_table_layout(n_skills: int) -> Layout:
+    """One SkillHandle per skill of the KG (Agent region, startup)."""
+    return Layout(f"SkillTable{n_skills}", [("skill", SKILL_HANDLE, max(n_skills, 1))])
+
+
+#: SAS buffers (SAS region, startup): the pose packets of an execution ...
+POSE_BUFFER = Layout("PoseBuffer", [("x", INT32, 3), ("y", INT32, 3), ("psi", INT32, 3), ("seq", UINT32, 3)])
 #: ... and the command of each motor.
 COMMAND_BUFFER = Layout("CommandBuffer", [("force", INT32, 2), ("tau_ms", UINT32, 2)])
 
 
-def kg_table_layout(n_skills: int) -> Layout:
-    """The KG as the agent queries it (Agent region, startup): pred(o) masks, body mask."""
-    return Layout(f"KgTable{n_skills}", [("pred", UINT32, max(n_skills, 1)), ("available", UINT32)])
+def _sat_inc(n: int) -> int:
+    """A uint32 counter's next value: it saturates at 2^32 - 1 (136 years of steps at 1 Hz)."""
+    return n + 1 if n < _M32 else n
 
 
 class WorldIO(Protocol):
@@ -87,15 +118,29 @@ def plan_allocations(robot: RobotConfig) -> list[Request]:
 
     The memory policy does not change what is requested, only how the regions place it.
     """
+    n = len(robot.skills)
+    n_edges = sum(len(s.requires) for s in robot.skills)
     plan = [
-        Request(Module.AGENT, AGENT_STATE, "agent/state", "startup"),
-        Request(Module.AGENT, kg_table_layout(len(robot.skills)), "agent/kg", "startup"),
+        Request(Module.AGENT, agent_state_layout(n), "agent/state", "startup"),
+        Request(Module.AGENT, kg_mod.kg_layout(n, n_edges), "agent/kg", "startup"),
+        Request(Module.AGENT, kg_mod.kg_work_layout(n), "agent/kg_work", "startup"),
+        Request(Module.AGENT, skill_table_layout(n), "agent/skills", "startup"),
         Request(Module.SAS, POSE_BUFFER, "sas/pose", "startup"),
         Request(Module.SAS, COMMAND_BUFFER, "sas/command", "startup"),
     ]
     for spec in robot.skills:
         plan.extend(skill_requests(robot, spec))
     return plan
+
+
+def plan_hash(robot: RobotConfig, plan: list[Request]) -> int:
+    """CRC-32 of everything an image's meaning depends on: the plan and the DSM's parameters.
+
+    An image is only resumed under the config that wrote it (``Agent.from_image``).
+    """
+    rows = [(r.tag, r.module.value, r.phase, r.releasable, r.layout.name, r.layout.size) for r in plan]
+    text = repr((rows, robot.skills, robot.im, robot.learner, robot.memory, robot.initial_action))
+    return zlib.crc32(text.encode())
 
 
 def memory_map(robot: RobotConfig) -> MemoryMap:
@@ -112,7 +157,10 @@ def memory_map(robot: RobotConfig) -> MemoryMap:
 
 @dataclass
 class SkillSlot:
-    """The records of one created skill (Python handles on SRAM records)."""
+    """Views of the records of one created skill, as its SkillHandle in the image places them.
+
+    A cache only: ``Agent`` rebuilds every slot from the skill table on resume.
+    """
 
     spec: SkillSpec
     state: Record
@@ -142,34 +190,107 @@ class StepResult:
     selected: int
     pool: int
     learning: bool  #: the learner proposed the executed A
-    executed: int  #: skills executed in this step (the selected one and a sequence's steps), bitmask
+    executed: int  #: skills executed in this step (the selected one and a sequence's steps), bitset
     accepted: bool
     f_new: int
     actions: list[Action]
     start: PosePacket
     end: PosePacket
-    events: list[str] = field(default_factory=list)
+    poses: list[PosePacket] = field(default_factory=list)  #: every packet read, in order
+    codes: list[tuple[int, int]] = field(default_factory=list)  #: (event code, skill index)
+    names: tuple[str, ...] = ()
+
+    @property
+    def events(self) -> list[str]:
+        """The events as "kind:skill" strings (EVENTS names the codes)."""
+        return [f"{EVENTS[c - 1]}:{self.names[i]}" for c, i in self.codes]
 
 
 class Agent:
-    """The tinyDSM agent of one robot config, seeded; the Python specification of the firmware."""
+    """The tinyDSM agent of one robot config, seeded; the Python specification of the firmware.
+
+    Its whole state is ``memory.sram``, the SRAM image: the Python objects are
+    views of it (``Record``s, the PRNG over the image's words), so an agent
+    built by ``from_image`` from a saved image continues exactly as the original.
+    """
 
     def __init__(self, robot: RobotConfig, seed: int) -> None:
+        self._attach(robot)
+        self.state.set("magic", IMAGE_MAGIC)
+        self.state.set("version", IMAGE_VERSION)
+        self.state.set("image_bytes", len(self.memory.sram))
+        self.state.set("plan_hash", plan_hash(robot, list(self.memory.requests)))
+        self.kg.write(self.kg_rec)
+        for i in range(self.kg.n):
+            self.table.sub("skill", i).zero()
+            for part in SKILL_HANDLE:
+                self.table.sub("skill", i).set(part.name, NO_RECORD)
+        self.state.set("selected", -1)
+        rng = Rng(seed, STREAM_AGENT)
+        for j, w in enumerate(rng.state_words()):
+            self.state.set("rng", w, j)
+
+    def _attach(self, robot: RobotConfig) -> None:
+        """Place the startup records and bind the views; no state is written but zeros."""
         self.robot = robot
         self.kg = KnowledgeGraph.from_robot(robot)
-        self.rng = Rng(seed, STREAM_AGENT)
         self.memory = memory_map(robot)
         self._requests = {r.tag: r for r in self.memory.requests}
-        self.state = self.memory.alloc(self._requests["agent/state"])
-        kg_rec = self.memory.alloc(self._requests["agent/kg"])
-        for i, p in enumerate(self.kg.pred):
-            kg_rec.set("pred", p, i)
-        kg_rec.set("available", self.kg.available)
-        self.pose_buf = self.memory.alloc(self._requests["sas/pose"])
-        self.cmd_buf = self.memory.alloc(self._requests["sas/command"])
+        alloc = lambda tag: self.memory.alloc(self._requests[tag])  # noqa: E731
+        self.state = alloc("agent/state")
+        self.kg_rec = alloc("agent/kg")
+        self.kg_work = alloc("agent/kg_work")
+        self.table = alloc("agent/skills")
+        self.pose_buf = alloc("sas/pose")
+        self.cmd_buf = alloc("sas/command")
+        # The live PRNG state is the image's four words: Rng works on them in place.
+        self.rng = Rng(0, STREAM_AGENT)
+        self.rng.s = self.state.view("rng")  # type: ignore[assignment]
         self.slots: list[SkillSlot | None] = [None] * self.kg.n
-        self.state.set("selected", -1)
-        self._sync_rng()
+
+    @classmethod
+    def from_image(cls, robot: RobotConfig, image: bytes) -> "Agent":
+        """The agent whose state is ``image`` (saved from ``memory.sram``) under ``robot``.
+
+        Raises ImageError unless the image has this config's size, format
+        version and plan hash. O(image + skills).
+        """
+        agent = cls.__new__(cls)
+        agent._attach(robot)
+        want = len(agent.memory.sram)
+        if len(image) != want:
+            raise ImageError("image", f"{len(image)} B", f"this config's image is {want} B")
+        header = Record(bytearray(image), agent.state.base, agent.state.layout)
+        expected = (("magic", IMAGE_MAGIC), ("version", IMAGE_VERSION), ("image_bytes", want),
+                    ("plan_hash", plan_hash(robot, list(agent.memory.requests))))
+        for name, value in expected:
+            if header.get(name) != value:
+                raise ImageError(f"image.{name}", f"{header.get(name):#x}",
+                                 f"expected {value:#x}: the image was not written under this config")
+        agent.memory.restore(image)
+        created = bitset.load(agent.state, "created")
+        for i in agent.kg.members(created):
+            agent._adopt(i)
+        return agent
+
+    def _adopt(self, i: int) -> None:
+        """Rebuild the slot of created skill ``i`` from its SkillHandle."""
+        spec = self.robot.skills[i]
+        h = self.table.sub("skill", i)
+        tag = f"skill:{spec.name}/"
+        book = lambda part, field_: self.memory.adopt(self._requests[tag + part], h.get(field_))  # noqa: E731
+        state, fit = book("state", "state"), book("fitness", "fitness")
+        steps = book("steps", "steps") if spec.kind == "sequence" else None
+        sched = book("scheduler", "sched")
+        learner_req = self._requests.get(tag + "learner")
+        learner = None
+        if learner_req is not None:
+            assert state is not None
+            live = bool(state.get("flags") & skills.FLAG_LEARNER_LIVE)
+            addr = h.get("learner")
+            learner = self.memory.adopt(learner_req, None if addr == NO_RECORD else addr, live=live)
+        assert state is not None and fit is not None and sched is not None
+        self.slots[i] = SkillSlot(spec, state, fit, sched, steps, learner, learner_req)
 
     # --- queries ------------------------------------------------------------------------
 
@@ -191,13 +312,13 @@ class Agent:
     # --- the loop -----------------------------------------------------------------------
 
     def step(self, io: WorldIO) -> StepResult:
-        events: list[str] = []
+        codes: list[tuple[int, int]] = []
         step = self.state.get("step")
-        pool = self.kg.pool(self.learned_mask())
-        for i in self.kg.members(pool & ~self.state.get("created")):
+        pool = kg_mod.query_pool(self.kg_rec, self.kg.n, self.learned_mask())
+        for i in self.kg.members(pool & ~bitset.load(self.state, "created")):
             self._create(i)
-            events.append(f"discovered:{self.kg.names[i]}")
-        self.state.set("pool", pool)
+            codes.append((EV_DISCOVERED, i))
+        bitset.store(self.state, "pool", pool)
         members = self.kg.members(pool)
         if not members:
             raise RuntimeError("the skill pool is empty: there is nothing to develop")
@@ -206,18 +327,17 @@ class Agent:
         self.state.set("selected", sel)
         slot = self.slots[sel]
         assert slot is not None
-        result = self._execute(sel, slot, io, step, pool, events)
-        self._balance(slot, events)
+        result = self._execute(sel, slot, io, step, pool, codes)
+        self._balance(sel, slot, codes)
         for i in members:  # "executed at t" includes the step skills a sequence ran
             s = self.slots[i]
             assert s is not None
             executed = bool(result.executed >> i & 1)
             s.sched.set("novelty", motivation.novelty_next(s.sched.get("novelty"), executed, self.robot.im))
         slot.sched.set("last_selected", step)
-        slot.sched.set("count", slot.sched.get("count") + 1)
-        self.state.set("learned", self.learned_mask())
-        self.state.set("step", step + 1)
-        self._sync_rng()
+        slot.sched.set("count", _sat_inc(slot.sched.get("count")))
+        bitset.store(self.state, "learned", self.learned_mask())
+        self.state.set("step", _sat_inc(step))
         return result
 
     def _create(self, i: int) -> None:
@@ -227,6 +347,12 @@ class Agent:
         state, fit = alloc("state"), alloc("fitness")
         steps = alloc("steps") if spec.kind == "sequence" else None
         sched = alloc("scheduler")
+        h = self.table.sub("skill", i)
+        h.set("state", state.base)
+        h.set("fitness", fit.base)
+        h.set("sched", sched.base)
+        if steps is not None:
+            h.set("steps", steps.base)
         state.set("id", i)
         if self.robot.initial_action == "random":  # else A starts empty: zero forces, tau at its minimum
             for j, (lo, hi) in enumerate(skills.param_ranges(spec)):
@@ -243,13 +369,15 @@ class Agent:
         slot = SkillSlot(spec, state, fit, sched, steps, None, learner_req)
         self.slots[i] = slot
         if learner_req is not None:
-            self._acquire_learner(slot, learner_req)
-        self.state.set("created", self.state.get("created") | 1 << i)
+            self._acquire_learner(i, slot, learner_req)
+        created = self.state.view("created")
+        created[i >> 5] |= 1 << (i & 31)
 
-    def _acquire_learner(self, slot: SkillSlot, req: Request, *, again: bool = False) -> None:
+    def _acquire_learner(self, i: int, slot: SkillSlot, req: Request, *, again: bool = False) -> None:
         rec = self.memory.reacquire(req) if again else self.memory.alloc(req)
         learners.learner_module(slot.spec.learner).init(rec, _learner_params(self.robot, slot.spec.learner))
         slot.learner = rec
+        self.table.sub("skill", i).set("learner", rec.base)
         slot.state.set("flags", slot.state.get("flags") | skills.FLAG_LEARNER_LIVE)
 
     def _score(self, i: int) -> int:
@@ -257,7 +385,8 @@ class Agent:
         assert slot is not None
         f = slot.fitness
         p = motivation.progress(f, slot.spec.f_threshold, self.robot.im)
-        d = motivation.difficulty([self.fitness_of(j) for j in self.kg.members(self.kg.pred[i])])
+        pred = kg_mod.query_pred(self.kg_rec, self.kg_work, i)
+        d = motivation.difficulty([self.fitness_of(j) for j in sorted(pred)])
         m = motivation.motivation(slot.sched.get("novelty"), p, d)
         slot.sched.set("progress", p)
         slot.sched.set("difficulty", d)
@@ -299,10 +428,26 @@ class Agent:
         slot = self.slots[i]
         if slot is None:
             raise ValueError(f"skill {name} has not been discovered")
-        return self._execute(i, slot, io, self.step_count, self.state.get("pool"), [], learn=False)
+        pool = bitset.load(self.state, "pool")
+        return self._execute(i, slot, io, self.step_count, pool, [], learn=False)
+
+    def _read_pose(self, io: WorldIO, row: int, poses: list[PosePacket]) -> PosePacket:
+        """One reading of the pose sensor, kept in the SAS's PoseBuffer row ``row``."""
+        p = io.read_pose()
+        poses.append(p)
+        self.pose_buf.set("x", p.x, row)
+        self.pose_buf.set("y", p.y, row)
+        self.pose_buf.set("psi", p.psi, row)
+        self.pose_buf.set("seq", p.seq & _M32, row)
+        return p
+
+    def _pose(self, row: int) -> PosePacket:
+        """The PoseBuffer row ``row`` as a packet: what the reasoner reads."""
+        b = self.pose_buf
+        return PosePacket(b.get("x", row), b.get("y", row), b.get("psi", row), b.get("seq", row))
 
     def _execute(self, sel: int, slot: SkillSlot, io: WorldIO, step: int, pool: int,
-                 events: list[str], learn: bool = True) -> StepResult:
+                 codes: list[tuple[int, int]], learn: bool = True) -> StepResult:
         spec = slot.spec
         f_cur = slot.fitness
         learning = learn and slot.learner is not None and f_cur < spec.f_threshold
@@ -313,20 +458,24 @@ class Agent:
             segments = self._segments(slot, cand)
         else:
             segments = self._segments(slot, slot.params())
-        start = io.read_pose()
-        self._buffer_pose(0, start)
-        before, acts = start, []
+        poses: list[PosePacket] = []
+        self._read_pose(io, POSE_START, poses)
+        self._read_pose_copy(POSE_START, POSE_LAST)
+        acts: list[Action] = []
         for k, seg in segments:
             for a in seg:
                 self._buffer_command(a)
                 io.execute(a)
             acts.extend(seg)
             if k is not None:  # monitoring a step skill: fitness is assessed for every action
-                after = io.read_pose()
-                self._monitor(k, before, after, events)
-                before = after
-        end = before if segments[-1][0] is not None else io.read_pose()
-        self._buffer_pose(1, end)
+                before = self._pose(POSE_LAST)
+                after = self._read_pose(io, POSE_LAST, poses)
+                self._monitor(k, before, after, codes)
+        if segments[-1][0] is not None:
+            self._read_pose_copy(POSE_LAST, POSE_END)
+        else:
+            self._read_pose(io, POSE_END, poses)
+        start, end = self._pose(POSE_START), self._pose(POSE_END)
         f_new = self._assess(slot, start, end)
         accepted = True
         if learning:
@@ -336,13 +485,18 @@ class Agent:
                     slot.state.set("params", v, j)
         if accepted:
             slot.state.set("fitness", f_new)
-        slot.state.set("executions", slot.state.get("executions") + 1)
-        self._threshold_events(slot, f_cur, events)
+        slot.state.set("executions", _sat_inc(slot.state.get("executions")))
+        self._threshold_events(sel, slot, f_cur, codes)
         executed = 1 << sel
         if slot.steps is not None:
             for j in range(slot.steps.layout.field("step").count):
                 executed |= 1 << slot.steps.get("step", j)
-        return StepResult(step, sel, pool, learning, executed, accepted, f_new, acts, start, end, events)
+        return StepResult(step, sel, pool, learning, executed, accepted, f_new, acts, start, end,
+                          poses, codes, self.kg.names)
+
+    def _read_pose_copy(self, src: int, dst: int) -> None:
+        for name in ("x", "y", "psi", "seq"):
+            self.pose_buf.set(name, self.pose_buf.get(name, src), dst)
 
     def _assess(self, slot: SkillSlot, start: PosePacket, end: PosePacket) -> int:
         """Reasoner and fitness of one execution; the vectors are kept in the skill's record."""
@@ -353,26 +507,26 @@ class Agent:
             slot.fit.set("o", o[j], j)
         return fitness_mod.fitness(t, r, o)
 
-    def _monitor(self, k: int, start: PosePacket, end: PosePacket, events: list[str]) -> None:
+    def _monitor(self, k: int, start: PosePacket, end: PosePacket, codes: list[tuple[int, int]]) -> None:
         """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
         step_slot = self.slots[k]
         assert step_slot is not None
         f_before = step_slot.fitness
         step_slot.state.set("fitness", self._assess(step_slot, start, end))
-        step_slot.state.set("executions", step_slot.state.get("executions") + 1)
-        self._threshold_events(step_slot, f_before, events)
-        self._balance(step_slot, events)
+        step_slot.state.set("executions", _sat_inc(step_slot.state.get("executions")))
+        self._threshold_events(k, step_slot, f_before, codes)
+        self._balance(k, step_slot, codes)
 
     @staticmethod
-    def _threshold_events(slot: SkillSlot, f_before: int, events: list[str]) -> None:
+    def _threshold_events(i: int, slot: SkillSlot, f_before: int, codes: list[tuple[int, int]]) -> None:
         thr = slot.spec.f_threshold
         was, now = f_before >= thr, slot.fitness >= thr
         if now and not was:
-            events.append(f"learned:{slot.spec.name}")
+            codes.append((EV_LEARNED, i))
         elif was and not now:
-            events.append(f"regressed:{slot.spec.name}")
+            codes.append((EV_REGRESSED, i))
 
-    def _balance(self, slot: SkillSlot, events: list[str]) -> None:
+    def _balance(self, i: int, slot: SkillSlot, codes: list[tuple[int, int]]) -> None:
         """Resource balancing (Sec. V-D): a learned skill needs no learner memory."""
         if not self.robot.memory.resource_balancing or slot.learner_request is None:
             return
@@ -380,24 +534,15 @@ class Agent:
         if learned and slot.learner is not None:
             self.memory.release(slot.learner)
             slot.learner = None
+            if self.memory.buddy is not None:  # the block went back to the heap; an arena slot stays
+                self.table.sub("skill", i).set("learner", NO_RECORD)
             slot.state.set("flags", slot.state.get("flags") & ~skills.FLAG_LEARNER_LIVE)
-            events.append(f"released:{slot.spec.name}")
+            codes.append((EV_RELEASED, i))
         elif not learned and slot.learner is None:
-            self._acquire_learner(slot, slot.learner_request, again=True)
-            events.append(f"reacquired:{slot.spec.name}")
-
-    def _buffer_pose(self, which: int, p: PosePacket) -> None:
-        self.pose_buf.set("x", p.x, which)
-        self.pose_buf.set("y", p.y, which)
-        self.pose_buf.set("psi", p.psi, which)
-        self.pose_buf.set("seq", p.seq & 0xFFFF_FFFF, which)
+            self._acquire_learner(i, slot, slot.learner_request, again=True)
+            codes.append((EV_REACQUIRED, i))
 
     def _buffer_command(self, a: Action) -> None:
         for j, c in enumerate(a):
             self.cmd_buf.set("force", c.force, j)
             self.cmd_buf.set("tau_ms", c.tau_ms, j)
-
-    def _sync_rng(self) -> None:
-        for j, w in enumerate(self.rng.state_words()):
-            self.state.set("rng", w, j)
-

@@ -6,7 +6,7 @@ with no traceback and nothing written.
 
 from __future__ import annotations
 
-__all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError"]
+__all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError", "ImageError"]
 
 
 class TinyDsmError(Exception):
@@ -29,3 +29,7 @@ class UsageError(TinyDsmError):
 
 class BudgetError(TinyDsmError):
     """The memory plan does not fit the budget or the allocator settings are invalid."""
+
+
+class ImageError(TinyDsmError):
+    """A saved SRAM image does not belong to this robot config (size, version or plan)."""

@@ -1,30 +1,49 @@
 """Knowledge graph K = {E, U, P, tau} (Sec. III-B): a DAG of skill, sensor and actuator entities.
 
 An edge o -> e means: e (a sensor/actuator) must exist on the body, or e (a
-skill) must be learned, before o can be developed. Skill sets are uint32
-bitmasks indexed by skill order, as on the target.
+skill) must be learned, before o can be developed.
 
-- ``pred(o)``: the transitive prerequisites of o (Appendix A).
-- ``pool(learned)``: the skill pool M_O — skills whose sensors/actuators exist
-  and whose every transitive prerequisite is learned (and itself available).
-  A learned skill whose prerequisite regresses therefore leaves the pool until
-  the prerequisite recovers (docs/paper-notes.md).
+On the target the KG is one ``KgTable`` record holding only the direct skill
+edges (compressed rows: ``edge_start[i] .. edge_start[i+1]`` index ``edges``),
+a topological order and the ``available`` bitset, so its memory grows linearly
+with skills and edges. Everything else is computed from it on each query:
+
+- ``query_pool``: the skill pool M_O, one pass in topological order: a skill is
+  in the pool when the body has its sensors/actuators and each direct
+  prerequisite is learned and itself in the pool; by induction that is "every
+  transitive prerequisite learned and available" (Appendix A). A learned skill
+  whose prerequisite regresses therefore leaves the pool until the prerequisite
+  recovers (docs/paper-notes.md). O(n + E).
+- ``query_pred``: pred(o), the transitive prerequisites, by a depth-first
+  walk over the direct edges with the ``KgWork`` buffer (a visited bitset and
+  a stack of n skill indices). O(|pred(o)| + its edges).
+
+Skill sets are bitsets of ``words(n) = ceil(n / 32)`` uint32 words (``bitset.py``).
+``KnowledgeGraph`` is the config-time view of the same graph (Python ints as
+bitsets), used to write the record, validate configs and check the queries.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
+from . import bitset
 from .errors import ConfigError
+from .layout import UINT16, UINT32, Layout, Record
 
 if TYPE_CHECKING:
     from .config import RobotConfig
 
-__all__ = ["KnowledgeGraph", "validate", "POSE_SENSOR", "MOTOR"]
+__all__ = ["KnowledgeGraph", "validate", "POSE_SENSOR", "MOTOR", "MAX_SKILLS", "NO_SKILL",
+           "kg_layout", "kg_work_layout", "query_pool", "query_pred"]
 
 POSE_SENSOR = "pose"
 MOTOR = "motor"
+#: Skill indices are uint16 on the target and 0xFFFF means "no skill".
+NO_SKILL = 0xFFFF
+MAX_SKILLS = NO_SKILL
 #: What each skill kind reads and drives (a kind needing a sensor type the skill
 #: does not list is a config error; a body lacking it just empties the pool).
 _NEEDS = {
@@ -34,55 +53,151 @@ _NEEDS = {
 _BASE_KIND = {"move_linear": "atomic_linear", "move_angular": "atomic_angular"}
 
 
+def kg_layout(n: int, n_edges: int) -> Layout:
+    """The KG as the agent queries it (Agent region, startup)."""
+    return Layout(f"KgTable{n}x{n_edges}", [
+        ("available", UINT32, bitset.words(n)), ("edge_start", UINT32, n + 1),
+        ("order", UINT16, max(n, 1)), ("edges", UINT16, max(n_edges, 1)),
+    ])
+
+
+def kg_work_layout(n: int) -> Layout:
+    """The bounded work buffer of ``query_pred`` (Agent region, startup)."""
+    return Layout(f"KgWork{n}", [("visited", UINT32, bitset.words(n)), ("stack", UINT16, max(n, 1))])
+
+
 @dataclass(frozen=True)
 class KnowledgeGraph:
     names: tuple[str, ...]  #: skill names, index = bit
-    pred: tuple[int, ...]  #: pred(o) per skill, bitmask
-    direct: tuple[int, ...]  #: direct prerequisites per skill, bitmask
-    available: int  #: skills whose sensors and actuators the body has, bitmask
+    requires: tuple[tuple[int, ...], ...]  #: direct prerequisites of each skill, in config order
+    order: tuple[int, ...]  #: a topological order: prerequisites first
+    available: int  #: skills whose sensors and actuators the body has, bitset
 
     @classmethod
     def from_robot(cls, robot: "RobotConfig") -> "KnowledgeGraph":
         validate(robot)
         index = {s.name: i for i, s in enumerate(robot.skills)}
-        direct = [sum(1 << index[r] for r in s.requires) for s in robot.skills]
+        requires = tuple(tuple(index[r] for r in s.requires) for s in robot.skills)
         body = set(robot.sas_sensors) | set(robot.sas_actuators)
         available = sum(
             1 << i for i, s in enumerate(robot.skills) if set(s.sensors) | set(s.actuators) <= body
         )
-        return cls(tuple(index), tuple(_closure(direct)), tuple(direct), available)
+        return cls(tuple(index), requires, _topological(requires), available)
 
     @property
     def n(self) -> int:
         return len(self.names)
 
+    @property
+    def n_edges(self) -> int:
+        return sum(len(r) for r in self.requires)
+
+    @cached_property
+    def direct(self) -> tuple[int, ...]:
+        """Direct prerequisites per skill, bitset."""
+        return tuple(sum(1 << j for j in r) for r in self.requires)
+
+    @cached_property
+    def pred(self) -> tuple[int, ...]:
+        """pred(o) per skill, bitset (config time; the agent queries the record). O(n (n + E))."""
+        return tuple(_reach(self.requires, i) for i in range(self.n))
+
     def pool(self, learned: int) -> int:
-        """M_O for the set of learned skills (bitmask). O(n)."""
-        out = 0
-        for i, p in enumerate(self.pred):
-            bit = 1 << i
-            if self.available & bit and p & ~(learned & self.available) == 0:
-                out |= bit
-        return out
+        """M_O for the set of learned skills (bitset): the reference of ``query_pool``. O(n + E)."""
+        ok = 0
+        for i in self.order:
+            if self.available >> i & 1 and all(learned >> j & ok >> j & 1 for j in self.requires[i]):
+                ok |= 1 << i
+        return ok
 
     def members(self, mask: int) -> list[int]:
-        return [i for i in range(self.n) if mask >> i & 1]
+        return bitset.members(mask, self.n)
+
+    def write(self, rec: Record) -> None:
+        """Fill a ``kg_layout(n, n_edges)`` record."""
+        bitset.store(rec, "available", self.available)
+        at = 0
+        for i, r in enumerate(self.requires):
+            rec.set("edge_start", at, i)
+            for j in r:
+                rec.set("edges", j, at)
+                at += 1
+        rec.set("edge_start", at, self.n)
+        for k, i in enumerate(self.order):
+            rec.set("order", i, k)
 
 
-def _closure(direct: list[int]) -> list[int]:
-    """Transitive closure of the prerequisite relation (the graph is acyclic)."""
-    pred = list(direct)
-    changed = True
-    while changed:
-        changed = False
-        for i, p in enumerate(pred):
-            grown = p
-            for j in range(len(pred)):
-                if p >> j & 1:
-                    grown |= pred[j]
-            if grown != p:
-                pred[i], changed = grown, True
-    return pred
+def query_pool(kg: Record, n: int, learned: int) -> int:
+    """M_O from the KG record for the learned set (bitset). O(n + E)."""
+    available = bitset.load(kg, "available")
+    start = kg.view("edge_start")
+    edges = kg.view("edges")
+    ok = 0
+    for i in kg.view("order")[:n]:
+        if available >> i & 1 and all(learned >> j & ok >> j & 1 for j in edges[start[i]:start[i + 1]]):
+            ok |= 1 << i
+    return ok
+
+
+def query_pred(kg: Record, work: Record, i: int) -> list[int]:
+    """pred(o_i) from the KG record, in the order the walk finds it. O(|pred| + its edges).
+
+    The walk marks skills in ``work.visited`` and keeps its frontier in
+    ``work.stack``; both are cleared of what it used before it returns.
+    """
+    start = kg.view("edge_start")
+    edges = kg.view("edges")
+    visited = work.view("visited")
+    stack = work.view("stack")
+    found: list[int] = []
+    top = 0
+    for j in edges[start[i]:start[i + 1]]:
+        stack[top] = j
+        top += 1
+    while top:
+        top -= 1
+        j = stack[top]
+        if visited[j >> 5] >> (j & 31) & 1:
+            continue
+        visited[j >> 5] |= 1 << (j & 31)
+        found.append(j)
+        for k in edges[start[j]:start[j + 1]]:
+            if not visited[k >> 5] >> (k & 31) & 1:
+                stack[top] = k
+                top += 1
+    for j in found:
+        visited[j >> 5] &= ~(1 << (j & 31)) & 0xFFFF_FFFF
+    return found
+
+
+def _reach(requires: tuple[tuple[int, ...], ...], i: int) -> int:
+    seen, stack = 0, list(requires[i])
+    while stack:
+        j = stack.pop()
+        if not seen >> j & 1:
+            seen |= 1 << j
+            stack.extend(requires[j])
+    return seen
+
+
+def _topological(requires: tuple[tuple[int, ...], ...]) -> tuple[int, ...]:
+    """Prerequisites before the skills that need them; ties in config order (deterministic)."""
+    done = [False] * len(requires)
+    out: list[int] = []
+    for root in range(len(requires)):
+        stack = [(root, 0)]
+        while stack:
+            i, k = stack.pop()
+            if done[i]:
+                continue
+            if k < len(requires[i]):
+                stack.append((i, k + 1))
+                if not done[requires[i][k]]:
+                    stack.append((requires[i][k], 0))
+            else:
+                done[i] = True
+                out.append(i)
+    return tuple(out)
 
 
 def validate(robot: "RobotConfig") -> None:
@@ -119,37 +234,39 @@ def validate(robot: "RobotConfig") -> None:
             raise ConfigError(f"skills[{i}].actuators", list(s.actuators),
                               f"kind {s.kind} drives exactly {motors} actuators of type '{MOTOR}'")
     _check_acyclic(robot, skills)
-    direct = [sum(1 << skills[r] for r in s.requires) for s in robot.skills]
-    pred = _closure(direct)
+    requires = tuple(tuple(skills[r] for r in s.requires) for s in robot.skills)
     for i, s in enumerate(robot.skills):
         if s.kind in _BASE_KIND and robot.skills[skills[s.requires[0]]].kind != _BASE_KIND[s.kind]:
             raise ConfigError(f"skills[{i}].requires", s.requires[0],
                               f"the first prerequisite of a {s.kind} skill must be {_BASE_KIND[s.kind]}")
+        pred = _reach(requires, i) if s.steps else 0
         for step in s.steps:
-            if step not in skills or not pred[i] >> skills[step] & 1:
+            if step not in skills or not pred >> skills[step] & 1:
                 raise ConfigError(f"skills[{i}].steps", step, "must be a prerequisite skill of the sequence")
             if robot.skills[skills[step]].kind not in _BASE_KIND:
                 raise ConfigError(f"skills[{i}].steps", step, "a sequence step must be a move skill")
 
 
 def _check_acyclic(robot: "RobotConfig", skills: dict[str, int]) -> None:
+    """Refuse a cycle, naming it. Iterative depth-first search: O(n + E), any depth."""
     WHITE, GREY, BLACK = 0, 1, 2
     colour = [WHITE] * len(robot.skills)
-    path: list[str] = []
-
-    def visit(i: int) -> None:
-        colour[i] = GREY
-        path.append(robot.skills[i].name)
-        for r in robot.skills[i].requires:
+    for root in range(len(robot.skills)):
+        if colour[root] != WHITE:
+            continue
+        colour[root] = GREY
+        path, stack = [root], [iter(robot.skills[root].requires)]
+        while stack:
+            r = next(stack[-1], None)
+            if r is None:
+                colour[path.pop()] = BLACK
+                stack.pop()
+                continue
             j = skills[r]
             if colour[j] == GREY:
-                cycle = path[path.index(r):] + [r]
-                raise ConfigError(f"skills[{i}].requires", r, f"closes a cycle {' -> '.join(cycle)}")
+                names = [robot.skills[k].name for k in path[path.index(j):]] + [r]
+                raise ConfigError(f"skills[{path[-1]}].requires", r, f"closes a cycle {' -> '.join(names)}")
             if colour[j] == WHITE:
-                visit(j)
-        path.pop()
-        colour[i] = BLACK
-
-    for i in range(len(robot.skills)):
-        if colour[i] == WHITE:
-            visit(i)
+                colour[j] = GREY
+                path.append(j)
+                stack.append(iter(robot.skills[j].requires))

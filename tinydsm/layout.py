@@ -14,8 +14,12 @@ side pins ``sizeof``/``offsetof`` to these numbers with generated static_asserts
 from __future__ import annotations
 
 import struct
+import sys
 from dataclasses import dataclass
 from typing import Iterator, Sequence, Union
+
+# Record.view exposes image bytes in the host's order: that must be the target's.
+assert sys.byteorder == "little", "tinydsm's SRAM image is little-endian, as the RP2040 is"
 
 __all__ = [
     "CType", "INT8", "UINT8", "INT16", "UINT16", "INT32", "UINT32", "INT64", "UINT64",
@@ -167,6 +171,17 @@ class Record:
         if not t.min <= value <= t.max:
             raise ValueError(f"{self.layout.name}.{name} = {value} does not fit {t.name}")
         self.layout._codecs[name].pack_into(self.buf, addr, value)
+
+    def view(self, name: str) -> memoryview:
+        """The scalar array field ``name`` as a live memoryview of its C type.
+
+        Reads and writes go straight to the image (the host is little-endian,
+        as the target is); a value that does not fit the type raises.
+        """
+        f = self.layout._by_name[name]
+        assert isinstance(f.type, CType)
+        start = self.base + f.offset
+        return memoryview(self.buf)[start:start + f.size].cast(f.type.fmt)
 
     def sub(self, name: str, index: int = 0) -> "Record":
         """The nested struct member ``name[index]`` as a Record."""

@@ -14,7 +14,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from .config import SKILL_KINDS, SkillSpec
-from .layout import INT32, UINT8, UINT32, Layout
+from .layout import INT32, UINT8, UINT16, UINT32, Layout
 from .reasoner import Motion
 from .sas import FORCE_MAX, Action, MotorCommand
 
@@ -50,7 +50,7 @@ def skill_state_layout(k: int) -> Layout:
     """X = (A, f): fitness, the k learned parameters of A, counters (Skills region)."""
     return Layout(f"SkillState{k}", [
         ("fitness", INT32), ("params", INT32, max(k, 1)), ("executions", UINT32),
-        ("id", UINT8), ("flags", UINT8),
+        ("id", UINT16), ("flags", UINT8),
     ])
 
 
@@ -61,7 +61,7 @@ def fitness_layout(n: int) -> Layout:
 
 def sequence_layout(n_steps: int) -> Layout:
     """A of a sequence skill: the step skills' indices (Skills region)."""
-    return Layout(f"SequenceSteps{n_steps}", [("step", UINT8, n_steps), ("repeat", UINT8)])
+    return Layout(f"SequenceSteps{n_steps}", [("step", UINT16, n_steps), ("repeat", UINT8)])
 
 
 def _commands(f1: int, f2: int, tau: int) -> Action:

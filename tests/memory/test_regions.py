@@ -151,7 +151,8 @@ def test_paper_policy_keeps_skills_in_an_arena_and_the_rest_in_one_buddy_heap():
     assert rows["Agent"].used_bytes == 512 and rows["SAS"].used_bytes == 1024
     heap = mm.buddy
     assert heap is not None
-    assert rows["MM"].requested_bytes == heap.metadata_bytes() + 16
+    # MM: the buddy's metadata, the Skills arena's 16 B header and the 8 B MemoryStats
+    assert rows["MM"].requested_bytes == heap.metadata_bytes() + 16 + 8
 
 
 def brute_force_heap(sizes: list[int], min_block: int = 64) -> int:

@@ -99,8 +99,10 @@ class MemoryMap:
         self._live_used: dict[str, int] = {}
         self._by_base: dict[int, str] = {}
         self._released: dict[str, int] = {}  # tag -> slot address (compact) / last address
-        self._in_use = self._mm_bytes
-        self._peak = self._in_use
+        #: in_use and peak live in the image (MM), as the firmware keeps them
+        self._stats = Record(self.sram, meta["memory stats"][1], meta["memory stats"][0])
+        self._stats.set("in_use", self._mm_bytes)
+        self._stats.set("peak", self._mm_bytes)
 
     # -- the plan ----------------------------------------------------------------
 
@@ -148,8 +150,10 @@ class MemoryMap:
         self._live[r.tag] = record
         self._live_used[r.tag] = used
         self._by_base[addr] = r.tag
-        self._in_use += used
-        self._peak = max(self._peak, self._in_use)
+        in_use = self._stats.get("in_use") + used
+        self._stats.set("in_use", in_use)
+        if in_use > self._stats.get("peak"):
+            self._stats.set("peak", in_use)
         return record
 
     def alloc(self, request: Request) -> Record:
@@ -190,7 +194,7 @@ class MemoryMap:
                 raise PlanError(f"{tag}: the buddy heap refused the free: {res.error.meaning}")
         self._set_slot(tag, False)
         del self._live[tag], self._by_base[record.base]
-        self._in_use -= self._live_used.pop(tag)
+        self._stats.set("in_use", self._stats.get("in_use") - self._live_used.pop(tag))
         self._released[tag] = record.base
 
     def reacquire(self, request: Request) -> Record:
@@ -213,15 +217,59 @@ class MemoryMap:
         self._set_slot(r.tag, True)
         return self._hold(r, addr, used)
 
+    # -- restoring from an image ---------------------------------------------------
+
+    def restore(self, image: bytes) -> None:
+        """Take the state of a saved image: every allocator's metadata, every record's bytes.
+
+        Call it on a map that holds exactly its startup records (whose places
+        are fixed by the plan), then ``adopt`` each record the image says a
+        created skill holds. Raises ValueError for an image of another size.
+        """
+        if len(image) != len(self.sram):
+            raise ValueError(f"image of {len(image)} B, the plan's is {len(self.sram)} B")
+        if any(r.phase != "startup" for r in (self._planned[t] for t in self._live)) or self._released:
+            raise PlanError("restore needs a map holding only its startup records")
+        self.sram[:] = image
+        if self.buddy is not None:  # the ledger (a diagnostic) of the startup blocks
+            for tag, rec in self._live.items():
+                if self._planned[tag].module in HEAP_MODULES:
+                    self.buddy.ledger[rec.base - self.buddy.base_address] = rec.layout.size
+
+    def adopt(self, request: Request, addr: int | None, *, live: bool = True) -> Record | None:
+        """Book a record an image holds at ``addr`` (after ``restore``), changing no byte.
+
+        ``live=False`` books a released learner record: ``addr`` is its slot
+        (compact) or None (paper: its block went back to the heap). Returns the
+        live record's view, or None for a released one. O(1).
+        """
+        r = self._check(request)
+        if r.tag in self._live or r.tag in self._released:
+            raise PlanError(f"{r.tag!r} is already booked")
+        if not live:
+            self._released[r.tag] = -1 if addr is None else addr
+            return None
+        assert addr is not None
+        used = (self.buddy.block_bytes(r.layout.size)
+                if self.buddy is not None and r.module in HEAP_MODULES
+                else self.arenas[r.module].block_bytes(r.layout.size))
+        record = Record(self.sram, addr, r.layout)
+        self._live[r.tag] = record
+        self._live_used[r.tag] = used
+        self._by_base[addr] = r.tag
+        if self.buddy is not None and r.module in HEAP_MODULES:
+            self.buddy.ledger[addr - self.buddy.base_address] = r.layout.size
+        return record
+
     # -- accounting --------------------------------------------------------------
 
     def in_use_bytes(self) -> int:
         """Bytes of live blocks as allocated (rounding, padding) plus the MM region."""
-        return self._in_use
+        return self._stats.get("in_use")
 
     def peak_bytes(self) -> int:
         """The largest ``in_use_bytes()`` so far."""
-        return self._peak
+        return self._stats.get("peak")
 
     def check_invariants(self) -> None:
         """Run every allocator's checker and check the map's own bookkeeping. O(heap)."""
@@ -236,7 +284,7 @@ class MemoryMap:
             addr = span.end
         if addr != len(self.sram):
             raise AssertionError("regions do not end at the end of sram")
-        if self._in_use != self._mm_bytes + sum(self._live_used.values()):
+        if self.in_use_bytes() != self._mm_bytes + sum(self._live_used.values()):
             raise AssertionError("in_use_bytes disagrees with the live records")
         if self._slots is not None:
             for tag, i in self._slot_of.items():

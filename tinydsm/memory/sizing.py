@@ -16,7 +16,10 @@ from .buddy import MAX_LEAVES, BuddyAllocator
 from .plan import HEAP_MODULES, PLAN_MODULES, MemoryConfig, Module, Request
 from .report import RegionSpan
 
-__all__ = ["Placement", "Sizer", "place_plan", "slots_layout", "AUTO_HEAP_LIMIT"]
+__all__ = ["Placement", "Sizer", "place_plan", "slots_layout", "AUTO_HEAP_LIMIT", "MEMORY_STATS"]
+
+#: The map's own accounting (MM): bytes held now (blocks as allocated, MM included) and the peak.
+MEMORY_STATS = Layout("MemoryStats", [("in_use", UINT32), ("peak", UINT32)])
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,7 @@ class Sizer:
             meta.append((f"{m.value} arena", ARENA_HEADER))
         if self.buddy is None and self.cfg.resource_balancing and self.n_slots:
             meta.append(("learner slots", slots_layout(self.n_slots)))
+        meta.append(("memory stats", MEMORY_STATS))
         spans: list[RegionSpan] = []
         addr = 0
         for name, size, kind, modules in sizes:
