@@ -16,6 +16,7 @@ from .config import ExperimentConfig, RobotConfig
 from .fixed import q16_to_float
 from .kg import KnowledgeGraph
 from .metrics import SelectionTracker, experience, mean_fitness
+from .replay import action_ints, image_digest, packet
 from .sas import PosePacket
 
 __all__ = ["Development", "develop", "has_masterable_skills", "Row"]
@@ -95,6 +96,11 @@ class Development:
                 "payload_g": world.payload_g,
                 "mem_in_use": agent.memory.in_use_bytes(),
                 "events": events,
+                # the step's interactions in integers, enough to replay it without the world
+                "packets": [packet(p) for p in res.poses],
+                "motor": action_ints(res.actions),
+                "rng": list(agent.rng.state_words()),
+                "image": image_digest(agent.memory.sram),
             }
             if on_step is not None:
                 on_step(world.time_ms)
