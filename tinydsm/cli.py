@@ -23,6 +23,7 @@ COMMANDS = {
     "sweep": "the six IM configurations of Table im_configs over seeds",
     "adapt": "the load-change experiment of Sec. V-B",
     "square": "accuracy of the MOVE SQUARE skill after development (Sec. V-C)",
+    "scale": "a robot config with N skills of one kind, to run what the budget claims",
 }
 
 

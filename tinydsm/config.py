@@ -31,7 +31,7 @@ SKILL_KINDS = {"atomic_linear": 2, "atomic_angular": 2, "move_linear": 1, "move_
 LEARNER_KINDS = ("sa", "q", "random")
 #: Post-threshold progress: Appendix A literal, or (1 - f) * p_post (docs/paper-notes.md).
 PROGRESS_POST = ("complement", "literal", "slope")
-MAX_SKILLS = 32  # skill sets are uint32 bitmasks on the target
+MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0xFFFF means none)
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
 
 

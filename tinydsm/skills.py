@@ -11,6 +11,8 @@ the learner may change:
 
 from __future__ import annotations
 
+import functools
+
 from typing import Sequence
 
 from .config import SKILL_KINDS, SkillSpec
@@ -46,6 +48,7 @@ def param_ranges(spec: SkillSpec) -> list[tuple[int, int]]:
     return []
 
 
+@functools.cache  # a Layout is immutable: every skill of this shape shares one
 def skill_state_layout(k: int) -> Layout:
     """X = (A, f): fitness, the k learned parameters of A, counters (Skills region)."""
     return Layout(f"SkillState{k}", [
@@ -54,11 +57,13 @@ def skill_state_layout(k: int) -> Layout:
     ])
 
 
+@functools.cache  # a Layout is immutable: every skill of this shape shares one
 def fitness_layout(n: int) -> Layout:
     """The fitness vectors t, r, o of the last evaluation (Skills region)."""
     return Layout(f"FitnessVectors{n}", [("t", INT32, n), ("r", INT32, n), ("o", INT32, n)])
 
 
+@functools.cache  # a Layout is immutable: every skill of this shape shares one
 def sequence_layout(n_steps: int) -> Layout:
     """A of a sequence skill: the step skills' indices (Skills region)."""
     return Layout(f"SequenceSteps{n_steps}", [("step", UINT16, n_steps), ("repeat", UINT8)])

@@ -9,6 +9,8 @@ per update.
 
 from __future__ import annotations
 
+import functools
+
 from typing import Sequence
 
 from ..config import SaParams
@@ -20,6 +22,7 @@ from .proposal import clamp, widths
 __all__ = ["layout", "init", "propose", "update"]
 
 
+@functools.cache  # a Layout is immutable: every skill of this shape shares one
 def layout(k: int, params: SaParams) -> Layout:
     return Layout(f"SaState{k}", [("cand", INT32, k), ("temperature", INT32)])
 

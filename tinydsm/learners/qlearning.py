@@ -13,6 +13,8 @@ Epsilon decays geometrically from eps_start to eps_end, once per update.
 
 from __future__ import annotations
 
+import functools
+
 from typing import Sequence
 
 from ..config import QParams
@@ -31,6 +33,7 @@ def n_actions(k: int) -> int:
     return 3 ** k - 1
 
 
+@functools.cache  # a Layout is immutable: every skill of this shape shares one
 def layout(k: int, params: QParams) -> Layout:
     return Layout(f"QState{k}", [
         ("q", INT32, n_actions(k)), ("cand", INT32, k), ("epsilon", INT32),

@@ -6,6 +6,8 @@ becomes the skill's A: random search keeps no memory of what worked.
 
 from __future__ import annotations
 
+import functools
+
 from typing import Any, Sequence
 
 from ..layout import INT32, Layout, Record
@@ -14,6 +16,7 @@ from ..rng import Rng
 __all__ = ["layout", "init", "propose", "update"]
 
 
+@functools.cache  # a Layout is immutable: every skill of this shape shares one
 def layout(k: int, params: Any) -> Layout:
     return Layout(f"RandomState{k}", [("cand", INT32, k)])
 

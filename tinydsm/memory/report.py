@@ -48,7 +48,8 @@ class Capacity:
 
     skill: str  #: the skill kind, e.g. "ML"
     count: int  #: additional instances that still fit (simulated, not divided)
-    instance_bytes: int  #: what one instance's allocations cost as allocated
+    instance_bytes: int  #: what one more instance costs as allocated, every per-skill byte counted
+    limited_by: str = "memory"  #: "memory" (the budget), or what the representation caps
 
 
 @dataclass(frozen=True, kw_only=True)

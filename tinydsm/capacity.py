@@ -1,0 +1,96 @@
+"""How many more skills fit: found by planning the robot that has them, not by estimating.
+
+Each skill costs its own records (state, fitness vectors, scheduler entry,
+learner) and grows records of the whole agent: its KG row and edges, its
+skill table entry, a bit in every skill set, a slot in the KG work buffer.
+So the capacity for more skills like ``template`` is the largest k for which
+the plan of ``with_copies(robot, template, k)`` fits the budget, and at most
+what the representation holds (MAX_SKILLS skills in all; under ``paper``, a
+buddy heap of at most 2^15 minimum blocks). The search evaluates O(log k)
+whole plans, each O(n + k).
+"""
+
+from __future__ import annotations
+
+from .agent import plan_allocations
+from .config import RobotConfig
+from .errors import BudgetError
+from .kg import MAX_SKILLS
+from .memory.buddy import MAX_LEAVES
+from .memory.plan import MemoryConfig
+from .memory.report import Capacity
+from .memory.sizing import place_plan
+from .scale import with_copies
+
+__all__ = ["skill_capacity", "plan_total"]
+
+
+def plan_total(robot: RobotConfig, memory: MemoryConfig) -> int | None:
+    """Bytes of the robot's whole image under ``memory``; None if the buddy heap cannot hold it."""
+    try:
+        return place_plan(plan_allocations(robot), memory).total
+    except BudgetError as exc:
+        if exc.key == "memory.buddy_heap_bytes":
+            return None
+        raise
+
+
+def skill_capacity(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int) -> Capacity:
+    """More skills like ``template`` that fit ``budget`` bytes, and what limits them."""
+    totals: dict[int, int | None] = {}
+
+    def total(k: int) -> int | None:
+        if k not in totals:
+            totals[k] = plan_total(with_copies(robot, template, k), memory)
+        return totals[k]
+
+    def fits(k: int) -> bool:
+        t = total(k)
+        return t is not None and t <= budget
+
+    kmax = MAX_SKILLS - len(robot.skills)
+    t0 = total(0)
+    assert t0 is not None  # the robot's own plan was placed before capacity is asked for
+    probe = min(kmax, 64)
+    t_probe = total(probe)
+    if t_probe is None or probe == 0:
+        per = 1
+    else:
+        per = max(1, (t_probe - t0) // probe)
+    reach = budget
+    if memory.policy == "paper":  # the heap is at most 2^15 minimum blocks: start the search below that
+        reach = min(budget, t0 + MAX_LEAVES * memory.buddy_min_block)
+    guess = max(0, min(kmax, (reach - t0) // per))
+    # gallop from the guess to a bracket lo (fits) < hi (does not), then bisect
+    if fits(guess):
+        lo, step = guess, max(1, guess // 64)
+        hi = min(kmax, lo + step)
+        while hi > lo and fits(hi):
+            lo, step = hi, step * 2
+            hi = min(kmax, lo + step)
+        if hi == lo:  # everything up to kmax fits
+            return Capacity(skill=template, count=kmax, instance_bytes=_unit(totals, kmax),
+                            limited_by=f"representation: at most {MAX_SKILLS:,} skills (uint16 indices)")
+    else:
+        hi, step = guess, max(1, guess // 64)
+        lo = max(0, hi - step)
+        while lo > 0 and not fits(lo):
+            hi, step = lo, step * 2
+            lo = max(0, hi - step)
+        if lo == 0 and not fits(0):
+            return Capacity(skill=template, count=0, instance_bytes=_unit(totals, 1), limited_by="memory")
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    limited = "memory" if total(hi) is not None else "the buddy heap: at most 2^15 minimum blocks"
+    return Capacity(skill=template, count=lo, instance_bytes=_unit(totals, max(lo, 1)), limited_by=limited)
+
+
+def _unit(totals: dict[int, int | None], k: int) -> int:
+    """Average bytes per added skill over the first k, from the plans already placed (ceil)."""
+    t0 = totals[0]
+    known = [(j, t) for j, t in totals.items() if 0 < j <= k and t is not None]
+    if not known or t0 is None:
+        return 0
+    j, t = max(known)
+    return -(-(t - t0) // j)

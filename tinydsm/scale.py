@@ -1,0 +1,91 @@
+"""Robots with many skills: copies of one skill of a config, so capacity claims can be run.
+
+``with_copies(robot, template, k)`` is the robot with ``k`` more skills like
+``template`` (same kind, prerequisites, sensors and actuators; new names), as
+the budget's capacity search counts them. ``scaled_toml`` writes the same
+robot as a config file, for ``tinydsm scale``: the copies of a linear move are
+spread over 20-100 mm, so that each is a distinct skill to learn on the shared
+atomic skill.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from .config import RobotConfig, SkillSpec
+from .errors import UsageError
+from .fixed import Q16_ONE, q16_to_float
+from .kg import MAX_SKILLS
+
+__all__ = ["with_copies", "copy_name", "scaled_toml", "copy_distance_mm"]
+
+
+def copy_name(template: str, i: int) -> str:
+    """The name of copy ``i`` (1-based) of skill ``template``."""
+    return f"{template}_{i}"
+
+
+def copy_distance_mm(i: int) -> int:
+    """The move of copy ``i`` of a linear move: 20, 21, ..., 100, 20, ... mm."""
+    return 20 + (i - 1) % 81
+
+
+def _copy(spec: SkillSpec, i: int) -> SkillSpec:
+    changes: dict = {"name": copy_name(spec.name, i)}
+    if spec.kind == "move_linear":
+        changes["distance"] = copy_distance_mm(i) * Q16_ONE
+    return dataclasses.replace(spec, **changes)
+
+
+def with_copies(robot: RobotConfig, template: str, k: int) -> RobotConfig:
+    """``robot`` with ``k`` copies of skill ``template`` appended. O(n + k)."""
+    spec = robot.skill(template)
+    return dataclasses.replace(robot, skills=robot.skills + tuple(_copy(spec, i) for i in range(1, k + 1)))
+
+
+#: The config keys of each kind a copy writes: (key, SkillSpec field, Q16.16 or plain integer).
+_KEYS = {
+    "atomic_linear": (("tau_ms", "tau_ms", False), ("min_distance_mm", "min_distance", True),
+                      ("psi_range_deg", "psi_range", True)),
+    "atomic_angular": (("tau_ms", "tau_ms", False), ("min_angle_deg", "min_angle", True),
+                       ("xy_range_mm", "xy_range", True)),
+    "move_linear": (("distance_mm", "distance", True), ("tau_min_ms", "tau_min_ms", False),
+                    ("tau_max_ms", "tau_max_ms", False)),
+    "move_angular": (("angle_deg", "angle", True), ("tau_min_ms", "tau_min_ms", False),
+                     ("tau_max_ms", "tau_max_ms", False)),
+}
+
+
+def _toml_list(names: tuple[str, ...]) -> str:
+    return "[" + ", ".join(f'"{n}"' for n in names) + "]"
+
+
+def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: int) -> str:
+    """The config text of ``robot`` (parsed from ``base_text``) with ``instances`` skills of
+    the template's kind in all: the template itself and ``instances - 1`` copies.
+
+    Raises UsageError (``--skills``) for fewer than 1 instance or more skills than
+    the representation holds (MAX_SKILLS).
+    """
+    if instances < 1:
+        raise UsageError("--skills", instances, "must be at least 1 (the template itself)")
+    total = len(robot.skills) + instances - 1
+    if total > MAX_SKILLS:
+        raise UsageError("--skills", instances, f"gives {total:,} skills; skill indices are uint16, "
+                                                f"so at most {MAX_SKILLS:,}")
+    spec = robot.skill(template)
+    if spec.kind not in _KEYS:
+        raise UsageError("--template", template, f"a {spec.kind} skill cannot be copied; "
+                                                 f"choose an atomic or move skill")
+    lines = [base_text.rstrip("\n"), "",
+             f"# {instances - 1} copies of {template}, written by tinydsm scale"]
+    for i in range(1, instances):
+        c = _copy(spec, i)
+        lines += ["", "[[skills]]", f'name = "{c.name}"', f'kind = "{c.kind}"',
+                  f"requires = {_toml_list(c.requires)}", f"sensors = {_toml_list(c.sensors)}",
+                  f"actuators = {_toml_list(c.actuators)}", f'learner = "{c.learner}"',
+                  f"f_threshold = {q16_to_float(c.f_threshold)!r}"]
+        for key, name, q16 in _KEYS[c.kind]:  # floats print exactly: Q16.16 values are dyadic
+            v = getattr(c, name)
+            lines.append(f"{key} = {q16_to_float(v)!r}" if q16 else f"{key} = {v}")
+    return "\n".join(lines) + "\n"
