@@ -57,11 +57,21 @@ def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error():
     assert info.value.key == "--capacity-skill"
 
 
-@pytest.mark.parametrize("budget", [0, -5, 100])
-def test_a_budget_that_cannot_hold_the_startup_is_a_budget_error(budget):
+@pytest.mark.parametrize("budget", [0, -5])
+def test_a_budget_that_is_not_positive_is_a_budget_error(budget):
     with pytest.raises(BudgetError) as info:
         budget_report(plan(), MemoryConfig(), budget=budget)
     assert info.value.key == "--budget"
+
+
+def test_a_budget_below_the_startup_is_reported_in_full_before_the_line_naming_it():
+    report = budget_report(plan(), MemoryConfig(), budget=100)
+    out = io.StringIO()
+    assert emit(report, as_json=False, out=out) == 2
+    lines = out.getvalue().splitlines()
+    assert lines[0].startswith("RAM budget") and any(x.startswith("Total") for x in lines)
+    assert lines[-1].startswith("Does not fit: region Agent ")
+    assert lines[-1].endswith(f"(the startup allocations alone need {report.startup_bytes:,} B)")
 
 
 # --- end to end, through the CLI (needs tinydsm.config and tinydsm.agent) ------------------
@@ -89,10 +99,19 @@ def test_cli_budget_too_small_for_the_config_exits_2_naming_the_region(capsys):
     assert capsys.readouterr().out.splitlines()[-1].startswith("Does not fit: region ")
 
 
-def test_cli_bad_settings_exit_2_with_one_line(capsys):
+def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
     assert main(["budget", "--budget", "10"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "--budget" in err
+    captured = capsys.readouterr()
+    lines = captured.out.splitlines()
+    assert lines[0].startswith("RAM budget of robot millirobot") and "Headroom" in captured.out
+    assert lines[-1].startswith("Does not fit: region ") and "startup allocations" in lines[-1]
+    assert captured.err == ""
+
+
+def test_cli_bad_settings_exit_2_with_one_line(capsys):
+    assert main(["budget", "--budget", "0"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "--budget" in captured.err and captured.out == ""
     assert main(["budget", "--sdk-reserved", "300000"]) == 2
     assert main(["budget", "--capacity-skill", "NOPE"]) == 2
 

@@ -320,13 +320,14 @@ def test_an_over_budget_report_names_the_region_that_does_not_fit(policy, region
     assert to_json(report)["overflow_region"] == region
 
 
-def test_a_budget_below_the_startup_is_a_budget_error():
+def test_a_budget_below_the_startup_is_an_over_budget_report_and_a_non_positive_one_an_error():
     mm = MemoryMap(millirobot_plan(), MemoryConfig())
-    with pytest.raises(BudgetError, match="startup") as info:
-        mm.report(budget_bytes=1000)
-    assert info.value.key == "budget_bytes"
-    with pytest.raises(BudgetError):
+    report = mm.report(budget_bytes=1000)
+    assert not report.fits and report.startup_bytes > 1000
+    assert f"the startup allocations alone need {report.startup_bytes:,} B" in report.overflow_line()
+    with pytest.raises(BudgetError) as info:
         mm.report(budget_bytes=0)
+    assert info.value.key == "budget_bytes"
 
 
 @pytest.mark.parametrize("kwargs, key", [

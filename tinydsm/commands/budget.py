@@ -2,10 +2,12 @@
 
 Prints requested vs used bytes per module (Agent, Skills, Learners, SAS,
 Scheduler), the allocators' metadata (MM), the total against the budget
-(264 KiB SRAM minus the SDK reservation), the headroom and how many more skills
-of a kind fit. Exit 0 when the plan fits; a budget too small for the config is
-refused with exit 2 after the report (its last line names the region that
-overflows), as are bad settings.
+(264 KiB SRAM minus the SDK reservation), the headroom, the persistent and
+releasable bytes and how many more skills of a kind fit; ``--detail`` lists
+every record at its address, ``--trace`` sets a recorded run's peak beside the
+plan, and ``--diff A B`` compares two saved ``--json`` reports. Exit 0 when the
+plan fits; a budget too small for the config is refused with exit 2 after the
+report (its last line names the region that overflows), as are bad settings.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ import argparse
 import dataclasses
 import json
 import sys
-from typing import Sequence, TextIO
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Sequence, TextIO
 
 from ..errors import BudgetError, UsageError
 from ..memory import (
@@ -23,16 +26,26 @@ from ..memory import (
     MemoryConfig,
     MemoryMap,
     Request,
+    RunUsage,
     format_table,
     to_json,
 )
+from ..memory.diff import NotAReport, check_report, diff_reports, format_diff
+from ..memory.replay import TraceMismatch, replay, trace_skills
 
-__all__ = ["add_arguments", "run", "budget_report", "emit", "DEFAULT_CAPACITY_SKILL", "OVER_BUDGET"]
+if TYPE_CHECKING:
+    from ..config import RobotConfig
+
+__all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
+           "read_trace", "read_report", "DEFAULT_CAPACITY_SKILL", "OVER_BUDGET"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
 DEFAULT_CAPACITY_SKILL = "ML"
 #: Exit status of a config that does not fit its budget: refused, like any bad input.
 OVER_BUDGET = 2
+#: What a row of ``tinydsm run``'s trace.jsonl must carry for the replay, and its type.
+_TRACE_FIELDS = {"step": int, "mem_in_use": int, "events": list, "selected": str,
+                 "pool": list, "skills": dict}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -48,6 +61,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--capacity-skill", metavar="NAME", default=None,
                    help=f"count how many more skills of this kind fit "
                         f"(default: {DEFAULT_CAPACITY_SKILL})")
+    p.add_argument("--detail", action="store_true",
+                   help="list every record and MM struct at its address (JSON: records)")
+    p.add_argument("--trace", metavar="F", default=None,
+                   help="trace.jsonl of a `tinydsm run` of this config: its peak and final "
+                        "in-use bytes beside the worst case")
+    p.add_argument("--diff", nargs=2, metavar=("A.json", "B.json"), default=None,
+                   help="compare two saved --json reports (B - A) instead of building one")
 
 
 def budget_report(plan: Sequence[Request], memory: MemoryConfig, *, budget: int | None = None,
@@ -55,8 +75,8 @@ def budget_report(plan: Sequence[Request], memory: MemoryConfig, *, budget: int 
     """Build the report of ``plan`` under ``memory`` (the command without the I/O).
 
     ``capacity_skill`` None means the default kind when the plan has it, else
-    no capacity line. Raises BudgetError for a budget that is not positive or
-    cannot hold the startup, UsageError for an unknown capacity skill.
+    no capacity line. Raises BudgetError for a budget that is not positive,
+    UsageError for an unknown capacity skill.
     """
     if budget is not None and budget <= 0:
         raise BudgetError("--budget", budget, "must be a positive number of bytes")
@@ -74,26 +94,156 @@ def budget_report(plan: Sequence[Request], memory: MemoryConfig, *, budget: int 
         raise
 
 
+def never_developable(robot: "RobotConfig") -> tuple[str, ...]:
+    """The skills this body can never develop, in config order. O(skills).
+
+    A skill is never developable when the body lacks its sensors or actuators,
+    or one of its prerequisites is never developable; as ``pred`` is the
+    transitive closure, that is: not every skill of {o} u pred(o) is available.
+    """
+    from ..kg import KnowledgeGraph
+
+    kg = KnowledgeGraph.from_robot(robot)
+    return tuple(name for i, name in enumerate(kg.names)
+                 if (kg.pred[i] | 1 << i) & ~kg.available)
+
+
+def read_trace(path: str) -> list[dict[str, Any]]:
+    """The rows of a ``tinydsm run`` trace.jsonl. O(file).
+
+    Raises UsageError naming --trace for a file that cannot be read, is not
+    JSON lines, has no rows, or rows without the fields the replay needs.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except IsADirectoryError:
+        raise UsageError("--trace", path, "is a folder; give its trace.jsonl") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError("--trace", path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+                         ) from None
+    rows = []
+    for n, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise UsageError("--trace", path, f"line {n} is not JSON ({exc.msg})") from None
+        bad = next((k for k, t in _TRACE_FIELDS.items() if not isinstance(row, dict)
+                    or not isinstance(row.get(k), t) or isinstance(row.get(k), bool)), None)
+        if bad is not None:
+            raise UsageError("--trace", path, f"line {n} is not a `tinydsm run` trace row "
+                                              f"(no {bad!r} of type {_TRACE_FIELDS[bad].__name__})")
+        rows.append(row)
+    if not rows:
+        raise UsageError("--trace", path, "has no rows")
+    return rows
+
+
+def _summary_beside(path: str) -> dict[str, Any]:
+    """The summary.json `tinydsm run` writes beside its trace, or {} when there is none."""
+    try:
+        data = json.loads(Path(path).with_name("summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def run_usage(path: str, robot: "RobotConfig", report: BudgetReport) -> RunUsage:
+    """The peak and final in-use bytes of the run traced in ``path``, under the report's policy.
+
+    The trace must be a run of ``robot`` as configured: its skill names, the
+    robot and learner of the summary.json beside it, and every row's
+    ``mem_in_use`` replayed under the robot's own policy must agree with the
+    plan. Raises UsageError naming --trace otherwise. O(trace + plan).
+    """
+    rows = read_trace(path)
+    other = f"a trace of another robot config than {robot.name}"
+    summary = _summary_beside(path)
+    for key, mine in (("robot", robot.name), ("learner", robot.learner.kind)):
+        theirs = summary.get(key)
+        if isinstance(theirs, str) and theirs != mine:
+            raise UsageError("--trace", path, f"{other}: its summary.json has {key} {theirs}, "
+                                              f"the config {mine}")
+    names = {s.name for s in robot.skills}
+    unknown = sorted(trace_skills(rows) - names)
+    if unknown:
+        raise UsageError("--trace", path, f"{other}: skills {', '.join(unknown)} are not in the "
+                                          f"config (its skills: {', '.join(sorted(names))})")
+    run_policy = robot.memory.policy
+    own = report.records
+    if run_policy != report.policy:
+        from ..agent import plan_allocations
+
+        own = MemoryMap(plan_allocations(robot), robot.memory).report().records
+    balancing = robot.memory.resource_balancing
+    try:
+        recorded = replay(own, rows, balancing=balancing, check=True)
+    except TraceMismatch as exc:
+        raise UsageError("--trace", path, f"{other}: {exc}") from None
+    here = recorded if run_policy == report.policy else replay(
+        report.records, rows, balancing=balancing, check=False)
+    return RunUsage(trace=path, steps=len(rows), policy=run_policy, peak_bytes=here.peak_bytes,
+                    final_bytes=here.final_bytes, recorded_peak_bytes=recorded.recorded_peak_bytes,
+                    recorded_final_bytes=recorded.recorded_final_bytes)
+
+
+def read_report(path: str) -> dict[str, Any]:
+    """A saved ``tinydsm budget --json`` report, checked. Raises UsageError naming --diff."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except IsADirectoryError:
+        raise UsageError("--diff", path, "is a folder, not a budget report") from None
+    except json.JSONDecodeError as exc:
+        raise UsageError("--diff", path, f"not JSON (line {exc.lineno}: {exc.msg})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError("--diff", path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
+                         ) from None
+    try:
+        check_report(data)
+    except NotAReport as exc:
+        raise UsageError("--diff", path, str(exc)) from None
+    return data
+
+
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
-         err: TextIO | None = None) -> int:
+         err: TextIO | None = None, *, detail: bool = False) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
-    Over budget, the table's last line names the region that does not fit;
-    with --json that line goes to stderr so stdout stays pure JSON.
+    Over budget, the whole report is printed and then a line naming the region
+    that does not fit: the table's last line, or on stderr with --json so that
+    stdout stays pure JSON.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     if as_json:
-        out.write(json.dumps(to_json(report), indent=2) + "\n")
+        out.write(json.dumps(to_json(report, detail=detail), indent=2) + "\n")
         line = report.overflow_line()
         if line is not None:
             err.write(f"tinydsm budget: {line}\n")
     else:
-        out.write(format_table(report))
+        out.write(format_table(report, detail=detail))
     return 0 if report.fits else OVER_BUDGET
 
 
+def _run_diff(args: argparse.Namespace) -> int:
+    given = [flag for flag, v in (("--config", args.config), ("--policy", args.policy),
+                                  ("--budget", args.budget), ("--sdk-reserved", args.sdk_reserved),
+                                  ("--capacity-skill", args.capacity_skill),
+                                  ("--trace", args.trace), ("--detail", args.detail or None))
+             if v is not None]
+    if given:
+        raise UsageError("--diff", " ".join(args.diff),
+                         f"compares two saved reports; {', '.join(given)} do not apply")
+    a_path, b_path = args.diff
+    d = diff_reports(read_report(a_path), read_report(b_path), a_name=a_path, b_name=b_path)
+    sys.stdout.write(json.dumps(d, indent=2) + "\n" if args.json else format_diff(d))
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.diff is not None:
+        return _run_diff(args)
     # The robot side (config loader, agent plan) is imported here so that the
     # report half of this command stands on its own.
     from ..agent import plan_allocations
@@ -113,4 +263,8 @@ def run(args: argparse.Namespace) -> int:
         raise
     plan = plan_allocations(robot)
     report = budget_report(plan, memory, budget=args.budget, capacity_skill=args.capacity_skill)
-    return emit(report, args.json)
+    report = dataclasses.replace(report, robot=robot.name,
+                                 never_developable=never_developable(robot))
+    if args.trace is not None:
+        report = dataclasses.replace(report, run=run_usage(args.trace, robot, report))
+    return emit(report, args.json, detail=args.detail)

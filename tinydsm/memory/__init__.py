@@ -21,7 +21,18 @@ from .plan import (
     Request,
 )
 from .regions import MemoryMap
-from .report import BudgetReport, Capacity, ModuleRow, RegionSpan, format_table, to_json
+from .report import (
+    REPORT_KIND,
+    SCHEMA_VERSION,
+    BudgetReport,
+    Capacity,
+    ModuleRow,
+    PlacedRecord,
+    RegionSpan,
+    RunUsage,
+    format_table,
+    to_json,
+)
 from .result import AllocError, AllocResult, Err, InvariantError, Ok
 
 __all__ = [
@@ -30,5 +41,6 @@ __all__ = [
     "ArenaAllocator", "ARENA_HEADER",
     "Module", "Request", "MemoryConfig", "MemoryMap", "PlanError",
     "POLICIES", "PLAN_MODULES", "HEAP_MODULES",
-    "BudgetReport", "ModuleRow", "RegionSpan", "Capacity", "format_table", "to_json",
+    "BudgetReport", "ModuleRow", "RegionSpan", "Capacity", "PlacedRecord", "RunUsage",
+    "format_table", "to_json", "SCHEMA_VERSION", "REPORT_KIND",
 ]

@@ -40,7 +40,7 @@ from .plan import (
     PlanError,
     Request,
 )
-from .report import BudgetReport, Capacity, ModuleRow, RegionSpan
+from .report import BudgetReport, Capacity, ModuleRow, PlacedRecord, RegionSpan
 from .sizing import Sizer, place_plan
 
 # The plan's types are re-exported: a region is where a Request lands.
@@ -251,8 +251,9 @@ class MemoryMap:
         ``capacity_requests`` are one instance of a skill kind; the report
         counts how many more instances fit by allocating the plan and then
         copies of the instance, one by one, with this policy's allocators.
-        Raises BudgetError when the budget is not positive or cannot hold even
-        the startup allocations.
+        A budget below even the startup allocations is an over-budget report
+        (``startup_bytes`` says how far). Raises BudgetError when the budget is
+        not positive.
         """
         cfg = self.config
         budget = cfg.budget_bytes if budget_bytes is None else budget_bytes
@@ -260,9 +261,6 @@ class MemoryMap:
         if not isinstance(budget, int) or budget <= 0:
             raise BudgetError(key, budget, "the budget must be a positive number of bytes")
         startup = place_plan([r for r in self.requests if r.phase == "startup"], cfg)
-        if startup.total > budget:
-            raise BudgetError(key, budget, f"less than the {startup.total:,} B the startup "
-                                           f"allocations alone need")
         plan = self._plan
         total = plan.total
         rows = []
@@ -285,8 +283,31 @@ class MemoryMap:
             total_bytes=total, budget_bytes=budget, budget_source=source,
             regions=plan.regions, capacity=capacity,
             resource_balancing=cfg.resource_balancing,
-            releasable_bytes=sum(plan.used[r.tag] for r in self.requests if r.releasable),
+            records=self._placed(), startup_bytes=startup.total,
             overflow=next((s for s in plan.regions if s.end > budget), None))
+
+    def _placed(self) -> tuple[PlacedRecord, ...]:
+        """Every planned record where allocating the whole plan in order puts it, and MM's
+        structs; address order. Allocates in a fresh map of the same plan: O(plan)."""
+        probe = MemoryMap(self.requests, self.config)
+        spans = self._plan.regions
+        region = {m: s.name for s in spans for m in s.modules}
+        out = []
+        for r in self.requests:
+            rec = probe.alloc(r)
+            out.append(PlacedRecord(tag=r.tag, layout=r.layout.name, module=r.module.value,
+                                    region=region[r.module.value], phase=r.phase,
+                                    address=rec.base, requested_bytes=r.layout.size,
+                                    allocated_bytes=probe._live_used[r.tag],
+                                    releasable=r.releasable))
+        mm = spans[-1]
+        ends = [addr for _, _, addr in self._plan.meta[1:]] + [mm.end]
+        for (what, layout, addr), end in zip(self._plan.meta, ends):
+            out.append(PlacedRecord(tag="mm/" + what.lower().replace(" ", "-"), layout=layout.name,
+                                    module="MM", region=mm.name, phase="startup", address=addr,
+                                    requested_bytes=layout.size, allocated_bytes=end - addr,
+                                    releasable=False))
+        return tuple(sorted(out, key=lambda p: p.address))
 
     def _capacity(self, instance: list[Request], budget: int) -> Capacity:
         """Add copies of ``instance`` after the plan, one instance at a time, until one fails

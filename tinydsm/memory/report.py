@@ -3,8 +3,11 @@
 It reads like TFLM's "requested vs used" arena report or Zephyr's ram_report:
 one row per paper module (Agent, Skills, Learners, SAS, Scheduler), then MM
 (the allocators' own metadata), then what is reserved but never allocated, a
-total, the budget, the headroom and how many more skills of a kind would fit.
-``MemoryMap.report`` builds it; this module only holds and formats it.
+total, the budget, the headroom, the persistent and releasable bytes (Sec.
+V-D's resource balancing) and how many more skills of a kind would fit. With
+``detail`` it also lists every record where the plan places it, as Zephyr's
+ram_report lists symbols. ``MemoryMap.report`` builds it; this module only
+holds and renders it (``to_json`` is versioned by ``SCHEMA_VERSION``).
 """
 
 from __future__ import annotations
@@ -12,7 +15,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ModuleRow", "RegionSpan", "Capacity", "BudgetReport", "format_table", "to_json"]
+__all__ = ["ModuleRow", "RegionSpan", "Capacity", "PlacedRecord", "RunUsage", "BudgetReport",
+           "format_table", "to_json", "SCHEMA_VERSION", "REPORT_KIND"]
+
+#: Version of the JSON form; bumped whenever a field changes meaning or goes away.
+SCHEMA_VERSION = 1
+#: The ``kind`` of a JSON budget report, so a saved file says what it is.
+REPORT_KIND = "tinydsm.budget"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,6 +58,40 @@ class Capacity:
     skill: str  #: the skill kind, e.g. "ML"
     count: int  #: additional instances that still fit (simulated, not divided)
     instance_bytes: int  #: what one instance's allocations cost as allocated
+    limited_by: str = "memory"  #: what stops the count: "memory" or "representation"
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlacedRecord:
+    """One record of the plan, or one allocator's metadata struct in MM, where the plan puts it."""
+
+    tag: str  #: the plan's tag ("skill:ML/fitness"); MM structs "mm/<what>" ("mm/buddy-heap")
+    layout: str  #: the C layout's name
+    module: str  #: the owning module, "MM" for metadata
+    region: str  #: the region holding it ("Heap" for buddy records under paper)
+    phase: str  #: "startup" or "skill:<name>" (MM: "startup")
+    address: int  #: first byte in the SRAM image (regions start at 0)
+    requested_bytes: int  #: the layout's size
+    allocated_bytes: int  #: as allocated: the block, or up to the next MM struct
+    releasable: bool  #: a learner record resource balancing may release (when on)
+
+    @property
+    def padding_bytes(self) -> int:
+        """Alignment padding / block rounding: allocated - requested."""
+        return self.allocated_bytes - self.requested_bytes
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunUsage:
+    """What a recorded run (``tinydsm run``'s trace) held, beside the plan's worst case."""
+
+    trace: str  #: the trace file, as given
+    steps: int  #: rows of the trace
+    policy: str  #: the policy the run allocated with (the robot config's)
+    peak_bytes: int  #: highest in-use bytes, replayed event by event under the report's policy
+    final_bytes: int  #: in-use bytes after the last step, under the report's policy
+    recorded_peak_bytes: int  #: highest ``mem_in_use`` sample of the trace (end of a step)
+    recorded_final_bytes: int  #: the last row's ``mem_in_use``
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -64,8 +107,12 @@ class BudgetReport:
     regions: tuple[RegionSpan, ...]  #: address order
     capacity: Capacity | None  #: None when no skill kind was asked for
     resource_balancing: bool  #: learner records are released at the threshold
-    releasable_bytes: int  #: learner bytes that balancing can give back
+    records: tuple[PlacedRecord, ...]  #: every record and MM struct, address order
+    startup_bytes: int  #: SRAM the startup allocations alone reserve (placed on their own)
     overflow: RegionSpan | None  #: the first region that crosses the budget
+    robot: str | None = None  #: the robot config's name, when the report is of one
+    never_developable: tuple[str, ...] = ()  #: skills billed that this body can never develop
+    run: RunUsage | None = None  #: a recorded run's peak, when a trace was given
 
     @property
     def headroom_bytes(self) -> int:
@@ -76,13 +123,36 @@ class BudgetReport:
     def fits(self) -> bool:
         return self.total_bytes <= self.budget_bytes
 
+    @property
+    def allocated_bytes(self) -> int:
+        """Every record and MM as allocated: the in-use bytes of the worst case."""
+        return sum(r.used_bytes for r in self.rows)
+
+    @property
+    def learner_record_bytes(self) -> int:
+        """The learner records marked releasable, whether or not balancing is on."""
+        return sum(r.allocated_bytes for r in self.records if r.releasable)
+
+    @property
+    def releasable_bytes(self) -> int:
+        """What resource balancing may release: the learner records, 0 when it is off."""
+        return self.learner_record_bytes if self.resource_balancing else 0
+
+    @property
+    def persistent_bytes(self) -> int:
+        """Held from allocation to the end: every other record, MM included."""
+        return self.allocated_bytes - self.releasable_bytes
+
     def overflow_line(self) -> str | None:
         """One line naming the region that does not fit, or None when it all fits."""
         r = self.overflow
         if r is None:
             return None
-        return (f"does not fit: region {r.name} [{r.base:#07x}, {r.end:#07x}) ends "
+        line = (f"does not fit: region {r.name} [{r.base:#07x}, {r.end:#07x}) ends "
                 f"{r.end - self.budget_bytes:,} B past the {self.budget_bytes:,} B budget")
+        if self.startup_bytes > self.budget_bytes:
+            line += f" (the startup allocations alone need {self.startup_bytes:,} B)"
+        return line
 
 
 _POLICY_WORDS = {
@@ -91,65 +161,153 @@ _POLICY_WORDS = {
 }
 
 
-def format_table(report: BudgetReport) -> str:
-    """The report as an aligned text table (one trailing line per summary item)."""
+def _pct(part: int, whole: int) -> str:
+    return f"{100.0 * part / whole:.1f}%" if whole else "-"
+
+
+def _summary_line(label: str, value: int | str, words: str) -> str:
+    value = f"{value:,}" if isinstance(value, int) else value
+    return f"{label:<13} {'':>10} {value:>10}  {words}".rstrip()
+
+
+def _releasable_words(report: BudgetReport) -> str:
+    if not report.resource_balancing:
+        return (f"resource balancing off: the {report.learner_record_bytes:,} B of learner "
+                f"records are held for good")
+    if not report.releasable_bytes:
+        return "no learner records"
+    if report.policy == "paper":
+        return "learner blocks go back to the heap once their skill reaches its threshold"
+    return "learner slots fall idle once their skill reaches its threshold (still reserved)"
+
+
+def _run_lines(report: BudgetReport) -> list[str]:
+    run = report.run
+    if run is None:
+        return []
+    worst = report.allocated_bytes
+    out = [_summary_line("Run peak", run.peak_bytes,
+                         f"in use at the peak of {run.trace} ({run.steps:,} steps), "
+                         f"{_pct(run.peak_bytes, worst)} of the worst case {worst:,} B"),
+           _summary_line("Run final", run.final_bytes, "in use after the last step")]
+    if run.policy != report.policy:
+        out.append(f"{'':<13} replayed under policy {report.policy}; the run allocated under "
+                   f"{run.policy} (recorded peak {run.recorded_peak_bytes:,} B, "
+                   f"final {run.recorded_final_bytes:,} B)")
+    return out
+
+
+def _held(report: BudgetReport, r: PlacedRecord) -> str:
+    return "releasable" if r.releasable and report.resource_balancing else "persistent"
+
+
+def _record_table(report: BudgetReport) -> list[str]:
+    """The --detail table: one line per record, address order, and its total."""
+    head = ("Address", "Region", "Module", "Tag", "Layout", "Phase", "Held", "Requested",
+            "Allocated", "Padding")
+    cells = [(f"{r.address:#07x}", r.region, r.module, r.tag, r.layout, r.phase, _held(report, r),
+              f"{r.requested_bytes:,}", f"{r.allocated_bytes:,}", f"{r.padding_bytes:,}")
+             for r in report.records]
+    total = ("", "", "", "Total", "", "", "", f"{sum(r.requested_bytes for r in report.records):,}",
+             f"{sum(r.allocated_bytes for r in report.records):,}",
+             f"{sum(r.padding_bytes for r in report.records):,}")
+    widths = [max(len(c[i]) for c in (head, total, *cells)) for i in range(len(head))]
+    numeric = len(head) - 3  # the three byte columns are right-aligned
+
+    def line(row: tuple[str, ...]) -> str:
+        return " ".join(c.rjust(w) if i >= numeric else c.ljust(w)
+                        for i, (c, w) in enumerate(zip(row, widths))).rstrip()
+
+    rule = line(tuple("-" * w for w in widths))
+    return ["", f"Records in address order ({len(cells)})", line(head), rule,
+            *(line(c) for c in cells), rule, line(total)]
+
+
+def format_table(report: BudgetReport, *, detail: bool = False) -> str:
+    """The report as an aligned text table (one trailing line per summary item).
+
+    ``detail`` adds the per-record table. Over budget, the last line names the
+    region that does not fit.
+    """
     head = ("Module", "Requested", "Used", "Count", "Share")
     rule = ("-" * 13, "-" * 10, "-" * 10, "-" * 6, "-" * 7)
 
     def line(cells: tuple[str, ...]) -> str:
         return f"{cells[0]:<13} {cells[1]:>10} {cells[2]:>10} {cells[3]:>6} {cells[4]:>7}".rstrip()
 
-    out = [f"RAM budget, policy {report.policy} ({_POLICY_WORDS.get(report.policy, '?')})",
+    of = f" of robot {report.robot}" if report.robot else ""
+    out = [f"RAM budget{of}, policy {report.policy} ({_POLICY_WORDS.get(report.policy, '?')})",
            line(head), line(rule)]
     for row in report.rows:
         out.append(line((row.name, f"{row.requested_bytes:,}", f"{row.used_bytes:,}",
                          f"{row.count}", f"{row.share:.1f}%")))
     if report.unallocated_bytes:
-        share = 100.0 * report.unallocated_bytes / report.total_bytes
         out.append(line(("(unallocated)", "-", f"{report.unallocated_bytes:,}", "-",
-                         f"{share:.1f}%")))
+                         _pct(report.unallocated_bytes, report.total_bytes))))
     out.append(line(rule))
     requested = sum(r.requested_bytes for r in report.rows)
     count = sum(r.count for r in report.rows)
     out.append(line(("Total", f"{requested:,}", f"{report.total_bytes:,}", f"{count}", "100.0%")))
-    out.append(f"{'Budget':<13} {'':>10} {report.budget_bytes:>10,}  {report.budget_source}")
-    pct = 100.0 * report.headroom_bytes / report.budget_bytes if report.budget_bytes else 0.0
-    out.append(f"{'Headroom':<13} {'':>10} {report.headroom_bytes:>10,}  {pct:.1f}% of the budget")
-    if report.releasable_bytes:
-        n = f"{report.releasable_bytes:,} B of learner"
-        if not report.resource_balancing:
-            what = f"{n} records, held for good (resource balancing off)"
-        elif report.policy == "paper":
-            what = f"{n} blocks go back to the heap once every skill reaches its threshold"
-        else:
-            what = f"{n} slots fall idle once every skill reaches its threshold (still reserved)"
-        out.append(f"{'Balancing':<13} {what}")
+    out.append(_summary_line("Budget", report.budget_bytes, report.budget_source))
+    out.append(_summary_line("Headroom", report.headroom_bytes,
+                             f"{_pct(report.headroom_bytes, report.budget_bytes)} of the budget"))
+    out.append(_summary_line("Persistent", report.persistent_bytes,
+                             "held from allocation to the end (MM included)"))
+    out.append(_summary_line("Releasable", report.releasable_bytes, _releasable_words(report)))
+    out += _run_lines(report)
     if report.capacity is not None:
         c = report.capacity
-        out.append(f"{'Capacity':<13} {c.count:,} more {c.skill} skill(s) fit "
-                   f"({c.instance_bytes:,} B each as allocated)")
+        each = f"; {c.instance_bytes:,} B each as allocated" if c.instance_bytes else ""
+        out.append(f"{'Capacity':<13} {c.count:,} more {c.skill} skills "
+                   f"(limited by {c.limited_by}{each})")
+    if report.never_developable:
+        out.append(f"{'Undevelopable':<13} {', '.join(report.never_developable)}: this body can "
+                   f"never develop them (billed all the same: the firmware holds their records)")
+    if detail:
+        out += _record_table(report)
     overflow = report.overflow_line()
     if overflow is not None:
         out.append(overflow[0].upper() + overflow[1:])
     return "\n".join(out) + "\n"
 
 
-def to_json(report: BudgetReport) -> dict[str, Any]:
-    """The report as plain JSON-ready data (the same content as the table)."""
-    return {
+def _share(value: float) -> float:
+    """Shares in JSON are rounded to 0.1 %: the table's precision, stable across machines."""
+    return round(value, 1)
+
+
+def to_json(report: BudgetReport, *, detail: bool = False) -> dict[str, Any]:
+    """The report as plain JSON-ready data (the same content as the table).
+
+    Schema ``SCHEMA_VERSION``, field by field in docs/memory.md; ``records``
+    only with ``detail``.
+    """
+    run = report.run
+    out: dict[str, Any] = {
+        "kind": REPORT_KIND,
+        "schema_version": SCHEMA_VERSION,
+        "robot": report.robot,
         "policy": report.policy,
-        "modules": [vars(r).copy() for r in report.rows],
+        "modules": [dict(vars(r), share=_share(r.share)) for r in report.rows],
         "unallocated_bytes": report.unallocated_bytes,
         "total_bytes": report.total_bytes,
+        "allocated_bytes": report.allocated_bytes,
+        "startup_bytes": report.startup_bytes,
         "budget_bytes": report.budget_bytes,
         "budget_source": report.budget_source,
         "headroom_bytes": report.headroom_bytes,
         "fits": report.fits,
         "resource_balancing": report.resource_balancing,
+        "persistent_bytes": report.persistent_bytes,
         "releasable_bytes": report.releasable_bytes,
         "capacity": None if report.capacity is None else vars(report.capacity).copy(),
+        "never_developable": list(report.never_developable),
+        "run": None if run is None else vars(run).copy(),
         "regions": [dict(vars(r), modules=list(r.modules)) for r in report.regions],
         "overflow_region": None if report.overflow is None else report.overflow.name,
         "overflow_bytes": 0 if report.overflow is None
         else report.overflow.end - report.budget_bytes,
     }
+    if detail:
+        out["records"] = [dict(vars(r), padding_bytes=r.padding_bytes) for r in report.records]
+    return out
