@@ -127,3 +127,299 @@ def test_run_refuses_a_robot_whose_plan_exceeds_its_own_memory_budget(tmp_path, 
     err = capsys.readouterr().err
     assert "memory.sram_bytes" in err and "does not fit" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+# --- --detail, persistent/releasable, schema -----------------------------------------------
+
+
+def budget_json(capsys, *argv: str) -> dict:
+    assert main(["budget", "--json", *argv]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("policy", ["compact", "paper"])
+def test_cli_detail_lists_every_record_in_address_order_in_table_and_json(capsys, policy):
+    data = budget_json(capsys, "--policy", policy, "--detail")
+    records = data["records"]
+    assert len(records) == sum(m["count"] for m in data["modules"])
+    assert [r["address"] for r in records] == sorted(r["address"] for r in records)
+    for r, nxt in zip(records, records[1:]):
+        assert r["address"] + r["allocated_bytes"] <= nxt["address"]  # no overlap
+    assert all(r["padding_bytes"] == r["allocated_bytes"] - r["requested_bytes"] >= 0
+               for r in records)
+    assert sum(r["allocated_bytes"] for r in records) == data["allocated_bytes"]
+    assert {r["module"] for r in records} == {m["name"] for m in data["modules"]}
+    assert main(["budget", "--policy", policy, "--detail"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    start = table.index(f"Records in address order ({len(records)})")
+    lines = table[start + 3:start + 3 + len(records)]
+    for line, r in zip(lines, records):
+        cells = line.split()
+        assert cells[0] == f"{r['address']:#07x}" and r["tag"] in cells and r["module"] in cells
+        assert cells[-3:] == [f"{r['requested_bytes']:,}", f"{r['allocated_bytes']:,}",
+                              f"{r['padding_bytes']:,}"]
+
+
+def test_cli_json_has_no_records_without_detail_and_a_schema_version(capsys):
+    data = budget_json(capsys)
+    assert "records" not in data
+    assert data["schema_version"] == 1 and data["kind"] == "tinydsm.budget"
+    assert data["robot"] == "millirobot"
+    assert all(m["share"] == round(m["share"], 1) for m in data["modules"])
+    assert data["capacity"]["limited_by"] == "memory"
+
+
+@pytest.mark.parametrize("policy", ["compact", "paper"])
+def test_cli_persistent_and_releasable_split_the_allocated_bytes(capsys, policy):
+    data = budget_json(capsys, "--policy", policy, "--detail")
+    learners = sum(r["allocated_bytes"] for r in data["records"] if r["releasable"])
+    assert learners > 0 and data["releasable_bytes"] == learners
+    assert data["persistent_bytes"] + data["releasable_bytes"] == data["allocated_bytes"]
+    assert main(["budget", "--policy", policy]) == 0
+    lines = {x.split()[0]: x.split() for x in capsys.readouterr().out.splitlines() if x}
+    assert lines["Releasable"][1] == f"{learners:,}"
+    assert lines["Persistent"][1] == f"{data['persistent_bytes']:,}"
+
+
+def write_variant(tmp_path, name: str, old: str, new: str):
+    from importlib import resources
+
+    text = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    assert old in text
+    path = tmp_path / name
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_cli_without_resource_balancing_nothing_is_releasable(tmp_path, capsys):
+    cfg = write_variant(tmp_path, "held.toml", '[memory]\n', '[memory]\nresource_balancing = false\n')
+    data = budget_json(capsys, "--config", str(cfg))
+    assert data["releasable_bytes"] == 0 and data["persistent_bytes"] == data["allocated_bytes"]
+    assert main(["budget", "--config", str(cfg)]) == 0
+    assert "resource balancing off" in capsys.readouterr().out
+
+
+def test_cli_capacity_line_says_what_limits_it(capsys):
+    assert main(["budget"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("Capacity"))
+    assert " more ML skills (limited by memory; " in line
+
+
+# --- never developable -------------------------------------------------------------------
+
+
+def test_cli_the_robot_with_no_motors_is_billed_but_its_skills_are_named_undevelopable(capsys):
+    assert main(["budget", "--config", "examples/no-motors.toml"]) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("Undevelopable"))
+    assert "AML, AMA:" in line and "never develop" in line
+    data = budget_json(capsys, "--config", "examples/no-motors.toml")
+    assert data["never_developable"] == ["AML", "AMA"]
+    assert {m["name"]: m["count"] for m in data["modules"]}["Skills"] == 4  # still billed
+    assert budget_json(capsys)["never_developable"] == []
+
+
+def test_a_skill_whose_prerequisite_is_never_developable_is_never_developable(tmp_path):
+    from tinydsm.commands.budget import never_developable
+    from tinydsm.config import load_robot
+
+    # AML drives a motor the body lacks: ML (needs AML) and MS (needs ML) follow it
+    cfg = write_variant(tmp_path, "m3.toml", 'm2 = "motor"\n', 'm2 = "motor"\nm3 = "motor"\n')
+    text = cfg.read_text()
+    aml = text.index('name = "AML"')
+    cfg.write_text(text[:aml] + text[aml:].replace('actuators = ["m1", "m2"]',
+                                                   'actuators = ["m1", "m3"]', 1))
+    assert never_developable(load_robot(str(cfg))) == ("AML", "ML", "MS")
+    assert never_developable(load_robot(None)) == ()
+
+
+# --- --trace -----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def traced_run(tmp_path_factory):
+    """A short `tinydsm run` of the built-in millirobot: (trace path, its rows)."""
+    out = tmp_path_factory.mktemp("run")
+    assert main(["run", "--minutes", "4", "--out", str(out)]) == 0
+    path = out / "trace.jsonl"
+    return path, [json.loads(x) for x in path.read_text().splitlines()]
+
+
+def test_cli_trace_sets_the_runs_peak_and_final_beside_the_worst_case(capsys, traced_run):
+    path, rows = traced_run
+    data = budget_json(capsys, "--trace", str(path))
+    run = data["run"]
+    samples = [r["mem_in_use"] for r in rows]
+    assert run["steps"] == len(rows) and run["policy"] == "compact"
+    assert run["recorded_peak_bytes"] == max(samples) and run["recorded_final_bytes"] == samples[-1]
+    assert run["final_bytes"] == samples[-1]  # same policy: the replay is the recording
+    assert max(samples) <= run["peak_bytes"] <= data["allocated_bytes"]
+    assert main(["budget", "--trace", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    peak = next(x for x in lines if x.startswith("Run peak"))
+    assert f"{run['peak_bytes']:,}" in peak and str(path) in peak
+    assert f"of the worst case {data['allocated_bytes']:,} B" in peak
+    assert any(x.startswith("Run final") and f"{samples[-1]:,}" in x for x in lines)
+
+
+def test_cli_trace_under_another_policy_replays_the_run_under_it(capsys, traced_run):
+    path, rows = traced_run
+    compact = budget_json(capsys, "--trace", str(path))["run"]
+    paper = budget_json(capsys, "--trace", str(path), "--policy", "paper")
+    run = paper["run"]
+    assert run["policy"] == "compact"  # what the run allocated with
+    assert run["recorded_peak_bytes"] == compact["recorded_peak_bytes"]
+    assert compact["peak_bytes"] < run["peak_bytes"] <= paper["allocated_bytes"]  # 64 B blocks
+    assert main(["budget", "--trace", str(path), "--policy", "paper"]) == 0
+    assert "replayed under policy paper; the run allocated under compact" in capsys.readouterr().out
+
+
+def refused(capsys, argv: list[str], *words: str) -> str:
+    """Run argv; it must exit 2 with one line on stderr naming words, and print nothing else."""
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured
+    for w in words:
+        assert w in captured.err, captured.err
+    return captured.err
+
+
+def test_cli_a_trace_of_another_robot_is_refused(capsys, traced_run):
+    path, _ = traced_run
+    err = refused(capsys, ["budget", "--config", "examples/no-motors.toml", "--trace", str(path)],
+                  "--trace", str(path), "another robot config")
+    assert "robot millirobot" in err  # the summary.json beside the trace says so
+
+
+def test_cli_a_trace_of_another_robot_is_refused_by_its_skills_without_a_summary(
+        tmp_path, capsys, traced_run):
+    path, _ = traced_run
+    alone = tmp_path / "trace.jsonl"
+    alone.write_text(path.read_text())
+    refused(capsys, ["budget", "--config", "examples/no-motors.toml", "--trace", str(alone)],
+            "--trace", "skills", "not in the config")
+
+
+def test_cli_a_trace_of_the_same_skills_under_another_plan_is_refused_by_its_bytes(
+        tmp_path, capsys):
+    # the same robot and skills, allocated under paper: only the replay can tell
+    cfg = write_variant(tmp_path, "paper.toml", 'policy = "compact"', 'policy = "paper"')
+    assert main(["run", "--config", str(cfg), "--minutes", "1", "--out", str(tmp_path / "o")]) == 0
+    capsys.readouterr()
+    trace = tmp_path / "o" / "trace.jsonl"
+    assert main(["budget", "--config", str(cfg), "--trace", str(trace)]) == 0
+    capsys.readouterr()
+    refused(capsys, ["budget", "--trace", str(trace)], "--trace", "step 0 holds", "B, the plan")
+
+
+def test_cli_a_tampered_trace_is_refused_at_the_first_row_that_disagrees(
+        tmp_path, capsys, traced_run):
+    path, rows = traced_run
+    bad = [dict(r) for r in rows]
+    bad[2]["mem_in_use"] += 8
+    trace = tmp_path / "trace.jsonl"
+    trace.write_text("".join(json.dumps(r) + "\n" for r in bad))
+    refused(capsys, ["budget", "--trace", str(trace)], "--trace", f"step {bad[2]['step']} holds")
+
+
+@pytest.mark.parametrize("content, words", [
+    (None, "cannot be read"),
+    ("", "has no rows"),
+    ("{not json\n", "line 1 is not JSON"),
+    ('{"step": 0}\n', "line 1 is not a `tinydsm run` trace row"),
+    ('[1, 2]\n', "is not a `tinydsm run` trace row"),
+])
+def test_cli_a_bad_trace_file_is_refused_with_one_line(tmp_path, capsys, content, words):
+    trace = tmp_path / "trace.jsonl"
+    if content is not None:
+        trace.write_text(content)
+    refused(capsys, ["budget", "--trace", str(trace)], "--trace", str(trace), words)
+    refused(capsys, ["budget", "--trace", str(tmp_path)], "--trace", "is a folder")
+
+
+# --- --diff ------------------------------------------------------------------------------
+
+
+def save_report(capsys, path, *argv: str):
+    assert main(["budget", "--json", *argv]) == 0
+    path.write_text(capsys.readouterr().out)
+    return json.loads(path.read_text())
+
+
+def test_cli_diff_of_two_policies(tmp_path, capsys):
+    a = save_report(capsys, tmp_path / "a.json")
+    b = save_report(capsys, tmp_path / "b.json", "--policy", "paper")
+    assert main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "b.json"),
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["kind"] == "tinydsm.budget-diff" and d["schema_version"] == 1
+    assert (d["a"]["policy"], d["b"]["policy"]) == ("compact", "paper")
+    rows_a = {m["name"]: m for m in a["modules"]}
+    rows_b = {m["name"]: m for m in b["modules"]}
+    assert [m["name"] for m in d["modules"]] == list(rows_a)
+    for m in d["modules"]:
+        n = m["name"]
+        assert m["used"]["delta"] == rows_b[n]["used_bytes"] - rows_a[n]["used_bytes"]
+        assert m["requested"]["delta"] == rows_b[n]["requested_bytes"] - rows_a[n]["requested_bytes"]
+    for key in ("total_bytes", "headroom_bytes", "budget_bytes", "persistent_bytes",
+                "releasable_bytes"):
+        assert d[key] == {"a": a[key], "b": b[key], "delta": b[key] - a[key]}
+    assert d["total_bytes"]["delta"] > 0 and d["headroom_bytes"]["delta"] == -d["total_bytes"]["delta"]
+    assert d["capacity"]["delta"] == b["capacity"]["count"] - a["capacity"]["count"] < 0
+    assert main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "b.json")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("RAM budget diff: A = ") and "policy paper" in lines[0]
+    learners = next(x.split() for x in lines if x.startswith("Learners"))
+    m = next(m for m in d["modules"] if m["name"] == "Learners")
+    assert learners[1:] == [f"{m['requested']['a']:,}", f"{m['requested']['b']:,}",
+                            f"{m['requested']['delta']:+,}", f"{m['used']['a']:,}",
+                            f"{m['used']['b']:,}", f"{m['used']['delta']:+,}"]
+    cap = next(x for x in lines if x.startswith("Capacity"))
+    assert f"({d['capacity']['delta']:+,})" in cap
+
+
+def test_cli_diff_of_a_report_with_itself_is_all_zero(tmp_path, capsys):
+    save_report(capsys, tmp_path / "a.json", "--detail", "--config", "examples/no-motors.toml")
+    assert main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "a.json"),
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert all(m["used"]["delta"] == m["requested"]["delta"] == 0 for m in d["modules"])
+    assert d["total_bytes"]["delta"] == 0 and d["capacity"]["delta"] is None  # no ML skill
+
+
+def test_cli_diff_refuses_what_is_not_a_budget_report_of_this_schema(tmp_path, capsys, traced_run):
+    good = tmp_path / "good.json"
+    report = save_report(capsys, good)
+    cases = {
+        "missing.json": (None, "cannot be read"),
+        "text.json": ("not json", "not JSON"),
+        "summary.json": (traced_run[0].with_name("summary.json").read_text(), "not a budget report"),
+        "list.json": ("[1, 2]", "not a budget report"),
+        "v2.json": (json.dumps(dict(report, schema_version=2)), "schema_version 2; this tinydsm reads 1"),
+        "v0.json": (json.dumps({k: v for k, v in report.items() if k != "schema_version"}),
+                    "schema_version None"),
+        "broken.json": (json.dumps(dict(report, total_bytes="648")), "'total_bytes'"),
+        "modules.json": (json.dumps(dict(report, modules=[{"name": "Agent"}])), "'modules'"),
+    }
+    for name, (content, words) in cases.items():
+        path = tmp_path / name
+        if content is not None:
+            path.write_text(content)
+        refused(capsys, ["budget", "--diff", str(good), str(path)], "--diff", str(path), words)
+        refused(capsys, ["budget", "--diff", str(path), str(good), "--json"], "--diff", words)
+    assert main(["budget", "--diff", str(good), str(good), "--json"]) == 0
+    (tmp_path / "d.json").write_text(capsys.readouterr().out)
+    refused(capsys, ["budget", "--diff", str(good), str(tmp_path / "d.json")],
+            "a budget diff, not a budget report")
+    refused(capsys, ["budget", "--diff", str(good), str(tmp_path)], "is a folder")
+
+
+def test_cli_diff_refuses_the_options_of_a_single_report(tmp_path, capsys):
+    good = tmp_path / "good.json"
+    save_report(capsys, good)
+    refused(capsys, ["budget", "--diff", str(good), str(good), "--policy", "paper"],
+            "--diff", "--policy do not apply")
+    refused(capsys, ["budget", "--diff", str(good), str(good), "--detail"], "--detail")
+    with pytest.raises(SystemExit) as info:  # argparse wants two files
+        main(["budget", "--diff", str(good)])
+    assert info.value.code == 2 and "--diff: expected 2 arguments" in capsys.readouterr().err
