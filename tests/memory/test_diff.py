@@ -1,0 +1,84 @@
+"""The difference of two saved budget reports (tinydsm.memory.diff)."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+
+import pytest
+
+from tinydsm.agent import plan_allocations
+from tinydsm.config import load_robot
+from tinydsm.memory import MemoryConfig, MemoryMap, to_json
+from tinydsm.memory.diff import NotAReport, check_report, diff_reports, format_diff
+
+
+@lru_cache(maxsize=None)
+def _saved_text(policy: str, skill: str | None) -> str:
+    plan = plan_allocations(load_robot())
+    instance = [r for r in plan if r.phase == f"skill:{skill}"] or None
+    return json.dumps(to_json(MemoryMap(plan, MemoryConfig(policy=policy)).report(instance)))
+
+
+def saved(policy: str, skill: str | None = "ML") -> dict:
+    """A report as `tinydsm budget --json` saves it (a fresh copy each call)."""
+    return json.loads(_saved_text(policy, skill))
+
+
+def test_a_saved_report_passes_the_check():
+    check_report(saved("compact"))
+    check_report(saved("paper", skill=None))
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda d: [d], "a JSON list, not an object"),
+    (lambda d: dict(d, kind="other"), "not a budget report"),
+    (lambda d: dict(d, kind="tinydsm.budget-diff"), "a budget diff"),
+    (lambda d: dict(d, schema_version=2), "schema_version 2; this tinydsm reads 1"),
+    (lambda d: dict(d, schema_version=True), "schema_version True"),
+    (lambda d: dict(d, schema_version="1"), "schema_version '1'"),
+    (lambda d: dict(d, headroom_bytes=None), "'headroom_bytes'"),
+    (lambda d: dict(d, policy=3), "'policy'"),
+    (lambda d: dict(d, modules={}), "'modules'"),
+    (lambda d: dict(d, capacity={"skill": "ML"}), "'capacity'"),
+])
+def test_anything_else_is_refused_with_a_reason(change, words):
+    with pytest.raises(NotAReport, match=words.replace("(", r"\(")):
+        check_report(change(saved("compact")))
+
+
+def test_deltas_are_b_minus_a_and_a_module_one_report_lacks_counts_zero():
+    a, b = saved("compact"), saved("paper")
+    b["modules"].append({"name": "Extra", "requested_bytes": 5, "used_bytes": 8})
+    d = diff_reports(a, b, a_name="a.json", b_name="b.json")
+    assert d["modules"][-1] == {"name": "Extra", "requested": {"a": 0, "b": 5, "delta": 5},
+                                "used": {"a": 0, "b": 8, "delta": 8}}
+    assert d["requested_bytes"]["delta"] == (sum(m["requested_bytes"] for m in b["modules"])
+                                             - sum(m["requested_bytes"] for m in a["modules"]))
+    assert d["headroom_bytes"]["delta"] == b["headroom_bytes"] - a["headroom_bytes"]
+    assert d["capacity"] == {"skill_a": "ML", "skill_b": "ML", "a": a["capacity"]["count"],
+                             "b": b["capacity"]["count"],
+                             "delta": b["capacity"]["count"] - a["capacity"]["count"]}
+    assert (d["a"]["file"], d["b"]["policy"]) == ("a.json", "paper")
+
+
+def test_capacities_of_different_kinds_have_no_delta():
+    plan = plan_allocations(load_robot())
+    ma = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:MA"])
+    a, b = saved("compact"), json.loads(json.dumps(to_json(ma)))
+    d = diff_reports(a, b)
+    assert d["capacity"]["delta"] is None and d["capacity"]["skill_b"] == "MA"
+    assert "different kinds: no delta" in format_diff(d)
+    none = diff_reports(saved("compact", skill=None), saved("compact", skill=None))
+    assert "not counted in either report" in format_diff(none)
+
+
+def test_the_diff_table_is_aligned_and_signs_the_deltas():
+    d = diff_reports(saved("compact"), saved("paper"))
+    lines = format_diff(d).splitlines()
+    table = lines[1:lines.index(next(x for x in lines if x.startswith("Total"))) + 1]
+    assert len({len(x) for x in table}) == 1
+    assert [x.split()[0] for x in table[2:] if not x.startswith("-")] == [
+        "Agent", "Skills", "Learners", "SAS", "Scheduler", "MM", "Total"]
+    headroom = next(x.split() for x in lines if x.startswith("Headroom"))
+    assert headroom[-1] == f"{d['headroom_bytes']['delta']:+,}" and headroom[-1].startswith("-")
