@@ -82,3 +82,4 @@ def test_the_diff_table_is_aligned_and_signs_the_deltas():
         "Agent", "Skills", "Learners", "SAS", "Scheduler", "MM", "Total"]
     headroom = next(x.split() for x in lines if x.startswith("Headroom"))
     assert headroom[-1] == f"{d['headroom_bytes']['delta']:+,}" and headroom[-1].startswith("-")
+

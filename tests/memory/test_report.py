@@ -3,6 +3,7 @@ its persistent/releasable split, its versioned JSON and the field table of docs/
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -123,8 +124,6 @@ def test_json_is_versioned_rounds_shares_and_carries_records_only_with_detail():
 
 def test_capacity_names_what_limits_it_in_table_and_json():
     plan = robot_plan()
-    import dataclasses
-
     report = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:ML"])
     assert report.capacity is not None and report.capacity.limited_by == "memory"
     other = dataclasses.replace(report, capacity=Capacity(skill="ML", count=7, instance_bytes=72,
@@ -133,38 +132,54 @@ def test_capacity_names_what_limits_it_in_table_and_json():
     assert to_json(other)["capacity"]["limited_by"] == "representation"
 
 
-def _documented_fields() -> dict[str, str]:
-    """The `field` -> type cells of the JSON schema tables in docs/memory.md."""
-    out = {}
-    for line in DOCS.read_text().splitlines():
-        m = re.match(r"\| `([a-z_.\[\]]+)` \| ([^|]+) \|", line)
+def documented_fields(heading: str) -> set[str]:
+    """The fields of the JSON schema table under ``### <heading>`` in docs/memory.md.
+
+    A field documented as "`{a, b, delta}` ..." also documents its a, b and delta.
+    """
+    section = DOCS.read_text().split(f"\n### {heading}", 1)[1].split("\n#", 1)[0]
+    out = set()
+    for line in section.splitlines():
+        m = re.match(r"\| `([a-z_.\[\]]+)` \| [^|]+ \| ([^|]+) \|", line)
         if m:
-            out[m.group(1)] = m.group(2).strip()
+            out.add(m.group(1))
+            if m.group(2).startswith("`{a, b, delta}`"):
+                out |= {f"{m.group(1)}.{k}" for k in ("a", "b", "delta")}
     return out
 
 
-def _paths(data: object, prefix: str = "") -> set[str]:
+def paths(data: object, prefix: str = "") -> set[str]:
     """Every field path of a JSON value: a.b for objects, a[].b for arrays of objects."""
     out = set()
     if isinstance(data, dict):
         for k, v in data.items():
             path = f"{prefix}.{k}" if prefix else k
             out.add(path)
-            out |= _paths(v, path)
+            out |= paths(v, path)
     elif isinstance(data, list):
         for v in data:
-            out |= _paths(v, f"{prefix}[]")
+            out |= paths(v, f"{prefix}[]")
     return out
 
 
 def test_every_json_field_is_documented_in_docs_memory_md():
     plan = robot_plan()
     report = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:ML"])
-    import dataclasses
-
     report = dataclasses.replace(report, robot="millirobot", run=RunUsage(
         trace="t.jsonl", steps=1, policy="compact", peak_bytes=1, final_bytes=1,
         recorded_peak_bytes=1, recorded_final_bytes=1))
-    fields = _paths(to_json(report, detail=True))
-    documented = _documented_fields()
-    assert fields <= set(documented), sorted(fields - set(documented))
+    fields = paths(to_json(report, detail=True))
+    documented = documented_fields("JSON report")
+    assert fields == documented, (sorted(fields - documented), sorted(documented - fields))
+
+
+def test_every_diff_field_is_documented_in_docs_memory_md():
+    from tinydsm.memory.diff import diff_reports
+
+    plan = robot_plan()
+    ml = [r for r in plan if r.phase == "skill:ML"]
+    a, b = (json.loads(json.dumps(to_json(MemoryMap(plan, MemoryConfig(policy=p)).report(ml))))
+            for p in POLICIES)
+    fields = paths(diff_reports(a, b))
+    documented = documented_fields("JSON diff")
+    assert fields == documented, (sorted(fields - documented), sorted(documented - fields))
