@@ -328,6 +328,8 @@ def test_cli_a_tampered_trace_is_refused_at_the_first_row_that_disagrees(
     ("{not json\n", "line 1 is not JSON"),
     ('{"step": 0}\n', "line 1 is not a `tinydsm run` trace row"),
     ('[1, 2]\n', "is not a `tinydsm run` trace row"),
+    ('{"step": 0, "mem_in_use": 8, "events": [1], "selected": "AML", "pool": [], "skills": {}}\n',
+     "no 'events' that is a list of strings"),
 ])
 def test_cli_a_bad_trace_file_is_refused_with_one_line(tmp_path, capsys, content, words):
     trace = tmp_path / "trace.jsonl"

@@ -130,10 +130,12 @@ def read_trace(path: str) -> list[dict[str, Any]]:
         except json.JSONDecodeError as exc:
             raise UsageError("--trace", path, f"line {n} is not JSON ({exc.msg})") from None
         bad = next((k for k, t in _TRACE_FIELDS.items() if not isinstance(row, dict)
-                    or not isinstance(row.get(k), t) or isinstance(row.get(k), bool)), None)
+                    or not isinstance(row.get(k), t) or isinstance(row.get(k), bool)
+                    or t is list and not all(isinstance(x, str) for x in row[k])), None)
         if bad is not None:
+            kind = "list of strings" if _TRACE_FIELDS[bad] is list else _TRACE_FIELDS[bad].__name__
             raise UsageError("--trace", path, f"line {n} is not a `tinydsm run` trace row "
-                                              f"(no {bad!r} of type {_TRACE_FIELDS[bad].__name__})")
+                                              f"(no {bad!r} that is a {kind})")
         rows.append(row)
     if not rows:
         raise UsageError("--trace", path, "has no rows")

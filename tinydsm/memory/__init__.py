@@ -6,7 +6,9 @@
 - ``plan``: the ``Module``s, ``Request`` plans and the ``MemoryConfig`` of a robot;
 - ``sizing``: the regions of a plan, sized by allocating it once in scratch allocators;
 - ``regions``: the ``MemoryMap`` on simulated SRAM (alloc, release, reacquire, report);
-- ``report``: the ``BudgetReport`` and its table / JSON forms.
+- ``report``: the ``BudgetReport`` and its table / JSON forms;
+- ``replay``: a recorded run's in-use bytes, replayed from its trace's memory events;
+- ``diff``: the difference of two saved JSON budget reports.
 """
 
 from .arena import ARENA_HEADER, ArenaAllocator
