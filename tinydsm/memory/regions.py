@@ -298,7 +298,7 @@ class MemoryMap:
             out.append(PlacedRecord(tag=r.tag, layout=r.layout.name, module=r.module.value,
                                     region=region[r.module.value], phase=r.phase,
                                     address=rec.base, requested_bytes=r.layout.size,
-                                    allocated_bytes=probe._live_used[r.tag],
+                                    allocated_bytes=self._plan.used[r.tag],
                                     releasable=r.releasable))
         mm = spans[-1]
         ends = [addr for _, _, addr in self._plan.meta[1:]] + [mm.end]
