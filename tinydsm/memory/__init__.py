@@ -6,7 +6,9 @@
 - ``plan``: the ``Module``s, ``Request`` plans and the ``MemoryConfig`` of a robot;
 - ``sizing``: the regions of a plan, sized by allocating it once in scratch allocators;
 - ``regions``: the ``MemoryMap`` on simulated SRAM (alloc, release, reacquire, report);
-- ``report``: the ``BudgetReport`` and its table / JSON forms.
+- ``report``: the ``BudgetReport`` and its table / JSON forms;
+- ``replay``: a recorded run's in-use bytes, replayed from its trace's memory events;
+- ``diff``: the difference of two saved JSON budget reports.
 """
 
 from .arena import ARENA_HEADER, ArenaAllocator
@@ -21,7 +23,18 @@ from .plan import (
     Request,
 )
 from .regions import MemoryMap
-from .report import BudgetReport, Capacity, ModuleRow, RegionSpan, format_table, to_json
+from .report import (
+    REPORT_KIND,
+    SCHEMA_VERSION,
+    BudgetReport,
+    Capacity,
+    ModuleRow,
+    PlacedRecord,
+    RegionSpan,
+    RunUsage,
+    format_table,
+    to_json,
+)
 from .result import AllocError, AllocResult, Err, InvariantError, Ok
 
 __all__ = [
@@ -30,5 +43,6 @@ __all__ = [
     "ArenaAllocator", "ARENA_HEADER",
     "Module", "Request", "MemoryConfig", "MemoryMap", "PlanError",
     "POLICIES", "PLAN_MODULES", "HEAP_MODULES",
-    "BudgetReport", "ModuleRow", "RegionSpan", "Capacity", "format_table", "to_json",
+    "BudgetReport", "ModuleRow", "RegionSpan", "Capacity", "PlacedRecord", "RunUsage",
+    "format_table", "to_json", "SCHEMA_VERSION", "REPORT_KIND",
 ]
