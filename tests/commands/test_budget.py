@@ -10,24 +10,16 @@ import pytest
 from tinydsm.cli import main
 from tinydsm.commands.budget import budget_report, emit
 from tinydsm.errors import BudgetError, UsageError
-from tinydsm.layout import INT32, UINT8, Layout
-from tinydsm.memory import MemoryConfig, Module, Request
+from tinydsm.config import load_robot
+from tinydsm.memory import MemoryConfig
 
-BIG = Layout("Big", [("w", INT32, 100)])  # 400 B
-SMALL = Layout("Small", [("b", UINT8, 16)])  # 16 B
-
-
-def plan() -> list[Request]:
-    out = [Request(Module.AGENT, BIG, "agent", "startup"),
-           Request(Module.SAS, BIG, "sas", "startup")]
-    for s in ("ML", "MA"):
-        out.append(Request(Module.SKILLS, SMALL, f"skill:{s}", f"skill:{s}"))
-        out.append(Request(Module.LEARNERS, SMALL, f"skill:{s}/sa", f"skill:{s}", releasable=True))
-    return out
+def robot():
+    """The built-in millirobot: 832 B under compact (376 B at startup), 1,320 B under paper."""
+    return load_robot()
 
 
 def test_a_plan_that_fits_prints_the_table_and_exits_0():
-    report = budget_report(plan(), MemoryConfig())
+    report = budget_report(robot(), MemoryConfig())
     out = io.StringIO()
     assert emit(report, as_json=False, out=out) == 0
     text = out.getvalue()
@@ -35,14 +27,14 @@ def test_a_plan_that_fits_prints_the_table_and_exits_0():
 
 
 def test_over_budget_is_refused_with_exit_2_and_the_last_line_names_the_region():
-    report = budget_report(plan(), MemoryConfig(), budget=900)
+    report = budget_report(robot(), MemoryConfig(), budget=800)
     out = io.StringIO()
     assert emit(report, as_json=False, out=out) == 2
     assert out.getvalue().splitlines()[-1].startswith("Does not fit: region ")
 
 
 def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
-    report = budget_report(plan(), MemoryConfig(policy="paper"), budget=1100)
+    report = budget_report(robot(), MemoryConfig(policy="paper"), budget=1100)
     out, err = io.StringIO(), io.StringIO()
     assert emit(report, as_json=True, out=out, err=err) == 2
     data = json.loads(out.getvalue())
@@ -51,21 +43,21 @@ def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
 
 
 def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error():
-    assert budget_report(plan(), MemoryConfig(), capacity_skill="MA").capacity.skill == "MA"
+    assert budget_report(robot(), MemoryConfig(), capacity_skill="MA").capacity.skill == "MA"
     with pytest.raises(UsageError) as info:
-        budget_report(plan(), MemoryConfig(), capacity_skill="NOPE")
+        budget_report(robot(), MemoryConfig(), capacity_skill="NOPE")
     assert info.value.key == "--capacity-skill"
 
 
 @pytest.mark.parametrize("budget", [0, -5])
 def test_a_budget_that_is_not_positive_is_a_budget_error(budget):
     with pytest.raises(BudgetError) as info:
-        budget_report(plan(), MemoryConfig(), budget=budget)
+        budget_report(robot(), MemoryConfig(), budget=budget)
     assert info.value.key == "--budget"
 
 
 def test_a_budget_below_the_startup_is_reported_in_full_before_the_line_naming_it():
-    report = budget_report(plan(), MemoryConfig(), budget=100)
+    report = budget_report(robot(), MemoryConfig(), budget=200)
     out = io.StringIO()
     assert emit(report, as_json=False, out=out) == 2
     lines = out.getvalue().splitlines()

@@ -8,6 +8,7 @@ from functools import lru_cache
 import pytest
 
 from tinydsm.agent import plan_allocations
+from tinydsm.capacity import skill_capacity
 from tinydsm.config import load_robot
 from tinydsm.memory import MemoryConfig, MemoryMap, to_json
 from tinydsm.memory.diff import NotAReport, check_report, diff_reports, format_diff
@@ -15,9 +16,9 @@ from tinydsm.memory.diff import NotAReport, check_report, diff_reports, format_d
 
 @lru_cache(maxsize=None)
 def _saved_text(policy: str, skill: str | None) -> str:
-    plan = plan_allocations(load_robot())
-    instance = [r for r in plan if r.phase == f"skill:{skill}"] or None
-    return json.dumps(to_json(MemoryMap(plan, MemoryConfig(policy=policy)).report(instance)))
+    robot, memory = load_robot(), MemoryConfig(policy=policy)
+    cap = None if skill is None else skill_capacity(robot, skill, memory, memory.budget_bytes)
+    return json.dumps(to_json(MemoryMap(plan_allocations(robot), memory).report(cap)))
 
 
 def saved(policy: str, skill: str | None = "ML") -> dict:
@@ -63,9 +64,7 @@ def test_deltas_are_b_minus_a_and_a_module_one_report_lacks_counts_zero():
 
 
 def test_capacities_of_different_kinds_have_no_delta():
-    plan = plan_allocations(load_robot())
-    ma = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:MA"])
-    a, b = saved("compact"), json.loads(json.dumps(to_json(ma)))
+    a, b = saved("compact"), saved("compact", skill="MA")
     d = diff_reports(a, b)
     assert d["capacity"]["delta"] is None and d["capacity"]["skill_b"] == "MA"
     assert "different kinds: no delta" in format_diff(d)

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from tinydsm.errors import BudgetError
 from tinydsm.layout import INT32, INT64, UINT8, UINT16, UINT32, Layout, Record
 from tinydsm.memory import (
+    Capacity,
     BuddyAllocator,
     MemoryConfig,
     MemoryMap,
@@ -31,6 +32,9 @@ LEARNER = Layout("SaLearnerState", [("t", INT32), ("best", INT32), ("cur", INT32
                                     ("step", UINT16), ("n", UINT8)])
 WIDE = Layout("Wide", [("q", INT64), ("c", UINT8)])  # 16 B, 8-aligned
 SKILLS = ("ML", "MA", "MS", "MLB", "MAB")
+
+#: A capacity line as tinydsm.capacity would give it (the report only renders it).
+ML_CAPACITY = Capacity(skill="ML", count=12, instance_bytes=96)
 
 
 def millirobot_plan(learners_per_skill: int = 4) -> list[Request]:
@@ -276,31 +280,6 @@ def test_requests_are_validated():
 # --- capacity and budget -------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("policy", ["compact", "paper"])
-def test_capacity_is_the_largest_number_of_copies_that_still_fits(policy):
-    plan = millirobot_plan()
-    cfg = MemoryConfig(policy=policy)
-    instance = [r for r in plan if r.phase == "skill:ML"]
-    base = MemoryMap(plan, cfg).report().total_bytes
-    budget = base + 3000
-    cap = MemoryMap(plan, cfg).report(instance, budget_bytes=budget).capacity
-    assert cap is not None and cap.skill == "ML" and cap.count > 0
-    assert MemoryMap(plan + copies(instance, cap.count), cfg).report().total_bytes <= budget
-    assert MemoryMap(plan + copies(instance, cap.count + 1), cfg).report().total_bytes > budget
-    assert cap.instance_bytes == (96 + 4 * 16 if policy == "compact" else 96 + 4 * 64)
-
-
-def test_capacity_of_the_default_budget_with_the_paper_heap_is_bounded_by_a_power_of_two():
-    plan = millirobot_plan()
-    instance = [r for r in plan if r.phase == "skill:ML"]
-    paper = MemoryMap(plan, MemoryConfig(policy="paper")).report(instance)
-    compact = MemoryMap(plan, MemoryConfig()).report(instance)
-    assert paper.capacity is not None and compact.capacity is not None
-    # a power-of-two heap under 253,952 B is at most 128 KiB: 4 x 64 B per ML skill
-    assert paper.capacity.count <= (128 * 1024 - 16 * 64) // 256
-    assert compact.capacity.count > paper.capacity.count
-
-
 def test_the_default_budget_is_264_kib_minus_16_kib():
     report = MemoryMap(millirobot_plan(), MemoryConfig()).report()
     assert report.budget_bytes == 253_952
@@ -361,8 +340,7 @@ def test_buddy_settings_only_constrain_the_paper_policy():
 
 def test_format_table_has_a_header_aligned_rows_a_total_and_the_summary_lines():
     plan = millirobot_plan()
-    report = MemoryMap(plan, MemoryConfig(policy="paper")).report(
-        [r for r in plan if r.phase == "skill:ML"])
+    report = MemoryMap(plan, MemoryConfig(policy="paper")).report(ML_CAPACITY)
     lines = format_table(report).splitlines()
     assert lines[1].split() == ["Module", "Requested", "Used", "Count", "Share"]
     table = lines[1:lines.index(next(x for x in lines if x.startswith("Total"))) + 1]
@@ -379,7 +357,7 @@ def test_format_table_has_a_header_aligned_rows_a_total_and_the_summary_lines():
 
 def test_to_json_carries_the_same_numbers_and_serialises():
     plan = millirobot_plan()
-    report = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:ML"])
+    report = MemoryMap(plan, MemoryConfig()).report(ML_CAPACITY)
     data = json.loads(json.dumps(to_json(report)))
     assert [m["name"] for m in data["modules"]] == ["Agent", "Skills", "Learners", "SAS",
                                                     "Scheduler", "MM"]

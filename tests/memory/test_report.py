@@ -31,6 +31,9 @@ from tinydsm.memory import (
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "memory.md"
 POLICIES = ("compact", "paper")
 
+#: A capacity line as tinydsm.capacity would give it (the report only renders it).
+ML_CAPACITY = Capacity(skill="ML", count=12, instance_bytes=96)
+
 
 def robot_plan() -> list[Request]:
     return plan_allocations(load_robot())
@@ -111,8 +114,7 @@ def test_the_detail_table_lists_the_records_and_ends_before_the_overflow_line():
 
 def test_json_is_versioned_rounds_shares_and_carries_records_only_with_detail():
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig(policy="paper")).report(
-        [r for r in plan if r.phase == "skill:ML"])
+    report = MemoryMap(plan, MemoryConfig(policy="paper")).report(ML_CAPACITY)
     data = json.loads(json.dumps(to_json(report)))
     assert data["schema_version"] == SCHEMA_VERSION == 1 and "records" not in data
     assert all(m["share"] == round(m["share"], 1) for m in data["modules"])
@@ -124,7 +126,7 @@ def test_json_is_versioned_rounds_shares_and_carries_records_only_with_detail():
 
 def test_capacity_names_what_limits_it_in_table_and_json():
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:ML"])
+    report = MemoryMap(plan, MemoryConfig()).report(ML_CAPACITY)
     assert report.capacity is not None and report.capacity.limited_by == "memory"
     other = dataclasses.replace(report, capacity=Capacity(skill="ML", count=7, instance_bytes=72,
                                                           limited_by="representation"))
@@ -164,7 +166,7 @@ def paths(data: object, prefix: str = "") -> set[str]:
 
 def test_every_json_field_is_documented_in_docs_memory_md():
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig()).report([r for r in plan if r.phase == "skill:ML"])
+    report = MemoryMap(plan, MemoryConfig()).report(ML_CAPACITY)
     report = dataclasses.replace(report, robot="millirobot", run=RunUsage(
         trace="t.jsonl", steps=1, policy="compact", peak_bytes=1, final_bytes=1,
         recorded_peak_bytes=1, recorded_final_bytes=1))
@@ -177,8 +179,7 @@ def test_every_diff_field_is_documented_in_docs_memory_md():
     from tinydsm.memory.diff import diff_reports
 
     plan = robot_plan()
-    ml = [r for r in plan if r.phase == "skill:ML"]
-    a, b = (json.loads(json.dumps(to_json(MemoryMap(plan, MemoryConfig(policy=p)).report(ml))))
+    a, b = (json.loads(json.dumps(to_json(MemoryMap(plan, MemoryConfig(policy=p)).report(ML_CAPACITY))))
             for p in POLICIES)
     fields = paths(diff_reports(a, b))
     documented = documented_fields("JSON diff")

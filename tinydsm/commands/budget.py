@@ -17,7 +17,7 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from ..errors import BudgetError, UsageError
 from ..memory import (
@@ -25,7 +25,6 @@ from ..memory import (
     BudgetReport,
     MemoryConfig,
     MemoryMap,
-    Request,
     RunUsage,
     format_table,
     to_json,
@@ -70,24 +69,30 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="compare two saved --json reports (B - A) instead of building one")
 
 
-def budget_report(plan: Sequence[Request], memory: MemoryConfig, *, budget: int | None = None,
+def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | None = None,
                   capacity_skill: str | None = None) -> BudgetReport:
-    """Build the report of ``plan`` under ``memory`` (the command without the I/O).
+    """Build the report of ``robot``'s plan under ``memory`` (the command without the I/O).
 
-    ``capacity_skill`` None means the default kind when the plan has it, else
-    no capacity line. Raises BudgetError for a budget that is not positive,
-    UsageError for an unknown capacity skill.
+    ``capacity_skill`` None means the default kind when the robot has it, else
+    no capacity line. The capacity is found by planning the robot with more
+    such skills (``tinydsm.capacity``). Raises BudgetError for a budget that is
+    not positive, UsageError for an unknown capacity skill.
     """
+    from ..agent import plan_allocations
+    from ..capacity import skill_capacity
+
     if budget is not None and budget <= 0:
         raise BudgetError("--budget", budget, "must be a positive number of bytes")
+    names = [s.name for s in robot.skills]
     name = capacity_skill or DEFAULT_CAPACITY_SKILL
-    instance = [r for r in plan if r.phase == f"skill:{name}"]
-    if not instance and capacity_skill is not None:
-        known = sorted({r.skill for r in plan if r.skill is not None})
+    if name not in names and capacity_skill is not None:
         raise UsageError("--capacity-skill", capacity_skill,
-                         f"no such skill in the plan (known: {', '.join(known) or 'none'})")
+                         f"no such skill in the config (known: {', '.join(names) or 'none'})")
+    memory_map = MemoryMap(plan_allocations(robot), memory)
     try:
-        return MemoryMap(plan, memory).report(instance or None, budget_bytes=budget)
+        limit = memory.budget_bytes if budget is None else budget
+        capacity = skill_capacity(robot, name, memory, limit) if name in names else None
+        return memory_map.report(capacity, budget_bytes=budget)
     except BudgetError as exc:
         if exc.key == "budget_bytes":
             raise BudgetError("--budget", exc.value, exc.problem) from None
@@ -246,9 +251,6 @@ def _run_diff(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.diff is not None:
         return _run_diff(args)
-    # The robot side (config loader, agent plan) is imported here so that the
-    # report half of this command stands on its own.
-    from ..agent import plan_allocations
     from ..config import load_robot
 
     robot = load_robot(args.config)
@@ -263,8 +265,7 @@ def run(args: argparse.Namespace) -> int:
         if exc.key == "memory.sdk_reserved_bytes" and args.sdk_reserved is not None:
             raise BudgetError("--sdk-reserved", exc.value, exc.problem) from None
         raise
-    plan = plan_allocations(robot)
-    report = budget_report(plan, memory, budget=args.budget, capacity_skill=args.capacity_skill)
+    report = budget_report(robot, memory, budget=args.budget, capacity_skill=args.capacity_skill)
     report = dataclasses.replace(report, robot=robot.name,
                                  never_developable=never_developable(robot))
     if args.trace is not None:

@@ -41,7 +41,7 @@ from .plan import (
     Request,
 )
 from .report import BudgetReport, Capacity, ModuleRow, PlacedRecord, RegionSpan
-from .sizing import Sizer, place_plan
+from .sizing import place_plan
 
 # The plan's types are re-exported: a region is where a Request lands.
 __all__ = ["Module", "Request", "MemoryConfig", "MemoryMap", "PlanError", "POLICIES",
@@ -292,13 +292,12 @@ class MemoryMap:
                 if bit != (tag in self._live):
                     raise AssertionError(f"learner slot {i} ({tag}) live bit {bit} is wrong")
 
-    def report(self, capacity_requests: Sequence[Request] | None = None,
+    def report(self, capacity: Capacity | None = None,
                budget_bytes: int | None = None) -> BudgetReport:
         """The budget report of the whole plan at its worst case (every learner held).
 
-        ``capacity_requests`` are one instance of a skill kind; the report
-        counts how many more instances fit by allocating the plan and then
-        copies of the instance, one by one, with this policy's allocators.
+        ``capacity`` is the capacity line, as ``tinydsm.capacity`` finds it by
+        planning a robot with more skills (only a robot knows how it grows).
         A budget below even the startup allocations is an over-budget report
         (``startup_bytes`` says how far). Raises BudgetError when the budget is
         not positive.
@@ -318,9 +317,6 @@ class MemoryMap:
             rows.append((m.value, sum(r.layout.size for r in reqs), used, len(reqs)))
         mm = plan.regions[-1]
         rows.append(("MM", sum(layout.size for _, layout, _ in plan.meta), mm.size, len(plan.meta)))
-        capacity = None
-        if capacity_requests:
-            capacity = self._capacity(list(capacity_requests), budget)
         source = ("explicit budget" if budget_bytes is not None else
                   f"{cfg.sram_bytes:,} B SRAM - {cfg.sdk_reserved_bytes:,} B SDK reservation")
         return BudgetReport(
@@ -356,30 +352,3 @@ class MemoryMap:
                                     requested_bytes=layout.size, allocated_bytes=end - addr,
                                     releasable=False))
         return tuple(sorted(out, key=lambda p: p.address))
-
-    def _capacity(self, instance: list[Request], budget: int) -> Capacity:
-        """Add copies of ``instance`` after the plan, one instance at a time, until one fails
-        or the footprint exceeds the budget. O(capacity x len(instance))."""
-        skills = {r.skill for r in instance}
-        name = skills.pop() if len(skills) == 1 and None not in skills else "custom"
-        if any(r.module is Module.MM for r in instance):
-            raise PlanError("a capacity instance cannot allocate in MM")
-        layouts = [(r.module, r.layout) for r in (*self.requests, *instance)]
-        sizer = Sizer(self.config, layouts, heap_cap=1 << (budget.bit_length() - 1))
-        for r in self.requests:
-            if sizer.add(r) is None:
-                return Capacity(skill=name, count=0, instance_bytes=0)
-        count = unit = 0
-        fits = sizer.total() <= budget
-        while fits:
-            used = [sizer.add(r) for r in instance]
-            if None in used:
-                break
-            unit = unit or sum(u for u in used if u is not None)
-            fits = sizer.total() <= budget
-            count += fits
-        if not unit:  # nothing more fits: still say what one instance would cost
-            unit = sum(sizer.buddy.block_bytes(r.layout.size)
-                       if sizer.buddy is not None and r.module in HEAP_MODULES
-                       else sizer.arenas[r.module].block_bytes(r.layout.size) for r in instance)
-        return Capacity(skill=name, count=count, instance_bytes=unit)
