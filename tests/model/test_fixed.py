@@ -2,6 +2,9 @@
 
 Exact references are rationals (fractions.Fraction) or, for the transcendental
 functions, doubles, whose own error is far below one Q16.16 ulp at these magnitudes.
+Each function is also compared with its C-width port (tests/model/c_ints.py) over
+its whole C domain and at the domain's edges: Python's unbounded integers alone
+would accept results that int32/int64 C cannot give.
 """
 
 from __future__ import annotations
@@ -14,15 +17,42 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from tests.model.c_ints import (
+    INT64_MAX,
+    INT64_MIN,
+    CWidthError,
+    c_div_round_away,
+    c_isqrt64,
+    c_q16_add,
+    c_q16_div,
+    c_q16_exp,
+    c_q16_exp2,
+    c_q16_log2,
+    c_q16_mul,
+    c_q16_muldiv,
+    c_q16_rotate_deg,
+    c_q16_sqrt,
+    c_q16_sub,
+    c_q16_wrap_deg,
+    c_q48_mul,
+    naive_gain,
+    naive_int32_exp,
+)
+
 from tinydsm.fixed import (
+    CORDIC_ATAN_Q24,
+    CORDIC_GAIN_Q30,
     DEG_180,
     DEG_360,
+    EXP2_TABLE_Q30,
+    LOG2E_Q30,
     Q16_HALF,
     Q16_MAX,
     Q16_MIN,
     Q16_ONE,
     Q48_MAX,
-    Q48_MIN,
+    Q48_MUL_PRODUCT_MAX,
+    div_round_away,
     isqrt64,
     q16_abs,
     q16_add,
@@ -168,16 +198,52 @@ def test_mul_is_within_half_ulp_of_exact_and_rounds_ties_up(a, b):
     assert got == clamp(round_half_up(exact))
 
 
-@given(st.integers(-(1 << 46), 1 << 46), st.integers(-(1 << 46), 1 << 46))
-def test_q48_mul_is_the_half_up_product_in_int64(a, b):
-    assert q48_mul(a, b) == clamp(round_half_up(Fraction(a * b, Q16_ONE)), Q48_MIN, Q48_MAX)
+# q48_mul's domain is |a*b| <= 2^63 - 2^15 - 1: a*b + 2^15 must fit int64 for both signs.
+PRODUCT_EDGE = Q48_MUL_PRODUCT_MAX
 
 
-def test_q48_mul_holds_products_beyond_int32_and_saturates_int64():
+@st.composite
+def q48_operands(draw):
+    """Operands with |a*b| anywhere up to the edge of the domain, both signs."""
+    b = draw(st.integers(-(1 << 62), 1 << 62).filter(bool))
+    a_max = PRODUCT_EDGE // abs(b)
+    a = draw(st.integers(-a_max, a_max) | st.sampled_from([a_max, -a_max]))
+    return a, b
+
+
+@given(q48_operands())
+@example((Q16_MIN, Q16_MIN)).via("the int32 x int32 extreme: 2^62")
+@example((PRODUCT_EDGE, 1)).via("the positive edge")
+@example((-PRODUCT_EDGE, 1)).via("the negative edge")
+@example((-1, Q16_HALF)).via("minus half ulp")
+def test_q48_mul_is_the_half_up_product_and_the_c_port_gives_it(ab):
+    a, b = ab
+    got = q48_mul(a, b)
+    assert got == round_half_up(Fraction(a * b, Q16_ONE))
+    assert got == c_q48_mul(a, b)
+
+
+@pytest.mark.parametrize("a, b", [
+    (PRODUCT_EDGE + 1, 1), (1 << 32, 1 << 31), (1 << 46, 1 << 46), (Q48_MAX, Q48_MAX), (-(1 << 46), 1 << 46),
+])
+def test_q48_mul_refuses_products_beyond_int64_where_c_would_overflow(a, b):
+    with pytest.raises(ValueError, match="int64"):
+        q48_mul(a, b)
+    with pytest.raises(CWidthError):
+        c_q48_mul(a, b)
+
+
+def test_q48_mul_domain_is_symmetric():
+    # C could still round a*b = -(2^63 - 2^15); the contract is |a*b| <= the edge for both signs
+    assert q48_mul(-PRODUCT_EDGE, 1) == round_half_up(Fraction(-PRODUCT_EDGE, Q16_ONE))
+    with pytest.raises(ValueError):
+        q48_mul(-PRODUCT_EDGE - 1, 1)
+
+
+def test_q48_mul_holds_products_beyond_int32():
     assert q48_mul(q(150.0), q(100.0)) == 15000 * Q16_ONE
     assert q48_mul(q48_mul(q(150.0), q(100.0)), q(4.0)) == 60000 * Q16_ONE  # > Q16_MAX
-    assert q48_mul(Q48_MAX, Q48_MAX) == Q48_MAX
-    assert q48_mul(Q48_MAX, Q48_MIN) == Q48_MIN
+    assert q48_mul(q(-0.5), q(0.5)) == q(-0.25)
 
 
 # --- quotients --------------------------------------------------------------------------------
@@ -407,3 +473,175 @@ def test_rotate_preserves_the_norm(x, y, angle):
 @given(vec_components, vec_components, int32s)
 def test_rotate_depends_on_the_angle_mod_360_only(x, y, angle):
     assert q16_rotate_deg(x, y, angle) == q16_rotate_deg(x, y, q16_wrap_deg(angle))
+
+
+# --- the tables are literals; their float derivation checks them ------------------------------
+
+
+def _derivations() -> list[tuple[str, int, float]]:
+    rows = [(f"EXP2_TABLE_Q30[{j - 1}]", EXP2_TABLE_Q30[j - 1], 2.0 ** (2.0 ** -j) * (1 << 30)) for j in range(1, 17)]
+    rows += [(f"CORDIC_ATAN_Q24[{i}]", CORDIC_ATAN_Q24[i], math.degrees(math.atan(2.0 ** -i)) * (1 << 24))
+             for i in range(24)]
+    gain = (1 << 30) / math.prod(math.sqrt(1 + 2.0 ** (-2 * i)) for i in range(24))
+    return rows + [("CORDIC_GAIN_Q30", CORDIC_GAIN_Q30, gain),
+                   ("LOG2E_Q30", LOG2E_Q30, math.log2(math.e) * (1 << 30))]
+
+
+@pytest.mark.parametrize("name, literal, derived", _derivations(), ids=lambda v: v if isinstance(v, str) else "")
+def test_table_literal_is_its_float_derivation_rounded(name, literal, derived):
+    # a double's relative error is 2^-52 (below 1e-6 of these values): far from a rounding tie
+    assert abs(derived - math.floor(derived) - 0.5) > 1e-3, f"{name} is too near a tie to check in doubles"
+    assert literal == round(derived)
+    assert 0 < literal <= Q16_MAX  # every entry is an int32 constant in C
+
+
+def test_tables_have_their_lengths():
+    assert (len(EXP2_TABLE_Q30), len(CORDIC_ATAN_Q24)) == (16, 24)
+
+
+# --- C widths: the model equals its int32/int64 C port over each whole domain ------------------
+
+int64s = st.integers(INT64_MIN, INT64_MAX)
+
+
+@pytest.mark.parametrize("model, port", [
+    (q16_add, c_q16_add), (q16_sub, c_q16_sub), (q16_mul, c_q16_mul), (q16_div, c_q16_div),
+], ids=lambda f: f.__name__)
+@given(a=int32s | st.sampled_from([Q16_MIN, Q16_MAX, -1, 0, 1]), b=int32s | st.sampled_from([Q16_MIN, Q16_MAX, -1, 0, 1]))
+def test_binary_operations_equal_their_c_port_on_all_of_int32(model, port, a, b):
+    assert model(a, b) == port(a, b)
+
+
+@given(int32s, int32s, int32s)
+@example(Q16_MIN, Q16_MIN, 1).via("largest product, saturates")
+@example(Q16_MIN, Q16_MIN, -1)
+@example(Q16_MIN, Q16_MAX, 0).via("division by zero")
+@example(3, 1, 2).via("a tie")
+def test_muldiv_equals_its_c_port_on_all_of_int32(a, b, c):
+    assert q16_muldiv(a, b, c) == c_q16_muldiv(a, b, c)
+
+
+@given(int64s.filter(lambda v: v != INT64_MIN), int64s.filter(lambda v: v not in (0, INT64_MIN)))
+@example(INT64_MAX, INT64_MAX)
+@example(-INT64_MAX, 2).via("a negative tie rounds away")
+@example(INT64_MAX, -2)
+@example(7, 2)
+@example(-7, 2)
+def test_div_round_away_equals_the_truncating_c_formulation(num, den):
+    got = div_round_away(num, den)
+    assert got == c_div_round_away(num, den)
+    assert got == round_half_away(Fraction(num, den))
+
+
+@given(st.integers(0, Q16_MAX))
+@example(Q16_MAX)
+def test_sqrt_equals_its_bit_by_bit_c_port(a):
+    assert q16_sqrt(a) == c_q16_sqrt(a)
+    assert isqrt64(a << 16) == c_isqrt64(a << 16)
+
+
+def test_isqrt64_port_at_the_uint64_edge():
+    for n in ((1 << 64) - 1, (1 << 62), (1 << 62) - 1, (1 << 32) ** 2 - 1, 0):
+        assert c_isqrt64(n) == isqrt64(n)
+
+
+@given(int32s)
+@example(1)
+@example(Q16_MAX)
+@example(Q16_MIN)
+def test_log2_equals_its_c_port(a):
+    assert q16_log2(a) == c_q16_log2(a)
+
+
+@given(int32s)
+@example(Q16_MIN)
+@example(Q16_MAX)
+@example(15 * Q16_ONE - 1)
+@example(-17 * Q16_ONE)
+@example(-17 * Q16_ONE - 1)
+def test_exp2_equals_its_c_port(x):
+    assert q16_exp2(x) == c_q16_exp2(x)
+
+
+def test_exp2_refuses_an_argument_beyond_int32():
+    with pytest.raises(ValueError):
+        q16_exp2(Q16_MIN - 1)
+    with pytest.raises(ValueError):
+        q16_exp2(Q16_MAX + 1)
+
+
+def exp_unbounded(x: int) -> int:
+    """The exp of the unbounded integers, no clamp: the reference the saturations must not change."""
+    y = (x * LOG2E_Q30 + (1 << 29)) >> 30
+    i = y >> 16
+    return Q16_MAX if i >= 15 else 0 if i < -17 else q16_exp2(y)
+
+
+#: The largest x whose x * log2(e) falls below INT32_MIN in Q16.16: an int32 port of the
+#: old text wrapped the exp2 argument here (x < -22,713 in value).
+EXP_WRAP_EDGE = max(x for x in range(-(22714 << 16), -(22712 << 16), 1 << 8)
+                    if (x * LOG2E_Q30 + (1 << 29)) >> 30 < Q16_MIN)
+
+
+def test_exp_of_a_very_negative_x_is_0_where_a_wrapping_port_gave_q16_max():
+    x = EXP_WRAP_EDGE
+    assert -22714 * Q16_ONE < x < -22712 * Q16_ONE
+    assert naive_int32_exp(x) == Q16_MAX  # SA would accept every worse candidate
+    assert q16_exp(x) == c_q16_exp(x) == 0
+    assert q16_exp(Q16_MIN) == c_q16_exp(Q16_MIN) == 0
+
+
+@given(int64s | st.integers(-(1 << 40), 1 << 40) | st.integers(-20 * Q16_ONE, 12 * Q16_ONE))
+@example(INT64_MIN)
+@example(INT64_MAX)
+@example(Q16_MIN - 1)
+@example(Q16_MAX + 1)
+@example(EXP_WRAP_EDGE)
+@example(EXP_WRAP_EDGE + 1)
+@example(0)
+def test_exp_equals_its_c_port_and_the_unbounded_formula_for_every_int64(x):
+    got = q16_exp(x)
+    assert got == c_q16_exp(x)
+    assert got == exp_unbounded(x)
+
+
+@given(int32s)
+@example(Q16_MIN)
+@example(Q16_MAX)
+@example(DEG_180)
+@example(DEG_180 - 1)
+@example(-DEG_180)
+@example(-DEG_180 - 1)
+@example(-DEG_360)
+@example(Q16_MAX - DEG_180 + 1).via("a + 180 would overflow int32")
+def test_wrap_deg_equals_the_truncating_remainder_with_a_sign_fix(a):
+    assert q16_wrap_deg(a) == c_q16_wrap_deg(a)
+
+
+def test_rotation_of_1500_1500_by_45_deg_is_exact_in_int64():
+    # The single int64 product xs * G overflowed here (|v| above about 2,100 mm): the split one does not.
+    x = y = 1500 * Q16_ONE
+    with pytest.raises(CWidthError):
+        c_q16_rotate_deg(x, y, 45 * Q16_ONE, gain=naive_gain)
+    got = q16_rotate_deg(x, y, 45 * Q16_ONE)
+    assert got == c_q16_rotate_deg(x, y, 45 * Q16_ONE)
+    ex, ey = rotate_exact(x, y, 45 * Q16_ONE)
+    bound = 3 + math.hypot(x, y) * 2.0 ** -21
+    assert abs(got[0] - ex) <= bound and abs(got[1] - ey) <= bound
+
+
+corner = st.sampled_from([Q16_MIN, Q16_MAX, -(1 << 30) + 1, (1 << 30) - 1, 0, -1])
+
+
+@given(int32s | corner, int32s | corner, int32s | st.sampled_from([Q16_MIN, Q16_MAX, DEG_180, -DEG_180, q(90.0)]))
+@example(Q16_MIN, Q16_MIN, q(135.0)).via("the longest vector, pre-rotated by 180")
+@example(Q16_MAX, Q16_MAX, q(45.0)).via("saturates")
+@example((1 << 30) - 1, (1 << 30) - 1, q(-45.0))
+def test_rotate_equals_its_c_port_on_all_of_int32(x, y, angle):
+    assert q16_rotate_deg(x, y, angle) == c_q16_rotate_deg(x, y, angle)
+
+
+def test_rotate_saturates_a_component_beyond_int32():
+    # |v| = 2^31 sqrt 2 lands on the y axis: it does not fit, and saturates instead of wrapping.
+    assert q16_rotate_deg(Q16_MAX, Q16_MAX, q(45.0))[1] == Q16_MAX
+    assert q16_rotate_deg(Q16_MIN, Q16_MIN, q(45.0))[1] == Q16_MIN
