@@ -243,7 +243,11 @@ def _parse_im(t: _Table) -> ImParams:
     post = t.get("progress_post", "complement", (str,))
     if post not in PROGRESS_POST:
         raise ConfigError(t.key("progress_post"), post, f"must be one of {', '.join(PROGRESS_POST)}")
-    p_offset = t.q16("p_offset", 20.0, lo=0)
+    # Each cap keeps the motivation n * p * d inside q48_mul's int64 domain: n <= 10,000,
+    # |p| <= p_scale + p_offset <= 20,000 and d <= log2(2 + 32) (at most MAX_SKILLS prerequisites,
+    # each f <= 1) give |n * p| < 2^60 and |n * p * d| < 2^62 in Q16.16 (docs/fixed-point.md). p_offset had
+    # no cap; 10,000 is the one of the other IM parameters (500 times the paper's 20).
+    p_offset = t.q16("p_offset", 20.0, lo=0, hi=10_000)
     im = ImParams(
         N_init=t.q16("N_init", 50.0, lo=0, hi=10_000), N_limit=t.q16("N_limit", 100.0, positive=True, hi=10_000),
         beta=t.q16("beta", 0.1, lo=0, hi=1), gamma=t.q16("gamma", 0.003, lo=0, hi=1),
@@ -321,7 +325,11 @@ def _parse_learner(t: _Table) -> LearnerParams:
         raise ConfigError(t.key("kind"), kind, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
     sa_t, q_t = t.table("sa"), t.table("q")
     sa = SaParams(**{f.name: sa_t.q16(f.name, f.default / Q16_ONE, lo=0) for f in fields(SaParams)})
-    q = QParams(**{f.name: q_t.q16(f.name, f.default / Q16_ONE, lo=0) for f in fields(QParams)})
+    # alpha <= 1 makes each Q-value a convex step toward a reward in [-1, 1], so |Q| <= 1 and
+    # the plain int32 sum q + alpha * (r - q) cannot overflow (docs/fixed-point.md).
+    q_hi = {"alpha": 1.0}
+    q = QParams(**{f.name: q_t.q16(f.name, f.default / Q16_ONE, lo=0, hi=q_hi.get(f.name))
+                   for f in fields(QParams)})
     for tab, params in ((sa_t, sa), (q_t, q)):
         tab.done()
         for name in ("step_gain", "step_min"):

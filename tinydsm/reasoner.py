@@ -5,6 +5,10 @@ is end minus start, expressed in the start pose's frame (docs/paper-notes.md):
 dx is forward along the start heading, dy to its left, and
 dpsi = wrap(psi_end - psi_start) in [-180, 180). A skill's observation then
 does not depend on where in the arena, or at which heading, it was executed.
+
+Both packets must be in the pose domain (sas.pose_in_domain): there every step
+is exact in int32/int64 C, since the differences cannot saturate and the
+rotation of a difference cannot either (docs/fixed-point.md).
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .fixed import q16_rotate_deg, q16_sub, q16_wrap_deg
-from .sas import PosePacket
+from .sas import PosePacket, pose_in_domain
 
 __all__ = ["Motion", "observe"]
 
@@ -25,7 +29,14 @@ class Motion:
 
 
 def observe(start: PosePacket, end: PosePacket) -> Motion:
-    """The motion from ``start`` to ``end`` in the start frame. O(1) (24 CORDIC steps)."""
+    """The motion from ``start`` to ``end`` in the start frame. O(1) (24 CORDIC steps).
+
+    A packet outside the pose domain raises ValueError: the agent checks each
+    packet first (in C this is an assertion; -psi of INT32_MIN would overflow).
+    """
+    for which, p in (("start", start), ("end", end)):
+        if not pose_in_domain(p):
+            raise ValueError(f"{which} pose {p} is outside the pose domain")
     gx = q16_sub(end.x, start.x)
     gy = q16_sub(end.y, start.y)
     dx, dy = q16_rotate_deg(gx, gy, -start.psi)

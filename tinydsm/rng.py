@@ -10,9 +10,11 @@ from its own stream of the same generator, so agent and world never share draws.
 
 from __future__ import annotations
 
-__all__ = ["Rng", "splitmix64", "STREAM_AGENT", "STREAM_WORLD"]
+__all__ = ["Rng", "splitmix64", "STREAM_AGENT", "STREAM_WORLD", "BELOW_MAX"]
 
 _M32 = 0xFFFF_FFFF
+#: The largest n of ``below(n)``: n is a uint32 in C, so 2^32 itself is not an argument.
+BELOW_MAX = _M32
 _M64 = 0xFFFF_FFFF_FFFF_FFFF
 
 #: Stream ids: the agent's decisions and the world's noise never share draws.
@@ -62,9 +64,17 @@ class Rng:
         return result
 
     def below(self, n: int) -> int:
-        """Uniform integer in [0, n), unbiased by rejection. 1 <= n <= 2**32."""
-        if not 1 <= n <= 1 << 32:
-            raise ValueError(f"n must be in [1, 2**32], got {n}")
+        """Uniform integer in [0, n), unbiased by rejection. 1 <= n <= BELOW_MAX (2^32 - 1).
+
+        C: uint32_t below(uint32_t n), all in uint32: threshold = (0u - n) % n is
+        2^32 mod n. The result is below n <= 2^32 - 1; every caller's n comes from
+        config-bounded ranges and is at most 2^18 + 1 (docs/fixed-point.md), so it
+        also fits an int32, and the callers convert it to int32 before mixing it
+        with signed values (``cur + (int32_t)below(2w + 1) - w``).
+        Other n raise ValueError (in C, n = 0 would divide by zero).
+        """
+        if not 1 <= n <= BELOW_MAX:
+            raise ValueError(f"n must be in [1, 2**32 - 1], got {n}")
         threshold = ((1 << 32) - n) % n  # reject the short tail of the u32 range
         while True:
             r = self.next_u32()
@@ -76,7 +86,11 @@ class Rng:
         return self.next_u32() >> 16
 
     def q16_range(self, lo: int, hi: int) -> int:
-        """Uniform Q16.16 value in [lo, hi] (inclusive, lo <= hi)."""
+        """Uniform Q16.16 value in [lo, hi] for int32 lo <= hi, hi - lo <= 2^32 - 2.
+
+        C: n = (uint32_t)((int64_t)hi - lo + 1), and lo + below(n) is formed in
+        int64 (it lies in [lo, hi], so it fits the int32 result). The whole int32 range, n = 2^32, raises ValueError.
+        """
         if hi < lo:
             raise ValueError(f"empty range [{lo}, {hi}]")
         return lo + self.below(hi - lo + 1)

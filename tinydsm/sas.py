@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["PosePacket", "MotorCommand", "Action", "FORCE_MAX", "TAU_MAX_MS"]
+__all__ = ["PosePacket", "MotorCommand", "Action", "FORCE_MAX", "TAU_MAX_MS", "POSE_XY_MAX",
+           "PSI_MIN", "PSI_MAX", "pose_in_domain"]
 
 #: Full-scale motor force, Q16.16 (1.0 = full PWM duty).
 FORCE_MAX = 1 << 16
@@ -17,14 +18,41 @@ FORCE_MAX = 1 << 16
 TAU_MAX_MS = 8000
 
 
+#: Largest |x|, |y| of a pose packet: just under 8,192 mm in Q16.16 (2^29 - 1).
+#: Two packets then differ by at most 2^30 - 2 per axis, so the reasoner's q16_sub
+#: never saturates, the difference lies where q16_rotate_deg's error bound holds
+#: (|x|, |y| < 2^30), and the rotated vector (|v| < 2^30.5) never saturates either:
+#: the motion is the exact model result, in C as in Python. The arena is 880 x 580 mm.
+POSE_XY_MAX = (1 << 29) - 1
+#: Heading range of a pose packet, Q16.16 degrees: [-180, 180).
+PSI_MIN = -(180 << 16)
+PSI_MAX = (180 << 16) - 1
+_SEQ_MAX = 0xFFFF_FFFF
+
+
 @dataclass(frozen=True, slots=True)
 class PosePacket:
-    """One camera reading as the robot receives it (Q16.16 mm, mm, degrees)."""
+    """One camera reading as the robot receives it (Q16.16 mm, mm, degrees).
 
-    x: int  #: Q16.16 mm, arena frame
-    y: int  #: Q16.16 mm, arena frame
+    The fields are the wire's int32 (x, y, psi) and uint32 (seq); nothing here
+    checks them: ``pose_in_domain`` says whether the reasoner may use a packet.
+    """
+
+    x: int  #: Q16.16 mm, arena frame, |x| <= POSE_XY_MAX
+    y: int  #: Q16.16 mm, arena frame, |y| <= POSE_XY_MAX
     psi: int  #: Q16.16 degrees, wrapped to [-180, 180)
     seq: int  #: packet sequence number (uint32)
+
+
+def pose_in_domain(p: PosePacket) -> bool:
+    """True when the reasoner may use ``p``: |x|, |y| <= POSE_XY_MAX, psi in [-180, 180), seq a uint32.
+
+    Pure, O(1), never raises. The agent checks every packet it reads; a packet outside
+    the domain (a corrupt or misconfigured sensor) must not reach the reasoner: the
+    step makes no decision on it and reports it (docs/fixed-point.md, "Pose packets").
+    """
+    return (-POSE_XY_MAX <= p.x <= POSE_XY_MAX and -POSE_XY_MAX <= p.y <= POSE_XY_MAX
+            and PSI_MIN <= p.psi <= PSI_MAX and 0 <= p.seq <= _SEQ_MAX)
 
 
 @dataclass(frozen=True, slots=True)

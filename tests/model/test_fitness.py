@@ -1,7 +1,9 @@
 """Fitness f = 1 - ||e|| / sqrt(n), e_i = |o_i - t_i| / r_i, clamped to [0, 1] (Sec. III-A-2).
 
 Hand-computed cases use the skills' fitness vectors of Sec. IV-C with the
-built-in millirobot's parameters; properties check the stated 2 ulp bound.
+built-in millirobot's parameters; properties check the stated 2 ulp bound, and
+that the model equals its int32/int64 C port (tests/model/c_ints.py) over the
+whole int32 range of t and o and every r >= 0.
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ import pytest
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
+from tests.model.c_ints import c_error, c_fitness
 from tinydsm.config import load_robot
-from tinydsm.fitness import E_CLAMP, error_vector, fitness
+from tinydsm.fitness import E_CLAMP, error, error_vector, fitness
 from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
 from tinydsm.reasoner import Motion
 from tinydsm.skills import fitness_vectors
@@ -166,3 +169,50 @@ def test_fitness_does_not_depend_on_the_order_of_quantities(args, perm):
     t, r, o = args
     idx = [p for p in perm if p < len(t)]
     assert fitness([t[i] for i in idx], [r[i] for i in idx], [o[i] for i in idx]) == fitness(t, r, o)
+
+
+# --- C widths: |o - t| reaches 2^32 - 1, r any non-negative int32 -----------------------------
+
+ranges_with_zero = st.integers(0, Q16_MAX)
+extremes = st.sampled_from([Q16_MIN, Q16_MAX, 0, -1, 1])
+
+
+@given(values | extremes, ranges_with_zero | st.sampled_from([0, 1, 2, Q16_MAX]), values | extremes)
+@example(Q16_MIN, 1, Q16_MAX).via("the largest difference, 2^32 - 1")
+@example(Q16_MAX, 1, Q16_MIN)
+@example(Q16_MIN, Q16_MAX, Q16_MAX).via("2^32 - 1 over the largest r: 2.0")
+@example(0, 1, 16).via("exactly 16 r: the clamp")
+@example(0, 1, 15).via("just below the clamp")
+@example(0, 3, 1).via("a third")
+@example(0, 2, 1).via("a half")
+@example(0, 0, 0).via("r = 0, no error")
+@example(0, 0, 1).via("r = 0, any error")
+def test_error_equals_its_c_port_and_the_exact_clamped_quotient(t, r, o):
+    got = error(t, r, o)
+    assert got == c_error(t, r, o)
+    d = abs(o - t)
+    if r == 0:
+        assert got == (0 if d == 0 else E_CLAMP)
+    else:
+        exact = min(d * Q16_ONE / r, E_CLAMP)
+        assert abs(got - exact) <= 0.5
+
+
+def test_error_at_the_int32_extremes():
+    assert error(Q16_MIN, 1, Q16_MAX) == E_CLAMP
+    assert error(Q16_MIN, Q16_MAX, Q16_MAX) == 2 * Q16_ONE  # (2^32 - 1) / (2^31 - 1) = 2 + 2^-31
+    assert error(Q16_MIN, 1 << 28, Q16_MAX) == E_CLAMP  # 16 - 2^-28: divided (d < 16 r), rounds to 16
+    assert error(Q16_MIN, 1 << 29, Q16_MAX) == 8 * Q16_ONE  # 8 - 2^-29
+
+
+def test_a_negative_range_is_refused():
+    with pytest.raises(ValueError, match="negative"):
+        error(0, -1, 0)
+
+
+@given(fitness_inputs(values | extremes))
+@example(([Q16_MIN] * 16, [1] * 16, [Q16_MAX] * 16)).via("16 clamped errors")
+@example(([Q16_MIN] * 16, [Q16_MAX] * 16, [Q16_MAX] * 16))
+@example(([0], [0], [0]))
+def test_fitness_equals_its_c_port_over_all_of_int32(args):
+    assert fitness(*args) == c_fitness(*args)

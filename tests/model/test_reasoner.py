@@ -8,9 +8,10 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
+from tests.model.c_ints import CWidthError, c_observe, c_q16_sub
 from tinydsm.fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE, q16_wrap_deg
 from tinydsm.reasoner import Motion, observe
-from tinydsm.sas import PosePacket
+from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
 
 
 def q(x: float) -> int:
@@ -84,7 +85,7 @@ def test_pure_rotation_has_no_displacement():
 
 # --- properties -------------------------------------------------------------------------------
 
-# the arena is 880 x 580 mm; stay well inside q16_rotate_deg's |v| < 2^30 (16,384 mm)
+# the arena is 880 x 580 mm; +-4,000 mm, so that two of them summed stay in the pose domain
 coords = st.integers(-4000 * Q16_ONE, 4000 * Q16_ONE)
 headings = st.integers(-DEG_180, DEG_180 - 1)
 poses = st.builds(PosePacket, coords, coords, headings, st.integers(0, (1 << 32) - 1))
@@ -99,9 +100,87 @@ def test_dpsi_is_in_half_open_range_and_congruent(a, b):
     assert (m.dpsi - (b.psi - a.psi)) % (360 * Q16_ONE) == 0
 
 
-@given(st.integers(Q16_MIN, Q16_MAX), st.integers(Q16_MIN, Q16_MAX))
-def test_dpsi_is_in_range_even_for_unwrapped_headings(p0, p1):
-    assert -DEG_180 <= observe(PosePacket(0, 0, p0, 0), PosePacket(0, 0, p1, 0)).dpsi < DEG_180
+# --- the pose domain -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("packet, ok", [
+    (PosePacket(0, 0, 0, 0), True),
+    (PosePacket(POSE_XY_MAX, -POSE_XY_MAX, PSI_MIN, (1 << 32) - 1), True),
+    (PosePacket(-POSE_XY_MAX, POSE_XY_MAX, PSI_MAX, 0), True),
+    (PosePacket(POSE_XY_MAX + 1, 0, 0, 0), False),
+    (PosePacket(0, -POSE_XY_MAX - 1, 0, 0), False),
+    (PosePacket(0, 0, PSI_MAX + 1, 0), False),  # +180 deg is written -180
+    (PosePacket(0, 0, PSI_MIN - 1, 0), False),
+    (PosePacket(0, 0, Q16_MIN, 0), False),
+    (PosePacket(0, 0, 0, -1), False),
+    (PosePacket(0, 0, 0, 1 << 32), False),
+    (PosePacket(Q16_MAX, Q16_MIN, Q16_MAX, 0), False),
+])
+def test_pose_in_domain(packet, ok):
+    assert pose_in_domain(packet) is ok
+
+
+def test_pose_domain_bounds():
+    assert POSE_XY_MAX == (1 << 29) - 1  # just under 8,192 mm
+    assert (PSI_MIN, PSI_MAX) == (-DEG_180, DEG_180 - 1)
+
+
+@given(st.integers(Q16_MIN, Q16_MAX), st.integers(Q16_MIN, Q16_MAX), st.integers(Q16_MIN, Q16_MAX),
+       st.integers(-(1 << 33), 1 << 33))
+def test_pose_in_domain_is_total_and_pure(x, y, psi, seq):
+    p = PosePacket(x, y, psi, seq)
+    assert pose_in_domain(p) == pose_in_domain(p) == (
+        abs(x) <= POSE_XY_MAX and abs(y) <= POSE_XY_MAX and -DEG_180 <= psi < DEG_180 and 0 <= seq < 1 << 32)
+
+
+@pytest.mark.parametrize("bad", [
+    PosePacket(0, 0, Q16_MIN, 0),  # -psi does not fit int32
+    PosePacket(POSE_XY_MAX + 1, 0, 0, 0),
+    PosePacket(0, 0, DEG_180, 0),
+])
+def test_observe_refuses_a_packet_outside_the_domain(bad):
+    with pytest.raises(ValueError, match="pose domain"):
+        observe(bad, PosePacket(0, 0, 0, 0))
+    with pytest.raises(ValueError, match="end pose"):
+        observe(PosePacket(0, 0, 0, 0), bad)
+
+
+def test_outside_the_domain_c_would_saturate_or_overflow():
+    # why the bounds: two packets 2^31 apart saturate q16_sub, and -INT32_MIN overflows
+    assert c_q16_sub(1 << 30, -(1 << 30)) == Q16_MAX
+    with pytest.raises(CWidthError):
+        c_observe(0, 0, Q16_MIN, 0, 0, 0)
+
+
+def c_observe_of(a: PosePacket, b: PosePacket) -> Motion:
+    return Motion(*c_observe(a.x, a.y, a.psi, b.x, b.y, b.psi))
+
+
+edge_xy = st.sampled_from([POSE_XY_MAX, -POSE_XY_MAX, 0, 1, -1])
+edge_psi = st.sampled_from([PSI_MIN, PSI_MAX, 0, q(90), q(-90), q(45), q(135), q(-135)])
+domain_poses = st.builds(PosePacket, st.integers(-POSE_XY_MAX, POSE_XY_MAX) | edge_xy,
+                         st.integers(-POSE_XY_MAX, POSE_XY_MAX) | edge_xy,
+                         st.integers(PSI_MIN, PSI_MAX) | edge_psi, st.integers(0, (1 << 32) - 1))
+FAR = PosePacket(POSE_XY_MAX, POSE_XY_MAX, PSI_MAX, 0)
+NEAR = PosePacket(-POSE_XY_MAX, -POSE_XY_MAX, PSI_MIN, 0)
+
+
+@given(domain_poses, domain_poses)
+@example(NEAR, FAR).via("the longest motion")
+@example(FAR, NEAR)
+@example(PosePacket(-POSE_XY_MAX, POSE_XY_MAX, q(-45), 0), PosePacket(POSE_XY_MAX, -POSE_XY_MAX, 0, 0))
+@example(PosePacket(POSE_XY_MAX, -POSE_XY_MAX, q(135), 0), PosePacket(-POSE_XY_MAX, POSE_XY_MAX, 0, 0))
+def test_observe_is_exact_in_c_over_the_whole_pose_domain(a, b):
+    # the C port runs without overflow, the difference and the rotated vector never saturate,
+    # and the model equals it; the float rotation agrees within CORDIC's bound
+    m = observe(a, b)
+    assert m == c_observe_of(a, b)
+    gx, gy = b.x - a.x, b.y - a.y
+    assert abs(gx) < Q16_MAX and abs(gy) < Q16_MAX
+    assert abs(m.dx) < Q16_MAX and abs(m.dy) < Q16_MAX
+    th = math.radians(a.psi / Q16_ONE)
+    assert abs(m.dx - (gx * math.cos(th) + gy * math.sin(th))) <= cordic_bound(gx, gy)
+    assert abs(m.dy - (-gx * math.sin(th) + gy * math.cos(th))) <= cordic_bound(gx, gy)
 
 
 @given(poses, poses)

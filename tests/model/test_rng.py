@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
+from tests.model.c_ints import c_below
 from tinydsm import rng as rng_module
-from tinydsm.fixed import Q16_ONE
-from tinydsm.rng import STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
+from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.rng import BELOW_MAX, STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
 
 M64 = (1 << 64) - 1
 seeds = st.integers(0, M64)
@@ -107,17 +108,34 @@ def test_state_words_round_trip_continues_the_same_stream(seed, skip):
 # --- below(n) ---------------------------------------------------------------------------------
 
 
-@given(seeds, st.integers(1, 1 << 32))
+@given(seeds, st.integers(1, BELOW_MAX))
 def test_below_is_always_in_range(seed, n):
     r = Rng(seed)
     for _ in range(8):
         assert 0 <= r.below(n) < n
 
 
-@pytest.mark.parametrize("n", [0, -1, (1 << 32) + 1])
-def test_below_refuses_n_outside_1_to_2_pow_32(n):
+@pytest.mark.parametrize("n", [0, -1, 1 << 32, (1 << 32) + 1])
+def test_below_refuses_n_outside_1_to_2_pow_32_minus_1(n):
+    # n is a uint32 in C: 2^32 would be 0 there, and below(0) divides by zero
     with pytest.raises(ValueError):
         Rng(0).below(n)
+
+
+@given(seeds, st.integers(1, BELOW_MAX) | st.sampled_from([1, 2, 3, (1 << 31) + 1, BELOW_MAX - 1, BELOW_MAX]))
+def test_below_equals_its_uint32_c_port(seed, n):
+    # the port draws from a twin generator: same stream, so the same rejections
+    model, twin = Rng(seed), Rng(seed)
+    for _ in range(4):
+        assert model.below(n) == c_below(n, twin.next_u32)
+    assert model.state_words() == twin.state_words()
+
+
+def test_below_of_the_largest_n_rejects_only_the_top_word():
+    # 2^32 mod (2^32 - 1) = 1: only the draw 0 is rejected, and the draw 2^32 - 2 is the top value
+    assert ((1 << 32) - BELOW_MAX) % BELOW_MAX == 1
+    r = Rng(9)
+    assert all(0 <= r.below(BELOW_MAX) < BELOW_MAX for _ in range(100))
 
 
 def test_below_1_is_always_0():
@@ -160,9 +178,18 @@ def test_q16_unit_and_unit_float_are_in_the_unit_interval(seed):
 
 @given(seeds, st.integers(-(1 << 31), (1 << 31) - 1), st.integers(0, 1 << 20))
 def test_q16_range_is_inclusive(seed, lo, width):
+    assume(lo + width <= Q16_MAX)  # both ends are int32
     r = Rng(seed)
     for _ in range(8):
         assert lo <= r.q16_range(lo, lo + width) <= lo + width
+
+
+def test_q16_range_takes_all_but_one_value_of_int32_and_refuses_the_whole_range():
+    r = Rng(5)
+    assert Q16_MIN <= r.q16_range(Q16_MIN, Q16_MAX - 1) <= Q16_MAX - 1  # n = 2^32 - 1
+    assert Q16_MIN + 1 <= r.q16_range(Q16_MIN + 1, Q16_MAX) <= Q16_MAX
+    with pytest.raises(ValueError):
+        r.q16_range(Q16_MIN, Q16_MAX)  # n = 2^32 is not a uint32
 
 
 def test_q16_range_reaches_both_ends_and_refuses_empty():
