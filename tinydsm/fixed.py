@@ -240,7 +240,7 @@ def q16_exp(x: int) -> int:
     The relative term comes from rounding x * log2(e) to Q16.16 before exp2; for
     x <= 0 (the SA acceptance test) the result is below 1 and the error below 1 ulp.
     Both saturations leave the value unchanged and keep C inside int64: x is clamped
-    to int32 first (e^x is already 0 below -12 and Q16_MAX above 11), so
+    to int32 first (e^x is already 0 below -11.8 and Q16_MAX from 10.4), so
     |x * LOG2E_Q30| < 2^62; the exp2 argument is clamped to int32, where exp2 is
     already 0 (below -17) or Q16_MAX (from 15).
     """
