@@ -6,6 +6,11 @@ and C++ reproduces it bit for bit (csrc/tinydsm/rng.hpp mirrors this file).
 
 Every random choice of the agent draws from an ``Rng`` stream; the world draws
 from its own stream of the same generator, so agent and world never share draws.
+
+All of it is unsigned: the state words are uint32 and SplitMix64 works in
+uint64, where C wraps by definition; each mask (& _M32, & _M64) here is that
+wrap. ``below`` returns a uint32; its callers convert it to int32 before any
+signed sum (docs/fixed-point.md).
 """
 
 from __future__ import annotations

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .fixed import DEG_180
+
 __all__ = ["PosePacket", "MotorCommand", "Action", "FORCE_MAX", "TAU_MAX_MS", "POSE_XY_MAX",
            "PSI_MIN", "PSI_MAX", "pose_in_domain"]
 
@@ -25,8 +27,8 @@ TAU_MAX_MS = 8000
 #: the motion is the exact model result, in C as in Python. The arena is 880 x 580 mm.
 POSE_XY_MAX = (1 << 29) - 1
 #: Heading range of a pose packet, Q16.16 degrees: [-180, 180).
-PSI_MIN = -(180 << 16)
-PSI_MAX = (180 << 16) - 1
+PSI_MIN = -DEG_180
+PSI_MAX = DEG_180 - 1
 _SEQ_MAX = 0xFFFF_FFFF
 
 

@@ -487,7 +487,7 @@ def _derivations() -> list[tuple[str, int, float]]:
                    ("LOG2E_Q30", LOG2E_Q30, math.log2(math.e) * (1 << 30))]
 
 
-@pytest.mark.parametrize("name, literal, derived", _derivations(), ids=lambda v: v if isinstance(v, str) else "")
+@pytest.mark.parametrize("name, literal, derived", [pytest.param(*row, id=row[0]) for row in _derivations()])
 def test_table_literal_is_its_float_derivation_rounded(name, literal, derived):
     # a double's relative error is 2^-52 (below 1e-6 of these values): far from a rounding tie
     assert abs(derived - math.floor(derived) - 0.5) > 1e-3, f"{name} is too near a tie to check in doubles"
