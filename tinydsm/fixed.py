@@ -33,7 +33,8 @@ __all__ = [
     "Q16_SHIFT", "Q16_ONE", "Q16_HALF", "Q16_MAX", "Q16_MIN", "Q48_MAX", "Q48_MIN",
     "q16_sat", "q16_from_int", "q16_from_float", "q16_to_float",
     "q16_add", "q16_sub", "q16_mul", "q16_div", "q16_muldiv", "q16_abs",
-    "q48_mul", "Q48_MUL_PRODUCT_MAX", "div_round_away", "isqrt64", "q16_sqrt", "q16_log2", "q16_exp2", "q16_exp",
+    "q48_mul", "Q48_MUL_PRODUCT_MAX", "div_round_away",
+    "isqrt64", "q16_sqrt", "q16_log2", "q16_exp2", "q16_exp",
     "DEG_180", "DEG_360", "q16_wrap_deg", "q16_rotate_deg",
     "EXP2_TABLE_Q30", "CORDIC_ATAN_Q24", "CORDIC_GAIN_Q30", "LOG2E_Q30",
 ]

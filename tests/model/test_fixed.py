@@ -504,10 +504,13 @@ def test_tables_have_their_lengths():
 int64s = st.integers(INT64_MIN, INT64_MAX)
 
 
+int32_edges = int32s | st.sampled_from([Q16_MIN, Q16_MAX, -1, 0, 1])
+
+
 @pytest.mark.parametrize("model, port", [
     (q16_add, c_q16_add), (q16_sub, c_q16_sub), (q16_mul, c_q16_mul), (q16_div, c_q16_div),
 ], ids=lambda f: f.__name__)
-@given(a=int32s | st.sampled_from([Q16_MIN, Q16_MAX, -1, 0, 1]), b=int32s | st.sampled_from([Q16_MIN, Q16_MAX, -1, 0, 1]))
+@given(a=int32_edges, b=int32_edges)
 def test_binary_operations_equal_their_c_port_on_all_of_int32(model, port, a, b):
     assert model(a, b) == port(a, b)
 
@@ -577,15 +580,20 @@ def exp_unbounded(x: int) -> int:
     return Q16_MAX if i >= 15 else 0 if i < -17 else q16_exp2(y)
 
 
+def _exp2_argument_wraps(x: int) -> bool:
+    return (x * LOG2E_Q30 + (1 << 29)) >> 30 < Q16_MIN
+
+
 #: The largest x whose x * log2(e) falls below INT32_MIN in Q16.16: an int32 port of the
-#: old text wrapped the exp2 argument here (x < -22,713 in value).
-EXP_WRAP_EDGE = max(x for x in range(-(22714 << 16), -(22712 << 16), 1 << 8)
-                    if (x * LOG2E_Q30 + (1 << 29)) >> 30 < Q16_MIN)
+#: old text wrapped the exp2 argument from here down (x < -22,713 in value).
+_x0 = -((1 << 61) // LOG2E_Q30)
+EXP_WRAP_EDGE = max(x for x in range(_x0 - 3, _x0 + 3) if _exp2_argument_wraps(x))
 
 
 def test_exp_of_a_very_negative_x_is_0_where_a_wrapping_port_gave_q16_max():
     x = EXP_WRAP_EDGE
-    assert -22714 * Q16_ONE < x < -22712 * Q16_ONE
+    assert -22714 * Q16_ONE < x < -22713 * Q16_ONE
+    assert _exp2_argument_wraps(x) and not _exp2_argument_wraps(x + 1)
     assert naive_int32_exp(x) == Q16_MAX  # SA would accept every worse candidate
     assert q16_exp(x) == c_q16_exp(x) == 0
     assert q16_exp(Q16_MIN) == c_q16_exp(Q16_MIN) == 0
