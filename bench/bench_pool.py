@@ -43,7 +43,10 @@ def main() -> None:
         # record the packets of a run in the world, then time the agent alone on them
         agent, world = _developed(n, 7), None
         world = World(agent.robot.world, 7)
-        packets = [agent.step(world).poses for _ in range(args.steps)]
+        packets = []
+        for _ in range(args.steps):
+            packets.append(agent.step(world).poses)
+            world.reset_if_near_wall()  # as a development run does between interactions
         agent = _developed(n, 7)
         t0 = time.perf_counter()
         pools = 0

@@ -26,11 +26,11 @@ from . import fitness as fitness_mod
 from .config import RobotConfig, SkillSpec
 from .errors import BudgetError, ImageError
 from .kg import KnowledgeGraph
-from .layout import INT32, PTR, UINT32, Layout, Record
+from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
 from .memory.plan import Module, Request
 from .memory.regions import MemoryMap
 from .rng import STREAM_AGENT, Rng
-from .sas import Action, PosePacket
+from .sas import Action, PosePacket, pose_in_domain
 
 __all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_allocations",
            "agent_state_layout", "skill_table_layout", "POSE_BUFFER", "COMMAND_BUFFER", "SKILL_HANDLE",
@@ -42,8 +42,8 @@ IMAGE_VERSION = 1
 #: A skill table entry for a record the skill does not hold: no record starts at 2^32 - 1.
 NO_RECORD = 0xFFFF_FFFF
 #: Event codes of a step (StepResult.codes), with the skill they concern; 0 is no event.
-EVENTS = ("discovered", "learned", "regressed", "released", "reacquired")
-EV_DISCOVERED, EV_LEARNED, EV_REGRESSED, EV_RELEASED, EV_REACQUIRED = range(1, 6)
+EVENTS = ("discovered", "learned", "regressed", "released", "reacquired", "bad_pose")
+EV_DISCOVERED, EV_LEARNED, EV_REGRESSED, EV_RELEASED, EV_REACQUIRED, EV_BAD_POSE = range(1, 7)
 #: PoseBuffer rows: the step's first reading, the latest reading (a sequence's segment), its last.
 POSE_START, POSE_LAST, POSE_END = 0, 1, 2
 _M32 = 0xFFFF_FFFF
@@ -54,7 +54,7 @@ def agent_state_layout(n_skills: int) -> Layout:
     w = bitset.words(n_skills)
     return Layout(f"AgentState{w}", [
         ("magic", UINT32), ("version", UINT32), ("image_bytes", UINT32), ("plan_hash", UINT32),
-        ("rng", UINT32, 4), ("step", UINT32), ("selected", INT32),
+        ("rng", UINT32, 4), ("step", UINT32), ("selected", INT32), ("bad_poses", UINT32),
         ("pool", UINT32, w), ("created", UINT32, w), ("learned", UINT32, w),
     ])
 
@@ -71,7 +71,9 @@ def skill_table_layout(n_skills: int) -> Layout:
 
 
 #: SAS buffers (SAS region, startup): the pose packets of an execution ...
-POSE_BUFFER = Layout("PoseBuffer", [("x", INT32, 3), ("y", INT32, 3), ("psi", INT32, 3), ("seq", UINT32, 3)])
+#: ``valid`` is 0 for a row whose last packet lay outside the pose domain (sas.pose_in_domain).
+POSE_BUFFER = Layout("PoseBuffer", [("x", INT32, 3), ("y", INT32, 3), ("psi", INT32, 3), ("seq", UINT32, 3),
+                                    ("valid", UINT8, 3)])
 #: ... and the command of each motor.
 COMMAND_BUFFER = Layout("CommandBuffer", [("force", INT32, 2), ("tau_ms", UINT32, 2)])
 
@@ -431,15 +433,25 @@ class Agent:
         pool = bitset.load(self.state, "pool")
         return self._execute(i, slot, io, self.step_count, pool, [], learn=False)
 
-    def _read_pose(self, io: WorldIO, row: int, poses: list[PosePacket]) -> PosePacket:
-        """One reading of the pose sensor, kept in the SAS's PoseBuffer row ``row``."""
+    def _read_pose(self, io: WorldIO, row: int, poses: list[PosePacket]) -> bool:
+        """One reading of the pose sensor into the SAS's PoseBuffer row ``row``; False if refused.
+
+        A packet outside the pose domain (a corrupt or misconfigured sensor) never
+        reaches the reasoner: the row keeps its last packet, is marked not valid,
+        and the refusal is counted (``bad_poses``). docs/fixed-point.md, "Pose packets".
+        """
         p = io.read_pose()
         poses.append(p)
-        self.pose_buf.set("x", p.x, row)
-        self.pose_buf.set("y", p.y, row)
-        self.pose_buf.set("psi", p.psi, row)
-        self.pose_buf.set("seq", p.seq & _M32, row)
-        return p
+        ok = pose_in_domain(p)
+        if ok:
+            self.pose_buf.set("x", p.x, row)
+            self.pose_buf.set("y", p.y, row)
+            self.pose_buf.set("psi", p.psi, row)
+            self.pose_buf.set("seq", p.seq, row)
+        else:
+            self.state.set("bad_poses", _sat_inc(self.state.get("bad_poses")))
+        self.pose_buf.set("valid", int(ok), row)
+        return ok
 
     def _pose(self, row: int) -> PosePacket:
         """The PoseBuffer row ``row`` as a packet: what the reasoner reads."""
@@ -468,21 +480,25 @@ class Agent:
                 io.execute(a)
             acts.extend(seg)
             if k is not None:  # monitoring a step skill: fitness is assessed for every action
-                before = self._pose(POSE_LAST)
-                after = self._read_pose(io, POSE_LAST, poses)
-                self._monitor(k, before, after, codes)
+                before, was_valid = self._pose(POSE_LAST), self.pose_buf.get("valid", POSE_LAST)
+                if self._read_pose(io, POSE_LAST, poses) and was_valid:
+                    self._monitor(k, before, self._pose(POSE_LAST), codes)
         if segments[-1][0] is not None:
             self._read_pose_copy(POSE_LAST, POSE_END)
         else:
             self._read_pose(io, POSE_END, poses)
         start, end = self._pose(POSE_START), self._pose(POSE_END)
-        f_new = self._assess(slot, start, end)
-        accepted = True
-        if learning:
-            accepted = mod.update(slot.learner, f_new, f_cur, self.rng, lp)
-            if accepted:
-                for j, v in enumerate(cand):
-                    slot.state.set("params", v, j)
+        if self.pose_buf.get("valid", POSE_START) and self.pose_buf.get("valid", POSE_END):
+            f_new = self._assess(slot, start, end)
+            accepted = True
+            if learning:
+                accepted = mod.update(slot.learner, f_new, f_cur, self.rng, lp)
+                if accepted:
+                    for j, v in enumerate(cand):
+                        slot.state.set("params", v, j)
+        else:  # no decision on a refused reading: A, f and the learner stay as they were
+            f_new, accepted = f_cur, False
+            codes.append((EV_BAD_POSE, sel))
         if accepted:
             slot.state.set("fitness", f_new)
         slot.state.set("executions", _sat_inc(slot.state.get("executions")))
@@ -495,7 +511,7 @@ class Agent:
                           poses, codes, self.kg.names)
 
     def _read_pose_copy(self, src: int, dst: int) -> None:
-        for name in ("x", "y", "psi", "seq"):
+        for name in ("x", "y", "psi", "seq", "valid"):
             self.pose_buf.set(name, self.pose_buf.get(name, src), dst)
 
     def _assess(self, slot: SkillSlot, start: PosePacket, end: PosePacket) -> int:

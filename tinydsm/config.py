@@ -32,6 +32,10 @@ LEARNER_KINDS = ("sa", "q", "random")
 #: Post-threshold progress: Appendix A literal, or (1 - f) * p_post (docs/paper-notes.md).
 PROGRESS_POST = ("complement", "literal", "slope")
 MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0xFFFF means none)
+#: Cap of every IM magnitude (N_init, N_limit, p_scale, p_offset, p_post, progress_min): 10x the
+#: paper's largest value (150), and small enough that n * p * d stays inside q48_mul's int64
+#: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
+IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
 
 
@@ -247,14 +251,14 @@ def _parse_im(t: _Table) -> ImParams:
     # |p| <= p_scale + p_offset <= 20,000 and d <= log2(2 + 32) (at most MAX_SKILLS prerequisites,
     # each f <= 1) give |n * p| < 2^60 and |n * p * d| < 2^62 in Q16.16 (docs/fixed-point.md). p_offset had
     # no cap; 10,000 is the one of the other IM parameters (500 times the paper's 20).
-    p_offset = t.q16("p_offset", 20.0, lo=0, hi=10_000)
+    p_offset = t.q16("p_offset", 20.0, lo=0, hi=IM_MAX)
     im = ImParams(
-        N_init=t.q16("N_init", 50.0, lo=0, hi=10_000), N_limit=t.q16("N_limit", 100.0, positive=True, hi=10_000),
+        N_init=t.q16("N_init", 50.0, lo=0, hi=IM_MAX), N_limit=t.q16("N_limit", 100.0, positive=True, hi=IM_MAX),
         beta=t.q16("beta", 0.1, lo=0, hi=1), gamma=t.q16("gamma", 0.003, lo=0, hi=1),
-        p_scale=t.q16("p_scale", 80.0, lo=0, hi=10_000), p_offset=p_offset,
-        p_post=t.q16("p_post", t.data.get("p_offset", 20.0), lo=0, hi=10_000),
+        p_scale=t.q16("p_scale", 80.0, lo=0, hi=IM_MAX), p_offset=p_offset,
+        p_post=t.q16("p_post", t.data.get("p_offset", 20.0), lo=0, hi=IM_MAX),
         f_threshold=_threshold(t, "f_threshold", 0.95), progress_post=post,
-        progress_min=t.q16("progress_min", q16_to_float(Q16_MIN), lo=q16_to_float(Q16_MIN), hi=10_000),
+        progress_min=t.q16("progress_min", q16_to_float(Q16_MIN), lo=q16_to_float(Q16_MIN), hi=IM_MAX),
     )
     t.done()
     return im

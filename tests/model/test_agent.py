@@ -164,3 +164,29 @@ def test_a_skill_whose_prerequisite_regresses_leaves_the_pool():
     agent.slots[agent.kg.names.index("AML")].state.set("fitness", 0)
     res = agent.step(world)
     assert not res.pool >> ml & 1
+
+
+class CorruptCamera(IdealWorld):
+    """An ideal world whose camera sends one packet outside the pose domain."""
+
+    def __init__(self, bad_at: int) -> None:
+        super().__init__()
+        self.bad_at = bad_at
+
+    def read_pose(self) -> PosePacket:
+        p = super().read_pose()
+        return PosePacket(1 << 30, p.y, p.psi, p.seq) if p.seq == self.bad_at else p
+
+
+def test_a_packet_outside_the_pose_domain_makes_no_decision_and_is_counted():
+    good, bad = Agent(_robot(), seed=2), Agent(_robot(), seed=2)
+    good.step(IdealWorld())
+    res = bad.step(CorruptCamera(bad_at=2))  # the step's end reading
+    assert "bad_pose:" + bad.kg.names[res.selected] in res.events
+    assert not res.accepted and res.f_new == 0 == bad.fitness_of(res.selected)
+    assert bad.state.get("bad_poses") == 1 and bad.pose_buf.get("valid", 2) == 0
+    assert bad.slots[res.selected].learner.get("temperature") == bad.robot.learner.sa.T_start
+    sa = good.robot.learner.sa  # the same step on good packets did update the learner
+    assert good.slots[res.selected].learner.get("temperature") == sa.T_start - sa.T_step
+    res = bad.step(IdealWorld())  # and the next reading is used again
+    assert not any(e.startswith("bad_pose") for e in res.events)

@@ -19,7 +19,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from tests.model.c_ints import INT32_MAX, INT32_MIN, c_q48_mul, i32
-from tinydsm.config import MAX_SKILLS, SKILL_KINDS, parse_robot
+from tinydsm.config import IM_MAX, MAX_SKILLS, SKILL_KINDS, parse_robot
 from tinydsm.errors import ConfigError
 from tinydsm.fixed import Q16_ONE
 from tinydsm.learners.proposal import half_width
@@ -30,7 +30,7 @@ from tinydsm.sas import FORCE_MAX
 from tinydsm.skills import param_ranges
 
 BUILTIN = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
-IM_CAP = 10_000.0  # the cap _parse_im puts on every IM magnitude
+IM_CAP = IM_MAX  # the cap _parse_im puts on every IM magnitude
 
 
 def robot_with(**im: float):
@@ -56,7 +56,7 @@ def test_every_im_magnitude_is_capped(key):
 
 
 def test_the_motivation_of_the_caps_fits_q48_mul_in_int64():
-    assert D_WORST < 6 * Q16_ONE  # log2(2 + 32) = 5.09
+    assert D_WORST < 16 * Q16_ONE  # log2(2 + 65,534): every prerequisite of the largest KG
     for p in (P_WORST, P_MOST_NEGATIVE):
         np_ = c_q48_mul(N_WORST, p)  # raises CWidthError where C would overflow
         assert c_q48_mul(np_, D_WORST) == motivation(N_WORST, p, D_WORST)

@@ -41,6 +41,7 @@ def original(learner: str, policy: str) -> tuple[list[bytes], list, list]:
     for _ in range(STEPS):
         images.append(bytes(agent.memory.sram))
         res = agent.step(world)
+        world.reset_if_near_wall()  # as a development run does between interactions
         packets.append(res.poses)
         digests.append(digest(agent, res))
     return images, packets, digests
