@@ -87,17 +87,19 @@ def run(args: argparse.Namespace) -> int:
     paper = figures()["im"]["scores"]
     paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
+    verdict = _verdict(paired, odds, order[0])
     with (out / "runs.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness"])
+        w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness", "regressions"])
         for r in records:
             m = r.metrics
             w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
-                        f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
+                        f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}",
+                        sum(e.startswith("regressed:") for _, e in r.events)])
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
                                       "health": health, "p_post": args.p_post, "configs": stats, "ranking": order,
                                       "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired,
-                                      "rank_odds": odds})
+                                      "rank_odds": odds, "verdict": verdict})
 
     grid = np.linspace(0, args.minutes, 301)
     fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -149,9 +151,10 @@ def run(args: argparse.Namespace) -> int:
     md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
                          "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
     text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
-            f"--minutes {args.minutes:g}" + (f" --health {health}" if health != DEFAULT_HEALTH else "")
+            f"--minutes {args.minutes:g}" + (f" --config {args.config}" if args.config else "")
+            + (f" --health {health}" if health != DEFAULT_HEALTH else "")
             + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
-            + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
+            + f"`\n\nOur ranking: {' > '.join(order)}\n\n{verdict}\n\n"
             f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
             f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
             "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
@@ -164,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
     (out / "summary.md").write_text(text)
     print(md)
     print("ranking:", " > ".join(order))
+    print(verdict)
     unresolved = [c for c, d in paired.items() if not d["resolved"]]
     if unresolved:
         seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
@@ -192,6 +196,18 @@ def _plot_paired(paired: dict[str, dict], seeds: int, path) -> None:
     ax.set_title(f"paired differences over {seeds} seeds; red = resolved")
     ax.grid(alpha=0.3, axis="x")
     save_figure(fig, path)
+
+
+def _verdict(paired: dict[str, dict], odds: dict[str, dict] | None, leader: str) -> str:
+    """One sentence: does this many seeds order the configurations, or is the ranking noise?"""
+    lead = "" if odds is None else f"; P(first) of the leader, {leader}, is {odds[leader]['first']:.2f}"
+    if not paired:
+        return f"Ranking not tested: {REFERENCE} was not run, so there are no paired differences{lead}."
+    within = sum(not d["resolved"] for d in paired.values())
+    if within == 0:
+        return f"Ranking resolved: every paired difference from {REFERENCE} lies beyond 2 SE{lead}."
+    return (f"Ranking within noise: {within} of {len(paired)} paired differences from {REFERENCE} "
+            f"lie within 2 SE of zero{lead}.")
 
 
 def _odds_cell(odds: dict[str, dict] | None, c: str) -> str:
