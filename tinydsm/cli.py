@@ -23,6 +23,7 @@ COMMANDS = {
     "sweep": "the six IM configurations of Table im_configs over seeds",
     "adapt": "the load-change experiment of Sec. V-B",
     "square": "accuracy of the MOVE SQUARE skill after development (Sec. V-C)",
+    "envelope": "does development complete on less kind hardware: world parameters over seeds",
 }
 
 

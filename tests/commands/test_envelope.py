@@ -1,0 +1,108 @@
+"""The envelope: its completion criterion on synthetic traces, its outputs, and bad arguments."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from tinydsm.cli import main
+from tinydsm.commands.envelope import GROUPS, SETTINGS, Setting, _robot_of
+from tinydsm.commands.envelope_stats import censored_median, completion_min, held_share, reached_all_min
+from tinydsm.config import load_robot
+from tinydsm.errors import ConfigError
+
+# A synthetic trace of five skills: interactions start every 2 s; E climbs to 5 at row 4,
+# drops back at row 5 (a regression) and returns at row 7.
+T = [i * 2 / 60 for i in range(9)]
+E = [0, 1, 2, 4, 5, 4, 4, 5, 5]
+
+
+def test_completion_is_the_end_of_the_first_interaction_with_every_skill_at_f_thr():
+    assert completion_min(T, E, 5) == T[5]  # row 4 completes; it ends when row 5 starts
+    assert completion_min(T, E, 6) is None  # a KG of six skills: never complete
+    assert completion_min(T, [0] * 8 + [5], 5) is None  # the last interaction ends past the run
+    assert completion_min([], [], 5) is None
+
+
+def test_reaching_each_threshold_at_its_own_time_is_the_weaker_reading():
+    assert reached_all_min({"AML": 1.0, "AMA": 0.5, "MS": 3.2}) == 3.2
+    assert reached_all_min({"AML": 1.0, "MS": None}) is None
+
+
+def test_the_median_counts_runs_that_never_completed_as_the_latest():
+    assert censored_median([3.0, 1.0, None]) == 3.0
+    assert censored_median([1.0, 2.0, 3.0, None]) == 2.5
+    assert censored_median([1.0, None]) is None  # half never completed: the median is past the run
+    assert censored_median([None, None, None, 1.0, 2.0]) is None
+    assert censored_median([]) is None
+
+
+def test_held_share_weighs_time_from_the_first_reaching_of_f_thr():
+    # interactions start at 0..4 and the run ends at 5; a row's fitness holds from the end of
+    # its interaction (the next start) to the next end, the last row's from 5 to 5: at f_thr
+    # over 2..3 (row 1) and 4..5 (row 3), below over 3..4 (row 2)
+    t = [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert held_share(t, [0.5, 0.96, 0.9, 0.97, 0.1], 0.95, 5.0) == pytest.approx(2 / 3)
+    assert held_share(t, [0.5, 0.96, math.nan, 0.97, 0.1], 0.95, 5.0) == pytest.approx(2 / 3)  # out of the pool
+    assert held_share(t, [0.5, 0.96, 0.96, 0.97, 0.1], 0.95, 5.0) == pytest.approx(1.0)
+    assert held_share(t, [0.1, 0.2, 0.3, 0.4, 0.5], 0.95, 5.0) is None
+
+
+def test_the_default_grid_covers_each_parameter_to_its_limit():
+    assert len(SETTINGS) <= 30 and len({s.label for s in SETTINGS}) == len(SETTINGS)
+    limit = lambda field: [dict(s.world)[field] for s in SETTINGS if field in dict(s.world)]  # noqa: E731
+    assert min(limit("gain_right")) == 0.75 and max(limit("dead_zone")) == 0.20
+    assert max(limit("camera_sigma_mm")) == 1.0 and max(limit("camera_sigma_deg")) == 1.0
+    assert max(limit("mass_g")) == 250.0 and max(limit("push_max_ms")) > 15.0
+    for s in SETTINGS:  # every setting is a valid world of the built-in robot
+        _robot_of(load_robot(), s)
+
+
+def test_a_setting_the_world_refuses_names_its_key():
+    with pytest.raises(ConfigError, match="world.dead_zone"):
+        _robot_of(load_robot(), Setting(group="dead_zone", label="too wide", world=(("dead_zone", 1.5),)))
+
+
+@pytest.mark.slow
+def test_the_command_writes_its_table_heatmap_and_sane_shares(tmp_path, capsys):
+    out = tmp_path / "env"
+    code = main(["envelope", "--seeds", "2", "--minutes", "0.2", "--params", "dead_zone", "--out", str(out)])
+    assert code == 0
+    for f in ("results.json", "summary.md", "envelope.png"):
+        assert (out / f).stat().st_size > 0
+    data = json.loads((out / "results.json").read_text())
+    assert [s["label"] for s in data["settings"]] == [s.label for s in SETTINGS if s.group == "dead_zone"]
+    for s in data["settings"]:
+        for key in ("complete_by_early", "complete_by_end", "every_skill_reached", "complete_at_end"):
+            assert 0.0 <= s[key] <= 1.0
+        assert s["complete_by_early"] <= s["every_skill_reached"]  # together implies each at its time
+        assert set(s["completion_min"]) == {"1", "2"}
+        assert s["median_min"] is None or 0 < s["median_min"] <= 0.2
+    assert "--params dead_zone" in (out / "summary.md").read_text()
+    assert "dead_zone 20 %" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, key", [
+    (["--params", "warp_drive"], "--params"),
+    (["--params", ","], "--params"),
+    (["--seeds", "0"], "--seeds"),
+    (["--minutes", "-1"], "--minutes"),
+    (["--first-seed", "0"], "--first-seed"),
+    (["--workers", "0"], "--workers"),
+])
+def test_bad_arguments_exit_2_with_one_line_and_write_nothing(tmp_path, capsys, args, key):
+    out = tmp_path / "out"
+    code = main(["envelope", *args, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert key in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_groups_are_listed_in_the_help(capsys):
+    with pytest.raises(SystemExit):
+        main(["envelope", "--help"])
+    help_text = capsys.readouterr().out
+    assert all(g in help_text for g in GROUPS)

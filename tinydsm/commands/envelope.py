@@ -1,0 +1,227 @@
+"""``tinydsm envelope``: does development still complete on a less kind body than the default robot?
+
+Cheap millirobots differ from one another. Each setting changes the physical
+parameters of the world (WorldParams, one at a time or a few together) and
+develops the robot over seeds; a setting's figures are the share of seeds that
+complete development (envelope_stats.completion_min) within 15 minutes and within
+the run, and the median time to completion. Nothing of the robot's method changes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import ExperimentConfig, RobotConfig
+from ..development import has_masterable_skills
+from ..errors import ConfigError, UsageError
+from ..experiments import Job, RunRecord, run_jobs
+from ..fixed import q16_to_float
+from ..plots import plt, save_figure
+from .common import (
+    add_config,
+    add_minutes,
+    add_out,
+    add_seeds,
+    add_workers,
+    check_counts,
+    fmt_min,
+    markdown_table,
+    prepare_out,
+    progress,
+    robot_from,
+    seed_range,
+    seeds_flag,
+    write_json,
+)
+from .envelope_stats import censored_median, completion_min, held_share, reached_all_min
+
+__all__ = ["add_arguments", "run", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN"]
+
+EARLY_MIN = 15.0  #: the paper's "within 15 minutes" (abstract, Sec. VI)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Setting:
+    """One body: WorldParams fields set on top of the config's world."""
+
+    group: str  #: the parameter varied ("combined" when several are)
+    label: str
+    world: tuple[tuple[str, float], ...] = ()
+
+
+def _one(group: str, label: str, **world: float) -> Setting:
+    return Setting(group=group, label=label, world=tuple(world.items()))
+
+
+#: The default grid. Each range runs from the default robot (gain_right 0.92, dead zone 12 %,
+#: camera 0.3 mm / 0.3 deg, 150 g, push 15 ms) to what a cheap millirobot may have.
+SETTINGS: tuple[Setting, ...] = (
+    _one("default", "default robot"),
+    _one("gain_right", "gain_right 0.85", gain_right=0.85),
+    _one("gain_right", "gain_right 0.80", gain_right=0.80),
+    _one("gain_right", "gain_right 0.75", gain_right=0.75),
+    _one("dead_zone", "dead_zone 16 %", dead_zone=0.16),
+    _one("dead_zone", "dead_zone 20 %", dead_zone=0.20),
+    _one("camera", "camera 0.5 mm, 0.5°", camera_sigma_mm=0.5, camera_sigma_deg=0.5),
+    _one("camera", "camera 0.7 mm, 0.7°", camera_sigma_mm=0.7, camera_sigma_deg=0.7),
+    _one("camera", "camera 1 mm, 1°", camera_sigma_mm=1.0, camera_sigma_deg=1.0),
+    _one("camera", "camera 1 mm, 0.3°", camera_sigma_mm=1.0),
+    _one("camera", "camera 0.3 mm, 1°", camera_sigma_deg=1.0),
+    _one("mass_g", "mass 200 g", mass_g=200.0),
+    _one("mass_g", "mass 250 g", mass_g=250.0),
+    _one("push_max_ms", "push 30 ms", push_max_ms=30.0),
+    _one("push_max_ms", "push 45 ms", push_max_ms=45.0),
+    _one("combined", "gain 0.75 + dead zone 20 %", gain_right=0.75, dead_zone=0.20),
+    _one("combined", "mass 250 g + dead zone 20 %", mass_g=250.0, dead_zone=0.20),
+    _one("combined", "camera 1 mm, 1° + push 45 ms", camera_sigma_mm=1.0, camera_sigma_deg=1.0, push_max_ms=45.0),
+    _one("combined", "all moderate", gain_right=0.80, dead_zone=0.16, camera_sigma_mm=0.5,
+         camera_sigma_deg=0.5, mass_g=200.0, push_max_ms=30.0),
+    _one("combined", "all at the limit", gain_right=0.75, dead_zone=0.20, camera_sigma_mm=1.0,
+         camera_sigma_deg=1.0, mass_g=250.0, push_max_ms=45.0),
+)
+GROUPS = tuple(dict.fromkeys(s.group for s in SETTINGS))
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_seeds(p)
+    add_minutes(p, default=30.0)
+    add_workers(p)
+    p.add_argument("--params", metavar="A,B", default=",".join(GROUPS),
+                   help=f"groups of settings to run, of {', '.join(GROUPS)} (default: all)")
+    add_out(p, "out/envelope")
+
+
+def _chosen(args: argparse.Namespace) -> list[Setting]:
+    groups = [g for g in args.params.split(",") if g]
+    if not groups:
+        raise UsageError("--params", args.params, "names no group of settings")
+    for g in groups:
+        if g not in GROUPS:
+            raise UsageError("--params", g, f"unknown group; choose from {', '.join(GROUPS)}")
+    return [s for s in SETTINGS if s.group in groups]
+
+
+def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
+    """The config's robot with the setting's world; refused if WorldParams rejects it."""
+    try:
+        return dataclasses.replace(base, world=dataclasses.replace(base.world, **dict(s.world)))
+    except ValueError as exc:  # e.g. the config's physics step is too long for the new mass
+        key, _, why = str(exc).partition(" ")
+        field = key.rpartition(".")[2]
+        value = dict(s.world).get(field, getattr(base.world, field, None))
+        raise ConfigError(key, value, f"{why} (envelope setting {s.label!r})") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    check_counts(args)
+    settings = _chosen(args)
+    base = robot_from(args)
+    if not has_masterable_skills(base):
+        print(f"tinydsm envelope: robot {base.name} has no masterable skills (its skill pool is empty)")
+        return 0
+    robots = [_robot_of(base, s) for s in settings]  # every setting is checked before any run
+    jobs = [Job(s.label, robot, ExperimentConfig(minutes=args.minutes, seed=seed))
+            for s, robot in zip(settings, robots) for seed in seed_range(args)]
+    out = prepare_out(args.out)
+    with progress(len(jobs), "envelope", unit="runs") as bar:
+        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
+
+    names = [k.name for k in base.skills]
+    thresholds = {k.name: q16_to_float(k.f_threshold) for k in base.skills}
+    results = [_setting_figures(s, [r for r in records if r.label == s.label], names, thresholds, args.minutes)
+               for s in settings]
+    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
+                                      "early_min": EARLY_MIN, "skills": names, "settings": results})
+    _plot(results, names, args, out / "envelope.png")
+    md = _table(results, names, args.minutes)
+    (out / "summary.md").write_text(
+        f"# The development envelope\n\n`tinydsm envelope {seeds_flag(args)} --minutes {args.minutes:g}"
+        + ("" if args.params == ",".join(GROUPS) else f" --params {args.params}") + "`\n\n"
+        f"{md}\n\n"
+        "A run completes development when its experience E_t reaches "
+        f"{len(names)}: every skill of the KG in the pool and at its f_threshold after the same interaction "
+        "(the paper's \"experience toggling to 5\", Sec. V-A). The time is the end of that interaction. "
+        f"by {EARLY_MIN:g} / by {args.minutes:g}: the share of seeds complete by then. median: over every seed, "
+        "a seed that never completed counting as later than any (\"—\" when half never did). "
+        "all skills reached: the share of seeds in which every skill reached f_thr at least once, not necessarily "
+        "together. held: the share of time a skill stayed at f_thr after first reaching it, mean over the "
+        "seeds that reached it. regressions: a skill at f_thr falling below it, per run.\n\n"
+        "![envelope](envelope.png)\n")
+    print(md)
+    print(f"wrote {out}/summary.md, results.json, envelope.png")
+    return 0
+
+
+def _setting_figures(s: Setting, runs: list[RunRecord], names: list[str], thresholds: dict[str, float],
+                     minutes: float) -> dict:
+    done = [completion_min(r.t_min, r.experience, len(names)) for r in runs]
+    every = [reached_all_min(r.learned_min) for r in runs]
+    held = {n: [h for r in runs if (h := held_share(r.t_min, r.fitness[n], thresholds[n], minutes)) is not None]
+            for n in names}
+    share = lambda xs: sum(xs) / len(xs)  # noqa: E731
+    return {
+        "label": s.label, "group": s.group, "world": dict(s.world),
+        "complete_by_early": share([t is not None and t <= EARLY_MIN for t in done]),
+        "complete_by_end": share([t is not None and t <= minutes for t in done]),
+        "median_min": censored_median(done),
+        "every_skill_reached": share([t is not None for t in every]),
+        "complete_at_end": share([r.experience[-1] >= len(names) for r in runs]),
+        "regressions_per_run": share([sum(e.startswith("regressed:") for _, e in r.events) for r in runs]),
+        "skills": {n: {"reached": share([r.learned_min[n] is not None for r in runs]),
+                       "held": float(np.mean(held[n])) if held[n] else None} for n in names},
+        "completion_min": {str(r.seed): t for r, t in zip(runs, done)},
+    }
+
+
+def _table(results: list[dict], names: list[str], minutes: float) -> str:
+    rows = []
+    for d in results:
+        held = " · ".join("—" if d["skills"][n]["held"] is None else f"{d['skills'][n]['held']:.2f}" for n in names)
+        rows.append([d["label"], f"{d['complete_by_early']:.1f}", f"{d['complete_by_end']:.1f}",
+                     fmt_min(d["median_min"]), f"{d['every_skill_reached']:.1f}", f"{d['complete_at_end']:.1f}",
+                     held, f"{d['regressions_per_run']:.0f}"])
+    return markdown_table(["setting", f"by {EARLY_MIN:g} min", f"by {minutes:g} min", "median min",
+                           "all skills reached", "complete at end", f"held ({' · '.join(names)})", "regressions"], rows)
+
+
+def _plot(results: list[dict], names: list[str], args: argparse.Namespace, path) -> None:
+    """Three panels sharing the settings' rows: shares complete, the median time, the held shares."""
+    n = len(results)
+    labels = [d["label"] for d in results]
+    shares = np.array([[d["complete_by_early"], d["complete_by_end"]] for d in results])
+    median = np.array([[np.nan if d["median_min"] is None else d["median_min"]] for d in results])
+    held = np.array([[np.nan if d["skills"][k]["held"] is None else d["skills"][k]["held"] for k in names]
+                     for d in results])
+    fig, axes = plt.subplots(1, 3, figsize=(11, 0.34 * n + 2.2), sharey=True,
+                             gridspec_kw={"width_ratios": [2, 1, len(names)]})
+    # grey: no value (never completed, never reached)
+    cmap_share = plt.get_cmap("RdYlGn").with_extremes(bad="0.85")
+    cmap_time = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
+    panels = (
+        (axes[0], shares, cmap_share, (0, 1), [f"by {EARLY_MIN:g} min", f"by {args.minutes:g} min"],
+         "share of seeds complete", lambda v: f"{v:.1f}"),
+        (axes[1], median, cmap_time, (0, args.minutes), ["median"], "minutes to complete",
+         lambda v: f"{v:.1f}"),
+        (axes[2], held, cmap_share, (0, 1), names, "share of time held at $f_{thr}$", lambda v: f"{v:.2f}"),
+    )
+    for ax, data, cmap, (lo, hi), cols, title, fmt in panels:
+        ax.imshow(np.ma.masked_invalid(data), cmap=cmap, vmin=lo, vmax=hi, aspect="auto")
+        for (i, j), v in np.ndenumerate(data):
+            text = ("—" if title.startswith("share of time") else f"> {args.minutes:g}") if np.isnan(v) else fmt(v)
+            ax.text(j, i, text, ha="center", va="center", fontsize=7.5)
+        ax.set_xticks(range(len(cols)), cols, fontsize=8)
+        ax.xaxis.tick_top()
+        ax.set_title(title, fontsize=9, pad=18)
+        groups = [d["group"] for d in results]
+        for i in range(1, n):  # a rule between groups of settings
+            if groups[i] != groups[i - 1]:
+                ax.axhline(i - 0.5, color="k", lw=0.8)
+    axes[0].set_yticks(range(n), labels, fontsize=8)
+    fig.suptitle(f"development envelope: {args.seeds} seeds × {args.minutes:g} simulated min per setting",
+                 fontsize=10)
+    save_figure(fig, path)
