@@ -89,6 +89,8 @@ def test_the_command_writes_its_table_heatmap_and_sane_shares(tmp_path, capsys):
     (["--params", ","], "--params"),
     (["--seeds", "0"], "--seeds"),
     (["--minutes", "-1"], "--minutes"),
+    (["--minutes", "inf"], "--minutes"),
+    (["--minutes", "601"], "--minutes"),
     (["--first-seed", "0"], "--first-seed"),
     (["--workers", "0"], "--workers"),
 ])

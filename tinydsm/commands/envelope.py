@@ -39,9 +39,12 @@ from .common import (
 )
 from .envelope_stats import censored_median, completion_min, held_share, reached_all_min
 
-__all__ = ["add_arguments", "run", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN"]
+__all__ = ["add_arguments", "run", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN", "MAX_MINUTES"]
 
 EARLY_MIN = 15.0  #: the paper's "within 15 minutes" (abstract, Sec. VI)
+#: Longest --minutes: the envelope asks about 15 and 30 minutes, and 10 hours of every setting
+#: over 10 seeds is already about a day of one core.
+MAX_MINUTES = 600.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,6 +122,8 @@ def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
+    if not args.minutes <= MAX_MINUTES:  # also refuses inf
+        raise UsageError("--minutes", args.minutes, f"must be at most {MAX_MINUTES:g}")
     settings = _chosen(args)
     base = robot_from(args)
     if not has_masterable_skills(base):
