@@ -146,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
     md = _table(results, names, args.minutes)
     (out / "summary.md").write_text(
         f"# The development envelope\n\n`tinydsm envelope {seeds_flag(args)} --minutes {args.minutes:g}"
+        + (f" --config {args.config}" if args.config else "")
         + ("" if args.params == ",".join(GROUPS) else f" --params {args.params}") + "`\n\n"
         f"{md}\n\n"
         "A run completes development when its experience E_t reaches "
