@@ -22,10 +22,10 @@ from .plan import (
 )
 from .regions import MemoryMap
 from .report import BudgetReport, Capacity, ModuleRow, RegionSpan, format_table, to_json
-from .result import AllocError, AllocResult, Err, InvariantError, Ok
+from .result import AllocError, AllocResult, Err, Invariant, InvariantError, Ok
 
 __all__ = [
-    "AllocError", "AllocResult", "Ok", "Err", "InvariantError",
+    "AllocError", "AllocResult", "Ok", "Err", "Invariant", "InvariantError",
     "BuddyAllocator", "Fragmentation", "FREE_LINK",
     "ArenaAllocator", "ARENA_HEADER",
     "Module", "Request", "MemoryConfig", "MemoryMap", "PlanError",

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from ..errors import BudgetError
 from ..layout import PTR, UINT32, Layout, Record, align_up
-from .result import AllocError, AllocResult, Err, InvariantError, Ok
+from .result import AllocError, AllocResult, Err, Invariant, InvariantError, Ok
 
 __all__ = ["ArenaAllocator", "ARENA_HEADER"]
 
@@ -126,12 +126,13 @@ class ArenaAllocator:
         """
         m = self.meta
         if m.get("base") != self.base_address or m.get("size") != self.size:
-            raise InvariantError(f"ArenaAllocator: header base/size = {m.get('base')}/"
-                                 f"{m.get('size')}, expected {self.base_address}/{self.size}")
+            raise InvariantError(Invariant.HEADER, f"ArenaAllocator: header base/size = "
+                                 f"{m.get('base')}/{m.get('size')}, expected "
+                                 f"{self.base_address}/{self.size}")
         top, hw = m.get("top"), m.get("high_water")
         if top % self.alignment or hw % self.alignment:
-            raise InvariantError(f"ArenaAllocator: top {top} / high_water {hw} not "
-                                 f"{self.alignment}-aligned")
+            raise InvariantError(Invariant.ARENA_ALIGN, f"ArenaAllocator: top {top} / high_water "
+                                 f"{hw} not {self.alignment}-aligned")
         if not 0 <= top <= hw <= self.size:
-            raise InvariantError(f"ArenaAllocator: need 0 <= top ({top}) <= high_water ({hw})"
-                                 f" <= size ({self.size})")
+            raise InvariantError(Invariant.ARENA_ORDER, f"ArenaAllocator: need 0 <= top ({top}) "
+                                 f"<= high_water ({hw}) <= size ({self.size})")

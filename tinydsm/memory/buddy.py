@@ -40,7 +40,7 @@ from typing import Iterator
 
 from ..errors import BudgetError
 from ..layout import PTR, UINT8, UINT16, UINT32, Layout, Record
-from .result import AllocError, AllocResult, Err, InvariantError, Ok
+from .result import AllocError, AllocResult, Err, Invariant, InvariantError, Ok
 
 __all__ = [
     "BuddyAllocator", "Fragmentation", "FREE_LINK", "NIL",
@@ -324,18 +324,18 @@ class BuddyAllocator:
         doubly linked, holds only FREE blocks of its order and all of them; and
         that the ledger names exactly the USED blocks with a fitting request.
         """
-        def fail(msg: str) -> None:
-            raise InvariantError(f"BuddyAllocator: {msg}")
+        def fail(code: Invariant, msg: str) -> None:
+            raise InvariantError(code, f"BuddyAllocator: {msg}")
 
         m = self.meta
         for field, want in (("heap", self.base_address), ("heap_bytes", self.heap_bytes),
                             ("min_shift", self.min_shift), ("top_order", self.top)):
             if m.get(field) != want:
-                fail(f"header {field} = {m.get(field)}, expected {want}")
+                fail(Invariant.HEADER, f"header {field} = {m.get(field)}, expected {want}")
         tree_bytes = self.meta_layout.field("tree").count
         for node in range(self.nodes, tree_bytes * 4):
             if self.node_state(node):
-                fail(f"unused tree bits of node slot {node} are set")
+                fail(Invariant.UNUSED_TREE_BITS, f"unused tree bits of node slot {node} are set")
         counts = [0] * (self.top + 1)  # FREE nodes per order
         for node in range(self.nodes):
             depth = (node + 1).bit_length() - 1
@@ -344,15 +344,16 @@ class BuddyAllocator:
             where = f"node {node} (order {order})"
             parent = self.node_state((node - 1) >> 1) if node else NODE_SPLIT
             if parent == NODE_SPLIT and state == NODE_NONE:
-                fail(f"{where} is NONE under a SPLIT parent" if node else "the root is NONE")
+                fail(Invariant.NONE_UNDER_SPLIT,
+                     f"{where} is NONE under a SPLIT parent" if node else "the root is NONE")
             if parent != NODE_SPLIT and state != NODE_NONE:
-                fail(f"{where} is {_STATE_NAMES[state]} under a "
+                fail(Invariant.BLOCK_UNDER_BLOCK, f"{where} is {_STATE_NAMES[state]} under a "
                      f"{_STATE_NAMES[parent]} parent (must be NONE)")
             if state == NODE_SPLIT:
                 if order == 0:
-                    fail(f"{where} is a leaf marked SPLIT")
+                    fail(Invariant.LEAF_SPLIT, f"{where} is a leaf marked SPLIT")
                 if self.node_state(2 * node + 1) == self.node_state(2 * node + 2) == NODE_FREE:
-                    fail(f"{where} has two FREE children: buddies not coalesced")
+                    fail(Invariant.UNCOALESCED, f"{where} has two FREE children: buddies not coalesced")
             if state == NODE_FREE:
                 counts[order] += 1
         covered = [0] * self.leaves
@@ -365,27 +366,35 @@ class BuddyAllocator:
                 used_offsets[offset] = size
         bad = next((i for i, c in enumerate(covered) if c != 1), None)
         if bad is not None:
-            fail(f"min block {bad} is covered {covered[bad]} times, expected once")
+            fail(Invariant.TILING, f"min block {bad} is covered {covered[bad]} times, expected once")
+        # Each entry is checked in this order: a block of the order, FREE, within the
+        # count of FREE blocks, back link. A revisit fails the back link (its first
+        # visit had another predecessor) or, after all FREE blocks, the count: so the
+        # walk needs no visited set, which the C++ checker cannot allocate.
         for order in range(self.top + 1):
-            seen: set[int] = set()
-            prev, index = NIL, self.free_head(order)
+            walked, prev, index = 0, NIL, self.free_head(order)
             while index != NIL:
                 if index >= self.leaves or index % (1 << order):
-                    fail(f"free list {order} holds block index {index}: not a block of order {order}")
-                if index in seen:
-                    fail(f"free list {order} has a cycle at block index {index}")
-                seen.add(index)
+                    fail(Invariant.LIST_INDEX,
+                         f"free list {order} holds block index {index}: not a block of order {order}")
                 if self.node_state(self._node(index, order)) != NODE_FREE:
-                    fail(f"free list {order} holds block index {index}, which is not a FREE node")
+                    fail(Invariant.LIST_NOT_FREE,
+                         f"free list {order} holds block index {index}, which is not a FREE node")
+                if walked == counts[order]:
+                    fail(Invariant.LIST_CYCLE, f"free list {order} has a cycle at block index "
+                         f"{index}: more entries than the {counts[order]} FREE blocks")
                 lk = self.link(index)
                 if lk.get("prev") != prev:
-                    fail(f"free list {order}: block {index} prev = {lk.get('prev')}, expected {prev}")
+                    fail(Invariant.LIST_PREV,
+                         f"free list {order}: block {index} prev = {lk.get('prev')}, expected {prev}")
+                walked += 1
                 prev, index = index, lk.get("next")
-            if len(seen) != counts[order]:
-                fail(f"free list {order} holds {len(seen)} blocks, the tree has {counts[order]} FREE")
+            if walked != counts[order]:
+                fail(Invariant.LIST_COUNT,
+                     f"free list {order} holds {walked} blocks, the tree has {counts[order]} FREE")
         if set(self.ledger) != set(used_offsets):
-            fail(f"ledger offsets {sorted(self.ledger)} != USED blocks {sorted(used_offsets)}")
+            fail(Invariant.LEDGER, f"ledger offsets {sorted(self.ledger)} != USED blocks {sorted(used_offsets)}")
         for offset, requested in self.ledger.items():
             size = used_offsets[offset]
             if not 1 <= requested <= size or (size > self.min_block and requested <= size // 2):
-                fail(f"block at {offset:#x} of {size} B holds a request of {requested} B")
+                fail(Invariant.LEDGER, f"block at {offset:#x} of {size} B holds a request of {requested} B")

@@ -1,0 +1,88 @@
+// The SRAM image: little-endian loads and stores at byte offsets (tinydsm/layout.py's Record).
+//
+// Every record lives in a caller-owned byte image at the offset the memory model gives it.
+// The runtime never forms a typed pointer into the image: it assembles each value from its
+// bytes, which is defined behaviour for any offset (no alignment traps on the Cortex-M0+, no
+// strict-aliasing violation) and gives the little-endian bytes the model writes whatever the
+// host's byte order. GCC turns these into single loads on little-endian targets where it can.
+#ifndef TINYDSM_IMAGE_HPP
+#define TINYDSM_IMAGE_HPP
+
+#include <stdint.h>
+
+namespace tinydsm {
+
+/// A caller-owned byte image and its size. The runtime checks offsets against `bytes` once,
+/// when a unit is bound to the image (see each unit's `attach`), not on every access.
+struct Image {
+    uint8_t* data;
+    uint32_t bytes;
+};
+
+/// True when [offset, offset + size) lies inside an image of `bytes` bytes. O(1); no overflow.
+inline bool image_holds(uint32_t bytes, uint32_t offset, uint32_t size) {
+    return offset <= bytes && size <= bytes - offset;
+}
+
+/// The byte at `p`. O(1).
+inline uint8_t load_u8(const uint8_t* p) { return p[0]; }
+
+/// The little-endian uint16 at `p` (any alignment). O(1).
+inline uint16_t load_u16(const uint8_t* p) {
+    return static_cast<uint16_t>(static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8));
+}
+
+/// The little-endian uint32 at `p` (any alignment). O(1).
+inline uint32_t load_u32(const uint8_t* p) {
+    return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+           (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
+}
+
+/// Store `v` at `p`. O(1).
+inline void store_u8(uint8_t* p, uint8_t v) { p[0] = v; }
+
+/// Store `v` little-endian at `p` (any alignment). O(1).
+inline void store_u16(uint8_t* p, uint16_t v) {
+    p[0] = static_cast<uint8_t>(v & 0xFFu);
+    p[1] = static_cast<uint8_t>(v >> 8);
+}
+
+/// Store `v` little-endian at `p` (any alignment). O(1).
+inline void store_u32(uint8_t* p, uint32_t v) {
+    p[0] = static_cast<uint8_t>(v & 0xFFu);
+    p[1] = static_cast<uint8_t>((v >> 8) & 0xFFu);
+    p[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
+    p[3] = static_cast<uint8_t>(v >> 24);
+}
+
+/// The int32 with the two's-complement bits of `u`, without implementation-defined
+/// conversion. O(1).
+inline int32_t i32_from_bits(uint32_t u) {
+    return u <= 0x7FFFFFFFu ? static_cast<int32_t>(u) : -static_cast<int32_t>(~u) - 1;
+}
+
+/// The two's-complement bits of `v`. O(1); defined for every int32.
+inline uint32_t bits_from_i32(int32_t v) { return static_cast<uint32_t>(v); }
+
+/// True when `n` is a power of two (n > 0). O(1).
+inline bool is_pow2(uint32_t n) { return n != 0 && (n & (n - 1)) == 0; }
+
+/// log2 of a power of two `n`. O(log n): ARMv6-M has no CLZ.
+inline uint8_t log2_pow2(uint32_t n) {
+    uint8_t k = 0;
+    while (n > 1) {
+        n >>= 1;
+        ++k;
+    }
+    return k;
+}
+
+/// Round `n` up to a multiple of `align` (a power of two); 64-bit so it never wraps. O(1).
+inline uint64_t align_up(uint64_t n, uint32_t align) {
+    const uint64_t mask = static_cast<uint64_t>(align) - 1u;
+    return (n + mask) & ~mask;
+}
+
+}  // namespace tinydsm
+
+#endif

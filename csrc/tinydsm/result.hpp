@@ -1,0 +1,71 @@
+// What an allocator operation returns: an offset, or the reason it failed
+// (tinydsm/memory/result.py).
+//
+// The codes are the values of the Python enums (AllocError, Invariant); the equality tests
+// compare them as numbers after every operation. The three code spaces never overlap, so any
+// one-byte return of the C API names exactly one condition: AllocError 0..15, SpecError
+// 16..31, Invariant 32..63.
+#ifndef TINYDSM_RESULT_HPP
+#define TINYDSM_RESULT_HPP
+
+#include <stdint.h>
+
+namespace tinydsm {
+
+/// Why an allocator refused an operation (tinydsm.memory.AllocError).
+enum class AllocError : uint8_t {
+    OK = 0,              ///< success (no Python member: Python returns Ok)
+    ZERO_SIZE = 1,       ///< a request of zero bytes
+    TOO_LARGE = 2,       ///< the request exceeds the whole heap
+    OUT_OF_MEMORY = 3,   ///< no free block is large enough
+    DOUBLE_FREE = 4,     ///< the offset is not live: it was freed already
+    FOREIGN_OFFSET = 5,  ///< the offset is not the start of a block of this allocator
+    MISALIGNED = 6,      ///< the offset is not a multiple of the block alignment
+    NOT_SUPPORTED = 7,   ///< arenas do not free single blocks (they only reset)
+    CORRUPT = 8,         ///< C++ only: an index read from the image is out of range; the
+                         ///< state was already inconsistent (check_invariants says where)
+};
+
+/// Why an allocator's settings or placement were refused; the Python model raises
+/// BudgetError naming the key in the comment instead.
+enum class SpecError : uint8_t {
+    OK = 0,
+    ALIGNMENT = 16,  ///< memory.alignment: not a power of two
+    MIN_BLOCK = 17,  ///< memory.buddy_min_block: not a power of two, or below max(alignment, 4)
+    HEAP_BYTES = 18, ///< memory.buddy_heap_bytes: not a power of two, < min block, > 2^15 blocks
+    PLACEMENT = 19,  ///< header or heap outside the image, misaligned, or overlapping
+};
+
+/// Which rule of an allocator's state is broken (tinydsm.memory.Invariant).
+enum class Invariant : uint8_t {
+    OK = 0,
+    HEADER = 32,
+    UNUSED_TREE_BITS = 33,
+    NONE_UNDER_SPLIT = 34,
+    BLOCK_UNDER_BLOCK = 35,
+    LEAF_SPLIT = 36,
+    UNCOALESCED = 37,
+    // 38 (TILING) and 44 (LEDGER) are Python-only checks.
+    LIST_INDEX = 39,
+    LIST_NOT_FREE = 40,
+    LIST_CYCLE = 41,
+    LIST_PREV = 42,
+    LIST_COUNT = 43,
+    ARENA_ALIGN = 45,
+    ARENA_ORDER = 46,
+};
+
+/// The result of alloc/free: `error == AllocError::OK` and the block's offset from the
+/// allocator's heap base, or the reason and offset 0.
+struct AllocResult {
+    AllocError error;
+    uint32_t offset;
+
+    bool ok() const { return error == AllocError::OK; }
+    static AllocResult success(uint32_t offset) { return AllocResult{AllocError::OK, offset}; }
+    static AllocResult failure(AllocError error) { return AllocResult{error, 0}; }
+};
+
+}  // namespace tinydsm
+
+#endif
