@@ -1,0 +1,14 @@
+"""codegen: the firmware's configuration, rendered from a validated robot config.
+
+- ``abi``: the runtime ABI number every generated header checks;
+- ``layouts``: every record layout of a robot's plan, as C++ structs to render;
+- ``render``: the Jinja2 environment and the rendered files.
+
+The output is deterministic (no timestamps, plan order) and every identifier that comes
+from a config passes ``tinydsm.naming.c_identifier``.
+"""
+
+from .abi import RUNTIME_ABI
+from .render import GENERATED_FILES, render_all, write_all
+
+__all__ = ["RUNTIME_ABI", "GENERATED_FILES", "render_all", "write_all"]

@@ -1,0 +1,89 @@
+"""Every record layout of a robot's plan, as the C++ structs ``dsm_layouts.hpp`` declares.
+
+The set is derived, never listed: the layouts of ``tinydsm.agent.plan_allocations`` (every
+record the agent allocates), the MM metadata ``tinydsm.memory.sizing.place_plan`` places
+(arena headers, the buddy header of the ``paper`` policy, the learner slots) and, when a
+buddy heap exists, the free-list link its free blocks hold. Nested layouts come before the
+structs that use them; otherwise the order is the plan's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from tinydsm.agent import plan_allocations
+from tinydsm.config import RobotConfig
+from tinydsm.layout import CType, Layout
+from tinydsm.memory.buddy import FREE_LINK
+from tinydsm.memory.sizing import Placement, place_plan
+from tinydsm.naming import c_identifier
+
+__all__ = ["StructField", "Struct", "robot_layouts", "structs_of"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class StructField:
+    """One member as the template writes it."""
+
+    name: str  #: the C identifier
+    ctype: str  #: a <stdint.h> type or a struct of the same header
+    count: int  #: array length; 1 is a plain member
+    offset: int  #: offsetof, bytes
+
+
+@dataclass(frozen=True, kw_only=True)
+class Struct:
+    """One C struct and the numbers its static_asserts pin."""
+
+    name: str
+    size: int
+    align: int
+    fields: tuple[StructField, ...]
+
+
+def _signature(layout: Layout) -> tuple:
+    """What makes two layouts the same C struct: name, and every field, nested ones too."""
+    return (layout.name, tuple(
+        (f.name, f.type.name if isinstance(f.type, CType) else _signature(f.type), f.count, f.offset)
+        for f in layout.fields))
+
+
+def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
+    """The distinct layouts of the robot's whole plan, dependencies first, and its placement.
+
+    O(records). Raises ValueError when two different layouts share a name (a model bug:
+    the C header could not declare both).
+    """
+    requests = plan_allocations(robot)
+    placement = place_plan(requests, robot.memory)
+    roots = [r.layout for r in requests] + [layout for _, layout, _ in placement.meta]
+    if placement.heap_bytes is not None:
+        roots.append(FREE_LINK)
+    seen: dict[str, tuple] = {}
+    ordered: list[Layout] = []
+
+    def visit(layout: Layout) -> None:
+        sig = _signature(layout)
+        if layout.name in seen:
+            if seen[layout.name] != sig:
+                raise ValueError(f"two different layouts are named {layout.name}")
+            return
+        for f in layout.fields:
+            if isinstance(f.type, Layout):
+                visit(f.type)
+        seen[layout.name] = sig
+        ordered.append(layout)
+
+    for layout in roots:
+        visit(layout)
+    return tuple(ordered), placement
+
+
+def structs_of(layouts: tuple[Layout, ...]) -> tuple[Struct, ...]:
+    """The template's view of ``layouts``; every name passes the one naming rule."""
+    return tuple(Struct(
+        name=c_identifier(f"layout {layout.name}", layout.name), size=layout.size, align=layout.align,
+        fields=tuple(StructField(name=c_identifier(f"layout {layout.name}.{f.name}", f.name),
+                                 ctype=f.type.name, count=f.count, offset=f.offset)
+                     for f in layout.fields))
+        for layout in layouts)

@@ -1,0 +1,90 @@
+"""Render the generated sources of a robot: the Jinja2 environment and the files it writes.
+
+The environment is strict (``StrictUndefined``: a missing variable is an error, never an
+empty string) and whitespace-exact (``trim_blocks``, ``lstrip_blocks``,
+``keep_trailing_newline``), so the same config always gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import jinja2
+
+import tinydsm
+from tinydsm.config import RobotConfig
+from tinydsm.naming import c_identifier
+
+from .abi import ABI_HEADER, RUNTIME_ABI
+from .layouts import robot_layouts, structs_of
+
+__all__ = ["GENERATED_FILES", "environment", "render_all", "write_all", "GENERATOR"]
+
+#: The files render_all produces, in order.
+GENERATED_FILES = ("dsm_layouts.hpp",)
+#: The banner's name of the generator.
+GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
+
+_TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+
+def environment() -> jinja2.Environment:
+    """The one Jinja2 environment of the generator."""
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(_TEMPLATES),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        autoescape=False,
+    )
+
+
+def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
+    """Every generated file of ``robot`` by name (GENERATED_FILES order).
+
+    ``abi`` is the number written into the guards (the tests render a stale one). Raises
+    ConfigError when a name is no C identifier, BudgetError when the plan cannot be placed.
+    """
+    name = c_identifier("name", robot.name)
+    layouts, placement = robot_layouts(robot)
+    buddy = next((layout for _, layout, _ in placement.meta if layout.name == "BuddyAllocator"), None)
+    top_order = None
+    if buddy is not None:
+        top_order = buddy.field("free_head").count - 1
+    context = {
+        "generator": GENERATOR,
+        "robot": name,
+        "policy": robot.memory.policy,
+        "abi": abi,
+        "abi_header": ABI_HEADER,
+        "structs": structs_of(layouts),
+        "names": {layout.name for layout in layouts},
+        "buddy_top_order": top_order,
+    }
+    env = environment()
+    return {f: env.get_template(f + ".j2").render(context) for f in GENERATED_FILES}
+
+
+def write_all(robot: RobotConfig, out_dir: str | Path) -> list[Path]:
+    """Render and write every generated file into ``out_dir``; return their paths.
+
+    Each file is written to a temporary file and renamed over the old one, so a failure
+    leaves nothing half-written; a file whose bytes did not change is not touched.
+    """
+    rendered = render_all(robot)  # render everything before writing anything
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fname, text in rendered.items():
+        path = out / fname
+        data = text.encode()
+        if not (path.exists() and path.read_bytes() == data):
+            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{fname}.")
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, path)
+        paths.append(path)
+    return paths

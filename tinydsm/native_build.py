@@ -1,0 +1,187 @@
+"""Build the C++ runtime into a cffi module for a robot config, cached by a content hash.
+
+What is built is what the firmware contains: every ``csrc/`` source, compiled with the
+strict flags (``STRICT_FLAGS``; warnings are errors), plus the sources ``codegen/``
+renders for the robot, whose static_asserts pin the layouts. The cffi wrapper (API mode,
+C++, ``csrc/dsm_api.h`` as its cdef) is compiled with plain flags, since its code is
+cffi's. The module lands in ``build/native/<key>/`` of the checkout, where ``key`` hashes
+every input: the sources, the rendered files, the flags, the compiler and cffi. Equal
+inputs reuse it; any change rebuilds.
+
+The sanitizer variant (``sanitize=True``) adds ``SANITIZE_FLAGS``. A plain Python cannot
+load it without libasan preloaded: run its users in a subprocess with
+``sanitizer_env()``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+import cffi
+
+from codegen import render_all
+from codegen.abi import RUNTIME_ABI
+
+from .config import RobotConfig
+
+__all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
+           "load_path", "sanitizer_env", "cdef"]
+
+_ROOT = Path(__file__).resolve().parent.parent
+#: The runtime's sources.
+CSRC = _ROOT / "csrc"
+#: Where built modules are cached (git-ignored).
+BUILD_ROOT = _ROOT / "build" / "native"
+#: The flags of every runtime source on the host.
+STRICT_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion",
+                "-Werror", "-fno-exceptions", "-fno-rtti", "-fPIC")
+#: Added to every compile and the link of the sanitizer variant.
+SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g")
+#: The flags of cffi's own wrapper source.
+_WRAPPER_FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti")
+#: The wrapper's preamble: the API, and the generated layouts (their static_asserts).
+_PREAMBLE = '#include "dsm_api.hpp"\n#include "dsm_layouts.hpp"\n'
+_CXX = os.environ.get("CXX", "g++")
+
+
+@dataclass(frozen=True, kw_only=True)
+class NativeBuild:
+    """A built module: where it is and what it was built from."""
+
+    path: Path  #: the extension module (.so)
+    module: str  #: its import name
+    key: str  #: the content hash of every input
+    sanitize: bool
+
+
+def cdef() -> str:
+    """The cffi cdef: ``csrc/dsm_api.h`` as it is (it has no ``#`` lines)."""
+    return (CSRC / "dsm_api.h").read_text()
+
+
+def _sources() -> list[Path]:
+    return sorted(p for p in CSRC.rglob("*") if p.suffix in (".h", ".hpp", ".cpp"))
+
+
+def _compiler_id() -> str:
+    out = subprocess.run([_CXX, "--version"], capture_output=True, text=True, check=True)
+    return out.stdout.splitlines()[0]
+
+
+def _key(rendered: dict[str, str], sanitize: bool) -> str:
+    h = hashlib.sha256()
+
+    def part(label: str, data: bytes) -> None:
+        h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+
+    for p in _sources():
+        part(f"src:{p.relative_to(CSRC).as_posix()}", p.read_bytes())
+    for name, text in rendered.items():
+        part(f"gen:{name}", text.encode())
+    flags = STRICT_FLAGS + _WRAPPER_FLAGS + (SANITIZE_FLAGS if sanitize else ())
+    part("flags", "\0".join(flags).encode())
+    part("preamble", _PREAMBLE.encode())
+    part("cdef", cdef().encode())
+    part("tools", "\0".join([_compiler_id(), cffi.__version__, sys.version,
+                             sysconfig.get_config_var("EXT_SUFFIX") or ""]).encode())
+    return h.hexdigest()
+
+
+def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = None) -> NativeBuild:
+    """The module for ``robot``, from the cache or freshly compiled (a few seconds).
+
+    Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source
+    does not compile cleanly, and cffi's VerificationError when the wrapper does not.
+    The build happens in a temporary folder renamed into place, so a failed or concurrent
+    build never leaves a half-written module in the cache.
+    """
+    rendered = render_all(robot)
+    key = _key(rendered, sanitize)
+    module = f"_tinydsm_native_{key[:16]}"
+    root = BUILD_ROOT if root is None else root
+    out_dir = root / key[:16]
+    so_name = module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+    if (out_dir / so_name).exists():
+        return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        gen = tmp / "gen"
+        gen.mkdir()
+        for name, text in rendered.items():
+            (gen / name).write_text(text)
+        extra = list(SANITIZE_FLAGS) if sanitize else []
+        objects = []
+        for src in sorted(CSRC.rglob("*.cpp")):
+            obj = tmp / (src.relative_to(CSRC).as_posix().replace("/", "_") + ".o")
+            subprocess.run([_CXX, *STRICT_FLAGS, *extra, f"-I{CSRC}", f"-I{gen}", "-c", str(src),
+                            "-o", str(obj)], check=True, capture_output=True, text=True)
+            objects.append(str(obj))
+        ffi = cffi.FFI()
+        ffi.cdef(cdef())
+        ffi.set_source(module, _PREAMBLE, source_extension=".cpp", include_dirs=[str(CSRC), str(gen)],
+                       extra_objects=objects, extra_compile_args=[*_WRAPPER_FLAGS, *extra],
+                       extra_link_args=extra)
+        built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
+        shutil.move(str(built), str(tmp / so_name))
+        (tmp / "KEY").write_text(key + "\n")
+        try:
+            os.rename(tmp, out_dir)
+        except OSError:  # another build of the same key won the race: use that one
+            if not (out_dir / so_name).exists():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
+
+
+def load_path(path: str | Path, module: str | None = None) -> ModuleType:
+    """Import the built module at ``path`` (its ``ffi`` and ``lib``); checks the ABI.
+
+    Raises ImportError when the module's runtime ABI differs from codegen's.
+    """
+    path = Path(path)
+    name = module or path.name.split(".")[0]
+    if name in sys.modules:
+        return sys.modules[name]
+    loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+    spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+    assert spec is not None
+    mod = importlib.util.module_from_spec(spec)
+    loader.exec_module(mod)
+    if mod.lib.dsm_runtime_abi() != RUNTIME_ABI:
+        raise ImportError(f"{path}: runtime ABI {mod.lib.dsm_runtime_abi()}, codegen expects {RUNTIME_ABI}")
+    sys.modules[name] = mod
+    return mod
+
+
+def load(robot: RobotConfig) -> ModuleType:
+    """Build (or reuse) and import the plain module for ``robot``."""
+    b = build(robot)
+    return load_path(b.path, b.module)
+
+
+def sanitizer_env(base: dict[str, str] | None = None) -> dict[str, str]:
+    """An environment in which a Python can load the sanitizer variant.
+
+    libasan must come first in the process, so it is preloaded; Python's own allocations
+    are not leak-checked (detect_leaks=0); any UB or memory error aborts the process.
+    """
+    env = dict(os.environ if base is None else base)
+    libasan = subprocess.run([_CXX, "-print-file-name=libasan.so"], capture_output=True, text=True,
+                             check=True).stdout.strip()
+    env["LD_PRELOAD"] = libasan
+    env["ASAN_OPTIONS"] = "detect_leaks=0:abort_on_error=1"
+    env["UBSAN_OPTIONS"] = "halt_on_error=1:print_stacktrace=1"
+    return env
