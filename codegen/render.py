@@ -20,7 +20,7 @@ from tinydsm.naming import c_identifier
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .layouts import robot_layouts, structs_of
 
-__all__ = ["GENERATED_FILES", "environment", "render_all", "write_all", "GENERATOR"]
+__all__ = ["GENERATED_FILES", "GENERATOR", "environment", "layouts_context", "render", "render_all", "write_all"]
 
 #: The files render_all produces, in order.
 GENERATED_FILES = ("dsm_layouts.hpp",)
@@ -42,30 +42,36 @@ def environment() -> jinja2.Environment:
     )
 
 
-def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
-    """Every generated file of ``robot`` by name (GENERATED_FILES order).
+def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:
+    """The variables of ``dsm_layouts.hpp.j2`` for ``robot``.
 
-    ``abi`` is the number written into the guards (the tests render a stale one). Raises
+    ``abi`` is the number written into the guard (the tests render a stale one). Raises
     ConfigError when a name is no C identifier, BudgetError when the plan cannot be placed.
     """
     name = c_identifier("name", robot.name)
     layouts, placement = robot_layouts(robot)
     buddy = next((layout for _, layout, _ in placement.meta if layout.name == "BuddyAllocator"), None)
-    top_order = None
-    if buddy is not None:
-        top_order = buddy.field("free_head").count - 1
-    context = {
+    return {
         "generator": GENERATOR,
         "robot": name,
         "policy": robot.memory.policy,
         "abi": abi,
         "abi_header": ABI_HEADER,
         "structs": structs_of(layouts),
-        "names": {layout.name for layout in layouts},
-        "buddy_top_order": top_order,
+        "names": sorted(layout.name for layout in layouts),
+        # the buddy header's shape: its free_head array has top_order + 1 entries
+        "buddy_top_order": None if buddy is None else buddy.field("free_head").count - 1,
     }
-    env = environment()
-    return {f: env.get_template(f + ".j2").render(context) for f in GENERATED_FILES}
+
+
+def render(template: str, context: dict[str, object]) -> str:
+    """Render ``codegen/templates/<template>.j2``; a missing variable raises UndefinedError."""
+    return environment().get_template(template + ".j2").render(context)
+
+
+def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
+    """Every generated file of ``robot`` by name, in GENERATED_FILES order (see layouts_context)."""
+    return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi))}
 
 
 def write_all(robot: RobotConfig, out_dir: str | Path) -> list[Path]:

@@ -35,7 +35,7 @@ from codegen.abi import RUNTIME_ABI
 
 from .config import RobotConfig
 
-__all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
+__all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
            "load_path", "sanitizer_env", "cdef"]
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -46,6 +46,9 @@ BUILD_ROOT = _ROOT / "build" / "native"
 #: The flags of every runtime source on the host.
 STRICT_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion",
                 "-Werror", "-fno-exceptions", "-fno-rtti", "-fPIC")
+#: The flags of every runtime source for the RP2040 (arm-none-eabi-g++).
+TARGET_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-fno-exceptions", "-fno-rtti", "-std=c++17", "-Wall",
+                "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror")
 #: Added to every compile and the link of the sanitizer variant.
 SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g")
 #: The flags of cffi's own wrapper source.

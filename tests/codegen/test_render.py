@@ -1,0 +1,109 @@
+"""The generator (codegen/): deterministic output, a strict environment, every layout of the
+plan derived (never listed), the one naming rule, and one ABI number on both sides."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import jinja2
+import pytest
+
+from codegen import GENERATED_FILES, RUNTIME_ABI, render_all, write_all
+from codegen.layouts import robot_layouts
+from codegen.render import environment, layouts_context, render
+from tinydsm.agent import plan_allocations
+from tinydsm.config import load_robot
+from tinydsm.errors import ConfigError
+
+
+def robot(policy: str = "compact", **changes):
+    r = load_robot()
+    return dataclasses.replace(r, memory=dataclasses.replace(r.memory, policy=policy), **changes)
+
+
+def struct_names(header: str) -> list[str]:
+    return re.findall(r"^struct (\w+) \{", header, flags=re.M)
+
+
+@pytest.mark.parametrize("policy", ["paper", "compact"])
+def test_rendering_twice_gives_the_same_bytes(policy):
+    assert render_all(robot(policy)) == render_all(robot(policy))
+    assert list(render_all(robot(policy))) == list(GENERATED_FILES)
+
+
+def test_writing_leaves_an_unchanged_file_untouched(tmp_path):
+    (path,) = write_all(robot(), tmp_path)
+    stamp = path.stat().st_mtime_ns
+    write_all(robot(), tmp_path)
+    assert path.stat().st_mtime_ns == stamp
+    assert path.read_text() == render_all(robot())["dsm_layouts.hpp"]
+
+
+def test_the_environment_is_strict_and_whitespace_exact():
+    env = environment()
+    assert env.undefined is jinja2.StrictUndefined
+    assert env.trim_blocks and env.lstrip_blocks and env.keep_trailing_newline
+    context = layouts_context(robot())
+    del context["structs"]
+    with pytest.raises(jinja2.UndefinedError):
+        render("dsm_layouts.hpp", context)
+
+
+def test_the_banner_names_generator_and_config_and_has_no_timestamp():
+    header = render_all(robot("paper"))["dsm_layouts.hpp"]
+    first = header.splitlines()[:4]
+    assert "millirobot" in first[0] and "paper" in first[0] and "codegen" in "".join(first)
+    assert not re.search(r"\d{4}-\d\d-\d\d|\d\d:\d\d", header)
+    assert f"#if TDSM_RUNTIME_ABI != {RUNTIME_ABI}\n#error regenerate" in header
+
+
+@pytest.mark.parametrize("policy, meta", [("paper", {"ArenaAllocator", "BuddyAllocator", "BuddyFreeLink"}),
+                                          ("compact", {"ArenaAllocator", "LearnerSlots"})])
+def test_every_layout_of_the_plan_and_of_mm_is_declared_once(policy, meta):
+    r = robot(policy)
+    names = struct_names(render_all(r)["dsm_layouts.hpp"])
+    assert len(names) == len(set(names))
+    planned = {q.layout.name for q in plan_allocations(r)}
+    assert set(names) == planned | meta
+
+
+def test_the_layouts_follow_the_plan_when_the_robot_changes():
+    # Drop the sequence skills and their step lists: the header follows, nothing to edit.
+    r = robot()
+    atomic = tuple(s for s in r.skills if s.kind != "sequence")
+    fewer = dataclasses.replace(r, skills=atomic)
+    names = set(struct_names(render_all(fewer)["dsm_layouts.hpp"]))
+    assert not any(n.startswith("SequenceSteps") for n in names)
+    assert f"KgTable{len(atomic)}" in names
+
+
+def test_nested_layouts_come_before_their_users(monkeypatch):
+    from tinydsm.layout import UINT8, UINT32, Layout
+    from tinydsm.memory import Module, Request
+
+    inner = Layout("Inner", [("a", UINT8)])
+    outer = Layout("Outer", [("x", UINT32), ("inner", inner, 2)])
+    monkeypatch.setattr("codegen.layouts.plan_allocations",
+                        lambda r: [Request(Module.AGENT, outer, "agent/outer", "startup")])
+    layouts, _ = robot_layouts(robot())
+    assert [layout.name for layout in layouts][:2] == ["Inner", "Outer"]
+
+
+def test_two_different_layouts_with_one_name_are_refused(monkeypatch):
+    from tinydsm.layout import UINT8, UINT16, Layout
+    from tinydsm.memory import Module, Request
+
+    plan = [Request(Module.AGENT, Layout("Twin", [("a", UINT8)]), "agent/a", "startup"),
+            Request(Module.AGENT, Layout("Twin", [("a", UINT16)]), "agent/b", "startup")]
+    monkeypatch.setattr("codegen.layouts.plan_allocations", lambda r: plan)
+    with pytest.raises(ValueError, match="Twin"):
+        robot_layouts(robot())
+
+
+@pytest.mark.parametrize("name", ["class", "2fast", "dsm_robot", "_Hidden", "a__b"])
+def test_a_robot_name_that_is_no_c_identifier_is_refused_naming_the_key(name):
+    with pytest.raises(ConfigError) as info:
+        render_all(robot(name=name))
+    assert info.value.key == "name"
+

@@ -1,0 +1,52 @@
+"""The equality tests again, on the runtime built with AddressSanitizer and UBSan.
+
+A plain Python cannot load an ASan module, so they run in a subprocess with libasan
+preloaded (native_build.sanitizer_env); any out-of-bounds access or undefined behaviour
+aborts it. A deliberate overrun shows that the sanitizers are really there."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tinydsm import native_build
+from tinydsm.config import load_robot
+
+pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
+
+HERE = Path(__file__).resolve().parent
+EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equality.py"]
+
+
+@pytest.fixture(scope="session")
+def sanitized() -> native_build.NativeBuild:
+    return native_build.build(load_robot(), sanitize=True)
+
+
+def run_sanitized(sanitized, argv: list[str]) -> subprocess.CompletedProcess:
+    env = native_build.sanitizer_env()
+    env["TINYDSM_NATIVE_SO"] = str(sanitized.path)
+    return subprocess.run([sys.executable, *argv], cwd=HERE.parent.parent, env=env, capture_output=True,
+                          text=True, timeout=900)
+
+
+def test_the_equality_tests_pass_under_the_sanitizers(sanitized):
+    result = run_sanitized(sanitized, ["-m", "pytest", "-q", "-p", "no:cacheprovider",
+                                       *(str(HERE / f) for f in EQUALITY)])
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
+    assert " passed" in result.stdout and "skipped" not in result.stdout
+
+
+def test_the_sanitizers_catch_an_overrun(sanitized):
+    code = (f"from tinydsm.native_build import load_path\n"
+            f"m = load_path({str(sanitized.path)!r})\n"
+            f"r = m.ffi.new('dsm_rng *')\n"
+            f"out = m.ffi.new('uint32_t[1000]')\n"
+            f"m.lib.dsm_rng_fill_u32(r, out, 1001)\n")
+    result = run_sanitized(sanitized, ["-c", code])
+    assert result.returncode != 0
+    assert "heap-buffer-overflow" in result.stderr
