@@ -1,7 +1,8 @@
 """Shared test setup: hypothesis profiles.
 
 ``HYPOTHESIS_PROFILE=ci`` is derandomized (every run draws the same examples)
-and prints the reproduction blob on failure; ``dev`` (the default) is quicker.
+and prints the reproduction blob on failure; ``dev`` (the default) is quicker;
+``sanitized`` is the sanitizer build's rerun of the equality tests.
 """
 
 from __future__ import annotations
@@ -13,6 +14,9 @@ from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, max_examples=200, deadline=None, print_blob=True)
 settings.register_profile("dev", max_examples=50, deadline=None)
+# The equality tests' second run, on the sanitizer build (tests/csrc/test_sanitized.py):
+# derandomized like ci, with fewer examples, since the plain run already covers equality.
+settings.register_profile("sanitized", derandomize=True, max_examples=50, deadline=None, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 # On a failing property, hypothesis' pytest plugin imports libcst to suggest an

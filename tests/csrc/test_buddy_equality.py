@@ -190,40 +190,55 @@ def six_blocks_two_freed(native) -> Pair:
     return p
 
 
-def _uncoalesced(p: Pair) -> None:
-    a = p.py
-    a.set_node_state(node_at(a, 0, 0), NODE_FREE)
-    a._push(0, 0)
+def tiny(native) -> Pair:
+    """A 128 B heap with its first 64 B block live: root SPLIT, leaf 1 FREE on list 0."""
+    p = Pair(native, 128)
+    p.alloc(64)
+    return p
 
 
-def _cycle(p: Pair) -> None:
+def large(native) -> Pair:
+    """A 64 KiB heap (1,024 leaves) with one live block: the deepest nodes are far from it."""
+    p = Pair(native, 1 << 16)
+    p.alloc(64)
+    return p
+
+
+def uncoalesced(p: Pair) -> None:
+    """Leaf 0 FREE and listed, as a free() that forgot to coalesce would leave it."""
+    p.py.set_node_state(node_at(p.py, 0, 0), NODE_FREE)
+    p.py._push(0, 0)
+
+
+def cycle(p: Pair) -> None:
     head = p.py.free_head(0)
     p.py.link(p.py.link(head).get("next")).set("next", head)
 
 
-CORRUPTIONS: dict[str, tuple[Callable, Callable[[Pair], None], Invariant]] = {
-    "leaf under a used block": (fresh, lambda p: p.py.set_node_state(node_at(p.py, 256 + 192, 0), NODE_FREE),
-                                Invariant.BLOCK_UNDER_BLOCK),
-    "split cleared on an interior node": (fresh, lambda p: p.py.set_node_state(node_at(p.py, 0, 2), NODE_USED),
-                                          Invariant.BLOCK_UNDER_BLOCK),
-    "split set on a free block": (fresh, lambda p: p.py.set_node_state(node_at(p.py, 512, 3), NODE_SPLIT),
-                                  Invariant.NONE_UNDER_SPLIT),
-    "leaf marked split": (lambda n: Pair(n, 128), lambda p: (p.alloc(64), p.py.set_node_state(node_at(p.py, 0, 0),
-                                                                                              NODE_SPLIT)),
-                          Invariant.LEAF_SPLIT),
-    "uncoalesced buddies": (lambda n: Pair(n, 128), lambda p: (p.alloc(64), _uncoalesced(p)),
-                            Invariant.UNCOALESCED),
+def broken_back_link(p: Pair) -> None:
+    p.py.link(p.py.link(p.py.free_head(0)).get("next")).set("prev", NIL)
+
+
+def set_node(offset: int, order: int, state: int) -> Callable[[Pair], None]:
+    return lambda p: p.py.set_node_state(node_at(p.py, offset, order), state)
+
+
+CORRUPTIONS: dict[str, tuple[Callable[..., Pair], Callable[[Pair], None], Invariant]] = {
+    "leaf under a used block": (fresh, set_node(256 + 192, 0, NODE_FREE), Invariant.BLOCK_UNDER_BLOCK),
+    "split cleared on an interior node": (fresh, set_node(0, 2, NODE_USED), Invariant.BLOCK_UNDER_BLOCK),
+    "split set on a free block": (fresh, set_node(512, 3, NODE_SPLIT), Invariant.NONE_UNDER_SPLIT),
+    "leaf marked split": (tiny, set_node(0, 0, NODE_SPLIT), Invariant.LEAF_SPLIT),
+    "uncoalesced buddies": (tiny, uncoalesced, Invariant.UNCOALESCED),
     "link to a used block": (fresh, lambda p: p.py.link(p.py.free_head(1)).set("next", 0), Invariant.LIST_NOT_FREE),
-    "broken back link": (six_blocks_two_freed, lambda p: p.py.link(p.py.link(p.py.free_head(0)).get("next"))
-                         .set("prev", NIL), Invariant.LIST_PREV),
-    "free-list cycle": (six_blocks_two_freed, _cycle, Invariant.LIST_CYCLE),
+    "broken back link": (six_blocks_two_freed, broken_back_link, Invariant.LIST_PREV),
+    "free-list cycle": (six_blocks_two_freed, cycle, Invariant.LIST_CYCLE),
     "free block missing from its list": (fresh, lambda p: p.py.meta.set("free_head", NIL, 3), Invariant.LIST_COUNT),
     "free head out of range": (fresh, lambda p: p.py.meta.set("free_head", 999, 0), Invariant.LIST_INDEX),
     "misaligned free head": (fresh, lambda p: p.py.meta.set("free_head", 5, 3), Invariant.LIST_INDEX),
     "corrupt header": (fresh, lambda p: p.py.meta.set("heap_bytes", 2048), Invariant.HEADER),
     "bits past the last node": (fresh, lambda p: p.py.set_node_state(31, NODE_USED), Invariant.UNUSED_TREE_BITS),
-    "the deepest node of a large heap": (lambda n: Pair(n, 1 << 16), lambda p: (p.alloc(64), p.py.set_node_state(
-        p.py.nodes - 1, NODE_USED)), Invariant.BLOCK_UNDER_BLOCK),
+    "the deepest node of a large heap": (large, lambda p: p.py.set_node_state(p.py.nodes - 1, NODE_USED),
+                                         Invariant.BLOCK_UNDER_BLOCK),
 }
 
 

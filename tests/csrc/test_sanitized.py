@@ -30,6 +30,7 @@ def sanitized() -> native_build.NativeBuild:
 def run_sanitized(sanitized, argv: list[str]) -> subprocess.CompletedProcess:
     env = native_build.sanitizer_env()
     env["TINYDSM_NATIVE_SO"] = str(sanitized.path)
+    env["HYPOTHESIS_PROFILE"] = "sanitized"
     return subprocess.run([sys.executable, *argv], cwd=HERE.parent.parent, env=env, capture_output=True,
                           text=True, timeout=900)
 
