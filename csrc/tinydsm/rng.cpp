@@ -34,16 +34,6 @@ Rng Rng::from_splitmix(uint64_t a, uint64_t b) {
     return r;
 }
 
-Rng Rng::load(const uint8_t* p) {
-    return Rng{{load_u32(p), load_u32(p + 4), load_u32(p + 8), load_u32(p + 12)}};
-}
-
-void Rng::store(uint8_t* p) const {
-    for (uint32_t i = 0; i < 4; ++i) {
-        store_u32(p + 4 * i, s[i]);
-    }
-}
-
 uint32_t Rng::next_u32() {
     const uint32_t result = rotl(s[1] * 5u, 7) * 9u;
     const uint32_t t = s[1] << 9;

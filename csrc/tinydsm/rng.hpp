@@ -18,7 +18,7 @@ constexpr uint32_t STREAM_WORLD = 2;
 /// O(1). Never fails. Two 64-bit multiplies (__aeabi_lmul on ARMv6-M).
 uint64_t splitmix64(uint64_t& state);
 
-/// xoshiro128** state: four uint32 words (16 bytes; AgentState.rng in the image).
+/// xoshiro128** state: four uint32 words (16 bytes, as AgentState.rng holds them).
 class Rng {
 public:
     uint32_t s[4];
@@ -31,12 +31,6 @@ public:
     /// The state made of two SplitMix64 outputs; the all-zero state (a fixed point of
     /// xoshiro: it would output 0 forever) becomes (1, 0, 0, 0). O(1). Never fails.
     static Rng from_splitmix(uint64_t a, uint64_t b);
-
-    /// The state stored as four little-endian words at `p` (16 bytes, any alignment). O(1).
-    static Rng load(const uint8_t* p);
-
-    /// Store the state as four little-endian words at `p` (16 bytes, any alignment). O(1).
-    void store(uint8_t* p) const;
 
     /// The next 32-bit output. O(1). Never fails.
     uint32_t next_u32();

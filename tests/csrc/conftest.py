@@ -9,6 +9,7 @@ build that way.
 from __future__ import annotations
 
 import os
+import shutil
 
 import pytest
 
@@ -25,4 +26,6 @@ def native():
     path = os.environ.get(NATIVE_SO)
     if path:
         return native_build.load_path(path)
+    if shutil.which("g++") is None:
+        pytest.skip("g++ is not installed (scripts/toolchain installs it)")
     return native_build.load(load_robot())

@@ -19,7 +19,8 @@ from tinydsm.config import load_robot
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
 HERE = Path(__file__).resolve().parent
-EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equality.py"]
+EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equality.py",
+            "test_memory_map_equality.py"]
 
 
 @pytest.fixture(scope="session")
