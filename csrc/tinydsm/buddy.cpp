@@ -96,9 +96,10 @@ void BuddyAllocator::set_free_head(uint32_t order, uint16_t index) {
 }
 
 uint8_t BuddyAllocator::order_for(uint32_t nbytes) const {
-    // The smallest k with min_block << k >= nbytes (Python: bit_length(nbytes - 1) - min_shift).
+    // The smallest k with min_block << k >= nbytes (Python: bit_length(nbytes - 1) - min_shift),
+    // capped at top_order so that no request can shift past the heap size.
     uint8_t k = 0;
-    while ((spec_.min_block << k) < nbytes) {
+    while (k < top_ && (spec_.min_block << k) < nbytes) {
         ++k;
     }
     return k;

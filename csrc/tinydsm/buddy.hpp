@@ -94,7 +94,8 @@ public:
     /// block); CORRUPT as for alloc.
     AllocResult free(uint32_t offset);
 
-    /// The block size a request of nbytes (1..heap_bytes) occupies. O(log N).
+    /// The block size a request of nbytes (1..heap_bytes) occupies; heap_bytes for a larger
+    /// one. O(log N).
     uint32_t block_bytes(uint32_t nbytes) const { return spec_.min_block << order_for(nbytes); }
 
     /// The 2-bit state of tree node `node` (< 4 * tree bytes). O(1).
