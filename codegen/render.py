@@ -89,8 +89,12 @@ def write_all(robot: RobotConfig, out_dir: str | Path) -> list[Path]:
         data = text.encode()
         if not (path.exists() and path.read_bytes() == data):
             fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{fname}.")
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-            os.replace(tmp, path)
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(data)
+                os.replace(tmp, path)
+            except BaseException:
+                os.unlink(tmp)
+                raise
         paths.append(path)
     return paths
