@@ -15,6 +15,7 @@ from codegen.render import environment, layouts_context, render
 from tinydsm.agent import plan_allocations
 from tinydsm.config import load_robot
 from tinydsm.errors import ConfigError
+from tinydsm.layout import Layout
 
 
 def robot(policy: str = "compact", **changes):
@@ -58,14 +59,17 @@ def test_the_banner_names_generator_and_config_and_has_no_timestamp():
     assert f"#if TDSM_RUNTIME_ABI != {RUNTIME_ABI}\n#error regenerate" in header
 
 
-@pytest.mark.parametrize("policy, meta", [("paper", {"ArenaAllocator", "BuddyAllocator", "BuddyFreeLink"}),
-                                          ("compact", {"ArenaAllocator", "LearnerSlots"})])
+@pytest.mark.parametrize("policy, meta", [
+    ("paper", {"ArenaAllocator", "BuddyAllocator", "BuddyFreeLink", "MemoryStats"}),
+    ("compact", {"ArenaAllocator", "LearnerSlots", "MemoryStats"})])
 def test_every_layout_of_the_plan_and_of_mm_is_declared_once(policy, meta):
     r = robot(policy)
     names = struct_names(render_all(r)["dsm_layouts.hpp"])
     assert len(names) == len(set(names))
     planned = {q.layout.name for q in plan_allocations(r)}
-    assert set(names) == planned | meta
+    nested = {f.type.name for q in plan_allocations(r) for f in q.layout if isinstance(f.type, Layout)}
+    assert nested == {"SkillHandle"}
+    assert set(names) == planned | nested | meta
 
 
 def test_the_layouts_follow_the_plan_when_the_robot_changes():
@@ -75,7 +79,8 @@ def test_the_layouts_follow_the_plan_when_the_robot_changes():
     fewer = dataclasses.replace(r, skills=atomic)
     names = set(struct_names(render_all(fewer)["dsm_layouts.hpp"]))
     assert not any(n.startswith("SequenceSteps") for n in names)
-    assert f"KgTable{len(atomic)}" in names
+    edges = sum(len(s.requires) for s in atomic)
+    assert f"KgTable{len(atomic)}x{edges}" in names and f"SkillTable{len(atomic)}" in names
 
 
 def test_nested_layouts_come_before_their_users(monkeypatch):

@@ -36,8 +36,9 @@ class CMap:
                 meta=meta["buddy heap"], heap=region["Heap"].base, heap_bytes=b.heap_bytes,
                 min_block=b.min_block, alignment=b.alignment))
             assert self.lib.dsm_buddy_init(self.buf, len(self.image), self.buddy) == 0
-        self.slots = next(((addr, layout.size) for what, layout, addr in mm._plan.meta
-                           if what == "learner slots"), None)
+        # the map's own bookkeeping (live bits, in-use bytes), not an allocator's
+        self.bookkeeping = [(addr, layout.size) for what, layout, addr in mm._plan.meta
+                            if what in ("learner slots", "memory stats")]
 
     def alloc(self, request) -> int:
         """Allocate as MemoryMap._take does, zero the record as MemoryMap._hold does."""
@@ -63,8 +64,7 @@ class CMap:
 
     def same_as_model(self) -> None:
         model = bytearray(self.mm.sram)
-        if self.slots is not None:  # the live bits are the agent's bookkeeping, not an allocator's
-            addr, size = self.slots
+        for addr, size in self.bookkeeping:
             model[addr:addr + size] = self.image[addr:addr + size]
         assert self.image == model
 
