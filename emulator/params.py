@@ -10,7 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-__all__ = ["WorldParams", "GRAVITY_MM_S2"]
+from tinydsm.sas import TAU_MAX_MS
+
+__all__ = ["WorldParams", "GRAVITY_MM_S2", "BOUNDS", "POSE_LIMIT_MM"]
 
 #: Standard gravity in mm/s^2; friction forces are coefficient * mass * g.
 GRAVITY_MM_S2 = 9810.0
@@ -76,26 +78,34 @@ class WorldParams:
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ValueError(f"world.{f.name} must be a number, got {value!r}")
-            if not math.isfinite(value):
+            if isinstance(value, float) and not math.isfinite(value):
                 raise ValueError(f"world.{f.name} must be finite, got {value!r}")
-        positive = (
-            "body_length_mm", "body_width_mm", "mass_g", "track_width_mm",
-            "arena_width_mm", "arena_height_mm", "free_speed_mm_s", "stall_force_mn",
-            "rolling_resistance", "lateral_friction", "camera_step_mm", "camera_step_deg",
-            "rest_speed_mm_s", "max_settle_ms", "physics_step_ms",
-        )
-        for name in positive:
-            _check(self, name, getattr(self, name) > 0, "> 0")
-        for name in ("yaw_damping", "push_max_ms", "camera_sigma_mm", "camera_sigma_deg",
-                     "camera_latency_ms", "overhead_ms", "wall_margin_mm"):
-            _check(self, name, getattr(self, name) >= 0, ">= 0")
-        for name in ("gain_left", "gain_right"):
-            _check(self, name, 0 < getattr(self, name) <= 2, "in (0, 2]")
-        _check(self, "dead_zone", 0 <= self.dead_zone < 1, "in [0, 1)")
-        _check(self, "physics_step_ms", self.physics_step_ms <= self.max_stable_step_ms(),
-               f"<= {self.max_stable_step_ms():.3g} (explicit damping stability)")
+            lo, lo_open, hi = BOUNDS[f.name]  # compared exactly: a huge integer is refused, not overflowed
+            if value < lo or (lo_open and value == lo) or value > hi:
+                raise ValueError(f"world.{f.name} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], "
+                                 f"got {_shown(value)}")
+        _check(self, "dead_zone", self.dead_zone < 1, "in [0, 1)")
         half = min(self.arena_width_mm, self.arena_height_mm) / 2
         _check(self, "wall_margin_mm", self.wall_margin_mm < half, f"< {half:g} (half the arena)")
+        stable = self.max_stable_step_ms()
+        if self.physics_step_ms > stable:
+            # name what the user changed: a light body shortens the stable step, not the step itself
+            changed = [n for n in _STABILITY_KEYS if getattr(self, n) != _DEFAULTS[n]]
+            if self.physics_step_ms != _DEFAULTS["physics_step_ms"] or not changed:
+                _check(self, "physics_step_ms", False, f"<= {stable:.3g} (explicit damping stability)")
+            _check(self, changed[0], False, f"such that the stable physics step ({stable:.3g} ms) is at least "
+                                            f"physics_step_ms ({self.physics_step_ms:g} ms); or lower physics_step_ms")
+
+    def reach_mm(self) -> float:
+        """The farthest from the arena's origin one interaction can carry the robot, mm.
+
+        It starts inside the arena (reset_if_near_wall) and a wheel is never faster
+        than gain * free_speed; it drives for at most TAU_MAX_MS plus the push, then
+        coasts for at most max_settle_ms. Bounded by BOUNDS to below POSE_LIMIT_MM.
+        """
+        v = max(self.gain_left, self.gain_right) * self.free_speed_mm_s
+        return (max(self.arena_width_mm, self.arena_height_mm)
+                + v * (TAU_MAX_MS + self.push_max_ms + self.max_settle_ms) / 1000.0)
 
     def max_stable_step_ms(self) -> float:
         """Largest physics step for which the explicit velocity damping stays well-behaved.
@@ -111,6 +121,36 @@ class WorldParams:
         return 1000.0 / max(linear, yaw)
 
 
+def _shown(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
 def _check(p: WorldParams, name: str, ok: bool, what: str) -> None:
     if not ok:
-        raise ValueError(f"world.{name} must be {what}, got {getattr(p, name)!r}")
+        raise ValueError(f"world.{name} must be {what}, got {_shown(getattr(p, name))}")
+
+
+#: (lower bound, lower bound excluded, upper bound) of every field: what a millirobot on a
+#: table can mean (docs/world.md). They keep every pose inside the pose packet, Q16.16 mm in
+#: int32 (|x| < POSE_LIMIT_MM): arena + the reach of one interaction stays below it.
+BOUNDS: dict[str, tuple[float, bool, float]] = {
+    "body_length_mm": (0, True, 300), "body_width_mm": (0, True, 300), "mass_g": (1, False, 5000),
+    "track_width_mm": (0, True, 300), "arena_width_mm": (0, True, 5000), "arena_height_mm": (0, True, 5000),
+    "gain_left": (0, True, 2), "gain_right": (0, True, 2), "dead_zone": (0, False, 1),
+    "free_speed_mm_s": (0, True, 500), "stall_force_mn": (0, True, 10_000),
+    "rolling_resistance": (0, True, 1), "lateral_friction": (0, True, 5), "yaw_damping": (0, False, 1e6),
+    "push_max_ms": (0, False, 1000), "camera_sigma_mm": (0, False, 20), "camera_sigma_deg": (0, False, 20),
+    "camera_step_mm": (0, True, 10), "camera_step_deg": (0, True, 10), "camera_latency_ms": (0, False, 1000),
+    "rest_speed_mm_s": (0, True, 100), "max_settle_ms": (0, True, 10_000),
+    # at least 1 ms per interaction: an interaction of zero forces and tau would not advance time
+    "overhead_ms": (1, False, 60_000), "wall_margin_mm": (0, False, 5000),
+    # below 0.1 ms a run of minutes takes hours of wall time
+    "physics_step_ms": (0.1, False, 100),
+}
+#: The pose packet's range: Q16.16 mm in an int32.
+POSE_LIMIT_MM = 32767
+#: The fields max_stable_step_ms depends on.
+_STABILITY_KEYS = ("mass_g", "body_length_mm", "body_width_mm", "stall_force_mn", "free_speed_mm_s",
+                   "track_width_mm", "yaw_damping")
+_DEFAULTS = {f.name: f.default for f in fields(WorldParams)}

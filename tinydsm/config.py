@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
-from .fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
+from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
 from .naming import c_identifier
 from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
@@ -23,7 +23,8 @@ from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
     "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
-    "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST",
+    "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "check_minutes", "MAX_MINUTES",
+    "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES",
 ]
 
 #: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
@@ -33,6 +34,16 @@ LEARNER_KINDS = ("sa", "q", "random")
 PROGRESS_POST = ("complement", "literal", "slope")
 MAX_SKILLS = 32  # skill sets are uint32 bitmasks on the target
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
+MAX_CONFIG_BYTES = 1 << 20  #: a robot config is a few KiB; this refuses /dev/zero and the like
+_MAX_EXACT = 1 << 53  # integers beyond this have no exact double
+_Q16_LO, _Q16_HI = q16_to_float(Q16_MIN), q16_to_float(Q16_MAX)
+#: [memory] integer keys and their upper bounds: addresses and sizes are uint32 on the target.
+MEMORY_INT_MAX = {"buddy_min_block": 1 << 31, "buddy_heap_bytes": 1 << 31, "alignment": 4096,
+                  "sram_bytes": (1 << 32) - 1, "sdk_reserved_bytes": (1 << 32) - 1}
+#: What a run can mean: at most a day of simulated time.
+MAX_MINUTES = 24 * 60.0
+#: A payload at most this heavy, g (the body itself is at most world.mass_g's bound).
+MAX_PAYLOAD_G = 10_000.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -170,6 +181,14 @@ class ExperimentConfig:
 # --- reading helpers: each names the key it reads -------------------------------------------
 
 
+def _range(lo: float | None, hi: float | None) -> str:
+    if lo is None:
+        return f"must be at most {hi:g}"
+    if hi is None:
+        return f"must be at least {lo:g}"
+    return f"must be in [{lo:g}, {hi:g}]"
+
+
 class _Table:
     """A TOML table read with key paths for errors, refusing unknown keys at the end."""
 
@@ -195,16 +214,23 @@ class _Table:
 
     def number(self, k: str, default: Any = ..., *, positive: bool = False,
                lo: float | None = None, hi: float | None = None) -> float:
+        """A finite int or float in the key's range. An integer too large for a double is
+        compared exactly, so it is refused by its range, never by an OverflowError."""
         v = self.get(k, default, (int, float))
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(self.key(k), v, "must be finite")
         if positive and not v > 0:
-            raise ConfigError(self.key(k), v, "must be positive")
+            raise ConfigError(self.key(k), v, "must be positive" if hi is None else f"must be in (0, {hi:g}]")
         if lo is not None and v < lo or hi is not None and v > hi:
-            raise ConfigError(self.key(k), v, f"must be in [{lo}, {hi}]")
+            raise ConfigError(self.key(k), v, _range(lo, hi))
+        if isinstance(v, int) and abs(v) > _MAX_EXACT:  # no range given: still refuse what no double holds
+            raise ConfigError(self.key(k), v, "is too large")
         return v
 
     def q16(self, k: str, default: Any = ..., **kw: Any) -> int:
+        """A number stored as Q16.16; without its own bounds, the Q16.16 range bounds it."""
+        kw.setdefault("lo", _Q16_LO)
+        kw.setdefault("hi", _Q16_HI)
         return q16_from_float(float(self.number(k, default, **kw)))
 
     def integer(self, k: str, default: Any = ..., **kw: Any) -> int:
@@ -315,13 +341,18 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
     return SkillSpec(**kw)
 
 
+_UNIT_Q = ("alpha", "eps_start", "eps_end", "eps_decay")
+
+
 def _parse_learner(t: _Table) -> LearnerParams:
     kind = t.get("kind", "sa", (str,))
     if kind not in LEARNER_KINDS:
         raise ConfigError(t.key("kind"), kind, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
     sa_t, q_t = t.table("sa"), t.table("q")
     sa = SaParams(**{f.name: sa_t.q16(f.name, f.default / Q16_ONE, lo=0) for f in fields(SaParams)})
-    q = QParams(**{f.name: q_t.q16(f.name, f.default / Q16_ONE, lo=0) for f in fields(QParams)})
+    # alpha and epsilon are a rate and probabilities: at most 1
+    q = QParams(**{f.name: q_t.q16(f.name, f.default / Q16_ONE, lo=0, **({"hi": 1} if f.name in _UNIT_Q else {}))
+                   for f in fields(QParams)})
     for tab, params in ((sa_t, sa), (q_t, q)):
         tab.done()
         for name in ("step_gain", "step_min"):
@@ -330,12 +361,17 @@ def _parse_learner(t: _Table) -> LearnerParams:
     for tab, name, ok, what in (
         (sa_t, "T_step", sa.T_step > 0, "must be positive"),
         (sa_t, "T_end", sa.T_end > 0, "must be positive"),
-        (sa_t, "T_start", sa.T_start >= sa.T_end, "must be at least T_end"),
         (q_t, "eps_decay", 0 < q.eps_decay <= Q16_ONE, "must be in (0, 1]"),
-        (q_t, "eps_end", q.eps_end <= q.eps_start, "must be at most eps_start"),
     ):
         if not ok:
             raise ConfigError(tab.key(name), tab.data.get(name), what)
+    # an ordered pair blames the key the user set (both set: the first)
+    for tab, (a, va), (b, vb) in ((sa_t, ("T_start", sa.T_start), ("T_end", sa.T_end)),
+                                  (q_t, ("eps_start", q.eps_start), ("eps_end", q.eps_end))):
+        if va < vb:
+            if a in tab.data or b not in tab.data:
+                raise ConfigError(tab.key(a), tab.data.get(a, va / Q16_ONE), f"must be at least {b} ({vb / Q16_ONE:g})")
+            raise ConfigError(tab.key(b), tab.data[b], f"must be at most {a} ({va / Q16_ONE:g})")
     t.done()
     return LearnerParams(kind=kind, sa=sa, q=q)
 
@@ -350,11 +386,25 @@ def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
         return cls(**dict(t.data))
     except (TypeError, ValueError) as exc:
         # the dataclass names its field first ("world.mass_g must be ..."): report that key
-        key = str(exc).split()[0]
+        key, _, problem = str(exc).partition(" ")
         field_name = key.rpartition(".")[2]
+        problem = problem.rpartition(", got ")[0] or problem  # the value is echoed by the error itself
         if field_name in t.data:
-            raise ConfigError(t.key(field_name), t.data[field_name], str(exc).partition(" ")[2]) from None
-        raise ConfigError(prefix, dict(t.data), str(exc)) from None
+            raise ConfigError(t.key(field_name), t.data[field_name], problem) from None
+        raise ConfigError(prefix, None, str(exc)) from None
+
+
+#: What a robot config must give: the others ([im], [learner], [memory], [world]) have defaults.
+_REQUIRED_TOP = ("name", "sas", "kg", "skills")
+_REQUIRED_TEXT = "name, [sas], [kg] and at least one [[skills]]"
+
+
+def _parse_memory(t: _Table) -> MemoryConfig:
+    for k, hi in MEMORY_INT_MAX.items():  # the allocators' own checks see only machine-sized integers
+        v = t.data.get(k)
+        if isinstance(v, int) and not isinstance(v, bool) and v > hi:
+            raise ConfigError(t.key(k), v, f"must be at most {hi} (sizes and addresses are uint32)")
+    return _parse_dataclass(MemoryConfig, t, "memory")
 
 
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
@@ -366,14 +416,23 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     from . import kg
 
     top = _Table(data, "")
-    name = c_identifier("name", top.get("name", "robot", (str,)))
+    for k in _REQUIRED_TOP:
+        if k not in top.data:
+            raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}")
+    name = c_identifier("name", top.get("name", ..., (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
+    for tab, keys in ((sas, ("sensors", "actuators")), (kgt, ("sensors", "actuators"))):
+        for k in keys:
+            if k not in tab.data:
+                raise ConfigError(tab.key(k), None, "is required (it may be empty)")
     initial = top.get("initial_action", "empty", (str,))
     if initial not in ("empty", "random"):
         raise ConfigError("initial_action", initial, "must be 'empty' or 'random'")
     im = _parse_im(top.table("im"))
     learner = _parse_learner(top.table("learner"))
-    raw_skills = top.get("skills", [], (list,))
+    raw_skills = top.get("skills", ..., (list,))
+    if not raw_skills:
+        raise ConfigError("skills", raw_skills, "must hold at least one skill")
     if len(raw_skills) > MAX_SKILLS:
         raise ConfigError("skills", len(raw_skills), f"at most {MAX_SKILLS} skills")
     skills = tuple(_parse_skill(_Table(s, f"skills[{i}]"), im, learner.kind) for i, s in enumerate(raw_skills))
@@ -381,9 +440,9 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
             c_identifier(tab.key(k), k)
-            tab.get(k, ..., (str,))
+            c_identifier(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
     kgt.done()
-    memory = _parse_dataclass(MemoryConfig, top.table("memory"), "memory")
+    memory = _parse_memory(top.table("memory"))
     world = _parse_dataclass(WorldParams, top.table("world"), "world")
     robot = RobotConfig(
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
@@ -397,34 +456,57 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
 
 
 def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
+    """The TOML document at ``path`` (None: the built-in robot); UTF-8 and at most
+    MAX_CONFIG_BYTES, else a ConfigError naming ``--<what>``."""
+    key = f"--{what}"
     try:
         if path is None:
-            text = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+            raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
         else:
-            text = Path(path).read_text()
+            with open(path, "rb") as fh:
+                raw = fh.read(MAX_CONFIG_BYTES + 1)
     except OSError as exc:
-        raise ConfigError(f"--{what}", str(path), exc.strerror or "cannot be read") from None
+        raise ConfigError(key, str(path), exc.strerror or "cannot be read") from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(key, str(path), f"is larger than {MAX_CONFIG_BYTES >> 10} KiB; not a config")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
+                                          f"{exc.start}); TOML files are UTF-8") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"--{what}", str(path), f"malformed TOML: {exc}") from None
+        raise ConfigError(key, str(path), f"malformed TOML: {exc}") from None
 
 
 def load_robot(path: str | Path | None = None) -> RobotConfig:
     """The robot config at ``path``; None is the built-in millirobot."""
-    return parse_robot(_read_toml(path, "config"))
+    data = _read_toml(path, "config")
+    if not data:  # an empty or comments-only file, /dev/null
+        raise ConfigError("--config", str(path), f"holds no robot: a robot config needs {_REQUIRED_TEXT}")
+    return parse_robot(data)
+
+
+def check_minutes(key: str, minutes: float) -> None:
+    """A run's length: finite, positive and at most MAX_MINUTES (a day of simulated time)."""
+    if not math.isfinite(minutes):
+        raise ConfigError(key, minutes, "must be finite")
+    if not 0 < minutes <= MAX_MINUTES:
+        raise ConfigError(key, minutes, f"must be in (0, {MAX_MINUTES:g}] simulated minutes (a day)")
 
 
 def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
                      seed: int | None = None, health: str | None = None) -> ExperimentConfig:
     t = _Table(data, "")
-    m_file, s_file = t.number("minutes", 15.0), t.get("seed", 1, (int,))
-    m = minutes if minutes is not None else m_file  # the command line overrides the file
-    if not m > 0 or not math.isfinite(m):
-        raise ConfigError("minutes", m, "must be positive")
+    m_file, s_file = t.number("minutes", 15.0, positive=True, hi=MAX_MINUTES), t.get("seed", 1, (int,))
+    m = m_file
+    if minutes is not None:  # the command line overrides the file
+        check_minutes("--minutes", minutes)
+        m = minutes
     s = seed if seed is not None else s_file
     if not 0 <= s < 1 << 64:
-        raise ConfigError("seed", s, "must be in [0, 2**64)")
+        raise ConfigError("--seed" if seed is not None else "seed", s, "must be in [0, 2**64)")
     h_file = t.get("health", DEFAULT_HEALTH, (str,))
     h = health if health is not None else h_file
     for value in (h_file, h):  # the file's value is checked even when the command line overrides it
@@ -436,10 +518,11 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
         kind = e.get("kind", ..., (str,))
         if kind != "payload":
             raise ConfigError(e.key("kind"), kind, "must be 'payload'")
-        at = e.number("at_min", ..., lo=0)
+        at = e.number("at_min", ..., lo=0, hi=MAX_MINUTES)
         if at >= m:
             raise ConfigError(e.key("at_min"), at, f"is not before the end of the run ({m} min)")
-        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True))))
+        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True,
+                                                                                   hi=MAX_PAYLOAD_G))))
         e.done()
     t.done()
     return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)),

@@ -6,17 +6,34 @@ with no traceback and nothing written.
 
 from __future__ import annotations
 
-__all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError"]
+__all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError", "SHOWN_CHARS"]
+
+#: A value read from a file is cut to this many characters: the line must stay readable.
+SHOWN_CHARS = 60
+#: A command-line argument (key ``--x``, e.g. a path) is echoed as typed, up to this.
+SHOWN_ARG_CHARS = 1000
+
+
+def shown(value: object, limit: int = SHOWN_CHARS) -> str:
+    """``repr(value)`` cut to ``limit`` characters (repr escapes control characters)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 class TinyDsmError(Exception):
-    """Base of every error the user can act on."""
+    """Base of every error the user can act on.
+
+    ``value`` None means the key was not given (TOML has no null, and an absent
+    command-line option is None): the message then reads ``key: problem``.
+    """
 
     def __init__(self, key: str, value: object, problem: str) -> None:
         self.key = key
         self.value = value
         self.problem = problem
-        super().__init__(f"{key} = {value!r}: {problem}")
+        limit = SHOWN_ARG_CHARS if key.startswith("--") else SHOWN_CHARS
+        where = key if value is None else f"{key} = {shown(value, limit)}"
+        super().__init__(f"{where}: {problem}")
 
 
 class ConfigError(TinyDsmError):
