@@ -1,7 +1,8 @@
 """The ``tinydsm`` command line: one entry point, one subcommand per experiment.
 
 Each subcommand lives in ``tinydsm.commands.<name>`` with ``add_arguments`` and
-``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2.
+``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
+Ctrl-C becomes one line and exit 130, with nothing written (commands/common.py).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import importlib
 import os
 import sys
 
+from .commands.common import INTERRUPTED
 from .errors import TinyDsmError
 
 __all__ = ["main", "COMMANDS"]
@@ -24,6 +26,13 @@ COMMANDS = {
     "adapt": "the load-change experiment of Sec. V-B",
     "square": "accuracy of the MOVE SQUARE skill after development (Sec. V-C)",
 }
+
+
+#: Every command's help ends with what it does with bad input and with Ctrl-C.
+EPILOG = ("A bad config or argument is refused with one line naming the key, exit status 2. "
+          "Ctrl-C stops the command with one line, exit status 130")
+EPILOG_OUT = (", and writes nothing: the --out folder is left as it was (results are staged and "
+              "moved into it only when the command completes).")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -40,21 +49,27 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"tinydsm.commands.{name}")
         p = sub.add_parser(name, help=help_, description=help_)
         module.add_arguments(p)
+        p.epilog = EPILOG + (EPILOG_OUT if "--out" in p._option_string_actions else ".")
         p.set_defaults(_run=module.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 2
+    command = "tinydsm"
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 2
+        command = f"tinydsm {args.command}"
         return int(args._run(args))
     except TinyDsmError as exc:
-        print(f"tinydsm {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # by now workers are terminated and staged files removed
+        print(f"{command}: interrupted; nothing written", file=sys.stderr)
+        return INTERRUPTED
     except BrokenPipeError:  # the reader went away (`tinydsm run | head`): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

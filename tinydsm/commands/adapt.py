@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from ..config import Event, ExperimentConfig
+from ..config import MAX_PAYLOAD_G, Event, ExperimentConfig
 from ..errors import UsageError
-from ..experiments import Job, RunRecord, run_jobs
+from ..experiments import Job, RunRecord
 from ..fixed import q16_to_float
 from ..plots import SKILL_COLOURS, plt, save_figure
 from .common import (
@@ -22,9 +22,9 @@ from .common import (
     check_counts,
     fmt_min,
     markdown_table,
-    prepare_out,
-    progress,
+    output_folder,
     robot_from,
+    run_all,
     seed_range,
     seeds_flag,
     write_json,
@@ -39,7 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_seeds(p, default=5)
     add_minutes(p, default=18.0)
     p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
-    p.add_argument("--grams", type=float, default=380.0, metavar="G", help="payload mass (default: 380 g)")
+    p.add_argument("--grams", type=float, default=380.0, metavar="G", help=f"payload mass, at most {MAX_PAYLOAD_G:g} g (default: 380 g)")
     add_workers(p)
     add_out(p, "out/adapt")
 
@@ -86,59 +86,60 @@ def analyse(r: RunRecord, at: float, thresholds: dict[str, float]) -> dict[str, 
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
-    if args.grams <= 0:
-        raise UsageError("--grams", args.grams, "must be positive")
-    if not 0 <= args.at < args.minutes:
+    if not math.isfinite(args.grams):
+        raise UsageError("--grams", args.grams, "must be finite")
+    if not 0 < args.grams <= MAX_PAYLOAD_G:
+        raise UsageError("--grams", args.grams, f"must be in (0, {MAX_PAYLOAD_G:g}] g")
+    if not 0 <= args.at < args.minutes:  # NaN fails too
         raise UsageError("--at", args.at, f"must be within the run (0 <= at < {args.minutes:g} min)")
-    robot = robot_from(args)
+    robot = robot_from(args, develops=True)
     event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
             for s in seed_range(args)]
-    out = prepare_out(args.out)
-    with progress(len(jobs), "adapt", unit="runs") as bar:
-        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
-    thresholds = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
-    per_run = [analyse(r, args.at, thresholds) for r in records]
-    names = list(thresholds)
+    with output_folder(args.out) as out:
+        records = run_all(jobs, args.workers, "adapt")
+        thresholds = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
+        per_run = [analyse(r, args.at, thresholds) for r in records]
+        names = list(thresholds)
 
-    table = []
-    for n in names:
-        drops = [a[n]["drop"] for a in per_run if not math.isnan(a[n]["drop"])]
-        fell = sum(a[n]["fell_below_threshold"] for a in per_run)
-        rel = [a[n]["relearn_min"] for a in per_run if a[n]["relearn_min"] is not None]
-        spike = [a[n]["m_after_max"] / a[n]["m_before_mean"] for a in per_run
-                 if a[n]["m_before_mean"] > 0 and not math.isnan(a[n]["m_after_max"])]
-        table.append([n, f"{np.mean(drops):.3f}" if drops else "—", f"{fell}/{len(per_run)}",
-                      fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
-                      f"{np.median(spike):.1f}×" if spike else "—"])
-    md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
-                         "relearned", "motivation spike (median)"], table)
-    write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
-        {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
+        table = []
+        for n in names:
+            drops = [a[n]["drop"] for a in per_run if not math.isnan(a[n]["drop"])]
+            fell = sum(a[n]["fell_below_threshold"] for a in per_run)
+            rel = [a[n]["relearn_min"] for a in per_run if a[n]["relearn_min"] is not None]
+            spike = [a[n]["m_after_max"] / a[n]["m_before_mean"] for a in per_run
+                     if a[n]["m_before_mean"] > 0 and not math.isnan(a[n]["m_after_max"])]
+            table.append([n, f"{np.mean(drops):.3f}" if drops else "—", f"{fell}/{len(per_run)}",
+                          fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
+                          f"{np.median(spike):.1f}×" if spike else "—"])
+        md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
+                             "relearned", "motivation spike (median)"], table)
+        write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
+            {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
 
-    r0 = records[0]
-    fig, (ax_m, ax_f) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
-    for i, n in enumerate(names):
-        c = SKILL_COLOURS.get(n, f"C{i}")
-        ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
-        ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
-    for ax in (ax_m, ax_f):
-        ax.axvspan(args.at, min(args.at + 9, args.minutes), color="grey", alpha=0.15)
-        ax.axvline(args.at, color="tab:orange", ls="--")
-        ax2 = ax.twinx()
-        ax2.step(r0.t_min, r0.experience, where="post", color="k", ls=":", lw=1.1)
-        ax2.set_ylabel("experience $E_t$")
-        ax2.set_ylim(0, len(names) + 0.5)
-    ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
-    ax_m.set_ylabel("motivation $m$")
-    ax_f.set_ylabel("fitness $f$")
-    ax_f.set_xlabel("simulated time [min]")
-    ax_m.legend(ncol=len(names), fontsize=8)
-    ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W shaded), seed {r0.seed}")
-    save_figure(fig, out / "adapt.png")
-    (out / "summary.md").write_text(
-        f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"
-        f"\n\n{md}\n\n![adaptation](adapt.png)\n")
-    print(md)
-    print(f"wrote {out}/summary.md, results.json, adapt.png")
+        r0 = records[0]
+        fig, (ax_m, ax_f) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+        for i, n in enumerate(names):
+            c = SKILL_COLOURS.get(n, f"C{i}")
+            ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
+            ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
+        for ax in (ax_m, ax_f):
+            ax.axvspan(args.at, min(args.at + 9, args.minutes), color="grey", alpha=0.15)
+            ax.axvline(args.at, color="tab:orange", ls="--")
+            ax2 = ax.twinx()
+            ax2.step(r0.t_min, r0.experience, where="post", color="k", ls=":", lw=1.1)
+            ax2.set_ylabel("experience $E_t$")
+            ax2.set_ylim(0, len(names) + 0.5)
+        ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
+        ax_m.set_ylabel("motivation $m$")
+        ax_f.set_ylabel("fitness $f$")
+        ax_f.set_xlabel("simulated time [min]")
+        ax_m.legend(ncol=len(names), fontsize=8)
+        ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W shaded), seed {r0.seed}")
+        save_figure(fig, out / "adapt.png")
+        (out / "summary.md").write_text(
+            f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"
+            f"\n\n{md}\n\n![adaptation](adapt.png)\n")
+        print(md)
+    print(f"wrote {args.out}/summary.md, results.json, adapt.png")
     return 0

@@ -1,22 +1,47 @@
-"""Arguments and helpers shared by the subcommands."""
+"""Arguments and helpers shared by the subcommands.
+
+Two mechanisms every command that writes results uses, defined here once:
+
+- ``output_folder``: the files are staged in a hidden folder beside ``--out`` and
+  moved into it only when the command completes, so a refused input, an error or
+  an interrupt (Ctrl-C) leaves ``--out`` exactly as it was: nothing is written.
+- ``run_all``: the runs of an experiment across worker processes that ignore
+  SIGINT; on Ctrl-C the parent terminates and joins them, so none is orphaned and
+  a second Ctrl-C cannot deadlock them. The CLI then exits 130 with one line.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
+import os
+import shutil
+import signal
 import sys
+import tempfile
+from concurrent.futures import Executor, Future
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from tqdm import tqdm
 
-from ..config import LEARNER_KINDS, RobotConfig, load_robot
-from ..errors import UsageError
+from ..config import LEARNER_KINDS, MAX_MINUTES, RobotConfig, check_minutes, load_robot
+from ..errors import ConfigError, UsageError
 from ..metrics import HEALTH_SCOPES
 
 __all__ = ["add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
-           "positive", "write_json", "write_jsonl", "prepare_out", "markdown_table", "fmt_min"]
+           "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
+           "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
+
+#: Exit status of a command stopped by Ctrl-C (128 + SIGINT), as shells report it.
+INTERRUPTED = 130
+#: Upper bounds of the count arguments: far beyond any experiment, short of a hang.
+MAX_RUNS = 100_000
+MAX_WORKERS = 256
+SEED_LIMIT = 1 << 64  #: seeds are uint64
 
 
 def add_config(p: argparse.ArgumentParser) -> None:
@@ -28,12 +53,13 @@ def add_out(p: argparse.ArgumentParser, default: str) -> None:
 
 
 def add_seed(p: argparse.ArgumentParser, default: int = 1) -> None:
-    p.add_argument("--seed", type=int, default=default, metavar="N", help=f"random seed (default: {default})")
+    p.add_argument("--seed", type=int, default=default, metavar="N",
+                   help=f"random seed, 0 to 2**64 - 1 (default: {default})")
 
 
 def add_minutes(p: argparse.ArgumentParser, default: float = 15.0) -> None:
     p.add_argument("--minutes", type=float, default=default, metavar="M",
-                   help=f"simulated minutes per run (default: {default:g})")
+                   help=f"simulated minutes per run, at most {MAX_MINUTES:g} (default: {default:g})")
 
 
 def add_learner(p: argparse.ArgumentParser) -> None:
@@ -56,13 +82,20 @@ def health_from(args: argparse.Namespace) -> str | None:
 
 
 def positive(name: str, value: float | int) -> None:
+    if value != value:  # NaN
+        raise UsageError(name, value, "must be a number")
     if not value > 0:
         raise UsageError(name, value, "must be positive")
 
 
-def robot_from(args: argparse.Namespace) -> RobotConfig:
-    """The robot of --config (and --learner), refused here if its plan exceeds its budget."""
+def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConfig:
+    """The robot of --config (and --learner), refused here if its plan exceeds its budget.
+
+    ``develops``: the command compares or measures development, so a robot whose
+    skill pool is empty from the start (no motors, say) is refused, naming --config.
+    """
     from ..agent import memory_map
+    from ..development import has_masterable_skills
 
     robot = load_robot(args.config)
     memory_map(robot)
@@ -71,6 +104,10 @@ def robot_from(args: argparse.Namespace) -> RobotConfig:
         if learner not in LEARNER_KINDS:
             raise UsageError("--learner", learner, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
         robot = robot.with_learner(learner)
+    if develops and not has_masterable_skills(robot):
+        raise ConfigError("--config", args.config or "built-in",
+                          f"robot {robot.name} has no masterable skills (its body lacks what every skill "
+                          "needs, so its skill pool is empty): there is no development to measure")
     return robot
 
 
@@ -80,12 +117,101 @@ def progress(total: float, desc: str, unit: str = "min") -> tqdm:
                 bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
 
 
-def prepare_out(path: str) -> Path:
+def _ignore_sigint() -> None:
+    """From the first Ctrl-C on, the process only cleans up and exits: further ones are ignored."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: nothing to protect
+        pass
+
+
+@contextmanager
+def output_folder(path: str) -> Iterator[Path]:
+    """Yield a staging folder for the files of ``--out path``; move them into ``path`` on success.
+
+    ``path`` is checked up front (a UsageError, nothing created): it must not be
+    empty or a file, and its nearest existing folder must be writable (the staging
+    folder, ``.<name>.*.partial``, is made there). On any exception, Ctrl-C
+    included, the staging folder is removed and ``path`` is left as it was.
+    """
+    if not path:
+        raise UsageError("--out", path, "must name a folder")
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise UsageError("--out", path, "exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    anchor = out.absolute()
+    while not anchor.exists():
+        anchor = anchor.parent
+    if not anchor.is_dir():
+        raise UsageError("--out", path, f"{anchor} is a file, not a folder")
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name or 'out'}.", suffix=".partial", dir=anchor))
+    except OSError as exc:
+        raise UsageError("--out", path, f"cannot write in {anchor}: {exc.strerror or exc}") from None
+    try:
+        yield stage
+        try:
+            if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
+                return
+            out.mkdir(parents=True, exist_ok=True)
+            for f in sorted(stage.iterdir()):
+                os.replace(f, out / f.name)
+        except OSError as exc:
+            raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}") from None
+    except KeyboardInterrupt:
+        _ignore_sigint()
+        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+class _PoolExecutor(Executor):
+    """A ``concurrent.futures`` executor over ``multiprocessing.Pool``, whose workers
+    ignore SIGINT and which can be terminated (ProcessPoolExecutor cannot, in 3.11)."""
+
+    def __init__(self, workers: int) -> None:
+        self._pool = multiprocessing.get_context().Pool(workers, initializer=signal.signal,
+                                                       initargs=(signal.SIGINT, signal.SIG_IGN))
+
+    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
+        fut: Future = Future()
+        fut.set_running_or_notify_cancel()
+        self._pool.apply_async(fn, args, kwargs, callback=fut.set_result, error_callback=fut.set_exception)
+        return fut
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._pool.close()
+        if wait:
+            self._pool.join()
+
+    def terminate(self) -> None:
+        """Stop every worker now (SIGTERM) and wait for them: no orphan is left."""
+        self._pool.terminate()
+        self._pool.join()
+
+
+def run_all(jobs: Sequence, workers: int | None, desc: str) -> list:
+    """Run ``jobs`` (tinydsm.experiments.Job) with a progress bar; records in job order.
+
+    Several workers: a pool of processes that ignore SIGINT. On Ctrl-C or any
+    error the pool is terminated and joined before the exception goes on.
+    """
+    from ..experiments import default_workers, run_jobs
+
+    n = min(workers or default_workers(), max(len(jobs), 1))
+    with progress(len(jobs), desc, unit="runs") as bar:
+        if n == 1:
+            return run_jobs(jobs, 1, on_done=lambda: bar.update(1))
+        pool = _PoolExecutor(n)
+        try:
+            records = run_jobs(jobs, n, on_done=lambda: bar.update(1), executor=pool)
+        except BaseException as exc:
+            if isinstance(exc, KeyboardInterrupt):
+                _ignore_sigint()
+            pool.terminate()
+            raise
+        pool.shutdown()
+        return records
 
 
 def write_json(path: Path, data: Any) -> None:
@@ -120,13 +246,21 @@ def add_workers(p: argparse.ArgumentParser) -> None:
 
 
 def check_counts(args: argparse.Namespace) -> None:
-    """--seeds, --first-seed, --runs, --minutes and --workers must be positive where given."""
-    for name in ("seeds", "first_seed", "runs", "minutes", "workers"):
+    """--seeds, --first-seed, --runs, --workers and --minutes: positive and bounded where given."""
+    for name, hi in (("seeds", MAX_RUNS), ("first_seed", None), ("runs", MAX_RUNS), ("workers", MAX_WORKERS)):
         v = getattr(args, name, None)
         if v is not None:
-            positive(f"--{name.replace('_', '-')}", v)
+            flag = f"--{name.replace('_', '-')}"
+            positive(flag, v)
+            if hi is not None and v > hi:
+                raise UsageError(flag, v, f"must be at most {hi}")
+    if getattr(args, "minutes", None) is not None:
+        check_minutes("--minutes", args.minutes)
+    seed = getattr(args, "seed", None)
+    if seed is not None and not 0 <= seed < SEED_LIMIT:
+        raise UsageError("--seed", seed, "must be in [0, 2**64)")
     first = getattr(args, "first_seed", None)
-    if first is not None and first + args.seeds > 2**64:
+    if first is not None and first + args.seeds > SEED_LIMIT:
         raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
 
 

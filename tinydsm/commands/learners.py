@@ -9,7 +9,7 @@ import numpy as np
 
 from ..bands import band
 from ..config import LEARNER_KINDS, ExperimentConfig
-from ..experiments import Job, run_jobs
+from ..experiments import Job
 from ..plots import plt, save_figure
 from .common import (
     add_config,
@@ -20,9 +20,9 @@ from .common import (
     check_counts,
     fmt_min,
     markdown_table,
-    prepare_out,
-    progress,
+    output_folder,
     robot_from,
+    run_all,
     seed_range,
     seeds_flag,
     write_json,
@@ -43,58 +43,57 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
-    base = robot_from(args)
+    base = robot_from(args, develops=True)
     jobs = [Job(kind, base.with_learner(kind), ExperimentConfig(minutes=args.minutes, seed=seed))
             for kind in LEARNER_KINDS for seed in seed_range(args)]
-    out = prepare_out(args.out)
-    with progress(len(jobs), "learners", unit="runs") as bar:
-        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
-    names = [s.name for s in base.skills]
+    with output_folder(args.out) as out:
+        records = run_all(jobs, args.workers, "learners")
+        names = [s.name for s in base.skills]
 
-    # Fig. sim_experience: mean fitness over time, min-max band across runs.
-    grid = np.linspace(0, args.minutes, 301)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for kind in LEARNER_KINDS:
-        runs = [r for r in records if r.label == kind]
-        mean, lo, hi, _ = band([(r.t_min, r.f_mean) for r in runs], grid)
-        ax.plot(grid, mean, color=_COLOURS[kind], label=kind)
-        ax.fill_between(grid, lo, hi, color=_COLOURS[kind], alpha=0.2)
-    ax.set_xlabel("simulated time [min]")
-    ax.set_ylabel("mean skill fitness $\\bar f$")
-    ax.set_ylim(0, 1.02)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each")
-    save_figure(fig, out / "learners.png")
+        # Fig. sim_experience: mean fitness over time, min-max band across runs.
+        grid = np.linspace(0, args.minutes, 301)
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        for kind in LEARNER_KINDS:
+            runs = [r for r in records if r.label == kind]
+            mean, lo, hi, _ = band([(r.t_min, r.f_mean) for r in runs], grid)
+            ax.plot(grid, mean, color=_COLOURS[kind], label=kind)
+            ax.fill_between(grid, lo, hi, color=_COLOURS[kind], alpha=0.2)
+        ax.set_xlabel("simulated time [min]")
+        ax.set_ylabel("mean skill fitness $\\bar f$")
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend()
+        ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each")
+        save_figure(fig, out / "learners.png")
 
-    with (out / "runs.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["learner", "seed", "final_mean_fitness", "f_bar"] + [f"learned_min_{n}" for n in names])
-        for r in records:
-            w.writerow([r.label, r.seed, f"{r.metrics.final_mean_fitness:.4f}", f"{r.metrics.f_bar:.4f}"]
-                       + ["" if r.learned_min[n] is None else f"{r.learned_min[n]:.3f}" for n in names])
+        with (out / "runs.csv").open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["learner", "seed", "final_mean_fitness", "f_bar"] + [f"learned_min_{n}" for n in names])
+            for r in records:
+                w.writerow([r.label, r.seed, f"{r.metrics.final_mean_fitness:.4f}", f"{r.metrics.f_bar:.4f}"]
+                           + ["" if r.learned_min[n] is None else f"{r.learned_min[n]:.3f}" for n in names])
 
-    table, data = [], {}
-    for kind in LEARNER_KINDS:
-        runs = [r for r in records if r.label == kind]
-        final = [r.metrics.final_mean_fitness for r in runs]
-        reached = {n: [r.learned_min[n] for r in runs if r.learned_min[n] is not None] for n in names}
-        data[kind] = {
-            "final_mean_fitness": {"mean": float(np.mean(final)), "min": min(final), "max": max(final)},
-            "skills": {n: {"runs_reaching_f_thr": len(reached[n]),
-                           "mean_time_to_f_thr_min": float(np.mean(reached[n])) if reached[n] else None}
-                       for n in names},
-        }
-        table.append([kind, f"{np.mean(final):.3f}", f"{min(final):.3f}–{max(final):.3f}"]
-                     + [f"{fmt_min(data[kind]['skills'][n]['mean_time_to_f_thr_min'])} "
-                        f"({len(reached[n])}/{len(runs)})" for n in names])
-    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed,
-                                      "minutes": args.minutes, "learners": data})
-    md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
-                        table)
-    (out / "summary.md").write_text(
-        f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}`\n\n"
-        f"{md}\n\n![mean fitness](learners.png)\n")
-    print(md)
-    print(f"wrote {out}/summary.md, results.json, runs.csv, learners.png")
+        table, data = [], {}
+        for kind in LEARNER_KINDS:
+            runs = [r for r in records if r.label == kind]
+            final = [r.metrics.final_mean_fitness for r in runs]
+            reached = {n: [r.learned_min[n] for r in runs if r.learned_min[n] is not None] for n in names}
+            data[kind] = {
+                "final_mean_fitness": {"mean": float(np.mean(final)), "min": min(final), "max": max(final)},
+                "skills": {n: {"runs_reaching_f_thr": len(reached[n]),
+                               "mean_time_to_f_thr_min": float(np.mean(reached[n])) if reached[n] else None}
+                           for n in names},
+            }
+            table.append([kind, f"{np.mean(final):.3f}", f"{min(final):.3f}–{max(final):.3f}"]
+                         + [f"{fmt_min(data[kind]['skills'][n]['mean_time_to_f_thr_min'])} "
+                            f"({len(reached[n])}/{len(runs)})" for n in names])
+        write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed,
+                                          "minutes": args.minutes, "learners": data})
+        md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
+                            table)
+        (out / "summary.md").write_text(
+            f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}`\n\n"
+            f"{md}\n\n![mean fitness](learners.png)\n")
+        print(md)
+    print(f"wrote {args.out}/summary.md, results.json, runs.csv, learners.png")
     return 0

@@ -26,7 +26,7 @@ from .common import (
     add_seed,
     check_counts,
     markdown_table,
-    prepare_out,
+    output_folder,
     progress,
     robot_from,
     write_json,
@@ -71,55 +71,56 @@ def _projected(path: list[tuple[float, float, float]]) -> np.ndarray:
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
-    robot = robot_from(args)
+    robot = robot_from(args, develops=True)
     seq = [s for s in robot.skills if s.kind == "sequence"]
     name = args.skill or (seq[0].name if seq else None)
     if name is None or name not in [s.name for s in seq]:
         raise UsageError("--skill", args.skill, "must name a sequence skill of the config")
-    dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=args.seed))
-    with progress(args.minutes, f"develop seed {args.seed}") as bar:
-        for _ in dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)):
-            pass
-    agent, world = dev.agent, dev.world
-    i = agent.kg.names.index(name)
-    if agent.slots[i] is None:
-        print(f"tinydsm square: {name} was not discovered within {args.minutes:g} simulated minutes")
-        return 1
-    out = prepare_out(args.out)
-    runs = []
-    for k in range(args.runs):
-        world.reset_if_near_wall()
-        io = RecordingIO(world)
-        res = agent.perform(name, io)
-        (x0, y0, _), (x1, y1, _) = io.path[0], io.path[-1]
-        measured = math.hypot(q16_to_float(res.end.x - res.start.x), q16_to_float(res.end.y - res.start.y))
-        runs.append({"run": k + 1, "error_mm": math.hypot(x1 - x0, y1 - y0), "camera_error_mm": measured,
-                     "fitness": q16_to_float(res.f_new), "path": [list(p) for p in io.path]})
-    errors = [r["error_mm"] for r in runs]
-    fit = {s.name: q16_to_float(agent.fitness_of(j)) for j, s in enumerate(robot.skills)}
-    write_json(out / "results.json", {"skill": name, "seed": args.seed, "minutes": args.minutes,
-                                      "mean_error_mm": float(np.mean(errors)), "fitness_after_development": fit,
-                                      "runs": runs})
-    fig, ax = plt.subplots(figsize=(6, 6))
-    for r in runs:
-        xy = _projected(r["path"])
-        ax.plot(xy[:, 0], xy[:, 1], lw=1, alpha=0.8)
-        ax.plot(xy[-1, 0], xy[-1, 1], "x", color="k", ms=5)
-    ax.plot(0, 0, "o", color="red", ms=8, zorder=5)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [mm] (first segment horizontal)")
-    ax.set_ylabel("y [mm]")
-    ax.set_title(f"{name}: {args.runs} squares, mean endpoint error {np.mean(errors):.1f} mm")
-    ax.grid(alpha=0.3)
-    save_figure(fig, out / "square.png")
-    md = markdown_table(["run", "endpoint error [mm]", "camera's reading [mm]", "fitness"],
-                        [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
-                          f"{r['fitness']:.3f}"] for r in runs])
-    text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --runs {args.runs}`\n\n"
-            f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
-            f"{md}\n\n![squares](square.png)\n")
-    (out / "summary.md").write_text(text)
-    print(md)
-    print(f"mean cumulative endpoint error {np.mean(errors):.2f} mm over {args.runs} squares (paper: ~7.5 mm)")
-    print(f"wrote {out}/summary.md, results.json, square.png")
+    with output_folder(args.out) as out:
+        dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=args.seed))
+        with progress(args.minutes, f"develop seed {args.seed}") as bar:
+            for _ in dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)):
+                pass
+        agent, world = dev.agent, dev.world
+        i = agent.kg.names.index(name)
+        if agent.slots[i] is None:
+            print(f"tinydsm square: {name} was not discovered within {args.minutes:g} simulated minutes")
+            return 1  # nothing staged: nothing written
+        runs = []
+        for k in range(args.runs):
+            world.reset_if_near_wall()
+            io = RecordingIO(world)
+            res = agent.perform(name, io)
+            (x0, y0, _), (x1, y1, _) = io.path[0], io.path[-1]
+            measured = math.hypot(q16_to_float(res.end.x - res.start.x), q16_to_float(res.end.y - res.start.y))
+            runs.append({"run": k + 1, "error_mm": math.hypot(x1 - x0, y1 - y0), "camera_error_mm": measured,
+                         "fitness": q16_to_float(res.f_new), "path": [list(p) for p in io.path]})
+        errors = [r["error_mm"] for r in runs]
+        fit = {s.name: q16_to_float(agent.fitness_of(j)) for j, s in enumerate(robot.skills)}
+        write_json(out / "results.json", {"skill": name, "seed": args.seed, "minutes": args.minutes,
+                                          "mean_error_mm": float(np.mean(errors)), "fitness_after_development": fit,
+                                          "runs": runs})
+        fig, ax = plt.subplots(figsize=(6, 6))
+        for k, r in enumerate(runs):
+            xy = _projected(r["path"])
+            ax.plot(xy[:, 0], xy[:, 1], lw=1, alpha=0.8, label="path of one square (true pose)" if k == 0 else None)
+            ax.plot(xy[-1, 0], xy[-1, 1], "x", color="k", ms=5, label="where a square ended" if k == 0 else None)
+        ax.plot(0, 0, "o", color="red", ms=8, zorder=5, label="start (every square, overlaid)")
+        ax.legend(loc="best", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [mm] (first segment horizontal)")
+        ax.set_ylabel("y [mm]")
+        ax.set_title(f"{name}: {args.runs} squares, mean endpoint error {np.mean(errors):.1f} mm")
+        ax.grid(alpha=0.3)
+        save_figure(fig, out / "square.png")
+        md = markdown_table(["run", "endpoint error [mm]", "camera's reading [mm]", "fitness"],
+                            [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
+                              f"{r['fitness']:.3f}"] for r in runs])
+        text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --runs {args.runs}`\n\n"
+                f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
+                f"{md}\n\n![squares](square.png)\n")
+        (out / "summary.md").write_text(text)
+        print(md)
+        print(f"mean cumulative endpoint error {np.mean(errors):.2f} mm over {args.runs} squares (paper: ~7.5 mm)")
+    print(f"wrote {args.out}/summary.md, results.json, square.png")
     return 0

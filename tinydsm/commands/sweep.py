@@ -10,7 +10,7 @@ import numpy as np
 from ..bands import band
 from ..config import ExperimentConfig
 from ..errors import UsageError
-from ..experiments import Job, run_jobs
+from ..experiments import Job
 from ..metrics import DEFAULT_HEALTH
 from ..paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
 from ..plots import plt, save_figure
@@ -24,9 +24,9 @@ from .common import (
     check_counts,
     health_from,
     markdown_table,
-    prepare_out,
-    progress,
+    output_folder,
     robot_from,
+    run_all,
     seed_range,
     seeds_flag,
     write_json,
@@ -61,119 +61,118 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     health = health_from(args) or DEFAULT_HEALTH
-    base = robot_from(args)
+    base = robot_from(args, develops=True)
     names = [c for c in args.configs.split(",") if c]
     if not names:
         raise UsageError("--configs", args.configs, "names no IM configuration")
     robots = {c: with_im_config(base, c, args.p_post) for c in names}  # validates before any run
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health))
             for c in names for s in seed_range(args)]
-    out = prepare_out(args.out)
-    with progress(len(jobs), "sweep", unit="runs") as bar:
-        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
+    with output_folder(args.out) as out:
+        records = run_all(jobs, args.workers, "sweep")
 
-    runs_of = {c: [r for r in records if r.label == c] for c in names}
-    stats: dict[str, dict] = {}
-    for c in names:
-        runs = runs_of[c]
-        cols = {"f": [r.metrics.f_bar for r in runs], "H": [r.metrics.h_bar for r in runs],
-                "Nmax": [r.metrics.nmax_bar for r in runs], "score": [r.metrics.score for r in runs]}
-        stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
-                    for k, v in cols.items()}
-    order = rank(stats)
-    scores = {c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}
-    paired = paired_against(scores, REFERENCE) if REFERENCE in names else {}
-    odds = rank_odds(scores)
-    paper = figures()["im"]["scores"]
-    paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
+        runs_of = {c: [r for r in records if r.label == c] for c in names}
+        stats: dict[str, dict] = {}
+        for c in names:
+            runs = runs_of[c]
+            cols = {"f": [r.metrics.f_bar for r in runs], "H": [r.metrics.h_bar for r in runs],
+                    "Nmax": [r.metrics.nmax_bar for r in runs], "score": [r.metrics.score for r in runs]}
+            stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
+                        for k, v in cols.items()}
+        order = rank(stats)
+        scores = {c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}
+        paired = paired_against(scores, REFERENCE) if REFERENCE in names else {}
+        odds = rank_odds(scores)
+        paper = figures()["im"]["scores"]
+        paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
-    with (out / "runs.csv").open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness"])
-        for r in records:
-            m = r.metrics
-            w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
-                        f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
-    write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                      "health": health, "p_post": args.p_post, "configs": stats, "ranking": order,
-                                      "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired,
-                                      "rank_odds": odds})
+        with (out / "runs.csv").open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness"])
+            for r in records:
+                m = r.metrics
+                w.writerow([r.label, r.seed, f"{m.f_bar:.4f}", f"{m.h_bar:.4f}", f"{m.nmax_bar:.4f}",
+                            f"{m.score:.4f}", f"{m.final_mean_fitness:.4f}"])
+        write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
+                                          "health": health, "p_post": args.p_post, "configs": stats, "ranking": order,
+                                          "paper_ranking": paper_order, f"paired_vs_{REFERENCE}": paired,
+                                          "rank_odds": odds})
 
-    grid = np.linspace(0, args.minutes, 301)
-    fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for i, c in enumerate(names):
-        runs = runs_of[c]
-        for ax, attr in ((ax_n, "n_max"), (ax_h, "entropy")):
-            mean, _, _, sd = band([(r.t_min, getattr(r, attr)) for r in runs], grid)
-            ax.plot(grid, mean, color=f"C{i}", label=c)
-            ax.fill_between(grid, mean - sd, mean + sd, color=f"C{i}", alpha=0.15)
-    ax_n.set_ylim(bottom=-0.2)  # the first step has no neglect yet: log10(0 + eps) = -3
-    ax_n.set_ylabel("$N_{max}(t)$ (log10 steps)")
-    ax_h.set_ylabel("$H(t)$")
-    ax_h.set_xlabel("simulated time [min]")
-    ax_n.legend(fontsize=8, ncol=3)
-    for ax in (ax_n, ax_h):
+        grid = np.linspace(0, args.minutes, 301)
+        fig, (ax_n, ax_h) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        for i, c in enumerate(names):
+            runs = runs_of[c]
+            for ax, attr in ((ax_n, "n_max"), (ax_h, "entropy")):
+                mean, _, _, sd = band([(r.t_min, getattr(r, attr)) for r in runs], grid)
+                ax.plot(grid, mean, color=f"C{i}", label=c)
+                ax.fill_between(grid, mean - sd, mean + sd, color=f"C{i}", alpha=0.15)
+        ax_n.set_ylim(bottom=-0.2)  # the first step has no neglect yet: log10(0 + eps) = -3
+        ax_n.set_ylabel("$N_{max}(t)$ (log10 steps)")
+        ax_h.set_ylabel("$H(t)$")
+        ax_h.set_xlabel("simulated time [min]")
+        ax_n.legend(fontsize=8, ncol=3)
+        for ax in (ax_n, ax_h):
+            ax.grid(alpha=0.3)
+        ax_n.set_title(f"IM health: mean ± sd over {args.seeds} runs")
+        save_figure(fig, out / "im_health.png")
+
+        fig, ax = plt.subplots(figsize=(6.5, 4.5))
+        xs = [stats[c]["Nmax"]["mean"] for c in names]
+        ys = [stats[c]["f"]["mean"] for c in names]
+        hs = [stats[c]["H"]["mean"] for c in names]
+        efficient = [not any(x2 <= x and y2 >= y and (x2, y2) != (x, y) for x2, y2 in zip(xs, ys))
+                     for x, y in zip(xs, ys)]
+        sc = ax.scatter(xs, ys, c=hs, cmap="viridis", s=90, edgecolors=["red" if e else "k" for e in efficient],
+                        linewidths=[2.5 if e else 0.8 for e in efficient])
+        for c, x, y in zip(names, xs, ys):
+            ax.annotate(c, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=8)
+        fig.colorbar(sc, label="$\\bar H$")
+        ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
+        ax.set_ylabel("$\\bar f$ (higher is better)")
+        ax.margins(x=0.2, y=0.15)  # room for the labels
+        ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
         ax.grid(alpha=0.3)
-    ax_n.set_title(f"IM health: mean ± sd over {args.seeds} runs")
-    save_figure(fig, out / "im_health.png")
+        save_figure(fig, out / "pareto.png")
+        if paired:
+            _plot_paired(paired, args.seeds, out / "paired.png")
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    xs = [stats[c]["Nmax"]["mean"] for c in names]
-    ys = [stats[c]["f"]["mean"] for c in names]
-    hs = [stats[c]["H"]["mean"] for c in names]
-    efficient = [not any(x2 <= x and y2 >= y and (x2, y2) != (x, y) for x2, y2 in zip(xs, ys))
-                 for x, y in zip(xs, ys)]
-    sc = ax.scatter(xs, ys, c=hs, cmap="viridis", s=90, edgecolors=["red" if e else "k" for e in efficient],
-                    linewidths=[2.5 if e else 0.8 for e in efficient])
-    for c, x, y in zip(names, xs, ys):
-        ax.annotate(c, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=8)
-    fig.colorbar(sc, label="$\\bar H$")
-    ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
-    ax.set_ylabel("$\\bar f$ (higher is better)")
-    ax.margins(x=0.2, y=0.15)  # room for the labels
-    ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
-    ax.grid(alpha=0.3)
-    save_figure(fig, out / "pareto.png")
-    if paired:
-        _plot_paired(paired, args.seeds, out / "paired.png")
-
-    rows = []
-    for c in order:
-        s, p = stats[c], paper.get(c, {})
-        rows.append([c, f"{s['f']['mean']:.3f}", f"{s['H']['mean']:.3f}", f"{s['Nmax']['mean']:.2f}",
-                     f"{s['score']['mean']:.3f} ± {s['score']['sd']:.3f}",
-                     f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
-                     f"{p.get('Nmax', float('nan')):.2f}",
-                     f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}",
-                     _paired_cell(paired.get(c)), _odds_cell(odds, c)])
-    md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
-                         "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
-    text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
-            f"--minutes {args.minutes:g}" + (f" --health {health}" if health != DEFAULT_HEALTH else "")
-            + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
-            + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
-            f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
-            f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
-            "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
-            "of zero, which this many seeds cannot order. P(first) · P(last): how often the configuration "
-            "ranks first and last when the seeds are resampled with replacement (a paired bootstrap). "
-            f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`). "
-            f"The p_post column of Table im_configs sets {_P_POST_TEXT[args.p_post]} (`--p-post {args.p_post}`).\n\n"
-            "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
-            + ("\n![Paired differences](paired.png)\n" if paired else ""))
-    (out / "summary.md").write_text(text)
-    print(md)
-    print("ranking:", " > ".join(order))
-    unresolved = [c for c, d in paired.items() if not d["resolved"]]
-    if unresolved:
-        seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
-        print(f"not resolved from {REFERENCE} by {seeds}: {', '.join(unresolved)}")
-    if odds:
-        for key in ("first", "last"):
-            likely = sorted(odds, key=lambda c: -odds[c][key])
-            print(f"odds of ranking {key} (bootstrap over seeds): "
-                  + ", ".join(f"{c} {odds[c][key]:.2f}" for c in likely if odds[c][key] >= 0.005))
-    print(f"wrote {out}/summary.md, results.json, runs.csv, im_health.png, pareto.png"
+        rows = []
+        for c in order:
+            s, p = stats[c], paper.get(c, {})
+            rows.append([c, f"{s['f']['mean']:.3f}", f"{s['H']['mean']:.3f}", f"{s['Nmax']['mean']:.2f}",
+                         f"{s['score']['mean']:.3f} ± {s['score']['sd']:.3f}",
+                         f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
+                         f"{p.get('Nmax', float('nan')):.2f}",
+                         f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}",
+                         _paired_cell(paired.get(c)), _odds_cell(odds, c)])
+        md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
+                             "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
+        text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
+                f"--minutes {args.minutes:g}" + (f" --health {health}" if health != DEFAULT_HEALTH else "")
+                + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
+                + f"`\n\nOur ranking: {' > '.join(order)}\n\n"
+                f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
+                f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
+                "Score ± its standard error; \"(within noise)\" marks a difference within two standard errors "
+                "of zero, which this many seeds cannot order. P(first) · P(last): how often the configuration "
+                "ranks first and last when the seeds are resampled with replacement (a paired bootstrap). "
+                f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`). "
+                f"The p_post column of Table im_configs sets {_P_POST_TEXT[args.p_post]} (`--p-post {args.p_post}`).\n\n"
+                "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
+                + ("\n![Paired differences](paired.png)\n" if paired else ""))
+        (out / "summary.md").write_text(text)
+        print(md)
+        print("ranking:", " > ".join(order))
+        unresolved = [c for c, d in paired.items() if not d["resolved"]]
+        if unresolved:
+            seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
+            print(f"not resolved from {REFERENCE} by {seeds}: {', '.join(unresolved)}")
+        if odds:
+            for key in ("first", "last"):
+                likely = sorted(odds, key=lambda c: -odds[c][key])
+                print(f"odds of ranking {key} (bootstrap over seeds): "
+                      + ", ".join(f"{c} {odds[c][key]:.2f}" for c in likely if odds[c][key] >= 0.005))
+    print(f"wrote {args.out}/summary.md, results.json, runs.csv, im_health.png, pareto.png"
           + (", paired.png" if paired else ""))
     return 0
 
