@@ -93,8 +93,10 @@ class WorldParams:
             changed = [n for n in _STABILITY_KEYS if getattr(self, n) != _DEFAULTS[n]]
             if self.physics_step_ms != _DEFAULTS["physics_step_ms"] or not changed:
                 _check(self, "physics_step_ms", False, f"<= {stable:.3g} (explicit damping stability)")
-            _check(self, changed[0], False, f"such that the stable physics step ({stable:.3g} ms) is at least "
-                                            f"physics_step_ms ({self.physics_step_ms:g} ms); or lower physics_step_ms")
+            name = changed[0]
+            raise ValueError(f"world.{name} makes the stable physics step {stable:.3g} ms, shorter than "
+                             f"physics_step_ms ({self.physics_step_ms:g} ms); change {name} or lower "
+                             f"physics_step_ms, got {_shown(getattr(self, name))}")
 
     def reach_mm(self) -> float:
         """The farthest from the arena's origin one interaction can carry the robot, mm.
