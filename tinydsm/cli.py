@@ -28,6 +28,9 @@ COMMANDS = {
 }
 
 
+#: What ``tinydsm --help`` says first (plain text: the module docstring is RST).
+DESCRIPTION = ("tinydsm models, budgets and checks the firmware of a tiny developmental robot: "
+               "one subcommand per experiment.")
 #: Every command's help ends with what it does with bad input and with Ctrl-C.
 EPILOG = ("A bad config or argument is refused with one line naming the key, exit status 2. "
           "Ctrl-C stops the command with one line, exit status 130")
@@ -43,7 +46,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tinydsm", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="tinydsm", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, help_ in COMMANDS.items():
         module = importlib.import_module(f"tinydsm.commands.{name}")

@@ -13,6 +13,14 @@ decision of the agent.
 - IM Score = f_bar - 0.25 * Nmax_bar + 0.05 * H_bar, each averaged over simulated
   time: the value after a step holds until the next step ends (interactions
   differ in length; a MOVE SQUARE lasts eight moves).
+
+Short runs (docs/paper-notes.md): N_max is averaged floored at 0, log10 of one
+step. With no skill neglected (every watched skill selected this step, as on
+the first step) the formula gives log10(eps) = -3, which the score would turn
+into a +0.75 bonus: a one-step run would outscore a developed robot. Floored,
+the neglect term is never a reward, so a run's score is at most f_bar + MU * H_bar
+and a shorter run, with less time to raise f_bar, gains nothing by being short.
+The per-step N_max of the trace stays Appendix C's value.
 """
 
 from __future__ import annotations
@@ -31,11 +39,12 @@ DEFAULT_HEALTH = "kg"
 
 __all__ = ["experience", "max_neglect", "selection_entropy", "mean_fitness", "im_score",
            "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS",
-           "HEALTH_SCOPES", "DEFAULT_HEALTH"]
+           "HEALTH_SCOPES", "DEFAULT_HEALTH", "NMAX_FLOOR"]
 
 LAMBDA = 0.25  #: weight of the neglect penalty in the IM Score
 MU = 0.05  #: weight of the entropy reward in the IM Score
 NEGLECT_EPS = 1e-3
+NMAX_FLOOR = 0.0  #: N_max in the time averages is at least log10(1): see "Short runs" above
 
 
 def experience(fitness: Sequence[float], thresholds: Sequence[float], pool: Iterable[int]) -> int:
@@ -126,7 +135,8 @@ class RunMetrics:
     def from_rows(cls, rows: Sequence[dict], until_ms: float) -> "RunMetrics":
         t_end = [r["t_end_ms"] for r in rows]
         avg = lambda key: time_average([r[key] for r in rows], t_end, until_ms)  # noqa: E731
+        nmax = [max(r["N_max"], NMAX_FLOOR) for r in rows]  # no neglect is no bonus (module docstring)
         return cls(
-            f_bar=avg("f_mean"), h_bar=avg("H"), nmax_bar=avg("N_max"),
+            f_bar=avg("f_mean"), h_bar=avg("H"), nmax_bar=time_average(nmax, t_end, until_ms),
             final_mean_fitness=rows[-1]["f_mean"] if rows else 0.0,
         )

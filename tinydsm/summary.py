@@ -9,7 +9,13 @@ from .config import RobotConfig
 from .fixed import q16_to_float
 from .metrics import DEFAULT_HEALTH, RunMetrics
 
-__all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary"]
+__all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary", "fixed"]
+
+
+def fixed(value: float, digits: int = 3) -> str:
+    """``value`` with ``digits`` decimals; a value that rounds to zero prints as 0, never -0."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
 @dataclass(frozen=True)
@@ -74,9 +80,10 @@ def format_summary(s: RunSummary) -> str:
     ]
     for k in s.skills:
         lines.append(f"{k.name:<8}{_minutes(k.discovered_min):>14}{_minutes(k.learned_min):>16}"
-                     f"{k.final_fitness:>10.3f}{k.executions:>7}")
+                     f"{fixed(k.final_fitness):>10}{k.executions:>7}")
     m = s.metrics
-    lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {m.final_mean_fitness:.3f}; "
-                 f"time-averaged f {m.f_bar:.3f}, H {m.h_bar:.3f}, Nmax {m.nmax_bar:.2f}, IM Score {m.score:.3f}"
+    lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {fixed(m.final_mean_fitness)}; "
+                 f"time-averaged f {fixed(m.f_bar)}, H {fixed(m.h_bar)}, Nmax {fixed(m.nmax_bar, 2)}, "
+                 f"IM Score {fixed(m.score)}"
                  + (" (Nmax over the pool, H over the skills discovered so far)" if s.health == "pool" else ""))
     return "\n".join(lines)

@@ -125,8 +125,30 @@ def test_run_metrics_average_over_simulated_time_not_steps():
     rows = [{"f_mean": 0.2, "H": 0.0, "N_max": -3.0, "t_end_ms": 1000},
             {"f_mean": 0.6, "H": 1.0, "N_max": 1.0, "t_end_ms": 4000}]
     m = RunMetrics.from_rows(rows, until_ms=5000)
-    assert (m.f_bar, m.h_bar, m.nmax_bar, m.final_mean_fitness) == pytest.approx((0.3, 0.25, -2.0, 0.6))
-    assert m.score == pytest.approx(0.3 - 0.25 * -2.0 + 0.05 * 0.25)
+    # N_max -3 (no neglect yet) counts as 0: 0 for 3 s, 1 for 1 s
+    assert (m.f_bar, m.h_bar, m.nmax_bar, m.final_mean_fitness) == pytest.approx((0.3, 0.25, 0.25, 0.6))
+    assert m.score == pytest.approx(0.3 - 0.25 * 0.25 + 0.05 * 0.25)
+
+
+def test_no_neglect_is_no_bonus_so_a_one_step_run_cannot_outscore_a_developed_one():
+    # a one-step run: every watched skill was just selected, N_max = log10(eps) = -3
+    one = RunMetrics.from_rows([{"f_mean": 0.0, "H": 0.0, "N_max": -3.0, "t_end_ms": 1500}], until_ms=600)
+    assert one.nmax_bar == 0.0 and one.score == 0.0  # was 0.75 with the -3 averaged in
+    developed = RunMetrics(f_bar=0.6, h_bar=0.8, nmax_bar=1.4, final_mean_fitness=0.9)
+    assert developed.score > one.score
+
+
+def test_score_of_real_runs_never_exceeds_f_bar_plus_the_entropy_reward():
+    """Every prefix of a real development run: short runs get no reward for being short."""
+    from tinydsm.config import ExperimentConfig, load_robot
+    from tinydsm.development import develop
+
+    rows = list(develop(load_robot(), ExperimentConfig(minutes=1.0, seed=3)))
+    assert rows[0]["N_max"] == pytest.approx(-3.0)  # the trace keeps Appendix C's value
+    for n in (1, 2, 5, len(rows)):
+        m = RunMetrics.from_rows(rows[:n], rows[n - 1]["t_end_ms"])
+        assert m.nmax_bar >= 0
+        assert m.score <= m.f_bar + 0.05 * m.h_bar + 1e-12
 
 
 def test_time_average_holds_each_value_until_the_next_step_ends():

@@ -6,12 +6,14 @@ import argparse
 import math
 
 import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from ..config import MAX_PAYLOAD_G, Event, ExperimentConfig
 from ..errors import UsageError
 from ..experiments import Job, RunRecord
 from ..fixed import q16_to_float
-from ..plots import SKILL_COLOURS, plt, save_figure
+from ..plots import legend_column, plt, save_figure, skill_colour
 from .common import (
     add_config,
     add_learner,
@@ -118,24 +120,33 @@ def run(args: argparse.Namespace) -> int:
             {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
 
         r0 = records[0]
-        fig, (ax_m, ax_f) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
+        fig = plt.figure(figsize=(12, 6.5))
+        grid = fig.add_gridspec(2, 2, width_ratios=(6.0, 1.3))
+        ax_m = fig.add_subplot(grid[0, 0])
+        ax_f = fig.add_subplot(grid[1, 0], sharex=ax_m)
+        handles = []
         for i, n in enumerate(names):
-            c = SKILL_COLOURS.get(n, f"C{i}")
-            ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
+            c = skill_colour(n, i)
+            (line,) = ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
             ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
+            handles.append(line)
         for ax in (ax_m, ax_f):
-            ax.axvspan(args.at, min(args.at + 9, args.minutes), color="grey", alpha=0.15)
+            # W, as in the paper's Fig. ex_adaption: the span with the added weight (it stays on)
+            ax.axvspan(args.at, args.minutes, color="grey", alpha=0.15)
             ax.axvline(args.at, color="tab:orange", ls="--")
             ax2 = ax.twinx()
             ax2.step(r0.t_min, r0.experience, where="post", color="k", ls=":", lw=1.1)
-            ax2.set_ylabel("experience $E_t$")
+            ax2.set_ylabel("experience E_t")
             ax2.set_ylim(0, len(names) + 0.5)
         ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
-        ax_m.set_ylabel("motivation $m$")
-        ax_f.set_ylabel("fitness $f$")
+        handles += [Patch(color="grey", alpha=0.3, label=f"W: with the +{args.grams:g} g payload"),
+                    Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"),
+                    Line2D([], [], color="k", ls=":", label="experience E_t (right axis)")]
+        legend_column(fig, fig.add_subplot(grid[:, 1]), handles)
+        ax_m.set_ylabel("motivation m")
+        ax_f.set_ylabel("fitness f")
         ax_f.set_xlabel("simulated time [min]")
-        ax_m.legend(ncol=len(names), fontsize=8)
-        ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W shaded), seed {r0.seed}")
+        ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W = loaded), seed {r0.seed}")
         save_figure(fig, out / "adapt.png")
         (out / "summary.md").write_text(
             f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"

@@ -56,14 +56,14 @@ def run(args: argparse.Namespace) -> int:
         for kind in LEARNER_KINDS:
             runs = [r for r in records if r.label == kind]
             mean, lo, hi, _ = band([(r.t_min, r.f_mean) for r in runs], grid)
-            ax.plot(grid, mean, color=_COLOURS[kind], label=kind)
-            ax.fill_between(grid, lo, hi, color=_COLOURS[kind], alpha=0.2)
+            ax.plot(grid, mean, color=_COLOURS[kind], label=f"{kind}: mean")
+            ax.fill_between(grid, lo, hi, color=_COLOURS[kind], alpha=0.2, label=f"{kind}: min–max over runs")
         ax.set_xlabel("simulated time [min]")
-        ax.set_ylabel("mean skill fitness $\\bar f$")
+        ax.set_ylabel("mean skill fitness f̄")
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
-        ax.legend()
-        ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each")
+        ax.legend(fontsize=8, ncol=3, loc="lower right")
+        ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each; band = min–max")
         save_figure(fig, out / "learners.png")
 
         with (out / "runs.csv").open("w", newline="") as fh:

@@ -13,7 +13,8 @@ from ..errors import UsageError
 from ..experiments import Job
 from ..metrics import DEFAULT_HEALTH
 from ..paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
-from ..plots import plt, save_figure
+from ..plots import annotate_apart, plt, save_figure
+from ..summary import fixed
 from .common import (
     add_config,
     add_health,
@@ -54,7 +55,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="what Table im_configs' p_post sets: Appendix A's p_offset, in both branches of "
                         "the progress (default), or the post-threshold parameter alone (docs/paper-notes.md)")
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
-                   help="IM configurations to run (default: all six)")
+                   help="comma-separated IM configurations of Table im_configs to run, from "
+                        f"{', '.join(IM_CONFIG_NAMES)} (default: all six)")
     add_out(p, "out/sweep")
 
 
@@ -106,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
                 mean, _, _, sd = band([(r.t_min, getattr(r, attr)) for r in runs], grid)
                 ax.plot(grid, mean, color=f"C{i}", label=c)
                 ax.fill_between(grid, mean - sd, mean + sd, color=f"C{i}", alpha=0.15)
-        ax_n.set_ylim(bottom=-0.2)  # the first step has no neglect yet: log10(0 + eps) = -3
+        ax_n.set_ylim(bottom=-0.2)  # the first step has no neglect yet: log10(0 + eps) = -3, off the axis
         ax_n.set_ylabel("$N_{max}(t)$ (log10 steps)")
         ax_h.set_ylabel("$H(t)$")
         ax_h.set_xlabel("simulated time [min]")
@@ -124,14 +126,14 @@ def run(args: argparse.Namespace) -> int:
                      for x, y in zip(xs, ys)]
         sc = ax.scatter(xs, ys, c=hs, cmap="viridis", s=90, edgecolors=["red" if e else "k" for e in efficient],
                         linewidths=[2.5 if e else 0.8 for e in efficient])
-        for c, x, y in zip(names, xs, ys):
-            ax.annotate(c, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=8)
         fig.colorbar(sc, label="$\\bar H$")
         ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
         ax.set_ylabel("$\\bar f$ (higher is better)")
         ax.margins(x=0.2, y=0.15)  # room for the labels
         ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
         ax.grid(alpha=0.3)
+        fig.tight_layout()  # final positions first: the labels are placed apart in display space
+        annotate_apart(ax, names, xs, ys)
         save_figure(fig, out / "pareto.png")
         if paired:
             _plot_paired(paired, args.seeds, out / "paired.png")
@@ -139,8 +141,8 @@ def run(args: argparse.Namespace) -> int:
         rows = []
         for c in order:
             s, p = stats[c], paper.get(c, {})
-            rows.append([c, f"{s['f']['mean']:.3f}", f"{s['H']['mean']:.3f}", f"{s['Nmax']['mean']:.2f}",
-                         f"{s['score']['mean']:.3f} ± {s['score']['sd']:.3f}",
+            rows.append([c, fixed(s['f']['mean']), fixed(s['H']['mean']), fixed(s['Nmax']['mean'], 2),
+                         f"{fixed(s['score']['mean'])} ± {s['score']['sd']:.3f}",
                          f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
                          f"{p.get('Nmax', float('nan')):.2f}",
                          f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}",

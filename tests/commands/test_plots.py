@@ -1,0 +1,121 @@
+"""What a reader of the figures must be able to trust: one colour per skill (its discovery
+marker included), gaps where a skill was out of the pool, and a legend for every mark."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import matplotlib.colors as mcolors
+import pytest
+
+from tinydsm import plots
+from tinydsm.cli import main
+from tinydsm.config import ExperimentConfig, load_robot
+from tinydsm.development import develop
+
+
+def _row(t_min: float, skills: dict[str, float], events=()) -> dict:
+    return {"t_ms": round(t_min * 60_000), "E": 0, "events": list(events),
+            "skills": {n: {"m": m, "f": m / 10} for n, m in skills.items()}}
+
+
+#: A leaves the pool at rows 2-3 (its prerequisite regressed) and comes back; B appears at row 1.
+ROWS = [_row(0, {"A": 1.0}), _row(1, {"A": 2.0, "B": 5.0}), _row(2, {"B": 6.0}),
+        _row(3, {"B": 7.0}, ["payload:380g"]), _row(4, {"A": 3.0, "B": 8.0})]
+
+
+def test_series_hold_nan_while_a_skill_is_out_of_the_pool():
+    s = plots.development_series(ROWS, ["A", "B", "C"])
+    assert [math.isnan(v) for v in s["A"]["m"]] == [False, False, True, True, False]
+    assert [math.isnan(v) for v in s["B"]["f"]] == [True, False, False, False, False]
+    assert s["B"]["discovered"] == (1.0, 0.5)
+    assert s["C"]["discovered"] is None
+
+
+def _legend_texts(fig) -> list[str]:
+    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+
+
+def test_development_figure_breaks_lines_colours_markers_and_labels_everything():
+    fig = plots.development_figure(ROWS, ["A", "B"], "t", f_threshold=0.95)
+    ax_m, ax_f = fig.axes[0], fig.axes[1]
+    line_a = next(ln for ln in ax_m.get_lines() if ln.get_label() == "A")
+    assert [math.isnan(v) for v in line_a.get_ydata()] == [False, False, True, True, False]  # no bridge
+    colours = {}
+    for name in ("A", "B"):
+        (line,) = [ln for ln in ax_f.get_lines() if ln.get_label() == name]
+        (marker,) = [ln for ln in ax_f.get_lines() if ln.get_label() == f"{name} discovered"]
+        assert mcolors.same_color(marker.get_color(), line.get_color())
+        colours[name] = mcolors.to_hex(line.get_color())
+    assert len(set(colours.values())) == 2
+    texts = _legend_texts(fig)
+    for want in ("A", "B", "experience E_t", "f_thr = 0.95", "discovery", "out of the pool", "payload added"):
+        assert any(want in t for t in texts), (want, texts)
+    # the legend lives in its own axes, which holds no data
+    (legend_ax,) = [ax for ax in fig.axes if ax.get_legend()]
+    assert legend_ax not in (ax_m, ax_f) and not legend_ax.get_lines()
+    plots.plt.close(fig)
+
+
+def test_seven_skills_have_seven_colours():
+    names = ["AML", "AMA", "ML", "MA", "MS", "X1", "X2"]
+    assert len({mcolors.to_hex(plots.skill_colour(n, i)) for i, n in enumerate(names)}) == 7
+
+
+def test_a_real_run_draws_every_discovered_skill_in_its_own_colour():
+    rows = list(develop(load_robot(), ExperimentConfig(minutes=8.0, seed=1)))
+    names = [s.name for s in load_robot().skills]
+    fig = plots.development_figure(rows, names, "t", 0.95)
+    markers = [ln for ln in fig.axes[1].get_lines() if ln.get_label().endswith(" discovered")]
+    assert len(markers) >= 3
+    assert len({mcolors.to_hex(m.get_color()) for m in markers}) == len(markers)
+    plots.plt.close(fig)
+
+
+def test_labels_of_crowded_points_do_not_overlap():
+    fig, ax = plots.plt.subplots(figsize=(6.5, 4.5))
+    xs, ys = [1.50, 1.501, 1.502, 1.55, 1.551, 1.9], [0.40, 0.401, 0.399, 0.6, 0.601, 0.2]
+    ax.scatter(xs, ys)
+    ax.margins(0.2)
+    fig.tight_layout()
+    texts = plots.annotate_apart(ax, ["baseline", "high_explore", "high_exploit", "high_Nlimit",
+                                      "lower_fthr", "high_postslope"], xs, ys)
+    renderer = fig.canvas.get_renderer()
+    boxes = [t.get_window_extent(renderer) for t in texts]
+    for a, b in itertools.combinations(boxes, 2):
+        assert not a.overlaps(b)
+    plots.plt.close(fig)
+
+
+@pytest.fixture
+def captured(monkeypatch):
+    """The figures a command saves, by file name, instead of writing them."""
+    figs: dict = {}
+
+    def keep(fig, path):
+        figs[path.name] = fig
+
+    for module in ("adapt", "learners", "square"):
+        monkeypatch.setattr(f"tinydsm.commands.{module}.save_figure", keep)
+    yield figs
+    for fig in figs.values():
+        plots.plt.close(fig)
+
+
+def test_adapt_says_what_w_is_and_learners_say_the_band_is_min_max(tmp_path, captured):
+    assert main(["adapt", "--seeds", "1", "--minutes", "1", "--at", "0.5", "--workers", "1",
+                 "--out", str(tmp_path / "a")]) == 0
+    texts = _legend_texts(captured["adapt.png"])
+    assert any(t.startswith("W: with the +380 g payload") for t in texts), texts
+    assert main(["learners", "--seeds", "1", "--minutes", "0.3", "--workers", "1",
+                 "--out", str(tmp_path / "l")]) == 0
+    fig = captured["learners.png"]
+    assert "min–max" in fig.axes[0].get_title()
+    assert sum("min–max over runs" in t for t in _legend_texts(fig)) == 3
+
+
+def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
+    assert main(["square", "--runs", "2", "--minutes", "8", "--out", str(tmp_path / "s")]) == 0
+    texts = _legend_texts(captured["square.png"])
+    assert any(t.startswith("start") for t in texts) and any("ended" in t for t in texts), texts
