@@ -86,7 +86,11 @@ class WorldParams:
                                  f"got {_shown(value)}")
         _check(self, "dead_zone", self.dead_zone < 1, "in [0, 1)")
         half = min(self.arena_width_mm, self.arena_height_mm) / 2
-        _check(self, "wall_margin_mm", self.wall_margin_mm < half, f"< {half:g} (half the arena)")
+        if self.wall_margin_mm >= half:
+            if self.wall_margin_mm == _DEFAULTS["wall_margin_mm"]:  # the arena was changed: blame it
+                side = min(("arena_width_mm", "arena_height_mm"), key=lambda n: getattr(self, n))
+                _check(self, side, False, f"> {2 * self.wall_margin_mm:g} (twice wall_margin_mm)")
+            _check(self, "wall_margin_mm", False, f"< {half:g} (half the arena)")
         stable = self.max_stable_step_ms()
         if self.physics_step_ms > stable:
             # name what the user changed: a light body shortens the stable step, not the step itself

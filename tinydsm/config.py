@@ -231,7 +231,11 @@ class _Table:
         """A number stored as Q16.16; without its own bounds, the Q16.16 range bounds it."""
         kw.setdefault("lo", _Q16_LO)
         kw.setdefault("hi", _Q16_HI)
-        return q16_from_float(float(self.number(k, default, **kw)))
+        v = self.number(k, default, **kw)
+        q = q16_from_float(float(v))
+        if kw.get("positive") and q <= 0:  # a positive value that rounds to 0 in Q16.16
+            raise ConfigError(self.key(k), v, "must be at least 2^-17 (it rounds to 0 in Q16.16)")
+        return q
 
     def integer(self, k: str, default: Any = ..., **kw: Any) -> int:
         v = self.number(k, default, **kw)
@@ -391,6 +395,8 @@ def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
         problem = problem.rpartition(", got ")[0] or problem  # the value is echoed by the error itself
         if field_name in t.data:
             raise ConfigError(t.key(field_name), t.data[field_name], problem) from None
+        if key.startswith(prefix + "."):  # a field the table did not set: its default is the culprit
+            raise ConfigError(key, None, f"{problem} (the default); set it or change what bounds it") from None
         raise ConfigError(prefix, None, str(exc)) from None
 
 

@@ -1,0 +1,193 @@
+"""Fuzzing the built-in config: every mutation is a robot (exit 0 and a result) or one line,
+exit 2, naming the key; never a traceback, a hang or a file written for a refused input.
+
+The mutations are enumerated, not drawn, so the suite replays the same cases: each leaf
+key deleted, given the wrong type, out of range, not finite or too large for the machine;
+each [world] and [memory] field pushed beyond its bounds; the file in other encodings,
+truncated, with duplicate tables, a KG cycle and unknown references. Each case runs
+``tinydsm budget`` and a 0.05-minute ``tinydsm run`` in-process under a time limit.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import signal
+from dataclasses import fields
+from pathlib import Path
+from typing import Any, Iterator
+
+import pytest
+
+from emulator.params import BOUNDS, WorldParams
+from tinydsm.cli import main
+from tinydsm.config import MEMORY_INT_MAX
+
+from .test_cli_errors import BUILTIN, BUILTIN_TEXT, to_toml
+
+SECONDS = 20  #: per command; a hang fails the case, not the suite
+#: A key path as the errors spell it: --config, name, im.beta, skills[2].requires[0], kg.sensors.pose.
+_KEY = re.compile(r"^tinydsm (budget|run): error: (--[a-z-]+|[A-Za-z_][\w]*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*)"
+                  r"( = .+)?: \S")
+
+
+def _walk(d: Any, path: str = "", acc: tuple = ()) -> Iterator[tuple[str, tuple, Any]]:
+    """Every leaf with its full access path (keys and list indices)."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _walk(v, f"{path}.{k}" if path else k, acc + (k,))
+    elif isinstance(d, list) and d and isinstance(d[0], dict):
+        for i, v in enumerate(d):
+            yield from _walk(v, f"{path}[{i}]", acc + (i,))
+    else:
+        yield path, acc, d
+
+
+def _set(d: dict, acc: tuple, value: Any) -> None:
+    for a in acc[:-1]:
+        d = d.setdefault(a, {}) if isinstance(d, dict) else d[a]
+    if value is _DELETE:
+        del d[acc[-1]]
+    else:
+        d[acc[-1]] = value
+
+
+_DELETE = object()
+HUGE = 2**70
+
+
+def _doc_cases() -> list[tuple[str, str | None, Any]]:
+    """(case id, the key the refusal must name or None, mutated document)."""
+    cases = []
+
+    def add(cid: str, key: str | None, acc: tuple, value: Any) -> None:
+        d = copy.deepcopy(BUILTIN)
+        _set(d, acc, value)
+        cases.append((cid, key, d))
+
+    for key, acc, v in _walk(BUILTIN):
+        add(f"delete {key}", None, acc, _DELETE)
+        add(f"{key} wrong type", key, acc, {"a": 1} if isinstance(v, list) else [1])
+        if isinstance(v, bool):
+            add(f"{key} = 1", key, acc, 1)
+        elif isinstance(v, (int, float)):
+            for bad in (-1.0, 0, 1e308, math.inf, -math.inf, math.nan, HUGE, -HUGE, 1e-300):
+                add(f"{key} = {bad!r}", key, acc, bad)  # in range, or refused naming it
+        elif isinstance(v, str):
+            for bad in ("", "x" * 300, "bad name", "\u202eRLO"):
+                add(f"{key} = {bad[:12]!r}", None, acc, bad)
+        elif isinstance(v, list):
+            add(f"{key} = []", None, acc, [])
+            add(f"{key} unknown reference", None, acc, list(v) + ["nowhere"])
+            add(f"{key} duplicate", None, acc, list(v) + list(v[:1]) if v else ["pose", "pose"])
+    for f in fields(WorldParams):
+        lo, _, hi = BOUNDS[f.name]
+        # beyond the bounds (refused), and at them (a robot, or refused naming the key)
+        for bad in (hi * 10 + 1, lo - 1, HUGE, math.nan, "1", lo + 1e-300, hi):
+            add(f"world.{f.name} = {bad!r}", f"world.{f.name}", ("world", f.name), bad)
+    for k, hi in MEMORY_INT_MAX.items():
+        for bad in (hi + 1, HUGE, -1, 3):
+            add(f"memory.{k} = {bad}", None, ("memory", k), bad)
+    # KG structure: a cycle, a self-reference, an unknown step, a duplicate skill name
+    add("cycle", None, ("skills", 0, "requires"), ["MS"])  # named where it closes
+    add("self reference", "skills[2].requires", ("skills", 2, "requires"), ["ML"])
+    add("unknown step", "skills[4].steps", ("skills", 4, "steps"), ["ML", "FLY"])
+    add("duplicate skill name", None, ("skills", 1, "name"), "AML")
+    add("33 skills", "skills", ("skills",), [copy.deepcopy(BUILTIN["skills"][0]) for _ in range(33)])
+    return cases
+
+
+def _text_cases() -> list[tuple[str, bytes]]:
+    """Whole files: encodings, truncations, duplicate tables."""
+    raw = BUILTIN_TEXT.encode()
+    cases = [("utf-16", BUILTIN_TEXT.encode("utf-16")), ("utf-16-le", BUILTIN_TEXT.encode("utf-16-le")),
+             ("latin-1 byte", raw.replace(b"millirobot", b"millirob\xf6t", 1)), ("nul bytes", b"\x00" * 64),
+             ("junk", bytes((i * 7919) % 256 for i in range(2048))), ("utf-8 bom", b"\xef\xbb\xbf" + raw),
+             ("duplicate [sas]", raw + b'\n[sas]\nsensors = ["pose"]\nactuators = []\n'),
+             ("duplicate [im]", raw.replace(b"[learner]", b"[im]\nbeta = 0.2\n\n[learner]")),
+             ("duplicate key", raw.replace(b'name = "millirobot"', b'name = "millirobot"\nname = "again"')),
+             ("empty", b""), ("comments only", b"# nothing\n# at all\n")]
+    for frac in range(1, 20):
+        cut = len(raw) * frac // 20
+        cases.append((f"truncated at {frac * 5} %", raw[:cut]))
+    return cases
+
+
+class _Hang(BaseException):
+    pass
+
+
+def _limited(argv: list[str]) -> int:
+    def hang(*_: Any) -> None:
+        raise _Hang(f"{' '.join(argv[:1])} ran longer than {SECONDS} s")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(SECONDS)
+    try:
+        return main(argv)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def _check(path: Path, tmp_path: Path, capsys, must_name: str | None) -> None:
+    out = tmp_path / "out"
+    rcs = []
+    for argv in (["budget", "--config", str(path)],
+                 ["run", "--minutes", "0.05", "--config", str(path), "--out", str(out)]):
+        rc = _limited(argv)
+        stdout, err = capsys.readouterr()
+        assert "Traceback" not in err
+        assert rc in (0, 2), (argv[0], rc, err)
+        if rc == 2:
+            assert len(err.splitlines()) == 1, err
+            m = _KEY.match(err)
+            assert m, err
+            if must_name is not None:
+                assert m.group(2) == must_name, (must_name, err)
+        else:
+            assert err == "" or argv[0] == "budget", err
+        rcs.append(rc)
+        if argv[0] == "run":
+            if rc == 2:
+                assert not out.exists()
+            elif "no masterable skills" not in stdout:
+                assert sorted(p.name for p in out.iterdir()) == ["development.png", "summary.json", "trace.jsonl"]
+    # budget refuses over-budget plans with 2 after its report; the config itself is read alike
+    assert rcs[1] == 2 or rcs[0] in (0, 2)
+
+
+@pytest.fixture(autouse=True)
+def _no_drawing(monkeypatch):
+    """The run's figure is written as an empty file: drawing it costs more than the run, and
+    tests/commands/test_plots.py checks the drawing. Everything else runs as the CLI does."""
+    monkeypatch.setattr("tinydsm.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
+
+
+DOC_CASES = _doc_cases()
+TEXT_CASES = _text_cases()
+
+
+@pytest.mark.parametrize("cid", [c[0] for c in DOC_CASES])
+def test_mutated_document(cid, tmp_path, capsys):
+    _, must_name, doc = next(c for c in DOC_CASES if c[0] == cid)
+    path = tmp_path / "robot.toml"
+    path.write_text(to_toml(doc))
+    _check(path, tmp_path, capsys, must_name)
+
+
+@pytest.mark.parametrize("cid", [c[0] for c in TEXT_CASES])
+def test_mutated_file(cid, tmp_path, capsys):
+    data = next(c[1] for c in TEXT_CASES if c[0] == cid)
+    path = tmp_path / "robot.toml"
+    path.write_bytes(data)
+    _check(path, tmp_path, capsys, None)
+
+
+def test_the_enumeration_covers_every_kind_of_mutation():
+    ids = " ".join(c[0] for c in DOC_CASES) + " " + " ".join(c[0] for c in TEXT_CASES)
+    for kind in ("delete", "wrong type", "inf", "nan", str(HUGE), "truncated", "utf-16", "duplicate",
+                 "cycle", "unknown reference", "world.", "memory."):
+        assert kind in ids, kind
+    assert len(DOC_CASES) + len(TEXT_CASES) > 300
