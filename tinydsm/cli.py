@@ -22,7 +22,7 @@ COMMANDS = {
     "run": "one development run of a robot: trace, plot and summary",
     "budget": "the RAM budget report of a robot config, per module",
     "learners": "SA vs Q-learning vs random under the same IM (Sec. V-E-1)",
-    "sweep": "the six IM configurations of Table im_configs over seeds",
+    "sweep": "the paper's six IM configurations (its Table III, Sec. V-E-2) over seeds",
     "adapt": "the load-change experiment of Sec. V-B",
     "square": "accuracy of the MOVE SQUARE skill after development (Sec. V-C)",
 }

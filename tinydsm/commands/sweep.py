@@ -52,10 +52,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_workers(p)
     add_health(p)
     p.add_argument("--p-post", metavar="|".join(P_POST_ROLES), default=P_POST_ROLES[0],
-                   help="what Table im_configs' p_post sets: Appendix A's p_offset, in both branches of "
-                        "the progress (default), or the post-threshold parameter alone (docs/paper-notes.md)")
+                   help="what the p_post column of the paper's Table III sets: Appendix A's p_offset, in "
+                        "both branches of the progress (default), or the post-threshold parameter alone "
+                        "(docs/paper-notes.md)")
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
-                   help="comma-separated IM configurations of Table im_configs to run, from "
+                   help="comma-separated IM configurations of the paper's Table III to run, from "
                         f"{', '.join(IM_CONFIG_NAMES)} (default: all six)")
     add_out(p, "out/sweep")
 

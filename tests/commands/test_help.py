@@ -1,0 +1,34 @@
+"""--help is plain text for a terminal: no RST markup, no LaTeX label in place of a reference."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from tinydsm.cli import COMMANDS, main
+from tinydsm.paper import IM_CONFIG_NAMES
+
+
+def _help(capsys, *argv: str) -> str:
+    with pytest.raises(SystemExit):
+        main([*argv, "--help"])
+    return capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [[]] + [[c] for c in COMMANDS])
+def test_help_has_no_markup_and_no_latex_labels(argv, capsys):
+    text = _help(capsys, *argv)
+    assert "``" not in text and "$" not in text and "\\" not in text
+    assert not re.search(r"(Table|Fig\.) [a-z]+_[a-z_]+", text), text  # e.g. "Table im_configs"
+
+
+def test_sweep_help_lists_the_six_configurations(capsys):
+    text = " ".join(_help(capsys, "sweep").split())
+    assert all(name in text for name in IM_CONFIG_NAMES)
+
+
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c != "budget"])
+def test_help_says_what_ctrl_c_leaves(command, capsys):
+    text = " ".join(_help(capsys, command).split())
+    assert "exit status 130, and writes nothing" in text
