@@ -53,7 +53,7 @@ def _wait_for_workers(proc: subprocess.Popen, n: int, timeout: float = 30.0) -> 
 @pytest.mark.parametrize("second", [False, True], ids=["one Ctrl-C", "two Ctrl-C"])
 def test_sigint_stops_sweep_with_130_no_orphan_and_nothing_written(tmp_path, second):
     out = tmp_path / "sweep"
-    proc = _start(["sweep", "--seeds", "2", "--minutes", "5", "--workers", "2", "--out", str(out)], tmp_path)
+    proc = _start(["sweep", "--seeds", "2", "--minutes", "120", "--workers", "2", "--out", str(out)], tmp_path)
     workers = _wait_for_workers(proc, 2)
     proc.send_signal(signal.SIGINT)
     if second:
@@ -78,7 +78,7 @@ def test_sigint_stops_run_with_one_line_and_leaves_an_existing_folder_as_it_was(
     out = tmp_path / "run"
     out.mkdir()
     (out / "old.txt").write_text("kept")
-    proc = _start(["run", "--minutes", "60", "--out", str(out)], tmp_path)
+    proc = _start(["run", "--minutes", "600", "--out", str(out)], tmp_path)
     time.sleep(3)  # importing, then developing
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(signal.SIGINT)
