@@ -14,6 +14,7 @@ from ..errors import UsageError
 from ..experiments import Job, RunRecord
 from ..fixed import q16_to_float
 from ..plots import legend_column, plt, save_figure, skill_colour
+from ..summary import fixed
 from .common import (
     add_config,
     add_learner,
@@ -111,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
             rel = [a[n]["relearn_min"] for a in per_run if a[n]["relearn_min"] is not None]
             spike = [a[n]["m_after_max"] / a[n]["m_before_mean"] for a in per_run
                      if a[n]["m_before_mean"] > 0 and not math.isnan(a[n]["m_after_max"])]
-            table.append([n, f"{np.mean(drops):.3f}" if drops else "—", f"{fell}/{len(per_run)}",
+            table.append([n, fixed(float(np.mean(drops))) if drops else "—", f"{fell}/{len(per_run)}",
                           fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
                           f"{np.median(spike):.1f}×" if spike else "—"])
         md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
