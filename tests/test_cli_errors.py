@@ -306,3 +306,18 @@ def test_message_blames_the_key_the_user_set_and_stays_short(mutate, names, abse
     rc = run_cli(tmp_path, write_config(tmp_path, mutate))
     err = assert_one_line_error(capsys, tmp_path, rc, *names)
     assert absent not in err, err
+
+
+def test_empty_experiment_path_is_refused_not_ignored(tmp_path, capsys):
+    rc = main(["run", "--experiment", "", "--out", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "--experiment = ''")
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda d: d["kg"]["sensors"].update(pose="po se"), "kg.sensors.pose"),  # a type reaches the generator too
+    (lambda d: d["sas"].update(sensors=["pose", "lidar"]), "sas.sensors"),  # an unknown reference
+    (lambda d: skill(d, "MS").update(steps=["ML", "FLY"]), "skills[4].steps"),
+])
+def test_every_name_that_reaches_the_generator_is_checked(mutate, key, tmp_path, capsys):
+    rc = run_cli(tmp_path, write_config(tmp_path, mutate))
+    assert_one_line_error(capsys, tmp_path, rc, key)

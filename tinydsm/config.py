@@ -536,4 +536,4 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
 
 
 def load_experiment(path: str | Path | None = None, **overrides: Any) -> ExperimentConfig:
-    return parse_experiment(_read_toml(path, "experiment") if path else {}, **overrides)
+    return parse_experiment(_read_toml(path, "experiment") if path is not None else {}, **overrides)
