@@ -126,6 +126,20 @@ def _ignore_sigint() -> None:
 
 
 @contextmanager
+def _sigint_deferred() -> Iterator[None]:
+    """Ignore Ctrl-C for the duration (main thread only), then restore the handler."""
+    try:
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+@contextmanager
 def output_folder(path: str) -> Iterator[Path]:
     """Yield a staging folder for the files of ``--out path``; move them into ``path`` on success.
 
@@ -150,14 +164,15 @@ def output_folder(path: str) -> Iterator[Path]:
         raise UsageError("--out", path, f"cannot write in {anchor}: {exc.strerror or exc}") from None
     try:
         yield stage
-        try:
-            if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
-                return
-            out.mkdir(parents=True, exist_ok=True)
-            for f in sorted(stage.iterdir()):
-                os.replace(f, out / f.name)
-        except OSError as exc:
-            raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}") from None
+        if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
+            return
+        with _sigint_deferred():  # the command has completed: a Ctrl-C now must not split the move
+            try:
+                out.mkdir(parents=True, exist_ok=True)
+                for f in sorted(stage.iterdir()):
+                    os.replace(f, out / f.name)
+            except OSError as exc:
+                raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}") from None
     except KeyboardInterrupt:
         _ignore_sigint()
         raise
