@@ -321,3 +321,11 @@ def test_empty_experiment_path_is_refused_not_ignored(tmp_path, capsys):
 def test_every_name_that_reaches_the_generator_is_checked(mutate, key, tmp_path, capsys):
     rc = run_cli(tmp_path, write_config(tmp_path, mutate))
     assert_one_line_error(capsys, tmp_path, rc, key)
+
+
+def test_sequence_that_could_carry_the_robot_beyond_the_pose_packet_is_refused(tmp_path, capsys):
+    def mutate(d):
+        skill(d, "MS").update(repeat=64)
+        skill(d, "ML").update(distance_mm=1000.0)
+    rc = run_cli(tmp_path, write_config(tmp_path, mutate))
+    assert_one_line_error(capsys, tmp_path, rc, "skills[4].repeat = 64", "pose packet")

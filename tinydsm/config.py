@@ -458,7 +458,27 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     sas.done()
     top.done()
     kg.validate(robot)
+    _check_sequence_reach(robot)
     return robot
+
+
+def _check_sequence_reach(robot: RobotConfig) -> None:
+    """A sequence runs all its steps between two resets; refuse one whose learned moves could
+    carry the robot beyond what the pose packet holds (docs/world.md). A learned linear move
+    ends within d/2 of its target d, so it travels at most 1.5 d; a turn is taken as in place."""
+    from emulator.params import POSE_LIMIT_MM
+
+    by_name = {s.name: s for s in robot.skills}
+    arena = max(robot.world.arena_width_mm, robot.world.arena_height_mm)
+    for i, s in enumerate(robot.skills):
+        if s.kind != "sequence":
+            continue
+        step_mm = sum(1.5 * by_name[n].distance / Q16_ONE for n in s.steps if by_name[n].kind == "move_linear")
+        reach = arena + s.repeat * step_mm
+        if reach >= POSE_LIMIT_MM:
+            raise ConfigError(f"skills[{i}].repeat", s.repeat,
+                              f"{s.repeat} rounds of {', '.join(s.steps)} can carry the robot {reach:.0f} mm, "
+                              f"beyond the pose packet's {POSE_LIMIT_MM} mm")
 
 
 def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
