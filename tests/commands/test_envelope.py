@@ -90,7 +90,7 @@ def test_the_command_writes_its_table_heatmap_and_sane_shares(tmp_path, capsys):
     (["--seeds", "0"], "--seeds"),
     (["--minutes", "-1"], "--minutes"),
     (["--minutes", "inf"], "--minutes"),
-    (["--minutes", "601"], "--minutes"),
+    (["--minutes", "1441"], "--minutes"),  # beyond a day of simulated time (config.MAX_MINUTES)
     (["--first-seed", "0"], "--first-seed"),
     (["--workers", "0"], "--workers"),
 ])

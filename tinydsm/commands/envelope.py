@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from pathlib import Path
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,7 +19,7 @@ import numpy as np
 from ..config import ExperimentConfig, RobotConfig
 from ..development import has_masterable_skills
 from ..errors import ConfigError, UsageError
-from ..experiments import Job, RunRecord, run_jobs
+from ..experiments import Job, RunRecord
 from ..fixed import q16_to_float
 from ..plots import plt, save_figure
 from .common import (
@@ -30,8 +31,8 @@ from .common import (
     check_counts,
     fmt_min,
     markdown_table,
-    prepare_out,
-    progress,
+    output_folder,
+    run_all,
     robot_from,
     seed_range,
     seeds_flag,
@@ -39,12 +40,9 @@ from .common import (
 )
 from .envelope_stats import censored_median, completion_min, held_share, reached_all_min
 
-__all__ = ["add_arguments", "run", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN", "MAX_MINUTES"]
+__all__ = ["add_arguments", "run", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN"]
 
 EARLY_MIN = 15.0  #: the paper's "within 15 minutes" (abstract, Sec. VI)
-#: Longest --minutes: the envelope asks about 15 and 30 minutes, and 10 hours of every setting
-#: over 10 seeds is already about a day of one core.
-MAX_MINUTES = 600.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,9 +119,7 @@ def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_counts(args)
-    if not args.minutes <= MAX_MINUTES:  # also refuses inf
-        raise UsageError("--minutes", args.minutes, f"must be at most {MAX_MINUTES:g}")
+    check_counts(args)  # --minutes finite and at most a day of simulated time, like every command
     settings = _chosen(args)
     base = robot_from(args)
     if not has_masterable_skills(base):
@@ -132,10 +128,16 @@ def run(args: argparse.Namespace) -> int:
     robots = [_robot_of(base, s) for s in settings]  # every setting is checked before any run
     jobs = [Job(s.label, robot, ExperimentConfig(minutes=args.minutes, seed=seed))
             for s, robot in zip(settings, robots) for seed in seed_range(args)]
-    out = prepare_out(args.out)
-    with progress(len(jobs), "envelope", unit="runs") as bar:
-        records = run_jobs(jobs, args.workers, on_done=lambda: bar.update(1))
+    with output_folder(args.out) as out:
+        records = run_all(jobs, args.workers, "envelope")
+        _write(args, settings, base, records, out)
+    print(f"wrote {args.out}/summary.md, results.json, envelope.png")
+    return 0
 
+
+def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig, records: list[RunRecord],
+           out: Path) -> None:
+    """The figures, the table, the heatmap and the summary, into the staged folder."""
     names = [k.name for k in base.skills]
     thresholds = {k.name: q16_to_float(k.f_threshold) for k in base.skills}
     results = [_setting_figures(s, [r for r in records if r.label == s.label], names, thresholds, args.minutes)
@@ -159,8 +161,6 @@ def run(args: argparse.Namespace) -> int:
         "seeds that reached it. regressions: a skill at f_thr falling below it, per run.\n\n"
         "![envelope](envelope.png)\n")
     print(md)
-    print(f"wrote {out}/summary.md, results.json, envelope.png")
-    return 0
 
 
 def _setting_figures(s: Setting, runs: list[RunRecord], names: list[str], thresholds: dict[str, float],
