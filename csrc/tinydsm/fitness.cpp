@@ -1,0 +1,47 @@
+#include "tinydsm/fitness.hpp"
+
+namespace tinydsm {
+
+namespace {
+
+constexpr int64_t E_CLAMP_INT = E_CLAMP >> Q16_SHIFT;
+
+}  // namespace
+
+int32_t error(int32_t t, int32_t r, int32_t o) {
+    if (r < 0) {
+        return E_CLAMP;  // outside the domain (the model raises)
+    }
+    const int64_t diff = static_cast<int64_t>(o) - t;
+    const int64_t d = diff < 0 ? -diff : diff;  // up to 2^32 - 1
+    if (d == 0) {
+        return 0;
+    }
+    if (d >= E_CLAMP_INT * r) {  // the quotient is at least 16.0 (r = 0 included)
+        return E_CLAMP;
+    }
+    // d < 16 r < 2^35: the dividend is below 2^51, the quotient below 2^20
+    return static_cast<int32_t>(div_round_away(d * Q16_ONE, r));
+}
+
+void error_vector(const int32_t* t, const int32_t* r, const int32_t* o, uint32_t n, int32_t* out) {
+    for (uint32_t i = 0; i < n; ++i) {
+        out[i] = error(t[i], r[i], o[i]);
+    }
+}
+
+int32_t fitness(const int32_t* t, const int32_t* r, const int32_t* o, uint32_t n) {
+    if (n == 0) {
+        return 0;
+    }
+    uint64_t sum_sq = 0;  // Q32.32: each square is below 2^40
+    for (uint32_t i = 0; i < n; ++i) {
+        const uint64_t e = static_cast<uint64_t>(error(t[i], r[i], o[i]));
+        sum_sq += e * e;
+    }
+    const int64_t norm = static_cast<int64_t>(isqrt64(sum_sq / n));  // ||e|| / sqrt(n), Q16.16
+    const int64_t f = Q16_ONE - norm;
+    return f < 0 ? 0 : static_cast<int32_t>(f);
+}
+
+}  // namespace tinydsm

@@ -1,0 +1,75 @@
+// The skill kinds of Sec. IV-C (tinydsm/skills.py): their learned parameters' ranges, action
+// sequence A and fitness vectors (t, r, o).
+//
+// - atomic_linear / atomic_angular: (f1, f2), Q16.16 forces, at constant tau;
+// - move_linear / move_angular: (tau,) in ms, with the base atomic skill's forces;
+// - sequence: none; A is the fixed list of step skills (the agent composes it).
+#ifndef TINYDSM_SKILLS_HPP
+#define TINYDSM_SKILLS_HPP
+
+#include <stdint.h>
+
+#include "tinydsm/reasoner.hpp"
+#include "tinydsm/sas.hpp"
+
+namespace tinydsm {
+
+/// The skill kinds (tinydsm.config.SKILL_KINDS, in that order).
+enum class SkillKind : uint8_t { atomic_linear = 0, atomic_angular = 1, move_linear = 2, move_angular = 3, sequence = 4 };
+
+/// A skill's learning routine: none (sequences), then tinydsm.config.LEARNER_KINDS in order.
+enum class LearnerKind : uint8_t { none = 0, sa = 1, q = 2, random = 3 };
+
+/// No skill (a uint16 skill index; tinydsm.config.MAX_SKILLS).
+constexpr uint16_t NO_SKILL = 0xFFFF;
+/// SkillState.flags bit: the learner's records are held (resource balancing).
+constexpr uint8_t FLAG_LEARNER_LIVE = 1;
+/// The most learned parameters and observations of any kind.
+constexpr uint32_t MAX_PARAMS = 2;
+constexpr uint32_t MAX_SKILL_OBSERVATIONS = 3;
+
+/// The integer fields of tinydsm.config.SkillSpec (names and KG edges are the tables'
+/// business). Lengths Q16.16 mm, angles Q16.16 degrees, times ms.
+struct SkillSpec {
+    SkillKind kind;
+    LearnerKind learner;
+    int32_t f_threshold;   ///< learned when fitness >= this (Q16.16)
+    uint32_t tau_ms;       ///< atomic kinds: the constant activation C_tau
+    int32_t min_distance;  ///< atomic_linear: t0 = max(dx, this)
+    int32_t psi_range;     ///< atomic_linear: r2
+    int32_t min_angle;     ///< atomic_angular: t2 = max(dpsi, this)
+    int32_t xy_range;      ///< atomic_angular: r0 = r1
+    int32_t distance;      ///< move_linear: d_l
+    int32_t angle;         ///< move_angular: d_a
+    uint32_t tau_min_ms;   ///< move kinds: the learned tau's range
+    uint32_t tau_max_ms;
+    uint8_t repeat;        ///< sequence: how often the steps are repeated (1..64)
+    int32_t range_mm;      ///< sequence: r of |dx|, |dy|
+    uint8_t monitor_steps; ///< sequence: read the pose after each step (0 or 1)
+    uint16_t base;         ///< move kinds: the skill whose forces it reuses; else NO_SKILL
+};
+
+/// The number of learned parameters k of the kind (SKILL_KINDS). O(1).
+uint32_t n_params(const SkillSpec& spec);
+
+/// The number of observations of the kind's fitness vectors. O(1).
+uint32_t n_observations(const SkillSpec& spec);
+
+/// The inclusive range [lo[j], hi[j]] of each learned parameter (forces Q16.16, tau ms) into
+/// lo[0..k), hi[0..k) (room for MAX_PARAMS); returns k. O(1). Never fails.
+uint32_t param_ranges(const SkillSpec& spec, int32_t* lo, int32_t* hi);
+
+/// A of an atomic or move skill: one Action, both motors started together for tau, into *out;
+/// returns 1. A move skill takes its forces from base_params (its base skill's). A sequence's A
+/// is composed by the agent (the model raises): returns 0 and writes nothing. O(1).
+/// Domain: params as the learners leave them (forces in [-1, 1], tau in [0, 8000] ms).
+uint32_t actions(const SkillSpec& spec, const int32_t* params, const int32_t* base_params, Action* out);
+
+/// (t, r, o) of one execution's motion, exactly as Sec. IV-C specifies each skill, into
+/// t, r, o (room for MAX_SKILL_OBSERVATIONS each); returns n_observations. O(1).
+/// Domain: a motion of observe() on packets in the pose domain (|dx|, |dy| < 2^31).
+uint32_t fitness_vectors(const SkillSpec& spec, const Motion& m, int32_t* t, int32_t* r, int32_t* o);
+
+}  // namespace tinydsm
+
+#endif
