@@ -3,7 +3,9 @@
 The set is derived, never listed: the layouts of ``tinydsm.agent.plan_allocations`` (every
 record the agent allocates), the MM metadata ``tinydsm.memory.sizing.place_plan`` places
 (arena headers, the buddy header of the ``paper`` policy, the learner slots) and, when a
-buddy heap exists, the free-list link its free blocks hold. Nested layouts come before the
+buddy heap exists, the free-list link its free blocks hold; and every learner's state record
+for each parameter count a skill kind has (``LEARNER_SHAPES``), whatever the robot's learners,
+since the runtime's learners are compiled against all of them. Nested layouts come before the
 structs that use them; otherwise the order is the plan's.
 """
 
@@ -12,13 +14,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tinydsm.agent import plan_allocations
-from tinydsm.config import RobotConfig
+from tinydsm.config import SKILL_KINDS, RobotConfig
+from tinydsm.learners import annealing, qlearning, random
 from tinydsm.layout import CType, Layout
 from tinydsm.memory.buddy import FREE_LINK
 from tinydsm.memory.sizing import Placement, place_plan
 from tinydsm.naming import c_identifier
 
-__all__ = ["StructField", "Struct", "robot_layouts", "structs_of"]
+__all__ = ["StructField", "Struct", "LEARNER_SHAPES", "learner_layouts", "robot_layouts", "structs_of"]
+
+#: The parameter counts k of the learnable skill kinds: the learner records the runtime uses.
+LEARNER_SHAPES = tuple(sorted({k for k in SKILL_KINDS.values() if k > 0}))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -48,6 +54,13 @@ def _signature(layout: Layout) -> tuple:
         for f in layout.fields))
 
 
+def learner_layouts(robot: RobotConfig) -> tuple[Layout, ...]:
+    """SaState{k}, QState{k} and RandomState{k} for every k of LEARNER_SHAPES, from the learners'
+    own layout functions with the robot's parameters. O(1)."""
+    return tuple(module.layout(k, params) for module, params in (
+        (annealing, robot.learner.sa), (qlearning, robot.learner.q), (random, None)) for k in LEARNER_SHAPES)
+
+
 def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
     """The distinct layouts of the robot's whole plan, dependencies first, and its placement.
 
@@ -59,6 +72,7 @@ def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
     roots = [r.layout for r in requests] + [layout for _, layout, _ in placement.meta]
     if placement.heap_bytes is not None:
         roots.append(FREE_LINK)
+    roots.extend(learner_layouts(robot))
     seen: dict[str, tuple] = {}
     ordered: list[Layout] = []
 

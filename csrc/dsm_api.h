@@ -118,3 +118,194 @@ uint8_t dsm_buddy_free(uint8_t *image, uint32_t image_bytes, const dsm_buddy_spe
 
 /* check_invariants(): 0, an Invariant or a SpecError. O(N). Reads only. */
 uint8_t dsm_buddy_check(uint8_t *image, uint32_t image_bytes, const dsm_buddy_spec *spec);
+
+/* == the pure units of the decision path ================================================ */
+/* Direct access for the equality tests: each function is the runtime's own, with its
+ * contract (csrc/tinydsm/<module>.hpp) and the model's name after dsm_. */
+
+/* -- fixed point (tinydsm/fixed.py) ------------------------------------------------------- */
+
+int32_t dsm_q16_sat(int64_t x);
+int32_t dsm_q16_from_int(int32_t n);
+int32_t dsm_q16_add(int32_t a, int32_t b);
+int32_t dsm_q16_sub(int32_t a, int32_t b);
+int32_t dsm_q16_abs(int32_t a);
+int32_t dsm_q16_mul(int32_t a, int32_t b);
+int32_t dsm_q16_div(int32_t a, int32_t b);
+int32_t dsm_q16_muldiv(int32_t a, int32_t b, int32_t c);
+/* Domain: den != 0, num and den != INT64_MIN; den = 0 gives 0. */
+int64_t dsm_div_round_away(int64_t num, int64_t den);
+/* Domain: |a * b| <= Q48_MUL_PRODUCT_MAX; outside it saturates by the product's sign. */
+int64_t dsm_q48_mul(int64_t a, int64_t b);
+uint64_t dsm_isqrt64(uint64_t n);
+int32_t dsm_q16_sqrt(int32_t a);
+int32_t dsm_q16_log2(int32_t a);
+int32_t dsm_q16_exp2(int32_t x);
+int32_t dsm_q16_exp(int64_t x);
+int32_t dsm_q16_wrap_deg(int32_t a);
+void dsm_q16_rotate_deg(int32_t x, int32_t y, int32_t angle, int32_t *ox, int32_t *oy);
+
+/* The runtime's pinned tables and constants, for comparison with the model's literals:
+ * which = 0 EXP2_TABLE_Q30, 1 CORDIC_ATAN_Q24, 2 {LOG2E_Q30, CORDIC_GAIN_Q30}, 3 {Q16_ONE,
+ * Q16_HALF, Q16_MAX, Q16_MIN, DEG_180, DEG_360, Q48_MUL_PRODUCT_MAX}. Writes at most `cap`
+ * entries to out and returns the table's length (0 for an unknown table). O(length). */
+uint32_t dsm_fixed_table(uint8_t which, int64_t *out, uint32_t cap);
+
+/* -- the sensor and actuator space, the reasoner (tinydsm/sas.py, tinydsm/reasoner.py) ---- */
+
+/* A pose packet as the wire carries it (Q16.16 mm, mm, degrees; sequence number). */
+typedef struct dsm_pose {
+    int32_t x;
+    int32_t y;
+    int32_t psi;
+    uint32_t seq;
+} dsm_pose;
+
+/* One execution's motion in the start frame (Q16.16 mm, mm, degrees). */
+typedef struct dsm_motion {
+    int32_t dx;
+    int32_t dy;
+    int32_t dpsi;
+} dsm_motion;
+
+/* One motor's command: Q16.16 force, activation in ms. */
+typedef struct dsm_motor_command {
+    int32_t force;
+    uint32_t tau_ms;
+} dsm_motor_command;
+
+/* 1 when the reasoner may use *p, else 0. O(1). */
+uint8_t dsm_pose_in_domain(const dsm_pose *p);
+
+/* The motion from *start to *end into *out: 0, or 1 (and *out untouched) when a packet is
+ * outside the pose domain (the model raises there). O(1). */
+uint8_t dsm_observe(const dsm_pose *start, const dsm_pose *end, dsm_motion *out);
+
+/* -- fitness (tinydsm/fitness.py) --------------------------------------------------------- */
+
+/* e = |o - t| / r in Q16.16, clamped to 16.0; r < 0 (outside the domain) gives 16.0. */
+int32_t dsm_fitness_error(int32_t t, int32_t r, int32_t o);
+/* e_i for i < n into out[0..n). O(n). */
+void dsm_error_vector(const int32_t *t, const int32_t *r, const int32_t *o, uint32_t n, int32_t *out);
+/* f in [0, Q16_ONE] for 1 <= n <= 16 observations; n = 0 gives 0. O(n). */
+int32_t dsm_fitness(const int32_t *t, const int32_t *r, const int32_t *o, uint32_t n);
+
+/* -- motivation (tinydsm/motivation.py) --------------------------------------------------- */
+
+/* tinydsm.config.ImParams; progress_post is the index in PROGRESS_POST. */
+typedef struct dsm_im_params {
+    int32_t N_init;
+    int32_t N_limit;
+    int32_t beta;
+    int32_t gamma;
+    int32_t p_scale;
+    int32_t p_offset;
+    int32_t p_post;
+    int32_t f_threshold;
+    uint8_t progress_post;
+    int32_t progress_min;
+} dsm_im_params;
+
+int32_t dsm_novelty_next(int32_t n, uint8_t executed, const dsm_im_params *im);
+int32_t dsm_progress(int32_t f, int32_t f_threshold, const dsm_im_params *im);
+int32_t dsm_difficulty(const int32_t *pred_fitness, uint32_t n);
+int64_t dsm_motivation(int32_t n, int32_t p, int32_t d);
+/* The selected skill index of candidates[0..count) by m[0..count), drawing from *rng only on
+ * a tie; count = 0 returns 0xFFFF. O(count). */
+uint32_t dsm_select(const uint16_t *candidates, const int64_t *m, uint32_t count, dsm_rng *rng);
+
+/* -- skills (tinydsm/skills.py) ----------------------------------------------------------- */
+
+/* The integer fields of tinydsm.config.SkillSpec: kind is the index in SKILL_KINDS, learner
+ * 0 none, 1 sa, 2 q, 3 random; base is the base skill's index or 0xFFFF. */
+typedef struct dsm_skill_spec {
+    uint8_t kind;
+    uint8_t learner;
+    int32_t f_threshold;
+    uint32_t tau_ms;
+    int32_t min_distance;
+    int32_t psi_range;
+    int32_t min_angle;
+    int32_t xy_range;
+    int32_t distance;
+    int32_t angle;
+    uint32_t tau_min_ms;
+    uint32_t tau_max_ms;
+    uint8_t repeat;
+    int32_t range_mm;
+    uint8_t monitor_steps;
+    uint16_t base;
+} dsm_skill_spec;
+
+/* An inclusive range of one learned parameter. */
+typedef struct dsm_range {
+    int32_t lo;
+    int32_t hi;
+} dsm_range;
+
+/* Each learned parameter's range into out[0..k) (room for 2); returns k. O(1). */
+uint32_t dsm_param_ranges(const dsm_skill_spec *spec, dsm_range *out);
+/* A of an atomic or move skill: both motors' commands into out[0..2), returns 1; a
+ * sequence returns 0 and writes nothing. O(1). */
+uint32_t dsm_actions(const dsm_skill_spec *spec, const int32_t *params, const int32_t *base_params,
+                     dsm_motor_command *out);
+/* (t, r, o) of a motion into t, r, o (room for 3 each); returns their length. O(1). */
+uint32_t dsm_fitness_vectors(const dsm_skill_spec *spec, const dsm_motion *m, int32_t *t, int32_t *r,
+                             int32_t *o);
+
+/* -- the learners (tinydsm/learners/) ----------------------------------------------------- */
+
+/* tinydsm.config.SaParams and QParams. */
+typedef struct dsm_sa_params {
+    int32_t T_start;
+    int32_t T_end;
+    int32_t T_step;
+    int32_t energy_scale;
+    int32_t step_gain;
+    int32_t step_min;
+} dsm_sa_params;
+
+typedef struct dsm_q_params {
+    int32_t alpha;
+    int32_t eps_start;
+    int32_t eps_end;
+    int32_t eps_decay;
+    int32_t step_gain;
+    int32_t step_min;
+} dsm_q_params;
+
+/* The learner's record (SaState{k}, QState{k}, RandomState{k}) lies at image offset `offset`
+ * and holds k parameters. Every call returns 0, or: 19 (SpecError PLACEMENT) when the record
+ * is not 4-aligned or not inside the image, 20 (SpecError SHAPE) when no record has k
+ * parameters, 8 (AllocError CORRUPT) when a Q record's action is neither a move nor
+ * REEVALUATE; on an error nothing is written and nothing drawn. propose reads cur[0..k) and
+ * ranges[0..k) and writes cand[0..k); update writes *accepted (0 or 1). */
+
+/* Bytes of the learner's record for k parameters (learner 1 sa, 2 q, 3 random), or 0. O(1). */
+uint32_t dsm_learner_record_bytes(uint8_t learner, uint32_t k);
+/* 3^k - 1. */
+uint32_t dsm_q_n_actions(uint32_t k);
+/* half_width of proposal.py. O(1). */
+int32_t dsm_half_width(int32_t lo, int32_t hi, int32_t f_cur, int32_t gain, int32_t step_min);
+
+uint8_t dsm_sa_init(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_sa_params *params);
+uint8_t dsm_sa_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t *cur,
+                       int32_t f_cur, const dsm_range *ranges, dsm_rng *rng, const dsm_sa_params *params,
+                       int32_t *cand);
+uint8_t dsm_sa_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
+                      int32_t f_cur, dsm_rng *rng, const dsm_sa_params *params, uint8_t *accepted);
+
+uint8_t dsm_q_init(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_q_params *params);
+uint8_t dsm_q_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t *cur,
+                      int32_t f_cur, const dsm_range *ranges, dsm_rng *rng, const dsm_q_params *params,
+                      int32_t *cand);
+uint8_t dsm_q_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
+                     int32_t f_cur, dsm_rng *rng, const dsm_q_params *params, uint8_t *accepted);
+
+uint8_t dsm_random_init(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k);
+uint8_t dsm_random_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t *cur,
+                           int32_t f_cur, const dsm_range *ranges, dsm_rng *rng, int32_t *cand);
+uint8_t dsm_random_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
+                          int32_t f_cur, dsm_rng *rng, uint8_t *accepted);
+
+/* == end of the pure units ============================================================== */

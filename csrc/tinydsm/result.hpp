@@ -34,6 +34,7 @@ enum class SpecError : uint8_t {
     MIN_BLOCK = 17,  ///< memory.buddy_min_block: not a power of two, or below max(alignment, 4)
     HEAP_BYTES = 18, ///< memory.buddy_heap_bytes: not a power of two, < min block, > 2^15 blocks
     PLACEMENT = 19,  ///< header or heap outside the image, misaligned, or overlapping
+    SHAPE = 20,      ///< a learner record's parameter count k is none a skill kind has
 };
 
 /// Which rule of an allocator's state is broken (tinydsm.memory.Invariant).

@@ -42,14 +42,12 @@ uint32_t n_observations(const SkillSpec& spec) {
     }
 }
 
-uint32_t param_ranges(const SkillSpec& spec, int32_t* lo, int32_t* hi) {
+uint32_t param_ranges(const SkillSpec& spec, Range* out) {
     const uint32_t k = n_params(spec);
     if (k == 2) {
-        lo[0] = lo[1] = -FORCE_MAX;
-        hi[0] = hi[1] = FORCE_MAX;
+        out[0] = out[1] = Range{-FORCE_MAX, FORCE_MAX};
     } else if (k == 1) {
-        lo[0] = ms_param(spec.tau_min_ms);
-        hi[0] = ms_param(spec.tau_max_ms);
+        out[0] = Range{ms_param(spec.tau_min_ms), ms_param(spec.tau_max_ms)};
     }
     return k;
 }

@@ -28,6 +28,12 @@ constexpr uint8_t FLAG_LEARNER_LIVE = 1;
 constexpr uint32_t MAX_PARAMS = 2;
 constexpr uint32_t MAX_SKILL_OBSERVATIONS = 3;
 
+/// The inclusive range of one learned parameter.
+struct Range {
+    int32_t lo;
+    int32_t hi;
+};
+
 /// The integer fields of tinydsm.config.SkillSpec (names and KG edges are the tables'
 /// business). Lengths Q16.16 mm, angles Q16.16 degrees, times ms.
 struct SkillSpec {
@@ -55,9 +61,9 @@ uint32_t n_params(const SkillSpec& spec);
 /// The number of observations of the kind's fitness vectors. O(1).
 uint32_t n_observations(const SkillSpec& spec);
 
-/// The inclusive range [lo[j], hi[j]] of each learned parameter (forces Q16.16, tau ms) into
-/// lo[0..k), hi[0..k) (room for MAX_PARAMS); returns k. O(1). Never fails.
-uint32_t param_ranges(const SkillSpec& spec, int32_t* lo, int32_t* hi);
+/// The inclusive range of each learned parameter (forces Q16.16, tau ms) into out[0..k) (room
+/// for MAX_PARAMS); returns k. O(1). Never fails.
+uint32_t param_ranges(const SkillSpec& spec, Range* out);
 
 /// A of an atomic or move skill: one Action, both motors started together for tau, into *out;
 /// returns 1. A move skill takes its forces from base_params (its base skill's). A sequence's A

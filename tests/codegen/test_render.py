@@ -10,7 +10,7 @@ import jinja2
 import pytest
 
 from codegen import GENERATED_FILES, RUNTIME_ABI, render_all, write_all
-from codegen.layouts import robot_layouts
+from codegen.layouts import learner_layouts, robot_layouts
 from codegen.render import environment, layouts_context, render
 from tinydsm.agent import plan_allocations
 from tinydsm.config import load_robot
@@ -69,7 +69,9 @@ def test_every_layout_of_the_plan_and_of_mm_is_declared_once(policy, meta):
     planned = {q.layout.name for q in plan_allocations(r)}
     nested = {f.type.name for q in plan_allocations(r) for f in q.layout if isinstance(f.type, Layout)}
     assert nested == {"SkillHandle"}
-    assert set(names) == planned | nested | meta
+    # the runtime's learners compile against every learner record, whatever the robot uses
+    learners = {f"{kind}State{k}" for kind in ("Sa", "Q", "Random") for k in (1, 2)}
+    assert set(names) == planned | nested | meta | learners
 
 
 def test_the_layouts_follow_the_plan_when_the_robot_changes():
@@ -81,6 +83,16 @@ def test_the_layouts_follow_the_plan_when_the_robot_changes():
     assert not any(n.startswith("SequenceSteps") for n in names)
     edges = sum(len(s.requires) for s in atomic)
     assert f"KgTable{len(atomic)}x{edges}" in names and f"SkillTable{len(atomic)}" in names
+
+
+def test_the_learner_records_come_from_the_learners_layout_functions():
+    from tinydsm.learners import annealing, qlearning
+
+    r = robot()
+    by_name = {layout.name: layout for layout in learner_layouts(r)}
+    assert by_name["QState2"] is qlearning.layout(2, r.learner.q)
+    assert by_name["SaState1"] is annealing.layout(1, r.learner.sa)
+    assert by_name["QState2"].field("q").count == qlearning.n_actions(2)
 
 
 def test_nested_layouts_come_before_their_users(monkeypatch):

@@ -44,7 +44,8 @@ def robot(policy: str):
 @pytest.mark.parametrize("which", COMPILERS)
 @pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.relative_to(CSRC).as_posix())
 def test_every_runtime_source_compiles_without_a_warning(tmp_path, which, source):
-    result = compile_cpp(which, source, [CSRC], tmp_path / "x.o")
+    write_all(load_robot(), tmp_path)  # the learners read their records' offsets from dsm_layouts.hpp
+    result = compile_cpp(which, source, [CSRC, tmp_path], tmp_path / "x.o")
     assert result.returncode == 0, result.stderr
 
 
