@@ -1,0 +1,62 @@
+"""The C++ pose domain and reasoner (csrc/tinydsm/sas.hpp, reasoner.cpp) are tinydsm/sas.py and
+tinydsm/reasoner.py bit for bit: pose_in_domain on every packet, and observe on every pair of
+packets in the domain, its corners included; a packet outside is refused on both sides."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import example, given
+from hypothesis import strategies as st
+
+from tinydsm.fixed import Q16_MAX, Q16_MIN
+from tinydsm.reasoner import observe
+from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
+
+xy = st.integers(-POSE_XY_MAX, POSE_XY_MAX) | st.sampled_from([-POSE_XY_MAX, POSE_XY_MAX, 0])
+psi = st.integers(PSI_MIN, PSI_MAX) | st.sampled_from([PSI_MIN, PSI_MAX, 0])
+seq = st.integers(0, (1 << 32) - 1)
+poses = st.builds(PosePacket, x=xy, y=xy, psi=psi, seq=seq)
+int32s = st.integers(Q16_MIN, Q16_MAX)
+any_poses = st.builds(PosePacket, x=int32s | xy, y=int32s | xy, psi=int32s | psi, seq=seq)
+
+CORNER = PosePacket(POSE_XY_MAX, POSE_XY_MAX, PSI_MIN, 0)
+OPPOSITE = PosePacket(-POSE_XY_MAX, -POSE_XY_MAX, PSI_MAX, (1 << 32) - 1)
+
+
+def c_pose(native, p: PosePacket):
+    return native.ffi.new("dsm_pose *", dict(x=p.x, y=p.y, psi=p.psi, seq=p.seq))
+
+
+@given(any_poses)
+@example(PosePacket(POSE_XY_MAX + 1, 0, 0, 0))
+@example(PosePacket(0, -POSE_XY_MAX - 1, 0, 0))
+@example(PosePacket(0, 0, PSI_MAX + 1, 0))
+@example(PosePacket(0, 0, PSI_MIN - 1, 0))
+@example(PosePacket(0, 0, Q16_MIN, 0))
+@example(CORNER)
+def test_pose_in_domain(native, p):
+    assert native.lib.dsm_pose_in_domain(c_pose(native, p)) == int(pose_in_domain(p))
+
+
+@given(poses, poses)
+@example(CORNER, OPPOSITE)  # the largest differences, both signs, the extreme headings
+@example(OPPOSITE, CORNER)
+@example(PosePacket(0, 0, PSI_MIN, 0), PosePacket(POSE_XY_MAX, -POSE_XY_MAX, PSI_MAX, 1))
+@example(PosePacket(5, 5, 0, 0), PosePacket(5, 5, 0, 1))
+def test_observe_is_identical_on_the_pose_domain(native, start, end):
+    out = native.ffi.new("dsm_motion *")
+    assert native.lib.dsm_observe(c_pose(native, start), c_pose(native, end), out) == 0
+    m = observe(start, end)
+    assert (out.dx, out.dy, out.dpsi) == (m.dx, m.dy, m.dpsi)
+
+
+@given(any_poses, any_poses)
+def test_a_packet_outside_the_domain_is_refused_on_both_sides(native, start, end):
+    out = native.ffi.new("dsm_motion *", dict(dx=7, dy=7, dpsi=7))
+    code = native.lib.dsm_observe(c_pose(native, start), c_pose(native, end), out)
+    if pose_in_domain(start) and pose_in_domain(end):
+        assert code == 0
+        return
+    with pytest.raises(ValueError):
+        observe(start, end)
+    assert code == 1 and (out.dx, out.dy, out.dpsi) == (7, 7, 7)
