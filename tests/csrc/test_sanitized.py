@@ -20,7 +20,9 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not 
 
 HERE = Path(__file__).resolve().parent
 EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equality.py",
-            "test_memory_map_equality.py"]
+            "test_memory_map_equality.py", "test_fixed_equality.py", "test_fitness_equality.py",
+            "test_reasoner_equality.py", "test_motivation_equality.py", "test_skills_equality.py",
+            "test_learners_equality.py"]
 
 
 @pytest.fixture(scope="session")
