@@ -220,8 +220,8 @@ uint32_t dsm_select(const uint16_t *candidates, const int64_t *m, uint32_t count
  * 0 none, 1 sa, 2 q, 3 random; base is the base skill's index or 0xFFFF. */
 typedef struct dsm_skill_spec {
     uint8_t kind;
-    uint8_t learner;
     int32_t f_threshold;
+    uint8_t learner;
     uint32_t tau_ms;
     int32_t min_distance;
     int32_t psi_range;

@@ -38,8 +38,8 @@ td::ImParams im_params(const dsm_im_params* p) {
 
 td::SkillSpec skill_spec(const dsm_skill_spec* s) {
     return td::SkillSpec{static_cast<td::SkillKind>(s->kind),
-                         static_cast<td::LearnerKind>(s->learner),
                          s->f_threshold,
+                         static_cast<td::LearnerKind>(s->learner),
                          s->tau_ms,
                          s->min_distance,
                          s->psi_range,

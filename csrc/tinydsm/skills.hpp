@@ -34,12 +34,13 @@ struct Range {
     int32_t hi;
 };
 
-/// The integer fields of tinydsm.config.SkillSpec (names and KG edges are the tables'
-/// business). Lengths Q16.16 mm, angles Q16.16 degrees, times ms.
+/// The integer fields of tinydsm.config.SkillSpec, in its order (names and KG edges are the
+/// tables' business; `base` is SkillSpec.base as an index). Lengths Q16.16 mm, angles Q16.16
+/// degrees, times ms.
 struct SkillSpec {
     SkillKind kind;
-    LearnerKind learner;
     int32_t f_threshold;   ///< learned when fitness >= this (Q16.16)
+    LearnerKind learner;
     uint32_t tau_ms;       ///< atomic kinds: the constant activation C_tau
     int32_t min_distance;  ///< atomic_linear: t0 = max(dx, this)
     int32_t psi_range;     ///< atomic_linear: r2
