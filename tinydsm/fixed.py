@@ -12,7 +12,8 @@ each function with checked C widths and the tests compare them).
 Defined behaviour, identical in Python and C++ (csrc/tinydsm/fixed.hpp):
 - overflow saturates to the type's range, never wraps;
 - a domain narrower than the argument types is a precondition: the model
-  raises ValueError outside it (the C++ asserts), and the callers' bounds,
+  raises ValueError outside it (the C++ returns the value its header states,
+  saturated, never undefined behaviour), and the callers' bounds,
   from the config caps, keep every use inside it;
 - products round half up: (a*b + 2^15) >> 16 with an arithmetic shift;
 - quotients round half away from zero; division by zero saturates by sign;

@@ -32,7 +32,7 @@ def observe(start: PosePacket, end: PosePacket) -> Motion:
     """The motion from ``start`` to ``end`` in the start frame. O(1) (24 CORDIC steps).
 
     A packet outside the pose domain raises ValueError: the agent checks each
-    packet first (in C this is an assertion; -psi of INT32_MIN would overflow).
+    packet first (in C, dsm_observe refuses it with a code; -psi of INT32_MIN would overflow).
     """
     for which, p in (("start", start), ("end", end)):
         if not pose_in_domain(p):

@@ -2,7 +2,7 @@
 
 namespace tinydsm {
 
-const int64_t EXP2_TABLE_Q30[EXP2_TABLE_LEN] = {
+const int32_t EXP2_TABLE_Q30[EXP2_TABLE_LEN] = {
     1518500250, 1276901417, 1170923762, 1121280436, 1097253708, 1085434106, 1079572136, 1076653033,
     1075196443, 1074468888, 1074105294, 1073923544, 1073832680, 1073787251, 1073764537, 1073753181,
 };
@@ -162,7 +162,7 @@ int32_t q16_exp2(int32_t x) {
     int64_t m = 1LL << 30;  // 1.0 in Q2.30; stays in [2^30, 2^31)
     for (uint32_t j = 0; j < EXP2_TABLE_LEN; ++j) {
         if ((frac & (1u << (15u - j))) != 0) {
-            m = (m * EXP2_TABLE_Q30[j] + (1LL << 29)) >> 30;  // m * table < 2^62
+            m = (m * static_cast<int64_t>(EXP2_TABLE_Q30[j]) + (1LL << 29)) >> 30;  // m * table < 2^62
         }
     }
     const int32_t shift = 14 - i;  // in [0, 31]: to Q16.16 and times 2^i, rounding half up

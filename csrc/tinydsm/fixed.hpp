@@ -30,7 +30,7 @@ constexpr int32_t DEG_360 = 360 * Q16_ONE;
 // reads them back through the C API and compares them with the model's).
 constexpr uint32_t EXP2_TABLE_LEN = 16;
 /// 2^(2^-j) in Q2.30 for j = 1..16.
-extern const int64_t EXP2_TABLE_Q30[EXP2_TABLE_LEN];
+extern const int32_t EXP2_TABLE_Q30[EXP2_TABLE_LEN];  // each < 2^31
 /// log2(e) in Q2.30.
 constexpr int64_t LOG2E_Q30 = 1549082005;
 constexpr uint32_t CORDIC_N = 24;
