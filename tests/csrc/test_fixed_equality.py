@@ -278,3 +278,20 @@ angles = int32s | st.sampled_from([0, _DEG_90, _DEG_90 + 1, -_DEG_90, -_DEG_90 -
 @example(-(1 << 30) + 1, (1 << 30) - 1, -_DEG_90)
 def test_rotate_deg_is_total_on_int32(native, x, y, angle):
     assert rotate(native, x, y, angle) == fixed.q16_rotate_deg(x, y, angle)
+
+
+def test_the_bit_boundaries_agree(native):
+    """Every power of two and its neighbours (log2's msb loop, sqrt's shift, the exp2 integer
+    part), and every exp2 integer part from -18 to 15 with the fraction's edges."""
+    lib = native.lib
+    for b in range(31):
+        for a in (1 << b) - 1, 1 << b, (1 << b) + 1, -(1 << b):
+            a = fixed.q16_sat(a)
+            assert lib.dsm_q16_log2(a) == fixed.q16_log2(a)
+            assert lib.dsm_q16_sqrt(a) == fixed.q16_sqrt(a)
+            assert lib.dsm_q16_exp2(a) == fixed.q16_exp2(a)
+    for i in range(-18, 16):
+        for frac in (0, 1, 0x7FFF, 0x8000, 0xFFFE, 0xFFFF):
+            x = i * Q16_ONE + frac
+            assert lib.dsm_q16_exp2(x) == fixed.q16_exp2(x)
+            assert lib.dsm_q16_exp(x) == fixed.q16_exp(x)
