@@ -18,12 +18,14 @@ from tinydsm.config import RobotConfig
 from tinydsm.naming import c_identifier
 
 from .abi import ABI_HEADER, RUNTIME_ABI
+from .config import config_context
 from .layouts import robot_layouts, structs_of
 
-__all__ = ["GENERATED_FILES", "GENERATOR", "environment", "layouts_context", "render", "render_all", "write_all"]
+__all__ = ["GENERATED_FILES", "GENERATOR", "environment", "layouts_context", "configs_context", "render",
+           "render_all", "write_all"]
 
 #: The files render_all produces, in order.
-GENERATED_FILES = ("dsm_layouts.hpp",)
+GENERATED_FILES = ("dsm_layouts.hpp", "dsm_config.hpp", "dsm_config.cpp")
 #: The banner's name of the generator.
 GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 
@@ -64,6 +66,11 @@ def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, 
     }
 
 
+def configs_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:
+    """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` (codegen.config)."""
+    return {"generator": GENERATOR, "abi": abi, "abi_header": ABI_HEADER, **config_context(robot)}
+
+
 def render(template: str, context: dict[str, object]) -> str:
     """Render ``codegen/templates/<template>.j2``; a missing variable raises UndefinedError."""
     return environment().get_template(template + ".j2").render(context)
@@ -71,7 +78,10 @@ def render(template: str, context: dict[str, object]) -> str:
 
 def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
     """Every generated file of ``robot`` by name, in GENERATED_FILES order (see layouts_context)."""
-    return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi))}
+    config = configs_context(robot, abi=abi)
+    return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi)),
+            "dsm_config.hpp": render("dsm_config.hpp", config),
+            "dsm_config.cpp": render("dsm_config.cpp", config)}
 
 
 def write_all(robot: RobotConfig, out_dir: str | Path) -> list[Path]:

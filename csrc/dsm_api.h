@@ -7,7 +7,7 @@
  * Return codes are one byte, from three disjoint spaces (csrc/tinydsm/result.hpp):
  * 0 success; 1..15 tinydsm::AllocError (the values of tinydsm.memory.AllocError);
  * 16..31 tinydsm::SpecError (settings or placement refused); 32..63 tinydsm::Invariant
- * (the values of tinydsm.memory.Invariant).
+ * (the values of tinydsm.memory.Invariant); 64..95 tinydsm::StepError (the agent section).
  *
  * State lives in a caller-owned image (uint8_t *image of image_bytes bytes) at the offsets
  * the memory model gives; an allocator's spec (a row of the region plan) says where. The
@@ -309,3 +309,78 @@ uint8_t dsm_random_update(uint8_t *image, uint32_t image_bytes, uint32_t offset,
                           int32_t f_cur, dsm_rng *rng, uint8_t *accepted);
 
 /* == end of the pure units ============================================================== */
+
+/* == the agent (tinydsm/agent.py) ======================================================== */
+/* The whole DSM of the config the runtime was built with (generated dsm_config.cpp): its
+ * image, one step at a time. Agent codes (csrc/tinydsm/result.hpp, StepError) are 64..95:
+ * 64 IO (a callback failed), 65 REPLAY_EXHAUSTED (the step read more packets than recorded),
+ * 66 ACTIONS_FULL (it executed more actions than the replay buffer holds), 67 IMAGE_SIZE,
+ * 68 IMAGE_MAGIC, 69 IMAGE_VERSION, 70 PLAN_HASH (the image was not written under this
+ * config), 71 POOL_EMPTY (nothing to develop; the model raises RuntimeError), 72 CORRUPT (an
+ * offset or index in the image is out of range), 73 ARGUMENT (a null pointer). A check may
+ * also return an allocator's Invariant (32..63). After a failed step the image holds the
+ * step's writes so far, as the model's would after it raised. */
+
+/* dsm_pose is the units' pose packet (above). */
+
+typedef struct dsm_motor {
+    int32_t force;
+    uint32_t tau_ms;
+} dsm_motor;
+
+/* What the world gives and takes. Each callback returns 0 on success; any other value ends
+ * the step with IO (or with that value when it is REPLAY_EXHAUSTED or ACTIONS_FULL). */
+typedef struct dsm_io {
+    void *ctx;
+    uint8_t (*read_pose)(void *ctx, dsm_pose *out);      /* 0: a packet is in *out */
+    uint8_t (*execute)(void *ctx, const dsm_motor *cmd);  /* cmd[0], cmd[1]: the two motors, started together */
+} dsm_io;
+
+/* An event of a step: code = the position in tinydsm.agent.EVENTS, 1-based; the skill index. */
+typedef struct dsm_event {
+    uint8_t code;
+    uint8_t reserved;
+    uint16_t skill;
+} dsm_event;
+
+/* The most events a dsm_step_info stores (a constant, not an enum: enums here have no
+ * fixed underlying type in C). */
+static const uint32_t DSM_MAX_EVENTS = 64;
+
+/* What one step did (tinydsm.agent.StepResult). */
+typedef struct dsm_step_info {
+    uint32_t step;
+    int32_t selected;
+    int32_t f_new;
+    uint8_t learning;
+    uint8_t accepted;
+    uint16_t n_events;   /* n_events counts all; only the first DSM_MAX_EVENTS are stored */
+    uint32_t n_poses;
+    uint32_t n_actions;
+    uint32_t pool_count;
+    dsm_event events[64];
+} dsm_step_info;
+
+/* The config's image size, and its plan hash (tinydsm.agent.plan_hash). O(1). */
+uint32_t dsm_image_bytes(void);
+uint32_t dsm_plan_hash(void);
+
+/* A fresh image for `seed` (Agent(robot, seed)): every byte written. O(image). 0, or
+ * IMAGE_SIZE / ARGUMENT, writing nothing. */
+uint8_t dsm_init(uint8_t *image, uint32_t image_bytes, uint64_t seed);
+
+/* 0 when the image is this config's: size, magic, version, plan hash, every allocator's
+ * invariants, each created skill's table offsets in range; else the first failure's code.
+ * O(image). Reads only. */
+uint8_t dsm_check_image(const uint8_t *image, uint32_t image_bytes);
+
+/* One step (Agent.step) with the world's callbacks; *info says what it did. O(pool * |pred|)
+ * plus the actions. 0 or an agent code. */
+uint8_t dsm_step(uint8_t *image, uint32_t image_bytes, const dsm_io *io, dsm_step_info *info);
+
+/* One step on recorded packets (tinydsm.replay.ReplayIO), in one call: the replay dsm_io hands
+ * back poses[0 .. n_poses) in order and writes each executed action as two dsm_motor into
+ * actions[0 .. 2 * max_actions); info->n_actions of them. Fails with REPLAY_EXHAUSTED when the
+ * step reads more packets than recorded, ACTIONS_FULL when it executes more than max_actions. */
+uint8_t dsm_replay_step(uint8_t *image, uint32_t image_bytes, const dsm_pose *poses, uint32_t n_poses,
+                        dsm_motor *actions, uint32_t max_actions, dsm_step_info *info);

@@ -126,8 +126,9 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
             (gen / name).write_text(text)
         extra = list(SANITIZE_FLAGS) if sanitize else []
         objects = []
-        for src in sorted(CSRC.rglob("*.cpp")):
-            obj = tmp / (src.relative_to(CSRC).as_posix().replace("/", "_") + ".o")
+        for src in [*sorted(CSRC.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
+            rel = src.relative_to(CSRC) if src.is_relative_to(CSRC) else Path("gen") / src.name
+            obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
             subprocess.run([_CXX, *STRICT_FLAGS, *extra, f"-I{CSRC}", f"-I{gen}", "-c", str(src),
                             "-o", str(obj)], check=True, capture_output=True, text=True)
             objects.append(str(obj))

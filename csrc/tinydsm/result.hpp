@@ -2,9 +2,9 @@
 // (tinydsm/memory/result.py).
 //
 // The codes are the values of the Python enums (AllocError, Invariant); the equality tests
-// compare them as numbers after every operation. The three code spaces never overlap, so any
+// compare them as numbers after every operation. The code spaces never overlap, so any
 // one-byte return of the C API names exactly one condition: AllocError 0..15, SpecError
-// 16..31, Invariant 32..63.
+// 16..31, Invariant 32..63, StepError 64..95.
 #ifndef TINYDSM_RESULT_HPP
 #define TINYDSM_RESULT_HPP
 
@@ -54,6 +54,23 @@ enum class Invariant : uint8_t {
     LIST_COUNT = 43,
     ARENA_ALIGN = 45,
     ARENA_ORDER = 46,
+};
+
+/// Why the agent refused an image or a step (csrc/tinydsm/agent.hpp). The model raises in the
+/// same places (ImageError, RuntimeError, ReplayError, IndexError on a corrupt record); the
+/// runtime returns the code, and the image may hold the step's writes up to that point.
+enum class StepError : uint8_t {
+    OK = 0,
+    IO = 64,                ///< read_pose or execute reported a failure
+    REPLAY_EXHAUSTED = 65,  ///< the step read more packets than were recorded (ReplayError)
+    ACTIONS_FULL = 66,      ///< the step executed more actions than the replay buffer holds
+    IMAGE_SIZE = 67,        ///< image_bytes is not this config's image size
+    IMAGE_MAGIC = 68,       ///< AgentState.magic is not "TDSM"
+    IMAGE_VERSION = 69,     ///< AgentState.version is not this format's
+    PLAN_HASH = 70,         ///< AgentState.plan_hash (or image_bytes) is not this config's
+    POOL_EMPTY = 71,        ///< the skill pool is empty: nothing to develop (RuntimeError)
+    CORRUPT = 72,           ///< an offset or index read from the image is out of range
+    ARGUMENT = 73,          ///< a null pointer where the API needs an object
 };
 
 /// The result of alloc/free: `error == AllocError::OK` and the block's offset from the

@@ -1,0 +1,179 @@
+"""The tables of ``dsm_config.hpp/.cpp``: a robot's DSM as the runtime's AgentConfig.
+
+Everything comes from the model's own objects, never re-converted: the validated
+``RobotConfig`` (its Q16.16 integers), ``KnowledgeGraph.from_robot`` (edges, order,
+available set), the ``MemoryMap`` of ``tinydsm.agent.memory_map`` (every planned request,
+each allocator's place, where the startup records land) and the ``Layout`` objects of every
+record whose shape varies with the config (per-skill field offsets). Plan order throughout,
+so the same config gives the same bytes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from tinydsm import agent as agent_mod
+from tinydsm import skills as skills_mod
+from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, SKILL_KINDS, RobotConfig, SkillSpec
+from tinydsm.kg import NO_SKILL, KnowledgeGraph
+from tinydsm.layout import Layout
+from tinydsm.memory.plan import PLAN_MODULES
+from tinydsm.memory.sizing import MEMORY_STATS
+from tinydsm.naming import c_identifier
+
+__all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
+
+#: "No record" in a plan index or an image offset (the runtime's NO_PLAN).
+NO_PLAN = 0xFFFF_FFFF
+NO_RECORD_OFFSET = 0xFFFF_FFFF
+#: The record parts of one skill, as the plan tags them (tinydsm.agent.skill_requests).
+_PARTS = ("state", "fitness", "steps", "scheduler", "learner")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Fields:
+    """A struct instance the template writes as named assignments: (field, C++ expression)."""
+
+    items: tuple[tuple[str, str], ...]
+
+
+def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int]) -> Fields:
+    learner = 0 if spec.learner == "none" else 1 + LEARNER_KINDS.index(spec.learner)
+    base = NO_SKILL if spec.base is None else index[spec.base]
+    return Fields(items=(
+        ("kind", f"SkillKind::{spec.kind}"), ("learner", f"LearnerKind::{('none', *LEARNER_KINDS)[learner]}"),
+        ("f_threshold", str(spec.f_threshold)), ("tau_ms", f"{spec.tau_ms}u"),
+        ("min_distance", str(spec.min_distance)), ("psi_range", str(spec.psi_range)),
+        ("min_angle", str(spec.min_angle)), ("xy_range", str(spec.xy_range)),
+        ("distance", str(spec.distance)), ("angle", str(spec.angle)),
+        ("tau_min_ms", f"{spec.tau_min_ms}u"), ("tau_max_ms", f"{spec.tau_max_ms}u"),
+        ("repeat", f"{spec.repeat}u"), ("range_mm", str(spec.range_mm)),
+        ("monitor_steps", f"{int(spec.monitor_steps)}u"), ("base", f"{base}u"),
+    ))
+
+
+def _int(v: int) -> str:
+    """An int32 literal that is valid C++ for every value (INT32_MIN has no literal)."""
+    return f"({v + 1} - 1)" if v == -(1 << 31) else str(v)
+
+
+def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first: int) -> tuple:
+    """The skill's SkillShape, and the layouts it was read from (None for a record it lacks)."""
+    k, n_obs = skills_mod.n_params(spec), skills_mod.n_observations(spec)
+    state, fit = skills_mod.skill_state_layout(k), skills_mod.fitness_layout(n_obs)
+    steps = skills_mod.sequence_layout(len(spec.steps)) if spec.kind == "sequence" else None
+    rec = {p: tags.get(f"skill:{spec.name}/{p}", NO_PLAN) for p in _PARTS}
+    learner = agent_mod._learner_layout(robot, spec) if spec.learner != "none" else None
+    return Fields(items=(
+        ("k", f"{k}u"), ("n_obs", f"{n_obs}u"), ("n_steps", f"{len(spec.steps) if steps else 0}u"),
+        ("seq_first", f"{seq_first}u"),
+        ("st_fitness", f"{state.offset('fitness')}u"), ("st_params", f"{state.offset('params')}u"),
+        ("st_executions", f"{state.offset('executions')}u"), ("st_id", f"{state.offset('id')}u"),
+        ("st_flags", f"{state.offset('flags')}u"),
+        ("fit_t", f"{fit.offset('t')}u"), ("fit_r", f"{fit.offset('r')}u"), ("fit_o", f"{fit.offset('o')}u"),
+        ("steps_step", f"{steps.offset('step') if steps else 0}u"),
+        ("steps_repeat", f"{steps.offset('repeat') if steps else 0}u"),
+        ("rec_state", f"{rec['state']}u"), ("rec_fitness", f"{rec['fitness']}u"), ("rec_steps", f"{rec['steps']}u"),
+        ("rec_sched", f"{rec['scheduler']}u"), ("rec_learner", f"{rec['learner']}u"),
+        ("learner_bytes", f"{learner.size if learner else 0}u"),
+    )), state, fit, steps, learner
+
+
+def config_context(robot: RobotConfig) -> dict[str, object]:
+    """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` for ``robot``.
+
+    O(plan). Raises ConfigError for a name that is no C identifier, BudgetError for a plan
+    over the robot's budget (tinydsm.agent.memory_map).
+    """
+    name = c_identifier("name", robot.name)
+    kg = KnowledgeGraph.from_robot(robot)
+    names = [c_identifier(f"skills[{i}].name", s.name) for i, s in enumerate(robot.skills)]
+    memory = agent_mod.memory_map(robot)
+    requests = list(memory.requests)
+    tags = {r.tag: i for i, r in enumerate(requests)}
+    startup = memory.alloc_phase("startup")  # where the plan puts the startup records
+    plan = memory._plan
+    meta = {what: addr for what, _, addr in plan.meta}
+    region = {r.name: r for r in memory.regions}
+    slot_of = {r.tag: i for i, r in enumerate(x for x in requests if x.releasable)}
+
+    records = [dict(size=r.layout.size, module=PLAN_MODULES.index(r.module), releasable=int(r.releasable),
+                    slot=slot_of.get(r.tag, 0xFFFF), tag=r.tag) for r in requests]
+    arenas = [dict(meta=meta[f"{m.value} arena"], base=a.base_address, size=a.size, alignment=a.alignment,
+                   module=m.value) for m, a in memory.arenas.items()]
+    arena_of = [next((j for j, m in enumerate(memory.arenas) if m is pm), 0xFF) for pm in PLAN_MODULES]
+    buddy = None
+    if memory.buddy is not None:
+        b = memory.buddy
+        buddy = dict(meta=meta["buddy heap"], heap=region["Heap"].base, heap_bytes=b.heap_bytes,
+                     min_block=b.min_block, alignment=b.alignment)
+
+    specs, shapes, seq_steps = [], [], []
+    shape_layouts: dict[str, Layout] = {}
+    index = {s.name: i for i, s in enumerate(robot.skills)}
+    for i, spec in enumerate(robot.skills):
+        specs.append(_spec_fields(robot, spec, index))
+        fields, *layouts = _shape(robot, spec, tags, len(seq_steps))
+        shapes.append(fields)
+        for layout in layouts:
+            if layout is not None:
+                shape_layouts[layout.name] = layout
+        if spec.kind == "sequence":
+            seq_steps.extend(index[s] for s in spec.steps)
+    at = {tag: rec.base for tag, rec in startup.items()}
+    available = [kg.available >> (32 * j) & 0xFFFF_FFFF for j in range(max(1, (kg.n + 31) // 32))]
+    edge_start, edges, at_e = [], [], 0
+    for r in kg.requires:
+        edge_start.append(at_e)
+        edges.extend(r)
+        at_e += len(r)
+    edge_start.append(at_e)
+    im, sa, q = robot.im, robot.learner.sa, robot.learner.q
+    return {
+        "robot": name,
+        "policy": robot.memory.policy,
+        "n_skills": kg.n,
+        "n_edges": kg.n_edges,
+        "words": len(available),
+        "skill_names": names,
+        "image_bytes": len(memory.sram),
+        "image_magic": agent_mod.IMAGE_MAGIC,
+        "image_version": agent_mod.IMAGE_VERSION,
+        "plan_hash": agent_mod.plan_hash(robot, requests),
+        "aliases": {
+            "AgentState": agent_mod.agent_state_layout(kg.n).name,
+            "KgTable": requests[tags["agent/kg"]].layout.name,
+            "KgWork": requests[tags["agent/kg_work"]].layout.name,
+            "SkillTable": agent_mod.skill_table_layout(kg.n).name,
+        },
+        "startup": {k.split("/")[1]: v for k, v in at.items()},
+        "n_startup": len(startup),
+        "specs": specs,
+        "shapes": shapes,
+        "seq_steps": seq_steps or [0],
+        "available": available,
+        "edge_start": edge_start,
+        "edges": edges or [0],
+        "order": list(kg.order) or [0],
+        "im": Fields(items=tuple((f, _int(getattr(im, f))) for f in
+                                 ("N_init", "N_limit", "beta", "gamma", "p_scale", "p_offset", "p_post",
+                                  "f_threshold")) + (("progress_post", f"{PROGRESS_POST.index(im.progress_post)}u"),
+                                                     ("progress_min", _int(im.progress_min)))),
+        "sa": Fields(items=tuple((f, _int(getattr(sa, f))) for f in
+                                 ("T_start", "T_end", "T_step", "energy_scale", "step_gain", "step_min"))),
+        "q": Fields(items=tuple((f, _int(getattr(q, f))) for f in
+                                ("alpha", "eps_start", "eps_end", "eps_decay", "step_gain", "step_min"))),
+        "initial_random": int(robot.initial_action == "random"),
+        "records": records,
+        "arenas": arenas,
+        "arena_of": arena_of,
+        "buddy": buddy,
+        "slots": meta.get("learner slots", NO_PLAN),
+        "n_slots": len(slot_of),
+        "stats": meta["memory stats"],
+        "mm_bytes": region["MM"].size,
+        "resource_balancing": int(robot.memory.resource_balancing),
+        "has_slots": "learner slots" in meta,
+        "stats_layout": MEMORY_STATS.name,
+        "shape_layouts": sorted(shape_layouts),
+    }

@@ -1,0 +1,142 @@
+// The C API's agent section (dsm_api.h): the generated config's agent on the caller's image,
+// and the replay dsm_io that runs a whole recorded step in one call.
+#include "dsm_api.hpp"
+
+#include "tinydsm/agent.hpp"
+#include "tinydsm/result.hpp"
+
+using tinydsm::AgentConfig;
+using tinydsm::Image;
+using tinydsm::MotorCommand;
+using tinydsm::Pose;
+using tinydsm::StepError;
+using tinydsm::StepInfo;
+
+namespace {
+
+const AgentConfig& config() { return tinydsm::config::AGENT; }
+
+uint8_t code(StepError e) { return static_cast<uint8_t>(e); }
+
+/// The C callbacks behind the runtime's WorldIO: the layouts of dsm_pose / Pose and
+/// dsm_motor / MotorCommand are the same fields, copied one by one.
+struct CallbackIO {
+    const dsm_io* io;
+};
+
+uint8_t callback_read_pose(void* ctx, Pose* out) {
+    const dsm_io* io = static_cast<CallbackIO*>(ctx)->io;
+    dsm_pose p{0, 0, 0, 0};
+    const uint8_t rc = io->read_pose(io->ctx, &p);
+    *out = Pose{p.x, p.y, p.psi, p.seq};
+    return rc;
+}
+
+uint8_t callback_execute(void* ctx, const MotorCommand* cmd) {
+    const dsm_io* io = static_cast<CallbackIO*>(ctx)->io;
+    const dsm_motor m[2] = {{cmd[0].force, cmd[0].tau_ms}, {cmd[1].force, cmd[1].tau_ms}};
+    return io->execute(io->ctx, m);
+}
+
+/// tinydsm.replay.ReplayIO: the recorded packets in order, the commands into a buffer.
+struct ReplayIO {
+    const dsm_pose* poses;
+    uint32_t n_poses;
+    uint32_t next;
+    dsm_motor* actions;
+    uint32_t max_actions;
+    uint32_t n_actions;
+};
+
+uint8_t replay_read_pose(void* ctx, Pose* out) {
+    ReplayIO* r = static_cast<ReplayIO*>(ctx);
+    if (r->next >= r->n_poses) {
+        return code(StepError::REPLAY_EXHAUSTED);
+    }
+    const dsm_pose& p = r->poses[r->next++];
+    *out = Pose{p.x, p.y, p.psi, p.seq};
+    return 0;
+}
+
+uint8_t replay_execute(void* ctx, const MotorCommand* cmd) {
+    ReplayIO* r = static_cast<ReplayIO*>(ctx);
+    if (r->n_actions >= r->max_actions) {
+        return code(StepError::ACTIONS_FULL);
+    }
+    for (uint32_t j = 0; j < 2; ++j) {
+        r->actions[2u * r->n_actions + j] = dsm_motor{cmd[j].force, cmd[j].tau_ms};
+    }
+    ++r->n_actions;
+    return 0;
+}
+
+void info_out(const StepInfo& s, dsm_step_info* info) {
+    info->step = s.step;
+    info->selected = s.selected;
+    info->f_new = s.f_new;
+    info->learning = s.learning;
+    info->accepted = s.accepted;
+    info->n_events = s.n_events;
+    info->n_poses = s.n_poses;
+    info->n_actions = s.n_actions;
+    info->pool_count = s.pool_count;
+    for (uint32_t j = 0; j < DSM_MAX_EVENTS; ++j) {
+        const bool kept = j < s.n_events && j < tinydsm::MAX_EVENTS;
+        info->events[j] = dsm_event{kept ? s.event_code[j] : uint8_t{0}, 0, kept ? s.event_skill[j] : uint16_t{0}};
+    }
+}
+
+uint8_t step_with(uint8_t* image, uint32_t image_bytes, const tinydsm::WorldIO& io, dsm_step_info* info) {
+    StepInfo s{};
+    const StepError e = tinydsm::agent_step(config(), Image{image, image_bytes}, io, s);
+    if (info != nullptr) {
+        info_out(s, info);
+    }
+    return code(e);
+}
+
+}  // namespace
+
+static_assert(sizeof(dsm_pose) == sizeof(Pose), "dsm_pose");
+static_assert(sizeof(dsm_motor) == sizeof(MotorCommand), "dsm_motor");
+static_assert(DSM_MAX_EVENTS == tinydsm::MAX_EVENTS, "events");
+
+extern "C" {
+
+uint32_t dsm_image_bytes(void) { return config().image_bytes; }
+
+uint32_t dsm_plan_hash(void) { return config().plan_hash; }
+
+uint8_t dsm_init(uint8_t* image, uint32_t image_bytes, uint64_t seed) {
+    if (image == nullptr) {
+        return code(StepError::ARGUMENT);
+    }
+    return code(tinydsm::agent_init(config(), Image{image, image_bytes}, seed));
+}
+
+uint8_t dsm_check_image(const uint8_t* image, uint32_t image_bytes) {
+    if (image == nullptr) {
+        return code(StepError::ARGUMENT);
+    }
+    // the check reads only; Image carries a mutable pointer for the units it binds
+    return tinydsm::agent_check(config(), Image{const_cast<uint8_t*>(image), image_bytes});
+}
+
+uint8_t dsm_step(uint8_t* image, uint32_t image_bytes, const dsm_io* io, dsm_step_info* info) {
+    if (image == nullptr || io == nullptr || io->read_pose == nullptr || io->execute == nullptr) {
+        return code(StepError::ARGUMENT);
+    }
+    CallbackIO ctx{io};
+    return step_with(image, image_bytes, tinydsm::WorldIO{&ctx, callback_read_pose, callback_execute}, info);
+}
+
+uint8_t dsm_replay_step(uint8_t* image, uint32_t image_bytes, const dsm_pose* poses, uint32_t n_poses,
+                        dsm_motor* actions, uint32_t max_actions, dsm_step_info* info) {
+    if (image == nullptr || (poses == nullptr && n_poses != 0) || (actions == nullptr && max_actions != 0)) {
+        return code(StepError::ARGUMENT);
+    }
+    ReplayIO ctx{poses, n_poses, 0, actions, max_actions, 0};
+    return step_with(image, image_bytes, tinydsm::WorldIO{&ctx, replay_read_pose, replay_execute}, info);
+}
+
+}  // extern "C"

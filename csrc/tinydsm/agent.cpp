@@ -1,0 +1,915 @@
+#include "tinydsm/agent.hpp"
+
+#include "tinydsm/bitset.hpp"
+#include "tinydsm/fitness.hpp"
+#include "tinydsm/fixed.hpp"
+#include "tinydsm/learners/annealing.hpp"
+#include "tinydsm/learners/qlearning.hpp"
+#include "tinydsm/learners/random.hpp"
+#include "tinydsm/motivation.hpp"
+#include "tinydsm/reasoner.hpp"
+#include "tinydsm/rng.hpp"
+
+namespace tinydsm {
+
+namespace {
+
+constexpr uint32_t M32 = 0xFFFFFFFFu;
+constexpr uint32_t N_ROWS = 3;  // PoseBuffer rows
+
+/// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
+uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
+
+int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32(p)); }
+void store_i32(uint8_t* p, int32_t v) { store_u32(p, bits_from_i32(v)); }
+
+void store_i64(uint8_t* p, int64_t v) {
+    const uint64_t u = static_cast<uint64_t>(v);  // two's complement bits, little-endian words
+    store_u32(p, static_cast<uint32_t>(u & M32));
+    store_u32(p + 4, static_cast<uint32_t>(u >> 32));
+}
+
+/// The views of one created skill's records (SkillSlot), read from its SkillHandle and
+/// checked against the image. A cache for one step only, as the model's slots are.
+struct Slot {
+    uint32_t i;
+    const SkillSpec* spec;
+    const SkillShape* shape;
+    uint8_t* handle;
+    uint8_t* state;
+    uint8_t* fit;
+    uint8_t* sched;
+    uint8_t* steps;    ///< nullptr unless a sequence
+    uint8_t* learner;  ///< nullptr unless its learner is held (FLAG_LEARNER_LIVE)
+};
+
+/// One step's binding of the config to the image: the model's Agent, minus the Python caches.
+class Agent {
+public:
+    Agent(const AgentConfig& cfg, Image image) : cfg_(cfg), img_(image) {}
+
+    StepError bind();
+    StepError init(uint64_t seed);
+    uint8_t check();
+    StepError step(const WorldIO& io, StepInfo& info);
+
+private:
+    uint8_t check_header() const;
+    StepError step_body();
+    // -- views ------------------------------------------------------------------------------
+    uint8_t* at(uint32_t offset) const { return img_.data + offset; }
+    uint8_t* field(uint32_t f) const { return state_ + f; }
+    uint8_t* handle(uint32_t i) const { return table_ + cfg_.table.skill + i * cfg_.table.stride; }
+    bool holds(uint32_t offset, uint32_t size) const { return image_holds(img_.bytes, offset, size); }
+    uint32_t record_size(uint32_t r) const { return r < cfg_.regions.n_records ? cfg_.regions.records[r].size : 0; }
+    StepError slot(uint32_t i, Slot& out) const;
+    bool created(uint32_t i) const { return bitset::test(field(cfg_.state.created), i); }
+    int32_t fitness(const Slot& s) const { return load_i32(s.state + s.shape->st_fitness); }
+    uint8_t flags(const Slot& s) const { return load_u8(s.state + s.shape->st_flags); }
+    int32_t param(const Slot& s, uint32_t j) const { return load_i32(s.state + s.shape->st_params + 4u * j); }
+    void event(Event e, uint32_t i);
+
+    // -- the model's methods, same names ----------------------------------------------------
+    StepError learned_mask();
+    StepError fitness_of(uint32_t i, int32_t* f) const;
+    StepError create(uint32_t i);
+    StepError acquire_learner(const Slot& s, bool again);
+    StepError score(uint32_t i, int64_t* m);
+    StepError select(int64_t best, uint32_t ties, uint32_t* sel);
+    StepError actions_for(const Slot& s, const int32_t* params, Action* out) const;
+    StepError read_pose(uint32_t row, bool* ok);
+    Pose pose(uint32_t row) const;
+    void read_pose_copy(uint32_t src, uint32_t dst);
+    StepError execute(uint32_t sel, uint32_t step);
+    StepError run(const Action& a);
+    StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
+    StepError monitor(uint32_t k, const Pose& start, const Pose& end);
+    void threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_t thr);
+    StepError balance(uint32_t i);
+    void buffer_command(const Action& a);
+    bool executed(uint32_t sel, const Slot& s, uint32_t i) const;
+
+    const AgentConfig& cfg_;
+    Image img_;
+    MemoryMap mem_{};
+    uint8_t* state_ = nullptr;
+    kg::KgTable kg_{};
+    kg::KgWork work_{};
+    uint8_t* table_ = nullptr;
+    uint8_t* pose_ = nullptr;
+    uint8_t* cmd_ = nullptr;
+    Rng rng_{{1, 0, 0, 0}};
+    const WorldIO* io_ = nullptr;
+    StepInfo* info_ = nullptr;
+};
+
+StepError Agent::bind() {
+    if (img_.data == nullptr) {
+        return StepError::ARGUMENT;
+    }
+    if (img_.bytes != cfg_.image_bytes) {
+        return StepError::IMAGE_SIZE;
+    }
+    const StepError e = MemoryMap::attach(img_, cfg_.regions, mem_);
+    if (e != StepError::OK) {
+        return e;
+    }
+    for (uint32_t r = 0; r < cfg_.n_startup && r < 6; ++r) {
+        const uint32_t want[6] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose, cfg_.at_command};
+        if (!holds(want[r], record_size(r))) {
+            return StepError::CORRUPT;  // a generator bug: the plan does not fit its image
+        }
+    }
+    state_ = at(cfg_.at_state);
+    kg_ = kg::KgTable{at(cfg_.at_kg + cfg_.kg.available), at(cfg_.at_kg + cfg_.kg.edge_start),
+                      at(cfg_.at_kg + cfg_.kg.order), at(cfg_.at_kg + cfg_.kg.edges), cfg_.n_skills, cfg_.n_edges};
+    work_ = kg::KgWork{at(cfg_.at_kg_work + cfg_.kg.visited), at(cfg_.at_kg_work + cfg_.kg.stack), cfg_.n_skills};
+    table_ = at(cfg_.at_table);
+    pose_ = at(cfg_.at_pose);
+    cmd_ = at(cfg_.at_command);
+    return StepError::OK;
+}
+
+StepError Agent::slot(uint32_t i, Slot& out) const {
+    if (i >= cfg_.n_skills) {
+        return StepError::CORRUPT;
+    }
+    const SkillShape& sh = cfg_.shapes[i];
+    uint8_t* h = handle(i);
+    const uint32_t st = load_u32(h + cfg_.table.state);
+    const uint32_t fi = load_u32(h + cfg_.table.fitness);
+    const uint32_t sc = load_u32(h + cfg_.table.sched);
+    if (!holds(st, record_size(sh.rec_state)) || !holds(fi, record_size(sh.rec_fitness)) ||
+        !holds(sc, record_size(sh.rec_sched))) {
+        return StepError::CORRUPT;
+    }
+    out = Slot{i, &cfg_.skills[i], &sh, h, at(st), at(fi), at(sc), nullptr, nullptr};
+    if (sh.rec_steps != NO_PLAN) {
+        const uint32_t sp = load_u32(h + cfg_.table.steps);
+        if (!holds(sp, record_size(sh.rec_steps))) {
+            return StepError::CORRUPT;
+        }
+        out.steps = at(sp);
+    }
+    if (sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u) {
+        const uint32_t lp = load_u32(h + cfg_.table.learner);
+        if (!holds(lp, sh.learner_bytes)) {
+            return StepError::CORRUPT;
+        }
+        out.learner = at(lp);
+    }
+    return StepError::OK;
+}
+
+void Agent::event(Event e, uint32_t i) {
+    if (info_ == nullptr) {
+        return;
+    }
+    if (info_->n_events < MAX_EVENTS) {
+        info_->event_code[info_->n_events] = static_cast<uint8_t>(e);
+        info_->event_skill[info_->n_events] = static_cast<uint16_t>(i);
+    }
+    if (info_->n_events < 0xFFFFu) {
+        ++info_->n_events;
+    }
+}
+
+// -- startup -----------------------------------------------------------------------------
+
+StepError Agent::init(uint64_t seed) {
+    for (uint32_t k = 0; k < img_.bytes; ++k) {
+        img_.data[k] = 0;
+    }
+    StepError e = mem_.init();
+    if (e != StepError::OK) {
+        return e;
+    }
+    // _attach: the startup records, in plan order, land where the plan put them
+    const uint32_t want[6] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose, cfg_.at_command};
+    for (uint32_t r = 0; r < cfg_.n_startup; ++r) {
+        uint32_t addr = 0;
+        e = mem_.alloc(r, &addr);
+        if (e != StepError::OK) {
+            return e;
+        }
+        if (r >= 6 || addr != want[r]) {
+            return StepError::CORRUPT;
+        }
+    }
+    store_u32(field(cfg_.state.magic), IMAGE_MAGIC);
+    store_u32(field(cfg_.state.version), cfg_.version);
+    store_u32(field(cfg_.state.image_bytes), cfg_.image_bytes);
+    store_u32(field(cfg_.state.plan_hash), cfg_.plan_hash);
+    kg::write(kg_, cfg_.graph);
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {  // no skill holds a record yet
+        uint8_t* h = handle(i);
+        const uint32_t parts[5] = {cfg_.table.state, cfg_.table.fitness, cfg_.table.sched, cfg_.table.steps,
+                                   cfg_.table.learner};
+        for (uint32_t f : parts) {
+            store_u32(h + f, NO_RECORD);
+        }
+    }
+    store_i32(field(cfg_.state.selected), -1);
+    const Rng rng = Rng::seeded(seed, STREAM_AGENT);
+    for (uint32_t j = 0; j < 4; ++j) {
+        store_u32(field(cfg_.state.rng) + 4u * j, rng.s[j]);
+    }
+    return StepError::OK;
+}
+
+uint8_t Agent::check() {
+    const uint8_t head = check_header();  // Agent.from_image's refusals, in its order
+    if (head != 0u) {
+        return head;
+    }
+    const uint8_t inv = mem_.check_invariants();
+    if (inv != 0u) {
+        return inv;
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (created(i)) {
+            Slot s{};
+            const StepError e = slot(i, s);
+            if (e != StepError::OK) {
+                return static_cast<uint8_t>(e);
+            }
+        }
+    }
+    return 0;
+}
+
+// -- queries -----------------------------------------------------------------------------
+
+// learned_mask(): the created skills at or above their threshold, into AgentState.learned.
+// The step reads the mask once before the pool query and stores it again at its end; the
+// field holds that same mask between steps, so writing it here changes no byte.
+StepError Agent::learned_mask() {
+    uint8_t* learned = field(cfg_.state.learned);
+    bitset::zero(learned, cfg_.words);
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (!created(i)) {
+            continue;
+        }
+        Slot s{};
+        const StepError e = slot(i, s);
+        if (e != StepError::OK) {
+            return e;
+        }
+        if (fitness(s) >= s.spec->f_threshold) {
+            bitset::set(learned, i);
+        }
+    }
+    return StepError::OK;
+}
+
+StepError Agent::fitness_of(uint32_t i, int32_t* f) const {
+    *f = 0;
+    if (!created(i)) {
+        return StepError::OK;
+    }
+    Slot s{};
+    const StepError e = slot(i, s);
+    if (e == StepError::OK) {
+        *f = fitness(s);
+    }
+    return e;
+}
+
+// -- the loop ----------------------------------------------------------------------------
+
+StepError Agent::step(const WorldIO& io, StepInfo& info) {
+    io_ = &io;
+    info_ = &info;
+    const uint8_t c = check_header();
+    if (c != 0u) {
+        return static_cast<StepError>(c);
+    }
+    for (uint32_t j = 0; j < 4; ++j) {  // the PRNG is the image's four words
+        rng_.s[j] = load_u32(field(cfg_.state.rng) + 4u * j);
+    }
+    const StepError e = step_body();
+    for (uint32_t j = 0; j < 4; ++j) {
+        store_u32(field(cfg_.state.rng) + 4u * j, rng_.s[j]);
+    }
+    return e;
+}
+
+uint8_t Agent::check_header() const {
+    if (load_u32(field(cfg_.state.magic)) != IMAGE_MAGIC) {
+        return static_cast<uint8_t>(StepError::IMAGE_MAGIC);
+    }
+    if (load_u32(field(cfg_.state.version)) != cfg_.version) {
+        return static_cast<uint8_t>(StepError::IMAGE_VERSION);
+    }
+    if (load_u32(field(cfg_.state.image_bytes)) != cfg_.image_bytes) {
+        return static_cast<uint8_t>(StepError::IMAGE_SIZE);
+    }
+    if (load_u32(field(cfg_.state.plan_hash)) != cfg_.plan_hash) {
+        return static_cast<uint8_t>(StepError::PLAN_HASH);
+    }
+    return 0;
+}
+
+StepError Agent::step_body() {
+    const uint32_t step = load_u32(field(cfg_.state.step));
+    info_->step = step;
+    StepError e = learned_mask();
+    if (e != StepError::OK) {
+        return e;
+    }
+    // the pool goes straight into AgentState.pool: creating a skill does not read it
+    uint8_t* pool = field(cfg_.state.pool);
+    e = kg::query_pool(kg_, field(cfg_.state.learned), pool);
+    if (e != StepError::OK) {
+        return e;
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (bitset::test(pool, i) && !created(i)) {
+            e = create(i);
+            if (e != StepError::OK) {
+                return e;
+            }
+            event(Event::discovered, i);
+        }
+    }
+    // m for every member in KG order; motivation.select's argmax and tie count on the way
+    int64_t best = 0;
+    uint32_t ties = 0;
+    uint32_t members = 0;
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (!bitset::test(pool, i)) {
+            continue;
+        }
+        int64_t m = 0;
+        e = score(i, &m);
+        if (e != StepError::OK) {
+            return e;
+        }
+        if (members == 0 || m > best) {
+            best = m;
+            ties = 1;
+        } else if (m == best) {
+            ++ties;
+        }
+        ++members;
+    }
+    info_->pool_count = members;
+    if (members == 0) {
+        return StepError::POOL_EMPTY;  // "the skill pool is empty: there is nothing to develop"
+    }
+    uint32_t sel = 0;
+    e = select(best, ties, &sel);
+    if (e != StepError::OK) {
+        return e;
+    }
+    store_i32(field(cfg_.state.selected), static_cast<int32_t>(sel));
+    info_->selected = static_cast<int32_t>(sel);
+    e = execute(sel, step);
+    if (e != StepError::OK) {
+        return e;
+    }
+    e = balance(sel);
+    if (e != StepError::OK) {
+        return e;
+    }
+    Slot s{};
+    e = slot(sel, s);
+    if (e != StepError::OK) {
+        return e;
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {  // "executed at t" includes a sequence's steps
+        if (!bitset::test(pool, i)) {
+            continue;
+        }
+        Slot m{};
+        e = slot(i, m);
+        if (e != StepError::OK) {
+            return e;
+        }
+        uint8_t* n = m.sched + cfg_.sched.novelty;
+        store_i32(n, novelty_next(load_i32(n), executed(sel, s, i), cfg_.im));
+    }
+    store_u32(s.sched + cfg_.sched.last_selected, step);
+    store_u32(s.sched + cfg_.sched.count, sat_inc(load_u32(s.sched + cfg_.sched.count)));
+    e = learned_mask();
+    if (e != StepError::OK) {
+        return e;
+    }
+    store_u32(field(cfg_.state.step), sat_inc(step));
+    return StepError::OK;
+}
+
+// The skills a step executed: the selected one and the step skills of a sequence (its
+// SequenceSteps record, as the model reads it).
+bool Agent::executed(uint32_t sel, const Slot& s, uint32_t i) const {
+    if (i == sel) {
+        return true;
+    }
+    if (s.steps != nullptr) {
+        for (uint32_t j = 0; j < s.shape->n_steps; ++j) {
+            if (load_u16(s.steps + s.shape->steps_step + 2u * j) == i) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+// _create: the skill's records from its plan entries, A initialised, novelty N_init.
+StepError Agent::create(uint32_t i) {
+    const SkillSpec& spec = cfg_.skills[i];
+    const SkillShape& sh = cfg_.shapes[i];
+    uint32_t st = 0;
+    uint32_t fi = 0;
+    uint32_t sp = NO_RECORD;
+    uint32_t sc = 0;
+    StepError e = mem_.alloc(sh.rec_state, &st);
+    if (e == StepError::OK) {
+        e = mem_.alloc(sh.rec_fitness, &fi);
+    }
+    if (e == StepError::OK && sh.rec_steps != NO_PLAN) {
+        e = mem_.alloc(sh.rec_steps, &sp);
+    }
+    if (e == StepError::OK) {
+        e = mem_.alloc(sh.rec_sched, &sc);
+    }
+    if (e != StepError::OK) {
+        return e;
+    }
+    uint8_t* h = handle(i);
+    store_u32(h + cfg_.table.state, st);
+    store_u32(h + cfg_.table.fitness, fi);
+    store_u32(h + cfg_.table.sched, sc);
+    if (sp != NO_RECORD) {
+        store_u32(h + cfg_.table.steps, sp);
+    }
+    uint8_t* state = at(st);
+    store_u16(state + sh.st_id, static_cast<uint16_t>(i));
+    Range ranges[MAX_PARAMS];
+    const uint32_t k = param_ranges(spec, ranges);
+    for (uint32_t j = 0; j < k && j < sh.k; ++j) {
+        const Range r = ranges[j];
+        int32_t v = 0;
+        if (cfg_.initial_random != 0u) {  // uniform in [lo, hi]; else A starts empty
+            const uint32_t width = static_cast<uint32_t>(static_cast<int64_t>(r.hi) - r.lo) + 1u;
+            v = static_cast<int32_t>(r.lo + static_cast<int64_t>(rng_.below(width)));
+        } else {
+            v = r.lo > (r.hi < 0 ? r.hi : 0) ? r.lo : (r.hi < 0 ? r.hi : 0);  // max(lo, min(0, hi))
+        }
+        store_i32(state + sh.st_params + 4u * j, v);
+    }
+    if (sp != NO_RECORD) {
+        uint8_t* steps = at(sp);
+        for (uint32_t j = 0; j < sh.n_steps; ++j) {
+            store_u16(steps + sh.steps_step + 2u * j, cfg_.seq_steps[sh.seq_first + j]);
+        }
+        store_u8(steps + sh.steps_repeat, spec.repeat);
+    }
+    store_i32(at(sc) + cfg_.sched.novelty, cfg_.im.N_init);
+    if (sh.rec_learner != NO_PLAN) {
+        Slot s{};
+        e = slot(i, s);
+        if (e == StepError::OK) {
+            e = acquire_learner(s, false);
+        }
+        if (e != StepError::OK) {
+            return e;
+        }
+    }
+    bitset::set(field(cfg_.state.created), i);
+    return StepError::OK;
+}
+
+// _acquire_learner: a fresh (zeroed, initialised) learner record, its handle, the live flag.
+StepError Agent::acquire_learner(const Slot& s, bool again) {
+    const SkillShape& sh = *s.shape;
+    uint32_t addr = 0;
+    const StepError e = again ? mem_.reacquire(sh.rec_learner, load_u32(s.handle + cfg_.table.learner), &addr)
+                              : mem_.alloc(sh.rec_learner, &addr);
+    if (e != StepError::OK) {
+        return e;
+    }
+    if (!holds(addr, sh.learner_bytes)) {
+        return StepError::CORRUPT;
+    }
+    uint8_t* rec = at(addr);
+    switch (s.spec->learner) {
+        case LearnerKind::sa:
+            annealing::init(rec, sh.k, cfg_.sa);
+            break;
+        case LearnerKind::q:
+            qlearning::init(rec, sh.k, cfg_.q);
+            break;
+        case LearnerKind::random:
+            random::init(rec, sh.k, random::RandomParams{});
+            break;
+        case LearnerKind::none:
+            break;
+    }
+    store_u32(s.handle + cfg_.table.learner, addr);
+    store_u8(s.state + sh.st_flags, static_cast<uint8_t>(flags(s) | FLAG_LEARNER_LIVE));
+    return StepError::OK;
+}
+
+// _score: p, pred(o) and d, m; all three kept in the skill's SchedulerEntry.
+StepError Agent::score(uint32_t i, int64_t* m) {
+    Slot s{};
+    StepError e = slot(i, s);
+    if (e != StepError::OK) {
+        return e;
+    }
+    const int32_t f = fitness(s);
+    const int32_t p = progress(f, s.spec->f_threshold, cfg_.im);
+    uint32_t found = 0;
+    e = kg::query_pred(kg_, work_, i, &found);
+    // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
+    // over sorted(pred), summed as the walk's visited set is read, so no list is needed
+    int32_t total = 2 * Q16_ONE;
+    for (uint32_t j = 0; j < cfg_.n_skills && e == StepError::OK && found != 0; ++j) {
+        if (bitset::test(work_.visited, j)) {
+            int32_t fj = 0;
+            e = fitness_of(j, &fj);
+            total = q16_add(total, fj);
+        }
+    }
+    kg::release_pred(work_);
+    if (e != StepError::OK) {
+        return e;
+    }
+    const int32_t d = q16_log2(total);
+    const int32_t n = load_i32(s.sched + cfg_.sched.novelty);
+    *m = motivation(n, p, d);
+    store_i32(s.sched + cfg_.sched.progress, p);
+    store_i32(s.sched + cfg_.sched.difficulty, d);
+    store_i64(s.sched + cfg_.sched.motivation, *m);
+    return StepError::OK;
+}
+
+// motivation.select over the pool, streamed: the argmax, or on a tie of `ties` skills the
+// draw below(ties) picks among them in KG order, the one draw the model makes. The pool's
+// m were just stored in their SchedulerEntry records.
+StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
+    uint32_t pick = ties == 1 ? 0u : rng_.below(ties);
+    const uint8_t* pool = field(cfg_.state.pool);
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (!bitset::test(pool, i)) {
+            continue;
+        }
+        Slot s{};
+        const StepError e = slot(i, s);
+        if (e != StepError::OK) {
+            return e;
+        }
+        const uint8_t* mp = s.sched + cfg_.sched.motivation;
+        const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32(mp)) |
+                                               (static_cast<uint64_t>(load_u32(mp + 4)) << 32));
+        if (m == best) {
+            if (pick == 0) {
+                *sel = i;
+                return StepError::OK;
+            }
+            --pick;
+        }
+    }
+    return StepError::CORRUPT;  // two pool skills share one SchedulerEntry
+}
+
+// _actions_for: A with the given parameters; a move skill takes its base skill's forces.
+StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) const {
+    int32_t base[MAX_PARAMS] = {0, 0};
+    const uint16_t b = s.spec->base;
+    if (b != NO_SKILL) {
+        if (b >= cfg_.n_skills || !created(b)) {
+            return StepError::CORRUPT;  // the model indexes the base skill's params
+        }
+        Slot bs{};
+        const StepError e = slot(b, bs);
+        if (e != StepError::OK) {
+            return e;
+        }
+        for (uint32_t j = 0; j < bs.shape->k && j < MAX_PARAMS; ++j) {
+            base[j] = param(bs, j);
+        }
+    }
+    return actions(*s.spec, params, base, out) == 1u ? StepError::OK : StepError::CORRUPT;
+}
+
+// _read_pose: one reading into PoseBuffer row `row`; a packet outside the pose domain never
+// reaches the reasoner: the row keeps its last packet, is marked not valid, and is counted.
+StepError Agent::read_pose(uint32_t row, bool* ok) {
+    Pose p{};
+    const uint8_t rc = io_->read_pose(io_->ctx, &p);
+    if (rc != 0u) {
+        const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
+                         rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
+        return own ? static_cast<StepError>(rc) : StepError::IO;
+    }
+    ++info_->n_poses;
+    *ok = pose_in_domain(p);
+    if (*ok) {
+        store_i32(pose_ + cfg_.sas.x + 4u * row, p.x);
+        store_i32(pose_ + cfg_.sas.y + 4u * row, p.y);
+        store_i32(pose_ + cfg_.sas.psi + 4u * row, p.psi);
+        store_u32(pose_ + cfg_.sas.seq + 4u * row, p.seq);
+    } else {
+        store_u32(field(cfg_.state.bad_poses), sat_inc(load_u32(field(cfg_.state.bad_poses))));
+    }
+    store_u8(pose_ + cfg_.sas.valid + row, *ok ? 1u : 0u);
+    return StepError::OK;
+}
+
+Pose Agent::pose(uint32_t row) const {
+    return Pose{load_i32(pose_ + cfg_.sas.x + 4u * row), load_i32(pose_ + cfg_.sas.y + 4u * row),
+                load_i32(pose_ + cfg_.sas.psi + 4u * row), load_u32(pose_ + cfg_.sas.seq + 4u * row)};
+}
+
+void Agent::read_pose_copy(uint32_t src, uint32_t dst) {
+    const uint32_t fields[4] = {cfg_.sas.x, cfg_.sas.y, cfg_.sas.psi, cfg_.sas.seq};
+    for (uint32_t f : fields) {
+        store_u32(pose_ + f + 4u * dst, load_u32(pose_ + f + 4u * src));
+    }
+    store_u8(pose_ + cfg_.sas.valid + dst, load_u8(pose_ + cfg_.sas.valid + src));
+}
+
+void Agent::buffer_command(const Action& a) {
+    for (uint32_t j = 0; j < 2; ++j) {
+        store_i32(cmd_ + cfg_.sas.force + 4u * j, a.motor[j].force);
+        store_u32(cmd_ + cfg_.sas.tau_ms + 4u * j, a.motor[j].tau_ms);
+    }
+}
+
+// One action: into the CommandBuffer, then to both motors together.
+StepError Agent::run(const Action& a) {
+    buffer_command(a);
+    const uint8_t rc = io_->execute(io_->ctx, a.motor);
+    if (rc != 0u) {
+        return rc == static_cast<uint8_t>(StepError::ACTIONS_FULL) ? StepError::ACTIONS_FULL : StepError::IO;
+    }
+    ++info_->n_actions;
+    return StepError::OK;
+}
+
+// _execute: the learner's candidate or the accepted A, the readings, assessment, learning.
+StepError Agent::execute(uint32_t sel, uint32_t step) {
+    (void)step;
+    Slot s{};
+    StepError e = slot(sel, s);
+    if (e != StepError::OK) {
+        return e;
+    }
+    const SkillSpec& spec = *s.spec;
+    const uint32_t k = s.shape->k < MAX_PARAMS ? s.shape->k : MAX_PARAMS;
+    const int32_t f_cur = fitness(s);
+    const bool learning = s.learner != nullptr && f_cur < spec.f_threshold;
+    int32_t cur[MAX_PARAMS] = {0, 0};
+    int32_t cand[MAX_PARAMS] = {0, 0};
+    for (uint32_t j = 0; j < k; ++j) {
+        cur[j] = param(s, j);
+    }
+    if (learning) {
+        Range ranges[MAX_PARAMS];
+        if (param_ranges(spec, ranges) != k) {
+            return StepError::CORRUPT;
+        }
+        switch (spec.learner) {
+            case LearnerKind::sa:
+                annealing::propose(s.learner, k, cur, f_cur, ranges, rng_, cfg_.sa, cand);
+                break;
+            case LearnerKind::q:
+                qlearning::propose(s.learner, k, cur, f_cur, ranges, rng_, cfg_.q, cand);
+                break;
+            case LearnerKind::random:
+                random::propose(s.learner, k, cur, f_cur, ranges, rng_, random::RandomParams{}, cand);
+                break;
+            case LearnerKind::none:
+                return StepError::CORRUPT;
+        }
+    }
+    info_->learning = learning ? 1u : 0u;
+    bool ok = false;
+    e = read_pose(POSE_START, &ok);
+    if (e != StepError::OK) {
+        return e;
+    }
+    read_pose_copy(POSE_START, POSE_LAST);
+    bool monitored_last = false;
+    if (s.steps == nullptr) {  // one segment: A itself
+        Action a{};
+        e = actions_for(s, learning ? cand : cur, &a);
+        if (e == StepError::OK) {
+            e = run(a);
+        }
+        if (e != StepError::OK) {
+            return e;
+        }
+    } else {  // _segments: each step skill's accepted A, the steps `repeat` times over
+        const uint32_t n = s.shape->n_steps;
+        const uint32_t repeat = load_u8(s.steps + s.shape->steps_repeat);
+        if (n == 0 || repeat == 0) {
+            return StepError::CORRUPT;  // no segment: the model's segments[-1] raises
+        }
+        const bool monitor_steps = spec.monitor_steps != 0u;
+        for (uint32_t r = 0; r < repeat; ++r) {
+            for (uint32_t j = 0; j < n; ++j) {
+                const uint32_t kk = load_u16(s.steps + s.shape->steps_step + 2u * j);
+                if (kk >= cfg_.n_skills || !created(kk)) {
+                    return StepError::CORRUPT;
+                }
+                Slot ks{};
+                e = slot(kk, ks);
+                if (e != StepError::OK) {
+                    return e;
+                }
+                int32_t kp[MAX_PARAMS] = {0, 0};
+                for (uint32_t q = 0; q < ks.shape->k && q < MAX_PARAMS; ++q) {
+                    kp[q] = param(ks, q);
+                }
+                Action a{};
+                e = actions_for(ks, kp, &a);
+                if (e == StepError::OK) {
+                    e = run(a);
+                }
+                if (e != StepError::OK) {
+                    return e;
+                }
+                if (monitor_steps) {  // the step skill is assessed on the segment's readings
+                    const Pose before = pose(POSE_LAST);
+                    const bool was_valid = load_u8(pose_ + cfg_.sas.valid + POSE_LAST) != 0u;
+                    e = read_pose(POSE_LAST, &ok);
+                    if (e != StepError::OK) {
+                        return e;
+                    }
+                    if (ok && was_valid) {
+                        e = monitor(kk, before, pose(POSE_LAST));
+                        if (e != StepError::OK) {
+                            return e;
+                        }
+                    }
+                }
+            }
+        }
+        monitored_last = monitor_steps;
+    }
+    if (monitored_last) {
+        read_pose_copy(POSE_LAST, POSE_END);
+    } else {
+        e = read_pose(POSE_END, &ok);
+        if (e != StepError::OK) {
+            return e;
+        }
+    }
+    e = slot(sel, s);  // monitoring may have balanced a step skill's records: read again
+    if (e != StepError::OK) {
+        return e;
+    }
+    const Pose start = pose(POSE_START);
+    const Pose end = pose(POSE_END);
+    int32_t f_new = f_cur;
+    bool accepted = false;
+    if (load_u8(pose_ + cfg_.sas.valid + POSE_START) != 0u && load_u8(pose_ + cfg_.sas.valid + POSE_END) != 0u) {
+        e = assess(s, start, end, &f_new);
+        if (e != StepError::OK) {
+            return e;
+        }
+        accepted = true;
+        if (learning) {
+            if (s.learner == nullptr) {
+                return StepError::CORRUPT;
+            }
+            switch (spec.learner) {
+                case LearnerKind::sa:
+                    accepted = annealing::update(s.learner, k, f_new, f_cur, rng_, cfg_.sa);
+                    break;
+                case LearnerKind::q:
+                    accepted = qlearning::update(s.learner, k, f_new, f_cur, rng_, cfg_.q);
+                    break;
+                case LearnerKind::random:
+                    accepted = random::update(s.learner, k, f_new, f_cur, rng_, random::RandomParams{});
+                    break;
+                case LearnerKind::none:
+                    return StepError::CORRUPT;
+            }
+            if (accepted) {
+                for (uint32_t j = 0; j < k; ++j) {
+                    store_i32(s.state + s.shape->st_params + 4u * j, cand[j]);
+                }
+            }
+        }
+    } else {  // no decision on a refused reading: A, f and the learner stay as they were
+        event(Event::bad_pose, sel);
+    }
+    if (accepted) {
+        store_i32(s.state + s.shape->st_fitness, f_new);
+    }
+    store_u32(s.state + s.shape->st_executions, sat_inc(load_u32(s.state + s.shape->st_executions)));
+    threshold_events(sel, f_cur, fitness(s), spec.f_threshold);
+    info_->f_new = f_new;
+    info_->accepted = accepted ? 1u : 0u;
+    return StepError::OK;
+}
+
+// _assess: reasoner and fitness of one execution; the vectors are kept in the skill's record.
+StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f) {
+    int32_t t[MAX_SKILL_OBSERVATIONS];
+    int32_t r[MAX_SKILL_OBSERVATIONS];
+    int32_t o[MAX_SKILL_OBSERVATIONS];
+    const uint32_t n = fitness_vectors(*s.spec, observe(start, end), t, r, o);
+    if (n != s.shape->n_obs || n == 0) {
+        return StepError::CORRUPT;
+    }
+    for (uint32_t j = 0; j < n; ++j) {
+        store_i32(s.fit + s.shape->fit_t + 4u * j, t[j]);
+        store_i32(s.fit + s.shape->fit_r + 4u * j, r[j]);
+        store_i32(s.fit + s.shape->fit_o + 4u * j, o[j]);
+    }
+    *f = tinydsm::fitness(t, r, o, n);
+    return StepError::OK;
+}
+
+// _monitor: a step skill executed inside a sequence is assessed on its accepted A (no learning).
+StepError Agent::monitor(uint32_t k, const Pose& start, const Pose& end) {
+    Slot s{};
+    StepError e = slot(k, s);
+    if (e != StepError::OK) {
+        return e;
+    }
+    const int32_t f_before = fitness(s);
+    int32_t f = 0;
+    e = assess(s, start, end, &f);
+    if (e != StepError::OK) {
+        return e;
+    }
+    store_i32(s.state + s.shape->st_fitness, f);
+    store_u32(s.state + s.shape->st_executions, sat_inc(load_u32(s.state + s.shape->st_executions)));
+    threshold_events(k, f_before, f, s.spec->f_threshold);
+    return balance(k);
+}
+
+void Agent::threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_t thr) {
+    const bool was = f_before >= thr;
+    const bool now = f_now >= thr;
+    if (now && !was) {
+        event(Event::learned, i);
+    } else if (was && !now) {
+        event(Event::regressed, i);
+    }
+}
+
+// _balance: resource balancing (Sec. V-D): a learned skill needs no learner memory.
+StepError Agent::balance(uint32_t i) {
+    const SkillShape& sh = cfg_.shapes[i];
+    if (cfg_.regions.resource_balancing == 0u || sh.rec_learner == NO_PLAN) {
+        return StepError::OK;
+    }
+    Slot s{};
+    StepError e = slot(i, s);
+    if (e != StepError::OK) {
+        return e;
+    }
+    const bool learned = fitness(s) >= s.spec->f_threshold;
+    if (learned && s.learner != nullptr) {
+        e = mem_.release(sh.rec_learner, load_u32(s.handle + cfg_.table.learner));
+        if (e != StepError::OK) {
+            return e;
+        }
+        if (cfg_.regions.has_buddy != 0u) {  // the block went back to the heap; an arena slot stays
+            store_u32(s.handle + cfg_.table.learner, NO_RECORD);
+        }
+        store_u8(s.state + sh.st_flags, static_cast<uint8_t>(flags(s) & ~FLAG_LEARNER_LIVE));
+        event(Event::released, i);
+    } else if (!learned && s.learner == nullptr) {
+        e = acquire_learner(s, true);
+        if (e != StepError::OK) {
+            return e;
+        }
+        event(Event::reacquired, i);
+    }
+    return StepError::OK;
+}
+
+}  // namespace
+
+StepError agent_init(const AgentConfig& cfg, Image image, uint64_t seed) {
+    Agent a(cfg, image);
+    const StepError e = a.bind();
+    return e != StepError::OK ? e : a.init(seed);
+}
+
+uint8_t agent_check(const AgentConfig& cfg, Image image) {
+    Agent a(cfg, image);
+    const StepError e = a.bind();
+    return e != StepError::OK ? static_cast<uint8_t>(e) : a.check();
+}
+
+StepError agent_step(const AgentConfig& cfg, Image image, const WorldIO& io, StepInfo& info) {
+    Agent a(cfg, image);
+    info = StepInfo{};
+    info.selected = -1;
+    if (io.read_pose == nullptr || io.execute == nullptr) {
+        return StepError::ARGUMENT;
+    }
+    const StepError e = a.bind();
+    return e != StepError::OK ? e : a.step(io, info);
+}
+
+}  // namespace tinydsm

@@ -1,0 +1,188 @@
+#include "tinydsm/regions.hpp"
+
+namespace tinydsm {
+
+StepError MemoryMap::attach(Image image, const RegionPlan& plan, MemoryMap& out) {
+    for (uint32_t a = 0; a < plan.n_arenas; ++a) {
+        ArenaAllocator arena;
+        if (ArenaAllocator::attach(image, plan.arenas[a], arena) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+    }
+    if (plan.has_buddy != 0u) {
+        BuddyAllocator b;
+        if (BuddyAllocator::attach(image, plan.buddy, b) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+    }
+    if (!image_holds(image.bytes, plan.stats, 8) ||
+        (plan.slots != NO_PLAN && !image_holds(image.bytes, plan.slots, 4u * ((plan.n_slots + 31u) / 32u)))) {
+        return StepError::CORRUPT;
+    }
+    out.image_ = image;
+    out.plan_ = &plan;
+    return StepError::OK;
+}
+
+StepError MemoryMap::init() {
+    for (uint32_t a = 0; a < plan_->n_arenas; ++a) {
+        ArenaAllocator arena;
+        if (ArenaAllocator::init(image_, plan_->arenas[a], arena) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+    }
+    if (plan_->has_buddy != 0u) {
+        BuddyAllocator b;
+        if (BuddyAllocator::init(image_, plan_->buddy, b) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+    }
+    store_u32(image_.data + plan_->stats + STATS_IN_USE, plan_->mm_bytes);
+    store_u32(image_.data + plan_->stats + STATS_PEAK, plan_->mm_bytes);
+    return StepError::OK;
+}
+
+uint32_t MemoryMap::used_bytes(const PlannedRecord& r) const {
+    const uint8_t a = plan_->arena_of[static_cast<uint8_t>(r.module)];
+    if (a == NO_ARENA) {
+        BuddyAllocator b;
+        (void)BuddyAllocator::attach(image_, plan_->buddy, b);  // checked by attach
+        return b.block_bytes(r.size);
+    }
+    return static_cast<uint32_t>(align_up(r.size, plan_->arenas[a].alignment));
+}
+
+// MemoryMap._take: the heap modules of `paper` go to the buddy heap, the rest to their arena.
+StepError MemoryMap::take(const PlannedRecord& r, uint32_t* addr, uint32_t* used) {
+    const uint8_t a = plan_->arena_of[static_cast<uint8_t>(r.module)];
+    AllocResult res = AllocResult::failure(AllocError::CORRUPT);
+    uint32_t base = 0;
+    if (a == NO_ARENA) {
+        BuddyAllocator b;
+        if (plan_->has_buddy == 0u || BuddyAllocator::attach(image_, plan_->buddy, b) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+        res = b.alloc(r.size);
+        base = plan_->buddy.heap;
+    } else {
+        ArenaAllocator arena;
+        if (a >= plan_->n_arenas || ArenaAllocator::attach(image_, plan_->arenas[a], arena) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+        res = arena.alloc(r.size);
+        base = plan_->arenas[a].base;
+    }
+    // a refusal cannot happen for the plan the map was sized from: the image's headers lie
+    const uint64_t end = static_cast<uint64_t>(base) + res.offset + r.size;
+    if (!res.ok() || end > image_.bytes) {
+        return StepError::CORRUPT;
+    }
+    *addr = base + res.offset;
+    *used = used_bytes(r);
+    return StepError::OK;
+}
+
+// MemoryMap._set_slot: compact keeps a live bit per learner slot; paper has none.
+void MemoryMap::set_slot(const PlannedRecord& r, bool live) {
+    if (plan_->slots == NO_PLAN || r.slot == NO_SLOT || r.slot >= plan_->n_slots) {
+        return;
+    }
+    uint8_t* word = image_.data + plan_->slots + 4u * (r.slot / 32u);
+    const uint32_t bit = 1u << (r.slot % 32u);
+    store_u32(word, live ? (load_u32(word) | bit) : (load_u32(word) & ~bit));
+}
+
+// MemoryMap._hold: the record is zeroed, its bytes as allocated counted, the peak kept.
+void MemoryMap::hold(uint32_t addr, uint32_t size, uint32_t used) {
+    for (uint32_t k = 0; k < size; ++k) {
+        image_.data[addr + k] = 0;
+    }
+    uint8_t* stats = image_.data + plan_->stats;
+    const uint32_t in_use = load_u32(stats + STATS_IN_USE) + used;  // uint32 as the record is
+    store_u32(stats + STATS_IN_USE, in_use);
+    if (in_use > load_u32(stats + STATS_PEAK)) {
+        store_u32(stats + STATS_PEAK, in_use);
+    }
+}
+
+StepError MemoryMap::alloc(uint32_t r, uint32_t* addr) {
+    if (r >= plan_->n_records) {
+        return StepError::CORRUPT;
+    }
+    const PlannedRecord& rec = plan_->records[r];
+    uint32_t used = 0;
+    const StepError e = take(rec, addr, &used);
+    if (e != StepError::OK) {
+        return e;
+    }
+    set_slot(rec, true);
+    hold(*addr, rec.size, used);
+    return StepError::OK;
+}
+
+StepError MemoryMap::release(uint32_t r, uint32_t addr) {
+    if (r >= plan_->n_records || plan_->records[r].releasable == 0u || plan_->resource_balancing == 0u) {
+        return StepError::CORRUPT;
+    }
+    const PlannedRecord& rec = plan_->records[r];
+    if (plan_->has_buddy != 0u) {
+        BuddyAllocator b;
+        if (BuddyAllocator::attach(image_, plan_->buddy, b) != SpecError::OK || addr < plan_->buddy.heap ||
+            !b.free(addr - plan_->buddy.heap).ok()) {
+            return StepError::CORRUPT;
+        }
+    }
+    set_slot(rec, false);
+    uint8_t* stats = image_.data + plan_->stats;
+    store_u32(stats + STATS_IN_USE, load_u32(stats + STATS_IN_USE) - used_bytes(rec));
+    return StepError::OK;
+}
+
+StepError MemoryMap::reacquire(uint32_t r, uint32_t slot_addr, uint32_t* addr) {
+    if (r >= plan_->n_records || plan_->records[r].releasable == 0u || plan_->resource_balancing == 0u) {
+        return StepError::CORRUPT;
+    }
+    const PlannedRecord& rec = plan_->records[r];
+    uint32_t used = 0;
+    if (plan_->has_buddy != 0u) {
+        const StepError e = take(rec, addr, &used);
+        if (e != StepError::OK) {
+            return e;
+        }
+    } else {
+        if (!image_holds(image_.bytes, slot_addr, rec.size)) {
+            return StepError::CORRUPT;
+        }
+        *addr = slot_addr;
+        used = used_bytes(rec);
+    }
+    set_slot(rec, true);
+    hold(*addr, rec.size, used);
+    return StepError::OK;
+}
+
+uint8_t MemoryMap::check_invariants() const {
+    for (uint32_t a = 0; a < plan_->n_arenas; ++a) {
+        ArenaAllocator arena;
+        if (ArenaAllocator::attach(image_, plan_->arenas[a], arena) != SpecError::OK) {
+            return static_cast<uint8_t>(StepError::CORRUPT);
+        }
+        const Invariant inv = arena.check_invariants();
+        if (inv != Invariant::OK) {
+            return static_cast<uint8_t>(inv);
+        }
+    }
+    if (plan_->has_buddy != 0u) {
+        BuddyAllocator b;
+        if (BuddyAllocator::attach(image_, plan_->buddy, b) != SpecError::OK) {
+            return static_cast<uint8_t>(StepError::CORRUPT);
+        }
+        const Invariant inv = b.check_invariants();
+        if (inv != Invariant::OK) {
+            return static_cast<uint8_t>(inv);
+        }
+    }
+    return 0;
+}
+
+}  // namespace tinydsm

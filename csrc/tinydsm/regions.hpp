@@ -1,0 +1,104 @@
+// Per-module memory regions on the image, under the two policies (tinydsm/memory/regions.py).
+//
+// The region plan is fixed before the first step (tinydsm/memory/sizing.py sizes it; codegen
+// writes it into dsm_config.cpp): every planned record, each arena's header offset and span,
+// the buddy heap of `paper`, and where the LearnerSlots and MemoryStats records lie in MM.
+// MemoryMap writes into the image exactly what the model's MemoryMap writes: the allocators'
+// headers and free lists, a record's zeros on alloc and reacquire, the learner slots' live
+// bits and the in-use and peak bytes. The model's Python-only bookkeeping (which tag is live
+// where) is no state: the agent's skill table and flags say it.
+#ifndef TINYDSM_REGIONS_HPP
+#define TINYDSM_REGIONS_HPP
+
+#include <stdint.h>
+
+#include "tinydsm/arena.hpp"
+#include "tinydsm/buddy.hpp"
+#include "tinydsm/image.hpp"
+#include "tinydsm/result.hpp"
+
+namespace tinydsm {
+
+/// The modules a plan allocates in (tinydsm.memory.plan.PLAN_MODULES, in that order).
+enum class Module : uint8_t { agent = 0, skills = 1, learners = 2, sas = 3, scheduler = 4 };
+constexpr uint32_t N_MODULES = 5;
+/// "No arena": the module lives in the buddy heap (paper policy).
+constexpr uint8_t NO_ARENA = 0xFF;
+/// "No learner slot": the record is not releasable.
+constexpr uint16_t NO_SLOT = 0xFFFF;
+/// "No record" in a plan index.
+constexpr uint32_t NO_PLAN = 0xFFFFFFFFu;
+
+/// One planned request (tinydsm.memory.plan.Request) as the runtime needs it.
+struct PlannedRecord {
+    uint32_t size;     ///< layout size, bytes
+    Module module;     ///< the owning module
+    uint8_t releasable;  ///< a learner record resource balancing may release
+    uint16_t slot;     ///< its learner slot (releasable records in plan order), or NO_SLOT
+};
+
+/// The region plan of a config (codegen: dsm_config.cpp).
+struct RegionPlan {
+    const PlannedRecord* records;  ///< every planned request, plan order
+    uint32_t n_records;
+    const ArenaSpec* arenas;       ///< the arenas, in the order the model builds them
+    uint32_t n_arenas;
+    uint8_t arena_of[N_MODULES];   ///< index into arenas per module, or NO_ARENA (buddy heap)
+    uint8_t has_buddy;             ///< the paper policy's heap exists
+    BuddySpec buddy;
+    uint32_t slots;                ///< image offset of LearnerSlots, or NO_PLAN (none)
+    uint32_t n_slots;              ///< learner slots (bits)
+    uint32_t stats;                ///< image offset of MemoryStats (in_use, peak)
+    uint32_t mm_bytes;             ///< the MM region's size: in_use before any record
+    uint8_t resource_balancing;
+};
+
+/// MemoryStats field offsets (tinydsm.memory.sizing.MEMORY_STATS; pinned by dsm_config.hpp).
+constexpr uint32_t STATS_IN_USE = 0;
+constexpr uint32_t STATS_PEAK = 4;
+
+/// The regions of one plan bound to one image.
+class MemoryMap {
+public:
+    /// Bind to `image` (sized as the plan says) and check every allocator's placement.
+    /// O(log heap). Returns CORRUPT when the plan does not fit the image.
+    static StepError attach(Image image, const RegionPlan& plan, MemoryMap& out);
+
+    /// Write what the model's MemoryMap constructor writes: each arena's fresh header (in plan
+    /// order), the buddy heap's header, in_use = peak = MM bytes. The rest of the image is as
+    /// the caller left it (dsm_init zeroes it first). O(heap / min_block).
+    StepError init();
+
+    /// Allocate planned record `r` (once), zeroed; `*addr` = its image offset. O(1) arena,
+    /// O(log N) buddy. Returns CORRUPT for an index out of range or an allocator refusal
+    /// (impossible for the plan the map was sized from; the model raises PlanError).
+    StepError alloc(uint32_t r, uint32_t* addr);
+
+    /// Give back learner record `r` at `addr` (its skill reached the threshold): the buddy
+    /// block is freed (paper), the slot's live bit cleared (compact), in_use lowered.
+    /// O(log N). CORRUPT for a record that is not releasable or a heap refusal.
+    StepError release(uint32_t r, uint32_t addr);
+
+    /// Hold learner record `r` again, zeroed (its skill regressed): a fresh buddy block
+    /// (paper, possibly elsewhere) or the same slot `slot_addr` (compact). O(log N).
+    StepError reacquire(uint32_t r, uint32_t slot_addr, uint32_t* addr);
+
+    /// Every allocator's check_invariants, in the model's order: 0, an Invariant, or CORRUPT
+    /// when a header lies outside the image. O(heap / min_block). Reads only.
+    uint8_t check_invariants() const;
+
+    const RegionPlan& plan() const { return *plan_; }
+
+private:
+    StepError take(const PlannedRecord& r, uint32_t* addr, uint32_t* used);
+    uint32_t used_bytes(const PlannedRecord& r) const;
+    void set_slot(const PlannedRecord& r, bool live);
+    void hold(uint32_t addr, uint32_t size, uint32_t used);
+
+    Image image_{};
+    const RegionPlan* plan_ = nullptr;
+};
+
+}  // namespace tinydsm
+
+#endif
