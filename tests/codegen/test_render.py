@@ -34,11 +34,13 @@ def test_rendering_twice_gives_the_same_bytes(policy):
 
 
 def test_writing_leaves_an_unchanged_file_untouched(tmp_path):
-    (path,) = write_all(robot(), tmp_path)
-    stamp = path.stat().st_mtime_ns
+    paths = write_all(robot(), tmp_path)
+    assert [p.name for p in paths] == list(GENERATED_FILES)
+    stamps = [p.stat().st_mtime_ns for p in paths]
     write_all(robot(), tmp_path)
-    assert path.stat().st_mtime_ns == stamp
-    assert path.read_text() == render_all(robot())["dsm_layouts.hpp"]
+    assert [p.stat().st_mtime_ns for p in paths] == stamps
+    rendered = render_all(robot())
+    assert all(p.read_text() == rendered[p.name] for p in paths)
 
 
 def test_the_environment_is_strict_and_whitespace_exact():

@@ -20,7 +20,13 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not 
 
 HERE = Path(__file__).resolve().parent
 EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equality.py",
-            "test_memory_map_equality.py"]
+            "test_memory_map_equality.py",
+            # the agent's tests on the built-in robot, whose build this is; corruptions included
+            *(f"test_agent_equality.py::{t}" for t in (
+                "test_a_fresh_image_is_the_models",
+                "test_the_runtime_holds_the_models_image_after_every_step[compact-sa]",
+                "test_the_image_check_refuses_what_from_image_refuses", "test_a_replay_that_runs_short_says_so",
+                "test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash"))]
 
 
 @pytest.fixture(scope="session")

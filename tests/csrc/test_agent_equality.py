@@ -1,0 +1,204 @@
+"""The C++ agent is the model, image for image: the Python Agent runs in the world while the
+runtime built for the same config replays each step's recorded packets (dsm_replay_step);
+after every step the whole SRAM image, the step's results and its actions must be equal.
+
+Also: dsm_init writes the model's fresh image, dsm_check_image refuses what Agent.from_image
+refuses, and random byte flips of a mid-run image give a code or a step, never a crash (the
+sanitizer rerun, test_sanitized.py, runs this file on the ASan/UBSan build)."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from emulator.world import World
+from tinydsm.agent import Agent
+from tinydsm.config import load_robot
+from tinydsm.scale import with_copies
+
+from tests.csrc.conftest import NATIVE_SO
+
+pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.get(NATIVE_SO),
+                                reason="g++ is not installed (scripts/toolchain installs it)")
+
+#: Agent codes of dsm_api.h (csrc/tinydsm/result.hpp, StepError).
+REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
+MAX_ACTIONS = 128
+
+
+def robot_of(policy: str = "compact", learner: str = "sa"):
+    r = load_robot().with_learner(learner)
+    return dataclasses.replace(r, memory=dataclasses.replace(r.memory, policy=policy))
+
+
+def module_for(robot, native):
+    """The built runtime of ``robot``: the session's own for the built-in robot (the sanitizer
+    build in the rerun), else a plain build of its own (skipped in the rerun)."""
+    if robot == load_robot():
+        return native
+    if os.environ.get(NATIVE_SO):
+        pytest.skip("the sanitizer rerun covers the built-in robot's build")
+    from tinydsm import native_build
+
+    return native_build.load(robot)
+
+
+class CAgent:
+    """The runtime's agent on its own image."""
+
+    def __init__(self, native, seed: int) -> None:
+        self.ffi, self.lib = native.ffi, native.lib
+        self.image = bytearray(self.lib.dsm_image_bytes())
+        self.buf = self.ffi.from_buffer("uint8_t[]", self.image)
+        self.info = self.ffi.new("dsm_step_info *")
+        self.actions = self.ffi.new("dsm_motor[]", 2 * MAX_ACTIONS)
+        self.rc_init = self.lib.dsm_init(self.buf, len(self.image), seed)
+
+    def replay(self, packets, max_actions: int = MAX_ACTIONS) -> int:
+        poses = self.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in packets] or 1)
+        return self.lib.dsm_replay_step(self.buf, len(self.image), poses, len(packets), self.actions,
+                                        max_actions, self.info)
+
+    def events(self) -> list[tuple[int, int]]:
+        return [(self.info.events[j].code, self.info.events[j].skill) for j in range(min(self.info.n_events, 64))]
+
+    def executed(self) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+        a = self.actions
+        return [((a[2 * j].force, a[2 * j].tau_ms), (a[2 * j + 1].force, a[2 * j + 1].tau_ms))
+                for j in range(self.info.n_actions)]
+
+
+def where(agent: Agent, offset: int) -> str:
+    """The record holding image byte ``offset``, as the budget report places it."""
+    for rec in agent.memory.report().records:
+        if rec.address <= offset < rec.address + rec.allocated_bytes:
+            return f"{rec.tag} ({rec.layout}) + {offset - rec.address}"
+    return "no record"
+
+
+def first_difference(py: bytes, c: bytes) -> int | None:
+    if py == c:
+        return None
+    return next(i for i, (x, y) in enumerate(zip(py, c)) if x != y)
+
+
+def lockstep(native, robot, seed: int, steps: int) -> dict[int, int]:
+    """Run both agents for ``steps`` steps; fail at the first difference. Returns event counts."""
+    agent = Agent(robot, seed)
+    world = World(robot.world, seed)
+    c = CAgent(native, seed)
+    assert c.rc_init == 0
+    assert first_difference(bytes(agent.memory.sram), bytes(c.image)) is None
+    seen: dict[int, int] = {}
+    for k in range(steps):
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        rc = c.replay(res.poses)
+        assert rc == 0, f"step {k}: the runtime returned {rc}"
+        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
+        assert d is None, (f"step {k}: images differ first at byte {d}, {where(agent, d)}: "
+                           f"Python {agent.memory.sram[d]}, C++ {c.image[d]}")
+        info = c.info
+        assert (info.step, info.selected, info.f_new, bool(info.learning), bool(info.accepted), info.n_poses,
+                info.pool_count) == (res.step, res.selected, res.f_new, res.learning, res.accepted,
+                                     len(res.poses), bin(res.pool).count("1")), f"step {k}"
+        assert info.n_events == len(res.codes) and c.events() == list(res.codes)[:64], f"step {k}"
+        assert c.executed() == [tuple((m.force, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
+        for code, _ in res.codes:
+            seen[code] = seen.get(code, 0) + 1
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
+    return seen
+
+
+def test_a_fresh_image_is_the_models(native):
+    robot = load_robot()
+    for seed in (0, 1, 2**64 - 1):
+        c = CAgent(native, seed)
+        assert c.rc_init == 0 and bytes(c.image) == bytes(Agent(robot, seed).memory.sram)
+    assert native.lib.dsm_image_bytes() == len(Agent(robot, 0).memory.sram)
+
+
+@pytest.mark.parametrize("policy, learner", [("compact", "sa"), ("paper", "sa"), ("paper", "q"),
+                                             ("compact", "random")])
+def test_the_runtime_holds_the_models_image_after_every_step(native, policy, learner):
+    robot = robot_of(policy, learner)
+    seen = lockstep(module_for(robot, native), robot, seed=7, steps=150)
+    assert seen.get(1, 0) >= 2  # at least both atomic skills were discovered: the run went somewhere
+
+
+def test_resource_balancing_releases_and_reacquires_alike(native):
+    robot = robot_of("paper", "sa")
+    seen = lockstep(module_for(robot, native), robot, seed=3, steps=400)
+    assert seen.get(4), "no learner was released: the run does not exercise balancing"
+
+
+def test_a_robot_with_only_atomic_skills(native):
+    base = load_robot()
+    robot = dataclasses.replace(base, name="atomics", skills=base.skills[:2])
+    lockstep(module_for(robot, native), robot, seed=5, steps=100)
+
+
+def test_the_thousand_skill_robot(native):
+    robot = with_copies(load_robot(), "ML", 995)
+    assert len(robot.skills) == 1000
+    lockstep(module_for(robot, native), robot, seed=2, steps=25)
+
+
+# --- refusals ------------------------------------------------------------------------------
+
+
+def test_the_image_check_refuses_what_from_image_refuses(native):
+    lib, ffi = native.lib, native.ffi
+    c = CAgent(native, 1)
+    assert lib.dsm_check_image(c.buf, len(c.image)) == 0
+    assert lib.dsm_check_image(c.buf, len(c.image) - 1) == IMAGE_SIZE
+    for offset, code in ((0, IMAGE_MAGIC), (4, IMAGE_VERSION), (12, PLAN_HASH)):
+        bad = bytearray(c.image)
+        bad[offset] ^= 0x01
+        assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bad), len(bad)) == code
+        assert lib.dsm_replay_step(ffi.from_buffer("uint8_t[]", bad), len(bad), ffi.NULL, 0, c.actions, 1,
+                                   c.info) == code
+    assert lib.dsm_init(c.buf, len(c.image) + 8, 1) == IMAGE_SIZE
+
+
+def test_a_replay_that_runs_short_says_so(native):
+    robot = load_robot()
+    agent, world = Agent(robot, 4), World(robot.world, 4)
+    res = agent.step(world)
+    c = CAgent(native, 4)
+    assert c.replay(res.poses[:-1]) == REPLAY_EXHAUSTED
+    c = CAgent(native, 4)
+    assert c.replay(res.poses, max_actions=len(res.actions) - 1) == ACTIONS_FULL
+
+
+@pytest.fixture(scope="module")
+def mid_run(native):
+    """A mid-run image of the built-in robot and the packets of its next step."""
+    robot = load_robot()
+    agent, world = Agent(robot, 11), World(robot.world, 11)
+    for _ in range(60):
+        agent.step(world)
+        world.reset_if_near_wall()
+    image = bytes(agent.memory.sram)
+    return image, agent.step(world).poses
+
+
+@given(flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(1, 255)), min_size=1, max_size=8))
+def test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash(native, mid_run, flips):
+    image, poses = mid_run
+    c = CAgent(native, 0)
+    bad = bytearray(image)
+    for at, x in flips:
+        bad[at % len(bad)] ^= x
+    c.image[:] = bad
+    checked = c.lib.dsm_check_image(c.buf, len(c.image))
+    rc = c.replay(poses)
+    assert 0 <= checked <= 95 and 0 <= rc <= 95
+    for _ in range(3):  # and it goes on: every later step is total too
+        if c.replay(poses) != 0:
+            break
