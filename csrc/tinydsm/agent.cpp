@@ -15,7 +15,7 @@ namespace tinydsm {
 namespace {
 
 constexpr uint32_t M32 = 0xFFFFFFFFu;
-constexpr uint32_t N_ROWS = 3;  // PoseBuffer rows
+constexpr uint32_t N_STARTUP = 6;  // AgentState, KgTable, KgWork, SkillTable, PoseBuffer, CommandBuffer
 
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
@@ -56,6 +56,16 @@ public:
 private:
     uint8_t check_header() const;
     StepError step_body();
+    /// The startup records' image offsets, in plan order (plan_allocations' first six).
+    const uint32_t* startup() {
+        at_[0] = cfg_.at_state;
+        at_[1] = cfg_.at_kg;
+        at_[2] = cfg_.at_kg_work;
+        at_[3] = cfg_.at_table;
+        at_[4] = cfg_.at_pose;
+        at_[5] = cfg_.at_command;
+        return at_;
+    }
     // -- views ------------------------------------------------------------------------------
     uint8_t* at(uint32_t offset) const { return img_.data + offset; }
     uint8_t* field(uint32_t f) const { return state_ + f; }
@@ -80,7 +90,7 @@ private:
     StepError read_pose(uint32_t row, bool* ok);
     Pose pose(uint32_t row) const;
     void read_pose_copy(uint32_t src, uint32_t dst);
-    StepError execute(uint32_t sel, uint32_t step);
+    StepError execute(uint32_t sel);
     StepError run(const Action& a);
     StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
     StepError monitor(uint32_t k, const Pose& start, const Pose& end);
@@ -101,6 +111,7 @@ private:
     Rng rng_{{1, 0, 0, 0}};
     const WorldIO* io_ = nullptr;
     StepInfo* info_ = nullptr;
+    uint32_t at_[N_STARTUP] = {};
 };
 
 StepError Agent::bind() {
@@ -114,8 +125,11 @@ StepError Agent::bind() {
     if (e != StepError::OK) {
         return e;
     }
-    for (uint32_t r = 0; r < cfg_.n_startup && r < 6; ++r) {
-        const uint32_t want[6] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose, cfg_.at_command};
+    const uint32_t* want = startup();
+    if (cfg_.n_startup != N_STARTUP) {
+        return StepError::CORRUPT;  // a generator bug: the plan's startup is not the model's
+    }
+    for (uint32_t r = 0; r < N_STARTUP; ++r) {
         if (!holds(want[r], record_size(r))) {
             return StepError::CORRUPT;  // a generator bug: the plan does not fit its image
         }
@@ -185,14 +199,14 @@ StepError Agent::init(uint64_t seed) {
         return e;
     }
     // _attach: the startup records, in plan order, land where the plan put them
-    const uint32_t want[6] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose, cfg_.at_command};
-    for (uint32_t r = 0; r < cfg_.n_startup; ++r) {
+    const uint32_t* want = startup();
+    for (uint32_t r = 0; r < N_STARTUP; ++r) {
         uint32_t addr = 0;
         e = mem_.alloc(r, &addr);
         if (e != StepError::OK) {
             return e;
         }
-        if (r >= 6 || addr != want[r]) {
+        if (addr != want[r]) {
             return StepError::CORRUPT;
         }
     }
@@ -364,7 +378,7 @@ StepError Agent::step_body() {
     }
     store_i32(field(cfg_.state.selected), static_cast<int32_t>(sel));
     info_->selected = static_cast<int32_t>(sel);
-    e = execute(sel, step);
+    e = execute(sel);
     if (e != StepError::OK) {
         return e;
     }
@@ -650,8 +664,7 @@ StepError Agent::run(const Action& a) {
 }
 
 // _execute: the learner's candidate or the accepted A, the readings, assessment, learning.
-StepError Agent::execute(uint32_t sel, uint32_t step) {
-    (void)step;
+StepError Agent::execute(uint32_t sel) {
     Slot s{};
     StepError e = slot(sel, s);
     if (e != StepError::OK) {

@@ -149,6 +149,19 @@ def test_the_thousand_skill_robot(native):
     lockstep(module_for(robot, native), robot, seed=2, steps=25)
 
 
+def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
+    """Another IM parameter and a random initial A: the generated tables change, and the
+    runtime built from them follows the model step for step (a run that differs from the
+    built-in robot's from the first step on)."""
+    base = load_robot()
+    robot = dataclasses.replace(base, initial_action="random", im=dataclasses.replace(base.im, beta=2 * base.im.beta))
+    lockstep(module_for(robot, native), robot, seed=7, steps=100)
+    a, b = Agent(base, 7), Agent(robot, 7)
+    assert bytes(a.memory.sram) != bytes(b.memory.sram)  # the plan hash differs
+    wa, wb = World(base.world, 7), World(robot.world, 7)
+    assert a.step(wa).actions != b.step(wb).actions  # random A from the first creation on
+
+
 # --- refusals ------------------------------------------------------------------------------
 
 
@@ -202,3 +215,34 @@ def test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash(native, mid_run, f
     for _ in range(3):  # and it goes on: every later step is total too
         if c.replay(poses) != 0:
             break
+
+
+def test_dsm_step_with_python_callbacks_is_the_replay(native):
+    """The callback dsm_io (the world in Python) drives the same step as the replay one."""
+    robot = load_robot()
+    agent, world = Agent(robot, 9), World(robot.world, 9)
+    ffi, lib = native.ffi, native.lib
+    c = CAgent(native, 9)
+    for k in range(40):
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        packets, given = list(res.poses), []
+
+        @ffi.callback("uint8_t(void *, dsm_pose *)")
+        def read_pose(ctx, out):
+            if not packets:
+                return 64
+            p = packets.pop(0)
+            out.x, out.y, out.psi, out.seq = p.x, p.y, p.psi, p.seq
+            return 0
+
+        @ffi.callback("uint8_t(void *, const dsm_motor *)")
+        def execute(ctx, cmd):
+            given.append(((cmd[0].force, cmd[0].tau_ms), (cmd[1].force, cmd[1].tau_ms)))
+            return 0
+
+        io = ffi.new("dsm_io *", dict(ctx=ffi.NULL, read_pose=read_pose, execute=execute))
+        assert lib.dsm_step(c.buf, len(c.image), io, c.info) == 0, f"step {k}"
+        assert bytes(c.image) == bytes(agent.memory.sram), f"step {k}"
+        assert given == [tuple((m.force, m.tau_ms) for m in a) for a in res.actions] and not packets
+    assert lib.dsm_step(c.buf, len(c.image), ffi.NULL, c.info) == 73  # ARGUMENT

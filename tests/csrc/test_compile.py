@@ -59,6 +59,14 @@ def test_the_generated_layouts_compile_and_their_asserts_hold(tmp_path, which, p
     assert result.returncode == 0, result.stderr
 
 
+@pytest.mark.parametrize("which", COMPILERS)
+@pytest.mark.parametrize("policy", ["paper", "compact"])
+def test_the_generated_config_compiles_without_a_warning(tmp_path, which, policy):
+    write_all(robot(policy), tmp_path)
+    result = compile_cpp(which, tmp_path / "dsm_config.cpp", [CSRC, tmp_path], tmp_path / "config.o")
+    assert result.returncode == 0, result.stderr
+
+
 def _compile_context(tmp_path: Path, context: dict) -> subprocess.CompletedProcess:
     (tmp_path / "dsm_layouts.hpp").write_text(render("dsm_layouts.hpp", context))
     tu = tmp_path / "tu.cpp"

@@ -1,0 +1,65 @@
+"""dsm_config.hpp/.cpp: the config's tables are the model's own integers and places, the
+names pass the one naming rule, and a changed parameter changes the tables."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import pytest
+
+from codegen import render_all
+from tinydsm.agent import Agent, plan_hash
+from tinydsm.config import load_robot
+from tinydsm.errors import ConfigError
+from tinydsm.kg import KnowledgeGraph
+
+
+def robot(policy: str = "compact"):
+    r = load_robot()
+    return dataclasses.replace(r, memory=dataclasses.replace(r.memory, policy=policy))
+
+
+def constant(text: str, name: str) -> int:
+    return int(re.search(rf"constexpr uint32_t {name} = (\w+?)u;", text).group(1), 0)
+
+
+@pytest.mark.parametrize("policy", ["paper", "compact"])
+def test_the_image_constants_are_the_models(policy):
+    r = robot(policy)
+    agent = Agent(r, 0)
+    header = render_all(r)["dsm_config.hpp"]
+    assert constant(header, "IMAGE_BYTES") == len(agent.memory.sram)
+    assert constant(header, "PLAN_HASH") == plan_hash(r, list(agent.memory.requests))
+    assert constant(header, "N_RECORDS") == len(agent.memory.requests)
+    assert f"using AgentState = layout::{agent.state.layout.name};" in header
+
+
+def test_the_tables_hold_the_graph_and_the_plan():
+    r = robot("paper")
+    kg = KnowledgeGraph.from_robot(r)
+    source = render_all(r)["dsm_config.cpp"]
+    order = re.search(r"KG_ORDER\[\d+\] = \{ ([\d, ]+) \}", source).group(1)
+    assert [int(v) for v in order.split(", ")] == list(kg.order)
+    tags = re.findall(r"\},  // \d+: (\S+)", source)
+    assert tags == [q.tag for q in Agent(r, 0).memory.requests]
+    assert "c.regions.has_buddy = 1u;" in source
+
+
+def test_a_changed_parameter_changes_only_its_table_entry():
+    base = robot()
+    changed = dataclasses.replace(base, im=dataclasses.replace(base.im, beta=base.im.beta + 1))
+    a, b = render_all(base)["dsm_config.cpp"].splitlines(), render_all(changed)["dsm_config.cpp"].splitlines()
+    diff = [(x, y) for x, y in zip(a, b) if x != y]
+    assert diff == [(f"    c.im.beta = {base.im.beta};", f"    c.im.beta = {base.im.beta + 1};")]
+    assert render_all(base)["dsm_config.hpp"] != render_all(changed)["dsm_config.hpp"]  # the plan hash
+
+
+@pytest.mark.parametrize("name", ["2fast", "class", "dsm_skill", "a__b"])
+def test_a_skill_name_that_is_no_identifier_is_refused_naming_its_key(name):
+    base = robot()
+    last = len(base.skills) - 1  # a skill no other requires, so only its name is wrong
+    bad = dataclasses.replace(base, skills=(*base.skills[:last], dataclasses.replace(base.skills[last], name=name)))
+    with pytest.raises(ConfigError) as err:
+        render_all(bad)
+    assert str(err.value).startswith(f"skills[{last}].name = ")
