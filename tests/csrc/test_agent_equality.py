@@ -87,8 +87,11 @@ def first_difference(py: bytes, c: bytes) -> int | None:
     return next(i for i, (x, y) in enumerate(zip(py, c)) if x != y)
 
 
-def lockstep(native, robot, seed: int, steps: int) -> dict[int, int]:
-    """Run both agents for ``steps`` steps; fail at the first difference. Returns event counts."""
+def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict[int, int]:
+    """Run both agents for ``steps`` steps; fail at the first difference. Returns event counts.
+
+    ``payload`` = (step, grams) adds a load to the robot before that step (a load-change
+    experiment, Sec. V-B): the packets change, the runtime only ever sees them."""
     agent = Agent(robot, seed)
     world = World(robot.world, seed)
     c = CAgent(native, seed)
@@ -96,6 +99,8 @@ def lockstep(native, robot, seed: int, steps: int) -> dict[int, int]:
     assert first_difference(bytes(agent.memory.sram), bytes(c.image)) is None
     seen: dict[int, int] = {}
     for k in range(steps):
+        if payload is not None and k == payload[0]:
+            world.add_payload(payload[1])
         res = agent.step(world)
         world.reset_if_near_wall()
         rc = c.replay(res.poses)
@@ -133,8 +138,8 @@ def test_the_runtime_holds_the_models_image_after_every_step(native, policy, lea
 
 def test_resource_balancing_releases_and_reacquires_alike(native):
     robot = robot_of("paper", "sa")
-    seen = lockstep(module_for(robot, native), robot, seed=3, steps=400)
-    assert seen.get(4), "no learner was released: the run does not exercise balancing"
+    seen = lockstep(module_for(robot, native), robot, seed=3, steps=400, payload=(200, 380.0))
+    assert seen.get(4) and seen.get(3) and seen.get(5), "the run released, regressed and reacquired nothing"
 
 
 def test_a_robot_with_only_atomic_skills(native):
