@@ -28,6 +28,9 @@ NO_PLAN = 0xFFFF_FFFF
 NO_RECORD_OFFSET = 0xFFFF_FFFF
 #: The record parts of one skill, as the plan tags them (tinydsm.agent.skill_requests).
 _PARTS = ("state", "fitness", "steps", "scheduler", "learner")
+#: The startup records by tag, as tinydsm::RecordPart names them.
+_STARTUP_PARTS = {"agent/state": "agent_state", "agent/kg": "kg", "agent/kg_work": "kg_work",
+                  "agent/skills": "skill_table", "sas/pose": "pose_buffer", "sas/command": "command_buffer"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -97,8 +100,12 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
     region = {r.name: r for r in memory.regions}
     slot_of = {r.tag: i for i, r in enumerate(x for x in requests if x.releasable)}
 
+    index = {s.name: i for i, s in enumerate(robot.skills)}
     records = [dict(size=r.layout.size, module=PLAN_MODULES.index(r.module), releasable=int(r.releasable),
-                    slot=slot_of.get(r.tag, 0xFFFF), tag=r.tag) for r in requests]
+                    slot=slot_of.get(r.tag, 0xFFFF), tag=r.tag,
+                    skill=NO_SKILL if r.skill is None else index[r.skill],
+                    part=_STARTUP_PARTS[r.tag] if r.skill is None else r.tag.rsplit("/", 1)[1])
+               for r in requests]
     arenas = [dict(meta=meta[f"{m.value} arena"], base=a.base_address, size=a.size, alignment=a.alignment,
                    module=m.value) for m, a in memory.arenas.items()]
     arena_of = [next((j for j, m in enumerate(memory.arenas) if m is pm), 0xFF) for pm in PLAN_MODULES]
@@ -110,7 +117,6 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
 
     specs, shapes, seq_steps = [], [], []
     shape_layouts: dict[str, Layout] = {}
-    index = {s.name: i for i, s in enumerate(robot.skills)}
     for i, spec in enumerate(robot.skills):
         specs.append(_spec_fields(robot, spec, index))
         fields, *layouts = _shape(robot, spec, tags, len(seq_steps))

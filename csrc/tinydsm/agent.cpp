@@ -506,6 +506,24 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
     if (!holds(addr, sh.learner_bytes)) {
         return StepError::CORRUPT;
     }
+    // the learner's own record size for k must be the plan's: the units place its fields
+    uint32_t bytes = 0;
+    switch (s.spec->learner) {
+        case LearnerKind::sa:
+            bytes = annealing::record_bytes(sh.k);
+            break;
+        case LearnerKind::q:
+            bytes = qlearning::record_bytes(sh.k);
+            break;
+        case LearnerKind::random:
+            bytes = random::record_bytes(sh.k);
+            break;
+        case LearnerKind::none:
+            break;
+    }
+    if (bytes == 0 || bytes != sh.learner_bytes) {
+        return StepError::CORRUPT;
+    }
     uint8_t* rec = at(addr);
     switch (s.spec->learner) {
         case LearnerKind::sa:

@@ -29,12 +29,21 @@ constexpr uint16_t NO_SLOT = 0xFFFF;
 /// "No record" in a plan index.
 constexpr uint32_t NO_PLAN = 0xFFFFFFFFu;
 
+/// Which record a planned request is: the six startup records (tinydsm.agent.plan_allocations,
+/// in its order), then the parts of a skill's creation (tinydsm.agent.skill_requests).
+enum class RecordPart : uint8_t {
+    agent_state = 0, kg = 1, kg_work = 2, skill_table = 3, pose_buffer = 4, command_buffer = 5,
+    state = 6, fitness = 7, steps = 8, scheduler = 9, learner = 10,
+};
+
 /// One planned request (tinydsm.memory.plan.Request) as the runtime needs it.
 struct PlannedRecord {
-    uint32_t size;     ///< layout size, bytes
-    Module module;     ///< the owning module
+    uint32_t size;       ///< layout size, bytes
+    Module module;       ///< the owning module
     uint8_t releasable;  ///< a learner record resource balancing may release
-    uint16_t slot;     ///< its learner slot (releasable records in plan order), or NO_SLOT
+    uint16_t slot;       ///< its learner slot (releasable records in plan order), or NO_SLOT
+    uint16_t skill;      ///< the phase: the skill whose creation allocates it, or 0xFFFF (startup)
+    RecordPart part;     ///< which record of its phase it is
 };
 
 /// The region plan of a config (codegen: dsm_config.cpp).
