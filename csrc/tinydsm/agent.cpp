@@ -556,12 +556,16 @@ StepError Agent::score(uint32_t i, int64_t* m) {
     e = kg::query_pred(kg_, work_, i, &found);
     // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
     // over sorted(pred), summed as the walk's visited set is read, so no list is needed
+    // (word by word, skipping empty words: O(n / 32 + |pred|) for a sparse pred)
     int32_t total = 2 * Q16_ONE;
-    for (uint32_t j = 0; j < cfg_.n_skills && e == StepError::OK && found != 0; ++j) {
-        if (bitset::test(work_.visited, j)) {
-            int32_t fj = 0;
-            e = fitness_of(j, &fj);
-            total = q16_add(total, fj);
+    for (uint32_t w = 0; w < cfg_.words && e == StepError::OK && found != 0; ++w) {
+        const uint32_t word = bitset::load(work_.visited, w);
+        for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u && e == StepError::OK; ++b) {
+            if (((word >> b) & 1u) != 0u) {
+                int32_t fj = 0;
+                e = fitness_of(w * bitset::WORD_BITS + b, &fj);
+                total = q16_add(total, fj);
+            }
         }
     }
     kg::release_pred(work_);
