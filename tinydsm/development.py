@@ -36,9 +36,22 @@ def _pose(p: PosePacket) -> list[float]:
 class Development:
     """The agent and its world for one experiment; ``rows()`` runs it."""
 
-    def __init__(self, robot: RobotConfig, experiment: ExperimentConfig) -> None:
+    def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, agent: str = "python",
+                 image: bytes | None = None) -> None:
+        """``agent``: "python", the model, or "native", the C++ runtime (tinydsm.native).
+
+        ``image``: a saved SRAM image to continue from (the agent's whole state; the
+        world starts afresh from the experiment's seed). Raises ImageError for an image
+        of another config.
+        """
         self.robot, self.experiment = robot, experiment
-        self.agent = Agent(robot, experiment.seed)
+        if agent == "native":
+            from .native import NativeAgent  # builds the runtime for this config on first use
+
+            self.agent: Agent = (NativeAgent(robot, experiment.seed) if image is None  # type: ignore[assignment]
+                                 else NativeAgent.from_image(robot, image))
+        else:
+            self.agent = Agent(robot, experiment.seed) if image is None else Agent.from_image(robot, image)
         self.world = World(robot.world, experiment.seed)
 
     def rows(self, on_step: Callable[[int], None] | None = None) -> Iterator[Row]:
@@ -107,6 +120,6 @@ class Development:
 
 
 def develop(robot: RobotConfig, experiment: ExperimentConfig,
-            on_step: Callable[[int], None] | None = None) -> Iterator[Row]:
+            on_step: Callable[[int], None] | None = None, agent: str = "python") -> Iterator[Row]:
     """The rows of one development run of ``robot`` (see Development.rows)."""
-    return Development(robot, experiment).rows(on_step)
+    return Development(robot, experiment, agent).rows(on_step)

@@ -26,6 +26,7 @@ class Job:
     label: str  #: the group this run belongs to (a learner, an IM configuration ...)
     robot: RobotConfig
     experiment: ExperimentConfig
+    agent: str = "python"  #: which agent drives the world: "python" (the model) or "native" (C++)
 
 
 @dataclass(frozen=True)
@@ -49,7 +50,7 @@ class RunRecord:
 
 
 def execute_job(job: Job) -> RunRecord:
-    rows = list(develop(job.robot, job.experiment))
+    rows = list(develop(job.robot, job.experiment, agent=job.agent))
     names = [s.name for s in job.robot.skills]
     nan = math.nan
     summary = summarise(job.robot, rows, seed=job.experiment.seed, minutes=job.experiment.minutes,

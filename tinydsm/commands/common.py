@@ -31,7 +31,7 @@ from ..config import LEARNER_KINDS, MAX_MINUTES, RobotConfig, check_minutes, loa
 from ..errors import ConfigError, UsageError
 from ..metrics import HEALTH_SCOPES
 
-__all__ = ["add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
+__all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
            "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
@@ -65,6 +65,27 @@ def add_minutes(p: argparse.ArgumentParser, default: float = 15.0) -> None:
 def add_learner(p: argparse.ArgumentParser) -> None:
     p.add_argument("--learner", metavar="sa|q|random",
                    help="the learner of every learnable skill (default: the config's)")
+
+
+def add_agent(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--agent", metavar="python|native", default="python",
+                   help="the agent that drives the world: the Python model (default) or the C++ "
+                        "runtime built for the config (compiled on first use, then cached)")
+
+
+def agent_from(args: argparse.Namespace, robots: Sequence[RobotConfig] = ()) -> str:
+    """The --agent, refused unless it is one of tinydsm.native.AGENTS; builds the native runtime
+    of each of ``robots`` up front, so that workers find it in the cache."""
+    from ..native import AGENTS
+
+    if args.agent not in AGENTS:
+        raise UsageError("--agent", args.agent, f"unknown agent; choose one of {', '.join(AGENTS)}")
+    if args.agent == "native":
+        from ..native_build import build
+
+        for robot in robots:
+            build(robot)
+    return args.agent
 
 
 def add_health(p: argparse.ArgumentParser) -> None:

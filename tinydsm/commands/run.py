@@ -6,15 +6,18 @@ import argparse
 from pathlib import Path
 
 from ..config import MAX_MINUTES, load_experiment
-from ..development import develop, has_masterable_skills
+from ..development import Development, has_masterable_skills
+from ..errors import UsageError
 from ..fixed import q16_to_float
 from ..plots import plot_development
 from ..summary import format_summary, summarise
 from .common import (
+    add_agent,
     add_config,
     add_health,
     add_learner,
     add_out,
+    agent_from,
     check_counts,
     health_from,
     output_folder,
@@ -36,6 +39,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"simulated minutes, at most {MAX_MINUTES:g} (default: the experiment's, else 15)")
     p.add_argument("--experiment", metavar="F", help="experiment TOML: minutes, seed, health, [[events]]")
     add_health(p)
+    add_agent(p)
+    p.add_argument("--resume", metavar="IMAGE",
+                   help="continue from a saved SRAM image (a run's image.bin): the agent's whole state; "
+                        "the world starts afresh")
     add_out(p, "out/run")
 
 
@@ -46,11 +53,20 @@ def run(args: argparse.Namespace) -> int:
     if not has_masterable_skills(robot):
         print(f"tinydsm run: robot {robot.name} has no masterable skills (its skill pool is empty)")
         return 0
+    agent = agent_from(args, [robot])
+    image = None
+    if args.resume is not None:
+        try:
+            image = Path(args.resume).read_bytes()
+        except OSError as exc:
+            raise UsageError("--resume", args.resume, exc.strerror or "cannot be read") from None
+    dev = Development(robot, experiment, agent, image)  # refuses an image of another config
     out = Path(args.out)
     with output_folder(args.out) as stage:
         with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
-            rows = list(develop(robot, experiment, on_step=lambda t: bar.update(t / 60_000 - bar.n)))
+            rows = list(dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)))
         write_jsonl(stage / "trace.jsonl", rows)
+        (stage / "image.bin").write_bytes(bytes(dev.agent.memory.sram))
         summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes,
                             health=experiment.health)
         write_json(stage / "summary.json", summary.to_json())
@@ -58,5 +74,5 @@ def run(args: argparse.Namespace) -> int:
                          f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}",
                          f_threshold=q16_to_float(robot.im.f_threshold))
     print(format_summary(summary))
-    print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}")
+    print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}, {out / 'image.bin'}")
     return 0

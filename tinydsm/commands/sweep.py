@@ -16,12 +16,14 @@ from ..paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
 from ..plots import annotate_apart, plt, save_figure
 from ..summary import fixed
 from .common import (
+    add_agent,
     add_config,
     add_health,
     add_minutes,
     add_out,
     add_seeds,
     add_workers,
+    agent_from,
     check_counts,
     health_from,
     markdown_table,
@@ -58,6 +60,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--configs", metavar="A,B", default=",".join(IM_CONFIG_NAMES),
                    help="comma-separated IM configurations of the paper's Table III to run, from "
                         f"{', '.join(IM_CONFIG_NAMES)} (default: all six)")
+    add_agent(p)
     add_out(p, "out/sweep")
 
 
@@ -69,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
     if not names:
         raise UsageError("--configs", args.configs, "names no IM configuration")
     robots = {c: with_im_config(base, c, args.p_post) for c in names}  # validates before any run
-    jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health))
+    agent = agent_from(args, list(robots.values()))
+    jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health), agent)
             for c in names for s in seed_range(args)]
     with output_folder(args.out) as out:
         records = run_all(jobs, args.workers, "sweep")

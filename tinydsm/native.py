@@ -1,0 +1,196 @@
+"""The C++ agent (csrc/, built through cffi for one robot config) behind the Python Agent's interface.
+
+``NativeAgent`` runs every step in the runtime, one call per step: ``dsm_step``
+with a ``dsm_io`` whose callbacks are the world's (closed loop), or
+``dsm_replay_step`` on recorded packets (``replay``). Its state is one byte
+image owned here and written only by C++; the attributes the rest of tinydsm
+reads (``kg``, ``slots``, ``memory.in_use_bytes()``, ``rng.state_words()``,
+``state``) are views of that image through the model's own layouts, so a
+trace, a plot or a summary of a native run is made by the same code as a
+Python run's.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import bitset
+from .agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, StepResult, WorldIO
+from .config import RobotConfig
+from .errors import ImageError
+from .layout import Record
+from .native_build import build, load_path
+from .sas import Action, MotorCommand, PosePacket
+from .skills import FLAG_LEARNER_LIVE
+
+__all__ = ["NativeAgent", "NativeError", "AGENTS", "make_agent", "STEP_CODES"]
+
+#: The agents a command can drive the world with.
+AGENTS = ("python", "native")
+#: The runtime's agent codes (csrc/tinydsm/result.hpp, StepError), for messages.
+STEP_CODES = {64: "IO", 65: "REPLAY_EXHAUSTED", 66: "ACTIONS_FULL", 67: "IMAGE_SIZE", 68: "IMAGE_MAGIC",
+              69: "IMAGE_VERSION", 70: "PLAN_HASH", 71: "POOL_EMPTY", 72: "CORRUPT", 73: "ARGUMENT"}
+_POOL_EMPTY = 71
+#: Actions one replayed step may execute (a sequence of 9 segments has 8; room to spare).
+MAX_ACTIONS = 256
+
+
+class NativeError(RuntimeError):
+    """The runtime refused a step or an image; ``code`` is its return code."""
+
+    def __init__(self, code: int, what: str) -> None:
+        self.code = code
+        super().__init__(f"{what}: runtime code {code} ({STEP_CODES.get(code, 'allocator or spec')})")
+
+
+class NativeAgent:
+    """The C++ agent of ``robot``, seeded: the same interface and the same image as ``Agent``.
+
+    The first use of a config compiles its runtime (a few seconds, then cached).
+    """
+
+    def __init__(self, robot: RobotConfig, seed: int, *, module: Any = None, image: bytes | None = None) -> None:
+        if module is None:
+            b = build(robot)
+            module = load_path(b.path, b.module)
+        self.ffi, self.lib = module.ffi, module.lib
+        # The model's views: the same layouts at the same offsets. The image they view is
+        # written by C++ from here on (the Python agent's own init is overwritten byte for byte).
+        self._view = Agent(robot, seed) if image is None else Agent.from_image(robot, image)
+        self.robot, self.kg, self.memory = robot, self._view.kg, self._view.memory
+        self.state, self.pose_buf, self.table = self._view.state, self._view.pose_buf, self._view.table
+        self.rng = self._view.rng
+        self.image = self.memory.sram
+        self._buf = self.ffi.from_buffer("uint8_t[]", self.image)
+        if len(self.image) != self.lib.dsm_image_bytes():
+            raise ImageError("image", f"{len(self.image)} B", f"the runtime's image is {self.lib.dsm_image_bytes()} B")
+        if image is None:
+            self._check(self.lib.dsm_init(self._buf, len(self.image), seed), "dsm_init")
+        else:
+            self._check(self.lib.dsm_check_image(self._buf, len(self.image)), "dsm_check_image")
+        self._info = self.ffi.new("dsm_step_info *")
+        self._actions = self.ffi.new("dsm_motor[]", 2 * MAX_ACTIONS)
+        self._refresh()
+
+    @classmethod
+    def from_image(cls, robot: RobotConfig, image: bytes, *, module: Any = None) -> "NativeAgent":
+        """The C++ agent whose state is ``image`` (checked by the model, then by the runtime)."""
+        return cls(robot, 0, module=module, image=image)
+
+    # --- the Agent interface ---------------------------------------------------------------
+
+    @property
+    def slots(self) -> list[SkillSlot | None]:
+        """The created skills' records, found through the image's skill table after each step."""
+        return self._view.slots
+
+    @property
+    def step_count(self) -> int:
+        return self.state.get("step")
+
+    def fitness_of(self, i: int) -> int:
+        return self.slots[i].fitness if self.slots[i] is not None else 0  # type: ignore[union-attr]
+
+    def step(self, io: WorldIO) -> StepResult:
+        """One step with the world's callbacks (closed loop). Raises NativeError, or
+        RuntimeError for an empty pool as the model does."""
+        poses: list[PosePacket] = []
+        actions: list[Action] = []
+        failure: list[BaseException] = []
+
+        @self.ffi.callback("uint8_t(void *, dsm_pose *)")
+        def read_pose(_ctx: Any, out: Any) -> int:
+            try:
+                p = io.read_pose()
+                out.x, out.y, out.psi, out.seq = p.x, p.y, p.psi, p.seq
+                poses.append(p)
+                return 0
+            except BaseException as exc:  # the world's error surfaces after the step
+                failure.append(exc)
+                return 1
+
+        @self.ffi.callback("uint8_t(void *, const dsm_motor *)")
+        def execute(_ctx: Any, cmd: Any) -> int:
+            try:
+                a = (MotorCommand(cmd[0].force, cmd[0].tau_ms), MotorCommand(cmd[1].force, cmd[1].tau_ms))
+                actions.append(a)
+                io.execute(a)
+                return 0
+            except BaseException as exc:
+                failure.append(exc)
+                return 1
+
+        dio = self.ffi.new("dsm_io *", {"ctx": self.ffi.NULL, "read_pose": read_pose, "execute": execute})
+        code = self.lib.dsm_step(self._buf, len(self.image), dio, self._info)
+        if failure:
+            raise failure[0]
+        self._check(code, "dsm_step")
+        return self._result(poses, actions)
+
+    def replay(self, poses: list[PosePacket]) -> StepResult:
+        """One step on recorded packets, in one call (``dsm_replay_step``)."""
+        rec = self.ffi.new("dsm_pose[]", max(len(poses), 1))
+        for j, p in enumerate(poses):
+            rec[j].x, rec[j].y, rec[j].psi, rec[j].seq = p.x, p.y, p.psi, p.seq
+        code = self.lib.dsm_replay_step(self._buf, len(self.image), rec, len(poses), self._actions,
+                                        MAX_ACTIONS, self._info)
+        self._check(code, "dsm_replay_step")
+        a = self._actions
+        acts = [(MotorCommand(a[2 * j].force, a[2 * j].tau_ms), MotorCommand(a[2 * j + 1].force, a[2 * j + 1].tau_ms))
+                for j in range(self._info.n_actions)]
+        return self._result(poses[:self._info.n_poses], acts)
+
+    # --- helpers ---------------------------------------------------------------------------
+
+    def _check(self, code: int, what: str) -> None:
+        if code == _POOL_EMPTY:
+            raise RuntimeError("the skill pool is empty: there is nothing to develop")
+        if code:
+            raise NativeError(code, what)
+
+    def _result(self, poses: list[PosePacket], actions: list[Action]) -> StepResult:
+        self._refresh()
+        info = self._info
+        sel = info.selected
+        slot = self.slots[sel]
+        executed = 1 << sel
+        if slot is not None and slot.steps is not None:
+            for j in range(slot.steps.layout.field("step").count):
+                executed |= 1 << slot.steps.get("step", j)
+        codes = [(info.events[j].code, info.events[j].skill) for j in range(min(info.n_events, 64))]
+        assert all(1 <= c <= len(EVENTS) for c, _ in codes)
+        return StepResult(info.step, sel, bitset.load(self.state, "pool"), bool(info.learning), executed,
+                          bool(info.accepted), info.f_new, actions, self._pose(POSE_START), self._pose(POSE_END),
+                          poses, codes, self.kg.names)
+
+    def _pose(self, row: int) -> PosePacket:
+        b = self.pose_buf
+        return PosePacket(b.get("x", row), b.get("y", row), b.get("psi", row), b.get("seq", row))
+
+    def _refresh(self) -> None:
+        """Views of skills the runtime created, and of learner records it moved, since last time."""
+        view = self._view
+        for i in view.kg.members(bitset.load(self.state, "created")):
+            h = self.table.sub("skill", i)
+            slot = view.slots[i]
+            if slot is None:
+                spec = self.robot.skills[i]
+                at = lambda f, layout: Record(self.image, h.get(f), layout)  # noqa: E731
+                req = lambda part: view._requests.get(f"skill:{spec.name}/{part}")  # noqa: E731
+                steps = req("steps")
+                slot = SkillSlot(spec, at("state", req("state").layout), at("fitness", req("fitness").layout),
+                                 at("sched", req("scheduler").layout),
+                                 at("steps", steps.layout) if steps is not None else None, None, req("learner"))
+                view.slots[i] = slot
+            addr = h.get("learner")
+            live = (slot.learner_request is not None and addr != NO_RECORD
+                    and slot.state.get("flags") & FLAG_LEARNER_LIVE)
+            if not live:
+                slot.learner = None
+            elif slot.learner is None or slot.learner.base != addr:
+                slot.learner = Record(self.image, addr, slot.learner_request.layout)
+
+
+def make_agent(kind: str, robot: RobotConfig, seed: int) -> Agent | NativeAgent:
+    """The agent of ``kind`` (AGENTS) for ``robot``."""
+    return Agent(robot, seed) if kind == "python" else NativeAgent(robot, seed)
