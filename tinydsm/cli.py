@@ -27,6 +27,7 @@ COMMANDS = {
     "square": "accuracy of the MOVE SQUARE skill after development (Sec. V-C)",
     "envelope": "does development complete on less kind hardware: world parameters over seeds",
     "scale": "a robot config with N skills of one kind, to run what the budget claims",
+    "verify": "the Python and C++ agents in lockstep: images compared after every step",
 }
 
 

@@ -23,7 +23,7 @@ from .native_build import build, load_path
 from .sas import Action, MotorCommand, PosePacket
 from .skills import FLAG_LEARNER_LIVE
 
-__all__ = ["NativeAgent", "NativeError", "AGENTS", "make_agent", "STEP_CODES"]
+__all__ = ["NativeAgent", "NativeError", "AGENTS", "make_agent", "module_for", "STEP_CODES"]
 
 #: The agents a command can drive the world with.
 AGENTS = ("python", "native")
@@ -50,9 +50,7 @@ class NativeAgent:
     """
 
     def __init__(self, robot: RobotConfig, seed: int, *, module: Any = None, image: bytes | None = None) -> None:
-        if module is None:
-            b = build(robot)
-            module = load_path(b.path, b.module)
+        module = module or module_for(robot)
         self.ffi, self.lib = module.ffi, module.lib
         # The model's views: the same layouts at the same offsets. The image they view is
         # written by C++ from here on (the Python agent's own init is overwritten byte for byte).
@@ -189,6 +187,17 @@ class NativeAgent:
                 slot.learner = None
             elif slot.learner is None or slot.learner.base != addr:
                 slot.learner = Record(self.image, addr, slot.learner_request.layout)
+
+
+_MODULES: dict[RobotConfig, Any] = {}
+
+
+def module_for(robot: RobotConfig) -> Any:
+    """The runtime built for ``robot``, imported once per process (a sweep's worker makes many runs)."""
+    if robot not in _MODULES:
+        b = build(robot)
+        _MODULES[robot] = load_path(b.path, b.module)
+    return _MODULES[robot]
 
 
 def make_agent(kind: str, robot: RobotConfig, seed: int) -> Agent | NativeAgent:

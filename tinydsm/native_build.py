@@ -15,6 +15,7 @@ load it without libasan preloaded: run its users in a subprocess with
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.machinery
 import importlib.util
@@ -68,41 +69,45 @@ class NativeBuild:
     sanitize: bool
 
 
-def cdef() -> str:
+def cdef(csrc: Path = CSRC) -> str:
     """The cffi cdef: ``csrc/dsm_api.h`` as it is (it has no ``#`` lines)."""
-    return (CSRC / "dsm_api.h").read_text()
+    return (csrc / "dsm_api.h").read_text()
 
 
-def _sources() -> list[Path]:
-    return sorted(p for p in CSRC.rglob("*") if p.suffix in (".h", ".hpp", ".cpp"))
+def _sources(csrc: Path = CSRC) -> list[Path]:
+    return sorted(p for p in csrc.rglob("*") if p.suffix in (".h", ".hpp", ".cpp"))
 
 
+@functools.cache  # one process asks the compiler once
 def _compiler_id() -> str:
     out = subprocess.run([_CXX, "--version"], capture_output=True, text=True, check=True)
     return out.stdout.splitlines()[0]
 
 
-def _key(rendered: dict[str, str], sanitize: bool) -> str:
+def _key(rendered: dict[str, str], sanitize: bool, csrc: Path = CSRC) -> str:
     h = hashlib.sha256()
 
     def part(label: str, data: bytes) -> None:
         h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
 
-    for p in _sources():
-        part(f"src:{p.relative_to(CSRC).as_posix()}", p.read_bytes())
+    for p in _sources(csrc):
+        part(f"src:{p.relative_to(csrc).as_posix()}", p.read_bytes())
     for name, text in rendered.items():
         part(f"gen:{name}", text.encode())
     flags = STRICT_FLAGS + _WRAPPER_FLAGS + (SANITIZE_FLAGS if sanitize else ())
     part("flags", "\0".join(flags).encode())
     part("preamble", _PREAMBLE.encode())
-    part("cdef", cdef().encode())
+    part("cdef", cdef(csrc).encode())
     part("tools", "\0".join([_compiler_id(), cffi.__version__, sys.version,
                              sysconfig.get_config_var("EXT_SUFFIX") or ""]).encode())
     return h.hexdigest()
 
 
-def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = None) -> NativeBuild:
+def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = None,
+          csrc: Path = CSRC) -> NativeBuild:
     """The module for ``robot``, from the cache or freshly compiled (a few seconds).
+
+    ``csrc``: another copy of the runtime's sources (a test's deliberate mutant).
 
     Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source
     does not compile cleanly, and cffi's VerificationError when the wrapper does not.
@@ -110,7 +115,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
     build never leaves a half-written module in the cache.
     """
     rendered = render_all(robot)
-    key = _key(rendered, sanitize)
+    key = _key(rendered, sanitize, csrc)
     module = f"_tinydsm_native_{key[:16]}"
     root = BUILD_ROOT if root is None else root
     out_dir = root / key[:16]
@@ -126,15 +131,15 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
             (gen / name).write_text(text)
         extra = list(SANITIZE_FLAGS) if sanitize else []
         objects = []
-        for src in [*sorted(CSRC.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
-            rel = src.relative_to(CSRC) if src.is_relative_to(CSRC) else Path("gen") / src.name
+        for src in [*sorted(csrc.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
+            rel = src.relative_to(csrc) if src.is_relative_to(csrc) else Path("gen") / src.name
             obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
-            subprocess.run([_CXX, *STRICT_FLAGS, *extra, f"-I{CSRC}", f"-I{gen}", "-c", str(src),
+            subprocess.run([_CXX, *STRICT_FLAGS, *extra, f"-I{csrc}", f"-I{gen}", "-c", str(src),
                             "-o", str(obj)], check=True, capture_output=True, text=True)
             objects.append(str(obj))
         ffi = cffi.FFI()
-        ffi.cdef(cdef())
-        ffi.set_source(module, _PREAMBLE, source_extension=".cpp", include_dirs=[str(CSRC), str(gen)],
+        ffi.cdef(cdef(csrc))
+        ffi.set_source(module, _PREAMBLE, source_extension=".cpp", include_dirs=[str(csrc), str(gen)],
                        extra_objects=objects, extra_compile_args=[*_WRAPPER_FLAGS, *extra],
                        extra_link_args=extra)
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))

@@ -1,0 +1,92 @@
+"""``tinydsm verify``: the Python and C++ agents in lockstep, images compared after every step.
+
+For each seed the Python agent (the specification) develops in the world and the
+C++ runtime built for the same config replays each step's pose packets. It prints
+"identical: N steps, B-byte image" when every step's image, results and actions
+agree, else the first divergence (step, record, field, both values) and exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+
+from ..config import load_experiment
+from ..errors import UsageError
+from ..memory.plan import POLICIES
+from ..paper import IM_CONFIG_NAMES, with_im_config
+from ..verify import lockstep
+from .common import (
+    add_config,
+    add_learner,
+    add_seeds,
+    check_counts,
+    output_folder,
+    progress,
+    robot_from,
+    seed_range,
+    write_json,
+)
+
+__all__ = ["add_arguments", "run", "DIVERGED"]
+
+#: Exit status when the two agents differ (bad input is 2, as everywhere).
+DIVERGED = 1
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_learner(p)
+    add_seeds(p, default=1)
+    p.add_argument("--minutes", type=float, default=15.0, metavar="M",
+                   help="simulated minutes per seed (default: 15)")
+    p.add_argument("--im-config", metavar="NAME", default=None,
+                   help=f"an IM configuration of the paper's Table III: {', '.join(IM_CONFIG_NAMES)}")
+    p.add_argument("--policy", choices=POLICIES, default=None,
+                   help="memory policy (default: the config's memory.policy)")
+    p.add_argument("--experiment", metavar="F", help="experiment TOML whose [[events]] (a load change) apply")
+    p.add_argument("--out", metavar="DIR", default=None, help="also write report.json into DIR")
+
+
+def run(args: argparse.Namespace) -> int:
+    check_counts(args)
+    robot = robot_from(args, develops=True)
+    if args.im_config is not None:
+        if args.im_config not in IM_CONFIG_NAMES:
+            raise UsageError("--im-config", args.im_config,
+                             f"unknown IM configuration; choose from {', '.join(IM_CONFIG_NAMES)}")
+        robot = with_im_config(robot, args.im_config)
+    if args.policy is not None:
+        robot = dataclasses.replace(robot, memory=dataclasses.replace(robot.memory, policy=args.policy))
+    events = load_experiment(args.experiment).events if args.experiment else ()
+    if events and events[-1].at_ms >= args.minutes * 60_000:
+        raise UsageError("--minutes", args.minutes, "ends before the experiment's last event")
+    from ..native import module_for  # the runtime for this config: built now, before the runs
+
+    module = module_for(robot)
+    runs = []
+    total = args.seeds * args.minutes
+    with progress(total, "verify", unit="min") as bar:
+        for k, seed in enumerate(seed_range(args)):
+            done = k * args.minutes
+            run_ = lockstep(robot, seed, args.minutes, events, module=module,
+                            on_step=lambda t: bar.update(done + t / 60_000 - bar.n))
+            runs.append(run_)
+            if run_.divergence is not None:
+                break
+    steps = sum(r.steps for r in runs)
+    first = next((r for r in runs if r.divergence is not None), None)
+    if args.out is not None:
+        with output_folder(args.out) as out:
+            write_json(out / "report.json", {
+                "robot": robot.name, "learner": robot.learner.kind, "policy": robot.memory.policy,
+                "im_config": args.im_config, "minutes": args.minutes, "seeds": [r.seed for r in runs],
+                "steps": steps, "identical": first is None, "runs": [r.as_json() for r in runs]})
+    if first is not None:
+        print(f"seed {first.seed}: {first.divergence.line()}", file=sys.stderr)
+        return DIVERGED
+    print(f"identical: {steps} steps, {runs[0].image_bytes}-byte image "
+          f"({len(runs)} seed{'s' if len(runs) > 1 else ''} x {args.minutes:g} min, {robot.learner.kind}, "
+          f"{robot.memory.policy}{', ' + args.im_config if args.im_config else ''})")
+    return 0

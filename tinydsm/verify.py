@@ -1,0 +1,166 @@
+"""Python against C++, image for image: the two agents in lockstep on one world.
+
+The Python agent (the specification) drives the world; the C++ agent built for
+the same config replays each step's packets (``dsm_replay_step``). After every
+step the two SRAM images must be equal byte for byte, and so must the step
+results and the motor commands. The first difference is reported as the step,
+the record and the field it lies in (decoded through the model's layouts),
+with both values.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import asdict, dataclass
+from typing import Any, Callable, Iterator
+
+from emulator.world import World
+
+from .agent import Agent, StepResult
+from .config import Event, RobotConfig
+from .layout import CType, Layout
+from .memory.regions import MemoryMap
+from .native import NativeAgent
+
+__all__ = ["Divergence", "Located", "locate", "lockstep", "field_value", "VerifyRun"]
+
+
+@dataclass(frozen=True)
+class Located:
+    """Where an image offset lies: a record (or MM struct) and its field."""
+
+    tag: str  #: the plan's tag ("skill:ML/scheduler"), or "mm/<struct>"
+    layout: str  #: the record's C layout
+    field: str  #: the member, e.g. "novelty" or "params[1]" or "skill[3].learner"; "(padding)" between
+    offset: int  #: the field's first byte in the image
+    ctype: str | None  #: its C type, None for padding
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """The first difference of a lockstep run."""
+
+    step: int
+    what: str  #: "image", "result" or "actions"
+    detail: str  #: e.g. "selected: 2 vs 3"
+    offset: int | None = None  #: the first differing byte (image only)
+    where: Located | None = None
+    python: int | None = None  #: the field's value in each image
+    native: int | None = None
+
+    def line(self) -> str:
+        if self.where is None:
+            return f"diverged at step {self.step}: {self.what} {self.detail}"
+        w = self.where
+        return (f"diverged at step {self.step}: image byte {self.offset:#x} in {w.tag} ({w.layout}).{w.field}"
+                f": Python {self.python}, C++ {self.native}")
+
+
+def _field_at(layout: Layout, rel: int, prefix: str = "") -> tuple[str, int, CType | None]:
+    """The (nested) member of ``layout`` holding byte ``rel``: name, its offset, its type."""
+    for f in layout.fields:
+        if f.offset <= rel < f.offset + f.size:
+            i, within = divmod(rel - f.offset, f.type.size)
+            name = prefix + f.name + (f"[{i}]" if f.count > 1 else "")
+            base = f.offset + i * f.type.size
+            if isinstance(f.type, Layout):
+                sub, off, t = _field_at(f.type, within, name + ".")
+                return sub, base + off, t
+            return name, base, f.type
+    return prefix + "(padding)", rel, None
+
+
+def locate(memory: MemoryMap, offset: int) -> Located | None:
+    """The record and field of image byte ``offset``, for the plan's placement."""
+    layouts = {r.tag: r.layout for r in memory.requests}
+    layouts.update({"mm/" + what.lower().replace(" ", "-"): layout for what, layout, _ in memory._plan.meta})
+    for rec in memory.report().records:
+        if rec.address <= offset < rec.address + rec.allocated_bytes:
+            layout = layouts[rec.tag]
+            name, off, t = _field_at(layout, offset - rec.address)
+            return Located(rec.tag, layout.name, name, rec.address + off, None if t is None else t.name)
+    return None
+
+
+def field_value(image: bytes, where: Located) -> int | None:
+    """The value of the located field in ``image`` (None for padding)."""
+    fmt = {"int8_t": "b", "uint8_t": "B", "int16_t": "h", "uint16_t": "H", "int32_t": "i",
+           "uint32_t": "I", "int64_t": "q", "uint64_t": "Q"}.get(where.ctype or "")
+    return None if fmt is None else struct.unpack_from("<" + fmt, image, where.offset)[0]
+
+
+def _image_divergence(t: int, py: Agent, nat: NativeAgent) -> Divergence | None:
+    a, b = bytes(py.memory.sram), bytes(nat.image)
+    if a == b:
+        return None
+    off = next(i for i in range(len(a)) if a[i] != b[i])
+    where = locate(py.memory, off)
+    if where is None:
+        return Divergence(t, "image", f"byte {off:#x} outside every record", off)
+    return Divergence(t, "image", "", off, where, field_value(a, where), field_value(b, where))
+
+
+def _compare(t: int, py: Agent, res: StepResult, nat: NativeAgent, got: StepResult) -> Divergence | None:
+    d = _image_divergence(t, py, nat)
+    if d is not None:
+        return d
+    for name in ("selected", "learning", "accepted", "f_new"):
+        x, y = getattr(res, name), getattr(got, name)
+        if x != y:
+            return Divergence(t, "result", f"{name}: Python {x}, C++ {y}")
+    if res.codes[:64] != got.codes:
+        return Divergence(t, "result", f"events: Python {res.events}, C++ {got.events}")
+    if res.actions != got.actions:
+        return Divergence(t, "actions", f"Python {res.actions}, C++ {got.actions}")
+    return None
+
+
+@dataclass
+class VerifyRun:
+    """One seed's lockstep run."""
+
+    seed: int
+    steps: int = 0
+    image_bytes: int = 0
+    divergence: Divergence | None = None
+
+    def as_json(self) -> dict[str, Any]:
+        d = {"seed": self.seed, "steps": self.steps, "image_bytes": self.image_bytes, "identical": self.divergence is None}
+        if self.divergence is not None:
+            d["divergence"] = {k: v for k, v in asdict(self.divergence).items() if v is not None}
+        return d
+
+
+def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event, ...] = (), *,
+             module: Any = None, on_step: Callable[[int], None] | None = None) -> VerifyRun:
+    """Run the Python agent in the world for ``minutes`` while the C++ agent replays its packets.
+
+    Stops at the first divergence. ``module``: a built runtime (default: built for ``robot``).
+    """
+    py, world = Agent(robot, seed), World(robot.world, seed)
+    nat = NativeAgent(robot, seed, module=module)
+    run = VerifyRun(seed, image_bytes=len(py.memory.sram))
+    run.divergence = _image_divergence(-1, py, nat)  # step -1: the fresh images (dsm_init)
+    if run.divergence is not None:
+        return run
+    pending = sorted(events, key=lambda e: e.at_ms)
+    for t in _steps(world, minutes):
+        while pending and pending[0].at_ms <= world.time_ms:
+            world.add_payload(pending.pop(0).grams)
+        res = py.step(world)
+        world.reset_if_near_wall()  # as a development run does between interactions
+        got = nat.replay(res.poses)
+        run.steps = t + 1
+        run.divergence = _compare(t, py, res, nat, got)
+        if run.divergence is not None:
+            break
+        if on_step is not None:
+            on_step(world.time_ms)
+    return run
+
+
+def _steps(world: World, minutes: float) -> Iterator[int]:
+    t = 0
+    while world.time_ms < round(minutes * 60_000):
+        yield t
+        t += 1
