@@ -14,16 +14,20 @@ from pathlib import Path
 import jinja2
 
 import tinydsm
+from tinydsm import rp2040
 from tinydsm.config import RobotConfig
 from tinydsm.naming import c_identifier
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .layouts import robot_layouts, structs_of
 
-__all__ = ["GENERATED_FILES", "GENERATOR", "environment", "layouts_context", "render", "render_all", "write_all"]
+__all__ = ["GENERATED_FILES", "TARGET_FILES", "GENERATOR", "environment", "layouts_context", "target_context",
+           "render", "render_all", "render_target", "write_all"]
 
 #: The files render_all produces, in order.
 GENERATED_FILES = ("dsm_layouts.hpp",)
+#: The files of the bare test image render_target produces (templates/target/), in order.
+TARGET_FILES = ("link.ld", "startup.cpp")
 #: The banner's name of the generator.
 GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 
@@ -72,6 +76,34 @@ def render(template: str, context: dict[str, object]) -> str:
 def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
     """Every generated file of ``robot`` by name, in GENERATED_FILES order (see layouts_context)."""
     return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi))}
+
+
+def target_context(robot: RobotConfig) -> dict[str, object]:
+    """The variables of the bare test image's templates: the RP2040 map and the headers.
+
+    The startup includes every generated header (``render_all``'s .h/.hpp files), so each
+    one added to the generator compiles for the target with no change here. Raises
+    ConfigError when the robot's name is no C identifier.
+    """
+    return {
+        "generator": GENERATOR,
+        "robot": c_identifier("name", robot.name),
+        "headers": [name for name in GENERATED_FILES if name.endswith((".h", ".hpp"))],
+        "flash_base": rp2040.FLASH_BASE,
+        "flash_bytes": rp2040.FLASH_BYTES,
+        "sram_base": rp2040.SRAM_BASE,
+        "ram_bytes": rp2040.RAM_BYTES,
+        "scratch_x_base": rp2040.SCRATCH_X_BASE,
+        "scratch_y_base": rp2040.SCRATCH_Y_BASE,
+        "scratch_bytes": rp2040.SCRATCH_BYTES,
+        "stack_bytes": rp2040.STACK_BYTES,
+    }
+
+
+def render_target(robot: RobotConfig) -> dict[str, str]:
+    """The bare test image's linker script and startup by name, in TARGET_FILES order."""
+    context = target_context(robot)
+    return {name: render(f"target/{name}", context) for name in TARGET_FILES}
 
 
 def write_all(robot: RobotConfig, out_dir: str | Path) -> list[Path]:

@@ -1,0 +1,100 @@
+"""The ARMv6-M check: every instruction of a target ELF is one the Cortex-M0+ has.
+
+unicorn executes ARMv7-M instructions on its Cortex-M0 model without a complaint, so an
+image that passes the emulator could still fault on the RP2040; this check is what
+catches it. It disassembles with ``arm-none-eabi-objdump -d`` and keeps two rules (ARMv6-M
+Architecture Reference Manual, §A5): a 32-bit encoding must be one of BL, MSR, MRS, DMB,
+DSB, ISB; and every mnemonic must be one of ARMv6-M's (so IT, CBZ/CBNZ and anything
+objdump names from v7-M fail even as 16-bit encodings). Literal pools (``.word``) are data.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["OBJDUMP", "WIDE_OK", "MNEMONICS", "Instruction", "ArchError", "foreign_instructions", "check_armv6m"]
+
+OBJDUMP = "arm-none-eabi-objdump"
+#: The only 32-bit Thumb encodings of ARMv6-M.
+WIDE_OK = frozenset({"bl", "msr", "mrs", "dmb", "dsb", "isb"})
+_CONDS = ("eq", "ne", "cs", "cc", "hs", "lo", "mi", "pl", "vs", "vc", "hi", "ls", "ge", "lt", "gt", "le", "al")
+#: ARMv6-M's mnemonics as objdump spells them (unified syntax), condition codes expanded for B.
+MNEMONICS = frozenset({
+    "adc", "adcs", "add", "adds", "adr", "and", "ands", "asr", "asrs", "b", "bic", "bics", "bkpt", "bl", "blx",
+    "bx", "cmn", "cmp", "cpsid", "cpsie", "dmb", "dsb", "eor", "eors", "isb", "ldm", "ldmia", "ldr", "ldrb",
+    "ldrh", "ldrsb", "ldrsh", "lsl", "lsls", "lsr", "lsrs", "mov", "movs", "mrs", "msr", "mul", "muls", "mvn",
+    "mvns", "neg", "negs", "nop", "orr", "orrs", "pop", "push", "rev", "rev16", "revsh", "ror", "rors", "rsb",
+    "rsbs", "sbc", "sbcs", "sev", "stm", "stmia", "str", "strb", "strh", "sub", "subs", "svc", "sxtb", "sxth",
+    "tst", "udf", "uxtb", "uxth", "wfe", "wfi", "yield", *(f"b{c}" for c in _CONDS),
+})
+# "  10000040:\tf000 f804 \tbl\t1000004c <f>" / "   4:\t4770      \tbx\tlr"
+_LINE = re.compile(r"^\s*([0-9a-f]+):\s+([0-9a-f]{4})(?: ([0-9a-f]{4}))?\s+(\S+)\s*(.*)$")
+_SYMBOL = re.compile(r"^[0-9a-f]+ <(.+)>:$")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Instruction:
+    """One disassembled instruction that ARMv6-M lacks, and where it is."""
+
+    address: int
+    function: str  #: the symbol objdump puts it under
+    encoding: str  #: the halfwords, hex
+    text: str  #: mnemonic and operands
+
+    def __str__(self) -> str:
+        return f"{self.address:#x} <{self.function}>: {self.encoding}  {self.text}"
+
+
+class ArchError(Exception):
+    """An ELF holds instructions outside ARMv6-M."""
+
+    def __init__(self, path: str, found: list[Instruction]) -> None:
+        self.found = found
+        shown = "; ".join(map(str, found[:5])) + (f"; ... ({len(found)} in all)" if len(found) > 5 else "")
+        super().__init__(f"{path}: instructions outside ARMv6-M: {shown}")
+
+
+def _disassemble(path: Path) -> str:
+    tool = shutil.which(OBJDUMP)
+    if tool is None:
+        raise FileNotFoundError(f"{OBJDUMP} is not installed (scripts/toolchain installs it)")
+    return subprocess.run([tool, "-d", str(path)], capture_output=True,
+                          text=True, check=True).stdout
+
+
+def foreign_instructions(path: str | Path) -> list[Instruction]:
+    """Every instruction of ``path``'s code sections outside ARMv6-M, in address order.
+
+    O(instructions). Raises FileNotFoundError when objdump is missing and
+    CalledProcessError when it cannot read the file.
+    """
+    found = []
+    function = "?"
+    for line in _disassemble(Path(path)).splitlines():
+        sym = _SYMBOL.match(line)
+        if sym:
+            function = sym.group(1)
+            continue
+        m = _LINE.match(line)
+        if not m:
+            continue
+        addr, hw1, hw2, mnemonic, operands = m.groups()
+        if mnemonic.startswith("."):  # .word / .short: a literal pool, data
+            continue
+        base = mnemonic.lower().removesuffix(".n").removesuffix(".w")
+        wide = hw2 is not None
+        if (wide and base not in WIDE_OK) or base not in MNEMONICS or mnemonic.endswith(".w") and not wide:
+            found.append(Instruction(address=int(addr, 16), function=function,
+                                     encoding=hw1 + (" " + hw2 if wide else ""), text=f"{mnemonic} {operands}".strip()))
+    return found
+
+
+def check_armv6m(path: str | Path) -> None:
+    """Raise ArchError listing the instructions of ``path`` outside ARMv6-M; else None."""
+    found = foreign_instructions(path)
+    if found:
+        raise ArchError(str(path), found)

@@ -1,0 +1,150 @@
+"""Build the bare test image of the runtime for the RP2040, cached by a content hash.
+
+The image is every ``csrc/`` source and every generated source of the robot, compiled by
+``arm-none-eabi-g++`` with ``TARGET_CXXFLAGS`` (the strict flags of the runtime plus
+per-function sections), and the rendered startup, linked by the rendered linker script
+(codegen/templates/target/) with ``-nostartfiles --gc-sections``. Every function of
+``csrc/dsm_api.h`` is kept (``-Wl,--undefined=``), so a function added there is in the
+image with no change here. Heap functions are trapped at link time (``--wrap``): a
+reference to one fails the link, reported as a HeapError naming it. The image and its
+``-fstack-usage`` files land in ``build/target/<key>/``, ``key`` hashing every input.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from codegen import render_all, render_target
+
+from .c_api import functions
+from .config import RobotConfig
+from .elf import HEAP_FUNCTIONS, HeapError
+from .native_build import CSRC, TARGET_FLAGS
+
+__all__ = ["CXX", "BUILD_ROOT", "TARGET_CXXFLAGS", "LINK_FLAGS", "TargetBuild", "available", "build",
+           "stack_usage"]
+
+_ROOT = Path(__file__).resolve().parent.parent
+#: Where images are cached (git-ignored).
+BUILD_ROOT = _ROOT / "build" / "target"
+CXX = os.environ.get("ARM_CXX", "arm-none-eabi-g++")
+#: The runtime's target flags, plus what a linked image needs.
+TARGET_CXXFLAGS = (*TARGET_FLAGS, "-ffunction-sections", "-fdata-sections", "-fstack-usage")
+#: The link: no crt0 (the startup is rendered), unreferenced sections dropped.
+LINK_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-nostartfiles", "-Wl,--gc-sections")
+_UNDEFINED_WRAP = re.compile(r"undefined reference to `__wrap_(\w+)'")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TargetBuild:
+    """A built image: where it is and what it was built from."""
+
+    elf: Path  #: the linked image
+    dir: Path  #: its folder (the map file and the .su files too)
+    key: str  #: the content hash of every input
+
+
+def available() -> bool:
+    """Whether the ARM compiler is on PATH."""
+    return shutil.which(CXX) is not None
+
+
+def _compiler_id() -> str:
+    return subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
+
+
+def _key(files: dict[str, bytes], extra: tuple[Path, ...], keep: tuple[str, ...], trap_heap: bool) -> str:
+    h = hashlib.sha256()
+
+    def part(label: str, data: bytes) -> None:
+        h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+
+    for name, data in files.items():
+        part(name, data)
+    for p in extra:
+        part(f"extra:{p.name}", p.read_bytes())
+    part("keep", "\0".join(keep).encode())
+    part("flags", "\0".join(TARGET_CXXFLAGS + LINK_FLAGS + (("trap",) if trap_heap else ())).encode())
+    part("tools", _compiler_id().encode())
+    return h.hexdigest()
+
+
+def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tuple[str, ...] = (),
+          trap_heap: bool = True, root: Path | None = None) -> TargetBuild:
+    """The image for ``robot``, from the cache or freshly built (a few seconds).
+
+    ``extra_sources`` are compiled into the image with the same flags and ``keep`` names
+    more symbols to keep (the tests' probes). Raises HeapError when a heap function is
+    reachable (with ``trap_heap``), subprocess.CalledProcessError with the compiler's or
+    linker's output on any other failure, FileNotFoundError when the compiler is missing.
+    The build happens in a temporary folder renamed into place, so a failed or concurrent
+    build never leaves a half-written image in the cache.
+    """
+    if not available():
+        raise FileNotFoundError(f"{CXX} is not installed (scripts/toolchain installs it)")
+    generated = render_all(robot)
+    target = render_target(robot)
+    files = {f"src:{p.relative_to(CSRC).as_posix()}": p.read_bytes()
+             for p in sorted(CSRC.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
+    files |= {f"gen:{n}": t.encode() for n, t in generated.items()}
+    files |= {f"target:{n}": t.encode() for n, t in target.items()}
+    extra = tuple(Path(p) for p in extra_sources)
+    keep = tuple(f.name for f in functions()) + tuple(keep)
+    key = _key(files, extra, keep, trap_heap)
+    root = BUILD_ROOT if root is None else root
+    out_dir = root / key[:16]
+    if (out_dir / "image.elf").exists():
+        return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        gen = tmp / "gen"
+        gen.mkdir()
+        for name, text in {**generated, **target}.items():
+            (gen / name).write_text(text)
+        sources = [*sorted(CSRC.rglob("*.cpp")), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"), *extra]
+        objects = []
+        for src in sources:
+            stem = src.relative_to(CSRC).as_posix() if src.is_relative_to(CSRC) else src.name
+            obj = tmp / (stem.replace("/", "_") + ".o")
+            subprocess.run([CXX, *TARGET_CXXFLAGS, f"-I{CSRC}", f"-I{gen}", "-c", str(src), "-o", str(obj)],
+                           check=True, capture_output=True, text=True, cwd=tmp)
+            objects.append(str(obj))
+        wraps = [f"-Wl,--wrap={name}" for name in HEAP_FUNCTIONS] if trap_heap else []
+        link = [CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", f"-Wl,-Map={tmp / 'image.map'}",
+                *(f"-Wl,--undefined={name}" for name in keep), *wraps, *objects, "-o", str(tmp / "image.elf")]
+        result = subprocess.run(link, capture_output=True, text=True)
+        if result.returncode != 0:
+            trapped = sorted(set(_UNDEFINED_WRAP.findall(result.stderr)))
+            if trapped:
+                raise HeapError(f"{robot.name} target image", trapped)
+            raise subprocess.CalledProcessError(result.returncode, link, result.stdout, result.stderr)
+        (tmp / "KEY").write_text(key + "\n")
+        try:
+            os.rename(tmp, out_dir)
+        except OSError:  # another build of the same key won the race: use that one
+            if not (out_dir / "image.elf").exists():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
+
+
+def stack_usage(built: TargetBuild) -> dict[str, int]:
+    """Each function's own frame in bytes, from gcc's ``-fstack-usage`` files, by the name
+    gcc prints (``dsm_rng_below`` for C API functions). O(functions)."""
+    out: dict[str, int] = {}
+    for su in sorted(built.dir.glob("*.su")):
+        for line in su.read_text().splitlines():
+            where, nbytes, _kind = line.rsplit("\t", 2)
+            name = where.split(":", 3)[-1]
+            name = name.split("(")[0].split()[-1]  # "uint32_t dsm_rng_below(dsm_rng*, uint32_t)"
+            out[name] = max(out.get(name, 0), int(nbytes))
+    return out
