@@ -34,9 +34,15 @@ GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 _TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 
+def _hex(value: object, digits: int = 0) -> str:
+    """``{{ n | hex(8) }}``: 0x and lowercase hex digits, zero-padded to ``digits``;
+    int() first, so an undefined variable stays an UndefinedError."""
+    return f"0x{int(value):0{digits}x}"  # type: ignore[call-overload]
+
+
 def environment() -> jinja2.Environment:
     """The one Jinja2 environment of the generator."""
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(_TEMPLATES),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
@@ -44,6 +50,8 @@ def environment() -> jinja2.Environment:
         keep_trailing_newline=True,
         autoescape=False,
     )
+    env.filters["hex"] = _hex
+    return env
 
 
 def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:

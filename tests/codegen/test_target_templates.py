@@ -1,0 +1,53 @@
+"""The bare target image's templates (codegen/templates/target/): deterministic, strict,
+the RP2040 map of tinydsm/rp2040.py written once, and every generated header included."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import jinja2
+import pytest
+
+from codegen import GENERATED_FILES, TARGET_FILES, render_target
+from codegen.render import render, target_context
+from tinydsm import rp2040
+from tinydsm.config import load_robot
+from tinydsm.errors import ConfigError
+
+
+def test_the_files_are_deterministic():
+    first, second = render_target(load_robot()), render_target(load_robot())
+    assert tuple(first) == TARGET_FILES and first == second
+
+
+def test_the_linker_script_places_the_rp2040_map():
+    ld = render_target(load_robot())["link.ld"]
+    regions = {m[0]: (int(m[1], 16), int(m[2], 16))
+               for m in re.findall(r"^\s*(\w+) \(\w+\) : ORIGIN = (0x[0-9a-f]+), LENGTH = (0x[0-9a-f]+)", ld, re.M)}
+    assert regions == {
+        "FLASH": (rp2040.FLASH_BASE, rp2040.FLASH_BYTES),
+        "RAM": (rp2040.SRAM_BASE, rp2040.RAM_BYTES),
+        "SCRATCH_X": (rp2040.SCRATCH_X_BASE, rp2040.SCRATCH_BYTES),
+        "SCRATCH_Y": (rp2040.SCRATCH_Y_BASE, rp2040.SCRATCH_BYTES),
+    }
+    assert "__StackTop = ORIGIN(SCRATCH_Y) + LENGTH(SCRATCH_Y);" in ld
+    assert f"__StackLimit = __StackTop - {rp2040.STACK_BYTES:#x};" in ld
+
+
+def test_the_startup_includes_every_generated_header():
+    startup = render_target(load_robot())["startup.cpp"]
+    included = re.findall(r'^#include "([^"]+)"', startup, re.M)
+    assert included == ["dsm_api.hpp", *(n for n in GENERATED_FILES if n.endswith((".h", ".hpp")))]
+
+
+def test_a_missing_variable_is_an_error():
+    context = target_context(load_robot())
+    del context["stack_bytes"]
+    with pytest.raises(jinja2.UndefinedError):
+        render("target/link.ld", context)
+
+
+def test_a_robot_name_that_is_no_c_identifier_is_refused():
+    with pytest.raises(ConfigError, match="name"):
+        render_target(dataclasses.replace(load_robot(), name="two words"))

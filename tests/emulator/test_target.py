@@ -1,0 +1,246 @@
+"""The target and its checks: the bare RP2040 image links and keeps the whole C API; the
+ARMv6-M and no-heap checks pass on it and fail on code that breaks them; the ELF sizes and
+symbol sizes are the linker's; unicorn runs the image as the RP2040 would (startup, AAPCS,
+faults, runaways); the cycle table weighs the M0+'s instructions; the stack is measured."""
+
+from __future__ import annotations
+
+import shutil
+import struct
+import subprocess
+
+import pytest
+
+from emulator.cycles import block_cost, instruction_cycles
+from emulator.target import Target, TargetFault
+from tinydsm import rp2040
+from tinydsm import target_build as tb
+from tinydsm.armv6m import ArchError, check_armv6m, foreign_instructions
+from tinydsm.c_api import functions
+from tinydsm.config import load_robot
+from tinydsm.elf import HeapError, check_no_heap, elf_sizes, elf_symbol_address, elf_symbol_size, elf_symbols
+from tinydsm.rng import Rng
+
+# -- the cycle table ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("hw, cycles", [
+    (0x1840, 1),  # adds r0, r0, r1
+    (0x4348, 1),  # muls r0, r1 (the RP2040's single-cycle multiplier)
+    (0x6808, 2),  # ldr r0, [r1]
+    (0x9001, 2),  # str r0, [sp, #4]
+    (0x4a02, 2),  # ldr r2, [pc, #8]
+    (0xb510, 3),  # push {r4, lr}
+    (0xbcf0, 5),  # pop {r4-r7}
+    (0xbd10, 4),  # pop {r4, pc}
+    (0xc80e, 4),  # ldmia r0!, {r1, r2, r3}
+    (0x4770, 2),  # bx lr
+    (0x4798, 2),  # blx r3
+    (0x4687, 2),  # mov pc, r0
+    (0x4687 & ~0x80, 1),  # mov r7, r0
+    (0xe7fe, 2),  # b .
+    (0xd0fe, 1),  # beq . (not taken; taken is the next block's business)
+])
+def test_the_cycle_table(hw, cycles):
+    assert instruction_cycles(hw) == cycles
+
+
+def test_a_block_costs_its_instructions_and_names_its_branch_target():
+    # movs r0, #0; bl <+0>; beq <back 4>
+    code = struct.pack("<HHHH", 0x2000, 0xF000, 0xF800, 0xD0FC)
+    cost = block_cost(code, 0x1000_0000)
+    assert (cost.instructions, cost.cycles) == (3, 1 + 3 + 1)
+    assert cost.branch_target == 0x1000_0006 + 4 - 8
+    assert block_cost(struct.pack("<H", 0x4770), 0).branch_target is None
+
+
+def test_a_taken_branch_costs_one_cycle_more(target):
+    # r1 = 0; do { r1 += 1 } while (r1 != r0); return r1  -- hand-assembled, run from SRAM
+    code = struct.pack("<6H", 0x2100, 0x3101, 0x4281, 0xD1FC, 0x0008, 0x4770)
+    addr = target.alloc(len(code))
+    target.write(addr, code)
+    target.symbols["count_to"] = addr
+    try:
+        for n in (1, 3, 10):
+            assert target.call("count_to", n)[0] == n
+            # movs; n x (adds, cmp, bne), n - 1 of them taken; movs; bx lr
+            assert (target.last.instructions, target.last.cycles) == (3 + 3 * n, 1 + 3 * n + (n - 1) + 1 + 2)
+    finally:
+        del target.symbols["count_to"]
+        target.release_all()
+    assert target.lib.dsm_runtime_abi() == 1
+    assert (target.last.instructions, target.last.cycles) == (2, 3)  # movs r0, #1; bx lr
+
+
+# -- the image ------------------------------------------------------------------------------
+
+
+def test_the_image_keeps_every_c_api_function(target_build):
+    symbols = elf_symbols(target_build.elf)
+    for fn in functions():
+        assert symbols[fn.name].defined and symbols[fn.name].kind == "STT_FUNC", fn.name
+        assert symbols[fn.name].address & 1  # Thumb
+
+
+def test_the_image_is_cached_by_its_inputs(target_build, tmp_path):
+    assert tb.build(load_robot()).key == target_build.key
+    probe = tmp_path / "probe.cpp"
+    probe.write_text('extern "C" int probe_k(void) { return 7; }\n')
+    other = tb.build(load_robot(), extra_sources=(probe,), keep=("probe_k",))
+    assert other.key != target_build.key
+    assert Target(other.elf).call("probe_k")[0] == 7
+
+
+def test_the_image_is_armv6m_only_and_has_no_heap(target_build):
+    assert foreign_instructions(target_build.elf) == []
+    check_armv6m(target_build.elf)
+    check_no_heap(target_build.elf)
+
+
+def _compile(tmp_path, source: str, *flags: str):
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    src = tmp_path / "x.cpp"
+    src.write_text(source)
+    obj = tmp_path / "x.o"
+    subprocess.run([tb.CXX, "-mthumb", "-Os", *flags, "-c", str(src), "-o", str(obj)], check=True)
+    return obj
+
+
+V7 = """extern "C" unsigned f(unsigned a, unsigned b) { return a / b + (a ? __builtin_clz(a) : 0); }
+extern "C" unsigned long long g(unsigned a, unsigned b) { return (unsigned long long)a * b; }
+extern "C" int h(int a) { return a ? a : 3; }
+"""
+
+
+def test_the_armv6m_check_fails_on_v7m_code(tmp_path):
+    obj = _compile(tmp_path, V7, "-mcpu=cortex-m3")
+    found = {i.text.split()[0] for i in foreign_instructions(obj)}
+    assert {"udiv", "clz", "umull"} <= found
+    with pytest.raises(ArchError, match="udiv"):
+        check_armv6m(obj)
+    check_armv6m(_compile(tmp_path, V7, "-mcpu=cortex-m0plus"))  # the same code for the M0+ passes
+
+
+MALLOC = '#include <stdlib.h>\nextern "C" void* leak(unsigned n) { return malloc(n); }\n'
+NEW = 'extern "C" int* leak(void) { return new int(3); }\n'
+
+
+@pytest.mark.parametrize("source, name", [(MALLOC, "malloc"), (NEW, "_Znwj")])
+def test_the_heap_check_fails_on_an_allocating_object(tmp_path, source, name):
+    obj = _compile(tmp_path, source, "-mcpu=cortex-m0plus", "-fno-exceptions")
+    with pytest.raises(HeapError, match=name):
+        check_no_heap(obj)
+
+
+@pytest.mark.parametrize("source, name", [(MALLOC, "malloc"), (NEW, "_Znwj")])
+def test_an_allocating_image_fails_to_link(tmp_path, source, name):
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    (tmp_path / "leak.cpp").write_text(source)
+    with pytest.raises(HeapError, match=name) as err:
+        tb.build(load_robot(), extra_sources=(tmp_path / "leak.cpp",), keep=("leak",), root=tmp_path / "b")
+    assert name in err.value.names
+    assert not list((tmp_path / "b").glob("*/image.elf"))  # nothing half-built in the cache
+
+
+PROBE = """#include <stdint.h>
+extern "C" {
+uint32_t probe_data[3] = {0x12345678u, 2u, 3u};
+uint32_t probe_bss[5];
+uint32_t probe_read(uint32_t i) { return probe_data[i % 3] + probe_bss[i % 5]; }
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def probe_build(tmp_path_factory):
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    src = tmp_path_factory.mktemp("probe") / "probe.cpp"
+    src.write_text(PROBE)
+    return tb.build(load_robot(), extra_sources=(src,), keep=("probe_read", "probe_data", "probe_bss"))
+
+
+def test_the_sizes_are_the_linkers(probe_build, target_build):
+    sizes, plain = elf_sizes(probe_build.elf), elf_sizes(target_build.elf)
+    assert (sizes.data - plain.data, sizes.bss - plain.bss) == (12, 20)
+    assert elf_symbol_size(probe_build.elf, "probe_bss") == 20
+    assert elf_symbol_size(probe_build.elf, "probe_data") == 12
+    assert sizes.flash == sizes.text + sizes.rodata + sizes.data > plain.flash
+    assert sizes.static_ram == sizes.data + sizes.bss
+    out = subprocess.run(["arm-none-eabi-size", "-A", str(probe_build.elf)], capture_output=True, text=True,
+                         check=True).stdout
+    table = {ln.split()[0]: int(ln.split()[1]) for ln in out.splitlines() if ln.startswith(".")}
+    assert table[".data"] == sizes.data and table[".bss"] == sizes.bss
+    assert table[".text"] + table.get(".ARM.exidx", 0) == sizes.text and table.get(".rodata", 0) == sizes.rodata
+
+
+def test_the_startup_copies_data_and_zeroes_bss(probe_build):
+    t = Target(probe_build.elf)  # SRAM starts filled with 0xCD
+    assert [t.call("probe_read", i)[0] for i in range(3)] == [0x12345678, 2, 3]
+    bss = elf_symbol_address(probe_build.elf, "probe_bss")
+    assert rp2040.SRAM_BASE <= bss < rp2040.SCRATCH_X_BASE and t.read(bss, 20) == bytes(20)
+    vectors = t.read(rp2040.FLASH_BASE, 8)
+    assert struct.unpack("<2I", vectors) == (rp2040.STACK_TOP, t.symbols["Reset_Handler"] | 1)
+
+
+# -- calls ----------------------------------------------------------------------------------
+
+
+def test_64_bit_and_stacked_arguments_follow_aapcs(target):
+    r = bytearray(16)
+    target.lib.dsm_rng_seed(r, 0x0123_4567_89AB_CDEF, 7)  # r0, r2:r3, then the stack
+    assert struct.unpack("<4I", r) == tuple(Rng(0x0123_4567_89AB_CDEF, 7).s)
+    target.lib.dsm_rng_from_splitmix(r, 0x1111_2222_3333_4444, 0x5555_6666_7777_8888)  # r0, r2:r3, stack pair
+    assert struct.unpack("<4I", r) == (0x3333_4444, 0x1111_2222, 0x7777_8888, 0x5555_6666)
+    state = bytearray(struct.pack("<Q", 99))
+    assert target.lib.dsm_splitmix64(state) == 4824385676517010403  # a 64-bit return in r1:r0
+
+
+def test_returns_take_their_c_type(target):
+    r = bytearray(struct.pack("<4I", *Rng(1).s))
+    assert target.lib.dsm_rng_q16_range(r, -5 << 16, -1 << 16) < 0  # int32_t, sign kept
+    assert 0 <= target.lib.dsm_buddy_validate(0, bytearray(20)) < 256  # uint8_t
+
+
+def test_bad_arguments_are_refused_before_the_call(target):
+    with pytest.raises(TypeError):
+        target.lib.dsm_rng_below(bytearray(16))
+    with pytest.raises(OverflowError):
+        target.lib.dsm_rng_below(bytearray(16), 1 << 32)
+    with pytest.raises(AttributeError):
+        target.lib.dsm_no_such_function  # noqa: B018
+    assert not hasattr(target.lib, "dsm_q16_no_such") and hasattr(target.lib, "dsm_rng_below")
+
+
+def test_a_fault_and_a_runaway_are_reported(target_build):
+    t = Target(target_build.elf, max_instructions=50)
+    with pytest.raises(TargetFault, match="pc="):
+        t.lib.dsm_rng_next_u32(0x4000_0000)  # an unmapped peripheral address
+    r = bytearray(16)
+    with pytest.raises(TargetFault, match="more than 50"):
+        t.lib.dsm_rng_fill_u32(r, bytearray(4 * 64), 64)
+    t.lib.dsm_runtime_abi()  # the target is usable after a fault
+
+
+def test_the_stack_high_water_mark_is_measured(target, target_build):
+    frames = tb.stack_usage(target_build)
+    r = bytearray(struct.pack("<4I", *Rng(1).s))
+    target.lib.dsm_rng_next_u32(r)
+    assert target.last.stack_bytes >= frames["dsm_rng_next_u32"] > 0
+    target.lib.dsm_runtime_abi()
+    assert target.last.stack_bytes == 0  # a leaf that touches no stack
+    out = bytearray(4)
+    spec = bytearray(struct.pack("<4I", 8, 0, 64, 8))
+    image = target.alloc(32)
+    assert target.lib.dsm_arena_init(image, 32, spec) == 0
+    assert target.lib.dsm_arena_alloc(image, 32, spec, 8, out) == 0  # five arguments: one stacked
+    assert frames["dsm_arena_alloc"] <= target.last.stack_bytes <= rp2040.STACK_BYTES
+    target.release_all()
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-objdump") is None, reason="arm-none-eabi-objdump is not installed")
+def test_stack_usage_reads_every_frame(target_build):
+    frames = tb.stack_usage(target_build)
+    assert {f.name for f in functions()} <= set(frames)
