@@ -35,7 +35,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["BlockCost", "instruction_cycles", "block_cost"]
+__all__ = ["PUSH_LR_CYCLES", "BlockCost", "instruction_cycles", "block_cost"]
+
+#: The cycle LR adds to a PUSH. The TRM counts every register of the list; rp2040js 1.4.1
+#: counts only r0-r7 (0 here reproduces it exactly: bench/crosscheck_rp2040js.py).
+PUSH_LR_CYCLES = 1
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,7 +78,7 @@ def instruction_cycles(hw: int) -> int:
     if hw >> 12 == 0b1100:
         return 1 + (hw & 0xFF).bit_count()  # LDM, STM
     if hw >> 9 == 0b1011010:
-        return 1 + (hw & 0x1FF).bit_count()  # PUSH, LR in bit 8
+        return 1 + (hw & 0xFF).bit_count() + (PUSH_LR_CYCLES if hw & 0x100 else 0)  # PUSH, LR in bit 8
     if hw >> 9 == 0b1011110:
         return (3 if hw & 0x100 else 1) + (hw & 0xFF).bit_count()  # POP, PC in bit 8
     if hw in (0xBF20, 0xBF30):

@@ -1,0 +1,149 @@
+"""Cross-check the cycle estimate against rp2040js's per-instruction Cortex-M0+ model.
+
+    npm install --prefix /some/dir/outside/the/repo rp2040js@1.4.1
+    RP2040JS=/some/dir/outside/the/repo/node_modules/rp2040js python bench/crosscheck_rp2040js.py
+
+Runs a set of C API calls on the bare test image in unicorn (emulator/target.py) and
+records, for each, the entry, the argument words and the SRAM it starts from; then replays
+the same calls in rp2040js (Node.js; the image's segments written to its flash, registers
+set directly, so no bootrom is needed) and compares the return value, the instruction
+count and the cycles of each call. Prints one row per call and the largest deviation, then
+the same with PUSH's LR cycle counted as rp2040js counts it (emulator.cycles.PUSH_LR_CYCLES = 0),
+which isolates the one entry where the two tables differ.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from elftools.elf.elffile import ELFFile
+
+from emulator import cycles
+from emulator.target import SENTINEL, Target
+from tinydsm import rp2040
+from tinydsm import target_build as tb
+from tinydsm.config import load_robot
+from tinydsm.rng import Rng
+
+# The driver: for each job, SRAM as recorded, the registers as unicorn had them, then
+# one instruction at a time until the PC reaches the sentinel.
+DRIVER = r"""
+const { RP2040 } = require(process.env.RP2040JS);
+const job = JSON.parse(require('fs').readFileSync(process.argv[2], 'utf8'));
+const mcu = new RP2040();
+for (const [addr, hex] of job.flash) mcu.flash.set(Buffer.from(hex, 'hex'), addr - 0x10000000);
+const out = [];
+for (const c of job.calls) {
+  mcu.sram.set(Buffer.from(c.sram, 'hex'), 0);
+  for (const [addr, word] of c.stack) mcu.writeUint32(addr, word);
+  const core = mcu.core;
+  for (let i = 0; i < 4; i++) core.registers[i] = c.regs[i] >>> 0;
+  core.SP = c.sp; core.LR = job.sentinel | 1; core.PC = c.entry;
+  const start = core.cycles; let n = 0;
+  while (core.PC !== job.sentinel && n < 10000000) { mcu.step(); n++; }
+  out.push({ r0: core.registers[0] >>> 0, instructions: n, cycles: core.cycles - start });
+}
+console.log(JSON.stringify(out));
+"""
+
+
+class Recording(Target):
+    """A Target that records the starting state of every call."""
+
+    def __init__(self, *a, **k) -> None:
+        self.calls: list[dict] = []
+        super().__init__(*a, **k)
+
+    def call(self, name: str, *words: int):
+        top = (getattr(self, "_scratch_top", rp2040.SRAM_BASE) + 255) & ~255
+        sram = self.read(rp2040.SRAM_BASE, top - rp2040.SRAM_BASE)
+        stacked = [w & 0xFFFFFFFF for w in words[4:]]
+        sp = (rp2040.STACK_TOP - 4 * len(stacked)) & ~7
+        r0, r1 = super().call(name, *words)
+        regs = [w & 0xFFFFFFFF for w in words[:4]] + [0] * (4 - len(words[:4]))
+        self.calls.append(dict(name=name, entry=self.symbols[name], regs=regs, sp=sp, sram=sram.hex(),
+                               stack=[[sp + 4 * i, w] for i, w in enumerate(stacked)], r0=r0,
+                               instructions=self.last.instructions, cycles=self.last.cycles))
+        return r0, r1
+
+
+def run_calls(t: Target) -> None:
+    """The calls compared: the PRNG, and the allocators on an image in scratch SRAM."""
+    state = bytearray(struct.pack("<4I", *Rng(5).s))
+    t.lib.dsm_rng_seed(state, 0xDEADBEEF12345678, 1)
+    for n in (1, 7, 1000, (1 << 31) + 1):
+        t.lib.dsm_rng_below(state, n)
+    t.lib.dsm_rng_next_u32(state)
+    t.lib.dsm_rng_q16_range(state, -(3 << 16), 5 << 16)
+    spec = bytearray(struct.pack("<4I", 0, 0, 2048, 8))
+    image = t.alloc(16)
+    t.lib.dsm_arena_init(image, 16, spec)
+    for n in (12, 100, 7):
+        t.lib.dsm_arena_alloc(image, 16, spec, n, bytearray(4))
+    t.lib.dsm_arena_check(image, 16, spec)
+    heap, heap_bytes = 64, 2048
+    size = heap + heap_bytes
+    bspec = bytearray(struct.pack("<5I", 0, heap, heap_bytes, 64, 8))
+    bimage = t.alloc(size)
+    t.lib.dsm_buddy_init(bimage, size, bspec)
+    out = bytearray(4)
+    offsets = []
+    for n in (100, 64, 300, 20):
+        t.lib.dsm_buddy_alloc(bimage, size, bspec, n, out)
+        offsets.append(struct.unpack("<I", out)[0])
+    for off in offsets[::-1]:
+        t.lib.dsm_buddy_free(bimage, size, bspec, off)
+    t.lib.dsm_buddy_check(bimage, size, bspec)
+    t.release_all()
+
+
+def compare(built, lib: str, verbose: bool) -> None:
+    t = Recording(built.elf)
+    t.calls.clear()  # the startup's call is not compared
+    run_calls(t)
+    with open(built.elf, "rb") as fh:
+        flash = [[seg["p_paddr"], seg.data().hex()] for seg in ELFFile(fh).iter_segments()
+                 if seg["p_type"] == "PT_LOAD" and seg.data() and seg["p_paddr"] >= rp2040.FLASH_BASE]
+    with tempfile.TemporaryDirectory() as tmp:
+        job, driver = Path(tmp, "job.json"), Path(tmp, "driver.js")
+        job.write_text(json.dumps(dict(flash=flash, sentinel=SENTINEL, calls=t.calls)))
+        driver.write_text(DRIVER)
+        js = json.loads(subprocess.run(["node", str(driver), str(job)], capture_output=True, text=True, check=True,
+                                       env={**os.environ, "RP2040JS": str(Path(lib).resolve())}).stdout)
+    if verbose:
+        print(f"{'call':<22} {'instr':>6} {'js':>6} {'cycles':>7} {'js':>7} {'dev %':>6}")
+    worst = 0.0
+    total_u = total_js = 0
+    for c, j in zip(t.calls, js):
+        assert j["r0"] == c["r0"], (c["name"], j, c["r0"])
+        dev = 100.0 * (c["cycles"] - j["cycles"]) / j["cycles"]
+        worst = max(worst, abs(dev))
+        total_u += c["cycles"]
+        total_js += j["cycles"]
+        assert j["instructions"] == c["instructions"], (c["name"], j, c["instructions"])
+        if verbose:
+            print(f"{c['name']:<22} {c['instructions']:>6} {j['instructions']:>6} {c['cycles']:>7} {j['cycles']:>7} "
+                  f"{dev:>6.2f}")
+    print(f"PUSH_LR_CYCLES = {cycles.PUSH_LR_CYCLES}: {len(js)} calls, same results and instruction counts; cycles "
+          f"{total_u} vs {total_js} in all ({100.0 * (total_u - total_js) / total_js:+.2f} %); largest deviation "
+          f"{worst:.2f} %")
+
+
+def main() -> None:
+    lib = os.environ.get("RP2040JS")
+    if not lib or not Path(lib, "package.json").exists():
+        sys.exit("set RP2040JS to an rp2040js package folder installed outside the repo (see the docstring)")
+    built = tb.build(load_robot())
+    compare(built, lib, verbose=True)
+    cycles.PUSH_LR_CYCLES = 0
+    compare(built, lib, verbose=False)
+
+
+if __name__ == "__main__":
+    main()
