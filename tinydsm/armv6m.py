@@ -5,7 +5,9 @@ image that passes the emulator could still fault on the RP2040; this check is wh
 catches it. It disassembles with ``arm-none-eabi-objdump -d`` and keeps two rules (ARMv6-M
 Architecture Reference Manual, §A5): a 32-bit encoding must be one of BL, MSR, MRS, DMB,
 DSB, ISB; and every mnemonic must be one of ARMv6-M's (so IT, CBZ/CBNZ and anything
-objdump names from v7-M fail even as 16-bit encodings). Literal pools (``.word``) are data.
+objdump names from v7-M fail even as 16-bit encodings). objdump decodes by encoding, not by
+the file's build attributes, so v7-M code in a file tagged v6-M is still found. Literal
+pools (``.word`` and the like) are data; any other directive (``.inst``) is not.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ MNEMONICS = frozenset({
 # "  10000040:\tf000 f804 \tbl\t1000004c <f>" / "   4:\t4770      \tbx\tlr"
 _LINE = re.compile(r"^\s*([0-9a-f]+):\s+([0-9a-f]{4})(?: ([0-9a-f]{4}))?\s+(\S+)\s*(.*)$")
 _SYMBOL = re.compile(r"^[0-9a-f]+ <(.+)>:$")
+_DATA = (".word", ".short", ".hword", ".byte")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -83,11 +86,11 @@ def foreign_instructions(path: str | Path) -> list[Instruction]:
         if not m:
             continue
         addr, hw1, hw2, mnemonic, operands = m.groups()
-        if mnemonic.startswith("."):  # .word / .short: a literal pool, data
+        if mnemonic in _DATA:  # a literal pool
             continue
         base = mnemonic.lower().removesuffix(".n").removesuffix(".w")
         wide = hw2 is not None
-        if (wide and base not in WIDE_OK) or base not in MNEMONICS or mnemonic.endswith(".w") and not wide:
+        if base not in MNEMONICS or (wide and base not in WIDE_OK):
             found.append(Instruction(address=int(addr, 16), function=function,
                                      encoding=hw1 + (" " + hw2 if wide else ""), text=f"{mnemonic} {operands}".strip()))
     return found

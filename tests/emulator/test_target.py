@@ -122,6 +122,26 @@ def test_the_armv6m_check_fails_on_v7m_code(tmp_path):
     check_armv6m(_compile(tmp_path, V7, "-mcpu=cortex-m0plus"))  # the same code for the M0+ passes
 
 
+MIXED = """.syntax unified
+.cpu cortex-m0plus
+.thumb
+.global f
+.thumb_func
+f:
+  .inst.w 0xfbb0f1f1
+  .inst.n 0xb108
+  bx lr
+"""
+
+
+def test_the_armv6m_check_reads_encodings_not_build_attributes(tmp_path):
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    (tmp_path / "m.s").write_text(MIXED)  # tagged v6-M, holding udiv and cbz
+    subprocess.run([tb.CXX, "-c", str(tmp_path / "m.s"), "-o", str(tmp_path / "m.o")], check=True)
+    assert [i.text.split()[0] for i in foreign_instructions(tmp_path / "m.o")] == ["udiv", "cbz"]
+
+
 MALLOC = '#include <stdlib.h>\nextern "C" void* leak(unsigned n) { return malloc(n); }\n'
 NEW = 'extern "C" int* leak(void) { return new int(3); }\n'
 
