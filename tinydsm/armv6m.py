@@ -18,12 +18,13 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["OBJDUMP", "WIDE_OK", "MNEMONICS", "Instruction", "ArchError", "foreign_instructions", "check_armv6m"]
+__all__ = ["OBJDUMP", "CONDITIONS", "WIDE_OK", "MNEMONICS", "Instruction", "ArchError", "disassemble",
+           "foreign_instructions", "check_armv6m"]
 
 OBJDUMP = "arm-none-eabi-objdump"
 #: The only 32-bit Thumb encodings of ARMv6-M.
 WIDE_OK = frozenset({"bl", "msr", "mrs", "dmb", "dsb", "isb"})
-_CONDS = ("eq", "ne", "cs", "cc", "hs", "lo", "mi", "pl", "vs", "vc", "hi", "ls", "ge", "lt", "gt", "le", "al")
+CONDITIONS = ("eq", "ne", "cs", "cc", "hs", "lo", "mi", "pl", "vs", "vc", "hi", "ls", "ge", "lt", "gt", "le", "al")
 #: ARMv6-M's mnemonics as objdump spells them (unified syntax), condition codes expanded for B.
 MNEMONICS = frozenset({
     "adc", "adcs", "add", "adds", "adr", "and", "ands", "asr", "asrs", "b", "bic", "bics", "bkpt", "bl", "blx",
@@ -31,7 +32,7 @@ MNEMONICS = frozenset({
     "ldrh", "ldrsb", "ldrsh", "lsl", "lsls", "lsr", "lsrs", "mov", "movs", "mrs", "msr", "mul", "muls", "mvn",
     "mvns", "neg", "negs", "nop", "orr", "orrs", "pop", "push", "rev", "rev16", "revsh", "ror", "rors", "rsb",
     "rsbs", "sbc", "sbcs", "sev", "stm", "stmia", "str", "strb", "strh", "sub", "subs", "svc", "sxtb", "sxth",
-    "tst", "udf", "uxtb", "uxth", "wfe", "wfi", "yield", *(f"b{c}" for c in _CONDS),
+    "tst", "udf", "uxtb", "uxth", "wfe", "wfi", "yield", *(f"b{c}" for c in CONDITIONS),
 })
 # "  10000040:\tf000 f804 \tbl\t1000004c <f>" / "   4:\t4770      \tbx\tlr"
 _LINE = re.compile(r"^\s*([0-9a-f]+):\s+([0-9a-f]{4})(?: ([0-9a-f]{4}))?\s+(\S+)\s*(.*)$")
@@ -41,12 +42,24 @@ _DATA = (".word", ".short", ".hword", ".byte")
 
 @dataclass(frozen=True, kw_only=True)
 class Instruction:
-    """One disassembled instruction that ARMv6-M lacks, and where it is."""
+    """One disassembled instruction and where it is."""
 
     address: int
     function: str  #: the symbol objdump puts it under
     encoding: str  #: the halfwords, hex
     text: str  #: mnemonic and operands
+
+    @property
+    def mnemonic(self) -> str:
+        return self.text.split()[0]
+
+    @property
+    def operands(self) -> str:
+        return self.text.partition(" ")[2]
+
+    @property
+    def wide(self) -> bool:
+        return " " in self.encoding
 
     def __str__(self) -> str:
         return f"{self.address:#x} <{self.function}>: {self.encoding}  {self.text}"
@@ -61,23 +74,17 @@ class ArchError(Exception):
         super().__init__(f"{path}: instructions outside ARMv6-M: {shown}")
 
 
-def _disassemble(path: Path) -> str:
+def disassemble(path: str | Path) -> list[Instruction]:
+    """Every instruction of ``path``'s code sections (literal pools left out), in address
+    order, under its (mangled) symbol. O(instructions). Raises FileNotFoundError when
+    objdump is missing and CalledProcessError when it cannot read the file."""
     tool = shutil.which(OBJDUMP)
     if tool is None:
         raise FileNotFoundError(f"{OBJDUMP} is not installed (scripts/toolchain installs it)")
-    return subprocess.run([tool, "-d", str(path)], capture_output=True,
-                          text=True, check=True).stdout
-
-
-def foreign_instructions(path: str | Path) -> list[Instruction]:
-    """Every instruction of ``path``'s code sections outside ARMv6-M, in address order.
-
-    O(instructions). Raises FileNotFoundError when objdump is missing and
-    CalledProcessError when it cannot read the file.
-    """
+    out = subprocess.run([tool, "-d", str(path)], capture_output=True, text=True, check=True).stdout
     found = []
     function = "?"
-    for line in _disassemble(Path(path)).splitlines():
+    for line in out.splitlines():
         sym = _SYMBOL.match(line)
         if sym:
             function = sym.group(1)
@@ -88,11 +95,18 @@ def foreign_instructions(path: str | Path) -> list[Instruction]:
         addr, hw1, hw2, mnemonic, operands = m.groups()
         if mnemonic in _DATA:  # a literal pool
             continue
-        base = mnemonic.lower().removesuffix(".n").removesuffix(".w")
-        wide = hw2 is not None
-        if base not in MNEMONICS or (wide and base not in WIDE_OK):
-            found.append(Instruction(address=int(addr, 16), function=function,
-                                     encoding=hw1 + (" " + hw2 if wide else ""), text=f"{mnemonic} {operands}".strip()))
+        found.append(Instruction(address=int(addr, 16), function=function,
+                                 encoding=hw1 + (" " + hw2 if hw2 else ""), text=f"{mnemonic} {operands}".strip()))
+    return found
+
+
+def foreign_instructions(path: str | Path) -> list[Instruction]:
+    """Every instruction of ``path`` outside ARMv6-M, in address order (see disassemble)."""
+    found = []
+    for ins in disassemble(path):
+        base = ins.mnemonic.lower().removesuffix(".n").removesuffix(".w")
+        if base not in MNEMONICS or (ins.wide and base not in WIDE_OK):
+            found.append(ins)
     return found
 
 

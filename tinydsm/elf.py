@@ -14,7 +14,7 @@ from pathlib import Path
 from elftools.elf.elffile import ELFFile
 from elftools.elf.sections import SymbolTableSection
 
-__all__ = ["HEAP_FUNCTIONS", "ElfSizes", "HeapError", "elf_sizes", "elf_symbols", "elf_symbol_size",
+__all__ = ["HEAP_FUNCTIONS", "ElfSizes", "Symbol", "HeapError", "elf_sizes", "elf_symbols", "elf_symbol_size",
            "elf_symbol_address", "heap_references", "check_no_heap"]
 
 #: Every way into a heap on arm-none-eabi: newlib's C and reentrant entry points, its
@@ -87,7 +87,9 @@ def elf_sizes(path: str | Path) -> ElfSizes:
 
 
 @dataclass(frozen=True, kw_only=True)
-class _Symbol:
+class Symbol:
+    """One entry of an ELF symbol table."""
+
     name: str
     address: int  #: st_value; a Thumb function's has bit 0 set
     size: int
@@ -95,18 +97,18 @@ class _Symbol:
     defined: bool
 
 
-def elf_symbols(path: str | Path) -> dict[str, _Symbol]:
+def elf_symbols(path: str | Path) -> dict[str, Symbol]:
     """Every named symbol of ``path`` (the first of a name wins). O(symbols)."""
     fh, elf = _open(path)
     with fh:
-        out: dict[str, _Symbol] = {}
+        out: dict[str, Symbol] = {}
         for sec in elf.iter_sections():
             if not isinstance(sec, SymbolTableSection):
                 continue
             for sym in sec.iter_symbols():
                 if not sym.name or sym.name in out or sym.name.startswith("$"):
                     continue
-                out[sym.name] = _Symbol(name=sym.name, address=sym["st_value"], size=sym["st_size"],
+                out[sym.name] = Symbol(name=sym.name, address=sym["st_value"], size=sym["st_size"],
                                         kind=sym["st_info"]["type"], defined=sym["st_shndx"] != "SHN_UNDEF")
         return out
 

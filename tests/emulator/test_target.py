@@ -5,7 +5,6 @@ faults, runaways); the cycle table weighs the M0+'s instructions; the stack is m
 
 from __future__ import annotations
 
-import shutil
 import struct
 import subprocess
 
@@ -20,6 +19,7 @@ from tinydsm.c_api import functions
 from tinydsm.config import load_robot
 from tinydsm.elf import HeapError, check_no_heap, elf_sizes, elf_symbol_address, elf_symbol_size, elf_symbols
 from tinydsm.rng import Rng
+from tinydsm.stack_bound import StackGraph, stack_graph
 
 # -- the cycle table ------------------------------------------------------------------------
 
@@ -260,7 +260,32 @@ def test_the_stack_high_water_mark_is_measured(target, target_build):
     target.release_all()
 
 
-@pytest.mark.skipif(shutil.which("arm-none-eabi-objdump") is None, reason="arm-none-eabi-objdump is not installed")
 def test_stack_usage_reads_every_frame(target_build):
     frames = tb.stack_usage(target_build)
     assert {f.name for f in functions()} <= set(frames)
+
+
+# -- the static stack bound -----------------------------------------------------------------
+
+
+def test_the_disassembled_frames_are_gccs(target_build):
+    graph, frames = stack_graph(target_build.elf), tb.stack_usage(target_build)
+    for fn in functions():
+        assert graph.frames[fn.name] == frames[fn.name], fn.name
+
+
+def test_the_measured_stack_never_exceeds_the_static_bound(target):
+    graph = stack_graph(target.elf)
+    r = bytearray(struct.pack("<4I", *Rng(2).s))
+    for name, args in [("dsm_rng_next_u32", (r,)), ("dsm_rng_below", (r, 1000)), ("dsm_rng_seed", (r, 5, 1)),
+                       ("dsm_buddy_meta_bytes", (4096, 64, 8))]:
+        getattr(target.lib, name)(*args)
+        bound = graph.bound(name)
+        assert bound is not None and 0 < target.last.stack_bytes <= bound <= rp2040.STACK_BYTES, name
+
+
+def test_recursion_and_indirect_calls_have_no_bound():
+    graph = StackGraph(frames={"a": 8, "b": 16, "c": 4, "d": 4}, calls={"a": frozenset({"b"}),
+                       "b": frozenset({"a"}), "c": frozenset({"d"})}, unknown=frozenset({"d"}))
+    assert graph.bound("a") is None and graph.bound("c") is None and graph.bound("d") is None
+    assert StackGraph(frames={"a": 8, "b": 16}, calls={"a": frozenset({"b"})}, unknown=frozenset()).bound("a") == 24
