@@ -30,6 +30,5 @@ STACK_TOP = SRAM_END
 STACK_BYTES = 0x800
 #: The compiler's name of the core.
 CPU = "cortex-m0plus"
-#: The Pico's default system clock (SDK 2.x: 125 MHz; the issue's budget uses 133 MHz, the
-#: RP2040's rated maximum, which is the figure reports quote).
+#: The RP2040's rated system clock (datasheet §1.2): the clock step times are quoted at.
 CLOCK_HZ = 133_000_000
