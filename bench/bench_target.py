@@ -3,8 +3,10 @@
     python bench/bench_target.py [--calls 200] [--seed 1]
 
 For each C API function measured: cycles per call as min / median / max (the estimate of
-emulator/cycles.py), the median instruction count, the stack high-water mark and the
-static bound of tinydsm.stack_bound, and the median time at 133 MHz. The PRNG's and the allocators' functions have set-ups below; any
+emulator/cycles.py, libgcc's division as the bare image runs it), the median with the Pico
+SDK's hardware divider charged instead (``sdk÷``), the median instruction count, the stack high-water mark and the
+static bound of tinydsm.stack_bound, and the median time at 133 MHz (with the SDK divider,
+as on the device). The PRNG's and the allocators' functions have set-ups below; any
 function of csrc/dsm_api.h that takes only integers (the fixed-point units, as they land)
 is measured on drawn arguments with no change here. Then the image's flash and static RAM
 from the ELF. Inputs come from tinydsm's own PRNG, so a run is repeatable.
@@ -121,19 +123,21 @@ def main() -> None:
     args = ap.parse_args()
     built = tb.build(load_robot())
     t = Target(built.elf)
+    t_sdk = Target(built.elf, divider="sdk")
     probes = {n: p for n, p in PROBES.items() if hasattr(t.lib, n)}
     drawn = [fn.name for fn in functions() if fn.name not in probes and fn.params and hasattr(t.lib, fn.name)
              and all(p.kind == "int" for p in fn.params)]
     probes |= {name: _scalar_probe(next(f for f in functions() if f.name == name)) for name in drawn}
     print(f"image {built.elf.relative_to(tb.BUILD_ROOT.parent.parent)}; {args.calls} calls each, seed {args.seed}")
     graph = stack_graph(built.elf)
-    print(f"{'function':<24} {'min':>7} {'median':>7} {'max':>7} {'instr':>7} {'stack B':>7} {'bound B':>7} "
-          f"{'us@133MHz':>9}")
+    print(f"{'function':<24} {'min':>7} {'median':>7} {'max':>7} {'sdk÷':>7} {'instr':>7} {'stack B':>7} "
+          f"{'bound B':>7} {'us@133MHz':>9}")
     for name, probe in probes.items():
         m = measure(t, name, probe, args.calls, args.seed)
-        us = m["median"] / rp2040.CLOCK_HZ * 1e6
+        sdk = measure(t_sdk, name, probe, args.calls, args.seed)["median"]
+        us = sdk / rp2040.CLOCK_HZ * 1e6
         bound = graph.bound(name)
-        print(f"{name + ('*' if name in drawn else ''):<24} {m['min']:>7} {m['median']:>7g} {m['max']:>7} {m['instructions']:>7g} {m['stack']:>7} "
+        print(f"{name + ('*' if name in drawn else ''):<24} {m['min']:>7} {m['median']:>7g} {m['max']:>7} {sdk:>7g} {m['instructions']:>7g} {m['stack']:>7} "
               f"{'?' if bound is None else bound:>7} {us:>9.2f}")
     if drawn:
         print("* arguments drawn uniformly over each parameter's whole range")

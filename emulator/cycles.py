@@ -26,6 +26,11 @@ WFI, WFE                                2
 NOP, SEV, YIELD, CPS, SVC, BKPT, UDF    1
 =====================================  ======
 
+A 32-bit division is a call to libgcc's ``__aeabi_uidiv`` & co. in the bare image; with the
+SDK those calls reach the SIO hardware divider instead. The emulator can charge them as the
+SDK does (``Target(elf, divider="sdk")``: SDK_DIVIDE_CYCLES per call, libgcc's instructions
+still run for the result). 64-bit divisions are counted as executed.
+
 Not modelled: accesses to the single-cycle IO port (SIO, 1 cycle instead of 2) and to APB
 peripherals (wait states), XIP cache misses, interrupts. The runtime touches no peripheral,
 so for it only the cache misses make the device slower than the estimate.
@@ -35,11 +40,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["PUSH_LR_CYCLES", "BlockCost", "instruction_cycles", "block_cost"]
+__all__ = ["PUSH_LR_CYCLES", "DIVIDE_FUNCTIONS", "SDK_DIVIDE_CYCLES", "BlockCost", "instruction_cycles",
+           "block_cost"]
 
 #: The cycle LR adds to a PUSH. The TRM counts every register of the list; rp2040js 1.4.1
 #: counts only r0-r7 (0 here reproduces it exactly: bench/crosscheck_rp2040js.py).
 PUSH_LR_CYCLES = 1
+
+#: libgcc's 32-bit division entry points, which the Pico SDK replaces (pico_divider) with
+#: code driving the SIO hardware divider.
+DIVIDE_FUNCTIONS = ("__aeabi_uidiv", "__aeabi_uidivmod", "__aeabi_idiv", "__aeabi_idivmod", "__udivsi3",
+                    "__divsi3")
+#: What one such call costs with the SDK's divider, from the BL to the return (its 3 cycles
+#: included): 8 cycles of the divider itself, the operand writes, the result reads and the
+#: call, about 24 in all as measured in rp2040js on an SDK build.
+SDK_DIVIDE_CYCLES = 24
 
 
 @dataclass(frozen=True, kw_only=True)

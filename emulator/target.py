@@ -10,8 +10,9 @@ bootrom, where the run stops). A ``bytearray`` argument is an in/out buffer: cop
 scratch SRAM, passed by address, copied back; an ``int`` for a pointer is a target address.
 
 Each call is measured (``target.last``): instructions and cycles from a block hook and the
-table of emulator/cycles.py, and the stack high-water mark, from painting the stack before
-the call and finding the lowest word that changed.
+table of emulator/cycles.py (``divider="sdk"`` charges a 32-bit division as the Pico SDK's
+hardware divider costs it, not as libgcc's loop), and the stack high-water mark, from
+painting the stack before the call and finding the lowest word that changed.
 
 unicorn checks no ISA: it runs v7-M code on its M0 model. tinydsm.armv6m is the check.
 """
@@ -31,7 +32,7 @@ from tinydsm import rp2040
 from tinydsm.c_api import Function, functions
 from tinydsm.elf import elf_symbols
 
-from .cycles import BlockCost, block_cost
+from .cycles import DIVIDE_FUNCTIONS, SDK_DIVIDE_CYCLES, BlockCost, block_cost
 
 __all__ = ["SENTINEL", "STACK_PAINT", "CallStats", "TargetFault", "Target"]
 
@@ -81,9 +82,12 @@ class Target:
     """One loaded image. Not thread-safe; each call costs about 30 µs plus 0.1 µs per
     instruction (the block hook)."""
 
-    def __init__(self, elf: str | Path, *, max_instructions: int = 20_000_000) -> None:
+    def __init__(self, elf: str | Path, *, max_instructions: int = 20_000_000, divider: str = "libgcc") -> None:
+        if divider not in ("libgcc", "sdk"):
+            raise ValueError(f"divider = {divider!r}: 'libgcc' or 'sdk'")
         self.elf = Path(elf)
         self.max_instructions = max_instructions
+        self.divider = divider
         syms = elf_symbols(self.elf)
         #: function and object addresses by name (Thumb bit cleared for functions)
         self.symbols = {n: (s.address & ~1 if s.kind == "STT_FUNC" else s.address)
@@ -91,6 +95,10 @@ class Target:
         self.sizes = {n: s.size for n, s in syms.items() if s.defined}
         self.prototypes: dict[str, Function] = {f.name: f for f in functions()}
         self.lib = _Lib(self)
+        #: entries whose calls are charged SDK_DIVIDE_CYCLES (divider="sdk")
+        self._divide_entries = ({self.symbols[n] for n in DIVIDE_FUNCTIONS if n in self.symbols}
+                                if divider == "sdk" else set())
+        self._resume: int | None = None
         self.last: CallStats | None = None
         self._costs: dict[int, BlockCost] = {}
         uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
@@ -167,6 +175,16 @@ class Target:
         if cost is None or cost.size != size:
             cost = block_cost(bytes(uc.mem_read(address, size)), address)
             self._costs[address] = cost
+        if self._resume is not None:  # inside a modelled division: instructions only
+            if address != self._resume:
+                self._instructions += cost.instructions
+                return
+            self._resume = self._pending_branch = None  # back in the caller
+        elif address in self._divide_entries:
+            self._resume = uc.reg_read(UC_ARM_REG_LR) & ~1
+            self._cycles += SDK_DIVIDE_CYCLES - 3  # the caller's BL is counted already
+            self._instructions += cost.instructions
+            return
         if self._pending_branch == address:
             self._cycles += 1  # the previous block's conditional branch was taken
         self._pending_branch = cost.branch_target
@@ -197,7 +215,7 @@ class Target:
         uc.reg_write(UC_ARM_REG_SP, sp)
         uc.reg_write(UC_ARM_REG_LR, SENTINEL | 1)
         self._instructions = self._cycles = 0
-        self._pending_branch = None
+        self._pending_branch = self._resume = None
         try:
             uc.emu_start(entry | 1, SENTINEL)
         except UcError as exc:

@@ -10,7 +10,7 @@ import subprocess
 
 import pytest
 
-from emulator.cycles import block_cost, instruction_cycles
+from emulator.cycles import SDK_DIVIDE_CYCLES, block_cost, instruction_cycles
 from emulator.target import Target, TargetFault
 from tinydsm import rp2040
 from tinydsm import target_build as tb
@@ -194,6 +194,31 @@ def test_the_sizes_are_the_linkers(probe_build, target_build):
     table = {ln.split()[0]: int(ln.split()[1]) for ln in out.splitlines() if ln.startswith(".")}
     assert table[".data"] == sizes.data and table[".bss"] == sizes.bss
     assert table[".text"] + table.get(".ARM.exidx", 0) == sizes.text and table.get(".rodata", 0) == sizes.rodata
+
+
+DIVIDE = 'extern "C" unsigned probe_div(unsigned a, unsigned b) { return a / b + 1; }\n'
+
+
+def test_the_sdk_divider_model_charges_a_division_its_cost(tmp_path_factory):
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    src = tmp_path_factory.mktemp("div") / "div.cpp"
+    src.write_text(DIVIDE)
+    elf = tb.build(load_robot(), extra_sources=(src,), keep=("probe_div",)).elf
+    libgcc, sdk = Target(elf), Target(elf, divider="sdk")
+    charged = set()
+    for a, b in [(7, 2), (0xFFFF_FFFF, 3), (1000, 1000), (5, 0x8000_0001)]:
+        assert libgcc.call("probe_div", a, b)[0] == sdk.call("probe_div", a, b)[0] == a // b + 1
+        assert sdk.last.instructions == libgcc.last.instructions  # the same code ran
+        libgcc.call("__aeabi_uidiv", a, b)
+        inside = libgcc.last.cycles  # the division alone, its return included
+        libgcc.call("probe_div", a, b)
+        sdk.call("probe_div", a, b)
+        assert sdk.last.cycles == libgcc.last.cycles - 3 - inside + SDK_DIVIDE_CYCLES  # the BL, the loop, the model
+        charged.add(sdk.last.cycles)
+    assert len(charged) == 1  # whatever the operands
+    with pytest.raises(ValueError, match="divider"):
+        Target(elf, divider="hardware")
 
 
 def test_the_startup_copies_data_and_zeroes_bss(probe_build):
