@@ -164,6 +164,17 @@ def test_an_allocating_image_fails_to_link(tmp_path, source, name):
     assert not list((tmp_path / "b").glob("*/image.elf"))  # nothing half-built in the cache
 
 
+def test_a_static_constructor_fails_the_link(tmp_path):
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    src = tmp_path / "ctor.cpp"
+    src.write_text('extern "C" unsigned probe_seed(void);\nunsigned g = probe_seed();\n'
+                   'extern "C" unsigned probe_seed(void) { return g + 1; }\n')
+    with pytest.raises(subprocess.CalledProcessError) as err:
+        tb.build(load_robot(), extra_sources=(src,), keep=("probe_seed", "g"), root=tmp_path / "b")
+    assert "static constructor" in err.value.stderr
+
+
 PROBE = """#include <stdint.h>
 extern "C" {
 uint32_t probe_data[3] = {0x12345678u, 2u, 3u};
