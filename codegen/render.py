@@ -14,6 +14,7 @@ from pathlib import Path
 import jinja2
 
 import tinydsm
+from tinydsm import rp2040
 from tinydsm.config import RobotConfig
 from tinydsm.naming import c_identifier
 
@@ -21,20 +22,28 @@ from .abi import ABI_HEADER, RUNTIME_ABI
 from .config import config_context
 from .layouts import robot_layouts, structs_of
 
-__all__ = ["GENERATED_FILES", "GENERATOR", "environment", "layouts_context", "configs_context", "render",
-           "render_all", "write_all"]
+__all__ = ["GENERATED_FILES", "TARGET_FILES", "GENERATOR", "environment", "layouts_context", "configs_context",
+           "target_context", "render", "render_all", "render_target", "write_all"]
 
 #: The files render_all produces, in order.
 GENERATED_FILES = ("dsm_layouts.hpp", "dsm_config.hpp", "dsm_config.cpp")
+#: The files of the bare test image render_target produces (templates/target/), in order.
+TARGET_FILES = ("link.ld", "startup.cpp")
 #: The banner's name of the generator.
 GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 
 _TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 
+def _hex(value: object, digits: int = 0) -> str:
+    """``{{ n | hex(8) }}``: 0x and lowercase hex digits, zero-padded to ``digits``;
+    int() first, so an undefined variable stays an UndefinedError."""
+    return f"0x{int(value):0{digits}x}"  # type: ignore[call-overload]
+
+
 def environment() -> jinja2.Environment:
     """The one Jinja2 environment of the generator."""
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(_TEMPLATES),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
@@ -42,6 +51,8 @@ def environment() -> jinja2.Environment:
         keep_trailing_newline=True,
         autoescape=False,
     )
+    env.filters["hex"] = _hex
+    return env
 
 
 def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:
@@ -82,6 +93,34 @@ def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
     return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi)),
             "dsm_config.hpp": render("dsm_config.hpp", config),
             "dsm_config.cpp": render("dsm_config.cpp", config)}
+
+
+def target_context(robot: RobotConfig) -> dict[str, object]:
+    """The variables of the bare test image's templates: the RP2040 map and the headers.
+
+    The startup includes every generated header (``render_all``'s .h/.hpp files), so each
+    one added to the generator compiles for the target with no change here. Raises
+    ConfigError when the robot's name is no C identifier.
+    """
+    return {
+        "generator": GENERATOR,
+        "robot": c_identifier("name", robot.name),
+        "headers": [name for name in GENERATED_FILES if name.endswith((".h", ".hpp"))],
+        "flash_base": rp2040.FLASH_BASE,
+        "flash_bytes": rp2040.FLASH_BYTES,
+        "sram_base": rp2040.SRAM_BASE,
+        "ram_bytes": rp2040.RAM_BYTES,
+        "scratch_x_base": rp2040.SCRATCH_X_BASE,
+        "scratch_y_base": rp2040.SCRATCH_Y_BASE,
+        "scratch_bytes": rp2040.SCRATCH_BYTES,
+        "stack_bytes": rp2040.STACK_BYTES,
+    }
+
+
+def render_target(robot: RobotConfig) -> dict[str, str]:
+    """The bare test image's linker script and startup by name, in TARGET_FILES order."""
+    context = target_context(robot)
+    return {name: render(f"target/{name}", context) for name in TARGET_FILES}
 
 
 def write_all(robot: RobotConfig, out_dir: str | Path) -> list[Path]:
