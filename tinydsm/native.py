@@ -127,16 +127,18 @@ class NativeAgent:
 
     def replay(self, poses: list[PosePacket]) -> StepResult:
         """One step on recorded packets, in one call (``dsm_replay_step``)."""
-        rec = self.ffi.new("dsm_pose[]", max(len(poses), 1))
-        for j, p in enumerate(poses):
-            rec[j].x, rec[j].y, rec[j].psi, rec[j].seq = p.x, p.y, p.psi, p.seq
-        code = self.lib.dsm_replay_step(self._buf, len(self.image), rec, len(poses), self._actions,
-                                        MAX_ACTIONS, self._info)
-        self._check(code, "dsm_replay_step")
+        self.advance(poses)
         a = self._actions
         acts = [(MotorCommand(a[2 * j].force, a[2 * j].tau_ms), MotorCommand(a[2 * j + 1].force, a[2 * j + 1].tau_ms))
                 for j in range(self._info.n_actions)]
         return self._result(poses[:self._info.n_poses], acts)
+
+    def advance(self, poses: list[PosePacket]) -> None:
+        """``replay`` without building a StepResult: the packets in, one runtime call, its code checked."""
+        rec = self.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in poses] or 1)
+        code = self.lib.dsm_replay_step(self._buf, len(self.image), rec, len(poses), self._actions,
+                                        MAX_ACTIONS, self._info)
+        self._check(code, "dsm_replay_step")
 
     # --- helpers ---------------------------------------------------------------------------
 
