@@ -317,8 +317,9 @@ uint8_t dsm_random_update(uint8_t *image, uint32_t image_bytes, uint32_t offset,
  * 66 ACTIONS_FULL (it executed more actions than the replay buffer holds), 67 IMAGE_SIZE,
  * 68 IMAGE_MAGIC, 69 IMAGE_VERSION, 70 PLAN_HASH (the image was not written under this
  * config), 71 POOL_EMPTY (nothing to develop; the model raises RuntimeError), 72 CORRUPT (an
- * offset or index in the image is out of range), 73 ARGUMENT (a null pointer). A check may
- * also return an allocator's Invariant (32..63). After a failed step the image holds the
+ * offset or index in the image is out of range), 73 ARGUMENT (a null pointer), 74 BOOKKEEPING
+ * (MemoryStats.in_use or a learner slot's live bit disagrees with the records held). A check
+ * may also return an allocator's Invariant (32..63). After a failed step the image holds the
  * step's writes so far, as the model's would after it raised. */
 
 /* dsm_pose is the units' pose packet (above). */
@@ -370,7 +371,8 @@ uint32_t dsm_plan_hash(void);
 uint8_t dsm_init(uint8_t *image, uint32_t image_bytes, uint64_t seed);
 
 /* 0 when the image is this config's: size, magic, version, plan hash, every allocator's
- * invariants, each created skill's table offsets in range; else the first failure's code.
+ * invariants, each created skill's table offsets in range, the in-use bytes and learner slots
+ * (MemoryMap.check_invariants); else the first failure's code.
  * O(image). Reads only. */
 uint8_t dsm_check_image(const uint8_t *image, uint32_t image_bytes);
 

@@ -240,14 +240,41 @@ uint8_t Agent::check() {
     if (inv != 0u) {
         return inv;
     }
+    // MemoryMap.check_invariants' own bookkeeping: in_use is MM plus every held record as
+    // allocated, and each learner slot's live bit says whether its record is held. Which
+    // records are held the image says: the startup ones, a created skill's, its learner while
+    // FLAG_LEARNER_LIVE is set.
+    uint64_t in_use = cfg_.regions.mm_bytes;
+    for (uint32_t r = 0; r < cfg_.n_startup; ++r) {
+        in_use += mem_.block_bytes(r);
+    }
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
-        if (created(i)) {
-            Slot s{};
-            const StepError e = slot(i, s);
-            if (e != StepError::OK) {
-                return static_cast<uint8_t>(e);
+        const SkillShape& sh = cfg_.shapes[i];
+        if (!created(i)) {
+            if (sh.rec_learner != NO_PLAN && cfg_.regions.slots != NO_PLAN && mem_.slot_live(sh.rec_learner)) {
+                return static_cast<uint8_t>(StepError::BOOKKEEPING);
+            }
+            continue;
+        }
+        Slot s{};
+        const StepError e = slot(i, s);
+        if (e != StepError::OK) {
+            return static_cast<uint8_t>(e);
+        }
+        const uint32_t parts[4] = {sh.rec_state, sh.rec_fitness, sh.rec_steps, sh.rec_sched};
+        for (uint32_t r : parts) {
+            in_use += r == NO_PLAN ? 0u : mem_.block_bytes(r);
+        }
+        if (sh.rec_learner != NO_PLAN) {
+            const bool live = s.learner != nullptr;
+            in_use += live ? mem_.block_bytes(sh.rec_learner) : 0u;
+            if (cfg_.regions.slots != NO_PLAN && mem_.slot_live(sh.rec_learner) != live) {
+                return static_cast<uint8_t>(StepError::BOOKKEEPING);
             }
         }
+    }
+    if (in_use != mem_.in_use_bytes()) {
+        return static_cast<uint8_t>(StepError::BOOKKEEPING);
     }
     return 0;
 }

@@ -161,6 +161,19 @@ StepError MemoryMap::reacquire(uint32_t r, uint32_t slot_addr, uint32_t* addr) {
     return StepError::OK;
 }
 
+bool MemoryMap::slot_live(uint32_t r) const {
+    if (r >= plan_->n_records) {
+        return false;
+    }
+    const PlannedRecord& rec = plan_->records[r];
+    if (plan_->slots == NO_PLAN || rec.slot == NO_SLOT || rec.slot >= plan_->n_slots) {
+        return true;
+    }
+    return ((load_u32(image_.data + plan_->slots + 4u * (rec.slot / 32u)) >> (rec.slot % 32u)) & 1u) != 0u;
+}
+
+uint32_t MemoryMap::in_use_bytes() const { return load_u32(image_.data + plan_->stats + STATS_IN_USE); }
+
 uint8_t MemoryMap::check_invariants() const {
     for (uint32_t a = 0; a < plan_->n_arenas; ++a) {
         ArenaAllocator arena;

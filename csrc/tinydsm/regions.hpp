@@ -96,6 +96,16 @@ public:
     /// when a header lies outside the image. O(heap / min_block). Reads only.
     uint8_t check_invariants() const;
 
+    /// Bytes record `r` occupies as allocated (its arena's rounding or its buddy block), 0
+    /// for an index out of range. O(log N).
+    uint32_t block_bytes(uint32_t r) const { return r < plan_->n_records ? used_bytes(plan_->records[r]) : 0u; }
+
+    /// The live bit of record `r`'s learner slot (compact); true when the plan keeps none. O(1).
+    bool slot_live(uint32_t r) const;
+
+    /// MemoryStats.in_use: bytes of live blocks as allocated plus the MM region. O(1).
+    uint32_t in_use_bytes() const;
+
     const RegionPlan& plan() const { return *plan_; }
 
 private:

@@ -71,6 +71,8 @@ enum class StepError : uint8_t {
     POOL_EMPTY = 71,        ///< the skill pool is empty: nothing to develop (RuntimeError)
     CORRUPT = 72,           ///< an offset or index read from the image is out of range
     ARGUMENT = 73,          ///< a null pointer where the API needs an object
+    BOOKKEEPING = 74,       ///< MemoryStats.in_use or a learner slot's live bit disagrees with
+                            ///< the records the skill table holds (MemoryMap.check_invariants)
 };
 
 /// The result of alloc/free: `error == AllocError::OK` and the block's offset from the

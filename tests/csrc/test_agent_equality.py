@@ -28,6 +28,7 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of dsm_api.h (csrc/tinydsm/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
+BOOKKEEPING = 74
 MAX_ACTIONS = 128
 
 
@@ -251,3 +252,15 @@ def test_dsm_step_with_python_callbacks_is_the_replay(native):
         assert bytes(c.image) == bytes(agent.memory.sram), f"step {k}"
         assert given == [tuple((m.force, m.tau_ms) for m in a) for a in res.actions] and not packets
     assert lib.dsm_step(c.buf, len(c.image), ffi.NULL, c.info) == 73  # ARGUMENT
+
+
+def test_the_image_check_holds_the_maps_bookkeeping(native, mid_run):
+    """MemoryMap.check_invariants' own rules: in_use and the learner slots' live bits."""
+    lib, ffi = native.lib, native.ffi
+    image, _ = mid_run
+    meta = {what: addr for what, _, addr in Agent(load_robot(), 0).memory._plan.meta}
+    assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
+    for addr in (meta["memory stats"], meta["learner slots"]):  # in_use one unit off; a live bit flipped
+        bad = bytearray(image)
+        bad[addr] ^= 0x01
+        assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bad), len(bad)) == BOOKKEEPING
