@@ -88,8 +88,9 @@ def first_difference(py: bytes, c: bytes) -> int | None:
     return next(i for i, (x, y) in enumerate(zip(py, c)) if x != y)
 
 
-def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict[int, int]:
-    """Run both agents for ``steps`` steps; fail at the first difference. Returns event counts.
+def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict:
+    """Run both agents for ``steps`` steps; fail at the first difference. Returns the count of
+    each event code, and under ("selected", i) how often skill i was selected.
 
     ``payload`` = (step, grams) adds a load to the robot before that step (a load-change
     experiment, Sec. V-B): the packets change, the runtime only ever sees them."""
@@ -98,7 +99,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
     c = CAgent(native, seed)
     assert c.rc_init == 0
     assert first_difference(bytes(agent.memory.sram), bytes(c.image)) is None
-    seen: dict[int, int] = {}
+    seen: dict = {}
     for k in range(steps):
         if payload is not None and k == payload[0]:
             world.add_payload(payload[1])
@@ -117,6 +118,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
         assert c.executed() == [tuple((m.force, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
         for code, _ in res.codes:
             seen[code] = seen.get(code, 0) + 1
+        seen["selected", res.selected] = seen.get(("selected", res.selected), 0) + 1
     assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
     return seen
 
@@ -156,12 +158,16 @@ def test_the_thousand_skill_robot(native):
 
 
 def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
-    """Another IM parameter and a random initial A: the generated tables change, and the
-    runtime built from them follows the model step for step (a run that differs from the
-    built-in robot's from the first step on)."""
+    """Another IM parameter, a random initial A and a sequence that reads no pose between its
+    steps: the generated tables change, and the runtime built from them follows the model step
+    for step (a run that differs from the built-in robot's from the first step on)."""
     base = load_robot()
-    robot = dataclasses.replace(base, initial_action="random", im=dataclasses.replace(base.im, beta=2 * base.im.beta))
-    lockstep(module_for(robot, native), robot, seed=7, steps=100)
+    skills = tuple(dataclasses.replace(s, monitor_steps=False, repeat=2) if s.kind == "sequence" else s
+                   for s in base.skills)
+    robot = dataclasses.replace(base, initial_action="random", skills=skills,
+                                im=dataclasses.replace(base.im, beta=2 * base.im.beta))
+    seen = lockstep(module_for(robot, native), robot, seed=7, steps=300)
+    assert seen.get(("selected", len(robot.skills) - 1)), "the sequence was never executed"
     a, b = Agent(base, 7), Agent(robot, 7)
     assert bytes(a.memory.sram) != bytes(b.memory.sram)  # the plan hash differs
     wa, wb = World(base.world, 7), World(robot.world, 7)
