@@ -154,7 +154,8 @@ def test_a_robot_with_only_atomic_skills(native):
 def test_the_thousand_skill_robot(native):
     robot = with_copies(load_robot(), "ML", 995)
     assert len(robot.skills) == 1000
-    lockstep(module_for(robot, native), robot, seed=2, steps=25)
+    seen = lockstep(module_for(robot, native), robot, seed=2, steps=200)
+    assert seen.get(1, 0) > 900  # ML was learned and its copies entered the pool
 
 
 def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
