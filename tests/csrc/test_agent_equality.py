@@ -271,3 +271,31 @@ def test_the_image_check_holds_the_maps_bookkeeping(native, mid_run):
         bad = bytearray(image)
         bad[addr] ^= 0x01
         assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bad), len(bad)) == BOOKKEEPING
+
+
+INT32 = st.integers(-(2**31), 2**31 - 1)
+
+
+@given(data=st.data())
+def test_packets_outside_the_pose_domain_are_refused_alike(native, mid_run, data):
+    """A packet the reasoner may not use: the row is flagged, bad_poses counted, no decision
+    made, in both agents (docs/fixed-point.md, "Pose packets")."""
+    from tinydsm.replay import replay_step
+    from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket
+
+    image, poses = mid_run
+    robot = load_robot()
+    bad_value = {"x": st.one_of(st.just(POSE_XY_MAX + 1), INT32), "y": st.one_of(st.just(-POSE_XY_MAX - 1), INT32),
+                 "psi": st.one_of(st.just(PSI_MAX + 1), st.just(PSI_MIN - 1), INT32)}
+    packets = list(poses)
+    for j in data.draw(st.lists(st.integers(0, len(packets) - 1), min_size=1, max_size=len(packets), unique=True)):
+        name = data.draw(st.sampled_from(sorted(bad_value)))
+        packets[j] = dataclasses.replace(packets[j], **{name: data.draw(bad_value[name])})
+    agent = Agent.from_image(robot, image)
+    res, _ = replay_step(agent, [PosePacket(p.x, p.y, p.psi, p.seq) for p in packets])
+    c = CAgent(native, 0)
+    c.image[:] = image
+    assert c.replay(packets) == 0
+    assert bytes(c.image) == bytes(agent.memory.sram)
+    assert (c.info.selected, c.info.f_new, bool(c.info.accepted), c.events()) == (
+        res.selected, res.f_new, res.accepted, list(res.codes))
