@@ -4,7 +4,7 @@
  * with the include guard, <stdint.h> and the extern "C" block. Every function is total:
  * bad arguments give a return code, never a crash or undefined behaviour.
  *
- * Return codes are one byte, from three disjoint spaces (csrc/tinydsm/result.hpp):
+ * Return codes are one byte, from four disjoint spaces (csrc/tinydsm/result.hpp):
  * 0 success; 1..15 tinydsm::AllocError (the values of tinydsm.memory.AllocError);
  * 16..31 tinydsm::SpecError (settings or placement refused); 32..63 tinydsm::Invariant
  * (the values of tinydsm.memory.Invariant); 64..95 tinydsm::StepError (the agent section).
