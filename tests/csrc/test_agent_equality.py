@@ -28,6 +28,7 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of dsm_api.h (csrc/tinydsm/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
+BOOKKEEPING = 74
 MAX_ACTIONS = 128
 
 
@@ -87,8 +88,9 @@ def first_difference(py: bytes, c: bytes) -> int | None:
     return next(i for i, (x, y) in enumerate(zip(py, c)) if x != y)
 
 
-def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict[int, int]:
-    """Run both agents for ``steps`` steps; fail at the first difference. Returns event counts.
+def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict:
+    """Run both agents for ``steps`` steps; fail at the first difference. Returns the count of
+    each event code, and under ("selected", i) how often skill i was selected.
 
     ``payload`` = (step, grams) adds a load to the robot before that step (a load-change
     experiment, Sec. V-B): the packets change, the runtime only ever sees them."""
@@ -97,7 +99,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
     c = CAgent(native, seed)
     assert c.rc_init == 0
     assert first_difference(bytes(agent.memory.sram), bytes(c.image)) is None
-    seen: dict[int, int] = {}
+    seen: dict = {}
     for k in range(steps):
         if payload is not None and k == payload[0]:
             world.add_payload(payload[1])
@@ -116,6 +118,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
         assert c.executed() == [tuple((m.force, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
         for code, _ in res.codes:
             seen[code] = seen.get(code, 0) + 1
+        seen["selected", res.selected] = seen.get(("selected", res.selected), 0) + 1
     assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
     return seen
 
@@ -151,16 +154,21 @@ def test_a_robot_with_only_atomic_skills(native):
 def test_the_thousand_skill_robot(native):
     robot = with_copies(load_robot(), "ML", 995)
     assert len(robot.skills) == 1000
-    lockstep(module_for(robot, native), robot, seed=2, steps=25)
+    seen = lockstep(module_for(robot, native), robot, seed=2, steps=200)
+    assert seen.get(1, 0) > 900  # ML was learned and its copies entered the pool
 
 
 def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
-    """Another IM parameter and a random initial A: the generated tables change, and the
-    runtime built from them follows the model step for step (a run that differs from the
-    built-in robot's from the first step on)."""
+    """Another IM parameter, a random initial A and a sequence that reads no pose between its
+    steps: the generated tables change, and the runtime built from them follows the model step
+    for step (a run that differs from the built-in robot's from the first step on)."""
     base = load_robot()
-    robot = dataclasses.replace(base, initial_action="random", im=dataclasses.replace(base.im, beta=2 * base.im.beta))
-    lockstep(module_for(robot, native), robot, seed=7, steps=100)
+    skills = tuple(dataclasses.replace(s, monitor_steps=False, repeat=2) if s.kind == "sequence" else s
+                   for s in base.skills)
+    robot = dataclasses.replace(base, initial_action="random", skills=skills,
+                                im=dataclasses.replace(base.im, beta=2 * base.im.beta))
+    seen = lockstep(module_for(robot, native), robot, seed=7, steps=300)
+    assert seen.get(("selected", len(robot.skills) - 1)), "the sequence was never executed"
     a, b = Agent(base, 7), Agent(robot, 7)
     assert bytes(a.memory.sram) != bytes(b.memory.sram)  # the plan hash differs
     wa, wb = World(base.world, 7), World(robot.world, 7)
@@ -251,3 +259,43 @@ def test_dsm_step_with_python_callbacks_is_the_replay(native):
         assert bytes(c.image) == bytes(agent.memory.sram), f"step {k}"
         assert given == [tuple((m.force, m.tau_ms) for m in a) for a in res.actions] and not packets
     assert lib.dsm_step(c.buf, len(c.image), ffi.NULL, c.info) == 73  # ARGUMENT
+
+
+def test_the_image_check_holds_the_maps_bookkeeping(native, mid_run):
+    """MemoryMap.check_invariants' own rules: in_use and the learner slots' live bits."""
+    lib, ffi = native.lib, native.ffi
+    image, _ = mid_run
+    meta = {what: addr for what, _, addr in Agent(load_robot(), 0).memory._plan.meta}
+    assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
+    for addr in (meta["memory stats"], meta["learner slots"]):  # in_use one unit off; a live bit flipped
+        bad = bytearray(image)
+        bad[addr] ^= 0x01
+        assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bad), len(bad)) == BOOKKEEPING
+
+
+INT32 = st.integers(-(2**31), 2**31 - 1)
+
+
+@given(data=st.data())
+def test_packets_outside_the_pose_domain_are_refused_alike(native, mid_run, data):
+    """A packet the reasoner may not use: the row is flagged, bad_poses counted, no decision
+    made, in both agents (docs/fixed-point.md, "Pose packets")."""
+    from tinydsm.replay import replay_step
+    from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket
+
+    image, poses = mid_run
+    robot = load_robot()
+    bad_value = {"x": st.one_of(st.just(POSE_XY_MAX + 1), INT32), "y": st.one_of(st.just(-POSE_XY_MAX - 1), INT32),
+                 "psi": st.one_of(st.just(PSI_MAX + 1), st.just(PSI_MIN - 1), INT32)}
+    packets = list(poses)
+    for j in data.draw(st.lists(st.integers(0, len(packets) - 1), min_size=1, max_size=len(packets), unique=True)):
+        name = data.draw(st.sampled_from(sorted(bad_value)))
+        packets[j] = dataclasses.replace(packets[j], **{name: data.draw(bad_value[name])})
+    agent = Agent.from_image(robot, image)
+    res, _ = replay_step(agent, [PosePacket(p.x, p.y, p.psi, p.seq) for p in packets])
+    c = CAgent(native, 0)
+    c.image[:] = image
+    assert c.replay(packets) == 0
+    assert bytes(c.image) == bytes(agent.memory.sram)
+    assert (c.info.selected, c.info.f_new, bool(c.info.accepted), c.events()) == (
+        res.selected, res.f_new, res.accepted, list(res.codes))
