@@ -1,0 +1,54 @@
+"""The robots ``tinydsm verify`` is proven on: every learner, IM configuration and policy,
+a load change, a robot with only atomic skills, and the 1,000-skill robot.
+
+Used by ``bench/bench_verify.py`` (15-minute runs, 10 seeds each) and, shortened, by the
+test suite.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Callable
+
+from .config import Event, RobotConfig, load_robot
+from .paper import IM_CONFIG_NAMES, with_im_config
+from .scale import with_copies
+
+__all__ = ["VerifyCase", "CASES"]
+
+
+@dataclass(frozen=True)
+class VerifyCase:
+    name: str
+    robot: Callable[[], RobotConfig]
+    minutes: float = 15.0
+    events: tuple[Event, ...] = ()
+
+
+def _learner(kind: str) -> Callable[[], RobotConfig]:
+    return lambda: load_robot().with_learner(kind)
+
+
+def _im(name: str) -> Callable[[], RobotConfig]:
+    return lambda: with_im_config(load_robot(), name)
+
+
+def _paper() -> RobotConfig:
+    r = load_robot()
+    return dataclasses.replace(r, memory=dataclasses.replace(r.memory, policy="paper"))
+
+
+def _atomic() -> RobotConfig:
+    r = load_robot()
+    return dataclasses.replace(r, skills=tuple(s for s in r.skills if s.kind.startswith("atomic")))
+
+
+CASES = (
+    *(VerifyCase(f"learner {k}", _learner(k)) for k in ("sa", "q", "random")),
+    *(VerifyCase(f"im {c}", _im(c)) for c in IM_CONFIG_NAMES if c != "baseline"),
+    VerifyCase("policy paper", _paper),
+    VerifyCase("load change", load_robot, events=(Event(at_ms=390_000, kind="payload", grams=380.0),)),
+    VerifyCase("atomic skills only", _atomic),
+    VerifyCase("1,000 skills", lambda: with_copies(load_robot(), "ML", 995), minutes=5.0),
+)
