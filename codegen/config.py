@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from tinydsm import agent as agent_mod
 from tinydsm import skills as skills_mod
-from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, SKILL_KINDS, RobotConfig, SkillSpec
+from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
 from tinydsm.kg import NO_SKILL, KnowledgeGraph
 from tinydsm.layout import Layout
 from tinydsm.memory.plan import PLAN_MODULES

@@ -137,7 +137,7 @@ def test_random_propose_and_update(native, ranges, f_cur, f_new, state, data):
 
 def test_a_sequence_of_steps_stays_identical(native):
     """Twenty propose/update rounds in a row from init: the states the agent really visits."""
-    ffi, lib = native.ffi, native.lib
+    lib = native.lib
     for name, module, params in (("sa", annealing, SaParams()), ("q", qlearning, QParams()), ("random", random, None)):
         for k, ranges in ((2, [(-FORCE_MAX, FORCE_MAX)] * 2), (1, [(0, TAU_MAX_MS)])):
             case = Case(native, module, k, params, {}, (11, 22, 33, 44))
