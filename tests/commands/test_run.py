@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from importlib import resources
 
 import pytest
 
@@ -64,3 +65,49 @@ def test_an_experiment_file_sets_the_health_scope(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "health" in err and "everything" in err and "Traceback" not in err
     assert not (tmp_path / "bad").exists()
+
+
+def test_the_native_agent_writes_the_same_trace_and_image(tmp_path):
+    for agent in ("python", "native"):
+        assert main(["run", "--minutes", "2", "--agent", agent, "--out", str(tmp_path / agent)]) == 0
+    for name in ("trace.jsonl", "image.bin"):
+        assert (tmp_path / "python" / name).read_bytes() == (tmp_path / "native" / name).read_bytes()
+
+
+def test_a_run_resumed_from_its_image_continues_from_its_step(tmp_path):
+    assert main(["run", "--minutes", "2", "--out", str(tmp_path / "a")]) == 0
+    steps = len((tmp_path / "a" / "trace.jsonl").read_text().splitlines())
+    image = tmp_path / "a" / "image.bin"
+    for agent in ("python", "native"):
+        assert main(["run", "--minutes", "1", "--resume", str(image), "--agent", agent,
+                     "--out", str(tmp_path / f"b-{agent}")]) == 0
+    rows = [json.loads(line) for line in (tmp_path / "b-python" / "trace.jsonl").read_text().splitlines()]
+    assert rows[0]["step"] == steps  # the image's step counter goes on
+    assert (tmp_path / "b-python" / "trace.jsonl").read_bytes() == (tmp_path / "b-native" / "trace.jsonl").read_bytes()
+
+
+@pytest.mark.parametrize("corrupt, key", [
+    (lambda b: b[:-8], "image"),  # another size
+    (lambda b: b[:4] + bytes([b[4] ^ 1]) + b[5:], "image.version"),
+    (lambda b: bytes(len(b)), "image.magic"),
+])
+def test_an_image_of_another_size_or_version_is_refused_with_one_line(tmp_path, capsys, corrupt, key):
+    assert main(["run", "--minutes", "0.2", "--out", str(tmp_path / "a")]) == 0
+    bad = tmp_path / "bad.bin"
+    bad.write_bytes(corrupt((tmp_path / "a" / "image.bin").read_bytes()))
+    capsys.readouterr()
+    assert main(["run", "--resume", str(bad), "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{key} = " in err[0]
+    assert not (tmp_path / "b").exists()
+
+
+def test_an_image_of_another_config_is_refused(tmp_path, capsys):
+    assert main(["run", "--minutes", "0.2", "--out", str(tmp_path / "a")]) == 0
+    other = tmp_path / "other.toml"  # the same layout, another threshold: only the plan hash differs
+    other.write_text(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+                     .replace("f_threshold = 0.95", "f_threshold = 0.9"))
+    capsys.readouterr()
+    assert main(["run", "--config", str(other), "--resume", str(tmp_path / "a" / "image.bin"),
+                 "--out", str(tmp_path / "b")]) == 2
+    assert "image.plan_hash" in capsys.readouterr().err
