@@ -153,7 +153,7 @@ def _check(path: Path, tmp_path: Path, capsys, must_name: str | None) -> None:
             if rc == 2:
                 assert not out.exists()
             elif "no masterable skills" not in stdout:
-                assert sorted(p.name for p in out.iterdir()) == ["development.png", "summary.json", "trace.jsonl"]
+                assert sorted(p.name for p in out.iterdir()) == ["development.png", "image.bin", "summary.json", "trace.jsonl"]
     # budget refuses over-budget plans with 2 after its report; the config itself is read alike
     assert rcs[1] == 2 or rcs[0] in (0, 2)
 

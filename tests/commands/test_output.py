@@ -12,7 +12,7 @@ def test_a_completed_run_moves_its_files_in_and_leaves_no_staging_folder(tmp_pat
     out.mkdir()
     (out / "old.txt").write_text("kept")
     assert main(["run", "--minutes", "0.05", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["development.png", "old.txt", "summary.json", "trace.jsonl"]
+    assert sorted(p.name for p in out.iterdir()) == ["development.png", "image.bin", "old.txt", "summary.json", "trace.jsonl"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
