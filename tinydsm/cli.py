@@ -28,6 +28,7 @@ COMMANDS = {
     "envelope": "does development complete on less kind hardware: world parameters over seeds",
     "scale": "a robot config with N skills of one kind, to run what the budget claims",
     "verify": "the Python and C++ agents in lockstep: images compared after every step",
+    "generate": "a Pico SDK 2.x firmware project of a robot config: HAL, pose link, DSM loop",
 }
 
 

@@ -24,7 +24,7 @@ __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
     "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
     "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "check_minutes", "MAX_MINUTES",
-    "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES",
+    "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES", "MotorPins", "PinMap", "GPIO_COUNT", "UART_PINS", "MAX_MOTORS",
 ]
 
 #: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
@@ -129,6 +129,42 @@ class LearnerParams:
     q: QParams = field(default_factory=QParams)
 
 
+#: GPIOs of the RP2040 (datasheet 1.4.3): GPIO0..GPIO29.
+GPIO_COUNT = 30
+#: The GPIOs whose function 2 is each UART's TX and RX (RP2040 datasheet, Table 2.7.1): the
+#: only pins a UART instance can drive. CTS/RTS are not used.
+UART_PINS = {0: {"tx": (0, 12, 16, 28), "rx": (1, 13, 17, 29)},
+             1: {"tx": (4, 8, 20, 24), "rx": (5, 9, 21, 25)}}
+#: Motors the firmware drives: a dsm_io command has two (csrc/dsm_api.h, dsm_motor cmd[2]).
+MAX_MOTORS = 2
+_BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotorPins:
+    """One motor's H-bridge inputs: a PWM pin for the duty, a GPIO for the direction."""
+
+    pwm: int  #: GPIO of the PWM output (every GPIO has a PWM channel: slice (pin >> 1) & 7)
+    dir: int  #: GPIO driven high for a negative force
+
+
+@dataclass(frozen=True, kw_only=True)
+class PinMap:
+    """The ``[pins]`` table: where the firmware's motors and pose link are wired (tinydsm generate).
+
+    The defaults are the built-in millirobot's: the link on UART0 at GPIO 0/1 (the Pico's
+    default stdio UART, so the boot line goes out on the link's TX), motor k of the SAS on
+    PWM GPIO 2 + 2k and direction GPIO 3 + 2k.
+    """
+
+    board: str = "pico"  #: PICO_BOARD of the generated project
+    uart: int = 0  #: the pose link's UART instance, 0 or 1
+    uart_tx: int = 0
+    uart_rx: int = 1
+    baud: int = 115_200
+    motors: tuple[tuple[str, MotorPins], ...] = ()  #: (actuator, pins) in [sas] actuator order
+
+
 @dataclass(frozen=True, kw_only=True)
 class RobotConfig:
     name: str
@@ -142,6 +178,7 @@ class RobotConfig:
     memory: MemoryConfig
     world: Any  #: emulator.params.WorldParams (the world is not part of the DSM)
     initial_action: str = "empty"  #: a new skill's A: "empty" (zero forces, shortest tau) or "random"
+    pins: PinMap = field(default_factory=PinMap)  #: the firmware's wiring (tinydsm generate)
 
     def skill(self, name: str) -> SkillSpec:
         for s in self.skills:
@@ -423,6 +460,59 @@ def _parse_memory(t: _Table) -> MemoryConfig:
     return _parse_dataclass(MemoryConfig, t, "memory")
 
 
+def _gpio(t: _Table, k: str, default: int) -> int:
+    return t.integer(k, default, lo=0, hi=GPIO_COUNT - 1)
+
+
+def _parse_pins(t: _Table, actuators: tuple[str, ...]) -> PinMap:
+    """The ``[pins]`` table for a body with ``actuators``. O(actuators).
+
+    A motor's entry is ``<actuator> = { pwm = P, dir = D }``; the first MAX_MOTORS actuators
+    default to PWM 2 + 2k and direction 3 + 2k, the others get no pins (generate refuses
+    them). Raises ConfigError naming the key: a pin outside GPIO 0..29, a UART pin its
+    instance cannot drive (UART_PINS), an unknown actuator, a pin used twice.
+    """
+    defaults = PinMap()
+    board = t.get("board", defaults.board, (str,))
+    if not board or not all(c.isascii() and (c.isalnum() or c in "_-") for c in board):
+        raise ConfigError(t.key("board"), board, "must be a Pico SDK board name (letters, digits, _ and -)")
+    uart = t.integer("uart", defaults.uart, lo=0, hi=1)
+    used: dict[int, str] = {}
+
+    def claim(key: str, pin: int) -> int:
+        if pin in used:
+            raise ConfigError(key, pin, f"GPIO {pin} is already used by {used[pin]}")
+        used[pin] = key
+        return pin
+
+    link = {}
+    for side in ("tx", "rx"):
+        key = f"uart_{side}"
+        pin = _gpio(t, key, UART_PINS[uart][side][0])
+        if pin not in UART_PINS[uart][side]:
+            allowed = ", ".join(map(str, UART_PINS[uart][side]))
+            raise ConfigError(t.key(key), pin, f"UART{uart} {side.upper()} is on GPIO {allowed} only")
+        link[key] = claim(t.key(key), pin)
+    baud = t.integer("baud", defaults.baud, lo=_BAUDS[0], hi=_BAUDS[-1])
+    if baud not in _BAUDS:
+        raise ConfigError(t.key("baud"), baud, f"must be one of {', '.join(map(str, _BAUDS))}")
+    for k in t.data:
+        if k not in t.used and k not in actuators:
+            raise ConfigError(t.key(k), t.data[k], f"is not a key of [pins] or an actuator of [sas] "
+                                                    f"({', '.join(actuators) or 'none'})")
+    motors = []
+    for i, name in enumerate(actuators):
+        if name not in t.data and i >= MAX_MOTORS:
+            continue
+        m = t.table(name)
+        pins = MotorPins(pwm=claim(m.key("pwm"), _gpio(m, "pwm", 2 + 2 * i)),
+                         dir=claim(m.key("dir"), _gpio(m, "dir", 3 + 2 * i)))
+        m.done()
+        motors.append((name, pins))
+    t.done()
+    return PinMap(board=board, uart=uart, baud=baud, motors=tuple(motors), **link)
+
+
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     """Validate a parsed robot TOML document into a RobotConfig (KG checks included)."""
     from emulator.params import (
@@ -464,6 +554,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
+        pins=_parse_pins(top.table("pins"), sas.names("actuators")),
     )
     sas.done()
     top.done()
