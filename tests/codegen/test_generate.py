@@ -1,0 +1,261 @@
+"""``tinydsm generate``: the Pico project is deterministic, minimal in its diffs, compiles
+for the host and the Cortex-M0+, and bad input writes nothing (exit 2, one line)."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import re
+import shutil
+import subprocess
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from codegen.pico import PROJECT_TEMPLATES, render_project
+from tinydsm.agent import memory_map
+from tinydsm.cli import main
+from tinydsm.commands.generate import MANIFEST, read_manifest
+from tinydsm.config import load_robot
+from tinydsm.errors import ConfigError
+from tinydsm.native_build import TARGET_FLAGS
+
+BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+HOST_FLAGS = ("-std=c++17", "-Wall", "-Wextra", "-Wconversion", "-Werror", "-fno-exceptions", "-fno-rtti")
+
+
+def config(tmp_path: Path, text: str, name: str = "robot.toml") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def generate(tmp_path: Path, *argv: str) -> tuple[int, Path]:
+    out = tmp_path / "fw"
+    return main(["generate", "-o", str(out), *argv]), out
+
+
+def tree(folder: Path) -> dict[str, bytes]:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("gen") / "fw"
+    assert main(["generate", "-o", str(out)]) == 0
+    return out
+
+
+# -- the contents --------------------------------------------------------------------------
+
+def test_the_project_holds_the_runtime_the_tables_and_the_firmware(project):
+    files = tree(project)
+    csrc = Path(__file__).resolve().parents[2] / "csrc"
+    for src in csrc.rglob("*"):
+        if src.suffix in (".h", ".hpp", ".cpp"):
+            assert files[f"runtime/{src.relative_to(csrc).as_posix()}"] == src.read_bytes()
+    for path in (*PROJECT_TEMPLATES.values(), "generated/dsm_layouts.hpp", "generated/dsm_config.hpp",
+                 "generated/dsm_config.cpp", MANIFEST):
+        assert path in files
+    assert read_manifest(project) == {p: hashlib.sha256(d).hexdigest() for p, d in files.items() if p != MANIFEST}
+
+
+def test_the_cmake_project_uses_the_sdk_by_reference(project):
+    cmake = (project / "CMakeLists.txt").read_text()
+    assert re.search(r"if\(NOT DEFINED ENV\{PICO_SDK_PATH\} AND NOT DEFINED PICO_SDK_PATH\)\s*\n\s*message\(FATAL_ERROR",
+                     cmake)
+    assert cmake.index("set(PICO_BOARD pico)") < cmake.index('include("${PICO_SDK_PATH}/external/pico_sdk_import.cmake")')
+    assert "add_library(tinydsm_core STATIC" in cmake and "pico_add_extra_outputs(millirobot_firmware)" in cmake
+    assert re.search(r"target_link_libraries\(millirobot_firmware tinydsm_core .*pico_stdlib hardware_pwm hardware_uart\)",
+                     cmake)
+    listed = set(re.findall(r"^\s+(runtime/\S+\.cpp)$", cmake, re.M))
+    assert listed == {p for p in tree(project) if p.startswith("runtime/") and p.endswith(".cpp")}
+    assert not any(name.endswith("pico_sdk_import.cmake") for name in tree(project))
+
+
+def test_the_image_and_the_budget_line_are_the_reports():
+    robot = load_robot()
+    report = memory_map(robot).report()
+    header = render_project(robot)["generated/dsm_firmware.hpp"].decode()
+    assert f"constexpr uint32_t IMAGE_BYTES = {report.total_bytes}u;" in header
+    for row in report.rows:
+        assert f"constexpr uint32_t {row.name.upper()}_BYTES = {row.used_bytes}u;" in header
+        assert f"{row.name} {row.used_bytes}" in header
+    assert "uint8_t dsm_image[fw::IMAGE_BYTES];" in render_project(robot)["src/main.cpp"].decode()
+
+
+def test_the_readme_tables_the_pins(project):
+    readme = (project / "README.md").read_text()
+    for row in ("| motor `m1` PWM (duty) | 2 |", "| motor `m2` direction (high: negative force) | 5 |",
+                "| link UART0 TX (to the radio's RX) | 0 |", "| link UART0 RX (from the radio's TX) | 1 |"):
+        assert row in readme
+
+
+# -- determinism and minimal diffs ----------------------------------------------------------
+
+def test_generating_twice_gives_identical_bytes(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main(["generate", "-o", str(a)]) == 0 and main(["generate", "-o", str(b)]) == 0
+    assert tree(a) == tree(b)
+    first = tree(a)
+    assert main(["generate", "-o", str(a)]) == 0  # over its own earlier output
+    assert tree(a) == first
+
+
+def test_a_changed_parameter_changes_only_its_tables(tmp_path):
+    edited = BUILTIN.replace("N_init = 50.0", "N_init = 40.0", 1)
+    assert edited != BUILTIN
+    a = render_project(load_robot(config(tmp_path, BUILTIN, "a.toml")))
+    b = render_project(load_robot(config(tmp_path, edited, "b.toml")))
+    changed = {p for p in a if a[p] != b[p]}
+    # the IM table's entry, and the plan hash, which covers the config (an image of
+    # another config is refused: dsm_check_image)
+    assert changed == {"generated/dsm_config.cpp", "generated/dsm_config.hpp"}
+    diffs = {}
+    for path in changed:
+        old, new = a[path].decode().splitlines(), b[path].decode().splitlines()
+        assert len(old) == len(new)
+        diffs[path] = [(o, n) for o, n in zip(old, new) if o != n]
+    assert diffs["generated/dsm_config.cpp"] == [("    c.im.N_init = 3276800;", "    c.im.N_init = 2621440;")]
+    assert [o.split(" = ")[0] for o, _ in diffs["generated/dsm_config.hpp"]] == ["constexpr uint32_t PLAN_HASH"]
+
+
+def test_a_moved_pin_changes_only_its_lines(tmp_path):
+    a = render_project(load_robot())
+    b = render_project(load_robot(config(tmp_path, BUILTIN + "\n[pins]\nm2 = { pwm = 6, dir = 7 }\n")))
+    changed = {p for p in a if a[p] != b[p]}
+    assert changed == {"generated/dsm_firmware.hpp", "README.md"}
+    lines = {"generated/dsm_firmware.hpp": 1, "README.md": 2}  # the MOTORS entry; the pin table's rows
+    for path in changed:
+        old, new = a[path].decode().splitlines(), b[path].decode().splitlines()
+        assert len(old) == len(new)
+        assert all("4" in o or "5" in o for o, n in zip(old, new) if o != n)
+        assert sum(o != n for o, n in zip(old, new)) == lines[path]
+
+
+# -- the [pins] table -------------------------------------------------------------------------
+
+def test_the_default_pins_are_the_millirobots():
+    pins = load_robot().pins
+    assert (pins.board, pins.uart, pins.uart_tx, pins.uart_rx, pins.baud) == ("pico", 0, 0, 1, 115_200)
+    assert [(n, m.pwm, m.dir) for n, m in pins.motors] == [("m1", 2, 3), ("m2", 4, 5)]
+
+
+@pytest.mark.parametrize("table, key", [
+    ("m1 = { pwm = 2, dir = 2 }", "pins.m1.dir"),
+    ("m2 = { pwm = 3, dir = 5 }", "pins.m2.pwm"),
+    ("m1 = { pwm = 0, dir = 3 }", "pins.m1.pwm"),
+    ("m1 = { pwm = 30, dir = 3 }", "pins.m1.pwm"),
+    ("uart_tx = 4", "pins.uart_tx"),
+    ("uart = 1", "pins.m2.pwm"),  # UART1's default TX, GPIO 4, is m2's default PWM
+    ("uart = 2", "pins.uart"),
+    ("baud = 1234", "pins.baud"),
+    ("m3 = { pwm = 8, dir = 9 }", "pins.m3"),
+    ("m1 = { pwm = 8, dir = 9, brake = 10 }", "pins.m1.brake"),
+    ("board = \"a b\"", "pins.board"),
+])
+def test_bad_pins_are_refused_naming_the_key(tmp_path, table, key):
+    with pytest.raises(ConfigError) as exc:
+        load_robot(config(tmp_path, BUILTIN + f"\n[pins]\n{table}\n"))
+    assert exc.value.key == key
+
+
+def test_the_uart_pins_follow_the_gpio_function_table(tmp_path):
+    robot = load_robot(config(tmp_path, BUILTIN + "\n[pins]\nuart = 1\nuart_tx = 8\nuart_rx = 9\n"))
+    assert (robot.pins.uart, robot.pins.uart_tx, robot.pins.uart_rx) == (1, 8, 9)
+    with pytest.raises(ConfigError, match="UART1 RX is on GPIO 5, 9, 21, 25 only"):
+        load_robot(config(tmp_path, BUILTIN + "\n[pins]\nuart = 1\nuart_tx = 8\nuart_rx = 1\n"))
+
+
+# -- bad input: exit 2, one line, nothing written ------------------------------------------------
+
+@pytest.mark.parametrize("text, key", [
+    (BUILTIN.replace('name = "millirobot"', 'name = "two words"', 1), "name"),
+    (BUILTIN + "\n[pins]\nm2 = { pwm = 2, dir = 7 }\n", "pins.m2.pwm"),
+    (BUILTIN.replace("[memory]\n", "[memory]\nsram_bytes = 17000\n", 1), "memory.sram_bytes"),
+])
+def test_bad_input_writes_nothing(tmp_path, capsys, text, key):
+    rc, out = generate(tmp_path, "--config", config(tmp_path, text))
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and f"error: {key}" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml"]  # no staging folder left either
+
+
+def test_an_over_budget_config_names_the_region(tmp_path, capsys):
+    text = BUILTIN.replace("[memory]\n", "[memory]\nsram_bytes = 17000\n", 1)
+    assert generate(tmp_path, "--config", config(tmp_path, text))[0] == 2
+    assert re.search(r"region \w+|\bAgent\b|\bSkills\b|\bScheduler\b", capsys.readouterr().err)
+
+
+def test_a_foreign_folder_is_refused_unless_forced(tmp_path, capsys):
+    out = tmp_path / "fw"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    assert main(["generate", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is not a tinydsm generate output" in err
+    assert tree(out) == {"notes.txt": b"mine\n"}
+    assert main(["generate", "-o", str(out), "--force"]) == 0
+    files = tree(out)
+    assert files["notes.txt"] == b"mine\n" and MANIFEST in files
+
+
+def test_an_edited_output_is_refused_and_an_empty_folder_is_filled(tmp_path, capsys):
+    out = tmp_path / "fw"
+    out.mkdir()
+    assert main(["generate", "-o", str(out)]) == 0
+    (out / "src" / "main.cpp").write_text("// mine\n")
+    assert main(["generate", "-o", str(out)]) == 2
+    assert "src/main.cpp was changed since it was generated" in capsys.readouterr().err
+    assert (out / "src" / "main.cpp").read_text() == "// mine\n"
+    assert main(["generate", "-o", str(out), "--force"]) == 0
+    assert (out / "src" / "main.cpp").read_text() != "// mine\n"
+
+
+def test_an_earlier_output_loses_the_files_the_new_one_lacks(tmp_path):
+    rc, out = generate(tmp_path)
+    (out / "runtime" / "tinydsm" / "gone.cpp").write_text("int x;\n")  # not in the manifest: not ours...
+    stale = tree(out)
+    assert rc == 0 and "runtime/tinydsm/gone.cpp" in stale
+    assert generate(tmp_path)[0] == 0  # ...but inside an unchanged output, replaced whole
+    assert "runtime/tinydsm/gone.cpp" not in tree(out)
+
+
+# -- it compiles: host and Cortex-M0+ ----------------------------------------------------------------
+
+def _sources(project: Path) -> list[Path]:
+    """The core's and the parser's sources: everything but main.cpp, which needs the SDK."""
+    return [*sorted((project / "runtime").rglob("*.cpp")), project / "generated" / "dsm_config.cpp",
+            project / "src" / "uart_frame.cpp"]
+
+
+def _includes(project: Path) -> list[str]:
+    return [f"-I{project / d}" for d in ("runtime", "generated", "src")]
+
+
+@pytest.mark.skipif(shutil.which("g++") is None, reason="no host g++")
+def test_the_core_and_the_parser_compile_for_the_host(project, tmp_path):
+    probe = tmp_path / "firmware_header.cpp"  # the firmware header's static_asserts, too
+    probe.write_text('#include "dsm_firmware.hpp"\n#include "uart_frame.hpp"\n')
+    for src in [*_sources(project), probe]:
+        subprocess.run(["g++", *HOST_FLAGS, *_includes(project), "-c", str(src), "-o", str(tmp_path / "x.o")],
+                       check=True, capture_output=True, text=True)
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-g++") is None, reason="no arm-none-eabi-g++ (scripts/toolchain)")
+def test_the_core_and_the_parser_cross_compile_for_the_m0plus(project, tmp_path):
+    flags = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-Wall", "-Wextra", "-Werror", "-fno-exceptions", "-fno-rtti",
+             "-std=c++17")
+    assert set(flags) <= set(TARGET_FLAGS) | {"-std=c++17"}
+    probe = tmp_path / "firmware_header.cpp"
+    probe.write_text('#include "dsm_firmware.hpp"\n')
+    for src in [*_sources(project), probe]:
+        subprocess.run(["arm-none-eabi-g++", *flags, *_includes(project), "-c", str(src),
+                        "-o", str(tmp_path / "x.o")], check=True, capture_output=True, text=True)
+
+
+def test_a_body_without_motors_is_refused():
+    robot = dataclasses.replace(load_robot(), pins=dataclasses.replace(load_robot().pins, motors=()))
+    with pytest.raises(ConfigError, match="sas.actuators"):
+        render_project(robot)
