@@ -129,10 +129,10 @@ class LearnerParams:
     q: QParams = field(default_factory=QParams)
 
 
-#: GPIOs of the RP2040 (datasheet 1.4.3): GPIO0..GPIO29.
+#: GPIOs of the RP2040: GPIO0..GPIO29.
 GPIO_COUNT = 30
-#: The GPIOs whose function 2 is each UART's TX and RX (RP2040 datasheet, Table 2.7.1): the
-#: only pins a UART instance can drive. CTS/RTS are not used.
+#: The GPIOs whose function 2 is each UART's TX and RX (the RP2040 datasheet's GPIO function
+#: table, section 2.19.2): the only pins a UART instance can drive. CTS/RTS are not used.
 UART_PINS = {0: {"tx": (0, 12, 16, 28), "rx": (1, 13, 17, 29)},
              1: {"tx": (4, 8, 20, 24), "rx": (5, 9, 21, 25)}}
 #: Motors the firmware drives: a dsm_io command has two (csrc/dsm_api.h, dsm_motor cmd[2]).

@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import UsageError
-from .common import add_config, robot_from
+from .common import _sigint_deferred, add_config, robot_from
 
 __all__ = ["add_arguments", "run", "MANIFEST", "manifest_text", "read_manifest", "write_project"]
 
@@ -33,7 +33,7 @@ _HEADER = "tinydsm-generated 1"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
-    p.add_argument("-o", "--output", metavar="DIR", required=True, help="the project folder to write")
+    p.add_argument("-o", "--out", metavar="DIR", required=True, help="the project folder to write")
     p.add_argument("--force", action="store_true",
                    help="write into a folder that exists and is not an unchanged tinydsm output "
                         "(its other files are kept)")
@@ -119,36 +119,42 @@ def write_project(files: dict[str, bytes], out: Path, *, force: bool = False) ->
             target = stage / path
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(data)
-        if replace:
-            old = None
-            if out.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name}.", suffix=".old", dir=parent))
-                os.replace(out, old / "project")
-            try:
-                os.replace(stage, out)
-            except OSError:
-                if old is not None:
-                    os.replace(old / "project", out)
-                raise
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
-        else:
-            for path in files:
-                (out / path).parent.mkdir(parents=True, exist_ok=True)
-                os.replace(stage / path, out / path)
+        with _sigint_deferred():  # complete: a Ctrl-C now must not split the swap
+            _install(stage, out, files, replace, parent)
     except OSError as exc:
         raise UsageError("-o", str(out), f"cannot write: {exc.strerror or exc}") from None
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
 
+def _install(stage: Path, out: Path, files: dict[str, bytes], replace: bool, parent: Path) -> None:
+    """Swap the staged project for ``out`` (``replace``) or move its files into ``out``."""
+    if replace:
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name}.", suffix=".old", dir=parent))
+            os.replace(out, old / "project")
+        try:
+            os.replace(stage, out)
+        except OSError:
+            if old is not None:
+                os.replace(old / "project", out)
+            raise
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    else:
+        for path in files:
+            (out / path).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(stage / path, out / path)
+
+
 def run(args: argparse.Namespace) -> int:
     from codegen.pico import render_project
     from codegen.render import GENERATOR
 
-    if not args.output:
-        raise UsageError("-o", args.output, "must name a folder")
-    out = Path(args.output)
+    if not args.out:
+        raise UsageError("-o", args.out, "must name a folder")
+    out = Path(args.out)
     _check_destination(out, args.force)  # refuse before the (longer) rendering
     robot = robot_from(args)  # refuses a plan over budget, naming the region
     files = render_project(robot)
