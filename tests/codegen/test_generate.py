@@ -18,7 +18,7 @@ from tinydsm.agent import memory_map
 from tinydsm.cli import main
 from tinydsm.commands.generate import MANIFEST, read_manifest
 from tinydsm.config import load_robot
-from tinydsm.errors import ConfigError
+from tinydsm.errors import BudgetError, ConfigError
 from tinydsm.native_build import TARGET_FLAGS
 
 BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
@@ -183,9 +183,12 @@ def test_bad_input_writes_nothing(tmp_path, capsys, text, key):
 
 
 def test_an_over_budget_config_names_the_region(tmp_path, capsys):
-    text = BUILTIN.replace("[memory]\n", "[memory]\nsram_bytes = 17000\n", 1)
-    assert generate(tmp_path, "--config", config(tmp_path, text))[0] == 2
-    assert re.search(r"region \w+|\bAgent\b|\bSkills\b|\bScheduler\b", capsys.readouterr().err)
+    path = config(tmp_path, BUILTIN.replace("[memory]\n", "[memory]\nsram_bytes = 17000\n", 1))
+    assert generate(tmp_path, "--config", path)[0] == 2
+    with pytest.raises(BudgetError) as exc:  # the memory map's own refusal, word for word
+        memory_map(load_robot(path))
+    err = capsys.readouterr().err
+    assert "does not fit: region " in str(exc.value) and f"error: {exc.value}" in err
 
 
 def test_a_foreign_folder_is_refused_unless_forced(tmp_path, capsys):

@@ -14,9 +14,13 @@ from pathlib import Path
 import pytest
 from elftools.elf.elffile import ELFFile
 
+from codegen.pico import render_project
+from codegen.render import GENERATOR
 from tinydsm.agent import memory_map
 from tinydsm.cli import main
+from tinydsm.commands.generate import MANIFEST, manifest_text, write_project
 from tinydsm.config import load_robot
+from tinydsm.scale import with_copies
 
 SDK = os.environ.get("PICO_SDK_PATH")
 ROOT = Path(__file__).resolve().parents[2]
@@ -41,13 +45,17 @@ def test_without_the_sdk_configuring_stops_with_a_message(tmp_path):
 
 @pytest.mark.skipif(SDK is None, reason="PICO_SDK_PATH is not set: no Pico SDK to build the firmware with "
                                         "(a 2.x checkout outside the repository; docs/generate.md)")
-def test_the_firmware_builds_with_the_pico_sdk(tmp_path):
+@pytest.mark.parametrize("copies", [0, 995], ids=["millirobot", "1000-skills"])
+def test_the_firmware_builds_with_the_pico_sdk(tmp_path, copies):
     sdk = Path(SDK).resolve()
     assert not sdk.is_relative_to(ROOT), "the Pico SDK must be checked out outside the repository"
     if shutil.which("arm-none-eabi-gcc") is None or shutil.which("cmake") is None:
         pytest.skip("no arm-none-eabi-gcc or cmake")
     out, build = tmp_path / "fw", tmp_path / "build"
-    assert main(["generate", "-o", str(out)]) == 0
+    robot = with_copies(load_robot(), "ML", copies)
+    files = render_project(robot)
+    files[MANIFEST] = manifest_text(files, GENERATOR, robot.name).encode()
+    write_project(files, out)
     # no picotool here: the ELF, bin and hex are built, the UF2 is not
     no_picotool = [] if shutil.which("picotool") else ["-DPICO_NO_PICOTOOL=1"]
     subprocess.run(["cmake", "-S", str(out), "-B", str(build), *no_picotool], check=True, capture_output=True,
@@ -58,4 +66,4 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path):
     elf = build / "millirobot_firmware.elf"
     size = subprocess.run(["arm-none-eabi-size", str(elf)], capture_output=True, text=True, check=True).stdout
     print(size)  # reported with -s
-    assert _object_sizes(elf, "dsm_image") == [memory_map(load_robot()).report().total_bytes]
+    assert _object_sizes(elf, "dsm_image") == [memory_map(robot).report().total_bytes]
