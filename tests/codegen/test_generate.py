@@ -11,9 +11,11 @@ import subprocess
 from importlib import resources
 from pathlib import Path
 
+import jinja2
 import pytest
 
-from codegen.pico import PROJECT_TEMPLATES, render_project
+from codegen.pico import PROJECT_TEMPLATES, firmware_context, render_project
+from codegen.render import render
 from tinydsm.agent import memory_map
 from tinydsm.cli import main
 from tinydsm.commands.generate import MANIFEST, read_manifest
@@ -22,6 +24,7 @@ from tinydsm.errors import BudgetError, ConfigError
 from tinydsm.native_build import TARGET_FLAGS
 
 BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+TEMPLATES = Path(__file__).resolve().parents[2] / "codegen" / "templates" / "pico"
 HOST_FLAGS = ("-std=c++17", "-Wall", "-Wextra", "-Wconversion", "-Werror", "-fno-exceptions", "-fno-rtti")
 
 
@@ -90,6 +93,16 @@ def test_the_readme_tables_the_pins(project):
     for row in ("| motor `m1` PWM (duty) | 2 |", "| motor `m2` direction (high: negative force) | 5 |",
                 "| link UART0 TX (to the radio's RX) | 0 |", "| link UART0 RX (from the radio's TX) | 1 |"):
         assert row in readme
+
+
+@pytest.mark.parametrize("template", sorted(PROJECT_TEMPLATES))
+def test_a_missing_variable_is_an_error(template):
+    context = firmware_context(load_robot())
+    used = [k for k in context if re.search(rf"\b{k}\b", (TEMPLATES / f"{template}.j2").read_text())]
+    assert used, template
+    del context[used[0]]
+    with pytest.raises(jinja2.UndefinedError):
+        render(f"pico/{template}", context)
 
 
 # -- determinism and minimal diffs ----------------------------------------------------------
