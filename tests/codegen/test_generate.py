@@ -275,3 +275,22 @@ def test_a_body_without_motors_is_refused():
     robot = dataclasses.replace(load_robot(), pins=dataclasses.replace(load_robot().pins, motors=()))
     with pytest.raises(ConfigError, match="sas.actuators"):
         render_project(robot)
+
+
+def test_ctrl_c_while_writing_leaves_the_earlier_output(tmp_path, monkeypatch, capsys):
+    rc, out = generate(tmp_path)
+    before = tree(out)
+    real = Path.write_bytes
+    written = []
+
+    def interrupted(self, data):
+        written.append(self)
+        if len(written) == 10:  # halfway through staging the new project
+            raise KeyboardInterrupt
+        return real(self, data)
+
+    monkeypatch.setattr(Path, "write_bytes", interrupted)
+    assert main(["generate", "-o", str(out), "--config", config(tmp_path, BUILTIN.replace("N_init = 50.0",
+                                                                                          "N_init = 40.0"))]) == 130
+    assert "interrupted; nothing written" in capsys.readouterr().err
+    assert tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["fw", "robot.toml"]
