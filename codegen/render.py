@@ -28,7 +28,11 @@ __all__ = ["GENERATED_FILES", "TARGET_FILES", "GENERATOR", "environment", "layou
 #: The files render_all produces, in order.
 GENERATED_FILES = ("dsm_layouts.hpp", "dsm_config.hpp", "dsm_config.cpp")
 #: The files of the bare test image render_target produces (templates/target/), in order.
-TARGET_FILES = ("link.ld", "startup.cpp")
+TARGET_FILES = ("link.ld", "startup.cpp", "mailbox.cpp")
+#: The bare test image's step mailbox: the most packets one step reads (a sequence reads
+#: one after each of its segments) and the most actions it executes.
+TARGET_MAILBOX_POSES = 64
+TARGET_MAILBOX_ACTIONS = 32
 #: The banner's name of the generator.
 GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 
@@ -114,6 +118,8 @@ def target_context(robot: RobotConfig) -> dict[str, object]:
         "scratch_y_base": rp2040.SCRATCH_Y_BASE,
         "scratch_bytes": rp2040.SCRATCH_BYTES,
         "stack_bytes": rp2040.STACK_BYTES,
+        "mailbox_poses": TARGET_MAILBOX_POSES,
+        "mailbox_actions": TARGET_MAILBOX_ACTIONS,
     }
 
 

@@ -111,8 +111,10 @@ class Target:
         self.uc = uc
         data_vma = self._load()
         uc.hook_add(UC_HOOK_BLOCK, self._on_block)
-        if "tdsm_crt_init" in self.symbols:
+        if "tdsm_crt_init" in self.symbols:  # its loops are O(static RAM): not held to the call limit
+            self.max_instructions = max(max_instructions, 64 * (rp2040.SRAM_END - rp2040.SRAM_BASE))
             self.call("tdsm_crt_init")
+            self.max_instructions = max_instructions
         else:  # an image without the rendered startup: initialise .data/.bss here
             for vaddr, data, memsz in data_vma:
                 uc.mem_write(vaddr, data + bytes(memsz - len(data)))

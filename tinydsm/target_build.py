@@ -28,7 +28,7 @@ from .config import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
 from .native_build import CSRC, TARGET_FLAGS
 
-__all__ = ["CXX", "BUILD_ROOT", "TARGET_CXXFLAGS", "LINK_FLAGS", "TargetBuild", "available", "build",
+__all__ = ["CXX", "BUILD_ROOT", "ENTRY_POINTS", "TARGET_CXXFLAGS", "LINK_FLAGS", "TargetBuild", "available", "build",
            "stack_usage"]
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -39,6 +39,8 @@ CXX = os.environ.get("ARM_CXX", "arm-none-eabi-g++")
 TARGET_CXXFLAGS = (*TARGET_FLAGS, "-ffunction-sections", "-fdata-sections", "-fstack-usage")
 #: The link: no crt0 (the startup is rendered), unreferenced sections dropped.
 LINK_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-nostartfiles", "-Wl,--gc-sections")
+#: The image's own entry points (codegen/templates/target/mailbox.cpp), kept like the C API.
+ENTRY_POINTS = ("dsm_target_init", "dsm_target_replay_step", "dsm_target_step")
 _UNDEFINED_WRAP = re.compile(r"undefined reference to `__wrap_(\w+)'")
 
 
@@ -96,7 +98,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     files |= {f"gen:{n}": t.encode() for n, t in generated.items()}
     files |= {f"target:{n}": t.encode() for n, t in target.items()}
     extra = tuple(Path(p) for p in extra_sources)
-    keep = tuple(f.name for f in functions()) + tuple(keep)
+    keep = tuple(f.name for f in functions()) + ENTRY_POINTS + tuple(keep)
     key = _key(files, extra, keep, trap_heap)
     root = BUILD_ROOT if root is None else root
     out_dir = root / key[:16]

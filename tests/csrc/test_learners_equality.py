@@ -18,7 +18,7 @@ from tinydsm.learners.proposal import half_width
 from tinydsm.rng import Rng
 from tinydsm.sas import FORCE_MAX, TAU_MAX_MS
 
-from .units import LEARNER_CODE, q_params, ranges_of, rng_of, sa_params
+from .units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
 
 OFFSET = 24  #: the record's image offset: away from 0, so an offset slip shows
 SLACK = 16  #: bytes after the record, which must stay untouched
@@ -67,13 +67,8 @@ class Case:
 
     def __init__(self, native, module, k: int, params, fields: dict, seed_words):
         self.native, self.module, self.k, self.params = native, module, k, params
-        layout = module.layout(k, params)
-        self.py_image = bytearray(b"\xa5" * (OFFSET + layout.size + SLACK))
-        self.rec = Record(self.py_image, OFFSET, layout)
-        self.rec.zero()
-        for name, value in fields.items():
-            for i, v in enumerate(value if isinstance(value, list) else [value]):
-                self.rec.set(name, v, i)
+        self.py_image = learner_image(module, k, params, fields, OFFSET, SLACK)
+        self.rec = Record(self.py_image, OFFSET, module.layout(k, params))
         self.c_image = native.ffi.new("uint8_t[]", len(self.py_image))
         native.ffi.memmove(self.c_image, bytes(self.py_image), len(self.py_image))
         self.py_rng = Rng(0)

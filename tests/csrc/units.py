@@ -45,3 +45,18 @@ def skill_spec(native, s: SkillSpec, base: int = NO_SKILL):
 
 def ranges_of(native, ranges):
     return native.ffi.new("dsm_range[]", [dict(lo=lo, hi=hi) for lo, hi in ranges] or [dict(lo=0, hi=0)])
+
+
+def learner_image(module, k: int, params, fields: dict, offset: int, slack: int) -> bytearray:
+    """An image holding one learner record at ``offset`` with ``fields`` set (the rest zero),
+    between bytes of 0xA5 (before it, and ``slack`` after it) that must stay untouched."""
+    from tinydsm.layout import Record
+
+    layout = module.layout(k, params)
+    image = bytearray(b"\xa5" * (offset + layout.size + slack))
+    rec = Record(image, offset, layout)
+    rec.zero()
+    for name, value in fields.items():
+        for i, v in enumerate(value if isinstance(value, list) else [value]):
+            rec.set(name, v, i)
+    return image

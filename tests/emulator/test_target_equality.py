@@ -16,7 +16,9 @@ from hypothesis import strategies as st
 
 from codegen.abi import RUNTIME_ABI
 from tests.emulator.three_way import Case, check_case, host_call, rng_of, rng_state, store_rng
+from tests.emulator.unit_cases import AGENT_CASES, UNIT_CASES
 from tinydsm.c_api import functions
+from tinydsm.config import load_robot
 from tinydsm.errors import BudgetError
 from tinydsm.layout import align_up
 from tinydsm.memory import ARENA_HEADER, ArenaAllocator, BuddyAllocator
@@ -102,6 +104,8 @@ CASES = [
     Case(name="dsm_rng_q16_range", args=_q16_range(), model=_rng("q16_range")),
     Case(name="dsm_buddy_meta_bytes", args=st.tuples(pow2 | u32, pow2 | st.integers(0, 64), pow2 | st.integers(0, 9)),
          model=_meta_bytes),
+    *UNIT_CASES,
+    *AGENT_CASES,
 ]
 #: The functions whose three-way check is an allocator sequence below.
 ALLOCATOR_FUNCTIONS = {f"dsm_{kind}_{op}" for kind, ops in
@@ -109,9 +113,13 @@ ALLOCATOR_FUNCTIONS = {f"dsm_{kind}_{op}" for kind, ops in
                         ("buddy", ("validate", "init", "alloc", "free", "check"))] for op in ops}
 
 
+#: The functions whose three-way check is the agent's lockstep below.
+STEP_FUNCTIONS = {"dsm_replay_step", "dsm_step"}
+
+
 def test_every_c_api_function_is_checked_three_ways():
     declared = {f.name for f in functions()}
-    covered = {c.name for c in CASES} | ALLOCATOR_FUNCTIONS
+    covered = {c.name for c in CASES} | ALLOCATOR_FUNCTIONS | STEP_FUNCTIONS
     assert declared - covered == set(), "add a Case (one line) for each"
     assert covered - declared == set()
 
@@ -121,6 +129,12 @@ def test_every_c_api_function_is_checked_three_ways():
 @settings(max_examples=40)
 def test_python_host_and_target_agree(native, target, case, data):
     check_case(native, target, case, data.draw(case.args))
+
+
+@pytest.mark.parametrize("case, args", [(c, a) for c in CASES for a in c.examples],
+                         ids=lambda v: v.name if isinstance(v, Case) else "")
+def test_python_host_and_target_agree_at_the_edges(native, target, case, args):
+    check_case(native, target, case, args)
 
 
 # -- the allocators on an image in target SRAM ---------------------------------------------
@@ -213,3 +227,45 @@ def test_the_buddy_heap_on_target_sram_holds_the_models_image(native, target, mi
             live = [o for o in live if o in py.ledger]
         s.same_images()
         assert s.call("dsm_buddy_check")[0] == 0
+
+
+# -- the agent's step: the mailbox of the target image -------------------------------------
+
+@pytest.mark.parametrize("entry", ["dsm_target_replay_step", "dsm_target_step"])
+def test_the_agent_steps_alike_three_ways(native, target, entry):
+    """The Python agent in the world, the host build replaying its packets and the target
+    image stepping on them (dsm_replay_step, or dsm_step through the callback dsm_io): the
+    same image, results and actions after every step."""
+    from emulator.target_agent import TargetAgent
+    from emulator.world import World
+    from tinydsm.agent import Agent
+    from tinydsm.native import NativeAgent
+
+    robot = load_robot()
+    py, world = Agent(robot, 3), World(robot.world, 3)
+    host, tgt = NativeAgent(robot, 3, module=native), TargetAgent(robot, 3, target=target)
+    assert tgt.image == bytes(host.image) == bytes(py.memory.sram)
+    for k in range(40):
+        res = py.step(world)
+        world.reset_if_near_wall()
+        h, t = host.replay(res.poses), tgt.replay(res.poses, entry=entry)
+        assert tgt.image == bytes(host.image) == bytes(py.memory.sram), f"step {k}"
+        for name in ("step", "selected", "f_new", "learning", "accepted"):
+            assert getattr(t, name) == getattr(h, name) == getattr(res, name), (k, name)
+        assert t.codes == h.codes == list(res.codes)[:64] and t.n_poses == len(res.poses), k
+        assert t.actions == h.actions == res.actions, k
+        assert t.pool_count == bin(res.pool).count("1"), k
+
+
+def test_a_mailbox_that_runs_short_says_so(target):
+    from emulator.target_agent import TargetAgent, TargetStepError
+    from emulator.world import World
+    from tinydsm.agent import Agent
+
+    robot = load_robot()
+    res = Agent(robot, 4).step(World(robot.world, 4))
+    for entry in ("dsm_target_replay_step", "dsm_target_step"):
+        tgt = TargetAgent(robot, 4, target=target)
+        with pytest.raises(TargetStepError) as e:
+            tgt.replay(res.poses[:-1], entry=entry)
+        assert e.value.code == 65  # REPLAY_EXHAUSTED

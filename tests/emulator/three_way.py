@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 from hypothesis import strategies as st
 
@@ -52,6 +52,7 @@ class Case:
     name: str  #: the C API function
     args: st.SearchStrategy  #: draws a tuple of its arguments
     model: Callable[..., object]  #: the Python model on copies of the same arguments
+    examples: Sequence[tuple] = ()  #: the edges, checked on every run
 
 
 def check_case(native, target, case: Case, args: tuple) -> None:

@@ -1,0 +1,110 @@
+"""The DSM agent on the Cortex-M0+: the bare target image's mailbox, stepped in unicorn.
+
+``TargetAgent(robot, seed)`` builds (or takes from the cache) the target image of
+``robot`` (tinydsm/target_build.py), loads it into a ``Target`` and runs
+``dsm_target_init`` on its static ``dsm_image``. ``replay(poses)`` writes a step's
+packets into the mailbox (``tdsm_poses``, ``tdsm_n_poses``), calls
+``dsm_target_replay_step`` (the runtime's own ``dsm_replay_step``) and reads back the
+step info, the actions and the whole image; ``target.last`` then holds the step's
+instructions, cycles and stack high-water mark. The mailbox's sizes are read from the
+ELF's symbols, so they are defined once (codegen/render.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+from tinydsm.config import RobotConfig
+from tinydsm.sas import MotorCommand, PosePacket
+
+from .structs import c_struct, pack, unpack
+from .target import CallStats, Target
+
+__all__ = ["TargetStep", "TargetAgent", "TargetStepError", "target_for"]
+
+
+class TargetStepError(RuntimeError):
+    """The target's step returned a code."""
+
+    def __init__(self, code: int, what: str) -> None:
+        from tinydsm.native import STEP_CODES
+
+        self.code = code
+        super().__init__(f"{what}: target code {code} ({STEP_CODES.get(code, 'allocator or spec')})")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TargetStep:
+    """What one step did on the target, as dsm_step_info says it, and what it cost."""
+
+    step: int
+    selected: int
+    f_new: int
+    learning: bool
+    accepted: bool
+    codes: list[tuple[int, int]]  #: the events (code, skill), at most 64
+    n_events: int
+    n_poses: int
+    pool_count: int
+    actions: list[tuple[MotorCommand, MotorCommand]]
+    cost: CallStats
+
+
+_TARGETS: dict[tuple[RobotConfig, str], Target] = {}
+
+
+def target_for(robot: RobotConfig, *, divider: str = "libgcc") -> Target:
+    """The loaded target image of ``robot``, built once and loaded once per process."""
+    key = (robot, divider)
+    if key not in _TARGETS:
+        from tinydsm import target_build
+
+        _TARGETS[key] = Target(target_build.build(robot).elf, divider=divider)
+    return _TARGETS[key]
+
+
+class TargetAgent:
+    """The C++ agent of ``robot`` on the Cortex-M0+ image, seeded. Not thread-safe: one
+    per Target at a time (the image is the target's static array)."""
+
+    def __init__(self, robot: RobotConfig, seed: int, *, target: Target | None = None) -> None:
+        self.target = target or target_for(robot)
+        t = self.target
+        self._image_at, self.image_bytes = t.symbols["dsm_image"], t.sizes["dsm_image"]
+        self._poses_at, self._n_poses_at = t.symbols["tdsm_poses"], t.symbols["tdsm_n_poses"]
+        self.max_poses = t.sizes["tdsm_poses"] // c_struct("dsm_pose").size
+        self._actions_at, self._info_at = t.symbols["tdsm_actions"], t.symbols["tdsm_info"]
+        self._info_bytes = c_struct("dsm_step_info").size
+        code, _ = t.call("dsm_target_init", seed & 0xFFFF_FFFF, seed >> 32)
+        if code & 0xFF:
+            raise TargetStepError(code & 0xFF, "dsm_target_init")
+
+    @property
+    def image(self) -> bytes:
+        """The whole DSM image in target SRAM, read now. O(image)."""
+        return self.target.read(self._image_at, self.image_bytes)
+
+    def replay(self, poses: Sequence[PosePacket], *, entry: str = "dsm_target_replay_step") -> TargetStep:
+        """One step on recorded packets. Raises TargetStepError on a code (ValueError when
+        the step has more packets than the mailbox holds), TargetFault when the code faults."""
+        if len(poses) > self.max_poses:
+            raise ValueError(f"{len(poses)} packets: the target mailbox holds {self.max_poses}")
+        t = self.target
+        t.write(self._poses_at, b"".join(pack("dsm_pose", x=p.x, y=p.y, psi=p.psi, seq=p.seq) for p in poses))
+        t.write(self._n_poses_at, len(poses).to_bytes(4, "little"))
+        code, _ = t.call(entry)
+        cost = t.last
+        if code & 0xFF:
+            raise TargetStepError(code & 0xFF, entry)
+        info = unpack("dsm_step_info", t.read(self._info_at, self._info_bytes))
+        raw = t.read(self._actions_at, 16 * info["n_actions"])
+        motors = [unpack("dsm_motor", raw[8 * j:8 * j + 8]) for j in range(2 * info["n_actions"])]
+        acts = [(MotorCommand(motors[2 * j]["force"], motors[2 * j]["tau_ms"]),
+                 MotorCommand(motors[2 * j + 1]["force"], motors[2 * j + 1]["tau_ms"]))
+                for j in range(info["n_actions"])]
+        events = [(e["code"], e["skill"]) for e in info["events"][:min(info["n_events"], 64)]]
+        return TargetStep(step=info["step"], selected=info["selected"], f_new=info["f_new"],
+                          learning=bool(info["learning"]), accepted=bool(info["accepted"]), codes=events,
+                          n_events=info["n_events"], n_poses=info["n_poses"], pool_count=info["pool_count"],
+                          actions=acts, cost=cost)

@@ -1,0 +1,140 @@
+"""What each C API function returns, from the model: tinydsm's own functions, and where the
+model raises outside a function's domain, the value the runtime's header states instead
+(csrc/dsm_api.h). Shared by the host equality tests and the three-way target tests."""
+
+from __future__ import annotations
+
+from tinydsm import fixed
+from tinydsm.fitness import E_CLAMP, error, fitness as _fitness
+from tinydsm.fixed import (CORDIC_ATAN_Q24, CORDIC_GAIN_Q30, DEG_180, DEG_360, EXP2_TABLE_Q30, LOG2E_Q30, Q16_HALF,
+                           Q16_MAX, Q16_MIN, Q16_ONE, Q48_MUL_PRODUCT_MAX)
+from tinydsm.layout import Record
+from tinydsm.learners.proposal import half_width
+from tinydsm.motivation import select as _select
+from tinydsm.reasoner import Motion, observe as _observe
+from tinydsm.sas import PosePacket, pose_in_domain
+from tinydsm.skills import actions as _actions, n_params
+
+INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
+NO_SKILL = 0xFFFF
+#: SpecError (csrc/tinydsm/result.hpp): a record outside the image, a k without a record.
+PLACEMENT, SHAPE = 19, 20
+#: StepError: the image's size, magic, version and plan hash.
+IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 67, 68, 69, 70
+
+q16_sat = fixed.q16_sat
+rotate_deg = fixed.q16_rotate_deg
+__all__ = ["fixed", "q16_sat", "rotate_deg", "div_round_away", "q48_mul", "motivation", "fixed_table", "observe",
+           "pose_in_domain", "fitness_error", "fitness", "select", "actions", "half_width", "learner_record_bytes",
+           "learner_placement", "record", "check_image", "image_plan_hash"]
+
+
+def _sat64(v: int) -> int:
+    return max(INT64_MIN, min(INT64_MAX, v))
+
+
+def div_round_away(num: int, den: int) -> int:
+    """0 for den = 0; the model's quotient saturated to int64 (INT64_MIN / -1)."""
+    return 0 if den == 0 else _sat64(fixed.div_round_away(num, den))
+
+
+def q48_mul(a: int, b: int) -> int:
+    """Outside |a * b| <= Q48_MUL_PRODUCT_MAX: saturated by the product's sign."""
+    try:
+        return fixed.q48_mul(a, b)
+    except ValueError:
+        return INT64_MAX if (a < 0) == (b < 0) else INT64_MIN
+
+
+def motivation(n: int, p: int, d: int) -> int:
+    """tinydsm.motivation.motivation with the runtime's saturating products."""
+    return q48_mul(q48_mul(n, p), d)
+
+
+def fixed_table(which: int) -> list[int]:
+    """dsm_fixed_table's tables by number; [] for an unknown one."""
+    return {0: list(EXP2_TABLE_Q30), 1: list(CORDIC_ATAN_Q24), 2: [LOG2E_Q30, CORDIC_GAIN_Q30],
+            3: [Q16_ONE, Q16_HALF, Q16_MAX, Q16_MIN, DEG_180, DEG_360, Q48_MUL_PRODUCT_MAX]}.get(which, [])
+
+
+def observe(start: PosePacket, end: PosePacket) -> Motion | None:
+    """The motion, or None (code 1) when a packet is outside the pose domain."""
+    if not (pose_in_domain(start) and pose_in_domain(end)):
+        return None
+    return _observe(start, end)
+
+
+def fitness_error(t: int, r: int, o: int) -> int:
+    """A negative range (outside the domain) gives the clamp."""
+    return E_CLAMP if r < 0 else error(t, r, o)
+
+
+def fitness(t: list[int], r: list[int], o: list[int]) -> int:
+    """No observations give 0 (the model divides by zero)."""
+    return 0 if not t else _fitness(t, r, o)
+
+
+def select(candidates: list[int], m: list[int], rng) -> int:
+    """An empty pool gives NO_SKILL and draws nothing."""
+    return NO_SKILL if not candidates else _select(candidates, m, rng)
+
+
+def actions(spec, params: list[int], base: list[int]):
+    """A's one action of an atomic or move skill; None for a sequence (returns 0)."""
+    if spec.kind == "sequence":
+        return None
+    (a,) = _actions(spec, params[:n_params(spec)], base)
+    return a
+
+
+def learner_record_bytes(learner: int, k: int) -> int:
+    """The record's size for learner code 1 sa, 2 q, 3 random and k in (1, 2); else 0."""
+    from tinydsm.config import QParams, SaParams
+    from tinydsm.learners import annealing, qlearning, random
+
+    module = {1: (annealing, SaParams()), 2: (qlearning, QParams()), 3: (random, None)}.get(learner)
+    if module is None or k not in (1, 2):
+        return 0
+    return module[0].layout(k, module[1]).size
+
+
+def learner_placement(module, k: int, params, image_bytes: int, offset: int) -> int:
+    """The runtime's check of a learner record (dsm_api_units.cpp check_record): SHAPE when
+    no record has k parameters, PLACEMENT when it is not 4-aligned inside the image; else 0."""
+    if k not in (1, 2):
+        return SHAPE
+    if offset % 4 or offset + module.layout(k, params).size > image_bytes:
+        return PLACEMENT
+    return 0
+
+
+def record(image: bytearray, offset: int, layout) -> Record:
+    return Record(image, offset, layout)
+
+
+def image_plan_hash(image: bytes) -> int:
+    return int.from_bytes(image[12:16], "little")
+
+
+def check_image(robot, image: bytes, image_bytes: int) -> int:
+    """dsm_check_image of a fresh image with at most its header changed: the first of size,
+    magic, version and plan hash that differs from a fresh image's (the fields Agent.from_image
+    checks, in its order), else 0. The model must refuse exactly the images given a code."""
+    from tinydsm.agent import Agent
+    from tinydsm.errors import ImageError
+
+    good = bytes(Agent(robot, 0).memory.sram)
+    code = next((c for c, at in ((IMAGE_MAGIC, 0), (IMAGE_VERSION, 4), (PLAN_HASH, 12))
+                 if image[at:at + 4] != good[at:at + 4]), 0)
+    if image_bytes != len(good):
+        code = IMAGE_SIZE
+    try:
+        Agent.from_image(robot, bytes(image[:image_bytes]))
+        refused = False
+    except (ImageError, ValueError):
+        refused = True
+    assert refused == (code != 0), (code, refused)
+    return code
+
+
+__all__ += ["half_width", "Q16_ONE"]

@@ -1,0 +1,31 @@
+"""The C API's structs as emulator/structs.py lays them out are the compiler's: every struct
+of csrc/dsm_api.h, its size and each field's offset, against the host build (cffi)."""
+
+from __future__ import annotations
+
+import pytest
+
+from emulator.structs import c_structs, pack, unpack
+
+
+@pytest.mark.parametrize("name", sorted(c_structs()))
+def test_every_struct_has_the_compilers_layout(native, name):
+    s = c_structs()[name]
+    ffi = native.ffi
+    host = dict(ffi.typeof(name).fields)
+    if any(host[f.name].type.kind in ("pointer", "function") for f in s.fields):  # a struct of host pointers (dsm_io) has the host's sizes; only its field order is checked
+        assert list(host) == [f.name for f in s.fields]
+        return
+    assert s.size == ffi.sizeof(name)
+    for f in s.fields:
+        assert f.offset == ffi.offsetof(name, f.name), (name, f.name)
+
+
+def test_pack_and_unpack_are_inverse_and_refuse_unknown_fields():
+    info = pack("dsm_step_info", step=7, selected=-1, n_events=2, events=[{"code": 3, "skill": 9}])
+    v = unpack("dsm_step_info", info)
+    assert (v["step"], v["selected"], v["n_events"], v["events"][0]) == (7, -1, 2,
+                                                                       {"code": 3, "reserved": 0, "skill": 9})
+    assert pack("dsm_step_info", v) == info
+    with pytest.raises(KeyError):
+        pack("dsm_pose", z=1)
