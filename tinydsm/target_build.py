@@ -79,11 +79,12 @@ def _key(files: dict[str, bytes], extra: tuple[Path, ...], keep: tuple[str, ...]
 
 
 def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tuple[str, ...] = (),
-          trap_heap: bool = True, root: Path | None = None) -> TargetBuild:
+          trap_heap: bool = True, root: Path | None = None, csrc: Path | None = None) -> TargetBuild:
     """The image for ``robot``, from the cache or freshly built (a few seconds).
 
     ``extra_sources`` are compiled into the image with the same flags and ``keep`` names
-    more symbols to keep (the tests' probes). Raises HeapError when a heap function is
+    more symbols to keep (the tests' probes); ``csrc`` replaces the runtime's sources (a
+    mutant's, in the tests). Raises HeapError when a heap function is
     reachable (with ``trap_heap``), subprocess.CalledProcessError with the compiler's or
     linker's output on any other failure, FileNotFoundError when the compiler is missing.
     The build happens in a temporary folder renamed into place, so a failed or concurrent
@@ -91,10 +92,11 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     """
     if not available():
         raise FileNotFoundError(f"{CXX} is not installed (scripts/toolchain installs it)")
+    src_root = CSRC if csrc is None else Path(csrc)
     generated = render_all(robot)
     target = render_target(robot)
-    files = {f"src:{p.relative_to(CSRC).as_posix()}": p.read_bytes()
-             for p in sorted(CSRC.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
+    files = {f"src:{p.relative_to(src_root).as_posix()}": p.read_bytes()
+             for p in sorted(src_root.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
     files |= {f"gen:{n}": t.encode() for n, t in generated.items()}
     files |= {f"target:{n}": t.encode() for n, t in target.items()}
     extra = tuple(Path(p) for p in extra_sources)
@@ -111,12 +113,12 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
         gen.mkdir()
         for name, text in {**generated, **target}.items():
             (gen / name).write_text(text)
-        sources = [*sorted(CSRC.rglob("*.cpp")), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"), *extra]
+        sources = [*sorted(src_root.rglob("*.cpp")), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"), *extra]
         objects = []
         for src in sources:
-            stem = src.relative_to(CSRC).as_posix() if src.is_relative_to(CSRC) else src.name
+            stem = src.relative_to(src_root).as_posix() if src.is_relative_to(src_root) else src.name
             obj = tmp / (stem.replace("/", "_") + ".o")
-            subprocess.run([CXX, *TARGET_CXXFLAGS, f"-I{CSRC}", f"-I{gen}", "-c", str(src), "-o", str(obj)],
+            subprocess.run([CXX, *TARGET_CXXFLAGS, f"-I{src_root}", f"-I{gen}", "-c", str(src), "-o", str(obj)],
                            check=True, capture_output=True, text=True, cwd=tmp)
             objects.append(str(obj))
         wraps = [f"-Wl,--wrap={name}" for name in HEAP_FUNCTIONS] if trap_heap else []

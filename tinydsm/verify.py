@@ -1,17 +1,19 @@
-"""Python against C++, image for image: the two agents in lockstep on one world.
+"""Python against C++, image for image: the agents in lockstep on one world.
 
 The Python agent (the specification) drives the world; the C++ agent built for
-the same config replays each step's packets (``dsm_replay_step``). After every
-step the two SRAM images must be equal byte for byte, and so must the step
-results and the motor commands. The first difference is reported as the step,
-the record and the field it lies in (decoded through the model's layouts),
-with both values.
+the same config replays each step's packets (``dsm_replay_step``), and with
+``target`` so does the Cortex-M0+ image of the same config in the emulator
+(emulator/target_agent.py: the same ``dsm_replay_step``, cross-compiled). After
+every step each side's SRAM image must equal the model's byte for byte, and so
+must the step results and the motor commands. The first difference is reported
+as the step, the side, the record and the field it lies in (decoded through the
+model's layouts), with both values.
 """
 
 from __future__ import annotations
 
 import struct
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Iterator
 
 from emulator.world import World
@@ -22,7 +24,10 @@ from .layout import CType, Layout
 from .memory.regions import MemoryMap
 from .native import NativeAgent
 
-__all__ = ["Divergence", "Located", "locate", "lockstep", "field_value", "VerifyRun"]
+__all__ = ["Divergence", "Located", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
+
+#: The sides a divergence names.
+HOST, TARGET = "C++", "Cortex-M0+"
 
 
 @dataclass(frozen=True)
@@ -47,13 +52,14 @@ class Divergence:
     where: Located | None = None
     python: int | None = None  #: the field's value in each image
     native: int | None = None
+    side: str = HOST  #: which side left the model: HOST or TARGET
 
     def line(self) -> str:
         if self.where is None:
             return f"diverged at step {self.step}: {self.what} {self.detail}"
         w = self.where
         return (f"diverged at step {self.step}: image byte {self.offset:#x} in {w.tag} ({w.layout}).{w.field}"
-                f": Python {self.python}, C++ {self.native}")
+                f": Python {self.python}, {self.side} {self.native}")
 
 
 def _field_at(layout: Layout, rel: int, prefix: str = "") -> tuple[str, int, CType | None]:
@@ -89,30 +95,45 @@ def field_value(image: bytes, where: Located) -> int | None:
     return None if fmt is None else struct.unpack_from("<" + fmt, image, where.offset)[0]
 
 
-def _image_divergence(t: int, py: Agent, nat: NativeAgent) -> Divergence | None:
-    a, b = bytes(py.memory.sram), bytes(nat.image)
+def _image_divergence(t: int, py: Agent, image: bytes, side: str = HOST) -> Divergence | None:
+    a, b = bytes(py.memory.sram), bytes(image)
     if a == b:
         return None
+    if len(a) != len(b):
+        return Divergence(t, "image", f"of {side}: {len(b)} bytes, the model's {len(a)}", side=side)
     off = next(i for i in range(len(a)) if a[i] != b[i])
     where = locate(py.memory, off)
     if where is None:
-        return Divergence(t, "image", f"byte {off:#x} outside every record", off)
-    return Divergence(t, "image", "", off, where, field_value(a, where), field_value(b, where))
+        return Divergence(t, "image", f"byte {off:#x} outside every record: Python {a[off]}, {side} {b[off]}", off,
+                          side=side)
+    return Divergence(t, "image", "", off, where, field_value(a, where), field_value(b, where), side=side)
 
 
-def _compare(t: int, py: Agent, res: StepResult, nat: NativeAgent, got: StepResult) -> Divergence | None:
-    d = _image_divergence(t, py, nat)
+def _compare(t: int, py: Agent, res: StepResult, image: bytes, got: Any, side: str = HOST) -> Divergence | None:
+    """The first difference of one side's step from the model's: its image, then ``got``'s
+    results (a StepResult, or the target's TargetStep: the same attributes), then actions."""
+    d = _image_divergence(t, py, image, side)
     if d is not None:
         return d
     for name in ("selected", "learning", "accepted", "f_new"):
         x, y = getattr(res, name), getattr(got, name)
         if x != y:
-            return Divergence(t, "result", f"{name}: Python {x}, C++ {y}")
-    if res.codes[:64] != got.codes:
-        return Divergence(t, "result", f"events: Python {res.events}, C++ {got.events}")
+            return Divergence(t, "result", f"{name}: Python {x}, {side} {y}", side=side)
+    if list(res.codes[:64]) != list(got.codes):
+        return Divergence(t, "result", f"events: Python {list(res.codes[:64])}, {side} {list(got.codes)}", side=side)
     if res.actions != got.actions:
-        return Divergence(t, "actions", f"Python {res.actions}, C++ {got.actions}")
+        return Divergence(t, "actions", f"Python {res.actions}, {side} {got.actions}", side=side)
     return None
+
+
+@dataclass(frozen=True)
+class StepCost:
+    """One step's cost on the target (emulator/target.py CallStats), by the selected skill."""
+
+    skill: str
+    instructions: int
+    cycles: int
+    stack_bytes: int
 
 
 @dataclass
@@ -123,24 +144,38 @@ class VerifyRun:
     steps: int = 0
     image_bytes: int = 0
     divergence: Divergence | None = None
+    sides: tuple[str, ...] = (HOST,)  #: compared with the model after every step
+    costs: list[StepCost] = field(default_factory=list)  #: each target step's (with a target)
 
     def as_json(self) -> dict[str, Any]:
-        d = {"seed": self.seed, "steps": self.steps, "image_bytes": self.image_bytes, "identical": self.divergence is None}
+        d = {"seed": self.seed, "steps": self.steps, "image_bytes": self.image_bytes, "sides": list(self.sides),
+             "identical": self.divergence is None}
         if self.divergence is not None:
             d["divergence"] = {k: v for k, v in asdict(self.divergence).items() if v is not None}
         return d
 
 
 def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event, ...] = (), *,
-             module: Any = None, on_step: Callable[[int], None] | None = None) -> VerifyRun:
-    """Run the Python agent in the world for ``minutes`` while the C++ agent replays its packets.
+             module: Any = None, target: Any = None, on_step: Callable[[int], None] | None = None) -> VerifyRun:
+    """Run the Python agent in the world for ``minutes`` while the C++ agent replays its packets,
+    and with ``target`` (an emulator Target loaded from this config's image, or True to
+    build one) the Cortex-M0+ image too; the target's cost of each step lands in ``costs``.
 
     Stops at the first divergence. ``module``: a built runtime (default: built for ``robot``).
+    A host step that returns a code raises NativeError; a target step that returns a code
+    or faults is a divergence of the target.
     """
     py, world = Agent(robot, seed), World(robot.world, seed)
     nat = NativeAgent(robot, seed, module=module)
-    run = VerifyRun(seed, image_bytes=len(py.memory.sram))
-    run.divergence = _image_divergence(-1, py, nat)  # step -1: the fresh images (dsm_init)
+    tgt = None
+    if target is not None and target is not False:
+        from emulator.target_agent import TargetAgent
+
+        tgt = TargetAgent(robot, seed, target=None if target is True else target)
+    run = VerifyRun(seed, image_bytes=len(py.memory.sram), sides=(HOST,) if tgt is None else (HOST, TARGET))
+    run.divergence = _image_divergence(-1, py, nat.image)  # step -1: the fresh images (dsm_init)
+    if run.divergence is None and tgt is not None:
+        run.divergence = _image_divergence(-1, py, tgt.image, TARGET)
     if run.divergence is not None:
         return run
     pending = sorted(events, key=lambda e: e.at_ms)
@@ -151,12 +186,27 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
         world.reset_if_near_wall()  # as a development run does between interactions
         got = nat.replay(res.poses)
         run.steps = t + 1
-        run.divergence = _compare(t, py, res, nat, got)
+        run.divergence = _compare(t, py, res, nat.image, got)
+        if run.divergence is None and tgt is not None:
+            run.divergence = _target_step(t, py, res, tgt, run)
         if run.divergence is not None:
             break
         if on_step is not None:
             on_step(world.time_ms)
     return run
+
+
+def _target_step(t: int, py: Agent, res: StepResult, tgt: Any, run: VerifyRun) -> Divergence | None:
+    from emulator.target import TargetFault
+    from emulator.target_agent import TargetStepError
+
+    try:
+        got = tgt.replay(res.poses)
+    except (TargetStepError, TargetFault, ValueError) as exc:
+        return Divergence(t, "result", f"the {TARGET} step failed: {exc}", side=TARGET)
+    cost = got.cost
+    run.costs.append(StepCost(py.kg.names[res.selected], cost.instructions, cost.cycles, cost.stack_bytes))
+    return _compare(t, py, res, tgt.image, got, TARGET)
 
 
 def _steps(world: World, minutes: float) -> Iterator[int]:

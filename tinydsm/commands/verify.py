@@ -1,9 +1,11 @@
 """``tinydsm verify``: the Python and C++ agents in lockstep, images compared after every step.
 
 For each seed the Python agent (the specification) develops in the world and the
-C++ runtime built for the same config replays each step's pose packets. It prints
-"identical: N steps, B-byte image" when every step's image, results and actions
-agree, else the first divergence (step, record, field, both values) and exits 1.
+C++ runtime built for the same config replays each step's pose packets; with
+``--target`` the Cortex-M0+ image of the same config replays them too, in the
+emulator (three ways). It prints "identical: N steps, B-byte image" when every
+step's image, results and actions agree on every side, else the first divergence
+(step, side, record, field, both values) and exits 1.
 """
 
 from __future__ import annotations
@@ -47,6 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="memory policy (default: the config's memory.policy)")
     p.add_argument("--experiment", metavar="F", help="experiment TOML whose [[events]] (a load change) apply")
     p.add_argument("--out", metavar="DIR", default=None, help="also write report.json into DIR")
+    p.add_argument("--target", action="store_true",
+                   help="also replay every step on the Cortex-M0+ image in the emulator (needs arm-none-eabi-g++)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,12 +69,13 @@ def run(args: argparse.Namespace) -> int:
     from ..native import module_for  # the runtime for this config: built now, before the runs
 
     module = module_for(robot)
+    target = _target(robot) if args.target else None
     runs = []
     total = args.seeds * args.minutes
     with progress(total, "verify", unit="min") as bar:
         for k, seed in enumerate(seed_range(args)):
             done = k * args.minutes
-            run_ = lockstep(robot, seed, args.minutes, events, module=module,
+            run_ = lockstep(robot, seed, args.minutes, events, module=module, target=target,
                             on_step=lambda t: bar.update(done + t / 60_000 - bar.n))
             runs.append(run_)
             if run_.divergence is not None:
@@ -82,11 +87,25 @@ def run(args: argparse.Namespace) -> int:
             write_json(out / "report.json", {
                 "robot": robot.name, "learner": robot.learner.kind, "policy": robot.memory.policy,
                 "im_config": args.im_config, "minutes": args.minutes, "seeds": [r.seed for r in runs],
+                "sides": ["Python", *runs[0].sides],
                 "steps": steps, "identical": first is None, "runs": [r.as_json() for r in runs]})
     if first is not None:
         print(f"seed {first.seed}: {first.divergence.line()}", file=sys.stderr)
         return DIVERGED
+    sides = " and ".join(["Python", *runs[0].sides])
     print(f"identical: {steps} steps, {runs[0].image_bytes}-byte image "
-          f"({len(runs)} seed{'s' if len(runs) > 1 else ''} x {args.minutes:g} min, {robot.learner.kind}, "
+          f"({sides}; {len(runs)} seed{'s' if len(runs) > 1 else ''} x {args.minutes:g} min, {robot.learner.kind}, "
           f"{robot.memory.policy}{', ' + args.im_config if args.im_config else ''})")
     return 0
+
+
+def _target(robot):
+    """The loaded Cortex-M0+ image of ``robot`` (built now, before the runs, or from the cache).
+    Raises UsageError when the ARM compiler is missing."""
+    from .. import target_build
+
+    if not target_build.available():
+        raise UsageError("--target", "on", f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
+    from emulator.target_agent import target_for
+
+    return target_for(robot)
