@@ -10,7 +10,8 @@ bootrom, where the run stops). A ``bytearray`` argument is an in/out buffer: cop
 scratch SRAM, passed by address, copied back; an ``int`` for a pointer is a target address.
 
 Each call is measured (``target.last``): instructions and cycles from a block hook and the
-table of emulator/cycles.py (``divider="sdk"`` charges a 32-bit division as the Pico SDK's
+table of emulator/cycles.py (and, with ``target.profile`` set to a dict, both per function
+of the image, each block charged to the function holding it: a self-cost profile) (``divider="sdk"`` charges a 32-bit division as the Pico SDK's
 hardware divider costs it, not as libgcc's loop), and the stack high-water mark, from
 painting the stack before the call and finding the lowest word that changed.
 
@@ -19,6 +20,7 @@ unicorn checks no ISA: it runs v7-M code on its M0 model. tinydsm.armv6m is the 
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -100,6 +102,12 @@ class Target:
                                 if divider == "sdk" else set())
         self._resume: int | None = None
         self.last: CallStats | None = None
+        #: None, or {function: [instructions, cycles]} accumulated over calls (self cost)
+        self.profile: dict[str, list[int]] | None = None
+        self._ranges = sorted((s.address & ~1, (s.address & ~1) + s.size, n) for n, s in syms.items()
+                              if s.defined and s.kind == "STT_FUNC" and s.size)
+        self._owner: dict[int, str] = {}
+        self._divider_owner = "?"
         self._costs: dict[int, BlockCost] = {}
         uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
         uc.ctl_set_cpu_model(UC_CPU_ARM_CORTEX_M0)
@@ -177,23 +185,46 @@ class Target:
         if cost is None or cost.size != size:
             cost = block_cost(bytes(uc.mem_read(address, size)), address)
             self._costs[address] = cost
+        prof = self.profile
         if self._resume is not None:  # inside a modelled division: instructions only
             if address != self._resume:
                 self._instructions += cost.instructions
+                if prof is not None:
+                    self._charge(self._divider_owner, cost.instructions, 0)
                 return
             self._resume = self._pending_branch = None  # back in the caller
         elif address in self._divide_entries:
             self._resume = uc.reg_read(UC_ARM_REG_LR) & ~1
             self._cycles += SDK_DIVIDE_CYCLES - 3  # the caller's BL is counted already
             self._instructions += cost.instructions
+            if prof is not None:
+                self._divider_owner = self._function_at(address)
+                self._charge(self._divider_owner, cost.instructions, SDK_DIVIDE_CYCLES - 3)
             return
-        if self._pending_branch == address:
+        taken = self._pending_branch == address
+        if taken:
             self._cycles += 1  # the previous block's conditional branch was taken
         self._pending_branch = cost.branch_target
         self._instructions += cost.instructions
         self._cycles += cost.cycles
+        if prof is not None:
+            self._charge(self._function_at(address), cost.instructions, cost.cycles + taken)
         if self._instructions > self.max_instructions:
             uc.emu_stop()
+
+    def _function_at(self, address: int) -> str:
+        """The function of the image holding ``address`` ("?" outside every sized one)."""
+        name = self._owner.get(address)
+        if name is None:
+            i = bisect.bisect_right(self._ranges, (address, 1 << 40, "")) - 1
+            name = self._ranges[i][2] if i >= 0 and self._ranges[i][0] <= address < self._ranges[i][1] else "?"
+            self._owner[address] = name
+        return name
+
+    def _charge(self, function: str, instructions: int, cycles: int) -> None:
+        row = self.profile.setdefault(function, [0, 0])  # type: ignore[union-attr]
+        row[0] += instructions
+        row[1] += cycles
 
     def call(self, name: str, *words: int) -> tuple[int, int]:
         """Call ``name`` with 32-bit argument words as AAPCS places them (the first four in

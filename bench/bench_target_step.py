@@ -1,0 +1,99 @@
+"""Cycles, instructions and stack of one DSM step on the Cortex-M0+, per selected skill.
+
+    python bench/bench_target_step.py [--minutes 15] [--seeds 3] [--learners sa,q] [--top 12]
+
+For each learner, whole runs (seeds 1..N) replayed three ways (emulator/step_costs.py:
+every measured step is checked against the model), each ``dsm_replay_step`` call on the
+target image measured: cycles min / median / max with libgcc's division (the bare image)
+and with the Pico SDK's hardware divider charged (``sdk``, as on the device), the median
+instruction count and the median time at 133 MHz (sdk). Then the stack's painted mark
+against -fstack-usage and the static bound, the image's flash, the issue's targets
+(median <= 13,300 cycles for atomic and move skills, <= 40,000 for a MOVE SQUARE step,
+flash <= 24 KB, stack <= 1 KiB) with the margin, and the self-cost profile of the sdk
+runs: the functions that dominate a step.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from emulator.step_costs import step_costs
+from emulator.target import Target
+from tinydsm import target_build as tb
+from tinydsm.config import load_robot
+from tinydsm.elf import elf_sizes
+from tinydsm.stack_bound import StackGraph, stack_graph
+
+CYCLE_TARGET, SEQUENCE_TARGET, FLASH_TARGET, STACK_TARGET = 13_300, 40_000, 24 * 1024, 1024
+#: The dsm_io implementations an indirect call of the step can reach (csrc/dsm_api_agent.cpp,
+#: codegen/templates/target/mailbox.cpp), by a fragment of their mangled names.
+IO_FUNCTIONS = ("replay_read_pose", "replay_execute", "callback_read_pose", "callback_execute",
+                "mailbox_read_pose", "mailbox_execute")
+
+
+def bound_through_io(graph: StackGraph, function: str) -> int | None:
+    """The static bound with every indirect call taken to reach any dsm_io implementation
+    (an over-approximation: the step's only indirect calls are the dsm_io callbacks)."""
+    io = frozenset(f for f in graph.frames if any(k in f for k in IO_FUNCTIONS))
+    user = frozenset(f for f in io if "mailbox_" in f)  # what the callback dsm_io's own pointers reach
+
+    def reach(f: str) -> frozenset[str]:
+        return user if "callback_" in f else io
+
+    calls = {f: frozenset(graph.calls.get(f, ())) | (reach(f) if f in graph.unknown else frozenset())
+             for f in set(graph.calls) | set(graph.unknown)}
+    return StackGraph(frames=graph.frames, calls=calls, unknown=frozenset()).bound(function)
+
+
+def _verdict(value: int, limit: int) -> str:
+    return f"ok ({limit - value:+,} under)" if value <= limit else f"MISSED by {value - limit:,} ({value / limit:.2f}x)"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--minutes", type=float, default=15.0)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--learners", default="sa,q")
+    ap.add_argument("--top", type=int, default=12)
+    args = ap.parse_args()
+    seeds = tuple(range(1, args.seeds + 1))
+    for learner in args.learners.split(","):
+        robot = load_robot().with_learner(learner)
+        built = tb.build(robot)
+        lib = step_costs(robot, seeds=seeds, minutes=args.minutes, divider="libgcc")
+        sdk_target = Target(built.elf, divider="sdk")
+        sdk_target.profile = {}
+        sdk = step_costs(robot, seeds=seeds, minutes=args.minutes, target=sdk_target)
+        print(f"\n== {learner}: {sdk.steps} steps ({len(seeds)} seeds x {args.minutes:g} min), every one identical "
+              f"three ways ==")
+        print(f"{'skill':<8} {'kind':<15} {'steps':>5} {'libgcc min/med/max':>24} {'sdk min/med/max':>24} "
+              f"{'instr':>7} {'us@133':>7}  target")
+        for spec in robot.skills:
+            a, b = lib.of(spec.name), sdk.of(spec.name)
+            if b is None:
+                print(f"{spec.name:<8} {spec.kind:<15} {0:>5}  (never selected)")
+                continue
+            limit = SEQUENCE_TARGET if spec.kind == "sequence" else CYCLE_TARGET
+            print(f"{spec.name:<8} {spec.kind:<15} {b.steps:>5} {f'{a.min:,}/{a.median:,}/{a.max:,}':>24} "
+                  f"{f'{b.min:,}/{b.median:,}/{b.max:,}':>24} {b.median_instructions:>7,} {b.median_us:>7.1f}  "
+                  f"<= {limit:,}: {_verdict(b.median, limit)}")
+        graph = stack_graph(built.elf)
+        frames = tb.stack_usage(built)
+        chain = ("dsm_replay_step", "{anonymous}::step_with", "tinydsm::agent_step")
+        print(f"stack: painted mark {sdk.stack_bytes} B (<= {STACK_TARGET}: {_verdict(sdk.stack_bytes, STACK_TARGET)}); "
+              f"static bound through dsm_io {bound_through_io(graph, 'dsm_replay_step')} B "
+              f"(plain: {graph.bound('dsm_replay_step')}, indirect calls); -fstack-usage frames "
+              + ", ".join(f"{n} {frames.get(n, '?')}" for n in chain))
+        sizes = elf_sizes(built.elf)
+        print(f"flash: {sizes.flash:,} B (text {sizes.text:,} + rodata {sizes.rodata:,} + data {sizes.data:,}; "
+              f"the whole image, startup and mailbox included) <= {FLASH_TARGET:,}: {_verdict(sizes.flash, FLASH_TARGET)}")
+        total = sum(c for _, c in sdk_target.profile.values())
+        print(f"self cycles (sdk), top {args.top} of {total:,} over {sdk.steps} steps:")
+        for name, (ins, cyc) in sorted(sdk_target.profile.items(), key=lambda kv: -kv[1][1])[:args.top]:
+            print(f"  {cyc / total:6.1%} {cyc // max(sdk.steps, 1):>7,} cyc/step {ins // max(sdk.steps, 1):>7,} "
+                  f"instr/step  {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

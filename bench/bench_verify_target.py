@@ -1,0 +1,51 @@
+"""Three-way lockstep over whole runs: Python, the host build and the Cortex-M0+ image.
+
+    python bench/bench_verify_target.py [--minutes 15] [--seeds 10] [--learners sa,q]
+
+For each learner and seed, ``tinydsm.verify.lockstep`` with the target: the Python agent
+develops in the world, the host build (cffi) and the target image (unicorn) replay every
+step's packets, and all three images, results and actions are compared after every step.
+Prints each run's steps and the total steps compared; exits 1 at the first divergence.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from emulator.target_agent import target_for
+from tinydsm.config import load_robot
+from tinydsm.native import module_for
+from tinydsm.verify import lockstep
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--minutes", type=float, default=15.0)
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--learners", default="sa,q")
+    args = ap.parse_args()
+    total, start = 0, time.perf_counter()
+    for learner in args.learners.split(","):
+        robot = load_robot().with_learner(learner)
+        module, target = module_for(robot), target_for(robot)
+        steps = 0
+        for seed in range(1, args.seeds + 1):
+            t0 = time.perf_counter()
+            run = lockstep(robot, seed, args.minutes, module=module, target=target)
+            if run.divergence is not None:
+                print(f"{learner} seed {seed}: {run.divergence.line()}", file=sys.stderr)
+                return 1
+            steps += run.steps
+            print(f"{learner} seed {seed:2d}: identical, {run.steps} steps ({time.perf_counter() - t0:.1f} s)",
+                  flush=True)
+        print(f"{learner}: {steps} steps identical three ways over {args.seeds} seeds x {args.minutes:g} min")
+        total += steps
+    print(f"total: {total} steps compared three ways, every image identical "
+          f"({time.perf_counter() - start:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

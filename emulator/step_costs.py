@@ -1,0 +1,92 @@
+"""The cost of a DSM step on the Cortex-M0+, per selected skill, from a replayed run.
+
+``step_costs(robot)`` runs the three-way lockstep (tinydsm.verify.lockstep with the
+target: every step checked against the model while it is measured) and groups each
+``dsm_replay_step`` call's instructions, estimated cycles (emulator/cycles.py) and
+painted stack mark by the skill the step selected. The figures are the target's only
+when the run stayed identical; a divergence raises.
+"""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass
+
+from tinydsm import rp2040
+from tinydsm.config import RobotConfig
+
+__all__ = ["SkillCycles", "StepCosts", "step_costs"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SkillCycles:
+    """The steps that selected one skill."""
+
+    skill: str
+    steps: int
+    min: int  #: cycles
+    median: int
+    max: int
+    median_instructions: int
+
+    @property
+    def median_us(self) -> float:
+        """The median step's time at the RP2040's clock (rp2040.CLOCK_HZ), in µs."""
+        return self.median * 1e6 / rp2040.CLOCK_HZ
+
+    def as_json(self) -> dict:
+        return {"skill": self.skill, "steps": self.steps, "cycles_min": self.min, "cycles_median": self.median,
+                "cycles_max": self.max, "instructions_median": self.median_instructions,
+                "median_us_at_133mhz": round(self.median_us, 2)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class StepCosts:
+    """A run's step costs: per skill, in the robot's skill order, and the stack's mark."""
+
+    divider: str  #: "libgcc" or "sdk" (emulator/target.py)
+    seeds: tuple[int, ...]
+    minutes: float
+    steps: int
+    skills: tuple[SkillCycles, ...]
+    stack_bytes: int  #: the highest painted mark of any step
+
+    def of(self, skill: str) -> SkillCycles | None:
+        return next((s for s in self.skills if s.skill == skill), None)
+
+
+def step_costs(robot: RobotConfig, *, seeds: tuple[int, ...] = (1,), minutes: float = 3.0, divider: str = "sdk",
+               target=None) -> StepCosts:
+    """Measure every step of a ``minutes`` run of ``robot`` per seed on its target image
+    with ``divider``'s cost model. O(steps * step cost); about 2 ms a step.
+
+    ``target``: a loaded Target to use (e.g. with ``profile`` set), else the cached one.
+    Raises RuntimeError when a side diverges from the model (then no figure is valid).
+    """
+    from tinydsm.native import module_for
+    from tinydsm.verify import lockstep
+
+    from .target_agent import target_for
+
+    tgt = target if target is not None else target_for(robot, divider=divider)
+    by_skill: dict[str, list] = {}
+    steps, stack = 0, 0
+    for seed in seeds:
+        run = lockstep(robot, seed, minutes, module=module_for(robot), target=tgt)
+        if run.divergence is not None:
+            raise RuntimeError(f"seed {seed}: {run.divergence.line()}")
+        steps += run.steps
+        stack = max([stack, *(c.stack_bytes for c in run.costs)])
+        for c in run.costs:
+            by_skill.setdefault(c.skill, []).append(c)
+    rows = []
+    for spec in robot.skills:
+        cs = by_skill.get(spec.name)
+        if not cs:
+            continue
+        cycles = sorted(c.cycles for c in cs)
+        rows.append(SkillCycles(skill=spec.name, steps=len(cs), min=cycles[0], median=int(statistics.median_low(cycles)),
+                                max=cycles[-1],
+                                median_instructions=int(statistics.median_low(c.instructions for c in cs))))
+    return StepCosts(divider=tgt.divider, seeds=tuple(seeds), minutes=minutes, steps=steps, skills=tuple(rows),
+                     stack_bytes=stack)
