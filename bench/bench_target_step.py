@@ -17,34 +17,14 @@ from __future__ import annotations
 
 import argparse
 
-from emulator.step_costs import step_costs
+from emulator.step_costs import step_costs, step_stack_bound
 from emulator.target import Target
 from tinydsm import target_build as tb
 from tinydsm.config import load_robot
 from tinydsm.elf import elf_sizes
-from tinydsm.stack_bound import StackGraph, stack_graph
+from tinydsm.stack_bound import stack_graph
 
 CYCLE_TARGET, SEQUENCE_TARGET, FLASH_TARGET, STACK_TARGET = 13_300, 40_000, 24 * 1024, 1024
-#: The dsm_io implementations an indirect call of the step can reach (csrc/dsm_api_agent.cpp,
-#: codegen/templates/target/mailbox.cpp), by a fragment of their mangled names.
-IO_FUNCTIONS = ("replay_read_pose", "replay_execute", "callback_read_pose", "callback_execute",
-                "mailbox_read_pose", "mailbox_execute")
-
-
-def bound_through_io(graph: StackGraph, function: str) -> int | None:
-    """The static bound with every indirect call taken to reach any dsm_io implementation
-    (an over-approximation: the step's only indirect calls are the dsm_io callbacks)."""
-    io = frozenset(f for f in graph.frames if any(k in f for k in IO_FUNCTIONS))
-    user = frozenset(f for f in io if "mailbox_" in f)  # what the callback dsm_io's own pointers reach
-
-    def reach(f: str) -> frozenset[str]:
-        return user if "callback_" in f else io
-
-    calls = {f: frozenset(graph.calls.get(f, ())) | (reach(f) if f in graph.unknown else frozenset())
-             for f in set(graph.calls) | set(graph.unknown)}
-    return StackGraph(frames=graph.frames, calls=calls, unknown=frozenset()).bound(function)
-
-
 def _verdict(value: int, limit: int) -> str:
     return f"ok ({limit - value:+,} under)" if value <= limit else f"MISSED by {value - limit:,} ({value / limit:.2f}x)"
 
@@ -81,7 +61,7 @@ def main() -> int:
         frames = tb.stack_usage(built)
         chain = ("dsm_replay_step", "{anonymous}::step_with", "tinydsm::agent_step")
         print(f"stack: painted mark {sdk.stack_bytes} B (<= {STACK_TARGET}: {_verdict(sdk.stack_bytes, STACK_TARGET)}); "
-              f"static bound through dsm_io {bound_through_io(graph, 'dsm_replay_step')} B "
+              f"static bound through dsm_io {step_stack_bound(built.elf)} B "
               f"(plain: {graph.bound('dsm_replay_step')}, indirect calls); -fstack-usage frames "
               + ", ".join(f"{n} {frames.get(n, '?')}" for n in chain))
         sizes = elf_sizes(built.elf)

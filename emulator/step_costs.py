@@ -15,7 +15,12 @@ from dataclasses import dataclass
 from tinydsm import rp2040
 from tinydsm.config import RobotConfig
 
-__all__ = ["SkillCycles", "StepCosts", "step_costs"]
+__all__ = ["SkillCycles", "StepCosts", "step_costs", "step_stack_bound", "IO_FUNCTIONS"]
+
+#: The dsm_io implementations an indirect call of a step can reach (csrc/dsm_api_agent.cpp,
+#: codegen/templates/target/mailbox.cpp), by a fragment of their (mangled) names.
+IO_FUNCTIONS = ("replay_read_pose", "replay_execute", "callback_read_pose", "callback_execute",
+                "mailbox_read_pose", "mailbox_execute")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,7 +42,7 @@ class SkillCycles:
     def as_json(self) -> dict:
         return {"skill": self.skill, "steps": self.steps, "cycles_min": self.min, "cycles_median": self.median,
                 "cycles_max": self.max, "instructions_median": self.median_instructions,
-                "median_us_at_133mhz": round(self.median_us, 2)}
+                "median_us": round(self.median_us, 2)}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +58,25 @@ class StepCosts:
 
     def of(self, skill: str) -> SkillCycles | None:
         return next((s for s in self.skills if s.skill == skill), None)
+
+
+def step_stack_bound(elf, function: str = "dsm_replay_step") -> int | None:
+    """The static stack bound of a step (tinydsm.stack_bound), its indirect calls resolved:
+    the step's only indirect calls are the dsm_io callbacks, so each is taken to reach any
+    dsm_io implementation of the image (the callback dsm_io's own, the mailbox's). An
+    over-approximation; None when the graph is still unbounded. O(graph)."""
+    from tinydsm.stack_bound import StackGraph, stack_graph
+
+    graph = stack_graph(elf)
+    io = frozenset(f for f in graph.frames if any(k in f for k in IO_FUNCTIONS))
+    user = frozenset(f for f in io if "mailbox_" in f)  # what the callback dsm_io's pointers reach
+
+    def reach(f: str) -> frozenset[str]:
+        return user if "callback_" in f else io
+
+    calls = {f: frozenset(graph.calls.get(f, ())) | (reach(f) if f in graph.unknown else frozenset())
+             for f in set(graph.calls) | set(graph.unknown)}
+    return StackGraph(frames=graph.frames, calls=calls, unknown=frozenset()).bound(function)
 
 
 def step_costs(robot: RobotConfig, *, seeds: tuple[int, ...] = (1,), minutes: float = 3.0, divider: str = "sdk",

@@ -5,8 +5,11 @@ Scheduler), the allocators' metadata (MM), the total against the budget
 (264 KiB SRAM minus the SDK reservation), the headroom, the persistent and
 releasable bytes and how many more skills of a kind fit; ``--detail`` lists
 every record at its address, ``--trace`` sets a recorded run's peak beside the
-plan, and ``--diff A B`` compares two saved ``--json`` reports. Exit 0 when the
-plan fits; a budget too small for the config is refused with exit 2 after the
+plan, ``--diff A B`` compares two saved ``--json`` reports, and ``--target`` adds
+the Cortex-M0+ image of the config (flash and static RAM from its ELF, the DSM
+image's static array checked equal to the report's total, and from a short
+replayed run in the emulator the cycles per step of each selected skill and the
+stack's high-water mark). Exit 0 when the plan fits; a budget too small for the config is refused with exit 2 after the
 report (its last line names the region that overflows), as are bad settings.
 """
 
@@ -36,12 +39,17 @@ if TYPE_CHECKING:
     from ..config import RobotConfig
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
-           "read_trace", "read_report", "DEFAULT_CAPACITY_SKILL", "OVER_BUDGET"]
+           "read_trace", "read_report", "target_figures", "format_target", "DEFAULT_CAPACITY_SKILL",
+           "OVER_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
 DEFAULT_CAPACITY_SKILL = "ML"
 #: Exit status of a config that does not fit its budget: refused, like any bad input.
 OVER_BUDGET = 2
+#: Exit status when the target image's DSM array is not the report's total (a defect).
+IMAGE_MISMATCH = 1
+#: The replayed run ``--target`` measures steps on: seed and simulated minutes.
+TARGET_SEED, TARGET_MINUTES = 1, 3.0
 #: What a row of ``tinydsm run``'s trace.jsonl must carry for the replay, and its type.
 _TRACE_FIELDS = {"step": int, "mem_in_use": int, "events": list, "selected": str,
                  "pool": list, "skills": dict}
@@ -67,6 +75,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "in-use bytes beside the worst case")
     p.add_argument("--diff", nargs=2, metavar=("A.json", "B.json"), default=None,
                    help="compare two saved --json reports (B - A) instead of building one")
+    p.add_argument("--target", action="store_true",
+                   help="add the Cortex-M0+ image: flash and static RAM from its ELF, cycles per step "
+                        f"and stack from a {TARGET_MINUTES:g}-minute replayed run (needs arm-none-eabi-g++)")
 
 
 def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | None = None,
@@ -213,8 +224,58 @@ def read_report(path: str) -> dict[str, Any]:
     return data
 
 
+def target_figures(robot: "RobotConfig", report: BudgetReport, *, seed: int = TARGET_SEED,
+                   minutes: float = TARGET_MINUTES) -> dict[str, Any]:
+    """The target image's figures for ``robot`` (whose memory config is the report's), as
+    the report's JSON ``target`` object (docs/memory.md). Builds the image (cached), reads
+    its ELF and measures every step of a replayed run, three ways checked. About 2 ms a
+    step after the build. Raises UsageError when the ARM compiler is missing.
+    """
+    from emulator.step_costs import step_costs, step_stack_bound
+
+    from .. import rp2040
+    from .. import target_build as tb
+    from ..elf import elf_sizes, elf_symbol_size
+
+    if not tb.available():
+        raise UsageError("--target", "on", f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    built = tb.build(robot)
+    sizes = elf_sizes(built.elf)
+    image = elf_symbol_size(built.elf, "dsm_image")
+    costs = step_costs(robot, seeds=(seed,), minutes=minutes, divider="sdk")
+    return {
+        "elf": str(built.elf), "text_bytes": sizes.text, "rodata_bytes": sizes.rodata, "data_bytes": sizes.data,
+        "bss_bytes": sizes.bss, "flash_bytes": sizes.text + sizes.rodata, "static_ram_bytes": sizes.static_ram,
+        "dsm_image_bytes": image, "dsm_image_equals_total": image == report.total_bytes,
+        "stack_bytes": costs.stack_bytes, "stack_bound_bytes": step_stack_bound(built.elf),
+        "clock_hz": rp2040.CLOCK_HZ, "divider": costs.divider, "seed": seed, "minutes": minutes,
+        "steps": costs.steps, "skills": [c.as_json() for c in costs.skills],
+    }
+
+
+def format_target(t: dict[str, Any]) -> str:
+    """The human lines of ``target_figures``."""
+    same = "= the report's total" if t["dsm_image_equals_total"] else "!= the report's total: a defect"
+    lines = [
+        "",
+        f"Cortex-M0+ target image ({t['elf']})",
+        f"  flash {t['flash_bytes']:,} B (text {t['text_bytes']:,} + rodata {t['rodata_bytes']:,}); "
+        f"static RAM {t['static_ram_bytes']:,} B (data {t['data_bytes']:,} + bss {t['bss_bytes']:,})",
+        f"  DSM image (dsm_image) {t['dsm_image_bytes']:,} B {same}",
+        f"  stack of a step: high-water {t['stack_bytes']:,} B painted, static bound "
+        f"{'unbounded' if t['stack_bound_bytes'] is None else format(t['stack_bound_bytes'], ',') + ' B'}",
+        f"  cycles per step ({t['steps']} steps, seed {t['seed']}, {t['minutes']:g} sim-min; "
+        f"{t['divider']} divider; µs at {t['clock_hz'] / 1e6:g} MHz):",
+        f"    {'skill':<10} {'steps':>5} {'min':>8} {'median':>8} {'max':>8} {'µs':>7}",
+    ]
+    for s in t["skills"]:
+        lines.append(f"    {s['skill']:<10} {s['steps']:>5} {s['cycles_min']:>8,} {s['cycles_median']:>8,} "
+                     f"{s['cycles_max']:>8,} {s['median_us']:>7.1f}")
+    return "\n".join(lines) + "\n"
+
+
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
-         err: TextIO | None = None, *, detail: bool = False) -> int:
+         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
     Over budget, the whole report is printed and then a line naming the region
@@ -224,12 +285,20 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     if as_json:
-        out.write(json.dumps(to_json(report, detail=detail), indent=2) + "\n")
+        data = to_json(report, detail=detail)
+        data["target"] = target
+        out.write(json.dumps(data, indent=2) + "\n")
         line = report.overflow_line()
         if line is not None:
             err.write(f"tinydsm budget: {line}\n")
     else:
         out.write(format_table(report, detail=detail))
+        if target is not None:
+            out.write(format_target(target))
+    if target is not None and not target["dsm_image_equals_total"]:
+        err.write(f"tinydsm budget: dsm_image is {target['dsm_image_bytes']} B in the ELF, the report's total "
+                  f"{report.total_bytes} B\n")
+        return IMAGE_MISMATCH
     return 0 if report.fits else OVER_BUDGET
 
 
@@ -237,7 +306,8 @@ def _run_diff(args: argparse.Namespace) -> int:
     given = [flag for flag, v in (("--config", args.config), ("--policy", args.policy),
                                   ("--budget", args.budget), ("--sdk-reserved", args.sdk_reserved),
                                   ("--capacity-skill", args.capacity_skill),
-                                  ("--trace", args.trace), ("--detail", args.detail or None))
+                                  ("--trace", args.trace), ("--detail", args.detail or None),
+                                  ("--target", args.target or None))
              if v is not None]
     if given:
         raise UsageError("--diff", " ".join(args.diff),
@@ -270,4 +340,7 @@ def run(args: argparse.Namespace) -> int:
                                  never_developable=never_developable(robot))
     if args.trace is not None:
         report = dataclasses.replace(report, run=run_usage(args.trace, robot, report))
-    return emit(report, args.json, detail=args.detail)
+    target = None
+    if args.target and report.fits:  # an image over budget is refused before it is built
+        target = target_figures(dataclasses.replace(robot, memory=memory), report)
+    return emit(report, args.json, detail=args.detail, target=target)

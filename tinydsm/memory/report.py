@@ -307,6 +307,7 @@ def to_json(report: BudgetReport, *, detail: bool = False) -> dict[str, Any]:
         "overflow_region": None if report.overflow is None else report.overflow.name,
         "overflow_bytes": 0 if report.overflow is None
         else report.overflow.end - report.budget_bytes,
+        "target": None,  # filled by `tinydsm budget --target` (tinydsm/commands/budget.py)
     }
     if detail:
         out["records"] = [dict(vars(r), padding_bytes=r.padding_bytes) for r in report.records]
