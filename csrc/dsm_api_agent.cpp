@@ -70,36 +70,24 @@ uint8_t replay_execute(void* ctx, const MotorCommand* cmd) {
     return 0;
 }
 
-void info_out(const StepInfo& s, dsm_step_info* info) {
-    info->step = s.step;
-    info->selected = s.selected;
-    info->f_new = s.f_new;
-    info->learning = s.learning;
-    info->accepted = s.accepted;
-    info->n_events = s.n_events;
-    info->n_poses = s.n_poses;
-    info->n_actions = s.n_actions;
-    info->pool_count = s.pool_count;
-    for (uint32_t j = 0; j < DSM_MAX_EVENTS; ++j) {
-        const bool kept = j < s.n_events && j < tinydsm::MAX_EVENTS;
-        info->events[j] = dsm_event{kept ? s.event_code[j] : uint8_t{0}, 0, kept ? s.event_skill[j] : uint16_t{0}};
-    }
+// A step whose info the caller keeps nowhere: a record of its own, in a frame of its own (not
+// inlined, so the usual step's frame does not carry it).
+__attribute__((noinline)) uint8_t step_discarding(uint8_t* image, uint32_t image_bytes, const tinydsm::WorldIO& io) {
+    StepInfo discarded{};
+    return code(tinydsm::agent_step(config(), Image{image, image_bytes}, io, discarded));
 }
 
 uint8_t step_with(uint8_t* image, uint32_t image_bytes, const tinydsm::WorldIO& io, dsm_step_info* info) {
-    StepInfo s{};
-    const StepError e = tinydsm::agent_step(config(), Image{image, image_bytes}, io, s);
-    if (info != nullptr) {
-        info_out(s, info);
+    if (info == nullptr) {
+        return step_discarding(image, image_bytes, io);
     }
-    return code(e);
+    return code(tinydsm::agent_step(config(), Image{image, image_bytes}, io, *info));
 }
 
 }  // namespace
 
 static_assert(sizeof(dsm_pose) == sizeof(Pose), "dsm_pose");
 static_assert(sizeof(dsm_motor) == sizeof(MotorCommand), "dsm_motor");
-static_assert(DSM_MAX_EVENTS == tinydsm::MAX_EVENTS, "events");
 
 extern "C" {
 

@@ -180,8 +180,7 @@ void Agent::event(Event e, uint32_t i) {
         return;
     }
     if (info_->n_events < MAX_EVENTS) {
-        info_->event_code[info_->n_events] = static_cast<uint8_t>(e);
-        info_->event_skill[info_->n_events] = static_cast<uint16_t>(i);
+        info_->events[info_->n_events] = dsm_event{static_cast<uint8_t>(e), 0, static_cast<uint16_t>(i)};
     }
     if (info_->n_events < 0xFFFFu) {
         ++info_->n_events;

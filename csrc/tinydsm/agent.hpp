@@ -12,6 +12,8 @@
 
 #include <stdint.h>
 
+#include "dsm_api.hpp"
+
 #include "tinydsm/image.hpp"
 #include "tinydsm/kg.hpp"
 #include "tinydsm/params.hpp"
@@ -102,20 +104,10 @@ struct WorldIO {
 /// The maximum events a StepInfo keeps (all are counted).
 constexpr uint32_t MAX_EVENTS = 64;
 
-/// What one step did (tinydsm.agent.StepResult, in integers).
-struct StepInfo {
-    uint32_t step;
-    int32_t selected;
-    int32_t f_new;
-    uint8_t learning;
-    uint8_t accepted;
-    uint16_t n_events;
-    uint32_t n_poses;
-    uint32_t n_actions;
-    uint32_t pool_count;
-    uint8_t event_code[MAX_EVENTS];
-    uint16_t event_skill[MAX_EVENTS];
-};
+/// What one step did (tinydsm.agent.StepResult, in integers): the C API's dsm_step_info
+/// itself, so a step writes the caller's record directly, with no copy of it on the stack.
+using StepInfo = ::dsm_step_info;
+static_assert(DSM_MAX_EVENTS == MAX_EVENTS, "events");
 
 /// Build a fresh image (Agent.__init__): zeroes it, writes the allocators' headers, allocates
 /// the startup records, writes the header, the KG, NO_RECORD handles, selected = -1 and the
