@@ -71,13 +71,24 @@ int64_t div_round_away(int64_t num, int64_t den) {
         }
         return q > static_cast<uint64_t>(Q48_MAX) ? Q48_MIN : -static_cast<int64_t>(q);
     }
-    int64_t q = num / den;  // both truncate toward zero; r has num's sign
-    const int64_t r = num % den;
-    const int64_t ar = r < 0 ? -r : r, ad = den < 0 ? -den : den;
-    if (r != 0 && ar >= ad - ar) {  // |r| >= |den| / 2, without forming 2|r|
-        q += ((num < 0) == (den < 0)) ? 1 : -1;
+    // On the magnitudes (both below 2^63 here), one division: the remainder from the quotient,
+    // and a 32-bit division when both fit (on the device, the SIO divider), as M0+ has none.
+    const uint64_t an = magnitude(num), ad = magnitude(den);
+    uint64_t q = 0;
+    uint64_t r = 0;
+    if ((an >> 32) == 0 && (ad >> 32) == 0) {
+        const uint32_t n32 = static_cast<uint32_t>(an), d32 = static_cast<uint32_t>(ad);
+        const uint32_t q32 = n32 / d32;
+        q = q32;
+        r = n32 - q32 * d32;
+    } else {
+        q = an / ad;
+        r = an - q * ad;
     }
-    return q;
+    if (r >= ad - r) {  // |r| >= |den| / 2, without forming 2|r| (r = 0 never: ad > 0)
+        ++q;  // q < 2^62 here unless ad = 1, where r = 0
+    }
+    return ((num < 0) == (den < 0)) ? static_cast<int64_t>(q) : -static_cast<int64_t>(q);
 }
 
 int32_t q16_div(int32_t a, int32_t b) {
