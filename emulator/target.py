@@ -50,6 +50,20 @@ _ARG_REGS = (UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3)
 _M32 = (1 << 32) - 1
 
 
+def _function_ranges(syms) -> list[tuple[int, int, str]]:
+    """(start, end, name) of each function symbol, by address; a sizeless one (libgcc's
+    assembly routines, such as the division's) ends where the next function starts; of
+    aliases at one address the sized one (then the first by name) names it."""
+    funcs = sorted({s.address & ~1: n for n, s in sorted(syms.items(), key=lambda kv: (kv[1].size, kv[0]))
+                    if s.defined and s.kind == "STT_FUNC"}.items())
+    sizes = {n: s.size for n, s in syms.items()}
+    out = []
+    for k, (start, name) in enumerate(funcs):
+        nxt = funcs[k + 1][0] if k + 1 < len(funcs) else start + max(sizes[name], 2)
+        out.append((start, start + sizes[name] if sizes[name] else nxt, name))
+    return out
+
+
 class TargetFault(Exception):
     """The target code faulted, ran away or did not return."""
 
@@ -104,8 +118,7 @@ class Target:
         self.last: CallStats | None = None
         #: None, or {function: [instructions, cycles]} accumulated over calls (self cost)
         self.profile: dict[str, list[int]] | None = None
-        self._ranges = sorted((s.address & ~1, (s.address & ~1) + s.size, n) for n, s in syms.items()
-                              if s.defined and s.kind == "STT_FUNC" and s.size)
+        self._ranges = _function_ranges(syms)
         self._owner: dict[int, str] = {}
         self._divider_owner = "?"
         self._costs: dict[int, BlockCost] = {}

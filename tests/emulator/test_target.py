@@ -325,3 +325,42 @@ def test_recursion_and_indirect_calls_have_no_bound():
                        "b": frozenset({"a"}), "c": frozenset({"d"})}, unknown=frozenset({"d"}))
     assert graph.bound("a") is None and graph.bound("c") is None and graph.bound("d") is None
     assert StackGraph(frames={"a": 8, "b": 16}, calls={"a": frozenset({"b"})}, unknown=frozenset()).bound("a") == 24
+
+
+def test_the_profile_charges_every_cycle_to_a_function(target_build):
+    """The self-cost profile adds up to the calls' totals, with either division model, and
+    names the functions the call ran."""
+    from emulator.target_agent import TargetAgent
+    from emulator.world import World
+    from tinydsm.agent import Agent
+
+    robot = load_robot()
+    for divider in ("libgcc", "sdk"):
+        t = Target(target_build.elf, divider=divider)
+        agent, world = TargetAgent(robot, 5, target=t), World(robot.world, 5)
+        py = Agent(robot, 5)
+        t.profile = {}
+        instructions = cycles = 0
+        for _ in range(5):
+            res = py.step(world)
+            agent.replay(res.poses)
+            instructions, cycles = instructions + t.last.instructions, cycles + t.last.cycles
+        assert sum(i for i, _ in t.profile.values()) == instructions
+        assert sum(c for _, c in t.profile.values()) == cycles
+        assert "dsm_replay_step" in t.profile and "?" not in t.profile
+
+
+def test_a_step_stays_within_its_static_stack_bound(target_build):
+    from emulator.step_costs import step_stack_bound
+    from emulator.target_agent import TargetAgent
+    from emulator.world import World
+    from tinydsm.agent import Agent
+
+    robot = load_robot()
+    bound = step_stack_bound(target_build.elf)
+    assert bound is not None and bound >= tb.stack_usage(target_build)["tinydsm::agent_step"]
+    t = Target(target_build.elf)
+    agent, world, py = TargetAgent(robot, 6, target=t), World(robot.world, 6), Agent(robot, 6)
+    for _ in range(20):
+        agent.replay(py.step(world).poses)
+        assert 0 < t.last.stack_bytes <= bound
