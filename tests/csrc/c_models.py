@@ -15,8 +15,9 @@ from tinydsm.reasoner import Motion, observe as _observe
 from tinydsm.sas import PosePacket, pose_in_domain
 from tinydsm.skills import actions as _actions, n_params
 
+from .units import NO_SKILL
+
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
-NO_SKILL = 0xFFFF
 #: SpecError (csrc/tinydsm/result.hpp): a record outside the image, a k without a record.
 PLACEMENT, SHAPE = 19, 20
 #: StepError: the image's size, magic, version and plan hash.
@@ -26,7 +27,7 @@ q16_sat = fixed.q16_sat
 rotate_deg = fixed.q16_rotate_deg
 __all__ = ["fixed", "q16_sat", "rotate_deg", "div_round_away", "q48_mul", "motivation", "fixed_table", "observe",
            "pose_in_domain", "fitness_error", "fitness", "select", "actions", "half_width", "learner_record_bytes",
-           "learner_placement", "record", "check_image", "image_plan_hash"]
+           "learner_placement", "record", "check_image", "image_plan_hash", "NO_SKILL"]
 
 
 def _sat64(v: int) -> int:
@@ -136,5 +137,3 @@ def check_image(robot, image: bytes, image_bytes: int) -> int:
     assert refused == (code != 0), (code, refused)
     return code
 
-
-__all__ += ["half_width", "Q16_ONE"]

@@ -18,8 +18,6 @@ from tinydsm.config import load_robot
 from tinydsm.elf import elf_sizes, elf_symbol_size
 from tinydsm.scale import with_copies
 
-from .conftest import target_build  # noqa: F401  (skips without the ARM compiler)
-
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
 

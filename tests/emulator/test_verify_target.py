@@ -14,8 +14,6 @@ from tinydsm.config import load_robot
 from tinydsm.native_build import CSRC
 from tinydsm.verify import HOST, TARGET, lockstep
 
-from .conftest import target_build  # noqa: F401  (skips without the ARM compiler)
-
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
 ROUNDING = "return q16_sat(shift_round_half_up(static_cast<int64_t>(a) * b));"

@@ -57,11 +57,6 @@ def packet(buf: bytes) -> PosePacket:
     return PosePacket(**unpack("dsm_pose", buf))
 
 
-def scalar(fn):
-    """A Case of a function of ints only, returning an int: the model is ``fn``."""
-    return fn
-
-
 def _out(size: int):
     return st.just(bytearray(size))
 
