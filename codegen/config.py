@@ -170,6 +170,7 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
         "q": Fields(items=tuple((f, _int(getattr(q, f))) for f in
                                 ("alpha", "eps_start", "eps_end", "eps_decay", "step_gain", "step_min"))),
         "initial_random": int(robot.initial_action == "random"),
+        "pose_samples": robot.pose_samples,
         "records": records,
         "arenas": arenas,
         "arena_of": arena_of,

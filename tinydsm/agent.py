@@ -30,7 +30,7 @@ from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
 from .memory.plan import Module, Request
 from .memory.regions import MemoryMap
 from .rng import STREAM_AGENT, Rng
-from .sas import Action, PosePacket, pose_in_domain
+from .sas import Action, PosePacket, pose_in_domain, pose_median
 
 __all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_allocations",
            "agent_state_layout", "skill_table_layout", "POSE_BUFFER", "COMMAND_BUFFER", "SKILL_HANDLE",
@@ -141,7 +141,10 @@ def plan_hash(robot: RobotConfig, plan: list[Request]) -> int:
     An image is only resumed under the config that wrote it (``Agent.from_image``).
     """
     rows = [(r.tag, r.module.value, r.phase, r.releasable, r.layout.name, r.layout.size) for r in plan]
-    text = repr((rows, robot.skills, robot.im, robot.learner, robot.memory, robot.initial_action))
+    dsm = (rows, robot.skills, robot.im, robot.learner, robot.memory, robot.initial_action)
+    if robot.pose_samples != 1:  # the paper's single reading hashes as before the option existed
+        dsm += (("pose_samples", robot.pose_samples),)
+    text = repr(dsm)
     return zlib.crc32(text.encode())
 
 
@@ -436,14 +439,18 @@ class Agent:
     def _read_pose(self, io: WorldIO, row: int, poses: list[PosePacket]) -> bool:
         """One reading of the pose sensor into the SAS's PoseBuffer row ``row``; False if refused.
 
-        A packet outside the pose domain (a corrupt or misconfigured sensor) never
-        reaches the reasoner: the row keeps its last packet, is marked not valid,
-        and the refusal is counted (``bad_poses``). docs/fixed-point.md, "Pose packets".
+        The reading is ``robot.pose_samples`` consecutive packets, all taken (the robot
+        rests between actions) and their median kept (sas.pose_median); one packet, the
+        paper's reading, by default. A packet outside the pose domain (a corrupt or
+        misconfigured sensor) never reaches the reasoner: a reading with one refuses it
+        whole, so the row keeps its last packet, is marked not valid, and the refusal is
+        counted once (``bad_poses``). docs/fixed-point.md, "Pose packets"; docs/world.md.
         """
-        p = io.read_pose()
-        poses.append(p)
-        ok = pose_in_domain(p)
+        packets = [io.read_pose() for _ in range(self.robot.pose_samples)]
+        poses.extend(packets)
+        ok = all(pose_in_domain(p) for p in packets)
         if ok:
+            p = pose_median(packets)  # of one packet: that packet
             self.pose_buf.set("x", p.x, row)
             self.pose_buf.set("y", p.y, row)
             self.pose_buf.set("psi", p.psi, row)

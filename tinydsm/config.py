@@ -18,6 +18,7 @@ from .errors import ConfigError
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
 from .naming import c_identifier
+from .sas import POSE_SAMPLES
 from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 
 __all__ = [
@@ -142,6 +143,8 @@ class RobotConfig:
     memory: MemoryConfig
     world: Any  #: emulator.params.WorldParams (the world is not part of the DSM)
     initial_action: str = "empty"  #: a new skill's A: "empty" (zero forces, shortest tau) or "random"
+    #: camera packets per pose reading, their median taken (1: the paper's single reading; docs/world.md)
+    pose_samples: int = 1
 
     def skill(self, name: str) -> SkillSpec:
         for s in self.skills:
@@ -441,6 +444,9 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         for k in keys:
             if k not in tab.data:
                 raise ConfigError(tab.key(k), None, "is required (it may be empty)")
+    pose_samples = sas.integer("pose_samples", 1)
+    if pose_samples not in POSE_SAMPLES:
+        raise ConfigError(sas.key("pose_samples"), pose_samples, "must be an odd number from 1 to 9")
     initial = top.get("initial_action", "empty", (str,))
     if initial not in ("empty", "random"):
         raise ConfigError("initial_action", initial, "must be 'empty' or 'random'")
@@ -464,6 +470,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
+        pose_samples=pose_samples,
     )
     sas.done()
     top.done()

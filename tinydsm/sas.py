@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .fixed import DEG_180
+from .fixed import DEG_180, q16_wrap_deg
 
 __all__ = ["PosePacket", "MotorCommand", "Action", "FORCE_MAX", "TAU_MAX_MS", "POSE_XY_MAX",
-           "PSI_MIN", "PSI_MAX", "pose_in_domain"]
+           "PSI_MIN", "PSI_MAX", "pose_in_domain", "POSE_SAMPLES", "pose_median"]
 
 #: Full-scale motor force, Q16.16 (1.0 = full PWM duty).
 FORCE_MAX = 1 << 16
@@ -55,6 +55,32 @@ def pose_in_domain(p: PosePacket) -> bool:
     """
     return (-POSE_XY_MAX <= p.x <= POSE_XY_MAX and -POSE_XY_MAX <= p.y <= POSE_XY_MAX
             and PSI_MIN <= p.psi <= PSI_MAX and 0 <= p.seq <= _SEQ_MAX)
+
+
+#: Camera packets one pose reading may take (``[sas] pose_samples``): odd, so the median is
+#: one of them, and at most 9, the C++ runtime's sort buffer (csrc/tinydsm/pose_median.hpp).
+POSE_SAMPLES = (1, 3, 5, 7, 9)
+
+
+def _median(values: list[int]) -> int:
+    return sorted(values)[len(values) // 2]
+
+
+def pose_median(packets: list[PosePacket]) -> PosePacket:
+    """The component-wise median of an odd number of in-domain packets read at rest.
+
+    x and y: the plain median. psi: the median of each packet's wrapped difference to the
+    first packet, added back to it and wrapped, so readings on both sides of +-180 deg give
+    the heading between them, not one near 0. seq: the last packet's. The result is in the
+    pose domain when every packet is (each median is one of its inputs; q16_wrap_deg wraps).
+    Integers only; O(k log k) for k packets. Raises ValueError for an even or empty list.
+    """
+    if len(packets) % 2 != 1:
+        raise ValueError(f"a pose median needs an odd number of packets, got {len(packets)}")
+    psi0 = packets[0].psi
+    dpsi = _median([q16_wrap_deg(p.psi - psi0) for p in packets])
+    return PosePacket(_median([p.x for p in packets]), _median([p.y for p in packets]),
+                      q16_wrap_deg(psi0 + dpsi), packets[-1].seq)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,5 +1,6 @@
 """The robots ``tinydsm verify`` is proven on: every learner, IM configuration and policy,
-a load change, a robot with only atomic skills, and the 1,000-skill robot.
+a load change, a robot with only atomic skills, pose readings as the median of five packets
+(``[sas] pose_samples``) and the 1,000-skill robot.
 
 Used by ``bench/bench_verify.py`` (15-minute runs, 10 seeds each) and, shortened, by the
 test suite.
@@ -44,11 +45,16 @@ def _atomic() -> RobotConfig:
     return dataclasses.replace(r, skills=tuple(s for s in r.skills if s.kind.startswith("atomic")))
 
 
+def _median5() -> RobotConfig:
+    return dataclasses.replace(load_robot(), pose_samples=5)  # a robot-side option, not the paper's
+
+
 CASES = (
     *(VerifyCase(f"learner {k}", _learner(k)) for k in ("sa", "q", "random")),
     *(VerifyCase(f"im {c}", _im(c)) for c in IM_CONFIG_NAMES if c != "baseline"),
     VerifyCase("policy paper", _paper),
     VerifyCase("load change", load_robot, events=(Event(at_ms=390_000, kind="payload", grams=380.0),)),
     VerifyCase("atomic skills only", _atomic),
+    VerifyCase("pose median 5", _median5),
     VerifyCase("1,000 skills", lambda: with_copies(load_robot(), "ML", 995), minutes=5.0),
 )

@@ -7,6 +7,7 @@
 #include "tinydsm/learners/qlearning.hpp"
 #include "tinydsm/learners/random.hpp"
 #include "tinydsm/motivation.hpp"
+#include "tinydsm/pose_median.hpp"
 #include "tinydsm/reasoner.hpp"
 #include "tinydsm/rng.hpp"
 
@@ -128,6 +129,9 @@ StepError Agent::bind() {
     const uint32_t* want = startup();
     if (cfg_.n_startup != N_STARTUP) {
         return StepError::CORRUPT;  // a generator bug: the plan's startup is not the model's
+    }
+    if (!pose_samples_valid(cfg_.pose_samples)) {
+        return StepError::CORRUPT;  // a generator bug: the config parser allows odd 1..9 only
     }
     for (uint32_t r = 0; r < N_STARTUP; ++r) {
         if (!holds(want[r], record_size(r))) {
@@ -657,19 +661,25 @@ StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) 
     return actions(*s.spec, params, base, out) == 1u ? StepError::OK : StepError::CORRUPT;
 }
 
-// _read_pose: one reading into PoseBuffer row `row`; a packet outside the pose domain never
-// reaches the reasoner: the row keeps its last packet, is marked not valid, and is counted.
+// _read_pose: one reading into PoseBuffer row `row`: cfg_.pose_samples packets, all read, and
+// their median kept. A packet outside the pose domain never reaches the reasoner: a reading
+// with one is refused whole, the row keeps its last packet, is marked not valid, and is counted.
 StepError Agent::read_pose(uint32_t row, bool* ok) {
-    Pose p{};
-    const uint8_t rc = io_->read_pose(io_->ctx, &p);
-    if (rc != 0u) {
-        const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
-                         rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
-        return own ? static_cast<StepError>(rc) : StepError::IO;
+    Pose ps[POSE_SAMPLES_MAX] = {};
+    const uint32_t n = cfg_.pose_samples;
+    *ok = true;
+    for (uint32_t i = 0; i < n; ++i) {
+        const uint8_t rc = io_->read_pose(io_->ctx, &ps[i]);
+        if (rc != 0u) {
+            const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
+                             rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
+            return own ? static_cast<StepError>(rc) : StepError::IO;
+        }
+        ++info_->n_poses;
+        *ok = pose_in_domain(ps[i]) && *ok;
     }
-    ++info_->n_poses;
-    *ok = pose_in_domain(p);
     if (*ok) {
+        const Pose p = pose_median(ps, n);
         store_i32(pose_ + cfg_.sas.x + 4u * row, p.x);
         store_i32(pose_ + cfg_.sas.y + 4u * row, p.y);
         store_i32(pose_ + cfg_.sas.psi + 4u * row, p.psi);

@@ -81,6 +81,7 @@ struct AgentConfig {
     SaParams sa;
     QParams q;
     uint8_t initial_random;     ///< initial_action == "random"
+    uint8_t pose_samples;       ///< camera packets per pose reading, their median kept (odd, 1..9)
     RegionPlan regions;
     /// image offsets of the startup records, where the plan places them
     uint32_t at_state, at_kg, at_kg_work, at_table, at_pose, at_command;

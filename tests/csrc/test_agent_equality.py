@@ -175,6 +175,57 @@ def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
     assert a.step(wa).actions != b.step(wb).actions  # random A from the first creation on
 
 
+class TurnedCamera:
+    """The world seen by a camera turned by 180 deg (x, y negated, psi + 180: a rigid change of
+    frame, so the robot develops as before but starts at psi = -180), with every ``every``-th
+    packet's heading put outside the pose domain."""
+
+    def __init__(self, world: World, every: int) -> None:
+        self.world, self.every, self.n = world, every, 0
+
+    def read_pose(self):
+        from tinydsm.fixed import DEG_180, q16_wrap_deg
+        from tinydsm.sas import PSI_MAX, PosePacket
+
+        p = self.world.read_pose()
+        self.n += 1
+        psi = PSI_MAX + 1 if self.n % self.every == 0 else q16_wrap_deg(p.psi + DEG_180)
+        return PosePacket(-p.x, -p.y, psi, p.seq)
+
+    def execute(self, action) -> None:
+        self.world.execute(action)
+
+    def reset_if_near_wall(self) -> bool:
+        return self.world.reset_if_near_wall()
+
+
+def test_the_pose_median_runs_alike(native):
+    """pose_samples = 5 on a noisy camera, with a refused packet now and then: every reading
+    takes five packets, and the runtime keeps the model's medians (psi across +-180 deg too)."""
+    base = load_robot()
+    robot = dataclasses.replace(base, pose_samples=5,
+                                world=dataclasses.replace(base.world, camera_sigma_mm=2.0, camera_sigma_deg=2.0))
+    seed = 7
+    agent, world = Agent(robot, seed), TurnedCamera(World(robot.world, seed), every=97)
+    c = CAgent(module_for(robot, native), seed)
+    assert c.rc_init == 0 and bytes(c.image) == bytes(agent.memory.sram)
+    bad = straddled = 0
+    for k in range(150):
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        assert len(res.poses) % 5 == 0
+        for j in range(0, len(res.poses), 5):
+            psis = [p.psi for p in res.poses[j:j + 5]]
+            straddled += max(psis) > (170 << 16) and min(psis) < -(170 << 16)
+        assert c.replay(res.poses) == 0, f"step {k}"
+        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
+        assert d is None, f"step {k}: images differ first at byte {d}, {where(agent, d)}"
+        assert (c.info.n_poses, c.info.f_new, c.events()) == (len(res.poses), res.f_new, list(res.codes))
+        bad += any(code == 6 for code, _ in res.codes)
+    assert bad and agent.state.get("bad_poses") >= bad  # refusals happened, counted once a reading
+    assert straddled, "no reading crossed +-180 deg: the wrap went untested"
+
+
 # --- refusals ------------------------------------------------------------------------------
 
 
