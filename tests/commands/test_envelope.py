@@ -108,3 +108,21 @@ def test_groups_are_listed_in_the_help(capsys):
         main(["envelope", "--help"])
     help_text = capsys.readouterr().out
     assert all(g in help_text for g in GROUPS)
+
+
+def test_the_median_group_repeats_its_bodies_with_a_median_reading():
+    """Each median row is a body of the grid with pose_samples = 5 and nothing else changed."""
+    median = [s for s in SETTINGS if s.group == "median"]
+    bodies = {s.world: s for s in SETTINGS if s.group != "median"}
+    assert "median" in GROUPS and len(median) >= 6
+    assert {s.world for s in median} >= {s.world for s in SETTINGS if s.group == "camera"}
+    timed = [s for s in median if "overhead_ms" in dict(s.world)]  # the extra frames charged
+    assert len(timed) == 1 and dict(timed[0].world)["overhead_ms"] == 1267
+    for s in median:
+        if s in timed:
+            continue
+        twin = bodies[s.world]
+        assert s.label == f"{twin.label} · median 5" and twin.robot == ()
+        robot = _robot_of(load_robot(), s)
+        assert robot.pose_samples == 5 and robot.world == _robot_of(load_robot(), twin).world
+        assert _robot_of(load_robot(), twin).pose_samples == 1

@@ -4,7 +4,9 @@ Cheap millirobots differ from one another. Each setting changes the physical
 parameters of the world (WorldParams, one at a time or a few together) and
 develops the robot over seeds; a setting's figures are the share of seeds that
 complete development (envelope_stats.completion_min) within 15 minutes and within
-the run, and the median time to completion. Nothing of the robot's method changes.
+the run, and the median time to completion. Nothing of the robot's method changes, except
+in the ``median`` group: bodies of the grid again, with the pose read as the median of five
+camera packets at rest (``[sas] pose_samples = 5``, a robot-side option, not the paper's).
 """
 
 from __future__ import annotations
@@ -47,15 +49,27 @@ EARLY_MIN = 15.0  #: the paper's "within 15 minutes" (abstract, Sec. VI)
 
 @dataclass(frozen=True, kw_only=True)
 class Setting:
-    """One body: WorldParams fields set on top of the config's world."""
+    """One body: WorldParams fields set on top of the config's world, and robot fields on top
+    of the config's robot (the method: only in the ``median`` group)."""
 
     group: str  #: the parameter varied ("combined" when several are)
     label: str
     world: tuple[tuple[str, float], ...] = ()
+    robot: tuple[tuple[str, int], ...] = ()
 
 
 def _one(group: str, label: str, **world: float) -> Setting:
     return Setting(group=group, label=label, world=tuple(world.items()))
+
+
+#: Packets per pose reading in the ``median`` group.
+MEDIAN_SAMPLES = 5
+
+
+def _median(s: Setting) -> Setting:
+    """``s`` with the pose read as the median of MEDIAN_SAMPLES packets."""
+    return dataclasses.replace(s, group="median", label=f"{s.label} · median {MEDIAN_SAMPLES}",
+                               robot=(("pose_samples", MEDIAN_SAMPLES),))
 
 
 #: The default grid. Each range runs from the default robot (gain_right 0.92, dead zone 12 %,
@@ -84,6 +98,17 @@ SETTINGS: tuple[Setting, ...] = (
     _one("combined", "all at the limit", gain_right=0.75, dead_zone=0.20, camera_sigma_mm=1.0,
          camera_sigma_deg=1.0, mass_g=250.0, push_max_ms=45.0),
 )
+#: The default robot, the camera rows and the combined rows with the camera at 1 mm, 1°, again
+#: with a median reading: the same bodies, so each row compares with its own above.
+SETTINGS += tuple(_median(s) for s in SETTINGS
+                  if s.group in ("default", "camera") or dict(s.world).get("camera_sigma_mm") == 1.0)
+#: The world takes a reading in no time. A real camera gives a frame every 33 ms (an assumed
+#: 30 frames/s), so each extra packet costs one; this row charges an execution for the extra
+#: frames of two readings (an atomic skill's; a square's steps read about one each) by
+#: lengthening the default turnaround of 1,000 ms (docs/world.md, "Median readings").
+FRAME_MS = 1000 / 30
+SETTINGS += (_median(_one("median", f"camera 1 mm, 1° + {2 * (MEDIAN_SAMPLES - 1)} frames", camera_sigma_mm=1.0,
+                          camera_sigma_deg=1.0, overhead_ms=round(1000 + 2 * (MEDIAN_SAMPLES - 1) * FRAME_MS))),)
 GROUPS = tuple(dict.fromkeys(s.group for s in SETTINGS))
 
 
@@ -108,9 +133,10 @@ def _chosen(args: argparse.Namespace) -> list[Setting]:
 
 
 def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
-    """The config's robot with the setting's world; refused if WorldParams rejects it."""
+    """The config's robot with the setting's world and robot fields; refused if WorldParams
+    rejects the world."""
     try:
-        return dataclasses.replace(base, world=dataclasses.replace(base.world, **dict(s.world)))
+        return dataclasses.replace(base, world=dataclasses.replace(base.world, **dict(s.world)), **dict(s.robot))
     except ValueError as exc:  # e.g. the config's physics step is too long for the new mass
         key, _, why = str(exc).partition(" ")
         field = key.rpartition(".")[2]
@@ -171,7 +197,7 @@ def _setting_figures(s: Setting, runs: list[RunRecord], names: list[str], thresh
             for n in names}
     share = lambda xs: sum(xs) / len(xs)  # noqa: E731
     return {
-        "label": s.label, "group": s.group, "world": dict(s.world),
+        "label": s.label, "group": s.group, "world": dict(s.world), "robot": dict(s.robot),
         "complete_by_early": share([t is not None and t <= EARLY_MIN for t in done]),
         "complete_by_end": share([t is not None and t <= minutes for t in done]),
         "median_min": censored_median(done),
