@@ -9,24 +9,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, rule
 
-from tinydsm.memory import ARENA_HEADER, AllocError, ArenaAllocator, InvariantError
+from tests.csrc.codes import code_of, py_check
+from tinydsm.memory import ARENA_HEADER, AllocError, ArenaAllocator
 
 META = 8  #: the header's offset in the test image (after a guard word)
 GUARD = 8  #: bytes after the header that nothing may touch
 IMAGE = META + ARENA_HEADER.size + GUARD
 
 
-def code_of(result) -> int:
-    """A Python AllocResult as the C return code."""
-    return 0 if result.ok else int(result.error)
-
-
-def py_check(a: ArenaAllocator) -> int:
-    try:
-        a.check_invariants()
-    except InvariantError as exc:
-        return int(exc.code)
-    return 0
 
 
 class Pair:

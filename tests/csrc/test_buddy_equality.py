@@ -14,7 +14,8 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 
 from tinydsm.errors import BudgetError
 from tinydsm.layout import align_up
-from tinydsm.memory import AllocError, BuddyAllocator, Invariant, InvariantError
+from tests.csrc.codes import code_of, py_check
+from tinydsm.memory import AllocError, BuddyAllocator, Invariant
 from tinydsm.memory.buddy import NIL, NODE_FREE, NODE_SPLIT, NODE_USED
 
 GUARD = 8  #: bytes after the heap that nothing may touch
@@ -24,16 +25,6 @@ CORRUPT = 8
 PYTHON_ONLY = {Invariant.TILING, Invariant.LEDGER}
 
 
-def code_of(result) -> int:
-    return 0 if result.ok else int(result.error)
-
-
-def py_check(a: BuddyAllocator) -> int:
-    try:
-        a.check_invariants()
-    except InvariantError as exc:
-        return int(exc.code)
-    return 0
 
 
 class Pair:

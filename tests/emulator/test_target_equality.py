@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from codegen.abi import RUNTIME_ABI
+from tests.csrc.codes import code_of
 from tests.emulator.three_way import Case, check_case, host_call, rng_of, rng_state, store_rng
 from tests.emulator.unit_cases import AGENT_CASES, UNIT_CASES
 from tinydsm.c_api import functions
@@ -162,10 +163,6 @@ class Sides:
     def same_images(self) -> None:
         target_image = self.target.read(self.address, self.size)
         assert target_image == bytes(self.host_image) == bytes(self.py_image)
-
-
-def code_of(result) -> int:
-    return 0 if result.ok else int(result.error)
 
 
 ARENA_META = 8
