@@ -154,8 +154,9 @@ def memory_map(robot: RobotConfig) -> MemoryMap:
     Raises BudgetError naming the region that does not fit: the firmware would not link.
     """
     memory = MemoryMap(plan_allocations(robot), robot.memory)
-    overflow = memory.report().overflow_line()
-    if overflow is not None:
+    if memory.regions[-1].end > robot.memory.budget_bytes:  # regions in address order, MM last
+        # the full report (which places every record once more) only to name the region
+        overflow = memory.report().overflow_line()
         raise BudgetError("memory.sram_bytes", robot.memory.sram_bytes, overflow)
     return memory
 
