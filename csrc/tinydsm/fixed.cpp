@@ -108,7 +108,10 @@ int32_t q16_muldiv(int32_t a, int32_t b, int32_t c) {
 
 int64_t q48_mul(int64_t a, int64_t b) {
     const uint64_t ua = magnitude(a), ub = magnitude(b);
-    if (ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
+    // Both below 2^31 (every Q16.16 operand, most Q48.16 ones): |a*b| < 2^62, inside the
+    // domain, so the check's 64-bit division (a libgcc call on the M0+) is skipped.
+    const bool small = ((ua | ub) >> 31) == 0;
+    if (!small && ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
         return ((a < 0) == (b < 0)) ? Q48_MAX : Q48_MIN;  // outside the domain: the model raises
     }
     return shift_round_half_up(a * b);  // |a*b| <= Q48_MUL_PRODUCT_MAX: no overflow
