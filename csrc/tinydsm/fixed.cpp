@@ -81,6 +81,22 @@ int64_t div_round_away(int64_t num, int64_t den) {
         const uint32_t q32 = n32 / d32;
         q = q32;
         r = n32 - q32 * d32;
+    } else if ((ad >> 16) == 0) {
+        // A divisor below 2^16 (a threshold, a tolerance, a temperature below 1.0): schoolbook
+        // division by 16-bit digits, each step a 32/32 division, as the running remainder is
+        // below ad < 2^16. Exactly an / ad and an % ad, without libgcc's 64-bit division.
+        const uint32_t d32 = static_cast<uint32_t>(ad);
+        const uint32_t hi = static_cast<uint32_t>(an >> 32), lo = static_cast<uint32_t>(an);
+        const uint32_t digits[4] = {hi >> 16, hi & 0xFFFFu, lo >> 16, lo & 0xFFFFu};  // most significant first
+        uint32_t rem = 0;
+        uint32_t qd[4];  // every digit written below
+        for (uint32_t k = 0; k < 4; ++k) {
+            const uint32_t cur = (rem << 16) | digits[k];  // rem < d32 < 2^16: fits 32 bits
+            qd[k] = cur / d32;                             // < 2^16, as rem < d32
+            rem = cur - qd[k] * d32;
+        }
+        q = (static_cast<uint64_t>((qd[0] << 16) | qd[1]) << 32) | ((qd[2] << 16) | qd[3]);
+        r = rem;
     } else {
         q = an / ad;
         r = an - q * ad;
