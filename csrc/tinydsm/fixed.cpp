@@ -35,6 +35,26 @@ int64_t gain(int64_t v) {
     return (static_cast<int64_t>(hi) * CORDIC_GAIN_Q30 + static_cast<int64_t>(low >> 32)) >> 4;
 }
 
+// a * b for 32-bit magnitudes, exactly, from four 16x16 products: ARMv6-M's MULS gives only
+// the low 32 bits, and a widening int64 product is a call to libgcc's __aeabi_lmul.
+inline uint64_t umul32_wide(uint32_t a, uint32_t b) {
+    const uint32_t al = a & 0xFFFFu, ah = a >> 16, bl = b & 0xFFFFu, bh = b >> 16;
+    const uint32_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;  // each < 2^32
+    const uint32_t mid = (ll >> 16) + (lh & 0xFFFFu) + (hl & 0xFFFFu);    // < 3 * 2^16
+    const uint32_t lo = (ll & 0xFFFFu) | (mid << 16);
+    const uint32_t hi = hh + (lh >> 16) + (hl >> 16) + (mid >> 16);      // the product < 2^64
+    return (static_cast<uint64_t>(hi) << 32) | lo;
+}
+
+// |v| of an int32 as a uint32: defined for INT32_MIN too (2^31).
+inline uint32_t magnitude32(int32_t v) { return v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v); }
+
+// a * b as an int64, exactly (|a * b| <= 2^62), without __aeabi_lmul.
+inline int64_t smul32_wide(int32_t a, int32_t b) {
+    const int64_t p = static_cast<int64_t>(umul32_wide(magnitude32(a), magnitude32(b)));  // <= 2^62
+    return (a < 0) != (b < 0) ? -p : p;
+}
+
 }  // namespace
 
 int32_t q16_sat(int64_t x) {
@@ -50,7 +70,7 @@ int32_t q16_sub(int32_t a, int32_t b) { return q16_sat(static_cast<int64_t>(a) -
 int32_t q16_abs(int32_t a) { return q16_sat(a < 0 ? -static_cast<int64_t>(a) : static_cast<int64_t>(a)); }
 
 int32_t q16_mul(int32_t a, int32_t b) {
-    return q16_sat(shift_round_half_up(static_cast<int64_t>(a) * b));  // |a*b| <= 2^62
+    return q16_sat(shift_round_half_up(smul32_wide(a, b)));  // |a*b| <= 2^62
 }
 
 int64_t div_round_away(int64_t num, int64_t den) {
@@ -115,7 +135,7 @@ int32_t q16_div(int32_t a, int32_t b) {
 }
 
 int32_t q16_muldiv(int32_t a, int32_t b, int32_t c) {
-    const int64_t n = static_cast<int64_t>(a) * b;  // |a*b| <= 2^62
+    const int64_t n = smul32_wide(a, b);  // |a*b| <= 2^62
     if (c == 0) {
         return n == 0 ? 0 : (n > 0 ? Q16_MAX : Q16_MIN);
     }
@@ -129,6 +149,9 @@ int64_t q48_mul(int64_t a, int64_t b) {
     const bool small = ((ua | ub) >> 31) == 0;
     if (!small && ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
         return ((a < 0) == (b < 0)) ? Q48_MAX : Q48_MIN;  // outside the domain: the model raises
+    }
+    if (small) {  // |a|, |b| < 2^31: both are int32 values
+        return shift_round_half_up(smul32_wide(static_cast<int32_t>(a), static_cast<int32_t>(b)));
     }
     return shift_round_half_up(a * b);  // |a*b| <= Q48_MUL_PRODUCT_MAX: no overflow
 }
@@ -171,7 +194,7 @@ int32_t q16_log2(int32_t a) {
     // the mantissa in [1, 2) as Q1.30; a < 2^31, so msb <= 30 and the shift is a left one
     int64_t y = static_cast<int64_t>(a) << (30 - msb);
     for (int32_t bit = Q16_SHIFT - 1; bit >= 0; --bit) {
-        y = (y * y) >> 30;  // y < 2^31: y*y < 2^62
+        y = static_cast<int64_t>(umul32_wide(static_cast<uint32_t>(y), static_cast<uint32_t>(y)) >> 30);  // y < 2^31: y*y < 2^62
         if (y >= (1LL << 31)) {
             y >>= 1;
             result += 1 << bit;

@@ -24,8 +24,8 @@ from tinydsm.verify import field_value, locate, lockstep
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
-ROUNDING = "return q16_sat(shift_round_half_up(static_cast<int64_t>(a) * b));"
-MUTANT = "return q16_sat(shift_round_half_up(static_cast<int64_t>(a) * b) + 1);"
+ROUNDING = "return q16_sat(shift_round_half_up(smul32_wide(a, b)));"
+MUTANT = "return q16_sat(shift_round_half_up(smul32_wide(a, b)) + 1);"
 
 
 def test_verify_is_identical_on_the_built_in_robot(capsys, tmp_path):

@@ -16,8 +16,8 @@ from tinydsm.verify import HOST, TARGET, lockstep
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
-ROUNDING = "return q16_sat(shift_round_half_up(static_cast<int64_t>(a) * b));"
-MUTANT = "return q16_sat(shift_round_half_up(static_cast<int64_t>(a) * b) + 1);"
+ROUNDING = "return q16_sat(shift_round_half_up(smul32_wide(a, b)));"
+MUTANT = "return q16_sat(shift_round_half_up(smul32_wide(a, b)) + 1);"
 
 
 @pytest.mark.parametrize("learner", ["sa", "q"])
