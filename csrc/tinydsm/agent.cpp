@@ -255,7 +255,7 @@ uint8_t Agent::check() {
             }
             continue;
         }
-        Slot s{};
+        Slot s;  // written by slot() before any use
         const StepError e = slot(i, s);
         if (e != StepError::OK) {
             return static_cast<uint8_t>(e);
@@ -290,7 +290,7 @@ StepError Agent::learned_mask() {
         if (!created(i)) {
             continue;
         }
-        Slot s{};
+        Slot s;  // written by slot() before any use
         const StepError e = slot(i, s);
         if (e != StepError::OK) {
             return e;
@@ -307,7 +307,7 @@ StepError Agent::fitness_of(uint32_t i, int32_t* f) const {
     if (!created(i)) {
         return StepError::OK;
     }
-    Slot s{};
+    Slot s;  // written by slot() before any use
     const StepError e = slot(i, s);
     if (e == StepError::OK) {
         *f = fitness(s);
@@ -412,7 +412,7 @@ StepError Agent::step_body() {
     if (e != StepError::OK) {
         return e;
     }
-    Slot s{};
+    Slot s;  // written by slot() before any use
     e = slot(sel, s);
     if (e != StepError::OK) {
         return e;
@@ -421,7 +421,7 @@ StepError Agent::step_body() {
         if (!bitset::test(pool, i)) {
             continue;
         }
-        Slot m{};
+        Slot m;  // written by slot() before any use
         e = slot(i, m);
         if (e != StepError::OK) {
             return e;
@@ -507,7 +507,7 @@ StepError Agent::create(uint32_t i) {
     }
     store_i32(at(sc) + cfg_.sched.novelty, cfg_.im.N_init);
     if (sh.rec_learner != NO_PLAN) {
-        Slot s{};
+        Slot s;  // written by slot() before any use
         e = slot(i, s);
         if (e == StepError::OK) {
             e = acquire_learner(s, false);
@@ -571,7 +571,7 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
 
 // _score: p, pred(o) and d, m; all three kept in the skill's SchedulerEntry.
 StepError Agent::score(uint32_t i, int64_t* m) {
-    Slot s{};
+    Slot s;  // written by slot() before any use
     StepError e = slot(i, s);
     if (e != StepError::OK) {
         return e;
@@ -617,7 +617,7 @@ StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
         if (!bitset::test(pool, i)) {
             continue;
         }
-        Slot s{};
+        Slot s;  // written by slot() before any use
         const StepError e = slot(i, s);
         if (e != StepError::OK) {
             return e;
@@ -644,7 +644,7 @@ StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) 
         if (b >= cfg_.n_skills || !created(b)) {
             return StepError::CORRUPT;  // the model indexes the base skill's params
         }
-        Slot bs{};
+        Slot bs;  // written by slot() before any use
         const StepError e = slot(b, bs);
         if (e != StepError::OK) {
             return e;
@@ -713,7 +713,7 @@ StepError Agent::run(const Action& a) {
 
 // _execute: the learner's candidate or the accepted A, the readings, assessment, learning.
 StepError Agent::execute(uint32_t sel) {
-    Slot s{};
+    Slot s;  // written by slot() before any use
     StepError e = slot(sel, s);
     if (e != StepError::OK) {
         return e;
@@ -776,7 +776,7 @@ StepError Agent::execute(uint32_t sel) {
                 if (kk >= cfg_.n_skills || !created(kk)) {
                     return StepError::CORRUPT;
                 }
-                Slot ks{};
+                Slot ks;  // written by slot() before any use
                 e = slot(kk, ks);
                 if (e != StepError::OK) {
                     return e;
@@ -889,7 +889,7 @@ StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32
 
 // _monitor: a step skill executed inside a sequence is assessed on its accepted A (no learning).
 StepError Agent::monitor(uint32_t k, const Pose& start, const Pose& end) {
-    Slot s{};
+    Slot s;  // written by slot() before any use
     StepError e = slot(k, s);
     if (e != StepError::OK) {
         return e;
@@ -922,7 +922,7 @@ StepError Agent::balance(uint32_t i) {
     if (cfg_.regions.resource_balancing == 0u || sh.rec_learner == NO_PLAN) {
         return StepError::OK;
     }
-    Slot s{};
+    Slot s;  // written by slot() before any use
     StepError e = slot(i, s);
     if (e != StepError::OK) {
         return e;
