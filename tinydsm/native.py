@@ -23,7 +23,7 @@ from .native_build import build, load_path
 from .sas import Action, MotorCommand, PosePacket
 from .skills import FLAG_LEARNER_LIVE
 
-__all__ = ["NativeAgent", "NativeError", "AGENTS", "make_agent", "module_for", "STEP_CODES"]
+__all__ = ["NativeAgent", "NativeError", "AGENTS", "module_for", "STEP_CODES"]
 
 #: The agents a command can drive the world with.
 AGENTS = ("python", "native")
@@ -200,8 +200,3 @@ def module_for(robot: RobotConfig) -> Any:
         b = build(robot)
         _MODULES[robot] = load_path(b.path, b.module)
     return _MODULES[robot]
-
-
-def make_agent(kind: str, robot: RobotConfig, seed: int) -> Agent | NativeAgent:
-    """The agent of ``kind`` (AGENTS) for ``robot``."""
-    return Agent(robot, seed) if kind == "python" else NativeAgent(robot, seed)
