@@ -75,11 +75,12 @@ uint8_t code(E e) {
 }
 
 // 0 when a record of `bytes` bytes (0: no record for this k) fits at `offset`, else the code.
-uint8_t check_record(uint32_t image_bytes, uint32_t offset, uint32_t bytes) {
+uint8_t check_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t bytes) {
     if (bytes == 0) {
         return code(td::SpecError::SHAPE);
     }
-    if (offset % 4u != 0 || !td::image_holds(image_bytes, offset, bytes)) {
+    // the learners read the record's words as words: its address must be 4-byte aligned
+    if (!td::base_aligned(image) || offset % 4u != 0 || !td::image_holds(image_bytes, offset, bytes)) {
         return code(td::SpecError::PLACEMENT);
     }
     return 0;
@@ -87,8 +88,8 @@ uint8_t check_record(uint32_t image_bytes, uint32_t offset, uint32_t bytes) {
 
 // One learner call on a bound record: check, run with a copy of the rng, write it back.
 template <typename Call>
-uint8_t on_record(uint32_t image_bytes, uint32_t offset, uint32_t bytes, dsm_rng* rng, Call call) {
-    const uint8_t e = check_record(image_bytes, offset, bytes);
+uint8_t on_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t bytes, dsm_rng* rng, Call call) {
+    const uint8_t e = check_record(image, image_bytes, offset, bytes);
     if (e != 0) {
         return e;
     }
@@ -247,7 +248,7 @@ int32_t dsm_half_width(int32_t lo, int32_t hi, int32_t f_cur, int32_t gain, int3
 }
 
 uint8_t dsm_sa_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_sa_params* params) {
-    const uint8_t e = check_record(image_bytes, offset, td::annealing::record_bytes(k));
+    const uint8_t e = check_record(image, image_bytes, offset, td::annealing::record_bytes(k));
     if (e == 0) {
         td::annealing::init(image + offset, k, sa_params(params));
     }
@@ -257,7 +258,7 @@ uint8_t dsm_sa_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint3
 uint8_t dsm_sa_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t* cur,
                        int32_t f_cur, const dsm_range* ranges, dsm_rng* rng, const dsm_sa_params* params,
                        int32_t* cand) {
-    return on_record(image_bytes, offset, td::annealing::record_bytes(k), rng, [&](td::Rng& g) {
+    return on_record(image, image_bytes, offset, td::annealing::record_bytes(k), rng, [&](td::Rng& g) {
         td::Range r[td::MAX_PARAMS];
         ranges_of(ranges, k, r);
         td::annealing::propose(image + offset, k, cur, f_cur, r, g, sa_params(params), cand);
@@ -266,13 +267,13 @@ uint8_t dsm_sa_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, ui
 
 uint8_t dsm_sa_update(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                       int32_t f_cur, dsm_rng* rng, const dsm_sa_params* params, uint8_t* accepted) {
-    return on_record(image_bytes, offset, td::annealing::record_bytes(k), rng, [&](td::Rng& g) {
+    return on_record(image, image_bytes, offset, td::annealing::record_bytes(k), rng, [&](td::Rng& g) {
         *accepted = td::annealing::update(image + offset, k, f_new, f_cur, g, sa_params(params)) ? 1 : 0;
     });
 }
 
 uint8_t dsm_q_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_q_params* params) {
-    const uint8_t e = check_record(image_bytes, offset, td::qlearning::record_bytes(k));
+    const uint8_t e = check_record(image, image_bytes, offset, td::qlearning::record_bytes(k));
     if (e == 0) {
         td::qlearning::init(image + offset, k, q_params(params));
     }
@@ -282,7 +283,7 @@ uint8_t dsm_q_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32
 uint8_t dsm_q_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t* cur,
                       int32_t f_cur, const dsm_range* ranges, dsm_rng* rng, const dsm_q_params* params,
                       int32_t* cand) {
-    return on_record(image_bytes, offset, td::qlearning::record_bytes(k), rng, [&](td::Rng& g) {
+    return on_record(image, image_bytes, offset, td::qlearning::record_bytes(k), rng, [&](td::Rng& g) {
         td::Range r[td::MAX_PARAMS];
         ranges_of(ranges, k, r);
         td::qlearning::propose(image + offset, k, cur, f_cur, r, g, q_params(params), cand);
@@ -291,20 +292,20 @@ uint8_t dsm_q_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uin
 
 uint8_t dsm_q_update(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                      int32_t f_cur, dsm_rng* rng, const dsm_q_params* params, uint8_t* accepted) {
-    const uint8_t e = check_record(image_bytes, offset, td::qlearning::record_bytes(k));
+    const uint8_t e = check_record(image, image_bytes, offset, td::qlearning::record_bytes(k));
     if (e != 0) {
         return e;
     }
     if (!td::qlearning::action_valid(image + offset, k)) {
         return code(td::AllocError::CORRUPT);
     }
-    return on_record(image_bytes, offset, td::qlearning::record_bytes(k), rng, [&](td::Rng& g) {
+    return on_record(image, image_bytes, offset, td::qlearning::record_bytes(k), rng, [&](td::Rng& g) {
         *accepted = td::qlearning::update(image + offset, k, f_new, f_cur, g, q_params(params)) ? 1 : 0;
     });
 }
 
 uint8_t dsm_random_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k) {
-    const uint8_t e = check_record(image_bytes, offset, td::random::record_bytes(k));
+    const uint8_t e = check_record(image, image_bytes, offset, td::random::record_bytes(k));
     if (e == 0) {
         td::random::init(image + offset, k, td::random::RandomParams{});
     }
@@ -313,7 +314,7 @@ uint8_t dsm_random_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, u
 
 uint8_t dsm_random_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t* cur,
                            int32_t f_cur, const dsm_range* ranges, dsm_rng* rng, int32_t* cand) {
-    return on_record(image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
+    return on_record(image, image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
         td::Range r[td::MAX_PARAMS];
         ranges_of(ranges, k, r);
         td::random::propose(image + offset, k, cur, f_cur, r, g, td::random::RandomParams{}, cand);
@@ -322,7 +323,7 @@ uint8_t dsm_random_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset
 
 uint8_t dsm_random_update(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                           int32_t f_cur, dsm_rng* rng, uint8_t* accepted) {
-    return on_record(image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
+    return on_record(image, image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
         *accepted = td::random::update(image + offset, k, f_new, f_cur, g, td::random::RandomParams{}) ? 1 : 0;
     });
 }

@@ -51,7 +51,8 @@ STRICT_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra", "-Wconversion", "-Wsign
 TARGET_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-fno-exceptions", "-fno-rtti", "-std=c++17", "-Wall",
                 "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror")
 #: Added to every compile and the link of the sanitizer variant.
-SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g")
+SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g",
+                  "-DTINYDSM_CHECK_ALIGNMENT")  # image.hpp: a misaligned word access traps
 #: The flags of cffi's own wrapper source.
 _WRAPPER_FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti")
 #: The wrapper's preamble: the API, and the generated layouts (their static_asserts).

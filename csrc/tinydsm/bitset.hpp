@@ -19,19 +19,19 @@ constexpr uint32_t WORD_BITS = 32;
 constexpr uint32_t words(uint32_t n) { return n == 0 ? 1u : (n + WORD_BITS - 1u) / WORD_BITS; }
 
 /// Word `j` of the set at `set`. O(1).
-inline uint32_t load(const uint8_t* set, uint32_t j) { return load_u32(set + 4u * j); }
+TINYDSM_INLINE uint32_t load(const uint8_t* set, uint32_t j) { return load_u32a(set + 4u * j); }
 
 /// Write word `j` of the set at `set`. O(1).
-inline void store(uint8_t* set, uint32_t j, uint32_t word) { store_u32(set + 4u * j, word); }
+TINYDSM_INLINE void store(uint8_t* set, uint32_t j, uint32_t word) { store_u32a(set + 4u * j, word); }
 
 /// True when skill `i` is a member. O(1); `i` below the set's words * 32.
-inline bool test(const uint8_t* set, uint32_t i) { return ((load(set, i >> 5) >> (i & 31u)) & 1u) != 0; }
+TINYDSM_INLINE bool test(const uint8_t* set, uint32_t i) { return ((load(set, i >> 5) >> (i & 31u)) & 1u) != 0; }
 
 /// Add skill `i`. O(1).
-inline void set(uint8_t* set, uint32_t i) { store(set, i >> 5, load(set, i >> 5) | (1u << (i & 31u))); }
+TINYDSM_INLINE void set(uint8_t* set, uint32_t i) { store(set, i >> 5, load(set, i >> 5) | (1u << (i & 31u))); }
 
 /// Remove skill `i`. O(1).
-inline void clear(uint8_t* set, uint32_t i) { store(set, i >> 5, load(set, i >> 5) & ~(1u << (i & 31u))); }
+TINYDSM_INLINE void clear(uint8_t* set, uint32_t i) { store(set, i >> 5, load(set, i >> 5) & ~(1u << (i & 31u))); }
 
 /// The empty set in `w` words. O(w).
 inline void zero(uint8_t* set, uint32_t w) {

@@ -5,10 +5,22 @@
 // bytes, which is defined behaviour for any offset (no alignment traps on the Cortex-M0+, no
 // strict-aliasing violation) and gives the little-endian bytes the model writes whatever the
 // host's byte order. GCC turns these into single loads on little-endian targets where it can.
+//
+// The `...a` forms are for addresses the caller has proven 4-byte aligned (2-byte for u16):
+// every layout aligns its fields naturally (tinydsm/layout.py), every plan places records at
+// aligned offsets, the agent checks the image base when it binds, and every offset it reads
+// from the image is checked before use. On the Cortex-M0+ they are one LDR/STR (an unaligned
+// one would fault), where the byte forms take a call or seven instructions. Built with
+// TINYDSM_CHECK_ALIGNMENT (the sanitizer variant), a misaligned address traps.
 #ifndef TINYDSM_IMAGE_HPP
 #define TINYDSM_IMAGE_HPP
 
 #include <stdint.h>
+#include <string.h>
+
+/// For the one- or two-instruction accessors of the image, which -Os would otherwise call
+/// (a call and its register shuffling cost more than the access, and more flash).
+#define TINYDSM_INLINE inline __attribute__((always_inline))
 
 namespace tinydsm {
 
@@ -25,7 +37,7 @@ inline bool image_holds(uint32_t bytes, uint32_t offset, uint32_t size) {
 }
 
 /// The byte at `p`. O(1).
-inline uint8_t load_u8(const uint8_t* p) { return p[0]; }
+TINYDSM_INLINE uint8_t load_u8(const uint8_t* p) { return p[0]; }
 
 /// The little-endian uint16 at `p` (any alignment). O(1).
 inline uint16_t load_u16(const uint8_t* p) {
@@ -39,7 +51,7 @@ inline uint32_t load_u32(const uint8_t* p) {
 }
 
 /// Store `v` at `p`. O(1).
-inline void store_u8(uint8_t* p, uint8_t v) { p[0] = v; }
+TINYDSM_INLINE void store_u8(uint8_t* p, uint8_t v) { p[0] = v; }
 
 /// Store `v` little-endian at `p` (any alignment). O(1).
 inline void store_u16(uint8_t* p, uint16_t v) {
@@ -54,6 +66,78 @@ inline void store_u32(uint8_t* p, uint32_t v) {
     p[2] = static_cast<uint8_t>((v >> 16) & 0xFFu);
     p[3] = static_cast<uint8_t>(v >> 24);
 }
+
+namespace detail {
+
+/// `p`, which the caller guarantees is a multiple of `align`; checked (a trap) in the
+/// sanitizer variant. O(1).
+template <uint32_t align>
+TINYDSM_INLINE const uint8_t* aligned(const uint8_t* p) {
+#ifdef TINYDSM_CHECK_ALIGNMENT
+    if ((reinterpret_cast<uintptr_t>(p) & (align - 1u)) != 0u) {
+        __builtin_trap();
+    }
+#endif
+    return static_cast<const uint8_t*>(__builtin_assume_aligned(p, align));
+}
+
+/// The same for a writable `p`. O(1).
+template <uint32_t align>
+TINYDSM_INLINE uint8_t* aligned(uint8_t* p) {
+    return const_cast<uint8_t*>(aligned<align>(static_cast<const uint8_t*>(p)));
+}
+
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+constexpr bool LITTLE_ENDIAN_HOST = true;  // a word's bytes are the image's bytes
+#else
+constexpr bool LITTLE_ENDIAN_HOST = false;
+#endif
+
+}  // namespace detail
+
+/// The little-endian uint32 at a 4-byte-aligned `p`: one load. O(1).
+TINYDSM_INLINE uint32_t load_u32a(const uint8_t* p) {
+    if (!detail::LITTLE_ENDIAN_HOST) {
+        return load_u32(p);
+    }
+    uint32_t v;  // written by memcpy
+    memcpy(&v, detail::aligned<4>(p), 4);
+    return v;
+}
+
+/// Store `v` little-endian at a 4-byte-aligned `p`: one store. O(1).
+TINYDSM_INLINE void store_u32a(uint8_t* p, uint32_t v) {
+    if (!detail::LITTLE_ENDIAN_HOST) {
+        store_u32(p, v);
+        return;
+    }
+    memcpy(detail::aligned<4>(p), &v, 4);
+}
+
+/// The little-endian uint16 at a 2-byte-aligned `p`: one load. O(1).
+TINYDSM_INLINE uint16_t load_u16a(const uint8_t* p) {
+    if (!detail::LITTLE_ENDIAN_HOST) {
+        return load_u16(p);
+    }
+    uint16_t v;  // written by memcpy
+    memcpy(&v, detail::aligned<2>(p), 2);
+    return v;
+}
+
+/// Store `v` little-endian at a 2-byte-aligned `p`: one store. O(1).
+TINYDSM_INLINE void store_u16a(uint8_t* p, uint16_t v) {
+    if (!detail::LITTLE_ENDIAN_HOST) {
+        store_u16(p, v);
+        return;
+    }
+    memcpy(detail::aligned<2>(p), &v, 2);
+}
+
+/// True when `offset` (an image offset or address) is a multiple of 4. O(1).
+TINYDSM_INLINE bool aligned4(uint32_t offset) { return (offset & 3u) == 0u; }
+
+/// True when the image base `p` is 4-byte aligned, as the `...a` forms need. O(1).
+inline bool base_aligned(const uint8_t* p) { return (reinterpret_cast<uintptr_t>(p) & 3u) == 0u; }
 
 /// The int32 with the two's-complement bits of `u`, without implementation-defined
 /// conversion. O(1).

@@ -9,12 +9,12 @@ namespace {
 
 /// The row [*lo, *hi) of skill i's direct edges, checked against E.
 bool row(const KgTable& kg, uint32_t i, uint32_t* lo, uint32_t* hi) {
-    *lo = load_u32(kg.edge_start + 4u * i);
-    *hi = load_u32(kg.edge_start + 4u * (i + 1u));
+    *lo = load_u32a(kg.edge_start + 4u * i);
+    *hi = load_u32a(kg.edge_start + 4u * (i + 1u));
     return *lo <= *hi && *hi <= kg.n_edges;
 }
 
-uint16_t edge(const KgTable& kg, uint32_t e) { return load_u16(kg.edges + 2u * e); }
+uint16_t edge(const KgTable& kg, uint32_t e) { return load_u16a(kg.edges + 2u * e); }
 
 }  // namespace
 
@@ -23,20 +23,20 @@ void write(const KgTable& rec, const Graph& g) {
         bitset::store(rec.available, j, g.available[j]);
     }
     for (uint32_t i = 0; i <= rec.n; ++i) {
-        store_u32(rec.edge_start + 4u * i, g.edge_start[i]);
+        store_u32a(rec.edge_start + 4u * i, g.edge_start[i]);
     }
     for (uint32_t e = 0; e < rec.n_edges; ++e) {
-        store_u16(rec.edges + 2u * e, g.edges[e]);
+        store_u16a(rec.edges + 2u * e, g.edges[e]);
     }
     for (uint32_t k = 0; k < rec.n; ++k) {
-        store_u16(rec.order + 2u * k, g.order[k]);
+        store_u16a(rec.order + 2u * k, g.order[k]);
     }
 }
 
 StepError query_pool(const KgTable& kg, const uint8_t* learned, uint8_t* pool) {
     bitset::zero(pool, bitset::words(kg.n));
     for (uint32_t k = 0; k < kg.n; ++k) {
-        const uint32_t i = load_u16(kg.order + 2u * k);
+        const uint32_t i = load_u16a(kg.order + 2u * k);
         uint32_t lo = 0;
         uint32_t hi = 0;
         if (i >= kg.n || !row(kg, i, &lo, &hi)) {
@@ -73,12 +73,12 @@ StepError query_pred(const KgTable& kg, const KgWork& work, uint32_t i, uint32_t
         if (top >= cap) {
             return StepError::CORRUPT;
         }
-        store_u16(work.stack + 2u * top, edge(kg, e));
+        store_u16a(work.stack + 2u * top, edge(kg, e));
         ++top;
     }
     while (top != 0) {
         --top;
-        const uint32_t j = load_u16(work.stack + 2u * top);
+        const uint32_t j = load_u16a(work.stack + 2u * top);
         if (j >= kg.n || !row(kg, j, &lo, &hi)) {
             return StepError::CORRUPT;
         }
@@ -96,7 +96,7 @@ StepError query_pred(const KgTable& kg, const KgWork& work, uint32_t i, uint32_t
                 if (top >= cap) {
                     return StepError::CORRUPT;
                 }
-                store_u16(work.stack + 2u * top, static_cast<uint16_t>(k));
+                store_u16a(work.stack + 2u * top, static_cast<uint16_t>(k));
                 ++top;
             }
         }
