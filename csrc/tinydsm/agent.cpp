@@ -21,17 +21,23 @@ constexpr uint32_t N_STARTUP = 6;  // AgentState, KgTable, KgWork, SkillTable, P
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
 
-int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32(p)); }
-void store_i32(uint8_t* p, int32_t v) { store_u32(p, bits_from_i32(v)); }
+// The image's own words: every access below is at an aligned address (image.hpp's `...a` forms).
+TINYDSM_INLINE int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
+TINYDSM_INLINE void store_i32(uint8_t* p, int32_t v) { store_u32a(p, bits_from_i32(v)); }
 
 void store_i64(uint8_t* p, int64_t v) {
     const uint64_t u = static_cast<uint64_t>(v);  // two's complement bits, little-endian words
-    store_u32(p, static_cast<uint32_t>(u & M32));
-    store_u32(p + 4, static_cast<uint32_t>(u >> 32));
+    store_u32a(p, static_cast<uint32_t>(u & M32));
+    store_u32a(p + 4, static_cast<uint32_t>(u >> 32));
 }
 
-/// The views of one created skill's records (SkillSlot), read from its SkillHandle and
-/// checked against the image. A cache for one step only, as the model's slots are.
+/// The views of one created skill's records (SkillSlot), read from its SkillHandle. A cache
+/// for one use only: creation and resource balancing move records within a step.
+///
+/// Handles are checked against the image (aligned, inside it) once a step: the step's first
+/// pass (learned_mask) checks every created skill's, and the step writes a handle only from
+/// an allocator result it has checked (create, acquire_learner). Later reads within the step
+/// (view, state_of, sched_of) therefore skip the checks.
 struct Slot {
     uint32_t i;
     const SkillSpec* spec;
@@ -68,21 +74,33 @@ private:
         return at_;
     }
     // -- views ------------------------------------------------------------------------------
-    uint8_t* at(uint32_t offset) const { return img_.data + offset; }
-    uint8_t* field(uint32_t f) const { return state_ + f; }
-    uint8_t* handle(uint32_t i) const { return table_ + cfg_.table.skill + i * cfg_.table.stride; }
-    bool holds(uint32_t offset, uint32_t size) const { return image_holds(img_.bytes, offset, size); }
-    uint32_t record_size(uint32_t r) const { return r < cfg_.regions.n_records ? cfg_.regions.records[r].size : 0; }
+    TINYDSM_INLINE uint8_t* at(uint32_t offset) const { return img_.data + offset; }
+    TINYDSM_INLINE uint8_t* field(uint32_t f) const { return state_ + f; }
+    TINYDSM_INLINE uint8_t* handle(uint32_t i) const { return table_ + cfg_.table.skill + i * cfg_.table.stride; }
+    TINYDSM_INLINE bool holds(uint32_t offset, uint32_t size) const { return image_holds(img_.bytes, offset, size); }
+    TINYDSM_INLINE uint32_t record_size(uint32_t r) const {
+        return r < cfg_.regions.n_records ? cfg_.regions.records[r].size : 0;
+    }
+    /// True when planned record `r` can sit at `offset`: aligned, inside the image.
+    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t r) const {
+        return aligned4(offset) && holds(offset, record_size(r));
+    }
     StepError slot(uint32_t i, Slot& out) const;
-    bool created(uint32_t i) const { return bitset::test(field(cfg_.state.created), i); }
-    int32_t fitness(const Slot& s) const { return load_i32(s.state + s.shape->st_fitness); }
-    uint8_t flags(const Slot& s) const { return load_u8(s.state + s.shape->st_flags); }
-    int32_t param(const Slot& s, uint32_t j) const { return load_i32(s.state + s.shape->st_params + 4u * j); }
+    Slot view(uint32_t i) const;
+    TINYDSM_INLINE uint32_t part(uint32_t i, uint32_t f) const { return load_u32a(handle(i) + f); }
+    TINYDSM_INLINE uint8_t* state_of(uint32_t i) const { return at(part(i, cfg_.table.state)); }
+    TINYDSM_INLINE uint8_t* sched_of(uint32_t i) const { return at(part(i, cfg_.table.sched)); }
+    TINYDSM_INLINE bool created(uint32_t i) const { return bitset::test(field(cfg_.state.created), i); }
+    TINYDSM_INLINE int32_t fitness(const Slot& s) const { return load_i32(s.state + s.shape->st_fitness); }
+    TINYDSM_INLINE uint8_t flags(const Slot& s) const { return load_u8(s.state + s.shape->st_flags); }
+    TINYDSM_INLINE int32_t param(const Slot& s, uint32_t j) const {
+        return load_i32(s.state + s.shape->st_params + 4u * j);
+    }
     void event(Event e, uint32_t i);
 
     // -- the model's methods, same names ----------------------------------------------------
-    StepError learned_mask();
-    StepError fitness_of(uint32_t i, int32_t* f) const;
+    StepError learned_mask(bool check);
+    int32_t fitness_of(uint32_t i) const;
     StepError create(uint32_t i);
     StepError acquire_learner(const Slot& s, bool again);
     StepError score(uint32_t i, int64_t* m);
@@ -102,22 +120,25 @@ private:
 
     const AgentConfig& cfg_;
     Image img_;
-    MemoryMap mem_{};
+    MemoryMap mem_;    // bound by bind(), before any use
     uint8_t* state_ = nullptr;
-    kg::KgTable kg_{};
-    kg::KgWork work_{};
+    kg::KgTable kg_;   // bound by bind()
+    kg::KgWork work_;  // bound by bind()
     uint8_t* table_ = nullptr;
     uint8_t* pose_ = nullptr;
     uint8_t* cmd_ = nullptr;
     Rng rng_{{1, 0, 0, 0}};
     const WorldIO* io_ = nullptr;
     StepInfo* info_ = nullptr;
-    uint32_t at_[N_STARTUP] = {};
+    uint32_t at_[N_STARTUP];  // written by startup() before any use
 };
 
 StepError Agent::bind() {
     if (img_.data == nullptr) {
         return StepError::ARGUMENT;
+    }
+    if (!base_aligned(img_.data)) {
+        return StepError::ARGUMENT;  // the image's words are read as words
     }
     if (img_.bytes != cfg_.image_bytes) {
         return StepError::IMAGE_SIZE;
@@ -134,7 +155,7 @@ StepError Agent::bind() {
         return StepError::CORRUPT;  // a generator bug: the config parser allows odd 1..9 only
     }
     for (uint32_t r = 0; r < N_STARTUP; ++r) {
-        if (!holds(want[r], record_size(r))) {
+        if (!aligned4(want[r]) || !holds(want[r], record_size(r))) {
             return StepError::CORRUPT;  // a generator bug: the plan does not fit its image
         }
     }
@@ -154,29 +175,46 @@ StepError Agent::slot(uint32_t i, Slot& out) const {
     }
     const SkillShape& sh = cfg_.shapes[i];
     uint8_t* h = handle(i);
-    const uint32_t st = load_u32(h + cfg_.table.state);
-    const uint32_t fi = load_u32(h + cfg_.table.fitness);
-    const uint32_t sc = load_u32(h + cfg_.table.sched);
-    if (!holds(st, record_size(sh.rec_state)) || !holds(fi, record_size(sh.rec_fitness)) ||
-        !holds(sc, record_size(sh.rec_sched))) {
+    const uint32_t st = load_u32a(h + cfg_.table.state);
+    const uint32_t fi = load_u32a(h + cfg_.table.fitness);
+    const uint32_t sc = load_u32a(h + cfg_.table.sched);
+    if (!placed(st, sh.rec_state) || !placed(fi, sh.rec_fitness) || !placed(sc, sh.rec_sched)) {
         return StepError::CORRUPT;
     }
     out = Slot{i, &cfg_.skills[i], &sh, h, at(st), at(fi), at(sc), nullptr, nullptr};
     if (sh.rec_steps != NO_PLAN) {
-        const uint32_t sp = load_u32(h + cfg_.table.steps);
-        if (!holds(sp, record_size(sh.rec_steps))) {
+        const uint32_t sp = load_u32a(h + cfg_.table.steps);
+        if (!placed(sp, sh.rec_steps)) {
             return StepError::CORRUPT;
         }
         out.steps = at(sp);
     }
     if (sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u) {
-        const uint32_t lp = load_u32(h + cfg_.table.learner);
-        if (!holds(lp, sh.learner_bytes)) {
+        const uint32_t lp = load_u32a(h + cfg_.table.learner);
+        if (!aligned4(lp) || !holds(lp, sh.learner_bytes)) {
             return StepError::CORRUPT;
         }
         out.learner = at(lp);
     }
     return StepError::OK;
+}
+
+// slot() without its checks, for a skill whose handle this step has checked (see Slot).
+Slot Agent::view(uint32_t i) const {
+    const SkillShape& sh = cfg_.shapes[i];
+    uint8_t* h = handle(i);
+    Slot out;  // every field assigned below (a braced initialiser costs a memset here)
+    out.i = i;
+    out.spec = &cfg_.skills[i];
+    out.shape = &sh;
+    out.handle = h;
+    out.state = at(load_u32a(h + cfg_.table.state));
+    out.fit = at(load_u32a(h + cfg_.table.fitness));
+    out.sched = at(load_u32a(h + cfg_.table.sched));
+    out.steps = sh.rec_steps != NO_PLAN ? at(load_u32a(h + cfg_.table.steps)) : nullptr;
+    const bool live = sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u;
+    out.learner = live ? at(load_u32a(h + cfg_.table.learner)) : nullptr;
+    return out;
 }
 
 void Agent::event(Event e, uint32_t i) {
@@ -213,23 +251,23 @@ StepError Agent::init(uint64_t seed) {
             return StepError::CORRUPT;
         }
     }
-    store_u32(field(cfg_.state.magic), IMAGE_MAGIC);
-    store_u32(field(cfg_.state.version), cfg_.version);
-    store_u32(field(cfg_.state.image_bytes), cfg_.image_bytes);
-    store_u32(field(cfg_.state.plan_hash), cfg_.plan_hash);
+    store_u32a(field(cfg_.state.magic), IMAGE_MAGIC);
+    store_u32a(field(cfg_.state.version), cfg_.version);
+    store_u32a(field(cfg_.state.image_bytes), cfg_.image_bytes);
+    store_u32a(field(cfg_.state.plan_hash), cfg_.plan_hash);
     kg::write(kg_, cfg_.graph);
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {  // no skill holds a record yet
         uint8_t* h = handle(i);
         const uint32_t parts[5] = {cfg_.table.state, cfg_.table.fitness, cfg_.table.sched, cfg_.table.steps,
                                    cfg_.table.learner};
         for (uint32_t f : parts) {
-            store_u32(h + f, NO_RECORD);
+            store_u32a(h + f, NO_RECORD);
         }
     }
     store_i32(field(cfg_.state.selected), -1);
     const Rng rng = Rng::seeded(seed, STREAM_AGENT);
     for (uint32_t j = 0; j < 4; ++j) {
-        store_u32(field(cfg_.state.rng) + 4u * j, rng.s[j]);
+        store_u32a(field(cfg_.state.rng) + 4u * j, rng.s[j]);
     }
     return StepError::OK;
 }
@@ -285,38 +323,33 @@ uint8_t Agent::check() {
 // -- queries -----------------------------------------------------------------------------
 
 // learned_mask(): the created skills at or above their threshold, into AgentState.learned.
-// The step reads the mask once before the pool query and stores it again at its end; the
-// field holds that same mask between steps, so writing it here changes no byte.
-StepError Agent::learned_mask() {
+// The step reads the mask once before the pool query, checking every created skill's handle
+// (`check`), and stores it again at its end; the field holds that same mask between steps, so
+// writing it here changes no byte.
+StepError Agent::learned_mask(bool check) {
     uint8_t* learned = field(cfg_.state.learned);
     bitset::zero(learned, cfg_.words);
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
         if (!created(i)) {
             continue;
         }
-        Slot s;  // written by slot() before any use
-        const StepError e = slot(i, s);
-        if (e != StepError::OK) {
-            return e;
+        if (check) {
+            Slot s;  // written by slot() before any use
+            const StepError e = slot(i, s);
+            if (e != StepError::OK) {
+                return e;
+            }
         }
-        if (fitness(s) >= s.spec->f_threshold) {
+        if (fitness_of(i) >= cfg_.skills[i].f_threshold) {
             bitset::set(learned, i);
         }
     }
     return StepError::OK;
 }
 
-StepError Agent::fitness_of(uint32_t i, int32_t* f) const {
-    *f = 0;
-    if (!created(i)) {
-        return StepError::OK;
-    }
-    Slot s;  // written by slot() before any use
-    const StepError e = slot(i, s);
-    if (e == StepError::OK) {
-        *f = fitness(s);
-    }
-    return e;
+// A skill's fitness, 0 before it is created (the model's fitness_of).
+int32_t Agent::fitness_of(uint32_t i) const {
+    return i < cfg_.n_skills && created(i) ? load_i32(state_of(i) + cfg_.shapes[i].st_fitness) : 0;
 }
 
 // -- the loop ----------------------------------------------------------------------------
@@ -329,35 +362,35 @@ StepError Agent::step(const WorldIO& io, StepInfo& info) {
         return static_cast<StepError>(c);
     }
     for (uint32_t j = 0; j < 4; ++j) {  // the PRNG is the image's four words
-        rng_.s[j] = load_u32(field(cfg_.state.rng) + 4u * j);
+        rng_.s[j] = load_u32a(field(cfg_.state.rng) + 4u * j);
     }
     const StepError e = step_body();
     for (uint32_t j = 0; j < 4; ++j) {
-        store_u32(field(cfg_.state.rng) + 4u * j, rng_.s[j]);
+        store_u32a(field(cfg_.state.rng) + 4u * j, rng_.s[j]);
     }
     return e;
 }
 
 uint8_t Agent::check_header() const {
-    if (load_u32(field(cfg_.state.magic)) != IMAGE_MAGIC) {
+    if (load_u32a(field(cfg_.state.magic)) != IMAGE_MAGIC) {
         return static_cast<uint8_t>(StepError::IMAGE_MAGIC);
     }
-    if (load_u32(field(cfg_.state.version)) != cfg_.version) {
+    if (load_u32a(field(cfg_.state.version)) != cfg_.version) {
         return static_cast<uint8_t>(StepError::IMAGE_VERSION);
     }
-    if (load_u32(field(cfg_.state.image_bytes)) != cfg_.image_bytes) {
+    if (load_u32a(field(cfg_.state.image_bytes)) != cfg_.image_bytes) {
         return static_cast<uint8_t>(StepError::IMAGE_SIZE);
     }
-    if (load_u32(field(cfg_.state.plan_hash)) != cfg_.plan_hash) {
+    if (load_u32a(field(cfg_.state.plan_hash)) != cfg_.plan_hash) {
         return static_cast<uint8_t>(StepError::PLAN_HASH);
     }
     return 0;
 }
 
 StepError Agent::step_body() {
-    const uint32_t step = load_u32(field(cfg_.state.step));
+    const uint32_t step = load_u32a(field(cfg_.state.step));
     info_->step = step;
-    StepError e = learned_mask();
+    StepError e = learned_mask(true);
     if (e != StepError::OK) {
         return e;
     }
@@ -416,30 +449,21 @@ StepError Agent::step_body() {
     if (e != StepError::OK) {
         return e;
     }
-    Slot s;  // written by slot() before any use
-    e = slot(sel, s);
-    if (e != StepError::OK) {
-        return e;
-    }
+    const Slot s = view(sel);
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {  // "executed at t" includes a sequence's steps
         if (!bitset::test(pool, i)) {
             continue;
         }
-        Slot m;  // written by slot() before any use
-        e = slot(i, m);
-        if (e != StepError::OK) {
-            return e;
-        }
-        uint8_t* n = m.sched + cfg_.sched.novelty;
+        uint8_t* n = sched_of(i) + cfg_.sched.novelty;
         store_i32(n, novelty_next(load_i32(n), executed(sel, s, i), cfg_.im));
     }
-    store_u32(s.sched + cfg_.sched.last_selected, step);
-    store_u32(s.sched + cfg_.sched.count, sat_inc(load_u32(s.sched + cfg_.sched.count)));
-    e = learned_mask();
+    store_u32a(s.sched + cfg_.sched.last_selected, step);
+    store_u32a(s.sched + cfg_.sched.count, sat_inc(load_u32a(s.sched + cfg_.sched.count)));
+    e = learned_mask(false);
     if (e != StepError::OK) {
         return e;
     }
-    store_u32(field(cfg_.state.step), sat_inc(step));
+    store_u32a(field(cfg_.state.step), sat_inc(step));
     return StepError::OK;
 }
 
@@ -451,7 +475,7 @@ bool Agent::executed(uint32_t sel, const Slot& s, uint32_t i) const {
     }
     if (s.steps != nullptr) {
         for (uint32_t j = 0; j < s.shape->n_steps; ++j) {
-            if (load_u16(s.steps + s.shape->steps_step + 2u * j) == i) {
+            if (load_u16a(s.steps + s.shape->steps_step + 2u * j) == i) {
                 return true;
             }
         }
@@ -480,15 +504,19 @@ StepError Agent::create(uint32_t i) {
     if (e != StepError::OK) {
         return e;
     }
+    if (!placed(st, sh.rec_state) || !placed(fi, sh.rec_fitness) || !placed(sc, sh.rec_sched) ||
+        (sp != NO_RECORD && !placed(sp, sh.rec_steps))) {
+        return StepError::CORRUPT;  // the handle is checked as it is written (see Slot)
+    }
     uint8_t* h = handle(i);
-    store_u32(h + cfg_.table.state, st);
-    store_u32(h + cfg_.table.fitness, fi);
-    store_u32(h + cfg_.table.sched, sc);
+    store_u32a(h + cfg_.table.state, st);
+    store_u32a(h + cfg_.table.fitness, fi);
+    store_u32a(h + cfg_.table.sched, sc);
     if (sp != NO_RECORD) {
-        store_u32(h + cfg_.table.steps, sp);
+        store_u32a(h + cfg_.table.steps, sp);
     }
     uint8_t* state = at(st);
-    store_u16(state + sh.st_id, static_cast<uint16_t>(i));
+    store_u16a(state + sh.st_id, static_cast<uint16_t>(i));
     Range ranges[MAX_PARAMS];
     const uint32_t k = param_ranges(spec, ranges);
     for (uint32_t j = 0; j < k && j < sh.k; ++j) {
@@ -505,17 +533,13 @@ StepError Agent::create(uint32_t i) {
     if (sp != NO_RECORD) {
         uint8_t* steps = at(sp);
         for (uint32_t j = 0; j < sh.n_steps; ++j) {
-            store_u16(steps + sh.steps_step + 2u * j, cfg_.seq_steps[sh.seq_first + j]);
+            store_u16a(steps + sh.steps_step + 2u * j, cfg_.seq_steps[sh.seq_first + j]);
         }
         store_u8(steps + sh.steps_repeat, spec.repeat);
     }
     store_i32(at(sc) + cfg_.sched.novelty, cfg_.im.N_init);
     if (sh.rec_learner != NO_PLAN) {
-        Slot s;  // written by slot() before any use
-        e = slot(i, s);
-        if (e == StepError::OK) {
-            e = acquire_learner(s, false);
-        }
+        e = acquire_learner(view(i), false);
         if (e != StepError::OK) {
             return e;
         }
@@ -528,12 +552,12 @@ StepError Agent::create(uint32_t i) {
 StepError Agent::acquire_learner(const Slot& s, bool again) {
     const SkillShape& sh = *s.shape;
     uint32_t addr = 0;
-    const StepError e = again ? mem_.reacquire(sh.rec_learner, load_u32(s.handle + cfg_.table.learner), &addr)
+    const StepError e = again ? mem_.reacquire(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner), &addr)
                               : mem_.alloc(sh.rec_learner, &addr);
     if (e != StepError::OK) {
         return e;
     }
-    if (!holds(addr, sh.learner_bytes)) {
+    if (!aligned4(addr) || !holds(addr, sh.learner_bytes)) {
         return StepError::CORRUPT;
     }
     // the learner's own record size for k must be the plan's: the units place its fields
@@ -568,33 +592,27 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
         case LearnerKind::none:
             break;
     }
-    store_u32(s.handle + cfg_.table.learner, addr);
+    store_u32a(s.handle + cfg_.table.learner, addr);
     store_u8(s.state + sh.st_flags, static_cast<uint8_t>(flags(s) | FLAG_LEARNER_LIVE));
     return StepError::OK;
 }
 
 // _score: p, pred(o) and d, m; all three kept in the skill's SchedulerEntry.
 StepError Agent::score(uint32_t i, int64_t* m) {
-    Slot s;  // written by slot() before any use
-    StepError e = slot(i, s);
-    if (e != StepError::OK) {
-        return e;
-    }
+    const Slot s = view(i);
     const int32_t f = fitness(s);
     const int32_t p = progress(f, s.spec->f_threshold, cfg_.im);
     uint32_t found = 0;
-    e = kg::query_pred(kg_, work_, i, &found);
+    const StepError e = kg::query_pred(kg_, work_, i, &found);
     // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
     // over sorted(pred), summed as the walk's visited set is read, so no list is needed
     // (word by word, skipping empty words: O(n / 32 + |pred|) for a sparse pred)
     int32_t total = 2 * Q16_ONE;
     for (uint32_t w = 0; w < cfg_.words && e == StepError::OK && found != 0; ++w) {
         const uint32_t word = bitset::load(work_.visited, w);
-        for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u && e == StepError::OK; ++b) {
+        for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u; ++b) {
             if (((word >> b) & 1u) != 0u) {
-                int32_t fj = 0;
-                e = fitness_of(w * bitset::WORD_BITS + b, &fj);
-                total = q16_add(total, fj);
+                total = q16_add(total, fitness_of(w * bitset::WORD_BITS + b));
             }
         }
     }
@@ -621,14 +639,9 @@ StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
         if (!bitset::test(pool, i)) {
             continue;
         }
-        Slot s;  // written by slot() before any use
-        const StepError e = slot(i, s);
-        if (e != StepError::OK) {
-            return e;
-        }
-        const uint8_t* mp = s.sched + cfg_.sched.motivation;
-        const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32(mp)) |
-                                               (static_cast<uint64_t>(load_u32(mp + 4)) << 32));
+        const uint8_t* mp = sched_of(i) + cfg_.sched.motivation;
+        const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32a(mp)) |
+                                               (static_cast<uint64_t>(load_u32a(mp + 4)) << 32));
         if (m == best) {
             if (pick == 0) {
                 *sel = i;
@@ -648,11 +661,7 @@ StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) 
         if (b >= cfg_.n_skills || !created(b)) {
             return StepError::CORRUPT;  // the model indexes the base skill's params
         }
-        Slot bs;  // written by slot() before any use
-        const StepError e = slot(b, bs);
-        if (e != StepError::OK) {
-            return e;
-        }
+        const Slot bs = view(b);
         for (uint32_t j = 0; j < bs.shape->k && j < MAX_PARAMS; ++j) {
             base[j] = param(bs, j);
         }
@@ -664,10 +673,11 @@ StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) 
 // their median kept. A packet outside the pose domain never reaches the reasoner: a reading
 // with one is refused whole, the row keeps its last packet, is marked not valid, and is counted.
 StepError Agent::read_pose(uint32_t row, bool* ok) {
-    Pose ps[POSE_SAMPLES_MAX] = {};
+    Pose ps[POSE_SAMPLES_MAX];  // ps[i] written by the callback that returns 0 for it (dsm_io)
     const uint32_t n = cfg_.pose_samples;
     *ok = true;
-    for (uint32_t i = 0; i < n; ++i) {
+    uint32_t i = 0;
+    do {  // n >= 1 (bind checks pose_samples), so ps[0] is always read
         const uint8_t rc = io_->read_pose(io_->ctx, &ps[i]);
         if (rc != 0u) {
             const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
@@ -676,15 +686,15 @@ StepError Agent::read_pose(uint32_t row, bool* ok) {
         }
         ++info_->n_poses;
         *ok = pose_in_domain(ps[i]) && *ok;
-    }
+    } while (++i < n);
     if (*ok) {
         const Pose p = pose_median(ps, n);
         store_i32(pose_ + cfg_.sas.x + 4u * row, p.x);
         store_i32(pose_ + cfg_.sas.y + 4u * row, p.y);
         store_i32(pose_ + cfg_.sas.psi + 4u * row, p.psi);
-        store_u32(pose_ + cfg_.sas.seq + 4u * row, p.seq);
+        store_u32a(pose_ + cfg_.sas.seq + 4u * row, p.seq);
     } else {
-        store_u32(field(cfg_.state.bad_poses), sat_inc(load_u32(field(cfg_.state.bad_poses))));
+        store_u32a(field(cfg_.state.bad_poses), sat_inc(load_u32a(field(cfg_.state.bad_poses))));
     }
     store_u8(pose_ + cfg_.sas.valid + row, *ok ? 1u : 0u);
     return StepError::OK;
@@ -692,13 +702,13 @@ StepError Agent::read_pose(uint32_t row, bool* ok) {
 
 Pose Agent::pose(uint32_t row) const {
     return Pose{load_i32(pose_ + cfg_.sas.x + 4u * row), load_i32(pose_ + cfg_.sas.y + 4u * row),
-                load_i32(pose_ + cfg_.sas.psi + 4u * row), load_u32(pose_ + cfg_.sas.seq + 4u * row)};
+                load_i32(pose_ + cfg_.sas.psi + 4u * row), load_u32a(pose_ + cfg_.sas.seq + 4u * row)};
 }
 
 void Agent::read_pose_copy(uint32_t src, uint32_t dst) {
     const uint32_t fields[4] = {cfg_.sas.x, cfg_.sas.y, cfg_.sas.psi, cfg_.sas.seq};
     for (uint32_t f : fields) {
-        store_u32(pose_ + f + 4u * dst, load_u32(pose_ + f + 4u * src));
+        store_u32a(pose_ + f + 4u * dst, load_u32a(pose_ + f + 4u * src));
     }
     store_u8(pose_ + cfg_.sas.valid + dst, load_u8(pose_ + cfg_.sas.valid + src));
 }
@@ -706,7 +716,7 @@ void Agent::read_pose_copy(uint32_t src, uint32_t dst) {
 void Agent::buffer_command(const Action& a) {
     for (uint32_t j = 0; j < 2; ++j) {
         store_i32(cmd_ + cfg_.sas.force + 4u * j, a.motor[j].force);
-        store_u32(cmd_ + cfg_.sas.tau_ms + 4u * j, a.motor[j].tau_ms);
+        store_u32a(cmd_ + cfg_.sas.tau_ms + 4u * j, a.motor[j].tau_ms);
     }
 }
 
@@ -723,11 +733,8 @@ StepError Agent::run(const Action& a) {
 
 // _execute: the learner's candidate or the accepted A, the readings, assessment, learning.
 StepError Agent::execute(uint32_t sel) {
-    Slot s;  // written by slot() before any use
-    StepError e = slot(sel, s);
-    if (e != StepError::OK) {
-        return e;
-    }
+    Slot s = view(sel);
+    StepError e = StepError::OK;
     const SkillSpec& spec = *s.spec;
     const uint32_t k = s.shape->k < MAX_PARAMS ? s.shape->k : MAX_PARAMS;
     const int32_t f_cur = fitness(s);
@@ -782,15 +789,11 @@ StepError Agent::execute(uint32_t sel) {
         const bool monitor_steps = spec.monitor_steps != 0u;
         for (uint32_t r = 0; r < repeat; ++r) {
             for (uint32_t j = 0; j < n; ++j) {
-                const uint32_t kk = load_u16(s.steps + s.shape->steps_step + 2u * j);
+                const uint32_t kk = load_u16a(s.steps + s.shape->steps_step + 2u * j);
                 if (kk >= cfg_.n_skills || !created(kk)) {
                     return StepError::CORRUPT;
                 }
-                Slot ks;  // written by slot() before any use
-                e = slot(kk, ks);
-                if (e != StepError::OK) {
-                    return e;
-                }
+                const Slot ks = view(kk);
                 int32_t kp[MAX_PARAMS] = {0, 0};
                 for (uint32_t q = 0; q < ks.shape->k && q < MAX_PARAMS; ++q) {
                     kp[q] = param(ks, q);
@@ -829,10 +832,7 @@ StepError Agent::execute(uint32_t sel) {
             return e;
         }
     }
-    e = slot(sel, s);  // monitoring may have balanced a step skill's records: read again
-    if (e != StepError::OK) {
-        return e;
-    }
+    s = view(sel);  // monitoring may have balanced a step skill's records: read again
     const Pose start = pose(POSE_START);
     const Pose end = pose(POSE_END);
     int32_t f_new = f_cur;
@@ -872,7 +872,7 @@ StepError Agent::execute(uint32_t sel) {
     if (accepted) {
         store_i32(s.state + s.shape->st_fitness, f_new);
     }
-    store_u32(s.state + s.shape->st_executions, sat_inc(load_u32(s.state + s.shape->st_executions)));
+    store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
     threshold_events(sel, f_cur, fitness(s), spec.f_threshold);
     info_->f_new = f_new;
     info_->accepted = accepted ? 1u : 0u;
@@ -899,19 +899,15 @@ StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32
 
 // _monitor: a step skill executed inside a sequence is assessed on its accepted A (no learning).
 StepError Agent::monitor(uint32_t k, const Pose& start, const Pose& end) {
-    Slot s;  // written by slot() before any use
-    StepError e = slot(k, s);
-    if (e != StepError::OK) {
-        return e;
-    }
+    const Slot s = view(k);
     const int32_t f_before = fitness(s);
     int32_t f = 0;
-    e = assess(s, start, end, &f);
+    const StepError e = assess(s, start, end, &f);
     if (e != StepError::OK) {
         return e;
     }
     store_i32(s.state + s.shape->st_fitness, f);
-    store_u32(s.state + s.shape->st_executions, sat_inc(load_u32(s.state + s.shape->st_executions)));
+    store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
     threshold_events(k, f_before, f, s.spec->f_threshold);
     return balance(k);
 }
@@ -932,24 +928,20 @@ StepError Agent::balance(uint32_t i) {
     if (cfg_.regions.resource_balancing == 0u || sh.rec_learner == NO_PLAN) {
         return StepError::OK;
     }
-    Slot s;  // written by slot() before any use
-    StepError e = slot(i, s);
-    if (e != StepError::OK) {
-        return e;
-    }
+    const Slot s = view(i);
     const bool learned = fitness(s) >= s.spec->f_threshold;
     if (learned && s.learner != nullptr) {
-        e = mem_.release(sh.rec_learner, load_u32(s.handle + cfg_.table.learner));
+        const StepError e = mem_.release(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner));
         if (e != StepError::OK) {
             return e;
         }
         if (cfg_.regions.has_buddy != 0u) {  // the block went back to the heap; an arena slot stays
-            store_u32(s.handle + cfg_.table.learner, NO_RECORD);
+            store_u32a(s.handle + cfg_.table.learner, NO_RECORD);
         }
         store_u8(s.state + sh.st_flags, static_cast<uint8_t>(flags(s) & ~FLAG_LEARNER_LIVE));
         event(Event::released, i);
     } else if (!learned && s.learner == nullptr) {
-        e = acquire_learner(s, true);
+        const StepError e = acquire_learner(s, true);
         if (e != StepError::OK) {
             return e;
         }

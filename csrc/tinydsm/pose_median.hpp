@@ -35,6 +35,9 @@ inline int32_t median_i32(int32_t* v, uint32_t n) {
 /// wrapped (so readings across +-180 deg work), seq the last packet's. The differences lie in
 /// (-360, 360) deg and the sum in [-360, 360): no int32 overflow. O(n^2). Pure.
 inline Pose pose_median(const Pose* p, uint32_t n) {
+    if (n == 1u) {
+        return p[0];  // the formula's value for one in-domain packet: psi + 0, already wrapped
+    }
     int32_t x[POSE_SAMPLES_MAX] = {}, y[POSE_SAMPLES_MAX] = {}, d[POSE_SAMPLES_MAX] = {};
     for (uint32_t i = 0; i < n; ++i) {
         x[i] = p[i].x;

@@ -3,8 +3,8 @@
 namespace tinydsm {
 
 StepError MemoryMap::attach(Image image, const RegionPlan& plan, MemoryMap& out) {
+    ArenaAllocator arena;  // one for every check: each construction costs a memset
     for (uint32_t a = 0; a < plan.n_arenas; ++a) {
-        ArenaAllocator arena;
         if (ArenaAllocator::attach(image, plan.arenas[a], arena) != SpecError::OK) {
             return StepError::CORRUPT;
         }
