@@ -16,7 +16,6 @@ namespace tinydsm {
 namespace {
 
 constexpr uint32_t M32 = 0xFFFFFFFFu;
-constexpr uint32_t N_STARTUP = 6;  // AgentState, KgTable, KgWork, SkillTable, PoseBuffer, CommandBuffer
 
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
@@ -143,22 +142,9 @@ StepError Agent::bind() {
     if (img_.bytes != cfg_.image_bytes) {
         return StepError::IMAGE_SIZE;
     }
-    const StepError e = MemoryMap::attach(img_, cfg_.regions, mem_);
-    if (e != StepError::OK) {
-        return e;
-    }
-    const uint32_t* want = startup();
-    if (cfg_.n_startup != N_STARTUP) {
-        return StepError::CORRUPT;  // a generator bug: the plan's startup is not the model's
-    }
-    if (!pose_samples_valid(cfg_.pose_samples)) {
-        return StepError::CORRUPT;  // a generator bug: the config parser allows odd 1..9 only
-    }
-    for (uint32_t r = 0; r < N_STARTUP; ++r) {
-        if (!aligned4(want[r]) || !holds(want[r], record_size(r))) {
-            return StepError::CORRUPT;  // a generator bug: the plan does not fit its image
-        }
-    }
+    // The plan, the startup records' placement and pose_samples are the config's own, proven
+    // by its static_assert of check_config (dsm_config.cpp): nothing of them to check here.
+    MemoryMap::bind(img_, cfg_.regions, mem_);
     state_ = at(cfg_.at_state);
     kg_ = kg::KgTable{at(cfg_.at_kg + cfg_.kg.available), at(cfg_.at_kg + cfg_.kg.edge_start),
                       at(cfg_.at_kg + cfg_.kg.order), at(cfg_.at_kg + cfg_.kg.edges), cfg_.n_skills, cfg_.n_edges};

@@ -17,6 +17,7 @@
 #include "tinydsm/image.hpp"
 #include "tinydsm/kg.hpp"
 #include "tinydsm/params.hpp"
+#include "tinydsm/pose_median.hpp"
 #include "tinydsm/regions.hpp"
 #include "tinydsm/result.hpp"
 #include "tinydsm/sas.hpp"
@@ -94,6 +95,31 @@ struct AgentConfig {
     SasFields sas;
     SchedFields sched;
 };
+
+/// Startup records: AgentState, KgTable, KgWork, SkillTable, PoseBuffer, CommandBuffer.
+constexpr uint32_t N_STARTUP = 6;
+
+/// What a config must satisfy for a step to bind to an image without checking it (anything
+/// else is a generator bug): its region plan (MemoryMap::check_plan), the six startup records
+/// first in the plan, each 4-aligned and inside the image, and an odd pose_samples in 1..9.
+/// O(arenas + log heap). A constant expression: the generated config static_asserts it
+/// (dsm_config.cpp), so a config that fails does not build.
+constexpr StepError check_config(const AgentConfig& cfg) {
+    const StepError e = MemoryMap::check_plan(cfg.regions, cfg.image_bytes);
+    if (e != StepError::OK) {
+        return e;
+    }
+    if (cfg.n_startup != N_STARTUP || cfg.regions.n_records < N_STARTUP || !pose_samples_valid(cfg.pose_samples)) {
+        return StepError::CORRUPT;
+    }
+    const uint32_t at[N_STARTUP] = {cfg.at_state, cfg.at_kg, cfg.at_kg_work, cfg.at_table, cfg.at_pose, cfg.at_command};
+    for (uint32_t r = 0; r < N_STARTUP; ++r) {
+        if (at[r] % 4u != 0 || !image_holds(cfg.image_bytes, at[r], cfg.regions.records[r].size)) {
+            return StepError::CORRUPT;
+        }
+    }
+    return StepError::OK;
+}
 
 /// What the world gives and takes (tinydsm.agent.WorldIO): 0 from a callback is success.
 struct WorldIO {

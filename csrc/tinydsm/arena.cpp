@@ -3,12 +3,9 @@
 namespace tinydsm {
 
 SpecError ArenaAllocator::attach(Image image, const ArenaSpec& spec, ArenaAllocator& out) {
-    if (!is_pow2(spec.alignment)) {
-        return SpecError::ALIGNMENT;
-    }
-    if (spec.meta % 4u != 0 || !image_holds(image.bytes, spec.meta, ARENA_HEADER_BYTES) ||
-        spec.base % spec.alignment != 0) {
-        return SpecError::PLACEMENT;
+    const SpecError e = check_spec(image.bytes, spec);
+    if (e != SpecError::OK) {
+        return e;
     }
     out.meta_ = image.data + spec.meta;
     out.spec_ = spec;

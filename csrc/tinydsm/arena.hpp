@@ -33,6 +33,20 @@ struct ArenaSpec {
 
 class ArenaAllocator {
 public:
+    /// Validate `spec` in an image of `image_bytes`: ALIGNMENT (alignment not a power of
+    /// two) or PLACEMENT (header outside the image or not 4-aligned, base not
+    /// alignment-aligned). O(1). Returns SpecError::OK when valid.
+    static constexpr SpecError check_spec(uint32_t image_bytes, const ArenaSpec& spec) {
+        if (!is_pow2(spec.alignment)) {
+            return SpecError::ALIGNMENT;
+        }
+        if (spec.meta % 4u != 0 || !image_holds(image_bytes, spec.meta, ARENA_HEADER_BYTES) ||
+            spec.base % spec.alignment != 0) {
+            return SpecError::PLACEMENT;
+        }
+        return SpecError::OK;
+    }
+
     /// Validate `spec` against `image` and bind to it, leaving the header as it is.
     /// O(1). Returns SpecError::ALIGNMENT (alignment not a power of two) or PLACEMENT
     /// (header outside the image or not 4-aligned, base not alignment-aligned); `out` is

@@ -9,34 +9,6 @@ inline bool linkable(uint32_t index, uint32_t leaves) { return index == NIL || i
 
 }  // namespace
 
-SpecError BuddyAllocator::check_settings(uint32_t heap_bytes, uint32_t min_block, uint32_t alignment) {
-    if (!is_pow2(alignment)) {
-        return SpecError::ALIGNMENT;
-    }
-    if (!is_pow2(min_block) || min_block < alignment || min_block < FREE_LINK_BYTES) {
-        return SpecError::MIN_BLOCK;
-    }
-    if (!is_pow2(heap_bytes) || heap_bytes < min_block || heap_bytes / min_block > MAX_LEAVES) {
-        return SpecError::HEAP_BYTES;
-    }
-    return SpecError::OK;
-}
-
-SpecError BuddyAllocator::check_spec(uint32_t image_bytes, const BuddySpec& spec) {
-    const SpecError e = check_settings(spec.heap_bytes, spec.min_block, spec.alignment);
-    if (e != SpecError::OK) {
-        return e;
-    }
-    const uint32_t meta_bytes = buddy_meta_bytes(log2_pow2(spec.heap_bytes / spec.min_block));
-    const bool disjoint = static_cast<uint64_t>(spec.meta) + meta_bytes <= spec.heap ||
-                          static_cast<uint64_t>(spec.heap) + spec.heap_bytes <= spec.meta;
-    if (spec.meta % 4u != 0 || spec.heap % spec.alignment != 0 || !disjoint ||
-        !image_holds(image_bytes, spec.meta, meta_bytes) || !image_holds(image_bytes, spec.heap, spec.heap_bytes)) {
-        return SpecError::PLACEMENT;
-    }
-    return SpecError::OK;
-}
-
 SpecError BuddyAllocator::attach(Image image, const BuddySpec& spec, BuddyAllocator& out) {
     const SpecError e = check_spec(image.bytes, spec);
     if (e != SpecError::OK) {

@@ -64,12 +64,36 @@ public:
     /// Validate the settings alone, in layout_for's order: ALIGNMENT (not a power of two),
     /// MIN_BLOCK (not a power of two, or below max(alignment, 4)), HEAP_BYTES (not a power
     /// of two, below min_block, or over 2^15 blocks). O(1). Returns SpecError::OK when valid.
-    static SpecError check_settings(uint32_t heap_bytes, uint32_t min_block, uint32_t alignment);
+    static constexpr SpecError check_settings(uint32_t heap_bytes, uint32_t min_block, uint32_t alignment) {
+        if (!is_pow2(alignment)) {
+            return SpecError::ALIGNMENT;
+        }
+        if (!is_pow2(min_block) || min_block < alignment || min_block < FREE_LINK_BYTES) {
+            return SpecError::MIN_BLOCK;
+        }
+        if (!is_pow2(heap_bytes) || heap_bytes < min_block || heap_bytes / min_block > MAX_LEAVES) {
+            return SpecError::HEAP_BYTES;
+        }
+        return SpecError::OK;
+    }
 
     /// `check_settings`, then the placement in an image of `image_bytes`: PLACEMENT when the
     /// header or heap leaves the image, the header is not 4-aligned, the heap not
     /// alignment-aligned, or the two overlap. O(log heap_bytes).
-    static SpecError check_spec(uint32_t image_bytes, const BuddySpec& spec);
+    static constexpr SpecError check_spec(uint32_t image_bytes, const BuddySpec& spec) {
+        const SpecError e = check_settings(spec.heap_bytes, spec.min_block, spec.alignment);
+        if (e != SpecError::OK) {
+            return e;
+        }
+        const uint32_t meta_bytes = buddy_meta_bytes(log2_pow2(spec.heap_bytes / spec.min_block));
+        const bool disjoint = static_cast<uint64_t>(spec.meta) + meta_bytes <= spec.heap ||
+                              static_cast<uint64_t>(spec.heap) + spec.heap_bytes <= spec.meta;
+        if (spec.meta % 4u != 0 || spec.heap % spec.alignment != 0 || !disjoint ||
+            !image_holds(image_bytes, spec.meta, meta_bytes) || !image_holds(image_bytes, spec.heap, spec.heap_bytes)) {
+            return SpecError::PLACEMENT;
+        }
+        return SpecError::OK;
+    }
 
     /// Validate `spec` against `image` (`check_spec`) and bind to it, leaving the image as it
     /// is. O(log heap_bytes). On failure returns the SpecError, `out` unchanged.

@@ -32,7 +32,7 @@ struct Image {
 };
 
 /// True when [offset, offset + size) lies inside an image of `bytes` bytes. O(1); no overflow.
-inline bool image_holds(uint32_t bytes, uint32_t offset, uint32_t size) {
+constexpr bool image_holds(uint32_t bytes, uint32_t offset, uint32_t size) {
     return offset <= bytes && size <= bytes - offset;
 }
 
@@ -149,10 +149,10 @@ inline int32_t i32_from_bits(uint32_t u) {
 inline uint32_t bits_from_i32(int32_t v) { return static_cast<uint32_t>(v); }
 
 /// True when `n` is a power of two (n > 0). O(1).
-inline bool is_pow2(uint32_t n) { return n != 0 && (n & (n - 1)) == 0; }
+constexpr bool is_pow2(uint32_t n) { return n != 0 && (n & (n - 1)) == 0; }
 
 /// log2 of a power of two `n`. O(log n): ARMv6-M has no CLZ.
-inline uint8_t log2_pow2(uint32_t n) {
+constexpr uint8_t log2_pow2(uint32_t n) {
     uint8_t k = 0;
     while (n > 1) {
         n >>= 1;

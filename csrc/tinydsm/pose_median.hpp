@@ -14,7 +14,7 @@ namespace tinydsm {
 constexpr uint32_t POSE_SAMPLES_MAX = 9;
 
 /// True for a packet count the model allows: odd, 1..POSE_SAMPLES_MAX.
-inline bool pose_samples_valid(uint32_t k) { return k % 2u == 1u && k <= POSE_SAMPLES_MAX; }
+constexpr bool pose_samples_valid(uint32_t k) { return k % 2u == 1u && k <= POSE_SAMPLES_MAX; }
 
 /// The middle of v[0..n) for odd n <= POSE_SAMPLES_MAX, by insertion sort of v in place.
 /// O(n^2), n <= 9.

@@ -3,25 +3,11 @@
 namespace tinydsm {
 
 StepError MemoryMap::attach(Image image, const RegionPlan& plan, MemoryMap& out) {
-    ArenaAllocator arena;  // one for every check: each construction costs a memset
-    for (uint32_t a = 0; a < plan.n_arenas; ++a) {
-        if (ArenaAllocator::attach(image, plan.arenas[a], arena) != SpecError::OK) {
-            return StepError::CORRUPT;
-        }
+    const StepError e = check_plan(plan, image.bytes);
+    if (e == StepError::OK) {
+        bind(image, plan, out);
     }
-    if (plan.has_buddy != 0u) {
-        BuddyAllocator b;
-        if (BuddyAllocator::attach(image, plan.buddy, b) != SpecError::OK) {
-            return StepError::CORRUPT;
-        }
-    }
-    if (!image_holds(image.bytes, plan.stats, 8) ||
-        (plan.slots != NO_PLAN && !image_holds(image.bytes, plan.slots, 4u * ((plan.n_slots + 31u) / 32u)))) {
-        return StepError::CORRUPT;
-    }
-    out.image_ = image;
-    out.plan_ = &plan;
-    return StepError::OK;
+    return e;
 }
 
 StepError MemoryMap::init() {

@@ -73,6 +73,33 @@ public:
     /// O(log heap). Returns CORRUPT when the plan does not fit the image.
     static StepError attach(Image image, const RegionPlan& plan, MemoryMap& out);
 
+    /// What `attach` checks: every arena's and the heap's spec, MemoryStats and the learner
+    /// slots inside an image of `image_bytes`. O(arenas + log heap). CORRUPT when one fails.
+    /// A constant expression for a constant plan: the generated config proves its own plan
+    /// with it at build time (dsm_config.cpp), so the agent binds with `bind`.
+    static constexpr StepError check_plan(const RegionPlan& plan, uint32_t image_bytes) {
+        for (uint32_t a = 0; a < plan.n_arenas; ++a) {
+            if (ArenaAllocator::check_spec(image_bytes, plan.arenas[a]) != SpecError::OK) {
+                return StepError::CORRUPT;
+            }
+        }
+        if (plan.has_buddy != 0u && BuddyAllocator::check_spec(image_bytes, plan.buddy) != SpecError::OK) {
+            return StepError::CORRUPT;
+        }
+        if (!image_holds(image_bytes, plan.stats, 8) ||
+            (plan.slots != NO_PLAN && !image_holds(image_bytes, plan.slots, 4u * ((plan.n_slots + 31u) / 32u)))) {
+            return StepError::CORRUPT;
+        }
+        return StepError::OK;
+    }
+
+    /// `attach` without its checks, for a plan `check_plan` accepted for an image of
+    /// `image.bytes` bytes. O(1).
+    static void bind(Image image, const RegionPlan& plan, MemoryMap& out) {
+        out.image_ = image;
+        out.plan_ = &plan;
+    }
+
     /// Write what the model's MemoryMap constructor writes: each arena's fresh header (in plan
     /// order), the buddy heap's header, in_use = peak = MM bytes. The rest of the image is as
     /// the caller left it (dsm_init zeroes it first). O(heap / min_block).

@@ -67,6 +67,20 @@ def test_the_generated_config_compiles_without_a_warning(tmp_path, which, policy
     assert result.returncode == 0, result.stderr
 
 
+@pytest.mark.parametrize("policy", ["paper", "compact"])
+def test_a_plan_that_does_not_fit_its_image_fails_the_build(tmp_path, policy):
+    """The step binds without checking the plan: the config's static_assert is that check."""
+    write_all(robot(policy), tmp_path)
+    config = tmp_path / "dsm_config.cpp"
+    text = config.read_text()
+    stats = re.search(r"c\.regions\.stats = (\d+)u;", text)
+    assert stats, "the rendered config sets MemoryStats' offset"
+    config.write_text(text.replace(stats.group(0), f"c.regions.stats = {int(stats.group(1)) + 1_000_000}u;"))
+    result = compile_cpp("host", config, [CSRC, tmp_path], tmp_path / "config.o")
+    assert result.returncode != 0
+    assert "the region plan does not fit the image" in result.stderr
+
+
 def _compile_context(tmp_path: Path, context: dict) -> subprocess.CompletedProcess:
     (tmp_path / "dsm_layouts.hpp").write_text(render("dsm_layouts.hpp", context))
     tu = tmp_path / "tu.cpp"
