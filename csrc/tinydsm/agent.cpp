@@ -111,9 +111,9 @@ private:
     StepError execute(uint32_t sel);
     StepError run(const Action& a);
     StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
-    StepError monitor(uint32_t k, const Pose& start, const Pose& end);
+    StepError monitor(const Slot& s, const Pose& start, const Pose& end);
     void threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_t thr);
-    StepError balance(uint32_t i);
+    StepError balance(const Slot& s);
     void buffer_command(const Action& a);
     bool executed(uint32_t sel, const Slot& s, uint32_t i) const;
 
@@ -431,11 +431,11 @@ StepError Agent::step_body() {
     if (e != StepError::OK) {
         return e;
     }
-    e = balance(sel);
+    const Slot s = view(sel);  // balancing moves only the learner record: s.sched and s.steps stay
+    e = balance(s);
     if (e != StepError::OK) {
         return e;
     }
-    const Slot s = view(sel);
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {  // "executed at t" includes a sequence's steps
         if (!bitset::test(pool, i)) {
             continue;
@@ -647,9 +647,10 @@ StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) 
         if (b >= cfg_.n_skills || !created(b)) {
             return StepError::CORRUPT;  // the model indexes the base skill's params
         }
-        const Slot bs = view(b);
-        for (uint32_t j = 0; j < bs.shape->k && j < MAX_PARAMS; ++j) {
-            base[j] = param(bs, j);
+        const SkillShape& bsh = cfg_.shapes[b];
+        const uint8_t* params_b = state_of(b) + bsh.st_params;  // only its A: no whole view
+        for (uint32_t j = 0; j < bsh.k && j < MAX_PARAMS; ++j) {
+            base[j] = load_i32(params_b + 4u * j);
         }
     }
     return actions(*s.spec, params, base, out) == 1u ? StepError::OK : StepError::CORRUPT;
@@ -800,7 +801,7 @@ StepError Agent::execute(uint32_t sel) {
                         return e;
                     }
                     if (ok && was_valid) {
-                        e = monitor(kk, before, pose(POSE_LAST));
+                        e = monitor(ks, before, pose(POSE_LAST));  // ks: no record moved since
                         if (e != StepError::OK) {
                             return e;
                         }
@@ -884,8 +885,7 @@ StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32
 }
 
 // _monitor: a step skill executed inside a sequence is assessed on its accepted A (no learning).
-StepError Agent::monitor(uint32_t k, const Pose& start, const Pose& end) {
-    const Slot s = view(k);
+StepError Agent::monitor(const Slot& s, const Pose& start, const Pose& end) {
     const int32_t f_before = fitness(s);
     int32_t f = 0;
     const StepError e = assess(s, start, end, &f);
@@ -894,8 +894,8 @@ StepError Agent::monitor(uint32_t k, const Pose& start, const Pose& end) {
     }
     store_i32(s.state + s.shape->st_fitness, f);
     store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
-    threshold_events(k, f_before, f, s.spec->f_threshold);
-    return balance(k);
+    threshold_events(s.i, f_before, f, s.spec->f_threshold);
+    return balance(s);
 }
 
 void Agent::threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_t thr) {
@@ -909,12 +909,12 @@ void Agent::threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_
 }
 
 // _balance: resource balancing (Sec. V-D): a learned skill needs no learner memory.
-StepError Agent::balance(uint32_t i) {
-    const SkillShape& sh = cfg_.shapes[i];
+StepError Agent::balance(const Slot& s) {
+    const uint32_t i = s.i;
+    const SkillShape& sh = *s.shape;
     if (cfg_.regions.resource_balancing == 0u || sh.rec_learner == NO_PLAN) {
         return StepError::OK;
     }
-    const Slot s = view(i);
     const bool learned = fitness(s) >= s.spec->f_threshold;
     if (learned && s.learner != nullptr) {
         const StepError e = mem_.release(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner));
