@@ -355,7 +355,8 @@ typedef struct dsm_step_info {
     int32_t f_new;
     uint8_t learning;
     uint8_t accepted;
-    uint16_t n_events;   /* n_events counts all; only the first DSM_MAX_EVENTS are stored */
+    uint16_t n_events;   /* n_events counts all; only the first DSM_MAX_EVENTS are stored,
+                            and events past those stored keep what the caller left there */
     uint32_t n_poses;
     uint32_t n_actions;
     uint32_t pool_count;

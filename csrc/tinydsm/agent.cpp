@@ -85,6 +85,7 @@ private:
         return aligned4(offset) && holds(offset, record_size(r));
     }
     StepError slot(uint32_t i, Slot& out) const;
+    StepError check_handle(uint32_t i) const;
     Slot view(uint32_t i) const;
     TINYDSM_INLINE uint32_t part(uint32_t i, uint32_t f) const { return load_u32a(handle(i) + f); }
     TINYDSM_INLINE uint8_t* state_of(uint32_t i) const { return at(part(i, cfg_.table.state)); }
@@ -99,7 +100,7 @@ private:
 
     // -- the model's methods, same names ----------------------------------------------------
     StepError learned_mask(bool check);
-    int32_t fitness_of(uint32_t i) const;
+    TINYDSM_INLINE int32_t fitness_of(uint32_t i) const;
     StepError create(uint32_t i);
     StepError acquire_learner(const Slot& s, bool again);
     StepError score(uint32_t i, int64_t* m);
@@ -156,31 +157,34 @@ StepError Agent::bind() {
 }
 
 StepError Agent::slot(uint32_t i, Slot& out) const {
+    const StepError e = check_handle(i);
+    if (e == StepError::OK) {
+        out = view(i);
+    }
+    return e;
+}
+
+// Skill i's handle against the image: every record it names 4-aligned and inside the image,
+// the learner's only while FLAG_LEARNER_LIVE says it is held. CORRUPT otherwise.
+StepError Agent::check_handle(uint32_t i) const {
     if (i >= cfg_.n_skills) {
         return StepError::CORRUPT;
     }
     const SkillShape& sh = cfg_.shapes[i];
-    uint8_t* h = handle(i);
+    const uint8_t* h = handle(i);
     const uint32_t st = load_u32a(h + cfg_.table.state);
-    const uint32_t fi = load_u32a(h + cfg_.table.fitness);
-    const uint32_t sc = load_u32a(h + cfg_.table.sched);
-    if (!placed(st, sh.rec_state) || !placed(fi, sh.rec_fitness) || !placed(sc, sh.rec_sched)) {
+    if (!placed(st, sh.rec_state) || !placed(load_u32a(h + cfg_.table.fitness), sh.rec_fitness) ||
+        !placed(load_u32a(h + cfg_.table.sched), sh.rec_sched)) {
         return StepError::CORRUPT;
     }
-    out = Slot{i, &cfg_.skills[i], &sh, h, at(st), at(fi), at(sc), nullptr, nullptr};
-    if (sh.rec_steps != NO_PLAN) {
-        const uint32_t sp = load_u32a(h + cfg_.table.steps);
-        if (!placed(sp, sh.rec_steps)) {
-            return StepError::CORRUPT;
-        }
-        out.steps = at(sp);
+    if (sh.rec_steps != NO_PLAN && !placed(load_u32a(h + cfg_.table.steps), sh.rec_steps)) {
+        return StepError::CORRUPT;
     }
-    if (sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u) {
+    if (sh.rec_learner != NO_PLAN && (load_u8(at(st) + sh.st_flags) & FLAG_LEARNER_LIVE) != 0u) {
         const uint32_t lp = load_u32a(h + cfg_.table.learner);
         if (!aligned4(lp) || !holds(lp, sh.learner_bytes)) {
             return StepError::CORRUPT;
         }
-        out.learner = at(lp);
     }
     return StepError::OK;
 }
@@ -320,8 +324,7 @@ StepError Agent::learned_mask(bool check) {
             continue;
         }
         if (check) {
-            Slot s;  // written by slot() before any use
-            const StepError e = slot(i, s);
+            const StepError e = check_handle(i);
             if (e != StepError::OK) {
                 return e;
             }
@@ -759,7 +762,7 @@ StepError Agent::execute(uint32_t sel) {
     read_pose_copy(POSE_START, POSE_LAST);
     bool monitored_last = false;
     if (s.steps == nullptr) {  // one segment: A itself
-        Action a{};
+        Action a;  // written by actions_for, which refuses (CORRUPT) unless it writes both motors
         e = actions_for(s, learning ? cand : cur, &a);
         if (e == StepError::OK) {
             e = run(a);
@@ -785,7 +788,7 @@ StepError Agent::execute(uint32_t sel) {
                 for (uint32_t q = 0; q < ks.shape->k && q < MAX_PARAMS; ++q) {
                     kp[q] = param(ks, q);
                 }
-                Action a{};
+                Action a;  // written by actions_for, or the step ends (CORRUPT)
                 e = actions_for(ks, kp, &a);
                 if (e == StepError::OK) {
                     e = run(a);
@@ -952,8 +955,17 @@ uint8_t agent_check(const AgentConfig& cfg, Image image) {
 
 StepError agent_step(const AgentConfig& cfg, Image image, const WorldIO& io, StepInfo& info) {
     Agent a(cfg, image);
-    info = StepInfo{};
+    // The step's counters and results start afresh; events past n_events are not part of
+    // the result (dsm_api.h), so the 256-byte array is not cleared on every step.
+    info.step = 0;
     info.selected = -1;
+    info.f_new = 0;
+    info.learning = 0;
+    info.accepted = 0;
+    info.n_events = 0;
+    info.n_poses = 0;
+    info.n_actions = 0;
+    info.pool_count = 0;
     if (io.read_pose == nullptr || io.execute == nullptr) {
         return StepError::ARGUMENT;
     }

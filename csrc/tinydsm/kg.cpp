@@ -8,13 +8,13 @@ namespace tinydsm::kg {
 namespace {
 
 /// The row [*lo, *hi) of skill i's direct edges, checked against E.
-bool row(const KgTable& kg, uint32_t i, uint32_t* lo, uint32_t* hi) {
+TINYDSM_INLINE bool row(const KgTable& kg, uint32_t i, uint32_t* lo, uint32_t* hi) {
     *lo = load_u32a(kg.edge_start + 4u * i);
     *hi = load_u32a(kg.edge_start + 4u * (i + 1u));
     return *lo <= *hi && *hi <= kg.n_edges;
 }
 
-uint16_t edge(const KgTable& kg, uint32_t e) { return load_u16a(kg.edges + 2u * e); }
+TINYDSM_INLINE uint16_t edge(const KgTable& kg, uint32_t e) { return load_u16a(kg.edges + 2u * e); }
 
 }  // namespace
 
