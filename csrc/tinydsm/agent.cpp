@@ -318,20 +318,28 @@ uint8_t Agent::check() {
 // writing it here changes no byte.
 StepError Agent::learned_mask(bool check) {
     uint8_t* learned = field(cfg_.state.learned);
-    bitset::zero(learned, cfg_.words);
-    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
-        if (!created(i)) {
-            continue;
-        }
-        if (check) {
-            const StepError e = check_handle(i);
-            if (e != StepError::OK) {
-                return e;
+    const uint8_t* made = field(cfg_.state.created);
+    // Word by word: only the created skills' bits are visited, and each word of the mask is
+    // formed in a register and stored once. O(n / 32 + created).
+    for (uint32_t w = 0; w < cfg_.words; ++w) {
+        const uint32_t word = bitset::load(made, w);
+        uint32_t mask = 0;
+        for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u; ++b) {
+            const uint32_t i = w * bitset::WORD_BITS + b;
+            if (((word >> b) & 1u) == 0u || i >= cfg_.n_skills) {
+                continue;
+            }
+            if (check) {
+                const StepError e = check_handle(i);
+                if (e != StepError::OK) {
+                    return e;
+                }
+            }
+            if (load_i32(state_of(i) + cfg_.shapes[i].st_fitness) >= cfg_.skills[i].f_threshold) {
+                mask |= 1u << b;
             }
         }
-        if (fitness_of(i) >= cfg_.skills[i].f_threshold) {
-            bitset::set(learned, i);
-        }
+        bitset::store(learned, w, mask);
     }
     return StepError::OK;
 }
