@@ -99,7 +99,9 @@ private:
     void event(Event e, uint32_t i);
 
     // -- the model's methods, same names ----------------------------------------------------
-    StepError learned_mask(bool check);
+    StepError learned_mask();
+    void set_fitness(const Slot& s, int32_t f);
+    void mark_learned(uint32_t i, bool learned);
     TINYDSM_INLINE int32_t fitness_of(uint32_t i) const;
     StepError create(uint32_t i);
     StepError acquire_learner(const Slot& s, bool again);
@@ -312,11 +314,12 @@ uint8_t Agent::check() {
 
 // -- queries -----------------------------------------------------------------------------
 
-// learned_mask(): the created skills at or above their threshold, into AgentState.learned.
-// The step reads the mask once before the pool query, checking every created skill's handle
-// (`check`), and stores it again at its end; the field holds that same mask between steps, so
-// writing it here changes no byte.
-StepError Agent::learned_mask(bool check) {
+// learned_mask(): the created skills at or above their threshold, into AgentState.learned,
+// checking every created skill's handle on the way (see Slot). The model reads the mask before
+// the pool query and stores it at the step's end; the field holds that same mask between
+// steps, so writing it here changes no byte. Within the step the field follows each fitness
+// write (set_fitness) and creation, so at the end it is the model's mask with no second pass.
+StepError Agent::learned_mask() {
     uint8_t* learned = field(cfg_.state.learned);
     const uint8_t* made = field(cfg_.state.created);
     // Word by word: only the created skills' bits are visited, and each word of the mask is
@@ -329,11 +332,9 @@ StepError Agent::learned_mask(bool check) {
             if (((word >> b) & 1u) == 0u || i >= cfg_.n_skills) {
                 continue;
             }
-            if (check) {
-                const StepError e = check_handle(i);
-                if (e != StepError::OK) {
-                    return e;
-                }
+            const StepError e = check_handle(i);
+            if (e != StepError::OK) {
+                return e;
             }
             if (load_i32(state_of(i) + cfg_.shapes[i].st_fitness) >= cfg_.skills[i].f_threshold) {
                 mask |= 1u << b;
@@ -342,6 +343,22 @@ StepError Agent::learned_mask(bool check) {
         bitset::store(learned, w, mask);
     }
     return StepError::OK;
+}
+
+// Skill i's bit of AgentState.learned.
+void Agent::mark_learned(uint32_t i, bool learned) {
+    uint8_t* mask = field(cfg_.state.learned);
+    if (learned) {
+        bitset::set(mask, i);
+    } else {
+        bitset::clear(mask, i);
+    }
+}
+
+// A new fitness for s's skill, and its bit of the learned mask to match.
+void Agent::set_fitness(const Slot& s, int32_t f) {
+    store_i32(s.state + s.shape->st_fitness, f);
+    mark_learned(s.i, f >= s.spec->f_threshold);
 }
 
 // A skill's fitness, 0 before it is created (the model's fitness_of).
@@ -387,7 +404,7 @@ uint8_t Agent::check_header() const {
 StepError Agent::step_body() {
     const uint32_t step = load_u32a(field(cfg_.state.step));
     info_->step = step;
-    StepError e = learned_mask(true);
+    StepError e = learned_mask();
     if (e != StepError::OK) {
         return e;
     }
@@ -456,10 +473,7 @@ StepError Agent::step_body() {
     }
     store_u32a(s.sched + cfg_.sched.last_selected, step);
     store_u32a(s.sched + cfg_.sched.count, sat_inc(load_u32a(s.sched + cfg_.sched.count)));
-    e = learned_mask(false);
-    if (e != StepError::OK) {
-        return e;
-    }
+    // AgentState.learned is already the end-of-step mask (learned_mask)
     store_u32a(field(cfg_.state.step), sat_inc(step));
     return StepError::OK;
 }
@@ -542,6 +556,7 @@ StepError Agent::create(uint32_t i) {
         }
     }
     bitset::set(field(cfg_.state.created), i);
+    mark_learned(i, 0 >= spec.f_threshold);  // its fitness is 0 (the record is zeroed)
     return StepError::OK;
 }
 
@@ -868,7 +883,7 @@ StepError Agent::execute(uint32_t sel) {
         event(Event::bad_pose, sel);
     }
     if (accepted) {
-        store_i32(s.state + s.shape->st_fitness, f_new);
+        set_fitness(s, f_new);
     }
     store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
     threshold_events(sel, f_cur, fitness(s), spec.f_threshold);
@@ -903,7 +918,7 @@ StepError Agent::monitor(const Slot& s, const Pose& start, const Pose& end) {
     if (e != StepError::OK) {
         return e;
     }
-    store_i32(s.state + s.shape->st_fitness, f);
+    set_fitness(s, f);
     store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
     threshold_events(s.i, f_before, f, s.spec->f_threshold);
     return balance(s);
