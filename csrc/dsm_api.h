@@ -11,7 +11,9 @@
  *
  * State lives in a caller-owned image (uint8_t *image of image_bytes bytes) at the offsets
  * the memory model gives; an allocator's spec (a row of the region plan) says where. The
- * runtime keeps nothing between calls.
+ * runtime keeps nothing between calls. The agent and the learners read the image's words as
+ * words, so their image must be 4-byte aligned (as `alignas(8)` or malloc gives); a
+ * misaligned one is refused (ARGUMENT, or PLACEMENT for a learner's record).
  */
 
 /* -- the runtime ---------------------------------------------------------------------- */
@@ -276,7 +278,7 @@ typedef struct dsm_q_params {
 
 /* The learner's record (SaState{k}, QState{k}, RandomState{k}) lies at image offset `offset`
  * and holds k parameters. Every call returns 0, or: 19 (SpecError PLACEMENT) when the record
- * is not 4-aligned or not inside the image, 20 (SpecError SHAPE) when no record has k
+ * (the image's address plus offset) is not 4-aligned or not inside the image, 20 (SpecError SHAPE) when no record has k
  * parameters, 8 (AllocError CORRUPT) when a Q record's action is neither a move nor
  * REEVALUATE; on an error nothing is written and nothing drawn. propose reads cur[0..k) and
  * ranges[0..k) and writes cand[0..k); update writes *accepted (0 or 1). */
@@ -368,7 +370,7 @@ uint32_t dsm_image_bytes(void);
 uint32_t dsm_plan_hash(void);
 
 /* A fresh image for `seed` (Agent(robot, seed)): every byte written. O(image). 0, or
- * IMAGE_SIZE / ARGUMENT, writing nothing. */
+ * IMAGE_SIZE / ARGUMENT (a null or misaligned image), writing nothing. */
 uint8_t dsm_init(uint8_t *image, uint32_t image_bytes, uint64_t seed);
 
 /* 0 when the image is this config's: size, magic, version, plan hash, every allocator's

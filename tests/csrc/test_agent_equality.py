@@ -28,7 +28,7 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of dsm_api.h (csrc/tinydsm/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
-BOOKKEEPING = 74
+BOOKKEEPING, ARGUMENT = 74, 73
 MAX_ACTIONS = 128
 
 
@@ -241,6 +241,26 @@ def test_the_image_check_refuses_what_from_image_refuses(native):
         assert lib.dsm_replay_step(ffi.from_buffer("uint8_t[]", bad), len(bad), ffi.NULL, 0, c.actions, 1,
                                    c.info) == code
     assert lib.dsm_init(c.buf, len(c.image) + 8, 1) == IMAGE_SIZE
+
+
+def test_a_misaligned_image_is_refused_and_left_as_it_is(native):
+    """The runtime reads the image's words as words (one LDR on the M0+, where a misaligned
+    one faults): an image whose address is not 4-aligned is an ARGUMENT error."""
+    lib, ffi = native.lib, native.ffi
+    c = CAgent(native, 1)
+    n = len(c.image)
+    spare = ffi.new("uint8_t[]", n + 8)
+    for shift in (1, 2, 3):
+        at = ffi.cast("uint8_t *", spare) + shift
+        ffi.memmove(at, bytes(c.image), n)
+        before = bytes(ffi.buffer(spare))
+        assert lib.dsm_init(at, n, 1) == ARGUMENT
+        assert lib.dsm_check_image(at, n) == ARGUMENT
+        assert lib.dsm_replay_step(at, n, ffi.NULL, 0, c.actions, 1, c.info) == ARGUMENT
+        assert bytes(ffi.buffer(spare)) == before
+    at = ffi.cast("uint8_t *", spare) + 4  # 4-aligned is enough
+    ffi.memmove(at, bytes(c.image), n)
+    assert lib.dsm_check_image(at, n) == 0
 
 
 def test_a_replay_that_runs_short_says_so(native):

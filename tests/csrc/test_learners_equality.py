@@ -189,6 +189,22 @@ def test_a_record_outside_the_image_or_of_no_shape_is_refused_and_nothing_change
     assert bytes(ffi.buffer(image)) == before and tuple(rng.s) == (1, 2, 3, 4)
 
 
+def test_a_record_at_a_misaligned_address_is_refused(native):
+    """The learners read their record's words as words: the image's address plus the offset
+    must be 4-aligned, not the offset alone."""
+    ffi, lib = native.ffi, native.lib
+    spare = ffi.new("uint8_t[]", 72)
+    image = ffi.cast("uint8_t *", spare) + 1
+    rng = rng_of(native, (1, 2, 3, 4))
+    sa = sa_params(native, SaParams())
+    cand, acc = ffi.new("int32_t[2]"), ffi.new("uint8_t *")
+    cur, ranges = ffi.new("int32_t[2]"), ranges_of(native, [(-FORCE_MAX, FORCE_MAX)] * 2)
+    assert lib.dsm_sa_init(image, 64, 0, 2, sa) == PLACEMENT
+    assert lib.dsm_sa_propose(image, 64, 0, 2, cur, 0, ranges, rng, sa, cand) == PLACEMENT
+    assert lib.dsm_random_update(image, 64, 0, 2, 0, Q16_ONE, rng, acc) == PLACEMENT
+    assert lib.dsm_sa_init(ffi.cast("uint8_t *", spare) + 4, 64, 0, 2, sa) == 0
+
+
 def test_a_corrupt_q_action_is_reported_where_the_model_fails(native):
     import pytest
 
