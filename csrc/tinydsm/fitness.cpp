@@ -39,9 +39,16 @@ int32_t fitness(const int32_t* t, const int32_t* r, const int32_t* o, uint32_t n
         const uint64_t e = static_cast<uint64_t>(error(t[i], r[i], o[i]));
         sum_sq += e * e;
     }
-    const int64_t norm = static_cast<int64_t>(isqrt64(sum_sq / n));  // ||e|| / sqrt(n), Q16.16
-    const int64_t f = Q16_ONE - norm;
-    return f < 0 ? 0 : static_cast<int32_t>(f);
+    // norm = isqrt(sum_sq / n) (||e|| / sqrt(n), Q16.16) reaches 1.0 exactly when the quotient
+    // reaches 2^32, i.e. when sum_sq >= n * 2^32: f is then the model's max(0, 1 - norm) = 0,
+    // and neither the division nor the root is needed. Otherwise the quotient is below 2^32
+    // (32/32 divisions, then isqrt64's uint32 loop).
+    if ((sum_sq >> 32) >= n) {
+        return 0;
+    }
+    uint32_t rem = 0;
+    const uint64_t norm = isqrt64(udivmod64_32(sum_sq, n, &rem));  // < 2^16
+    return Q16_ONE - static_cast<int32_t>(norm);
 }
 
 }  // namespace tinydsm

@@ -17,6 +17,8 @@ namespace {
 
 constexpr int32_t DEG_90 = 90 * Q16_ONE;
 constexpr uint32_t CORDIC_GUARD = 6;  // extra fraction bits carried through the iterations
+constexpr int32_t GAIN32 = static_cast<int32_t>(CORDIC_GAIN_Q30);  // < 2^30
+constexpr uint32_t CORDIC_SMALL = 1u << 23;  // |x|, |y| below it: the iterations fit int32 (128 mm)
 
 // floor((p + 2^15) / 2^16) for an int64 p whose sum with the half fits (each caller's domain).
 inline int64_t shift_round_half_up(int64_t p) { return (p + Q16_HALF) >> Q16_SHIFT; }
@@ -33,6 +35,24 @@ int64_t gain(int64_t v) {
     const uint32_t lo = static_cast<uint32_t>(v);      // v - hi * 2^32, in [0, 2^32)
     const uint64_t low = static_cast<uint64_t>(lo) * static_cast<uint64_t>(CORDIC_GAIN_Q30) + (1ull << 35);
     return (static_cast<int64_t>(hi) * CORDIC_GAIN_Q30 + static_cast<int64_t>(low >> 32)) >> 4;
+}
+
+// The 24 CORDIC rotation-mode iterations on (xs, ys) with the angle z in Q8.24, in the
+// width T (int32 or int64: the caller's bound keeps every value inside T).
+template <typename T>
+void cordic(T* xs, T* ys, int32_t z) {
+    for (uint32_t i = 0; i < CORDIC_N; ++i) {
+        const T dx = *ys >> i, dy = *xs >> i;
+        if (z >= 0) {
+            *xs -= dx;
+            *ys += dy;
+            z -= CORDIC_ATAN_Q24[i];
+        } else {
+            *xs += dx;
+            *ys -= dy;
+            z += CORDIC_ATAN_Q24[i];
+        }
+    }
 }
 
 // a * b for 32-bit magnitudes, exactly, from four 16x16 products: ARMv6-M's MULS gives only
@@ -55,22 +75,117 @@ inline int64_t smul32_wide(int32_t a, int32_t b) {
     return (a < 0) != (b < 0) ? -p : p;
 }
 
+// *v shifted left until its bit 31 is set (v != 0); returns the shift, in [0, 31]. A binary
+// search, as ARMv6-M has no CLZ.
+inline uint32_t normalise(uint32_t* v) {
+    uint32_t s = 0;
+    for (uint32_t k = 16; k != 0; k >>= 1) {
+        if ((*v >> (32u - k)) == 0) {  // the top k bits are clear
+            *v <<= k;
+            s += k;
+        }
+    }
+    return s;
+}
+
+// (y * y) >> 30 for y < 2^31, exactly, from three 16x16 products (the two cross products are
+// one): with y = h * 2^16 + l, h < 2^15, y*y = h*h * 2^32 + 2*h*l * 2^16 + l*l, and
+// 2*h*l < 2^32. The result is below 2^32 as y*y < 2^62.
+inline uint32_t square_shr30(uint32_t y) {
+    const uint32_t h = y >> 16, l = y & 0xFFFFu;
+    const uint32_t ll = l * l, cross = (h * l) << 1, hh = h * h;
+    const uint32_t lo = ll + (cross << 16);
+    const uint32_t hi = hh + (cross >> 16) + (lo < ll ? 1u : 0u);  // the carry out of lo
+    return (hi << 2) | (lo >> 30);
+}
+
+// (u1 * 2^32 + u0) / v and its remainder, for u1 < v (so the quotient fits 32 bits), from
+// 32/32 divisions alone: Knuth's algorithm D with 16-bit digits and the divisor normalised
+// to bit 31 (Hacker's Delight, 2nd ed., Fig. 9-3, divlu). Each digit estimate q = un / vn1
+// is at most 2 too large and the loop corrects it; every product and sum below fits 32 bits,
+// and the multiply-and-subtract steps wrap modulo 2^32 to a true value below v.
+uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v, uint32_t* rem) {
+    constexpr uint32_t B = 1u << 16;
+    const uint32_t s = normalise(&v);
+    const uint32_t vn1 = v >> 16, vn0 = v & 0xFFFFu;  // vn1 >= 2^15
+    const uint32_t un32 = s == 0 ? u1 : (u1 << s) | (u0 >> (32u - s));  // < v: u1 < v before the shift
+    const uint32_t un10 = u0 << s;
+    const uint32_t un1 = un10 >> 16, un0 = un10 & 0xFFFFu;
+    uint32_t q1 = un32 / vn1;
+    uint32_t rhat = un32 - q1 * vn1;
+    while (q1 >= B || q1 * vn0 > ((rhat << 16) | un1)) {  // q1 < B before the product: < 2^32
+        --q1;
+        rhat += vn1;
+        if (rhat >= B) {
+            break;
+        }
+    }
+    const uint32_t un21 = (un32 << 16) + un1 - q1 * v;  // the remainder of (un32, un1) / v
+    uint32_t q0 = un21 / vn1;
+    rhat = un21 - q0 * vn1;
+    while (q0 >= B || q0 * vn0 > ((rhat << 16) | un0)) {
+        --q0;
+        rhat += vn1;
+        if (rhat >= B) {
+            break;
+        }
+    }
+    *rem = ((un21 << 16) + un0 - q0 * v) >> s;
+    return (q1 << 16) + q0;
+}
+
 }  // namespace
 
 int32_t q16_sat(int64_t x) {
     return x > Q16_MAX ? Q16_MAX : x < Q16_MIN ? Q16_MIN : static_cast<int32_t>(x);
 }
 
+// q16_sat of the int64 sum (difference), in 32 bits: the sum wrapped modulo 2^32 differs
+// from the true one exactly when it overflowed, and then its sign differs from both
+// operands' (from a's and -b's for the difference); the true value is then beyond the bound
+// on a's side.
+int32_t q16_add(int32_t a, int32_t b) {
+    const int32_t s = static_cast<int32_t>(static_cast<uint32_t>(a) + static_cast<uint32_t>(b));
+    if (((a ^ s) & (b ^ s)) < 0) {
+        return a < 0 ? Q16_MIN : Q16_MAX;
+    }
+    return s;
+}
+
+int32_t q16_sub(int32_t a, int32_t b) {
+    const int32_t s = static_cast<int32_t>(static_cast<uint32_t>(a) - static_cast<uint32_t>(b));
+    if (((a ^ b) & (a ^ s)) < 0) {  // a, b of different signs and s not of a's
+        return a < 0 ? Q16_MIN : Q16_MAX;
+    }
+    return s;
+}
+
 int32_t q16_from_int(int32_t n) { return q16_sat(static_cast<int64_t>(n) * Q16_ONE); }
-
-int32_t q16_add(int32_t a, int32_t b) { return q16_sat(static_cast<int64_t>(a) + b); }
-
-int32_t q16_sub(int32_t a, int32_t b) { return q16_sat(static_cast<int64_t>(a) - b); }
 
 int32_t q16_abs(int32_t a) { return q16_sat(a < 0 ? -static_cast<int64_t>(a) : static_cast<int64_t>(a)); }
 
 int32_t q16_mul(int32_t a, int32_t b) {
     return q16_sat(shift_round_half_up(smul32_wide(a, b)));  // |a*b| <= 2^62
+}
+
+uint64_t udivmod64_32(uint64_t n, uint32_t d, uint32_t* rem) {
+    if (d == 0) {
+        *rem = 0;
+        return 0;  // outside the domain
+    }
+    uint32_t hi = static_cast<uint32_t>(n >> 32);
+    const uint32_t lo = static_cast<uint32_t>(n);
+    if (hi == 0) {  // one 32/32 division
+        const uint32_t q = lo / d;
+        *rem = lo - q * d;
+        return q;
+    }
+    uint32_t qhi = 0;
+    if (hi >= d) {  // the high word's quotient first, leaving hi < d for divlu
+        qhi = hi / d;
+        hi -= qhi * d;
+    }
+    return (static_cast<uint64_t>(qhi) << 32) | divlu(hi, lo, d, rem);
 }
 
 int64_t div_round_away(int64_t num, int64_t den) {
@@ -91,32 +206,16 @@ int64_t div_round_away(int64_t num, int64_t den) {
         }
         return q > static_cast<uint64_t>(Q48_MAX) ? Q48_MIN : -static_cast<int64_t>(q);
     }
-    // On the magnitudes (both below 2^63 here), one division: the remainder from the quotient,
-    // and a 32-bit division when both fit (on the device, the SIO divider), as M0+ has none.
+    // On the magnitudes (both below 2^63 here), one division: the remainder comes with the
+    // quotient. A divisor below 2^32 (every int32 caller's) takes 32/32 divisions (on the
+    // device, the SIO divider), as M0+ has none; only a wider one calls libgcc's.
     const uint64_t an = magnitude(num), ad = magnitude(den);
     uint64_t q = 0;
     uint64_t r = 0;
-    if ((an >> 32) == 0 && (ad >> 32) == 0) {
-        const uint32_t n32 = static_cast<uint32_t>(an), d32 = static_cast<uint32_t>(ad);
-        const uint32_t q32 = n32 / d32;
-        q = q32;
-        r = n32 - q32 * d32;
-    } else if ((ad >> 16) == 0) {
-        // A divisor below 2^16 (a threshold, a tolerance, a temperature below 1.0): schoolbook
-        // division by 16-bit digits, each step a 32/32 division, as the running remainder is
-        // below ad < 2^16. Exactly an / ad and an % ad, without libgcc's 64-bit division.
-        const uint32_t d32 = static_cast<uint32_t>(ad);
-        const uint32_t hi = static_cast<uint32_t>(an >> 32), lo = static_cast<uint32_t>(an);
-        const uint32_t digits[4] = {hi >> 16, hi & 0xFFFFu, lo >> 16, lo & 0xFFFFu};  // most significant first
-        uint32_t rem = 0;
-        uint32_t qd[4];  // every digit written below
-        for (uint32_t k = 0; k < 4; ++k) {
-            const uint32_t cur = (rem << 16) | digits[k];  // rem < d32 < 2^16: fits 32 bits
-            qd[k] = cur / d32;                             // < 2^16, as rem < d32
-            rem = cur - qd[k] * d32;
-        }
-        q = (static_cast<uint64_t>((qd[0] << 16) | qd[1]) << 32) | ((qd[2] << 16) | qd[3]);
-        r = rem;
+    if ((ad >> 32) == 0) {
+        uint32_t r32 = 0;
+        q = udivmod64_32(an, static_cast<uint32_t>(ad), &r32);
+        r = r32;
     } else {
         q = an / ad;
         r = an - q * ad;
@@ -157,6 +256,26 @@ int64_t q48_mul(int64_t a, int64_t b) {
 }
 
 uint64_t isqrt64(uint64_t n) {
+    if ((n >> 32) == 0) {
+        // The same digit-by-digit loop in uint32 (16 iterations): for n < 2^32 every value
+        // it forms (root + bit, root, n) stays below 2^32, so the 64-bit one gives the same root.
+        uint32_t n32 = static_cast<uint32_t>(n);
+        uint32_t root = 0;
+        uint32_t bit = 1u << 30;
+        while (bit > n32) {
+            bit >>= 2;
+        }
+        while (bit != 0) {
+            if (n32 >= root + bit) {
+                n32 -= root + bit;
+                root = (root >> 1) + bit;
+            } else {
+                root >>= 1;
+            }
+            bit >>= 2;
+        }
+        return root;
+    }
     uint64_t root = 0;
     uint64_t bit = 1ull << 62;  // the highest power of four in uint64
     while (bit > n) {
@@ -186,16 +305,14 @@ int32_t q16_log2(int32_t a) {
     if (a <= 0) {
         return Q16_MIN;
     }
-    int32_t msb = 0;
-    for (uint32_t v = static_cast<uint32_t>(a); v > 1u; v >>= 1) {  // ARMv6-M has no CLZ
-        ++msb;
-    }
+    uint32_t v = static_cast<uint32_t>(a);
+    const int32_t msb = 31 - static_cast<int32_t>(normalise(&v));  // v = a << (31 - msb)
     int32_t result = (msb - Q16_SHIFT) * Q16_ONE;  // negative for a < 1.0: multiplied, not shifted
-    // the mantissa in [1, 2) as Q1.30; a < 2^31, so msb <= 30 and the shift is a left one
-    int64_t y = static_cast<int64_t>(a) << (30 - msb);
+    // the mantissa in [1, 2) as Q1.30: a << (30 - msb), the shift a left one (msb <= 30)
+    uint32_t y = v >> 1;
     for (int32_t bit = Q16_SHIFT - 1; bit >= 0; --bit) {
-        y = static_cast<int64_t>(umul32_wide(static_cast<uint32_t>(y), static_cast<uint32_t>(y)) >> 30);  // y < 2^31: y*y < 2^62
-        if (y >= (1LL << 31)) {
+        y = square_shr30(y);  // y in [2^30, 2^31): y*y >> 30 in [2^30, 2^32)
+        if (y >= (1u << 31)) {
             y >>= 1;
             result += 1 << bit;
         }
@@ -215,7 +332,9 @@ int32_t q16_exp2(int32_t x) {
     int64_t m = 1LL << 30;  // 1.0 in Q2.30; stays in [2^30, 2^31)
     for (uint32_t j = 0; j < EXP2_TABLE_LEN; ++j) {
         if ((frac & (1u << (15u - j))) != 0) {
-            m = (m * static_cast<int64_t>(EXP2_TABLE_Q30[j]) + (1LL << 29)) >> 30;  // m * table < 2^62
+            // m * table < 2^62, both factors non-negative: the product without __aeabi_lmul
+            const uint64_t p = umul32_wide(static_cast<uint32_t>(m), static_cast<uint32_t>(EXP2_TABLE_Q30[j]));
+            m = static_cast<int64_t>((p + (1ull << 29)) >> 30);
         }
     }
     const int32_t shift = 14 - i;  // in [0, 31]: to Q16.16 and times 2^i, rounding half up
@@ -243,27 +362,36 @@ int32_t q16_wrap_deg(int32_t a) {
 
 void q16_rotate_deg(int32_t x, int32_t y, int32_t angle, int32_t* ox, int32_t* oy) {
     int32_t a = q16_wrap_deg(angle);
-    int64_t xs = static_cast<int64_t>(x) * (1 << CORDIC_GUARD);  // widened first: x may be INT32_MIN
-    int64_t ys = static_cast<int64_t>(y) * (1 << CORDIC_GUARD);
     // CORDIC converges for |angle| <= ~99.9 deg: rotate by 180 first outside +-90
-    if (a > DEG_90 || a < -DEG_90) {
-        xs = -xs;
-        ys = -ys;
+    const bool flip = a > DEG_90 || a < -DEG_90;
+    if (flip) {
         a = q16_wrap_deg(a + DEG_180);  // a in [-180, 180): the sum fits int32
     }
-    int32_t z = a * 256;  // Q8.24; |z| <= 90 deg < 2^31, and every step keeps |z| <= 90 deg
-    for (uint32_t i = 0; i < CORDIC_N; ++i) {
-        const int64_t dx = ys >> i, dy = xs >> i;
-        if (z >= 0) {
-            xs -= dx;
-            ys += dy;
-            z -= CORDIC_ATAN_Q24[i];
-        } else {
-            xs += dx;
-            ys -= dy;
-            z += CORDIC_ATAN_Q24[i];
+    const int32_t z = a * 256;  // Q8.24; |z| <= 90 deg < 2^31, and every step keeps |z| <= 90 deg
+    if (magnitude32(x) < CORDIC_SMALL && magnitude32(y) < CORDIC_SMALL) {
+        // The iterations in int32 (no __ashrdi3, no 64-bit add): |x|, |y| < 2^23 gives
+        // |(xs, ys)| < 2^29.5, the gain 1.65 and each step's floor error (< sqrt 2 per step)
+        // keep every intermediate below 2^30.3, so each value is the int64 path's exactly.
+        int32_t xs = x * (1 << CORDIC_GUARD);
+        int32_t ys = y * (1 << CORDIC_GUARD);
+        if (flip) {
+            xs = -xs;
+            ys = -ys;
         }
+        cordic(&xs, &ys, z);
+        // gain(): floor((v*G + 2^35) / 2^36) with |v| < 2^31, so v*G < 2^61 is one product;
+        // the result is below 2^25 and needs no saturation.
+        *ox = static_cast<int32_t>((smul32_wide(xs, GAIN32) + (1LL << 35)) >> 36);
+        *oy = static_cast<int32_t>((smul32_wide(ys, GAIN32) + (1LL << 35)) >> 36);
+        return;
     }
+    int64_t xs = static_cast<int64_t>(x) * (1 << CORDIC_GUARD);  // widened first: x may be INT32_MIN
+    int64_t ys = static_cast<int64_t>(y) * (1 << CORDIC_GUARD);
+    if (flip) {
+        xs = -xs;
+        ys = -ys;
+    }
+    cordic(&xs, &ys, z);
     *ox = q16_sat(gain(xs));
     *oy = q16_sat(gain(ys));
 }

@@ -53,6 +53,12 @@ int32_t q16_abs(int32_t a);
 /// Q16.16 product, rounded half up ((a*b + 2^15) >> 16 in int64), saturated. O(1). Total.
 int32_t q16_mul(int32_t a, int32_t b);
 
+/// n / d, and n % d into *rem, for a uint64 n and a uint32 d, from 32/32 divisions alone (on
+/// the device the SIO divider; ARMv6-M has no UDIV), never libgcc's 64-bit division: one when
+/// n < 2^32, else at most three (Knuth's algorithm D, 16-bit digits). O(1). Domain: d != 0;
+/// d = 0 gives 0 and *rem = 0. C-only (the model's // and %).
+uint64_t udivmod64_32(uint64_t n, uint32_t d, uint32_t* rem);
+
 /// round(num / den), halves away from zero, from C's truncating / and % (never forms 2|r|).
 /// O(1). Domain: den != 0, num and den != INT64_MIN. Outside it: den = 0 gives 0; an
 /// INT64_MIN operand gives the truncated quotient of the operands saturated to +-INT64_MAX
@@ -73,14 +79,15 @@ int32_t q16_muldiv(int32_t a, int32_t b, int32_t c);
 /// product's sign, with no overflow.
 int64_t q48_mul(int64_t a, int64_t b);
 
-/// floor(sqrt(n)), bit by bit (32 iterations, no multiply). O(1). Total.
+/// floor(sqrt(n)), bit by bit (32 iterations, no multiply; in uint32 with 16 for n < 2^32).
+/// O(1). Total.
 uint64_t isqrt64(uint64_t n);
 
 /// Square root of a Q16.16 value, floored; a <= 0 gives 0. O(1). Total.
 int32_t q16_sqrt(int32_t a);
 
-/// log2 of a Q16.16 value in Q16.16 (<= 2 ulp): msb by a loop (ARMv6-M has no CLZ), then 16
-/// squarings of the Q1.30 mantissa in int64. a <= 0 gives Q16_MIN. O(1). Total.
+/// log2 of a Q16.16 value in Q16.16 (<= 2 ulp): msb by a binary search (ARMv6-M has no CLZ),
+/// then 16 squarings of the Q1.30 mantissa (y*y >> 30 from three 16x16 products). a <= 0 gives Q16_MIN. O(1). Total.
 int32_t q16_log2(int32_t a);
 
 /// 2^x in Q16.16 for Q16.16 x, saturated: 2^i times one table factor per set fraction bit.
@@ -97,7 +104,8 @@ int32_t q16_wrap_deg(int32_t a);
 
 /// Rotate (x, y) by `angle` degrees counter-clockwise: CORDIC in rotation mode, 24
 /// iterations, 6 guard bits in int64, the gain product split at bit 32, each component
-/// saturated. Writes *ox, *oy. O(24). Total on int32.
+/// saturated; the same values in int32 when |x|, |y| < 2^23, where nothing can leave it.
+/// Writes *ox, *oy. O(24). Total on int32.
 void q16_rotate_deg(int32_t x, int32_t y, int32_t angle, int32_t* ox, int32_t* oy);
 
 }  // namespace tinydsm
