@@ -17,6 +17,7 @@ namespace {
 
 constexpr int32_t DEG_90 = 90 * Q16_ONE;
 constexpr uint32_t CORDIC_GUARD = 6;  // extra fraction bits carried through the iterations
+constexpr int32_t LOG2E32 = static_cast<int32_t>(LOG2E_Q30);    // < 2^31
 constexpr int32_t GAIN32 = static_cast<int32_t>(CORDIC_GAIN_Q30);  // < 2^30
 constexpr uint32_t CORDIC_SMALL = 1u << 23;  // |x|, |y| below it: the iterations fit int32 (128 mm)
 
@@ -55,48 +56,71 @@ void cordic(T* xs, T* ys, int32_t z) {
     }
 }
 
-// a * b for 32-bit magnitudes, exactly, from four 16x16 products: ARMv6-M's MULS gives only
-// the low 32 bits, and a widening int64 product is a call to libgcc's __aeabi_lmul.
-inline uint64_t umul32_wide(uint32_t a, uint32_t b) {
+// a * b for 32-bit operands, exactly, from four 16x16 products: ARMv6-M's MULS gives only
+// the low 32 bits, and a widening int64 product is a call to libgcc's __aeabi_lmul. Inlined
+// into smul32_wide; umul32_wide is the out-of-line form for the other callers.
+__attribute__((always_inline)) inline uint64_t umul32_parts(uint32_t a, uint32_t b) {
     const uint32_t al = a & 0xFFFFu, ah = a >> 16, bl = b & 0xFFFFu, bh = b >> 16;
-    const uint32_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;  // each < 2^32
-    const uint32_t mid = (ll >> 16) + (lh & 0xFFFFu) + (hl & 0xFFFFu);    // < 3 * 2^16
-    const uint32_t lo = (ll & 0xFFFFu) | (mid << 16);
-    const uint32_t hi = hh + (lh >> 16) + (hl >> 16) + (mid >> 16);      // the product < 2^64
-    return (static_cast<uint64_t>(hi) << 32) | lo;
+    const uint32_t ll = al * bl;
+    const uint32_t t = ah * bl + (ll >> 16);      // <= (2^16 - 1) * 2^16: no carry out
+    const uint32_t w = al * bh + (t & 0xFFFFu);   // likewise
+    const uint32_t hi = ah * bh + (t >> 16) + (w >> 16);  // the product < 2^64
+    return (static_cast<uint64_t>(hi) << 32) | ((w << 16) | (ll & 0xFFFFu));
 }
 
 // |v| of an int32 as a uint32: defined for INT32_MIN too (2^31).
 inline uint32_t magnitude32(int32_t v) { return v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v); }
 
-// a * b as an int64, exactly (|a * b| <= 2^62), without __aeabi_lmul.
+// a * b as an int64, exactly (|a * b| <= 2^62), without __aeabi_lmul: the product of the bit
+// patterns ua = a + 2^32 [a < 0] (likewise ub), corrected in the high word, as
+// a * b = ua * ub - 2^32 ([a < 0] ub + [b < 0] ua) modulo 2^64.
 inline int64_t smul32_wide(int32_t a, int32_t b) {
-    const int64_t p = static_cast<int64_t>(umul32_wide(magnitude32(a), magnitude32(b)));  // <= 2^62
-    return (a < 0) != (b < 0) ? -p : p;
+    const uint32_t ua = static_cast<uint32_t>(a), ub = static_cast<uint32_t>(b);
+    const uint64_t p = umul32_parts(ua, ub);
+    uint32_t hi = static_cast<uint32_t>(p >> 32);
+    if (a < 0) {
+        hi -= ub;
+    }
+    if (b < 0) {
+        hi -= ua;
+    }
+    return static_cast<int64_t>((static_cast<uint64_t>(hi) << 32) | static_cast<uint32_t>(p));
 }
 
 // *v shifted left until its bit 31 is set (v != 0); returns the shift, in [0, 31]. A binary
 // search, as ARMv6-M has no CLZ.
 inline uint32_t normalise(uint32_t* v) {
     uint32_t s = 0;
-    for (uint32_t k = 16; k != 0; k >>= 1) {
-        if ((*v >> (32u - k)) == 0) {  // the top k bits are clear
-            *v <<= k;
-            s += k;
-        }
+    if (*v < (1u << 16)) {
+        *v <<= 16;
+        s += 16;
+    }
+    if (*v < (1u << 24)) {
+        *v <<= 8;
+        s += 8;
+    }
+    if (*v < (1u << 28)) {
+        *v <<= 4;
+        s += 4;
+    }
+    if (*v < (1u << 30)) {
+        *v <<= 2;
+        s += 2;
+    }
+    if (*v < (1u << 31)) {
+        *v <<= 1;
+        s += 1;
     }
     return s;
 }
 
-// (y * y) >> 30 for y < 2^31, exactly, from three 16x16 products (the two cross products are
-// one): with y = h * 2^16 + l, h < 2^15, y*y = h*h * 2^32 + 2*h*l * 2^16 + l*l, and
-// 2*h*l < 2^32. The result is below 2^32 as y*y < 2^62.
+// (y * y) >> 30 for y < 2^31, exactly, from three 16x16 products: with y = h * 2^16 + l
+// (h < 2^15), y*y = h*h * 2^32 + h*l * 2^17 + l*l, and floor(floor(X / m) / n) = floor(X / mn)
+// gives (y*y) >> 30 = 4 h*h + ((h*l + (l*l >> 17)) >> 13). Each term is below 2^32 (the
+// result too, as y*y < 2^62), so uint32 holds them.
 inline uint32_t square_shr30(uint32_t y) {
     const uint32_t h = y >> 16, l = y & 0xFFFFu;
-    const uint32_t ll = l * l, cross = (h * l) << 1, hh = h * h;
-    const uint32_t lo = ll + (cross << 16);
-    const uint32_t hi = hh + (cross >> 16) + (lo < ll ? 1u : 0u);  // the carry out of lo
-    return (hi << 2) | (lo >> 30);
+    return ((h * h) << 2) + ((h * l + ((l * l) >> 17)) >> 13);
 }
 
 // (u1 * 2^32 + u0) / v and its remainder, for u1 < v (so the quotient fits 32 bits), from
@@ -135,6 +159,8 @@ uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v, uint32_t* rem) {
 }
 
 }  // namespace
+
+uint64_t umul32_wide(uint32_t a, uint32_t b) { return umul32_parts(a, b); }
 
 int32_t q16_sat(int64_t x) {
     return x > Q16_MAX ? Q16_MAX : x < Q16_MIN ? Q16_MIN : static_cast<int32_t>(x);
@@ -211,17 +237,19 @@ int64_t div_round_away(int64_t num, int64_t den) {
     // device, the SIO divider), as M0+ has none; only a wider one calls libgcc's.
     const uint64_t an = magnitude(num), ad = magnitude(den);
     uint64_t q = 0;
-    uint64_t r = 0;
     if ((ad >> 32) == 0) {
-        uint32_t r32 = 0;
-        q = udivmod64_32(an, static_cast<uint32_t>(ad), &r32);
-        r = r32;
+        const uint32_t d32 = static_cast<uint32_t>(ad);
+        uint32_t r = 0;
+        q = udivmod64_32(an, d32, &r);
+        if (r >= d32 - r) {  // |r| >= |den| / 2, without forming 2|r| (r = 0 never: ad > 0)
+            ++q;  // q < 2^62 here unless ad = 1, where r = 0
+        }
     } else {
         q = an / ad;
-        r = an - q * ad;
-    }
-    if (r >= ad - r) {  // |r| >= |den| / 2, without forming 2|r| (r = 0 never: ad > 0)
-        ++q;  // q < 2^62 here unless ad = 1, where r = 0
+        const uint64_t r = an - q * ad;
+        if (r >= ad - r) {
+            ++q;
+        }
     }
     return ((num < 0) == (den < 0)) ? static_cast<int64_t>(q) : -static_cast<int64_t>(q);
 }
@@ -242,15 +270,14 @@ int32_t q16_muldiv(int32_t a, int32_t b, int32_t c) {
 }
 
 int64_t q48_mul(int64_t a, int64_t b) {
-    const uint64_t ua = magnitude(a), ub = magnitude(b);
-    // Both below 2^31 (every Q16.16 operand, most Q48.16 ones): |a*b| < 2^62, inside the
+    // Both int32 values (every Q16.16 operand, most Q48.16 ones): |a*b| <= 2^62, inside the
     // domain, so the check's 64-bit division (a libgcc call on the M0+) is skipped.
-    const bool small = ((ua | ub) >> 31) == 0;
-    if (!small && ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
-        return ((a < 0) == (b < 0)) ? Q48_MAX : Q48_MIN;  // outside the domain: the model raises
-    }
-    if (small) {  // |a|, |b| < 2^31: both are int32 values
+    if (a == static_cast<int32_t>(a) && b == static_cast<int32_t>(b)) {
         return shift_round_half_up(smul32_wide(static_cast<int32_t>(a), static_cast<int32_t>(b)));
+    }
+    const uint64_t ua = magnitude(a), ub = magnitude(b);
+    if (ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
+        return ((a < 0) == (b < 0)) ? Q48_MAX : Q48_MIN;  // outside the domain: the model raises
     }
     return shift_round_half_up(a * b);  // |a*b| <= Q48_MUL_PRODUCT_MAX: no overflow
 }
@@ -346,7 +373,7 @@ int32_t q16_exp2(int32_t x) {
 
 int32_t q16_exp(int64_t x) {
     const int32_t xc = q16_sat(x);  // e^x is already 0 below -11.8 and Q16_MAX from 10.4
-    const int64_t y = (static_cast<int64_t>(xc) * LOG2E_Q30 + (1LL << 29)) >> 30;  // < 2^62
+    const int64_t y = (smul32_wide(xc, LOG2E32) + (1LL << 29)) >> 30;  // |xc * log2(e)| < 2^62
     return q16_exp2(q16_sat(y));  // without this clamp the argument wraps below x = -22,713
 }
 

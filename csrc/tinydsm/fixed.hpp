@@ -39,6 +39,10 @@ extern const int32_t CORDIC_ATAN_Q24[CORDIC_N];
 /// 1 / prod sqrt(1 + 2^-2i) over the 24 iterations, Q2.30.
 constexpr int64_t CORDIC_GAIN_Q30 = 652032874;
 
+/// a * b, exactly, from four 16x16 products (MULS gives only the low 32 bits; a 64-bit
+/// product would call __aeabi_lmul). O(1). Total. C-only.
+uint64_t umul32_wide(uint32_t a, uint32_t b);
+
 /// x clamped to the int32 range. O(1). Total.
 int32_t q16_sat(int64_t x);
 
