@@ -87,31 +87,26 @@ inline int64_t smul32_wide(int32_t a, int32_t b) {
     return static_cast<int64_t>((static_cast<uint64_t>(hi) << 32) | static_cast<uint32_t>(p));
 }
 
-// *v shifted left until its bit 31 is set (v != 0); returns the shift, in [0, 31]. A binary
-// search, as ARMv6-M has no CLZ.
-inline uint32_t normalise(uint32_t* v) {
+// The leading zero bits of v != 0, in [0, 31]: a binary search, as ARMv6-M has no CLZ.
+__attribute__((always_inline)) inline uint32_t leading_zeros(uint32_t v) {
     uint32_t s = 0;
-    if (*v < (1u << 16)) {
-        *v <<= 16;
+    if ((v >> 16) == 0) {
+        v <<= 16;
         s += 16;
     }
-    if (*v < (1u << 24)) {
-        *v <<= 8;
+    if ((v >> 24) == 0) {
+        v <<= 8;
         s += 8;
     }
-    if (*v < (1u << 28)) {
-        *v <<= 4;
+    if ((v >> 28) == 0) {
+        v <<= 4;
         s += 4;
     }
-    if (*v < (1u << 30)) {
-        *v <<= 2;
+    if ((v >> 30) == 0) {
+        v <<= 2;
         s += 2;
     }
-    if (*v < (1u << 31)) {
-        *v <<= 1;
-        s += 1;
-    }
-    return s;
+    return (v >> 31) == 0 ? s + 1 : s;
 }
 
 // (y * y) >> 30 for y < 2^31, exactly, from three 16x16 products: with y = h * 2^16 + l
@@ -130,7 +125,8 @@ inline uint32_t square_shr30(uint32_t y) {
 // and the multiply-and-subtract steps wrap modulo 2^32 to a true value below v.
 uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v, uint32_t* rem) {
     constexpr uint32_t B = 1u << 16;
-    const uint32_t s = normalise(&v);
+    const uint32_t s = leading_zeros(v);
+    v <<= s;  // normalised: bit 31 set
     const uint32_t vn1 = v >> 16, vn0 = v & 0xFFFFu;  // vn1 >= 2^15
     const uint32_t un32 = s == 0 ? u1 : (u1 << s) | (u0 >> (32u - s));  // < v: u1 < v before the shift
     const uint32_t un10 = u0 << s;
@@ -332,11 +328,11 @@ int32_t q16_log2(int32_t a) {
     if (a <= 0) {
         return Q16_MIN;
     }
-    uint32_t v = static_cast<uint32_t>(a);
-    const int32_t msb = 31 - static_cast<int32_t>(normalise(&v));  // v = a << (31 - msb)
+    const uint32_t v = static_cast<uint32_t>(a);
+    const int32_t msb = 31 - static_cast<int32_t>(leading_zeros(v));
     int32_t result = (msb - Q16_SHIFT) * Q16_ONE;  // negative for a < 1.0: multiplied, not shifted
-    // the mantissa in [1, 2) as Q1.30: a << (30 - msb), the shift a left one (msb <= 30)
-    uint32_t y = v >> 1;
+    // the mantissa in [1, 2) as Q1.30; a < 2^31, so msb <= 30 and the shift is a left one
+    uint32_t y = v << (30 - msb);
     for (int32_t bit = Q16_SHIFT - 1; bit >= 0; --bit) {
         y = square_shr30(y);  // y in [2^30, 2^31): y*y >> 30 in [2^30, 2^32)
         if (y >= (1u << 31)) {
