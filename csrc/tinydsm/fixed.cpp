@@ -333,6 +333,11 @@ int32_t q16_log2(int32_t a) {
     int32_t result = (msb - Q16_SHIFT) * Q16_ONE;  // negative for a < 1.0: multiplied, not shifted
     // the mantissa in [1, 2) as Q1.30; a < 2^31, so msb <= 30 and the shift is a left one
     uint32_t y = v << (30 - msb);
+    // A power of two (2.0: the difficulty of a skill without prerequisites) has y = 1.0,
+    // which squares to itself: no fraction bit is set, and the loop would change nothing.
+    if (y == (1u << 30)) {
+        return result;
+    }
     for (int32_t bit = Q16_SHIFT - 1; bit >= 0; --bit) {
         y = square_shr30(y);  // y in [2^30, 2^31): y*y >> 30 in [2^30, 2^32)
         if (y >= (1u << 31)) {
@@ -356,7 +361,8 @@ int32_t q16_exp2(int32_t x) {
     for (uint32_t j = 0; j < EXP2_TABLE_LEN; ++j) {
         if ((frac & (1u << (15u - j))) != 0) {
             // m * table < 2^62, both factors non-negative: the product without __aeabi_lmul
-            const uint64_t p = umul32_wide(static_cast<uint32_t>(m), static_cast<uint32_t>(EXP2_TABLE_Q30[j]));
+            const uint32_t factor = static_cast<uint32_t>(EXP2_TABLE_Q30[j]);
+            const uint64_t p = umul32_wide(static_cast<uint32_t>(m), factor);
             m = static_cast<int64_t>((p + (1ull << 29)) >> 30);
         }
     }

@@ -1,7 +1,8 @@
 // Fixed-point arithmetic of the DSM decision path (tinydsm/fixed.py; docs/fixed-point.md).
 //
 // Bit for bit the model's functions, in int32_t and int64_t alone (no __int128): every
-// product that can leave int32 is formed in int64 (__aeabi_lmul on ARMv6-M), overflow
+// product that can leave int32 is formed in int64 (from 16x16 MULS, umul32_wide, on the step
+// path; ARMv6-M's MULS keeps only the low word and __aeabi_lmul is a call), overflow
 // saturates, quotients round half away from zero, products half up. A negative value is
 // never shifted left (it is multiplied by 2^k); right shifts of negative values are
 // arithmetic, as GCC defines them. Where the model raises ValueError (outside a domain
@@ -91,7 +92,8 @@ uint64_t isqrt64(uint64_t n);
 int32_t q16_sqrt(int32_t a);
 
 /// log2 of a Q16.16 value in Q16.16 (<= 2 ulp): msb by a binary search (ARMv6-M has no CLZ),
-/// then 16 squarings of the Q1.30 mantissa (y*y >> 30 from three 16x16 products). a <= 0 gives Q16_MIN. O(1). Total.
+/// then 16 squarings of the Q1.30 mantissa (y*y >> 30 from three 16x16 products), none for
+/// a power of two. a <= 0 gives Q16_MIN. O(1). Total.
 int32_t q16_log2(int32_t a);
 
 /// 2^x in Q16.16 for Q16.16 x, saturated: 2^i times one table factor per set fraction bit.

@@ -61,12 +61,14 @@ def test_div_round_away_by_every_normalisation_shift_and_digit_correction(native
     dens.update({0x8000_FFFF, 0x8001_FFFF, 0xFFFF_FFFF, 0x7FFF_FFFF, 0x8000_0001, 0x1_FFFF, 0x1_0001})
     for d in sorted(dens):
         nums = {0, 1, d - 1, d, (1 << 32) - 1, 1 << 32, (1 << 48) - 1, (1 << 62) - 1, (1 << 63) - 1}
-        nums.update(d * q + r for q in (0xFFFF, 0x1_0000, 0xFFFF_FFFF, 0x1_0000_0000) for r in (0, d // 2, d - 1))
+        quotients = (0xFFFF, 0x1_0000, 0xFFFF_FFFF, 0x1_0000_0000)
+        nums.update(d * q + r for q in quotients for r in (0, d // 2, d - 1))
         nums.update(rng.randrange(1 << rng.randrange(1, 64)) for _ in range(20))
         for n in nums:
             if n < 1 << 63:
                 for num, den in ((n, d), (-n, d), (n, -d), (-n, -d)):
-                    assert native.lib.dsm_div_round_away(num, den) == fixed.div_round_away(num, den), (num, den)
+                    got = native.lib.dsm_div_round_away(num, den)
+                    assert got == fixed.div_round_away(num, den), (num, den)
 
 
 def test_div_round_away_at_exact_halves(native):
