@@ -380,6 +380,9 @@ int32_t q16_exp(int64_t x) {
 }
 
 int32_t q16_wrap_deg(int32_t a) {
+    if (a >= -DEG_180 && a < DEG_180) {
+        return a;  // already the one value of [-180, 180) congruent to a: no division
+    }
     int32_t r = a % DEG_360;  // (-360, 360), the sign of a
     if (r >= DEG_180) {
         r -= DEG_360;

@@ -104,8 +104,8 @@ int32_t q16_exp2(int32_t x);
 /// int64, that clamped to int32, then q16_exp2 (docs/fixed-point.md, "exp"). O(1). Total.
 int32_t q16_exp(int64_t x);
 
-/// The angle a (Q16.16 degrees) wrapped to [-180, 180): truncating % and a sign fix, never
-/// forming a + 180. O(1). Total, exact.
+/// The angle a (Q16.16 degrees) wrapped to [-180, 180): a itself when already there, else
+/// truncating % and a sign fix, never forming a + 180. O(1). Total, exact.
 int32_t q16_wrap_deg(int32_t a);
 
 /// Rotate (x, y) by `angle` degrees counter-clockwise: CORDIC in rotation mode, 24
