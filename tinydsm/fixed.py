@@ -185,7 +185,7 @@ def q16_log2(a: int) -> int:
     """
     if a <= 0:
         return Q16_MIN
-    msb = a.bit_length() - 1  # C: a loop (ARMv6-M has no CLZ)
+    msb = a.bit_length() - 1  # C: a binary search for the leading zeros (ARMv6-M has no CLZ)
     result = (msb - Q16_SHIFT) * Q16_ONE  # negative for a < 1.0: multiplied, not shifted
     # mantissa y in [1, 2) as Q1.30
     y = a << (30 - msb) if msb <= 30 else a >> (msb - 30)
