@@ -611,9 +611,9 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
 
 // _score: p, pred(o) and d, m; all three kept in the skill's SchedulerEntry.
 StepError Agent::score(uint32_t i, int64_t* m) {
-    const Slot s = view(i);
-    const int32_t f = fitness(s);
-    const int32_t p = progress(f, s.spec->f_threshold, cfg_.im);
+    uint8_t* sched = sched_of(i);  // its fitness and scheduler entry: no whole view
+    const int32_t f = load_i32(state_of(i) + cfg_.shapes[i].st_fitness);
+    const int32_t p = progress(f, cfg_.skills[i].f_threshold, cfg_.im);
     uint32_t found = 0;
     const StepError e = kg::query_pred(kg_, work_, i, &found);
     // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
@@ -633,11 +633,11 @@ StepError Agent::score(uint32_t i, int64_t* m) {
         return e;
     }
     const int32_t d = q16_log2(total);
-    const int32_t n = load_i32(s.sched + cfg_.sched.novelty);
+    const int32_t n = load_i32(sched + cfg_.sched.novelty);
     *m = motivation(n, p, d);
-    store_i32(s.sched + cfg_.sched.progress, p);
-    store_i32(s.sched + cfg_.sched.difficulty, d);
-    store_i64(s.sched + cfg_.sched.motivation, *m);
+    store_i32(sched + cfg_.sched.progress, p);
+    store_i32(sched + cfg_.sched.difficulty, d);
+    store_i64(sched + cfg_.sched.motivation, *m);
     return StepError::OK;
 }
 
@@ -845,7 +845,9 @@ StepError Agent::execute(uint32_t sel) {
             return e;
         }
     }
-    s = view(sel);  // monitoring may have balanced a step skill's records: read again
+    if (s.steps != nullptr) {
+        s = view(sel);  // monitoring may have balanced a step skill's records: read again
+    }
     const Pose start = pose(POSE_START);
     const Pose end = pose(POSE_END);
     int32_t f_new = f_cur;
