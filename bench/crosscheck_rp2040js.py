@@ -74,7 +74,9 @@ class Recording(Target):
 
 
 def run_calls(t: Target) -> None:
-    """The calls compared: the PRNG, and the allocators on an image in scratch SRAM."""
+    """The calls compared: the PRNG, the allocators on an image in scratch SRAM, the
+    fixed-point units of a step's hot path (both CORDIC paths, the 64/32 division, log2,
+    the square root), then whole DSM steps of the built-in robot on its static image."""
     state = bytearray(struct.pack("<4I", *Rng(5).s))
     t.lib.dsm_rng_seed(state, 0xDEADBEEF12345678, 1)
     for n in (1, 7, 1000, (1 << 31) + 1):
@@ -101,6 +103,28 @@ def run_calls(t: Target) -> None:
         t.lib.dsm_buddy_free(bimage, size, bspec, off)
     t.lib.dsm_buddy_check(bimage, size, bspec)
     t.release_all()
+    ox, oy = bytearray(4), bytearray(4)
+    t.lib.dsm_q16_rotate_deg(31 << 16, -12 << 16, 37 << 16, ox, oy)  # |x|, |y| < 2^23: int32
+    t.lib.dsm_q16_rotate_deg(300 << 16, 90 << 16, -123 << 16, ox, oy)  # the int64 path
+    t.lib.dsm_div_round_away(123_456_789_012, 987_654)
+    t.lib.dsm_div_round_away(-(1 << 40) - 5, 70_001)
+    t.lib.dsm_q16_log2(3 << 16)
+    t.lib.dsm_isqrt64((1 << 40) + 12_345)
+    run_steps(t)
+
+
+def run_steps(t: Target, steps: int = 12, seed: int = 3) -> None:
+    """Whole steps: the model develops in the world, the target replays each step's packets."""
+    from emulator.target_agent import TargetAgent
+    from emulator.world import World
+    from tinydsm.agent import Agent
+
+    robot = load_robot()
+    agent, world, target = Agent(robot, seed), World(robot.world, seed), TargetAgent(robot, seed, target=t)
+    for _ in range(steps):
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        target.replay(res.poses)
 
 
 def compare(built, lib: str, verbose: bool) -> None:
