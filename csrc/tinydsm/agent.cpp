@@ -16,6 +16,10 @@ namespace tinydsm {
 namespace {
 
 constexpr uint32_t M32 = 0xFFFFFFFFu;
+constexpr uint32_t REC_AGENT_STATE = 0, REC_SKILL_TABLE = 3;  // plan indices (plan_allocations' order)
+
+/// True when [a, a + an) and [b, b + bn) do not overlap (both inside the image: no wrap).
+TINYDSM_INLINE bool apart(uint32_t a, uint32_t an, uint32_t b, uint32_t bn) { return a + an <= b || b + bn <= a; }
 
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
@@ -33,10 +37,15 @@ void store_i64(uint8_t* p, int64_t v) {
 /// The views of one created skill's records (SkillSlot), read from its SkillHandle. A cache
 /// for one use only: creation and resource balancing move records within a step.
 ///
-/// Handles are checked against the image (aligned, inside it) once a step: the step's first
-/// pass (learned_mask) checks every created skill's, and the step writes a handle only from
-/// an allocator result it has checked (create, acquire_learner). Later reads within the step
-/// (view, state_of, sched_of) therefore skip the checks.
+/// A step checks handles once: its first pass (learned_mask) checks every created skill's
+/// (check_handle), and it writes a handle only from an allocator result it has checked
+/// (create, acquire_learner). Later reads in the step (view, state_of, sched_of) skip the
+/// checks, which is safe on any image because a checked record lies inside its own region and
+/// clear of the two records whose bytes say where to read: the SkillTable (the handles) and
+/// AgentState (the created and pool sets). So no write of the step, through any record, can
+/// change a handle or a skill set behind the checks. Records may still overlap one another in
+/// a corrupt image, so a skill's FLAG_LEARNER_LIVE may change within the step: view checks the
+/// learner's offset each time.
 struct Slot {
     uint32_t i;
     const SkillSpec* spec;
@@ -76,17 +85,21 @@ private:
     TINYDSM_INLINE uint8_t* at(uint32_t offset) const { return img_.data + offset; }
     TINYDSM_INLINE uint8_t* field(uint32_t f) const { return state_ + f; }
     TINYDSM_INLINE uint8_t* handle(uint32_t i) const { return table_ + cfg_.table.skill + i * cfg_.table.stride; }
-    TINYDSM_INLINE bool holds(uint32_t offset, uint32_t size) const { return image_holds(img_.bytes, offset, size); }
     TINYDSM_INLINE uint32_t record_size(uint32_t r) const {
         return r < cfg_.regions.n_records ? cfg_.regions.records[r].size : 0;
     }
-    /// True when planned record `r` can sit at `offset`: aligned, inside the image.
-    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t r) const {
-        return aligned4(offset) && holds(offset, record_size(r));
+    /// True when `size` bytes of planned record `r` can sit at `offset`: 4-aligned, inside its
+    /// module's region (record_placed), and clear of AgentState and the SkillTable, which the
+    /// paper policy's heap shares with skill records (see Slot for why these two).
+    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t r, uint32_t size) const {
+        return record_placed(cfg_.regions, r, offset, size) &&
+               apart(offset, size, cfg_.at_state, record_size(REC_AGENT_STATE)) &&
+               apart(offset, size, cfg_.at_table, record_size(REC_SKILL_TABLE));
     }
+    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t r) const { return placed(offset, r, record_size(r)); }
     StepError slot(uint32_t i, Slot& out) const;
     StepError check_handle(uint32_t i) const;
-    Slot view(uint32_t i) const;
+    StepError view(uint32_t i, Slot& out) const;
     TINYDSM_INLINE uint32_t part(uint32_t i, uint32_t f) const { return load_u32a(handle(i) + f); }
     TINYDSM_INLINE uint8_t* state_of(uint32_t i) const { return at(part(i, cfg_.table.state)); }
     TINYDSM_INLINE uint8_t* sched_of(uint32_t i) const { return at(part(i, cfg_.table.sched)); }
@@ -160,10 +173,7 @@ StepError Agent::bind() {
 
 StepError Agent::slot(uint32_t i, Slot& out) const {
     const StepError e = check_handle(i);
-    if (e == StepError::OK) {
-        out = view(i);
-    }
-    return e;
+    return e != StepError::OK ? e : view(i, out);
 }
 
 // Skill i's handle against the image: every record it names 4-aligned and inside the image,
@@ -184,19 +194,19 @@ StepError Agent::check_handle(uint32_t i) const {
     }
     if (sh.rec_learner != NO_PLAN && (load_u8(at(st) + sh.st_flags) & FLAG_LEARNER_LIVE) != 0u) {
         const uint32_t lp = load_u32a(h + cfg_.table.learner);
-        if (!aligned4(lp) || !holds(lp, sh.learner_bytes)) {
+        if (!placed(lp, sh.rec_learner, sh.learner_bytes)) {
             return StepError::CORRUPT;
         }
     }
     return StepError::OK;
 }
 
-// slot() without its checks, for a skill whose handle this step has checked (see Slot).
-Slot Agent::view(uint32_t i) const {
+// slot() for a skill whose handle this step has checked (see Slot): only the learner's offset
+// is checked again. CORRUPT when it is not placed.
+StepError Agent::view(uint32_t i, Slot& out) const {
     const SkillShape& sh = cfg_.shapes[i];
     uint8_t* h = handle(i);
-    Slot out;  // every field assigned below (a braced initialiser costs a memset here)
-    out.i = i;
+    out.i = i;  // every field assigned below (a braced initialiser costs a memset here)
     out.spec = &cfg_.skills[i];
     out.shape = &sh;
     out.handle = h;
@@ -204,9 +214,15 @@ Slot Agent::view(uint32_t i) const {
     out.fit = at(load_u32a(h + cfg_.table.fitness));
     out.sched = at(load_u32a(h + cfg_.table.sched));
     out.steps = sh.rec_steps != NO_PLAN ? at(load_u32a(h + cfg_.table.steps)) : nullptr;
-    const bool live = sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u;
-    out.learner = live ? at(load_u32a(h + cfg_.table.learner)) : nullptr;
-    return out;
+    out.learner = nullptr;
+    if (sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u) {
+        const uint32_t lp = load_u32a(h + cfg_.table.learner);
+        if (!placed(lp, sh.rec_learner, sh.learner_bytes)) {
+            return StepError::CORRUPT;
+        }
+        out.learner = at(lp);
+    }
+    return StepError::OK;
 }
 
 void Agent::event(Event e, uint32_t i) {
@@ -459,8 +475,11 @@ StepError Agent::step_body() {
     if (e != StepError::OK) {
         return e;
     }
-    const Slot s = view(sel);  // balancing moves only the learner record: s.sched and s.steps stay
-    e = balance(s);
+    Slot s;  // balancing moves only the learner record: s.sched and s.steps stay
+    e = view(sel, s);
+    if (e == StepError::OK) {
+        e = balance(s);
+    }
     if (e != StepError::OK) {
         return e;
     }
@@ -550,7 +569,11 @@ StepError Agent::create(uint32_t i) {
     }
     store_i32(at(sc) + cfg_.sched.novelty, cfg_.im.N_init);
     if (sh.rec_learner != NO_PLAN) {
-        e = acquire_learner(view(i), false);
+        Slot s;  // written by view() before any use
+        e = view(i, s);
+        if (e == StepError::OK) {
+            e = acquire_learner(s, false);
+        }
         if (e != StepError::OK) {
             return e;
         }
@@ -569,7 +592,7 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
     if (e != StepError::OK) {
         return e;
     }
-    if (!aligned4(addr) || !holds(addr, sh.learner_bytes)) {
+    if (!placed(addr, sh.rec_learner, sh.learner_bytes)) {
         return StepError::CORRUPT;
     }
     // the learner's own record size for k must be the plan's: the units place its fields
@@ -746,8 +769,11 @@ StepError Agent::run(const Action& a) {
 
 // _execute: the learner's candidate or the accepted A, the readings, assessment, learning.
 StepError Agent::execute(uint32_t sel) {
-    Slot s = view(sel);
-    StepError e = StepError::OK;
+    Slot s;  // written by view() before any use
+    StepError e = view(sel, s);
+    if (e != StepError::OK) {
+        return e;
+    }
     const SkillSpec& spec = *s.spec;
     const uint32_t k = s.shape->k < MAX_PARAMS ? s.shape->k : MAX_PARAMS;
     const int32_t f_cur = fitness(s);
@@ -806,7 +832,11 @@ StepError Agent::execute(uint32_t sel) {
                 if (kk >= cfg_.n_skills || !created(kk)) {
                     return StepError::CORRUPT;
                 }
-                const Slot ks = view(kk);
+                Slot ks;  // written by view() before any use
+                e = view(kk, ks);
+                if (e != StepError::OK) {
+                    return e;
+                }
                 int32_t kp[MAX_PARAMS] = {0, 0};
                 for (uint32_t q = 0; q < ks.shape->k && q < MAX_PARAMS; ++q) {
                     kp[q] = param(ks, q);
@@ -846,7 +876,10 @@ StepError Agent::execute(uint32_t sel) {
         }
     }
     if (s.steps != nullptr) {
-        s = view(sel);  // monitoring may have balanced a step skill's records: read again
+        e = view(sel, s);  // monitoring may have balanced a step skill's records: read again
+        if (e != StepError::OK) {
+            return e;
+        }
     }
     const Pose start = pose(POSE_START);
     const Pose end = pose(POSE_END);

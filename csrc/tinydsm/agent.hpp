@@ -101,7 +101,8 @@ constexpr uint32_t N_STARTUP = 6;
 
 /// What a config must satisfy for a step to bind to an image without checking it (anything
 /// else is a generator bug): its region plan (MemoryMap::check_plan), the six startup records
-/// first in the plan, each 4-aligned and inside the image, and an odd pose_samples in 1..9.
+/// first in the plan, each 4-aligned, inside its module's region and apart from the others,
+/// and an odd pose_samples in 1..9.
 /// O(arenas + log heap). A constant expression: the generated config static_asserts it
 /// (dsm_config.cpp), so a config that fails does not build.
 constexpr StepError check_config(const AgentConfig& cfg) {
@@ -114,8 +115,14 @@ constexpr StepError check_config(const AgentConfig& cfg) {
     }
     const uint32_t at[N_STARTUP] = {cfg.at_state, cfg.at_kg, cfg.at_kg_work, cfg.at_table, cfg.at_pose, cfg.at_command};
     for (uint32_t r = 0; r < N_STARTUP; ++r) {
-        if (at[r] % 4u != 0 || !image_holds(cfg.image_bytes, at[r], cfg.regions.records[r].size)) {
+        const uint32_t size = cfg.regions.records[r].size;
+        if (!record_placed(cfg.regions, r, at[r], size)) {
             return StepError::CORRUPT;
+        }
+        for (uint32_t q = 0; q < r; ++q) {  // pairwise apart: a write to one never lands in another
+            if (at[r] < at[q] + cfg.regions.records[q].size && at[q] < at[r] + size) {
+                return StepError::CORRUPT;
+            }
         }
     }
     return StepError::OK;

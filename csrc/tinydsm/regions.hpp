@@ -62,6 +62,26 @@ struct RegionPlan {
     uint8_t resource_balancing;
 };
 
+/// True when [offset, offset + size) lies inside [lo, lo + bytes). O(1); no overflow.
+constexpr bool span_holds(uint32_t lo, uint32_t bytes, uint32_t offset, uint32_t size) {
+    return offset >= lo && image_holds(bytes, offset - lo, size);
+}
+
+/// True when planned record `r` (plan index) can lie at image offset `offset`: 4-aligned and
+/// inside the region its module allocates from (its arena, or the buddy heap). A record so
+/// placed never overlaps another module's region, the startup records' or the MM metadata
+/// (check_plan keeps the regions apart). O(1).
+constexpr bool record_placed(const RegionPlan& plan, uint32_t r, uint32_t offset, uint32_t size) {
+    if (r >= plan.n_records || offset % 4u != 0) {
+        return false;
+    }
+    const uint8_t a = plan.arena_of[static_cast<uint8_t>(plan.records[r].module)];
+    if (a == NO_ARENA) {
+        return plan.has_buddy != 0u && span_holds(plan.buddy.heap, plan.buddy.heap_bytes, offset, size);
+    }
+    return a < plan.n_arenas && span_holds(plan.arenas[a].base, plan.arenas[a].size, offset, size);
+}
+
 /// MemoryStats field offsets (tinydsm.memory.sizing.MEMORY_STATS; pinned by dsm_config.hpp).
 constexpr uint32_t STATS_IN_USE = 0;
 constexpr uint32_t STATS_PEAK = 4;
@@ -79,7 +99,8 @@ public:
     /// with it at build time (dsm_config.cpp), so the agent binds with `bind`.
     static constexpr StepError check_plan(const RegionPlan& plan, uint32_t image_bytes) {
         for (uint32_t a = 0; a < plan.n_arenas; ++a) {
-            if (ArenaAllocator::check_spec(image_bytes, plan.arenas[a]) != SpecError::OK) {
+            if (ArenaAllocator::check_spec(image_bytes, plan.arenas[a]) != SpecError::OK ||
+                !image_holds(image_bytes, plan.arenas[a].base, plan.arenas[a].size)) {
                 return StepError::CORRUPT;
             }
         }
@@ -90,7 +111,47 @@ public:
             (plan.slots != NO_PLAN && !image_holds(image_bytes, plan.slots, 4u * ((plan.n_slots + 31u) / 32u)))) {
             return StepError::CORRUPT;
         }
-        return StepError::OK;
+        return disjoint(plan) ? StepError::OK : StepError::CORRUPT;
+    }
+
+    /// True when no two of the plan's spans overlap: the arenas' regions, the heap, and the
+    /// MM metadata (arena headers, the heap's header, MemoryStats, the learner slots). What
+    /// record_placed relies on: a record inside its region touches no other. O(spans^2).
+    static constexpr bool disjoint(const RegionPlan& plan) {
+        constexpr uint32_t MAX_SPANS = 2u * N_MODULES + 4u;
+        uint32_t lo[MAX_SPANS] = {};
+        uint32_t hi[MAX_SPANS] = {};
+        uint32_t n = 0;
+        const auto add = [&](uint32_t at, uint32_t bytes) {
+            if (n < MAX_SPANS && bytes != 0u) {
+                lo[n] = at;
+                hi[n] = at + bytes;  // inside the image (checked before): no wrap
+                ++n;
+            }
+        };
+        for (uint32_t a = 0; a < plan.n_arenas && a < N_MODULES; ++a) {
+            add(plan.arenas[a].base, plan.arenas[a].size);
+            add(plan.arenas[a].meta, ARENA_HEADER_BYTES);
+        }
+        if (plan.has_buddy != 0u) {
+            add(plan.buddy.heap, plan.buddy.heap_bytes);
+            add(plan.buddy.meta, buddy_meta_bytes(log2_pow2(plan.buddy.heap_bytes / plan.buddy.min_block)));
+        }
+        add(plan.stats, 8);
+        if (plan.slots != NO_PLAN) {
+            add(plan.slots, 4u * ((plan.n_slots + 31u) / 32u));
+        }
+        if (plan.n_arenas > N_MODULES) {
+            return false;
+        }
+        for (uint32_t i = 0; i < n; ++i) {
+            for (uint32_t j = i + 1; j < n; ++j) {
+                if (lo[i] < hi[j] && lo[j] < hi[i]) {
+                    return false;
+                }
+            }
+        }
+        return true;
     }
 
     /// `attach` without its checks, for a plan `check_plan` accepted for an image of

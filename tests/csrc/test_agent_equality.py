@@ -301,6 +301,34 @@ def test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash(native, mid_run, f
             break
 
 
+#: Word edits of an image: a word index (taken modulo the image's words) and a value, often an
+#: offset inside the image (a handle that points at another record, the table, the header).
+WORD_EDITS = st.lists(st.tuples(st.integers(0, 10**6), st.one_of(
+    st.integers(0, 2**32 - 1), st.sampled_from([0, 0xFFFFFFFF]),
+    st.integers(0, 2**14).map(lambda v: -v - 1), st.integers(0, 2**14))), min_size=1, max_size=6)
+
+
+@given(edits=WORD_EDITS)
+def test_offsets_written_into_an_image_give_a_code_or_a_step_never_a_crash(native, mid_run, edits):
+    """A step reads records through handles it checked once (agent.cpp, Slot): records pointed
+    at the handles, the skill sets or one another must still give a code, never a stray read."""
+    image, poses = mid_run
+    c = CAgent(native, 0)
+    bad = bytearray(image)
+    words = len(bad) // 4
+    for at, v in edits:
+        value = (len(bad) + v) % len(bad) if v < 0 else v  # negative: an offset from the end
+        bad[4 * (at % words):4 * (at % words) + 4] = (value & 0xFFFFFFFF).to_bytes(4, "little")
+    c.image[:] = bad
+    checked = c.lib.dsm_check_image(c.buf, len(c.image))
+    assert 0 <= checked <= 95
+    for _ in range(4):
+        rc = c.replay(poses)
+        assert 0 <= rc <= 95
+        if rc != 0:
+            break
+
+
 def test_dsm_step_with_python_callbacks_is_the_replay(native):
     """The callback dsm_io (the world in Python) drives the same step as the replay one."""
     robot = load_robot()

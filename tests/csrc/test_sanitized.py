@@ -30,7 +30,8 @@ EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equali
                 "test_the_image_check_refuses_what_from_image_refuses", "test_a_replay_that_runs_short_says_so",
                 "test_the_image_check_holds_the_maps_bookkeeping",
                 "test_packets_outside_the_pose_domain_are_refused_alike",
-                "test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash"))]
+                "test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash",
+                "test_offsets_written_into_an_image_give_a_code_or_a_step_never_a_crash"))]
 
 
 @pytest.fixture(scope="session")
