@@ -329,6 +329,32 @@ def test_offsets_written_into_an_image_give_a_code_or_a_step_never_a_crash(nativ
             break
 
 
+def test_a_handle_pointed_at_the_table_or_the_skill_sets_gives_a_code_never_a_crash(native, mid_run):
+    """The corruptions the once-a-step check must survive (agent.cpp, Slot): a skill's record
+    moved onto the SkillTable or AgentState, whose bytes the step would then overwrite with
+    the record's values, or onto another startup record."""
+    image, poses = mid_run
+    agent = Agent(load_robot(), 0)  # the plan's addresses: the same for every seed
+    starts = [agent.state.base, agent.table.base, agent.pose_buf.base, agent.kg_rec.base, agent.kg_work.base]
+    targets = sorted({t + d for t in starts for d in (0, 4, 8, 16)})
+    stride = agent.table.layout.field("skill").type.size
+    parts = [f.name for f in agent.table.layout.field("skill").type.fields]
+    c = CAgent(native, 0)
+    for i in range(len(load_robot().skills)):
+        for part in parts:
+            at = agent.table.base + i * stride + agent.table.layout.field("skill").type.offset(part)
+            for target in targets:
+                bad = bytearray(image)
+                bad[at:at + 4] = target.to_bytes(4, "little")
+                c.image[:] = bad
+                assert 0 <= c.lib.dsm_check_image(c.buf, len(c.image)) <= 95
+                for _ in range(4):
+                    rc = c.replay(poses)
+                    assert 0 <= rc <= 95, (i, part, target)
+                    if rc != 0:
+                        break
+
+
 def test_dsm_step_with_python_callbacks_is_the_replay(native):
     """The callback dsm_io (the world in Python) drives the same step as the replay one."""
     robot = load_robot()

@@ -31,7 +31,8 @@ EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equali
                 "test_the_image_check_holds_the_maps_bookkeeping",
                 "test_packets_outside_the_pose_domain_are_refused_alike",
                 "test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash",
-                "test_offsets_written_into_an_image_give_a_code_or_a_step_never_a_crash"))]
+                "test_offsets_written_into_an_image_give_a_code_or_a_step_never_a_crash",
+                "test_a_handle_pointed_at_the_table_or_the_skill_sets_gives_a_code_never_a_crash"))]
 
 
 @pytest.fixture(scope="session")
