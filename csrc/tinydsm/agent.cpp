@@ -16,10 +16,6 @@ namespace tinydsm {
 namespace {
 
 constexpr uint32_t M32 = 0xFFFFFFFFu;
-constexpr uint32_t REC_AGENT_STATE = 0, REC_SKILL_TABLE = 3;  // plan indices (plan_allocations' order)
-
-/// True when [a, a + an) and [b, b + bn) do not overlap (both inside the image: no wrap).
-TINYDSM_INLINE bool apart(uint32_t a, uint32_t an, uint32_t b, uint32_t bn) { return a + an <= b || b + bn <= a; }
 
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
@@ -37,15 +33,10 @@ void store_i64(uint8_t* p, int64_t v) {
 /// The views of one created skill's records (SkillSlot), read from its SkillHandle. A cache
 /// for one use only: creation and resource balancing move records within a step.
 ///
-/// A step checks handles once: its first pass (learned_mask) checks every created skill's
-/// (check_handle), and it writes a handle only from an allocator result it has checked
-/// (create, acquire_learner). Later reads in the step (view, state_of, sched_of) skip the
-/// checks, which is safe on any image because a checked record lies inside its own region and
-/// clear of the two records whose bytes say where to read: the SkillTable (the handles) and
-/// AgentState (the created and pool sets). So no write of the step, through any record, can
-/// change a handle or a skill set behind the checks. Records may still overlap one another in
-/// a corrupt image, so a skill's FLAG_LEARNER_LIVE may change within the step: view checks the
-/// learner's offset each time.
+/// Every offset a handle gives is checked (4-aligned, its record inside the image) where it is
+/// read: in a corrupt image a record may overlap the SkillTable or the skill sets, and a write
+/// through it may change a handle or a set within the step, so no earlier check would hold.
+/// A loop that needs one record reads that record alone (state_of, sched_of).
 struct Slot {
     uint32_t i;
     const SkillSpec* spec;
@@ -88,21 +79,23 @@ private:
     TINYDSM_INLINE uint32_t record_size(uint32_t r) const {
         return r < cfg_.regions.n_records ? cfg_.regions.records[r].size : 0;
     }
-    /// True when `size` bytes of planned record `r` can sit at `offset`: 4-aligned, inside its
-    /// module's region (record_placed), and clear of AgentState and the SkillTable, which the
-    /// paper policy's heap shares with skill records (see Slot for why these two).
-    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t r, uint32_t size) const {
-        return record_placed(cfg_.regions, r, offset, size) &&
-               apart(offset, size, cfg_.at_state, record_size(REC_AGENT_STATE)) &&
-               apart(offset, size, cfg_.at_table, record_size(REC_SKILL_TABLE));
+    /// True when a record of `size` bytes can sit at `offset`: 4-aligned, inside the image.
+    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t size) const {
+        return aligned4(offset) && image_holds(img_.bytes, offset, size);
     }
-    TINYDSM_INLINE bool placed(uint32_t offset, uint32_t r) const { return placed(offset, r, record_size(r)); }
+    /// Skill i's record named by handle field `f`, of `size` bytes; nullptr unless placed.
+    TINYDSM_INLINE uint8_t* record(uint32_t i, uint32_t f, uint32_t size) const {
+        const uint32_t offset = load_u32a(handle(i) + f);
+        return placed(offset, size) ? at(offset) : nullptr;
+    }
     StepError slot(uint32_t i, Slot& out) const;
-    StepError check_handle(uint32_t i) const;
     StepError view(uint32_t i, Slot& out) const;
-    TINYDSM_INLINE uint32_t part(uint32_t i, uint32_t f) const { return load_u32a(handle(i) + f); }
-    TINYDSM_INLINE uint8_t* state_of(uint32_t i) const { return at(part(i, cfg_.table.state)); }
-    TINYDSM_INLINE uint8_t* sched_of(uint32_t i) const { return at(part(i, cfg_.table.sched)); }
+    TINYDSM_INLINE uint8_t* state_of(uint32_t i) const {
+        return record(i, cfg_.table.state, record_size(cfg_.shapes[i].rec_state));
+    }
+    TINYDSM_INLINE uint8_t* sched_of(uint32_t i) const {
+        return record(i, cfg_.table.sched, record_size(cfg_.shapes[i].rec_sched));
+    }
     TINYDSM_INLINE bool created(uint32_t i) const { return bitset::test(field(cfg_.state.created), i); }
     TINYDSM_INLINE int32_t fitness(const Slot& s) const { return load_i32(s.state + s.shape->st_fitness); }
     TINYDSM_INLINE uint8_t flags(const Slot& s) const { return load_u8(s.state + s.shape->st_flags); }
@@ -115,7 +108,7 @@ private:
     StepError learned_mask();
     void set_fitness(const Slot& s, int32_t f);
     void mark_learned(uint32_t i, bool learned);
-    TINYDSM_INLINE int32_t fitness_of(uint32_t i) const;
+    StepError fitness_of(uint32_t i, int32_t* f) const;
     StepError create(uint32_t i);
     StepError acquire_learner(const Slot& s, bool again);
     StepError score(uint32_t i, int64_t* m);
@@ -172,55 +165,36 @@ StepError Agent::bind() {
 }
 
 StepError Agent::slot(uint32_t i, Slot& out) const {
-    const StepError e = check_handle(i);
-    return e != StepError::OK ? e : view(i, out);
+    return i < cfg_.n_skills ? view(i, out) : StepError::CORRUPT;
 }
 
-// Skill i's handle against the image: every record it names 4-aligned and inside the image,
-// the learner's only while FLAG_LEARNER_LIVE says it is held. CORRUPT otherwise.
-StepError Agent::check_handle(uint32_t i) const {
-    if (i >= cfg_.n_skills) {
-        return StepError::CORRUPT;
-    }
-    const SkillShape& sh = cfg_.shapes[i];
-    const uint8_t* h = handle(i);
-    const uint32_t st = load_u32a(h + cfg_.table.state);
-    if (!placed(st, sh.rec_state) || !placed(load_u32a(h + cfg_.table.fitness), sh.rec_fitness) ||
-        !placed(load_u32a(h + cfg_.table.sched), sh.rec_sched)) {
-        return StepError::CORRUPT;
-    }
-    if (sh.rec_steps != NO_PLAN && !placed(load_u32a(h + cfg_.table.steps), sh.rec_steps)) {
-        return StepError::CORRUPT;
-    }
-    if (sh.rec_learner != NO_PLAN && (load_u8(at(st) + sh.st_flags) & FLAG_LEARNER_LIVE) != 0u) {
-        const uint32_t lp = load_u32a(h + cfg_.table.learner);
-        if (!placed(lp, sh.rec_learner, sh.learner_bytes)) {
-            return StepError::CORRUPT;
-        }
-    }
-    return StepError::OK;
-}
-
-// slot() for a skill whose handle this step has checked (see Slot): only the learner's offset
-// is checked again. CORRUPT when it is not placed.
+// The views of skill i < n's records (see Slot): CORRUPT when its handle names a record that
+// is not placed; the learner's is read only while FLAG_LEARNER_LIVE says it is held.
 StepError Agent::view(uint32_t i, Slot& out) const {
     const SkillShape& sh = cfg_.shapes[i];
-    uint8_t* h = handle(i);
     out.i = i;  // every field assigned below (a braced initialiser costs a memset here)
     out.spec = &cfg_.skills[i];
     out.shape = &sh;
-    out.handle = h;
-    out.state = at(load_u32a(h + cfg_.table.state));
-    out.fit = at(load_u32a(h + cfg_.table.fitness));
-    out.sched = at(load_u32a(h + cfg_.table.sched));
-    out.steps = sh.rec_steps != NO_PLAN ? at(load_u32a(h + cfg_.table.steps)) : nullptr;
-    out.learner = nullptr;
-    if (sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u) {
-        const uint32_t lp = load_u32a(h + cfg_.table.learner);
-        if (!placed(lp, sh.rec_learner, sh.learner_bytes)) {
+    out.handle = handle(i);
+    out.state = record(i, cfg_.table.state, record_size(sh.rec_state));
+    out.fit = record(i, cfg_.table.fitness, record_size(sh.rec_fitness));
+    out.sched = record(i, cfg_.table.sched, record_size(sh.rec_sched));
+    if (out.state == nullptr || out.fit == nullptr || out.sched == nullptr) {
+        return StepError::CORRUPT;
+    }
+    out.steps = nullptr;
+    if (sh.rec_steps != NO_PLAN) {
+        out.steps = record(i, cfg_.table.steps, record_size(sh.rec_steps));
+        if (out.steps == nullptr) {
             return StepError::CORRUPT;
         }
-        out.learner = at(lp);
+    }
+    out.learner = nullptr;
+    if (sh.rec_learner != NO_PLAN && (flags(out) & FLAG_LEARNER_LIVE) != 0u) {
+        out.learner = record(i, cfg_.table.learner, sh.learner_bytes);
+        if (out.learner == nullptr) {
+            return StepError::CORRUPT;
+        }
     }
     return StepError::OK;
 }
@@ -330,8 +304,8 @@ uint8_t Agent::check() {
 
 // -- queries -----------------------------------------------------------------------------
 
-// learned_mask(): the created skills at or above their threshold, into AgentState.learned,
-// checking every created skill's handle on the way (see Slot). The model reads the mask before
+// learned_mask(): the created skills at or above their threshold, into AgentState.learned.
+// The model reads the mask before
 // the pool query and stores it at the step's end; the field holds that same mask between
 // steps, so writing it here changes no byte. Within the step the field follows each fitness
 // write (set_fitness) and creation, so at the end it is the model's mask with no second pass.
@@ -348,11 +322,11 @@ StepError Agent::learned_mask() {
             if (((word >> b) & 1u) == 0u || i >= cfg_.n_skills) {
                 continue;
             }
-            const StepError e = check_handle(i);
-            if (e != StepError::OK) {
-                return e;
+            const uint8_t* state = state_of(i);
+            if (state == nullptr) {
+                return StepError::CORRUPT;
             }
-            if (load_i32(state_of(i) + cfg_.shapes[i].st_fitness) >= cfg_.skills[i].f_threshold) {
+            if (load_i32(state + cfg_.shapes[i].st_fitness) >= cfg_.skills[i].f_threshold) {
                 mask |= 1u << b;
             }
         }
@@ -378,8 +352,17 @@ void Agent::set_fitness(const Slot& s, int32_t f) {
 }
 
 // A skill's fitness, 0 before it is created (the model's fitness_of).
-int32_t Agent::fitness_of(uint32_t i) const {
-    return i < cfg_.n_skills && created(i) ? load_i32(state_of(i) + cfg_.shapes[i].st_fitness) : 0;
+StepError Agent::fitness_of(uint32_t i, int32_t* f) const {
+    *f = 0;
+    if (i >= cfg_.n_skills || !created(i)) {
+        return StepError::OK;
+    }
+    const uint8_t* state = state_of(i);
+    if (state == nullptr) {
+        return StepError::CORRUPT;
+    }
+    *f = load_i32(state + cfg_.shapes[i].st_fitness);
+    return StepError::OK;
 }
 
 // -- the loop ----------------------------------------------------------------------------
@@ -487,7 +470,11 @@ StepError Agent::step_body() {
         if (!bitset::test(pool, i)) {
             continue;
         }
-        uint8_t* n = sched_of(i) + cfg_.sched.novelty;
+        uint8_t* sched = sched_of(i);
+        if (sched == nullptr) {
+            return StepError::CORRUPT;
+        }
+        uint8_t* n = sched + cfg_.sched.novelty;
         store_i32(n, novelty_next(load_i32(n), executed(sel, s, i), cfg_.im));
     }
     store_u32a(s.sched + cfg_.sched.last_selected, step);
@@ -534,9 +521,9 @@ StepError Agent::create(uint32_t i) {
     if (e != StepError::OK) {
         return e;
     }
-    if (!placed(st, sh.rec_state) || !placed(fi, sh.rec_fitness) || !placed(sc, sh.rec_sched) ||
-        (sp != NO_RECORD && !placed(sp, sh.rec_steps))) {
-        return StepError::CORRUPT;  // the handle is checked as it is written (see Slot)
+    if (!placed(st, record_size(sh.rec_state)) || !placed(fi, record_size(sh.rec_fitness)) ||
+        !placed(sc, record_size(sh.rec_sched)) || (sp != NO_RECORD && !placed(sp, record_size(sh.rec_steps)))) {
+        return StepError::CORRUPT;  // the allocator's results: before they are written to
     }
     uint8_t* h = handle(i);
     store_u32a(h + cfg_.table.state, st);
@@ -592,7 +579,7 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
     if (e != StepError::OK) {
         return e;
     }
-    if (!placed(addr, sh.rec_learner, sh.learner_bytes)) {
+    if (!placed(addr, sh.learner_bytes)) {
         return StepError::CORRUPT;
     }
     // the learner's own record size for k must be the plan's: the units place its fields
@@ -635,19 +622,25 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
 // _score: p, pred(o) and d, m; all three kept in the skill's SchedulerEntry.
 StepError Agent::score(uint32_t i, int64_t* m) {
     uint8_t* sched = sched_of(i);  // its fitness and scheduler entry: no whole view
-    const int32_t f = load_i32(state_of(i) + cfg_.shapes[i].st_fitness);
+    const uint8_t* state = state_of(i);
+    if (sched == nullptr || state == nullptr) {
+        return StepError::CORRUPT;
+    }
+    const int32_t f = load_i32(state + cfg_.shapes[i].st_fitness);
     const int32_t p = progress(f, cfg_.skills[i].f_threshold, cfg_.im);
     uint32_t found = 0;
-    const StepError e = kg::query_pred(kg_, work_, i, &found);
+    StepError e = kg::query_pred(kg_, work_, i, &found);
     // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
     // over sorted(pred), summed as the walk's visited set is read, so no list is needed
     // (word by word, skipping empty words: O(n / 32 + |pred|) for a sparse pred)
     int32_t total = 2 * Q16_ONE;
     for (uint32_t w = 0; w < cfg_.words && e == StepError::OK && found != 0; ++w) {
         const uint32_t word = bitset::load(work_.visited, w);
-        for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u; ++b) {
+        for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u && e == StepError::OK; ++b) {
             if (((word >> b) & 1u) != 0u) {
-                total = q16_add(total, fitness_of(w * bitset::WORD_BITS + b));
+                int32_t fj = 0;
+                e = fitness_of(w * bitset::WORD_BITS + b, &fj);
+                total = q16_add(total, fj);
             }
         }
     }
@@ -674,7 +667,11 @@ StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
         if (!bitset::test(pool, i)) {
             continue;
         }
-        const uint8_t* mp = sched_of(i) + cfg_.sched.motivation;
+        const uint8_t* sched = sched_of(i);
+        if (sched == nullptr) {
+            return StepError::CORRUPT;
+        }
+        const uint8_t* mp = sched + cfg_.sched.motivation;
         const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32a(mp)) |
                                                (static_cast<uint64_t>(load_u32a(mp + 4)) << 32));
         if (m == best) {
@@ -697,7 +694,11 @@ StepError Agent::actions_for(const Slot& s, const int32_t* params, Action* out) 
             return StepError::CORRUPT;  // the model indexes the base skill's params
         }
         const SkillShape& bsh = cfg_.shapes[b];
-        const uint8_t* params_b = state_of(b) + bsh.st_params;  // only its A: no whole view
+        const uint8_t* state_b = state_of(b);  // only its A: no whole view
+        if (state_b == nullptr) {
+            return StepError::CORRUPT;
+        }
+        const uint8_t* params_b = state_b + bsh.st_params;
         for (uint32_t j = 0; j < bsh.k && j < MAX_PARAMS; ++j) {
             base[j] = load_i32(params_b + 4u * j);
         }
