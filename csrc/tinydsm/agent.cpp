@@ -117,7 +117,7 @@ private:
     StepError read_pose(uint32_t row, bool* ok);
     Pose pose(uint32_t row) const;
     void read_pose_copy(uint32_t src, uint32_t dst);
-    StepError execute(uint32_t sel);
+    StepError execute(uint32_t sel, Slot& s);
     StepError run(const Action& a);
     StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
     StepError monitor(const Slot& s, const Pose& start, const Pose& end);
@@ -454,14 +454,10 @@ StepError Agent::step_body() {
     }
     store_i32(field(cfg_.state.selected), static_cast<int32_t>(sel));
     info_->selected = static_cast<int32_t>(sel);
-    e = execute(sel);
-    if (e != StepError::OK) {
-        return e;
-    }
-    Slot s;  // balancing moves only the learner record: s.sched and s.steps stay
-    e = view(sel, s);
+    Slot s;  // written by execute(): sel's view as the step leaves it
+    e = execute(sel, s);
     if (e == StepError::OK) {
-        e = balance(s);
+        e = balance(s);  // balancing moves only the learner record: s.sched and s.steps stay
     }
     if (e != StepError::OK) {
         return e;
@@ -768,9 +764,9 @@ StepError Agent::run(const Action& a) {
     return StepError::OK;
 }
 
-// _execute: the learner's candidate or the accepted A, the readings, assessment, learning.
-StepError Agent::execute(uint32_t sel) {
-    Slot s;  // written by view() before any use
+// _execute: the learner's candidate or the accepted A, the readings, assessment, learning;
+// `s` is left as sel's view for the rest of the step.
+StepError Agent::execute(uint32_t sel, Slot& s) {
     StepError e = view(sel, s);
     if (e != StepError::OK) {
         return e;
