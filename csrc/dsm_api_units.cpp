@@ -88,7 +88,8 @@ uint8_t check_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset
 
 // One learner call on a bound record: check, run with a copy of the rng, write it back.
 template <typename Call>
-uint8_t on_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t bytes, dsm_rng* rng, Call call) {
+uint8_t on_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t bytes, dsm_rng* rng,
+                  Call call) {
     const uint8_t e = check_record(image, image_bytes, offset, bytes);
     if (e != 0) {
         return e;
