@@ -108,6 +108,7 @@ private:
     StepError learned_mask();
     void set_fitness(const Slot& s, int32_t f);
     void mark_learned(uint32_t i, bool learned);
+    TINYDSM_INLINE StepError read_fitness(uint32_t i, int32_t* f) const;
     StepError fitness_of(uint32_t i, int32_t* f) const;
     StepError create(uint32_t i);
     StepError acquire_learner(const Slot& s, bool again);
@@ -305,9 +306,8 @@ uint8_t Agent::check() {
 // -- queries -----------------------------------------------------------------------------
 
 // learned_mask(): the created skills at or above their threshold, into AgentState.learned.
-// The model reads the mask before
-// the pool query and stores it at the step's end; the field holds that same mask between
-// steps, so writing it here changes no byte. Within the step the field follows each fitness
+// The model reads the mask before the pool query and stores it at the step's end; the field
+// holds that same mask between steps, so writing it here changes no byte. Within the step the field follows each fitness
 // write (set_fitness) and creation, so at the end it is the model's mask with no second pass.
 StepError Agent::learned_mask() {
     uint8_t* learned = field(cfg_.state.learned);
@@ -322,11 +322,12 @@ StepError Agent::learned_mask() {
             if (((word >> b) & 1u) == 0u || i >= cfg_.n_skills) {
                 continue;
             }
-            const uint8_t* state = state_of(i);
-            if (state == nullptr) {
-                return StepError::CORRUPT;
+            int32_t f = 0;
+            const StepError e = read_fitness(i, &f);  // i is created
+            if (e != StepError::OK) {
+                return e;
             }
-            if (load_i32(state + cfg_.shapes[i].st_fitness) >= cfg_.skills[i].f_threshold) {
+            if (f >= cfg_.skills[i].f_threshold) {
                 mask |= 1u << b;
             }
         }
@@ -351,18 +352,20 @@ void Agent::set_fitness(const Slot& s, int32_t f) {
     mark_learned(s.i, f >= s.spec->f_threshold);
 }
 
-// A skill's fitness, 0 before it is created (the model's fitness_of).
-StepError Agent::fitness_of(uint32_t i, int32_t* f) const {
-    *f = 0;
-    if (i >= cfg_.n_skills || !created(i)) {
-        return StepError::OK;
-    }
+// Created skill i's fitness, from its state record: CORRUPT when that is not placed.
+StepError Agent::read_fitness(uint32_t i, int32_t* f) const {
     const uint8_t* state = state_of(i);
     if (state == nullptr) {
         return StepError::CORRUPT;
     }
     *f = load_i32(state + cfg_.shapes[i].st_fitness);
     return StepError::OK;
+}
+
+// A skill's fitness, 0 before it is created (the model's fitness_of).
+StepError Agent::fitness_of(uint32_t i, int32_t* f) const {
+    *f = 0;
+    return i < cfg_.n_skills && created(i) ? read_fitness(i, f) : StepError::OK;
 }
 
 // -- the loop ----------------------------------------------------------------------------
@@ -618,14 +621,14 @@ StepError Agent::acquire_learner(const Slot& s, bool again) {
 // _score: p, pred(o) and d, m; all three kept in the skill's SchedulerEntry.
 StepError Agent::score(uint32_t i, int64_t* m) {
     uint8_t* sched = sched_of(i);  // its fitness and scheduler entry: no whole view
-    const uint8_t* state = state_of(i);
-    if (sched == nullptr || state == nullptr) {
+    int32_t f = 0;
+    StepError e = read_fitness(i, &f);  // a pool member is created
+    if (sched == nullptr || e != StepError::OK) {
         return StepError::CORRUPT;
     }
-    const int32_t f = load_i32(state + cfg_.shapes[i].st_fitness);
     const int32_t p = progress(f, cfg_.skills[i].f_threshold, cfg_.im);
     uint32_t found = 0;
-    StepError e = kg::query_pred(kg_, work_, i, &found);
+    e = kg::query_pred(kg_, work_, i, &found);
     // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
     // over sorted(pred), summed as the walk's visited set is read, so no list is needed
     // (word by word, skipping empty words: O(n / 32 + |pred|) for a sparse pred)
@@ -710,7 +713,7 @@ StepError Agent::read_pose(uint32_t row, bool* ok) {
     const uint32_t n = cfg_.pose_samples;
     *ok = true;
     uint32_t i = 0;
-    do {  // n >= 1 (bind checks pose_samples), so ps[0] is always read
+    do {  // n >= 1 (check_config, static_asserted for the config), so ps[0] is always read
         const uint8_t rc = io_->read_pose(io_->ctx, &ps[i]);
         if (rc != 0u) {
             const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
