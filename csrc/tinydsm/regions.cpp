@@ -2,14 +2,6 @@
 
 namespace tinydsm {
 
-StepError MemoryMap::attach(Image image, const RegionPlan& plan, MemoryMap& out) {
-    const StepError e = check_plan(plan, image.bytes);
-    if (e == StepError::OK) {
-        bind(image, plan, out);
-    }
-    return e;
-}
-
 StepError MemoryMap::init() {
     for (uint32_t a = 0; a < plan_->n_arenas; ++a) {
         ArenaAllocator arena;

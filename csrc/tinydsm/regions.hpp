@@ -69,8 +69,8 @@ constexpr bool span_holds(uint32_t lo, uint32_t bytes, uint32_t offset, uint32_t
 
 /// True when planned record `r` (plan index) can lie at image offset `offset`: 4-aligned and
 /// inside the region its module allocates from (its arena, or the buddy heap). A record so
-/// placed never overlaps another module's region, the startup records' or the MM metadata
-/// (check_plan keeps the regions apart). O(1).
+/// placed never overlaps another module's region or the MM metadata (check_plan keeps the
+/// regions apart). O(1).
 constexpr bool record_placed(const RegionPlan& plan, uint32_t r, uint32_t offset, uint32_t size) {
     if (r >= plan.n_records || offset % 4u != 0) {
         return false;
@@ -89,14 +89,11 @@ constexpr uint32_t STATS_PEAK = 4;
 /// The regions of one plan bound to one image.
 class MemoryMap {
 public:
-    /// Bind to `image` (sized as the plan says) and check every allocator's placement.
-    /// O(log heap). Returns CORRUPT when the plan does not fit the image.
-    static StepError attach(Image image, const RegionPlan& plan, MemoryMap& out);
-
-    /// What `attach` checks: every arena's and the heap's spec, MemoryStats and the learner
-    /// slots inside an image of `image_bytes`. O(arenas + log heap). CORRUPT when one fails.
-    /// A constant expression for a constant plan: the generated config proves its own plan
-    /// with it at build time (dsm_config.cpp), so the agent binds with `bind`.
+    /// The plan's placement in an image of `image_bytes`: every arena's and the heap's spec,
+    /// MemoryStats and the learner slots inside it, no two spans overlapping (`disjoint`).
+    /// O(arenas + log heap). CORRUPT when one fails. A constant expression for a constant plan:
+    /// the generated config proves its own plan with it at build time (dsm_config.cpp), so
+    /// the agent binds with `bind`, unchecked.
     static constexpr StepError check_plan(const RegionPlan& plan, uint32_t image_bytes) {
         for (uint32_t a = 0; a < plan.n_arenas; ++a) {
             if (ArenaAllocator::check_spec(image_bytes, plan.arenas[a]) != SpecError::OK ||
@@ -118,6 +115,9 @@ public:
     /// MM metadata (arena headers, the heap's header, MemoryStats, the learner slots). What
     /// record_placed relies on: a record inside its region touches no other. O(spans^2).
     static constexpr bool disjoint(const RegionPlan& plan) {
+        if (plan.n_arenas > N_MODULES) {
+            return false;
+        }
         constexpr uint32_t MAX_SPANS = 2u * N_MODULES + 4u;
         uint32_t lo[MAX_SPANS] = {};
         uint32_t hi[MAX_SPANS] = {};
@@ -129,7 +129,7 @@ public:
                 ++n;
             }
         };
-        for (uint32_t a = 0; a < plan.n_arenas && a < N_MODULES; ++a) {
+        for (uint32_t a = 0; a < plan.n_arenas; ++a) {
             add(plan.arenas[a].base, plan.arenas[a].size);
             add(plan.arenas[a].meta, ARENA_HEADER_BYTES);
         }
@@ -141,9 +141,6 @@ public:
         if (plan.slots != NO_PLAN) {
             add(plan.slots, 4u * ((plan.n_slots + 31u) / 32u));
         }
-        if (plan.n_arenas > N_MODULES) {
-            return false;
-        }
         for (uint32_t i = 0; i < n; ++i) {
             for (uint32_t j = i + 1; j < n; ++j) {
                 if (lo[i] < hi[j] && lo[j] < hi[i]) {
@@ -154,7 +151,7 @@ public:
         return true;
     }
 
-    /// `attach` without its checks, for a plan `check_plan` accepted for an image of
+    /// Bind to `image`, without checks: for a plan `check_plan` accepted for an image of
     /// `image.bytes` bytes. O(1).
     static void bind(Image image, const RegionPlan& plan, MemoryMap& out) {
         out.image_ = image;
