@@ -20,15 +20,16 @@ import binascii
 import struct
 from pathlib import Path
 
-from tinydsm.config import MAX_MOTORS, ExperimentConfig, RobotConfig
+from tinydsm.config import MAX_MOTORS, ExperimentConfig, MotorPins, RobotConfig
 from tinydsm.errors import ConfigError
+from tinydsm.kg import MOTOR
 from tinydsm.naming import c_identifier
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
 
 __all__ = ["FRAME_SYNC", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "PWM_WRAP",
-           "PWM_CLOCK_HZ", "PROJECT_TEMPLATES", "RUNTIME_DIR", "firmware_context", "encode_frame",
+           "PWM_CLOCK_HZ", "PROJECT_TEMPLATES", "RUNTIME_DIR", "driven_actuators", "firmware_context", "encode_frame",
            "frame_crc", "render_project", "budget_line"]
 
 #: The first byte of every frame.
@@ -92,22 +93,43 @@ def budget_line(robot: RobotConfig) -> str:
             f"(budget {report.budget_bytes} B, policy {report.policy})")
 
 
+def driven_actuators(robot: RobotConfig) -> tuple[tuple[tuple[str, MotorPins], ...], tuple[tuple[str, str], ...]]:
+    """The motors the firmware drives, ``(name, pins)`` in [sas] order (``dsm_motor cmd[k]``
+    drives the k-th), and the actuators it leaves out, ``(name, type)``. O(actuators).
+
+    Until actuator types exist as data, the firmware drives the [sas] actuators of KG type
+    'motor' only. Raises ConfigError naming the robot when it has none (nothing the firmware
+    can drive) or more than MAX_MOTORS, or naming ``pins.<motor>`` when a motor has no pins.
+    """
+    types = dict(robot.kg_actuators)
+    motors = [a for a in robot.sas_actuators if types.get(a) == MOTOR]
+    left_out = tuple((a, types.get(a, "?")) for a in robot.sas_actuators if types.get(a) != MOTOR)
+    if not motors:
+        body = ", ".join(f"{a} is type '{t}'" for a, t in left_out) or "the body has no actuator"
+        raise ConfigError("sas.actuators", list(robot.sas_actuators),
+                          f"robot {robot.name} has nothing the firmware can drive: it drives 1 or "
+                          f"{MAX_MOTORS} actuators of type '{MOTOR}', and {body}")
+    if len(motors) > MAX_MOTORS:
+        raise ConfigError("sas.actuators", motors, f"robot {robot.name} has {len(motors)} motors; the firmware "
+                                                   f"drives at most {MAX_MOTORS} (a dsm_io command has two)")
+    pins = dict(robot.pins.motors)
+    for m in motors:
+        if m not in pins:
+            raise ConfigError(f"pins.{m}", None, "is required: the firmware drives this motor")
+    return tuple((m, pins[m]) for m in motors), left_out
+
+
 def firmware_context(robot: RobotConfig) -> dict[str, object]:
     """The variables of the pico/ templates. O(plan).
 
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
-    drive (no motor, or more than MAX_MOTORS), BudgetError for a plan over budget.
+    drive (driven_actuators), BudgetError for a plan over budget.
     """
     from tinydsm.agent import memory_map
 
     name = c_identifier("name", robot.name)
     pins = robot.pins
-    if not pins.motors:
-        raise ConfigError("sas.actuators", list(robot.sas_actuators), "the firmware drives 1 or 2 motors; "
-                                                                      "this body has none")
-    if len(robot.sas_actuators) > MAX_MOTORS:
-        raise ConfigError("sas.actuators", list(robot.sas_actuators),
-                          f"the firmware drives at most {MAX_MOTORS} motors (a dsm_io command has two)")
+    motors, left_out = driven_actuators(robot)
     report = memory_map(robot).report()
     modules = [(row.name, row.used_bytes) for row in report.rows]
     if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
@@ -116,7 +138,8 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
     return {
         "generator": GENERATOR, "robot": name, "abi": RUNTIME_ABI, "abi_header": ABI_HEADER,
         "board": pins.board, "uart": pins.uart, "uart_tx": pins.uart_tx, "uart_rx": pins.uart_rx,
-        "baud": pins.baud, "motors": [{"name": n, "pwm": m.pwm, "dir": m.dir} for n, m in pins.motors],
+        "baud": pins.baud, "motors": [{"name": n, "pwm": m.pwm, "dir": m.dir} for n, m in motors],
+        "left_out": [{"name": n, "type": t} for n, t in left_out],
         "seed": ExperimentConfig().seed, "image_bytes": report.total_bytes, "modules": modules,
         "unallocated_bytes": report.unallocated_bytes, "budget_bytes": report.budget_bytes,
         "policy": report.policy, "budget_line": budget_line(robot),

@@ -33,3 +33,12 @@ def test_the_payload_experiment_adds_the_load_at_its_time(tmp_path, capsys):
 def test_the_robot_without_motors_has_no_masterable_skills(tmp_path, capsys):
     assert main(["run", "--config", str(EXAMPLES / "no-motors.toml"), "--out", str(tmp_path / "o")]) == 0
     assert "no masterable skills" in capsys.readouterr().out
+
+
+def test_the_robot_with_a_led_develops_and_generates_with_the_led_left_out(tmp_path, capsys):
+    from tinydsm.config import load_robot
+    from tinydsm.development import has_masterable_skills
+
+    assert has_masterable_skills(load_robot(EXAMPLES / "led-and-motors.toml"))
+    assert main(["generate", "--config", str(EXAMPLES / "led-and-motors.toml"), "-o", str(tmp_path / "fw")]) == 0
+    assert "left out led (type led)" in capsys.readouterr().out

@@ -154,8 +154,8 @@ class PinMap:
     """The ``[pins]`` table: where the firmware's motors and pose link are wired (tinydsm generate).
 
     The defaults are the built-in millirobot's: the link on UART0 at GPIO 0/1 (the Pico's
-    default stdio UART, so the boot line goes out on the link's TX), motor k of the SAS on
-    PWM GPIO 2 + 2k and direction GPIO 3 + 2k.
+    default stdio UART, so the boot line goes out on the link's TX), the SAS's motor k (its
+    k-th actuator of type 'motor') on PWM GPIO 2 + 2k and direction GPIO 3 + 2k.
     """
 
     board: str = "pico"  #: PICO_BOARD of the generated project
@@ -163,7 +163,8 @@ class PinMap:
     uart_tx: int = 0
     uart_rx: int = 1
     baud: int = 115_200
-    motors: tuple[tuple[str, MotorPins], ...] = ()  #: (actuator, pins) in [sas] actuator order
+    #: (actuator, pins) of the [sas] actuators of type 'motor', in [sas] order
+    motors: tuple[tuple[str, MotorPins], ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -467,13 +468,15 @@ def _gpio(t: _Table, k: str, default: int) -> int:
     return t.integer(k, default, lo=0, hi=GPIO_COUNT - 1)
 
 
-def _parse_pins(t: _Table, actuators: tuple[str, ...]) -> PinMap:
-    """The ``[pins]`` table for a body with ``actuators``. O(actuators).
+def _parse_pins(t: _Table, actuators: tuple[str, ...], motors: tuple[str, ...]) -> PinMap:
+    """The ``[pins]`` table for a body with ``actuators``, of which ``motors`` have type
+    'motor' (the only ones the firmware drives). O(actuators).
 
-    A motor's entry is ``<actuator> = { pwm = P, dir = D }``; the first MAX_MOTORS actuators
+    A motor's entry is ``<actuator> = { pwm = P, dir = D }``; the first MAX_MOTORS motors
     default to PWM 2 + 2k and direction 3 + 2k, the others get no pins (generate refuses
     them). Raises ConfigError naming the key: a pin outside GPIO 0..29, a UART pin its
-    instance cannot drive (UART_PINS), an unknown actuator, a pin used twice.
+    instance cannot drive (UART_PINS), an unknown actuator or one that is no motor, a pin
+    used twice.
     """
     defaults = PinMap()
     board = t.get("board", defaults.board, (str,))
@@ -500,20 +503,24 @@ def _parse_pins(t: _Table, actuators: tuple[str, ...]) -> PinMap:
     if baud not in _BAUDS:
         raise ConfigError(t.key("baud"), baud, f"must be one of {', '.join(map(str, _BAUDS))}")
     for k in t.data:
-        if k not in t.used and k not in actuators:
-            raise ConfigError(t.key(k), t.data[k], f"is not a key of [pins] or an actuator of [sas] "
-                                                    f"({', '.join(actuators) or 'none'})")
-    motors = []
-    for i, name in enumerate(actuators):
+        if k in t.used or k in motors:
+            continue
+        if k in actuators:
+            raise ConfigError(t.key(k), t.data[k], "is no actuator of type 'motor': the firmware "
+                                                    "drives motors only")
+        raise ConfigError(t.key(k), t.data[k], f"is not a key of [pins] or an actuator of [sas] "
+                                                f"({', '.join(actuators) or 'none'})")
+    wired = []
+    for i, name in enumerate(motors):
         if name not in t.data and i >= MAX_MOTORS:
             continue
         m = t.table(name)
         pins = MotorPins(pwm=claim(m.key("pwm"), _gpio(m, "pwm", 2 + 2 * i)),
                          dir=claim(m.key("dir"), _gpio(m, "dir", 3 + 2 * i)))
         m.done()
-        motors.append((name, pins))
+        wired.append((name, pins))
     t.done()
-    return PinMap(board=board, uart=uart, baud=baud, motors=tuple(motors), **link)
+    return PinMap(board=board, uart=uart, baud=baud, motors=tuple(wired), **link)
 
 
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
@@ -560,7 +567,8 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
-        pins=_parse_pins(top.table("pins"), sas.names("actuators")),
+        pins=_parse_pins(top.table("pins"), sas.names("actuators"),
+                         tuple(a for a in sas.names("actuators") if kg_actuators.data.get(a) == kg.MOTOR)),
         pose_samples=pose_samples,
     )
     sas.done()

@@ -3,7 +3,6 @@ for the host and the Cortex-M0+, and bad input writes nothing (exit 2, one line)
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import re
 import shutil
@@ -14,7 +13,7 @@ from pathlib import Path
 import jinja2
 import pytest
 
-from codegen.pico import PROJECT_TEMPLATES, firmware_context, render_project
+from codegen.pico import PROJECT_TEMPLATES, driven_actuators, firmware_context, render_project
 from codegen.render import render
 from tinydsm.agent import memory_map
 from tinydsm.cli import main
@@ -271,10 +270,59 @@ def test_the_core_and_the_parser_cross_compile_for_the_m0plus(project, tmp_path)
                         "-o", str(tmp_path / "x.o")], check=True, capture_output=True, text=True)
 
 
-def test_a_body_without_motors_is_refused():
-    robot = dataclasses.replace(load_robot(), pins=dataclasses.replace(load_robot().pins, motors=()))
-    with pytest.raises(ConfigError, match="sas.actuators"):
-        render_project(robot)
+# -- what the firmware drives: the actuators of type motor -----------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+LED_AND_MOTORS = (EXAMPLES / "led-and-motors.toml").read_text()
+
+
+def test_a_led_beside_the_motors_is_left_out_and_said_so(tmp_path, capsys):
+    rc, out = generate(tmp_path, "--config", str(EXAMPLES / "led-and-motors.toml"))
+    printed = capsys.readouterr().out
+    assert rc == 0 and "left out led (type led): the firmware drives actuators of type 'motor' only" in printed
+    header = (out / "generated" / "dsm_firmware.hpp").read_text()
+    assert "constexpr uint32_t N_MOTORS = 2u;" in header
+    assert "{2u, 3u},  // m1" in header and "{4u, 5u},  // m2" in header and "// led" not in header
+    readme = (out / "README.md").read_text()
+    assert "Left out: `led` (type `led`)." in readme and "motor `led`" not in readme
+    assert "| motor `m1` PWM (duty) | 2 |" in readme and "| motor `m2` PWM (duty) | 4 |" in readme
+
+
+def test_the_motors_get_the_default_pins_wherever_the_led_is_listed(tmp_path):
+    for order in ('["m1", "led", "m2"]', '["m1", "m2", "led"]'):
+        robot = load_robot(config(tmp_path, LED_AND_MOTORS.replace('["led", "m1", "m2"]', order)))
+        assert [(n, m.pwm, m.dir) for n, m in robot.pins.motors] == [("m1", 2, 3), ("m2", 4, 5)]
+        assert driven_actuators(robot)[1] == (("led", "led"),)
+    robot = load_robot(config(tmp_path, LED_AND_MOTORS + "\n[pins]\nm2 = { pwm = 2, dir = 3 }\nm1 = { pwm = 6, dir = 7 }\n"))
+    assert [(n, m.pwm, m.dir) for n, m in driven_actuators(robot)[0]] == [("m1", 6, 7), ("m2", 2, 3)]
+
+
+def test_pins_for_an_actuator_that_is_no_motor_are_refused(tmp_path):
+    with pytest.raises(ConfigError) as exc:
+        load_robot(config(tmp_path, LED_AND_MOTORS + "\n[pins]\nled = { pwm = 8, dir = 9 }\n"))
+    assert exc.value.key == "pins.led" and "is no actuator of type 'motor'" in str(exc.value)
+
+
+@pytest.mark.parametrize("actuators, problem", [
+    ('["led"]', "robot led_and_motors has nothing the firmware can drive: it drives 1 or 2 actuators of "
+                "type 'motor', and led is type 'led'"),
+    ("[]", "robot led_and_motors has nothing the firmware can drive: it drives 1 or 2 actuators of "
+           "type 'motor', and the body has no actuator"),
+])
+def test_a_body_with_nothing_to_drive_is_refused_naming_it(tmp_path, capsys, actuators, problem):
+    path = config(tmp_path, LED_AND_MOTORS.replace('actuators = ["led", "m1", "m2"]', f"actuators = {actuators}"))
+    rc, out = generate(tmp_path, "--config", path)
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and f"error: sas.actuators = {actuators.replace(chr(34), chr(39))}: {problem}" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml"]
+
+
+def test_three_motors_are_refused_but_a_led_is_no_motor(tmp_path, capsys):
+    three = (LED_AND_MOTORS.replace('led = "led"', 'led = "motor"')
+             + "\n[pins]\nled = { pwm = 6, dir = 7 }\n")
+    with pytest.raises(ConfigError, match=r"robot led_and_motors has 3 motors; the firmware drives at most 2"):
+        render_project(load_robot(config(tmp_path, three)))
+    render_project(load_robot(config(tmp_path, LED_AND_MOTORS)))  # two motors and a LED: accepted
 
 
 def test_ctrl_c_while_writing_leaves_the_earlier_output(tmp_path, monkeypatch, capsys):

@@ -149,7 +149,7 @@ def _install(stage: Path, out: Path, files: dict[str, bytes], replace: bool, par
 
 
 def run(args: argparse.Namespace) -> int:
-    from codegen.pico import render_project
+    from codegen.pico import driven_actuators, render_project
     from codegen.render import GENERATOR
 
     if not args.out:
@@ -157,8 +157,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     _check_destination(out, args.force)  # refuse before the (longer) rendering
     robot = robot_from(args)  # refuses a plan over budget, naming the region
-    files = render_project(robot)
+    files = render_project(robot)  # refuses a body the firmware cannot drive
     files[MANIFEST] = manifest_text(files, GENERATOR, robot.name).encode()
     write_project(files, out, force=args.force)
     print(f"tinydsm generate: {len(files)} files of robot {robot.name}'s firmware in {out}")
+    _, left_out = driven_actuators(robot)
+    if left_out:
+        names = ", ".join(f"{n} (type {t})" for n, t in left_out)
+        print(f"tinydsm generate: left out {names}: the firmware drives actuators of type 'motor' only")
     return 0
