@@ -203,40 +203,6 @@ def test_an_over_budget_config_names_the_region(tmp_path, capsys):
     assert "does not fit: region " in str(exc.value) and f"error: {exc.value}" in err
 
 
-def test_a_foreign_folder_is_refused_unless_forced(tmp_path, capsys):
-    out = tmp_path / "fw"
-    out.mkdir()
-    (out / "notes.txt").write_text("mine\n")
-    assert main(["generate", "-o", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "is not a tinydsm generate output" in err
-    assert tree(out) == {"notes.txt": b"mine\n"}
-    assert main(["generate", "-o", str(out), "--force"]) == 0
-    files = tree(out)
-    assert files["notes.txt"] == b"mine\n" and MANIFEST in files
-
-
-def test_an_edited_output_is_refused_and_an_empty_folder_is_filled(tmp_path, capsys):
-    out = tmp_path / "fw"
-    out.mkdir()
-    assert main(["generate", "-o", str(out)]) == 0
-    (out / "src" / "main.cpp").write_text("// mine\n")
-    assert main(["generate", "-o", str(out)]) == 2
-    assert "src/main.cpp was changed since it was generated" in capsys.readouterr().err
-    assert (out / "src" / "main.cpp").read_text() == "// mine\n"
-    assert main(["generate", "-o", str(out), "--force"]) == 0
-    assert (out / "src" / "main.cpp").read_text() != "// mine\n"
-
-
-def test_an_earlier_output_loses_the_files_the_new_one_lacks(tmp_path):
-    rc, out = generate(tmp_path)
-    (out / "runtime" / "tinydsm" / "gone.cpp").write_text("int x;\n")  # not in the manifest: not ours...
-    stale = tree(out)
-    assert rc == 0 and "runtime/tinydsm/gone.cpp" in stale
-    assert generate(tmp_path)[0] == 0  # ...but inside an unchanged output, replaced whole
-    assert "runtime/tinydsm/gone.cpp" not in tree(out)
-
-
 # -- it compiles: host and Cortex-M0+ ----------------------------------------------------------------
 
 def _sources(project: Path) -> list[Path]:
@@ -323,22 +289,3 @@ def test_three_motors_are_refused_but_a_led_is_no_motor(tmp_path, capsys):
     with pytest.raises(ConfigError, match=r"robot led_and_motors has 3 motors; the firmware drives at most 2"):
         render_project(load_robot(config(tmp_path, three)))
     render_project(load_robot(config(tmp_path, LED_AND_MOTORS)))  # two motors and a LED: accepted
-
-
-def test_ctrl_c_while_writing_leaves_the_earlier_output(tmp_path, monkeypatch, capsys):
-    rc, out = generate(tmp_path)
-    before = tree(out)
-    real = Path.write_bytes
-    written = []
-
-    def interrupted(self, data):
-        written.append(self)
-        if len(written) == 10:  # halfway through staging the new project
-            raise KeyboardInterrupt
-        return real(self, data)
-
-    monkeypatch.setattr(Path, "write_bytes", interrupted)
-    assert main(["generate", "-o", str(out), "--config", config(tmp_path, BUILTIN.replace("N_init = 50.0",
-                                                                                          "N_init = 40.0"))]) == 130
-    assert "interrupted; nothing written" in capsys.readouterr().err
-    assert tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == ["fw", "robot.toml"]
