@@ -269,6 +269,19 @@ def test_a_linked_subfolder_is_refused_and_its_target_untouched(tmp_path, out, c
         assert tree(elsewhere) == before and (out / "runtime").is_symlink()
 
 
+def test_a_link_where_the_project_has_a_file_is_the_users_and_never_written_through(tmp_path, out, capsys):
+    assert generate(out) == 0
+    target = tmp_path / "my-readme.md"
+    target.write_text("mine\n")
+    (out / "README.md").unlink()
+    (out / "README.md").symlink_to(target)
+    assert generate(out) == 2
+    refused(capsys, "README.md was changed since it was generated")
+    assert generate(out, "--force") == 0
+    assert target.read_text() == "mine\n" and os.readlink(out / "README.md.orig") == str(target)
+    assert (out / "README.md").read_bytes() == project()["README.md"] and not (out / "README.md").is_symlink()
+
+
 def test_a_manifest_naming_files_outside_the_folder_is_no_manifest(tmp_path, out, capsys):
     victim = tmp_path / "victim.txt"
     victim.write_text("v\n")

@@ -14,13 +14,16 @@ the manifest it leaves lists only the project's files, so they stay the user's. 
   ``FILE.orig`` (``FILE.orig.1`` and so on when that is taken).
 - A file of the earlier output that the new project no longer has is removed when
   unchanged; a changed one is refused, or kept as ``FILE.orig`` with ``--force``.
-- A folder, a symbolic link or a file where the project needs a file or a folder is
-  refused, with or without ``--force``: generate writes only inside ``DIR``. ``-o`` itself
-  may be a symbolic link: the folder it points to is updated and the link is kept.
+- A folder where the project has a file, or a symbolic link or a file where it has a
+  folder, is refused with or without ``--force``: generate writes only inside ``DIR`` and
+  never through a link (a link where it has a file is the user's file, kept as .orig).
+  ``-o`` itself may be a symbolic link: the folder it points to is updated, the link kept.
 
 All or nothing: every decision is taken before anything is written, so a refusal writes
-nothing; the project is then staged in ``.<DIR>.*.partial`` beside ``DIR`` and installed
-with Ctrl-C ignored, every step logged so that an error halfway undoes the steps before.
+nothing; the files to write are then staged in ``.<DIR>.*.partial`` beside ``DIR`` (inside
+it when only ``DIR`` is writable) and installed with Ctrl-C ignored, every step logged so
+that an OSError halfway undoes the steps before. Any OS error (a name over 255 bytes, no
+permission) is one line naming -o and the file. docs/generate.md tables the rules.
 """
 
 from __future__ import annotations
