@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -102,16 +103,25 @@ def test_forcing_into_a_foreign_folder_keeps_its_files_and_leaves_them_the_users
     assert tree(out)["keep.txt"] == b"mine\n"
 
 
-def test_only_unchanged_files_are_rewritten(tmp_path, out, capsys):
+def test_only_the_files_that_change_are_rewritten(tmp_path, out, capsys):
     assert generate(out) == 0
-    stamps = {p: (out / p).stat().st_mtime_ns for p in tree(out)}
-    os.utime(out / "CMakeLists.txt", ns=(1, 1))  # an old stamp: a rewrite would change it
+    for p in tree(out):
+        os.utime(out / p, ns=(1, 1))  # an old stamp: a rewrite changes it
     capsys.readouterr()
     assert generate(out, "--config", edited_config(tmp_path)) == 0
-    assert "(3 written, 49 unchanged)" in capsys.readouterr().out  # the two tables and the manifest
-    assert (out / "CMakeLists.txt").stat().st_mtime_ns == 1  # a build folder need not rebuild it
-    assert {p for p in stamps if (out / p).stat().st_mtime_ns != stamps[p]} == {
-        "CMakeLists.txt", "generated/dsm_config.cpp", "generated/dsm_config.hpp", MANIFEST}
+    assert f"(3 written, {len(project()) - 3} unchanged)" in capsys.readouterr().out
+    # the two tables and the manifest; the rest keep their stamps, so a build need not redo them
+    assert {p for p in tree(out) if (out / p).stat().st_mtime_ns != 1} == {
+        "generated/dsm_config.cpp", "generated/dsm_config.hpp", MANIFEST}
+
+
+def test_the_docs_summary_line_is_what_generate_prints(tmp_path, monkeypatch, capsys):
+    quoted = re.search(r"^tinydsm generate: \d+ files .*$", (ROOT / "docs" / "generate.md").read_text(), re.M)
+    monkeypatch.chdir(tmp_path)
+    assert generate(Path("fw")) == 0
+    capsys.readouterr()
+    assert generate(Path("fw"), "--config", edited_config(tmp_path)) == 0
+    assert capsys.readouterr().out.splitlines() == [quoted.group(0)]
 
 
 # -- a file the user changed: refused, or kept as FILE.orig -------------------------------------
@@ -426,6 +436,6 @@ def test_an_output_in_a_folder_the_user_cannot_write_is_staged_inside_it(unprivi
     base.chmod(0o555)  # no staging folder beside fw: it is made inside fw
     done = run()
     assert done.returncode == 0, done.stderr
-    assert "(3 written, 49 unchanged)" in done.stdout
+    assert f"(3 written, {len(project()) - 3} unchanged)" in done.stdout
     assert "c.im.N_init = 2621440;" in (base / "fw" / "generated" / "dsm_config.cpp").read_text()
     assert set(tree(base / "fw")) == set(project())  # no staging folder left inside
