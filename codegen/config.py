@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from tinydsm import agent as agent_mod
+from tinydsm import persist as persist_mod
 from tinydsm import skills as skills_mod
 from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
 from tinydsm.kg import NO_SKILL, KnowledgeGraph
@@ -146,6 +147,9 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
         "image_magic": agent_mod.IMAGE_MAGIC,
         "image_version": agent_mod.IMAGE_VERSION,
         "plan_hash": agent_mod.plan_hash(robot, requests),
+        "snapshot_magic": persist_mod.SNAPSHOT_MAGIC,
+        "snapshot_version": persist_mod.SNAPSHOT_VERSION,
+        "persist": robot.persist,
         "aliases": {
             "AgentState": agent_mod.agent_state_layout(kg.n).name,
             "KgTable": requests[tags["agent/kg"]].layout.name,

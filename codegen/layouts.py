@@ -20,6 +20,7 @@ from tinydsm.layout import CType, Layout
 from tinydsm.memory.buddy import FREE_LINK
 from tinydsm.memory.sizing import Placement, place_plan
 from tinydsm.naming import c_identifier
+from tinydsm.persist import SNAPSHOT_HEADER
 
 __all__ = ["StructField", "Struct", "LEARNER_SHAPES", "learner_layouts", "robot_layouts", "structs_of"]
 
@@ -73,6 +74,7 @@ def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
     if placement.heap_bytes is not None:
         roots.append(FREE_LINK)
     roots.extend(learner_layouts(robot))
+    roots.append(SNAPSHOT_HEADER)  # the flash snapshot's header (tinydsm/persist.py)
     seen: dict[str, tuple] = {}
     ordered: list[Layout] = []
 

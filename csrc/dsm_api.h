@@ -389,3 +389,50 @@ uint8_t dsm_step(uint8_t *image, uint32_t image_bytes, const dsm_io *io, dsm_ste
  * step reads more packets than recorded, ACTIONS_FULL when it executes more than max_actions. */
 uint8_t dsm_replay_step(uint8_t *image, uint32_t image_bytes, const dsm_pose *poses, uint32_t n_poses,
                         dsm_motor *actions, uint32_t max_actions, dsm_step_info *info);
+
+/* == persistence: snapshots of the image in flash (tinydsm/persist.py) ================== */
+/* A snapshot is a SnapshotHeader (dsm_layouts.hpp) and the image; the store is `sectors`
+ * 4 KiB sectors of flash from `offset`, in slots of the snapshot rounded up to 256-byte
+ * pages (docs/persistence.md). The flash is read through `xip` (its offset 0) and written
+ * only through the callbacks, each returning 0 on success; any other value (a power cut, in
+ * the simulations) stops the call at once with FLASH. Codes: 96 FLASH, 97 GEOMETRY (the
+ * store is misaligned or holds fewer than two erase groups), 98 IMAGE_REFUSED
+ * (dsm_check_image refuses the image: nothing is written), 99 ARGUMENT (a null pointer),
+ * 100 GENERATION (the counter is spent). */
+
+typedef struct dsm_flash {
+    void *ctx;
+    const uint8_t *xip;                                              /* flash offset 0, readable */
+    uint32_t offset;                                                 /* the store's first byte */
+    uint32_t sectors;                                                /* its 4 KiB sectors */
+    uint8_t (*erase)(void *ctx, uint32_t offset);                    /* the sector at `offset` to 0xFF */
+    uint8_t (*program)(void *ctx, uint32_t offset, const uint8_t *page); /* 256 bytes at `offset` */
+} dsm_flash;
+
+/* The store's RAM: the slot of the highest generation in flash (-1: none) and that
+ * generation; what the boot restored (slot, -1 for a clean start) and its outcome: 0
+ * restored, 1 no snapshot, 2 another plan hash, 3 no valid slot (magic, version, length or
+ * CRC), 4 the image check refused the newest snapshot of this plan. */
+typedef struct dsm_persist {
+    int32_t newest;
+    uint32_t generation;
+    int32_t restored;
+    uint8_t outcome;
+    uint8_t reserved[3];
+} dsm_persist;
+
+/* CRC-32 (IEEE, reflected; zlib.crc32) of data[0..n) continuing from `crc` (0 to start). O(n). */
+uint32_t dsm_crc32(const uint8_t *data, uint32_t n, uint32_t crc);
+
+/* How many slots the store holds for this config's image, 0 for a GEOMETRY refusal. O(1). */
+uint32_t dsm_persist_slots(const dsm_flash *flash);
+
+/* Scan every slot; the valid snapshot of this plan with the highest generation that
+ * dsm_check_image accepts is copied into image[0..image_bytes) (else the image is untouched:
+ * a clean start, *st says why). O(store). 0, GEOMETRY, IMAGE_SIZE or ARGUMENT. */
+uint8_t dsm_persist_boot(const dsm_flash *flash, uint8_t *image, uint32_t image_bytes, dsm_persist *st);
+
+/* Write `image` as generation st->generation + 1 into the slot after st->newest (skipping
+ * one that is not blank; erasing a slot that opens its erase group), the header's page last;
+ * then st->newest and st->generation name it. O(store). 0 or a code above. */
+uint8_t dsm_persist_save(const dsm_flash *flash, const uint8_t *image, uint32_t image_bytes, dsm_persist *st);

@@ -26,6 +26,7 @@ __all__ = [
     "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
     "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "check_minutes", "MAX_MINUTES",
     "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES", "MotorPins", "PinMap", "GPIO_COUNT", "UART_PINS", "MAX_MOTORS",
+    "PersistConfig", "FLASH_BYTES", "FLASH_SECTOR",
 ]
 
 #: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
@@ -167,6 +168,25 @@ class PinMap:
     motors: tuple[tuple[str, MotorPins], ...] = ()
 
 
+#: RP2040 flash (W25Q16JV): 2 MiB, erased in 4 KiB sectors (docs/persistence.md).
+FLASH_BYTES = 2 * 1024 * 1024
+FLASH_SECTOR = 4096
+
+
+@dataclass(frozen=True, kw_only=True)
+class PersistConfig:
+    """The ``[persist]`` table: where the snapshot store lies in flash and how often it is written.
+
+    The store is ``sectors`` 4 KiB sectors from flash offset ``offset`` (default: the last
+    ``sectors`` sectors of the 2 MiB flash). A snapshot is written after a step that changed a
+    skill's learned state, and after ``every_steps`` steps otherwise (tinydsm/persist.py).
+    """
+
+    offset: int = FLASH_BYTES - 2 * FLASH_SECTOR
+    sectors: int = 2
+    every_steps: int = 20
+
+
 @dataclass(frozen=True, kw_only=True)
 class RobotConfig:
     name: str
@@ -183,6 +203,8 @@ class RobotConfig:
     pins: PinMap = field(default_factory=PinMap)  #: the firmware's wiring (tinydsm generate)
     #: camera packets per pose reading, their median taken (1: the paper's single reading; docs/world.md)
     pose_samples: int = 1
+    #: the flash snapshot store ([persist]; not part of the plan hash: it does not change the image)
+    persist: PersistConfig = field(default_factory=PersistConfig)
 
     def skill(self, name: str) -> SkillSpec:
         for s in self.skills:
@@ -464,6 +486,20 @@ def _parse_memory(t: _Table) -> MemoryConfig:
     return _parse_dataclass(MemoryConfig, t, "memory")
 
 
+def _parse_persist(t: _Table) -> PersistConfig:
+    """The ``[persist]`` table: whole sectors inside the 2 MiB flash, at least two of them."""
+    sectors = t.integer("sectors", 2, lo=2, hi=64)
+    offset = t.integer("offset", FLASH_BYTES - sectors * FLASH_SECTOR, lo=0, hi=FLASH_BYTES - FLASH_SECTOR)
+    if offset % FLASH_SECTOR:
+        raise ConfigError(t.key("offset"), offset, f"must be a multiple of {FLASH_SECTOR} (a flash sector)")
+    if offset + sectors * FLASH_SECTOR > FLASH_BYTES:
+        raise ConfigError(t.key("offset"), offset, f"{sectors} sectors from here end past the "
+                                                  f"{FLASH_BYTES >> 20} MiB flash")
+    every = t.integer("every_steps", 20, lo=1, hi=1_000_000)
+    t.done()
+    return PersistConfig(offset=offset, sectors=sectors, every_steps=every)
+
+
 def _gpio(t: _Table, k: str, default: int) -> int:
     return t.integer(k, default, lo=0, hi=GPIO_COUNT - 1)
 
@@ -569,7 +605,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
         pins=_parse_pins(top.table("pins"), sas.names("actuators"),
                          tuple(a for a in sas.names("actuators") if kg_actuators.data.get(a) == kg.MOTOR)),
-        pose_samples=pose_samples,
+        pose_samples=pose_samples, persist=_parse_persist(top.table("persist")),
     )
     sas.done()
     top.done()

@@ -53,18 +53,22 @@ class Development:
         else:
             self.agent = Agent(robot, experiment.seed) if image is None else Agent.from_image(robot, image)
         self.world = World(robot.world, experiment.seed)
+        #: called after each step's row is made; it may replace ``self.agent`` (a reboot after a
+        #: power cut, tinydsm/power_cuts.py), which then makes the next step
+        self.after_step: Callable[[StepResult], None] | None = None
 
     def rows(self, on_step: Callable[[int], None] | None = None) -> Iterator[Row]:
         """Run until the experiment's duration; yields one row per step.
 
         ``on_step(time_ms)`` is called after each step (for progress bars).
         """
-        agent, world, robot, experiment = self.agent, self.world, self.robot, self.experiment
-        tracker = SelectionTracker(agent.kg.n, experiment.health)
-        names = agent.kg.names
+        world, robot, experiment = self.world, self.robot, self.experiment
+        tracker = SelectionTracker(self.agent.kg.n, experiment.health)
+        names = self.agent.kg.names
         thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
         pending = list(experiment.events)
         while world.time_ms < experiment.duration_ms:
+            agent = self.agent
             t0 = world.time_ms
             events: list[str] = []
             while pending and pending[0].at_ms <= t0:
@@ -115,6 +119,8 @@ class Development:
                 "rng": list(agent.rng.state_words()),
                 "image": image_digest(agent.memory.sram),
             }
+            if self.after_step is not None:
+                self.after_step(res)
             if on_step is not None:
                 on_step(world.time_ms)
 

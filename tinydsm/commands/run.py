@@ -10,6 +10,7 @@ from ..development import Development, has_masterable_skills
 from ..errors import UsageError
 from ..fixed import q16_to_float
 from ..plots import plot_development
+from ..power_cuts import MAX_POWER_CUTS, PowerCutRun, format_cuts
 from ..summary import format_summary, summarise
 from .common import (
     add_agent,
@@ -43,6 +44,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", metavar="IMAGE",
                    help="continue from a saved SRAM image (a run's image.bin): the agent's whole state; "
                         "the world starts afresh")
+    p.add_argument("--power-cuts", type=int, metavar="N", default=0,
+                   help="snapshot the image into a simulated flash ([persist]) and cut the power N times "
+                        "during random snapshot writes, drawn from the seed; reports what each cut cost "
+                        "(default: 0, no snapshots)")
     add_out(p, "out/run")
 
 
@@ -60,7 +65,12 @@ def run(args: argparse.Namespace) -> int:
             image = Path(args.resume).read_bytes()
         except OSError as exc:
             raise UsageError("--resume", args.resume, exc.strerror or "cannot be read") from None
-    dev = Development(robot, experiment, agent, image)  # refuses an image of another config
+    if not 0 <= args.power_cuts <= MAX_POWER_CUTS:
+        raise UsageError("--power-cuts", args.power_cuts, f"must be in [0, {MAX_POWER_CUTS}]")
+    if args.power_cuts and image is not None:
+        raise UsageError("--power-cuts", args.power_cuts, "starts from a clean flash: not with --resume")
+    cuts = PowerCutRun(robot, experiment, args.power_cuts, agent) if args.power_cuts else None
+    dev = cuts.dev if cuts else Development(robot, experiment, agent, image)  # refuses another config's image
     out = Path(args.out)
     with output_folder(args.out) as stage:
         with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
@@ -70,9 +80,13 @@ def run(args: argparse.Namespace) -> int:
         summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes,
                             health=experiment.health)
         write_json(stage / "summary.json", summary.to_json())
+        if cuts is not None:
+            write_json(stage / "power_cuts.json", cuts.report())
         plot_development(rows, [s.name for s in robot.skills], stage / "development.png",
                          f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}",
                          f_threshold=q16_to_float(robot.im.f_threshold))
     print(format_summary(summary))
+    if cuts is not None:
+        print(format_cuts(cuts, rows))
     print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}, {out / 'image.bin'}")
     return 0
