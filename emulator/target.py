@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Callable
 
 from elftools.elf.elffile import ELFFile
-from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
+from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_HOOK_CODE, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
 from unicorn.arm_const import (UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2,
                                UC_ARM_REG_R3, UC_ARM_REG_SP, UC_CPU_ARM_CORTEX_M0)
 
@@ -36,10 +36,14 @@ from tinydsm.elf import elf_symbols
 
 from .cycles import DIVIDE_FUNCTIONS, SDK_DIVIDE_CYCLES, BlockCost, block_cost
 
-__all__ = ["SENTINEL", "STACK_PAINT", "CallStats", "TargetFault", "Target"]
+__all__ = ["SENTINEL", "STACK_PAINT", "FLASH_ERASE", "FLASH_PROGRAM", "CallStats", "TargetFault", "Target"]
 
 #: Where a call returns to: a BKPT in the (otherwise empty) bootrom.
 SENTINEL = rp2040.ROM_BASE + 0x100
+#: The flash callbacks a dsm_flash on the target points at (``Target.flash``): a BX LR each in
+#: the bootrom, where the flash chip's model runs as the stub is reached.
+FLASH_ERASE = rp2040.ROM_BASE + 0x200
+FLASH_PROGRAM = rp2040.ROM_BASE + 0x204
 #: The word the stack is painted with before each call.
 STACK_PAINT = 0x5AC3_A53C
 #: The fill of SRAM before the startup runs.
@@ -62,6 +66,19 @@ def _function_ranges(syms) -> list[tuple[int, int, str]]:
         nxt = funcs[k + 1][0] if k + 1 < len(funcs) else start + max(sizes[name], 2)
         out.append((start, start + sizes[name] if sizes[name] else nxt, name))
     return out
+
+
+class _XipMemory:
+    """The mapped flash by byte offset, as ``tinydsm.persist.Flash`` stores its bytes."""
+
+    def __init__(self, uc: Uc) -> None:
+        self.uc = uc
+
+    def __getitem__(self, s: slice) -> bytes:
+        return bytes(self.uc.mem_read(rp2040.FLASH_BASE + s.start, s.stop - s.start))
+
+    def __setitem__(self, s: slice, data: bytes) -> None:
+        self.uc.mem_write(rp2040.FLASH_BASE + s.start, bytes(data))
 
 
 class TargetFault(Exception):
@@ -145,12 +162,50 @@ class Target:
         self._scratch_top = self.scratch_base
         if self.scratch_base >= rp2040.SCRATCH_X_BASE:
             raise TargetFault(f"{self.elf}: static RAM leaves no scratch SRAM")
+        self._flash = None
+
+    # -- the flash chip --------------------------------------------------------------------
+
+    def flash(self):
+        """The XIP flash as a ``tinydsm.persist.Flash`` (erase to 0xFF by sector, program by page,
+        power cuts), on the mapped flash itself, so target code reads what it programmed. Its
+        operations are reached from target code through the callbacks at FLASH_ERASE (r0 ctx,
+        r1 offset) and FLASH_PROGRAM (r2 the page's address), which return 0, or 1 when the
+        power was cut. The first call installs the stubs; later calls give the same chip."""
+        if self._flash is None:
+            from tinydsm.persist import Flash, PowerLost
+
+            end = (self._flash_end + 4095) & ~4095  # past the image the chip is erased
+            self.uc.mem_write(rp2040.FLASH_BASE + end, b"\xff" * (rp2040.FLASH_BYTES - end))
+            chip = Flash(rp2040.FLASH_BYTES, _XipMemory(self.uc))
+            self.uc.mem_write(FLASH_ERASE, b"\x70\x47\x70\x47")  # BX LR, BX LR
+            self.uc.mem_write(FLASH_PROGRAM, b"\x70\x47")
+
+            def on_stub(uc: Uc, address: int, _size: int, _user) -> None:
+                offset = uc.reg_read(UC_ARM_REG_R1)
+                try:
+                    if address == FLASH_ERASE:
+                        chip.erase(offset)
+                    else:
+                        chip.program(offset, bytes(uc.mem_read(uc.reg_read(UC_ARM_REG_R2), 256)))
+                    rc = 0
+                except PowerLost:
+                    rc = 1
+                except ValueError:  # an erase or program the chip refuses: a failed operation
+                    rc = 2
+                uc.reg_write(UC_ARM_REG_R0, rc)
+
+            self.uc.hook_add(UC_HOOK_CODE, on_stub, begin=FLASH_ERASE, end=FLASH_ERASE)
+            self.uc.hook_add(UC_HOOK_CODE, on_stub, begin=FLASH_PROGRAM, end=FLASH_PROGRAM)
+            self._flash = chip
+        return self._flash
 
     # -- loading ---------------------------------------------------------------------------
 
     def _load(self) -> list[tuple[int, bytes, int]]:
         """Write every PT_LOAD segment at its load address; return the RAM ones by VMA."""
         ram = []
+        self._flash_end = 0  #: the flash bytes the image occupies
         with open(self.elf, "rb") as fh:
             for seg in ELFFile(fh).iter_segments():
                 if seg["p_type"] != "PT_LOAD":
@@ -158,6 +213,8 @@ class Target:
                 data = seg.data()
                 if data:
                     self.uc.mem_write(seg["p_paddr"], data)
+                    if rp2040.FLASH_BASE <= seg["p_paddr"] < rp2040.FLASH_BASE + rp2040.FLASH_BYTES:
+                        self._flash_end = max(self._flash_end, seg["p_paddr"] + len(data) - rp2040.FLASH_BASE)
                 if seg["p_vaddr"] != seg["p_paddr"] or rp2040.SRAM_BASE <= seg["p_vaddr"] < rp2040.SRAM_END:
                     ram.append((seg["p_vaddr"], data, seg["p_memsz"]))
         return ram

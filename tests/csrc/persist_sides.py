@@ -1,0 +1,120 @@
+"""The snapshot store of the C++ runtime on the host (cffi) and on the Cortex-M0+ (unicorn),
+behind the model's ``Store`` interface, each on a ``tinydsm.persist.Flash``.
+
+``boot()`` returns the model's ``Boot``; ``save(image)`` returns the slot or raises
+``PowerLost`` when the flash's armed cut stopped it (code FLASH), ``RuntimeError`` on any
+other code. ``newest`` and ``generation`` are read from the store's RAM (dsm_persist).
+"""
+
+from __future__ import annotations
+
+from tinydsm import rp2040
+from tinydsm.persist import BOOT_RESTORED, Boot, Flash, PowerLost, StoreGeometry
+
+__all__ = ["NativeStore", "TargetStore", "FLASH_CODE"]
+
+#: dsm_persist_save's code for a failed flash callback (csrc/tinydsm/persist.hpp).
+FLASH_CODE = 96
+
+
+class _Sides:
+    geo: StoreGeometry
+    newest: int
+    generation: int
+
+    def _boot(self, rc: int, st: dict, image: bytes) -> Boot:
+        if rc:
+            raise RuntimeError(f"dsm_persist_boot: code {rc}")
+        self.newest, self.generation = st["newest"], st["generation"]
+        if st["outcome"] != BOOT_RESTORED:
+            return Boot(st["outcome"], -1, 0, None)
+        gen = int.from_bytes(self.flash.read(self.geo.slot_offset(st["restored"]) + 12, 4), "little")
+        return Boot(BOOT_RESTORED, st["restored"], gen, image, self.geo.slot_name(st["restored"]))
+
+    def _saved(self, rc: int, st: dict) -> int:
+        if rc == FLASH_CODE:
+            raise PowerLost("the flash callback failed")
+        if rc:
+            raise RuntimeError(f"dsm_persist_save: code {rc}")
+        self.newest, self.generation = st["newest"], st["generation"]
+        return self.newest
+
+
+class NativeStore(_Sides):
+    """dsm_persist_* of the host build on ``flash`` (a bytearray-backed Flash)."""
+
+    def __init__(self, native, flash: Flash, geo: StoreGeometry) -> None:
+        ffi, lib = native.ffi, native.lib
+        self.ffi, self.lib, self.flash, self.geo = ffi, lib, flash, geo
+        self._xip = ffi.from_buffer("uint8_t[]", flash.mem)
+
+        @ffi.callback("uint8_t(void *, uint32_t)")
+        def erase(_ctx, offset):
+            try:
+                flash.erase(offset)
+            except PowerLost:
+                return 1
+            return 0
+
+        @ffi.callback("uint8_t(void *, uint32_t, const uint8_t *)")
+        def program(_ctx, offset, page):
+            try:
+                flash.program(offset, bytes(ffi.buffer(page, 256)))
+            except PowerLost:
+                return 1
+            return 0
+
+        self._callbacks = (erase, program)
+        self._flash = ffi.new("dsm_flash *", {"ctx": ffi.NULL, "xip": self._xip, "offset": geo.offset,
+                                              "sectors": geo.store_bytes // 4096, "erase": erase,
+                                              "program": program})
+        self._st = ffi.new("dsm_persist *")
+        self.newest, self.generation = -1, 0
+
+    def _st_dict(self) -> dict:
+        s = self._st
+        return {"newest": s.newest, "generation": s.generation, "restored": s.restored, "outcome": s.outcome}
+
+    def boot(self) -> Boot:
+        image = bytearray(self.geo.image_bytes)
+        rc = self.lib.dsm_persist_boot(self._flash, self.ffi.from_buffer("uint8_t[]", image), len(image), self._st)
+        return self._boot(rc, self._st_dict(), bytes(image))
+
+    def save(self, image: bytes) -> int:
+        self._st.newest, self._st.generation = self.newest, self.generation
+        buf = bytearray(image)
+        rc = self.lib.dsm_persist_save(self._flash, self.ffi.from_buffer("uint8_t[]", buf), len(buf), self._st)
+        return self._saved(rc, self._st_dict())
+
+
+class TargetStore(_Sides):
+    """dsm_persist_* of the Cortex-M0+ image, on the target's own flash (``target.flash()``)."""
+
+    def __init__(self, target, geo: StoreGeometry) -> None:
+        from emulator.structs import pack
+        from emulator.target import FLASH_ERASE, FLASH_PROGRAM
+
+        self.target, self.geo, self.flash = target, geo, target.flash()
+        self._flash = pack("dsm_flash", ctx=0, xip=rp2040.FLASH_BASE, offset=geo.offset,
+                           sectors=geo.store_bytes // 4096, erase=FLASH_ERASE | 1, program=FLASH_PROGRAM | 1)
+        self.newest, self.generation = -1, 0
+
+    def _st(self, **kw) -> bytearray:
+        from emulator.structs import pack
+
+        return bytearray(pack("dsm_persist", newest=kw.get("newest", -1), generation=kw.get("generation", 0),
+                              restored=-1, outcome=0, reserved=[0, 0, 0]))
+
+    def boot(self) -> Boot:
+        from emulator.structs import unpack
+
+        image, st = bytearray(self.geo.image_bytes), self._st()
+        rc = self.target.lib.dsm_persist_boot(bytearray(self._flash), image, len(image), st)
+        return self._boot(rc, unpack("dsm_persist", bytes(st)), bytes(image))
+
+    def save(self, image: bytes) -> int:
+        from emulator.structs import unpack
+
+        st = self._st(newest=self.newest, generation=self.generation)
+        rc = self.target.lib.dsm_persist_save(bytearray(self._flash), bytearray(image), len(image), st)
+        return self._saved(rc, unpack("dsm_persist", bytes(st)))
