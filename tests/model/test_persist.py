@@ -1,0 +1,279 @@
+"""Flash snapshots of the image (tinydsm/persist.py): the format, the store, every power cut.
+
+A cut at every erase point and every programmed byte of a snapshot write, then a boot, gives
+the last complete snapshot, never a corrupt one; a bad store of any kind gives a clean start,
+reported; ``tinydsm run --power-cuts`` completes with what was kept.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import zlib
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from emulator.world import World
+from tests.csrc.persist_sides import run_images
+from tinydsm.agent import Agent
+from tinydsm.config import FLASH_BYTES, PersistConfig, load_robot, parse_robot, _read_toml
+from tinydsm.errors import ConfigError, ImageError
+from tinydsm.persist import (BOOT_CORRUPT, BOOT_EMPTY, BOOT_IMAGE, BOOT_PLAN_HASH, BOOT_RESTORED, ERASE_POINTS,
+                             PAGE, SECTOR, SNAPSHOT_HEADER, Flash, PowerCut, PowerLost, SnapshotPolicy, Store, crc32,
+                             encode, geometry, parse, robot_geometry, save_points)
+from tinydsm.power_cuts import PowerCutRun, accepts_image
+from tinydsm.replay import digest
+
+ROBOT = load_robot()
+
+
+@functools.cache
+def images() -> tuple[bytes, ...]:
+    return tuple(run_images(ROBOT, 12))
+
+
+@functools.cache
+def plan_hash() -> int:
+    return Agent(ROBOT, 1).state.get("plan_hash")
+
+
+@functools.lru_cache(maxsize=256)
+def accepts(image: bytes) -> bool:
+    return accepts_image(ROBOT, image)
+
+
+def store(flash: Flash | None = None) -> Store:
+    return Store(flash or Flash(), robot_geometry(ROBOT, len(images()[0])), plan_hash(), accepts)
+
+
+def filled(k: int) -> Store:
+    """A store after k snapshots of images()[0..k), booted again (its RAM from flash)."""
+    s = store()
+    for img in images()[:k]:
+        s.save(img)
+    s.boot()
+    return s
+
+
+# --- format and geometry ---------------------------------------------------------------------
+
+
+def test_header_is_six_words_and_crc_is_zlibs():
+    assert SNAPSHOT_HEADER.size == 24 and SNAPSHOT_HEADER.offset("crc") == 20
+    rec = encode(b"abc", 7, 3)
+    assert crc32(rec[:20] + rec[24:]) == zlib.crc32(rec[:20] + b"abc") == int.from_bytes(rec[20:24], "little")
+    assert parse(rec, 3).ok and not parse(rec, 4).ok
+
+
+def test_geometry_packs_small_snapshots_and_gives_large_ones_whole_sectors():
+    g = geometry(0x1F_E000, 2 * SECTOR, 840)
+    assert (g.slot_bytes, g.per_group, g.slots, g.pages) == (1024, 4, 8, 4)
+    assert [g.slot_name(i) for i in range(g.slots)] == ["A", "A1", "A2", "A3", "B", "B1", "B2", "B3"]
+    big = geometry(0, 4 * SECTOR, 5000)
+    assert (big.slot_bytes, big.group_bytes, big.slots) == (2 * SECTOR, 2 * SECTOR, 2)
+    with pytest.raises(ValueError, match="needs two"):
+        geometry(0, 2 * SECTOR, 5000)
+
+
+@pytest.mark.parametrize("table, key", [
+    ("offset = 4097", "persist.offset"), (f"offset = {FLASH_BYTES - SECTOR}", "persist.offset"),
+    ("sectors = 1", "persist.sectors"), ("every_steps = 0", "persist.every_steps"), ("slots = 2", "persist.slots")])
+def test_persist_table_is_validated(table, key):
+    data = _read_toml(None, "config")
+    import tomllib
+
+    data["persist"] = tomllib.loads(table)
+    with pytest.raises(ConfigError) as exc:
+        parse_robot(data)
+    assert exc.value.key == key
+
+
+def test_persist_defaults_are_the_last_two_sectors():
+    assert ROBOT.persist == PersistConfig(offset=FLASH_BYTES - 2 * SECTOR, sectors=2, every_steps=20)
+
+
+# --- the store ----------------------------------------------------------------------------------
+
+
+def test_ring_order_and_newest_wins():
+    s = store()
+    assert s.boot().outcome == BOOT_EMPTY
+    slots = [s.save(img) for img in images()[:10]]
+    assert slots == [0, 1, 2, 3, 4, 5, 6, 7, 0, 1]
+    b = s.boot()
+    assert (b.outcome, b.slot, b.generation, b.image) == (BOOT_RESTORED, 1, 10, images()[9])
+    assert b.line == "restored generation 10 from slot A1"
+
+
+def test_a_refused_image_is_never_written():
+    s = store()
+    bad = bytearray(images()[1])
+    bad[0] ^= 1  # the image's magic
+    with pytest.raises(ImageError):
+        s.save(bytes(bad))
+    assert s.flash.read(s.geo.offset, s.geo.store_bytes) == b"\xff" * s.geo.store_bytes
+
+
+def _sweep(k: int) -> int:
+    """Cut the (k+1)-th snapshot at every point; each boot gives snapshot k, then a new save works."""
+    base = filled(k)
+    region = base.flash.read(base.geo.offset, base.geo.store_bytes)
+    points = save_points(base)
+    for op, point in points:
+        s = store()
+        s.flash.mem[s.geo.offset:s.geo.offset + len(region)] = region
+        s.boot()
+        s.flash.arm(PowerCut(op, point, seed=op * 31 + point))
+        with pytest.raises(PowerLost):
+            s.save(images()[k])
+        s.flash.arm(None)
+        b = s.boot()
+        if b.generation == k + 1:  # the bytes the cut left unwritten already held the record's values
+            assert b.image == images()[k], (op, point)
+        else:
+            assert (b.outcome, b.generation, b.image) == (BOOT_RESTORED, k, images()[k - 1]), (op, point)
+        s.save(images()[k])
+        assert s.boot().image == images()[k]
+    return len(points)
+
+
+def test_every_cut_of_a_write_into_a_blank_slot_recovers_the_last_snapshot():
+    assert _sweep(2) == 4 * PAGE  # no erase: four pages
+
+
+def test_every_cut_of_a_write_that_erases_recovers_the_last_snapshot():
+    assert _sweep(4) == ERASE_POINTS + 4 * PAGE  # slot B opens its sector
+
+
+def test_a_cut_first_write_is_a_clean_start_and_a_torn_slot_is_passed_over():
+    s = store()
+    s.flash.arm(PowerCut(2, 10))  # page 2: the header's page is not written yet
+    with pytest.raises(PowerLost):
+        s.save(images()[0])
+    assert s.boot().outcome == BOOT_EMPTY
+    s.flash.arm(PowerCut(4, 10))  # the header's page, torn
+    with pytest.raises(PowerLost):
+        s.save(images()[0])
+    assert s.boot().outcome == BOOT_CORRUPT
+    s.flash.arm(None)
+    assert s.save(images()[0]) == 0
+    s.flash.arm(PowerCut(3, 10))  # slot A1's header page, torn
+    with pytest.raises(PowerLost):
+        s.save(images()[1])
+    s.flash.arm(None)
+    assert s.boot().slot == 0
+    assert s.save(images()[1]) == 2  # A1 is not blank: passed over
+    b = s.boot()
+    assert (b.slot, b.generation, b.image) == (2, 2, images()[1])
+
+
+def test_resumed_from_the_booted_snapshot_the_trace_is_the_uninterrupted_one():
+    s = filled(6)
+    s.flash.arm(PowerCut(1, 77, seed=9))
+    with pytest.raises(PowerLost):
+        s.save(images()[6])
+    s.flash.arm(None)
+    booted = Agent.from_image(ROBOT, s.boot().image)
+    direct = Agent.from_image(ROBOT, images()[5])
+    w1, w2 = World(ROBOT.world, 11), World(ROBOT.world, 11)
+    for _ in range(30):
+        assert digest(booted, booted.step(w1)) == digest(direct, direct.step(w2))
+
+
+# --- bad snapshots --------------------------------------------------------------------------------
+
+
+def _corrupt(s: Store, slot: int, at: int, value: bytes) -> None:
+    off = s.geo.slot_offset(slot) + at
+    s.flash.mem[off:off + len(value)] = value
+
+
+def _flip(s: Store, slot: int, at: int) -> None:
+    off = s.geo.slot_offset(slot) + at
+    s.flash.mem[off] ^= 0x10
+
+
+def _resealed(s: Store, slot: int, **fields) -> None:
+    """Rewrite slot's header fields and a CRC that matches them: only the field is wrong."""
+    raw = bytearray(s.flash.read(s.geo.slot_offset(slot), s.geo.slot_bytes))
+    for name, v in fields.items():
+        at = SNAPSHOT_HEADER.offset(name)
+        raw[at:at + 4] = v.to_bytes(4, "little")
+    n = int.from_bytes(raw[16:20], "little")
+    raw[20:24] = crc32(raw[24:24 + min(n, len(raw) - 24)], crc32(raw[:20])).to_bytes(4, "little")
+    _corrupt(s, slot, 0, bytes(raw))
+
+
+@pytest.mark.parametrize("field, value, outcome", [
+    ("magic", 0x1234_5678, BOOT_CORRUPT), ("version", 2, BOOT_CORRUPT), ("plan_hash", 0xDEAD_BEEF, BOOT_PLAN_HASH),
+    ("length", 4000, BOOT_CORRUPT), ("length", 0xFFFF_FFF0, BOOT_CORRUPT)])
+def test_a_wrong_header_field_in_the_only_slot_is_a_clean_start(field, value, outcome):
+    s = filled(1)
+    _resealed(s, 0, **{field: value})
+    b = s.boot()
+    assert (b.outcome, b.image) == (outcome, None) and b.line.startswith("clean start: ")
+
+
+def test_a_bad_crc_falls_back_to_the_other_slot_then_to_a_clean_start():
+    s = filled(2)
+    _flip(s, 1, 100)
+    b = s.boot()
+    assert (b.outcome, b.generation, b.image) == (BOOT_RESTORED, 1, images()[0])
+    _flip(s, 0, 30)
+    assert s.boot().outcome == BOOT_CORRUPT
+
+
+def test_an_image_the_check_refuses_is_a_clean_start():
+    s = filled(1)
+    raw = bytearray(images()[0])
+    raw[4] ^= 0xFF  # the image's own version: a whole snapshot of an image no run writes
+    _corrupt(s, 0, 0, encode(bytes(raw), plan_hash(), 5))
+    assert s.boot().outcome == BOOT_IMAGE
+
+
+@given(st.lists(st.tuples(st.integers(0, 2 * SECTOR - 1), st.integers(0, 255)), min_size=1, max_size=40))
+def test_drawn_corruptions_never_crash_and_never_restore_a_corrupt_image(writes):
+    s = filled(6)
+    for at, v in writes:
+        s.flash.mem[s.geo.offset + at] = v
+    b = s.boot()
+    assert b.outcome in (BOOT_RESTORED, BOOT_EMPTY, BOOT_CORRUPT, BOOT_PLAN_HASH, BOOT_IMAGE)
+    if b.image is not None:
+        assert b.image in images()[:6]
+
+
+# --- the policy and the run -------------------------------------------------------------------------
+
+
+def test_policy_snapshots_on_learning_events_and_every_k_steps():
+    p = SnapshotPolicy(3)
+    assert [p.due([]), p.due(["released:AML"]), p.due(["learned:AMA"])] == [False, False, True]
+    p.saved()
+    assert [p.due([]), p.due([]), p.due([])] == [False, False, True]
+    assert p.due(["regressed:ML"]) and p.due(["discovered:MS"])
+
+
+def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
+    exp = dataclasses.replace(__import__("tinydsm.config", fromlist=["x"]).load_experiment(minutes=3.0, seed=4))
+    run = PowerCutRun(ROBOT, exp, cuts=4)
+    rows = run.rows()
+    assert len(run.done) == 4 and run.saved == run.writes - 4
+    for c in run.done:
+        assert c.steps_lost == c.step - c.restored_step >= 0
+        assert c.boot.startswith(("restored generation", "clean start"))
+    assert rows[-1]["E"] >= 1
+
+
+def test_cli_power_cuts(tmp_path, capsys):
+    from tinydsm.cli import main
+
+    assert main(["run", "--minutes", "2", "--seed", "3", "--power-cuts", "2", "--out", str(tmp_path / "o")]) == 0
+    out = capsys.readouterr().out
+    assert "power cuts: 2 of 2" in out
+    report = json.loads((tmp_path / "o" / "power_cuts.json").read_text())
+    assert len(report["cuts"]) == 2
+    assert main(["run", "--power-cuts", "-1", "--out", str(tmp_path / "p")]) == 2
+    assert "--power-cuts = -1" in capsys.readouterr().err
