@@ -5,7 +5,8 @@ record the agent allocates), the MM metadata ``tinydsm.memory.sizing.place_plan`
 (arena headers, the buddy header of the ``paper`` policy, the learner slots) and, when a
 buddy heap exists, the free-list link its free blocks hold; and every learner's state record
 for each parameter count a skill kind has (``LEARNER_SHAPES``), whatever the robot's learners,
-since the runtime's learners are compiled against all of them. Nested layouts come before the
+since the runtime's learners are compiled against all of them; and the flash snapshot's header
+(tinydsm/persist.py), which the runtime's store reads by its offsets. Nested layouts come before the
 structs that use them; otherwise the order is the plan's.
 """
 

@@ -73,7 +73,7 @@ def test_every_layout_of_the_plan_and_of_mm_is_declared_once(policy, meta):
     assert nested == {"SkillHandle"}
     # the runtime's learners compile against every learner record, whatever the robot uses
     learners = {f"{kind}State{k}" for kind in ("Sa", "Q", "Random") for k in (1, 2)}
-    assert set(names) == planned | nested | meta | learners
+    assert set(names) == planned | nested | meta | learners | {"SnapshotHeader"}  # the flash snapshot's
 
 
 def test_the_layouts_follow_the_plan_when_the_robot_changes():
