@@ -1,0 +1,173 @@
+"""The flash snapshot store's costs and the learning a power cut costs (docs/persistence.md).
+
+    python bench/bench_persist.py [--seeds 10] [--cuts 20] [--wear-seeds 3] [--json]
+
+Prints, for the built-in robot:
+- the store: its flash bytes, its code bytes on the Cortex-M0+ and its RAM (dsm_persist and
+  the deepest stack of a boot or a save, measured on the unicorn target; skipped without the
+  ARM compiler);
+- wear, from 60-minute developments with no cut: snapshots, bytes programmed and sectors
+  erased per hour, and the years until a sector reaches the W25Q16JV's 100,000 erase cycles at
+  one development hour a day (goal: >= 10);
+- the time interrupts are off, from the datasheet's typical 45 ms per sector erase and 0.4 ms
+  per page program, and what the pose link's UART FIFO holds meanwhile;
+- ``tinydsm run --power-cuts N`` on ``--seeds`` seeds: whether each completes development
+  (E = 5), and the delay against the uninterrupted run of the same seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import statistics
+import time
+
+from tinydsm.agent import Agent
+from tinydsm.config import ExperimentConfig, load_robot
+from tinydsm.development import Development
+from tinydsm.persist import PAGE, SECTOR, robot_geometry
+from tinydsm.power_cuts import PowerCutRun, completed_ms
+
+#: W25Q16JV datasheet, typical: a 4 KiB sector erase, a 256-byte page program; endurance.
+ERASE_MS, PROGRAM_MS, ERASE_CYCLES = 45.0, 0.4, 100_000
+#: RP2040 datasheet 4.2: the UART's RX FIFO is 32 entries deep.
+UART_FIFO_BYTES = 32
+#: A pose frame on the link: sync, length, 16-byte payload, CRC-16.
+FRAME_BYTES = 20
+
+
+def store_costs(robot) -> dict:
+    image = len(Agent(robot, 1).memory.sram)
+    geo = robot_geometry(robot, image)
+    out = {"image_bytes": image, "record_bytes": geo.record_bytes, "slot_bytes": geo.slot_bytes,
+           "slots": geo.slots, "store_flash_bytes": geo.store_bytes}
+    try:
+        from emulator.structs import c_struct
+        from emulator.target import Target
+        from tests.csrc.persist_sides import TargetStore
+        from tinydsm import target_build
+
+        if not target_build.available():
+            raise FileNotFoundError(target_build.CXX)
+        t = Target(target_build.build(robot).elf)
+        code = {n: s for n, s in t.sizes.items() if ("persist" in n or "crc32" in n) and s and n in t.symbols
+                and t.symbols[n] < 0x2000_0000}
+        ts = TargetStore(t, geo)
+        ts.flash.mem[geo.offset:geo.offset + geo.store_bytes] = b"\xff" * geo.store_bytes
+        stacks = {}
+        ts.boot()
+        stacks["boot_empty"] = t.last.stack_bytes
+        img = bytes(Agent(robot, 1).memory.sram)
+        ts.save(img)
+        stacks["save"], cycles_save = t.last.stack_bytes, t.last.cycles
+        ts.boot()
+        stacks["boot"], cycles_boot = t.last.stack_bytes, t.last.cycles
+        out |= {"code_bytes": sum(code.values()), "code_functions": sorted(code),
+                "ram_static_bytes": c_struct("dsm_persist").size, "ram_stack_bytes": max(stacks.values()),
+                "save_cycles": cycles_save, "boot_cycles": cycles_boot}
+    except FileNotFoundError as exc:
+        out["target"] = f"skipped: {exc} is not installed"
+    return out
+
+
+def wear(robot, seeds: list[int]) -> dict:
+    per_hour = []
+    for seed in seeds:
+        run = PowerCutRun(robot, ExperimentConfig(minutes=60.0, seed=seed), cuts=0)
+        log: list[tuple[str, int]] = []
+        run.flash.log = log
+        run.flash.arm(None)
+        # PowerCutRun resets the log per write; keep every op instead
+        ops: list[tuple[str, int]] = []
+        run.flash.on_op = lambda kind, off: ops.append((kind, off))
+        run.rows()
+        erases = collections.Counter(off for kind, off in ops if kind == "erase")
+        per_hour.append({"seed": seed, "snapshots": run.saved, "bytes_programmed": PAGE * sum(k == "program" for k, _ in ops),
+                         "sectors_erased": sum(erases.values()), "max_erases_one_sector": max(erases.values(), default=0)})
+    worst = max(h["max_erases_one_sector"] for h in per_hour)
+    geo = robot_geometry(robot, len(Agent(robot, 1).memory.sram))
+    erase_groups = geo.group_bytes // SECTOR
+    return {"per_hour": per_hour, "years_to_endurance": ERASE_CYCLES / max(worst, 1) / 365.0,
+            "interrupts_off_ms": {"erase_window": ERASE_MS * erase_groups, "page_window": PROGRAM_MS,
+                                  "snapshot_with_erase": ERASE_MS * erase_groups + PROGRAM_MS * geo.pages,
+                                  "snapshot_without_erase": PROGRAM_MS * geo.pages}}
+
+
+def link(robot, erase_window_ms: float) -> dict:
+    bytes_per_ms = robot.pins.baud / 10 / 1000  # 8N1: ten bits a byte
+    return {"baud": robot.pins.baud, "frame_bytes": FRAME_BYTES, "frame_ms": FRAME_BYTES / bytes_per_ms,
+            "fifo_bytes": UART_FIFO_BYTES, "fifo_ms": UART_FIFO_BYTES / bytes_per_ms,
+            "frames_fifo_holds": UART_FIFO_BYTES // FRAME_BYTES,
+            "bytes_arriving_in_erase_window": round(bytes_per_ms * erase_window_ms)}
+
+
+def power_cuts(robot, seeds: list[int], cuts: int) -> dict:
+    rows = []
+    for seed in seeds:
+        exp = ExperimentConfig(minutes=15.0, seed=seed)
+        base = completed_ms(robot, list(Development(robot, exp).rows()))
+        run = PowerCutRun(robot, exp, cuts)
+        done = completed_ms(robot, run.rows())
+        rows.append({"seed": seed, "cuts": len(run.done), "completed": done is not None,
+                     "uninterrupted_min": None if base is None else base / 60_000,
+                     "with_cuts_min": None if done is None else done / 60_000,
+                     "steps_lost": sum(c.steps_lost for c in run.done)})
+    delays = [r["with_cuts_min"] - r["uninterrupted_min"] for r in rows
+              if r["with_cuts_min"] is not None and r["uninterrupted_min"] is not None]
+    return {"runs": rows, "completed": sum(r["completed"] for r in rows), "seeds": len(rows),
+            "delay_min_median": statistics.median(delays) if delays else None,
+            "delay_min_mean": statistics.fmean(delays) if delays else None}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10, help="seeds of the power-cut runs (1 .. N)")
+    ap.add_argument("--cuts", type=int, default=20)
+    ap.add_argument("--wear-seeds", type=int, default=3, help="60-minute developments for the wear figures")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    robot = load_robot()
+    t0 = time.process_time()
+    store = store_costs(robot)
+    w = wear(robot, list(range(1, args.wear_seeds + 1)))
+    ln = link(robot, w["interrupts_off_ms"]["erase_window"])
+    pc = power_cuts(robot, list(range(1, args.seeds + 1)), args.cuts)
+    report = {"store": store, "wear": w, "link": ln, "power_cuts": pc, "cpu_s": time.process_time() - t0}
+    if args.json:
+        print(json.dumps(report, indent=1))
+        return
+    print(f"store: {store['slots']} slots of {store['slot_bytes']} B ({store['record_bytes']} B snapshot: "
+          f"24 B header + {store['image_bytes']} B image) in {store['store_flash_bytes']} B of flash")
+    if "code_bytes" in store:
+        print(f"  code {store['code_bytes']} B of flash ({len(store['code_functions'])} functions and tables); RAM "
+              f"{store['ram_static_bytes']} B static + {store['ram_stack_bytes']} B stack at most; "
+              f"save {store['save_cycles']:,} cycles, boot {store['boot_cycles']:,} cycles (CRC and checks)")
+    else:
+        print(f"  target {store['target']}")
+    for h in w["per_hour"]:
+        print(f"wear, seed {h['seed']}, one development hour: {h['snapshots']} snapshots, "
+              f"{h['bytes_programmed']:,} B programmed, {h['sectors_erased']} sectors erased "
+              f"(at most {h['max_erases_one_sector']} on one sector)")
+    print(f"  years to {ERASE_CYCLES:,} erase cycles at one development hour a day: "
+          f"{w['years_to_endurance']:.1f} (goal >= 10)")
+    off = w["interrupts_off_ms"]
+    print(f"interrupts off: {off['erase_window']:.1f} ms per sector erase, {off['page_window']:.1f} ms per page; "
+          f"a snapshot {off['snapshot_with_erase']:.1f} ms with its erase, {off['snapshot_without_erase']:.1f} ms "
+          f"without")
+    print(f"link: {ln['baud']} baud, a {ln['frame_bytes']} B frame every {ln['frame_ms']:.2f} ms at most; the "
+          f"{ln['fifo_bytes']} B FIFO holds {ln['frames_fifo_holds']} frame ({ln['fifo_ms']:.2f} ms); "
+          f"{ln['bytes_arriving_in_erase_window']} B can arrive during an erase")
+    for r in pc["runs"]:
+        print(f"power cuts, seed {r['seed']:2d}: {r['cuts']} cuts, {r['steps_lost']:3d} steps lost, E = 5 at "
+              f"{r['with_cuts_min'] if r['with_cuts_min'] is None else round(r['with_cuts_min'], 2)} min "
+              f"(uninterrupted {r['uninterrupted_min'] if r['uninterrupted_min'] is None else round(r['uninterrupted_min'], 2)} min)")
+    med, mean = pc["delay_min_median"], pc["delay_min_mean"]
+    fmt = lambda v: "n/a" if v is None else f"{v:+.2f}"  # noqa: E731
+    print(f"  completed {pc['completed']} of {pc['seeds']}; delay against the uninterrupted run: median "
+          f"{fmt(med)} min, mean {fmt(mean)} min")
+    print(f"({report['cpu_s']:.0f} CPU s)")
+
+
+if __name__ == "__main__":
+    main()
