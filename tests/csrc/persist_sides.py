@@ -118,3 +118,33 @@ class TargetStore(_Sides):
         st = self._st(newest=self.newest, generation=self.generation)
         rc = self.target.lib.dsm_persist_save(bytearray(self._flash), bytearray(image), len(image), st)
         return self._saved(rc, unpack("dsm_persist", bytes(st)))
+
+
+# --- the scenarios the tests share -----------------------------------------------------------
+
+
+def run_images(robot, n: int, every: int = 4, seed: int = 5) -> list[bytes]:
+    """``n`` images of a development of ``robot``, one every ``every`` steps (the first fresh)."""
+    from emulator.world import World
+    from tinydsm.agent import Agent
+
+    agent, world = Agent(robot, seed), World(robot.world, seed)
+    out = [bytes(agent.memory.sram)]
+    while len(out) < n:
+        for _ in range(every):
+            agent.step(world)
+            world.reset_if_near_wall()
+        out.append(bytes(agent.memory.sram))
+    return out
+
+
+def recorder(flash: Flash, geo: StoreGeometry) -> list[bytes]:
+    """The store's bytes after every operation of ``flash`` from now on, as a growing list."""
+    seen: list[bytes] = []
+    flash.on_op = lambda _kind, _offset: seen.append(flash.read(geo.offset, geo.store_bytes))
+    return seen
+
+
+def load_region(store, data: bytes) -> None:
+    """Put ``data`` into the store's region of its flash (a test's starting state)."""
+    store.flash.mem[store.geo.offset:store.geo.offset + len(data)] = data
