@@ -6,7 +6,8 @@
   bare target test image's linker script and startup (``render_target``).
 
 The output is deterministic (no timestamps, plan order) and every identifier that comes
-from a config passes ``tinydsm.naming.c_identifier``.
+from a config is the name's ``tinydsm.naming.c_identifier`` (``-`` becomes ``_``), unique
+among the skills.
 """
 
 from .abi import RUNTIME_ABI

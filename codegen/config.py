@@ -19,7 +19,7 @@ from tinydsm.kg import NO_SKILL, KnowledgeGraph
 from tinydsm.layout import Layout
 from tinydsm.memory.plan import PLAN_MODULES
 from tinydsm.memory.sizing import MEMORY_STATS
-from tinydsm.naming import c_identifier
+from tinydsm.naming import c_identifier, c_identifiers
 
 __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
 
@@ -85,12 +85,13 @@ def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first:
 def config_context(robot: RobotConfig) -> dict[str, object]:
     """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` for ``robot``.
 
-    O(plan). Raises ConfigError for a name that is no C identifier, BudgetError for a plan
-    over the robot's budget (tinydsm.agent.memory_map).
+    O(plan). Raises ConfigError for a name no C identifier comes from or two skills whose
+    identifiers are equal (tinydsm.naming), BudgetError for a plan over the robot's budget
+    (tinydsm.agent.memory_map).
     """
     name = c_identifier("name", robot.name)
     kg = KnowledgeGraph.from_robot(robot)
-    names = [c_identifier(f"skills[{i}].name", s.name) for i, s in enumerate(robot.skills)]
+    names = c_identifiers((f"skills[{i}].name", s.name) for i, s in enumerate(robot.skills))  # unique after - -> _
     memory = agent_mod.memory_map(robot)
     requests = list(memory.requests)
     tags = {r.tag: i for i, r in enumerate(requests)}

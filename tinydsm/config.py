@@ -17,7 +17,7 @@ from typing import Any, Mapping
 from .errors import ConfigError
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
-from .naming import c_identifier
+from .naming import check_name
 from .sas import POSE_SAMPLES
 from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 
@@ -344,7 +344,7 @@ _SKILL_KEYS_BY_KIND = {
 
 
 def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
-    name = c_identifier(t.key("name"), t.get("name", ..., (str,)))
+    name = check_name(t.key("name"), t.get("name", ..., (str,)))
     kind = t.get("kind", ..., (str,))
     if kind not in SKILL_KINDS:
         raise ConfigError(t.key("kind"), kind, f"must be one of {', '.join(SKILL_KINDS)}")
@@ -528,7 +528,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     for k in _REQUIRED_TOP:
         if k not in top.data:
             raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}")
-    name = c_identifier("name", top.get("name", ..., (str,)))
+    name = check_name("name", top.get("name", ..., (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
     for tab, keys in ((sas, ("sensors", "actuators")), (kgt, ("sensors", "actuators"))):
         for k in keys:
@@ -551,8 +551,8 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
-            c_identifier(tab.key(k), k)
-            c_identifier(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
+            check_name(tab.key(k), k)
+            check_name(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
     kgt.done()
     memory = _parse_memory(top.table("memory"))
     world = _parse_dataclass(WorldParams, top.table("world"), "world")
