@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
+from .files import check_depth, read_input, too_deep
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
 from .naming import check_name
@@ -39,7 +40,9 @@ MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0x
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
 IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
-MAX_CONFIG_BYTES = 1 << 20  #: a robot config is a few KiB; this refuses /dev/zero and the like
+#: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this,
+#: about 5,000 copies of a skill, twice the built-in robot's capacity (tinydsm/scale.py).
+MAX_CONFIG_BYTES = 1 << 20
 _MAX_EXACT = 1 << 53  # integers beyond this have no exact double
 _Q16_LO, _Q16_HI = q16_to_float(Q16_MIN), q16_to_float(Q16_MAX)
 #: [memory] integer keys and their upper bounds: addresses and sizes are uint32 on the target.
@@ -590,28 +593,27 @@ def _check_sequence_reach(robot: RobotConfig) -> None:
 
 
 def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
-    """The TOML document at ``path`` (None: the built-in robot); UTF-8 and at most
-    MAX_CONFIG_BYTES, else a ConfigError naming ``--<what>``."""
-    key = f"--{what}"
-    try:
-        if path is None:
-            raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
-        else:
-            with open(path, "rb") as fh:
-                raw = fh.read(MAX_CONFIG_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(key, str(path), exc.strerror or "cannot be read") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(key, str(path), f"is larger than {MAX_CONFIG_BYTES >> 10} KiB; not a config")
+    """The TOML document at ``path`` (None: the built-in robot); a regular file of UTF-8
+    text, at most MAX_CONFIG_BYTES and MAX_DEPTH levels deep (tinydsm.files), else a
+    ConfigError naming ``--<what>``."""
+    key, words = f"--{what}", {"config": "a robot config", "experiment": "an experiment config"}[what]
+    if path is None:
+        raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
+    else:
+        raw = read_input(key, path, MAX_CONFIG_BYTES, words, ConfigError)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
                                           f"{exc.start}); TOML files are UTF-8") from None
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(key, str(path), f"malformed TOML: {exc}") from None
+    except RecursionError:
+        raise too_deep(key, str(path), words, ConfigError) from None
+    check_depth(key, str(path), data, words, ConfigError)
+    return data
 
 
 def load_robot(path: str | Path | None = None) -> RobotConfig:

@@ -5,14 +5,15 @@
 the budget's capacity search counts them. ``scaled_toml`` writes the same
 robot as a config file, for ``tinydsm scale``: the copies of a linear move are
 spread over 20-100 mm, so that each is a distinct skill to learn on the shared
-atomic skill.
+atomic skill. Its text is at most the loader's MAX_CONFIG_BYTES (about 5,000 copies
+of ML, twice the built-in robot's capacity), so every config it writes loads.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-from .config import RobotConfig, SkillSpec
+from .config import MAX_CONFIG_BYTES, RobotConfig, SkillSpec
 from .errors import UsageError
 from .fixed import Q16_ONE, q16_to_float
 from .kg import MAX_SKILLS
@@ -62,10 +63,11 @@ def _toml_list(names: tuple[str, ...]) -> str:
 
 def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: int) -> str:
     """The config text of ``robot`` (parsed from ``base_text``) with ``instances`` skills of
-    the template's kind in all: the template itself and ``instances - 1`` copies.
+    the template's kind in all: the template itself and ``instances - 1`` copies. O(text).
 
-    Raises UsageError (``--skills``) for fewer than 1 instance or more skills than
-    the representation holds (MAX_SKILLS).
+    Raises UsageError (``--skills``) for fewer than 1 instance, more skills than the
+    representation holds (MAX_SKILLS), or a text the loader would refuse: larger than
+    config.MAX_CONFIG_BYTES (the error says how many instances fit).
     """
     if instances < 1:
         raise UsageError("--skills", instances, "must be at least 1 (the template itself)")
@@ -77,15 +79,23 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
     if spec.kind not in _KEYS:
         raise UsageError("--template", template, f"a {spec.kind} skill cannot be copied; "
                                                  f"choose an atomic or move skill")
-    lines = [base_text.rstrip("\n"), "",
-             f"# {instances - 1} copies of {template}, written by tinydsm scale"]
+    head = base_text.rstrip("\n") + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
+    blocks = [head]
+    size = len(head.encode())
     for i in range(1, instances):
         c = _copy(spec, i)
-        lines += ["", "[[skills]]", f'name = "{c.name}"', f'kind = "{c.kind}"',
-                  f"requires = {_toml_list(c.requires)}", f"sensors = {_toml_list(c.sensors)}",
-                  f"actuators = {_toml_list(c.actuators)}", f'learner = "{c.learner}"',
-                  f"f_threshold = {q16_to_float(c.f_threshold)!r}"]
+        lines = ["", "[[skills]]", f'name = "{c.name}"', f'kind = "{c.kind}"',
+                 f"requires = {_toml_list(c.requires)}", f"sensors = {_toml_list(c.sensors)}",
+                 f"actuators = {_toml_list(c.actuators)}", f'learner = "{c.learner}"',
+                 f"f_threshold = {q16_to_float(c.f_threshold)!r}"]
         for key, name, q16 in _KEYS[c.kind]:  # floats print exactly: Q16.16 values are dyadic
             v = getattr(c, name)
             lines.append(f"{key} = {q16_to_float(v)!r}" if q16 else f"{key} = {v}")
-    return "\n".join(lines) + "\n"
+        block = "\n".join(lines) + "\n"
+        size += len(block.encode())
+        if size > MAX_CONFIG_BYTES:  # the loader's own limit: what is written can be read
+            raise UsageError("--skills", instances,
+                             f"gives a config larger than {MAX_CONFIG_BYTES >> 10} KiB, the most a config "
+                             f"may be; at most {i:,} instances of {template} fit")
+        blocks.append(block)
+    return "".join(blocks)

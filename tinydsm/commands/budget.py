@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from ..errors import BudgetError, UsageError
+from ..files import check_depth, read_input, too_deep
 from ..memory import (
     POLICIES,
     BudgetReport,
@@ -32,7 +33,7 @@ from ..memory import (
     format_table,
     to_json,
 )
-from ..memory.diff import NotAReport, check_report, diff_reports, format_diff
+from ..memory.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
 from ..memory.replay import TraceMismatch, replay, trace_skills
 
 if TYPE_CHECKING:
@@ -40,7 +41,7 @@ if TYPE_CHECKING:
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
            "read_trace", "read_report", "target_figures", "format_target", "DEFAULT_CAPACITY_SKILL",
-           "OVER_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES"]
+           "OVER_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES", "MAX_TRACE_BYTES"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
 DEFAULT_CAPACITY_SKILL = "ML"
@@ -50,6 +51,10 @@ OVER_BUDGET = 2
 IMAGE_MISMATCH = 1
 #: The replayed run ``--target`` measures steps on: seed and simulated minutes.
 TARGET_SEED, TARGET_MINUTES = 1, 3.0
+#: The largest trace.jsonl read. A day's run (config.MAX_MINUTES) of the built-in robot is about
+#: 65 MB (57,600 steps of about 1.1 KB), 256 MiB a day of a robot with some 40 skills in its
+#: pool; every row is held in memory for the replay, so a larger file is refused unread.
+MAX_TRACE_BYTES = 256 << 20
 #: What a row of ``tinydsm run``'s trace.jsonl must carry for the replay, and its type.
 _TRACE_FIELDS = {"step": int, "mem_in_use": int, "events": list, "selected": str,
                  "pool": list, "skills": dict}
@@ -127,16 +132,15 @@ def never_developable(robot: "RobotConfig") -> tuple[str, ...]:
 def read_trace(path: str) -> list[dict[str, Any]]:
     """The rows of a ``tinydsm run`` trace.jsonl. O(file).
 
-    Raises UsageError naming --trace for a file that cannot be read, is not
-    JSON lines, has no rows, or rows without the fields the replay needs.
+    Raises UsageError naming --trace for a file that cannot be read, is no regular file
+    or larger than MAX_TRACE_BYTES (tinydsm.files), is not JSON lines, has no rows, or
+    rows without the fields the replay needs.
     """
+    raw = read_input("--trace", path, MAX_TRACE_BYTES, "a `tinydsm run` trace")
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except IsADirectoryError:
-        raise UsageError("--trace", path, "is a folder; give its trace.jsonl") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError("--trace", path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
-                         ) from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UsageError("--trace", path, f"cannot be read ({exc})") from None
     rows = []
     for n, line in enumerate(text.splitlines(), 1):
         if not line.strip():
@@ -145,6 +149,10 @@ def read_trace(path: str) -> list[dict[str, Any]]:
             row = json.loads(line)
         except json.JSONDecodeError as exc:
             raise UsageError("--trace", path, f"line {n} is not JSON ({exc.msg})") from None
+        except RecursionError:
+            raise UsageError("--trace", path, f"line {n} nests too deeply to be parsed; not a "
+                                              "`tinydsm run` trace") from None
+        check_depth("--trace", path, row, f"a `tinydsm run` trace (line {n})")
         bad = next((k for k, t in _TRACE_FIELDS.items() if not isinstance(row, dict)
                     or not isinstance(row.get(k), t) or isinstance(row.get(k), bool)
                     or t is list and not all(isinstance(x, str) for x in row[k])), None)
@@ -159,10 +167,12 @@ def read_trace(path: str) -> list[dict[str, Any]]:
 
 
 def _summary_beside(path: str) -> dict[str, Any]:
-    """The summary.json `tinydsm run` writes beside its trace, or {} when there is none."""
+    """The summary.json `tinydsm run` writes beside its trace, or {} when there is none
+    (or it is no regular file, too large, not JSON: the trace's own checks still hold)."""
     try:
-        data = json.loads(Path(path).with_name("summary.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        data = json.loads(read_input("--trace", str(Path(path).with_name("summary.json")),
+                                     MAX_REPORT_BYTES, "a run summary"))
+    except (UsageError, ValueError, RecursionError):
         return {}
     return data if isinstance(data, dict) else {}
 
@@ -207,16 +217,18 @@ def run_usage(path: str, robot: "RobotConfig", report: BudgetReport) -> RunUsage
 
 
 def read_report(path: str) -> dict[str, Any]:
-    """A saved ``tinydsm budget --json`` report, checked. Raises UsageError naming --diff."""
+    """A saved ``tinydsm budget --json`` report, checked (tinydsm.memory.diff.check_report).
+    Raises UsageError naming --diff. O(file)."""
+    raw = read_input("--diff", path, MAX_REPORT_BYTES, "a budget report")
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except IsADirectoryError:
-        raise UsageError("--diff", path, "is a folder, not a budget report") from None
+        data = json.loads(raw.decode("utf-8"))
     except json.JSONDecodeError as exc:
         raise UsageError("--diff", path, f"not JSON (line {exc.lineno}: {exc.msg})") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError("--diff", path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
-                         ) from None
+    except UnicodeDecodeError as exc:
+        raise UsageError("--diff", path, f"cannot be read ({exc})") from None
+    except RecursionError:
+        raise too_deep("--diff", path, "a budget report") from None
+    check_depth("--diff", path, data, "a budget report")
     try:
         check_report(data)
     except NotAReport as exc:

@@ -18,6 +18,7 @@ import multiprocessing
 import os
 import shutil
 import signal
+import stat
 import sys
 import tempfile
 from concurrent.futures import Executor, Future
@@ -29,12 +30,14 @@ from tqdm import tqdm
 
 from ..config import LEARNER_KINDS, MAX_MINUTES, RobotConfig, check_minutes, load_robot
 from ..errors import ConfigError, UsageError
+from ..files import os_reason, read_input
 from ..metrics import HEALTH_SCOPES
 
 __all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
-           "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
+           "check_out", "read_input", "read_image", "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT",
+           "NAME_MAX"]
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT), as shells report it.
 INTERRUPTED = 130
@@ -42,6 +45,8 @@ INTERRUPTED = 130
 MAX_RUNS = 100_000
 MAX_WORKERS = 256
 SEED_LIMIT = 1 << 64  #: seeds are uint64
+#: The longest file name (one path component), in bytes, that Linux and macOS file systems take.
+NAME_MAX = 255
 
 
 def add_config(p: argparse.ArgumentParser) -> None:
@@ -132,6 +137,17 @@ def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConf
     return robot
 
 
+def read_image(path: str, robot: RobotConfig) -> bytes:
+    """The saved SRAM image of ``--resume path`` for ``robot``: a regular file of at most the
+    config's image size, read through ``read_input`` (a larger file is refused unread).
+    Its content is the agent's to check (``Agent.from_image``). Raises UsageError."""
+    from ..agent import memory_map
+
+    size = len(memory_map(robot).sram)
+    return read_input("--resume", path, size, "a saved image",
+                      too_large=f"is larger than this config's {size:,}-byte image; not an image of it")
+
+
 def progress(total: float, desc: str, unit: str = "min") -> tqdm:
     """A progress bar on a terminal, silent otherwise (CI logs, tests)."""
     return tqdm(total=total, desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
@@ -160,29 +176,50 @@ def _sigint_deferred() -> Iterator[None]:
         signal.signal(signal.SIGINT, old)
 
 
+def check_out(path: str, key: str = "--out") -> Path:
+    """``path`` as an output folder, checked before any work: it must not be empty or name
+    a file, and no component may be unusable (too long, unreadable). Returns the nearest
+    existing folder, where the staging folder goes. Raises UsageError naming ``key``."""
+    if not path:
+        raise UsageError(key, path, "must name a folder")
+    out = Path(path).absolute()
+    anchor = out
+    while True:  # the nearest existing ancestor; a missing one (or a file in the way) is skipped
+        try:
+            st = os.stat(anchor)
+            break
+        except (FileNotFoundError, NotADirectoryError):
+            anchor = anchor.parent
+        except OSError as exc:  # a component over 255 bytes, a folder the user cannot search
+            raise UsageError(key, path, f"cannot be used ({os_reason(exc)})") from None
+    if anchor == out and not stat.S_ISDIR(st.st_mode):
+        raise UsageError(key, path, "exists and is not a folder")
+    if not stat.S_ISDIR(st.st_mode):
+        raise UsageError(key, path, f"{anchor} is a file, not a folder")
+    if anchor != out:  # the folders still to make: each name must be one the file system takes
+        longest = max(len(os.fsencode(part)) for part in out.relative_to(anchor).parts)
+        if longest > NAME_MAX:
+            raise UsageError(key, path, f"cannot be used (a path component is {longest} bytes; "
+                                        f"at most {NAME_MAX}")
+    return anchor
+
+
 @contextmanager
 def output_folder(path: str) -> Iterator[Path]:
     """Yield a staging folder for the files of ``--out path``; move them into ``path`` on success.
 
-    ``path`` is checked up front (a UsageError, nothing created): it must not be
-    empty or a file, and its nearest existing folder must be writable (the staging
+    ``path`` is checked up front (``check_out``: a UsageError, nothing created): it must
+    not be empty or a file, and its nearest existing folder must be writable (the staging
     folder, ``.<name>.*.partial``, is made there). On any exception, Ctrl-C
     included, the staging folder is removed and ``path`` is left as it was.
     """
-    if not path:
-        raise UsageError("--out", path, "must name a folder")
+    anchor = check_out(path)
     out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise UsageError("--out", path, "exists and is not a folder")
-    anchor = out.absolute()
-    while not anchor.exists():
-        anchor = anchor.parent
-    if not anchor.is_dir():
-        raise UsageError("--out", path, f"{anchor} is a file, not a folder")
+    name = out.absolute().name[:64] or "out"  # the staging folder's name must fit in 255 bytes too
     try:
-        stage = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name or 'out'}.", suffix=".partial", dir=anchor))
+        stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=anchor))
     except OSError as exc:
-        raise UsageError("--out", path, f"cannot write in {anchor}: {exc.strerror or exc}") from None
+        raise UsageError("--out", path, f"cannot write in {anchor}: {os_reason(exc)}") from None
     try:
         yield stage
         if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
@@ -193,7 +230,7 @@ def output_folder(path: str) -> Iterator[Path]:
                 for f in sorted(stage.iterdir()):
                     os.replace(f, out / f.name)
             except OSError as exc:
-                raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}") from None
+                raise UsageError("--out", path, f"cannot write: {os_reason(exc)}") from None
     except KeyboardInterrupt:
         _ignore_sigint()
         raise

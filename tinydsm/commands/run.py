@@ -7,7 +7,6 @@ from pathlib import Path
 
 from ..config import MAX_MINUTES, load_experiment
 from ..development import Development, has_masterable_skills
-from ..errors import UsageError
 from ..fixed import q16_to_float
 from ..plots import plot_development
 from ..summary import format_summary, summarise
@@ -22,6 +21,7 @@ from .common import (
     health_from,
     output_folder,
     progress,
+    read_image,
     robot_from,
     write_json,
     write_jsonl,
@@ -56,10 +56,7 @@ def run(args: argparse.Namespace) -> int:
     agent = agent_from(args, [robot])
     image = None
     if args.resume is not None:
-        try:
-            image = Path(args.resume).read_bytes()
-        except OSError as exc:
-            raise UsageError("--resume", args.resume, exc.strerror or "cannot be read") from None
+        image = read_image(args.resume, robot)
     dev = Development(robot, experiment, agent, image)  # refuses an image of another config
     out = Path(args.out)
     with output_folder(args.out) as stage:

@@ -3,20 +3,24 @@
 It writes the base config (default: the built-in millirobot) with copies of a
 template skill (default ML, the linear move on the shared AML) appended, so
 that it holds ``--skills`` instances of it. The result is validated before it
-is written, and written whole or not at all.
+is written (at most the loader's MAX_CONFIG_BYTES, so it can be read back), and
+written whole or not at all, with the user's umask.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import stat
 import sys
 import tempfile
 from importlib import resources
 from pathlib import Path
 
-from ..config import load_robot, parse_robot
-from ..errors import UsageError
+from ..config import MAX_CONFIG_BYTES, load_robot, parse_robot
+from ..errors import ConfigError, UsageError
+from ..files import os_reason, read_input
 from ..scale import scaled_toml
 
 __all__ = ["add_arguments", "run"]
@@ -30,27 +34,58 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--out", metavar="FILE", required=True, help="the robot config to write")
 
 
+def _umask() -> int:
+    """The process's umask (reading it means setting it; it is set back at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _check_out(path: str) -> Path:
+    """``-o``: a file name whose folder exists; refused naming -o before anything is built."""
+    if not path:
+        raise UsageError("-o", path, "must name a file")
+    out = Path(path)
+    for p, words in ((out, None), (out.parent, "its folder")):
+        try:
+            st = os.stat(p)
+        except FileNotFoundError:
+            if words is None:
+                continue
+            raise UsageError("-o", path, f"{words} {p} does not exist") from None
+        except OSError as exc:  # a component over 255 bytes, a folder the user cannot search
+            raise UsageError("-o", path, f"cannot be written ({os_reason(exc)})") from None
+        if words is None and stat.S_ISDIR(st.st_mode):
+            raise UsageError("-o", path, "is a folder; it must name a file")
+        if words is not None and not stat.S_ISDIR(st.st_mode):
+            raise UsageError("-o", path, f"{words} {p} is not a folder")
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     import tomllib
 
+    out = _check_out(args.out)
     robot = load_robot(args.config)
     if args.template not in {s.name for s in robot.skills}:
         raise UsageError("--template", args.template,
                          f"no such skill (known: {', '.join(s.name for s in robot.skills)})")
-    base = (Path(args.config).read_text(encoding="utf-8") if args.config else
-            resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
+    base = (read_input("--config", args.config, MAX_CONFIG_BYTES, "a robot config", ConfigError).decode()
+            if args.config else resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
     text = scaled_toml(base, robot, args.template, args.skills)
     scaled = parse_robot(tomllib.loads(text))  # refuse before writing anything
-    out = Path(args.out)
-    if not args.out or out.is_dir():
-        raise UsageError("-o", args.out, "must name a file")
-    try:
-        fd, tmp = tempfile.mkstemp(dir=out.parent if str(out.parent) else ".", prefix=".scale-")
+    tmp = None
+    try:  # written whole or not at all, with the mode a plain write would give (the umask's)
+        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=".scale-")
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
         os.replace(tmp, out)
     except OSError as exc:
-        raise UsageError("-o", args.out, exc.strerror or "cannot be written") from None
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise UsageError("-o", args.out, f"cannot be written ({os_reason(exc)})") from None
     print(f"{out}: {len(scaled.skills):,} skills, {args.skills:,} of them like {args.template}",
           file=sys.stderr)
     return 0

@@ -12,7 +12,12 @@ from typing import Any, Mapping
 
 from .report import REPORT_KIND, SCHEMA_VERSION
 
-__all__ = ["NotAReport", "DIFF_KIND", "check_report", "diff_reports", "format_diff"]
+__all__ = ["NotAReport", "DIFF_KIND", "MAX_REPORT_BYTES", "check_report", "diff_reports", "format_diff"]
+
+#: The largest report file read. A ``--detail`` report holds about 1.2 KiB per skill; a robot
+#: config of at most config.MAX_CONFIG_BYTES has fewer than 25,000 skills (a [[skills]] entry
+#: takes at least some 45 bytes), whose report is under 32 MiB.
+MAX_REPORT_BYTES = 64 << 20
 
 #: The ``kind`` of a JSON budget diff.
 DIFF_KIND = "tinydsm.budget-diff"

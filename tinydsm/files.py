@@ -1,0 +1,122 @@
+"""Reading a file the user names: bounded, never blocking, every failure one line naming the option.
+
+Every file option of every command (``--config``, ``--experiment``, ``--resume``,
+``--trace``, ``--diff``) reads through ``read_input``:
+
+- the path must be a regular file. A FIFO would block the open or the read forever
+  and ``/dev/zero`` would fill memory, so the type is checked with ``os.stat``
+  before the open, and again on the open descriptor (opened non-blocking, so a FIFO
+  swapped in between cannot block either);
+- at most ``limit`` bytes are read: the most the file can mean (a robot config is a
+  few KiB, an image exactly the plan's size), so a larger file is refused by its size;
+- an ``OSError`` (a missing file, a permission, a path component over 255 bytes)
+  becomes the option's error with the system's reason.
+
+A parsed document is also bounded in depth (``check_depth``): a robot config or a
+budget report nests a few levels, and a document nested 50,000 deep would otherwise
+end in a ``RecursionError`` in the parser or in the repr of an error message.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from typing import Any
+
+from .errors import TinyDsmError, UsageError
+
+__all__ = ["read_input", "check_depth", "nesting_depth", "too_deep", "os_reason", "MAX_DEPTH"]
+
+#: Deepest nesting of tables and arrays a document may have. A robot config nests 4 levels
+#: ([pins] m1 = { pwm }), a budget report 3 and a trace row 4 ("command": [[[f, tau]]]).
+MAX_DEPTH = 32
+
+_KINDS = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def os_reason(exc: OSError) -> str:
+    """The system's words for ``exc`` ("No such file or directory", "File name too long")."""
+    return exc.strerror or str(exc)
+
+
+def _size(n: int) -> str:
+    if n >= 1 << 20 and n % (1 << 20) == 0:
+        return f"{n >> 20} MiB"
+    if n >= 1 << 10 and n % (1 << 10) == 0:
+        return f"{n >> 10} KiB"
+    return f"{n:,} B"
+
+
+def _check_type(key: str, path: str, st: os.stat_result, what: str, error: type[TinyDsmError]) -> None:
+    if stat.S_ISDIR(st.st_mode):
+        raise error(key, path, f"is a folder, not {what}")
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((words for test, words in _KINDS if test(st.st_mode)), "not a file")
+        raise error(key, path, f"is {kind}, not a regular file; {what} is read from a file")
+
+
+def read_input(key: str, path: str | os.PathLike[str], limit: int, what: str,
+               error: type[TinyDsmError] = UsageError, too_large: str | None = None) -> bytes:
+    """The bytes of the regular file ``path``, given as option ``key``, at most ``limit``. O(limit).
+
+    ``what`` names the content in errors ("a robot config"); ``too_large`` replaces the
+    reason given for a file over ``limit``. Raises ``error`` naming ``key`` and the path.
+    """
+    text = os.fspath(path)
+    if not text:
+        raise error(key, text, "must name a file")
+    try:
+        _check_type(key, text, os.stat(text), what, error)
+        fd = os.open(text, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
+    except OSError as exc:
+        raise error(key, text, f"cannot be read ({os_reason(exc)})") from None
+    chunks: list[bytes] = []
+    n = 0
+    try:
+        _check_type(key, text, os.fstat(fd), what, error)  # the path may name another file by now
+        while n <= limit:  # a file that grows while it is read is still bounded
+            chunk = os.read(fd, min(limit + 1 - n, 1 << 20))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            n += len(chunk)
+    except OSError as exc:
+        raise error(key, text, f"cannot be read ({os_reason(exc)})") from None
+    finally:
+        os.close(fd)
+    if n > limit:
+        raise error(key, text, too_large or f"is larger than {_size(limit)}; not {what}")
+    return b"".join(chunks)
+
+
+def nesting_depth(data: Any, limit: int = MAX_DEPTH) -> int:
+    """The nesting depth of a parsed document (a scalar is 0, ``[1]`` is 1), counted
+    without recursion and only up to ``limit + 1``. O(size)."""
+    deepest = 0
+    stack = [(data, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict):
+            children = item.values()
+        elif isinstance(item, list):
+            children = item
+        else:
+            continue
+        depth += 1
+        deepest = max(deepest, depth)
+        if deepest > limit:
+            break
+        stack.extend((c, depth) for c in children)
+    return deepest
+
+
+def check_depth(key: str, path: str, data: Any, what: str, error: type[TinyDsmError] = UsageError) -> None:
+    """Refuse a document nested deeper than MAX_DEPTH, naming ``key`` and the path."""
+    if nesting_depth(data) > MAX_DEPTH:
+        raise error(key, path, f"nests more than {MAX_DEPTH} levels deep; not {what}")
+
+
+def too_deep(key: str, path: str, what: str, error: type[TinyDsmError] = UsageError) -> TinyDsmError:
+    """The error of a document whose parser ran out of stack (a RecursionError)."""
+    return error(key, path, f"nests too deeply to be parsed; not {what}")
