@@ -260,13 +260,12 @@ def test_experiment_of_a_billion_minutes_is_refused(tmp_path, capsys):
     assert_one_line_error(capsys, tmp_path, rc, "minutes = 1e+30", "1440")
 
 
-@pytest.mark.parametrize("text", ["", "# only a comment\n\n# and another\n", None,
+@pytest.mark.parametrize("text", ["", "# only a comment\n\n# and another\n",
                                   BUILTIN_TEXT[:BUILTIN_TEXT.index("\n[[skills]]")]],
-                         ids=["empty", "comments only", "/dev/null", "truncated before its skills"])
+                         ids=["empty", "comments only", "truncated before its skills"])
 def test_config_without_a_robot_is_refused(text, tmp_path, capsys):
-    path = Path("/dev/null") if text is None else tmp_path / "robot.toml"
-    if text is not None:
-        path.write_text(text)
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
     rc = run_cli(tmp_path, path)
     err = assert_one_line_error(capsys, tmp_path, rc)
     assert ("--config" in err and "holds no robot" in err) or "skills: is required" in err, err

@@ -19,14 +19,18 @@ end in a ``RecursionError`` in the parser or in the repr of an error message.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from typing import Any
 
 from .errors import TinyDsmError, UsageError
 
-__all__ = ["read_input", "check_depth", "nesting_depth", "too_deep", "os_reason", "MAX_DEPTH"]
+__all__ = ["read_input", "check_depth", "nesting_depth", "too_deep", "os_reason", "MAX_DEPTH", "NAME_MAX",
+           "PATH_MAX"]
 
+#: The longest file name (one path component) and path, in bytes, Linux file systems take.
+NAME_MAX, PATH_MAX = 255, 4096
 #: Deepest nesting of tables and arrays a document may have. A robot config nests 4 levels
 #: ([pins] m1 = { pwm }), a budget report 3 and a trace row 4 ("command": [[[f, tau]]]).
 MAX_DEPTH = 32
@@ -35,8 +39,15 @@ _KINDS = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
 
 
-def os_reason(exc: OSError) -> str:
-    """The system's words for ``exc`` ("No such file or directory", "File name too long")."""
+def os_reason(exc: OSError, path: str | os.PathLike[str] | None = None) -> str:
+    """The system's words for ``exc`` ("No such file or directory"); for a name too long,
+    which part of ``path`` is (a component over NAME_MAX bytes, or the whole over PATH_MAX)."""
+    if exc.errno == errno.ENAMETOOLONG and path is not None:
+        raw = os.fsencode(path)
+        longest = max(len(part) for part in raw.split(b"/"))
+        if longest > NAME_MAX:
+            return f"a path component is {longest} bytes; at most {NAME_MAX}"
+        return f"the path is {len(raw)} bytes; at most {PATH_MAX}"
     return exc.strerror or str(exc)
 
 
@@ -70,7 +81,7 @@ def read_input(key: str, path: str | os.PathLike[str], limit: int, what: str,
         _check_type(key, text, os.stat(text), what, error)
         fd = os.open(text, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
     except OSError as exc:
-        raise error(key, text, f"cannot be read ({os_reason(exc)})") from None
+        raise error(key, text, f"cannot be read ({os_reason(exc, text)})") from None
     chunks: list[bytes] = []
     n = 0
     try:

@@ -30,14 +30,13 @@ from tqdm import tqdm
 
 from ..config import LEARNER_KINDS, MAX_MINUTES, RobotConfig, check_minutes, load_robot
 from ..errors import ConfigError, UsageError
-from ..files import os_reason, read_input
+from ..files import NAME_MAX, os_reason, read_input
 from ..metrics import HEALTH_SCOPES
 
 __all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
-           "check_out", "read_input", "read_image", "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT",
-           "NAME_MAX"]
+           "check_out", "read_input", "read_image", "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT), as shells report it.
 INTERRUPTED = 130
@@ -45,8 +44,6 @@ INTERRUPTED = 130
 MAX_RUNS = 100_000
 MAX_WORKERS = 256
 SEED_LIMIT = 1 << 64  #: seeds are uint64
-#: The longest file name (one path component), in bytes, that Linux and macOS file systems take.
-NAME_MAX = 255
 
 
 def add_config(p: argparse.ArgumentParser) -> None:
@@ -183,6 +180,10 @@ def check_out(path: str, key: str = "--out") -> Path:
     if not path:
         raise UsageError(key, path, "must name a folder")
     out = Path(path).absolute()
+    longest = max(len(os.fsencode(part)) for part in out.parts)  # the folders still to make, too
+    if longest > NAME_MAX:
+        raise UsageError(key, path, f"cannot be used (a path component is {longest} bytes; "
+                                    f"at most {NAME_MAX})")
     anchor = out
     while True:  # the nearest existing ancestor; a missing one (or a file in the way) is skipped
         try:
@@ -190,17 +191,12 @@ def check_out(path: str, key: str = "--out") -> Path:
             break
         except (FileNotFoundError, NotADirectoryError):
             anchor = anchor.parent
-        except OSError as exc:  # a component over 255 bytes, a folder the user cannot search
-            raise UsageError(key, path, f"cannot be used ({os_reason(exc)})") from None
+        except OSError as exc:  # a path over PATH_MAX, a folder the user cannot search
+            raise UsageError(key, path, f"cannot be used ({os_reason(exc, out)})") from None
     if anchor == out and not stat.S_ISDIR(st.st_mode):
         raise UsageError(key, path, "exists and is not a folder")
     if not stat.S_ISDIR(st.st_mode):
         raise UsageError(key, path, f"{anchor} is a file, not a folder")
-    if anchor != out:  # the folders still to make: each name must be one the file system takes
-        longest = max(len(os.fsencode(part)) for part in out.relative_to(anchor).parts)
-        if longest > NAME_MAX:
-            raise UsageError(key, path, f"cannot be used (a path component is {longest} bytes; "
-                                        f"at most {NAME_MAX}")
     return anchor
 
 

@@ -54,7 +54,7 @@ def _check_out(path: str) -> Path:
                 continue
             raise UsageError("-o", path, f"{words} {p} does not exist") from None
         except OSError as exc:  # a component over 255 bytes, a folder the user cannot search
-            raise UsageError("-o", path, f"cannot be written ({os_reason(exc)})") from None
+            raise UsageError("-o", path, f"cannot be written ({os_reason(exc, path)})") from None
         if words is None and stat.S_ISDIR(st.st_mode):
             raise UsageError("-o", path, "is a folder; it must name a file")
         if words is not None and not stat.S_ISDIR(st.st_mode):
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
-        raise UsageError("-o", args.out, f"cannot be written ({os_reason(exc)})") from None
+        raise UsageError("-o", args.out, f"cannot be written ({os_reason(exc, args.out)})") from None
     print(f"{out}: {len(scaled.skills):,} skills, {args.skills:,} of them like {args.template}",
           file=sys.stderr)
     return 0

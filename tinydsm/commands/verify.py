@@ -24,6 +24,7 @@ from .common import (
     add_learner,
     add_seeds,
     check_counts,
+    check_out,
     output_folder,
     progress,
     robot_from,
@@ -55,6 +56,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
+    if args.out is not None:
+        check_out(args.out)  # refused before the runs, not after them
     robot = robot_from(args, develops=True)
     if args.im_config is not None:
         if args.im_config not in IM_CONFIG_NAMES:
