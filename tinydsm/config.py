@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
-from .files import check_depth, read_input, too_deep
+from .files import check_depth, read_input, unparsable
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
 from .naming import check_name
@@ -610,8 +610,8 @@ def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(key, str(path), f"malformed TOML: {exc}") from None
-    except RecursionError:
-        raise too_deep(key, str(path), words, ConfigError) from None
+    except (RecursionError, ValueError) as exc:
+        raise unparsable(key, str(path), exc, words, ConfigError) from None
     check_depth(key, str(path), data, words, ConfigError)
     return data
 

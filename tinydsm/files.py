@@ -22,11 +22,12 @@ from __future__ import annotations
 import errno
 import os
 import stat
+import sys
 from typing import Any
 
 from .errors import TinyDsmError, UsageError
 
-__all__ = ["read_input", "check_depth", "nesting_depth", "too_deep", "os_reason", "MAX_DEPTH", "NAME_MAX",
+__all__ = ["read_input", "check_depth", "nesting_depth", "unparsable", "os_reason", "MAX_DEPTH", "NAME_MAX",
            "PATH_MAX"]
 
 #: The longest file name (one path component) and path, in bytes, Linux file systems take.
@@ -128,6 +129,10 @@ def check_depth(key: str, path: str, data: Any, what: str, error: type[TinyDsmEr
         raise error(key, path, f"nests more than {MAX_DEPTH} levels deep; not {what}")
 
 
-def too_deep(key: str, path: str, what: str, error: type[TinyDsmError] = UsageError) -> TinyDsmError:
-    """The error of a document whose parser ran out of stack (a RecursionError)."""
-    return error(key, path, f"nests too deeply to be parsed; not {what}")
+def unparsable(key: str, path: str, exc: BaseException, what: str,
+               error: type[TinyDsmError] = UsageError) -> TinyDsmError:
+    """The error of a document its parser could not take: nested beyond the parser's stack
+    (a RecursionError), or a number of more digits than Python converts (a ValueError)."""
+    if isinstance(exc, RecursionError):
+        return error(key, path, f"nests too deeply to be parsed; not {what}")
+    return error(key, path, f"holds a number of more than {sys.get_int_max_str_digits():,} digits; not {what}")

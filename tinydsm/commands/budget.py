@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from ..errors import BudgetError, UsageError
-from ..files import check_depth, read_input, too_deep
+from ..files import check_depth, read_input, unparsable
 from ..memory import (
     POLICIES,
     BudgetReport,
@@ -149,9 +149,8 @@ def read_trace(path: str) -> list[dict[str, Any]]:
             row = json.loads(line)
         except json.JSONDecodeError as exc:
             raise UsageError("--trace", path, f"line {n} is not JSON ({exc.msg})") from None
-        except RecursionError:
-            raise UsageError("--trace", path, f"line {n} nests too deeply to be parsed; not a "
-                                              "`tinydsm run` trace") from None
+        except (RecursionError, ValueError) as exc:
+            raise unparsable("--trace", path, exc, f"a `tinydsm run` trace (line {n})") from None
         check_depth("--trace", path, row, f"a `tinydsm run` trace (line {n})")
         bad = next((k for k, t in _TRACE_FIELDS.items() if not isinstance(row, dict)
                     or not isinstance(row.get(k), t) or isinstance(row.get(k), bool)
@@ -172,7 +171,7 @@ def _summary_beside(path: str) -> dict[str, Any]:
     try:
         data = json.loads(read_input("--trace", str(Path(path).with_name("summary.json")),
                                      MAX_REPORT_BYTES, "a run summary"))
-    except (UsageError, ValueError, RecursionError):
+    except (UsageError, ValueError, RecursionError):  # ValueError: not JSON, or not UTF-8
         return {}
     return data if isinstance(data, dict) else {}
 
@@ -226,8 +225,8 @@ def read_report(path: str) -> dict[str, Any]:
         raise UsageError("--diff", path, f"not JSON (line {exc.lineno}: {exc.msg})") from None
     except UnicodeDecodeError as exc:
         raise UsageError("--diff", path, f"cannot be read ({exc})") from None
-    except RecursionError:
-        raise too_deep("--diff", path, "a budget report") from None
+    except (RecursionError, ValueError) as exc:
+        raise unparsable("--diff", path, exc, "a budget report") from None
     check_depth("--diff", path, data, "a budget report")
     try:
         check_report(data)

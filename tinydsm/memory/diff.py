@@ -10,6 +10,9 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+from ..errors import shown
+from ..kg import MAX_SKILLS
+from .plan import POLICIES
 from .report import REPORT_KIND, SCHEMA_VERSION
 
 __all__ = ["NotAReport", "DIFF_KIND", "MAX_REPORT_BYTES", "check_report", "diff_reports", "format_diff"]
@@ -34,10 +37,58 @@ def _is_int(v: object) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def check_report(data: Any) -> None:
-    """Refuse anything but a budget report of SCHEMA_VERSION. O(modules).
+#: Every byte count of a report is a uint32 of the target (addresses and sizes are 32-bit).
+_UINT32_MAX = (1 << 32) - 1
 
-    Raises NotAReport with a one-line reason.
+
+def _bad(field: str, value: object, problem: str) -> NotAReport:
+    return NotAReport(f"field {field!r} = {shown(value)}: {problem}")
+
+
+def _bytes(data: Mapping[str, Any], key: str, where: str = "", *, lo: int = 0) -> int:
+    """``data[key]``, an integer byte count in [lo, 2^32 - 1]; else NotAReport naming it."""
+    field = f"{where}{key}"
+    v = data.get(key)
+    if not _is_int(v):
+        raise NotAReport(f"field {field!r} is missing or not an integer")
+    if not lo <= v <= _UINT32_MAX:
+        raise _bad(field, v, f"must be in [{lo}, {_UINT32_MAX}] (bytes are uint32)")
+    return v
+
+
+def _modules(data: Mapping[str, Any]) -> int:
+    """Check ``modules``; return the sum of its used bytes. O(modules)."""
+    modules = data.get("modules")
+    if not isinstance(modules, list) or not all(
+            isinstance(m, dict) and isinstance(m.get("name"), str) for m in modules):
+        raise NotAReport("field 'modules' is not a list of {name, requested_bytes, used_bytes}")
+    seen: set[str] = set()
+    used = 0
+    for i, m in enumerate(modules):
+        where = f"modules[{i}]."
+        if not m["name"]:
+            raise _bad(where + "name", m["name"], "must not be empty")
+        if m["name"] in seen:
+            raise _bad(where + "name", m["name"], "is listed twice; a report lists each module once")
+        seen.add(m["name"])
+        req, use = _bytes(m, "requested_bytes", where), _bytes(m, "used_bytes", where)
+        if req > use:
+            raise _bad(where + "requested_bytes", req, f"exceeds used_bytes ({use}): what is used "
+                                                       "includes what is requested")
+        if "count" in m and not (_is_int(m["count"]) and m["count"] >= 0):
+            raise _bad(where + "count", m["count"], "must be a whole number, at least 0")
+        used += use
+    return used
+
+
+def check_report(data: Any) -> None:
+    """Refuse anything but a budget report of SCHEMA_VERSION that agrees with itself. O(modules).
+
+    Every byte count is a uint32; module names are unique and no module requests more
+    than it uses; and the totals add up as docs/memory.md defines them: total =
+    allocated + unallocated, allocated = the modules' used bytes = persistent +
+    releasable, headroom = budget - total. Raises NotAReport with a one-line reason
+    naming the field and its value.
     """
     if not isinstance(data, dict):
         raise NotAReport(f"not a budget report (a JSON {type(data).__name__}, not an object)")
@@ -48,22 +99,41 @@ def check_report(data: Any) -> None:
         raise NotAReport(f'not a budget report (no "kind": "{REPORT_KIND}")')
     version = data.get("schema_version")
     if not _is_int(version) or version != SCHEMA_VERSION:
-        raise NotAReport(f"schema_version {version!r}; this tinydsm reads {SCHEMA_VERSION}")
+        raise NotAReport(f"schema_version {shown(version)}; this tinydsm reads {SCHEMA_VERSION}")
     for key in _TOTALS:
         if not _is_int(data.get(key)):
             raise NotAReport(f"field {key!r} is missing or not an integer")
-    if not isinstance(data.get("policy"), str):
+    policy = data.get("policy")
+    if not isinstance(policy, str):
         raise NotAReport("field 'policy' is missing or not a string")
-    modules = data.get("modules")
-    if not isinstance(modules, list) or not all(
-            isinstance(m, dict) and isinstance(m.get("name"), str)
-            and _is_int(m.get("requested_bytes")) and _is_int(m.get("used_bytes"))
-            for m in modules):
-        raise NotAReport("field 'modules' is not a list of {name, requested_bytes, used_bytes}")
+    if policy not in POLICIES:
+        raise _bad("policy", policy, f"must be one of {', '.join(POLICIES)}")
+    robot = data.get("robot")
+    if robot is not None and not isinstance(robot, str):
+        raise _bad("robot", robot, "must be a string or null")
+    used = _modules(data)
+    total, budget = _bytes(data, "total_bytes"), _bytes(data, "budget_bytes", lo=1)
+    unallocated = _bytes(data, "unallocated_bytes") if "unallocated_bytes" in data else total - used
+    if total != used + unallocated:
+        raise _bad("total_bytes", total, f"is not the modules' used bytes ({used}) plus unallocated_bytes "
+                                         f"({unallocated})")
+    if "allocated_bytes" in data and data["allocated_bytes"] != used:
+        raise _bad("allocated_bytes", data["allocated_bytes"], f"is not the modules' used bytes ({used})")
+    persistent, releasable = _bytes(data, "persistent_bytes"), _bytes(data, "releasable_bytes")
+    if persistent + releasable != used:
+        raise _bad("persistent_bytes", persistent, f"plus releasable_bytes ({releasable}) is not the "
+                                                   f"modules' used bytes ({used})")
+    headroom = data["headroom_bytes"]
+    if headroom != budget - total:
+        raise _bad("headroom_bytes", headroom, f"is not budget_bytes - total_bytes ({budget - total})")
+    if "fits" in data and data["fits"] is not (total <= budget):
+        raise _bad("fits", data["fits"], f"contradicts total_bytes {total} against budget_bytes {budget}")
     cap = data.get("capacity")
     if cap is not None and not (isinstance(cap, dict) and isinstance(cap.get("skill"), str)
                                 and _is_int(cap.get("count"))):
         raise NotAReport("field 'capacity' is neither null nor {skill, count, ...}")
+    if cap is not None and not 0 <= cap["count"] <= MAX_SKILLS:
+        raise _bad("capacity.count", cap["count"], f"must be in [0, {MAX_SKILLS}] (skill indices are uint16)")
 
 
 def _triple(a: int, b: int) -> dict[str, int]:
