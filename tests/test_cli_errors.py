@@ -4,9 +4,11 @@ no traceback, and nothing written."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import os
 import tomllib
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
@@ -328,3 +330,377 @@ def test_sequence_that_could_carry_the_robot_beyond_the_pose_packet_is_refused(t
         skill(d, "ML").update(distance_mm=1000.0)
     rc = run_cli(tmp_path, write_config(tmp_path, mutate))
     assert_one_line_error(capsys, tmp_path, rc, "skills[4].repeat = 64", "pose packet")
+
+
+# --- names a person chooses ------------------------------------------------------------------
+
+
+def hyphenated(d: dict) -> None:
+    """The built-in robot named my-robot, its atomic linear skill atomic-only (references too)."""
+    d["name"] = "my-robot"
+    for s in d["skills"]:
+        for key in ("requires", "steps"):
+            if key in s:
+                s[key] = ["atomic-only" if n == "AML" else n for n in s[key]]
+    skill(d, "AML")["name"] = "atomic-only"
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--minutes", "0.05", "--out", "{o}"],
+    ["budget"],
+    ["learners", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--out", "{o}"],
+    ["sweep", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--configs", "baseline", "--out", "{o}"],
+    ["adapt", "--seeds", "1", "--minutes", "0.1", "--at", "0.05", "--workers", "1", "--out", "{o}"],
+    ["square", "--runs", "1", "--minutes", "0.05", "--out", "{o}"],
+    ["envelope", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--params", "dead_zone",
+     "--out", "{o}"],
+    ["scale", "--skills", "2", "--template", "atomic-only", "-o", "{o}.toml"],
+    ["verify", "--minutes", "0.05"],
+    ["generate", "-o", "{o}"],
+], ids=lambda argv: argv[0])
+def test_every_command_takes_a_hyphenated_robot_and_skill_name(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("tinydsm.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
+    config = write_config(tmp_path, hyphenated)
+    rc = main([a.replace("{o}", str(tmp_path / "o")) for a in argv] + ["--config", str(config)])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and "error" not in err, err
+    assert rc in (0, 1), (rc, err)  # square exits 1 when the square is not learned in 0.05 min
+
+
+def test_generate_uses_the_c_identifier_of_a_hyphenated_name(tmp_path, capsys):
+    assert main(["generate", "--config", str(write_config(tmp_path, hyphenated)), "-o", str(tmp_path / "p")]) == 0
+    cmake = (tmp_path / "p" / "CMakeLists.txt").read_text()
+    assert "project(my_robot_firmware C CXX ASM)" in cmake and "my-robot_firmware" not in cmake
+
+
+def test_two_skills_whose_c_identifiers_are_equal_run_but_are_not_generated(tmp_path, capsys):
+    def twins(d):
+        d["skills"].append(dict(copy.deepcopy(skill(d, "ML")), name="ML-1"))
+        d["skills"].append(dict(copy.deepcopy(skill(d, "ML")), name="ML_1"))
+    config = write_config(tmp_path, twins)
+    assert main(["budget", "--config", str(config)]) == 0  # distinct names to the model
+    capsys.readouterr()
+    rc = main(["generate", "--config", str(config), "-o", str(tmp_path / "o")])
+    one_line(capsys, rc, "skills[6].name = 'ML_1'", "gives the C identifier ML_1", "skills[5].name = 'ML-1'")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("name, why", [("1robot", "not starting with a digit"), ("int", "reserved word"),
+                                       ("a--b", "reserved to"), ("dsm-x", "prefixes"), ("my robot", "ASCII")])
+def test_a_name_no_c_identifier_can_come_from_is_refused_by_every_command(name, why, tmp_path, capsys):
+    config = write_config(tmp_path, lambda d: d.update(name=name))
+    for argv in (["budget"], ["run", "--out", str(tmp_path / "o")]):
+        rc = main([*argv, "--config", str(config)])
+        one_line(capsys, rc, f"name = {name!r}", why)
+    assert not (tmp_path / "o").exists()
+
+
+# --- the files a command reads: regular, bounded, parsed without a traceback -------------------
+
+#: Every file option of every command: (argv with {f} for the file, the option named).
+FILE_OPTIONS = {
+    "run --config": (["run", "--config", "{f}", "--out", "{o}"], "--config"),
+    "run --experiment": (["run", "--experiment", "{f}", "--out", "{o}"], "--experiment"),
+    "run --resume": (["run", "--minutes", "0.05", "--resume", "{f}", "--out", "{o}"], "--resume"),
+    "budget --config": (["budget", "--config", "{f}"], "--config"),
+    "budget --trace": (["budget", "--trace", "{f}"], "--trace"),
+    "budget --diff A": (["budget", "--diff", "{f}", "{report}"], "--diff"),
+    "budget --diff B": (["budget", "--diff", "{report}", "{f}"], "--diff"),
+    "verify --experiment": (["verify", "--minutes", "0.05", "--experiment", "{f}", "--out", "{o}"],
+                            "--experiment"),
+    "learners --config": (["learners", "--seeds", "1", "--minutes", "0.05", "--config", "{f}",
+                           "--out", "{o}"], "--config"),
+    "scale --config": (["scale", "--skills", "2", "--config", "{f}", "-o", "{o}.toml"], "--config"),
+    "generate --config": (["generate", "--config", "{f}", "-o", "{o}"], "--config"),
+}
+SECONDS = 30  #: a FIFO that blocks fails the case under this alarm, not the suite
+
+
+@lru_cache(maxsize=1)
+def builtin_report() -> str:
+    """``tinydsm budget --json`` of the built-in robot, as saved (its capacity search takes seconds)."""
+    from tinydsm.commands.budget import budget_report, never_developable, to_json
+    from tinydsm.config import load_robot
+
+    robot = load_robot()
+    report = dataclasses.replace(budget_report(robot, robot.memory), robot=robot.name,
+                                 never_developable=never_developable(robot))
+    return json.dumps(dict(to_json(report), target=None), indent=2) + "\n"
+
+
+def refused_in_time(capsys, tmp_path: Path, case: str, path: str, *words: str) -> str:
+    """Run FILE_OPTIONS[case] on ``path``: exit 2, one line naming the option and path, nothing written."""
+    import signal
+
+    argv, key = FILE_OPTIONS[case]
+    report = tmp_path / "report.json"
+    if "{report}" in argv:
+        report.write_text(builtin_report())
+    args = [a.replace("{f}", path).replace("{o}", str(tmp_path / "o")).replace("{report}", str(report))
+            for a in argv]
+
+    def hang(*_: Any) -> None:
+        raise TimeoutError(f"{case} {path} still runs after {SECONDS} s")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(SECONDS)
+    try:
+        rc = main(args)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    err = one_line(capsys, rc, key, *words)
+    assert not (tmp_path / "o").exists() and not (tmp_path / "o.toml").exists()
+    return err
+
+
+@pytest.fixture
+def fifo(tmp_path):
+    path = tmp_path / "fifo"
+    os.mkfifo(path)
+    return path
+
+
+@pytest.mark.parametrize("case", FILE_OPTIONS)
+def test_a_fifo_given_to_any_file_option_is_refused_without_blocking(case, fifo, tmp_path, capsys):
+    refused_in_time(capsys, tmp_path, case, str(fifo), str(fifo), "is a FIFO, not a regular file")
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/null", "/dev/urandom"])
+@pytest.mark.parametrize("case", FILE_OPTIONS)
+def test_a_device_given_to_any_file_option_is_refused_unread(case, device, tmp_path, capsys):
+    refused_in_time(capsys, tmp_path, case, device, device, "is a character device, not a regular file")
+
+
+@pytest.mark.parametrize("case", FILE_OPTIONS)
+def test_a_folder_given_to_any_file_option_is_refused(case, tmp_path, capsys):
+    (tmp_path / "dir").mkdir()
+    refused_in_time(capsys, tmp_path, case, str(tmp_path / "dir"), "is a folder")
+
+
+@pytest.mark.parametrize("case", FILE_OPTIONS)
+def test_a_symlink_to_dev_zero_is_refused_as_the_device(case, tmp_path, capsys):
+    (tmp_path / "zero").symlink_to("/dev/zero")
+    refused_in_time(capsys, tmp_path, case, str(tmp_path / "zero"), "is a character device")
+
+
+@pytest.mark.parametrize("case", FILE_OPTIONS)
+def test_a_path_component_over_255_bytes_is_refused_naming_its_length(case, tmp_path, capsys):
+    path = str(tmp_path / ("x" * 300) / "f")
+    refused_in_time(capsys, tmp_path, case, path, "cannot be read (a path component is 300 bytes; at most 255)")
+
+
+@pytest.mark.parametrize("case", FILE_OPTIONS)
+def test_a_missing_or_empty_path_is_refused(case, tmp_path, capsys):
+    refused_in_time(capsys, tmp_path, case, str(tmp_path / "nope"), "cannot be read (No such file or directory)")
+
+
+@pytest.mark.parametrize("case, limit, words", [
+    ("run --config", 1 << 20, "is larger than 1 MiB"),
+    ("run --experiment", 1 << 20, "is larger than 1 MiB"),
+    ("run --resume", 840, "is larger than this config's 840-byte image"),
+    ("budget --trace", 256 << 20, "is larger than 256 MiB"),
+    ("budget --diff B", 64 << 20, "is larger than 64 MiB"),
+])
+def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tmp_path, capsys):
+    big = tmp_path / "big"
+    with big.open("wb") as fh:  # sparse: no disk and no time, as the size alone refuses it
+        fh.truncate(limit + 1)
+    refused_in_time(capsys, tmp_path, case, str(big), words)
+
+
+def test_the_bounds_are_the_ones_the_code_uses():
+    from tinydsm.commands.budget import MAX_TRACE_BYTES
+    from tinydsm.config import MAX_CONFIG_BYTES
+    from tinydsm.memory.diff import MAX_REPORT_BYTES
+
+    assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
+
+
+def _nested(depth: int, kind: str) -> str:
+    return {"toml array": "x = " + "[" * depth + "]" * depth,
+            "toml inline table": "x = " + "{a = " * depth + "1" + "}" * depth,
+            "toml dotted key": ".".join(["a"] * depth) + " = 1",
+            "toml table header": "[" + ".".join(["a"] * depth) + "]",
+            "json": "[" * depth + "]" * depth,
+            "json object": '{"a": ' * depth + "1" + "}" * depth}[kind] + "\n"
+
+
+@pytest.mark.parametrize("depth", [33, 500, 50_000])
+@pytest.mark.parametrize("case, kind", [
+    ("run --config", "toml array"), ("budget --config", "toml inline table"),
+    ("budget --config", "toml dotted key"), ("budget --config", "toml table header"),
+    ("run --experiment", "toml array"), ("budget --diff B", "json"), ("budget --diff A", "json object"),
+    ("budget --trace", "json"), ("budget --trace", "json object"),
+])
+def test_a_document_nested_deeply_is_one_line(case, kind, depth, tmp_path, capsys):
+    path = tmp_path / "deep"
+    path.write_text(_nested(depth, kind))
+    refused_in_time(capsys, tmp_path, case, str(path), "nests")
+
+
+@pytest.mark.parametrize("case, text", [
+    ("run --config", BUILTIN_TEXT.replace("[im]", "[im]\nN_init = " + "9" * 5000, 1)),
+    ("run --experiment", "minutes = " + "9" * 5000 + "\n"),
+    ("budget --trace", '{"step": ' + "9" * 5000 + "}\n"),
+    ("budget --diff A", '{"kind": "tinydsm.budget", "total_bytes": ' + "9" * 5000 + "}"),
+])
+def test_a_number_too_long_to_parse_is_one_line(case, text, tmp_path, capsys):
+    path = tmp_path / "long"
+    path.write_text(text)
+    refused_in_time(capsys, tmp_path, case, str(path), "holds a number of more than 4,300 digits")
+
+
+def test_a_nesting_within_the_bound_still_names_the_key(tmp_path, capsys):
+    config = write_config(tmp_path, lambda d: d["im"].update(beta=[[[[1.0]]]]))
+    rc = run_cli(tmp_path, config)
+    assert_one_line_error(capsys, tmp_path, rc, "im.beta = [[[[1.0]]]]")
+
+
+# --- the folders a command writes: a name too long is one line ---------------------------------
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "--minutes", "0.05"],
+    ["learners", "--seeds", "1", "--minutes", "0.05"],
+    ["verify", "--minutes", "0.05"],
+    ["sweep", "--seeds", "1", "--minutes", "0.05", "--configs", "baseline"],
+    ["square", "--runs", "1", "--minutes", "0.05"],
+], ids=lambda argv: argv[0])
+@pytest.mark.parametrize("where", ["last", "missing parent", "middle"])
+def test_an_out_with_a_component_over_255_bytes_is_refused_before_any_work(argv, where, tmp_path, capsys):
+    long = "x" * 256
+    out = {"last": tmp_path / long, "missing parent": tmp_path / "new" / long / "o",
+           "middle": tmp_path / long / "o"}[where]
+    rc = main([*argv, "--out", str(out)])
+    one_line(capsys, rc, "--out", "a path component is 256 bytes; at most 255")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_scale_to_a_name_over_255_bytes_is_refused(tmp_path, capsys):
+    rc = main(["scale", "--skills", "2", "-o", str(tmp_path / ("x" * 256))])
+    one_line(capsys, rc, "-o", "a path component is 256 bytes; at most 255")
+    assert list(tmp_path.iterdir()) == []
+
+
+# --- scale writes what the loader reads, with the user's umask ---------------------------------
+
+
+def test_scale_refuses_a_config_the_loader_would_refuse_and_the_largest_it_writes_loads(tmp_path, capsys):
+    import re
+
+    from tinydsm.config import MAX_CONFIG_BYTES, load_robot
+
+    out = tmp_path / "big.toml"
+    rc = main(["scale", "--skills", "65531", "-o", str(out)])
+    err = one_line(capsys, rc, "--skills = 65531", f"larger than {MAX_CONFIG_BYTES >> 20} MiB")
+    most = int(re.search(r"at most ([\d,]+) instances", err).group(1).replace(",", ""))
+    assert not out.exists()
+    rc = main(["scale", "--skills", str(most + 1), "-o", str(out)])
+    one_line(capsys, rc, f"--skills = {most + 1}", f"at most {most:,} instances")
+    assert main(["scale", "--skills", str(most), "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert MAX_CONFIG_BYTES - 300 < out.stat().st_size <= MAX_CONFIG_BYTES  # a copy is ~210 bytes
+    assert sum(s.name.startswith("ML") for s in load_robot(out).skills) == most
+    # the docs' claim: the largest scaled config holds twice the built-in robot's capacity
+    assert most >= 2 * json.loads(builtin_report())["capacity"]["count"]
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
+def test_scale_writes_with_the_users_umask(umask, tmp_path, capsys):
+    old = os.umask(umask)
+    try:
+        assert main(["scale", "--skills", "2", "-o", str(tmp_path / "s.toml")]) == 0
+    finally:
+        os.umask(old)
+    assert (tmp_path / "s.toml").stat().st_mode & 0o777 == 0o666 & ~umask
+    assert [p.name for p in tmp_path.iterdir()] == ["s.toml"]  # no temporary file left
+
+
+# --- --diff: a report that contradicts itself -------------------------------------------------
+
+
+@pytest.mark.parametrize("change, names", [
+    (lambda d: d["modules"].append(dict(d["modules"][0])), ("'modules[6].name' = 'Agent'", "listed twice")),
+    (lambda d: d["modules"][1].update(used_bytes=-5), ("'modules[1].used_bytes' = -5", "[0, 4294967295]")),
+    (lambda d: d.update(total_bytes=10**400), ("'total_bytes' = 1000000", "[0, 4294967295]")),
+    (lambda d: d.update(total_bytes=d["total_bytes"] + 1), ("'total_bytes' = 841", "plus unallocated_bytes")),
+    (lambda d: d.update(headroom_bytes=-1), ("'headroom_bytes' = -1", "budget_bytes - total_bytes")),
+    (lambda d: d.update(persistent_bytes=0), ("'persistent_bytes' = 0", "releasable_bytes")),
+    (lambda d: d.update(budget_bytes=0), ("'budget_bytes' = 0", "[1, 4294967295]")),
+    (lambda d: d.update(fits=False), ("'fits' = False", "contradicts")),
+    (lambda d: d.update(policy="heap"), ("'policy' = 'heap'", "paper, compact")),
+    (lambda d: d["modules"][0].update(requested_bytes=10**6), ("modules[0].requested_bytes", "exceeds used_bytes")),
+    (lambda d: d["capacity"].update(count=-3), ("'capacity.count' = -3", "[0, 65535]")),
+    (lambda d: d["modules"][0].update(name=""), ("'modules[0].name' = ''", "must not be empty")),
+], ids=["duplicate module", "negative bytes", "10^400", "total", "headroom", "persistent", "budget",
+        "fits", "policy", "requested", "capacity", "empty name"])
+def test_diff_refuses_a_report_that_contradicts_itself_naming_field_and_value(change, names, tmp_path, capsys):
+    report = json.loads(builtin_report())
+    (tmp_path / "a.json").write_text(json.dumps(report))
+    change(report)
+    (tmp_path / "b.json").write_text(json.dumps(report))
+    rc = main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "b.json")])
+    err = one_line(capsys, rc, "--diff", "b.json", *names)
+    assert len(err) < 400
+
+
+# --- permissions, as a user who is not root ---------------------------------------------------
+
+
+def as_nobody(argv: list[str], home: Path) -> "subprocess.CompletedProcess[str]":
+    """``python -m tinydsm argv`` from this checkout, as uid/gid 65534 when run as root
+    (root reads any file: its permission errors never show)."""
+    import subprocess
+    import sys
+
+    prefix = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"] if os.geteuid() == 0 else []
+    env = dict(os.environ, HOME=str(home), MPLCONFIGDIR=str(home))
+    return subprocess.run([*prefix, sys.executable, "-m", "tinydsm", *argv], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parents[1], env=env, timeout=120)
+
+
+@pytest.fixture
+def shared_tmp():
+    """A folder the unprivileged user may write in (pytest's tmp_path is root's alone)."""
+    import shutil
+    import tempfile
+
+    if os.geteuid() == 0 and shutil.which("setpriv") is None:
+        pytest.skip("setpriv is not installed: cannot drop root to see a permission error")
+    path = Path(tempfile.mkdtemp(prefix="tinydsm-perm-"))
+    path.chmod(0o777)
+    yield path
+    shutil.rmtree(path, ignore_errors=True)
+
+
+@pytest.mark.parametrize("option", ["--config", "--experiment", "--resume"])
+def test_a_file_the_user_cannot_read_is_one_line(option, shared_tmp):
+    secret = shared_tmp / "secret"
+    secret.write_text("x")
+    secret.chmod(0o000)
+    done = as_nobody(["run", "--minutes", "0.05", option, str(secret), "--out", str(shared_tmp / "o")], shared_tmp)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.splitlines() == [f"tinydsm run: error: {option} = '{secret}': cannot be read "
+                                        "(Permission denied)"]
+    assert not (shared_tmp / "o").exists()
+
+
+def test_a_trace_and_report_the_user_cannot_read_are_one_line(shared_tmp):
+    secret = shared_tmp / "secret.json"
+    secret.write_text("{}")
+    secret.chmod(0o000)
+    for argv, key in ((["--trace", str(secret)], "--trace"), (["--diff", str(secret), str(secret)], "--diff")):
+        done = as_nobody(["budget", *argv], shared_tmp)
+        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert done.stderr.splitlines() == [f"tinydsm budget: error: {key} = '{secret}': cannot be read "
+                                            "(Permission denied)"]
+
+
+def test_an_out_below_a_folder_the_user_cannot_search_is_one_line(shared_tmp):
+    closed = shared_tmp / "closed"
+    closed.mkdir(mode=0o700)  # root's: the unprivileged user cannot look inside
+    done = as_nobody(["run", "--minutes", "0.05", "--out", str(closed / "o")], shared_tmp)
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    assert len(done.stderr.splitlines()) == 1 and "--out" in done.stderr and "Permission denied" in done.stderr
+    assert list(closed.iterdir()) == []

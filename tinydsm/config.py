@@ -8,6 +8,7 @@ and the generated firmware share the same integers. Every error names its key
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -15,7 +16,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
-from .files import check_depth, read_input, unparsable
+from .files import MAX_DEPTH, check_depth, read_input, unparsable
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
 from .naming import check_name
@@ -592,6 +593,21 @@ def _check_sequence_reach(robot: RobotConfig) -> None:
                               f"beyond the pose packet's {POSE_LIMIT_MM} mm")
 
 
+#: One component of a dotted key (``a.b.c``), bare or quoted, with the spaces around it.
+_KEY_PART = re.compile(r"\s*(?:[A-Za-z0-9_-]+|\"[^\"\n]*\"|'[^'\n]*')\s*")
+
+
+def _check_dotted_keys(key: str, path: str, text: str, words: str) -> None:
+    """Refuse a dotted key of more than MAX_DEPTH components before tomllib sees it: it
+    nests that deep, and tomllib takes time quadratic in its length (a minute for 50,000).
+    O(text): the runs of key-like pieces between dots are counted."""
+    run = 0
+    for piece in text.split("."):
+        run = run + 1 if _KEY_PART.fullmatch(piece) else 0
+        if run >= MAX_DEPTH:
+            raise ConfigError(key, path, f"nests more than {MAX_DEPTH} levels deep (a dotted key); not {words}")
+
+
 def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
     """The TOML document at ``path`` (None: the built-in robot); a regular file of UTF-8
     text, at most MAX_CONFIG_BYTES and MAX_DEPTH levels deep (tinydsm.files), else a
@@ -606,6 +622,7 @@ def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
     except UnicodeDecodeError as exc:
         raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
                                           f"{exc.start}); TOML files are UTF-8") from None
+    _check_dotted_keys(key, str(path), text, words)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -78,8 +78,12 @@ def read_input(key: str, path: str | os.PathLike[str], limit: int, what: str,
     text = os.fspath(path)
     if not text:
         raise error(key, text, "must name a file")
+    big = error(key, text, too_large or f"is larger than {_size(limit)}; not {what}")
     try:
-        _check_type(key, text, os.stat(text), what, error)
+        st = os.stat(text)
+        _check_type(key, text, st, what, error)
+        if st.st_size > limit:  # refused unread
+            raise big
         fd = os.open(text, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY | os.O_CLOEXEC)
     except OSError as exc:
         raise error(key, text, f"cannot be read ({os_reason(exc, text)})") from None
@@ -98,7 +102,7 @@ def read_input(key: str, path: str | os.PathLike[str], limit: int, what: str,
     finally:
         os.close(fd)
     if n > limit:
-        raise error(key, text, too_large or f"is larger than {_size(limit)}; not {what}")
+        raise big
     return b"".join(chunks)
 
 

@@ -95,7 +95,7 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
         size += len(block.encode())
         if size > MAX_CONFIG_BYTES:  # the loader's own limit: what is written can be read
             raise UsageError("--skills", instances,
-                             f"gives a config larger than {MAX_CONFIG_BYTES >> 10} KiB, the most a config "
+                             f"gives a config larger than {MAX_CONFIG_BYTES >> 20} MiB, the most a config "
                              f"may be; at most {i:,} instances of {template} fit")
         blocks.append(block)
     return "".join(blocks)

@@ -176,15 +176,17 @@ def _summary_beside(path: str) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
-def run_usage(path: str, robot: "RobotConfig", report: BudgetReport) -> RunUsage:
+def run_usage(path: str, robot: "RobotConfig", report: BudgetReport,
+              rows: list[dict[str, Any]] | None = None) -> RunUsage:
     """The peak and final in-use bytes of the run traced in ``path``, under the report's policy.
 
     The trace must be a run of ``robot`` as configured: its skill names, the
     robot and learner of the summary.json beside it, and every row's
     ``mem_in_use`` replayed under the robot's own policy must agree with the
-    plan. Raises UsageError naming --trace otherwise. O(trace + plan).
+    plan. Raises UsageError naming --trace otherwise. O(trace + plan). ``rows``: the
+    trace already read (``read_trace``), else it is read here.
     """
-    rows = read_trace(path)
+    rows = read_trace(path) if rows is None else rows
     other = f"a trace of another robot config than {robot.name}"
     summary = _summary_beside(path)
     for key, mine in (("robot", robot.name), ("learner", robot.learner.kind)):
@@ -335,6 +337,7 @@ def run(args: argparse.Namespace) -> int:
     from ..config import load_robot
 
     robot = load_robot(args.config)
+    rows = None if args.trace is None else read_trace(args.trace)  # a bad file is refused before the report
     memory: MemoryConfig = robot.memory
     policy = args.policy or memory.policy
     changes: dict[str, object] = {"policy": policy}
@@ -350,7 +353,7 @@ def run(args: argparse.Namespace) -> int:
     report = dataclasses.replace(report, robot=robot.name,
                                  never_developable=never_developable(robot))
     if args.trace is not None:
-        report = dataclasses.replace(report, run=run_usage(args.trace, robot, report))
+        report = dataclasses.replace(report, run=run_usage(args.trace, robot, report, rows))
     target = None
     if args.target and report.fits:  # an image over budget is refused before it is built
         target = target_figures(dataclasses.replace(robot, memory=memory), report)
