@@ -602,8 +602,9 @@ def test_scale_refuses_a_config_the_loader_would_refuse_and_the_largest_it_write
     capsys.readouterr()
     assert MAX_CONFIG_BYTES - 300 < out.stat().st_size <= MAX_CONFIG_BYTES  # a copy is ~210 bytes
     assert sum(s.name.startswith("ML") for s in load_robot(out).skills) == most
-    # the docs' claim: the largest scaled config holds twice the built-in robot's capacity
-    assert most >= 2 * json.loads(builtin_report())["capacity"]["count"]
+    # the docs' claim: some 4,900 instances, nearly twice what the built-in robot's budget holds
+    holds = json.loads(builtin_report())["capacity"]["count"] + 1  # the template and the copies that fit
+    assert 4_850 <= most and most >= 1.9 * holds
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])

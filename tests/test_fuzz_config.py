@@ -3,15 +3,19 @@ exit 2, naming the key; never a traceback, a hang or a file written for a refuse
 
 The mutations are enumerated, not drawn, so the suite replays the same cases: each leaf
 key deleted, given the wrong type, out of range, not finite or too large for the machine;
-each [world] and [memory] field pushed beyond its bounds; the file in other encodings,
-truncated, with duplicate tables, a KG cycle and unknown references. Each case runs
-``tinydsm budget`` and a 0.05-minute ``tinydsm run`` in-process under a time limit.
+each name hyphenated, reserved or no identifier at all; each [world] and [memory] field
+pushed beyond its bounds; the file in other encodings, truncated, with duplicate tables, a
+KG cycle and unknown references, nested 50,000 levels deep, a number of 5,000 digits; and
+paths that are no config file (a FIFO, /dev/zero, a folder, a component over 255 bytes).
+Each case runs ``tinydsm budget`` and a 0.05-minute ``tinydsm run`` in-process under a
+time limit.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+import os
 import re
 import signal
 from dataclasses import fields
@@ -28,7 +32,7 @@ from .test_cli_errors import BUILTIN, BUILTIN_TEXT, to_toml
 
 SECONDS = 20  #: per command; a hang fails the case, not the suite
 #: A key path as the errors spell it: --config, name, im.beta, skills[2].requires[0], kg.sensors.pose.
-_KEY = re.compile(r"^tinydsm (budget|run): error: (--[a-z-]+|[A-Za-z_][\w]*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*)"
+_KEY = re.compile(r"^tinydsm (budget|run): error: (--[a-z-]+|[A-Za-z_][\w-]*(\[\d+\])?(\.[A-Za-z_-][\w-]*(\[\d+\])?)*)"
                   r"( = .+)?: \S")
 
 
@@ -75,7 +79,7 @@ def _doc_cases() -> list[tuple[str, str | None, Any]]:
             for bad in (-1.0, 0, 1e308, math.inf, -math.inf, math.nan, HUGE, -HUGE, 1e-300):
                 add(f"{key} = {bad!r}", key, acc, bad)  # in range, or refused naming it
         elif isinstance(v, str):
-            for bad in ("", "x" * 300, "bad name", "\u202eRLO"):
+            for bad in ("", "x" * 300, "bad name", "\u202eRLO", f"{v}-x", "x--y"):
                 add(f"{key} = {bad[:12]!r}", None, acc, bad)
         elif isinstance(v, list):
             add(f"{key} = []", None, acc, [])
@@ -95,7 +99,33 @@ def _doc_cases() -> list[tuple[str, str | None, Any]]:
     add("unknown step", "skills[4].steps", ("skills", 4, "steps"), ["ML", "FLY"])
     add("duplicate skill name", None, ("skills", 1, "name"), "AML")
     add("33 skills", "skills", ("skills",), [copy.deepcopy(BUILTIN["skills"][0]) for _ in range(33)])
+    # names a person chooses: every name hyphenated (a robot), two whose C identifiers are equal
+    # (a robot to the model: only generate refuses them), nesting at and past the bound
+    cases.append(("every name hyphenated", None, _renamed(BUILTIN, HYPHENATED)))
+    add("skills ML-1 and ML_1", None, ("skills",), BUILTIN["skills"] + [
+        dict(copy.deepcopy(BUILTIN["skills"][2]), name=n) for n in ("ML-1", "ML_1")])
+    add("value nested 4 deep", "im.beta", ("im", "beta"), [[[[0.1]]]])
+    nested: Any = 0.1
+    for _ in range(40):
+        nested = [nested]
+    add("value nested 41 deep", "--config", ("im", "beta"), nested)
     return cases
+
+
+#: Every name of the built-in robot, hyphenated (its KG types stay: they are the KG's words).
+HYPHENATED = {"millirobot": "milli-robot", "AML": "atomic-ml", "AMA": "atomic-ma", "ML": "move-linear",
+              "MA": "move-angular", "MS": "move-square", "pose": "pose-cam", "m1": "motor-1", "m2": "motor-2"}
+
+
+def _renamed(d: Any, names: dict[str, str], path: str = "") -> Any:
+    """``d`` with every name in ``names`` replaced: values, list items and the KG's keys."""
+    if isinstance(d, dict):
+        entity = path in ("kg.sensors", "kg.actuators")  # name = "type": rename the key only
+        return {names.get(k, k) if entity or path == "pins" else k:
+                v if entity else _renamed(v, names, f"{path}.{k}" if path else k) for k, v in d.items()}
+    if isinstance(d, list):
+        return [_renamed(v, names, path) for v in d]
+    return names.get(d, d) if isinstance(d, str) else d
 
 
 def _text_cases() -> list[tuple[str, bytes]]:
@@ -111,6 +141,12 @@ def _text_cases() -> list[tuple[str, bytes]]:
     for frac in range(1, 20):
         cut = len(raw) * frac // 20
         cases.append((f"truncated at {frac * 5} %", raw[:cut]))
+    for depth in (33, 50_000):  # past the nesting bound; 50,000 levels overflowed the parser's stack
+        cases += [(f"array nested {depth} deep", b"x = " + b"[" * depth + b"]" * depth + b"\n"),
+                  (f"inline table nested {depth} deep", b"x = " + b"{a = " * depth + b"1" + b"}" * depth + b"\n"),
+                  (f"dotted key {depth} long", b".".join([b"a"] * depth) + b" = 1\n"),
+                  (f"table header {depth} long", raw + b"\n[" + b".".join([b"a"] * depth) + b"]\n")]
+    cases.append(("number of 5,000 digits", raw.replace(b"N_init = 50.0", b"N_init = " + b"9" * 5000)))
     return cases
 
 
@@ -185,9 +221,38 @@ def test_mutated_file(cid, tmp_path, capsys):
     _check(path, tmp_path, capsys, None)
 
 
+def _special_paths(tmp_path: Path) -> dict[str, Path]:
+    """Paths that are no config file: a FIFO (its open or read blocked forever), devices (an
+    endless read), a folder, a link to /dev/zero, a component over 255 bytes."""
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    (tmp_path / "zero.toml").symlink_to("/dev/zero")
+    return {"fifo": fifo, "/dev/zero": Path("/dev/zero"), "/dev/null": Path("/dev/null"),
+            "/dev/urandom": Path("/dev/urandom"), "folder": tmp_path, "link to /dev/zero": tmp_path / "zero.toml",
+            "component of 256 bytes": tmp_path / ("x" * 256) / "robot.toml",
+            "file name of 256 bytes": tmp_path / ("x" * 251 + ".toml")}
+
+
+SPECIAL = ("fifo", "/dev/zero", "/dev/null", "/dev/urandom", "folder", "link to /dev/zero",
+           "component of 256 bytes", "file name of 256 bytes")
+
+
+@pytest.mark.parametrize("kind", SPECIAL)
+def test_a_path_that_is_no_config_file(kind, tmp_path, capsys):
+    _check(_special_paths(tmp_path)[kind], tmp_path, capsys, "--config")
+
+
+def test_the_hyphenated_robot_is_a_robot(tmp_path, capsys):
+    path = tmp_path / "robot.toml"
+    path.write_text(to_toml(_renamed(BUILTIN, HYPHENATED)))
+    assert main(["budget", "--config", str(path)]) == 0
+    assert "milli-robot" in capsys.readouterr().out
+
+
 def test_the_enumeration_covers_every_kind_of_mutation():
-    ids = " ".join(c[0] for c in DOC_CASES) + " " + " ".join(c[0] for c in TEXT_CASES)
+    ids = " ".join(c[0] for c in DOC_CASES) + " " + " ".join(c[0] for c in TEXT_CASES) + " " + " ".join(SPECIAL)
     for kind in ("delete", "wrong type", "inf", "nan", str(HUGE), "truncated", "utf-16", "duplicate",
-                 "cycle", "unknown reference", "world.", "memory."):
+                 "cycle", "unknown reference", "world.", "memory.", "hyphenated", "nested 50000 deep",
+                 "dotted key", "fifo", "/dev/zero", "256 bytes", "-x'"):
         assert kind in ids, kind
     assert len(DOC_CASES) + len(TEXT_CASES) > 300

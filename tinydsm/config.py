@@ -41,8 +41,8 @@ MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0x
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
 IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
-#: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this,
-#: about 5,000 copies of a skill, twice the built-in robot's capacity (tinydsm/scale.py).
+#: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this:
+#: some 4,900 instances of ML, nearly twice the built-in robot's capacity (tinydsm/scale.py).
 MAX_CONFIG_BYTES = 1 << 20
 _MAX_EXACT = 1 << 53  # integers beyond this have no exact double
 _Q16_LO, _Q16_HI = q16_to_float(Q16_MIN), q16_to_float(Q16_MAX)

@@ -5,8 +5,8 @@
 the budget's capacity search counts them. ``scaled_toml`` writes the same
 robot as a config file, for ``tinydsm scale``: the copies of a linear move are
 spread over 20-100 mm, so that each is a distinct skill to learn on the shared
-atomic skill. Its text is at most the loader's MAX_CONFIG_BYTES (about 5,000 copies
-of ML, twice the built-in robot's capacity), so every config it writes loads.
+atomic skill. Its text is at most the loader's MAX_CONFIG_BYTES (some 4,900 instances
+of ML, nearly twice the built-in robot's capacity), so every config it writes loads.
 """
 
 from __future__ import annotations
