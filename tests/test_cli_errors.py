@@ -517,6 +517,30 @@ def test_the_bounds_are_the_ones_the_code_uses():
     assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
 
 
+def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp_path, capsys, monkeypatch):
+    """docs/memory.md: a day's trace of the built-in robot is some 50 MB, a --detail report
+    about 1.2 KiB per skill; both well inside MAX_TRACE_BYTES and MAX_REPORT_BYTES."""
+    from tinydsm.commands.budget import MAX_TRACE_BYTES, budget_report, to_json
+    from tinydsm.config import MAX_MINUTES, load_robot
+    from tinydsm.memory.diff import MAX_REPORT_BYTES
+    from tinydsm.scale import with_copies
+
+    monkeypatch.setattr("tinydsm.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
+    assert main(["run", "--minutes", "1", "--out", str(tmp_path / "r")]) == 0
+    trace = (tmp_path / "r" / "trace.jsonl").read_text().splitlines()
+    day = len(trace) * MAX_MINUTES * (sum(map(len, trace[-10:])) / 10 + 1)  # the late rows: a full pool
+    assert 40e6 < day < 65e6 and day < MAX_TRACE_BYTES / 4, day
+
+    def detailed(robot):
+        return len(json.dumps(to_json(budget_report(robot, robot.memory, capacity_skill="ML"), detail=True),
+                              indent=2))
+
+    robot = load_robot()
+    per_skill = (detailed(with_copies(robot, "ML", 100)) - detailed(robot)) / 100
+    assert 1.0 * 1024 < per_skill < 1.4 * 1024, per_skill
+    assert 25_000 * per_skill < MAX_REPORT_BYTES / 2  # the skills a config of MAX_CONFIG_BYTES can hold
+
+
 def _nested(depth: int, kind: str) -> str:
     return {"toml array": "x = " + "[" * depth + "]" * depth,
             "toml inline table": "x = " + "{a = " * depth + "1" + "}" * depth,
