@@ -8,6 +8,7 @@ and the generated firmware share the same integers. Every error names its key
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -15,9 +16,10 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
+from .files import MAX_DEPTH, check_depth, read_input, unparsable
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
-from .naming import c_identifier
+from .naming import check_name
 from .sas import POSE_SAMPLES
 from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 
@@ -40,7 +42,9 @@ MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0x
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
 IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
-MAX_CONFIG_BYTES = 1 << 20  #: a robot config is a few KiB; this refuses /dev/zero and the like
+#: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this:
+#: some 4,900 instances of ML, nearly twice the built-in robot's capacity (tinydsm/scale.py).
+MAX_CONFIG_BYTES = 1 << 20
 _MAX_EXACT = 1 << 53  # integers beyond this have no exact double
 _Q16_LO, _Q16_HI = q16_to_float(Q16_MIN), q16_to_float(Q16_MAX)
 #: [memory] integer keys and their upper bounds: addresses and sizes are uint32 on the target.
@@ -367,7 +371,7 @@ _SKILL_KEYS_BY_KIND = {
 
 
 def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
-    name = c_identifier(t.key("name"), t.get("name", ..., (str,)))
+    name = check_name(t.key("name"), t.get("name", ..., (str,)))
     kind = t.get("kind", ..., (str,))
     if kind not in SKILL_KINDS:
         raise ConfigError(t.key("kind"), kind, f"must be one of {', '.join(SKILL_KINDS)}")
@@ -571,7 +575,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     for k in _REQUIRED_TOP:
         if k not in top.data:
             raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}")
-    name = c_identifier("name", top.get("name", ..., (str,)))
+    name = check_name("name", top.get("name", ..., (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
     for tab, keys in ((sas, ("sensors", "actuators")), (kgt, ("sensors", "actuators"))):
         for k in keys:
@@ -594,8 +598,8 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
-            c_identifier(tab.key(k), k)
-            c_identifier(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
+            check_name(tab.key(k), k)
+            check_name(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
     kgt.done()
     memory = _parse_memory(top.table("memory"))
     world = _parse_dataclass(WorldParams, top.table("world"), "world")
@@ -633,29 +637,44 @@ def _check_sequence_reach(robot: RobotConfig) -> None:
                               f"beyond the pose packet's {POSE_LIMIT_MM} mm")
 
 
+#: One component of a dotted key (``a.b.c``), bare or quoted, with the spaces around it.
+_KEY_PART = re.compile(r"\s*(?:[A-Za-z0-9_-]+|\"[^\"\n]*\"|'[^'\n]*')\s*")
+
+
+def _check_dotted_keys(key: str, path: str, text: str, words: str) -> None:
+    """Refuse a dotted key of more than MAX_DEPTH components before tomllib sees it: it
+    nests that deep, and tomllib takes time quadratic in its length (a minute for 50,000).
+    O(text): the runs of key-like pieces between dots are counted."""
+    run = 0
+    for piece in text.split("."):
+        run = run + 1 if _KEY_PART.fullmatch(piece) else 0
+        if run >= MAX_DEPTH:
+            raise ConfigError(key, path, f"nests more than {MAX_DEPTH} levels deep (a dotted key); not {words}")
+
+
 def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
-    """The TOML document at ``path`` (None: the built-in robot); UTF-8 and at most
-    MAX_CONFIG_BYTES, else a ConfigError naming ``--<what>``."""
-    key = f"--{what}"
-    try:
-        if path is None:
-            raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
-        else:
-            with open(path, "rb") as fh:
-                raw = fh.read(MAX_CONFIG_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(key, str(path), exc.strerror or "cannot be read") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(key, str(path), f"is larger than {MAX_CONFIG_BYTES >> 10} KiB; not a config")
+    """The TOML document at ``path`` (None: the built-in robot); a regular file of UTF-8
+    text, at most MAX_CONFIG_BYTES and MAX_DEPTH levels deep (tinydsm.files), else a
+    ConfigError naming ``--<what>``."""
+    key, words = f"--{what}", {"config": "a robot config", "experiment": "an experiment config"}[what]
+    if path is None:
+        raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
+    else:
+        raw = read_input(key, path, MAX_CONFIG_BYTES, words, ConfigError)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
                                           f"{exc.start}); TOML files are UTF-8") from None
+    _check_dotted_keys(key, str(path), text, words)
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(key, str(path), f"malformed TOML: {exc}") from None
+    except (RecursionError, ValueError) as exc:
+        raise unparsable(key, str(path), exc, words, ConfigError) from None
+    check_depth(key, str(path), data, words, ConfigError)
+    return data
 
 
 def load_robot(path: str | Path | None = None) -> RobotConfig:

@@ -23,6 +23,7 @@ from .common import (
     health_from,
     output_folder,
     progress,
+    read_image,
     robot_from,
     write_json,
     write_jsonl,
@@ -61,10 +62,7 @@ def run(args: argparse.Namespace) -> int:
     agent = agent_from(args, [robot])
     image = None
     if args.resume is not None:
-        try:
-            image = Path(args.resume).read_bytes()
-        except OSError as exc:
-            raise UsageError("--resume", args.resume, exc.strerror or "cannot be read") from None
+        image = read_image(args.resume, robot)
     if not 0 <= args.power_cuts <= MAX_POWER_CUTS:
         raise UsageError("--power-cuts", args.power_cuts, f"must be in [0, {MAX_POWER_CUTS}]")
     if args.power_cuts and image is not None:
