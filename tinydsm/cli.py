@@ -2,7 +2,8 @@
 
 Each subcommand lives in ``tinydsm.commands.<name>`` with ``add_arguments`` and
 ``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
-Ctrl-C becomes one line and exit 130, with nothing written (commands/common.py).
+Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
+written (commands/common.py).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import importlib
 import os
 import sys
 
-from .commands.common import INTERRUPTED
+from .commands.common import INTERRUPTED, TERMINATED, Terminated, stop_signals
 from .errors import TinyDsmError
 
 __all__ = ["main", "COMMANDS"]
@@ -37,7 +38,7 @@ DESCRIPTION = ("tinydsm models, budgets and checks the firmware of a tiny develo
                "one subcommand per experiment.")
 #: Every command's help ends with what it does with bad input and with Ctrl-C.
 EPILOG = ("A bad config or argument is refused with one line naming the key, exit status 2. "
-          "Ctrl-C stops the command with one line, exit status 130")
+          "Ctrl-C stops the command with one line, exit status 130 (SIGTERM: 143, the same way)")
 EPILOG_OUT = (", and writes nothing: the --out folder is left as it was (results are staged and "
               "moved into it only when the command completes).")
 
@@ -64,17 +65,21 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     command = "tinydsm"
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help()
-            return 2
-        command = f"tinydsm {args.command}"
-        return int(args._run(args))
+        with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help()
+                return 2
+            command = f"tinydsm {args.command}"
+            return int(args._run(args))
     except TinyDsmError as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # by now workers are terminated and staged files removed
+    except Terminated:  # by now workers are terminated and staged files removed
+        print(f"{command}: terminated; nothing written", file=sys.stderr)
+        return TERMINATED
+    except KeyboardInterrupt:
         print(f"{command}: interrupted; nothing written", file=sys.stderr)
         return INTERRUPTED
     except BrokenPipeError:  # the reader went away (`tinydsm run | head`): stop quietly

@@ -19,7 +19,7 @@ from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
 from .sas import PosePacket
 
-__all__ = ["Development", "develop", "has_masterable_skills", "Row"]
+__all__ = ["Development", "develop", "has_masterable_skills", "developable", "never_developable", "Row"]
 
 Row = dict
 
@@ -27,6 +27,23 @@ Row = dict
 def has_masterable_skills(robot: RobotConfig) -> bool:
     """False when the body cannot develop anything (e.g. a robot with no motors)."""
     return KnowledgeGraph.from_robot(robot).pool(0) != 0
+
+
+def developable(robot: RobotConfig) -> tuple[bool, ...]:
+    """Per skill, in config order: can this body ever develop it? O(skills).
+
+    A skill is never developable when the body lacks its sensors or actuators, or
+    one of its prerequisites is never developable; as ``pred`` is the transitive
+    closure, a skill is developable when every skill of {o} u pred(o) is available.
+    A skill in the pool is always developable, so E_t never counts another.
+    """
+    kg = KnowledgeGraph.from_robot(robot)
+    return tuple(not (kg.pred[i] | 1 << i) & ~kg.available for i in range(kg.n))
+
+
+def never_developable(robot: RobotConfig) -> tuple[str, ...]:
+    """The skills this body can never develop (``developable``), in config order."""
+    return tuple(s.name for s, ok in zip(robot.skills, developable(robot)) if not ok)
 
 
 def _pose(p: PosePacket) -> list[float]:

@@ -63,9 +63,11 @@ def legend_column(fig: "plt.Figure", ax_legend: "plt.Axes", handles: list, title
 
 
 def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
-                       f_threshold: float) -> "plt.Figure":
+                       f_threshold: float, developable: int | None = None) -> "plt.Figure":
     """Fig. x_A_01: motivation (top) and fitness (bottom) per skill, experience E_t on a second
-    axis, f_thr, the discoveries and any payload event; the legend in a column on the right."""
+    axis, f_thr, the discoveries and any payload event; the legend in a column on the right.
+    ``developable``: how many of the skills the body can develop (E's label says so when
+    that is fewer than all)."""
     series = development_series(rows, names)
     t = [r["t_ms"] / 60_000 for r in rows]
     fig = plt.figure(figsize=(12.5, 7))
@@ -91,6 +93,9 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
             for ax in (ax_m, ax_f):
                 ax.axvline(tt, color="tab:orange", ls="--", lw=1)
             ax_f.plot(tt, 0.02, marker="D", color="tab:orange", ms=8, mec="k", zorder=5)
+    # a body that lacks what some skills need: E_t can reach only the developable ones
+    some = "" if developable is None or developable >= len(names) else \
+        f"; {developable} of {len(names)} skills developable"
     for ax in (ax_m, ax_f):
         ax2 = ax.twinx()
         ax2.step(t, [r["E"] for r in rows], where="post", color="k", ls=":", lw=1.2)
@@ -98,7 +103,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         ax2.set_ylim(0, max(len(names), 1) + 0.5)
     ax_f.axhline(f_threshold, color="grey", ls="--", lw=0.8)
     handles += [
-        Line2D([], [], color="k", ls=":", lw=1.2, label="experience E_t (right axis)"),
+        Line2D([], [], color="k", ls=":", lw=1.2, label=f"experience E_t (right axis{some})"),
         Line2D([], [], color="grey", ls="--", lw=0.8, label=f"f_thr = {f_threshold:.3g}"),
         Line2D([], [], color="w", marker="D", mfc="0.6", mec="k", ms=7,
                label="discovery (in the skill's colour)"),
@@ -118,9 +123,9 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
 
 
 def plot_development(rows: Sequence[dict], names: Sequence[str], path: Path, title: str,
-                     f_threshold: float) -> None:
+                     f_threshold: float, developable: int | None = None) -> None:
     """Draw development_figure and write it to ``path``."""
-    save_figure(development_figure(rows, names, title, f_threshold), path)
+    save_figure(development_figure(rows, names, title, f_threshold, developable), path)
 
 
 def annotate_apart(ax: "plt.Axes", labels: Sequence[str], xs: Sequence[float], ys: Sequence[float],

@@ -1,4 +1,10 @@
-"""The run summary: when each skill was discovered and first reached f_thr, and where it ended."""
+"""The run summary: when each skill was discovered and first reached f_thr, and where it ended.
+
+The experience E (Appendix B) is reported over every skill of the KG and, beside it,
+over the skills this body can develop (tinydsm.development.developable): a skill whose
+sensor or actuator the body lacks never enters the pool, so E over all of them cannot
+reach its total. For a body that can develop every skill the two are one figure.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +15,7 @@ from .config import RobotConfig
 from .fixed import q16_to_float
 from .metrics import DEFAULT_HEALTH, RunMetrics
 
-__all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary", "fixed"]
+__all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary", "experience_text", "fixed"]
 
 
 def fixed(value: float, digits: int = 3) -> str:
@@ -25,6 +31,7 @@ class SkillSummary:
     learned_min: float | None  #: first time f >= f_threshold
     final_fitness: float
     executions: int
+    developable: bool = True  #: the body has what the skill and its prerequisites need
 
 
 @dataclass(frozen=True)
@@ -39,16 +46,24 @@ class RunSummary:
     metrics: RunMetrics
     health: str = DEFAULT_HEALTH  #: the skills H and N_max range over (metrics.HEALTH_SCOPES)
 
+    @property
+    def developable_skills(self) -> int:
+        """The denominator of E over the developable skills (E itself never counts another)."""
+        return sum(k.developable for k in self.skills)
+
     def to_json(self) -> dict:
         d = asdict(self)
         d["metrics"]["im_score"] = self.metrics.score
+        d["developable_skills"] = self.developable_skills
         return d
 
 
 def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: float,
               health: str = DEFAULT_HEALTH) -> RunSummary:
+    from .development import developable
+
     out = []
-    for spec in robot.skills:
+    for spec, can in zip(robot.skills, developable(robot)):
         thr = q16_to_float(spec.f_threshold)
         disc = learned = None
         final, count = 0.0, 0
@@ -62,10 +77,20 @@ def summarise(robot: RobotConfig, rows: Sequence[dict], *, seed: int, minutes: f
                 learned = r["t_ms"] / 60_000
             final = s["f"]
             count += r["selected"] == spec.name
-        out.append(SkillSummary(spec.name, disc, learned, final, count))
+        out.append(SkillSummary(spec.name, disc, learned, final, count, can))
     learner = robot.learner.kind
     return RunSummary(robot.name, learner, seed, minutes, len(rows), rows[-1]["E"] if rows else 0,
                       tuple(out), RunMetrics.from_rows(rows, minutes * 60_000), health)
+
+
+def experience_text(s: RunSummary) -> str:
+    """``E/total``, and beside it E over the developable skills when the body lacks what some need."""
+    text = f"{s.final_experience}/{len(s.skills)}"
+    never = [k.name for k in s.skills if not k.developable]
+    if never:
+        text += (f" ({s.final_experience}/{s.developable_skills} of the developable skills; "
+                 f"the body can never develop {', '.join(never)})")
+    return text
 
 
 def _minutes(v: float | None) -> str:
@@ -82,7 +107,7 @@ def format_summary(s: RunSummary) -> str:
         lines.append(f"{k.name:<8}{_minutes(k.discovered_min):>14}{_minutes(k.learned_min):>16}"
                      f"{fixed(k.final_fitness):>10}{k.executions:>7}")
     m = s.metrics
-    lines.append(f"experience E = {s.final_experience}/{len(s.skills)}; mean fitness {fixed(m.final_mean_fitness)}; "
+    lines.append(f"experience E = {experience_text(s)}; mean fitness {fixed(m.final_mean_fitness)}; "
                  f"time-averaged f {fixed(m.f_bar)}, H {fixed(m.h_bar)}, Nmax {fixed(m.nmax_bar, 2)}, "
                  f"IM Score {fixed(m.score)}"
                  + (" (Nmax over the pool, H over the skills discovered so far)" if s.health == "pool" else ""))

@@ -31,4 +31,4 @@ def test_sweep_help_lists_the_six_configurations(capsys):
 @pytest.mark.parametrize("command", [c for c in COMMANDS if c != "budget"])
 def test_help_says_what_ctrl_c_leaves(command, capsys):
     text = " ".join(_help(capsys, command).split())
-    assert "exit status 130, and writes nothing" in text
+    assert "exit status 130 (SIGTERM: 143, the same way), and writes nothing" in text

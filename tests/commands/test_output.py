@@ -29,5 +29,5 @@ def test_a_failure_after_some_files_were_written_leaves_out_as_it_was(tmp_path, 
 def test_a_command_that_writes_nothing_creates_no_folder(tmp_path, capsys):
     # MS is not discovered within 0.05 minutes: square reports it and writes nothing
     assert main(["square", "--minutes", "0.05", "--out", str(tmp_path / "s")]) == 1
-    assert "was not discovered" in capsys.readouterr().out
+    assert "was not discovered" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []

@@ -111,17 +111,10 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
 
 
 def never_developable(robot: "RobotConfig") -> tuple[str, ...]:
-    """The skills this body can never develop, in config order. O(skills).
+    """The skills this body can never develop, in config order (tinydsm.development). O(skills)."""
+    from ..development import never_developable as never
 
-    A skill is never developable when the body lacks its sensors or actuators,
-    or one of its prerequisites is never developable; as ``pred`` is the
-    transitive closure, that is: not every skill of {o} u pred(o) is available.
-    """
-    from ..kg import KnowledgeGraph
-
-    kg = KnowledgeGraph.from_robot(robot)
-    return tuple(name for i, name in enumerate(kg.names)
-                 if (kg.pred[i] | 1 << i) & ~kg.available)
+    return never(robot)
 
 
 def read_trace(path: str) -> list[dict[str, Any]]:

@@ -6,13 +6,18 @@ Two mechanisms every command that writes results uses, defined here once:
   moved into it only when the command completes, so a refused input, an error or
   an interrupt (Ctrl-C) leaves ``--out`` exactly as it was: nothing is written.
 - ``run_all``: the runs of an experiment across worker processes that ignore
-  SIGINT; on Ctrl-C the parent terminates and joins them, so none is orphaned and
-  a second Ctrl-C cannot deadlock them. The CLI then exits 130 with one line.
+  SIGINT; on Ctrl-C or SIGTERM the parent terminates and joins them, so none is
+  orphaned and a second signal cannot deadlock them.
+- ``stop_signals``: the CLI's handlers of Ctrl-C (KeyboardInterrupt) and SIGTERM
+  (``Terminated``, a KeyboardInterrupt), so that both stop a command the same way;
+  from the first one on, further ones are ignored while the process cleans up. The
+  CLI then exits 130 or 143 with one line.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import multiprocessing
 import os
@@ -27,17 +32,20 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from tqdm import tqdm
 
-from ..config import LEARNER_KINDS, MAX_MINUTES, RobotConfig, check_minutes, load_robot
+from ..config import LEARNER_KINDS, MAX_MINUTES, ExperimentConfig, RobotConfig, check_minutes, load_robot
 from ..errors import ConfigError, UsageError
 from ..metrics import HEALTH_SCOPES
 
 __all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
-           "INTERRUPTED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
+           "check_steps", "stop_signals", "Terminated", "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS",
+           "SEED_LIMIT"]
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT), as shells report it.
 INTERRUPTED = 130
+#: Exit status of a command stopped by SIGTERM (128 + SIGTERM).
+TERMINATED = 143
 #: Upper bounds of the count arguments: far beyond any experiment, short of a hang.
 MAX_RUNS = 100_000
 MAX_WORKERS = 256
@@ -138,26 +146,73 @@ def progress(total: float, desc: str, unit: str = "min") -> tqdm:
                 bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
 
 
-def _ignore_sigint() -> None:
-    """From the first Ctrl-C on, the process only cleans up and exits: further ones are ignored."""
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread as Ctrl-C raises KeyboardInterrupt: every clean-up
+    written for Ctrl-C (staged files, worker processes) runs for it too."""
+
+
+#: The signals that stop a command: Ctrl-C and SIGTERM (`kill`, a service manager, a CI timeout).
+_STOPS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _ignore_stops() -> None:
+    """From the first stop signal on, the process only cleans up and exits: further ones are ignored."""
     try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        for sig in _STOPS:
+            signal.signal(sig, signal.SIG_IGN)
     except ValueError:  # not the main thread: nothing to protect
         pass
 
 
+def _stop(signum: int, _frame: object) -> None:
+    _ignore_stops()
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
 @contextmanager
-def _sigint_deferred() -> Iterator[None]:
-    """Ignore Ctrl-C for the duration (main thread only), then restore the handler."""
+def stop_signals() -> Iterator[None]:
+    """For the duration, Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated, once: the
+    first of either ignores both from then on (main thread only; elsewhere a no-op).
+
+    The old handlers come back only when no signal came: a process that was stopped
+    exits ignoring them, so a second Ctrl-C during interpreter shutdown cannot kill it
+    with a traceback or a signal status.
+    """
     try:
-        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        old = {sig: signal.signal(sig, _stop) for sig in _STOPS}
+    except ValueError:
+        yield
+        return
+    stopped = False
+    try:
+        yield
+    except KeyboardInterrupt:
+        stopped = True
+        _ignore_stops()
+        raise
+    finally:
+        if not stopped:
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+
+
+@contextmanager
+def _stops_ignored() -> Iterator[None]:
+    """Ignore Ctrl-C and SIGTERM for the duration (main thread only), then restore the handlers:
+    work that must not be split (moving staged files into place) completes."""
+    try:
+        old = {sig: signal.signal(sig, signal.SIG_IGN) for sig in _STOPS}
     except ValueError:
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
+_sigint_deferred = _stops_ignored  # the name tinydsm.commands.generate imports
 
 
 @contextmanager
@@ -166,17 +221,21 @@ def output_folder(path: str) -> Iterator[Path]:
 
     ``path`` is checked up front (a UsageError, nothing created): it must not be
     empty or a file, and its nearest existing folder must be writable (the staging
-    folder, ``.<name>.*.partial``, is made there). On any exception, Ctrl-C
-    included, the staging folder is removed and ``path`` is left as it was.
+    folder, ``.<name>.*.partial``, is made there). On any exception, Ctrl-C and
+    SIGTERM included, the staging folder is removed and ``path`` is left as it was.
+    The move is all or nothing too (``_install``).
     """
     if not path:
         raise UsageError("--out", path, "must name a folder")
     out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise UsageError("--out", path, "exists and is not a folder")
-    anchor = out.absolute()
-    while not anchor.exists():
-        anchor = anchor.parent
+    try:
+        if out.exists() and not out.is_dir():
+            raise UsageError("--out", path, "exists and is not a folder")
+        anchor = out.absolute()
+        while not anchor.exists():
+            anchor = anchor.parent
+    except OSError as exc:  # a folder on the way the user may not search (no x permission)
+        raise UsageError("--out", path, f"cannot be looked up: {exc.strerror or exc}") from None
     if not anchor.is_dir():
         raise UsageError("--out", path, f"{anchor} is a file, not a folder")
     try:
@@ -187,18 +246,60 @@ def output_folder(path: str) -> Iterator[Path]:
         yield stage
         if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
             return
-        with _sigint_deferred():  # the command has completed: a Ctrl-C now must not split the move
-            try:
-                out.mkdir(parents=True, exist_ok=True)
-                for f in sorted(stage.iterdir()):
-                    os.replace(f, out / f.name)
-            except OSError as exc:
-                raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}") from None
+        with _stops_ignored():  # the command has completed: a signal now must not split the move
+            _install(stage, out, path)
     except KeyboardInterrupt:
-        _ignore_sigint()
+        _ignore_stops()
         raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+#: Inside the staging folder: what the move replaced, kept until the move has completed.
+_REPLACED = ".replaced"
+
+
+def _install(stage: Path, out: Path, path: str) -> None:
+    """Move every staged entry into ``out``, all or nothing.
+
+    An entry whose place holds another kind (a folder where a file goes) is refused
+    before anything moves. Each replaced entry is first moved aside into the stage,
+    so that a failure midway moves everything back. O(entries).
+    """
+    names = sorted(f.name for f in stage.iterdir())
+    for name in names:
+        there = out / name
+        if there.is_dir() and not there.is_symlink() and not (stage / name).is_dir():
+            raise UsageError("--out", path, f"{there} is a folder where the file {name} goes; nothing written")
+    aside = stage / _REPLACED
+    made = [d for d in (out, *out.parents) if not d.exists()]  # leaf first: removed again on failure
+    moved: list[str] = []
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        aside.mkdir()
+        for name in names:
+            if os.path.lexists(out / name):
+                os.replace(out / name, aside / name)
+            os.replace(stage / name, out / name)
+            moved.append(name)
+    except OSError as exc:
+        for name in reversed(moved):  # undo: the new entries back into the stage, the old ones back
+            os.replace(out / name, stage / name)
+        for old in aside.iterdir() if aside.exists() else ():
+            os.replace(old, out / old.name)
+        for d in made:
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}; nothing written") from None
+
+
+def _worker_init() -> None:
+    """A worker ignores Ctrl-C (the parent stops it) and dies at once by SIGTERM (the parent's
+    ``terminate``), with no handler inherited from the parent. It is forked with both signals
+    blocked, so that none can reach it before this."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOPS)
 
 
 class _PoolExecutor(Executor):
@@ -206,8 +307,16 @@ class _PoolExecutor(Executor):
     ignore SIGINT and which can be terminated (ProcessPoolExecutor cannot, in 3.11)."""
 
     def __init__(self, workers: int) -> None:
-        self._pool = multiprocessing.get_context().Pool(workers, initializer=signal.signal,
-                                                       initargs=(signal.SIGINT, signal.SIG_IGN))
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)  # the pool's threads keep this mask
+        try:
+            self._pool = multiprocessing.get_context().Pool(workers, initializer=_worker_init)
+        finally:
+            try:  # a signal that came meanwhile is raised here, by its handler
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            except BaseException:
+                if hasattr(self, "_pool"):
+                    self.terminate()
+                raise
 
     def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
         fut: Future = Future()
@@ -229,8 +338,8 @@ class _PoolExecutor(Executor):
 def run_all(jobs: Sequence, workers: int | None, desc: str) -> list:
     """Run ``jobs`` (tinydsm.experiments.Job) with a progress bar; records in job order.
 
-    Several workers: a pool of processes that ignore SIGINT. On Ctrl-C or any
-    error the pool is terminated and joined before the exception goes on.
+    Several workers: a pool of processes that ignore SIGINT. On Ctrl-C, SIGTERM or
+    any error the pool is terminated and joined before the exception goes on.
     """
     from ..experiments import default_workers, run_jobs
 
@@ -243,7 +352,7 @@ def run_all(jobs: Sequence, workers: int | None, desc: str) -> list:
             records = run_jobs(jobs, n, on_done=lambda: bar.update(1), executor=pool)
         except BaseException as exc:
             if isinstance(exc, KeyboardInterrupt):
-                _ignore_sigint()
+                _ignore_stops()
             pool.terminate()
             raise
         pool.shutdown()
@@ -292,12 +401,21 @@ def check_counts(args: argparse.Namespace) -> None:
                 raise UsageError(flag, v, f"must be at most {hi}")
     if getattr(args, "minutes", None) is not None:
         check_minutes("--minutes", args.minutes)
+        check_steps("--minutes", args.minutes)
     seed = getattr(args, "seed", None)
     if seed is not None and not 0 <= seed < SEED_LIMIT:
         raise UsageError("--seed", seed, "must be in [0, 2**64)")
     first = getattr(args, "first_seed", None)
     if first is not None and first + args.seeds > SEED_LIMIT:
         raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
+
+
+def check_steps(key: str, minutes: float) -> None:
+    """A run of ``minutes`` has a step: its span (ExperimentConfig.duration_ms) is at least 1 ms.
+    A run with none measures nothing, so every command that runs one refuses it."""
+    if ExperimentConfig(minutes=minutes).duration_ms < 1:
+        error = UsageError if key.startswith("--") else ConfigError
+        raise error(key, minutes, "is under a millisecond of simulated time: the run would have no step")
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:

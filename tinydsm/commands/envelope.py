@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import ExperimentConfig, RobotConfig
-from ..development import has_masterable_skills
+from ..development import has_masterable_skills, never_developable
 from ..errors import ConfigError, UsageError
 from ..experiments import Job, RunRecord
 from ..fixed import q16_to_float
@@ -166,21 +166,27 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
     """The figures, the table, the heatmap and the summary, into the staged folder."""
     names = [k.name for k in base.skills]
     thresholds = {k.name: q16_to_float(k.f_threshold) for k in base.skills}
-    results = [_setting_figures(s, [r for r in records if r.label == s.label], names, thresholds, args.minutes)
+    never = never_developable(base)  # the settings change the world, never the body's SAS
+    goal = [n for n in names if n not in never]
+    results = [_setting_figures(s, [r for r in records if r.label == s.label], names, thresholds, args.minutes, goal)
                for s in settings]
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                      "early_min": EARLY_MIN, "skills": names, "settings": results})
+                                      "early_min": EARLY_MIN, "skills": names, "never_developable": list(never),
+                                      "settings": results})
     _plot(results, names, args, out / "envelope.png")
     md = _table(results, names, args.minutes)
+    skills = (f"{len(goal)}: every skill of the KG" if not never else
+              f"{len(goal)}, the skills this body can develop ({', '.join(never)} never can: it lacks what "
+              "they need)")
     (out / "summary.md").write_text(
         f"# The development envelope\n\n`tinydsm envelope {seeds_flag(args)} --minutes {args.minutes:g}"
         + (f" --config {args.config}" if args.config else "")
         + ("" if args.params == ",".join(GROUPS) else f" --params {args.params}") + "`\n\n"
         f"{md}\n\n"
         "A run completes development when its experience E_t reaches "
-        f"{len(names)}: every skill of the KG in the pool and at its f_threshold after the same interaction "
+        f"{skills} in the pool and at its f_threshold after the same interaction "
         "(the paper's \"experience toggling to 5\", Sec. V-A). The time is the end of that interaction. "
-        f"by {EARLY_MIN:g} / by {args.minutes:g}: the share of seeds complete by then. median: over every seed, "
+        f"{_by_text(args.minutes)}: the share of seeds complete by then. median: over every seed, "
         "a seed that never completed counting as later than any (\"—\" when half never did). "
         "all skills reached: the share of seeds in which every skill reached f_thr at least once, not necessarily "
         "together. held: the share of time a skill stayed at f_thr after first reaching it, mean over the "
@@ -189,20 +195,33 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
     print(md)
 
 
+def _early(minutes: float) -> bool:
+    """Whether the table has a column "by EARLY_MIN" beside "by the run's end": only when the
+    run lasts longer (at EARLY_MIN or less the two are one column)."""
+    return minutes > EARLY_MIN
+
+
+def _by_text(minutes: float) -> str:
+    return f"by {EARLY_MIN:g} / by {minutes:g}" if _early(minutes) else f"by {minutes:g}"
+
+
 def _setting_figures(s: Setting, runs: list[RunRecord], names: list[str], thresholds: dict[str, float],
-                     minutes: float) -> dict:
-    done = [completion_min(r.t_min, r.experience, len(names)) for r in runs]
-    every = [reached_all_min(r.learned_min) for r in runs]
+                     minutes: float, goal: list[str]) -> dict:
+    """A setting's figures; ``goal``: the skills that make development complete, those the body
+    can develop (E_t never counts another)."""
+    done = [completion_min(r.t_min, r.experience, len(goal)) for r in runs]
+    every = [reached_all_min({n: r.learned_min[n] for n in goal}) for r in runs]
     held = {n: [h for r in runs if (h := held_share(r.t_min, r.fitness[n], thresholds[n], minutes)) is not None]
             for n in names}
     share = lambda xs: sum(xs) / len(xs)  # noqa: E731
     return {
         "label": s.label, "group": s.group, "world": dict(s.world), "robot": dict(s.robot),
-        "complete_by_early": share([t is not None and t <= EARLY_MIN for t in done]),
+        # None when the run ends before EARLY_MIN: a seed may complete after the run's end
+        "complete_by_early": share([t is not None and t <= EARLY_MIN for t in done]) if minutes >= EARLY_MIN else None,
         "complete_by_end": share([t is not None and t <= minutes for t in done]),
         "median_min": censored_median(done),
         "every_skill_reached": share([t is not None for t in every]),
-        "complete_at_end": share([r.experience[-1] >= len(names) for r in runs]),
+        "complete_at_end": share([bool(r.experience) and r.experience[-1] >= len(goal) for r in runs]),
         "regressions_per_run": share([sum(e.startswith("regressed:") for _, e in r.events) for r in runs]),
         "skills": {n: {"reached": share([r.learned_min[n] is not None for r in runs]),
                        "held": float(np.mean(held[n])) if held[n] else None} for n in names},
@@ -214,28 +233,34 @@ def _table(results: list[dict], names: list[str], minutes: float) -> str:
     rows = []
     for d in results:
         held = " · ".join("—" if d["skills"][n]["held"] is None else f"{d['skills'][n]['held']:.2f}" for n in names)
-        rows.append([d["label"], f"{d['complete_by_early']:.1f}", f"{d['complete_by_end']:.1f}",
+        early = [f"{d['complete_by_early']:.1f}"] if _early(minutes) else []
+        rows.append([d["label"], *early, f"{d['complete_by_end']:.1f}",
                      fmt_min(d["median_min"]), f"{d['every_skill_reached']:.1f}", f"{d['complete_at_end']:.1f}",
                      held, f"{d['regressions_per_run']:.0f}"])
-    return markdown_table(["setting", f"by {EARLY_MIN:g} min", f"by {minutes:g} min", "median min",
+    return markdown_table(["setting", *_share_columns(minutes), "median min",
                            "all skills reached", "complete at end", f"held ({' · '.join(names)})", "regressions"], rows)
+
+
+def _share_columns(minutes: float) -> list[str]:
+    return ([f"by {EARLY_MIN:g} min"] if _early(minutes) else []) + [f"by {minutes:g} min"]
 
 
 def _plot(results: list[dict], names: list[str], args: argparse.Namespace, path) -> None:
     """Three panels sharing the settings' rows: shares complete, the median time, the held shares."""
     n = len(results)
     labels = [d["label"] for d in results]
-    shares = np.array([[d["complete_by_early"], d["complete_by_end"]] for d in results])
+    shares = np.array([([d["complete_by_early"]] if _early(args.minutes) else []) + [d["complete_by_end"]]
+                       for d in results])
     median = np.array([[np.nan if d["median_min"] is None else d["median_min"]] for d in results])
     held = np.array([[np.nan if d["skills"][k]["held"] is None else d["skills"][k]["held"] for k in names]
                      for d in results])
     fig, axes = plt.subplots(1, 3, figsize=(11, 0.34 * n + 2.2), sharey=True,
-                             gridspec_kw={"width_ratios": [2, 1, len(names)]})
+                             gridspec_kw={"width_ratios": [shares.shape[1], 1, len(names)]})
     # grey: no value (never completed, never reached)
     cmap_share = plt.get_cmap("RdYlGn").with_extremes(bad="0.85")
     cmap_time = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
     panels = (
-        (axes[0], shares, cmap_share, (0, 1), [f"by {EARLY_MIN:g} min", f"by {args.minutes:g} min"],
+        (axes[0], shares, cmap_share, (0, 1), _share_columns(args.minutes),
          "share of seeds complete", lambda v: f"{v:.1f}"),
         (axes[1], median, cmap_time, (0, args.minutes), ["median"], "minutes to complete",
          lambda v: f"{v:.1f}"),

@@ -19,6 +19,7 @@ from .common import (
     add_out,
     agent_from,
     check_counts,
+    check_steps,
     health_from,
     output_folder,
     progress,
@@ -50,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     check_counts(args)
     robot = robot_from(args)
     experiment = load_experiment(args.experiment, minutes=args.minutes, seed=args.seed, health=health_from(args))
+    check_steps("--minutes" if args.minutes is not None else "minutes", experiment.minutes)
     if not has_masterable_skills(robot):
         print(f"tinydsm run: robot {robot.name} has no masterable skills (its skill pool is empty)")
         return 0
@@ -72,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         write_json(stage / "summary.json", summary.to_json())
         plot_development(rows, [s.name for s in robot.skills], stage / "development.png",
                          f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}",
-                         f_threshold=q16_to_float(robot.im.f_threshold))
+                         f_threshold=q16_to_float(robot.im.f_threshold), developable=summary.developable_skills)
     print(format_summary(summary))
     print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}, {out / 'image.bin'}")
     return 0

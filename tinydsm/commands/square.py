@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 import numpy as np
 
@@ -84,8 +85,9 @@ def run(args: argparse.Namespace) -> int:
         agent, world = dev.agent, dev.world
         i = agent.kg.names.index(name)
         if agent.slots[i] is None:
-            print(f"tinydsm square: {name} was not discovered within {args.minutes:g} simulated minutes")
-            return 1  # nothing staged: nothing written
+            print(f"tinydsm square: {name} was not discovered within {args.minutes:g} simulated minutes; "
+                  "nothing written", file=sys.stderr)
+            return 1  # a result, not bad input; nothing staged: nothing written
         runs = []
         for k in range(args.runs):
             world.reset_if_near_wall()
