@@ -26,11 +26,13 @@ def test_a_plan_that_fits_prints_the_table_and_exits_0():
     assert "Total" in text and "Headroom" in text and "Capacity" in text and "ML" in text
 
 
-def test_over_budget_is_refused_with_exit_2_and_the_last_line_names_the_region():
+def test_over_budget_is_refused_with_exit_2_and_one_line_on_stderr_names_the_region():
     report = budget_report(robot(), MemoryConfig(), budget=800)
-    out = io.StringIO()
-    assert emit(report, as_json=False, out=out) == 2
-    assert out.getvalue().splitlines()[-1].startswith("Does not fit: region ")
+    out, err = io.StringIO(), io.StringIO()
+    assert emit(report, as_json=False, out=out, err=err) == 2
+    assert "Total" in out.getvalue() and "does not fit" not in out.getvalue().lower()
+    assert err.getvalue().startswith("tinydsm budget: error: does not fit: region ")
+    assert err.getvalue().count("\n") == 1
 
 
 def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
@@ -56,14 +58,14 @@ def test_a_budget_that_is_not_positive_is_a_budget_error(budget):
     assert info.value.key == "--budget"
 
 
-def test_a_budget_below_the_startup_is_reported_in_full_before_the_line_naming_it():
+def test_a_budget_below_the_startup_is_reported_in_full_and_the_line_naming_it_goes_to_stderr():
     report = budget_report(robot(), MemoryConfig(), budget=200)
-    out = io.StringIO()
-    assert emit(report, as_json=False, out=out) == 2
+    out, err = io.StringIO(), io.StringIO()
+    assert emit(report, as_json=False, out=out, err=err) == 2
     lines = out.getvalue().splitlines()
     assert lines[0].startswith("RAM budget") and any(x.startswith("Total") for x in lines)
-    assert lines[-1].startswith("Does not fit: region Agent ")
-    assert lines[-1].endswith(f"(the startup allocations alone need {report.startup_bytes:,} B)")
+    assert err.getvalue().startswith("tinydsm budget: error: does not fit: region Agent ")
+    assert err.getvalue().endswith(f"(the startup allocations alone need {report.startup_bytes:,} B)\n")
 
 
 # --- end to end, through the CLI (needs tinydsm.config and tinydsm.agent) ------------------
@@ -88,7 +90,7 @@ def test_cli_budget_too_small_for_the_config_exits_2_naming_the_region(capsys):
     assert main(["budget", "--json"]) == 0
     total = json.loads(capsys.readouterr().out)["total_bytes"]
     assert main(["budget", "--budget", str(total - 1)]) == 2
-    assert capsys.readouterr().out.splitlines()[-1].startswith("Does not fit: region ")
+    assert capsys.readouterr().err.startswith("tinydsm budget: error: does not fit: region ")
 
 
 def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
@@ -96,8 +98,25 @@ def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
     captured = capsys.readouterr()
     lines = captured.out.splitlines()
     assert lines[0].startswith("RAM budget of robot millirobot") and "Headroom" in captured.out
-    assert lines[-1].startswith("Does not fit: region ") and "startup allocations" in lines[-1]
-    assert captured.err == ""
+    assert "does not fit" not in captured.out.lower()  # the report on stdout, the refusal on stderr
+    assert captured.err.startswith("tinydsm budget: error: does not fit: region ")
+    assert "startup allocations" in captured.err and captured.err.count("\n") == 1
+
+
+def test_cli_budget_100_refuses_on_stderr_in_table_and_json_alike(capsys):
+    for argv in (["budget", "--budget", "100"], ["budget", "--budget", "100", "--json"]):
+        assert main(argv) == 2
+        captured = capsys.readouterr()
+        assert captured.err.splitlines() == [captured.err.strip()] and "does not fit: region" in captured.err
+        assert "100 B budget" in captured.err and "does not fit" not in captured.out.lower()
+
+
+def test_cli_target_of_a_robot_with_no_masterable_skill_is_one_line_exit_2(capsys):
+    # refused before the image is built (no toolchain needed): no step to measure cycles on
+    assert main(["budget", "--target", "--config", "examples/no-motors.toml"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1
+    assert "--target" in captured.err and "no masterable skills" in captured.err
 
 
 def test_cli_bad_settings_exit_2_with_one_line(capsys):

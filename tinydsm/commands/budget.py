@@ -10,7 +10,8 @@ the Cortex-M0+ image of the config (flash and static RAM from its ELF, the DSM
 image's static array checked equal to the report's total, and from a short
 replayed run in the emulator the cycles per step of each selected skill and the
 stack's high-water mark). Exit 0 when the plan fits; a budget too small for the config is refused with exit 2 after the
-report (its last line names the region that overflows), as are bad settings.
+report (one line on stderr names the region that overflows), as are bad settings, and ``--target`` for a robot
+that has no step to measure (no masterable skill).
 """
 
 from __future__ import annotations
@@ -271,23 +272,25 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
          err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
-    Over budget, the whole report is printed and then a line naming the region
-    that does not fit: the table's last line, or on stderr with --json so that
-    stdout stays pure JSON.
+    Over budget, the whole report is printed and then, on stderr as every refusal,
+    one line naming the region that does not fit (the table leaves it out).
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
+    line = report.overflow_line()
     if as_json:
         data = to_json(report, detail=detail)
         data["target"] = target
         out.write(json.dumps(data, indent=2) + "\n")
-        line = report.overflow_line()
-        if line is not None:
-            err.write(f"tinydsm budget: {line}\n")
     else:
-        out.write(format_table(report, detail=detail))
+        table = format_table(report, detail=detail)
+        if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
+            table = table.removesuffix(line[0].upper() + line[1:] + "\n")
+        out.write(table)
         if target is not None:
             out.write(format_target(target))
+    if line is not None:
+        err.write(f"tinydsm budget: error: {line}\n")
     if target is not None and not target["dsm_image_equals_total"]:
         err.write(f"tinydsm budget: dsm_image is {target['dsm_image_bytes']} B in the ELF, the report's total "
                   f"{report.total_bytes} B\n")
@@ -315,8 +318,12 @@ def run(args: argparse.Namespace) -> int:
     if args.diff is not None:
         return _run_diff(args)
     from ..config import load_robot
+    from ..development import has_masterable_skills
 
     robot = load_robot(args.config)
+    if args.target and not has_masterable_skills(robot):
+        raise UsageError("--target", "on", f"robot {robot.name} has no masterable skills (its skill pool is "
+                                           "empty): the target has no step to measure")
     memory: MemoryConfig = robot.memory
     policy = args.policy or memory.policy
     changes: dict[str, object] = {"policy": policy}
