@@ -1,5 +1,12 @@
 import sys
 
-from .cli import main
+from .commands.stops import report_stop, stop_signals
 
-sys.exit(main())
+try:
+    with stop_signals():  # first, so that a signal during the imports stops the command cleanly too
+        from .cli import main
+
+        code = main()
+except KeyboardInterrupt as exc:  # came before main() took over: nothing was started
+    code = report_stop(exc, "tinydsm")
+sys.exit(code)

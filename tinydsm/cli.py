@@ -13,7 +13,7 @@ import importlib
 import os
 import sys
 
-from .commands.common import INTERRUPTED, TERMINATED, Terminated, stop_signals
+from .commands.stops import report_stop, stop_signals
 from .errors import TinyDsmError
 
 __all__ = ["main", "COMMANDS"]
@@ -62,8 +62,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_name(argv: list[str] | None = None) -> str:
+    """``tinydsm NAME`` for the subcommand of ``argv`` (default: sys.argv), before it is parsed."""
+    words = sys.argv[1:] if argv is None else argv
+    return f"tinydsm {words[0]}" if words and words[0] in COMMANDS else "tinydsm"
+
+
 def main(argv: list[str] | None = None) -> int:
-    command = "tinydsm"
+    command = command_name(argv)  # before the parser is built (it imports every command)
     try:
         with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
             parser = build_parser()
@@ -76,12 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     except TinyDsmError as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
-    except Terminated:  # by now workers are terminated and staged files removed
-        print(f"{command}: terminated; nothing written", file=sys.stderr)
-        return TERMINATED
-    except KeyboardInterrupt:
-        print(f"{command}: interrupted; nothing written", file=sys.stderr)
-        return INTERRUPTED
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: workers terminated, staged files removed
+        return report_stop(exc, command)
     except BrokenPipeError:  # the reader went away (`tinydsm run | head`): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

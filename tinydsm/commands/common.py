@@ -4,14 +4,13 @@ Two mechanisms every command that writes results uses, defined here once:
 
 - ``output_folder``: the files are staged in a hidden folder beside ``--out`` and
   moved into it only when the command completes, so a refused input, an error or
-  an interrupt (Ctrl-C) leaves ``--out`` exactly as it was: nothing is written.
+  an interrupt (Ctrl-C, SIGTERM) leaves ``--out`` exactly as it was: nothing is written.
 - ``run_all``: the runs of an experiment across worker processes that ignore
   SIGINT; on Ctrl-C or SIGTERM the parent terminates and joins them, so none is
   orphaned and a second signal cannot deadlock them.
-- ``stop_signals``: the CLI's handlers of Ctrl-C (KeyboardInterrupt) and SIGTERM
-  (``Terminated``, a KeyboardInterrupt), so that both stop a command the same way;
-  from the first one on, further ones are ignored while the process cleans up. The
-  CLI then exits 130 or 143 with one line.
+
+Both hold for SIGTERM as for Ctrl-C: the CLI raises it as ``Terminated``, a
+KeyboardInterrupt (commands/stops.py), and exits 130 or 143 with one line.
 """
 
 from __future__ import annotations
@@ -35,6 +34,8 @@ from tqdm import tqdm
 from ..config import LEARNER_KINDS, MAX_MINUTES, ExperimentConfig, RobotConfig, check_minutes, load_robot
 from ..errors import ConfigError, UsageError
 from ..metrics import HEALTH_SCOPES
+from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_signals
+from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
 
 __all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
@@ -42,10 +43,6 @@ __all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_
            "check_steps", "stop_signals", "Terminated", "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS",
            "SEED_LIMIT"]
 
-#: Exit status of a command stopped by Ctrl-C (128 + SIGINT), as shells report it.
-INTERRUPTED = 130
-#: Exit status of a command stopped by SIGTERM (128 + SIGTERM).
-TERMINATED = 143
 #: Upper bounds of the count arguments: far beyond any experiment, short of a hang.
 MAX_RUNS = 100_000
 MAX_WORKERS = 256
@@ -144,72 +141,6 @@ def progress(total: float, desc: str, unit: str = "min") -> tqdm:
     """A progress bar on a terminal, silent otherwise (CI logs, tests)."""
     return tqdm(total=total, desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
                 bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised in the main thread as Ctrl-C raises KeyboardInterrupt: every clean-up
-    written for Ctrl-C (staged files, worker processes) runs for it too."""
-
-
-#: The signals that stop a command: Ctrl-C and SIGTERM (`kill`, a service manager, a CI timeout).
-_STOPS = (signal.SIGINT, signal.SIGTERM)
-
-
-def _ignore_stops() -> None:
-    """From the first stop signal on, the process only cleans up and exits: further ones are ignored."""
-    try:
-        for sig in _STOPS:
-            signal.signal(sig, signal.SIG_IGN)
-    except ValueError:  # not the main thread: nothing to protect
-        pass
-
-
-def _stop(signum: int, _frame: object) -> None:
-    _ignore_stops()
-    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
-
-
-@contextmanager
-def stop_signals() -> Iterator[None]:
-    """For the duration, Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated, once: the
-    first of either ignores both from then on (main thread only; elsewhere a no-op).
-
-    The old handlers come back only when no signal came: a process that was stopped
-    exits ignoring them, so a second Ctrl-C during interpreter shutdown cannot kill it
-    with a traceback or a signal status.
-    """
-    try:
-        old = {sig: signal.signal(sig, _stop) for sig in _STOPS}
-    except ValueError:
-        yield
-        return
-    stopped = False
-    try:
-        yield
-    except KeyboardInterrupt:
-        stopped = True
-        _ignore_stops()
-        raise
-    finally:
-        if not stopped:
-            for sig, handler in old.items():
-                signal.signal(sig, handler)
-
-
-@contextmanager
-def _stops_ignored() -> Iterator[None]:
-    """Ignore Ctrl-C and SIGTERM for the duration (main thread only), then restore the handlers:
-    work that must not be split (moving staged files into place) completes."""
-    try:
-        old = {sig: signal.signal(sig, signal.SIG_IGN) for sig in _STOPS}
-    except ValueError:
-        yield
-        return
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
 
 
 _sigint_deferred = _stops_ignored  # the name tinydsm.commands.generate imports
