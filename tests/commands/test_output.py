@@ -31,3 +31,54 @@ def test_a_command_that_writes_nothing_creates_no_folder(tmp_path, capsys):
     assert main(["square", "--minutes", "0.05", "--out", str(tmp_path / "s")]) == 1
     assert "was not discovered" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def _snapshot(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
+
+
+def test_a_folder_where_a_file_goes_is_refused_before_any_file_is_replaced(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "--minutes", "0.05", "--out", str(out)]) == 0
+    (out / "trace.jsonl").unlink()
+    (out / "trace.jsonl").mkdir()
+    before = _snapshot(out)
+    capsys.readouterr()
+    assert main(["run", "--minutes", "0.05", "--seed", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "trace.jsonl is a folder" in err and "nothing written" in err
+    assert _snapshot(out) == before and (out / "trace.jsonl").is_dir()  # the other three kept, byte for byte
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"] and not any(
+        p.name.endswith(".partial") for p in out.iterdir())
+
+
+def test_a_move_that_fails_midway_puts_every_earlier_file_back(tmp_path, capsys, monkeypatch):
+    import os
+
+    out = tmp_path / "run"
+    assert main(["run", "--minutes", "0.05", "--out", str(out)]) == 0
+    (out / "mine.txt").write_text("kept")
+    before = _snapshot(out)
+    real, moves = os.replace, []
+
+    def failing(src, dst):
+        moves.append(dst)
+        if len(moves) == 5:  # 4 files: 2 moves each (the old one aside, the new one in); fail in the third
+            raise OSError(28, "No space left on device")
+        return real(src, dst)
+
+    monkeypatch.setattr("tinydsm.commands.common.os.replace", failing)
+    assert main(["run", "--minutes", "0.05", "--seed", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "No space left on device" in err and "nothing written" in err
+    assert _snapshot(out) == before  # the two files already replaced are the old ones again
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_a_move_that_fails_into_a_new_folder_leaves_no_folder(tmp_path, capsys, monkeypatch):
+    def failing(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr("tinydsm.commands.common.os.replace", failing)
+    assert main(["run", "--minutes", "0.05", "--out", str(tmp_path / "a" / "b")]) == 2
+    assert list(tmp_path.iterdir()) == []
