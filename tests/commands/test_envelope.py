@@ -75,13 +75,15 @@ def test_the_command_writes_its_table_heatmap_and_sane_shares(tmp_path, capsys):
     data = json.loads((out / "results.json").read_text())
     assert [s["label"] for s in data["settings"]] == [s.label for s in SETTINGS if s.group == "dead_zone"]
     for s in data["settings"]:
-        for key in ("complete_by_early", "complete_by_end", "every_skill_reached", "complete_at_end"):
+        for key in ("complete_by_end", "every_skill_reached", "complete_at_end"):
             assert 0.0 <= s[key] <= 1.0
-        assert s["complete_by_early"] <= s["every_skill_reached"]  # together implies each at its time
+        assert s["complete_by_end"] <= s["every_skill_reached"]  # together implies each at its time
+        assert s["complete_by_early"] is None  # a 0.2-minute run says nothing of 15 minutes
         assert set(s["completion_min"]) == {"1", "2"}
         assert s["median_min"] is None or 0 < s["median_min"] <= 0.2
     assert "--params dead_zone" in (out / "summary.md").read_text()
-    assert "dead_zone 20 %" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "dead_zone 20 %" in printed and "by 0.2 min" in printed and "by 15 min" not in printed
 
 
 @pytest.mark.parametrize("args, key", [
@@ -126,3 +128,38 @@ def test_the_median_group_repeats_its_bodies_with_a_median_reading():
         robot = _robot_of(load_robot(), s)
         assert robot.pose_samples == 5 and robot.world == _robot_of(load_robot(), twin).world
         assert _robot_of(load_robot(), twin).pose_samples == 1
+
+
+# --- the share columns, and completion over the developable skills ---------------------------
+
+def _figures(early: float | None) -> dict:
+    return {"label": "x", "group": "g", "complete_by_early": early, "complete_by_end": 1.0,
+            "median_min": 3.0, "every_skill_reached": 1.0, "complete_at_end": 1.0, "regressions_per_run": 0.0,
+            "skills": {"A": {"reached": 1.0, "held": 0.9}}}
+
+
+@pytest.mark.parametrize("minutes, columns", [(30.0, ["by 15 min", "by 30 min"]), (15.0, ["by 15 min"]),
+                                              (10.0, ["by 10 min"]), (15.5, ["by 15 min", "by 15.5 min"])])
+def test_the_share_columns_are_distinct_and_within_the_run(minutes, columns):
+    from tinydsm.commands.envelope import _table
+
+    header = _table([_figures(None if minutes < 15 else 0.5)], ["A"], minutes).splitlines()[0]
+    assert [c.strip() for c in header.split("|") if c.strip().startswith("by ")] == columns
+
+
+def test_a_run_completes_when_every_developable_skill_is_at_f_thr():
+    from types import SimpleNamespace
+
+    from tinydsm.commands.envelope import _setting_figures
+
+    names = ["A", "B", "CAM"]  # CAM: a skill for a camera the body lacks; E = 2 after row 2, which ends at 3
+    nan = math.nan
+    run = SimpleNamespace(seed=1, t_min=[0.0, 1.0, 2.0, 3.0], experience=[0, 1, 2, 2], events=[],
+                          learned_min={"A": 0.0, "B": 1.0, "CAM": None},
+                          fitness={"A": [0.96] * 4, "B": [0.5, 0.96, 0.96, 0.96], "CAM": [nan] * 4})
+    thresholds = dict.fromkeys(names, 0.95)
+    d = _setting_figures(SETTINGS[0], [run], names, thresholds, 30.0, ["A", "B"])
+    assert d["completion_min"] == {"1": 3.0} and d["complete_by_end"] == 1.0 and d["complete_at_end"] == 1.0
+    assert d["every_skill_reached"] == 1.0 and d["skills"]["CAM"] == {"reached": 0.0, "held": None}
+    short = _setting_figures(SETTINGS[0], [run], names, thresholds, 10.0, ["A", "B"])
+    assert short["complete_by_early"] is None  # the run ends before 15 min: unknown, not the run's share

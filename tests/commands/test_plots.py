@@ -119,3 +119,13 @@ def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
     assert main(["square", "--runs", "2", "--minutes", "8", "--out", str(tmp_path / "s")]) == 0
     texts = _legend_texts(captured["square.png"])
     assert any(t.startswith("start") for t in texts) and any("ended" in t for t in texts), texts
+
+
+def test_the_experience_label_says_how_many_skills_the_body_can_develop():
+    fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=2)
+    assert "experience E_t (right axis; 2 of 3 skills developable)" in _legend_texts(fig)
+    plots.plt.close(fig)
+    for developable in (None, 3):  # every skill developable: the label is the paper's
+        fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=developable)
+        assert "experience E_t (right axis)" in _legend_texts(fig)
+        plots.plt.close(fig)

@@ -19,3 +19,44 @@ def test_summary_of_a_one_selection_run_prints_h_as_zero(tmp_path, capsys):
     assert main(["run", "--minutes", "0.001", "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
     assert "-0.000" not in out and "H 0.000" in out and "IM Score 0.000" in out
+
+
+def test_experience_is_reported_over_the_developable_skills_beside_the_total(tmp_path, capsys):
+    import json
+
+    from tests.commands.bodies import camera_less
+    from tinydsm.cli import main
+
+    assert main(["run", "--config", str(camera_less(tmp_path)), "--minutes", "0.2", "--out", str(tmp_path / "o")]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("experience E = "))
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    e = summary["final_experience"]
+    assert line.startswith(f"experience E = {e}/7 ({e}/5 of the developable skills; "
+                           "the body can never develop AMC, MC); ")
+    assert summary["developable_skills"] == 5
+    assert {k["name"]: k["developable"] for k in summary["skills"]} == {
+        "AML": True, "AMA": True, "ML": True, "MA": True, "MS": True, "AMC": False, "MC": False}
+
+
+def test_a_body_that_can_develop_every_skill_reports_e_as_the_paper_does(tmp_path, capsys):
+    import json
+
+    from tinydsm.cli import main
+
+    assert main(["run", "--minutes", "0.05", "--out", str(tmp_path / "o")]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("experience E = "))
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert line.startswith(f"experience E = {summary['final_experience']}/5; ")
+    assert summary["developable_skills"] == 5 and all(k["developable"] for k in summary["skills"])
+
+
+def test_developable_follows_the_prerequisites_through_the_kg(tmp_path):
+    from tests.commands.bodies import camera_less
+    from tinydsm.config import load_robot
+    from tinydsm.development import developable, never_developable
+
+    robot = load_robot(str(camera_less(tmp_path)))
+    assert developable(robot) == (True, True, True, True, True, False, False)  # MC only through AMC
+    assert never_developable(robot) == ("AMC", "MC")
+    assert developable(load_robot()) == (True,) * 5
+    assert never_developable(load_robot("examples/no-motors.toml")) == ("AML", "AMA")
