@@ -198,14 +198,15 @@ def _install(stage: Path, out: Path, path: str) -> None:
     so that a failure midway moves everything back. O(entries).
     """
     names = sorted(f.name for f in stage.iterdir())
-    for name in names:
-        there = out / name
-        if there.is_dir() and not there.is_symlink() and not (stage / name).is_dir():
-            raise UsageError("--out", path, f"{there} is a folder where the file {name} goes; nothing written")
     aside = stage / _REPLACED
-    made = [d for d in (out, *out.parents) if not d.exists()]  # leaf first: removed again on failure
     moved: list[str] = []
+    made: list[Path] = []  # the folders the move made, leaf first: removed again on failure
     try:
+        for name in names:
+            there = out / name
+            if there.is_dir() and not there.is_symlink() and not (stage / name).is_dir():
+                raise UsageError("--out", path, f"{there} is a folder where the file {name} goes; nothing written")
+        made = [d for d in (out, *out.parents) if not d.exists()]
         out.mkdir(parents=True, exist_ok=True)
         aside.mkdir()
         for name in names:
@@ -214,10 +215,11 @@ def _install(stage: Path, out: Path, path: str) -> None:
             os.replace(stage / name, out / name)
             moved.append(name)
     except OSError as exc:
-        for name in reversed(moved):  # undo: the new entries back into the stage, the old ones back
-            os.replace(out / name, stage / name)
-        for old in aside.iterdir() if aside.exists() else ():
-            os.replace(old, out / old.name)
+        undo = [(out / n, stage / n) for n in reversed(moved)]  # the new entries back into the stage,
+        undo += [(old, out / old.name) for old in (aside.iterdir() if aside.exists() else ())]  # the old back
+        for src, dst in undo:
+            with contextlib.suppress(OSError):
+                os.replace(src, dst)
         for d in made:
             with contextlib.suppress(OSError):
                 d.rmdir()

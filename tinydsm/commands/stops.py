@@ -57,15 +57,16 @@ def _stop(signum: int, _frame: object) -> None:
 @contextmanager
 def stop_signals() -> Iterator[None]:
     """For the duration, Ctrl-C raises KeyboardInterrupt and SIGTERM Terminated, once: the
-    first of either ignores both from then on (main thread only; elsewhere a no-op).
+    first of either ignores both from then on (main thread only; elsewhere a no-op). A signal
+    the process was started ignoring stays ignored, as Python itself leaves SIGINT then.
 
     The old handlers come back only when no signal came: a process that was stopped
     exits ignoring them, so a second Ctrl-C during interpreter shutdown cannot kill it
     with a traceback or a signal status. (A KeyboardInterrupt raised by code, as a
     test does, restores them.)
     """
-    try:
-        old = {sig: signal.signal(sig, _stop) for sig in STOPS}
+    try:  # a signal ignored from the start (`nohup`, a shell's background job) stays ignored
+        old = {sig: signal.signal(sig, _stop) for sig in STOPS if signal.getsignal(sig) is not signal.SIG_IGN}
     except ValueError:
         yield
         return
