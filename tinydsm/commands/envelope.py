@@ -3,8 +3,8 @@
 Cheap millirobots differ from one another. Each setting changes the physical
 parameters of the world (WorldParams, one at a time or a few together) and
 develops the robot over seeds; a setting's figures are the share of seeds that
-complete development (envelope_stats.completion_min) within 15 minutes and within
-the run, and the median time to completion. Nothing of the robot's method changes, except
+complete development (envelope_stats.completion_min) within 15 minutes (for a run
+longer than that) and within the run, and the median time to completion. Nothing of the robot's method changes, except
 in the ``median`` group: bodies of the grid again, with the pose read as the median of five
 camera packets at rest (``[sas] pose_samples = 5``, a robot-side option, not the paper's).
 """
