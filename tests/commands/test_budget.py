@@ -90,7 +90,7 @@ def test_cli_budget_too_small_for_the_config_exits_2_naming_the_region(capsys):
     assert main(["budget", "--json"]) == 0
     total = json.loads(capsys.readouterr().out)["total_bytes"]
     assert main(["budget", "--budget", str(total - 1)]) == 2
-    assert capsys.readouterr().err.startswith("tinydsm budget: error: does not fit: region ")
+    assert capsys.readouterr().err.startswith(f"tinydsm budget: error: --budget = {total - 1}: does not fit: region ")
 
 
 def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
@@ -99,7 +99,7 @@ def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
     lines = captured.out.splitlines()
     assert lines[0].startswith("RAM budget of robot millirobot") and "Headroom" in captured.out
     assert "does not fit" not in captured.out.lower()  # the report on stdout, the refusal on stderr
-    assert captured.err.startswith("tinydsm budget: error: does not fit: region ")
+    assert captured.err.startswith("tinydsm budget: error: --budget = 10: does not fit: region ")
     assert "startup allocations" in captured.err and captured.err.count("\n") == 1
 
 
@@ -108,7 +108,22 @@ def test_cli_budget_100_refuses_on_stderr_in_table_and_json_alike(capsys):
         assert main(argv) == 2
         captured = capsys.readouterr()
         assert captured.err.splitlines() == [captured.err.strip()] and "does not fit: region" in captured.err
+        assert captured.err.startswith("tinydsm budget: error: --budget = 100: does not fit: region ")
         assert "100 B budget" in captured.err and "does not fit" not in captured.out.lower()
+
+
+def test_cli_a_config_over_its_own_budget_is_refused_naming_its_memory_as_run_does(tmp_path, capsys):
+    from importlib import resources
+
+    text = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(text.replace('[memory]\npolicy = "compact"', '[memory]\npolicy = "compact"\n'
+                                'sram_bytes = 16896\nsdk_reserved_bytes = 16384'))
+    assert main(["budget", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tinydsm budget: error: memory.sram_bytes = 16896: does not fit: region ")
+    assert main(["budget", "--config", str(cfg), "--sdk-reserved", "16300"]) == 2
+    assert capsys.readouterr().err.startswith("tinydsm budget: error: --sdk-reserved = 16300: does not fit: ")
 
 
 def test_cli_target_of_a_robot_with_no_masterable_skill_is_one_line_exit_2(capsys):

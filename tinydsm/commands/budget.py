@@ -269,11 +269,13 @@ def format_target(t: dict[str, Any]) -> str:
 
 
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
-         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None) -> int:
+         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None,
+         budget_key: tuple[str, object] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
     Over budget, the whole report is printed and then, on stderr as every refusal,
-    one line naming the region that does not fit (the table leaves it out).
+    one line naming the region that does not fit (the table leaves it out), after
+    ``budget_key``, the setting and value the budget comes from, when given.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
@@ -290,7 +292,7 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
         if target is not None:
             out.write(format_target(target))
     if line is not None:
-        err.write(f"tinydsm budget: error: {line}\n")
+        err.write(f"tinydsm budget: error: {line if budget_key is None else BudgetError(*budget_key, line)}\n")
     if target is not None and not target["dsm_image_equals_total"]:
         err.write(f"tinydsm budget: dsm_image is {target['dsm_image_bytes']} B in the ELF, the report's total "
                   f"{report.total_bytes} B\n")
@@ -343,4 +345,7 @@ def run(args: argparse.Namespace) -> int:
     target = None
     if args.target and report.fits:  # an image over budget is refused before it is built
         target = target_figures(dataclasses.replace(robot, memory=memory), report)
-    return emit(report, args.json, detail=args.detail, target=target)
+    budget_key = (("--budget", args.budget) if args.budget is not None else
+                  ("--sdk-reserved", args.sdk_reserved) if args.sdk_reserved is not None else
+                  ("memory.sram_bytes", memory.sram_bytes))  # as tinydsm run names an overflow
+    return emit(report, args.json, detail=args.detail, target=target, budget_key=budget_key)
