@@ -2,7 +2,8 @@
 
 Each subcommand lives in ``tinydsm.commands.<name>`` with ``add_arguments`` and
 ``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
-Ctrl-C becomes one line and exit 130, with nothing written (commands/common.py).
+Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
+written (commands/common.py).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import importlib
 import os
 import sys
 
-from .commands.common import INTERRUPTED
+from .commands.stops import report_stop, stop_signals
 from .errors import TinyDsmError
 
 __all__ = ["main", "COMMANDS"]
@@ -37,7 +38,7 @@ DESCRIPTION = ("tinydsm models, budgets and checks the firmware of a tiny develo
                "one subcommand per experiment.")
 #: Every command's help ends with what it does with bad input and with Ctrl-C.
 EPILOG = ("A bad config or argument is refused with one line naming the key, exit status 2. "
-          "Ctrl-C stops the command with one line, exit status 130")
+          "Ctrl-C stops the command with one line, exit status 130 (SIGTERM: 143, the same way)")
 EPILOG_OUT = (", and writes nothing: the --out folder is left as it was (results are staged and "
               "moved into it only when the command completes).")
 
@@ -61,22 +62,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_name(argv: list[str] | None = None) -> str:
+    """``tinydsm NAME`` for the subcommand of ``argv`` (default: sys.argv), before it is parsed."""
+    words = sys.argv[1:] if argv is None else argv
+    return f"tinydsm {words[0]}" if words and words[0] in COMMANDS else "tinydsm"
+
+
 def main(argv: list[str] | None = None) -> int:
-    command = "tinydsm"
+    command = command_name(argv)  # before the parser is built (it imports every command)
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help()
-            return 2
-        command = f"tinydsm {args.command}"
-        return int(args._run(args))
+        with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help()
+                return 2
+            command = f"tinydsm {args.command}"
+            return int(args._run(args))
     except TinyDsmError as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # by now workers are terminated and staged files removed
-        print(f"{command}: interrupted; nothing written", file=sys.stderr)
-        return INTERRUPTED
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: workers terminated, staged files removed
+        return report_stop(exc, command)
     except BrokenPipeError:  # the reader went away (`tinydsm run | head`): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

@@ -10,7 +10,8 @@ the Cortex-M0+ image of the config (flash and static RAM from its ELF, the DSM
 image's static array checked equal to the report's total, and from a short
 replayed run in the emulator the cycles per step of each selected skill and the
 stack's high-water mark). Exit 0 when the plan fits; a budget too small for the config is refused with exit 2 after the
-report (its last line names the region that overflows), as are bad settings.
+report (one line on stderr names the region that overflows), as are bad settings, and ``--target`` for a robot
+that has no step to measure (no masterable skill).
 """
 
 from __future__ import annotations
@@ -117,17 +118,10 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
 
 
 def never_developable(robot: "RobotConfig") -> tuple[str, ...]:
-    """The skills this body can never develop, in config order. O(skills).
+    """The skills this body can never develop, in config order (tinydsm.development). O(skills)."""
+    from ..development import never_developable as never
 
-    A skill is never developable when the body lacks its sensors or actuators,
-    or one of its prerequisites is never developable; as ``pred`` is the
-    transitive closure, that is: not every skill of {o} u pred(o) is available.
-    """
-    from ..kg import KnowledgeGraph
-
-    kg = KnowledgeGraph.from_robot(robot)
-    return tuple(name for i, name in enumerate(kg.names)
-                 if (kg.pred[i] | 1 << i) & ~kg.available)
+    return never(robot)
 
 
 def read_trace(path: str) -> list[dict[str, Any]]:
@@ -289,26 +283,30 @@ def format_target(t: dict[str, Any]) -> str:
 
 
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
-         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None) -> int:
+         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None,
+         budget_key: tuple[str, object] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
-    Over budget, the whole report is printed and then a line naming the region
-    that does not fit: the table's last line, or on stderr with --json so that
-    stdout stays pure JSON.
+    Over budget, the whole report is printed and then, on stderr as every refusal,
+    one line naming the region that does not fit (the table leaves it out), after
+    ``budget_key``, the setting and value the budget comes from, when given.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
+    line = report.overflow_line()
     if as_json:
         data = to_json(report, detail=detail)
         data["target"] = target
         out.write(json.dumps(data, indent=2) + "\n")
-        line = report.overflow_line()
-        if line is not None:
-            err.write(f"tinydsm budget: {line}\n")
     else:
-        out.write(format_table(report, detail=detail))
+        table = format_table(report, detail=detail)
+        if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
+            table = table.removesuffix(line[0].upper() + line[1:] + "\n")
+        out.write(table)
         if target is not None:
             out.write(format_target(target))
+    if line is not None:
+        err.write(f"tinydsm budget: error: {line if budget_key is None else BudgetError(*budget_key, line)}\n")
     if target is not None and not target["dsm_image_equals_total"]:
         err.write(f"tinydsm budget: dsm_image is {target['dsm_image_bytes']} B in the ELF, the report's total "
                   f"{report.total_bytes} B\n")
@@ -336,8 +334,12 @@ def run(args: argparse.Namespace) -> int:
     if args.diff is not None:
         return _run_diff(args)
     from ..config import load_robot
+    from ..development import has_masterable_skills
 
     robot = load_robot(args.config)
+    if args.target and not has_masterable_skills(robot):
+        raise UsageError("--target", "on", f"robot {robot.name} has no masterable skills (its skill pool is "
+                                           "empty): the target has no step to measure")
     rows = None if args.trace is None else read_trace(args.trace)  # a bad file is refused before the report
     memory: MemoryConfig = robot.memory
     policy = args.policy or memory.policy
@@ -358,4 +360,7 @@ def run(args: argparse.Namespace) -> int:
     target = None
     if args.target and report.fits:  # an image over budget is refused before it is built
         target = target_figures(dataclasses.replace(robot, memory=memory), report)
-    return emit(report, args.json, detail=args.detail, target=target)
+    budget_key = (("--budget", args.budget) if args.budget is not None else
+                  ("--sdk-reserved", args.sdk_reserved) if args.sdk_reserved is not None else
+                  ("memory.sram_bytes", memory.sram_bytes))  # as tinydsm run names an overflow
+    return emit(report, args.json, detail=args.detail, target=target, budget_key=budget_key)

@@ -20,6 +20,7 @@ from .common import (
     add_out,
     agent_from,
     check_counts,
+    check_steps,
     health_from,
     output_folder,
     progress,
@@ -56,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     check_counts(args)
     robot = robot_from(args)
     experiment = load_experiment(args.experiment, minutes=args.minutes, seed=args.seed, health=health_from(args))
+    check_steps("--minutes" if args.minutes is not None else "minutes", experiment.minutes)
     if not has_masterable_skills(robot):
         print(f"tinydsm run: robot {robot.name} has no masterable skills (its skill pool is empty)")
         return 0
@@ -82,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
             write_json(stage / "power_cuts.json", cuts.report())
         plot_development(rows, [s.name for s in robot.skills], stage / "development.png",
                          f"{robot.name}: {robot.learner.kind}, seed {experiment.seed}",
-                         f_threshold=q16_to_float(robot.im.f_threshold))
+                         f_threshold=q16_to_float(robot.im.f_threshold), developable=summary.developable_skills)
     print(format_summary(summary))
     if cuts is not None:
         print(format_cuts(cuts, rows))
