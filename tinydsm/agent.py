@@ -25,6 +25,7 @@ from . import bitset, kg as kg_mod, learners, motivation, reasoner, skills
 from . import fitness as fitness_mod
 from .config import RobotConfig, SkillSpec
 from .errors import BudgetError, ImageError
+from .image_check import check_image
 from .kg import KnowledgeGraph
 from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
 from .memory.plan import Module, Request
@@ -258,8 +259,9 @@ class Agent:
     def from_image(cls, robot: RobotConfig, image: bytes) -> "Agent":
         """The agent whose state is ``image`` (saved from ``memory.sram``) under ``robot``.
 
-        Raises ImageError unless the image has this config's size, format
-        version and plan hash. O(image + skills).
+        Raises ImageError, naming the record and field, unless the image has this
+        config's size, format version and plan hash and passes ``check_image``
+        (tinydsm/image_check.py: every rule docs/image.md lists). O(image + records log records).
         """
         agent = cls.__new__(cls)
         agent._attach(robot)
@@ -274,6 +276,7 @@ class Agent:
                 raise ImageError(f"image.{name}", f"{header.get(name):#x}",
                                  f"expected {value:#x}: the image was not written under this config")
         agent.memory.restore(image)
+        check_image(agent)
         created = bitset.load(agent.state, "created")
         for i in agent.kg.members(created):
             agent._adopt(i)

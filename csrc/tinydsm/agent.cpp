@@ -3,6 +3,7 @@
 #include "tinydsm/bitset.hpp"
 #include "tinydsm/fitness.hpp"
 #include "tinydsm/fixed.hpp"
+#include "tinydsm/image_check.hpp"
 #include "tinydsm/learners/annealing.hpp"
 #include "tinydsm/learners/qlearning.hpp"
 #include "tinydsm/learners/random.hpp"
@@ -88,7 +89,6 @@ private:
         const uint32_t offset = load_u32a(handle(i) + f);
         return placed(offset, size) ? at(offset) : nullptr;
     }
-    StepError slot(uint32_t i, Slot& out) const;
     StepError view(uint32_t i, Slot& out) const;
     TINYDSM_INLINE uint8_t* state_of(uint32_t i) const {
         return record(i, cfg_.table.state, record_size(cfg_.shapes[i].rec_state));
@@ -163,10 +163,6 @@ StepError Agent::bind() {
     pose_ = at(cfg_.at_pose);
     cmd_ = at(cfg_.at_command);
     return StepError::OK;
-}
-
-StepError Agent::slot(uint32_t i, Slot& out) const {
-    return i < cfg_.n_skills ? view(i, out) : StepError::CORRUPT;
 }
 
 // The views of skill i < n's records (see Slot): CORRUPT when its handle names a record that
@@ -257,50 +253,7 @@ StepError Agent::init(uint64_t seed) {
 
 uint8_t Agent::check() {
     const uint8_t head = check_header();  // Agent.from_image's refusals, in its order
-    if (head != 0u) {
-        return head;
-    }
-    const uint8_t inv = mem_.check_invariants();
-    if (inv != 0u) {
-        return inv;
-    }
-    // MemoryMap.check_invariants' own bookkeeping: in_use is MM plus every held record as
-    // allocated, and each learner slot's live bit says whether its record is held. Which
-    // records are held the image says: the startup ones, a created skill's, its learner while
-    // FLAG_LEARNER_LIVE is set.
-    uint64_t in_use = cfg_.regions.mm_bytes;
-    for (uint32_t r = 0; r < cfg_.n_startup; ++r) {
-        in_use += mem_.block_bytes(r);
-    }
-    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
-        const SkillShape& sh = cfg_.shapes[i];
-        if (!created(i)) {
-            if (sh.rec_learner != NO_PLAN && cfg_.regions.slots != NO_PLAN && mem_.slot_live(sh.rec_learner)) {
-                return static_cast<uint8_t>(StepError::BOOKKEEPING);
-            }
-            continue;
-        }
-        Slot s;  // written by slot() before any use
-        const StepError e = slot(i, s);
-        if (e != StepError::OK) {
-            return static_cast<uint8_t>(e);
-        }
-        const uint32_t parts[4] = {sh.rec_state, sh.rec_fitness, sh.rec_steps, sh.rec_sched};
-        for (uint32_t r : parts) {
-            in_use += r == NO_PLAN ? 0u : mem_.block_bytes(r);
-        }
-        if (sh.rec_learner != NO_PLAN) {
-            const bool live = s.learner != nullptr;
-            in_use += live ? mem_.block_bytes(sh.rec_learner) : 0u;
-            if (cfg_.regions.slots != NO_PLAN && mem_.slot_live(sh.rec_learner) != live) {
-                return static_cast<uint8_t>(StepError::BOOKKEEPING);
-            }
-        }
-    }
-    if (in_use != mem_.in_use_bytes()) {
-        return static_cast<uint8_t>(StepError::BOOKKEEPING);
-    }
-    return 0;
+    return head != 0u ? head : check_image(cfg_, img_);
 }
 
 // -- queries -----------------------------------------------------------------------------

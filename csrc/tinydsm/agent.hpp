@@ -149,9 +149,10 @@ static_assert(DSM_MAX_EVENTS == MAX_EVENTS, "events");
 /// the plan's startup records do not land where the config says (a generator bug).
 StepError agent_init(const AgentConfig& cfg, Image image, uint64_t seed);
 
-/// Refuse an image this config did not write (Agent.from_image) or whose allocators are broken:
-/// IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH, an Invariant, or CORRUPT for a skill
-/// table offset out of range. O(image / min_block + n). Reads only.
+/// Refuse an image this config did not write (Agent.from_image): IMAGE_SIZE, IMAGE_MAGIC,
+/// IMAGE_VERSION, PLAN_HASH, then every rule of check_image (image_check.hpp): an allocator's
+/// Invariant, BOOKKEEPING, or CORRUPT for a record misplaced or a field outside its domain.
+/// O(image / min_block + records^2). Reads only.
 uint8_t agent_check(const AgentConfig& cfg, Image image);
 
 /// One interaction with the world (Agent.step), in the model's order of operations. O(pool *

@@ -152,6 +152,78 @@ bool MemoryMap::slot_live(uint32_t r) const {
 
 uint32_t MemoryMap::in_use_bytes() const { return load_u32(image_.data + plan_->stats + STATS_IN_USE); }
 
+uint32_t MemoryMap::peak_bytes() const { return load_u32(image_.data + plan_->stats + STATS_PEAK); }
+
+uint64_t MemoryMap::worst_in_use() const {
+    uint64_t total = plan_->mm_bytes;
+    for (uint32_t r = 0; r < plan_->n_records; ++r) {
+        total += block_bytes(r);
+    }
+    return total;
+}
+
+uint8_t MemoryMap::arena_of(uint32_t r) const {
+    return r < plan_->n_records ? plan_->arena_of[static_cast<uint8_t>(plan_->records[r].module)] : NO_ARENA;
+}
+
+uint32_t MemoryMap::arena_top(uint32_t a) const {
+    ArenaAllocator arena;
+    if (a >= plan_->n_arenas || ArenaAllocator::attach(image_, plan_->arenas[a], arena) != SpecError::OK) {
+        return 0;
+    }
+    return arena.top();
+}
+
+bool MemoryMap::block_placed(uint32_t r, uint32_t addr) const {
+    if (r >= plan_->n_records) {
+        return false;
+    }
+    const uint32_t size = plan_->records[r].size;
+    const uint8_t a = arena_of(r);
+    if (a != NO_ARENA) {  // inside [base, base + top) at the arena's grain
+        if (a >= plan_->n_arenas || addr < plan_->arenas[a].base) {
+            return false;
+        }
+        const ArenaSpec& spec = plan_->arenas[a];
+        const uint32_t rel = addr - spec.base;
+        return rel % spec.alignment == 0 &&
+               static_cast<uint64_t>(rel) + align_up(size, spec.alignment) <= arena_top(a);
+    }
+    BuddyAllocator b;
+    if (plan_->has_buddy == 0u || BuddyAllocator::attach(image_, plan_->buddy, b) != SpecError::OK ||
+        addr < plan_->buddy.heap || addr - plan_->buddy.heap >= plan_->buddy.heap_bytes) {
+        return false;
+    }
+    const uint32_t rel = addr - plan_->buddy.heap;
+    if (rel % plan_->buddy.min_block != 0) {
+        return false;
+    }
+    // the block holding min block `index`: down from the root while SPLIT (BuddyAllocator::free)
+    const uint32_t index = rel / plan_->buddy.min_block;
+    uint32_t node = 0;
+    uint32_t order = b.top_order();
+    uint8_t state = b.node_state(node);
+    while (state == NODE_SPLIT && order > 0) {
+        --order;
+        node = 2u * node + 1u + ((index >> order) & 1u);
+        state = b.node_state(node);
+    }
+    const uint32_t start = (node + 1u - (1u << (b.top_order() - order))) << order;
+    return state == NODE_USED && start == index && (plan_->buddy.min_block << order) == b.block_bytes(size);
+}
+
+uint32_t MemoryMap::used_blocks() const {
+    BuddyAllocator b;
+    if (plan_->has_buddy == 0u || BuddyAllocator::attach(image_, plan_->buddy, b) != SpecError::OK) {
+        return 0;
+    }
+    uint32_t n = 0;
+    for (uint32_t node = 0; node < 2u * b.leaves() - 1u; ++node) {  // below a block all is NONE
+        n += b.node_state(node) == NODE_USED ? 1u : 0u;
+    }
+    return n;
+}
+
 uint8_t MemoryMap::check_invariants() const {
     for (uint32_t a = 0; a < plan_->n_arenas; ++a) {
         ArenaAllocator arena;

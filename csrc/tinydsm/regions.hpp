@@ -191,6 +191,28 @@ public:
     /// MemoryStats.in_use: bytes of live blocks as allocated plus the MM region. O(1).
     uint32_t in_use_bytes() const;
 
+    /// MemoryStats.peak. O(1).
+    uint32_t peak_bytes() const;
+
+    /// The largest in_use the plan allows: MM plus every planned record as allocated. O(plan).
+    uint64_t worst_in_use() const;
+
+    /// True when planned record `r` can lie at image offset `addr` as its allocator hands
+    /// blocks out (tinydsm/image_check.py, `placed`): a USED buddy block of exactly its size
+    /// in the heap (the heap modules of `paper`), else a block at the arena's grain inside its
+    /// arena's used part [base, base + top). O(log N). Reads only; for a map whose allocators'
+    /// invariants hold (check_invariants).
+    bool block_placed(uint32_t r, uint32_t addr) const;
+
+    /// The arena record `r` lives in (an index into plan().arenas), or NO_ARENA for the heap.
+    uint8_t arena_of(uint32_t r) const;
+
+    /// The used part (top) of arena `a`. O(1).
+    uint32_t arena_top(uint32_t a) const;
+
+    /// USED blocks of the buddy heap, 0 without one. O(heap / min_block).
+    uint32_t used_blocks() const;
+
     const RegionPlan& plan() const { return *plan_; }
 
 private:

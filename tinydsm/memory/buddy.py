@@ -313,7 +313,7 @@ class BuddyAllocator:
         """The complete state (metadata, heap bytes, ledger): equal snapshots, equal state."""
         return bytes(self.meta_buf), bytes(self.heap), tuple(sorted(self.ledger.items()))
 
-    def check_invariants(self) -> None:
+    def check_invariants(self, *, ledger: bool = True) -> None:
         """Validate the whole state; raise InvariantError at the first inconsistency.
 
         O(N). Checks the header against the settings; every node of the tree
@@ -322,7 +322,8 @@ class BuddyAllocator:
         no two free buddies left uncoalesced, unused tree bits zero; that the
         blocks tile the heap exactly once; that each free list is acyclic,
         doubly linked, holds only FREE blocks of its order and all of them; and
-        that the ledger names exactly the USED blocks with a fitting request.
+        that the ledger names exactly the USED blocks with a fitting request (unless
+        ``ledger`` is False: an image check matches the blocks to the image's records).
         """
         def fail(code: Invariant, msg: str) -> None:
             raise InvariantError(code, f"BuddyAllocator: {msg}")
@@ -392,6 +393,8 @@ class BuddyAllocator:
             if walked != counts[order]:
                 fail(Invariant.LIST_COUNT,
                      f"free list {order} holds {walked} blocks, the tree has {counts[order]} FREE")
+        if not ledger:
+            return
         if set(self.ledger) != set(used_offsets):
             fail(Invariant.LEDGER, f"ledger offsets {sorted(self.ledger)} != USED blocks {sorted(used_offsets)}")
         for offset, requested in self.ledger.items():

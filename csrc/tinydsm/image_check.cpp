@@ -1,0 +1,395 @@
+#include "tinydsm/image_check.hpp"
+
+#include <stddef.h>
+
+#include "dsm_layouts.hpp"
+#include "tinydsm/bitset.hpp"
+#include "tinydsm/learners/qlearning.hpp"
+#include "tinydsm/regions.hpp"
+#include "tinydsm/sas.hpp"
+#include "tinydsm/skills.hpp"
+
+namespace tinydsm {
+
+namespace {
+
+constexpr uint8_t CORRUPT = static_cast<uint8_t>(StepError::CORRUPT);
+constexpr uint8_t BOOKKEEPING = static_cast<uint8_t>(StepError::BOOKKEEPING);
+
+inline int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
+inline bool within(int64_t v, int64_t lo, int64_t hi) { return lo <= v && v <= hi; }
+
+/// The SkillHandle fields in the model's order of parts.
+enum Part : uint32_t { STATE = 0, FITNESS = 1, SCHED = 2, STEPS = 3, LEARNER = 4, N_PARTS = 5 };
+
+/// One check of one image (image_check._Checker).
+class Checker {
+public:
+    Checker(const AgentConfig& cfg, Image image) : cfg_(cfg), img_(image) { MemoryMap::bind(image, cfg.regions, mem_); }
+
+    uint8_t run();
+
+private:
+    const uint8_t* at(uint32_t offset) const { return img_.data + offset; }
+    const uint8_t* state(uint32_t f) const { return at(cfg_.at_state + f); }
+    const uint8_t* handle(uint32_t i) const { return at(cfg_.at_table + cfg_.table.skill + i * cfg_.table.stride); }
+    uint32_t handle_field(Part p) const {
+        const uint32_t f[N_PARTS] = {cfg_.table.state, cfg_.table.fitness, cfg_.table.sched, cfg_.table.steps,
+                                     cfg_.table.learner};
+        return f[p];
+    }
+    uint32_t plan_index(uint32_t i, Part p) const {
+        const SkillShape& sh = cfg_.shapes[i];
+        const uint32_t r[N_PARTS] = {sh.rec_state, sh.rec_fitness, sh.rec_sched, sh.rec_steps, sh.rec_learner};
+        return r[p];
+    }
+    bool created(uint32_t i) const { return bitset::test(state(cfg_.state.created), i); }
+    bool live(uint32_t i) const {
+        const uint8_t* st = at(load_u32a(handle(i) + cfg_.table.state));
+        return (load_u8(st + cfg_.shapes[i].st_flags) & FLAG_LEARNER_LIVE) != 0u;
+    }
+
+    uint8_t allocators() const;
+    bool agent_state() const;
+    bool kg() const;
+    bool sas() const;
+    bool skill(uint32_t i) const;
+    bool learner(uint32_t i, const uint8_t* rec) const;
+    bool span(uint32_t k, uint32_t* lo, uint32_t* hi) const;
+    bool overlaps() const;
+    uint8_t bookkeeping() const;
+
+    const AgentConfig& cfg_;
+    Image img_;
+    MemoryMap mem_;
+};
+
+// 1. every arena's, then the buddy heap's invariants (MemoryMap.check_invariants' allocators)
+uint8_t Checker::allocators() const { return mem_.check_invariants(); }
+
+// 2. AgentState: the PRNG, the skill sets, `selected`
+bool Checker::agent_state() const {
+    const uint8_t* rng = state(cfg_.state.rng);
+    if ((load_u32a(rng) | load_u32a(rng + 4) | load_u32a(rng + 8) | load_u32a(rng + 12)) == 0u) {
+        return false;  // no seeded state reaches all-zero words
+    }
+    const uint32_t n = cfg_.n_skills;
+    const uint8_t* made = state(cfg_.state.created);
+    const uint32_t sets[3] = {cfg_.state.created, cfg_.state.pool, cfg_.state.learned};
+    for (uint32_t s : sets) {
+        for (uint32_t w = 0; w < cfg_.words; ++w) {
+            const uint32_t word = bitset::load(state(s), w);
+            const uint32_t past = n - w * bitset::WORD_BITS;  // skills of this word: > 0
+            const uint32_t full = past >= bitset::WORD_BITS ? 0xFFFFFFFFu : (1u << past) - 1u;
+            if ((word & ~full) != 0u || (s != cfg_.state.created && (word & ~bitset::load(made, w)) != 0u)) {
+                return false;
+            }
+        }
+    }
+    const int32_t sel = load_i32(state(cfg_.state.selected));
+    if (load_u32a(state(cfg_.state.step)) == 0u) {
+        return sel == -1;
+    }
+    return sel >= 0 && static_cast<uint32_t>(sel) < n && created(static_cast<uint32_t>(sel));
+}
+
+// 3. KgTable is the config's KG, field by field; KgWork's visited set is empty
+bool Checker::kg() const {
+    const uint8_t* t = at(cfg_.at_kg);
+    const kg::Graph& g = cfg_.graph;
+    for (uint32_t j = 0; j < cfg_.words; ++j) {
+        if (load_u32a(t + cfg_.kg.available + 4u * j) != g.available[j]) {
+            return false;
+        }
+    }
+    for (uint32_t j = 0; j <= cfg_.n_skills; ++j) {
+        if (load_u32a(t + cfg_.kg.edge_start + 4u * j) != g.edge_start[j]) {
+            return false;
+        }
+    }
+    for (uint32_t j = 0; j < cfg_.n_skills; ++j) {
+        if (load_u16a(t + cfg_.kg.order + 2u * j) != g.order[j]) {
+            return false;
+        }
+    }
+    for (uint32_t j = 0; j < cfg_.n_edges; ++j) {
+        if (load_u16a(t + cfg_.kg.edges + 2u * j) != g.edges[j]) {
+            return false;
+        }
+    }
+    const uint8_t* visited = at(cfg_.at_kg_work + cfg_.kg.visited);
+    for (uint32_t j = 0; j < cfg_.words; ++j) {
+        if (bitset::load(visited, j) != 0u) {
+            return false;
+        }
+    }
+    return true;
+}
+
+// 4. PoseBuffer rows and the CommandBuffer
+bool Checker::sas() const {
+    const uint8_t* p = at(cfg_.at_pose);
+    for (uint32_t row = 0; row < 3; ++row) {
+        const Pose pose{load_i32(p + cfg_.sas.x + 4u * row), load_i32(p + cfg_.sas.y + 4u * row),
+                        load_i32(p + cfg_.sas.psi + 4u * row), 0};
+        if (load_u8(p + cfg_.sas.valid + row) > 1u || !pose_in_domain(pose)) {
+            return false;
+        }
+    }
+    const uint8_t* c = at(cfg_.at_command);
+    for (uint32_t j = 0; j < 2; ++j) {
+        if (!within(load_i32(c + cfg_.sas.force + 4u * j), -FORCE_MAX, FORCE_MAX) ||
+            load_u32a(c + cfg_.sas.tau_ms + 4u * j) > TAU_MAX_MS) {
+            return false;
+        }
+    }
+    return true;
+}
+
+// 5. one skill: its handles, each record's place, its records' fields, its learned bit
+bool Checker::skill(uint32_t i) const {
+    const SkillSpec& spec = cfg_.skills[i];
+    const SkillShape& sh = cfg_.shapes[i];
+    const uint8_t* h = handle(i);
+    if (!created(i)) {
+        for (uint32_t p = 0; p < N_PARTS; ++p) {
+            if (load_u32a(h + handle_field(static_cast<Part>(p))) != NO_RECORD) {
+                return false;
+            }
+        }
+        return true;
+    }
+    const Part parts[4] = {STATE, FITNESS, SCHED, STEPS};
+    for (Part p : parts) {
+        const uint32_t addr = load_u32a(h + handle_field(p));
+        const uint32_t r = plan_index(i, p);
+        if (r == NO_PLAN ? addr != NO_RECORD : !mem_.block_placed(r, addr)) {
+            return false;
+        }
+    }
+    const uint8_t* st = at(load_u32a(h + cfg_.table.state));
+    if (load_u16a(st + sh.st_id) != i) {
+        return false;
+    }
+    const int32_t f = load_i32(st + sh.st_fitness);
+    if (!within(f, 0, Q16_ONE)) {
+        return false;
+    }
+    Range ranges[MAX_PARAMS];
+    const uint32_t k = param_ranges(spec, ranges);
+    for (uint32_t j = 0; j < k && j < sh.k; ++j) {
+        if (!within(load_i32(st + sh.st_params + 4u * j), ranges[j].lo, ranges[j].hi)) {
+            return false;
+        }
+    }
+    const uint8_t flags = load_u8(st + sh.st_flags);
+    const bool has_learner = sh.rec_learner != NO_PLAN;
+    if ((flags & ~(has_learner ? FLAG_LEARNER_LIVE : 0u)) != 0u) {
+        return false;
+    }
+    const bool is_live = (flags & FLAG_LEARNER_LIVE) != 0u;
+    if (has_learner && !is_live && cfg_.regions.resource_balancing == 0u) {
+        return false;
+    }
+    const uint8_t* fit = at(load_u32a(h + cfg_.table.fitness));
+    for (uint32_t j = 0; j < sh.n_obs; ++j) {
+        if (load_i32(fit + sh.fit_r + 4u * j) < 0) {
+            return false;
+        }
+    }
+    if (sh.rec_steps != NO_PLAN) {
+        const uint8_t* steps = at(load_u32a(h + cfg_.table.steps));
+        for (uint32_t j = 0; j < sh.n_steps; ++j) {
+            if (load_u16a(steps + sh.steps_step + 2u * j) != cfg_.seq_steps[sh.seq_first + j]) {
+                return false;
+            }
+        }
+        if (load_u8(steps + sh.steps_repeat) != spec.repeat) {
+            return false;
+        }
+    }
+    const uint8_t* sc = at(load_u32a(h + cfg_.table.sched));
+    const uint8_t* mp = sc + cfg_.sched.motivation;
+    const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32a(mp)) |
+                                           (static_cast<uint64_t>(load_u32a(mp + 4)) << 32));
+    const uint32_t step = load_u32a(state(cfg_.state.step));
+    const int32_t n_max = cfg_.im.N_init > cfg_.im.N_limit ? cfg_.im.N_init : cfg_.im.N_limit;
+    if (!within(load_i32(sc + cfg_.sched.novelty), 0, n_max) ||
+        !within(load_i32(sc + cfg_.sched.progress), PROGRESS_MIN, PROGRESS_MAX) ||
+        !within(load_i32(sc + cfg_.sched.difficulty), DIFFICULTY_MIN, DIFFICULTY_MAX) ||
+        !within(m, -MOTIVATION_MAX, MOTIVATION_MAX) || load_u32a(sc + cfg_.sched.last_selected) > step ||
+        load_u32a(sc + cfg_.sched.count) > step) {
+        return false;
+    }
+    const uint32_t addr = load_u32a(h + cfg_.table.learner);
+    if (!has_learner) {
+        if (addr != NO_RECORD) {
+            return false;
+        }
+    } else if (is_live) {
+        if (!mem_.block_placed(sh.rec_learner, addr) || !learner(i, at(addr))) {
+            return false;
+        }
+    } else if (cfg_.regions.has_buddy != 0u) {  // paper: the block went back to the heap
+        if (addr != NO_RECORD) {
+            return false;
+        }
+    } else if (!mem_.block_placed(sh.rec_learner, addr)) {  // compact: the slot stays reserved
+        return false;
+    }
+    return bitset::test(state(cfg_.state.learned), i) == (f >= spec.f_threshold);
+}
+
+// A held learner record's fields a step reads (image_check._Checker.learner).
+bool Checker::learner(uint32_t i, const uint8_t* rec) const {
+    const uint32_t k = cfg_.shapes[i].k;
+    switch (cfg_.skills[i].learner) {
+        case LearnerKind::sa: {
+            const uint32_t t = k == 1 ? offsetof(layout::SaState1, temperature) : offsetof(layout::SaState2, temperature);
+            return within(load_i32(rec + t), cfg_.sa.T_end, cfg_.sa.T_start);
+        }
+        case LearnerKind::q: {
+            const uint32_t n = qlearning::n_actions(k);
+            const uint32_t q = k == 1 ? offsetof(layout::QState1, q) : offsetof(layout::QState2, q);
+            const uint32_t eps = k == 1 ? offsetof(layout::QState1, epsilon) : offsetof(layout::QState2, epsilon);
+            const uint32_t act = k == 1 ? offsetof(layout::QState1, action) : offsetof(layout::QState2, action);
+            const uint32_t rej = k == 1 ? offsetof(layout::QState1, rejections) : offsetof(layout::QState2, rejections);
+            for (uint32_t a = 0; a < n; ++a) {
+                if (!within(load_i32(rec + q + 4u * a), -Q_MAX, Q_MAX)) {
+                    return false;
+                }
+            }
+            const uint8_t action = load_u8(rec + act);
+            return within(load_i32(rec + eps), cfg_.q.eps_end, cfg_.q.eps_start) &&
+                   (action < n || action == qlearning::REEVALUATE) && load_u8(rec + rej) <= n;
+        }
+        case LearnerKind::random:
+        case LearnerKind::none:
+            break;
+    }
+    return true;
+}
+
+// Held (or reserved) record k as [lo, hi), allocated bytes: the six startup records, then
+// each skill's parts. False for one that is not held.
+bool Checker::span(uint32_t k, uint32_t* lo, uint32_t* hi) const {
+    uint32_t r = k;
+    if (k < N_STARTUP) {
+        const uint32_t at[N_STARTUP] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose,
+                                        cfg_.at_command};
+        *lo = at[k];
+    } else {
+        const uint32_t i = (k - N_STARTUP) / N_PARTS;
+        const Part p = static_cast<Part>((k - N_STARTUP) % N_PARTS);
+        r = plan_index(i, p);
+        if (!created(i) || r == NO_PLAN ||
+            (p == LEARNER && !live(i) && cfg_.regions.has_buddy != 0u)) {  // paper: released is not held
+            return false;
+        }
+        *lo = load_u32a(handle(i) + handle_field(p));
+    }
+    *hi = *lo + mem_.block_bytes(r);  // placed (rule 5): inside the image
+    return true;
+}
+
+// 6. no two records overlap; each arena's records fill its used part; the heap's USED blocks
+// are its records
+bool Checker::overlaps() const {
+    const uint32_t total = N_STARTUP + N_PARTS * cfg_.n_skills;
+    uint64_t filled[N_MODULES] = {};
+    uint32_t heap_records = 0;
+    for (uint32_t k = 0; k < total; ++k) {
+        uint32_t lo = 0;
+        uint32_t hi = 0;
+        if (!span(k, &lo, &hi)) {
+            continue;
+        }
+        for (uint32_t q = 0; q < k; ++q) {
+            uint32_t lo2 = 0;
+            uint32_t hi2 = 0;
+            if (span(q, &lo2, &hi2) && lo < hi2 && lo2 < hi) {
+                return false;
+            }
+        }
+        const uint32_t r = k < N_STARTUP ? k : plan_index((k - N_STARTUP) / N_PARTS,
+                                                          static_cast<Part>((k - N_STARTUP) % N_PARTS));
+        const uint8_t a = mem_.arena_of(r);
+        if (a == NO_ARENA) {
+            ++heap_records;
+        } else if (a < N_MODULES) {
+            filled[a] += hi - lo;
+        }
+    }
+    for (uint32_t a = 0; a < cfg_.regions.n_arenas && a < N_MODULES; ++a) {
+        if (filled[a] != mem_.arena_top(a)) {
+            return false;
+        }
+    }
+    return cfg_.regions.has_buddy == 0u || mem_.used_blocks() == heap_records;
+}
+
+// 7. MemoryStats and the learner slots' live bits (MemoryMap.check_invariants' bookkeeping)
+uint8_t Checker::bookkeeping() const {
+    uint64_t in_use = cfg_.regions.mm_bytes;
+    for (uint32_t r = 0; r < N_STARTUP; ++r) {
+        in_use += mem_.block_bytes(r);
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (!created(i)) {
+            continue;
+        }
+        const Part parts[4] = {STATE, FITNESS, SCHED, STEPS};
+        for (Part p : parts) {
+            in_use += plan_index(i, p) == NO_PLAN ? 0u : mem_.block_bytes(plan_index(i, p));
+        }
+        if (cfg_.shapes[i].rec_learner != NO_PLAN && live(i)) {
+            in_use += mem_.block_bytes(cfg_.shapes[i].rec_learner);
+        }
+    }
+    if (in_use != mem_.in_use_bytes() || mem_.peak_bytes() < in_use || mem_.peak_bytes() > mem_.worst_in_use()) {
+        return BOOKKEEPING;
+    }
+    const RegionPlan& plan = cfg_.regions;
+    if (plan.slots == NO_PLAN) {
+        return 0;
+    }
+    for (uint32_t w = 0; w < (plan.n_slots + 31u) / 32u; ++w) {  // no bit past the last slot
+        const uint32_t word = load_u32a(at(plan.slots + 4u * w));
+        const uint32_t past = plan.n_slots - 32u * w;
+        if (past < 32u && (word >> past) != 0u) {
+            return BOOKKEEPING;
+        }
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        const uint32_t r = cfg_.shapes[i].rec_learner;
+        if (r != NO_PLAN && mem_.slot_live(r) != (created(i) && live(i))) {
+            return BOOKKEEPING;
+        }
+    }
+    return 0;
+}
+
+uint8_t Checker::run() {
+    const uint8_t inv = allocators();
+    if (inv != 0u) {
+        return inv;
+    }
+    if (!agent_state() || !kg() || !sas()) {
+        return CORRUPT;
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (!skill(i)) {
+            return CORRUPT;
+        }
+    }
+    if (!overlaps()) {
+        return CORRUPT;
+    }
+    return bookkeeping();
+}
+
+}  // namespace
+
+uint8_t check_image(const AgentConfig& cfg, Image image) { return Checker(cfg, image).run(); }
+
+}  // namespace tinydsm
