@@ -70,7 +70,7 @@ Q_MAX = Q16_ONE
 
 
 def _refuse(where: str, value: object, problem: str) -> None:
-    raise ImageError(f"image {where}", value, problem)
+    raise ImageError(f"image.{where}", value, problem)
 
 
 def _field(rec: Record, tag: str, name: str, lo: int, hi: int, what: str = "", index: int = 0) -> int:

@@ -19,6 +19,7 @@ from .agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, St
 from .config import RobotConfig
 from .errors import ImageError
 from .layout import Record
+from .memory.result import Invariant
 from .native_build import build, load_path
 from .sas import Action, MotorCommand, PosePacket
 from .skills import FLAG_LEARNER_LIVE
@@ -29,7 +30,8 @@ __all__ = ["NativeAgent", "NativeError", "AGENTS", "module_for", "STEP_CODES"]
 AGENTS = ("python", "native")
 #: The runtime's agent codes (csrc/tinydsm/result.hpp, StepError), for messages.
 STEP_CODES = {64: "IO", 65: "REPLAY_EXHAUSTED", 66: "ACTIONS_FULL", 67: "IMAGE_SIZE", 68: "IMAGE_MAGIC",
-              69: "IMAGE_VERSION", 70: "PLAN_HASH", 71: "POOL_EMPTY", 72: "CORRUPT", 73: "ARGUMENT"}
+              69: "IMAGE_VERSION", 70: "PLAN_HASH", 71: "POOL_EMPTY", 72: "CORRUPT", 73: "ARGUMENT",
+              74: "BOOKKEEPING", **{int(c): c.name for c in Invariant}}
 _POOL_EMPTY = 71
 #: Actions one replayed step may execute (a sequence of 9 segments has 8; room to spare).
 MAX_ACTIONS = 256
@@ -64,8 +66,11 @@ class NativeAgent:
             raise ImageError("image", f"{len(self.image)} B", f"the runtime's image is {self.lib.dsm_image_bytes()} B")
         if image is None:
             self._check(self.lib.dsm_init(self._buf, len(self.image), seed), "dsm_init")
-        else:
-            self._check(self.lib.dsm_check_image(self._buf, len(self.image)), "dsm_check_image")
+        else:  # the model accepted it (from_image); the runtime checks the same rules
+            code = self.lib.dsm_check_image(self._buf, len(self.image))
+            if code:
+                raise ImageError("image", STEP_CODES.get(code, code),
+                                 f"the runtime refuses it (dsm_check_image code {code})")
         self._info = self.ffi.new("dsm_step_info *")
         self._actions = self.ffi.new("dsm_motor[]", 2 * MAX_ACTIONS)
         self._refresh()

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 from importlib import resources
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tinydsm.cli import main
 
@@ -111,3 +115,142 @@ def test_an_image_of_another_config_is_refused(tmp_path, capsys):
     assert main(["run", "--config", str(other), "--resume", str(tmp_path / "a" / "image.bin"),
                  "--out", str(tmp_path / "b")]) == 2
     assert "image.plan_hash" in capsys.readouterr().err
+
+
+# --- a corrupt image: one line naming the record and field, exit 2, nothing written ---------
+
+
+@pytest.fixture(scope="module")
+def saved_images(tmp_path_factory):
+    """Two runs' images, after 3 min (learners held) and 8 min (move skills created), each with
+    the model's view of where its records are."""
+    from tinydsm.agent import Agent
+    from tinydsm.config import load_robot
+
+    images = []
+    for minutes in ("3", "8"):
+        out = tmp_path_factory.mktemp("saved")
+        assert main(["run", "--minutes", minutes, "--out", str(out)]) == 0
+        image = (out / "image.bin").read_bytes()
+        images.append((image, Agent.from_image(load_robot(), image)))
+    return images
+
+
+@pytest.fixture(scope="module")
+def saved_image(saved_images):
+    return saved_images[-1]
+
+
+def _at(agent, what: str) -> tuple[int, int] | None:
+    """(offset, size) of the field ``what``, e.g. "AML/state.fitness" or "agent/kg.edge_start[1]";
+    None when the image holds no such record."""
+    record, field = what.split(".")
+    if record.startswith("LIVE/"):  # a skill whose learner is held
+        live = [s.spec.name for s in agent.slots if s is not None and s.learner is not None]
+        if not live:
+            return None
+        record = live[0] + record[4:]
+    index = int(field[field.index("[") + 1:-1]) if "[" in field else 0
+    field = field.split("[")[0]
+    if "/" in record and record.split("/")[0] in agent.kg.names:
+        name, part = record.split("/")
+        slot = agent.slots[agent.kg.names.index(name)]
+        if slot is None:
+            return None
+        rec = getattr(slot, part)
+    else:
+        rec = {"agent/state": agent.state, "agent/kg": agent.kg_rec, "agent/kg_work": agent.kg_work,
+               "sas/command": agent.cmd_buf, "agent/skills": agent.table}[record]
+    f = rec.layout.field(field)
+    return rec.base + f.offset + index * f.type.size, f.type.size
+
+
+#: (field, value written, what the one line must name)
+CORRUPTIONS = [
+    ("AML/state.fitness", -20223, "skill:AML/state.fitness"),  # the fitness of a run that "succeeded"
+    ("AML/state.params[0]", 70_000, "skill:AML/state.params[0]"),  # a force past 1
+    ("ML/state.params[0]", 9_000, "skill:ML/state.params"),  # a tau past its range (k = 1: no index)
+    ("agent/kg.edge_start[1]", 7, "agent/kg.edge_start[1]"),
+    ("agent/kg_work.visited[0]", 1, "agent/kg_work.visited[0]"),
+    ("sas/command.tau_ms[1]", 9_000, "sas/command.tau_ms[1]"),
+    ("ML/sched.novelty", -1, "skill:ML/scheduler.novelty"),
+    ("LIVE/learner.temperature", 0, "/learner.temperature"),
+    ("agent/state.rng[0]", 0, None),  # with the three others zeroed below
+]
+
+
+@pytest.mark.parametrize("agent", ["python", "native"])
+@pytest.mark.parametrize("what, value, key", CORRUPTIONS)
+def test_a_corrupt_image_is_refused_with_one_line_naming_the_field(tmp_path, capsys, saved_images, agent, what,
+                                                                 value, key):
+    image, view = next((i, v) for i, v in reversed(saved_images) if _at(v, what) is not None)
+    bad = bytearray(image)
+    at, size = _at(view, what)
+    bad[at:at + size] = (value % (1 << 8 * size)).to_bytes(size, "little")
+    if what.startswith("agent/state.rng"):
+        bad[at:at + 16] = bytes(16)
+        key = "agent/state.rng"
+    path = tmp_path / "bad.bin"
+    path.write_bytes(bytes(bad))
+    capsys.readouterr()
+    assert main(["run", "--minutes", "0.2", "--resume", str(path), "--agent", agent,
+                 "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and (f"image.{key}" in err[0] if key[0] != "/" else key in err[0]), err
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_handle_pointing_outside_the_image_is_refused(tmp_path, capsys, saved_image):
+    image, view = saved_image
+    bad = bytearray(image)
+    at = view.table.base  # skill 0s state handle  # ML's state handle: the first field of its SkillHandle
+    bad[at:at + 4] = (len(image) + 64).to_bytes(4, "little")
+    (tmp_path / "bad.bin").write_bytes(bytes(bad))
+    for agent in ("python", "native"):
+        capsys.readouterr()
+        assert main(["run", "--resume", str(tmp_path / "bad.bin"), "--agent", agent,
+                     "--out", str(tmp_path / "b")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "image.agent/skills.skill[0].state (AML)" in err[0], err
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_runtime_refusal_during_a_resumed_run_is_one_line_too(tmp_path, capsys, saved_image, monkeypatch):
+    """Were a step of the runtime to refuse an image both checks passed, the run says so in one
+    line, exit 2, and writes nothing."""
+    from tinydsm import native
+
+    def refuse(self, io):
+        raise native.NativeError(72, "dsm_step")
+
+    monkeypatch.setattr(native.NativeAgent, "step", refuse)
+    path = tmp_path / "image.bin"
+    path.write_bytes(saved_image[0])
+    capsys.readouterr()
+    assert main(["run", "--minutes", "0.2", "--resume", str(path), "--agent", "native",
+                 "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--resume" in err[0] and "runtime code 72 (CORRUPT)" in err[0], err
+    assert not (tmp_path / "b").exists()
+
+
+@settings(max_examples=6, deadline=None)
+@given(flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(1, 255)), min_size=1, max_size=3),
+       agent=st.sampled_from(["python", "native"]))
+def test_byte_flips_give_exit_2_with_one_line_or_a_run(tmp_path_factory, saved_image, flips, agent):
+    image, _ = saved_image
+    tmp = tmp_path_factory.mktemp("flips")
+    bad = bytearray(image)
+    for at, x in flips:
+        bad[at % len(bad)] ^= x
+    (tmp / "bad.bin").write_bytes(bytes(bad))
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["run", "--minutes", "0.1", "--resume", str(tmp / "bad.bin"), "--agent", agent,
+                   "--out", str(tmp / "b")])
+    if rc == 2:
+        lines = err.getvalue().strip().splitlines()
+        assert len(lines) == 1 and "image" in lines[0], lines
+        assert not (tmp / "b").exists()
+    else:
+        assert rc == 0 and (tmp / "b" / "image.bin").exists()

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..config import MAX_MINUTES, load_experiment
 from ..development import Development, has_masterable_skills
-from ..errors import UsageError
+from ..errors import ImageError, UsageError
 from ..fixed import q16_to_float
 from ..plots import plot_development
 from ..summary import format_summary, summarise
@@ -64,7 +64,14 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     with output_folder(args.out) as stage:
         with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
-            rows = list(dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)))
+            try:
+                rows = list(dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)))
+            except RuntimeError as exc:  # the image passed both checks: a runtime refusal is still its fault
+                from ..native import NativeError  # with the runtime, which --agent native has loaded
+
+                if image is None or not isinstance(exc, NativeError):
+                    raise
+                raise ImageError("--resume", args.resume, f"the runtime refused a step on it: {exc}") from None
         write_jsonl(stage / "trace.jsonl", rows)
         (stage / "image.bin").write_bytes(bytes(dev.agent.memory.sram))
         summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes,

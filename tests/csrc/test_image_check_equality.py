@@ -1,0 +1,256 @@
+"""dsm_check_image is the model's check_image: the same images accepted, the same refused.
+
+Hypothesis corrupts images saved along a run (byte flips, word writes, and values aimed at
+every scalar field of every record the image holds: the startup records, each created
+skill's records and learner, the allocators' metadata), at domain edges and at offsets
+into the image. Python (``Agent.from_image``) and C++ (``dsm_check_image``) must both accept
+or both refuse; the model refuses with an ImageError of one line naming the record. An
+accepted image must then run, in both agents, without an exception, and give the same steps
+(the C++ agent replays the model's packets and must hold the model's image after each).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import os
+import re
+import shutil
+from typing import Iterator
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from emulator.world import World
+from tinydsm import image_check
+from tinydsm.agent import NO_RECORD, Agent
+from tinydsm.config import RobotConfig, load_robot
+from tinydsm.errors import ImageError
+from tinydsm.fixed import Q16_ONE
+from tinydsm.layout import CType, Layout
+from tinydsm.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
+
+from tests.csrc.conftest import NATIVE_SO
+from tests.csrc.test_agent_equality import CAgent, module_for
+
+pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.get(NATIVE_SO),
+                                reason="g++ is not installed (scripts/toolchain installs it)")
+
+SEED = 5
+#: the steps at which the run's image is saved: fresh, first creations, learning, balancing
+SAVED = (0, 1, 30, 90, 200)
+#: compact + SA is the built-in robot (the sanitizer rerun's build); paper + Q has buddy
+#: blocks, released learners without a record, and a Q-table
+CASES = ("compact-sa", "paper-q")
+
+
+def robot_of(case: str) -> RobotConfig:
+    policy, learner = case.split("-")
+    r = load_robot()
+    if (policy, learner) == ("compact", r.learner.kind) and r.memory.policy == "compact":
+        return r
+    r = r.with_learner(learner)
+    return dataclasses.replace(r, memory=dataclasses.replace(r.memory, policy=policy))
+
+
+@functools.cache
+def saved(case: str) -> tuple[bytes, ...]:
+    robot = robot_of(case)
+    agent, world = Agent(robot, SEED), World(robot.world, SEED)
+    images = []
+    for k in range(max(SAVED) + 1):
+        if k in SAVED:
+            images.append(bytes(agent.memory.sram))
+        agent.step(world)
+        world.reset_if_near_wall()
+    return tuple(images)
+
+
+def _scalars(layout: Layout, base: int, name: str) -> Iterator[tuple[str, CType, int]]:
+    """Every element of every scalar field of ``layout`` at ``base``, nested structs included."""
+    for f in layout:
+        for j in range(f.count):
+            at = base + f.offset + j * f.type.size
+            label = f"{name}.{f.name}" + (f"[{j}]" if f.count > 1 else "")
+            if isinstance(f.type, Layout):
+                yield from _scalars(f.type, at, label)
+            else:
+                yield label, f.type, at
+
+
+@functools.cache
+def targets(case: str, k: int) -> tuple[tuple[str, CType, int], ...]:
+    """Every scalar of every record image ``k`` of ``case`` holds, where it holds it."""
+    robot, image = robot_of(case), saved(case)[k]
+    agent = Agent.from_image(robot, image)
+    records = [(tag, rec) for tag, rec in (("agent/state", agent.state), ("agent/kg", agent.kg_rec),
+                                           ("agent/kg_work", agent.kg_work), ("agent/skills", agent.table),
+                                           ("sas/pose", agent.pose_buf), ("sas/command", agent.cmd_buf))]
+    for slot in agent.slots:
+        if slot is None:
+            continue
+        for part in ("state", "fit", "sched", "steps", "learner"):
+            rec = getattr(slot, part)
+            if rec is not None:
+                records.append((f"{slot.spec.name}/{part}", rec))
+    out = [t for tag, rec in records for t in _scalars(rec.layout, rec.base, tag)]
+    for what, layout, addr in agent.memory._plan.meta:
+        out.extend(_scalars(layout, addr, f"mm/{what}"))
+    return tuple(out)
+
+
+def edges(robot: RobotConfig) -> list[int]:
+    """Values at and next to every domain edge the check knows."""
+    im, sa, q = robot.im, robot.learner.sa, robot.learner.q
+    bounds = [0, Q16_ONE, -Q16_ONE, FORCE_MAX, -FORCE_MAX, TAU_MAX_MS, POSE_XY_MAX, -POSE_XY_MAX, PSI_MIN, PSI_MAX,
+              image_check.PROGRESS_MIN, image_check.PROGRESS_MAX, image_check.DIFFICULTY_MIN,
+              image_check.DIFFICULTY_MAX, image_check.MOTIVATION_MAX, -image_check.MOTIVATION_MAX,
+              image_check.novelty_max(im), sa.T_start, sa.T_end, q.eps_start, q.eps_end, 255, 0xFFFF, NO_RECORD,
+              len(robot.skills)]
+    for s in robot.skills:
+        bounds += [s.tau_min_ms, s.tau_max_ms, s.repeat, s.f_threshold]
+    return sorted({b + d for b in bounds for d in (-1, 0, 1)})
+
+
+def _put(image: bytearray, t: CType, at: int, value: int) -> None:
+    bits = 8 * t.size
+    image[at:at + t.size] = (value % (1 << bits)).to_bytes(t.size, "little")
+
+
+def aimed(case: str):
+    """A saved image's index and edits of its scalars: domain edges, small steps from the value
+    it holds, any value of the type, an offset into the image."""
+    robot = robot_of(case)
+    n_images = len(SAVED)
+
+    @st.composite
+    def strategy(draw):
+        k = draw(st.integers(0, n_images - 1))
+        image = bytearray(saved(case)[k])
+        cands = targets(case, k)
+        for _ in range(draw(st.integers(1, 3))):
+            label, t, at = draw(st.sampled_from(cands))
+            was = int.from_bytes(image[at:at + t.size], "little", signed=t.min < 0)
+            value = draw(st.one_of(st.sampled_from(edges(robot)), st.integers(-3, 3).map(lambda d: was + d),
+                                        st.integers(t.min, t.max), st.integers(0, len(image))))
+            _put(image, t, at, value)
+        return bytes(image)
+
+    return strategy()
+
+
+def flipped(case: str):
+    @st.composite
+    def strategy(draw):
+        k = draw(st.integers(0, len(SAVED) - 1))
+        image = bytearray(saved(case)[k])
+        for at, x in draw(st.lists(st.tuples(st.integers(0, len(image) - 1), st.integers(1, 255)),
+                                        min_size=1, max_size=4)):
+            image[at] ^= x
+        return bytes(image)
+
+    return strategy()
+
+
+def words(case: str):
+    robot = robot_of(case)
+
+    @st.composite
+    def strategy(draw):
+        k = draw(st.integers(0, len(SAVED) - 1))
+        image = bytearray(saved(case)[k])
+        for _ in range(draw(st.integers(1, 3))):
+            w = draw(st.integers(0, len(image) // 4 - 1))
+            value = draw(st.one_of(st.sampled_from(edges(robot)), st.integers(0, len(image)),
+                                        st.integers(0, 2**32 - 1)))
+            image[4 * w:4 * w + 4] = (value % 2**32).to_bytes(4, "little")
+        return bytes(image)
+
+    return strategy()
+
+
+@pytest.fixture(scope="module")
+def runtimes(native):
+    return {case: module_for(robot_of(case), native) for case in CASES
+            if robot_of(case) == load_robot() or not os.environ.get(NATIVE_SO)}
+
+
+def agree(runtimes, case: str, image: bytes, steps: int = 2) -> None:
+    """Both refuse ``image``, or both accept it and run ``steps`` identical steps on it."""
+    if case not in runtimes:
+        pytest.skip("the sanitizer rerun covers the built-in robot's build")
+    robot, native = robot_of(case), runtimes[case]
+    c = CAgent(native, 0)
+    c.image[:] = image
+    rc = c.lib.dsm_check_image(c.buf, len(c.image))
+    try:
+        agent = Agent.from_image(robot, image)
+    except ImageError as exc:
+        assert rc != 0, f"the model refuses ({exc}), the runtime accepts"
+        assert "\n" not in str(exc) and str(exc).startswith("image")
+        return
+    assert rc == 0, f"the model accepts, the runtime refuses with code {rc}"
+    world = World(robot.world, SEED)
+    for k in range(steps):
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        assert c.replay(res.poses) == 0, f"step {k} after resuming"
+        assert bytes(c.image) == bytes(agent.memory.sram), f"step {k}: the images differ"
+        assert (c.info.selected, c.info.f_new, c.events()) == (res.selected, res.f_new, list(res.codes))
+    agent.memory.check_invariants()
+
+
+def test_every_saved_image_is_accepted_by_both(runtimes):
+    for case in runtimes:
+        for image in saved(case):
+            agree(runtimes, case, image)
+
+
+def test_the_saved_images_hold_what_the_corruptions_aim_at():
+    """Created skills, a held and a released learner (paper: without a record)."""
+    for case in CASES:
+        agent = Agent.from_image(robot_of(case), saved(case)[-1])
+        assert sum(s is not None for s in agent.slots) >= 3
+        assert any(s is not None and s.learner is None and s.learner_request for s in agent.slots), case
+
+
+@pytest.mark.parametrize("case", CASES)
+@given(data=st.data())
+def test_aimed_edits_are_judged_alike(runtimes, case, data):
+    agree(runtimes, case, data.draw(aimed(case)))
+
+
+@pytest.mark.parametrize("case", CASES)
+@given(data=st.data())
+def test_byte_flips_are_judged_alike(runtimes, case, data):
+    agree(runtimes, case, data.draw(flipped(case)))
+
+
+@pytest.mark.parametrize("case", CASES)
+@given(data=st.data())
+def test_word_writes_are_judged_alike(runtimes, case, data):
+    agree(runtimes, case, data.draw(words(case)))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_every_domain_edge_of_every_field_is_judged_alike(runtimes, case):
+    """Each scalar of the last saved image set to each edge value in turn: the bounds of the
+    two checks are the same numbers."""
+    robot, k = robot_of(case), len(SAVED) - 1
+    base = saved(case)[k]
+    values = edges(robot)
+    seen: set[str] = set()
+    for label, t, at in targets(case, k):
+        rule = re.sub(r"\[\d+\]", "[]", label)  # one element of an array: its rule is the same
+        if rule in seen:
+            continue
+        seen.add(rule)
+        for v in values:
+            if t.min <= v <= t.max or (v >= 0 and v < 1 << 8 * t.size):
+                image = bytearray(base)
+                _put(image, t, at, v)
+                try:
+                    agree(runtimes, case, bytes(image), steps=0)
+                except AssertionError as exc:
+                    raise AssertionError(f"{label} = {v}: {exc}") from None
