@@ -17,10 +17,18 @@ constexpr uint8_t CORRUPT = static_cast<uint8_t>(StepError::CORRUPT);
 constexpr uint8_t BOOKKEEPING = static_cast<uint8_t>(StepError::BOOKKEEPING);
 
 inline int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
-inline bool within(int64_t v, int64_t lo, int64_t hi) { return lo <= v && v <= hi; }
+inline bool within(int32_t v, int32_t lo, int32_t hi) { return lo <= v && v <= hi; }
 
 /// The SkillHandle fields in the model's order of parts.
 enum Part : uint32_t { STATE = 0, FITNESS = 1, SCHED = 2, STEPS = 3, LEARNER = 4, N_PARTS = 5 };
+
+/// Each part's SkillHandle field and plan index.
+constexpr uint32_t TableFields::*HANDLE_FIELD[N_PARTS] = {&TableFields::state, &TableFields::fitness,
+                                                          &TableFields::sched, &TableFields::steps,
+                                                          &TableFields::learner};
+constexpr uint32_t SkillShape::*PLAN_INDEX[N_PARTS] = {&SkillShape::rec_state, &SkillShape::rec_fitness,
+                                                       &SkillShape::rec_sched, &SkillShape::rec_steps,
+                                                       &SkillShape::rec_learner};
 
 /// One check of one image (image_check._Checker).
 class Checker {
@@ -33,16 +41,8 @@ private:
     const uint8_t* at(uint32_t offset) const { return img_.data + offset; }
     const uint8_t* state(uint32_t f) const { return at(cfg_.at_state + f); }
     const uint8_t* handle(uint32_t i) const { return at(cfg_.at_table + cfg_.table.skill + i * cfg_.table.stride); }
-    uint32_t handle_field(Part p) const {
-        const uint32_t f[N_PARTS] = {cfg_.table.state, cfg_.table.fitness, cfg_.table.sched, cfg_.table.steps,
-                                     cfg_.table.learner};
-        return f[p];
-    }
-    uint32_t plan_index(uint32_t i, Part p) const {
-        const SkillShape& sh = cfg_.shapes[i];
-        const uint32_t r[N_PARTS] = {sh.rec_state, sh.rec_fitness, sh.rec_sched, sh.rec_steps, sh.rec_learner};
-        return r[p];
-    }
+    uint32_t handle_field(Part p) const { return cfg_.table.*HANDLE_FIELD[p]; }
+    uint32_t plan_index(uint32_t i, Part p) const { return cfg_.shapes[i].*PLAN_INDEX[p]; }
     bool created(uint32_t i) const { return bitset::test(state(cfg_.state.created), i); }
     bool live(uint32_t i) const {
         const uint8_t* st = at(load_u32a(handle(i) + cfg_.table.state));
@@ -55,9 +55,9 @@ private:
     bool sas() const;
     bool skill(uint32_t i) const;
     bool learner(uint32_t i, const uint8_t* rec) const;
-    bool span(uint32_t k, uint32_t* lo, uint32_t* hi) const;
-    bool overlaps() const;
-    uint8_t bookkeeping() const;
+    bool span(uint32_t k, uint32_t* lo, uint32_t* hi, uint32_t* r, bool* held) const;
+    bool overlaps(uint64_t* in_use) const;
+    uint8_t bookkeeping(uint64_t in_use) const;
 
     const AgentConfig& cfg_;
     Image img_;
@@ -178,7 +178,8 @@ bool Checker::skill(uint32_t i) const {
     Range ranges[MAX_PARAMS];
     const uint32_t k = param_ranges(spec, ranges);
     for (uint32_t j = 0; j < k && j < sh.k; ++j) {
-        if (!within(load_i32(st + sh.st_params + 4u * j), ranges[j].lo, ranges[j].hi)) {
+        const int32_t v = load_i32(st + sh.st_params + 4u * j);  // a range's lo and hi fit int32
+        if (v < static_cast<int64_t>(ranges[j].lo) || v > static_cast<int64_t>(ranges[j].hi)) {
             return false;
         }
     }
@@ -217,7 +218,7 @@ bool Checker::skill(uint32_t i) const {
     if (!within(load_i32(sc + cfg_.sched.novelty), 0, n_max) ||
         !within(load_i32(sc + cfg_.sched.progress), PROGRESS_MIN, PROGRESS_MAX) ||
         !within(load_i32(sc + cfg_.sched.difficulty), DIFFICULTY_MIN, DIFFICULTY_MAX) ||
-        !within(m, -MOTIVATION_MAX, MOTIVATION_MAX) || load_u32a(sc + cfg_.sched.last_selected) > step ||
+        m < -MOTIVATION_MAX || m > MOTIVATION_MAX || load_u32a(sc + cfg_.sched.last_selected) > step ||
         load_u32a(sc + cfg_.sched.count) > step) {
         return false;
     }
@@ -270,10 +271,12 @@ bool Checker::learner(uint32_t i, const uint8_t* rec) const {
     return true;
 }
 
-// Held (or reserved) record k as [lo, hi), allocated bytes: the six startup records, then
-// each skill's parts. False for one that is not held.
-bool Checker::span(uint32_t k, uint32_t* lo, uint32_t* hi) const {
-    uint32_t r = k;
+// Record k as [lo, hi) of allocated bytes, its plan index `r`, and whether it is held (else
+// a compact learner slot, reserved): the six startup records, then each skill's parts. False
+// for one the image does not place.
+bool Checker::span(uint32_t k, uint32_t* lo, uint32_t* hi, uint32_t* r, bool* held) const {
+    *r = k;
+    *held = true;
     if (k < N_STARTUP) {
         const uint32_t at[N_STARTUP] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose,
                                         cfg_.at_command};
@@ -281,38 +284,46 @@ bool Checker::span(uint32_t k, uint32_t* lo, uint32_t* hi) const {
     } else {
         const uint32_t i = (k - N_STARTUP) / N_PARTS;
         const Part p = static_cast<Part>((k - N_STARTUP) % N_PARTS);
-        r = plan_index(i, p);
-        if (!created(i) || r == NO_PLAN ||
-            (p == LEARNER && !live(i) && cfg_.regions.has_buddy != 0u)) {  // paper: released is not held
+        *r = plan_index(i, p);
+        if (!created(i) || *r == NO_PLAN) {
+            return false;
+        }
+        *held = p != LEARNER || live(i);
+        if (!*held && cfg_.regions.has_buddy != 0u) {  // paper: a released learner has no block
             return false;
         }
         *lo = load_u32a(handle(i) + handle_field(p));
     }
-    *hi = *lo + mem_.block_bytes(r);  // placed (rule 5): inside the image
+    *hi = *lo + mem_.block_bytes(*r);  // placed (rule 5): inside the image
     return true;
 }
 
 // 6. no two records overlap; each arena's records fill its used part; the heap's USED blocks
-// are its records
-bool Checker::overlaps() const {
+// are its records. Also sums MemoryStats.in_use as rule 7 wants it: every held record (a
+// compact learner slot released is reserved, not held).
+bool Checker::overlaps(uint64_t* in_use) const {
     const uint32_t total = N_STARTUP + N_PARTS * cfg_.n_skills;
     uint64_t filled[N_MODULES] = {};
     uint32_t heap_records = 0;
+    *in_use = cfg_.regions.mm_bytes;
     for (uint32_t k = 0; k < total; ++k) {
         uint32_t lo = 0;
         uint32_t hi = 0;
-        if (!span(k, &lo, &hi)) {
+        uint32_t r = 0;
+        bool held = false;
+        if (!span(k, &lo, &hi, &r, &held)) {
             continue;
         }
         for (uint32_t q = 0; q < k; ++q) {
             uint32_t lo2 = 0;
             uint32_t hi2 = 0;
-            if (span(q, &lo2, &hi2) && lo < hi2 && lo2 < hi) {
+            uint32_t r2 = 0;
+            bool held2 = false;
+            if (span(q, &lo2, &hi2, &r2, &held2) && lo < hi2 && lo2 < hi) {
                 return false;
             }
         }
-        const uint32_t r = k < N_STARTUP ? k : plan_index((k - N_STARTUP) / N_PARTS,
-                                                          static_cast<Part>((k - N_STARTUP) % N_PARTS));
+        *in_use += held ? hi - lo : 0u;
         const uint8_t a = mem_.arena_of(r);
         if (a == NO_ARENA) {
             ++heap_records;
@@ -329,23 +340,7 @@ bool Checker::overlaps() const {
 }
 
 // 7. MemoryStats and the learner slots' live bits (MemoryMap.check_invariants' bookkeeping)
-uint8_t Checker::bookkeeping() const {
-    uint64_t in_use = cfg_.regions.mm_bytes;
-    for (uint32_t r = 0; r < N_STARTUP; ++r) {
-        in_use += mem_.block_bytes(r);
-    }
-    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
-        if (!created(i)) {
-            continue;
-        }
-        const Part parts[4] = {STATE, FITNESS, SCHED, STEPS};
-        for (Part p : parts) {
-            in_use += plan_index(i, p) == NO_PLAN ? 0u : mem_.block_bytes(plan_index(i, p));
-        }
-        if (cfg_.shapes[i].rec_learner != NO_PLAN && live(i)) {
-            in_use += mem_.block_bytes(cfg_.shapes[i].rec_learner);
-        }
-    }
+uint8_t Checker::bookkeeping(uint64_t in_use) const {
     if (in_use != mem_.in_use_bytes() || mem_.peak_bytes() < in_use || mem_.peak_bytes() > mem_.worst_in_use()) {
         return BOOKKEEPING;
     }
@@ -382,10 +377,11 @@ uint8_t Checker::run() {
             return CORRUPT;
         }
     }
-    if (!overlaps()) {
+    uint64_t in_use = 0;
+    if (!overlaps(&in_use)) {
         return CORRUPT;
     }
-    return bookkeeping();
+    return bookkeeping(in_use);
 }
 
 }  // namespace
