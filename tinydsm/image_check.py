@@ -99,6 +99,8 @@ class _Checker:
         #: every held or reserved record: (start, end as allocated, tag)
         self.spans: list[tuple[int, int, str]] = []
         self.in_use = self.memory._mm_bytes
+        #: whether each skill's learner is held
+        self.live = [False] * self.n
 
     # -- placement ------------------------------------------------------------------------------
 
@@ -151,12 +153,10 @@ class _Checker:
         self.agent_state()
         self.kg()
         self.sas()
-        for tag in ("agent/state", "agent/kg", "agent/kg_work", "agent/skills", "sas/pose", "sas/command"):
-            rec = {"agent/state": self.agent.state, "agent/kg": self.agent.kg_rec,
-                   "agent/kg_work": self.agent.kg_work, "agent/skills": self.agent.table,
-                   "sas/pose": self.agent.pose_buf, "sas/command": self.agent.cmd_buf}[tag]
-            self.hold(self.requests[tag], rec.base)
-        self.live = [False] * self.n
+        a = self.agent
+        for tag, rec in (("agent/state", a.state), ("agent/kg", a.kg_rec), ("agent/kg_work", a.kg_work),
+                         ("agent/skills", a.table), ("sas/pose", a.pose_buf), ("sas/command", a.cmd_buf)):
+            self.hold(self.requests[tag], rec.base)  # where the plan puts them (Agent._attach)
         for i in range(self.n):
             self.skill(i)
         self.overlaps()
