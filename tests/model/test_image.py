@@ -20,8 +20,10 @@ from emulator.world import World
 from tinydsm.agent import IMAGE_MAGIC, Agent
 from tinydsm.config import RobotConfig, load_robot
 from tinydsm.errors import ImageError
+from tinydsm.fixed import Q16_ONE
 from tinydsm.memory.plan import MemoryConfig
 from tinydsm.replay import digest, replay_step
+from tinydsm.sas import FORCE_MAX
 
 STEPS = 160  # about 4.5 min of development: creation, learning, release and reacquisition
 CASES = [(learner, policy) for learner in ("sa", "q", "random") for policy in ("compact", "paper")]
@@ -99,3 +101,78 @@ def test_the_image_is_position_independent_offsets_not_addresses():
         for f in ("state", "fitness", "sched", "learner"):
             v = h.get(f)
             assert v == 0xFFFF_FFFF or 0 <= v < len(agent.memory.sram)
+
+
+# --- a corrupt image (docs/image.md, "Checking an image"; C++ agreement: tests/csrc) ----------
+
+
+def _write(image: bytes, at: int, size: int, value: int) -> bytes:
+    bad = bytearray(image)
+    bad[at:at + size] = (value % (1 << 8 * size)).to_bytes(size, "little")
+    return bytes(bad)
+
+
+def test_a_corrupt_record_is_refused_naming_the_record_and_field():
+    images, _, _ = original("q", "paper")
+    r = robot("q", "paper")
+    image = next(im for im in reversed(images)  # the last image with a learner held
+                 if any(s is not None and s.learner is not None for s in Agent.from_image(r, im).slots))
+    agent = Agent.from_image(r, image)
+    slot = next(s for s in agent.slots if s is not None and s.learner is not None)
+    name = slot.spec.name
+
+    def at(rec, field, j=0):
+        f = rec.layout.field(field)
+        return rec.base + f.offset + j * f.type.size, f.type.size
+
+    stats = next(addr for what, _, addr in agent.memory._plan.meta if what == "memory stats")
+    cases = [
+        (*at(slot.state, "fitness"), -20223, f"image.skill:{name}/state.fitness"),
+        (*at(slot.state, "fitness"), Q16_ONE + 1, f"image.skill:{name}/state.fitness"),
+        (*at(slot.sched, "novelty"), -1, f"image.skill:{name}/scheduler.novelty"),
+        (*at(slot.learner, "epsilon"), r.learner.q.eps_start + 1, f"image.skill:{name}/learner.epsilon"),
+        (*at(slot.learner, "action"), 9, f"image.skill:{name}/learner.action"),
+        (*at(agent.kg_rec, "edge_start", 1), 9, "image.agent/kg.edge_start[1]"),
+        (*at(agent.cmd_buf, "force", 0), -FORCE_MAX - 1, "image.sas/command.force[0]"),
+        (*at(agent.pose_buf, "valid", 2), 2, "image.sas/pose.valid[2]"),
+        (stats, 4, 0, "image.mm/memory-stats.in_use"),
+    ]
+    for offset, size, value, key in cases:
+        with pytest.raises(ImageError) as err:
+            Agent.from_image(r, _write(image, offset, size, value))
+        assert str(err.value).startswith(f"{key} = ") and "\n" not in str(err.value), (key, str(err.value))
+
+
+def test_a_handle_onto_another_record_is_refused_as_an_overlap_or_a_misplacement():
+    images, _, _ = original("sa", "compact")
+    r = robot("sa", "compact")
+    agent = Agent.from_image(r, images[-1])
+    made = [i for i, s in enumerate(agent.slots) if s is not None]
+    i, j = made[0], made[1]
+    h = agent.table.sub("skill", i)
+    at = h.base + h.layout.offset("sched")
+    onto = agent.slots[j].sched.base  # two skills sharing one SchedulerEntry
+    with pytest.raises(ImageError, match="overlaps|sched"):
+        Agent.from_image(r, _write(images[-1], at, 4, onto))
+
+
+@pytest.mark.parametrize("learner, policy", [("sa", "compact"), ("q", "paper")])
+@settings(max_examples=25)
+@given(k=st.sampled_from([0, 40, STEPS - 1]),
+       flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(1, 255)), min_size=1, max_size=3))
+def test_a_flipped_image_is_refused_in_one_line_or_runs(learner, policy, k, flips):
+    images, _, _ = original(learner, policy)
+    bad = bytearray(images[k])
+    for at, x in flips:
+        bad[at % len(bad)] ^= x
+    r = robot(learner, policy)
+    try:
+        agent = Agent.from_image(r, bytes(bad))
+    except ImageError as exc:
+        assert "\n" not in str(exc) and str(exc).startswith("image")
+        return
+    world = World(r.world, 3)
+    for _ in range(3):  # an accepted image is one a step can take: no exception
+        agent.step(world)
+        world.reset_if_near_wall()
+    agent.memory.check_invariants()
