@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING
 from . import bitset, skills
 from .errors import ImageError
 from .fixed import Q16_ONE
+from .kg import kg_layout
 from .layout import Record
 from .learners import qlearning
 from .memory.buddy import NODE_SPLIT, NODE_USED
@@ -195,8 +196,6 @@ class _Checker:
             _refuse(f"{tag}.selected", sel, "is no created skill")
 
     def kg(self) -> None:
-        from .kg import kg_layout
-
         want = Record(bytearray(self.agent.kg_rec.layout.size), 0, kg_layout(self.n, self.agent.kg.n_edges))
         self.agent.kg.write(want)
         got = self.agent.kg_rec
