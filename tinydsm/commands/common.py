@@ -156,9 +156,6 @@ def progress(total: float, desc: str, unit: str = "min") -> tqdm:
                 bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
 
 
-_sigint_deferred = _stops_ignored  # the name tinydsm.commands.generate imports
-
-
 def check_out(path: str, key: str = "--out") -> Path:
     """``path`` as an output folder, checked before any work: it must not be empty or name
     a file, and no component may be unusable (too long, unreadable). Returns the nearest

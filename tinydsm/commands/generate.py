@@ -38,7 +38,8 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
 from ..errors import UsageError
-from .common import _ignore_sigint, _sigint_deferred, add_config, robot_from
+from .common import add_config, robot_from
+from .stops import ignore_stops, stops_ignored
 
 __all__ = ["add_arguments", "run", "MANIFEST", "ORIG", "manifest_text", "read_manifest", "destination",
            "Plan", "plan_project", "write_project"]
@@ -245,10 +246,10 @@ def write_project(files: dict[str, bytes], out: Path, *, force: bool = False) ->
             target = stage / "project" / path
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(files[path])
-        with _sigint_deferred():  # complete: a Ctrl-C now must not split the install
+        with stops_ignored():  # complete: a Ctrl-C or SIGTERM now must not split the install
             _install(plan, stage)
     except KeyboardInterrupt:
-        _ignore_sigint()
+        ignore_stops()
         raise
     except OSError as exc:
         raise _cannot(out, exc) from None
