@@ -60,7 +60,8 @@ def _modules(data: Mapping[str, Any]) -> int:
     """Check ``modules``; return the sum of its used bytes. O(modules)."""
     modules = data.get("modules")
     if not isinstance(modules, list) or not all(
-            isinstance(m, dict) and isinstance(m.get("name"), str) for m in modules):
+            isinstance(m, dict) and isinstance(m.get("name"), str)
+            and _is_int(m.get("requested_bytes")) and _is_int(m.get("used_bytes")) for m in modules):
         raise NotAReport("field 'modules' is not a list of {name, requested_bytes, used_bytes}")
     seen: set[str] = set()
     used = 0
