@@ -14,7 +14,9 @@ Every file option of every command (``--config``, ``--experiment``, ``--resume``
 
 A parsed document is also bounded in depth (``check_depth``): a robot config or a
 budget report nests a few levels, and a document nested 50,000 deep would otherwise
-end in a ``RecursionError`` in the parser or in the repr of an error message.
+end in a ``RecursionError`` in the parser or in the repr of an error message. A parser
+that fails otherwise than by the format's own error (its stack, a number of more than
+4,300 digits) is one line too (``unparsable``).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ __all__ = ["read_input", "check_depth", "nesting_depth", "unparsable", "os_reaso
 #: The longest file name (one path component) and path, in bytes, Linux file systems take.
 NAME_MAX, PATH_MAX = 255, 4096
 #: Deepest nesting of tables and arrays a document may have. A robot config nests 4 levels
-#: ([pins] m1 = { pwm }), a budget report 3 and a trace row 4 ("command": [[[f, tau]]]).
+#: ([[skills]] requires = [...]), a budget report 4 (regions[].modules) and a trace row 4
+#: ("command": [[[f, tau]]]); this leaves room, and stays far from the parsers' stack.
 MAX_DEPTH = 32
 
 _KINDS = ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
