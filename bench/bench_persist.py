@@ -12,7 +12,12 @@ Prints, for the built-in robot:
 - the time interrupts are off, from the datasheet's typical 45 ms per sector erase and 0.4 ms
   per page program, and what the pose link's UART FIFO holds meanwhile;
 - ``tinydsm run --power-cuts N`` on ``--seeds`` seeds: whether each completes development
-  (E = 5), and the delay against the uninterrupted run of the same seed.
+  (E = 5), how long past its 15 minutes it went on for its cuts, and the delay against the
+  uninterrupted run of the same seed.
+
+It exits with status 1 when a figure misses what the store was sized for: the years to
+endurance under WEAR_GOAL_YEARS, a development hour's snapshots over DESIGN_SNAPSHOTS_PER_HOUR,
+a power-cut run with fewer cuts than asked, or one that does not complete.
 """
 
 from __future__ import annotations
@@ -21,16 +26,18 @@ import argparse
 import collections
 import json
 import statistics
+import sys
 import time
 
 from tinydsm.agent import Agent
-from tinydsm.config import ExperimentConfig, load_robot
+from tinydsm.config import (DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, WEAR_GOAL_YEARS, ExperimentConfig,
+                            load_robot)
 from tinydsm.development import Development
 from tinydsm.persist import PAGE, SECTOR, robot_geometry
 from tinydsm.power_cuts import PowerCutRun, completed_ms
 
-#: W25Q16JV datasheet, typical: a 4 KiB sector erase, a 256-byte page program; endurance.
-ERASE_MS, PROGRAM_MS, ERASE_CYCLES = 45.0, 0.4, 100_000
+#: W25Q16JV datasheet, typical: a 4 KiB sector erase, a 256-byte page program.
+ERASE_MS, PROGRAM_MS = 45.0, 0.4
 #: RP2040 datasheet 4.2: the UART's RX FIFO is 32 entries deep.
 UART_FIFO_BYTES = 32
 #: A pose frame on the link: sync, length, 16-byte payload, CRC-16.
@@ -108,14 +115,20 @@ def power_cuts(robot, seeds: list[int], cuts: int) -> dict:
         exp = ExperimentConfig(minutes=15.0, seed=seed)
         base = completed_ms(robot, list(Development(robot, exp).rows()))
         run = PowerCutRun(robot, exp, cuts)
-        done = completed_ms(robot, run.rows())
-        rows.append({"seed": seed, "cuts": len(run.done), "completed": done is not None,
+        trace = run.rows()
+        done = completed_ms(robot, trace)
+        # completed: every cut made and E = 5 at the end, with what was kept (not stopped by the cap)
+        ok = done is not None and len(run.done) >= cuts and trace[-1]["E"] == len(robot.skills)
+        rows.append({"seed": seed, "cuts": len(run.done), "completed": ok,
+                     "overtime_min": run.overtime_ms / 60_000, "writes": run.writes,
                      "uninterrupted_min": None if base is None else base / 60_000,
                      "with_cuts_min": None if done is None else done / 60_000,
                      "steps_lost": sum(c.steps_lost for c in run.done)})
     delays = [r["with_cuts_min"] - r["uninterrupted_min"] for r in rows
               if r["with_cuts_min"] is not None and r["uninterrupted_min"] is not None]
     return {"runs": rows, "completed": sum(r["completed"] for r in rows), "seeds": len(rows),
+            "overtime_runs": sum(r["overtime_min"] > 0 for r in rows),
+            "overtime_min_max": max((r["overtime_min"] for r in rows), default=0.0),
             "delay_min_median": statistics.median(delays) if delays else None,
             "delay_min_mean": statistics.fmean(delays) if delays else None}
 
@@ -133,10 +146,11 @@ def main() -> None:
     w = wear(robot, list(range(1, args.wear_seeds + 1)))
     ln = link(robot, w["interrupts_off_ms"]["erase_window"])
     pc = power_cuts(robot, list(range(1, args.seeds + 1)), args.cuts)
-    report = {"store": store, "wear": w, "link": ln, "power_cuts": pc, "cpu_s": time.process_time() - t0}
+    report = {"store": store, "wear": w, "link": ln, "power_cuts": pc, "cpu_s": time.process_time() - t0,
+              "misses": misses(w, pc, args.cuts)}
     if args.json:
         print(json.dumps(report, indent=1))
-        return
+        sys.exit(1 if report["misses"] else 0)
     print(f"store: {store['slots']} slots of {store['slot_bytes']} B ({store['record_bytes']} B snapshot: "
           f"24 B header + {store['image_bytes']} B image) in {store['store_flash_bytes']} B of flash")
     if "code_bytes" in store:
@@ -150,7 +164,8 @@ def main() -> None:
               f"{h['bytes_programmed']:,} B programmed, {h['sectors_erased']} sectors erased "
               f"(at most {h['max_erases_one_sector']} on one sector)")
     print(f"  years to {ERASE_CYCLES:,} erase cycles at one development hour a day: "
-          f"{w['years_to_endurance']:.1f} (goal >= 10)")
+          f"{w['years_to_endurance']:.1f} (goal >= {WEAR_GOAL_YEARS}; sized for {DESIGN_SNAPSHOTS_PER_HOUR} "
+          f"snapshots an hour)")
     off = w["interrupts_off_ms"]
     print(f"interrupts off: {off['erase_window']:.1f} ms per sector erase, {off['page_window']:.1f} ms per page; "
           f"a snapshot {off['snapshot_with_erase']:.1f} ms with its erase, {off['snapshot_without_erase']:.1f} ms "
@@ -159,14 +174,31 @@ def main() -> None:
           f"{ln['fifo_bytes']} B FIFO holds {ln['frames_fifo_holds']} frame ({ln['fifo_ms']:.2f} ms); "
           f"{ln['bytes_arriving_in_erase_window']} B can arrive during an erase")
     for r in pc["runs"]:
-        print(f"power cuts, seed {r['seed']:2d}: {r['cuts']} cuts, {r['steps_lost']:3d} steps lost, E = 5 at "
-              f"{r['with_cuts_min'] if r['with_cuts_min'] is None else round(r['with_cuts_min'], 2)} min "
-              f"(uninterrupted {r['uninterrupted_min'] if r['uninterrupted_min'] is None else round(r['uninterrupted_min'], 2)} min)")
+        print(f"power cuts, seed {r['seed']:2d}: {r['cuts']} cuts in {r['writes']} writes, {r['steps_lost']:3d} steps "
+              f"lost, E = 5 at {r['with_cuts_min'] if r['with_cuts_min'] is None else round(r['with_cuts_min'], 2)} "
+              f"min (uninterrupted {r['uninterrupted_min'] if r['uninterrupted_min'] is None else round(r['uninterrupted_min'], 2)} min), "
+              f"{r['overtime_min']:.2f} min past the 15 min")
     med, mean = pc["delay_min_median"], pc["delay_min_mean"]
     fmt = lambda v: "n/a" if v is None else f"{v:+.2f}"  # noqa: E731
-    print(f"  completed {pc['completed']} of {pc['seeds']}; delay against the uninterrupted run: median "
+    print(f"  completed {pc['completed']} of {pc['seeds']} ({pc['overtime_runs']} went past their 15 min, "
+          f"{pc['overtime_min_max']:.2f} min at most); delay against the uninterrupted run: median "
           f"{fmt(med)} min, mean {fmt(mean)} min")
     print(f"({report['cpu_s']:.0f} CPU s)")
+    for m in report["misses"]:
+        print(f"MISS: {m}")
+    sys.exit(1 if report["misses"] else 0)
+
+
+def misses(w: dict, pc: dict, cuts: int) -> list[str]:
+    """What falls short of the store's design and the acceptance (an empty list: nothing)."""
+    out = []
+    if w["years_to_endurance"] < WEAR_GOAL_YEARS:
+        out.append(f"{w['years_to_endurance']:.1f} years to endurance, under {WEAR_GOAL_YEARS}")
+    out += [f"seed {h['seed']}: {h['snapshots']} snapshots an hour, over the {DESIGN_SNAPSHOTS_PER_HOUR} designed for"
+            for h in w["per_hour"] if h["snapshots"] > DESIGN_SNAPSHOTS_PER_HOUR]
+    out += [f"seed {r['seed']}: {r['cuts']} of {cuts} cuts, {'completed' if r['completed'] else 'did not complete'}"
+            for r in pc["runs"] if r["cuts"] < cuts or not r["completed"]]
+    return out
 
 
 if __name__ == "__main__":

@@ -28,7 +28,8 @@ __all__ = [
     "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
     "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "check_minutes", "MAX_MINUTES",
     "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES", "MotorPins", "PinMap", "GPIO_COUNT", "UART_PINS", "MAX_MOTORS",
-    "PersistConfig", "FLASH_BYTES", "FLASH_SECTOR",
+    "PersistConfig", "FLASH_BYTES", "FLASH_SECTOR", "ERASE_CYCLES", "WEAR_GOAL_YEARS",
+    "DESIGN_SNAPSHOTS_PER_HOUR", "PERSIST_SECTORS",
 ]
 
 #: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
@@ -175,6 +176,17 @@ class PinMap:
 #: RP2040 flash (W25Q16JV): 2 MiB, erased in 4 KiB sectors (docs/persistence.md).
 FLASH_BYTES = 2 * 1024 * 1024
 FLASH_SECTOR = 4096
+#: W25Q16JV: erase cycles a sector endures; the store must last WEAR_GOAL_YEARS at one
+#: development hour a day (docs/persistence.md).
+ERASE_CYCLES = 100_000
+WEAR_GOAL_YEARS = 10
+#: The snapshot rate the default store is sized for: about twice the most a development hour of
+#: the built-in robot makes (227, bench/bench_persist.py), for livelier robots and configs.
+DESIGN_SNAPSHOTS_PER_HOUR = 400
+#: The default store's sectors: the fewest that carry DESIGN_SNAPSHOTS_PER_HOUR for
+#: WEAR_GOAL_YEARS when four snapshots share a sector (the built-in robot's 1 KiB slots):
+#: 400 / (4 x sectors) erases of a sector an hour <= 100,000 / (10 x 365), so sectors >= 3.65.
+PERSIST_SECTORS = 4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -186,8 +198,8 @@ class PersistConfig:
     skill's learned state, and after ``every_steps`` steps otherwise (tinydsm/persist.py).
     """
 
-    offset: int = FLASH_BYTES - 2 * FLASH_SECTOR
-    sectors: int = 2
+    offset: int = FLASH_BYTES - PERSIST_SECTORS * FLASH_SECTOR
+    sectors: int = PERSIST_SECTORS
     every_steps: int = 20
 
 
@@ -492,7 +504,7 @@ def _parse_memory(t: _Table) -> MemoryConfig:
 
 def _parse_persist(t: _Table) -> PersistConfig:
     """The ``[persist]`` table: whole sectors inside the 2 MiB flash, at least two of them."""
-    sectors = t.integer("sectors", 2, lo=2, hi=64)
+    sectors = t.integer("sectors", PERSIST_SECTORS, lo=2, hi=64)
     offset = t.integer("offset", FLASH_BYTES - sectors * FLASH_SECTOR, lo=0, hi=FLASH_BYTES - FLASH_SECTOR)
     if offset % FLASH_SECTOR:
         raise ConfigError(t.key("offset"), offset, f"must be a multiple of {FLASH_SECTOR} (a flash sector)")

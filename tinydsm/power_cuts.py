@@ -3,6 +3,10 @@
 The agent snapshots its image into a simulated flash (tinydsm/persist.py) as the policy says.
 ``cuts`` of those writes are cut: each after a gap of 1 to 3 snapshot writes drawn from the
 seed, at a point drawn uniformly from every erase point and programmed byte of that write.
+The run asks for N cuts and for the development to finish with what was kept, so it does not
+stop at the experiment's minutes while cuts are still due or E is short of every skill: it goes
+on, at most OVERTIME_MINUTES more, and the report gives how long past its minutes it ran. The
+rows up to the minutes are the ones a run of that length makes (the same steps, then more).
 After a cut the robot boots: the store's newest valid snapshot becomes the agent (a clean
 start when there is none), the world goes on where it was (a power cut does not move the
 robot). Each cut's cost is the steps since that snapshot's and the mean fitness they had
@@ -12,22 +16,24 @@ added. The snapshot's own 47 ms and the boot are not charged to the world's cloc
 from __future__ import annotations
 
 import random
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 from .agent import Agent, StepResult
-from .config import ExperimentConfig, RobotConfig
+from .config import MAX_MINUTES, ExperimentConfig, RobotConfig
 from .development import Development, Row
 from .errors import ImageError
 from .fixed import q16_to_float
 from .metrics import mean_fitness
 from .persist import Flash, PowerCut, PowerLost, SnapshotPolicy, Store, robot_geometry, save_points
 
-__all__ = ["Cut", "PowerCutRun", "accepts_image", "completed_ms", "format_cuts", "MAX_POWER_CUTS"]
+__all__ = ["Cut", "PowerCutRun", "accepts_image", "completed_ms", "format_cuts", "MAX_POWER_CUTS", "OVERTIME_MINUTES"]
 
 #: A cut comes after 1 to MAX_GAP snapshot writes (uniform).
 MAX_GAP = 3
 #: The most cuts one run takes (--power-cuts).
 MAX_POWER_CUTS = 10_000
+#: How long past the experiment's minutes a run may go on for its cuts and its completion.
+OVERTIME_MINUTES = 60.0
 _STREAM = 0x5043_5554  # "PCUT": the cut schedule's draws never share the agent's or the world's
 
 
@@ -68,7 +74,9 @@ class PowerCutRun:
     saved: int = 0  #: snapshot writes completed
 
     def __post_init__(self) -> None:
-        self.dev = Development(self.robot, self.experiment, self.agent)
+        cap = min(self.experiment.minutes + OVERTIME_MINUTES, MAX_MINUTES)
+        self.dev = Development(self.robot, replace(self.experiment, minutes=cap), self.agent)
+        self.end_ms = 0  #: world time of the last step run (past the minutes when cuts or E were due)
         image = bytes(self.dev.agent.memory.sram)
         self.flash = Flash()
         self.store = Store(self.flash, robot_geometry(self.robot, len(image)), self.dev.agent.state.get("plan_hash"),
@@ -83,7 +91,22 @@ class PowerCutRun:
         return self.writes + self._rng.randint(1, MAX_GAP) - 1
 
     def rows(self, on_step=None) -> list[Row]:
-        return list(self.dev.rows(on_step))
+        """The development's rows: to the experiment's minutes, then on until every cut is made
+        and E is every skill (or OVERTIME_MINUTES more have passed)."""
+        out: list[Row] = []
+        n = len(self.robot.skills)
+        for row in self.dev.rows(on_step):
+            out.append(row)
+            self.end_ms = row["t_end_ms"]
+            if (self.end_ms >= self.experiment.duration_ms and len(self.done) >= self.cuts
+                    and row["E"] == n):
+                break
+        return out
+
+    @property
+    def overtime_ms(self) -> int:
+        """How long the run went on past the experiment's minutes."""
+        return max(0, self.end_ms - self.experiment.duration_ms)
 
     def _after_step(self, res: StepResult) -> None:
         if not self.policy.due(res.events):
@@ -127,7 +150,9 @@ class PowerCutRun:
     def report(self) -> dict:
         return {"cuts": [asdict(c) for c in self.done], "cuts_asked": self.cuts, "writes": self.writes,
                 "saved": self.saved, "steps_lost": sum(c.steps_lost for c in self.done),
-                "slots": self.store.geo.slots, "store_offset": self.store.geo.offset}
+                "slots": self.store.geo.slots, "store_offset": self.store.geo.offset,
+                "minutes": self.experiment.minutes, "overtime_min": self.overtime_ms / 60_000,
+                "overtime_cap_min": OVERTIME_MINUTES}
 
 
 def _agent(robot: RobotConfig, kind: str, *, seed: int = 0, image: bytes | None = None):
@@ -155,6 +180,10 @@ def format_cuts(run: PowerCutRun, rows: list[Row]) -> str:
                      f"{c.steps_lost:10d}  {c.fitness_lost:6.3f}")
     done = completed_ms(run.robot, rows)
     n = len(run.robot.skills)
+    if run.overtime_ms:
+        why = (f"every cut was made and E = {n}" if len(run.done) >= run.cuts and rows and rows[-1]["E"] == n
+               else f"its cap of {OVERTIME_MINUTES:g} min more")
+        lines.append(f"ran {run.overtime_ms / 60_000:.2f} min past its {run.experiment.minutes:g} min, until {why}")
     lines.append(f"development completed (E = {n}) at {done / 60_000:.2f} min with what was kept" if done is not None
                  else f"development did not complete (E = {rows[-1]['E'] if rows else 0} of {n})")
     return "\n".join(lines)

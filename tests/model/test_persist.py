@@ -19,12 +19,13 @@ from hypothesis import strategies as st
 from emulator.world import World
 from tests.csrc.persist_sides import run_images
 from tinydsm.agent import Agent
-from tinydsm.config import FLASH_BYTES, PersistConfig, load_robot, parse_robot, _read_toml
+from tinydsm.config import (DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, FLASH_BYTES, PERSIST_SECTORS, WEAR_GOAL_YEARS,
+                            PersistConfig, load_robot, parse_robot, _read_toml)
 from tinydsm.errors import ConfigError, ImageError
 from tinydsm.persist import (BOOT_CORRUPT, BOOT_EMPTY, BOOT_IMAGE, BOOT_PLAN_HASH, BOOT_RESTORED, ERASE_POINTS,
                              PAGE, SECTOR, SNAPSHOT_HEADER, Flash, PowerCut, PowerLost, SnapshotPolicy, Store, crc32,
                              encode, geometry, parse, robot_geometry, save_points)
-from tinydsm.power_cuts import PowerCutRun, accepts_image
+from tinydsm.power_cuts import PowerCutRun, accepts_image, format_cuts
 from tinydsm.replay import digest
 
 ROBOT = load_robot()
@@ -91,8 +92,14 @@ def test_persist_table_is_validated(table, key):
     assert exc.value.key == key
 
 
-def test_persist_defaults_are_the_last_two_sectors():
-    assert ROBOT.persist == PersistConfig(offset=FLASH_BYTES - 2 * SECTOR, sectors=2, every_steps=20)
+def test_persist_defaults_are_the_last_sectors_sized_for_the_wear_goal():
+    assert ROBOT.persist == PersistConfig(offset=FLASH_BYTES - PERSIST_SECTORS * SECTOR, sectors=PERSIST_SECTORS,
+                                          every_steps=20)
+    # the fewest sectors that carry the design rate for the goal's years (docs/persistence.md)
+    per_sector = robot_geometry(ROBOT, len(images()[0])).per_group
+    allowed = ERASE_CYCLES / (WEAR_GOAL_YEARS * 365)  # erases of one sector an hour
+    fits = [s for s in range(2, 65) if DESIGN_SNAPSHOTS_PER_HOUR / (per_sector * s) <= allowed]
+    assert PERSIST_SECTORS == fits[0] == 4
 
 
 # --- the store ----------------------------------------------------------------------------------
@@ -101,11 +108,12 @@ def test_persist_defaults_are_the_last_two_sectors():
 def test_ring_order_and_newest_wins():
     s = store()
     assert s.boot().outcome == BOOT_EMPTY
-    slots = [s.save(img) for img in images()[:10]]
-    assert slots == [0, 1, 2, 3, 4, 5, 6, 7, 0, 1]
+    n = s.geo.slots + 2  # round the ring and on
+    slots = [s.save(images()[k % len(images())]) for k in range(n)]
+    assert slots == [*range(s.geo.slots), 0, 1]
     b = s.boot()
-    assert (b.outcome, b.slot, b.generation, b.image) == (BOOT_RESTORED, 1, 10, images()[9])
-    assert b.line == "restored generation 10 from slot A1"
+    assert (b.outcome, b.slot, b.generation, b.image) == (BOOT_RESTORED, 1, n, images()[(n - 1) % len(images())])
+    assert b.line == f"restored generation {n} from slot A1"
 
 
 def test_a_refused_image_is_never_written():
@@ -267,6 +275,17 @@ def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
     assert rows[-1]["E"] >= 1
 
 
+def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_completes():
+    from tinydsm.config import ExperimentConfig
+
+    exp = ExperimentConfig(minutes=1.0, seed=5)
+    run = PowerCutRun(ROBOT, exp, cuts=6)
+    rows = run.rows()
+    assert len(run.done) == 6 and rows[-1]["E"] == len(ROBOT.skills)
+    assert run.overtime_ms == rows[-1]["t_end_ms"] - exp.duration_ms > 0
+    assert "past its 1 min, until every cut was made and E = 5" in format_cuts(run, rows)
+
+
 def test_cli_power_cuts(tmp_path, capsys):
     from tinydsm.cli import main
 
@@ -275,5 +294,6 @@ def test_cli_power_cuts(tmp_path, capsys):
     assert "power cuts: 2 of 2" in out
     report = json.loads((tmp_path / "o" / "power_cuts.json").read_text())
     assert len(report["cuts"]) == 2
+    assert report["minutes"] == 2 and 0 <= report["overtime_min"] <= report["overtime_cap_min"]
     assert main(["run", "--power-cuts", "-1", "--out", str(tmp_path / "p")]) == 2
     assert "--power-cuts = -1" in capsys.readouterr().err

@@ -48,8 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "the world starts afresh")
     p.add_argument("--power-cuts", type=int, metavar="N", default=0,
                    help="snapshot the image into a simulated flash ([persist]) and cut the power N times "
-                        "during random snapshot writes, drawn from the seed; reports what each cut cost "
-                        "(default: 0, no snapshots)")
+                        "during random snapshot writes, drawn from the seed; reports what each cut cost. The run "
+                        "goes past its minutes until all N cuts are made and every skill is learned, at most "
+                        "60 min more (default: 0, no snapshots)")
     add_out(p, "out/run")
 
 
