@@ -1,74 +1,59 @@
 """The Pico SDK firmware project of a robot: every file ``tinydsm generate`` writes, by path.
 
 The project is self-contained: a copy of the ``csrc/`` runtime (``runtime/``), the robot's
-generated tables (``generated/``: render_all's files and ``dsm_firmware.hpp``, the wiring
-and the budget) and the firmware (``src/``: the HAL and the DSM loop in ``main.cpp``, the
-pose link's frame parser in ``uart_frame.*``), with ``CMakeLists.txt`` and ``README.md``.
-Everything is rendered from ``codegen/templates/pico/`` through render.py's strict
-environment, so the same config gives the same bytes, and a changed parameter changes
-only the lines of its tables.
+generated tables (``generated/``: render_all's files and ``dsm_firmware.hpp``, the wiring,
+the link's timings and the budget) and the firmware (``src/``: the DSM loop, the HAL and the
+pose link's frame parser). The firmware's sources are plain files, the same for every robot,
+copied from ``codegen/firmware/``; only what varies per robot is rendered from
+``codegen/templates/pico/`` (``dsm_firmware.hpp``, ``CMakeLists.txt``, ``README.md``)
+through render.py's strict environment. So the same config gives the same bytes, and a
+changed parameter changes only the lines of its tables.
 
-The pose link's frame (defined here once; the templates and ``encode_frame`` use it):
-``FRAME_SYNC``, a length byte (``FRAME_PAYLOAD``), the payload of ``dsm_pose`` (x, y, psi
-int32 and seq uint32, little-endian) and a CRC-16/CCITT-FALSE (polynomial 0x1021, initial
-0xFFFF) of the length and payload bytes, little-endian.
+The pose link's frame and the firmware's log lines are defined once, in ``tinydsm.link``
+(frame.py, log.py); the PWM's period and duty in ``tinydsm.link.pwm``. The names are
+re-exported here for the generator's users.
 """
 
 from __future__ import annotations
 
-import binascii
-import struct
 from pathlib import Path
 
 from tinydsm.config import MAX_MOTORS, ExperimentConfig, RobotConfig
 from tinydsm.errors import ConfigError
+from tinydsm.link.frame import (FRAME_BYTES, FRAME_PAYLOAD, FRAME_RESULTS, FRAME_STATE, FRAME_STATE_BYTES,
+                                FRAME_SYNC, encode_frame, frame_crc)
+from tinydsm.link.pwm import pwm_setup
 from tinydsm.naming import c_identifier
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
 
-__all__ = ["FRAME_SYNC", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "PWM_WRAP",
-           "PWM_CLOCK_HZ", "PROJECT_TEMPLATES", "RUNTIME_DIR", "firmware_context", "encode_frame",
-           "frame_crc", "render_project", "budget_line"]
+__all__ = ["FRAME_SYNC", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
+           "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "USB_CONNECT_WAIT_MS",
+           "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
-#: The first byte of every frame.
-FRAME_SYNC = 0xA5
-#: The payload's bytes: dsm_pose's four 32-bit words.
-FRAME_PAYLOAD = 16
-#: sync + length + payload + CRC-16.
-FRAME_BYTES = 1 + 1 + FRAME_PAYLOAD + 2
-#: dsm_frame_feed's results by name (csrc-independent: src/uart_frame.hpp).
-FRAME_RESULTS = {"MORE": 0, "POSE": 1, "BAD_CRC": 2, "BAD_LENGTH": 3, "ARGUMENT": 4}
-#: dsm_frame_state's fields: (name, C type, offset); the template pins them with static_asserts,
-#: so a harness can read the counters at these offsets.
-FRAME_STATE = (("frames_ok", "uint32_t", 0), ("frames_bad_crc", "uint32_t", 4),
-               ("frames_bad_length", "uint32_t", 8), ("bytes_skipped", "uint32_t", 12),
-               ("crc", "uint16_t", 16), ("crc_rx", "uint16_t", 18), ("phase", "uint8_t", 20),
-               ("index", "uint8_t", 21), ("payload[16]", "uint8_t", 22))
-FRAME_STATE_BYTES = 40
-#: The PWM counter wraps at this: clock divider 1 at the RP2040's default 125 MHz gives
-#: 125e6 / (PWM_WRAP + 1) = 20 kHz, above hearing, and 6,250 duty steps.
-PWM_CLOCK_HZ = 125_000_000
-PWM_WRAP = 6249
 #: Template (under codegen/templates/pico/) -> path in the project, in writing order.
 PROJECT_TEMPLATES = {"CMakeLists.txt": "CMakeLists.txt", "README.md": "README.md",
-                     "dsm_firmware.hpp": "generated/dsm_firmware.hpp", "main.cpp": "src/main.cpp",
-                     "uart_frame.hpp": "src/uart_frame.hpp", "uart_frame.cpp": "src/uart_frame.cpp"}
+                     "dsm_firmware.hpp": "generated/dsm_firmware.hpp"}
+#: The firmware's plain sources, copied into src/ as they are.
+FIRMWARE_DIR = Path(__file__).resolve().parent / "firmware"
+FIRMWARE_SOURCES = tuple(sorted(p.name for p in FIRMWARE_DIR.iterdir() if p.suffix in (".hpp", ".cpp")))
+#: Those of them with no HAL (the tinydsm_link library): they also build for the host.
+LINK_SOURCES = ("log_lines.cpp", "uart_frame.cpp")
 #: Where the copy of csrc/ goes.
 RUNTIME_DIR = "runtime"
+#: With the USB log, how long the boot waits for a host to open the CDC port, so the budget
+#: and boot lines are not lost to a terminal opened a moment late.
+USB_CONNECT_WAIT_MS = 2_000
 _CSRC = Path(__file__).resolve().parent.parent / "csrc"
+#: The PWM figures the README quotes: at the RP2040's default clk_sys (the firmware derives
+#: its own from clock_get_hz at boot).
+_DEFAULT_CLK_SYS_HZ = 125_000_000
 
 
-def frame_crc(data: bytes) -> int:
-    """CRC-16/CCITT-FALSE of ``data`` (binascii.crc_hqx with the initial value 0xFFFF)."""
-    return binascii.crc_hqx(data, 0xFFFF)
-
-
-def encode_frame(x: int, y: int, psi: int, seq: int) -> bytes:
-    """One frame of the pose link, as the base station sends it (Q16.16 x, y in mm, psi in
-    degrees; seq the packet number). Raises struct.error for a value outside its C type."""
-    body = bytes([FRAME_PAYLOAD]) + struct.pack("<iiiI", x, y, psi, seq)
-    return bytes([FRAME_SYNC]) + body + struct.pack("<H", frame_crc(body))
+def firmware_files() -> dict[str, bytes]:
+    """The firmware's plain sources by path under src/, sorted."""
+    return {f"src/{name}": (FIRMWARE_DIR / name).read_bytes() for name in FIRMWARE_SOURCES}
 
 
 def runtime_files(csrc: Path = _CSRC) -> dict[str, bytes]:
@@ -113,6 +98,8 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
     if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
         raise AssertionError("the budget report's rows do not add up to its total")  # a model defect
     sources = sorted(p for p in runtime_files() if p.endswith(".cpp"))
+    fw = robot.firmware
+    div, top = pwm_setup(_DEFAULT_CLK_SYS_HZ, fw.pwm_hz)
     return {
         "generator": GENERATOR, "robot": name, "abi": RUNTIME_ABI, "abi_header": ABI_HEADER,
         "board": pins.board, "uart": pins.uart, "uart_tx": pins.uart_tx, "uart_rx": pins.uart_rx,
@@ -120,11 +107,14 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
         "seed": ExperimentConfig().seed, "image_bytes": report.total_bytes, "modules": modules,
         "unallocated_bytes": report.unallocated_bytes, "budget_bytes": report.budget_bytes,
         "policy": report.policy, "budget_line": budget_line(robot),
-        "pwm_wrap": PWM_WRAP, "pwm_clock_hz": PWM_CLOCK_HZ, "pwm_hz": PWM_CLOCK_HZ // (PWM_WRAP + 1),
+        "pwm_hz": fw.pwm_hz, "pwm_clock_hz": _DEFAULT_CLK_SYS_HZ, "pwm_top": top, "pwm_div": div,
+        "log": fw.log, "link_timeout_ms": fw.link_timeout_ms, "watchdog_ms": fw.watchdog_ms,
+        "usb_connect_wait_ms": USB_CONNECT_WAIT_MS,
         "frame_sync": FRAME_SYNC, "frame_payload": FRAME_PAYLOAD, "frame_bytes": FRAME_BYTES,
-        "frame_results": FRAME_RESULTS, "frame_state": FRAME_STATE, "frame_state_bytes": FRAME_STATE_BYTES,
         "runtime_sources": sources, "generated_sources": [f"generated/{n}" for n in GENERATED_FILES
                                                           if n.endswith(".cpp")],
+        "link_sources": [f"src/{n}" for n in LINK_SOURCES],
+        "firmware_sources": [f"src/{n}" for n in FIRMWARE_SOURCES if n.endswith(".cpp") and n not in LINK_SOURCES],
     }
 
 
@@ -136,5 +126,6 @@ def render_project(robot: RobotConfig) -> dict[str, bytes]:
     context = firmware_context(robot)
     files = {path: render(f"pico/{template}", context).encode() for template, path in PROJECT_TEMPLATES.items()}
     files |= {f"generated/{n}": text.encode() for n, text in render_all(robot).items()}
+    files |= firmware_files()
     files |= runtime_files()
     return dict(sorted(files.items()))

@@ -26,6 +26,7 @@ __all__ = [
     "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
     "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "check_minutes", "MAX_MINUTES",
     "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES", "MotorPins", "PinMap", "GPIO_COUNT", "UART_PINS", "MAX_MOTORS",
+    "FirmwareConfig", "FIRMWARE_LOGS", "FIRMWARE_RANGES",
 ]
 
 #: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
@@ -166,6 +167,25 @@ class PinMap:
     motors: tuple[tuple[str, MotorPins], ...] = ()  #: (actuator, pins) in [sas] actuator order
 
 
+#: Where the firmware's log lines go ([firmware] log): USB CDC stdio, the link UART's TX, nowhere.
+FIRMWARE_LOGS = ("usb", "link", "none")
+#: [firmware] integer keys and their ranges. The watchdog's upper bound is the RP2040's
+#: (a 24-bit count of 0.5 us ticks, errata RP2040-E1); its lower one leaves room for a log
+#: line blocked on USB (the SDK gives up after 500 ms). A PWM of 100 Hz..100 kHz is within
+#: the slice's 8-bit divider and 16-bit period at any clk_sys from 12 MHz to 266 MHz.
+FIRMWARE_RANGES = {"link_timeout_ms": (100, 60_000), "watchdog_ms": (1_000, 8_388), "pwm_hz": (100, 100_000)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class FirmwareConfig:
+    """The ``[firmware]`` table: how the generated firmware logs, waits and drives (tinydsm generate)."""
+
+    log: str = "usb"  #: FIRMWARE_LOGS: where the log lines go
+    link_timeout_ms: int = 1_000  #: read_pose gives up after this long without a good frame
+    watchdog_ms: int = 2_000  #: the hardware watchdog resets a loop that hangs this long
+    pwm_hz: int = 20_000  #: the motors' PWM frequency, above hearing
+
+
 @dataclass(frozen=True, kw_only=True)
 class RobotConfig:
     name: str
@@ -180,6 +200,7 @@ class RobotConfig:
     world: Any  #: emulator.params.WorldParams (the world is not part of the DSM)
     initial_action: str = "empty"  #: a new skill's A: "empty" (zero forces, shortest tau) or "random"
     pins: PinMap = field(default_factory=PinMap)  #: the firmware's wiring (tinydsm generate)
+    firmware: FirmwareConfig = field(default_factory=FirmwareConfig)  #: its log, timeouts and PWM
     #: camera packets per pose reading, their median taken (1: the paper's single reading; docs/world.md)
     pose_samples: int = 1
 
@@ -516,6 +537,17 @@ def _parse_pins(t: _Table, actuators: tuple[str, ...]) -> PinMap:
     return PinMap(board=board, uart=uart, baud=baud, motors=tuple(motors), **link)
 
 
+def _parse_firmware(t: _Table) -> FirmwareConfig:
+    """The ``[firmware]`` table; every key optional. Raises ConfigError naming the key."""
+    defaults = FirmwareConfig()
+    log = t.get("log", defaults.log, (str,))
+    if log not in FIRMWARE_LOGS:
+        raise ConfigError(t.key("log"), log, f"must be one of {', '.join(map(repr, FIRMWARE_LOGS))}")
+    ints = {k: t.integer(k, getattr(defaults, k), lo=lo, hi=hi) for k, (lo, hi) in FIRMWARE_RANGES.items()}
+    t.done()
+    return FirmwareConfig(log=log, **ints)
+
+
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     """Validate a parsed robot TOML document into a RobotConfig (KG checks included)."""
     from emulator.params import (
@@ -561,6 +593,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
         pins=_parse_pins(top.table("pins"), sas.names("actuators")),
+        firmware=_parse_firmware(top.table("firmware")),
         pose_samples=pose_samples,
     )
     sas.done()

@@ -1,10 +1,105 @@
-// A host driver of the generated pose-link parser (src/uart_frame.cpp): it feeds stdin to
-// dsm_frame_feed byte by byte and prints each result but MORE, then the counters.
+// A host driver of the generated firmware's HAL-free parts (src/uart_frame.cpp, pwm.hpp,
+// src/log_lines.cpp), two ways:
+// - a program: with no argument it feeds stdin to dsm_frame_feed byte by byte and prints
+//   each result but MORE, then the counters; `layout` prints the parser's constants and
+//   state layout; `log` prints one line of each log function for fixed values;
+// - a shared library (-DFRAME_DRIVER_LIBRARY, loaded with cffi): frame_driver_feed parses a
+//   whole stream in one call, frame_driver_pwm gives pwm_setup and duty_level.
+#include <stddef.h>
 #include <stdio.h>
+#include <string.h>
 
+#include "log_lines.hpp"
+#include "pwm.hpp"
 #include "uart_frame.hpp"
 
-int main() {
+namespace fw = tinydsm::firmware;
+
+extern "C" {
+
+// One result of a stream: the result code and, for a pose, the packet.
+struct frame_event {
+    uint32_t result;
+    int32_t x, y, psi;
+    uint32_t seq;
+};
+
+// Feeds data[0, n) to a fresh parser; writes at most cap events (every result but MORE) and
+// the four counters; returns the number of events.
+uint32_t frame_driver_feed(const uint8_t* data, uint32_t n, frame_event* events, uint32_t cap, uint32_t* counters) {
+    dsm_frame_state state;
+    dsm_frame_init(&state);
+    dsm_pose pose = {0, 0, 0, 0};
+    uint32_t count = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        const uint8_t result = dsm_frame_feed(&state, data[i], &pose);
+        if (result != DSM_FRAME_MORE && count < cap) {
+            events[count++] = {result, pose.x, pose.y, pose.psi, pose.seq};
+        }
+    }
+    counters[0] = state.frames_ok;
+    counters[1] = state.frames_bad_crc;
+    counters[2] = state.frames_bad_length;
+    counters[3] = state.bytes_skipped;
+    return count;
+}
+
+// pwm_setup(clk_hz, pwm_hz) into out[0], out[1] (div, top), and duty_level(force, top).
+uint32_t frame_driver_pwm(uint32_t clk_hz, uint32_t pwm_hz, int32_t force, uint32_t top, uint32_t* out) {
+    const fw::PwmSetup setup = fw::pwm_setup(clk_hz, pwm_hz);
+    out[0] = setup.div;
+    out[1] = setup.top;
+    return fw::duty_level(force, top);
+}
+
+}  // extern "C"
+
+#ifndef FRAME_DRIVER_LIBRARY
+
+namespace {
+
+void print_layout() {
+    printf("layout sync=%u payload=%u bytes=%lu results=%u,%u,%u,%u,%u size=%lu", static_cast<unsigned>(DSM_FRAME_SYNC),
+           static_cast<unsigned>(DSM_FRAME_PAYLOAD), static_cast<unsigned long>(DSM_FRAME_BYTES),
+           static_cast<unsigned>(DSM_FRAME_MORE), static_cast<unsigned>(DSM_FRAME_POSE),
+           static_cast<unsigned>(DSM_FRAME_BAD_CRC), static_cast<unsigned>(DSM_FRAME_BAD_LENGTH),
+           static_cast<unsigned>(DSM_FRAME_ARGUMENT), static_cast<unsigned long>(sizeof(dsm_frame_state)));
+    printf(" frames_ok=%lu frames_bad_crc=%lu frames_bad_length=%lu bytes_skipped=%lu count=%lu taken=%lu/%lu\n",
+           static_cast<unsigned long>(offsetof(dsm_frame_state, frames_ok)),
+           static_cast<unsigned long>(offsetof(dsm_frame_state, frames_bad_crc)),
+           static_cast<unsigned long>(offsetof(dsm_frame_state, frames_bad_length)),
+           static_cast<unsigned long>(offsetof(dsm_frame_state, bytes_skipped)),
+           static_cast<unsigned long>(offsetof(dsm_frame_state, count)),
+           static_cast<unsigned long>(offsetof(dsm_frame_state, taken)),
+           static_cast<unsigned long>(sizeof(dsm_frame_state::taken)));
+}
+
+// Every log line once, each field a distinct value (the test knows them: 1000 * line + k).
+void print_log() {
+    fw::log_budget("tinydsm probe: DSM image 1 B = Agent 1 (budget 2 B, policy compact)");
+    fw::log_boot(true, 1001u, 1002u, 1003u, 1004u, 1005u);
+    const fw::LoggedMotor cmd[2] = {{-2002, 2003u, 2004u}, {2005, 2006u, 2007u}};
+    fw::log_act(2000u, 2001u, cmd);
+    const fw::StepLine line = {3000u, -3001, -3002, 3003u, 3004u, 3005u, {{-3006, 3007u, 3008u}, {3009, 3010u, 3011u}}};
+    const fw::LinkCounters counters = {4000u, 4001u, 4002u, 4003u, 4004u};
+    fw::log_step(line, counters);
+    fw::log_timeout(5000u, 5001u, counters);
+    fw::log_error(6000u, 6001u, 6002u);
+    fw::log_step(fw::StepLine{0xFFFFFFFFu, -0x7FFFFFFF - 1, 0x7FFFFFFF, 0u, 0u, 0u, {{0, 0u, 0u}, {0, 0u, 0u}}},
+                 fw::LinkCounters{0u, 0u, 0u, 0u, 0xFFFFFFFFu});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc > 1 && strcmp(argv[1], "layout") == 0) {
+        print_layout();
+        return 0;
+    }
+    if (argc > 1 && strcmp(argv[1], "log") == 0) {
+        print_log();
+        return 0;
+    }
     dsm_frame_state state;
     dsm_frame_init(&state);
     dsm_pose pose = {0, 0, 0, 0};
@@ -23,3 +118,5 @@ int main() {
            static_cast<unsigned long>(state.bytes_skipped));
     return dsm_frame_feed(nullptr, 0, &pose) == DSM_FRAME_ARGUMENT ? 0 : 1;
 }
+
+#endif

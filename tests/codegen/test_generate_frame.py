@@ -1,6 +1,8 @@
-"""The pose link's frame parser (the generated src/uart_frame.cpp): a corrupt frame is
-counted and dropped, never handed on, and a good one after it is accepted, on the host
-(g++, a driver over stdin) and on the bare Cortex-M0+ image in unicorn."""
+"""The firmware's HAL-free parts, as the project holds them: the pose link's frame parser
+(src/uart_frame.cpp), the PWM's period and duty (src/pwm.hpp) and the log lines
+(src/log_lines.cpp), each checked against its one definition in tinydsm.link. On the host
+(g++: a driver over stdin, and the same driver as a shared library loaded with cffi, which
+parses a whole stream per call) and on the bare Cortex-M0+ image in unicorn."""
 
 from __future__ import annotations
 
@@ -10,18 +12,25 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from codegen.pico import FRAME_BYTES, FRAME_RESULTS, FRAME_STATE, FRAME_SYNC, encode_frame, frame_crc, render_project
+from codegen.pico import (FRAME_BYTES, FRAME_PAYLOAD, FRAME_RESULTS, FRAME_STATE, FRAME_STATE_BYTES, FRAME_SYNC,
+                          LINK_SOURCES, encode_frame, frame_crc, render_project)
 from tinydsm.config import load_robot
+from tinydsm.link import log
+from tinydsm.link.pwm import PWM_DIV_MAX, PWM_TOP_MAX, duty_level, pwm_setup
 
 DRIVER = Path(__file__).with_name("frame_driver.cpp")
 HOST_FLAGS = ("-std=c++17", "-O1", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror",
               "-fno-exceptions", "-fno-rtti")
 CSRC = Path(__file__).resolve().parents[2] / "csrc"
 GOOD = encode_frame(-5 << 16, 1234567, 90 << 16, 7)
+POSE_GOOD = f"pose {-5 << 16} 1234567 {90 << 16} 7"
 OFFSET = {name.split("[")[0]: offset for name, _, offset in FRAME_STATE}
+I32 = st.integers(-(1 << 31), (1 << 31) - 1)
+U32 = st.integers(0, (1 << 32) - 1)
+POSES = st.tuples(I32, I32, I32, U32)
 
 
 def corrupt(frame: bytes, at: int) -> bytes:
@@ -37,21 +46,42 @@ def test_the_frame_is_the_documented_bytes():
 
 @pytest.fixture(scope="module")
 def parser_dir(tmp_path_factory) -> Path:
+    """The project's HAL-free sources, as generated."""
     folder = tmp_path_factory.mktemp("frame")
     files = render_project(load_robot())
-    for name in ("src/uart_frame.hpp", "src/uart_frame.cpp"):
-        (folder / Path(name).name).write_bytes(files[name])
+    for name in ("uart_frame.hpp", "pwm.hpp", "log_lines.hpp", *LINK_SOURCES):
+        (folder / name).write_bytes(files[f"src/{name}"])
     return folder
+
+
+def _compile(parser_dir: Path, out: Path, *extra: str) -> Path:
+    if shutil.which("g++") is None:
+        pytest.skip("no host g++")
+    sources = [str(DRIVER), *(str(parser_dir / n) for n in LINK_SOURCES)]
+    subprocess.run(["g++", *HOST_FLAGS, *extra, f"-I{parser_dir}", f"-I{CSRC}", *sources, "-o", str(out)],
+                   check=True, capture_output=True, text=True)
+    return out
 
 
 @pytest.fixture(scope="module")
 def driver(parser_dir) -> Path:
-    if shutil.which("g++") is None:
-        pytest.skip("no host g++")
-    exe = parser_dir / "frame_driver"
-    subprocess.run(["g++", *HOST_FLAGS, f"-I{parser_dir}", f"-I{CSRC}", str(DRIVER), str(parser_dir / "uart_frame.cpp"),
-                    "-o", str(exe)], check=True, capture_output=True, text=True)
-    return exe
+    return _compile(parser_dir, parser_dir / "frame_driver")
+
+
+@pytest.fixture(scope="module")
+def lib(parser_dir):
+    """The driver as a shared library: one call parses a whole stream."""
+    import cffi
+
+    path = _compile(parser_dir, parser_dir / "libframe_driver.so", "-shared", "-fPIC", "-DFRAME_DRIVER_LIBRARY")
+    ffi = cffi.FFI()
+    ffi.cdef("""
+        typedef struct { uint32_t result; int32_t x, y, psi; uint32_t seq; } frame_event;
+        uint32_t frame_driver_feed(const uint8_t *data, uint32_t n, frame_event *events, uint32_t cap,
+                                   uint32_t *counters);
+        uint32_t frame_driver_pwm(uint32_t clk_hz, uint32_t pwm_hz, int32_t force, uint32_t top, uint32_t *out);
+    """)
+    return ffi, ffi.dlopen(str(path))
 
 
 def feed_host(exe: Path, data: bytes) -> list[str]:
@@ -59,33 +89,165 @@ def feed_host(exe: Path, data: bytes) -> list[str]:
     return out.stdout.decode().splitlines()
 
 
+def feed_lib(lib, data: bytes) -> tuple[list[tuple], tuple[int, ...]]:
+    """(events, counters) of a fresh parser fed ``data``: ("pose", x, y, psi, seq) or ("drop", code)."""
+    ffi, c = lib
+    cap = len(data) + 1
+    events, counters = ffi.new("frame_event[]", cap), ffi.new("uint32_t[4]")
+    n = c.frame_driver_feed(data, len(data), events, cap, counters)
+    out = [("pose", e.x, e.y, e.psi, e.seq) if e.result == FRAME_RESULTS["POSE"] else ("drop", e.result)
+           for e in events[0:n]]
+    return out, tuple(counters)
+
+
+def test_the_parser_is_the_frame_module_s(driver):
+    """The static header's constants and state layout are tinydsm.link.frame's."""
+    line = subprocess.run([str(driver), "layout"], capture_output=True, text=True, check=True).stdout.split()
+    fields = dict(item.split("=") for item in line[1:])
+    results = ",".join(str(FRAME_RESULTS[k]) for k in ("MORE", "POSE", "BAD_CRC", "BAD_LENGTH", "ARGUMENT"))
+    assert (fields["sync"], fields["payload"], fields["bytes"], fields["results"], fields["size"]) == (
+        str(FRAME_SYNC), str(FRAME_PAYLOAD), str(FRAME_BYTES), results, str(FRAME_STATE_BYTES))
+    for name, _, offset in FRAME_STATE:
+        assert fields[name.split("[")[0]].split("/")[0] == str(offset), name
+    assert fields["taken"] == f"{OFFSET['taken']}/{FRAME_BYTES - 1}"
+
+
 def test_a_corrupt_frame_is_dropped_and_the_next_good_one_accepted_on_the_host(driver):
     bad = corrupt(GOOD, 9)  # a payload bit: the CRC disagrees
     lines = feed_host(driver, bad + GOOD)
-    assert lines == [f"drop {FRAME_RESULTS['BAD_CRC']}", f"pose {-5 << 16} 1234567 {90 << 16} 7", "counters 1 1 0 0"]
+    assert lines == [f"drop {FRAME_RESULTS['BAD_CRC']}", POSE_GOOD, "counters 1 1 0 0"]
 
 
 def test_a_wrong_length_and_noise_are_counted(driver):
+    """The rejected length byte (15) is looked at again as a sync, and skipped."""
     lines = feed_host(driver, b"\x00\x11" + bytes([FRAME_SYNC, 15]) + GOOD)
-    assert lines == [f"drop {FRAME_RESULTS['BAD_LENGTH']}", f"pose {-5 << 16} 1234567 {90 << 16} 7",
-                     "counters 1 0 1 2"]
+    assert lines == [f"drop {FRAME_RESULTS['BAD_LENGTH']}", POSE_GOOD, "counters 1 0 1 3"]
 
 
-@given(st.lists(st.tuples(st.integers(-(1 << 31), (1 << 31) - 1), st.integers(-(1 << 31), (1 << 31) - 1),
-                          st.integers(-(1 << 31), (1 << 31) - 1), st.integers(0, (1 << 32) - 1),
-                          st.integers(0, FRAME_BYTES)), min_size=1, max_size=8))
-def test_every_frame_is_accepted_intact_or_dropped(driver, frames):
+def test_a_stray_sync_before_a_frame_loses_nothing(driver):
+    """The rejected length byte is the real frame's sync."""
+    lines = feed_host(driver, bytes([FRAME_SYNC]) + GOOD)
+    assert lines == [f"drop {FRAME_RESULTS['BAD_LENGTH']}", POSE_GOOD, "counters 1 0 1 0"]
+
+
+@pytest.mark.parametrize("cut", [1, 2, 3, 10, 18, 19])
+def test_a_cut_frame_does_not_swallow_the_next(driver, cut):
+    """A frame cut short takes the next frame's first bytes; when its CRC fails, the rescan
+    finds the next frame's sync among them."""
+    lines = feed_host(driver, encode_frame(1, 2, 3, 4)[:cut] + GOOD)
+    assert lines[-2:] == [POSE_GOOD, f"counters 1 {int(cut > 1)} {int(cut == 1)} 0"]
+
+
+@given(st.lists(st.tuples(I32, I32, I32, U32, st.integers(0, FRAME_BYTES)), min_size=1, max_size=8))
+def test_every_frame_is_accepted_intact_or_dropped(lib, frames):
     """A frame with one flipped bit is never accepted (CRC-16 detects every 1-bit error);
     each intact frame after it arrives whole. position FRAME_BYTES: not corrupted."""
     data, expected = b"", []
     for x, y, psi, seq, at in frames:
         frame = encode_frame(x, y, psi, seq)
         if at < FRAME_BYTES:
-            data += corrupt(frame, at) + b"\x00" * FRAME_BYTES  # idle bytes after a broken frame resync it
+            data += corrupt(frame, at)
         else:
             data += frame
-            expected.append(f"pose {x} {y} {psi} {seq}")
-    assert [line for line in feed_host(driver, data) if line.startswith("pose")] == expected
+            expected.append(("pose", x, y, psi, seq))
+    assert [e for e in feed_lib(lib, data)[0] if e[0] == "pose"] == expected
+
+
+# Noise as a link delivers it: random bytes, and the pieces of frames that fool a parser most,
+# a stray sync, a sync and a good length, a frame cut short, a frame with a flipped bit.
+_PIECES = st.one_of(
+    st.binary(min_size=1, max_size=12),
+    st.just(bytes([FRAME_SYNC])),
+    st.just(bytes([FRAME_SYNC, FRAME_PAYLOAD])),
+    st.builds(lambda p, cut: encode_frame(*p)[:cut], POSES, st.integers(1, FRAME_BYTES - 1)),
+    st.builds(lambda p, at, bit: (lambda f: f[:at] + bytes([f[at] ^ 1 << bit]) + f[at + 1:])(encode_frame(*p)),
+              POSES, st.integers(0, FRAME_BYTES - 1), st.integers(0, 7)),
+)
+NOISE = st.lists(_PIECES, max_size=4).map(b"".join)
+
+
+def _is_subsequence(wanted: list, got: list) -> bool:
+    it = iter(got)
+    return all(any(w == g for g in it) for w in wanted)
+
+
+@settings(max_examples=10_000, deadline=None)
+@given(st.lists(st.tuples(NOISE, POSES), min_size=1, max_size=6), NOISE)
+def test_noise_between_frames_loses_no_frame(lib, parts, tail):
+    """Any noise between frames loses no valid frame the noise does not overlap: every frame
+    sent comes out, in order. (Noise may itself hold a frame whose CRC passes, which the
+    parser rightly hands on; it is never one of these.)"""
+    data = b"".join(noise + encode_frame(*pose) for noise, pose in parts) + tail
+    events, counters = feed_lib(lib, data)
+    poses = [e for e in events if e[0] == "pose"]
+    assert _is_subsequence([("pose", *pose) for _, pose in parts], poses)
+    assert counters[0] == len(poses)
+    assert counters[1] == sum(e == ("drop", FRAME_RESULTS["BAD_CRC"]) for e in events)
+
+
+# -- the PWM and the log lines: the C side against tinydsm.link ------------------------------------
+
+@pytest.mark.parametrize("clk_hz", [12_000_000, 48_000_000, 125_000_000, 133_000_000, 200_000_000, 266_000_000])
+@pytest.mark.parametrize("pwm_hz", [100, 1_000, 1_907, 1_908, 20_000, 25_000, 100_000])
+def test_the_pwm_setup_is_the_model_s(lib, clk_hz, pwm_hz):
+    ffi, c = lib
+    out = ffi.new("uint32_t[2]")
+    c.frame_driver_pwm(clk_hz, pwm_hz, 0, 1, out)
+    div, top = pwm_setup(clk_hz, pwm_hz)
+    assert (out[0], out[1]) == (div, top)
+    assert 1 <= div <= PWM_DIV_MAX and 2 <= top <= PWM_TOP_MAX
+    assert abs(clk_hz / (div * top) - pwm_hz) <= pwm_hz * 0.01  # within 1 % of the config's
+
+
+@given(I32, st.integers(2, PWM_TOP_MAX))
+def test_the_duty_level_is_the_model_s(lib, force, top):
+    ffi, c = lib
+    out = ffi.new("uint32_t[2]")
+    assert c.frame_driver_pwm(125_000_000, 20_000, force, top, out) == duty_level(force, top)
+
+
+def test_the_duty_level_s_endpoints():
+    assert duty_level(0, 6250) == 0 and duty_level(0x10000, 6250) == duty_level(-0x10000, 6250) == 6250
+    assert duty_level(0x8000, 6250) == 3125 and duty_level(-(1 << 31), 6250) == 6250
+
+
+def test_the_log_lines_are_the_log_module_s(driver):
+    """Each C log function prints its line in tinydsm.link.log's format, every field in its
+    place (each value is distinct), and the parser reads it back."""
+    text = subprocess.run([str(driver), "log"], capture_output=True, text=True, check=True).stdout
+    lines = [log.parse_line(line) for line in text.splitlines()]
+    assert [line.tag for line in lines] == [log.BUDGET_TAG, "boot", "act", "step", "timeout", "error", "step"]
+    assert lines[0].text.startswith("tinydsm probe: DSM image 1 B")
+    assert lines[1].values == {"watchdog": 1, **{f: 1001 + i for i, f in enumerate(log.LINES["boot"].fields[1:])}}
+    signs = {"act": {"force0"}, "step": {"skill", "f", "force0"}}
+    for line, base in zip(lines[2:6], (2000, 3000, 5000, 6000)):
+        fields = log.LINES[line.tag].fields
+        want = {f: (-1 if f in signs.get(line.tag, ()) else 1) * (base + i) for i, f in enumerate(fields)}
+        if line.tag in ("step", "timeout"):  # the counters: 4000..4004
+            want |= {f: 4000 + i for i, f in enumerate(fields[-5:])}
+        assert line.values == want, line.tag
+    assert lines[6]["step"] == (1 << 32) - 1 and lines[6]["skill"] == -(1 << 31) and lines[6]["f"] == (1 << 31) - 1
+    for tag, fmt in log.LINES.items():
+        assert fmt.c_format() in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
+
+
+def _c_strings(source: str) -> str:
+    """The C source's string literals, adjacent ones joined, escapes for newline undone."""
+    import re
+
+    joined = re.sub(r'"\s*\n\s*"', "", source)
+    return "\n".join(m.replace("\\n", "\n") for m in re.findall(r'"((?:[^"\\]|\\.)*)"', joined))
+
+
+def test_a_log_line_round_trips_and_a_bad_one_is_refused():
+    values = {f: i for i, f in enumerate(log.LINES["timeout"].fields)}
+    line = log.render_line("timeout", **values)
+    assert log.parse_line(line + "\r\n").values == values
+    assert log.parse_line("hello from the SDK") is None
+    with pytest.raises(log.LogLineError, match="not a 'timeout' line"):
+        log.parse_line(line.replace("ms=", "tau="))
+    with pytest.raises(log.LogLineError, match="outside its 32-bit type"):
+        log.parse_line(log.render_line("error", step=1, call=2, code=3).replace("code=3", "code=4294967296"))
 
 
 # -- on the bare target image -----------------------------------------------------------------

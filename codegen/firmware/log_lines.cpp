@@ -1,0 +1,49 @@
+// log_lines.cpp: the firmware's log lines (log_lines.hpp; formats from tinydsm/link/log.py).
+//
+// Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
+// Every value is cast to long or unsigned long for %ld / %lu, so the same format strings
+// print the same text on the Cortex-M0+ (32-bit long) and the host.
+#include "log_lines.hpp"
+
+#include <stdio.h>
+
+namespace tinydsm::firmware {
+
+namespace {
+
+long s(int32_t v) { return static_cast<long>(v); }
+unsigned long u(uint32_t v) { return static_cast<unsigned long>(v); }
+
+}  // namespace
+
+void log_budget(const char* line) { printf("%s\n", line); }
+
+void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm_top, uint32_t link_timeout_ms,
+              uint32_t watchdog_ms) {
+    printf("boot watchdog=%lu clk_sys_hz=%lu pwm_div=%lu pwm_top=%lu link_timeout_ms=%lu watchdog_ms=%lu\n",
+           u(watchdog ? 1u : 0u), u(clk_sys_hz), u(pwm_div), u(pwm_top), u(link_timeout_ms), u(watchdog_ms));
+}
+
+void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]) {
+    printf("act step=%lu k=%lu force0=%ld tau0=%lu duty0=%lu force1=%ld tau1=%lu duty1=%lu\n", u(step), u(k),
+           s(cmd[0].force), u(cmd[0].tau_ms), u(cmd[0].duty), s(cmd[1].force), u(cmd[1].tau_ms), u(cmd[1].duty));
+}
+
+void log_step(const StepLine& l, const LinkCounters& c) {
+    printf("step step=%lu skill=%ld f=%ld learning=%lu accepted=%lu actions=%lu force0=%ld tau0=%lu duty0=%lu "
+           "force1=%ld tau1=%lu duty1=%lu frames_ok=%lu bad_crc=%lu bad_length=%lu skipped=%lu overruns=%lu\n",
+           u(l.step), s(l.skill), s(l.f), u(l.learning), u(l.accepted), u(l.actions), s(l.cmd[0].force),
+           u(l.cmd[0].tau_ms), u(l.cmd[0].duty), s(l.cmd[1].force), u(l.cmd[1].tau_ms), u(l.cmd[1].duty),
+           u(c.frames_ok), u(c.bad_crc), u(c.bad_length), u(c.skipped), u(c.overruns));
+}
+
+void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c) {
+    printf("timeout step=%lu ms=%lu frames_ok=%lu bad_crc=%lu bad_length=%lu skipped=%lu overruns=%lu\n", u(step),
+           u(ms), u(c.frames_ok), u(c.bad_crc), u(c.bad_length), u(c.skipped), u(c.overruns));
+}
+
+void log_error(uint32_t step, uint32_t call, uint32_t code) {
+    printf("error step=%lu call=%lu code=%lu\n", u(step), u(call), u(code));
+}
+
+}  // namespace tinydsm::firmware

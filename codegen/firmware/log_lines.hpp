@@ -1,0 +1,57 @@
+// log_lines.hpp: the firmware's log lines, one function per line.
+//
+// Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
+// The formats are tinydsm/link/log.py's (LINES, c_format): a tag, then name=value integers in
+// a fixed order. tests/codegen/test_generate_frame.py compiles this file on the host and
+// parses what it prints with that module. No HAL: the lines go to stdio, wherever the
+// firmware's [firmware] log points it.
+#ifndef TINYDSM_FIRMWARE_LOG_LINES_HPP
+#define TINYDSM_FIRMWARE_LOG_LINES_HPP
+
+#include <stdint.h>
+
+namespace tinydsm::firmware {
+
+// One motor's command as the log reports it: dsm_motor plus the PWM level it drove.
+struct LoggedMotor {
+    int32_t force;   // Q16.16
+    uint32_t tau_ms;
+    uint32_t duty;   // duty_level(force, top)
+};
+
+// The link's counters: the frame parser's and the receive ring's overruns.
+struct LinkCounters {
+    uint32_t frames_ok;
+    uint32_t bad_crc;
+    uint32_t bad_length;
+    uint32_t skipped;
+    uint32_t overruns;
+};
+
+// What one finished step did (dsm_step_info) and its last action.
+struct StepLine {
+    uint32_t step;
+    int32_t skill;
+    int32_t f;
+    uint32_t learning;
+    uint32_t accepted;
+    uint32_t actions;
+    LoggedMotor cmd[2];
+};
+
+// The error line's `call` (tinydsm.link.log.CALLS).
+constexpr uint32_t CALL_INIT = 1u;
+constexpr uint32_t CALL_STEP = 2u;
+constexpr uint32_t CALL_PWM = 3u;  // pwm_setup: PWM_HZ is out of reach at this clk_sys
+
+void log_budget(const char* line);
+void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm_top, uint32_t link_timeout_ms,
+              uint32_t watchdog_ms);
+void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]);
+void log_step(const StepLine& s, const LinkCounters& c);
+void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c);
+void log_error(uint32_t step, uint32_t call, uint32_t code);
+
+}  // namespace tinydsm::firmware
+
+#endif

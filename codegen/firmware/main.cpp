@@ -1,0 +1,169 @@
+// main.cpp: the firmware's DSM loop and its dsm_io: the pose link in, the motors out.
+//
+// Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
+// Everything that varies per robot is in generated/dsm_firmware.hpp. The DSM runs through
+// the same dsm_io as on the host (csrc/dsm_api.h): read_pose sleeps until a good frame
+// arrives on the link, or gives up after LINK_TIMEOUT_MS; execute drives the motors for
+// their tau. The log (tinydsm/link/log.py's lines) goes where the config's [firmware] log
+// says: USB, the link's TX, or nowhere. A hardware watchdog resets a loop that hangs.
+#include <stdint.h>
+
+#include "dsm_api.hpp"
+#include "dsm_firmware.hpp"
+#include "hardware/clocks.h"
+#include "hardware/sync.h"
+#include "hardware/uart.h"
+#include "hardware/watchdog.h"
+#include "link.hpp"
+#include "log_lines.hpp"
+#include "motors.hpp"
+#include "pico/stdio.h"
+#include "pico/time.h"
+#include "pwm.hpp"
+#include "tinydsm/result.hpp"
+#include "uart_frame.hpp"
+#include "wait.hpp"
+#if LIB_PICO_STDIO_UART
+#include "pico/stdio_uart.h"
+#endif
+#if LIB_PICO_STDIO_USB
+#include "pico/stdio_usb.h"
+#endif
+
+namespace fw = tinydsm::firmware;
+
+namespace {
+
+// The DSM image: exactly the memory model's total (tinydsm budget), in static RAM.
+alignas(8) uint8_t dsm_image[fw::IMAGE_BYTES];
+dsm_frame_state link_frames;
+dsm_step_info step_info;
+fw::PwmSetup pwm;
+uint32_t step_now;                // the step in progress: the last finished one's + 1
+fw::StepLine step_line;           // the step in progress: its actions so far, its last
+constexpr uint8_t STEP_IO = static_cast<uint8_t>(tinydsm::StepError::IO);
+
+fw::LinkCounters link_counters() {
+    return {link_frames.frames_ok, link_frames.frames_bad_crc, link_frames.frames_bad_length,
+            link_frames.bytes_skipped, fw::link_overruns()};
+}
+
+// The log's stdio: USB, or the link's TX (the link owns the UART: stdio takes no pins and
+// never reads RX), or none ([firmware] log; CMakeLists.txt links the one it needs).
+void log_init() {
+#if LIB_PICO_STDIO_USB
+    stdio_usb_init();
+#elif LIB_PICO_STDIO_UART
+    stdio_uart_init_full(uart_get_instance(fw::LINK_UART), fw::LINK_BAUD, -1, -1);
+#endif
+}
+
+// -- the dsm_io callbacks -------------------------------------------------------------------
+
+// A pose sent after the call: what arrived before (during a motion) is stale and dropped.
+// Bad frames are counted and dropped. Sleeps between bytes; 1 (the step then ends with the
+// runtime's IO code) when no good frame arrived within LINK_TIMEOUT_MS.
+uint8_t read_pose(void*, dsm_pose* out) {
+    fw::link_discard();
+    dsm_frame_resync(&link_frames);
+    const absolute_time_t deadline = make_timeout_time_ms(fw::LINK_TIMEOUT_MS);
+    for (;;) {
+        uint8_t byte = 0;
+        while (fw::link_pop(&byte)) {
+            if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
+                return 0;
+            }
+        }
+        if (time_reached(deadline)) {
+            return 1;
+        }
+        fw::doze_until(deadline, fw::link_ready);
+    }
+}
+
+// Logs the action, starts every motor together at its duty and direction, and stops each
+// after its tau_ms, sleeping in between.
+uint8_t execute(void*, const dsm_motor* cmd) {
+    for (uint32_t k = 0; k < 2u; ++k) {
+        step_line.cmd[k] = {cmd[k].force, cmd[k].tau_ms, fw::duty_level(cmd[k].force, pwm.top)};
+    }
+    fw::log_act(step_now, step_line.actions++, step_line.cmd);
+    const absolute_time_t start = get_absolute_time();
+    bool running[fw::N_MOTORS];
+    for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
+        fw::motor_drive(k, cmd[k].force);
+        running[k] = true;
+    }
+    for (;;) {
+        uint32_t next = UINT32_MAX;  // the earliest stop still to come
+        for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
+            if (running[k] && cmd[k].tau_ms < next) {
+                next = cmd[k].tau_ms;
+            }
+        }
+        if (next == UINT32_MAX) {
+            return 0;
+        }
+        fw::sleep_fed_until(delayed_by_ms(start, next));
+        for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
+            if (running[k] && cmd[k].tau_ms <= next) {
+                fw::motor_drive(k, 0);
+                running[k] = false;
+            }
+        }
+    }
+}
+
+// A runtime call failed for good: motors off, the error line, no more resets; sleep.
+[[noreturn]] void halt(uint32_t call, uint8_t code) {
+    fw::motors_stop();
+    fw::log_error(step_now, call, code);
+    watchdog_disable();
+    for (;;) {
+        __wfi();
+    }
+}
+
+}  // namespace
+
+int main() {
+    const bool watchdog_reset = watchdog_caused_reboot();  // before the watchdog is enabled again
+    log_init();
+    fw::link_init();
+    const uint32_t clk_sys_hz = clock_get_hz(clk_sys);
+    pwm = fw::pwm_setup(clk_sys_hz, fw::PWM_HZ);
+    fw::log_budget(fw::BUDGET_LINE);
+    fw::log_boot(watchdog_reset, clk_sys_hz, pwm.div, pwm.top, fw::LINK_TIMEOUT_MS, fw::WATCHDOG_MS);
+    if (pwm.top == 0u) {
+        halt(fw::CALL_PWM, 0);
+    }
+    fw::motors_init(pwm);
+    dsm_frame_init(&link_frames);
+    uint8_t rc = dsm_init(dsm_image, sizeof dsm_image, fw::SEED);
+    if (rc != 0) {
+        halt(fw::CALL_INIT, rc);
+    }
+    watchdog_enable(fw::WATCHDOG_MS, true);
+    const dsm_io io = {nullptr, read_pose, execute};
+    for (;;) {
+        watchdog_update();
+        step_line = fw::StepLine{};
+        rc = dsm_step(dsm_image, sizeof dsm_image, &io, &step_info);
+        if (rc == 0) {
+            step_line.step = step_info.step;
+            step_line.skill = step_info.selected;
+            step_line.f = step_info.f_new;
+            step_line.learning = step_info.learning;
+            step_line.accepted = step_info.accepted;
+            fw::log_step(step_line, link_counters());
+            step_now = step_info.step + 1u;
+            continue;
+        }
+        fw::motors_stop();
+        if (rc != STEP_IO) {
+            halt(fw::CALL_STEP, rc);
+        }
+        // the link went silent: the motors are stopped, say so, and try the step again
+        fw::log_timeout(step_now, fw::LINK_TIMEOUT_MS, link_counters());
+    }
+}

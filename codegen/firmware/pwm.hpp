@@ -1,0 +1,50 @@
+// pwm.hpp: the motors' PWM period from the real clock and a force's duty level.
+//
+// Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
+// The integers are tinydsm/link/pwm.py's (pwm_setup, duty_level), checked on the host by
+// tests/codegen/test_generate_frame.py. No HAL: the firmware passes clock_get_hz(clk_sys).
+#ifndef TINYDSM_FIRMWARE_PWM_HPP
+#define TINYDSM_FIRMWARE_PWM_HPP
+
+#include <stdint.h>
+
+namespace tinydsm::firmware {
+
+// A slice counts 0..top - 1 at clk_sys / div; the output is high while the count is below
+// the level, so a level of top is always high.
+struct PwmSetup {
+    uint32_t div;  // integer clock divider, 1..255 (0: the frequency is out of reach)
+    uint32_t top;  // the period in divided counts, 2..65535 (the wrap register is top - 1)
+};
+
+constexpr uint32_t PWM_TOP_MAX = 65535u;  // a 16-bit level register: a level of top (always high) fits
+constexpr uint32_t PWM_DIV_MAX = 255u;    // the divider's 8-bit integer part
+
+// The smallest integer divider whose period fits the counter, for the most duty steps; top
+// rounded. {0, 0} when the hardware cannot make pwm_hz at clk_hz. O(1).
+constexpr PwmSetup pwm_setup(uint32_t clk_hz, uint32_t pwm_hz) {
+    if (clk_hz == 0u || pwm_hz == 0u) {
+        return {0u, 0u};
+    }
+    const uint32_t period = clk_hz / pwm_hz + (clk_hz % pwm_hz >= pwm_hz - pwm_hz / 2u ? 1u : 0u);
+    uint32_t div = period / PWM_TOP_MAX + (period % PWM_TOP_MAX != 0u ? 1u : 0u);
+    div = div == 0u ? 1u : div;
+    uint32_t top = (period + div / 2u) / div;
+    top = top > PWM_TOP_MAX ? PWM_TOP_MAX : top;
+    return div > PWM_DIV_MAX || top < 2u ? PwmSetup{0u, 0u} : PwmSetup{div, top};
+}
+
+// The PWM level of a Q16.16 force: |force| of top, truncated; |force| >= 1 is top. O(1).
+constexpr uint32_t duty_level(int32_t force, uint32_t top) {
+    const uint32_t magnitude = force < 0 ? 0u - static_cast<uint32_t>(force) : static_cast<uint32_t>(force);
+    return magnitude >= 0x10000u ? top : (magnitude * top) >> 16;
+}
+
+static_assert(pwm_setup(125000000u, 20000u).div == 1u && pwm_setup(125000000u, 20000u).top == 6250u,
+              "20 kHz at the RP2040's default 125 MHz: 6,250 steps");
+static_assert(duty_level(0x8000, 6250u) == 3125u && duty_level(-0x7FFFFFFF - 1, 6250u) == 6250u,
+              "half duty at 0.5, saturation beyond 1");
+
+}  // namespace tinydsm::firmware
+
+#endif
