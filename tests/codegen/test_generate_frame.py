@@ -30,7 +30,6 @@ POSE_GOOD = f"pose {-5 << 16} 1234567 {90 << 16} 7"
 OFFSET = {name.split("[")[0]: offset for name, _, offset in FRAME_STATE}
 I32 = st.integers(-(1 << 31), (1 << 31) - 1)
 U32 = st.integers(0, (1 << 32) - 1)
-POSES = st.tuples(I32, I32, I32, U32)
 
 
 def corrupt(frame: bytes, at: int) -> bytes:
@@ -153,17 +152,40 @@ def test_every_frame_is_accepted_intact_or_dropped(lib, frames):
     assert [e for e in feed_lib(lib, data)[0] if e[0] == "pose"] == expected
 
 
-# Noise as a link delivers it: random bytes, and the pieces of frames that fool a parser most,
-# a stray sync, a sync and a good length, a frame cut short, a frame with a flipped bit.
-_PIECES = st.one_of(
-    st.binary(min_size=1, max_size=12),
-    st.just(bytes([FRAME_SYNC])),
-    st.just(bytes([FRAME_SYNC, FRAME_PAYLOAD])),
-    st.builds(lambda p, cut: encode_frame(*p)[:cut], POSES, st.integers(1, FRAME_BYTES - 1)),
-    st.builds(lambda p, at, bit: (lambda f: f[:at] + bytes([f[at] ^ 1 << bit]) + f[at + 1:])(encode_frame(*p)),
-              POSES, st.integers(0, FRAME_BYTES - 1), st.integers(0, 7)),
-)
-NOISE = st.lists(_PIECES, max_size=4).map(b"".join)
+def link_stream(script: bytes) -> tuple[bytes, list[tuple]]:
+    """(the bytes on the link, the poses of the valid frames in it) for a script of tokens.
+
+    Each token is a byte k and what it needs: k % 6 == 0 random bytes (the next (k // 6) % 13
+    of the script); 1 a stray sync; 2 a sync and a good length; 3 a valid frame (the pose:
+    the next 16 bytes); 4 a frame cut short (16 bytes, then the cut); 5 a frame with a flipped
+    bit (16 bytes, then where). So any noise, including the pieces of frames that fool a
+    parser most, lies between the frames, and hypothesis draws (and shrinks) one string."""
+    data, sent, i = b"", [], 0
+    while i < len(script):
+        k = script[i]
+        i += 1
+        kind = k % 6
+        if kind == 0:
+            n = (k // 6) % 13
+            data, i = data + script[i:i + n], i + n
+        elif kind == 1:
+            data += bytes([FRAME_SYNC])
+        elif kind == 2:
+            data += bytes([FRAME_SYNC, FRAME_PAYLOAD])
+        else:
+            raw = script[i:i + 17].ljust(17, b"\0")
+            i += 17
+            pose = struct.unpack("<iiiI", raw[:16])
+            frame = encode_frame(*pose)
+            if kind == 3:
+                data += frame
+                sent.append(("pose", *pose))
+            elif kind == 4:
+                data += frame[:1 + raw[16] % (FRAME_BYTES - 1)]
+            else:
+                at = raw[16] % FRAME_BYTES
+                data += frame[:at] + bytes([frame[at] ^ 1 << (raw[16] >> 5)]) + frame[at + 1:]
+    return data, sent
 
 
 def _is_subsequence(wanted: list, got: list) -> bool:
@@ -172,17 +194,26 @@ def _is_subsequence(wanted: list, got: list) -> bool:
 
 
 @settings(max_examples=10_000, deadline=None)
-@given(st.lists(st.tuples(NOISE, POSES), min_size=1, max_size=6), NOISE)
-def test_noise_between_frames_loses_no_frame(lib, parts, tail):
+@given(st.binary(max_size=320))
+def test_noise_between_frames_loses_no_frame(lib, script):
     """Any noise between frames loses no valid frame the noise does not overlap: every frame
     sent comes out, in order. (Noise may itself hold a frame whose CRC passes, which the
-    parser rightly hands on; it is never one of these.)"""
-    data = b"".join(noise + encode_frame(*pose) for noise, pose in parts) + tail
+    parser rightly hands on; it is never one of these.) 10^4 cases, one stream per call."""
+    data, sent = link_stream(script)
     events, counters = feed_lib(lib, data)
     poses = [e for e in events if e[0] == "pose"]
-    assert _is_subsequence([("pose", *pose) for _, pose in parts], poses)
+    assert _is_subsequence(sent, poses)
     assert counters[0] == len(poses)
     assert counters[1] == sum(e == ("drop", FRAME_RESULTS["BAD_CRC"]) for e in events)
+
+
+def test_the_noise_script_makes_every_kind_of_noise():
+    data, sent = link_stream(bytes([6 * 2, 7, 8, 1, 2, 3]) + bytes(17) + bytes([4]) + bytes(16) + b"\x05"
+                             + bytes([5]) + bytes(16) + b"\x23")
+    frame = encode_frame(0, 0, 0, 0)
+    assert sent == [("pose", 0, 0, 0, 0)]
+    assert data == (b"\x07\x08" + bytes([FRAME_SYNC]) + bytes([FRAME_SYNC, FRAME_PAYLOAD]) + frame + frame[:6]
+                    + frame[:15] + bytes([frame[15] ^ 2]) + frame[16:])
 
 
 # -- the PWM and the log lines: the C side against tinydsm.link ------------------------------------

@@ -1,12 +1,17 @@
 """The generated project builds with a stock Pico SDK 2.x (PICO_SDK_PATH: a checkout kept
-outside the repository), and its DSM image in the ELF is the memory model's total.
+outside the repository), warning-free with -DTINYDSM_WERROR=ON, and its DSM image in the
+ELF is the memory model's total. The sizes the docs quote for the firmware (text, data, bss,
+dsm_image: the tables headed "SDK firmware build" in docs/generate.md and docs/target.md)
+are the ones measured here, so a stale figure fails.
 
 Without PICO_SDK_PATH the build test skips, saying why; the configure-without-SDK check
-needs only cmake."""
+needs only cmake, and the docs' tables are checked for their builds without either."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -24,6 +29,47 @@ from tinydsm.scale import with_copies
 
 SDK = os.environ.get("PICO_SDK_PATH")
 ROOT = Path(__file__).resolve().parents[2]
+#: The docs that quote the firmware's sizes.
+DOCS = (ROOT / "docs" / "generate.md", ROOT / "docs" / "target.md")
+#: The builds measured: (copies of ML added, [firmware] log).
+BUILDS = {"millirobot": (0, "usb"), "millirobot-log-link": (0, "link"), "1000-skills": (995, "usb")}
+_HEADER = "| SDK firmware build | text B | data B | bss B | dsm_image B |"
+_ROW = re.compile(r"^\| `(?P<build>[\w-]+)` \| (?P<text>[\d,]+) \| (?P<data>[\d,]+) \| (?P<bss>[\d,]+) \| "
+                  r"(?P<dsm_image>[\d,]+) \|$")
+
+
+def quoted_sizes() -> list[tuple[str, str, dict[str, int]]]:
+    """Every row of the docs' "SDK firmware build" tables: (doc, build, sizes)."""
+    rows = []
+    for doc in DOCS:
+        lines = doc.read_text().splitlines()
+        for i, line in enumerate(lines):
+            if line.strip() != _HEADER:
+                continue
+            for row in (line.strip() for line in lines[i + 2:]):
+                if not row.startswith("|"):
+                    break
+                match = _ROW.match(row)
+                assert match, f"{doc.name}: a row of the firmware sizes table is not `build` | n | n | n | n: {row}"
+                sizes = {k: int(v.replace(",", "")) for k, v in match.groupdict().items() if k != "build"}
+                rows.append((doc.name, match["build"], sizes))
+    return rows
+
+
+def test_the_docs_quote_sizes_of_measured_builds_only():
+    rows = quoted_sizes()
+    assert {doc for doc, _, _ in rows} == {d.name for d in DOCS}
+    assert {build for doc, build, _ in rows if doc == "generate.md"} == set(BUILDS)
+    assert all(build in BUILDS for _, build, _ in rows)
+
+
+def test_werror_is_the_user_s_choice():
+    cmake = render_project(load_robot())["CMakeLists.txt"].decode()
+    assert 'option(TINYDSM_WERROR "treat the firmware\'s own warnings as errors" OFF)' in cmake
+    code = [line for line in cmake.splitlines() if not line.lstrip().startswith("#")]
+    assert [line for line in code if "-Werror" in line] == [
+        "set(TINYDSM_STRICT -Wall -Wextra $<$<BOOL:${TINYDSM_WERROR}>:-Werror> "
+        "$<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)"]
 
 
 def _object_sizes(elf: Path, name: str) -> list[int]:
@@ -43,27 +89,40 @@ def test_without_the_sdk_configuring_stops_with_a_message(tmp_path):
     assert result.returncode != 0 and "PICO_SDK_PATH is not set" in result.stderr
 
 
+def _size(elf: Path) -> dict[str, int]:
+    """arm-none-eabi-size's text, data and bss of ``elf``."""
+    out = subprocess.run(["arm-none-eabi-size", str(elf)], capture_output=True, text=True, check=True).stdout
+    print(out)  # reported with -s
+    text, data, bss = out.splitlines()[1].split()[:3]
+    return {"text": int(text), "data": int(data), "bss": int(bss)}
+
+
 @pytest.mark.skipif(SDK is None, reason="PICO_SDK_PATH is not set: no Pico SDK to build the firmware with "
                                         "(a 2.x checkout outside the repository; docs/generate.md)")
-@pytest.mark.parametrize("copies", [0, 995], ids=["millirobot", "1000-skills"])
-def test_the_firmware_builds_with_the_pico_sdk(tmp_path, copies):
+@pytest.mark.parametrize("build", sorted(BUILDS))
+def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     sdk = Path(SDK).resolve()
     assert not sdk.is_relative_to(ROOT), "the Pico SDK must be checked out outside the repository"
     if shutil.which("arm-none-eabi-gcc") is None or shutil.which("cmake") is None:
         pytest.skip("no arm-none-eabi-gcc or cmake")
-    out, build = tmp_path / "fw", tmp_path / "build"
+    out, build_dir = tmp_path / "fw", tmp_path / "build"
+    copies, log = BUILDS[build]
     robot = with_copies(load_robot(), "ML", copies)
+    robot = dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log=log))
     files = render_project(robot)
     files[MANIFEST] = manifest_text(files, GENERATOR, robot.name).encode()
     write_project(files, out)
     # no picotool here: the ELF, bin and hex are built, the UF2 is not
     no_picotool = [] if shutil.which("picotool") else ["-DPICO_NO_PICOTOOL=1"]
-    subprocess.run(["cmake", "-S", str(out), "-B", str(build), *no_picotool], check=True, capture_output=True,
-                   text=True, env={**os.environ, "PICO_SDK_PATH": str(sdk)})
-    result = subprocess.run(["cmake", "--build", str(build), "-j2"], capture_output=True, text=True)
+    subprocess.run(["cmake", "-S", str(out), "-B", str(build_dir), "-DTINYDSM_WERROR=ON", *no_picotool],
+                   check=True, capture_output=True, text=True, env={**os.environ, "PICO_SDK_PATH": str(sdk)})
+    result = subprocess.run(["cmake", "--build", str(build_dir), "-j2"], capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
     assert "warning" not in result.stdout + result.stderr  # the firmware's own sources too
-    elf = build / "millirobot_firmware.elf"
-    size = subprocess.run(["arm-none-eabi-size", str(elf)], capture_output=True, text=True, check=True).stdout
-    print(size)  # reported with -s
+    elf = build_dir / "millirobot_firmware.elf"
+    measured = {**_size(elf), "dsm_image": _object_sizes(elf, "dsm_image")[0]}
     assert _object_sizes(elf, "dsm_image") == [memory_map(robot).report().total_bytes]
+    quoted = [(doc, sizes) for doc, name, sizes in quoted_sizes() if name == build]
+    assert quoted, f"the docs quote no sizes of {build}"
+    for doc, sizes in quoted:
+        assert sizes == measured, f"{doc} quotes {sizes} for {build}; measured {measured}: update the docs"
