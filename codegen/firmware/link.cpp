@@ -20,6 +20,7 @@ uint8_t ring[RING_BYTES];
 volatile uint32_t ring_head;  // bytes ever written: the interrupt's
 volatile uint32_t ring_tail;  // bytes ever read: the thread's
 volatile uint32_t overruns;
+volatile bool listening;      // the thread's: keep the bytes, or drop them
 
 uart_inst_t* link_uart() { return uart_get_instance(LINK_UART); }
 
@@ -28,6 +29,9 @@ void on_link_rx() {
     uart_hw_t* hw = uart_get_hw(link_uart());
     while ((hw->fr & UART_UARTFR_RXFE_BITS) == 0u) {
         const uint32_t dr = hw->dr;  // the byte and its error flags
+        if (!listening) {
+            continue;
+        }
         if ((dr & UART_UARTDR_OE_BITS) != 0u) {
             ++overruns;  // the FIFO was full: bytes before this one were lost
         }
@@ -56,7 +60,15 @@ void link_init() {
     uart_set_irqs_enabled(uart, true, false);  // RX at 1/8 full, and the RX timeout for the rest
 }
 
-void link_discard() { ring_tail = ring_head; }
+void link_listen() {
+    ring_tail = ring_head;
+    listening = true;
+}
+
+void link_ignore() {
+    listening = false;
+    ring_tail = ring_head;
+}
 
 bool link_pop(uint8_t* byte) {
     const uint32_t tail = ring_tail;

@@ -60,21 +60,24 @@ void log_init() {
 
 // -- the dsm_io callbacks -------------------------------------------------------------------
 
-// A pose sent after the call: what arrived before (during a motion) is stale and dropped.
+// A pose sent after the call: what arrived before (during a motion) is stale, dropped by
+// the link while it was not listening.
 // Bad frames are counted and dropped. Sleeps between bytes; 1 (the step then ends with the
 // runtime's IO code) when no good frame arrived within LINK_TIMEOUT_MS.
 uint8_t read_pose(void*, dsm_pose* out) {
-    fw::link_discard();
+    fw::link_listen();
     dsm_frame_resync(&link_frames);
     const absolute_time_t deadline = make_timeout_time_ms(fw::LINK_TIMEOUT_MS);
     for (;;) {
         uint8_t byte = 0;
         while (fw::link_pop(&byte)) {
             if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
+                fw::link_ignore();
                 return 0;
             }
         }
         if (time_reached(deadline)) {
+            fw::link_ignore();
             return 1;
         }
         fw::doze_until(deadline, fw::link_ready);
@@ -147,6 +150,13 @@ int main() {
     const dsm_io io = {nullptr, read_pose, execute};
     for (;;) {
         watchdog_update();
+#ifdef TINYDSM_HANG_AT_STEP
+        // a test build only (cmake -DTINYDSM_HANG_AT_STEP=N): hang before step N, so the
+        // watchdog's reset and the next boot's report can be shown
+        while (step_now == TINYDSM_HANG_AT_STEP) {
+            tight_loop_contents();
+        }
+#endif
         step_line = fw::StepLine{};
         rc = dsm_step(dsm_image, sizeof dsm_image, &io, &step_info);
         if (rc == 0) {
