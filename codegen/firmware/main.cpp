@@ -153,8 +153,10 @@ int main() {
 #ifdef TINYDSM_HANG_AT_STEP
         // a test build only (cmake -DTINYDSM_HANG_AT_STEP=N): hang before step N, so the
         // watchdog's reset and the next boot's report can be shown
-        while (step_now == TINYDSM_HANG_AT_STEP) {
-            tight_loop_contents();
+        if (step_now == TINYDSM_HANG_AT_STEP) {
+            for (;;) {
+                __asm volatile("" ::: "memory");  // a side effect: the compiler keeps the loop
+            }
         }
 #endif
         step_line = fw::StepLine{};
