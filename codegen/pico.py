@@ -20,15 +20,15 @@ from pathlib import Path
 
 from tinydsm.config import MAX_MOTORS, ExperimentConfig, RobotConfig
 from tinydsm.errors import ConfigError
-from tinydsm.link.frame import (FRAME_BYTES, FRAME_PAYLOAD, FRAME_RESULTS, FRAME_STATE, FRAME_STATE_BYTES,
-                                FRAME_SYNC, encode_frame, frame_crc)
+from tinydsm.link.frame import (FRAME_BYTES, FRAME_CODED, FRAME_DELIMITER, FRAME_PAYLOAD, FRAME_RESULTS,
+                                FRAME_STATE, FRAME_STATE_BYTES, encode_frame, frame_crc)
 from tinydsm.link.pwm import pwm_setup
 from tinydsm.naming import c_identifier
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
 
-__all__ = ["FRAME_SYNC", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
+__all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
            "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "USB_CONNECT_WAIT_MS",
            "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
@@ -110,7 +110,7 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
         "pwm_hz": fw.pwm_hz, "pwm_clock_hz": _DEFAULT_CLK_SYS_HZ, "pwm_top": top, "pwm_div": div,
         "log": fw.log, "link_timeout_ms": fw.link_timeout_ms, "watchdog_ms": fw.watchdog_ms,
         "usb_connect_wait_ms": USB_CONNECT_WAIT_MS,
-        "frame_sync": FRAME_SYNC, "frame_payload": FRAME_PAYLOAD, "frame_bytes": FRAME_BYTES,
+        "frame_payload": FRAME_PAYLOAD, "frame_coded": FRAME_CODED, "frame_bytes": FRAME_BYTES,
         "runtime_sources": sources, "generated_sources": [f"generated/{n}" for n in GENERATED_FILES
                                                           if n.endswith(".cpp")],
         "link_sources": [f"src/{n}" for n in LINK_SOURCES],

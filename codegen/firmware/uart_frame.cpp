@@ -5,6 +5,10 @@
 
 namespace {
 
+constexpr uint32_t DECODED = DSM_FRAME_PAYLOAD + 2u;  // the payload and its CRC
+constexpr uint8_t TOO_LONG = DSM_FRAME_CODED + 1u;     // count: more bytes than a frame's
+constexpr uint8_t HUNTING = 0xFFu;                     // count: skip to the next delimiter
+
 // CRC-16/CCITT-FALSE of data[0, n), bit by bit: no table, so no flash for one.
 uint16_t crc16(const uint8_t* data, uint32_t n) {
     uint16_t crc = 0xFFFFu;
@@ -17,6 +21,34 @@ uint16_t crc16(const uint8_t* data, uint32_t n) {
     return crc;
 }
 
+// COBS-decode a frame's DSM_FRAME_CODED bytes into out[DECODED]: each code byte k is
+// followed by k - 1 data bytes and, unless it is 0xFF or the last, a zero. False when they
+// are no COBS of DECODED bytes (tinydsm.link.frame.cobs_decode).
+bool cobs_decode(const uint8_t* coded, uint8_t* out) {
+    uint32_t i = 0;
+    uint32_t o = 0;
+    while (i < DSM_FRAME_CODED) {
+        const uint32_t code = coded[i];
+        if (code == 0u || i + code > DSM_FRAME_CODED) {
+            return false;
+        }
+        for (uint32_t k = 1; k < code; ++k) {
+            if (o == DECODED) {
+                return false;
+            }
+            out[o++] = coded[i + k];
+        }
+        i += code;
+        if (code < 0xFFu && i < DSM_FRAME_CODED) {
+            if (o == DECODED) {
+                return false;
+            }
+            out[o++] = 0u;
+        }
+    }
+    return o == DECODED;
+}
+
 uint32_t le32(const uint8_t* p) {
     return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 | static_cast<uint32_t>(p[2]) << 16 |
            static_cast<uint32_t>(p[3]) << 24;
@@ -27,34 +59,6 @@ int32_t le32_signed(const uint8_t* p) {
     return u <= 0x7FFFFFFFu ? static_cast<int32_t>(u) : -static_cast<int32_t>(~u) - 1;
 }
 
-// The byte while hunting: a sync starts a frame, anything else is skipped.
-void hunt(dsm_frame_state* state, uint8_t byte) {
-    if (byte == DSM_FRAME_SYNC) {
-        state->count = 1u;
-    } else {
-        ++state->bytes_skipped;
-    }
-}
-
-// One byte of an unfinished frame, or of the hunt. Never completes a frame (the caller does
-// that at the last byte), so a rescan through it cannot recurse.
-uint8_t take(dsm_frame_state* state, uint8_t byte) {
-    if (state->count == 0u || state->count >= DSM_FRAME_BYTES) {  // hunting, or a count no feed leaves
-        state->count = 0u;
-        hunt(state, byte);
-        return DSM_FRAME_MORE;
-    }
-    if (state->count == 1u && byte != DSM_FRAME_PAYLOAD) {
-        ++state->frames_bad_length;
-        state->count = 0u;
-        hunt(state, byte);  // the rejected byte may be the next frame's sync
-        return DSM_FRAME_BAD_LENGTH;
-    }
-    state->taken[state->count - 1u] = byte;
-    ++state->count;
-    return DSM_FRAME_MORE;
-}
-
 }  // namespace
 
 extern "C" {
@@ -62,12 +66,13 @@ extern "C" {
 void dsm_frame_init(dsm_frame_state* state) {
     if (state != nullptr) {
         *state = dsm_frame_state{};
+        state->count = HUNTING;  // the link may start mid-frame
     }
 }
 
 void dsm_frame_resync(dsm_frame_state* state) {
     if (state != nullptr) {
-        state->count = 0u;
+        state->count = HUNTING;  // the rest of a frame begun before this call is no frame
     }
 }
 
@@ -75,38 +80,39 @@ uint8_t dsm_frame_feed(dsm_frame_state* state, uint8_t byte, dsm_pose* out) {
     if (state == nullptr || out == nullptr) {
         return DSM_FRAME_ARGUMENT;
     }
-    if (state->count != DSM_FRAME_BYTES - 1u) {
-        return take(state, byte);
+    if (byte != DSM_FRAME_DELIMITER) {
+        if (state->count < DSM_FRAME_CODED) {
+            state->coded[state->count++] = byte;
+        } else {
+            if (state->count == DSM_FRAME_CODED) {  // too long for a frame: noise to the next delimiter
+                state->count = TOO_LONG;
+            }
+            ++state->bytes_skipped;
+        }
+        return DSM_FRAME_MORE;
     }
-    // the frame's last byte: check the CRC of the length and the payload
-    uint8_t* taken = state->taken;
-    taken[DSM_FRAME_BYTES - 2u] = byte;
+    const uint32_t count = state->count;
     state->count = 0u;
-    const uint32_t body = 1u + DSM_FRAME_PAYLOAD;
-    const uint16_t crc_rx = static_cast<uint16_t>(taken[body] | static_cast<uint16_t>(taken[body + 1u]) << 8);
-    if (crc16(taken, body) == crc_rx) {
-        ++state->frames_ok;
-        out->x = le32_signed(&taken[1]);
-        out->y = le32_signed(&taken[5]);
-        out->psi = le32_signed(&taken[9]);
-        out->seq = le32(&taken[13]);
-        return DSM_FRAME_POSE;
+    if (count == 0u || count == HUNTING) {
+        return DSM_FRAME_MORE;  // a delimiter after a delimiter (between frames), or the hunt's end
     }
-    ++state->frames_bad_crc;
-    // The sync was noise, or the frame was hit: a real frame may start inside the bytes it
-    // took. Scan them again after the length byte (never a sync); 18 bytes cannot complete
-    // a frame, so the rescan only hunts and takes, and the next bytes go on from there. The
-    // bytes it hunts over were this bad frame's, so they are not counted as skipped again.
-    uint8_t again[sizeof state->taken - 1u];
-    for (uint32_t i = 0; i < sizeof again; ++i) {
-        again[i] = taken[i + 1u];
+    uint8_t decoded[DECODED];
+    if (count != DSM_FRAME_CODED || !cobs_decode(state->coded, decoded)) {
+        ++state->frames_bad_length;
+        state->bytes_skipped += count == TOO_LONG ? DSM_FRAME_CODED : count;
+        return DSM_FRAME_BAD_LENGTH;
     }
-    const uint32_t skipped = state->bytes_skipped;
-    for (uint8_t b : again) {
-        (void)take(state, b);
+    const uint16_t crc_rx = static_cast<uint16_t>(decoded[16] | static_cast<uint16_t>(decoded[17]) << 8);
+    if (crc16(decoded, DSM_FRAME_PAYLOAD) != crc_rx) {
+        ++state->frames_bad_crc;
+        return DSM_FRAME_BAD_CRC;
     }
-    state->bytes_skipped = skipped;
-    return DSM_FRAME_BAD_CRC;
+    ++state->frames_ok;
+    out->x = le32_signed(&decoded[0]);
+    out->y = le32_signed(&decoded[4]);
+    out->psi = le32_signed(&decoded[8]);
+    out->seq = le32(&decoded[12]);
+    return DSM_FRAME_POSE;
 }
 
 }  // extern "C"

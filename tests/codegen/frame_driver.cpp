@@ -59,19 +59,20 @@ uint32_t frame_driver_pwm(uint32_t clk_hz, uint32_t pwm_hz, int32_t force, uint3
 namespace {
 
 void print_layout() {
-    printf("layout sync=%u payload=%u bytes=%lu results=%u,%u,%u,%u,%u size=%lu", static_cast<unsigned>(DSM_FRAME_SYNC),
-           static_cast<unsigned>(DSM_FRAME_PAYLOAD), static_cast<unsigned long>(DSM_FRAME_BYTES),
+    printf("layout delimiter=%u payload=%u coded_bytes=%u bytes=%lu results=%u,%u,%u,%u,%u size=%lu",
+           static_cast<unsigned>(DSM_FRAME_DELIMITER), static_cast<unsigned>(DSM_FRAME_PAYLOAD),
+           static_cast<unsigned>(DSM_FRAME_CODED), static_cast<unsigned long>(DSM_FRAME_BYTES),
            static_cast<unsigned>(DSM_FRAME_MORE), static_cast<unsigned>(DSM_FRAME_POSE),
            static_cast<unsigned>(DSM_FRAME_BAD_CRC), static_cast<unsigned>(DSM_FRAME_BAD_LENGTH),
            static_cast<unsigned>(DSM_FRAME_ARGUMENT), static_cast<unsigned long>(sizeof(dsm_frame_state)));
-    printf(" frames_ok=%lu frames_bad_crc=%lu frames_bad_length=%lu bytes_skipped=%lu count=%lu taken=%lu/%lu\n",
+    printf(" frames_ok=%lu frames_bad_crc=%lu frames_bad_length=%lu bytes_skipped=%lu count=%lu coded=%lu/%lu\n",
            static_cast<unsigned long>(offsetof(dsm_frame_state, frames_ok)),
            static_cast<unsigned long>(offsetof(dsm_frame_state, frames_bad_crc)),
            static_cast<unsigned long>(offsetof(dsm_frame_state, frames_bad_length)),
            static_cast<unsigned long>(offsetof(dsm_frame_state, bytes_skipped)),
            static_cast<unsigned long>(offsetof(dsm_frame_state, count)),
-           static_cast<unsigned long>(offsetof(dsm_frame_state, taken)),
-           static_cast<unsigned long>(sizeof(dsm_frame_state::taken)));
+           static_cast<unsigned long>(offsetof(dsm_frame_state, coded)),
+           static_cast<unsigned long>(sizeof(dsm_frame_state::coded)));
 }
 
 // Every log line once, each field a distinct value (the test knows them: 1000 * line + k).

@@ -15,10 +15,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from codegen.pico import (FRAME_BYTES, FRAME_PAYLOAD, FRAME_RESULTS, FRAME_STATE, FRAME_STATE_BYTES, FRAME_SYNC,
-                          LINK_SOURCES, encode_frame, frame_crc, render_project)
+from codegen.pico import LINK_SOURCES, render_project
 from tinydsm.config import load_robot
 from tinydsm.link import log
+from tinydsm.link.frame import (FRAME_BYTES, FRAME_CODED, FRAME_DELIMITER, FRAME_PAYLOAD, FRAME_RESULTS, FRAME_STATE,
+                                FRAME_STATE_BYTES, cobs_decode, cobs_encode, encode_frame, frame_crc)
 from tinydsm.link.pwm import PWM_DIV_MAX, PWM_TOP_MAX, duty_level, pwm_setup
 
 DRIVER = Path(__file__).with_name("frame_driver.cpp")
@@ -36,11 +37,27 @@ def corrupt(frame: bytes, at: int) -> bytes:
     return frame[:at] + bytes([frame[at] ^ 0x10]) + frame[at + 1:]
 
 
+def bad_crc(x: int, y: int, psi: int, seq: int) -> bytes:
+    """A well-formed frame whose CRC is one bit off: the parser must say BAD_CRC."""
+    payload = struct.pack("<iiiI", x, y, psi, seq)
+    coded = cobs_encode(payload + struct.pack("<H", frame_crc(payload) ^ 1))
+    return bytes([FRAME_DELIMITER]) + coded + bytes([FRAME_DELIMITER])
+
+
 def test_the_frame_is_the_documented_bytes():
-    assert len(GOOD) == FRAME_BYTES == 20 and GOOD[0] == FRAME_SYNC and GOOD[1] == 16
-    assert struct.unpack("<iiiI", GOOD[2:18]) == (-5 << 16, 1234567, 90 << 16, 7)
+    assert len(GOOD) == FRAME_BYTES == 21 and GOOD[0] == GOOD[-1] == FRAME_DELIMITER == 0
+    assert len(GOOD[1:-1]) == FRAME_CODED == 19 and 0 not in GOOD[1:-1]
+    decoded = cobs_decode(GOOD[1:-1])
+    assert decoded is not None and len(decoded) == FRAME_PAYLOAD + 2
+    assert struct.unpack("<iiiI", decoded[:16]) == (-5 << 16, 1234567, 90 << 16, 7)
     assert frame_crc(b"123456789") == 0x29B1  # the CRC-16/CCITT-FALSE check value
-    assert struct.unpack("<H", GOOD[18:])[0] == frame_crc(GOOD[1:18])
+    assert struct.unpack("<H", decoded[16:])[0] == frame_crc(decoded[:16])
+
+
+@given(st.binary(max_size=300))
+def test_cobs_round_trips_without_a_zero(data):
+    coded = cobs_encode(data)
+    assert 0 not in coded and cobs_decode(coded) == data
 
 
 @pytest.fixture(scope="module")
@@ -104,37 +121,40 @@ def test_the_parser_is_the_frame_module_s(driver):
     line = subprocess.run([str(driver), "layout"], capture_output=True, text=True, check=True).stdout.split()
     fields = dict(item.split("=") for item in line[1:])
     results = ",".join(str(FRAME_RESULTS[k]) for k in ("MORE", "POSE", "BAD_CRC", "BAD_LENGTH", "ARGUMENT"))
-    assert (fields["sync"], fields["payload"], fields["bytes"], fields["results"], fields["size"]) == (
-        str(FRAME_SYNC), str(FRAME_PAYLOAD), str(FRAME_BYTES), results, str(FRAME_STATE_BYTES))
+    assert (fields["delimiter"], fields["payload"], fields["coded_bytes"], fields["bytes"], fields["results"],
+            fields["size"]) == (str(FRAME_DELIMITER), str(FRAME_PAYLOAD), str(FRAME_CODED), str(FRAME_BYTES), results,
+                                str(FRAME_STATE_BYTES))
     for name, _, offset in FRAME_STATE:
         assert fields[name.split("[")[0]].split("/")[0] == str(offset), name
-    assert fields["taken"] == f"{OFFSET['taken']}/{FRAME_BYTES - 1}"
+    assert fields["coded"] == f"{OFFSET['coded']}/{FRAME_CODED}"
 
 
 def test_a_corrupt_frame_is_dropped_and_the_next_good_one_accepted_on_the_host(driver):
-    bad = corrupt(GOOD, 9)  # a payload bit: the CRC disagrees
-    lines = feed_host(driver, bad + GOOD)
+    lines = feed_host(driver, bad_crc(1, 2, 3, 4) + GOOD)
     assert lines == [f"drop {FRAME_RESULTS['BAD_CRC']}", POSE_GOOD, "counters 1 1 0 0"]
 
 
-def test_a_wrong_length_and_noise_are_counted(driver):
-    """The rejected length byte (15) is looked at again as a sync, and skipped."""
-    lines = feed_host(driver, b"\x00\x11" + bytes([FRAME_SYNC, 15]) + GOOD)
-    assert lines == [f"drop {FRAME_RESULTS['BAD_LENGTH']}", POSE_GOOD, "counters 1 0 1 3"]
+def test_noise_is_counted_and_ends_at_the_next_frame(driver):
+    """Bytes before the first delimiter are skipped; a run between delimiters that is no
+    frame is a bad length, its bytes skipped."""
+    lines = feed_host(driver, b"\x11\x22" + GOOD + b"\x33\x44\x55" + GOOD)
+    assert lines == [POSE_GOOD, f"drop {FRAME_RESULTS['BAD_LENGTH']}", POSE_GOOD, "counters 2 0 1 5"]
 
 
-def test_a_stray_sync_before_a_frame_loses_nothing(driver):
-    """The rejected length byte is the real frame's sync."""
-    lines = feed_host(driver, bytes([FRAME_SYNC]) + GOOD)
-    assert lines == [f"drop {FRAME_RESULTS['BAD_LENGTH']}", POSE_GOOD, "counters 1 0 1 0"]
+def test_stray_delimiters_are_idle_bytes(driver):
+    lines = feed_host(driver, b"\x00" + GOOD + b"\x00\x00" + GOOD)
+    assert lines == [POSE_GOOD, POSE_GOOD, "counters 2 0 0 0"]
 
 
-@pytest.mark.parametrize("cut", [1, 2, 3, 10, 18, 19])
+@pytest.mark.parametrize("cut", range(1, FRAME_BYTES))
 def test_a_cut_frame_does_not_swallow_the_next(driver, cut):
-    """A frame cut short takes the next frame's first bytes; when its CRC fails, the rescan
-    finds the next frame's sync among them."""
-    lines = feed_host(driver, encode_frame(1, 2, 3, 4)[:cut] + GOOD)
-    assert lines[-2:] == [POSE_GOOD, f"counters 1 {int(cut > 1)} {int(cut == 1)} 0"]
+    """A frame cut short ends at the next frame's first byte, a delimiter: it is dropped (or,
+    cut only of its closing delimiter, still whole) and the next frame is accepted."""
+    lines = feed_host(driver, GOOD + encode_frame(1, 2, 3, 4)[:cut] + GOOD)
+    whole = cut == FRAME_BYTES - 1
+    middle = ["pose 1 2 3 4"] if whole else [f"drop {FRAME_RESULTS['BAD_LENGTH']}"] if cut > 1 else []
+    assert lines == [POSE_GOOD, *middle, POSE_GOOD,
+                     f"counters {2 + whole} 0 {int(1 < cut < FRAME_BYTES - 1)} {cut - 1 if not whole else 0}"]
 
 
 @given(st.lists(st.tuples(I32, I32, I32, U32, st.integers(0, FRAME_BYTES)), min_size=1, max_size=8))
@@ -156,10 +176,11 @@ def link_stream(script: bytes) -> tuple[bytes, list[tuple]]:
     """(the bytes on the link, the poses of the valid frames in it) for a script of tokens.
 
     Each token is a byte k and what it needs: k % 6 == 0 random bytes (the next (k // 6) % 13
-    of the script); 1 a stray sync; 2 a sync and a good length; 3 a valid frame (the pose:
-    the next 16 bytes); 4 a frame cut short (16 bytes, then the cut); 5 a frame with a flipped
-    bit (16 bytes, then where). So any noise, including the pieces of frames that fool a
-    parser most, lies between the frames, and hypothesis draws (and shrinks) one string."""
+    of the script); 1 a stray delimiter; 2 the end of a frame without its start (16 bytes,
+    then where it starts); 3 a valid frame (the pose: the next 16 bytes); 4 a frame cut short
+    (16 bytes, then the cut); 5 a frame with a flipped bit (16 bytes, then where). So any
+    noise, including the pieces of frames that fool a parser most, lies between the frames,
+    and hypothesis draws (and shrinks) one string."""
     data, sent, i = b"", [], 0
     while i < len(script):
         k = script[i]
@@ -169,15 +190,15 @@ def link_stream(script: bytes) -> tuple[bytes, list[tuple]]:
             n = (k // 6) % 13
             data, i = data + script[i:i + n], i + n
         elif kind == 1:
-            data += bytes([FRAME_SYNC])
-        elif kind == 2:
-            data += bytes([FRAME_SYNC, FRAME_PAYLOAD])
+            data += bytes([FRAME_DELIMITER])
         else:
             raw = script[i:i + 17].ljust(17, b"\0")
             i += 17
             pose = struct.unpack("<iiiI", raw[:16])
             frame = encode_frame(*pose)
-            if kind == 3:
+            if kind == 2:
+                data += frame[1 + raw[16] % (FRAME_BYTES - 1):]
+            elif kind == 3:
                 data += frame
                 sent.append(("pose", *pose))
             elif kind == 4:
@@ -208,12 +229,12 @@ def test_noise_between_frames_loses_no_frame(lib, script):
 
 
 def test_the_noise_script_makes_every_kind_of_noise():
-    data, sent = link_stream(bytes([6 * 2, 7, 8, 1, 2, 3]) + bytes(17) + bytes([4]) + bytes(16) + b"\x05"
-                             + bytes([5]) + bytes(16) + b"\x23")
+    data, sent = link_stream(bytes([6 * 2, 7, 8, 1, 2]) + bytes(16) + b"\x04" + bytes([3]) + bytes(17) + bytes([4])
+                             + bytes(16) + b"\x05" + bytes([5]) + bytes(16) + b"\x23")
     frame = encode_frame(0, 0, 0, 0)
     assert sent == [("pose", 0, 0, 0, 0)]
-    assert data == (b"\x07\x08" + bytes([FRAME_SYNC]) + bytes([FRAME_SYNC, FRAME_PAYLOAD]) + frame + frame[:6]
-                    + frame[:15] + bytes([frame[15] ^ 2]) + frame[16:])
+    assert data == (b"\x07\x08" + bytes([FRAME_DELIMITER]) + frame[5:] + frame + frame[:6]
+                    + frame[:14] + bytes([frame[14] ^ 2]) + frame[15:])
 
 
 # -- the PWM and the log lines: the C side against tinydsm.link ------------------------------------
@@ -313,13 +334,13 @@ def feed_target(target, data: bytes) -> tuple[list[tuple], dict[str, int]]:
 
 
 def test_a_corrupt_frame_is_dropped_on_the_target(target):
-    events, counters = feed_target(target, corrupt(GOOD, 18) + GOOD)  # a CRC byte flipped
+    events, counters = feed_target(target, bad_crc(1, 2, 3, 4) + GOOD)
     assert events == [("drop", FRAME_RESULTS["BAD_CRC"]), ("pose", -5 << 16, 1234567, 90 << 16, 7)]
     assert counters == {"frames_ok": 1, "frames_bad_crc": 1, "frames_bad_length": 0, "bytes_skipped": 0}
 
 
 def test_the_target_and_the_host_agree(target, driver):
-    data = b"\x01" + corrupt(GOOD, 3) + bytes([FRAME_SYNC, 200]) + GOOD + encode_frame(1, 2, 3, 4)
+    data = b"\x01" + GOOD + corrupt(GOOD, 3) + b"\x00\xc8\x00" + bad_crc(5, 6, 7, 8) + GOOD + encode_frame(1, 2, 3, 4)
     events, counters = feed_target(target, data)
     host = feed_host(driver, data)
     assert [" ".join(map(str, e)) for e in events] == host[:-1]
