@@ -130,7 +130,10 @@ uint8_t execute(void*, const dsm_motor* cmd) {
 }  // namespace
 
 int main() {
-    const bool watchdog_reset = watchdog_caused_reboot();  // before the watchdog is enabled again
+    // The watchdog of watchdog_enable caused this boot (its magic in scratch[4]; plain
+    // watchdog_caused_reboot would also say so after a picotool or bootrom reboot). Read
+    // before the watchdog is enabled again.
+    const bool watchdog_reset = watchdog_enable_caused_reboot();
     log_init();
     fw::link_init();
     const uint32_t clk_sys_hz = clock_get_hz(clk_sys);
