@@ -110,7 +110,8 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
     drive (driven_actuators), BudgetError for a plan over budget.
     """
-    from tinydsm.agent import memory_map
+    from tinydsm import persist
+    from tinydsm.agent import EVENTS, memory_map
 
     name = c_identifier("name", robot.name)
     pins = robot.pins
@@ -120,6 +121,7 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
     if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
         raise AssertionError("the budget report's rows do not add up to its total")  # a model defect
     sources = sorted(p for p in runtime_files() if p.endswith(".cpp"))
+    geo = persist.robot_geometry(robot, report.total_bytes)
     fw = robot.firmware
     div, top = pwm_setup(_DEFAULT_CLK_SYS_HZ, fw.pwm_hz)
     return {
@@ -134,6 +136,9 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
         "log": fw.log, "link_timeout_ms": fw.link_timeout_ms, "watchdog_ms": fw.watchdog_ms,
         "usb_connect_wait_ms": USB_CONNECT_WAIT_MS,
         "frame_payload": FRAME_PAYLOAD, "frame_coded": FRAME_CODED, "frame_bytes": FRAME_BYTES,
+        "store_slots": [geo.slot_name(i) for i in range(geo.slots)],
+        "boot_reasons": [persist.BOOT_REASONS[k] for k in sorted(persist.BOOT_REASONS)],
+        "snapshot_events": [EVENTS.index(e) + 1 for e in persist.LEARNING_EVENTS],
         "runtime_sources": sources, "generated_sources": [f"generated/{n}" for n in GENERATED_FILES
                                                           if n.endswith(".cpp")],
         "link_sources": [f"src/{n}" for n in LINK_SOURCES],

@@ -289,9 +289,11 @@ class Boot:
     @property
     def line(self) -> str:
         """The firmware's boot line."""
+        from .link.log import render_clean, render_restored  # the line's one definition
+
         if self.outcome == BOOT_RESTORED:
-            return f"restored generation {self.generation} from slot {self.slot_name}"
-        return f"clean start: {BOOT_REASONS[self.outcome]}"
+            return render_restored(self.generation, self.slot_name)
+        return render_clean(BOOT_REASONS[self.outcome])
 
 
 class Store:

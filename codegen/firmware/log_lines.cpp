@@ -24,6 +24,12 @@ void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm
            u(watchdog ? 1u : 0u), u(clk_sys_hz), u(pwm_div), u(pwm_top), u(link_timeout_ms), u(watchdog_ms));
 }
 
+void log_restored(uint32_t generation, const char* slot) {
+    printf("restored generation %lu from slot %s\n", u(generation), slot);
+}
+
+void log_clean(const char* reason) { printf("clean start: %s\n", reason); }
+
 void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]) {
     printf("act step=%lu k=%lu force0=%ld tau0=%lu duty0=%lu force1=%ld tau1=%lu duty1=%lu\n", u(step), u(k),
            s(cmd[0].force), u(cmd[0].tau_ms), u(cmd[0].duty), s(cmd[1].force), u(cmd[1].tau_ms), u(cmd[1].duty));

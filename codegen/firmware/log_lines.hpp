@@ -43,10 +43,15 @@ struct StepLine {
 constexpr uint32_t CALL_INIT = 1u;
 constexpr uint32_t CALL_STEP = 2u;
 constexpr uint32_t CALL_PWM = 3u;  // pwm_setup: PWM_HZ is out of reach at this clk_sys
+constexpr uint32_t CALL_STORE_CHECK = 4u;  // the store overlaps the firmware (code: its end, KiB)
+constexpr uint32_t CALL_PERSIST_BOOT = 5u;
+constexpr uint32_t CALL_PERSIST_SAVE = 6u;
 
 void log_budget(const char* line);
 void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm_top, uint32_t link_timeout_ms,
               uint32_t watchdog_ms);
+void log_restored(uint32_t generation, const char* slot);
+void log_clean(const char* reason);
 void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]);
 void log_step(const StepLine& s, const LinkCounters& c);
 void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c);

@@ -5,7 +5,9 @@
 // the same dsm_io as on the host (csrc/dsm_api.h): read_pose sleeps until a good frame
 // arrives on the link, or gives up after LINK_TIMEOUT_MS; execute drives the motors for
 // their tau. The log (tinydsm/link/log.py's lines) goes where the config's [firmware] log
-// says: USB, the link's TX, or nowhere. A hardware watchdog resets a loop that hangs.
+// says: USB, the link's TX, or nowhere. A hardware watchdog resets a loop that hangs. At
+// boot the flash store (store.hpp) restores the newest valid snapshot of the image, and
+// between steps, with the motors off, a snapshot is written as the policy says.
 #include <stdint.h>
 
 #include "dsm_api.hpp"
@@ -20,6 +22,8 @@
 #include "pico/stdio.h"
 #include "pico/time.h"
 #include "pwm.hpp"
+#include "store.hpp"
+#include "tinydsm/persist.hpp"
 #include "tinydsm/result.hpp"
 #include "uart_frame.hpp"
 #include "wait.hpp"
@@ -38,6 +42,7 @@ namespace {
 alignas(8) uint8_t dsm_image[fw::IMAGE_BYTES];
 dsm_frame_state link_frames;
 dsm_step_info step_info;
+dsm_persist store;
 fw::PwmSetup pwm;
 uint32_t step_now;                // the step in progress: the last finished one's + 1
 fw::StepLine step_line;           // the step in progress: its actions so far, its last
@@ -149,6 +154,19 @@ int main() {
     if (rc != 0) {
         halt(fw::CALL_INIT, rc);
     }
+    // the store must lie past the firmware: the linker knows where the firmware ends
+    if (!fw::store_clear_of_firmware()) {
+        halt(fw::CALL_STORE_CHECK, static_cast<uint8_t>(fw::firmware_end() >> 10));
+    }
+    rc = fw::store_boot(dsm_image, sizeof dsm_image, &store);
+    if (rc != 0) {
+        halt(fw::CALL_PERSIST_BOOT, rc);
+    }
+    if (store.restored >= 0) {
+        fw::log_restored(fw::restored_generation(store), fw::SLOT_NAMES[store.restored]);
+    } else {
+        fw::log_clean(fw::BOOT_REASONS[store.outcome]);
+    }
     watchdog_enable(fw::WATCHDOG_MS, true);
     const dsm_io io = {nullptr, read_pose, execute};
     for (;;) {
@@ -172,6 +190,17 @@ int main() {
             step_line.accepted = step_info.accepted;
             fw::log_step(step_line, link_counters());
             step_now = step_info.step + 1u;
+            if (fw::snapshot_due(step_info)) {
+                // between steps, the motors off: interrupts stay off for each sector erase
+                // (about 45 ms) and page program (0.4 ms); a refused image is not written
+                fw::motors_stop();
+                watchdog_update();
+                rc = fw::store_save(dsm_image, sizeof dsm_image, &store);
+                if (rc != 0 && rc != static_cast<uint8_t>(tinydsm::persist::PersistError::IMAGE_REFUSED)) {
+                    halt(fw::CALL_PERSIST_SAVE, rc);
+                }
+                fw::snapshot_saved();
+            }
             continue;
         }
         fw::motors_stop();

@@ -281,6 +281,10 @@ def test_the_log_lines_are_the_log_module_s(driver):
     assert lines[6]["step"] == (1 << 32) - 1 and lines[6]["skill"] == -(1 << 31) and lines[6]["f"] == (1 << 31) - 1
     for tag, fmt in log.LINES.items():
         assert fmt.c_format() in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
+    for tag, (fmt, pattern) in log.STORE_LINES.items():  # the store's boot line, and the model's
+        assert fmt in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
+    assert log.parse_line(log.render_restored(7, "B2")) == log.LogLine("restored", {"generation": 7}, "B2")
+    assert log.parse_line(log.render_clean("no snapshot in flash")).text == "no snapshot in flash"
 
 
 def _c_strings(source: str) -> str:

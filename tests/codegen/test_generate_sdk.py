@@ -89,6 +89,26 @@ def test_without_the_sdk_configuring_stops_with_a_message(tmp_path):
     assert result.returncode != 0 and "PICO_SDK_PATH is not set" in result.stderr
 
 
+def _store_for(robot):
+    """The default [persist] store, or, for an image too large for it, two erase groups at the
+    end of the flash (a snapshot of 1,000 skills takes whole sectors: 26 of them)."""
+    from tinydsm.config import FLASH_BYTES, PersistConfig
+    from tinydsm.persist import SECTOR, SNAPSHOT_HEADER
+
+    record = SNAPSHOT_HEADER.size + memory_map(robot).report().total_bytes
+    if record <= SECTOR:
+        return robot.persist
+    sectors = 2 * -(-record // SECTOR)
+    return PersistConfig(offset=FLASH_BYTES - sectors * SECTOR, sectors=sectors, every_steps=robot.persist.every_steps)
+
+
+def _flash_end(elf: Path) -> int:
+    """The flash offset where the firmware ends: the linker's __flash_binary_end, less XIP_BASE."""
+    with open(elf, "rb") as fh:
+        symtab = ELFFile(fh).get_section_by_name(".symtab")
+        return symtab.get_symbol_by_name("__flash_binary_end")[0]["st_value"] - 0x1000_0000
+
+
 def _size(elf: Path) -> dict[str, int]:
     """arm-none-eabi-size's text, data and bss of ``elf``."""
     out = subprocess.run(["arm-none-eabi-size", str(elf)], capture_output=True, text=True, check=True).stdout
@@ -109,6 +129,7 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     copies, log = BUILDS[build]
     robot = with_copies(load_robot(), "ML", copies)
     robot = dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log=log))
+    robot = dataclasses.replace(robot, persist=_store_for(robot))
     files = render_project(robot)
     files[MANIFEST] = manifest_text(files, GENERATOR, robot.name).encode()
     write_project(files, out)
@@ -122,6 +143,8 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     elf = build_dir / "millirobot_firmware.elf"
     measured = {**_size(elf), "dsm_image": _object_sizes(elf, "dsm_image")[0]}
     assert _object_sizes(elf, "dsm_image") == [memory_map(robot).report().total_bytes]
+    # the snapshot store lies past the firmware in flash (the boot refuses otherwise)
+    assert _flash_end(elf) <= robot.persist.offset, f"the firmware ends at {_flash_end(elf):#x}, past the store"
     quoted = [(doc, sizes) for doc, name, sizes in quoted_sizes() if name == build]
     assert quoted, f"the docs quote no sizes of {build}"
     for doc, sizes in quoted:

@@ -10,6 +10,11 @@ fixed order::
     timeout step=13 ms=1000 frames_ok=40 bad_crc=0 bad_length=0 skipped=0 overruns=0
     error step=13 call=2 code=72
 
+After the boot line, the flash store's line (docs/persistence.md), text like the budget line::
+
+    restored generation 12 from slot A1
+    clean start: no snapshot in flash
+
 and, first of all, the budget line (``codegen.pico.budget_line``, what ``tinydsm budget``
 reports), whose tag is ``tinydsm``. The firmware's printf formats (codegen/firmware/log_lines.cpp)
 are ``c_format`` of these; a test compiles them on the host and parses what they print.
@@ -21,8 +26,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-__all__ = ["LineFormat", "LogLine", "LogLineError", "LINES", "BUDGET_TAG", "CALLS", "render_line",
-           "parse_line", "c_format"]
+__all__ = ["LineFormat", "LogLine", "LogLineError", "LINES", "BUDGET_TAG", "CALLS", "STORE_LINES", "render_line",
+           "render_restored", "render_clean", "parse_line", "c_format"]
 
 
 class LogLineError(ValueError):
@@ -77,7 +82,24 @@ LINES = {fmt.tag: fmt for fmt in (
 #: The budget line's first word; the rest is ``codegen.pico.budget_line``'s text.
 BUDGET_TAG = "tinydsm"
 #: The error line's ``call``: which runtime call failed.
-CALLS = {1: "dsm_init", 2: "dsm_step", 3: "pwm_setup"}  # 3: [firmware] pwm_hz out of reach at clk_sys
+CALLS = {1: "dsm_init", 2: "dsm_step", 3: "pwm_setup",  # 3: [firmware] pwm_hz out of reach at clk_sys
+         4: "store_check",  # the snapshot store overlaps the firmware in flash (code: where it ends, KiB)
+         5: "dsm_persist_boot", 6: "dsm_persist_save"}
+#: The store's boot line by tag: its printf format (the firmware's) and its pattern. The
+#: restored line names the generation and the slot (persist.StoreGeometry.slot_name), the
+#: clean one the reason (persist.BOOT_REASONS).
+STORE_LINES = {"restored": ("restored generation %lu from slot %s\n", re.compile(r"restored generation (\d{1,10}) from slot (\w+)")),
+               "clean": ("clean start: %s\n", re.compile(r"clean start: (.+)"))}
+
+
+def render_restored(generation: int, slot: str) -> str:
+    """The store's line after a restore, as the firmware prints it (without the newline)."""
+    return STORE_LINES["restored"][0].replace("%lu", str(generation)).replace("%s", slot).rstrip("\n")
+
+
+def render_clean(reason: str) -> str:
+    """The store's line for a clean start (persist.BOOT_REASONS' reason)."""
+    return STORE_LINES["clean"][0].replace("%s", reason).rstrip("\n")
 
 
 @dataclass(frozen=True)
@@ -115,6 +137,13 @@ def parse_line(line: str) -> LogLine | None:
     tag = text.split(" ", 1)[0]
     if tag == BUDGET_TAG:
         return LogLine(tag, {}, text)
+    if tag in STORE_LINES:
+        m = STORE_LINES[tag][1].fullmatch(text)
+        if m is None:
+            raise LogLineError(f"not a {tag!r} line: {text!r}")
+        if tag == "restored":
+            return LogLine(tag, {"generation": int(m.group(1))}, m.group(2))
+        return LogLine(tag, {}, m.group(1))
     fmt = LINES.get(tag)
     if fmt is None:
         return None
