@@ -92,8 +92,9 @@ def budget_line(robot: RobotConfig) -> str:
             f"(budget {report.budget_bytes} B, policy {report.policy})")
 
 
-def firmware_context(robot: RobotConfig) -> dict[str, object]:
-    """The variables of the pico/ templates. O(plan).
+def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, object]:
+    """The variables of the pico/ templates; ``seed`` the DSM's (default the experiments'
+    default seed, as ``tinydsm run``). O(plan).
 
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
     drive (no motor, or more than MAX_MOTORS), BudgetError for a plan over budget.
@@ -117,7 +118,7 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
         "generator": GENERATOR, "robot": name, "abi": RUNTIME_ABI, "abi_header": ABI_HEADER,
         "board": pins.board, "uart": pins.uart, "uart_tx": pins.uart_tx, "uart_rx": pins.uart_rx,
         "baud": pins.baud, "motors": [{"name": n, "pwm": m.pwm, "dir": m.dir} for n, m in pins.motors],
-        "seed": ExperimentConfig().seed, "image_bytes": report.total_bytes, "modules": modules,
+        "seed": ExperimentConfig().seed if seed is None else seed, "image_bytes": report.total_bytes, "modules": modules,
         "unallocated_bytes": report.unallocated_bytes, "budget_bytes": report.budget_bytes,
         "policy": report.policy, "budget_line": budget_line(robot),
         "pwm_wrap": PWM_WRAP, "pwm_clock_hz": PWM_CLOCK_HZ, "pwm_hz": PWM_CLOCK_HZ // (PWM_WRAP + 1),
@@ -128,12 +129,12 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
     }
 
 
-def render_project(robot: RobotConfig) -> dict[str, bytes]:
+def render_project(robot: RobotConfig, seed: int | None = None) -> dict[str, bytes]:
     """Every file of the project by path (POSIX, relative), in a stable order. O(plan + runtime).
 
     Raises what firmware_context raises; renders everything before anything is written.
     """
-    context = firmware_context(robot)
+    context = firmware_context(robot, seed)
     files = {path: render(f"pico/{template}", context).encode() for template, path in PROJECT_TEMPLATES.items()}
     files |= {f"generated/{n}": text.encode() for n, text in render_all(robot).items()}
     files |= runtime_files()

@@ -1,0 +1,260 @@
+// bridge.mjs: an emulated RP2040 (rp2040js) driven over stdin/stdout by emulator/hil/bridge.py.
+//
+// One JSON object per line each way: a request {"op": ...} gets exactly one reply, {"ok": true, ...}
+// or {"ok": false, "error": "..."}. The emulated clock is rp2040js's virtual one: it runs only
+// inside "run", and skips ahead while the core sleeps (WFI/WFE) to the next alarm, so a run is
+// deterministic and the same requests give the same replies, byte for byte.
+//
+//   load   flash: [[address, hex], ...] written to XIP flash; bootrom: hex of the 16 KiB B1 ROM
+//          or null; entry: "boot2" (PC at the flash base, as after the ROM: an SDK build) or
+//          "vectors" (SP and PC from a vector table at the flash base: a bare image);
+//          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; watch: [address, bytes] or null
+//   send   data: hex bytes for the link's RX, the first at at_ns (or when the previous send
+//          ends), one every gap_ns: the baud's pace. A byte that finds the 32-entry FIFO full is
+//          dropped, as the hardware drops it, and counted.
+//   run    until_ns; stop: any of "line" (a TX newline), "motor" (a motor switched on or off),
+//          "watch" (the watched bytes changed, checked at every RX byte fed and at the end).
+//          Replies with what happened: events (time-stamped), tx (hex), and the stop reason.
+//   read   address, length: hex of the emulated memory
+//   quit
+import { createRequire } from 'node:module';
+import { createInterface } from 'node:readline';
+
+const require = createRequire(import.meta.url);
+const { RP2040, GPIOPinState } = require(process.env.TINYDSM_RP2040JS || 'rp2040js');
+
+const FLASH_BASE = 0x10000000;
+const NS_PER_CYCLE = 8; // rp2040js's core runs at 125 MHz of virtual clock
+const BATCH = 256; // instructions between checks of the stop flag
+
+let mcu = null;
+let stopReason = null;
+let stopOn = new Set();
+let events = [];
+let tx = [];
+let asleepNs = 0;
+let instructions = 0;
+let rxQueue = []; // [ns, byte] in time order
+let rxAlarm = null;
+let rxDropped = 0;
+let rxFed = 0;
+let motors = [];
+let watch = null;
+let watchLast = '';
+let uart = null;
+
+function now() {
+  return mcu.clock.nanos;
+}
+
+function stop(reason) {
+  if (stopOn.has(reason) && stopReason === null) stopReason = reason;
+}
+
+function checkWatch() {
+  if (!watch) return;
+  const data = hexOf(readBytes(watch[0], watch[1]));
+  if (data !== watchLast) {
+    watchLast = data;
+    events.push({ type: 'watch', t_ns: now(), data });
+    stop('watch');
+  }
+}
+
+function warning(component, message) {
+  if (events.length < 1000) events.push({ type: 'warning', t_ns: now(), text: `[${component}] ${message}` });
+  if (/not implemented/.test(message) && stopReason === null) stopReason = 'fault';
+}
+
+function readBytes(address, length) {
+  const out = new Uint8Array(length);
+  for (let i = 0; i < length; i++) out[i] = mcu.readUint8(address + i);
+  return out;
+}
+
+function hexOf(bytes) {
+  return Buffer.from(bytes).toString('hex');
+}
+
+function feedNext() {
+  rxAlarm = null;
+  const t = now();
+  while (rxQueue.length && rxQueue[0][0] <= t) {
+    const [, byte] = rxQueue.shift();
+    checkWatch(); // before the byte: what the previous bytes did
+    if (uart.rxFIFO.full) rxDropped++;
+    else rxFed++;
+    uart.feedByte(byte);
+  }
+  if (rxQueue.length) {
+    rxAlarm = mcu.clock.createAlarm(feedNext);
+    rxAlarm.schedule(rxQueue[0][0] - t);
+  } else {
+    events.push({ type: 'rx_done', t_ns: t });
+  }
+}
+
+// A motor: its PWM pin's edges give the on-time, the PWM slice the level, the GPIO the direction.
+class Motor {
+  constructor(index, pwmPin, dirPin) {
+    this.index = index;
+    this.pin = pwmPin;
+    this.dir = dirPin;
+    this.channel = mcu.pwm.channels[(pwmPin >> 1) & 7];
+    this.isB = (pwmPin & 1) === 1;
+    this.on = false;
+    this.onNs = 0;
+    this.lastFallNs = 0;
+    this.level = 0;
+    this.top = 0;
+    this.dirValue = false;
+    this.dirAtOn = false;
+    this.dirAtRise = false;
+    this.offAlarm = mcu.clock.createAlarm(() => this.off());
+    mcu.gpio[pwmPin].addListener((state) => this.edge(state === GPIOPinState.High));
+    mcu.gpio[dirPin].addListener((state) => {
+      this.dirValue = state === GPIOPinState.High;
+    });
+  }
+
+  periodNs() {
+    const timer = this.channel.timer;
+    return Math.ceil(((timer.top + 1) * timer.prescaler * 1e9) / mcu.pwm.clockFreq);
+  }
+
+  edge(high) {
+    const t = now();
+    if (high) {
+      if (this.offAlarm.scheduled) this.offAlarm.cancel();
+      this.dirAtRise = this.dirValue;
+      if (!this.on) {
+        this.on = true;
+        this.onNs = t;
+        this.dirAtOn = this.dirValue;
+        this.level = this.isB ? this.channel.alarmB.target : this.channel.alarmA.target;
+        this.top = this.channel.timer.top;
+        events.push({ type: 'motor_on', motor: this.index, t_ns: t, level: this.level, top: this.top,
+                      dir: this.dirValue });
+        stop('motor');
+      }
+    } else if (this.on) {
+      this.lastFallNs = t;
+      // low for a whole period (plus a cycle) with no rising edge: the motor is off
+      this.offAlarm.schedule(this.periodNs() + NS_PER_CYCLE);
+    }
+  }
+
+  off() {
+    this.on = false;
+    events.push({ type: 'motor_off', motor: this.index, t_ns: this.lastFallNs, on_ns: this.lastFallNs - this.onNs,
+                  dir_changed: this.dirAtRise !== this.dirAtOn });
+    stop('motor');
+  }
+}
+
+function load(req) {
+  mcu = new RP2040();
+  if (req.bootrom) {
+    const rom = Buffer.from(req.bootrom, 'hex');
+    mcu.loadBootrom(new Uint32Array(rom.buffer, rom.byteOffset, rom.length / 4));
+  }
+  for (const [address, hex] of req.flash) mcu.flash.set(Buffer.from(hex, 'hex'), address - FLASH_BASE);
+  if (req.entry === 'vectors') {
+    mcu.core.SP = mcu.readUint32(FLASH_BASE);
+    mcu.core.PC = mcu.readUint32(FLASH_BASE + 4) & ~1;
+  } else {
+    mcu.core.PC = FLASH_BASE;
+  }
+  // rp2040js logs to the console, which is this protocol's stdout: keep its words for the replies
+  // instead, and stop a run whose core executes what is no instruction (a runaway PC).
+  mcu.logger = {
+    debug() {}, info() {},
+    warn(component, message) { warning(component, message); },
+    error(component, message) { warning(component, message); throw new Error(`[${component}] ${message}`); },
+  };
+  mcu.onBreak = (code) => {
+    events.push({ type: 'break', t_ns: now(), code, pc: mcu.core.PC });
+    stopReason = 'break';
+  };
+  uart = mcu.uart[req.uart];
+  uart.onByte = (byte) => {
+    tx.push(byte);
+    if (byte === 10) stop('line');
+  };
+  motors = req.motors.map(([pwm, dir], k) => new Motor(k, pwm, dir));
+  watch = req.watch || null;
+  watchLast = watch ? hexOf(readBytes(watch[0], watch[1])) : '';
+  rxQueue = [];
+  rxAlarm = null;
+  return {};
+}
+
+function send(req) {
+  const data = Buffer.from(req.data, 'hex');
+  const last = rxQueue.length ? rxQueue[rxQueue.length - 1][0] + req.gap_ns : 0;
+  const start = Math.max(req.at_ns ?? 0, last, now());
+  for (let i = 0; i < data.length; i++) rxQueue.push([start + i * req.gap_ns, data[i]]);
+  if (!rxAlarm && rxQueue.length) {
+    rxAlarm = mcu.clock.createAlarm(feedNext);
+    rxAlarm.schedule(rxQueue[0][0] - now());
+  }
+  return { start_ns: start, end_ns: start + Math.max(0, data.length - 1) * req.gap_ns };
+}
+
+function run(req) {
+  const until = req.until_ns;
+  const { core, clock } = mcu;
+  stopOn = new Set(req.stop || []);
+  stopReason = null;
+  events = [];
+  tx = [];
+  while (stopReason === null) {
+    const t = clock.nanos;
+    if (t >= until) {
+      stopReason = 'until';
+      break;
+    }
+    if (core.waiting) {
+      let d = clock.nanosToNextAlarm;
+      if (d <= 0 || t + d > until) d = until - t;
+      clock.tick(d);
+      asleepNs += d;
+    } else {
+      for (let i = 0; i < BATCH && stopReason === null && !core.waiting; i++) {
+        clock.tick(core.executeInstruction() * NS_PER_CYCLE);
+        instructions++;
+      }
+    }
+  }
+  checkWatch();
+  return { t_ns: clock.nanos, stop: stopReason, events, tx: hexOf(tx), asleep_ns: asleepNs,
+           rx_fed: rxFed, rx_dropped: rxDropped, rx_pending: rxQueue.length };
+}
+
+const OPS = {
+  load,
+  send,
+  run,
+  read: (req) => ({ data: hexOf(readBytes(req.address, req.length)) }),
+  time: () => ({ t_ns: now(), asleep_ns: asleepNs }),
+};
+
+const rl = createInterface({ input: process.stdin, terminal: false });
+rl.on('line', (line) => {
+  let reply;
+  try {
+    const req = JSON.parse(line);
+    if (req.op === 'quit') {
+      process.exit(0);
+    }
+    const op = OPS[req.op];
+    if (!op) throw new Error(`unknown op ${req.op}`);
+    if (req.op !== 'load' && mcu === null) throw new Error('nothing loaded');
+    reply = { ok: true, ...op(req) };
+  } catch (err) {
+    reply = { ok: false, error: String(err && err.message ? err.message : err) };
+  }
+  process.stdout.write(JSON.stringify(reply) + '\n');
+});
+rl.on('close', () => process.exit(0));
+// SIGINT and SIGTERM keep Node's default: the process ends at once, even inside a long run.

@@ -1,0 +1,231 @@
+"""The Python end of the emulated RP2040: bridge.mjs (rp2040js in Node.js) over two pipes.
+
+``Bridge(elf, motors=..., uart=...)`` starts ``node bridge.mjs``, writes the ELF's loadable
+segments into the emulated XIP flash (with the B1 bootrom when the image needs the ROM, as a
+Pico SDK build does) and then answers:
+
+- ``send(data, at_ns, gap_ns)``: bytes into the link's RX, one every ``gap_ns`` (the baud's
+  pace: the emulated FIFO holds 32 bytes and silently drops the rest, so bytes are never
+  dropped into it all at once unless that is what is tested);
+- ``run(until_ns, stop=...)``: emulated time advances until ``until_ns`` or the first event
+  asked for (a TX line, a motor switched on or off, the watched bytes changed);
+- ``read(address, n)``: emulated memory, e.g. the DSM image at the ELF's ``dsm_image``.
+
+The emulated clock is rp2040js's virtual one, so everything is deterministic. The Node
+process is a child of this one: ``close()`` (or leaving the ``with`` block, or the
+interpreter's exit) ends it, and it exits by itself when its stdin closes.
+"""
+
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from elftools.elf.elffile import ELFFile
+
+from tinydsm import rp2040
+from tinydsm.errors import TinyDsmError
+
+__all__ = ["Bridge", "BridgeError", "RunResult", "node_path", "rp2040js_path", "available", "why_unavailable",
+           "load_bootrom", "flash_segments", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION"]
+
+_HERE = Path(__file__).resolve().parent
+#: The Node side.
+BRIDGE_JS = _HERE / "bridge.mjs"
+_ROOT = _HERE.parent.parent
+#: The RP2040 B1 bootrom's size: 4,096 little-endian words.
+BOOTROM_BYTES = 16 * 1024
+#: The rp2040js version package.json pins (checked against the installed one).
+RP2040JS_VERSION = json.loads((_ROOT / "package.json").read_text())["dependencies"]["rp2040js"] \
+    if (_ROOT / "package.json").exists() else None
+
+
+class BridgeError(TinyDsmError):
+    """The emulator cannot be started or refused a request."""
+
+    def __init__(self, key: str, value: object, problem: str) -> None:
+        super().__init__(key, value, problem)
+
+
+def node_path() -> str | None:
+    """The ``node`` executable (``TINYDSM_NODE`` or PATH), None when absent."""
+    return os.environ.get("TINYDSM_NODE") or shutil.which("node")
+
+
+def rp2040js_path() -> Path | None:
+    """The installed rp2040js package folder: ``TINYDSM_RP2040JS``, or node_modules/ at the
+    project's root (``npm ci`` there, as scripts/setup does). None when absent."""
+    env = os.environ.get("TINYDSM_RP2040JS")
+    for p in ([Path(env)] if env else []) + [_ROOT / "node_modules" / "rp2040js"]:
+        if (p / "package.json").exists():
+            return p
+    return None
+
+
+def why_unavailable() -> str | None:
+    """None when node and rp2040js are both there, else what is missing (a sentence)."""
+    if node_path() is None:
+        return "node is not installed (Node.js 18 or later runs the emulated RP2040)"
+    if rp2040js_path() is None:
+        return "rp2040js is not installed: run npm ci at the project's root (scripts/setup does)"
+    return None
+
+
+def available() -> bool:
+    return why_unavailable() is None
+
+
+def load_bootrom(path: str | Path) -> bytes:
+    """The B1 bootrom from ``path``: the raw 16 KiB binary, or rp2040js's ``demo/bootrom.ts``
+    (4,096 ``0x...`` words in a Uint32Array). Raises BridgeError naming the file otherwise."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise BridgeError("--bootrom", str(p), f"cannot be read ({e.strerror})") from None
+    if len(data) == BOOTROM_BYTES:
+        return data
+    if p.suffix == ".ts" or data.lstrip().startswith((b"export", b"//", b"/*")):
+        import re
+
+        words = [int(w, 16) for w in re.findall(rb"0x([0-9a-fA-F]{1,8})", data)]
+        if len(words) == BOOTROM_BYTES // 4:
+            return b"".join(w.to_bytes(4, "little") for w in words)
+        raise BridgeError("--bootrom", str(p), f"holds {len(words)} words, not the bootrom's 4096")
+    raise BridgeError("--bootrom", str(p), f"is {len(data)} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES}")
+
+
+def flash_segments(elf: str | Path) -> list[tuple[int, bytes]]:
+    """The ELF's loadable bytes that live in flash: (load address, data), by pyelftools."""
+    with open(elf, "rb") as fh:
+        return [(seg["p_paddr"], seg.data()) for seg in ELFFile(fh).iter_segments()
+                if seg["p_type"] == "PT_LOAD" and seg["p_filesz"]
+                and rp2040.FLASH_BASE <= seg["p_paddr"] < rp2040.FLASH_BASE + rp2040.FLASH_BYTES]
+
+
+def symbol(elf: str | Path, name: str) -> tuple[int, int] | None:
+    """(address, size) of the data object ``name``, plain or in a (anonymous) namespace, or None."""
+    with open(elf, "rb") as fh:
+        symtab = ELFFile(fh).get_section_by_name(".symtab")
+        if symtab is None:
+            return None
+        for s in symtab.iter_symbols():
+            if s["st_info"]["type"] == "STT_OBJECT" and (s.name == name or s.name.endswith(f"{len(name)}{name}E")):
+                return s["st_value"], s["st_size"]
+    return None
+
+
+@dataclass
+class RunResult:
+    """What one ``run`` did."""
+
+    t_ns: int  #: the emulated clock at the stop
+    stop: str  #: "until", "line", "motor", "watch" or "break"
+    events: list[dict] = field(default_factory=list)  #: time-stamped, in order
+    tx: bytes = b""  #: what the firmware sent on the link's TX
+    asleep_ns: int = 0  #: emulated time the core has slept in all, since the load
+    rx_fed: int = 0  #: RX bytes that reached the FIFO, since the load
+    rx_dropped: int = 0  #: RX bytes that found it full
+    rx_pending: int = 0  #: RX bytes still queued
+
+
+_live: set[subprocess.Popen] = set()
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGKILL when the parent dies, however it dies (Linux)."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: the stdin pipe's end still stops it between runs
+        pass
+
+
+@atexit.register
+def _reap() -> None:
+    for proc in list(_live):
+        proc.kill()
+        proc.wait()
+
+
+class Bridge:
+    """One emulated RP2040 running one ELF."""
+
+    def __init__(self, elf: str | Path, *, motors: list[tuple[int, int]], uart: int = 0,
+                 bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int] | None = None) -> None:
+        """``motors``: (PWM pin, direction pin) per motor; ``entry``: "boot2" for an SDK build
+        (needs ``bootrom``), "vectors" for a bare image with its vector table at the flash base;
+        ``watch``: (address, bytes) of emulated memory whose changes ``run`` reports.
+
+        Raises BridgeError when node or rp2040js is missing or the load fails."""
+        why = why_unavailable()
+        if why is not None:
+            raise BridgeError("hil", "node", why)
+        env = {**os.environ, "TINYDSM_RP2040JS": str(rp2040js_path())}
+        # In this process's group, so a Ctrl-C reaches Node too; and killed if this process dies.
+        self._proc = subprocess.Popen([node_path(), str(BRIDGE_JS)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                      env=env, text=True, bufsize=1, preexec_fn=_die_with_parent)
+        _live.add(self._proc)
+        self.elf = Path(elf)
+        self._request("load", flash=[[a, d.hex()] for a, d in flash_segments(elf)],
+                      bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
+                      motors=[list(m) for m in motors], watch=list(watch) if watch else None)
+
+    def _request(self, op: str, **args) -> dict:
+        proc = self._proc
+        if proc.poll() is not None:
+            raise BridgeError("hil", "node", f"the emulator exited with status {proc.returncode}")
+        assert proc.stdin is not None and proc.stdout is not None
+        proc.stdin.write(json.dumps({"op": op, **args}) + "\n")
+        line = proc.stdout.readline()
+        if not line:
+            raise BridgeError("hil", "node", f"the emulator exited with status {proc.wait()}")
+        reply = json.loads(line)
+        if not reply.pop("ok"):
+            raise BridgeError("hil", op, reply["error"])
+        return reply
+
+    def send(self, data: bytes, *, at_ns: int | None = None, gap_ns: int) -> tuple[int, int]:
+        """Queue ``data`` for the link's RX: the first byte at ``at_ns`` (or right after the
+        bytes already queued, or now, whichever is latest), then one every ``gap_ns``.
+        Returns the emulated times of the first and the last byte."""
+        r = self._request("send", data=data.hex(), at_ns=at_ns, gap_ns=gap_ns)
+        return r["start_ns"], r["end_ns"]
+
+    def run(self, until_ns: int, stop: tuple[str, ...] = ()) -> RunResult:
+        r = self._request("run", until_ns=int(until_ns), stop=list(stop))
+        return RunResult(t_ns=r["t_ns"], stop=r["stop"], events=r["events"], tx=bytes.fromhex(r["tx"]),
+                         asleep_ns=r["asleep_ns"], rx_fed=r["rx_fed"], rx_dropped=r["rx_dropped"],
+                         rx_pending=r["rx_pending"])
+
+    def read(self, address: int, length: int) -> bytes:
+        return bytes.fromhex(self._request("read", address=address, length=length)["data"])
+
+    def time_ns(self) -> int:
+        return self._request("time")["t_ns"]
+
+    def close(self) -> None:
+        proc = self._proc
+        if proc.poll() is None:
+            try:
+                assert proc.stdin is not None
+                proc.stdin.close()  # the bridge exits when its input ends
+                proc.wait(timeout=2)
+            except (OSError, subprocess.TimeoutExpired):
+                proc.kill()
+                proc.wait()
+        _live.discard(proc)
+
+    def __enter__(self) -> "Bridge":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,90 @@
+"""Build the HIL test firmware: the DSM loop on bare registers, no SDK, no ROM call.
+
+The image is the runtime (``csrc/``), the robot's generated tables, the generated firmware
+headers and frame parser (``codegen.pico``: ``dsm_firmware.hpp``, ``uart_frame.*``, the very
+files ``tinydsm generate`` writes) and ``testfw/startup.cpp`` + ``testfw/main.cpp``, compiled by
+arm-none-eabi-g++ with the runtime's strict target flags and linked by the bare image's
+linker script (``codegen/templates/target/link.ld``). rp2040js starts it at its reset vector,
+without the bootrom, so ``tinydsm hil``'s bridge, pacing, motor measurement and lockstep are
+tested wherever the ARM compiler and node are. Cached in ``build/hil-testfw/<key>/`` by the
+hash of every input, like tinydsm.target_build.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from codegen import render_all, render_target
+from codegen.pico import render_project
+from tinydsm.config import RobotConfig
+from tinydsm.elf import HEAP_FUNCTIONS
+from tinydsm.native_build import CSRC
+from tinydsm.target_build import CXX, LINK_FLAGS, TARGET_CXXFLAGS, available
+
+__all__ = ["build", "available", "SOURCES", "BUILD_ROOT"]
+
+_HERE = Path(__file__).resolve().parent
+#: The test firmware's own sources.
+SOURCES = (_HERE / "testfw" / "startup.cpp", _HERE / "testfw" / "main.cpp")
+#: The generated firmware files it shares with the Pico SDK project.
+_SHARED = ("generated/dsm_firmware.hpp", "src/uart_frame.hpp", "src/uart_frame.cpp")
+BUILD_ROOT = _HERE.parent.parent / "build" / "hil-testfw"
+
+
+def _run(cmd: list[str]) -> None:
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise subprocess.CalledProcessError(result.returncode, cmd, result.stdout, result.stderr)
+
+
+def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = None) -> Path:
+    """The test firmware's ELF for ``robot`` (its DSM seeded with ``seed``, default the
+    experiments' default), from the cache or built (about 2 s). Raises FileNotFoundError
+    without the compiler, subprocess.CalledProcessError with its output on a failure."""
+    if not available():
+        raise FileNotFoundError(f"{CXX} is not installed (scripts/toolchain installs it)")
+    project = render_project(robot, seed=seed)
+    files = {f"gen/{n}": t.encode() for n, t in render_all(robot).items()}
+    files |= {f"gen/{Path(p).name}": project[p] for p in _SHARED}
+    files["gen/link.ld"] = render_target(robot)["link.ld"].encode()
+    files |= {f"csrc/{p.relative_to(CSRC).as_posix()}": p.read_bytes()
+              for p in sorted(CSRC.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
+    files |= {f"testfw/{p.name}": p.read_bytes() for p in SOURCES}
+    h = hashlib.sha256()
+    for name, data in sorted(files.items()):
+        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    h.update("\0".join(TARGET_CXXFLAGS + LINK_FLAGS).encode())
+    h.update(subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True).stdout.encode())
+    root = BUILD_ROOT if root is None else root
+    out = root / h.hexdigest()[:16]
+    if (out / "firmware.elf").exists():
+        return out / "firmware.elf"
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        gen = tmp / "gen"
+        gen.mkdir()
+        for name, data in files.items():
+            if name.startswith("gen/"):
+                (tmp / name).write_bytes(data)
+        sources = [*sorted(CSRC.rglob("*.cpp")), *sorted(gen.glob("*.cpp")), *SOURCES]
+        objects = []
+        for i, src in enumerate(sources):
+            obj = tmp / f"{i:03d}_{src.stem}.o"
+            _run([CXX, *TARGET_CXXFLAGS, f"-I{CSRC}", f"-I{gen}", "-c", str(src), "-o", str(obj)])
+            objects.append(str(obj))
+        _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS), *objects,
+              "-o", str(tmp / "firmware.elf")])
+        try:
+            os.rename(tmp, out)
+        except OSError:  # a concurrent build of the same key won
+            if not (out / "firmware.elf").exists():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out / "firmware.elf"

@@ -1,0 +1,257 @@
+// main.cpp: the HIL test firmware: the generated firmware's DSM loop on bare registers.
+//
+// What the Pico SDK firmware (codegen/templates/pico/main.cpp.j2) does, with no SDK and no
+// ROM call, so the HIL's bridge, pacing, PWM and pin measurement and its lockstep with the
+// world and the model run wherever arm-none-eabi-g++ and node are (tinydsm's CI):
+//   - the link: the config's UART at its baud, received by interrupt into a ring buffer;
+//     read_pose sleeps (WFI) until a byte arrives and gives up after LINK_TIMEOUT_MS;
+//   - frames through the generated parser (uart_frame.cpp), poses into the DSM;
+//   - the motors: a PWM slice per motor at the config's wrap, a direction pin, each stopped
+//     after its tau (the timer's alarm 0 wakes the core);
+//   - the log on the link's TX: the budget line at boot, a line per step.
+#include <stdint.h>
+
+#include "dsm_api.hpp"
+#include "dsm_firmware.hpp"
+#include "uart_frame.hpp"
+
+namespace fw = tinydsm::firmware;
+
+namespace {
+
+// -- registers (RP2040 datasheet chapter 2 and 4) --------------------------------------------
+inline volatile uint32_t& reg(uint32_t address) { return *reinterpret_cast<volatile uint32_t*>(address); }
+
+constexpr uint32_t IO_BANK0 = 0x40014000u;       // GPIOn_CTRL at 8n + 4
+constexpr uint32_t SIO = 0xd0000000u;            // single-cycle IO
+constexpr uint32_t SIO_GPIO_OUT_SET = SIO + 0x14u;
+constexpr uint32_t SIO_GPIO_OUT_CLR = SIO + 0x18u;
+constexpr uint32_t SIO_GPIO_OE_SET = SIO + 0x24u;
+constexpr uint32_t PWM = 0x40050000u;            // slice n at 0x14 n: CSR, DIV, CTR, CC, TOP
+constexpr uint32_t TIMER = 0x40054000u;
+constexpr uint32_t TIMER_ALARM0 = TIMER + 0x10u;
+constexpr uint32_t TIMER_TIMERAWL = TIMER + 0x28u;
+constexpr uint32_t TIMER_INTR = TIMER + 0x34u;
+constexpr uint32_t TIMER_INTE = TIMER + 0x38u;
+constexpr uint32_t NVIC_ISER = 0xe000e100u;
+constexpr uint32_t FUNC_UART = 2u;
+constexpr uint32_t FUNC_PWM = 4u;
+constexpr uint32_t FUNC_SIO = 5u;
+constexpr uint32_t CLK_PERI_HZ = 125000000u;
+
+constexpr uint32_t uart_base() { return fw::LINK_UART == 0u ? 0x40034000u : 0x40038000u; }
+constexpr uint32_t UART_DR = 0x00u;
+constexpr uint32_t UART_FR = 0x18u;
+constexpr uint32_t UART_IBRD = 0x24u;
+constexpr uint32_t UART_FBRD = 0x28u;
+constexpr uint32_t UART_LCR_H = 0x2cu;
+constexpr uint32_t UART_CR = 0x30u;
+constexpr uint32_t UART_IMSC = 0x38u;
+constexpr uint32_t UART_FR_RXFE = 1u << 4;
+constexpr uint32_t UART_FR_TXFF = 1u << 5;
+
+//: How long read_pose waits for a good frame before the step gives up with the IO code.
+constexpr uint32_t LINK_TIMEOUT_MS = 1000u;
+
+// -- time: the 1 MHz timer, sleeping until alarm 0 -------------------------------------------
+uint32_t now_us() { return reg(TIMER_TIMERAWL); }
+bool reached(uint32_t deadline) { return static_cast<int32_t>(now_us() - deadline) >= 0; }
+
+// Sleeps until an interrupt: the alarm at ``deadline`` or any other (a received byte).
+void sleep_once(uint32_t deadline) {
+    reg(TIMER_ALARM0) = deadline;
+    if (!reached(deadline)) {
+        __asm__ volatile("wfi");
+    }
+}
+
+void sleep_until(uint32_t deadline) {
+    while (!reached(deadline)) {
+        sleep_once(deadline);
+    }
+}
+
+// -- the link: RX by interrupt into a ring buffer; TX by polling ------------------------------
+constexpr uint32_t RING = 256u;  // a power of two
+volatile uint8_t ring[RING];
+volatile uint32_t ring_head;  // written by the interrupt
+uint32_t ring_tail;           // read by the loop
+
+void link_init() {
+    reg(IO_BANK0 + 8u * fw::LINK_TX_PIN + 4u) = FUNC_UART;
+    reg(IO_BANK0 + 8u * fw::LINK_RX_PIN + 4u) = FUNC_UART;
+    const uint32_t div = 8u * CLK_PERI_HZ / fw::LINK_BAUD;  // 64 x the baud divisor, rounded below
+    reg(uart_base() + UART_IBRD) = div >> 7;
+    reg(uart_base() + UART_FBRD) = ((div & 0x7fu) + 1u) / 2u;
+    reg(uart_base() + UART_LCR_H) = (3u << 5) | (1u << 4);  // 8N1, FIFOs on
+    reg(uart_base() + UART_CR) = (1u << 9) | (1u << 8) | 1u;  // RX, TX, enabled
+    reg(uart_base() + UART_IMSC) = 1u << 4;                   // RX interrupt
+    reg(NVIC_ISER) = (1u << (20u + fw::LINK_UART)) | 1u;      // the UART's IRQ and TIMER_IRQ_0
+    reg(TIMER_INTE) = 1u;
+}
+
+void put_char(char c) {
+    while ((reg(uart_base() + UART_FR) & UART_FR_TXFF) != 0u) {
+    }
+    reg(uart_base() + UART_DR) = static_cast<uint8_t>(c);
+}
+
+void put_str(const char* s) {
+    for (; *s != '\0'; ++s) {
+        put_char(*s);
+    }
+}
+
+void put_u32(uint32_t v) {
+    char digits[10];
+    int n = 0;
+    do {
+        digits[n++] = static_cast<char>('0' + v % 10u);
+        v /= 10u;
+    } while (v != 0u);
+    while (n > 0) {
+        put_char(digits[--n]);
+    }
+}
+
+void put_i32(int32_t v) {
+    if (v < 0) {
+        put_char('-');
+        put_u32(0u - static_cast<uint32_t>(v));
+    } else {
+        put_u32(static_cast<uint32_t>(v));
+    }
+}
+
+// -- the motors -----------------------------------------------------------------------------
+uint32_t slice_of(uint32_t pin) { return (pin >> 1) & 7u; }
+
+void motors_init() {
+    for (const fw::MotorPins& m : fw::MOTORS) {
+        const uint32_t slice = PWM + 0x14u * slice_of(m.pwm);
+        reg(IO_BANK0 + 8u * m.pwm + 4u) = FUNC_PWM;
+        reg(slice + 0x10u) = fw::PWM_WRAP;  // TOP
+        reg(slice + 0x04u) = 1u << 4;       // DIV 1.0
+        reg(slice + 0x0cu) = 0u;            // CC
+        reg(slice + 0x00u) = 1u;            // CSR: enabled
+        reg(IO_BANK0 + 8u * m.dir + 4u) = FUNC_SIO;
+        reg(SIO_GPIO_OUT_CLR) = 1u << m.dir;
+        reg(SIO_GPIO_OE_SET) = 1u << m.dir;
+    }
+}
+
+void motor_drive(const fw::MotorPins& m, int32_t force) {
+    reg(force < 0 ? SIO_GPIO_OUT_SET : SIO_GPIO_OUT_CLR) = 1u << m.dir;
+    volatile uint32_t& cc = reg(PWM + 0x14u * slice_of(m.pwm) + 0x0cu);
+    const uint32_t level = fw::duty_level(force);
+    cc = (m.pwm & 1u) != 0u ? (cc & 0xffffu) | (level << 16) : (cc & 0xffff0000u) | level;
+}
+
+// -- the DSM --------------------------------------------------------------------------------
+dsm_frame_state link_frames;
+dsm_step_info step_info;
+
+uint8_t read_pose(void*, dsm_pose* out) {
+    ring_tail = ring_head;  // what arrived during a motion is stale
+    dsm_frame_resync(&link_frames);
+    const uint32_t deadline = now_us() + 1000u * LINK_TIMEOUT_MS;
+    for (;;) {
+        while (ring_tail != ring_head) {
+            const uint8_t byte = ring[ring_tail % RING];
+            ++ring_tail;
+            if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
+                return 0;
+            }
+        }
+        if (reached(deadline)) {
+            return 1;
+        }
+        sleep_once(deadline);  // a byte's interrupt wakes the core before it
+    }
+}
+
+uint8_t execute(void*, const dsm_motor* cmd) {
+    bool running[fw::N_MOTORS];
+    const uint32_t start = now_us();
+    for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
+        motor_drive(fw::MOTORS[k], cmd[k].force);
+        running[k] = true;
+    }
+    for (;;) {
+        uint32_t next = UINT32_MAX;
+        for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
+            if (running[k] && cmd[k].tau_ms < next) {
+                next = cmd[k].tau_ms;
+            }
+        }
+        if (next == UINT32_MAX) {
+            return 0;
+        }
+        sleep_until(start + 1000u * next);
+        for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
+            if (running[k] && cmd[k].tau_ms <= next) {
+                motor_drive(fw::MOTORS[k], 0);
+                running[k] = false;
+            }
+        }
+    }
+}
+
+void stop_motors() {
+    for (const fw::MotorPins& m : fw::MOTORS) {
+        motor_drive(m, 0);
+    }
+}
+
+}  // namespace
+
+// The DSM image: exactly the memory model's total, in static RAM (the HIL reads it here).
+alignas(8) uint8_t dsm_image[fw::IMAGE_BYTES];
+
+extern "C" void hil_uart_irq() {
+    while ((reg(uart_base() + UART_FR) & UART_FR_RXFE) == 0u) {
+        const uint32_t head = ring_head;
+        ring[head % RING] = static_cast<uint8_t>(reg(uart_base() + UART_DR));
+        ring_head = head + 1u;
+    }
+}
+
+extern "C" void hil_timer_irq() { reg(TIMER_INTR) = 1u; }
+
+int main() {
+    link_init();
+    motors_init();
+    dsm_frame_init(&link_frames);
+    put_str(fw::BUDGET_LINE);
+    put_char('\n');
+    uint8_t rc = dsm_init(dsm_image, sizeof dsm_image, fw::SEED);
+    if (rc != 0) {
+        put_str("dsm_init failed\n");
+        return 1;
+    }
+    const dsm_io io = {nullptr, read_pose, execute};
+    for (;;) {
+        rc = dsm_step(dsm_image, sizeof dsm_image, &io, &step_info);
+        if (rc != 0) {
+            stop_motors();
+            put_str("step failed, code ");
+            put_u32(rc);
+            put_char('\n');
+            if (rc != 64u) {  // anything but the link's timeout: stop here
+                return 1;
+            }
+            continue;
+        }
+        put_str("step ");
+        put_u32(step_info.step);
+        put_str(" skill ");
+        put_i32(step_info.selected);
+        put_str(" f ");
+        put_i32(step_info.f_new);
+        put_str(" frames ok ");
+        put_u32(link_frames.frames_ok);
+        put_str(" bad ");
+        put_u32(link_frames.frames_bad_crc + link_frames.frames_bad_length);
+        put_char('\n');
+    }
+}
