@@ -8,12 +8,13 @@
 //   load   flash: [[address, hex], ...] written to XIP flash; bootrom: hex of the 16 KiB B1 ROM
 //          or null; entry: "boot2" (PC at the flash base, as after the ROM: an SDK build) or
 //          "vectors" (SP and PC from a vector table at the flash base: a bare image);
-//          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; watch: [address, bytes] or null
+//          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; watch: [word, address, bytes]
+//          or null: every 32-bit store to `word` reports the bytes at address, as "watch" events
 //   send   data: hex bytes for the link's RX, the first at at_ns (or when the previous send
 //          ends), one every gap_ns: the baud's pace. A byte that finds the 32-entry FIFO full is
 //          dropped, as the hardware drops it, and counted.
 //   run    until_ns; stop: any of "line" (a TX newline), "motor" (a motor switched on or off),
-//          "watch" (the watched bytes changed, checked at every RX byte fed and at the end).
+//          "watch" (a store to the watched word).
 //          Replies with what happened: events (time-stamped), tx (hex), and the stop reason.
 //   read   address, length: hex of the emulated memory
 //   quit
@@ -40,7 +41,6 @@ let rxDropped = 0;
 let rxFed = 0;
 let motors = [];
 let watch = null;
-let watchLast = '';
 let uart = null;
 
 function now() {
@@ -51,14 +51,18 @@ function stop(reason) {
   if (stopOn.has(reason) && stopReason === null) stopReason = reason;
 }
 
-function checkWatch() {
-  if (!watch) return;
-  const data = hexOf(readBytes(watch[0], watch[1]));
-  if (data !== watchLast) {
-    watchLast = data;
-    events.push({ type: 'watch', t_ns: now(), data });
-    stop('watch');
-  }
+// A store to the watched word (the frame parser's good-frame counter): the snapshot then
+// holds the frame just accepted, before anything can overwrite it.
+function watchStores() {
+  const [word, start, length] = watch;
+  const store = mcu.writeUint32.bind(mcu);
+  mcu.writeUint32 = (address, value) => {
+    store(address, value);
+    if (address === word) {
+      events.push({ type: 'watch', t_ns: now(), data: hexOf(readBytes(start, length)) });
+      stop('watch');
+    }
+  };
 }
 
 function warning(component, message) {
@@ -81,7 +85,6 @@ function feedNext() {
   const t = now();
   while (rxQueue.length && rxQueue[0][0] <= t) {
     const [, byte] = rxQueue.shift();
-    checkWatch(); // before the byte: what the previous bytes did
     if (uart.rxFIFO.full) rxDropped++;
     else rxFed++;
     uart.feedByte(byte);
@@ -183,7 +186,7 @@ function load(req) {
   };
   motors = req.motors.map(([pwm, dir], k) => new Motor(k, pwm, dir));
   watch = req.watch || null;
-  watchLast = watch ? hexOf(readBytes(watch[0], watch[1])) : '';
+  if (watch) watchStores();
   rxQueue = [];
   rxAlarm = null;
   return {};
@@ -226,7 +229,6 @@ function run(req) {
       }
     }
   }
-  checkWatch();
   return { t_ns: clock.nanos, stop: stopReason, events, tx: hexOf(tx), asleep_ns: asleepNs,
            rx_fed: rxFed, rx_dropped: rxDropped, rx_pending: rxQueue.length };
 }

@@ -160,10 +160,11 @@ class Bridge:
     """One emulated RP2040 running one ELF."""
 
     def __init__(self, elf: str | Path, *, motors: list[tuple[int, int]], uart: int = 0,
-                 bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int] | None = None) -> None:
+                 bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int, int] | None = None) -> None:
         """``motors``: (PWM pin, direction pin) per motor; ``entry``: "boot2" for an SDK build
         (needs ``bootrom``), "vectors" for a bare image with its vector table at the flash base;
-        ``watch``: (address, bytes) of emulated memory whose changes ``run`` reports.
+        ``watch``: (word, address, bytes): every 32-bit store to ``word`` reports the bytes
+        at ``address`` as a "watch" event (the frame parser's state at each good frame).
 
         Raises BridgeError when node or rp2040js is missing or the load fails."""
         why = why_unavailable()

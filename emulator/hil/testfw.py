@@ -32,7 +32,10 @@ _HERE = Path(__file__).resolve().parent
 #: The test firmware's own sources.
 SOURCES = (_HERE / "testfw" / "startup.cpp", _HERE / "testfw" / "main.cpp")
 #: The generated firmware files it shares with the Pico SDK project.
-_SHARED = ("generated/dsm_firmware.hpp", "src/uart_frame.hpp", "src/uart_frame.cpp")
+_SHARED = ("generated/dsm_firmware.hpp", "src/uart_frame.hpp", "src/uart_frame.cpp", "src/log_lines.hpp",
+           "src/log_lines.cpp", "src/pwm.hpp", "src/link.hpp", "src/motors.hpp")
+#: What log_lines.cpp's printf calls compile to; main.cpp implements them on the UART.
+_STDIO = ("printf", "puts", "putchar")
 BUILD_ROOT = _HERE.parent.parent / "build" / "hil-testfw"
 
 
@@ -78,7 +81,8 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
             obj = tmp / f"{i:03d}_{src.stem}.o"
             _run([CXX, *TARGET_CXXFLAGS, f"-I{CSRC}", f"-I{gen}", "-c", str(src), "-o", str(obj)])
             objects.append(str(obj))
-        _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS), *objects,
+        _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS),
+              *(f"-Wl,--wrap={n}" for n in _STDIO), *objects,
               "-o", str(tmp / "firmware.elf")])
         try:
             os.rename(tmp, out)

@@ -8,11 +8,19 @@
 //   - frames through the generated parser (uart_frame.cpp), poses into the DSM;
 //   - the motors: a PWM slice per motor at the config's wrap, a direction pin, each stopped
 //     after its tau (the timer's alarm 0 wakes the core);
-//   - the log on the link's TX: the budget line at boot, a line per step.
+//   - the log on the link's TX, through the firmware's own log_lines.cpp (its printf is
+//     linked to __wrap_printf below with --wrap, so newlib's stdio, which allocates, is not).
+// The HAL implements the firmware's link.hpp and motors.hpp, so the loop below is main.cpp's.
+#include <stdarg.h>
 #include <stdint.h>
 
 #include "dsm_api.hpp"
 #include "dsm_firmware.hpp"
+#include "link.hpp"
+#include "log_lines.hpp"
+#include "motors.hpp"
+#include "pwm.hpp"
+#include "tinydsm/result.hpp"
 #include "uart_frame.hpp"
 
 namespace fw = tinydsm::firmware;
@@ -37,7 +45,7 @@ constexpr uint32_t NVIC_ISER = 0xe000e100u;
 constexpr uint32_t FUNC_UART = 2u;
 constexpr uint32_t FUNC_PWM = 4u;
 constexpr uint32_t FUNC_SIO = 5u;
-constexpr uint32_t CLK_PERI_HZ = 125000000u;
+constexpr uint32_t CLK_SYS_HZ = 125000000u;  // the RP2040's default, which rp2040js runs at
 
 constexpr uint32_t uart_base() { return fw::LINK_UART == 0u ? 0x40034000u : 0x40038000u; }
 constexpr uint32_t UART_DR = 0x00u;
@@ -49,9 +57,6 @@ constexpr uint32_t UART_CR = 0x30u;
 constexpr uint32_t UART_IMSC = 0x38u;
 constexpr uint32_t UART_FR_RXFE = 1u << 4;
 constexpr uint32_t UART_FR_TXFF = 1u << 5;
-
-//: How long read_pose waits for a good frame before the step gives up with the IO code.
-constexpr uint32_t LINK_TIMEOUT_MS = 1000u;
 
 // -- time: the 1 MHz timer, sleeping until alarm 0 -------------------------------------------
 uint32_t now_us() { return reg(TIMER_TIMERAWL); }
@@ -75,20 +80,8 @@ void sleep_until(uint32_t deadline) {
 constexpr uint32_t RING = 256u;  // a power of two
 volatile uint8_t ring[RING];
 volatile uint32_t ring_head;  // written by the interrupt
+volatile uint32_t ring_overruns;
 uint32_t ring_tail;           // read by the loop
-
-void link_init() {
-    reg(IO_BANK0 + 8u * fw::LINK_TX_PIN + 4u) = FUNC_UART;
-    reg(IO_BANK0 + 8u * fw::LINK_RX_PIN + 4u) = FUNC_UART;
-    const uint32_t div = 8u * CLK_PERI_HZ / fw::LINK_BAUD;  // 64 x the baud divisor, rounded below
-    reg(uart_base() + UART_IBRD) = div >> 7;
-    reg(uart_base() + UART_FBRD) = ((div & 0x7fu) + 1u) / 2u;
-    reg(uart_base() + UART_LCR_H) = (3u << 5) | (1u << 4);  // 8N1, FIFOs on
-    reg(uart_base() + UART_CR) = (1u << 9) | (1u << 8) | 1u;  // RX, TX, enabled
-    reg(uart_base() + UART_IMSC) = 1u << 4;                   // RX interrupt
-    reg(NVIC_ISER) = (1u << (20u + fw::LINK_UART)) | 1u;      // the UART's IRQ and TIMER_IRQ_0
-    reg(TIMER_INTE) = 1u;
-}
 
 void put_char(char c) {
     while ((reg(uart_base() + UART_FR) & UART_FR_TXFF) != 0u) {
@@ -114,51 +107,133 @@ void put_u32(uint32_t v) {
     }
 }
 
-void put_i32(int32_t v) {
-    if (v < 0) {
-        put_char('-');
-        put_u32(0u - static_cast<uint32_t>(v));
-    } else {
-        put_u32(static_cast<uint32_t>(v));
-    }
+uint32_t slice_of(uint32_t pin) { return (pin >> 1) & 7u; }
+fw::PwmSetup pwm;
+
+}  // namespace
+
+// -- the firmware's HAL interfaces (link.hpp, motors.hpp) on bare registers -------------------
+namespace tinydsm::firmware {
+
+void link_init() {
+    reg(IO_BANK0 + 8u * LINK_TX_PIN + 4u) = FUNC_UART;
+    reg(IO_BANK0 + 8u * LINK_RX_PIN + 4u) = FUNC_UART;
+    const uint32_t div = 8u * CLK_SYS_HZ / LINK_BAUD;  // 128 x the baud divisor
+    reg(uart_base() + UART_IBRD) = div >> 7;
+    reg(uart_base() + UART_FBRD) = ((div & 0x7fu) + 1u) / 2u;
+    reg(uart_base() + UART_LCR_H) = (3u << 5) | (1u << 4);  // 8N1, FIFOs on
+    reg(uart_base() + UART_CR) = (1u << 9) | (1u << 8) | 1u;  // RX, TX, enabled
+    reg(uart_base() + UART_IMSC) = 1u << 4;                   // RX interrupt
+    reg(NVIC_ISER) = (1u << (20u + LINK_UART)) | 1u;          // the UART's IRQ and TIMER_IRQ_0
+    reg(TIMER_INTE) = 1u;
 }
 
-// -- the motors -----------------------------------------------------------------------------
-uint32_t slice_of(uint32_t pin) { return (pin >> 1) & 7u; }
+void link_discard() { ring_tail = ring_head; }
 
-void motors_init() {
-    for (const fw::MotorPins& m : fw::MOTORS) {
+bool link_pop(uint8_t* byte) {
+    if (ring_tail == ring_head) {
+        return false;
+    }
+    *byte = ring[ring_tail % RING];
+    ++ring_tail;
+    return true;
+}
+
+bool link_ready() { return ring_tail != ring_head; }
+
+uint32_t link_overruns() { return ring_overruns; }
+
+void motors_init(const PwmSetup& setup) {
+    for (const MotorPins& m : MOTORS) {
         const uint32_t slice = PWM + 0x14u * slice_of(m.pwm);
         reg(IO_BANK0 + 8u * m.pwm + 4u) = FUNC_PWM;
-        reg(slice + 0x10u) = fw::PWM_WRAP;  // TOP
-        reg(slice + 0x04u) = 1u << 4;       // DIV 1.0
-        reg(slice + 0x0cu) = 0u;            // CC
-        reg(slice + 0x00u) = 1u;            // CSR: enabled
+        reg(slice + 0x10u) = setup.top - 1u;  // TOP: the wrap
+        reg(slice + 0x04u) = setup.div << 4;  // DIV, integer
+        reg(slice + 0x0cu) = 0u;              // CC
+        reg(slice + 0x00u) = 1u;              // CSR: enabled
         reg(IO_BANK0 + 8u * m.dir + 4u) = FUNC_SIO;
         reg(SIO_GPIO_OUT_CLR) = 1u << m.dir;
         reg(SIO_GPIO_OE_SET) = 1u << m.dir;
     }
 }
 
-void motor_drive(const fw::MotorPins& m, int32_t force) {
+void motor_drive(uint32_t k, int32_t force) {
+    const MotorPins& m = MOTORS[k];
     reg(force < 0 ? SIO_GPIO_OUT_SET : SIO_GPIO_OUT_CLR) = 1u << m.dir;
     volatile uint32_t& cc = reg(PWM + 0x14u * slice_of(m.pwm) + 0x0cu);
-    const uint32_t level = fw::duty_level(force);
+    const uint32_t level = duty_level(force, pwm.top);
     cc = (m.pwm & 1u) != 0u ? (cc & 0xffffu) | (level << 16) : (cc & 0xffff0000u) | level;
 }
 
-// -- the DSM --------------------------------------------------------------------------------
+void motors_stop() {
+    for (uint32_t k = 0; k < N_MOTORS; ++k) {
+        motor_drive(k, 0);
+    }
+}
+
+}  // namespace tinydsm::firmware
+
+// The printf of log_lines.cpp: %s, %lu and %ld are all its formats use.
+extern "C" int __wrap_printf(const char* format, ...) {
+    va_list args;
+    va_start(args, format);
+    for (const char* p = format; *p != '\0'; ++p) {
+        if (*p != '%') {
+            put_char(*p);
+        } else if (p[1] == 's') {
+            put_str(va_arg(args, const char*));
+            ++p;
+        } else if (p[1] == 'l' && p[2] == 'u') {
+            put_u32(static_cast<uint32_t>(va_arg(args, unsigned long)));
+            p += 2;
+        } else if (p[1] == 'l' && p[2] == 'd') {
+            const long v = va_arg(args, long);
+            if (v < 0) {
+                put_char('-');
+            }
+            put_u32(v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v));
+            p += 2;
+        } else {
+            put_char(*p);
+        }
+    }
+    va_end(args);
+    return 0;
+}
+
+// gcc turns printf("%s\n", s) into puts(s), and a one-character printf into putchar.
+extern "C" int __wrap_puts(const char* s) {
+    put_str(s);
+    put_char('\n');
+    return 0;
+}
+
+extern "C" int __wrap_putchar(int c) {
+    put_char(static_cast<char>(c));
+    return c;
+}
+
+namespace {
+
+// -- the DSM: main.cpp's loop and dsm_io -----------------------------------------------------
 dsm_frame_state link_frames;
 dsm_step_info step_info;
+uint32_t step_now;
+fw::StepLine step_line;
+constexpr uint8_t STEP_IO = static_cast<uint8_t>(tinydsm::StepError::IO);
+
+fw::LinkCounters link_counters() {
+    return {link_frames.frames_ok, link_frames.frames_bad_crc, link_frames.frames_bad_length,
+            link_frames.bytes_skipped, fw::link_overruns()};
+}
 
 uint8_t read_pose(void*, dsm_pose* out) {
-    ring_tail = ring_head;  // what arrived during a motion is stale
+    fw::link_discard();
     dsm_frame_resync(&link_frames);
-    const uint32_t deadline = now_us() + 1000u * LINK_TIMEOUT_MS;
+    const uint32_t deadline = now_us() + 1000u * fw::LINK_TIMEOUT_MS;
     for (;;) {
-        while (ring_tail != ring_head) {
-            const uint8_t byte = ring[ring_tail % RING];
-            ++ring_tail;
+        uint8_t byte = 0;
+        while (fw::link_pop(&byte)) {
             if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
                 return 0;
             }
@@ -171,10 +246,14 @@ uint8_t read_pose(void*, dsm_pose* out) {
 }
 
 uint8_t execute(void*, const dsm_motor* cmd) {
-    bool running[fw::N_MOTORS];
+    for (uint32_t k = 0; k < 2u; ++k) {
+        step_line.cmd[k] = {cmd[k].force, cmd[k].tau_ms, fw::duty_level(cmd[k].force, pwm.top)};
+    }
+    fw::log_act(step_now, step_line.actions++, step_line.cmd);
     const uint32_t start = now_us();
+    bool running[fw::N_MOTORS];
     for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
-        motor_drive(fw::MOTORS[k], cmd[k].force);
+        fw::motor_drive(k, cmd[k].force);
         running[k] = true;
     }
     for (;;) {
@@ -190,16 +269,18 @@ uint8_t execute(void*, const dsm_motor* cmd) {
         sleep_until(start + 1000u * next);
         for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
             if (running[k] && cmd[k].tau_ms <= next) {
-                motor_drive(fw::MOTORS[k], 0);
+                fw::motor_drive(k, 0);
                 running[k] = false;
             }
         }
     }
 }
 
-void stop_motors() {
-    for (const fw::MotorPins& m : fw::MOTORS) {
-        motor_drive(m, 0);
+[[noreturn]] void halt(uint32_t call, uint8_t code) {
+    fw::motors_stop();
+    fw::log_error(step_now, call, code);
+    for (;;) {
+        __asm__ volatile("wfi");
     }
 }
 
@@ -211,7 +292,12 @@ alignas(8) uint8_t dsm_image[fw::IMAGE_BYTES];
 extern "C" void hil_uart_irq() {
     while ((reg(uart_base() + UART_FR) & UART_FR_RXFE) == 0u) {
         const uint32_t head = ring_head;
-        ring[head % RING] = static_cast<uint8_t>(reg(uart_base() + UART_DR));
+        const uint8_t byte = static_cast<uint8_t>(reg(uart_base() + UART_DR));
+        if (head - ring_tail >= RING) {
+            ring_overruns = ring_overruns + 1u;  // the loop is a whole ring behind: drop
+            continue;
+        }
+        ring[head % RING] = byte;
         ring_head = head + 1u;
     }
 }
@@ -219,39 +305,37 @@ extern "C" void hil_uart_irq() {
 extern "C" void hil_timer_irq() { reg(TIMER_INTR) = 1u; }
 
 int main() {
-    link_init();
-    motors_init();
+    fw::link_init();
+    pwm = fw::pwm_setup(CLK_SYS_HZ, fw::PWM_HZ);
+    fw::log_budget(fw::BUDGET_LINE);
+    fw::log_boot(false, CLK_SYS_HZ, pwm.div, pwm.top, fw::LINK_TIMEOUT_MS, fw::WATCHDOG_MS);
+    if (pwm.top == 0u) {
+        halt(fw::CALL_PWM, 0);
+    }
+    fw::motors_init(pwm);
     dsm_frame_init(&link_frames);
-    put_str(fw::BUDGET_LINE);
-    put_char('\n');
     uint8_t rc = dsm_init(dsm_image, sizeof dsm_image, fw::SEED);
     if (rc != 0) {
-        put_str("dsm_init failed\n");
-        return 1;
+        halt(fw::CALL_INIT, rc);
     }
     const dsm_io io = {nullptr, read_pose, execute};
     for (;;) {
+        step_line = fw::StepLine{};
         rc = dsm_step(dsm_image, sizeof dsm_image, &io, &step_info);
-        if (rc != 0) {
-            stop_motors();
-            put_str("step failed, code ");
-            put_u32(rc);
-            put_char('\n');
-            if (rc != 64u) {  // anything but the link's timeout: stop here
-                return 1;
-            }
+        if (rc == 0) {
+            step_line.step = step_info.step;
+            step_line.skill = step_info.selected;
+            step_line.f = step_info.f_new;
+            step_line.learning = step_info.learning;
+            step_line.accepted = step_info.accepted;
+            fw::log_step(step_line, link_counters());
+            step_now = step_info.step + 1u;
             continue;
         }
-        put_str("step ");
-        put_u32(step_info.step);
-        put_str(" skill ");
-        put_i32(step_info.selected);
-        put_str(" f ");
-        put_i32(step_info.f_new);
-        put_str(" frames ok ");
-        put_u32(link_frames.frames_ok);
-        put_str(" bad ");
-        put_u32(link_frames.frames_bad_crc + link_frames.frames_bad_length);
-        put_char('\n');
+        fw::motors_stop();
+        if (rc != STEP_IO) {
+            halt(fw::CALL_STEP, rc);
+        }
+        fw::log_timeout(step_now, fw::LINK_TIMEOUT_MS, link_counters());
     }
 }
