@@ -132,16 +132,31 @@ class World:
 
     def execute(self, action: Action) -> None:
         """Run both motor commands from time_ms, let the robot settle, add the overhead."""
-        p = self.params
         c1, c2 = action
-        k1 = p.gain_left * _duty(c1.force, p.dead_zone)
-        k2 = p.gain_right * _duty(c2.force, p.dead_zone)
+        self._interact(_duty(c1.force, self.params.dead_zone), _duty(c2.force, self.params.dead_zone),
+                       c1.tau_ms, c2.tau_ms, max(c1.tau_ms, c2.tau_ms))
+
+    def drive(self, duty: tuple[float, float], on_ms: tuple[float, float], wait_ms: float) -> int:
+        """What a firmware drove, as measured at its pins (tinydsm hil): each motor's signed
+        duty in [-1, 1] (its PWM level over the period, negative with the direction pin high)
+        for ``on_ms``, the longest tau waited out (``wait_ms``). Runs it as ``execute`` runs a
+        command, push, settle and overhead included; returns the ms that time_ms advanced."""
+        p = self.params
+        before = self._time_ms
+        self._interact(_effective(duty[0], p.dead_zone), _effective(duty[1], p.dead_zone), on_ms[0], on_ms[1],
+                       wait_ms)
+        return self._time_ms - before
+
+    def _interact(self, u1: float, u2: float, on1: float, on2: float, wait_ms: float) -> None:
+        """Motors at effective duties u1, u2 (past the dead zone) for on1, on2 ms."""
+        p = self.params
+        k1, k2 = p.gain_left * u1, p.gain_right * u2
         push1 = self._rng.unit_float() * p.push_max_ms  # always two draws: stream stays aligned
         push2 = self._rng.unit_float() * p.push_max_ms
-        off1 = c1.tau_ms + push1 if k1 and c1.tau_ms else 0.0
-        off2 = c2.tau_ms + push2 if k2 and c2.tau_ms else 0.0
+        off1 = on1 + push1 if k1 and on1 else 0.0
+        off2 = on2 + push2 if k2 and on2 else 0.0
         # The host waits out tau even when a motor sits in its dead zone.
-        drive_end = max(c1.tau_ms, c2.tau_ms, off1, off2)
+        drive_end = max(wait_ms, off1, off2)
         elapsed = self._run(k1, k2, off1, off2, drive_end)
         self._time_ms += math.ceil(elapsed + p.overhead_ms - _EPS_MS)
 
@@ -231,11 +246,16 @@ class World:
 
 def _duty(force_q16: int, dead_zone: float) -> float:
     """Signed effective duty in [-1, 1]: what is left beyond the dead zone, rescaled."""
-    u = abs(force_q16) / FORCE_MAX
+    return _effective(force_q16 / FORCE_MAX, dead_zone)
+
+
+def _effective(duty: float, dead_zone: float) -> float:
+    """The signed effective duty of a signed PWM duty in [-1, 1] (see _duty)."""
+    u = abs(duty)
     if u <= dead_zone:
         return 0.0
     eff = (u - dead_zone) / (1.0 - dead_zone)
-    return eff if force_q16 > 0 else -eff
+    return eff if duty > 0 else -eff
 
 
 def _q16(value: float, step: float) -> int:
