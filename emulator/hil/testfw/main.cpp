@@ -63,8 +63,11 @@ uint32_t now_us() { return reg(TIMER_TIMERAWL); }
 bool reached(uint32_t deadline) { return static_cast<int32_t>(now_us() - deadline) >= 0; }
 
 // Sleeps until an interrupt: the alarm at ``deadline`` or any other (a received byte).
+// The alarm is set a microsecond late: rp2040js truncates its delay to whole microseconds
+// from a fractional now, so an alarm at the deadline itself may fire just before it, and the
+// core would sleep again with no alarm left.
 void sleep_once(uint32_t deadline) {
-    reg(TIMER_ALARM0) = deadline;
+    reg(TIMER_ALARM0) = deadline + 1u;
     if (!reached(deadline)) {
         __asm__ volatile("wfi");
     }

@@ -1,0 +1,402 @@
+"""The firmware in the loop: the emulated RP2040, the world and the model, step for step.
+
+``Hil(robot, experiment, elf, ...)`` runs a firmware ELF (the Pico SDK build of ``tinydsm
+generate``, or the bare test firmware) in rp2040js (bridge.py) against the pymunk world
+(camera.py), on the emulated clock:
+
+- **Poses in.** While the robot rests the camera sends a frame every ``1 / rate_hz``, each
+  byte fed into the link UART's RX at the baud's pace (10 bits a byte), through the faults of
+  ``faults.py`` when asked. Each frame the firmware's parser accepts is reported as it is
+  accepted (a store to its ``frames_ok``), with the parser's bytes: the packet the DSM got.
+- **Motors out.** The firmware's ``act`` line announces an action; the bridge measures what
+  the pins then do: each motor's PWM level and period, its direction pin and its on-time from
+  the edges. That motion, as measured, moves the world (World.drive), which says when the
+  robot rests again and the next frame may go out.
+- **Compared.** At the firmware's ``step`` (or ``timeout``) line the model is fed the packets
+  the firmware accepted (ReplayIO), and so are the host C++ build and the unicorn Cortex-M0+
+  image when asked (``sides``). Then the whole DSM image, read from emulated SRAM at the ELF's
+  ``dsm_image``, must equal the model's byte for byte; the selected skill and f must equal
+  the line's; each action's force and tau the ``act`` line's, its duty level
+  ``duty_level(force, top)``, and the pins what they drove. The first difference stops the
+  run as a verify.Divergence.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+from tinydsm.agent import Agent, StepResult, memory_map
+from tinydsm.config import ExperimentConfig, RobotConfig
+from tinydsm.link.frame import FRAME_PAYLOAD, FRAME_STATE, FRAME_STATE_BYTES
+from tinydsm.link.log import LogLine, LogLineError, parse_line
+from tinydsm.link.pwm import duty_level
+from tinydsm.replay import ReplayError, ReplayIO
+from tinydsm.sas import PosePacket
+from tinydsm.verify import Divergence, _image_divergence
+
+from .bridge import Bridge, BridgeError, symbol
+from .camera import DEFAULT_RATE_HZ, Motion, SimCamera
+from .faults import LinkFaults
+
+__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
+
+#: The side a divergence of the firmware names.
+FIRMWARE = "firmware"
+_OFFSETS = {name.split("[")[0]: off for name, _, off in FRAME_STATE}
+#: How long a firmware may stay silent before the run calls it hung (emulated ns): longer
+#: than a step's longest motion and the link's timeout.
+_HUNG_NS = 30_000_000_000
+
+
+class HilError(BridgeError):
+    """The firmware cannot be run: a missing symbol, a firmware of another config, a hang."""
+
+
+def byte_ns(baud: int) -> int:
+    """One byte on the link: start, 8 data and stop bits."""
+    return 10 * 1_000_000_000 // baud
+
+
+@dataclass
+class HilStep:
+    """One firmware step, compared."""
+
+    result: StepResult | None  #: the model's (None for a step the link's timeout ended)
+    line: LogLine  #: the firmware's step or timeout line
+    t0_ns: int
+    t_end_ns: int
+    awake_ns: int  #: emulated time the core ran (did not sleep) during the step
+    accepted: list[PosePacket]
+    events: list[str] = field(default_factory=list)
+    motions: list[dict] = field(default_factory=list)  #: each action's pins as measured
+
+
+@dataclass
+class _Action:
+    act: LogLine
+    t_ns: int
+    on: dict[int, dict] = field(default_factory=dict)
+    off: dict[int, dict] = field(default_factory=dict)
+
+    def expected(self) -> set[int]:
+        return {k for k in (0, 1) if self.act[f"duty{k}"] > 0}
+
+
+class Hil:
+    """One firmware, its world and the model (and the other sides), ready to step."""
+
+    def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, elf: str | Path, *,
+                 bootrom: bytes | None = None, entry: str = "boot2", faults: LinkFaults | None = None,
+                 rate_hz: int = DEFAULT_RATE_HZ, sides: tuple[str, ...] = ()) -> None:
+        """``sides``: "C++" and/or "Cortex-M0+" (tinydsm.verify.HOST, TARGET) to compare too.
+        Raises HilError for an ELF without ``dsm_image`` or ``link_frames`` or with an image
+        of another size, BridgeError when the emulator cannot start."""
+        self.robot, self.experiment = robot, experiment
+        self.elf = Path(elf)
+        self.image_bytes = memory_map(robot).report().total_bytes
+        image = symbol(elf, "dsm_image")
+        frames = symbol(elf, "link_frames")
+        for name, sym in (("dsm_image", image), ("link_frames", frames)):
+            if sym is None:
+                raise HilError("--firmware", str(elf), f"has no {name} symbol: not a tinydsm firmware")
+        assert image is not None and frames is not None
+        if image[1] != self.image_bytes:
+            raise HilError("--firmware", str(elf), f"has a {image[1]}-byte dsm_image; robot {robot.name}'s is "
+                                                   f"{self.image_bytes} B: a firmware of another config")
+        if frames[1] != FRAME_STATE_BYTES:
+            raise HilError("--firmware", str(elf), f"has a {frames[1]}-byte link_frames, not {FRAME_STATE_BYTES}")
+        self._image_at, self._frames_at = image[0], frames[0]
+        pins = robot.pins
+        self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, bootrom=bootrom,
+                             entry=entry, watch=(frames[0] + _OFFSETS["frames_ok"], frames[0], FRAME_STATE_BYTES))
+        self.gap_ns = byte_ns(pins.baud)
+        self.camera = SimCamera(robot, experiment, rate_hz)
+        self.faults = faults or LinkFaults()
+        self.agent = Agent(robot, experiment.seed)
+        self.others = _other_sides(robot, experiment.seed, sides)
+        self.now_ns = 0
+        self.pwm_top = 0
+        self.boot: LogLine | None = None
+        self.budget_text = ""
+        self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
+                       "rx_dropped": 0}
+        self._lines: list[LogLine] = []
+        self._partial = b""
+        self._next_frame_ns = 0
+        self._frame_end_ns = 0
+        self._asleep_ns = 0
+        self._frames_ok = 0
+        self.divergence: Divergence | None = None
+
+    # -- the emulator -----------------------------------------------------------------------
+
+    def _run(self, until_ns: int, stop: tuple[str, ...]) -> list[dict]:
+        r = self.bridge.run(until_ns, stop)
+        self.now_ns, self._asleep_ns = r.t_ns, r.asleep_ns
+        self.counts["rx_dropped"] = r.rx_dropped
+        if r.stop in ("break", "fault"):
+            what = next((e for e in r.events if e["type"] in ("break", "warning")), {})
+            raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: {what}")
+        events = list(r.events)
+        if r.tx:
+            data = self._partial + r.tx
+            *lines, self._partial = data.split(b"\n")
+            t = r.t_ns
+            for raw in lines:
+                events.append({"type": "line", "t_ns": t, "text": raw.decode(errors="replace")})
+        return sorted(events, key=lambda e: e["t_ns"]) if len(events) > 1 else events
+
+    def _line(self, text: str) -> LogLine | None:
+        try:
+            return parse_line(text)
+        except LogLineError as exc:
+            raise HilError("--firmware", str(self.elf), f"printed a malformed line: {exc}") from None
+
+    def start(self) -> None:
+        """Boot the firmware up to its boot line; checks the budget line against the config's."""
+        from codegen.pico import budget_line
+
+        want = budget_line(self.robot)
+        deadline = 2_000_000_000
+        while self.boot is None:
+            if self.now_ns >= deadline:
+                raise HilError("--firmware", str(self.elf), "printed no budget and boot line within 2 s emulated "
+                                                            "(is its [firmware] log the link?)")
+            for ev in self._run(deadline, ("line",)):
+                if ev["type"] != "line":
+                    continue
+                line = self._line(ev["text"])
+                if line is None:
+                    continue
+                if line.tag == "tinydsm":
+                    if line.text != want:
+                        raise HilError("--firmware", str(self.elf), f"is a firmware of another config: its budget "
+                                                                    f"line is {line.text!r}, this config's {want!r}")
+                    self.budget_text = line.text
+                elif line.tag == "boot":
+                    self.boot = line
+                    self.pwm_top = line["pwm_top"]
+        if not self.budget_text:
+            raise HilError("--firmware", str(self.elf), "printed no budget line before its boot line")
+
+    # -- the camera -------------------------------------------------------------------------
+
+    def _maybe_send(self, moving: bool) -> None:
+        """The next frame, when the robot rests and the previous one is out."""
+        t = max(self.now_ns, self._next_frame_ns, self.camera.ready_ns, self._frame_end_ns)
+        if moving or t > self.now_ns:
+            return
+        burst = self.faults.burst(t / 1e9)
+        if burst is not None:
+            self.bridge.send(burst, at_ns=t, gap_ns=0)  # unpaced: the FIFO overruns
+        packet, frame = self.camera.frame()
+        self.counts["frames_sent"] += 1
+        self._next_frame_ns = t + self.camera.period_ns
+        if self.faults.silent(t / 1e9):
+            self.faults.counts["silenced"] += 1
+            return
+        data = self.faults.corrupt(frame)
+        if data:
+            _, self._frame_end_ns = self.bridge.send(data, at_ns=t, gap_ns=self.gap_ns)
+            self._frame_end_ns += self.gap_ns
+
+    def _accepted(self, state_hex: str) -> PosePacket:
+        state = bytes.fromhex(state_hex)
+        taken = _OFFSETS["taken"]
+        x, y, psi, seq = struct.unpack_from("<iiiI", state, taken + 1)
+        p = PosePacket(x, y, psi, seq)
+        self.counts["frames_accepted"] += 1
+        if self.camera.sent.get(seq) != p:
+            self.counts["corrupt_accepted"] += 1
+        return p
+
+    # -- one step ---------------------------------------------------------------------------
+
+    def step(self) -> HilStep:
+        """Run the firmware to its next step or timeout line, moving the world with it, then
+        compare. Raises HilError when the firmware hangs or stops."""
+        t0, asleep0 = self.now_ns, self._asleep_ns
+        accepted: list[PosePacket] = []
+        actions: list[_Action] = []
+        current: _Action | None = None
+        end: LogLine | None = None
+        last_progress = self.now_ns
+        while end is None:
+            moving = current is not None
+            self._maybe_send(moving)
+            horizon = max(self._next_frame_ns, self.camera.ready_ns, self._frame_end_ns, self.now_ns + 1)
+            if moving:
+                horizon = self.now_ns + _HUNG_NS
+            for ev in self._run(min(horizon, last_progress + _HUNG_NS), ("line", "motor", "watch")):
+                kind = ev["type"]
+                if kind == "watch":
+                    ok = int.from_bytes(bytes.fromhex(ev["data"])[:4], "little")  # frames_ok at offset 0
+                    if ok > self._frames_ok:  # a good frame (not the parser's initialisation)
+                        accepted.append(self._accepted(ev["data"]))
+                        last_progress = ev["t_ns"]
+                    self._frames_ok = ok
+                elif kind == "motor_on" and current is not None:
+                    current.on[ev["motor"]] = ev
+                elif kind == "motor_off" and current is not None:
+                    current.off[ev["motor"]] = ev
+                elif kind == "line":
+                    line = self._line(ev["text"])
+                    last_progress = ev["t_ns"]
+                    if line is None:
+                        continue
+                    if line.tag == "act":
+                        current = _Action(line, ev["t_ns"])
+                        actions.append(current)
+                    elif line.tag in ("step", "timeout"):
+                        end = line
+                    elif line.tag == "error":
+                        raise HilError("--firmware", str(self.elf), f"halted: {ev['text']}")
+                if current is not None and set(current.off) >= current.expected():
+                    self.camera.move(self._motion(current))
+                    current = None
+            if self.now_ns - last_progress >= _HUNG_NS:
+                raise HilError("--firmware", str(self.elf), f"said nothing for {_HUNG_NS // 10**9} s emulated "
+                                                            f"at {self.now_ns / 1e9:.3f} s")
+        step = HilStep(None, end, t0, self.now_ns, (self.now_ns - t0) - (self._asleep_ns - asleep0), accepted,
+                       motions=[self._measured(a) for a in actions])
+        self._compare(step, actions)
+        step.events.extend(self.camera.between_steps(self.now_ns // 1_000_000))
+        return step
+
+    def _motion(self, a: _Action) -> Motion:
+        duty, on_ms = [0.0, 0.0], [0.0, 0.0]
+        for k, on in a.on.items():
+            off = a.off.get(k)
+            if off is None:
+                continue
+            duty[k] = (-1.0 if on["dir"] else 1.0) * on["level"] / (on["top"] + 1)
+            on_ms[k] = off["on_ns"] / 1e6
+        start = min([e["t_ns"] for e in a.on.values()], default=a.t_ns)
+        return Motion(start, (duty[0], duty[1]), (on_ms[0], on_ms[1]), max(a.act["tau0"], a.act["tau1"]))
+
+    @staticmethod
+    def _measured(a: _Action) -> dict:
+        return {str(k): {"level": a.on[k]["level"], "top": a.on[k]["top"] + 1, "dir": a.on[k]["dir"],
+                         "on_ns": a.off[k]["on_ns"] if k in a.off else None} for k in sorted(a.on)}
+
+    # -- the comparison ---------------------------------------------------------------------
+
+    def _compare_image(self, t: int) -> Divergence | None:
+        image = self.bridge.read(self._image_at, self.image_bytes)
+        d = _image_divergence(t, self.agent, image, FIRMWARE)
+        if d is None:
+            for side, other in self.others:
+                d = _image_divergence(t, self.agent, other.image, side)
+                if d is not None:
+                    break
+        return d
+
+    def _compare(self, step: HilStep, actions: list[_Action]) -> None:
+        io = ReplayIO(step.accepted)
+        timed_out = step.line.tag == "timeout"
+        t = self.agent.step_count
+        try:
+            res = self.agent.step(io)
+        except ReplayError:
+            res = None
+        step.result = res
+        for side, other in self.others:
+            try:
+                other.replay(step.accepted)
+            except Exception:  # a step that ran out of packets, as the model's did
+                if res is not None:
+                    raise
+        if timed_out:
+            self.counts["timeouts"] += 1
+        if (res is None) != timed_out:
+            what = "timed out" if timed_out else "completed"
+            self.divergence = Divergence(t, "result", f"the firmware's step {what} on {len(step.accepted)} packets; "
+                                                      f"the model's {'completed' if res else 'ran out of them'}",
+                                         side=FIRMWARE)
+            return
+        if res is not None:
+            step.events.extend(res.events)
+            d = self._compare_result(t, res, step.line, actions)
+            if d is not None:
+                self.divergence = d
+                return
+        self.divergence = self._compare_image(t)
+
+    def _compare_result(self, t: int, res: StepResult, line: LogLine, actions: list[_Action]) -> Divergence | None:
+        def div(detail: str) -> Divergence:
+            return Divergence(t, "result", detail, side=FIRMWARE)
+
+        for field_, ours in (("step", res.step), ("skill", res.selected), ("f", res.f_new),
+                             ("learning", int(res.learning)), ("accepted", int(res.accepted)),
+                             ("actions", len(res.actions))):
+            if line[field_] != ours:
+                return div(f"{field_}: Python {ours}, {FIRMWARE} {line[field_]}")
+        if len(actions) != len(res.actions):
+            return Divergence(t, "actions", f"Python {len(res.actions)} actions, {FIRMWARE} {len(actions)}",
+                              side=FIRMWARE)
+        top = self.pwm_top
+        for i, (cmd, a) in enumerate(zip(res.actions, actions)):
+            for k, c in enumerate(cmd):
+                level = duty_level(c.force, top)
+                got = {"force": a.act[f"force{k}"], "tau": a.act[f"tau{k}"], "duty": a.act[f"duty{k}"]}
+                want = {"force": c.force, "tau": c.tau_ms, "duty": level}
+                for name in want:
+                    if got[name] != want[name]:
+                        return Divergence(t, "actions", f"action {i} motor {k} {name}: Python {want[name]}, "
+                                                        f"{FIRMWARE} {got[name]}", side=FIRMWARE)
+                on, off = a.on.get(k), a.off.get(k)
+                if level == 0:
+                    if on is not None:
+                        return Divergence(t, "actions", f"action {i} motor {k}: driven at level {on['level']} "
+                                                        f"for a zero duty", side=FIRMWARE)
+                    continue
+                if on is None or off is None:
+                    return Divergence(t, "actions", f"action {i} motor {k}: level {level} commanded, the pin "
+                                                    f"{'never rose' if on is None else 'never fell'}", side=FIRMWARE)
+                pins = {"level": on["level"], "top": on["top"] + 1, "dir": on["dir"],
+                        "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"]}
+                need = {"level": level, "top": top, "dir": c.force < 0, "tau": c.tau_ms, "dir_changed": False}
+                for name in need:
+                    if pins[name] != need[name]:
+                        return Divergence(t, "actions", f"action {i} motor {k} pin {name}: Python {need[name]}, "
+                                                        f"{FIRMWARE} {pins[name]}", side=FIRMWARE)
+        return None
+
+    # -- a run ------------------------------------------------------------------------------
+
+    def steps(self) -> Iterator[HilStep]:
+        """Boot, then step until the experiment's duration or the first divergence."""
+        self.start()
+        while self.divergence is None and self.now_ns < self.experiment.duration_ms * 1_000_000:
+            yield self.step()
+
+    @property
+    def asleep_share(self) -> float:
+        return self._asleep_ns / self.now_ns if self.now_ns else 0.0
+
+    def close(self) -> None:
+        self.bridge.close()
+
+    def __enter__(self) -> "Hil":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _other_sides(robot: RobotConfig, seed: int, sides: tuple[str, ...]) -> list[tuple[str, object]]:
+    from tinydsm.verify import HOST, TARGET
+
+    out: list[tuple[str, object]] = []
+    if HOST in sides:
+        from tinydsm.native import NativeAgent
+
+        out.append((HOST, NativeAgent(robot, seed)))
+    if TARGET in sides:
+        from emulator.target_agent import TargetAgent
+
+        out.append((TARGET, TargetAgent(robot, seed)))
+    return out
