@@ -29,6 +29,7 @@ COMMANDS = {
     "scale": "a robot config with N skills of one kind, to run what the budget claims",
     "verify": "the Python and C++ agents in lockstep: images compared after every step",
     "generate": "a Pico SDK 2.x firmware project of a robot config: HAL, pose link, DSM loop",
+    "hil": "the generated firmware in an emulated RP2040, closed loop with the world, compared with the model",
 }
 
 

@@ -1,0 +1,78 @@
+"""Build the generated Pico SDK firmware for the HIL, cached by the project's content.
+
+The project is ``tinydsm generate``'s (codegen.pico.render_project) for the robot and the
+run's seed, with its log on the link's TX (``[firmware] log = "link"``), so the HIL reads the
+budget, boot, act and step lines where a base station would. It is configured with the SDK at
+``PICO_SDK_PATH`` (offline: ``-DPICO_NO_PICOTOOL=1`` when no picotool is installed) and built
+into ``build/hil-sdk/<key>/``, the key hashing every file of the project and the SDK's path,
+so an unchanged project is reused (a build takes about a minute; a cached one nothing).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from codegen.pico import render_project
+from tinydsm.config import RobotConfig
+from tinydsm.errors import UsageError
+
+__all__ = ["build", "hil_robot", "BUILD_ROOT"]
+
+BUILD_ROOT = Path(__file__).resolve().parent.parent.parent / "build" / "hil-sdk"
+
+
+def hil_robot(robot: RobotConfig) -> RobotConfig:
+    """The robot as the HIL builds it: the same, with its log on the link."""
+    return dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log="link"))
+
+
+def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None) -> Path:
+    """The firmware's ELF for ``robot`` seeded with ``seed``. Raises UsageError without an SDK
+    or a toolchain, subprocess.CalledProcessError with cmake's output when the build fails."""
+    sdk = sdk or os.environ.get("PICO_SDK_PATH")
+    if not sdk or not Path(sdk, "external", "pico_sdk_import.cmake").exists():
+        raise UsageError("PICO_SDK_PATH", sdk, "is not a Pico SDK 2.x checkout: set it, or give --firmware "
+                                               "(a built firmware) or --test-firmware")
+    for tool in ("cmake", "arm-none-eabi-gcc"):
+        if shutil.which(tool) is None:
+            raise UsageError("--firmware", None, f"{tool} is not installed: the firmware cannot be built")
+    files = render_project(hil_robot(robot), seed)
+    h = hashlib.sha256(str(Path(sdk).resolve()).encode())
+    for name, data in files.items():
+        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    root = BUILD_ROOT if root is None else root
+    out = root / h.hexdigest()[:16]
+    elf = out / "build" / f"{robot.name}_firmware.elf"
+    if elf.exists():
+        return elf
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        for name, data in files.items():
+            (tmp / "project" / name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp / "project" / name).write_bytes(data)
+        picotool = [] if shutil.which("picotool") else ["-DPICO_NO_PICOTOOL=1"]
+        env = {**os.environ, "PICO_SDK_PATH": sdk}
+        for cmd in (["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool],
+                    ["cmake", "--build", str(tmp / "build"), "-j2"]):
+            r = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            if r.returncode != 0:
+                raise subprocess.CalledProcessError(r.returncode, cmd, r.stdout, r.stderr)
+        # only the ELF is used from here on (a changed project is a new key, built afresh)
+        try:
+            os.rename(tmp, out)
+        except OSError:
+            if not elf.exists():
+                raise
+            shutil.rmtree(tmp, ignore_errors=True)
+            return elf
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return elf

@@ -1,0 +1,154 @@
+"""``tinydsm hil``: the generated firmware run closed loop in an emulated RP2040 against the
+world, compared with the model after every step (emulator/hil/)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from pathlib import Path
+
+from ..config import MAX_MINUTES, load_experiment
+from ..development import has_masterable_skills, step_row
+from ..errors import UsageError
+from ..fixed import q16_to_float
+from ..metrics import SelectionTracker
+from ..plots import plot_development
+from ..summary import format_summary, summarise
+from .common import add_config, add_learner, add_out, check_counts, output_folder, progress, robot_from, write_json, \
+    write_jsonl
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_learner(p)
+    p.add_argument("--seed", type=int, metavar="N", help="random seed (default 1); the firmware is built with it")
+    p.add_argument("--minutes", type=float, metavar="M",
+                   help=f"emulated minutes, at most {MAX_MINUTES:g} (default 15)")
+    fw = p.add_mutually_exclusive_group()
+    fw.add_argument("--firmware", metavar="DIR",
+                    help="a built firmware: its ELF, or the folder it is in (default: build the config's with "
+                         "PICO_SDK_PATH, cached)")
+    fw.add_argument("--test-firmware", action="store_true",
+                    help="the bare test firmware (emulator/hil/testfw/: no SDK, no bootrom)")
+    p.add_argument("--bootrom", metavar="F",
+                   help="the RP2040 B1 bootrom, raw 16 KiB or rp2040js's demo/bootrom.ts (default: RP2040_BOOTROM)")
+    p.add_argument("--rate", type=int, default=100, metavar="HZ", help="camera frames per second (default 100)")
+    p.add_argument("--link-faults", type=float, default=0.0, metavar="RATE",
+                   help="per byte, each of noise, a bit flip and a drop (e.g. 0.01)")
+    p.add_argument("--link-silence", metavar="AT,SECONDS", help="the link carries nothing from AT s for SECONDS")
+    p.add_argument("--link-burst", type=float, metavar="AT", help="an unpaced burst of noise at AT s (FIFO overrun)")
+    p.add_argument("--model-only", action="store_true",
+                   help="compare with the Python model only (default: also the host C++ and the unicorn image)")
+    add_out(p, "out/hil")
+
+
+def _elf_of(path: str) -> Path:
+    p = Path(path)
+    if p.is_dir():
+        elves = sorted(p.rglob("*_firmware.elf")) or sorted(p.rglob("*.elf"))
+        if not elves:
+            raise UsageError("--firmware", path, "holds no .elf: build the generated project first")
+        return elves[0]
+    if not p.is_file():
+        raise UsageError("--firmware", path, "does not exist")
+    return p
+
+
+def _silence(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        at, length = (float(v) for v in text.split(","))
+    except ValueError:
+        raise UsageError("--link-silence", text, "must be AT,SECONDS (two numbers)") from None
+    if not (at >= 0 and length > 0):
+        raise UsageError("--link-silence", text, "needs AT >= 0 and SECONDS > 0")
+    return at, length
+
+
+def run(args: argparse.Namespace) -> int:
+    from emulator.hil import testfw
+    from emulator.hil.bridge import load_bootrom, why_unavailable
+    from emulator.hil.faults import LinkFaults
+    from emulator.hil.lockstep import Hil
+    from emulator.hil.sdk_build import build
+    from ..verify import HOST, TARGET
+
+    check_counts(args)
+    robot = robot_from(args, develops=True)
+    experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
+    if not 0.0 <= args.link_faults < 0.5:
+        raise UsageError("--link-faults", args.link_faults, "must be in [0, 0.5)")
+    if not 1 <= args.rate <= 500:
+        raise UsageError("--rate", args.rate, "must be in [1, 500] frames/s (a frame takes 1.7 ms at 115200 baud)")
+    faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence), args.link_burst)
+    why = why_unavailable()
+    if why is not None:
+        raise UsageError("--firmware", None, why)
+    if args.test_firmware:
+        elf, bootrom, entry = testfw.build(robot, experiment.seed), None, "vectors"
+    else:
+        rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
+        if not rom:
+            raise UsageError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
+                                                "set RP2040_BOOTROM (docs/hil.md says where it is published)")
+        bootrom = load_bootrom(rom)
+        elf = _elf_of(args.firmware) if args.firmware else build(robot, experiment.seed)
+        entry = "boot2"
+    sides = () if args.model_only else (HOST, TARGET)
+    rows: list[dict] = []
+    wall0 = time.perf_counter()
+    with Hil(robot, experiment, elf, bootrom=bootrom, entry=entry, faults=faults, rate_hz=args.rate,
+             sides=sides) as run, output_folder(args.out) as stage:
+        tracker = SelectionTracker(run.agent.kg.n, experiment.health)
+        thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
+        with progress(experiment.minutes, f"hil seed {experiment.seed}") as bar:
+            for st in run.steps():
+                bar.update(st.t_end_ns / 60e9 - bar.n)
+                fw = {"line": st.line.tag, "t_ns": st.t0_ns, "t_end_ns": st.t_end_ns, "awake_us": st.awake_ns / 1e3,
+                      "accepted": len(st.accepted), "pins": st.motions}
+                if st.result is None:
+                    rows.append({"step": st.line["step"], "t_ms": st.t0_ns // 1_000_000,
+                                 "t_end_ms": st.t_end_ns // 1_000_000, "events": ["link-timeout", *st.events],
+                                 "firmware": fw})
+                    continue
+                row = step_row(run.agent, tracker, thresholds, st.result, t0=st.t0_ns // 1_000_000,
+                               t_end=st.t_end_ns // 1_000_000, events=st.events,
+                               true_pose=list(run.camera.world.true_pose()), payload_g=run.camera.world.payload_g)
+                row["firmware"] = fw
+                rows.append(row)
+        wall = time.perf_counter() - wall0
+        steps = [r for r in rows if "selected" in r]
+        write_jsonl(stage / "trace.jsonl", rows)
+        summary = summarise(robot, steps, seed=experiment.seed, minutes=experiment.minutes, health=experiment.health)
+        per_skill: dict[str, list[float]] = {}
+        for r in steps:
+            per_skill.setdefault(r["selected"], []).append(r["firmware"]["awake_us"] / 1e3)
+        report = {
+            "identical": run.divergence is None, "steps": len(steps), "timeouts": run.counts["timeouts"],
+            "sides": ["Python", *sides, "firmware"], "firmware": str(elf), "emulated_s": run.now_ns / 1e9,
+            "wall_s": wall, "emulated_per_wall": run.now_ns / 1e9 / wall if wall else None,
+            "asleep_share": run.asleep_share, "link": run.counts, "faults": faults.counts,
+            "awake_ms_per_step": {k: {"steps": len(v), "median": statistics.median(v), "max": max(v)}
+                                  for k, v in sorted(per_skill.items())},
+            "divergence": None if run.divergence is None else run.divergence.line(),
+        }
+        write_json(stage / "summary.json", {**summary.to_json(), "hil": report})
+        if steps:
+            plot_development(steps, [s.name for s in robot.skills], stage / "development.png",
+                             f"{robot.name} in the loop: {robot.learner.kind}, seed {experiment.seed}",
+                             f_threshold=q16_to_float(robot.im.f_threshold))
+    print(format_summary(summary))
+    print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
+          f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
+          f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
+          f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B")
+    if run.divergence is not None:
+        print(run.divergence.line())
+        return 1
+    print(f"identical: {len(steps)} steps ({' = '.join(report['sides'])}), {run.image_bytes}-byte image")
+    return 0
