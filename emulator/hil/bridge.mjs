@@ -218,8 +218,9 @@ function run(req) {
       break;
     }
     if (core.waiting) {
-      let d = clock.nanosToNextAlarm;
-      if (d <= 0 || t + d > until) d = until - t;
+      // asleep: skip to the next alarm (one due now is run at once), or to the end with none
+      let d = clock.nextAlarm ? Math.max(0, clock.nanosToNextAlarm) : until - t;
+      if (t + d > until) d = until - t;
       clock.tick(d);
       asleepNs += d;
     } else {
@@ -239,6 +240,8 @@ const OPS = {
   run,
   read: (req) => ({ data: hexOf(readBytes(req.address, req.length)) }),
   time: () => ({ t_ns: now(), asleep_ns: asleepNs }),
+  core: () => ({ pc: mcu.core.PC, waiting: mcu.core.waiting, pending: mcu.core.pendingInterrupts,
+                 enabled: mcu.core.enabledInterrupts, primask: mcu.core.PM, ipsr: mcu.core.IPSR }),
 };
 
 const rl = createInterface({ input: process.stdin, terminal: false });

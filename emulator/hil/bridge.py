@@ -223,6 +223,9 @@ class Bridge:
             except (OSError, subprocess.TimeoutExpired):
                 proc.kill()
                 proc.wait()
+        for pipe in (proc.stdin, proc.stdout):
+            if pipe is not None and not pipe.closed:
+                pipe.close()
         _live.discard(proc)
 
     def __enter__(self) -> "Bridge":

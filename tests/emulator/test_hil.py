@@ -1,0 +1,187 @@
+"""The HIL rig: rp2040js (bridge.mjs) driven from Python, the bare test firmware's link pacing,
+PWM and pin measurement, and its lockstep with the world and the model (emulator/hil/).
+
+They need node with rp2040js (npm ci at the root; scripts/setup) and arm-none-eabi-g++; the
+full Pico SDK firmware's run needs PICO_SDK_PATH and RP2040_BOOTROM too, and skips without."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from emulator.hil import bridge, testfw
+from emulator.hil.faults import LinkFaults
+from emulator.hil.lockstep import Hil, byte_ns
+from tinydsm.cli import main
+from tinydsm.config import ExperimentConfig, load_robot
+from tinydsm.link.frame import encode_frame
+from tinydsm.link.pwm import duty_level
+
+pytestmark = [pytest.mark.skipif(not bridge.available(), reason=bridge.why_unavailable() or ""),
+              pytest.mark.skipif(not testfw.available(), reason="no arm-none-eabi-g++ (scripts/toolchain)")]
+
+ROBOT = load_robot()
+
+
+@pytest.fixture(scope="module")
+def elf():
+    return testfw.build(ROBOT, 1)
+
+
+def _bridge(elf) -> bridge.Bridge:
+    pins = ROBOT.pins
+    return bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, entry="vectors")
+
+
+def test_the_test_firmware_boots_at_its_reset_vector_without_a_bootrom(elf):
+    from codegen.pico import budget_line
+
+    with _bridge(elf) as b:
+        r = b.run(10_000_000, stop=("line",))
+        assert r.stop == "line" and r.tx.decode().rstrip("\n") == budget_line(ROBOT)
+
+
+def test_bytes_are_paced_at_the_baud_and_a_burst_overruns_the_fifo(elf):
+    gap = byte_ns(ROBOT.pins.baud)
+    with _bridge(elf) as b:
+        start, end = b.send(bytes(20), at_ns=1_000_000, gap_ns=gap)
+        assert (start, end) == (1_000_000, 1_000_000 + 19 * gap)
+        r = b.run(end + gap)
+        assert (r.rx_fed, r.rx_dropped) == (20, 0)
+        b.send(bytes(64), gap_ns=0)  # all at once: the 32-entry FIFO keeps 32
+        r = b.run(r.t_ns + 1000)
+        assert r.rx_dropped == 32
+
+
+def test_a_frame_drives_the_pwm_and_the_pins_are_measured(elf):
+    """The firmware's act line, the PWM level and period, the direction pin and the on-time."""
+    gap = byte_ns(ROBOT.pins.baud)
+    with _bridge(elf) as b:
+        t = b.run(10_000_000, stop=()).t_ns
+        events, lines = [], b""
+        for k in range(2):
+            b.send(encode_frame(440 << 16, 290 << 16, 0, k), at_ns=t, gap_ns=gap)
+            t += 5_000_000
+        r = b.run(t + 2_000_000_000, stop=())
+        events, lines = r.events, r.tx.decode().splitlines()
+        act = next(line for line in lines if line.startswith("act "))
+        fields = dict(f.split("=") for f in act.split()[1:])
+        on = {e["motor"]: e for e in events if e["type"] == "motor_on"}
+        off = {e["motor"]: e for e in events if e["type"] == "motor_off"}
+        for k in (0, 1):
+            force, tau = int(fields[f"force{k}"]), int(fields[f"tau{k}"])
+            assert on[k]["level"] == duty_level(force, on[k]["top"] + 1) == int(fields[f"duty{k}"])
+            assert on[k]["dir"] == (force < 0)
+            period = on[k]["top"] + 1  # 8 ns a count at 125 MHz
+            assert abs(off[k]["on_ns"] - tau * 1_000_000) <= 8 * period
+
+
+@pytest.mark.parametrize("learner", ["sa", "q"])
+def test_the_test_firmware_develops_image_for_image_with_the_model(elf, learner):
+    robot = ROBOT.with_learner(learner)
+    exp = ExperimentConfig(minutes=0.5, seed=2)
+    with Hil(robot, exp, testfw.build(robot, 2), entry="vectors") as h:
+        steps = list(h.steps())
+        assert h.divergence is None, h.divergence.line()
+        assert len([s for s in steps if s.result is not None]) >= 15
+        assert h.counts["corrupt_accepted"] == 0 and h.asleep_share > 0.9
+
+
+def test_faults_on_the_link_never_reach_the_dsm():
+    """1 % of the bytes hit by noise, flips and drops; a silence longer than the link's
+    timeout; a burst that overruns the FIFO: the firmware stays identical to the model fed
+    the packets it accepted, and no corrupt pose is accepted."""
+    faults = LinkFaults(0.01, 3, silence=(10.0, 2.5), burst_at=5.0)
+    exp = ExperimentConfig(minutes=0.4, seed=3)
+    with Hil(ROBOT, exp, testfw.build(ROBOT, 3), entry="vectors", faults=faults) as h:
+        list(h.steps())
+        assert h.divergence is None, h.divergence.line()
+        assert h.counts["corrupt_accepted"] == 0
+        assert h.counts["timeouts"] >= 1 and h.counts["rx_dropped"] > 0
+        assert faults.counts["noise"] and faults.counts["flips"] and faults.counts["drops"]
+
+
+def test_a_mutant_firmware_is_caught(elf, monkeypatch):
+    """The model is fed the firmware's packets: a firmware whose image differs is a divergence."""
+    exp = ExperimentConfig(minutes=0.2, seed=1)
+    with Hil(ROBOT, exp, elf, entry="vectors") as h:
+        real = h.bridge.read
+
+        def flipped(address, length):
+            data = bytearray(real(address, length))
+            if address == h._image_at and h.agent.step_count >= 3:  # after step 2
+                data[100] ^= 1
+            return bytes(data)
+
+        monkeypatch.setattr(h.bridge, "read", flipped)
+        list(h.steps())
+        assert h.divergence is not None and h.divergence.step == 2 and "image byte 0x64" in h.divergence.line()
+
+
+def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsys):
+    assert main(["hil", "--test-firmware", "--link-faults", "2", "--out", str(tmp_path / "o")]) == 2
+    assert "--link-faults" in capsys.readouterr().err
+    env = {k: v for k, v in os.environ.items() if k != "RP2040_BOOTROM"}
+    r = subprocess.run([sys.executable, "-m", "tinydsm", "hil", "--out", str(tmp_path / "o")], capture_output=True,
+                       text=True, env=env)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "bootrom" in r.stderr
+    bad = tmp_path / "rom.bin"
+    bad.write_bytes(bytes(100))
+    assert main(["hil", "--bootrom", str(bad), "--firmware", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    assert "16384" in capsys.readouterr().err
+    from tinydsm.scale import with_copies
+
+    bigger = testfw.build(with_copies(ROBOT, "ML", 3), 1)
+    rom = tmp_path / "zeros.bin"  # the right size: the firmware is refused before it would run
+    rom.write_bytes(bytes(16384))
+    assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
+    assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.3", "--seed", "2", "--model-only", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "identical:" in text
+    assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png"}
+
+
+def test_sigterm_leaves_no_node_process(elf, tmp_path):
+    code = (f"from emulator.hil.bridge import Bridge\n"
+            f"b = Bridge({str(elf)!r}, motors=[(2, 3), (4, 5)], entry='vectors')\n"
+            f"print(b._proc.pid, flush=True)\n"
+            f"b.run(10**15)\n")
+    with subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) as p:
+        node = int(p.stdout.readline())
+        time.sleep(0.5)
+        p.send_signal(signal.SIGTERM)  # Python dies without its atexit: the death signal ends node
+        p.wait(10)
+    for _ in range(50):
+        try:
+            with open(f"/proc/{node}/stat") as fh:
+                if fh.read().split()[2] == "Z":
+                    break
+        except FileNotFoundError:
+            break
+        time.sleep(0.1)
+    else:
+        pytest.fail(f"node {node} outlived its parent")
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
+def test_the_pico_sdk_firmware_develops_image_for_image_with_the_model():
+    from emulator.hil.sdk_build import build
+
+    exp = ExperimentConfig(minutes=0.5, seed=1)
+    rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])
+    with Hil(ROBOT, exp, build(ROBOT, 1), bootrom=rom, entry="boot2") as h:
+        steps = list(h.steps())
+        assert h.divergence is None, h.divergence.line()
+        assert len(steps) >= 15 and h.boot["clk_sys_hz"] == 125_000_000
