@@ -113,10 +113,12 @@ class Motor {
     this.dirValue = false;
     this.dirAtOn = false;
     this.dirAtRise = false;
+    this.dirChangeNs = null; // when the direction pin changed while the motor was on
     this.offAlarm = mcu.clock.createAlarm(() => this.off());
     mcu.gpio[pwmPin].addListener((state) => this.edge(state === GPIOPinState.High));
     mcu.gpio[dirPin].addListener((state) => {
       this.dirValue = state === GPIOPinState.High;
+      if (this.on && this.dirChangeNs === null) this.dirChangeNs = now();
     });
   }
 
@@ -133,6 +135,7 @@ class Motor {
       if (!this.on) {
         this.on = true;
         this.onNs = t;
+        this.dirChangeNs = null;
         this.dirAtOn = this.dirValue;
         this.level = this.isB ? this.channel.alarmB.target : this.channel.alarmA.target;
         this.top = this.channel.timer.top;
@@ -149,8 +152,12 @@ class Motor {
 
   off() {
     this.on = false;
+    // A direction change within the last period is the stop itself: a firmware that sets the
+    // direction before the level lets the slice finish one pulse the other way (reversed_tail).
+    const changed = this.dirChangeNs !== null;
+    const tail = changed && this.lastFallNs - this.dirChangeNs <= this.periodNs();
     events.push({ type: 'motor_off', motor: this.index, t_ns: this.lastFallNs, on_ns: this.lastFallNs - this.onNs,
-                  dir_changed: this.dirAtRise !== this.dirAtOn });
+                  dir_changed: changed && !tail, reversed_tail: tail && this.dirAtRise !== this.dirAtOn });
     stop('motor');
   }
 }

@@ -30,7 +30,7 @@ from typing import Iterator
 
 from tinydsm.agent import Agent, StepResult, memory_map
 from tinydsm.config import ExperimentConfig, RobotConfig
-from tinydsm.link.frame import FRAME_PAYLOAD, FRAME_STATE, FRAME_STATE_BYTES
+from tinydsm.link.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
 from tinydsm.link.log import LogLine, LogLineError, parse_line
 from tinydsm.link.pwm import duty_level
 from tinydsm.replay import ReplayError, ReplayIO
@@ -122,7 +122,7 @@ class Hil:
         self.boot: LogLine | None = None
         self.budget_text = ""
         self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
-                       "rx_dropped": 0}
+                       "rx_dropped": 0, "reversed_tails": 0}
         self._lines: list[LogLine] = []
         self._partial = b""
         self._next_frame_ns = 0
@@ -205,11 +205,13 @@ class Hil:
 
     def _accepted(self, state_hex: str) -> PosePacket:
         state = bytes.fromhex(state_hex)
-        taken = _OFFSETS["taken"]
-        x, y, psi, seq = struct.unpack_from("<iiiI", state, taken + 1)
-        p = PosePacket(x, y, psi, seq)
+        start = _OFFSETS["coded"]
+        decoded = cobs_decode(state[start:start + FRAME_CODED])  # the frame the parser just took
+        if decoded is None:
+            raise HilError("--firmware", str(self.elf), f"accepted a frame that is no COBS: {state_hex}")
+        p = PosePacket(*struct.unpack_from("<iiiI", decoded))
         self.counts["frames_accepted"] += 1
-        if self.camera.sent.get(seq) != p:
+        if self.camera.sent.get(p.seq) != p:
             self.counts["corrupt_accepted"] += 1
         return p
 
@@ -356,6 +358,7 @@ class Hil:
                 if on is None or off is None:
                     return Divergence(t, "actions", f"action {i} motor {k}: level {level} commanded, the pin "
                                                     f"{'never rose' if on is None else 'never fell'}", side=FIRMWARE)
+                self.counts["reversed_tails"] += int(off["reversed_tail"])
                 pins = {"level": on["level"], "top": on["top"] + 1, "dir": on["dir"],
                         "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"]}
                 need = {"level": level, "top": top, "dir": c.force < 0, "tau": c.tau_ms, "dir_changed": False}

@@ -146,7 +146,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
           f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
           f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
-          f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B")
+          f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B, reversed stop pulses "
+          f"{run.counts['reversed_tails']}")
     if run.divergence is not None:
         print(run.divergence.line())
         return 1

@@ -84,6 +84,7 @@ constexpr uint32_t RING = 256u;  // a power of two
 volatile uint8_t ring[RING];
 volatile uint32_t ring_head;  // written by the interrupt
 volatile uint32_t ring_overruns;
+volatile bool listening;      // bytes are kept only while read_pose listens
 uint32_t ring_tail;           // read by the loop
 
 void put_char(char c) {
@@ -131,7 +132,15 @@ void link_init() {
     reg(TIMER_INTE) = 1u;
 }
 
-void link_discard() { ring_tail = ring_head; }
+void link_listen() {
+    ring_tail = ring_head;
+    listening = true;
+}
+
+void link_ignore() {
+    listening = false;
+    ring_tail = ring_head;
+}
 
 bool link_pop(uint8_t* byte) {
     if (ring_tail == ring_head) {
@@ -231,17 +240,19 @@ fw::LinkCounters link_counters() {
 }
 
 uint8_t read_pose(void*, dsm_pose* out) {
-    fw::link_discard();
+    fw::link_listen();
     dsm_frame_resync(&link_frames);
     const uint32_t deadline = now_us() + 1000u * fw::LINK_TIMEOUT_MS;
     for (;;) {
         uint8_t byte = 0;
         while (fw::link_pop(&byte)) {
             if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
+                fw::link_ignore();
                 return 0;
             }
         }
         if (reached(deadline)) {
+            fw::link_ignore();
             return 1;
         }
         sleep_once(deadline);  // a byte's interrupt wakes the core before it
@@ -296,6 +307,9 @@ extern "C" void hil_uart_irq() {
     while ((reg(uart_base() + UART_FR) & UART_FR_RXFE) == 0u) {
         const uint32_t head = ring_head;
         const uint8_t byte = static_cast<uint8_t>(reg(uart_base() + UART_DR));
+        if (!listening) {
+            continue;  // a motion's frames are stale: dropped, not overruns
+        }
         if (head - ring_tail >= RING) {
             ring_overruns = ring_overruns + 1u;  // the loop is a whole ring behind: drop
             continue;
