@@ -32,8 +32,10 @@ def hil_robot(robot: RobotConfig) -> RobotConfig:
     return dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log="link"))
 
 
-def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None) -> Path:
-    """The firmware's ELF for ``robot`` seeded with ``seed``. Raises UsageError without an SDK
+def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None,
+          defines: dict[str, str] | None = None) -> Path:
+    """The firmware's ELF for ``robot`` seeded with ``seed``; ``defines`` are cmake -D options
+    (the test build's ``TINYDSM_HANG_AT_STEP``). Raises UsageError without an SDK
     or a toolchain, subprocess.CalledProcessError with cmake's output when the build fails."""
     sdk = sdk or os.environ.get("PICO_SDK_PATH")
     if not sdk or not Path(sdk, "external", "pico_sdk_import.cmake").exists():
@@ -43,7 +45,8 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
         if shutil.which(tool) is None:
             raise UsageError("--firmware", None, f"{tool} is not installed: the firmware cannot be built")
     files = render_project(hil_robot(robot), seed)
-    h = hashlib.sha256(str(Path(sdk).resolve()).encode())
+    defines = dict(sorted((defines or {}).items()))
+    h = hashlib.sha256(str(Path(sdk).resolve()).encode() + repr(defines).encode())
     for name, data in files.items():
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     root = BUILD_ROOT if root is None else root
@@ -59,7 +62,8 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             (tmp / "project" / name).write_bytes(data)
         picotool = [] if shutil.which("picotool") else ["-DPICO_NO_PICOTOOL=1"]
         env = {**os.environ, "PICO_SDK_PATH": sdk}
-        for cmd in (["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool],
+        for cmd in (["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool,
+                     *(f"-D{k}={v}" for k, v in defines.items())],
                     ["cmake", "--build", str(tmp / "build"), "-j2"]):
             r = subprocess.run(cmd, capture_output=True, text=True, env=env)
             if r.returncode != 0:
