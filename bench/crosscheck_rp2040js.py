@@ -1,7 +1,7 @@
 """Cross-check the cycle estimate against rp2040js's per-instruction Cortex-M0+ model.
 
-    npm install --prefix /some/dir/outside/the/repo rp2040js@1.4.1
-    RP2040JS=/some/dir/outside/the/repo/node_modules/rp2040js python bench/crosscheck_rp2040js.py
+    npm ci            # at the project's root: the rp2040js that package.json pins
+    python bench/crosscheck_rp2040js.py     # RP2040JS=<package folder> for another install
 
 Runs a set of C API calls on the bare test image in unicorn (emulator/target.py) and
 records, for each, the entry, the argument words and the SRAM it starts from; then replays
@@ -160,9 +160,11 @@ def compare(built, lib: str, verbose: bool) -> None:
 
 
 def main() -> None:
-    lib = os.environ.get("RP2040JS")
+    from emulator.hil.bridge import rp2040js_path
+
+    lib = os.environ.get("RP2040JS") or (str(rp2040js_path()) if rp2040js_path() else None)
     if not lib or not Path(lib, "package.json").exists():
-        sys.exit("set RP2040JS to an rp2040js package folder installed outside the repo (see the docstring)")
+        sys.exit("no rp2040js: run npm ci at the project's root (scripts/setup does), or set RP2040JS")
     built = tb.build(load_robot())
     compare(built, lib, verbose=True)
     cycles.PUSH_LR_CYCLES = 0
