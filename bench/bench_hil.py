@@ -11,8 +11,8 @@ the unicorn Cortex-M0+ image's. Prints per run: the steps compared, identical or
 divergence, E reached and when, the emulated-to-wall ratio, the share of emulated time the core
 sleeps and the link's counts; then per learner and skill the firmware's loop time per step on
 the emulated clock (the core awake from one step line to the next: the DSM step, the SDK's
-divider and ROM routines, printf and the link's interrupts), beside the unicorn cycle estimate
-of the DSM step alone (docs/target.md). Wall times are the machine's: other load slows them.
+divider and ROM routines, printf and the link's interrupts). Wall times are the machine's:
+other load slows them; the CPU time (this process and its Node emulator) does not depend on it.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import sys
 import time
@@ -48,6 +49,7 @@ def one(job: tuple[str, int, float, bool, bool]) -> dict:
         elf, rom, entry = testfw.build(robot, seed), None, "vectors"
     thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
     t0, cpu0 = time.perf_counter(), time.process_time()
+    node0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     awake: dict[str, list[float]] = {}
     steps, e_max, e5_at = 0, 0, None
     with Hil(robot, exp, elf, bootrom=rom, entry=entry, sides=() if model_only else (HOST, TARGET)) as h:
@@ -63,12 +65,13 @@ def one(job: tuple[str, int, float, bool, bool]) -> dict:
             e_max = max(e_max, e)
             if e == len(robot.skills) and e5_at is None:
                 e5_at = st.t_end_ns / 60e9
-        wall = time.perf_counter() - t0
-        return {"learner": learner, "seed": seed, "steps": steps, "identical": h.divergence is None,
-                "divergence": None if h.divergence is None else h.divergence.line(), "E": e_max,
-                "E5_min": e5_at, "emulated_s": h.now_ns / 1e9, "wall_s": wall,
-                "cpu_s": time.process_time() - cpu0, "asleep": h.asleep_share, "link": h.counts,
-                "awake_ms": awake, "firmware": "sdk" if sdk else "test"}
+    node = resource.getrusage(resource.RUSAGE_CHILDREN)  # the emulator, reaped when Hil closed it
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0 + (node.ru_utime - node0.ru_utime) + (node.ru_stime - node0.ru_stime)
+    return {"learner": learner, "seed": seed, "steps": steps, "identical": h.divergence is None,
+            "divergence": None if h.divergence is None else h.divergence.line(), "E": e_max, "E5_min": e5_at,
+            "emulated_s": h.now_ns / 1e9, "wall_s": wall, "cpu_s": cpu, "asleep": h.asleep_share, "link": h.counts,
+            "awake_ms": awake, "firmware": "sdk" if sdk else "test"}
 
 
 def main() -> None:
@@ -99,11 +102,12 @@ def main() -> None:
         runs = list(ex.map(one, jobs))
     total = time.perf_counter() - t0
     print(f"{'run':<8} {'steps':>5} {'same':>5} {'E':>2} {'E=5 at':>7} {'emu s':>6} {'wall s':>7} {'emu/wall':>8} "
-          f"{'asleep':>8} {'frames':>7} {'timeouts':>8}")
+          f"{'cpu s':>6} {'emu/cpu':>7} {'asleep':>8} {'frames':>7} {'timeouts':>8}")
     for r in runs:
         e5 = "-" if r["E5_min"] is None else f"{r['E5_min']:.2f}"
         print(f"{r['learner']} s{r['seed']:<4} {r['steps']:>5} {'yes' if r['identical'] else 'NO':>5} {r['E']:>2} "
               f"{e5:>7} {r['emulated_s']:>6.0f} {r['wall_s']:>7.0f} {r['emulated_s'] / r['wall_s']:>8.2f} "
+              f"{r['cpu_s']:>6.0f} {r['emulated_s'] / r['cpu_s']:>7.2f} "
               f"{100 * r['asleep']:>7.3f}% {r['link']['frames_accepted']:>7} {r['link']['timeouts']:>8}")
         if r["divergence"]:
             print("   ", r["divergence"])
