@@ -141,6 +141,11 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     rom.write_bytes(bytes(16384))
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
     assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    from tinydsm import target_build
+
+    bare = target_build.build(ROBOT).elf  # the runtime's test image: a dsm_image, no link
+    assert main(["hil", "--bootrom", str(rom), "--firmware", str(bare), "--out", str(tmp_path / "o")]) == 2
+    assert "has no link_frames symbol" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
 def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
