@@ -17,6 +17,7 @@
 //          "watch" (a store to the watched word).
 //          Replies with what happened: events (time-stamped), tx (hex), and the stop reason.
 //   read   address, length: hex of the emulated memory
+//   time   the emulated clock; core: PC, sleeping, pending and enabled IRQs (for debugging)
 //   quit
 import { createRequire } from 'node:module';
 import { createInterface } from 'node:readline';
