@@ -160,11 +160,15 @@ class Bridge:
     """One emulated RP2040 running one ELF."""
 
     def __init__(self, elf: str | Path, *, motors: list[tuple[int, int]], uart: int = 0,
-                 bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int, int] | None = None) -> None:
+                 bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int, int] | None = None,
+                 preload: tuple[tuple[int, bytes], ...] = ()) -> None:
         """``motors``: (PWM pin, direction pin) per motor; ``entry``: "boot2" for an SDK build
         (needs ``bootrom``), "vectors" for a bare image with its vector table at the flash base;
         ``watch``: (word, address, bytes): every 32-bit store to ``word`` reports the bytes
-        at ``address`` as a "watch" event (the frame parser's state at each good frame).
+        at ``address`` as a "watch" event (the frame parser's state at each good frame);
+        ``preload``: (XIP address, bytes) written into the flash after the ELF's segments (a
+        snapshot store: rp2040js drops the firmware's own flash writes, so a restore is shown
+        by loading the store's bytes before the boot).
 
         Raises BridgeError when node or rp2040js is missing or the load fails."""
         why = why_unavailable()
@@ -176,7 +180,7 @@ class Bridge:
                                       env=env, text=True, bufsize=1, preexec_fn=_die_with_parent)
         _live.add(self._proc)
         self.elf = Path(elf)
-        self._request("load", flash=[[a, d.hex()] for a, d in flash_segments(elf)],
+        self._request("load", flash=[[a, d.hex()] for a, d in [*flash_segments(elf), *preload]],
                       bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
                       motors=[list(m) for m in motors], watch=list(watch) if watch else None)
 

@@ -28,10 +28,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
+from tinydsm import rp2040
 from tinydsm.agent import Agent, StepResult, memory_map
 from tinydsm.config import ExperimentConfig, RobotConfig
 from tinydsm.link.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
-from tinydsm.link.log import LogLine, LogLineError, parse_line
+from tinydsm.link.log import STORE_LINES, LogLine, LogLineError, parse_line
 from tinydsm.link.pwm import duty_level
 from tinydsm.replay import ReplayError, ReplayIO
 from tinydsm.sas import PosePacket
@@ -90,8 +91,11 @@ class Hil:
 
     def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, elf: str | Path, *,
                  bootrom: bytes | None = None, entry: str = "boot2", faults: LinkFaults | None = None,
-                 rate_hz: int = DEFAULT_RATE_HZ, sides: tuple[str, ...] = ()) -> None:
+                 rate_hz: int = DEFAULT_RATE_HZ, sides: tuple[str, ...] = (), restore: bytes | None = None) -> None:
         """``sides``: "C++" and/or "Cortex-M0+" (tinydsm.verify.HOST, TARGET) to compare too.
+        ``restore``: an image to boot from: written as a snapshot into a blank store
+        (tinydsm.persist), whose bytes are pre-loaded into the emulated flash; the model is
+        the agent the same store boots, and the firmware's store line must be the model's.
         Raises HilError for an ELF without ``dsm_image`` or ``link_frames`` or with an image
         of another size, BridgeError when the emulator cannot start."""
         self.robot, self.experiment = robot, experiment
@@ -109,17 +113,25 @@ class Hil:
         if frames[1] != FRAME_STATE_BYTES:
             raise HilError("--firmware", str(elf), f"has a {frames[1]}-byte link_frames, not {FRAME_STATE_BYTES}")
         self._image_at, self._frames_at = image[0], frames[0]
+        self.entry = entry
         pins = robot.pins
+        if restore is not None and sides:
+            raise HilError("--sides", list(sides), "compares fresh agents: not with a restored snapshot")
+        store, self.agent = _store(robot, experiment.seed, restore)
+        self.store_want = store.boot().line  # what the firmware's store must say at boot
+        geo = store.geo
+        preload = ((rp2040.FLASH_BASE + geo.offset, store.flash.read(geo.offset, geo.store_bytes)),) if restore else ()
         self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, bootrom=bootrom,
-                             entry=entry, watch=(frames[0] + _OFFSETS["frames_ok"], frames[0], FRAME_STATE_BYTES))
+                             entry=entry, watch=(frames[0] + _OFFSETS["frames_ok"], frames[0], FRAME_STATE_BYTES),
+                             preload=preload)
         self.gap_ns = byte_ns(pins.baud)
         self.camera = SimCamera(robot, experiment, rate_hz)
         self.faults = faults or LinkFaults()
-        self.agent = Agent(robot, experiment.seed)
         self.others = _other_sides(robot, experiment.seed, sides)
         self.now_ns = 0
         self.pwm_top = 0
         self.boot: LogLine | None = None
+        self.store_line: LogLine | None = None  #: the firmware's "restored ..." or "clean start: ..."
         self.budget_text = ""
         self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
                        "rx_dropped": 0, "reversed_tails": 0}
@@ -161,7 +173,7 @@ class Hil:
 
         want = budget_line(self.robot)
         deadline = 2_000_000_000
-        while self.boot is None:
+        while self.boot is None or (self.store_line is None and self.entry == "boot2"):
             if self.now_ns >= deadline:
                 raise HilError("--firmware", str(self.elf), "printed no budget and boot line within 2 s emulated "
                                                             "(is its [firmware] log the link?)")
@@ -179,8 +191,17 @@ class Hil:
                 elif line.tag == "boot":
                     self.boot = line
                     self.pwm_top = line["pwm_top"]
+                elif line.tag in STORE_LINES:
+                    self.store_line = line
         if not self.budget_text:
             raise HilError("--firmware", str(self.elf), "printed no budget line before its boot line")
+        if self.store_line is not None:
+            said = f"{self.store_line.tag}: {self.store_line.text}"
+            text = (f"restored generation {self.store_line['generation']} from slot {self.store_line.text}"
+                    if self.store_line.tag == "restored" else f"clean start: {self.store_line.text}")
+            if text != self.store_want:
+                raise HilError("--firmware", str(self.elf), f"booted its store to {text!r}; the model's store "
+                                                            f"says {self.store_want!r} ({said})")
 
     # -- the camera -------------------------------------------------------------------------
 
@@ -388,6 +409,22 @@ class Hil:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _store(robot: RobotConfig, seed: int, image: bytes | None):
+    """A model store (tinydsm.persist) holding ``image`` as its one snapshot (blank without
+    one), and the agent its boot gives: ``image``'s, or a fresh one of ``seed``."""
+    from tinydsm.persist import Flash, Store, robot_geometry
+    from tinydsm.power_cuts import accepts_image
+
+    fresh = Agent(robot, seed)
+    store = Store(Flash(), robot_geometry(robot, len(fresh.memory.sram)), fresh.state.get("plan_hash"),
+                  lambda img: accepts_image(robot, img))
+    store.boot()
+    if image is not None:
+        store.save(image)
+    boot = store.boot()
+    return store, (fresh if boot.image is None else Agent.from_image(robot, boot.image))
 
 
 def _other_sides(robot: RobotConfig, seed: int, sides: tuple[str, ...]) -> list[tuple[str, object]]:

@@ -190,3 +190,30 @@ def test_the_pico_sdk_firmware_develops_image_for_image_with_the_model():
         steps = list(h.steps())
         assert h.divergence is None, h.divergence.line()
         assert len(steps) >= 15 and h.boot["clk_sys_hz"] == 125_000_000
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
+def test_the_pico_sdk_firmware_restores_a_preloaded_snapshot_and_decides_as_the_restored_model():
+    """rp2040js drops the firmware's flash writes, so the restore is shown the other way round:
+    a snapshot of a developed image is pre-loaded into the emulated flash; the firmware's boot
+    says it restored it, and its steps after are the model's restored from the same image."""
+    from emulator.hil.sdk_build import build
+    from tinydsm.development import Development
+
+    dev = Development(ROBOT, ExperimentConfig(minutes=1.0, seed=3))
+    rows = list(dev.rows())
+    image = bytes(dev.agent.memory.sram)
+    exp = ExperimentConfig(minutes=0.5, seed=1)
+    rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])
+    with Hil(ROBOT, exp, build(ROBOT, 1), bootrom=rom, entry="boot2", restore=image) as h:
+        steps = list(h.steps())  # boots first: its store line must be the model store's
+        assert h.store_want == "restored generation 1 from slot A"
+        assert (h.store_line.tag, h.store_line["generation"], h.store_line.text) == ("restored", 1, "A")
+        assert h.divergence is None, h.divergence.line()
+        done = [s for s in steps if s.result is not None]
+        assert done and done[0].result.step == rows[-1]["step"] + 1  # it went on from the snapshot's step
+    with Hil(ROBOT, exp, build(ROBOT, 1), bootrom=rom, entry="boot2") as h:  # a blank store
+        h.start()
+        assert (h.store_line.tag, h.store_line.text) == ("clean", "no snapshot in flash")
