@@ -33,6 +33,7 @@ from tinydsm.agent import Agent
 from tinydsm.config import (DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, WEAR_GOAL_YEARS, ExperimentConfig,
                             load_robot)
 from tinydsm.development import Development
+from tinydsm.link.frame import FRAME_BYTES  # a pose frame on the link, its delimiters included
 from tinydsm.persist import PAGE, SECTOR, robot_geometry
 from tinydsm.power_cuts import PowerCutRun, completed_ms
 
@@ -40,8 +41,6 @@ from tinydsm.power_cuts import PowerCutRun, completed_ms
 ERASE_MS, PROGRAM_MS = 45.0, 0.4
 #: RP2040 datasheet 4.2: the UART's RX FIFO is 32 entries deep.
 UART_FIFO_BYTES = 32
-#: A pose frame on the link: sync, length, 16-byte payload, CRC-16.
-FRAME_BYTES = 20
 
 
 def store_costs(robot) -> dict:
