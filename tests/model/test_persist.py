@@ -295,5 +295,9 @@ def test_cli_power_cuts(tmp_path, capsys):
     report = json.loads((tmp_path / "o" / "power_cuts.json").read_text())
     assert len(report["cuts"]) == 2
     assert report["minutes"] == 2 and 0 <= report["overtime_min"] <= report["overtime_cap_min"]
+    # the run went on until E = 5 (seed 3 has not learned every skill in 2 min), and says so
+    assert report["overtime_min"] > 0 and "past its 2 min, until every cut was made and E = 5" in out
+    trace = (tmp_path / "o" / "trace.jsonl").read_text().splitlines()
+    assert json.loads(trace[-1])["E"] == 5
     assert main(["run", "--power-cuts", "-1", "--out", str(tmp_path / "p")]) == 2
     assert "--power-cuts = -1" in capsys.readouterr().err

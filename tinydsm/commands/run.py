@@ -76,7 +76,9 @@ def run(args: argparse.Namespace) -> int:
     with output_folder(args.out) as stage:
         with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
             try:
-                rows = list(dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)))
+                tick = lambda t: bar.update(min(t / 60_000, experiment.minutes) - bar.n)  # noqa: E731
+                # with power cuts the run may go on past its minutes (PowerCutRun.rows)
+                rows = cuts.rows(on_step=tick) if cuts else list(dev.rows(on_step=tick))
             except RuntimeError as exc:  # the image passed both checks: a runtime refusal is still its fault
                 from ..native import NativeError  # with the runtime, which --agent native has loaded
 
@@ -85,7 +87,9 @@ def run(args: argparse.Namespace) -> int:
                 raise ImageError("--resume", args.resume, f"the runtime refused a step on it: {exc}") from None
         write_jsonl(stage / "trace.jsonl", rows)
         (stage / "image.bin").write_bytes(bytes(dev.agent.memory.sram))
-        summary = summarise(robot, rows, seed=experiment.seed, minutes=experiment.minutes,
+        # the minutes run: past the experiment's when power cuts were still due (PowerCutRun)
+        minutes = experiment.minutes if cuts is None else max(experiment.minutes, round(cuts.end_ms / 60_000, 2))
+        summary = summarise(robot, rows, seed=experiment.seed, minutes=minutes,
                             health=experiment.health)
         write_json(stage / "summary.json", summary.to_json())
         if cuts is not None:
