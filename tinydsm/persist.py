@@ -217,7 +217,8 @@ def geometry(offset: int, store_bytes: int, image_bytes: int) -> StoreGeometry:
     groups = store_bytes // group
     if groups < 2:
         raise ValueError(f"{store_bytes // SECTOR} sectors hold {groups} erase group of {group // SECTOR} "
-                         f"sectors; a {record}-byte snapshot needs two")
+                         f"sectors; a {record}-byte snapshot needs two: set [persist] sectors = "
+                         f"{2 * group // SECTOR} or more")
     return StoreGeometry(offset=offset, image_bytes=image_bytes, record_bytes=record, slot_bytes=slot,
                          group_bytes=group, per_group=group // slot, groups=groups)
 
