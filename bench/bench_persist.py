@@ -173,9 +173,9 @@ def main() -> None:
           f"{ln['fifo_bytes']} B FIFO holds {ln['frames_fifo_holds']} frame ({ln['fifo_ms']:.2f} ms); "
           f"{ln['bytes_arriving_in_erase_window']} B can arrive during an erase")
     for r in pc["runs"]:
+        at = lambda v: "n/a" if v is None else f"{v:.2f}"  # noqa: E731
         print(f"power cuts, seed {r['seed']:2d}: {r['cuts']} cuts in {r['writes']} writes, {r['steps_lost']:3d} steps "
-              f"lost, E = 5 at {r['with_cuts_min'] if r['with_cuts_min'] is None else round(r['with_cuts_min'], 2)} "
-              f"min (uninterrupted {r['uninterrupted_min'] if r['uninterrupted_min'] is None else round(r['uninterrupted_min'], 2)} min), "
+              f"lost, E = 5 at {at(r['with_cuts_min'])} min (uninterrupted {at(r['uninterrupted_min'])} min), "
               f"{r['overtime_min']:.2f} min past the 15 min")
     med, mean = pc["delay_min_median"], pc["delay_min_mean"]
     fmt = lambda v: "n/a" if v is None else f"{v:+.2f}"  # noqa: E731

@@ -74,7 +74,8 @@ class PowerCutRun:
     saved: int = 0  #: snapshot writes completed
 
     def __post_init__(self) -> None:
-        cap = min(self.experiment.minutes + OVERTIME_MINUTES, MAX_MINUTES)
+        # with no cut asked, the run is the experiment's (the wear figures' uninterrupted hour)
+        cap = min(self.experiment.minutes + OVERTIME_MINUTES, MAX_MINUTES) if self.cuts else self.experiment.minutes
         self.dev = Development(self.robot, replace(self.experiment, minutes=cap), self.agent)
         self.end_ms = 0  #: world time of the last step run (past the minutes when cuts or E were due)
         image = bytes(self.dev.agent.memory.sram)

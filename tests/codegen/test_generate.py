@@ -69,7 +69,8 @@ def test_the_cmake_project_uses_the_sdk_by_reference(project):
                      cmake)
     assert cmake.index("set(PICO_BOARD pico)") < cmake.index('include("${PICO_SDK_PATH}/external/pico_sdk_import.cmake")')
     assert "add_library(tinydsm_core STATIC" in cmake and "pico_add_extra_outputs(millirobot_firmware)" in cmake
-    assert re.search(r"target_link_libraries\(millirobot_firmware tinydsm_core .*pico_stdlib hardware_pwm hardware_uart\)",
+    assert re.search(r"target_link_libraries\(millirobot_firmware tinydsm_core .*pico_stdlib hardware_pwm hardware_uart "
+                     r"hardware_flash pico_flash\)",
                      cmake)
     listed = set(re.findall(r"^\s+(runtime/\S+\.cpp)$", cmake, re.M))
     assert listed == {p for p in tree(project) if p.startswith("runtime/") and p.endswith(".cpp")}

@@ -88,8 +88,10 @@ CALLS = {1: "dsm_init", 2: "dsm_step", 3: "pwm_setup",  # 3: [firmware] pwm_hz o
 #: The store's boot line by tag: its printf format (the firmware's) and its pattern. The
 #: restored line names the generation and the slot (persist.StoreGeometry.slot_name), the
 #: clean one the reason (persist.BOOT_REASONS).
-STORE_LINES = {"restored": ("restored generation %lu from slot %s\n", re.compile(r"restored generation (\d{1,10}) from slot (\w+)")),
-               "clean": ("clean start: %s\n", re.compile(r"clean start: (.+)"))}
+STORE_LINES = {
+    "restored": ("restored generation %lu from slot %s\n", re.compile(r"restored generation (\d{1,10}) from slot (\w+)")),
+    "clean": ("clean start: %s\n", re.compile(r"clean start: (.+)")),
+}
 
 
 def render_restored(generation: int, slot: str) -> str:
