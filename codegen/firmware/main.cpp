@@ -123,7 +123,7 @@ uint8_t execute(void*, const dsm_motor* cmd) {
 }
 
 // A runtime call failed for good: motors off, the error line, no more resets; sleep.
-[[noreturn]] void halt(uint32_t call, uint8_t code) {
+[[noreturn]] void halt(uint32_t call, uint32_t code) {
     fw::motors_stop();
     fw::log_error(step_now, call, code);
     watchdog_disable();
@@ -156,7 +156,7 @@ int main() {
     }
     // the store must lie past the firmware: the linker knows where the firmware ends
     if (!fw::store_clear_of_firmware()) {
-        halt(fw::CALL_STORE_CHECK, static_cast<uint8_t>(fw::firmware_end() >> 10));
+        halt(fw::CALL_STORE_CHECK, fw::firmware_end() >> 10);
     }
     rc = fw::store_boot(dsm_image, sizeof dsm_image, &store);
     if (rc != 0) {

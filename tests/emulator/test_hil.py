@@ -217,3 +217,33 @@ def test_the_pico_sdk_firmware_restores_a_preloaded_snapshot_and_decides_as_the_
     with Hil(ROBOT, exp, build(ROBOT, 1), bootrom=rom, entry="boot2") as h:  # a blank store
         h.start()
         assert (h.store_line.tag, h.store_line.text) == ("clean", "no snapshot in flash")
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
+def test_a_store_that_overlaps_the_firmware_is_refused_at_boot():
+    """[persist] offset inside the firmware's own flash: the boot halts with its error line
+    (call 4, code: where the firmware ends, in KiB) before any erase."""
+    import dataclasses
+
+    from emulator.hil.sdk_build import build, hil_robot
+    from tinydsm.config import PersistConfig
+    from tinydsm.link import log
+
+    robot = dataclasses.replace(ROBOT, persist=PersistConfig(offset=0x8000, sectors=4, every_steps=20))
+    elf = build(robot, 1)
+    from elftools.elf.elffile import ELFFile
+
+    with open(elf, "rb") as fh:
+        end = ELFFile(fh).get_section_by_name(".symtab").get_symbol_by_name("__flash_binary_end")[0]["st_value"]
+    end -= 0x1000_0000  # XIP_BASE: a flash offset
+    assert end > robot.persist.offset
+    pins = hil_robot(robot).pins
+    with bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart,
+                       bootrom=bridge.load_bootrom(os.environ["RP2040_BOOTROM"]), entry="boot2") as b:
+        text = b.run(500_000_000, stop=()).tx.decode()
+    lines = [log.parse_line(t) for t in text.splitlines()]
+    errors = [ln for ln in lines if ln is not None and ln.tag == "error"]
+    assert [(e["call"], e["code"]) for e in errors] == [(4, end >> 10)]
+    assert not any(ln is not None and ln.tag in log.STORE_LINES for ln in lines)
