@@ -10,7 +10,7 @@ from ..development import Development, has_masterable_skills
 from ..errors import ImageError, UsageError
 from ..fixed import q16_to_float
 from ..plots import plot_development
-from ..power_cuts import MAX_POWER_CUTS, PowerCutRun, format_cuts
+from ..power_cuts import MAX_POWER_CUTS, OVERTIME_MINUTES, PowerCutRun, format_cuts
 from ..summary import format_summary, summarise
 from .common import (
     add_agent,
@@ -50,7 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="snapshot the image into a simulated flash ([persist]) and cut the power N times "
                         "during random snapshot writes, drawn from the seed; reports what each cut cost. The run "
                         "goes past its minutes until all N cuts are made and every skill is learned, at most "
-                        "60 min more (default: 0, no snapshots)")
+                        f"{OVERTIME_MINUTES:g} min more (default: 0, no snapshots)")
     add_out(p, "out/run")
 
 
