@@ -105,8 +105,9 @@ def driven_actuators(robot: RobotConfig) -> tuple[tuple[tuple[str, MotorPins], .
     return tuple((m, pins[m]) for m in motors), left_out
 
 
-def firmware_context(robot: RobotConfig) -> dict[str, object]:
-    """The variables of the pico/ templates. O(plan).
+def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, object]:
+    """The variables of the pico/ templates; ``seed`` the DSM's (default the experiments'
+    default seed, as ``tinydsm run``). O(plan).
 
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
     drive (driven_actuators), BudgetError for a plan over budget.
@@ -128,7 +129,7 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
         "board": pins.board, "uart": pins.uart, "uart_tx": pins.uart_tx, "uart_rx": pins.uart_rx,
         "baud": pins.baud, "motors": [{"name": n, "pwm": m.pwm, "dir": m.dir} for n, m in motors],
         "left_out": [{"name": n, "type": t} for n, t in left_out],
-        "seed": ExperimentConfig().seed, "image_bytes": report.total_bytes, "modules": modules,
+        "seed": ExperimentConfig().seed if seed is None else seed, "image_bytes": report.total_bytes, "modules": modules,
         "unallocated_bytes": report.unallocated_bytes, "budget_bytes": report.budget_bytes,
         "policy": report.policy, "budget_line": budget_line(robot),
         "pwm_hz": fw.pwm_hz, "pwm_clock_hz": _DEFAULT_CLK_SYS_HZ, "pwm_top": top, "pwm_div": div,
@@ -142,12 +143,12 @@ def firmware_context(robot: RobotConfig) -> dict[str, object]:
     }
 
 
-def render_project(robot: RobotConfig) -> dict[str, bytes]:
+def render_project(robot: RobotConfig, seed: int | None = None) -> dict[str, bytes]:
     """Every file of the project by path (POSIX, relative), in a stable order. O(plan + runtime).
 
     Raises what firmware_context raises; renders everything before anything is written.
     """
-    context = firmware_context(robot)
+    context = firmware_context(robot, seed)
     files = {path: render(f"pico/{template}", context).encode() for template, path in PROJECT_TEMPLATES.items()}
     files |= {f"generated/{n}": text.encode() for n, text in render_all(robot).items()}
     files |= firmware_files()
