@@ -18,9 +18,11 @@ it. Conventions (docs/link.md):
   squares (Kabsch). This uses the plane the floor gives instead of the marker's own,
   much noisier, depth and tilt.
 
-A frame without the robot marker, or, in world-marker mode, before the world marker has
-been seen, is lost: no pose. The world marker's pose is averaged over the first
-``world_frames`` frames that show it, then fixed (the camera is fixed above the arena).
+A frame without the robot marker is lost: no pose. So is every frame until the world frame
+is fixed: the world marker's pose (or the robot's first pose) is averaged over the first
+``world_frames`` frames that show it, then fixed, as the camera is fixed above the arena
+and the robot rests until its first frame arrives. An unknown marker height is then
+measured the same way: the median of the robot marker's PnP height over as many frames.
 """
 
 from __future__ import annotations
@@ -235,8 +237,9 @@ class ArucoTracker:
                 return None
             r, t = self._pnp(robot, self._robot_square)  # first pose: its frame, moved to origin
             off = np.array([s.origin[0], s.origin[1], 0.0])
-            self._world = (r, t - r @ off)
             self._height = 0.0
+            if not self._fix_world(r, t - r @ off):
+                return None
         if self._height is None:
             r, t = self._pnp(robot, self._robot_square)
             rw, tw = self._world

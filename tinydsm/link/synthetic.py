@@ -104,7 +104,7 @@ def charuco_plane(board, r: np.ndarray, t: np.ndarray, px_per_mm: float = 8.0) -
     (OpenCV's board frame: x right, y down the printed board, z into it)."""
     cv2 = require_cv2()
     cols, rows = board.getChessboardSize()
-    sq = board.getSquareLength() * 1000 if board.getSquareLength() < 1 else board.getSquareLength()
+    sq = board.getSquareLength()  # mm, as tinydsm.link.calibrate makes boards
     w, h = round(cols * sq * px_per_mm), round(rows * sq * px_per_mm)
     tex = board.generateImage((w, h), marginSize=0, borderBits=1)
     s = 1.0 / px_per_mm
