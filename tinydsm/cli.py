@@ -29,6 +29,8 @@ COMMANDS = {
     "scale": "a robot config with N skills of one kind, to run what the budget claims",
     "verify": "the Python and C++ agents in lockstep: images compared after every step",
     "generate": "a Pico SDK 2.x firmware project of a robot config: HAL, pose link, DSM loop",
+    "link": "the host end of a real robot's pose link: poses to the firmware, its development back "
+            "(link calibrate: the camera)",
 }
 
 

@@ -19,7 +19,7 @@ from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
 from .sas import PosePacket
 
-__all__ = ["Development", "develop", "has_masterable_skills", "Row"]
+__all__ = ["Development", "develop", "has_masterable_skills", "Row", "step_row"]
 
 Row = dict
 
@@ -31,6 +31,55 @@ def has_masterable_skills(robot: RobotConfig) -> bool:
 
 def _pose(p: PosePacket) -> list[float]:
     return [q16_to_float(p.x), q16_to_float(p.y), q16_to_float(p.psi)]
+
+
+def step_row(agent: Agent, res: StepResult, tracker: SelectionTracker, thresholds: list[float], *,
+             t_ms: int, t_end_ms: int, true_pose: list[float] | None, payload_g: float | None,
+             events: list[str]) -> Row:
+    """The trace row of the step ``res`` that ``agent`` just made: what ``tinydsm run`` writes,
+    and ``tinydsm link`` for a real robot (whose true pose and payload are unknown: None).
+    ``events``: the step's (``res.events``) and the caller's (payload changes, resets)."""
+    names = agent.kg.names
+    pool = agent.kg.members(res.pool)
+    n_max, h = tracker.record(res.step, res.selected, pool)
+    fit = [q16_to_float(agent.fitness_of(i)) for i in range(agent.kg.n)]
+    per_skill = {}
+    for i in pool:
+        slot = agent.slots[i]
+        assert slot is not None
+        sc = slot.sched
+        per_skill[names[i]] = {
+            "n": q16_to_float(sc.get("novelty")), "p": q16_to_float(sc.get("progress")),
+            "d": q16_to_float(sc.get("difficulty")), "m": q16_to_float(sc.get("motivation")),
+            "f": fit[i],
+        }
+    return {
+        "step": res.step,
+        "t_ms": t_ms,
+        "t_end_ms": t_end_ms,
+        "selected": names[res.selected],
+        "learning": res.learning,
+        "accepted": res.accepted,
+        "f_new": q16_to_float(res.f_new),
+        "pool": [names[i] for i in pool],
+        "skills": per_skill,
+        "E": experience(fit, thresholds, pool),
+        "f_mean": mean_fitness(fit),
+        "N_max": n_max,
+        "H": h,
+        "command": [[[q16_to_float(c.force), c.tau_ms] for c in a] for a in res.actions],
+        "pose_start": _pose(res.start),
+        "pose_end": _pose(res.end),
+        "true_pose": true_pose,
+        "payload_g": payload_g,
+        "mem_in_use": agent.memory.in_use_bytes(),
+        "events": events,
+        # the step's interactions in integers, enough to replay it without the world
+        "packets": [packet(p) for p in res.poses],
+        "motor": action_ints(res.actions),
+        "rng": list(agent.rng.state_words()),
+        "image": image_digest(agent.memory.sram),
+    }
 
 
 class Development:
@@ -61,7 +110,6 @@ class Development:
         """
         agent, world, robot, experiment = self.agent, self.world, self.robot, self.experiment
         tracker = SelectionTracker(agent.kg.n, experiment.health)
-        names = agent.kg.names
         thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
         pending = list(experiment.events)
         while world.time_ms < experiment.duration_ms:
@@ -75,46 +123,8 @@ class Development:
             events.extend(res.events)
             if world.reset_if_near_wall():
                 events.append("reset")
-            pool = agent.kg.members(res.pool)
-            n_max, h = tracker.record(res.step, res.selected, pool)
-            fit = [q16_to_float(agent.fitness_of(i)) for i in range(agent.kg.n)]
-            per_skill = {}
-            for i in pool:
-                slot = agent.slots[i]
-                assert slot is not None
-                sc = slot.sched
-                per_skill[names[i]] = {
-                    "n": q16_to_float(sc.get("novelty")), "p": q16_to_float(sc.get("progress")),
-                    "d": q16_to_float(sc.get("difficulty")), "m": q16_to_float(sc.get("motivation")),
-                    "f": fit[i],
-                }
-            yield {
-                "step": res.step,
-                "t_ms": t0,
-                "t_end_ms": world.time_ms,
-                "selected": names[res.selected],
-                "learning": res.learning,
-                "accepted": res.accepted,
-                "f_new": q16_to_float(res.f_new),
-                "pool": [names[i] for i in pool],
-                "skills": per_skill,
-                "E": experience(fit, thresholds, pool),
-                "f_mean": mean_fitness(fit),
-                "N_max": n_max,
-                "H": h,
-                "command": [[[q16_to_float(c.force), c.tau_ms] for c in a] for a in res.actions],
-                "pose_start": _pose(res.start),
-                "pose_end": _pose(res.end),
-                "true_pose": list(world.true_pose()),
-                "payload_g": world.payload_g,
-                "mem_in_use": agent.memory.in_use_bytes(),
-                "events": events,
-                # the step's interactions in integers, enough to replay it without the world
-                "packets": [packet(p) for p in res.poses],
-                "motor": action_ints(res.actions),
-                "rng": list(agent.rng.state_words()),
-                "image": image_digest(agent.memory.sram),
-            }
+            yield step_row(agent, res, tracker, thresholds, t_ms=t0, t_end_ms=world.time_ms,
+                           true_pose=list(world.true_pose()), payload_g=world.payload_g, events=events)
             if on_step is not None:
                 on_step(world.time_ms)
 

@@ -35,9 +35,8 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import UsageError
-from ..sas import Action
 from .calibration import CameraCalibration
-from .sources import Reading, pose_packet
+from .sources import PoseSource, Reading, pose_packet
 
 __all__ = ["require_cv2", "MarkerSetup", "ArucoTracker", "ArucoSource", "INSTALL_HINT"]
 
@@ -256,11 +255,12 @@ class ArucoTracker:
         return self._height
 
 
-class ArucoSource:
+class ArucoSource(PoseSource):
     """A camera (``cv2.VideoCapture(index)``) and an ArucoTracker: one reading per frame, at
     the camera's own rate; a frame without a pose is lost."""
 
     name = "aruco"
+    live = True
 
     def __init__(self, camera: int, calibration: CameraCalibration, setup: MarkerSetup = MarkerSetup(),
                  capture=None) -> None:
@@ -294,9 +294,6 @@ class ArucoSource:
             ok, frame = self._cap.read()
             if not ok or frame is None:
                 return  # the camera stopped: the link reports it
-
-    def execute(self, action: Action) -> None:
-        pass
 
     def close(self) -> None:
         self._cap.release()

@@ -18,7 +18,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Protocol
+from typing import Iterator
 
 from ..errors import UsageError
 from ..fixed import q16_from_float, q16_wrap_deg
@@ -42,17 +42,42 @@ class Reading:
     packet: PosePacket | None  #: in the pose domain; None: no pose this frame
 
 
-class PoseSource(Protocol):
-    """What the link needs from a source. ``readings()`` yields until the source ends (a
-    replay's last row) or forever (a camera), each reading as soon as it exists; a live
-    source paces itself, a replay leaves the pacing to the link. ``execute`` hands the
-    source the motor command the firmware reports (only ``sim`` moves a robot with it)."""
+class PoseSource:
+    """What the link needs from a source, with the defaults of a source that only gives poses.
 
-    name: str
+    ``readings()`` yields until the source ends (a replay's last row) or forever (a camera).
+    A ``live`` source (a camera) paces itself and its readings go stale: the link reads it
+    all the time and sends only a reading taken after the firmware asked. Any other source
+    is read when a frame is due. The rest serve ``sim``, whose world the firmware drives:
+    ``execute`` gets each motor command the firmware reports, ``end_step`` is called after
+    each step (True: the robot was put back, an event of the trace), ``clock_ms`` is the
+    source's own time (None: the link's wall clock), ``true_pose`` and ``payload_g`` what
+    the trace records of them (None: unknown, as for a real robot).
+    """
 
-    def readings(self) -> Iterator[Reading]: ...
-    def execute(self, action: Action) -> None: ...
-    def close(self) -> None: ...
+    name = "source"
+    live = False
+
+    def readings(self) -> Iterator[Reading]:
+        raise NotImplementedError
+
+    def execute(self, action: Action) -> None:
+        pass
+
+    def end_step(self) -> bool:
+        return False
+
+    def clock_ms(self) -> int | None:
+        return None
+
+    def true_pose(self) -> list[float] | None:
+        return None
+
+    def payload_g(self) -> float | None:
+        return None
+
+    def close(self) -> None:
+        pass
 
 
 def pose_packet(x_mm: float, y_mm: float, psi_deg: float, seq: int) -> PosePacket | None:
@@ -187,7 +212,7 @@ def _lines(path: Path) -> Iterator[str]:
             raise UsageError("--file", str(path), "is not a text file") from None
 
 
-class ReplaySource:
+class ReplaySource(PoseSource):
     """The readings of a file, in order, as fast as they are asked for (the link paces them).
 
     A ``.jsonl`` file is a trace (``read_trace``), anything else a CSV (``read_csv``). The
@@ -210,9 +235,3 @@ class ReplaySource:
 
     def readings(self) -> Iterator[Reading]:
         yield from self._readings
-
-    def execute(self, action: Action) -> None:  # a recording does not move
-        pass
-
-    def close(self) -> None:
-        pass

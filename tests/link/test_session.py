@@ -1,0 +1,77 @@
+"""The link session against a fake firmware on a pseudo-terminal (tests/link/fake_firmware.py)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import serial
+
+from tinydsm.config import ExperimentConfig, load_robot
+from tinydsm.development import Development
+from tinydsm.link.session import LinkError, LinkSession, LinkSettings, FirmwareSilent
+from tinydsm.link.sim import SimSource
+
+from .fake_firmware import FakeFirmware
+
+FAST = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, rate_hz=0.0, boot_s=5.0, quiet_s=5.0)
+
+
+def _port(path):
+    return serial.Serial(path, 115200, timeout=0.02)
+
+
+def test_the_sim_source_through_the_link_develops_as_tinydsm_run_does():
+    """The fake firmware is the model itself, so what the link records of it must be what
+    tinydsm run records of the same seed: row for row, every field, world and all."""
+    robot = load_robot(None)
+    minutes = 1.0
+    with FakeFirmware(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, SimSource(robot, 1), settings=FAST)
+        rows: list = []
+        assert session.run(minutes, lambda row, s: rows.append(row)) == "time"
+        port.close()
+    want = list(Development(robot, ExperimentConfig(minutes=minutes, seed=1)).rows())
+    assert len(rows) == len(want) > 10
+    assert [json.dumps(r, sort_keys=True) for r in rows] == [json.dumps(r, sort_keys=True) for r in want]
+    assert session.counts.frames_sent == session.counts.frames_accepted == sum(len(r["packets"]) for r in rows)
+
+
+def test_a_firmware_of_another_config_is_refused_with_one_line():
+    robot = load_robot(None)
+    with FakeFirmware(robot, budget="tinydsm other: DSM image 1 B = Agent 1 (budget 2 B, policy compact)") as fw:
+        port = _port(fw.path)
+        with pytest.raises(LinkError, match="another config: its budget line 'tinydsm other"):
+            LinkSession(robot, port, SimSource(robot, 1), settings=FAST).wait_for_boot()
+        port.close()
+
+
+def test_a_firmware_already_running_is_told_to_reset():
+    robot = load_robot(None)
+    with FakeFirmware(robot, started=True, link_timeout_ms=200) as fw:
+        port = _port(fw.path)
+        with pytest.raises(LinkError, match="already running .* reset the board"):
+            LinkSession(robot, port, SimSource(robot, 1), settings=FAST).wait_for_boot()
+        port.close()
+
+
+def test_no_firmware_line_names_the_baud():
+    robot = load_robot(None)
+    with FakeFirmware(robot, started=True, max_steps=0, noise=bytes(range(128, 256)) * 4) as fw:
+        port = _port(fw.path)
+        settings = LinkSettings(boot_s=1.0)
+        with pytest.raises(LinkError, match="no budget line .* is --baud its baud"):
+            LinkSession(robot, port, SimSource(robot, 1), settings=settings).wait_for_boot()
+        port.close()
+
+
+def test_a_firmware_that_stops_answering_is_reported_with_its_last_step():
+    robot = load_robot(None)
+    with FakeFirmware(robot, silent_after=3) as fw:
+        port = _port(fw.path)
+        settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, rate_hz=0.0, quiet_s=0.5)
+        session = LinkSession(robot, port, SimSource(robot, 1), settings=settings)
+        with pytest.raises(FirmwareSilent, match="after step 2"):
+            session.run(15, lambda row, s: None)
+        port.close()

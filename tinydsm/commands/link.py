@@ -1,0 +1,232 @@
+"""``tinydsm link``: the host end of a real robot's pose link; ``tinydsm link calibrate``: the camera.
+
+``link`` sends the generated firmware pose frames from a source (an ArUco camera, a
+replayed file, or the simulated world), follows its log with the model in lockstep
+(tinydsm.link.session), and writes what ``tinydsm run`` writes: trace.jsonl, summary.json
+and development.png, staged and moved into --out only at the end (Ctrl-C leaves --out as
+it was). ``link calibrate`` writes the camera's calibration file from a ChArUco board.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..config import MAX_MINUTES
+from ..errors import UsageError
+from ..fixed import q16_to_float
+from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
+
+__all__ = ["add_arguments", "run"]
+
+DEFAULT_OUT = "out/link"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    p.add_argument("--port", metavar="PORT", help="the serial port of the pose link: the radio or USB-serial adapter "
+                                                  "wired to the firmware's link UART (e.g. /dev/ttyUSB0)")
+    p.add_argument("--log-port", metavar="PORT", help="where the firmware's log arrives, when not on --port: the "
+                                                      "board's USB port (/dev/ttyACM0) with [firmware] log = \"usb\"")
+    p.add_argument("--baud", type=int, metavar="B", help="the link's baud (default: the config's [pins] baud)")
+    p.add_argument("--source", metavar="aruco|replay|sim", help="where the poses come from: a camera (needs the "
+                   "[camera] extra), a trace.jsonl or CSV (--file), or the simulated world the firmware drives")
+    p.add_argument("--camera", type=int, default=0, metavar="N", help="aruco: the camera's index (default 0)")
+    p.add_argument("--calibration", metavar="F", help="aruco: the calibration file (tinydsm link calibrate)")
+    p.add_argument("--file", metavar="F", help="replay: a trace.jsonl of tinydsm run, or a CSV of t, x, y, psi "
+                                               "(s, mm, mm, deg)")
+    p.add_argument("--rate", type=float, default=30.0, metavar="HZ",
+                   help="replay and sim: frames per second (default 30, a camera's; 0: as fast as the link goes)")
+    p.add_argument("--minutes", type=float, default=15.0, metavar="M",
+                   help=f"how long to develop, at most {MAX_MINUTES:g} (default 15; sim: simulated minutes)")
+    p.add_argument("--seed", type=int, default=1, metavar="N",
+                   help="the firmware's DSM seed (the generated firmware's is 1) and the sim world's")
+    p.add_argument("--settle-ms", type=int, default=150, metavar="MS",
+                   help="after an action's tau, wait this long before sending its pose (default 150)")
+    g = p.add_argument_group("aruco markers")
+    g.add_argument("--dictionary", default="DICT_4X4_50", metavar="NAME", help="cv2.aruco dictionary (default DICT_4X4_50)")
+    g.add_argument("--marker-id", type=int, default=0, metavar="ID", help="the robot's marker (default 0)")
+    g.add_argument("--marker-mm", type=float, default=25.0, metavar="MM", help="its black square's side (default 25)")
+    g.add_argument("--marker-height-mm", type=float, metavar="MM",
+                   help="its height over the world marker's plane (default: measured over the first frames)")
+    g.add_argument("--world-marker-id", type=int, metavar="ID",
+                   help="a marker flat on the floor that fixes the arena frame (default: none, the first pose does)")
+    g.add_argument("--world-marker-mm", type=float, default=120.0, metavar="MM", help="its side (default 120)")
+    g.add_argument("--world-marker-at", default="0,0,0", metavar="X,Y,PSI",
+                   help="where the world marker lies in the arena, mm, mm, deg (default 0,0,0)")
+    add_out(p, DEFAULT_OUT)
+    sub = p.add_subparsers(dest="link_action", metavar="calibrate", parser_class=type(p))
+    c = sub.add_parser("calibrate", help="calibrate the camera from a ChArUco board: the file --calibration reads",
+                       description="calibrate the camera from a ChArUco board: the file --calibration reads")
+    c.add_argument("--camera", type=int, default=0, metavar="N", help="the camera's index (default 0)")
+    c.add_argument("--images", metavar="DIR", help="calibrate from these images of the board instead of a camera")
+    c.add_argument("--views", type=int, default=20, metavar="N", help="views of the board to take (default 20)")
+    c.add_argument("--squares", default="7x5", metavar="CxR", help="the board's squares across x down (default 7x5)")
+    c.add_argument("--square-mm", type=float, default=30.0, metavar="MM", help="a square's side, measured (default 30)")
+    c.add_argument("--marker-mm", type=float, default=22.0, metavar="MM", help="a marker's side, measured (default 22)")
+    c.add_argument("--dictionary", default="DICT_5X5_100", metavar="NAME", help="the board's markers (default DICT_5X5_100)")
+    c.add_argument("--print-board", metavar="PNG", help="write the board to print (10 px/mm) and stop")
+    c.add_argument("-o", "--out", default="camera.json", metavar="F", help="the calibration file (default camera.json)")
+    c.set_defaults(_run=run_calibrate)
+
+
+# -- tinydsm link -------------------------------------------------------------------------------
+
+
+def _source(args: argparse.Namespace, robot):
+    from ..link.sources import SOURCES, ReplaySource
+
+    if args.source is None:
+        raise UsageError("--source", None, f"required: one of {', '.join(SOURCES)}")
+    if args.source not in SOURCES:
+        raise UsageError("--source", args.source, f"unknown source; choose one of {', '.join(SOURCES)}")
+    if args.source == "replay":
+        if args.file is None:
+            raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
+        return lambda: ReplaySource(args.file)
+    if args.source == "sim":
+        from ..link.sim import SimSource
+
+        return lambda: SimSource(robot, args.seed)
+    from ..link.aruco import ArucoSource, MarkerSetup, require_cv2
+    from ..link.calibration import CameraCalibration
+
+    require_cv2()
+    if args.calibration is None:
+        raise UsageError("--calibration", None, "required with --source aruco (tinydsm link calibrate writes it)")
+    cal = CameraCalibration.load(args.calibration)
+    try:
+        at = tuple(float(v) for v in args.world_marker_at.split(","))
+    except ValueError:
+        at = ()
+    if len(at) != 3:
+        raise UsageError("--world-marker-at", args.world_marker_at, "must be X,Y,PSI (mm, mm, deg)")
+    for name in ("marker_mm", "world_marker_mm"):
+        positive(f"--{name.replace('_', '-')}", getattr(args, name))
+    setup = MarkerSetup(dictionary=args.dictionary, robot_id=args.marker_id, robot_mm=args.marker_mm,
+                        world_id=args.world_marker_id, world_mm=args.world_marker_mm, world_pose=at,
+                        height_mm=args.marker_height_mm)
+    return lambda: ArucoSource(args.camera, cal, setup)
+
+
+def _progress_text(row: dict, counts) -> str:
+    fit = " ".join(f"{name} {s['f']:.2f}" for name, s in row["skills"].items())
+    return (f"step {row['step']} | {fit} | frames {counts.frames_accepted} accepted, {counts.frames_rejected} "
+            f"rejected, {counts.lost} lost")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.link_action is not None:  # pragma: no cover - argparse routes calibrate to run_calibrate
+        return run_calibrate(args)
+    from ..link.port import open_port
+    from ..link.session import Divergence, FirmwareSilent, LinkSession, LinkSettings
+    from ..plots import plot_development
+    from ..summary import format_summary, summarise
+
+    check_counts(args)
+    if not 0 <= args.rate <= 1000 or args.rate != args.rate:
+        raise UsageError("--rate", args.rate, "must be from 0 to 1000 frames per second")
+    if not 0 <= args.settle_ms <= 10_000:
+        raise UsageError("--settle-ms", args.settle_ms, "must be from 0 to 10000")
+    robot = robot_from(args, develops=True)
+    make_source = _source(args, robot)
+    if args.port is None:
+        raise UsageError("--port", None, "required: the serial port of the robot's pose link (e.g. /dev/ttyUSB0)")
+    baud = args.baud if args.baud is not None else robot.pins.baud
+    with output_folder(args.out) as stage:  # --out is checked before the port is opened
+        source = make_source()
+        port = open_port(args.port, baud)
+        log_port = None if args.log_port in (None, args.port) else open_port(args.log_port, baud, "--log-port")
+        settings = LinkSettings(settle_ms=args.settle_ms, rate_hz=args.rate)
+        session = LinkSession(robot, port, source, seed=args.seed, settings=settings, log_port=log_port)
+        rows: list[dict] = []
+        end, why = "time", ""
+        try:
+            with progress(args.minutes, f"link {args.port}") as bar:
+                def on_row(row: dict, s: LinkSession) -> None:
+                    rows.append(row)
+                    bar.update(row["t_end_ms"] / 60_000 - bar.n)
+                    bar.set_postfix_str(_progress_text(row, s.counts), refresh=False)
+
+                end = session.run(args.minutes, on_row)
+        except KeyboardInterrupt:
+            timeout = f" ({session.boot['link_timeout_ms']} ms)" if session.boot is not None else ""
+            print(f"tinydsm link: stopped sending; the firmware stops the motors after its link timeout{timeout}",
+                  flush=True)
+            raise
+        except (FirmwareSilent, Divergence) as exc:
+            end, why = ("silent" if isinstance(exc, FirmwareSilent) else "diverged"), str(exc)
+        finally:
+            source.close()
+            port.close()
+            if log_port is not None:
+                log_port.close()
+        if not rows:
+            raise UsageError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}")
+        write_jsonl(stage / "trace.jsonl", rows)
+        summary = summarise(robot, rows, seed=args.seed, minutes=rows[-1]["t_end_ms"] / 60_000)
+        data = summary.to_json()
+        data["link"] = {"source": args.source, "port": args.port, "baud": baud, "end": end, "why": why,
+                        **vars(session.counts)}
+        write_json(stage / "summary.json", data)
+        plot_development(rows, [s.name for s in robot.skills], stage / "development.png",
+                         f"{robot.name}: {robot.learner.kind}, linked ({args.source})",
+                         f_threshold=q16_to_float(robot.im.f_threshold))
+    out = Path(args.out)
+    print(format_summary(summary).replace("tinydsm run:", "tinydsm link:", 1))
+    c = session.counts
+    print(f"link: {c.frames_sent} frames sent, {c.frames_accepted} accepted, {c.frames_rejected} rejected, "
+          f"{c.lost} readings lost, {c.timeouts} link timeouts")
+    print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}")
+    if end in ("silent", "diverged"):
+        print(f"tinydsm link: {why}")
+        return 1
+    return 0
+
+
+# -- tinydsm link calibrate -----------------------------------------------------------------------
+
+
+def run_calibrate(args: argparse.Namespace) -> int:
+    from ..link.aruco import require_cv2
+    from ..link.calibrate import BoardSpec, board_image, calibrate, capture
+
+    cv2 = require_cv2("--camera", args.camera)
+    try:
+        cols, rows = (int(v) for v in args.squares.lower().split("x"))
+    except ValueError:
+        raise UsageError("--squares", args.squares, "must be CxR, e.g. 7x5") from None
+    for name in ("square_mm", "marker_mm"):
+        positive(f"--{name.replace('_', '-')}", getattr(args, name))
+    if not hasattr(cv2.aruco, args.dictionary) or not args.dictionary.startswith("DICT_"):
+        raise UsageError("--dictionary", args.dictionary, "is not a cv2.aruco dictionary (e.g. DICT_5X5_100)")
+    spec = BoardSpec(squares=(cols, rows), square_mm=args.square_mm, marker_mm=args.marker_mm,
+                     dictionary=args.dictionary)
+    spec.check()
+    if args.print_board:
+        path = Path(args.print_board)
+        if not cv2.imwrite(str(path), board_image(spec)):
+            raise UsageError("--print-board", args.print_board, "cannot be written (a .png path?)")
+        print(f"wrote {path}: print it at 254 dpi (10 px/mm), measure a square and a marker, and pass "
+              "--square-mm and --marker-mm as measured")
+        return 0
+    positive("--views", args.views)
+    if args.images:
+        folder = Path(args.images)
+        if not folder.is_dir():
+            raise UsageError("--images", args.images, "is not a folder")
+        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
+        frames = [cv2.imread(str(f), cv2.IMREAD_GRAYSCALE) for f in files]
+        if not frames or any(f is None for f in frames):
+            raise UsageError("--images", args.images, "holds no readable image (.png, .jpg, .bmp)")
+    else:
+        with progress(args.views, f"calibrate camera {args.camera}", unit="views") as bar:
+            frames = capture(args.camera, args.views, spec, on_view=lambda n: bar.update(1))
+    cal = calibrate(frames, spec)
+    cal.save(args.out)
+    k = cal.camera_matrix
+    print(f"tinydsm link calibrate: {cal.views} views, {cal.image_size[0]}x{cal.image_size[1]} px, "
+          f"fx {k[0][0]:.1f} fy {k[1][1]:.1f} cx {k[0][2]:.1f} cy {k[1][2]:.1f}, reprojection error "
+          f"{cal.rms_px:.3f} px")
+    print(f"wrote {args.out}")
+    return 0

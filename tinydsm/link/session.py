@@ -1,0 +1,445 @@
+"""One link session: poses to the firmware as frames, its log back, the model in lockstep.
+
+The firmware runs the DSM; the host sends it a pose frame whenever it reads one and
+follows its log (``tinydsm.link.log``'s lines). A read is due when the firmware starts a
+step (after its boot line, a step line or a timeout line) and after an action (an act
+line) once the action's longer tau and ``settle_ms`` have passed, so the robot rests. The
+host then sends the source's next reading; if no line follows within ``resend_ms``, the
+frame was lost or came early (the firmware drops what arrived before its read) and the
+next reading is sent. A frame that arrives while the firmware does not read is dropped
+by it, so a frame too many is harmless. A lost reading (no pose) is never replaced by
+an old one: nothing is sent, and the firmware's link timeout ends the step if the
+source stays without a pose.
+
+The model (``tinydsm.agent.Agent``, the firmware's specification) follows every step. When
+a step line arrives it makes the same step on the packets the firmware read: between two
+lines, the firmware reads the last of the frames sent (those before were early or lost),
+as many as the model reads there. The firmware's step line and act lines are checked
+against the model's step (skill, f, learning, accepted, every command and the frames
+read), so each trace row is the model's record of a step the firmware made, checked; a
+difference ends the session as a divergence. A timeout line makes the model's step end
+at the same read. The rows are ``tinydsm run``'s (``development.step_row``).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterator, Protocol
+
+from ..agent import Agent, StepResult
+from ..config import RobotConfig
+from ..development import Row, step_row
+from ..errors import TinyDsmError
+from ..fixed import q16_to_float
+from ..metrics import SelectionTracker
+from ..sas import Action, MotorCommand, PosePacket
+from .frame import encode_frame
+from .log import BUDGET_TAG, LogLine, LogLineError, parse_line
+from .sources import PoseSource, Reading
+
+__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
+           "budget_mismatch"]
+
+
+class Port(Protocol):
+    """What the session needs of a serial port (pyserial's Serial has it)."""
+
+    def read(self, size: int = 1) -> bytes: ...
+    def write(self, data: bytes) -> int | None: ...
+    @property
+    def in_waiting(self) -> int: ...
+
+
+class LinkError(TinyDsmError):
+    """The firmware on the port cannot be linked (another config, no log, an error line)."""
+
+
+class FirmwareSilent(Exception):
+    """The firmware stopped answering: no line for longer than any step waits."""
+
+    def __init__(self, last_step: int | None, quiet_s: float) -> None:
+        self.last_step, self.quiet_s = last_step, quiet_s
+        last = "before its first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
+
+
+class Divergence(Exception):
+    """The firmware's step is not the model's: (step, what, firmware's, model's)."""
+
+    def __init__(self, step: int, what: str, firmware: object, model: object) -> None:
+        self.step, self.what, self.firmware, self.model = step, what, firmware, model
+        super().__init__(f"step {step}: the firmware's {what} is {firmware}, the model's {model}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LinkSettings:
+    """The session's timing (docs/link.md, "Pacing")."""
+
+    settle_ms: int = 150  #: after an action's tau (and the boot), before a pose is sent: the robot rests
+    tau_scale: float = 1.0  #: the wait is tau x this: 0 for a firmware that does not run in real time
+    resend_ms: int = 250  #: a sent frame with no line after it this long is replaced
+    rate_hz: float = 30.0  #: a replayed source's frame rate (a live one has its own)
+    boot_s: float = 10.0  #: how long to wait for the budget line
+    quiet_s: float = 5.0  #: silence beyond every wait the firmware has, before it counts as stopped
+
+
+@dataclass
+class LinkCounts:
+    """What crossed the link (summary.json's ``link``)."""
+
+    frames_sent: int = 0  #: frames the host wrote
+    frames_accepted: int = 0  #: good frames the firmware took (its frames_ok)
+    frames_rejected: int = 0  #: frames it counted bad (bad CRC or length)
+    bytes_skipped: int = 0  #: bytes outside a frame
+    overruns: int = 0  #: bytes its UART or ring lost
+    lost: int = 0  #: source readings with no pose: nothing sent
+    timeouts: int = 0  #: steps the firmware ended with its link timeout
+    watchdog_resets: int = 0  #: boots after a watchdog reset
+    noise_lines: int = 0  #: log lines that were no firmware line
+
+    def update(self, line: LogLine) -> None:
+        v = line.values
+        self.frames_accepted, self.bytes_skipped, self.overruns = v["frames_ok"], v["skipped"], v["overruns"]
+        self.frames_rejected = v["bad_crc"] + v["bad_length"]
+
+
+def budget_mismatch(robot: RobotConfig, text: str) -> str | None:
+    """None when the firmware's budget line is this config's (codegen.pico.budget_line), else why."""
+    from codegen.pico import budget_line
+
+    want = budget_line(robot)
+    return None if text == want else f"its budget line {text!r} is not this config's {want!r}"
+
+
+@dataclass
+class _Attempt:
+    """One dsm_step attempt as the host saw it: the frames sent between the firmware's lines."""
+
+    segments: list[list[PosePacket]] = field(default_factory=lambda: [[]])
+    acts: list[LogLine] = field(default_factory=list)
+    frames_ok_at_start: int = 0
+    t_start_ms: int = 0
+
+
+class _Timeout(Exception):
+    """The firmware's read timed out here: the model's step ends at the same read."""
+
+
+class _SegmentIO:
+    """The model's WorldIO for one attempt: each read takes, in its segment (the frames sent
+    between two firmware lines), the last ones sent; ``reads`` says how many per segment."""
+
+    def __init__(self, attempt: _Attempt, reads: list[int] | None, limit: int | None) -> None:
+        self._segs, self._reads, self._limit = attempt.segments, reads, limit
+        self._seg, self._k, self._n = 0, 0, 0
+        self.pattern: list[int] = [0]
+        self.actions: list[Action] = []
+
+    def read_pose(self) -> PosePacket:
+        if self._limit is not None and self._n >= self._limit:
+            raise _Timeout
+        self._n += 1
+        self.pattern[-1] += 1
+        if self._reads is None:  # the probe: only the pattern matters
+            return PosePacket(0, 0, 0, 0)
+        seg = self._segs[self._seg] if self._seg < len(self._segs) else []
+        m = self._reads[self._seg]
+        i = len(seg) - m + self._k
+        self._k += 1
+        if not 0 <= i < len(seg):
+            raise _Missing(self._seg, m, len(seg))
+        return seg[i]
+
+    def execute(self, action: Action) -> None:
+        self.actions.append(action)
+        self._seg += 1
+        self._k = 0
+        self.pattern.append(0)
+
+
+class _Missing(Exception):
+    """The model reads more frames in a segment than were sent there."""
+
+
+class _LiveReader:
+    """A live source read all the time on its own thread (a camera's frames go stale in its
+    driver's queue otherwise); ``next_after`` waits for a reading taken after a time."""
+
+    def __init__(self, readings: Iterator[Reading], clock: Callable[[], float]) -> None:
+        self._readings, self._clock = readings, clock
+        self._cond = threading.Condition()
+        self._latest: tuple[float, Reading] | None = None
+        self._ended = False
+        self._error: BaseException | None = None
+        threading.Thread(target=self._pump, name="tinydsm-link-camera", daemon=True).start()
+
+    def _pump(self) -> None:
+        try:
+            for reading in self._readings:
+                with self._cond:
+                    self._latest = (self._clock(), reading)
+                    self._cond.notify_all()
+        except BaseException as exc:  # handed to the session's thread
+            self._error = exc
+        with self._cond:
+            self._ended = True
+            self._cond.notify_all()
+
+    def next_after(self, t: float) -> Reading | None:
+        with self._cond:
+            while not (self._latest is not None and self._latest[0] >= t) and not self._ended:
+                self._cond.wait(0.5)
+            if self._error is not None:
+                raise self._error
+            return None if self._ended else self._latest[1]  # type: ignore[index]
+
+
+class LinkSession:
+    """The link to one firmware: ``run`` until ``minutes`` have passed, a row per step."""
+
+    def __init__(self, robot: RobotConfig, port: Port, source: PoseSource, *, seed: int = 1,
+                 settings: LinkSettings = LinkSettings(), log_port: Port | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.robot, self.port, self.source, self.settings = robot, port, source, settings
+        self.log_port = log_port if log_port is not None else port
+        self.agent = Agent(robot, seed)
+        self.counts = LinkCounts()
+        self.boot: LogLine | None = None
+        self.last_step: int | None = None
+        self._clock = clock
+        self._t0 = clock()
+        self._buf = b""
+        self._tracker = SelectionTracker(self.agent.kg.n)
+        self._thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
+        self._readings = source.readings()
+        self._live = _LiveReader(self._readings, clock) if source.live else None
+        self._last_read = -1e9
+        self._pending_events: list[str] = []
+        self._names = self.agent.kg.names
+
+    # -- time and the log -------------------------------------------------------------------
+
+    def now_ms(self) -> int:
+        """The session's clock: the source's (a simulated world's) if it has one, else wall ms."""
+        own = self.source.clock_ms()
+        return own if own is not None else round((self._clock() - self._t0) * 1000)
+
+    def _wall(self) -> float:
+        return self._clock() - self._t0
+
+    def _lines(self, wait_s: float) -> list[LogLine]:
+        """The firmware lines that arrived within ``wait_s`` (at least one poll)."""
+        port = self.log_port
+        deadline = self._clock() + wait_s
+        out: list[LogLine] = []
+        while True:
+            n = port.in_waiting
+            chunk = port.read(n if n else 1)
+            if chunk:
+                self._buf += chunk
+                *lines, self._buf = self._buf.split(b"\n")
+                for raw in lines:
+                    line = self._parse(raw)
+                    if line is not None:
+                        out.append(line)
+                if len(self._buf) > 4096:  # no newline in 4 KiB: not the firmware's log
+                    self.counts.noise_lines += 1
+                    self._buf = b""
+            if out or self._clock() >= deadline:
+                return out
+
+    def _parse(self, raw: bytes) -> LogLine | None:
+        try:
+            text = raw.decode("ascii").rstrip("\r")
+            line = parse_line(text)
+        except (UnicodeDecodeError, LogLineError):
+            line = None
+        if line is None and raw.strip():
+            self.counts.noise_lines += 1
+        return line
+
+    # -- sending ----------------------------------------------------------------------------
+
+    def _next_reading(self) -> Reading | None:
+        """The source's next reading, None when it has ended. A live source's: the first taken
+        after this call (never one from before the firmware asked); any other's, paced at
+        rate_hz (0: unpaced)."""
+        if self._live is not None:
+            return self._live.next_after(self._clock())
+        if self.settings.rate_hz > 0:
+            gap = self._last_read + 1.0 / self.settings.rate_hz - self._clock()
+            if gap > 0:
+                time.sleep(gap)
+            self._last_read = self._clock()
+        return next(self._readings, None)
+
+    def _send(self, attempt: _Attempt) -> bool:
+        """Send the next reading's frame; False when the source has ended. A lost reading sends
+        nothing (counted) and the next is tried."""
+        while True:
+            reading = self._next_reading()
+            if reading is None:
+                return False
+            if reading.packet is None:
+                self.counts.lost += 1
+                return True
+            p = reading.packet
+            self.port.write(encode_frame(p.x, p.y, p.psi, p.seq))
+            self.counts.frames_sent += 1
+            attempt.segments[-1].append(p)
+            return True
+
+    # -- the session ------------------------------------------------------------------------
+
+    def wait_for_boot(self) -> None:
+        """Read up to the budget line and the boot line; LinkError for another config's
+        firmware, a firmware already running or no firmware line at all."""
+        deadline = self._wall() + self.settings.boot_s
+        budget = None
+        while self._wall() < deadline:
+            for line in self._lines(min(0.2, max(deadline - self._wall(), 0.0))):
+                if line.tag == BUDGET_TAG:
+                    why = budget_mismatch(self.robot, line.text)
+                    if why is not None:
+                        raise LinkError("--config", self.robot.name, f"the firmware on the port is of another "
+                                                                     f"config: {why}")
+                    budget = line
+                elif line.tag == "boot":
+                    if budget is None:
+                        continue
+                    self.boot = line
+                    if line["watchdog"]:
+                        self.counts.watchdog_resets += 1
+                        self._pending_events.append("watchdog-reset")
+                    return
+                elif line.tag in ("step", "timeout", "act"):
+                    raise LinkError("--port", None, f"the firmware is already running (its first line was a "
+                                                    f"{line.tag!r} line of step {line['step']}): reset the board "
+                                                    "(RUN button or power) and start tinydsm link again")
+                elif line.tag == "error":
+                    raise LinkError("--port", None, f"the firmware halted: {line.text or line.values}")
+        seen = "no line at all" if not self.counts.noise_lines else f"{self.counts.noise_lines} lines, none the firmware's"
+        raise LinkError("--port", None, f"no budget line from the firmware in {self.settings.boot_s:g} s ({seen}): "
+                                        "is the board running the generated firmware, is --baud its baud, "
+                                        "and does --log-port carry its log ([firmware] log)?")
+
+    def run(self, minutes: float, on_row: Callable[[Row, "LinkSession"], None]) -> str:
+        """Link until ``minutes`` have passed on the session's clock, the source ends ("ended")
+        or ... Each completed step gives ``on_row(row, self)``. Returns why it stopped: "time"
+        or "ended". Raises Divergence, FirmwareSilent or LinkError."""
+        s = self.settings
+        if self.boot is None:
+            self.wait_for_boot()
+        attempt = _Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+        send_at = self._wall() + s.settle_ms / 1000  # the first step's first read, after dsm_init
+        last_line = self._wall()
+        quiet = s.quiet_s + self._timeout_s()
+        while True:
+            wall = self._wall()
+            if wall >= send_at:
+                if not self._send(attempt):
+                    return "ended"
+                send_at = self._wall() + s.resend_ms / 1000
+            lines = self._lines(max(min(send_at - self._wall(), 0.05), 0.0))
+            if not lines:
+                if self._wall() - last_line > quiet:
+                    raise FirmwareSilent(self.last_step, self._wall() - last_line)
+                continue
+            last_line = self._wall()
+            for line in lines:
+                tag = line.tag
+                if tag == "act":
+                    self._on_act(line, attempt)
+                    longest = max(line["tau0"], line["tau1"]) * s.tau_scale
+                    send_at = self._wall() + (longest + s.settle_ms) / 1000
+                    quiet = s.quiet_s + self._timeout_s() + longest / 1000
+                elif tag == "step":
+                    row = self._on_step(line, attempt)
+                    on_row(row, self)
+                    attempt = _Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+                    send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
+                    if self.now_ms() >= minutes * 60_000:
+                        return "time"
+                elif tag == "timeout":
+                    self._on_timeout(line, attempt)
+                    attempt = _Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+                    send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
+                elif tag == "error":
+                    raise LinkError("--port", None, f"the firmware halted at step {line['step']}: call "
+                                                    f"{line['call']} returned code {line['code']}")
+                elif tag in ("boot", BUDGET_TAG):
+                    raise LinkError("--port", None, f"the firmware restarted after step {self.last_step} "
+                                                    f"(a {tag!r} line): its DSM state is lost")
+
+    def _timeout_s(self) -> float:
+        return (self.boot["link_timeout_ms"] if self.boot is not None else 1000) / 1000
+
+    # -- the firmware's lines against the model -----------------------------------------------
+
+    def _on_act(self, line: LogLine, attempt: _Attempt) -> None:
+        attempt.acts.append(line)
+        attempt.segments.append([])
+        action = (MotorCommand(line["force0"], line["tau0"]), MotorCommand(line["force1"], line["tau1"]))
+        self.source.execute(action)
+
+    def _model_step(self, attempt: _Attempt, limit: int | None) -> tuple[StepResult | None, _SegmentIO]:
+        probe_agent = Agent.from_image(self.robot, bytes(self.agent.memory.sram))
+        probe = _SegmentIO(attempt, None, limit)  # the step's reads and actions depend on no pose
+        try:
+            probe_agent.step(probe)
+        except _Timeout:  # a timed-out step: its pattern up to the read that timed out
+            pass
+        io = _SegmentIO(attempt, probe.pattern, limit)
+        step = self.agent.step_count
+        try:
+            return self.agent.step(io), io
+        except _Timeout:
+            return None, io
+        except _Missing as exc:
+            seg, m, n = exc.args
+            raise Divergence(step, f"frames between its lines {seg} and {seg + 1}", n, f"{m} reads") from None
+
+    def _check_acts(self, step: int, attempt: _Attempt, actions: list[Action]) -> None:
+        if len(attempt.acts) != len(actions):
+            raise Divergence(step, "action count", len(attempt.acts), len(actions))
+        for k, (line, a) in enumerate(zip(attempt.acts, actions)):
+            fw = (line["step"], line["k"], line["force0"], line["tau0"], line["force1"], line["tau1"])
+            model = (step, k, a[0].force, a[0].tau_ms, a[1].force, a[1].tau_ms)
+            if fw != model:
+                raise Divergence(step, f"action {k} (step, k, force0, tau0, force1, tau1)", fw, model)
+
+    def _on_step(self, line: LogLine, attempt: _Attempt) -> Row:
+        step = self.agent.step_count
+        read = line["frames_ok"] - attempt.frames_ok_at_start
+        self.counts.update(line)
+        res, io = self._model_step(attempt, None)
+        assert res is not None
+        self._check_acts(step, attempt, res.actions)
+        checks = (("step", line["step"], res.step), ("selected skill", line["skill"], res.selected),
+                  ("f", line["f"], res.f_new), ("learning", line["learning"], int(res.learning)),
+                  ("accepted", line["accepted"], int(res.accepted)), ("action count", line["actions"], len(res.actions)),
+                  ("frames read", read, len(res.poses)))
+        for what, fw, model in checks:
+            if fw != model:
+                raise Divergence(step, what, fw, model)
+        self.last_step = res.step
+        events = self._pending_events + list(res.events)
+        self._pending_events = []
+        if self.source.end_step():
+            events.append("reset")
+        return step_row(self.agent, res, self._tracker, self._thresholds, t_ms=attempt.t_start_ms,
+                        t_end_ms=self.now_ms(), true_pose=self.source.true_pose(),
+                        payload_g=self.source.payload_g(), events=events)
+
+    def _on_timeout(self, line: LogLine, attempt: _Attempt) -> None:
+        read = line["frames_ok"] - attempt.frames_ok_at_start
+        self.counts.update(line)
+        self.counts.timeouts += 1
+        step = self.agent.step_count
+        res, io = self._model_step(attempt, read)
+        if res is not None:
+            raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
+        self._check_acts(step, attempt, io.actions)
+        self._pending_events.append(f"link-timeout:{read}")

@@ -1,0 +1,44 @@
+"""The ``sim`` pose source: the project's pymunk world (emulator.world), driven by the motor
+commands the firmware reports in its act lines. Software in the loop: a board on the desk
+develops a simulated robot. One world reading per frame sent, one world.execute per act
+line, and the robot put back near a wall after each step, as ``tinydsm run`` does; the
+session's clock is the world's, so ``--minutes`` are simulated minutes.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator
+
+from emulator.world import World
+
+from ..config import RobotConfig
+from ..sas import Action
+from .sources import PoseSource, Reading
+
+__all__ = ["SimSource"]
+
+
+class SimSource(PoseSource):
+    name = "sim"
+
+    def __init__(self, robot: RobotConfig, seed: int) -> None:
+        self.world = World(robot.world, seed)
+
+    def readings(self) -> Iterator[Reading]:
+        while True:
+            yield Reading(self.world.time_ms, self.world.read_pose())
+
+    def execute(self, action: Action) -> None:
+        self.world.execute(action)
+
+    def end_step(self) -> bool:
+        return self.world.reset_if_near_wall()
+
+    def clock_ms(self) -> int:
+        return self.world.time_ms
+
+    def true_pose(self) -> list[float]:
+        return list(self.world.true_pose())
+
+    def payload_g(self) -> float:
+        return self.world.payload_g
