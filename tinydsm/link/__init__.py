@@ -1,9 +1,11 @@
-"""The host end of a real robot's pose link (``tinydsm link``).
+"""The robot's pose link as both ends see it, and ``tinydsm link``, its host end.
 
-A pose source (``sources``: a replayed file, an ArUco camera in ``aruco``, or the
-pymunk world in ``sim``) gives timestamped pose packets in the pose domain, or
-"lost" when it has none; the session (``session``) sends them to the firmware as
-frames over a serial port (``port``) and reads the firmware's log back.
-``calibration`` holds the camera's calibration file and ``synthetic`` renders
-markers and boards through a known camera, for tests and the accuracy bench.
+Defined once for both ends: the frames the host sends (``frame``), the log lines the
+firmware prints (``log``) and its motor PWM levels (``pwm``). The host end: a pose source
+(``sources``: a replayed file; ``aruco``: a camera; ``sim``: the pymunk world) gives
+timestamped pose packets in the pose domain, or "lost" when it has none; the session
+(``session``) sends them to the firmware as frames over a serial port (``port``) and
+follows its log with the model in lockstep. ``calibration`` is the camera's calibration
+file, ``calibrate`` makes it from a ChArUco board, and ``synthetic`` renders markers and
+boards through a known camera, for the tests and the accuracy bench.
 """
