@@ -162,7 +162,9 @@ def run(args: argparse.Namespace) -> int:
             if log_port is not None:
                 log_port.close()
         if not rows:
-            raise UsageError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}")
+            from ..link.session import LinkError
+
+            raise LinkError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}")
         write_jsonl(stage / "trace.jsonl", rows)
         summary = summarise(robot, rows, seed=args.seed, minutes=rows[-1]["t_end_ms"] / 60_000)
         data = summary.to_json()

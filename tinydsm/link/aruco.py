@@ -266,7 +266,10 @@ class ArucoSource(PoseSource):
                  capture=None) -> None:
         cv2 = require_cv2()
         self.tracker = ArucoTracker(calibration, setup)
-        self._cap = capture if capture is not None else cv2.VideoCapture(camera)
+        if capture is None:
+            cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # a missing camera: our one line only
+            capture = cv2.VideoCapture(camera)
+        self._cap = capture
         if not self._cap.isOpened():
             raise UsageError("--camera", camera, "cannot be opened (no such camera, or it is in use)")
         w, h = calibration.image_size

@@ -107,6 +107,8 @@ def capture(camera: int, views: int, spec: BoardSpec = BoardSpec(), *, min_move_
     """
     cv2 = require_cv2("--camera", camera)
     board = make_board(spec)
+    if capture_device is None:
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # a missing camera: our one line only
     cap = capture_device if capture_device is not None else cv2.VideoCapture(camera)
     if not cap.isOpened():
         raise UsageError("--camera", camera, "cannot be opened (no such camera, or it is in use)")

@@ -31,13 +31,16 @@ def open_port(path: str, baud: int, key: str = "--port", timeout_s: float = 0.02
         return serial.Serial(path, baud, timeout=timeout_s, write_timeout=2.0, exclusive=True)
     except serial.SerialException as exc:
         code = exc.errno
+        cause = exc.__context__  # pyserial wraps termios' errors (ENOTTY) without an errno
+        if code is None and cause is not None and cause.args and isinstance(cause.args[0], int):
+            code = cause.args[0]
         if code in (errno.ENOENT, errno.ENODEV, errno.ENXIO):
             why = "does not exist (is the board or the radio plugged in?)"
         elif code in (errno.EAGAIN, errno.EBUSY, errno.EWOULDBLOCK):
             why = "is busy: another program holds it (a terminal, another tinydsm link)"
         elif code in (errno.EACCES, errno.EPERM):
             why = "cannot be opened: permission denied (add yourself to the dialout group)"
-        elif code in (errno.ENOTTY, errno.EINVAL):
+        elif code in (errno.ENOTTY, errno.EINVAL, errno.EISDIR):
             why = "is not a serial port"
         else:
             why = f"cannot be opened: {exc.strerror or exc}"

@@ -1,0 +1,168 @@
+"""``tinydsm link`` end to end against the fake firmware, and its refusals."""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+
+import pytest
+import serial
+
+from tinydsm.cli import main
+from tinydsm.config import ExperimentConfig, load_robot
+from tinydsm.development import Development
+from tinydsm.link import session as session_mod
+
+from .fake_firmware import FakeFirmware
+
+ROBOT = load_robot(None)
+
+
+@pytest.fixture
+def fast(monkeypatch):
+    """The fake firmware's taus take no time: so does the host's wait for them."""
+    monkeypatch.setattr(session_mod, "LinkSettings",
+                        functools.partial(session_mod.LinkSettings, tau_scale=0.0, resend_ms=5000, boot_s=5.0))
+
+
+def _rows(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_link_sim_writes_what_run_writes(tmp_path, capsys, fast):
+    out = tmp_path / "out"
+    with FakeFirmware(ROBOT) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--minutes", "0.5", "--rate", "0",
+                   "--settle-ms", "0", "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    text = capsys.readouterr().out
+    assert "tinydsm link: robot millirobot" in text and "frames sent" in text
+    want = list(Development(ROBOT, ExperimentConfig(minutes=0.5, seed=1)).rows())
+    assert _rows(out / "trace.jsonl") == json.loads(json.dumps(want))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["steps"] == len(want) and summary["link"]["end"] == "time"
+    assert summary["link"]["frames_accepted"] == summary["link"]["frames_sent"] > 0
+    assert (out / "development.png").stat().st_size > 10_000
+
+
+def test_link_replay_of_a_run_makes_the_firmware_repeat_it(tmp_path, capsys, fast):
+    """A run's trace, replayed into a firmware of the same seed, gives the run's decisions and
+    images, step for step (only the world's fields, unknown to a replay, differ)."""
+    assert main(["run", "--minutes", "0.4", "--out", str(tmp_path / "run")]) == 0
+    run_rows = _rows(tmp_path / "run" / "trace.jsonl")
+    with FakeFirmware(ROBOT) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "replay", "--file", str(tmp_path / "run" / "trace.jsonl"),
+                   "--rate", "0", "--settle-ms", "0", "--minutes", "60", "--out", str(tmp_path / "link")])
+    assert rc == 0, capsys.readouterr().err
+    rows = _rows(tmp_path / "link" / "trace.jsonl")
+    assert json.loads((tmp_path / "link" / "summary.json").read_text())["link"]["end"] == "ended"
+    # the replay ends on the last run step's last packet; the firmware's next step gets none
+    assert len(rows) == len(run_rows)
+    for r, w in zip(rows, run_rows):
+        assert (r["step"], r["selected"], r["packets"], r["motor"], r["image"], r["skills"]) == \
+            (w["step"], w["selected"], w["packets"], w["motor"], w["image"], w["skills"])
+        assert r["true_pose"] is None and r["payload_g"] is None
+
+
+def test_ctrl_c_sends_nothing_more_says_so_and_writes_nothing(tmp_path, capsys, fast, monkeypatch):
+    from tinydsm.link.sim import SimSource
+
+    base = SimSource.readings
+
+    def interrupted(self):
+        for i, reading in enumerate(base(self)):
+            if i == 5:
+                raise KeyboardInterrupt
+            yield reading
+
+    monkeypatch.setattr(SimSource, "readings", interrupted)
+    out = tmp_path / "out"
+    with FakeFirmware(ROBOT) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(out)])
+        sent = fw.counts["frames_ok"]
+    assert rc == 130
+    err = capsys.readouterr()
+    assert "stopped sending; the firmware stops the motors after its link timeout (1000 ms)" in err.out
+    assert "interrupted; nothing written" in err.err
+    assert sent == 5 and not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_a_firmware_that_stops_answering_keeps_what_it_did(tmp_path, capsys, fast, monkeypatch):
+    monkeypatch.setattr(session_mod, "LinkSettings", functools.partial(
+        session_mod.LinkSettings, tau_scale=0.0, resend_ms=5000, quiet_s=0.5))
+    with FakeFirmware(ROBOT, silent_after=4) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+    assert rc == 1
+    assert "the firmware stopped answering after step 3" in capsys.readouterr().out
+    assert len(_rows(tmp_path / "o" / "trace.jsonl")) == 4
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["link"]["end"] == "silent"
+
+
+def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
+    with FakeFirmware(ROBOT, seed=2) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "no step completed: step 0: the firmware's" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+def _one_line(capsys, *argv):
+    rc = main(["link", *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    return err
+
+
+def test_bad_ports_and_bauds_are_one_line(tmp_path, capsys):
+    assert "does not exist" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path / "ttyNONE"))
+    assert "--baud = 1234: must be one of" in _one_line(capsys, "--source", "sim", "--port", "x", "--baud", "1234")
+    with FakeFirmware(ROBOT) as fw:
+        held = serial.Serial(fw.path, 115200, exclusive=True)
+        assert "is busy" in _one_line(capsys, "--source", "sim", "--port", fw.path)
+        held.close()
+    assert "is not a serial port" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path))
+    (tmp_path / "file").write_text("")
+    assert "is not a serial port" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path / "file"))
+    assert not list(tmp_path.glob(".*partial"))
+
+
+def test_sources_are_checked_before_the_port_is_opened(tmp_path, capsys, monkeypatch):
+    assert "--source: required" in _one_line(capsys, "--port", "x")
+    assert "--source = 'cam'" in _one_line(capsys, "--port", "x", "--source", "cam")
+    assert "--file: required" in _one_line(capsys, "--port", "x", "--source", "replay")
+    (tmp_path / "p.csv").write_text("0,1,2,3\n0.1,1,x,3\n")
+    assert "line 2, y" in _one_line(capsys, "--port", "x", "--source", "replay", "--file", str(tmp_path / "p.csv"))
+    monkeypatch.setitem(sys.modules, "cv2", None)
+    err = _one_line(capsys, "--port", "x", "--source", "aruco")
+    assert "pip install 'tinydsm[camera]'" in err
+
+
+def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    from tinydsm.link.synthetic import overhead_camera
+
+    overhead_camera().calibration().save(tmp_path / "cal.json")
+    err = _one_line(capsys, "--port", "x", "--source", "aruco", "--camera", "97", "--calibration",
+                    str(tmp_path / "cal.json"), "--out", str(tmp_path / "o"))
+    assert "--camera = 97: cannot be opened" in err
+    assert "--calibration: required" in _one_line(capsys, "--port", "x", "--source", "aruco")
+
+
+def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
+    cv2 = pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    from .test_calibration import _views
+
+    _, frames = _views(10)
+    (tmp_path / "views").mkdir()
+    for i, f in enumerate(frames):
+        cv2.imwrite(str(tmp_path / "views" / f"{i:02}.png"), f)
+    assert main(["link", "calibrate", "--images", str(tmp_path / "views"), "-o", str(tmp_path / "cam.json")]) == 0
+    assert "reprojection error" in capsys.readouterr().out
+    from tinydsm.link.calibration import CameraCalibration
+
+    assert CameraCalibration.load(tmp_path / "cam.json").views >= 8
+    assert main(["link", "calibrate", "--print-board", str(tmp_path / "board.png")]) == 0
+    assert cv2.imread(str(tmp_path / "board.png")).shape[:2] == (1700, 2300)
+    assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97")
+    assert "--squares = '7'" in _one_line(capsys, "calibrate", "--squares", "7")
