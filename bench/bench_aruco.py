@@ -57,6 +57,7 @@ def measure(frames: int, blur: float, noise: float, seed: int = 1) -> dict[str, 
     world = marker_plane("DICT_4X4_50", 0, WORLD_MM, (WORLD_AT[0], WORLD_AT[1], 0.0, WORLD_AT[2]))
     rng = np.random.default_rng(seed)
     err: dict[str, list] = {"world": [], "first": []}
+    bias: dict[str, list] = {"opencv": [], "edges": []}
     lost = {"world": 0, "first": 0}
     origin = np.array(first_tracker.setup.origin)
     poses = [(rng.uniform(MARGIN, ARENA[0] - MARGIN), rng.uniform(MARGIN, ARENA[1] - MARGIN),
@@ -70,6 +71,7 @@ def measure(frames: int, blur: float, noise: float, seed: int = 1) -> dict[str, 
         if i < warm:
             world_tracker.pose(img), first_tracker.pose(img)
             continue
+        _corner_bias(cam, world_tracker, img, (x, y, psi), bias)
         got = world_tracker.pose(img)
         if got is None:
             lost["world"] += 1
@@ -84,11 +86,29 @@ def measure(frames: int, blur: float, noise: float, seed: int = 1) -> dict[str, 
         dx, dy = x - first_truth[0], y - first_truth[1]
         tx, ty = origin[0] + c * dx - s * dy, origin[1] + s * dx + c * dy
         err["first"].append((math.hypot(got[0] - tx, got[1] - ty), abs(_wrap(got[2] - (psi - first_truth[2])))))
-    return {m: np.array(v).reshape(-1, 2) for m, v in err.items()} | {"lost": lost}
+    return ({m: np.array(v).reshape(-1, 2) for m, v in err.items()} | {"lost": lost}
+            | {"bias": {k: float(np.mean(v)) for k, v in bias.items()}})
+
+
+def _corner_bias(cam, tracker: ArucoTracker, img, pose, out: dict[str, list]) -> None:
+    """The robot marker's corners' mean outward error (px) along the marker's diagonals:
+    OpenCV's sub-pixel corners and the edge-refined ones, against the true projection."""
+    x, y, psi = pose
+    h = ROBOT_MM / 2
+    c, s = math.cos(math.radians(psi)), math.sin(math.radians(psi))
+    square = [(-h, h), (h, h), (h, -h), (-h, -h)]
+    truth = cam.project(np.array([[x + c * u - s * v, y + s * u + c * v, ROBOT_Z_MM] for u, v in square]))
+    centre = truth.mean(axis=0)
+    out_dir = (truth - centre) / np.linalg.norm(truth - centre, axis=1)[:, None]
+    for key, refine in (("opencv", False), ("edges", True)):
+        seen = tracker.detect(img, refine=refine).get(1)
+        if seen is not None:
+            out[key].append(float(np.mean(np.sum((seen - truth) * out_dir, axis=1))))
 
 
 def table(frames: int, seed: int = 1) -> tuple[str, dict]:
-    """The Markdown table of every condition and mode, and the raw errors."""
+    """The Markdown tables (the errors of every condition and mode; the corners' bias), and
+    the raw errors."""
     lines = ["| condition | world frame | frames | lost | position error mm: median / p95 / max "
              "| heading error deg: median / p95 / max |", "|---|---|---|---|---|---|"]
     raw = {}
@@ -100,6 +120,9 @@ def table(frames: int, seed: int = 1) -> tuple[str, dict]:
             pos = " / ".join(f"{v:.2f}" for v in (np.median(e[:, 0]), np.percentile(e[:, 0], 95), e[:, 0].max()))
             head = " / ".join(f"{v:.2f}" for v in (np.median(e[:, 1]), np.percentile(e[:, 1], 95), e[:, 1].max()))
             lines.append(f"| {name} | {label} | {frames} | {res['lost'][mode]} | {pos} | {head} |")
+    lines += ["", "| condition | corners' mean outward error px: OpenCV sub-pixel / edge-refined |", "|---|---|"]
+    for name, res in raw.items():
+        lines.append(f"| {name} | {res['bias']['opencv']:+.3f} / {res['bias']['edges']:+.3f} |")
     return "\n".join(lines), raw
 
 

@@ -166,3 +166,33 @@ def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     assert cv2.imread(str(tmp_path / "board.png")).shape[:2] == (1700, 2300)
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97")
     assert "--squares = '7'" in _one_line(capsys, "calibrate", "--squares", "7")
+
+
+def test_a_port_the_user_may_not_open_is_one_line():
+    """Root opens any port: run as nobody (setpriv) to see the permission error."""
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    if os.geteuid() != 0 or shutil.which("setpriv") is None:
+        pytest.skip("needs root and setpriv to run the case as an unprivileged user")
+    master, slave = os.openpty()
+    try:
+        path = os.ttyname(slave)  # mode 0600, root's
+        home = Path(tempfile.mkdtemp(prefix="tinydsm-link-"))  # pytest's tmp_path is root's alone
+        home.chmod(0o777)
+        out = home / "out"
+        env = dict(os.environ, HOME=str(home), MPLCONFIGDIR=str(home))
+        r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", sys.executable, "-m",
+                            "tinydsm", "link", "--source", "sim", "--port", path, "--out", str(out)],
+                           capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2], env=env)
+    finally:
+        os.close(master)
+        os.close(slave)
+    written = out.exists()
+    shutil.rmtree(home)
+    assert r.returncode == 2 and r.stderr.splitlines() == [
+        f"tinydsm link: error: --port = '{path}': cannot be opened: permission denied (add yourself to the dialout group)"]
+    assert not written

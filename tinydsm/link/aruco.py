@@ -203,12 +203,15 @@ class ArucoTracker:
 
     # -- one frame --------------------------------------------------------------------------
 
-    def detect(self, image: np.ndarray) -> dict[int, np.ndarray]:
-        """The corners (4 x 2, px) of every marker of the dictionary in ``image``, by id (edge-refined;
-        a marker whose edges are not all found is left out)."""
+    def detect(self, image: np.ndarray, refine: bool = True) -> dict[int, np.ndarray]:
+        """The corners (4 x 2, px) of every marker of the dictionary in ``image``, by id:
+        edge-refined (a marker whose edges are not all found is left out), or as OpenCV's
+        sub-pixel corner refinement gives them (``refine=False``: for the accuracy bench)."""
         corners, ids, _ = self._detector.detectMarkers(image)
         if ids is None:
             return {}
+        if not refine:
+            return {int(i): c.reshape(4, 2).astype(np.float64) for i, c in zip(ids.ravel(), corners)}
         gray = image if image.ndim == 2 else self._cv2.cvtColor(image, self._cv2.COLOR_BGR2GRAY)
         out = {}
         for i, c in zip(ids.ravel(), corners):

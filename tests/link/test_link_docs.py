@@ -1,0 +1,75 @@
+"""The figures the docs quote for the link: the README's wiring and settings (from the
+firmware's own context) and docs/link.md's accuracy tables (from the bench)."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+from codegen.pico import firmware_context
+from tinydsm.config import load_robot
+
+ROOT = Path(__file__).resolve().parents[2]
+README = (ROOT / "README.md").read_text()
+LINK_MD = (ROOT / "docs" / "link.md").read_text()
+
+
+def _section(text: str, heading: str) -> str:
+    start = text.index(heading)
+    end = text.find("\n## ", start + len(heading))
+    return text[start:end]
+
+
+def test_the_readme_names_every_wire_and_setting_the_firmware_s_readme_does():
+    c = firmware_context(load_robot())
+    section = _section(README, "## With a real robot")
+    rows = []
+    for m in c["motors"]:
+        rows += [f"| motor `{m['name']}` PWM (duty) | {m['pwm']} |",
+                 f"| motor `{m['name']}` direction (high: negative force) | {m['dir']} |"]
+    rows += [f"| link UART{c['uart']} TX (to the radio's RX) | {c['uart_tx']} |",
+             f"| link UART{c['uart']} RX (from the radio's TX) | {c['uart_rx']} |",
+             f"| link baud (8N1), both radios | {c['baud']} |",
+             f"| motor PWM frequency | {c['pwm_hz']} Hz (at the default {c['pwm_clock_hz'] // 1_000_000} MHz clk_sys: "
+             f"divider {c['pwm_div']}, {c['pwm_top']} duty steps) |",
+             f"| link timeout: the motors stop and the step is retried | {c['link_timeout_ms']} ms |",
+             f"| hardware watchdog | {c['watchdog_ms']} ms |",
+             f"| log | `{c['log']}`: the board's USB serial port, waited for {c['usb_connect_wait_ms']} ms at boot |"]
+    for row in rows:
+        assert row in section, row
+    for name in ("PICO_SDK_PATH", "PICO_BOARD", "PICO_NO_PICOTOOL", "TINYDSM_WERROR", "BOOTSEL", "RPI-RP2",
+                 "picotool load", f"{c['robot']}_firmware.uf2", "tinydsm generate", "tinydsm link calibrate",
+                 "tinydsm link --port"):
+        assert name in section, name
+
+
+def _tables(text: str) -> str:
+    start = text.index("<!-- bench_aruco:")
+    start = text.index("\n", start) + 1
+    end = text.index("\n\n![", start)
+    return text[start:end]
+
+
+def test_the_prose_quotes_what_the_accuracy_table_holds():
+    world = [r for r in _tables(LINK_MD).splitlines() if "| world marker |" in r]
+    assert len(world) == 3
+    for r in world:
+        pos, head = r.split("|")[5:7]
+        assert float(pos.split("/")[2]) <= 0.4 and float(head.split("/")[2]) <= 0.4
+    assert "every frame is within 0.4 mm and 0.4°" in LINK_MD
+
+
+@pytest.mark.slow
+def test_the_accuracy_tables_are_the_bench_s():
+    cv2 = pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    version = re.search(r"measured with\s+OpenCV (\S+?):", LINK_MD).group(1)
+    if cv2.__version__ != version:
+        pytest.skip(f"docs/link.md was measured with OpenCV {version}; this is {cv2.__version__}")
+    spec = importlib.util.spec_from_file_location("bench_aruco", ROOT / "bench" / "bench_aruco.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    frames = int(re.search(r"--frames (\d+)", LINK_MD).group(1))
+    assert bench.table(frames)[0] == _tables(LINK_MD)
