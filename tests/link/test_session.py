@@ -75,3 +75,31 @@ def test_a_firmware_that_stops_answering_is_reported_with_its_last_step():
         with pytest.raises(FirmwareSilent, match="after step 2"):
             session.run(15, lambda row, s: None)
         port.close()
+
+
+def test_lost_readings_send_nothing_and_a_long_loss_times_the_step_out_in_lockstep(tmp_path):
+    """A replayed CSV with lost frames: none is sent; ten in a row (0.5 s at 20 Hz) outlast the
+    firmware's 200 ms link timeout, its step ends there, is retried, and the model follows."""
+    from tinydsm.link.sources import ReplaySource
+
+    robot = load_robot(None)
+    lines = ["t,x,y,psi"]
+    for i in range(40):
+        lines.append(f"{i * 0.05:.2f},{440 + i * 0.5},{290 - i * 0.25},{i % 7}")
+        if i == 3:
+            lines += [f"{i * 0.05:.2f},,," for _ in range(10)]
+    (tmp_path / "p.csv").write_text("\n".join(lines) + "\n")
+    source = ReplaySource(tmp_path / "p.csv")
+    settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, rate_hz=20.0)
+    with FakeFirmware(robot, link_timeout_ms=200) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, source, settings=settings)
+        rows: list = []
+        assert session.run(60, lambda row, s: rows.append(row)) == "ended"
+        port.close()
+        fw_steps = list(fw.steps)
+    c = session.counts
+    assert c.lost == 10 and c.timeouts >= 1 and c.frames_sent == 40
+    assert any(e.startswith("link-timeout") for r in rows for e in r["events"])
+    assert [r["step"] for r in rows] == [s.step for s in fw_steps[:len(rows)]]
+    assert [r["selected"] for r in rows] == [robot.skills[s.selected].name for s in fw_steps[:len(rows)]]

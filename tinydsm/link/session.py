@@ -275,21 +275,20 @@ class LinkSession:
             self._last_read = self._clock()
         return next(self._readings, None)
 
-    def _send(self, attempt: _Attempt) -> bool:
-        """Send the next reading's frame; False when the source has ended. A lost reading sends
-        nothing (counted) and the next is tried."""
-        while True:
-            reading = self._next_reading()
-            if reading is None:
-                return False
-            if reading.packet is None:
-                self.counts.lost += 1
-                return True
-            p = reading.packet
-            self.port.write(encode_frame(p.x, p.y, p.psi, p.seq))
-            self.counts.frames_sent += 1
-            attempt.segments[-1].append(p)
-            return True
+    def _send(self, attempt: _Attempt) -> str:
+        """Send the next reading's frame: "sent", "lost" (the reading had no pose: nothing
+        sent, counted) or "ended" (the source has no more readings)."""
+        reading = self._next_reading()
+        if reading is None:
+            return "ended"
+        if reading.packet is None:
+            self.counts.lost += 1
+            return "lost"
+        p = reading.packet
+        self.port.write(encode_frame(p.x, p.y, p.psi, p.seq))
+        self.counts.frames_sent += 1
+        attempt.segments[-1].append(p)
+        return "sent"
 
     # -- the session ------------------------------------------------------------------------
 
@@ -339,9 +338,11 @@ class LinkSession:
         while True:
             wall = self._wall()
             if wall >= send_at:
-                if not self._send(attempt):
+                sent = self._send(attempt)
+                if sent == "ended":
                     return "ended"
-                send_at = self._wall() + s.resend_ms / 1000
+                # a lost reading: the source's next one (it paces itself, or rate_hz does)
+                send_at = self._wall() + (s.resend_ms / 1000 if sent == "sent" else 0.0)
             lines = self._lines(max(min(send_at - self._wall(), 0.05), 0.0))
             if not lines:
                 if self._wall() - last_line > quiet:
