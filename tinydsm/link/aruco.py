@@ -223,6 +223,12 @@ class ArucoTracker:
     def pose(self, image: np.ndarray) -> tuple[float, float, float] | None:
         """The robot's (x mm, y mm, psi deg) in ``image``, or None (marker unseen, or the world
         frame not fixed yet)."""
+        try:
+            return self._pose(image)
+        except (ValueError, np.linalg.LinAlgError, self._cv2.error):  # degenerate: no pose, never a guess
+            return None
+
+    def _pose(self, image: np.ndarray) -> tuple[float, float, float] | None:
         s = self.setup
         seen = self.detect(image)
         if s.world_id is not None and self._world is None and s.world_id in seen:
