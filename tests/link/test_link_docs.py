@@ -60,6 +60,10 @@ def test_the_prose_quotes_what_the_accuracy_table_holds():
         pos, head = r.split("|")[5:7]
         assert float(pos.split("/")[2]) <= 0.4 and float(head.split("/")[2]) <= 0.4
     assert "every frame is within 0.4 mm and 0.4°" in LINK_MD
+    bias = next(r for r in _tables(LINK_MD).splitlines()  # the second table's rows have two cells
+                if r.startswith("| blur 0.7 px, noise 2 |") and r.count("|") == 3)
+    opencv, edges = (abs(float(v)) for v in bias.split("|")[2].split("/"))
+    assert f"by {opencv:.2f} px at 0.7 px blur" in LINK_MD and f"does not move ({edges:.3f} px)" in LINK_MD
 
 
 @pytest.mark.slow
