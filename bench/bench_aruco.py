@@ -130,11 +130,12 @@ def plot(raw: dict, path: Path) -> None:
     from tinydsm.plots import plt, save_figure
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    for name, res in raw.items():
-        for mode, style in (("world", "-"), ("first", "--")):
+    for (name, res), colour in zip(raw.items(), ("tab:blue", "tab:green", "tab:red")):
+        for mode, style in (("world", "-"), ("first", "--")):  # a condition's colour, a frame's line style
             for ax, col in zip(axes, (0, 1)):
                 v = np.sort(res[mode][:, col])
-                ax.plot(v, np.arange(1, len(v) + 1) / len(v), style, label=f"{name}, {mode}")
+                ax.plot(v, np.arange(1, len(v) + 1) / len(v), style, color=colour,
+                        label=f"{name}, {'world marker' if mode == 'world' else 'first pose'}")
     axes[0].set_xlabel("position error (mm)")
     axes[1].set_xlabel("heading error (deg)")
     for ax in axes:
