@@ -40,6 +40,7 @@ def test_the_readme_names_every_wire_and_setting_the_firmware_s_readme_does():
              f"| log | `{c['log']}`: the board's USB serial port, waited for {c['usb_connect_wait_ms']} ms at boot |"]
     for row in rows:
         assert row in section, row
+    assert f"waits up to\n   {c['usb_connect_wait_ms']} ms for the host" in section
     for name in ("PICO_SDK_PATH", "PICO_BOARD", "PICO_NO_PICOTOOL", "TINYDSM_WERROR", "BOOTSEL", "RPI-RP2",
                  "picotool load", f"{c['robot']}_firmware.uf2", "tinydsm generate", "tinydsm link calibrate",
                  "tinydsm link --port"):

@@ -325,9 +325,10 @@ class LinkSession:
                                         "and does --log-port carry its log ([firmware] log)?")
 
     def run(self, minutes: float, on_row: Callable[[Row, "LinkSession"], None]) -> str:
-        """Link until ``minutes`` have passed on the session's clock, the source ends ("ended")
-        or ... Each completed step gives ``on_row(row, self)``. Returns why it stopped: "time"
-        or "ended". Raises Divergence, FirmwareSilent or LinkError."""
+        """Link until ``minutes`` have passed on the session's clock ("time") or the source
+        has no more readings ("ended"); returns which. Each completed step gives
+        ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
+        FirmwareSilent, or LinkError (an error line, a restart)."""
         s = self.settings
         if self.boot is None:
             self.wait_for_boot()
