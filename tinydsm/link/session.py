@@ -431,9 +431,9 @@ class LinkSession:
         self._pending_events = []
         if self.source.end_step():
             events.append("reset")
-        return step_row(self.agent, res, self._tracker, self._thresholds, t_ms=attempt.t_start_ms,
-                        t_end_ms=self.now_ms(), true_pose=self.source.true_pose(),
-                        payload_g=self.source.payload_g(), events=events)
+        return step_row(self.agent, self._tracker, self._thresholds, res, t0=attempt.t_start_ms,
+                        t_end=self.now_ms(), events=events, true_pose=self.source.true_pose(),
+                        payload_g=self.source.payload_g())
 
     def _on_timeout(self, line: LogLine, attempt: _Attempt) -> None:
         read = line["frames_ok"] - attempt.frames_ok_at_start
