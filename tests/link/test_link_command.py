@@ -196,3 +196,35 @@ def test_a_port_the_user_may_not_open_is_one_line():
     assert r.returncode == 2 and r.stderr.splitlines() == [
         f"tinydsm link: error: --port = '{path}': cannot be opened: permission denied (add yourself to the dialout group)"]
     assert not written
+
+
+@pytest.mark.slow
+def test_link_sim_drives_the_generated_sdk_firmware_in_rp2040js_in_lockstep(tmp_path, capsys):
+    """The real firmware (the Pico SDK build, log on the link) in an emulated RP2040 behind a
+    pseudo-terminal: tinydsm link --source sim develops the robot for half a simulated minute,
+    the model agreeing with every act and step line. Skips without the SDK, the bootrom or
+    rp2040js."""
+    import os
+
+    from emulator.hil import bridge
+
+    sdk, rom = os.environ.get("PICO_SDK_PATH"), os.environ.get("RP2040_BOOTROM")
+    if not sdk or not rom:
+        pytest.skip("needs PICO_SDK_PATH (the Pico SDK) and RP2040_BOOTROM (the B1 bootrom)")
+    if not bridge.available():
+        pytest.skip(bridge.why_unavailable())
+    from emulator.hil.sdk_build import build
+
+    from .pty_bridge import PtyBridge
+
+    elf = build(ROBOT, 1, sdk)
+    with PtyBridge(elf, ROBOT, bridge.load_bootrom(rom)) as board:
+        rc = main(["link", "--port", board.path, "--source", "sim", "--minutes", "0.5", "--out", str(tmp_path)])
+    out = capsys.readouterr()
+    assert rc == 0, out.err + out.out
+    rows = _rows(tmp_path / "trace.jsonl")
+    summary = json.loads((tmp_path / "summary.json").read_text())["link"]
+    assert len(rows) > 5 and summary["end"] == "time" and summary["frames_rejected"] == 0
+    # every frame the firmware took is a packet of a row, or of a step its link timeout ended
+    timed_out = sum(int(e.split(":")[1]) for r in rows for e in r["events"] if e.startswith("link-timeout:"))
+    assert summary["frames_accepted"] == sum(len(r["packets"]) for r in rows) + timed_out
