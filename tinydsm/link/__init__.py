@@ -5,7 +5,7 @@ firmware prints (``log``) and its motor PWM levels (``pwm``). The host end: a po
 (``sources``: a replayed file; ``aruco``: a camera; ``sim``: the pymunk world) gives
 timestamped pose packets in the pose domain, or "lost" when it has none; the session
 (``session``) sends them to the firmware as frames over a serial port (``port``) and
-follows its log with the model in lockstep. ``calibration`` is the camera's calibration
+follows its log with the model in lockstep (``lockstep``). ``calibration`` is the camera's calibration
 file, ``calibrate`` makes it from a ChArUco board, and ``synthetic`` renders markers and
 boards through a known camera, for the tests and the accuracy bench.
 """

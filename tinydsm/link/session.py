@@ -11,31 +11,28 @@ by it, so a frame too many is harmless. A lost reading (no pose) is never replac
 an old one: nothing is sent, and the firmware's link timeout ends the step if the
 source stays without a pose.
 
-The model (``tinydsm.agent.Agent``, the firmware's specification) follows every step. When
-a step line arrives it makes the same step on the packets the firmware read: between two
-lines, the firmware reads the last of the frames sent (those before were early or lost),
-as many as the model reads there. The firmware's step line and act lines are checked
-against the model's step (skill, f, learning, accepted, every command and the frames
-read), so each trace row is the model's record of a step the firmware made, checked; a
-difference ends the session as a divergence. A timeout line makes the model's step end
-at the same read. The rows are ``tinydsm run``'s (``development.step_row``).
+The model (``tinydsm.agent.Agent``, the firmware's specification) follows every step
+(``lockstep``): when a step line arrives it makes the same step on the packets the
+firmware read, and the firmware's act and step lines are checked against it, so each
+trace row is the model's record of a step the firmware made, checked; a difference ends
+the session as a divergence. The rows are ``tinydsm run``'s (``development.step_row``).
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Iterator, Protocol
 
-from ..agent import Agent, StepResult
+from ..agent import Agent
 from ..config import RobotConfig
 from ..development import Row, step_row
 from ..errors import TinyDsmError
 from ..fixed import q16_to_float
 from ..metrics import SelectionTracker
-from ..sas import Action, MotorCommand, PosePacket
 from .frame import encode_frame
+from .lockstep import Attempt, Divergence, check_acts, check_step, model_step
 from .log import BUDGET_TAG, LogLine, LogLineError, parse_line
 from .sources import PoseSource, Reading
 
@@ -63,14 +60,6 @@ class FirmwareSilent(Exception):
         self.last_step, self.quiet_s = last_step, quiet_s
         last = "before its first step" if last_step is None else f"after step {last_step}"
         super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
-
-
-class Divergence(Exception):
-    """The firmware's step is not the model's: (step, what, firmware's, model's)."""
-
-    def __init__(self, step: int, what: str, firmware: object, model: object) -> None:
-        self.step, self.what, self.firmware, self.model = step, what, firmware, model
-        super().__init__(f"step {step}: the firmware's {what} is {firmware}, the model's {model}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -111,56 +100,6 @@ def budget_mismatch(robot: RobotConfig, text: str) -> str | None:
 
     want = budget_line(robot)
     return None if text == want else f"its budget line {text!r} is not this config's {want!r}"
-
-
-@dataclass
-class _Attempt:
-    """One dsm_step attempt as the host saw it: the frames sent between the firmware's lines."""
-
-    segments: list[list[PosePacket]] = field(default_factory=lambda: [[]])
-    acts: list[LogLine] = field(default_factory=list)
-    frames_ok_at_start: int = 0
-    t_start_ms: int = 0
-
-
-class _Timeout(Exception):
-    """The firmware's read timed out here: the model's step ends at the same read."""
-
-
-class _SegmentIO:
-    """The model's WorldIO for one attempt: each read takes, in its segment (the frames sent
-    between two firmware lines), the last ones sent; ``reads`` says how many per segment."""
-
-    def __init__(self, attempt: _Attempt, reads: list[int] | None, limit: int | None) -> None:
-        self._segs, self._reads, self._limit = attempt.segments, reads, limit
-        self._seg, self._k, self._n = 0, 0, 0
-        self.pattern: list[int] = [0]
-        self.actions: list[Action] = []
-
-    def read_pose(self) -> PosePacket:
-        if self._limit is not None and self._n >= self._limit:
-            raise _Timeout
-        self._n += 1
-        self.pattern[-1] += 1
-        if self._reads is None:  # the probe: only the pattern matters
-            return PosePacket(0, 0, 0, 0)
-        seg = self._segs[self._seg] if self._seg < len(self._segs) else []
-        m = self._reads[self._seg]
-        i = len(seg) - m + self._k
-        self._k += 1
-        if not 0 <= i < len(seg):
-            raise _Missing(self._seg, m, len(seg))
-        return seg[i]
-
-    def execute(self, action: Action) -> None:
-        self.actions.append(action)
-        self._seg += 1
-        self._k = 0
-        self.pattern.append(0)
-
-
-class _Missing(Exception):
-    """The model reads more frames in a segment than were sent there."""
 
 
 class _LiveReader:
@@ -275,7 +214,7 @@ class LinkSession:
             self._last_read = self._clock()
         return next(self._readings, None)
 
-    def _send(self, attempt: _Attempt) -> str:
+    def _send(self, attempt: Attempt) -> str:
         """Send the next reading's frame: "sent", "lost" (the reading had no pose: nothing
         sent, counted) or "ended" (the source has no more readings)."""
         reading = self._next_reading()
@@ -332,7 +271,7 @@ class LinkSession:
         s = self.settings
         if self.boot is None:
             self.wait_for_boot()
-        attempt = _Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+        attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
         send_at = self._wall() + s.settle_ms / 1000  # the first step's first read, after dsm_init
         last_line = self._wall()
         quiet = s.quiet_s + self._timeout_s()
@@ -360,13 +299,13 @@ class LinkSession:
                 elif tag == "step":
                     row = self._on_step(line, attempt)
                     on_row(row, self)
-                    attempt = _Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+                    attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
                     if self.now_ms() >= minutes * 60_000:
                         return "time"
                 elif tag == "timeout":
                     self._on_timeout(line, attempt)
-                    attempt = _Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+                    attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
                 elif tag == "error":
                     raise LinkError("--port", None, f"the firmware halted at step {line['step']}: call "
@@ -380,52 +319,16 @@ class LinkSession:
 
     # -- the firmware's lines against the model -----------------------------------------------
 
-    def _on_act(self, line: LogLine, attempt: _Attempt) -> None:
-        attempt.acts.append(line)
-        attempt.segments.append([])
-        action = (MotorCommand(line["force0"], line["tau0"]), MotorCommand(line["force1"], line["tau1"]))
-        self.source.execute(action)
+    def _on_act(self, line: LogLine, attempt: Attempt) -> None:
+        self.source.execute(attempt.act(line))
 
-    def _model_step(self, attempt: _Attempt, limit: int | None) -> tuple[StepResult | None, _SegmentIO]:
-        probe_agent = Agent.from_image(self.robot, bytes(self.agent.memory.sram))
-        probe = _SegmentIO(attempt, None, limit)  # the step's reads and actions depend on no pose
-        try:
-            probe_agent.step(probe)
-        except _Timeout:  # a timed-out step: its pattern up to the read that timed out
-            pass
-        io = _SegmentIO(attempt, probe.pattern, limit)
+    def _on_step(self, line: LogLine, attempt: Attempt) -> Row:
         step = self.agent.step_count
-        try:
-            return self.agent.step(io), io
-        except _Timeout:
-            return None, io
-        except _Missing as exc:
-            seg, m, n = exc.args
-            raise Divergence(step, f"frames between its lines {seg} and {seg + 1}", n, f"{m} reads") from None
-
-    def _check_acts(self, step: int, attempt: _Attempt, actions: list[Action]) -> None:
-        if len(attempt.acts) != len(actions):
-            raise Divergence(step, "action count", len(attempt.acts), len(actions))
-        for k, (line, a) in enumerate(zip(attempt.acts, actions)):
-            fw = (line["step"], line["k"], line["force0"], line["tau0"], line["force1"], line["tau1"])
-            model = (step, k, a[0].force, a[0].tau_ms, a[1].force, a[1].tau_ms)
-            if fw != model:
-                raise Divergence(step, f"action {k} (step, k, force0, tau0, force1, tau1)", fw, model)
-
-    def _on_step(self, line: LogLine, attempt: _Attempt) -> Row:
-        step = self.agent.step_count
-        read = line["frames_ok"] - attempt.frames_ok_at_start
         self.counts.update(line)
-        res, io = self._model_step(attempt, None)
+        res, actions = model_step(self.robot, self.agent, attempt)
         assert res is not None
-        self._check_acts(step, attempt, res.actions)
-        checks = (("step", line["step"], res.step), ("selected skill", line["skill"], res.selected),
-                  ("f", line["f"], res.f_new), ("learning", line["learning"], int(res.learning)),
-                  ("accepted", line["accepted"], int(res.accepted)), ("action count", line["actions"], len(res.actions)),
-                  ("frames read", read, len(res.poses)))
-        for what, fw, model in checks:
-            if fw != model:
-                raise Divergence(step, what, fw, model)
+        check_acts(step, attempt, actions)
+        check_step(step, line, res, line["frames_ok"] - attempt.frames_ok_at_start)
         self.last_step = res.step
         events = self._pending_events + list(res.events)
         self._pending_events = []
@@ -435,13 +338,13 @@ class LinkSession:
                         t_end=self.now_ms(), events=events, true_pose=self.source.true_pose(),
                         payload_g=self.source.payload_g())
 
-    def _on_timeout(self, line: LogLine, attempt: _Attempt) -> None:
+    def _on_timeout(self, line: LogLine, attempt: Attempt) -> None:
         read = line["frames_ok"] - attempt.frames_ok_at_start
         self.counts.update(line)
         self.counts.timeouts += 1
         step = self.agent.step_count
-        res, io = self._model_step(attempt, read)
+        res, actions = model_step(self.robot, self.agent, attempt, read)
         if res is not None:
             raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
-        self._check_acts(step, attempt, io.actions)
+        check_acts(step, attempt, actions)
         self._pending_events.append(f"link-timeout:{read}")
