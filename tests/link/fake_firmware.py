@@ -21,7 +21,7 @@ import time
 
 from codegen.pico import budget_line
 from tinydsm.agent import Agent
-from tinydsm.link.frame import FRAME_BYTES, FRAME_PAYLOAD, FRAME_SYNC, frame_crc
+from tinydsm.link.frame import FRAME_DELIMITER, FRAME_PAYLOAD, cobs_decode, frame_crc
 from tinydsm.link.log import render_line
 from tinydsm.link.pwm import duty_level, pwm_setup
 from tinydsm.sas import PosePacket
@@ -94,28 +94,23 @@ class FakeFirmware:
         raise _ReadTimeout
 
     def _parse(self) -> PosePacket | None:
-        while self._rx:
-            if self._rx[0] != FRAME_SYNC:
-                self._rx = self._rx[1:]
-                self.counts["skipped"] += 1
-                continue
-            if len(self._rx) < 2:
+        """The next good frame in what arrived (tinydsm.link.frame: COBS between zero bytes)."""
+        while True:
+            end = self._rx.find(bytes([FRAME_DELIMITER]))
+            if end < 0:
                 return None
-            if self._rx[1] != FRAME_PAYLOAD:
-                self._rx = self._rx[1:]
+            coded, self._rx = self._rx[:end], self._rx[end + 1:]
+            if not coded:  # a frame's opening delimiter, or the one between two frames
+                continue
+            data = cobs_decode(coded)
+            if data is None or len(data) != FRAME_PAYLOAD + 2:
                 self.counts["bad_length"] += 1
                 continue
-            if len(self._rx) < FRAME_BYTES:
-                return None
-            frame, body = self._rx[:FRAME_BYTES], self._rx[1:FRAME_BYTES - 2]
-            if struct.unpack("<H", frame[-2:])[0] != frame_crc(body):
-                self._rx = self._rx[1:]
+            if struct.unpack("<H", data[FRAME_PAYLOAD:])[0] != frame_crc(data[:FRAME_PAYLOAD]):
                 self.counts["bad_crc"] += 1
                 continue
-            self._rx = self._rx[FRAME_BYTES:]
             self.counts["frames_ok"] += 1
-            return PosePacket(*struct.unpack("<iiiI", body[1:]))
-        return None
+            return PosePacket(*struct.unpack("<iiiI", data[:FRAME_PAYLOAD]))
 
     # -- the firmware -----------------------------------------------------------------------
 
