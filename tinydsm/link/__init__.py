@@ -1,2 +1,11 @@
-"""The robot's pose link as both ends see it: the frames the host sends (frame.py), the log
-lines the firmware prints (log.py) and its motor PWM levels (pwm.py)."""
+"""The robot's pose link as both ends see it, and ``tinydsm link``, its host end.
+
+Defined once for both ends: the frames the host sends (``frame``), the log lines the
+firmware prints (``log``) and its motor PWM levels (``pwm``). The host end: a pose source
+(``sources``: a replayed file; ``aruco``: a camera; ``sim``: the pymunk world) gives
+timestamped pose packets in the pose domain, or "lost" when it has none; the session
+(``session``) sends them to the firmware as frames over a serial port (``port``) and
+follows its log with the model in lockstep (``lockstep``). ``calibration`` is the camera's calibration
+file, ``calibrate`` makes it from a ChArUco board, and ``synthetic`` renders markers and
+boards through a known camera, for the tests and the accuracy bench.
+"""
