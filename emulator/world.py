@@ -36,6 +36,7 @@ import math
 
 import pymunk
 
+from emulator import drive
 from emulator.params import GRAVITY_MM_S2, WorldParams
 from tinydsm.fixed import Q16_ONE, q16_wrap_deg
 from tinydsm.rng import STREAM_WORLD, Rng
@@ -49,7 +50,9 @@ _EPS_MS = 1e-9  # event times are compared in float ms
 class World:
     """The simulated robot: motor commands in, camera pose packets out."""
 
-    def __init__(self, params: WorldParams, seed: int) -> None:
+    def __init__(self, params: WorldParams, seed: int, *, compiled: bool | None = None) -> None:
+        """``compiled``: step with the compiled drive (drive.c), or False for the Python loop;
+        None takes the compiled one where it builds. Both give the same trajectory."""
         self.params = params
         self._rng = Rng(seed, STREAM_WORLD)
         self._space = pymunk.Space()  # no gravity: the arena is seen from above
@@ -60,6 +63,16 @@ class World:
         self._payload_g = 0.0
         self._seq = 0
         self._moving = False  # True only if a settle phase ran out before rest
+        self._drive = drive.load() if compiled is not False else None
+        if compiled and self._drive is None:
+            raise RuntimeError("the compiled drive (emulator/drive.c) could not be built")
+        if self._drive is not None:
+            ffi = self._drive.ffi
+            self._cp = drive.chipmunk(self._drive)
+            self._c_space = ffi.cast("void *", drive.address(self._space._space))
+            self._c_body = ffi.cast("void *", drive.address(self._body._body))
+            self._c_params = ffi.new("drive_params *")
+            self._c_rest = ffi.new("int *")
         self._set_mass()
 
     @property
@@ -87,6 +100,14 @@ class World:
         self._body.moment = m * (p.body_length_mm**2 + p.body_width_mm**2) / 12.0
         self._mu_wheel = 0.5 * p.rolling_resistance * m * GRAVITY_MM_S2
         self._mu_lat = p.lateral_friction * m * GRAVITY_MM_S2
+        if self._drive is not None:  # the constants _advance computes, for the compiled loop
+            c = self._c_params
+            c.mass, c.moment = self._body.mass, self._body.moment
+            c.c_motor = p.stall_force_mn / p.free_speed_mm_s
+            c.half_track = 0.5 * p.track_width_mm
+            c.couple = p.yaw_damping / p.track_width_mm
+            c.mu_wheel, c.mu_lat = self._mu_wheel, self._mu_lat
+            c.rest_speed, c.step_ms = p.rest_speed_mm_s, p.physics_step_ms
 
     def true_pose(self) -> tuple[float, float, float]:
         """Exact pose (x mm, y mm, psi deg in [-180, 180)), for plots and metrics."""
@@ -171,7 +192,12 @@ class World:
 
         The last step is shortened to end exactly at t_end, so a motor switches off at
         its own time and the motion is smooth in tau. Returns (at rest, time reached).
+        drive.c runs this same loop, expression for expression, where it is built.
         """
+        if self._drive is not None:
+            t = self._drive.lib.drive_advance(self._cp, self._c_space, self._c_body, self._c_params,
+                                              e1, e2, t, t_end, stop_at_rest, self._c_rest)
+            return bool(self._c_rest[0]), t
         p = self.params
         body, space = self._body, self._space
         m = body.mass

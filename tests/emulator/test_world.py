@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from emulator import World, WorldParams
 from tinydsm.sas import FORCE_MAX, MotorCommand
@@ -207,3 +208,53 @@ def test_params_are_frozen_and_keyword_only():
         WorldParams(40.0)  # type: ignore[misc]
     with pytest.raises(dataclasses.FrozenInstanceError):
         P.mass_g = 1.0  # type: ignore[misc]
+
+
+# (12) the compiled drive (emulator/drive.c) is the Python loop, bit for bit
+def _drive_or_skip() -> None:
+    from emulator import drive
+
+    if drive.load() is None:
+        pytest.skip("no C compiler: the world runs its Python loop only")
+
+
+def _trajectory(world: World, actions, payload_at: int = -1) -> list:
+    out = []
+    for i, a in enumerate(actions):
+        if i == payload_at:
+            world.add_payload(380.0)
+        world.execute(a)
+        reset = world.reset_if_near_wall()
+        out.append((world.true_pose(), world.time_ms, world.read_pose(), reset,
+                    tuple(world._body.velocity), world._body.angular_velocity))
+    return out
+
+
+_PARAMS = {"default": P, "quiet": QUIET, "no settle": dataclasses.replace(P, max_settle_ms=1.0),
+           "fine step": dataclasses.replace(P, physics_step_ms=1.3),
+           "slippery": dataclasses.replace(P, lateral_friction=0.01, rolling_resistance=0.001)}
+
+
+@pytest.mark.parametrize("name", list(_PARAMS))
+def test_the_compiled_drive_gives_the_python_loops_trajectory(name):
+    _drive_or_skip()
+    p = _PARAMS[name]
+    actions = [act(f1, f2, tau1, tau2) for f1, f2, tau1, tau2 in (
+        (0.93, 1.0, 450, 450), (-0.93, 1.0, 640, 640), (1.0, 0.5, 100, 700), (0.05, 0.1, 300, 300),
+        (0.3, -1.0, 0, 800), (1.0, 1.0, 8000, 8000), (-1.0, -0.2, 77, 3), (0.13, 0.12, 999, 1))] * 3
+    py, c = World(p, 5, compiled=False), World(p, 5, compiled=True)
+    assert _trajectory(py, actions, payload_at=10) == _trajectory(c, actions, payload_at=10)
+
+
+_force = st.integers(-FORCE_MAX, FORCE_MAX)
+_tau = st.integers(0, 2000)
+
+
+@settings(max_examples=40)
+@given(st.lists(st.tuples(_force, _tau, _force, _tau), min_size=1, max_size=12), st.integers(0, 2**32))
+def test_the_compiled_drive_matches_on_any_commands(cmds, seed):
+    _drive_or_skip()
+    actions = [(MotorCommand(f1, t1), MotorCommand(f2, t2)) for f1, t1, f2, t2 in cmds]
+    half = len(actions) // 2
+    py, c = World(P, seed, compiled=False), World(P, seed, compiled=True)
+    assert _trajectory(py, actions, payload_at=half) == _trajectory(c, actions, payload_at=half)
