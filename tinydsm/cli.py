@@ -11,6 +11,7 @@ import argparse
 import importlib
 import os
 import sys
+from typing import Iterable
 
 from .commands.common import INTERRUPTED
 from .errors import TinyDsmError
@@ -49,12 +50,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; only the subcommands in ``commands`` (default: all) get their arguments.
+
+    Each of those imports its module, and a module imports what its command uses (numpy,
+    pymunk, matplotlib): ``tinydsm --help`` imports none of them, ``tinydsm budget`` only its own.
+    """
+    wanted = set(COMMANDS if commands is None else commands)
     parser = _Parser(prog="tinydsm", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, help_ in COMMANDS.items():
-        module = importlib.import_module(f"tinydsm.commands.{name}")
         p = sub.add_parser(name, help=help_, description=help_)
+        if name not in wanted:
+            continue
+        module = importlib.import_module(f"tinydsm.commands.{name}")
         module.add_arguments(p)
         p.epilog = EPILOG + (EPILOG_OUT if "--out" in p._option_string_actions else ".")
         p.set_defaults(_run=module.run)
@@ -64,7 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     command = "tinydsm"
     try:
-        parser = build_parser()
+        argv = sys.argv[1:] if argv is None else argv
+        # the top level has no option but --help, so the first word that is none names the command
+        parser = build_parser([w for w in argv if not w.startswith("-")][:1])
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help()

@@ -1,5 +1,9 @@
 """Figures of a development run, drawn like the paper's (matplotlib, Agg backend).
 
+matplotlib is imported on the first drawing call, not with this module (``plt`` is a
+stand-in for ``matplotlib.pyplot`` until then): a command that draws nothing never pays
+for it, and the backend is chosen once, here.
+
 What a reader needs to trust them: each skill has one colour, used for its lines and its
 discovery marker; a skill's lines break (NaN) while it is out of the pool instead of
 bridging the gap; every mark has a legend entry, kept in its own column beside the data.
@@ -7,18 +11,19 @@ bridging the gap; every mark has a legend entry, kept in its own column beside t
 
 from __future__ import annotations
 
+import functools
 import math
+import re
+from collections import Counter
 from pathlib import Path
-from typing import Sequence
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["plot_development", "development_figure", "development_series", "save_figure", "SKILL_COLOURS",
-           "skill_colour", "annotate_apart", "legend_column"]
+           "skill_colour", "skill_group", "annotate_apart", "legend_column", "pyplot", "plt"]
 
 SKILL_COLOURS = {"AML": "tab:green", "AMA": "tab:red", "ML": "tab:olive", "MA": "tab:purple", "MS": "tab:blue"}
 #: Colours for skills SKILL_COLOURS does not name, avoiding those it does.
@@ -26,9 +31,32 @@ _SPARE = ("tab:orange", "tab:brown", "tab:pink", "tab:gray", "tab:cyan", "gold",
           "lime", "indigo", "salmon")
 
 
-def save_figure(fig: "plt.Figure", path: Path) -> None:
-    """Lay out, write as PNG and free a figure (every command's plots look alike)."""
-    fig.tight_layout()
+@functools.cache
+def pyplot() -> ModuleType:
+    """matplotlib.pyplot on the Agg backend, imported once."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+
+    return matplotlib.pyplot
+
+
+class _LazyPyplot:
+    """``plt``: matplotlib.pyplot, imported when one of its names is first used."""
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(pyplot(), name)
+
+
+plt: Any = _LazyPyplot()
+
+
+def save_figure(fig: "plt.Figure", path: Path, *, tight: bool = True) -> None:
+    """Lay out (``tight``: by tight_layout, one extra drawing pass), write as PNG and free a
+    figure (every command's plots look alike)."""
+    if tight:
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -43,15 +71,19 @@ def skill_colour(name: str, i: int) -> str:
 def development_series(rows: Sequence[dict], names: Sequence[str]) -> dict[str, dict[str, list[float]]]:
     """Per skill, over every row: time (min), motivation m and fitness f, NaN where the skill
     was not in the pool (before its discovery and while a prerequisite had regressed), and
-    ``discovered``: the (time, f) of its first step in the pool, or None. O(rows * skills)."""
+    ``discovered``: the (time, f) of its first step in the pool, or None. One pass over the
+    rows' pools: O(rows * pool + skills)."""
     t = [r["t_ms"] / 60_000 for r in rows]
-    out = {}
-    for name in names:
-        m = [r["skills"][name]["m"] if name in r["skills"] else math.nan for r in rows]
-        f = [r["skills"][name]["f"] if name in r["skills"] else math.nan for r in rows]
-        first = next((i for i, r in enumerate(rows) if name in r["skills"]), None)
-        out[name] = {"t": t, "m": m, "f": f,
-                     "discovered": None if first is None else (t[first], f[first])}
+    out = {name: {"t": t, "m": [math.nan] * len(rows), "f": [math.nan] * len(rows), "discovered": None}
+           for name in names}
+    for k, r in enumerate(rows):
+        for name, v in r["skills"].items():
+            s = out.get(name)
+            if s is None:
+                continue
+            s["m"][k], s["f"][k] = v["m"], v["f"]
+            if s["discovered"] is None:
+                s["discovered"] = (t[k], v["f"])
     return out
 
 
@@ -62,28 +94,96 @@ def legend_column(fig: "plt.Figure", ax_legend: "plt.Axes", handles: list, title
                      borderaxespad=0.0)
 
 
+#: Up to this many discovered skills, each has its own lines; past it (a scaled robot) the
+#: figure shows the TOP_SKILLS most selected ones and the rest as groups.
+MAX_SKILL_LINES = 10
+TOP_SKILLS = 6
+#: A copy made by tinydsm.scale is named template_i (scale.copy_name): its group is the template.
+_COPY = re.compile(r"_\d+$")
+
+
+def skill_group(name: str) -> str:
+    """The group a skill is shown in when there are too many to draw one by one."""
+    return _COPY.sub("", name)
+
+
+def _groups(rows: Sequence[dict], names: Sequence[str], series: dict) -> tuple[list[str], dict[str, list[str]]]:
+    """The most selected discovered skills (config order breaks ties), and the other
+    discovered skills by group (in config order of their first member)."""
+    found = [n for n in names if series[n]["discovered"] is not None]
+    selected = Counter(r.get("selected") for r in rows)
+    order = {n: i for i, n in enumerate(names)}
+    top = sorted(found, key=lambda n: (-selected[n], order[n]))[:TOP_SKILLS]
+    top.sort(key=order.__getitem__)
+    chosen = set(top)
+    groups: dict[str, list[str]] = {}
+    for n in found:
+        if n not in chosen:
+            groups.setdefault(skill_group(n), []).append(n)
+    return top, groups
+
+
+def _band(series: dict, members: list[str], key: str) -> "np.ndarray":
+    """Per row, the quartiles (25, 50, 75 %) of ``key`` over the members in the pool; NaN
+    where none is. Returns a 3 x rows array."""
+    import numpy as np
+
+    values = np.array([series[n][key] for n in members], dtype=float).T  # rows x members, NaN out of pool
+    q = np.full((3, len(values)), np.nan)
+    some = ~np.isnan(values).all(axis=1)
+    if some.any():
+        q[:, some] = np.nanpercentile(values[some], (25, 50, 75), axis=1)
+    return q
+
+
 def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
                        f_threshold: float) -> "plt.Figure":
     """Fig. x_A_01: motivation (top) and fitness (bottom) per skill, experience E_t on a second
-    axis, f_thr, the discoveries and any payload event; the legend in a column on the right."""
+    axis, f_thr, the discoveries and any payload event; the legend in a column on the right.
+
+    With more than MAX_SKILL_LINES discovered skills, the TOP_SKILLS most selected are drawn
+    one by one and every other group of copies as its median with a band between its quartiles. The layout
+    is fixed (no tight_layout pass): the figure's size and its labels do not change.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    pyplot()
     series = development_series(rows, names)
     t = [r["t_ms"] / 60_000 for r in rows]
     fig = plt.figure(figsize=(12.5, 7))
-    grid = fig.add_gridspec(2, 2, width_ratios=(6.0, 1.15))
+    # the margins tight_layout gives this size and these labels, fixed: no extra drawing pass
+    grid = fig.add_gridspec(2, 1, left=0.073, right=0.756, bottom=0.083, top=0.948, hspace=0.145)
     ax_m = fig.add_subplot(grid[0, 0])
     ax_f = fig.add_subplot(grid[1, 0], sharex=ax_m)
-    ax_legend = fig.add_subplot(grid[:, 1])
+    ax_legend = fig.add_axes((0.80, 0.083, 0.195, 0.865))
     handles = []
-    for i, name in enumerate(names):
+    found = sum(s["discovered"] is not None for s in series.values())
+    if found <= MAX_SKILL_LINES:
+        shown, groups = [n for n in names if series[n]["discovered"] is not None], {}
+        colours = {n: skill_colour(n, i) for i, n in enumerate(names)}
+    else:
+        shown, groups = _groups(rows, names, series)
+        spare = iter(c for c in _SPARE if c not in {SKILL_COLOURS.get(n) for n in shown})
+        colours = {n: SKILL_COLOURS.get(n) or next(spare) for n in shown}
+        colours.update({g: next(spare) for g in groups})
+    for name in shown:
         s = series[name]
-        if s["discovered"] is None:
-            continue
-        c = skill_colour(name, i)
+        c = colours[name]
         (line,) = ax_m.plot(s["t"], s["m"], color=c, lw=1.2, label=name)
         ax_f.plot(s["t"], s["f"], color=c, lw=1.2, label=name)
         ax_f.plot(*s["discovered"], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
                   label=f"{name} discovered")
         handles.append(line)
+    for group, members in groups.items():
+        c = colours[group]
+        for ax, key in ((ax_m, "m"), (ax_f, "f")):
+            lo, mid, hi = _band(series, members, key)
+            ax.fill_between(t, lo, hi, color=c, alpha=0.3, lw=0)
+            ax.plot(t, mid, color=c, lw=1.2, label=group)
+        first = min((series[n]["discovered"] for n in members), key=lambda d: d[0])
+        ax_f.plot(*first, marker="D", color=c, ms=7, mec="k", zorder=5, ls="none", label=f"{group} discovered")
+        handles.append(Patch(facecolor=c, alpha=0.6, label=f"{group} ×{len(members):,}: median, quartiles"))
     payload = False
     for tt, r in zip(t, rows):
         if any(e.startswith("payload") for e in r["events"]):
@@ -95,7 +195,9 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         ax2 = ax.twinx()
         ax2.step(t, [r["E"] for r in rows], where="post", color="k", ls=":", lw=1.2)
         ax2.set_ylabel("experience E_t (skills at f_thr)")
-        ax2.set_ylim(0, max(len(names), 1) + 0.5)
+        # out of every skill; for a scaled robot out of the most reached, or E_t would be a flat line
+        top_e = max(len(names), 1) if not groups else max(r["E"] for r in rows) + 1
+        ax2.set_ylim(0, top_e + 0.5)
     ax_f.axhline(f_threshold, color="grey", ls="--", lw=0.8)
     handles += [
         Line2D([], [], color="k", ls=":", lw=1.2, label="experience E_t (right axis)"),
@@ -106,7 +208,8 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     ]
     if payload:
         handles.append(Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"))
-    legend_column(fig, ax_legend, handles)
+    title_ = None if not groups else f"{len(shown)} most selected of {found:,} skills"
+    legend_column(fig, ax_legend, handles, title_)
     ax_m.set_ylabel("motivation m")
     ax_f.set_ylabel("fitness f")
     ax_f.set_ylim(-0.02, 1.02)
@@ -114,13 +217,14 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     ax_m.set_title(title)
     ax_m.grid(alpha=0.3)
     ax_f.grid(alpha=0.3)
+    ax_m.tick_params(labelbottom=False)
     return fig
 
 
 def plot_development(rows: Sequence[dict], names: Sequence[str], path: Path, title: str,
                      f_threshold: float) -> None:
     """Draw development_figure and write it to ``path``."""
-    save_figure(development_figure(rows, names, title, f_threshold), path)
+    save_figure(development_figure(rows, names, title, f_threshold), path, tight=False)
 
 
 def annotate_apart(ax: "plt.Axes", labels: Sequence[str], xs: Sequence[float], ys: Sequence[float],

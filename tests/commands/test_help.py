@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from tinydsm.cli import COMMANDS, main
 from tinydsm.paper import IM_CONFIG_NAMES
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _help(capsys, *argv: str) -> str:
@@ -32,3 +37,17 @@ def test_sweep_help_lists_the_six_configurations(capsys):
 def test_help_says_what_ctrl_c_leaves(command, capsys):
     text = " ".join(_help(capsys, command).split())
     assert "exit status 130, and writes nothing" in text
+
+
+@pytest.mark.parametrize(("argv", "absent"), [
+    (["--help"], ("matplotlib", "numpy", "pymunk", "unicorn", "cffi")),
+    (["budget"], ("matplotlib", "pymunk", "unicorn")),
+    (["verify", "--help"], ("matplotlib", "unicorn")),
+    (["generate", "--help"], ("matplotlib", "pymunk", "unicorn")),
+    (["run", "--help"], ("matplotlib", "unicorn")),
+])
+def test_a_command_imports_only_what_it_uses(argv, absent):
+    code = ("import sys\nfrom tinydsm.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            f"print('loaded:', *(m for m in {absent!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code, *argv], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.splitlines()[-1] == "loaded:", out.stdout

@@ -6,8 +6,6 @@ import argparse
 import math
 
 import numpy as np
-from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
 
 from ..config import MAX_PAYLOAD_G, Event, ExperimentConfig
 from ..errors import UsageError
@@ -140,6 +138,9 @@ def run(args: argparse.Namespace) -> int:
             ax2.set_ylabel("experience E_t")
             ax2.set_ylim(0, len(names) + 0.5)
         ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
+        from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/plots.py)
+        from matplotlib.patches import Patch
+
         handles += [Patch(color="grey", alpha=0.3, label=f"W: with the +{args.grams:g} g payload"),
                     Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"),
                     Line2D([], [], color="k", ls=":", label="experience E_t (right axis)")]
