@@ -68,6 +68,7 @@ class NativeAgent:
             self._check(self.lib.dsm_check_image(self._buf, len(self.image)), "dsm_check_image")
         self._info = self.ffi.new("dsm_step_info *")
         self._actions = self.ffi.new("dsm_motor[]", 2 * MAX_ACTIONS)
+        self._known = 0  # the skills _refresh has given views
         self._refresh()
 
     @classmethod
@@ -168,27 +169,45 @@ class NativeAgent:
         return PosePacket(b.get("x", row), b.get("y", row), b.get("psi", row), b.get("seq", row))
 
     def _refresh(self) -> None:
-        """Views of skills the runtime created, and of learner records it moved, since last time."""
+        """Views of the skills the runtime created since last time (their learners are looked
+        up when read, _ImageSlot): a step reads only what it changed, not every skill's handle."""
         view = self._view
-        for i in view.kg.members(bitset.load(self.state, "created")):
+        created = bitset.load(self.state, "created")
+        for i in view.kg.members(created & ~self._known):  # the model's own views are replaced too
             h = self.table.sub("skill", i)
-            slot = view.slots[i]
-            if slot is None:
-                spec = self.robot.skills[i]
-                at = lambda f, layout: Record(self.image, h.get(f), layout)  # noqa: E731
-                req = lambda part: view._requests.get(f"skill:{spec.name}/{part}")  # noqa: E731
-                steps = req("steps")
-                slot = SkillSlot(spec, at("state", req("state").layout), at("fitness", req("fitness").layout),
-                                 at("sched", req("scheduler").layout),
-                                 at("steps", steps.layout) if steps is not None else None, None, req("learner"))
-                view.slots[i] = slot
-            addr = h.get("learner")
-            live = (slot.learner_request is not None and addr != NO_RECORD
-                    and slot.state.get("flags") & FLAG_LEARNER_LIVE)
-            if not live:
-                slot.learner = None
-            elif slot.learner is None or slot.learner.base != addr:
-                slot.learner = Record(self.image, addr, slot.learner_request.layout)
+            spec = self.robot.skills[i]
+            at = lambda f, layout: Record(self.image, h.get(f), layout)  # noqa: E731
+            req = lambda part: view._requests.get(f"skill:{spec.name}/{part}")  # noqa: E731
+            steps = req("steps")
+            view.slots[i] = _ImageSlot(self.image, h, spec, at("state", req("state").layout),
+                                       at("fitness", req("fitness").layout), at("sched", req("scheduler").layout),
+                                       at("steps", steps.layout) if steps is not None else None, req("learner"))
+        self._known = created
+
+
+class _ImageSlot(SkillSlot):
+    """A created skill's views in the runtime's image. The runtime may create, move or free its
+    learner record in any step, so ``learner`` is looked up in the skill's handle when read."""
+
+    def __init__(self, image: bytearray, handle: Record, spec: Any, state: Record, fit: Record, sched: Record,
+                 steps: Record | None, learner_request: Any) -> None:
+        self._image, self._handle, self._learner = image, handle, None
+        super().__init__(spec, state, fit, sched, steps, None, learner_request)
+
+    @property  # type: ignore[override]
+    def learner(self) -> Record | None:
+        addr = self._handle.get("learner")
+        live = (self.learner_request is not None and addr != NO_RECORD
+                and self.state.get("flags") & FLAG_LEARNER_LIVE)
+        if not live:
+            self._learner = None
+        elif self._learner is None or self._learner.base != addr:
+            self._learner = Record(self._image, addr, self.learner_request.layout)
+        return self._learner
+
+    @learner.setter
+    def learner(self, value: Record | None) -> None:
+        assert value is None, "the runtime places a native skill's learner"
 
 
 _MODULES: dict[RobotConfig, Any] = {}
