@@ -7,14 +7,16 @@ person would; both are recorded in the trace. Each step gives one trace row.
 
 from __future__ import annotations
 
+import struct
 from typing import Callable, Iterator
 
 from emulator.world import World
 
 from .agent import Agent, StepResult
 from .config import ExperimentConfig, RobotConfig
-from .fixed import q16_to_float
+from .fixed import Q16_ONE, q16_to_float
 from .kg import KnowledgeGraph
+from .layout import CType, Layout, Record
 from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
 from .sas import PosePacket
@@ -31,6 +33,31 @@ def has_masterable_skills(robot: RobotConfig) -> bool:
 
 def _pose(p: PosePacket) -> list[float]:
     return [q16_to_float(p.x), q16_to_float(p.y), q16_to_float(p.psi)]
+
+
+class _Fields:
+    """Reads some scalar fields of a record, named in layout order, in one unpack (a row reads
+    them for every skill, a thousand on a scaled robot): the values of a ``Record.get`` each."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = names
+        self._readers: dict[Layout, Callable[[bytearray, int], tuple[int, ...]]] = {}
+
+    def _reader(self, layout: Layout) -> Callable[[bytearray, int], tuple[int, ...]]:
+        fields = [layout.field(n) for n in self.names]
+        assert all(isinstance(f.type, CType) and f.count == 1 for f in fields)
+        assert [f.offset for f in fields] == sorted(f.offset for f in fields), "names in layout order"
+        fmt, end = "<", 0
+        for f in fields:
+            fmt += f"{f.offset - end}x{f.type.fmt}"  # type: ignore[union-attr]
+            end = f.offset + f.size
+        return struct.Struct(fmt).unpack_from
+
+    def __call__(self, record: Record) -> tuple[int, ...]:
+        read = self._readers.get(record.layout)
+        if read is None:
+            read = self._readers[record.layout] = self._reader(record.layout)
+        return read(record.buf, record.base)
 
 
 class Development:
@@ -64,6 +91,7 @@ class Development:
         names = agent.kg.names
         thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
         pending = list(experiment.events)
+        schedule, fitness = _Fields(("novelty", "progress", "difficulty", "motivation")), _Fields(("fitness",))
         while world.time_ms < experiment.duration_ms:
             t0 = world.time_ms
             events: list[str] = []
@@ -77,17 +105,16 @@ class Development:
                 events.append("reset")
             pool = agent.kg.members(res.pool)
             n_max, h = tracker.record(res.step, res.selected, pool)
-            fit = [q16_to_float(agent.fitness_of(i)) for i in range(agent.kg.n)]
+            slots = agent.slots
+            # = agent.fitness_of(i) for every skill, and the pool's scheduler fields, as Q16.16 floats
+            fit = [0.0 if slot is None else fitness(slot.state)[0] / Q16_ONE for slot in slots]
             per_skill = {}
             for i in pool:
-                slot = agent.slots[i]
+                slot = slots[i]
                 assert slot is not None
-                sc = slot.sched
-                per_skill[names[i]] = {
-                    "n": q16_to_float(sc.get("novelty")), "p": q16_to_float(sc.get("progress")),
-                    "d": q16_to_float(sc.get("difficulty")), "m": q16_to_float(sc.get("motivation")),
-                    "f": fit[i],
-                }
+                novelty, progress, difficulty, motivation = schedule(slot.sched)
+                per_skill[names[i]] = {"n": novelty / Q16_ONE, "p": progress / Q16_ONE, "d": difficulty / Q16_ONE,
+                                       "m": motivation / Q16_ONE, "f": fit[i]}
             yield {
                 "step": res.step,
                 "t_ms": t0,
