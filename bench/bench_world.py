@@ -1,11 +1,14 @@
-"""Benchmark the world alone: simulated seconds per wall second over 500 interactions.
+"""Benchmark the world alone: simulated seconds per CPU second over 500 interactions.
 
-A development run is ~400-600 interactions in 15 simulated minutes, and world + agent
-must finish in about 3 s of wall time. Run: python bench/bench_world.py
+A development run is ~300-600 interactions in 15 simulated minutes. The world steps with
+its compiled drive (emulator/drive.c) where it builds, else with its Python loop; both are
+measured, and they must reach the same poses bit for bit. CPU time (resource.getrusage),
+as other loads on the machine inflate wall time. Run: python bench/bench_world.py
 """
 
 from __future__ import annotations
 
+import resource
 import sys
 import time
 from pathlib import Path
@@ -13,6 +16,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from emulator import World, WorldParams  # noqa: E402
+from emulator.drive import load  # noqa: E402
 from tinydsm.sas import FORCE_MAX, MotorCommand  # noqa: E402
 
 __all__ = ["main"]
@@ -20,24 +24,45 @@ __all__ = ["main"]
 N_INTERACTIONS = 500
 
 
-def main() -> None:
+def _cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+
+def measure(compiled: bool) -> tuple[float, float, float, list]:
+    """(simulated s, CPU s, wall s, poses) of N_INTERACTIONS typical interactions."""
     p = WorldParams()
     f1 = round((p.dead_zone + p.gain_right / p.gain_left * (1 - p.dead_zone)) * FORCE_MAX)
     straight = (MotorCommand(f1, 600), MotorCommand(FORCE_MAX, 600))
     turn = (MotorCommand(-f1, 640), MotorCommand(FORCE_MAX, 640))
-    world = World(p, seed=1)
-    t0 = time.perf_counter()
+    world = World(p, seed=1, compiled=compiled)
+    poses = []
+    c0, t0 = _cpu(), time.perf_counter()
     for i in range(N_INTERACTIONS):
         world.read_pose()
         world.execute(straight if i % 3 else turn)  # two moves per turn
         world.read_pose()
         world.reset_if_near_wall()
-    wall = time.perf_counter() - t0
-    sim = world.time_ms / 1000.0
-    print(f"{N_INTERACTIONS} interactions: {sim:.1f} simulated s in {wall:.3f} wall s "
-          f"= {sim / wall:.0f} simulated s per wall s "
-          f"({1000 * wall / N_INTERACTIONS:.2f} ms per interaction, "
-          f"{1000 * wall / sim:.2f} ms per simulated s)")
+        poses.append(world.true_pose())
+    return world.time_ms / 1000.0, _cpu() - c0, time.perf_counter() - t0, poses
+
+
+def main() -> None:
+    kinds = [False] + ([True] if load() is not None else [])
+    results = {}
+    for compiled in kinds:
+        sim, cpu, wall, poses = results[compiled] = measure(compiled)
+        name = "compiled drive" if compiled else "Python loop   "
+        print(f"{name}: {N_INTERACTIONS} interactions, {sim:.1f} simulated s in {cpu:.3f} CPU-s "
+              f"({wall:.3f} wall-s) = {sim / cpu:,.0f}x real time in CPU, {1000 * cpu / N_INTERACTIONS:.3f} ms "
+              f"per interaction")
+    if len(results) == 2:
+        same = results[False][3] == results[True][3]
+        print(f"same poses bit for bit: {same}; speed-up {results[False][1] / results[True][1]:.1f}x")
+        if not same:
+            raise SystemExit(1)
+    else:
+        print("no C compiler: the compiled drive was not built")
 
 
 if __name__ == "__main__":

@@ -20,7 +20,6 @@ import importlib.machinery
 import importlib.util
 import os
 import shutil
-import subprocess
 import sys
 import sysconfig
 import tempfile
@@ -40,17 +39,18 @@ _CC = os.environ.get("CC", "cc")
 
 
 def _key() -> str:
+    """The sources, the flags, the compiler (its path, size and time: no process is started
+    to ask it), cffi and Python: what the built module depends on."""
+    import _cffi_backend  # loading the module needs it anyway; importing cffi itself is slower
+
     h = hashlib.sha256()
     for p in _SOURCES:
         h.update(p.name.encode() + b"\0" + p.read_bytes())
-    try:
-        cc = subprocess.run([_CC, "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
-    except (OSError, subprocess.CalledProcessError, IndexError):
-        cc = "none"
-    import cffi
-
-    h.update("\0".join([*FLAGS, cc, cffi.__version__, sys.version, sysconfig.get_config_var("EXT_SUFFIX") or ""])
-             .encode())
+    cc = shutil.which(_CC)
+    st = os.stat(cc) if cc else None
+    tools = [*FLAGS, str(cc), str(st and (st.st_size, st.st_mtime_ns)), _cffi_backend.__version__, sys.version,
+             sysconfig.get_config_var("EXT_SUFFIX") or ""]
+    h.update("\0".join(tools).encode())
     return h.hexdigest()[:16]
 
 
