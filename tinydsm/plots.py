@@ -107,10 +107,19 @@ def skill_group(name: str) -> str:
     return _COPY.sub("", name)
 
 
-def _groups(rows: Sequence[dict], names: Sequence[str], series: dict) -> tuple[list[str], dict[str, list[str]]]:
+def _first_seen(rows: Sequence[dict]) -> dict[str, int]:
+    """Each skill that was ever in the pool: the index of its first row."""
+    first: dict[str, int] = {}
+    for k, r in enumerate(rows):
+        for name in r["skills"]:
+            first.setdefault(name, k)
+    return first
+
+
+def _groups(rows: Sequence[dict], names: Sequence[str], first: dict[str, int]) -> tuple[list[str], dict[str, list[str]]]:
     """The most selected discovered skills (config order breaks ties), and the other
     discovered skills by group (in config order of their first member)."""
-    found = [n for n in names if series[n]["discovered"] is not None]
+    found = [n for n in names if n in first]
     selected = Counter(r.get("selected") for r in rows)
     order = {n: i for i, n in enumerate(names)}
     top = sorted(found, key=lambda n: (-selected[n], order[n]))[:TOP_SKILLS]
@@ -123,17 +132,26 @@ def _groups(rows: Sequence[dict], names: Sequence[str], series: dict) -> tuple[l
     return top, groups
 
 
-def _band(series: dict, members: list[str], key: str) -> "np.ndarray":
-    """Per row, the quartiles (25, 50, 75 %) of ``key`` over the members in the pool; NaN
-    where none is. Returns a 3 x rows array."""
+def _bands(rows: Sequence[dict], groups: dict[str, list[str]]) -> dict[tuple[str, str], "np.ndarray"]:
+    """Per group, key (m, f) and row, the quartiles (25, 50, 75 %) over its members in the
+    pool; NaN where none is. One pass over the rows; each is a 3 x rows array."""
     import numpy as np
 
-    values = np.array([series[n][key] for n in members], dtype=float).T  # rows x members, NaN out of pool
-    q = np.full((3, len(values)), np.nan)
-    some = ~np.isnan(values).all(axis=1)
-    if some.any():
-        q[:, some] = np.nanpercentile(values[some], (25, 50, 75), axis=1)
-    return q
+    group_of = {n: g for g, members in groups.items() for n in members}
+    out = {(g, key): np.full((3, len(rows)), np.nan) for g in groups for key in ("m", "f")}
+    for k, r in enumerate(rows):
+        values: dict[str, tuple[list[float], list[float]]] = {g: ([], []) for g in groups}
+        for name, v in r["skills"].items():
+            g = group_of.get(name)
+            if g is not None:
+                ms, fs = values[g]
+                ms.append(v["m"])
+                fs.append(v["f"])
+        for g, (ms, fs) in values.items():
+            if ms:
+                out[g, "m"][:, k] = np.percentile(ms, (25, 50, 75))
+                out[g, "f"][:, k] = np.percentile(fs, (25, 50, 75))
+    return out
 
 
 def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
@@ -149,7 +167,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     from matplotlib.patches import Patch
 
     pyplot()
-    series = development_series(rows, names)
+    first = _first_seen(rows)
     t = [r["t_ms"] / 60_000 for r in rows]
     fig = plt.figure(figsize=(12.5, 7))
     # the margins tight_layout gives this size and these labels, fixed: no extra drawing pass
@@ -158,15 +176,16 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     ax_f = fig.add_subplot(grid[1, 0], sharex=ax_m)
     ax_legend = fig.add_axes((0.80, 0.083, 0.195, 0.865))
     handles = []
-    found = sum(s["discovered"] is not None for s in series.values())
+    found = sum(n in first for n in names)
     if found <= MAX_SKILL_LINES:
-        shown, groups = [n for n in names if series[n]["discovered"] is not None], {}
+        shown, groups = [n for n in names if n in first], {}
         colours = {n: skill_colour(n, i) for i, n in enumerate(names)}
     else:
-        shown, groups = _groups(rows, names, series)
+        shown, groups = _groups(rows, names, first)
         spare = iter(c for c in _SPARE if c not in {SKILL_COLOURS.get(n) for n in shown})
         colours = {n: SKILL_COLOURS.get(n) or next(spare) for n in shown}
         colours.update({g: next(spare) for g in groups})
+    series = development_series(rows, shown)
     for name in shown:
         s = series[name]
         c = colours[name]
@@ -175,14 +194,16 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         ax_f.plot(*s["discovered"], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
                   label=f"{name} discovered")
         handles.append(line)
+    bands = _bands(rows, groups) if groups else {}
     for group, members in groups.items():
         c = colours[group]
         for ax, key in ((ax_m, "m"), (ax_f, "f")):
-            lo, mid, hi = _band(series, members, key)
+            lo, mid, hi = bands[group, key]
             ax.fill_between(t, lo, hi, color=c, alpha=0.3, lw=0)
             ax.plot(t, mid, color=c, lw=1.2, label=group)
-        first = min((series[n]["discovered"] for n in members), key=lambda d: d[0])
-        ax_f.plot(*first, marker="D", color=c, ms=7, mec="k", zorder=5, ls="none", label=f"{group} discovered")
+        k = min(first[n] for n in members)
+        ax_f.plot(t[k], mid[k], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
+                  label=f"{group} discovered")
         handles.append(Patch(facecolor=c, alpha=0.6, label=f"{group} ×{len(members):,}: median, quartiles"))
     payload = False
     for tt, r in zip(t, rows):

@@ -119,3 +119,17 @@ def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
     assert main(["square", "--runs", "2", "--minutes", "8", "--out", str(tmp_path / "s")]) == 0
     texts = _legend_texts(captured["square.png"])
     assert any(t.startswith("start") for t in texts) and any("ended" in t for t in texts), texts
+
+
+def test_a_robot_of_many_skills_shows_its_most_selected_and_their_groups():
+    names = ["A"] + [f"ML_{i}" for i in range(1, 41)]
+    rows = [dict(_row(k, {n: float(k + j) for j, n in enumerate(names) if j <= 4 * k}), selected=names[k % 3])
+            for k in range(12)]
+    fig = plots.development_figure(rows, names, "t", f_threshold=0.95)
+    texts = _legend_texts(fig)
+    assert len(texts) <= plots.TOP_SKILLS + 1 + 5, texts  # the top skills, one group, the marks
+    assert {"A", "ML_1", "ML_2"} <= set(texts)  # the most selected, by name
+    assert any(t.startswith(f"ML ×{41 - plots.TOP_SKILLS}") for t in texts), texts
+    (band,) = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "ML"]
+    assert math.isnan(band.get_ydata()[0]) and not math.isnan(band.get_ydata()[-1])  # no member in the pool yet
+    plots.plt.close(fig)
