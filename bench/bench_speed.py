@@ -1,6 +1,7 @@
 """The speed targets, each measured in CPU time (and wall), optionally side by side with another checkout.
 
     python bench/bench_speed.py [--before DIR] [--repeat 3] [--parts loop,run,sweep,scale] [--json F]
+    (the sweep and the 1,000-skill run once each unless --sweep-repeat / --scale-repeat say more)
 
 Every figure is a fresh Python process run from a checkout (this one, and ``--before``, e.g.
 a worktree of main); its CPU time is the user + system time of the process and its children
@@ -98,6 +99,7 @@ def main() -> None:
     ap.add_argument("--before", type=Path, help="another checkout to measure side by side (e.g. a worktree of main)")
     ap.add_argument("--repeat", type=int, default=3, help="measurements of each figure (default: 3)")
     ap.add_argument("--sweep-repeat", type=int, default=1, help="measurements of the sweep (default: 1)")
+    ap.add_argument("--scale-repeat", type=int, default=1, help="measurements of the 1,000-skill run (default: 1)")
     ap.add_argument("--parts", default="loop,run,sweep,scale", help="of loop, run, sweep, scale (default: all)")
     ap.add_argument("--agents", default="python,native", help="of python, native (default: both)")
     ap.add_argument("--json", type=Path, help="also write the figures as JSON")
@@ -113,7 +115,7 @@ def main() -> None:
         for name, checkout in checkouts.items():
             _warm(checkout, tmp / name, scaled, set(parts), set(agents))
         for part, agent in cases:
-            n = args.sweep_repeat if part == "sweep" else args.repeat
+            n = {"sweep": args.sweep_repeat, "scale": args.scale_repeat}.get(part, args.repeat)
             for _ in range(n):
                 for name, checkout in checkouts.items():
                     r = _measure(checkout, part, agent, tmp / name, scaled)
