@@ -5,7 +5,8 @@ record the agent allocates), the MM metadata ``tinydsm.memory.sizing.place_plan`
 (arena headers, the buddy header of the ``paper`` policy, the learner slots) and, when a
 buddy heap exists, the free-list link its free blocks hold; and every learner's state record
 for each parameter count a skill kind has (``LEARNER_SHAPES``), whatever the robot's learners,
-since the runtime's learners are compiled against all of them. Nested layouts come before the
+since the runtime's learners are compiled against all of them; and the flash snapshot's header
+(tinydsm/persist.py), which the runtime's store reads by its offsets. Nested layouts come before the
 structs that use them; otherwise the order is the plan's.
 """
 
@@ -20,6 +21,7 @@ from tinydsm.layout import CType, Layout
 from tinydsm.memory.buddy import FREE_LINK
 from tinydsm.memory.sizing import Placement, place_plan
 from tinydsm.naming import c_identifier
+from tinydsm.persist import SNAPSHOT_HEADER
 
 __all__ = ["StructField", "Struct", "LEARNER_SHAPES", "learner_layouts", "robot_layouts", "structs_of"]
 
@@ -73,6 +75,7 @@ def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
     if placement.heap_bytes is not None:
         roots.append(FREE_LINK)
     roots.extend(learner_layouts(robot))
+    roots.append(SNAPSHOT_HEADER)  # the flash snapshot's header (tinydsm/persist.py)
     seen: dict[str, tuple] = {}
     ordered: list[Layout] = []
 

@@ -8,6 +8,7 @@ and the generated firmware share the same integers. Every error names its key
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -15,9 +16,10 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ConfigError
+from .files import MAX_DEPTH, check_depth, read_input, unparsable
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from .memory.plan import MemoryConfig
-from .naming import c_identifier
+from .naming import check_name
 from .sas import POSE_SAMPLES
 from .metrics import DEFAULT_HEALTH, HEALTH_SCOPES
 
@@ -26,6 +28,8 @@ __all__ = [
     "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
     "parse_experiment", "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "check_minutes", "MAX_MINUTES",
     "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES", "MotorPins", "PinMap", "GPIO_COUNT", "UART_PINS", "MAX_MOTORS",
+    "PersistConfig", "FLASH_BYTES", "FLASH_SECTOR",
+    "FirmwareConfig", "FIRMWARE_LOGS", "FIRMWARE_RANGES",
 ]
 
 #: Skill kinds the model implements (tinydsm.skills), with the learned parameters' count.
@@ -39,7 +43,9 @@ MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0x
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
 IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
-MAX_CONFIG_BYTES = 1 << 20  #: a robot config is a few KiB; this refuses /dev/zero and the like
+#: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this:
+#: some 4,900 instances of ML, nearly twice the built-in robot's capacity (tinydsm/scale.py).
+MAX_CONFIG_BYTES = 1 << 20
 _MAX_EXACT = 1 << 53  # integers beyond this have no exact double
 _Q16_LO, _Q16_HI = q16_to_float(Q16_MIN), q16_to_float(Q16_MAX)
 #: [memory] integer keys and their upper bounds: addresses and sizes are uint32 on the target.
@@ -154,8 +160,8 @@ class PinMap:
     """The ``[pins]`` table: where the firmware's motors and pose link are wired (tinydsm generate).
 
     The defaults are the built-in millirobot's: the link on UART0 at GPIO 0/1 (the Pico's
-    default stdio UART, so the boot line goes out on the link's TX), motor k of the SAS on
-    PWM GPIO 2 + 2k and direction GPIO 3 + 2k.
+    default stdio UART, so the boot line goes out on the link's TX), the SAS's motor k (its
+    k-th actuator of type 'motor') on PWM GPIO 2 + 2k and direction GPIO 3 + 2k.
     """
 
     board: str = "pico"  #: PICO_BOARD of the generated project
@@ -163,7 +169,46 @@ class PinMap:
     uart_tx: int = 0
     uart_rx: int = 1
     baud: int = 115_200
-    motors: tuple[tuple[str, MotorPins], ...] = ()  #: (actuator, pins) in [sas] actuator order
+    #: (actuator, pins) of the [sas] actuators of type 'motor', in [sas] order
+    motors: tuple[tuple[str, MotorPins], ...] = ()
+
+
+#: RP2040 flash (W25Q16JV): 2 MiB, erased in 4 KiB sectors (docs/persistence.md).
+FLASH_BYTES = 2 * 1024 * 1024
+FLASH_SECTOR = 4096
+
+
+@dataclass(frozen=True, kw_only=True)
+class PersistConfig:
+    """The ``[persist]`` table: where the snapshot store lies in flash and how often it is written.
+
+    The store is ``sectors`` 4 KiB sectors from flash offset ``offset`` (default: the last
+    ``sectors`` sectors of the 2 MiB flash). A snapshot is written after a step that changed a
+    skill's learned state, and after ``every_steps`` steps otherwise (tinydsm/persist.py).
+    """
+
+    offset: int = FLASH_BYTES - 2 * FLASH_SECTOR
+    sectors: int = 2
+    every_steps: int = 20
+
+
+#: Where the firmware's log lines go ([firmware] log): USB CDC stdio, the link UART's TX, nowhere.
+FIRMWARE_LOGS = ("usb", "link", "none")
+#: [firmware] integer keys and their ranges. The watchdog's upper bound is the RP2040's
+#: (a 24-bit count of 0.5 us ticks, errata RP2040-E1); its lower one leaves room for a log
+#: line blocked on USB (the SDK gives up after 500 ms). A PWM of 100 Hz..100 kHz is within
+#: the slice's 8-bit divider and 16-bit period at any clk_sys from 12 MHz to 266 MHz.
+FIRMWARE_RANGES = {"link_timeout_ms": (100, 60_000), "watchdog_ms": (1_000, 8_388), "pwm_hz": (100, 100_000)}
+
+
+@dataclass(frozen=True, kw_only=True)
+class FirmwareConfig:
+    """The ``[firmware]`` table: how the generated firmware logs, waits and drives (tinydsm generate)."""
+
+    log: str = "usb"  #: FIRMWARE_LOGS: where the log lines go
+    link_timeout_ms: int = 1_000  #: read_pose gives up after this long without a good frame
+    watchdog_ms: int = 2_000  #: the hardware watchdog resets a loop that hangs this long
+    pwm_hz: int = 20_000  #: the motors' PWM frequency, above hearing
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -180,8 +225,11 @@ class RobotConfig:
     world: Any  #: emulator.params.WorldParams (the world is not part of the DSM)
     initial_action: str = "empty"  #: a new skill's A: "empty" (zero forces, shortest tau) or "random"
     pins: PinMap = field(default_factory=PinMap)  #: the firmware's wiring (tinydsm generate)
+    firmware: FirmwareConfig = field(default_factory=FirmwareConfig)  #: its log, timeouts and PWM
     #: camera packets per pose reading, their median taken (1: the paper's single reading; docs/world.md)
     pose_samples: int = 1
+    #: the flash snapshot store ([persist]; not part of the plan hash: it does not change the image)
+    persist: PersistConfig = field(default_factory=PersistConfig)
 
     def skill(self, name: str) -> SkillSpec:
         for s in self.skills:
@@ -344,7 +392,7 @@ _SKILL_KEYS_BY_KIND = {
 
 
 def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
-    name = c_identifier(t.key("name"), t.get("name", ..., (str,)))
+    name = check_name(t.key("name"), t.get("name", ..., (str,)))
     kind = t.get("kind", ..., (str,))
     if kind not in SKILL_KINDS:
         raise ConfigError(t.key("kind"), kind, f"must be one of {', '.join(SKILL_KINDS)}")
@@ -463,17 +511,33 @@ def _parse_memory(t: _Table) -> MemoryConfig:
     return _parse_dataclass(MemoryConfig, t, "memory")
 
 
+def _parse_persist(t: _Table) -> PersistConfig:
+    """The ``[persist]`` table: whole sectors inside the 2 MiB flash, at least two of them."""
+    sectors = t.integer("sectors", 2, lo=2, hi=64)
+    offset = t.integer("offset", FLASH_BYTES - sectors * FLASH_SECTOR, lo=0, hi=FLASH_BYTES - FLASH_SECTOR)
+    if offset % FLASH_SECTOR:
+        raise ConfigError(t.key("offset"), offset, f"must be a multiple of {FLASH_SECTOR} (a flash sector)")
+    if offset + sectors * FLASH_SECTOR > FLASH_BYTES:
+        raise ConfigError(t.key("offset"), offset, f"{sectors} sectors from here end past the "
+                                                  f"{FLASH_BYTES >> 20} MiB flash")
+    every = t.integer("every_steps", 20, lo=1, hi=1_000_000)
+    t.done()
+    return PersistConfig(offset=offset, sectors=sectors, every_steps=every)
+
+
 def _gpio(t: _Table, k: str, default: int) -> int:
     return t.integer(k, default, lo=0, hi=GPIO_COUNT - 1)
 
 
-def _parse_pins(t: _Table, actuators: tuple[str, ...]) -> PinMap:
-    """The ``[pins]`` table for a body with ``actuators``. O(actuators).
+def _parse_pins(t: _Table, actuators: tuple[str, ...], motors: tuple[str, ...]) -> PinMap:
+    """The ``[pins]`` table for a body with ``actuators``, of which ``motors`` have type
+    'motor' (the only ones the firmware drives). O(actuators).
 
-    A motor's entry is ``<actuator> = { pwm = P, dir = D }``; the first MAX_MOTORS actuators
+    A motor's entry is ``<actuator> = { pwm = P, dir = D }``; the first MAX_MOTORS motors
     default to PWM 2 + 2k and direction 3 + 2k, the others get no pins (generate refuses
     them). Raises ConfigError naming the key: a pin outside GPIO 0..29, a UART pin its
-    instance cannot drive (UART_PINS), an unknown actuator, a pin used twice.
+    instance cannot drive (UART_PINS), an unknown actuator or one that is no motor, a pin
+    used twice.
     """
     defaults = PinMap()
     board = t.get("board", defaults.board, (str,))
@@ -500,20 +564,35 @@ def _parse_pins(t: _Table, actuators: tuple[str, ...]) -> PinMap:
     if baud not in _BAUDS:
         raise ConfigError(t.key("baud"), baud, f"must be one of {', '.join(map(str, _BAUDS))}")
     for k in t.data:
-        if k not in t.used and k not in actuators:
-            raise ConfigError(t.key(k), t.data[k], f"is not a key of [pins] or an actuator of [sas] "
-                                                    f"({', '.join(actuators) or 'none'})")
-    motors = []
-    for i, name in enumerate(actuators):
+        if k in t.used or k in motors:
+            continue
+        if k in actuators:
+            raise ConfigError(t.key(k), t.data[k], "is no actuator of type 'motor': the firmware "
+                                                    "drives motors only")
+        raise ConfigError(t.key(k), t.data[k], f"is not a key of [pins] or an actuator of [sas] "
+                                                f"({', '.join(actuators) or 'none'})")
+    wired = []
+    for i, name in enumerate(motors):
         if name not in t.data and i >= MAX_MOTORS:
             continue
         m = t.table(name)
         pins = MotorPins(pwm=claim(m.key("pwm"), _gpio(m, "pwm", 2 + 2 * i)),
                          dir=claim(m.key("dir"), _gpio(m, "dir", 3 + 2 * i)))
         m.done()
-        motors.append((name, pins))
+        wired.append((name, pins))
     t.done()
-    return PinMap(board=board, uart=uart, baud=baud, motors=tuple(motors), **link)
+    return PinMap(board=board, uart=uart, baud=baud, motors=tuple(wired), **link)
+
+
+def _parse_firmware(t: _Table) -> FirmwareConfig:
+    """The ``[firmware]`` table; every key optional. Raises ConfigError naming the key."""
+    defaults = FirmwareConfig()
+    log = t.get("log", defaults.log, (str,))
+    if log not in FIRMWARE_LOGS:
+        raise ConfigError(t.key("log"), log, f"must be one of {', '.join(map(repr, FIRMWARE_LOGS))}")
+    ints = {k: t.integer(k, getattr(defaults, k), lo=lo, hi=hi) for k, (lo, hi) in FIRMWARE_RANGES.items()}
+    t.done()
+    return FirmwareConfig(log=log, **ints)
 
 
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
@@ -528,7 +607,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     for k in _REQUIRED_TOP:
         if k not in top.data:
             raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}")
-    name = c_identifier("name", top.get("name", ..., (str,)))
+    name = check_name("name", top.get("name", ..., (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
     for tab, keys in ((sas, ("sensors", "actuators")), (kgt, ("sensors", "actuators"))):
         for k in keys:
@@ -551,8 +630,8 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
-            c_identifier(tab.key(k), k)
-            c_identifier(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
+            check_name(tab.key(k), k)
+            check_name(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
     kgt.done()
     memory = _parse_memory(top.table("memory"))
     world = _parse_dataclass(WorldParams, top.table("world"), "world")
@@ -560,8 +639,10 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
-        pins=_parse_pins(top.table("pins"), sas.names("actuators")),
-        pose_samples=pose_samples,
+        pins=_parse_pins(top.table("pins"), sas.names("actuators"),
+                         tuple(a for a in sas.names("actuators") if kg_actuators.data.get(a) == kg.MOTOR)),
+        firmware=_parse_firmware(top.table("firmware")),
+        pose_samples=pose_samples, persist=_parse_persist(top.table("persist")),
     )
     sas.done()
     top.done()
@@ -589,29 +670,44 @@ def _check_sequence_reach(robot: RobotConfig) -> None:
                               f"beyond the pose packet's {POSE_LIMIT_MM} mm")
 
 
+#: One component of a dotted key (``a.b.c``), bare or quoted, with the spaces around it.
+_KEY_PART = re.compile(r"\s*(?:[A-Za-z0-9_-]+|\"[^\"\n]*\"|'[^'\n]*')\s*")
+
+
+def _check_dotted_keys(key: str, path: str, text: str, words: str) -> None:
+    """Refuse a dotted key of more than MAX_DEPTH components before tomllib sees it: it
+    nests that deep, and tomllib takes time quadratic in its length (a minute for 50,000).
+    O(text): the runs of key-like pieces between dots are counted."""
+    run = 0
+    for piece in text.split("."):
+        run = run + 1 if _KEY_PART.fullmatch(piece) else 0
+        if run >= MAX_DEPTH:
+            raise ConfigError(key, path, f"nests more than {MAX_DEPTH} levels deep (a dotted key); not {words}")
+
+
 def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
-    """The TOML document at ``path`` (None: the built-in robot); UTF-8 and at most
-    MAX_CONFIG_BYTES, else a ConfigError naming ``--<what>``."""
-    key = f"--{what}"
-    try:
-        if path is None:
-            raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
-        else:
-            with open(path, "rb") as fh:
-                raw = fh.read(MAX_CONFIG_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(key, str(path), exc.strerror or "cannot be read") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(key, str(path), f"is larger than {MAX_CONFIG_BYTES >> 10} KiB; not a config")
+    """The TOML document at ``path`` (None: the built-in robot); a regular file of UTF-8
+    text, at most MAX_CONFIG_BYTES and MAX_DEPTH levels deep (tinydsm.files), else a
+    ConfigError naming ``--<what>``."""
+    key, words = f"--{what}", {"config": "a robot config", "experiment": "an experiment config"}[what]
+    if path is None:
+        raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
+    else:
+        raw = read_input(key, path, MAX_CONFIG_BYTES, words, ConfigError)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
                                           f"{exc.start}); TOML files are UTF-8") from None
+    _check_dotted_keys(key, str(path), text, words)
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(key, str(path), f"malformed TOML: {exc}") from None
+    except (RecursionError, ValueError) as exc:
+        raise unparsable(key, str(path), exc, words, ConfigError) from None
+    check_depth(key, str(path), data, words, ConfigError)
+    return data
 
 
 def load_robot(path: str | Path | None = None) -> RobotConfig:

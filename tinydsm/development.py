@@ -10,8 +10,6 @@ from __future__ import annotations
 import struct
 from typing import Callable, Iterator
 
-from emulator.world import World
-
 from .agent import Agent, StepResult
 from .config import ExperimentConfig, RobotConfig
 from .fixed import Q16_ONE, q16_to_float
@@ -21,7 +19,7 @@ from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
 from .sas import PosePacket
 
-__all__ = ["Development", "develop", "has_masterable_skills", "Row"]
+__all__ = ["Development", "develop", "has_masterable_skills", "developable", "never_developable", "Row"]
 
 Row = dict
 
@@ -29,6 +27,23 @@ Row = dict
 def has_masterable_skills(robot: RobotConfig) -> bool:
     """False when the body cannot develop anything (e.g. a robot with no motors)."""
     return KnowledgeGraph.from_robot(robot).pool(0) != 0
+
+
+def developable(robot: RobotConfig) -> tuple[bool, ...]:
+    """Per skill, in config order: can this body ever develop it? O(skills).
+
+    A skill is never developable when the body lacks its sensors or actuators, or
+    one of its prerequisites is never developable; as ``pred`` is the transitive
+    closure, a skill is developable when every skill of {o} u pred(o) is available.
+    A skill in the pool is always developable, so E_t never counts another.
+    """
+    kg = KnowledgeGraph.from_robot(robot)
+    return tuple(not (kg.pred[i] | 1 << i) & ~kg.available for i in range(kg.n))
+
+
+def never_developable(robot: RobotConfig) -> tuple[str, ...]:
+    """The skills this body can never develop (``developable``), in config order."""
+    return tuple(s.name for s, ok in zip(robot.skills, developable(robot)) if not ok)
 
 
 def _pose(p: PosePacket) -> list[float]:
@@ -79,20 +94,26 @@ class Development:
                                  else NativeAgent.from_image(robot, image))
         else:
             self.agent = Agent(robot, experiment.seed) if image is None else Agent.from_image(robot, image)
+        from emulator.world import World  # pymunk only for a run: budget asks has_masterable_skills
+
         self.world = World(robot.world, experiment.seed)
+        #: called after each step's row is made; it may replace ``self.agent`` (a reboot after a
+        #: power cut, tinydsm/power_cuts.py), which then makes the next step
+        self.after_step: Callable[[StepResult], None] | None = None
 
     def rows(self, on_step: Callable[[int], None] | None = None) -> Iterator[Row]:
         """Run until the experiment's duration; yields one row per step.
 
         ``on_step(time_ms)`` is called after each step (for progress bars).
         """
-        agent, world, robot, experiment = self.agent, self.world, self.robot, self.experiment
-        tracker = SelectionTracker(agent.kg.n, experiment.health)
-        names = agent.kg.names
+        world, robot, experiment = self.world, self.robot, self.experiment
+        tracker = SelectionTracker(self.agent.kg.n, experiment.health)
+        names = self.agent.kg.names
         thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
         pending = list(experiment.events)
         schedule, fitness = _Fields(("novelty", "progress", "difficulty", "motivation")), _Fields(("fitness",))
         while world.time_ms < experiment.duration_ms:
+            agent = self.agent
             t0 = world.time_ms
             events: list[str] = []
             while pending and pending[0].at_ms <= t0:
@@ -142,6 +163,8 @@ class Development:
                 "rng": list(agent.rng.state_words()),
                 "image": image_digest(agent.memory.sram),
             }
+            if self.after_step is not None:
+                self.after_step(res)
             if on_step is not None:
                 on_step(world.time_ms)
 

@@ -133,3 +133,13 @@ def test_a_robot_of_many_skills_shows_its_most_selected_and_their_groups():
     (band,) = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "ML"]
     assert math.isnan(band.get_ydata()[0]) and not math.isnan(band.get_ydata()[-1])  # no member in the pool yet
     plots.plt.close(fig)
+
+
+def test_the_experience_label_says_how_many_skills_the_body_can_develop():
+    fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=2)
+    assert "experience E_t (right axis; 2 of 3 skills developable)" in _legend_texts(fig)
+    plots.plt.close(fig)
+    for developable in (None, 3):  # every skill developable: the label is the paper's
+        fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=developable)
+        assert "experience E_t (right axis)" in _legend_texts(fig)
+        plots.plt.close(fig)

@@ -10,7 +10,8 @@ the Cortex-M0+ image of the config (flash and static RAM from its ELF, the DSM
 image's static array checked equal to the report's total, and from a short
 replayed run in the emulator the cycles per step of each selected skill and the
 stack's high-water mark). Exit 0 when the plan fits; a budget too small for the config is refused with exit 2 after the
-report (its last line names the region that overflows), as are bad settings.
+report (one line on stderr names the region that overflows), as are bad settings, and ``--target`` for a robot
+that has no step to measure (no masterable skill).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from ..errors import BudgetError, UsageError
+from ..files import check_depth, read_input, unparsable
 from ..memory import (
     POLICIES,
     BudgetReport,
@@ -32,7 +34,7 @@ from ..memory import (
     format_table,
     to_json,
 )
-from ..memory.diff import NotAReport, check_report, diff_reports, format_diff
+from ..memory.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
 from ..memory.replay import TraceMismatch, replay, trace_skills
 
 if TYPE_CHECKING:
@@ -40,7 +42,7 @@ if TYPE_CHECKING:
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
            "read_trace", "read_report", "target_figures", "format_target", "DEFAULT_CAPACITY_SKILL",
-           "OVER_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES"]
+           "OVER_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES", "MAX_TRACE_BYTES"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
 DEFAULT_CAPACITY_SKILL = "ML"
@@ -50,6 +52,11 @@ OVER_BUDGET = 2
 IMAGE_MISMATCH = 1
 #: The replayed run ``--target`` measures steps on: seed and simulated minutes.
 TARGET_SEED, TARGET_MINUTES = 1, 3.0
+#: The largest trace.jsonl read. A day's run (config.MAX_MINUTES) of the built-in robot is some
+#: 50 MB (56,000 steps of about 0.9 KB; tests/test_cli_errors.py measures it), 256 MiB a day of a
+#: robot with a few dozen skills in its pool; every row is held in memory for the replay, so a
+#: larger file is refused unread.
+MAX_TRACE_BYTES = 256 << 20
 #: What a row of ``tinydsm run``'s trace.jsonl must carry for the replay, and its type.
 _TRACE_FIELDS = {"step": int, "mem_in_use": int, "events": list, "selected": str,
                  "pool": list, "skills": dict}
@@ -111,32 +118,24 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
 
 
 def never_developable(robot: "RobotConfig") -> tuple[str, ...]:
-    """The skills this body can never develop, in config order. O(skills).
+    """The skills this body can never develop, in config order (tinydsm.development). O(skills)."""
+    from ..development import never_developable as never
 
-    A skill is never developable when the body lacks its sensors or actuators,
-    or one of its prerequisites is never developable; as ``pred`` is the
-    transitive closure, that is: not every skill of {o} u pred(o) is available.
-    """
-    from ..kg import KnowledgeGraph
-
-    kg = KnowledgeGraph.from_robot(robot)
-    return tuple(name for i, name in enumerate(kg.names)
-                 if (kg.pred[i] | 1 << i) & ~kg.available)
+    return never(robot)
 
 
 def read_trace(path: str) -> list[dict[str, Any]]:
     """The rows of a ``tinydsm run`` trace.jsonl. O(file).
 
-    Raises UsageError naming --trace for a file that cannot be read, is not
-    JSON lines, has no rows, or rows without the fields the replay needs.
+    Raises UsageError naming --trace for a file that cannot be read, is no regular file
+    or larger than MAX_TRACE_BYTES (tinydsm.files), is not JSON lines, has no rows, or
+    rows without the fields the replay needs.
     """
+    raw = read_input("--trace", path, MAX_TRACE_BYTES, "a `tinydsm run` trace")
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except IsADirectoryError:
-        raise UsageError("--trace", path, "is a folder; give its trace.jsonl") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError("--trace", path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
-                         ) from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UsageError("--trace", path, f"cannot be read ({exc})") from None
     rows = []
     for n, line in enumerate(text.splitlines(), 1):
         if not line.strip():
@@ -145,6 +144,9 @@ def read_trace(path: str) -> list[dict[str, Any]]:
             row = json.loads(line)
         except json.JSONDecodeError as exc:
             raise UsageError("--trace", path, f"line {n} is not JSON ({exc.msg})") from None
+        except (RecursionError, ValueError) as exc:
+            raise unparsable("--trace", path, exc, f"a `tinydsm run` trace (line {n})") from None
+        check_depth("--trace", path, row, f"a `tinydsm run` trace (line {n})")
         bad = next((k for k, t in _TRACE_FIELDS.items() if not isinstance(row, dict)
                     or not isinstance(row.get(k), t) or isinstance(row.get(k), bool)
                     or t is list and not all(isinstance(x, str) for x in row[k])), None)
@@ -159,23 +161,27 @@ def read_trace(path: str) -> list[dict[str, Any]]:
 
 
 def _summary_beside(path: str) -> dict[str, Any]:
-    """The summary.json `tinydsm run` writes beside its trace, or {} when there is none."""
+    """The summary.json `tinydsm run` writes beside its trace, or {} when there is none
+    (or it is no regular file, too large, not JSON: the trace's own checks still hold)."""
     try:
-        data = json.loads(Path(path).with_name("summary.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        data = json.loads(read_input("--trace", str(Path(path).with_name("summary.json")),
+                                     MAX_REPORT_BYTES, "a run summary"))
+    except (UsageError, ValueError, RecursionError):  # ValueError: not JSON, or not UTF-8
         return {}
     return data if isinstance(data, dict) else {}
 
 
-def run_usage(path: str, robot: "RobotConfig", report: BudgetReport) -> RunUsage:
+def run_usage(path: str, robot: "RobotConfig", report: BudgetReport,
+              rows: list[dict[str, Any]] | None = None) -> RunUsage:
     """The peak and final in-use bytes of the run traced in ``path``, under the report's policy.
 
     The trace must be a run of ``robot`` as configured: its skill names, the
     robot and learner of the summary.json beside it, and every row's
     ``mem_in_use`` replayed under the robot's own policy must agree with the
-    plan. Raises UsageError naming --trace otherwise. O(trace + plan).
+    plan. Raises UsageError naming --trace otherwise. O(trace + plan). ``rows``: the
+    trace already read (``read_trace``), else it is read here.
     """
-    rows = read_trace(path)
+    rows = read_trace(path) if rows is None else rows
     other = f"a trace of another robot config than {robot.name}"
     summary = _summary_beside(path)
     for key, mine in (("robot", robot.name), ("learner", robot.learner.kind)):
@@ -207,16 +213,18 @@ def run_usage(path: str, robot: "RobotConfig", report: BudgetReport) -> RunUsage
 
 
 def read_report(path: str) -> dict[str, Any]:
-    """A saved ``tinydsm budget --json`` report, checked. Raises UsageError naming --diff."""
+    """A saved ``tinydsm budget --json`` report, checked (tinydsm.memory.diff.check_report).
+    Raises UsageError naming --diff. O(file)."""
+    raw = read_input("--diff", path, MAX_REPORT_BYTES, "a budget report")
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except IsADirectoryError:
-        raise UsageError("--diff", path, "is a folder, not a budget report") from None
+        data = json.loads(raw.decode("utf-8"))
     except json.JSONDecodeError as exc:
         raise UsageError("--diff", path, f"not JSON (line {exc.lineno}: {exc.msg})") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError("--diff", path, f"cannot be read ({getattr(exc, 'strerror', None) or exc})"
-                         ) from None
+    except UnicodeDecodeError as exc:
+        raise UsageError("--diff", path, f"cannot be read ({exc})") from None
+    except (RecursionError, ValueError) as exc:
+        raise unparsable("--diff", path, exc, "a budget report") from None
+    check_depth("--diff", path, data, "a budget report")
     try:
         check_report(data)
     except NotAReport as exc:
@@ -275,26 +283,30 @@ def format_target(t: dict[str, Any]) -> str:
 
 
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
-         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None) -> int:
+         err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None,
+         budget_key: tuple[str, object] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
-    Over budget, the whole report is printed and then a line naming the region
-    that does not fit: the table's last line, or on stderr with --json so that
-    stdout stays pure JSON.
+    Over budget, the whole report is printed and then, on stderr as every refusal,
+    one line naming the region that does not fit (the table leaves it out), after
+    ``budget_key``, the setting and value the budget comes from, when given.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
+    line = report.overflow_line()
     if as_json:
         data = to_json(report, detail=detail)
         data["target"] = target
         out.write(json.dumps(data, indent=2) + "\n")
-        line = report.overflow_line()
-        if line is not None:
-            err.write(f"tinydsm budget: {line}\n")
     else:
-        out.write(format_table(report, detail=detail))
+        table = format_table(report, detail=detail)
+        if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
+            table = table.removesuffix(line[0].upper() + line[1:] + "\n")
+        out.write(table)
         if target is not None:
             out.write(format_target(target))
+    if line is not None:
+        err.write(f"tinydsm budget: error: {line if budget_key is None else BudgetError(*budget_key, line)}\n")
     if target is not None and not target["dsm_image_equals_total"]:
         err.write(f"tinydsm budget: dsm_image is {target['dsm_image_bytes']} B in the ELF, the report's total "
                   f"{report.total_bytes} B\n")
@@ -322,8 +334,13 @@ def run(args: argparse.Namespace) -> int:
     if args.diff is not None:
         return _run_diff(args)
     from ..config import load_robot
+    from ..development import has_masterable_skills
 
     robot = load_robot(args.config)
+    if args.target and not has_masterable_skills(robot):
+        raise UsageError("--target", "on", f"robot {robot.name} has no masterable skills (its skill pool is "
+                                           "empty): the target has no step to measure")
+    rows = None if args.trace is None else read_trace(args.trace)  # a bad file is refused before the report
     memory: MemoryConfig = robot.memory
     policy = args.policy or memory.policy
     changes: dict[str, object] = {"policy": policy}
@@ -339,8 +356,11 @@ def run(args: argparse.Namespace) -> int:
     report = dataclasses.replace(report, robot=robot.name,
                                  never_developable=never_developable(robot))
     if args.trace is not None:
-        report = dataclasses.replace(report, run=run_usage(args.trace, robot, report))
+        report = dataclasses.replace(report, run=run_usage(args.trace, robot, report, rows))
     target = None
     if args.target and report.fits:  # an image over budget is refused before it is built
         target = target_figures(dataclasses.replace(robot, memory=memory), report)
-    return emit(report, args.json, detail=args.detail, target=target)
+    budget_key = (("--budget", args.budget) if args.budget is not None else
+                  ("--sdk-reserved", args.sdk_reserved) if args.sdk_reserved is not None else
+                  ("memory.sram_bytes", memory.sram_bytes))  # as tinydsm run names an overflow
+    return emit(report, args.json, detail=args.detail, target=target, budget_key=budget_key)
