@@ -115,7 +115,7 @@ LONG = {
     "adapt": (["adapt", "--seeds", "2", "--minutes", "600", "--at", "300", "--workers", "2"], 2),
     "square": (["square", "--minutes", "600"], 0),
     "envelope": (["envelope", "--seeds", "1", "--minutes", "600", "--workers", "2", "--params", "gain_right"], 2),
-    "verify": (["verify", "--minutes", "600"], 0),
+    "verify": (["verify", "--minutes", "1440", "--seeds", "4"], 0),  # the world is fast: 600 min end in ~6 CPU-s
 }
 
 
