@@ -19,6 +19,27 @@ constexpr uint8_t BOOKKEEPING = static_cast<uint8_t>(StepError::BOOKKEEPING);
 inline int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
 inline bool within(int32_t v, int32_t lo, int32_t hi) { return lo <= v && v <= hi; }
 
+// The field rules, one helper each: the check runs once, at boot, so its flash matters more
+// than its cycles (docs/target.md).
+
+/// The int32 word at `p` lies in [lo, hi] (image_check._field).
+inline bool in(const uint8_t* p, int32_t lo, int32_t hi) { return within(load_i32(p), lo, hi); }
+
+/// The uint32 word at `p` is at most `hi`.
+inline bool at_most(const uint8_t* p, uint32_t hi) { return load_u32a(p) <= hi; }
+
+/// n words of `width` bytes (2 or 4) at `p` equal the config's table `want`.
+bool same(const uint8_t* p, const void* want, uint32_t n, uint32_t width) {
+    for (uint32_t j = 0; j < n; ++j) {
+        const uint32_t got = width == 4u ? load_u32a(p + 4u * j) : load_u16a(p + 2u * j);
+        const uint32_t w = width == 4u ? static_cast<const uint32_t*>(want)[j] : static_cast<const uint16_t*>(want)[j];
+        if (got != w) {
+            return false;
+        }
+    }
+    return true;
+}
+
 /// The SkillHandle fields in the model's order of parts.
 enum Part : uint32_t { STATE = 0, FITNESS = 1, SCHED = 2, STEPS = 3, LEARNER = 4, N_PARTS = 5 };
 
@@ -97,25 +118,10 @@ bool Checker::agent_state() const {
 bool Checker::kg() const {
     const uint8_t* t = at(cfg_.at_kg);
     const kg::Graph& g = cfg_.graph;
-    for (uint32_t j = 0; j < cfg_.words; ++j) {
-        if (load_u32a(t + cfg_.kg.available + 4u * j) != g.available[j]) {
-            return false;
-        }
-    }
-    for (uint32_t j = 0; j <= cfg_.n_skills; ++j) {
-        if (load_u32a(t + cfg_.kg.edge_start + 4u * j) != g.edge_start[j]) {
-            return false;
-        }
-    }
-    for (uint32_t j = 0; j < cfg_.n_skills; ++j) {
-        if (load_u16a(t + cfg_.kg.order + 2u * j) != g.order[j]) {
-            return false;
-        }
-    }
-    for (uint32_t j = 0; j < cfg_.n_edges; ++j) {
-        if (load_u16a(t + cfg_.kg.edges + 2u * j) != g.edges[j]) {
-            return false;
-        }
+    if (!same(t + cfg_.kg.available, g.available, cfg_.words, 4) ||
+        !same(t + cfg_.kg.edge_start, g.edge_start, cfg_.n_skills + 1u, 4) ||
+        !same(t + cfg_.kg.order, g.order, cfg_.n_skills, 2) || !same(t + cfg_.kg.edges, g.edges, cfg_.n_edges, 2)) {
+        return false;
     }
     const uint8_t* visited = at(cfg_.at_kg_work + cfg_.kg.visited);
     for (uint32_t j = 0; j < cfg_.words; ++j) {
@@ -129,17 +135,16 @@ bool Checker::kg() const {
 // 4. PoseBuffer rows and the CommandBuffer
 bool Checker::sas() const {
     const uint8_t* p = at(cfg_.at_pose);
-    for (uint32_t row = 0; row < 3; ++row) {
-        const Pose pose{load_i32(p + cfg_.sas.x + 4u * row), load_i32(p + cfg_.sas.y + 4u * row),
-                        load_i32(p + cfg_.sas.psi + 4u * row), 0};
-        if (load_u8(p + cfg_.sas.valid + row) > 1u || !pose_in_domain(pose)) {
+    for (uint32_t row = 0; row < 3; ++row) {  // the pose domain (sas.hpp's pose_in_domain)
+        if (load_u8(p + cfg_.sas.valid + row) > 1u || !in(p + cfg_.sas.x + 4u * row, -POSE_XY_MAX, POSE_XY_MAX) ||
+            !in(p + cfg_.sas.y + 4u * row, -POSE_XY_MAX, POSE_XY_MAX) ||
+            !in(p + cfg_.sas.psi + 4u * row, PSI_MIN, PSI_MAX)) {
             return false;
         }
     }
     const uint8_t* c = at(cfg_.at_command);
     for (uint32_t j = 0; j < 2; ++j) {
-        if (!within(load_i32(c + cfg_.sas.force + 4u * j), -FORCE_MAX, FORCE_MAX) ||
-            load_u32a(c + cfg_.sas.tau_ms + 4u * j) > TAU_MAX_MS) {
+        if (!in(c + cfg_.sas.force + 4u * j, -FORCE_MAX, FORCE_MAX) || !at_most(c + cfg_.sas.tau_ms + 4u * j, TAU_MAX_MS)) {
             return false;
         }
     }
@@ -172,14 +177,13 @@ bool Checker::skill(uint32_t i) const {
         return false;
     }
     const int32_t f = load_i32(st + sh.st_fitness);
-    if (!within(f, 0, Q16_ONE)) {
+    if (!in(st + sh.st_fitness, 0, Q16_ONE)) {
         return false;
     }
     Range ranges[MAX_PARAMS];
     const uint32_t k = param_ranges(spec, ranges);
     for (uint32_t j = 0; j < k && j < sh.k; ++j) {
-        const int32_t v = load_i32(st + sh.st_params + 4u * j);  // a range's lo and hi fit int32
-        if (v < static_cast<int64_t>(ranges[j].lo) || v > static_cast<int64_t>(ranges[j].hi)) {
+        if (!in(st + sh.st_params + 4u * j, ranges[j].lo, ranges[j].hi)) {
             return false;
         }
     }
@@ -194,16 +198,14 @@ bool Checker::skill(uint32_t i) const {
     }
     const uint8_t* fit = at(load_u32a(h + cfg_.table.fitness));
     for (uint32_t j = 0; j < sh.n_obs; ++j) {
-        if (load_i32(fit + sh.fit_r + 4u * j) < 0) {
+        if (!in(fit + sh.fit_r + 4u * j, 0, INT32_MAX)) {
             return false;
         }
     }
     if (sh.rec_steps != NO_PLAN) {
         const uint8_t* steps = at(load_u32a(h + cfg_.table.steps));
-        for (uint32_t j = 0; j < sh.n_steps; ++j) {
-            if (load_u16a(steps + sh.steps_step + 2u * j) != cfg_.seq_steps[sh.seq_first + j]) {
-                return false;
-            }
+        if (!same(steps + sh.steps_step, cfg_.seq_steps + sh.seq_first, sh.n_steps, 2)) {
+            return false;
         }
         if (load_u8(steps + sh.steps_repeat) != spec.repeat) {
             return false;
@@ -215,11 +217,9 @@ bool Checker::skill(uint32_t i) const {
                                            (static_cast<uint64_t>(load_u32a(mp + 4)) << 32));
     const uint32_t step = load_u32a(state(cfg_.state.step));
     const int32_t n_max = cfg_.im.N_init > cfg_.im.N_limit ? cfg_.im.N_init : cfg_.im.N_limit;
-    if (!within(load_i32(sc + cfg_.sched.novelty), 0, n_max) ||
-        !within(load_i32(sc + cfg_.sched.progress), PROGRESS_MIN, PROGRESS_MAX) ||
-        !within(load_i32(sc + cfg_.sched.difficulty), DIFFICULTY_MIN, DIFFICULTY_MAX) ||
-        m < -MOTIVATION_MAX || m > MOTIVATION_MAX || load_u32a(sc + cfg_.sched.last_selected) > step ||
-        load_u32a(sc + cfg_.sched.count) > step) {
+    if (!in(sc + cfg_.sched.novelty, 0, n_max) || !in(sc + cfg_.sched.progress, PROGRESS_MIN, PROGRESS_MAX) ||
+        !in(sc + cfg_.sched.difficulty, DIFFICULTY_MIN, DIFFICULTY_MAX) || m < -MOTIVATION_MAX ||
+        m > MOTIVATION_MAX || !at_most(sc + cfg_.sched.last_selected, step) || !at_most(sc + cfg_.sched.count, step)) {
         return false;
     }
     const uint32_t addr = load_u32a(h + cfg_.table.learner);
@@ -247,7 +247,7 @@ bool Checker::learner(uint32_t i, const uint8_t* rec) const {
     switch (cfg_.skills[i].learner) {
         case LearnerKind::sa: {
             const uint32_t t = k == 1 ? offsetof(layout::SaState1, temperature) : offsetof(layout::SaState2, temperature);
-            return within(load_i32(rec + t), cfg_.sa.T_end, cfg_.sa.T_start);
+            return in(rec + t, cfg_.sa.T_end, cfg_.sa.T_start);
         }
         case LearnerKind::q: {
             const uint32_t n = qlearning::n_actions(k);
@@ -256,12 +256,12 @@ bool Checker::learner(uint32_t i, const uint8_t* rec) const {
             const uint32_t act = k == 1 ? offsetof(layout::QState1, action) : offsetof(layout::QState2, action);
             const uint32_t rej = k == 1 ? offsetof(layout::QState1, rejections) : offsetof(layout::QState2, rejections);
             for (uint32_t a = 0; a < n; ++a) {
-                if (!within(load_i32(rec + q + 4u * a), -Q_MAX, Q_MAX)) {
+                if (!in(rec + q + 4u * a, -Q_MAX, Q_MAX)) {
                     return false;
                 }
             }
             const uint8_t action = load_u8(rec + act);
-            return within(load_i32(rec + eps), cfg_.q.eps_end, cfg_.q.eps_start) &&
+            return in(rec + eps, cfg_.q.eps_end, cfg_.q.eps_start) &&
                    (action < n || action == qlearning::REEVALUATE) && load_u8(rec + rej) <= n;
         }
         case LearnerKind::random:
