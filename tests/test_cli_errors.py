@@ -232,12 +232,21 @@ def test_out_that_cannot_be_a_folder_is_refused_and_nothing_is_written(out, tmp_
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
-def test_out_in_a_read_only_folder_is_refused(tmp_path, capsys):
-    ro = tmp_path / "ro"
-    ro.mkdir(mode=0o555)
-    rc = main(["run", "--minutes", "0.05", "--out", str(ro / "o")])
-    one_line(capsys, rc, "--out", "cannot write")
+def test_out_in_a_read_only_folder_is_refused():
+    """As the unprivileged user (tests/commands/unprivileged.py): root writes into any folder."""
+    from tests.commands.unprivileged import Nobody
+
+    nobody = Nobody.find()
+    if isinstance(nobody, str):
+        pytest.skip(nobody)
+    try:
+        ro = nobody.folder("ro", 0o555)
+        done = nobody.tinydsm("run", "--minutes", "0.05", "--out", str(ro / "o"))
+        assert done.returncode == 2 and done.stdout == "" and "Traceback" not in done.stderr, done.stderr
+        assert len(done.stderr.splitlines()) == 1 and "--out" in done.stderr and "cannot write" in done.stderr
+        assert list(ro.iterdir()) == []
+    finally:
+        nobody.clean()
 
 
 @pytest.mark.parametrize("argv, names", [

@@ -4,9 +4,10 @@ What is built is what the firmware contains: every ``csrc/`` source, compiled wi
 strict flags (``STRICT_FLAGS``; warnings are errors), plus the sources ``codegen/``
 renders for the robot, whose static_asserts pin the layouts. The cffi wrapper (API mode,
 C++, ``csrc/dsm_api.h`` as its cdef) is compiled with plain flags, since its code is
-cffi's. The module lands in ``build/native/<key>/`` of the checkout, where ``key`` hashes
-every input: the sources, the rendered files, the flags, the compiler and cffi. Equal
-inputs reuse it; any change rebuilds.
+cffi's. The module lands in ``build/native/<key>/`` of the checkout (or in the user's
+cache when the checkout may not be written: ``tinydsm.build_cache``), where ``key``
+hashes every input: the sources, the rendered files, the flags, the compiler and cffi.
+Equal inputs reuse it; any change rebuilds.
 
 The sanitizer variant (``sanitize=True``) adds ``SANITIZE_FLAGS``. A plain Python cannot
 load it without libasan preloaded: run its users in a subprocess with
@@ -34,6 +35,7 @@ import cffi
 from codegen import render_all
 from codegen.abi import RUNTIME_ABI
 
+from . import build_cache
 from .config import RobotConfig
 
 __all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
@@ -42,7 +44,7 @@ __all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS
 _ROOT = Path(__file__).resolve().parent.parent
 #: The runtime's sources.
 CSRC = _ROOT / "csrc"
-#: Where built modules are cached (git-ignored).
+#: Where built modules are cached (git-ignored), when the user may write it (build_cache).
 BUILD_ROOT = _ROOT / "build" / "native"
 #: The flags of every runtime source on the host.
 STRICT_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion",
@@ -111,16 +113,17 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
     ``csrc``: another copy of the runtime's sources (a test's deliberate mutant).
 
     Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source
-    does not compile cleanly, and cffi's VerificationError when the wrapper does not.
+    does not compile cleanly, cffi's VerificationError when the wrapper does not, and
+    build_cache.CacheError when no cache folder may be written.
     The build happens in a temporary folder renamed into place, so a failed or concurrent
     build never leaves a half-written module in the cache.
     """
     rendered = render_all(robot)
     key = _key(rendered, sanitize, csrc)
     module = f"_tinydsm_native_{key[:16]}"
-    root = BUILD_ROOT if root is None else root
-    out_dir = root / key[:16]
     so_name = module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+    root = build_cache.root_for("native", BUILD_ROOT, f"{key[:16]}/{so_name}") if root is None else root
+    out_dir = root / key[:16]
     if (out_dir / so_name).exists():
         return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
     root.mkdir(parents=True, exist_ok=True)

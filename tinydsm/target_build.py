@@ -23,6 +23,7 @@ from pathlib import Path
 
 from codegen import render_all, render_target
 
+from . import build_cache
 from .c_api import functions
 from .config import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
@@ -32,7 +33,7 @@ __all__ = ["CXX", "BUILD_ROOT", "ENTRY_POINTS", "TARGET_CXXFLAGS", "LINK_FLAGS",
            "stack_usage"]
 
 _ROOT = Path(__file__).resolve().parent.parent
-#: Where images are cached (git-ignored).
+#: Where images are cached (git-ignored), when the user may write it (build_cache).
 BUILD_ROOT = _ROOT / "build" / "target"
 CXX = os.environ.get("ARM_CXX", "arm-none-eabi-g++")
 #: The runtime's target flags, plus what a linked image needs.
@@ -86,7 +87,8 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     more symbols to keep (the tests' probes); ``csrc`` replaces the runtime's sources (a
     mutant's, in the tests). Raises HeapError when a heap function is
     reachable (with ``trap_heap``), subprocess.CalledProcessError with the compiler's or
-    linker's output on any other failure, FileNotFoundError when the compiler is missing.
+    linker's output on any other failure, FileNotFoundError when the compiler is missing,
+    build_cache.CacheError when no cache folder may be written.
     The build happens in a temporary folder renamed into place, so a failed or concurrent
     build never leaves a half-written image in the cache.
     """
@@ -102,7 +104,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     extra = tuple(Path(p) for p in extra_sources)
     keep = tuple(f.name for f in functions()) + ENTRY_POINTS + tuple(keep)
     key = _key(files, extra, keep, trap_heap)
-    root = BUILD_ROOT if root is None else root
+    root = build_cache.root_for("target", BUILD_ROOT, f"{key[:16]}/image.elf") if root is None else root
     out_dir = root / key[:16]
     if (out_dir / "image.elf").exists():
         return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)

@@ -1,0 +1,88 @@
+"""The build cache: the checkout's build/ when the user may write it, else the user's own.
+
+The command cases run as an unprivileged user (tests/commands/unprivileged.py): as root
+every folder is writable, and the fallback could not be seen.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from tests.commands.unprivileged import Nobody
+from tinydsm import build_cache
+from tinydsm.build_cache import CacheError, root_for
+
+
+@pytest.fixture
+def env(tmp_path, monkeypatch):
+    monkeypatch.delenv(build_cache.ENV, raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    (tmp_path / "file").write_text("x")
+    return tmp_path
+
+
+def test_a_writable_package_folder_is_the_cache(env):
+    assert root_for("native", env / "pkg" / "build", "k/m.so") == env / "pkg" / "build"
+
+
+def test_an_unwritable_package_folder_falls_back_to_the_users_cache(env):
+    # below a regular file no folder can be made, even by root
+    assert root_for("native", env / "file" / "build", "k/m.so") == env / "xdg" / "tinydsm" / "native"
+    assert (env / "xdg" / "tinydsm" / "native").is_dir()
+
+
+def test_an_entry_already_built_is_reused_where_it_is(env):
+    built = env / "xdg" / "tinydsm" / "target" / "k"
+    built.mkdir(parents=True)
+    (built / "image.elf").write_bytes(b"")
+    assert root_for("target", env / "pkg", "k/image.elf") == env / "xdg" / "tinydsm" / "target"
+
+
+def test_tinydsm_cache_is_the_only_folder_tried(env, monkeypatch):
+    monkeypatch.setenv(build_cache.ENV, str(env / "mine"))
+    assert root_for("native", env / "pkg", "k/m.so") == env / "mine" / "native"
+    monkeypatch.setenv(build_cache.ENV, str(env / "file"))
+    with pytest.raises(CacheError) as exc:
+        root_for("native", env / "pkg", "k/m.so")
+    assert str(exc.value) == (f"build cache: no folder may be written: {env / 'file' / 'native'} (Not a directory); "
+                              "set TINYDSM_CACHE to a folder you may write")
+    assert "\n" not in str(exc.value)
+
+
+def test_home_without_a_cache_folder_is_one_error(env, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(env / "file" / "xdg"))
+    with pytest.raises(CacheError, match="build cache: no folder may be written: .*; set TINYDSM_CACHE"):
+        root_for("native", env / "file" / "build", "k/m.so")
+
+
+# --- the commands, as a user who may not write the checkout ----------------------------------
+
+
+@pytest.fixture(scope="module")
+def nobody():
+    found = Nobody.find()
+    if isinstance(found, str):
+        pytest.skip(found)
+    yield found
+    found.clean()
+
+
+def _as(nobody: Nobody, cache) -> Nobody:
+    return dataclasses.replace(nobody, env=dict(nobody.env, TINYDSM_CACHE=str(cache)))
+
+
+@pytest.mark.parametrize("argv, kind", [(["verify", "--minutes", "0.05"], "native"),
+                                        (["run", "--agent", "native", "--minutes", "0.05"], "native"),
+                                        (["budget", "--target"], "target")], ids=["verify", "run-native", "budget-target"])
+def test_no_writable_cache_is_one_line_and_exit_2(nobody, argv, kind):
+    ro = nobody.folder(f"ro-{argv[0]}-{len(argv)}", 0o500)
+    out = nobody.home / f"out-{argv[0]}"
+    result = _as(nobody, ro).tinydsm(*argv, *(["--out", str(out)] if argv[0] == "run" else []))
+    assert result.returncode == 2, (result.stdout, result.stderr)
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert lines == [f"tinydsm {argv[0]}: error: build cache: no folder may be written: {ro / kind} "
+                     "(Permission denied); set TINYDSM_CACHE to a folder you may write"]
+    assert not out.exists()
