@@ -364,3 +364,16 @@ def test_a_step_stays_within_its_static_stack_bound(target_build):
     for _ in range(20):
         agent.replay(py.step(world).poses)
         assert 0 < t.last.stack_bytes <= bound
+
+
+def test_the_flash_docs_target_md_quotes_is_the_images(target_build):
+    """docs/target.md's flash figures are the built-in robot's image as built now."""
+    import re
+    from pathlib import Path
+
+    sizes = elf_sizes(target_build.elf)
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "target.md").read_text()
+    row = re.search(r"\| DSM core flash \| [^|]+ \| ([\d,]+) B \(text ([\d,]+) \+ rodata ([\d,]+);", doc)
+    assert row is not None, "docs/target.md has no DSM core flash row"
+    assert [int(g.replace(",", "")) for g in row.groups()] == [sizes.flash, sizes.text, sizes.rodata]
+    assert f"image: {sizes.flash:,} B of flash and {sizes.bss:,} B of .bss" in doc
