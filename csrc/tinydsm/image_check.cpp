@@ -51,6 +51,11 @@ constexpr uint32_t SkillShape::*PLAN_INDEX[N_PARTS] = {&SkillShape::rec_state, &
                                                        &SkillShape::rec_sched, &SkillShape::rec_steps,
                                                        &SkillShape::rec_learner};
 
+/// The startup records' offsets, in the model's order (Agent._attach).
+constexpr uint32_t AgentConfig::*STARTUP_AT[N_STARTUP] = {&AgentConfig::at_state, &AgentConfig::at_kg,
+                                                          &AgentConfig::at_kg_work, &AgentConfig::at_table,
+                                                          &AgentConfig::at_pose, &AgentConfig::at_command};
+
 /// One check of one image (image_check._Checker).
 class Checker {
 public:
@@ -278,9 +283,7 @@ bool Checker::span(uint32_t k, uint32_t* lo, uint32_t* hi, uint32_t* r, bool* he
     *r = k;
     *held = true;
     if (k < N_STARTUP) {
-        const uint32_t at[N_STARTUP] = {cfg_.at_state, cfg_.at_kg, cfg_.at_kg_work, cfg_.at_table, cfg_.at_pose,
-                                        cfg_.at_command};
-        *lo = at[k];
+        *lo = cfg_.*STARTUP_AT[k];
     } else {
         const uint32_t i = (k - N_STARTUP) / N_PARTS;
         const Part p = static_cast<Part>((k - N_STARTUP) % N_PARTS);
