@@ -86,3 +86,28 @@ def test_no_writable_cache_is_one_line_and_exit_2(nobody, argv, kind):
     assert lines == [f"tinydsm {argv[0]}: error: build cache: no folder may be written: {ro / kind} "
                      "(Permission denied); set TINYDSM_CACHE to a folder you may write"]
     assert not out.exists()
+
+
+def test_the_user_builds_in_its_own_cache_when_the_checkout_is_not_writable(nobody):
+    """A target image of a new key (a probe source makes one), built as the user: as root
+    dropped to nobody, the checkout's build/ is root's, so the image lands in ~/.cache."""
+    import subprocess
+
+    from tinydsm import target_build as tb
+
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    probe = nobody.home / "probe.cpp"
+    probe.write_text('extern "C" unsigned cache_probe(unsigned a) { return a + 7u; }\n')
+    code = ("from pathlib import Path; from tinydsm import target_build as tb; from tinydsm.config import load_robot; "
+            f"print(tb.build(load_robot(), extra_sources=(Path({str(probe)!r}),), keep=('cache_probe',)).dir)")
+    env = {k: v for k, v in nobody.env.items() if k not in (build_cache.ENV, "XDG_CACHE_HOME")}
+    done = subprocess.run([*nobody.prefix, nobody.python, "-c", code], env=env, cwd=nobody.home, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    built = done.stdout.strip()
+    user_cache = str(nobody.home / ".cache" / "tinydsm" / "target")
+    if nobody.prefix:
+        assert built.startswith(user_cache + "/"), built
+    else:
+        assert built.startswith((user_cache + "/", str(tb.BUILD_ROOT) + "/")), built
