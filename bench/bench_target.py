@@ -128,7 +128,7 @@ def main() -> None:
     drawn = [fn.name for fn in functions() if fn.name not in probes and fn.params and hasattr(t.lib, fn.name)
              and all(p.kind == "int" for p in fn.params)]
     probes |= {name: _scalar_probe(next(f for f in functions() if f.name == name)) for name in drawn}
-    print(f"image {built.elf.relative_to(tb.BUILD_ROOT.parent.parent)}; {args.calls} calls each, seed {args.seed}")
+    print(f"image {built.elf}; {args.calls} calls each, seed {args.seed}")
     graph = stack_graph(built.elf)
     print(f"{'function':<24} {'min':>7} {'median':>7} {'max':>7} {'sdk÷':>7} {'instr':>7} {'stack B':>7} "
           f"{'bound B':>7} {'us@133MHz':>9}")
