@@ -1,0 +1,350 @@
+"""One link session: poses to the firmware as frames, its log back, the model in lockstep.
+
+The firmware runs the DSM; the host sends it a pose frame whenever it reads one and
+follows its log (``tinydsm.link.log``'s lines). A read is due when the firmware starts a
+step (after its boot line, a step line or a timeout line) and after an action (an act
+line) once the action's longer tau and ``settle_ms`` have passed, so the robot rests. The
+host then sends the source's next reading; if no line follows within ``resend_ms``, the
+frame was lost or came early (the firmware drops what arrived before its read) and the
+next reading is sent. A frame that arrives while the firmware does not read is dropped
+by it, so a frame too many is harmless. A lost reading (no pose) is never replaced by
+an old one: nothing is sent, and the firmware's link timeout ends the step if the
+source stays without a pose.
+
+The model (``tinydsm.agent.Agent``, the firmware's specification) follows every step
+(``lockstep``): when a step line arrives it makes the same step on the packets the
+firmware read, and the firmware's act and step lines are checked against it, so each
+trace row is the model's record of a step the firmware made, checked; a difference ends
+the session as a divergence. The rows are ``tinydsm run``'s (``development.step_row``).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, Iterator, Protocol
+
+from ..agent import Agent
+from ..config import RobotConfig
+from ..development import Row, step_row
+from ..errors import TinyDsmError
+from ..fixed import q16_to_float
+from ..metrics import SelectionTracker
+from .frame import encode_frame
+from .lockstep import Attempt, Divergence, check_acts, check_step, model_step
+from .log import BUDGET_TAG, LogLine, LogLineError, parse_line
+from .sources import PoseSource, Reading
+
+__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
+           "budget_mismatch"]
+
+
+class Port(Protocol):
+    """What the session needs of a serial port (pyserial's Serial has it)."""
+
+    def read(self, size: int = 1) -> bytes: ...
+    def write(self, data: bytes) -> int | None: ...
+    @property
+    def in_waiting(self) -> int: ...
+
+
+class LinkError(TinyDsmError):
+    """The firmware on the port cannot be linked (another config, no log, an error line)."""
+
+
+class FirmwareSilent(Exception):
+    """The firmware stopped answering: no line for longer than any step waits."""
+
+    def __init__(self, last_step: int | None, quiet_s: float) -> None:
+        self.last_step, self.quiet_s = last_step, quiet_s
+        last = "before its first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LinkSettings:
+    """The session's timing (docs/link.md, "Pacing")."""
+
+    settle_ms: int = 150  #: after an action's tau (and the boot), before a pose is sent: the robot rests
+    tau_scale: float = 1.0  #: the wait is tau x this: 0 for a firmware that does not run in real time
+    resend_ms: int = 250  #: a sent frame with no line after it this long is replaced
+    rate_hz: float = 30.0  #: a replayed source's frame rate (a live one has its own)
+    boot_s: float = 10.0  #: how long to wait for the budget line
+    quiet_s: float = 5.0  #: silence beyond every wait the firmware has, before it counts as stopped
+
+
+@dataclass
+class LinkCounts:
+    """What crossed the link (summary.json's ``link``)."""
+
+    frames_sent: int = 0  #: frames the host wrote
+    frames_accepted: int = 0  #: good frames the firmware took (its frames_ok)
+    frames_rejected: int = 0  #: frames it counted bad (bad CRC or length)
+    bytes_skipped: int = 0  #: bytes outside a frame
+    overruns: int = 0  #: bytes its UART or ring lost
+    lost: int = 0  #: source readings with no pose: nothing sent
+    timeouts: int = 0  #: steps the firmware ended with its link timeout
+    watchdog_resets: int = 0  #: boots after a watchdog reset
+    noise_lines: int = 0  #: log lines that were no firmware line
+
+    def update(self, line: LogLine) -> None:
+        v = line.values
+        self.frames_accepted, self.bytes_skipped, self.overruns = v["frames_ok"], v["skipped"], v["overruns"]
+        self.frames_rejected = v["bad_crc"] + v["bad_length"]
+
+
+def budget_mismatch(robot: RobotConfig, text: str) -> str | None:
+    """None when the firmware's budget line is this config's (codegen.pico.budget_line), else why."""
+    from codegen.pico import budget_line
+
+    want = budget_line(robot)
+    return None if text == want else f"its budget line {text!r} is not this config's {want!r}"
+
+
+class _LiveReader:
+    """A live source read all the time on its own thread (a camera's frames go stale in its
+    driver's queue otherwise); ``next_after`` waits for a reading taken after a time."""
+
+    def __init__(self, readings: Iterator[Reading], clock: Callable[[], float]) -> None:
+        self._readings, self._clock = readings, clock
+        self._cond = threading.Condition()
+        self._latest: tuple[float, Reading] | None = None
+        self._ended = False
+        self._error: BaseException | None = None
+        threading.Thread(target=self._pump, name="tinydsm-link-camera", daemon=True).start()
+
+    def _pump(self) -> None:
+        try:
+            for reading in self._readings:
+                with self._cond:
+                    self._latest = (self._clock(), reading)
+                    self._cond.notify_all()
+        except BaseException as exc:  # handed to the session's thread
+            self._error = exc
+        with self._cond:
+            self._ended = True
+            self._cond.notify_all()
+
+    def next_after(self, t: float) -> Reading | None:
+        with self._cond:
+            while not (self._latest is not None and self._latest[0] >= t) and not self._ended:
+                self._cond.wait(0.5)
+            if self._error is not None:
+                raise self._error
+            return None if self._ended else self._latest[1]  # type: ignore[index]
+
+
+class LinkSession:
+    """The link to one firmware: ``run`` until ``minutes`` have passed, a row per step."""
+
+    def __init__(self, robot: RobotConfig, port: Port, source: PoseSource, *, seed: int = 1,
+                 settings: LinkSettings = LinkSettings(), log_port: Port | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.robot, self.port, self.source, self.settings = robot, port, source, settings
+        self.log_port = log_port if log_port is not None else port
+        self.agent = Agent(robot, seed)
+        self.counts = LinkCounts()
+        self.boot: LogLine | None = None
+        self.last_step: int | None = None
+        self._clock = clock
+        self._t0 = clock()
+        self._buf = b""
+        self._tracker = SelectionTracker(self.agent.kg.n)
+        self._thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
+        self._readings = source.readings()
+        self._live = _LiveReader(self._readings, clock) if source.live else None
+        self._last_read = -1e9
+        self._pending_events: list[str] = []
+        self._names = self.agent.kg.names
+
+    # -- time and the log -------------------------------------------------------------------
+
+    def now_ms(self) -> int:
+        """The session's clock: the source's (a simulated world's) if it has one, else wall ms."""
+        own = self.source.clock_ms()
+        return own if own is not None else round((self._clock() - self._t0) * 1000)
+
+    def _wall(self) -> float:
+        return self._clock() - self._t0
+
+    def _lines(self, wait_s: float) -> list[LogLine]:
+        """The firmware lines that arrived within ``wait_s`` (at least one poll)."""
+        port = self.log_port
+        deadline = self._clock() + wait_s
+        out: list[LogLine] = []
+        while True:
+            n = port.in_waiting
+            chunk = port.read(n if n else 1)
+            if chunk:
+                self._buf += chunk
+                *lines, self._buf = self._buf.split(b"\n")
+                for raw in lines:
+                    line = self._parse(raw)
+                    if line is not None:
+                        out.append(line)
+                if len(self._buf) > 4096:  # no newline in 4 KiB: not the firmware's log
+                    self.counts.noise_lines += 1
+                    self._buf = b""
+            if out or self._clock() >= deadline:
+                return out
+
+    def _parse(self, raw: bytes) -> LogLine | None:
+        try:
+            text = raw.decode("ascii").rstrip("\r")
+            line = parse_line(text)
+        except (UnicodeDecodeError, LogLineError):
+            line = None
+        if line is None and raw.strip():
+            self.counts.noise_lines += 1
+        return line
+
+    # -- sending ----------------------------------------------------------------------------
+
+    def _next_reading(self) -> Reading | None:
+        """The source's next reading, None when it has ended. A live source's: the first taken
+        after this call (never one from before the firmware asked); any other's, paced at
+        rate_hz (0: unpaced)."""
+        if self._live is not None:
+            return self._live.next_after(self._clock())
+        if self.settings.rate_hz > 0:
+            gap = self._last_read + 1.0 / self.settings.rate_hz - self._clock()
+            if gap > 0:
+                time.sleep(gap)
+            self._last_read = self._clock()
+        return next(self._readings, None)
+
+    def _send(self, attempt: Attempt) -> str:
+        """Send the next reading's frame: "sent", "lost" (the reading had no pose: nothing
+        sent, counted) or "ended" (the source has no more readings)."""
+        reading = self._next_reading()
+        if reading is None:
+            return "ended"
+        if reading.packet is None:
+            self.counts.lost += 1
+            return "lost"
+        p = reading.packet
+        self.port.write(encode_frame(p.x, p.y, p.psi, p.seq))
+        self.counts.frames_sent += 1
+        attempt.segments[-1].append(p)
+        return "sent"
+
+    # -- the session ------------------------------------------------------------------------
+
+    def wait_for_boot(self) -> None:
+        """Read up to the budget line and the boot line; LinkError for another config's
+        firmware, a firmware already running or no firmware line at all."""
+        deadline = self._wall() + self.settings.boot_s
+        budget = None
+        while self._wall() < deadline:
+            for line in self._lines(min(0.2, max(deadline - self._wall(), 0.0))):
+                if line.tag == BUDGET_TAG:
+                    why = budget_mismatch(self.robot, line.text)
+                    if why is not None:
+                        raise LinkError("--config", self.robot.name, f"the firmware on the port is of another "
+                                                                     f"config: {why}")
+                    budget = line
+                elif line.tag == "boot":
+                    if budget is None:
+                        continue
+                    self.boot = line
+                    if line["watchdog"]:
+                        self.counts.watchdog_resets += 1
+                        self._pending_events.append("watchdog-reset")
+                    return
+                elif line.tag in ("step", "timeout", "act"):
+                    raise LinkError("--port", None, f"the firmware is already running (its first line was a "
+                                                    f"{line.tag!r} line of step {line['step']}): reset the board "
+                                                    "(RUN button or power) and start tinydsm link again")
+                elif line.tag == "error":
+                    raise LinkError("--port", None, f"the firmware halted: {line.text or line.values}")
+        seen = "no line at all" if not self.counts.noise_lines else f"{self.counts.noise_lines} lines, none the firmware's"
+        raise LinkError("--port", None, f"no budget line from the firmware in {self.settings.boot_s:g} s ({seen}): "
+                                        "is the board running the generated firmware, is --baud its baud, "
+                                        "and does --log-port carry its log ([firmware] log)?")
+
+    def run(self, minutes: float, on_row: Callable[[Row, "LinkSession"], None]) -> str:
+        """Link until ``minutes`` have passed on the session's clock ("time") or the source
+        has no more readings ("ended"); returns which. Each completed step gives
+        ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
+        FirmwareSilent, or LinkError (an error line, a restart)."""
+        s = self.settings
+        if self.boot is None:
+            self.wait_for_boot()
+        attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+        send_at = self._wall() + s.settle_ms / 1000  # the first step's first read, after dsm_init
+        last_line = self._wall()
+        quiet = s.quiet_s + self._timeout_s()
+        while True:
+            wall = self._wall()
+            if wall >= send_at:
+                sent = self._send(attempt)
+                if sent == "ended":
+                    return "ended"
+                # a lost reading: the source's next one (it paces itself, or rate_hz does)
+                send_at = self._wall() + (s.resend_ms / 1000 if sent == "sent" else 0.0)
+            lines = self._lines(max(min(send_at - self._wall(), 0.05), 0.0))
+            if not lines:
+                if self._wall() - last_line > quiet:
+                    raise FirmwareSilent(self.last_step, self._wall() - last_line)
+                continue
+            last_line = self._wall()
+            for line in lines:
+                tag = line.tag
+                if tag == "act":
+                    self._on_act(line, attempt)
+                    longest = max(line["tau0"], line["tau1"]) * s.tau_scale
+                    send_at = self._wall() + (longest + s.settle_ms) / 1000
+                    quiet = s.quiet_s + self._timeout_s() + longest / 1000
+                elif tag == "step":
+                    row = self._on_step(line, attempt)
+                    on_row(row, self)
+                    attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+                    send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
+                    if self.now_ms() >= minutes * 60_000:
+                        return "time"
+                elif tag == "timeout":
+                    self._on_timeout(line, attempt)
+                    attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+                    send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
+                elif tag == "error":
+                    raise LinkError("--port", None, f"the firmware halted at step {line['step']}: call "
+                                                    f"{line['call']} returned code {line['code']}")
+                elif tag in ("boot", BUDGET_TAG):
+                    raise LinkError("--port", None, f"the firmware restarted after step {self.last_step} "
+                                                    f"(a {tag!r} line): its DSM state is lost")
+
+    def _timeout_s(self) -> float:
+        return (self.boot["link_timeout_ms"] if self.boot is not None else 1000) / 1000
+
+    # -- the firmware's lines against the model -----------------------------------------------
+
+    def _on_act(self, line: LogLine, attempt: Attempt) -> None:
+        self.source.execute(attempt.act(line))
+
+    def _on_step(self, line: LogLine, attempt: Attempt) -> Row:
+        step = self.agent.step_count
+        self.counts.update(line)
+        res, actions = model_step(self.robot, self.agent, attempt)
+        assert res is not None
+        check_acts(step, attempt, actions)
+        check_step(step, line, res, line["frames_ok"] - attempt.frames_ok_at_start)
+        self.last_step = res.step
+        events = self._pending_events + list(res.events)
+        self._pending_events = []
+        if self.source.end_step():
+            events.append("reset")
+        return step_row(self.agent, self._tracker, self._thresholds, res, t0=attempt.t_start_ms,
+                        t_end=self.now_ms(), events=events, true_pose=self.source.true_pose(),
+                        payload_g=self.source.payload_g())
+
+    def _on_timeout(self, line: LogLine, attempt: Attempt) -> None:
+        read = line["frames_ok"] - attempt.frames_ok_at_start
+        self.counts.update(line)
+        self.counts.timeouts += 1
+        step = self.agent.step_count
+        res, actions = model_step(self.robot, self.agent, attempt, read)
+        if res is not None:
+            raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
+        check_acts(step, attempt, actions)
+        self._pending_events.append(f"link-timeout:{read}")
