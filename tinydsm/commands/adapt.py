@@ -20,6 +20,7 @@ from .common import (
     add_learner,
     add_minutes,
     add_out,
+    add_scheduler,
     add_seeds,
     add_workers,
     check_counts,
@@ -44,6 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
     p.add_argument("--grams", type=float, default=380.0, metavar="G", help=f"payload mass, at most {MAX_PAYLOAD_G:g} g (default: 380 g)")
     add_workers(p)
+    add_scheduler(p)
     add_out(p, "out/adapt")
 
 
@@ -100,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
             for s in seed_range(args)]
     with output_folder(args.out) as out:
-        records = run_all(jobs, args.workers, "adapt")
+        records = run_all(jobs, args.workers, "adapt", args.scheduler)
         thresholds = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
         per_run = [analyse(r, args.at, thresholds) for r in records]
         names = list(thresholds)

@@ -7,7 +7,9 @@ Two mechanisms every command that writes results uses, defined here once:
   an interrupt (Ctrl-C, SIGTERM) leaves ``--out`` exactly as it was: nothing is written.
 - ``run_all``: the runs of an experiment across worker processes that ignore
   SIGINT; on Ctrl-C or SIGTERM the parent terminates and joins them, so none is
-  orphaned and a second signal cannot deadlock them.
+  orphaned and a second signal cannot deadlock them. With ``--scheduler`` the runs
+  go to a Dask cluster through the same executor interface, and a stop cancels them
+  there (docs/cluster.md).
 
 Both hold for SIGTERM as for Ctrl-C: the CLI raises it as ``Terminated``, a
 KeyboardInterrupt (commands/stops.py), and exits 130 or 143 with one line.
@@ -40,10 +42,20 @@ from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_si
 from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
 
 __all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
+           "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
            "check_out", "read_input", "read_image", "check_steps", "stop_signals", "Terminated", "INTERRUPTED",
            "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
+
+#: The environment variable that stands for --scheduler when it is not given.
+SCHEDULER_ENV = "TINYDSM_SCHEDULER"
+#: Seconds --scheduler waits for its scheduler to answer: a wrong address fails fast.
+CONNECT_TIMEOUT_S = 5
+#: Times the cluster reruns a job whose task failed; a job on a worker that was lost is
+#: rescheduled by the scheduler itself (up to its ``allowed-failures``). Jobs are pure
+#: functions of their seed, so a rerun gives the same record.
+CLUSTER_RETRIES = 2
 
 #: Upper bounds of the count arguments: far beyond any experiment, short of a hang.
 MAX_RUNS = 100_000
@@ -295,14 +307,18 @@ class _PoolExecutor(Executor):
         self._pool.join()
 
 
-def run_all(jobs: Sequence, workers: int | None, desc: str) -> list:
+def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | None = None) -> list:
     """Run ``jobs`` (tinydsm.experiments.Job) with a progress bar; records in job order.
 
     Several workers: a pool of processes that ignore SIGINT. On Ctrl-C, SIGTERM or
     any error the pool is terminated and joined before the exception goes on.
+    ``scheduler`` (else $TINYDSM_SCHEDULER): the jobs run on that Dask cluster instead.
     """
     from ..experiments import default_workers, run_jobs
 
+    address = scheduler if scheduler is not None else os.environ.get(SCHEDULER_ENV) or None
+    if address is not None:
+        return _run_on_cluster(jobs, address, desc)
     n = min(workers or default_workers(), max(len(jobs), 1))
     with progress(len(jobs), desc, unit="runs") as bar:
         if n == 1:
@@ -317,6 +333,71 @@ def run_all(jobs: Sequence, workers: int | None, desc: str) -> list:
             raise
         pool.shutdown()
         return records
+
+
+def _connect(address: str) -> Any:
+    """A Dask client of the scheduler at ``address``, whose workers run this tinydsm.
+    Raises UsageError: distributed not installed, no scheduler there, another version."""
+    from .. import __version__
+
+    if not address.strip():
+        raise UsageError("--scheduler", address, "must name a scheduler, e.g. tcp://HOST:8786")
+    try:
+        from distributed import Client
+        from distributed.comm.addressing import get_address_host_port
+    except ImportError:
+        raise UsageError("--scheduler", address,
+                         "needs Dask distributed: pip install 'tinydsm[cluster]'") from None
+    try:  # before a Client exists: one that failed to start would hang the exit closing itself
+        get_address_host_port(address)
+    except ValueError as exc:  # an unknown protocol, no port, a malformed host:port
+        raise UsageError("--scheduler", address, f"is not a scheduler address ({exc})") from None
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError):  # refused, unreachable or silent: distributed retries until the timeout
+        raise UsageError("--scheduler", address,
+                         f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s") from None
+    try:  # a worker of another version would give other results; a worker joining later is not checked
+        from importlib.metadata import version
+
+        versions = client.run(version, "tinydsm")
+    except BaseException as exc:
+        client.close()
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise UsageError("--scheduler", address, f"a worker cannot run tinydsm ({type(exc).__name__}: {exc}); "
+                         f"install tinydsm {__version__} on every worker") from None
+    for worker, v in sorted(versions.items()):
+        if v != __version__:
+            client.close()
+            raise UsageError("--scheduler", address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
+                             "every worker needs the same version")
+    return client
+
+
+def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
+    """The jobs on the cluster at ``address``, through the same ``concurrent.futures`` interface.
+
+    ``pure=False``: every job is its own task, even two equal ones (Dask would otherwise key
+    them by their arguments and run one). Records are ordered by job (run_jobs), so neither
+    the number of workers nor the order of completion changes them. On Ctrl-C, SIGTERM or any
+    error the cluster's futures are cancelled before the exception goes on.
+    """
+    from ..experiments import run_jobs
+
+    client = _connect(address)
+    try:
+        pool = client.get_executor(pure=False, retries=CLUSTER_RETRIES)
+        with progress(len(jobs), desc, unit="runs") as bar:
+            try:
+                return run_jobs(jobs, on_done=lambda: bar.update(1), executor=pool)
+            except BaseException as exc:
+                if isinstance(exc, KeyboardInterrupt):
+                    _ignore_stops()
+                pool.shutdown(wait=False)  # cancels every future still on the cluster
+                raise
+    finally:
+        client.close()
 
 
 def write_json(path: Path, data: Any) -> None:
@@ -347,7 +428,15 @@ def seeds_flag(args: argparse.Namespace) -> str:
 
 
 def add_workers(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: one per core)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes (default: one per core; with --scheduler, the cluster's workers)")
+
+
+def add_scheduler(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help=f"run the jobs on the Dask cluster of this scheduler, e.g. tcp://HOST:8786; the "
+                        f"results are the local pool's (default: ${SCHEDULER_ENV}, else local processes; "
+                        "needs tinydsm[cluster], docs/cluster.md)")
 
 
 def check_counts(args: argparse.Namespace) -> None:

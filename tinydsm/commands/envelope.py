@@ -28,6 +28,7 @@ from .common import (
     add_config,
     add_minutes,
     add_out,
+    add_scheduler,
     add_seeds,
     add_workers,
     check_counts,
@@ -117,6 +118,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_seeds(p)
     add_minutes(p, default=30.0)
     add_workers(p)
+    add_scheduler(p)
     p.add_argument("--params", metavar="A,B", default=",".join(GROUPS),
                    help=f"groups of settings to run, of {', '.join(GROUPS)} (default: all)")
     add_out(p, "out/envelope")
@@ -155,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [Job(s.label, robot, ExperimentConfig(minutes=args.minutes, seed=seed))
             for s, robot in zip(settings, robots) for seed in seed_range(args)]
     with output_folder(args.out) as out:
-        records = run_all(jobs, args.workers, "envelope")
+        records = run_all(jobs, args.workers, "envelope", args.scheduler)
         _write(args, settings, base, records, out)
     print(f"wrote {args.out}/summary.md, results.json, envelope.png")
     return 0

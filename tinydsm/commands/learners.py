@@ -15,6 +15,7 @@ from .common import (
     add_config,
     add_minutes,
     add_out,
+    add_scheduler,
     add_seeds,
     add_workers,
     check_counts,
@@ -38,6 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_seeds(p)
     add_minutes(p)
     add_workers(p)
+    add_scheduler(p)
     add_out(p, "out/learners")
 
 
@@ -47,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [Job(kind, base.with_learner(kind), ExperimentConfig(minutes=args.minutes, seed=seed))
             for kind in LEARNER_KINDS for seed in seed_range(args)]
     with output_folder(args.out) as out:
-        records = run_all(jobs, args.workers, "learners")
+        records = run_all(jobs, args.workers, "learners", args.scheduler)
         names = [s.name for s in base.skills]
 
         # Fig. sim_experience: mean fitness over time, min-max band across runs.

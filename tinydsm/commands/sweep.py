@@ -21,6 +21,7 @@ from .common import (
     add_health,
     add_minutes,
     add_out,
+    add_scheduler,
     add_seeds,
     add_workers,
     agent_from,
@@ -52,6 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     # time averages, as the paper's f-bar of 0.90-0.98 implies (docs/paper-notes.md)
     add_minutes(p, default=30.0)
     add_workers(p)
+    add_scheduler(p)
     add_health(p)
     p.add_argument("--p-post", metavar="|".join(P_POST_ROLES), default=P_POST_ROLES[0],
                    help="what the p_post column of the paper's Table III sets: Appendix A's p_offset, in "
@@ -76,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health), agent)
             for c in names for s in seed_range(args)]
     with output_folder(args.out) as out:
-        records = run_all(jobs, args.workers, "sweep")
+        records = run_all(jobs, args.workers, "sweep", args.scheduler)
 
         runs_of = {c: [r for r in records if r.label == c] for c in names}
         stats: dict[str, dict] = {}
