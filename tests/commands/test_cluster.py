@@ -198,3 +198,16 @@ def test_a_malformed_address_from_the_environment_is_one_line_exit_2(tmp_path, m
     line = _one_line(capsys)
     assert line.startswith(f"tinydsm learners: error: --scheduler = {address!r}: ") and why in line, line
     assert list(tmp_path.iterdir()) == []
+
+
+@needs_distributed
+def test_workers_of_another_tinydsm_version_are_refused(tmp_path, cluster, monkeypatch, capsys):
+    import tinydsm
+
+    _, client = cluster
+    monkeypatch.setattr(tinydsm, "__version__", "0.0.0-other")
+    assert main(["adapt", "--seeds", "1", "--scheduler", client.scheduler.address,
+                 "--out", str(tmp_path / "out")]) == 2
+    line = _one_line(capsys)
+    assert "runs tinydsm" in line and "this is 0.0.0-other; every worker needs the same version" in line, line
+    assert list(tmp_path.iterdir()) == []
