@@ -435,8 +435,8 @@ def add_workers(p: argparse.ArgumentParser) -> None:
 def add_scheduler(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help=f"run the jobs on the Dask cluster of this scheduler, e.g. tcp://HOST:8786; the "
-                        f"results are the local pool's (default: ${SCHEDULER_ENV}, else local processes; "
-                        "needs tinydsm[cluster], docs/cluster.md)")
+                        f"results are the local pool's (default: the {SCHEDULER_ENV} environment variable, else "
+                        "local processes; needs tinydsm[cluster], docs/cluster.md)")
 
 
 def check_counts(args: argparse.Namespace) -> None:
