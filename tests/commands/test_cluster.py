@@ -175,17 +175,22 @@ def test_without_distributed_the_scheduler_says_how_to_install_it(tmp_path, monk
 
 
 @needs_distributed
-def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_within_seconds(tmp_path, capsys):
-    with socket.socket() as s:  # a port with nothing listening on it
+@pytest.mark.parametrize("listening", [False, True], ids=["nothing there", "silent listener"])
+def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_within_seconds(tmp_path, capsys, listening):
+    with socket.socket() as s:  # a port that refuses, or one that accepts and never answers
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    t0 = time.monotonic()
-    assert main(["envelope", "--seeds", "1", "--minutes", "1", "--params", "default",
-                 "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "out")]) == 2
-    assert time.monotonic() - t0 < CONNECT_TIMEOUT_S + 5
-    line = _one_line(capsys)
-    assert line == (f"tinydsm envelope: error: --scheduler = 'tcp://127.0.0.1:{port}': "
-                    f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s"), line
+        if listening:
+            s.listen()
+        else:
+            s.close()
+        t0 = time.monotonic()
+        assert main(["envelope", "--seeds", "1", "--minutes", "1", "--params", "default",
+                     "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "out")]) == 2
+        assert time.monotonic() - t0 < CONNECT_TIMEOUT_S + 5
+    why = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s" if listening else \
+        "no Dask scheduler answers there (Connection refused)"
+    assert _one_line(capsys) == f"tinydsm envelope: error: --scheduler = 'tcp://127.0.0.1:{port}': {why}"
     assert list(tmp_path.iterdir()) == []
 
 
@@ -210,4 +215,25 @@ def test_workers_of_another_tinydsm_version_are_refused(tmp_path, cluster, monke
                  "--out", str(tmp_path / "out")]) == 2
     line = _one_line(capsys)
     assert "runs tinydsm" in line and "this is 0.0.0-other; every worker needs the same version" in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+@needs_distributed
+def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path):
+    with socket.socket() as s:  # a listener that never answers: the command waits on it
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        address = f"tcp://127.0.0.1:{s.getsockname()[1]}"
+        proc = _start(["sweep", "--seeds", "1", "--minutes", "1", "--scheduler", address,
+                       "--out", str(tmp_path / "out")], tmp_path)
+        time.sleep(2.5)  # started, and connecting
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        try:
+            _, stderr = proc.communicate(timeout=CONNECT_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            pytest.fail("sweep did not stop at once")
+    assert proc.returncode == 130, stderr
+    assert stderr.strip().splitlines() == ["tinydsm sweep: interrupted; nothing written"], stderr
     assert list(tmp_path.iterdir()) == []

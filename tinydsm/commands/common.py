@@ -18,12 +18,14 @@ KeyboardInterrupt (commands/stops.py), and exits 130 or 143 with one line.
 from __future__ import annotations
 
 import argparse
+import asyncio
 import contextlib
 import json
 import multiprocessing
 import os
 import shutil
 import signal
+import socket
 import stat
 import sys
 import tempfile
@@ -348,15 +350,32 @@ def _connect(address: str) -> Any:
     except ImportError:
         raise UsageError("--scheduler", address,
                          "needs Dask distributed: pip install 'tinydsm[cluster]'") from None
-    try:  # before a Client exists: one that failed to start would hang the exit closing itself
-        get_address_host_port(address)
+    # Checked before a Client exists: one stopped while it connects (a bad address, Ctrl-C)
+    # would hang the exit for seconds closing itself.
+    try:
+        host, port = get_address_host_port(address)
     except ValueError as exc:  # an unknown protocol, no port, a malformed host:port
         raise UsageError("--scheduler", address, f"is not a scheduler address ({exc})") from None
+    silent = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s"
+    if not address.startswith("ucx://"):  # every other scheme runs over TCP: is anything there?
+        try:
+            socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
+        except TimeoutError:
+            raise UsageError("--scheduler", address, silent) from None
+        except OSError as exc:  # refused, no route, an unknown host
+            raise UsageError("--scheduler", address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
+    try:  # a listener that never answers would hang a Client: ask it who it is, within the timeout
+        identity = asyncio.run(asyncio.wait_for(_identity(address), CONNECT_TIMEOUT_S))
+    except (OSError, TimeoutError, asyncio.TimeoutError):
+        raise UsageError("--scheduler", address, silent) from None
+    except Exception as exc:  # it answered, in another protocol
+        raise UsageError("--scheduler", address, f"is not a Dask scheduler ({type(exc).__name__})") from None
+    if not isinstance(identity, dict) or identity.get("type") != "Scheduler":
+        raise UsageError("--scheduler", address, "is not a Dask scheduler")
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-    except (OSError, TimeoutError):  # refused, unreachable or silent: distributed retries until the timeout
-        raise UsageError("--scheduler", address,
-                         f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s") from None
+    except (OSError, TimeoutError):  # it has just stopped
+        raise UsageError("--scheduler", address, silent) from None
     try:  # a worker of another version would give other results; a worker joining later is not checked
         from importlib.metadata import version
 
@@ -373,6 +392,18 @@ def _connect(address: str) -> Any:
             raise UsageError("--scheduler", address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
                              "every worker needs the same version")
     return client
+
+
+async def _identity(address: str) -> object:
+    """What the Dask server at ``address`` says it is (a scheduler: ``{"type": "Scheduler", ...}``)."""
+    from distributed.comm import connect
+
+    comm = await connect(address, timeout=CONNECT_TIMEOUT_S)
+    try:
+        await comm.write({"op": "identity", "reply": True})
+        return await comm.read()
+    finally:
+        comm.abort()
 
 
 def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
