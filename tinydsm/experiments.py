@@ -1,8 +1,9 @@
 """Many development runs across processes, for the experiment commands.
 
 Runs go through a standard ``concurrent.futures`` executor, so a larger engine
-can stand in for it; every run is seeded on its own and results come back in
-job order, so they do not depend on the number of workers.
+can stand in for it (a Dask cluster's, commands/common.py); every run is seeded
+on its own and results come back in job order, never in the order they complete,
+so they depend neither on the number of workers nor on where they ran.
 """
 
 from __future__ import annotations
