@@ -29,8 +29,8 @@ def _one_line(result, *words: str) -> str:
     return lines[0]
 
 
-@pytest.mark.parametrize("mode, why", [(0o000, "cannot be looked up: Permission denied"),
-                                       (0o600, "cannot be looked up: Permission denied"),  # read, no search
+@pytest.mark.parametrize("mode, why", [(0o000, "cannot be used (Permission denied)"),
+                                       (0o600, "cannot be used (Permission denied)"),  # read, no search
                                        (0o500, "cannot write in")],  # read and search, no write
                          ids=["no access", "no search", "read only"])
 def test_run_out_under_a_folder_the_user_may_not_use_is_one_line(nobody, mode, why):

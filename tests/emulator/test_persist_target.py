@@ -118,3 +118,19 @@ def test_a_corrupt_store_boots_alike_and_never_faults(sides):
         load_region(s, b"\x00" * len(start))  # both sectors bad
     boots(sides)
     assert sides[2].boot().line.startswith("clean start")
+
+
+@settings(max_examples=25)
+@given(data=st.binary(max_size=600), crc=st.integers(0, 2**32 - 1))
+def test_the_targets_crc32_is_the_models_and_the_hosts(native, target, data, crc):
+    import zlib
+
+    want = zlib.crc32(data, crc)
+    assert native.lib.dsm_crc32(data, len(data), crc) == want
+    assert target.lib.dsm_crc32(bytearray(data), len(data), crc) == want
+
+
+def test_the_targets_slot_count_is_the_models(native, target):
+    py, host, tg = make_sides(native, target)
+    assert target.lib.dsm_persist_slots(bytearray(tg._flash)) == native.lib.dsm_persist_slots(host._flash) \
+        == py.geo.slots

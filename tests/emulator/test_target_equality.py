@@ -116,11 +116,13 @@ ALLOCATOR_FUNCTIONS = {f"dsm_{kind}_{op}" for kind, ops in
 
 #: The functions whose three-way check is the agent's lockstep below.
 STEP_FUNCTIONS = {"dsm_replay_step", "dsm_step"}
+#: The snapshot store's, checked three ways on the target's flash chip in test_persist_target.py.
+STORE_FUNCTIONS = {"dsm_crc32", "dsm_persist_slots", "dsm_persist_boot", "dsm_persist_save"}
 
 
 def test_every_c_api_function_is_checked_three_ways():
     declared = {f.name for f in functions()}
-    covered = {c.name for c in CASES} | ALLOCATOR_FUNCTIONS | STEP_FUNCTIONS
+    covered = {c.name for c in CASES} | ALLOCATOR_FUNCTIONS | STEP_FUNCTIONS | STORE_FUNCTIONS
     assert declared - covered == set(), "add a Case (one line) for each"
     assert covered - declared == set()
 
