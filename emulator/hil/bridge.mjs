@@ -28,8 +28,12 @@ const { RP2040, GPIOPinState } = require(process.env.TINYDSM_RP2040JS || 'rp2040
 const FLASH_BASE = 0x10000000;
 const NS_PER_CYCLE = 8; // rp2040js's core runs at 125 MHz of virtual clock
 const BATCH = 256; // instructions between checks of the stop flag
+const WATCHDOG = 0x40058; // rp2040js's key of the watchdog's peripheral (0x40058000)
 
 let mcu = null;
+let loaded = null; // the load request: a watchdog reset boots it again
+let resetDue = false;
+let resets = 0;
 let stopReason = null;
 let stopOn = new Set();
 let events = [];
@@ -163,13 +167,16 @@ class Motor {
   }
 }
 
-function load(req) {
-  mcu = new RP2040();
+// The chip as the load request describes it: at power-on on a fresh clock, after a watchdog
+// reset on `clock` with the old chip's `flash`.
+function boot(req, clock, flash) {
+  mcu = clock ? new RP2040(clock) : new RP2040();
   if (req.bootrom) {
     const rom = Buffer.from(req.bootrom, 'hex');
     mcu.loadBootrom(new Uint32Array(rom.buffer, rom.byteOffset, rom.length / 4));
   }
-  for (const [address, hex] of req.flash) mcu.flash.set(Buffer.from(hex, 'hex'), address - FLASH_BASE);
+  if (flash) mcu.flash.set(flash);
+  else for (const [address, hex] of req.flash) mcu.flash.set(Buffer.from(hex, 'hex'), address - FLASH_BASE);
   if (req.entry === 'vectors') {
     mcu.core.SP = mcu.readUint32(FLASH_BASE);
     mcu.core.PC = mcu.readUint32(FLASH_BASE + 4) & ~1;
@@ -187,6 +194,14 @@ function load(req) {
     events.push({ type: 'break', t_ns: now(), code, pc: mcu.core.PC });
     stopReason = 'break';
   };
+  // rp2040js leaves the watchdog's reset to its user, and its alarm fires again and again at
+  // the same instant: stop it, and reset the chip between two instructions (watchdogReset).
+  const dog = mcu.peripherals[WATCHDOG];
+  dog.onWatchdogTrigger = () => {
+    dog.alarm.enable = false;
+    dog.timer.enable = false;
+    resetDue = true;
+  };
   uart = mcu.uart[req.uart];
   uart.onByte = (byte) => {
     tx.push(byte);
@@ -195,9 +210,43 @@ function load(req) {
   motors = req.motors.map(([pwm, dir], k) => new Motor(k, pwm, dir));
   watch = req.watch || null;
   if (watch) watchStores();
-  rxQueue = [];
   rxAlarm = null;
+  if (rxQueue.length) {
+    rxAlarm = mcu.clock.createAlarm(feedNext);
+    rxAlarm.schedule(Math.max(0, rxQueue[0][0] - now()));
+  }
+}
+
+function load(req) {
+  loaded = req;
+  rxQueue = [];
+  boot(req);
   return {};
+}
+
+// The watchdog's reset, as the RP2040 does it (datasheet 4.7): everything but the oscillators
+// is reset (the SDK's watchdog_enable selects that in PSM WDSEL); the watchdog keeps its REASON
+// and its scratch registers, where the SDK's watchdog_enable_caused_reboot looks; flash keeps
+// the image. rp2040js's own reset() would erase flash, so a fresh chip is built instead, on a
+// clock that goes on from the reset's instant. Pins go low: a motor that was on is off now.
+function watchdogReset() {
+  resetDue = false;
+  const old = mcu;
+  const dog = old.peripherals[WATCHDOG];
+  const t = now();
+  for (const m of motors) {
+    if (m.offAlarm.scheduled) m.offAlarm.cancel();
+    if (m.on) m.off();
+  }
+  const clock = new old.clock.constructor(); // rp2040js's SimulationClock (not exported)
+  clock.nanosCounter = t;
+  boot(loaded, clock, old.flash);
+  const fresh = mcu.peripherals[WATCHDOG];
+  fresh.reason = dog.reason;
+  fresh.scratchData.set(dog.scratchData);
+  resets++;
+  events.push({ type: 'watchdog_reset', t_ns: t, reason: dog.reason, scratch: Array.from(dog.scratchData) });
+  stop('reset');
 }
 
 function send(req) {
@@ -214,7 +263,7 @@ function send(req) {
 
 function run(req) {
   const until = req.until_ns;
-  const { core, clock } = mcu;
+  let { core, clock } = mcu;
   stopOn = new Set(req.stop || []);
   stopReason = null;
   events = [];
@@ -232,14 +281,18 @@ function run(req) {
       clock.tick(d);
       asleepNs += d;
     } else {
-      for (let i = 0; i < BATCH && stopReason === null && !core.waiting; i++) {
+      for (let i = 0; i < BATCH && stopReason === null && !core.waiting && !resetDue; i++) {
         clock.tick(core.executeInstruction() * NS_PER_CYCLE);
         instructions++;
       }
     }
+    if (resetDue) {
+      watchdogReset();
+      ({ core, clock } = mcu);
+    }
   }
   return { t_ns: clock.nanos, stop: stopReason, events, tx: hexOf(tx), asleep_ns: asleepNs,
-           rx_fed: rxFed, rx_dropped: rxDropped, rx_pending: rxQueue.length };
+           rx_fed: rxFed, rx_dropped: rxDropped, rx_pending: rxQueue.length, watchdog_resets: resets };
 }
 
 const OPS = {
@@ -247,7 +300,7 @@ const OPS = {
   send,
   run,
   read: (req) => ({ data: hexOf(readBytes(req.address, req.length)) }),
-  time: () => ({ t_ns: now(), asleep_ns: asleepNs }),
+  time: () => ({ t_ns: now(), asleep_ns: asleepNs, watchdog_resets: resets }),
   core: () => ({ pc: mcu.core.PC, waiting: mcu.core.waiting, pending: mcu.core.pendingInterrupts,
                  enabled: mcu.core.enabledInterrupts, primask: mcu.core.PM, ipsr: mcu.core.IPSR }),
 };

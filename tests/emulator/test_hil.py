@@ -190,3 +190,41 @@ def test_the_pico_sdk_firmware_develops_image_for_image_with_the_model():
         steps = list(h.steps())
         assert h.divergence is None, h.divergence.line()
         assert len(steps) >= 15 and h.boot["clk_sys_hz"] == 125_000_000
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
+def test_a_hung_loop_is_reset_by_the_watchdog_and_the_next_boot_says_so():
+    """The test build TINYDSM_HANG_AT_STEP=3 steps 0 to 2, then hangs; the watchdog resets the
+    chip WATCHDOG_MS after its last feed, keeping flash, REASON and the scratch registers;
+    the next boot line reports the reset, and the firmware steps again from a clean start."""
+    from emulator.hil.sdk_build import build
+
+    from tinydsm.link.log import parse_line
+
+    elf = build(ROBOT, 1, defines={"TINYDSM_HANG_AT_STEP": "3"})
+    rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])
+    pins = ROBOT.pins
+    gap = byte_ns(pins.baud)
+    lines, resets = [], []
+    with bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, bootrom=rom,
+                       entry="boot2") as b:
+        for k in range(800):  # a pose every 10 ms, through the hang and the second boot
+            b.send(encode_frame((440 + k % 7) << 16, 290 << 16, 0, k), at_ns=100_000_000 + k * 10_000_000,
+                   gap_ns=gap)
+        while sum(1 for _, line in lines if line.tag == "step") < 6:
+            r = b.run(9_000_000_000, stop=("line", "reset"))
+            assert r.stop != "until", f"no second boot's steps by 9 s emulated: {[str(x) for _, x in lines]}"
+            resets += [e for e in r.events if e["type"] == "watchdog_reset"]
+            lines += [(r.t_ns, parse_line(raw.decode())) for raw in r.tx.splitlines() if raw.strip()]
+    tags = [(line.tag, line["step"] if line.tag == "step" else None) for _, line in lines if line.tag != "act"]
+    assert tags == [("tinydsm", None), ("boot", None), ("step", 0), ("step", 1), ("step", 2),
+                    ("tinydsm", None), ("boot", None), ("step", 0), ("step", 1), ("step", 2)]
+    boots = [line for _, line in lines if line.tag == "boot"]
+    assert [boot["watchdog"] for boot in boots] == [0, 1]
+    assert len(resets) == 1 and resets[0]["reason"] == 1  # REASON.TIMER, kept through the reset
+    watchdog_ns = boots[0]["watchdog_ms"] * 1_000_000
+    assert watchdog_ns == ROBOT.firmware.watchdog_ms * 1_000_000
+    last_step_ns = [t for t, line in lines if line.tag == "step"][2]  # the loop fed the watchdog, then hung
+    assert abs(resets[0]["t_ns"] - last_step_ns - watchdog_ns) < 5_000_000
