@@ -14,7 +14,8 @@
 //          ends), one every gap_ns: the baud's pace. A byte that finds the 32-entry FIFO full is
 //          dropped, as the hardware drops it, and counted.
 //   run    until_ns; stop: any of "line" (a TX newline), "motor" (a motor switched on or off),
-//          "watch" (a store to the watched word).
+//          "watch" (a store to the watched word), "reset" (the watchdog reset the chip: a
+//          "watchdog_reset" event; the chip boots again with its flash, REASON and scratch).
 //          Replies with what happened: events (time-stamped), tx (hex), and the stop reason.
 //   read   address, length: hex of the emulated memory
 //   time   the emulated clock; core: PC, sleeping, pending and enabled IRQs (for debugging)

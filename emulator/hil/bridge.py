@@ -11,6 +11,10 @@ Pico SDK build does) and then answers:
   asked for (a TX line, a motor switched on or off, the watched bytes changed);
 - ``read(address, n)``: emulated memory, e.g. the DSM image at the ELF's ``dsm_image``.
 
+When the firmware's watchdog fires, the bridge resets the chip as the RP2040 does: flash and
+the watchdog's REASON and scratch registers survive, so the next boot can report the reset;
+a "watchdog_reset" event says when.
+
 The emulated clock is rp2040js's virtual one, so everything is deterministic. The Node
 process is a child of this one: ``close()`` (or leaving the ``with`` block, or the
 interpreter's exit) ends it, and it exits by itself when its stdin closes.
@@ -125,13 +129,14 @@ class RunResult:
     """What one ``run`` did."""
 
     t_ns: int  #: the emulated clock at the stop
-    stop: str  #: "until", "line", "motor", "watch" or "break"
+    stop: str  #: "until", "line", "motor", "watch", "reset" (the watchdog's) or "break"
     events: list[dict] = field(default_factory=list)  #: time-stamped, in order
     tx: bytes = b""  #: what the firmware sent on the link's TX
     asleep_ns: int = 0  #: emulated time the core has slept in all, since the load
     rx_fed: int = 0  #: RX bytes that reached the FIFO, since the load
     rx_dropped: int = 0  #: RX bytes that found it full
     rx_pending: int = 0  #: RX bytes still queued
+    watchdog_resets: int = 0  #: chip resets by the watchdog, since the load
 
 
 _live: set[subprocess.Popen] = set()
@@ -205,7 +210,7 @@ class Bridge:
         r = self._request("run", until_ns=int(until_ns), stop=list(stop))
         return RunResult(t_ns=r["t_ns"], stop=r["stop"], events=r["events"], tx=bytes.fromhex(r["tx"]),
                          asleep_ns=r["asleep_ns"], rx_fed=r["rx_fed"], rx_dropped=r["rx_dropped"],
-                         rx_pending=r["rx_pending"])
+                         rx_pending=r["rx_pending"], watchdog_resets=r["watchdog_resets"])
 
     def read(self, address: int, length: int) -> bytes:
         return bytes.fromhex(self._request("read", address=address, length=length)["data"])

@@ -122,7 +122,8 @@ class Hil:
         self.boot: LogLine | None = None
         self.budget_text = ""
         self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
-                       "rx_dropped": 0, "reversed_tails": 0}
+                       "rx_dropped": 0, "reversed_tails": 0,
+                       "watchdog_resets": 0}
         self._lines: list[LogLine] = []
         self._partial = b""
         self._next_frame_ns = 0
@@ -137,6 +138,7 @@ class Hil:
         r = self.bridge.run(until_ns, stop)
         self.now_ns, self._asleep_ns = r.t_ns, r.asleep_ns
         self.counts["rx_dropped"] = r.rx_dropped
+        self.counts["watchdog_resets"] = r.watchdog_resets
         if r.stop in ("break", "fault"):
             what = next((e for e in r.events if e["type"] in ("break", "warning")), {})
             raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: {what}")
