@@ -32,10 +32,16 @@ void motors_init(const PwmSetup& setup) {
     }
 }
 
+// A slice takes a new level only at its next wrap, so the direction pin changes only while
+// the level is already 0: a start sets the direction, then the level; a stop sets the level
+// to 0 and leaves the direction, so the slice's last pulse is not driven the other way.
 void motor_drive(uint32_t k, int32_t force) {
     if (k < N_MOTORS) {
-        gpio_put(MOTORS[k].dir, force < 0);
-        pwm_set_gpio_level(MOTORS[k].pwm, static_cast<uint16_t>(duty_level(force, pwm_top)));
+        const uint32_t level = duty_level(force, pwm_top);
+        if (level != 0u) {
+            gpio_put(MOTORS[k].dir, force < 0);
+        }
+        pwm_set_gpio_level(MOTORS[k].pwm, static_cast<uint16_t>(level));
     }
 }
 

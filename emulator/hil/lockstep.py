@@ -362,8 +362,10 @@ class Hil:
                                                     f"{'never rose' if on is None else 'never fell'}", side=FIRMWARE)
                 self.counts["reversed_tails"] += int(off["reversed_tail"])
                 pins = {"level": on["level"], "top": on["top"] + 1, "dir": on["dir"],
-                        "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"]}
-                need = {"level": level, "top": top, "dir": c.force < 0, "tau": c.tau_ms, "dir_changed": False}
+                        "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"],
+                        "reversed_tail": off["reversed_tail"]}
+                need = {"level": level, "top": top, "dir": c.force < 0, "tau": c.tau_ms, "dir_changed": False,
+                        "reversed_tail": False}
                 for name in need:
                     if pins[name] != need[name]:
                         return Divergence(t, "actions", f"action {i} motor {k} pin {name}: Python {need[name]}, "

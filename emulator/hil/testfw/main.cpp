@@ -171,9 +171,11 @@ void motors_init(const PwmSetup& setup) {
 
 void motor_drive(uint32_t k, int32_t force) {
     const MotorPins& m = MOTORS[k];
-    reg(force < 0 ? SIO_GPIO_OUT_SET : SIO_GPIO_OUT_CLR) = 1u << m.dir;
-    volatile uint32_t& cc = reg(PWM + 0x14u * slice_of(m.pwm) + 0x0cu);
     const uint32_t level = duty_level(force, pwm.top);
+    if (level != 0u) {  // a stop leaves the direction (codegen/firmware/motors.cpp)
+        reg(force < 0 ? SIO_GPIO_OUT_SET : SIO_GPIO_OUT_CLR) = 1u << m.dir;
+    }
+    volatile uint32_t& cc = reg(PWM + 0x14u * slice_of(m.pwm) + 0x0cu);
     cc = (m.pwm & 1u) != 0u ? (cc & 0xffffu) | (level << 16) : (cc & 0xffff0000u) | level;
 }
 
