@@ -134,7 +134,8 @@ class Hil:
         self.store_line: LogLine | None = None  #: the firmware's "restored ..." or "clean start: ..."
         self.budget_text = ""
         self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
-                       "rx_dropped": 0, "reversed_tails": 0}
+                       "rx_dropped": 0, "reversed_tails": 0,
+                       "watchdog_resets": 0}
         self._lines: list[LogLine] = []
         self._partial = b""
         self._next_frame_ns = 0
@@ -149,6 +150,7 @@ class Hil:
         r = self.bridge.run(until_ns, stop)
         self.now_ns, self._asleep_ns = r.t_ns, r.asleep_ns
         self.counts["rx_dropped"] = r.rx_dropped
+        self.counts["watchdog_resets"] = r.watchdog_resets
         if r.stop in ("break", "fault"):
             what = next((e for e in r.events if e["type"] in ("break", "warning")), {})
             raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: {what}")
@@ -381,8 +383,10 @@ class Hil:
                                                     f"{'never rose' if on is None else 'never fell'}", side=FIRMWARE)
                 self.counts["reversed_tails"] += int(off["reversed_tail"])
                 pins = {"level": on["level"], "top": on["top"] + 1, "dir": on["dir"],
-                        "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"]}
-                need = {"level": level, "top": top, "dir": c.force < 0, "tau": c.tau_ms, "dir_changed": False}
+                        "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"],
+                        "reversed_tail": off["reversed_tail"]}
+                need = {"level": level, "top": top, "dir": c.force < 0, "tau": c.tau_ms, "dir_changed": False,
+                        "reversed_tail": False}
                 for name in need:
                     if pins[name] != need[name]:
                         return Divergence(t, "actions", f"action {i} motor {k} pin {name}: Python {need[name]}, "
