@@ -17,7 +17,7 @@ from contextlib import contextmanager
 from typing import Iterator
 
 __all__ = ["INTERRUPTED", "TERMINATED", "STOPS", "Terminated", "stop_signals", "stops_ignored", "ignore_stops",
-           "report_stop"]
+           "settle", "report_stop"]
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT), as shells report it.
 INTERRUPTED = 130
@@ -45,6 +45,14 @@ def ignore_stops() -> None:
             signal.signal(sig, signal.SIG_IGN)
     except ValueError:  # not the main thread: nothing to protect
         pass
+
+
+def settle() -> None:
+    """The command has completed: both signals are ignored for good, so that one arriving
+    during interpreter shutdown cannot turn its exit status into a signal's."""
+    global _signalled
+    _signalled = True
+    ignore_stops()
 
 
 def _stop(signum: int, _frame: object) -> None:
