@@ -60,15 +60,6 @@ def test_home_without_a_cache_folder_is_one_error(env, monkeypatch):
 # --- the commands, as a user who may not write the checkout ----------------------------------
 
 
-@pytest.fixture(scope="module")
-def nobody():
-    found = Nobody.find()
-    if isinstance(found, str):
-        pytest.skip(found)
-    yield found
-    found.clean()
-
-
 def _as(nobody: Nobody, cache) -> Nobody:
     return dataclasses.replace(nobody, env=dict(nobody.env, TINYDSM_CACHE=str(cache)))
 

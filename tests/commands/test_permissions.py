@@ -8,16 +8,6 @@ from __future__ import annotations
 
 import pytest
 
-from tests.commands.unprivileged import Nobody
-
-
-@pytest.fixture(scope="module")
-def nobody():
-    found = Nobody.find()
-    if isinstance(found, str):
-        pytest.skip(found)
-    yield found
-    found.clean()
 
 
 def _one_line(result, *words: str) -> str:
