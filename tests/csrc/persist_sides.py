@@ -8,13 +8,18 @@ other code. ``newest`` and ``generation`` are read from the store's RAM (dsm_per
 
 from __future__ import annotations
 
+import functools
+
 from tinydsm import rp2040
+from tinydsm.config import load_robot
 from tinydsm.persist import BOOT_RESTORED, Boot, Flash, PowerLost, StoreGeometry
 
-__all__ = ["NativeStore", "TargetStore", "FLASH_CODE"]
+__all__ = ["NativeStore", "TargetStore", "FLASH_CODE", "ROBOT", "images", "accepts"]
 
 #: dsm_persist_save's code for a failed flash callback (csrc/tinydsm/persist.hpp).
 FLASH_CODE = 96
+#: The robot the store tests run: the built-in millirobot.
+ROBOT = load_robot()
 
 
 class _Sides:
@@ -148,3 +153,17 @@ def recorder(flash: Flash, geo: StoreGeometry) -> list[bytes]:
 def load_region(store, data: bytes) -> None:
     """Put ``data`` into the store's region of its flash (a test's starting state)."""
     store.flash.mem[store.geo.offset:store.geo.offset + len(data)] = data
+
+
+@functools.cache
+def images() -> tuple[bytes, ...]:
+    """Ten images of a run of ROBOT, the snapshots the store tests write."""
+    return tuple(run_images(ROBOT, 10))
+
+
+@functools.lru_cache(maxsize=256)
+def accepts(image: bytes) -> bool:
+    """Whether ROBOT's image check accepts ``image`` (the store's snapshot condition)."""
+    from tinydsm.power_cuts import accepts_image
+
+    return accepts_image(ROBOT, image)

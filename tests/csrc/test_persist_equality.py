@@ -6,30 +6,15 @@ snapshot on both sides.
 
 from __future__ import annotations
 
-import functools
 import zlib
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tests.csrc.persist_sides import NativeStore, load_region, recorder, run_images
+from tests.csrc.persist_sides import ROBOT, NativeStore, accepts, images, load_region, recorder
 from tinydsm.agent import Agent
-from tinydsm.config import load_robot
 from tinydsm.persist import Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
-from tinydsm.power_cuts import accepts_image
-
-ROBOT = load_robot()
-
-
-@functools.cache
-def images() -> tuple[bytes, ...]:
-    return tuple(run_images(ROBOT, 10))
-
-
-@functools.lru_cache(maxsize=256)
-def accepts(image: bytes) -> bool:
-    return accepts_image(ROBOT, image)
 
 
 def pair(native):

@@ -9,29 +9,14 @@ tests/model/test_persist.py, tests/csrc/test_persist_equality.py), and drawn one
 
 from __future__ import annotations
 
-import functools
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.csrc.persist_sides import NativeStore, TargetStore, load_region, recorder, run_images
+from tests.csrc.persist_sides import ROBOT, NativeStore, TargetStore, accepts, images, load_region, recorder
 from tinydsm.agent import Agent
-from tinydsm.config import load_robot
 from tinydsm.persist import PAGE, Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
-from tinydsm.power_cuts import accepts_image
-
-ROBOT = load_robot()
-
-
-@functools.cache
-def images() -> tuple[bytes, ...]:
-    return tuple(run_images(ROBOT, 10))
-
-
-@functools.lru_cache(maxsize=256)
-def accepts(image: bytes) -> bool:
-    return accepts_image(ROBOT, image)
 
 
 def make_sides(native, target):
