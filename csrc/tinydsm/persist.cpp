@@ -52,6 +52,15 @@ bool store_of(const dsm_flash* f, uint32_t image_bytes, Geometry& g) {
     return f != nullptr && f->xip != nullptr && geometry(f->offset, f->sectors, image_bytes, g);
 }
 
+// What boot and save check alike once their pointers are valid: the image is the config's
+// size and the store's geometry holds. 0, or the code of the first that fails.
+uint8_t check_store(const dsm_flash* f, uint32_t image_bytes, Geometry& g) {
+    if (image_bytes != tinydsm::config::IMAGE_BYTES) {
+        return static_cast<uint8_t>(tinydsm::StepError::IMAGE_SIZE);
+    }
+    return store_of(f, image_bytes, g) ? 0u : code(PersistError::GEOMETRY);
+}
+
 }  // namespace
 
 bool geometry(uint32_t offset, uint32_t sectors, uint32_t image_bytes, Geometry& out) {
@@ -103,12 +112,9 @@ uint8_t dsm_persist_boot(const dsm_flash* flash, uint8_t* image, uint32_t image_
     if (flash == nullptr || image == nullptr || st == nullptr) {
         return tp::code(tp::PersistError::ARGUMENT);
     }
-    if (image_bytes != tinydsm::config::IMAGE_BYTES) {
-        return static_cast<uint8_t>(tinydsm::StepError::IMAGE_SIZE);
-    }
     tp::Geometry g{};
-    if (!tp::store_of(flash, image_bytes, g)) {
-        return tp::code(tp::PersistError::GEOMETRY);
+    if (const uint8_t e = tp::check_store(flash, image_bytes, g); e != 0u) {
+        return e;
     }
     *st = dsm_persist{-1, 0u, -1, 0u, {0u, 0u, 0u}};
     int32_t best = -1;
@@ -150,12 +156,9 @@ uint8_t dsm_persist_save(const dsm_flash* flash, const uint8_t* image, uint32_t 
         flash->program == nullptr) {
         return tp::code(tp::PersistError::ARGUMENT);
     }
-    if (image_bytes != tinydsm::config::IMAGE_BYTES) {
-        return static_cast<uint8_t>(tinydsm::StepError::IMAGE_SIZE);
-    }
     tp::Geometry g{};
-    if (!tp::store_of(flash, image_bytes, g)) {
-        return tp::code(tp::PersistError::GEOMETRY);
+    if (const uint8_t e = tp::check_store(flash, image_bytes, g); e != 0u) {
+        return e;
     }
     if (dsm_check_image(image, image_bytes) != 0u) {  // a failed step's partial writes never persist
         return tp::code(tp::PersistError::IMAGE_REFUSED);
