@@ -21,16 +21,6 @@ constexpr uint32_t M32 = 0xFFFFFFFFu;
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
 
-// The image's own words: every access below is at an aligned address (image.hpp's `...a` forms).
-TINYDSM_INLINE int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
-TINYDSM_INLINE void store_i32(uint8_t* p, int32_t v) { store_u32a(p, bits_from_i32(v)); }
-
-void store_i64(uint8_t* p, int64_t v) {
-    const uint64_t u = static_cast<uint64_t>(v);  // two's complement bits, little-endian words
-    store_u32a(p, static_cast<uint32_t>(u & M32));
-    store_u32a(p + 4, static_cast<uint32_t>(u >> 32));
-}
-
 /// The views of one created skill's records (SkillSlot), read from its SkillHandle. A cache
 /// for one use only: creation and resource balancing move records within a step.
 ///
@@ -623,9 +613,7 @@ StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
         if (sched == nullptr) {
             return StepError::CORRUPT;
         }
-        const uint8_t* mp = sched + cfg_.sched.motivation;
-        const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32a(mp)) |
-                                               (static_cast<uint64_t>(load_u32a(mp + 4)) << 32));
+        const int64_t m = load_i64(sched + cfg_.sched.motivation);
         if (m == best) {
             if (pick == 0) {
                 *sel = i;

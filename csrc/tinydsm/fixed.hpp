@@ -5,13 +5,15 @@
 // path; ARMv6-M's MULS keeps only the low word and __aeabi_lmul is a call), overflow
 // saturates, quotients round half away from zero, products half up. A negative value is
 // never shifted left (it is multiplied by 2^k); right shifts of negative values are
-// arithmetic, as GCC defines them. Where the model raises ValueError (outside a domain
+// arithmetic and unsigned-to-signed conversions modular (compiler.hpp checks both). Where the model raises ValueError (outside a domain
 // narrower than the argument types) the runtime returns the value stated on the function;
 // the callers' bounds keep every use inside the domain.
 #ifndef TINYDSM_FIXED_HPP
 #define TINYDSM_FIXED_HPP
 
 #include <stdint.h>
+
+#include "tinydsm/compiler.hpp"
 
 namespace tinydsm {
 

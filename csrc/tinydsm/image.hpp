@@ -18,6 +18,8 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "tinydsm/compiler.hpp"
+
 /// For the one- or two-instruction accessors of the image, which -Os would otherwise call
 /// (a call and its register shuffling cost more than the access, and more flash).
 #define TINYDSM_INLINE inline __attribute__((always_inline))
@@ -95,6 +97,16 @@ constexpr bool LITTLE_ENDIAN_HOST = false;
 
 }  // namespace detail
 
+/// The int32 with the two's-complement bits of `u`: the modular narrowing compiler.hpp
+/// states and checks. O(1).
+TINYDSM_INLINE int32_t i32_from_bits(uint32_t u) { return static_cast<int32_t>(u); }
+
+/// The int64 with the two's-complement bits of `u` (compiler.hpp). O(1).
+TINYDSM_INLINE int64_t i64_from_bits(uint64_t u) { return static_cast<int64_t>(u); }
+
+/// The two's-complement bits of `v`. O(1); defined for every int32.
+TINYDSM_INLINE uint32_t bits_from_i32(int32_t v) { return static_cast<uint32_t>(v); }
+
 /// The little-endian uint32 at a 4-byte-aligned `p`: one load. O(1).
 TINYDSM_INLINE uint32_t load_u32a(const uint8_t* p) {
     if (!detail::LITTLE_ENDIAN_HOST) {
@@ -133,20 +145,31 @@ TINYDSM_INLINE void store_u16a(uint8_t* p, uint16_t v) {
     memcpy(detail::aligned<2>(p), &v, 2);
 }
 
+/// The little-endian int32 at a 4-byte-aligned `p` (a record's int32 field): one load. O(1).
+TINYDSM_INLINE int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
+
+/// Store `v` little-endian at a 4-byte-aligned `p`: one store. O(1).
+TINYDSM_INLINE void store_i32(uint8_t* p, int32_t v) { store_u32a(p, bits_from_i32(v)); }
+
+/// The little-endian int64 at a 4-byte-aligned `p` (two words, low first; the layouts align
+/// an int64 field to 8, the image base only to 4). O(1).
+TINYDSM_INLINE int64_t load_i64(const uint8_t* p) {
+    return i64_from_bits(static_cast<uint64_t>(load_u32a(p)) | (static_cast<uint64_t>(load_u32a(p + 4)) << 32));
+}
+
+/// Store `v` little-endian at a 4-byte-aligned `p`, low word first. O(1).
+inline void store_i64(uint8_t* p, int64_t v) {
+    const uint64_t u = static_cast<uint64_t>(v);
+    store_u32a(p, static_cast<uint32_t>(u & 0xFFFFFFFFu));
+    store_u32a(p + 4, static_cast<uint32_t>(u >> 32));
+}
+
 /// True when `offset` (an image offset or address) is a multiple of 4. O(1).
 TINYDSM_INLINE bool aligned4(uint32_t offset) { return (offset & 3u) == 0u; }
 
 /// True when the image base `p` is 4-byte aligned, as the `...a` forms need. O(1).
 inline bool base_aligned(const uint8_t* p) { return (reinterpret_cast<uintptr_t>(p) & 3u) == 0u; }
 
-/// The int32 with the two's-complement bits of `u`, without implementation-defined
-/// conversion. O(1).
-inline int32_t i32_from_bits(uint32_t u) {
-    return u <= 0x7FFFFFFFu ? static_cast<int32_t>(u) : -static_cast<int32_t>(~u) - 1;
-}
-
-/// The two's-complement bits of `v`. O(1); defined for every int32.
-inline uint32_t bits_from_i32(int32_t v) { return static_cast<uint32_t>(v); }
 
 /// True when `n` is a power of two (n > 0). O(1).
 constexpr bool is_pow2(uint32_t n) { return n != 0 && (n & (n - 1)) == 0; }

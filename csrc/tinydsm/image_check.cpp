@@ -16,7 +16,6 @@ namespace {
 constexpr uint8_t CORRUPT = static_cast<uint8_t>(StepError::CORRUPT);
 constexpr uint8_t BOOKKEEPING = static_cast<uint8_t>(StepError::BOOKKEEPING);
 
-inline int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
 inline bool within(int32_t v, int32_t lo, int32_t hi) { return lo <= v && v <= hi; }
 
 // The field rules, one helper each: the check runs once, at boot, so its flash matters more
@@ -217,9 +216,7 @@ bool Checker::skill(uint32_t i) const {
         }
     }
     const uint8_t* sc = at(load_u32a(h + cfg_.table.sched));
-    const uint8_t* mp = sc + cfg_.sched.motivation;
-    const int64_t m = static_cast<int64_t>(static_cast<uint64_t>(load_u32a(mp)) |
-                                           (static_cast<uint64_t>(load_u32a(mp + 4)) << 32));
+    const int64_t m = load_i64(sc + cfg_.sched.motivation);
     const uint32_t step = load_u32a(state(cfg_.state.step));
     const int32_t n_max = cfg_.im.N_init > cfg_.im.N_limit ? cfg_.im.N_init : cfg_.im.N_limit;
     if (!in(sc + cfg_.sched.novelty, 0, n_max) || !in(sc + cfg_.sched.progress, PROGRESS_MIN, PROGRESS_MAX) ||

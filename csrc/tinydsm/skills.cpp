@@ -71,7 +71,7 @@ uint32_t fitness_vectors(const SkillSpec& spec, const Motion& m, int32_t* t, int
         case SkillKind::atomic_linear: {
             const int32_t t0 = max32(m.dx, spec.min_distance);
             t[0] = t0, t[1] = 0, t[2] = 0;
-            r[0] = t0, r[1] = t0 >> 2, r[2] = spec.psi_range;  // arithmetic shift, as the model's
+            r[0] = t0, r[1] = t0 >> 2, r[2] = spec.psi_range;  // arithmetic shift, as the model's (compiler.hpp)
             o[0] = m.dx, o[1] = m.dy, o[2] = m.dpsi;
             return 3;
         }

@@ -35,9 +35,6 @@ Fields fields(uint32_t k) {
     }
 }
 
-inline int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
-inline void store_i32(uint8_t* p, int32_t v) { store_u32a(p, bits_from_i32(v)); }
-
 }  // namespace
 
 uint32_t record_bytes(uint32_t k) { return fields(k).bytes; }

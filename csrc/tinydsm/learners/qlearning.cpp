@@ -39,9 +39,6 @@ Fields fields(uint32_t k) {
     }
 }
 
-inline int32_t load_i32(const uint8_t* p) { return i32_from_bits(load_u32a(p)); }
-inline void store_i32(uint8_t* p, int32_t v) { store_u32a(p, bits_from_i32(v)); }
-
 // The first best Q of the n moves; on a tie of t, the below(t)-th best in move order.
 uint32_t greedy(const uint8_t* rec, const Fields& f, uint32_t n, Rng& rng) {
     int32_t best = load_i32(rec + f.q);

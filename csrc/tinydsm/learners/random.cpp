@@ -52,7 +52,7 @@ void propose(uint8_t* rec, uint32_t k, const int32_t* cur, int32_t f_cur, const 
     }
     for (uint32_t j = 0; j < k; ++j) {
         const int32_t v = rng.q16_range(ranges[j].lo, ranges[j].hi);  // lo + below(hi - lo + 1)
-        store_u32a(rec + f.cand + 4u * j, bits_from_i32(v));
+        store_i32(rec + f.cand + 4u * j, v);
         cand[j] = v;
     }
 }
