@@ -4,9 +4,7 @@
 #include "tinydsm/fitness.hpp"
 #include "tinydsm/fixed.hpp"
 #include "tinydsm/image_check.hpp"
-#include "tinydsm/learners/annealing.hpp"
-#include "tinydsm/learners/qlearning.hpp"
-#include "tinydsm/learners/random.hpp"
+#include "tinydsm/learners/learners.hpp"
 #include "tinydsm/motivation.hpp"
 #include "tinydsm/pose_median.hpp"
 #include "tinydsm/reasoner.hpp"
@@ -47,11 +45,11 @@ public:
 
     StepError bind();
     StepError init(uint64_t seed);
-    uint8_t check();
+    [[nodiscard]] uint8_t check();
     StepError step(const WorldIO& io, StepInfo& info);
 
 private:
-    uint8_t check_header() const;
+    [[nodiscard]] uint8_t check_header() const;
     StepError step_body();
     /// The startup records' image offsets, in plan order (plan_allocations' first six).
     const uint32_t* startup() {
@@ -87,6 +85,7 @@ private:
         return record(i, cfg_.table.sched, record_size(cfg_.shapes[i].rec_sched));
     }
     TINYDSM_INLINE bool created(uint32_t i) const { return bitset::test(field(cfg_.state.created), i); }
+    TINYDSM_INLINE bool pose_valid(uint32_t row) const { return load_u8(pose_ + cfg_.sas.valid + row) != 0u; }
     TINYDSM_INLINE int32_t fitness(const Slot& s) const { return load_i32(s.state + s.shape->st_fitness); }
     TINYDSM_INLINE uint8_t flags(const Slot& s) const { return load_u8(s.state + s.shape->st_flags); }
     TINYDSM_INLINE int32_t param(const Slot& s, uint32_t j) const {
@@ -103,12 +102,14 @@ private:
     StepError create(uint32_t i);
     StepError acquire_learner(const Slot& s, bool again);
     StepError score(uint32_t i, int64_t* m);
-    StepError select(int64_t best, uint32_t ties, uint32_t* sel);
+    StepError select(Argmax<int64_t>& best, uint32_t* sel);
     StepError actions_for(const Slot& s, const int32_t* params, Action* out) const;
     StepError read_pose(uint32_t row, bool* ok);
     Pose pose(uint32_t row) const;
     void read_pose_copy(uint32_t src, uint32_t dst);
     StepError execute(uint32_t sel, Slot& s);
+    StepError run_segment(const Slot& s, const int32_t* params);
+    StepError run_sequence(const Slot& s);
     StepError run(const Action& a);
     StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
     StepError monitor(const Slot& s, const Pose& start, const Pose& end);
@@ -204,18 +205,12 @@ StepError Agent::init(uint64_t seed) {
     for (uint32_t k = 0; k < img_.bytes; ++k) {
         img_.data[k] = 0;
     }
-    StepError e = mem_.init();
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(mem_.init());
     // _attach: the startup records, in plan order, land where the plan put them
     const uint32_t* want = startup();
     for (uint32_t r = 0; r < N_STARTUP; ++r) {
         uint32_t addr = 0;
-        e = mem_.alloc(r, &addr);
-        if (e != StepError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(mem_.alloc(r, &addr));
         if (addr != want[r]) {
             return StepError::CORRUPT;
         }
@@ -266,10 +261,7 @@ StepError Agent::learned_mask() {
                 continue;
             }
             int32_t f = 0;
-            const StepError e = read_fitness(i, &f);  // i is created
-            if (e != StepError::OK) {
-                return e;
-            }
+            TINYDSM_TRY(read_fitness(i, &f));  // i is created
             if (f >= cfg_.skills[i].f_threshold) {
                 mask |= 1u << b;
             }
@@ -349,44 +341,26 @@ uint8_t Agent::check_header() const {
 StepError Agent::step_body() {
     const uint32_t step = load_u32a(field(cfg_.state.step));
     info_->step = step;
-    StepError e = learned_mask();
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(learned_mask());
     // the pool goes straight into AgentState.pool: creating a skill does not read it
     uint8_t* pool = field(cfg_.state.pool);
-    e = kg::query_pool(kg_, field(cfg_.state.learned), pool);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(kg::query_pool(kg_, field(cfg_.state.learned), pool));
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
         if (bitset::test(pool, i) && !created(i)) {
-            e = create(i);
-            if (e != StepError::OK) {
-                return e;
-            }
+            TINYDSM_TRY(create(i));
             event(Event::discovered, i);
         }
     }
-    // m for every member in KG order; motivation.select's argmax and tie count on the way
-    int64_t best = 0;
-    uint32_t ties = 0;
+    // m for every member in KG order: motivation.select's first pass on the way
+    Argmax<int64_t> best;
     uint32_t members = 0;
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
         if (!bitset::test(pool, i)) {
             continue;
         }
         int64_t m = 0;
-        e = score(i, &m);
-        if (e != StepError::OK) {
-            return e;
-        }
-        if (members == 0 || m > best) {
-            best = m;
-            ties = 1;
-        } else if (m == best) {
-            ++ties;
-        }
+        TINYDSM_TRY(score(i, &m));
+        best.offer(m);
         ++members;
     }
     info_->pool_count = members;
@@ -394,20 +368,12 @@ StepError Agent::step_body() {
         return StepError::POOL_EMPTY;  // "the skill pool is empty: there is nothing to develop"
     }
     uint32_t sel = 0;
-    e = select(best, ties, &sel);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(select(best, &sel));
     store_i32(field(cfg_.state.selected), static_cast<int32_t>(sel));
     info_->selected = static_cast<int32_t>(sel);
     Slot s;  // written by execute(): sel's view as the step leaves it
-    e = execute(sel, s);
-    if (e == StepError::OK) {
-        e = balance(s);  // balancing moves only the learner record: s.sched and s.steps stay
-    }
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(execute(sel, s));
+    TINYDSM_TRY(balance(s));  // balancing moves only the learner record: s.sched and s.steps stay
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {  // "executed at t" includes a sequence's steps
         if (!bitset::test(pool, i)) {
             continue;
@@ -450,19 +416,12 @@ StepError Agent::create(uint32_t i) {
     uint32_t fi = 0;
     uint32_t sp = NO_RECORD;
     uint32_t sc = 0;
-    StepError e = mem_.alloc(sh.rec_state, &st);
-    if (e == StepError::OK) {
-        e = mem_.alloc(sh.rec_fitness, &fi);
+    TINYDSM_TRY(mem_.alloc(sh.rec_state, &st));
+    TINYDSM_TRY(mem_.alloc(sh.rec_fitness, &fi));
+    if (sh.rec_steps != NO_PLAN) {
+        TINYDSM_TRY(mem_.alloc(sh.rec_steps, &sp));
     }
-    if (e == StepError::OK && sh.rec_steps != NO_PLAN) {
-        e = mem_.alloc(sh.rec_steps, &sp);
-    }
-    if (e == StepError::OK) {
-        e = mem_.alloc(sh.rec_sched, &sc);
-    }
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(mem_.alloc(sh.rec_sched, &sc));
     if (!placed(st, record_size(sh.rec_state)) || !placed(fi, record_size(sh.rec_fitness)) ||
         !placed(sc, record_size(sh.rec_sched)) || (sp != NO_RECORD && !placed(sp, record_size(sh.rec_steps)))) {
         return StepError::CORRUPT;  // the allocator's results: before they are written to
@@ -499,13 +458,8 @@ StepError Agent::create(uint32_t i) {
     store_i32(at(sc) + cfg_.sched.novelty, cfg_.im.N_init);
     if (sh.rec_learner != NO_PLAN) {
         Slot s;  // written by view() before any use
-        e = view(i, s);
-        if (e == StepError::OK) {
-            e = acquire_learner(s, false);
-        }
-        if (e != StepError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(view(i, s));
+        TINYDSM_TRY(acquire_learner(s, false));
     }
     bitset::set(field(cfg_.state.created), i);
     mark_learned(i, 0 >= spec.f_threshold);  // its fitness is 0 (the record is zeroed)
@@ -516,46 +470,21 @@ StepError Agent::create(uint32_t i) {
 StepError Agent::acquire_learner(const Slot& s, bool again) {
     const SkillShape& sh = *s.shape;
     uint32_t addr = 0;
-    const StepError e = again ? mem_.reacquire(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner), &addr)
-                              : mem_.alloc(sh.rec_learner, &addr);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(again ? mem_.reacquire(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner), &addr)
+                      : mem_.alloc(sh.rec_learner, &addr));
     if (!placed(addr, sh.learner_bytes)) {
         return StepError::CORRUPT;
     }
     // the learner's own record size for k must be the plan's: the units place its fields
-    uint32_t bytes = 0;
-    switch (s.spec->learner) {
-        case LearnerKind::sa:
-            bytes = annealing::record_bytes(sh.k);
-            break;
-        case LearnerKind::q:
-            bytes = qlearning::record_bytes(sh.k);
-            break;
-        case LearnerKind::random:
-            bytes = random::record_bytes(sh.k);
-            break;
-        case LearnerKind::none:
-            break;
+    const Learner* learner = learner_module(s.spec->learner);
+    if (learner == nullptr) {
+        return StepError::CORRUPT;
     }
+    const uint32_t bytes = learner->record_bytes(sh.k);
     if (bytes == 0 || bytes != sh.learner_bytes) {
         return StepError::CORRUPT;
     }
-    uint8_t* rec = at(addr);
-    switch (s.spec->learner) {
-        case LearnerKind::sa:
-            annealing::init(rec, sh.k, cfg_.sa);
-            break;
-        case LearnerKind::q:
-            qlearning::init(rec, sh.k, cfg_.q);
-            break;
-        case LearnerKind::random:
-            random::init(rec, sh.k, random::RandomParams{});
-            break;
-        case LearnerKind::none:
-            break;
-    }
+    learner->init(at(addr), sh.k, cfg_.learner);
     store_u32a(s.handle + cfg_.table.learner, addr);
     store_u8(s.state + sh.st_flags, static_cast<uint8_t>(flags(s) | FLAG_LEARNER_LIVE));
     return StepError::OK;
@@ -572,25 +501,23 @@ StepError Agent::score(uint32_t i, int64_t* m) {
     const int32_t p = progress(f, cfg_.skills[i].f_threshold, cfg_.im);
     uint32_t found = 0;
     e = kg::query_pred(kg_, work_, i, &found);
-    // d = log2(2 + sum of the pred fitness in ascending index order): motivation.difficulty
-    // over sorted(pred), summed as the walk's visited set is read, so no list is needed
-    // (word by word, skipping empty words: O(n / 32 + |pred|) for a sparse pred)
-    int32_t total = 2 * Q16_ONE;
+    // motivation.difficulty over sorted(pred): fed as the walk's visited set is read, in
+    // ascending index order, so no list is needed (word by word, skipping empty words:
+    // O(n / 32 + |pred|) for a sparse pred)
+    Difficulty difficulty;
     for (uint32_t w = 0; w < cfg_.words && e == StepError::OK && found != 0; ++w) {
         const uint32_t word = bitset::load(work_.visited, w);
         for (uint32_t b = 0; b < bitset::WORD_BITS && (word >> b) != 0u && e == StepError::OK; ++b) {
             if (((word >> b) & 1u) != 0u) {
                 int32_t fj = 0;
                 e = fitness_of(w * bitset::WORD_BITS + b, &fj);
-                total = q16_add(total, fj);
+                difficulty.add(fj);
             }
         }
     }
     kg::release_pred(work_);
-    if (e != StepError::OK) {
-        return e;
-    }
-    const int32_t d = q16_log2(total);
+    TINYDSM_TRY(e);
+    const int32_t d = difficulty.value();
     const int32_t n = load_i32(sched + cfg_.sched.novelty);
     *m = motivation(n, p, d);
     store_i32(sched + cfg_.sched.progress, p);
@@ -599,11 +526,11 @@ StepError Agent::score(uint32_t i, int64_t* m) {
     return StepError::OK;
 }
 
-// motivation.select over the pool, streamed: the argmax, or on a tie of `ties` skills the
-// draw below(ties) picks among them in KG order, the one draw the model makes. The pool's
-// m were just stored in their SchedulerEntry records.
-StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
-    uint32_t pick = ties == 1 ? 0u : rng_.below(ties);
+// motivation.select over the pool, streamed (Argmax): `best` has seen every member's m, in
+// KG order, as it was scored; its draw, the one the model makes, and the second pass over
+// the m just stored in the members' SchedulerEntry records give the argmax.
+StepError Agent::select(Argmax<int64_t>& best, uint32_t* sel) {
+    best.draw(rng_);
     const uint8_t* pool = field(cfg_.state.pool);
     for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
         if (!bitset::test(pool, i)) {
@@ -613,13 +540,9 @@ StepError Agent::select(int64_t best, uint32_t ties, uint32_t* sel) {
         if (sched == nullptr) {
             return StepError::CORRUPT;
         }
-        const int64_t m = load_i64(sched + cfg_.sched.motivation);
-        if (m == best) {
-            if (pick == 0) {
-                *sel = i;
-                return StepError::OK;
-            }
-            --pick;
+        if (best.is_pick(load_i64(sched + cfg_.sched.motivation))) {
+            *sel = i;
+            return StepError::OK;
         }
     }
     return StepError::CORRUPT;  // two pool skills share one SchedulerEntry
@@ -709,16 +632,16 @@ StepError Agent::run(const Action& a) {
 }
 
 // _execute: the learner's candidate or the accepted A, the readings, assessment, learning;
-// `s` is left as sel's view for the rest of the step.
+// `s` is left as sel's view for the rest of the step. What runs between the first reading
+// and the last follows the skill's shape: A itself (an atomic or move skill: run_segment),
+// or each step skill's accepted A (a sequence: run_sequence).
 StepError Agent::execute(uint32_t sel, Slot& s) {
-    StepError e = view(sel, s);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(view(sel, s));
     const SkillSpec& spec = *s.spec;
     const uint32_t k = s.shape->k < MAX_PARAMS ? s.shape->k : MAX_PARAMS;
     const int32_t f_cur = fitness(s);
     const bool learning = s.learner != nullptr && f_cur < spec.f_threshold;
+    const Learner* learner = learning ? learner_module(spec.learner) : nullptr;
     int32_t cur[MAX_PARAMS] = {0, 0};
     int32_t cand[MAX_PARAMS] = {0, 0};
     for (uint32_t j = 0; j < k; ++j) {
@@ -726,129 +649,34 @@ StepError Agent::execute(uint32_t sel, Slot& s) {
     }
     if (learning) {
         Range ranges[MAX_PARAMS];
-        if (param_ranges(spec, ranges) != k) {
+        if (learner == nullptr || param_ranges(spec, ranges) != k) {
             return StepError::CORRUPT;
         }
-        switch (spec.learner) {
-            case LearnerKind::sa:
-                annealing::propose(s.learner, k, cur, f_cur, ranges, rng_, cfg_.sa, cand);
-                break;
-            case LearnerKind::q:
-                qlearning::propose(s.learner, k, cur, f_cur, ranges, rng_, cfg_.q, cand);
-                break;
-            case LearnerKind::random:
-                random::propose(s.learner, k, cur, f_cur, ranges, rng_, random::RandomParams{}, cand);
-                break;
-            case LearnerKind::none:
-                return StepError::CORRUPT;
-        }
+        learner->propose(s.learner, k, cur, f_cur, ranges, rng_, cfg_.learner, cand);
     }
     info_->learning = learning ? 1u : 0u;
     bool ok = false;
-    e = read_pose(POSE_START, &ok);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(read_pose(POSE_START, &ok));
     read_pose_copy(POSE_START, POSE_LAST);
-    bool monitored_last = false;
-    if (s.steps == nullptr) {  // one segment: A itself
-        Action a;  // written by actions_for, which refuses (CORRUPT) unless it writes both motors
-        e = actions_for(s, learning ? cand : cur, &a);
-        if (e == StepError::OK) {
-            e = run(a);
-        }
-        if (e != StepError::OK) {
-            return e;
-        }
-    } else {  // _segments: each step skill's accepted A, the steps `repeat` times over
-        const uint32_t n = s.shape->n_steps;
-        const uint32_t repeat = load_u8(s.steps + s.shape->steps_repeat);
-        if (n == 0 || repeat == 0) {
-            return StepError::CORRUPT;  // no segment: the model's segments[-1] raises
-        }
-        const bool monitor_steps = spec.monitor_steps != 0u;
-        for (uint32_t r = 0; r < repeat; ++r) {
-            for (uint32_t j = 0; j < n; ++j) {
-                const uint32_t kk = load_u16a(s.steps + s.shape->steps_step + 2u * j);
-                if (kk >= cfg_.n_skills || !created(kk)) {
-                    return StepError::CORRUPT;
-                }
-                Slot ks;  // written by view() before any use
-                e = view(kk, ks);
-                if (e != StepError::OK) {
-                    return e;
-                }
-                int32_t kp[MAX_PARAMS] = {0, 0};
-                for (uint32_t q = 0; q < ks.shape->k && q < MAX_PARAMS; ++q) {
-                    kp[q] = param(ks, q);
-                }
-                Action a;  // written by actions_for, or the step ends (CORRUPT)
-                e = actions_for(ks, kp, &a);
-                if (e == StepError::OK) {
-                    e = run(a);
-                }
-                if (e != StepError::OK) {
-                    return e;
-                }
-                if (monitor_steps) {  // the step skill is assessed on the segment's readings
-                    const Pose before = pose(POSE_LAST);
-                    const bool was_valid = load_u8(pose_ + cfg_.sas.valid + POSE_LAST) != 0u;
-                    e = read_pose(POSE_LAST, &ok);
-                    if (e != StepError::OK) {
-                        return e;
-                    }
-                    if (ok && was_valid) {
-                        e = monitor(ks, before, pose(POSE_LAST));  // ks: no record moved since
-                        if (e != StepError::OK) {
-                            return e;
-                        }
-                    }
-                }
-            }
-        }
-        monitored_last = monitor_steps;
-    }
-    if (monitored_last) {
-        read_pose_copy(POSE_LAST, POSE_END);
+    if (s.steps == nullptr) {
+        TINYDSM_TRY(run_segment(s, learning ? cand : cur));
+        TINYDSM_TRY(read_pose(POSE_END, &ok));
     } else {
-        e = read_pose(POSE_END, &ok);
-        if (e != StepError::OK) {
-            return e;
-        }
-    }
-    if (s.steps != nullptr) {
-        e = view(sel, s);  // monitoring may have balanced a step skill's records: read again
-        if (e != StepError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(run_sequence(s));
+        TINYDSM_TRY(view(sel, s));  // monitoring may have balanced a step skill's records: read again
     }
     const Pose start = pose(POSE_START);
     const Pose end = pose(POSE_END);
     int32_t f_new = f_cur;
     bool accepted = false;
-    if (load_u8(pose_ + cfg_.sas.valid + POSE_START) != 0u && load_u8(pose_ + cfg_.sas.valid + POSE_END) != 0u) {
-        e = assess(s, start, end, &f_new);
-        if (e != StepError::OK) {
-            return e;
-        }
+    if (pose_valid(POSE_START) && pose_valid(POSE_END)) {
+        TINYDSM_TRY(assess(s, start, end, &f_new));
         accepted = true;
         if (learning) {
             if (s.learner == nullptr) {
                 return StepError::CORRUPT;
             }
-            switch (spec.learner) {
-                case LearnerKind::sa:
-                    accepted = annealing::update(s.learner, k, f_new, f_cur, rng_, cfg_.sa);
-                    break;
-                case LearnerKind::q:
-                    accepted = qlearning::update(s.learner, k, f_new, f_cur, rng_, cfg_.q);
-                    break;
-                case LearnerKind::random:
-                    accepted = random::update(s.learner, k, f_new, f_cur, rng_, random::RandomParams{});
-                    break;
-                case LearnerKind::none:
-                    return StepError::CORRUPT;
-            }
+            accepted = learner->update(s.learner, k, f_new, f_cur, rng_, cfg_.learner);
             if (accepted) {
                 for (uint32_t j = 0; j < k; ++j) {
                     store_i32(s.state + s.shape->st_params + 4u * j, cand[j]);
@@ -866,6 +694,56 @@ StepError Agent::execute(uint32_t sel, Slot& s) {
     info_->f_new = f_new;
     info_->accepted = accepted ? 1u : 0u;
     return StepError::OK;
+}
+
+// One segment: A with the given parameters, its actions to the motors (an atomic or move
+// skill's whole execution, _segments' [(None, _actions_for(slot, params))]; a step skill's
+// part of a sequence).
+StepError Agent::run_segment(const Slot& s, const int32_t* params) {
+    Action a;  // written by actions_for, which refuses (CORRUPT) unless it writes both motors
+    TINYDSM_TRY(actions_for(s, params, &a));
+    return run(a);
+}
+
+// _segments of a sequence: each step skill's accepted A, the steps `repeat` times over. With
+// monitor_steps the pose is read after each segment and the step skill assessed on it
+// (_monitor), and the last of those readings is the end one; else the end is read after.
+StepError Agent::run_sequence(const Slot& s) {
+    const uint32_t n = s.shape->n_steps;
+    const uint32_t repeat = load_u8(s.steps + s.shape->steps_repeat);
+    if (n == 0 || repeat == 0) {
+        return StepError::CORRUPT;  // no segment: the model's segments[-1] raises
+    }
+    const bool monitor_steps = s.spec->monitor_steps != 0u;
+    bool ok = false;
+    for (uint32_t r = 0; r < repeat; ++r) {
+        for (uint32_t j = 0; j < n; ++j) {
+            const uint32_t kk = load_u16a(s.steps + s.shape->steps_step + 2u * j);
+            if (kk >= cfg_.n_skills || !created(kk)) {
+                return StepError::CORRUPT;
+            }
+            Slot ks;  // written by view() before any use
+            TINYDSM_TRY(view(kk, ks));
+            int32_t kp[MAX_PARAMS] = {0, 0};
+            for (uint32_t q = 0; q < ks.shape->k && q < MAX_PARAMS; ++q) {
+                kp[q] = param(ks, q);
+            }
+            TINYDSM_TRY(run_segment(ks, kp));
+            if (monitor_steps) {  // the step skill is assessed on the segment's readings
+                const Pose before = pose(POSE_LAST);
+                const bool was_valid = pose_valid(POSE_LAST);
+                TINYDSM_TRY(read_pose(POSE_LAST, &ok));
+                if (ok && was_valid) {
+                    TINYDSM_TRY(monitor(ks, before, pose(POSE_LAST)));  // ks: no record moved since
+                }
+            }
+        }
+    }
+    if (monitor_steps) {
+        read_pose_copy(POSE_LAST, POSE_END);
+        return StepError::OK;
+    }
+    return read_pose(POSE_END, &ok);
 }
 
 // _assess: reasoner and fitness of one execution; the vectors are kept in the skill's record.
@@ -890,10 +768,7 @@ StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32
 StepError Agent::monitor(const Slot& s, const Pose& start, const Pose& end) {
     const int32_t f_before = fitness(s);
     int32_t f = 0;
-    const StepError e = assess(s, start, end, &f);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(assess(s, start, end, &f));
     set_fitness(s, f);
     store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
     threshold_events(s.i, f_before, f, s.spec->f_threshold);
@@ -919,20 +794,14 @@ StepError Agent::balance(const Slot& s) {
     }
     const bool learned = fitness(s) >= s.spec->f_threshold;
     if (learned && s.learner != nullptr) {
-        const StepError e = mem_.release(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner));
-        if (e != StepError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(mem_.release(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner)));
         if (cfg_.regions.has_buddy != 0u) {  // the block went back to the heap; an arena slot stays
             store_u32a(s.handle + cfg_.table.learner, NO_RECORD);
         }
         store_u8(s.state + sh.st_flags, static_cast<uint8_t>(flags(s) & ~FLAG_LEARNER_LIVE));
         event(Event::released, i);
     } else if (!learned && s.learner == nullptr) {
-        const StepError e = acquire_learner(s, true);
-        if (e != StepError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(acquire_learner(s, true));
         event(Event::reacquired, i);
     }
     return StepError::OK;

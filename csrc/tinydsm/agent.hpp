@@ -81,8 +81,7 @@ struct AgentConfig {
     const uint16_t* seq_steps;  ///< every sequence's step skill indices, flat
     kg::Graph graph;
     ImParams im;
-    SaParams sa;
-    QParams q;
+    LearnerParams learner;      ///< robot.learner: sa and q
     uint8_t initial_random;     ///< initial_action == "random"
     uint8_t pose_samples;       ///< camera packets per pose reading, their median kept (odd, 1..9)
     RegionPlan regions;
@@ -106,10 +105,7 @@ constexpr uint32_t N_STARTUP = 6;
 /// O(arenas + log heap). A constant expression: the generated config static_asserts it
 /// (dsm_config.cpp), so a config that fails does not build.
 constexpr StepError check_config(const AgentConfig& cfg) {
-    const StepError e = MemoryMap::check_plan(cfg.regions, cfg.image_bytes);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(MemoryMap::check_plan(cfg.regions, cfg.image_bytes));
     if (cfg.n_startup != N_STARTUP || cfg.regions.n_records < N_STARTUP || !pose_samples_valid(cfg.pose_samples)) {
         return StepError::CORRUPT;
     }
@@ -153,7 +149,7 @@ StepError agent_init(const AgentConfig& cfg, Image image, uint64_t seed);
 /// IMAGE_VERSION, PLAN_HASH, then every rule of check_image (image_check.hpp): an allocator's
 /// Invariant, BOOKKEEPING, or CORRUPT for a record misplaced or a field outside its domain.
 /// O(image / min_block + records^2). Reads only.
-uint8_t agent_check(const AgentConfig& cfg, Image image);
+[[nodiscard]] uint8_t agent_check(const AgentConfig& cfg, Image image);
 
 /// One interaction with the world (Agent.step), in the model's order of operations. O(pool *
 /// (|pred| + E / n)) plus the sequence's actions. Fails with the header codes, POOL_EMPTY,

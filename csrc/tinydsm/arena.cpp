@@ -3,10 +3,7 @@
 namespace tinydsm {
 
 SpecError ArenaAllocator::attach(Image image, const ArenaSpec& spec, ArenaAllocator& out) {
-    const SpecError e = check_spec(image.bytes, spec);
-    if (e != SpecError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(check_spec(image.bytes, spec));
     out.meta_ = image.data + spec.meta;
     out.spec_ = spec;
     return SpecError::OK;

@@ -10,10 +10,7 @@ inline bool linkable(uint32_t index, uint32_t leaves) { return index == NIL || i
 }  // namespace
 
 SpecError BuddyAllocator::attach(Image image, const BuddySpec& spec, BuddyAllocator& out) {
-    const SpecError e = check_spec(image.bytes, spec);
-    if (e != SpecError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(check_spec(image.bytes, spec));
     out.meta_ = image.data + spec.meta;
     out.heap_ = image.data + spec.heap;
     out.spec_ = spec;
@@ -26,10 +23,7 @@ SpecError BuddyAllocator::attach(Image image, const BuddySpec& spec, BuddyAlloca
 }
 
 SpecError BuddyAllocator::init(Image image, const BuddySpec& spec, BuddyAllocator& out) {
-    const SpecError e = attach(image, spec, out);
-    if (e != SpecError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(attach(image, spec, out));
     const uint32_t meta_bytes = buddy_meta_bytes(out.top_);
     for (uint32_t i = 0; i < meta_bytes; ++i) {
         out.meta_[i] = 0;

@@ -81,10 +81,7 @@ public:
     /// header or heap leaves the image, the header is not 4-aligned, the heap not
     /// alignment-aligned, or the two overlap. O(log heap_bytes).
     static constexpr SpecError check_spec(uint32_t image_bytes, const BuddySpec& spec) {
-        const SpecError e = check_settings(spec.heap_bytes, spec.min_block, spec.alignment);
-        if (e != SpecError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(check_settings(spec.heap_bytes, spec.min_block, spec.alignment));
         const uint32_t meta_bytes = buddy_meta_bytes(log2_pow2(spec.heap_bytes / spec.min_block));
         const bool disjoint = static_cast<uint64_t>(spec.meta) + meta_bytes <= spec.heap ||
                               static_cast<uint64_t>(spec.heap) + spec.heap_bytes <= spec.meta;

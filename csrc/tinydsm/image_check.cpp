@@ -60,7 +60,7 @@ class Checker {
 public:
     Checker(const AgentConfig& cfg, Image image) : cfg_(cfg), img_(image) { MemoryMap::bind(image, cfg.regions, mem_); }
 
-    uint8_t run();
+    [[nodiscard]] uint8_t run();
 
 private:
     const uint8_t* at(uint32_t offset) const { return img_.data + offset; }
@@ -74,7 +74,7 @@ private:
         return (load_u8(st + cfg_.shapes[i].st_flags) & FLAG_LEARNER_LIVE) != 0u;
     }
 
-    uint8_t allocators() const;
+    [[nodiscard]] uint8_t allocators() const;
     bool agent_state() const;
     bool kg() const;
     bool sas() const;
@@ -82,7 +82,7 @@ private:
     bool learner(uint32_t i, const uint8_t* rec) const;
     bool span(uint32_t k, uint32_t* lo, uint32_t* hi, uint32_t* r, bool* held) const;
     bool overlaps(uint64_t* in_use) const;
-    uint8_t bookkeeping(uint64_t in_use) const;
+    [[nodiscard]] uint8_t bookkeeping(uint64_t in_use) const;
 
     const AgentConfig& cfg_;
     Image img_;
@@ -249,7 +249,7 @@ bool Checker::learner(uint32_t i, const uint8_t* rec) const {
     switch (cfg_.skills[i].learner) {
         case LearnerKind::sa: {
             const uint32_t t = k == 1 ? offsetof(layout::SaState1, temperature) : offsetof(layout::SaState2, temperature);
-            return in(rec + t, cfg_.sa.T_end, cfg_.sa.T_start);
+            return in(rec + t, cfg_.learner.sa.T_end, cfg_.learner.sa.T_start);
         }
         case LearnerKind::q: {
             const uint32_t n = qlearning::n_actions(k);
@@ -263,7 +263,7 @@ bool Checker::learner(uint32_t i, const uint8_t* rec) const {
                 }
             }
             const uint8_t action = load_u8(rec + act);
-            return in(rec + eps, cfg_.q.eps_end, cfg_.q.eps_start) &&
+            return in(rec + eps, cfg_.learner.q.eps_end, cfg_.learner.q.eps_start) &&
                    (action < n || action == qlearning::REEVALUATE) && load_u8(rec + rej) <= n;
         }
         case LearnerKind::random:
@@ -365,10 +365,7 @@ uint8_t Checker::bookkeeping(uint64_t in_use) const {
 }
 
 uint8_t Checker::run() {
-    const uint8_t inv = allocators();
-    if (inv != 0u) {
-        return inv;
-    }
+    TINYDSM_TRY(allocators());
     if (!agent_state() || !kg() || !sas()) {
         return CORRUPT;
     }

@@ -33,7 +33,7 @@ constexpr int32_t Q_MAX = Q16_ONE;
 /// for MemoryStats or a learner slot's live bit, CORRUPT for any other record or field. Reads
 /// only. O(image / min_block + records^2): the records are compared pairwise, as no memory is
 /// at hand to sort them.
-uint8_t check_image(const AgentConfig& cfg, Image image);
+[[nodiscard]] uint8_t check_image(const AgentConfig& cfg, Image image);
 
 }  // namespace tinydsm
 

@@ -32,11 +32,11 @@ int32_t progress(int32_t f, int32_t f_threshold, const ImParams& im) {
 }
 
 int32_t difficulty(const int32_t* pred_fitness, uint32_t n) {
-    int32_t total = 2 * Q16_ONE;
+    Difficulty d;
     for (uint32_t i = 0; i < n; ++i) {
-        total = q16_add(total, pred_fitness[i]);
+        d.add(pred_fitness[i]);
     }
-    return q16_log2(total);
+    return d.value();
 }
 
 int64_t motivation(int32_t n, int32_t p, int32_t d) { return q48_mul(q48_mul(n, p), d); }
@@ -45,24 +45,14 @@ uint32_t select(const uint16_t* candidates, const int64_t* m, uint32_t count, Rn
     if (count == 0) {
         return 0xFFFFu;
     }
-    int64_t best = m[0];
-    uint32_t ties = 0;
+    Argmax<int64_t> best;
     for (uint32_t i = 0; i < count; ++i) {
-        if (m[i] > best) {
-            best = m[i];
-            ties = 1;
-        } else if (m[i] == best) {
-            ++ties;
-        }
+        best.offer(m[i]);
     }
-    // the pick-th tie in candidate order: the first when alone, else one draw
-    uint32_t pick = ties == 1 ? 0u : rng.below(ties);
+    best.draw(rng);
     for (uint32_t i = 0; i < count; ++i) {
-        if (m[i] == best) {
-            if (pick == 0) {
-                return candidates[i];
-            }
-            --pick;
+        if (best.is_pick(m[i])) {
+            return candidates[i];
         }
     }
     return candidates[0];  // unreachable: the tie count is exact

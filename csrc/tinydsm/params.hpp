@@ -1,4 +1,5 @@
-// The parameters of the decision path (tinydsm/config.py's ImParams, SaParams, QParams).
+// The parameters of the decision path (tinydsm/config.py's ImParams, SaParams, QParams,
+// LearnerParams).
 //
 // Field for field the model's frozen dataclasses, as the same Q16.16 integers (the generated
 // dsm_config tables fill them; nothing is re-converted from floats). Strings become enums
@@ -45,6 +46,13 @@ struct QParams {
     int32_t eps_decay;  ///< (0, 1]
     int32_t step_gain;  ///< (0, 1]
     int32_t step_min;   ///< (0, 1]
+};
+
+/// Every learner's parameters (tinydsm.config.LearnerParams; its kind is resolved into each
+/// skill's SkillSpec.learner): each learner reads its own.
+struct LearnerParams {
+    SaParams sa;
+    QParams q;
 };
 
 }  // namespace tinydsm

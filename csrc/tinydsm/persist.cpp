@@ -24,7 +24,7 @@ constexpr uint32_t CRC_NIBBLE[16] = {
     0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu, 0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu,
 };
 
-uint8_t code(PersistError e) { return static_cast<uint8_t>(e); }
+[[nodiscard]] uint8_t code(PersistError e) { return static_cast<uint8_t>(e); }
 
 uint32_t word(const uint8_t* h, uint32_t at) { return load_u32(h + at); }
 
@@ -54,7 +54,7 @@ bool store_of(const dsm_flash* f, uint32_t image_bytes, Geometry& g) {
 
 // What boot and save check alike once their pointers are valid: the image is the config's
 // size and the store's geometry holds. 0, or the code of the first that fails.
-uint8_t check_store(const dsm_flash* f, uint32_t image_bytes, Geometry& g) {
+[[nodiscard]] uint8_t check_store(const dsm_flash* f, uint32_t image_bytes, Geometry& g) {
     if (image_bytes != tinydsm::config::IMAGE_BYTES) {
         return static_cast<uint8_t>(tinydsm::StepError::IMAGE_SIZE);
     }

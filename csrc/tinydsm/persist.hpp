@@ -15,7 +15,7 @@ constexpr uint32_t PAGE = 256;     ///< a program's unit: bits go 1 -> 0 only
 constexpr uint32_t SECTOR = 4096;  ///< an erase's unit: every byte to 0xFF
 
 /// The persistence codes of the C API (96..103: their own space, after StepError's).
-enum class PersistError : uint8_t {
+enum class [[nodiscard]] PersistError : uint8_t {
     OK = 0,
     FLASH = 96,          ///< a flash callback failed (the power was lost): the call stopped there
     GEOMETRY = 97,       ///< the store is not whole sectors or holds fewer than two erase groups

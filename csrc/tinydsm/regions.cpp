@@ -89,10 +89,7 @@ StepError MemoryMap::alloc(uint32_t r, uint32_t* addr) {
     }
     const PlannedRecord& rec = plan_->records[r];
     uint32_t used = 0;
-    const StepError e = take(rec, addr, &used);
-    if (e != StepError::OK) {
-        return e;
-    }
+    TINYDSM_TRY(take(rec, addr, &used));
     set_slot(rec, true);
     hold(*addr, rec.size, used);
     return StepError::OK;
@@ -123,10 +120,7 @@ StepError MemoryMap::reacquire(uint32_t r, uint32_t slot_addr, uint32_t* addr) {
     const PlannedRecord& rec = plan_->records[r];
     uint32_t used = 0;
     if (plan_->has_buddy != 0u) {
-        const StepError e = take(rec, addr, &used);
-        if (e != StepError::OK) {
-            return e;
-        }
+        TINYDSM_TRY(take(rec, addr, &used));
     } else {
         if (!image_holds(image_.bytes, slot_addr, rec.size)) {
             return StepError::CORRUPT;

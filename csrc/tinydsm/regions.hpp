@@ -179,7 +179,7 @@ public:
 
     /// Every allocator's check_invariants, in the model's order: 0, an Invariant, or CORRUPT
     /// when a header lies outside the image. O(heap / min_block). Reads only.
-    uint8_t check_invariants() const;
+    [[nodiscard]] uint8_t check_invariants() const;
 
     /// Bytes record `r` occupies as allocated (its arena's rounding or its buddy block), 0
     /// for an index out of range. O(log N).

@@ -4,7 +4,11 @@
 // The codes are the values of the Python enums (AllocError, Invariant); the equality tests
 // compare them as numbers after every operation. The code spaces never overlap, so any
 // one-byte return of the C API names exactly one condition: AllocError 0..15, SpecError
-// 16..31, Invariant 32..63, StepError 64..95.
+// 16..31, Invariant 32..63, StepError 64..95. Success is 0 in every space.
+//
+// Every code type is [[nodiscard]], so no call that can fail is ignored unseen; a function
+// that returns a code as a plain uint8_t says [[nodiscard]] itself. A failure is passed up
+// with TINYDSM_TRY, the one early return.
 #ifndef TINYDSM_RESULT_HPP
 #define TINYDSM_RESULT_HPP
 
@@ -13,7 +17,7 @@
 namespace tinydsm {
 
 /// Why an allocator refused an operation (tinydsm.memory.AllocError).
-enum class AllocError : uint8_t {
+enum class [[nodiscard]] AllocError : uint8_t {
     OK = 0,              ///< success (no Python member: Python returns Ok)
     ZERO_SIZE = 1,       ///< a request of zero bytes
     TOO_LARGE = 2,       ///< the request exceeds the whole heap
@@ -28,7 +32,7 @@ enum class AllocError : uint8_t {
 
 /// Why an allocator's settings or placement were refused; the Python model raises
 /// BudgetError naming the key in the comment instead.
-enum class SpecError : uint8_t {
+enum class [[nodiscard]] SpecError : uint8_t {
     OK = 0,
     ALIGNMENT = 16,  ///< memory.alignment: not a power of two
     MIN_BLOCK = 17,  ///< memory.buddy_min_block: not a power of two, or below max(alignment, 4)
@@ -38,7 +42,7 @@ enum class SpecError : uint8_t {
 };
 
 /// Which rule of an allocator's state is broken (tinydsm.memory.Invariant).
-enum class Invariant : uint8_t {
+enum class [[nodiscard]] Invariant : uint8_t {
     OK = 0,
     HEADER = 32,
     UNUSED_TREE_BITS = 33,
@@ -59,7 +63,7 @@ enum class Invariant : uint8_t {
 /// Why the agent refused an image or a step (csrc/tinydsm/agent.hpp). The model raises in the
 /// same places (ImageError, RuntimeError, ReplayError, IndexError on a corrupt record); the
 /// runtime returns the code, and the image may hold the step's writes up to that point.
-enum class StepError : uint8_t {
+enum class [[nodiscard]] StepError : uint8_t {
     OK = 0,
     IO = 64,                ///< read_pose or execute reported a failure
     REPLAY_EXHAUSTED = 65,  ///< the step read more packets than were recorded (ReplayError)
@@ -77,7 +81,7 @@ enum class StepError : uint8_t {
 
 /// The result of alloc/free: `error == AllocError::OK` and the block's offset from the
 /// allocator's heap base, or the reason and offset 0.
-struct AllocResult {
+struct [[nodiscard]] AllocResult {
     AllocError error;
     uint32_t offset;
 
@@ -86,6 +90,22 @@ struct AllocResult {
     static AllocResult failure(AllocError error) { return AllocResult{error, 0}; }
 };
 
+/// True when `code` (any of the four enums, or one as a uint8_t) is a failure: not 0. O(1).
+template <typename Code>
+constexpr bool failed(Code code) {
+    return static_cast<uint8_t>(code) != 0u;
+}
+
 }  // namespace tinydsm
+
+/// Evaluate `expr`, a call that returns a code, and return that code from the enclosing
+/// function (of the same code type) unless it is success.
+#define TINYDSM_TRY(expr)                               \
+    do {                                                \
+        const auto tinydsm_try_code_ = (expr);          \
+        if (::tinydsm::failed(tinydsm_try_code_)) {     \
+            return tinydsm_try_code_;                   \
+        }                                               \
+    } while (false)
 
 #endif

@@ -8,6 +8,8 @@
 
 #include <stdint.h>
 
+#include <limits>
+
 namespace tinydsm {
 
 /// Stream ids: the agent's decisions and the world's noise never share draws.
@@ -47,6 +49,45 @@ public:
     /// Domain: lo <= hi and hi - lo <= 2^32 - 2 (so that the width fits below's domain).
     /// Outside it returns lo and draws nothing. O(1) expected.
     int32_t q16_range(int32_t lo, int32_t hi);
+};
+
+/// The argmax of a sequence of values with the model's tie-break (tinydsm.rng.argmax), its one
+/// form here (motivation's select, the Q-table's greedy move, the agent's selection): the
+/// largest value, the first when alone; on a tie of t > 1, one draw below(t) picks among them
+/// in sequence order. Streamed in two passes over the same sequence,
+/// so it needs no list: offer() every value in order, draw() once, then is_pick() each value
+/// in the same order until it is true. O(1) per call, no memory.
+template <typename T>
+class Argmax {
+public:
+    /// The next value of the first pass. O(1).
+    void offer(T v) {
+        if (v > best_) {
+            best_ = v;
+            ties_ = 1;
+        } else if (v == best_) {  // the lowest T, offered first, is the first best too
+            ++ties_;
+        }
+    }
+    /// Which of the tied values is the argmax: the rng is drawn only on a tie, so both
+    /// languages draw alike. Precondition: a value was offered. O(1) expected.
+    void draw(Rng& rng) { pick_ = ties_ == 1 ? 0u : rng.below(ties_); }
+    /// The next value of the second pass: true when it is the argmax. O(1).
+    bool is_pick(T v) {
+        if (v != best_) {
+            return false;
+        }
+        if (pick_ == 0) {
+            return true;
+        }
+        --pick_;
+        return false;
+    }
+
+private:
+    T best_ = std::numeric_limits<T>::min();
+    uint32_t ties_ = 0;
+    uint32_t pick_ = 0;
 };
 
 }  // namespace tinydsm

@@ -131,7 +131,7 @@ def test_the_runtime_uses_no_float_exception_rtti_or_heap(path):
     code = code_only(path.read_text())
     assert not FORBIDDEN.findall(code)
     for enum in re.finditer(r"\benum\b[^;{]*", code):
-        assert re.fullmatch(r"enum\s+(class\s+)?\w+\s*:\s*u?int\d+_t\s*", enum.group(0)), enum.group(0)
+        assert re.fullmatch(r"enum\s+(class\s+)?(\[\[nodiscard\]\]\s+)?\w+\s*:\s*u?int\d+_t\s*", enum.group(0)), enum.group(0)
 
 
 def test_the_api_header_has_no_preprocessor_lines():

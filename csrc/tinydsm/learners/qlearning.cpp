@@ -41,24 +41,14 @@ Fields fields(uint32_t k) {
 
 // The first best Q of the n moves; on a tie of t, the below(t)-th best in move order.
 uint32_t greedy(const uint8_t* rec, const Fields& f, uint32_t n, Rng& rng) {
-    int32_t best = load_i32(rec + f.q);
-    uint32_t ties = 0;
+    Argmax<int32_t> best;
     for (uint32_t a = 0; a < n; ++a) {
-        const int32_t q = load_i32(rec + f.q + 4u * a);
-        if (q > best) {
-            best = q;
-            ties = 1;
-        } else if (q == best) {
-            ++ties;
-        }
+        best.offer(load_i32(rec + f.q + 4u * a));
     }
-    uint32_t pick = ties == 1 ? 0u : rng.below(ties);
+    best.draw(rng);
     for (uint32_t a = 0; a < n; ++a) {
-        if (load_i32(rec + f.q + 4u * a) == best) {
-            if (pick == 0) {
-                return a;
-            }
-            --pick;
+        if (best.is_pick(load_i32(rec + f.q + 4u * a))) {
+            return a;
         }
     }
     return 0;  // unreachable: the tie count is exact
