@@ -13,7 +13,7 @@ from typing import Sequence
 from .config import ImParams
 from .fixed import Q16_ONE, q16_add, q16_log2, q16_mul, q16_muldiv, q16_sub, q48_mul
 from .layout import INT32, INT64, UINT32, Layout
-from .rng import Rng
+from .rng import Rng, argmax
 
 __all__ = ["SCHEDULER_ENTRY", "novelty_next", "progress", "difficulty", "motivation", "select"]
 
@@ -74,6 +74,6 @@ def select(candidates: Sequence[int], m: Sequence[int], rng: Rng) -> int:
     ``candidates`` are skill indices in KG order with motivations ``m``. The
     rng is drawn only when there is a tie, so both languages draw alike.
     """
-    best = max(m)
-    ties = [c for c, v in zip(candidates, m, strict=True) if v == best]
-    return ties[0] if len(ties) == 1 else ties[rng.below(len(ties))]
+    if len(candidates) != len(m):
+        raise ValueError(f"{len(candidates)} candidates but {len(m)} motivations")
+    return candidates[argmax(m, rng)]

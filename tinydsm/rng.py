@@ -15,7 +15,9 @@ signed sum (docs/fixed-point.md).
 
 from __future__ import annotations
 
-__all__ = ["Rng", "splitmix64", "STREAM_AGENT", "STREAM_WORLD", "BELOW_MAX"]
+from typing import Sequence
+
+__all__ = ["Rng", "splitmix64", "argmax", "STREAM_AGENT", "STREAM_WORLD", "BELOW_MAX"]
 
 _M32 = 0xFFFF_FFFF
 #: The largest n of ``below(n)``: n is a uint32 in C, so 2^32 itself is not an argument.
@@ -107,3 +109,15 @@ class Rng:
     def state_words(self) -> tuple[int, int, int, int]:
         """The four state words, for equality checks against C++."""
         return tuple(self.s)  # type: ignore[return-value]
+
+
+def argmax(values: Sequence[int], rng: Rng) -> int:
+    """The position of the largest of ``values``, the model's one tie-break (C++: ``Argmax``).
+
+    The first largest when it is alone; on a tie of t > 1, the rng.below(t)-th of them in
+    order. The rng is drawn only on a tie, so both languages draw alike. Raises ValueError
+    for no values.
+    """
+    best = max(values)
+    ties = [j for j, v in enumerate(values) if v == best]
+    return ties[0] if len(ties) == 1 else ties[rng.below(len(ties))]

@@ -20,7 +20,7 @@ from typing import Sequence
 from ..config import QParams
 from ..fixed import q16_mul
 from ..layout import INT32, UINT8, Layout, Record
-from ..rng import Rng
+from ..rng import Rng, argmax
 from .proposal import clamp, widths
 
 __all__ = ["layout", "init", "propose", "update", "n_actions", "REEVALUATE"]
@@ -47,10 +47,7 @@ def init(rec: Record, params: QParams) -> None:
 
 
 def _greedy(rec: Record, n: int, rng: Rng) -> int:
-    q = [rec.get("q", a) for a in range(n)]
-    best = max(q)
-    ties = [a for a in range(n) if q[a] == best]
-    return ties[0] if len(ties) == 1 else ties[rng.below(len(ties))]
+    return argmax([rec.get("q", a) for a in range(n)], rng)
 
 
 def _digits(a: int, k: int) -> list[int]:
