@@ -16,6 +16,7 @@ from tinydsm import agent as agent_mod
 from tinydsm import persist as persist_mod
 from tinydsm import skills as skills_mod
 from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
+from tinydsm.fixed import Q16_MAX, Q16_MIN
 from tinydsm.kg import NO_SKILL, KnowledgeGraph
 from tinydsm.layout import Layout
 from tinydsm.memory.plan import PLAN_MODULES
@@ -27,6 +28,13 @@ __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
 #: "No record" in a plan index or an image offset (the runtime's NO_PLAN).
 NO_PLAN = 0xFFFF_FFFF
 NO_RECORD_OFFSET = 0xFFFF_FFFF
+#: "No learner slot" (the runtime's NO_SLOT) and "no arena: the buddy heap" (NO_ARENA).
+NO_SLOT = 0xFFFF
+NO_ARENA = 0xFF
+#: The members of the region plan's rows, in the order of their structs (regions.hpp): the
+#: template names each value and static_asserts this order with offsetof.
+RECORD_FIELDS = ("size", "module", "releasable", "slot", "skill", "part")
+ARENA_FIELDS = ("meta", "base", "size", "alignment")
 #: The record parts of one skill, as the plan tags them (tinydsm.agent.skill_requests).
 _PARTS = ("state", "fitness", "steps", "scheduler", "learner")
 #: The startup records by tag, as tinydsm::RecordPart names them.
@@ -41,6 +49,22 @@ class Fields:
     items: tuple[tuple[str, str], ...]
 
 
+def _u32(v: int) -> str:
+    """A uint32 member: NO_PLAN by the runtime's name, any other value as a literal."""
+    return "NO_PLAN" if v == NO_PLAN else f"{v}u"
+
+
+def _skill(v: int) -> str:
+    """A uint16 skill index: NO_SKILL by the runtime's name."""
+    return "NO_SKILL" if v == NO_SKILL else f"{v}u"
+
+
+def _q16(v: int) -> str:
+    """An int32 (Q16.16) member: the ends of the range by the runtime's names (fixed.hpp), as
+    INT32_MIN has no literal of its own."""
+    return {Q16_MIN: "Q16_MIN", Q16_MAX: "Q16_MAX"}.get(v, str(v))
+
+
 def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int]) -> Fields:
     learner = 0 if spec.learner == "none" else 1 + LEARNER_KINDS.index(spec.learner)
     base = NO_SKILL if spec.base is None else index[spec.base]
@@ -52,13 +76,8 @@ def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int]) -> 
         ("distance", str(spec.distance)), ("angle", str(spec.angle)),
         ("tau_min_ms", f"{spec.tau_min_ms}u"), ("tau_max_ms", f"{spec.tau_max_ms}u"),
         ("repeat", f"{spec.repeat}u"), ("range_mm", str(spec.range_mm)),
-        ("monitor_steps", f"{int(spec.monitor_steps)}u"), ("base", f"{base}u"),
+        ("monitor_steps", f"{int(spec.monitor_steps)}u"), ("base", _skill(base)),
     ))
-
-
-def _int(v: int) -> str:
-    """An int32 literal that is valid C++ for every value (INT32_MIN has no literal)."""
-    return f"({v + 1} - 1)" if v == -(1 << 31) else str(v)
 
 
 def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first: int) -> tuple:
@@ -77,8 +96,8 @@ def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first:
         ("fit_t", f"{fit.offset('t')}u"), ("fit_r", f"{fit.offset('r')}u"), ("fit_o", f"{fit.offset('o')}u"),
         ("steps_step", f"{steps.offset('step') if steps else 0}u"),
         ("steps_repeat", f"{steps.offset('repeat') if steps else 0}u"),
-        ("rec_state", f"{rec['state']}u"), ("rec_fitness", f"{rec['fitness']}u"), ("rec_steps", f"{rec['steps']}u"),
-        ("rec_sched", f"{rec['scheduler']}u"), ("rec_learner", f"{rec['learner']}u"),
+        ("rec_state", _u32(rec["state"])), ("rec_fitness", _u32(rec["fitness"])), ("rec_steps", _u32(rec["steps"])),
+        ("rec_sched", _u32(rec["scheduler"])), ("rec_learner", _u32(rec["learner"])),
         ("learner_bytes", f"{learner.size if learner else 0}u"),
     )), state, fit, steps, learner
 
@@ -103,19 +122,23 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
     slot_of = {r.tag: i for i, r in enumerate(x for x in requests if x.releasable)}
 
     index = {s.name: i for i, s in enumerate(robot.skills)}
-    records = [dict(size=r.layout.size, module=PLAN_MODULES.index(r.module), releasable=int(r.releasable),
-                    slot=slot_of.get(r.tag, 0xFFFF), tag=r.tag,
-                    skill=NO_SKILL if r.skill is None else index[r.skill],
-                    part=_STARTUP_PARTS[r.tag] if r.skill is None else r.tag.rsplit("/", 1)[1])
+    records = [dict(tag=r.tag, row=Fields(items=(
+        ("size", f"{r.layout.size}u"), ("module", f"Module::{r.module.name.lower()}"),
+        ("releasable", f"{int(r.releasable)}u"),
+        ("slot", f"{slot_of[r.tag]}u" if r.tag in slot_of else "NO_SLOT"),
+        ("skill", _skill(NO_SKILL if r.skill is None else index[r.skill])),
+        ("part", "RecordPart::" + (_STARTUP_PARTS[r.tag] if r.skill is None else r.tag.rsplit("/", 1)[1])))))
                for r in requests]
-    arenas = [dict(meta=meta[f"{m.value} arena"], base=a.base_address, size=a.size, alignment=a.alignment,
-                   module=m.value) for m, a in memory.arenas.items()]
-    arena_of = [next((j for j, m in enumerate(memory.arenas) if m is pm), 0xFF) for pm in PLAN_MODULES]
+    arenas = [dict(module=m.value, row=Fields(items=(
+        ("meta", f"{meta[f'{m.value} arena']}u"), ("base", f"{a.base_address}u"), ("size", f"{a.size}u"),
+        ("alignment", f"{a.alignment}u")))) for m, a in memory.arenas.items()]
+    arena_of = [next((f"{j}u" for j, m in enumerate(memory.arenas) if m is pm), "NO_ARENA") for pm in PLAN_MODULES]
     buddy = None
     if memory.buddy is not None:
         b = memory.buddy
-        buddy = dict(meta=meta["buddy heap"], heap=region["Heap"].base, heap_bytes=b.heap_bytes,
-                     min_block=b.min_block, alignment=b.alignment)
+        buddy = Fields(items=(("meta", f"{meta['buddy heap']}u"), ("heap", f"{region['Heap'].base}u"),
+                              ("heap_bytes", f"{b.heap_bytes}u"), ("min_block", f"{b.min_block}u"),
+                              ("alignment", f"{b.alignment}u")))
 
     specs, shapes, seq_steps = [], [], []
     shape_layouts: dict[str, Layout] = {}
@@ -166,21 +189,23 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
         "edge_start": edge_start,
         "edges": edges or [0],
         "order": list(kg.order) or [0],
-        "im": Fields(items=tuple((f, _int(getattr(im, f))) for f in
+        "im": Fields(items=tuple((f, _q16(getattr(im, f))) for f in
                                  ("N_init", "N_limit", "beta", "gamma", "p_scale", "p_offset", "p_post",
                                   "f_threshold")) + (("progress_post", f"{PROGRESS_POST.index(im.progress_post)}u"),
-                                                     ("progress_min", _int(im.progress_min)))),
-        "sa": Fields(items=tuple((f, _int(getattr(sa, f))) for f in
+                                                     ("progress_min", _q16(im.progress_min)))),
+        "sa": Fields(items=tuple((f, _q16(getattr(sa, f))) for f in
                                  ("T_start", "T_end", "T_step", "energy_scale", "step_gain", "step_min"))),
-        "q": Fields(items=tuple((f, _int(getattr(q, f))) for f in
+        "q": Fields(items=tuple((f, _q16(getattr(q, f))) for f in
                                 ("alpha", "eps_start", "eps_end", "eps_decay", "step_gain", "step_min"))),
         "initial_random": int(robot.initial_action == "random"),
         "pose_samples": robot.pose_samples,
         "records": records,
+        "record_fields": RECORD_FIELDS,
         "arenas": arenas,
+        "arena_fields": ARENA_FIELDS,
         "arena_of": arena_of,
         "buddy": buddy,
-        "slots": meta.get("learner slots", NO_PLAN),
+        "slots": _u32(meta.get("learner slots", NO_PLAN)),
         "n_slots": len(slot_of),
         "stats": meta["memory stats"],
         "mm_bytes": region["MM"].size,
