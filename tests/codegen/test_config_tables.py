@@ -46,6 +46,20 @@ def test_the_tables_hold_the_graph_and_the_plan():
     assert "c.regions.has_buddy = 1u;" in source
 
 
+@pytest.mark.parametrize("policy", ["paper", "compact"])
+def test_the_tables_write_the_runtimes_names_and_name_every_row_field(policy):
+    source = render_all(robot(policy))["dsm_config.cpp"]
+    for raw in ("4294967295", "65535u", "0xFFFFu", "255u", "2147483647", "2147483648"):
+        assert raw not in source
+    assert "s.base = NO_SKILL;" in source and "/*skill=*/NO_SKILL" in source and "/*slot=*/NO_SLOT" in source
+    assert ("c.regions.arena_of[0] = NO_ARENA;" in source) == (policy == "paper")
+    assert ("c.regions.slots = NO_PLAN;" in source) == (policy == "paper")
+    assert "c.im.progress_min = Q16_MIN;" in source  # the default: no lower bound
+    rows = re.findall(r"^    \{(/\*.*)\},  // ", source, re.M)
+    assert rows and all(re.fullmatch(r"/\*\w+=\*/\S+(, /\*\w+=\*/\S+)*", row) for row in rows)
+    assert all(row.startswith("/*size=*/") or row.startswith("/*meta=*/") for row in rows)
+
+
 def test_a_changed_parameter_changes_only_its_table_entry():
     base = robot()
     changed = dataclasses.replace(base, im=dataclasses.replace(base.im, beta=base.im.beta + 1))

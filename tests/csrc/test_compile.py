@@ -81,6 +81,37 @@ def test_a_plan_that_does_not_fit_its_image_fails_the_build(tmp_path, policy):
     assert "the region plan does not fit the image" in result.stderr
 
 
+def test_a_row_struct_in_another_member_order_fails_the_build(tmp_path):
+    """The plan's rows are aggregates: the order static_assert is what catches two members of
+    one type swapped (slot and skill are both uint16), which would compile silently."""
+    csrc = tmp_path / "csrc"
+    shutil.copytree(CSRC, csrc)
+    regions = csrc / "tinydsm" / "regions.hpp"
+    text = regions.read_text()
+    slot = re.search(r"^    uint16_t slot; .*$", text, re.M).group(0)
+    skill = re.search(r"^    uint16_t skill; .*$", text, re.M).group(0)
+    regions.write_text(text.replace(slot, "@").replace(skill, slot).replace("@", skill))
+    gen = tmp_path / "gen"
+    write_all(robot("compact"), gen)
+    result = compile_cpp("host", gen / "dsm_config.cpp", [csrc, gen], tmp_path / "config.o")
+    assert result.returncode != 0
+    assert "PlannedRecord's members in the order its rows name them" in result.stderr
+
+
+@pytest.mark.parametrize("which", COMPILERS)
+def test_a_code_left_unread_fails_the_build(tmp_path, which):
+    """Every code type is [[nodiscard]]; TINYDSM_TRY is the way to pass one up."""
+    tu = tmp_path / "tu.cpp"
+    body = ('#include "tinydsm/result.hpp"\n'
+            "tinydsm::StepError step();\n"
+            "tinydsm::StepError twice() { TINYDSM_TRY(step()); return step(); }\n")
+    tu.write_text(body)
+    assert compile_cpp(which, tu, [CSRC], tmp_path / "tu.o").returncode == 0
+    tu.write_text(body + "void ignored() { step(); }\n")
+    result = compile_cpp(which, tu, [CSRC], tmp_path / "tu.o")
+    assert result.returncode != 0 and "nodiscard" in result.stderr
+
+
 def _compile_context(tmp_path: Path, context: dict) -> subprocess.CompletedProcess:
     (tmp_path / "dsm_layouts.hpp").write_text(render("dsm_layouts.hpp", context))
     tu = tmp_path / "tu.cpp"
