@@ -249,7 +249,7 @@ def test_a_led_beside_the_motors_is_left_out_and_said_so(tmp_path, capsys):
     assert rc == 0 and "left out led (type led): the firmware drives actuators of type 'motor' only" in printed
     header = (out / "generated" / "dsm_firmware.hpp").read_text()
     assert "constexpr uint32_t N_MOTORS = 2u;" in header
-    assert "{2u, 3u},  // m1" in header and "{4u, 5u},  // m2" in header and "// led" not in header
+    assert "{/*pwm=*/2u, /*dir=*/3u},  // m1" in header and "{/*pwm=*/4u, /*dir=*/5u},  // m2" in header and "// led" not in header
     readme = (out / "README.md").read_text()
     assert "Left out: `led` (type `led`)." in readme and "motor `led`" not in readme
     assert "| motor `m1` PWM (duty) | 2 |" in readme and "| motor `m2` PWM (duty) | 4 |" in readme
