@@ -108,7 +108,8 @@ private:
     Pose pose(uint32_t row) const;
     void read_pose_copy(uint32_t src, uint32_t dst);
     StepError execute(uint32_t sel, Slot& s);
-    StepError run_segment(const Slot& s, const int32_t* params);
+    /// Out of line: its two callers would each take a copy of it under -O3 (the SDK's default).
+    __attribute__((noinline)) StepError run_segment(const Slot& s, const int32_t* params);
     StepError run_sequence(const Slot& s);
     StepError run(const Action& a);
     StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
