@@ -7,7 +7,7 @@ emulator/cycles.py, libgcc's division as the bare image runs it), the median wit
 SDK's hardware divider charged instead (``sdk÷``), the median instruction count, the stack high-water mark and the
 static bound of tinydsm.stack_bound, and the median time at 133 MHz (with the SDK divider,
 as on the device). The PRNG's and the allocators' functions have set-ups below; any
-function of csrc/dsm_api.h that takes only integers (the fixed-point units, as they land)
+function of csrc/include/tinydsm.h that takes only integers (the fixed-point units, as they land)
 is measured on drawn arguments with no change here. Then the image's flash and static RAM
 from the ELF. Inputs come from tinydsm's own PRNG, so a run is repeatable.
 """

@@ -1,6 +1,8 @@
 """The Pico SDK firmware project of a robot: every file ``tinydsm generate`` writes, by path.
 
-The project is self-contained: a copy of the ``csrc/`` runtime (``runtime/``), the robot's
+The project is self-contained: a copy of the ``csrc/`` runtime (``runtime/``: the C API's
+header, ``src/`` and ``api/``; never the unit-test hooks of ``csrc/test/`` and
+``tinydsm_test.h``, which the firmware must not link), the robot's
 generated tables (``generated/``: render_all's files and ``dsm_firmware.hpp``, the wiring,
 the link's timings and the budget) and the firmware (``src/``: the DSM loop, the HAL and the
 pose link's frame parser). The firmware's sources are plain files, the same for every robot,
@@ -29,7 +31,7 @@ from tinydsm.naming import c_identifier
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
 
-__all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
+__all__ = ["RUNTIME_PARTS", "RUNTIME_INCLUDE_DIRS", "FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
            "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "USB_CONNECT_WAIT_MS",
            "driven_actuators", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
@@ -43,6 +45,10 @@ FIRMWARE_SOURCES = tuple(sorted(p.name for p in FIRMWARE_DIR.iterdir() if p.suff
 LINK_SOURCES = ("log_lines.cpp", "uart_frame.cpp")
 #: Where the copy of csrc/ goes.
 RUNTIME_DIR = "runtime"
+#: What of csrc/ the firmware is built from (the rest is the host's and the test image's: the
+#: unit-test hooks), and its include path under RUNTIME_DIR (as native_build.INCLUDE_DIRS).
+RUNTIME_PARTS = ("include/tinydsm.h", "src/", "api/")
+RUNTIME_INCLUDE_DIRS = ("include", "src")
 #: With the USB log, how long the boot waits for a host to open the CDC port, so the budget
 #: and boot lines are not lost to a terminal opened a moment late.
 USB_CONNECT_WAIT_MS = 2_000
@@ -58,9 +64,9 @@ def firmware_files() -> dict[str, bytes]:
 
 
 def runtime_files(csrc: Path = _CSRC) -> dict[str, bytes]:
-    """The runtime's sources (what native_build compiles) by path under RUNTIME_DIR, sorted."""
-    return {f"{RUNTIME_DIR}/{p.relative_to(csrc).as_posix()}": p.read_bytes()
-            for p in sorted(csrc.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
+    """The firmware's runtime sources (RUNTIME_PARTS of csrc/) by path under RUNTIME_DIR, sorted."""
+    rel = ((p, p.relative_to(csrc).as_posix()) for p in sorted(csrc.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp"))
+    return {f"{RUNTIME_DIR}/{r}": p.read_bytes() for p, r in rel if r.startswith(RUNTIME_PARTS)}
 
 
 def budget_line(robot: RobotConfig) -> str:
@@ -140,7 +146,7 @@ def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, o
         "store_slots": [geo.slot_name(i) for i in range(geo.slots)],
         "boot_reasons": [persist.BOOT_REASONS[k] for k in sorted(persist.BOOT_REASONS)],
         "snapshot_events": [EVENTS.index(e) + 1 for e in persist.LEARNING_EVENTS],
-        "runtime_sources": sources, "generated_sources": [f"generated/{n}" for n in GENERATED_FILES
+        "runtime_sources": sources, "runtime_include_dirs": [f"{RUNTIME_DIR}/{d}" for d in RUNTIME_INCLUDE_DIRS], "generated_sources": [f"generated/{n}" for n in GENERATED_FILES
                                                           if n.endswith(".cpp")],
         "link_sources": [f"src/{n}" for n in LINK_SOURCES],
         "firmware_sources": [f"src/{n}" for n in FIRMWARE_SOURCES if n.endswith(".cpp") and n not in LINK_SOURCES],

@@ -17,7 +17,7 @@ from tinydsm.config import RobotConfig
 
 __all__ = ["SkillCycles", "StepCosts", "step_costs", "step_stack_bound", "IO_FUNCTIONS"]
 
-#: The dsm_io implementations an indirect call of a step can reach (csrc/dsm_api_agent.cpp,
+#: The dsm_io implementations an indirect call of a step can reach (csrc/api/agent.cpp,
 #: codegen/templates/target/mailbox.cpp), by a fragment of their (mangled) names.
 IO_FUNCTIONS = ("replay_read_pose", "replay_execute", "callback_read_pose", "callback_execute",
                 "mailbox_read_pose", "mailbox_execute")

@@ -1,4 +1,5 @@
-"""The C API's structs as bytes: every ``typedef struct`` of ``csrc/dsm_api.h``, parsed.
+"""The C API's structs as bytes: every ``typedef struct`` of ``csrc/include/tinydsm.h`` and
+``tinydsm_test.h``, parsed.
 
 The emulator passes a struct to target code as bytes in target SRAM, and reads one back
 the same way, so its layout must be the C compiler's. It is computed here from the header
@@ -10,15 +11,14 @@ silently.
 
 from __future__ import annotations
 
-import re
 import struct
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
-from pycparser import c_ast, c_parser
+from pycparser import c_ast
 
-from tinydsm.c_api import _PRELUDE, _SCALARS, HEADER
+from tinydsm.c_api import HEADERS, SCALARS, parse
 
 __all__ = ["CField", "CStruct", "c_struct", "c_structs", "pack", "unpack"]
 
@@ -62,7 +62,7 @@ def _element(node: c_ast.Node, known: dict[str, CStruct]) -> tuple[str, int, int
     name = " ".join(node.type.names)
     if name in known:
         return name, known[name].size, known[name].align
-    bits, signed = _SCALARS[name]
+    bits, signed = SCALARS[name]
     return _FORMAT[bits, signed], bits // 8, bits // 8
 
 
@@ -81,15 +81,13 @@ def _layout(name: str, decls: list, known: dict[str, CStruct]) -> CStruct:
 
 
 @cache
-def c_structs(header: Path = HEADER) -> dict[str, CStruct]:
-    """Every struct typedef of the header by its typedef name. O(size of the header).
+def c_structs(headers: tuple[Path, ...] = HEADERS) -> dict[str, CStruct]:
+    """Every struct typedef of the headers by its typedef name. O(size of the headers).
 
     Raises KeyError on a field type that is neither a <stdint.h> scalar, a pointer, a
     struct declared before it, nor an array of one of these."""
-    text = re.sub(r"/\*.*?\*/|//[^\n]*", " ", Path(header).read_text(), flags=re.S)
-    ast = c_parser.CParser().parse(_PRELUDE + text, filename=str(header))
     out = {}
-    for decl in ast.ext:
+    for decl in parse(headers).ext:
         if isinstance(decl, c_ast.Typedef) and isinstance(decl.type.type, c_ast.Struct) and decl.type.type.decls:
             out[decl.name] = _layout(decl.name, decl.type.type.decls, out)
     return out

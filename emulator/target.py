@@ -4,7 +4,7 @@
 SCRATCH_X/Y), loads the image's segments at their load addresses, fills SRAM with a
 non-zero pattern (SRAM powers up random) and runs the image's ``tdsm_crt_init``, which
 copies .data from flash and zeroes .bss. ``target.lib.<name>(...)`` then calls any C API
-function by its ``csrc/dsm_api.h`` prototype (AAPCS: r0-r3, 64-bit values in even register
+function by its ``csrc/include/tinydsm.h`` prototype (AAPCS: r0-r3, 64-bit values in even register
 pairs, the rest on the stack; Thumb entry with the low bit set; LR at a sentinel in the
 bootrom, where the run stops). A ``bytearray`` argument is an in/out buffer: copied to
 scratch SRAM, passed by address, copied back; an ``int`` for a pointer is a target address.

@@ -2,7 +2,7 @@
 
 A set of skills is a Python int while the model computes with it (bit i =
 skill i) and ``words(n)`` little-endian uint32 words in a record, as the C++
-``tinydsm::bitset`` functions hold it (csrc/tinydsm/bitset.hpp).
+``tinydsm::bitset`` functions hold it (csrc/src/bitset.hpp).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ alone (no __int128): each docstring names the C argument types and the domain,
 and every intermediate of that domain fits int64 (tests/model/c_ints.py ports
 each function with checked C widths and the tests compare them).
 
-Defined behaviour, identical in Python and C++ (csrc/tinydsm/fixed.hpp):
+Defined behaviour, identical in Python and C++ (csrc/src/fixed.hpp):
 - overflow saturates to the type's range, never wraps;
 - a domain narrower than the argument types is a precondition: the model
   raises ValueError outside it (the C++ returns the value its header states,

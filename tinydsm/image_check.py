@@ -1,7 +1,7 @@
 """The rules a saved SRAM image meets before an agent resumes from it (docs/image.md).
 
 ``check_image`` is the specification; the runtime's ``dsm_check_image``
-(csrc/tinydsm/image_check.cpp) checks the same rules in the same order and
+(csrc/src/image_check.cpp) checks the same rules in the same order and
 refuses exactly the images refused here. An image that passes is one a run of
 this config could have written, as far as a step can tell: every record lies
 where an allocator could have put it, every allocator's state says so, and

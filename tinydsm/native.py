@@ -28,7 +28,7 @@ __all__ = ["NativeAgent", "NativeError", "AGENTS", "module_for", "STEP_CODES"]
 
 #: The agents a command can drive the world with.
 AGENTS = ("python", "native")
-#: The runtime's agent codes (csrc/tinydsm/result.hpp, StepError), for messages.
+#: The runtime's agent codes (csrc/src/result.hpp, StepError), for messages.
 STEP_CODES = {64: "IO", 65: "REPLAY_EXHAUSTED", 66: "ACTIONS_FULL", 67: "IMAGE_SIZE", 68: "IMAGE_MAGIC",
               69: "IMAGE_VERSION", 70: "PLAN_HASH", 71: "POOL_EMPTY", 72: "CORRUPT", 73: "ARGUMENT",
               74: "BOOKKEEPING", **{int(c): c.name for c in Invariant}}

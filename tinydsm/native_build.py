@@ -1,10 +1,11 @@
 """Build the C++ runtime into a cffi module for a robot config, cached by a content hash.
 
-What is built is what the firmware contains: every ``csrc/`` source, compiled with the
-strict flags (``STRICT_FLAGS``; warnings are errors), plus the sources ``codegen/``
-renders for the robot, whose static_asserts pin the layouts. The cffi wrapper (API mode,
-C++, ``csrc/dsm_api.h`` as its cdef) is compiled with plain flags, since its code is
-cffi's. The module lands in ``build/native/<key>/`` of the checkout (or in the user's
+What is built is what the firmware contains, and the equality tests' units: every ``csrc/``
+source (``src/``, ``api/`` and ``test/``, with ``include/`` and ``src/`` on the include path:
+``INCLUDE_DIRS``), compiled with the strict flags (``STRICT_FLAGS``; warnings are errors),
+plus the sources ``codegen/`` renders for the robot, whose static_asserts pin the layouts.
+The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
+``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's. The module lands in ``build/native/<key>/`` of the checkout (or in the user's
 cache when the checkout may not be written: ``tinydsm.build_cache``), where ``key``
 hashes every input: the sources, the rendered files, the flags, the compiler and cffi.
 Equal inputs reuse it; any change rebuilds.
@@ -36,14 +37,18 @@ from codegen import render_all
 from codegen.abi import RUNTIME_ABI
 
 from . import build_cache
+from .c_api import declarations
 from .config import RobotConfig
 
-__all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
+__all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
            "load_path", "sanitizer_env", "cdef"]
 
 _ROOT = Path(__file__).resolve().parent.parent
 #: The runtime's sources.
 CSRC = _ROOT / "csrc"
+#: The runtime's include path, under csrc/: the C API's headers, and src/ (so sources include
+#: "memory/buddy.hpp", "agent.hpp", ...: the path under src/, as the model's modules are named).
+INCLUDE_DIRS = ("include", "src")
 #: Where built modules are cached (git-ignored), when the user may write it (build_cache).
 BUILD_ROOT = _ROOT / "build" / "native"
 #: The flags of every runtime source on the host.
@@ -58,7 +63,7 @@ SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "
 #: The flags of cffi's own wrapper source.
 _WRAPPER_FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti")
 #: The wrapper's preamble: the API, and the generated layouts (their static_asserts).
-_PREAMBLE = '#include "dsm_api.hpp"\n#include "dsm_layouts.hpp"\n'
+_PREAMBLE = '#include "tinydsm_test.h"\n#include "dsm_layouts.hpp"\n'
 _CXX = os.environ.get("CXX", "g++")
 
 
@@ -72,9 +77,15 @@ class NativeBuild:
     sanitize: bool
 
 
+def include_flags(csrc: Path = CSRC) -> list[str]:
+    """The compiler's ``-I`` flags of the runtime's include path (INCLUDE_DIRS)."""
+    return [f"-I{csrc / d}" for d in INCLUDE_DIRS]
+
+
 def cdef(csrc: Path = CSRC) -> str:
-    """The cffi cdef: ``csrc/dsm_api.h`` as it is (it has no ``#`` lines)."""
-    return (csrc / "dsm_api.h").read_text()
+    """The cffi cdef: the declarations of both headers, without their ``#`` lines and
+    ``extern "C"`` braces (c_api.declarations)."""
+    return "".join(declarations(csrc / "include" / name) for name in ("tinydsm.h", "tinydsm_test.h"))
 
 
 def _sources(csrc: Path = CSRC) -> list[Path]:
@@ -138,12 +149,13 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         for src in [*sorted(csrc.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
             rel = src.relative_to(csrc) if src.is_relative_to(csrc) else Path("gen") / src.name
             obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
-            subprocess.run([_CXX, *STRICT_FLAGS, *extra, f"-I{csrc}", f"-I{gen}", "-c", str(src),
+            subprocess.run([_CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}", "-c", str(src),
                             "-o", str(obj)], check=True, capture_output=True, text=True)
             objects.append(str(obj))
         ffi = cffi.FFI()
         ffi.cdef(cdef(csrc))
-        ffi.set_source(module, _PREAMBLE, source_extension=".cpp", include_dirs=[str(csrc), str(gen)],
+        ffi.set_source(module, _PREAMBLE, source_extension=".cpp",
+                       include_dirs=[*(str(csrc / d) for d in INCLUDE_DIRS), str(gen)],
                        extra_objects=objects, extra_compile_args=[*_WRAPPER_FLAGS, *extra],
                        extra_link_args=extra)
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))

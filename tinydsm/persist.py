@@ -16,7 +16,7 @@ can only clear bits. ``PowerCut`` stops the n-th operation at a chosen point and
 real cut leaves, deterministically from its seed: an erase cut after ``point`` pages leaves
 them 0xFF and the rest partially erased (old bits OR noise); a program cut at byte ``point``
 leaves the bytes before it programmed, that byte partially programmed, the rest as they were.
-The C++ runtime (csrc/tinydsm/persist.cpp) writes the same bytes in the same operations; the
+The C++ runtime (csrc/src/persist.cpp) writes the same bytes in the same operations; the
 equality tests drive both, and the Cortex-M0+ target, against this ``Flash``.
 """
 
@@ -63,7 +63,7 @@ LEARNING_EVENTS = ("discovered", "learned", "regressed")
 
 
 def crc32(data: bytes | bytearray | memoryview, crc: int = 0) -> int:
-    """CRC-32 (IEEE 802.3, reflected, as zlib and csrc/tinydsm/persist.cpp compute it)."""
+    """CRC-32 (IEEE 802.3, reflected, as zlib and csrc/src/persist.cpp compute it)."""
     return zlib.crc32(data, crc)
 
 

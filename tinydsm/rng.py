@@ -2,7 +2,7 @@
 
 Chosen because it needs only 32-bit shifts, xors and one multiply by a small
 constant, so the Cortex-M0+ runs it without a 64-bit multiply in the hot path,
-and C++ reproduces it bit for bit (csrc/tinydsm/rng.hpp mirrors this file).
+and C++ reproduces it bit for bit (csrc/src/rng.hpp mirrors this file).
 
 Every random choice of the agent draws from an ``Rng`` stream; the world draws
 from its own stream of the same generator, so agent and world never share draws.

@@ -58,7 +58,7 @@ def pose_in_domain(p: PosePacket) -> bool:
 
 
 #: Camera packets one pose reading may take (``[sas] pose_samples``): odd, so the median is
-#: one of them, and at most 9, the C++ runtime's sort buffer (csrc/tinydsm/pose_median.hpp).
+#: one of them, and at most 9, the C++ runtime's sort buffer (csrc/src/sas.hpp).
 POSE_SAMPLES = (1, 3, 5, 7, 9)
 
 

@@ -1,11 +1,13 @@
 """Build the bare test image of the runtime for the RP2040, cached by a content hash.
 
-The image is every ``csrc/`` source and every generated source of the robot, compiled by
+The image is every ``csrc/`` source (the unit-test hooks of ``csrc/test/`` too: the
+emulator's equality tests call them) and every generated source of the robot, compiled by
 ``arm-none-eabi-g++`` with ``TARGET_CXXFLAGS`` (the strict flags of the runtime plus
 per-function sections), and the rendered startup, linked by the rendered linker script
 (codegen/templates/target/) with ``-nostartfiles --gc-sections``. Every function of
-``csrc/dsm_api.h`` is kept (``-Wl,--undefined=``), so a function added there is in the
-image with no change here. Heap functions are trapped at link time (``--wrap``): a
+``csrc/include/tinydsm.h`` and ``tinydsm_test.h`` is kept (``-Wl,--undefined=``), so a
+function added there is in the image with no change here. (The SDK firmware that
+``tinydsm generate`` writes has no test hook: codegen/pico.py.) Heap functions are trapped at link time (``--wrap``): a
 reference to one fails the link, reported as a HeapError naming it. The image and its
 ``-fstack-usage`` files land in ``build/target/<key>/``, ``key`` hashing every input.
 """
@@ -27,7 +29,7 @@ from . import build_cache
 from .c_api import functions
 from .config import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
-from .native_build import CSRC, TARGET_FLAGS
+from .native_build import CSRC, TARGET_FLAGS, include_flags
 
 __all__ = ["CXX", "BUILD_ROOT", "ENTRY_POINTS", "TARGET_CXXFLAGS", "LINK_FLAGS", "TargetBuild", "available", "build",
            "stack_usage"]
@@ -120,7 +122,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
         for src in sources:
             stem = src.relative_to(src_root).as_posix() if src.is_relative_to(src_root) else src.name
             obj = tmp / (stem.replace("/", "_") + ".o")
-            subprocess.run([CXX, *TARGET_CXXFLAGS, f"-I{src_root}", f"-I{gen}", "-c", str(src), "-o", str(obj)],
+            subprocess.run([CXX, *TARGET_CXXFLAGS, *include_flags(src_root), f"-I{gen}", "-c", str(src), "-o", str(obj)],
                            check=True, capture_output=True, text=True, cwd=tmp)
             objects.append(str(obj))
         wraps = [f"-Wl,--wrap={name}" for name in HEAP_FUNCTIONS] if trap_heap else []

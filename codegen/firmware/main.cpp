@@ -2,7 +2,7 @@
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
 // Everything that varies per robot is in generated/dsm_firmware.hpp. The DSM runs through
-// the same dsm_io as on the host (csrc/dsm_api.h): read_pose sleeps until a good frame
+// the same dsm_io as on the host (csrc/include/tinydsm.h): read_pose sleeps until a good frame
 // arrives on the link, or gives up after LINK_TIMEOUT_MS; execute drives the motors for
 // their tau. The log (tinydsm/link/log.py's lines) goes where the config's [firmware] log
 // says: USB, the link's TX, or nowhere. A hardware watchdog resets a loop that hangs. At
@@ -10,7 +10,7 @@
 // between steps, with the motors off, a snapshot is written as the policy says.
 #include <stdint.h>
 
-#include "dsm_api.hpp"
+#include "tinydsm.h"
 #include "dsm_firmware.hpp"
 #include "hardware/clocks.h"
 #include "hardware/sync.h"
@@ -23,8 +23,8 @@
 #include "pico/time.h"
 #include "pwm.hpp"
 #include "store.hpp"
-#include "tinydsm/persist.hpp"
-#include "tinydsm/result.hpp"
+#include "persist.hpp"
+#include "result.hpp"
 #include "uart_frame.hpp"
 #include "wait.hpp"
 #if LIB_PICO_STDIO_UART

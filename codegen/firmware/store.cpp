@@ -13,7 +13,7 @@
 #include "hardware/regs/addressmap.h"
 #include "pico/error.h"
 #include "pico/flash.h"
-#include "tinydsm/persist.hpp"
+#include "persist.hpp"
 
 extern "C" char __flash_binary_end;  // the linker script's: the end of the firmware in XIP
 

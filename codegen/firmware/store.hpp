@@ -1,7 +1,7 @@
 // store.hpp: the snapshot store in the board's flash (docs/persistence.md).
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
-// The runtime's dsm_persist_boot / dsm_persist_save (csrc/dsm_api.h) do the format and the
+// The runtime's dsm_persist_boot / dsm_persist_save (csrc/include/tinydsm.h) do the format and the
 // slots; this file gives them the flash: read through XIP, erased and programmed with the
 // SDK's flash_range_erase / flash_range_program inside flash_safe_execute (interrupts off,
 // the other core parked), one sector or one page per call.
@@ -10,7 +10,7 @@
 
 #include <stdint.h>
 
-#include "dsm_api.hpp"
+#include "tinydsm.h"
 
 namespace tinydsm::firmware {
 

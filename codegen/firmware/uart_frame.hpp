@@ -14,14 +14,14 @@
 // A zero byte ends whatever came before it, so noise between frames ends at the next
 // frame's first byte and never hides the frame. What lies between two delimiters and is no
 // good frame is counted and dropped, never handed on. It needs no HAL and no runtime
-// source (dsm_api.hpp only for dsm_pose), so it also builds for the host and the bare image.
+// source (tinydsm.h only for dsm_pose), so it also builds for the host and the bare image.
 #ifndef DSM_UART_FRAME_HPP
 #define DSM_UART_FRAME_HPP
 
 #include <stddef.h>
 #include <stdint.h>
 
-#include "dsm_api.hpp"
+#include "tinydsm.h"
 
 extern "C" {
 

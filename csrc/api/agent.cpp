@@ -1,9 +1,11 @@
-// The C API's agent section (dsm_api.h): the generated config's agent on the caller's image,
-// and the replay dsm_io that runs a whole recorded step in one call.
-#include "dsm_api.hpp"
+// The firmware's C API (tinydsm.h): the runtime's ABI number, the generated config's agent on
+// the caller's image, and the replay dsm_io that runs a whole recorded step in one call. (The
+// snapshot store's functions are in csrc/src/persist.cpp, beside the store they drive.)
+#include "tinydsm.h"
 
-#include "tinydsm/agent.hpp"
-#include "tinydsm/result.hpp"
+#include "abi.hpp"
+#include "agent.hpp"
+#include "result.hpp"
 
 using tinydsm::AgentConfig;
 using tinydsm::Image;
@@ -90,6 +92,8 @@ static_assert(sizeof(dsm_pose) == sizeof(Pose), "dsm_pose");
 static_assert(sizeof(dsm_motor) == sizeof(MotorCommand), "dsm_motor");
 
 extern "C" {
+
+uint32_t dsm_runtime_abi(void) { return TDSM_RUNTIME_ABI; }
 
 uint32_t dsm_image_bytes(void) { return config().image_bytes; }
 

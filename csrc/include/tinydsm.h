@@ -1,159 +1,107 @@
-/* The C API of the tinydsm runtime: the one extern "C" surface, and the cffi cdef.
+/* tinydsm.h: the C API of the tinydsm runtime on the robot, the agent and its snapshot store.
  *
- * This file has no preprocessor lines, so cffi reads it verbatim; dsm_api.hpp wraps it
- * with the include guard, <stdint.h> and the extern "C" block. Every function is total:
- * bad arguments give a return code, never a crash or undefined behaviour.
- *
- * Return codes are one byte, from four disjoint spaces (csrc/tinydsm/result.hpp):
- * 0 success; 1..15 tinydsm::AllocError (the values of tinydsm.memory.AllocError);
- * 16..31 tinydsm::SpecError (settings or placement refused); 32..63 tinydsm::Invariant
- * (the values of tinydsm.memory.Invariant); 64..95 tinydsm::StepError (the agent section).
+ * The firmware includes this header and links csrc/src and csrc/api; the equality tests' units
+ * (the PRNG, the allocators, fixed point, the learners ...) are in tinydsm_test.h, built for the
+ * host and the bare test image only. The header is plain C11 and C++17; the preprocessor lines
+ * are the guard, the includes and the extern "C" braces only, so Python hands cffi and pycparser
+ * the rest as it is (tinydsm/c_api.py, declarations).
  *
  * State lives in a caller-owned image (uint8_t *image of image_bytes bytes) at the offsets
- * the memory model gives; an allocator's spec (a row of the region plan) says where. The
- * runtime keeps nothing between calls. The agent and the learners read the image's words as
- * words, so their image must be 4-byte aligned (as `alignas(8)` or malloc gives); a
- * misaligned one is refused (ARGUMENT, or PLACEMENT for a learner's record).
+ * the memory model gives. The runtime keeps nothing between calls. The agent reads the
+ * image's words as words, so the image must be 4-byte aligned (as `alignas(8)` or malloc
+ * gives); a misaligned one is refused with DSM_E_ARGUMENT.
+ *
+ * The contract, one convention for both headers:
+ *  - A function that returns a code (uint8_t) returns DSM_OK or one DSM_E_* below, never
+ *    crashes: a null pointer it needs is DSM_E_ARGUMENT, and on an error it writes nothing
+ *    through its output pointers unless its comment says otherwise.
+ *  - A function that returns a value (a number, a count, a draw) has no code to report with:
+ *    its pointers must be non-null and point at the elements its comment names. Its scalar
+ *    arguments are total (every value is defined, as its comment says).
  */
+#ifndef TINYDSM_H
+#define TINYDSM_H
 
-/* -- the runtime ---------------------------------------------------------------------- */
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* -- the codes: one space, each value one condition --------------------------------------- */
+
+/* Every code a function of tinydsm.h or tinydsm_test.h returns. The values are the
+ * runtime's enums (csrc/src/result.hpp, persist.hpp; checked by csrc/api/codes.cpp) and the
+ * model's (tinydsm.memory.AllocError and Invariant; checked by tests/csrc/test_codes.py).
+ * Ranges: 1..15 an allocator's refusal, 16..31 settings, placement or an argument outside the
+ * model's domain, 32..63 a broken invariant, 64..95 the agent, 96..127 the snapshot store.
+ * A code is an enum constant (an int in C); the functions return it as uint8_t. */
+enum dsm_code {
+    DSM_OK = 0,
+    /* an allocator refused alloc or free (tinydsm.memory.AllocError); nothing changed */
+    DSM_E_ZERO_SIZE = 1,        /* a request of zero bytes */
+    DSM_E_TOO_LARGE = 2,        /* the request exceeds the whole heap */
+    DSM_E_OUT_OF_MEMORY = 3,    /* no free block is large enough */
+    DSM_E_DOUBLE_FREE = 4,      /* the offset is not live: it was freed already */
+    DSM_E_FOREIGN_OFFSET = 5,   /* the offset is not the start of a block of this allocator */
+    DSM_E_MISALIGNED = 6,       /* the offset is not a multiple of the block alignment */
+    DSM_E_NOT_SUPPORTED = 7,    /* arenas do not free single blocks (they only reset) */
+    DSM_E_HEAP_CORRUPT = 8,     /* an index the allocator read is out of range (C++ only) */
+    /* settings, placement or arguments refused (the model raises BudgetError or ValueError) */
+    DSM_E_ALIGNMENT = 16,       /* memory.alignment: not a power of two */
+    DSM_E_MIN_BLOCK = 17,       /* memory.buddy_min_block: not a power of two, or too small */
+    DSM_E_HEAP_BYTES = 18,      /* memory.buddy_heap_bytes: not a power of two, or out of range */
+    DSM_E_PLACEMENT = 19,       /* a header, heap or record outside the image, misaligned, overlapping */
+    DSM_E_SHAPE = 20,           /* a learner record's parameter count is none a skill kind has */
+    DSM_E_DOMAIN = 21,          /* an argument outside the model's domain (the model raises ValueError) */
+    /* a rule of an allocator's state is broken (tinydsm.memory.Invariant) */
+    DSM_E_INV_HEADER = 32,
+    DSM_E_INV_UNUSED_TREE_BITS = 33,
+    DSM_E_INV_NONE_UNDER_SPLIT = 34,
+    DSM_E_INV_BLOCK_UNDER_BLOCK = 35,
+    DSM_E_INV_LEAF_SPLIT = 36,
+    DSM_E_INV_UNCOALESCED = 37,
+    DSM_E_INV_LIST_INDEX = 39,  /* 38 (TILING) and 44 (LEDGER) are the model's checks only */
+    DSM_E_INV_LIST_NOT_FREE = 40,
+    DSM_E_INV_LIST_CYCLE = 41,
+    DSM_E_INV_LIST_PREV = 42,
+    DSM_E_INV_LIST_COUNT = 43,
+    DSM_E_INV_ARENA_ALIGN = 45,
+    DSM_E_INV_ARENA_ORDER = 46,
+    /* the agent refused an image or a step */
+    DSM_E_IO = 64,               /* a dsm_io callback failed */
+    DSM_E_REPLAY_EXHAUSTED = 65, /* the step read more packets than were recorded (ReplayError) */
+    DSM_E_ACTIONS_FULL = 66,     /* the step executed more actions than the replay buffer holds */
+    DSM_E_IMAGE_SIZE = 67,       /* image_bytes is not this config's image size */
+    DSM_E_IMAGE_MAGIC = 68,      /* the image's magic is not "TDSM" */
+    DSM_E_IMAGE_VERSION = 69,    /* the image's format version is not this runtime's */
+    DSM_E_PLAN_HASH = 70,        /* the image was not written under this config */
+    DSM_E_POOL_EMPTY = 71,       /* the skill pool is empty: nothing to develop (RuntimeError) */
+    DSM_E_IMAGE_CORRUPT = 72,    /* an offset or index read from the image is out of range */
+    DSM_E_ARGUMENT = 73,         /* a null pointer (or a misaligned image) where an object is needed */
+    DSM_E_BOOKKEEPING = 74,      /* the in-use bytes or a learner slot's live bit disagree with the records */
+    /* the snapshot store refused a boot or a save */
+    DSM_E_FLASH = 96,            /* a flash callback failed (the power was lost): the call stopped there */
+    DSM_E_GEOMETRY = 97,         /* the store is misaligned or holds fewer than two erase groups */
+    DSM_E_IMAGE_REFUSED = 98,    /* dsm_check_image refuses the image to save: nothing was written */
+    DSM_E_GENERATION = 100       /* the generation counter is spent (2^32 - 1) */
+};
+
+/* The code's name and meaning, e.g. "DSM_E_ZERO_SIZE: a request of zero bytes"; "unknown
+ * code" for a value no code has. A static string, never null. O(1). */
+const char *dsm_strerror(int code);
+
+/* -- the runtime ----------------------------------------------------------------------- */
 
 /* The ABI number the runtime was built with (TDSM_RUNTIME_ABI). O(1). */
 uint32_t dsm_runtime_abi(void);
 
-/* -- the PRNG (tinydsm/rng.py) ----------------------------------------------------------- */
-
-/* xoshiro128** state: four uint32 words. */
-typedef struct dsm_rng {
-    uint32_t s[4];
-} dsm_rng;
-
-/* One SplitMix64 step on *state; returns the output. O(1). */
-uint64_t dsm_splitmix64(uint64_t *state);
-
-/* Seed *rng as Rng(seed, stream). O(1). Never fails. */
-void dsm_rng_seed(dsm_rng *rng, uint64_t seed, uint32_t stream);
-
-/* *rng from two SplitMix64 outputs, the all-zero state replaced by (1, 0, 0, 0). O(1). */
-void dsm_rng_from_splitmix(dsm_rng *rng, uint64_t a, uint64_t b);
-
-/* The next output. O(1). */
-uint32_t dsm_rng_next_u32(dsm_rng *rng);
-
-/* Write the next `count` outputs to out[0..count). O(count). */
-void dsm_rng_fill_u32(dsm_rng *rng, uint32_t *out, uint32_t count);
-
-/* Uniform in [0, n) for n in [1, 2^32 - 1], by rejection; n = 0 returns 0 and draws
- * nothing. O(1) expected. */
-uint32_t dsm_rng_below(dsm_rng *rng, uint32_t n);
-
-/* Write `count` draws of below(n) to out[0..count). O(count) expected. */
-void dsm_rng_fill_below(dsm_rng *rng, uint32_t n, uint32_t *out, uint32_t count);
-
-/* Uniform Q16.16 in [0, 1). O(1). */
-int32_t dsm_rng_q16_unit(dsm_rng *rng);
-
-/* Uniform Q16.16 in [lo, hi] for lo <= hi, hi - lo <= 2^32 - 2; else lo, drawing nothing. */
-int32_t dsm_rng_q16_range(dsm_rng *rng, int32_t lo, int32_t hi);
-
-/* -- the arena allocator (tinydsm/memory/arena.py) ------------------------------------- */
-
-/* An arena's settings: header at image offset `meta` (16 bytes, 4-aligned); the region's
- * address `base` (alignment-aligned), `size` bytes, blocks rounded to `alignment`. */
-typedef struct dsm_arena_spec {
-    uint32_t meta;
-    uint32_t base;
-    uint32_t size;
-    uint32_t alignment;
-} dsm_arena_spec;
-
-/* Write a fresh header (ArenaAllocator(size, alignment)). O(1). Returns 0 or a SpecError,
- * writing nothing. */
-uint8_t dsm_arena_init(uint8_t *image, uint32_t image_bytes, const dsm_arena_spec *spec);
-
-/* alloc(nbytes): 0 and *offset = the block's offset from base, or an AllocError / SpecError
- * with *offset untouched and the image unchanged. O(1). */
-uint8_t dsm_arena_alloc(uint8_t *image, uint32_t image_bytes, const dsm_arena_spec *spec,
-                        uint32_t nbytes, uint32_t *offset);
-
-/* free(offset): always an error code (FOREIGN_OFFSET, MISALIGNED, NOT_SUPPORTED) or a
- * SpecError; never changes the image. O(1). */
-uint8_t dsm_arena_free(uint8_t *image, uint32_t image_bytes, const dsm_arena_spec *spec,
-                       uint32_t offset);
-
-/* reset(): top = 0. O(1). Returns 0 or a SpecError. */
-uint8_t dsm_arena_reset(uint8_t *image, uint32_t image_bytes, const dsm_arena_spec *spec);
-
-/* check_invariants(): 0, an Invariant or a SpecError. O(1). Reads only. */
-uint8_t dsm_arena_check(uint8_t *image, uint32_t image_bytes, const dsm_arena_spec *spec);
-
-/* -- the buddy allocator (tinydsm/memory/buddy.py) ------------------------------------- */
-
-/* A buddy heap's settings: header at image offset `meta` (4-aligned), heap at image offset
- * `heap` (alignment-aligned, also the header's `heap` field) of `heap_bytes` bytes. */
-typedef struct dsm_buddy_spec {
-    uint32_t meta;
-    uint32_t heap;
-    uint32_t heap_bytes;
-    uint32_t min_block;
-    uint32_t alignment;
-} dsm_buddy_spec;
-
-/* Bytes of the header for these settings (BuddyAllocator.layout_for(...).size), or 0 when
- * they are invalid. O(log heap_bytes). */
-uint32_t dsm_buddy_meta_bytes(uint32_t heap_bytes, uint32_t min_block, uint32_t alignment);
-
-/* Validate the spec against the image only: 0 or a SpecError. O(log heap_bytes). */
-uint8_t dsm_buddy_validate(uint32_t image_bytes, const dsm_buddy_spec *spec);
-
-/* Format the header: one free block of the top order. O(N). 0 or a SpecError. */
-uint8_t dsm_buddy_init(uint8_t *image, uint32_t image_bytes, const dsm_buddy_spec *spec);
-
-/* alloc(nbytes): 0 and *offset = the block's offset from the heap, or an AllocError /
- * SpecError with *offset untouched. O(log N). */
-uint8_t dsm_buddy_alloc(uint8_t *image, uint32_t image_bytes, const dsm_buddy_spec *spec,
-                        uint32_t nbytes, uint32_t *offset);
-
-/* free(offset): 0, an AllocError or a SpecError. O(log N). */
-uint8_t dsm_buddy_free(uint8_t *image, uint32_t image_bytes, const dsm_buddy_spec *spec,
-                       uint32_t offset);
-
-/* check_invariants(): 0, an Invariant or a SpecError. O(N). Reads only. */
-uint8_t dsm_buddy_check(uint8_t *image, uint32_t image_bytes, const dsm_buddy_spec *spec);
-
-/* == the pure units of the decision path ================================================ */
-/* Direct access for the equality tests: each function is the runtime's own, with its
- * contract (csrc/tinydsm/<module>.hpp) and the model's name after dsm_. */
-
-/* -- fixed point (tinydsm/fixed.py) ------------------------------------------------------- */
-
-int32_t dsm_q16_sat(int64_t x);
-int32_t dsm_q16_from_int(int32_t n);
-int32_t dsm_q16_add(int32_t a, int32_t b);
-int32_t dsm_q16_sub(int32_t a, int32_t b);
-int32_t dsm_q16_abs(int32_t a);
-int32_t dsm_q16_mul(int32_t a, int32_t b);
-int32_t dsm_q16_div(int32_t a, int32_t b);
-int32_t dsm_q16_muldiv(int32_t a, int32_t b, int32_t c);
-/* Domain: den != 0, num and den != INT64_MIN; den = 0 gives 0. */
-int64_t dsm_div_round_away(int64_t num, int64_t den);
-/* Domain: |a * b| <= Q48_MUL_PRODUCT_MAX; outside it saturates by the product's sign. */
-int64_t dsm_q48_mul(int64_t a, int64_t b);
-uint64_t dsm_isqrt64(uint64_t n);
-int32_t dsm_q16_sqrt(int32_t a);
-int32_t dsm_q16_log2(int32_t a);
-int32_t dsm_q16_exp2(int32_t x);
-int32_t dsm_q16_exp(int64_t x);
-int32_t dsm_q16_wrap_deg(int32_t a);
-void dsm_q16_rotate_deg(int32_t x, int32_t y, int32_t angle, int32_t *ox, int32_t *oy);
-
-/* The runtime's pinned tables and constants, for comparison with the model's literals:
- * which = 0 EXP2_TABLE_Q30, 1 CORDIC_ATAN_Q24, 2 {LOG2E_Q30, CORDIC_GAIN_Q30}, 3 {Q16_ONE,
- * Q16_HALF, Q16_MAX, Q16_MIN, DEG_180, DEG_360, Q48_MUL_PRODUCT_MAX}. Writes at most `cap`
- * entries to out and returns the table's length (0 for an unknown table). O(length). */
-uint32_t dsm_fixed_table(uint8_t which, int64_t *out, uint32_t cap);
-
-/* -- the sensor and actuator space, the reasoner (tinydsm/sas.py, tinydsm/reasoner.py) ---- */
+/* == the agent (tinydsm/agent.py) ======================================================== */
+/* The whole DSM of the config the runtime was built with (generated dsm_config.cpp): its
+ * image, one step at a time. The agent's codes are 64..95 (DSM_E_IO .. DSM_E_BOOKKEEPING);
+ * a check may also return an allocator's invariant (DSM_E_INV_*). After a failed step the
+ * image holds the step's writes so far, as the model's would after it raised. */
 
 /* A pose packet as the wire carries it (Q16.16 mm, mm, degrees; sequence number). */
 typedef struct dsm_pose {
@@ -162,169 +110,6 @@ typedef struct dsm_pose {
     int32_t psi;
     uint32_t seq;
 } dsm_pose;
-
-/* One execution's motion in the start frame (Q16.16 mm, mm, degrees). */
-typedef struct dsm_motion {
-    int32_t dx;
-    int32_t dy;
-    int32_t dpsi;
-} dsm_motion;
-
-/* One motor's command: Q16.16 force, activation in ms. */
-typedef struct dsm_motor_command {
-    int32_t force;
-    uint32_t tau_ms;
-} dsm_motor_command;
-
-/* 1 when the reasoner may use *p, else 0. O(1). */
-uint8_t dsm_pose_in_domain(const dsm_pose *p);
-
-/* The motion from *start to *end into *out: 0, or 1 (and *out untouched) when a packet is
- * outside the pose domain (the model raises there). O(1). */
-uint8_t dsm_observe(const dsm_pose *start, const dsm_pose *end, dsm_motion *out);
-
-/* -- fitness (tinydsm/fitness.py) --------------------------------------------------------- */
-
-/* e = |o - t| / r in Q16.16, clamped to 16.0; r < 0 (outside the domain) gives 16.0. */
-int32_t dsm_fitness_error(int32_t t, int32_t r, int32_t o);
-/* e_i for i < n into out[0..n). O(n). */
-void dsm_error_vector(const int32_t *t, const int32_t *r, const int32_t *o, uint32_t n, int32_t *out);
-/* f in [0, Q16_ONE] for 1 <= n <= 16 observations; n = 0 gives 0. O(n). */
-int32_t dsm_fitness(const int32_t *t, const int32_t *r, const int32_t *o, uint32_t n);
-
-/* -- motivation (tinydsm/motivation.py) --------------------------------------------------- */
-
-/* tinydsm.config.ImParams; progress_post is the index in PROGRESS_POST. */
-typedef struct dsm_im_params {
-    int32_t N_init;
-    int32_t N_limit;
-    int32_t beta;
-    int32_t gamma;
-    int32_t p_scale;
-    int32_t p_offset;
-    int32_t p_post;
-    int32_t f_threshold;
-    uint8_t progress_post;
-    int32_t progress_min;
-} dsm_im_params;
-
-int32_t dsm_novelty_next(int32_t n, uint8_t executed, const dsm_im_params *im);
-int32_t dsm_progress(int32_t f, int32_t f_threshold, const dsm_im_params *im);
-int32_t dsm_difficulty(const int32_t *pred_fitness, uint32_t n);
-int64_t dsm_motivation(int32_t n, int32_t p, int32_t d);
-/* The selected skill index of candidates[0..count) by m[0..count), drawing from *rng only on
- * a tie; count = 0 returns 0xFFFF. O(count). */
-uint32_t dsm_select(const uint16_t *candidates, const int64_t *m, uint32_t count, dsm_rng *rng);
-
-/* -- skills (tinydsm/skills.py) ----------------------------------------------------------- */
-
-/* The integer fields of tinydsm.config.SkillSpec: kind is the index in SKILL_KINDS, learner
- * 0 none, 1 sa, 2 q, 3 random; base is the base skill's index or 0xFFFF. */
-typedef struct dsm_skill_spec {
-    uint8_t kind;
-    int32_t f_threshold;
-    uint8_t learner;
-    uint32_t tau_ms;
-    int32_t min_distance;
-    int32_t psi_range;
-    int32_t min_angle;
-    int32_t xy_range;
-    int32_t distance;
-    int32_t angle;
-    uint32_t tau_min_ms;
-    uint32_t tau_max_ms;
-    uint8_t repeat;
-    int32_t range_mm;
-    uint8_t monitor_steps;
-    uint16_t base;
-} dsm_skill_spec;
-
-/* An inclusive range of one learned parameter. */
-typedef struct dsm_range {
-    int32_t lo;
-    int32_t hi;
-} dsm_range;
-
-/* Each learned parameter's range into out[0..k) (room for 2); returns k. O(1). */
-uint32_t dsm_param_ranges(const dsm_skill_spec *spec, dsm_range *out);
-/* A of an atomic or move skill: both motors' commands into out[0..2), returns 1; a
- * sequence returns 0 and writes nothing. O(1). */
-uint32_t dsm_actions(const dsm_skill_spec *spec, const int32_t *params, const int32_t *base_params,
-                     dsm_motor_command *out);
-/* (t, r, o) of a motion into t, r, o (room for 3 each); returns their length. O(1). */
-uint32_t dsm_fitness_vectors(const dsm_skill_spec *spec, const dsm_motion *m, int32_t *t, int32_t *r,
-                             int32_t *o);
-
-/* -- the learners (tinydsm/learners/) ----------------------------------------------------- */
-
-/* tinydsm.config.SaParams and QParams. */
-typedef struct dsm_sa_params {
-    int32_t T_start;
-    int32_t T_end;
-    int32_t T_step;
-    int32_t energy_scale;
-    int32_t step_gain;
-    int32_t step_min;
-} dsm_sa_params;
-
-typedef struct dsm_q_params {
-    int32_t alpha;
-    int32_t eps_start;
-    int32_t eps_end;
-    int32_t eps_decay;
-    int32_t step_gain;
-    int32_t step_min;
-} dsm_q_params;
-
-/* The learner's record (SaState{k}, QState{k}, RandomState{k}) lies at image offset `offset`
- * and holds k parameters. Every call returns 0, or: 19 (SpecError PLACEMENT) when the record
- * (the image's address plus offset) is not 4-aligned or not inside the image, 20 (SpecError SHAPE) when no record has k
- * parameters, 8 (AllocError CORRUPT) when a Q record's action is neither a move nor
- * REEVALUATE; on an error nothing is written and nothing drawn. propose reads cur[0..k) and
- * ranges[0..k) and writes cand[0..k); update writes *accepted (0 or 1). */
-
-/* Bytes of the learner's record for k parameters (learner 1 sa, 2 q, 3 random), or 0. O(1). */
-uint32_t dsm_learner_record_bytes(uint8_t learner, uint32_t k);
-/* 3^k - 1. */
-uint32_t dsm_q_n_actions(uint32_t k);
-/* half_width of proposal.py. O(1). */
-int32_t dsm_half_width(int32_t lo, int32_t hi, int32_t f_cur, int32_t gain, int32_t step_min);
-
-uint8_t dsm_sa_init(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_sa_params *params);
-uint8_t dsm_sa_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t *cur,
-                       int32_t f_cur, const dsm_range *ranges, dsm_rng *rng, const dsm_sa_params *params,
-                       int32_t *cand);
-uint8_t dsm_sa_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
-                      int32_t f_cur, dsm_rng *rng, const dsm_sa_params *params, uint8_t *accepted);
-
-uint8_t dsm_q_init(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_q_params *params);
-uint8_t dsm_q_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t *cur,
-                      int32_t f_cur, const dsm_range *ranges, dsm_rng *rng, const dsm_q_params *params,
-                      int32_t *cand);
-uint8_t dsm_q_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
-                     int32_t f_cur, dsm_rng *rng, const dsm_q_params *params, uint8_t *accepted);
-
-uint8_t dsm_random_init(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k);
-uint8_t dsm_random_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t *cur,
-                           int32_t f_cur, const dsm_range *ranges, dsm_rng *rng, int32_t *cand);
-uint8_t dsm_random_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
-                          int32_t f_cur, dsm_rng *rng, uint8_t *accepted);
-
-/* == end of the pure units ============================================================== */
-
-/* == the agent (tinydsm/agent.py) ======================================================== */
-/* The whole DSM of the config the runtime was built with (generated dsm_config.cpp): its
- * image, one step at a time. Agent codes (csrc/tinydsm/result.hpp, StepError) are 64..95:
- * 64 IO (a callback failed), 65 REPLAY_EXHAUSTED (the step read more packets than recorded),
- * 66 ACTIONS_FULL (it executed more actions than the replay buffer holds), 67 IMAGE_SIZE,
- * 68 IMAGE_MAGIC, 69 IMAGE_VERSION, 70 PLAN_HASH (the image was not written under this
- * config), 71 POOL_EMPTY (nothing to develop; the model raises RuntimeError), 72 CORRUPT (an
- * offset or index in the image is out of range), 73 ARGUMENT (a null pointer), 74 BOOKKEEPING
- * (MemoryStats.in_use or a learner slot's live bit disagrees with the records held). A check
- * may also return an allocator's Invariant (32..63). After a failed step the image holds the
- * step's writes so far, as the model's would after it raised. */
-
-/* dsm_pose is the units' pose packet (above). */
 
 typedef struct dsm_motor {
     int32_t force;
@@ -395,10 +180,8 @@ uint8_t dsm_replay_step(uint8_t *image, uint32_t image_bytes, const dsm_pose *po
  * 4 KiB sectors of flash from `offset`, in slots of the snapshot rounded up to 256-byte
  * pages (docs/persistence.md). The flash is read through `xip` (its offset 0) and written
  * only through the callbacks, each returning 0 on success; any other value (a power cut, in
- * the simulations) stops the call at once with FLASH. Codes: 96 FLASH, 97 GEOMETRY (the
- * store is misaligned or holds fewer than two erase groups), 98 IMAGE_REFUSED
- * (dsm_check_image refuses the image: nothing is written), 99 ARGUMENT (a null pointer),
- * 100 GENERATION (the counter is spent). */
+ * the simulations) stops the call at once with DSM_E_FLASH. The store's codes are 96..127
+ * (DSM_E_FLASH .. DSM_E_GENERATION), and DSM_E_ARGUMENT for a null pointer. */
 
 typedef struct dsm_flash {
     void *ctx;
@@ -436,3 +219,9 @@ uint8_t dsm_persist_boot(const dsm_flash *flash, uint8_t *image, uint32_t image_
  * one that is not blank; erasing a slot that opens its erase group), the header's page last;
  * then st->newest and st->generation name it. O(store). 0 or a code above. */
 uint8_t dsm_persist_save(const dsm_flash *flash, const uint8_t *image, uint32_t image_bytes, dsm_persist *st);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TINYDSM_H */

@@ -1,16 +1,15 @@
-#include "tinydsm/agent.hpp"
+#include "agent.hpp"
 
-#include "tinydsm/bitset.hpp"
-#include "tinydsm/fitness.hpp"
-#include "tinydsm/fixed.hpp"
-#include "tinydsm/image_check.hpp"
-#include "tinydsm/learners/annealing.hpp"
-#include "tinydsm/learners/qlearning.hpp"
-#include "tinydsm/learners/random.hpp"
-#include "tinydsm/motivation.hpp"
-#include "tinydsm/pose_median.hpp"
-#include "tinydsm/reasoner.hpp"
-#include "tinydsm/rng.hpp"
+#include "bitset.hpp"
+#include "fitness.hpp"
+#include "fixed.hpp"
+#include "image_check.hpp"
+#include "learners/annealing.hpp"
+#include "learners/qlearning.hpp"
+#include "learners/random.hpp"
+#include "motivation.hpp"
+#include "reasoner.hpp"
+#include "rng.hpp"
 
 namespace tinydsm {
 
@@ -967,7 +966,7 @@ uint8_t agent_check(const AgentConfig& cfg, Image image) {
 StepError agent_step(const AgentConfig& cfg, Image image, const WorldIO& io, StepInfo& info) {
     Agent a(cfg, image);
     // The step's counters and results start afresh; events past n_events are not part of
-    // the result (dsm_api.h), so the 256-byte array is not cleared on every step.
+    // the result (tinydsm.h), so the 256-byte array is not cleared on every step.
     info.step = 0;
     info.selected = -1;
     info.f_new = 0;

@@ -12,16 +12,15 @@
 
 #include <stdint.h>
 
-#include "dsm_api.hpp"
+#include "tinydsm.h"
 
-#include "tinydsm/image.hpp"
-#include "tinydsm/kg.hpp"
-#include "tinydsm/params.hpp"
-#include "tinydsm/pose_median.hpp"
-#include "tinydsm/regions.hpp"
-#include "tinydsm/result.hpp"
-#include "tinydsm/sas.hpp"
-#include "tinydsm/skills.hpp"
+#include "image.hpp"
+#include "kg.hpp"
+#include "params.hpp"
+#include "memory/regions.hpp"
+#include "result.hpp"
+#include "sas.hpp"
+#include "skills.hpp"
 
 namespace tinydsm {
 

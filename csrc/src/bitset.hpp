@@ -9,7 +9,7 @@
 
 #include <stdint.h>
 
-#include "tinydsm/image.hpp"
+#include "image.hpp"
 
 namespace tinydsm::bitset {
 

@@ -1,4 +1,4 @@
-#include "tinydsm/fitness.hpp"
+#include "fitness.hpp"
 
 namespace tinydsm {
 

@@ -9,7 +9,7 @@
 
 #include <stdint.h>
 
-#include "tinydsm/fixed.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm {
 

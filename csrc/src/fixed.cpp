@@ -1,4 +1,4 @@
-#include "tinydsm/fixed.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm {
 

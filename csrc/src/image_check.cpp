@@ -1,13 +1,13 @@
-#include "tinydsm/image_check.hpp"
+#include "image_check.hpp"
 
 #include <stddef.h>
 
 #include "dsm_layouts.hpp"
-#include "tinydsm/bitset.hpp"
-#include "tinydsm/learners/qlearning.hpp"
-#include "tinydsm/regions.hpp"
-#include "tinydsm/sas.hpp"
-#include "tinydsm/skills.hpp"
+#include "bitset.hpp"
+#include "learners/qlearning.hpp"
+#include "memory/regions.hpp"
+#include "sas.hpp"
+#include "skills.hpp"
 
 namespace tinydsm {
 

@@ -11,8 +11,8 @@
 
 #include <stdint.h>
 
-#include "tinydsm/agent.hpp"
-#include "tinydsm/fixed.hpp"
+#include "agent.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm {
 

@@ -1,7 +1,7 @@
-#include "tinydsm/kg.hpp"
+#include "kg.hpp"
 
-#include "tinydsm/bitset.hpp"
-#include "tinydsm/image.hpp"
+#include "bitset.hpp"
+#include "image.hpp"
 
 namespace tinydsm::kg {
 

@@ -11,7 +11,7 @@
 
 #include <stdint.h>
 
-#include "tinydsm/result.hpp"
+#include "result.hpp"
 
 namespace tinydsm::kg {
 

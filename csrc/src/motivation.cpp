@@ -1,6 +1,6 @@
-#include "tinydsm/motivation.hpp"
+#include "motivation.hpp"
 
-#include "tinydsm/fixed.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm {
 

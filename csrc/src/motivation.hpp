@@ -5,8 +5,8 @@
 
 #include <stdint.h>
 
-#include "tinydsm/params.hpp"
-#include "tinydsm/rng.hpp"
+#include "params.hpp"
+#include "rng.hpp"
 
 namespace tinydsm {
 

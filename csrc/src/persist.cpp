@@ -1,14 +1,14 @@
 // The snapshot store, as tinydsm/persist.py's Store: the same slots, the same operations in
 // the same order, the same bytes.
-#include "tinydsm/persist.hpp"
+#include "persist.hpp"
 
 #include <stddef.h>
 #include <string.h>
 
 #include "dsm_config.hpp"
 #include "dsm_layouts.hpp"
-#include "tinydsm/image.hpp"
-#include "tinydsm/result.hpp"
+#include "image.hpp"
+#include "result.hpp"
 
 namespace tinydsm::persist {
 

@@ -7,20 +7,21 @@
 
 #include <stdint.h>
 
-#include "dsm_api.hpp"
+#include "tinydsm.h"
 
 namespace tinydsm::persist {
 
 constexpr uint32_t PAGE = 256;     ///< a program's unit: bits go 1 -> 0 only
 constexpr uint32_t SECTOR = 4096;  ///< an erase's unit: every byte to 0xFF
 
-/// The persistence codes of the C API (96..103: their own space, after StepError's).
+/// The persistence codes of the C API (96..127: their own space, after StepError's; ARGUMENT is
+/// StepError's own code, one code for one condition).
 enum class PersistError : uint8_t {
     OK = 0,
     FLASH = 96,          ///< a flash callback failed (the power was lost): the call stopped there
     GEOMETRY = 97,       ///< the store is not whole sectors or holds fewer than two erase groups
     IMAGE_REFUSED = 98,  ///< dsm_check_image refuses the image to save: nothing was written
-    ARGUMENT = 99,       ///< a null pointer where the API needs an object
+    ARGUMENT = 73,       ///< a null pointer where the API needs an object: StepError's code
     GENERATION = 100,    ///< the generation counter is at 2^32 - 1
 };
 

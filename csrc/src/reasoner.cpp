@@ -1,6 +1,6 @@
-#include "tinydsm/reasoner.hpp"
+#include "reasoner.hpp"
 
-#include "tinydsm/fixed.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm {
 

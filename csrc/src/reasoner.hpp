@@ -5,7 +5,7 @@
 
 #include <stdint.h>
 
-#include "tinydsm/sas.hpp"
+#include "sas.hpp"
 
 namespace tinydsm {
 

@@ -4,7 +4,9 @@
 // The codes are the values of the Python enums (AllocError, Invariant); the equality tests
 // compare them as numbers after every operation. The code spaces never overlap, so any
 // one-byte return of the C API names exactly one condition: AllocError 0..15, SpecError
-// 16..31, Invariant 32..63, StepError 64..95.
+// 16..31, Invariant 32..63, StepError 64..95 (and persist.hpp's PersistError 96..127). The C
+// API names each value once more, as DSM_OK / DSM_E_* (csrc/include/tinydsm.h);
+// csrc/api/codes.cpp asserts the two agree.
 #ifndef TINYDSM_RESULT_HPP
 #define TINYDSM_RESULT_HPP
 
@@ -35,6 +37,8 @@ enum class SpecError : uint8_t {
     HEAP_BYTES = 18, ///< memory.buddy_heap_bytes: not a power of two, < min block, > 2^15 blocks
     PLACEMENT = 19,  ///< header or heap outside the image, misaligned, or overlapping
     SHAPE = 20,      ///< a learner record's parameter count k is none a skill kind has
+    DOMAIN = 21,     ///< a unit's argument outside the model's domain (the model raises
+                     ///< ValueError): a pose outside the pose domain, a sequence's actions
 };
 
 /// Which rule of an allocator's state is broken (tinydsm.memory.Invariant).
@@ -56,7 +60,7 @@ enum class Invariant : uint8_t {
     ARENA_ORDER = 46,
 };
 
-/// Why the agent refused an image or a step (csrc/tinydsm/agent.hpp). The model raises in the
+/// Why the agent refused an image or a step (csrc/src/agent.hpp). The model raises in the
 /// same places (ImageError, RuntimeError, ReplayError, IndexError on a corrupt record); the
 /// runtime returns the code, and the image may hold the step's writes up to that point.
 enum class StepError : uint8_t {

@@ -1,6 +1,6 @@
-#include "tinydsm/rng.hpp"
+#include "rng.hpp"
 
-#include "tinydsm/image.hpp"
+#include "image.hpp"
 
 namespace tinydsm {
 

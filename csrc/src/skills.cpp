@@ -1,6 +1,6 @@
-#include "tinydsm/skills.hpp"
+#include "skills.hpp"
 
-#include "tinydsm/fixed.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm {
 

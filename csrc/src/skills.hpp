@@ -9,8 +9,8 @@
 
 #include <stdint.h>
 
-#include "tinydsm/reasoner.hpp"
-#include "tinydsm/sas.hpp"
+#include "reasoner.hpp"
+#include "sas.hpp"
 
 namespace tinydsm {
 

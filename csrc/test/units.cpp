@@ -1,21 +1,22 @@
-// The C API of the pure units (dsm_api.h, "the pure units of the decision path"): thin,
-// total wrappers around fixed, sas/reasoner, fitness, motivation, skills and the learners.
-#include "dsm_api.hpp"
+// The pure units of tinydsm_test.h: thin wrappers around the PRNG, fixed, sas/reasoner,
+// fitness, motivation, skills and the learners, for the equality tests (host and bare test
+// image only).
+#include "tinydsm_test.h"
 
-#include "tinydsm/fitness.hpp"
-#include "tinydsm/fixed.hpp"
-#include "tinydsm/image.hpp"
-#include "tinydsm/learners/annealing.hpp"
-#include "tinydsm/learners/proposal.hpp"
-#include "tinydsm/learners/qlearning.hpp"
-#include "tinydsm/learners/random.hpp"
-#include "tinydsm/motivation.hpp"
-#include "tinydsm/params.hpp"
-#include "tinydsm/reasoner.hpp"
-#include "tinydsm/result.hpp"
-#include "tinydsm/rng.hpp"
-#include "tinydsm/sas.hpp"
-#include "tinydsm/skills.hpp"
+#include "fitness.hpp"
+#include "fixed.hpp"
+#include "image.hpp"
+#include "learners/annealing.hpp"
+#include "learners/proposal.hpp"
+#include "learners/qlearning.hpp"
+#include "learners/random.hpp"
+#include "motivation.hpp"
+#include "params.hpp"
+#include "reasoner.hpp"
+#include "result.hpp"
+#include "rng.hpp"
+#include "sas.hpp"
+#include "skills.hpp"
 
 namespace td = tinydsm;
 
@@ -74,8 +75,17 @@ uint8_t code(E e) {
     return static_cast<uint8_t>(e);
 }
 
+// A pointer the call needs is null: DSM_E_ARGUMENT (tinydsm.h, the contract).
+template <typename... P>
+bool null(P... p) {
+    return ((p == nullptr) || ...);
+}
+
 // 0 when a record of `bytes` bytes (0: no record for this k) fits at `offset`, else the code.
 uint8_t check_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t bytes) {
+    if (image == nullptr) {
+        return DSM_E_ARGUMENT;
+    }
     if (bytes == 0) {
         return code(td::SpecError::SHAPE);
     }
@@ -103,6 +113,58 @@ uint8_t on_record(const uint8_t* image, uint32_t image_bytes, uint32_t offset, u
 }  // namespace
 
 extern "C" {
+
+// -- the PRNG -------------------------------------------------------------------------------
+
+uint64_t dsm_splitmix64(uint64_t* state) { return td::splitmix64(*state); }
+
+void dsm_rng_seed(dsm_rng* rng, uint64_t seed, uint32_t stream) { rng_to(td::Rng::seeded(seed, stream), rng); }
+
+void dsm_rng_from_splitmix(dsm_rng* rng, uint64_t a, uint64_t b) { rng_to(td::Rng::from_splitmix(a, b), rng); }
+
+uint32_t dsm_rng_next_u32(dsm_rng* rng) {
+    td::Rng g = rng_from(rng);
+    const uint32_t v = g.next_u32();
+    rng_to(g, rng);
+    return v;
+}
+
+void dsm_rng_fill_u32(dsm_rng* rng, uint32_t* out, uint32_t count) {
+    td::Rng g = rng_from(rng);
+    for (uint32_t i = 0; i < count; ++i) {
+        out[i] = g.next_u32();
+    }
+    rng_to(g, rng);
+}
+
+uint32_t dsm_rng_below(dsm_rng* rng, uint32_t n) {
+    td::Rng g = rng_from(rng);
+    const uint32_t v = g.below(n);
+    rng_to(g, rng);
+    return v;
+}
+
+void dsm_rng_fill_below(dsm_rng* rng, uint32_t n, uint32_t* out, uint32_t count) {
+    td::Rng g = rng_from(rng);
+    for (uint32_t i = 0; i < count; ++i) {
+        out[i] = g.below(n);
+    }
+    rng_to(g, rng);
+}
+
+int32_t dsm_rng_q16_unit(dsm_rng* rng) {
+    td::Rng g = rng_from(rng);
+    const int32_t v = g.q16_unit();
+    rng_to(g, rng);
+    return v;
+}
+
+int32_t dsm_rng_q16_range(dsm_rng* rng, int32_t lo, int32_t hi) {
+    td::Rng g = rng_from(rng);
+    const int32_t v = g.q16_range(lo, hi);
+    rng_to(g, rng);
+    return v;
+}
 
 // -- fixed point ----------------------------------------------------------------------------
 
@@ -155,12 +217,15 @@ uint32_t dsm_fixed_table(uint8_t which, int64_t* out, uint32_t cap) {
 
 // -- the pose and the reasoner --------------------------------------------------------------
 
-uint8_t dsm_pose_in_domain(const dsm_pose* p) { return td::pose_in_domain(pose(p)) ? 1 : 0; }
+uint32_t dsm_pose_in_domain(const dsm_pose* p) { return td::pose_in_domain(pose(p)) ? 1u : 0u; }
 
 uint8_t dsm_observe(const dsm_pose* start, const dsm_pose* end, dsm_motion* out) {
+    if (null(start, end, out)) {
+        return DSM_E_ARGUMENT;
+    }
     const td::Pose s = pose(start), e = pose(end);
     if (!td::pose_in_domain(s) || !td::pose_in_domain(e)) {
-        return 1;
+        return code(td::SpecError::DOMAIN);
     }
     const td::Motion m = td::observe(s, e);
     *out = dsm_motion{m.dx, m.dy, m.dpsi};
@@ -211,16 +276,19 @@ uint32_t dsm_param_ranges(const dsm_skill_spec* spec, dsm_range* out) {
     return k;
 }
 
-uint32_t dsm_actions(const dsm_skill_spec* spec, const int32_t* params, const int32_t* base_params,
-                     dsm_motor_command* out) {
+uint8_t dsm_actions(const dsm_skill_spec* spec, const int32_t* params, const int32_t* base_params,
+                    dsm_motor_command* out) {
+    if (null(spec, params, base_params, out)) {
+        return DSM_E_ARGUMENT;
+    }
     td::Action a;
     if (td::actions(skill_spec(spec), params, base_params, &a) == 0) {
-        return 0;
+        return code(td::SpecError::DOMAIN);
     }
     for (uint32_t i = 0; i < 2; ++i) {
         out[i] = dsm_motor_command{a.motor[i].force, a.motor[i].tau_ms};
     }
-    return 1;
+    return DSM_OK;
 }
 
 uint32_t dsm_fitness_vectors(const dsm_skill_spec* spec, const dsm_motion* m, int32_t* t, int32_t* r, int32_t* o) {
@@ -249,6 +317,9 @@ int32_t dsm_half_width(int32_t lo, int32_t hi, int32_t f_cur, int32_t gain, int3
 }
 
 uint8_t dsm_sa_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_sa_params* params) {
+    if (null(params)) {
+        return DSM_E_ARGUMENT;
+    }
     const uint8_t e = check_record(image, image_bytes, offset, td::annealing::record_bytes(k));
     if (e == 0) {
         td::annealing::init(image + offset, k, sa_params(params));
@@ -259,6 +330,9 @@ uint8_t dsm_sa_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint3
 uint8_t dsm_sa_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t* cur,
                        int32_t f_cur, const dsm_range* ranges, dsm_rng* rng, const dsm_sa_params* params,
                        int32_t* cand) {
+    if (null(cur, ranges, rng, params, cand)) {
+        return DSM_E_ARGUMENT;
+    }
     return on_record(image, image_bytes, offset, td::annealing::record_bytes(k), rng, [&](td::Rng& g) {
         td::Range r[td::MAX_PARAMS];
         ranges_of(ranges, k, r);
@@ -268,12 +342,18 @@ uint8_t dsm_sa_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, ui
 
 uint8_t dsm_sa_update(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                       int32_t f_cur, dsm_rng* rng, const dsm_sa_params* params, uint8_t* accepted) {
+    if (null(rng, params, accepted)) {
+        return DSM_E_ARGUMENT;
+    }
     return on_record(image, image_bytes, offset, td::annealing::record_bytes(k), rng, [&](td::Rng& g) {
         *accepted = td::annealing::update(image + offset, k, f_new, f_cur, g, sa_params(params)) ? 1 : 0;
     });
 }
 
 uint8_t dsm_q_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const dsm_q_params* params) {
+    if (null(params)) {
+        return DSM_E_ARGUMENT;
+    }
     const uint8_t e = check_record(image, image_bytes, offset, td::qlearning::record_bytes(k));
     if (e == 0) {
         td::qlearning::init(image + offset, k, q_params(params));
@@ -284,6 +364,9 @@ uint8_t dsm_q_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32
 uint8_t dsm_q_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t* cur,
                       int32_t f_cur, const dsm_range* ranges, dsm_rng* rng, const dsm_q_params* params,
                       int32_t* cand) {
+    if (null(cur, ranges, rng, params, cand)) {
+        return DSM_E_ARGUMENT;
+    }
     return on_record(image, image_bytes, offset, td::qlearning::record_bytes(k), rng, [&](td::Rng& g) {
         td::Range r[td::MAX_PARAMS];
         ranges_of(ranges, k, r);
@@ -293,6 +376,9 @@ uint8_t dsm_q_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uin
 
 uint8_t dsm_q_update(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                      int32_t f_cur, dsm_rng* rng, const dsm_q_params* params, uint8_t* accepted) {
+    if (null(rng, params, accepted)) {
+        return DSM_E_ARGUMENT;
+    }
     const uint8_t e = check_record(image, image_bytes, offset, td::qlearning::record_bytes(k));
     if (e != 0) {
         return e;
@@ -315,6 +401,9 @@ uint8_t dsm_random_init(uint8_t* image, uint32_t image_bytes, uint32_t offset, u
 
 uint8_t dsm_random_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, const int32_t* cur,
                            int32_t f_cur, const dsm_range* ranges, dsm_rng* rng, int32_t* cand) {
+    if (null(cur, ranges, rng, cand)) {
+        return DSM_E_ARGUMENT;
+    }
     return on_record(image, image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
         td::Range r[td::MAX_PARAMS];
         ranges_of(ranges, k, r);
@@ -324,6 +413,9 @@ uint8_t dsm_random_propose(uint8_t* image, uint32_t image_bytes, uint32_t offset
 
 uint8_t dsm_random_update(uint8_t* image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                           int32_t f_cur, dsm_rng* rng, uint8_t* accepted) {
+    if (null(rng, accepted)) {
+        return DSM_E_ARGUMENT;
+    }
     return on_record(image, image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
         *accepted = td::random::update(image + offset, k, f_new, f_cur, g, td::random::RandomParams{}) ? 1 : 0;
     });

@@ -271,7 +271,7 @@ def test_a_linked_subfolder_is_refused_and_its_target_untouched(tmp_path, out, c
     elsewhere = tmp_path / "elsewhere"
     shutil.move(out / "runtime", elsewhere)
     (out / "runtime").symlink_to(elsewhere)
-    (elsewhere / "tinydsm" / "agent.cpp").write_text("// mine\n")
+    (elsewhere / "src" / "agent.cpp").write_text("// mine\n")
     before = tree(elsewhere)
     for argv in ((), ("--force",)):
         assert generate(out, *argv) == 2

@@ -38,7 +38,7 @@ def test_the_linker_script_places_the_rp2040_map():
 def test_the_startup_includes_every_generated_header():
     startup = render_target(load_robot())["startup.cpp"]
     included = re.findall(r'^#include "([^"]+)"', startup, re.M)
-    assert included == ["dsm_api.hpp", *(n for n in GENERATED_FILES if n.endswith((".h", ".hpp")))]
+    assert included == ["tinydsm.h", *(n for n in GENERATED_FILES if n.endswith((".h", ".hpp")))]
 
 
 def test_a_missing_variable_is_an_error():

@@ -61,7 +61,7 @@ def test_a_mutant_runtime_is_caught_at_the_record_and_field_the_model_predicts(t
     robot = load_robot()
     src = tmp_path / "csrc"
     shutil.copytree(CSRC, src)
-    fixed = src / "tinydsm" / "fixed.cpp"
+    fixed = src / "src" / "fixed.cpp"
     text = fixed.read_text()
     assert text.count(ROUNDING) == 1
     fixed.write_text(text.replace(ROUNDING, MUTANT))

@@ -1,6 +1,6 @@
 """What each C API function returns, from the model: tinydsm's own functions, and where the
 model raises outside a function's domain, the value the runtime's header states instead
-(csrc/dsm_api.h). Shared by the host equality tests and the three-way target tests."""
+(csrc/include/tinydsm.h). Shared by the host equality tests and the three-way target tests."""
 
 from __future__ import annotations
 
@@ -15,13 +15,15 @@ from tinydsm.reasoner import Motion, observe as _observe
 from tinydsm.sas import PosePacket, pose_in_domain
 from tinydsm.skills import actions as _actions, n_params
 
+from .codes import CODE
 from .units import NO_SKILL
 
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
-#: SpecError (csrc/tinydsm/result.hpp): a record outside the image, a k without a record.
-PLACEMENT, SHAPE = 19, 20
-#: StepError: the image's size, magic, version and plan hash.
-IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 67, 68, 69, 70
+#: A record outside the image, a k without a record; an argument outside the model's domain.
+PLACEMENT, SHAPE, DOMAIN = CODE["DSM_E_PLACEMENT"], CODE["DSM_E_SHAPE"], CODE["DSM_E_DOMAIN"]
+#: The image's size, magic, version and plan hash.
+IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = (CODE[f"DSM_E_{n}"] for n in ("IMAGE_SIZE", "IMAGE_MAGIC",
+                                                                                  "IMAGE_VERSION", "PLAN_HASH"))
 
 q16_sat = fixed.q16_sat
 rotate_deg = fixed.q16_rotate_deg
@@ -59,7 +61,7 @@ def fixed_table(which: int) -> list[int]:
 
 
 def observe(start: PosePacket, end: PosePacket) -> Motion | None:
-    """The motion, or None (code 1) when a packet is outside the pose domain."""
+    """The motion, or None (DSM_E_DOMAIN) when a packet is outside the pose domain."""
     if not (pose_in_domain(start) and pose_in_domain(end)):
         return None
     return _observe(start, end)
@@ -81,7 +83,7 @@ def select(candidates: list[int], m: list[int], rng) -> int:
 
 
 def actions(spec, params: list[int], base: list[int]):
-    """A's one action of an atomic or move skill; None for a sequence (returns 0)."""
+    """A's one action of an atomic or move skill; None for a sequence (DSM_E_DOMAIN)."""
     if spec.kind == "sequence":
         return None
     (a,) = _actions(spec, params[:n_params(spec)], base)
@@ -100,7 +102,7 @@ def learner_record_bytes(learner: int, k: int) -> int:
 
 
 def learner_placement(module, k: int, params, image_bytes: int, offset: int) -> int:
-    """The runtime's check of a learner record (dsm_api_units.cpp check_record): SHAPE when
+    """The runtime's check of a learner record (csrc/test/units.cpp check_record): SHAPE when
     no record has k parameters, PLACEMENT when it is not 4-aligned inside the image; else 0."""
     if k not in (1, 2):
         return SHAPE

@@ -1,8 +1,13 @@
-"""The Python allocators' outcomes as the C API's one-byte codes, for the equality tests."""
+"""The Python allocators' outcomes as the C API's one-byte codes, for the equality tests; and
+the codes by their names in csrc/include/tinydsm.h (``CODE["DSM_E_DOMAIN"]``)."""
 
 from __future__ import annotations
 
+from tinydsm.c_api import codes
 from tinydsm.memory import InvariantError
+
+#: The header's codes by name (enum dsm_code).
+CODE = codes()
 
 
 def code_of(result) -> int:

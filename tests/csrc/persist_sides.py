@@ -16,7 +16,7 @@ from tinydsm.persist import BOOT_RESTORED, Boot, Flash, PowerLost, StoreGeometry
 
 __all__ = ["NativeStore", "TargetStore", "FLASH_CODE", "ROBOT", "images", "accepts"]
 
-#: dsm_persist_save's code for a failed flash callback (csrc/tinydsm/persist.hpp).
+#: dsm_persist_save's code for a failed flash callback (csrc/src/persist.hpp).
 FLASH_CODE = 96
 #: The robot the store tests run: the built-in millirobot.
 ROBOT = load_robot()

@@ -26,7 +26,7 @@ from tests.csrc.conftest import NATIVE_SO
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.get(NATIVE_SO),
                                 reason="g++ is not installed (scripts/toolchain installs it)")
 
-#: Agent codes of dsm_api.h (csrc/tinydsm/result.hpp, StepError).
+#: Agent codes of tinydsm.h (DSM_E_*; csrc/src/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
 BOOKKEEPING, ARGUMENT = 74, 73
 MAX_ACTIONS = 128

@@ -1,4 +1,4 @@
-"""The C++ arena (csrc/tinydsm/arena.cpp) against tinydsm/memory/arena.py: the same
+"""The C++ arena (csrc/src/memory/arena.cpp) against tinydsm/memory/arena.py: the same
 operations give the same offsets and codes and leave the same image, and the C++ checker
 names the same broken rule as the Python one."""
 

@@ -1,4 +1,4 @@
-"""The C++ buddy heap (csrc/tinydsm/buddy.cpp) against tinydsm/memory/buddy.py: the same
+"""The C++ buddy heap (csrc/src/memory/buddy.cpp) against tinydsm/memory/buddy.py: the same
 operations give the same offsets and codes and leave the same image (header, tree and the
 free-list links inside the heap), and the C++ checker names the same broken rule as the
 Python one on the same corrupted image, deep corruption included."""

@@ -1,5 +1,6 @@
-"""tinydsm.c_api reads every prototype of csrc/dsm_api.h with its ABI types; a struct passed
-by value is refused, since nothing marshals it."""
+"""tinydsm.c_api reads every prototype of csrc/include/tinydsm.h and tinydsm_test.h with its ABI
+types; a struct passed by value is refused, since nothing marshals it; the headers' preprocessor
+lines and C++ blocks are left out of what cffi and pycparser read."""
 
 from __future__ import annotations
 
@@ -7,12 +8,13 @@ import re
 
 import pytest
 
-from tinydsm.c_api import HEADER, function, functions
+from tinydsm.c_api import HEADER, HEADERS, declarations, function, functions, unit_hooks
 
 
 def test_every_declared_function_is_parsed_in_order():
-    declared = re.findall(r"^\w[\w\s]*?\b(dsm_\w+)\(", HEADER.read_text(), re.M)
+    declared = [n for h in HEADERS for n in re.findall(r"^\w[\w\s*]*?\b(dsm_\w+)\(", h.read_text(), re.M)]
     assert [f.name for f in functions()] == declared
+    assert set(unit_hooks()) == {n for n in declared if n not in HEADER.read_text()}
 
 
 def test_the_types_are_the_abis():
@@ -32,3 +34,14 @@ def test_a_struct_by_value_is_refused(tmp_path):
     header.write_text("/* x */\ntypedef struct s { uint32_t a; } s;\nuint32_t f(s v);\n")
     with pytest.raises(ValueError, match="by value"):
         functions(header)
+
+
+def test_the_declarations_leave_out_the_preprocessor_and_the_cplusplus_block(tmp_path):
+    header = tmp_path / "h.h"
+    header.write_text('#ifndef H\n#define H\n#include <stdint.h>\n#ifdef __cplusplus\nextern "C" {\n#endif\n'
+                      "uint32_t f(void);\n#ifdef __cplusplus\n}\n#endif\n#endif\n")
+    assert declarations(header) == "uint32_t f(void);\n"
+    assert [f.name for f in functions(header)] == ["f"]
+    header.write_text("#ifdef __cplusplus\nextern \"C\" {\n")
+    with pytest.raises(ValueError, match="no #endif"):
+        declarations(header)

@@ -18,10 +18,11 @@ from codegen.layouts import structs_of
 from codegen.render import layouts_context, render, write_all
 from tinydsm.config import load_robot
 from tinydsm.layout import INT64, UINT8, UINT16, UINT32, Layout
-from tinydsm.native_build import CSRC, STRICT_FLAGS, TARGET_FLAGS
+from tinydsm.native_build import CSRC, INCLUDE_DIRS, STRICT_FLAGS, TARGET_FLAGS
 
 COMPILERS = {"host": ("g++", STRICT_FLAGS), "arm": ("arm-none-eabi-g++", TARGET_FLAGS)}
 SOURCES = sorted(CSRC.rglob("*.cpp"))
+RUNTIME_INCLUDE = [CSRC / d for d in INCLUDE_DIRS]
 
 
 def compiler(which: str) -> list[str]:
@@ -45,7 +46,7 @@ def robot(policy: str):
 @pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.relative_to(CSRC).as_posix())
 def test_every_runtime_source_compiles_without_a_warning(tmp_path, which, source):
     write_all(load_robot(), tmp_path)  # the learners read their records' offsets from dsm_layouts.hpp
-    result = compile_cpp(which, source, [CSRC, tmp_path], tmp_path / "x.o")
+    result = compile_cpp(which, source, [*RUNTIME_INCLUDE, tmp_path], tmp_path / "x.o")
     assert result.returncode == 0, result.stderr
 
 
@@ -54,8 +55,8 @@ def test_every_runtime_source_compiles_without_a_warning(tmp_path, which, source
 def test_the_generated_layouts_compile_and_their_asserts_hold(tmp_path, which, policy):
     write_all(robot(policy), tmp_path)
     tu = tmp_path / "tu.cpp"
-    tu.write_text('#include "dsm_layouts.hpp"\n#include "dsm_api.hpp"\n')
-    result = compile_cpp(which, tu, [CSRC, tmp_path], tmp_path / "tu.o")
+    tu.write_text('#include "dsm_layouts.hpp"\n#include "tinydsm_test.h"\n')
+    result = compile_cpp(which, tu, [*RUNTIME_INCLUDE, tmp_path], tmp_path / "tu.o")
     assert result.returncode == 0, result.stderr
 
 
@@ -63,7 +64,7 @@ def test_the_generated_layouts_compile_and_their_asserts_hold(tmp_path, which, p
 @pytest.mark.parametrize("policy", ["paper", "compact"])
 def test_the_generated_config_compiles_without_a_warning(tmp_path, which, policy):
     write_all(robot(policy), tmp_path)
-    result = compile_cpp(which, tmp_path / "dsm_config.cpp", [CSRC, tmp_path], tmp_path / "config.o")
+    result = compile_cpp(which, tmp_path / "dsm_config.cpp", [*RUNTIME_INCLUDE, tmp_path], tmp_path / "config.o")
     assert result.returncode == 0, result.stderr
 
 
@@ -76,7 +77,7 @@ def test_a_plan_that_does_not_fit_its_image_fails_the_build(tmp_path, policy):
     stats = re.search(r"c\.regions\.stats = (\d+)u;", text)
     assert stats, "the rendered config sets MemoryStats' offset"
     config.write_text(text.replace(stats.group(0), f"c.regions.stats = {int(stats.group(1)) + 1_000_000}u;"))
-    result = compile_cpp("host", config, [CSRC, tmp_path], tmp_path / "config.o")
+    result = compile_cpp("host", config, [*RUNTIME_INCLUDE, tmp_path], tmp_path / "config.o")
     assert result.returncode != 0
     assert "the region plan does not fit the image" in result.stderr
 
@@ -85,7 +86,7 @@ def _compile_context(tmp_path: Path, context: dict) -> subprocess.CompletedProce
     (tmp_path / "dsm_layouts.hpp").write_text(render("dsm_layouts.hpp", context))
     tu = tmp_path / "tu.cpp"
     tu.write_text('#include "dsm_layouts.hpp"\n')
-    return compile_cpp("arm", tu, [CSRC, tmp_path], tmp_path / "tu.o")
+    return compile_cpp("arm", tu, [*RUNTIME_INCLUDE, tmp_path], tmp_path / "tu.o")
 
 
 def test_nested_structs_and_arrays_match_the_target_compiler(tmp_path):
@@ -131,8 +132,49 @@ def test_the_runtime_uses_no_float_exception_rtti_or_heap(path):
     code = code_only(path.read_text())
     assert not FORBIDDEN.findall(code)
     for enum in re.finditer(r"\benum\b[^;{]*", code):
+        if path.suffix == ".h":
+            # C has no fixed underlying type: a C header's enum names constants only, and no
+            # struct field, parameter or return has its type (the codes cross as uint8_t)
+            name = re.fullmatch(r"enum\s+(\w+)\s*", enum.group(0))
+            assert name and len(re.findall(rf"\benum\s+{name[1]}\b", code)) == 1, enum.group(0)
+            continue
         assert re.fullmatch(r"enum\s+(class\s+)?\w+\s*:\s*u?int\d+_t\s*", enum.group(0)), enum.group(0)
 
 
-def test_the_api_header_has_no_preprocessor_lines():
-    assert not [ln for ln in (CSRC / "dsm_api.h").read_text().splitlines() if ln.lstrip().startswith("#")]
+# --- the C API's headers are C headers ------------------------------------------------------
+
+C_COMPILERS = {"host": "gcc", "arm": "arm-none-eabi-gcc"}
+C_FLAGS = ("-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic")
+HEADERS = ("tinydsm.h", "tinydsm_test.h")
+
+
+@pytest.mark.parametrize("which", C_COMPILERS)
+@pytest.mark.parametrize("header", HEADERS)
+def test_a_c_file_includes_the_api_header_without_a_warning(tmp_path, which, header):
+    """A C11 translation unit (not C++) includes the header twice (the guard) and uses its
+    names: the types, a code and a prototype."""
+    cc = C_COMPILERS[which]
+    if shutil.which(cc) is None:
+        pytest.skip(f"{cc} is not installed (scripts/toolchain installs it)")
+    tu = tmp_path / "user.c"
+    tu.write_text(f'#include "{header}"\n#include "{header}"\n\n'
+                  "int user(uint8_t *image, const dsm_io *io, dsm_step_info *info);\n"
+                  "int user(uint8_t *image, const dsm_io *io, dsm_step_info *info) {\n"
+                  "    uint8_t e = dsm_step(image, dsm_image_bytes(), io, info);\n"
+                  "    return e == DSM_OK ? 0 : (int)dsm_strerror(e)[0];\n"
+                  "}\n")
+    result = subprocess.run([cc, *C_FLAGS, f"-I{CSRC / 'include'}", "-c", str(tu), "-o", str(tmp_path / "user.o")],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+
+
+def test_the_api_header_is_guarded_and_c_linkage_under_cplusplus():
+    for name in HEADERS:
+        lines = [ln.strip() for ln in (CSRC / "include" / name).read_text().splitlines()]
+        directives = [ln for ln in lines if ln.startswith("#")]
+        guard = name.upper().replace(".", "_")
+        assert directives[:2] == [f"#ifndef {guard}", f"#define {guard}"], name
+        assert directives[-1] == f"#endif /* {guard} */", name
+        assert "#include <stdint.h>" in directives and '#ifdef __cplusplus' in directives, name
+        assert lines.count('extern "C" {') == 1, name

@@ -11,7 +11,7 @@ import pytest
 
 from tinydsm.native_build import CSRC
 
-HEADERS = sorted((CSRC / "tinydsm").rglob("*.hpp"))
+HEADERS = sorted((CSRC / "src").rglob("*.hpp"))
 #: A free function's declaration or inline definition at column 0.
 DECL = re.compile(r"^(?:inline\s+|constexpr\s+)?(?:const\s+)?[A-Za-z_][\w:]*(?:<[^>]*>)?[\s*&]+\**([a-z_]\w*)\(")
 
@@ -40,5 +40,5 @@ def test_every_public_function_has_a_contract_comment(path: Path):
 def test_the_check_finds_an_undocumented_function():
     text = "/// documented\nint32_t a(int32_t x);\n\nint32_t b(int32_t x);\ninline bool c() { return true; }\n"
     assert undocumented(text) == ["b", "c"]
-    fixed = (CSRC / "tinydsm" / "fixed.hpp").read_text().splitlines()
+    fixed = (CSRC / "src" / "fixed.hpp").read_text().splitlines()
     assert sum(bool(DECL.match(line)) for line in fixed) >= 17  # every q16_* is seen

@@ -1,4 +1,4 @@
-"""The C++ fitness (csrc/tinydsm/fitness.cpp) is tinydsm/fitness.py bit for bit: each error
+"""The C++ fitness (csrc/src/fitness.cpp) is tinydsm/fitness.py bit for bit: each error
 over all int32 t, o and r >= 0 (the clamp, r = 0, exact halves), and the scalar fitness of
 1 to 16 observations."""
 

@@ -1,4 +1,4 @@
-"""The C++ fixed point (csrc/tinydsm/fixed.cpp) is tinydsm/fixed.py bit for bit, over each
+"""The C++ fixed point (csrc/src/fixed.cpp) is tinydsm/fixed.py bit for bit, over each
 function's whole documented domain (docs/fixed-point.md) and at its edges: the saturations,
 the exact halves of every rounding, the exp wrap edge near -22,713, CORDIC at the int32
 limits and q48_mul at its bound. Outside a narrower domain the runtime returns the value

@@ -1,4 +1,4 @@
-"""The C++ learners (csrc/tinydsm/learners/) are tinydsm/learners/ bit for bit, on their records
+"""The C++ learners (csrc/src/learners/) are tinydsm/learners/ bit for bit, on their records
 in an image: from a drawn state (the record's fields within their valid ranges, the
 parameters within the config's bounds, the current A, f_cur and f_new, the rng state), the
 proposal returns the same candidate, the update the same acceptance, and after each the

@@ -1,4 +1,4 @@
-"""The C++ intrinsic motivation (csrc/tinydsm/motivation.cpp) is tinydsm/motivation.py bit for
+"""The C++ intrinsic motivation (csrc/src/motivation.cpp) is tinydsm/motivation.py bit for
 bit: novelty, progress (each post-threshold variant, the threshold itself, progress_min),
 difficulty, the Q48.16 product m = n * p * d over the config caps, and selection, ties
 included, with the rng state after it."""

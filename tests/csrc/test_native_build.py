@@ -13,7 +13,7 @@ from tinydsm.native_build import CSRC
 
 
 def test_the_abi_number_is_the_same_in_python_and_in_csrc(native):
-    text = (CSRC / "tinydsm" / "abi.hpp").read_text()
+    text = (CSRC / "src" / "abi.hpp").read_text()
     assert re.findall(r"#define TDSM_RUNTIME_ABI (\d+)", text) == [str(RUNTIME_ABI)]
     assert native.lib.dsm_runtime_abi() == RUNTIME_ABI
 
@@ -33,7 +33,7 @@ def test_the_cache_key_covers_sources_rendered_files_and_flags(monkeypatch):
     assert native_build._key(render_all(paper), sanitize=False) != base  # another rendered header
     assert native_build._key(render_all(r), sanitize=True) != base  # other flags
     real = native_build.Path.read_bytes
-    source = CSRC / "tinydsm" / "rng.cpp"
+    source = CSRC / "src" / "rng.cpp"
     monkeypatch.setattr(native_build.Path, "read_bytes",
                         lambda p: real(p) + b"\n// changed" if p == source else real(p))
     assert native_build._key(render_all(r), sanitize=False) != base  # a changed runtime source

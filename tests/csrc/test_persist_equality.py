@@ -1,4 +1,4 @@
-"""The C++ snapshot store (csrc/tinydsm/persist.cpp) writes the model's bytes in the model's
+"""The C++ snapshot store (csrc/src/persist.cpp) writes the model's bytes in the model's
 operations: the flash is identical after every erase and program, boots agree on every
 outcome, and a cut at every erase point and programmed byte of a write recovers the same
 snapshot on both sides.

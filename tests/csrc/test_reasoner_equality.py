@@ -1,4 +1,4 @@
-"""The C++ pose domain and reasoner (csrc/tinydsm/sas.hpp, reasoner.cpp) are tinydsm/sas.py and
+"""The C++ pose domain and reasoner (csrc/src/sas.hpp, reasoner.cpp) are tinydsm/sas.py and
 tinydsm/reasoner.py bit for bit: pose_in_domain on every packet, and observe on every pair of
 packets in the domain, its corners included; a packet outside is refused on both sides."""
 
@@ -59,4 +59,4 @@ def test_a_packet_outside_the_domain_is_refused_on_both_sides(native, start, end
         return
     with pytest.raises(ValueError):
         observe(start, end)
-    assert code == 1 and (out.dx, out.dy, out.dpsi) == (7, 7, 7)
+    assert code == native.lib.DSM_E_DOMAIN and (out.dx, out.dy, out.dpsi) == (7, 7, 7)

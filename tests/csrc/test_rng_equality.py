@@ -1,4 +1,4 @@
-"""The C++ PRNG (csrc/tinydsm/rng.cpp) draws the stream of tinydsm/rng.py, bit for bit:
+"""The C++ PRNG (csrc/src/rng.cpp) draws the stream of tinydsm/rng.py, bit for bit:
 seeding, outputs, below() over its whole domain, and the Q16.16 draws."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The C++ skill kinds (csrc/tinydsm/skills.cpp) are tinydsm/skills.py bit for bit: the learned
+"""The C++ skill kinds (csrc/src/skills.cpp) are tinydsm/skills.py bit for bit: the learned
 parameters' ranges, the action sequence A of atomic and move skills, and each kind's fitness
 vectors (t, r, o) of a motion the reasoner can return, for specs drawn within the config's
 bounds."""
@@ -74,8 +74,8 @@ def test_actions_and_ranges_of_every_kind(native, spec, f1, f2, tau, b1, b2):
     if spec.kind == "sequence":
         with pytest.raises(ValueError):
             actions(spec, params, [b1, b2])
-        assert got == 0
+        assert got == native.lib.DSM_E_DOMAIN
         return
     (m1, m2), = actions(spec, params, [b1, b2])
-    assert got == 1
+    assert got == native.lib.DSM_OK
     assert [(x.force, x.tau_ms) for x in cmds] == [(m1.force, m1.tau_ms), (m2.force, m2.tau_ms)]

@@ -42,7 +42,7 @@ def test_a_mutant_target_image_is_named_as_the_target_s_divergence(target_build,
 
     src = tmp_path / "csrc"
     shutil.copytree(CSRC, src)
-    fixed = src / "tinydsm" / "fixed.cpp"
+    fixed = src / "src" / "fixed.cpp"
     text = fixed.read_text()
     assert text.count(ROUNDING) == 1
     fixed.write_text(text.replace(ROUNDING, MUTANT))

@@ -128,7 +128,7 @@ UNIT_CASES = [
 def _observe(start, end, out):
     m = cm.observe(packet(start), packet(end))
     if m is None:
-        return 1
+        return cm.DOMAIN
     out[:] = pack("dsm_motion", dx=m.dx, dy=m.dy, dpsi=m.dpsi)
     return 0
 
@@ -255,9 +255,9 @@ def _ranges(s, out):
 def _actions(s, params, base, out):
     a = cm.actions(spec_of(s), ints(params), ints(base))
     if a is None:
-        return 0
+        return cm.DOMAIN
     out[:] = i32s([x for m in a for x in (m.force, m.tau_ms)])
-    return 1
+    return 0
 
 
 def _vectors_of(s, m, t, r, o):

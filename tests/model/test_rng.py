@@ -15,7 +15,7 @@ M64 = (1 << 64) - 1
 seeds = st.integers(0, M64)
 
 
-# --- the stream is frozen: csrc/tinydsm/rng.hpp must reproduce these words bit for bit ------
+# --- the stream is frozen: csrc/src/rng.hpp must reproduce these words bit for bit ------
 
 
 def test_splitmix64_matches_the_published_first_output():

@@ -1,6 +1,6 @@
-#include "tinydsm/learners/proposal.hpp"
+#include "learners/proposal.hpp"
 
-#include "tinydsm/fixed.hpp"
+#include "fixed.hpp"
 
 namespace tinydsm::proposal {
 

@@ -6,7 +6,7 @@
 
 #include <stdint.h>
 
-#include "tinydsm/skills.hpp"
+#include "skills.hpp"
 
 namespace tinydsm::proposal {
 

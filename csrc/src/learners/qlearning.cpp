@@ -1,11 +1,11 @@
-#include "tinydsm/learners/qlearning.hpp"
+#include "learners/qlearning.hpp"
 
 #include <stddef.h>
 
 #include "dsm_layouts.hpp"
-#include "tinydsm/fixed.hpp"
-#include "tinydsm/image.hpp"
-#include "tinydsm/learners/proposal.hpp"
+#include "fixed.hpp"
+#include "image.hpp"
+#include "learners/proposal.hpp"
 
 namespace tinydsm::qlearning {
 

@@ -12,9 +12,9 @@
 
 #include <stdint.h>
 
-#include "tinydsm/params.hpp"
-#include "tinydsm/rng.hpp"
-#include "tinydsm/skills.hpp"
+#include "params.hpp"
+#include "rng.hpp"
+#include "skills.hpp"
 
 namespace tinydsm::qlearning {
 

@@ -1,9 +1,9 @@
-#include "tinydsm/learners/random.hpp"
+#include "learners/random.hpp"
 
 #include <stddef.h>
 
 #include "dsm_layouts.hpp"
-#include "tinydsm/image.hpp"
+#include "image.hpp"
 
 namespace tinydsm::random {
 

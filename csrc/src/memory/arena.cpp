@@ -1,4 +1,4 @@
-#include "tinydsm/arena.hpp"
+#include "memory/arena.hpp"
 
 namespace tinydsm {
 

@@ -1,4 +1,4 @@
-#include "tinydsm/buddy.hpp"
+#include "memory/buddy.hpp"
 
 namespace tinydsm {
 

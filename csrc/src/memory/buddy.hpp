@@ -13,8 +13,8 @@
 
 #include <stdint.h>
 
-#include "tinydsm/image.hpp"
-#include "tinydsm/result.hpp"
+#include "image.hpp"
+#include "result.hpp"
 
 namespace tinydsm {
 

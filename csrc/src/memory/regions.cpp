@@ -1,4 +1,4 @@
-#include "tinydsm/regions.hpp"
+#include "memory/regions.hpp"
 
 namespace tinydsm {
 

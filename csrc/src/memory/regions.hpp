@@ -12,10 +12,10 @@
 
 #include <stdint.h>
 
-#include "tinydsm/arena.hpp"
-#include "tinydsm/buddy.hpp"
-#include "tinydsm/image.hpp"
-#include "tinydsm/result.hpp"
+#include "memory/arena.hpp"
+#include "memory/buddy.hpp"
+#include "image.hpp"
+#include "result.hpp"
 
 namespace tinydsm {
 

@@ -14,13 +14,13 @@
 #include <stdarg.h>
 #include <stdint.h>
 
-#include "dsm_api.hpp"
+#include "tinydsm.h"
 #include "dsm_firmware.hpp"
 #include "link.hpp"
 #include "log_lines.hpp"
 #include "motors.hpp"
 #include "pwm.hpp"
-#include "tinydsm/result.hpp"
+#include "result.hpp"
 #include "uart_frame.hpp"
 
 namespace fw = tinydsm::firmware;

@@ -1,0 +1,44 @@
+"""The C API's codes (csrc/include/tinydsm.h, enum dsm_code) are one space: each value one name,
+the model's AllocError and Invariant by name and value, the runtime's own (csrc/api/codes.cpp
+asserts the C++ enums at compile time), and dsm_strerror names each."""
+
+from __future__ import annotations
+
+from tinydsm.memory import AllocError, Invariant
+from tinydsm.native import STEP_CODES
+
+from .codes import CODE
+
+#: The model's invariants that the C++ checkers do not check (result.hpp): no code of theirs.
+PYTHON_ONLY = {Invariant.TILING, Invariant.LEDGER}
+
+
+def test_each_value_has_one_name():
+    assert CODE["DSM_OK"] == 0
+    assert len(set(CODE.values())) == len(CODE)
+    assert all(name == "DSM_OK" or name.startswith("DSM_E_") for name in CODE)
+    assert all(0 <= v <= 0xFF for v in CODE.values())  # they cross as uint8_t
+
+
+def test_the_models_codes_are_the_headers():
+    for e in AllocError:
+        assert CODE[f"DSM_E_{e.name}"] == e.value
+    for i in Invariant:
+        if i not in PYTHON_ONLY:
+            assert CODE[f"DSM_E_INV_{i.name}"] == i.value
+    assert not {i.value for i in PYTHON_ONLY} & set(CODE.values())
+    by_value = {v: n for n, v in CODE.items()}
+    for value, name in STEP_CODES.items():  # the names the native agent's messages use
+        assert value in {i.value for i in PYTHON_ONLY} or by_value[value].endswith(name)
+
+
+def test_strerror_names_every_code_and_only_those(native):
+    ffi, lib = native.ffi, native.lib
+    text = {v: ffi.string(lib.dsm_strerror(v)).decode() for v in range(-1, 257)}
+    for name, value in CODE.items():
+        assert text[value].startswith(f"{name}: ") and len(text[value]) > len(name) + 2
+        assert getattr(lib, name) == value  # cffi checked the cdef's enum against the compiled header
+    for e in AllocError:
+        assert text[e.value] == f"DSM_E_{e.name}: {e.meaning}"
+    unknown = {v for v in text if v not in CODE.values()}
+    assert unknown and all(text[v] == "unknown code" for v in unknown)
