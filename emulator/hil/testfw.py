@@ -23,7 +23,7 @@ from codegen import render_all, render_target
 from codegen.pico import render_project
 from tinydsm.config import RobotConfig
 from tinydsm.elf import HEAP_FUNCTIONS
-from tinydsm.native_build import CSRC
+from tinydsm.native_build import CSRC, include_flags
 from tinydsm.target_build import CXX, LINK_FLAGS, TARGET_CXXFLAGS, available
 
 __all__ = ["build", "available", "SOURCES", "BUILD_ROOT"]
@@ -79,7 +79,7 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
         objects = []
         for i, src in enumerate(sources):
             obj = tmp / f"{i:03d}_{src.stem}.o"
-            _run([CXX, *TARGET_CXXFLAGS, f"-I{CSRC}", f"-I{gen}", "-c", str(src), "-o", str(obj)])
+            _run([CXX, *TARGET_CXXFLAGS, *include_flags(), f"-I{gen}", "-c", str(src), "-o", str(obj)])
             objects.append(str(obj))
         _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS),
               *(f"-Wl,--wrap={n}" for n in _STDIO), *objects,

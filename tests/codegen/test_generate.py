@@ -55,8 +55,28 @@ def test_the_project_holds_the_runtime_the_tables_and_the_firmware(project):
     files = tree(project)
     csrc = Path(__file__).resolve().parents[2] / "csrc"
     for src in csrc.rglob("*"):
-        if src.suffix in (".h", ".hpp", ".cpp"):
-            assert files[f"runtime/{src.relative_to(csrc).as_posix()}"] == src.read_bytes()
+        rel = src.relative_to(csrc).as_posix()
+        if src.suffix in (".h", ".hpp", ".cpp") and not _unit_hook_source(rel):
+            assert files[f"runtime/{rel}"] == src.read_bytes()
+
+
+def _unit_hook_source(rel: str) -> bool:
+    """A csrc/ file of the equality tests' unit hooks (host and bare test image only)."""
+    return rel.startswith("test/") or rel == "include/tinydsm_test.h"
+
+
+def test_the_firmware_has_no_unit_test_hook(project):
+    """Without the SDK: the project copies no hook source nor their header, its CMake lists
+    none, and no source it builds includes the header (the SDK test checks the ELF)."""
+    files = tree(project)
+    assert not [p for p in files if p.startswith("runtime/") and _unit_hook_source(p.removeprefix("runtime/"))]
+    assert {p for p in files if p.startswith("runtime/api/")} == {"runtime/api/agent.cpp", "runtime/api/codes.cpp"}
+    cmake = files["CMakeLists.txt"].decode()
+    core = cmake[cmake.index("add_library(tinydsm_core"):].split(")", 1)[0].split()[2:]
+    assert core and not [s for s in core if "test" in s.split("/")]
+    assert {s for s in core if s.startswith("runtime/")} == {p for p in files if p.startswith("runtime/")
+                                                            and p.endswith(".cpp")}
+    assert not [p for p, data in files.items() if p.endswith((".h", ".hpp", ".cpp")) and b'#include "tinydsm_test.h"' in data]
     for path in (*PROJECT_TEMPLATES.values(), "generated/dsm_layouts.hpp", "generated/dsm_config.hpp",
                  "generated/dsm_config.cpp", MANIFEST):
         assert path in files
@@ -213,7 +233,7 @@ def _sources(project: Path) -> list[Path]:
 
 
 def _includes(project: Path) -> list[str]:
-    return [f"-I{project / d}" for d in ("runtime", "generated", "src")]
+    return [f"-I{project / d}" for d in ("runtime/include", "runtime/src", "generated", "src")]
 
 
 @pytest.mark.skipif(shutil.which("g++") is None, reason="no host g++")

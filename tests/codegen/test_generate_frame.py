@@ -74,7 +74,7 @@ def _compile(parser_dir: Path, out: Path, *extra: str) -> Path:
     if shutil.which("g++") is None:
         pytest.skip("no host g++")
     sources = [str(DRIVER), *(str(parser_dir / n) for n in LINK_SOURCES)]
-    subprocess.run(["g++", *HOST_FLAGS, *extra, f"-I{parser_dir}", f"-I{CSRC}", *sources, "-o", str(out)],
+    subprocess.run(["g++", *HOST_FLAGS, *extra, f"-I{parser_dir}", f"-I{CSRC / 'include'}", *sources, "-o", str(out)],
                    check=True, capture_output=True, text=True)
     return out
 
