@@ -146,6 +146,9 @@ def main() -> None:
                   if n in ("tdsm_crt_init", "tdsm_halt", "Reset_Handler", "tdsm_vectors"))
     print(f"flash {sizes.flash} B (text {sizes.text}, rodata {sizes.rodata}, data {sizes.data}; "
           f"startup {startup} of it); static RAM {sizes.static_ram} B (data {sizes.data}, bss {sizes.bss})")
+    core = elf_sizes(tb.build(load_robot(), unit_hooks=False).elf)
+    print(f"without the unit-test hooks (the DSM core, as the firmware links the runtime): flash {core.flash} B "
+          f"(text {core.text}, rodata {core.rodata})")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,12 @@
 """Build the bare test image of the runtime for the RP2040, cached by a content hash.
 
-The image is every ``csrc/`` source (the unit-test hooks of ``csrc/test/`` too: the
-emulator's equality tests call them) and every generated source of the robot, compiled by
+The image is every ``csrc/`` source (the unit-test hooks of ``csrc/test/`` too, which the
+emulator's equality tests call; ``unit_hooks=False`` leaves them out, as the firmware does,
+for the core's own flash) and every generated source of the robot, compiled by
 ``arm-none-eabi-g++`` with ``TARGET_CXXFLAGS`` (the strict flags of the runtime plus
 per-function sections), and the rendered startup, linked by the rendered linker script
 (codegen/templates/target/) with ``-nostartfiles --gc-sections``. Every function of
-``csrc/include/tinydsm.h`` and ``tinydsm_test.h`` is kept (``-Wl,--undefined=``), so a
+``csrc/include/tinydsm.h`` and ``tinydsm_test.h`` (with the hooks) is kept (``-Wl,--undefined=``), so a
 function added there is in the image with no change here. (The SDK firmware that
 ``tinydsm generate`` writes has no test hook: codegen/pico.py.) Heap functions are trapped at link time (``--wrap``): a
 reference to one fails the link, reported as a HeapError naming it. The image and its
@@ -26,7 +27,7 @@ from pathlib import Path
 from codegen import render_all, render_target
 
 from . import build_cache
-from .c_api import functions
+from .c_api import HEADER, functions
 from .config import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
 from .native_build import CSRC, TARGET_FLAGS, include_flags
@@ -82,12 +83,14 @@ def _key(files: dict[str, bytes], extra: tuple[Path, ...], keep: tuple[str, ...]
 
 
 def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tuple[str, ...] = (),
-          trap_heap: bool = True, root: Path | None = None, csrc: Path | None = None) -> TargetBuild:
+          trap_heap: bool = True, root: Path | None = None, csrc: Path | None = None,
+          unit_hooks: bool = True) -> TargetBuild:
     """The image for ``robot``, from the cache or freshly built (a few seconds).
 
     ``extra_sources`` are compiled into the image with the same flags and ``keep`` names
     more symbols to keep (the tests' probes); ``csrc`` replaces the runtime's sources (a
-    mutant's, in the tests). Raises HeapError when a heap function is
+    mutant's, in the tests); ``unit_hooks=False`` builds without ``csrc/test/`` and keeps only
+    tinydsm.h's functions (the runtime as the firmware links it). Raises HeapError when a heap function is
     reachable (with ``trap_heap``), subprocess.CalledProcessError with the compiler's or
     linker's output on any other failure, FileNotFoundError when the compiler is missing,
     build_cache.CacheError when no cache folder may be written.
@@ -99,12 +102,14 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     src_root = CSRC if csrc is None else Path(csrc)
     generated = render_all(robot)
     target = render_target(robot)
-    files = {f"src:{p.relative_to(src_root).as_posix()}": p.read_bytes()
-             for p in sorted(src_root.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
+    runtime = [p for p in sorted(src_root.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")
+               and (unit_hooks or p.relative_to(src_root).parts[0] != "test")]
+    files = {f"src:{p.relative_to(src_root).as_posix()}": p.read_bytes() for p in runtime}
     files |= {f"gen:{n}": t.encode() for n, t in generated.items()}
     files |= {f"target:{n}": t.encode() for n, t in target.items()}
     extra = tuple(Path(p) for p in extra_sources)
-    keep = tuple(f.name for f in functions()) + ENTRY_POINTS + tuple(keep)
+    api = functions() if unit_hooks else functions((HEADER,))
+    keep = tuple(f.name for f in api) + ENTRY_POINTS + tuple(keep)
     key = _key(files, extra, keep, trap_heap)
     root = build_cache.root_for("target", BUILD_ROOT, f"{key[:16]}/image.elf") if root is None else root
     out_dir = root / key[:16]
@@ -117,7 +122,8 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
         gen.mkdir()
         for name, text in {**generated, **target}.items():
             (gen / name).write_text(text)
-        sources = [*sorted(src_root.rglob("*.cpp")), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"), *extra]
+        sources = [*(p for p in runtime if p.suffix == ".cpp"), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"),
+                   *extra]
         objects = []
         for src in sources:
             stem = src.relative_to(src_root).as_posix() if src.is_relative_to(src_root) else src.name

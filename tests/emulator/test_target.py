@@ -10,6 +10,7 @@ import subprocess
 
 import pytest
 
+from codegen.abi import RUNTIME_ABI
 from emulator.cycles import SDK_DIVIDE_CYCLES, block_cost, instruction_cycles
 from emulator.target import Target, TargetFault
 from tinydsm import rp2040
@@ -68,8 +69,8 @@ def test_a_taken_branch_costs_one_cycle_more(target):
     finally:
         del target.symbols["count_to"]
         target.release_all()
-    assert target.lib.dsm_runtime_abi() == 1
-    assert (target.last.instructions, target.last.cycles) == (2, 3)  # movs r0, #1; bx lr
+    assert target.lib.dsm_runtime_abi() == RUNTIME_ABI
+    assert (target.last.instructions, target.last.cycles) == (2, 3)  # movs r0, #RUNTIME_ABI; bx lr
 
 
 # -- the image ------------------------------------------------------------------------------
@@ -367,13 +368,17 @@ def test_a_step_stays_within_its_static_stack_bound(target_build):
 
 
 def test_the_flash_docs_target_md_quotes_is_the_images(target_build):
-    """docs/target.md's flash figures are the built-in robot's image as built now."""
+    """docs/target.md's flash figures are the built-in robot's images as built now: the core's
+    row the image without the unit-test hooks (as the firmware links the runtime), the test
+    image's line the image the emulator tests run, hooks and all."""
     import re
     from pathlib import Path
 
+    core = elf_sizes(tb.build(load_robot(), unit_hooks=False).elf)
     sizes = elf_sizes(target_build.elf)
     doc = (Path(__file__).resolve().parents[2] / "docs" / "target.md").read_text()
     row = re.search(r"\| DSM core flash \| [^|]+ \| ([\d,]+) B \(text ([\d,]+) \+ rodata ([\d,]+);", doc)
     assert row is not None, "docs/target.md has no DSM core flash row"
-    assert [int(g.replace(",", "")) for g in row.groups()] == [sizes.flash, sizes.text, sizes.rodata]
+    assert [int(g.replace(",", "")) for g in row.groups()] == [core.flash, core.text, core.rodata]
     assert f"image: {sizes.flash:,} B of flash and {sizes.bss:,} B of .bss" in doc
+    assert f"without them {core.flash:,} B" in doc

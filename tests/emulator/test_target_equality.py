@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from codegen.abi import RUNTIME_ABI
-from tests.csrc.codes import code_of
+from tests.csrc.codes import CODE, code_of
 from tests.emulator.three_way import Case, check_case, host_call, rng_of, rng_state, store_rng
 from tests.emulator.unit_cases import AGENT_CASES, UNIT_CASES
 from tinydsm.c_api import functions
@@ -118,13 +118,32 @@ ALLOCATOR_FUNCTIONS = {f"dsm_{kind}_{op}" for kind, ops in
 STEP_FUNCTIONS = {"dsm_replay_step", "dsm_step"}
 #: The snapshot store's, checked three ways on the target's flash chip in test_persist_target.py.
 STORE_FUNCTIONS = {"dsm_crc32", "dsm_persist_slots", "dsm_persist_boot", "dsm_persist_save"}
+#: Those that return a string, checked below by the string each side's pointer names.
+STRING_FUNCTIONS = {"dsm_strerror"}
 
 
 def test_every_c_api_function_is_checked_three_ways():
     declared = {f.name for f in functions()}
-    covered = {c.name for c in CASES} | ALLOCATOR_FUNCTIONS | STEP_FUNCTIONS | STORE_FUNCTIONS
+    covered = {c.name for c in CASES} | ALLOCATOR_FUNCTIONS | STEP_FUNCTIONS | STORE_FUNCTIONS | STRING_FUNCTIONS
     assert declared - covered == set(), "add a Case (one line) for each"
     assert covered - declared == set()
+
+
+def _c_string(target, address: int) -> str:
+    out = bytearray()
+    while (b := target.read(address + len(out), 1)) != b"\0":
+        out += b
+    return out.decode()
+
+
+def test_the_code_names_agree_three_ways(native, target):
+    """dsm_strerror names each of the header's codes alike on the host and the target, as the
+    header names it (the model's side: the header's enum, tests/csrc/test_codes.py)."""
+    for value in [*CODE.values(), 9, 99, 255, -1]:
+        host = native.ffi.string(native.lib.dsm_strerror(value)).decode()
+        assert _c_string(target, target.lib.dsm_strerror(value)) == host
+        name = next((n for n, v in CODE.items() if v == value), None)
+        assert host.startswith(f"{name}: ") if name else host == "unknown code"
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.name)
