@@ -1,0 +1,69 @@
+"""csrc/src/ mirrors tinydsm/model/ file for file, by this checked list: each model module
+``tinydsm/model/<p>.py`` has ``csrc/src/<p>.cpp`` and/or ``<p>.hpp``, both ways, and every
+file that has no twin is named below with the reason. A newcomer finds the mirror of a model
+file from its path alone (docs/architecture.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tinydsm.native_build import CSRC
+
+ROOT = Path(__file__).resolve().parents[2]
+MODEL = ROOT / "tinydsm" / "model"
+SRC = CSRC / "src"
+
+#: Model modules and their C++ twins, by the path under model/ and src/ without the suffix.
+MIRROR = (
+    "agent", "bitset", "fitness", "fixed", "image_check", "kg", "motivation", "params", "persist", "reasoner",
+    "rng", "sas", "skills",
+    "learners/annealing", "learners/proposal", "learners/qlearning", "learners/random",
+    "memory/arena", "memory/buddy", "memory/regions",
+)
+#: Model modules with no C++ file, and why.
+PYTHON_ONLY = {
+    "__init__": "the package's docstring: what the specification may import",
+    "errors": "the exceptions the model raises; the runtime returns codes instead (csrc/src/result.hpp)",
+    "layout": "the records' layouts; the C++ structs are generated from it (codegen: dsm_layouts.hpp)",
+    "learners/__init__": "the learner registry; C++ dispatches on the learner kind (skills.hpp LearnerKind)",
+    "memory/__init__": "the package's re-exports of the allocators and their results",
+    "memory/result": "AllocError and Invariant; C++ holds every code space in one file (csrc/src/result.hpp)",
+    "memory/requests": "the plan's requests (Module, Request, MemoryConfig): planned on the host, generated as tables",
+}
+#: C++ files with no model module, and why.
+CPP_ONLY = {
+    "abi": "the runtime ABI number, the twin of codegen/abi.py (a test checks they agree)",
+    "image": "typed little-endian access to the caller's image bytes; Python reads them with struct",
+    "result": "every code space of the runtime (the model's memory/result.py, errors.py and the agent's codes)",
+}
+
+
+def _stems(root: Path, suffixes: tuple[str, ...]) -> set[str]:
+    return {p.relative_to(root).with_suffix("").as_posix() for p in root.rglob("*")
+            if p.suffix in suffixes and "__pycache__" not in p.parts}
+
+
+def test_the_lists_do_not_overlap():
+    assert not set(MIRROR) & set(PYTHON_ONLY) and not set(MIRROR) & set(CPP_ONLY)
+    assert len(set(MIRROR)) == len(MIRROR)
+
+
+def test_every_csrc_src_file_is_listed_and_every_listed_one_exists():
+    cpp = _stems(SRC, (".cpp", ".hpp"))
+    assert cpp - set(MIRROR) - set(CPP_ONLY) == set(), "add the file to MIRROR, or to CPP_ONLY with a reason"
+    assert (set(MIRROR) | set(CPP_ONLY)) - cpp == set(), "a listed C++ file is gone: update the list"
+    assert not [p for p in SRC.rglob("*") if p.is_file() and p.suffix not in (".cpp", ".hpp")]
+
+
+def test_every_model_module_is_listed_and_every_listed_one_exists():
+    if not MODEL.is_dir():
+        pytest.skip("tinydsm/model/ not laid out yet")
+    py = _stems(MODEL, (".py",))
+    assert py - set(MIRROR) - set(PYTHON_ONLY) == set(), "add the module to MIRROR, or to PYTHON_ONLY with a reason"
+    assert (set(MIRROR) | set(PYTHON_ONLY)) - py == set(), "a listed model module is gone: update the list"
+
+
+def test_every_exception_gives_its_reason():
+    assert all(len(reason.split()) >= 4 for reason in (*PYTHON_ONLY.values(), *CPP_ONLY.values()))
