@@ -31,8 +31,9 @@ from tinydsm.naming import c_identifier
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
 
-__all__ = ["RUNTIME_PARTS", "RUNTIME_INCLUDE_DIRS", "FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
-           "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "USB_CONNECT_WAIT_MS",
+__all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
+           "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "RUNTIME_PARTS",
+           "RUNTIME_INCLUDE_DIRS", "USB_CONNECT_WAIT_MS",
            "driven_actuators", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
 #: Template (under codegen/templates/pico/) -> path in the project, in writing order.
@@ -146,8 +147,8 @@ def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, o
         "store_slots": [geo.slot_name(i) for i in range(geo.slots)],
         "boot_reasons": [persist.BOOT_REASONS[k] for k in sorted(persist.BOOT_REASONS)],
         "snapshot_events": [EVENTS.index(e) + 1 for e in persist.LEARNING_EVENTS],
-        "runtime_sources": sources, "runtime_include_dirs": [f"{RUNTIME_DIR}/{d}" for d in RUNTIME_INCLUDE_DIRS], "generated_sources": [f"generated/{n}" for n in GENERATED_FILES
-                                                          if n.endswith(".cpp")],
+        "runtime_sources": sources, "runtime_include_dirs": [f"{RUNTIME_DIR}/{d}" for d in RUNTIME_INCLUDE_DIRS],
+        "generated_sources": [f"generated/{n}" for n in GENERATED_FILES if n.endswith(".cpp")],
         "link_sources": [f"src/{n}" for n in LINK_SOURCES],
         "firmware_sources": [f"src/{n}" for n in FIRMWARE_SOURCES if n.endswith(".cpp") and n not in LINK_SOURCES],
     }

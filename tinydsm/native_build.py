@@ -1,14 +1,15 @@
 """Build the C++ runtime into a cffi module for a robot config, cached by a content hash.
 
 What is built is what the firmware contains, and the equality tests' units: every ``csrc/``
-source (``src/``, ``api/`` and ``test/``, with ``include/`` and ``src/`` on the include path:
-``INCLUDE_DIRS``), compiled with the strict flags (``STRICT_FLAGS``; warnings are errors),
-plus the sources ``codegen/`` renders for the robot, whose static_asserts pin the layouts.
-The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
-``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's. The module lands in ``build/native/<key>/`` of the checkout (or in the user's
-cache when the checkout may not be written: ``tinydsm.build_cache``), where ``key``
-hashes every input: the sources, the rendered files, the flags, the compiler and cffi.
-Equal inputs reuse it; any change rebuilds.
+source (``src/``, ``api/`` and ``test/``, with ``include/`` and ``src/`` on the include
+path: ``INCLUDE_DIRS``), compiled with the strict flags (``STRICT_FLAGS``; warnings are
+errors), plus the sources ``codegen/`` renders for the robot, whose static_asserts pin the
+layouts. The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
+``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's. The
+module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
+checkout may not be written: ``tinydsm.build_cache``), where ``key`` hashes every input: the
+sources, the rendered files, the flags, the compiler and cffi. Equal inputs reuse it; any
+change rebuilds.
 
 The sanitizer variant (``sanitize=True``) adds ``SANITIZE_FLAGS``. A plain Python cannot
 load it without libasan preloaded: run its users in a subprocess with
@@ -40,7 +41,8 @@ from . import build_cache
 from .c_api import declarations
 from .config import RobotConfig
 
-__all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
+__all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS",
+           "NativeBuild", "build", "load",
            "load_path", "sanitizer_env", "cdef"]
 
 _ROOT = Path(__file__).resolve().parent.parent

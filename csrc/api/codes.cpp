@@ -73,9 +73,11 @@ extern "C" const char* dsm_strerror(int code) {
         case DSM_E_TOO_LARGE: return "DSM_E_TOO_LARGE: the request exceeds the whole heap";
         case DSM_E_OUT_OF_MEMORY: return "DSM_E_OUT_OF_MEMORY: no free block is large enough";
         case DSM_E_DOUBLE_FREE: return "DSM_E_DOUBLE_FREE: the offset is not live: it was freed already";
-        case DSM_E_FOREIGN_OFFSET: return "DSM_E_FOREIGN_OFFSET: the offset is not the start of a block of this allocator";
+        case DSM_E_FOREIGN_OFFSET:
+            return "DSM_E_FOREIGN_OFFSET: the offset is not the start of a block of this allocator";
         case DSM_E_MISALIGNED: return "DSM_E_MISALIGNED: the offset is not a multiple of the block alignment";
-        case DSM_E_NOT_SUPPORTED: return "DSM_E_NOT_SUPPORTED: this allocator does not free single blocks (arenas only reset)";
+        case DSM_E_NOT_SUPPORTED:
+            return "DSM_E_NOT_SUPPORTED: this allocator does not free single blocks (arenas only reset)";
         case DSM_E_HEAP_CORRUPT: return "DSM_E_HEAP_CORRUPT: an allocator's index in the image is out of range";
         case DSM_E_ALIGNMENT: return "DSM_E_ALIGNMENT: memory.alignment is not a power of two";
         case DSM_E_MIN_BLOCK: return "DSM_E_MIN_BLOCK: memory.buddy_min_block is not a power of two or too small";
@@ -85,12 +87,16 @@ extern "C" const char* dsm_strerror(int code) {
         case DSM_E_DOMAIN: return "DSM_E_DOMAIN: an argument outside the model's domain";
         case DSM_E_INV_HEADER: return "DSM_E_INV_HEADER: a header field differs from the allocator's settings";
         case DSM_E_INV_UNUSED_TREE_BITS: return "DSM_E_INV_UNUSED_TREE_BITS: state bits set past the last tree node";
-        case DSM_E_INV_NONE_UNDER_SPLIT: return "DSM_E_INV_NONE_UNDER_SPLIT: a child of a SPLIT node (or the root) is NONE";
-        case DSM_E_INV_BLOCK_UNDER_BLOCK: return "DSM_E_INV_BLOCK_UNDER_BLOCK: a node below a FREE/USED/NONE node is not NONE";
+        case DSM_E_INV_NONE_UNDER_SPLIT:
+            return "DSM_E_INV_NONE_UNDER_SPLIT: a child of a SPLIT node (or the root) is NONE";
+        case DSM_E_INV_BLOCK_UNDER_BLOCK:
+            return "DSM_E_INV_BLOCK_UNDER_BLOCK: a node below a FREE/USED/NONE node is not NONE";
         case DSM_E_INV_LEAF_SPLIT: return "DSM_E_INV_LEAF_SPLIT: a leaf marked SPLIT";
         case DSM_E_INV_UNCOALESCED: return "DSM_E_INV_UNCOALESCED: a SPLIT node with two FREE children";
-        case DSM_E_INV_LIST_INDEX: return "DSM_E_INV_LIST_INDEX: a free list holds an index that is no block of its order";
-        case DSM_E_INV_LIST_NOT_FREE: return "DSM_E_INV_LIST_NOT_FREE: a free list holds a block whose node is not FREE";
+        case DSM_E_INV_LIST_INDEX:
+            return "DSM_E_INV_LIST_INDEX: a free list holds an index that is no block of its order";
+        case DSM_E_INV_LIST_NOT_FREE:
+            return "DSM_E_INV_LIST_NOT_FREE: a free list holds a block whose node is not FREE";
         case DSM_E_INV_LIST_CYCLE: return "DSM_E_INV_LIST_CYCLE: a free list holds more blocks than the tree has FREE";
         case DSM_E_INV_LIST_PREV: return "DSM_E_INV_LIST_PREV: a free-list back link is wrong";
         case DSM_E_INV_LIST_COUNT: return "DSM_E_INV_LIST_COUNT: a free list misses FREE blocks of its order";

@@ -76,7 +76,8 @@ def test_the_firmware_has_no_unit_test_hook(project):
     assert core and not [s for s in core if "test" in s.split("/")]
     assert {s for s in core if s.startswith("runtime/")} == {p for p in files if p.startswith("runtime/")
                                                             and p.endswith(".cpp")}
-    assert not [p for p, data in files.items() if p.endswith((".h", ".hpp", ".cpp")) and b'#include "tinydsm_test.h"' in data]
+    assert not [p for p, data in files.items()
+                if p.endswith((".h", ".hpp", ".cpp")) and b'#include "tinydsm_test.h"' in data]
     for path in (*PROJECT_TEMPLATES.values(), "generated/dsm_layouts.hpp", "generated/dsm_config.hpp",
                  "generated/dsm_config.cpp", MANIFEST):
         assert path in files

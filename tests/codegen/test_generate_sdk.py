@@ -4,7 +4,8 @@ ELF is the memory model's total. The sizes the docs quote for the firmware (text
 dsm_image: the tables headed "SDK firmware build" in docs/generate.md and docs/target.md)
 are the ones measured here, so a stale figure fails.
 
-Without PICO_SDK_PATH the build test skips, saying why; the configure-without-SDK check
+The firmware links the C API (tinydsm.h) and no unit-test hook (tinydsm_test.h): the ELF's
+symbols are checked. Without PICO_SDK_PATH the build test skips, saying why; the configure-without-SDK check
 needs only cmake, and the docs' tables are checked for their builds without either."""
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from elftools.elf.elffile import ELFFile
 from codegen.pico import render_project
 from codegen.render import GENERATOR
 from tinydsm.agent import memory_map
+from tinydsm.c_api import unit_hooks
 from tinydsm.cli import main
 from tinydsm.commands.generate import MANIFEST, manifest_text, write_project
 from tinydsm.config import load_robot
@@ -102,6 +104,12 @@ def _store_for(robot):
     return PersistConfig(offset=FLASH_BYTES - sectors * SECTOR, sectors=sectors, every_steps=robot.persist.every_steps)
 
 
+def _symbol_names(elf: Path) -> set[str]:
+    """Every symbol name of the ELF's symbol table."""
+    with elf.open("rb") as f:
+        return {s.name for s in ELFFile(f).get_section_by_name(".symtab").iter_symbols()}
+
+
 def _flash_end(elf: Path) -> int:
     """The flash offset where the firmware ends: the linker's __flash_binary_end, less XIP_BASE."""
     with open(elf, "rb") as fh:
@@ -141,6 +149,9 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-4000:]
     assert "warning" not in result.stdout + result.stderr  # the firmware's own sources too
     elf = build_dir / "millirobot_firmware.elf"
+    symbols = _symbol_names(elf)
+    assert {"dsm_init", "dsm_step", "dsm_persist_boot", "dsm_persist_save"} <= symbols  # the API it calls
+    assert symbols & set(unit_hooks()) == set(), "the firmware links a unit-test hook"
     measured = {**_size(elf), "dsm_image": _object_sizes(elf, "dsm_image")[0]}
     assert _object_sizes(elf, "dsm_image") == [memory_map(robot).report().total_bytes]
     # the snapshot store lies past the firmware in flash (the boot refuses otherwise)
