@@ -117,7 +117,8 @@ typedef struct dsm_motor {
 } dsm_motor;
 
 /* What the world gives and takes. Each callback returns 0 on success; any other value ends
- * the step with IO (or with that value when it is REPLAY_EXHAUSTED or ACTIONS_FULL). */
+ * the step with DSM_E_IO (or with that value when it is DSM_E_REPLAY_EXHAUSTED or
+ * DSM_E_ACTIONS_FULL). */
 typedef struct dsm_io {
     void *ctx;
     uint8_t (*read_pose)(void *ctx, dsm_pose *out);      /* 0: a packet is in *out */
@@ -154,24 +155,25 @@ typedef struct dsm_step_info {
 uint32_t dsm_image_bytes(void);
 uint32_t dsm_plan_hash(void);
 
-/* A fresh image for `seed` (Agent(robot, seed)): every byte written. O(image). 0, or
- * IMAGE_SIZE / ARGUMENT (a null or misaligned image), writing nothing. */
+/* A fresh image for `seed` (Agent(robot, seed)): every byte written. O(image). DSM_OK, or
+ * DSM_E_IMAGE_SIZE / DSM_E_ARGUMENT (a null or misaligned image), writing nothing. */
 uint8_t dsm_init(uint8_t *image, uint32_t image_bytes, uint64_t seed);
 
-/* 0 when the image is this config's: size, magic, version, plan hash, every allocator's
+/* DSM_OK when the image is this config's: size, magic, version, plan hash, every allocator's
  * invariants, each created skill's table offsets in range, the in-use bytes and learner slots
  * (MemoryMap.check_invariants); else the first failure's code.
  * O(image). Reads only. */
 uint8_t dsm_check_image(const uint8_t *image, uint32_t image_bytes);
 
 /* One step (Agent.step) with the world's callbacks; *info says what it did. O(pool * |pred|)
- * plus the actions. 0 or an agent code. */
+ * plus the actions. DSM_OK or an agent code. */
 uint8_t dsm_step(uint8_t *image, uint32_t image_bytes, const dsm_io *io, dsm_step_info *info);
 
 /* One step on recorded packets (tinydsm.replay.ReplayIO), in one call: the replay dsm_io hands
  * back poses[0 .. n_poses) in order and writes each executed action as two dsm_motor into
- * actions[0 .. 2 * max_actions); info->n_actions of them. Fails with REPLAY_EXHAUSTED when the
- * step reads more packets than recorded, ACTIONS_FULL when it executes more than max_actions. */
+ * actions[0 .. 2 * max_actions); info->n_actions of them. Fails with DSM_E_REPLAY_EXHAUSTED
+ * when the step reads more packets than recorded, DSM_E_ACTIONS_FULL when it executes more
+ * than max_actions. */
 uint8_t dsm_replay_step(uint8_t *image, uint32_t image_bytes, const dsm_pose *poses, uint32_t n_poses,
                         dsm_motor *actions, uint32_t max_actions, dsm_step_info *info);
 
@@ -207,17 +209,17 @@ typedef struct dsm_persist {
 /* CRC-32 (IEEE, reflected; zlib.crc32) of data[0..n) continuing from `crc` (0 to start). O(n). */
 uint32_t dsm_crc32(const uint8_t *data, uint32_t n, uint32_t crc);
 
-/* How many slots the store holds for this config's image, 0 for a GEOMETRY refusal. O(1). */
+/* How many slots the store holds for this config's image, 0 for a DSM_E_GEOMETRY refusal. O(1). */
 uint32_t dsm_persist_slots(const dsm_flash *flash);
 
 /* Scan every slot; the valid snapshot of this plan with the highest generation that
  * dsm_check_image accepts is copied into image[0..image_bytes) (else the image is untouched:
- * a clean start, *st says why). O(store). 0, GEOMETRY, IMAGE_SIZE or ARGUMENT. */
+ * a clean start, *st says why). O(store). DSM_OK, DSM_E_GEOMETRY, DSM_E_IMAGE_SIZE or DSM_E_ARGUMENT. */
 uint8_t dsm_persist_boot(const dsm_flash *flash, uint8_t *image, uint32_t image_bytes, dsm_persist *st);
 
 /* Write `image` as generation st->generation + 1 into the slot after st->newest (skipping
  * one that is not blank; erasing a slot that opens its erase group), the header's page last;
- * then st->newest and st->generation name it. O(store). 0 or a code above. */
+ * then st->newest and st->generation name it. O(store). DSM_OK or a store code above. */
 uint8_t dsm_persist_save(const dsm_flash *flash, const uint8_t *image, uint32_t image_bytes, dsm_persist *st);
 
 #ifdef __cplusplus

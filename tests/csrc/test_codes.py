@@ -42,3 +42,37 @@ def test_strerror_names_every_code_and_only_those(native):
         assert text[e.value] == f"DSM_E_{e.name}: {e.meaning}"
     unknown = {v for v in text if v not in CODE.values()}
     assert unknown and all(text[v] == "unknown code" for v in unknown)
+
+
+#: Pointers a code-returning function may be given null, by its header's comment.
+MAY_BE_NULL = {("dsm_step", 3), ("dsm_replay_step", 6)}  # the step's info: a step whose info is discarded
+
+
+def _null_cases():
+    from tinydsm.c_api import functions
+
+    for f in functions():
+        if f.ret.kind == "int" and f.ret.bits == 8 and not f.ret.signed:  # a code (uint8_t)
+            for i, p in enumerate(f.params):
+                if p.kind == "ptr" and (f.name, i) not in MAY_BE_NULL:
+                    yield f, i
+
+
+def test_every_code_returning_function_refuses_each_null_pointer(native):
+    """The header's contract: a function returning a code returns DSM_E_ARGUMENT for a null
+    pointer it needs, whatever its other arguments (here: 1 for each scalar, a zeroed
+    aligned buffer for each other pointer)."""
+    ffi, lib = native.ffi, native.lib
+    cases = list(_null_cases())
+    assert len(cases) > 30
+    for f, null_at in cases:
+        args, buffers = [], []  # buffers: the owners, alive for the call (a cast keeps none)
+        for i, p in enumerate(f.params):
+            if p.kind != "ptr":
+                args.append(1)
+            elif i == null_at:
+                args.append(ffi.NULL)
+            else:
+                buffers.append(ffi.new("uint64_t[1024]"))
+                args.append(ffi.cast(p.spelling, buffers[-1]))
+        assert getattr(lib, f.name)(*args) == CODE["DSM_E_ARGUMENT"], (f.name, null_at)
