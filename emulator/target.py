@@ -1,13 +1,14 @@
 """The target: Cortex-M0+ code of the RP2040 run in unicorn, called function by function.
 
 ``Target(elf)`` maps the RP2040's memory (tinydsm/rp2040.py: bootrom, XIP flash, SRAM with
-SCRATCH_X/Y), loads the image's segments at their load addresses, fills SRAM with a
-non-zero pattern (SRAM powers up random) and runs the image's ``tdsm_crt_init``, which
-copies .data from flash and zeroes .bss. ``target.lib.<name>(...)`` then calls any C API
-function by its ``csrc/include/tinydsm.h`` prototype (AAPCS: r0-r3, 64-bit values in even register
-pairs, the rest on the stack; Thumb entry with the low bit set; LR at a sentinel in the
-bootrom, where the run stops). A ``bytearray`` argument is an in/out buffer: copied to
-scratch SRAM, passed by address, copied back; an ``int`` for a pointer is a target address.
+SCRATCH_X/Y), loads the image's segments at their load addresses, fills SRAM with a non-zero
+pattern (SRAM powers up random) and runs the image's ``tdsm_crt_init``, which copies .data
+from flash and zeroes .bss. ``target.lib.<name>(...)`` then calls any C API function by its
+prototype in ``csrc/include/tinydsm.h`` or ``tinydsm_test.h`` (AAPCS: r0-r3, 64-bit values
+in even register pairs, the rest on the stack; Thumb entry with the low bit set; LR at a
+sentinel in the bootrom, where the run stops). A ``bytearray`` argument is an in/out buffer:
+copied to scratch SRAM, passed by address, copied back; an ``int`` for a pointer is a target
+address.
 
 Each call is measured (``target.last``): instructions and cycles from a block hook and the
 table of emulator/cycles.py (and, with ``target.profile`` set to a dict, both per function

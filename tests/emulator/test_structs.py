@@ -1,5 +1,5 @@
 """The C API's structs as emulator/structs.py lays them out are the compiler's: every struct
-of csrc/include/tinydsm.h, its size and each field's offset, against the host build (cffi)."""
+of csrc/include/tinydsm.h and tinydsm_test.h, its size and each field's offset, against the host build (cffi)."""
 
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ Cortex-M0+ image in unicorn agree on every C API function, on drawn inputs.
 Scalar functions go through one table (CASES: one line per function); the allocators run
 drawn operation sequences on an image that lives in target SRAM, and the image bytes are
 compared with the model's after every operation. A test keeps the table complete: a
-function added to csrc/include/tinydsm.h fails it until it has a case (or an allocator test)."""
+function added to csrc/include/tinydsm.h or tinydsm_test.h fails it until it has a case (or an allocator test)."""
 
 from __future__ import annotations
 

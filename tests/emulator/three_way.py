@@ -3,8 +3,8 @@ the Cortex-M0+ image (unicorn) called with the same arguments.
 
 Arguments are ints and bytearrays (in/out buffers: each side works on its own copy, cast to
 the parameter's pointer type on the host). A function enters the check with one ``Case``:
-its name in csrc/include/tinydsm.h, a strategy for its arguments, and the model, which takes copies
-of the same arguments, returns what C returns and changes the buffers as C does.
+its name in csrc/include/tinydsm.h or tinydsm_test.h, a strategy for its arguments, and the
+model, which takes copies of the same arguments, returns what C returns and changes the buffers as C does.
 """
 
 from __future__ import annotations
