@@ -311,3 +311,12 @@ def test_three_motors_are_refused_but_a_led_is_no_motor(tmp_path, capsys):
     with pytest.raises(ConfigError, match=r"robot led_and_motors has 3 motors; the firmware drives at most 2"):
         render_project(load_robot(config(tmp_path, three)))
     render_project(load_robot(config(tmp_path, LED_AND_MOTORS)))  # two motors and a LED: accepted
+
+
+def test_the_firmware_includes_the_runtime_as_the_host_build_does():
+    """The project's include path under runtime/ is native_build's under csrc/ (codegen may not
+    import the build, which imports codegen: the two are checked equal here)."""
+    from codegen.pico import RUNTIME_INCLUDE_DIRS
+    from tinydsm.native_build import INCLUDE_DIRS
+
+    assert RUNTIME_INCLUDE_DIRS == INCLUDE_DIRS
