@@ -7,7 +7,7 @@ emulator/cycles.py, libgcc's division as the bare image runs it), the median wit
 SDK's hardware divider charged instead (``sdk÷``), the median instruction count, the stack high-water mark and the
 static bound of tinydsm.stack_bound, and the median time at 133 MHz (with the SDK divider,
 as on the device). The PRNG's and the allocators' functions have set-ups below; any
-function of csrc/dsm_api.h that takes only integers (the fixed-point units, as they land)
+function of csrc/include/tinydsm.h that takes only integers (the fixed-point units, as they land)
 is measured on drawn arguments with no change here. Then the image's flash and static RAM
 from the ELF. Inputs come from tinydsm's own PRNG, so a run is repeatable.
 """
@@ -146,6 +146,9 @@ def main() -> None:
                   if n in ("tdsm_crt_init", "tdsm_halt", "Reset_Handler", "tdsm_vectors"))
     print(f"flash {sizes.flash} B (text {sizes.text}, rodata {sizes.rodata}, data {sizes.data}; "
           f"startup {startup} of it); static RAM {sizes.static_ram} B (data {sizes.data}, bss {sizes.bss})")
+    core = elf_sizes(tb.build(load_robot(), unit_hooks=False).elf)
+    print(f"without the unit-test hooks (the DSM core, as the firmware links the runtime): flash {core.flash} B "
+          f"(text {core.text}, rodata {core.rodata})")
 
 
 if __name__ == "__main__":

@@ -55,8 +55,29 @@ def test_the_project_holds_the_runtime_the_tables_and_the_firmware(project):
     files = tree(project)
     csrc = Path(__file__).resolve().parents[2] / "csrc"
     for src in csrc.rglob("*"):
-        if src.suffix in (".h", ".hpp", ".cpp"):
-            assert files[f"runtime/{src.relative_to(csrc).as_posix()}"] == src.read_bytes()
+        rel = src.relative_to(csrc).as_posix()
+        if src.suffix in (".h", ".hpp", ".cpp") and not _unit_hook_source(rel):
+            assert files[f"runtime/{rel}"] == src.read_bytes()
+
+
+def _unit_hook_source(rel: str) -> bool:
+    """A csrc/ file of the equality tests' unit hooks (host and bare test image only)."""
+    return rel.startswith("test/") or rel == "include/tinydsm_test.h"
+
+
+def test_the_firmware_has_no_unit_test_hook(project):
+    """Without the SDK: the project copies no hook source nor their header, its CMake lists
+    none, and no source it builds includes the header (the SDK test checks the ELF)."""
+    files = tree(project)
+    assert not [p for p in files if p.startswith("runtime/") and _unit_hook_source(p.removeprefix("runtime/"))]
+    assert {p for p in files if p.startswith("runtime/api/")} == {"runtime/api/agent.cpp", "runtime/api/codes.cpp"}
+    cmake = files["CMakeLists.txt"].decode()
+    core = cmake[cmake.index("add_library(tinydsm_core"):].split(")", 1)[0].split()[2:]
+    assert core and not [s for s in core if "test" in s.split("/")]
+    assert {s for s in core if s.startswith("runtime/")} == {p for p in files if p.startswith("runtime/")
+                                                            and p.endswith(".cpp")}
+    assert not [p for p, data in files.items()
+                if p.endswith((".h", ".hpp", ".cpp")) and b'#include "tinydsm_test.h"' in data]
     for path in (*PROJECT_TEMPLATES.values(), "generated/dsm_layouts.hpp", "generated/dsm_config.hpp",
                  "generated/dsm_config.cpp", MANIFEST):
         assert path in files
@@ -213,7 +234,7 @@ def _sources(project: Path) -> list[Path]:
 
 
 def _includes(project: Path) -> list[str]:
-    return [f"-I{project / d}" for d in ("runtime", "generated", "src")]
+    return [f"-I{project / d}" for d in ("runtime/include", "runtime/src", "generated", "src")]
 
 
 @pytest.mark.skipif(shutil.which("g++") is None, reason="no host g++")
@@ -290,3 +311,12 @@ def test_three_motors_are_refused_but_a_led_is_no_motor(tmp_path, capsys):
     with pytest.raises(ConfigError, match=r"robot led_and_motors has 3 motors; the firmware drives at most 2"):
         render_project(load_robot(config(tmp_path, three)))
     render_project(load_robot(config(tmp_path, LED_AND_MOTORS)))  # two motors and a LED: accepted
+
+
+def test_the_firmware_includes_the_runtime_as_the_host_build_does():
+    """The project's include path under runtime/ is native_build's under csrc/ (codegen may not
+    import the build, which imports codegen: the two are checked equal here)."""
+    from codegen.pico import RUNTIME_INCLUDE_DIRS
+    from tinydsm.native_build import INCLUDE_DIRS
+
+    assert RUNTIME_INCLUDE_DIRS == INCLUDE_DIRS
