@@ -87,14 +87,14 @@ def test_a_row_struct_in_another_member_order_fails_the_build(tmp_path):
     one type swapped (slot and skill are both uint16), which would compile silently."""
     csrc = tmp_path / "csrc"
     shutil.copytree(CSRC, csrc)
-    regions = csrc / "tinydsm" / "regions.hpp"
+    regions = csrc / "src" / "memory" / "regions.hpp"
     text = regions.read_text()
     slot = re.search(r"^    uint16_t slot; .*$", text, re.M).group(0)
     skill = re.search(r"^    uint16_t skill; .*$", text, re.M).group(0)
     regions.write_text(text.replace(slot, "@").replace(skill, slot).replace("@", skill))
     gen = tmp_path / "gen"
     write_all(robot("compact"), gen)
-    result = compile_cpp("host", gen / "dsm_config.cpp", [csrc, gen], tmp_path / "config.o")
+    result = compile_cpp("host", gen / "dsm_config.cpp", [*(csrc / d for d in INCLUDE_DIRS), gen], tmp_path / "config.o")
     assert result.returncode != 0
     assert "PlannedRecord's members in the order its rows name them" in result.stderr
 

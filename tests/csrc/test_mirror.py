@@ -27,7 +27,7 @@ PYTHON_ONLY = {
     "__init__": "the package's docstring: what the specification may import",
     "errors": "the exceptions the model raises; the runtime returns codes instead (csrc/src/result.hpp)",
     "layout": "the records' layouts; the C++ structs are generated from it (codegen: dsm_layouts.hpp)",
-    "learners/__init__": "the learner registry; C++ dispatches on the learner kind (skills.hpp LearnerKind)",
+    "learners/__init__": "the learner registry; its C++ twin is learners/learners.hpp (a package's __init__ names no file)",
     "memory/__init__": "the package's re-exports of the allocators and their results",
     "memory/result": "AllocError and Invariant; C++ holds every code space in one file (csrc/src/result.hpp)",
     "memory/requests": "the plan's requests (Module, Request, MemoryConfig): planned on the host, generated as tables",
@@ -35,6 +35,8 @@ PYTHON_ONLY = {
 #: C++ files with no model module, and why.
 CPP_ONLY = {
     "abi": "the runtime ABI number, the twin of codegen/abi.py (a test checks they agree)",
+    "compiler": "the two compiler behaviours the runtime relies on, static_asserted; Python's integers need neither",
+    "learners/learners": "the LEARNERS dispatch table, the twin of model/learners/__init__.py's registry",
     "image": "typed little-endian access to the caller's image bytes; Python reads them with struct",
     "result": "every code space of the runtime (the model's memory/result.py, errors.py and the agent's codes)",
 }
