@@ -21,7 +21,7 @@ import zlib
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from . import bitset, kg as kg_mod, learners, motivation, reasoner, skills
+from . import assessment, bitset, kg as kg_mod, learners, motivation, reasoner, skills
 from . import fitness as fitness_mod
 from .config import RobotConfig, SkillSpec
 from .errors import BudgetError, ImageError
@@ -104,7 +104,8 @@ def skill_requests(robot: RobotConfig, spec: SkillSpec) -> list[Request]:
     """The records one skill's creation allocates (its phase's part of the plan)."""
     phase = f"skill:{spec.name}"
     reqs = [
-        Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec)), f"{phase}/state", phase),
+        Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec), robot.assessment.keeps_history),
+                f"{phase}/state", phase),
         Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{phase}/fitness", phase),
     ]
     if spec.kind == "sequence":
@@ -145,6 +146,8 @@ def plan_hash(robot: RobotConfig, plan: list[Request]) -> int:
     dsm = (rows, robot.skills, robot.im, robot.learner, robot.memory, robot.initial_action)
     if robot.pose_samples != 1:  # the paper's single reading hashes as before the option existed
         dsm += (("pose_samples", robot.pose_samples),)
+    if not robot.assessment.is_paper:  # likewise the paper's assessment
+        dsm += (("assessment", robot.assessment),)
     text = repr(dsm)
     return zlib.crc32(text.encode())
 
@@ -310,7 +313,7 @@ class Agent:
     def learned_mask(self) -> int:
         mask = 0
         for i, slot in enumerate(self.slots):
-            if slot is not None and slot.fitness >= slot.spec.f_threshold:
+            if slot is not None and self._mastered(slot):
                 mask |= 1 << i
         return mask
 
@@ -473,7 +476,8 @@ class Agent:
                  codes: list[tuple[int, int]], learn: bool = True) -> StepResult:
         spec = slot.spec
         f_cur = slot.fitness
-        learning = learn and slot.learner is not None and f_cur < spec.f_threshold
+        was = self._mastered(slot)
+        learning = learn and slot.learner is not None and f_cur < spec.f_threshold and not was
         if learning:
             mod = learners.learner_module(spec.learner)
             lp = _learner_params(self.robot, spec.learner)
@@ -502,6 +506,8 @@ class Agent:
         if self.pose_buf.get("valid", POSE_START) and self.pose_buf.get("valid", POSE_END):
             f_new = self._assess(slot, start, end)
             accepted = True
+            if learning and assessment.needs_reassessment(f_new, f_cur, self.robot.assessment.candidate_executions):
+                f_new = self._reassess(io, sel, slot, segments, f_new, acts, poses, codes)
             if learning:
                 accepted = mod.update(slot.learner, f_new, f_cur, self.rng, lp)
                 if accepted:
@@ -511,9 +517,9 @@ class Agent:
             f_new, accepted = f_cur, False
             codes.append((EV_BAD_POSE, sel))
         if accepted:
-            slot.state.set("fitness", f_new)
+            self._set_fitness(slot, f_new)
         slot.state.set("executions", _sat_inc(slot.state.get("executions")))
-        self._threshold_events(sel, slot, f_cur, codes)
+        self._threshold_events(sel, slot, was, codes)
         executed = 1 << sel
         if slot.steps is not None:
             for j in range(slot.steps.layout.field("step").count):
@@ -534,20 +540,57 @@ class Agent:
             slot.fit.set("o", o[j], j)
         return fitness_mod.fitness(t, r, o)
 
+    def _reassess(self, io: WorldIO, i: int, slot: SkillSlot, segments: list[tuple[int | None, list[Action]]], f_first: int,
+                  acts: list[Action], poses: list[PosePacket], codes: list[tuple[int, int]]) -> int:
+        """A candidate executed k - 1 more times; the median of its k fitnesses (tinydsm/assessment.py).
+
+        Each execution starts where the last ended (the robot rests between them). One whose
+        reading is refused counts as fitness 0: a candidate is never taken on what was not seen.
+        """
+        fs = [f_first]
+        for _ in range(self.robot.assessment.candidate_executions - 1):
+            self._read_pose_copy(POSE_END, POSE_START)
+            for _k, seg in segments:  # a learning skill is never a sequence: one unmonitored segment
+                for a in seg:
+                    self._buffer_command(a)
+                    io.execute(a)
+                acts.extend(seg)
+            self._read_pose(io, POSE_END, poses)
+            if self.pose_buf.get("valid", POSE_START) and self.pose_buf.get("valid", POSE_END):
+                fs.append(self._assess(slot, self._pose(POSE_START), self._pose(POSE_END)))
+            else:
+                fs.append(0)
+                codes.append((EV_BAD_POSE, i))
+        return assessment.median_fitness(fs)
+
+    def _mastered(self, slot: SkillSlot) -> bool:
+        """Whether the skill counts as learned: f >= f_thr (Sec. III-A-2), or m of its last n
+        assessments at f_thr when the state keeps a history ([assessment])."""
+        if not self.robot.assessment.keeps_history:
+            return slot.fitness >= slot.spec.f_threshold
+        return assessment.mastered(slot.state.get("history"), self.robot.assessment.mastery_passes)
+
+    def _set_fitness(self, slot: SkillSlot, f: int) -> None:
+        """A new assessment of the skill's A: its fitness, and its bit of the mastery history."""
+        slot.state.set("fitness", f)
+        if self.robot.assessment.keeps_history:
+            h = assessment.history_push(slot.state.get("history"), f >= slot.spec.f_threshold,
+                                        self.robot.assessment.mastery_window)
+            slot.state.set("history", h)
+
     def _monitor(self, k: int, start: PosePacket, end: PosePacket, codes: list[tuple[int, int]]) -> None:
         """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
         step_slot = self.slots[k]
         assert step_slot is not None
-        f_before = step_slot.fitness
-        step_slot.state.set("fitness", self._assess(step_slot, start, end))
+        was = self._mastered(step_slot)
+        self._set_fitness(step_slot, self._assess(step_slot, start, end))
         step_slot.state.set("executions", _sat_inc(step_slot.state.get("executions")))
-        self._threshold_events(k, step_slot, f_before, codes)
+        self._threshold_events(k, step_slot, was, codes)
         self._balance(k, step_slot, codes)
 
-    @staticmethod
-    def _threshold_events(i: int, slot: SkillSlot, f_before: int, codes: list[tuple[int, int]]) -> None:
-        thr = slot.spec.f_threshold
-        was, now = f_before >= thr, slot.fitness >= thr
+    def _threshold_events(self, i: int, slot: SkillSlot, was: bool, codes: list[tuple[int, int]]) -> None:
+        """Learned or regressed: ``was``, the skill learned before its assessment, against now."""
+        now = self._mastered(slot)
         if now and not was:
             codes.append((EV_LEARNED, i))
         elif was and not now:
@@ -557,7 +600,7 @@ class Agent:
         """Resource balancing (Sec. V-D): a learned skill needs no learner memory."""
         if not self.robot.memory.resource_balancing or slot.learner_request is None:
             return
-        learned = slot.fitness >= slot.spec.f_threshold
+        learned = self._mastered(slot)
         if learned and slot.learner is not None:
             self.memory.release(slot.learner)
             slot.learner = None

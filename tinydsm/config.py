@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from .assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, AssessmentConfig
 from .errors import ConfigError
 from .files import MAX_DEPTH, check_depth, read_input, unparsable
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
@@ -241,6 +242,8 @@ class RobotConfig:
     pose_samples: int = 1
     #: the flash snapshot store ([persist]; not part of the plan hash: it does not change the image)
     persist: PersistConfig = field(default_factory=PersistConfig)
+    #: how assessments decide ([assessment]; the paper's method by default; tinydsm/assessment.py)
+    assessment: AssessmentConfig = field(default_factory=AssessmentConfig)
 
     def skill(self, name: str) -> SkillSpec:
         for s in self.skills:
@@ -606,6 +609,19 @@ def _parse_firmware(t: _Table) -> FirmwareConfig:
     return FirmwareConfig(log=log, **ints)
 
 
+def _parse_assessment(t: _Table) -> AssessmentConfig:
+    """The ``[assessment]`` table; every key optional. Raises ConfigError naming the key."""
+    k = t.integer("candidate_executions", 1)
+    if k not in CANDIDATE_EXECUTIONS:
+        raise ConfigError(t.key("candidate_executions"), k, "must be an odd number from 1 to 9")
+    n = t.integer("mastery_window", 1, lo=1, hi=MASTERY_WINDOW_MAX)
+    m = t.integer("mastery_passes", 1, lo=1, hi=MASTERY_WINDOW_MAX)
+    if m > n:
+        raise ConfigError(t.key("mastery_passes"), m, f"must be at most mastery_window ({n})")
+    t.done()
+    return AssessmentConfig(candidate_executions=k, mastery_passes=m, mastery_window=n)
+
+
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     """Validate a parsed robot TOML document into a RobotConfig (KG checks included)."""
     from emulator.params import (
@@ -654,6 +670,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
                          tuple(a for a in sas.names("actuators") if kg_actuators.data.get(a) == kg.MOTOR)),
         firmware=_parse_firmware(top.table("firmware")),
         pose_samples=pose_samples, persist=_parse_persist(top.table("persist")),
+        assessment=_parse_assessment(top.table("assessment")),
     )
     sas.done()
     top.done()

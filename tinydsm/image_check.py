@@ -27,7 +27,8 @@ The rules, in order (each refusal names the record and field):
    SchedulerEntry (novelty, progress, difficulty, motivation in their domains,
    ``last_selected`` and ``count`` at most ``step``), a held learner record
    (SA temperature, Q-values, epsilon, action, rejections), and its bit of the
-   learned set;
+   learned set (f >= f_thr, or with ``[assessment]`` mastery on m of n, its
+   history: only the window's bits, at least m of them set);
 6. no two records overlap; each arena's records fill exactly its used part;
    the buddy heap's USED blocks are exactly its records;
 7. MemoryStats: ``in_use`` is MM plus every held record as allocated, and
@@ -39,7 +40,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from . import bitset, skills
+from . import assessment, bitset, skills
 from .errors import ImageError
 from .fixed import Q16_ONE
 from .kg import kg_layout
@@ -292,7 +293,15 @@ class _Checker:
             self.placed(lreq, addr, where("learner"))
             self.hold(lreq, addr, live=False)
         learned = bitset.load(agent.state, "learned") >> i & 1
-        if learned != (f >= spec.f_threshold):
+        rule = self.robot.assessment
+        if rule.keeps_history:  # mastery on m of n (tinydsm/assessment.py)
+            h = _field(st, f"{tag}/state", "history", 0, (1 << rule.mastery_window) - 1,
+                       f" (the last {rule.mastery_window} assessments)")
+            if learned != assessment.mastered(h, rule.mastery_passes):
+                _refuse(f"agent/state.learned[{i}]", learned, f"{spec.name}'s history {h:#x} says "
+                        f"{int(assessment.mastered(h, rule.mastery_passes))} ({rule.mastery_passes} of "
+                        f"{rule.mastery_window} at f_thr)")
+        elif learned != (f >= spec.f_threshold):
             _refuse(f"agent/state.learned[{i}]", learned, f"{spec.name}'s fitness {f} says "
                     f"{int(f >= spec.f_threshold)} (threshold {spec.f_threshold})")
 

@@ -49,12 +49,16 @@ def param_ranges(spec: SkillSpec) -> list[tuple[int, int]]:
 
 
 @functools.cache  # a Layout is immutable: every skill of this shape shares one
-def skill_state_layout(k: int) -> Layout:
-    """X = (A, f): fitness, the k learned parameters of A, counters (Skills region)."""
-    return Layout(f"SkillState{k}", [
-        ("fitness", INT32), ("params", INT32, max(k, 1)), ("executions", UINT32),
-        ("id", UINT16), ("flags", UINT8),
-    ])
+def skill_state_layout(k: int, history: bool = False) -> Layout:
+    """X = (A, f): fitness, the k learned parameters of A, counters (Skills region).
+
+    ``history``: with the mastery rule m of n (``[assessment]``, n > 1) the record also holds
+    the last n assessments at f_thr, one bit each (tinydsm/assessment.py): ``SkillStateH{k}``.
+    """
+    fields = [("fitness", INT32), ("params", INT32, max(k, 1)), ("executions", UINT32)]
+    if history:
+        fields.append(("history", UINT32))
+    return Layout(f"SkillState{'H' if history else ''}{k}", [*fields, ("id", UINT16), ("flags", UINT8)])
 
 
 @functools.cache  # a Layout is immutable: every skill of this shape shares one

@@ -1,0 +1,78 @@
+"""How a skill's assessments decide: re-assessing a candidate and mastery on m of n (``[assessment]``).
+
+Two robot-side options for noisy bodies, both off by default, neither changing a formula or
+f_thr of the paper (docs/paper-notes.md, "Assessment on noisy bodies"):
+
+- **Re-assessing a candidate** (``candidate_executions = k``, odd, 1..9). A learner's
+  candidate whose first assessment is at least the accepted A's fitness would be taken on
+  that one reading; it is executed k - 1 more times and the learner decides on the median
+  of the k fitnesses, which also becomes the skill's fitness. A lucky reading of one
+  execution then no longer becomes the bar every later candidate must beat. An extension:
+  the paper assesses each execution once (Sec. III-D).
+- **Mastery on m of n** (``mastery_passes = m`` of ``mastery_window = n``, 1 <= m <= n <= 32).
+  The paper deems a skill learned "if f(.) >= f_threshold" (Sec. III-A-2): the last
+  assessment alone. With the option, a skill is learned (its bit of the learned set: the
+  KG pool, resource balancing, the learned/regressed events) while at least m of its last
+  n assessments were at f_thr. The history is one uint32 bit mask in the skill's state
+  record (``SkillStateH{k}``, skills.skill_state_layout), newest in bit 0, pushed wherever
+  the skill's fitness is written. m = n = 1 is the paper's rule and keeps no history.
+
+The learner still runs only below f_thr: a skill learns while not learned and its fitness
+is below f_thr, and otherwise re-assesses its accepted A. So a skill whose fitness reached
+f_thr is confirmed by re-assessments before it counts as learned, and a learned skill that
+reads one bad assessment is re-assessed again rather than re-learned. Integers only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["AssessmentConfig", "CANDIDATE_EXECUTIONS", "MASTERY_WINDOW_MAX", "history_push", "mastered",
+           "needs_reassessment", "median_fitness"]
+
+#: Executions a candidate's assessment may take: odd, so the median is one of them, and at most
+#: 9, the C++ runtime's buffer (csrc/tinydsm/assessment.hpp), as for pose_samples.
+CANDIDATE_EXECUTIONS = (1, 3, 5, 7, 9)
+#: The longest mastery window: the bits of the history word.
+MASTERY_WINDOW_MAX = 32
+
+
+@dataclass(frozen=True, kw_only=True)
+class AssessmentConfig:
+    """The ``[assessment]`` table; the defaults are the paper's method."""
+
+    candidate_executions: int = 1  #: k: a promising candidate's fitness is the median of k executions
+    mastery_passes: int = 1  #: m: assessments at f_thr among the last n that make a skill learned
+    mastery_window: int = 1  #: n: the assessments the mastery rule looks at
+
+    @property
+    def keeps_history(self) -> bool:
+        """Whether the skill state holds the mastery history: only a window over one assessment."""
+        return self.mastery_window > 1
+
+    @property
+    def is_paper(self) -> bool:
+        return self == AssessmentConfig()
+
+
+def history_push(history: int, passed: bool, window: int) -> int:
+    """The history after one more assessment: shifted up, ``passed`` in bit 0, ``window`` bits kept."""
+    mask = (1 << window) - 1
+    return ((history << 1) | int(passed)) & mask
+
+
+def mastered(history: int, passes: int) -> bool:
+    """At least ``passes`` of the assessments the history holds were at f_thr."""
+    return bin(history).count("1") >= passes
+
+
+def needs_reassessment(f_first: int, f_cur: int, k: int) -> bool:
+    """A candidate is executed again when its first fitness would beat or equal the accepted A's."""
+    return k > 1 and f_first >= f_cur
+
+
+def median_fitness(fs: list[int]) -> int:
+    """The median of an odd number of fitnesses (one of them). O(k log k)."""
+    if len(fs) % 2 != 1:
+        raise ValueError(f"a median needs an odd number of fitnesses, got {len(fs)}")
+    return sorted(fs)[len(fs) // 2]
