@@ -64,7 +64,8 @@ def _int(v: int) -> str:
 def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first: int) -> tuple:
     """The skill's SkillShape, and the layouts it was read from (None for a record it lacks)."""
     k, n_obs = skills_mod.n_params(spec), skills_mod.n_observations(spec)
-    state, fit = skills_mod.skill_state_layout(k), skills_mod.fitness_layout(n_obs)
+    history = robot.assessment.keeps_history
+    state, fit = skills_mod.skill_state_layout(k, history), skills_mod.fitness_layout(n_obs)
     steps = skills_mod.sequence_layout(len(spec.steps)) if spec.kind == "sequence" else None
     rec = {p: tags.get(f"skill:{spec.name}/{p}", NO_PLAN) for p in _PARTS}
     learner = agent_mod._learner_layout(robot, spec) if spec.learner != "none" else None
@@ -74,6 +75,7 @@ def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first:
         ("st_fitness", f"{state.offset('fitness')}u"), ("st_params", f"{state.offset('params')}u"),
         ("st_executions", f"{state.offset('executions')}u"), ("st_id", f"{state.offset('id')}u"),
         ("st_flags", f"{state.offset('flags')}u"),
+        ("st_history", f"{state.offset('history') if history else 0}u"),
         ("fit_t", f"{fit.offset('t')}u"), ("fit_r", f"{fit.offset('r')}u"), ("fit_o", f"{fit.offset('o')}u"),
         ("steps_step", f"{steps.offset('step') if steps else 0}u"),
         ("steps_repeat", f"{steps.offset('repeat') if steps else 0}u"),
@@ -176,6 +178,8 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
                                 ("alpha", "eps_start", "eps_end", "eps_decay", "step_gain", "step_min"))),
         "initial_random": int(robot.initial_action == "random"),
         "pose_samples": robot.pose_samples,
+        "assessment": Fields(items=tuple((f, f"{getattr(robot.assessment, f)}u") for f in
+                                         ("candidate_executions", "mastery_passes", "mastery_window"))),
         "records": records,
         "arenas": arenas,
         "arena_of": arena_of,

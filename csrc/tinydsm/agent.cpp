@@ -1,5 +1,6 @@
 #include "tinydsm/agent.hpp"
 
+#include "tinydsm/assessment.hpp"
 #include "tinydsm/bitset.hpp"
 #include "tinydsm/fitness.hpp"
 #include "tinydsm/fixed.hpp"
@@ -106,6 +107,8 @@ private:
 
     // -- the model's methods, same names ----------------------------------------------------
     StepError learned_mask();
+    bool mastered(const Slot& s) const;
+    bool mastered_state(uint32_t i, const uint8_t* state) const;
     void set_fitness(const Slot& s, int32_t f);
     void mark_learned(uint32_t i, bool learned);
     TINYDSM_INLINE StepError read_fitness(uint32_t i, int32_t* f) const;
@@ -121,8 +124,9 @@ private:
     StepError execute(uint32_t sel, Slot& s);
     StepError run(const Action& a);
     StepError assess(const Slot& s, const Pose& start, const Pose& end, int32_t* f);
+    StepError reassess(const Slot& s, const int32_t* cand, int32_t f_first, int32_t* f);
     StepError monitor(const Slot& s, const Pose& start, const Pose& end);
-    void threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_t thr);
+    void threshold_events(uint32_t i, bool was, bool now);
     StepError balance(const Slot& s);
     void buffer_command(const Action& a);
     bool executed(uint32_t sel, const Slot& s, uint32_t i) const;
@@ -275,12 +279,11 @@ StepError Agent::learned_mask() {
             if (((word >> b) & 1u) == 0u || i >= cfg_.n_skills) {
                 continue;
             }
-            int32_t f = 0;
-            const StepError e = read_fitness(i, &f);  // i is created
-            if (e != StepError::OK) {
-                return e;
+            const uint8_t* state = state_of(i);  // i is created
+            if (state == nullptr) {
+                return StepError::CORRUPT;
             }
-            if (f >= cfg_.skills[i].f_threshold) {
+            if (mastered_state(i, state)) {
                 mask |= 1u << b;
             }
         }
@@ -299,10 +302,26 @@ void Agent::mark_learned(uint32_t i, bool learned) {
     }
 }
 
-// A new fitness for s's skill, and its bit of the learned mask to match.
+// _mastered: skill i learned, from its state record: f >= f_thr, or m of its last n
+// assessments at f_thr when the state keeps a history (assessment.hpp).
+bool Agent::mastered_state(uint32_t i, const uint8_t* state) const {
+    if (!keeps_history(cfg_.assessment)) {
+        return load_i32(state + cfg_.shapes[i].st_fitness) >= cfg_.skills[i].f_threshold;
+    }
+    return tinydsm::mastered(load_u32a(state + cfg_.shapes[i].st_history), cfg_.assessment.mastery_passes);
+}
+
+bool Agent::mastered(const Slot& s) const { return mastered_state(s.i, s.state); }
+
+// _set_fitness: a new assessment of s's skill: its fitness, its mastery history, and its bit
+// of the learned mask to match.
 void Agent::set_fitness(const Slot& s, int32_t f) {
     store_i32(s.state + s.shape->st_fitness, f);
-    mark_learned(s.i, f >= s.spec->f_threshold);
+    if (keeps_history(cfg_.assessment)) {
+        uint8_t* h = s.state + s.shape->st_history;
+        store_u32a(h, history_push(load_u32a(h), f >= s.spec->f_threshold, cfg_.assessment.mastery_window));
+    }
+    mark_learned(s.i, mastered(s));
 }
 
 // Created skill i's fitness, from its state record: CORRUPT when that is not placed.
@@ -518,7 +537,8 @@ StepError Agent::create(uint32_t i) {
         }
     }
     bitset::set(field(cfg_.state.created), i);
-    mark_learned(i, 0 >= spec.f_threshold);  // its fitness is 0 (the record is zeroed)
+    // its fitness is 0 and its history empty (the record is zeroed)
+    mark_learned(i, !keeps_history(cfg_.assessment) && 0 >= spec.f_threshold);
     return StepError::OK;
 }
 
@@ -730,7 +750,8 @@ StepError Agent::execute(uint32_t sel, Slot& s) {
     const SkillSpec& spec = *s.spec;
     const uint32_t k = s.shape->k < MAX_PARAMS ? s.shape->k : MAX_PARAMS;
     const int32_t f_cur = fitness(s);
-    const bool learning = s.learner != nullptr && f_cur < spec.f_threshold;
+    const bool was = mastered(s);
+    const bool learning = s.learner != nullptr && f_cur < spec.f_threshold && !was;
     int32_t cur[MAX_PARAMS] = {0, 0};
     int32_t cand[MAX_PARAMS] = {0, 0};
     for (uint32_t j = 0; j < k; ++j) {
@@ -844,6 +865,12 @@ StepError Agent::execute(uint32_t sel, Slot& s) {
             return e;
         }
         accepted = true;
+        if (learning && needs_reassessment(f_new, f_cur, cfg_.assessment.candidate_executions)) {
+            e = reassess(s, cand, f_new, &f_new);
+            if (e != StepError::OK) {
+                return e;
+            }
+        }
         if (learning) {
             if (s.learner == nullptr) {
                 return StepError::CORRUPT;
@@ -874,7 +901,7 @@ StepError Agent::execute(uint32_t sel, Slot& s) {
         set_fitness(s, f_new);
     }
     store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
-    threshold_events(sel, f_cur, fitness(s), spec.f_threshold);
+    threshold_events(sel, was, mastered(s));
     info_->f_new = f_new;
     info_->accepted = accepted ? 1u : 0u;
     return StepError::OK;
@@ -898,9 +925,43 @@ StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32
     return StepError::OK;
 }
 
+// _reassess: a learning skill's candidate (never a sequence) executed k - 1 more times, each
+// from where the last ended; the median of its k fitnesses. A refused reading counts as 0.
+StepError Agent::reassess(const Slot& s, const int32_t* cand, int32_t f_first, int32_t* f) {
+    int32_t fs[CANDIDATE_EXECUTIONS_MAX];
+    const uint32_t k = cfg_.assessment.candidate_executions;  // odd, 3..9 (check_config)
+    fs[0] = f_first;
+    for (uint32_t j = 1; j < k; ++j) {
+        read_pose_copy(POSE_END, POSE_START);
+        Action a;  // written by actions_for, which refuses (CORRUPT) unless it writes both motors
+        StepError e = actions_for(s, cand, &a);
+        if (e == StepError::OK) {
+            e = run(a);
+        }
+        bool ok = false;
+        if (e == StepError::OK) {
+            e = read_pose(POSE_END, &ok);
+        }
+        if (e != StepError::OK) {
+            return e;
+        }
+        fs[j] = 0;
+        if (load_u8(pose_ + cfg_.sas.valid + POSE_START) != 0u && load_u8(pose_ + cfg_.sas.valid + POSE_END) != 0u) {
+            e = assess(s, pose(POSE_START), pose(POSE_END), &fs[j]);
+            if (e != StepError::OK) {
+                return e;
+            }
+        } else {
+            event(Event::bad_pose, s.i);
+        }
+    }
+    *f = median_fitness(fs, k);
+    return StepError::OK;
+}
+
 // _monitor: a step skill executed inside a sequence is assessed on its accepted A (no learning).
 StepError Agent::monitor(const Slot& s, const Pose& start, const Pose& end) {
-    const int32_t f_before = fitness(s);
+    const bool was = mastered(s);
     int32_t f = 0;
     const StepError e = assess(s, start, end, &f);
     if (e != StepError::OK) {
@@ -908,13 +969,12 @@ StepError Agent::monitor(const Slot& s, const Pose& start, const Pose& end) {
     }
     set_fitness(s, f);
     store_u32a(s.state + s.shape->st_executions, sat_inc(load_u32a(s.state + s.shape->st_executions)));
-    threshold_events(s.i, f_before, f, s.spec->f_threshold);
+    threshold_events(s.i, was, mastered(s));
     return balance(s);
 }
 
-void Agent::threshold_events(uint32_t i, int32_t f_before, int32_t f_now, int32_t thr) {
-    const bool was = f_before >= thr;
-    const bool now = f_now >= thr;
+// Learned or regressed: `was`, the skill learned before its assessment, against `now`.
+void Agent::threshold_events(uint32_t i, bool was, bool now) {
     if (now && !was) {
         event(Event::learned, i);
     } else if (was && !now) {
@@ -929,7 +989,7 @@ StepError Agent::balance(const Slot& s) {
     if (cfg_.regions.resource_balancing == 0u || sh.rec_learner == NO_PLAN) {
         return StepError::OK;
     }
-    const bool learned = fitness(s) >= s.spec->f_threshold;
+    const bool learned = mastered(s);
     if (learned && s.learner != nullptr) {
         const StepError e = mem_.release(sh.rec_learner, load_u32a(s.handle + cfg_.table.learner));
         if (e != StepError::OK) {

@@ -14,6 +14,7 @@
 
 #include "dsm_api.hpp"
 
+#include "tinydsm/assessment.hpp"
 #include "tinydsm/image.hpp"
 #include "tinydsm/kg.hpp"
 #include "tinydsm/params.hpp"
@@ -66,6 +67,7 @@ struct SkillShape {
     uint32_t n_steps;      ///< sequence steps (SequenceSteps.step entries), 0 otherwise
     uint32_t seq_first;    ///< first of its steps in AgentConfig.seq_steps
     uint16_t st_fitness, st_params, st_executions, st_id, st_flags;
+    uint16_t st_history;   ///< SkillStateH{k}.history, when AgentConfig.assessment keeps one (else 0)
     uint16_t fit_t, fit_r, fit_o;
     uint16_t steps_step, steps_repeat;
     uint32_t rec_state, rec_fitness, rec_steps, rec_sched, rec_learner;  ///< plan indices or NO_PLAN
@@ -85,6 +87,7 @@ struct AgentConfig {
     QParams q;
     uint8_t initial_random;     ///< initial_action == "random"
     uint8_t pose_samples;       ///< camera packets per pose reading, their median kept (odd, 1..9)
+    AssessmentParams assessment;  ///< re-assessment and the mastery rule ([assessment])
     RegionPlan regions;
     /// image offsets of the startup records, where the plan places them
     uint32_t at_state, at_kg, at_kg_work, at_table, at_pose, at_command;
@@ -102,7 +105,7 @@ constexpr uint32_t N_STARTUP = 6;
 /// What a config must satisfy for a step to bind to an image without checking it (anything
 /// else is a generator bug): its region plan (MemoryMap::check_plan), the six startup records
 /// first in the plan, each 4-aligned, inside its module's region and apart from the others,
-/// and an odd pose_samples in 1..9.
+/// an odd pose_samples in 1..9 and a valid [assessment] (assessment_valid).
 /// O(arenas + log heap). A constant expression: the generated config static_asserts it
 /// (dsm_config.cpp), so a config that fails does not build.
 constexpr StepError check_config(const AgentConfig& cfg) {
@@ -110,7 +113,8 @@ constexpr StepError check_config(const AgentConfig& cfg) {
     if (e != StepError::OK) {
         return e;
     }
-    if (cfg.n_startup != N_STARTUP || cfg.regions.n_records < N_STARTUP || !pose_samples_valid(cfg.pose_samples)) {
+    if (cfg.n_startup != N_STARTUP || cfg.regions.n_records < N_STARTUP || !pose_samples_valid(cfg.pose_samples) ||
+        !assessment_valid(cfg.assessment)) {
         return StepError::CORRUPT;
     }
     const uint32_t at[N_STARTUP] = {cfg.at_state, cfg.at_kg, cfg.at_kg_work, cfg.at_table, cfg.at_pose, cfg.at_command};

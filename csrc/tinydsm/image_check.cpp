@@ -3,6 +3,7 @@
 #include <stddef.h>
 
 #include "dsm_layouts.hpp"
+#include "tinydsm/assessment.hpp"
 #include "tinydsm/bitset.hpp"
 #include "tinydsm/learners/qlearning.hpp"
 #include "tinydsm/regions.hpp"
@@ -243,7 +244,17 @@ bool Checker::skill(uint32_t i) const {
     } else if (!mem_.block_placed(sh.rec_learner, addr)) {  // compact: the slot stays reserved
         return false;
     }
-    return bitset::test(state(cfg_.state.learned), i) == (f >= spec.f_threshold);
+    bool learned = f >= spec.f_threshold;
+    const AssessmentParams& rule = cfg_.assessment;
+    if (keeps_history(rule)) {  // mastery on m of n: only the window's bits, at least m of them set
+        const uint32_t hist = load_u32a(st + sh.st_history);
+        const uint32_t beyond = rule.mastery_window >= 32u ? 0u : ~((1u << rule.mastery_window) - 1u);
+        if ((hist & beyond) != 0u) {
+            return false;
+        }
+        learned = mastered(hist, rule.mastery_passes);
+    }
+    return bitset::test(state(cfg_.state.learned), i) == learned;
 }
 
 // A held learner record's fields a step reads (image_check._Checker.learner).
