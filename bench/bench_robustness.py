@@ -1,0 +1,128 @@
+"""The development envelope on noisy bodies, before and after each ``[assessment]`` option.
+
+Each option set (``OPTIONS``: the paper's method, re-assessing a candidate as the median of k
+executions, mastery on m of n, the median pose reading of ``[sas] pose_samples``, and their
+combinations) develops each body of ``CONDITIONS`` (rows of ``tinydsm envelope``'s grid) over
+seeds; a cell is the share of seeds complete by 15 minutes (envelope_stats.completion_min: E_t
+reaches every skill, the paper's experience, with f >= f_thr after one interaction) and the
+median minutes to completion. Prints the table and writes JSON.
+
+    python bench/bench_robustness.py --seeds 10 --minutes 15 --out out/robustness.json
+    python bench/bench_robustness.py --options paper,recommended --conditions "all moderate"
+
+Seeds count from --first-seed, as the envelope's do, so a paper row is the envelope's own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tinydsm.assessment import AssessmentConfig  # noqa: E402
+from tinydsm.commands.common import run_all  # noqa: E402
+from tinydsm.commands.envelope import EARLY_MIN, SETTINGS, _robot_of  # noqa: E402
+from tinydsm.commands.envelope_stats import censored_median, completion_min  # noqa: E402
+from tinydsm.config import ExperimentConfig, RobotConfig, load_robot  # noqa: E402
+from tinydsm.experiments import Job  # noqa: E402
+
+#: The bodies the acceptance names, and the default robot (whose figures must not move).
+CONDITIONS = ("default robot", "all moderate", "camera 1 mm, 1° + push 45 ms", "all at the limit")
+
+#: Option sets by name: "paper", or parts joined by " + ": "reassess K" ([assessment]
+#: candidate_executions), "mastery M/N" (mastery_passes / mastery_window), "median P" ([sas]
+#: pose_samples). The default list: each option alone and every combination, for each reading
+#: of the mastery rule measured (2 of 3: mastery needs two passes; 1 of 3: a regression needs
+#: three failures in a row).
+OPTIONS = ("paper", "reassess 3", "mastery 2/3", "mastery 1/3", "median 5",
+           "reassess 3 + mastery 2/3", "reassess 3 + mastery 1/3", "reassess 3 + median 5",
+           "mastery 2/3 + median 5", "mastery 1/3 + median 5",
+           "reassess 3 + mastery 2/3 + median 5", "reassess 3 + mastery 1/3 + median 5")
+RECOMMENDED = "reassess 3 + mastery 1/3 + median 5"
+
+
+def parse_option(name: str) -> tuple[int, AssessmentConfig]:
+    """(pose_samples, AssessmentConfig) of an option set's name; ValueError for a bad one."""
+    samples, kw = 1, {}
+    for part in ([] if name == "paper" else name.split(" + ")):
+        what, _, value = part.partition(" ")
+        if what == "reassess":
+            kw["candidate_executions"] = int(value)
+        elif what == "mastery":
+            m, _, n = value.partition("/")
+            kw.update(mastery_passes=int(m), mastery_window=int(n))
+        elif what == "median":
+            samples = int(value)
+        else:
+            raise ValueError(f"unknown option {part!r}")
+    return samples, AssessmentConfig(**kw)
+
+
+def robot_for(base: RobotConfig, condition: str, option: str) -> RobotConfig:
+    setting = next(s for s in SETTINGS if s.label == condition)
+    samples, rule = parse_option(option)
+    return dataclasses.replace(_robot_of(base, setting), pose_samples=samples, assessment=rule)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--first-seed", type=int, default=1)
+    p.add_argument("--minutes", type=float, default=EARLY_MIN)
+    p.add_argument("--options", default=",".join(OPTIONS), help="option sets, comma-separated: paper, or e.g. 'reassess 3 + mastery 1/3 + median 5' (or 'recommended')")
+    p.add_argument("--conditions", default="|".join(CONDITIONS), help="bodies, '|'-separated")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--agent", choices=("python", "native"), default="python")
+    p.add_argument("--out", type=Path, default=Path("out/robustness.json"))
+    args = p.parse_args(argv)
+    options = [RECOMMENDED if o == "recommended" else o for o in args.options.split(",") if o]
+    conditions = [c for c in args.conditions.split("|") if c]
+    for o in options:
+        try:
+            parse_option(o)
+        except ValueError as exc:
+            p.error(f"--options: {o!r}: {exc}")
+    for c in conditions:
+        if c not in {s.label for s in SETTINGS}:
+            p.error(f"--conditions: unknown body {c!r}")
+    base = load_robot()
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    jobs = [Job(f"{c}\t{o}", robot_for(base, c, o), ExperimentConfig(minutes=args.minutes, seed=s), agent=args.agent)
+            for c in conditions for o in options for s in seeds]
+    t0, c0 = time.perf_counter(), time.process_time()
+    records = run_all(jobs, args.workers, "robustness")
+    wall = time.perf_counter() - t0
+    n_goal = len(base.skills)
+    by = min(EARLY_MIN, args.minutes)
+    cells = []
+    for c in conditions:
+        for o in options:
+            runs = [r for r in records if r.label == f"{c}\t{o}"]
+            done = [completion_min(r.t_min, r.experience, n_goal) for r in runs]
+            regress = [sum(e.startswith("regressed:") for _, e in r.events) for r in runs]
+            cells.append({"condition": c, "option": o, "seeds": len(runs), "minutes": args.minutes,
+                          "complete_by": by, "complete": sum(t is not None and t <= by for t in done),
+                          "median_min": censored_median(done), "regressions_per_run": sum(regress) / len(runs),
+                          "completion_min": {str(r.seed): t for r, t in zip(runs, done)}})
+    rows = [f"| body | option | complete by {by:g} min | median min | regressions |", "|---|---|---|---|---|"]
+    for d in cells:
+        med = "—" if d["median_min"] is None else f"{d['median_min']:.2f}"
+        rows.append(f"| {d['condition']} | {d['option']} | {d['complete']}/{d['seeds']} | {med} | "
+                    f"{d['regressions_per_run']:.0f} |")
+    print("\n".join(rows))
+    print(f"{len(jobs)} runs of {args.minutes:g} min, {args.workers} workers, agent {args.agent}: "
+          f"{wall:.0f} s wall (this process's CPU {time.process_time() - c0:.0f} s)")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
+                                    "agent": args.agent, "recommended": RECOMMENDED, "cells": cells}, indent=1))
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
