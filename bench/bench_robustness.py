@@ -43,7 +43,7 @@ OPTIONS = ("paper", "reassess 3", "mastery 2/3", "mastery 1/3", "median 5",
            "reassess 3 + mastery 2/3", "reassess 3 + mastery 1/3", "reassess 3 + median 5",
            "mastery 2/3 + median 5", "mastery 1/3 + median 5",
            "reassess 3 + mastery 2/3 + median 5", "reassess 3 + mastery 1/3 + median 5")
-RECOMMENDED = "reassess 3 + mastery 1/3 + median 5"
+RECOMMENDED = "reassess 3 + mastery 1/3 + median 9"
 
 
 def parse_option(name: str) -> tuple[int, AssessmentConfig]:
@@ -63,10 +63,22 @@ def parse_option(name: str) -> tuple[int, AssessmentConfig]:
     return samples, AssessmentConfig(**kw)
 
 
-def robot_for(base: RobotConfig, condition: str, option: str) -> RobotConfig:
+#: A real camera's frame period (an assumed 30 frames/s), as the envelope charges it (FRAME_MS).
+FRAME_MS = 1000 / 30
+
+
+def robot_for(base: RobotConfig, condition: str, option: str, charge_frames: bool = False) -> RobotConfig:
+    """The body with the option set; ``charge_frames``: each execution's turnaround lengthened by
+    the extra frames of its two readings, as the envelope's "frames charged" row does (the
+    simulated camera reads in no time; a re-execution is charged by the world like any other)."""
     setting = next(s for s in SETTINGS if s.label == condition)
     samples, rule = parse_option(option)
-    return dataclasses.replace(_robot_of(base, setting), pose_samples=samples, assessment=rule)
+    robot = dataclasses.replace(_robot_of(base, setting), pose_samples=samples, assessment=rule)
+    if charge_frames and samples > 1:
+        extra = round(2 * (samples - 1) * FRAME_MS)
+        robot = dataclasses.replace(robot, world=dataclasses.replace(
+            robot.world, overhead_ms=robot.world.overhead_ms + extra))
+    return robot
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -77,6 +89,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--options", default=",".join(OPTIONS), help="option sets, comma-separated: paper, or e.g. 'reassess 3 + mastery 1/3 + median 5' (or 'recommended')")
     p.add_argument("--conditions", default="|".join(CONDITIONS), help="bodies, '|'-separated")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--charge-frames", action="store_true",
+                   help="charge the extra camera frames of a median reading to each execution's turnaround")
     p.add_argument("--agent", choices=("python", "native"), default="python")
     p.add_argument("--out", type=Path, default=Path("out/robustness.json"))
     args = p.parse_args(argv)
@@ -92,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"--conditions: unknown body {c!r}")
     base = load_robot()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    jobs = [Job(f"{c}\t{o}", robot_for(base, c, o), ExperimentConfig(minutes=args.minutes, seed=s), agent=args.agent)
+    jobs = [Job(f"{c}\t{o}", robot_for(base, c, o, args.charge_frames), ExperimentConfig(minutes=args.minutes, seed=s), agent=args.agent)
             for c in conditions for o in options for s in seeds]
     t0, c0 = time.perf_counter(), time.process_time()
     records = run_all(jobs, args.workers, "robustness")
@@ -119,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{wall:.0f} s wall (this process's CPU {time.process_time() - c0:.0f} s)")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                    "agent": args.agent, "recommended": RECOMMENDED, "cells": cells}, indent=1))
+                                    "agent": args.agent, "charge_frames": args.charge_frames, "recommended": RECOMMENDED, "cells": cells}, indent=1))
     print(f"wrote {args.out}")
     return 0
 

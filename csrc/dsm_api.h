@@ -192,6 +192,18 @@ void dsm_error_vector(const int32_t *t, const int32_t *r, const int32_t *o, uint
 /* f in [0, Q16_ONE] for 1 <= n <= 16 observations; n = 0 gives 0. O(n). */
 int32_t dsm_fitness(const int32_t *t, const int32_t *r, const int32_t *o, uint32_t n);
 
+/* -- assessment (tinydsm/assessment.py) --------------------------------------------------- */
+
+/* The mastery history after one more assessment: shifted up, passed (nonzero: 1) in bit 0,
+ * the low window bits kept (window 0 keeps none, 32 and above all 32). O(1). */
+uint32_t dsm_history_push(uint32_t history, uint8_t passed, uint32_t window);
+/* 1 when at least `passes` bits of history are set (mastery on m of n). O(1). */
+uint8_t dsm_mastered(uint32_t history, uint32_t passes);
+/* 1 when a candidate whose first fitness is f_first is executed again: k > 1, f_first >= f_cur. */
+uint8_t dsm_needs_reassessment(int32_t f_first, int32_t f_cur, uint32_t k);
+/* The median of fs[0..k) for odd k <= 9 (fs unchanged); 0 for another k. O(k^2). */
+int32_t dsm_median_fitness(const int32_t *fs, uint32_t k);
+
 /* -- motivation (tinydsm/motivation.py) --------------------------------------------------- */
 
 /* tinydsm.config.ImParams; progress_post is the index in PROGRESS_POST. */

@@ -2,6 +2,7 @@
 // total wrappers around fixed, sas/reasoner, fitness, motivation, skills and the learners.
 #include "dsm_api.hpp"
 
+#include "tinydsm/assessment.hpp"
 #include "tinydsm/fitness.hpp"
 #include "tinydsm/fixed.hpp"
 #include "tinydsm/image.hpp"
@@ -177,6 +178,29 @@ void dsm_error_vector(const int32_t* t, const int32_t* r, const int32_t* o, uint
 
 int32_t dsm_fitness(const int32_t* t, const int32_t* r, const int32_t* o, uint32_t n) {
     return td::fitness(t, r, o, n);
+}
+
+// -- assessment -----------------------------------------------------------------------------
+
+uint32_t dsm_history_push(uint32_t history, uint8_t passed, uint32_t window) {
+    return td::history_push(history, passed != 0u, window);
+}
+
+uint8_t dsm_mastered(uint32_t history, uint32_t passes) { return td::mastered(history, passes) ? 1u : 0u; }
+
+uint8_t dsm_needs_reassessment(int32_t f_first, int32_t f_cur, uint32_t k) {
+    return td::needs_reassessment(f_first, f_cur, k) ? 1u : 0u;
+}
+
+int32_t dsm_median_fitness(const int32_t* fs, uint32_t k) {
+    if (k % 2u != 1u || k > td::CANDIDATE_EXECUTIONS_MAX) {
+        return 0;
+    }
+    int32_t v[td::CANDIDATE_EXECUTIONS_MAX];
+    for (uint32_t j = 0; j < k; ++j) {
+        v[j] = fs[j];
+    }
+    return td::median_fitness(v, k);
 }
 
 // -- motivation -----------------------------------------------------------------------------

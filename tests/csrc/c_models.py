@@ -137,3 +137,17 @@ def check_image(robot, image: bytes, image_bytes: int) -> int:
     assert refused == (code != 0), (code, refused)
     return code
 
+
+
+def history_push(history: int, passed: int, window: int) -> int:
+    """assessment.history_push as the C API takes it: a uint32 history, window capped at 32."""
+    from tinydsm.assessment import history_push as _push
+
+    return _push(history, bool(passed), min(window, 32))
+
+
+def median_fitness(fs: list[int], k: int) -> int:
+    """assessment.median_fitness; 0 for a count the model refuses (even, or above 9)."""
+    from tinydsm.assessment import CANDIDATE_EXECUTIONS, median_fitness as _median
+
+    return _median(fs[:k]) if k in CANDIDATE_EXECUTIONS else 0

@@ -23,6 +23,7 @@ from tests.csrc import test_motivation_equality as mo
 from tests.csrc import test_reasoner_equality as rs
 from tests.csrc import test_skills_equality as sk
 from tests.csrc.units import LEARNER_CODE, learner_image
+from tinydsm import assessment
 from tinydsm.config import MAX_OBSERVATIONS, PROGRESS_POST, QParams, SaParams, load_robot
 from tinydsm.fixed import DEG_180, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE, Q48_MUL_PRODUCT_MAX
 from tinydsm.learners import annealing, qlearning, random
@@ -174,6 +175,22 @@ UNIT_CASES += [
                    _tro(([], [], []), False)]),
 ]
 
+
+# -- assessment --------------------------------------------------------------------------------
+
+UNIT_CASES += [
+    Case(name="dsm_history_push", args=st.tuples(st.integers(0, M32), st.integers(0, 255), st.integers(0, 40)),
+         model=cm.history_push, examples=[(M32, 1, 32), (M32, 0, 31), (5, 1, 0)]),
+    Case(name="dsm_mastered", args=st.tuples(st.integers(0, M32), st.integers(0, 40)),
+         model=lambda h, m: int(assessment.mastered(h, m)), examples=[(0, 1), (M32, 32), (M32, 33)]),
+    Case(name="dsm_needs_reassessment", args=st.tuples(fit.values, fit.values, st.integers(0, 12)),
+         model=lambda a, b, k: int(assessment.needs_reassessment(a, b, k)),
+         examples=[(Q16_ONE, Q16_ONE, 3), (Q16_ONE - 1, Q16_ONE, 3), (Q16_ONE, 0, 1)]),
+    Case(name="dsm_median_fitness", args=st.tuples(st.lists(fit.values, min_size=9, max_size=9).map(i32s),
+                                                   st.integers(0, 12)),
+         model=lambda fs, k: cm.median_fitness(ints(fs), k),
+         examples=[(i32s([3, 1, 2, 0, 0, 0, 0, 0, 0]), 3), (i32s([Q16_MAX, Q16_MIN] + [0] * 7), 2)]),
+]
 
 # -- motivation --------------------------------------------------------------------------------
 
