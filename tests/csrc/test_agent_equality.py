@@ -226,6 +226,35 @@ def test_the_pose_median_runs_alike(native):
     assert straddled, "no reading crossed +-180 deg: the wrap went untested"
 
 
+@pytest.mark.parametrize("rule", [dict(candidate_executions=3, mastery_passes=1, mastery_window=3),
+                                  dict(candidate_executions=5, mastery_passes=3, mastery_window=4)])
+def test_the_assessment_options_run_alike(native, rule):
+    """[assessment] on a noisy camera with a refused packet now and then: promising candidates
+    executed k times (a refusal among them counts 0), the mastery history in every skill state,
+    learned and regressed on m of n; the runtime's image, results and events are the model's."""
+    from tinydsm.assessment import AssessmentConfig
+
+    base = load_robot()
+    robot = dataclasses.replace(base, assessment=AssessmentConfig(**rule),
+                                world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+    seed = 1
+    agent, world = Agent(robot, seed), TurnedCamera(World(robot.world, seed), every=61)
+    c = CAgent(module_for(robot, native), seed)
+    assert c.rc_init == 0 and bytes(c.image) == bytes(agent.memory.sram)
+    again = regressed = 0
+    for k in range(300):
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        assert c.replay(res.poses) == 0, f"step {k}"
+        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
+        assert d is None, f"step {k}: images differ first at byte {d}, {where(agent, d)}"
+        assert (c.info.n_poses, c.info.n_actions, c.info.f_new, c.info.accepted, c.events()) == \
+            (len(res.poses), len(res.actions), res.f_new, int(res.accepted), list(res.codes))
+        again += res.learning and len(res.actions) == rule["candidate_executions"]
+        regressed += any(code == 3 for code, _ in res.codes)
+    assert again and regressed, (again, regressed)
+
+
 # --- refusals ------------------------------------------------------------------------------
 
 

@@ -1,0 +1,147 @@
+"""``[assessment]``: a promising candidate re-assessed as the median of k executions, and mastery
+on m of the last n assessments (tinydsm/assessment.py); both off, the paper's method, by default."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from emulator.world import World
+from tinydsm import assessment as asm
+from tinydsm.agent import EV_LEARNED, EV_REGRESSED, Agent, memory_map, plan_hash
+from tinydsm.config import load_robot, parse_robot
+from tinydsm.errors import ConfigError
+from tinydsm.skills import skill_state_layout
+
+from tests.model.test_config import BUILTIN
+
+
+def robot_with(**table) -> object:
+    d = copy.deepcopy(BUILTIN)
+    d["assessment"] = table
+    return parse_robot(d)
+
+
+def with_rule(robot, **kw):
+    return dataclasses.replace(robot, assessment=asm.AssessmentConfig(**kw))
+
+
+# --- the config -----------------------------------------------------------------------------------
+
+
+def test_the_default_is_the_papers_method_and_keeps_no_history():
+    rule = load_robot().assessment
+    assert rule == asm.AssessmentConfig() and rule.is_paper and not rule.keeps_history
+    assert robot_with(candidate_executions=3, mastery_passes=1, mastery_window=3).assessment == \
+        asm.AssessmentConfig(candidate_executions=3, mastery_passes=1, mastery_window=3)
+
+
+@pytest.mark.parametrize(("key", "value"), [
+    ("candidate_executions", 0), ("candidate_executions", 2), ("candidate_executions", 11),
+    ("candidate_executions", 1.5), ("candidate_executions", "3"), ("candidate_executions", True),
+    ("mastery_window", 0), ("mastery_window", 33), ("mastery_passes", 0), ("mastery_passes", 2),
+    ("typo", 1),
+])
+def test_a_bad_value_is_refused_naming_its_key(key, value):
+    with pytest.raises(ConfigError) as err:
+        robot_with(**{key: value})
+    assert err.value.key == f"assessment.{key}" and repr(value) in str(err.value)
+
+
+def test_the_default_plan_and_hash_are_as_before_the_options_existed():
+    base = load_robot()
+    plan = list(memory_map(base).requests)
+    assert all(r.layout.name != "SkillStateH2" for r in plan)
+    assert plan_hash(with_rule(base), plan) == plan_hash(base, plan)
+    assert plan_hash(with_rule(base, candidate_executions=3), plan) != plan_hash(base, plan)
+
+
+def test_a_mastery_window_adds_the_history_to_each_skill_state_and_the_budget_bills_it():
+    base = load_robot()
+    rule = with_rule(base, mastery_passes=1, mastery_window=3)
+    assert skill_state_layout(2, True).size == skill_state_layout(2).size + 4
+    states = [r for r in memory_map(rule).requests if r.tag.startswith("skill:") and r.tag.endswith("/state")]
+    assert states and all(r.layout.name.startswith("SkillStateH") for r in states)
+    skills_row = lambda r: next(m for m in memory_map(r).report().rows if m.name == "Skills")  # noqa: E731
+    assert skills_row(rule).requested_bytes == skills_row(base).requested_bytes + 4 * len(states)
+
+
+# --- the units ------------------------------------------------------------------------------------
+
+
+@given(st.integers(0, (1 << 32) - 1), st.booleans(), st.integers(1, 32))
+def test_the_history_keeps_the_last_n_assessments_newest_first(history, passed, window):
+    h = asm.history_push(history, passed, window)
+    assert h < 1 << window and h & 1 == passed and h >> 1 == history & ((1 << (window - 1)) - 1)
+
+
+def test_one_of_three_needs_three_failures_in_a_row_and_two_of_three_two_passes():
+    h = 0
+    for passed, one_of_3, two_of_3 in [(True, True, False), (False, True, False), (True, True, True),
+                                       (False, True, False), (False, True, False), (False, False, False)]:
+        h = asm.history_push(h, passed, 3)
+        assert (asm.mastered(h, 1), asm.mastered(h, 2)) == (one_of_3, two_of_3)
+
+
+def test_only_a_candidate_at_least_as_fit_as_a_is_re_assessed_and_the_median_is_one_of_them():
+    assert asm.needs_reassessment(10, 10, 3) and not asm.needs_reassessment(9, 10, 3)
+    assert not asm.needs_reassessment(10, 0, 1)
+    assert asm.median_fitness([7, 1, 5]) == 5
+    with pytest.raises(ValueError):
+        asm.median_fitness([1, 2])
+
+
+# --- the agent ------------------------------------------------------------------------------------
+
+
+def _develop(robot, seed: int, steps: int):
+    agent, world = Agent(robot, seed), World(robot.world, seed)
+    for _ in range(steps):
+        yield agent, agent.step(world)
+        world.reset_if_near_wall()
+
+
+def test_a_promising_candidate_is_executed_k_times_and_the_learner_sees_their_median():
+    robot = with_rule(load_robot(), candidate_executions=3)
+    seen = 0
+    for agent, res in _develop(robot, 2, 120):
+        slot = agent.slots[res.selected]
+        if res.learning and slot.steps is None and len(res.actions) == 3:
+            seen += 1
+            assert len(res.poses) == 4  # start, then one end per execution
+            if res.accepted:
+                assert slot.fitness == res.f_new
+        else:
+            assert len(res.actions) == 1 or slot.steps is not None
+    assert seen > 10
+
+
+def test_with_a_window_a_skill_is_learned_on_its_history_and_the_image_resumes():
+    robot = with_rule(load_robot(), mastery_passes=1, mastery_window=3)
+    saved = None
+    below_but_learned = 0
+    for agent, res in _develop(robot, 1, 300):
+        for i, slot in enumerate(agent.slots):
+            if slot is None:
+                continue
+            learned = bool(agent.learned_mask() >> i & 1)
+            assert learned == asm.mastered(slot.state.get("history"), 1)
+            below_but_learned += learned and slot.fitness < slot.spec.f_threshold
+        if any(c == EV_REGRESSED for c, _ in res.codes):
+            saved = (bytes(agent.memory.sram), agent.learned_mask())
+    assert below_but_learned > 0  # one failure is no regression ...
+    assert saved is not None  # ... three in a row are
+    image, mask = saved
+    assert Agent.from_image(robot, image).learned_mask() == mask  # check_image accepts the history
+
+
+def test_a_window_of_one_is_the_papers_rule():
+    base = load_robot()
+    plain = [(r.selected, r.f_new, r.codes) for _, r in _develop(base, 4, 150)]
+    assert any(c == EV_LEARNED for *_, codes in plain for c, _ in codes)
+    same = [(r.selected, r.f_new, r.codes) for _, r in _develop(with_rule(base, mastery_window=1), 4, 150)]
+    assert same == plain
