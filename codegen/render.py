@@ -30,9 +30,28 @@ GENERATED_FILES = ("dsm_layouts.hpp", "dsm_config.hpp", "dsm_config.cpp")
 #: The files of the bare test image render_target produces (templates/target/), in order.
 TARGET_FILES = ("link.ld", "startup.cpp", "mailbox.cpp")
 #: The bare test image's step mailbox: the most packets one step reads (a sequence reads
-#: one after each of its segments) and the most actions it executes.
+#: one after each of its segments) and the most actions it executes; at least these, more for
+#: a robot whose step may need more (target_mailbox: median readings, re-assessed candidates).
 TARGET_MAILBOX_POSES = 64
 TARGET_MAILBOX_ACTIONS = 32
+
+
+def target_mailbox(robot: RobotConfig) -> tuple[int, int]:
+    """(packets, actions) one step of ``robot`` may read and execute, at least the defaults.
+
+    A sequence reads once at its start and once after each segment (or once at its end), an
+    atomic or move skill once per execution, k + 1 readings when a candidate is re-assessed;
+    each reading is ``pose_samples`` packets.
+    """
+    k = robot.assessment.candidate_executions
+    readings, actions = 2, 1
+    for s in robot.skills:
+        if s.kind == "sequence":
+            n = len(s.steps) * s.repeat
+            readings, actions = max(readings, 1 + (n if s.monitor_steps else 1)), max(actions, n)
+        elif s.learner != "none":
+            readings, actions = max(readings, 1 + k), max(actions, k)
+    return max(TARGET_MAILBOX_POSES, readings * robot.pose_samples), max(TARGET_MAILBOX_ACTIONS, actions)
 #: The banner's name of the generator.
 GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 
@@ -118,8 +137,8 @@ def target_context(robot: RobotConfig) -> dict[str, object]:
         "scratch_y_base": rp2040.SCRATCH_Y_BASE,
         "scratch_bytes": rp2040.SCRATCH_BYTES,
         "stack_bytes": rp2040.STACK_BYTES,
-        "mailbox_poses": TARGET_MAILBOX_POSES,
-        "mailbox_actions": TARGET_MAILBOX_ACTIONS,
+        "mailbox_poses": target_mailbox(robot)[0],
+        "mailbox_actions": target_mailbox(robot)[1],
     }
 
 
