@@ -43,7 +43,7 @@ OPTIONS = ("paper", "reassess 3", "mastery 2/3", "mastery 1/3", "median 5",
            "reassess 3 + mastery 2/3", "reassess 3 + mastery 1/3", "reassess 3 + median 5",
            "mastery 2/3 + median 5", "mastery 1/3 + median 5",
            "reassess 3 + mastery 2/3 + median 5", "reassess 3 + mastery 1/3 + median 5")
-RECOMMENDED = "reassess 3 + mastery 1/3 + median 9"
+RECOMMENDED = "mastery 1/3 + median 9"
 
 
 def parse_option(name: str) -> tuple[int, AssessmentConfig]:
@@ -79,6 +79,31 @@ def robot_for(base: RobotConfig, condition: str, option: str, charge_frames: boo
         robot = dataclasses.replace(robot, world=dataclasses.replace(
             robot.world, overhead_ms=robot.world.overhead_ms + extra))
     return robot
+
+
+HEADER = "| body | option | complete by {by:g} min | median min | regressions |"
+
+
+def table_row(cell: dict) -> str:
+    """A cell as docs/results.md quotes it (tests/test_results_robustness.py checks each one)."""
+    med = "—" if cell["median_min"] is None else f"{cell['median_min']:.2f}"
+    return (f"| {cell['condition']} | {cell['option']} | {cell['complete']}/{cell['seeds']} | {med} | "
+            f"{cell['regressions_per_run']:.0f} |")
+
+
+def pivot_rows(cells: list[dict], conditions: tuple[str, ...] = CONDITIONS) -> list[str]:
+    """One row per option set, one column per body: "complete · median min · regressions"
+    (docs/results.md's table of every option and combination)."""
+    options = list(dict.fromkeys(c["option"] for c in cells))
+    rows = []
+    for o in options:
+        cols = []
+        for body in conditions:
+            c = next((c for c in cells if c["option"] == o and c["condition"] == body), None)
+            med = "" if c is None else ("—" if c["median_min"] is None else f"{c['median_min']:.2f}")
+            cols.append("" if c is None else f"{c['complete']}/{c['seeds']} · {med} · {c['regressions_per_run']:.0f}")
+        rows.append(f"| {o} | " + " | ".join(cols) + " |")
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -123,17 +148,13 @@ def main(argv: list[str] | None = None) -> int:
                           "complete_by": by, "complete": sum(t is not None and t <= by for t in done),
                           "median_min": censored_median(done), "regressions_per_run": sum(regress) / len(runs),
                           "completion_min": {str(r.seed): t for r, t in zip(runs, done)}})
-    rows = [f"| body | option | complete by {by:g} min | median min | regressions |", "|---|---|---|---|---|"]
-    for d in cells:
-        med = "—" if d["median_min"] is None else f"{d['median_min']:.2f}"
-        rows.append(f"| {d['condition']} | {d['option']} | {d['complete']}/{d['seeds']} | {med} | "
-                    f"{d['regressions_per_run']:.0f} |")
-    print("\n".join(rows))
+    print("\n".join([HEADER.format(by=by), "|---|---|---|---|---|", *map(table_row, cells)]))
     print(f"{len(jobs)} runs of {args.minutes:g} min, {args.workers} workers, agent {args.agent}: "
           f"{wall:.0f} s wall (this process's CPU {time.process_time() - c0:.0f} s)")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
-                                    "agent": args.agent, "charge_frames": args.charge_frames, "recommended": RECOMMENDED, "cells": cells}, indent=1))
+                                    "agent": args.agent, "charge_frames": args.charge_frames, "cells": cells},
+                                   indent=1, ensure_ascii=False) + "\n")
     print(f"wrote {args.out}")
     return 0
 

@@ -1,6 +1,6 @@
 """The robots ``tinydsm verify`` is proven on: every learner, IM configuration and policy,
 a load change, a robot with only atomic skills, pose readings as the median of five packets
-(``[sas] pose_samples``) and the 1,000-skill robot.
+(``[sas] pose_samples``), every assessment option on (``[assessment]``) and the 1,000-skill robot.
 
 Used by ``bench/bench_verify.py`` (15-minute runs, 10 seeds each) and, shortened, by the
 test suite.
@@ -12,6 +12,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
+from .assessment import AssessmentConfig
 from .config import Event, RobotConfig, load_robot
 from .paper import IM_CONFIG_NAMES, with_im_config
 from .scale import with_copies
@@ -49,6 +50,15 @@ def _median5() -> RobotConfig:
     return dataclasses.replace(load_robot(), pose_samples=5)  # a robot-side option, not the paper's
 
 
+def _assessment() -> RobotConfig:
+    """Every robot-side option at once, on a camera noisy enough that each path is taken."""
+    r = load_robot()
+    return dataclasses.replace(r, pose_samples=5, world=dataclasses.replace(r.world, camera_sigma_mm=0.7,
+                                                                          camera_sigma_deg=0.7),
+                               assessment=AssessmentConfig(candidate_executions=3, mastery_passes=2,
+                                                           mastery_window=3))
+
+
 CASES = (
     *(VerifyCase(f"learner {k}", _learner(k)) for k in ("sa", "q", "random")),
     *(VerifyCase(f"im {c}", _im(c)) for c in IM_CONFIG_NAMES if c != "baseline"),
@@ -56,5 +66,6 @@ CASES = (
     VerifyCase("load change", load_robot, events=(Event(at_ms=390_000, kind="payload", grams=380.0),)),
     VerifyCase("atomic skills only", _atomic),
     VerifyCase("pose median 5", _median5),
+    VerifyCase("assessment options", _assessment),
     VerifyCase("1,000 skills", lambda: with_copies(load_robot(), "ML", 995), minutes=5.0),
 )
