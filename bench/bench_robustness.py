@@ -24,12 +24,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tinydsm.assessment import AssessmentConfig  # noqa: E402
+from tinydsm.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, AssessmentConfig  # noqa: E402
 from tinydsm.commands.common import run_all  # noqa: E402
 from tinydsm.commands.envelope import EARLY_MIN, SETTINGS, _robot_of  # noqa: E402
 from tinydsm.commands.envelope_stats import censored_median, completion_min  # noqa: E402
 from tinydsm.config import ExperimentConfig, RobotConfig, load_robot  # noqa: E402
 from tinydsm.experiments import Job  # noqa: E402
+from tinydsm.sas import POSE_SAMPLES  # noqa: E402
 
 #: The bodies the acceptance names, and the default robot (whose figures must not move).
 CONDITIONS = ("default robot", "all moderate", "camera 1 mm, 1° + push 45 ms", "all at the limit")
@@ -60,7 +61,11 @@ def parse_option(name: str) -> tuple[int, AssessmentConfig]:
             samples = int(value)
         else:
             raise ValueError(f"unknown option {part!r}")
-    return samples, AssessmentConfig(**kw)
+    rule = AssessmentConfig(**kw)
+    if (samples not in POSE_SAMPLES or rule.candidate_executions not in CANDIDATE_EXECUTIONS
+            or not 1 <= rule.mastery_passes <= rule.mastery_window <= MASTERY_WINDOW_MAX):
+        raise ValueError("a value outside what the config allows (docs/paper-notes.md)")
+    return samples, rule
 
 
 #: A real camera's frame period (an assumed 30 frames/s), as the envelope charges it (FRAME_MS).
@@ -111,7 +116,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=10)
     p.add_argument("--first-seed", type=int, default=1)
     p.add_argument("--minutes", type=float, default=EARLY_MIN)
-    p.add_argument("--options", default=",".join(OPTIONS), help="option sets, comma-separated: paper, or e.g. 'reassess 3 + mastery 1/3 + median 5' (or 'recommended')")
+    p.add_argument("--options", default=",".join(OPTIONS),
+                   help="option sets, comma-separated: paper, or e.g. 'reassess 3 + mastery 1/3 + median 5' "
+                        "(or 'recommended')")
     p.add_argument("--conditions", default="|".join(CONDITIONS), help="bodies, '|'-separated")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--charge-frames", action="store_true",
@@ -131,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"--conditions: unknown body {c!r}")
     base = load_robot()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    jobs = [Job(f"{c}\t{o}", robot_for(base, c, o, args.charge_frames), ExperimentConfig(minutes=args.minutes, seed=s), agent=args.agent)
+    jobs = [Job(f"{c}\t{o}", robot_for(base, c, o, args.charge_frames), ExperimentConfig(minutes=args.minutes, seed=s),
+                agent=args.agent)
             for c in conditions for o in options for s in seeds]
     t0, c0 = time.perf_counter(), time.process_time()
     records = run_all(jobs, args.workers, "robustness")

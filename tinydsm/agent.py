@@ -540,8 +540,8 @@ class Agent:
             slot.fit.set("o", o[j], j)
         return fitness_mod.fitness(t, r, o)
 
-    def _reassess(self, io: WorldIO, i: int, slot: SkillSlot, segments: list[tuple[int | None, list[Action]]], f_first: int,
-                  acts: list[Action], poses: list[PosePacket], codes: list[tuple[int, int]]) -> int:
+    def _reassess(self, io: WorldIO, i: int, slot: SkillSlot, segments: list[tuple[int | None, list[Action]]],
+                  f_first: int, acts: list[Action], poses: list[PosePacket], codes: list[tuple[int, int]]) -> int:
         """A candidate executed k - 1 more times; the median of its k fitnesses (tinydsm/assessment.py).
 
         Each execution starts where the last ended (the robot rests between them). One whose
