@@ -17,7 +17,7 @@ SRC = CSRC / "src"
 
 #: Model modules and their C++ twins, by the path under model/ and src/ without the suffix.
 MIRROR = (
-    "agent", "bitset", "fitness", "fixed", "image_check", "kg", "motivation", "params", "persist", "reasoner",
+    "agent", "assessment", "bitset", "fitness", "fixed", "image_check", "kg", "motivation", "params", "persist", "reasoner",
     "rng", "sas", "skills",
     "learners/annealing", "learners/proposal", "learners/qlearning", "learners/random",
     "memory/arena", "memory/buddy", "memory/regions",
