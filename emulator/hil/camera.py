@@ -5,8 +5,13 @@ moved by what the firmware's pins drive.
 pymunk world (emulator/world.py), applies the experiment's events and the wall resets between
 steps, as a development run does, and knows when the robot rests so that a frame may go out.
 It knows nothing of the transport: ``tinydsm hil`` feeds its frames into rp2040js's UART and
-its motions from the pins measured there; a serial link can feed them to a board and take
-the motions from the firmware's ``act`` lines.
+its motions from the pins measured there (``Driven``); ``tinydsm link --source sim
+--emulator`` sends the same frames through a pseudo-terminal to the same emulated board
+(board.py) and takes the same motions from the same pins, so the two runs read the same world
+at the same emulated times.
+
+Pacing, one rule for both: while the robot rests, a frame every ``1 / rate_hz``, none before
+the previous frame's last byte is out (``due``, ``horizon``, ``on_air``).
 
 Timing, in the link's clock (ns): a motion runs from its first motor edge; the world says how
 long it took with the push and the settle (World.drive), and the next frame is not sent
@@ -17,14 +22,15 @@ itself, so a step takes its motion, its settle and the link's own time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from emulator.world import World
 from tinydsm.config import ExperimentConfig, RobotConfig
 from tinydsm.link.frame import encode_frame
+from tinydsm.link.log import LogLine
 from tinydsm.sas import PosePacket
 
-__all__ = ["Motion", "SimCamera", "DEFAULT_RATE_HZ"]
+__all__ = ["Motion", "Driven", "SimCamera", "DEFAULT_RATE_HZ"]
 
 #: Frames per second while the robot rests: a camera's rate, well under the link's capacity
 #: (a 20-byte frame takes 1.7 ms at 115,200 baud).
@@ -42,6 +48,44 @@ class Motion:
     wait_ms: float
 
 
+@dataclass
+class Driven:
+    """One action from its ``act`` line until its motors are off, as the pins show it: the
+    bridge's motor_on and motor_off events (bridge.mjs) by motor."""
+
+    act: LogLine
+    t_ns: int  #: when the act line came
+    on: dict[int, dict] = field(default_factory=dict)
+    off: dict[int, dict] = field(default_factory=dict)
+
+    def expected(self) -> set[int]:
+        """The motors the act line drives (a nonzero duty level)."""
+        return {k for k in (0, 1) if self.act[f"duty{k}"] > 0}
+
+    def record(self, ev: dict) -> None:
+        """A motor_on or motor_off event of the bridge."""
+        (self.on if ev["type"] == "motor_on" else self.off)[ev["motor"]] = ev
+
+    @property
+    def done(self) -> bool:
+        """Every motor the act line drives has been switched off."""
+        return set(self.off) >= self.expected()
+
+    def motion(self) -> Motion:
+        """What the pins drove: per motor the level over the period, negative with the
+        direction pin high, for the time from its first rising to its last falling edge; from
+        the first motor edge (the act line's time when no motor ran); the longer tau waited."""
+        duty, on_ms = [0.0, 0.0], [0.0, 0.0]
+        for k, on in self.on.items():
+            off = self.off.get(k)
+            if off is None:
+                continue
+            duty[k] = (-1.0 if on["dir"] else 1.0) * on["level"] / (on["top"] + 1)
+            on_ms[k] = off["on_ns"] / 1e6
+        start = min([e["t_ns"] for e in self.on.values()], default=self.t_ns)
+        return Motion(start, (duty[0], duty[1]), (on_ms[0], on_ms[1]), max(self.act["tau0"], self.act["tau1"]))
+
+
 class SimCamera:
     """The simulated robot and the camera above it, on the link's clock."""
 
@@ -49,14 +93,30 @@ class SimCamera:
         self.world = World(robot.world, experiment.seed)
         self.period_ns = 1_000_000_000 // rate_hz
         self.ready_ns = 0  #: no frame before this: the robot is moving or settling
+        self.next_ns = 0  #: no frame before this: the camera's period
+        self.on_air_ns = 0  #: no frame before this: the previous one's bytes are on the link
         self._pending = sorted(experiment.events, key=lambda e: e.at_ms)
         self.sent: dict[int, PosePacket] = {}  #: every packet sent, by seq
 
-    def frame(self) -> tuple[PosePacket, bytes]:
-        """A camera reading now, and its frame."""
+    def due(self, now_ns: int, moving: bool) -> bool:
+        """Whether a frame goes out at ``now_ns``: the robot rests (no action is being driven
+        and its push and settle are over), the period has passed and the link is free."""
+        return not moving and max(self.next_ns, self.ready_ns, self.on_air_ns) <= now_ns
+
+    def horizon(self, now_ns: int) -> int:
+        """When the next frame may go (after ``now_ns``), as far as the camera knows."""
+        return max(self.next_ns, self.ready_ns, self.on_air_ns, now_ns + 1)
+
+    def frame(self, now_ns: int) -> tuple[PosePacket, bytes]:
+        """A camera reading at ``now_ns`` (when ``due``), and its frame."""
         p = self.world.read_pose()
         self.sent[p.seq] = p
+        self.next_ns = now_ns + self.period_ns
         return p, encode_frame(p.x, p.y, p.psi, p.seq)
+
+    def on_air(self, free_ns: int) -> None:
+        """The frame's bytes occupy the link until ``free_ns``: its last byte's time plus one."""
+        self.on_air_ns = free_ns
 
     def move(self, motion: Motion) -> int:
         """Run a driven motion in the world; returns the ms it took (World.drive)."""

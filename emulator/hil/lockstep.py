@@ -39,7 +39,7 @@ from tinydsm.sas import PosePacket
 from tinydsm.verify import Divergence, _image_divergence
 
 from .bridge import Bridge, BridgeError, symbol
-from .camera import DEFAULT_RATE_HZ, Motion, SimCamera
+from .camera import DEFAULT_RATE_HZ, Driven, SimCamera
 from .faults import LinkFaults
 
 __all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
@@ -73,17 +73,6 @@ class HilStep:
     accepted: list[PosePacket]
     events: list[str] = field(default_factory=list)
     motions: list[dict] = field(default_factory=list)  #: each action's pins as measured
-
-
-@dataclass
-class _Action:
-    act: LogLine
-    t_ns: int
-    on: dict[int, dict] = field(default_factory=dict)
-    off: dict[int, dict] = field(default_factory=dict)
-
-    def expected(self) -> set[int]:
-        return {k for k in (0, 1) if self.act[f"duty{k}"] > 0}
 
 
 class Hil:
@@ -138,8 +127,6 @@ class Hil:
                        "watchdog_resets": 0}
         self._lines: list[LogLine] = []
         self._partial = b""
-        self._next_frame_ns = 0
-        self._frame_end_ns = 0
         self._asleep_ns = 0
         self._frames_ok = 0
         self.divergence: Divergence | None = None
@@ -208,23 +195,22 @@ class Hil:
     # -- the camera -------------------------------------------------------------------------
 
     def _maybe_send(self, moving: bool) -> None:
-        """The next frame, when the robot rests and the previous one is out."""
-        t = max(self.now_ns, self._next_frame_ns, self.camera.ready_ns, self._frame_end_ns)
-        if moving or t > self.now_ns:
+        """The next frame, when the robot rests and the previous one is out (SimCamera.due)."""
+        t = self.now_ns
+        if not self.camera.due(t, moving):
             return
         burst = self.faults.burst(t / 1e9)
         if burst is not None:
             self.bridge.send(burst, at_ns=t, gap_ns=0)  # unpaced: the FIFO overruns
-        packet, frame = self.camera.frame()
+        packet, frame = self.camera.frame(t)
         self.counts["frames_sent"] += 1
-        self._next_frame_ns = t + self.camera.period_ns
         if self.faults.silent(t / 1e9):
             self.faults.counts["silenced"] += 1
             return
         data = self.faults.corrupt(frame)
         if data:
-            _, self._frame_end_ns = self.bridge.send(data, at_ns=t, gap_ns=self.gap_ns)
-            self._frame_end_ns += self.gap_ns
+            _, last = self.bridge.send(data, at_ns=t, gap_ns=self.gap_ns)
+            self.camera.on_air(last + self.gap_ns)
 
     def _accepted(self, state_hex: str) -> PosePacket:
         state = bytes.fromhex(state_hex)
@@ -245,16 +231,14 @@ class Hil:
         compare. Raises HilError when the firmware hangs or stops."""
         t0, asleep0 = self.now_ns, self._asleep_ns
         accepted: list[PosePacket] = []
-        actions: list[_Action] = []
-        current: _Action | None = None
+        actions: list[Driven] = []
+        current: Driven | None = None
         end: LogLine | None = None
         last_progress = self.now_ns
         while end is None:
             moving = current is not None
             self._maybe_send(moving)
-            horizon = max(self._next_frame_ns, self.camera.ready_ns, self._frame_end_ns, self.now_ns + 1)
-            if moving:
-                horizon = self.now_ns + _HUNG_NS
+            horizon = self.now_ns + _HUNG_NS if moving else self.camera.horizon(self.now_ns)
             for ev in self._run(min(horizon, last_progress + _HUNG_NS), ("line", "motor", "watch")):
                 kind = ev["type"]
                 if kind == "watch":
@@ -263,24 +247,22 @@ class Hil:
                         accepted.append(self._accepted(ev["data"]))
                         last_progress = ev["t_ns"]
                     self._frames_ok = ok
-                elif kind == "motor_on" and current is not None:
-                    current.on[ev["motor"]] = ev
-                elif kind == "motor_off" and current is not None:
-                    current.off[ev["motor"]] = ev
+                elif kind in ("motor_on", "motor_off") and current is not None:
+                    current.record(ev)
                 elif kind == "line":
                     line = self._line(ev["text"])
                     last_progress = ev["t_ns"]
                     if line is None:
                         continue
                     if line.tag == "act":
-                        current = _Action(line, ev["t_ns"])
+                        current = Driven(line, ev["t_ns"])
                         actions.append(current)
                     elif line.tag in ("step", "timeout"):
                         end = line
                     elif line.tag == "error":
                         raise HilError("--firmware", str(self.elf), f"halted: {ev['text']}")
-                if current is not None and set(current.off) >= current.expected():
-                    self.camera.move(self._motion(current))
+                if current is not None and current.done:
+                    self.camera.move(current.motion())
                     current = None
             if self.now_ns - last_progress >= _HUNG_NS:
                 raise HilError("--firmware", str(self.elf), f"said nothing for {_HUNG_NS // 10**9} s emulated "
@@ -291,19 +273,8 @@ class Hil:
         step.events.extend(self.camera.between_steps(self.now_ns // 1_000_000))
         return step
 
-    def _motion(self, a: _Action) -> Motion:
-        duty, on_ms = [0.0, 0.0], [0.0, 0.0]
-        for k, on in a.on.items():
-            off = a.off.get(k)
-            if off is None:
-                continue
-            duty[k] = (-1.0 if on["dir"] else 1.0) * on["level"] / (on["top"] + 1)
-            on_ms[k] = off["on_ns"] / 1e6
-        start = min([e["t_ns"] for e in a.on.values()], default=a.t_ns)
-        return Motion(start, (duty[0], duty[1]), (on_ms[0], on_ms[1]), max(a.act["tau0"], a.act["tau1"]))
-
     @staticmethod
-    def _measured(a: _Action) -> dict:
+    def _measured(a: Driven) -> dict:
         return {str(k): {"level": a.on[k]["level"], "top": a.on[k]["top"] + 1, "dir": a.on[k]["dir"],
                          "on_ns": a.off[k]["on_ns"] if k in a.off else None} for k in sorted(a.on)}
 
@@ -319,7 +290,7 @@ class Hil:
                     break
         return d
 
-    def _compare(self, step: HilStep, actions: list[_Action]) -> None:
+    def _compare(self, step: HilStep, actions: list[Driven]) -> None:
         io = ReplayIO(step.accepted)
         timed_out = step.line.tag == "timeout"
         t = self.agent.step_count
@@ -350,7 +321,7 @@ class Hil:
                 return
         self.divergence = self._compare_image(t)
 
-    def _compare_result(self, t: int, res: StepResult, line: LogLine, actions: list[_Action]) -> Divergence | None:
+    def _compare_result(self, t: int, res: StepResult, line: LogLine, actions: list[Driven]) -> Divergence | None:
         def div(detail: str) -> Divergence:
             return Divergence(t, "result", detail, side=FIRMWARE)
 
