@@ -35,12 +35,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--calibration", metavar="F", help="aruco: the calibration file (tinydsm link calibrate)")
     p.add_argument("--file", metavar="F", help="replay: a trace.jsonl of tinydsm run, or a CSV of t, x, y, psi "
                                                "(s, mm, mm, deg)")
-    p.add_argument("--rate", type=float, default=30.0, metavar="HZ",
-                   help="replay and sim: frames per second (default 30, a camera's; 0: as fast as the link goes)")
+    p.add_argument("--rate", type=float, metavar="HZ",
+                   help="replay and sim: frames per second (default 30, a camera's; 0: as fast as the link goes; "
+                        "with --emulator 100, tinydsm hil's)")
     p.add_argument("--minutes", type=float, default=15.0, metavar="M",
                    help=f"how long to develop, at most {MAX_MINUTES:g} (default 15; sim: simulated minutes)")
     p.add_argument("--seed", type=int, default=1, metavar="N",
                    help="the firmware's DSM seed (the generated firmware's is 1) and the sim world's")
+    p.add_argument("--emulator", metavar="SOCKET",
+                   help="sim: the side channel of an emulated board (emulator/hil/board.py) whose link is --port: "
+                        "the link runs on its emulated clock and the world moves by its motor pins, as in "
+                        "tinydsm hil")
     p.add_argument("--settle-ms", type=int, default=150, metavar="MS",
                    help="after an action's tau, wait this long before sending its pose (default 150)")
     g = p.add_argument_group("aruco markers")
@@ -84,6 +89,19 @@ def _source(args: argparse.Namespace, robot):
         if args.file is None:
             raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
         return lambda: ReplaySource(args.file)
+    if args.emulator is not None and args.source != "sim":
+        raise UsageError("--emulator", args.emulator, "goes with --source sim only")
+    if args.source == "sim" and args.emulator is not None:
+        from ..config import load_experiment
+        from ..link.emulated import BoardClock, EmulatedSim
+
+        if args.log_port not in (None, args.port):
+            raise UsageError("--log-port", args.log_port, "an emulated board's log is on its link (--port)")
+        if args.rate != int(args.rate) or not 1 <= args.rate <= 500:
+            raise UsageError("--rate", args.rate, "with --emulator, must be a whole number from 1 to 500 frames/s "
+                                                  "(tinydsm hil's --rate)")
+        experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
+        return lambda: EmulatedSim(robot, experiment, int(args.rate), BoardClock(args.emulator))
     if args.source == "sim":
         from ..link.sim import SimSource
 
@@ -124,6 +142,12 @@ def run(args: argparse.Namespace) -> int:
     from ..summary import format_summary, summarise
 
     check_counts(args)
+    if args.rate is None and args.emulator is not None:
+        from emulator.hil.camera import DEFAULT_RATE_HZ
+
+        args.rate = float(DEFAULT_RATE_HZ)
+    elif args.rate is None:
+        args.rate = 30.0
     if not 0 <= args.rate <= 1000 or args.rate != args.rate:
         raise UsageError("--rate", args.rate, "must be from 0 to 1000 frames per second")
     if not 0 <= args.settle_ms <= 10_000:

@@ -157,6 +157,8 @@ class LinkSession:
         self._last_read = -1e9
         self._pending_events: list[str] = []
         self._names = self.agent.kg.names
+        self._budget: LogLine | None = None
+        self._written = 0  #: bytes written to the port
 
     # -- time and the log -------------------------------------------------------------------
 
@@ -224,40 +226,48 @@ class LinkSession:
             self.counts.lost += 1
             return "lost"
         p = reading.packet
-        self.port.write(encode_frame(p.x, p.y, p.psi, p.seq))
+        frame = encode_frame(p.x, p.y, p.psi, p.seq)
+        self.port.write(frame)
+        self._written += len(frame)
         self.counts.frames_sent += 1
         attempt.segments[-1].append(p)
         return "sent"
 
     # -- the session ------------------------------------------------------------------------
 
+    def _on_boot_line(self, line: LogLine) -> bool:
+        """A line before the first step: True at the boot line that follows the budget line.
+        LinkError for another config's firmware, a firmware already running or halted."""
+        if line.tag == BUDGET_TAG:
+            why = budget_mismatch(self.robot, line.text)
+            if why is not None:
+                raise LinkError("--config", self.robot.name, f"the firmware on the port is of another "
+                                                             f"config: {why}")
+            self._budget = line
+        elif line.tag == "boot":
+            if self._budget is None:
+                return False
+            self.boot = line
+            if line["watchdog"]:
+                self.counts.watchdog_resets += 1
+                self._pending_events.append("watchdog-reset")
+            return True
+        elif line.tag in ("step", "timeout", "act"):
+            raise LinkError("--port", None, f"the firmware is already running (its first line was a "
+                                            f"{line.tag!r} line of step {line['step']}): reset the board "
+                                            "(RUN button or power) and start tinydsm link again")
+        elif line.tag == "error":
+            raise LinkError("--port", None, f"the firmware halted: {line.text or line.values}")
+        return False
+
     def wait_for_boot(self) -> None:
         """Read up to the budget line and the boot line; LinkError for another config's
         firmware, a firmware already running or no firmware line at all."""
         deadline = self._wall() + self.settings.boot_s
-        budget = None
         while self._wall() < deadline:
             for line in self._lines(min(0.2, max(deadline - self._wall(), 0.0))):
-                if line.tag == BUDGET_TAG:
-                    why = budget_mismatch(self.robot, line.text)
-                    if why is not None:
-                        raise LinkError("--config", self.robot.name, f"the firmware on the port is of another "
-                                                                     f"config: {why}")
-                    budget = line
-                elif line.tag == "boot":
-                    if budget is None:
-                        continue
-                    self.boot = line
-                    if line["watchdog"]:
-                        self.counts.watchdog_resets += 1
-                        self._pending_events.append("watchdog-reset")
+                if self._on_boot_line(line):
                     return
-                elif line.tag in ("step", "timeout", "act"):
-                    raise LinkError("--port", None, f"the firmware is already running (its first line was a "
-                                                    f"{line.tag!r} line of step {line['step']}): reset the board "
-                                                    "(RUN button or power) and start tinydsm link again")
-                elif line.tag == "error":
-                    raise LinkError("--port", None, f"the firmware halted: {line.text or line.values}")
         seen = "no line at all" if not self.counts.noise_lines else f"{self.counts.noise_lines} lines, none the firmware's"
         raise LinkError("--port", None, f"no budget line from the firmware in {self.settings.boot_s:g} s ({seen}): "
                                         "is the board running the generated firmware, is --baud its baud, "
@@ -267,7 +277,10 @@ class LinkSession:
         """Link until ``minutes`` have passed on the session's clock ("time") or the source
         has no more readings ("ended"); returns which. Each completed step gives
         ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
-        FirmwareSilent, or LinkError (an error line, a restart)."""
+        FirmwareSilent, or LinkError (an error line, a restart). A source on an emulated
+        board's clock (``EmulatedSim``) is run on that clock (``_run_emulated``)."""
+        if getattr(self.source, "board", None) is not None:
+            return self._run_emulated(minutes, on_row)
         s = self.settings
         if self.boot is None:
             self.wait_for_boot()
@@ -308,11 +321,13 @@ class LinkSession:
                     attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
                 elif tag == "error":
-                    raise LinkError("--port", None, f"the firmware halted at step {line['step']}: call "
-                                                    f"{line['call']} returned code {line['code']}")
+                    raise _halted(line)
                 elif tag in ("boot", BUDGET_TAG):
-                    raise LinkError("--port", None, f"the firmware restarted after step {self.last_step} "
-                                                    f"(a {tag!r} line): its DSM state is lost")
+                    raise self._restarted(tag)
+
+    def _restarted(self, tag: str) -> LinkError:
+        return LinkError("--port", None, f"the firmware restarted after step {self.last_step} (a {tag!r} line): "
+                                         "its DSM state is lost")
 
     def _timeout_s(self) -> float:
         return (self.boot["link_timeout_ms"] if self.boot is not None else 1000) / 1000
@@ -330,10 +345,8 @@ class LinkSession:
         check_acts(step, attempt, actions)
         check_step(step, line, res, line["frames_ok"] - attempt.frames_ok_at_start)
         self.last_step = res.step
-        events = self._pending_events + list(res.events)
+        events = self._pending_events + list(res.events) + self.source.end_step(self.now_ms())
         self._pending_events = []
-        if self.source.end_step():
-            events.append("reset")
         return step_row(self.agent, self._tracker, self._thresholds, res, t0=attempt.t_start_ms,
                         t_end=self.now_ms(), events=events, true_pose=self.source.true_pose(),
                         payload_g=self.source.payload_g())
@@ -348,3 +361,110 @@ class LinkSession:
             raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
         check_acts(step, attempt, actions)
         self._pending_events.append(f"link-timeout:{read}")
+        self._pending_events.extend(self.source.end_step(self.now_ms()))
+
+    # -- on an emulated board's clock (tinydsm.link.emulated) --------------------------------
+
+    def _advance(self, until_ns: int) -> list[dict]:
+        """Run the emulated board until ``until_ns``, its next line or motor edge; the motors'
+        events and the firmware's lines ({"type": "line", "t_ns", "line"}), in time order."""
+        src = self.source
+        r = src.board.run(until_ns, self._written)
+        src.now_ns = r["t_ns"]
+        if r["stop"] in ("break", "fault"):
+            what = next((e for e in r["events"] if e["type"] in ("break", "warning")), {})
+            raise LinkError("--emulator", src.board.path, f"the emulated core stopped at {r['t_ns'] / 1e9:.6f} s: "
+                                                          f"{what}")
+        events = [e for e in r["events"] if e["type"] in ("motor_on", "motor_off")]
+        data = b""
+        deadline = self._clock() + 10.0
+        while len(data) < r["tx"]:  # the board wrote them to the pty before it replied
+            if self._clock() > deadline:
+                raise LinkError("--port", None, f"the emulated board sent {r['tx']} bytes, {len(data)} arrived")
+            data += self.log_port.read(r["tx"] - len(data))
+        self._buf += data
+        *lines, self._buf = self._buf.split(b"\n")
+        for raw in lines:
+            line = self._parse(raw)
+            if line is not None:
+                events.append({"type": "line", "t_ns": r["t_ns"], "line": line})
+        return sorted(events, key=lambda e: e["t_ns"]) if len(events) > 1 else events
+
+    def _boot_emulated(self) -> None:
+        """Run the board to its budget, boot and store lines (within 2 s emulated)."""
+        from .log import STORE_LINES
+
+        deadline, store = 2_000_000_000, None
+        while self.boot is None or store is None:
+            if self.source.now_ns >= deadline:
+                raise LinkError("--emulator", self.source.board.path, "the firmware printed no budget, boot and "
+                                                                      "store line within 2 s emulated")
+            for ev in self._advance(deadline):
+                if ev["type"] != "line":
+                    continue
+                if self.boot is None:
+                    self._on_boot_line(ev["line"])
+                elif ev["line"].tag in STORE_LINES:
+                    store = ev["line"]
+
+    def _run_emulated(self, minutes: float, on_row: Callable[[Row, "LinkSession"], None]) -> str:
+        """``run`` on the board's clock: the HIL's camera pacing (SimCamera.due), the world
+        moved by the pins (Driven), each step checked by the model as on the wall's clock."""
+        from emulator.hil.camera import Driven
+
+        src = self.source
+        cam = src.camera
+        byte_ns = 10 * 1_000_000_000 // self.robot.pins.baud  # start, 8 data and stop bits
+        hung_ns = _HUNG_NS
+        self._boot_emulated()
+        end_ns = round(minutes * 60_000) * 1_000_000
+        while src.now_ns < end_ns:
+            attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
+            current: Driven | None = None
+            last = src.now_ns
+            end: LogLine | None = None
+            while end is None:
+                now = src.now_ns
+                if cam.due(now, current is not None):
+                    p, frame = cam.frame(now)
+                    self.port.write(frame)
+                    self._written += len(frame)
+                    self.counts.frames_sent += 1
+                    attempt.segments[-1].append(p)
+                    cam.on_air(now + len(frame) * byte_ns)
+                horizon = now + hung_ns if current is not None else cam.horizon(now)
+                for ev in self._advance(min(horizon, last + hung_ns)):
+                    if ev["type"] != "line":
+                        if current is not None:
+                            current.record(ev)
+                    else:
+                        line, last = ev["line"], ev["t_ns"]
+                        if line.tag == "act":
+                            attempt.act(line)
+                            current = Driven(line, ev["t_ns"])
+                        elif line.tag in ("step", "timeout"):
+                            end = line
+                        elif line.tag == "error":
+                            raise _halted(line)
+                        elif line.tag in ("boot", BUDGET_TAG):
+                            raise self._restarted(line.tag)
+                    if current is not None and current.done:
+                        cam.move(current.motion())
+                        current = None
+                if src.now_ns - last >= hung_ns:
+                    raise FirmwareSilent(self.last_step, (src.now_ns - last) / 1e9)
+            if end.tag == "step":
+                on_row(self._on_step(end, attempt), self)
+            else:
+                self._on_timeout(end, attempt)
+        return "time"
+
+
+def _halted(line: LogLine) -> LinkError:
+    return LinkError("--port", None, f"the firmware halted at step {line['step']}: call {line['call']} returned "
+                                     f"code {line['code']}")
+
+
+#: How long an emulated firmware may stay silent (emulated ns): longer than a step's longest
+#: motion and the link's timeout (emulator/hil/lockstep.py's).
+_HUNG_NS = 30_000_000_000

@@ -31,8 +31,8 @@ class SimSource(PoseSource):
     def execute(self, action: Action) -> None:
         self.world.execute(action)
 
-    def end_step(self) -> bool:
-        return self.world.reset_if_near_wall()
+    def end_step(self, now_ms: int) -> list[str]:
+        return ["reset"] if self.world.reset_if_near_wall() else []
 
     def clock_ms(self) -> int:
         return self.world.time_ms

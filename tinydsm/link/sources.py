@@ -50,7 +50,8 @@ class PoseSource:
     all the time and sends only a reading taken after the firmware asked. Any other source
     is read when a frame is due. The rest serve ``sim``, whose world the firmware drives:
     ``execute`` gets each motor command the firmware reports, ``end_step`` is called after
-    each step (True: the robot was put back, an event of the trace), ``clock_ms`` is the
+    each step and each link timeout (what happened between the interactions, events of the
+    trace: ``reset`` when the robot was put back), ``clock_ms`` is the
     source's own time (None: the link's wall clock), ``true_pose`` and ``payload_g`` what
     the trace records of them (None: unknown, as for a real robot).
     """
@@ -64,8 +65,8 @@ class PoseSource:
     def execute(self, action: Action) -> None:
         pass
 
-    def end_step(self) -> bool:
-        return False
+    def end_step(self, now_ms: int) -> list[str]:
+        return []
 
     def clock_ms(self) -> int | None:
         return None

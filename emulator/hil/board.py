@@ -1,0 +1,129 @@
+"""An emulated board behind a pseudo-terminal, on a clock the host drives: the board that
+``tinydsm link --emulator`` links to.
+
+``EmulatedBoard(elf, robot, bootrom)`` runs a firmware in rp2040js (bridge.py) with its link
+UART on a pseudo-terminal (``path``: what ``--port`` opens, every byte of the link crosses
+it) and a side channel on a Unix socket (``socket_path``: what ``--emulator`` opens), one
+JSON object a line each way. The emulated clock stands still until the host asks:
+
+    {"op": "run", "until_ns": U, "written": W}
+    -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | ..., "tx": N, "events": [...]}
+
+First the board takes from the pty the host's bytes up to the W-th it ever wrote there (the
+frames it wrote before asking: a pty may hand them over late, the count makes it exact) and
+queues them for the UART's RX from the current emulated time at the baud's pace, as ``tinydsm
+hil`` feeds its frames. Then it runs until U, a TX line or a motor switched on or off,
+writes the firmware's TX (N bytes) to the pty, and replies with the emulated time and the
+motors' events (bridge.mjs: level, period, direction pin, on-time). So the host sends each
+frame at an exact emulated time and sees the pins a simulated robot's motors would feel,
+as ``tinydsm hil`` does, and the run is deterministic however loaded the machine is.
+
+The board serves one host connection; ``close()`` (or the ``with`` block's end) stops it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import socket
+import tempfile
+import threading
+from pathlib import Path
+
+from .bridge import Bridge, BridgeError
+from .lockstep import byte_ns
+
+__all__ = ["EmulatedBoard", "STOPS"]
+
+#: What a run stops at, besides its end: what the host needs to pace the camera.
+STOPS = ("line", "motor")
+_EVENTS = ("motor_on", "motor_off", "watchdog_reset", "break", "warning")
+#: How long the host's bytes may take to cross the pty (wall s) before the board gives up.
+_PTY_S = 10.0
+
+
+class EmulatedBoard:
+    """One firmware in rp2040js, its link on a pty, its clock on a socket."""
+
+    def __init__(self, elf: str | Path, robot, bootrom: bytes | None, *, entry: str = "boot2") -> None:
+        pins = robot.pins
+        self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart,
+                             bootrom=bootrom, entry=entry)
+        self.gap_ns = byte_ns(pins.baud)
+        self.master, slave = os.openpty()
+        self.path = os.ttyname(slave)
+        os.close(slave)
+        self._dir = tempfile.TemporaryDirectory(prefix="tinydsm-board-")
+        self.socket_path = str(Path(self._dir.name) / "clock")
+        self._server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        self._server.bind(self.socket_path)
+        self._server.listen(1)
+        self.received = 0  #: host bytes taken from the pty
+        self.runs = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._serve, name="tinydsm-board", daemon=True)
+
+    def __enter__(self) -> "EmulatedBoard":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._stop.set()
+        try:
+            self._server.close()
+        except OSError:
+            pass
+        if self._thread.is_alive():
+            self._thread.join(10)
+        self.bridge.close()
+        proc = self.bridge._proc  # Bridge.close leaves the Node process's stdout to the collector
+        if proc.stdout is not None and not proc.stdout.closed:
+            proc.stdout.close()
+        try:
+            os.close(self.master)
+        except OSError:
+            pass
+        self._dir.cleanup()
+
+    # -- the side channel -------------------------------------------------------------------
+
+    def _serve(self) -> None:
+        try:
+            conn, _ = self._server.accept()
+        except OSError:  # closed before a host came
+            return
+        with conn, conn.makefile("rw", encoding="ascii", newline="\n") as fh:
+            for line in fh:
+                if self._stop.is_set():
+                    return
+                try:
+                    reply = {"ok": True, **self._handle(json.loads(line))}
+                except (BridgeError, ValueError, KeyError, OSError) as exc:
+                    reply = {"ok": False, "error": str(exc)}
+                fh.write(json.dumps(reply) + "\n")
+                fh.flush()
+
+    def _handle(self, req: dict) -> dict:
+        if req.get("op") != "run":
+            raise ValueError(f"unknown op {req.get('op')!r}")
+        self._take(int(req["written"]))
+        r = self.bridge.run(int(req["until_ns"]), STOPS)
+        self.runs += 1
+        data = r.tx
+        while data:
+            data = data[os.write(self.master, data):]
+        return {"t_ns": r.t_ns, "stop": r.stop, "tx": len(r.tx),
+                "events": [e for e in r.events if e["type"] in _EVENTS]}
+
+    def _take(self, written: int) -> None:
+        """The host's bytes up to the ``written``-th into the RX queue, at the baud's pace."""
+        while self.received < written:
+            if not select.select([self.master], [], [], _PTY_S)[0]:
+                raise ValueError(f"the host wrote {written} bytes, {self.received} crossed the pty in {_PTY_S:g} s")
+            data = os.read(self.master, written - self.received)
+            self.bridge.send(data, gap_ns=self.gap_ns)
+            self.received += len(data)
