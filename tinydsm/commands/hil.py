@@ -76,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from emulator.hil.faults import LinkFaults
     from emulator.hil.lockstep import Hil
     from emulator.hil.sdk_build import build
+    from ..link.session import timeout_row
     from ..verify import HOST, TARGET
 
     check_counts(args)
@@ -112,9 +113,8 @@ def run(args: argparse.Namespace) -> int:
                 fw = {"line": st.line.tag, "t_ns": st.t0_ns, "t_end_ns": st.t_end_ns, "awake_us": st.awake_ns / 1e3,
                       "accepted": len(st.accepted), "pins": st.motions}
                 if st.result is None:
-                    rows.append({"step": st.line["step"], "t_ms": st.t0_ns // 1_000_000,
-                                 "t_end_ms": st.t_end_ns // 1_000_000, "events": ["link-timeout", *st.events],
-                                 "firmware": fw})
+                    rows.append({**timeout_row(st.line["step"], st.t0_ns // 1_000_000, st.t_end_ns // 1_000_000,
+                                               len(st.accepted), st.events), "firmware": fw})
                     continue
                 row = step_row(run.agent, tracker, thresholds, st.result, t0=st.t0_ns // 1_000_000,
                                t_end=st.t_end_ns // 1_000_000, events=st.events,

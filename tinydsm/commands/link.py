@@ -170,7 +170,8 @@ def run(args: argparse.Namespace) -> int:
                 def on_row(row: dict, s: LinkSession) -> None:
                     rows.append(row)
                     bar.update(row["t_end_ms"] / 60_000 - bar.n)
-                    bar.set_postfix_str(_progress_text(row, s.counts), refresh=False)
+                    if "selected" in row:  # not a link timeout's row
+                        bar.set_postfix_str(_progress_text(row, s.counts), refresh=False)
 
                 end = session.run(args.minutes, on_row)
         except KeyboardInterrupt:
@@ -185,17 +186,18 @@ def run(args: argparse.Namespace) -> int:
             port.close()
             if log_port is not None:
                 log_port.close()
-        if not rows:
+        steps = [r for r in rows if "selected" in r]  # the others: link timeouts
+        if not steps:
             from ..link.session import LinkError
 
             raise LinkError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}")
         write_jsonl(stage / "trace.jsonl", rows)
-        summary = summarise(robot, rows, seed=args.seed, minutes=rows[-1]["t_end_ms"] / 60_000)
+        summary = summarise(robot, steps, seed=args.seed, minutes=rows[-1]["t_end_ms"] / 60_000)
         data = summary.to_json()
         data["link"] = {"source": args.source, "port": args.port, "baud": baud, "end": end, "why": why,
                         **vars(session.counts)}
         write_json(stage / "summary.json", data)
-        plot_development(rows, [s.name for s in robot.skills], stage / "development.png",
+        plot_development(steps, [s.name for s in robot.skills], stage / "development.png",
                          f"{robot.name}: {robot.learner.kind}, linked ({args.source})",
                          f_threshold=q16_to_float(robot.im.f_threshold))
     out = Path(args.out)

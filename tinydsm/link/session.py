@@ -37,7 +37,7 @@ from .log import BUDGET_TAG, LogLine, LogLineError, parse_line
 from .sources import PoseSource, Reading
 
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
-           "budget_mismatch"]
+           "budget_mismatch", "timeout_row"]
 
 
 class Port(Protocol):
@@ -317,7 +317,7 @@ class LinkSession:
                     if self.now_ms() >= minutes * 60_000:
                         return "time"
                 elif tag == "timeout":
-                    self._on_timeout(line, attempt)
+                    on_row(self._on_timeout(line, attempt), self)
                     attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms())
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
                 elif tag == "error":
@@ -351,7 +351,7 @@ class LinkSession:
                         t_end=self.now_ms(), events=events, true_pose=self.source.true_pose(),
                         payload_g=self.source.payload_g())
 
-    def _on_timeout(self, line: LogLine, attempt: Attempt) -> None:
+    def _on_timeout(self, line: LogLine, attempt: Attempt) -> Row:
         read = line["frames_ok"] - attempt.frames_ok_at_start
         self.counts.update(line)
         self.counts.timeouts += 1
@@ -360,8 +360,9 @@ class LinkSession:
         if res is not None:
             raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
         check_acts(step, attempt, actions)
-        self._pending_events.append(f"link-timeout:{read}")
-        self._pending_events.extend(self.source.end_step(self.now_ms()))
+        events = self._pending_events + self.source.end_step(self.now_ms())
+        self._pending_events = []
+        return timeout_row(line["step"], attempt.t_start_ms, self.now_ms(), read, events)
 
     # -- on an emulated board's clock (tinydsm.link.emulated) --------------------------------
 
@@ -456,8 +457,16 @@ class LinkSession:
             if end.tag == "step":
                 on_row(self._on_step(end, attempt), self)
             else:
-                self._on_timeout(end, attempt)
+                on_row(self._on_timeout(end, attempt), self)
         return "time"
+
+
+def timeout_row(step: int, t0: int, t_end: int, read: int, events: list[str]) -> Row:
+    """The trace row of an attempt of step ``step`` that the firmware's link timeout ended
+    after ``read`` good frames, from ``t0`` to ``t_end`` ms: no step was made (the model's
+    attempt ended at the same read), so only the event ``link-timeout:READ`` and what
+    happened before the next attempt (``events``). ``tinydsm hil`` writes the same row."""
+    return {"step": step, "t_ms": t0, "t_end_ms": t_end, "events": [f"link-timeout:{read}", *events]}
 
 
 def _halted(line: LogLine) -> LinkError:

@@ -1,0 +1,93 @@
+"""The link against the real firmware: ``tinydsm link --source sim --emulator`` over a
+pseudo-terminal into the HIL's emulated board (emulator/hil/board.py) develops the built-in
+robot with the generated Pico SDK firmware, and its trace is ``tinydsm hil``'s of the same
+seed: every row byte for byte, once the HIL's ``firmware`` field (what only the emulator
+sees: pins, awake time, emulated ns) is dropped (docs/link.md, "Against the real firmware").
+
+Needs the Pico SDK (PICO_SDK_PATH), the RP2040 B1 bootrom (RP2040_BOOTROM) and rp2040js;
+skips without them, saying which is missing. The firmware build is cached."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import pytest
+
+from emulator.hil import bridge
+from tinydsm.cli import main
+from tinydsm.config import load_robot
+
+ROBOT = load_robot(None)
+#: The field of a HIL row the link has no counterpart of: the emulator's own measurements.
+HIL_ONLY = ("firmware",)
+
+
+def _missing() -> str | None:
+    if not os.environ.get("PICO_SDK_PATH"):
+        return "PICO_SDK_PATH is not set: no Pico SDK to build the firmware with (docs/hil.md)"
+    if not os.environ.get("RP2040_BOOTROM"):
+        return "RP2040_BOOTROM is not set: rp2040js needs the RP2040 B1 bootrom to boot an SDK build (docs/hil.md)"
+    return bridge.why_unavailable()
+
+
+pytestmark = pytest.mark.skipif(_missing() is not None, reason=_missing() or "")
+
+
+def hil_rows_as_link(path) -> list[str]:
+    """The HIL trace's lines with HIL_ONLY dropped, written as trace.jsonl writes a row."""
+    out = []
+    for line in path.read_text().splitlines():
+        row = json.loads(line)
+        for key in HIL_ONLY:
+            row.pop(key, None)
+        out.append(json.dumps(row, separators=(",", ":")))
+    return out
+
+
+def _both(tmp_path, minutes: float, seed: int = 1) -> tuple[dict, dict, float]:
+    from emulator.hil.board import EmulatedBoard
+    from emulator.hil.sdk_build import build
+
+    elf = build(ROBOT, seed)
+    hil, link = tmp_path / "hil", tmp_path / "link"
+    assert main(["hil", "--minutes", str(minutes), "--seed", str(seed), "--model-only", "--firmware", str(elf),
+                 "--out", str(hil)]) == 0
+    t0 = time.perf_counter()
+    with EmulatedBoard(elf, ROBOT, bridge.load_bootrom(os.environ["RP2040_BOOTROM"])) as board:
+        rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
+                   "--minutes", str(minutes), "--seed", str(seed), "--out", str(link)])
+    wall = time.perf_counter() - t0
+    assert rc == 0
+    return ({"rows": hil_rows_as_link(hil / "trace.jsonl"), **json.loads((hil / "summary.json").read_text())["hil"]},
+            {"rows": (link / "trace.jsonl").read_text().splitlines(),
+             **json.loads((link / "summary.json").read_text())["link"]}, wall)
+
+
+def _assert_same(hil: dict, link: dict) -> None:
+    first = next((i for i, (a, b) in enumerate(zip(hil["rows"], link["rows"])) if a != b), None)
+    assert first is None, f"row {first}: HIL {hil['rows'][first][:400]}\nlink {link['rows'][first][:400]}"
+    assert len(link["rows"]) == len(hil["rows"])
+    assert link["end"] == "time" and link["frames_rejected"] == 0
+    for key in ("frames_sent", "frames_accepted", "timeouts"):
+        assert link[key] == hil["link"][key], key
+
+
+@pytest.mark.slow
+def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_path, capsys):
+    hil, link, wall = _both(tmp_path, 2)
+    _assert_same(hil, link)
+    assert hil["identical"] and len(link["rows"]) > 100
+    with capsys.disabled():
+        print(f"\n2 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+
+
+@pytest.mark.slow
+def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_15_minutes(tmp_path, capsys):
+    """Acceptance: 15 simulated minutes, the link's trace is the HIL's of the same seed."""
+    hil, link, wall = _both(tmp_path, 15)
+    _assert_same(hil, link)
+    assert hil["identical"] and hil["emulated_s"] >= 900
+    with capsys.disabled():
+        print(f"\n15 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
