@@ -127,6 +127,20 @@ def test_bad_ports_and_bauds_are_one_line(tmp_path, capsys):
     assert not list(tmp_path.glob(".*partial"))
 
 
+def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
+    out = str(tmp_path / "out")
+    (tmp_path / "t.csv").write_text("0,1,2,3\n")
+    assert "--emulator = 'x': goes with --source sim only" in _one_line(
+        capsys, "--source", "replay", "--file", str(tmp_path / "t.csv"), "--emulator", "x", "--port", "p", "--out", out)
+    assert "--rate = 0.0: with --emulator, must be a whole number from 1 to 500" in _one_line(
+        capsys, "--source", "sim", "--emulator", "x", "--rate", "0", "--port", "p", "--out", out)
+    assert "--log-port = 'q': an emulated board's log is on its link" in _one_line(
+        capsys, "--source", "sim", "--emulator", "x", "--log-port", "q", "--port", "p", "--out", out)
+    assert f"--emulator = '{tmp_path}/none': is no emulated board's side channel" in _one_line(
+        capsys, "--source", "sim", "--emulator", str(tmp_path / "none"), "--port", "p", "--out", out)
+    assert not (tmp_path / "out").exists() and not list(tmp_path.glob(".*partial"))
+
+
 def test_sources_are_checked_before_the_port_is_opened(tmp_path, capsys, monkeypatch):
     assert "--source: required" in _one_line(capsys, "--port", "x")
     assert "--source = 'cam'" in _one_line(capsys, "--port", "x", "--source", "cam")

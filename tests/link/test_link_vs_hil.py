@@ -84,6 +84,15 @@ def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_p
 
 
 @pytest.mark.slow
+def test_link_timeouts_are_the_hils_rows_too(tmp_path):
+    """Seed 3's first minute has motions whose push and settle outlast the firmware's link
+    timeout: the timeout rows are equal too (if the world changes, pick a seed that has some)."""
+    hil, link, _ = _both(tmp_path, 1, seed=3)
+    _assert_same(hil, link)
+    assert link["timeouts"] > 0 and sum('"link-timeout:' in r for r in link["rows"]) == link["timeouts"]
+
+
+@pytest.mark.slow
 def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_15_minutes(tmp_path, capsys):
     """Acceptance: 15 simulated minutes, the link's trace is the HIL's of the same seed."""
     hil, link, wall = _both(tmp_path, 15)

@@ -85,12 +85,12 @@ def _source(args: argparse.Namespace, robot):
         raise UsageError("--source", None, f"required: one of {', '.join(SOURCES)}")
     if args.source not in SOURCES:
         raise UsageError("--source", args.source, f"unknown source; choose one of {', '.join(SOURCES)}")
+    if args.emulator is not None and args.source != "sim":
+        raise UsageError("--emulator", args.emulator, "goes with --source sim only")
     if args.source == "replay":
         if args.file is None:
             raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
         return lambda: ReplaySource(args.file)
-    if args.emulator is not None and args.source != "sim":
-        raise UsageError("--emulator", args.emulator, "goes with --source sim only")
     if args.source == "sim" and args.emulator is not None:
         from ..config import load_experiment
         from ..link.emulated import BoardClock, EmulatedSim
