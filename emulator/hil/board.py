@@ -6,8 +6,13 @@ UART on a pseudo-terminal (``path``: what ``--port`` opens, every byte of the li
 it) and a side channel on a Unix socket (``socket_path``: what ``--emulator`` opens), one
 JSON object a line each way. The emulated clock stands still until the host asks:
 
+    {"op": "hello"} -> {"ok": true, "baud": B, "store": S}
     {"op": "run", "until_ns": U, "written": W}
     -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | ..., "tx": N, "events": [...]}
+
+``hello`` says the link's baud and whether the firmware prints its flash store's line after
+its boot line (an SDK build does; the bare test firmware, ``entry="vectors"``, has no store),
+so the host starts the first step where ``tinydsm hil`` does.
 
 First the board takes from the pty the host's bytes up to the W-th it ever wrote there (the
 frames it wrote before asking: a pty may hand them over late, the count makes it exact) and
@@ -51,6 +56,8 @@ class EmulatedBoard:
         self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart,
                              bootrom=bootrom, entry=entry)
         self.gap_ns = byte_ns(pins.baud)
+        self.baud = pins.baud
+        self.store = entry == "boot2"  #: the firmware prints a store line (Hil.start's rule)
         self.master, slave = os.openpty()
         self.path = os.ttyname(slave)
         os.close(slave)
@@ -108,6 +115,8 @@ class EmulatedBoard:
                 fh.flush()
 
     def _handle(self, req: dict) -> dict:
+        if req.get("op") == "hello":
+            return {"baud": self.baud, "store": self.store}
         if req.get("op") != "run":
             raise ValueError(f"unknown op {req.get('op')!r}")
         self._take(int(req["written"]))

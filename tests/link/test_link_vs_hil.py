@@ -4,8 +4,10 @@ robot with the generated Pico SDK firmware, and its trace is ``tinydsm hil``'s o
 seed: every row byte for byte, once the HIL's ``firmware`` field (what only the emulator
 sees: pins, awake time, emulated ns) is dropped (docs/link.md, "Against the real firmware").
 
-Needs the Pico SDK (PICO_SDK_PATH), the RP2040 B1 bootrom (RP2040_BOOTROM) and rp2040js;
-skips without them, saying which is missing. The firmware build is cached."""
+The SDK firmware's tests need the Pico SDK (PICO_SDK_PATH), the RP2040 B1 bootrom
+(RP2040_BOOTROM) and rp2040js, and skip without them, saying which is missing; the bare test
+firmware's (emulator/hil/testfw/: the same runtime, frame parser and log lines, no SDK) needs
+rp2040js and arm-none-eabi-g++ only, so CI runs the same comparison. Builds are cached."""
 
 from __future__ import annotations
 
@@ -20,6 +22,12 @@ from tinydsm.cli import main
 from tinydsm.config import load_robot
 
 ROBOT = load_robot(None)
+
+
+def testfw_available() -> bool:
+    from emulator.hil import testfw
+
+    return testfw.available()
 #: The field of a HIL row the link has no counterpart of: the emulator's own measurements.
 HIL_ONLY = ("firmware",)
 
@@ -32,7 +40,7 @@ def _missing() -> str | None:
     return bridge.why_unavailable()
 
 
-pytestmark = pytest.mark.skipif(_missing() is not None, reason=_missing() or "")
+sdk = pytest.mark.skipif(_missing() is not None, reason=_missing() or "")
 
 
 def hil_rows_as_link(path) -> list[str]:
@@ -46,16 +54,23 @@ def hil_rows_as_link(path) -> list[str]:
     return out
 
 
-def _both(tmp_path, minutes: float, seed: int = 1) -> tuple[dict, dict, float]:
+def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False) -> tuple[dict, dict, float]:
+    """``tinydsm hil`` and ``tinydsm link --source sim --emulator`` of the same firmware and
+    seed: their traces (the HIL's as the link writes a row) and summaries, and the link's wall s."""
+    from emulator.hil import testfw
     from emulator.hil.board import EmulatedBoard
     from emulator.hil.sdk_build import build
 
-    elf = build(ROBOT, seed)
     hil, link = tmp_path / "hil", tmp_path / "link"
-    assert main(["hil", "--minutes", str(minutes), "--seed", str(seed), "--model-only", "--firmware", str(elf),
-                 "--out", str(hil)]) == 0
+    common = ["--minutes", str(minutes), "--seed", str(seed)]
+    if test_firmware:
+        elf, rom, entry, fw = testfw.build(ROBOT, seed), None, "vectors", ["--test-firmware"]
+    else:
+        elf, entry = build(ROBOT, seed), "boot2"
+        rom, fw = bridge.load_bootrom(os.environ["RP2040_BOOTROM"]), ["--firmware", str(elf)]
+    assert main(["hil", *common, *fw, "--model-only", "--out", str(hil)]) == 0
     t0 = time.perf_counter()
-    with EmulatedBoard(elf, ROBOT, bridge.load_bootrom(os.environ["RP2040_BOOTROM"])) as board:
+    with EmulatedBoard(elf, ROBOT, rom, entry=entry) as board:
         rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
                    "--minutes", str(minutes), "--seed", str(seed), "--out", str(link)])
     wall = time.perf_counter() - t0
@@ -74,6 +89,16 @@ def _assert_same(hil: dict, link: dict) -> None:
         assert link[key] == hil["link"][key], key
 
 
+@pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
+@pytest.mark.skipif(not testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
+def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path):
+    """The bare test firmware, half a simulated minute: what CI shows of the comparison."""
+    hil, link, _ = _both(tmp_path, 0.5, test_firmware=True)
+    _assert_same(hil, link)
+    assert hil["identical"] and len(link["rows"]) > 20
+
+
+@sdk
 @pytest.mark.slow
 def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_path, capsys):
     hil, link, wall = _both(tmp_path, 2)
@@ -83,6 +108,7 @@ def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_p
         print(f"\n2 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
 
 
+@sdk
 @pytest.mark.slow
 def test_link_timeouts_are_the_hils_rows_too(tmp_path):
     """Seed 3's first minute has motions whose push and settle outlast the firmware's link
@@ -92,6 +118,7 @@ def test_link_timeouts_are_the_hils_rows_too(tmp_path):
     assert link["timeouts"] > 0 and sum('"link-timeout:' in r for r in link["rows"]) == link["timeouts"]
 
 
+@sdk
 @pytest.mark.slow
 def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_15_minutes(tmp_path, capsys):
     """Acceptance: 15 simulated minutes, the link's trace is the HIL's of the same seed."""

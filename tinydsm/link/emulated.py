@@ -41,12 +41,18 @@ class BoardClock:
             raise UsageError("--emulator", path, f"is no emulated board's side channel ({exc.strerror or exc}): "
                                                  "start the board first (emulator/hil/board.py)") from None
         self._fh = self._sock.makefile("rw", encoding="ascii", newline="\n")
+        hello = self._request({"op": "hello"})
+        self.baud: int = hello["baud"]  #: the link's baud, the pace of the frames' bytes
+        self.store: bool = hello["store"]  #: a store line follows the boot line
 
     def run(self, until_ns: int, written: int) -> dict:
         """Run the board until ``until_ns``, its next line or motor edge, once it has the
         first ``written`` bytes the host wrote to the port; its reply (t_ns, stop, tx, events)."""
+        return self._request({"op": "run", "until_ns": int(until_ns), "written": written})
+
+    def _request(self, req: dict) -> dict:
         try:
-            self._fh.write(json.dumps({"op": "run", "until_ns": int(until_ns), "written": written}) + "\n")
+            self._fh.write(json.dumps(req) + "\n")
             self._fh.flush()
             line = self._fh.readline()
         except OSError as exc:
@@ -55,7 +61,7 @@ class BoardClock:
             raise BoardClockError("--emulator", self.path, "the board closed its side channel")
         reply = json.loads(line)
         if not reply.pop("ok"):
-            raise BoardClockError("--emulator", self.path, f"the board refused a run: {reply['error']}")
+            raise BoardClockError("--emulator", self.path, f"the board refused {req['op']!r}: {reply['error']}")
         return reply
 
     def close(self) -> None:

@@ -392,11 +392,12 @@ class LinkSession:
         return sorted(events, key=lambda e: e["t_ns"]) if len(events) > 1 else events
 
     def _boot_emulated(self) -> None:
-        """Run the board to its budget, boot and store lines (within 2 s emulated)."""
+        """Run the board to its budget and boot lines, and its store line if it has one
+        (within 2 s emulated): the first step starts there, as in ``tinydsm hil``."""
         from .log import STORE_LINES
 
         deadline, store = 2_000_000_000, None
-        while self.boot is None or store is None:
+        while self.boot is None or (store is None and self.source.board.store):
             if self.source.now_ns >= deadline:
                 raise LinkError("--emulator", self.source.board.path, "the firmware printed no budget, boot and "
                                                                       "store line within 2 s emulated")
@@ -415,7 +416,7 @@ class LinkSession:
 
         src = self.source
         cam = src.camera
-        byte_ns = 10 * 1_000_000_000 // self.robot.pins.baud  # start, 8 data and stop bits
+        byte_ns = 10 * 1_000_000_000 // src.board.baud  # start, 8 data and stop bits
         hung_ns = _HUNG_NS
         self._boot_emulated()
         end_ns = round(minutes * 60_000) * 1_000_000
