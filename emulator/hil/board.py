@@ -6,11 +6,11 @@ UART on a pseudo-terminal (``path``: what ``--port`` opens, every byte of the li
 it) and a side channel on a Unix socket (``socket_path``: what ``--emulator`` opens), one
 JSON object a line each way. The emulated clock stands still until the host asks:
 
-    {"op": "hello"} -> {"ok": true, "baud": B, "store": S}
+    {"op": "hello"} -> {"ok": true, "byte_ns": G, "store": S}
     {"op": "run", "until_ns": U, "written": W}
     -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | ..., "tx": N, "events": [...]}
 
-``hello`` says the link's baud and whether the firmware prints its flash store's line after
+``hello`` says how long a byte takes on the link (10 bits at its baud) and whether the firmware prints its flash store's line after
 its boot line (an SDK build does; the bare test firmware, ``entry="vectors"``, has no store),
 so the host starts the first step where ``tinydsm hil`` does.
 
@@ -56,7 +56,6 @@ class EmulatedBoard:
         self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart,
                              bootrom=bootrom, entry=entry)
         self.gap_ns = byte_ns(pins.baud)
-        self.baud = pins.baud
         self.store = entry == "boot2"  #: the firmware prints a store line (Hil.start's rule)
         self.master, slave = os.openpty()
         self.path = os.ttyname(slave)
@@ -116,7 +115,7 @@ class EmulatedBoard:
 
     def _handle(self, req: dict) -> dict:
         if req.get("op") == "hello":
-            return {"baud": self.baud, "store": self.store}
+            return {"byte_ns": self.gap_ns, "store": self.store}
         if req.get("op") != "run":
             raise ValueError(f"unknown op {req.get('op')!r}")
         self._take(int(req["written"]))
@@ -136,3 +135,48 @@ class EmulatedBoard:
             data = os.read(self.master, written - self.received)
             self.bridge.send(data, gap_ns=self.gap_ns)
             self.received += len(data)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m emulator.hil.board``: the config's SDK firmware (built and cached, as
+    ``tinydsm hil`` builds it) on an emulated board, until the host hangs up. Prints the
+    ``tinydsm link`` command that links to it."""
+    import argparse
+    import sys
+
+    from tinydsm.config import load_robot
+    from tinydsm.errors import TinyDsmError
+
+    from .bridge import load_bootrom
+    from .sdk_build import build
+
+    p = argparse.ArgumentParser(prog="python -m emulator.hil.board", description=main.__doc__)
+    p.add_argument("--config", metavar="F", help="robot config (default: the built-in millirobot)")
+    p.add_argument("--seed", type=int, default=1, metavar="N", help="the firmware's seed (default 1)")
+    p.add_argument("--firmware", metavar="ELF", help="a built SDK firmware (default: build the config's)")
+    p.add_argument("--bootrom", metavar="F", help="the RP2040 B1 bootrom (default: RP2040_BOOTROM)")
+    args = p.parse_args(argv)
+    try:
+        robot = load_robot(args.config)
+        rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
+        if not rom:
+            raise BridgeError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
+                                                 "set RP2040_BOOTROM")
+        bootrom = load_bootrom(rom)
+        elf = args.firmware or build(robot, args.seed)
+        with EmulatedBoard(elf, robot, bootrom) as board:
+            config = f" --config {args.config}" if args.config else ""
+            print(f"tinydsm link{config} --port {board.path} --emulator {board.socket_path} --source sim "
+                  f"--seed {args.seed}", flush=True)
+            while board._thread.is_alive():  # until the host hangs up (or Ctrl-C)
+                board._thread.join(0.5)
+    except TinyDsmError as exc:
+        print(f"python -m emulator.hil.board: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

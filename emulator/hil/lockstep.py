@@ -42,14 +42,14 @@ from .bridge import Bridge, BridgeError, symbol
 from .camera import DEFAULT_RATE_HZ, Driven, SimCamera
 from .faults import LinkFaults
 
-__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
+__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "HUNG_NS", "byte_ns"]
 
 #: The side a divergence of the firmware names.
 FIRMWARE = "firmware"
 _OFFSETS = {name.split("[")[0]: off for name, _, off in FRAME_STATE}
 #: How long a firmware may stay silent before the run calls it hung (emulated ns): longer
 #: than a step's longest motion and the link's timeout.
-_HUNG_NS = 30_000_000_000
+HUNG_NS = 30_000_000_000
 
 
 class HilError(BridgeError):
@@ -238,8 +238,8 @@ class Hil:
         while end is None:
             moving = current is not None
             self._maybe_send(moving)
-            horizon = self.now_ns + _HUNG_NS if moving else self.camera.horizon(self.now_ns)
-            for ev in self._run(min(horizon, last_progress + _HUNG_NS), ("line", "motor", "watch")):
+            horizon = self.now_ns + HUNG_NS if moving else self.camera.horizon(self.now_ns)
+            for ev in self._run(min(horizon, last_progress + HUNG_NS), ("line", "motor", "watch")):
                 kind = ev["type"]
                 if kind == "watch":
                     ok = int.from_bytes(bytes.fromhex(ev["data"])[:4], "little")  # frames_ok at offset 0
@@ -264,8 +264,8 @@ class Hil:
                 if current is not None and current.done:
                     self.camera.move(current.motion())
                     current = None
-            if self.now_ns - last_progress >= _HUNG_NS:
-                raise HilError("--firmware", str(self.elf), f"said nothing for {_HUNG_NS // 10**9} s emulated "
+            if self.now_ns - last_progress >= HUNG_NS:
+                raise HilError("--firmware", str(self.elf), f"said nothing for {HUNG_NS // 10**9} s emulated "
                                                             f"at {self.now_ns / 1e9:.3f} s")
         step = HilStep(None, end, t0, self.now_ns, (self.now_ns - t0) - (self._asleep_ns - asleep0), accepted,
                        motions=[self._measured(a) for a in actions])

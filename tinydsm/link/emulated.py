@@ -42,7 +42,7 @@ class BoardClock:
                                                  "start the board first (emulator/hil/board.py)") from None
         self._fh = self._sock.makefile("rw", encoding="ascii", newline="\n")
         hello = self._request({"op": "hello"})
-        self.baud: int = hello["baud"]  #: the link's baud, the pace of the frames' bytes
+        self.byte_ns: int = hello["byte_ns"]  #: one byte on the link, the pace of the frames' bytes
         self.store: bool = hello["store"]  #: a store line follows the boot line
 
     def run(self, until_ns: int, written: int) -> dict:

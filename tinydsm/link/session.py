@@ -16,6 +16,11 @@ The model (``tinydsm.agent.Agent``, the firmware's specification) follows every 
 firmware read, and the firmware's act and step lines are checked against it, so each
 trace row is the model's record of a step the firmware made, checked; a difference ends
 the session as a divergence. The rows are ``tinydsm run``'s (``development.step_row``).
+
+On an emulated board's clock (``--emulator``, tinydsm.link.emulated) the pacing is the
+HIL's instead: the board runs only when asked, to the next frame due or the firmware's
+next line or motor edge; the HIL's camera sends a frame whenever the robot rests and its
+period has passed, and the world moves by the pins. The lockstep is the same.
 """
 
 from __future__ import annotations
@@ -413,11 +418,10 @@ class LinkSession:
         """``run`` on the board's clock: the HIL's camera pacing (SimCamera.due), the world
         moved by the pins (Driven), each step checked by the model as on the wall's clock."""
         from emulator.hil.camera import Driven
+        from emulator.hil.lockstep import HUNG_NS  # how long a firmware may be silent, as in the HIL
 
         src = self.source
         cam = src.camera
-        byte_ns = 10 * 1_000_000_000 // src.board.baud  # start, 8 data and stop bits
-        hung_ns = _HUNG_NS
         self._boot_emulated()
         end_ns = round(minutes * 60_000) * 1_000_000
         while src.now_ns < end_ns:
@@ -433,9 +437,9 @@ class LinkSession:
                     self._written += len(frame)
                     self.counts.frames_sent += 1
                     attempt.segments[-1].append(p)
-                    cam.on_air(now + len(frame) * byte_ns)
-                horizon = now + hung_ns if current is not None else cam.horizon(now)
-                for ev in self._advance(min(horizon, last + hung_ns)):
+                    cam.on_air(now + len(frame) * src.board.byte_ns)  # its last byte, and one more
+                horizon = now + HUNG_NS if current is not None else cam.horizon(now)
+                for ev in self._advance(min(horizon, last + HUNG_NS)):
                     if ev["type"] != "line":
                         if current is not None:
                             current.record(ev)
@@ -453,7 +457,7 @@ class LinkSession:
                     if current is not None and current.done:
                         cam.move(current.motion())
                         current = None
-                if src.now_ns - last >= hung_ns:
+                if src.now_ns - last >= HUNG_NS:
                     raise FirmwareSilent(self.last_step, (src.now_ns - last) / 1e9)
             if end.tag == "step":
                 on_row(self._on_step(end, attempt), self)
@@ -474,7 +478,3 @@ def _halted(line: LogLine) -> LinkError:
     return LinkError("--port", None, f"the firmware halted at step {line['step']}: call {line['call']} returned "
                                      f"code {line['code']}")
 
-
-#: How long an emulated firmware may stay silent (emulated ns): longer than a step's longest
-#: motion and the link's timeout (emulator/hil/lockstep.py's).
-_HUNG_NS = 30_000_000_000
