@@ -91,11 +91,13 @@ def _assert_same(hil: dict, link: dict) -> None:
 
 @pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
 @pytest.mark.skipif(not testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
-def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path):
+def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsys):
     """The bare test firmware, half a simulated minute: what CI shows of the comparison."""
-    hil, link, _ = _both(tmp_path, 0.5, test_firmware=True)
+    hil, link, wall = _both(tmp_path, 0.5, test_firmware=True)
     _assert_same(hil, link)
     assert hil["identical"] and len(link["rows"]) > 20
+    with capsys.disabled():
+        print(f"\ntest firmware, 0.5 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
 
 
 @sdk
@@ -110,12 +112,15 @@ def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_p
 
 @sdk
 @pytest.mark.slow
-def test_link_timeouts_are_the_hils_rows_too(tmp_path):
+def test_link_timeouts_are_the_hils_rows_too(tmp_path, capsys):
     """Seed 3's first minute has motions whose push and settle outlast the firmware's link
     timeout: the timeout rows are equal too (if the world changes, pick a seed that has some)."""
-    hil, link, _ = _both(tmp_path, 1, seed=3)
+    hil, link, wall = _both(tmp_path, 1, seed=3)
     _assert_same(hil, link)
     assert link["timeouts"] > 0 and sum('"link-timeout:' in r for r in link["rows"]) == link["timeouts"]
+    with capsys.disabled():
+        print(f"\nseed 3, 1 simulated minute: {len(link['rows'])} rows equal ({link['timeouts']} link timeouts), "
+              f"link {wall:.1f} s wall")
 
 
 @sdk
