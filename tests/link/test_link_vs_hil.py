@@ -89,6 +89,18 @@ def _assert_same(hil: dict, link: dict) -> None:
         assert link[key] == hil["link"][key], key
 
 
+def test_the_board_without_a_bootrom_is_one_line(tmp_path, capsys, monkeypatch):
+    from emulator.hil.board import main as board
+
+    monkeypatch.delenv("RP2040_BOOTROM", raising=False)
+    assert board([]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "python -m emulator.hil.board: error: --bootrom: the SDK firmware needs the RP2040 B1 bootrom: give "
+        "--bootrom F or set RP2040_BOOTROM"]
+    assert board(["--bootrom", str(tmp_path)]) == 2
+    assert len(capsys.readouterr().err.splitlines()) == 1
+
+
 @pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
 @pytest.mark.skipif(not testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
 def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsys):
