@@ -24,7 +24,7 @@ from tinydsm.config import load_robot
 ROBOT = load_robot(None)
 
 
-def testfw_available() -> bool:
+def _testfw_available() -> bool:
     from emulator.hil import testfw
 
     return testfw.available()
@@ -102,7 +102,7 @@ def test_the_board_without_a_bootrom_is_one_line(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
-@pytest.mark.skipif(not testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
+@pytest.mark.skipif(not _testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
 def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsys):
     """The bare test firmware, half a simulated minute: what CI shows of the comparison."""
     hil, link, wall = _both(tmp_path, 0.5, test_firmware=True)

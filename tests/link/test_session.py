@@ -100,6 +100,9 @@ def test_lost_readings_send_nothing_and_a_long_loss_times_the_step_out_in_lockst
         fw_steps = list(fw.steps)
     c = session.counts
     assert c.lost == 10 and c.timeouts >= 1 and c.frames_sent == 40
-    assert any(e.startswith("link-timeout") for r in rows for e in r["events"])
+    timeouts = [r for r in rows if "selected" not in r]  # a row of its own per link timeout, as hil writes
+    assert len(timeouts) == c.timeouts and all(r["events"][0].startswith("link-timeout:") for r in timeouts)
+    rows = [r for r in rows if "selected" in r]
+    assert {r["step"] for r in timeouts} <= {r["step"] for r in rows}  # the step that timed out, made again
     assert [r["step"] for r in rows] == [s.step for s in fw_steps[:len(rows)]]
     assert [r["selected"] for r in rows] == [robot.skills[s.selected].name for s in fw_steps[:len(rows)]]
