@@ -1,0 +1,146 @@
+"""The link against the real firmware: ``tinydsm link --source sim --emulator`` over a
+pseudo-terminal into the HIL's emulated board (emulator/hil/board.py) develops the built-in
+robot with the generated Pico SDK firmware, and its trace is ``tinydsm hil``'s of the same
+seed: every row byte for byte, once the HIL's ``firmware`` field (what only the emulator
+sees: pins, awake time, emulated ns) is dropped (docs/link.md, "Against the real firmware").
+
+The SDK firmware's tests need the Pico SDK (PICO_SDK_PATH), the RP2040 B1 bootrom
+(RP2040_BOOTROM) and rp2040js, and skip without them, saying which is missing; the bare test
+firmware's (emulator/hil/testfw/: the same runtime, frame parser and log lines, no SDK) needs
+rp2040js and arm-none-eabi-g++ only, so CI runs the same comparison. Builds are cached."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import pytest
+
+from emulator.hil import bridge
+from tinydsm.cli import main
+from tinydsm.config import load_robot
+
+ROBOT = load_robot(None)
+
+
+def _testfw_available() -> bool:
+    from emulator.hil import testfw
+
+    return testfw.available()
+#: The field of a HIL row the link has no counterpart of: the emulator's own measurements.
+HIL_ONLY = ("firmware",)
+
+
+def _missing() -> str | None:
+    if not os.environ.get("PICO_SDK_PATH"):
+        return "PICO_SDK_PATH is not set: no Pico SDK to build the firmware with (docs/hil.md)"
+    if not os.environ.get("RP2040_BOOTROM"):
+        return "RP2040_BOOTROM is not set: rp2040js needs the RP2040 B1 bootrom to boot an SDK build (docs/hil.md)"
+    return bridge.why_unavailable()
+
+
+sdk = pytest.mark.skipif(_missing() is not None, reason=_missing() or "")
+
+
+def hil_rows_as_link(path) -> list[str]:
+    """The HIL trace's lines with HIL_ONLY dropped, written as trace.jsonl writes a row."""
+    out = []
+    for line in path.read_text().splitlines():
+        row = json.loads(line)
+        for key in HIL_ONLY:
+            row.pop(key, None)
+        out.append(json.dumps(row, separators=(",", ":")))
+    return out
+
+
+def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False) -> tuple[dict, dict, float]:
+    """``tinydsm hil`` and ``tinydsm link --source sim --emulator`` of the same firmware and
+    seed: their traces (the HIL's as the link writes a row) and summaries, and the link's wall s."""
+    from emulator.hil import testfw
+    from emulator.hil.board import EmulatedBoard
+    from emulator.hil.sdk_build import build
+
+    hil, link = tmp_path / "hil", tmp_path / "link"
+    common = ["--minutes", str(minutes), "--seed", str(seed)]
+    if test_firmware:
+        elf, rom, entry, fw = testfw.build(ROBOT, seed), None, "vectors", ["--test-firmware"]
+    else:
+        elf, entry = build(ROBOT, seed), "boot2"
+        rom, fw = bridge.load_bootrom(os.environ["RP2040_BOOTROM"]), ["--firmware", str(elf)]
+    assert main(["hil", *common, *fw, "--model-only", "--out", str(hil)]) == 0
+    t0 = time.perf_counter()
+    with EmulatedBoard(elf, ROBOT, rom, entry=entry) as board:
+        rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
+                   "--minutes", str(minutes), "--seed", str(seed), "--out", str(link)])
+    wall = time.perf_counter() - t0
+    assert rc == 0
+    return ({"rows": hil_rows_as_link(hil / "trace.jsonl"), **json.loads((hil / "summary.json").read_text())["hil"]},
+            {"rows": (link / "trace.jsonl").read_text().splitlines(),
+             **json.loads((link / "summary.json").read_text())["link"]}, wall)
+
+
+def _assert_same(hil: dict, link: dict) -> None:
+    first = next((i for i, (a, b) in enumerate(zip(hil["rows"], link["rows"])) if a != b), None)
+    assert first is None, f"row {first}: HIL {hil['rows'][first][:400]}\nlink {link['rows'][first][:400]}"
+    assert len(link["rows"]) == len(hil["rows"])
+    assert link["end"] == "time" and link["frames_rejected"] == 0
+    for key in ("frames_sent", "frames_accepted", "timeouts"):
+        assert link[key] == hil["link"][key], key
+
+
+def test_the_board_without_a_bootrom_is_one_line(tmp_path, capsys, monkeypatch):
+    from emulator.hil.board import main as board
+
+    monkeypatch.delenv("RP2040_BOOTROM", raising=False)
+    assert board([]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "python -m emulator.hil.board: error: --bootrom: the SDK firmware needs the RP2040 B1 bootrom: give "
+        "--bootrom F or set RP2040_BOOTROM"]
+    assert board(["--bootrom", str(tmp_path)]) == 2
+    assert len(capsys.readouterr().err.splitlines()) == 1
+
+
+@pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
+@pytest.mark.skipif(not _testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
+def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsys):
+    """The bare test firmware, half a simulated minute: what CI shows of the comparison."""
+    hil, link, wall = _both(tmp_path, 0.5, test_firmware=True)
+    _assert_same(hil, link)
+    assert hil["identical"] and len(link["rows"]) > 20
+    with capsys.disabled():
+        print(f"\ntest firmware, 0.5 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+
+
+@sdk
+@pytest.mark.slow
+def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_path, capsys):
+    hil, link, wall = _both(tmp_path, 2)
+    _assert_same(hil, link)
+    assert hil["identical"] and len(link["rows"]) > 100
+    with capsys.disabled():
+        print(f"\n2 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+
+
+@sdk
+@pytest.mark.slow
+def test_link_timeouts_are_the_hils_rows_too(tmp_path, capsys):
+    """Seed 3's first minute has motions whose push and settle outlast the firmware's link
+    timeout: the timeout rows are equal too (if the world changes, pick a seed that has some)."""
+    hil, link, wall = _both(tmp_path, 1, seed=3)
+    _assert_same(hil, link)
+    assert link["timeouts"] > 0 and sum('"link-timeout:' in r for r in link["rows"]) == link["timeouts"]
+    with capsys.disabled():
+        print(f"\nseed 3, 1 simulated minute: {len(link['rows'])} rows equal ({link['timeouts']} link timeouts), "
+              f"link {wall:.1f} s wall")
+
+
+@sdk
+@pytest.mark.slow
+def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_15_minutes(tmp_path, capsys):
+    """Acceptance: 15 simulated minutes, the link's trace is the HIL's of the same seed."""
+    hil, link, wall = _both(tmp_path, 15)
+    _assert_same(hil, link)
+    assert hil["identical"] and hil["emulated_s"] >= 900
+    with capsys.disabled():
+        print(f"\n15 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
