@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields
 
 from tinydsm.sas import TAU_MAX_MS
 
-__all__ = ["WorldParams", "GRAVITY_MM_S2", "BOUNDS", "POSE_LIMIT_MM"]
+__all__ = ["WorldParams", "GRAVITY_MM_S2", "BOUNDS", "POSE_LIMIT_MM", "PRESETS", "DEFAULT_PRESET"]
 
 #: Standard gravity in mm/s^2; friction forces are coefficient * mass * g.
 GRAVITY_MM_S2 = 9810.0
@@ -46,6 +46,9 @@ class WorldParams:
     stall_force_mn: float = 195.0
     #: Rolling resistance coefficient: total Coulomb force = coeff * total mass * g.
     rolling_resistance: float = 0.0133
+    #: Rolling resistance of a payload's mass, as a multiple of the body's: a load that presses the
+    #: wheels into the tyres or drags the passive wheels brakes more than its share (1: the same).
+    payload_resistance: float = 1.0
     #: Lateral (sideways) friction coefficient: slip force bound = coeff * mass * g.
     lateral_friction: float = 0.8
     #: Viscous yaw damping of the passive wheels' cornering, mN*mm per rad/s.
@@ -145,7 +148,7 @@ BOUNDS: dict[str, tuple[float, bool, float]] = {
     "track_width_mm": (0, True, 300), "arena_width_mm": (0, True, 5000), "arena_height_mm": (0, True, 5000),
     "gain_left": (0, True, 2), "gain_right": (0, True, 2), "dead_zone": (0, False, 1),
     "free_speed_mm_s": (0, True, 500), "stall_force_mn": (0, True, 10_000),
-    "rolling_resistance": (0, True, 1), "lateral_friction": (0, True, 5), "yaw_damping": (0, False, 1e6),
+    "rolling_resistance": (0, True, 1), "payload_resistance": (0, False, 10), "lateral_friction": (0, True, 5), "yaw_damping": (0, False, 1e6),
     "push_max_ms": (0, False, 1000), "camera_sigma_mm": (0, False, 20), "camera_sigma_deg": (0, False, 20),
     "camera_step_mm": (0, True, 10), "camera_step_deg": (0, True, 10), "camera_latency_ms": (0, False, 1000),
     "rest_speed_mm_s": (0, True, 100), "max_settle_ms": (0, True, 10_000),
@@ -160,3 +163,16 @@ POSE_LIMIT_MM = 32767
 _STABILITY_KEYS = ("mass_g", "body_length_mm", "body_width_mm", "stall_force_mn", "free_speed_mm_s",
                    "track_width_mm", "yaw_damping")
 _DEFAULTS = {f.name: f.default for f in fields(WorldParams)}
+
+
+#: Named worlds, chosen by a config's ``[world] preset = NAME``: each is the table of fields it
+#: sets on top of WorldParams' defaults, and a config's own [world] keys go on top of it.
+#: "kind" is the default world itself (nothing set). "paper-robot" is the fit of
+#: bench/calibrate_world.py to the paper's physical timeline (docs/world.md, "Presets", gives
+#: every value and where it came from). Data only: no code path asks for a preset by name.
+PRESETS: dict[str, dict[str, float]] = {
+    "kind": {},
+    "paper-robot": {"gain_right": 0.80, "dead_zone": 0.14, "payload_resistance": 2.0, "overhead_ms": 1250.0},
+}
+#: The preset of a config that names none: today's world, so default runs are unchanged.
+DEFAULT_PRESET = "kind"

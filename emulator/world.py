@@ -98,7 +98,10 @@ class World:
         m = (p.mass_g + self._payload_g) / 1000.0  # kg; payload shares the body's footprint
         self._body.mass = m
         self._body.moment = m * (p.body_length_mm**2 + p.body_width_mm**2) / 12.0
-        self._mu_wheel = 0.5 * p.rolling_resistance * m * GRAVITY_MM_S2
+        # the payload's share of the rolling resistance scaled by payload_resistance; at 1 (and
+        # without payload) this is exactly the body's mass m, so the default world is unchanged
+        m_roll = (p.mass_g + p.payload_resistance * self._payload_g) / 1000.0
+        self._mu_wheel = 0.5 * p.rolling_resistance * m_roll * GRAVITY_MM_S2
         self._mu_lat = p.lateral_friction * m * GRAVITY_MM_S2
         if self._drive is not None:  # the constants _advance computes, for the compiled loop
             c = self._c_params
