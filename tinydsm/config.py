@@ -489,14 +489,26 @@ def _parse_learner(t: _Table) -> LearnerParams:
     return LearnerParams(kind=kind, sa=sa, q=q)
 
 
-def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
-    """Build a frozen dataclass from a table; its __post_init__ validates values."""
+def _parse_world(t: _Table, cls: type) -> Any:
+    """The [world] table: its preset (docs/world.md, "Presets"), then its own keys on top."""
+    from emulator.params import DEFAULT_PRESET, PRESETS
+
+    name = t.get("preset", DEFAULT_PRESET, (str,))
+    if name not in PRESETS:
+        raise ConfigError(t.key("preset"), name, f"must be one of {', '.join(map(repr, PRESETS))}")
+    own = _Table({k: v for k, v in t.data.items() if k != "preset"}, t.path)
+    return _parse_dataclass(cls, own, "world", base=PRESETS[name])
+
+
+def _parse_dataclass(cls: type, t: _Table, prefix: str, base: Mapping[str, Any] | None = None) -> Any:
+    """Build a frozen dataclass from a table, over ``base``'s values; its __post_init__ validates."""
     known = {f.name for f in fields(cls)}
     for k, v in t.data.items():
         if k not in known:
             raise ConfigError(t.key(k), v, "is not a known key")
+    base = base or {}
     try:
-        return cls(**dict(t.data))
+        return cls(**{**base, **t.data})
     except (TypeError, ValueError) as exc:
         # the dataclass names its field first ("world.mass_g must be ..."): report that key
         key, _, problem = str(exc).partition(" ")
@@ -505,7 +517,8 @@ def _parse_dataclass(cls: type, t: _Table, prefix: str) -> Any:
         if field_name in t.data:
             raise ConfigError(t.key(field_name), t.data[field_name], problem) from None
         if key.startswith(prefix + "."):  # a field the table did not set: its default is the culprit
-            raise ConfigError(key, None, f"{problem} (the default); set it or change what bounds it") from None
+            whose = "the preset's value" if field_name in base else "the default"
+            raise ConfigError(key, None, f"{problem} ({whose}); set it or change what bounds it") from None
         raise ConfigError(prefix, None, str(exc)) from None
 
 
@@ -645,7 +658,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
             check_name(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
     kgt.done()
     memory = _parse_memory(top.table("memory"))
-    world = _parse_dataclass(WorldParams, top.table("world"), "world")
+    world = _parse_world(top.table("world"), WorldParams)
     robot = RobotConfig(
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
