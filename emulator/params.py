@@ -172,7 +172,8 @@ _DEFAULTS = {f.name: f.default for f in fields(WorldParams)}
 #: every value and where it came from). Data only: no code path asks for a preset by name.
 PRESETS: dict[str, dict[str, float]] = {
     "kind": {},
-    "paper-robot": {"gain_right": 0.80, "dead_zone": 0.14, "payload_resistance": 2.0, "overhead_ms": 1250.0},
+    "paper-robot": {"gain_right": 0.84, "dead_zone": 0.14, "push_max_ms": 45.0, "payload_resistance": 2.5,
+                    "overhead_ms": 1750.0},
 }
 #: The preset of a config that names none: today's world, so default runs are unchanged.
 DEFAULT_PRESET = "kind"

@@ -1,0 +1,378 @@
+"""Fit the world's imperfections to the physical timeline the paper reports (the "paper-robot" preset).
+
+    python bench/calibrate_world.py search [--seeds 3] [--passes 2] [--out out/calibrate]
+    python bench/calibrate_world.py measure [--preset paper-robot] [--seeds 10] [--out DIR]
+    python bench/calibrate_world.py check [--json docs/results/calibration/timeline-paper-robot.json]
+    python bench/calibrate_world.py table [--folder docs/results/calibration]
+    python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
+
+(from the repository's root, with PYTHONPATH=.)
+
+The targets (TARGETS below) are the paper's own figures of its physical robot:
+AMA at f_thr after about 1.8 min and about 50 interactions, the basic movements after about
+4.5 min, all patterns within 15 min, about 9 min of relearning after the +380 g load, and the
+square's cumulative error of about 7.5 mm. docs/paper-notes.md ("The calibration's targets")
+says how each is read off a simulated run.
+
+``search`` is a coordinate descent from the "kind" world (WorldParams' defaults) over a small
+grid of values per parameter (SEARCH), a few seeds per point, run on the process pool. Its loss
+is the sum of the targets' squared relative residuals. It prints every point it measured and
+the best one with its residuals, and writes OUT/fit.json. ``measure`` gives the targets'
+figures under a preset on more seeds (OUT/timeline-<preset>.json). ``check`` recomputes seed 1
+of a measured JSON under the same preset and compares it figure for figure (the run is
+deterministic, so they must agree exactly). ``table`` prints docs/results.md's side-by-side
+table of the "kind" and "paper-robot" timelines from their JSON. ``config`` prints the built-in
+robot's config under a preset, for ``tinydsm sweep --config`` and the other commands.
+
+The fit never looks at the IM sweep or at the learners' ranking: it runs only the default IM
+configuration with the config's learner (SA), so the sweep and the ranking stay out-of-sample
+checks of the calibrated world.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import resource
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from emulator.params import PRESETS
+from tinydsm.config import Event, ExperimentConfig, RobotConfig, load_robot
+from tinydsm.fixed import q16_to_float
+
+#: (key, paper value, how it is compared, where the paper says it). "point": the residual is
+#: measured / paper - 1; "bound": the paper gives an upper bound, the residual is
+#: max(0, measured / paper - 1).
+TARGETS: tuple[tuple[str, float, str, str], ...] = (
+    ("ama_min", 1.8, "point", "Sec. V-A, segment (C): AMA at f_thr 'after around 1.8 min'"),
+    ("ama_interactions", 50.0, "point", "Sec. V-A, segment (C): 'only about ~50 interactions'"),
+    ("basics_min", 4.5, "point", "Sec. V-A, summary: 'learned basic movements in only ~4.5 min'"),
+    ("all_min", 15.0, "bound", "Abstract, Sec. V-A, Conclusion: 'to complex geometric patterns within 15 minutes'"),
+    ("relearn_min", 9.0, "point", "Sec. V-B: '(W), which lasts for ~9 min'"),
+    ("square_mm", 7.5, "point", "Sec. V-C: cumulative error over 8 movements 'averages ~7.5 mm over 10 runs'"),
+)
+#: Decimal places of each target's figure in the tables.
+DIGITS = {"ama_min": 2, "ama_interactions": 0, "basics_min": 2, "all_min": 2, "relearn_min": 2, "square_mm": 1}
+#: The search grid: the world's imperfections (motor gains, dead zone, friction, gearbox push,
+#: camera noise, the load's effect) and the turnaround per interaction, each over values a
+#: millirobot can have; the first value is the "kind" world's. Camera noise is one coordinate:
+#: position and heading noise scaled together, as in bench/sweep_noise.py.
+SEARCH: dict[str, tuple[float, ...]] = {
+    "gain_right": (0.92, 0.88, 0.84, 0.80, 0.76),
+    "dead_zone": (0.12, 0.14, 0.16, 0.20),
+    "rolling_resistance": (0.0133, 0.017, 0.02, 0.03),
+    "push_max_ms": (15.0, 20.0, 25.0, 30.0, 35.0, 45.0),
+    "camera_sigma": (0.3, 0.35, 0.4, 0.45, 0.5),
+    "payload_resistance": (1.0, 1.1, 1.2, 1.3, 1.5, 2.0, 2.5, 3.0),
+    # the turnaround per interaction: the paper's 50 interactions in 1.8 min are 2.16 s each
+    "overhead_ms": (1000.0, 1250.0, 1500.0, 1750.0),
+}
+#: The adaptation experiment of Sec. V-B: +380 g at 6.5 min, run to 18 min.
+LOAD_G, LOAD_AT_MIN, ADAPT_MINUTES = 380.0, 6.5, 18.0
+DEV_MINUTES = 15.0
+SQUARES = 10  #: Sec. V-C: ten squares after development
+
+
+def world_fields(point: dict[str, float]) -> dict[str, float]:
+    """A search point as WorldParams fields (the camera coordinate sets both noises)."""
+    out = dict(point)
+    if "camera_sigma" in out:
+        s = out.pop("camera_sigma")
+        out["camera_sigma_mm"] = s
+        out["camera_sigma_deg"] = s
+    return out
+
+
+def config_text(preset: str, fields: dict[str, float] | None = None) -> str:
+    """The built-in robot's config under ``preset``, with ``fields`` set on top of it: the one way
+    to run any command under a preset (``--config``; docs/world.md, "Presets")."""
+    from importlib import resources
+
+    base = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    lines = [f'preset = "{preset}"'] + [f"{k} = {v!r}" for k, v in (fields or {}).items()]
+    return base + "\n[world]\n" + "\n".join(lines) + "\n"
+
+
+def robot_with(fields: dict[str, float]) -> RobotConfig:
+    base = load_robot(None)
+    return dataclasses.replace(base, world=dataclasses.replace(base.world, **fields))
+
+
+def _development(robot: RobotConfig, seed: int) -> dict:
+    """AMA's time and interactions, the basics', completion, and the square's error, one seed."""
+    from tinydsm.commands.envelope_stats import completion_min
+    from tinydsm.commands.square import RecordingIO
+    from tinydsm.development import Development
+
+    dev = Development(robot, ExperimentConfig(minutes=DEV_MINUTES, seed=seed))
+    names = [s.name for s in robot.skills]
+    thr = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
+    learned: dict[str, float | None] = {n: None for n in names}
+    interactions, ama_interactions = 0, None
+    t_min, exp = [], []
+    for row in dev.rows():
+        interactions += len(row["command"])
+        t_min.append(row["t_ms"] / 60_000)
+        exp.append(row["E"])
+        for n, s in row["skills"].items():
+            if learned[n] is None and s["f"] >= thr[n]:
+                learned[n] = row["t_ms"] / 60_000
+                if n == "AMA":
+                    ama_interactions = interactions
+    basics = [learned[n] for n in ("AML", "AMA", "ML", "MA")]
+    squares = None
+    agent, world = dev.agent, dev.world
+    i = agent.kg.names.index("MS")
+    if agent.slots[i] is not None:
+        errs = []
+        for _ in range(SQUARES):
+            world.reset_if_near_wall()
+            io = RecordingIO(world)
+            agent.perform("MS", io)
+            (x0, y0, _), (x1, y1, _) = io.path[0], io.path[-1]
+            errs.append(math.hypot(x1 - x0, y1 - y0))
+        squares = statistics.fmean(errs)
+    return {"ama_min": learned["AMA"], "ama_interactions": ama_interactions,
+            "basics_min": None if None in basics else max(basics),  # type: ignore[type-var]
+            "all_min": completion_min(t_min, exp, len(names)), "square_mm": squares,
+            "interactions": interactions}
+
+
+def _adaptation(robot: RobotConfig, seed: int) -> dict:
+    """Segment (W): from the load until every skill it knocked below f_thr is back at it."""
+    from tinydsm.commands.adapt import analyse
+    from tinydsm.experiments import Job, execute_job
+
+    event = Event(at_ms=round(LOAD_AT_MIN * 60_000), kind="payload", grams=LOAD_G)
+    rec = execute_job(Job("adapt", robot, ExperimentConfig(minutes=ADAPT_MINUTES, seed=seed, events=(event,))))
+    per = analyse(rec, LOAD_AT_MIN, {s.name: q16_to_float(s.f_threshold) for s in robot.skills})
+    hit = [a for a in per.values() if a["fell_below_threshold"]]
+    never = sum(a["relearn_min"] is None for a in hit)
+    # a skill never relearned counts as relearned at the run's end: W is then a lower bound
+    w = max((ADAPT_MINUTES - LOAD_AT_MIN if a["relearn_min"] is None else a["relearn_min"] for a in hit),
+            default=0.0)
+    return {"relearn_min": w, "affected": len(hit), "never_relearned": never}
+
+
+def measure_seed(fields: tuple[tuple[str, float], ...], seed: int) -> dict:
+    """Every target's figure of one seed under the world ``fields`` (for the process pool)."""
+    robot = robot_with(dict(fields))
+    return {"seed": seed, **_development(robot, seed), **_adaptation(robot, seed)}
+
+
+def aggregate(runs: list[dict]) -> dict:
+    """The targets' figures over seeds: the median seed's, each paper figure being one physical
+    robot's run (docs/paper-notes.md). A time never reached counts as the run's end (15 min;
+    AMA's interactions: all of the run's), so the median is censored, never optimistic; a
+    square is measured only where MS was discovered. Means and ranges are kept beside it."""
+    out: dict = {}
+    for key, _, _, _ in TARGETS:
+        vals = [r[key] for r in runs]
+        out[key + "_reached"] = sum(v is not None for v in vals)
+        if key in ("ama_min", "basics_min", "all_min"):
+            vals = [DEV_MINUTES if v is None else v for v in vals]
+        elif key == "ama_interactions":
+            vals = [r["interactions"] if v is None else v for v, r in zip(vals, runs)]
+        else:
+            vals = [v for v in vals if v is not None]
+        out[key] = statistics.median(vals) if vals else None
+        out[key + "_mean"] = statistics.fmean(vals) if vals else None
+        out[key + "_range"] = [min(vals), max(vals)] if vals else None
+    out["complete_by_15"] = out.pop("all_min_reached") / len(runs)
+    out["never_relearned"] = sum(r["never_relearned"] for r in runs)
+    return out
+
+
+def residuals(fig: dict) -> dict[str, float]:
+    res = {}
+    for key, paper, kind, _ in TARGETS:
+        v = fig[key]
+        if v is None:
+            res[key] = 1.0  # never reached within the run: as far off as doubling it
+            continue
+        r = v / paper - 1
+        res[key] = max(0.0, r) if kind == "bound" else r
+    # a seed that did not complete by 15 min misses the bound, whatever the mean says
+    res["all_min"] = max(res["all_min"], 1.0 - fig["complete_by_15"])
+    return res
+
+
+def loss(res: dict[str, float]) -> float:
+    return sum(r * r for r in res.values())
+
+
+def measure_point(pool: ProcessPoolExecutor, points: list[dict[str, float]], seeds: list[int]) -> list[dict]:
+    """Each point's aggregate figures, residuals and loss; every (point, seed) run in the pool."""
+    jobs = [(p, s) for p in points for s in seeds]
+    futures = [pool.submit(measure_seed, tuple(sorted(world_fields(p).items())), s) for p, s in jobs]
+    runs = [f.result() for f in futures]
+    out = []
+    for k, p in enumerate(points):
+        mine = runs[k * len(seeds):(k + 1) * len(seeds)]
+        fig = aggregate(mine)
+        res = residuals(fig)
+        out.append({"point": p, "figures": fig, "residuals": res, "loss": loss(res), "runs": mine})
+    return out
+
+
+def cpu_s() -> float:
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def fmt(v: float | None, nd: int = 2) -> str:
+    return "—" if v is None else f"{v:.{nd}f}"
+
+
+def fit_table(fig: dict, res: dict[str, float]) -> str:
+    from tinydsm.commands.common import markdown_table
+
+    rows = []
+    for key, paper, kind, where in TARGETS:
+        shown = fmt(fig[key], DIGITS[key])
+        if key == "all_min":
+            shown += f" (complete by 15 min: {fig['complete_by_15']:.1f})"
+        rows.append([key, ("≤ " if kind == "bound" else "") + f"{paper:g}", shown, f"{res[key]:+.2f}", where])
+    return markdown_table(["target", "paper", "measured", "residual", "source"], rows)
+
+
+def side_by_side(kind: dict, paper: dict) -> str:
+    """docs/results.md's table: the median figure and residual of each world, per target."""
+    from tinydsm.commands.common import markdown_table
+
+    rows = []
+    for key, value, how, where in TARGETS:
+        cells = [key, ("≤ " if how == "bound" else "") + f"{value:g}"]
+        for d in (kind, paper):
+            cells += [fmt(d["figures"][key], DIGITS[key]), f"{d['residuals'][key]:+.2f}"]
+        rows.append(cells + [where])
+    rows.append(["complete by 15 min", "all", f"{kind['figures']['complete_by_15']:.1f}", "",
+                 f"{paper['figures']['complete_by_15']:.1f}", "", "the share of seeds with E_t = 5 by then"])
+    return markdown_table(["target", "paper", "kind", "residual", "paper-robot", "residual", "source"], rows)
+
+
+def search(args: argparse.Namespace) -> int:
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    t0, c0 = time.time(), cpu_s()
+    best = {k: v[0] for k, v in SEARCH.items()}  # the "kind" world
+    start = PRESETS[args.start]
+    for k in best:  # or a preset's values (its camera noise is its mm field)
+        best[k] = start.get("camera_sigma_mm" if k == "camera_sigma" else k, best[k])
+    seen: dict[tuple, dict] = {}
+    log = []
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        def evaluate(points: list[dict[str, float]]) -> list[dict]:
+            new = [p for p in points if tuple(sorted(p.items())) not in seen]
+            for m in measure_point(pool, new, seeds) if new else []:
+                seen[tuple(sorted(m["point"].items()))] = m
+                log.append(m)
+                print(f"  loss {m['loss']:.3f}  " + " ".join(f"{k}={v:g}" for k, v in m["point"].items()
+                                                          if v != SEARCH[k][0]) or "  (kind)", flush=True)
+            return [seen[tuple(sorted(p.items()))] for p in points]
+
+        current = evaluate([best])[0]
+        for n in range(args.passes):
+            moved = False
+            for name, values in SEARCH.items():
+                cands = [{**best, name: v} for v in values]
+                scored = evaluate(cands)
+                top = min(scored, key=lambda m: m["loss"])
+                if top["loss"] < current["loss"]:
+                    moved = moved or top["point"][name] != best[name]
+                    best, current = dict(top["point"]), top
+            print(f"pass {n + 1}: loss {current['loss']:.3f}", flush=True)
+            if not moved:
+                break
+    cost = {"wall_s": time.time() - t0, "cpu_s": cpu_s() - c0, "points": len(log),
+            "runs": len(log) * len(seeds), "workers": args.workers}
+    fields = {k: v for k, v in world_fields(best).items()}
+    print(fit_table(current["figures"], current["residuals"]))
+    print(f"best world: {json.dumps(fields)}")
+    print(f"cost: {len(log)} points x {len(seeds)} seeds, {cost['cpu_s']:.0f} CPU-s, {cost['wall_s']:.0f} s wall")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "fit.json").write_text(json.dumps({
+        "seeds": seeds, "start": args.start, "passes": args.passes, "targets": [list(t) for t in TARGETS], "search": SEARCH, "best": best,
+        "world_fields": fields, "figures": current["figures"], "residuals": current["residuals"],
+        "loss": current["loss"], "cost": cost,
+        "points": [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]}, indent=2) + "\n")
+    print(f"wrote {out / 'fit.json'}")
+    return 0
+
+
+def measure(args: argparse.Namespace) -> int:
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    fields = PRESETS[args.preset]
+    t0, c0 = time.time(), cpu_s()
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        futures = [pool.submit(measure_seed, tuple(sorted(fields.items())), s) for s in seeds]
+        runs = [f.result() for f in futures]
+    fig = aggregate(runs)
+    res = residuals(fig)
+    print(fit_table(fig, res))
+    print(f"cost: {len(seeds)} seeds, {cpu_s() - c0:.0f} CPU-s, {time.time() - t0:.0f} s wall")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"timeline-{args.preset}.json"
+    path.write_text(json.dumps({"preset": args.preset, "world_fields": fields, "seeds": seeds,
+                                "targets": [list(t) for t in TARGETS], "figures": fig, "residuals": res,
+                                "runs": runs}, indent=2) + "\n")
+    print(f"wrote {path}")
+    return 0
+
+
+def check(args: argparse.Namespace) -> int:
+    data = json.loads(Path(args.json).read_text())
+    if data["world_fields"] != PRESETS[data["preset"]]:
+        print(f"{args.json}: measured with other values than PRESETS[{data['preset']!r}]", file=sys.stderr)
+        return 1
+    run = data["runs"][0]
+    again = measure_seed(tuple(sorted(data["world_fields"].items())), run["seed"])
+    bad = [k for k in run if run[k] != again[k]]
+    for k in bad:
+        print(f"seed {run['seed']} {k}: recorded {run[k]!r}, measured {again[k]!r}", file=sys.stderr)
+    print(f"{args.json}: seed {run['seed']} {'differs' if bad else 'agrees'} ({len(run)} figures)")
+    return 1 if bad else 0
+
+
+def config(args: argparse.Namespace) -> int:
+    sys.stdout.write(config_text(args.preset))
+    return 0
+
+
+def table(args: argparse.Namespace) -> int:
+    folder = Path(args.folder)
+    kind, paper = (json.loads((folder / f"timeline-{p}.json").read_text()) for p in ("kind", "paper-robot"))
+    print(side_by_side(kind, paper))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="mode", required=True)
+    for name, seeds in (("search", 3), ("measure", 10)):
+        p = sub.add_parser(name)
+        p.add_argument("--seeds", type=int, default=seeds)
+        p.add_argument("--first-seed", type=int, default=1)
+        p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+        p.add_argument("--out", default="out/calibrate")
+    sub.choices["search"].add_argument("--passes", type=int, default=2)
+    sub.choices["search"].add_argument("--start", default="kind", choices=sorted(PRESETS),
+                                       help="the world the descent starts from (default: kind)")
+    sub.choices["measure"].add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
+    sub.add_parser("check").add_argument("--json", default="docs/results/calibration/timeline-paper-robot.json")
+    sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
+    sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
+    args = ap.parse_args(argv)
+    return {"search": search, "measure": measure, "check": check, "table": table, "config": config}[args.mode](args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
