@@ -111,6 +111,20 @@ def pivot_rows(cells: list[dict], conditions: tuple[str, ...] = CONDITIONS) -> l
     return rows
 
 
+def grid_rows(cells: list[dict]) -> list[str]:
+    """One row per body, one column per option set, in run order: the same cells as pivot_rows."""
+    options = list(dict.fromkeys(c["option"] for c in cells))
+    rows = []
+    for body in dict.fromkeys(c["condition"] for c in cells):
+        cols = []
+        for o in options:
+            c = next(c for c in cells if c["option"] == o and c["condition"] == body)
+            med = "—" if c["median_min"] is None else f"{c['median_min']:.2f}"
+            cols.append(f"{c['complete']}/{c['seeds']} · {med} · {c['regressions_per_run']:.0f}")
+        rows.append(f"| {body} | " + " | ".join(cols) + " |")
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=10)

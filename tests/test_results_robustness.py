@@ -29,7 +29,8 @@ def _section() -> str:
 
 def test_every_quoted_row_is_a_measured_cell_and_each_run_is_quoted():
     """A long row is one cell (bench.table_row); a row of the table of every option is one
-    option set's cells over the four bodies, from the runs of the same seed count (bench.pivot_rows)."""
+    option set's cells over the four bodies, from the runs of the same seed count (bench.pivot_rows);
+    a row of the grid's table is one body's cells under a run's option sets (bench.grid_rows)."""
     bench = _bench()
     section = _section()
     quoted = {line for line in section.splitlines() if line.startswith("| ") and "|---" not in line
@@ -39,7 +40,7 @@ def test_every_quoted_row_is_a_measured_cell_and_each_run_is_quoted():
     for path in sorted(RUNS.glob("*.json")):
         run = json.loads(path.read_text())
         assert f"docs/results/robustness/{path.name}" in section or path.name in section, f"{path.name} is not cited"
-        measured |= {bench.table_row(c) for c in run["cells"]}
+        measured |= {bench.table_row(c) for c in run["cells"]} | set(bench.grid_rows(run["cells"]))
         by_seeds.setdefault(run["seeds"], []).extend(run["cells"])
     for cells in by_seeds.values():
         measured |= set(bench.pivot_rows(cells))
