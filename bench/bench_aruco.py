@@ -127,7 +127,7 @@ def table(frames: int, seed: int = 1) -> tuple[str, dict]:
 
 
 def plot(raw: dict, path: Path) -> None:
-    from tinydsm.plots import plt, save_figure
+    from tinydsm.experiments.plots import plt, save_figure
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
     for (name, res), colour in zip(raw.items(), ("tab:blue", "tab:green", "tab:red")):

@@ -3,7 +3,7 @@
     PICO_SDK_PATH=... RP2040_BOOTROM=... .venv/bin/python bench/bench_hil.py [--minutes 15]
         [--seeds 3] [--learners sa,q] [--workers 2] [--test-firmware] [--model-only] [--json F]
 
-For each learner and seed, ``tinydsm hil``'s lockstep (emulator/hil/lockstep.py): the Pico SDK
+For each learner and seed, ``tinydsm hil``'s lockstep (tinydsm/hil/lockstep.py): the Pico SDK
 build of the built-in robot (or, with --test-firmware or without an SDK and a bootrom, the
 bare test firmware) runs in the emulated RP2040 against the world, and after every step its
 DSM image, decisions and pins are compared with the Python model's, the host C++ build's and
@@ -29,12 +29,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from emulator.hil import bridge, testfw  # noqa: E402
-from emulator.hil.lockstep import Hil  # noqa: E402
-from tinydsm.config import ExperimentConfig, load_robot  # noqa: E402
-from tinydsm.fixed import q16_to_float  # noqa: E402
-from tinydsm.metrics import experience  # noqa: E402
-from tinydsm.verify import HOST, TARGET  # noqa: E402
+from tinydsm.hil import bridge
+from tinydsm.toolchain import testfw  # noqa: E402
+from tinydsm.hil.lockstep import Hil  # noqa: E402
+from tinydsm.config.robot import ExperimentConfig, load_robot  # noqa: E402
+from tinydsm.model.fixed import q16_to_float  # noqa: E402
+from tinydsm.experiments.metrics import experience  # noqa: E402
+from tinydsm.toolchain.verify import HOST, TARGET  # noqa: E402
 
 
 def one(job: tuple[str, int, float, bool, bool]) -> dict:
@@ -42,7 +43,7 @@ def one(job: tuple[str, int, float, bool, bool]) -> dict:
     robot = load_robot().with_learner(learner)
     exp = ExperimentConfig(minutes=minutes, seed=seed)
     if sdk:
-        from emulator.hil.sdk_build import build
+        from tinydsm.toolchain.sdk_build import build
 
         elf, rom, entry = build(robot, seed), bridge.load_bootrom(os.environ["RP2040_BOOTROM"]), "boot2"
     else:
@@ -93,7 +94,7 @@ def main() -> None:
     jobs = [(lr, s, args.minutes, sdk, args.model_only) for lr in args.learners.split(",")
             for s in range(1, args.seeds + 1)]
     if sdk:  # build each seed's firmware once, before the workers race for it
-        from emulator.hil.sdk_build import build
+        from tinydsm.toolchain.sdk_build import build
 
         for lr, s, *_ in jobs:
             build(load_robot().with_learner(lr), s)

@@ -3,7 +3,7 @@
     python bench/bench_native.py [--seeds 1,2,3] [--minutes 15] [--sweep]
 
 Each seed's 15-minute run is recorded once in the world; then the Python agent
-(tinydsm.replay.replay_step) and the C++ agent through cffi with the replay
+(tinydsm.experiments.replay.replay_step) and the C++ agent through cffi with the replay
 dsm_io (one call a step, NativeAgent.replay) step through the same packets, and
 their images are checked equal at the end. Floor 30x, aim >= 100x. ``--sweep``
 also times ``tinydsm sweep`` with each agent (the world is most of a run's time).
@@ -16,11 +16,11 @@ import subprocess
 import sys
 import time
 
-from emulator.world import World
-from tinydsm.agent import Agent
-from tinydsm.config import load_robot
-from tinydsm.native import NativeAgent
-from tinydsm.replay import replay_step
+from tinydsm.sim.world import World
+from tinydsm.model.agent import Agent
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.native import NativeAgent
+from tinydsm.experiments.replay import replay_step
 
 
 def _recorded(robot, seed: int, minutes: float) -> list:

@@ -29,13 +29,13 @@ import statistics
 import sys
 import time
 
-from tinydsm.agent import Agent
-from tinydsm.config import (DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, WEAR_GOAL_YEARS, ExperimentConfig,
-                            load_robot)
-from tinydsm.development import Development
-from tinydsm.link.frame import FRAME_BYTES  # a pose frame on the link, its delimiters included
-from tinydsm.persist import PAGE, SECTOR, robot_geometry
-from tinydsm.power_cuts import PowerCutRun, completed_ms
+from tinydsm.model.agent import Agent
+from tinydsm.model.params import DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, WEAR_GOAL_YEARS
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
+from tinydsm.protocol.frame import FRAME_BYTES  # a pose frame on the link, its delimiters included
+from tinydsm.model.persist import PAGE, SECTOR, robot_geometry
+from tinydsm.experiments.power_cuts import PowerCutRun, completed_ms
 
 #: W25Q16JV datasheet, typical: a 4 KiB sector erase, a 256-byte page program.
 ERASE_MS, PROGRAM_MS = 45.0, 0.4
@@ -49,10 +49,10 @@ def store_costs(robot) -> dict:
     out = {"image_bytes": image, "record_bytes": geo.record_bytes, "slot_bytes": geo.slot_bytes,
            "slots": geo.slots, "store_flash_bytes": geo.store_bytes}
     try:
-        from emulator.structs import c_struct
-        from emulator.target import Target
+        from tinydsm.toolchain.structs import c_struct
+        from tinydsm.toolchain.target import Target
         from tests.csrc.persist_sides import TargetStore
-        from tinydsm import target_build
+        from tinydsm.toolchain import target_build
 
         if not target_build.available():
             raise FileNotFoundError(target_build.CXX)

@@ -2,7 +2,7 @@
 
     python bench/bench_pool.py [--steps 200] [--sizes 5,100,1000]
 
-The robots are the millirobot with copies of ML (``tinydsm.scale``); AML is
+The robots are the millirobot with copies of ML (``tinydsm.plan.scale``); AML is
 marked learned first, so every copy is in the pool. Each step is replayed on
 packets recorded from the world once, so only the agent is timed. The target:
 the cost per pool skill stays flat (no worse than linear in n).
@@ -13,12 +13,12 @@ from __future__ import annotations
 import argparse
 import time
 
-from emulator.world import World
-from tinydsm.agent import Agent
-from tinydsm.config import load_robot
-from tinydsm.fixed import Q16_ONE
-from tinydsm.replay import replay_step
-from tinydsm.scale import with_copies
+from tinydsm.sim.world import World
+from tinydsm.model.agent import Agent
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fixed import Q16_ONE
+from tinydsm.experiments.replay import replay_step
+from tinydsm.plan.scale import with_copies
 
 
 def _developed(n: int, seed: int) -> Agent:

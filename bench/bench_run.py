@@ -15,8 +15,8 @@ import resource
 import statistics
 import time
 
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
 
 TARGET = 3000.0
 

@@ -38,13 +38,13 @@ def main() -> None:
         parts.append((name, now - mark[0]))
         mark[0] = now
 
-    import tinydsm.commands.run  # noqa: F401  (what `tinydsm run` imports)
-    from emulator.world import World
-    from tinydsm.commands.common import write_json, write_jsonl
-    from tinydsm.config import ExperimentConfig, load_robot
-    from tinydsm.development import Development
-    from tinydsm.fixed import q16_to_float
-    from tinydsm.summary import summarise
+    import tinydsm.cli.commands.run  # noqa: F401  (what `tinydsm run` imports)
+    from tinydsm.sim.world import World
+    from tinydsm.cli.commands.common import write_json, write_jsonl
+    from tinydsm.config.robot import ExperimentConfig, load_robot
+    from tinydsm.experiments.development import Development
+    from tinydsm.model.fixed import q16_to_float
+    from tinydsm.experiments.summary import summarise
     done("import the command")
     robot = load_robot(args.config)
     dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=1), args.agent)
@@ -72,7 +72,7 @@ def main() -> None:
         summary = summarise(robot, rows, seed=1, minutes=args.minutes, health=dev.experiment.health)
         write_json(out / "summary.json", summary.to_json())
         done("summary")
-        from tinydsm.plots import plot_development, pyplot
+        from tinydsm.experiments.plots import plot_development, pyplot
         pyplot()
         done("import matplotlib")
         plot_development(rows, [s.name for s in robot.skills], out / "development.png", "bench",

@@ -14,9 +14,9 @@ import os
 import resource
 import time
 
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.experiments import Job, run_jobs
-from tinydsm.paper import IM_CONFIG_NAMES, with_im_config
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.jobs import Job, run_jobs
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 
 TARGET_CPU_S = 40.0
 

@@ -3,9 +3,9 @@
     python bench/bench_target.py [--calls 200] [--seed 1]
 
 For each C API function measured: cycles per call as min / median / max (the estimate of
-emulator/cycles.py, libgcc's division as the bare image runs it), the median with the Pico
+tinydsm/toolchain/cycles.py, libgcc's division as the bare image runs it), the median with the Pico
 SDK's hardware divider charged instead (``sdk÷``), the median instruction count, the stack high-water mark and the
-static bound of tinydsm.stack_bound, and the median time at 133 MHz (with the SDK divider,
+static bound of tinydsm.toolchain.stack_bound, and the median time at 133 MHz (with the SDK divider,
 as on the device). The PRNG's and the allocators' functions have set-ups below; any
 function of csrc/dsm_api.h that takes only integers (the fixed-point units, as they land)
 is measured on drawn arguments with no change here. Then the image's flash and static RAM
@@ -19,15 +19,15 @@ import statistics
 import struct
 from typing import Callable
 
-from emulator.target import Target
-from tinydsm import rp2040
-from tinydsm import target_build as tb
-from tinydsm.c_api import functions
-from tinydsm.config import load_robot
-from tinydsm.elf import elf_sizes, elf_symbols
-from tinydsm.memory import ARENA_HEADER, BuddyAllocator
-from tinydsm.rng import Rng
-from tinydsm.stack_bound import stack_graph
+from tinydsm.toolchain.target import Target
+from tinydsm.config import rp2040
+from tinydsm.toolchain import target_build as tb
+from tinydsm.toolchain.c_api import functions
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.elf import elf_sizes, elf_symbols
+from tinydsm.model.memory import ARENA_HEADER, BuddyAllocator
+from tinydsm.model.rng import Rng
+from tinydsm.toolchain.stack_bound import stack_graph
 
 Probe = Callable[[Target, Rng], None]
 

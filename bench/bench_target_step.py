@@ -2,7 +2,7 @@
 
     python bench/bench_target_step.py [--minutes 15] [--seeds 3] [--learners sa,q] [--top 12]
 
-For each learner, whole runs (seeds 1..N) replayed three ways (emulator/step_costs.py:
+For each learner, whole runs (seeds 1..N) replayed three ways (tinydsm/toolchain/step_costs.py:
 every measured step is checked against the model), each ``dsm_replay_step`` call on the
 target image measured: cycles min / median / max with libgcc's division (the bare image)
 and with the Pico SDK's hardware divider charged (``sdk``, as on the device), the median
@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import argparse
 
-from emulator.step_costs import step_costs, step_stack_bound
-from emulator.target import Target
-from tinydsm import target_build as tb
-from tinydsm.config import load_robot
-from tinydsm.elf import elf_sizes
-from tinydsm.stack_bound import stack_graph
+from tinydsm.toolchain.step_costs import step_costs, step_stack_bound
+from tinydsm.toolchain.target import Target
+from tinydsm.toolchain import target_build as tb
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.elf import elf_sizes
+from tinydsm.toolchain.stack_bound import stack_graph
 
 CYCLE_TARGET, SEQUENCE_TARGET, FLASH_TARGET, STACK_TARGET = 13_300, 40_000, 24 * 1024, 1024
 def _verdict(value: int, limit: int) -> str:

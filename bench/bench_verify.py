@@ -1,4 +1,4 @@
-"""``tinydsm verify`` over whole runs: every case of tinydsm.verify_cases, 10 seeds each.
+"""``tinydsm verify`` over whole runs: every case of tinydsm.experiments.verify_cases, 10 seeds each.
 
     python bench/bench_verify.py [--seeds 10] [--cases NAME,NAME]
 
@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from tinydsm.native import module_for
-from tinydsm.verify import lockstep
-from tinydsm.verify_cases import CASES
+from tinydsm.toolchain.native import module_for
+from tinydsm.toolchain.verify import lockstep
+from tinydsm.experiments.verify_cases import CASES
 
 
 def main() -> None:

@@ -2,7 +2,7 @@
 
     python bench/bench_verify_target.py [--minutes 15] [--seeds 10] [--learners sa,q]
 
-For each learner and seed, ``tinydsm.verify.lockstep`` with the target: the Python agent
+For each learner and seed, ``tinydsm.toolchain.verify.lockstep`` with the target: the Python agent
 develops in the world, the host build (cffi) and the target image (unicorn) replay every
 step's packets, and all three images, results and actions are compared after every step.
 Prints each run's steps and the total steps compared; exits 1 at the first divergence.
@@ -14,10 +14,10 @@ import argparse
 import sys
 import time
 
-from emulator.target_agent import target_for
-from tinydsm.config import load_robot
-from tinydsm.native import module_for
-from tinydsm.verify import lockstep
+from tinydsm.toolchain.target_agent import target_for
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.native import module_for
+from tinydsm.toolchain.verify import lockstep
 
 
 def main() -> int:

@@ -1,7 +1,7 @@
 """Benchmark the world alone: simulated seconds per CPU second over 500 interactions.
 
 A development run is ~300-600 interactions in 15 simulated minutes. The world steps with
-its compiled drive (emulator/drive.c) where it builds, else with its Python loop; both are
+its compiled drive (tinydsm/sim/drive.c) where it builds, else with its Python loop; both are
 measured, and they must reach the same poses bit for bit. CPU time (resource.getrusage),
 as other loads on the machine inflate wall time. Run: python bench/bench_world.py
 """
@@ -15,9 +15,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from emulator import World, WorldParams  # noqa: E402
-from emulator.drive import load  # noqa: E402
-from tinydsm.sas import FORCE_MAX, MotorCommand  # noqa: E402
+from tinydsm.sim.world import World
+from tinydsm.config.world import WorldParams  # noqa: E402
+from tinydsm.sim.drive import load  # noqa: E402
+from tinydsm.model.sas import FORCE_MAX, MotorCommand  # noqa: E402
 
 __all__ = ["main"]
 

@@ -3,12 +3,12 @@
     npm ci            # at the project's root: the rp2040js that package.json pins
     python bench/crosscheck_rp2040js.py     # RP2040JS=<package folder> for another install
 
-Runs a set of C API calls on the bare test image in unicorn (emulator/target.py) and
+Runs a set of C API calls on the bare test image in unicorn (tinydsm/toolchain/target.py) and
 records, for each, the entry, the argument words and the SRAM it starts from; then replays
 the same calls in rp2040js (Node.js; the image's segments written to its flash, registers
 set directly, so no bootrom is needed) and compares the return value, the instruction
 count and the cycles of each call. Prints one row per call and the largest deviation, then
-the same with PUSH's LR cycle counted as rp2040js counts it (emulator.cycles.PUSH_LR_CYCLES = 0),
+the same with PUSH's LR cycle counted as rp2040js counts it (tinydsm.toolchain.cycles.PUSH_LR_CYCLES = 0),
 which isolates the one entry where the two tables differ.
 """
 
@@ -24,12 +24,12 @@ from pathlib import Path
 
 from elftools.elf.elffile import ELFFile
 
-from emulator import cycles
-from emulator.target import SENTINEL, Target
-from tinydsm import rp2040
-from tinydsm import target_build as tb
-from tinydsm.config import load_robot
-from tinydsm.rng import Rng
+from tinydsm.toolchain import cycles
+from tinydsm.toolchain.target import SENTINEL, Target
+from tinydsm.config import rp2040
+from tinydsm.toolchain import target_build as tb
+from tinydsm.config.robot import load_robot
+from tinydsm.model.rng import Rng
 
 # The driver: for each job, SRAM as recorded, the registers as unicorn had them, then
 # one instruction at a time until the PC reaches the sentinel.
@@ -115,9 +115,9 @@ def run_calls(t: Target) -> None:
 
 def run_steps(t: Target, steps: int = 12, seed: int = 3) -> None:
     """Whole steps: the model develops in the world, the target replays each step's packets."""
-    from emulator.target_agent import TargetAgent
-    from emulator.world import World
-    from tinydsm.agent import Agent
+    from tinydsm.toolchain.target_agent import TargetAgent
+    from tinydsm.sim.world import World
+    from tinydsm.model.agent import Agent
 
     robot = load_robot()
     agent, world, target = Agent(robot, seed), World(robot.world, seed), TargetAgent(robot, seed, target=t)
@@ -160,7 +160,7 @@ def compare(built, lib: str, verbose: bool) -> None:
 
 
 def main() -> None:
-    from emulator.hil.bridge import rp2040js_path
+    from tinydsm.hil.bridge import rp2040js_path
 
     lib = os.environ.get("RP2040JS") or (str(rp2040js_path()) if rp2040js_path() else None)
     if not lib or not Path(lib, "package.json").exists():

@@ -21,14 +21,14 @@ import math
 
 import numpy as np
 
-from emulator.params import WorldParams
-from emulator.world import _q16  # the camera's own quantisation
-from tinydsm.config import load_robot
-from tinydsm.fitness import fitness
-from tinydsm.fixed import Q16_ONE, q16_wrap_deg
-from tinydsm.reasoner import observe
-from tinydsm.sas import PosePacket, pose_median
-from tinydsm.skills import fitness_vectors
+from tinydsm.config.world import WorldParams
+from tinydsm.sim.world import _q16  # the camera's own quantisation
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fitness import fitness
+from tinydsm.model.fixed import Q16_ONE, q16_wrap_deg
+from tinydsm.model.reasoner import observe
+from tinydsm.model.sas import PosePacket, pose_median
+from tinydsm.model.skills import fitness_vectors
 
 #: (label, skill, forward mm, turn deg) of each perfect execution
 CASES = (("AML 20 mm", "AML", 20.0, 0.0), ("AML 50 mm", "AML", 50.0, 0.0), ("AMA 90°", "AMA", 0.0, 90.0),

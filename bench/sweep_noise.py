@@ -18,8 +18,8 @@ import json
 from importlib import resources
 from pathlib import Path
 
-from tinydsm.cli import main as tinydsm
-from tinydsm.commands.common import markdown_table
+from tinydsm.cli.main import main as tinydsm
+from tinydsm.cli.commands.common import markdown_table
 
 
 def config_text(sigma: float) -> str:

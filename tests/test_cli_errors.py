@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import pytest
 
-from tinydsm.cli import main
+from tinydsm.cli.main import main
 
 BUILTIN_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 BUILTIN = tomllib.loads(BUILTIN_TEXT)
@@ -233,8 +233,8 @@ def test_out_that_cannot_be_a_folder_is_refused_and_nothing_is_written(out, tmp_
 
 
 def test_out_in_a_read_only_folder_is_refused():
-    """As the unprivileged user (tests/commands/unprivileged.py): root writes into any folder."""
-    from tests.commands.unprivileged import Nobody
+    """As the unprivileged user (tests/cli/unprivileged.py): root writes into any folder."""
+    from tests.cli.unprivileged import Nobody
 
     nobody = Nobody.find()
     if isinstance(nobody, str):
@@ -368,7 +368,7 @@ def hyphenated(d: dict) -> None:
     ["generate", "-o", "{o}"],
 ], ids=lambda argv: argv[0])
 def test_every_command_takes_a_hyphenated_robot_and_skill_name(argv, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("tinydsm.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
+    monkeypatch.setattr("tinydsm.cli.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
     config = write_config(tmp_path, hyphenated)
     rc = main([a.replace("{o}", str(tmp_path / "o")) for a in argv] + ["--config", str(config)])
     out, err = capsys.readouterr()
@@ -428,8 +428,8 @@ SECONDS = 30  #: a FIFO that blocks fails the case under this alarm, not the sui
 @lru_cache(maxsize=1)
 def builtin_report() -> str:
     """``tinydsm budget --json`` of the built-in robot, as saved (its capacity search takes seconds)."""
-    from tinydsm.commands.budget import budget_report, never_developable, to_json
-    from tinydsm.config import load_robot
+    from tinydsm.cli.commands.budget import budget_report, never_developable, to_json
+    from tinydsm.config.robot import load_robot
 
     robot = load_robot()
     report = dataclasses.replace(budget_report(robot, robot.memory), robot=robot.name,
@@ -519,9 +519,9 @@ def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tm
 
 
 def test_the_bounds_are_the_ones_the_code_uses():
-    from tinydsm.commands.budget import MAX_TRACE_BYTES
-    from tinydsm.config import MAX_CONFIG_BYTES
-    from tinydsm.memory.diff import MAX_REPORT_BYTES
+    from tinydsm.cli.commands.budget import MAX_TRACE_BYTES
+    from tinydsm.config.robot import MAX_CONFIG_BYTES
+    from tinydsm.plan.diff import MAX_REPORT_BYTES
 
     assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
 
@@ -529,12 +529,12 @@ def test_the_bounds_are_the_ones_the_code_uses():
 def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp_path, capsys, monkeypatch):
     """docs/memory.md: a day's trace of the built-in robot is some 50 MB, a --detail report
     about 1.2 KiB per skill; both well inside MAX_TRACE_BYTES and MAX_REPORT_BYTES."""
-    from tinydsm.commands.budget import MAX_TRACE_BYTES, budget_report, to_json
-    from tinydsm.config import MAX_MINUTES, load_robot
-    from tinydsm.memory.diff import MAX_REPORT_BYTES
-    from tinydsm.scale import with_copies
+    from tinydsm.cli.commands.budget import MAX_TRACE_BYTES, budget_report, to_json
+    from tinydsm.config.robot import MAX_MINUTES, load_robot
+    from tinydsm.plan.diff import MAX_REPORT_BYTES
+    from tinydsm.plan.scale import with_copies
 
-    monkeypatch.setattr("tinydsm.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
+    monkeypatch.setattr("tinydsm.cli.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
     assert main(["run", "--minutes", "1", "--out", str(tmp_path / "r")]) == 0
     trace = (tmp_path / "r" / "trace.jsonl").read_text().splitlines()
     day = len(trace) * MAX_MINUTES * (sum(map(len, trace[-10:])) / 10 + 1)  # the late rows: a full pool
@@ -622,7 +622,7 @@ def test_scale_to_a_name_over_255_bytes_is_refused(tmp_path, capsys):
 def test_scale_refuses_a_config_the_loader_would_refuse_and_the_largest_it_writes_loads(tmp_path, capsys):
     import re
 
-    from tinydsm.config import MAX_CONFIG_BYTES, load_robot
+    from tinydsm.config.robot import MAX_CONFIG_BYTES, load_robot
 
     out = tmp_path / "big.toml"
     rc = main(["scale", "--skills", "65531", "-o", str(out)])

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.cli import main
-from tinydsm.config import load_experiment
+from tinydsm.cli.main import main
+from tinydsm.config.robot import load_experiment
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -36,8 +36,8 @@ def test_the_robot_without_motors_has_no_masterable_skills(tmp_path, capsys):
 
 
 def test_the_robot_with_a_led_develops_and_generates_with_the_led_left_out(tmp_path, capsys):
-    from tinydsm.config import load_robot
-    from tinydsm.development import has_masterable_skills
+    from tinydsm.config.robot import load_robot
+    from tinydsm.experiments.development import has_masterable_skills
 
     assert has_masterable_skills(load_robot(EXAMPLES / "led-and-motors.toml"))
     assert main(["generate", "--config", str(EXAMPLES / "led-and-motors.toml"), "-o", str(tmp_path / "fw")]) == 0

@@ -1,10 +1,10 @@
 import sys
 
-from .commands.stops import report_stop, settle, stop_signals
+from tinydsm.cli.commands.stops import report_stop, settle, stop_signals
 
 try:
     with stop_signals():  # first, so that a signal during the imports stops the command cleanly too
-        from .cli import main
+        from tinydsm.cli.main import main
 
         code = main()
         settle()  # its exit status is decided

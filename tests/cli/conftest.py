@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from tests.commands.unprivileged import Nobody
+from tests.cli.unprivileged import Nobody
 
 
 @pytest.fixture(scope="module")
 def nobody():
-    """The unprivileged user the permission cases run as (tests/commands/unprivileged.py);
+    """The unprivileged user the permission cases run as (tests/cli/unprivileged.py);
     skips, saying why, where there is none."""
     found = Nobody.find()
     if isinstance(found, str):

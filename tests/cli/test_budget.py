@@ -1,4 +1,4 @@
-"""``tinydsm budget`` (tinydsm.commands.budget): report building, exit status, JSON, errors."""
+"""``tinydsm budget`` (tinydsm.cli.commands.budget): report building, exit status, JSON, errors."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ import json
 
 import pytest
 
-from tinydsm.cli import main
-from tinydsm.commands.budget import budget_report, emit
-from tinydsm.errors import BudgetError, UsageError
-from tinydsm.config import load_robot
-from tinydsm.memory import MemoryConfig
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.budget import budget_report, emit
+from tinydsm.model.errors import BudgetError, UsageError
+from tinydsm.config.robot import load_robot
+from tinydsm.model.memory import MemoryConfig
 
 def robot():
     """The built-in millirobot: 832 B under compact (376 B at startup), 1,320 B under paper."""
@@ -68,7 +68,7 @@ def test_a_budget_below_the_startup_is_reported_in_full_and_the_line_naming_it_g
     assert err.getvalue().endswith(f"(the startup allocations alone need {report.startup_bytes:,} B)\n")
 
 
-# --- end to end, through the CLI (needs tinydsm.config and tinydsm.agent) ------------------
+# --- end to end, through the CLI (needs tinydsm.config.robot and tinydsm.model.agent) ------------------
 
 
 def test_cli_budget_of_the_built_in_millirobot_fits(capsys):
@@ -246,8 +246,8 @@ def test_cli_the_robot_with_no_motors_is_billed_but_its_skills_are_named_undevel
 
 
 def test_a_skill_whose_prerequisite_is_never_developable_is_never_developable(tmp_path):
-    from tinydsm.commands.budget import never_developable
-    from tinydsm.config import load_robot
+    from tinydsm.cli.commands.budget import never_developable
+    from tinydsm.config.robot import load_robot
 
     # AML drives a motor the body lacks: ML (needs AML) and MS (needs ML) follow it
     cfg = write_variant(tmp_path, "m3.toml", 'm2 = "motor"\n', 'm2 = "motor"\nm3 = "motor"\n')

@@ -1,6 +1,6 @@
 """The build cache: the checkout's build/ when the user may write it, else the user's own.
 
-The command cases run as an unprivileged user (tests/commands/unprivileged.py): as root
+The command cases run as an unprivileged user (tests/cli/unprivileged.py): as root
 every folder is writable, and the fallback could not be seen.
 """
 
@@ -10,9 +10,9 @@ import dataclasses
 
 import pytest
 
-from tests.commands.unprivileged import Nobody
-from tinydsm import build_cache
-from tinydsm.build_cache import CacheError, root_for
+from tests.cli.unprivileged import Nobody
+from tinydsm.toolchain import build_cache
+from tinydsm.toolchain.build_cache import CacheError, root_for
 
 
 @pytest.fixture
@@ -84,13 +84,13 @@ def test_the_user_builds_in_its_own_cache_when_the_checkout_is_not_writable(nobo
     dropped to nobody, the checkout's build/ is root's, so the image lands in ~/.cache."""
     import subprocess
 
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain import target_build as tb
 
     if not tb.available():
         pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
     probe = nobody.home / "probe.cpp"
     probe.write_text('extern "C" unsigned cache_probe(unsigned a) { return a + 7u; }\n')
-    code = ("from pathlib import Path; from tinydsm import target_build as tb; from tinydsm.config import load_robot; "
+    code = ("from pathlib import Path; from tinydsm.toolchain import target_build as tb; from tinydsm.config.robot import load_robot; "
             f"print(tb.build(load_robot(), extra_sources=(Path({str(probe)!r}),), keep=('cache_probe',)).dir)")
     env = {k: v for k, v in nobody.env.items() if k not in (build_cache.ENV, "XDG_CACHE_HOME")}
     done = subprocess.run([*nobody.prefix, nobody.python, "-c", code], env=env, cwd=nobody.home, capture_output=True,

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.cli import main
-from tinydsm.commands.common import CONNECT_TIMEOUT_S, SCHEDULER_ENV
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.common import CONNECT_TIMEOUT_S, SCHEDULER_ENV
 
 TINYDSM = [sys.executable, "-m", "tinydsm"]
 ROOT = Path(__file__).resolve().parents[2]  #: the checkout under test, imported by the commands

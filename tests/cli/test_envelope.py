@@ -7,11 +7,11 @@ import math
 
 import pytest
 
-from tinydsm.cli import main
-from tinydsm.commands.envelope import GROUPS, SETTINGS, Setting, _robot_of
-from tinydsm.commands.envelope_stats import censored_median, completion_min, held_share, reached_all_min
-from tinydsm.config import load_robot
-from tinydsm.errors import ConfigError
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.envelope import GROUPS, SETTINGS, Setting, _robot_of
+from tinydsm.cli.commands.envelope_stats import censored_median, completion_min, held_share, reached_all_min
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import ConfigError
 
 # A synthetic trace of five skills: interactions start every 2 s; E climbs to 5 at row 4,
 # drops back at row 5 (a regression) and returns at row 7.
@@ -141,7 +141,7 @@ def _figures(early: float | None) -> dict:
 @pytest.mark.parametrize("minutes, columns", [(30.0, ["by 15 min", "by 30 min"]), (15.0, ["by 15 min"]),
                                               (10.0, ["by 10 min"]), (15.5, ["by 15 min", "by 15.5 min"])])
 def test_the_share_columns_are_distinct_and_within_the_run(minutes, columns):
-    from tinydsm.commands.envelope import _table
+    from tinydsm.cli.commands.envelope import _table
 
     header = _table([_figures(None if minutes < 15 else 0.5)], ["A"], minutes).splitlines()[0]
     assert [c.strip() for c in header.split("|") if c.strip().startswith("by ")] == columns
@@ -150,7 +150,7 @@ def test_the_share_columns_are_distinct_and_within_the_run(minutes, columns):
 def test_a_run_completes_when_every_developable_skill_is_at_f_thr():
     from types import SimpleNamespace
 
-    from tinydsm.commands.envelope import _setting_figures
+    from tinydsm.cli.commands.envelope import _setting_figures
 
     names = ["A", "B", "CAM"]  # CAM: a skill for a camera the body lacks; E = 2 after row 2, which ends at 3
     nan = math.nan

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tinydsm.cli import main
+from tinydsm.cli.main import main
 
 pytestmark = pytest.mark.slow
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tinydsm.cli import main
+from tinydsm.cli.main import main
 
 
 def test_a_completed_run_moves_its_files_in_and_leaves_no_staging_folder(tmp_path):
@@ -20,7 +20,7 @@ def test_a_failure_after_some_files_were_written_leaves_out_as_it_was(tmp_path, 
     def broken(*_args, **_kw):
         raise RuntimeError("the plot failed")
 
-    monkeypatch.setattr("tinydsm.commands.run.plot_development", broken)
+    monkeypatch.setattr("tinydsm.cli.commands.run.plot_development", broken)
     with pytest.raises(RuntimeError):
         main(["run", "--minutes", "0.05", "--out", str(tmp_path / "a" / "b")])
     assert list(tmp_path.iterdir()) == []  # neither the folder, its parent, nor the staged trace
@@ -67,7 +67,7 @@ def test_a_move_that_fails_midway_puts_every_earlier_file_back(tmp_path, capsys,
             raise OSError(28, "No space left on device")
         return real(src, dst)
 
-    monkeypatch.setattr("tinydsm.commands.common.os.replace", failing)
+    monkeypatch.setattr("tinydsm.cli.commands.common.os.replace", failing)
     assert main(["run", "--minutes", "0.05", "--seed", "2", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "No space left on device" in err and "nothing written" in err
@@ -79,6 +79,6 @@ def test_a_move_that_fails_into_a_new_folder_leaves_no_folder(tmp_path, capsys, 
     def failing(src, dst):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("tinydsm.commands.common.os.replace", failing)
+    monkeypatch.setattr("tinydsm.cli.commands.common.os.replace", failing)
     assert main(["run", "--minutes", "0.05", "--out", str(tmp_path / "a" / "b")]) == 2
     assert list(tmp_path.iterdir()) == []

@@ -1,6 +1,6 @@
 """--out where the user may not look or write: one line, exit 2, nothing written.
 
-Run as an unprivileged user (tests/commands/unprivileged.py): as root every folder is
+Run as an unprivileged user (tests/cli/unprivileged.py): as root every folder is
 readable and writable, and these cases could not fail.
 """
 

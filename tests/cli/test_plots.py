@@ -9,10 +9,10 @@ import math
 import matplotlib.colors as mcolors
 import pytest
 
-from tinydsm import plots
-from tinydsm.cli import main
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import develop
+from tinydsm.experiments import plots
+from tinydsm.cli.main import main
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import develop
 
 
 def _row(t_min: float, skills: dict[str, float], events=()) -> dict:
@@ -97,7 +97,7 @@ def captured(monkeypatch):
         figs[path.name] = fig
 
     for module in ("adapt", "learners", "square"):
-        monkeypatch.setattr(f"tinydsm.commands.{module}.save_figure", keep)
+        monkeypatch.setattr(f"tinydsm.cli.commands.{module}.save_figure", keep)
     yield figs
     for fig in figs.values():
         plots.plt.close(fig)

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tinydsm.cli import main
+from tinydsm.cli.main import main
 
 pytestmark = pytest.mark.slow
 
@@ -124,8 +124,8 @@ def test_an_image_of_another_config_is_refused(tmp_path, capsys):
 def saved_images(tmp_path_factory):
     """Two runs' images, after 3 min (learners held) and 8 min (move skills created), each with
     the model's view of where its records are."""
-    from tinydsm.agent import Agent
-    from tinydsm.config import load_robot
+    from tinydsm.model.agent import Agent
+    from tinydsm.config.robot import load_robot
 
     images = []
     for minutes in ("3", "8"):
@@ -218,7 +218,7 @@ def test_a_handle_pointing_outside_the_image_is_refused(tmp_path, capsys, saved_
 def test_a_runtime_refusal_during_a_resumed_run_is_one_line_too(tmp_path, capsys, saved_image, monkeypatch):
     """Were a step of the runtime to refuse an image both checks passed, the run says so in one
     line, exit 2, and writes nothing."""
-    from tinydsm import native
+    from tinydsm.toolchain import native
 
     def refuse(self, io):
         raise native.NativeError(72, "dsm_step")

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from tinydsm.commands import stops
+from tinydsm.cli.commands import stops
 
 
 @pytest.fixture

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from tinydsm.commands.sweep_stats import paired_against, rank, rank_odds
+from tinydsm.cli.commands.sweep_stats import paired_against, rank, rank_odds
 
 
 def test_paired_difference_is_the_mean_of_the_per_seed_differences():

@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from tinydsm.cli import main
-from tinydsm.commands.sweep import _verdict
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.sweep import _verdict
 
 
 def _d(mean, se, resolved):

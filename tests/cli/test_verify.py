@@ -13,14 +13,14 @@ import sys
 
 import pytest
 
-import tinydsm.fixed
-from emulator.world import World
-from tinydsm.agent import Agent
-from tinydsm.cli import main
-from tinydsm.config import load_robot
-from tinydsm.native_build import CSRC, build, load_path
-from tinydsm.replay import replay_step
-from tinydsm.verify import field_value, locate, lockstep
+import tinydsm.model.fixed
+from tinydsm.sim.world import World
+from tinydsm.model.agent import Agent
+from tinydsm.cli.main import main
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.native_build import CSRC, build, load_path
+from tinydsm.experiments.replay import replay_step
+from tinydsm.toolchain.verify import field_value, locate, lockstep
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
@@ -47,10 +47,10 @@ def test_bad_arguments_exit_2_with_one_line(args, key, capsys, tmp_path):
 
 def _python_mutant(monkeypatch) -> None:
     """The same mutation in the model: every module's q16_mul rounds one unit high."""
-    original = tinydsm.fixed.q16_mul
+    original = tinydsm.model.fixed.q16_mul
 
     def mutant(a: int, b: int) -> int:
-        return tinydsm.fixed.q16_sat(original(a, b) + 1) if abs(a * b) < 1 << 62 else original(a, b)
+        return tinydsm.model.fixed.q16_sat(original(a, b) + 1) if abs(a * b) < 1 << 62 else original(a, b)
 
     for name, mod in list(sys.modules.items()):
         if name.startswith("tinydsm") and getattr(mod, "q16_mul", None) is original:

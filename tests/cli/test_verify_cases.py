@@ -1,4 +1,4 @@
-"""The lockstep check on every case of tinydsm.verify_cases, shortened for CI.
+"""The lockstep check on every case of tinydsm.experiments.verify_cases, shortened for CI.
 
 bench/bench_verify.py runs the same cases over 15-minute runs and 10 seeds.
 """
@@ -10,9 +10,9 @@ import shutil
 
 import pytest
 
-from tinydsm.native import module_for
-from tinydsm.verify import lockstep
-from tinydsm.verify_cases import CASES
+from tinydsm.toolchain.native import module_for
+from tinydsm.toolchain.verify import lockstep
+from tinydsm.experiments.verify_cases import CASES
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 

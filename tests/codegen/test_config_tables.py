@@ -8,11 +8,11 @@ import re
 
 import pytest
 
-from codegen import render_all
-from tinydsm.agent import Agent, plan_hash
-from tinydsm.config import load_robot
-from tinydsm.errors import ConfigError
-from tinydsm.kg import KnowledgeGraph
+from tinydsm.codegen import render_all
+from tinydsm.model.agent import Agent, plan_hash
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.kg import KnowledgeGraph
 
 
 def robot(policy: str = "compact"):

@@ -7,9 +7,10 @@ from importlib import resources
 
 import pytest
 
-from codegen.pico import render_project
-from tinydsm.config import FIRMWARE_LOGS, FIRMWARE_RANGES, FirmwareConfig, load_robot
-from tinydsm.errors import ConfigError
+from tinydsm.codegen.pico import render_project
+from tinydsm.config.robot import FIRMWARE_LOGS, FIRMWARE_RANGES, load_robot
+from tinydsm.model.params import FirmwareConfig
+from tinydsm.model.errors import ConfigError
 
 BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 

@@ -13,17 +13,18 @@ from pathlib import Path
 import jinja2
 import pytest
 
-from codegen.pico import PROJECT_TEMPLATES, driven_actuators, firmware_context, render_project
-from codegen.render import render
-from tinydsm.agent import memory_map
-from tinydsm.cli import main
-from tinydsm.commands.generate import MANIFEST, read_manifest
-from tinydsm.config import load_robot
-from tinydsm.errors import BudgetError, ConfigError
-from tinydsm.native_build import TARGET_FLAGS
+from tinydsm.codegen.pico import PROJECT_TEMPLATES, driven_actuators, firmware_context, render_project
+from tinydsm.codegen.render import render
+from tinydsm.model.agent import memory_map
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.generate import MANIFEST, read_manifest
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import BudgetError, ConfigError
+from tinydsm.toolchain.native_build import TARGET_FLAGS
+from tinydsm.plan.report import budget_report
 
 BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
-TEMPLATES = Path(__file__).resolve().parents[2] / "codegen" / "templates" / "pico"
+TEMPLATES = Path(__file__).resolve().parents[2] / "tinydsm" / "codegen" / "templates" / "pico"
 HOST_FLAGS = ("-std=c++17", "-Wall", "-Wextra", "-Wconversion", "-Werror", "-fno-exceptions", "-fno-rtti")
 
 
@@ -79,7 +80,7 @@ def test_the_cmake_project_uses_the_sdk_by_reference(project):
 
 def test_the_image_and_the_budget_line_are_the_reports():
     robot = load_robot()
-    report = memory_map(robot).report()
+    report = budget_report(memory_map(robot))
     header = render_project(robot)["generated/dsm_firmware.hpp"].decode()
     assert f"constexpr uint32_t IMAGE_BYTES = {report.total_bytes}u;" in header
     for row in report.rows:

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import pytest
 
-from codegen.pico import render_project
-from codegen.render import GENERATOR
-from tinydsm.cli import main
-from tinydsm.commands import generate as gen
-from tinydsm.commands.generate import MANIFEST, manifest_text, read_manifest, write_project
-from tinydsm.config import load_robot
+from tinydsm.codegen.pico import render_project
+from tinydsm.codegen.render import GENERATOR
+from tinydsm.cli.main import main
+from tinydsm.cli.commands import generate as gen
+from tinydsm.cli.commands.generate import MANIFEST, manifest_text, read_manifest, write_project
+from tinydsm.config.robot import load_robot
 
 BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 ROOT = Path(__file__).resolve().parents[2]

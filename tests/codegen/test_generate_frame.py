@@ -15,12 +15,23 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from codegen.pico import LINK_SOURCES, render_project
-from tinydsm.config import load_robot
-from tinydsm.link import log
-from tinydsm.link.frame import (FRAME_BYTES, FRAME_CODED, FRAME_DELIMITER, FRAME_PAYLOAD, FRAME_RESULTS, FRAME_STATE,
-                                FRAME_STATE_BYTES, cobs_decode, cobs_encode, encode_frame, frame_crc)
-from tinydsm.link.pwm import PWM_DIV_MAX, PWM_TOP_MAX, duty_level, pwm_setup
+from tinydsm.codegen.pico import LINK_SOURCES, render_project
+from tinydsm.config.robot import load_robot
+from tinydsm.protocol import log
+from tinydsm.protocol.frame import (
+    FRAME_BYTES,
+    FRAME_CODED,
+    FRAME_DELIMITER,
+    FRAME_PAYLOAD,
+    FRAME_RESULTS,
+    FRAME_STATE,
+    FRAME_STATE_BYTES,
+    cobs_decode,
+    cobs_encode,
+    encode_frame,
+    frame_crc,
+)
+from tinydsm.protocol.pwm import PWM_DIV_MAX, PWM_TOP_MAX, duty_level, pwm_setup
 
 DRIVER = Path(__file__).with_name("frame_driver.cpp")
 HOST_FLAGS = ("-std=c++17", "-O1", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror",
@@ -117,7 +128,7 @@ def feed_lib(lib, data: bytes) -> tuple[list[tuple], tuple[int, ...]]:
 
 
 def test_the_parser_is_the_frame_module_s(driver):
-    """The static header's constants and state layout are tinydsm.link.frame's."""
+    """The static header's constants and state layout are tinydsm.protocol.frame's."""
     line = subprocess.run([str(driver), "layout"], capture_output=True, text=True, check=True).stdout.split()
     fields = dict(item.split("=") for item in line[1:])
     results = ",".join(str(FRAME_RESULTS[k]) for k in ("MORE", "POSE", "BAD_CRC", "BAD_LENGTH", "ARGUMENT"))
@@ -264,7 +275,7 @@ def test_the_duty_level_s_endpoints():
 
 
 def test_the_log_lines_are_the_log_module_s(driver):
-    """Each C log function prints its line in tinydsm.link.log's format, every field in its
+    """Each C log function prints its line in tinydsm.protocol.log's format, every field in its
     place (each value is distinct), and the parser reads it back."""
     text = subprocess.run([str(driver), "log"], capture_output=True, text=True, check=True).stdout
     lines = [log.parse_line(line) for line in text.splitlines()]
@@ -310,11 +321,11 @@ def test_a_log_line_round_trips_and_a_bad_one_is_refused():
 
 @pytest.fixture(scope="module")
 def target(parser_dir):
-    from tinydsm import target_build
+    from tinydsm.toolchain import target_build
 
     if not target_build.available():
         pytest.skip(f"no {target_build.CXX} (scripts/toolchain)")
-    from emulator.target import Target
+    from tinydsm.toolchain.target import Target
 
     built = target_build.build(load_robot(), extra_sources=(parser_dir / "uart_frame.cpp",),
                                keep=("dsm_frame_init", "dsm_frame_feed"))

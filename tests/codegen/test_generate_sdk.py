@@ -19,13 +19,14 @@ from pathlib import Path
 import pytest
 from elftools.elf.elffile import ELFFile
 
-from codegen.pico import render_project
-from codegen.render import GENERATOR
-from tinydsm.agent import memory_map
-from tinydsm.cli import main
-from tinydsm.commands.generate import MANIFEST, manifest_text, write_project
-from tinydsm.config import load_robot
-from tinydsm.scale import with_copies
+from tinydsm.codegen.pico import render_project
+from tinydsm.codegen.render import GENERATOR
+from tinydsm.model.agent import memory_map
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.generate import MANIFEST, manifest_text, write_project
+from tinydsm.config.robot import load_robot
+from tinydsm.plan.scale import with_copies
+from tinydsm.plan.report import budget_report
 
 SDK = os.environ.get("PICO_SDK_PATH")
 ROOT = Path(__file__).resolve().parents[2]
@@ -92,10 +93,10 @@ def test_without_the_sdk_configuring_stops_with_a_message(tmp_path):
 def _store_for(robot):
     """The default [persist] store, or, for an image too large for it, two erase groups at the
     end of the flash (a snapshot of 1,000 skills takes whole sectors: 26 of them)."""
-    from tinydsm.config import FLASH_BYTES, PersistConfig
-    from tinydsm.persist import SECTOR, SNAPSHOT_HEADER
+    from tinydsm.model.params import FLASH_BYTES, PersistConfig
+    from tinydsm.model.persist import SECTOR, SNAPSHOT_HEADER
 
-    record = SNAPSHOT_HEADER.size + memory_map(robot).report().total_bytes
+    record = SNAPSHOT_HEADER.size + budget_report(memory_map(robot)).total_bytes
     if record <= SECTOR:
         return robot.persist
     sectors = 2 * -(-record // SECTOR)
@@ -142,7 +143,7 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     assert "warning" not in result.stdout + result.stderr  # the firmware's own sources too
     elf = build_dir / "millirobot_firmware.elf"
     measured = {**_size(elf), "dsm_image": _object_sizes(elf, "dsm_image")[0]}
-    assert _object_sizes(elf, "dsm_image") == [memory_map(robot).report().total_bytes]
+    assert _object_sizes(elf, "dsm_image") == [budget_report(memory_map(robot)).total_bytes]
     # the snapshot store lies past the firmware in flash (the boot refuses otherwise)
     assert _flash_end(elf) <= robot.persist.offset, f"the firmware ends at {_flash_end(elf):#x}, past the store"
     quoted = [(doc, sizes) for doc, name, sizes in quoted_sizes() if name == build]

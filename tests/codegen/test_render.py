@@ -1,4 +1,4 @@
-"""The generator (codegen/): deterministic output, a strict environment, every layout of the
+"""The generator (tinydsm/codegen/): deterministic output, a strict environment, every layout of the
 plan derived (never listed), the one naming rule, and one ABI number on both sides."""
 
 from __future__ import annotations
@@ -9,13 +9,13 @@ import re
 import jinja2
 import pytest
 
-from codegen import GENERATED_FILES, RUNTIME_ABI, render_all, write_all
-from codegen.layouts import learner_layouts, robot_layouts
-from codegen.render import environment, layouts_context, render
-from tinydsm.agent import plan_allocations
-from tinydsm.config import load_robot
-from tinydsm.errors import ConfigError
-from tinydsm.layout import Layout
+from tinydsm.codegen import GENERATED_FILES, RUNTIME_ABI, render_all, write_all
+from tinydsm.codegen.layouts import learner_layouts, robot_layouts
+from tinydsm.codegen.render import environment, layouts_context, render
+from tinydsm.model.agent import plan_allocations
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.layout import Layout
 
 
 def robot(policy: str = "compact", **changes):
@@ -88,7 +88,7 @@ def test_the_layouts_follow_the_plan_when_the_robot_changes():
 
 
 def test_the_learner_records_come_from_the_learners_layout_functions():
-    from tinydsm.learners import annealing, qlearning
+    from tinydsm.model.learners import annealing, qlearning
 
     r = robot()
     by_name = {layout.name: layout for layout in learner_layouts(r)}
@@ -98,24 +98,24 @@ def test_the_learner_records_come_from_the_learners_layout_functions():
 
 
 def test_nested_layouts_come_before_their_users(monkeypatch):
-    from tinydsm.layout import UINT8, UINT32, Layout
-    from tinydsm.memory import Module, Request
+    from tinydsm.model.layout import UINT8, UINT32, Layout
+    from tinydsm.model.memory import Module, Request
 
     inner = Layout("Inner", [("a", UINT8)])
     outer = Layout("Outer", [("x", UINT32), ("inner", inner, 2)])
-    monkeypatch.setattr("codegen.layouts.plan_allocations",
+    monkeypatch.setattr("tinydsm.codegen.layouts.plan_allocations",
                         lambda r: [Request(Module.AGENT, outer, "agent/outer", "startup")])
     layouts, _ = robot_layouts(robot())
     assert [layout.name for layout in layouts][:2] == ["Inner", "Outer"]
 
 
 def test_two_different_layouts_with_one_name_are_refused(monkeypatch):
-    from tinydsm.layout import UINT8, UINT16, Layout
-    from tinydsm.memory import Module, Request
+    from tinydsm.model.layout import UINT8, UINT16, Layout
+    from tinydsm.model.memory import Module, Request
 
     plan = [Request(Module.AGENT, Layout("Twin", [("a", UINT8)]), "agent/a", "startup"),
             Request(Module.AGENT, Layout("Twin", [("a", UINT16)]), "agent/b", "startup")]
-    monkeypatch.setattr("codegen.layouts.plan_allocations", lambda r: plan)
+    monkeypatch.setattr("tinydsm.codegen.layouts.plan_allocations", lambda r: plan)
     with pytest.raises(ValueError, match="Twin"):
         robot_layouts(robot())
 

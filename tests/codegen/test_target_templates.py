@@ -1,5 +1,5 @@
-"""The bare target image's templates (codegen/templates/target/): deterministic, strict,
-the RP2040 map of tinydsm/rp2040.py written once, and every generated header included."""
+"""The bare target image's templates (tinydsm/codegen/templates/target/): deterministic, strict,
+the RP2040 map of tinydsm/config/rp2040.py written once, and every generated header included."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import re
 import jinja2
 import pytest
 
-from codegen import GENERATED_FILES, TARGET_FILES, render_target
-from codegen.render import render, target_context
-from tinydsm import rp2040
-from tinydsm.config import load_robot
-from tinydsm.errors import ConfigError
+from tinydsm.codegen import GENERATED_FILES, TARGET_FILES, render_target
+from tinydsm.codegen.render import render, target_context
+from tinydsm.config import rp2040
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import ConfigError
 
 
 def test_the_files_are_deterministic():

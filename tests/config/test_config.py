@@ -14,16 +14,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.config import (
-    LEARNER_KINDS,
-    RobotConfig,
-    load_experiment,
-    load_robot,
-    parse_experiment,
-    parse_robot,
-)
-from tinydsm.errors import ConfigError
-from tinydsm.fixed import Q16_ONE, q16_from_float
+from tinydsm.model.params import LEARNER_KINDS, RobotConfig
+from tinydsm.config.robot import load_experiment, load_robot, parse_experiment, parse_robot
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.fixed import Q16_ONE, q16_from_float
 
 BUILTIN = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
 SKILL = {s["name"]: i for i, s in enumerate(BUILTIN["skills"])}  # AML 0, AMA 1, ML 2, MA 3, MS 4

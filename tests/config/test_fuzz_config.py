@@ -24,11 +24,11 @@ from typing import Any, Iterator
 
 import pytest
 
-from emulator.params import BOUNDS, WorldParams
-from tinydsm.cli import main
-from tinydsm.config import MEMORY_INT_MAX
+from tinydsm.config.world import BOUNDS, WorldParams
+from tinydsm.cli.main import main
+from tinydsm.config.robot import MEMORY_INT_MAX
 
-from .test_cli_errors import BUILTIN, BUILTIN_TEXT, to_toml
+from tests.test_cli_errors import BUILTIN, BUILTIN_TEXT, to_toml
 
 SECONDS = 20  #: per command; a hang fails the case, not the suite
 #: A key path as the errors spell it: --config, name, im.beta, skills[2].requires[0], kg.sensors.pose.
@@ -197,8 +197,8 @@ def _check(path: Path, tmp_path: Path, capsys, must_name: str | None) -> None:
 @pytest.fixture(autouse=True)
 def _no_drawing(monkeypatch):
     """The run's figure is written as an empty file: drawing it costs more than the run, and
-    tests/commands/test_plots.py checks the drawing. Everything else runs as the CLI does."""
-    monkeypatch.setattr("tinydsm.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
+    tests/cli/test_plots.py checks the drawing. Everything else runs as the CLI does."""
+    monkeypatch.setattr("tinydsm.cli.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
 
 
 DOC_CASES = _doc_cases()

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from tinydsm.errors import ConfigError
-from tinydsm.naming import MAX_NAME_LEN, c_identifier, c_identifiers, check_name
+from tinydsm.model.errors import ConfigError
+from tinydsm.config.naming import MAX_NAME_LEN, c_identifier, c_identifiers, check_name
 
 
 @pytest.mark.parametrize("name", ["AML", "move_square", "m1", "_x", "a" * MAX_NAME_LEN,

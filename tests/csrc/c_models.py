@@ -4,18 +4,29 @@ model raises outside a function's domain, the value the runtime's header states 
 
 from __future__ import annotations
 
-from tinydsm import fixed
-from tinydsm.fitness import E_CLAMP, error, fitness as _fitness
-from tinydsm.fixed import (CORDIC_ATAN_Q24, CORDIC_GAIN_Q30, DEG_180, DEG_360, EXP2_TABLE_Q30, LOG2E_Q30, Q16_HALF,
-                           Q16_MAX, Q16_MIN, Q16_ONE, Q48_MUL_PRODUCT_MAX)
-from tinydsm.layout import Record
-from tinydsm.learners.proposal import half_width
-from tinydsm.motivation import select as _select
-from tinydsm.reasoner import Motion, observe as _observe
-from tinydsm.sas import PosePacket, pose_in_domain
-from tinydsm.skills import actions as _actions, n_params
+from tinydsm.model import fixed
+from tinydsm.model.fitness import E_CLAMP, error, fitness as _fitness
+from tinydsm.model.fixed import (
+    CORDIC_ATAN_Q24,
+    CORDIC_GAIN_Q30,
+    DEG_180,
+    DEG_360,
+    EXP2_TABLE_Q30,
+    LOG2E_Q30,
+    Q16_HALF,
+    Q16_MAX,
+    Q16_MIN,
+    Q16_ONE,
+    Q48_MUL_PRODUCT_MAX,
+)
+from tinydsm.model.layout import Record
+from tinydsm.model.learners.proposal import half_width
+from tinydsm.model.motivation import select as _select
+from tinydsm.model.reasoner import Motion, observe as _observe
+from tinydsm.model.sas import PosePacket, pose_in_domain
+from tinydsm.model.skills import actions as _actions, n_params
 
-from .units import NO_SKILL
+from tests.csrc.units import NO_SKILL
 
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
 #: SpecError (csrc/tinydsm/result.hpp): a record outside the image, a k without a record.
@@ -48,7 +59,7 @@ def q48_mul(a: int, b: int) -> int:
 
 
 def motivation(n: int, p: int, d: int) -> int:
-    """tinydsm.motivation.motivation with the runtime's saturating products."""
+    """tinydsm.model.motivation.motivation with the runtime's saturating products."""
     return q48_mul(q48_mul(n, p), d)
 
 
@@ -90,8 +101,8 @@ def actions(spec, params: list[int], base: list[int]):
 
 def learner_record_bytes(learner: int, k: int) -> int:
     """The record's size for learner code 1 sa, 2 q, 3 random and k in (1, 2); else 0."""
-    from tinydsm.config import QParams, SaParams
-    from tinydsm.learners import annealing, qlearning, random
+    from tinydsm.model.params import QParams, SaParams
+    from tinydsm.model.learners import annealing, qlearning, random
 
     module = {1: (annealing, SaParams()), 2: (qlearning, QParams()), 3: (random, None)}.get(learner)
     if module is None or k not in (1, 2):
@@ -121,8 +132,8 @@ def check_image(robot, image: bytes, image_bytes: int) -> int:
     """dsm_check_image of a fresh image with at most its header changed: the first of size,
     magic, version and plan hash that differs from a fresh image's (the fields Agent.from_image
     checks, in its order), else 0. The model must refuse exactly the images given a code."""
-    from tinydsm.agent import Agent
-    from tinydsm.errors import ImageError
+    from tinydsm.model.agent import Agent
+    from tinydsm.model.errors import ImageError
 
     good = bytes(Agent(robot, 0).memory.sram)
     code = next((c for c, at in ((IMAGE_MAGIC, 0), (IMAGE_VERSION, 4), (PLAN_HASH, 12))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tinydsm.memory import InvariantError
+from tinydsm.model.memory import InvariantError
 
 
 def code_of(result) -> int:

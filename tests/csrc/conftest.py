@@ -13,7 +13,7 @@ import shutil
 
 import pytest
 
-from tinydsm.config import load_robot
+from tinydsm.config.robot import load_robot
 
 #: Set by test_sanitized.py for its subprocess: the module to test.
 NATIVE_SO = "TINYDSM_NATIVE_SO"
@@ -21,7 +21,7 @@ NATIVE_SO = "TINYDSM_NATIVE_SO"
 
 @pytest.fixture(scope="session")
 def native():
-    from tinydsm import native_build
+    from tinydsm.toolchain import native_build
 
     path = os.environ.get(NATIVE_SO)
     if path:

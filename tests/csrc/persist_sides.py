@@ -1,5 +1,5 @@
 """The snapshot store of the C++ runtime on the host (cffi) and on the Cortex-M0+ (unicorn),
-behind the model's ``Store`` interface, each on a ``tinydsm.persist.Flash``.
+behind the model's ``Store`` interface, each on a ``tinydsm.model.persist.Flash``.
 
 ``boot()`` returns the model's ``Boot``; ``save(image)`` returns the slot or raises
 ``PowerLost`` when the flash's armed cut stopped it (code FLASH), ``RuntimeError`` on any
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import functools
 
-from tinydsm import rp2040
-from tinydsm.config import load_robot
-from tinydsm.persist import BOOT_RESTORED, Boot, Flash, PowerLost, StoreGeometry
+from tinydsm.config import rp2040
+from tinydsm.config.robot import load_robot
+from tinydsm.model.persist import BOOT_RESTORED, Boot, Flash, PowerLost, StoreGeometry
 
 __all__ = ["NativeStore", "TargetStore", "FLASH_CODE", "ROBOT", "images", "accepts"]
 
@@ -96,8 +96,8 @@ class TargetStore(_Sides):
     """dsm_persist_* of the Cortex-M0+ image, on the target's own flash (``target.flash()``)."""
 
     def __init__(self, target, geo: StoreGeometry) -> None:
-        from emulator.structs import pack
-        from emulator.target import FLASH_ERASE, FLASH_PROGRAM
+        from tinydsm.toolchain.structs import pack
+        from tinydsm.toolchain.target import FLASH_ERASE, FLASH_PROGRAM
 
         self.target, self.geo, self.flash = target, geo, target.flash()
         self._flash = pack("dsm_flash", ctx=0, xip=rp2040.FLASH_BASE, offset=geo.offset,
@@ -105,20 +105,20 @@ class TargetStore(_Sides):
         self.newest, self.generation = -1, 0
 
     def _st(self, **kw) -> bytearray:
-        from emulator.structs import pack
+        from tinydsm.toolchain.structs import pack
 
         return bytearray(pack("dsm_persist", newest=kw.get("newest", -1), generation=kw.get("generation", 0),
                               restored=-1, outcome=0, reserved=[0, 0, 0]))
 
     def boot(self) -> Boot:
-        from emulator.structs import unpack
+        from tinydsm.toolchain.structs import unpack
 
         image, st = bytearray(self.geo.image_bytes), self._st()
         rc = self.target.lib.dsm_persist_boot(bytearray(self._flash), image, len(image), st)
         return self._boot(rc, unpack("dsm_persist", bytes(st)), bytes(image))
 
     def save(self, image: bytes) -> int:
-        from emulator.structs import unpack
+        from tinydsm.toolchain.structs import unpack
 
         st = self._st(newest=self.newest, generation=self.generation)
         rc = self.target.lib.dsm_persist_save(bytearray(self._flash), bytearray(image), len(image), st)
@@ -130,8 +130,8 @@ class TargetStore(_Sides):
 
 def run_images(robot, n: int, every: int = 4, seed: int = 5) -> list[bytes]:
     """``n`` images of a development of ``robot``, one every ``every`` steps (the first fresh)."""
-    from emulator.world import World
-    from tinydsm.agent import Agent
+    from tinydsm.sim.world import World
+    from tinydsm.model.agent import Agent
 
     agent, world = Agent(robot, seed), World(robot.world, seed)
     out = [bytes(agent.memory.sram)]
@@ -164,6 +164,6 @@ def images() -> tuple[bytes, ...]:
 @functools.lru_cache(maxsize=256)
 def accepts(image: bytes) -> bool:
     """Whether ROBOT's image check accepts ``image`` (the store's snapshot condition)."""
-    from tinydsm.power_cuts import accepts_image
+    from tinydsm.experiments.power_cuts import accepts_image
 
     return accepts_image(ROBOT, image)

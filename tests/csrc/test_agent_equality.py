@@ -16,10 +16,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from emulator.world import World
-from tinydsm.agent import Agent
-from tinydsm.config import load_robot
-from tinydsm.scale import with_copies
+from tinydsm.sim.world import World
+from tinydsm.model.agent import Agent
+from tinydsm.config.robot import load_robot
+from tinydsm.plan.scale import with_copies
+from tinydsm.plan.report import budget_report
 
 from tests.csrc.conftest import NATIVE_SO
 
@@ -44,7 +45,7 @@ def module_for(robot, native):
         return native
     if os.environ.get(NATIVE_SO):
         pytest.skip("the sanitizer rerun covers the built-in robot's build")
-    from tinydsm import native_build
+    from tinydsm.toolchain import native_build
 
     return native_build.load(robot)
 
@@ -76,7 +77,7 @@ class CAgent:
 
 def where(agent: Agent, offset: int) -> str:
     """The record holding image byte ``offset``, as the budget report places it."""
-    for rec in agent.memory.report().records:
+    for rec in budget_report(agent.memory).records:
         if rec.address <= offset < rec.address + rec.allocated_bytes:
             return f"{rec.tag} ({rec.layout}) + {offset - rec.address}"
     return "no record"
@@ -184,8 +185,8 @@ class TurnedCamera:
         self.world, self.every, self.n = world, every, 0
 
     def read_pose(self):
-        from tinydsm.fixed import DEG_180, q16_wrap_deg
-        from tinydsm.sas import PSI_MAX, PosePacket
+        from tinydsm.model.fixed import DEG_180, q16_wrap_deg
+        from tinydsm.model.sas import PSI_MAX, PosePacket
 
         p = self.world.read_pose()
         self.n += 1
@@ -390,7 +391,7 @@ def test_the_image_check_holds_the_maps_bookkeeping(native, mid_run):
     """MemoryMap.check_invariants' own rules: in_use and the learner slots' live bits."""
     lib, ffi = native.lib, native.ffi
     image, _ = mid_run
-    meta = {what: addr for what, _, addr in Agent(load_robot(), 0).memory._plan.meta}
+    meta = {what: addr for what, _, addr in Agent(load_robot(), 0).memory.placement.meta}
     assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
     for addr in (meta["memory stats"], meta["learner slots"]):  # in_use one unit off; a live bit flipped
         bad = bytearray(image)
@@ -405,8 +406,8 @@ INT32 = st.integers(-(2**31), 2**31 - 1)
 def test_packets_outside_the_pose_domain_are_refused_alike(native, mid_run, data):
     """A packet the reasoner may not use: the row is flagged, bad_poses counted, no decision
     made, in both agents (docs/fixed-point.md, "Pose packets")."""
-    from tinydsm.replay import replay_step
-    from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket
+    from tinydsm.experiments.replay import replay_step
+    from tinydsm.model.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket
 
     image, poses = mid_run
     robot = load_robot()

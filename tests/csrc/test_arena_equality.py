@@ -1,4 +1,4 @@
-"""The C++ arena (csrc/tinydsm/arena.cpp) against tinydsm/memory/arena.py: the same
+"""The C++ arena (csrc/tinydsm/arena.cpp) against tinydsm/model/memory/arena.py: the same
 operations give the same offsets and codes and leave the same image, and the C++ checker
 names the same broken rule as the Python one."""
 
@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, rule
 
 from tests.csrc.codes import code_of, py_check
-from tinydsm.memory import ARENA_HEADER, AllocError, ArenaAllocator
+from tinydsm.model.memory import ARENA_HEADER, AllocError, ArenaAllocator
 
 META = 8  #: the header's offset in the test image (after a guard word)
 GUARD = 8  #: bytes after the header that nothing may touch

@@ -1,4 +1,4 @@
-"""The C++ buddy heap (csrc/tinydsm/buddy.cpp) against tinydsm/memory/buddy.py: the same
+"""The C++ buddy heap (csrc/tinydsm/buddy.cpp) against tinydsm/model/memory/buddy.py: the same
 operations give the same offsets and codes and leave the same image (header, tree and the
 free-list links inside the heap), and the C++ checker names the same broken rule as the
 Python one on the same corrupted image, deep corruption included."""
@@ -12,11 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
-from tinydsm.errors import BudgetError
-from tinydsm.layout import align_up
+from tinydsm.model.errors import BudgetError
+from tinydsm.model.layout import align_up
 from tests.csrc.codes import code_of, py_check
-from tinydsm.memory import AllocError, BuddyAllocator, Invariant
-from tinydsm.memory.buddy import NIL, NODE_FREE, NODE_SPLIT, NODE_USED
+from tinydsm.model.memory import AllocError, BuddyAllocator, Invariant
+from tinydsm.model.memory.buddy import NIL, NODE_FREE, NODE_SPLIT, NODE_USED
 
 GUARD = 8  #: bytes after the heap that nothing may touch
 #: tinydsm::AllocError::CORRUPT: C++ only, an index read from a corrupt image is out of range.

@@ -1,4 +1,4 @@
-"""tinydsm.c_api reads every prototype of csrc/dsm_api.h with its ABI types; a struct passed
+"""tinydsm.toolchain.c_api reads every prototype of csrc/dsm_api.h with its ABI types; a struct passed
 by value is refused, since nothing marshals it."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from tinydsm.c_api import HEADER, function, functions
+from tinydsm.toolchain.c_api import HEADER, function, functions
 
 
 def test_every_declared_function_is_parsed_in_order():

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from codegen.layouts import structs_of
-from codegen.render import layouts_context, render, write_all
-from tinydsm.config import load_robot
-from tinydsm.layout import INT64, UINT8, UINT16, UINT32, Layout
-from tinydsm.native_build import CSRC, STRICT_FLAGS, TARGET_FLAGS
+from tinydsm.codegen.layouts import structs_of
+from tinydsm.codegen.render import layouts_context, render, write_all
+from tinydsm.config.robot import load_robot
+from tinydsm.model.layout import INT64, UINT8, UINT16, UINT32, Layout
+from tinydsm.toolchain.native_build import CSRC, STRICT_FLAGS, TARGET_FLAGS
 
 COMPILERS = {"host": ("g++", STRICT_FLAGS), "arm": ("arm-none-eabi-g++", TARGET_FLAGS)}
 SOURCES = sorted(CSRC.rglob("*.cpp"))

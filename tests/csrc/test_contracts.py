@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.native_build import CSRC
+from tinydsm.toolchain.native_build import CSRC
 
 HEADERS = sorted((CSRC / "tinydsm").rglob("*.hpp"))
 #: A free function's declaration or inline definition at column 0.

@@ -1,4 +1,4 @@
-"""The C++ fitness (csrc/tinydsm/fitness.cpp) is tinydsm/fitness.py bit for bit: each error
+"""The C++ fitness (csrc/tinydsm/fitness.cpp) is tinydsm/model/fitness.py bit for bit: each error
 over all int32 t, o and r >= 0 (the clamp, r = 0, exact halves), and the scalar fitness of
 1 to 16 observations."""
 
@@ -8,9 +8,9 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm.config import MAX_OBSERVATIONS
-from tinydsm.fitness import E_CLAMP, error, error_vector, fitness
-from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.config.robot import MAX_OBSERVATIONS
+from tinydsm.model.fitness import E_CLAMP, error, error_vector, fitness
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
 
 int32s = st.integers(Q16_MIN, Q16_MAX)
 small = st.integers(-200 * Q16_ONE, 200 * Q16_ONE)

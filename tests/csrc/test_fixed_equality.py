@@ -1,4 +1,4 @@
-"""The C++ fixed point (csrc/tinydsm/fixed.cpp) is tinydsm/fixed.py bit for bit, over each
+"""The C++ fixed point (csrc/tinydsm/fixed.cpp) is tinydsm/model/fixed.py bit for bit, over each
 function's whole documented domain (docs/fixed-point.md) and at its edges: the saturations,
 the exact halves of every rounding, the exp wrap edge near -22,713, CORDIC at the int32
 limits and q48_mul at its bound. Outside a narrower domain the runtime returns the value
@@ -10,9 +10,20 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm import fixed
-from tinydsm.fixed import (DEG_180, DEG_360, LOG2E_Q30, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE,
-                           Q48_MUL_PRODUCT_MAX, CORDIC_ATAN_Q24, CORDIC_GAIN_Q30, EXP2_TABLE_Q30)
+from tinydsm.model import fixed
+from tinydsm.model.fixed import (
+    DEG_180,
+    DEG_360,
+    LOG2E_Q30,
+    Q16_HALF,
+    Q16_MAX,
+    Q16_MIN,
+    Q16_ONE,
+    Q48_MUL_PRODUCT_MAX,
+    CORDIC_ATAN_Q24,
+    CORDIC_GAIN_Q30,
+    EXP2_TABLE_Q30,
+)
 
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
 int32s = st.integers(Q16_MIN, Q16_MAX)

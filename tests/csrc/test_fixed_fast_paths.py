@@ -11,9 +11,9 @@ import random
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm import fixed
-from tinydsm.fitness import fitness
-from tinydsm.fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.model import fixed
+from tinydsm.model.fitness import fitness
+from tinydsm.model.fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE
 
 SMALL = 1 << 23  # the int32 CORDIC's bound on |x|, |y|
 _DEG_90 = 90 * Q16_ONE

@@ -22,14 +22,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from emulator.world import World
-from tinydsm import image_check
-from tinydsm.agent import NO_RECORD, Agent
-from tinydsm.config import RobotConfig, load_robot
-from tinydsm.errors import ImageError
-from tinydsm.fixed import Q16_ONE
-from tinydsm.layout import CType, Layout
-from tinydsm.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
+from tinydsm.sim.world import World
+from tinydsm.model import image_check
+from tinydsm.model.agent import NO_RECORD, Agent
+from tinydsm.model.params import RobotConfig
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import ImageError
+from tinydsm.model.fixed import Q16_ONE
+from tinydsm.model.layout import CType, Layout
+from tinydsm.model.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
 
 from tests.csrc.conftest import NATIVE_SO
 from tests.csrc.test_agent_equality import CAgent, module_for
@@ -95,7 +96,7 @@ def targets(case: str, k: int) -> tuple[tuple[str, CType, int], ...]:
             if rec is not None:
                 records.append((f"{slot.spec.name}/{part}", rec))
     out = [t for tag, rec in records for t in _scalars(rec.layout, rec.base, tag)]
-    for what, layout, addr in agent.memory._plan.meta:
+    for what, layout, addr in agent.memory.placement.meta:
         out.extend(_scalars(layout, addr, f"mm/{what}"))
     return tuple(out)
 

@@ -1,4 +1,4 @@
-"""The C++ learners (csrc/tinydsm/learners/) are tinydsm/learners/ bit for bit, on their records
+"""The C++ learners (csrc/tinydsm/learners/) are tinydsm/model/learners/ bit for bit, on their records
 in an image: from a drawn state (the record's fields within their valid ranges, the
 parameters within the config's bounds, the current A, f_cur and f_new, the rng state), the
 proposal returns the same candidate, the update the same acceptance, and after each the
@@ -10,15 +10,15 @@ from __future__ import annotations
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm.config import QParams, SaParams
-from tinydsm.fixed import Q16_MAX, Q16_ONE
-from tinydsm.layout import Record
-from tinydsm.learners import annealing, qlearning, random
-from tinydsm.learners.proposal import half_width
-from tinydsm.rng import Rng
-from tinydsm.sas import FORCE_MAX, TAU_MAX_MS
+from tinydsm.model.params import QParams, SaParams
+from tinydsm.model.fixed import Q16_MAX, Q16_ONE
+from tinydsm.model.layout import Record
+from tinydsm.model.learners import annealing, qlearning, random
+from tinydsm.model.learners.proposal import half_width
+from tinydsm.model.rng import Rng
+from tinydsm.model.sas import FORCE_MAX, TAU_MAX_MS
 
-from .units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
+from tests.csrc.units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
 
 OFFSET = 24  #: the record's image offset: away from 0, so an offset slip shows
 SLACK = 16  #: bytes after the record, which must stay untouched

@@ -1,7 +1,7 @@
 """The C++ allocators on the robot's real memory map: bound to the SRAM image at the
 addresses the model's MM region gives their headers, and fed the robot's whole plan in
 order (then every learner released and reacquired, under ``paper``), they hold the bytes
-``tinydsm.memory.MemoryMap`` holds, record zeroing included."""
+``tinydsm.model.memory.MemoryMap`` holds, record zeroing included."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import dataclasses
 
 import pytest
 
-from tinydsm.agent import plan_allocations
-from tinydsm.config import load_robot
-from tinydsm.memory import HEAP_MODULES, MemoryMap
+from tinydsm.model.agent import plan_allocations
+from tinydsm.config.robot import load_robot
+from tinydsm.model.memory import HEAP_MODULES, MemoryMap
 
 
 class CMap:
@@ -21,7 +21,7 @@ class CMap:
         self.ffi, self.lib, self.mm = native.ffi, native.lib, mm
         self.image = bytearray(len(mm.sram))
         self.buf = self.ffi.from_buffer("uint8_t[]", self.image)
-        meta = {what: addr for what, _, addr in mm._plan.meta}
+        meta = {what: addr for what, _, addr in mm.placement.meta}
         region = {r.name: r for r in mm.regions}
         self.arenas = {}
         for m, arena in mm.arenas.items():
@@ -37,7 +37,7 @@ class CMap:
                 min_block=b.min_block, alignment=b.alignment))
             assert self.lib.dsm_buddy_init(self.buf, len(self.image), self.buddy) == 0
         # the map's own bookkeeping (live bits, in-use bytes), not an allocator's
-        self.bookkeeping = [(addr, layout.size) for what, layout, addr in mm._plan.meta
+        self.bookkeeping = [(addr, layout.size) for what, layout, addr in mm.placement.meta
                             if what in ("learner slots", "memory stats")]
 
     def alloc(self, request) -> int:

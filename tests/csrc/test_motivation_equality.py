@@ -1,4 +1,4 @@
-"""The C++ intrinsic motivation (csrc/tinydsm/motivation.cpp) is tinydsm/motivation.py bit for
+"""The C++ intrinsic motivation (csrc/tinydsm/motivation.cpp) is tinydsm/model/motivation.py bit for
 bit: novelty, progress (each post-threshold variant, the threshold itself, progress_min),
 difficulty, the Q48.16 product m = n * p * d over the config caps, and selection, ties
 included, with the rng state after it."""
@@ -9,12 +9,13 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm.config import IM_MAX, PROGRESS_POST, ImParams
-from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
-from tinydsm.motivation import difficulty, motivation, novelty_next, progress, select
-from tinydsm.rng import Rng
+from tinydsm.config.robot import IM_MAX
+from tinydsm.model.params import PROGRESS_POST, ImParams
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.model.motivation import difficulty, motivation, novelty_next, progress, select
+from tinydsm.model.rng import Rng
 
-from .units import im_params, rng_of
+from tests.csrc.units import im_params, rng_of
 
 CAP = int(IM_MAX) * Q16_ONE
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1

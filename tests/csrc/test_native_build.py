@@ -1,4 +1,4 @@
-"""The cffi build (tinydsm/native_build.py): one ABI number on both sides, a cache keyed by
+"""The cffi build (tinydsm/toolchain/native_build.py): one ABI number on both sides, a cache keyed by
 the content of every input, and a cdef that is the API header itself."""
 
 from __future__ import annotations
@@ -6,10 +6,10 @@ from __future__ import annotations
 import dataclasses
 import re
 
-from codegen import RUNTIME_ABI, render_all
-from tinydsm import native_build
-from tinydsm.config import load_robot
-from tinydsm.native_build import CSRC
+from tinydsm.codegen import RUNTIME_ABI, render_all
+from tinydsm.toolchain import native_build
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.native_build import CSRC
 
 
 def test_the_abi_number_is_the_same_in_python_and_in_csrc(native):

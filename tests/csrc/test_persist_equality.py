@@ -13,8 +13,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.csrc.persist_sides import ROBOT, NativeStore, accepts, images, load_region, recorder
-from tinydsm.agent import Agent
-from tinydsm.persist import Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
+from tinydsm.model.agent import Agent
+from tinydsm.model.persist import Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
 
 
 def pair(native):

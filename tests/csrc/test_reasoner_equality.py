@@ -1,5 +1,5 @@
-"""The C++ pose domain and reasoner (csrc/tinydsm/sas.hpp, reasoner.cpp) are tinydsm/sas.py and
-tinydsm/reasoner.py bit for bit: pose_in_domain on every packet, and observe on every pair of
+"""The C++ pose domain and reasoner (csrc/tinydsm/sas.hpp, reasoner.cpp) are tinydsm/model/sas.py and
+tinydsm/model/reasoner.py bit for bit: pose_in_domain on every packet, and observe on every pair of
 packets in the domain, its corners included; a packet outside is refused on both sides."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm.fixed import Q16_MAX, Q16_MIN
-from tinydsm.reasoner import observe
-from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN
+from tinydsm.model.reasoner import observe
+from tinydsm.model.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
 
 xy = st.integers(-POSE_XY_MAX, POSE_XY_MAX) | st.sampled_from([-POSE_XY_MAX, POSE_XY_MAX, 0])
 psi = st.integers(PSI_MIN, PSI_MAX) | st.sampled_from([PSI_MIN, PSI_MAX, 0])

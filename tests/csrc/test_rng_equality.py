@@ -1,4 +1,4 @@
-"""The C++ PRNG (csrc/tinydsm/rng.cpp) draws the stream of tinydsm/rng.py, bit for bit:
+"""The C++ PRNG (csrc/tinydsm/rng.cpp) draws the stream of tinydsm/model/rng.py, bit for bit:
 seeding, outputs, below() over its whole domain, and the Q16.16 draws."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm import rng as rng_module
-from tinydsm.rng import STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
+from tinydsm.model import rng as rng_module
+from tinydsm.model.rng import STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
 
 M32 = (1 << 32) - 1
 M64 = (1 << 64) - 1

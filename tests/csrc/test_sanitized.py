@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm import native_build
-from tinydsm.config import load_robot
+from tinydsm.toolchain import native_build
+from tinydsm.config.robot import load_robot
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
@@ -61,7 +61,7 @@ def test_the_equality_tests_pass_under_the_sanitizers(sanitized):
 
 
 def test_the_sanitizers_catch_an_overrun(sanitized):
-    code = (f"from tinydsm.native_build import load_path\n"
+    code = (f"from tinydsm.toolchain.native_build import load_path\n"
             f"m = load_path({str(sanitized.path)!r})\n"
             f"r = m.ffi.new('dsm_rng *')\n"
             f"out = m.ffi.new('uint32_t[1000]')\n"

@@ -1,4 +1,4 @@
-"""The C++ skill kinds (csrc/tinydsm/skills.cpp) are tinydsm/skills.py bit for bit: the learned
+"""The C++ skill kinds (csrc/tinydsm/skills.cpp) are tinydsm/model/skills.py bit for bit: the learned
 parameters' ranges, the action sequence A of atomic and move skills, and each kind's fitness
 vectors (t, r, o) of a motion the reasoner can return, for specs drawn within the config's
 bounds."""
@@ -11,13 +11,14 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.config import SKILL_KINDS, SkillSpec, load_robot
-from tinydsm.fixed import DEG_180, Q16_ONE
-from tinydsm.reasoner import Motion
-from tinydsm.sas import FORCE_MAX, TAU_MAX_MS
-from tinydsm.skills import actions, fitness_vectors, n_observations, n_params, param_ranges
+from tinydsm.model.params import SKILL_KINDS, SkillSpec
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fixed import DEG_180, Q16_ONE
+from tinydsm.model.reasoner import Motion
+from tinydsm.model.sas import FORCE_MAX, TAU_MAX_MS
+from tinydsm.model.skills import actions, fitness_vectors, n_observations, n_params, param_ranges
 
-from .units import skill_spec
+from tests.csrc.units import skill_spec
 
 ROBOT = load_robot()
 #: |dx|, |dy| of a motion between two packets of the pose domain: below 2^30.5.

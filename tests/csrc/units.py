@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, SKILL_KINDS, ImParams, QParams, SaParams, SkillSpec
+from tinydsm.model.params import (
+    LEARNER_KINDS,
+    PROGRESS_POST,
+    SKILL_KINDS,
+    ImParams,
+    QParams,
+    SaParams,
+    SkillSpec,
+)
 
 #: tinydsm::LearnerKind: none, then LEARNER_KINDS in order.
 LEARNER_CODE = {"none": 0, **{k: i + 1 for i, k in enumerate(LEARNER_KINDS)}}
@@ -50,7 +58,7 @@ def ranges_of(native, ranges):
 def learner_image(module, k: int, params, fields: dict, offset: int, slack: int) -> bytearray:
     """An image holding one learner record at ``offset`` with ``fields`` set (the rest zero),
     between bytes of 0xA5 (before it, and ``slack`` after it) that must stay untouched."""
-    from tinydsm.layout import Record
+    from tinydsm.model.layout import Record
 
     layout = module.layout(k, params)
     image = bytearray(b"\xa5" * (offset + layout.size + slack))

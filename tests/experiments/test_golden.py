@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-import tinydsm.motivation
-from tinydsm.fixed import q16_sat
-from tinydsm.golden import CASES, check, record
+import tinydsm.model.motivation
+from tinydsm.model.fixed import q16_sat
+from tinydsm.experiments.golden import CASES, check, record
 
 FOLDER = Path(__file__).parents[1] / "golden"
 
@@ -41,7 +41,7 @@ def test_the_cases_cover_every_learner_both_policies_and_a_load_change():
 
 def test_a_one_unit_change_in_a_rounding_is_caught(monkeypatch):
     # the scheduler's products rounded one unit (2^-16) high: novelty drifts by an ulp a step
-    monkeypatch.setattr(tinydsm.motivation, "q16_mul", lambda a, b: q16_sat(((a * b + (1 << 15)) >> 16) + 1))
+    monkeypatch.setattr(tinydsm.model.motivation, "q16_mul", lambda a, b: q16_sat(((a * b + (1 << 15)) >> 16) + 1))
     found = [check(c, golden(c.name)) for c in CASES]
     assert all(found), found
     assert all("step" in f for f in found)

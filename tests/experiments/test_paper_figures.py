@@ -6,12 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.config import load_robot
-from tinydsm.fixed import q16_from_float
-from tinydsm.paper import IM_CONFIG_NAMES, figures, with_im_config
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fixed import q16_from_float
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, figures, with_im_config
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "paper" / "paper-figures.toml"
-PACKAGED = Path(__file__).resolve().parents[1] / "tinydsm" / "data" / "paper_figures.toml"
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "paper" / "paper-figures.toml"
+PACKAGED = Path(__file__).resolve().parents[2] / "tinydsm" / "data" / "paper_figures.toml"
 
 
 @pytest.mark.skipif(not SHARED.exists(), reason=f"the transcription {SHARED} is not beside this checkout")

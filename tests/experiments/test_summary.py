@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tinydsm.summary import fixed
+from tinydsm.experiments.summary import fixed
 
 
 @pytest.mark.parametrize("value, digits, text", [(-0.0, 3, "0.000"), (-0.0004, 3, "0.000"), (-0.0005, 3, "-0.001"),
@@ -14,7 +14,7 @@ def test_fixed_never_prints_negative_zero(value, digits, text):
 
 
 def test_summary_of_a_one_selection_run_prints_h_as_zero(tmp_path, capsys):
-    from tinydsm.cli import main
+    from tinydsm.cli.main import main
 
     assert main(["run", "--minutes", "0.001", "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
@@ -24,8 +24,8 @@ def test_summary_of_a_one_selection_run_prints_h_as_zero(tmp_path, capsys):
 def test_experience_is_reported_over_the_developable_skills_beside_the_total(tmp_path, capsys):
     import json
 
-    from tests.commands.bodies import camera_less
-    from tinydsm.cli import main
+    from tests.cli.bodies import camera_less
+    from tinydsm.cli.main import main
 
     assert main(["run", "--config", str(camera_less(tmp_path)), "--minutes", "0.2", "--out", str(tmp_path / "o")]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("experience E = "))
@@ -41,7 +41,7 @@ def test_experience_is_reported_over_the_developable_skills_beside_the_total(tmp
 def test_a_body_that_can_develop_every_skill_reports_e_as_the_paper_does(tmp_path, capsys):
     import json
 
-    from tinydsm.cli import main
+    from tinydsm.cli.main import main
 
     assert main(["run", "--minutes", "0.05", "--out", str(tmp_path / "o")]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("experience E = "))
@@ -51,9 +51,9 @@ def test_a_body_that_can_develop_every_skill_reports_e_as_the_paper_does(tmp_pat
 
 
 def test_developable_follows_the_prerequisites_through_the_kg(tmp_path):
-    from tests.commands.bodies import camera_less
-    from tinydsm.config import load_robot
-    from tinydsm.development import developable, never_developable
+    from tests.cli.bodies import camera_less
+    from tinydsm.config.robot import load_robot
+    from tinydsm.experiments.development import developable, never_developable
 
     robot = load_robot(str(camera_less(tmp_path)))
     assert developable(robot) == (True, True, True, True, True, False, False)  # MC only through AMC

@@ -1,5 +1,5 @@
 """The HIL rig: rp2040js (bridge.mjs) driven from Python, the bare test firmware's link pacing,
-PWM and pin measurement, and its lockstep with the world and the model (emulator/hil/).
+PWM and pin measurement, and its lockstep with the world and the model (tinydsm/hil/).
 
 They need node with rp2040js (npm ci at the root; scripts/setup) and arm-none-eabi-g++; the
 full Pico SDK firmware's run needs PICO_SDK_PATH and RP2040_BOOTROM too, and skips without."""
@@ -14,13 +14,14 @@ import time
 
 import pytest
 
-from emulator.hil import bridge, testfw
-from emulator.hil.faults import LinkFaults
-from emulator.hil.lockstep import Hil, byte_ns
-from tinydsm.cli import main
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.link.frame import encode_frame
-from tinydsm.link.pwm import duty_level
+from tinydsm.hil import bridge
+from tinydsm.toolchain import testfw
+from tinydsm.hil.faults import LinkFaults
+from tinydsm.hil.lockstep import Hil, byte_ns
+from tinydsm.cli.main import main
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.protocol.frame import encode_frame
+from tinydsm.protocol.pwm import duty_level
 
 pytestmark = [pytest.mark.skipif(not bridge.available(), reason=bridge.why_unavailable() or ""),
               pytest.mark.skipif(not testfw.available(), reason="no arm-none-eabi-g++ (scripts/toolchain)")]
@@ -39,7 +40,7 @@ def _bridge(elf) -> bridge.Bridge:
 
 
 def test_the_test_firmware_boots_at_its_reset_vector_without_a_bootrom(elf):
-    from codegen.pico import budget_line
+    from tinydsm.codegen.pico import budget_line
 
     with _bridge(elf) as b:
         r = b.run(10_000_000, stop=("line",))
@@ -134,14 +135,14 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     bad.write_bytes(bytes(100))
     assert main(["hil", "--bootrom", str(bad), "--firmware", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
     assert "16384" in capsys.readouterr().err
-    from tinydsm.scale import with_copies
+    from tinydsm.plan.scale import with_copies
 
     bigger = testfw.build(with_copies(ROBOT, "ML", 3), 1)
     rom = tmp_path / "zeros.bin"  # the right size: the firmware is refused before it would run
     rom.write_bytes(bytes(16384))
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
     assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
-    from tinydsm import target_build
+    from tinydsm.toolchain import target_build
 
     bare = target_build.build(ROBOT).elf  # the runtime's test image: a dsm_image, no link
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bare), "--out", str(tmp_path / "o")]) == 2
@@ -157,7 +158,7 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
 
 
 def test_sigterm_leaves_no_node_process(elf, tmp_path):
-    code = (f"from emulator.hil.bridge import Bridge\n"
+    code = (f"from tinydsm.hil.bridge import Bridge\n"
             f"b = Bridge({str(elf)!r}, motors=[(2, 3), (4, 5)], entry='vectors')\n"
             f"print(b._proc.pid, flush=True)\n"
             f"b.run(10**15)\n")
@@ -182,7 +183,7 @@ def test_sigterm_leaves_no_node_process(elf, tmp_path):
                     reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
                            "(docs/hil.md)")
 def test_the_pico_sdk_firmware_develops_image_for_image_with_the_model():
-    from emulator.hil.sdk_build import build
+    from tinydsm.toolchain.sdk_build import build
 
     exp = ExperimentConfig(minutes=0.5, seed=1)
     rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])
@@ -199,8 +200,8 @@ def test_the_pico_sdk_firmware_restores_a_preloaded_snapshot_and_decides_as_the_
     """rp2040js drops the firmware's flash writes, so the restore is shown the other way round:
     a snapshot of a developed image is pre-loaded into the emulated flash; the firmware's boot
     says it restored it, and its steps after are the model's restored from the same image."""
-    from emulator.hil.sdk_build import build
-    from tinydsm.development import Development
+    from tinydsm.toolchain.sdk_build import build
+    from tinydsm.experiments.development import Development
 
     dev = Development(ROBOT, ExperimentConfig(minutes=1.0, seed=3))
     rows = list(dev.rows())
@@ -227,9 +228,9 @@ def test_a_store_that_overlaps_the_firmware_is_refused_at_boot():
     (call 4, code: where the firmware ends, in KiB) before any erase."""
     import dataclasses
 
-    from emulator.hil.sdk_build import build, hil_robot
-    from tinydsm.config import PersistConfig
-    from tinydsm.link import log
+    from tinydsm.toolchain.sdk_build import build, hil_robot
+    from tinydsm.model.params import PersistConfig
+    from tinydsm.protocol import log
 
     robot = dataclasses.replace(ROBOT, persist=PersistConfig(offset=0x8000, sectors=4, every_steps=20))
     elf = build(robot, 1)
@@ -256,9 +257,9 @@ def test_a_hung_loop_is_reset_by_the_watchdog_and_the_next_boot_says_so():
     """The test build TINYDSM_HANG_AT_STEP=3 steps 0 to 2, then hangs; the watchdog resets the
     chip WATCHDOG_MS after its last feed, keeping flash, REASON and the scratch registers;
     the next boot line reports the reset, and the firmware steps again from a clean start."""
-    from emulator.hil.sdk_build import build
+    from tinydsm.toolchain.sdk_build import build
 
-    from tinydsm.link.log import parse_line
+    from tinydsm.protocol.log import parse_line
 
     elf = build(ROBOT, 1, defines={"TINYDSM_HANG_AT_STEP": "3"})
     rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])

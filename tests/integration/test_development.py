@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development, develop
-from tinydsm.experiments import Job, run_jobs
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development, develop
+from tinydsm.experiments.jobs import Job, run_jobs
+from tinydsm.plan.report import budget_report
 
 pytestmark = pytest.mark.slow
 
@@ -64,7 +65,7 @@ def test_same_seed_gives_a_byte_identical_trace_in_a_fresh_process(robot, tmp_pa
 def test_memory_in_use_never_exceeds_the_allocations_and_falls_as_skills_are_learned(robot):
     dev = Development(robot, ExperimentConfig(minutes=15.0, seed=1))
     rows = list(dev.rows())
-    plan_total = dev.agent.memory.report().total_bytes
+    plan_total = budget_report(dev.agent.memory).total_bytes
     in_use = [r["mem_in_use"] for r in rows]
     assert max(in_use) <= dev.agent.memory.peak_bytes() <= plan_total
     released = [i for i, r in enumerate(rows) if any(e.startswith("released:") for e in r["events"])]

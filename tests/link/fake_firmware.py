@@ -1,7 +1,7 @@
 """A fake of the generated firmware on a pseudo-terminal: the model's agent behind the
-firmware's log lines (tinydsm.link.log) and frame format (tinydsm.link.frame).
+firmware's log lines (tinydsm.protocol.log) and frame format (tinydsm.protocol.frame).
 
-It behaves as codegen/firmware/main.cpp does, for what the host can see: the budget line
+It behaves as tinydsm/codegen/firmware/main.cpp does, for what the host can see: the budget line
 and the boot line, then per step an act line per action and a step line, a timeout line
 (and the step again) when no good frame arrives within the link timeout, and each read
 taking the first good frame after it began. Frames that arrived before are dropped: here
@@ -19,12 +19,12 @@ import struct
 import threading
 import time
 
-from codegen.pico import budget_line
-from tinydsm.agent import Agent
-from tinydsm.link.frame import FRAME_DELIMITER, FRAME_PAYLOAD, cobs_decode, frame_crc
-from tinydsm.link.log import render_line
-from tinydsm.link.pwm import duty_level, pwm_setup
-from tinydsm.sas import PosePacket
+from tinydsm.codegen.pico import budget_line
+from tinydsm.model.agent import Agent
+from tinydsm.protocol.frame import FRAME_DELIMITER, FRAME_PAYLOAD, cobs_decode, frame_crc
+from tinydsm.protocol.log import render_line
+from tinydsm.protocol.pwm import duty_level, pwm_setup
+from tinydsm.model.sas import PosePacket
 
 __all__ = ["FakeFirmware"]
 
@@ -94,7 +94,7 @@ class FakeFirmware:
         raise _ReadTimeout
 
     def _parse(self) -> PosePacket | None:
-        """The next good frame in what arrived (tinydsm.link.frame: COBS between zero bytes)."""
+        """The next good frame in what arrived (tinydsm.protocol.frame: COBS between zero bytes)."""
         while True:
             end = self._rx.find(bytes([FRAME_DELIMITER]))
             if end < 0:

@@ -1,4 +1,4 @@
-"""The generated SDK firmware in rp2040js (emulator/hil/bridge.py) behind a pseudo-terminal,
+"""The generated SDK firmware in rp2040js (tinydsm/hil/bridge.py) behind a pseudo-terminal,
 in real time: what a board on a USB-serial adapter is to ``tinydsm link``.
 
 The emulated clock never runs faster than the wall clock: each slice of emulated time
@@ -16,8 +16,8 @@ import select
 import threading
 import time
 
-from emulator.hil.bridge import Bridge
-from emulator.hil.lockstep import byte_ns
+from tinydsm.hil.bridge import Bridge
+from tinydsm.hil.lockstep import byte_ns
 
 __all__ = ["PtyBridge"]
 

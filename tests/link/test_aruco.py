@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tinydsm.errors import UsageError
+from tinydsm.model.errors import UsageError
 
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "bench_aruco.py"
 

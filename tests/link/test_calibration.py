@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from tinydsm.errors import UsageError
+from tinydsm.model.errors import UsageError
 from tinydsm.link.calibration import CameraCalibration
 
 CAL = CameraCalibration(image_size=(1920, 1080), camera_matrix=((1400.0, 0.0, 959.5), (0.0, 1401.0, 539.5),

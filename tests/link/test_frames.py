@@ -12,9 +12,9 @@ from __future__ import annotations
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from tinydsm.link.frame import encode_frame
+from tinydsm.protocol.frame import encode_frame
 from tinydsm.link.sources import pose_packet
-from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
+from tinydsm.model.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
 from tests.codegen.test_generate_frame import feed_lib, lib, parser_dir  # noqa: F401 - the fixtures
 
 XY = st.integers(-POSE_XY_MAX, POSE_XY_MAX)

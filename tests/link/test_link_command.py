@@ -9,12 +9,12 @@ import sys
 import pytest
 import serial
 
-from tinydsm.cli import main
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development
+from tinydsm.cli.main import main
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
 from tinydsm.link import session as session_mod
 
-from .fake_firmware import FakeFirmware
+from tests.link.fake_firmware import FakeFirmware
 
 ROBOT = load_robot(None)
 
@@ -151,7 +151,7 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
 
 def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     cv2 = pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
-    from .test_calibration import _views
+    from tests.link.test_calibration import _views
 
     _, frames = _views(10)
     (tmp_path / "views").mkdir()
@@ -206,16 +206,16 @@ def test_link_sim_drives_the_generated_sdk_firmware_in_rp2040js_in_lockstep(tmp_
     rp2040js."""
     import os
 
-    from emulator.hil import bridge
+    from tinydsm.hil import bridge
 
     sdk, rom = os.environ.get("PICO_SDK_PATH"), os.environ.get("RP2040_BOOTROM")
     if not sdk or not rom:
         pytest.skip("needs PICO_SDK_PATH (the Pico SDK) and RP2040_BOOTROM (the B1 bootrom)")
     if not bridge.available():
         pytest.skip(bridge.why_unavailable())
-    from emulator.hil.sdk_build import build
+    from tinydsm.toolchain.sdk_build import build
 
-    from .pty_bridge import PtyBridge
+    from tests.link.pty_bridge import PtyBridge
 
     elf = build(ROBOT, 1, sdk)
     with PtyBridge(elf, ROBOT, bridge.load_bootrom(rom)) as board:

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from codegen.pico import firmware_context
-from tinydsm.config import load_robot
+from tinydsm.codegen.pico import firmware_context
+from tinydsm.config.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()

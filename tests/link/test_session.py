@@ -7,12 +7,12 @@ import json
 import pytest
 import serial
 
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
 from tinydsm.link.session import LinkError, LinkSession, LinkSettings, FirmwareSilent
 from tinydsm.link.sim import SimSource
 
-from .fake_firmware import FakeFirmware
+from tests.link.fake_firmware import FakeFirmware
 
 FAST = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, rate_hz=0.0, boot_s=5.0, quiet_s=5.0)
 

@@ -8,10 +8,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.errors import UsageError
-from tinydsm.fixed import q16_from_float
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_from_float
 from tinydsm.link.sources import ReplaySource, pose_packet
-from tinydsm.sas import POSE_XY_MAX, PosePacket, pose_in_domain
+from tinydsm.model.sas import POSE_XY_MAX, PosePacket, pose_in_domain
 
 
 def test_a_pose_becomes_the_models_q16_packet():
@@ -54,7 +54,7 @@ def test_a_trace_replays_every_packet_in_order_at_its_steps_time(tmp_path):
 
 
 def test_a_real_run_trace_replays(tmp_path):
-    from tinydsm.cli import main
+    from tinydsm.cli.main import main
 
     assert main(["run", "--minutes", "0.2", "--out", str(tmp_path)]) == 0
     rows = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from tinydsm.fixed import (
+from tinydsm.model.fixed import (
     CORDIC_ATAN_Q24,
     CORDIC_GAIN_Q30,
     DEG_180,

@@ -5,10 +5,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from tinydsm.agent import Agent, plan_allocations
-from tinydsm.config import load_robot
-from tinydsm.fixed import Q16_ONE, q16_from_float, q16_wrap_deg
-from tinydsm.sas import FORCE_MAX, Action, PosePacket
+from tinydsm.model.agent import Agent, plan_allocations
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fixed import Q16_ONE, q16_from_float, q16_wrap_deg
+from tinydsm.model.sas import FORCE_MAX, Action, PosePacket
 
 TRACK_MM = 26.0
 SPEED_MM_S = 100.0  # at full force, no dead zone, equal wheels

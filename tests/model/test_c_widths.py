@@ -19,15 +19,16 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from tests.model.c_ints import INT32_MAX, INT32_MIN, c_q48_mul, i32
-from tinydsm.config import IM_MAX, MAX_SKILLS, SKILL_KINDS, parse_robot
-from tinydsm.errors import ConfigError
-from tinydsm.fixed import Q16_ONE
-from tinydsm.learners.proposal import half_width
-from tinydsm.learners.qlearning import n_actions
-from tinydsm.motivation import difficulty, motivation, novelty_next, progress
-from tinydsm.rng import BELOW_MAX
-from tinydsm.sas import FORCE_MAX
-from tinydsm.skills import param_ranges
+from tinydsm.config.robot import IM_MAX, MAX_SKILLS, parse_robot
+from tinydsm.model.params import SKILL_KINDS
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.fixed import Q16_ONE
+from tinydsm.model.learners.proposal import half_width
+from tinydsm.model.learners.qlearning import n_actions
+from tinydsm.model.motivation import difficulty, motivation, novelty_next, progress
+from tinydsm.model.rng import BELOW_MAX
+from tinydsm.model.sas import FORCE_MAX
+from tinydsm.model.skills import param_ranges
 
 BUILTIN = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
 IM_CAP = IM_MAX  # the cap _parse_im puts on every IM magnitude

@@ -15,11 +15,11 @@ from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from tests.model.c_ints import c_error, c_fitness
-from tinydsm.config import load_robot
-from tinydsm.fitness import E_CLAMP, error, error_vector, fitness
-from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
-from tinydsm.reasoner import Motion
-from tinydsm.skills import fitness_vectors
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fitness import E_CLAMP, error, error_vector, fitness
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.model.reasoner import Motion
+from tinydsm.model.skills import fitness_vectors
 
 ROBOT = load_robot()
 

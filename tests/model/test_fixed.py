@@ -1,4 +1,4 @@
-"""Q16.16 arithmetic (tinydsm.fixed): hand-computed cases and each stated error bound.
+"""Q16.16 arithmetic (tinydsm.model.fixed): hand-computed cases and each stated error bound.
 
 Exact references are rationals (fractions.Fraction) or, for the transcendental
 functions, doubles, whose own error is far below one Q16.16 ulp at these magnitudes.
@@ -39,7 +39,7 @@ from tests.model.c_ints import (
     naive_int32_exp,
 )
 
-from tinydsm.fixed import (
+from tinydsm.model.fixed import (
     CORDIC_ATAN_Q24,
     CORDIC_GAIN_Q30,
     DEG_180,

@@ -16,14 +16,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from emulator.world import World
-from tinydsm.agent import IMAGE_MAGIC, Agent
-from tinydsm.config import RobotConfig, load_robot
-from tinydsm.errors import ImageError
-from tinydsm.fixed import Q16_ONE
-from tinydsm.memory.plan import MemoryConfig
-from tinydsm.replay import digest, replay_step
-from tinydsm.sas import FORCE_MAX
+from tinydsm.sim.world import World
+from tinydsm.model.agent import IMAGE_MAGIC, Agent
+from tinydsm.model.params import RobotConfig
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import ImageError
+from tinydsm.model.fixed import Q16_ONE
+from tinydsm.model.memory.requests import MemoryConfig
+from tinydsm.experiments.replay import digest, replay_step
+from tinydsm.model.sas import FORCE_MAX
 
 STEPS = 160  # about 4.5 min of development: creation, learning, release and reacquisition
 CASES = [(learner, policy) for learner in ("sa", "q", "random") for policy in ("compact", "paper")]
@@ -125,7 +126,7 @@ def test_a_corrupt_record_is_refused_naming_the_record_and_field():
         f = rec.layout.field(field)
         return rec.base + f.offset + j * f.type.size, f.type.size
 
-    stats = next(addr for what, _, addr in agent.memory._plan.meta if what == "memory stats")
+    stats = next(addr for what, _, addr in agent.memory.placement.meta if what == "memory stats")
     cases = [
         (*at(slot.state, "fitness"), -20223, f"image.skill:{name}/state.fitness"),
         (*at(slot.state, "fitness"), Q16_ONE + 1, f"image.skill:{name}/state.fitness"),

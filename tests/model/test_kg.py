@@ -9,8 +9,8 @@ from importlib import resources
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.config import parse_robot
-from tinydsm.kg import KnowledgeGraph
+from tinydsm.config.robot import parse_robot
+from tinydsm.model.kg import KnowledgeGraph
 
 #: The built-in millirobot as a parsed TOML document: tests derive their robots from it.
 BUILTIN = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())

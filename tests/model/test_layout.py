@@ -1,4 +1,4 @@
-"""C struct layouts (tinydsm.layout): AAPCS offsets/sizes as GCC gives them on Cortex-M0+."""
+"""C struct layouts (tinydsm.model.layout): AAPCS offsets/sizes as GCC gives them on Cortex-M0+."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm import layout as layout_module
-from tinydsm.layout import (
+from tinydsm.model import layout as layout_module
+from tinydsm.model.layout import (
     INT8,
     INT16,
     INT32,

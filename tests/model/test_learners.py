@@ -7,12 +7,12 @@ import math
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.config import QParams, SaParams
-from tinydsm.fixed import Q16_ONE, q16_exp, q16_from_float, q16_mul, q16_muldiv
-from tinydsm.layout import Record
-from tinydsm.learners import annealing, proposal, qlearning
-from tinydsm.learners import random as rand
-from tinydsm.rng import Rng
+from tinydsm.model.params import QParams, SaParams
+from tinydsm.model.fixed import Q16_ONE, q16_exp, q16_from_float, q16_mul, q16_muldiv
+from tinydsm.model.layout import Record
+from tinydsm.model.learners import annealing, proposal, qlearning
+from tinydsm.model.learners import random as rand
+from tinydsm.model.rng import Rng
 
 SA = SaParams()
 Q = QParams()

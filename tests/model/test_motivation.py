@@ -16,10 +16,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.config import load_robot
-from tinydsm.fixed import Q16_MAX, Q16_ONE, q16_from_float, q16_log2, q16_to_float
-from tinydsm.motivation import difficulty, motivation, novelty_next, progress, select
-from tinydsm.rng import Rng
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fixed import Q16_MAX, Q16_ONE, q16_from_float, q16_log2, q16_to_float
+from tinydsm.model.motivation import difficulty, motivation, novelty_next, progress, select
+from tinydsm.model.rng import Rng
 
 IM = load_robot().im  # Table im-param: N_init 50, N_limit 100, beta 0.1, gamma 0.003, p 80 / 20
 LITERAL = dataclasses.replace(IM, progress_post="literal")

@@ -1,4 +1,4 @@
-"""Flash snapshots of the image (tinydsm/persist.py): the format, the store, every power cut.
+"""Flash snapshots of the image (tinydsm/model/persist.py): the format, the store, every power cut.
 
 A cut at every erase point and every programmed byte of a snapshot write, then a boot, gives
 the last complete snapshot, never a corrupt one; a bad store of any kind gives a clean start,
@@ -16,17 +16,44 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from emulator.world import World
+from tinydsm.sim.world import World
 from tests.csrc.persist_sides import run_images
-from tinydsm.agent import Agent
-from tinydsm.config import (DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, FLASH_BYTES, PERSIST_SECTORS, WEAR_GOAL_YEARS,
-                            PersistConfig, load_robot, parse_robot, _read_toml)
-from tinydsm.errors import ConfigError, ImageError
-from tinydsm.persist import (BOOT_CORRUPT, BOOT_EMPTY, BOOT_IMAGE, BOOT_PLAN_HASH, BOOT_RESTORED, ERASE_POINTS,
-                             PAGE, SECTOR, SNAPSHOT_HEADER, Flash, PowerCut, PowerLost, SnapshotPolicy, Store, crc32,
-                             encode, geometry, parse, robot_geometry, save_points)
-from tinydsm.power_cuts import PowerCutRun, accepts_image, format_cuts
-from tinydsm.replay import digest
+from tinydsm.model.agent import Agent
+from tinydsm.model.params import (
+    DESIGN_SNAPSHOTS_PER_HOUR,
+    ERASE_CYCLES,
+    FLASH_BYTES,
+    PERSIST_SECTORS,
+    WEAR_GOAL_YEARS,
+    PersistConfig,
+)
+from tinydsm.config.robot import load_robot, parse_robot, _read_toml
+from tinydsm.model.errors import ConfigError, ImageError
+from tinydsm.protocol.log import boot_line
+from tinydsm.model.persist import (
+    BOOT_CORRUPT,
+    BOOT_EMPTY,
+    BOOT_IMAGE,
+    BOOT_PLAN_HASH,
+    BOOT_RESTORED,
+    ERASE_POINTS,
+    PAGE,
+    SECTOR,
+    SNAPSHOT_HEADER,
+    Flash,
+    PowerCut,
+    PowerLost,
+    SnapshotPolicy,
+    Store,
+    crc32,
+    encode,
+    geometry,
+    parse,
+    robot_geometry,
+    save_points,
+)
+from tinydsm.experiments.power_cuts import PowerCutRun, accepts_image, format_cuts
+from tinydsm.experiments.replay import digest
 
 ROBOT = load_robot()
 
@@ -113,7 +140,7 @@ def test_ring_order_and_newest_wins():
     assert slots == [*range(s.geo.slots), 0, 1]
     b = s.boot()
     assert (b.outcome, b.slot, b.generation, b.image) == (BOOT_RESTORED, 1, n, images()[(n - 1) % len(images())])
-    assert b.line == f"restored generation {n} from slot A1"
+    assert boot_line(b) == f"restored generation {n} from slot A1"
 
 
 def test_a_refused_image_is_never_written():
@@ -222,7 +249,7 @@ def test_a_wrong_header_field_in_the_only_slot_is_a_clean_start(field, value, ou
     s = filled(1)
     _resealed(s, 0, **{field: value})
     b = s.boot()
-    assert (b.outcome, b.image) == (outcome, None) and b.line.startswith("clean start: ")
+    assert (b.outcome, b.image) == (outcome, None) and boot_line(b).startswith("clean start: ")
 
 
 def test_a_bad_crc_falls_back_to_the_other_slot_then_to_a_clean_start():
@@ -265,7 +292,7 @@ def test_policy_snapshots_on_learning_events_and_every_k_steps():
 
 
 def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
-    exp = dataclasses.replace(__import__("tinydsm.config", fromlist=["x"]).load_experiment(minutes=3.0, seed=4))
+    exp = dataclasses.replace(__import__("tinydsm.config.robot", fromlist=["x"]).load_experiment(minutes=3.0, seed=4))
     run = PowerCutRun(ROBOT, exp, cuts=4)
     rows = run.rows()
     assert len(run.done) == 4 and run.saved == run.writes - 4
@@ -276,7 +303,7 @@ def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
 
 
 def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_completes():
-    from tinydsm.config import ExperimentConfig
+    from tinydsm.config.robot import ExperimentConfig
 
     exp = ExperimentConfig(minutes=1.0, seed=5)
     run = PowerCutRun(ROBOT, exp, cuts=6)
@@ -287,7 +314,7 @@ def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_com
 
 
 def test_cli_power_cuts(tmp_path, capsys):
-    from tinydsm.cli import main
+    from tinydsm.cli.main import main
 
     assert main(["run", "--minutes", "2", "--seed", "3", "--power-cuts", "2", "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out

@@ -10,15 +10,23 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from emulator.world import World
-from tinydsm.agent import EV_BAD_POSE, POSE_END, POSE_START, Agent, plan_hash
-from tinydsm.config import load_robot, parse_robot
-from tinydsm.errors import ConfigError
-from tinydsm.fixed import DEG_180, Q16_ONE, q16_wrap_deg
-from tinydsm.replay import replay_step
-from tinydsm.sas import POSE_SAMPLES, POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain, pose_median
+from tinydsm.sim.world import World
+from tinydsm.model.agent import EV_BAD_POSE, POSE_END, POSE_START, Agent, plan_hash
+from tinydsm.config.robot import load_robot, parse_robot
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.fixed import DEG_180, Q16_ONE, q16_wrap_deg
+from tinydsm.experiments.replay import replay_step
+from tinydsm.model.sas import (
+    POSE_SAMPLES,
+    POSE_XY_MAX,
+    PSI_MAX,
+    PSI_MIN,
+    PosePacket,
+    pose_in_domain,
+    pose_median,
+)
 
-from tests.model.test_config import BUILTIN
+from tests.config.test_config import BUILTIN
 
 DEG = Q16_ONE
 

@@ -9,9 +9,9 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from tests.model.c_ints import CWidthError, c_observe, c_q16_sub
-from tinydsm.fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE, q16_wrap_deg
-from tinydsm.reasoner import Motion, observe
-from tinydsm.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
+from tinydsm.model.fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE, q16_wrap_deg
+from tinydsm.model.reasoner import Motion, observe
+from tinydsm.model.sas import POSE_XY_MAX, PSI_MAX, PSI_MIN, PosePacket, pose_in_domain
 
 
 def q(x: float) -> int:

@@ -1,4 +1,4 @@
-"""The PRNG (tinydsm.rng): a frozen stream, range and bias of below(), streams, state."""
+"""The PRNG (tinydsm.model.rng): a frozen stream, range and bias of below(), streams, state."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from tests.model.c_ints import c_below
-from tinydsm import rng as rng_module
-from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
-from tinydsm.rng import BELOW_MAX, STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
+from tinydsm.model import rng as rng_module
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.model.rng import BELOW_MAX, STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
 
 M64 = (1 << 64) - 1
 seeds = st.integers(0, M64)

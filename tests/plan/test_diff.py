@@ -1,4 +1,4 @@
-"""The difference of two saved budget reports (tinydsm.memory.diff)."""
+"""The difference of two saved budget reports (tinydsm.plan.diff)."""
 
 from __future__ import annotations
 
@@ -7,18 +7,19 @@ from functools import lru_cache
 
 import pytest
 
-from tinydsm.agent import plan_allocations
-from tinydsm.capacity import skill_capacity
-from tinydsm.config import load_robot
-from tinydsm.memory import MemoryConfig, MemoryMap, to_json
-from tinydsm.memory.diff import NotAReport, check_report, diff_reports, format_diff
+from tinydsm.model.agent import plan_allocations
+from tinydsm.plan.capacity import skill_capacity
+from tinydsm.config.robot import load_robot
+from tinydsm.model.memory import MemoryConfig, MemoryMap
+from tinydsm.plan.report import budget_report, to_json
+from tinydsm.plan.diff import NotAReport, check_report, diff_reports, format_diff
 
 
 @lru_cache(maxsize=None)
 def _saved_text(policy: str, skill: str | None) -> str:
     robot, memory = load_robot(), MemoryConfig(policy=policy)
     cap = None if skill is None else skill_capacity(robot, skill, memory, memory.budget_bytes)
-    return json.dumps(to_json(MemoryMap(plan_allocations(robot), memory).report(cap)))
+    return json.dumps(to_json(budget_report(MemoryMap(plan_allocations(robot), memory), cap)))
 
 
 def saved(policy: str, skill: str | None = "ML") -> dict:

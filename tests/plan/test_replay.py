@@ -1,15 +1,16 @@
-"""Replaying a run's memory events (tinydsm.memory.replay) over a plan's placed records."""
+"""Replaying a run's memory events (tinydsm.plan.replay) over a plan's placed records."""
 
 from __future__ import annotations
 
 import pytest
 
-from tinydsm.agent import plan_allocations
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development
-from tinydsm.layout import UINT8, Layout
-from tinydsm.memory import MemoryConfig, MemoryMap, Module, Request
-from tinydsm.memory.replay import TraceMismatch, replay, trace_skills
+from tinydsm.model.agent import plan_allocations
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
+from tinydsm.model.layout import UINT8, Layout
+from tinydsm.model.memory import MemoryConfig, MemoryMap, Module, Request
+from tinydsm.plan.replay import TraceMismatch, replay, trace_skills
+from tinydsm.plan.report import budget_report
 
 B16 = Layout("B16", [("b", UINT8, 16)])
 
@@ -20,7 +21,7 @@ def records(policy: str = "compact"):
             Request(Module.SKILLS, B16, "skill:X/state", "skill:X"),
             Request(Module.LEARNERS, B16, "skill:X/learner", "skill:X", releasable=True),
             Request(Module.SKILLS, B16, "skill:Y/state", "skill:Y")]
-    return MemoryMap(plan, MemoryConfig(policy=policy)).report().records
+    return budget_report(MemoryMap(plan, MemoryConfig(policy=policy))).records
 
 
 def row(step: int, mem: int, *events: str) -> dict:
@@ -78,9 +79,9 @@ def test_replaying_a_real_run_gives_the_maps_own_peak_and_every_sample():
     dev = Development(robot, ExperimentConfig(minutes=15.0, seed=1))
     rows = list(dev.rows())
     assert any(e.startswith("released:") for r in rows for e in r["events"])
-    recs = MemoryMap(plan_allocations(robot), robot.memory).report().records
+    recs = budget_report(MemoryMap(plan_allocations(robot), robot.memory)).records
     got = replay(recs, rows, balancing=True, check=True)
     assert got.peak_bytes == dev.agent.memory.peak_bytes()
     assert got.final_bytes == dev.agent.memory.in_use_bytes() == rows[-1]["mem_in_use"]
-    paper = MemoryMap(plan_allocations(robot), MemoryConfig(policy="paper")).report().records
+    paper = budget_report(MemoryMap(plan_allocations(robot), MemoryConfig(policy="paper"))).records
     assert replay(paper, rows, balancing=True, check=False).peak_bytes > got.peak_bytes

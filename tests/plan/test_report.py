@@ -1,4 +1,4 @@
-"""The budget report's records (tinydsm.memory.report.PlacedRecord via MemoryMap.report),
+"""The budget report's records (tinydsm.plan.report.PlacedRecord via MemoryMap.report),
 its persistent/releasable split, its versioned JSON and the field table of docs/memory.md."""
 
 from __future__ import annotations
@@ -12,26 +12,16 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.agent import plan_allocations
-from tinydsm.config import load_robot
-from tinydsm.layout import INT64, UINT8, Layout
-from tinydsm.memory import (
-    PLAN_MODULES,
-    SCHEMA_VERSION,
-    Capacity,
-    MemoryConfig,
-    MemoryMap,
-    Module,
-    Request,
-    RunUsage,
-    format_table,
-    to_json,
-)
+from tinydsm.model.agent import plan_allocations
+from tinydsm.config.robot import load_robot
+from tinydsm.model.layout import INT64, UINT8, Layout
+from tinydsm.model.memory import PLAN_MODULES, MemoryConfig, MemoryMap, Module, Request
+from tinydsm.plan.report import SCHEMA_VERSION, Capacity, RunUsage, budget_report, format_table, to_json
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "memory.md"
 POLICIES = ("compact", "paper")
 
-#: A capacity line as tinydsm.capacity would give it (the report only renders it).
+#: A capacity line as tinydsm.plan.capacity would give it (the report only renders it).
 ML_CAPACITY = Capacity(skill="ML", count=12, instance_bytes=96)
 
 
@@ -43,7 +33,7 @@ def robot_plan() -> list[Request]:
 def test_each_record_is_where_the_map_allocates_it(policy):
     plan = robot_plan()
     cfg = MemoryConfig(policy=policy)
-    report = MemoryMap(plan, cfg).report()
+    report = budget_report(MemoryMap(plan, cfg))
     mm = MemoryMap(plan, cfg)
     held = {r.tag: mm.alloc(r) for r in plan}
     placed = {p.tag: p for p in report.records}
@@ -68,7 +58,7 @@ def _plans():
 def test_records_tile_their_regions_without_overlap_in_address_order(entries, policy):
     plan = [Request(m, layout, f"r{i}", phase, releasable=m is Module.LEARNERS and phase != "startup")
             for i, (m, layout, phase) in enumerate(entries)]
-    report = MemoryMap(plan, MemoryConfig(policy=policy)).report()
+    report = budget_report(MemoryMap(plan, MemoryConfig(policy=policy)))
     regions = {s.name: s for s in report.regions}
     records = report.records
     assert [p.address for p in records] == sorted(p.address for p in records)
@@ -90,7 +80,7 @@ def test_records_tile_their_regions_without_overlap_in_address_order(entries, po
 @pytest.mark.parametrize("balancing", [True, False])
 def test_releasable_is_what_balancing_may_give_back(balancing):
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig(resource_balancing=balancing)).report()
+    report = budget_report(MemoryMap(plan, MemoryConfig(resource_balancing=balancing)))
     learners = {r.name: r.used_bytes for r in report.rows}["Learners"]  # compact: all releasable
     assert report.learner_record_bytes == learners
     assert report.releasable_bytes == (learners if balancing else 0)
@@ -98,7 +88,7 @@ def test_releasable_is_what_balancing_may_give_back(balancing):
 
 
 def test_the_detail_table_lists_the_records_and_ends_before_the_overflow_line():
-    report = MemoryMap(robot_plan(), MemoryConfig()).report(budget_bytes=500)
+    report = budget_report(MemoryMap(robot_plan(), MemoryConfig()), budget_bytes=500)
     lines = format_table(report, detail=True).splitlines()
     start = lines.index(f"Records in address order ({len(report.records)})")
     table = lines[start + 1:-1]
@@ -114,7 +104,7 @@ def test_the_detail_table_lists_the_records_and_ends_before_the_overflow_line():
 
 def test_json_is_versioned_rounds_shares_and_carries_records_only_with_detail():
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig(policy="paper")).report(ML_CAPACITY)
+    report = budget_report(MemoryMap(plan, MemoryConfig(policy="paper")), ML_CAPACITY)
     data = json.loads(json.dumps(to_json(report)))
     assert data["schema_version"] == SCHEMA_VERSION == 1 and "records" not in data
     assert all(m["share"] == round(m["share"], 1) for m in data["modules"])
@@ -126,7 +116,7 @@ def test_json_is_versioned_rounds_shares_and_carries_records_only_with_detail():
 
 def test_capacity_names_what_limits_it_in_table_and_json():
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig()).report(ML_CAPACITY)
+    report = budget_report(MemoryMap(plan, MemoryConfig()), ML_CAPACITY)
     assert report.capacity is not None and report.capacity.limited_by == "memory"
     other = dataclasses.replace(report, capacity=Capacity(skill="ML", count=7, instance_bytes=72,
                                                           limited_by="representation"))
@@ -166,7 +156,7 @@ def paths(data: object, prefix: str = "") -> set[str]:
 
 def test_every_json_field_is_documented_in_docs_memory_md():
     plan = robot_plan()
-    report = MemoryMap(plan, MemoryConfig()).report(ML_CAPACITY)
+    report = budget_report(MemoryMap(plan, MemoryConfig()), ML_CAPACITY)
     report = dataclasses.replace(report, robot="millirobot", run=RunUsage(
         trace="t.jsonl", steps=1, policy="compact", peak_bytes=1, final_bytes=1,
         recorded_peak_bytes=1, recorded_final_bytes=1))
@@ -176,10 +166,10 @@ def test_every_json_field_is_documented_in_docs_memory_md():
 
 
 def test_every_diff_field_is_documented_in_docs_memory_md():
-    from tinydsm.memory.diff import diff_reports
+    from tinydsm.plan.diff import diff_reports
 
     plan = robot_plan()
-    a, b = (json.loads(json.dumps(to_json(MemoryMap(plan, MemoryConfig(policy=p)).report(ML_CAPACITY))))
+    a, b = (json.loads(json.dumps(to_json(budget_report(MemoryMap(plan, MemoryConfig(policy=p)), ML_CAPACITY))))
             for p in POLICIES)
     fields = paths(diff_reports(a, b))
     documented = documented_fields("JSON diff")

@@ -8,13 +8,13 @@ from importlib import resources
 
 import pytest
 
-from tinydsm.capacity import plan_total, skill_capacity
-from tinydsm.cli import main
-from tinydsm.config import load_robot, parse_robot
-from tinydsm.errors import ConfigError
-from tinydsm.kg import MAX_SKILLS
-from tinydsm.memory.plan import MemoryConfig
-from tinydsm.scale import scaled_toml, with_copies
+from tinydsm.plan.capacity import plan_total, skill_capacity
+from tinydsm.cli.main import main
+from tinydsm.config.robot import load_robot, parse_robot
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.kg import MAX_SKILLS
+from tinydsm.model.memory.requests import MemoryConfig
+from tinydsm.plan.scale import scaled_toml, with_copies
 
 BASE_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 

@@ -12,8 +12,9 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from emulator import World, WorldParams
-from tinydsm.sas import FORCE_MAX, MotorCommand
+from tinydsm.sim.world import World
+from tinydsm.config.world import WorldParams
+from tinydsm.model.sas import FORCE_MAX, MotorCommand
 
 P = WorldParams()
 QUIET = dataclasses.replace(P, push_max_ms=0.0)  # the repeatable part of the motion only
@@ -56,7 +57,7 @@ def test_same_seed_identical_and_other_seed_differs():
 
 def test_bit_identical_across_processes():
     code = (f"import runpy; script = runpy.run_path({str(Path(__file__))!r})['script']\n"
-            "from emulator import World, WorldParams\n"
+            "from tinydsm.config.world import WorldParams\nfrom tinydsm.sim.world import World\n"
             "print(repr(script(World(WorldParams(), 7))))")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, check=True).stdout.strip()
@@ -210,9 +211,9 @@ def test_params_are_frozen_and_keyword_only():
         P.mass_g = 1.0  # type: ignore[misc]
 
 
-# (12) the compiled drive (emulator/drive.c) is the Python loop, bit for bit
+# (12) the compiled drive (tinydsm/sim/drive.c) is the Python loop, bit for bit
 def _drive_or_skip() -> None:
-    from emulator import drive
+    from tinydsm.sim import drive
 
     if drive.load() is None:
         pytest.skip("no C compiler: the world runs its Python loop only")

@@ -11,12 +11,12 @@ from __future__ import annotations
 import pytest
 
 from tests.csrc.conftest import native  # noqa: F401  (the host build, for the three-way checks)
-from tinydsm.config import load_robot
+from tinydsm.config.robot import load_robot
 
 
 @pytest.fixture(scope="session")
 def target_build():
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain import target_build as tb
 
     if not tb.available():
         pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
@@ -25,6 +25,6 @@ def target_build():
 
 @pytest.fixture(scope="session")
 def target(target_build):
-    from emulator.target import Target
+    from tinydsm.toolchain.target import Target
 
     return Target(target_build.elf)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from emulator.params import BOUNDS, POSE_LIMIT_MM, WorldParams
+from tinydsm.config.world import BOUNDS, POSE_LIMIT_MM, WorldParams
 
 
 def _extreme() -> WorldParams:

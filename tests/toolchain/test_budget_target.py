@@ -11,12 +11,12 @@ import shutil
 
 import pytest
 
-from tests.memory.test_report import documented_fields, paths
-from tinydsm.cli import main
-from tinydsm.commands.budget import budget_report
-from tinydsm.config import load_robot
-from tinydsm.elf import elf_sizes, elf_symbol_size
-from tinydsm.scale import with_copies
+from tests.plan.test_report import documented_fields, paths
+from tinydsm.cli.main import main
+from tinydsm.cli.commands.budget import budget_report
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.elf import elf_sizes, elf_symbol_size
+from tinydsm.plan.scale import with_copies
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
@@ -28,7 +28,7 @@ def _with_policy(robot, policy):
 @pytest.mark.parametrize("robot", [_with_policy(load_robot(), "compact"), _with_policy(load_robot(), "paper"),
                                    with_copies(load_robot(), "ML", 995)], ids=["compact", "paper", "1000-skills"])
 def test_the_dsm_image_in_the_elf_is_the_reports_total(target_build, robot):
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain import target_build as tb
 
     built = tb.build(robot)
     total = budget_report(robot, robot.memory).total_bytes
@@ -64,14 +64,14 @@ def test_without_target_the_report_says_null(capsys):
 
 
 def test_over_budget_with_target_is_refused_before_building(monkeypatch, capsys):
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain import target_build as tb
 
     monkeypatch.setattr(tb, "build", lambda *a, **k: pytest.fail("built an image over budget"))
     assert main(["budget", "--target", "--budget", "100"]) == 2
 
 
 def test_target_is_refused_with_diff_and_without_the_compiler(monkeypatch, capsys, tmp_path):
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain import target_build as tb
 
     a = tmp_path / "a.json"
     a.write_text("{}")

@@ -1,5 +1,5 @@
 """The snapshot store on the Cortex-M0+ (unicorn): the target image's dsm_persist_* on the
-target's flash chip (emulator/target.py) leave the flash bytes of the model and of the host
+target's flash chip (tinydsm/toolchain/target.py) leave the flash bytes of the model and of the host
 build after every operation, and boot alike after a cut and on a corrupt store.
 
 The target costs about 10 ms per write, so the cuts swept here are every erase point and
@@ -15,8 +15,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.csrc.persist_sides import ROBOT, NativeStore, TargetStore, accepts, images, load_region, recorder
-from tinydsm.agent import Agent
-from tinydsm.persist import PAGE, Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
+from tinydsm.model.agent import Agent
+from tinydsm.model.persist import PAGE, Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
+from tinydsm.protocol.log import boot_line
 
 
 def make_sides(native, target):
@@ -102,7 +103,7 @@ def test_a_corrupt_store_boots_alike_and_never_faults(sides):
     for s in sides:
         load_region(s, b"\x00" * len(start))  # both sectors bad
     boots(sides)
-    assert sides[2].boot().line.startswith("clean start")
+    assert boot_line(sides[2].boot()).startswith("clean start")
 
 
 @settings(max_examples=25)

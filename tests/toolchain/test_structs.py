@@ -1,11 +1,11 @@
-"""The C API's structs as emulator/structs.py lays them out are the compiler's: every struct
+"""The C API's structs as tinydsm/toolchain/structs.py lays them out are the compiler's: every struct
 of csrc/dsm_api.h, its size and each field's offset, against the host build (cffi)."""
 
 from __future__ import annotations
 
 import pytest
 
-from emulator.structs import c_structs, pack, unpack
+from tinydsm.toolchain.structs import c_structs, pack, unpack
 
 
 @pytest.mark.parametrize("name", sorted(c_structs()))

@@ -10,16 +10,23 @@ import subprocess
 
 import pytest
 
-from emulator.cycles import SDK_DIVIDE_CYCLES, block_cost, instruction_cycles
-from emulator.target import Target, TargetFault
-from tinydsm import rp2040
-from tinydsm import target_build as tb
-from tinydsm.armv6m import ArchError, check_armv6m, foreign_instructions
-from tinydsm.c_api import functions
-from tinydsm.config import load_robot
-from tinydsm.elf import HeapError, check_no_heap, elf_sizes, elf_symbol_address, elf_symbol_size, elf_symbols
-from tinydsm.rng import Rng
-from tinydsm.stack_bound import StackGraph, stack_graph
+from tinydsm.toolchain.cycles import SDK_DIVIDE_CYCLES, block_cost, instruction_cycles
+from tinydsm.toolchain.target import Target, TargetFault
+from tinydsm.config import rp2040
+from tinydsm.toolchain import target_build as tb
+from tinydsm.toolchain.armv6m import ArchError, check_armv6m, foreign_instructions
+from tinydsm.toolchain.c_api import functions
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.elf import (
+    HeapError,
+    check_no_heap,
+    elf_sizes,
+    elf_symbol_address,
+    elf_symbol_size,
+    elf_symbols,
+)
+from tinydsm.model.rng import Rng
+from tinydsm.toolchain.stack_bound import StackGraph, stack_graph
 
 # -- the cycle table ------------------------------------------------------------------------
 
@@ -330,9 +337,9 @@ def test_recursion_and_indirect_calls_have_no_bound():
 def test_the_profile_charges_every_cycle_to_a_function(target_build):
     """The self-cost profile adds up to the calls' totals, with either division model, and
     names the functions the call ran."""
-    from emulator.target_agent import TargetAgent
-    from emulator.world import World
-    from tinydsm.agent import Agent
+    from tinydsm.toolchain.target_agent import TargetAgent
+    from tinydsm.sim.world import World
+    from tinydsm.model.agent import Agent
 
     robot = load_robot()
     for divider in ("libgcc", "sdk"):
@@ -351,10 +358,10 @@ def test_the_profile_charges_every_cycle_to_a_function(target_build):
 
 
 def test_a_step_stays_within_its_static_stack_bound(target_build):
-    from emulator.step_costs import step_stack_bound
-    from emulator.target_agent import TargetAgent
-    from emulator.world import World
-    from tinydsm.agent import Agent
+    from tinydsm.toolchain.step_costs import step_stack_bound
+    from tinydsm.toolchain.target_agent import TargetAgent
+    from tinydsm.sim.world import World
+    from tinydsm.model.agent import Agent
 
     robot = load_robot()
     bound = step_stack_bound(target_build.elf)

@@ -14,16 +14,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from codegen.abi import RUNTIME_ABI
+from tinydsm.codegen.abi import RUNTIME_ABI
 from tests.csrc.codes import code_of
-from tests.emulator.three_way import Case, check_case, host_call, rng_of, rng_state, store_rng
-from tests.emulator.unit_cases import AGENT_CASES, UNIT_CASES
-from tinydsm.c_api import functions
-from tinydsm.config import load_robot
-from tinydsm.errors import BudgetError
-from tinydsm.layout import align_up
-from tinydsm.memory import ARENA_HEADER, ArenaAllocator, BuddyAllocator
-from tinydsm.rng import Rng, splitmix64
+from tests.toolchain.three_way import Case, check_case, host_call, rng_of, rng_state, store_rng
+from tests.toolchain.unit_cases import AGENT_CASES, UNIT_CASES
+from tinydsm.toolchain.c_api import functions
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import BudgetError
+from tinydsm.model.layout import align_up
+from tinydsm.model.memory import ARENA_HEADER, ArenaAllocator, BuddyAllocator
+from tinydsm.model.rng import Rng, splitmix64
 
 M32 = (1 << 32) - 1
 M64 = (1 << 64) - 1
@@ -235,10 +235,10 @@ def test_the_agent_steps_alike_three_ways(native, target, entry):
     """The Python agent in the world, the host build replaying its packets and the target
     image stepping on them (dsm_replay_step, or dsm_step through the callback dsm_io): the
     same image, results and actions after every step."""
-    from emulator.target_agent import TargetAgent
-    from emulator.world import World
-    from tinydsm.agent import Agent
-    from tinydsm.native import NativeAgent
+    from tinydsm.toolchain.target_agent import TargetAgent
+    from tinydsm.sim.world import World
+    from tinydsm.model.agent import Agent
+    from tinydsm.toolchain.native import NativeAgent
 
     robot = load_robot()
     py, world = Agent(robot, 3), World(robot.world, 3)
@@ -257,9 +257,9 @@ def test_the_agent_steps_alike_three_ways(native, target, entry):
 
 
 def test_a_mailbox_that_runs_short_says_so(target):
-    from emulator.target_agent import TargetAgent, TargetStepError
-    from emulator.world import World
-    from tinydsm.agent import Agent
+    from tinydsm.toolchain.target_agent import TargetAgent, TargetStepError
+    from tinydsm.sim.world import World
+    from tinydsm.model.agent import Agent
 
     robot = load_robot()
     res = Agent(robot, 4).step(World(robot.world, 4))

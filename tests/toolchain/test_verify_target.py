@@ -9,10 +9,10 @@ import shutil
 
 import pytest
 
-from tinydsm.cli import main
-from tinydsm.config import load_robot
-from tinydsm.native_build import CSRC
-from tinydsm.verify import HOST, TARGET, lockstep
+from tinydsm.cli.main import main
+from tinydsm.config.robot import load_robot
+from tinydsm.toolchain.native_build import CSRC
+from tinydsm.toolchain.verify import HOST, TARGET, lockstep
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
@@ -37,8 +37,8 @@ def test_the_costs_of_every_target_step_are_kept(target, target_build):
 
 
 def test_a_mutant_target_image_is_named_as_the_target_s_divergence(target_build, tmp_path):
-    from emulator.target import Target
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain.target import Target
+    from tinydsm.toolchain import target_build as tb
 
     src = tmp_path / "csrc"
     shutil.copytree(CSRC, src)
@@ -57,7 +57,7 @@ def test_a_mutant_target_image_is_named_as_the_target_s_divergence(target_build,
 
 
 def test_without_the_arm_compiler_target_is_refused_in_one_line(monkeypatch, capsys, tmp_path):
-    from tinydsm import target_build as tb
+    from tinydsm.toolchain import target_build as tb
 
     monkeypatch.setattr(tb, "available", lambda: False)
     assert main(["verify", "--target", "--minutes", "1", "--out", str(tmp_path / "v")]) == 2

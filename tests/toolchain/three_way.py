@@ -15,8 +15,8 @@ from typing import Callable, Sequence
 
 from hypothesis import strategies as st
 
-from tinydsm.c_api import function
-from tinydsm.rng import Rng
+from tinydsm.toolchain.c_api import function
+from tinydsm.model.rng import Rng
 
 __all__ = ["Case", "host_call", "on_both", "check_case", "rng_state", "rng_of", "store_rng"]
 

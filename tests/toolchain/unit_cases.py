@@ -3,7 +3,7 @@
 The models are the model's own functions (tinydsm/), wrapped where the runtime's header
 gives a value where the model raises (tests/csrc/c_models.py, shared with the host tests);
 the argument strategies are the host equality tests' own (tests/csrc/test_*_equality.py),
-turned into the bytes the C API takes (emulator/structs.py). Each case names its edges
+turned into the bytes the C API takes (tinydsm/toolchain/structs.py). Each case names its edges
 (``examples``), which are checked every run.
 """
 
@@ -14,7 +14,7 @@ from functools import cache
 
 from hypothesis import strategies as st
 
-from emulator.structs import pack, unpack
+from tinydsm.toolchain.structs import pack, unpack
 from tests.csrc import c_models as cm
 from tests.csrc import test_fitness_equality as fit
 from tests.csrc import test_fixed_equality as fx
@@ -23,12 +23,13 @@ from tests.csrc import test_motivation_equality as mo
 from tests.csrc import test_reasoner_equality as rs
 from tests.csrc import test_skills_equality as sk
 from tests.csrc.units import LEARNER_CODE, learner_image
-from tinydsm.config import MAX_OBSERVATIONS, PROGRESS_POST, QParams, SaParams, load_robot
-from tinydsm.fixed import DEG_180, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE, Q48_MUL_PRODUCT_MAX
-from tinydsm.learners import annealing, qlearning, random
-from tinydsm.sas import FORCE_MAX, PosePacket
+from tinydsm.config.robot import MAX_OBSERVATIONS, load_robot
+from tinydsm.model.params import PROGRESS_POST, QParams, SaParams
+from tinydsm.model.fixed import DEG_180, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE, Q48_MUL_PRODUCT_MAX
+from tinydsm.model.learners import annealing, qlearning, random
+from tinydsm.model.sas import FORCE_MAX, PosePacket
 
-from .three_way import Case, rng_of, store_rng
+from tests.toolchain.three_way import Case, rng_of, store_rng
 
 __all__ = ["UNIT_CASES", "AGENT_CASES", "ROBOT"]
 
@@ -238,7 +239,7 @@ def spec(s) -> bytearray:
 
 
 def spec_of(buf: bytes):
-    from tinydsm.config import SKILL_KINDS, SkillSpec
+    from tinydsm.model.params import SKILL_KINDS, SkillSpec
 
     v = unpack("dsm_skill_spec", buf)
     learner = {c: k for k, c in LEARNER_CODE.items()}[v["learner"]]
@@ -405,7 +406,7 @@ UNIT_CASES += [
 
 @cache
 def fresh_image(seed: int) -> bytes:
-    from tinydsm.agent import Agent
+    from tinydsm.model.agent import Agent
 
     return bytes(Agent(ROBOT, seed).memory.sram)
 

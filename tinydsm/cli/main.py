@@ -1,6 +1,6 @@
 """The ``tinydsm`` command line: one entry point, one subcommand per experiment.
 
-Each subcommand lives in ``tinydsm.commands.<name>`` with ``add_arguments`` and
+Each subcommand lives in ``tinydsm.cli.commands.<name>`` with ``add_arguments`` and
 ``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
 Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
 written (commands/common.py).
@@ -15,11 +15,11 @@ import sys
 from typing import Iterable
 
 from .commands.stops import report_stop, stop_signals
-from .errors import TinyDsmError
+from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["main", "COMMANDS"]
 
-#: subcommand -> one-line help; the module is tinydsm.commands.<subcommand>
+#: subcommand -> one-line help; the module is tinydsm.cli.commands.<subcommand>
 COMMANDS = {
     "run": "one development run of a robot: trace, plot and summary",
     "budget": "the RAM budget report of a robot config, per module",
@@ -67,7 +67,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
         p = sub.add_parser(name, help=help_, description=help_)
         if name not in wanted:
             continue
-        module = importlib.import_module(f"tinydsm.commands.{name}")
+        module = importlib.import_module(f"tinydsm.cli.commands.{name}")
         module.add_arguments(p)
         p.epilog = EPILOG + (EPILOG_OUT if "--out" in p._option_string_actions else ".")
         p.set_defaults(_run=module.run)

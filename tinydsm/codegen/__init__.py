@@ -6,7 +6,7 @@
   bare target test image's linker script and startup (``render_target``).
 
 The output is deterministic (no timestamps, plan order) and every identifier that comes
-from a config is the name's ``tinydsm.naming.c_identifier`` (``-`` becomes ``_``), unique
+from a config is the name's ``tinydsm.config.naming.c_identifier`` (``-`` becomes ``_``), unique
 among the skills.
 """
 

@@ -2,7 +2,7 @@
 
 Everything comes from the model's own objects, never re-converted: the validated
 ``RobotConfig`` (its Q16.16 integers), ``KnowledgeGraph.from_robot`` (edges, order,
-available set), the ``MemoryMap`` of ``tinydsm.agent.memory_map`` (every planned request,
+available set), the ``MemoryMap`` of ``tinydsm.model.agent.memory_map`` (every planned request,
 each allocator's place, where the startup records land) and the ``Layout`` objects of every
 record whose shape varies with the config (per-skill field offsets). Plan order throughout,
 so the same config gives the same bytes.
@@ -12,22 +12,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tinydsm import agent as agent_mod
-from tinydsm import persist as persist_mod
-from tinydsm import skills as skills_mod
-from tinydsm.config import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
-from tinydsm.kg import NO_SKILL, KnowledgeGraph
-from tinydsm.layout import Layout
-from tinydsm.memory.plan import PLAN_MODULES
-from tinydsm.memory.sizing import MEMORY_STATS
-from tinydsm.naming import c_identifier, c_identifiers
+from tinydsm.model import agent as agent_mod
+from tinydsm.model import persist as persist_mod
+from tinydsm.model import skills as skills_mod
+from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
+from tinydsm.model.kg import NO_SKILL, KnowledgeGraph
+from tinydsm.model.layout import Layout
+from tinydsm.model.memory.requests import PLAN_MODULES
+from tinydsm.model.memory.sizing import MEMORY_STATS
+from tinydsm.config.naming import c_identifier, c_identifiers
 
 __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
 
 #: "No record" in a plan index or an image offset (the runtime's NO_PLAN).
 NO_PLAN = 0xFFFF_FFFF
 NO_RECORD_OFFSET = 0xFFFF_FFFF
-#: The record parts of one skill, as the plan tags them (tinydsm.agent.skill_requests).
+#: The record parts of one skill, as the plan tags them (tinydsm.model.agent.skill_requests).
 _PARTS = ("state", "fitness", "steps", "scheduler", "learner")
 #: The startup records by tag, as tinydsm::RecordPart names them.
 _STARTUP_PARTS = {"agent/state": "agent_state", "agent/kg": "kg", "agent/kg_work": "kg_work",
@@ -87,8 +87,8 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
     """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` for ``robot``.
 
     O(plan). Raises ConfigError for a name no C identifier comes from or two skills whose
-    identifiers are equal (tinydsm.naming), BudgetError for a plan over the robot's budget
-    (tinydsm.agent.memory_map).
+    identifiers are equal (tinydsm.config.naming), BudgetError for a plan over the robot's budget
+    (tinydsm.model.agent.memory_map).
     """
     name = c_identifier("name", robot.name)
     kg = KnowledgeGraph.from_robot(robot)
@@ -97,7 +97,7 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
     requests = list(memory.requests)
     tags = {r.tag: i for i, r in enumerate(requests)}
     startup = memory.alloc_phase("startup")  # where the plan puts the startup records
-    plan = memory._plan
+    plan = memory.placement
     meta = {what: addr for what, _, addr in plan.meta}
     region = {r.name: r for r in memory.regions}
     slot_of = {r.tag: i for i, r in enumerate(x for x in requests if x.releasable)}

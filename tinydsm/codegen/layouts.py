@@ -1,12 +1,12 @@
 """Every record layout of a robot's plan, as the C++ structs ``dsm_layouts.hpp`` declares.
 
-The set is derived, never listed: the layouts of ``tinydsm.agent.plan_allocations`` (every
-record the agent allocates), the MM metadata ``tinydsm.memory.sizing.place_plan`` places
+The set is derived, never listed: the layouts of ``tinydsm.model.agent.plan_allocations`` (every
+record the agent allocates), the MM metadata ``tinydsm.model.memory.sizing.place_plan`` places
 (arena headers, the buddy header of the ``paper`` policy, the learner slots) and, when a
 buddy heap exists, the free-list link its free blocks hold; and every learner's state record
 for each parameter count a skill kind has (``LEARNER_SHAPES``), whatever the robot's learners,
 since the runtime's learners are compiled against all of them; and the flash snapshot's header
-(tinydsm/persist.py), which the runtime's store reads by its offsets. Nested layouts come before the
+(tinydsm/model/persist.py), which the runtime's store reads by its offsets. Nested layouts come before the
 structs that use them; otherwise the order is the plan's.
 """
 
@@ -14,14 +14,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tinydsm.agent import plan_allocations
-from tinydsm.config import SKILL_KINDS, RobotConfig
-from tinydsm.learners import annealing, qlearning, random
-from tinydsm.layout import CType, Layout
-from tinydsm.memory.buddy import FREE_LINK
-from tinydsm.memory.sizing import Placement, place_plan
-from tinydsm.naming import c_identifier
-from tinydsm.persist import SNAPSHOT_HEADER
+from tinydsm.model.agent import plan_allocations
+from tinydsm.model.params import SKILL_KINDS, RobotConfig
+from tinydsm.model.learners import annealing, qlearning, random
+from tinydsm.model.layout import CType, Layout
+from tinydsm.model.memory.buddy import FREE_LINK
+from tinydsm.model.memory.sizing import Placement, place_plan
+from tinydsm.config.naming import c_identifier
+from tinydsm.model.persist import SNAPSHOT_HEADER
 
 __all__ = ["StructField", "Struct", "LEARNER_SHAPES", "learner_layouts", "robot_layouts", "structs_of"]
 
@@ -75,7 +75,7 @@ def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
     if placement.heap_bytes is not None:
         roots.append(FREE_LINK)
     roots.extend(learner_layouts(robot))
-    roots.append(SNAPSHOT_HEADER)  # the flash snapshot's header (tinydsm/persist.py)
+    roots.append(SNAPSHOT_HEADER)  # the flash snapshot's header (tinydsm/model/persist.py)
     seen: dict[str, tuple] = {}
     ordered: list[Layout] = []
 

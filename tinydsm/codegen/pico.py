@@ -4,13 +4,13 @@ The project is self-contained: a copy of the ``csrc/`` runtime (``runtime/``), t
 generated tables (``generated/``: render_all's files and ``dsm_firmware.hpp``, the wiring,
 the link's timings and the budget) and the firmware (``src/``: the DSM loop, the HAL and the
 pose link's frame parser). The firmware's sources are plain files, the same for every robot,
-copied from ``codegen/firmware/``; only what varies per robot is rendered from
-``codegen/templates/pico/`` (``dsm_firmware.hpp``, ``CMakeLists.txt``, ``README.md``)
+copied from ``tinydsm/codegen/firmware/``; only what varies per robot is rendered from
+``tinydsm/codegen/templates/pico/`` (``dsm_firmware.hpp``, ``CMakeLists.txt``, ``README.md``)
 through render.py's strict environment. So the same config gives the same bytes, and a
 changed parameter changes only the lines of its tables.
 
 The pose link's frame and the firmware's log lines are defined once, in ``tinydsm.link``
-(frame.py, log.py); the PWM's period and duty in ``tinydsm.link.pwm``. The names are
+(frame.py, log.py); the PWM's period and duty in ``tinydsm.protocol.pwm``. The names are
 re-exported here for the generator's users.
 """
 
@@ -18,13 +18,24 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tinydsm.config import MAX_MOTORS, ExperimentConfig, MotorPins, RobotConfig
-from tinydsm.errors import ConfigError
-from tinydsm.kg import MOTOR
-from tinydsm.link.frame import (FRAME_BYTES, FRAME_CODED, FRAME_DELIMITER, FRAME_PAYLOAD, FRAME_RESULTS,
-                                FRAME_STATE, FRAME_STATE_BYTES, encode_frame, frame_crc)
-from tinydsm.link.pwm import pwm_setup
-from tinydsm.naming import c_identifier
+from tinydsm.config.robot import MAX_MOTORS, ExperimentConfig
+from tinydsm.model.params import MotorPins, RobotConfig
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.kg import MOTOR
+from tinydsm.protocol.frame import (
+    FRAME_BYTES,
+    FRAME_CODED,
+    FRAME_DELIMITER,
+    FRAME_PAYLOAD,
+    FRAME_RESULTS,
+    FRAME_STATE,
+    FRAME_STATE_BYTES,
+    encode_frame,
+    frame_crc,
+)
+from tinydsm.protocol.pwm import pwm_setup
+from tinydsm.config.naming import c_identifier
+from tinydsm.plan.report import budget_report
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
@@ -33,7 +44,7 @@ __all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FR
            "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "USB_CONNECT_WAIT_MS",
            "driven_actuators", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
-#: Template (under codegen/templates/pico/) -> path in the project, in writing order.
+#: Template (under tinydsm/codegen/templates/pico/) -> path in the project, in writing order.
 PROJECT_TEMPLATES = {"CMakeLists.txt": "CMakeLists.txt", "README.md": "README.md",
                      "dsm_firmware.hpp": "generated/dsm_firmware.hpp"}
 #: The firmware's plain sources, copied into src/ as they are.
@@ -46,7 +57,7 @@ RUNTIME_DIR = "runtime"
 #: With the USB log, how long the boot waits for a host to open the CDC port, so the budget
 #: and boot lines are not lost to a terminal opened a moment late.
 USB_CONNECT_WAIT_MS = 2_000
-_CSRC = Path(__file__).resolve().parent.parent / "csrc"
+_CSRC = Path(__file__).resolve().parents[2] / "csrc"
 #: The PWM figures the README quotes: at the RP2040's default clk_sys (the firmware derives
 #: its own from clock_get_hz at boot).
 _DEFAULT_CLK_SYS_HZ = 125_000_000
@@ -68,9 +79,9 @@ def budget_line(robot: RobotConfig) -> str:
 
     Raises BudgetError naming the region when the plan is over budget (memory_map).
     """
-    from tinydsm.agent import memory_map
+    from tinydsm.model.agent import memory_map
 
-    report = memory_map(robot).report()
+    report = budget_report(memory_map(robot))
     parts = [f"{row.name} {row.used_bytes}" for row in report.rows]
     if report.unallocated_bytes:
         parts.append(f"unallocated {report.unallocated_bytes}")
@@ -111,13 +122,13 @@ def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, o
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
     drive (driven_actuators), BudgetError for a plan over budget.
     """
-    from tinydsm import persist
-    from tinydsm.agent import EVENTS, memory_map
+    from tinydsm.model import persist
+    from tinydsm.model.agent import EVENTS, memory_map
 
     name = c_identifier("name", robot.name)
     pins = robot.pins
     motors, left_out = driven_actuators(robot)
-    report = memory_map(robot).report()
+    report = budget_report(memory_map(robot))
     modules = [(row.name, row.used_bytes) for row in report.rows]
     if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
         raise AssertionError("the budget report's rows do not add up to its total")  # a model defect

@@ -14,9 +14,9 @@ from pathlib import Path
 import jinja2
 
 import tinydsm
-from tinydsm import rp2040
-from tinydsm.config import RobotConfig
-from tinydsm.naming import c_identifier
+from tinydsm.config import rp2040
+from tinydsm.model.params import RobotConfig
+from tinydsm.config.naming import c_identifier
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .config import config_context
@@ -82,12 +82,12 @@ def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, 
 
 
 def configs_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:
-    """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` (codegen.config)."""
+    """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` (tinydsm.codegen.config)."""
     return {"generator": GENERATOR, "abi": abi, "abi_header": ABI_HEADER, **config_context(robot)}
 
 
 def render(template: str, context: dict[str, object]) -> str:
-    """Render ``codegen/templates/<template>.j2``; a missing variable raises UndefinedError."""
+    """Render ``tinydsm/codegen/templates/<template>.j2``; a missing variable raises UndefinedError."""
     return environment().get_template(template + ".j2").render(context)
 
 

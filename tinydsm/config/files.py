@@ -27,7 +27,7 @@ import stat
 import sys
 from typing import Any
 
-from .errors import TinyDsmError, UsageError
+from tinydsm.model.errors import TinyDsmError, UsageError
 
 __all__ = ["read_input", "check_depth", "nesting_depth", "unparsable", "os_reason", "MAX_DEPTH", "NAME_MAX",
            "PATH_MAX"]

@@ -2,7 +2,7 @@
 
 A skill, sensor, actuator or robot name (and a KG entity's type) is chosen by the
 person who writes the config: ``my-robot``, ``atomic-only``. Every command takes it
-as written; only ``codegen/`` emits C, and it uses the name's C identifier instead
+as written; only ``tinydsm/codegen/`` emits C, and it uses the name's C identifier instead
 (``c_identifier``: each ``-`` becomes ``_``). The config refuses a name no C
 identifier can come from, so a config that loads can always be generated. The rule,
 after nanopb's ``NamingStyleC``:
@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from typing import Iterable
 
-from .errors import ConfigError
+from tinydsm.model.errors import ConfigError
 
 __all__ = ["check_name", "c_identifier", "c_identifiers", "MAX_NAME_LEN", "RESERVED_WORDS"]
 

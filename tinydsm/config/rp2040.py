@@ -1,7 +1,7 @@
 """The RP2040's memory map, as the target image is linked and the emulator maps it.
 
-One source of truth for the linker script (codegen/templates/target/link.ld.j2) and the
-unicorn target (emulator/target.py). Addresses from the RP2040 datasheet §2.2 (address map)
+One source of truth for the linker script (tinydsm/codegen/templates/target/link.ld.j2) and the
+unicorn target (tinydsm/toolchain/target.py). Addresses from the RP2040 datasheet §2.2 (address map)
 and §2.5.2 (SRAM banks); the RAM / SCRATCH split and the stack reservation are those of the
 Pico SDK's default linker script (memmap_default.ld, PICO_STACK_SIZE).
 """

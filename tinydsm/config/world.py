@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from tinydsm.sas import TAU_MAX_MS
+from tinydsm.model.sas import TAU_MAX_MS
 
 __all__ = ["WorldParams", "GRAVITY_MM_S2", "BOUNDS", "POSE_LIMIT_MM"]
 

@@ -10,14 +10,15 @@ from __future__ import annotations
 import struct
 from typing import Callable, Iterator
 
-from .agent import Agent, StepResult
-from .config import ExperimentConfig, RobotConfig
-from .fixed import Q16_ONE, q16_to_float
-from .kg import KnowledgeGraph
-from .layout import CType, Layout, Record
+from tinydsm.model.agent import Agent, StepResult
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.fixed import Q16_ONE, q16_to_float
+from tinydsm.model.kg import KnowledgeGraph
+from tinydsm.model.layout import CType, Layout, Record
 from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
-from .sas import PosePacket
+from tinydsm.model.sas import PosePacket
 
 __all__ = ["Development", "develop", "has_masterable_skills", "developable", "never_developable", "Row", "step_row"]
 
@@ -84,7 +85,7 @@ class Development:
 
     def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, agent: str = "python",
                  image: bytes | None = None) -> None:
-        """``agent``: "python", the model, or "native", the C++ runtime (tinydsm.native).
+        """``agent``: "python", the model, or "native", the C++ runtime (tinydsm.toolchain.native).
 
         ``image``: a saved SRAM image to continue from (the agent's whole state; the
         world starts afresh from the experiment's seed). Raises ImageError for an image
@@ -92,17 +93,17 @@ class Development:
         """
         self.robot, self.experiment = robot, experiment
         if agent == "native":
-            from .native import NativeAgent  # builds the runtime for this config on first use
+            from tinydsm.toolchain.native import NativeAgent  # builds the runtime for this config on first use
 
             self.agent: Agent = (NativeAgent(robot, experiment.seed) if image is None  # type: ignore[assignment]
                                  else NativeAgent.from_image(robot, image))
         else:
             self.agent = Agent(robot, experiment.seed) if image is None else Agent.from_image(robot, image)
-        from emulator.world import World  # pymunk only for a run: budget asks has_masterable_skills
+        from tinydsm.sim.world import World  # pymunk only for a run: budget asks has_masterable_skills
 
         self.world = World(robot.world, experiment.seed)
         #: called after each step's row is made; it may replace ``self.agent`` (a reboot after a
-        #: power cut, tinydsm/power_cuts.py), which then makes the next step
+        #: power cut, tinydsm/experiments/power_cuts.py), which then makes the next step
         self.after_step: Callable[[StepResult], None] | None = None
 
     def rows(self, on_step: Callable[[int], None] | None = None) -> Iterator[Row]:

@@ -8,7 +8,7 @@ and the image digest). Checking a case replays the packets into a fresh agent
 
 After an intended change of behaviour, regenerate them and read the diff::
 
-    scripts/golden            # = .venv/bin/python -m tinydsm.golden tests/golden
+    scripts/golden            # = .venv/bin/python -m tinydsm.experiments.golden tests/golden
 """
 
 from __future__ import annotations
@@ -21,10 +21,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from .agent import Agent
-from .config import Event, ExperimentConfig, RobotConfig, load_robot
+from tinydsm.model.agent import Agent
+from tinydsm.config.robot import Event, ExperimentConfig, load_robot
+from tinydsm.model.params import RobotConfig
 from .development import Development
-from .memory.plan import MemoryConfig
+from tinydsm.model.memory.requests import MemoryConfig
 from .replay import StepDigest, digest, replay_step, unpacket
 
 __all__ = ["CASES", "Case", "record", "check", "main", "FORMAT"]
@@ -91,7 +92,7 @@ def check(case: Case, doc: dict) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tinydsm.golden", description="regenerate the golden runs")
+    p = argparse.ArgumentParser(prog="python -m tinydsm.experiments.golden", description="regenerate the golden runs")
     p.add_argument("folder", type=Path)
     args = p.parse_args(argv)
     args.folder.mkdir(parents=True, exist_ok=True)

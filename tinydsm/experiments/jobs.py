@@ -14,7 +14,8 @@ from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
-from .config import ExperimentConfig, RobotConfig
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.params import RobotConfig
 from .development import develop
 from .metrics import RunMetrics
 from .summary import summarise

@@ -29,17 +29,12 @@ import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
-#: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
-#: "kg": every skill of the KG from t0 (a skill not yet selected has R_k = t), and H
-#: normalised by log K for all K skills of the KG, as the mean fitness is;
-#: "pool": N_max over the current pool, R_k counted from a skill's discovery, and H over
-#: the K skills discovered so far.
-HEALTH_SCOPES = ("kg", "pool")
-DEFAULT_HEALTH = "kg"
+# Which skills the health metrics range over is the experiment's choice (its config's HEALTH_SCOPES).
+from tinydsm.config.robot import DEFAULT_HEALTH, HEALTH_SCOPES
 
 __all__ = ["experience", "max_neglect", "selection_entropy", "mean_fitness", "im_score",
            "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS",
-           "HEALTH_SCOPES", "DEFAULT_HEALTH", "NMAX_FLOOR"]
+           "NMAX_FLOOR"]
 
 LAMBDA = 0.25  #: weight of the neglect penalty in the IM Score
 MU = 0.05  #: weight of the entropy reward in the IM Score

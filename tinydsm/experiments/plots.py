@@ -98,7 +98,7 @@ def legend_column(fig: "plt.Figure", ax_legend: "plt.Axes", handles: list, title
 #: figure shows the TOP_SKILLS most selected ones and the rest as groups.
 MAX_SKILL_LINES = 10
 TOP_SKILLS = 6
-#: A copy made by tinydsm.scale is named template_i (scale.copy_name): its group is the template.
+#: A copy made by tinydsm.plan.scale is named template_i (scale.copy_name): its group is the template.
 _COPY = re.compile(r"_\d+$")
 
 

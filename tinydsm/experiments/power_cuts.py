@@ -1,6 +1,6 @@
 """A development with snapshots in flash and power cuts during them (``tinydsm run --power-cuts``).
 
-The agent snapshots its image into a simulated flash (tinydsm/persist.py) as the policy says.
+The agent snapshots its image into a simulated flash (tinydsm/model/persist.py) as the policy says.
 ``cuts`` of those writes are cut: each after a gap of 1 to 3 snapshot writes drawn from the
 seed, at a point drawn uniformly from every erase point and programmed byte of that write.
 The run asks for N cuts and for the development to finish with what was kept, so it does not
@@ -18,13 +18,23 @@ from __future__ import annotations
 import random
 from dataclasses import asdict, dataclass, field, replace
 
-from .agent import Agent, StepResult
-from .config import MAX_MINUTES, ExperimentConfig, RobotConfig
+from tinydsm.model.agent import Agent, StepResult
+from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig
+from tinydsm.model.params import RobotConfig
 from .development import Development, Row
-from .errors import ImageError
-from .fixed import q16_to_float
+from tinydsm.model.errors import ImageError
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.protocol.log import boot_line
 from .metrics import mean_fitness
-from .persist import Flash, PowerCut, PowerLost, SnapshotPolicy, Store, robot_geometry, save_points
+from tinydsm.model.persist import (
+    Flash,
+    PowerCut,
+    PowerLost,
+    SnapshotPolicy,
+    Store,
+    robot_geometry,
+    save_points,
+)
 
 __all__ = ["Cut", "PowerCutRun", "accepts_image", "completed_ms", "format_cuts", "MAX_POWER_CUTS", "OVERTIME_MINUTES"]
 
@@ -145,7 +155,7 @@ class PowerCutRun:
         self.policy.saved()  # the booted image is the one in flash
         f_after = mean_fitness([q16_to_float(after.fitness_of(i)) for i in range(after.kg.n)])
         self.done.append(Cut(at_ms=self.dev.world.time_ms, step=before.step_count, write=self.writes - 1, op=op,
-                             point=cut.point, boot=boot.line, restored_step=after.step_count,
+                             point=cut.point, boot=boot_line(boot), restored_step=after.step_count,
                              steps_lost=before.step_count - after.step_count, fitness_lost=f_before - f_after))
 
     def report(self) -> dict:
@@ -158,7 +168,7 @@ class PowerCutRun:
 
 def _agent(robot: RobotConfig, kind: str, *, seed: int = 0, image: bytes | None = None):
     if kind == "native":
-        from .native import NativeAgent
+        from tinydsm.toolchain.native import NativeAgent
 
         return NativeAgent(robot, seed) if image is None else NativeAgent.from_image(robot, image)
     return Agent(robot, seed) if image is None else Agent.from_image(robot, image)

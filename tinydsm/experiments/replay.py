@@ -15,8 +15,8 @@ import hashlib
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
-from .agent import Agent, StepResult
-from .sas import Action, PosePacket
+from tinydsm.model.agent import Agent, StepResult
+from tinydsm.model.sas import Action, PosePacket
 
 __all__ = ["ReplayIO", "StepDigest", "digest", "image_digest", "packet", "unpacket", "action_ints",
            "ReplayError", "replay_step"]

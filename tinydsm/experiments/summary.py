@@ -1,7 +1,7 @@
 """The run summary: when each skill was discovered and first reached f_thr, and where it ended.
 
 The experience E (Appendix B) is reported over every skill of the KG and, beside it,
-over the skills this body can develop (tinydsm.development.developable): a skill whose
+over the skills this body can develop (tinydsm.experiments.development.developable): a skill whose
 sensor or actuator the body lacks never enters the pool, so E over all of them cannot
 reach its total. For a body that can develop every skill the two are one figure.
 """
@@ -11,9 +11,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Sequence
 
-from .config import RobotConfig
-from .fixed import q16_to_float
-from .metrics import DEFAULT_HEALTH, RunMetrics
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.config.robot import DEFAULT_HEALTH
+from .metrics import RunMetrics
 
 __all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary", "experience_text", "fixed"]
 

@@ -12,9 +12,10 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
-from .config import Event, RobotConfig, load_robot
+from tinydsm.config.robot import Event, load_robot
+from tinydsm.model.params import RobotConfig
 from .paper import IM_CONFIG_NAMES, with_im_config
-from .scale import with_copies
+from tinydsm.plan.scale import with_copies
 
 __all__ = ["VerifyCase", "CASES"]
 

@@ -32,8 +32,8 @@ from pathlib import Path
 
 from elftools.elf.elffile import ELFFile
 
-from tinydsm import rp2040
-from tinydsm.errors import TinyDsmError
+from tinydsm.config import rp2040
+from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["Bridge", "BridgeError", "RunResult", "node_path", "rp2040js_path", "available", "why_unavailable",
            "load_bootrom", "flash_segments", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION"]

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from tinydsm.rng import Rng
+from tinydsm.model.rng import Rng
 
 __all__ = ["LinkFaults", "STREAM_LINK", "BURST_BYTES"]
 
-#: The PRNG stream of the link's faults (tinydsm.rng: 1 the agent's, 2 the world's).
+#: The PRNG stream of the link's faults (tinydsm.model.rng: 1 the agent's, 2 the world's).
 STREAM_LINK = 3
 #: A burst: this many noise bytes at once, twice the 32-byte FIFO.
 BURST_BYTES = 64

@@ -28,18 +28,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
-from tinydsm import rp2040
-from tinydsm.agent import Agent, StepResult, memory_map
-from tinydsm.config import ExperimentConfig, RobotConfig
-from tinydsm.link.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
-from tinydsm.link.log import STORE_LINES, LogLine, LogLineError, parse_line
-from tinydsm.link.pwm import duty_level
-from tinydsm.replay import ReplayError, ReplayIO
-from tinydsm.sas import PosePacket
-from tinydsm.verify import Divergence, _image_divergence
+from tinydsm.config import rp2040
+from tinydsm.model.agent import Agent, StepResult, memory_map
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.params import RobotConfig
+from tinydsm.protocol.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
+from tinydsm.protocol.log import STORE_LINES, LogLine, LogLineError, boot_line, parse_line
+from tinydsm.protocol.pwm import duty_level
+from tinydsm.experiments.replay import ReplayError, ReplayIO
+from tinydsm.model.sas import PosePacket
+from tinydsm.toolchain.verify import Divergence, _image_divergence
 
 from .bridge import Bridge, BridgeError, symbol
-from .camera import DEFAULT_RATE_HZ, Motion, SimCamera
+from tinydsm.sim.camera import DEFAULT_RATE_HZ, Motion, SimCamera
+from tinydsm.plan.report import budget_report
 from .faults import LinkFaults
 
 __all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
@@ -92,15 +94,15 @@ class Hil:
     def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, elf: str | Path, *,
                  bootrom: bytes | None = None, entry: str = "boot2", faults: LinkFaults | None = None,
                  rate_hz: int = DEFAULT_RATE_HZ, sides: tuple[str, ...] = (), restore: bytes | None = None) -> None:
-        """``sides``: "C++" and/or "Cortex-M0+" (tinydsm.verify.HOST, TARGET) to compare too.
+        """``sides``: "C++" and/or "Cortex-M0+" (tinydsm.toolchain.verify.HOST, TARGET) to compare too.
         ``restore``: an image to boot from: written as a snapshot into a blank store
-        (tinydsm.persist), whose bytes are pre-loaded into the emulated flash; the model is
+        (tinydsm.model.persist), whose bytes are pre-loaded into the emulated flash; the model is
         the agent the same store boots, and the firmware's store line must be the model's.
         Raises HilError for an ELF without ``dsm_image`` or ``link_frames`` or with an image
         of another size, BridgeError when the emulator cannot start."""
         self.robot, self.experiment = robot, experiment
         self.elf = Path(elf)
-        self.image_bytes = memory_map(robot).report().total_bytes
+        self.image_bytes = budget_report(memory_map(robot)).total_bytes
         image = symbol(elf, "dsm_image")
         frames = symbol(elf, "link_frames")
         for name, sym in (("dsm_image", image), ("link_frames", frames)):
@@ -118,7 +120,7 @@ class Hil:
         if restore is not None and sides:
             raise HilError("--sides", list(sides), "compares fresh agents: not with a restored snapshot")
         store, self.agent = _store(robot, experiment.seed, restore)
-        self.store_want = store.boot().line  # what the firmware's store must say at boot
+        self.store_want = boot_line(store.boot())  # what the firmware's store must say at boot
         geo = store.geo
         preload = ((rp2040.FLASH_BASE + geo.offset, store.flash.read(geo.offset, geo.store_bytes)),) if restore else ()
         self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, bootrom=bootrom,
@@ -171,7 +173,7 @@ class Hil:
 
     def start(self) -> None:
         """Boot the firmware up to its boot line; checks the budget line against the config's."""
-        from codegen.pico import budget_line
+        from tinydsm.codegen.pico import budget_line
 
         want = budget_line(self.robot)
         deadline = 2_000_000_000
@@ -416,10 +418,10 @@ class Hil:
 
 
 def _store(robot: RobotConfig, seed: int, image: bytes | None):
-    """A model store (tinydsm.persist) holding ``image`` as its one snapshot (blank without
+    """A model store (tinydsm.model.persist) holding ``image`` as its one snapshot (blank without
     one), and the agent its boot gives: ``image``'s, or a fresh one of ``seed``."""
-    from tinydsm.persist import Flash, Store, robot_geometry
-    from tinydsm.power_cuts import accepts_image
+    from tinydsm.model.persist import Flash, Store, robot_geometry
+    from tinydsm.experiments.power_cuts import accepts_image
 
     fresh = Agent(robot, seed)
     store = Store(Flash(), robot_geometry(robot, len(fresh.memory.sram)), fresh.state.get("plan_hash"),
@@ -432,15 +434,15 @@ def _store(robot: RobotConfig, seed: int, image: bytes | None):
 
 
 def _other_sides(robot: RobotConfig, seed: int, sides: tuple[str, ...]) -> list[tuple[str, object]]:
-    from tinydsm.verify import HOST, TARGET
+    from tinydsm.toolchain.verify import HOST, TARGET
 
     out: list[tuple[str, object]] = []
     if HOST in sides:
-        from tinydsm.native import NativeAgent
+        from tinydsm.toolchain.native import NativeAgent
 
         out.append((HOST, NativeAgent(robot, seed)))
     if TARGET in sides:
-        from emulator.target_agent import TargetAgent
+        from tinydsm.toolchain.target_agent import TargetAgent
 
         out.append((TARGET, TargetAgent(robot, seed)))
     return out

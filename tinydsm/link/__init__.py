@@ -1,7 +1,7 @@
 """The robot's pose link as both ends see it, and ``tinydsm link``, its host end.
 
-Defined once for both ends: the frames the host sends (``frame``), the log lines the
-firmware prints (``log``) and its motor PWM levels (``pwm``). The host end: a pose source
+The wire format both ends share is ``tinydsm.protocol`` (frames, log lines, PWM levels).
+The host end: a pose source
 (``sources``: a replayed file; ``aruco``: a camera; ``sim``: the pymunk world) gives
 timestamped pose packets in the pose domain, or "lost" when it has none; the session
 (``session``) sends them to the firmware as frames over a serial port (``port``) and

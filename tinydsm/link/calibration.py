@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import UsageError
+from tinydsm.model.errors import UsageError
 
 __all__ = ["CameraCalibration", "FORMAT", "VERSION"]
 

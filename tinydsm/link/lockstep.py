@@ -15,10 +15,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..agent import Agent, StepResult
-from ..config import RobotConfig
-from ..sas import Action, PosePacket
-from .log import LogLine
+from tinydsm.model.agent import Agent, StepResult
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.sas import Action, PosePacket
+from tinydsm.protocol.log import LogLine
 
 __all__ = ["Attempt", "Divergence", "model_step", "check_acts", "check_step"]
 
@@ -42,7 +42,7 @@ class Attempt:
 
     def act(self, line: LogLine) -> Action:
         """An act line: a new segment begins; the action it announces."""
-        from ..sas import MotorCommand
+        from tinydsm.model.sas import MotorCommand
 
         self.acts.append(line)
         self.segments.append([])

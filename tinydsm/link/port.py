@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import errno
 
-from ..config import _BAUDS
-from ..errors import UsageError
+from tinydsm.config.robot import BAUDS
+from tinydsm.model.errors import UsageError
 
 __all__ = ["open_port", "BAUDS"]
 
 #: The bauds ``[pins] baud`` allows, which the firmware can be built for.
-BAUDS = _BAUDS
+BAUDS = BAUDS
 
 
 def open_port(path: str, baud: int, key: str = "--port", timeout_s: float = 0.02):

@@ -1,7 +1,7 @@
 """One link session: poses to the firmware as frames, its log back, the model in lockstep.
 
 The firmware runs the DSM; the host sends it a pose frame whenever it reads one and
-follows its log (``tinydsm.link.log``'s lines). A read is due when the firmware starts a
+follows its log (``tinydsm.protocol.log``'s lines). A read is due when the firmware starts a
 step (after its boot line, a step line or a timeout line) and after an action (an act
 line) once the action's longer tau and ``settle_ms`` have passed, so the robot rests. The
 host then sends the source's next reading; if no line follows within ``resend_ms``, the
@@ -11,7 +11,7 @@ by it, so a frame too many is harmless. A lost reading (no pose) is never replac
 an old one: nothing is sent, and the firmware's link timeout ends the step if the
 source stays without a pose.
 
-The model (``tinydsm.agent.Agent``, the firmware's specification) follows every step
+The model (``tinydsm.model.agent.Agent``, the firmware's specification) follows every step
 (``lockstep``): when a step line arrives it makes the same step on the packets the
 firmware read, and the firmware's act and step lines are checked against it, so each
 trace row is the model's record of a step the firmware made, checked; a difference ends
@@ -25,15 +25,15 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterator, Protocol
 
-from ..agent import Agent
-from ..config import RobotConfig
-from ..development import Row, step_row
-from ..errors import TinyDsmError
-from ..fixed import q16_to_float
-from ..metrics import SelectionTracker
-from .frame import encode_frame
+from tinydsm.model.agent import Agent
+from tinydsm.model.params import RobotConfig
+from tinydsm.experiments.development import Row, step_row
+from tinydsm.model.errors import TinyDsmError
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.experiments.metrics import SelectionTracker
+from tinydsm.protocol.frame import encode_frame
 from .lockstep import Attempt, Divergence, check_acts, check_step, model_step
-from .log import BUDGET_TAG, LogLine, LogLineError, parse_line
+from tinydsm.protocol.log import BUDGET_TAG, LogLine, LogLineError, parse_line
 from .sources import PoseSource, Reading
 
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
@@ -95,8 +95,8 @@ class LinkCounts:
 
 
 def budget_mismatch(robot: RobotConfig, text: str) -> str | None:
-    """None when the firmware's budget line is this config's (codegen.pico.budget_line), else why."""
-    from codegen.pico import budget_line
+    """None when the firmware's budget line is this config's (tinydsm.codegen.pico.budget_line), else why."""
+    from tinydsm.codegen.pico import budget_line
 
     want = budget_line(robot)
     return None if text == want else f"its budget line {text!r} is not this config's {want!r}"

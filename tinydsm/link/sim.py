@@ -1,4 +1,4 @@
-"""The ``sim`` pose source: the project's pymunk world (emulator.world), driven by the motor
+"""The ``sim`` pose source: the project's pymunk world (tinydsm.sim.world), driven by the motor
 commands the firmware reports in its act lines. Software in the loop: a board on the desk
 develops a simulated robot. One world reading per frame sent, one world.execute per act
 line, and the robot put back near a wall after each step, as ``tinydsm run`` does; the
@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from emulator.world import World
+from tinydsm.sim.world import World
 
-from ..config import RobotConfig
-from ..sas import Action
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.sas import Action
 from .sources import PoseSource, Reading
 
 __all__ = ["SimSource"]

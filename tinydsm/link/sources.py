@@ -1,12 +1,12 @@
 """Pose sources: what the link sends the robot, one reading at a time.
 
 A source yields ``Reading``s: the source's clock in ms and either a pose packet in the
-pose domain (Q16.16 mm, mm, degrees; ``tinydsm.sas.pose_in_domain``) or ``None``,
+pose domain (Q16.16 mm, mm, degrees; ``tinydsm.model.sas.pose_in_domain``) or ``None``,
 "lost": the source has no pose for this frame (the camera lost the marker). A source
 never invents or repeats a pose to fill a gap; the link then sends no frame.
 
 This module holds the interface, the float-to-packet conversion every source shares
-(the model's Q16.16 conversion, ``tinydsm.fixed.q16_from_float``) and the replay
+(the model's Q16.16 conversion, ``tinydsm.model.fixed.q16_from_float``) and the replay
 sources: a ``tinydsm run`` trace (its ``packets``, docs/image.md) or a CSV of
 ``t, x, y, psi`` (seconds, mm, mm, degrees). ``aruco`` and ``sim`` are the live ones.
 """
@@ -20,9 +20,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
-from ..errors import UsageError
-from ..fixed import q16_from_float, q16_wrap_deg
-from ..sas import POSE_XY_MAX, Action, PosePacket, pose_in_domain
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_from_float, q16_wrap_deg
+from tinydsm.model.sas import POSE_XY_MAX, Action, PosePacket, pose_in_domain
 
 __all__ = ["Reading", "PoseSource", "pose_packet", "ReplaySource", "read_trace", "read_csv",
            "SOURCES", "CSV_HEADER"]

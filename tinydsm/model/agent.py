@@ -23,13 +23,14 @@ from typing import Protocol
 
 from . import bitset, kg as kg_mod, learners, motivation, reasoner, skills
 from . import fitness as fitness_mod
-from .config import RobotConfig, SkillSpec
+from .params import RobotConfig, SkillSpec
 from .errors import BudgetError, ImageError
 from .image_check import check_image
 from .kg import KnowledgeGraph
 from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
-from .memory.plan import Module, Request
+from .memory.requests import Module, Request
 from .memory.regions import MemoryMap
+from .memory.sizing import overflow_line, place_plan
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket, pose_in_domain, pose_median
 
@@ -154,12 +155,14 @@ def memory_map(robot: RobotConfig) -> MemoryMap:
 
     Raises BudgetError naming the region that does not fit: the firmware would not link.
     """
-    memory = MemoryMap(plan_allocations(robot), robot.memory)
-    if memory.regions[-1].end > robot.memory.budget_bytes:  # regions in address order, MM last
-        # the full report (which places every record once more) only to name the region
-        overflow = memory.report().overflow_line()
-        raise BudgetError("memory.sram_bytes", robot.memory.sram_bytes, overflow)
-    return memory
+    plan = plan_allocations(robot)
+    placement = place_plan(plan, robot.memory)  # the whole plan sized first, then placed
+    budget = robot.memory.budget_bytes
+    if placement.total > budget:  # regions in address order, MM last
+        over = next(r for r in placement.regions if r.end > budget)
+        startup = place_plan([r for r in plan if r.phase == "startup"], robot.memory).total
+        raise BudgetError("memory.sram_bytes", robot.memory.sram_bytes, overflow_line(over, budget, startup))
+    return MemoryMap(plan, robot.memory, placement)
 
 
 @dataclass
@@ -261,7 +264,7 @@ class Agent:
 
         Raises ImageError, naming the record and field, unless the image has this
         config's size, format version and plan hash and passes ``check_image``
-        (tinydsm/image_check.py: every rule docs/image.md lists). O(image + records log records).
+        (tinydsm/model/image_check.py: every rule docs/image.md lists). O(image + records log records).
         """
         agent = cls.__new__(cls)
         agent._attach(robot)

@@ -46,13 +46,13 @@ from .kg import kg_layout
 from .layout import Record
 from .learners import qlearning
 from .memory.buddy import NODE_SPLIT, NODE_USED
-from .memory.plan import HEAP_MODULES, Request
+from .memory.requests import HEAP_MODULES, Request
 from .memory.result import InvariantError
 from .sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
 
 if TYPE_CHECKING:
     from .agent import Agent
-    from .config import ImParams, SkillSpec
+    from .params import ImParams, SkillSpec
 
 __all__ = ["check_image", "novelty_max", "PROGRESS_MIN", "PROGRESS_MAX", "DIFFICULTY_MIN", "DIFFICULTY_MAX",
            "MOTIVATION_MAX", "Q_MAX"]
@@ -336,7 +336,7 @@ class _Checker:
         stats = m._stats
         if stats.get("in_use") != self.in_use:
             _refuse("mm/memory-stats.in_use", stats.get("in_use"), f"the held records take {self.in_use} B")
-        worst = m._mm_bytes + sum(m._plan.used.values())
+        worst = m._mm_bytes + sum(m.placement.used.values())
         _field(stats, "mm/memory-stats", "peak", self.in_use, worst, " (in_use .. the plan's worst case)")
         if m._slots is not None:
             slots = m._slots

@@ -34,7 +34,7 @@ from .errors import ConfigError
 from .layout import UINT16, UINT32, Layout, Record
 
 if TYPE_CHECKING:
-    from .config import RobotConfig
+    from .params import RobotConfig
 
 __all__ = ["KnowledgeGraph", "validate", "POSE_SENSOR", "MOTOR", "MAX_SKILLS", "NO_SKILL",
            "kg_layout", "kg_work_layout", "query_pool", "query_pred"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .config import ImParams
+from .params import ImParams
 from .fixed import Q16_ONE, q16_add, q16_log2, q16_mul, q16_muldiv, q16_sub, q48_mul
 from .layout import INT32, INT64, UINT32, Layout
 from .rng import Rng

@@ -27,7 +27,7 @@ import zlib
 from dataclasses import dataclass
 from typing import Callable, Iterable, Protocol
 
-from .config import FLASH_BYTES, FLASH_SECTOR, RobotConfig
+from .params import FLASH_BYTES, FLASH_SECTOR, RobotConfig
 from .errors import ConfigError, ImageError
 from .layout import UINT32, Layout, align_up
 
@@ -286,15 +286,6 @@ class Boot:
     generation: int
     image: bytes | None
     slot_name: str = ""
-
-    @property
-    def line(self) -> str:
-        """The firmware's boot line."""
-        from .link.log import render_clean, render_restored  # the line's one definition
-
-        if self.outcome == BOOT_RESTORED:
-            return render_restored(self.generation, self.slot_name)
-        return render_clean(BOOT_REASONS[self.outcome])
 
 
 class Store:

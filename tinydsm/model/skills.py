@@ -15,7 +15,7 @@ import functools
 
 from typing import Sequence
 
-from .config import SKILL_KINDS, SkillSpec
+from .params import SKILL_KINDS, SkillSpec
 from .layout import INT32, UINT8, UINT16, UINT32, Layout
 from .reasoner import Motion
 from .sas import FORCE_MAX, Action, MotorCommand

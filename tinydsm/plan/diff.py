@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from ..errors import shown
-from ..kg import MAX_SKILLS
-from .plan import POLICIES
+from tinydsm.model.errors import shown
+from tinydsm.model.kg import MAX_SKILLS
+from tinydsm.model.memory.requests import POLICIES
 from .report import REPORT_KIND, SCHEMA_VERSION
 
 __all__ = ["NotAReport", "DIFF_KIND", "MAX_REPORT_BYTES", "check_report", "diff_reports", "format_diff"]

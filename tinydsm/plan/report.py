@@ -6,8 +6,9 @@ one row per paper module (Agent, Skills, Learners, SAS, Scheduler), then MM
 total, the budget, the headroom, the persistent and releasable bytes (Sec.
 V-D's resource balancing) and how many more skills of a kind would fit. With
 ``detail`` it also lists every record where the plan places it, as Zephyr's
-ram_report lists symbols. ``MemoryMap.report`` builds it; this module only
-holds and renders it (``to_json`` is versioned by ``SCHEMA_VERSION``).
+ram_report lists symbols. ``budget_report`` builds it from a placed plan (a
+``MemoryMap``); ``format_table`` and ``to_json`` render it (``to_json`` is
+versioned by ``SCHEMA_VERSION``).
 """
 
 from __future__ import annotations
@@ -15,7 +16,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ModuleRow", "RegionSpan", "Capacity", "PlacedRecord", "RunUsage", "BudgetReport",
+from tinydsm.model.errors import BudgetError
+from tinydsm.model.memory.regions import MemoryMap
+from tinydsm.model.memory.requests import PLAN_MODULES
+from tinydsm.model.memory.sizing import RegionSpan, overflow_line, place_plan
+
+__all__ = ["ModuleRow", "Capacity", "PlacedRecord", "RunUsage", "BudgetReport", "budget_report",
            "format_table", "to_json", "SCHEMA_VERSION", "REPORT_KIND"]
 
 #: Version of the JSON form; bumped whenever a field changes meaning or goes away.
@@ -33,22 +39,6 @@ class ModuleRow:
     used_bytes: int  #: as allocated: block rounding / alignment padding included
     count: int  #: number of allocations (MM: number of metadata structs)
     share: float  #: used_bytes as a percentage of the total
-
-
-@dataclass(frozen=True, kw_only=True)
-class RegionSpan:
-    """One region of the simulated SRAM, laid out from address 0."""
-
-    name: str  #: e.g. "Learners", "Heap", "MM"
-    base: int  #: first byte address
-    size: int  #: bytes reserved
-    allocator: str  #: "arena", "buddy" or "metadata"
-    modules: tuple[str, ...]  #: the modules whose records live here
-
-    @property
-    def end(self) -> int:
-        """One past the last byte."""
-        return self.base + self.size
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -145,14 +135,72 @@ class BudgetReport:
 
     def overflow_line(self) -> str | None:
         """One line naming the region that does not fit, or None when it all fits."""
-        r = self.overflow
-        if r is None:
+        if self.overflow is None:
             return None
-        line = (f"does not fit: region {r.name} [{r.base:#07x}, {r.end:#07x}) ends "
-                f"{r.end - self.budget_bytes:,} B past the {self.budget_bytes:,} B budget")
-        if self.startup_bytes > self.budget_bytes:
-            line += f" (the startup allocations alone need {self.startup_bytes:,} B)"
-        return line
+        return overflow_line(self.overflow, self.budget_bytes, self.startup_bytes)
+
+
+def budget_report(memory: MemoryMap, capacity: Capacity | None = None,
+                  budget_bytes: int | None = None) -> BudgetReport:
+    """The budget report of the whole plan at its worst case (every learner held).
+
+    ``capacity`` is the capacity line, as ``tinydsm.plan.capacity`` finds it by
+    planning a robot with more skills (only a robot knows how it grows).
+    A budget below even the startup allocations is an over-budget report
+    (``startup_bytes`` says how far). Raises BudgetError when the budget is
+    not positive.
+    """
+    cfg = memory.config
+    budget = cfg.budget_bytes if budget_bytes is None else budget_bytes
+    key = "memory.sdk_reserved_bytes" if budget_bytes is None else "budget_bytes"
+    if not isinstance(budget, int) or budget <= 0:
+        raise BudgetError(key, budget, "the budget must be a positive number of bytes")
+    startup = place_plan([r for r in memory.requests if r.phase == "startup"], cfg)
+    plan = memory.placement
+    total = plan.total
+    rows = []
+    for m in PLAN_MODULES:
+        reqs = [r for r in memory.requests if r.module is m]
+        used = sum(plan.used[r.tag] for r in reqs)
+        rows.append((m.value, sum(r.layout.size for r in reqs), used, len(reqs)))
+    mm = plan.regions[-1]
+    rows.append(("MM", sum(layout.size for _, layout, _ in plan.meta), mm.size, len(plan.meta)))
+    source = ("explicit budget" if budget_bytes is not None else
+              f"{cfg.sram_bytes:,} B SRAM - {cfg.sdk_reserved_bytes:,} B SDK reservation")
+    return BudgetReport(
+        policy=cfg.policy,
+        rows=tuple(ModuleRow(name=n, requested_bytes=q, used_bytes=u, count=c,
+                             share=100.0 * u / total) for n, q, u, c in rows),
+        unallocated_bytes=total - sum(u for _, _, u, _ in rows),
+        total_bytes=total, budget_bytes=budget, budget_source=source,
+        regions=plan.regions, capacity=capacity,
+        resource_balancing=cfg.resource_balancing,
+        records=_placed(memory), startup_bytes=startup.total,
+        overflow=next((s for s in plan.regions if s.end > budget), None))
+
+
+def _placed(memory: MemoryMap) -> tuple[PlacedRecord, ...]:
+    """Every planned record where allocating the whole plan in order puts it, and MM's
+    structs; address order. Allocates in a fresh map of the same plan: O(plan)."""
+    probe = MemoryMap(memory.requests, memory.config, memory.placement)
+    spans = memory.placement.regions
+    region = {m: s.name for s in spans for m in s.modules}
+    out = []
+    for r in memory.requests:
+        rec = probe.alloc(r)
+        out.append(PlacedRecord(tag=r.tag, layout=r.layout.name, module=r.module.value,
+                                region=region[r.module.value], phase=r.phase,
+                                address=rec.base, requested_bytes=r.layout.size,
+                                allocated_bytes=memory.placement.used[r.tag],
+                                releasable=r.releasable))
+    mm = spans[-1]
+    ends = [addr for _, _, addr in memory.placement.meta[1:]] + [mm.end]
+    for (what, layout, addr), end in zip(memory.placement.meta, ends):
+        out.append(PlacedRecord(tag="mm/" + what.lower().replace(" ", "-"), layout=layout.name,
+                                module="MM", region=mm.name, phase="startup", address=addr,
+                                requested_bytes=layout.size, allocated_bytes=end - addr,
+                                releasable=False))
+    return tuple(sorted(out, key=lambda p: p.address))
 
 
 _POLICY_WORDS = {
@@ -307,7 +355,7 @@ def to_json(report: BudgetReport, *, detail: bool = False) -> dict[str, Any]:
         "overflow_region": None if report.overflow is None else report.overflow.name,
         "overflow_bytes": 0 if report.overflow is None
         else report.overflow.end - report.budget_bytes,
-        "target": None,  # filled by `tinydsm budget --target` (tinydsm/commands/budget.py)
+        "target": None,  # filled by `tinydsm budget --target` (tinydsm/cli/commands/budget.py)
     }
     if detail:
         out["records"] = [dict(vars(r), padding_bytes=r.padding_bytes) for r in report.records]

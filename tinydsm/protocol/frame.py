@@ -1,6 +1,6 @@
 """The pose link's frame: one pose packet, as the host (camera and radio) sends it.
 
-Defined here once; the firmware's parser (codegen/firmware/uart_frame.*) is checked against
+Defined here once; the firmware's parser (tinydsm/codegen/firmware/uart_frame.*) is checked against
 it (tests/codegen/test_generate_frame.py). A frame is the packet's 16 bytes (``dsm_pose``:
 x, y, psi int32 and seq uint32, little-endian) and their CRC-16/CCITT-FALSE (polynomial
 0x1021, initial 0xFFFF, not reflected, little-endian), COBS-encoded (Cheshire and Baker's

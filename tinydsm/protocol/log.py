@@ -15,10 +15,10 @@ After the boot line, the flash store's line (docs/persistence.md), text like the
     restored generation 12 from slot A1
     clean start: no snapshot in flash
 
-and, first of all, the budget line (``codegen.pico.budget_line``, what ``tinydsm budget``
-reports), whose tag is ``tinydsm``. The firmware's printf formats (codegen/firmware/log_lines.cpp)
+and, first of all, the budget line (``tinydsm.codegen.pico.budget_line``, what ``tinydsm budget``
+reports), whose tag is ``tinydsm``. The firmware's printf formats (tinydsm/codegen/firmware/log_lines.cpp)
 are ``c_format`` of these; a test compiles them on the host and parses what they print.
-Forces are Q16.16, taus ms, f Q16.16; a duty is the PWM level (``tinydsm.link.pwm``).
+Forces are Q16.16, taus ms, f Q16.16; a duty is the PWM level (``tinydsm.protocol.pwm``).
 """
 
 from __future__ import annotations
@@ -26,8 +26,10 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from tinydsm.model.persist import BOOT_REASONS, BOOT_RESTORED, Boot
+
 __all__ = ["LineFormat", "LogLine", "LogLineError", "LINES", "BUDGET_TAG", "CALLS", "STORE_LINES", "render_line",
-           "render_restored", "render_clean", "parse_line", "c_format"]
+           "render_restored", "render_clean", "boot_line", "parse_line", "c_format"]
 
 
 class LogLineError(ValueError):
@@ -79,7 +81,7 @@ LINES = {fmt.tag: fmt for fmt in (
     # a runtime call failed (`call`: CALLS) with `code`; the firmware stops the motors and halts
     LineFormat("error", ("step", "call", "code")),
 )}
-#: The budget line's first word; the rest is ``codegen.pico.budget_line``'s text.
+#: The budget line's first word; the rest is ``tinydsm.codegen.pico.budget_line``'s text.
 BUDGET_TAG = "tinydsm"
 #: The error line's ``call``: which runtime call failed.
 CALLS = {1: "dsm_init", 2: "dsm_step", 3: "pwm_setup",  # 3: [firmware] pwm_hz out of reach at clk_sys
@@ -102,6 +104,13 @@ def render_restored(generation: int, slot: str) -> str:
 def render_clean(reason: str) -> str:
     """The store's line for a clean start (persist.BOOT_REASONS' reason)."""
     return STORE_LINES["clean"][0].replace("%s", reason).rstrip("\n")
+
+
+def boot_line(boot: Boot) -> str:
+    """The store's line the firmware prints after a boot that found ``boot``."""
+    if boot.outcome == BOOT_RESTORED:
+        return render_restored(boot.generation, boot.slot_name)
+    return render_clean(BOOT_REASONS[boot.outcome])
 
 
 @dataclass(frozen=True)

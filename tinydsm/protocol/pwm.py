@@ -1,6 +1,6 @@
 """The motors' PWM: the period from the real clock and a force's duty level, defined once.
 
-The firmware (codegen/firmware/pwm.hpp) computes the same integers at run time from
+The firmware (tinydsm/codegen/firmware/pwm.hpp) computes the same integers at run time from
 ``clock_get_hz(clk_sys)`` and the config's ``[firmware] pwm_hz``, and prints ``pwm_div``
 and ``pwm_top`` in its boot line; tests/codegen/test_generate_frame.py compiles pwm.hpp on
 the host and compares it with these functions. An RP2040 PWM slice counts 0..wrap at

@@ -2,7 +2,7 @@
 moved by what the firmware's pins drive.
 
 ``SimCamera`` is the pose source of an emulated or a real board on the desk: it owns the
-pymunk world (emulator/world.py), applies the experiment's events and the wall resets between
+pymunk world (tinydsm/sim/world.py), applies the experiment's events and the wall resets between
 steps, as a development run does, and knows when the robot rests so that a frame may go out.
 It knows nothing of the transport: ``tinydsm hil`` feeds its frames into rp2040js's UART and
 its motions from the pins measured there; a serial link can feed them to a board and take
@@ -19,10 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from emulator.world import World
-from tinydsm.config import ExperimentConfig, RobotConfig
-from tinydsm.link.frame import encode_frame
-from tinydsm.sas import PosePacket
+from tinydsm.sim.world import World
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.params import RobotConfig
+from tinydsm.protocol.frame import encode_frame
+from tinydsm.model.sas import PosePacket
 
 __all__ = ["Motion", "SimCamera", "DEFAULT_RATE_HZ"]
 

@@ -3,7 +3,7 @@
 The loop steps pymunk's own chipmunk through function pointers taken from pymunk's
 module, so the physics stays pymunk's; what moves to C is the per-step motor and
 friction model that World._advance computes in Python. Both give the same
-trajectory bit for bit (tests/emulator/test_world.py): the C is built with
+trajectory bit for bit (tests/sim/test_world.py): the C is built with
 ``-ffp-contract=off`` (no fused multiply-add) and ``-fno-builtin`` (cos and sin are
 libm's calls, as Python's), and every expression keeps Python's order.
 
@@ -32,7 +32,7 @@ __all__ = ["load", "chipmunk", "FLAGS", "BUILD_ROOT"]
 _HERE = Path(__file__).resolve().parent
 _SOURCES = (_HERE / "drive.h", _HERE / "drive.c")
 #: Where the module is cached (git-ignored).
-BUILD_ROOT = _HERE.parent / "build" / "world"
+BUILD_ROOT = _HERE.parents[1] / "build" / "world"
 #: Exact IEEE double arithmetic in Python's order: no contraction, no builtin folding.
 FLAGS = ("-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math", "-std=c99")
 _CC = os.environ.get("CC", "cc")

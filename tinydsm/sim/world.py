@@ -36,11 +36,11 @@ import math
 
 import pymunk
 
-from emulator import drive
-from emulator.params import GRAVITY_MM_S2, WorldParams
-from tinydsm.fixed import Q16_ONE, q16_wrap_deg
-from tinydsm.rng import STREAM_WORLD, Rng
-from tinydsm.sas import FORCE_MAX, Action, PosePacket
+from tinydsm.sim import drive
+from tinydsm.config.world import GRAVITY_MM_S2, WorldParams
+from tinydsm.model.fixed import Q16_ONE, q16_wrap_deg
+from tinydsm.model.rng import STREAM_WORLD, Rng
+from tinydsm.model.sas import FORCE_MAX, Action, PosePacket
 
 __all__ = ["World"]
 
@@ -65,7 +65,7 @@ class World:
         self._moving = False  # True only if a settle phase ran out before rest
         self._drive = drive.load() if compiled is not False else None
         if compiled and self._drive is None:
-            raise RuntimeError("the compiled drive (emulator/drive.c) could not be built")
+            raise RuntimeError("the compiled drive (tinydsm/sim/drive.c) could not be built")
         if self._drive is not None:
             ffi = self._drive.ffi
             self._cp = drive.chipmunk(self._drive)

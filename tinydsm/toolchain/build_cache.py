@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .errors import TinyDsmError
+from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["ENV", "CacheError", "candidates", "root_for"]
 

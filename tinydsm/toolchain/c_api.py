@@ -17,15 +17,15 @@ from pycparser import c_ast, c_parser
 
 __all__ = ["HEADER", "CType", "Function", "functions", "function"]
 
-HEADER = Path(__file__).resolve().parent.parent / "csrc" / "dsm_api.h"
+HEADER = Path(__file__).resolve().parents[2] / "csrc" / "dsm_api.h"
 
 #: <stdint.h> as the parser needs it: (bits, signed) of each name.
-_SCALARS = {
+SCALARS = {
     "uint8_t": (8, False), "int8_t": (8, True), "uint16_t": (16, False), "int16_t": (16, True),
     "uint32_t": (32, False), "int32_t": (32, True), "uint64_t": (64, False), "int64_t": (64, True),
     "bool": (8, False), "char": (8, True), "int": (32, True), "unsigned": (32, False), "size_t": (32, False),
 }
-_PRELUDE = "".join(f"typedef int {name};\n" for name in _SCALARS if name not in ("char", "int", "unsigned"))
+PRELUDE = "".join(f"typedef int {name};\n" for name in SCALARS if name not in ("char", "int", "unsigned"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,8 +60,8 @@ def _ctype(node: c_ast.Node) -> CType:
         spelling = " ".join([*node.quals, name])
         if name == "void":
             return CType(kind="void", bits=0, signed=False, spelling=spelling)
-        if name in _SCALARS:
-            bits, signed = _SCALARS[name]
+        if name in SCALARS:
+            bits, signed = SCALARS[name]
             return CType(kind="int", bits=bits, signed=signed, spelling=spelling)
         return CType(kind="struct", bits=0, signed=False, spelling=spelling)  # a typedef'd struct
     if isinstance(node, c_ast.TypeDecl) and isinstance(node.type, c_ast.Struct):
@@ -78,7 +78,7 @@ def functions(header: Path = HEADER) -> tuple[Function, ...]:
     """
     # pycparser takes no comments; the header has no string literals, so a regex suffices
     text = re.sub(r"/\*.*?\*/|//[^\n]*", " ", Path(header).read_text(), flags=re.S)
-    ast = c_parser.CParser().parse(_PRELUDE + text, filename=str(header))
+    ast = c_parser.CParser().parse(PRELUDE + text, filename=str(header))
     out = []
     for decl in ast.ext:
         if not (isinstance(decl, c_ast.Decl) and isinstance(decl.type, c_ast.FuncDecl)):

@@ -74,7 +74,7 @@ def _wide_cycles(hw1: int, hw2: int) -> int:
         return 3
     if hw1 & 0xFFE0 == 0xF3E0 or hw1 & 0xFFE0 == 0xF380:  # MRS, MSR
         return 3
-    return 1  # outside ARMv6-M: tinydsm.armv6m rejects the image; count it as one cycle
+    return 1  # outside ARMv6-M: tinydsm.toolchain.armv6m rejects the image; count it as one cycle
 
 
 def instruction_cycles(hw: int) -> int:

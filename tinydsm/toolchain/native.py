@@ -14,15 +14,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import bitset
-from .agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, StepResult, WorldIO
-from .config import RobotConfig
-from .errors import ImageError
-from .layout import Record
-from .memory.result import Invariant
+from tinydsm.model import bitset
+from tinydsm.model.agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, StepResult, WorldIO
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.errors import ImageError
+from tinydsm.model.layout import Record
+from tinydsm.model.memory.result import Invariant
 from .native_build import build, load_path
-from .sas import Action, MotorCommand, PosePacket
-from .skills import FLAG_LEARNER_LIVE
+from tinydsm.model.sas import Action, MotorCommand, PosePacket
+from tinydsm.model.skills import FLAG_LEARNER_LIVE
 
 __all__ = ["NativeAgent", "NativeError", "AGENTS", "module_for", "STEP_CODES"]
 

@@ -1,11 +1,11 @@
 """Build the C++ runtime into a cffi module for a robot config, cached by a content hash.
 
 What is built is what the firmware contains: every ``csrc/`` source, compiled with the
-strict flags (``STRICT_FLAGS``; warnings are errors), plus the sources ``codegen/``
+strict flags (``STRICT_FLAGS``; warnings are errors), plus the sources ``tinydsm/codegen/``
 renders for the robot, whose static_asserts pin the layouts. The cffi wrapper (API mode,
 C++, ``csrc/dsm_api.h`` as its cdef) is compiled with plain flags, since its code is
 cffi's. The module lands in ``build/native/<key>/`` of the checkout (or in the user's
-cache when the checkout may not be written: ``tinydsm.build_cache``), where ``key``
+cache when the checkout may not be written: ``tinydsm.toolchain.build_cache``), where ``key``
 hashes every input: the sources, the rendered files, the flags, the compiler and cffi.
 Equal inputs reuse it; any change rebuilds.
 
@@ -32,16 +32,16 @@ from types import ModuleType
 
 import cffi
 
-from codegen import render_all
-from codegen.abi import RUNTIME_ABI
+from tinydsm.codegen import render_all
+from tinydsm.codegen.abi import RUNTIME_ABI
 
 from . import build_cache
-from .config import RobotConfig
+from tinydsm.model.params import RobotConfig
 
 __all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
            "load_path", "sanitizer_env", "cdef"]
 
-_ROOT = Path(__file__).resolve().parent.parent
+_ROOT = Path(__file__).resolve().parents[2]  # the checkout: csrc/ and build/ beside tinydsm/
 #: The runtime's sources.
 CSRC = _ROOT / "csrc"
 #: Where built modules are cached (git-ignored), when the user may write it (build_cache).

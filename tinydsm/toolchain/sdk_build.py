@@ -1,6 +1,6 @@
 """Build the generated Pico SDK firmware for the HIL, cached by the project's content.
 
-The project is ``tinydsm generate``'s (codegen.pico.render_project) for the robot and the
+The project is ``tinydsm generate``'s (tinydsm.codegen.pico.render_project) for the robot and the
 run's seed, with its log on the link's TX (``[firmware] log = "link"``), so the HIL reads the
 budget, boot, act and step lines where a base station would. It is configured with the SDK at
 ``PICO_SDK_PATH`` (offline: ``-DPICO_NO_PICOTOOL=1`` when no picotool is installed) and built
@@ -18,9 +18,9 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from codegen.pico import render_project
-from tinydsm.config import RobotConfig
-from tinydsm.errors import UsageError
+from tinydsm.codegen.pico import render_project
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.errors import UsageError
 
 __all__ = ["build", "hil_robot", "BUILD_ROOT"]
 

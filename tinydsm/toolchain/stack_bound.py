@@ -1,10 +1,10 @@
 """The static stack bound of a target function: its frame plus its deepest call chain.
 
-Read from the disassembly (tinydsm.armv6m.disassemble), so library code (libgcc, newlib)
+Read from the disassembly (tinydsm.toolchain.armv6m.disassemble), so library code (libgcc, newlib)
 counts as much as the runtime's own. A function's frame is what its code pushes and
 subtracts from SP (PUSH lists, ``sub sp, #imm``); its callees are the functions it reaches
 with BL or branches to (a tail call counts like a call: a bound, never an underestimate).
-gcc's ``-fstack-usage`` frames (tinydsm.target_build.stack_usage) are the same numbers for
+gcc's ``-fstack-usage`` frames (tinydsm.toolchain.target_build.stack_usage) are the same numbers for
 the functions gcc compiled; a test checks they agree. The emulator's painted-stack mark of a
 call can never exceed the bound.
 """

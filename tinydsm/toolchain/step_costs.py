@@ -1,8 +1,8 @@
 """The cost of a DSM step on the Cortex-M0+, per selected skill, from a replayed run.
 
-``step_costs(robot)`` runs the three-way lockstep (tinydsm.verify.lockstep with the
+``step_costs(robot)`` runs the three-way lockstep (tinydsm.toolchain.verify.lockstep with the
 target: every step checked against the model while it is measured) and groups each
-``dsm_replay_step`` call's instructions, estimated cycles (emulator/cycles.py) and
+``dsm_replay_step`` call's instructions, estimated cycles (tinydsm/toolchain/cycles.py) and
 painted stack mark by the skill the step selected. The figures are the target's only
 when the run stayed identical; a divergence raises.
 """
@@ -12,13 +12,13 @@ from __future__ import annotations
 import statistics
 from dataclasses import dataclass
 
-from tinydsm import rp2040
-from tinydsm.config import RobotConfig
+from tinydsm.config import rp2040
+from tinydsm.model.params import RobotConfig
 
 __all__ = ["SkillCycles", "StepCosts", "step_costs", "step_stack_bound", "IO_FUNCTIONS"]
 
 #: The dsm_io implementations an indirect call of a step can reach (csrc/dsm_api_agent.cpp,
-#: codegen/templates/target/mailbox.cpp), by a fragment of their (mangled) names.
+#: tinydsm/codegen/templates/target/mailbox.cpp), by a fragment of their (mangled) names.
 IO_FUNCTIONS = ("replay_read_pose", "replay_execute", "callback_read_pose", "callback_execute",
                 "mailbox_read_pose", "mailbox_execute")
 
@@ -49,7 +49,7 @@ class SkillCycles:
 class StepCosts:
     """A run's step costs: per skill, in the robot's skill order, and the stack's mark."""
 
-    divider: str  #: "libgcc" or "sdk" (emulator/target.py)
+    divider: str  #: "libgcc" or "sdk" (tinydsm/toolchain/target.py)
     seeds: tuple[int, ...]
     minutes: float
     steps: int
@@ -61,11 +61,11 @@ class StepCosts:
 
 
 def step_stack_bound(elf, function: str = "dsm_replay_step") -> int | None:
-    """The static stack bound of a step (tinydsm.stack_bound), its indirect calls resolved:
+    """The static stack bound of a step (tinydsm.toolchain.stack_bound), its indirect calls resolved:
     the step's only indirect calls are the dsm_io callbacks, so each is taken to reach any
     dsm_io implementation of the image (the callback dsm_io's own, the mailbox's). An
     over-approximation; None when the graph is still unbounded. O(graph)."""
-    from tinydsm.stack_bound import StackGraph, stack_graph
+    from tinydsm.toolchain.stack_bound import StackGraph, stack_graph
 
     graph = stack_graph(elf)
     io = frozenset(f for f in graph.frames if any(k in f for k in IO_FUNCTIONS))
@@ -87,8 +87,8 @@ def step_costs(robot: RobotConfig, *, seeds: tuple[int, ...] = (1,), minutes: fl
     ``target``: a loaded Target to use (e.g. with ``profile`` set), else the cached one.
     Raises RuntimeError when a side diverges from the model (then no figure is valid).
     """
-    from tinydsm.native import module_for
-    from tinydsm.verify import lockstep
+    from tinydsm.toolchain.native import module_for
+    from tinydsm.toolchain.verify import lockstep
 
     from .target_agent import target_for
 

@@ -3,7 +3,7 @@
 The emulator passes a struct to target code as bytes in target SRAM, and reads one back
 the same way, so its layout must be the C compiler's. It is computed here from the header
 (natural alignment, as both AAPCS and the host's x86-64 ABI lay out these fixed-width
-fields); tests/emulator/test_structs.py checks every struct against the host compiler's
+fields); tests/toolchain/test_structs.py checks every struct against the host compiler's
 ``sizeof`` and ``offsetof`` through cffi, so a field added to the header cannot go wrong
 silently.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 from pycparser import c_ast, c_parser
 
-from tinydsm.c_api import _PRELUDE, _SCALARS, HEADER
+from tinydsm.toolchain.c_api import PRELUDE, SCALARS, HEADER
 
 __all__ = ["CField", "CStruct", "c_struct", "c_structs", "pack", "unpack"]
 
@@ -62,7 +62,7 @@ def _element(node: c_ast.Node, known: dict[str, CStruct]) -> tuple[str, int, int
     name = " ".join(node.type.names)
     if name in known:
         return name, known[name].size, known[name].align
-    bits, signed = _SCALARS[name]
+    bits, signed = SCALARS[name]
     return _FORMAT[bits, signed], bits // 8, bits // 8
 
 
@@ -87,7 +87,7 @@ def c_structs(header: Path = HEADER) -> dict[str, CStruct]:
     Raises KeyError on a field type that is neither a <stdint.h> scalar, a pointer, a
     struct declared before it, nor an array of one of these."""
     text = re.sub(r"/\*.*?\*/|//[^\n]*", " ", Path(header).read_text(), flags=re.S)
-    ast = c_parser.CParser().parse(_PRELUDE + text, filename=str(header))
+    ast = c_parser.CParser().parse(PRELUDE + text, filename=str(header))
     out = {}
     for decl in ast.ext:
         if isinstance(decl, c_ast.Typedef) and isinstance(decl.type.type, c_ast.Struct) and decl.type.type.decls:

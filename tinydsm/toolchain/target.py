@@ -1,6 +1,6 @@
 """The target: Cortex-M0+ code of the RP2040 run in unicorn, called function by function.
 
-``Target(elf)`` maps the RP2040's memory (tinydsm/rp2040.py: bootrom, XIP flash, SRAM with
+``Target(elf)`` maps the RP2040's memory (tinydsm/config/rp2040.py: bootrom, XIP flash, SRAM with
 SCRATCH_X/Y), loads the image's segments at their load addresses, fills SRAM with a
 non-zero pattern (SRAM powers up random) and runs the image's ``tdsm_crt_init``, which
 copies .data from flash and zeroes .bss. ``target.lib.<name>(...)`` then calls any C API
@@ -10,12 +10,12 @@ bootrom, where the run stops). A ``bytearray`` argument is an in/out buffer: cop
 scratch SRAM, passed by address, copied back; an ``int`` for a pointer is a target address.
 
 Each call is measured (``target.last``): instructions and cycles from a block hook and the
-table of emulator/cycles.py (and, with ``target.profile`` set to a dict, both per function
+table of tinydsm/toolchain/cycles.py (and, with ``target.profile`` set to a dict, both per function
 of the image, each block charged to the function holding it: a self-cost profile) (``divider="sdk"`` charges a 32-bit division as the Pico SDK's
 hardware divider costs it, not as libgcc's loop), and the stack high-water mark, from
 painting the stack before the call and finding the lowest word that changed.
 
-unicorn checks no ISA: it runs v7-M code on its M0 model. tinydsm.armv6m is the check.
+unicorn checks no ISA: it runs v7-M code on its M0 model. tinydsm.toolchain.armv6m is the check.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_HOOK_CODE, UC_MODE_MCLASS, UC
 from unicorn.arm_const import (UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2,
                                UC_ARM_REG_R3, UC_ARM_REG_SP, UC_CPU_ARM_CORTEX_M0)
 
-from tinydsm import rp2040
-from tinydsm.c_api import Function, functions
-from tinydsm.elf import elf_symbols
+from tinydsm.config import rp2040
+from tinydsm.toolchain.c_api import Function, functions
+from tinydsm.toolchain.elf import elf_symbols
 
 from .cycles import DIVIDE_FUNCTIONS, SDK_DIVIDE_CYCLES, BlockCost, block_cost
 
@@ -69,7 +69,7 @@ def _function_ranges(syms) -> list[tuple[int, int, str]]:
 
 
 class _XipMemory:
-    """The mapped flash by byte offset, as ``tinydsm.persist.Flash`` stores its bytes."""
+    """The mapped flash by byte offset, as ``tinydsm.model.persist.Flash`` stores its bytes."""
 
     def __init__(self, uc: Uc) -> None:
         self.uc = uc
@@ -91,7 +91,7 @@ class CallStats:
 
     function: str
     instructions: int
-    cycles: int  #: estimated, emulator/cycles.py
+    cycles: int  #: estimated, tinydsm/toolchain/cycles.py
     stack_bytes: int  #: high-water mark below the SP at entry (stack arguments excluded)
 
 
@@ -167,13 +167,13 @@ class Target:
     # -- the flash chip --------------------------------------------------------------------
 
     def flash(self):
-        """The XIP flash as a ``tinydsm.persist.Flash`` (erase to 0xFF by sector, program by page,
+        """The XIP flash as a ``tinydsm.model.persist.Flash`` (erase to 0xFF by sector, program by page,
         power cuts), on the mapped flash itself, so target code reads what it programmed. Its
         operations are reached from target code through the callbacks at FLASH_ERASE (r0 ctx,
         r1 offset) and FLASH_PROGRAM (r2 the page's address), which return 0, or 1 when the
         power was cut. The first call installs the stubs; later calls give the same chip."""
         if self._flash is None:
-            from tinydsm.persist import Flash, PowerLost
+            from tinydsm.model.persist import Flash, PowerLost
 
             end = (self._flash_end + 4095) & ~4095  # past the image the chip is erased
             self.uc.mem_write(rp2040.FLASH_BASE + end, b"\xff" * (rp2040.FLASH_BYTES - end))

@@ -1,13 +1,13 @@
 """The DSM agent on the Cortex-M0+: the bare target image's mailbox, stepped in unicorn.
 
 ``TargetAgent(robot, seed)`` builds (or takes from the cache) the target image of
-``robot`` (tinydsm/target_build.py), loads it into a ``Target`` and runs
+``robot`` (tinydsm/toolchain/target_build.py), loads it into a ``Target`` and runs
 ``dsm_target_init`` on its static ``dsm_image``. ``replay(poses)`` writes a step's
 packets into the mailbox (``tdsm_poses``, ``tdsm_n_poses``), calls
 ``dsm_target_replay_step`` (the runtime's own ``dsm_replay_step``) and reads back the
 step info, the actions and the whole image; ``target.last`` then holds the step's
 instructions, cycles and stack high-water mark. The mailbox's sizes are read from the
-ELF's symbols, so they are defined once (codegen/render.py).
+ELF's symbols, so they are defined once (tinydsm/codegen/render.py).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Sequence
 
-from tinydsm.config import RobotConfig
-from tinydsm.sas import MotorCommand, PosePacket
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.sas import MotorCommand, PosePacket
 
 from .structs import c_struct, pack, unpack
 from .target import CallStats, Target
@@ -28,7 +28,7 @@ class TargetStepError(RuntimeError):
     """The target's step returned a code."""
 
     def __init__(self, code: int, what: str) -> None:
-        from tinydsm.native import STEP_CODES
+        from tinydsm.toolchain.native import STEP_CODES
 
         self.code = code
         super().__init__(f"{what}: target code {code} ({STEP_CODES.get(code, 'allocator or spec')})")
@@ -58,7 +58,7 @@ def target_for(robot: RobotConfig, *, divider: str = "libgcc") -> Target:
     """The loaded target image of ``robot``, built once and loaded once per process."""
     key = (robot, divider)
     if key not in _TARGETS:
-        from tinydsm import target_build
+        from tinydsm.toolchain import target_build
 
         _TARGETS[key] = Target(target_build.build(robot).elf, divider=divider)
     return _TARGETS[key]

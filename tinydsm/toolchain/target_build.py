@@ -3,7 +3,7 @@
 The image is every ``csrc/`` source and every generated source of the robot, compiled by
 ``arm-none-eabi-g++`` with ``TARGET_CXXFLAGS`` (the strict flags of the runtime plus
 per-function sections), and the rendered startup, linked by the rendered linker script
-(codegen/templates/target/) with ``-nostartfiles --gc-sections``. Every function of
+(tinydsm/codegen/templates/target/) with ``-nostartfiles --gc-sections``. Every function of
 ``csrc/dsm_api.h`` is kept (``-Wl,--undefined=``), so a function added there is in the
 image with no change here. Heap functions are trapped at link time (``--wrap``): a
 reference to one fails the link, reported as a HeapError naming it. The image and its
@@ -21,18 +21,18 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from codegen import render_all, render_target
+from tinydsm.codegen import render_all, render_target
 
 from . import build_cache
 from .c_api import functions
-from .config import RobotConfig
+from tinydsm.model.params import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
 from .native_build import CSRC, TARGET_FLAGS
 
 __all__ = ["CXX", "BUILD_ROOT", "ENTRY_POINTS", "TARGET_CXXFLAGS", "LINK_FLAGS", "TargetBuild", "available", "build",
            "stack_usage"]
 
-_ROOT = Path(__file__).resolve().parent.parent
+_ROOT = Path(__file__).resolve().parents[2]  # the checkout: csrc/ and build/ beside tinydsm/
 #: Where images are cached (git-ignored), when the user may write it (build_cache).
 BUILD_ROOT = _ROOT / "build" / "target"
 CXX = os.environ.get("ARM_CXX", "arm-none-eabi-g++")
@@ -40,7 +40,7 @@ CXX = os.environ.get("ARM_CXX", "arm-none-eabi-g++")
 TARGET_CXXFLAGS = (*TARGET_FLAGS, "-ffunction-sections", "-fdata-sections", "-fstack-usage")
 #: The link: no crt0 (the startup is rendered), unreferenced sections dropped.
 LINK_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-nostartfiles", "-Wl,--gc-sections")
-#: The image's own entry points (codegen/templates/target/mailbox.cpp), kept like the C API.
+#: The image's own entry points (tinydsm/codegen/templates/target/mailbox.cpp), kept like the C API.
 ENTRY_POINTS = ("dsm_target_init", "dsm_target_replay_step", "dsm_target_step")
 _UNDEFINED_WRAP = re.compile(r"undefined reference to `__wrap_(\w+)'")
 

@@ -1,13 +1,13 @@
 """Build the HIL test firmware: the DSM loop on bare registers, no SDK, no ROM call.
 
 The image is the runtime (``csrc/``), the robot's generated tables, the generated firmware
-headers and frame parser (``codegen.pico``: ``dsm_firmware.hpp``, ``uart_frame.*``, the very
+headers and frame parser (``tinydsm.codegen.pico``: ``dsm_firmware.hpp``, ``uart_frame.*``, the very
 files ``tinydsm generate`` writes) and ``testfw/startup.cpp`` + ``testfw/main.cpp``, compiled by
 arm-none-eabi-g++ with the runtime's strict target flags and linked by the bare image's
-linker script (``codegen/templates/target/link.ld``). rp2040js starts it at its reset vector,
+linker script (``tinydsm/codegen/templates/target/link.ld``). rp2040js starts it at its reset vector,
 without the bootrom, so ``tinydsm hil``'s bridge, pacing, motor measurement and lockstep are
 tested wherever the ARM compiler and node are. Cached in ``build/hil-testfw/<key>/`` by the
-hash of every input, like tinydsm.target_build.
+hash of every input, like tinydsm.toolchain.target_build.
 """
 
 from __future__ import annotations
@@ -19,12 +19,12 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from codegen import render_all, render_target
-from codegen.pico import render_project
-from tinydsm.config import RobotConfig
-from tinydsm.elf import HEAP_FUNCTIONS
-from tinydsm.native_build import CSRC
-from tinydsm.target_build import CXX, LINK_FLAGS, TARGET_CXXFLAGS, available
+from tinydsm.codegen import render_all, render_target
+from tinydsm.codegen.pico import render_project
+from tinydsm.model.params import RobotConfig
+from tinydsm.toolchain.elf import HEAP_FUNCTIONS
+from tinydsm.toolchain.native_build import CSRC
+from tinydsm.toolchain.target_build import CXX, LINK_FLAGS, TARGET_CXXFLAGS, available
 
 __all__ = ["build", "available", "SOURCES", "BUILD_ROOT"]
 

@@ -3,7 +3,7 @@
 The Python agent (the specification) drives the world; the C++ agent built for
 the same config replays each step's packets (``dsm_replay_step``), and with
 ``target`` so does the Cortex-M0+ image of the same config in the emulator
-(emulator/target_agent.py: the same ``dsm_replay_step``, cross-compiled). After
+(tinydsm/toolchain/target_agent.py: the same ``dsm_replay_step``, cross-compiled). After
 every step each side's SRAM image must equal the model's byte for byte, and so
 must the step results and the motor commands. The first difference is reported
 as the step, the side, the record and the field it lies in (decoded through the
@@ -16,12 +16,14 @@ import struct
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Iterator
 
-from emulator.world import World
+from tinydsm.sim.world import World
 
-from .agent import Agent, StepResult
-from .config import Event, RobotConfig
-from .layout import CType, Layout
-from .memory.regions import MemoryMap
+from tinydsm.model.agent import Agent, StepResult
+from tinydsm.config.robot import Event
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.layout import CType, Layout
+from tinydsm.model.memory.regions import MemoryMap
+from tinydsm.plan.report import budget_report
 from .native import NativeAgent
 
 __all__ = ["Divergence", "Located", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
@@ -79,8 +81,8 @@ def _field_at(layout: Layout, rel: int, prefix: str = "") -> tuple[str, int, CTy
 def locate(memory: MemoryMap, offset: int) -> Located | None:
     """The record and field of image byte ``offset``, for the plan's placement."""
     layouts = {r.tag: r.layout for r in memory.requests}
-    layouts.update({"mm/" + what.lower().replace(" ", "-"): layout for what, layout, _ in memory._plan.meta})
-    for rec in memory.report().records:
+    layouts.update({"mm/" + what.lower().replace(" ", "-"): layout for what, layout, _ in memory.placement.meta})
+    for rec in budget_report(memory).records:
         if rec.address <= offset < rec.address + rec.allocated_bytes:
             layout = layouts[rec.tag]
             name, off, t = _field_at(layout, offset - rec.address)
@@ -128,7 +130,7 @@ def _compare(t: int, py: Agent, res: StepResult, image: bytes, got: Any, side: s
 
 @dataclass(frozen=True)
 class StepCost:
-    """One step's cost on the target (emulator/target.py CallStats), by the selected skill."""
+    """One step's cost on the target (tinydsm/toolchain/target.py CallStats), by the selected skill."""
 
     skill: str
     instructions: int
@@ -169,7 +171,7 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
     nat = NativeAgent(robot, seed, module=module)
     tgt = None
     if target is not None and target is not False:
-        from emulator.target_agent import TargetAgent
+        from tinydsm.toolchain.target_agent import TargetAgent
 
         tgt = TargetAgent(robot, seed, target=None if target is True else target)
     run = VerifyRun(seed, image_bytes=len(py.memory.sram), sides=(HOST,) if tgt is None else (HOST, TARGET))
@@ -197,8 +199,8 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
 
 
 def _target_step(t: int, py: Agent, res: StepResult, tgt: Any, run: VerifyRun) -> Divergence | None:
-    from emulator.target import TargetFault
-    from emulator.target_agent import TargetStepError
+    from tinydsm.toolchain.target import TargetFault
+    from tinydsm.toolchain.target_agent import TargetStepError
 
     try:
         got = tgt.replay(res.poses)

@@ -1,4 +1,4 @@
-"""The arena (bump) allocator (tinydsm.memory.arena): alignment, high water, reset,
+"""The arena (bump) allocator (tinydsm.model.memory.arena): alignment, high water, reset,
 refusals that change nothing, and a checker that catches a corrupt header."""
 
 from __future__ import annotations
@@ -7,16 +7,9 @@ import pytest
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, rule
 
-from tinydsm.errors import BudgetError
-from tinydsm.layout import align_up
-from tinydsm.memory import (
-    ARENA_HEADER,
-    AllocError,
-    ArenaAllocator,
-    Err,
-    InvariantError,
-    Ok,
-)
+from tinydsm.model.errors import BudgetError
+from tinydsm.model.layout import align_up
+from tinydsm.model.memory import ARENA_HEADER, AllocError, ArenaAllocator, Err, InvariantError, Ok
 
 
 def test_the_header_is_16_bytes_as_c_stores_it():

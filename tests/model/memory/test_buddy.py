@@ -1,4 +1,4 @@
-"""The buddy allocator (tinydsm.memory.buddy): splitting, coalescing, refusals, metadata,
+"""The buddy allocator (tinydsm.model.memory.buddy): splitting, coalescing, refusals, metadata,
 and a checker that catches corruption anywhere in the tree, the free lists or the header."""
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ from hypothesis.stateful import (
     rule,
 )
 
-from tinydsm.errors import BudgetError
-from tinydsm.layout import align_up
-from tinydsm.memory import AllocError, BuddyAllocator, Err, InvariantError, Ok
-from tinydsm.memory.buddy import NIL, NODE_FREE, NODE_NONE, NODE_SPLIT, NODE_USED
+from tinydsm.model.errors import BudgetError
+from tinydsm.model.layout import align_up
+from tinydsm.model.memory import AllocError, BuddyAllocator, Err, InvariantError, Ok
+from tinydsm.model.memory.buddy import NIL, NODE_FREE, NODE_NONE, NODE_SPLIT, NODE_USED
 
 
 def layout_of(a: BuddyAllocator) -> list[tuple[int, int, bool]]:

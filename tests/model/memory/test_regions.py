@@ -1,4 +1,4 @@
-"""Per-module regions (tinydsm.memory.regions) and the budget report (tinydsm.memory.report):
+"""Per-module regions (tinydsm.model.memory.regions) and the budget report (tinydsm.plan.report):
 exact-fit compact arenas, the paper's 64 B inflation, resource balancing, capacity, overflow."""
 
 from __future__ import annotations
@@ -9,19 +9,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.errors import BudgetError
-from tinydsm.layout import INT32, INT64, UINT8, UINT16, UINT32, Layout, Record
-from tinydsm.memory import (
-    Capacity,
-    BuddyAllocator,
-    MemoryConfig,
-    MemoryMap,
-    Module,
-    PlanError,
-    Request,
-    format_table,
-    to_json,
-)
+from tinydsm.model.errors import BudgetError
+from tinydsm.model.layout import INT32, INT64, UINT8, UINT16, UINT32, Layout, Record
+from tinydsm.plan.report import Capacity, budget_report, format_table, to_json
+from tinydsm.model.memory import BuddyAllocator, MemoryConfig, MemoryMap, Module, PlanError, Request
 
 AGENT = Layout("AgentState", [("step", UINT32), ("words", INT32, 69)])  # 280 B
 SAS = Layout("SasState", [("words", INT32, 210)])  # 840 B
@@ -33,7 +24,7 @@ LEARNER = Layout("SaLearnerState", [("t", INT32), ("best", INT32), ("cur", INT32
 WIDE = Layout("Wide", [("q", INT64), ("c", UINT8)])  # 16 B, 8-aligned
 SKILLS = ("ML", "MA", "MS", "MLB", "MAB")
 
-#: A capacity line as tinydsm.capacity would give it (the report only renders it).
+#: A capacity line as tinydsm.plan.capacity would give it (the report only renders it).
 ML_CAPACITY = Capacity(skill="ML", count=12, instance_bytes=96)
 
 
@@ -78,7 +69,7 @@ def test_compact_arenas_are_exact_fit():
     mm.check_invariants()
     for module, arena in mm.arenas.items():
         assert arena.top == arena.size, module
-    report = mm.report()
+    report = budget_report(mm)
     assert report.unallocated_bytes == 0
     assert mm.in_use_bytes() == report.total_bytes == len(mm.sram)
     rows = {r.name: r for r in report.rows}
@@ -90,9 +81,9 @@ def test_compact_rounds_only_to_the_alignment():
     odd = Layout("Odd", [("a", UINT32), ("b", UINT8)])  # 8 B
     tiny = Layout("Tiny", [("a", UINT8, 3)])  # 3 B -> 8 B at alignment 8, 4 B at alignment 4
     plan = [Request(Module.SAS, odd, "odd", "startup"), Request(Module.SAS, tiny, "tiny", "startup")]
-    assert {r.name: r.used_bytes for r in MemoryMap(plan, MemoryConfig()).report().rows}["SAS"] == 16
+    assert {r.name: r.used_bytes for r in budget_report(MemoryMap(plan, MemoryConfig())).rows}["SAS"] == 16
     mm4 = MemoryMap(plan, MemoryConfig(alignment=4))
-    assert {r.name: r.used_bytes for r in mm4.report().rows}["SAS"] == 12
+    assert {r.name: r.used_bytes for r in budget_report(mm4).rows}["SAS"] == 12
 
 
 def test_an_8_aligned_record_stays_aligned_when_the_alignment_is_4():
@@ -137,12 +128,12 @@ def test_regions_are_laid_out_in_order_from_address_zero():
 
 
 def test_paper_policy_rounds_small_learner_records_up_to_64_bytes():
-    report = MemoryMap(millirobot_plan(), MemoryConfig(policy="paper")).report()
+    report = budget_report(MemoryMap(millirobot_plan(), MemoryConfig(policy="paper")))
     learners = {r.name: r for r in report.rows}["Learners"]
     assert learners.requested_bytes == 16 * 16
     assert learners.used_bytes == 16 * 64
     assert learners.used_bytes / learners.requested_bytes == 4.0  # the paper's ~4x
-    compact = {r.name: r for r in MemoryMap(millirobot_plan(), MemoryConfig()).report().rows}
+    compact = {r.name: r for r in budget_report(MemoryMap(millirobot_plan(), MemoryConfig())).rows}
     assert compact["Learners"].used_bytes == 16 * 16
 
 
@@ -150,7 +141,7 @@ def test_paper_policy_keeps_skills_in_an_arena_and_the_rest_in_one_buddy_heap():
     mm = MemoryMap(millirobot_plan(), MemoryConfig(policy="paper"))
     assert [(s.name, s.allocator) for s in mm.regions] == [
         ("Heap", "buddy"), ("Skills", "arena"), ("MM", "metadata")]
-    rows = {r.name: r for r in mm.report().rows}
+    rows = {r.name: r for r in budget_report(mm).rows}
     assert rows["Skills"].used_bytes == 5 * 96  # the arena: no rounding beyond 8 B
     assert rows["Agent"].used_bytes == 512 and rows["SAS"].used_bytes == 1024
     heap = mm.buddy
@@ -225,7 +216,7 @@ def test_any_release_reacquire_sequence_stays_within_the_worst_case(ops, policy)
     mm = MemoryMap(millirobot_plan(), MemoryConfig(policy=policy))
     records = allocate_all(mm)
     learners = [r for r in mm.planned() if r.releasable]
-    total = mm.report().total_bytes
+    total = budget_report(mm).total_bytes
     peak = mm.peak_bytes()
     for release, i in ops:
         r = learners[i]
@@ -281,7 +272,7 @@ def test_requests_are_validated():
 
 
 def test_the_default_budget_is_264_kib_minus_16_kib():
-    report = MemoryMap(millirobot_plan(), MemoryConfig()).report()
+    report = budget_report(MemoryMap(millirobot_plan(), MemoryConfig()))
     assert report.budget_bytes == 253_952
     assert report.headroom_bytes == 253_952 - report.total_bytes and report.fits
     assert report.overflow is None and report.overflow_line() is None
@@ -292,7 +283,7 @@ def test_an_over_budget_report_names_the_region_that_does_not_fit(policy, region
     mm = MemoryMap(millirobot_plan(learners_per_skill=40), MemoryConfig(policy=policy))
     regions = {s.name: s for s in mm.regions}
     budget = regions[region].end - 1  # everything before it fits, it does not
-    report = mm.report(budget_bytes=budget)
+    report = budget_report(mm, budget_bytes=budget)
     assert not report.fits and report.headroom_bytes < 0
     assert report.overflow is not None and report.overflow.name == region
     table = format_table(report)
@@ -302,11 +293,11 @@ def test_an_over_budget_report_names_the_region_that_does_not_fit(policy, region
 
 def test_a_budget_below_the_startup_is_an_over_budget_report_and_a_non_positive_one_an_error():
     mm = MemoryMap(millirobot_plan(), MemoryConfig())
-    report = mm.report(budget_bytes=1000)
+    report = budget_report(mm, budget_bytes=1000)
     assert not report.fits and report.startup_bytes > 1000
     assert f"the startup allocations alone need {report.startup_bytes:,} B" in report.overflow_line()
     with pytest.raises(BudgetError) as info:
-        mm.report(budget_bytes=0)
+        budget_report(mm, budget_bytes=0)
     assert info.value.key == "budget_bytes"
 
 
@@ -340,7 +331,7 @@ def test_buddy_settings_only_constrain_the_paper_policy():
 
 def test_format_table_has_a_header_aligned_rows_a_total_and_the_summary_lines():
     plan = millirobot_plan()
-    report = MemoryMap(plan, MemoryConfig(policy="paper")).report(ML_CAPACITY)
+    report = budget_report(MemoryMap(plan, MemoryConfig(policy="paper")), ML_CAPACITY)
     lines = format_table(report).splitlines()
     assert lines[1].split() == ["Module", "Requested", "Used", "Count", "Share"]
     table = lines[1:lines.index(next(x for x in lines if x.startswith("Total"))) + 1]
@@ -357,7 +348,7 @@ def test_format_table_has_a_header_aligned_rows_a_total_and_the_summary_lines():
 
 def test_to_json_carries_the_same_numbers_and_serialises():
     plan = millirobot_plan()
-    report = MemoryMap(plan, MemoryConfig()).report(ML_CAPACITY)
+    report = budget_report(MemoryMap(plan, MemoryConfig()), ML_CAPACITY)
     data = json.loads(json.dumps(to_json(report)))
     assert [m["name"] for m in data["modules"]] == ["Agent", "Skills", "Learners", "SAS",
                                                     "Scheduler", "MM"]

@@ -7,12 +7,12 @@ import math
 
 import numpy as np
 
-from ..config import MAX_PAYLOAD_G, Event, ExperimentConfig
-from ..errors import UsageError
-from ..experiments import Job, RunRecord
-from ..fixed import q16_to_float
-from ..plots import legend_column, plt, save_figure, skill_colour
-from ..summary import fixed
+from tinydsm.config.robot import MAX_PAYLOAD_G, Event, ExperimentConfig
+from tinydsm.model.errors import UsageError
+from tinydsm.experiments.jobs import Job, RunRecord
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
+from tinydsm.experiments.summary import fixed
 from .common import (
     add_config,
     add_learner,

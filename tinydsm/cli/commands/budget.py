@@ -23,22 +23,16 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from ..errors import BudgetError, UsageError
-from ..files import check_depth, read_input, unparsable
-from ..memory import (
-    POLICIES,
-    BudgetReport,
-    MemoryConfig,
-    MemoryMap,
-    RunUsage,
-    format_table,
-    to_json,
-)
-from ..memory.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
-from ..memory.replay import TraceMismatch, replay, trace_skills
+from tinydsm.model.errors import BudgetError, UsageError
+from tinydsm.config.files import check_depth, read_input, unparsable
+from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
+from tinydsm.plan.report import BudgetReport, RunUsage, format_table, to_json
+from tinydsm.plan.report import budget_report as placed_report  # of a MemoryMap; budget_report here is of a robot
+from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
+from tinydsm.plan.replay import TraceMismatch, replay, trace_skills
 
 if TYPE_CHECKING:
-    from ..config import RobotConfig
+    from tinydsm.model.params import RobotConfig
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
            "read_trace", "read_report", "target_figures", "format_target", "DEFAULT_CAPACITY_SKILL",
@@ -93,11 +87,11 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
 
     ``capacity_skill`` None means the default kind when the robot has it, else
     no capacity line. The capacity is found by planning the robot with more
-    such skills (``tinydsm.capacity``). Raises BudgetError for a budget that is
+    such skills (``tinydsm.plan.capacity``). Raises BudgetError for a budget that is
     not positive, UsageError for an unknown capacity skill.
     """
-    from ..agent import plan_allocations
-    from ..capacity import skill_capacity
+    from tinydsm.model.agent import plan_allocations
+    from tinydsm.plan.capacity import skill_capacity
 
     if budget is not None and budget <= 0:
         raise BudgetError("--budget", budget, "must be a positive number of bytes")
@@ -110,7 +104,7 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
     try:
         limit = memory.budget_bytes if budget is None else budget
         capacity = skill_capacity(robot, name, memory, limit) if name in names else None
-        return memory_map.report(capacity, budget_bytes=budget)
+        return placed_report(memory_map, capacity, budget_bytes=budget)
     except BudgetError as exc:
         if exc.key == "budget_bytes":
             raise BudgetError("--budget", exc.value, exc.problem) from None
@@ -118,8 +112,8 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
 
 
 def never_developable(robot: "RobotConfig") -> tuple[str, ...]:
-    """The skills this body can never develop, in config order (tinydsm.development). O(skills)."""
-    from ..development import never_developable as never
+    """The skills this body can never develop, in config order (tinydsm.experiments.development). O(skills)."""
+    from tinydsm.experiments.development import never_developable as never
 
     return never(robot)
 
@@ -128,7 +122,7 @@ def read_trace(path: str) -> list[dict[str, Any]]:
     """The rows of a ``tinydsm run`` trace.jsonl. O(file).
 
     Raises UsageError naming --trace for a file that cannot be read, is no regular file
-    or larger than MAX_TRACE_BYTES (tinydsm.files), is not JSON lines, has no rows, or
+    or larger than MAX_TRACE_BYTES (tinydsm.config.files), is not JSON lines, has no rows, or
     rows without the fields the replay needs.
     """
     raw = read_input("--trace", path, MAX_TRACE_BYTES, "a `tinydsm run` trace")
@@ -197,9 +191,9 @@ def run_usage(path: str, robot: "RobotConfig", report: BudgetReport,
     run_policy = robot.memory.policy
     own = report.records
     if run_policy != report.policy:
-        from ..agent import plan_allocations
+        from tinydsm.model.agent import plan_allocations
 
-        own = MemoryMap(plan_allocations(robot), robot.memory).report().records
+        own = placed_report(MemoryMap(plan_allocations(robot), robot.memory)).records
     balancing = robot.memory.resource_balancing
     try:
         recorded = replay(own, rows, balancing=balancing, check=True)
@@ -213,7 +207,7 @@ def run_usage(path: str, robot: "RobotConfig", report: BudgetReport,
 
 
 def read_report(path: str) -> dict[str, Any]:
-    """A saved ``tinydsm budget --json`` report, checked (tinydsm.memory.diff.check_report).
+    """A saved ``tinydsm budget --json`` report, checked (tinydsm.plan.diff.check_report).
     Raises UsageError naming --diff. O(file)."""
     raw = read_input("--diff", path, MAX_REPORT_BYTES, "a budget report")
     try:
@@ -239,11 +233,11 @@ def target_figures(robot: "RobotConfig", report: BudgetReport, *, seed: int = TA
     its ELF and measures every step of a replayed run, three ways checked. About 2 ms a
     step after the build. Raises UsageError when the ARM compiler is missing.
     """
-    from emulator.step_costs import step_costs, step_stack_bound
+    from tinydsm.toolchain.step_costs import step_costs, step_stack_bound
 
-    from .. import rp2040
-    from .. import target_build as tb
-    from ..elf import elf_sizes, elf_symbol_size
+    from tinydsm.config import rp2040
+    from tinydsm.toolchain import target_build as tb
+    from tinydsm.toolchain.elf import elf_sizes, elf_symbol_size
 
     if not tb.available():
         raise UsageError("--target", "on", f"{tb.CXX} is not installed (scripts/toolchain installs it)")
@@ -333,8 +327,8 @@ def _run_diff(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.diff is not None:
         return _run_diff(args)
-    from ..config import load_robot
-    from ..development import has_masterable_skills
+    from tinydsm.config.robot import load_robot
+    from tinydsm.experiments.development import has_masterable_skills
 
     robot = load_robot(args.config)
     if args.target and not has_masterable_skills(robot):

@@ -36,10 +36,11 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from tqdm import tqdm
 
-from ..config import LEARNER_KINDS, MAX_MINUTES, ExperimentConfig, RobotConfig, check_minutes, load_robot
-from ..errors import ConfigError, UsageError
-from ..files import NAME_MAX, os_reason, read_input
-from ..metrics import HEALTH_SCOPES
+from tinydsm.model.params import LEARNER_KINDS, RobotConfig
+from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig, check_minutes, load_robot
+from tinydsm.model.errors import ConfigError, UsageError
+from tinydsm.config.files import NAME_MAX, os_reason, read_input
+from tinydsm.config.robot import HEALTH_SCOPES
 from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_signals
 from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
 
@@ -95,14 +96,14 @@ def add_agent(p: argparse.ArgumentParser) -> None:
 
 
 def agent_from(args: argparse.Namespace, robots: Sequence[RobotConfig] = ()) -> str:
-    """The --agent, refused unless it is one of tinydsm.native.AGENTS; builds the native runtime
+    """The --agent, refused unless it is one of tinydsm.toolchain.native.AGENTS; builds the native runtime
     of each of ``robots`` up front, so that workers find it in the cache."""
-    from ..native import AGENTS
+    from tinydsm.toolchain.native import AGENTS
 
     if args.agent not in AGENTS:
         raise UsageError("--agent", args.agent, f"unknown agent; choose one of {', '.join(AGENTS)}")
     if args.agent == "native":
-        from ..native_build import build
+        from tinydsm.toolchain.native_build import build
 
         for robot in robots:
             build(robot)
@@ -136,8 +137,8 @@ def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConf
     ``develops``: the command compares or measures development, so a robot whose
     skill pool is empty from the start (no motors, say) is refused, naming --config.
     """
-    from ..agent import memory_map
-    from ..development import has_masterable_skills
+    from tinydsm.model.agent import memory_map
+    from tinydsm.experiments.development import has_masterable_skills
 
     robot = load_robot(args.config)
     memory_map(robot)
@@ -157,7 +158,7 @@ def read_image(path: str, robot: RobotConfig) -> bytes:
     """The saved SRAM image of ``--resume path`` for ``robot``: a regular file of at most the
     config's image size, read through ``read_input`` (a larger file is refused unread).
     Its content is the agent's to check (``Agent.from_image``). Raises UsageError."""
-    from ..agent import memory_map
+    from tinydsm.model.agent import memory_map
 
     size = len(memory_map(robot).sram)
     return read_input("--resume", path, size, "a saved image",
@@ -310,13 +311,13 @@ class _PoolExecutor(Executor):
 
 
 def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | None = None) -> list:
-    """Run ``jobs`` (tinydsm.experiments.Job) with a progress bar; records in job order.
+    """Run ``jobs`` (tinydsm.experiments.jobs.Job) with a progress bar; records in job order.
 
     Several workers: a pool of processes that ignore SIGINT. On Ctrl-C, SIGTERM or
     any error the pool is terminated and joined before the exception goes on.
     ``scheduler`` (else $TINYDSM_SCHEDULER): the jobs run on that Dask cluster instead.
     """
-    from ..experiments import default_workers, run_jobs
+    from tinydsm.experiments.jobs import default_workers, run_jobs
 
     address = scheduler if scheduler is not None else os.environ.get(SCHEDULER_ENV) or None
     if address is not None:
@@ -340,7 +341,7 @@ def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | Non
 def _connect(address: str) -> Any:
     """A Dask client of the scheduler at ``address``, whose workers run this tinydsm.
     Raises UsageError: distributed not installed, no scheduler there, another version."""
-    from .. import __version__
+    from tinydsm import __version__
 
     if not address.strip():
         raise UsageError("--scheduler", address, "must name a scheduler, e.g. tcp://HOST:8786")
@@ -414,7 +415,7 @@ def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
     the number of workers nor the order of completion changes them. On Ctrl-C, SIGTERM or any
     error the cluster's futures are cancelled before the exception goes on.
     """
-    from ..experiments import run_jobs
+    from tinydsm.experiments.jobs import run_jobs
 
     client = _connect(address)
     try:

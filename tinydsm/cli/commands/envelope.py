@@ -18,12 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import ExperimentConfig, RobotConfig
-from ..development import has_masterable_skills, never_developable
-from ..errors import ConfigError, UsageError
-from ..experiments import Job, RunRecord
-from ..fixed import q16_to_float
-from ..plots import plt, save_figure
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.params import RobotConfig
+from tinydsm.experiments.development import has_masterable_skills, never_developable
+from tinydsm.model.errors import ConfigError, UsageError
+from tinydsm.experiments.jobs import Job, RunRecord
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.experiments.plots import plt, save_figure
 from .common import (
     add_config,
     add_minutes,

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from ..metrics import time_average
+from tinydsm.experiments.metrics import time_average
 
 __all__ = ["completion_min", "reached_all_min", "censored_median", "held_share", "step_ends"]
 

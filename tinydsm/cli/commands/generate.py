@@ -1,4 +1,4 @@
-"""``tinydsm generate``: the Pico SDK firmware project of a robot config (codegen/pico.py).
+"""``tinydsm generate``: the Pico SDK firmware project of a robot config (tinydsm/codegen/pico.py).
 
 generate writes, replaces and removes only the files it wrote itself, as the ``MANIFEST``
 file at the top of ``-o DIR`` lists them (one ``sha256  path`` a file). It never deletes a
@@ -37,7 +37,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
-from ..errors import UsageError
+from tinydsm.model.errors import UsageError
 from .common import add_config, robot_from
 from .stops import ignore_stops, stops_ignored
 
@@ -339,8 +339,8 @@ def _install(plan: Plan, stage: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from codegen.pico import driven_actuators, render_project
-    from codegen.render import GENERATOR
+    from tinydsm.codegen.pico import driven_actuators, render_project
+    from tinydsm.codegen.render import GENERATOR
 
     out = destination(args.out)
     try:

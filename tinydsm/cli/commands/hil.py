@@ -1,5 +1,5 @@
 """``tinydsm hil``: the generated firmware run closed loop in an emulated RP2040 against the
-world, compared with the model after every step (emulator/hil/)."""
+world, compared with the model after every step (tinydsm/hil/)."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ import statistics
 import time
 from pathlib import Path
 
-from ..config import MAX_MINUTES, load_experiment
-from ..development import has_masterable_skills, step_row
-from ..errors import UsageError
-from ..fixed import q16_to_float
-from ..metrics import SelectionTracker
-from ..plots import plot_development
-from ..summary import format_summary, summarise
+from tinydsm.config.robot import MAX_MINUTES, load_experiment
+from tinydsm.experiments.development import has_masterable_skills, step_row
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.experiments.metrics import SelectionTracker
+from tinydsm.experiments.plots import plot_development
+from tinydsm.experiments.summary import format_summary, summarise
 from .common import add_config, add_learner, add_out, check_counts, output_folder, progress, robot_from, write_json, \
     write_jsonl
 
@@ -33,7 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                     help="a built firmware: its ELF, or the folder it is in (default: build the config's with "
                          "PICO_SDK_PATH, cached)")
     fw.add_argument("--test-firmware", action="store_true",
-                    help="the bare test firmware (emulator/hil/testfw/: no SDK, no bootrom)")
+                    help="the bare test firmware (tinydsm/toolchain/testfw/: no SDK, no bootrom)")
     p.add_argument("--bootrom", metavar="F",
                    help="the RP2040 B1 bootrom, raw 16 KiB or rp2040js's demo/bootrom.ts (default: RP2040_BOOTROM)")
     p.add_argument("--rate", type=int, default=100, metavar="HZ", help="camera frames per second (default 100)")
@@ -71,12 +71,12 @@ def _silence(text: str | None) -> tuple[float, float] | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from emulator.hil import testfw
-    from emulator.hil.bridge import load_bootrom, why_unavailable
-    from emulator.hil.faults import LinkFaults
-    from emulator.hil.lockstep import Hil
-    from emulator.hil.sdk_build import build
-    from ..verify import HOST, TARGET
+    from tinydsm.toolchain import testfw
+    from tinydsm.hil.bridge import load_bootrom, why_unavailable
+    from tinydsm.hil.faults import LinkFaults
+    from tinydsm.hil.lockstep import Hil
+    from tinydsm.toolchain.sdk_build import build
+    from tinydsm.toolchain.verify import HOST, TARGET
 
     check_counts(args)
     robot = robot_from(args, develops=True)

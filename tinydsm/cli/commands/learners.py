@@ -7,10 +7,11 @@ import csv
 
 import numpy as np
 
-from ..bands import band
-from ..config import LEARNER_KINDS, ExperimentConfig
-from ..experiments import Job
-from ..plots import plt, save_figure
+from tinydsm.experiments.bands import band
+from tinydsm.model.params import LEARNER_KINDS
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.experiments.jobs import Job
+from tinydsm.experiments.plots import plt, save_figure
 from .common import (
     add_config,
     add_minutes,

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..config import MAX_MINUTES
-from ..errors import UsageError
-from ..fixed import q16_to_float
+from tinydsm.config.robot import MAX_MINUTES
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_to_float
 from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
 
 __all__ = ["add_arguments", "run"]
@@ -74,7 +74,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _source(args: argparse.Namespace, robot):
-    from ..link.sources import SOURCES, ReplaySource
+    from tinydsm.link.sources import SOURCES, ReplaySource
 
     if args.source is None:
         raise UsageError("--source", None, f"required: one of {', '.join(SOURCES)}")
@@ -85,11 +85,11 @@ def _source(args: argparse.Namespace, robot):
             raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
         return lambda: ReplaySource(args.file)
     if args.source == "sim":
-        from ..link.sim import SimSource
+        from tinydsm.link.sim import SimSource
 
         return lambda: SimSource(robot, args.seed)
-    from ..link.aruco import ArucoSource, MarkerSetup, require_cv2
-    from ..link.calibration import CameraCalibration
+    from tinydsm.link.aruco import ArucoSource, MarkerSetup, require_cv2
+    from tinydsm.link.calibration import CameraCalibration
 
     require_cv2()
     if args.calibration is None:
@@ -118,10 +118,10 @@ def _progress_text(row: dict, counts) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.link_action is not None:  # pragma: no cover - argparse routes calibrate to run_calibrate
         return run_calibrate(args)
-    from ..link.port import open_port
-    from ..link.session import Divergence, FirmwareSilent, LinkSession, LinkSettings
-    from ..plots import plot_development
-    from ..summary import format_summary, summarise
+    from tinydsm.link.port import open_port
+    from tinydsm.link.session import Divergence, FirmwareSilent, LinkSession, LinkSettings
+    from tinydsm.experiments.plots import plot_development
+    from tinydsm.experiments.summary import format_summary, summarise
 
     check_counts(args)
     if not 0 <= args.rate <= 1000 or args.rate != args.rate:
@@ -162,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
             if log_port is not None:
                 log_port.close()
         if not rows:
-            from ..link.session import LinkError
+            from tinydsm.link.session import LinkError
 
             raise LinkError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}")
         write_jsonl(stage / "trace.jsonl", rows)
@@ -190,8 +190,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
-    from ..link.aruco import require_cv2
-    from ..link.calibrate import BoardSpec, board_image, calibrate, capture
+    from tinydsm.link.aruco import require_cv2
+    from tinydsm.link.calibrate import BoardSpec, board_image, calibrate, capture
 
     cv2 = require_cv2("--camera", args.camera)
     try:

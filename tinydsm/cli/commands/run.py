@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..config import MAX_MINUTES, load_experiment
-from ..development import Development, has_masterable_skills
-from ..errors import ImageError, UsageError
-from ..fixed import q16_to_float
-from ..plots import plot_development
-from ..power_cuts import MAX_POWER_CUTS, OVERTIME_MINUTES, PowerCutRun, format_cuts
-from ..summary import format_summary, summarise
+from tinydsm.config.robot import MAX_MINUTES, load_experiment
+from tinydsm.experiments.development import Development, has_masterable_skills
+from tinydsm.model.errors import ImageError, UsageError
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.experiments.plots import plot_development
+from tinydsm.experiments.power_cuts import MAX_POWER_CUTS, OVERTIME_MINUTES, PowerCutRun, format_cuts
+from tinydsm.experiments.summary import format_summary, summarise
 from .common import (
     add_agent,
     add_config,
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
                 # with power cuts the run may go on past its minutes (PowerCutRun.rows)
                 rows = cuts.rows(on_step=tick) if cuts else list(dev.rows(on_step=tick))
             except RuntimeError as exc:  # the image passed both checks: a runtime refusal is still its fault
-                from ..native import NativeError  # with the runtime, which --agent native has loaded
+                from tinydsm.toolchain.native import NativeError  # with the runtime, which --agent native has loaded
 
                 if image is None or not isinstance(exc, NativeError):
                     raise

@@ -13,12 +13,12 @@ import sys
 
 import numpy as np
 
-from ..config import ExperimentConfig
-from ..development import Development
-from ..errors import UsageError
-from ..fixed import q16_to_float
-from ..plots import plt, save_figure
-from ..sas import Action, PosePacket
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.experiments.development import Development
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.experiments.plots import plt, save_figure
+from tinydsm.model.sas import Action, PosePacket
 from .common import (
     add_config,
     add_learner,

@@ -7,14 +7,14 @@ import csv
 
 import numpy as np
 
-from ..bands import band
-from ..config import ExperimentConfig
-from ..errors import UsageError
-from ..experiments import Job
-from ..metrics import DEFAULT_HEALTH
-from ..paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
-from ..plots import annotate_apart, plt, save_figure
-from ..summary import fixed
+from tinydsm.experiments.bands import band
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.errors import UsageError
+from tinydsm.experiments.jobs import Job
+from tinydsm.config.robot import DEFAULT_HEALTH
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
+from tinydsm.experiments.plots import annotate_apart, plt, save_figure
+from tinydsm.experiments.summary import fixed
 from .common import (
     add_agent,
     add_config,

@@ -14,11 +14,11 @@ import argparse
 import dataclasses
 import sys
 
-from ..config import load_experiment
-from ..errors import UsageError
-from ..memory.plan import POLICIES
-from ..paper import IM_CONFIG_NAMES, with_im_config
-from ..verify import lockstep
+from tinydsm.config.robot import load_experiment
+from tinydsm.model.errors import UsageError
+from tinydsm.model.memory.requests import POLICIES
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
+from tinydsm.toolchain.verify import lockstep
 from .common import (
     add_config,
     add_learner,
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     events = load_experiment(args.experiment).events if args.experiment else ()
     if events and events[-1].at_ms >= args.minutes * 60_000:
         raise UsageError("--minutes", args.minutes, "ends before the experiment's last event")
-    from ..native import module_for  # the runtime for this config: built now, before the runs
+    from tinydsm.toolchain.native import module_for  # the runtime for this config: built now, before the runs
 
     module = module_for(robot)
     target = _target(robot) if args.target else None
@@ -105,10 +105,10 @@ def run(args: argparse.Namespace) -> int:
 def _target(robot):
     """The loaded Cortex-M0+ image of ``robot`` (built now, before the runs, or from the cache).
     Raises UsageError when the ARM compiler is missing."""
-    from .. import target_build
+    from tinydsm.toolchain import target_build
 
     if not target_build.available():
         raise UsageError("--target", "on", f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
-    from emulator.target_agent import target_for
+    from tinydsm.toolchain.target_agent import target_for
 
     return target_for(robot)

@@ -13,7 +13,7 @@ import functools
 
 from typing import Sequence
 
-from ..config import SaParams
+from ..params import SaParams
 from ..fixed import q16_exp, q16_muldiv
 from ..layout import INT32, Layout, Record
 from ..rng import Rng

@@ -17,7 +17,7 @@ import functools
 
 from typing import Sequence
 
-from ..config import QParams
+from ..params import QParams
 from ..fixed import q16_mul
 from ..layout import INT32, UINT8, Layout, Record
 from ..rng import Rng

@@ -27,21 +27,11 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..errors import BudgetError
 from ..layout import Record
 from .arena import ArenaAllocator
 from .buddy import BuddyAllocator
-from .plan import (
-    HEAP_MODULES,
-    PLAN_MODULES,
-    POLICIES,
-    MemoryConfig,
-    Module,
-    PlanError,
-    Request,
-)
-from .report import BudgetReport, Capacity, ModuleRow, PlacedRecord, RegionSpan
-from .sizing import place_plan
+from .requests import HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, Module, PlanError, Request
+from .sizing import Placement, RegionSpan, place_plan
 
 # The plan's types are re-exported: a region is where a Request lands.
 __all__ = ["Module", "Request", "MemoryConfig", "MemoryMap", "PlanError", "POLICIES",
@@ -51,12 +41,15 @@ __all__ = ["Module", "Request", "MemoryConfig", "MemoryMap", "PlanError", "POLIC
 class MemoryMap:
     """The regions of a whole plan on a simulated SRAM, and the allocations in them.
 
-    Construction sizes and lays out every region (raising BudgetError for
-    settings the plan cannot live with); ``alloc`` then hands out the planned
-    records. Anything off-plan raises PlanError: that is a model bug.
+    The whole plan is sized first (``placement``, from ``sizing.place_plan``; computed
+    here when not given, raising BudgetError for settings the plan cannot live with),
+    then every region is laid out at those sizes; ``alloc`` then hands out the planned
+    records. Anything off-plan raises PlanError: that is a model bug. The budget report
+    of a map is ``tinydsm.plan.report.budget_report``.
     """
 
-    def __init__(self, requests: Sequence[Request], config: MemoryConfig) -> None:
+    def __init__(self, requests: Sequence[Request], config: MemoryConfig,
+                 placement: Placement | None = None) -> None:
         self.config = config
         self.requests: tuple[Request, ...] = tuple(requests)
         self._planned: dict[str, Request] = {}
@@ -66,8 +59,9 @@ class MemoryMap:
             if r.tag in self._planned:
                 raise PlanError(f"duplicate tag {r.tag!r} in the plan")
             self._planned[r.tag] = r
-        plan = place_plan(self.requests, config)
-        self._plan = plan
+        plan = place_plan(self.requests, config) if placement is None else placement
+        #: the sized plan the regions are laid out from
+        self.placement: Placement = plan
         self.regions: tuple[RegionSpan, ...] = plan.regions
         self.sram = bytearray(plan.total)
         view = memoryview(self.sram)
@@ -291,64 +285,3 @@ class MemoryMap:
                 bit = (self._slots.get("live", i // 32) >> (i % 32)) & 1
                 if bit != (tag in self._live):
                     raise AssertionError(f"learner slot {i} ({tag}) live bit {bit} is wrong")
-
-    def report(self, capacity: Capacity | None = None,
-               budget_bytes: int | None = None) -> BudgetReport:
-        """The budget report of the whole plan at its worst case (every learner held).
-
-        ``capacity`` is the capacity line, as ``tinydsm.capacity`` finds it by
-        planning a robot with more skills (only a robot knows how it grows).
-        A budget below even the startup allocations is an over-budget report
-        (``startup_bytes`` says how far). Raises BudgetError when the budget is
-        not positive.
-        """
-        cfg = self.config
-        budget = cfg.budget_bytes if budget_bytes is None else budget_bytes
-        key = "memory.sdk_reserved_bytes" if budget_bytes is None else "budget_bytes"
-        if not isinstance(budget, int) or budget <= 0:
-            raise BudgetError(key, budget, "the budget must be a positive number of bytes")
-        startup = place_plan([r for r in self.requests if r.phase == "startup"], cfg)
-        plan = self._plan
-        total = plan.total
-        rows = []
-        for m in PLAN_MODULES:
-            reqs = [r for r in self.requests if r.module is m]
-            used = sum(plan.used[r.tag] for r in reqs)
-            rows.append((m.value, sum(r.layout.size for r in reqs), used, len(reqs)))
-        mm = plan.regions[-1]
-        rows.append(("MM", sum(layout.size for _, layout, _ in plan.meta), mm.size, len(plan.meta)))
-        source = ("explicit budget" if budget_bytes is not None else
-                  f"{cfg.sram_bytes:,} B SRAM - {cfg.sdk_reserved_bytes:,} B SDK reservation")
-        return BudgetReport(
-            policy=cfg.policy,
-            rows=tuple(ModuleRow(name=n, requested_bytes=q, used_bytes=u, count=c,
-                                 share=100.0 * u / total) for n, q, u, c in rows),
-            unallocated_bytes=total - sum(u for _, _, u, _ in rows),
-            total_bytes=total, budget_bytes=budget, budget_source=source,
-            regions=plan.regions, capacity=capacity,
-            resource_balancing=cfg.resource_balancing,
-            records=self._placed(), startup_bytes=startup.total,
-            overflow=next((s for s in plan.regions if s.end > budget), None))
-
-    def _placed(self) -> tuple[PlacedRecord, ...]:
-        """Every planned record where allocating the whole plan in order puts it, and MM's
-        structs; address order. Allocates in a fresh map of the same plan: O(plan)."""
-        probe = MemoryMap(self.requests, self.config)
-        spans = self._plan.regions
-        region = {m: s.name for s in spans for m in s.modules}
-        out = []
-        for r in self.requests:
-            rec = probe.alloc(r)
-            out.append(PlacedRecord(tag=r.tag, layout=r.layout.name, module=r.module.value,
-                                    region=region[r.module.value], phase=r.phase,
-                                    address=rec.base, requested_bytes=r.layout.size,
-                                    allocated_bytes=self._plan.used[r.tag],
-                                    releasable=r.releasable))
-        mm = spans[-1]
-        ends = [addr for _, _, addr in self._plan.meta[1:]] + [mm.end]
-        for (what, layout, addr), end in zip(self._plan.meta, ends):
-            out.append(PlacedRecord(tag="mm/" + what.lower().replace(" ", "-"), layout=layout.name,
-                                    module="MM", region=mm.name, phase="startup", address=addr,
-                                    requested_bytes=layout.size, allocated_bytes=end - addr,
-                                    releasable=False))
-        return tuple(sorted(out, key=lambda p: p.address))

@@ -1,7 +1,7 @@
 """What the model will allocate: the modules, the requests of a plan, and the [memory] settings.
 
 A plan is the list of every ``Request`` the agent makes at startup and at each
-skill's creation (``tinydsm.agent.plan_allocations``); the regions are sized
+skill's creation (``tinydsm.model.agent.plan_allocations``); the regions are sized
 from it before the first step (``sizing.py``) and placed by ``MemoryMap``.
 """
 

@@ -1,7 +1,9 @@
 """Sizing the regions of a plan: allocate it once in scratch allocators of the policy.
 
 ``place_plan`` returns the ``Placement``: each region's span, each record's
-size as allocated, and where every allocator's metadata lies in MM.
+size as allocated, and where every allocator's metadata lies in MM. The whole
+plan is sized first; ``MemoryMap`` then places the records in regions of these
+sizes (and the generator writes them as the firmware's constants).
 """
 
 from __future__ import annotations
@@ -13,13 +15,38 @@ from ..errors import BudgetError
 from ..layout import UINT32, Layout, align_up
 from .arena import ARENA_HEADER, ArenaAllocator
 from .buddy import MAX_LEAVES, BuddyAllocator
-from .plan import HEAP_MODULES, PLAN_MODULES, MemoryConfig, Module, Request
-from .report import RegionSpan
+from .requests import HEAP_MODULES, PLAN_MODULES, MemoryConfig, Module, Request
 
-__all__ = ["Placement", "Sizer", "place_plan", "slots_layout", "AUTO_HEAP_LIMIT", "MEMORY_STATS"]
+__all__ = ["Placement", "RegionSpan", "Sizer", "place_plan", "slots_layout", "overflow_line",
+           "AUTO_HEAP_LIMIT", "MEMORY_STATS"]
 
 #: The map's own accounting (MM): bytes held now (blocks as allocated, MM included) and the peak.
 MEMORY_STATS = Layout("MemoryStats", [("in_use", UINT32), ("peak", UINT32)])
+
+
+@dataclass(frozen=True, kw_only=True)
+class RegionSpan:
+    """One region of the simulated SRAM, laid out from address 0."""
+
+    name: str  #: e.g. "Learners", "Heap", "MM"
+    base: int  #: first byte address
+    size: int  #: bytes reserved
+    allocator: str  #: "arena", "buddy" or "metadata"
+    modules: tuple[str, ...]  #: the modules whose records live here
+
+    @property
+    def end(self) -> int:
+        """One past the last byte."""
+        return self.base + self.size
+
+
+def overflow_line(region: RegionSpan, budget_bytes: int, startup_bytes: int) -> str:
+    """One line naming the region that does not fit the budget (the agent's refusal, the report's line)."""
+    line = (f"does not fit: region {region.name} [{region.base:#07x}, {region.end:#07x}) ends "
+            f"{region.end - budget_bytes:,} B past the {budget_bytes:,} B budget")
+    if startup_bytes > budget_bytes:
+        line += f" (the startup allocations alone need {startup_bytes:,} B)"
+    return line
 
 
 @dataclass(frozen=True)
