@@ -14,8 +14,9 @@ import os
 import sys
 from typing import Iterable
 
-from .commands.stops import report_stop, stop_signals
 from tinydsm.model.errors import TinyDsmError
+
+from .commands.stops import report_stop, stop_signals
 
 __all__ = ["main", "COMMANDS"]
 

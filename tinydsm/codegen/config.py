@@ -12,15 +12,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tinydsm.config.naming import c_identifier, c_identifiers
 from tinydsm.model import agent as agent_mod
 from tinydsm.model import persist as persist_mod
 from tinydsm.model import skills as skills_mod
-from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
 from tinydsm.model.kg import NO_SKILL, KnowledgeGraph
 from tinydsm.model.layout import Layout
 from tinydsm.model.memory.requests import PLAN_MODULES
 from tinydsm.model.memory.sizing import MEMORY_STATS
-from tinydsm.config.naming import c_identifier, c_identifiers
+from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
 
 __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
 

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tinydsm.config.naming import c_identifier
 from tinydsm.model.agent import plan_allocations
-from tinydsm.model.params import SKILL_KINDS, RobotConfig
-from tinydsm.model.learners import annealing, qlearning, random
 from tinydsm.model.layout import CType, Layout
+from tinydsm.model.learners import annealing, qlearning, random
 from tinydsm.model.memory.buddy import FREE_LINK
 from tinydsm.model.memory.sizing import Placement, place_plan
-from tinydsm.config.naming import c_identifier
+from tinydsm.model.params import SKILL_KINDS, RobotConfig
 from tinydsm.model.persist import SNAPSHOT_HEADER
 
 __all__ = ["StructField", "Struct", "LEARNER_SHAPES", "learner_layouts", "robot_layouts", "structs_of"]

@@ -18,10 +18,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from tinydsm.config.naming import c_identifier
 from tinydsm.config.robot import MAX_MOTORS, ExperimentConfig
-from tinydsm.model.params import MotorPins, RobotConfig
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MOTOR
+from tinydsm.model.params import MotorPins, RobotConfig
+from tinydsm.plan.report import BudgetReport, budget_report
 from tinydsm.protocol.frame import (
     FRAME_BYTES,
     FRAME_CODED,
@@ -34,8 +36,6 @@ from tinydsm.protocol.frame import (
     frame_crc,
 )
 from tinydsm.protocol.pwm import pwm_setup
-from tinydsm.config.naming import c_identifier
-from tinydsm.plan.report import budget_report
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .render import GENERATED_FILES, GENERATOR, render, render_all
@@ -74,14 +74,15 @@ def runtime_files(csrc: Path = _CSRC) -> dict[str, bytes]:
             for p in sorted(csrc.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp")}
 
 
-def budget_line(robot: RobotConfig) -> str:
-    """The boot line: the DSM image's bytes per module, from the memory model's report.
+def budget_line(robot: RobotConfig, report: BudgetReport | None = None) -> str:
+    """The boot line: the DSM image's bytes per module, from the memory model's report
+    (``report``, the robot's own when not given: the plan is not placed twice).
 
     Raises BudgetError naming the region when the plan is over budget (memory_map).
     """
     from tinydsm.model.agent import memory_map
 
-    report = budget_report(memory_map(robot))
+    report = budget_report(memory_map(robot)) if report is None else report
     parts = [f"{row.name} {row.used_bytes}" for row in report.rows]
     if report.unallocated_bytes:
         parts.append(f"unallocated {report.unallocated_bytes}")
@@ -143,7 +144,7 @@ def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, o
         "left_out": [{"name": n, "type": t} for n, t in left_out],
         "seed": ExperimentConfig().seed if seed is None else seed, "image_bytes": report.total_bytes, "modules": modules,
         "unallocated_bytes": report.unallocated_bytes, "budget_bytes": report.budget_bytes,
-        "policy": report.policy, "budget_line": budget_line(robot),
+        "policy": report.policy, "budget_line": budget_line(robot, report),
         "pwm_hz": fw.pwm_hz, "pwm_clock_hz": _DEFAULT_CLK_SYS_HZ, "pwm_top": top, "pwm_div": div,
         "log": fw.log, "link_timeout_ms": fw.link_timeout_ms, "watchdog_ms": fw.watchdog_ms,
         "usb_connect_wait_ms": USB_CONNECT_WAIT_MS,

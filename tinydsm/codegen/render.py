@@ -15,8 +15,8 @@ import jinja2
 
 import tinydsm
 from tinydsm.config import rp2040
-from tinydsm.model.params import RobotConfig
 from tinydsm.config.naming import c_identifier
+from tinydsm.model.params import RobotConfig
 
 from .abi import ABI_HEADER, RUNTIME_ABI
 from .config import config_context

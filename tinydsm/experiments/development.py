@@ -10,15 +10,16 @@ from __future__ import annotations
 import struct
 from typing import Callable, Iterator
 
-from tinydsm.model.agent import Agent, StepResult
 from tinydsm.config.robot import ExperimentConfig
-from tinydsm.model.params import RobotConfig
+from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import KnowledgeGraph
 from tinydsm.model.layout import CType, Layout, Record
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.sas import PosePacket
+
 from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
-from tinydsm.model.sas import PosePacket
 
 __all__ = ["Development", "develop", "has_masterable_skills", "developable", "never_developable", "Row", "step_row"]
 

@@ -21,11 +21,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tinydsm.model.agent import Agent
 from tinydsm.config.robot import Event, ExperimentConfig, load_robot
-from tinydsm.model.params import RobotConfig
-from .development import Development
+from tinydsm.model.agent import Agent
 from tinydsm.model.memory.requests import MemoryConfig
+from tinydsm.model.params import RobotConfig
+
+from .development import Development
 from .replay import StepDigest, digest, replay_step, unpacket
 
 __all__ = ["CASES", "Case", "record", "check", "main", "FORMAT"]

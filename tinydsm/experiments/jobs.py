@@ -16,6 +16,7 @@ from typing import Callable, Sequence
 
 from tinydsm.config.robot import ExperimentConfig
 from tinydsm.model.params import RobotConfig
+
 from .development import develop
 from .metrics import RunMetrics
 from .summary import summarise

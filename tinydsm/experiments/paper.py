@@ -11,9 +11,9 @@ from functools import lru_cache
 from importlib import resources
 from typing import Any
 
-from tinydsm.model.params import RobotConfig
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_from_float
+from tinydsm.model.params import RobotConfig
 
 __all__ = ["figures", "IM_CONFIG_NAMES", "P_POST_ROLES", "with_im_config"]
 

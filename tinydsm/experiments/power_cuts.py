@@ -18,14 +18,11 @@ from __future__ import annotations
 import random
 from dataclasses import asdict, dataclass, field, replace
 
-from tinydsm.model.agent import Agent, StepResult
 from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig
-from tinydsm.model.params import RobotConfig
-from .development import Development, Row
+from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.errors import ImageError
 from tinydsm.model.fixed import q16_to_float
-from tinydsm.protocol.log import boot_line
-from .metrics import mean_fitness
+from tinydsm.model.params import RobotConfig
 from tinydsm.model.persist import (
     Flash,
     PowerCut,
@@ -35,6 +32,10 @@ from tinydsm.model.persist import (
     robot_geometry,
     save_points,
 )
+from tinydsm.protocol.log import boot_line
+
+from .development import Development, Row
+from .metrics import mean_fitness
 
 __all__ = ["Cut", "PowerCutRun", "accepts_image", "completed_ms", "format_cuts", "MAX_POWER_CUTS", "OVERTIME_MINUTES"]
 

@@ -11,9 +11,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Sequence
 
-from tinydsm.model.params import RobotConfig
-from tinydsm.model.fixed import q16_to_float
 from tinydsm.config.robot import DEFAULT_HEALTH
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.model.params import RobotConfig
+
 from .metrics import RunMetrics
 
 __all__ = ["SkillSummary", "RunSummary", "summarise", "format_summary", "experience_text", "fixed"]

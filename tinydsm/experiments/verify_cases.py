@@ -14,8 +14,9 @@ from typing import Callable
 
 from tinydsm.config.robot import Event, load_robot
 from tinydsm.model.params import RobotConfig
-from .paper import IM_CONFIG_NAMES, with_im_config
 from tinydsm.plan.scale import with_copies
+
+from .paper import IM_CONFIG_NAMES, with_im_config
 
 __all__ = ["VerifyCase", "CASES"]
 

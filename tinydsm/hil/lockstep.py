@@ -29,19 +29,19 @@ from pathlib import Path
 from typing import Iterator
 
 from tinydsm.config import rp2040
-from tinydsm.model.agent import Agent, StepResult, memory_map
 from tinydsm.config.robot import ExperimentConfig
+from tinydsm.experiments.replay import ReplayError, ReplayIO
+from tinydsm.model.agent import Agent, StepResult, memory_map
 from tinydsm.model.params import RobotConfig
+from tinydsm.model.sas import PosePacket
+from tinydsm.plan.report import budget_report
 from tinydsm.protocol.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
 from tinydsm.protocol.log import STORE_LINES, LogLine, LogLineError, boot_line, parse_line
 from tinydsm.protocol.pwm import duty_level
-from tinydsm.experiments.replay import ReplayError, ReplayIO
-from tinydsm.model.sas import PosePacket
-from tinydsm.toolchain.verify import Divergence, _image_divergence
+from tinydsm.sim.camera import DEFAULT_RATE_HZ, Motion, SimCamera
+from tinydsm.toolchain.verify import Divergence, image_divergence
 
 from .bridge import Bridge, BridgeError, symbol
-from tinydsm.sim.camera import DEFAULT_RATE_HZ, Motion, SimCamera
-from tinydsm.plan.report import budget_report
 from .faults import LinkFaults
 
 __all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
@@ -313,10 +313,10 @@ class Hil:
 
     def _compare_image(self, t: int) -> Divergence | None:
         image = self.bridge.read(self._image_at, self.image_bytes)
-        d = _image_divergence(t, self.agent, image, FIRMWARE)
+        d = image_divergence(t, self.agent, image, FIRMWARE)
         if d is None:
             for side, other in self.others:
-                d = _image_divergence(t, self.agent, other.image, side)
+                d = image_divergence(t, self.agent, other.image, side)
                 if d is not None:
                     break
         return d

@@ -35,6 +35,7 @@ from typing import Iterator
 import numpy as np
 
 from tinydsm.model.errors import UsageError
+
 from .calibration import CameraCalibration
 from .sources import PoseSource, Reading, pose_packet
 

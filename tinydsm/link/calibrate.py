@@ -18,6 +18,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from tinydsm.model.errors import UsageError
+
 from .aruco import require_cv2
 from .calibration import CameraCalibration
 

@@ -25,15 +25,16 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Iterator, Protocol
 
-from tinydsm.model.agent import Agent
-from tinydsm.model.params import RobotConfig
 from tinydsm.experiments.development import Row, step_row
+from tinydsm.experiments.metrics import SelectionTracker
+from tinydsm.model.agent import Agent
 from tinydsm.model.errors import TinyDsmError
 from tinydsm.model.fixed import q16_to_float
-from tinydsm.experiments.metrics import SelectionTracker
+from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
-from .lockstep import Attempt, Divergence, check_acts, check_step, model_step
 from tinydsm.protocol.log import BUDGET_TAG, LogLine, LogLineError, parse_line
+
+from .lockstep import Attempt, Divergence, check_acts, check_step, model_step
 from .sources import PoseSource, Reading
 
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",

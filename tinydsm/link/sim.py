@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from tinydsm.sim.world import World
-
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.sas import Action
+from tinydsm.sim.world import World
+
 from .sources import PoseSource, Reading
 
 __all__ = ["SimSource"]

@@ -23,14 +23,14 @@ from typing import Protocol
 
 from . import bitset, kg as kg_mod, learners, motivation, reasoner, skills
 from . import fitness as fitness_mod
-from .params import RobotConfig, SkillSpec
 from .errors import BudgetError, ImageError
 from .image_check import check_image
 from .kg import KnowledgeGraph
 from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
-from .memory.requests import Module, Request
 from .memory.regions import MemoryMap
+from .memory.requests import Module, Request
 from .memory.sizing import overflow_line, place_plan
+from .params import RobotConfig, SkillSpec
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket, pose_in_domain, pose_median
 

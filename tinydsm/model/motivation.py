@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from .params import ImParams
 from .fixed import Q16_ONE, q16_add, q16_log2, q16_mul, q16_muldiv, q16_sub, q48_mul
 from .layout import INT32, INT64, UINT32, Layout
+from .params import ImParams
 from .rng import Rng
 
 __all__ = ["SCHEDULER_ENTRY", "novelty_next", "progress", "difficulty", "motivation", "select"]

@@ -27,9 +27,9 @@ import zlib
 from dataclasses import dataclass
 from typing import Callable, Iterable, Protocol
 
-from .params import FLASH_BYTES, FLASH_SECTOR, RobotConfig
 from .errors import ConfigError, ImageError
 from .layout import UINT32, Layout, align_up
+from .params import FLASH_BYTES, FLASH_SECTOR, RobotConfig
 
 __all__ = ["SNAPSHOT_HEADER", "SNAPSHOT_MAGIC", "SNAPSHOT_VERSION", "PAGE", "SECTOR", "ERASE_POINTS",
            "Flash", "PowerCut", "PowerLost", "StoreGeometry", "geometry", "robot_geometry", "encode", "parse", "crc32",

@@ -15,8 +15,8 @@ import functools
 
 from typing import Sequence
 
-from .params import SKILL_KINDS, SkillSpec
 from .layout import INT32, UINT8, UINT16, UINT32, Layout
+from .params import SKILL_KINDS, SkillSpec
 from .reasoner import Motion
 from .sas import FORCE_MAX, Action, MotorCommand
 

@@ -13,13 +13,14 @@ whole plans, each O(n + k).
 from __future__ import annotations
 
 from tinydsm.model.agent import plan_allocations
-from tinydsm.model.params import RobotConfig
 from tinydsm.model.errors import BudgetError
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.memory.buddy import MAX_LEAVES
 from tinydsm.model.memory.requests import MemoryConfig
-from .report import Capacity
 from tinydsm.model.memory.sizing import place_plan
+from tinydsm.model.params import RobotConfig
+
+from .report import Capacity
 from .scale import with_copies
 
 __all__ = ["skill_capacity", "plan_total"]

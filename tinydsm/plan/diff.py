@@ -13,6 +13,7 @@ from typing import Any, Mapping
 from tinydsm.model.errors import shown
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.memory.requests import POLICIES
+
 from .report import REPORT_KIND, SCHEMA_VERSION
 
 __all__ = ["NotAReport", "DIFF_KIND", "MAX_REPORT_BYTES", "check_report", "diff_reports", "format_diff"]

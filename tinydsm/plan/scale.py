@@ -14,10 +14,10 @@ from __future__ import annotations
 import dataclasses
 
 from tinydsm.config.robot import MAX_CONFIG_BYTES
-from tinydsm.model.params import RobotConfig, SkillSpec
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS
+from tinydsm.model.params import RobotConfig, SkillSpec
 
 __all__ = ["with_copies", "copy_name", "scaled_toml", "copy_distance_mm"]
 

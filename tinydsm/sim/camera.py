@@ -19,11 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tinydsm.sim.world import World
 from tinydsm.config.robot import ExperimentConfig
 from tinydsm.model.params import RobotConfig
-from tinydsm.protocol.frame import encode_frame
 from tinydsm.model.sas import PosePacket
+from tinydsm.protocol.frame import encode_frame
+from tinydsm.sim.world import World
 
 __all__ = ["Motion", "SimCamera", "DEFAULT_RATE_HZ"]
 

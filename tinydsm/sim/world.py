@@ -36,11 +36,11 @@ import math
 
 import pymunk
 
-from tinydsm.sim import drive
 from tinydsm.config.world import GRAVITY_MM_S2, WorldParams
 from tinydsm.model.fixed import Q16_ONE, q16_wrap_deg
 from tinydsm.model.rng import STREAM_WORLD, Rng
 from tinydsm.model.sas import FORCE_MAX, Action, PosePacket
+from tinydsm.sim import drive
 
 __all__ = ["World"]
 

@@ -16,13 +16,14 @@ from typing import Any
 
 from tinydsm.model import bitset
 from tinydsm.model.agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, StepResult, WorldIO
-from tinydsm.model.params import RobotConfig
 from tinydsm.model.errors import ImageError
 from tinydsm.model.layout import Record
 from tinydsm.model.memory.result import Invariant
-from .native_build import build, load_path
+from tinydsm.model.params import RobotConfig
 from tinydsm.model.sas import Action, MotorCommand, PosePacket
 from tinydsm.model.skills import FLAG_LEARNER_LIVE
+
+from .native_build import build, load_path
 
 __all__ = ["NativeAgent", "NativeError", "AGENTS", "module_for", "STEP_CODES"]
 

@@ -34,9 +34,9 @@ import cffi
 
 from tinydsm.codegen import render_all
 from tinydsm.codegen.abi import RUNTIME_ABI
+from tinydsm.model.params import RobotConfig
 
 from . import build_cache
-from tinydsm.model.params import RobotConfig
 
 __all__ = ["CSRC", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS", "NativeBuild", "build", "load",
            "load_path", "sanitizer_env", "cdef"]

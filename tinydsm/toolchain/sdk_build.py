@@ -19,8 +19,8 @@ import tempfile
 from pathlib import Path
 
 from tinydsm.codegen.pico import render_project
-from tinydsm.model.params import RobotConfig
 from tinydsm.model.errors import UsageError
+from tinydsm.model.params import RobotConfig
 
 __all__ = ["build", "hil_robot", "BUILD_ROOT"]
 

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tinydsm.codegen import render_all, render_target
+from tinydsm.model.params import RobotConfig
 
 from . import build_cache
 from .c_api import functions
-from tinydsm.model.params import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
 from .native_build import CSRC, TARGET_FLAGS
 

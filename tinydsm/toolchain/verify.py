@@ -16,17 +16,17 @@ import struct
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Iterator
 
-from tinydsm.sim.world import World
-
-from tinydsm.model.agent import Agent, StepResult
 from tinydsm.config.robot import Event
-from tinydsm.model.params import RobotConfig
+from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.memory.regions import MemoryMap
+from tinydsm.model.params import RobotConfig
 from tinydsm.plan.report import budget_report
+from tinydsm.sim.world import World
+
 from .native import NativeAgent
 
-__all__ = ["Divergence", "Located", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
+__all__ = ["Divergence", "Located", "image_divergence", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
 
 #: The sides a divergence names.
 HOST, TARGET = "C++", "Cortex-M0+"
@@ -97,7 +97,7 @@ def field_value(image: bytes, where: Located) -> int | None:
     return None if fmt is None else struct.unpack_from("<" + fmt, image, where.offset)[0]
 
 
-def _image_divergence(t: int, py: Agent, image: bytes, side: str = HOST) -> Divergence | None:
+def image_divergence(t: int, py: Agent, image: bytes, side: str = HOST) -> Divergence | None:
     a, b = bytes(py.memory.sram), bytes(image)
     if a == b:
         return None
@@ -114,7 +114,7 @@ def _image_divergence(t: int, py: Agent, image: bytes, side: str = HOST) -> Dive
 def _compare(t: int, py: Agent, res: StepResult, image: bytes, got: Any, side: str = HOST) -> Divergence | None:
     """The first difference of one side's step from the model's: its image, then ``got``'s
     results (a StepResult, or the target's TargetStep: the same attributes), then actions."""
-    d = _image_divergence(t, py, image, side)
+    d = image_divergence(t, py, image, side)
     if d is not None:
         return d
     for name in ("selected", "learning", "accepted", "f_new"):
@@ -175,9 +175,9 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
 
         tgt = TargetAgent(robot, seed, target=None if target is True else target)
     run = VerifyRun(seed, image_bytes=len(py.memory.sram), sides=(HOST,) if tgt is None else (HOST, TARGET))
-    run.divergence = _image_divergence(-1, py, nat.image)  # step -1: the fresh images (dsm_init)
+    run.divergence = image_divergence(-1, py, nat.image)  # step -1: the fresh images (dsm_init)
     if run.divergence is None and tgt is not None:
-        run.divergence = _image_divergence(-1, py, tgt.image, TARGET)
+        run.divergence = image_divergence(-1, py, tgt.image, TARGET)
     if run.divergence is not None:
         return run
     pending = sorted(events, key=lambda e: e.at_ms)

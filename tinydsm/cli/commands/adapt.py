@@ -8,11 +8,12 @@ import math
 import numpy as np
 
 from tinydsm.config.robot import MAX_PAYLOAD_G, Event, ExperimentConfig
-from tinydsm.model.errors import UsageError
 from tinydsm.experiments.jobs import Job, RunRecord
-from tinydsm.model.fixed import q16_to_float
 from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
 from tinydsm.experiments.summary import fixed
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_to_float
+
 from .common import (
     add_config,
     add_learner,

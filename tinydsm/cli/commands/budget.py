@@ -23,13 +23,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from tinydsm.model.errors import BudgetError, UsageError
 from tinydsm.config.files import check_depth, read_input, unparsable
+from tinydsm.model.errors import BudgetError, UsageError
 from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
-from tinydsm.plan.report import BudgetReport, RunUsage, format_table, to_json
-from tinydsm.plan.report import budget_report as placed_report  # of a MemoryMap; budget_report here is of a robot
 from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
 from tinydsm.plan.replay import TraceMismatch, replay, trace_skills
+from tinydsm.plan.report import BudgetReport, RunUsage, format_table, to_json
+from tinydsm.plan.report import budget_report as placed_report  # of a MemoryMap; budget_report here is of a robot
 
 if TYPE_CHECKING:
     from tinydsm.model.params import RobotConfig

@@ -36,11 +36,12 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from tqdm import tqdm
 
-from tinydsm.model.params import LEARNER_KINDS, RobotConfig
-from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig, check_minutes, load_robot
-from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.config.files import NAME_MAX, os_reason, read_input
+from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig, check_minutes, load_robot
 from tinydsm.config.robot import HEALTH_SCOPES
+from tinydsm.model.errors import ConfigError, UsageError
+from tinydsm.model.params import LEARNER_KINDS, RobotConfig
+
 from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_signals
 from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
 

@@ -19,12 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from tinydsm.config.robot import ExperimentConfig
-from tinydsm.model.params import RobotConfig
 from tinydsm.experiments.development import has_masterable_skills, never_developable
-from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.experiments.jobs import Job, RunRecord
-from tinydsm.model.fixed import q16_to_float
 from tinydsm.experiments.plots import plt, save_figure
+from tinydsm.model.errors import ConfigError, UsageError
+from tinydsm.model.fixed import q16_to_float
+from tinydsm.model.params import RobotConfig
+
 from .common import (
     add_config,
     add_minutes,

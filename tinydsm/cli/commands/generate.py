@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
 from tinydsm.model.errors import UsageError
+
 from .common import add_config, robot_from
 from .stops import ignore_stops, stops_ignored
 

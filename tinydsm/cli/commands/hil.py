@@ -11,11 +11,12 @@ from pathlib import Path
 
 from tinydsm.config.robot import MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import has_masterable_skills, step_row
-from tinydsm.model.errors import UsageError
-from tinydsm.model.fixed import q16_to_float
 from tinydsm.experiments.metrics import SelectionTracker
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.summary import format_summary, summarise
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_to_float
+
 from .common import add_config, add_learner, add_out, check_counts, output_folder, progress, robot_from, write_json, \
     write_jsonl
 

@@ -7,11 +7,12 @@ import csv
 
 import numpy as np
 
-from tinydsm.experiments.bands import band
-from tinydsm.model.params import LEARNER_KINDS
 from tinydsm.config.robot import ExperimentConfig
+from tinydsm.experiments.bands import band
 from tinydsm.experiments.jobs import Job
 from tinydsm.experiments.plots import plt, save_figure
+from tinydsm.model.params import LEARNER_KINDS
+
 from .common import (
     add_config,
     add_minutes,

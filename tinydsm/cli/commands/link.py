@@ -15,6 +15,7 @@ from pathlib import Path
 from tinydsm.config.robot import MAX_MINUTES
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
+
 from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
 
 __all__ = ["add_arguments", "run"]

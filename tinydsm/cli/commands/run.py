@@ -7,11 +7,12 @@ from pathlib import Path
 
 from tinydsm.config.robot import MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import Development, has_masterable_skills
-from tinydsm.model.errors import ImageError, UsageError
-from tinydsm.model.fixed import q16_to_float
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.power_cuts import MAX_POWER_CUTS, OVERTIME_MINUTES, PowerCutRun, format_cuts
 from tinydsm.experiments.summary import format_summary, summarise
+from tinydsm.model.errors import ImageError, UsageError
+from tinydsm.model.fixed import q16_to_float
+
 from .common import (
     add_agent,
     add_config,

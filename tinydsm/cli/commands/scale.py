@@ -18,9 +18,9 @@ import tempfile
 from importlib import resources
 from pathlib import Path
 
+from tinydsm.config.files import os_reason, read_input
 from tinydsm.config.robot import MAX_CONFIG_BYTES, load_robot, parse_robot
 from tinydsm.model.errors import ConfigError, UsageError
-from tinydsm.config.files import os_reason, read_input
 from tinydsm.plan.scale import scaled_toml
 
 __all__ = ["add_arguments", "run"]

@@ -15,10 +15,11 @@ import numpy as np
 
 from tinydsm.config.robot import ExperimentConfig
 from tinydsm.experiments.development import Development
+from tinydsm.experiments.plots import plt, save_figure
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
-from tinydsm.experiments.plots import plt, save_figure
 from tinydsm.model.sas import Action, PosePacket
+
 from .common import (
     add_config,
     add_learner,

@@ -7,14 +7,15 @@ import csv
 
 import numpy as np
 
-from tinydsm.experiments.bands import band
 from tinydsm.config.robot import ExperimentConfig
-from tinydsm.model.errors import UsageError
-from tinydsm.experiments.jobs import Job
 from tinydsm.config.robot import DEFAULT_HEALTH
+from tinydsm.experiments.bands import band
+from tinydsm.experiments.jobs import Job
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config
 from tinydsm.experiments.plots import annotate_apart, plt, save_figure
 from tinydsm.experiments.summary import fixed
+from tinydsm.model.errors import UsageError
+
 from .common import (
     add_agent,
     add_config,

@@ -15,10 +15,11 @@ import dataclasses
 import sys
 
 from tinydsm.config.robot import load_experiment
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 from tinydsm.model.errors import UsageError
 from tinydsm.model.memory.requests import POLICIES
-from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 from tinydsm.toolchain.verify import lockstep
+
 from .common import (
     add_config,
     add_learner,

@@ -13,9 +13,9 @@ import functools
 
 from typing import Sequence
 
-from ..params import SaParams
 from ..fixed import q16_exp, q16_muldiv
 from ..layout import INT32, Layout, Record
+from ..params import SaParams
 from ..rng import Rng
 from .proposal import clamp, widths
 

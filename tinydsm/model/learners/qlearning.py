@@ -17,9 +17,9 @@ import functools
 
 from typing import Sequence
 
-from ..params import QParams
 from ..fixed import q16_mul
 from ..layout import INT32, UINT8, Layout, Record
+from ..params import QParams
 from ..rng import Rng
 from .proposal import clamp, widths
 

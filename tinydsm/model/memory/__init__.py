@@ -13,10 +13,10 @@ The host's views of a plan (the budget report, its diff and replay) are ``tinyds
 
 from .arena import ARENA_HEADER, ArenaAllocator
 from .buddy import FREE_LINK, BuddyAllocator, Fragmentation
-from .requests import HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, Module, PlanError, Request
 from .regions import MemoryMap
-from .sizing import Placement, RegionSpan, place_plan
+from .requests import HEAP_MODULES, PLAN_MODULES, POLICIES, MemoryConfig, Module, PlanError, Request
 from .result import AllocError, AllocResult, Err, Invariant, InvariantError, Ok
+from .sizing import Placement, RegionSpan, place_plan
 
 __all__ = [
     "AllocError", "AllocResult", "Ok", "Err", "Invariant", "InvariantError",
