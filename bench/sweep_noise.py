@@ -18,7 +18,7 @@ import json
 from importlib import resources
 from pathlib import Path
 
-from tinydsm.cli.main import main as tinydsm
+from tinydsm.cli import main as tinydsm
 from tinydsm.cli.commands.common import markdown_table
 
 

@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 
 BUILTIN_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 BUILTIN = tomllib.loads(BUILTIN_TEXT)

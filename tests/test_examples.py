@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import load_experiment
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

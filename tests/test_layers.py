@@ -182,7 +182,7 @@ def test_a_typing_only_import_is_told_apart():
 # -- the checker catches what it should -----------------------------------------------------------
 
 KNOWN = {"tinydsm.model.agent", "tinydsm.model.fixed", "tinydsm.model.memory", "tinydsm.model.memory.regions",
-         "tinydsm.config.robot", "tinydsm.experiments.metrics", "tinydsm.cli.main", "tinydsm.link.session",
+         "tinydsm.config.robot", "tinydsm.experiments.metrics", "tinydsm.cli", "tinydsm.link.session",
          "tinydsm.hil.lockstep", "tinydsm.toolchain.native"}
 
 
@@ -190,7 +190,7 @@ KNOWN = {"tinydsm.model.agent", "tinydsm.model.fixed", "tinydsm.model.memory", "
     # a model module reaching up, at module level, in a function, and under TYPE_CHECKING
     ("tinydsm.model.kg", "from tinydsm.config.robot import load_robot\n", "above"),
     ("tinydsm.model.kg", "def f():\n    from ..experiments.metrics import experience\n", "above"),
-    ("tinydsm.model.kg", "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import tinydsm.cli.main\n",
+    ("tinydsm.model.kg", "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import tinydsm.cli\n",
      "above"),
     ("tinydsm.config.robot", "def f():\n    from tinydsm.experiments import metrics\n", "above"),
     # the model on a third-party package
@@ -210,7 +210,7 @@ def test_a_planted_import_is_reported(module, source, words):
 
 @pytest.mark.parametrize("module, source", [
     ("tinydsm.model.agent", "from . import fixed\nfrom .memory import regions\nimport dataclasses\n"),
-    ("tinydsm.cli.main", "from tinydsm.model.agent import Agent\nfrom tinydsm import __version__\nimport numpy\n"),
+    ("tinydsm.cli", "from tinydsm.model.agent import Agent\nfrom tinydsm import __version__\nimport numpy\n"),
     ("tinydsm.hil.lockstep", "from tinydsm.toolchain.native import NativeAgent\n"),
 ])
 def test_an_import_downwards_is_not_reported(module, source):

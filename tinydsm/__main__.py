@@ -4,7 +4,7 @@ from tinydsm.cli.commands.stops import report_stop, settle, stop_signals
 
 try:
     with stop_signals():  # first, so that a signal during the imports stops the command cleanly too
-        from tinydsm.cli.main import main
+        from tinydsm.cli import main
 
         code = main()
         settle()  # its exit status is decided

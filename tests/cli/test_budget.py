@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.budget import budget_report, emit
 from tinydsm.model.errors import BudgetError, UsageError
 from tinydsm.config.robot import load_robot

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.common import CONNECT_TIMEOUT_S, SCHEDULER_ENV
 
 TINYDSM = [sys.executable, "-m", "tinydsm"]

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.envelope import GROUPS, SETTINGS, Setting, _robot_of
 from tinydsm.cli.commands.envelope_stats import censored_median, completion_min, held_share, reached_all_min
 from tinydsm.config.robot import load_robot

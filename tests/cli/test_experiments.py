@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 
 pytestmark = pytest.mark.slow
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.cli.main import COMMANDS, main
+from tinydsm.cli import COMMANDS, main
 from tinydsm.experiments.paper import IM_CONFIG_NAMES
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -48,7 +48,7 @@ def test_help_says_what_ctrl_c_leaves(command, capsys):
     (["run", "--help"], ("matplotlib", "unicorn")),
 ])
 def test_a_command_imports_only_what_it_uses(argv, absent):
-    code = ("import sys\nfrom tinydsm.cli.main import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+    code = ("import sys\nfrom tinydsm.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
             f"print('loaded:', *(m for m in {absent!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code, *argv], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.splitlines()[-1] == "loaded:", out.stdout

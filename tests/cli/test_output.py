@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 
 
 def test_a_completed_run_moves_its_files_in_and_leaves_no_staging_folder(tmp_path):

@@ -10,7 +10,7 @@ import matplotlib.colors as mcolors
 import pytest
 
 from tinydsm.experiments import plots
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import ExperimentConfig, load_robot
 from tinydsm.experiments.development import develop
 

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 
 pytestmark = pytest.mark.slow
 

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.sweep import _verdict
 
 

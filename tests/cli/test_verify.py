@@ -16,7 +16,7 @@ import pytest
 import tinydsm.model.fixed
 from tinydsm.sim.world import World
 from tinydsm.model.agent import Agent
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import load_robot
 from tinydsm.toolchain.native_build import CSRC, build, load_path
 from tinydsm.experiments.replay import replay_step

@@ -10,7 +10,7 @@ import json
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 
 COMMANDS = [["run"], ["learners", "--seeds", "1"], ["sweep", "--seeds", "1"], ["adapt", "--seeds", "1", "--at", "0"],
             ["square"], ["envelope", "--seeds", "1"], ["verify"]]

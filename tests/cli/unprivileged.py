@@ -26,7 +26,7 @@ NOBODY = 65534
 #: The checkout under test.
 ROOT = Path(__file__).resolve().parents[2]
 #: What a candidate interpreter must do as the user: import the checkout and its dependencies, as that user.
-_CHECK = "import os, tinydsm.cli.main, numpy, matplotlib; assert os.geteuid() == {uid}, os.geteuid()"
+_CHECK = "import os, tinydsm.cli, numpy, matplotlib; assert os.geteuid() == {uid}, os.geteuid()"
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ import pytest
 from tinydsm.codegen.pico import PROJECT_TEMPLATES, driven_actuators, firmware_context, render_project
 from tinydsm.codegen.render import render
 from tinydsm.model.agent import memory_map
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.generate import MANIFEST, read_manifest
 from tinydsm.config.robot import load_robot
 from tinydsm.model.errors import BudgetError, ConfigError

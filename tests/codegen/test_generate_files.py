@@ -18,7 +18,7 @@ import pytest
 
 from tinydsm.codegen.pico import render_project
 from tinydsm.codegen.render import GENERATOR
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands import generate as gen
 from tinydsm.cli.commands.generate import MANIFEST, manifest_text, read_manifest, write_project
 from tinydsm.config.robot import load_robot

@@ -22,7 +22,7 @@ from elftools.elf.elffile import ELFFile
 from tinydsm.codegen.pico import render_project
 from tinydsm.codegen.render import GENERATOR
 from tinydsm.model.agent import memory_map
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.generate import MANIFEST, manifest_text, write_project
 from tinydsm.config.robot import load_robot
 from tinydsm.plan.scale import with_copies

@@ -25,7 +25,7 @@ from typing import Any, Iterator
 import pytest
 
 from tinydsm.config.world import BOUNDS, WorldParams
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import MEMORY_INT_MAX
 
 from tests.test_cli_errors import BUILTIN, BUILTIN_TEXT, to_toml

@@ -14,7 +14,7 @@ def test_fixed_never_prints_negative_zero(value, digits, text):
 
 
 def test_summary_of_a_one_selection_run_prints_h_as_zero(tmp_path, capsys):
-    from tinydsm.cli.main import main
+    from tinydsm.cli import main
 
     assert main(["run", "--minutes", "0.001", "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out
@@ -25,7 +25,7 @@ def test_experience_is_reported_over_the_developable_skills_beside_the_total(tmp
     import json
 
     from tests.cli.bodies import camera_less
-    from tinydsm.cli.main import main
+    from tinydsm.cli import main
 
     assert main(["run", "--config", str(camera_less(tmp_path)), "--minutes", "0.2", "--out", str(tmp_path / "o")]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("experience E = "))
@@ -41,7 +41,7 @@ def test_experience_is_reported_over_the_developable_skills_beside_the_total(tmp
 def test_a_body_that_can_develop_every_skill_reports_e_as_the_paper_does(tmp_path, capsys):
     import json
 
-    from tinydsm.cli.main import main
+    from tinydsm.cli import main
 
     assert main(["run", "--minutes", "0.05", "--out", str(tmp_path / "o")]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("experience E = "))

@@ -18,7 +18,7 @@ from tinydsm.hil import bridge
 from tinydsm.toolchain import testfw
 from tinydsm.hil.faults import LinkFaults
 from tinydsm.hil.lockstep import Hil, byte_ns
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import ExperimentConfig, load_robot
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.pwm import duty_level

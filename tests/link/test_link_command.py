@@ -9,7 +9,7 @@ import sys
 import pytest
 import serial
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import ExperimentConfig, load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.link import session as session_mod

@@ -54,7 +54,7 @@ def test_a_trace_replays_every_packet_in_order_at_its_steps_time(tmp_path):
 
 
 def test_a_real_run_trace_replays(tmp_path):
-    from tinydsm.cli.main import main
+    from tinydsm.cli import main
 
     assert main(["run", "--minutes", "0.2", "--out", str(tmp_path)]) == 0
     rows = [json.loads(line) for line in (tmp_path / "trace.jsonl").read_text().splitlines()]

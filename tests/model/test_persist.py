@@ -314,7 +314,7 @@ def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_com
 
 
 def test_cli_power_cuts(tmp_path, capsys):
-    from tinydsm.cli.main import main
+    from tinydsm.cli import main
 
     assert main(["run", "--minutes", "2", "--seed", "3", "--power-cuts", "2", "--out", str(tmp_path / "o")]) == 0
     out = capsys.readouterr().out

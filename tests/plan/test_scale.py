@@ -9,7 +9,7 @@ from importlib import resources
 import pytest
 
 from tinydsm.plan.capacity import plan_total, skill_capacity
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MAX_SKILLS

@@ -12,7 +12,7 @@ import shutil
 import pytest
 
 from tests.plan.test_report import documented_fields, paths
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.cli.commands.budget import budget_report
 from tinydsm.config.robot import load_robot
 from tinydsm.toolchain.elf import elf_sizes, elf_symbol_size

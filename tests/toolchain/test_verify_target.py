@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from tinydsm.cli.main import main
+from tinydsm.cli import main
 from tinydsm.config.robot import load_robot
 from tinydsm.toolchain.native_build import CSRC
 from tinydsm.toolchain.verify import HOST, TARGET, lockstep

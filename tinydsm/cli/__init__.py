@@ -1,1 +1,109 @@
-"""The ``tinydsm`` command line: ``main`` (the entry point) and one module per subcommand in ``commands``."""
+"""The ``tinydsm`` command line: one entry point, one subcommand per experiment.
+
+Each subcommand lives in ``tinydsm.cli.commands.<name>`` with ``add_arguments`` and
+``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
+Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
+written (commands/common.py).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+from typing import Iterable
+
+from tinydsm.model.errors import TinyDsmError
+
+from .commands.stops import report_stop, stop_signals
+
+__all__ = ["main", "COMMANDS"]
+
+#: subcommand -> one-line help; the module is tinydsm.cli.commands.<subcommand>
+COMMANDS = {
+    "run": "one development run of a robot: trace, plot and summary",
+    "budget": "the RAM budget report of a robot config, per module",
+    "learners": "SA vs Q-learning vs random under the same IM (Sec. V-E-1)",
+    "sweep": "the paper's six IM configurations (its Table III, Sec. V-E-2) over seeds",
+    "adapt": "the load-change experiment of Sec. V-B",
+    "square": "accuracy of the MOVE SQUARE skill after development (Sec. V-C)",
+    "envelope": "does development complete on less kind hardware: world parameters over seeds",
+    "scale": "a robot config with N skills of one kind, to run what the budget claims",
+    "verify": "the Python and C++ agents in lockstep: images compared after every step",
+    "generate": "a Pico SDK 2.x firmware project of a robot config: HAL, pose link, DSM loop",
+    "hil": "the generated firmware in an emulated RP2040, closed loop with the world, compared with the model",
+    "link": "the host end of a real robot's pose link: poses to the firmware, its development back "
+            "(link calibrate: the camera)",
+}
+
+
+#: What ``tinydsm --help`` says first (plain text: the module docstring is RST).
+DESCRIPTION = ("tinydsm models, budgets and checks the firmware of a tiny developmental robot: "
+               "one subcommand per experiment.")
+#: Every command's help ends with what it does with bad input and with Ctrl-C.
+EPILOG = ("A bad config or argument is refused with one line naming the key, exit status 2. "
+          "Ctrl-C stops the command with one line, exit status 130 (SIGTERM: 143, the same way)")
+EPILOG_OUT = (", and writes nothing: the --out folder is left as it was (results are staged and "
+              "moved into it only when the command completes).")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that exits 2 with one line, as every other user error does."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; only the subcommands in ``commands`` (default: all) get their arguments.
+
+    Each of those imports its module, and a module imports what its command uses (numpy,
+    pymunk, matplotlib): ``tinydsm --help`` imports none of them, ``tinydsm budget`` only its own.
+    """
+    wanted = set(COMMANDS if commands is None else commands)
+    parser = _Parser(prog="tinydsm", description=DESCRIPTION)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, help_ in COMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_)
+        if name not in wanted:
+            continue
+        module = importlib.import_module(f"tinydsm.cli.commands.{name}")
+        module.add_arguments(p)
+        p.epilog = EPILOG + (EPILOG_OUT if "--out" in p._option_string_actions else ".")
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def command_name(argv: list[str] | None = None) -> str:
+    """``tinydsm NAME`` for the subcommand of ``argv`` (default: sys.argv), before it is parsed."""
+    words = sys.argv[1:] if argv is None else argv
+    return f"tinydsm {words[0]}" if words and words[0] in COMMANDS else "tinydsm"
+
+
+def main(argv: list[str] | None = None) -> int:
+    command = command_name(argv)  # before the parser is built (it imports every command)
+    try:
+        with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
+            argv = sys.argv[1:] if argv is None else argv
+            # the top level has no option but --help, so the first word that is none names the command
+            parser = build_parser([w for w in argv if not w.startswith("-")][:1])
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help()
+                return 2
+            command = f"tinydsm {args.command}"
+            return int(args._run(args))
+    except TinyDsmError as exc:
+        print(f"{command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: workers terminated, staged files removed
+        return report_stop(exc, command)
+    except BrokenPipeError:  # the reader went away (`tinydsm run | head`): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
