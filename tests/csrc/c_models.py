@@ -26,7 +26,7 @@ from tinydsm.model.reasoner import Motion, observe as _observe
 from tinydsm.model.sas import PosePacket, pose_in_domain
 from tinydsm.model.skills import actions as _actions, n_params
 
-from tests.csrc.units import NO_SKILL
+from .units import NO_SKILL
 
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
 #: SpecError (csrc/tinydsm/result.hpp): a record outside the image, a k without a record.

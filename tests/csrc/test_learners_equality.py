@@ -18,7 +18,7 @@ from tinydsm.model.learners.proposal import half_width
 from tinydsm.model.rng import Rng
 from tinydsm.model.sas import FORCE_MAX, TAU_MAX_MS
 
-from tests.csrc.units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
+from .units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
 
 OFFSET = 24  #: the record's image offset: away from 0, so an offset slip shows
 SLACK = 16  #: bytes after the record, which must stay untouched

@@ -15,7 +15,7 @@ from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
 from tinydsm.model.motivation import difficulty, motivation, novelty_next, progress, select
 from tinydsm.model.rng import Rng
 
-from tests.csrc.units import im_params, rng_of
+from .units import im_params, rng_of
 
 CAP = int(IM_MAX) * Q16_ONE
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1

@@ -18,7 +18,7 @@ from tinydsm.model.reasoner import Motion
 from tinydsm.model.sas import FORCE_MAX, TAU_MAX_MS
 from tinydsm.model.skills import actions, fitness_vectors, n_observations, n_params, param_ranges
 
-from tests.csrc.units import skill_spec
+from .units import skill_spec
 
 ROBOT = load_robot()
 #: |dx|, |dy| of a motion between two packets of the pose domain: below 2^30.5.

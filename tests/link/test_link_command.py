@@ -14,7 +14,7 @@ from tinydsm.config.robot import ExperimentConfig, load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.link import session as session_mod
 
-from tests.link.fake_firmware import FakeFirmware
+from .fake_firmware import FakeFirmware
 
 ROBOT = load_robot(None)
 
@@ -151,7 +151,7 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
 
 def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     cv2 = pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
-    from tests.link.test_calibration import _views
+    from .test_calibration import _views
 
     _, frames = _views(10)
     (tmp_path / "views").mkdir()
@@ -215,7 +215,7 @@ def test_link_sim_drives_the_generated_sdk_firmware_in_rp2040js_in_lockstep(tmp_
         pytest.skip(bridge.why_unavailable())
     from tinydsm.toolchain.sdk_build import build
 
-    from tests.link.pty_bridge import PtyBridge
+    from .pty_bridge import PtyBridge
 
     elf = build(ROBOT, 1, sdk)
     with PtyBridge(elf, ROBOT, bridge.load_bootrom(rom)) as board:

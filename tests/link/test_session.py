@@ -12,7 +12,7 @@ from tinydsm.experiments.development import Development
 from tinydsm.link.session import LinkError, LinkSession, LinkSettings, FirmwareSilent
 from tinydsm.link.sim import SimSource
 
-from tests.link.fake_firmware import FakeFirmware
+from .fake_firmware import FakeFirmware
 
 FAST = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, rate_hz=0.0, boot_s=5.0, quiet_s=5.0)
 

@@ -29,7 +29,7 @@ from tinydsm.model.fixed import DEG_180, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE, Q4
 from tinydsm.model.learners import annealing, qlearning, random
 from tinydsm.model.sas import FORCE_MAX, PosePacket
 
-from tests.toolchain.three_way import Case, rng_of, store_rng
+from .three_way import Case, rng_of, store_rng
 
 __all__ = ["UNIT_CASES", "AGENT_CASES", "ROBOT"]
 

@@ -204,10 +204,12 @@ def _open(path: Path):
         raise UsageError("--file", str(path), exc.strerror or "cannot be read") from None
 
 
-def _lines(path: Path) -> Iterator[str]:
+def _lines(path: Path) -> list[str]:
+    """The file's lines, read whole and the file closed at once: a row refused later leaves
+    no open file behind for the garbage collector."""
     with _open(path) as fh:
         try:
-            yield from fh
+            return fh.readlines()
         except UnicodeDecodeError:
             raise UsageError("--file", str(path), "is not a text file") from None
 
