@@ -1,5 +1,8 @@
 """Robot and experiment configs: TOML validated into frozen dataclasses.
 
+The robot's dataclasses are the model's (``tinydsm.model.params``); the experiment's
+(``ExperimentConfig``, ``Event``) are defined here, as the model never reads them.
+
 Numbers of the decision path are converted to Q16.16 here, once, so the model
 and the generated firmware share the same integers. Every error names its key
 (``skills[2].requires``) and the offending value.
