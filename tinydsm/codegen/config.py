@@ -18,6 +18,7 @@ from tinydsm.model import persist as persist_mod
 from tinydsm.model import skills as skills_mod
 from tinydsm.model.kg import NO_SKILL, KnowledgeGraph
 from tinydsm.model.layout import Layout
+from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.memory.requests import PLAN_MODULES
 from tinydsm.model.memory.sizing import MEMORY_STATS
 from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
@@ -83,8 +84,10 @@ def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first:
     )), state, fit, steps, learner
 
 
-def config_context(robot: RobotConfig) -> dict[str, object]:
-    """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` for ``robot``.
+def config_context(robot: RobotConfig, memory: MemoryMap | None = None) -> dict[str, object]:
+    """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` for ``robot``;
+    ``memory`` is the robot's placed plan (``tinydsm.model.agent.memory_map``), made here when
+    not given, and left as it is.
 
     O(plan). Raises ConfigError for a name no C identifier comes from or two skills whose
     identifiers are equal (tinydsm.config.naming), BudgetError for a plan over the robot's budget
@@ -93,10 +96,12 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
     name = c_identifier("name", robot.name)
     kg = KnowledgeGraph.from_robot(robot)
     names = c_identifiers((f"skills[{i}].name", s.name) for i, s in enumerate(robot.skills))  # unique after - -> _
-    memory = agent_mod.memory_map(robot)
+    if memory is None:
+        memory = agent_mod.memory_map(robot)
     requests = list(memory.requests)
     tags = {r.tag: i for i, r in enumerate(requests)}
-    startup = memory.alloc_phase("startup")  # where the plan puts the startup records
+    # where the plan puts the startup records: allocated in a map of the same placement, not sized again
+    startup = MemoryMap(memory.requests, memory.config, memory.placement).alloc_phase("startup")
     plan = memory.placement
     meta = {what: addr for what, _, addr in plan.meta}
     region = {r.name: r for r in memory.regions}

@@ -19,6 +19,7 @@ from tinydsm.model.agent import plan_allocations
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.learners import annealing, qlearning, random
 from tinydsm.model.memory.buddy import FREE_LINK
+from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.memory.sizing import Placement, place_plan
 from tinydsm.model.params import SKILL_KINDS, RobotConfig
 from tinydsm.model.persist import SNAPSHOT_HEADER
@@ -63,14 +64,18 @@ def learner_layouts(robot: RobotConfig) -> tuple[Layout, ...]:
         (annealing, robot.learner.sa), (qlearning, robot.learner.q), (random, None)) for k in LEARNER_SHAPES)
 
 
-def robot_layouts(robot: RobotConfig) -> tuple[tuple[Layout, ...], Placement]:
-    """The distinct layouts of the robot's whole plan, dependencies first, and its placement.
+def robot_layouts(robot: RobotConfig, memory: MemoryMap | None = None) -> tuple[tuple[Layout, ...], Placement]:
+    """The distinct layouts of the robot's whole plan, dependencies first, and its placement
+    (``memory``'s, the robot's placed plan, when the caller has it; else planned here).
 
     O(records). Raises ValueError when two different layouts share a name (a model bug:
     the C header could not declare both).
     """
-    requests = plan_allocations(robot)
-    placement = place_plan(requests, robot.memory)
+    if memory is None:
+        requests = plan_allocations(robot)
+        placement = place_plan(requests, robot.memory)
+    else:
+        requests, placement = list(memory.requests), memory.placement
     roots = [r.layout for r in requests] + [layout for _, layout, _ in placement.meta]
     if placement.heap_bytes is not None:
         roots.append(FREE_LINK)

@@ -22,6 +22,7 @@ from tinydsm.config.naming import c_identifier
 from tinydsm.config.robot import MAX_MOTORS, ExperimentConfig
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MOTOR
+from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.params import MotorPins, RobotConfig
 from tinydsm.plan.report import BudgetReport, budget_report
 from tinydsm.protocol.frame import (
@@ -116,9 +117,10 @@ def driven_actuators(robot: RobotConfig) -> tuple[tuple[tuple[str, MotorPins], .
     return tuple((m, pins[m]) for m in motors), left_out
 
 
-def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, object]:
+def firmware_context(robot: RobotConfig, seed: int | None = None, memory: MemoryMap | None = None) -> dict[str, object]:
     """The variables of the pico/ templates; ``seed`` the DSM's (default the experiments'
-    default seed, as ``tinydsm run``). O(plan).
+    default seed, as ``tinydsm run``); ``memory`` the robot's placed plan (memory_map), made
+    here when not given. O(plan).
 
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
     drive (driven_actuators), BudgetError for a plan over budget.
@@ -129,7 +131,7 @@ def firmware_context(robot: RobotConfig, seed: int | None = None) -> dict[str, o
     name = c_identifier("name", robot.name)
     pins = robot.pins
     motors, left_out = driven_actuators(robot)
-    report = budget_report(memory_map(robot))
+    report = budget_report(memory_map(robot) if memory is None else memory)
     modules = [(row.name, row.used_bytes) for row in report.rows]
     if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
         raise AssertionError("the budget report's rows do not add up to its total")  # a model defect
@@ -164,9 +166,12 @@ def render_project(robot: RobotConfig, seed: int | None = None) -> dict[str, byt
 
     Raises what firmware_context raises; renders everything before anything is written.
     """
-    context = firmware_context(robot, seed)
+    from tinydsm.model.agent import memory_map
+
+    memory = memory_map(robot)  # the plan computed whole, sized and placed once, for every file
+    context = firmware_context(robot, seed, memory)
     files = {path: render(f"pico/{template}", context).encode() for template, path in PROJECT_TEMPLATES.items()}
-    files |= {f"generated/{n}": text.encode() for n, text in render_all(robot).items()}
+    files |= {f"generated/{n}": text.encode() for n, text in render_all(robot, memory=memory).items()}
     files |= firmware_files()
     files |= runtime_files()
     return dict(sorted(files.items()))

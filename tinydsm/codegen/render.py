@@ -16,6 +16,8 @@ import jinja2
 import tinydsm
 from tinydsm.config import rp2040
 from tinydsm.config.naming import c_identifier
+from tinydsm.model.agent import memory_map
+from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.params import RobotConfig
 
 from .abi import ABI_HEADER, RUNTIME_ABI
@@ -59,14 +61,15 @@ def environment() -> jinja2.Environment:
     return env
 
 
-def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:
+def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI, memory: MemoryMap | None = None) -> dict[str, object]:
     """The variables of ``dsm_layouts.hpp.j2`` for ``robot``.
 
-    ``abi`` is the number written into the guard (the tests render a stale one). Raises
+    ``abi`` is the number written into the guard (the tests render a stale one); ``memory``
+    the robot's placed plan, when the caller has it (robot_layouts). Raises
     ConfigError when a name is no C identifier, BudgetError when the plan cannot be placed.
     """
     name = c_identifier("name", robot.name)
-    layouts, placement = robot_layouts(robot)
+    layouts, placement = robot_layouts(robot, memory)
     buddy = next((layout for _, layout, _ in placement.meta if layout.name == "BuddyAllocator"), None)
     return {
         "generator": GENERATOR,
@@ -81,9 +84,9 @@ def layouts_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, 
     }
 
 
-def configs_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, object]:
+def configs_context(robot: RobotConfig, *, abi: int = RUNTIME_ABI, memory: MemoryMap | None = None) -> dict[str, object]:
     """The variables of ``dsm_config.hpp.j2`` and ``dsm_config.cpp.j2`` (tinydsm.codegen.config)."""
-    return {"generator": GENERATOR, "abi": abi, "abi_header": ABI_HEADER, **config_context(robot)}
+    return {"generator": GENERATOR, "abi": abi, "abi_header": ABI_HEADER, **config_context(robot, memory)}
 
 
 def render(template: str, context: dict[str, object]) -> str:
@@ -91,10 +94,16 @@ def render(template: str, context: dict[str, object]) -> str:
     return environment().get_template(template + ".j2").render(context)
 
 
-def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI) -> dict[str, str]:
-    """Every generated file of ``robot`` by name, in GENERATED_FILES order (see layouts_context)."""
-    config = configs_context(robot, abi=abi)
-    return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi)),
+def render_all(robot: RobotConfig, *, abi: int = RUNTIME_ABI, memory: MemoryMap | None = None) -> dict[str, str]:
+    """Every generated file of ``robot`` by name, in GENERATED_FILES order (see layouts_context).
+
+    ``memory``: the robot's placed plan (``tinydsm.model.agent.memory_map``), planned here when
+    not given; the files are then rendered from that one placement.
+    """
+    if memory is None:
+        memory = memory_map(robot)
+    config = configs_context(robot, abi=abi, memory=memory)
+    return {"dsm_layouts.hpp": render("dsm_layouts.hpp", layouts_context(robot, abi=abi, memory=memory)),
             "dsm_config.hpp": render("dsm_config.hpp", config),
             "dsm_config.cpp": render("dsm_config.cpp", config)}
 
