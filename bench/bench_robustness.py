@@ -24,13 +24,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tinydsm.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, AssessmentConfig  # noqa: E402
-from tinydsm.commands.common import run_all  # noqa: E402
-from tinydsm.commands.envelope import EARLY_MIN, SETTINGS, _robot_of  # noqa: E402
-from tinydsm.commands.envelope_stats import censored_median, completion_min  # noqa: E402
-from tinydsm.config import ExperimentConfig, RobotConfig, load_robot  # noqa: E402
-from tinydsm.experiments import Job  # noqa: E402
-from tinydsm.sas import POSE_SAMPLES  # noqa: E402
+from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, AssessmentConfig  # noqa: E402
+from tinydsm.cli.commands.common import run_all  # noqa: E402
+from tinydsm.cli.commands.envelope import EARLY_MIN, SETTINGS, _robot_of  # noqa: E402
+from tinydsm.cli.commands.envelope_stats import censored_median, completion_min  # noqa: E402
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.model.params import RobotConfig  # noqa: E402
+from tinydsm.experiments.jobs import Job  # noqa: E402
+from tinydsm.model.sas import POSE_SAMPLES  # noqa: E402
 
 #: The bodies the acceptance names, and the default robot (whose figures must not move).
 CONDITIONS = ("default robot", "all moderate", "camera 1 mm, 1° + push 45 ms", "all at the limit")

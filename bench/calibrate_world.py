@@ -43,9 +43,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from emulator.params import PRESETS
-from tinydsm.config import Event, ExperimentConfig, RobotConfig, load_robot
-from tinydsm.fixed import q16_to_float
+from tinydsm.config.world import PRESETS
+from tinydsm.config.robot import Event, ExperimentConfig, load_robot
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.fixed import q16_to_float
 
 #: (key, paper value, how it is compared, where the paper says it). "point": the residual is
 #: measured / paper - 1; "bound": the paper gives an upper bound, the residual is
@@ -107,9 +108,9 @@ def robot_with(fields: dict[str, float]) -> RobotConfig:
 
 def _development(robot: RobotConfig, seed: int) -> dict:
     """AMA's time and interactions, the basics', completion, and the square's error, one seed."""
-    from tinydsm.commands.envelope_stats import completion_min
-    from tinydsm.commands.square import RecordingIO
-    from tinydsm.development import Development
+    from tinydsm.cli.commands.envelope_stats import completion_min
+    from tinydsm.cli.commands.square import RecordingIO
+    from tinydsm.experiments.development import Development
 
     dev = Development(robot, ExperimentConfig(minutes=DEV_MINUTES, seed=seed))
     names = [s.name for s in robot.skills]
@@ -147,8 +148,8 @@ def _development(robot: RobotConfig, seed: int) -> dict:
 
 def _adaptation(robot: RobotConfig, seed: int) -> dict:
     """Segment (W): from the load until every skill it knocked below f_thr is back at it."""
-    from tinydsm.commands.adapt import analyse
-    from tinydsm.experiments import Job, execute_job
+    from tinydsm.cli.commands.adapt import analyse
+    from tinydsm.experiments.jobs import Job, execute_job
 
     event = Event(at_ms=round(LOAD_AT_MIN * 60_000), kind="payload", grams=LOAD_G)
     rec = execute_job(Job("adapt", robot, ExperimentConfig(minutes=ADAPT_MINUTES, seed=seed, events=(event,))))
@@ -232,7 +233,7 @@ def fmt(v: float | None, nd: int = 2) -> str:
 
 
 def fit_table(fig: dict, res: dict[str, float]) -> str:
-    from tinydsm.commands.common import markdown_table
+    from tinydsm.cli.commands.common import markdown_table
 
     rows = []
     for key, paper, kind, where in TARGETS:
@@ -245,7 +246,7 @@ def fit_table(fig: dict, res: dict[str, float]) -> str:
 
 def side_by_side(kind: dict, paper: dict) -> str:
     """docs/results.md's table: the median figure and residual of each world, per target."""
-    from tinydsm.commands.common import markdown_table
+    from tinydsm.cli.commands.common import markdown_table
 
     rows = []
     for key, value, how, where in TARGETS:

@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from calibrate_world import SEARCH, config_text, world_fields  # noqa: E402
 
-from emulator.params import PRESETS  # noqa: E402
+from tinydsm.config.world import PRESETS  # noqa: E402
 from tinydsm.cli import main as tinydsm  # noqa: E402
-from tinydsm.commands.common import markdown_table  # noqa: E402
+from tinydsm.cli.commands.common import markdown_table  # noqa: E402
 
 
 def sweep_figures(folder: Path) -> dict:

@@ -19,7 +19,7 @@ from importlib import resources
 from pathlib import Path
 
 from tinydsm.cli import main as tinydsm
-from tinydsm.commands.common import markdown_table
+from tinydsm.cli.commands.common import markdown_table
 
 
 def config_text(sigma: float) -> str:

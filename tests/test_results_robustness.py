@@ -49,7 +49,7 @@ def test_every_quoted_row_is_a_measured_cell_and_each_run_is_quoted():
 
 
 def test_the_recommended_set_is_the_example_configs():
-    from tinydsm.config import load_robot
+    from tinydsm.config.robot import load_robot
 
     bench = _bench()
     samples, rule = bench.parse_option(bench.RECOMMENDED)

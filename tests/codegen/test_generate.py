@@ -13,17 +13,18 @@ from pathlib import Path
 import jinja2
 import pytest
 
-from codegen.pico import PROJECT_TEMPLATES, driven_actuators, firmware_context, render_project
-from codegen.render import render
-from tinydsm.agent import memory_map
+from tinydsm.codegen.pico import PROJECT_TEMPLATES, driven_actuators, firmware_context, render_project
+from tinydsm.codegen.render import render
+from tinydsm.model.agent import memory_map
 from tinydsm.cli import main
-from tinydsm.commands.generate import MANIFEST, read_manifest
-from tinydsm.config import load_robot
-from tinydsm.errors import BudgetError, ConfigError
-from tinydsm.native_build import TARGET_FLAGS
+from tinydsm.cli.commands.generate import MANIFEST, read_manifest
+from tinydsm.config.robot import load_robot
+from tinydsm.model.errors import BudgetError, ConfigError
+from tinydsm.toolchain.native_build import TARGET_FLAGS
+from tinydsm.plan.report import budget_report
 
 BUILTIN = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
-TEMPLATES = Path(__file__).resolve().parents[2] / "codegen" / "templates" / "pico"
+TEMPLATES = Path(__file__).resolve().parents[2] / "tinydsm" / "codegen" / "templates" / "pico"
 HOST_FLAGS = ("-std=c++17", "-Wall", "-Wextra", "-Wconversion", "-Werror", "-fno-exceptions", "-fno-rtti")
 
 
@@ -100,7 +101,7 @@ def test_the_cmake_project_uses_the_sdk_by_reference(project):
 
 def test_the_image_and_the_budget_line_are_the_reports():
     robot = load_robot()
-    report = memory_map(robot).report()
+    report = budget_report(memory_map(robot))
     header = render_project(robot)["generated/dsm_firmware.hpp"].decode()
     assert f"constexpr uint32_t IMAGE_BYTES = {report.total_bytes}u;" in header
     for row in report.rows:
@@ -316,7 +317,7 @@ def test_three_motors_are_refused_but_a_led_is_no_motor(tmp_path, capsys):
 def test_the_firmware_includes_the_runtime_as_the_host_build_does():
     """The project's include path under runtime/ is native_build's under csrc/ (codegen may not
     import the build, which imports codegen: the two are checked equal here)."""
-    from codegen.pico import RUNTIME_INCLUDE_DIRS
-    from tinydsm.native_build import INCLUDE_DIRS
+    from tinydsm.codegen.pico import RUNTIME_INCLUDE_DIRS
+    from tinydsm.toolchain.native_build import INCLUDE_DIRS
 
     assert RUNTIME_INCLUDE_DIRS == INCLUDE_DIRS

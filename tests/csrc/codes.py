@@ -3,8 +3,8 @@ the codes by their names in csrc/include/tinydsm.h (``CODE["DSM_E_DOMAIN"]``).""
 
 from __future__ import annotations
 
-from tinydsm.c_api import codes
-from tinydsm.memory import InvariantError
+from tinydsm.toolchain.c_api import codes
+from tinydsm.model.memory import InvariantError
 
 #: The header's codes by name (enum dsm_code).
 CODE = codes()

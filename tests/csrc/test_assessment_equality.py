@@ -1,4 +1,4 @@
-"""The C++ assessment units (csrc/tinydsm/assessment.hpp) are tinydsm/assessment.py bit for
+"""The C++ assessment units (csrc/tinydsm/assessment.hpp) are tinydsm/model/assessment.py bit for
 bit: the mastery history's push over every window, the m-of-n rule, the re-assessment test and
 the median of k fitnesses."""
 
@@ -7,10 +7,10 @@ from __future__ import annotations
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from tinydsm.assessment import mastered, needs_reassessment
-from tinydsm.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.model.assessment import mastered, needs_reassessment
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
 
-from . import c_models as cm
+from tests.csrc import c_models as cm
 
 u32 = st.integers(0, (1 << 32) - 1)
 fitnesses = st.integers(0, Q16_ONE) | st.integers(Q16_MIN, Q16_MAX)

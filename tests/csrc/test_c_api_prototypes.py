@@ -1,4 +1,4 @@
-"""tinydsm.c_api reads every prototype of csrc/include/tinydsm.h and tinydsm_test.h with its ABI
+"""tinydsm.toolchain.c_api reads every prototype of csrc/include/tinydsm.h and tinydsm_test.h with its ABI
 types; a struct passed by value is refused, since nothing marshals it; the headers' preprocessor
 lines and C++ blocks are left out of what cffi and pycparser read."""
 
@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from tinydsm.c_api import HEADER, HEADERS, declarations, function, functions, unit_hooks
+from tinydsm.toolchain.c_api import HEADER, HEADERS, declarations, function, functions, unit_hooks
 
 
 def test_every_declared_function_is_parsed_in_order():

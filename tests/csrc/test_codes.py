@@ -4,8 +4,8 @@ asserts the C++ enums at compile time), and dsm_strerror names each."""
 
 from __future__ import annotations
 
-from tinydsm.memory import AllocError, Invariant
-from tinydsm.native import STEP_CODES
+from tinydsm.model.memory import AllocError, Invariant
+from tinydsm.toolchain.native import STEP_CODES
 
 from .codes import CODE
 
@@ -49,7 +49,7 @@ MAY_BE_NULL = {("dsm_step", 3), ("dsm_replay_step", 6)}  # the step's info: a st
 
 
 def _null_cases():
-    from tinydsm.c_api import functions
+    from tinydsm.toolchain.c_api import functions
 
     for f in functions():
         if f.ret.kind == "int" and f.ret.bits == 8 and not f.ret.signed:  # a code (uint8_t)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.native_build import CSRC
+from tinydsm.toolchain.native_build import CSRC
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "tinydsm" / "model"
@@ -31,10 +31,11 @@ PYTHON_ONLY = {
     "memory/__init__": "the package's re-exports of the allocators and their results",
     "memory/result": "AllocError and Invariant; C++ holds every code space in one file (csrc/src/result.hpp)",
     "memory/requests": "the plan's requests (Module, Request, MemoryConfig): planned on the host, generated as tables",
+    "memory/sizing": "the plan sized before it is placed; the firmware gets the sizes as generated constants",
 }
 #: C++ files with no model module, and why.
 CPP_ONLY = {
-    "abi": "the runtime ABI number, the twin of codegen/abi.py (a test checks they agree)",
+    "abi": "the runtime ABI number, the twin of tinydsm/codegen/abi.py (a test checks they agree)",
     "compiler": "the two compiler behaviours the runtime relies on, static_asserted; Python's integers need neither",
     "learners/learners": "the LEARNERS dispatch table, the twin of model/learners/__init__.py's registry",
     "image": "typed little-endian access to the caller's image bytes; Python reads them with struct",

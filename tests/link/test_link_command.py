@@ -10,8 +10,8 @@ import pytest
 import serial
 
 from tinydsm.cli import main
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
 from tinydsm.link import session as session_mod
 
 from .fake_firmware import FakeFirmware
@@ -220,14 +220,14 @@ def test_link_sim_drives_the_generated_sdk_firmware_in_rp2040js_in_lockstep(tmp_
     rp2040js."""
     import os
 
-    from emulator.hil import bridge
+    from tinydsm.hil import bridge
 
     sdk, rom = os.environ.get("PICO_SDK_PATH"), os.environ.get("RP2040_BOOTROM")
     if not sdk or not rom:
         pytest.skip("needs PICO_SDK_PATH (the Pico SDK) and RP2040_BOOTROM (the B1 bootrom)")
     if not bridge.available():
         pytest.skip(bridge.why_unavailable())
-    from emulator.hil.sdk_build import build
+    from tinydsm.toolchain.sdk_build import build
 
     from .pty_bridge import PtyBridge
 

@@ -1,12 +1,12 @@
 """The link against the real firmware: ``tinydsm link --source sim --emulator`` over a
-pseudo-terminal into the HIL's emulated board (emulator/hil/board.py) develops the built-in
+pseudo-terminal into the HIL's emulated board (tinydsm/hil/board.py) develops the built-in
 robot with the generated Pico SDK firmware, and its trace is ``tinydsm hil``'s of the same
 seed: every row byte for byte, once the HIL's ``firmware`` field (what only the emulator
 sees: pins, awake time, emulated ns) is dropped (docs/link.md, "Against the real firmware").
 
 The SDK firmware's tests need the Pico SDK (PICO_SDK_PATH), the RP2040 B1 bootrom
 (RP2040_BOOTROM) and rp2040js, and skip without them, saying which is missing; the bare test
-firmware's (emulator/hil/testfw/: the same runtime, frame parser and log lines, no SDK) needs
+firmware's (tinydsm/toolchain/testfw/: the same runtime, frame parser and log lines, no SDK) needs
 rp2040js and arm-none-eabi-g++ only, so CI runs the same comparison. Builds are cached."""
 
 from __future__ import annotations
@@ -17,15 +17,15 @@ import time
 
 import pytest
 
-from emulator.hil import bridge
+from tinydsm.hil import bridge
 from tinydsm.cli import main
-from tinydsm.config import load_robot
+from tinydsm.config.robot import load_robot
 
 ROBOT = load_robot(None)
 
 
 def _testfw_available() -> bool:
-    from emulator.hil import testfw
+    from tinydsm.toolchain import testfw
 
     return testfw.available()
 #: The field of a HIL row the link has no counterpart of: the emulator's own measurements.
@@ -57,9 +57,9 @@ def hil_rows_as_link(path) -> list[str]:
 def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False) -> tuple[dict, dict, float]:
     """``tinydsm hil`` and ``tinydsm link --source sim --emulator`` of the same firmware and
     seed: their traces (the HIL's as the link writes a row) and summaries, and the link's wall s."""
-    from emulator.hil import testfw
-    from emulator.hil.board import EmulatedBoard
-    from emulator.hil.sdk_build import build
+    from tinydsm.toolchain import testfw
+    from tinydsm.hil.board import EmulatedBoard
+    from tinydsm.toolchain.sdk_build import build
 
     hil, link = tmp_path / "hil", tmp_path / "link"
     common = ["--minutes", str(minutes), "--seed", str(seed)]
@@ -90,12 +90,12 @@ def _assert_same(hil: dict, link: dict) -> None:
 
 
 def test_the_board_without_a_bootrom_is_one_line(tmp_path, capsys, monkeypatch):
-    from emulator.hil.board import main as board
+    from tinydsm.hil.board import main as board
 
     monkeypatch.delenv("RP2040_BOOTROM", raising=False)
     assert board([]) == 2
     assert capsys.readouterr().err.splitlines() == [
-        "python -m emulator.hil.board: error: --bootrom: the SDK firmware needs the RP2040 B1 bootrom: give "
+        "python -m tinydsm.hil.board: error: --bootrom: the SDK firmware needs the RP2040 B1 bootrom: give "
         "--bootrom F or set RP2040_BOOTROM"]
     assert board(["--bootrom", str(tmp_path)]) == 2
     assert len(capsys.readouterr().err.splitlines()) == 1

@@ -7,8 +7,8 @@ import json
 import pytest
 import serial
 
-from tinydsm.config import ExperimentConfig, load_robot
-from tinydsm.development import Development
+from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.experiments.development import Development
 from tinydsm.link.session import LinkError, LinkSession, LinkSettings, FirmwareSilent
 from tinydsm.link.sim import SimSource
 

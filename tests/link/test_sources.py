@@ -8,10 +8,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tinydsm.errors import UsageError
-from tinydsm.fixed import q16_from_float
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_from_float
 from tinydsm.link.sources import ReplaySource, pose_packet
-from tinydsm.sas import POSE_XY_MAX, PosePacket, pose_in_domain
+from tinydsm.model.sas import POSE_XY_MAX, PosePacket, pose_in_domain
 
 
 def test_a_pose_becomes_the_models_q16_packet():

@@ -1,5 +1,5 @@
 """``[assessment]``: a promising candidate re-assessed as the median of k executions, and mastery
-on m of the last n assessments (tinydsm/assessment.py); both off, the paper's method, by default."""
+on m of the last n assessments (tinydsm/model/assessment.py); both off, the paper's method, by default."""
 
 from __future__ import annotations
 
@@ -10,14 +10,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from emulator.world import World
-from tinydsm import assessment as asm
-from tinydsm.agent import EV_LEARNED, EV_REGRESSED, Agent, memory_map, plan_hash
-from tinydsm.config import load_robot, parse_robot
-from tinydsm.errors import ConfigError
-from tinydsm.skills import skill_state_layout
+from tinydsm.sim.world import World
+from tinydsm.model import assessment as asm
+from tinydsm.model.agent import EV_LEARNED, EV_REGRESSED, Agent, memory_map, plan_hash
+from tinydsm.config.robot import load_robot, parse_robot
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.skills import skill_state_layout
+from tinydsm.plan.report import budget_report
 
-from tests.model.test_config import BUILTIN
+from tests.config.test_config import BUILTIN
 
 
 def robot_with(**table) -> object:
@@ -66,7 +67,7 @@ def test_a_mastery_window_adds_the_history_to_each_skill_state_and_the_budget_bi
     assert skill_state_layout(2, True).size == skill_state_layout(2).size + 4
     states = [r for r in memory_map(rule).requests if r.tag.startswith("skill:") and r.tag.endswith("/state")]
     assert states and all(r.layout.name.startswith("SkillStateH") for r in states)
-    skills_row = lambda r: next(m for m in memory_map(r).report().rows if m.name == "Skills")  # noqa: E731
+    skills_row = lambda r: next(m for m in budget_report(memory_map(r)).rows if m.name == "Skills")  # noqa: E731
     assert skills_row(rule).requested_bytes == skills_row(base).requested_bytes + 4 * len(states)
 
 

@@ -1,10 +1,10 @@
-"""``sim`` on an emulated board's clock: the host's end of its side channel (emulator/hil/board.py).
+"""``sim`` on an emulated board's clock: the host's end of its side channel (tinydsm/hil/board.py).
 
 A firmware in rp2040js has a clock of its own, slower or faster than the wall's. With
 ``tinydsm link --source sim --emulator SOCKET`` the link runs on that clock: it asks the
 board to run up to the next moment it has something to do (a frame due, the world at rest)
 or to the firmware's next line or motor edge, and sends its frames at exact emulated times.
-The source is the HIL's camera (``emulator.hil.camera.SimCamera``: the same world, the same
+The source is the HIL's camera (``tinydsm.sim.camera.SimCamera``: the same world, the same
 frames at the same rate, the world moved by what the pins drove, ``Driven``), so the link's
 trace is ``tinydsm hil``'s of the same seed (docs/link.md, "Against the real firmware").
 Every byte of the link still crosses the serial port; only the time and the pins come over
@@ -16,8 +16,9 @@ from __future__ import annotations
 import json
 import socket
 
-from ..config import ExperimentConfig, RobotConfig
-from ..errors import UsageError
+from tinydsm.config.robot import ExperimentConfig
+from tinydsm.model.params import RobotConfig
+from tinydsm.model.errors import UsageError
 from .sources import PoseSource
 
 __all__ = ["BoardClock", "EmulatedSim", "BoardClockError"]
@@ -39,7 +40,7 @@ class BoardClock:
         except OSError as exc:
             self._sock.close()
             raise UsageError("--emulator", path, f"is no emulated board's side channel ({exc.strerror or exc}): "
-                                                 "start the board first (emulator/hil/board.py)") from None
+                                                 "start the board first (tinydsm/hil/board.py)") from None
         self._fh = self._sock.makefile("rw", encoding="ascii", newline="\n")
         hello = self._request({"op": "hello"})
         self.byte_ns: int = hello["byte_ns"]  #: one byte on the link, the pace of the frames' bytes
@@ -77,7 +78,7 @@ class EmulatedSim(PoseSource):
     name = "sim"
 
     def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, rate_hz: int, board: BoardClock) -> None:
-        from emulator.hil.camera import SimCamera
+        from tinydsm.sim.camera import SimCamera
 
         self.camera = SimCamera(robot, experiment, rate_hz)
         self.experiment = experiment

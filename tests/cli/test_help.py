@@ -1,0 +1,54 @@
+"""--help is plain text for a terminal: no RST markup, no LaTeX label in place of a reference."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tinydsm.cli import COMMANDS, main
+from tinydsm.experiments.paper import IM_CONFIG_NAMES
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _help(capsys, *argv: str) -> str:
+    with pytest.raises(SystemExit):
+        main([*argv, "--help"])
+    return capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [[]] + [[c] for c in COMMANDS])
+def test_help_has_no_markup_and_no_latex_labels(argv, capsys):
+    text = _help(capsys, *argv)
+    assert "``" not in text and "$" not in text and "\\" not in text
+    assert not re.search(r"(Table|Fig\.) [a-z]+_[a-z_]+", text), text  # e.g. "Table im_configs"
+
+
+def test_sweep_help_lists_the_six_configurations(capsys):
+    text = " ".join(_help(capsys, "sweep").split())
+    assert all(name in text for name in IM_CONFIG_NAMES)
+
+
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c != "budget"])
+def test_help_says_what_ctrl_c_leaves(command, capsys):
+    text = " ".join(_help(capsys, command).split())
+    assert "exit status 130 (SIGTERM: 143, the same way), and writes nothing" in text
+
+
+
+@pytest.mark.parametrize(("argv", "absent"), [
+    (["--help"], ("matplotlib", "numpy", "pymunk", "unicorn", "cffi")),
+    (["budget"], ("matplotlib", "pymunk", "unicorn")),
+    (["verify", "--help"], ("matplotlib", "unicorn")),
+    (["generate", "--help"], ("matplotlib", "pymunk", "unicorn")),
+    (["run", "--help"], ("matplotlib", "unicorn")),
+])
+def test_a_command_imports_only_what_it_uses(argv, absent):
+    code = ("import sys\nfrom tinydsm.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            f"print('loaded:', *(m for m in {absent!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code, *argv], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.splitlines()[-1] == "loaded:", out.stdout

@@ -1,0 +1,161 @@
+"""``tinydsm adapt``: add a payload mid-development and watch the agent relearn (Sec. V-B)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from tinydsm.config.robot import MAX_PAYLOAD_G, Event, ExperimentConfig
+from tinydsm.experiments.jobs import Job, RunRecord
+from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
+from tinydsm.experiments.summary import fixed
+from tinydsm.model.errors import UsageError
+from tinydsm.model.fixed import q16_to_float
+
+from .common import (
+    add_config,
+    add_learner,
+    add_minutes,
+    add_out,
+    add_scheduler,
+    add_seeds,
+    add_workers,
+    check_counts,
+    fmt_min,
+    markdown_table,
+    output_folder,
+    robot_from,
+    run_all,
+    seed_range,
+    seeds_flag,
+    write_json,
+)
+
+__all__ = ["add_arguments", "run", "analyse"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config(p)
+    add_learner(p)
+    add_seeds(p, default=5)
+    add_minutes(p, default=18.0)
+    p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
+    p.add_argument("--grams", type=float, default=380.0, metavar="G", help=f"payload mass, at most {MAX_PAYLOAD_G:g} g (default: 380 g)")
+    add_workers(p)
+    add_scheduler(p)
+    add_out(p, "out/adapt")
+
+
+def _before(t: list[float], y: list[float], at: float) -> float:
+    vals = [v for tt, v in zip(t, y) if tt < at and not math.isnan(v)]
+    return vals[-1] if vals else math.nan
+
+
+#: The load's immediate effect is looked for within this many minutes after it.
+RESPONSE_MIN = 2.0
+
+
+def analyse(r: RunRecord, at: float, thresholds: dict[str, float]) -> dict[str, dict]:
+    """Per skill: fitness before the load, its minimum soon after, the drop, and the time to relearn.
+
+    A skill is affected when it was at its threshold before the load and fell
+    below it within RESPONSE_MIN; it is relearned when it is back at the threshold.
+    """
+    out = {}
+    for name, f in r.fitness.items():
+        before = _before(r.t_min, f, at)
+        after = [(tt, v) for tt, v in zip(r.t_min, f) if tt >= at and not math.isnan(v)]
+        soon = [v for tt, v in after if tt < at + RESPONSE_MIN]
+        low = min(soon, default=math.nan)
+        thr = thresholds[name]
+        relearn = None
+        dropped = before >= thr and any(v < thr for v in soon)
+        if dropped:
+            first_low = next(tt for tt, v in after if v < thr)
+            back = next((tt for tt, v in after if tt > first_low and v >= thr), None)
+            relearn = None if back is None else back - at
+        m = r.motivation[name]
+        m_before = [v for tt, v in zip(r.t_min, m) if at - 1 <= tt < at and not math.isnan(v)]
+        m_after = [v for tt, v in zip(r.t_min, m) if at <= tt < at + 2 and not math.isnan(v)]
+        out[name] = {
+            "f_before": before, "f_min_after": low, "drop": before - low if not math.isnan(before) else math.nan,
+            "fell_below_threshold": dropped, "relearn_min": relearn,
+            "m_before_mean": float(np.mean(m_before)) if m_before else math.nan,
+            "m_after_max": max(m_after) if m_after else math.nan,
+        }
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    check_counts(args)
+    if not math.isfinite(args.grams):
+        raise UsageError("--grams", args.grams, "must be finite")
+    if not 0 < args.grams <= MAX_PAYLOAD_G:
+        raise UsageError("--grams", args.grams, f"must be in (0, {MAX_PAYLOAD_G:g}] g")
+    if not 0 <= args.at < args.minutes:  # NaN fails too
+        raise UsageError("--at", args.at, f"must be within the run (0 <= at < {args.minutes:g} min)")
+    robot = robot_from(args, develops=True)
+    event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
+    jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
+            for s in seed_range(args)]
+    with output_folder(args.out) as out:
+        records = run_all(jobs, args.workers, "adapt", args.scheduler)
+        thresholds = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
+        per_run = [analyse(r, args.at, thresholds) for r in records]
+        names = list(thresholds)
+
+        table = []
+        for n in names:
+            drops = [a[n]["drop"] for a in per_run if not math.isnan(a[n]["drop"])]
+            fell = sum(a[n]["fell_below_threshold"] for a in per_run)
+            rel = [a[n]["relearn_min"] for a in per_run if a[n]["relearn_min"] is not None]
+            spike = [a[n]["m_after_max"] / a[n]["m_before_mean"] for a in per_run
+                     if a[n]["m_before_mean"] > 0 and not math.isnan(a[n]["m_after_max"])]
+            table.append([n, fixed(float(np.mean(drops))) if drops else "—", f"{fell}/{len(per_run)}",
+                          fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
+                          f"{np.median(spike):.1f}×" if spike else "—"])
+        md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
+                             "relearned", "motivation spike (median)"], table)
+        write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
+            {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
+
+        r0 = records[0]
+        fig = plt.figure(figsize=(12, 6.5))
+        grid = fig.add_gridspec(2, 2, width_ratios=(6.0, 1.3))
+        ax_m = fig.add_subplot(grid[0, 0])
+        ax_f = fig.add_subplot(grid[1, 0], sharex=ax_m)
+        handles = []
+        for i, n in enumerate(names):
+            c = skill_colour(n, i)
+            (line,) = ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
+            ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
+            handles.append(line)
+        for ax in (ax_m, ax_f):
+            # W, as in the paper's Fig. ex_adaption: the span with the added weight (it stays on)
+            ax.axvspan(args.at, args.minutes, color="grey", alpha=0.15)
+            ax.axvline(args.at, color="tab:orange", ls="--")
+            ax2 = ax.twinx()
+            ax2.step(r0.t_min, r0.experience, where="post", color="k", ls=":", lw=1.1)
+            ax2.set_ylabel("experience E_t")
+            ax2.set_ylim(0, len(names) + 0.5)
+        ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
+        from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/plots.py)
+        from matplotlib.patches import Patch
+
+        handles += [Patch(color="grey", alpha=0.3, label=f"W: with the +{args.grams:g} g payload"),
+                    Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"),
+                    Line2D([], [], color="k", ls=":", label="experience E_t (right axis)")]
+        legend_column(fig, fig.add_subplot(grid[:, 1]), handles)
+        ax_m.set_ylabel("motivation m")
+        ax_f.set_ylabel("fitness f")
+        ax_f.set_xlabel("simulated time [min]")
+        ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W = loaded), seed {r0.seed}")
+        save_figure(fig, out / "adapt.png")
+        (out / "summary.md").write_text(
+            f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"
+            f"\n\n{md}\n\n![adaptation](adapt.png)\n")
+        print(md)
+    print(f"wrote {args.out}/summary.md, results.json, adapt.png")
+    return 0

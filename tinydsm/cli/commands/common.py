@@ -1,0 +1,510 @@
+"""Arguments and helpers shared by the subcommands.
+
+Two mechanisms every command that writes results uses, defined here once:
+
+- ``output_folder``: the files are staged in a hidden folder beside ``--out`` and
+  moved into it only when the command completes, so a refused input, an error or
+  an interrupt (Ctrl-C, SIGTERM) leaves ``--out`` exactly as it was: nothing is written.
+- ``run_all``: the runs of an experiment across worker processes that ignore
+  SIGINT; on Ctrl-C or SIGTERM the parent terminates and joins them, so none is
+  orphaned and a second signal cannot deadlock them. With ``--scheduler`` the runs
+  go to a Dask cluster through the same executor interface, and a stop cancels them
+  there (docs/cluster.md).
+
+Both hold for SIGTERM as for Ctrl-C: the CLI raises it as ``Terminated``, a
+KeyboardInterrupt (commands/stops.py), and exits 130 or 143 with one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import multiprocessing
+import os
+import shutil
+import signal
+import socket
+import stat
+import sys
+import tempfile
+from concurrent.futures import Executor, Future
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator, Sequence
+
+from tqdm import tqdm
+
+from tinydsm.config.files import NAME_MAX, os_reason, read_input
+from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig, check_minutes, load_robot
+from tinydsm.config.robot import HEALTH_SCOPES
+from tinydsm.model.errors import ConfigError, UsageError
+from tinydsm.model.params import LEARNER_KINDS, RobotConfig
+
+from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_signals
+from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
+
+__all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
+           "add_scheduler",
+           "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
+           "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
+           "check_out", "read_input", "read_image", "check_steps", "stop_signals", "Terminated", "INTERRUPTED",
+           "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
+
+#: The environment variable that stands for --scheduler when it is not given.
+SCHEDULER_ENV = "TINYDSM_SCHEDULER"
+#: Seconds --scheduler waits for its scheduler to answer: a wrong address fails fast.
+CONNECT_TIMEOUT_S = 5
+#: Times the cluster reruns a job whose task failed; a job on a worker that was lost is
+#: rescheduled by the scheduler itself (up to its ``allowed-failures``). Jobs are pure
+#: functions of their seed, so a rerun gives the same record.
+CLUSTER_RETRIES = 2
+
+#: Upper bounds of the count arguments: far beyond any experiment, short of a hang.
+MAX_RUNS = 100_000
+MAX_WORKERS = 256
+SEED_LIMIT = 1 << 64  #: seeds are uint64
+
+
+def add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="F", help="robot config TOML (default: the built-in millirobot)")
+
+
+def add_out(p: argparse.ArgumentParser, default: str) -> None:
+    p.add_argument("--out", metavar="DIR", default=default, help=f"results folder (default: {default})")
+
+
+def add_seed(p: argparse.ArgumentParser, default: int = 1) -> None:
+    p.add_argument("--seed", type=int, default=default, metavar="N",
+                   help=f"random seed, 0 to 2**64 - 1 (default: {default})")
+
+
+def add_minutes(p: argparse.ArgumentParser, default: float = 15.0) -> None:
+    p.add_argument("--minutes", type=float, default=default, metavar="M",
+                   help=f"simulated minutes per run, at most {MAX_MINUTES:g} (default: {default:g})")
+
+
+def add_learner(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--learner", metavar="sa|q|random",
+                   help="the learner of every learnable skill (default: the config's)")
+
+
+def add_agent(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--agent", metavar="python|native", default="python",
+                   help="the agent that drives the world: the Python model (default) or the C++ "
+                        "runtime built for the config (compiled on first use, then cached)")
+
+
+def agent_from(args: argparse.Namespace, robots: Sequence[RobotConfig] = ()) -> str:
+    """The --agent, refused unless it is one of tinydsm.toolchain.native.AGENTS; builds the native runtime
+    of each of ``robots`` up front, so that workers find it in the cache."""
+    from tinydsm.toolchain.native import AGENTS
+
+    if args.agent not in AGENTS:
+        raise UsageError("--agent", args.agent, f"unknown agent; choose one of {', '.join(AGENTS)}")
+    if args.agent == "native":
+        from tinydsm.toolchain.native_build import build
+
+        for robot in robots:
+            build(robot)
+    return args.agent
+
+
+def add_health(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--health", metavar="kg|pool",
+                   help="skills the neglect and entropy metrics range over: every skill of the KG from "
+                        "the start (default), or the current pool for neglect and the skills "
+                        "discovered so far for entropy (docs/paper-notes.md)")
+
+
+def health_from(args: argparse.Namespace) -> str | None:
+    """The --health scope, refused unless it is one of HEALTH_SCOPES; None when not given."""
+    if args.health is not None and args.health not in HEALTH_SCOPES:
+        raise UsageError("--health", args.health, f"unknown scope; choose one of {', '.join(HEALTH_SCOPES)}")
+    return args.health
+
+
+def positive(name: str, value: float | int) -> None:
+    if value != value:  # NaN
+        raise UsageError(name, value, "must be a number")
+    if not value > 0:
+        raise UsageError(name, value, "must be positive")
+
+
+def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConfig:
+    """The robot of --config (and --learner), refused here if its plan exceeds its budget.
+
+    ``develops``: the command compares or measures development, so a robot whose
+    skill pool is empty from the start (no motors, say) is refused, naming --config.
+    """
+    from tinydsm.model.agent import memory_map
+    from tinydsm.experiments.development import has_masterable_skills
+
+    robot = load_robot(args.config)
+    memory_map(robot)
+    learner = getattr(args, "learner", None)
+    if learner is not None:
+        if learner not in LEARNER_KINDS:
+            raise UsageError("--learner", learner, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
+        robot = robot.with_learner(learner)
+    if develops and not has_masterable_skills(robot):
+        raise ConfigError("--config", args.config or "built-in",
+                          f"robot {robot.name} has no masterable skills (its body lacks what every skill "
+                          "needs, so its skill pool is empty): there is no development to measure")
+    return robot
+
+
+def read_image(path: str, robot: RobotConfig) -> bytes:
+    """The saved SRAM image of ``--resume path`` for ``robot``: a regular file of at most the
+    config's image size, read through ``read_input`` (a larger file is refused unread).
+    Its content is the agent's to check (``Agent.from_image``). Raises UsageError."""
+    from tinydsm.model.agent import memory_map
+
+    size = len(memory_map(robot).sram)
+    return read_input("--resume", path, size, "a saved image",
+                      too_large=f"is larger than this config's {size:,}-byte image; not an image of it")
+
+
+def progress(total: float, desc: str, unit: str = "min") -> tqdm:
+    """A progress bar on a terminal, silent otherwise (CI logs, tests)."""
+    return tqdm(total=total, desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
+
+
+def check_out(path: str, key: str = "--out") -> Path:
+    """``path`` as an output folder, checked before any work: it must not be empty or name
+    a file, and no component may be unusable (too long, unreadable). Returns the nearest
+    existing folder, where the staging folder goes. Raises UsageError naming ``key``."""
+    if not path:
+        raise UsageError(key, path, "must name a folder")
+    out = Path(path).absolute()
+    longest = max(len(os.fsencode(part)) for part in out.parts)  # the folders still to make, too
+    if longest > NAME_MAX:
+        raise UsageError(key, path, f"cannot be used (a path component is {longest} bytes; "
+                                    f"at most {NAME_MAX})")
+    anchor = out
+    while True:  # the nearest existing ancestor; a missing one (or a file in the way) is skipped
+        try:
+            st = os.stat(anchor)
+            break
+        except (FileNotFoundError, NotADirectoryError):
+            anchor = anchor.parent
+        except OSError as exc:  # a path over PATH_MAX, a folder the user cannot search
+            raise UsageError(key, path, f"cannot be used ({os_reason(exc, out)})") from None
+    if anchor == out and not stat.S_ISDIR(st.st_mode):
+        raise UsageError(key, path, "exists and is not a folder")
+    if not stat.S_ISDIR(st.st_mode):
+        raise UsageError(key, path, f"{anchor} is a file, not a folder")
+    return anchor
+
+
+@contextmanager
+def output_folder(path: str) -> Iterator[Path]:
+    """Yield a staging folder for the files of ``--out path``; move them into ``path`` on success.
+
+    ``path`` is checked up front (``check_out``: a UsageError, nothing created): it must
+    not be empty or a file, and its nearest existing folder must be writable (the staging
+    folder, ``.<name>.*.partial``, is made there). On any exception, Ctrl-C and SIGTERM
+    included, the staging folder is removed and ``path`` is left as it was. The move is
+    all or nothing too (``_install``).
+    """
+    anchor = check_out(path)
+    out = Path(path)
+    name = out.absolute().name[:64] or "out"  # the staging folder's name must fit in 255 bytes too
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=anchor))
+    except OSError as exc:
+        raise UsageError("--out", path, f"cannot write in {anchor}: {os_reason(exc)}") from None
+    try:
+        yield stage
+        if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
+            return
+        with _stops_ignored():  # the command has completed: a signal now must not split the move
+            _install(stage, out, path)
+    except KeyboardInterrupt:
+        _ignore_stops()
+        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+#: Inside the staging folder: what the move replaced, kept until the move has completed.
+_REPLACED = ".replaced"
+
+
+def _install(stage: Path, out: Path, path: str) -> None:
+    """Move every staged entry into ``out``, all or nothing.
+
+    An entry whose place holds another kind (a folder where a file goes) is refused
+    before anything moves. Each replaced entry is first moved aside into the stage,
+    so that a failure midway moves everything back. O(entries).
+    """
+    names = sorted(f.name for f in stage.iterdir())
+    aside = stage / _REPLACED
+    moved: list[str] = []
+    made: list[Path] = []  # the folders the move made, leaf first: removed again on failure
+    try:
+        for name in names:
+            there = out / name
+            if there.is_dir() and not there.is_symlink() and not (stage / name).is_dir():
+                raise UsageError("--out", path, f"{there} is a folder where the file {name} goes; nothing written")
+        made = [d for d in (out, *out.parents) if not d.exists()]
+        out.mkdir(parents=True, exist_ok=True)
+        aside.mkdir()
+        for name in names:
+            if os.path.lexists(out / name):
+                os.replace(out / name, aside / name)
+            os.replace(stage / name, out / name)
+            moved.append(name)
+    except OSError as exc:
+        undo = [(out / n, stage / n) for n in reversed(moved)]  # the new entries back into the stage,
+        undo += [(old, out / old.name) for old in (aside.iterdir() if aside.exists() else ())]  # the old back
+        for src, dst in undo:
+            with contextlib.suppress(OSError):
+                os.replace(src, dst)
+        for d in made:
+            with contextlib.suppress(OSError):
+                d.rmdir()
+        raise UsageError("--out", path, f"cannot write: {exc.strerror or exc}; nothing written") from None
+
+
+def _worker_init() -> None:
+    """A worker ignores Ctrl-C (the parent stops it) and dies at once by SIGTERM (the parent's
+    ``terminate``), with no handler inherited from the parent. It is forked with both signals
+    blocked, so that none can reach it before this."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOPS)
+
+
+class _PoolExecutor(Executor):
+    """A ``concurrent.futures`` executor over ``multiprocessing.Pool``, whose workers
+    ignore SIGINT and which can be terminated (ProcessPoolExecutor cannot, in 3.11)."""
+
+    def __init__(self, workers: int) -> None:
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)  # the pool's threads keep this mask
+        try:
+            self._pool = multiprocessing.get_context().Pool(workers, initializer=_worker_init)
+        finally:
+            try:  # a signal that came meanwhile is raised here, by its handler
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+            except BaseException:
+                if hasattr(self, "_pool"):
+                    self.terminate()
+                raise
+
+    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Future:
+        fut: Future = Future()
+        fut.set_running_or_notify_cancel()
+        self._pool.apply_async(fn, args, kwargs, callback=fut.set_result, error_callback=fut.set_exception)
+        return fut
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._pool.close()
+        if wait:
+            self._pool.join()
+
+    def terminate(self) -> None:
+        """Stop every worker now (SIGTERM) and wait for them: no orphan is left."""
+        self._pool.terminate()
+        self._pool.join()
+
+
+def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | None = None) -> list:
+    """Run ``jobs`` (tinydsm.experiments.jobs.Job) with a progress bar; records in job order.
+
+    Several workers: a pool of processes that ignore SIGINT. On Ctrl-C, SIGTERM or
+    any error the pool is terminated and joined before the exception goes on.
+    ``scheduler`` (else $TINYDSM_SCHEDULER): the jobs run on that Dask cluster instead.
+    """
+    from tinydsm.experiments.jobs import default_workers, run_jobs
+
+    address = scheduler if scheduler is not None else os.environ.get(SCHEDULER_ENV) or None
+    if address is not None:
+        return _run_on_cluster(jobs, address, desc)
+    n = min(workers or default_workers(), max(len(jobs), 1))
+    with progress(len(jobs), desc, unit="runs") as bar:
+        if n == 1:
+            return run_jobs(jobs, 1, on_done=lambda: bar.update(1))
+        pool = _PoolExecutor(n)
+        try:
+            records = run_jobs(jobs, n, on_done=lambda: bar.update(1), executor=pool)
+        except BaseException as exc:
+            if isinstance(exc, KeyboardInterrupt):
+                _ignore_stops()
+            pool.terminate()
+            raise
+        pool.shutdown()
+        return records
+
+
+def _connect(address: str) -> Any:
+    """A Dask client of the scheduler at ``address``, whose workers run this tinydsm.
+    Raises UsageError: distributed not installed, no scheduler there, another version."""
+    from tinydsm import __version__
+
+    if not address.strip():
+        raise UsageError("--scheduler", address, "must name a scheduler, e.g. tcp://HOST:8786")
+    try:
+        from distributed import Client
+        from distributed.comm.addressing import get_address_host_port
+    except ImportError:
+        raise UsageError("--scheduler", address,
+                         "needs Dask distributed: pip install 'tinydsm[cluster]'") from None
+    # Checked before a Client exists: one stopped while it connects (a bad address, Ctrl-C)
+    # would hang the exit for seconds closing itself.
+    try:
+        host, port = get_address_host_port(address)
+    except ValueError as exc:  # an unknown protocol, no port, a malformed host:port
+        raise UsageError("--scheduler", address, f"is not a scheduler address ({exc})") from None
+    silent = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s"
+    if not address.startswith("ucx://"):  # every other scheme runs over TCP: is anything there?
+        try:
+            socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
+        except TimeoutError:
+            raise UsageError("--scheduler", address, silent) from None
+        except OSError as exc:  # refused, no route, an unknown host
+            raise UsageError("--scheduler", address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
+    try:  # a listener that never answers would hang a Client: ask it who it is, within the timeout
+        identity = asyncio.run(asyncio.wait_for(_identity(address), CONNECT_TIMEOUT_S))
+    except (OSError, TimeoutError, asyncio.TimeoutError):
+        raise UsageError("--scheduler", address, silent) from None
+    except Exception as exc:  # it answered, in another protocol
+        raise UsageError("--scheduler", address, f"is not a Dask scheduler ({type(exc).__name__})") from None
+    if not isinstance(identity, dict) or identity.get("type") != "Scheduler":
+        raise UsageError("--scheduler", address, "is not a Dask scheduler")
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError):  # it has just stopped
+        raise UsageError("--scheduler", address, silent) from None
+    try:  # a worker of another version would give other results; a worker joining later is not checked
+        from importlib.metadata import version
+
+        versions = client.run(version, "tinydsm")
+    except BaseException as exc:
+        client.close()
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        raise UsageError("--scheduler", address, f"a worker cannot run tinydsm ({type(exc).__name__}: {exc}); "
+                         f"install tinydsm {__version__} on every worker") from None
+    for worker, v in sorted(versions.items()):
+        if v != __version__:
+            client.close()
+            raise UsageError("--scheduler", address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
+                             "every worker needs the same version")
+    return client
+
+
+async def _identity(address: str) -> object:
+    """What the Dask server at ``address`` says it is (a scheduler: ``{"type": "Scheduler", ...}``)."""
+    from distributed.comm import connect
+
+    comm = await connect(address, timeout=CONNECT_TIMEOUT_S)
+    try:
+        await comm.write({"op": "identity", "reply": True})
+        return await comm.read()
+    finally:
+        comm.abort()
+
+
+def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
+    """The jobs on the cluster at ``address``, through the same ``concurrent.futures`` interface.
+
+    ``pure=False``: every job is its own task, even two equal ones (Dask would otherwise key
+    them by their arguments and run one). Records are ordered by job (run_jobs), so neither
+    the number of workers nor the order of completion changes them. On Ctrl-C, SIGTERM or any
+    error the cluster's futures are cancelled before the exception goes on.
+    """
+    from tinydsm.experiments.jobs import run_jobs
+
+    client = _connect(address)
+    try:
+        pool = client.get_executor(pure=False, retries=CLUSTER_RETRIES)
+        with progress(len(jobs), desc, unit="runs") as bar:
+            try:
+                return run_jobs(jobs, on_done=lambda: bar.update(1), executor=pool)
+            except BaseException as exc:
+                if isinstance(exc, KeyboardInterrupt):
+                    _ignore_stops()
+                pool.shutdown(wait=False)  # cancels every future still on the cluster
+                raise
+    finally:
+        client.close()
+
+
+def write_json(path: Path, data: Any) -> None:
+    path.write_text(json.dumps(data, indent=2) + "\n")
+
+
+def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
+    with path.open("w") as fh:
+        for r in rows:
+            fh.write(json.dumps(r, separators=(",", ":")) + "\n")
+
+
+def add_seeds(p: argparse.ArgumentParser, default: int = 10) -> None:
+    p.add_argument("--seeds", type=int, default=default, metavar="N",
+                   help=f"runs per group (default: {default})")
+    p.add_argument("--first-seed", type=int, default=1, metavar="S",
+                   help="seeds S..S+N-1, to repeat an experiment on fresh seeds (default: 1)")
+
+
+def seed_range(args: argparse.Namespace) -> range:
+    return range(args.first_seed, args.first_seed + args.seeds)
+
+
+def seeds_flag(args: argparse.Namespace) -> str:
+    """The --seeds (and --first-seed) part of a command line, for the summaries."""
+    first = "" if args.first_seed == 1 else f" --first-seed {args.first_seed}"
+    return f"--seeds {args.seeds}{first}"
+
+
+def add_workers(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes (default: one per core; with --scheduler, the cluster's workers)")
+
+
+def add_scheduler(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help=f"run the jobs on the Dask cluster of this scheduler, e.g. tcp://HOST:8786; the "
+                        f"results are the local pool's (default: the {SCHEDULER_ENV} environment variable, else "
+                        "local processes; needs tinydsm[cluster], docs/cluster.md)")
+
+
+def check_counts(args: argparse.Namespace) -> None:
+    """--seeds, --first-seed, --runs, --workers and --minutes: positive and bounded where given."""
+    for name, hi in (("seeds", MAX_RUNS), ("first_seed", None), ("runs", MAX_RUNS), ("workers", MAX_WORKERS)):
+        v = getattr(args, name, None)
+        if v is not None:
+            flag = f"--{name.replace('_', '-')}"
+            positive(flag, v)
+            if hi is not None and v > hi:
+                raise UsageError(flag, v, f"must be at most {hi}")
+    if getattr(args, "minutes", None) is not None:
+        check_minutes("--minutes", args.minutes)
+        check_steps("--minutes", args.minutes)
+    seed = getattr(args, "seed", None)
+    if seed is not None and not 0 <= seed < SEED_LIMIT:
+        raise UsageError("--seed", seed, "must be in [0, 2**64)")
+    first = getattr(args, "first_seed", None)
+    if first is not None and first + args.seeds > SEED_LIMIT:
+        raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
+
+
+def check_steps(key: str, minutes: float) -> None:
+    """A run of ``minutes`` has a step: its span (ExperimentConfig.duration_ms) is at least 1 ms.
+    A run with none measures nothing, so every command that runs one refuses it."""
+    if ExperimentConfig(minutes=minutes).duration_ms < 1:
+        error = UsageError if key.startswith("--") else ConfigError
+        raise error(key, minutes, "is under a millisecond of simulated time: the run would have no step")
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def fmt_min(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2f}"

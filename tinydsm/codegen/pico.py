@@ -1,0 +1,184 @@
+"""The Pico SDK firmware project of a robot: every file ``tinydsm generate`` writes, by path.
+
+The project is self-contained: a copy of the ``csrc/`` runtime (``runtime/``: the C API's
+header, ``src/`` and ``api/``; never the unit-test hooks of ``csrc/test/`` and
+``tinydsm_test.h``, which the firmware must not link), the robot's
+generated tables (``generated/``: render_all's files and ``dsm_firmware.hpp``, the wiring,
+the link's timings and the budget) and the firmware (``src/``: the DSM loop, the HAL and the
+pose link's frame parser). The firmware's sources are plain files, the same for every robot,
+copied from ``tinydsm/codegen/firmware/``; only what varies per robot is rendered from
+``tinydsm/codegen/templates/pico/`` (``dsm_firmware.hpp``, ``CMakeLists.txt``, ``README.md``)
+through render.py's strict environment. So the same config gives the same bytes, and a
+changed parameter changes only the lines of its tables.
+
+The pose link's frame and the firmware's log lines are defined once, in ``tinydsm.link``
+(frame.py, log.py); the PWM's period and duty in ``tinydsm.protocol.pwm``. The names are
+re-exported here for the generator's users.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tinydsm.config.naming import c_identifier
+from tinydsm.config.robot import MAX_MOTORS, ExperimentConfig
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.kg import MOTOR
+from tinydsm.model.memory.regions import MemoryMap
+from tinydsm.model.params import MotorPins, RobotConfig
+from tinydsm.plan.report import BudgetReport, budget_report
+from tinydsm.protocol.frame import (
+    FRAME_BYTES,
+    FRAME_CODED,
+    FRAME_DELIMITER,
+    FRAME_PAYLOAD,
+    FRAME_RESULTS,
+    FRAME_STATE,
+    FRAME_STATE_BYTES,
+    encode_frame,
+    frame_crc,
+)
+from tinydsm.protocol.pwm import pwm_setup
+
+from .abi import ABI_HEADER, RUNTIME_ABI
+from .render import GENERATED_FILES, GENERATOR, render, render_all
+
+__all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
+           "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "RUNTIME_PARTS",
+           "RUNTIME_INCLUDE_DIRS", "USB_CONNECT_WAIT_MS",
+           "driven_actuators", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
+
+#: Template (under tinydsm/codegen/templates/pico/) -> path in the project, in writing order.
+PROJECT_TEMPLATES = {"CMakeLists.txt": "CMakeLists.txt", "README.md": "README.md",
+                     "dsm_firmware.hpp": "generated/dsm_firmware.hpp"}
+#: The firmware's plain sources, copied into src/ as they are.
+FIRMWARE_DIR = Path(__file__).resolve().parent / "firmware"
+FIRMWARE_SOURCES = tuple(sorted(p.name for p in FIRMWARE_DIR.iterdir() if p.suffix in (".hpp", ".cpp")))
+#: Those of them with no HAL (the tinydsm_link library): they also build for the host.
+LINK_SOURCES = ("log_lines.cpp", "uart_frame.cpp")
+#: Where the copy of csrc/ goes.
+RUNTIME_DIR = "runtime"
+#: What of csrc/ the firmware is built from (the rest is the host's and the test image's: the
+#: unit-test hooks), and its include path under RUNTIME_DIR (as native_build.INCLUDE_DIRS).
+RUNTIME_PARTS = ("include/tinydsm.h", "src/", "api/")
+RUNTIME_INCLUDE_DIRS = ("include", "src")
+#: With the USB log, how long the boot waits for a host to open the CDC port, so the budget
+#: and boot lines are not lost to a terminal opened a moment late.
+USB_CONNECT_WAIT_MS = 2_000
+_CSRC = Path(__file__).resolve().parents[2] / "csrc"
+#: The PWM figures the README quotes: at the RP2040's default clk_sys (the firmware derives
+#: its own from clock_get_hz at boot).
+_DEFAULT_CLK_SYS_HZ = 125_000_000
+
+
+def firmware_files() -> dict[str, bytes]:
+    """The firmware's plain sources by path under src/, sorted."""
+    return {f"src/{name}": (FIRMWARE_DIR / name).read_bytes() for name in FIRMWARE_SOURCES}
+
+
+def runtime_files(csrc: Path = _CSRC) -> dict[str, bytes]:
+    """The firmware's runtime sources (RUNTIME_PARTS of csrc/) by path under RUNTIME_DIR, sorted."""
+    rel = ((p, p.relative_to(csrc).as_posix()) for p in sorted(csrc.rglob("*")) if p.suffix in (".h", ".hpp", ".cpp"))
+    return {f"{RUNTIME_DIR}/{r}": p.read_bytes() for p, r in rel if r.startswith(RUNTIME_PARTS)}
+
+
+def budget_line(robot: RobotConfig, report: BudgetReport | None = None) -> str:
+    """The boot line: the DSM image's bytes per module, from the memory model's report
+    (``report``, the robot's own when not given: the plan is not placed twice).
+
+    Raises BudgetError naming the region when the plan is over budget (memory_map).
+    """
+    from tinydsm.model.agent import memory_map
+
+    report = budget_report(memory_map(robot)) if report is None else report
+    parts = [f"{row.name} {row.used_bytes}" for row in report.rows]
+    if report.unallocated_bytes:
+        parts.append(f"unallocated {report.unallocated_bytes}")
+    return (f"tinydsm {robot.name}: DSM image {report.total_bytes} B = {' + '.join(parts)} "
+            f"(budget {report.budget_bytes} B, policy {report.policy})")
+
+
+def driven_actuators(robot: RobotConfig) -> tuple[tuple[tuple[str, MotorPins], ...], tuple[tuple[str, str], ...]]:
+    """The motors the firmware drives, ``(name, pins)`` in [sas] order (``dsm_motor cmd[k]``
+    drives the k-th), and the actuators it leaves out, ``(name, type)``. O(actuators).
+
+    Until actuator types exist as data, the firmware drives the [sas] actuators of KG type
+    'motor' only. Raises ConfigError naming the robot when it has none (nothing the firmware
+    can drive) or more than MAX_MOTORS, or naming ``pins.<motor>`` when a motor has no pins.
+    """
+    types = dict(robot.kg_actuators)
+    motors = [a for a in robot.sas_actuators if types.get(a) == MOTOR]
+    left_out = tuple((a, types.get(a, "?")) for a in robot.sas_actuators if types.get(a) != MOTOR)
+    if not motors:
+        body = ", ".join(f"{a} is type '{t}'" for a, t in left_out) or "the body has no actuator"
+        raise ConfigError("sas.actuators", list(robot.sas_actuators),
+                          f"robot {robot.name} has nothing the firmware can drive: it drives 1 or "
+                          f"{MAX_MOTORS} actuators of type '{MOTOR}', and {body}")
+    if len(motors) > MAX_MOTORS:
+        raise ConfigError("sas.actuators", motors, f"robot {robot.name} has {len(motors)} motors; the firmware "
+                                                   f"drives at most {MAX_MOTORS} (a dsm_io command has two)")
+    pins = dict(robot.pins.motors)
+    for m in motors:
+        if m not in pins:
+            raise ConfigError(f"pins.{m}", None, "is required: the firmware drives this motor")
+    return tuple((m, pins[m]) for m in motors), left_out
+
+
+def firmware_context(robot: RobotConfig, seed: int | None = None, memory: MemoryMap | None = None) -> dict[str, object]:
+    """The variables of the pico/ templates; ``seed`` the DSM's (default the experiments'
+    default seed, as ``tinydsm run``); ``memory`` the robot's placed plan (memory_map), made
+    here when not given. O(plan).
+
+    Raises ConfigError for a name that is no C identifier or a body the firmware cannot
+    drive (driven_actuators), BudgetError for a plan over budget.
+    """
+    from tinydsm.model import persist
+    from tinydsm.model.agent import EVENTS, memory_map
+
+    name = c_identifier("name", robot.name)
+    pins = robot.pins
+    motors, left_out = driven_actuators(robot)
+    report = budget_report(memory_map(robot) if memory is None else memory)
+    modules = [(row.name, row.used_bytes) for row in report.rows]
+    if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
+        raise AssertionError("the budget report's rows do not add up to its total")  # a model defect
+    sources = sorted(p for p in runtime_files() if p.endswith(".cpp"))
+    geo = persist.robot_geometry(robot, report.total_bytes)
+    fw = robot.firmware
+    div, top = pwm_setup(_DEFAULT_CLK_SYS_HZ, fw.pwm_hz)
+    return {
+        "generator": GENERATOR, "robot": name, "abi": RUNTIME_ABI, "abi_header": ABI_HEADER,
+        "board": pins.board, "uart": pins.uart, "uart_tx": pins.uart_tx, "uart_rx": pins.uart_rx,
+        "baud": pins.baud, "motors": [{"name": n, "pwm": m.pwm, "dir": m.dir} for n, m in motors],
+        "left_out": [{"name": n, "type": t} for n, t in left_out],
+        "seed": ExperimentConfig().seed if seed is None else seed, "image_bytes": report.total_bytes, "modules": modules,
+        "unallocated_bytes": report.unallocated_bytes, "budget_bytes": report.budget_bytes,
+        "policy": report.policy, "budget_line": budget_line(robot, report),
+        "pwm_hz": fw.pwm_hz, "pwm_clock_hz": _DEFAULT_CLK_SYS_HZ, "pwm_top": top, "pwm_div": div,
+        "log": fw.log, "link_timeout_ms": fw.link_timeout_ms, "watchdog_ms": fw.watchdog_ms,
+        "usb_connect_wait_ms": USB_CONNECT_WAIT_MS,
+        "frame_payload": FRAME_PAYLOAD, "frame_coded": FRAME_CODED, "frame_bytes": FRAME_BYTES,
+        "store_slots": [geo.slot_name(i) for i in range(geo.slots)],
+        "boot_reasons": [persist.BOOT_REASONS[k] for k in sorted(persist.BOOT_REASONS)],
+        "snapshot_events": [EVENTS.index(e) + 1 for e in persist.LEARNING_EVENTS],
+        "runtime_sources": sources, "runtime_include_dirs": [f"{RUNTIME_DIR}/{d}" for d in RUNTIME_INCLUDE_DIRS],
+        "generated_sources": [f"generated/{n}" for n in GENERATED_FILES if n.endswith(".cpp")],
+        "link_sources": [f"src/{n}" for n in LINK_SOURCES],
+        "firmware_sources": [f"src/{n}" for n in FIRMWARE_SOURCES if n.endswith(".cpp") and n not in LINK_SOURCES],
+    }
+
+
+def render_project(robot: RobotConfig, seed: int | None = None) -> dict[str, bytes]:
+    """Every file of the project by path (POSIX, relative), in a stable order. O(plan + runtime).
+
+    Raises what firmware_context raises; renders everything before anything is written.
+    """
+    from tinydsm.model.agent import memory_map
+
+    memory = memory_map(robot)  # the plan computed whole, sized and placed once, for every file
+    context = firmware_context(robot, seed, memory)
+    files = {path: render(f"pico/{template}", context).encode() for template, path in PROJECT_TEMPLATES.items()}
+    files |= {f"generated/{n}": text.encode() for n, text in render_all(robot, memory=memory).items()}
+    files |= firmware_files()
+    files |= runtime_files()
+    return dict(sorted(files.items()))

@@ -1,0 +1,179 @@
+"""WorldParams: the physical constants of the simulated millirobot and its arena.
+
+Units are mm, g, ms, mN (pymunk runs in mm, kg, s, so 1 kg*mm/s^2 = 1 mN). The defaults
+look like the paper's robot (Sec. IV): 40 x 30 mm, 150 g, two driven wheels and two
+passive ones, an 880 x 580 mm arena, a camera with ArUco markers and a Bluetooth link.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from tinydsm.model.sas import TAU_MAX_MS
+
+__all__ = ["WorldParams", "GRAVITY_MM_S2", "BOUNDS", "POSE_LIMIT_MM", "PRESETS", "DEFAULT_PRESET"]
+
+#: Standard gravity in mm/s^2; friction forces are coefficient * mass * g.
+GRAVITY_MM_S2 = 9810.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldParams:
+    """Robot, motors, friction, camera and timing of the simulated world."""
+
+    #: Body length along the heading, mm (sets the moment of inertia).
+    body_length_mm: float = 40.0
+    #: Body width across the heading, mm.
+    body_width_mm: float = 30.0
+    #: Robot mass without payload, g.
+    mass_g: float = 150.0
+    #: Track width: distance between the two driven wheels' contact points, mm.
+    track_width_mm: float = 26.0
+    #: Arena size along x, mm.
+    arena_width_mm: float = 880.0
+    #: Arena size along y, mm.
+    arena_height_mm: float = 580.0
+    #: Motor 1 (left wheel) gain; unequal gains make f1 == f2 curve.
+    gain_left: float = 1.00
+    #: Motor 2 (right wheel) gain: the weaker motor.
+    gain_right: float = 0.92
+    #: Duty fraction the gearbox swallows before the wheel turns (0..1).
+    dead_zone: float = 0.12
+    #: Wheel ground speed at which a full-duty motor's force drops to zero, mm/s.
+    free_speed_mm_s: float = 130.0
+    #: Force of one motor at its wheel's contact point at stall and full duty, mN.
+    stall_force_mn: float = 195.0
+    #: Rolling resistance coefficient: total Coulomb force = coeff * total mass * g.
+    rolling_resistance: float = 0.0133
+    #: Rolling resistance of a payload's mass, as a multiple of the body's: a load that presses the
+    #: wheels into the tyres or drags the passive wheels brakes more than its share (1: the same).
+    payload_resistance: float = 1.0
+    #: Lateral (sideways) friction coefficient: slip force bound = coeff * mass * g.
+    lateral_friction: float = 0.8
+    #: Viscous yaw damping of the passive wheels' cornering, mN*mm per rad/s.
+    yaw_damping: float = 1300.0
+    #: Gearbox "push": each motor keeps driving U(0, push_max_ms) after its tau.
+    push_max_ms: float = 15.0
+    #: Camera position noise, standard deviation per axis, mm.
+    camera_sigma_mm: float = 0.3
+    #: Camera heading noise, standard deviation, degrees.
+    camera_sigma_deg: float = 0.3
+    #: Camera position quantisation step, mm.
+    camera_step_mm: float = 0.1
+    #: Camera heading quantisation step, degrees.
+    camera_step_deg: float = 0.1
+    #: Age of a camera frame when the robot reads it, ms (matters while moving).
+    camera_latency_ms: float = 50.0
+    #: Wheel and sideways speeds below this count as at rest, mm/s.
+    rest_speed_mm_s: float = 0.1
+    #: Longest time simulated after both motors stop, ms.
+    max_settle_ms: float = 1000.0
+    #: Radio, camera and host turnaround per interaction, ms (no physics runs).
+    overhead_ms: float = 1000.0
+    #: A robot closer than this to the arena border is put back in the middle, mm.
+    wall_margin_mm: float = 60.0
+    #: Physics step, ms; steps are split at motor switch-off times.
+    physics_step_ms: float = 5.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"world.{f.name} must be a number, got {value!r}")
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"world.{f.name} must be finite, got {value!r}")
+            lo, lo_open, hi = BOUNDS[f.name]  # compared exactly: a huge integer is refused, not overflowed
+            if value < lo or (lo_open and value == lo) or value > hi:
+                raise ValueError(f"world.{f.name} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}], "
+                                 f"got {_shown(value)}")
+        _check(self, "dead_zone", self.dead_zone < 1, "in [0, 1)")
+        half = min(self.arena_width_mm, self.arena_height_mm) / 2
+        if self.wall_margin_mm >= half:
+            if self.wall_margin_mm == _DEFAULTS["wall_margin_mm"]:  # the arena was changed: blame it
+                side = min(("arena_width_mm", "arena_height_mm"), key=lambda n: getattr(self, n))
+                _check(self, side, False, f"> {2 * self.wall_margin_mm:g} (twice wall_margin_mm)")
+            _check(self, "wall_margin_mm", False, f"< {half:g} (half the arena)")
+        stable = self.max_stable_step_ms()
+        if self.physics_step_ms > stable:
+            # name what the user changed: a light body shortens the stable step, not the step itself
+            changed = [n for n in _STABILITY_KEYS if getattr(self, n) != _DEFAULTS[n]]
+            if self.physics_step_ms != _DEFAULTS["physics_step_ms"] or not changed:
+                _check(self, "physics_step_ms", False, f"<= {stable:.3g} (explicit damping stability)")
+            name = changed[0]
+            raise ValueError(f"world.{name} makes the stable physics step {stable:.3g} ms, shorter than "
+                             f"physics_step_ms ({self.physics_step_ms:g} ms); change {name} or lower "
+                             f"physics_step_ms, got {_shown(getattr(self, name))}")
+
+    def reach_mm(self) -> float:
+        """The farthest from the arena's origin one interaction can carry the robot, mm.
+
+        It starts inside the arena (reset_if_near_wall) and a wheel is never faster
+        than gain * free_speed; it drives for at most TAU_MAX_MS plus the push, then
+        coasts for at most max_settle_ms. Bounded by BOUNDS to below POSE_LIMIT_MM.
+        """
+        v = max(self.gain_left, self.gain_right) * self.free_speed_mm_s
+        return (max(self.arena_width_mm, self.arena_height_mm)
+                + v * (TAU_MAX_MS + self.push_max_ms + self.max_settle_ms) / 1000.0)
+
+    def max_stable_step_ms(self) -> float:
+        """Largest physics step for which the explicit velocity damping stays well-behaved.
+
+        Motor back-EMF and yaw damping are integrated explicitly; a step below
+        1/rate keeps each update a contraction without oscillation.
+        """
+        m = self.mass_g / 1000.0
+        inertia = m * (self.body_length_mm**2 + self.body_width_mm**2) / 12.0
+        c_wheel = self.stall_force_mn / self.free_speed_mm_s
+        linear = 2.0 * c_wheel / m
+        yaw = (2.0 * c_wheel * (self.track_width_mm / 2) ** 2 + self.yaw_damping) / inertia
+        return 1000.0 / max(linear, yaw)
+
+
+def _shown(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _check(p: WorldParams, name: str, ok: bool, what: str) -> None:
+    if not ok:
+        raise ValueError(f"world.{name} must be {what}, got {_shown(getattr(p, name))}")
+
+
+#: (lower bound, lower bound excluded, upper bound) of every field: what a millirobot on a
+#: table can mean (docs/world.md). They keep every pose inside the pose packet, Q16.16 mm in
+#: int32 (|x| < POSE_LIMIT_MM): arena + the reach of one interaction stays below it.
+BOUNDS: dict[str, tuple[float, bool, float]] = {
+    "body_length_mm": (0, True, 300), "body_width_mm": (0, True, 300), "mass_g": (1, False, 5000),
+    "track_width_mm": (0, True, 300), "arena_width_mm": (0, True, 5000), "arena_height_mm": (0, True, 5000),
+    "gain_left": (0, True, 2), "gain_right": (0, True, 2), "dead_zone": (0, False, 1),
+    "free_speed_mm_s": (0, True, 500), "stall_force_mn": (0, True, 10_000),
+    "rolling_resistance": (0, True, 1), "payload_resistance": (0, False, 10), "lateral_friction": (0, True, 5), "yaw_damping": (0, False, 1e6),
+    "push_max_ms": (0, False, 1000), "camera_sigma_mm": (0, False, 20), "camera_sigma_deg": (0, False, 20),
+    "camera_step_mm": (0, True, 10), "camera_step_deg": (0, True, 10), "camera_latency_ms": (0, False, 1000),
+    "rest_speed_mm_s": (0, True, 100), "max_settle_ms": (0, True, 10_000),
+    # at least 1 ms per interaction: an interaction of zero forces and tau would not advance time
+    "overhead_ms": (1, False, 60_000), "wall_margin_mm": (0, False, 5000),
+    # below 0.1 ms a run of minutes takes hours of wall time
+    "physics_step_ms": (0.1, False, 100),
+}
+#: The pose packet's range: Q16.16 mm in an int32.
+POSE_LIMIT_MM = 32767
+#: The fields max_stable_step_ms depends on.
+_STABILITY_KEYS = ("mass_g", "body_length_mm", "body_width_mm", "stall_force_mn", "free_speed_mm_s",
+                   "track_width_mm", "yaw_damping")
+_DEFAULTS = {f.name: f.default for f in fields(WorldParams)}
+
+
+#: Named worlds, chosen by a config's ``[world] preset = NAME``: each is the table of fields it
+#: sets on top of WorldParams' defaults, and a config's own [world] keys go on top of it.
+#: "kind" is the default world itself (nothing set). "paper-robot" is the fit of
+#: bench/calibrate_world.py to the paper's physical timeline (docs/world.md, "Presets", gives
+#: every value and where it came from). Data only: no code path asks for a preset by name.
+PRESETS: dict[str, dict[str, float]] = {
+    "kind": {},
+    "paper-robot": {"gain_right": 0.84, "dead_zone": 0.14, "push_max_ms": 45.0, "payload_resistance": 2.5,
+                    "overhead_ms": 1750.0},
+}
+#: The preset of a config that names none: today's world, so default runs are unchanged.
+DEFAULT_PRESET = "kind"

@@ -1,0 +1,215 @@
+"""Build the C++ runtime into a cffi module for a robot config, cached by a content hash.
+
+What is built is what the firmware contains, and the equality tests' units: every ``csrc/``
+source (``src/``, ``api/`` and ``test/``, with ``include/`` and ``src/`` on the include
+path: ``INCLUDE_DIRS``), compiled with the strict flags (``STRICT_FLAGS``; warnings are
+errors), plus the sources ``tinydsm/codegen/`` renders for the robot, whose static_asserts pin the
+layouts. The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
+``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's. The
+module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
+checkout may not be written: ``tinydsm.toolchain.build_cache``), where ``key`` hashes every input: the
+sources, the rendered files, the flags, the compiler and cffi. Equal inputs reuse it; any
+change rebuilds.
+
+The sanitizer variant (``sanitize=True``) adds ``SANITIZE_FLAGS``. A plain Python cannot
+load it without libasan preloaded: run its users in a subprocess with
+``sanitizer_env()``.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
+
+import cffi
+
+from tinydsm.codegen import render_all
+from tinydsm.codegen.abi import RUNTIME_ABI
+from tinydsm.model.params import RobotConfig
+
+from . import build_cache
+from .c_api import declarations
+from tinydsm.model.params import RobotConfig
+
+__all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS",
+           "NativeBuild", "build", "load",
+           "load_path", "sanitizer_env", "cdef"]
+
+_ROOT = Path(__file__).resolve().parents[2]  # the checkout: csrc/ and build/ beside tinydsm/
+#: The runtime's sources.
+CSRC = _ROOT / "csrc"
+#: The runtime's include path, under csrc/: the C API's headers, and src/ (so sources include
+#: "memory/buddy.hpp", "agent.hpp", ...: the path under src/, as the model's modules are named).
+INCLUDE_DIRS = ("include", "src")
+#: Where built modules are cached (git-ignored), when the user may write it (build_cache).
+BUILD_ROOT = _ROOT / "build" / "native"
+#: The flags of every runtime source on the host.
+STRICT_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion",
+                "-Werror", "-fno-exceptions", "-fno-rtti", "-fPIC")
+#: The flags of every runtime source for the RP2040 (arm-none-eabi-g++).
+TARGET_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-fno-exceptions", "-fno-rtti", "-std=c++17", "-Wall",
+                "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror")
+#: Added to every compile and the link of the sanitizer variant.
+SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g",
+                  "-DTINYDSM_CHECK_ALIGNMENT")  # image.hpp: a misaligned word access traps
+#: The flags of cffi's own wrapper source.
+_WRAPPER_FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti")
+#: The wrapper's preamble: the API, and the generated layouts (their static_asserts).
+_PREAMBLE = '#include "tinydsm_test.h"\n#include "dsm_layouts.hpp"\n'
+_CXX = os.environ.get("CXX", "g++")
+
+
+@dataclass(frozen=True, kw_only=True)
+class NativeBuild:
+    """A built module: where it is and what it was built from."""
+
+    path: Path  #: the extension module (.so)
+    module: str  #: its import name
+    key: str  #: the content hash of every input
+    sanitize: bool
+
+
+def include_flags(csrc: Path = CSRC) -> list[str]:
+    """The compiler's ``-I`` flags of the runtime's include path (INCLUDE_DIRS)."""
+    return [f"-I{csrc / d}" for d in INCLUDE_DIRS]
+
+
+def cdef(csrc: Path = CSRC) -> str:
+    """The cffi cdef: the declarations of both headers, without their ``#`` lines and
+    ``extern "C"`` braces (c_api.declarations)."""
+    return "".join(declarations(csrc / "include" / name) for name in ("tinydsm.h", "tinydsm_test.h"))
+
+
+def _sources(csrc: Path = CSRC) -> list[Path]:
+    return sorted(p for p in csrc.rglob("*") if p.suffix in (".h", ".hpp", ".cpp"))
+
+
+@functools.cache  # one process asks the compiler once
+def _compiler_id() -> str:
+    out = subprocess.run([_CXX, "--version"], capture_output=True, text=True, check=True)
+    return out.stdout.splitlines()[0]
+
+
+def _key(rendered: dict[str, str], sanitize: bool, csrc: Path = CSRC) -> str:
+    h = hashlib.sha256()
+
+    def part(label: str, data: bytes) -> None:
+        h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+
+    for p in _sources(csrc):
+        part(f"src:{p.relative_to(csrc).as_posix()}", p.read_bytes())
+    for name, text in rendered.items():
+        part(f"gen:{name}", text.encode())
+    flags = STRICT_FLAGS + _WRAPPER_FLAGS + (SANITIZE_FLAGS if sanitize else ())
+    part("flags", "\0".join(flags).encode())
+    part("preamble", _PREAMBLE.encode())
+    part("cdef", cdef(csrc).encode())
+    part("tools", "\0".join([_compiler_id(), cffi.__version__, sys.version,
+                             sysconfig.get_config_var("EXT_SUFFIX") or ""]).encode())
+    return h.hexdigest()
+
+
+def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = None,
+          csrc: Path = CSRC) -> NativeBuild:
+    """The module for ``robot``, from the cache or freshly compiled (a few seconds).
+
+    ``csrc``: another copy of the runtime's sources (a test's deliberate mutant).
+
+    Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source
+    does not compile cleanly, cffi's VerificationError when the wrapper does not, and
+    build_cache.CacheError when no cache folder may be written.
+    The build happens in a temporary folder renamed into place, so a failed or concurrent
+    build never leaves a half-written module in the cache.
+    """
+    rendered = render_all(robot)
+    key = _key(rendered, sanitize, csrc)
+    module = f"_tinydsm_native_{key[:16]}"
+    so_name = module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+    root = build_cache.root_for("native", BUILD_ROOT, f"{key[:16]}/{so_name}") if root is None else root
+    out_dir = root / key[:16]
+    if (out_dir / so_name).exists():
+        return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        gen = tmp / "gen"
+        gen.mkdir()
+        for name, text in rendered.items():
+            (gen / name).write_text(text)
+        extra = list(SANITIZE_FLAGS) if sanitize else []
+        objects = []
+        for src in [*sorted(csrc.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
+            rel = src.relative_to(csrc) if src.is_relative_to(csrc) else Path("gen") / src.name
+            obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
+            subprocess.run([_CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}", "-c", str(src),
+                            "-o", str(obj)], check=True, capture_output=True, text=True)
+            objects.append(str(obj))
+        ffi = cffi.FFI()
+        ffi.cdef(cdef(csrc))
+        ffi.set_source(module, _PREAMBLE, source_extension=".cpp",
+                       include_dirs=[*(str(csrc / d) for d in INCLUDE_DIRS), str(gen)],
+                       extra_objects=objects, extra_compile_args=[*_WRAPPER_FLAGS, *extra],
+                       extra_link_args=extra)
+        built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
+        shutil.move(str(built), str(tmp / so_name))
+        (tmp / "KEY").write_text(key + "\n")
+        try:
+            os.rename(tmp, out_dir)
+        except OSError:  # another build of the same key won the race: use that one
+            if not (out_dir / so_name).exists():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
+
+
+def load_path(path: str | Path, module: str | None = None) -> ModuleType:
+    """Import the built module at ``path`` (its ``ffi`` and ``lib``); checks the ABI.
+
+    Raises ImportError when the module's runtime ABI differs from codegen's.
+    """
+    path = Path(path)
+    name = module or path.name.split(".")[0]
+    if name in sys.modules:
+        return sys.modules[name]
+    loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+    spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+    assert spec is not None
+    mod = importlib.util.module_from_spec(spec)
+    loader.exec_module(mod)
+    if mod.lib.dsm_runtime_abi() != RUNTIME_ABI:
+        raise ImportError(f"{path}: runtime ABI {mod.lib.dsm_runtime_abi()}, codegen expects {RUNTIME_ABI}")
+    sys.modules[name] = mod
+    return mod
+
+
+def load(robot: RobotConfig) -> ModuleType:
+    """Build (or reuse) and import the plain module for ``robot``."""
+    b = build(robot)
+    return load_path(b.path, b.module)
+
+
+def sanitizer_env(base: dict[str, str] | None = None) -> dict[str, str]:
+    """An environment in which a Python can load the sanitizer variant.
+
+    libasan must come first in the process, so it is preloaded; Python's own allocations
+    are not leak-checked (detect_leaks=0); any UB or memory error aborts the process.
+    """
+    env = dict(os.environ if base is None else base)
+    libasan = subprocess.run([_CXX, "-print-file-name=libasan.so"], capture_output=True, text=True,
+                             check=True).stdout.strip()
+    env["LD_PRELOAD"] = libasan
+    env["ASAN_OPTIONS"] = "detect_leaks=0:abort_on_error=1"
+    env["UBSAN_OPTIONS"] = "halt_on_error=1:print_stacktrace=1"
+    return env
