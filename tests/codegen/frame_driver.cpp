@@ -86,6 +86,7 @@ void print_log() {
     fw::log_step(line, counters);
     fw::log_timeout(5000u, 5001u, counters);
     fw::log_error(6000u, 6001u, 6002u);
+    fw::log_pose(7000u, 7001u);
     fw::log_step(fw::StepLine{0xFFFFFFFFu, -0x7FFFFFFF - 1, 0x7FFFFFFF, 0u, 0u, 0u, {{0, 0u, 0u}, {0, 0u, 0u}}},
                  fw::LinkCounters{0u, 0u, 0u, 0u, 0xFFFFFFFFu});
 }

@@ -8,7 +8,9 @@ taking the first good frame after it began. Frames that arrived before are dropp
 just before the line the host answers, which is the same, since nothing the host sends
 in answer to a line can arrive before it. Its taus take no time. Faults for the tests:
 ``budget`` (another firmware's line), ``silent_after`` (stop answering after that step),
-``noise`` (garbage before the first line), ``started`` (no budget line: already running).
+``noise`` (garbage before the first line), ``started`` (no budget line: already running),
+``answer_s`` (the time from a read to what follows it: a slow firmware, so the host sends
+another frame just as the firmware took the previous one).
 """
 
 from __future__ import annotations
@@ -38,13 +40,14 @@ class _ReadTimeout(Exception):
 class FakeFirmware:
     def __init__(self, robot, seed: int = 1, *, link_timeout_ms: int = 1000, budget: str | None = None,
                  silent_after: int | None = None, noise: bytes = b"", started: bool = False,
-                 max_steps: int = 10_000) -> None:
+                 max_steps: int = 10_000, answer_s: float = 0.0) -> None:
         self.robot, self.seed = robot, seed
         self.master, slave = os.openpty()
         self.path = os.ttyname(slave)
         os.close(slave)  # until the host opens it, the master sees a hang-up (POLLHUP)
         self.link_timeout_ms, self.budget, self.silent_after = link_timeout_ms, budget, silent_after
         self.noise, self.started, self.max_steps = noise, started, max_steps
+        self.answer_s = answer_s
         self.counts = {"frames_ok": 0, "bad_crc": 0, "bad_length": 0, "skipped": 0, "overruns": 0}
         self.steps: list = []
         self.poses: list[PosePacket] = []
@@ -85,6 +88,7 @@ class FakeFirmware:
         while not self._stop.is_set():
             pose = self._parse()
             if pose is not None:
+                time.sleep(self.answer_s)  # the frames that arrive meanwhile are dropped before the next line
                 return pose
             left = deadline - time.monotonic()
             if left <= 0:
@@ -133,6 +137,8 @@ class FakeFirmware:
             def read_pose(self) -> PosePacket:
                 p = fake._read_pose()
                 fake.poses.append(p)
+                fake._discard()  # the firmware stops listening once a read has its frame
+                fake._print(render_line("pose", step=agent.step_count, seq=p.seq))
                 return p
 
             def execute(self, action) -> None:

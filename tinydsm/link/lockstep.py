@@ -1,26 +1,29 @@
 """The model in lockstep with the firmware: each step the firmware made, made again by the
 model on the packets the firmware read, and checked against the firmware's lines.
 
-The host saw one attempt of ``dsm_step`` (``Attempt``) as its ``act`` lines and, between
-the firmware's lines, the frames it sent (its segments). The firmware read, in each
-segment, the last frames sent there (those before came early, or were lost), as many as
-the model reads there. How many that is, the step's structure fixes before any pose is
-read, so a probe step on a copy of the image tells (``model_step``). Then the model's step
-must match the firmware's: every action (``check_acts``) and the step line's fields
-(``check_step``); the first difference is a ``Divergence``. A step the firmware's link
-timeout ended after ``limit`` reads ends the model's step at the same read.
+The host saw one attempt of ``dsm_step`` (``Attempt``) as its lines: a ``pose`` line for
+each frame a read took (its seq: the packet is the one the host sent with that seq), an
+``act`` line for each action. The lines split the reads into segments, one before the first
+action and one after each. The model's step reads exactly those packets, segment by
+segment (``model_step``): a read where the firmware read nothing, or an action before the
+firmware's reads of a segment are used up, is a ``Divergence``. Then every action
+(``check_acts``) and the step line's fields (``check_step``) must be the model's. A step the
+firmware's link timeout ended: the model's step ends at its first read past the last
+``pose`` line. Which frame a read took is never guessed from when the host sent it: a frame
+sent just as the firmware took the one before is dropped by it, however late its lines come.
 """
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.params import RobotConfig
-from tinydsm.model.sas import Action, PosePacket
+from tinydsm.model.sas import Action, MotorCommand, PosePacket
 from tinydsm.protocol.log import LogLine
 
-__all__ = ["Attempt", "Divergence", "model_step", "check_acts", "check_step"]
+__all__ = ["Attempt", "Divergence", "Sent", "model_step", "check_acts", "check_step"]
 
 
 class Divergence(Exception):
@@ -31,9 +34,31 @@ class Divergence(Exception):
         super().__init__(f"step {step}: the firmware's {what} is {firmware}, the model's {model}")
 
 
+class Sent:
+    """The frames the host sent and the firmware has not yet passed, by seq, in sending
+    order. The firmware reads frames in the order they were sent, so taking seq ``s`` drops
+    every frame sent before it: those were lost, early or late."""
+
+    def __init__(self) -> None:
+        self._packets: OrderedDict[int, PosePacket] = OrderedDict()
+
+    def add(self, p: PosePacket) -> None:
+        self._packets.pop(p.seq, None)  # a seq sent again (a replay that repeats one): the newest
+        self._packets[p.seq] = p
+
+    def take(self, seq: int) -> PosePacket | None:
+        """The packet sent with ``seq``, or None when no frame waiting has it."""
+        if seq not in self._packets:
+            return None
+        while True:
+            s, p = self._packets.popitem(last=False)
+            if s == seq:
+                return p
+
+
 @dataclass
 class Attempt:
-    """One dsm_step attempt as the host saw it: the frames sent between the firmware's lines."""
+    """One dsm_step attempt as the host saw it: the packets each read took, between the acts."""
 
     segments: list[list[PosePacket]] = field(default_factory=lambda: [[]])
     acts: list[LogLine] = field(default_factory=list)
@@ -42,72 +67,70 @@ class Attempt:
 
     def act(self, line: LogLine) -> Action:
         """An act line: a new segment begins; the action it announces."""
-        from tinydsm.model.sas import MotorCommand
-
         self.acts.append(line)
         self.segments.append([])
         return (MotorCommand(line["force0"], line["tau0"]), MotorCommand(line["force1"], line["tau1"]))
+
+    def pose(self, step: int, line: LogLine, sent: Sent) -> None:
+        """A pose line: the packet that read took, the frame sent with its seq."""
+        p = sent.take(line["seq"])
+        if p is None:
+            raise Divergence(step, "frame read", f"seq {line['seq']}", "no frame the host sent and it had not passed")
+        if line["step"] != step:
+            raise Divergence(step, "step of a read", line["step"], step)
+        self.segments[-1].append(p)
 
 
 class _Timeout(Exception):
     """The firmware's read timed out here: the model's step ends at the same read."""
 
 
-class _Missing(Exception):
-    """The model reads more frames in a segment than were sent there: (segment, reads, sent)."""
-
-
 class _AttemptIO:
-    """The model's WorldIO for one attempt: each read takes, in its segment, the last frames
-    sent there; ``reads`` says how many per segment (None: a probe, any packet will do)."""
+    """The model's WorldIO for one attempt: each read takes the next packet the firmware
+    read in its segment; an action moves on to the next segment."""
 
-    def __init__(self, attempt: Attempt, reads: list[int] | None, limit: int | None) -> None:
-        self._segs, self._reads, self._limit = attempt.segments, reads, limit
-        self._seg, self._k, self._n = 0, 0, 0
-        self.pattern: list[int] = [0]  #: reads per segment
+    def __init__(self, step: int, attempt: Attempt, timed_out: bool) -> None:
+        self._step, self._segs, self._timed_out = step, attempt.segments, timed_out
+        self._seg, self._k = 0, 0
         self.actions: list[Action] = []
 
     def read_pose(self) -> PosePacket:
-        if self._limit is not None and self._n >= self._limit:
-            raise _Timeout
-        self._n += 1
-        self.pattern[-1] += 1
-        if self._reads is None:
-            return PosePacket(0, 0, 0, 0)
         seg = self._segs[self._seg] if self._seg < len(self._segs) else []
-        m = self._reads[self._seg]
-        i = len(seg) - m + self._k
-        self._k += 1
-        if not 0 <= i < len(seg):
-            raise _Missing(self._seg, m, len(seg))
-        return seg[i]
+        if self._k < len(seg):
+            self._k += 1
+            return seg[self._k - 1]
+        if self._timed_out and self._seg == len(self._segs) - 1:
+            raise _Timeout
+        raise Divergence(self._step, f"reads between its lines {self._seg} and {self._seg + 1} (act lines)",
+                         len(seg), f"at least {self._k + 1}")
 
     def execute(self, action: Action) -> None:
+        self.unread()
         self.actions.append(action)
         self._seg += 1
         self._k = 0
-        self.pattern.append(0)
+
+    def unread(self) -> None:
+        """Divergence when the firmware read more in this segment than the model did."""
+        seg = self._segs[self._seg] if self._seg < len(self._segs) else []
+        if self._k < len(seg):
+            raise Divergence(self._step, f"reads between its lines {self._seg} and {self._seg + 1} (act lines)",
+                             len(seg), self._k)
 
 
 def model_step(robot: RobotConfig, agent: Agent, attempt: Attempt,
-               limit: int | None = None) -> tuple[StepResult | None, list[Action]]:
+               timed_out: bool = False) -> tuple[StepResult | None, list[Action]]:
     """``agent``'s step on the packets the firmware read in ``attempt``: its result (None when
-    the firmware's link timeout ended the attempt after ``limit`` reads) and the actions it
-    executed. Raises Divergence when a segment holds fewer frames than the model reads there."""
-    probe = _AttemptIO(attempt, None, limit)  # the step's reads and actions depend on no pose
+    the firmware's link timeout ended the attempt, and the model's step ended at the same
+    read) and the actions it executed. Raises Divergence when the model reads where the
+    firmware did not, or not where it did."""
+    io = _AttemptIO(agent.step_count, attempt, timed_out)
     try:
-        Agent.from_image(robot, bytes(agent.memory.sram)).step(probe)
-    except _Timeout:  # a timed-out attempt: its pattern up to the read that timed out
-        pass
-    io = _AttemptIO(attempt, probe.pattern, limit)
-    step = agent.step_count
-    try:
-        return agent.step(io), io.actions
+        res = agent.step(io)
     except _Timeout:
         return None, io.actions
-    except _Missing as exc:
-        seg, m, n = exc.args
-        raise Divergence(step, f"frames between its lines {seg} and {seg + 1}", n, f"{m} reads") from None
+    io.unread()
+    return res, io.actions
 
 
 def check_acts(step: int, attempt: Attempt, actions: list[Action]) -> None:

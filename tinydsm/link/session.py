@@ -6,14 +6,16 @@ step (after its boot line, a step line or a timeout line) and after an action (a
 line) once the action's longer tau and ``settle_ms`` have passed, so the robot rests. The
 host then sends the source's next reading; if no line follows within ``resend_ms``, the
 frame was lost or came early (the firmware drops what arrived before its read) and the
-next reading is sent. A frame that arrives while the firmware does not read is dropped
+next reading is sent. Each read the firmware makes it reports (a ``pose`` line, the seq of
+the frame it took), so a frame resent just as the firmware took the one before, and
+dropped by it, is never taken for the one it read. A frame that arrives while the firmware does not read is dropped
 by it, so a frame too many is harmless. A lost reading (no pose) is never replaced by
 an old one: nothing is sent, and the firmware's link timeout ends the step if the
 source stays without a pose.
 
 The model (``tinydsm.model.agent.Agent``, the firmware's specification) follows every step
 (``lockstep``): when a step line arrives it makes the same step on the packets the
-firmware read, and the firmware's act and step lines are checked against it, so each
+firmware read (its ``pose`` lines), and the firmware's act and step lines are checked against it, so each
 trace row is the model's record of a step the firmware made, checked; a difference ends
 the session as a divergence. The rows are ``tinydsm run``'s (``development.step_row``).
 
@@ -39,7 +41,7 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import BUDGET_TAG, LogLine, LogLineError, parse_line
 
-from .lockstep import Attempt, Divergence, check_acts, check_step, model_step
+from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
 from .sources import PoseSource, Reading
 
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
@@ -165,6 +167,7 @@ class LinkSession:
         self._names = self.agent.kg.names
         self._budget: LogLine | None = None
         self._written = 0  #: bytes written to the port
+        self._sent = Sent()  #: the frames sent that the firmware may still read, by seq
 
     # -- time and the log -------------------------------------------------------------------
 
@@ -222,7 +225,7 @@ class LinkSession:
             self._last_read = self._clock()
         return next(self._readings, None)
 
-    def _send(self, attempt: Attempt) -> str:
+    def _send(self) -> str:
         """Send the next reading's frame: "sent", "lost" (the reading had no pose: nothing
         sent, counted) or "ended" (the source has no more readings)."""
         reading = self._next_reading()
@@ -236,7 +239,7 @@ class LinkSession:
         self.port.write(frame)
         self._written += len(frame)
         self.counts.frames_sent += 1
-        attempt.segments[-1].append(p)
+        self._sent.add(p)
         return "sent"
 
     # -- the session ------------------------------------------------------------------------
@@ -258,7 +261,7 @@ class LinkSession:
                 self.counts.watchdog_resets += 1
                 self._pending_events.append("watchdog-reset")
             return True
-        elif line.tag in ("step", "timeout", "act"):
+        elif line.tag in ("step", "timeout", "act", "pose"):
             raise LinkError("--port", None, f"the firmware is already running (its first line was a "
                                             f"{line.tag!r} line of step {line['step']}): reset the board "
                                             "(RUN button or power) and start tinydsm link again")
@@ -297,7 +300,7 @@ class LinkSession:
         while True:
             wall = self._wall()
             if wall >= send_at:
-                sent = self._send(attempt)
+                sent = self._send()
                 if sent == "ended":
                     return "ended"
                 # a lost reading: the source's next one (it paces itself, or rate_hz does)
@@ -310,7 +313,9 @@ class LinkSession:
             last_line = self._wall()
             for line in lines:
                 tag = line.tag
-                if tag == "act":
+                if tag == "pose":
+                    attempt.pose(self.agent.step_count, line, self._sent)
+                elif tag == "act":
                     self._on_act(line, attempt)
                     longest = max(line["tau0"], line["tau1"]) * s.tau_scale
                     send_at = self._wall() + (longest + s.settle_ms) / 1000
@@ -362,7 +367,7 @@ class LinkSession:
         self.counts.update(line)
         self.counts.timeouts += 1
         step = self.agent.step_count
-        res, actions = model_step(self.robot, self.agent, attempt, read)
+        res, actions = model_step(self.robot, self.agent, attempt, timed_out=True)
         if res is not None:
             raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
         check_acts(step, attempt, actions)
@@ -436,7 +441,7 @@ class LinkSession:
                     self.port.write(frame)
                     self._written += len(frame)
                     self.counts.frames_sent += 1
-                    attempt.segments[-1].append(p)
+                    self._sent.add(p)
                     cam.on_air(now + len(frame) * src.board.byte_ns)  # its last byte, and one more
                 horizon = now + HUNG_NS if current is not None else cam.horizon(now)
                 for ev in self._advance(min(horizon, last + HUNG_NS)):
@@ -445,7 +450,9 @@ class LinkSession:
                             current.record(ev)
                     else:
                         line, last = ev["line"], ev["t_ns"]
-                        if line.tag == "act":
+                        if line.tag == "pose":
+                            attempt.pose(self.agent.step_count, line, self._sent)
+                        elif line.tag == "act":
                             attempt.act(line)
                             current = Driven(line, ev["t_ns"])
                         elif line.tag in ("step", "timeout"):

@@ -5,6 +5,7 @@ link's TX, or nothing). Each line is a tag and ``name=value`` fields, integers o
 fixed order::
 
     boot watchdog=0 clk_sys_hz=125000000 pwm_div=1 pwm_top=6250 link_timeout_ms=1000 watchdog_ms=2000
+    pose step=12 seq=4711
     act step=12 k=0 force0=32768 tau0=500 duty0=3125 force1=-32768 tau1=500 duty1=3125
     step step=12 skill=3 f=61234 learning=1 accepted=0 actions=1 force0=... duty1=3125 frames_ok=40 ...
     timeout step=13 ms=1000 frames_ok=40 bad_crc=0 bad_length=0 skipped=0 overruns=0
@@ -69,6 +70,9 @@ LINES = {fmt.tag: fmt for fmt in (
     # clock the PWM is derived from and the PWM's divider and period (duty levels are of
     # pwm_top), the link timeout and the watchdog's
     LineFormat("boot", ("watchdog", "clk_sys_hz", "pwm_div", "pwm_top", "link_timeout_ms", "watchdog_ms")),
+    # one good frame a read of step `step` took, by its packet's seq, printed as the read
+    # returns: which frame the firmware read, whatever else the host sent about then
+    LineFormat("pose", ("step", "seq")),
     # one executed action of step `step`, its k-th (0-based), printed before the motors start
     LineFormat("act", ("step", "k", *_COMMANDS), frozenset({"force0", "force1"})),
     # one finished step: dsm_step_info's step, selected skill and f (Q16.16), whether it

@@ -30,6 +30,8 @@ void log_restored(uint32_t generation, const char* slot) {
 
 void log_clean(const char* reason) { printf("clean start: %s\n", reason); }
 
+void log_pose(uint32_t step, uint32_t seq) { printf("pose step=%lu seq=%lu\n", u(step), u(seq)); }
+
 void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]) {
     printf("act step=%lu k=%lu force0=%ld tau0=%lu duty0=%lu force1=%ld tau1=%lu duty1=%lu\n", u(step), u(k),
            s(cmd[0].force), u(cmd[0].tau_ms), u(cmd[0].duty), s(cmd[1].force), u(cmd[1].tau_ms), u(cmd[1].duty));

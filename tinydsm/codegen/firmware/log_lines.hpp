@@ -52,6 +52,7 @@ void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm
               uint32_t watchdog_ms);
 void log_restored(uint32_t generation, const char* slot);
 void log_clean(const char* reason);
+void log_pose(uint32_t step, uint32_t seq);
 void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]);
 void log_step(const StepLine& s, const LinkCounters& c);
 void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c);

@@ -67,7 +67,7 @@ void log_init() {
 
 // A pose sent after the call: what arrived before (during a motion) is stale, dropped by
 // the link while it was not listening.
-// Bad frames are counted and dropped. Sleeps between bytes; 1 (the step then ends with the
+// Bad frames are counted and dropped; the frame taken is logged (its seq). Sleeps between bytes; 1 (the step then ends with the
 // runtime's IO code) when no good frame arrived within LINK_TIMEOUT_MS.
 uint8_t read_pose(void*, dsm_pose* out) {
     fw::link_listen();
@@ -78,6 +78,7 @@ uint8_t read_pose(void*, dsm_pose* out) {
         while (fw::link_pop(&byte)) {
             if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
                 fw::link_ignore();
+                fw::log_pose(step_now, out->seq);  // which frame this read took, for the host
                 return 0;
             }
         }

@@ -250,6 +250,7 @@ uint8_t read_pose(void*, dsm_pose* out) {
         while (fw::link_pop(&byte)) {
             if (dsm_frame_feed(&link_frames, byte, out) == DSM_FRAME_POSE) {
                 fw::link_ignore();
+                fw::log_pose(step_now, out->seq);  // which frame this read took, for the host
                 return 0;
             }
         }
