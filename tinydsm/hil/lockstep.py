@@ -8,6 +8,8 @@ generate``, or the bare test firmware) in rp2040js (bridge.py) against the pymun
   byte fed into the link UART's RX at the baud's pace (10 bits a byte), through the faults of
   ``faults.py`` when asked. Each frame the firmware's parser accepts is reported as it is
   accepted (a store to its ``frames_ok``), with the parser's bytes: the packet the DSM got.
+  The firmware's ``pose`` line, the seq of the frame each read took (what ``tinydsm link``
+  goes by), must name that packet.
 - **Motors out.** The firmware's ``act`` line announces an action; the bridge measures what
   the pins then do: each motor's PWM level and period, its direction pin and its on-time from
   the edges. That motion, as measured, moves the world (World.drive), which says when the
@@ -233,6 +235,7 @@ class Hil:
         actions: list[Driven] = []
         current: Driven | None = None
         end: LogLine | None = None
+        reads = 0  #: pose lines so far
         last_progress = self.now_ns
         while end is None:
             moving = current is not None
@@ -253,7 +256,10 @@ class Hil:
                     last_progress = ev["t_ns"]
                     if line is None:
                         continue
-                    if line.tag == "act":
+                    if line.tag == "pose":  # the read's frame, as the firmware reports it to a host
+                        self._check_pose(line, accepted, reads)
+                        reads += 1
+                    elif line.tag == "act":
                         current = Driven(line, ev["t_ns"])
                         actions.append(current)
                     elif line.tag in ("step", "timeout"):
@@ -271,6 +277,15 @@ class Hil:
         self._compare(step, actions)
         step.events.extend(self.camera.between_steps(self.now_ns // 1_000_000))
         return step
+
+    def _check_pose(self, line: LogLine, accepted: list[PosePacket], k: int) -> None:
+        """The k-th pose line names the k-th frame the parser accepted: what a host's link sees."""
+        took = accepted[k].seq if k < len(accepted) else None
+        if line["seq"] != took or line["step"] != self.agent.step_count:
+            raise HilError("--firmware", str(self.elf), f"reported read {k} of step {line['step']} as seq "
+                                                        f"{line['seq']}; its parser accepted "
+                                                        f"{'no frame' if took is None else f'seq {took}'} "
+                                                        f"in step {self.agent.step_count}")
 
     @staticmethod
     def _measured(a: Driven) -> dict:
