@@ -276,7 +276,8 @@ def test_a_hung_loop_is_reset_by_the_watchdog_and_the_next_boot_says_so():
             assert r.stop != "until", f"no second boot's steps by 9 s emulated: {[str(x) for _, x in lines]}"
             resets += [e for e in r.events if e["type"] == "watchdog_reset"]
             lines += [(r.t_ns, parse_line(raw.decode())) for raw in r.tx.splitlines() if raw.strip()]
-    tags = [(line.tag, line["step"] if line.tag == "step" else None) for _, line in lines if line.tag != "act"]
+    tags = [(line.tag, line["step"] if line.tag == "step" else None) for _, line in lines
+            if line.tag not in ("act", "pose")]
     # each boot's store line is a clean start: rp2040js drops the firmware's flash writes
     assert tags == [("tinydsm", None), ("boot", None), ("clean", None), ("step", 0), ("step", 1), ("step", 2),
                     ("tinydsm", None), ("boot", None), ("clean", None), ("step", 0), ("step", 1), ("step", 2)]

@@ -279,13 +279,14 @@ class Hil:
         return step
 
     def _check_pose(self, line: LogLine, accepted: list[PosePacket], k: int) -> None:
-        """The k-th pose line names the k-th frame the parser accepted: what a host's link sees."""
+        """The k-th pose line names the k-th frame the parser accepted: what a host's link sees.
+        (Its step is not compared: after a restore the firmware's lines before the first step
+        line count from 0, its act lines' too.)"""
         took = accepted[k].seq if k < len(accepted) else None
-        if line["seq"] != took or line["step"] != self.agent.step_count:
-            raise HilError("--firmware", str(self.elf), f"reported read {k} of step {line['step']} as seq "
+        if line["seq"] != took:
+            raise HilError("--firmware", str(self.elf), f"reported read {k} of step {self.agent.step_count} as seq "
                                                         f"{line['seq']}; its parser accepted "
-                                                        f"{'no frame' if took is None else f'seq {took}'} "
-                                                        f"in step {self.agent.step_count}")
+                                                        f"{'no frame' if took is None else f'seq {took}'}")
 
     @staticmethod
     def _measured(a: Driven) -> dict:
