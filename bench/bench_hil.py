@@ -75,6 +75,34 @@ def one(job: tuple[str, int, float, bool, bool]) -> dict:
             "awake_ms": awake, "firmware": "sdk" if sdk else "test"}
 
 
+#: docs/target.md's order of the skills in the loop-time table.
+SKILL_ORDER = ("AML", "AMA", "ML", "MA", "MS")
+
+
+def run_row(r: dict) -> str:
+    """A run's row of docs/hil.md's bench table (tests/hil/test_bench_docs.py checks them)."""
+    e5 = "-" if r["E5_min"] is None else f"{r['E5_min']:.2f} min"
+    return (f"| {r['learner'].upper()}, seed {r['seed']} | {r['steps']:,} | {'yes' if r['identical'] else 'no'} "
+            f"| {r['E']} | {e5} | {r['emulated_s']:.0f} | {r['wall_s']:.0f} | {r['emulated_s'] / r['wall_s']:.1f} "
+            f"| {r['cpu_s']:.0f} | {r['emulated_s'] / r['cpu_s']:.1f} | {100 * r['asleep']:.3f} % "
+            f"| {r['link']['frames_accepted']:,} | {r['link']['timeouts']} |")
+
+
+def loop_rows(runs: list[dict]) -> list[str]:
+    """docs/target.md's loop-time rows, up to its last column (the DSM step alone, bench_target_step)."""
+    rows = []
+    for lr in dict.fromkeys(r["learner"] for r in runs):
+        merged: dict[str, list[float]] = {}
+        for r in runs:
+            if r["learner"] == lr:
+                for k, v in r["awake_ms"].items():
+                    merged.setdefault(k, []).extend(v)
+        for k in sorted(merged, key=lambda n: SKILL_ORDER.index(n) if n in SKILL_ORDER else len(SKILL_ORDER)):
+            v = merged[k]
+            rows.append(f"| {lr.upper()} | {k} | {len(v):,} | {min(v):.3f} / {statistics.median(v):.3f} / {max(v):.3f} |")
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=15.0)
