@@ -108,17 +108,20 @@ def test_lost_readings_send_nothing_and_a_long_loss_times_the_step_out_in_lockst
     assert [r["selected"] for r in rows] == [robot.skills[s.selected].name for s in fw_steps[:len(rows)]]
 
 
-def test_a_frame_sent_as_a_slow_firmware_takes_the_last_one_is_not_the_one_it_read():
+@pytest.mark.parametrize("config,minutes", [(None, 0.2), ("noisy-body.toml", 0.08)])
+def test_a_frame_sent_as_a_slow_firmware_takes_the_last_one_is_not_the_one_it_read(config, minutes):
     """A firmware slower to answer a read than the host's resend: the host sends the next
     frame just after the firmware took one, and the firmware drops it. The model must still
-    be fed the frame the firmware read, so every step agrees."""
-    robot = load_robot(None)
-    settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=60, rate_hz=0.0, boot_s=5.0, quiet_s=5.0)
-    with FakeFirmware(robot, answer_s=0.15) as fw:
+    be fed the frame the firmware read, so every step agrees; also with 9 reads a reading."""
+    from pathlib import Path
+
+    robot = load_robot(None if config is None else Path(__file__).resolve().parents[2] / "examples" / config)
+    settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=40, rate_hz=0.0, boot_s=5.0, quiet_s=5.0)
+    with FakeFirmware(robot, answer_s=0.1) as fw:
         port = _port(fw.path)
         session = LinkSession(robot, port, SimSource(robot, 1), settings=settings)
         rows: list = []
-        assert session.run(0.2, lambda row, s: rows.append(row)) == "time"
+        assert session.run(minutes, lambda row, s: rows.append(row)) == "time"
         port.close()
         fw_steps = list(fw.steps)
     assert len(rows) > 3 and session.counts.frames_sent > session.counts.frames_accepted
