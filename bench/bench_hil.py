@@ -32,7 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from tinydsm.hil import bridge
 from tinydsm.toolchain import testfw  # noqa: E402
 from tinydsm.hil.lockstep import Hil  # noqa: E402
-from tinydsm.config.robot import ExperimentConfig, load_robot  # noqa: E402
+from tinydsm.config.experiment import ExperimentConfig  # noqa: E402
+from tinydsm.config.robot import load_robot  # noqa: E402
 from tinydsm.model.fixed import q16_to_float  # noqa: E402
 from tinydsm.experiments.metrics import experience  # noqa: E402
 from tinydsm.toolchain.verify import HOST, TARGET  # noqa: E402

@@ -31,7 +31,8 @@ import time
 
 from tinydsm.model.agent import Agent
 from tinydsm.model.params import DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, WEAR_GOAL_YEARS
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.protocol.frame import FRAME_BYTES  # a pose frame on the link, its delimiters included
 from tinydsm.model.persist import PAGE, SECTOR, robot_geometry

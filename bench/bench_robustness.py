@@ -28,7 +28,8 @@ from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, A
 from tinydsm.cli.commands.common import run_all  # noqa: E402
 from tinydsm.cli.commands.envelope import EARLY_MIN, SETTINGS, _robot_of  # noqa: E402
 from tinydsm.cli.commands.envelope_stats import censored_median, completion_min  # noqa: E402
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.model.params import RobotConfig  # noqa: E402
 from tinydsm.experiments.jobs import Job  # noqa: E402
 from tinydsm.model.sas import POSE_SAMPLES  # noqa: E402

@@ -15,7 +15,8 @@ import resource
 import statistics
 import time
 
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 
 TARGET = 3000.0

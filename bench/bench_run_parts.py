@@ -41,7 +41,8 @@ def main() -> None:
     import tinydsm.cli.commands.run  # noqa: F401  (what `tinydsm run` imports)
     from tinydsm.sim.world import World
     from tinydsm.cli.commands.common import write_json, write_jsonl
-    from tinydsm.config.robot import ExperimentConfig, load_robot
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.config.robot import load_robot
     from tinydsm.experiments.development import Development
     from tinydsm.model.fixed import q16_to_float
     from tinydsm.experiments.summary import summarise

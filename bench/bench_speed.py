@@ -38,7 +38,8 @@ TARGETS = {("loop", "python"): (3000.0, "x"), ("loop", "native"): (3000.0, "x"),
 
 _LOOP = """
 import json, resource, sys
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 robot = load_robot()
 dev = Development(robot, ExperimentConfig(minutes=15.0, seed=int(sys.argv[2])), sys.argv[1])

@@ -14,7 +14,8 @@ import os
 import resource
 import time
 
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.jobs import Job, run_jobs
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 

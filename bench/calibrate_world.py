@@ -44,7 +44,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from tinydsm.config.world import PRESETS
-from tinydsm.config.robot import Event, ExperimentConfig, load_robot
+from tinydsm.config.experiment import Event, ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.fixed import q16_to_float
 

@@ -520,7 +520,7 @@ def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tm
 
 def test_the_bounds_are_the_ones_the_code_uses():
     from tinydsm.cli.commands.budget import MAX_TRACE_BYTES
-    from tinydsm.config.robot import MAX_CONFIG_BYTES
+    from tinydsm.config.tables import MAX_CONFIG_BYTES
     from tinydsm.plan.diff import MAX_REPORT_BYTES
 
     assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
@@ -530,7 +530,8 @@ def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp
     """docs/memory.md: a day's trace of the built-in robot is some 50 MB, a --detail report
     about 1.2 KiB per skill; both well inside MAX_TRACE_BYTES and MAX_REPORT_BYTES."""
     from tinydsm.cli.commands.budget import MAX_TRACE_BYTES, budget_report, to_json
-    from tinydsm.config.robot import MAX_MINUTES, load_robot
+    from tinydsm.config.experiment import MAX_MINUTES
+    from tinydsm.config.robot import load_robot
     from tinydsm.plan.diff import MAX_REPORT_BYTES
     from tinydsm.plan.scale import with_copies
 
@@ -622,7 +623,8 @@ def test_scale_to_a_name_over_255_bytes_is_refused(tmp_path, capsys):
 def test_scale_refuses_a_config_the_loader_would_refuse_and_the_largest_it_writes_loads(tmp_path, capsys):
     import re
 
-    from tinydsm.config.robot import MAX_CONFIG_BYTES, load_robot
+    from tinydsm.config.tables import MAX_CONFIG_BYTES
+    from tinydsm.config.robot import load_robot
 
     out = tmp_path / "big.toml"
     rc = main(["scale", "--skills", "65531", "-o", str(out)])

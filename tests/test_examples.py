@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from tinydsm.cli import main
-from tinydsm.config.robot import load_experiment
+from tinydsm.config.experiment import load_experiment
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -198,7 +198,7 @@ KNOWN = {"tinydsm.model.agent", "tinydsm.model.fixed", "tinydsm.model.memory", "
     # two packages of one rank
     ("tinydsm.link.session", "from tinydsm.hil.lockstep import Hil\n", "beside"),
     # a private name of another module, absolute and relative
-    ("tinydsm.plan.capacity", "from tinydsm.config.robot import _read_toml\n", "private name _read_toml"),
+    ("tinydsm.plan.capacity", "from tinydsm.config.robot import _parse_im\n", "private name _parse_im"),
     ("tinydsm.model.memory.sizing", "from .regions import _helper\n", "private name _helper"),
     # a module in no layer
     ("tinydsm.sim.world", "import tinydsm.emulator\n", "in no layer"),

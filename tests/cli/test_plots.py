@@ -11,7 +11,8 @@ import pytest
 
 from tinydsm.experiments import plots
 from tinydsm.cli import main
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import develop
 
 

@@ -15,7 +15,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tinydsm.model.params import LEARNER_KINDS, RobotConfig
-from tinydsm.config.robot import load_experiment, load_robot, parse_experiment, parse_robot
+from tinydsm.config.experiment import load_experiment, parse_experiment
+from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.fixed import Q16_ONE, q16_from_float
 

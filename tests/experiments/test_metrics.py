@@ -140,7 +140,8 @@ def test_no_neglect_is_no_bonus_so_a_one_step_run_cannot_outscore_a_developed_on
 
 def test_score_of_real_runs_never_exceeds_f_bar_plus_the_entropy_reward():
     """Every prefix of a real development run: short runs get no reward for being short."""
-    from tinydsm.config.robot import ExperimentConfig, load_robot
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.config.robot import load_robot
     from tinydsm.experiments.development import develop
 
     rows = list(develop(load_robot(), ExperimentConfig(minutes=1.0, seed=3)))

@@ -19,7 +19,8 @@ from tinydsm.toolchain import testfw
 from tinydsm.hil.faults import LinkFaults
 from tinydsm.hil.lockstep import Hil, byte_ns
 from tinydsm.cli import main
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.pwm import duty_level
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development, develop
 from tinydsm.experiments.jobs import Job, run_jobs
 from tinydsm.plan.report import budget_report

@@ -10,7 +10,8 @@ import pytest
 import serial
 
 from tinydsm.cli import main
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.link import session as session_mod
 

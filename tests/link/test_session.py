@@ -7,7 +7,8 @@ import json
 import pytest
 import serial
 
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.link.session import LinkError, LinkSession, LinkSettings, FirmwareSilent
 from tinydsm.link.sim import SimSource

@@ -27,7 +27,8 @@ from tinydsm.model.params import (
     WEAR_GOAL_YEARS,
     PersistConfig,
 )
-from tinydsm.config.robot import load_robot, parse_robot, _read_toml
+from tinydsm.config.robot import load_robot, parse_robot
+from tinydsm.config.tables import read_toml
 from tinydsm.model.errors import ConfigError, ImageError
 from tinydsm.protocol.log import boot_line
 from tinydsm.model.persist import (
@@ -110,7 +111,7 @@ def test_geometry_packs_small_snapshots_and_gives_large_ones_whole_sectors():
     ("offset = 4097", "persist.offset"), (f"offset = {FLASH_BYTES - SECTOR}", "persist.offset"),
     ("sectors = 1", "persist.sectors"), ("every_steps = 0", "persist.every_steps"), ("slots = 2", "persist.slots")])
 def test_persist_table_is_validated(table, key):
-    data = _read_toml(None, "config")
+    data = read_toml(None, "config")
     import tomllib
 
     data["persist"] = tomllib.loads(table)
@@ -292,7 +293,7 @@ def test_policy_snapshots_on_learning_events_and_every_k_steps():
 
 
 def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
-    exp = dataclasses.replace(__import__("tinydsm.config.robot", fromlist=["x"]).load_experiment(minutes=3.0, seed=4))
+    exp = dataclasses.replace(__import__("tinydsm.config.experiment", fromlist=["x"]).load_experiment(minutes=3.0, seed=4))
     run = PowerCutRun(ROBOT, exp, cuts=4)
     rows = run.rows()
     assert len(run.done) == 4 and run.saved == run.writes - 4
@@ -303,7 +304,7 @@ def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
 
 
 def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_completes():
-    from tinydsm.config.robot import ExperimentConfig
+    from tinydsm.config.experiment import ExperimentConfig
 
     exp = ExperimentConfig(minutes=1.0, seed=5)
     run = PowerCutRun(ROBOT, exp, cuts=6)

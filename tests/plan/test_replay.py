@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from tinydsm.model.agent import plan_allocations
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.model.layout import UINT8, Layout
 from tinydsm.model.memory import MemoryConfig, MemoryMap, Module, Request

@@ -21,7 +21,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from tinydsm.config.naming import c_identifier
-from tinydsm.config.robot import MAX_MOTORS, ExperimentConfig
+from tinydsm.config.pins import MAX_MOTORS
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MOTOR
 from tinydsm.model.memory.regions import MemoryMap

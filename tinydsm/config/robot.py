@@ -1,27 +1,22 @@
-"""Robot and experiment configs: TOML validated into frozen dataclasses.
+"""The robot config: TOML validated into the model's frozen dataclasses, KG checks included.
 
-The robot's dataclasses are the model's (``tinydsm.model.params``); the experiment's
-(``ExperimentConfig``, ``Event``) are defined here, as the model never reads them.
-
-Numbers of the decision path are converted to Q16.16 here, once, so the model
-and the generated firmware share the same integers. Every error names its key
-(``skills[2].requires``) and the offending value.
+The dataclasses are the model's (``tinydsm.model.params``). Numbers of the decision path are
+converted to Q16.16 here, once, so the model and the generated firmware share the same
+integers. Every error names its key (``skills[2].requires``) and the offending value. The
+``[pins]`` table is read by ``tinydsm.config.pins``, the experiment config by
+``tinydsm.config.experiment``.
 """
 
 from __future__ import annotations
 
-import math
-import re
-import tomllib
-from dataclasses import dataclass, fields
-from importlib import resources
+from dataclasses import fields
 from pathlib import Path
 from typing import Any, Mapping
 
 from tinydsm.model import kg
 from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, AssessmentConfig
 from tinydsm.model.errors import ConfigError
-from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
+from tinydsm.model.fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from tinydsm.model.memory.requests import MemoryConfig
 from tinydsm.model.params import (
     FLASH_BYTES,
@@ -33,9 +28,7 @@ from tinydsm.model.params import (
     FirmwareConfig,
     ImParams,
     LearnerParams,
-    MotorPins,
     PersistConfig,
-    PinMap,
     QParams,
     RobotConfig,
     SaParams,
@@ -43,16 +36,13 @@ from tinydsm.model.params import (
 )
 from tinydsm.model.sas import POSE_SAMPLES
 
-from .files import MAX_DEPTH, check_depth, read_input, unparsable
 from .naming import check_name
+from .pins import parse_pins
+from .tables import Table, read_toml
 from .world import POSE_LIMIT_MM, WorldParams  # the world is configured here, not modelled
 
-__all__ = [
-    "Event", "ExperimentConfig", "load_robot", "load_experiment", "parse_robot",
-    "parse_experiment", "check_minutes", "MAX_MINUTES", "MAX_SKILLS",
-    "MAX_PAYLOAD_G", "MAX_CONFIG_BYTES", "GPIO_COUNT", "UART_PINS", "MAX_MOTORS", "BAUDS",
-    "FIRMWARE_LOGS", "FIRMWARE_RANGES", "HEALTH_SCOPES", "DEFAULT_HEALTH",
-]
+__all__ = ["load_robot", "parse_robot", "MAX_SKILLS", "IM_MAX", "MAX_OBSERVATIONS", "MEMORY_INT_MAX",
+           "FIRMWARE_LOGS", "FIRMWARE_RANGES"]
 
 MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0xFFFF means none)
 #: Cap of every IM magnitude (N_init, N_limit, p_scale, p_offset, p_post, progress_min): 10x the
@@ -60,37 +50,9 @@ MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0x
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
 IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
-#: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this:
-#: some 4,900 instances of ML, nearly twice the built-in robot's capacity (tinydsm/plan/scale.py).
-MAX_CONFIG_BYTES = 1 << 20
-_MAX_EXACT = 1 << 53  # integers beyond this have no exact double
-_Q16_LO, _Q16_HI = q16_to_float(Q16_MIN), q16_to_float(Q16_MAX)
 #: [memory] integer keys and their upper bounds: addresses and sizes are uint32 on the target.
 MEMORY_INT_MAX = {"buddy_min_block": 1 << 31, "buddy_heap_bytes": 1 << 31, "alignment": 4096,
                   "sram_bytes": (1 << 32) - 1, "sdk_reserved_bytes": (1 << 32) - 1}
-#: What a run can mean: at most a day of simulated time.
-MAX_MINUTES = 24 * 60.0
-#: A payload at most this heavy, g (the body itself is at most world.mass_g's bound).
-MAX_PAYLOAD_G = 10_000.0
-#: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
-#: "kg": every skill of the KG from t0 (a skill not yet selected has R_k = t), and H
-#: normalised by log K for all K skills of the KG, as the mean fitness is;
-#: "pool": N_max over the current pool, R_k counted from a skill's discovery, and H over
-#: the K skills discovered so far. The experiment config chooses; tinydsm.experiments.metrics computes.
-HEALTH_SCOPES = ("kg", "pool")
-DEFAULT_HEALTH = "kg"
-
-
-#: GPIOs of the RP2040: GPIO0..GPIO29.
-GPIO_COUNT = 30
-#: The GPIOs whose function 2 is each UART's TX and RX (the RP2040 datasheet's GPIO function
-#: table, section 2.19.2): the only pins a UART instance can drive. CTS/RTS are not used.
-UART_PINS = {0: {"tx": (0, 12, 16, 28), "rx": (1, 13, 17, 29)},
-             1: {"tx": (4, 8, 20, 24), "rx": (5, 9, 21, 25)}}
-#: Motors the firmware drives: a dsm_io command has two (csrc/include/tinydsm.h, dsm_motor cmd[2]).
-MAX_MOTORS = 2
-BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
-
 
 #: Where the firmware's log lines go ([firmware] log): USB CDC stdio, the link UART's TX, nowhere.
 FIRMWARE_LOGS = ("usb", "link", "none")
@@ -101,109 +63,7 @@ FIRMWARE_LOGS = ("usb", "link", "none")
 FIRMWARE_RANGES = {"link_timeout_ms": (100, 60_000), "watchdog_ms": (1_000, 8_388), "pwm_hz": (100, 100_000)}
 
 
-@dataclass(frozen=True, kw_only=True)
-class Event:
-    at_ms: int  #: simulated time of the event
-    kind: str  #: "payload"
-    grams: float = 0.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class ExperimentConfig:
-    minutes: float = 15.0
-    seed: int = 1
-    events: tuple[Event, ...] = ()
-    health: str = DEFAULT_HEALTH  #: which skills the metrics of Appendix C range over (metrics.HEALTH_SCOPES)
-
-    @property
-    def duration_ms(self) -> int:
-        return round(self.minutes * 60_000)
-
-
-# --- reading helpers: each names the key it reads -------------------------------------------
-
-
-def _range(lo: float | None, hi: float | None) -> str:
-    if lo is None:
-        return f"must be at most {hi:g}"
-    if hi is None:
-        return f"must be at least {lo:g}"
-    return f"must be in [{lo:g}, {hi:g}]"
-
-
-class _Table:
-    """A TOML table read with key paths for errors, refusing unknown keys at the end."""
-
-    def __init__(self, data: Any, path: str) -> None:
-        if not isinstance(data, Mapping):
-            raise ConfigError(path, data, "must be a table")
-        self.data, self.path, self.used = data, path, set()
-
-    def key(self, k: str) -> str:
-        return f"{self.path}.{k}" if self.path else k
-
-    def get(self, k: str, default: Any = ..., types: tuple[type, ...] = (object,)) -> Any:
-        self.used.add(k)
-        if k not in self.data:
-            if default is ...:
-                raise ConfigError(self.key(k), None, "is required")
-            return default
-        v = self.data[k]
-        if isinstance(v, bool) and bool not in types or not isinstance(v, types):
-            names = "/".join(t.__name__ for t in types)
-            raise ConfigError(self.key(k), v, f"must be {names}")
-        return v
-
-    def number(self, k: str, default: Any = ..., *, positive: bool = False,
-               lo: float | None = None, hi: float | None = None) -> float:
-        """A finite int or float in the key's range. An integer too large for a double is
-        compared exactly, so it is refused by its range, never by an OverflowError."""
-        v = self.get(k, default, (int, float))
-        if isinstance(v, float) and not math.isfinite(v):
-            raise ConfigError(self.key(k), v, "must be finite")
-        if positive and not v > 0:
-            raise ConfigError(self.key(k), v, "must be positive" if hi is None else f"must be in (0, {hi:g}]")
-        if lo is not None and v < lo or hi is not None and v > hi:
-            raise ConfigError(self.key(k), v, _range(lo, hi))
-        if isinstance(v, int) and abs(v) > _MAX_EXACT:  # no range given: still refuse what no double holds
-            raise ConfigError(self.key(k), v, "is too large")
-        return v
-
-    def q16(self, k: str, default: Any = ..., **kw: Any) -> int:
-        """A number stored as Q16.16; without its own bounds, the Q16.16 range bounds it."""
-        kw.setdefault("lo", _Q16_LO)
-        kw.setdefault("hi", _Q16_HI)
-        v = self.number(k, default, **kw)
-        q = q16_from_float(float(v))
-        if kw.get("positive") and q <= 0:  # a positive value that rounds to 0 in Q16.16
-            raise ConfigError(self.key(k), v, "must be at least 2^-17 (it rounds to 0 in Q16.16)")
-        return q
-
-    def integer(self, k: str, default: Any = ..., **kw: Any) -> int:
-        v = self.number(k, default, **kw)
-        if v != int(v):
-            raise ConfigError(self.key(k), v, "must be a whole number")
-        return int(v)
-
-    def names(self, k: str, default: Any = ()) -> tuple[str, ...]:
-        v = self.get(k, default if default is ... else list(default), (list,))
-        for i, item in enumerate(v):
-            if not isinstance(item, str) or not item:
-                raise ConfigError(f"{self.key(k)}[{i}]", item, "must be a non-empty name")
-        if len(set(v)) != len(v):
-            raise ConfigError(self.key(k), v, "has duplicate names")
-        return tuple(v)
-
-    def table(self, k: str) -> "_Table":
-        return _Table(self.get(k, {}, (dict,)), self.key(k))
-
-    def done(self) -> None:
-        extra = sorted(set(self.data) - self.used)
-        if extra:
-            raise ConfigError(self.key(extra[0]), self.data[extra[0]], "is not a known key")
-
-
-def _threshold(t: _Table, k: str, default: Any) -> int:
+def _threshold(t: Table, k: str, default: Any) -> int:
     v = t.number(k, default)
     q = q16_from_float(float(v)) if 0 < v <= 1 else 0
     if q <= 0:  # also refuses a positive value that rounds to 0 in Q16.16
@@ -211,7 +71,7 @@ def _threshold(t: _Table, k: str, default: Any) -> int:
     return q
 
 
-def _parse_im(t: _Table) -> ImParams:
+def _parse_im(t: Table) -> ImParams:
     post = t.get("progress_post", "complement", (str,))
     if post not in PROGRESS_POST:
         raise ConfigError(t.key("progress_post"), post, f"must be one of {', '.join(PROGRESS_POST)}")
@@ -241,7 +101,7 @@ _SKILL_KEYS_BY_KIND = {
 }
 
 
-def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
+def _parse_skill(t: Table, im: ImParams, default_learner: str) -> SkillSpec:
     name = check_name(t.key("name"), t.get("name", ..., (str,)))
     kind = t.get("kind", ..., (str,))
     if kind not in SKILL_KINDS:
@@ -294,7 +154,7 @@ def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
 _UNIT_Q = ("alpha", "eps_start", "eps_end", "eps_decay")
 
 
-def _parse_learner(t: _Table) -> LearnerParams:
+def _parse_learner(t: Table) -> LearnerParams:
     kind = t.get("kind", "sa", (str,))
     if kind not in LEARNER_KINDS:
         raise ConfigError(t.key("kind"), kind, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
@@ -328,18 +188,18 @@ def _parse_learner(t: _Table) -> LearnerParams:
     return LearnerParams(kind=kind, sa=sa, q=q)
 
 
-def _parse_world(t: _Table, cls: type) -> Any:
+def _parse_world(t: Table, cls: type) -> Any:
     """The [world] table: its preset (docs/world.md, "Presets"), then its own keys on top."""
     from tinydsm.config.world import DEFAULT_PRESET, PRESETS
 
     name = t.get("preset", DEFAULT_PRESET, (str,))
     if name not in PRESETS:
         raise ConfigError(t.key("preset"), name, f"must be one of {', '.join(map(repr, PRESETS))}")
-    own = _Table({k: v for k, v in t.data.items() if k != "preset"}, t.path)
+    own = Table({k: v for k, v in t.data.items() if k != "preset"}, t.path)
     return _parse_dataclass(cls, own, "world", base=PRESETS[name])
 
 
-def _parse_dataclass(cls: type, t: _Table, prefix: str, base: Mapping[str, Any] | None = None) -> Any:
+def _parse_dataclass(cls: type, t: Table, prefix: str, base: Mapping[str, Any] | None = None) -> Any:
     """Build a frozen dataclass from a table, over ``base``'s values; its __post_init__ validates."""
     known = {f.name for f in fields(cls)}
     for k, v in t.data.items():
@@ -366,7 +226,7 @@ _REQUIRED_TOP = ("name", "sas", "kg", "skills")
 _REQUIRED_TEXT = "name, [sas], [kg] and at least one [[skills]]"
 
 
-def _parse_memory(t: _Table) -> MemoryConfig:
+def _parse_memory(t: Table) -> MemoryConfig:
     for k, hi in MEMORY_INT_MAX.items():  # the allocators' own checks see only machine-sized integers
         v = t.data.get(k)
         if isinstance(v, int) and not isinstance(v, bool) and v > hi:
@@ -374,7 +234,7 @@ def _parse_memory(t: _Table) -> MemoryConfig:
     return _parse_dataclass(MemoryConfig, t, "memory")
 
 
-def _parse_persist(t: _Table) -> PersistConfig:
+def _parse_persist(t: Table) -> PersistConfig:
     """The ``[persist]`` table: whole sectors inside the 2 MiB flash, at least two of them."""
     sectors = t.integer("sectors", PERSIST_SECTORS, lo=2, hi=64)
     offset = t.integer("offset", FLASH_BYTES - sectors * FLASH_SECTOR, lo=0, hi=FLASH_BYTES - FLASH_SECTOR)
@@ -388,66 +248,7 @@ def _parse_persist(t: _Table) -> PersistConfig:
     return PersistConfig(offset=offset, sectors=sectors, every_steps=every)
 
 
-def _gpio(t: _Table, k: str, default: int) -> int:
-    return t.integer(k, default, lo=0, hi=GPIO_COUNT - 1)
-
-
-def _parse_pins(t: _Table, actuators: tuple[str, ...], motors: tuple[str, ...]) -> PinMap:
-    """The ``[pins]`` table for a body with ``actuators``, of which ``motors`` have type
-    'motor' (the only ones the firmware drives). O(actuators).
-
-    A motor's entry is ``<actuator> = { pwm = P, dir = D }``; the first MAX_MOTORS motors
-    default to PWM 2 + 2k and direction 3 + 2k, the others get no pins (generate refuses
-    them). Raises ConfigError naming the key: a pin outside GPIO 0..29, a UART pin its
-    instance cannot drive (UART_PINS), an unknown actuator or one that is no motor, a pin
-    used twice.
-    """
-    defaults = PinMap()
-    board = t.get("board", defaults.board, (str,))
-    if not board or not all(c.isascii() and (c.isalnum() or c in "_-") for c in board):
-        raise ConfigError(t.key("board"), board, "must be a Pico SDK board name (letters, digits, _ and -)")
-    uart = t.integer("uart", defaults.uart, lo=0, hi=1)
-    used: dict[int, str] = {}
-
-    def claim(key: str, pin: int) -> int:
-        if pin in used:
-            raise ConfigError(key, pin, f"GPIO {pin} is already used by {used[pin]}")
-        used[pin] = key
-        return pin
-
-    link = {}
-    for side in ("tx", "rx"):
-        key = f"uart_{side}"
-        pin = _gpio(t, key, UART_PINS[uart][side][0])
-        if pin not in UART_PINS[uart][side]:
-            allowed = ", ".join(map(str, UART_PINS[uart][side]))
-            raise ConfigError(t.key(key), pin, f"UART{uart} {side.upper()} is on GPIO {allowed} only")
-        link[key] = claim(t.key(key), pin)
-    baud = t.integer("baud", defaults.baud, lo=BAUDS[0], hi=BAUDS[-1])
-    if baud not in BAUDS:
-        raise ConfigError(t.key("baud"), baud, f"must be one of {', '.join(map(str, BAUDS))}")
-    for k in t.data:
-        if k in t.used or k in motors:
-            continue
-        if k in actuators:
-            raise ConfigError(t.key(k), t.data[k], "is no actuator of type 'motor': the firmware "
-                                                    "drives motors only")
-        raise ConfigError(t.key(k), t.data[k], f"is not a key of [pins] or an actuator of [sas] "
-                                                f"({', '.join(actuators) or 'none'})")
-    wired = []
-    for i, name in enumerate(motors):
-        if name not in t.data and i >= MAX_MOTORS:
-            continue
-        m = t.table(name)
-        pins = MotorPins(pwm=claim(m.key("pwm"), _gpio(m, "pwm", 2 + 2 * i)),
-                         dir=claim(m.key("dir"), _gpio(m, "dir", 3 + 2 * i)))
-        m.done()
-        wired.append((name, pins))
-    t.done()
-    return PinMap(board=board, uart=uart, baud=baud, motors=tuple(wired), **link)
-
-
-def _parse_firmware(t: _Table) -> FirmwareConfig:
+def _parse_firmware(t: Table) -> FirmwareConfig:
     """The ``[firmware]`` table; every key optional. Raises ConfigError naming the key."""
     defaults = FirmwareConfig()
     log = t.get("log", defaults.log, (str,))
@@ -458,7 +259,7 @@ def _parse_firmware(t: _Table) -> FirmwareConfig:
     return FirmwareConfig(log=log, **ints)
 
 
-def _parse_assessment(t: _Table) -> AssessmentConfig:
+def _parse_assessment(t: Table) -> AssessmentConfig:
     """The ``[assessment]`` table; every key optional. Raises ConfigError naming the key."""
     k = t.integer("candidate_executions", 1)
     if k not in CANDIDATE_EXECUTIONS:
@@ -473,7 +274,7 @@ def _parse_assessment(t: _Table) -> AssessmentConfig:
 
 def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     """Validate a parsed robot TOML document into a RobotConfig (KG checks included)."""
-    top = _Table(data, "")
+    top = Table(data, "")
     for k in _REQUIRED_TOP:
         if k not in top.data:
             raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}")
@@ -496,7 +297,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         raise ConfigError("skills", raw_skills, "must hold at least one skill")
     if len(raw_skills) > MAX_SKILLS:
         raise ConfigError("skills", len(raw_skills), f"at most {MAX_SKILLS} skills")
-    skills = tuple(_parse_skill(_Table(s, f"skills[{i}]"), im, learner.kind) for i, s in enumerate(raw_skills))
+    skills = tuple(_parse_skill(Table(s, f"skills[{i}]"), im, learner.kind) for i, s in enumerate(raw_skills))
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
@@ -509,7 +310,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         name=name, sas_sensors=sas.names("sensors"), sas_actuators=sas.names("actuators"),
         kg_sensors=tuple(kg_sensors.data.items()), kg_actuators=tuple(kg_actuators.data.items()),
         skills=skills, im=im, learner=learner, memory=memory, world=world, initial_action=initial,
-        pins=_parse_pins(top.table("pins"), sas.names("actuators"),
+        pins=parse_pins(top.table("pins"), sas.names("actuators"),
                          tuple(a for a in sas.names("actuators") if kg_actuators.data.get(a) == kg.MOTOR)),
         firmware=_parse_firmware(top.table("firmware")),
         pose_samples=pose_samples, persist=_parse_persist(top.table("persist")),
@@ -539,94 +340,10 @@ def _check_sequence_reach(robot: RobotConfig) -> None:
                               f"beyond the pose packet's {POSE_LIMIT_MM} mm")
 
 
-#: One component of a dotted key (``a.b.c``), bare or quoted, with the spaces around it.
-_KEY_PART = re.compile(r"\s*(?:[A-Za-z0-9_-]+|\"[^\"\n]*\"|'[^'\n]*')\s*")
-
-
-def _check_dotted_keys(key: str, path: str, text: str, words: str) -> None:
-    """Refuse a dotted key of more than MAX_DEPTH components before tomllib sees it: it
-    nests that deep, and tomllib takes time quadratic in its length (a minute for 50,000).
-    O(text): the runs of key-like pieces between dots are counted."""
-    run = 0
-    for piece in text.split("."):
-        run = run + 1 if _KEY_PART.fullmatch(piece) else 0
-        if run >= MAX_DEPTH:
-            raise ConfigError(key, path, f"nests more than {MAX_DEPTH} levels deep (a dotted key); not {words}")
-
-
-def _read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
-    """The TOML document at ``path`` (None: the built-in robot); a regular file of UTF-8
-    text, at most MAX_CONFIG_BYTES and MAX_DEPTH levels deep (tinydsm.config.files), else a
-    ConfigError naming ``--<what>``."""
-    key, words = f"--{what}", {"config": "a robot config", "experiment": "an experiment config"}[what]
-    if path is None:
-        raw = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes()
-    else:
-        raw = read_input(key, path, MAX_CONFIG_BYTES, words, ConfigError)
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
-                                          f"{exc.start}); TOML files are UTF-8") from None
-    _check_dotted_keys(key, str(path), text, words)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(key, str(path), f"malformed TOML: {exc}") from None
-    except (RecursionError, ValueError) as exc:
-        raise unparsable(key, str(path), exc, words, ConfigError) from None
-    check_depth(key, str(path), data, words, ConfigError)
-    return data
-
 
 def load_robot(path: str | Path | None = None) -> RobotConfig:
     """The robot config at ``path``; None is the built-in millirobot."""
-    data = _read_toml(path, "config")
+    data = read_toml(path, "config")
     if not data:  # an empty or comments-only file, /dev/null
         raise ConfigError("--config", str(path), f"holds no robot: a robot config needs {_REQUIRED_TEXT}")
     return parse_robot(data)
-
-
-def check_minutes(key: str, minutes: float) -> None:
-    """A run's length: finite, positive and at most MAX_MINUTES (a day of simulated time)."""
-    if not math.isfinite(minutes):
-        raise ConfigError(key, minutes, "must be finite")
-    if not 0 < minutes <= MAX_MINUTES:
-        raise ConfigError(key, minutes, f"must be in (0, {MAX_MINUTES:g}] simulated minutes (a day)")
-
-
-def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
-                     seed: int | None = None, health: str | None = None) -> ExperimentConfig:
-    t = _Table(data, "")
-    m_file, s_file = t.number("minutes", 15.0, positive=True, hi=MAX_MINUTES), t.get("seed", 1, (int,))
-    m = m_file
-    if minutes is not None:  # the command line overrides the file
-        check_minutes("--minutes", minutes)
-        m = minutes
-    s = seed if seed is not None else s_file
-    if not 0 <= s < 1 << 64:
-        raise ConfigError("--seed" if seed is not None else "seed", s, "must be in [0, 2**64)")
-    h_file = t.get("health", DEFAULT_HEALTH, (str,))
-    h = health if health is not None else h_file
-    for value in (h_file, h):  # the file's value is checked even when the command line overrides it
-        if value not in HEALTH_SCOPES:
-            raise ConfigError("health", value, f"must be one of {', '.join(HEALTH_SCOPES)}")
-    events = []
-    for i, raw in enumerate(t.get("events", [], (list,))):
-        e = _Table(raw, f"events[{i}]")
-        kind = e.get("kind", ..., (str,))
-        if kind != "payload":
-            raise ConfigError(e.key("kind"), kind, "must be 'payload'")
-        at = e.number("at_min", ..., lo=0, hi=MAX_MINUTES)
-        if at >= m:
-            raise ConfigError(e.key("at_min"), at, f"is not before the end of the run ({m} min)")
-        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True,
-                                                                                   hi=MAX_PAYLOAD_G))))
-        e.done()
-    t.done()
-    return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)),
-                            health=h)
-
-
-def load_experiment(path: str | Path | None = None, **overrides: Any) -> ExperimentConfig:
-    return parse_experiment(_read_toml(path, "experiment") if path is not None else {}, **overrides)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import struct
 from typing import Callable, Iterator
 
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import KnowledgeGraph

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from tinydsm.config.robot import Event, ExperimentConfig, load_robot
+from tinydsm.config.experiment import Event, ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent
 from tinydsm.model.memory.requests import MemoryConfig
 from tinydsm.model.params import RobotConfig

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 # Which skills the health metrics range over is the experiment's choice (its config's HEALTH_SCOPES).
-from tinydsm.config.robot import DEFAULT_HEALTH, HEALTH_SCOPES
+from tinydsm.config.experiment import DEFAULT_HEALTH, HEALTH_SCOPES
 
 __all__ = ["experience", "max_neglect", "selection_entropy", "mean_fitness", "im_score",
            "SelectionTracker", "RunMetrics", "time_average", "LAMBDA", "MU", "NEGLECT_EPS",

@@ -18,7 +18,7 @@ from __future__ import annotations
 import random
 from dataclasses import asdict, dataclass, field, replace
 
-from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig
+from tinydsm.config.experiment import MAX_MINUTES, ExperimentConfig
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.errors import ImageError
 from tinydsm.model.fixed import q16_to_float

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import Sequence
 
-from tinydsm.config.robot import DEFAULT_HEALTH
+from tinydsm.config.experiment import DEFAULT_HEALTH
 from tinydsm.model.fixed import q16_to_float
 from tinydsm.model.params import RobotConfig
 

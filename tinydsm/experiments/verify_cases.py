@@ -12,7 +12,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
-from tinydsm.config.robot import Event, load_robot
+from tinydsm.config.experiment import Event
+from tinydsm.config.robot import load_robot
 from tinydsm.model.assessment import AssessmentConfig
 from tinydsm.model.params import RobotConfig
 from tinydsm.plan.scale import with_copies

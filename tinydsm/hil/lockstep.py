@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Iterator
 
 from tinydsm.config import rp2040
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.replay import ReplayError, ReplayIO
 from tinydsm.model.agent import Agent, StepResult, memory_map
 from tinydsm.model.params import RobotConfig

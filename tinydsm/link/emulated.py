@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import socket
 
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.errors import UsageError
 from .sources import PoseSource

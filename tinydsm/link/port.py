@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import errno
 
-from tinydsm.config.robot import BAUDS
+from tinydsm.config.pins import BAUDS
 from tinydsm.model.errors import UsageError
 
 __all__ = ["open_port", "BAUDS"]

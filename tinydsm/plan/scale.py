@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from tinydsm.config.robot import MAX_CONFIG_BYTES
+from tinydsm.config.tables import MAX_CONFIG_BYTES
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS

@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from tinydsm.sim.world import World
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import LogLine

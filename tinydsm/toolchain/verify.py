@@ -16,7 +16,7 @@ import struct
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Iterator
 
-from tinydsm.config.robot import Event
+from tinydsm.config.experiment import Event
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.memory.regions import MemoryMap

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from tinydsm.config.robot import MAX_PAYLOAD_G, Event, ExperimentConfig
+from tinydsm.config.experiment import MAX_PAYLOAD_G, Event, ExperimentConfig
 from tinydsm.experiments.jobs import Job, RunRecord
 from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
 from tinydsm.experiments.summary import fixed

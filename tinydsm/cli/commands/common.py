@@ -37,8 +37,9 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 from tqdm import tqdm
 
 from tinydsm.config.files import NAME_MAX, os_reason, read_input
-from tinydsm.config.robot import MAX_MINUTES, ExperimentConfig, check_minutes, load_robot
-from tinydsm.config.robot import HEALTH_SCOPES
+from tinydsm.config.experiment import MAX_MINUTES, ExperimentConfig, check_minutes
+from tinydsm.config.robot import load_robot
+from tinydsm.config.experiment import HEALTH_SCOPES
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.params import LEARNER_KINDS, RobotConfig
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.development import has_masterable_skills, never_developable
 from tinydsm.experiments.jobs import Job, RunRecord
 from tinydsm.experiments.plots import plt, save_figure

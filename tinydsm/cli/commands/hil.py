@@ -9,7 +9,7 @@ import statistics
 import time
 from pathlib import Path
 
-from tinydsm.config.robot import MAX_MINUTES, load_experiment
+from tinydsm.config.experiment import MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import has_masterable_skills, step_row
 from tinydsm.experiments.metrics import SelectionTracker
 from tinydsm.experiments.plots import plot_development

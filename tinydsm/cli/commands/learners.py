@@ -7,7 +7,7 @@ import csv
 
 import numpy as np
 
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.bands import band
 from tinydsm.experiments.jobs import Job
 from tinydsm.experiments.plots import plt, save_figure

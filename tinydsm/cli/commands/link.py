@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tinydsm.config.robot import MAX_MINUTES
+from tinydsm.config.experiment import MAX_MINUTES
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
 
@@ -93,7 +93,7 @@ def _source(args: argparse.Namespace, robot):
             raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
         return lambda: ReplaySource(args.file)
     if args.source == "sim" and args.emulator is not None:
-        from tinydsm.config.robot import load_experiment
+        from tinydsm.config.experiment import load_experiment
         from tinydsm.link.emulated import BoardClock, EmulatedSim
 
         if args.log_port not in (None, args.port):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tinydsm.config.robot import MAX_MINUTES, load_experiment
+from tinydsm.config.experiment import MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import Development, has_masterable_skills
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.power_cuts import MAX_POWER_CUTS, OVERTIME_MINUTES, PowerCutRun, format_cuts

@@ -19,7 +19,8 @@ from importlib import resources
 from pathlib import Path
 
 from tinydsm.config.files import os_reason, read_input
-from tinydsm.config.robot import MAX_CONFIG_BYTES, load_robot, parse_robot
+from tinydsm.config.tables import MAX_CONFIG_BYTES
+from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.plan.scale import scaled_toml
 

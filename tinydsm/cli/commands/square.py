@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from tinydsm.config.robot import ExperimentConfig
+from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.development import Development
 from tinydsm.experiments.plots import plt, save_figure
 from tinydsm.model.errors import UsageError

@@ -7,8 +7,8 @@ import csv
 
 import numpy as np
 
-from tinydsm.config.robot import ExperimentConfig
-from tinydsm.config.robot import DEFAULT_HEALTH
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.experiment import DEFAULT_HEALTH
 from tinydsm.experiments.bands import band
 from tinydsm.experiments.jobs import Job
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, P_POST_ROLES, figures, with_im_config

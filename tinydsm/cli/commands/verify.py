@@ -14,7 +14,7 @@ import argparse
 import dataclasses
 import sys
 
-from tinydsm.config.robot import load_experiment
+from tinydsm.config.experiment import load_experiment
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 from tinydsm.model.errors import UsageError
 from tinydsm.model.memory.requests import POLICIES

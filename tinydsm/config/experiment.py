@@ -1,0 +1,95 @@
+"""The experiment config: a run's length, seed, payload events and health scope, from TOML.
+
+The dataclasses (``ExperimentConfig``, ``Event``) are defined here, not in the model, as the
+model never reads them: the world and the experiments do. Every error names its key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from tinydsm.model.errors import ConfigError
+
+from .tables import Table, read_toml
+
+__all__ = ["Event", "ExperimentConfig", "load_experiment", "parse_experiment", "check_minutes",
+           "MAX_MINUTES", "MAX_PAYLOAD_G", "HEALTH_SCOPES", "DEFAULT_HEALTH"]
+
+#: What a run can mean: at most a day of simulated time.
+MAX_MINUTES = 24 * 60.0
+#: A payload at most this heavy, g (the body itself is at most world.mass_g's bound).
+MAX_PAYLOAD_G = 10_000.0
+#: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
+#: "kg": every skill of the KG from t0 (a skill not yet selected has R_k = t), and H
+#: normalised by log K for all K skills of the KG, as the mean fitness is;
+#: "pool": N_max over the current pool, R_k counted from a skill's discovery, and H over
+#: the K skills discovered so far. The experiment config chooses; tinydsm.experiments.metrics computes.
+HEALTH_SCOPES = ("kg", "pool")
+DEFAULT_HEALTH = "kg"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Event:
+    at_ms: int  #: simulated time of the event
+    kind: str  #: "payload"
+    grams: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExperimentConfig:
+    minutes: float = 15.0
+    seed: int = 1
+    events: tuple[Event, ...] = ()
+    health: str = DEFAULT_HEALTH  #: which skills the metrics of Appendix C range over (metrics.HEALTH_SCOPES)
+
+    @property
+    def duration_ms(self) -> int:
+        return round(self.minutes * 60_000)
+
+
+def check_minutes(key: str, minutes: float) -> None:
+    """A run's length: finite, positive and at most MAX_MINUTES (a day of simulated time)."""
+    if not math.isfinite(minutes):
+        raise ConfigError(key, minutes, "must be finite")
+    if not 0 < minutes <= MAX_MINUTES:
+        raise ConfigError(key, minutes, f"must be in (0, {MAX_MINUTES:g}] simulated minutes (a day)")
+
+
+def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
+                     seed: int | None = None, health: str | None = None) -> ExperimentConfig:
+    t = Table(data, "")
+    m_file, s_file = t.number("minutes", 15.0, positive=True, hi=MAX_MINUTES), t.get("seed", 1, (int,))
+    m = m_file
+    if minutes is not None:  # the command line overrides the file
+        check_minutes("--minutes", minutes)
+        m = minutes
+    s = seed if seed is not None else s_file
+    if not 0 <= s < 1 << 64:
+        raise ConfigError("--seed" if seed is not None else "seed", s, "must be in [0, 2**64)")
+    h_file = t.get("health", DEFAULT_HEALTH, (str,))
+    h = health if health is not None else h_file
+    for value in (h_file, h):  # the file's value is checked even when the command line overrides it
+        if value not in HEALTH_SCOPES:
+            raise ConfigError("health", value, f"must be one of {', '.join(HEALTH_SCOPES)}")
+    events = []
+    for i, raw in enumerate(t.get("events", [], (list,))):
+        e = Table(raw, f"events[{i}]")
+        kind = e.get("kind", ..., (str,))
+        if kind != "payload":
+            raise ConfigError(e.key("kind"), kind, "must be 'payload'")
+        at = e.number("at_min", ..., lo=0, hi=MAX_MINUTES)
+        if at >= m:
+            raise ConfigError(e.key("at_min"), at, f"is not before the end of the run ({m} min)")
+        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True,
+                                                                                   hi=MAX_PAYLOAD_G))))
+        e.done()
+    t.done()
+    return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)),
+                            health=h)
+
+
+def load_experiment(path: str | Path | None = None, **overrides: Any) -> ExperimentConfig:
+    return parse_experiment(read_toml(path, "experiment") if path is not None else {}, **overrides)
