@@ -6,7 +6,9 @@ under ``TYPE_CHECKING``. The rules:
 - a module imports tinydsm modules of its own layer or of a layer below it, never above, and
   never of another package of its own rank (``link`` and ``hil`` are apart);
 - ``tinydsm.model`` imports only the standard library and ``tinydsm.model``;
-- no module imports a private name (``_x``) of another module;
+- no module imports a private name (``_x``) of another module, nor reads one as an attribute
+  of what it imported from tinydsm (``agent_mod._x``, ``MemoryMap._x``); an attribute of a
+  local value (``self.memory._x``) is not traced;
 - the modules import each other without a cycle when they run (an annotation under
   ``TYPE_CHECKING`` may name a module of its own layer that imports it).
 
@@ -95,6 +97,26 @@ def rank_of(module: str) -> int:
     return -1 if layer is None else RANK[layer]
 
 
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def private_reads(source: str, known: set[str]) -> list[tuple[int, str]]:
+    """``(line, "x._y")`` for each private attribute read off a name bound by an import from
+    tinydsm (``import tinydsm.a.b as x``, ``from tinydsm.a import b``) or off a dotted tinydsm
+    module (``tinydsm.a.b._y``)."""
+    tree = ast.parse(source)
+    bound: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            bound.update(a.asname for a in node.names if a.asname and a.name.startswith("tinydsm"))
+        elif isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("tinydsm")):
+            bound.update(a.asname or a.name for a in node.names)
+    return [(node.lineno, ast.unparse(node)) for node in ast.walk(tree)
+            if isinstance(node, ast.Attribute) and _private(node.attr)
+            and (isinstance(node.value, ast.Name) and node.value.id in bound or ast.unparse(node.value) in known)]
+
+
 def violations(module: str, source: str, *, is_package: bool = False, known: set[str] | None = None) -> list[str]:
     """What ``source``, as module ``module``, breaks of the rules (one line each)."""
     known = set(all_modules()) if known is None else known
@@ -117,6 +139,8 @@ def violations(module: str, source: str, *, is_package: bool = False, known: set
         elif here != there and rank_of(imp.target) >= rank_of(module):
             out.append(f"{where}: {here or module} imports {imp.target} of the layer {there}, "
                        f"{'beside' if rank_of(imp.target) == rank_of(module) else 'above'} it")
+    out.extend(f"{module}:{line}: reads the private attribute {what} of an imported tinydsm object"
+               for line, what in private_reads(source, known))
     return out
 
 
@@ -200,6 +224,13 @@ KNOWN = {"tinydsm.model.agent", "tinydsm.model.fixed", "tinydsm.model.memory", "
     # a private name of another module, absolute and relative
     ("tinydsm.plan.capacity", "from tinydsm.config.robot import _parse_im\n", "private name _parse_im"),
     ("tinydsm.model.memory.sizing", "from .regions import _helper\n", "private name _helper"),
+    # a private attribute of an imported module or object, by alias, by name and by dotted path
+    ("tinydsm.codegen.config", "from tinydsm.model import agent as agent_mod\nagent_mod._layout(1)\n",
+     "private attribute agent_mod._layout"),
+    ("tinydsm.model.image_check", "from .memory.regions import MemoryMap\nMemoryMap._stats\n",
+     "private attribute MemoryMap._stats"),
+    ("tinydsm.plan.report", "import tinydsm.model.agent\nx = tinydsm.model.agent._plan\n",
+     "private attribute tinydsm.model.agent._plan"),
     # a module in no layer
     ("tinydsm.sim.world", "import tinydsm.emulator\n", "in no layer"),
 ])

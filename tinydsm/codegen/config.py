@@ -88,7 +88,7 @@ def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first:
     state, fit = skills_mod.skill_state_layout(k, history), skills_mod.fitness_layout(n_obs)
     steps = skills_mod.sequence_layout(len(spec.steps)) if spec.kind == "sequence" else None
     rec = {p: tags.get(f"skill:{spec.name}/{p}", NO_PLAN) for p in _PARTS}
-    learner = agent_mod._learner_layout(robot, spec) if spec.learner != "none" else None
+    learner = agent_mod.learner_layout(robot, spec) if spec.learner != "none" else None
     return Fields(items=(
         ("k", f"{k}u"), ("n_obs", f"{n_obs}u"), ("n_steps", f"{len(spec.steps) if steps else 0}u"),
         ("seq_first", f"{seq_first}u"),

@@ -86,7 +86,7 @@ class EmulatedBoard:
         if self._thread.is_alive():
             self._thread.join(10)
         self.bridge.close()
-        proc = self.bridge._proc  # Bridge.close leaves the Node process's stdout to the collector
+        proc = self.bridge.process  # Bridge.close leaves the Node process's stdout to the collector
         if proc.stdout is not None and not proc.stdout.closed:
             proc.stdout.close()
         try:

@@ -222,6 +222,11 @@ class Bridge:
     def time_ns(self) -> int:
         return self._request("time")["t_ns"]
 
+    @property
+    def process(self) -> subprocess.Popen:
+        """The Node process running the emulator (its stdout outlives ``close``: Board collects it)."""
+        return self._proc
+
     def close(self) -> None:
         proc = self._proc
         if proc.poll() is None:

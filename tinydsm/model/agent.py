@@ -92,7 +92,7 @@ class WorldIO(Protocol):
     def execute(self, action: Action) -> None: ...
 
 
-def _learner_layout(robot: RobotConfig, spec: SkillSpec) -> Layout:
+def learner_layout(robot: RobotConfig, spec: SkillSpec) -> Layout:
     mod = learners.learner_module(spec.learner)
     return mod.layout(skills.n_params(spec), _learner_params(robot, spec.learner))
 
@@ -113,7 +113,7 @@ def skill_requests(robot: RobotConfig, spec: SkillSpec) -> list[Request]:
         reqs.append(Request(Module.SKILLS, skills.sequence_layout(len(spec.steps)), f"{phase}/steps", phase))
     reqs.append(Request(Module.SCHEDULER, motivation.SCHEDULER_ENTRY, f"{phase}/scheduler", phase))
     if spec.learner != "none":
-        reqs.append(Request(Module.LEARNERS, _learner_layout(robot, spec), f"{phase}/learner", phase,
+        reqs.append(Request(Module.LEARNERS, learner_layout(robot, spec), f"{phase}/learner", phase,
                             releasable=True))
     return reqs
 
@@ -242,6 +242,10 @@ class Agent:
         rng = Rng(seed, STREAM_AGENT)
         for j, w in enumerate(rng.state_words()):
             self.state.set("rng", w, j)
+
+    def request(self, tag: str) -> Request | None:
+        """The plan's request ``tag`` (``skill:AML/state`` ...); None if the plan has none."""
+        return self._requests.get(tag)
 
     def _attach(self, robot: RobotConfig) -> None:
         """Place the startup records and bind the views; no state is written but zeros."""

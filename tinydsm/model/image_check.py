@@ -100,7 +100,7 @@ class _Checker:
         self.requests = {r.tag: r for r in self.memory.requests}
         #: every held or reserved record: (start, end as allocated, tag)
         self.spans: list[tuple[int, int, str]] = []
-        self.in_use = self.memory._mm_bytes
+        self.in_use = self.memory.mm_bytes
         #: whether each skill's learner is held
         self.live = [False] * self.n
 
@@ -342,19 +342,19 @@ class _Checker:
 
     def bookkeeping(self) -> None:
         m = self.memory
-        stats = m._stats
-        if stats.get("in_use") != self.in_use:
-            _refuse("mm/memory-stats.in_use", stats.get("in_use"), f"the held records take {self.in_use} B")
-        worst = m._mm_bytes + sum(m.placement.used.values())
+        stats = m.stats
+        if m.in_use_bytes() != self.in_use:
+            _refuse("mm/memory-stats.in_use", m.in_use_bytes(), f"the held records take {self.in_use} B")
+        worst = m.mm_bytes + sum(m.placement.used.values())
         _field(stats, "mm/memory-stats", "peak", self.in_use, worst, " (in_use .. the plan's worst case)")
-        if m._slots is not None:
-            slots = m._slots
+        slots = m.slots
+        if slots is not None:
             live_of = {}
             for i, spec in enumerate(self.robot.skills):
-                tag = f"skill:{spec.name}/learner"
-                if tag in m._slot_of:
-                    live_of[m._slot_of[tag]] = self.live[i]
-            n_slots = len(m._slot_of)
+                k = m.slot_of(f"skill:{spec.name}/learner")
+                if k is not None:
+                    live_of[k] = self.live[i]
+            n_slots = m.slot_count
             for w in range(slots.layout.field("live").count):
                 word = slots.get("live", w)
                 for b in range(32):

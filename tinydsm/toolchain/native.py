@@ -183,7 +183,7 @@ class NativeAgent:
             h = self.table.sub("skill", i)
             spec = self.robot.skills[i]
             at = lambda f, layout: Record(self.image, h.get(f), layout)  # noqa: E731
-            req = lambda part: view._requests.get(f"skill:{spec.name}/{part}")  # noqa: E731
+            req = lambda part: view.request(f"skill:{spec.name}/{part}")  # noqa: E731
             steps = req("steps")
             view.slots[i] = _ImageSlot(self.image, h, spec, at("state", req("state").layout),
                                        at("fitness", req("fitness").layout), at("sched", req("scheduler").layout),

@@ -265,6 +265,32 @@ class MemoryMap:
         """The largest ``in_use_bytes()`` so far."""
         return self._stats.get("peak")
 
+    # -- read-only views of the image's bookkeeping (tinydsm.model.image_check reads them) ------
+
+    @property
+    def mm_bytes(self) -> int:
+        """The MM region's own bytes, counted in ``in_use_bytes()`` from startup."""
+        return self._mm_bytes
+
+    @property
+    def stats(self) -> Record:
+        """The memory-stats record of the image (in_use, peak), as the firmware keeps it."""
+        return self._stats
+
+    @property
+    def slots(self) -> Record | None:
+        """The learner-slots record of the image (a live bit per releasable request), if any."""
+        return self._slots
+
+    @property
+    def slot_count(self) -> int:
+        """How many learner slots the plan has: one per releasable request."""
+        return len(self._slot_of)
+
+    def slot_of(self, tag: str) -> int | None:
+        """The learner slot of request ``tag``; None if it is not releasable."""
+        return self._slot_of.get(tag)
+
     def check_invariants(self) -> None:
         """Run every allocator's checker and check the map's own bookkeeping. O(heap)."""
         for a in self.arenas.values():
