@@ -254,7 +254,9 @@ bool Checker::skill(uint32_t i) const {
     return bitset::test(state(cfg_.state.learned), i) == learned;
 }
 
-// A held learner record's fields a step reads (image_check._Checker.learner).
+// A held learner record's fields a step reads (image_check._Checker.learner). This switch is
+// no second learner dispatch: it checks each kind's own record fields, which the learner
+// table (learners/learners.hpp) does not describe, so it stays by kind.
 bool Checker::learner(uint32_t i, const uint8_t* rec) const {
     const uint32_t k = cfg_.shapes[i].k;
     switch (cfg_.skills[i].learner) {

@@ -8,6 +8,7 @@
 #include "fixed.hpp"
 #include "image.hpp"
 #include "learners/annealing.hpp"
+#include "learners/learners.hpp"
 #include "learners/proposal.hpp"
 #include "learners/qlearning.hpp"
 #include "learners/random.hpp"
@@ -322,16 +323,9 @@ uint32_t dsm_fitness_vectors(const dsm_skill_spec* spec, const dsm_motion* m, in
 // -- the learners ---------------------------------------------------------------------------
 
 uint32_t dsm_learner_record_bytes(uint8_t learner, uint32_t k) {
-    switch (static_cast<td::LearnerKind>(learner)) {
-        case td::LearnerKind::sa:
-            return td::annealing::record_bytes(k);
-        case td::LearnerKind::q:
-            return td::qlearning::record_bytes(k);
-        case td::LearnerKind::random:
-            return td::random::record_bytes(k);
-        default:
-            return 0;
-    }
+    // the agent's own dispatch: none and a value beyond the enum have no module, and no record
+    const td::Learner* mod = td::learner_module(static_cast<td::LearnerKind>(learner));
+    return mod == nullptr ? 0u : mod->record_bytes(k);
 }
 
 uint32_t dsm_q_n_actions(uint32_t k) { return td::qlearning::n_actions(k); }
