@@ -43,7 +43,7 @@ def test_help_says_what_ctrl_c_leaves(command, capsys):
 @pytest.mark.parametrize(("argv", "absent"), [
     (["--help"], ("matplotlib", "numpy", "pymunk", "unicorn", "cffi")),
     (["budget"], ("matplotlib", "pymunk", "unicorn")),
-    (["verify", "--help"], ("matplotlib", "unicorn")),
+    (["verify", "--help"], ("matplotlib", "unicorn", "cffi")),
     (["generate", "--help"], ("matplotlib", "pymunk", "unicorn")),
     (["run", "--help"], ("matplotlib", "unicorn")),
 ])

@@ -24,8 +24,6 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.plan.report import budget_report
 from tinydsm.sim.world import World
 
-from .native import NativeAgent
-
 __all__ = ["Divergence", "Located", "image_divergence", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
 
 #: The sides a divergence names.
@@ -167,6 +165,8 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
     A host step that returns a code raises NativeError; a target step that returns a code
     or faults is a divergence of the target.
     """
+    from .native import NativeAgent  # here, not at import: it loads cffi and may build the runtime
+
     py, world = Agent(robot, seed), World(robot.world, seed)
     nat = NativeAgent(robot, seed, module=module)
     tgt = None
