@@ -1,4 +1,4 @@
-"""Shared test setup: hypothesis profiles.
+"""Shared test setup: hypothesis profiles, and no user environment that changes behaviour.
 
 ``HYPOTHESIS_PROFILE=ci`` is derandomized (every run draws the same examples)
 and prints the reproduction blob on failure; ``dev`` (the default) is quicker;
@@ -11,6 +11,14 @@ import os
 import warnings
 
 from hypothesis import settings
+
+# A user's TINYDSM_SCHEDULER would send every sweep of the tests to their cluster (the tests
+# that want one set it themselves). Cleared for the session and every subprocess it starts.
+# Kept: TINYDSM_CACHE, TINYDSM_NODE and TINYDSM_RP2040JS say only where the build cache and
+# the emulator's tools are, and TINYDSM_NATIVE_SO is how test_sanitized.py's rerun picks its
+# build (tests/csrc/conftest.py).
+for _name in ("TINYDSM_SCHEDULER",):
+    os.environ.pop(_name, None)
 
 settings.register_profile("ci", derandomize=True, max_examples=200, deadline=None, print_blob=True)
 settings.register_profile("dev", max_examples=50, deadline=None)
