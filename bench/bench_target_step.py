@@ -1,6 +1,6 @@
 """Cycles, instructions and stack of one DSM step on the Cortex-M0+, per selected skill.
 
-    python bench/bench_target_step.py [--minutes 15] [--seeds 3] [--learners sa,q] [--top 12]
+    python bench/bench_target_step.py [--minutes 15] [--seeds 3] [--learners sa,q] [--top 12] [--check]
 
 For each learner, whole runs (seeds 1..N) replayed three ways (tinydsm/toolchain/step_costs.py:
 every measured step is checked against the model), each ``dsm_replay_step`` call on the
@@ -10,7 +10,10 @@ instruction count and the median time at 133 MHz (sdk). Then the stack's painted
 against -fstack-usage and the static bound, the image's flash, the issue's targets
 (median <= 13,300 cycles for atomic and move skills, <= 40,000 for a MOVE SQUARE step,
 flash <= 24 KB, stack <= 1 KiB) with the margin, and the self-cost profile of the sdk
-runs: the functions that dominate a step.
+runs: the functions that dominate a step. With ``--check`` the exit status is 1 when a cycle
+median (sdk) or the stack misses its target (the flash target is the DSM core's, measured by
+bench/bench_target.py, not this whole image's), so a short run can guard them:
+``--seeds 1 --minutes 15 --check``.
 """
 
 from __future__ import annotations
@@ -35,8 +38,10 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--learners", default="sa,q")
     ap.add_argument("--top", type=int, default=12)
+    ap.add_argument("--check", action="store_true", help="exit 1 if a cycle median or the stack misses its target")
     args = ap.parse_args()
     seeds = tuple(range(1, args.seeds + 1))
+    missed: list[str] = []
     for learner in args.learners.split(","):
         robot = load_robot().with_learner(learner)
         built = tb.build(robot)
@@ -54,9 +59,13 @@ def main() -> int:
                 print(f"{spec.name:<8} {spec.kind:<15} {0:>5}  (never selected)")
                 continue
             limit = SEQUENCE_TARGET if spec.kind == "sequence" else CYCLE_TARGET
+            if b.median > limit:
+                missed.append(f"{learner} {spec.name} median {b.median:,} > {limit:,}")
             print(f"{spec.name:<8} {spec.kind:<15} {b.steps:>5} {f'{a.min:,}/{a.median:,}/{a.max:,}':>24} "
                   f"{f'{b.min:,}/{b.median:,}/{b.max:,}':>24} {b.median_instructions:>7,} {b.median_us:>7.1f}  "
                   f"<= {limit:,}: {_verdict(b.median, limit)}")
+        if sdk.stack_bytes > STACK_TARGET:
+            missed.append(f"{learner} stack {sdk.stack_bytes} B > {STACK_TARGET} B")
         graph = stack_graph(built.elf)
         frames = tb.stack_usage(built)
         chain = ("dsm_replay_step", "{anonymous}::step_with", "tinydsm::agent_step")
@@ -72,6 +81,9 @@ def main() -> int:
         for name, (ins, cyc) in sorted(sdk_target.profile.items(), key=lambda kv: -kv[1][1])[:args.top]:
             print(f"  {cyc / total:6.1%} {cyc // max(sdk.steps, 1):>7,} cyc/step {ins // max(sdk.steps, 1):>7,} "
                   f"instr/step  {name}")
+    if args.check:
+        print("check: " + ("; ".join(missed) if missed else "every cycle median and the stack within target"))
+        return 1 if missed else 0
     return 0
 
 
