@@ -474,6 +474,17 @@ class Agent:
         self.pose_buf.set("valid", int(ok), row)
         return ok
 
+    def _pose_valid(self, row: int) -> bool:
+        """Whether the PoseBuffer row ``row`` holds an accepted reading."""
+        return bool(self.pose_buf.get("valid", row))
+
+    def _run_segment(self, io: WorldIO, seg: list[Action], acts: list[Action]) -> None:
+        """One segment's actions to the motors, each buffered as the SAS's command first."""
+        for a in seg:
+            self._buffer_command(a)
+            io.execute(a)
+        acts.extend(seg)
+
     def _pose(self, row: int) -> PosePacket:
         """The PoseBuffer row ``row`` as a packet: what the reasoner reads."""
         b = self.pose_buf
@@ -497,10 +508,7 @@ class Agent:
         self._read_pose_copy(POSE_START, POSE_LAST)
         acts: list[Action] = []
         for k, seg in segments:
-            for a in seg:
-                self._buffer_command(a)
-                io.execute(a)
-            acts.extend(seg)
+            self._run_segment(io, seg, acts)
             if k is not None:  # monitoring a step skill: fitness is assessed for every action
                 before, was_valid = self._pose(POSE_LAST), self.pose_buf.get("valid", POSE_LAST)
                 if self._read_pose(io, POSE_LAST, poses) and was_valid:
@@ -510,7 +518,7 @@ class Agent:
         else:
             self._read_pose(io, POSE_END, poses)
         start, end = self._pose(POSE_START), self._pose(POSE_END)
-        if self.pose_buf.get("valid", POSE_START) and self.pose_buf.get("valid", POSE_END):
+        if self._pose_valid(POSE_START) and self._pose_valid(POSE_END):
             f_new = self._assess(slot, start, end)
             accepted = True
             if learning and assessment.needs_reassessment(f_new, f_cur, self.robot.assessment.candidate_executions):
@@ -558,12 +566,9 @@ class Agent:
         for _ in range(self.robot.assessment.candidate_executions - 1):
             self._read_pose_copy(POSE_END, POSE_START)
             for _k, seg in segments:  # a learning skill is never a sequence: one unmonitored segment
-                for a in seg:
-                    self._buffer_command(a)
-                    io.execute(a)
-                acts.extend(seg)
+                self._run_segment(io, seg, acts)
             self._read_pose(io, POSE_END, poses)
-            if self.pose_buf.get("valid", POSE_START) and self.pose_buf.get("valid", POSE_END):
+            if self._pose_valid(POSE_START) and self._pose_valid(POSE_END):
                 fs.append(self._assess(slot, self._pose(POSE_START), self._pose(POSE_END)))
             else:
                 fs.append(0)
