@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from tinydsm.config.naming import c_identifier, c_identifiers
 from tinydsm.model import agent as agent_mod
+from tinydsm.model import assessment as assessment_mod
 from tinydsm.model import persist as persist_mod
 from tinydsm.model import skills as skills_mod
 from tinydsm.model.kg import NO_SKILL, KnowledgeGraph
@@ -22,6 +23,7 @@ from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.memory.requests import PLAN_MODULES
 from tinydsm.model.memory.sizing import MEMORY_STATS
 from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
+from tinydsm.model.sas import POSE_SAMPLES
 from tinydsm.model.fixed import Q16_MAX, Q16_MIN
 
 __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
@@ -176,6 +178,10 @@ def config_context(robot: RobotConfig, memory: MemoryMap | None = None) -> dict[
         "skill_names": names,
         "image_bytes": len(memory.sram),
         "image_magic": agent_mod.IMAGE_MAGIC,
+        # the bounds the runtime checks a config against, from the model's (static_asserted)
+        "candidate_executions_max": max(assessment_mod.CANDIDATE_EXECUTIONS),
+        "mastery_window_max": assessment_mod.MASTERY_WINDOW_MAX,
+        "pose_samples_max": max(POSE_SAMPLES),
         "image_version": agent_mod.IMAGE_VERSION,
         "plan_hash": agent_mod.plan_hash(robot, requests),
         "snapshot_magic": persist_mod.SNAPSHOT_MAGIC,
