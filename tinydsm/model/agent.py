@@ -108,7 +108,7 @@ def skill_requests(robot: RobotConfig, spec: SkillSpec) -> list[Request]:
         Request(Module.SKILLS, skills.skill_state_layout(skills.n_params(spec)), f"{phase}/state", phase),
         Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{phase}/fitness", phase),
     ]
-    if spec.kind == "sequence":
+    if spec.is_sequence:
         reqs.append(Request(Module.SKILLS, skills.sequence_layout(len(spec.steps)), f"{phase}/steps", phase))
     reqs.append(Request(Module.SCHEDULER, motivation.SCHEDULER_ENTRY, f"{phase}/scheduler", phase))
     if spec.learner != "none":
@@ -292,7 +292,7 @@ class Agent:
         tag = f"skill:{spec.name}/"
         book = lambda part, field_: self.memory.adopt(self._requests[tag + part], h.get(field_))  # noqa: E731
         state, fit = book("state", "state"), book("fitness", "fitness")
-        steps = book("steps", "steps") if spec.kind == "sequence" else None
+        steps = book("steps", "steps") if spec.is_sequence else None
         sched = book("scheduler", "sched")
         learner_req = self._requests.get(tag + "learner")
         learner = None
@@ -357,7 +357,7 @@ class Agent:
         name = self.kg.names[i]
         alloc = lambda part: self.memory.alloc(self._requests[f"skill:{name}/{part}"])  # noqa: E731
         state, fit = alloc("state"), alloc("fitness")
-        steps = alloc("steps") if spec.kind == "sequence" else None
+        steps = alloc("steps") if spec.is_sequence else None
         sched = alloc("scheduler")
         h = self.table.sub("skill", i)
         h.set("state", state.base)

@@ -16,16 +16,20 @@ from typing import Any
 from .errors import ConfigError
 from .fixed import Q16_MIN, Q16_ONE, q16_from_float
 from .memory.requests import MemoryConfig
+from .program import SkillProgram
+from .templates import expand
 
 __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
-    "SKILL_KINDS", "LEARNER_KINDS", "PROGRESS_POST", "MotorPins", "PinMap",
+    "SKILL_KINDS", "WRITTEN", "LEARNER_KINDS", "PROGRESS_POST", "MotorPins", "PinMap",
     "PersistConfig", "FLASH_BYTES", "FLASH_SECTOR", "ERASE_CYCLES", "WEAR_GOAL_YEARS",
     "DESIGN_SNAPSHOTS_PER_HOUR", "PERSIST_SECTORS", "FirmwareConfig",
 ]
 
-#: Skill kinds the model implements (tinydsm.model.skills), with the learned parameters' count.
+#: The paper's skill kinds, templates of the skill language (templates.py), with the learned
+#: parameters' count; a skill written in the language itself has kind WRITTEN.
 SKILL_KINDS = {"atomic_linear": 2, "atomic_angular": 2, "move_linear": 1, "move_angular": 1, "sequence": 0}
+WRITTEN = "written"
 LEARNER_KINDS = ("sa", "q", "random")
 #: Post-threshold progress: Appendix A literal, or (1 - f) * p_post (docs/paper-notes.md).
 PROGRESS_POST = ("complement", "literal", "slope")
@@ -53,7 +57,7 @@ class SkillSpec:
     """One skill of the KG (Sec. IV-C). Lengths in mm, angles in degrees, Q16.16."""
 
     name: str
-    kind: str  #: one of SKILL_KINDS
+    kind: str  #: one of SKILL_KINDS (a template), or WRITTEN (``program`` given)
     requires: tuple[str, ...] = ()  #: prerequisite skills (KG edges to skills)
     sensors: tuple[str, ...] = ()  #: KG edges to sensors
     actuators: tuple[str, ...] = ()  #: KG edges to actuators
@@ -72,11 +76,26 @@ class SkillSpec:
     repeat: int = 1  #: sequence: how often ``steps`` is repeated
     range_mm: int = 150 * Q16_ONE  #: sequence: r of |dx|, |dy|
     monitor_steps: bool = True  #: sequence: read the pose after each step and assess that step skill
+    #: A and (t, r, o) in the skill language (program.py). A template kind's is its template's
+    #: expansion from the fields above, always (so dataclasses.replace keeps it in step); it is
+    #: left out of repr, which the plan hash reads, because the fields above determine it.
+    program: SkillProgram = field(default=None, repr=False)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.kind != WRITTEN:
+            object.__setattr__(self, "program", expand(self))
+        elif self.program is None:
+            raise ValueError(f"skill {self.name}: a written skill needs its program")
 
     @property
     def base(self) -> str | None:
-        """The atomic skill whose forces a move skill reuses (its first prerequisite)."""
-        return self.requires[0] if self.kind in ("move_linear", "move_angular") else None
+        """The skill whose learned parameters this one's A reuses (a move skill's first prerequisite)."""
+        return self.program.base
+
+    @property
+    def is_sequence(self) -> bool:
+        """A sequence (helper task): its A is its steps' A in turn."""
+        return bool(self.steps)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -1,12 +1,10 @@
-"""The skill kinds of Sec. IV-C: their action sequence A and fitness vectors (t, r, o).
+"""The skills of Sec. IV-C: their records, action sequence A and fitness vectors (t, r, o).
 
 A skill o = (specification D_S = (T, F), learning routine, state X = (A, f)).
 Its state is a ``SkillState`` record; the learned parameters are the part of A
-the learner may change:
-
-- atomic_linear / atomic_angular: (f1, f2), Q16.16 forces, at constant tau;
-- move_linear / move_angular: (tau,) in ms, with the base atomic skill's forces;
-- sequence: none; A is the fixed list of step skills (o_MS).
+the learner may change; its spec's program (program.py) names them, with their ranges: for the paper's kinds
+(templates.py) the forces (f1, f2) of an atomic skill, the tau of a move skill, none for
+a sequence, whose A is the fixed list of its step skills (o_MS).
 """
 
 from __future__ import annotations
@@ -16,9 +14,9 @@ import functools
 from typing import Sequence
 
 from .layout import INT32, UINT8, UINT16, UINT32, Layout
-from .params import SKILL_KINDS, SkillSpec
+from .params import SkillSpec
 from .reasoner import Motion
-from .sas import FORCE_MAX, Action, MotorCommand
+from .sas import Action
 
 __all__ = [
     "n_params", "n_observations", "param_ranges", "skill_state_layout", "fitness_layout",
@@ -28,24 +26,18 @@ __all__ = [
 #: SkillState.flags bit: the learner's records are held (resource balancing).
 FLAG_LEARNER_LIVE = 1
 
-_N_OBS = {"atomic_linear": 3, "atomic_angular": 3, "move_linear": 1, "move_angular": 1, "sequence": 2}
-
 
 def n_params(spec: SkillSpec) -> int:
-    return SKILL_KINDS[spec.kind]
+    return len(spec.program.params)
 
 
 def n_observations(spec: SkillSpec) -> int:
-    return _N_OBS[spec.kind]
+    return len(spec.program.o)
 
 
 def param_ranges(spec: SkillSpec) -> list[tuple[int, int]]:
-    """Inclusive range of each learned parameter: forces in Q16.16, tau in ms."""
-    if spec.kind.startswith("atomic"):
-        return [(-FORCE_MAX, FORCE_MAX)] * 2
-    if spec.kind.startswith("move"):
-        return [(spec.tau_min_ms, spec.tau_max_ms)]
-    return []
+    """Inclusive range of each learned parameter, in its command field's format."""
+    return [(p.lo, p.hi) for p in spec.program.params]
 
 
 @functools.cache  # a Layout is immutable: every skill of this shape shares one
@@ -69,33 +61,16 @@ def sequence_layout(n_steps: int) -> Layout:
     return Layout(f"SequenceSteps{n_steps}", [("step", UINT16, n_steps), ("repeat", UINT8)])
 
 
-def _commands(f1: int, f2: int, tau: int) -> Action:
-    return (MotorCommand(f1, tau), MotorCommand(f2, tau))
-
-
 def actions(spec: SkillSpec, params: Sequence[int], base_params: Sequence[int] = ()) -> list[Action]:
-    """A of an atomic or move skill: both motors started together, for tau.
+    """A of a skill with commands: its actuators started together (program.py).
 
     A sequence's A is its step skills' A in turn (the agent composes it).
     """
-    if spec.kind.startswith("atomic"):
-        return [_commands(params[0], params[1], spec.tau_ms)]
-    if spec.kind.startswith("move"):
-        return [_commands(base_params[0], base_params[1], params[0])]
-    raise ValueError(f"skill {spec.name}: a {spec.kind} skill's A is composed by the agent")
+    if spec.is_sequence:
+        raise ValueError(f"skill {spec.name}: a sequence's A is composed by the agent")
+    return spec.program.actions(params, base_params)
 
 
 def fitness_vectors(spec: SkillSpec, m: Motion) -> tuple[list[int], list[int], list[int]]:
-    """(t, r, o) of one execution's motion, exactly as Sec. IV-C specifies each skill."""
-    if spec.kind == "atomic_linear":
-        t0 = max(m.dx, spec.min_distance)
-        return [t0, 0, 0], [t0, t0 >> 2, spec.psi_range], [m.dx, m.dy, m.dpsi]
-    if spec.kind == "atomic_angular":
-        t2 = max(m.dpsi, spec.min_angle)
-        return [0, 0, t2], [spec.xy_range, spec.xy_range, t2], [m.dx, m.dy, m.dpsi]
-    if spec.kind == "move_linear":
-        return [spec.distance], [spec.distance >> 1], [m.dx]
-    if spec.kind == "move_angular":
-        return [spec.angle], [spec.angle >> 1], [m.dpsi]
-    return [0, 0], [spec.range_mm, spec.range_mm], [abs(m.dx), abs(m.dy)]
-
+    """(t, r, o) of one execution's motion: the skill's fitness expressions (Sec. IV-C, expr.py)."""
+    return spec.program.fitness_vectors((m.dx, m.dy, m.dpsi))
