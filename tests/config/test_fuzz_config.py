@@ -7,7 +7,8 @@ each name hyphenated, reserved or no identifier at all; each [world] and [memory
 pushed beyond its bounds; the file in other encodings, truncated, with duplicate tables, a
 KG cycle and unknown references, nested 50,000 levels deep, a number of 5,000 digits; and
 paths that are no config file (a FIFO, /dev/zero, a folder, a component over 255 bytes).
-Each case runs ``tinydsm budget`` and a 0.05-minute ``tinydsm run`` in-process under a
+The skill language's tables are fuzzed alike on the written millirobot
+(examples/millirobot-written.toml). Each case runs ``tinydsm budget`` and a 0.05-minute ``tinydsm run`` in-process under a
 time limit.
 """
 
@@ -18,6 +19,7 @@ import math
 import os
 import re
 import signal
+import tomllib
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, Iterator
@@ -256,3 +258,39 @@ def test_the_enumeration_covers_every_kind_of_mutation():
                  "dotted key", "fifo", "/dev/zero", "256 bytes", "-x'"):
         assert kind in ids, kind
     assert len(DOC_CASES) + len(TEXT_CASES) > 300
+
+
+#: The millirobot written in the skill language (examples/millirobot-written.toml): its new tables.
+WRITTEN_DOC = tomllib.loads((Path(__file__).resolve().parents[2] / "examples" / "millirobot-written.toml").read_text())
+
+
+def _written_cases() -> list[tuple[str, Any]]:
+    """Each leaf of a written atomic, move and sequence skill deleted, of the wrong type, or
+    given a term or number that is malformed, unknown, unbounded or beyond Q16.16."""
+    cases = []
+    for key, acc, v in _walk({"skills": WRITTEN_DOC["skills"]}):
+        if acc[1] not in (0, 2, 4) or acc[2] == "name":
+            continue
+        bads: list[Any] = [_DELETE, {"a": 1} if isinstance(v, list) else [1]]
+        if isinstance(v, str):
+            bads += ["", "dx * dy", "dx << 31", "nowhere", "AML.nothing", "max(dx,", "1e9"]
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            bads += [-1, HUGE, math.nan, 1e308, 0.3]
+        elif isinstance(v, list):
+            bads += [[], list(v) + ["dx << 30"], list(v)[:1]]
+        for bad in bads:
+            d = copy.deepcopy(WRITTEN_DOC)
+            _set(d, acc, bad)
+            cases.append((f"{key} = {'deleted' if bad is _DELETE else repr(bad)[:20]}", d))
+    return cases
+
+
+WRITTEN_CASES = _written_cases()
+
+
+@pytest.mark.parametrize("cid", [c[0] for c in WRITTEN_CASES])
+def test_mutated_written_skill(cid, tmp_path, capsys):
+    doc = next(c[1] for c in WRITTEN_CASES if c[0] == cid)
+    path = tmp_path / "robot.toml"
+    path.write_text(to_toml(doc))
+    _check(path, tmp_path, capsys, None)

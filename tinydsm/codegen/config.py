@@ -20,7 +20,8 @@ from tinydsm.model.kg import NO_SKILL, KnowledgeGraph
 from tinydsm.model.layout import Layout
 from tinydsm.model.memory.requests import PLAN_MODULES
 from tinydsm.model.memory.sizing import MEMORY_STATS
-from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
+from tinydsm.model.errors import ConfigError
+from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, WRITTEN, RobotConfig, SkillSpec
 
 __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
 
@@ -42,6 +43,10 @@ class Fields:
 
 
 def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int]) -> Fields:
+    if spec.kind == WRITTEN:  # the runtime's skills.cpp evaluates the five templates only
+        raise ConfigError(f"skills[{index[spec.name]}]", None,
+                          f"skill {spec.name}: a skill written in the skill language runs in the model only; "
+                          f"the C++ runtime takes the paper's kinds (kind = ...) so far")
     learner = 0 if spec.learner == "none" else 1 + LEARNER_KINDS.index(spec.learner)
     base = NO_SKILL if spec.base is None else index[spec.base]
     return Fields(items=(

@@ -38,9 +38,11 @@ from tinydsm.model.params import (
     SkillSpec,
 )
 from tinydsm.model.sas import POSE_SAMPLES
+from tinydsm.model.sas_types import builtin_types, parse_types
 
 from .files import MAX_DEPTH, check_depth, read_input, unparsable
 from .naming import check_name
+from .skill_spec import WRITTEN_KEYS, parse_written
 from .world import POSE_LIMIT_MM, WorldParams  # the world is configured here, not modelled
 
 __all__ = [
@@ -237,8 +239,22 @@ _SKILL_KEYS_BY_KIND = {
 }
 
 
-def _parse_skill(t: _Table, im: ImParams, default_learner: str) -> SkillSpec:
+def _parse_skill(t: _Table, im: ImParams, default_learner: str, ctx: dict[str, Any]) -> SkillSpec:
     name = check_name(t.key("name"), t.get("name", ..., (str,)))
+    if "kind" not in t.data and "fitness" not in t.data:
+        raise ConfigError(t.key("kind"), None, f"is required: one of {', '.join(SKILL_KINDS)}, or the skill "
+                                               f"written out in the skill language (a fitness table)")
+    if "kind" not in t.data:  # written in the skill language (skill_spec.py)
+        foreign = sorted(set(t.data) & set().union(*_SKILL_KEYS_BY_KIND.values()) - set(WRITTEN_KEYS))
+        if foreign:
+            raise ConfigError(t.key(foreign[0]), t.data[foreign[0]],
+                              f"skill {name}: applies to a kind; a written skill (no kind) has "
+                              f"{', '.join(WRITTEN_KEYS)}")
+        common = dict(name=name, requires=t.names("requires"), sensors=t.names("sensors"),
+                      actuators=t.names("actuators"),
+                      f_threshold=_threshold(t, "f_threshold", im.f_threshold / Q16_ONE))
+        return parse_written(t, t.path, common, ctx["sensors"], ctx["actuators"], ctx["types"], ctx["earlier"],
+                             default_learner, LEARNER_KINDS)
     kind = t.get("kind", ..., (str,))
     if kind not in SKILL_KINDS:
         raise ConfigError(t.key("kind"), kind, f"must be one of {', '.join(SKILL_KINDS)}")
@@ -466,13 +482,26 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         raise ConfigError("skills", raw_skills, "must hold at least one skill")
     if len(raw_skills) > MAX_SKILLS:
         raise ConfigError("skills", len(raw_skills), f"at most {MAX_SKILLS} skills")
-    skills = tuple(_parse_skill(_Table(s, f"skills[{i}]"), im, learner.kind) for i, s in enumerate(raw_skills))
     kg_sensors, kg_actuators = kgt.table("sensors"), kgt.table("actuators")
     for tab in (kg_sensors, kg_actuators):  # name = "type"
         for k in tab.data:
             check_name(tab.key(k), k)
             check_name(tab.key(k), tab.get(k, ..., (str,)))  # the type, too, may name C code
     kgt.done()
+    types_t = top.table("types")
+    for group in ("sensors", "actuators"):
+        for k in dict(types_t.data.get(group, {})):
+            check_name(f"types.{group}.{k}", k)
+    types = parse_types(types_t.data, "types", builtin_types())
+    types_t.used.update(types_t.data)
+    ctx: dict[str, Any] = dict(sensors=dict(kg_sensors.data), actuators=dict(kg_actuators.data), types=types,
+                               earlier={})
+    parsed: list[SkillSpec] = []
+    for i, s in enumerate(raw_skills):
+        spec = _parse_skill(_Table(s, f"skills[{i}]"), im, learner.kind, ctx)
+        ctx["earlier"][spec.name] = spec
+        parsed.append(spec)
+    skills = tuple(parsed)
     memory = _parse_memory(top.table("memory"))
     world = _parse_dataclass(WorldParams, top.table("world"), "world")
     robot = RobotConfig(

@@ -30,7 +30,7 @@ from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
 from .memory.regions import MemoryMap
 from .memory.requests import Module, Request
 from .memory.sizing import overflow_line, place_plan
-from .params import RobotConfig, SkillSpec
+from .params import WRITTEN, RobotConfig, SkillSpec
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket, pose_in_domain, pose_median
 
@@ -146,6 +146,9 @@ def plan_hash(robot: RobotConfig, plan: list[Request]) -> int:
     dsm = (rows, robot.skills, robot.im, robot.learner, robot.memory, robot.initial_action)
     if robot.pose_samples != 1:  # the paper's single reading hashes as before the option existed
         dsm += (("pose_samples", robot.pose_samples),)
+    written = [(s.name, s.program) for s in robot.skills if s.kind == WRITTEN]
+    if written:  # a template's program follows from its fields (in repr): the paper's kinds hash as before
+        dsm += (("programs", tuple(written)),)
     text = repr(dsm)
     return zlib.crc32(text.encode())
 

@@ -240,13 +240,13 @@ def _nodes(e: Expr):
 
 
 def check(e: Expr, obs: Sequence[tuple[int, int]], t: Sequence[tuple[int, int]], where: str,
-          text: str) -> tuple[int, int]:
+          text: str, obs_names: Sequence[str] = ()) -> tuple[int, int]:
     """``bounds`` of ``e``, refusing it (ConfigError naming ``where``) when any node, the whole
     included, can leave int32 on the observation's domain. O(nodes^2) (nodes <= MAX_NODES)."""
     for node in _nodes(e):
         lo, hi = bounds(node, obs, t)
         if lo < Q16_MIN or hi > Q16_MAX:
-            raise ConfigError(where, text, f"the term {unparse(node)} can reach "
+            raise ConfigError(where, text, f"the term {unparse(node, obs_names)} can reach "
                                            f"[{lo / Q16_ONE:g}, {hi / Q16_ONE:g}], outside int32 Q16.16 "
                                            f"[{Q16_MIN / Q16_ONE:g}, {Q16_MAX / Q16_ONE:g}]")
     return bounds(e, obs, t)

@@ -226,6 +226,8 @@ def validate(robot: "RobotConfig") -> None:
                     raise ConfigError(f"skills[{i}].{field}", n, "edge to an unknown entity")
             if field == "requires" and s.name in names:
                 raise ConfigError(f"skills[{i}].requires", s.name, "a skill cannot require itself")
+        if s.kind not in _NEEDS:  # a written skill: its program was checked against its entities' types
+            continue
         sensor_type, motors = _NEEDS[s.kind]
         if not any(sensors[n] == sensor_type for n in s.sensors):
             raise ConfigError(f"skills[{i}].sensors", list(s.sensors),
@@ -241,10 +243,15 @@ def validate(robot: "RobotConfig") -> None:
                               f"the first prerequisite of a {s.kind} skill must be {_BASE_KIND[s.kind]}")
         pred = _reach(requires, i) if s.steps else 0
         for step in s.steps:
+            if step == s.name:
+                raise ConfigError(f"skills[{i}].steps", step, f"skill {s.name}: a sequence cannot contain itself")
             if step not in skills or not pred >> skills[step] & 1:
                 raise ConfigError(f"skills[{i}].steps", step, "must be a prerequisite skill of the sequence")
-            if robot.skills[skills[step]].kind not in _BASE_KIND:
+            if s.kind in _NEEDS and robot.skills[skills[step]].kind not in _BASE_KIND:
                 raise ConfigError(f"skills[{i}].steps", step, "a sequence step must be a move skill")
+            if robot.skills[skills[step]].is_sequence:  # its A is composed of commands, one level deep
+                raise ConfigError(f"skills[{i}].steps", step, f"skill {s.name}: a sequence step must be a "
+                                                              f"skill with commands, not a sequence")
 
 
 def _check_acyclic(robot: "RobotConfig", skills: dict[str, int]) -> None:

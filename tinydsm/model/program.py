@@ -78,11 +78,11 @@ def check_program(p: SkillProgram, domain: Sequence[tuple[int, int]], where: str
                                                     f"(got {len(p.t)}, {len(p.r)}, {len(p.o)})")
     texts = texts or {}
     shown = lambda v, i, e: texts[v][i] if v in texts else expr.unparse(e, p.observation)  # noqa: E731
-    t_bounds = [expr.check(e, domain, (), f"{where}.fitness.t[{i}]", shown("t", i, e)) for i, e in enumerate(p.t)]
+    t_bounds = [expr.check(e, domain, (), f"{where}.fitness.t[{i}]", shown("t", i, e), p.observation) for i, e in enumerate(p.t)]
     for v in ("r", "o"):
         for i, e in enumerate(getattr(p, v)):
             key = f"{where}.fitness.{v}[{i}]"
-            lo, _ = expr.check(e, domain, t_bounds, key, shown(v, i, e))
+            lo, _ = expr.check(e, domain, t_bounds, key, shown(v, i, e), p.observation)
             if v == "r" and lo < 0:
                 raise ConfigError(key, shown(v, i, e), "can be negative; a range r must be >= 0")
     # |o - t| is formed in int64 by fitness.error: any int32 t and o are fine.

@@ -129,6 +129,9 @@ def parse_types(data: Mapping[str, Any], prefix: str = "types",
     for k in data:
         if k not in ("sensors", "actuators"):
             raise ConfigError(f"{prefix}.{k}", data[k], "is not a known key (sensors, actuators)")
+    for group in ("sensors", "actuators"):
+        if not isinstance(data.get(group, {}), Mapping):
+            raise ConfigError(f"{prefix}.{group}", data[group], "must be a table of types")
     for name, raw in dict(data.get("sensors", {})).items():
         where = f"{prefix}.sensors.{name}"
         if name in sensors:

@@ -1,0 +1,131 @@
+"""Skills written in the skill language (tinydsm/config/skill_spec.py): the written millirobot
+is the built-in one, step for step; every bad spec is one line naming the skill and the field,
+exit 2, with nothing written."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from pathlib import Path
+from typing import Any, Callable
+
+import pytest
+
+from tinydsm.config.robot import load_experiment, load_robot, parse_robot
+from tinydsm.experiments.development import Development
+from tinydsm.model.agent import plan_hash, plan_allocations
+
+from tests.test_cli_errors import assert_one_line_error, run_cli, to_toml
+
+WRITTEN_PATH = Path(__file__).resolve().parents[2] / "examples" / "millirobot-written.toml"
+WRITTEN = tomllib.loads(WRITTEN_PATH.read_text())
+SKILL = {s["name"]: i for i, s in enumerate(WRITTEN["skills"])}  # AML 0, AMA 1, ML 2, MA 3, MS 4
+
+
+def test_the_written_skills_are_the_kinds_templates():
+    written, builtin = load_robot(WRITTEN_PATH), load_robot()
+    for w, b in zip(written.skills, builtin.skills, strict=True):
+        assert (w.name, w.program, w.learner, w.f_threshold, w.steps, w.repeat, w.base) == \
+               (b.name, b.program, b.learner, b.f_threshold, b.steps, b.repeat, b.base)
+    # a written skill's program is part of what an image is resumed under
+    assert plan_hash(written, plan_allocations(written)) != plan_hash(builtin, plan_allocations(builtin))
+
+
+def test_the_written_millirobot_develops_step_for_step_as_the_builtin_one():
+    exp = load_experiment(minutes=3.0, seed=3)
+    runs = [Development(r, exp).rows() for r in (load_robot(WRITTEN_PATH), load_robot())]
+    drop = ("image", "digest")
+    n = 0
+    for a, b in zip(*runs, strict=True):
+        assert {k: v for k, v in a.items() if not any(d in k for d in drop)} == \
+               {k: v for k, v in b.items() if not any(d in k for d in drop)}
+        n += 1
+    assert n > 50
+
+
+def skill(d: dict, name: str) -> dict:
+    return d["skills"][SKILL[name]]
+
+
+def _led(d: dict) -> None:
+    d["kg"]["actuators"]["lamp"] = "led"
+    d["sas"]["actuators"].append("lamp")
+    skill(d, "AML")["actuators"].append("lamp")
+    skill(d, "AML")["command"]["lamp"] = {"duty": 0.5, "tau_ms": 500}
+
+
+def _laser(d: dict) -> None:
+    d["kg"]["actuators"]["beam"] = "laser"
+    skill(d, "AML")["actuators"].append("beam")
+    skill(d, "AML")["command"]["beam"] = {"power": 1.0}
+
+
+def _brightness(d: dict) -> None:
+    d["kg"]["sensors"]["eye"] = "brightness"
+    skill(d, "AML")["sensors"] = ["eye"]
+
+
+def _no_source(d: dict) -> None:
+    d["types"] = {"sensors": {"thermo": {"reasoner": "scalar", "packet": {"c": {"format": "q16",
+                                                                              "range": [-40.0, 125.0]}}}}}
+
+
+BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
+    "unknown observation field": (lambda d: skill(d, "AML")["fitness"]["o"].__setitem__(0, "dz"),
+                                  ("skills[0].fitness.o[0]", "skill AML", "unknown name 'dz'")),
+    "unknown command field": (lambda d: skill(d, "AML")["command"]["m1"].update(speed=1.0),
+                              ("skills[0].command.m1.speed", "skill AML", "not a command field")),
+    "missing command field": (lambda d: skill(d, "AML")["command"]["m1"].pop("tau_ms"),
+                              ("skills[0].command.m1.tau_ms", "skill AML", "is required")),
+    "learned parameter without a range": (lambda d: skill(d, "AML")["learn"].pop("f2"),
+                                          ("skills[0].command", "'f2'", "skill AML", "no range")),
+    "range outside the field's": (lambda d: skill(d, "AML")["learn"].update(f1=[-2.0, 1.0]),
+                                  ("skills[0].learn.f1", "skill AML", "force range")),
+    "overflow-capable expression": (lambda d: skill(d, "AML")["fitness"]["r"].__setitem__(1, "t0 << 4"),
+                                    ("skills[0].fitness.r[1]", "skill AML", "(t0 << 4)", "outside int32")),
+    "overflow in a sum": (lambda d: skill(d, "MS")["fitness"]["o"].__setitem__(0, "abs(dx) + abs(dy)"),
+                          ("skills[4].fitness.o[0]", "skill MS", "outside int32")),
+    "a range that can be negative": (lambda d: skill(d, "ML")["fitness"]["r"].__setitem__(0, "dx"),
+                                     ("skills[2].fitness.r[0]", "skill ML", "negative")),
+    "vectors of two lengths": (lambda d: skill(d, "ML")["fitness"]["o"].append("dy"),
+                               ("skills[2].fitness", "one length")),
+    "a sequence containing itself": (lambda d: skill(d, "MS")["steps"].append("MS"),
+                                     ("skills[4].steps", "'MS'", "skill MS", "cannot contain itself")),
+    "an actuator of a type the SAS has no driver for": (_led, ("skills[0].command.lamp", "skill AML", "'led'")),
+    "an actuator of an undeclared type": (_laser, ("skills[0].command.beam", "skill AML", "'laser'",
+                                                   "not declared")),
+    "a sensor the SAS cannot read yet": (_brightness, ("skills[0].sensors", "skill AML", "brightness")),
+    "a sensor type with no source": (_no_source, ("types.sensors.thermo.source", "is required")),
+    "a reused parameter of a skill not required": (
+        lambda d: skill(d, "ML").update(requires=["AMA"]), ("skills[2].command.m1.force", "skill ML", "requires")),
+    "a reused parameter the skill does not learn": (
+        lambda d: skill(d, "ML")["command"]["m1"].update(force="AML.g"), ("skills[2].command.m1.force", "'AML.g'")),
+    "a kind's key on a written skill": (lambda d: skill(d, "ML").update(distance_mm=50.0),
+                                        ("skills[2].distance_mm", "skill ML")),
+}
+
+
+@pytest.mark.parametrize("case", BAD_SPECS)
+def test_a_bad_spec_is_one_line_naming_the_skill_and_the_field(case, tmp_path, capsys):
+    mutate, names = BAD_SPECS[case]
+    d = copy.deepcopy(WRITTEN)
+    mutate(d)
+    path = tmp_path / "robot.toml"
+    path.write_text(to_toml(d))
+    assert_one_line_error(capsys, tmp_path, run_cli(tmp_path, path), *names)
+
+
+def test_a_user_sensor_type_is_read_in_the_form_the_builtins_use():
+    d = copy.deepcopy(WRITTEN)
+    d["types"] = {"sensors": {"tracker": {"source": "uart", "reasoner": "motion", "packet": {
+        k: {"format": "q16", "range": r} for k, r in (("x", [-100.0, 100.0]), ("y", [-100.0, 100.0]),
+                                                      ("psi", [-180.0, 180.0]))}}}}
+    d["kg"]["sensors"] = {"pose": "tracker"}
+    assert parse_robot(d).skills[0].program.sensor == "tracker"
+
+
+def test_generate_refuses_a_written_skill_with_one_line(tmp_path, capsys):
+    from tinydsm.cli import main
+
+    rc = main(["generate", "--config", str(WRITTEN_PATH), "-o", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "skills[0]", "skill AML", "model only")
