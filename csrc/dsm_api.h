@@ -255,6 +255,19 @@ uint32_t dsm_actions(const dsm_skill_spec *spec, const int32_t *params, const in
 uint32_t dsm_fitness_vectors(const dsm_skill_spec *spec, const dsm_motion *m, int32_t *t, int32_t *r,
                              int32_t *o);
 
+/* -- the fitness language (tinydsm/model/expr.py) -------------------------------------------- */
+
+/* One postfix instruction of an expression (tinydsm.model.expr.postfix): opcode, argument. */
+typedef struct dsm_program_op {
+    uint8_t op;
+    int32_t arg;
+} dsm_program_op;
+
+/* The value of the expression code[0..n) for obs[0..n_obs) and targets t[0..n_t) into *out;
+ * returns 0, or the reason a malformed program is refused (96..100, *out untouched). O(n). */
+uint8_t dsm_program_eval(const dsm_program_op *code, uint32_t n, const int32_t *obs, uint32_t n_obs,
+                         const int32_t *t, uint32_t n_t, int32_t *out);
+
 /* -- the learners (tinydsm/learners/) ----------------------------------------------------- */
 
 /* tinydsm.config.SaParams and QParams. */

@@ -1,0 +1,17 @@
+// The C API of the fitness language (dsm_api.h): a thin wrapper around tinydsm::program_eval.
+#include <stddef.h>
+
+#include "dsm_api.hpp"
+
+#include "tinydsm/program.hpp"
+
+namespace td = tinydsm;
+
+static_assert(sizeof(dsm_program_op) == sizeof(td::ProgramOp), "dsm_program_op is td::ProgramOp");
+static_assert(offsetof(dsm_program_op, arg) == offsetof(td::ProgramOp, arg), "dsm_program_op is td::ProgramOp");
+
+uint8_t dsm_program_eval(const dsm_program_op* code, uint32_t n, const int32_t* obs, uint32_t n_obs,
+                         const int32_t* t, uint32_t n_t, int32_t* out) {
+    return static_cast<uint8_t>(td::program_eval(reinterpret_cast<const td::ProgramOp*>(code), n, obs, n_obs,
+                                                 t, n_t, out));
+}

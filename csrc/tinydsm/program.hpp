@@ -1,0 +1,43 @@
+// The fitness language (tinydsm/model/expr.py): one expression of a skill's (t, r, o), as the
+// postfix program expr.postfix writes, run on a bounded stack.
+//
+// Each operation has the model's one meaning: + - and negation exact; * k the Q16.16 product
+// rounded half up; / k the Q16.16 quotient rounded half away from zero; min, max, abs; >> n
+// arithmetic; << n a times 2^n. The config admits only expressions whose every node stays in
+// int32 on the observation's domain (expr.check); each node is formed here in int64 (|a k| <
+// 2^62, |a 2^16| < 2^47), so an admitted expression is the model's value exactly.
+#ifndef TINYDSM_PROGRAM_HPP
+#define TINYDSM_PROGRAM_HPP
+
+#include <stdint.h>
+
+namespace tinydsm {
+
+/// The opcodes, in the order of tinydsm.model.expr.OPS.
+enum class Op : uint8_t { obs = 0, t = 1, cnst = 2, neg = 3, add = 4, sub = 5, mul = 6, div = 7,
+                          min = 8, max = 9, abs = 10, shr = 11, shl = 12 };
+
+/// One postfix instruction: the opcode and its argument (field index, value, constant or shift).
+struct ProgramOp {
+    uint8_t op;
+    int32_t arg;
+};
+
+/// The most instructions of one expression (tinydsm.model.expr.MAX_NODES): the stack's depth.
+constexpr uint32_t PROGRAM_MAX_NODES = 32;
+
+/// Why a program was refused (none of these is reachable from a generated table).
+enum class ProgramError : uint8_t { OK = 0, EMPTY = 96, BAD_OP = 97, STACK = 98, FIELD = 99, TOO_LONG = 100 };
+
+/// The value of the postfix program code[0..n) for the observation obs[0..n_obs) and the
+/// targets t[0..n_t), into *out. O(n), a stack of PROGRAM_MAX_NODES int64 on the C stack.
+/// A malformed program (an unknown opcode, a field out of range, a stack that under- or
+/// overflows or does not end with one value, n = 0 or > PROGRAM_MAX_NODES, a zero divisor or a
+/// shift beyond 31) returns its ProgramError and leaves *out alone. A value beyond int32
+/// (an expression the config would refuse) is saturated.
+ProgramError program_eval(const ProgramOp* code, uint32_t n, const int32_t* obs, uint32_t n_obs,
+                          const int32_t* t, uint32_t n_t, int32_t* out);
+
+}  // namespace tinydsm
+
+#endif  // TINYDSM_PROGRAM_HPP
