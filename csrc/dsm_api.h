@@ -267,6 +267,10 @@ typedef struct dsm_program_op {
  * returns 0, or the reason a malformed program is refused (96..100, *out untouched). O(n). */
 uint8_t dsm_program_eval(const dsm_program_op *code, uint32_t n, const int32_t *obs, uint32_t n_obs,
                          const int32_t *t, uint32_t n_t, int32_t *out);
+/* A skill's (t, r, o) from its programs: code holds t's n programs, then r's, then o's;
+ * lens[0..3n) their lengths. Returns n, or 0 for a malformed table. O(total length). */
+uint32_t dsm_program_fitness(const dsm_program_op *code, const uint8_t *lens, uint32_t n, const int32_t *obs,
+                             uint32_t n_obs, int32_t *t, int32_t *r, int32_t *o);
 
 /* -- the learners (tinydsm/learners/) ----------------------------------------------------- */
 

@@ -15,3 +15,8 @@ uint8_t dsm_program_eval(const dsm_program_op* code, uint32_t n, const int32_t* 
     return static_cast<uint8_t>(td::program_eval(reinterpret_cast<const td::ProgramOp*>(code), n, obs, n_obs,
                                                  t, n_t, out));
 }
+
+uint32_t dsm_program_fitness(const dsm_program_op* code, const uint8_t* lens, uint32_t n, const int32_t* obs,
+                             uint32_t n_obs, int32_t* t, int32_t* r, int32_t* o) {
+    return td::program_fitness(reinterpret_cast<const td::ProgramOp*>(code), lens, n, obs, n_obs, t, r, o);
+}

@@ -4,68 +4,122 @@
 
 namespace tinydsm {
 
-ProgramError program_eval(const ProgramOp* code, uint32_t n, const int32_t* obs, uint32_t n_obs,
-                          const int32_t* t, uint32_t n_t, int32_t* out) {
+namespace {
+
+// An int64 node's value as int32: exact for an admitted expression, saturated beyond it.
+inline int32_t narrow(int64_t v) { return v > Q16_MAX ? Q16_MAX : v < Q16_MIN ? Q16_MIN : static_cast<int32_t>(v); }
+
+// + and - of int32 that wrap instead of overflowing (defined behaviour): an admitted
+// expression's sums stay in int32, where this is the exact sum.
+inline int32_t wrap_add(int32_t a, int32_t b) {
+    return static_cast<int32_t>(static_cast<uint32_t>(a) + static_cast<uint32_t>(b));
+}
+inline int32_t wrap_sub(int32_t a, int32_t b) {
+    return static_cast<int32_t>(static_cast<uint32_t>(a) - static_cast<uint32_t>(b));
+}
+
+// program_eval's body, inlined into both callers: program_fitness runs a skill's terms
+// without a call each.
+__attribute__((always_inline)) inline ProgramError eval(const ProgramOp* code, uint32_t n, const int32_t* obs,
+                                                        uint32_t n_obs, const int32_t* t, uint32_t n_t,
+                                                        int32_t* out) {
     if (n == 0) {
         return ProgramError::EMPTY;
     }
     if (n > PROGRAM_MAX_NODES) {
         return ProgramError::TOO_LONG;
     }
-    int64_t stack[PROGRAM_MAX_NODES];
-    uint32_t sp = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-        const int32_t arg = code[i].arg;
-        const Op op = static_cast<Op>(code[i].op);
-        if (op == Op::obs || op == Op::t || op == Op::cnst) {  // a leaf: push (sp < n <= the depth)
-            if (op != Op::cnst && (arg < 0 || static_cast<uint32_t>(arg) >= (op == Op::obs ? n_obs : n_t))) {
-                return ProgramError::FIELD;
-            }
-            stack[sp++] = op == Op::obs ? obs[arg] : op == Op::t ? t[arg] : arg;
-            continue;
-        }
+    // The stack is int32: every node of an admitted expression is an int32 (expr.check); only
+    // the product, the quotient and << are formed in int64 and narrowed.
+    int32_t stack[PROGRAM_MAX_NODES];
+    int32_t* top = stack;  // one past the top value; fewer pushes than n <= the depth
+    for (const ProgramOp* p = code; p != code + n; ++p) {
+        const int32_t arg = p->arg;
+        const Op op = static_cast<Op>(p->op);
         const bool binary = op == Op::add || op == Op::sub || op == Op::min || op == Op::max;
-        if (sp < (binary ? 2u : 1u)) {
+        if (op > Op::cnst && top - stack < (binary ? 2 : 1)) {
             return ProgramError::STACK;
         }
-        int64_t& a = stack[sp - (binary ? 2 : 1)];
-        const int64_t b = binary ? stack[sp - 1] : 0;
+        int32_t& a = top[-1];
         switch (op) {
-            case Op::neg: a = -a; break;
-            case Op::abs: a = a < 0 ? -a : a; break;
-            case Op::add: a += b; break;
-            case Op::sub: a -= b; break;
-            case Op::min: a = b < a ? b : a; break;
-            case Op::max: a = b > a ? b : a; break;
+            case Op::obs:
+                if (static_cast<uint32_t>(arg) >= n_obs) {
+                    return ProgramError::FIELD;
+                }
+                *top++ = obs[arg];
+                break;
+            case Op::t:
+                if (static_cast<uint32_t>(arg) >= n_t) {
+                    return ProgramError::FIELD;
+                }
+                *top++ = t[arg];
+                break;
+            case Op::cnst: *top++ = arg; break;
+            case Op::neg: a = wrap_sub(0, a); break;
+            case Op::abs: a = a < 0 ? wrap_sub(0, a) : a; break;
             case Op::mul:  // (a k + 2^15) >> 16: an arithmetic shift of the int64, as the model's
-                a = (a * arg + (static_cast<int64_t>(1) << 15)) >> 16;
+                a = narrow((static_cast<int64_t>(a) * arg + (static_cast<int64_t>(1) << 15)) >> 16);
                 break;
             case Op::div:
                 if (arg == 0) {
                     return ProgramError::BAD_OP;
                 }
-                a = div_round_away(a * Q16_ONE, arg);
+                a = narrow(div_round_away(static_cast<int64_t>(a) * Q16_ONE, arg));
                 break;
             case Op::shr:
             case Op::shl:
-                if (arg < 0 || arg > 31) {
+                if (static_cast<uint32_t>(arg) > 31) {
                     return ProgramError::BAD_OP;
                 }
-                a = op == Op::shr ? a >> arg : a * (static_cast<int64_t>(1) << arg);
+                a = op == Op::shr ? a >> arg  // arithmetic, as GCC defines it
+                                  : narrow(static_cast<int64_t>(a) * (static_cast<int64_t>(1) << arg));
                 break;
-            default:
-                return ProgramError::BAD_OP;
+            case Op::add: top[-2] = wrap_add(top[-2], a), --top; break;
+            case Op::sub: top[-2] = wrap_sub(top[-2], a), --top; break;
+            case Op::min: top[-2] = a < top[-2] ? a : top[-2], --top; break;
+            case Op::max: top[-2] = a > top[-2] ? a : top[-2], --top; break;
+            default: return ProgramError::BAD_OP;
         }
-        if (a > Q16_MAX || a < Q16_MIN) {  // beyond an admitted expression: keep later nodes in int64
-            a = a > Q16_MAX ? Q16_MAX : Q16_MIN;
-        }
-        sp -= binary ? 1 : 0;
     }
-    if (sp != 1) {
+    if (top != stack + 1) {
         return ProgramError::STACK;
     }
-    *out = static_cast<int32_t>(stack[0]);
+    *out = stack[0];
     return ProgramError::OK;
+}
+
+}  // namespace
+
+ProgramError program_eval(const ProgramOp* code, uint32_t n, const int32_t* obs, uint32_t n_obs,
+                          const int32_t* t, uint32_t n_t, int32_t* out) {
+    return eval(code, n, obs, n_obs, t, n_t, out);
+}
+
+uint32_t program_fitness(const ProgramOp* code, const uint8_t* lens, uint32_t n, const int32_t* obs,
+                         uint32_t n_obs, int32_t* t, int32_t* r, int32_t* o) {
+    if (n == 0 || n > 16) {
+        return 0;
+    }
+    int32_t* const out[3] = {t, r, o};
+    for (uint32_t v = 0; v < 3; ++v) {
+        const uint32_t n_t = v == 0 ? 0 : n;
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t len = lens[v * n + i];
+            const Op op = static_cast<Op>(code->op);
+            const uint32_t arg = static_cast<uint32_t>(code->arg);
+            if (len == 1 && op == Op::cnst) {  // most terms are one leaf: no stack for them
+                out[v][i] = code->arg;
+            } else if (len == 1 && op == Op::obs && arg < n_obs) {
+                out[v][i] = obs[arg];
+            } else if (len == 1 && op == Op::t && arg < n_t) {
+                out[v][i] = t[arg];
+            } else if (eval(code, len, obs, n_obs, t, n_t, &out[v][i]) != ProgramError::OK) {
+                return 0;
+            }
+            code += len;
+        }
+    }
+    return n;
 }
 
 }  // namespace tinydsm

@@ -4,8 +4,9 @@
 // Each operation has the model's one meaning: + - and negation exact; * k the Q16.16 product
 // rounded half up; / k the Q16.16 quotient rounded half away from zero; min, max, abs; >> n
 // arithmetic; << n a times 2^n. The config admits only expressions whose every node stays in
-// int32 on the observation's domain (expr.check); each node is formed here in int64 (|a k| <
-// 2^62, |a 2^16| < 2^47), so an admitted expression is the model's value exactly.
+// int32 on the observation's domain (expr.check), so the stack holds int32; the product, the
+// quotient and << are formed in int64 (|a k| < 2^62, |a 2^16| < 2^47) and narrowed. An
+// admitted expression is the model's value exactly.
 #ifndef TINYDSM_PROGRAM_HPP
 #define TINYDSM_PROGRAM_HPP
 
@@ -30,13 +31,20 @@ constexpr uint32_t PROGRAM_MAX_NODES = 32;
 enum class ProgramError : uint8_t { OK = 0, EMPTY = 96, BAD_OP = 97, STACK = 98, FIELD = 99, TOO_LONG = 100 };
 
 /// The value of the postfix program code[0..n) for the observation obs[0..n_obs) and the
-/// targets t[0..n_t), into *out. O(n), a stack of PROGRAM_MAX_NODES int64 on the C stack.
+/// targets t[0..n_t), into *out. O(n), a stack of PROGRAM_MAX_NODES int32 on the C stack.
 /// A malformed program (an unknown opcode, a field out of range, a stack that under- or
 /// overflows or does not end with one value, n = 0 or > PROGRAM_MAX_NODES, a zero divisor or a
-/// shift beyond 31) returns its ProgramError and leaves *out alone. A value beyond int32
-/// (an expression the config would refuse) is saturated.
+/// shift beyond 31) returns its ProgramError and leaves *out alone. For an expression the config
+/// would refuse the value is defined but not the model's (sums wrap, products saturate).
 ProgramError program_eval(const ProgramOp* code, uint32_t n, const int32_t* obs, uint32_t n_obs,
                           const int32_t* t, uint32_t n_t, int32_t* out);
+
+/// A skill's fitness vectors from its programs: code holds the t terms' programs, then r's,
+/// then o's, back to back, lens[0..3n) their lengths. t[0..n) first, then r and o, which may
+/// read t (expr.py: "t0", "t1" ...). Returns n, or 0 for a malformed table (n = 0 or > 16, a
+/// program refused by program_eval), with t, r, o then partly written. O(total length).
+uint32_t program_fitness(const ProgramOp* code, const uint8_t* lens, uint32_t n, const int32_t* obs,
+                         uint32_t n_obs, int32_t* t, int32_t* r, int32_t* o);
 
 }  // namespace tinydsm
 

@@ -72,3 +72,66 @@ def test_a_malformed_program_is_refused_with_its_code(native):
         obs = native.ffi.new("int32_t[3]")
         assert native.lib.dsm_program_eval(ops, len(prog), obs, 3, obs, 0, out) == code, prog
         assert out[0] == 7
+
+
+def run_fitness(native, p, obs):
+    code, lens = p.fitness_table()
+    n = len(p.t)
+    ops = native.ffi.new("dsm_program_op[]", [{"op": a, "arg": b} for a, b in code])
+    t, r, o = (native.ffi.new("int32_t[]", n) for _ in range(3))
+    got = native.lib.dsm_program_fitness(ops, native.ffi.new("uint8_t[]", lens), n, native.ffi.new("int32_t[]", obs),
+                                         len(obs), t, r, o)
+    return got, (list(t), list(r), list(o))
+
+
+def _with_targets(n):
+    leaf = st.one_of(st.sampled_from([("obs", 0), ("obs", 1), ("obs", 2)] + [("t", i) for i in range(n)]),
+                     st.integers(-1000 << 16, 1000 << 16).map(lambda v: ("const", v)))
+    return st.recursive(leaf, lambda c: st.one_of(
+        st.tuples(st.sampled_from(["add", "sub", "min", "max"]), c, c), st.tuples(st.just("abs"), c),
+        st.tuples(st.just("shr"), c, st.integers(0, 31)), st.tuples(st.just("mul"), c, st.integers(-4 << 16, 4 << 16))),
+        max_leaves=5)
+
+
+@st.composite
+def programs(draw):
+    """A written skill's fitness within the language: n terms each, admitted by check_program."""
+    from tinydsm.model.program import MOTION_OBSERVATION, SkillProgram, check_program
+
+    n = draw(st.integers(1, 4))
+    t = tuple(draw(EXPRS) for _ in range(n))
+    r = tuple(("abs", draw(_with_targets(n))) for _ in range(n))  # r >= 0, as check_program requires
+    o = tuple(draw(_with_targets(n)) for _ in range(n))
+    p = SkillProgram(sensor="pose", observation=MOTION_OBSERVATION, t=t, r=r, o=o)
+    shrink = draw(st.integers(0, 3))
+    dom = [(lo >> shrink * 8, hi >> shrink * 8) for lo, hi in DOMAIN]
+    try:
+        check_program(p, dom, "s")
+    except ConfigError:
+        from hypothesis import assume
+        assume(False)
+    if any(len(expr.postfix(e)) > expr.MAX_NODES for e in (*t, *r, *o)):
+        from hypothesis import assume
+        assume(False)
+    return p, dom
+
+
+@settings(max_examples=200, deadline=None)
+@given(programs(), st.lists(st.floats(0, 1), min_size=3, max_size=3))
+def test_a_drawn_skill_fitness_has_the_models_vectors_in_cpp(native, pd, where):
+    from tinydsm.model.fitness import fitness
+
+    p, dom = pd
+    obs = [round(a + (b - a) * w) for (a, b), w in zip(dom, where)]
+    n, vectors = run_fitness(native, p, obs)
+    assert n == len(p.t) and vectors == tuple(p.fitness_vectors(obs))
+    t, r, o = vectors
+    f = native.lib.dsm_fitness(native.ffi.new("int32_t[]", t), native.ffi.new("int32_t[]", r),
+                               native.ffi.new("int32_t[]", o), n)
+    assert f == fitness(t, r, o)
+
+
+@given(st.sampled_from(ROBOT.skills), motions)
+def test_each_template_table_gives_the_kinds_vectors(native, spec, m):
+    obs = [m.dx, m.dy, m.dpsi]
+    assert run_fitness(native, spec.program, obs) == (len(spec.program.t), tuple(fitness_vectors(spec, m)))

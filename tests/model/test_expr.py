@@ -122,3 +122,11 @@ def test_postfix_runs_on_a_stack_to_the_same_value(e):
             b, a = stack.pop(), stack.pop()
             stack.append(expr.evaluate((name, ("const", a), ("const", b)), ()))
     assert stack == [expr.evaluate(e, obs)]
+
+
+@given(EXPRS, st.lists(st.integers(-1000, 1000), min_size=3, max_size=3))
+def test_folding_constants_keeps_the_value_and_never_adds_operations(e, obs):
+    folded = expr.fold(e)
+    assert expr.evaluate(folded, obs) == expr.evaluate(e, obs)
+    assert len(expr.postfix(folded)) <= len(expr.postfix(e))
+    assert expr.fold(("shr", ("const", 50 * Q16_ONE), 1)) == ("const", 25 * Q16_ONE)

@@ -28,7 +28,7 @@ from typing import Mapping, Sequence
 from .errors import ConfigError
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, div_round_away, q16_from_float
 
-__all__ = ["Expr", "parse", "evaluate", "bounds", "check", "postfix", "OPS", "unparse", "MAX_NODES"]
+__all__ = ["Expr", "parse", "evaluate", "bounds", "check", "fold", "postfix", "OPS", "unparse", "MAX_NODES"]
 
 #: An expression node: ("obs", i) an observation field, ("t", i) the target t_i (in r and o),
 #: ("const", q), ("neg", a), ("add", a, b), ("sub", a, b), ("mul", a, q), ("div", a, q),
@@ -274,6 +274,18 @@ def unparse(e: Expr, obs_names: Sequence[str] = ()) -> str:
     if op in ("min", "max"):
         return f"{op}({a}, {b})"
     return f"({a} {'+' if op == 'add' else '-'} {b})"
+
+
+def fold(e: Expr) -> Expr:
+    """``e`` with every operation on constants alone replaced by its value (``d >> 1`` of a
+    constant d becomes one constant): the same value everywhere, fewer operations to run."""
+    if e[0] in ("obs", "t", "const"):
+        return e
+    args = tuple(fold(a) if isinstance(a, tuple) else a for a in e[1:])
+    node = (e[0], *args)
+    if all(a[0] == "const" for a in args if isinstance(a, tuple)):
+        return ("const", evaluate(node, ()))
+    return node
 
 
 def postfix(e: Expr) -> list[tuple[int, int]]:

@@ -65,6 +65,17 @@ class SkillProgram:
         t = [expr.evaluate(e, obs) for e in self.t]
         return t, [expr.evaluate(e, obs, t) for e in self.r], [expr.evaluate(e, obs, t) for e in self.o]
 
+    def fitness_table(self) -> tuple[list[tuple[int, int]], list[int]]:
+        """The fitness as the runtime's table: every term's postfix program (constants folded),
+        t's then r's then o's, back to back, and each program's length (csrc program_fitness)."""
+        code: list[tuple[int, int]] = []
+        lens: list[int] = []
+        for e in (*self.t, *self.r, *self.o):
+            p = expr.postfix(expr.fold(e))
+            code.extend(p)
+            lens.append(len(p))
+        return code, lens
+
 
 def check_program(p: SkillProgram, domain: Sequence[tuple[int, int]], where: str,
                   texts: dict[str, Sequence[str]] | None = None) -> None:
