@@ -7,6 +7,6 @@
 #ifndef TINYDSM_ABI_HPP
 #define TINYDSM_ABI_HPP
 
-#define TDSM_RUNTIME_ABI 1
+#define TDSM_RUNTIME_ABI 2
 
 #endif

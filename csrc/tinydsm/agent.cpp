@@ -885,7 +885,11 @@ StepError Agent::assess(const Slot& s, const Pose& start, const Pose& end, int32
     int32_t t[MAX_SKILL_OBSERVATIONS];
     int32_t r[MAX_SKILL_OBSERVATIONS];
     int32_t o[MAX_SKILL_OBSERVATIONS];
-    const uint32_t n = fitness_vectors(*s.spec, observe(start, end), t, r, o);
+    const Motion m = observe(start, end);
+    const int32_t obs[3] = {m.dx, m.dy, m.dpsi};  // the motion reasoner's observation, in order
+    const uint32_t n = s.spec->fit_code == nullptr || s.shape->n_obs > MAX_SKILL_OBSERVATIONS
+                           ? 0u
+                           : program_fitness(s.spec->fit_code, s.spec->fit_lens, s.shape->n_obs, obs, 3, t, r, o);
     if (n != s.shape->n_obs || n == 0) {
         return StepError::CORRUPT;
     }

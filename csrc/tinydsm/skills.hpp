@@ -9,6 +9,7 @@
 
 #include <stdint.h>
 
+#include "tinydsm/program.hpp"
 #include "tinydsm/reasoner.hpp"
 #include "tinydsm/sas.hpp"
 
@@ -54,6 +55,11 @@ struct SkillSpec {
     int32_t range_mm;      ///< sequence: r of |dx|, |dy|
     uint8_t monitor_steps; ///< sequence: read the pose after each step (0 or 1)
     uint16_t base;         ///< move kinds: the skill whose forces it reuses; else NO_SKILL
+    /// The fitness (t, r, o) as the generated table of its programs (SkillProgram.fitness_table:
+    /// t's, r's, o's postfix programs back to back, and 3 n_obs lengths); the agent assesses
+    /// through it (program_fitness). Null in a spec of the C API's units.
+    const ProgramOp* fit_code = nullptr;
+    const uint8_t* fit_lens = nullptr;
 };
 
 /// The number of learned parameters k of the kind (SKILL_KINDS). O(1).

@@ -75,7 +75,7 @@ def test_a_taken_branch_costs_one_cycle_more(target):
     finally:
         del target.symbols["count_to"]
         target.release_all()
-    assert target.lib.dsm_runtime_abi() == 1
+    assert target.lib.dsm_runtime_abi() == 2
     assert (target.last.instructions, target.last.cycles) == (2, 3)  # movs r0, #1; bx lr
 
 

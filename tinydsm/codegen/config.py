@@ -42,7 +42,22 @@ class Fields:
     items: tuple[tuple[str, str], ...]
 
 
-def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int]) -> Fields:
+def _fitness_table(robot: RobotConfig) -> tuple[list[tuple[int, int]], list[int], list[tuple[int, int]]]:
+    """Every skill's fitness table, back to back: the code, the lengths, and each skill's
+    (code offset, lengths offset) into them (SkillProgram.fitness_table)."""
+    code: list[tuple[int, int]] = []
+    lens: list[int] = []
+    at = []
+    for spec in robot.skills:
+        c, ln = spec.program.fitness_table()
+        at.append((len(code), len(lens)))
+        code.extend(c)
+        lens.extend(ln)
+    return code, lens, at
+
+
+def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int],
+                 fit_at: tuple[int, int] = (0, 0)) -> Fields:
     if spec.kind == WRITTEN:  # the runtime's skills.cpp evaluates the five templates only
         raise ConfigError(f"skills[{index[spec.name]}]", None,
                           f"skill {spec.name}: a skill written in the skill language runs in the model only; "
@@ -58,6 +73,7 @@ def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int]) -> 
         ("tau_min_ms", f"{spec.tau_min_ms}u"), ("tau_max_ms", f"{spec.tau_max_ms}u"),
         ("repeat", f"{spec.repeat}u"), ("range_mm", str(spec.range_mm)),
         ("monitor_steps", f"{int(spec.monitor_steps)}u"), ("base", f"{base}u"),
+        ("fit_code", f"FIT_CODE + {fit_at[0]}"), ("fit_lens", f"FIT_LENS + {fit_at[1]}"),
     ))
 
 
@@ -124,8 +140,9 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
 
     specs, shapes, seq_steps = [], [], []
     shape_layouts: dict[str, Layout] = {}
+    fit_code, fit_lens, fit_at = _fitness_table(robot)
     for i, spec in enumerate(robot.skills):
-        specs.append(_spec_fields(robot, spec, index))
+        specs.append(_spec_fields(robot, spec, index, fit_at[i]))
         fields, *layouts = _shape(robot, spec, tags, len(seq_steps))
         shapes.append(fields)
         for layout in layouts:
@@ -167,6 +184,8 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
         "specs": specs,
         "shapes": shapes,
         "seq_steps": seq_steps or [0],
+        "fit_code": fit_code,
+        "fit_lens": fit_lens,
         "available": available,
         "edge_start": edge_start,
         "edges": edges or [0],

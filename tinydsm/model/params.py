@@ -94,8 +94,8 @@ class SkillSpec:
 
     @property
     def is_sequence(self) -> bool:
-        """A sequence (helper task): its A is its steps' A in turn."""
-        return bool(self.steps)
+        """A sequence (helper task): it commands nothing itself; its A is its steps' A in turn."""
+        return not self.program.commands
 
 
 @dataclass(frozen=True, kw_only=True)
