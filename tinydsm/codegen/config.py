@@ -44,15 +44,20 @@ class Fields:
 
 def _fitness_table(robot: RobotConfig) -> tuple[list[tuple[int, int]], list[int], list[tuple[int, int]]]:
     """Every skill's fitness table, back to back: the code, the lengths, and each skill's
-    (code offset, lengths offset) into them (SkillProgram.fitness_table)."""
+    (code offset, lengths offset) into them (SkillProgram.fitness_table). Skills with equal
+    tables (copies of one skill) share one. O(terms)."""
     code: list[tuple[int, int]] = []
     lens: list[int] = []
     at = []
+    seen: dict[tuple, tuple[int, int]] = {}
     for spec in robot.skills:
         c, ln = spec.program.fitness_table()
-        at.append((len(code), len(lens)))
-        code.extend(c)
-        lens.extend(ln)
+        key = (tuple(c), tuple(ln))
+        if key not in seen:
+            seen[key] = (len(code), len(lens))
+            code.extend(c)
+            lens.extend(ln)
+        at.append(seen[key])
     return code, lens, at
 
 
