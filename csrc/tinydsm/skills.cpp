@@ -43,6 +43,15 @@ uint32_t n_observations(const SkillSpec& spec) {
 }
 
 uint32_t param_ranges(const SkillSpec& spec, Range* out) {
+    if (spec.ranges != nullptr) {  // the generated table (program.py's params)
+        if (spec.n_ranges > MAX_PARAMS) {
+            return 0;
+        }
+        for (uint32_t j = 0; j < spec.n_ranges; ++j) {
+            out[j] = spec.ranges[j];
+        }
+        return spec.n_ranges;
+    }
     const uint32_t k = n_params(spec);
     if (k == 2) {
         out[0] = out[1] = Range{-FORCE_MAX, FORCE_MAX};
@@ -53,6 +62,27 @@ uint32_t param_ranges(const SkillSpec& spec, Range* out) {
 }
 
 uint32_t actions(const SkillSpec& spec, const int32_t* params, const int32_t* base_params, Action* out) {
+    if (spec.ranges != nullptr) {  // the generated command table (program.py's commands)
+        if (spec.n_commands != 2 || spec.commands == nullptr) {
+            return 0;  // a sequence (no commands), or a table the runtime's Action cannot hold
+        }
+        int32_t v[2 * MOTOR_FIELDS];
+        for (uint32_t f = 0; f < 2 * MOTOR_FIELDS; ++f) {
+            const CommandSource c = spec.commands[f];
+            const uint32_t j = static_cast<uint32_t>(c.value);
+            if (c.source == Source::cnst) {
+                v[f] = c.value;
+            } else if (c.source == Source::param && j < spec.n_ranges) {
+                v[f] = params[j];
+            } else if (c.source == Source::base && j < MAX_PARAMS) {
+                v[f] = base_params[j];
+            } else {
+                return 0;
+            }
+        }
+        *out = Action{{MotorCommand{v[0], ms_command(v[1])}, MotorCommand{v[2], ms_command(v[3])}}};
+        return 1;
+    }
     const uint32_t k = n_params(spec);
     if (k == 2) {
         *out = Action{{MotorCommand{params[0], spec.tau_ms}, MotorCommand{params[1], spec.tau_ms}}};

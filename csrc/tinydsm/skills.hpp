@@ -16,7 +16,10 @@
 namespace tinydsm {
 
 /// The skill kinds (tinydsm.config.SKILL_KINDS, in that order).
-enum class SkillKind : uint8_t { atomic_linear = 0, atomic_angular = 1, move_linear = 2, move_angular = 3, sequence = 4 };
+/// `written`: a skill written in the skill language (tinydsm.model.params.WRITTEN), which the
+/// generated tables alone describe.
+enum class SkillKind : uint8_t { atomic_linear = 0, atomic_angular = 1, move_linear = 2, move_angular = 3, sequence = 4,
+                                 written = 5 };
 
 /// A skill's learning routine: none (sequences), then tinydsm.config.LEARNER_KINDS in order.
 enum class LearnerKind : uint8_t { none = 0, sa = 1, q = 2, random = 3 };
@@ -34,6 +37,16 @@ struct Range {
     int32_t lo;
     int32_t hi;
 };
+
+/// Where a command field of a skill's A comes from (tinydsm.model.program: PARAM, CONST, BASE):
+/// the j-th learned parameter, a constant, or the base skill's j-th learned parameter.
+enum class Source : uint8_t { param = 0, cnst = 1, base = 2 };
+struct CommandSource {
+    Source source;
+    int32_t value;  ///< j, or the constant
+};
+/// A motor's command fields (the motor type's: force, tau_ms), in that order.
+constexpr uint32_t MOTOR_FIELDS = 2;
 
 /// The integer fields of tinydsm.config.SkillSpec, in its order (names and KG edges are the
 /// tables' business; `base` is SkillSpec.base as an index). Lengths Q16.16 mm, angles Q16.16
@@ -60,6 +73,13 @@ struct SkillSpec {
     /// through it (program_fitness). Null in a spec of the C API's units.
     const ProgramOp* fit_code = nullptr;
     const uint8_t* fit_lens = nullptr;
+    /// A as generated tables (SkillProgram.params and .commands): k = n_ranges learned ranges,
+    /// and MOTOR_FIELDS sources per motor of the action (none for a sequence). When `ranges`
+    /// is null (a spec of the C API's units) the kind's own ranges and A are used.
+    const Range* ranges = nullptr;
+    const CommandSource* commands = nullptr;
+    uint8_t n_ranges = 0;
+    uint8_t n_commands = 0;  ///< motors commanded: 0 (a sequence) or 2
 };
 
 /// The number of learned parameters k of the kind (SKILL_KINDS). O(1).
@@ -69,12 +89,14 @@ uint32_t n_params(const SkillSpec& spec);
 uint32_t n_observations(const SkillSpec& spec);
 
 /// The inclusive range of each learned parameter (forces Q16.16, tau ms) into out[0..k) (room
-/// for MAX_PARAMS); returns k. O(1). Never fails.
+/// for MAX_PARAMS); returns k: the spec's table's, else its kind's. O(1). Never fails (a table
+/// of more than MAX_PARAMS gives 0).
 uint32_t param_ranges(const SkillSpec& spec, Range* out);
 
 /// A of an atomic or move skill: one Action, both motors started together for tau, into *out;
 /// returns 1. A move skill takes its forces from base_params (its base skill's). A sequence's A
 /// is composed by the agent (the model raises): returns 0 and writes nothing. O(1).
+/// With the spec's command table: its sources (returns 0 for a source out of range).
 /// Domain: params as the learners leave them (forces in [-1, 1], tau in [0, 8000] ms).
 uint32_t actions(const SkillSpec& spec, const int32_t* params, const int32_t* base_params, Action* out);
 

@@ -124,8 +124,15 @@ def test_a_user_sensor_type_is_read_in_the_form_the_builtins_use():
     assert parse_robot(d).skills[0].program.sensor == "tracker"
 
 
-def test_generate_refuses_a_written_skill_with_one_line(tmp_path, capsys):
+def test_generate_refuses_a_written_skill_beyond_the_runtimes_buffers_with_one_line(tmp_path, capsys):
     from tinydsm.cli import main
 
-    rc = main(["generate", "--config", str(WRITTEN_PATH), "-o", str(tmp_path / "o")])
-    assert_one_line_error(capsys, tmp_path, rc, "skills[0]", "skill AML", "model only")
+    d = copy.deepcopy(WRITTEN)
+    aml = skill(d, "AML")
+    aml["learn"]["tau"] = [0, 8000]
+    aml["command"] = {"m1": {"force": "f1", "tau_ms": "tau"}, "m2": {"force": "f2", "tau_ms": "tau"}}
+    path = tmp_path / "robot.toml"
+    path.write_text(to_toml(d))
+    assert parse_robot(d).skills[0].program.params[2].name == "tau"  # the model runs it
+    rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "skills[0]", "skill AML", "at most 2 learned parameters")

@@ -21,10 +21,15 @@ from tinydsm.model.layout import Layout
 from tinydsm.model.memory.requests import PLAN_MODULES
 from tinydsm.model.memory.sizing import MEMORY_STATS
 from tinydsm.model.errors import ConfigError
-from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, WRITTEN, RobotConfig, SkillSpec
+from tinydsm.model.program import BASE, CONST, PARAM
+from tinydsm.model.params import LEARNER_KINDS, PROGRESS_POST, RobotConfig, SkillSpec
 
 __all__ = ["config_context", "NO_PLAN", "NO_RECORD_OFFSET"]
 
+#: The runtime's fixed buffers: learned parameters and observations of one skill (csrc skills.hpp).
+MAX_PARAMS, MAX_OBSERVATIONS = 2, 3
+#: tinydsm::Source, in order (program.py's sources of a command field).
+_SOURCES = (PARAM, CONST, BASE)
 #: "No record" in a plan index or an image offset (the runtime's NO_PLAN).
 NO_PLAN = 0xFFFF_FFFF
 NO_RECORD_OFFSET = 0xFFFF_FFFF
@@ -61,12 +66,26 @@ def _fitness_table(robot: RobotConfig) -> tuple[list[tuple[int, int]], list[int]
     return code, lens, at
 
 
+def _action_tables(robot: RobotConfig) -> tuple[list[tuple[int, int]], list[tuple[int, int]], list[tuple[int, int]]]:
+    """Every skill's A as tables: the learned ranges, the command sources (MOTOR_FIELDS per
+    motor, in command order) and each skill's (range offset, command offset). O(skills)."""
+    ranges: list[tuple[int, int]] = []
+    commands: list[tuple[int, int]] = []
+    at = []
+    for spec in robot.skills:
+        at.append((len(ranges), len(commands)))
+        ranges.extend((p.lo, p.hi) for p in spec.program.params)
+        commands.extend((_SOURCES.index(kind), v) for cmd in spec.program.commands for kind, v in cmd)
+    return ranges or [(0, 0)], commands or [(1, 0)], at
+
+
 def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int],
-                 fit_at: tuple[int, int] = (0, 0)) -> Fields:
-    if spec.kind == WRITTEN:  # the runtime's skills.cpp evaluates the five templates only
+                 fit_at: tuple[int, int] = (0, 0), a_at: tuple[int, int] = (0, 0)) -> Fields:
+    p = spec.program
+    if len(p.params) > MAX_PARAMS or len(p.o) > MAX_OBSERVATIONS:  # the runtime's fixed buffers
         raise ConfigError(f"skills[{index[spec.name]}]", None,
-                          f"skill {spec.name}: a skill written in the skill language runs in the model only; "
-                          f"the C++ runtime takes the paper's kinds (kind = ...) so far")
+                          f"skill {spec.name}: the C++ runtime holds at most {MAX_PARAMS} learned parameters and "
+                          f"{MAX_OBSERVATIONS} observations a skill (this one: {len(p.params)} and {len(p.o)})")
     learner = 0 if spec.learner == "none" else 1 + LEARNER_KINDS.index(spec.learner)
     base = NO_SKILL if spec.base is None else index[spec.base]
     return Fields(items=(
@@ -79,6 +98,8 @@ def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int],
         ("repeat", f"{spec.repeat}u"), ("range_mm", str(spec.range_mm)),
         ("monitor_steps", f"{int(spec.monitor_steps)}u"), ("base", f"{base}u"),
         ("fit_code", f"FIT_CODE + {fit_at[0]}"), ("fit_lens", f"FIT_LENS + {fit_at[1]}"),
+        ("ranges", f"RANGES + {a_at[0]}"), ("commands", f"COMMANDS + {a_at[1]}"),
+        ("n_ranges", f"{len(p.params)}u"), ("n_commands", f"{len(p.commands)}u"),
     ))
 
 
@@ -91,7 +112,7 @@ def _shape(robot: RobotConfig, spec: SkillSpec, tags: dict[str, int], seq_first:
     """The skill's SkillShape, and the layouts it was read from (None for a record it lacks)."""
     k, n_obs = skills_mod.n_params(spec), skills_mod.n_observations(spec)
     state, fit = skills_mod.skill_state_layout(k), skills_mod.fitness_layout(n_obs)
-    steps = skills_mod.sequence_layout(len(spec.steps)) if spec.kind == "sequence" else None
+    steps = skills_mod.sequence_layout(len(spec.steps)) if spec.is_sequence else None
     rec = {p: tags.get(f"skill:{spec.name}/{p}", NO_PLAN) for p in _PARTS}
     learner = agent_mod._learner_layout(robot, spec) if spec.learner != "none" else None
     return Fields(items=(
@@ -146,14 +167,15 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
     specs, shapes, seq_steps = [], [], []
     shape_layouts: dict[str, Layout] = {}
     fit_code, fit_lens, fit_at = _fitness_table(robot)
+    a_ranges, a_commands, a_at = _action_tables(robot)
     for i, spec in enumerate(robot.skills):
-        specs.append(_spec_fields(robot, spec, index, fit_at[i]))
+        specs.append(_spec_fields(robot, spec, index, fit_at[i], a_at[i]))
         fields, *layouts = _shape(robot, spec, tags, len(seq_steps))
         shapes.append(fields)
         for layout in layouts:
             if layout is not None:
                 shape_layouts[layout.name] = layout
-        if spec.kind == "sequence":
+        if spec.is_sequence:
             seq_steps.extend(index[s] for s in spec.steps)
     at = {tag: rec.base for tag, rec in startup.items()}
     available = [kg.available >> (32 * j) & 0xFFFF_FFFF for j in range(max(1, (kg.n + 31) // 32))]
@@ -191,6 +213,8 @@ def config_context(robot: RobotConfig) -> dict[str, object]:
         "seq_steps": seq_steps or [0],
         "fit_code": fit_code,
         "fit_lens": fit_lens,
+        "a_ranges": a_ranges,
+        "a_commands": a_commands,
         "available": available,
         "edge_start": edge_start,
         "edges": edges or [0],

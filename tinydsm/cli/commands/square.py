@@ -74,7 +74,7 @@ def _projected(path: list[tuple[float, float, float]]) -> np.ndarray:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     robot = robot_from(args, develops=True)
-    seq = [s for s in robot.skills if s.kind == "sequence"]
+    seq = [s for s in robot.skills if s.is_sequence]
     name = args.skill or (seq[0].name if seq else None)
     if name is None or name not in [s.name for s in seq]:
         raise UsageError("--skill", args.skill, "must name a sequence skill of the config")
