@@ -40,7 +40,7 @@ __attribute__((always_inline)) inline ProgramError eval(const ProgramOp* code, u
         if (op > Op::cnst && top - stack < (binary ? 2 : 1)) {
             return ProgramError::STACK;
         }
-        int32_t& a = top[-1];
+        int32_t* const a = top - (op > Op::cnst ? 1 : 0);  // the operand (checked above), or the push slot
         switch (op) {
             case Op::obs:
                 if (static_cast<uint32_t>(arg) >= n_obs) {
@@ -55,29 +55,29 @@ __attribute__((always_inline)) inline ProgramError eval(const ProgramOp* code, u
                 *top++ = t[arg];
                 break;
             case Op::cnst: *top++ = arg; break;
-            case Op::neg: a = wrap_sub(0, a); break;
-            case Op::abs: a = a < 0 ? wrap_sub(0, a) : a; break;
+            case Op::neg: *a = wrap_sub(0, *a); break;
+            case Op::abs: *a = *a < 0 ? wrap_sub(0, *a) : *a; break;
             case Op::mul:  // (a k + 2^15) >> 16: an arithmetic shift of the int64, as the model's
-                a = narrow((static_cast<int64_t>(a) * arg + (static_cast<int64_t>(1) << 15)) >> 16);
+                *a = narrow((static_cast<int64_t>(*a) * arg + (static_cast<int64_t>(1) << 15)) >> 16);
                 break;
             case Op::div:
                 if (arg == 0) {
                     return ProgramError::BAD_OP;
                 }
-                a = narrow(div_round_away(static_cast<int64_t>(a) * Q16_ONE, arg));
+                *a = narrow(div_round_away(static_cast<int64_t>(*a) * Q16_ONE, arg));
                 break;
             case Op::shr:
             case Op::shl:
                 if (static_cast<uint32_t>(arg) > 31) {
                     return ProgramError::BAD_OP;
                 }
-                a = op == Op::shr ? a >> arg  // arithmetic, as GCC defines it
-                                  : narrow(static_cast<int64_t>(a) * (static_cast<int64_t>(1) << arg));
+                *a = op == Op::shr ? *a >> arg  // arithmetic, as GCC defines it
+                                   : narrow(static_cast<int64_t>(*a) * (static_cast<int64_t>(1) << arg));
                 break;
-            case Op::add: top[-2] = wrap_add(top[-2], a), --top; break;
-            case Op::sub: top[-2] = wrap_sub(top[-2], a), --top; break;
-            case Op::min: top[-2] = a < top[-2] ? a : top[-2], --top; break;
-            case Op::max: top[-2] = a > top[-2] ? a : top[-2], --top; break;
+            case Op::add: top[-2] = wrap_add(top[-2], *a), --top; break;
+            case Op::sub: top[-2] = wrap_sub(top[-2], *a), --top; break;
+            case Op::min: top[-2] = *a < top[-2] ? *a : top[-2], --top; break;
+            case Op::max: top[-2] = *a > top[-2] ? *a : top[-2], --top; break;
             default: return ProgramError::BAD_OP;
         }
     }

@@ -77,7 +77,7 @@ uint32_t actions(const SkillSpec& spec, const int32_t* params, const int32_t* ba
             } else if (c.source == Source::base && j < MAX_PARAMS) {
                 v[f] = base_params[j];
             } else {
-                return 0;
+                return 0;  // an index out of range: a table the generator does not write
             }
         }
         *out = Action{{MotorCommand{v[0], ms_command(v[1])}, MotorCommand{v[2], ms_command(v[3])}}};

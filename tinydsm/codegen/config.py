@@ -72,10 +72,18 @@ def _action_tables(robot: RobotConfig) -> tuple[list[tuple[int, int]], list[tupl
     ranges: list[tuple[int, int]] = []
     commands: list[tuple[int, int]] = []
     at = []
-    for spec in robot.skills:
-        at.append((len(ranges), len(commands)))
-        ranges.extend((p.lo, p.hi) for p in spec.program.params)
-        commands.extend((_SOURCES.index(kind), v) for cmd in spec.program.commands for kind, v in cmd)
+    seen_r: dict[tuple, int] = {}
+    seen_c: dict[tuple, int] = {}
+    for spec in robot.skills:  # skills with equal tables (copies of one skill) share them
+        rs = tuple((p.lo, p.hi) for p in spec.program.params)
+        cs = tuple((_SOURCES.index(kind), v) for cmd in spec.program.commands for kind, v in cmd)
+        if rs not in seen_r:
+            seen_r[rs] = len(ranges)
+            ranges.extend(rs)
+        if cs not in seen_c:
+            seen_c[cs] = len(commands)
+            commands.extend(cs)
+        at.append((seen_r[rs], seen_c[cs]))
     return ranges or [(0, 0)], commands or [(1, 0)], at
 
 
