@@ -17,7 +17,7 @@ SRC = CSRC / "src"
 
 #: Model modules and their C++ twins, by the path under model/ and src/ without the suffix.
 MIRROR = (
-    "agent", "assessment", "bitset", "fitness", "fixed", "image_check", "kg", "motivation", "params", "persist", "reasoner",
+    "agent", "assessment", "bitset", "fitness", "fixed", "image_check", "kg", "motivation", "params", "persist", "program", "reasoner",
     "rng", "sas", "skills",
     "learners/annealing", "learners/proposal", "learners/qlearning", "learners/random",
     "memory/arena", "memory/buddy", "memory/regions",
@@ -25,6 +25,9 @@ MIRROR = (
 #: Model modules with no C++ file, and why.
 PYTHON_ONLY = {
     "__init__": "the package's docstring: what the specification may import",
+    "expr": "the fitness language's expressions and their load-time bounds; the runtime runs their postfix tables (program.hpp)",
+    "sas_types": "sensor and actuator types as data; they reach the runtime as the generated skill tables",
+    "templates": "the paper's five skill kinds written in the language; generated as tables like any skill",
     "errors": "the exceptions the model raises; the runtime returns codes instead (csrc/src/result.hpp)",
     "layout": "the records' layouts; the C++ structs are generated from it (codegen: dsm_layouts.hpp)",
     "learners/__init__": "the learner registry; its C++ twin is learners/learners.hpp (a package's __init__ names no file)",

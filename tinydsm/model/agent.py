@@ -30,7 +30,7 @@ from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
 from .memory.regions import MemoryMap
 from .memory.requests import Module, Request
 from .memory.sizing import overflow_line, place_plan
-from .params import RobotConfig, SkillSpec
+from .params import WRITTEN, RobotConfig, SkillSpec
 from .rng import STREAM_AGENT, Rng
 from .sas import Action, PosePacket, pose_in_domain, pose_median
 
@@ -109,7 +109,7 @@ def skill_requests(robot: RobotConfig, spec: SkillSpec) -> list[Request]:
                 f"{phase}/state", phase),
         Request(Module.SKILLS, skills.fitness_layout(skills.n_observations(spec)), f"{phase}/fitness", phase),
     ]
-    if spec.kind == "sequence":
+    if spec.is_sequence:
         reqs.append(Request(Module.SKILLS, skills.sequence_layout(len(spec.steps)), f"{phase}/steps", phase))
     reqs.append(Request(Module.SCHEDULER, motivation.SCHEDULER_ENTRY, f"{phase}/scheduler", phase))
     if spec.learner != "none":
@@ -149,6 +149,9 @@ def plan_hash(robot: RobotConfig, plan: list[Request]) -> int:
         dsm += (("pose_samples", robot.pose_samples),)
     if not robot.assessment.is_paper:  # likewise the paper's assessment
         dsm += (("assessment", robot.assessment),)
+    written = [(s.name, s.program) for s in robot.skills if s.kind == WRITTEN]
+    if written:  # a template's program follows from its fields (in repr): the paper's kinds hash as before
+        dsm += (("programs", tuple(written)),)
     text = repr(dsm)
     return zlib.crc32(text.encode())
 
@@ -295,7 +298,7 @@ class Agent:
         tag = f"skill:{spec.name}/"
         book = lambda part, field_: self.memory.adopt(self._requests[tag + part], h.get(field_))  # noqa: E731
         state, fit = book("state", "state"), book("fitness", "fitness")
-        steps = book("steps", "steps") if spec.kind == "sequence" else None
+        steps = book("steps", "steps") if spec.is_sequence else None
         sched = book("scheduler", "sched")
         learner_req = self._requests.get(tag + "learner")
         learner = None
@@ -360,7 +363,7 @@ class Agent:
         name = self.kg.names[i]
         alloc = lambda part: self.memory.alloc(self._requests[f"skill:{name}/{part}"])  # noqa: E731
         state, fit = alloc("state"), alloc("fitness")
-        steps = alloc("steps") if spec.kind == "sequence" else None
+        steps = alloc("steps") if spec.is_sequence else None
         sched = alloc("scheduler")
         h = self.table.sub("skill", i)
         h.set("state", state.base)
