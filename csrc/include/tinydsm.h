@@ -87,7 +87,7 @@ enum dsm_code {
     DSM_E_GEOMETRY = 97,         /* the store is misaligned or holds fewer than two erase groups */
     DSM_E_IMAGE_REFUSED = 98,    /* dsm_check_image refuses the image to save: nothing was written */
     DSM_E_GENERATION = 100,      /* the generation counter is spent (2^32 - 1) */
-    /* a fitness-language program refused (dsm_program_eval; the generator never writes one) */
+    /* a fitness-language program refused (the unit hooks only; the generator never writes one) */
     DSM_E_PROG_EMPTY = 128,      /* the program has no instruction */
     DSM_E_PROG_BAD_OP = 129,     /* an opcode no operation has, or an operation on the wrong argument */
     DSM_E_PROG_STACK = 130,      /* the program leaves other than one value, or takes more than it pushed */
