@@ -152,7 +152,7 @@ def _commands(t: Any, name: str, where: str, actuators: Mapping[str, str], atype
 def parse_written(t: Any, where: str, common: dict[str, Any], sensors: Mapping[str, str],
                   actuators: Mapping[str, str], types: tuple[dict[str, SensorType], dict[str, ActuatorType]],
                   earlier: Mapping[str, SkillSpec], default_learner: str, learner_kinds: tuple[str, ...]) -> SkillSpec:
-    """The SkillSpec of the written skill table ``t`` (a config _Table) at ``where``.
+    """The SkillSpec of the written skill table ``t`` (a config Table, tinydsm.config.tables) at ``where``.
 
     ``common`` holds the fields every skill has (name, requires, sensors, actuators,
     f_threshold); ``earlier`` the skills before it. Raises ConfigError naming the key.
