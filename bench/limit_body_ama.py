@@ -21,7 +21,8 @@ import statistics
 from pathlib import Path
 
 from tinydsm.cli.commands.envelope import SETTINGS, _robot_of
-from tinydsm.config.robot import ExperimentConfig, load_robot
+from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.sim.world import World
 

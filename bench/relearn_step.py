@@ -19,7 +19,8 @@ import argparse
 import dataclasses
 import math
 
-from tinydsm.config.robot import Event, ExperimentConfig, load_robot
+from tinydsm.config.experiment import Event, ExperimentConfig
+from tinydsm.config.robot import load_robot
 from tinydsm.config.world import PRESETS, WorldParams
 from tinydsm.experiments.development import Development
 from tinydsm.model.fixed import q16_to_float

@@ -11,7 +11,8 @@ from typing import Any, Callable
 
 import pytest
 
-from tinydsm.config.robot import load_experiment, load_robot, parse_robot
+from tinydsm.config.experiment import load_experiment
+from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.experiments.development import Development
 from tinydsm.model.agent import plan_hash, plan_allocations
 

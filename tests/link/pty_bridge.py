@@ -45,7 +45,7 @@ class PtyBridge:
         self._stop.set()
         self._thread.join(10)
         self.bridge.close()
-        proc = self.bridge._proc  # Bridge.close leaves the Node process's stdout to the collector
+        proc = self.bridge.process  # Bridge.close leaves the Node process's stdout to the collector
         if proc.stdout is not None:
             proc.stdout.close()
         os.close(self.master)
