@@ -164,3 +164,71 @@ def median_fitness(fs: list[int], k: int) -> int:
     from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, median_fitness as _median
 
     return _median(fs[:k]) if k in CANDIDATE_EXECUTIONS else 0
+
+
+#: Why the runtime refuses a malformed program (tinydsm.h DSM_E_PROG_*), and a null pointer.
+PROG_EMPTY, PROG_BAD_OP, PROG_STACK, PROG_FIELD, PROG_TOO_LONG = (CODE[f"DSM_E_PROG_{n}"] for n in (
+    "EMPTY", "BAD_OP", "STACK", "FIELD", "TOO_LONG"))
+ARGUMENT = CODE["DSM_E_ARGUMENT"]
+_BINARY = ("add", "sub", "min", "max")
+
+
+def program_tree(code: list[tuple[int, int]], n: int, n_obs: int, n_t: int) -> tuple[int, tuple | None]:
+    """(0, the expression whose expr.postfix is ``code[:n]``), or (the code the runtime refuses
+    it with, None): its checks in its order (the length, then each instruction's operands
+    before its argument, then one value left). Arguments are int32, indices unsigned."""
+    from tinydsm.model import expr
+
+    if n == 0:
+        return PROG_EMPTY, None
+    if n > expr.MAX_NODES:
+        return PROG_TOO_LONG, None
+    stack: list[tuple] = []
+    for op, arg in code[:n]:
+        name = expr.OPS[op] if op < len(expr.OPS) else None
+        if op > expr.OPS.index("const") and len(stack) < (2 if name in _BINARY else 1):
+            return PROG_STACK, None
+        if name in ("obs", "t"):
+            if not 0 <= arg < (n_obs if name == "obs" else n_t):
+                return PROG_FIELD, None
+            stack.append((name, arg))
+        elif name == "const":
+            stack.append((name, arg))
+        elif name in ("neg", "abs"):
+            stack.append((name, stack.pop()))
+        elif name == "mul" or name == "div" and arg != 0 or name in ("shr", "shl") and 0 <= arg <= 31:
+            stack.append((name, stack.pop(), arg))
+        elif name in _BINARY:
+            b = stack.pop()
+            stack.append((name, stack.pop(), b))
+        else:
+            return PROG_BAD_OP, None
+    return (0, stack[0]) if len(stack) == 1 else (PROG_STACK, None)
+
+
+def program_eval(code: list[tuple[int, int]], n: int, obs: list[int], t: list[int]) -> tuple[int, int | None]:
+    """dsm_program_eval on code[:n], the program of an admitted expression or a malformed one:
+    (0, the model's value) or (its refusal code, None)."""
+    from tinydsm.model.expr import evaluate
+
+    rc, e = program_tree(code, n, len(obs), len(t))
+    return (rc, None) if rc else (0, evaluate(e, obs, t))
+
+
+def program_fitness(code: list[tuple[int, int]], lens: list[int], n: int,
+                    obs: list[int]) -> tuple[int, tuple[list[int], list[int], list[int]]]:
+    """dsm_program_fitness: (n, (t, r, o)) of a table of admitted terms (SkillProgram.fitness_table),
+    or (0, what was written before the first refused term): t's terms first, r's and o's read t."""
+    vectors: tuple[list[int], list[int], list[int]] = ([], [], [])
+    if not 1 <= n <= 16:
+        return 0, vectors
+    at = 0
+    for v in range(3):
+        for i in range(n):
+            size = lens[v * n + i]
+            rc, value = program_eval(code[at:at + size], size, obs, vectors[0] if v else [])
+            if rc:
+                return 0, vectors
+            vectors[v].append(value)
+            at += size
+    return n, vectors

@@ -1,8 +1,8 @@
 """The three-way check of a C API function: the Python model, the host build (cffi) and
 the Cortex-M0+ image (unicorn) called with the same arguments.
 
-Arguments are ints and bytearrays (in/out buffers: each side works on its own copy, cast to
-the parameter's pointer type on the host). A function enters the check with one ``Case``:
+Arguments are ints, bytearrays (in/out buffers: each side works on its own copy, cast to
+the parameter's pointer type on the host) and None (a null pointer). A function enters the check with one ``Case``:
 its name in csrc/include/tinydsm.h or tinydsm_test.h, a strategy for its arguments, and the
 model, which takes copies of the same arguments, returns what C returns and changes the buffers as C does.
 """
@@ -22,12 +22,15 @@ __all__ = ["Case", "host_call", "on_both", "check_case", "rng_state", "rng_of", 
 
 
 def host_call(native, name: str, *args):
-    """Call ``name`` in the host build; bytearrays are passed by pointer and written in place."""
+    """Call ``name`` in the host build; bytearrays are passed by pointer and written in place,
+    None as NULL (as the target's invoke passes it)."""
     fn = function(name)
     cargs = []
     for t, a in zip(fn.params, args):
         if t.kind == "ptr" and isinstance(a, bytearray):
             a = native.ffi.cast(t.spelling, native.ffi.from_buffer("uint8_t[]", a))
+        elif t.kind == "ptr" and a is None:
+            a = native.ffi.NULL
         cargs.append(a)
     return getattr(native.lib, name)(*cargs)
 

@@ -14,16 +14,17 @@ from functools import cache
 
 from hypothesis import strategies as st
 
-from tinydsm.toolchain.structs import pack, unpack
+from tinydsm.toolchain.structs import c_struct, pack, unpack
 from tests.csrc import c_models as cm
 from tests.csrc import test_fitness_equality as fit
 from tests.csrc import test_fixed_equality as fx
 from tests.csrc import test_learners_equality as le
 from tests.csrc import test_motivation_equality as mo
+from tests.csrc import test_program_equality as pe
 from tests.csrc import test_reasoner_equality as rs
 from tests.csrc import test_skills_equality as sk
 from tests.csrc.units import LEARNER_CODE, learner_image
-from tinydsm.model import assessment
+from tinydsm.model import assessment, expr
 from tinydsm.config.robot import MAX_OBSERVATIONS, load_robot
 from tinydsm.model.params import PROGRESS_POST, QParams, SaParams
 from tinydsm.model.fixed import DEG_180, Q16_HALF, Q16_MAX, Q16_MIN, Q16_ONE, Q48_MUL_PRODUCT_MAX
@@ -307,6 +308,163 @@ UNIT_CASES += [
          model=_vectors_of,
          examples=[(spec(s), pack("dsm_motion", dx=sk.MOTION_XY, dy=-sk.MOTION_XY, dpsi=-DEG_180), bytearray(12),
                     bytearray(12), bytearray(12)) for s in ROBOT.skills]),
+]
+
+
+# -- the fitness language ----------------------------------------------------------------------
+
+_OP = c_struct("dsm_program_op").size
+_SENTINEL = -0x5A5A5A5B  #: in every out-buffer: a word the call did not write keeps it
+
+
+def program(code) -> bytearray:
+    """Postfix (opcode, argument) pairs as dsm_program_op[]; one zero op for none (an address)."""
+    return bytearray(b"".join(pack("dsm_program_op", op=op, arg=arg) for op, arg in code or [(0, 0)]))
+
+
+def program_of(buf: bytes) -> list[tuple[int, int]]:
+    return [(v["op"], v["arg"]) for v in (unpack("dsm_program_op", buf[i:i + _OP]) for i in range(0, len(buf), _OP))]
+
+
+def _in_domain(dom):
+    return st.tuples(*(st.integers(lo, hi) | st.sampled_from([lo, hi]) for lo, hi in dom))
+
+
+@st.composite
+def _term(draw):
+    """(postfix, obs, t) of one term of a drawn skill's fitness (pe.programs), at a point of its
+    domain, with the targets t of that point (none for a t term, or some it does not read)."""
+    p, dom = draw(pe.programs())
+    obs = list(draw(_in_domain(dom)))
+    t = p.fitness_vectors(obs)[0]
+    v = draw(st.sampled_from("tro"))
+    e = draw(st.sampled_from(getattr(p, v)))
+    code = expr.postfix(expr.fold(e) if draw(st.booleans()) else e)
+    return code, obs, t if v != "t" else t[:draw(st.integers(0, len(t)))]
+
+
+_ARG = st.integers(Q16_MIN, Q16_MAX)
+_NOT_A_SHIFT = st.integers(32, Q16_MAX) | st.integers(Q16_MIN, -1) | st.sampled_from([32, -1])
+
+
+@st.composite
+def malformed(draw, code, n_obs: int, n_t: int):
+    """``code`` made one of the ways the runtime refuses (DSM_E_PROG_*): none or too many
+    instructions, an instruction the runtime refuses put anywhere, cut short, a value left over,
+    an operation on nothing. What is not refused is an admitted term's subterm: its own value."""
+    i = draw(st.integers(0, len(code) - 1))
+    bad = st.one_of(
+        st.tuples(st.integers(len(expr.OPS), 255), _ARG),  # no such operation
+        st.just((expr.OPS.index("div"), 0)),
+        st.tuples(st.sampled_from([expr.OPS.index("shr"), expr.OPS.index("shl")]), _NOT_A_SHIFT),
+        st.tuples(st.just(0), st.integers(n_obs, Q16_MAX) | st.integers(Q16_MIN, -1) | st.just(n_obs)),
+        st.tuples(st.just(1), st.integers(n_t, Q16_MAX) | st.integers(Q16_MIN, -1) | st.just(n_t)))
+    way = draw(st.sampled_from(["empty", "long", "bad", "short", "extra", "under"]))
+    if way == "empty":
+        return []
+    if way == "long":
+        return (code * (expr.MAX_NODES + 1))[:draw(st.integers(expr.MAX_NODES + 1, 40))]
+    if way == "bad":
+        return code[:i] + [draw(bad)] + code[i + 1:]
+    if way == "short":
+        return code[:i]  # [] at i = 0
+    if way == "extra":
+        return code + [(expr.OPS.index("const"), draw(_ARG))]
+    return [(draw(st.sampled_from(range(3, len(expr.OPS)))), draw(st.integers(0, 31)))] + code
+
+
+def _eval_args(code, obs, t, n=None, out=_SENTINEL):
+    return program(code), len(code) if n is None else n, i32s(obs or [0]), len(obs), i32s(t or [0]), len(t), \
+        i32s([out])
+
+
+@st.composite
+def _eval_drawn(draw):
+    code, obs, t = draw(_term())
+    if draw(st.booleans()):
+        code = draw(malformed(code, len(obs), len(t)))
+    return _eval_args(code, obs, t)
+
+
+def _eval(code, n, obs, n_obs, t, n_t, out):
+    if any(b is None for b in (code, obs, t, out)):
+        return cm.ARGUMENT
+    rc, value = cm.program_eval(program_of(code), n, ints(obs)[:n_obs], ints(t)[:n_t])
+    if rc == 0:
+        out[:] = i32s([value])
+    return rc
+
+
+def _table_args(code, lens, n, obs, n_vec=16):
+    out = lambda: i32s([_SENTINEL] * n_vec)  # noqa: E731
+    # one op past the table: an empty last term has an address to start at
+    return program(code + [(0, 0)]), bytearray(lens or [0]), n, i32s(obs), len(obs), out(), out(), out()
+
+
+@st.composite
+def _table_drawn(draw):
+    """A drawn skill's table (pe.programs) at a point of its domain; or the table with one
+    term made malformed (a t term reading a target among the ways), or an n out of 1..16."""
+    p, dom = draw(pe.programs())
+    obs = list(draw(_in_domain(dom)))
+    code, lens = p.fitness_table()
+    n = len(p.t)
+    way = draw(st.sampled_from(["as is", "a term", "n"]))
+    if way == "a term":
+        j = draw(st.integers(0, 3 * n - 1))
+        at = sum(lens[:j])
+        bad = draw(malformed(code[at:at + lens[j]], len(obs), 0 if j < n else n))
+        code, lens = code[:at] + bad + code[at + lens[j]:], lens[:j] + [len(bad)] + lens[j + 1:]
+    elif way == "n":
+        n = draw(st.sampled_from([0, 17, 255, M32]))
+    return _table_args(code, lens, n, obs)
+
+
+def _fitness_table(code, lens, n, obs, n_obs, t, r, o):
+    got, vectors = cm.program_fitness(program_of(code), list(lens), n, ints(obs)[:n_obs])
+    for buf, v in zip((t, r, o), vectors):
+        buf[:4 * len(v)] = i32s(v)
+    return got
+
+
+_OBS, _T = expr.OPS.index("obs"), expr.OPS.index("t")
+_CNST, _SHR = expr.OPS.index("const"), expr.OPS.index("shr")
+_CORNER = [sk.MOTION_XY, -sk.MOTION_XY, -DEG_180]
+_DX20 = expr.postfix(("max", ("obs", 0), ("const", 20 * _M)))
+_DEEPEST = [(_OBS, 2)] + [(_SHR, 0)] * (expr.MAX_NODES - 1)  # the longest program there is
+
+
+def _one_bad_term(s, j, bad):
+    code, lens = s.program.fitness_table()
+    at = sum(lens[:j])
+    return _table_args(code[:at] + bad + code[at + lens[j]:], lens[:j] + [len(bad)] + lens[j + 1:],
+                       len(s.program.t), _CORNER)
+
+
+UNIT_CASES += [
+    Case(name="dsm_program_eval", args=_eval_drawn(), model=_eval,
+         examples=[
+             _eval_args(_DX20, _CORNER, []), _eval_args(_DEEPEST, _CORNER, []),
+             _eval_args(_DEEPEST + [(_SHR, 0)], _CORNER, []),  # 33 instructions
+             _eval_args([(_T, 1)], _CORNER, [5, -7]), _eval_args([(_T, 0)], _CORNER, []),
+             _eval_args([], _CORNER, []), _eval_args(_DX20, _CORNER, [], n=M32),
+             # test_program_equality's malformed programs, one per code
+             *(_eval_args(c, [0, 0, 0], []) for c in ([(2, 1), (7, 0)], [(4, 0)], [(2, 1), (2, 1)], [(0, 3)],
+                                                       [(2, 0)] * 33)),
+             _eval_args([(_OBS, -1)], _CORNER, []), _eval_args([(_OBS, 0), (_SHR, 32)], _CORNER, []),
+             _eval_args([(_OBS, 0), (_SHR, -1)], _CORNER, []), _eval_args([(_OBS, 0), (13, 0)], _CORNER, []),
+             _eval_args([(255, 0)], _CORNER, []),
+             # a null pointer, one at a time: DSM_E_ARGUMENT before anything is read
+             *((*a[:i], None, *a[i + 1:]) for a in [_eval_args(_DX20, _CORNER, [])] for i in (0, 2, 4, 6)),
+             (None, 0, None, 0, None, 0, None)]),
+    Case(name="dsm_program_fitness", args=_table_drawn(), model=_fitness_table,
+         examples=[
+             *(_table_args(*s.program.fitness_table(), len(s.program.t), _CORNER) for s in ROBOT.skills),
+             *(_table_args(*ROBOT.skills[0].program.fitness_table(), n, _CORNER) for n in (0, 17)),
+             _one_bad_term(ROBOT.skills[0], 0, [(_T, 0)]),  # a t term reads no target
+             _one_bad_term(ROBOT.skills[0], len(ROBOT.skills[0].program.t), []),  # an empty r term
+             _one_bad_term(ROBOT.skills[0], 3 * len(ROBOT.skills[0].program.t) - 1, _DEEPEST + [(_SHR, 0)]),
+             _one_bad_term(ROBOT.skills[0], 3 * len(ROBOT.skills[0].program.t) - 1, _DEEPEST)]),
 ]
 
 
