@@ -47,7 +47,7 @@ from .render import GENERATED_FILES, GENERATOR, render, render_all
 
 __all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
            "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "RUNTIME_PARTS",
-           "RUNTIME_INCLUDE_DIRS", "USB_CONNECT_WAIT_MS",
+           "RUNTIME_INCLUDE_DIRS", "RUNTIME_CALLS", "USB_CONNECT_WAIT_MS",
            "Routes", "firmware_routes", "DRIVER_NAMES", "SOURCE_NAMES", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
 #: Template (under tinydsm/codegen/templates/pico/) -> path in the project, in writing order.
@@ -66,6 +66,10 @@ RUNTIME_DIR = "runtime"
 #: unit-test hooks), and its include path under RUNTIME_DIR (as native_build.INCLUDE_DIRS).
 RUNTIME_PARTS = ("include/tinydsm.h", "src/", "api/")
 RUNTIME_INCLUDE_DIRS = ("include", "src")
+#: The tinydsm.h functions the firmware calls (main.cpp, store.cpp): what its link keeps of the
+#: runtime, so the DSM core's flash is measured on them (toolchain.target_build, ``api``).
+#: tests/codegen/test_firmware_calls.py reads the sources and the SDK build's ELF against it.
+RUNTIME_CALLS = ("dsm_init", "dsm_step", "dsm_persist_boot", "dsm_persist_save")
 #: With the USB log, how long the boot waits for a host to open the CDC port, so the budget
 #: and boot lines are not lost to a terminal opened a moment late.
 USB_CONNECT_WAIT_MS = 2_000

@@ -85,19 +85,25 @@ def _key(files: dict[str, bytes], extra: tuple[Path, ...], keep: tuple[str, ...]
 
 def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tuple[str, ...] = (),
           trap_heap: bool = True, root: Path | None = None, csrc: Path | None = None,
-          unit_hooks: bool = True) -> TargetBuild:
+          unit_hooks: bool = True, api: tuple[str, ...] | None = None) -> TargetBuild:
     """The image for ``robot``, from the cache or freshly built (a few seconds).
 
     ``extra_sources`` are compiled into the image with the same flags and ``keep`` names
     more symbols to keep (the tests' probes); ``csrc`` replaces the runtime's sources (a
     mutant's, in the tests); ``unit_hooks=False`` builds without ``csrc/test/`` and keeps only
-    tinydsm.h's functions (the runtime as the firmware links it). Raises HeapError when a heap function is
+    tinydsm.h's functions; ``api`` keeps only the C API functions it names, so that
+    ``unit_hooks=False, api=pico.RUNTIME_CALLS`` is the runtime as the firmware links it (the
+    DSM core: what the firmware's calls reach, and the image's mailbox entry points).
+    Raises ValueError for a name in ``api`` that no header built declares, HeapError when a heap function is
     reachable (with ``trap_heap``), subprocess.CalledProcessError with the compiler's or
     linker's output on any other failure, FileNotFoundError when the compiler is missing,
     build_cache.CacheError when no cache folder may be written.
     The build happens in a temporary folder renamed into place, so a failed or concurrent
     build never leaves a half-written image in the cache.
     """
+    declared = tuple(f.name for f in (functions() if unit_hooks else functions((HEADER,))))
+    if api is not None and (unknown := sorted(set(api) - set(declared))):
+        raise ValueError(f"api: {', '.join(unknown)} is no function of the C API built here")
     if not available():
         raise FileNotFoundError(f"{CXX} is not installed (scripts/toolchain installs it)")
     src_root = CSRC if csrc is None else Path(csrc)
@@ -109,8 +115,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     files |= {f"gen:{n}": t.encode() for n, t in generated.items()}
     files |= {f"target:{n}": t.encode() for n, t in target.items()}
     extra = tuple(Path(p) for p in extra_sources)
-    api = functions() if unit_hooks else functions((HEADER,))
-    keep = tuple(f.name for f in api) + ENTRY_POINTS + tuple(keep)
+    keep = (declared if api is None else tuple(api)) + ENTRY_POINTS + tuple(keep)
     key = _key(files, extra, keep, trap_heap)
     root = build_cache.root_for("target", BUILD_ROOT, f"{key[:16]}/image.elf") if root is None else root
     out_dir = root / key[:16]
@@ -162,4 +167,27 @@ def stack_usage(built: TargetBuild) -> dict[str, int]:
             name = where.split(":", 3)[-1]
             name = name.split("(")[0].split()[-1]  # "uint32_t dsm_rng_below(dsm_rng*, uint32_t)"
             out[name] = max(out.get(name, 0), int(nbytes))
+    return out
+
+
+#: An input section in the linker map: its name (on its own line when long), address, size and object.
+_MAP_SECTION = re.compile(r"^ (\.\S+|COMMON)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+\.(?:o|a\(.+\.o\)))$", re.M)
+
+
+def flash_by_object(built: TargetBuild) -> dict[str, int]:
+    """The image's flash (.text, .rodata and .data's load) per object, from the linker map:
+    ``src_agent.cpp.o`` for csrc/src/agent.cpp, ``libgcc.a(_udivsi3.o)`` for a library's.
+    The bytes the linker pads between sections count to no object. O(map size)."""
+    text = (built.dir / "image.map").read_text()
+    text = text[text.index("Linker script and memory map"):]
+    out: dict[str, int] = {}
+    section = ""
+    for line in text.splitlines():
+        if line and not line[0].isspace():  # an output section: .text, .rodata, .bss, ...
+            section = line.split()[0]
+        m = _MAP_SECTION.match(line)
+        if m is None or section in (".bss", ".stack", ".heap") or section.startswith((".debug", ".comment", ".ARM.attr")):
+            continue
+        name = m.group(4).rsplit("/", 1)[-1]
+        out[name] = out.get(name, 0) + int(m.group(3), 16)
     return out
