@@ -23,6 +23,7 @@ from tinydsm.toolchain.target import Target
 from tinydsm.config import rp2040
 from tinydsm.toolchain import target_build as tb
 from tinydsm.toolchain.c_api import functions
+from tinydsm.codegen.pico import RUNTIME_CALLS
 from tinydsm.config.robot import load_robot
 from tinydsm.toolchain.elf import elf_sizes, elf_symbols
 from tinydsm.model.memory import ARENA_HEADER, BuddyAllocator
@@ -146,9 +147,9 @@ def main() -> None:
                   if n in ("tdsm_crt_init", "tdsm_halt", "Reset_Handler", "tdsm_vectors"))
     print(f"flash {sizes.flash} B (text {sizes.text}, rodata {sizes.rodata}, data {sizes.data}; "
           f"startup {startup} of it); static RAM {sizes.static_ram} B (data {sizes.data}, bss {sizes.bss})")
-    core = elf_sizes(tb.build(load_robot(), unit_hooks=False).elf)
-    print(f"without the unit-test hooks (the DSM core, as the firmware links the runtime): flash {core.flash} B "
-          f"(text {core.text}, rodata {core.rodata})")
+    core = elf_sizes(tb.build(load_robot(), unit_hooks=False, api=RUNTIME_CALLS).elf)
+    print(f"the DSM core, as the firmware links the runtime (no unit-test hook, the C API it calls): flash "
+          f"{core.flash} B (text {core.text}, rodata {core.rodata}); by file: bench/bench_core_flash.py")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ against -fstack-usage and the static bound, the image's flash, the issue's targe
 flash <= 24 KB, stack <= 1 KiB) with the margin, and the self-cost profile of the sdk
 runs: the functions that dominate a step. With ``--check`` the exit status is 1 when a cycle
 median (sdk) or the stack misses its target (the flash target is the DSM core's, measured by
-bench/bench_target.py, not this whole image's), so a short run can guard them:
+bench/bench_core_flash.py, not this whole image's), so a short run can guard them:
 ``--seeds 1 --minutes 15 --check``.
 """
 

@@ -376,16 +376,40 @@ def test_a_step_stays_within_its_static_stack_bound(target_build):
 
 def test_the_flash_docs_target_md_quotes_is_the_images(target_build):
     """docs/target.md's flash figures are the built-in robot's images as built now: the core's
-    row the image without the unit-test hooks (as the firmware links the runtime), the test
-    image's line the image the emulator tests run, hooks and all."""
+    row the image without the unit-test hooks keeping the C API the firmware calls (as the
+    firmware links the runtime), beside it the image with every tinydsm.h function, and the
+    test image's line the image the emulator tests run, hooks and all. docs/skills.md's table
+    quotes the core as measured now too."""
     import re
     from pathlib import Path
 
-    core = elf_sizes(tb.build(load_robot(), unit_hooks=False).elf)
+    from tinydsm.codegen.pico import RUNTIME_CALLS
+
+    core = elf_sizes(tb.build(load_robot(), unit_hooks=False, api=RUNTIME_CALLS).elf)
+    every = elf_sizes(tb.build(load_robot(), unit_hooks=False).elf)
     sizes = elf_sizes(target_build.elf)
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "target.md").read_text()
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    doc = (docs / "target.md").read_text()
     row = re.search(r"\| DSM core flash \| [^|]+ \| ([\d,]+) B \(text ([\d,]+) \+ rodata ([\d,]+);", doc)
     assert row is not None, "docs/target.md has no DSM core flash row"
     assert [int(g.replace(",", "")) for g in row.groups()] == [core.flash, core.text, core.rodata]
+    assert f"With every `tinydsm.h` function kept {every.flash:,} B" in doc
     assert f"image: {sizes.flash:,} B of flash and {sizes.bss:,} B of .bss" in doc
-    assert f"without them {core.flash:,} B" in doc
+    assert f"without them {every.flash:,} B,\nand keeping only the C API functions the firmware calls {core.flash:,} B" in doc
+    skills = (docs / "skills.md").read_text()
+    assert f"with the base re-assessment option (now) | {core.flash:,} B |" in skills
+    assert f"and\n{every.flash:,} B: the difference" in skills.replace("and \n", "and\n")
+    assert f"≤ 25,942 B met, +{(core.flash / 23_584 - 1) * 100:.1f} %" in doc
+
+
+def test_the_core_s_flash_by_object_adds_up_to_the_image_s():
+    """bench/bench_core_flash.py's split: every byte of flash is some object's but the linker's
+    padding between sections, and the files a reader knows are there."""
+    from tinydsm.codegen.pico import RUNTIME_CALLS
+
+    built = tb.build(load_robot(), unit_hooks=False, api=RUNTIME_CALLS)
+    by_object = tb.flash_by_object(built)
+    flash = elf_sizes(built.elf).flash
+    assert 0 <= flash - sum(by_object.values()) < 64
+    assert {"src_agent.cpp.o", "src_memory_buddy.cpp.o", "dsm_config.cpp.o", "api_agent.cpp.o"} <= set(by_object)
+    assert "api_codes.cpp.o" not in by_object  # dsm_strerror: no firmware calls it
