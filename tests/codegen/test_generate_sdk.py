@@ -20,10 +20,11 @@ from pathlib import Path
 import pytest
 from elftools.elf.elffile import ELFFile
 
-from tinydsm.codegen.pico import render_project
+from tinydsm.codegen.pico import RUNTIME_CALLS, render_project
 from tinydsm.codegen.render import GENERATOR
 from tinydsm.model.agent import memory_map
-from tinydsm.toolchain.c_api import unit_hooks
+from tinydsm.toolchain import target_build
+from tinydsm.toolchain.c_api import HEADER, functions, unit_hooks
 from tinydsm.cli import main
 from tinydsm.cli.commands.generate import MANIFEST, manifest_text, write_project
 from tinydsm.config.robot import load_robot
@@ -154,7 +155,10 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     assert "warning" not in result.stdout + result.stderr  # the firmware's own sources too
     elf = build_dir / f"{robot.name}_firmware.elf"
     symbols = _symbol_names(elf)
-    assert {"dsm_init", "dsm_step", "dsm_persist_boot", "dsm_persist_save"} <= symbols  # the API it calls
+    # the C API it links: the calls its sources make, and no more than the core's flash is measured on
+    api = {f.name for f in functions((HEADER,))}
+    core = _symbol_names(target_build.build(robot, unit_hooks=False, api=RUNTIME_CALLS).elf) & api
+    assert set(RUNTIME_CALLS) <= symbols & api <= core, sorted(symbols & api)
     # the drivers of its body: the LED's PWM (led.cpp) and the ADC's (hardware_adc) only where it has them
     assert ("adc_init" in symbols) == (path == LED_ROBOT)
     assert path != LED_ROBOT or {"_ZN7tinydsm8firmware7led_setEml", "_ZN7tinydsm8firmware7actuateEPK11dsm_command"} <= symbols
