@@ -383,7 +383,10 @@ int32_t q16_wrap_deg(int32_t a) {
     if (a >= -DEG_180 && a < DEG_180) {
         return a;  // already the one value of [-180, 180) congruent to a: no division
     }
-    int32_t r = a % DEG_360;  // (-360, 360), the sign of a
+    // a % DEG_360 as C truncates it ((-360, 360), the sign of a), from |a| by unsigned division:
+    // the core's only signed division would link libgcc's __divsi3 (460 B of flash) for it alone
+    const int32_t m = static_cast<int32_t>(magnitude32(a) % static_cast<uint32_t>(DEG_360));
+    int32_t r = a < 0 ? -m : m;
     if (r >= DEG_180) {
         r -= DEG_360;
     } else if (r < -DEG_180) {
