@@ -397,9 +397,11 @@ def test_the_flash_docs_target_md_quotes_is_the_images(target_build):
     assert f"image: {sizes.flash:,} B of flash and {sizes.bss:,} B of .bss" in doc
     assert f"without them {every.flash:,} B,\nand keeping only the C API functions the firmware calls {core.flash:,} B" in doc
     skills = (docs / "skills.md").read_text()
-    assert f"with the base re-assessment option (now) | {core.flash:,} B |" in skills
-    assert f"and\n{every.flash:,} B: the difference" in skills.replace("and \n", "and\n")
+    assert f"unsigned (now) | {core.flash:,} B |" in skills
+    assert f"28,460 and {every.flash:,} B: the difference" in skills.replace("\n", " ")
     assert f"≤ 25,942 B met, +{(core.flash / 23_584 - 1) * 100:.1f} %" in doc
+    assert f"Now that is +{(core.flash / 23_584 - 1) * 100:.1f} % over" in skills
+    assert f"{24 * 1024 - core.flash} B under 24 KB" in doc
 
 
 def test_the_core_s_flash_by_object_adds_up_to_the_image_s():
