@@ -76,12 +76,18 @@ SEARCH: dict[str, tuple[float, ...]] = {
     "rolling_resistance": (0.0133, 0.017, 0.02, 0.03),
     "push_max_ms": (15.0, 20.0, 25.0, 30.0, 35.0, 45.0),
     "camera_sigma": (0.3, 0.35, 0.4, 0.45, 0.5),
-    "payload_resistance": (1.0, 1.1, 1.2, 1.3, 1.5, 2.0, 2.5, 3.0),
+    # finer where the load's effect turns from a slowdown into a stop (docs/results.md, "Why
+    # relearning after the load is a step")
+    "payload_resistance": (1.0, 1.1, 1.2, 1.3, 1.35, 1.4, 1.45, 1.5, 1.6, 2.0, 2.5, 3.0),
     # the turnaround per interaction: the paper's 50 interactions in 1.8 min are 2.16 s each
     "overhead_ms": (1000.0, 1250.0, 1500.0, 1750.0),
 }
-#: The adaptation experiment of Sec. V-B: +380 g at 6.5 min, run to 18 min.
-LOAD_G, LOAD_AT_MIN, ADAPT_MINUTES = 380.0, 6.5, 18.0
+#: The adaptation experiment of Sec. V-B: +380 g at 6.5 min, run to 30 min, so that 23.5 minutes
+#: after the load are seen (docs/paper-notes.md, "The calibration's reading of Sec. V-B").
+LOAD_G, LOAD_AT_MIN, ADAPT_MINUTES = 380.0, 6.5, 30.0
+#: The residual of a median W that never ends: more than the +1.61 of the longest W the run can
+#: measure (23.5 min against 9), so that no point gains by a relearning that does not happen.
+NEVER_RELEARNED_RESIDUAL = 2.0
 DEV_MINUTES = 15.0
 SQUARES = 10  #: Sec. V-C: ten squares after development
 
@@ -155,20 +161,97 @@ def _development(robot: RobotConfig, seed: int) -> dict:
             "interactions": interactions}
 
 
-def _adaptation(robot: RobotConfig, seed: int) -> dict:
-    """Segment (W): from the load until every skill it knocked below f_thr is back at it."""
-    from tinydsm.cli.commands.adapt import analyse
-    from tinydsm.experiments.jobs import Job, execute_job
+def segment_w(relearn: list[float | None]) -> float:
+    """W of one run from the relearn times of the skills the load knocked below f_thr (None: never
+    back at f_thr within the run): 0 if none was hit, infinite if one never came back, else the
+    last one's time (docs/paper-notes.md, "The calibration's reading of Sec. V-B")."""
+    if any(r is None for r in relearn):
+        return math.inf
+    return max(relearn, default=0.0)  # type: ignore[type-var]
 
-    event = Event(at_ms=round(LOAD_AT_MIN * 60_000), kind="payload", grams=LOAD_G)
-    rec = execute_job(Job("adapt", robot, ExperimentConfig(minutes=ADAPT_MINUTES, seed=seed, events=(event,))))
-    per = analyse(rec, LOAD_AT_MIN, {s.name: q16_to_float(s.f_threshold) for s in robot.skills})
-    hit = [a for a in per.values() if a["fell_below_threshold"]]
-    never = sum(a["relearn_min"] is None for a in hit)
-    # a skill never relearned counts as relearned at the run's end: W is then a lower bound
-    w = max((ADAPT_MINUTES - LOAD_AT_MIN if a["relearn_min"] is None else a["relearn_min"] for a in hit),
-            default=0.0)
-    return {"relearn_min": w, "affected": len(hit), "never_relearned": never}
+
+def relearn_figure(ws: list[float]) -> tuple[float | None, float | None, list[float] | None]:
+    """The seeds' W as (median, mean, range): the median over every seed, None when it is
+    infinite (more than half never relearned); the mean and range over the seeds that ended."""
+    ended = [w for w in ws if math.isfinite(w)]
+    med = statistics.median(ws) if ws else math.inf
+    return (med if math.isfinite(med) else None, statistics.fmean(ended) if ended else None,
+            [min(ended), max(ended)] if ended else None)
+
+
+def threshold_reach(target: float, f_thr: float) -> float:
+    """The least motion of ML or MA that scores f_thr: its fitness is 1 - |o - t| / r with
+    r = t / 2 (Sec. IV-C, tinydsm/configs/millirobot.toml), so f >= f_thr needs o >= t - (1 - f_thr) r."""
+    return target - (1.0 - f_thr) * target / 2
+
+
+def load_stops(reach: dict[str, float], target: dict[str, float], f_thr: float) -> bool:
+    """Whether the load stops the robot at the atomic skills' learned forces: for ML ("mm") or MA
+    ("deg"), the farthest motion at tau's ceiling under the load (``reach``; a skill not learned
+    at the load is absent) is short of what scores f_thr, so no tau in its range compensates the
+    load (Sec. V-B: the load "only affects the learned duration of the motor commands tau")."""
+    return any(reach[k] < threshold_reach(target[k], f_thr) for k in reach)
+
+
+def load_reach(robot: RobotConfig, forces: dict[str, tuple[float, float]], seed: int) -> dict[str, float]:
+    """AML's forces' distance ("mm") and AMA's forces' turn ("deg"), each driven once from rest at
+    the ceiling of ML's or MA's tau with the load on, in a fresh world of ``seed`` (as
+    bench/relearn_step.py does)."""
+    from tinydsm.sim.world import World
+
+    spec = {s.name: s for s in robot.skills}
+    out = {}
+    for base, move, unit in (("AML", "ML", "mm"), ("AMA", "MA", "deg")):
+        if base not in forces:
+            continue
+        w = World(robot.world, seed=seed)
+        w.add_payload(LOAD_G)
+        x0, y0, h0 = w.true_pose()
+        tau = spec[move].tau_max_ms
+        w.drive(forces[base], (tau, tau), tau)
+        x, y, h = w.true_pose()
+        out[unit] = math.hypot(x - x0, y - y0) if unit == "mm" else abs((h - h0 + 180) % 360 - 180)
+    return out
+
+
+def _adaptation(robot: RobotConfig, seed: int) -> dict:
+    """Segment (W): from the load until every skill it knocked below f_thr is back at it; and how far
+    the atomic skills' forces, as learned when the load came, still move the loaded robot."""
+    from types import SimpleNamespace
+
+    from tinydsm.cli.commands.adapt import analyse
+    from tinydsm.experiments.development import Development
+
+    load_ms = round(LOAD_AT_MIN * 60_000)
+    event = Event(at_ms=load_ms, kind="payload", grams=LOAD_G)
+    dev = Development(robot, ExperimentConfig(minutes=ADAPT_MINUTES, seed=seed, events=(event,)))
+    names = [s.name for s in robot.skills]
+    thr = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
+    t_min, fit, mot = [], {n: [] for n in names}, {n: [] for n in names}
+    forces: dict[str, tuple[float, float]] = {}
+    for row in dev.rows():
+        t_min.append(row["t_ms"] / 60_000)
+        for n in names:
+            s = row["skills"].get(n)
+            fit[n].append(s["f"] if s else math.nan)
+            mot[n].append(s["m"] if s else math.nan)
+        if row["t_ms"] < load_ms:  # the forces learned by the load: an atomic skill at f_thr
+            forces = {}
+            for base in ("AML", "AMA"):
+                slot = dev.agent.slots[names.index(base)]
+                if slot is not None and row["skills"][base]["f"] >= thr[base]:
+                    f1, f2 = slot.params()[:2]
+                    forces[base] = (q16_to_float(f1), q16_to_float(f2))
+    rec = SimpleNamespace(t_min=t_min, fitness=fit, motivation=mot)
+    per = analyse(rec, LOAD_AT_MIN, thr)  # type: ignore[arg-type]
+    hit = [a["relearn_min"] for a in per.values() if a["fell_below_threshold"]]
+    w = segment_w(hit)
+    reach = load_reach(robot, forces, seed)
+    spec = {s.name: s for s in robot.skills}
+    target = {"mm": q16_to_float(spec["ML"].distance), "deg": q16_to_float(spec["MA"].angle)}
+    return {"relearn_min": w if math.isfinite(w) else None, "affected": len(hit),
+            "never_relearned": sum(r is None for r in hit), "load_reach": reach,
+            "load_stops": load_stops(reach, target, thr["ML"])}
 
 
 def measure_seed(fields: tuple[tuple[str, float], ...], seed: int,
@@ -188,6 +271,10 @@ def aggregate(runs: list[dict]) -> dict:
     for key, _, _, _ in TARGETS:
         vals = [r[key] for r in runs]
         out[key + "_reached"] = sum(v is not None for v in vals)
+        if key == "relearn_min":  # a run whose relearning never ended has W = inf (segment_w)
+            out[key], out[key + "_mean"], out[key + "_range"] = relearn_figure(
+                [math.inf if v is None else v for v in vals])
+            continue
         if key in ("ama_min", "basics_min", "all_min"):
             vals = [DEV_MINUTES if v is None else v for v in vals]
         elif key == "ama_interactions":
@@ -199,6 +286,7 @@ def aggregate(runs: list[dict]) -> dict:
         out[key + "_range"] = [min(vals), max(vals)] if vals else None
     out["complete_by_15"] = out.pop("all_min_reached") / len(runs)
     out["never_relearned"] = sum(r["never_relearned"] for r in runs)
+    out["load_stops"] = sum(r["load_stops"] for r in runs) / len(runs)
     return out
 
 
@@ -206,13 +294,15 @@ def residuals(fig: dict) -> dict[str, float]:
     res = {}
     for key, paper, kind, _ in TARGETS:
         v = fig[key]
-        if v is None:
-            res[key] = 1.0  # never reached within the run: as far off as doubling it
+        if v is None:  # never reached within the run: as far off as doubling it; W: NEVER_RELEARNED_RESIDUAL
+            res[key] = NEVER_RELEARNED_RESIDUAL if key == "relearn_min" else 1.0
             continue
         r = v / paper - 1
         res[key] = max(0.0, r) if kind == "bound" else r
     # a seed that did not complete by 15 min misses the bound, whatever the mean says
     res["all_min"] = max(res["all_min"], 1.0 - fig["complete_by_15"])
+    # the text's constraint: the share of seeds whose load stops the robot (paper: none)
+    res["load_stops"] = fig["load_stops"]
     return res
 
 
@@ -243,15 +333,27 @@ def fmt(v: float | None, nd: int = 2) -> str:
     return "—" if v is None else f"{v:.{nd}f}"
 
 
+def figure_cell(fig: dict, key: str) -> str:
+    """A target's median in a table; a relearning whose median seed never ended is "never"."""
+    if key == "relearn_min" and fig[key] is None:
+        return "never"
+    return fmt(fig[key], DIGITS[key])
+
+
+#: The constraint's row in the tables (docs/paper-notes.md, "The calibration's reading of Sec. V-B").
+STOPS_ROW = ("load_stops", "0", "Sec. V-B: the load 'only affects the learned duration of the motor commands τ'")
+
+
 def fit_table(fig: dict, res: dict[str, float]) -> str:
     from tinydsm.cli.commands.common import markdown_table
 
     rows = []
     for key, paper, kind, where in TARGETS:
-        shown = fmt(fig[key], DIGITS[key])
+        shown = figure_cell(fig, key)
         if key == "all_min":
             shown += f" (complete by 15 min: {fig['complete_by_15']:.1f})"
         rows.append([key, ("≤ " if kind == "bound" else "") + f"{paper:g}", shown, f"{res[key]:+.2f}", where])
+    rows.append([STOPS_ROW[0], STOPS_ROW[1], f"{fig['load_stops']:.1f}", f"{res['load_stops']:+.2f}", STOPS_ROW[2]])
     return markdown_table(["target", "paper", "measured", "residual", "source"], rows)
 
 
@@ -263,8 +365,10 @@ def side_by_side(kind: dict, paper: dict) -> str:
     for key, value, how, where in TARGETS:
         cells = [key, ("≤ " if how == "bound" else "") + f"{value:g}"]
         for d in (kind, paper):
-            cells += [fmt(d["figures"][key], DIGITS[key]), f"{d['residuals'][key]:+.2f}"]
+            cells += [figure_cell(d["figures"], key), f"{d['residuals'][key]:+.2f}"]
         rows.append(cells + [where])
+    rows.append([STOPS_ROW[0], STOPS_ROW[1]] + [c for d in (kind, paper) for c in (
+        f"{d['figures']['load_stops']:.1f}", f"{d['residuals']['load_stops']:+.2f}")] + [STOPS_ROW[2]])
     rows.append(["complete by 15 min", "all", f"{kind['figures']['complete_by_15']:.1f}", "",
                  f"{paper['figures']['complete_by_15']:.1f}", "", "the share of seeds with E_t = 5 by then"])
     return markdown_table(["target", "paper", "kind", "residual", "paper-robot", "residual", "source"], rows)
@@ -295,13 +399,15 @@ def option_table(datas: list[dict]) -> str:
     for key, value, how, _ in TARGETS:
         cells = [key, ("≤ " if how == "bound" else "") + f"{value:g}"]
         for d in datas:
-            cells += [fmt(d["figures"][key], DIGITS[key]), f"{d['residuals'][key]:+.2f}"]
+            cells += [figure_cell(d["figures"], key), f"{d['residuals'][key]:+.2f}"]
         rows.append(cells)
+    rows.append([STOPS_ROW[0], STOPS_ROW[1]] + [c for d in datas for c in (
+        f"{d['figures']['load_stops']:.1f}", f"{d['residuals']['load_stops']:+.2f}")])
     hit = lambda d: [r for r in d["runs"] if r["affected"]]  # noqa: E731
     extra = (("complete by 15 min", lambda d: f"{d['figures']['complete_by_15']:.1f}"),
              ("skills the load knocked below f_thr / never relearned",
               lambda d: f"{sum(r['affected'] for r in d['runs'])} / {d['figures']['never_relearned']}"),
-             ("seeds hit / all hit skills relearned by 18 min",
+             ("seeds hit / all hit skills relearned by 30 min",
               lambda d: f"{len(hit(d))} / {sum(r['never_relearned'] == 0 for r in hit(d))}"))
     for name, cell in extra:
         rows.append([name, ""] + [c for d in datas for c in (cell(d), "")])
