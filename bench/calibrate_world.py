@@ -1,6 +1,6 @@
 """Fit the world's imperfections to the physical timeline the paper reports (the "paper-robot" preset).
 
-    python bench/calibrate_world.py search [--seeds 3] [--passes 2] [--out out/calibrate]
+    python bench/calibrate_world.py search [--seeds 3] [--passes 2] [--start PRESET | --start-fit FIT_JSON] [--out DIR]
     python bench/calibrate_world.py measure [--preset paper-robot] [--seeds 10] [--out DIR] [--assessment K=V]
     python bench/calibrate_world.py check [--json docs/results/calibration/timeline-paper-robot.json]
     python bench/calibrate_world.py table [--folder docs/results/calibration]
@@ -424,7 +424,7 @@ def search(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     t0, c0 = time.time(), cpu_s()
     best = {k: v[0] for k, v in SEARCH.items()}  # the "kind" world
-    start = PRESETS[args.start]
+    start = json.loads(Path(args.start_fit).read_text())["world_fields"] if args.start_fit else PRESETS[args.start]
     for k in best:  # or a preset's values (its camera noise is its mm field)
         best[k] = start.get("camera_sigma_mm" if k == "camera_sigma" else k, best[k])
     seen: dict[tuple, dict] = {}
@@ -461,7 +461,7 @@ def search(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "fit.json").write_text(json.dumps({
-        "seeds": seeds, "start": args.start, "passes": args.passes, "targets": [list(t) for t in TARGETS], "search": SEARCH, "best": best,
+        "seeds": seeds, "start": args.start_fit or args.start, "passes": args.passes, "targets": [list(t) for t in TARGETS], "search": SEARCH, "best": best,
         "world_fields": fields, "figures": current["figures"], "residuals": current["residuals"],
         "loss": current["loss"], "cost": cost,
         "points": [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]}, indent=2) + "\n")
@@ -531,6 +531,8 @@ def main(argv: list[str] | None = None) -> int:
     sub.choices["search"].add_argument("--passes", type=int, default=2)
     sub.choices["search"].add_argument("--start", default="kind", choices=sorted(PRESETS),
                                        help="the world the descent starts from (default: kind)")
+    sub.choices["search"].add_argument("--start-fit", metavar="FIT_JSON",
+                                       help="start from an earlier search's best world instead (its fit.json)")
     sub.choices["measure"].add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     sub.choices["measure"].add_argument("--assessment", action="append", default=[], metavar="K=V",
                                         help="an [assessment] option, e.g. recheck_base_after=1 (repeatable)")

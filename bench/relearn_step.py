@@ -1,10 +1,14 @@
-"""Why relearning after the +380 g load is a step in the paper-robot world (docs/results.md,
+"""Why relearning after the +380 g load is a step in the first fit's world (docs/results.md,
 "Why relearning after the load is a step").
 
     PYTHONPATH=. python bench/relearn_step.py [--seeds 1,3,4] [--resistances 1,1.3,1.5,2,2.5]
 
+The world is the first fit's (docs/results/calibration/fit-first.json: payload_resistance 2.5,
+dead zone 14 %), the paper-robot preset before the calibration read Sec. V-B's constraint on the
+load; its seed 1's learned commands are the table's.
+
 1. The drive table: seed 1's learned commands (MA on AMA's forces, ML on AML's) driven from
-   rest in the paper-robot world (its seed 3), unloaded and with 380 g at each
+   rest in that world (its seed 3), unloaded and with 380 g at each
    payload_resistance; MA's forces also at tau's ceiling of 8,000 ms.
 2. The traces: for each seed, the adaptation run (`tinydsm adapt`'s: +380 g at 6.5 min, 18
    minutes), and for every skill executed after the load: how often, how many learning
@@ -17,17 +21,22 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
+from pathlib import Path
 
 from tinydsm.config.experiment import Event, ExperimentConfig
 from tinydsm.config.robot import load_robot
-from tinydsm.config.world import PRESETS, WorldParams
+from tinydsm.config.world import WorldParams
 from tinydsm.experiments.development import Development
 from tinydsm.model.fixed import q16_to_float
 from tinydsm.sim.world import World
 
 LOAD_G, LOAD_MIN, MINUTES = 380.0, 6.5, 18.0
-#: seed 1's accepted commands before the load (the trace of `tinydsm adapt` under the preset)
+#: the first fit's world, where the load stops the robot at the atomic skills' forces
+FIRST_FIT: dict[str, float] = json.loads(
+    (Path(__file__).resolve().parents[1] / "docs/results/calibration/fit-first.json").read_text())["world_fields"]
+#: seed 1's accepted commands before the load (the trace of `tinydsm adapt` in the first fit's world)
 COMMANDS = (("MA: AMA's forces (-0.393, 0.447), tau 2,235 ms", (-0.393, 0.447), 2235, "deg"),
             ("MA: the same at tau's ceiling, 8,000 ms", (-0.393, 0.447), 8000, "deg"),
             ("ML: AML's forces (0.444, 0.513), tau 1,243 ms", (0.444, 0.513), 1243, "mm"))
@@ -44,7 +53,7 @@ def drive(params: WorldParams, grams: float, duty: tuple[float, float], tau: int
 
 
 def drive_table(resistances: list[float]) -> None:
-    base = WorldParams(**PRESETS["paper-robot"])
+    base = WorldParams(**FIRST_FIT)
     print("| command (seed 1's) | unloaded | " + " | ".join(f"+380 g, resistance {r:g}" for r in resistances) + " |")
     print("|---" * (2 + len(resistances)) + "|")
     for label, duty, tau, unit in COMMANDS:
@@ -56,7 +65,7 @@ def drive_table(resistances: list[float]) -> None:
 
 
 def trace(seed: int) -> None:
-    robot = dataclasses.replace(load_robot(None), world=WorldParams(**PRESETS["paper-robot"]))
+    robot = dataclasses.replace(load_robot(None), world=WorldParams(**FIRST_FIT))
     event = Event(at_ms=round(LOAD_MIN * 60_000), kind="payload", grams=LOAD_G)
     dev = Development(robot, ExperimentConfig(minutes=MINUTES, seed=seed, events=(event,)))
     names = dev.agent.kg.names
