@@ -120,18 +120,58 @@ def test_the_seed_by_seed_w_and_the_per_skill_table_are_the_adaptation_json():
     assert tables()[4] == adapt_table_rows()
 
 
+def _ended(runs: list[dict]) -> int:
+    """Of the runs the load hit, how many relearned every skill it hit."""
+    return sum(r["never_relearned"] == 0 for r in runs if r["affected"])
+
+
+def _hit(runs: list[dict]) -> int:
+    return sum(bool(r["affected"]) for r in runs)
+
+
+def _per_skill(folder: str, name: str) -> tuple[int, int, int]:
+    """(runs below f_thr, of them relearned, runs) of one skill in an adaptation folder."""
+    a = [r["skills"][name] for r in adapt_runs(folder)]
+    fell = [x for x in a if x["fell_below_threshold"]]
+    return len(fell), sum(x["relearn_min"] is not None for x in fell), len(a)
+
+
 def test_the_text_quotes_the_measured_figures():
     text = section_text()
     on, off = timeline(1), timeline(None)
     assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes" in text
-    assert f"censored {off['figures']['relearn_min']:.2f}" in text
+    assert f"against {off['figures']['relearn_min']:.2f} with the option off" in text
     assert f"is {median_w_of_hit_seeds():.2f} minutes" in text
-    hit = sum(r["affected"] for r in on["runs"])
-    assert f"({on['figures']['never_relearned']} of the {hit} skills hit" in text
-    for key, shown in (("basics_min", "5.84"), ("all_min", "6.35")):
-        assert f"{on['figures'][key]:.2f}" == shown and shown in text
+    hit = lambda d: sum(r["affected"] for r in d["runs"])  # noqa: E731
+    assert f"{on['figures']['never_relearned']} of the {hit(on)} skills hit stayed down (off: " \
+           f"{off['figures']['never_relearned']} of {hit(off)})" in text
+    words = {5: "five", 7: "Seven", 9: "nine"}
+    assert f"{words[_ended(on['runs'])]} of the {words[_hit(on['runs'])]} hit seeds" in text
+    assert f"(off: {words[_ended(off['runs'])]} of {words[_hit(off['runs'])]})" in text
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes" in text
+    assert f"off {off['figures']['basics_min']:.2f})" in text
+    assert f"all five skills {on['figures']['all_min']:.2f} (off {off['figures']['all_min']:.2f})" in text
     assert f"{on['figures']['square_mm']:.1f} mm" in text and f"off {off['figures']['square_mm']:.1f} mm" in text
-    assert timeline(50)["figures"] == off["figures"]  # "r = 50 changes nothing measurable here"
+    assert timeline(50)["figures"] == off["figures"] == timeline(20)["figures"]  # "change nothing measurable"
+    res = on["residuals"]
+    assert sum(abs(res[k]) > 0.3 for k in ("ama_min", "ama_interactions", "basics_min", "all_min", "relearn_min",
+                                           "square_mm")) == 3  # "out of the band on three targets"
+    assert [timeline(r)["figures"]["never_relearned"] for r in (2, 5, 10)] == [0, 2, 5]
+    assert timeline(5)["figures"]["complete_by_15"] == 0.8  # "two seeds incomplete by 15 minutes"
+
+
+def test_the_text_quotes_the_per_skill_counts():
+    text = section_text()
+    off, on = "adapt_paper_robot_30min", "adapt_paper_robot_recheck_1_30min"
+    assert _per_skill(off, "AML")[:2] == _per_skill(off, "AMA")[:2] == (0, 0)  # "knocks neither atomic skill"
+    ml, ma = _per_skill(off, "ML"), _per_skill(off, "MA")
+    assert f"ML and MA come back in {ml[1]} of {ml[0]} and {ma[1]} of {ma[0]} runs" in text
+    aml, ama = _per_skill(on, "AML"), _per_skill(on, "AMA")
+    assert f"AML below f_thr in {aml[0]} of {aml[2]} runs and AMA in {ama[0]}" in text
+    assert f"({aml[1]} of {aml[0]}," in text and f"AMA in {ama[1]} of {ama[0]}." in text
+    never = [r["seed"] for r in adapt_runs(off) if segment_w(r)[1] is None and segment_w(r)[0]]
+    assert never == [1, 5, 7, 9]
+    assert all("MS" in w_cell(r) for r in adapt_runs(off) if r["seed"] in never)
 
 
 def test_the_text_quotes_the_unseen_seeds_as_measured():
@@ -139,12 +179,12 @@ def test_the_text_quotes_the_unseen_seeds_as_measured():
     on, off = timeline(1, 11), timeline(None, 11)
     hit_on = [r for r in on["runs"] if r["affected"]]
     hit_off = [r for r in off["runs"] if r["affected"]]
-    ended = lambda runs: sum(r["never_relearned"] == 0 for r in runs)  # noqa: E731
-    assert f"stays the censored {on['figures']['relearn_min']:.2f} minutes" in text
-    assert f"{ended(hit_on)} of the {len(hit_on)} hit seeds relearned everything by 18 minutes " \
-           f"(off: {ended(hit_off)} of {len(hit_off)})" in text
+    assert f"{_ended(on['runs'])} of the {len(hit_on)} hit seeds relearned everything by 30 minutes " \
+           f"(off: {_ended(off['runs'])} of {len(hit_off)})" in text
     assert f"{on['figures']['never_relearned']} of {sum(r['affected'] for r in on['runs'])} skills hit" in text
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes" in text
+    assert f"off {off['figures']['relearn_min']:.2f})" in text
     assert f"basics take {on['figures']['basics_min']:.2f} minutes" in text and f"off {off['figures']['basics_min']:.2f}" in text
     assert f"{on['figures']['square_mm']:.1f} mm" in text and f"off {off['figures']['square_mm']:.1f})" in text
     assert f"{off['figures']['ama_min']:.2f} → {on['figures']['ama_min']:.2f} min" in text
-    assert on["figures"]["complete_by_15"] == 0.9  # "one seed does not complete by 15 minutes"
+    assert (on["figures"]["complete_by_15"], off["figures"]["complete_by_15"]) == (1.0, 0.9)
