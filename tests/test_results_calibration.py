@@ -1,0 +1,112 @@
+"""docs/results.md, "The fit" and "The timeline on seeds the fit never saw": the refit's stages,
+its payload_resistance line and the figures the text quotes, as the calibration's JSON holds them
+(docs/results/calibration: fit.json, fit-stage1.json, fit-first.json, timeline-*.json)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from tests.test_results_paper_robot import DOC, RESULTS, ROOT
+
+CALIBRATION = RESULTS / "calibration"
+
+
+def _bench():
+    sys.path.insert(0, str(ROOT / "bench"))
+    import calibrate_world
+
+    return calibrate_world
+
+
+def _json(name: str) -> dict:
+    return json.loads((CALIBRATION / name).read_text())
+
+
+def _text(heading: str) -> str:
+    """A section's text up to the next heading of its level or above, as single spaces."""
+    body = DOC.read_text().split(heading + "\n", 1)[1]
+    return " ".join(body.split("\n### ", 1)[0].split())
+
+
+def _tables(heading: str) -> list[list[list[str]]]:
+    body = DOC.read_text().split(heading + "\n", 1)[1].split("\n### ", 1)[0]
+    out, cur = [], []
+    for ln in body.splitlines() + [""]:
+        if ln.startswith("|"):
+            cur.append([c.strip() for c in ln.strip().strip("|").split("|")])
+        elif cur:
+            out.append(cur[2:])
+            cur = []
+    return out
+
+
+def test_the_stage_table_is_the_fits_costs():
+    stages = _json("fit.json")["stages"]
+    assert _json("fit-stage1.json")["world_fields"] == stages[0]["best"]
+    rows = _tables("### The fit")[0]
+    for row, st in zip(rows, stages):
+        c = st["cost"]
+        assert row[1:] == ["1–10", str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
+                           f"{st['loss']:.3f}"]
+    total = rows[2]
+    assert total[2] == str(sum(s["cost"]["points"] for s in stages))
+    assert total[3] == f"{sum(s['cost']['cpu_s'] for s in stages):.0f} CPU-s"
+    assert total[4] == f"{sum(s['cost']['wall_s'] for s in stages) / 60:.1f} min"
+    assert stages[1]["best"] == _json("fit.json")["world_fields"]
+
+
+def test_the_text_quotes_the_first_fit_and_where_the_refit_started():
+    text = _text("### The fit")
+    first = _json("fit-first.json")
+    costs = [s["cost"] for s in first["stages"]]
+    assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
+            f"{sum(c['wall_s'] for c in costs) / 60:.1f} minutes") in text
+    assert first["world_fields"]["payload_resistance"] == 2.5 and first["figures"]["relearn_min"] == 11.5
+    start = _json("fit-stage1.json")["points"][0]
+    assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
+        k: v for k, v in first["world_fields"].items() if not k.startswith("camera")}
+    assert f"the first fit's preset scores {start['loss']:.2f}" in text
+    assert start["residuals"]["relearn_min"] == _bench().NEVER_RELEARNED_RESIDUAL
+    assert start["figures"]["load_stops"] == 1.0  # "the load stops the robot in every seed"
+
+
+def test_the_payload_resistance_line_is_the_fits_points():
+    fit = _json("fit.json")
+    seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
+    loss, w, stops = _tables("### The fit")[1]
+    grid = fit["search"]["payload_resistance"]
+    assert "| payload_resistance | " + " | ".join(f"{v:g}" for v in grid) + " |" in DOC.read_text()
+    for k, v in enumerate(grid):
+        p = seen[tuple(sorted({**fit["best"], "payload_resistance": v}.items()))]
+        assert loss[k + 1] == f"{p['loss']:.3f}", v
+        relearn = p["figures"]["relearn_min"]
+        assert w[k + 1] == ("never" if relearn is None else f"{relearn:.2f}"), v
+        assert stops[k + 1] == f"{p['figures']['load_stops']:.1f}", v
+
+
+def _w(run: dict) -> str:
+    return "∞" if run["relearn_min"] is None else f"{run['relearn_min']:.2f}"
+
+
+def test_the_timeline_text_quotes_the_seeds_as_measured():
+    text = _text("### The timeline on seeds the fit never saw")
+    paper = _json("timeline-paper-robot.json")
+    ws = sorted((r["relearn_min"] for r in paper["runs"] if r["relearn_min"] is not None))
+    assert "W is 0 (nothing hit), " + ", ".join(f"{w:.2f}" for w in ws[1:-1]) + f" and {ws[-1]:.2f} minutes" in text
+    never = [r["seed"] for r in paper["runs"] if r["relearn_min"] is None]
+    assert f"four seeds ({', '.join(map(str, never))}) never relearn" in text and len(never) == 4
+    hit = sum(r["affected"] for r in paper["runs"])
+    assert f"({paper['figures']['never_relearned']} of the {hit} skills hit stay down)" in text
+    assert math.isclose(paper["figures"]["relearn_min"], (ws[4] + ws[5]) / 2)  # the 5th and 6th of ten
+    assert not any(r["load_stops"] for r in paper["runs"])
+    unseen = _json("seeds-11-20/timeline-paper-robot.json")["runs"]
+    assert sum(r["affected"] == 0 for r in unseen) == 4 and sum(r["relearn_min"] is None for r in unseen) == 1
+    assert [r["seed"] for r in unseen if r["load_stops"]] == [14] and unseen[3]["affected"] == 0
+    ama = [r["ama_min"] for r in unseen]
+    assert f"between {min(ama):.2f} and {max(ama):.2f} minutes on seeds 11–20" in text
+    for name, seed in (("timeline-kind.json", 10), ("seeds-11-20/timeline-kind.json", 14)):
+        stops = [r for r in _json(name)["runs"] if r["load_stops"]]
+        assert [r["seed"] for r in stops] == [seed]
+        assert f"{stops[0]['load_reach']['deg']:.1f}°" in text and f"{stops[0]['relearn_min']:.2f}" in text
