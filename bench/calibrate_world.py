@@ -15,9 +15,16 @@ AMA at f_thr after about 1.8 min and about 50 interactions, the basic movements 
 square's cumulative error of about 7.5 mm. docs/paper-notes.md ("The calibration's targets")
 says how each is read off a simulated run.
 
-``search`` is a coordinate descent from the "kind" world (WorldParams' defaults) over a small
-grid of values per parameter (SEARCH), a few seeds per point, run on the process pool. Its loss
-is the sum of the targets' squared relative residuals. It prints every point it measured and
+Segment W is read off a 30-minute adaptation run; a seed whose hit skill never comes back has
+W = inf (segment_w), and a median seed that never relearns costs NEVER_RELEARNED_RESIDUAL. A
+seventh residual, ``load_stops``, is the share of seeds whose load stops the robot at the atomic
+skills' learned forces (load_stops): Sec. V-B says the load only lengthens tau
+(docs/paper-notes.md, "The calibration's reading of Sec. V-B").
+
+``search`` is a coordinate descent from the "kind" world (WorldParams' defaults), a preset
+(``--start``) or an earlier search's best (``--start-fit``) over a small grid of values per
+parameter (SEARCH), a few seeds per point, run on the process pool. Its loss is the sum of the
+squared residuals (the targets' relative ones and load_stops). It prints every point it measured and
 the best one with its residuals, and writes OUT/fit.json. ``measure`` gives the targets'
 figures under a preset on more seeds (OUT/timeline-<preset>.json). ``check`` recomputes seed 1
 of a measured JSON under the same preset and compares it figure for figure (the run is
