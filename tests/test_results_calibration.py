@@ -55,6 +55,8 @@ def test_the_stage_table_is_the_fits_costs():
     assert total[3] == f"{sum(s['cost']['cpu_s'] for s in stages):.0f} CPU-s"
     assert total[4] == f"{sum(s['cost']['wall_s'] for s in stages) / 60:.1f} min"
     assert stages[1]["best"] == _json("fit.json")["world_fields"]
+    cpu, runs = sum(s["cost"]["cpu_s"] for s in stages), sum(s["cost"]["runs"] for s in stages)
+    assert f"costs {cpu / runs:.2f} CPU-s on average ({cpu:.0f} CPU-s over {runs:,} runs)" in _text("### The fit")
 
 
 def test_the_text_quotes_the_first_fit_and_where_the_refit_started():
