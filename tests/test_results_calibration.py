@@ -112,3 +112,37 @@ def test_the_timeline_text_quotes_the_seeds_as_measured():
         stops = [r for r in _json(name)["runs"] if r["load_stops"]]
         assert [r["seed"] for r in stops] == [seed]
         assert f"{stops[0]['load_reach']['deg']:.1f}°" in text and f"{stops[0]['relearn_min']:.2f}" in text
+
+
+def test_the_sweep_text_quotes_the_sweeps_as_measured():
+    import csv
+    import statistics
+
+    text = _text("### The IM sweep under the calibrated world")
+    regress = []
+    for folder in ("sweep", "sweep_paper_robot"):
+        with open(RESULTS / folder / "runs.csv") as f:
+            regress.append(statistics.fmean(float(r["regressions"]) for r in csv.DictReader(f)
+                                            if r["config"] == "baseline"))
+    assert f"| regressions per 30-minute run (baseline) | {regress[0]:.1f} | {regress[1]:.1f} | — |" in DOC.read_text()
+    paper = json.loads((RESULTS / "sweep_paper_robot" / "results.json").read_text())
+    base = paper["configs"]["baseline"]
+    assert (f"entropy ({base['H']['mean']:.3f}) is below the paper's (0.834), its neglect higher "
+            f"({base['Nmax']['mean']:.2f} against 1.38), and its mean fitness lower ({base['f']['mean']:.3f}") in text
+    assert f"of ranking first are {paper['rank_odds'][paper['ranking'][0]]['first']:.2f}" in text
+    sds = [v["score"]["sd"] for v in paper["configs"].values()]
+    assert f"over seeds is {min(sds):.2f}–{max(sds):.2f}" in text
+
+
+def test_the_learners_text_names_the_run_sa_did_not_complete():
+    import csv
+
+    with open(RESULTS / "learners_paper_robot" / "runs.csv") as f:
+        sa = [r for r in csv.DictReader(f) if r["learner"] == "sa"]
+    short = [r for r in sa if not r["learned_min_MS"]]
+    assert [r["seed"] for r in short] == ["4"]
+    assert [k[len("learned_min_"):] for k, v in short[0].items() if k.startswith("learned_min_") and not v] == \
+        ["AMA", "MA", "MS"]
+    text = " ".join(DOC.read_text().split("#### Learners under both worlds\n", 1)[1].split("\n####", 1)[0].split())
+    assert f"in seed 4 AMA, MA and MS are not at f_thr by 15 minutes (its final mean fitness " \
+           f"{float(short[0]['final_mean_fitness']):.3f})" in text
