@@ -201,9 +201,13 @@ def load_stops(reach: dict[str, float], target: dict[str, float], f_thr: float) 
 
 
 def load_reach(robot: RobotConfig, forces: dict[str, tuple[float, float]], seed: int) -> dict[str, float]:
-    """AML's forces' distance ("mm") and AMA's forces' turn ("deg"), each driven once from rest at
-    the ceiling of ML's or MA's tau with the load on, in a fresh world of ``seed`` (as
-    bench/relearn_step.py does)."""
+    """AML's forces' distance ("mm") and AMA's forces' turn ("deg") under the load: the farthest
+    over tau = ceiling / 2**k (k = 0..5, the ceiling ML's or MA's tau_max_ms), each driven once from
+    rest with the load on, in a fresh world of ``seed`` (as bench/relearn_step.py drives them).
+
+    The ladder, not the ceiling alone, because a heading is read in [-180, 180): a turn past 272.25
+    deg would read short of MA's 87.75. Doubling tau about doubles a turn, so the first rung past
+    87.75 turns well below that, and a turn that reaches it at some tau is seen reaching it."""
     from tinydsm.sim.world import World
 
     spec = {s.name: s for s in robot.skills}
@@ -211,13 +215,16 @@ def load_reach(robot: RobotConfig, forces: dict[str, tuple[float, float]], seed:
     for base, move, unit in (("AML", "ML", "mm"), ("AMA", "MA", "deg")):
         if base not in forces:
             continue
-        w = World(robot.world, seed=seed)
-        w.add_payload(LOAD_G)
-        x0, y0, h0 = w.true_pose()
-        tau = spec[move].tau_max_ms
-        w.drive(forces[base], (tau, tau), tau)
-        x, y, h = w.true_pose()
-        out[unit] = math.hypot(x - x0, y - y0) if unit == "mm" else abs((h - h0 + 180) % 360 - 180)
+        reach = 0.0
+        for k in range(6):
+            tau = spec[move].tau_max_ms / 2**k
+            w = World(robot.world, seed=seed)
+            w.add_payload(LOAD_G)
+            x0, y0, h0 = w.true_pose()
+            w.drive(forces[base], (tau, tau), tau)
+            x, y, h = w.true_pose()
+            reach = max(reach, math.hypot(x - x0, y - y0) if unit == "mm" else abs((h - h0 + 180) % 360 - 180))
+        out[unit] = reach
     return out
 
 

@@ -42,21 +42,17 @@ def _tables(heading: str) -> list[list[list[str]]]:
     return out
 
 
-def test_the_stage_table_is_the_fits_costs():
-    stages = _json("fit.json")["stages"]
-    assert _json("fit-stage1.json")["world_fields"] == stages[0]["best"]
-    rows = _tables("### The fit")[0]
-    for row, st in zip(rows, stages):
-        c = st["cost"]
-        assert row[1:] == ["1–10", str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
-                           f"{st['loss']:.3f}"]
-    total = rows[2]
-    assert total[2] == str(sum(s["cost"]["points"] for s in stages))
-    assert total[3] == f"{sum(s['cost']['cpu_s'] for s in stages):.0f} CPU-s"
-    assert total[4] == f"{sum(s['cost']['wall_s'] for s in stages) / 60:.1f} min"
-    assert stages[1]["best"] == _json("fit.json")["world_fields"]
-    cpu, runs = sum(s["cost"]["cpu_s"] for s in stages), sum(s["cost"]["runs"] for s in stages)
-    assert f"costs {cpu / runs:.2f} CPU-s on average ({cpu:.0f} CPU-s over {runs:,} runs)" in _text("### The fit")
+def test_the_stage_table_is_the_fits_cost():
+    fit = _json("fit.json")
+    (stage,) = fit["stages"]
+    assert stage["best"] == fit["world_fields"] and stage["cost"] == fit["cost"]
+    (row,) = _tables("### The fit")[0]
+    c = fit["cost"]
+    assert row[1:] == ["1–10", str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
+                       f"{fit['loss']:.3f}"]
+    assert f"--passes {fit['passes']} --start-fit docs/results/calibration/fit-first.json" in row[0]
+    assert f"costs {c['cpu_s'] / c['runs']:.2f} CPU-s on average ({c['cpu_s']:.0f} CPU-s over {c['runs']:,} runs)" \
+        in _text("### The fit")
 
 
 def test_the_text_quotes_the_first_fit_and_where_the_refit_started():
@@ -66,7 +62,7 @@ def test_the_text_quotes_the_first_fit_and_where_the_refit_started():
     assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
             f"{sum(c['wall_s'] for c in costs) / 60:.1f} minutes") in text
     assert first["world_fields"]["payload_resistance"] == 2.5 and first["figures"]["relearn_min"] == 11.5
-    start = _json("fit-stage1.json")["points"][0]
+    start = _json("fit.json")["points"][0]
     assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
         k: v for k, v in first["world_fields"].items() if not k.startswith("camera")}
     assert f"the first fit's preset scores {start['loss']:.2f}" in text
@@ -108,10 +104,8 @@ def test_the_timeline_text_quotes_the_seeds_as_measured():
     assert [r["seed"] for r in unseen if r["load_stops"]] == [14] and unseen[3]["affected"] == 0
     ama = [r["ama_min"] for r in unseen]
     assert f"between {min(ama):.2f} and {max(ama):.2f} minutes on seeds 11–20" in text
-    for name, seed in (("timeline-kind.json", 10), ("seeds-11-20/timeline-kind.json", 14)):
-        stops = [r for r in _json(name)["runs"] if r["load_stops"]]
-        assert [r["seed"] for r in stops] == [seed]
-        assert f"{stops[0]['load_reach']['deg']:.1f}°" in text and f"{stops[0]['relearn_min']:.2f}" in text
+    for name in ("timeline-kind.json", "seeds-11-20/timeline-kind.json"):  # "nor in the kind world"
+        assert not any(r["load_stops"] for r in _json(name)["runs"])
 
 
 def test_the_sweep_text_quotes_the_sweeps_as_measured():

@@ -82,3 +82,20 @@ def test_the_load_stops_the_robot_at_seed_1s_forces_at_a_high_resistance_not_at_
     assert reach[1.0]["mm"] > 100 > 1 > reach[2.5]["mm"]
     target = {"mm": 50.0, "deg": 90.0}
     assert not cal.load_stops(reach[1.0], target, 0.95) and cal.load_stops(reach[2.5], target, 0.95)
+
+
+def test_a_turn_that_wraps_past_180_degrees_at_taus_ceiling_is_not_read_as_a_stop():
+    """With a load that only adds mass (payload_resistance 0) seed 1's AMA forces turn the robot
+    past 272.25 deg in 8,000 ms, which a heading in [-180, 180) reads as 61 deg: the ladder of
+    shorter taus sees the turn pass MA's 87.75 deg."""
+    from tinydsm.sim.world import World
+
+    world = WorldParams(**{**PRESETS["paper-robot"], "payload_resistance": 0.0})
+    w = World(world, seed=3)
+    w.add_payload(cal.LOAD_G)
+    h0 = w.true_pose()[2]
+    w.drive((-0.393, 0.447), (8000, 8000), 8000)
+    ceiling = abs((w.true_pose()[2] - h0 + 180) % 360 - 180)
+    assert ceiling < cal.threshold_reach(90.0, 0.95)
+    reach = cal.load_reach(dataclasses.replace(load_robot(None), world=world), {"AMA": (-0.393, 0.447)}, seed=3)
+    assert reach["deg"] > 100 and not cal.load_stops(reach, {"mm": 50.0, "deg": 90.0}, 0.95)
