@@ -5,6 +5,7 @@
     python bench/calibrate_world.py check [--json docs/results/calibration/timeline-paper-robot.json]
     python bench/calibrate_world.py table [--folder docs/results/calibration]
     python bench/calibrate_world.py options JSON [JSON ...]
+    python bench/calibrate_world.py seeds LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
 
 (from the repository's root, with PYTHONPATH=.)
@@ -32,7 +33,10 @@ deterministic, so they must agree exactly). ``table`` prints docs/results.md's s
 table of the "kind" and "paper-robot" timelines from their JSON. ``measure --assessment K=V``
 (repeatable) sets a robot-side ``[assessment]`` option on top of the built-in robot, and
 ``options`` prints measured JSONs side by side, labelled by their options (docs/results.md,
-"Relearning with the base re-assessment"). ``config`` prints the built-in
+"Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
+world instead of the preset's values (an earlier fit's, on seeds it never saw), and ``seeds``
+prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
+(docs/results.md, "The timeline on seeds the fit never saw"). ``config`` prints the built-in
 robot's config under a preset, for ``tinydsm sweep --config`` and the other commands.
 
 The fit never looks at the IM sweep or at the learners' ranking: it runs only the default IM
@@ -434,6 +438,49 @@ def options(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The band acceptance 3 of the calibration asks of every target's residual.
+BAND = 0.30
+
+
+def within_band(res: dict[str, float]) -> list[str]:
+    """The targets whose residual lies outside +-BAND (load_stops, a share and no target, apart)."""
+    return [key for key, *_ in TARGETS if abs(res[key]) > BAND]
+
+
+def seeds_table(columns: list[tuple[str, dict]]) -> str:
+    """docs/results.md's residuals by set of seeds: per labelled JSON the median figure and residual
+    of each target, load_stops, completion, and which targets miss +-BAND."""
+    from tinydsm.cli.commands.common import markdown_table
+
+    rows = []
+    for key, value, how, _ in TARGETS:
+        cells = [key, ("≤ " if how == "bound" else "") + f"{value:g}"]
+        for _, d in columns:
+            cells += [figure_cell(d["figures"], key), f"{d['residuals'][key]:+.2f}"]
+        rows.append(cells)
+    rows.append([STOPS_ROW[0], STOPS_ROW[1]] + [c for _, d in columns for c in (
+        f"{d['figures']['load_stops']:.1f}", f"{d['residuals']['load_stops']:+.2f}")])
+    rows.append(["complete by 15 min", ""] + [c for _, d in columns for c in (
+        f"{d['figures']['complete_by_15']:.1f}", "")])
+    rows.append([f"targets outside ±{BAND:.0%}", ""] + [c for _, d in columns for c in (
+        ", ".join(within_band(d["residuals"])) or "none", "")])
+    head = ["target", "paper"]
+    for label, d in columns:
+        head += [f"{label}, seeds {d['seeds'][0]}–{d['seeds'][-1]}", "residual"]
+    return markdown_table(head, rows)
+
+
+def seed_sets(args: argparse.Namespace) -> int:
+    columns = []
+    for item in args.column:
+        label, sep, path = item.rpartition("=")
+        if not sep or not label:
+            raise SystemExit(f"column {item!r}: must be LABEL=JSON")
+        columns.append((label, json.loads(Path(path).read_text())))
+    print(seeds_table(columns))
+    return 0
+
+
 def search(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     t0, c0 = time.time(), cpu_s()
@@ -485,7 +532,7 @@ def search(args: argparse.Namespace) -> int:
 
 def measure(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    fields = PRESETS[args.preset]
+    fields = json.loads(Path(args.fit).read_text())["world_fields"] if args.fit else PRESETS[args.preset]
     options = dict(parse_option(o) for o in args.assessment)
     t0, c0 = time.time(), cpu_s()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -499,7 +546,8 @@ def measure(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"timeline-{args.preset}.json"
-    path.write_text(json.dumps({"preset": args.preset, "world_fields": fields, "assessment": options, "seeds": seeds,
+    path.write_text(json.dumps({"preset": args.preset, **({"fit": args.fit} if args.fit else {}),
+                                "world_fields": fields, "assessment": options, "seeds": seeds,
                                 "targets": [list(t) for t in TARGETS], "figures": fig, "residuals": res,
                                 "runs": runs}, indent=2) + "\n")
     print(f"wrote {path}")
@@ -508,7 +556,7 @@ def measure(args: argparse.Namespace) -> int:
 
 def check(args: argparse.Namespace) -> int:
     data = json.loads(Path(args.json).read_text())
-    if data["world_fields"] != PRESETS[data["preset"]]:
+    if "fit" not in data and data["world_fields"] != PRESETS[data["preset"]]:
         print(f"{args.json}: measured with other values than PRESETS[{data['preset']!r}]", file=sys.stderr)
         return 1
     run = data["runs"][0]
@@ -548,15 +596,19 @@ def main(argv: list[str] | None = None) -> int:
     sub.choices["search"].add_argument("--start-fit", metavar="FIT_JSON",
                                        help="start from an earlier search's best world instead (its fit.json)")
     sub.choices["measure"].add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
+    sub.choices["measure"].add_argument("--fit", metavar="FIT_JSON",
+                                        help="measure a search's best world (its fit.json) instead of the preset's "
+                                             "values; the JSON keeps --preset's name and records the fit")
     sub.choices["measure"].add_argument("--assessment", action="append", default=[], metavar="K=V",
                                         help="an [assessment] option, e.g. recheck_base_after=1 (repeatable)")
     sub.add_parser("options").add_argument("json", nargs="+")
+    sub.add_parser("seeds").add_argument("column", nargs="+", metavar="LABEL=JSON")
     sub.add_parser("check").add_argument("--json", default="docs/results/calibration/timeline-paper-robot.json")
     sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
     sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     args = ap.parse_args(argv)
     return {"search": search, "measure": measure, "check": check, "table": table, "config": config,
-            "options": options}[args.mode](args)
+            "options": options, "seeds": seed_sets}[args.mode](args)
 
 
 if __name__ == "__main__":
