@@ -1,6 +1,7 @@
-"""docs/results.md, "The fit" and "The timeline on seeds the fit never saw": the refit's stages,
-its payload_resistance line and the figures the text quotes, as the calibration's JSON holds them
-(docs/results/calibration: fit.json, fit-stage1.json, fit-first.json, timeline-*.json)."""
+"""docs/results.md, "The fit" and "The timeline on seeds the fit never saw": the refits' stages,
+the payload_resistance line and the figures the text quotes, as the calibration's JSON holds them
+(docs/results/calibration: fit.json, the 20-seed refit; fit-10.json, the 10-seed one, and its
+world's timelines in fit-10/; fit-first.json; timeline-*.json)."""
 
 from __future__ import annotations
 
@@ -43,31 +44,45 @@ def _tables(heading: str) -> list[list[list[str]]]:
 
 
 def test_the_stage_table_is_the_fits_cost():
-    fit = _json("fit.json")
-    (stage,) = fit["stages"]
-    assert stage["best"] == fit["world_fields"] and stage["cost"] == fit["cost"]
-    (row,) = _tables("### The fit")[0]
-    c = fit["cost"]
-    assert row[1:] == ["1–10", str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
-                       f"{fit['loss']:.3f}"]
-    assert f"--passes {fit['passes']} --start-fit docs/results/calibration/fit-first.json" in row[0]
-    assert f"costs {c['cpu_s'] / c['runs']:.2f} CPU-s on average ({c['cpu_s']:.0f} CPU-s over {c['runs']:,} runs)" \
-        in _text("### The fit")
+    rows = _tables("### The fit")[0]
+    assert len(rows) == 2
+    for row, name, seeds, command in ((rows[0], "fit-10.json", "1–10", "--seeds 10 --passes 5 --start-fit "
+                                       "docs/results/calibration/fit-first.json"),
+                                      (rows[1], "fit.json", "1–20", "--seeds 20 --passes 5 --start paper-robot")):
+        fit = _json(name)
+        (stage,) = fit["stages"]
+        assert stage["best"] == fit["world_fields"] and stage["cost"] == fit["cost"], name
+        c = fit["cost"]
+        assert fit["seeds"] == list(range(1, int(seeds.split("–")[1]) + 1)) and fit["passes"] == 5, name
+        assert row[1:] == [seeds, str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
+                           f"{fit['loss']:.3f}"], name
+        assert command in row[0], name
+        assert f"{c['cpu_s'] / c['runs']:.2f} CPU-s" in _text("### The fit")
+        assert f"({c['cpu_s']:.0f} CPU-s over {c['runs']:,} runs)" in _text("### The fit")
 
 
-def test_the_text_quotes_the_first_fit_and_where_the_refit_started():
+def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
     text = _text("### The fit")
     first = _json("fit-first.json")
     costs = [s["cost"] for s in first["stages"]]
     assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
             f"{sum(c['wall_s'] for c in costs) / 60:.1f} minutes") in text
     assert first["world_fields"]["payload_resistance"] == 2.5 and first["figures"]["relearn_min"] == 11.5
-    start = _json("fit.json")["points"][0]
-    assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
-        k: v for k, v in first["world_fields"].items() if not k.startswith("camera")}
-    assert f"the first fit's preset scores {start['loss']:.2f}" in text
+    ten, twenty = _json("fit-10.json"), _json("fit.json")
+    for fit, started in ((ten, first), (twenty, ten)):  # each refit starts at the one before
+        start = fit["points"][0]
+        assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
+            k: v for k, v in started["world_fields"].items() if not k.startswith("camera")}
+    start = ten["points"][0]
+    assert f"the first fit's preset scores {start['loss']:.2f} on seeds 1–10" in text
     assert start["residuals"]["relearn_min"] == _bench().NEVER_RELEARNED_RESIDUAL
     assert start["figures"]["load_stops"] == 1.0  # "the load stops the robot in every seed"
+    res = twenty["points"][0]["residuals"]
+    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
+    assert (f"the 10-seed refit's preset {twenty['points'][0]['loss']:.2f} on seeds 1–20 (AMA {pct(res['ama_min'])}, "
+            f"its interactions {pct(res['ama_interactions'])}, the relearning {pct(res['relearn_min'])})") in text
+    assert f"misses the band on the very seeds it was fitted on ({pct(twenty['residuals']['relearn_min'])})" in text
+    assert round(twenty["loss"] / ten["loss"]) == 6  # "six times the 10-seed one's"
 
 
 def test_the_payload_resistance_line_is_the_fits_points():
@@ -84,27 +99,64 @@ def test_the_payload_resistance_line_is_the_fits_points():
         assert stops[k + 1] == f"{p['figures']['load_stops']:.1f}", v
 
 
-def _w(run: dict) -> str:
-    return "∞" if run["relearn_min"] is None else f"{run['relearn_min']:.2f}"
+SETS = ("timeline-paper-robot.json", "seeds-11-20/timeline-paper-robot.json",
+        "seeds-21-30/timeline-paper-robot.json", "seeds-31-40/timeline-paper-robot.json")
+
+
+def test_the_seed_tables_are_the_timelines_json():
+    """Each fit's world on four sets of ten seeds, and the kind world on the new ones, as `seeds` prints them."""
+    from tinydsm.config.world import WorldParams
+
+    cal, doc = _bench(), DOC.read_text()
+    for label, folder, fit in (("10-seed fit", CALIBRATION / "fit-10", "fit-10.json"),
+                               ("20-seed fit", CALIBRATION, "fit.json")):
+        world = WorldParams(**_json(fit)["world_fields"])
+        datas = [json.loads((folder / name).read_text()) for name in SETS]
+        for first, d in zip((1, 11, 21, 31), datas):
+            assert d["seeds"] == list(range(first, first + 10)) and not d["assessment"], (label, first)
+            assert WorldParams(**d["world_fields"]) == world, (label, first)
+        assert cal.seeds_table([(label, d) for d in datas]) in doc, label
+    kind = [_json(f"seeds-{a}-{a + 9}/timeline-kind.json") for a in (21, 31)]
+    assert all(d["world_fields"] == {} for d in kind)
+    assert cal.seeds_table([("kind", d) for d in kind]) in doc
+
+
+def test_the_fit_is_the_median_of_its_twenty_seeds():
+    """fit.json's figures are those of seeds 1-10 and 11-20 measured again under the preset, together."""
+    cal = _bench()
+    runs = [r for name in SETS[:2] for r in _json(name)["runs"]]
+    assert cal.aggregate(runs) == _json("fit.json")["figures"]
 
 
 def test_the_timeline_text_quotes_the_seeds_as_measured():
     text = _text("### The timeline on seeds the fit never saw")
-    paper = _json("timeline-paper-robot.json")
-    ws = sorted((r["relearn_min"] for r in paper["runs"] if r["relearn_min"] is not None))
-    assert "W is 0 (nothing hit), " + ", ".join(f"{w:.2f}" for w in ws[1:-1]) + f" and {ws[-1]:.2f} minutes" in text
-    never = [r["seed"] for r in paper["runs"] if r["relearn_min"] is None]
-    assert f"four seeds ({', '.join(map(str, never))}) never relearn" in text and len(never) == 4
-    hit = sum(r["affected"] for r in paper["runs"])
-    assert f"({paper['figures']['never_relearned']} of the {hit} skills hit stay down)" in text
-    assert math.isclose(paper["figures"]["relearn_min"], (ws[4] + ws[5]) / 2)  # the 5th and 6th of ten
-    assert not any(r["load_stops"] for r in paper["runs"])
-    unseen = _json("seeds-11-20/timeline-paper-robot.json")["runs"]
-    assert sum(r["affected"] == 0 for r in unseen) == 4 and sum(r["relearn_min"] is None for r in unseen) == 1
-    assert [r["seed"] for r in unseen if r["load_stops"]] == [14] and unseen[3]["affected"] == 0
-    ama = [r["ama_min"] for r in unseen]
-    assert f"between {min(ama):.2f} and {max(ama):.2f} minutes on seeds 11–20" in text
-    for name in ("timeline-kind.json", "seeds-11-20/timeline-kind.json"):  # "nor in the kind world"
+    cal = _bench()
+    datas = [_json(name) for name in SETS]
+    counts = [(sum(r["relearn_min"] is not None for r in d["runs"]), sum(r["relearn_min"] is None for r in d["runs"]))
+              for d in datas]
+    words = {1: "one", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 9: "nine"}
+    assert (f"On seeds 1–10 {words[counts[0][0]]} seeds ended and {words[counts[0][1]]} never did, on 11–20 "
+            f"{words[counts[1][0]]} and {words[counts[1][1]]}, on 21–30 {words[counts[2][0]]} and "
+            f"{words[counts[2][1]]}, on 31–40 {words[counts[3][0]]} and {words[counts[3][1]]}") in text
+    runs = [r for d in datas for r in d["runs"]]
+    ended = sorted(r["relearn_min"] for r in runs if r["relearn_min"] is not None)
+    assert f"the longest that ended is {ended[-1]:.2f} minutes" in text
+    band = [r for r in runs if r["relearn_min"] is not None and abs(r["relearn_min"] / 9 - 1) <= cal.BAND]
+    assert f"only two seeds of forty ({band[0]['seed']} and {band[1]['seed']}, {band[0]['relearn_min']:.2f} and " \
+           f"{band[1]['relearn_min']:.2f}) lie within ±30 % of 9 minutes" in text and len(band) == 2
+    fitted = sorted(r["relearn_min"] for d in datas[:2] for r in d["runs"] if r["relearn_min"] is not None)
+    fit = _json("fit.json")["figures"]
+    assert math.isclose(fit["relearn_min"], (fitted[-2] + fitted[-1]) / 2) and len(fitted) == 11  # 10th and 11th of 20
+    assert f"the fit's {fit['relearn_min']:.2f} minutes over seeds 1–20 is the mean of the two longest ended ones " \
+           f"({fitted[-2]:.2f} and {fitted[-1]:.2f})" in text
+    stops = [d["figures"]["load_stops"] for d in datas]
+    old = [json.loads((CALIBRATION / "fit-10" / name).read_text())["figures"]["load_stops"] for name in SETS]
+    assert f"({min(stops):.1f}–{max(stops):.1f}), where the 10-seed fit's world stopped it in " \
+           f"{min(old):.1f}–{max(old):.1f}" in text
+    outside = [cal.within_band(d["residuals"]) for d in datas]
+    assert all("relearn_min" in o for o in outside)  # "the relearning misses on all four sets"
+    assert ["square_mm" in o for o in outside] == [False, True, True, True]
+    for name in ("timeline-kind.json", "seeds-11-20/timeline-kind.json"):  # the kind world never stops
         assert not any(r["load_stops"] for r in _json(name)["runs"])
 
 

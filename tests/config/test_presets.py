@@ -101,7 +101,7 @@ def _bench():
 
 @pytest.mark.parametrize("heading, folder, first", [
     ("### The timeline under both worlds", CALIBRATION, 1),
-    ("### The timeline on seeds the fit never saw", CALIBRATION / "seeds-11-20", 11)])
+    ("### The timeline under both worlds, seeds 11–20", CALIBRATION / "seeds-11-20", 11)])
 def test_docs_results_quote_the_calibration_json(heading, folder, first):
     """docs/results.md's timeline tables: each world's median figures and residuals as measured."""
     cal = _bench()
@@ -116,9 +116,9 @@ def test_docs_results_quote_the_calibration_json(heading, folder, first):
 
 
 def test_the_fit_json_ends_at_the_preset():
+    """(Its figures are the preset's seeds 1-20 measured again: tests/test_results_calibration.py.)"""
     fit = json.loads((CALIBRATION / "fit.json").read_text())
     assert WorldParams(**fit["world_fields"]) == WorldParams(**PRESETS["paper-robot"])
-    assert fit["figures"] == json.loads((CALIBRATION / "timeline-paper-robot.json").read_text())["figures"]
 
 
 def test_docs_results_quote_the_sweep_under_the_preset():
