@@ -186,9 +186,8 @@ def test_the_learners_text_names_the_run_sa_did_not_complete():
     with open(RESULTS / "learners_paper_robot" / "runs.csv") as f:
         sa = [r for r in csv.DictReader(f) if r["learner"] == "sa"]
     short = [r for r in sa if not r["learned_min_MS"]]
-    assert [r["seed"] for r in short] == ["4"]
-    assert [k[len("learned_min_"):] for k, v in short[0].items() if k.startswith("learned_min_") and not v] == \
-        ["AMA", "MA", "MS"]
+    assert [r["seed"] for r in short] == ["5"]
+    assert [k[len("learned_min_"):] for k, v in short[0].items() if k.startswith("learned_min_") and not v] == ["MS"]
     text = " ".join(DOC.read_text().split("#### Learners under both worlds\n", 1)[1].split("\n####", 1)[0].split())
-    assert f"in seed 4 AMA, MA and MS are not at f_thr by 15 minutes (its final mean fitness " \
-           f"{float(short[0]['final_mean_fitness']):.3f})" in text
+    assert f"in seed 5 MS is not at f_thr by 15 minutes (AML came at {float(short[0]['learned_min_AML']):.1f} " \
+           f"minutes; its final mean fitness {float(short[0]['final_mean_fitness']):.3f})" in text

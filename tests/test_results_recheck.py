@@ -136,42 +136,57 @@ def _per_skill(folder: str, name: str) -> tuple[int, int, int]:
     return len(fell), sum(x["relearn_min"] is not None for x in fell), len(a)
 
 
+def _pct(v: float) -> str:
+    return f"{v:+.0%}".replace("%", " %").replace("-", "−")
+
+
 def test_the_text_quotes_the_measured_figures():
     text = section_text()
     on, off = timeline(1), timeline(None)
-    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes" in text
-    assert f"against {off['figures']['relearn_min']:.2f} with the option off" in text
-    assert f"is {median_w_of_hit_seeds():.2f} minutes" in text
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])})" in text
+    assert off["figures"]["relearn_min"] is None and "against never with the option off" in text
+    assert f"counted as longest, is {median_w_of_hit_seeds():.2f} minutes" in text
     hit = lambda d: sum(r["affected"] for r in d["runs"])  # noqa: E731
     assert f"{on['figures']['never_relearned']} of the {hit(on)} skills hit stayed down (off: " \
            f"{off['figures']['never_relearned']} of {hit(off)})" in text
-    words = {5: "five", 7: "Seven", 9: "nine"}
+    words = {4: "four", 8: "Eight", 9: "nine", 10: "ten"}
     assert f"{words[_ended(on['runs'])]} of the {words[_hit(on['runs'])]} hit seeds" in text
     assert f"(off: {words[_ended(off['runs'])]} of {words[_hit(off['runs'])]})" in text
-    assert f"basics take {on['figures']['basics_min']:.2f} minutes" in text
-    assert f"off {off['figures']['basics_min']:.2f})" in text
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}, out of " \
+           f"the band; off {off['figures']['basics_min']:.2f})" in text
     assert f"all five skills {on['figures']['all_min']:.2f} (off {off['figures']['all_min']:.2f})" in text
-    assert f"{on['figures']['square_mm']:.1f} mm" in text and f"off {off['figures']['square_mm']:.1f} mm" in text
-    assert timeline(50)["figures"] == off["figures"] == timeline(20)["figures"]  # "change nothing measurable"
+    assert f"{on['figures']['square_mm']:.1f} mm ({_pct(on['residuals']['square_mm'])}; " \
+           f"off {off['figures']['square_mm']:.1f} mm)" in text
+    assert timeline(50)["figures"] == off["figures"]  # "r = 50 changes nothing measurable"
+    mid = [timeline(r) for r in (2, 5, 10, 20)]
+    ws = [d["figures"]["relearn_min"] for d in mid]
+    hi, lo = (_pct(f(d["residuals"]["relearn_min"] for d in mid)) for f in (max, min))
+    assert f"at {min(ws):.1f}–{max(ws):.1f} minutes ({hi.removesuffix(' %')} to {lo})" in text
+    assert [d["figures"]["never_relearned"] for d in mid] == [6, 0, 2, 3]
+    assert f"({on['figures']['relearn_min']:.2f} to {max(ws):.2f} minutes, against the paper's 9)" in text
     res = on["residuals"]
-    assert sum(abs(res[k]) > 0.3 for k in ("ama_min", "ama_interactions", "basics_min", "all_min", "relearn_min",
-                                           "square_mm")) == 3  # "out of the band on three targets"
-    assert [timeline(r)["figures"]["never_relearned"] for r in (2, 5, 10)] == [0, 2, 5]
-    assert timeline(5)["figures"]["complete_by_15"] == 0.8  # "two seeds incomplete by 15 minutes"
+    assert [k for k in ("ama_min", "ama_interactions", "basics_min", "all_min", "relearn_min", "square_mm")
+            if abs(res[k]) > 0.3] == ["basics_min", "relearn_min"]  # "also pushes the basics out of it"
 
 
 def test_the_text_quotes_the_per_skill_counts():
     text = section_text()
     off, on = "adapt_paper_robot_30min", "adapt_paper_robot_recheck_1_30min"
-    assert _per_skill(off, "AML")[:2] == _per_skill(off, "AMA")[:2] == (0, 0)  # "knocks neither atomic skill"
     ml, ma = _per_skill(off, "ML"), _per_skill(off, "MA")
     assert f"ML and MA come back in {ml[1]} of {ml[0]} and {ma[1]} of {ma[0]} runs" in text
+    assert f"(AML {_per_skill(off, 'AML')[0]} of 10, AMA {_per_skill(off, 'AMA')[0]})" in text
     aml, ama = _per_skill(on, "AML"), _per_skill(on, "AMA")
-    assert f"AML below f_thr in {aml[0]} of {aml[2]} runs and AMA in {ama[0]}" in text
+    assert f"AML below f_thr in {aml[0]} of {aml[2]} runs and AMA in {ama[0]}, against " \
+           f"{_per_skill(off, 'AML')[0]} and {_per_skill(off, 'AMA')[0]} with the option off" in text
     assert f"({aml[1]} of {aml[0]}," in text and f"AMA in {ama[1]} of {ama[0]}." in text
-    never = [r["seed"] for r in adapt_runs(off) if segment_w(r)[1] is None and segment_w(r)[0]]
-    assert never == [1, 5, 7, 9]
-    assert all("MS" in w_cell(r) for r in adapt_runs(off) if r["seed"] in never)
+    runs = {r["seed"]: r for r in adapt_runs(off)}
+    never = [s for s, r in runs.items() if segment_w(r)[1] is None and segment_w(r)[0]]
+    assert never == [2, 3, 5, 7, 10]
+    assert [s for s in never if "MS" in w_cell(runs[s])] == [3, 7, 10]
+    assert [s for s in never if w_cell(runs[s]) == "never (MA)"] == [2, 5]
+    stops = [r["seed"] for r in timeline(None)["runs"] if r["load_stops"]]
+    assert stops == [2, 5]  # "where the load stops the robot at AMA's forces"
+    assert all("deg" in r["load_reach"] for r in timeline(None)["runs"] if r["seed"] in stops)
 
 
 def test_the_text_quotes_the_unseen_seeds_as_measured():
@@ -182,9 +197,10 @@ def test_the_text_quotes_the_unseen_seeds_as_measured():
     assert f"{_ended(on['runs'])} of the {len(hit_on)} hit seeds relearned everything by 30 minutes " \
            f"(off: {_ended(off['runs'])} of {len(hit_off)})" in text
     assert f"{on['figures']['never_relearned']} of {sum(r['affected'] for r in on['runs'])} skills hit" in text
-    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes" in text
-    assert f"off {off['figures']['relearn_min']:.2f})" in text
-    assert f"basics take {on['figures']['basics_min']:.2f} minutes" in text and f"off {off['figures']['basics_min']:.2f}" in text
-    assert f"{on['figures']['square_mm']:.1f} mm" in text and f"off {off['figures']['square_mm']:.1f})" in text
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])}; " \
+           f"off {off['figures']['relearn_min']:.2f})" in text
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}; " \
+           f"off {off['figures']['basics_min']:.2f})" in text
+    assert f"{on['figures']['square_mm']:.1f} mm (off {off['figures']['square_mm']:.1f})" in text
     assert f"{off['figures']['ama_min']:.2f} → {on['figures']['ama_min']:.2f} min" in text
-    assert (on["figures"]["complete_by_15"], off["figures"]["complete_by_15"]) == (1.0, 0.9)
+    assert (on["figures"]["complete_by_15"], off["figures"]["complete_by_15"]) == (0.9, 1.0)
