@@ -110,7 +110,7 @@ def test_docs_results_quote_the_calibration_json(heading, folder, first):
         data = json.loads((folder / f"timeline-{preset}.json").read_text())
         assert data["world_fields"] == PRESETS[preset] and data["seeds"] == list(range(first, first + 10))
         for key, *_ in cal.TARGETS:
-            assert rows[key][col] == cal.fmt(data["figures"][key], cal.DIGITS[key]), (preset, key)
+            assert rows[key][col] == cal.figure_cell(data["figures"], key), (preset, key)
             assert rows[key][col + 1] == f"{data['residuals'][key]:+.2f}", (preset, key)
         assert rows["complete by 15 min"][col] == f"{data['figures']['complete_by_15']:.1f}"
 
