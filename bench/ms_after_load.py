@@ -1,7 +1,7 @@
 """Why the square (MS) stays below f_thr after the +380 g load in the seeds that never relearn
 (docs/results.md, "Why the square stays down after the load").
 
-    PYTHONPATH=. python bench/ms_after_load.py [--preset paper-robot | --fit FIT_JSON] [--seeds 1,7,9]
+    PYTHONPATH=. python bench/ms_after_load.py [--preset paper-robot | --fit FIT_JSON] [--seeds 3,7,10] [--table LABEL]
 
 MS has no learner of its own: it executes ML and MA four times (tinydsm/configs/millirobot.toml),
 so its fitness changes only when it is executed again, and it is in the pool only while ML and MA
@@ -9,8 +9,9 @@ are learned (kg.query_pool). For each seed, the calibration's adaptation run (+3
 30 minutes, bench/calibrate_world.py) and, from the load on: when each of ML, MA and MS fell
 below f_thr and when it was back; while MS was below f_thr, how many steps it spent in the pool,
 how many of them after ML and MA were both back at f_thr, how often it was selected then and
-what those executions scored (and ML's and MA's own last fitness then), and its motivation's
-rank in the pool on those steps (1: the highest, the one the IM selects when it exploits). Seeded: the same output every time.
+what those executions scored (and ML's and MA's own last fitness then), its motivation's rank
+in the pool on those steps (1: the highest, the one the IM selects when it exploits) against the
+next skill's motivation, and how often ML or MA regressed during MS's own executions. Seeded: the same output every time.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ LOAD_G, LOAD_MIN, MINUTES = 380.0, 6.5, 30.0  # the calibration's adaptation run
 WATCH = ("ML", "MA", "MS")
 
 
-def trace(world: WorldParams, seed: int) -> None:
+def trace(world: WorldParams, seed: int) -> dict:
+    """One seed's figures (see the module's docstring); ``report`` prints them."""
     robot = dataclasses.replace(load_robot(None), world=world)
     thr = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
     load_ms = round(LOAD_MIN * 60_000)
@@ -43,11 +45,15 @@ def trace(world: WorldParams, seed: int) -> None:
     steps = in_pool = in_pool_steps_back = 0
     ms_runs: list[tuple[float, float, bool, float, float]] = []  # (minute, MS's f, ML and MA at f_thr, their f)
     ranks: list[int] = []
+    ms_m: list[tuple[float, float]] = []  # (MS's motivation, the next skill's) while it was in the pool
+    regressed = {"ML": 0, "MA": 0}  # regressions of a step during MS's own executions
+    before = None  # MS's fitness when the load came
     for row in dev.rows():
         t = row["t_ms"] / 60_000
         for n, s in row["skills"].items():
             f_last[n] = s["f"]
         if row["t_ms"] < load_ms:
+            before = f_last["MS"]
             continue
         for n in WATCH:
             below = f_last[n] < thr[n]
@@ -65,37 +71,78 @@ def trace(world: WorldParams, seed: int) -> None:
                 in_pool_steps_back += 1
                 m = sorted((s["m"] for s in row["skills"].values()), reverse=True)
                 ranks.append(m.index(row["skills"]["MS"]["m"]) + 1)
+                ms_m.append((row["skills"]["MS"]["m"], max(s["m"] for n, s in row["skills"].items() if n != "MS")))
         if row["selected"] == "MS":
+            for n in regressed:
+                regressed[n] += f"regressed:{n}" in row["events"]
             ms_runs.append((t, row["skills"]["MS"]["f"], steps_back, f_last["ML"], f_last["MA"]))
-    print(f"seed {seed}:")
+    back_runs = [r for r in ms_runs if r[2]]
+    return {"seed": seed, "thr": thr, "fell": fell, "back": back, "before": before, "steps": steps,
+            "in_pool": in_pool, "in_pool_steps_back": in_pool_steps_back, "ranks": ranks, "ms_runs": ms_runs,
+            "back_runs": back_runs, "ms_m": ms_m, "regressed": regressed}
+
+
+def span(runs: list[tuple], k: int) -> str:
+    return f"{min(r[k] for r in runs):.3f}–{max(r[k] for r in runs):.3f}"
+
+
+def report(fig: dict) -> list[str]:
+    seed, thr, fell, back, ranks = fig["seed"], fig["thr"], fig["fell"], fig["back"], fig["ranks"]
+    ms_runs, back_runs, ms_m, regressed = fig["ms_runs"], fig["back_runs"], fig["ms_m"], fig["regressed"]
+    out = [f"seed {seed}:"]
     for n in WATCH:
         if n not in fell:
-            print(f"  {n}: not knocked below f_thr")
+            out.append(f"  {n}: not knocked below f_thr")
         else:
-            print(f"  {n}: below f_thr at {fell[n]:.2f} min, " +
-                  (f"back at {back[n]:.2f} min" if n in back else "never back by 30 min"))
+            out.append(f"  {n}: below f_thr at {fell[n]:.2f} min, " +
+                       (f"back at {back[n]:.2f} min" if n in back else "never back by 30 min"))
     if "MS" not in fell:
-        return
-    back_runs = [r for r in ms_runs if r[2]]
+        return out
+    out.append(f"  MS's fitness when the load came: {fig['before']:.3f}")
     rank = f"median rank {statistics.median(ranks):g} of the pool, first in {sum(r == 1 for r in ranks)}" \
         if ranks else "—"
-    print(f"  while MS was below f_thr: {steps} steps, MS in the pool in {in_pool}, {in_pool_steps_back} of them with ML and MA "
-          f"at f_thr ({rank}); selected {len(ms_runs)} times, {len(back_runs)} of them with ML and MA at f_thr")
+    out.append(f"  while MS was below f_thr: {fig['steps']} steps, MS in the pool in {fig['in_pool']}, "
+               f"{fig['in_pool_steps_back']} of them with ML and MA at f_thr ({rank}); selected {len(ms_runs)} times, "
+               f"{len(back_runs)} of them with ML and MA at f_thr")
     if back_runs:
-        span = lambda k: f"{min(r[k] for r in back_runs):.3f}–{max(r[k] for r in back_runs):.3f}"  # noqa: E731
-        print(f"  those {len(back_runs)} executions, {back_runs[0][0]:.2f}–{back_runs[-1][0]:.2f} min: MS scored "
-              f"{span(1)} (f_thr {thr['MS']:.2f}), with ML at {span(3)} and MA at {span(4)} "
-              f"(f_thr {thr['ML']:.2f}, {thr['MA']:.2f})")
+        out.append(f"  those {len(back_runs)} executions, {back_runs[0][0]:.2f}–{back_runs[-1][0]:.2f} min: MS scored "
+                   f"{span(back_runs, 1)} (f_thr {thr['MS']:.2f}), with ML at {span(back_runs, 3)} and MA at "
+                   f"{span(back_runs, 4)} (f_thr {thr['ML']:.2f}, {thr['MA']:.2f})")
+    if ms_m:
+        out.append(f"  MS's motivation while in the pool with its steps back: median "
+                   f"{statistics.median(a for a, _ in ms_m):.0f}, the next skill's "
+                   f"{statistics.median(b for _, b in ms_m):.0f}; during MS's executions ML regressed "
+                   f"{regressed['ML']} times and MA {regressed['MA']}")
+    return out
+
+
+def table_rows(label: str, fig: dict) -> list[str]:
+    """docs/results.md's row of one seed whose square never came back (``label``: its world)."""
+    runs, ms_m, reg = fig["back_runs"], fig["ms_m"], fig["regressed"]
+    return [label, str(fig["seed"]), f"{fig['back']['ML']:.2f}", f"{fig['back']['MA']:.2f}", f"{fig['before']:.3f}",
+            f"{fig['in_pool_steps_back']} of {fig['steps']}", str(len(runs)), span(runs, 1),
+            f"{statistics.median(a for a, _ in ms_m):.0f} · {statistics.median(b for _, b in ms_m):.0f}",
+            f"{reg['ML']} · {reg['MA']}"]
+
+
+#: The table's columns (docs/results.md, "Why the square stays down after the load").
+TABLE_HEAD = ["world", "seed", "ML back (min)", "MA back (min)", "MS's f at the load",
+              "steps MS was in the pool with ML and MA at f_thr, of its steps below f_thr",
+              "MS executed then", "MS's f then", "motivation: MS · the next skill (median)",
+              "ML · MA regressed in MS's executions"]
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     ap.add_argument("--fit", metavar="FIT_JSON", help="a search's best world (its fit.json) instead of the preset")
-    ap.add_argument("--seeds", default="1,7,9")
+    ap.add_argument("--seeds", default="3,7,10")
+    ap.add_argument("--table", metavar="LABEL", help="print the seeds as docs/results.md's table rows instead")
     args = ap.parse_args()
     fields = json.loads(Path(args.fit).read_text())["world_fields"] if args.fit else PRESETS[args.preset]
     for seed in (int(s) for s in args.seeds.split(",")):
-        trace(WorldParams(**fields), seed)
+        fig = trace(WorldParams(**fields), seed)
+        print("| " + " | ".join(table_rows(args.table, fig)) + " |" if args.table else "\n".join(report(fig)))
 
 
 if __name__ == "__main__":

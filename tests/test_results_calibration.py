@@ -191,3 +191,39 @@ def test_the_learners_text_names_the_run_sa_did_not_complete():
     text = " ".join(DOC.read_text().split("#### Learners under both worlds\n", 1)[1].split("\n####", 1)[0].split())
     assert f"in seed 5 MS is not at f_thr by 15 minutes (AML came at {float(short[0]['learned_min_AML']):.1f} " \
            f"minutes; its final mean fitness {float(short[0]['final_mean_fitness']):.3f})" in text
+
+
+def test_the_squares_trace_is_the_bench_measured_again():
+    """docs/results.md, "Why the square stays down after the load": bench/ms_after_load.py's rows,
+    recomputed (six 30-minute runs), and the ranges its text quotes."""
+    import statistics
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    import ms_after_load as m
+    from tinydsm.config.world import PRESETS, WorldParams
+
+    heading = "#### Why the square stays down after the load"
+    body = DOC.read_text().split(heading + "\n", 1)[1].split("\n#### ", 1)[0]
+    rows = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in body.splitlines() if ln.startswith("|")]
+    assert rows[0] == m.TABLE_HEAD
+    figs = [m.trace(WorldParams(**PRESETS["paper-robot"]), s) for s in (3, 7, 10)]
+    figs += [m.trace(WorldParams(**_json("fit-10.json")["world_fields"]), s) for s in (1, 7, 9)]
+    labels = ["20-seed fit (preset)"] * 3 + ["10-seed fit"] * 3
+    assert rows[2:] == [m.table_rows(label, f) for label, f in zip(labels, figs)]
+    # the seeds are those whose W never ends because MS stays down
+    assert all("MS" in f["fell"] and "MS" not in f["back"] and {"ML", "MA"} <= set(f["back"]) for f in figs)
+    text = " ".join(body.split())
+    runs = [r for f in figs for r in f["back_runs"]]
+    assert all(f["ranks"] and set(f["ranks"]) == {1} and len(f["back_runs"]) == f["in_pool_steps_back"] for f in figs)
+    lo = min(min(r[3], r[4]) for r in runs)
+    hi = max(max(r[3], r[4]) for r in runs)
+    assert f"fitness at those executions is {lo:.3f}–{hi:.3f}" in text
+    assert f"It scores {min(r[1] for r in runs):.3f}–{max(r[1] for r in runs):.3f} each time" in text
+    assert f"at {min(f['before'] for f in figs):.3f}–{max(f['before'] for f in figs):.3f} when the" in text
+    share = [f["in_pool_steps_back"] / f["steps"] for f in figs]
+    assert f"on {min(share) * 100:.0f}–{max(share) * 100:.0f} % of" in text
+    med = [statistics.median(a for a, _ in f["ms_m"]) for f in figs]
+    assert f"(median {min(med):.0f}–{max(med):,.0f})" in text
+    reg = [f["regressed"] for f in figs]
+    assert f"ML regressed {min(r['ML'] for r in reg)}–{max(r['ML'] for r in reg)} times and MA " \
+           f"{min(r['MA'] for r in reg)}–{max(r['MA'] for r in reg)} times" in text
