@@ -5,6 +5,7 @@ atomic skills' learned forces is penalised."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import sys
 from pathlib import Path
@@ -12,11 +13,15 @@ from pathlib import Path
 import pytest
 
 from tinydsm.config.robot import load_robot
-from tinydsm.config.world import PRESETS, WorldParams
+from tinydsm.config.world import WorldParams
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "bench"))
 import calibrate_world as cal  # noqa: E402
+
+#: The first fit's world (docs/results/calibration/fit-first.json: dead zone 14 %), where seed 1's
+#: forces below were learned and docs/results.md's drive table drives them (bench/relearn_step.py).
+FIRST_FIT = json.loads((ROOT / "docs/results/calibration/fit-first.json").read_text())["world_fields"]
 
 
 def test_w_is_the_last_skill_back_zero_when_none_was_hit_and_infinite_when_one_never_is():
@@ -70,13 +75,13 @@ def test_the_threshold_reach_is_where_ml_and_ma_score_f_thr():
 
 
 def test_the_load_stops_the_robot_at_seed_1s_forces_at_a_high_resistance_not_at_a_low_one():
-    """docs/results.md's drive table: MA's forces (-0.393, 0.447) at tau's ceiling turn the loaded
-    robot 153.7 deg at a resistance of 1 and not at all at 2.5."""
+    """docs/results.md's drive table (the first fit's world): MA's forces (-0.393, 0.447) at tau's
+    ceiling turn the loaded robot 153.7 deg at a resistance of 1 and not at all at 2.5."""
     robot = load_robot(None)
     forces = {"AMA": (-0.393, 0.447), "AML": (0.444, 0.513)}
     reach = {}
     for r in (1.0, 2.5):
-        world = WorldParams(**{**PRESETS["paper-robot"], "payload_resistance": r})
+        world = WorldParams(**{**FIRST_FIT, "payload_resistance": r})
         reach[r] = cal.load_reach(dataclasses.replace(robot, world=world), forces, seed=3)
     assert reach[1.0]["deg"] > 100 > 1 > reach[2.5]["deg"]
     assert reach[1.0]["mm"] > 100 > 1 > reach[2.5]["mm"]
@@ -90,7 +95,7 @@ def test_a_turn_that_wraps_past_180_degrees_at_taus_ceiling_is_not_read_as_a_sto
     shorter taus sees the turn pass MA's 87.75 deg."""
     from tinydsm.sim.world import World
 
-    world = WorldParams(**{**PRESETS["paper-robot"], "payload_resistance": 0.0})
+    world = WorldParams(**{**FIRST_FIT, "payload_resistance": 0.0})
     w = World(world, seed=3)
     w.add_payload(cal.LOAD_G)
     h0 = w.true_pose()[2]

@@ -259,16 +259,20 @@ def test_the_assessment_options_run_alike(native, rule):
 @pytest.mark.parametrize("rule", [dict(recheck_base_after=1),
                                   dict(recheck_base_after=3, candidate_executions=3, mastery_passes=3, mastery_window=3)])
 def test_the_base_recheck_runs_alike(native, rule):
-    """[assessment] recheck_base_after under the paper-robot world with +380 g after 200 steps, the
-    load braking 2.5 times its mass's share (the first fit's, where it stops the robot):
+    """[assessment] recheck_base_after under the first fit's world with +380 g after 200 steps, the
+    load braking 2.5 times its mass's share (where it stops the robot):
     the move skills' failing executions counted in their states, the base skill executed and
     assessed after r of them, regressing and reacquiring its learner; the runtime's image,
     results and events are the model's, alone and with the other assessment options."""
-    from tinydsm.config.world import PRESETS, WorldParams
+    import json
+    from pathlib import Path
+
+    from tinydsm.config.world import WorldParams
     from tinydsm.model.assessment import AssessmentConfig
 
+    fit = Path(__file__).resolve().parents[2] / "docs/results/calibration/fit-first.json"
     robot = dataclasses.replace(load_robot(), assessment=AssessmentConfig(**rule),
-                                world=WorldParams(**{**PRESETS["paper-robot"], "payload_resistance": 2.5}))
+                                world=WorldParams(**json.loads(fit.read_text())["world_fields"]))
     seed = 3
     agent, world = Agent(robot, seed), World(robot.world, seed)
     c = CAgent(module_for(robot, native), seed)

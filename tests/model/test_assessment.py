@@ -176,15 +176,19 @@ def test_a_window_of_one_is_the_papers_rule():
 
 
 def test_r_failing_move_executions_execute_the_base_once_and_a_base_below_f_thr_regresses():
-    """Under the paper-robot world with a load that brakes 2.5 times its mass's share (the first
-    fit's, where AML's and AMA's forces stop the robot, docs/results.md "Why relearning after the
-    load is a step"), +380 g after 200 steps: after r f = 0 learning executions in a row, the
+    """Under the first fit's world, whose load brakes 2.5 times its mass's share (where AML's and
+    AMA's forces stop the robot, docs/results.md "Why relearning after the load is a step"), +380 g
+    after 200 steps: after r f = 0 learning executions in a row, the
     move's step also executes its base's accepted A and assesses it; the base's fitness is that
     assessment's."""
-    from tinydsm.config.world import PRESETS, WorldParams
+    import json
+    from pathlib import Path
+
+    from tinydsm.config.world import WorldParams
 
     r = 5
-    world = WorldParams(**{**PRESETS["paper-robot"], "payload_resistance": 2.5})
+    fit = Path(__file__).resolve().parents[2] / "docs/results/calibration/fit-first.json"
+    world = WorldParams(**json.loads(fit.read_text())["world_fields"])  # payload_resistance 2.5
     robot = dataclasses.replace(with_rule(load_robot(), recheck_base_after=r), world=world)
     agent, world = Agent(robot, 3), World(robot.world, 3)
     names = agent.kg.names
