@@ -11,7 +11,8 @@ below f_thr and when it was back; while MS was below f_thr, how many steps it sp
 how many of them after ML and MA were both back at f_thr, how often it was selected then and
 what those executions scored (and ML's and MA's own last fitness then), its motivation's rank
 in the pool on those steps (1: the highest, the one the IM selects when it exploits) against the
-next skill's motivation, and how often ML or MA regressed during MS's own executions. Seeded: the same output every time.
+next skill's motivation, and how often ML or MA regressed during MS's own executions. Seeded:
+the same output every time.
 """
 
 from __future__ import annotations
@@ -105,7 +106,8 @@ def report(fig: dict) -> list[str]:
                f"{fig['in_pool_steps_back']} of them with ML and MA at f_thr ({rank}); selected {len(ms_runs)} times, "
                f"{len(back_runs)} of them with ML and MA at f_thr")
     if back_runs:
-        out.append(f"  those {len(back_runs)} executions, {back_runs[0][0]:.2f}–{back_runs[-1][0]:.2f} min: MS scored "
+        out.append(f"  those {len(back_runs)} executions, {back_runs[0][0]:.2f}–{back_runs[-1][0]:.2f} min: "
+                   f"MS scored "
                    f"{span(back_runs, 1)} (f_thr {thr['MS']:.2f}), with ML at {span(back_runs, 3)} and MA at "
                    f"{span(back_runs, 4)} (f_thr {thr['ML']:.2f}, {thr['MA']:.2f})")
     if ms_m:
