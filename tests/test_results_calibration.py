@@ -158,6 +158,23 @@ def test_the_timeline_text_quotes_the_seeds_as_measured():
     assert ["square_mm" in o for o in outside] == [False, True, True, True]
     for name in ("timeline-kind.json", "seeds-11-20/timeline-kind.json"):  # the kind world never stops
         assert not any(r["load_stops"] for r in _json(name)["runs"])
+    ten = json.loads((CALIBRATION / "fit-10" / SETS[0]).read_text())
+    ws = sorted(r["relearn_min"] if r["relearn_min"] is not None else math.inf for r in ten["runs"])
+    assert math.isclose(ten["figures"]["relearn_min"], (ws[4] + ws[5]) / 2)
+    assert f"({ten['figures']['relearn_min']:.2f} minutes on seeds 1–10, a median between {ws[4]:.2f} and " \
+           f"{ws[5]:.2f})" in text
+    assert min(p["loss"] for p in _json("fit.json")["points"]) == _json("fit.json")["loss"]  # "no point ... below"
+
+
+def test_the_load_stop_seeds_the_text_names():
+    text = " ".join(DOC.read_text().split("#### Why relearning after the load is a step\n", 1)[1]
+                    .split("\n#### ", 1)[0].split())
+    stops = lambda folder, names: [r["seed"] for n in names  # noqa: E731
+                                   for r in json.loads((folder / n).read_text())["runs"] if r["load_stops"]]
+    assert stops(CALIBRATION, SETS[:2]) == [2, 5, 18]
+    assert "in 6 of the 20 held-out seeds 21–40" in text and len(stops(CALIBRATION, SETS[2:])) == 6
+    assert f"(the 10-seed refit's, 1.3, in {20 - len(stops(CALIBRATION / 'fit-10', SETS[:2]))})" in text
+    assert f"in {20 - len(stops(CALIBRATION, SETS[:2]))} of them" in text
 
 
 def test_the_sweep_text_quotes_the_sweeps_as_measured():
