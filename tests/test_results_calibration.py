@@ -244,3 +244,20 @@ def test_the_squares_trace_is_the_bench_measured_again():
     reg = [f["regressed"] for f in figs]
     assert f"ML regressed {min(r['ML'] for r in reg)}–{max(r['ML'] for r in reg)} times and MA " \
            f"{min(r['MA'] for r in reg)}–{max(r['MA'] for r in reg)} times" in text
+
+
+def test_the_sections_summary_is_the_seed_tables():
+    cal = _bench()
+    doc = " ".join(DOC.read_text().split("In short, as measured below:", 1)[1].split("### The fit", 1)[0].split())
+    datas = [_json(name) for name in SETS]
+    outside = [cal.within_band(d["residuals"]) for d in datas]
+    ws = [d["figures"]["relearn_min"] for d in datas]
+    assert ws[0] is None and all(w is not None for w in ws[1:])
+    assert f"relearns in {min(ws[1:]):.1f}–{max(ws[1:]):.1f} minutes against the paper's 9" in doc
+    assert outside[0] == ["relearn_min"] and outside[2] == ["relearn_min", "square_mm"]
+    assert outside[3] == ["ama_interactions", "relearn_min", "square_mm"]
+    pct = f"{datas[3]['residuals']['ama_interactions']:+.0%}".replace("%", " %").replace("-", "−")
+    assert f"all but AMA's interactions ({pct})" in doc
+    ten = [json.loads((CALIBRATION / "fit-10" / name).read_text()) for name in SETS]
+    assert [bool(cal.within_band(d["residuals"])) for d in ten] == [False, True, True, True]
+    assert sum("square_mm" in o for o in outside) == 3  # "the square's error on three of four"
