@@ -120,18 +120,73 @@ def test_the_seed_by_seed_w_and_the_per_skill_table_are_the_adaptation_json():
     assert tables()[4] == adapt_table_rows()
 
 
+def _ended(runs: list[dict]) -> int:
+    """Of the runs the load hit, how many relearned every skill it hit."""
+    return sum(r["never_relearned"] == 0 for r in runs if r["affected"])
+
+
+def _hit(runs: list[dict]) -> int:
+    return sum(bool(r["affected"]) for r in runs)
+
+
+def _per_skill(folder: str, name: str) -> tuple[int, int, int]:
+    """(runs below f_thr, of them relearned, runs) of one skill in an adaptation folder."""
+    a = [r["skills"][name] for r in adapt_runs(folder)]
+    fell = [x for x in a if x["fell_below_threshold"]]
+    return len(fell), sum(x["relearn_min"] is not None for x in fell), len(a)
+
+
+def _pct(v: float) -> str:
+    return f"{v:+.0%}".replace("%", " %").replace("-", "−")
+
+
 def test_the_text_quotes_the_measured_figures():
     text = section_text()
     on, off = timeline(1), timeline(None)
-    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes" in text
-    assert f"censored {off['figures']['relearn_min']:.2f}" in text
-    assert f"is {median_w_of_hit_seeds():.2f} minutes" in text
-    hit = sum(r["affected"] for r in on["runs"])
-    assert f"({on['figures']['never_relearned']} of the {hit} skills hit" in text
-    for key, shown in (("basics_min", "5.84"), ("all_min", "6.35")):
-        assert f"{on['figures'][key]:.2f}" == shown and shown in text
-    assert f"{on['figures']['square_mm']:.1f} mm" in text and f"off {off['figures']['square_mm']:.1f} mm" in text
-    assert timeline(50)["figures"] == off["figures"]  # "r = 50 changes nothing measurable here"
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])})" in text
+    assert off["figures"]["relearn_min"] is None and "against never with the option off" in text
+    assert f"counted as longest, is {median_w_of_hit_seeds():.2f} minutes" in text
+    hit = lambda d: sum(r["affected"] for r in d["runs"])  # noqa: E731
+    assert f"{on['figures']['never_relearned']} of the {hit(on)} skills hit stayed down (off: " \
+           f"{off['figures']['never_relearned']} of {hit(off)})" in text
+    words = {4: "four", 8: "Eight", 9: "nine", 10: "ten"}
+    assert f"{words[_ended(on['runs'])]} of the {words[_hit(on['runs'])]} hit seeds" in text
+    assert f"(off: {words[_ended(off['runs'])]} of {words[_hit(off['runs'])]})" in text
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}, out of " \
+           f"the band; off {off['figures']['basics_min']:.2f})" in text
+    assert f"all five skills {on['figures']['all_min']:.2f} (off {off['figures']['all_min']:.2f})" in text
+    assert f"{on['figures']['square_mm']:.1f} mm ({_pct(on['residuals']['square_mm'])}; " \
+           f"off {off['figures']['square_mm']:.1f} mm)" in text
+    assert timeline(50)["figures"] == off["figures"]  # "r = 50 changes nothing measurable"
+    mid = [timeline(r) for r in (2, 5, 10, 20)]
+    ws = [d["figures"]["relearn_min"] for d in mid]
+    hi, lo = (_pct(f(d["residuals"]["relearn_min"] for d in mid)) for f in (max, min))
+    assert f"at {min(ws):.1f}–{max(ws):.1f} minutes ({hi.removesuffix(' %')} to {lo})" in text
+    assert [d["figures"]["never_relearned"] for d in mid] == [6, 0, 2, 3]
+    assert f"({on['figures']['relearn_min']:.2f} to {max(ws):.2f} minutes, against the paper's 9)" in text
+    res = on["residuals"]
+    assert [k for k in ("ama_min", "ama_interactions", "basics_min", "all_min", "relearn_min", "square_mm")
+            if abs(res[k]) > 0.3] == ["basics_min", "relearn_min"]  # "also pushes the basics out of it"
+
+
+def test_the_text_quotes_the_per_skill_counts():
+    text = section_text()
+    off, on = "adapt_paper_robot_30min", "adapt_paper_robot_recheck_1_30min"
+    ml, ma = _per_skill(off, "ML"), _per_skill(off, "MA")
+    assert f"ML and MA come back in {ml[1]} of {ml[0]} and {ma[1]} of {ma[0]} runs" in text
+    assert f"(AML {_per_skill(off, 'AML')[0]} of 10, AMA {_per_skill(off, 'AMA')[0]})" in text
+    aml, ama = _per_skill(on, "AML"), _per_skill(on, "AMA")
+    assert f"AML below f_thr in {aml[0]} of {aml[2]} runs and AMA in {ama[0]}, against " \
+           f"{_per_skill(off, 'AML')[0]} and {_per_skill(off, 'AMA')[0]} with the option off" in text
+    assert f"({aml[1]} of {aml[0]}," in text and f"AMA in {ama[1]} of {ama[0]}." in text
+    runs = {r["seed"]: r for r in adapt_runs(off)}
+    never = [s for s, r in runs.items() if segment_w(r)[1] is None and segment_w(r)[0]]
+    assert never == [2, 3, 5, 7, 10]
+    assert [s for s in never if "MS" in w_cell(runs[s])] == [3, 7, 10]
+    assert [s for s in never if w_cell(runs[s]) == "never (MA)"] == [2, 5]
+    stops = [r["seed"] for r in timeline(None)["runs"] if r["load_stops"]]
+    assert stops == [2, 5]  # "where the load stops the robot at AMA's forces"
+    assert all("deg" in r["load_reach"] for r in timeline(None)["runs"] if r["seed"] in stops)
 
 
 def test_the_text_quotes_the_unseen_seeds_as_measured():
@@ -139,12 +194,13 @@ def test_the_text_quotes_the_unseen_seeds_as_measured():
     on, off = timeline(1, 11), timeline(None, 11)
     hit_on = [r for r in on["runs"] if r["affected"]]
     hit_off = [r for r in off["runs"] if r["affected"]]
-    ended = lambda runs: sum(r["never_relearned"] == 0 for r in runs)  # noqa: E731
-    assert f"stays the censored {on['figures']['relearn_min']:.2f} minutes" in text
-    assert f"{ended(hit_on)} of the {len(hit_on)} hit seeds relearned everything by 18 minutes " \
-           f"(off: {ended(hit_off)} of {len(hit_off)})" in text
+    assert f"{_ended(on['runs'])} of the {len(hit_on)} hit seeds relearned everything by 30 minutes " \
+           f"(off: {_ended(off['runs'])} of {len(hit_off)})" in text
     assert f"{on['figures']['never_relearned']} of {sum(r['affected'] for r in on['runs'])} skills hit" in text
-    assert f"basics take {on['figures']['basics_min']:.2f} minutes" in text and f"off {off['figures']['basics_min']:.2f}" in text
-    assert f"{on['figures']['square_mm']:.1f} mm" in text and f"off {off['figures']['square_mm']:.1f})" in text
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])}; " \
+           f"off {off['figures']['relearn_min']:.2f})" in text
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}; " \
+           f"off {off['figures']['basics_min']:.2f})" in text
+    assert f"{on['figures']['square_mm']:.1f} mm (off {off['figures']['square_mm']:.1f})" in text
     assert f"{off['figures']['ama_min']:.2f} → {on['figures']['ama_min']:.2f} min" in text
-    assert on["figures"]["complete_by_15"] == 0.9  # "one seed does not complete by 15 minutes"
+    assert (on["figures"]["complete_by_15"], off["figures"]["complete_by_15"]) == (0.9, 1.0)

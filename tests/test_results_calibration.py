@@ -1,0 +1,263 @@
+"""docs/results.md, "The fit" and "The timeline on seeds the fit never saw": the refits' stages,
+the payload_resistance line and the figures the text quotes, as the calibration's JSON holds them
+(docs/results/calibration: fit.json, the 20-seed refit; fit-10.json, the 10-seed one, and its
+world's timelines in fit-10/; fit-first.json; timeline-*.json)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from tests.test_results_paper_robot import DOC, RESULTS, ROOT
+
+CALIBRATION = RESULTS / "calibration"
+
+
+def _bench():
+    sys.path.insert(0, str(ROOT / "bench"))
+    import calibrate_world
+
+    return calibrate_world
+
+
+def _json(name: str) -> dict:
+    return json.loads((CALIBRATION / name).read_text())
+
+
+def _text(heading: str) -> str:
+    """A section's text up to the next heading of its level or above, as single spaces."""
+    body = DOC.read_text().split(heading + "\n", 1)[1]
+    return " ".join(body.split("\n### ", 1)[0].split())
+
+
+def _tables(heading: str) -> list[list[list[str]]]:
+    body = DOC.read_text().split(heading + "\n", 1)[1].split("\n### ", 1)[0]
+    out, cur = [], []
+    for ln in body.splitlines() + [""]:
+        if ln.startswith("|"):
+            cur.append([c.strip() for c in ln.strip().strip("|").split("|")])
+        elif cur:
+            out.append(cur[2:])
+            cur = []
+    return out
+
+
+def test_the_stage_table_is_the_fits_cost():
+    rows = _tables("### The fit")[0]
+    assert len(rows) == 2
+    for row, name, seeds, command in ((rows[0], "fit-10.json", "1–10", "--seeds 10 --passes 5 --start-fit "
+                                       "docs/results/calibration/fit-first.json"),
+                                      (rows[1], "fit.json", "1–20", "--seeds 20 --passes 5 --start paper-robot")):
+        fit = _json(name)
+        (stage,) = fit["stages"]
+        assert stage["best"] == fit["world_fields"] and stage["cost"] == fit["cost"], name
+        c = fit["cost"]
+        assert fit["seeds"] == list(range(1, int(seeds.split("–")[1]) + 1)) and fit["passes"] == 5, name
+        assert row[1:] == [seeds, str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
+                           f"{fit['loss']:.3f}"], name
+        assert command in row[0], name
+        assert f"{c['cpu_s'] / c['runs']:.2f} CPU-s" in _text("### The fit")
+        assert f"({c['cpu_s']:.0f} CPU-s over {c['runs']:,} runs)" in _text("### The fit")
+
+
+def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
+    text = _text("### The fit")
+    first = _json("fit-first.json")
+    costs = [s["cost"] for s in first["stages"]]
+    assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
+            f"{sum(c['wall_s'] for c in costs) / 60:.1f} minutes") in text
+    assert first["world_fields"]["payload_resistance"] == 2.5 and first["figures"]["relearn_min"] == 11.5
+    ten, twenty = _json("fit-10.json"), _json("fit.json")
+    for fit, started in ((ten, first), (twenty, ten)):  # each refit starts at the one before
+        start = fit["points"][0]
+        assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
+            k: v for k, v in started["world_fields"].items() if not k.startswith("camera")}
+    start = ten["points"][0]
+    assert f"the first fit's preset scores {start['loss']:.2f} on seeds 1–10" in text
+    assert start["residuals"]["relearn_min"] == _bench().NEVER_RELEARNED_RESIDUAL
+    assert start["figures"]["load_stops"] == 1.0  # "the load stops the robot in every seed"
+    res = twenty["points"][0]["residuals"]
+    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
+    assert (f"the 10-seed refit's preset {twenty['points'][0]['loss']:.2f} on seeds 1–20 (AMA {pct(res['ama_min'])}, "
+            f"its interactions {pct(res['ama_interactions'])}, the relearning {pct(res['relearn_min'])})") in text
+    assert f"misses the band on the very seeds it was fitted on ({pct(twenty['residuals']['relearn_min'])})" in text
+    assert round(twenty["loss"] / ten["loss"]) == 6  # "six times the 10-seed one's"
+
+
+def test_the_payload_resistance_line_is_the_fits_points():
+    fit = _json("fit.json")
+    seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
+    loss, w, stops = _tables("### The fit")[1]
+    grid = fit["search"]["payload_resistance"]
+    assert "| payload_resistance | " + " | ".join(f"{v:g}" for v in grid) + " |" in DOC.read_text()
+    for k, v in enumerate(grid):
+        p = seen[tuple(sorted({**fit["best"], "payload_resistance": v}.items()))]
+        assert loss[k + 1] == f"{p['loss']:.3f}", v
+        relearn = p["figures"]["relearn_min"]
+        assert w[k + 1] == ("never" if relearn is None else f"{relearn:.2f}"), v
+        assert stops[k + 1] == f"{p['figures']['load_stops']:.1f}", v
+
+
+SETS = ("timeline-paper-robot.json", "seeds-11-20/timeline-paper-robot.json",
+        "seeds-21-30/timeline-paper-robot.json", "seeds-31-40/timeline-paper-robot.json")
+
+
+def test_the_seed_tables_are_the_timelines_json():
+    """Each fit's world on four sets of ten seeds, and the kind world on the new ones, as `seeds` prints them."""
+    from tinydsm.config.world import WorldParams
+
+    cal, doc = _bench(), DOC.read_text()
+    for label, folder, fit in (("10-seed fit", CALIBRATION / "fit-10", "fit-10.json"),
+                               ("20-seed fit", CALIBRATION, "fit.json")):
+        world = WorldParams(**_json(fit)["world_fields"])
+        datas = [json.loads((folder / name).read_text()) for name in SETS]
+        for first, d in zip((1, 11, 21, 31), datas):
+            assert d["seeds"] == list(range(first, first + 10)) and not d["assessment"], (label, first)
+            assert WorldParams(**d["world_fields"]) == world, (label, first)
+        assert cal.seeds_table([(label, d) for d in datas]) in doc, label
+    kind = [_json(f"seeds-{a}-{a + 9}/timeline-kind.json") for a in (21, 31)]
+    assert all(d["world_fields"] == {} for d in kind)
+    assert cal.seeds_table([("kind", d) for d in kind]) in doc
+
+
+def test_the_fit_is_the_median_of_its_twenty_seeds():
+    """fit.json's figures are those of seeds 1-10 and 11-20 measured again under the preset, together."""
+    cal = _bench()
+    runs = [r for name in SETS[:2] for r in _json(name)["runs"]]
+    assert cal.aggregate(runs) == _json("fit.json")["figures"]
+
+
+def test_the_timeline_text_quotes_the_seeds_as_measured():
+    text = _text("### The timeline on seeds the fit never saw")
+    cal = _bench()
+    datas = [_json(name) for name in SETS]
+    counts = [(sum(r["relearn_min"] is not None for r in d["runs"]), sum(r["relearn_min"] is None for r in d["runs"]))
+              for d in datas]
+    words = {1: "one", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 9: "nine"}
+    assert (f"On seeds 1–10 {words[counts[0][0]]} seeds ended and {words[counts[0][1]]} never did, on 11–20 "
+            f"{words[counts[1][0]]} and {words[counts[1][1]]}, on 21–30 {words[counts[2][0]]} and "
+            f"{words[counts[2][1]]}, on 31–40 {words[counts[3][0]]} and {words[counts[3][1]]}") in text
+    runs = [r for d in datas for r in d["runs"]]
+    ended = sorted(r["relearn_min"] for r in runs if r["relearn_min"] is not None)
+    assert f"the longest that ended is {ended[-1]:.2f} minutes" in text
+    band = [r for r in runs if r["relearn_min"] is not None and abs(r["relearn_min"] / 9 - 1) <= cal.BAND]
+    assert f"only two seeds of forty ({band[0]['seed']} and {band[1]['seed']}, {band[0]['relearn_min']:.2f} and " \
+           f"{band[1]['relearn_min']:.2f}) lie within ±30 % of 9 minutes" in text and len(band) == 2
+    fitted = sorted(r["relearn_min"] for d in datas[:2] for r in d["runs"] if r["relearn_min"] is not None)
+    fit = _json("fit.json")["figures"]
+    assert math.isclose(fit["relearn_min"], (fitted[-2] + fitted[-1]) / 2) and len(fitted) == 11  # 10th and 11th of 20
+    assert f"the fit's {fit['relearn_min']:.2f} minutes over seeds 1–20 is the mean of the two longest ended ones " \
+           f"({fitted[-2]:.2f} and {fitted[-1]:.2f})" in text
+    stops = [d["figures"]["load_stops"] for d in datas]
+    old = [json.loads((CALIBRATION / "fit-10" / name).read_text())["figures"]["load_stops"] for name in SETS]
+    assert f"({min(stops):.1f}–{max(stops):.1f}), where the 10-seed fit's world stopped it in " \
+           f"{min(old):.1f}–{max(old):.1f}" in text
+    outside = [cal.within_band(d["residuals"]) for d in datas]
+    assert all("relearn_min" in o for o in outside)  # "the relearning misses on all four sets"
+    assert ["square_mm" in o for o in outside] == [False, True, True, True]
+    for name in ("timeline-kind.json", "seeds-11-20/timeline-kind.json"):  # the kind world never stops
+        assert not any(r["load_stops"] for r in _json(name)["runs"])
+    ten = json.loads((CALIBRATION / "fit-10" / SETS[0]).read_text())
+    ws = sorted(r["relearn_min"] if r["relearn_min"] is not None else math.inf for r in ten["runs"])
+    assert math.isclose(ten["figures"]["relearn_min"], (ws[4] + ws[5]) / 2)
+    assert f"({ten['figures']['relearn_min']:.2f} minutes on seeds 1–10, a median between {ws[4]:.2f} and " \
+           f"{ws[5]:.2f})" in text
+    assert min(p["loss"] for p in _json("fit.json")["points"]) == _json("fit.json")["loss"]  # "no point ... below"
+
+
+def test_the_load_stop_seeds_the_text_names():
+    text = " ".join(DOC.read_text().split("#### Why relearning after the load is a step\n", 1)[1]
+                    .split("\n#### ", 1)[0].split())
+    stops = lambda folder, names: [r["seed"] for n in names  # noqa: E731
+                                   for r in json.loads((folder / n).read_text())["runs"] if r["load_stops"]]
+    assert stops(CALIBRATION, SETS[:2]) == [2, 5, 18]
+    assert "in 6 of the 20 held-out seeds 21–40" in text and len(stops(CALIBRATION, SETS[2:])) == 6
+    assert f"(the 10-seed refit's, 1.3, in {20 - len(stops(CALIBRATION / 'fit-10', SETS[:2]))})" in text
+    assert f"in {20 - len(stops(CALIBRATION, SETS[:2]))} of them" in text
+
+
+def test_the_sweep_text_quotes_the_sweeps_as_measured():
+    import csv
+    import statistics
+
+    text = _text("### The IM sweep under the calibrated world")
+    regress = []
+    for folder in ("sweep", "sweep_paper_robot"):
+        with open(RESULTS / folder / "runs.csv") as f:
+            regress.append(statistics.fmean(float(r["regressions"]) for r in csv.DictReader(f)
+                                            if r["config"] == "baseline"))
+    assert f"| regressions per 30-minute run (baseline) | {regress[0]:.1f} | {regress[1]:.1f} | — |" in DOC.read_text()
+    paper = json.loads((RESULTS / "sweep_paper_robot" / "results.json").read_text())
+    base = paper["configs"]["baseline"]
+    assert (f"entropy ({base['H']['mean']:.3f}) is below the paper's (0.834), its neglect higher "
+            f"({base['Nmax']['mean']:.2f} against 1.38), and its mean fitness lower ({base['f']['mean']:.3f}") in text
+    assert f"of ranking first are {paper['rank_odds'][paper['ranking'][0]]['first']:.2f}" in text
+    sds = [v["score"]["sd"] for v in paper["configs"].values()]
+    assert f"over seeds is {min(sds):.2f}–{max(sds):.2f}" in text
+
+
+def test_the_learners_text_names_the_run_sa_did_not_complete():
+    import csv
+
+    with open(RESULTS / "learners_paper_robot" / "runs.csv") as f:
+        sa = [r for r in csv.DictReader(f) if r["learner"] == "sa"]
+    short = [r for r in sa if not r["learned_min_MS"]]
+    assert [r["seed"] for r in short] == ["5"]
+    assert [k[len("learned_min_"):] for k, v in short[0].items() if k.startswith("learned_min_") and not v] == ["MS"]
+    text = " ".join(DOC.read_text().split("#### Learners under both worlds\n", 1)[1].split("\n####", 1)[0].split())
+    assert f"in seed 5 MS is not at f_thr by 15 minutes (AML came at {float(short[0]['learned_min_AML']):.1f} " \
+           f"minutes; its final mean fitness {float(short[0]['final_mean_fitness']):.3f})" in text
+
+
+def test_the_squares_trace_is_the_bench_measured_again():
+    """docs/results.md, "Why the square stays down after the load": bench/ms_after_load.py's rows,
+    recomputed (six 30-minute runs), and the ranges its text quotes."""
+    import statistics
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    import ms_after_load as m
+    from tinydsm.config.world import PRESETS, WorldParams
+
+    heading = "#### Why the square stays down after the load"
+    body = DOC.read_text().split(heading + "\n", 1)[1].split("\n#### ", 1)[0]
+    rows = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in body.splitlines() if ln.startswith("|")]
+    assert rows[0] == m.TABLE_HEAD
+    figs = [m.trace(WorldParams(**PRESETS["paper-robot"]), s) for s in (3, 7, 10)]
+    figs += [m.trace(WorldParams(**_json("fit-10.json")["world_fields"]), s) for s in (1, 7, 9)]
+    labels = ["20-seed fit (preset)"] * 3 + ["10-seed fit"] * 3
+    assert rows[2:] == [m.table_rows(label, f) for label, f in zip(labels, figs)]
+    # the seeds are those whose W never ends because MS stays down
+    assert all("MS" in f["fell"] and "MS" not in f["back"] and {"ML", "MA"} <= set(f["back"]) for f in figs)
+    text = " ".join(body.split())
+    runs = [r for f in figs for r in f["back_runs"]]
+    assert all(f["ranks"] and set(f["ranks"]) == {1} and len(f["back_runs"]) == f["in_pool_steps_back"] for f in figs)
+    lo = min(min(r[3], r[4]) for r in runs)
+    hi = max(max(r[3], r[4]) for r in runs)
+    assert f"fitness at those executions is {lo:.3f}–{hi:.3f}" in text
+    assert f"It scores {min(r[1] for r in runs):.3f}–{max(r[1] for r in runs):.3f} each time" in text
+    assert f"at {min(f['before'] for f in figs):.3f}–{max(f['before'] for f in figs):.3f} when the" in text
+    share = [f["in_pool_steps_back"] / f["steps"] for f in figs]
+    assert f"on {min(share) * 100:.0f}–{max(share) * 100:.0f} % of" in text
+    med = [statistics.median(a for a, _ in f["ms_m"]) for f in figs]
+    assert f"(median {min(med):.0f}–{max(med):,.0f})" in text
+    reg = [f["regressed"] for f in figs]
+    assert f"ML regressed {min(r['ML'] for r in reg)}–{max(r['ML'] for r in reg)} times and MA " \
+           f"{min(r['MA'] for r in reg)}–{max(r['MA'] for r in reg)} times" in text
+
+
+def test_the_sections_summary_is_the_seed_tables():
+    cal = _bench()
+    doc = " ".join(DOC.read_text().split("In short, as measured below:", 1)[1].split("### The fit", 1)[0].split())
+    datas = [_json(name) for name in SETS]
+    outside = [cal.within_band(d["residuals"]) for d in datas]
+    ws = [d["figures"]["relearn_min"] for d in datas]
+    assert ws[0] is None and all(w is not None for w in ws[1:])
+    assert f"relearns in {min(ws[1:]):.1f}–{max(ws[1:]):.1f} minutes against the paper's 9" in doc
+    assert outside[0] == ["relearn_min"] and outside[2] == ["relearn_min", "square_mm"]
+    assert outside[3] == ["ama_interactions", "relearn_min", "square_mm"]
+    pct = f"{datas[3]['residuals']['ama_interactions']:+.0%}".replace("%", " %").replace("-", "−")
+    assert f"all but AMA's interactions ({pct})" in doc
+    ten = [json.loads((CALIBRATION / "fit-10" / name).read_text()) for name in SETS]
+    assert [bool(cal.within_band(d["residuals"])) for d in ten] == [False, True, True, True]
+    assert sum("square_mm" in o for o in outside) == 3  # "the square's error on three of four"
