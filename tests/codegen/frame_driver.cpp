@@ -79,16 +79,19 @@ void print_layout() {
 void print_log() {
     fw::log_budget("tinydsm probe: DSM image 1 B = Agent 1 (budget 2 B, policy compact)");
     fw::log_boot(true, 1001u, 1002u, 1003u, 1004u, 1005u);
-    const fw::LoggedMotor cmd[2] = {{-2002, 2003u, 2004u}, {2005, 2006u, 2007u}};
-    fw::log_act(2000u, 2001u, cmd);
-    const fw::StepLine line = {3000u, -3001, -3002, 3003u, 3004u, 3005u, {{-3006, 3007u, 3008u}, {3009, 3010u, 3011u}}};
+    const fw::LoggedCommand cmd[3] = {{-2002, 2003u, 2004u}, {2005, 2006u, 2007u}, {-2008, 2009u, 2010u}};
+    fw::log_act(2000u, 2001u, cmd, 3u);
+    const fw::LoggedCommand last[2] = {{-3006, 3007u, 3008u}, {3009, 3010u, 3011u}};
+    const fw::StepLine line = {3000u, -3001, -3002, 3003u, 3004u, 3005u, last, 2u};
     const fw::LinkCounters counters = {4000u, 4001u, 4002u, 4003u, 4004u};
     fw::log_step(line, counters);
     fw::log_timeout(5000u, 5001u, counters);
     fw::log_error(6000u, 6001u, 6002u);
     fw::log_pose(7000u, 7001u);
-    fw::log_step(fw::StepLine{0xFFFFFFFFu, -0x7FFFFFFF - 1, 0x7FFFFFFF, 0u, 0u, 0u, {{0, 0u, 0u}, {0, 0u, 0u}}},
+    const fw::LoggedCommand none[1] = {{0, 0u, 0u}};
+    fw::log_step(fw::StepLine{0xFFFFFFFFu, -0x7FFFFFFF - 1, 0x7FFFFFFF, 0u, 0u, 0u, none, 1u},
                  fw::LinkCounters{0u, 0u, 0u, 0u, 0xFFFFFFFFu});
+    fw::log_scalar(8000u, 8001u, 8002u, -8003);
 }
 
 }  // namespace

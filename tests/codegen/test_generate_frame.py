@@ -279,19 +279,26 @@ def test_the_log_lines_are_the_log_module_s(driver):
     place (each value is distinct), and the parser reads it back."""
     text = subprocess.run([str(driver), "log"], capture_output=True, text=True, check=True).stdout
     lines = [log.parse_line(line) for line in text.splitlines()]
-    assert [line.tag for line in lines] == [log.BUDGET_TAG, "boot", "act", "step", "timeout", "error", "pose", "step"]
+    assert [line.tag for line in lines] == [log.BUDGET_TAG, "boot", "act", "step", "timeout", "error", "pose", "step",
+                                            "scalar"]
     assert lines[0].text.startswith("tinydsm probe: DSM image 1 B")
     assert lines[1].values == {"watchdog": 1, **{f: 1001 + i for i, f in enumerate(log.LINES["boot"].fields[1:])}}
-    signs = {"act": {"force0"}, "step": {"skill", "f", "force0"}}
+    members = {"act": 3, "step": 2}  # the driver's actions: three commands, then two
     for line, base in zip(lines[2:7], (2000, 3000, 5000, 6000, 7000)):
-        fields = log.LINES[line.tag].fields
-        want = {f: (-1 if f in signs.get(line.tag, ()) else 1) * (base + i) for i, f in enumerate(fields)}
+        fields = log.LINES[line.tag].names(members.get(line.tag, 0))
+        signed = {f for f in fields if f in ("skill", "f") or f.startswith("force")}
+        # each signed field is negative in the driver but force1 (a reverse motor's sign)
+        want = {f: (-1 if f in signed and f != "force1" else 1) * (base + i) for i, f in enumerate(fields)}
         if line.tag in ("step", "timeout"):  # the counters: 4000..4004
             want |= {f: 4000 + i for i, f in enumerate(fields[-5:])}
         assert line.values == want, line.tag
     assert lines[7]["step"] == (1 << 32) - 1 and lines[7]["skill"] == -(1 << 31) and lines[7]["f"] == (1 << 31) - 1
+    assert lines[7].commands == [(0, 0, 0)]
+    assert lines[8].values == {"step": 8000, "sensor": 8001, "seq": 8002, "value": -8003}
+    source = _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode())
     for tag, fmt in log.LINES.items():
-        assert fmt.c_format() in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
+        for part in (fmt.c_formats() if fmt.group else (fmt.c_format(),)):
+            assert part in source, tag
     for tag, (fmt, pattern) in log.STORE_LINES.items():  # the store's boot line, and the model's
         assert fmt in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
     assert log.parse_line(log.render_restored(7, "B2")) == log.LogLine("restored", {"generation": 7}, "B2")

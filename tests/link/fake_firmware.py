@@ -145,7 +145,7 @@ class FakeFirmware:
                 c = [(m.value, m.tau_ms, duty_level(m.value, _TOP)) for m in action]
                 fake._discard()
                 fake._print(render_line("act", step=agent.step_count, k=self.k,
-                                        **{f"{n}{i}": v for i in (0, 1) for n, v in zip(("force", "tau", "duty"), c[i])}))
+                                        **{f"{n}{i}": v for i in range(len(c)) for n, v in zip(("force", "tau", "duty"), c[i])}))
                 self.k += 1
                 self.last = c
 
@@ -173,4 +173,4 @@ class FakeFirmware:
             self._print(render_line(
                 "step", step=res.step, skill=res.selected, f=res.f_new, learning=int(res.learning),
                 accepted=int(res.accepted), actions=len(res.actions),
-                **{f"{n}{i}": v for i in (0, 1) for n, v in zip(("force", "tau", "duty"), last[i])}, **self.counts))
+                **{f"{n}{i}": v for i in range(len(last)) for n, v in zip(("force", "tau", "duty"), last[i])}, **self.counts))

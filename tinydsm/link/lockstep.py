@@ -9,7 +9,8 @@ segment (``model_step``): a read where the firmware read nothing, or an action b
 firmware's reads of a segment are used up, is a ``Divergence``. Then every action
 (``check_acts``) and the step line's fields (``check_step``) must be the model's. A step the
 firmware's link timeout ended: the model's step ends at its first read past the last
-``pose`` line. Which frame a read took is never guessed from when the host sent it: a frame
+``pose`` line. A ``scalar`` line (an ADC read) names the packet the read took, which the
+model's read_scalar is given in turn. Which frame a read took is never guessed from when the host sent it: a frame
 sent just as the firmware took the one before is dropped by it, however late its lines come.
 """
 
@@ -20,7 +21,7 @@ from dataclasses import dataclass, field
 
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.params import RobotConfig
-from tinydsm.model.sas import REST, Action, Command, PosePacket
+from tinydsm.model.sas import Action, Command, PosePacket, ScalarPacket
 from tinydsm.protocol.log import LogLine
 
 __all__ = ["Attempt", "Divergence", "Sent", "model_step", "check_acts", "check_step"]
@@ -64,20 +65,25 @@ class Attempt:
     acts: list[LogLine] = field(default_factory=list)
     frames_ok_at_start: int = 0  #: the firmware's frames_ok when it began
     t_start_ms: int = 0
-    #: the [sas] actuators index of the act line's motor 0 and 1 (-1: none), and the action's width
-    motors: tuple[int, int] = (0, 1)
-    n_actuators: int = 2
+    n_actuators: int = 2  #: the action's width: one command per [sas] actuator
+    #: the scalar packets its reads took (scalar lines), in order
+    scalars: list[ScalarPacket] = field(default_factory=list)
 
     def act(self, line: LogLine) -> Action:
-        """An act line: a new segment begins; the action it announces (its motors' commands;
-        an actuator the firmware does not drive at rest)."""
+        """An act line: a new segment begins; the action it announces, one command per
+        actuator. Raises Divergence for a line of another width."""
         self.acts.append(line)
         self.segments.append([])
-        cmds = [REST] * self.n_actuators
-        for k, at in enumerate(self.motors):
-            if at >= 0:
-                cmds[at] = Command(line[f"force{k}"], line[f"tau{k}"])
-        return tuple(cmds)
+        cmds = line.commands
+        if len(cmds) != self.n_actuators:
+            raise Divergence(line["step"], "act line's commands", len(cmds), self.n_actuators)
+        return tuple(Command(force, tau) for force, tau, _ in cmds)
+
+    def scalar(self, step: int, line: LogLine) -> None:
+        """A scalar line: the packet that read took."""
+        if line["step"] != step:
+            raise Divergence(step, "step of a scalar read", line["step"], step)
+        self.scalars.append(ScalarPacket(line["value"], line["seq"]))
 
     def pose(self, step: int, line: LogLine, sent: Sent) -> None:
         """A pose line: the packet that read took, the frame sent with its seq."""
@@ -100,7 +106,15 @@ class _AttemptIO:
     def __init__(self, step: int, attempt: Attempt, timed_out: bool) -> None:
         self._step, self._segs, self._timed_out = step, attempt.segments, timed_out
         self._seg, self._k = 0, 0
+        self._scalars, self._next_scalar = attempt.scalars, 0
         self.actions: list[Action] = []
+
+    def read_scalar(self, sensor: int) -> ScalarPacket:
+        """The next scalar packet the firmware's reads took (a step reads its skill's sensor)."""
+        if self._next_scalar >= len(self._scalars):
+            raise Divergence(self._step, "scalar reads", len(self._scalars), f"at least {self._next_scalar + 1}")
+        self._next_scalar += 1
+        return self._scalars[self._next_scalar - 1]
 
     def read_pose(self) -> PosePacket:
         seg = self._segs[self._seg] if self._seg < len(self._segs) else []
@@ -138,6 +152,8 @@ def model_step(robot: RobotConfig, agent: Agent, attempt: Attempt,
     except _Timeout:
         return None, io.actions
     io.unread()
+    if io._next_scalar != len(attempt.scalars):
+        raise Divergence(agent.step_count - 1, "scalar reads", len(attempt.scalars), io._next_scalar)
     return res, io.actions
 
 
@@ -146,11 +162,10 @@ def check_acts(step: int, attempt: Attempt, actions: list[Action]) -> None:
     if len(attempt.acts) != len(actions):
         raise Divergence(step, "action count", len(attempt.acts), len(actions))
     for k, (line, a) in enumerate(zip(attempt.acts, actions)):
-        m = [a[i] if i >= 0 else REST for i in attempt.motors]
-        fw = (line["step"], line["k"], line["force0"], line["tau0"], line["force1"], line["tau1"])
-        model = (step, k, m[0].value, m[0].tau_ms, m[1].value, m[1].tau_ms)
+        fw = (line["step"], line["k"], *((force, tau) for force, tau, _ in line.commands))
+        model = (step, k, *((c.value, c.tau_ms) for c in a))
         if fw != model:
-            raise Divergence(step, f"action {k} (step, k, force0, tau0, force1, tau1)", fw, model)
+            raise Divergence(step, f"action {k} (step, k, (force, tau) per actuator)", fw, model)
 
 
 def check_step(step: int, line: LogLine, res: StepResult, read: int) -> None:

@@ -14,6 +14,14 @@ namespace {
 long s(int32_t v) { return static_cast<long>(v); }
 unsigned long u(uint32_t v) { return static_cast<unsigned long>(v); }
 
+// The lines' group: one command per actuator, numbered from 0.
+void log_commands(const LoggedCommand* cmd, uint32_t n) {
+    for (uint32_t k = 0; k < n; ++k) {
+        printf(" force%lu=%ld tau%lu=%lu duty%lu=%lu", u(k), s(cmd[k].force), u(k), u(cmd[k].tau_ms), u(k),
+               u(cmd[k].duty));
+    }
+}
+
 }  // namespace
 
 void log_budget(const char* line) { printf("%s\n", line); }
@@ -32,17 +40,22 @@ void log_clean(const char* reason) { printf("clean start: %s\n", reason); }
 
 void log_pose(uint32_t step, uint32_t seq) { printf("pose step=%lu seq=%lu\n", u(step), u(seq)); }
 
-void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]) {
-    printf("act step=%lu k=%lu force0=%ld tau0=%lu duty0=%lu force1=%ld tau1=%lu duty1=%lu\n", u(step), u(k),
-           s(cmd[0].force), u(cmd[0].tau_ms), u(cmd[0].duty), s(cmd[1].force), u(cmd[1].tau_ms), u(cmd[1].duty));
+void log_scalar(uint32_t step, uint32_t sensor, uint32_t seq, int32_t value) {
+    printf("scalar step=%lu sensor=%lu seq=%lu value=%ld\n", u(step), u(sensor), u(seq), s(value));
+}
+
+void log_act(uint32_t step, uint32_t k, const LoggedCommand* cmd, uint32_t n) {
+    printf("act step=%lu k=%lu", u(step), u(k));
+    log_commands(cmd, n);
+    printf("\n");
 }
 
 void log_step(const StepLine& l, const LinkCounters& c) {
-    printf("step step=%lu skill=%ld f=%ld learning=%lu accepted=%lu actions=%lu force0=%ld tau0=%lu duty0=%lu "
-           "force1=%ld tau1=%lu duty1=%lu frames_ok=%lu bad_crc=%lu bad_length=%lu skipped=%lu overruns=%lu\n",
-           u(l.step), s(l.skill), s(l.f), u(l.learning), u(l.accepted), u(l.actions), s(l.cmd[0].force),
-           u(l.cmd[0].tau_ms), u(l.cmd[0].duty), s(l.cmd[1].force), u(l.cmd[1].tau_ms), u(l.cmd[1].duty),
-           u(c.frames_ok), u(c.bad_crc), u(c.bad_length), u(c.skipped), u(c.overruns));
+    printf("step step=%lu skill=%ld f=%ld learning=%lu accepted=%lu actions=%lu", u(l.step), s(l.skill), s(l.f),
+           u(l.learning), u(l.accepted), u(l.actions));
+    log_commands(l.cmd, l.n_cmd);
+    printf(" frames_ok=%lu bad_crc=%lu bad_length=%lu skipped=%lu overruns=%lu\n", u(c.frames_ok), u(c.bad_crc),
+           u(c.bad_length), u(c.skipped), u(c.overruns));
 }
 
 void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c) {

@@ -12,11 +12,12 @@
 
 namespace tinydsm::firmware {
 
-// One motor's command as the log reports it: its dsm_command plus the PWM level it drove.
-struct LoggedMotor {
-    int32_t force;   // Q16.16
+// One actuator's command as the log reports it: its dsm_command plus the PWM level its driver
+// drove (the act and step lines' force<k> tau<k> duty<k>, one per [sas] actuator).
+struct LoggedCommand {
+    int32_t force;   // dsm_command.value, Q16.16: a motor's force, an LED's duty
     uint32_t tau_ms;
-    uint32_t duty;   // duty_level(force, top)
+    uint32_t duty;   // the PWM level: duty_level(value, top); 0 for an actuator with no driver
 };
 
 // The link's counters: the frame parser's and the receive ring's overruns.
@@ -36,7 +37,8 @@ struct StepLine {
     uint32_t learning;
     uint32_t accepted;
     uint32_t actions;
-    LoggedMotor cmd[2];
+    const LoggedCommand* cmd;  // the last action's commands, n_cmd of them (none: 0 each)
+    uint32_t n_cmd;
 };
 
 // The error line's `call` (tinydsm.link.log.CALLS).
@@ -53,7 +55,8 @@ void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm
 void log_restored(uint32_t generation, const char* slot);
 void log_clean(const char* reason);
 void log_pose(uint32_t step, uint32_t seq);
-void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]);
+void log_scalar(uint32_t step, uint32_t sensor, uint32_t seq, int32_t value);
+void log_act(uint32_t step, uint32_t k, const LoggedCommand* cmd, uint32_t n);
 void log_step(const StepLine& s, const LinkCounters& c);
 void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c);
 void log_error(uint32_t step, uint32_t call, uint32_t code);

@@ -5,11 +5,13 @@
 // the same dsm_io as on the host (csrc/include/tinydsm.h): read_pose sleeps until a good frame
 // arrives on the link, or gives up after LINK_TIMEOUT_MS; execute routes each command to its
 // actuator's driver (actuators.hpp: motors for their tau, LEDs latched); a scalar sensor's
-// reading is sensors.hpp's read_scalar (the ADC). The log (tinydsm/link/log.py's lines) goes where the config's [firmware] log
+// reading is sensors.hpp's read_scalar (the ADC), logged. The log (tinydsm/link/log.py's lines) goes where the config's [firmware] log
 // says: USB, the link's TX, or nowhere. A hardware watchdog resets a loop that hangs. At
 // boot the flash store (store.hpp) restores the newest valid snapshot of the image, and
 // between steps, with the motors off, a snapshot is written as the policy says.
 #include <stdint.h>
+
+#include <array>
 
 #include "tinydsm.h"
 #include "dsm_firmware.hpp"
@@ -49,6 +51,7 @@ dsm_persist store;
 fw::PwmSetup pwm;
 uint32_t step_now;                // the step in progress: the last finished one's + 1
 fw::StepLine step_line;           // the step in progress: its actions so far, its last
+std::array<fw::LoggedCommand, fw::N_ACTUATORS> logged;  // its last action, as its act line said
 constexpr uint8_t STEP_IO = static_cast<uint8_t>(tinydsm::StepError::IO);
 
 fw::LinkCounters link_counters() {
@@ -93,19 +96,37 @@ uint8_t read_pose(void*, dsm_pose* out) {
     }
 }
 
-// Logs the action, then drives every actuator (actuators.hpp): the motors for their tau_ms,
-// the LEDs latched at their duty; returns when the action's longest tau is over.
+// Logs the action, one command per actuator with the PWM level its driver drives, then drives
+// every actuator (actuators.hpp): the motors for their tau_ms, the LEDs latched at their duty;
+// returns when the action's longest tau is over.
 uint8_t execute(void*, const dsm_command* cmd) {
-    step_line.cmd[0] = step_line.cmd[1] = {0, 0, 0};  // the act line names two motors; one not there rests
     for (uint32_t k = 0; k < fw::N_ACTUATORS; ++k) {
-        const fw::ActuatorRoute r = fw::ACTUATORS[k];
-        if (r.driver == fw::Driver::MOTOR && r.unit < 2u) {
-            step_line.cmd[r.unit] = {cmd[k].value, cmd[k].tau_ms, fw::duty_level(cmd[k].value, pwm.top)};
-        }
+        const fw::Driver d = fw::ACTUATORS[k].driver;
+        // led_set's level: an LED is dark at a duty <= 0; an actuator with no driver drives none
+        const bool driven = d == fw::Driver::MOTOR || (d == fw::Driver::LED && cmd[k].value > 0);
+        logged[k] = {cmd[k].value, cmd[k].tau_ms, driven ? fw::duty_level(cmd[k].value, pwm.top) : 0u};
     }
-    fw::log_act(step_now, step_line.actions++, step_line.cmd);
+    fw::log_act(step_now, step_line.actions++, logged.data(), fw::N_ACTUATORS);
     fw::actuate(cmd);
     return 0;
+}
+
+// dsm_io's read_scalar: the sensor's reading (sensors.hpp: the ADC), logged as it returns,
+// its seq and value: the packet the step took, for the host.
+uint8_t read_scalar(void* ctx, uint8_t sensor, dsm_scalar* out) {
+    const uint8_t rc = fw::read_scalar(ctx, sensor, out);
+    if (rc == 0) {
+        fw::log_scalar(step_now, sensor, out->seq, out->value);
+    }
+    return rc;
+}
+
+// A new step's line: no action yet (its commands all 0 until the first).
+void begin_step() {
+    logged = {};
+    step_line = fw::StepLine{};
+    step_line.cmd = logged.data();
+    step_line.n_cmd = fw::N_ACTUATORS;
 }
 
 // A runtime call failed for good: motors and LEDs off, the error line, no more resets; sleep.
@@ -155,7 +176,7 @@ int main() {
         fw::log_clean(fw::BOOT_REASONS[store.outcome]);
     }
     watchdog_enable(fw::WATCHDOG_MS, true);
-    const dsm_io io = {nullptr, read_pose, fw::read_scalar, execute};
+    const dsm_io io = {nullptr, read_pose, read_scalar, execute};
     for (;;) {
         watchdog_update();
 #ifdef TINYDSM_HANG_AT_STEP
@@ -167,7 +188,7 @@ int main() {
             }
         }
 #endif
-        step_line = fw::StepLine{};
+        begin_step();
         rc = dsm_step(dsm_image, sizeof dsm_image, &io, &step_info);
         if (rc == 0) {
             step_line.step = step_info.step;

@@ -234,6 +234,7 @@ dsm_frame_state link_frames;
 dsm_step_info step_info;
 uint32_t step_now;
 fw::StepLine step_line;
+fw::LoggedCommand logged[fw::N_ACTUATORS];  // the step's last action, as its act line said
 constexpr uint8_t STEP_IO = static_cast<uint8_t>(tinydsm::StepError::IO);
 
 fw::LinkCounters link_counters() {
@@ -269,11 +270,11 @@ uint8_t execute(void*, const dsm_command* all) {
             cmd[fw::ACTUATORS[j].unit] = all[j];
         }
     }
-    for (uint32_t k = 0; k < 2u; ++k) {  // the act line names two motors; one not there is at rest
-        const dsm_command c = k < fw::N_MOTORS ? cmd[k] : dsm_command{0, 0};
-        step_line.cmd[k] = {c.value, c.tau_ms, fw::duty_level(c.value, pwm.top)};
+    for (uint32_t j = 0; j < fw::N_ACTUATORS; ++j) {  // every command; only the motors are driven here
+        const bool motor = fw::ACTUATORS[j].driver == fw::Driver::MOTOR;
+        logged[j] = {all[j].value, all[j].tau_ms, motor ? fw::duty_level(all[j].value, pwm.top) : 0u};
     }
-    fw::log_act(step_now, step_line.actions++, step_line.cmd);
+    fw::log_act(step_now, step_line.actions++, logged, fw::N_ACTUATORS);
     const uint32_t start = now_us();
     bool running[fw::N_MOTORS];
     for (uint32_t k = 0; k < fw::N_MOTORS; ++k) {
@@ -347,7 +348,12 @@ int main() {
     }
     const dsm_io io = {nullptr, read_pose, nullptr, execute};  // no scalar sensor read here
     for (;;) {
+        for (fw::LoggedCommand& c : logged) {
+            c = {0, 0u, 0u};
+        }
         step_line = fw::StepLine{};
+        step_line.cmd = logged;
+        step_line.n_cmd = fw::N_ACTUATORS;
         rc = dsm_step(dsm_image, sizeof dsm_image, &io, &step_info);
         if (rc == 0) {
             step_line.step = step_info.step;
