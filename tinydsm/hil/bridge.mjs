@@ -8,15 +8,22 @@
 //   load   flash: [[address, hex], ...] written to XIP flash; bootrom: hex of the 16 KiB B1 ROM
 //          or null; entry: "boot2" (PC at the flash base, as after the ROM: an SDK build) or
 //          "vectors" (SP and PC from a vector table at the flash base: a bare image);
-//          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; watch: [word, address, bytes]
-//          or null: every 32-bit store to `word` reports the bytes at address, as "watch" events
+//          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; leds: [pwm_pin, ...];
+//          watch: [word, address, bytes] or null: every 32-bit store to `word` reports the
+//          bytes at address, as "watch" events
 //   send   data: hex bytes for the link's RX, the first at at_ns (or when the previous send
 //          ends), one every gap_ns: the baud's pace. A byte that finds the 32-entry FIFO full is
 //          dropped, as the hardware drops it, and counted.
 //   run    until_ns; stop: any of "line" (a TX newline), "motor" (a motor switched on or off),
-//          "watch" (a store to the watched word), "reset" (the watchdog reset the chip: a
-//          "watchdog_reset" event; the chip boots again with its flash, REASON and scratch).
-//          Replies with what happened: events (time-stamped), tx (hex), and the stop reason.
+//          "led" (an LED's PWM level changed: an "led" event with level and period), "adc" (the
+//          firmware started an ADC conversion: an "adc" event with its channel; the
+//          conversion waits for the "adc" request), "watch" (a store to the watched word),
+//          "reset" (the watchdog reset the chip: a "watchdog_reset" event; the chip boots
+//          again with its flash, REASON and scratch). Replies with what happened: events
+//          (time-stamped), tx (hex), and the stop reason.
+//   adc    value: the 12-bit result of the conversion the run stopped at, ready after the
+//          ADC's 2 us sample time (on the emulated clock). A conversion started in a run
+//          that does not stop at "adc" reads the channel's last value (0 at first).
 //   read   address, length: hex of the emulated memory
 //   time   the emulated clock; core: PC, sleeping, pending and enabled IRQs (for debugging)
 //   quit
@@ -46,6 +53,8 @@ let rxAlarm = null;
 let rxDropped = 0;
 let rxFed = 0;
 let motors = [];
+let leds = [];
+let adcPending = null; // the channel of a conversion waiting for its value
 let watch = null;
 let uart = null;
 
@@ -168,6 +177,63 @@ class Motor {
   }
 }
 
+// An LED: its PWM slice's level and period, reported whenever the pin shows a new one. A slice
+// takes a new level only at its wrap; the pin then rises (or falls, from always on), and the
+// level read there is the one it now drives. A level of 0 shows no edge once the pin was low:
+// a whole period (and a cycle) low with no rising edge says it.
+class Led {
+  constructor(index, pin) {
+    this.index = index;
+    this.channel = mcu.pwm.channels[(pin >> 1) & 7];
+    this.isB = (pin & 1) === 1;
+    this.level = 0;
+    this.top = null;
+    this.darkAlarm = mcu.clock.createAlarm(() => this.check());
+    mcu.gpio[pin].addListener((state) => {
+      if (this.darkAlarm.scheduled) this.darkAlarm.cancel();
+      if (state !== GPIOPinState.High) this.darkAlarm.schedule(this.periodNs() + NS_PER_CYCLE);
+      this.check();
+    });
+  }
+
+  periodNs() {
+    const timer = this.channel.timer;
+    return Math.ceil(((timer.top + 1) * timer.prescaler * 1e9) / mcu.pwm.clockFreq);
+  }
+
+  check() {
+    const level = this.isB ? this.channel.alarmB.target : this.channel.alarmA.target;
+    const top = this.channel.timer.top;
+    if (level === this.level && top === this.top) return;
+    this.level = level;
+    this.top = top;
+    events.push({ type: 'led', led: this.index, t_ns: now(), level, top });
+    stop('led');
+  }
+}
+
+// The ADC: a conversion stops the run when asked, and its value comes from the host ("adc").
+function adcRead(channel) {
+  const adc = mcu.adc;
+  adc.currentChannel = channel;
+  if (stopOn.has('adc')) {
+    adcPending = channel;
+    events.push({ type: 'adc', channel, t_ns: now() });
+    stop('adc');
+  } else {
+    adc.sampleAlarm.schedule(adc.sampleTime * 1000);
+  }
+}
+
+function adcValue(req) {
+  if (adcPending === null) throw new Error('no ADC conversion is waiting for a value');
+  const adc = mcu.adc;
+  adc.channelValues[adcPending] = req.value & 0xfff;
+  adcPending = null;
+  adc.sampleAlarm.schedule(adc.sampleTime * 1000);
+  return {};
+}
+
 // The chip as the load request describes it: at power-on on a fresh clock, after a watchdog
 // reset on `clock` with the old chip's `flash`.
 function boot(req, clock, flash) {
@@ -209,6 +275,9 @@ function boot(req, clock, flash) {
     if (byte === 10) stop('line');
   };
   motors = req.motors.map(([pwm, dir], k) => new Motor(k, pwm, dir));
+  leds = (req.leds || []).map((pin, k) => new Led(k, pin));
+  mcu.adc.onADCRead = adcRead;
+  adcPending = null;
   watch = req.watch || null;
   if (watch) watchStores();
   rxAlarm = null;
@@ -238,6 +307,10 @@ function watchdogReset() {
   for (const m of motors) {
     if (m.offAlarm.scheduled) m.offAlarm.cancel();
     if (m.on) m.off();
+  }
+  for (const l of leds) {
+    if (l.darkAlarm.scheduled) l.darkAlarm.cancel();
+    if (l.level !== 0) events.push({ type: 'led', led: l.index, t_ns: t, level: 0, top: l.top });
   }
   const clock = new old.clock.constructor(); // rp2040js's SimulationClock (not exported)
   clock.nanosCounter = t;
@@ -300,6 +373,7 @@ const OPS = {
   load,
   send,
   run,
+  adc: adcValue,
   read: (req) => ({ data: hexOf(readBytes(req.address, req.length)) }),
   time: () => ({ t_ns: now(), asleep_ns: asleepNs, watchdog_resets: resets }),
   core: () => ({ pc: mcu.core.PC, waiting: mcu.core.waiting, pending: mcu.core.pendingInterrupts,

@@ -8,7 +8,10 @@ Pico SDK build does) and then answers:
   pace: the emulated FIFO holds 32 bytes and silently drops the rest, so bytes are never
   dropped into it all at once unless that is what is tested);
 - ``run(until_ns, stop=...)``: emulated time advances until ``until_ns`` or the first event
-  asked for (a TX line, a motor switched on or off, the watched bytes changed);
+  asked for (a TX line, a motor switched on or off, an LED's PWM level changed, an ADC
+  conversion started, the watched bytes changed);
+- ``adc(value)``: the 12-bit result of the ADC conversion the run stopped at (a sensor
+  reading from the world, on the emulated clock);
 - ``read(address, n)``: emulated memory, e.g. the DSM image at the ELF's ``dsm_image``.
 
 When the firmware's watchdog fires, the bridge resets the chip as the RP2040 does: flash and
@@ -129,7 +132,7 @@ class RunResult:
     """What one ``run`` did."""
 
     t_ns: int  #: the emulated clock at the stop
-    stop: str  #: "until", "line", "motor", "watch", "reset" (the watchdog's) or "break"
+    stop: str  #: "until", "line", "motor", "led", "adc", "watch", "reset" (the watchdog's) or "break"
     events: list[dict] = field(default_factory=list)  #: time-stamped, in order
     tx: bytes = b""  #: what the firmware sent on the link's TX
     asleep_ns: int = 0  #: emulated time the core has slept in all, since the load
@@ -166,8 +169,9 @@ class Bridge:
 
     def __init__(self, elf: str | Path, *, motors: list[tuple[int, int]], uart: int = 0,
                  bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int, int] | None = None,
-                 preload: tuple[tuple[int, bytes], ...] = ()) -> None:
-        """``motors``: (PWM pin, direction pin) per motor; ``entry``: "boot2" for an SDK build
+                 preload: tuple[tuple[int, bytes], ...] = (), leds: list[int] = ()) -> None:
+        """``motors``: (PWM pin, direction pin) per motor; ``leds``: the PWM pin per LED
+        (each level change an "led" event: level, top); ``entry``: "boot2" for an SDK build
         (needs ``bootrom``), "vectors" for a bare image with its vector table at the flash base;
         ``watch``: (word, address, bytes): every 32-bit store to ``word`` reports the bytes
         at ``address`` as a "watch" event (the frame parser's state at each good frame);
@@ -187,7 +191,7 @@ class Bridge:
         self.elf = Path(elf)
         self._request("load", flash=[[a, d.hex()] for a, d in [*flash_segments(elf), *preload]],
                       bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
-                      motors=[list(m) for m in motors], watch=list(watch) if watch else None)
+                      motors=[list(m) for m in motors], leds=list(leds), watch=list(watch) if watch else None)
 
     def _request(self, op: str, **args) -> dict:
         proc = self._proc
@@ -215,6 +219,10 @@ class Bridge:
         return RunResult(t_ns=r["t_ns"], stop=r["stop"], events=r["events"], tx=bytes.fromhex(r["tx"]),
                          asleep_ns=r["asleep_ns"], rx_fed=r["rx_fed"], rx_dropped=r["rx_dropped"],
                          rx_pending=r["rx_pending"], watchdog_resets=r["watchdog_resets"])
+
+    def adc(self, value: int) -> None:
+        """The result (12 bits) of the ADC conversion the last run stopped at ("adc")."""
+        self._request("adc", value=int(value))
 
     def read(self, address: int, length: int) -> bytes:
         return bytes.fromhex(self._request("read", address=address, length=length)["data"])

@@ -10,16 +10,23 @@ generate``, or the bare test firmware) in rp2040js (bridge.py) against the pymun
   accepted (a store to its ``frames_ok``), with the parser's bytes: the packet the DSM got.
   The firmware's ``pose`` line, the seq of the frame each read took (what ``tinydsm link``
   goes by), must name that packet.
-- **Motors out.** The firmware's ``act`` line announces an action; the bridge measures what
-  the pins then do: each motor's PWM level and period, its direction pin and its on-time from
-  the edges. That motion, as measured, moves the world (World.drive), which says when the
-  robot rests again and the next frame may go out.
+- **Scalars in.** Each ADC conversion the firmware starts stops the emulator; the light world
+  answers it with its reading for the sensor on that channel (GPIO - 26), at that emulated
+  time, its LEDs lit as their pins show them, and the conversion completes 2 us later. The
+  firmware's ``scalar`` line (the packet read_scalar returned) must carry that value; its
+  packet is what the model is fed.
+- **Motors and LEDs out.** The firmware's ``act`` line announces an action, one command per
+  actuator; the bridge measures what the pins then do: each motor's PWM level and period, its
+  direction pin and its on-time from the edges, and each LED's level and period whenever it
+  changes (the latch, held until the next command). The motors' motion, as measured, moves the
+  world (World.drive), which says when the robot rests again and the next frame may go out.
 - **Compared.** At the firmware's ``step`` (or ``timeout``) line the model is fed the packets
   the firmware accepted (ReplayIO), and so are the host C++ build and the unicorn Cortex-M0+
   image when asked (``sides``). Then the whole DSM image, read from emulated SRAM at the ELF's
   ``dsm_image``, must equal the model's byte for byte; the selected skill and f must equal
-  the line's; each action's force and tau the ``act`` line's, its duty level
-  ``duty_level(force, top)``, and the pins what they drove. The first difference stops the
+  the line's; each action's commands the ``act`` line's, each duty level
+  ``duty_level(value, top)`` (an LED's 0 at a duty <= 0), and the pins what they drove: a
+  motor that level for its tau, an LED that level when the action ends. The first difference stops the
   run as a verify.Divergence.
 """
 
@@ -31,12 +38,12 @@ from pathlib import Path
 from typing import Iterator
 
 from tinydsm.config import rp2040
+from tinydsm.config.pins import ADC_PINS
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.replay import ReplayError, ReplayIO
 from tinydsm.model.agent import Agent, StepResult, memory_map
-from tinydsm.model.kg import MOTOR
 from tinydsm.model.params import RobotConfig
-from tinydsm.model.sas import REST, PosePacket
+from tinydsm.model.sas import PosePacket, ScalarPacket
 from tinydsm.plan.report import budget_report
 from tinydsm.protocol.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
 from tinydsm.protocol.log import STORE_LINES, LogLine, LogLineError, boot_line, parse_line
@@ -75,6 +82,7 @@ class HilStep:
     accepted: list[PosePacket]
     events: list[str] = field(default_factory=list)
     motions: list[dict] = field(default_factory=list)  #: each action's pins as measured
+    scalars: list[ScalarPacket] = field(default_factory=list)  #: the packets the step's ADC reads took
 
 
 class Hil:
@@ -112,9 +120,19 @@ class Hil:
         self.store_want = boot_line(store.boot())  # what the firmware's store must say at boot
         geo = store.geo
         preload = ((rp2040.FLASH_BASE + geo.offset, store.flash.read(geo.offset, geo.store_bytes)),) if restore else ()
-        self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, bootrom=bootrom,
+        from tinydsm.codegen.pico import firmware_routes
+
+        routes = firmware_routes(robot)
+        #: the [sas] actuator index of the bridge's motor 0, 1, ... and of its LED 0, 1, ...
+        self._motors = tuple(i for i, (_, _, d, _) in enumerate(routes.actuators) if d == "motor")
+        self._leds = tuple(i for i, (_, _, d, _) in enumerate(routes.actuators) if d == "led")
+        self._drivers = [d for _, _, d, _ in routes.actuators]
+        #: ADC input (GPIO - 26) -> the [sas] sensor read on it
+        adc_pins = dict(routes.adcs)
+        self._adc_sensor = {adc_pins[n] - ADC_PINS[0]: i for i, (n, _, d, _) in enumerate(routes.sensors) if d == "adc"}
+        self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in routes.motors], uart=pins.uart, bootrom=bootrom,
                              entry=entry, watch=(frames[0] + _OFFSETS["frames_ok"], frames[0], FRAME_STATE_BYTES),
-                             preload=preload)
+                             preload=preload, leds=[p for _, p in routes.leds])
         self.gap_ns = byte_ns(pins.baud)
         self.camera = SimCamera(robot, experiment, rate_hz)
         self.faults = faults or LinkFaults()
@@ -131,6 +149,8 @@ class Hil:
         self._partial = b""
         self._asleep_ns = 0
         self._frames_ok = 0
+        #: each LED's (level, top + 1) as its pin shows it now (dark until its first level)
+        self.led_now: dict[int, tuple[int, int]] = {k: (0, 0) for k in range(len(self._leds))}
         self.divergence: Divergence | None = None
 
     # -- the emulator -----------------------------------------------------------------------
@@ -233,6 +253,8 @@ class Hil:
         compare. Raises HilError when the firmware hangs or stops."""
         t0, asleep0 = self.now_ns, self._asleep_ns
         accepted: list[PosePacket] = []
+        served: list[tuple[int, int]] = []  #: (sensor, value) per ADC read the world answered
+        scalars: list[ScalarPacket] = []
         actions: list[Driven] = []
         current: Driven | None = None
         end: LogLine | None = None
@@ -242,9 +264,13 @@ class Hil:
             moving = current is not None
             self._maybe_send(moving)
             horizon = self.now_ns + HUNG_NS if moving else self.camera.horizon(self.now_ns)
-            for ev in self._run(min(horizon, last_progress + HUNG_NS), ("line", "motor", "watch")):
+            for ev in self._run(min(horizon, last_progress + HUNG_NS), ("line", "motor", "watch", "led", "adc")):
                 kind = ev["type"]
-                if kind == "watch":
+                if kind == "adc":
+                    served.append(self._answer(ev))
+                elif kind == "led":
+                    self.led_now[ev["led"]] = (ev["level"], ev["top"] + 1)
+                elif kind == "watch":
                     ok = int.from_bytes(bytes.fromhex(ev["data"])[:4], "little")  # frames_ok at offset 0
                     if ok > self._frames_ok:  # a good frame (not the parser's initialisation)
                         accepted.append(self._accepted(ev["data"]))
@@ -260,10 +286,16 @@ class Hil:
                     if line.tag == "pose":  # the read's frame, as the firmware reports it to a host
                         self._check_pose(line, accepted, reads)
                         reads += 1
+                    elif line.tag == "scalar":  # the packet an ADC read gave the DSM
+                        scalars.append(self._check_scalar(line, served, len(scalars)))
                     elif line.tag == "act":
-                        current = Driven(line, ev["t_ns"])
+                        if actions:
+                            actions[-1].leds_end = dict(self.led_now)
+                        current = Driven(line, ev["t_ns"], self._motors)
                         actions.append(current)
                     elif line.tag in ("step", "timeout"):
+                        if actions:
+                            actions[-1].leds_end = dict(self.led_now)
                         end = line
                     elif line.tag == "error":
                         raise HilError("--firmware", str(self.elf), f"halted: {ev['text']}")
@@ -273,8 +305,11 @@ class Hil:
             if self.now_ns - last_progress >= HUNG_NS:
                 raise HilError("--firmware", str(self.elf), f"said nothing for {HUNG_NS // 10**9} s emulated "
                                                             f"at {self.now_ns / 1e9:.3f} s")
+        if len(scalars) != len(served):
+            raise HilError("--firmware", str(self.elf), f"answered {len(served)} ADC reads in step "
+                                                        f"{self.agent.step_count}; it printed {len(scalars)} scalar lines")
         step = HilStep(None, end, t0, self.now_ns, (self.now_ns - t0) - (self._asleep_ns - asleep0), accepted,
-                       motions=[self._measured(a) for a in actions])
+                       motions=[self._measured(a) for a in actions], scalars=scalars)
         self._compare(step, actions)
         step.events.extend(self.camera.between_steps(self.now_ns // 1_000_000))
         return step
@@ -289,10 +324,33 @@ class Hil:
                                                         f"{line['seq']}; its parser accepted "
                                                         f"{'no frame' if took is None else f'seq {took}'}")
 
-    @staticmethod
-    def _measured(a: Driven) -> dict:
-        return {str(k): {"level": a.on[k]["level"], "top": a.on[k]["top"] + 1, "dir": a.on[k]["dir"],
-                         "on_ns": a.off[k]["on_ns"] if k in a.off else None} for k in sorted(a.on)}
+    def _answer(self, ev: dict) -> tuple[int, int]:
+        """An ADC conversion: the world's reading of the sensor on its channel, now, with the
+        LEDs as their pins show them; the bridge completes the conversion with its counts."""
+        sensor = self._adc_sensor.get(ev["channel"])
+        if sensor is None:
+            raise HilError("--firmware", str(self.elf), f"read ADC input {ev['channel']}, which no sensor of robot "
+                                                        f"{self.robot.name} is on")
+        leds = {k: level / top if level and top else 0.0 for k, (level, top) in self.led_now.items()}
+        p = self.camera.reading(sensor, ev["t_ns"], leds)
+        self.bridge.adc(p.value >> 16)
+        return sensor, p.value
+
+    def _check_scalar(self, line: LogLine, served: list[tuple[int, int]], k: int) -> ScalarPacket:
+        """The k-th scalar line names the k-th reading the world gave the ADC; its packet."""
+        got = served[k] if k < len(served) else None
+        if got != (line["sensor"], line["value"]):
+            raise HilError("--firmware", str(self.elf), f"reported scalar read {k} of step {self.agent.step_count} "
+                                                        f"as sensor {line['sensor']} value {line['value']}; the world "
+                                                        f"answered {'no read' if got is None else got}")
+        return ScalarPacket(line["value"], line["seq"])
+
+    def _measured(self, a: Driven) -> dict:
+        """An action's pins as measured: each motor's (by its [sas] index) and each LED's at its end."""
+        out = {str(self._motors[k]): {"level": a.on[k]["level"], "top": a.on[k]["top"] + 1, "dir": a.on[k]["dir"],
+                                      "on_ns": a.off[k]["on_ns"] if k in a.off else None} for k in sorted(a.on)}
+        out |= {str(self._leds[k]): {"level": level, "top": top} for k, (level, top) in sorted(a.leds_end.items())}
+        return out
 
     # -- the comparison ---------------------------------------------------------------------
 
@@ -307,7 +365,7 @@ class Hil:
         return d
 
     def _compare(self, step: HilStep, actions: list[Driven]) -> None:
-        io = ReplayIO(step.accepted)
+        io = ReplayIO(step.accepted, step.scalars)
         timed_out = step.line.tag == "timeout"
         t = self.agent.step_count
         try:
@@ -317,7 +375,7 @@ class Hil:
         step.result = res
         for side, other in self.others:
             try:
-                other.replay(step.accepted)
+                other.replay(step.accepted, step.scalars)
             except Exception:  # a step that ran out of packets, as the model's did
                 if res is not None:
                     raise
@@ -350,36 +408,58 @@ class Hil:
             return Divergence(t, "actions", f"Python {len(res.actions)} actions, {FIRMWARE} {len(actions)}",
                               side=FIRMWARE)
         top = self.pwm_top
-        motors = (*self.robot.actuator_indices(MOTOR), -1, -1)[:2]  # the firmware's motor 0 and 1
         for i, (full, a) in enumerate(zip(res.actions, actions)):
-            cmd = [full[j] if j >= 0 else REST for j in motors]
-            for k, c in enumerate(cmd):
-                level = duty_level(c.value, top)
-                got = {"force": a.act[f"force{k}"], "tau": a.act[f"tau{k}"], "duty": a.act[f"duty{k}"]}
+            logged = a.act.commands
+            if len(logged) != len(full):
+                return Divergence(t, "actions", f"action {i}: Python {len(full)} commands, {FIRMWARE} {len(logged)}",
+                                  side=FIRMWARE)
+            for j, (c, (force, tau, duty)) in enumerate(zip(full, logged)):
+                driver = self._drivers[j]
+                level = 0 if driver == "none" or (driver == "led" and c.value <= 0) else duty_level(c.value, top)
+                got = {"force": force, "tau": tau, "duty": duty}
                 want = {"force": c.value, "tau": c.tau_ms, "duty": level}
                 for name in want:
                     if got[name] != want[name]:
-                        return Divergence(t, "actions", f"action {i} motor {k} {name}: Python {want[name]}, "
+                        return Divergence(t, "actions", f"action {i} actuator {j} {name}: Python {want[name]}, "
                                                         f"{FIRMWARE} {got[name]}", side=FIRMWARE)
-                on, off = a.on.get(k), a.off.get(k)
-                if level == 0:
-                    if on is not None:
-                        return Divergence(t, "actions", f"action {i} motor {k}: driven at level {on['level']} "
-                                                        f"for a zero duty", side=FIRMWARE)
-                    continue
-                if on is None or off is None:
-                    return Divergence(t, "actions", f"action {i} motor {k}: level {level} commanded, the pin "
-                                                    f"{'never rose' if on is None else 'never fell'}", side=FIRMWARE)
-                self.counts["reversed_tails"] += int(off["reversed_tail"])
-                pins = {"level": on["level"], "top": on["top"] + 1, "dir": on["dir"],
-                        "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"],
-                        "reversed_tail": off["reversed_tail"]}
-                need = {"level": level, "top": top, "dir": c.value < 0, "tau": c.tau_ms, "dir_changed": False,
-                        "reversed_tail": False}
-                for name in need:
-                    if pins[name] != need[name]:
-                        return Divergence(t, "actions", f"action {i} motor {k} pin {name}: Python {need[name]}, "
-                                                        f"{FIRMWARE} {pins[name]}", side=FIRMWARE)
+            for k, j in enumerate(self._motors):
+                d = self._compare_motor(t, i, k, j, full[j], a)
+                if d is not None:
+                    return d
+            if max((c.tau_ms for c in full), default=0) > 0:  # an action of no time may end before the wrap
+                for k, j in enumerate(self._leds):
+                    level = duty_level(full[j].value, top) if full[j].value > 0 else 0
+                    shown, period = a.leds_end.get(k, (0, 0))
+                    if shown != level or (level and period != top):
+                        return Divergence(t, "actions", f"action {i} LED {j} pin: Python level {level} of {top}, "
+                                                        f"{FIRMWARE} {shown} of {period} at the action's end",
+                                          side=FIRMWARE)
+        return None
+
+    def _compare_motor(self, t: int, i: int, k: int, j: int, c, a: Driven) -> Divergence | None:
+        """Action i's motor k ([sas] actuator j) against its command c: the pins drove
+        its level at the period, in its direction, for its tau."""
+        top = self.pwm_top
+        level = duty_level(c.value, top)
+        on, off = a.on.get(k), a.off.get(k)
+        if level == 0:
+            if on is not None:
+                return Divergence(t, "actions", f"action {i} motor {j}: driven at level {on['level']} "
+                                                f"for a zero duty", side=FIRMWARE)
+            return None
+        if on is None or off is None:
+            return Divergence(t, "actions", f"action {i} motor {j}: level {level} commanded, the pin "
+                                            f"{'never rose' if on is None else 'never fell'}", side=FIRMWARE)
+        self.counts["reversed_tails"] += int(off["reversed_tail"])
+        pins = {"level": on["level"], "top": on["top"] + 1, "dir": on["dir"],
+                "tau": round(off["on_ns"] / 1e6), "dir_changed": off["dir_changed"],
+                "reversed_tail": off["reversed_tail"]}
+        need = {"level": level, "top": top, "dir": c.value < 0, "tau": c.tau_ms, "dir_changed": False,
+                "reversed_tail": False}
+        for name in need:
+            if pins[name] != need[name]:
+                return Divergence(t, "actions", f"action {i} motor {j} pin {name}: Python {need[name]}, "
+                                                f"{FIRMWARE} {pins[name]}", side=FIRMWARE)
         return None
 
     # -- a run ------------------------------------------------------------------------------

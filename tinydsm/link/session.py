@@ -151,7 +151,7 @@ class LinkSession:
                  settings: LinkSettings = LinkSettings(), log_port: Port | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.robot, self.port, self.source, self.settings = robot, port, source, settings
-        self._motors = (*robot.actuator_indices(MOTOR), -1, -1)[:2]  # the act line's motor 0 and 1
+        self._motors = tuple(robot.actuator_indices(MOTOR))  # the [sas] index of the board's motor 0, 1, ...
         self.log_port = log_port if log_port is not None else port
         self.agent = Agent(robot, seed)
         self.counts = LinkCounts()
@@ -296,7 +296,7 @@ class LinkSession:
         if self.boot is None:
             self.wait_for_boot()
         attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms(),
-                              motors=self._motors, n_actuators=len(self.robot.sas_actuators))
+                              n_actuators=len(self.robot.sas_actuators))
         send_at = self._wall() + s.settle_ms / 1000  # the first step's first read, after dsm_init
         last_line = self._wall()
         quiet = s.quiet_s + self._timeout_s()
@@ -318,23 +318,25 @@ class LinkSession:
                 tag = line.tag
                 if tag == "pose":
                     attempt.pose(self.agent.step_count, line, self._sent)
+                elif tag == "scalar":
+                    attempt.scalar(self.agent.step_count, line)
                 elif tag == "act":
                     self._on_act(line, attempt)
-                    longest = max(line["tau0"], line["tau1"]) * s.tau_scale
+                    longest = max(tau for _, tau, _ in line.commands) * s.tau_scale
                     send_at = self._wall() + (longest + s.settle_ms) / 1000
                     quiet = s.quiet_s + self._timeout_s() + longest / 1000
                 elif tag == "step":
                     row = self._on_step(line, attempt)
                     on_row(row, self)
                     attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms(),
-                              motors=self._motors, n_actuators=len(self.robot.sas_actuators))
+                              n_actuators=len(self.robot.sas_actuators))
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
                     if self.now_ms() >= minutes * 60_000:
                         return "time"
                 elif tag == "timeout":
                     on_row(self._on_timeout(line, attempt), self)
                     attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms(),
-                              motors=self._motors, n_actuators=len(self.robot.sas_actuators))
+                              n_actuators=len(self.robot.sas_actuators))
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
                 elif tag == "error":
                     raise _halted(line)
@@ -436,7 +438,7 @@ class LinkSession:
         end_ns = round(minutes * 60_000) * 1_000_000
         while src.now_ns < end_ns:
             attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms(),
-                              motors=self._motors, n_actuators=len(self.robot.sas_actuators))
+                              n_actuators=len(self.robot.sas_actuators))
             current: Driven | None = None
             last = src.now_ns
             end: LogLine | None = None
@@ -458,9 +460,11 @@ class LinkSession:
                         line, last = ev["line"], ev["t_ns"]
                         if line.tag == "pose":
                             attempt.pose(self.agent.step_count, line, self._sent)
+                        elif line.tag == "scalar":
+                            attempt.scalar(self.agent.step_count, line)
                         elif line.tag == "act":
                             attempt.act(line)
-                            current = Driven(line, ev["t_ns"])
+                            current = Driven(line, ev["t_ns"], self._motors)
                         elif line.tag in ("step", "timeout"):
                             end = line
                         elif line.tag == "error":

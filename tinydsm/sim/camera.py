@@ -29,7 +29,8 @@ from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import LogLine
-from tinydsm.model.sas import PosePacket
+from tinydsm.model.kg import POSE_SENSOR
+from tinydsm.model.sas import PosePacket, ScalarPacket
 
 __all__ = ["Motion", "Driven", "SimCamera", "DEFAULT_RATE_HZ", "HUNG_NS"]
 
@@ -44,8 +45,9 @@ HUNG_NS = 30_000_000_000
 
 @dataclass(frozen=True)
 class Motion:
-    """One action as the firmware drove it: per motor the signed duty in [-1, 1] and the
-    on-time in ms, and the tau the firmware waited out (its longest)."""
+    """One action as the firmware drove it: per wheel the signed duty in [-1, 1] and the
+    on-time in ms (a wheel with no motor at rest), and the tau the firmware waited out (its
+    longest command's, an LED's included)."""
 
     start_ns: int
     duty: tuple[float, float]
@@ -56,16 +58,20 @@ class Motion:
 @dataclass
 class Driven:
     """One action from its ``act`` line until its motors are off, as the pins show it: the
-    bridge's motor_on and motor_off events (bridge.mjs) by motor."""
+    bridge's motor_on and motor_off events (bridge.mjs) by motor. ``motors``: the [sas]
+    index of the bridge's motor 0, 1, ... (the act line has a command per [sas] actuator)."""
 
     act: LogLine
     t_ns: int  #: when the act line came
+    motors: tuple[int, ...] = (0, 1)
     on: dict[int, dict] = field(default_factory=dict)
     off: dict[int, dict] = field(default_factory=dict)
+    #: each LED's (level, top + 1) as its pin showed it when the action ended (Hil fills it)
+    leds_end: dict[int, tuple[int, int]] = field(default_factory=dict)
 
     def expected(self) -> set[int]:
         """The motors the act line drives (a nonzero duty level)."""
-        return {k for k in (0, 1) if self.act[f"duty{k}"] > 0}
+        return {k for k, i in enumerate(self.motors) if self.act[f"duty{i}"] > 0}
 
     def record(self, ev: dict) -> None:
         """A motor_on or motor_off event of the bridge."""
@@ -79,8 +85,8 @@ class Driven:
     def motion(self) -> Motion:
         """What the pins drove: per motor the level over the period, negative with the
         direction pin high, for the time from its first rising to its last falling edge; from
-        the first motor edge (the act line's time when no motor ran); the longer tau waited."""
-        duty, on_ms = [0.0, 0.0], [0.0, 0.0]
+        the first motor edge (the act line's time when no motor ran); the longest tau waited."""
+        duty, on_ms = [0.0] * max(2, len(self.motors)), [0.0] * max(2, len(self.motors))
         for k, on in self.on.items():
             off = self.off.get(k)
             if off is None:
@@ -88,7 +94,8 @@ class Driven:
             duty[k] = (-1.0 if on["dir"] else 1.0) * on["level"] / (on["top"] + 1)
             on_ms[k] = off["on_ns"] / 1e6
         start = min([e["t_ns"] for e in self.on.values()], default=self.t_ns)
-        return Motion(start, (duty[0], duty[1]), (on_ms[0], on_ms[1]), max(self.act["tau0"], self.act["tau1"]))
+        wait = max((tau for _, tau, _ in self.act.commands), default=0)
+        return Motion(start, (duty[0], duty[1]), (on_ms[0], on_ms[1]), wait)
 
 
 class SimCamera:
@@ -96,6 +103,9 @@ class SimCamera:
 
     def __init__(self, robot: RobotConfig, experiment: ExperimentConfig, rate_hz: int = DEFAULT_RATE_HZ) -> None:
         self.world = World.for_robot(robot, experiment.seed)
+        kinds = dict(robot.kg_sensors)
+        #: the body has a pose sensor: without one the camera sends nothing (a lighting robot)
+        self.poses = any(kinds.get(s) == POSE_SENSOR for s in robot.sas_sensors)
         self.period_ns = 1_000_000_000 // rate_hz
         self.ready_ns = 0  #: no frame before this: the robot is moving or settling
         self.next_ns = 0  #: no frame before this: the camera's period
@@ -106,10 +116,13 @@ class SimCamera:
     def due(self, now_ns: int, moving: bool) -> bool:
         """Whether a frame goes out at ``now_ns``: the robot rests (no action is being driven
         and its push and settle are over), the period has passed and the link is free."""
-        return not moving and max(self.next_ns, self.ready_ns, self.on_air_ns) <= now_ns
+        return self.poses and not moving and max(self.next_ns, self.ready_ns, self.on_air_ns) <= now_ns
 
     def horizon(self, now_ns: int) -> int:
-        """When the next frame may go (after ``now_ns``), as far as the camera knows."""
+        """When the next frame may go (after ``now_ns``), as far as the camera knows (never,
+        HUNG_NS on, for a body without a pose sensor)."""
+        if not self.poses:
+            return now_ns + HUNG_NS
         return max(self.next_ns, self.ready_ns, self.on_air_ns, now_ns + 1)
 
     def frame(self, now_ns: int) -> tuple[PosePacket, bytes]:
@@ -122,6 +135,15 @@ class SimCamera:
     def on_air(self, free_ns: int) -> None:
         """The frame's bytes occupy the link until ``free_ns``: its last byte's time plus one."""
         self.on_air_ns = free_ns
+
+    def reading(self, sensor: int, now_ns: int, leds: dict[int, float]) -> ScalarPacket:
+        """A brightness reading of [sas] sensor ``sensor`` at ``now_ns`` on the link's clock,
+        the LEDs lit as their pins show them (``leds``: duty in [0, 1] by LED, the latch)."""
+        light = self.world.light
+        assert light is not None  # built whenever there is a brightness sensor
+        for k, duty in leds.items():
+            light.latch(k, duty)
+        return self.world.read_scalar(sensor, at_ms=now_ns / 1e6)
 
     def move(self, motion: Motion) -> int:
         """Run a driven motion in the world; returns the ms it took (World.drive)."""

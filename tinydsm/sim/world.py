@@ -209,14 +209,15 @@ class World:
         self._moving = False
         return True
 
-    def read_scalar(self, sensor: int) -> ScalarPacket:
+    def read_scalar(self, sensor: int, at_ms: float | None = None) -> ScalarPacket:
         """One reading of brightness sensor ``sensor`` (its [sas] sensors index): the ADC's
-        counts as Q16.16 (counts << 16), noisy, at time_ms and the body's heading now.
+        counts as Q16.16 (counts << 16), noisy, at time_ms (or ``at_ms``: another clock's
+        time, as ``tinydsm hil``'s emulated one) and the body's heading now.
         Takes no simulated time, as a camera reading takes none."""
         if sensor not in self._scalar_seq:
             raise ValueError(f"sensor {sensor} is not a brightness sensor of {self.layout.sensors}")
         assert self.light is not None  # built whenever there is a brightness sensor
-        counts = self.light.read(self._time_ms, self._body.angle)
+        counts = self.light.read(self._time_ms if at_ms is None else at_ms, self._body.angle)
         seq = self._scalar_seq[sensor]
         self._scalar_seq[sensor] = (seq + 1) & 0xFFFF_FFFF
         return ScalarPacket(counts << 16, seq)
