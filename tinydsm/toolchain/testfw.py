@@ -20,7 +20,8 @@ import tempfile
 from pathlib import Path
 
 from tinydsm.codegen import render_all, render_target
-from tinydsm.codegen.pico import render_project
+from tinydsm.codegen.pico import firmware_routes, render_project
+from tinydsm.model.errors import ConfigError
 from tinydsm.model.params import RobotConfig
 from tinydsm.toolchain.elf import HEAP_FUNCTIONS
 from tinydsm.toolchain.native_build import CSRC, include_flags
@@ -48,7 +49,15 @@ def _run(cmd: list[str]) -> None:
 def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = None) -> Path:
     """The test firmware's ELF for ``robot`` (its DSM seeded with ``seed``, default the
     experiments' default), from the cache or built (about 2 s). Raises FileNotFoundError
-    without the compiler, subprocess.CalledProcessError with its output on a failure."""
+    without the compiler, subprocess.CalledProcessError with its output on a failure,
+    ConfigError for a body with an LED or an ADC sensor (it drives motors and reads the pose
+    link only: the Pico SDK firmware drives the rest)."""
+    routes = firmware_routes(robot)
+    extra = [f"LED {n}" for n, _ in routes.leds] + [f"ADC sensor {n}" for n, _ in routes.adcs]
+    if extra:
+        raise ConfigError("--test-firmware", robot.name, f"the bare test firmware drives motors and reads the pose "
+                                                         f"link only, and this robot has {', '.join(extra)}: run "
+                                                         f"the Pico SDK firmware (PICO_SDK_PATH, RP2040_BOOTROM)")
     if not available():
         raise FileNotFoundError(f"{CXX} is not installed (scripts/toolchain installs it)")
     project = render_project(robot, seed=seed)
