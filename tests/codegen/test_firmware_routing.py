@@ -20,6 +20,10 @@ BODY = (HERE.parent.parent / "examples" / "led-and-motors.toml").read_text().rep
     'actuators = ["led", "m1", "m2"]', 'actuators = ["m1", "led", "m2"]').replace(
     'sensors = ["pose"]\nactuators', 'sensors = ["pose", "light", "dark"]\nactuators', 1).replace(
     'pose = "pose"', 'pose = "pose"\nlight = "brightness"\ndark = "brightness"', 1)
+#: Three motors and an LED: a motor past the two with default pins, on the pins [pins] gives it.
+THREE_MOTORS = (HERE.parent.parent / "examples" / "led-and-motors.toml").read_text().replace(
+    'actuators = ["led", "m1", "m2"]', 'actuators = ["m1", "led", "m2", "m3"]').replace(
+    'm2 = "motor"', 'm2 = "motor"\nm3 = "motor"', 1) + "\n[pins]\nm3 = { pwm = 8, dir = 9 }\n"
 STUB_TIME = """#pragma once
 #include <stdint.h>
 typedef uint64_t absolute_time_t;  // ms, advanced by the stub sleep
@@ -30,10 +34,9 @@ absolute_time_t delayed_by_ms(absolute_time_t t, uint32_t ms);
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None, reason="no host g++")
 
 
-@pytest.fixture(scope="module")
-def driver(tmp_path_factory) -> Path:
-    tmp = tmp_path_factory.mktemp("routing")
-    (tmp / "robot.toml").write_text(BODY + "\n[pins]\ndark = { adc = 28 }\n")
+def _build(tmp: Path, body: str) -> Path:
+    """The routing driver compiled against the generated project of ``body``."""
+    (tmp / "robot.toml").write_text(body)
     assert main(["generate", "--config", str(tmp / "robot.toml"), "-o", str(tmp / "fw")]) == 0
     (tmp / "stub" / "pico").mkdir(parents=True)
     (tmp / "stub" / "pico" / "time.h").write_text(STUB_TIME)
@@ -45,6 +48,16 @@ def driver(tmp_path_factory) -> Path:
                     str(fw / "src" / "actuators.cpp"), str(fw / "src" / "sensors.cpp"), str(HERE / "routing_driver.cpp"),
                     "-o", str(exe)], check=True, capture_output=True, text=True)
     return exe
+
+
+@pytest.fixture(scope="module")
+def driver(tmp_path_factory) -> Path:
+    return _build(tmp_path_factory.mktemp("routing"), BODY + "\n[pins]\ndark = { adc = 28 }\n")
+
+
+@pytest.fixture(scope="module")
+def three(tmp_path_factory) -> Path:
+    return _build(tmp_path_factory.mktemp("routing3"), THREE_MOTORS)
 
 
 def _run(exe: Path, *args: object) -> list[str]:
@@ -69,3 +82,10 @@ def test_read_scalar_reaches_each_sensor_s_adc_input_and_counts_its_readings(dri
         f"read 1 rc=0 value={1000 << 16} seq=2",
         "read 0 rc=1 value=-1 seq=0",  # the pose sensor is read_pose's, not a scalar
         "read 3 rc=1 value=-1 seq=0", "read 255 rc=1 value=-1 seq=0"]  # no such sensor
+
+
+def test_three_motors_each_get_their_command_and_their_own_tau(three):
+    # [sas] actuators m1, led, m2, m3: the motors are units 0, 1, 2 of MOTORS, the LED unit 0
+    assert _run(three, "act", 32768, 100, 16384, 50, -65536, 300, 8192, 200) == [
+        "t=0 motor 0 32768", "t=0 led 0 16384", "t=0 motor 1 -65536", "t=0 motor 2 8192",
+        "t=100 motor 0 0", "t=200 motor 2 0", "t=300 motor 1 0", "done t=300"]

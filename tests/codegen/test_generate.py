@@ -314,9 +314,9 @@ def test_the_motors_get_the_default_pins_wherever_the_led_is_listed(tmp_path):
 
 @pytest.mark.parametrize("actuators, problem", [
     ('["led"]', "robot led_and_motors has nothing the firmware can drive: it drives actuators of type 'motor' "
-                "(1 or 2) and 'led', and led is type 'lamp'"),
+                "and 'led', and led is type 'lamp'"),
     ("[]", "robot led_and_motors has nothing the firmware can drive: it drives actuators of type 'motor' "
-           "(1 or 2) and 'led', and the body has no actuator"),
+           "and 'led', and the body has no actuator"),
 ])
 def test_a_body_with_nothing_to_drive_is_refused_naming_it(tmp_path, capsys, actuators, problem):
     text = LED_AND_MOTORS.replace('led = "led"', 'led = "lamp"').replace("[[skills]]", LAMP_TYPE + "\n[[skills]]", 1)
@@ -327,12 +327,17 @@ def test_a_body_with_nothing_to_drive_is_refused_naming_it(tmp_path, capsys, act
     assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml"]
 
 
-def test_three_motors_are_refused_but_a_led_is_no_motor(tmp_path, capsys):
-    three = (LED_AND_MOTORS.replace('led = "led"', 'led = "motor"')
-             + "\n[pins]\nled = { pwm = 6, dir = 7 }\n")
-    with pytest.raises(ConfigError, match=r"robot led_and_motors has 3 motors; the firmware drives at most 2"):
+def test_three_motors_are_driven_each_on_its_pins(tmp_path, capsys):
+    """A motor past the two with default pins needs its [pins]; then each is a route of its own."""
+    three = LED_AND_MOTORS.replace('led = "led"', 'led = "motor"')
+    with pytest.raises(ConfigError, match=r"pins.m2: is required: the firmware drives this motor"):
         render_project(load_robot(config(tmp_path, three)))
-    render_project(load_robot(config(tmp_path, LED_AND_MOTORS)))  # two motors and a LED: accepted
+    robot = load_robot(config(tmp_path, three + "\n[pins]\nm2 = { pwm = 6, dir = 7 }\n"))
+    routes = firmware_routes(robot)
+    assert [(n, m.pwm, m.dir) for n, m in routes.motors] == [("led", 2, 3), ("m1", 4, 5), ("m2", 6, 7)]
+    assert [(d, u) for _, _, d, u in routes.actuators] == [("motor", 0), ("motor", 1), ("motor", 2)]
+    header = render_project(robot)["generated/dsm_firmware.hpp"].decode()
+    assert "constexpr uint32_t N_MOTORS = 3u;" in header
 
 
 def test_the_firmware_includes_the_runtime_as_the_host_build_does():

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tinydsm.config.naming import c_identifier
-from tinydsm.config.pins import ADC_BITS, ADC_PINS, MAX_MOTORS
+from tinydsm.config.pins import ADC_BITS, ADC_PINS
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MOTOR, POSE_SENSOR
@@ -128,18 +128,15 @@ def firmware_routes(robot: RobotConfig) -> Routes:
 
     A [sas] actuator of type 'motor' is an H-bridge, one of type 'led' a PWM output; one of
     another type has no driver and is left out. A sensor whose type's source is 'adc' is read on
-    its ADC pin, a 'uart' one on the pose link. Raises ConfigError naming the robot when it has
-    no actuator the firmware can drive or more than MAX_MOTORS motors, or naming
-    ``pins.<name>`` when an actuator or ADC sensor has no pins.
+    its ADC pin, a 'uart' one on the pose link. Any number of motors: each is a (PWM, direction)
+    pin pair and a command of its own. Raises ConfigError naming the robot when it has no
+    actuator the firmware can drive, or naming ``pins.<name>`` when an actuator or ADC sensor
+    has no pins.
     """
     types = dict(robot.kg_actuators)
     pins = robot.pins
     motors, leds, adcs = dict(pins.motors), dict(getattr(pins, "leds", ())), dict(getattr(pins, "adcs", ()))
     actuators, left_out, counts = [], [], {"motor": 0, "led": 0}
-    named = [a for a in robot.sas_actuators if types.get(a) == MOTOR]
-    if len(named) > MAX_MOTORS:
-        raise ConfigError("sas.actuators", named, f"robot {robot.name} has {len(named)} motors; the firmware "
-                                                  f"drives at most {MAX_MOTORS} (a dsm_io command has two)")
     for a in robot.sas_actuators:
         kind = types.get(a, "?")
         if kind not in counts:
@@ -154,7 +151,7 @@ def firmware_routes(robot: RobotConfig) -> Routes:
         body = ", ".join(f"{a} is type '{t}'" for a, t in left_out) or "the body has no actuator"
         raise ConfigError("sas.actuators", list(robot.sas_actuators),
                           f"robot {robot.name} has nothing the firmware can drive: it drives actuators of "
-                          f"type '{MOTOR}' (1 or {MAX_MOTORS}) and 'led', and {body}")
+                          f"type '{MOTOR}' and 'led', and {body}")
     sensor_types, sources = dict(robot.kg_sensors), dict(getattr(pins, "sources", ()))
     sensors = []
     for s in robot.sas_sensors:

@@ -18,7 +18,7 @@ from tinydsm.model.sas_types import SensorType
 
 from .tables import Table
 
-__all__ = ["parse_pins", "Wiring", "GPIO_COUNT", "UART_PINS", "ADC_PINS", "ADC_BITS", "MAX_MOTORS", "BAUDS",
+__all__ = ["parse_pins", "Wiring", "GPIO_COUNT", "UART_PINS", "ADC_PINS", "ADC_BITS", "DEFAULT_MOTORS", "BAUDS",
            "DRIVERS", "pwm_channel", "LED_DEFAULT_PINS", "ADC_DEFAULT_PINS"]
 
 #: GPIOs of the RP2040: GPIO0..GPIO29.
@@ -31,8 +31,9 @@ UART_PINS = {0: {"tx": (0, 12, 16, 28), "rx": (1, 13, 17, 29)},
 #: the temperature sensor, no pin. The ADC converts to 12 bits.
 ADC_PINS = (26, 27, 28, 29)
 ADC_BITS = 12
-#: Motors the firmware drives: its act log line names two (tinydsm/protocol/log.py).
-MAX_MOTORS = 2
+#: Motors that get default pins (PWM 2 + 2k, direction 3 + 2k); the firmware drives any
+#: number, one dsm_command each, a motor past these with the pins [pins] gives it.
+DEFAULT_MOTORS = 2
 BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 #: The firmware's driver of each actuator type, by the type's name, and the pins it takes.
 #: An actuator of another type (a user's [types]) has no driver: generate leaves it out.
@@ -79,7 +80,7 @@ def parse_pins(t: Table, actuators: tuple[tuple[str, str | None], ...],
     """The ``[pins]`` table for a body with ``actuators`` (name, KG type) and ``sensors``
     (name, sensor type; None when unknown: the KG check refuses it), in [sas] order. O(pins).
 
-    Entries: ``<motor> = { pwm = P, dir = D }`` (the first MAX_MOTORS default to PWM 2 + 2k
+    Entries: ``<motor> = { pwm = P, dir = D }`` (the first DEFAULT_MOTORS default to PWM 2 + 2k
     and direction 3 + 2k), ``<led> = { pwm = P }`` (LED_DEFAULT_PINS), ``<sensor> = { adc = A }``
     for a sensor read on the ADC (ADC_DEFAULT_PINS); an actuator or sensor past the defaults
     gets no pins unless given (generate refuses it). Raises ConfigError naming the key: a pin
@@ -139,7 +140,7 @@ def parse_pins(t: Table, actuators: tuple[tuple[str, str | None], ...],
     motors, leds, adcs = [], [], []
     for name, kind in actuators:
         n = len(motors) if kind == "motor" else len(leds)
-        defaulted = MAX_MOTORS if kind == "motor" else len(LED_DEFAULT_PINS)
+        defaulted = DEFAULT_MOTORS if kind == "motor" else len(LED_DEFAULT_PINS)
         if kind not in DRIVERS or (name not in t.data and n >= defaulted):
             continue
         m = t.table(name)
