@@ -54,25 +54,27 @@ def hil_rows_as_link(path) -> list[str]:
     return out
 
 
-def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False) -> tuple[dict, dict, float]:
+def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False,
+          config: str | None = None) -> tuple[dict, dict, float]:
     """``tinydsm hil`` and ``tinydsm link --source sim --emulator`` of the same firmware and
     seed: their traces (the HIL's as the link writes a row) and summaries, and the link's wall s."""
     from tinydsm.toolchain import testfw
     from tinydsm.hil.board import EmulatedBoard
     from tinydsm.toolchain.sdk_build import build
 
+    robot = load_robot(config)
     hil, link = tmp_path / "hil", tmp_path / "link"
-    common = ["--minutes", str(minutes), "--seed", str(seed)]
+    common = ["--minutes", str(minutes), "--seed", str(seed), *(["--config", config] if config else [])]
     if test_firmware:
-        elf, rom, entry, fw = testfw.build(ROBOT, seed), None, "vectors", ["--test-firmware"]
+        elf, rom, entry, fw = testfw.build(robot, seed), None, "vectors", ["--test-firmware"]
     else:
-        elf, entry = build(ROBOT, seed), "boot2"
+        elf, entry = build(robot, seed), "boot2"
         rom, fw = bridge.load_bootrom(os.environ["RP2040_BOOTROM"]), ["--firmware", str(elf)]
     assert main(["hil", *common, *fw, "--model-only", "--out", str(hil)]) == 0
     t0 = time.perf_counter()
-    with EmulatedBoard(elf, ROBOT, rom, entry=entry) as board:
-        rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
-                   "--minutes", str(minutes), "--seed", str(seed), "--out", str(link)])
+    with EmulatedBoard(elf, robot, rom, entry=entry) as board:
+        rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim", *common,
+                   "--out", str(link)])
     wall = time.perf_counter() - t0
     assert rc == 0
     return ({"rows": hil_rows_as_link(hil / "trace.jsonl"), **json.loads((hil / "summary.json").read_text())["hil"]},
@@ -144,3 +146,17 @@ def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_15_minutes(tmp_
     assert hil["identical"] and hil["emulated_s"] >= 900
     with capsys.disabled():
         print(f"\n15 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+
+
+@sdk
+@pytest.mark.parametrize("config", ["examples/led-robot.toml", "examples/millirobot-led.toml"])
+def test_the_lighting_robots_link_on_the_emulated_board_writes_the_hil_trace(tmp_path, capsys, config):
+    """The board answers each ADC conversion with the host's world reading and shows the host
+    its LEDs' levels: the link's trace is the HIL's, scalar packets included."""
+    hil, link, wall = _both(tmp_path, 1, config=config)
+    _assert_same(hil, link)
+    assert hil["identical"] and len(link["rows"]) > 40
+    rows = [json.loads(r) for r in link["rows"]]
+    assert sum(len(r.get("scalars", ())) for r in rows) >= 2 * len(rows) // (1 if "led-robot" in config else 4)
+    with capsys.disabled():
+        print(f"\n{config}, 1 simulated minute: {len(link['rows'])} rows equal, link {wall:.1f} s wall")

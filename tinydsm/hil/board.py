@@ -8,7 +8,8 @@ JSON object a line each way. The emulated clock stands still until the host asks
 
     {"op": "hello"} -> {"ok": true, "byte_ns": G, "store": S}
     {"op": "run", "until_ns": U, "written": W}
-    -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | ..., "tx": N, "events": [...]}
+    -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | "led" | "adc" | ..., "tx": N, "events": [...]}
+    {"op": "adc", "value": V} -> {"ok": true}
 
 ``hello`` says how long a byte takes on the link (10 bits at its baud) and whether the firmware prints its flash store's line after
 its boot line (an SDK build does; the bare test firmware, ``entry="vectors"``, has no store),
@@ -19,7 +20,9 @@ frames it wrote before asking: a pty may hand them over late, the count makes it
 queues them for the UART's RX from the current emulated time at the baud's pace, as ``tinydsm
 hil`` feeds its frames. Then it runs until U, a TX line or a motor switched on or off,
 writes the firmware's TX (N bytes) to the pty, and replies with the emulated time and the
-motors' events (bridge.mjs: level, period, direction pin, on-time). So the host sends each
+motors' and LEDs' events (bridge.mjs: level, period, direction pin, on-time). A run that stops
+at an ADC conversion (an "adc" event, its channel) waits for the host's ``adc`` request, the
+reading's 12-bit counts, before the firmware goes on. So the host sends each
 frame at an exact emulated time and sees the pins a simulated robot's motors would feel,
 as ``tinydsm hil`` does, and the run is deterministic however loaded the machine is.
 
@@ -42,8 +45,8 @@ from .lockstep import byte_ns
 __all__ = ["EmulatedBoard", "STOPS"]
 
 #: What a run stops at, besides its end: what the host needs to pace the camera.
-STOPS = ("line", "motor")
-_EVENTS = ("motor_on", "motor_off", "watchdog_reset", "break", "warning")
+STOPS = ("line", "motor", "led", "adc")
+_EVENTS = ("motor_on", "motor_off", "led", "adc", "watchdog_reset", "break", "warning")
 #: How long the host's bytes may take to cross the pty (wall s) before the board gives up.
 _PTY_S = 10.0
 
@@ -54,7 +57,7 @@ class EmulatedBoard:
     def __init__(self, elf: str | Path, robot, bootrom: bytes | None, *, entry: str = "boot2") -> None:
         pins = robot.pins
         self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart,
-                             bootrom=bootrom, entry=entry)
+                             bootrom=bootrom, entry=entry, leds=[p for _, p in getattr(pins, "leds", ())])
         self.gap_ns = byte_ns(pins.baud)
         self.store = entry == "boot2"  #: the firmware prints a store line (Hil.start's rule)
         self.master, slave = os.openpty()
@@ -116,6 +119,9 @@ class EmulatedBoard:
     def _handle(self, req: dict) -> dict:
         if req.get("op") == "hello":
             return {"byte_ns": self.gap_ns, "store": self.store}
+        if req.get("op") == "adc":
+            self.bridge.adc(int(req["value"]))
+            return {}
         if req.get("op") != "run":
             raise ValueError(f"unknown op {req.get('op')!r}")
         self._take(int(req["written"]))

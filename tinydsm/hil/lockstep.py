@@ -38,7 +38,6 @@ from pathlib import Path
 from typing import Iterator
 
 from tinydsm.config import rp2040
-from tinydsm.config.pins import ADC_PINS
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.replay import ReplayError, ReplayIO
 from tinydsm.model.agent import Agent, StepResult, memory_map
@@ -127,9 +126,6 @@ class Hil:
         self._motors = tuple(i for i, (_, _, d, _) in enumerate(routes.actuators) if d == "motor")
         self._leds = tuple(i for i, (_, _, d, _) in enumerate(routes.actuators) if d == "led")
         self._drivers = [d for _, _, d, _ in routes.actuators]
-        #: ADC input (GPIO - 26) -> the [sas] sensor read on it
-        adc_pins = dict(routes.adcs)
-        self._adc_sensor = {adc_pins[n] - ADC_PINS[0]: i for i, (n, _, d, _) in enumerate(routes.sensors) if d == "adc"}
         self.bridge = Bridge(elf, motors=[(m.pwm, m.dir) for _, m in routes.motors], uart=pins.uart, bootrom=bootrom,
                              entry=entry, watch=(frames[0] + _OFFSETS["frames_ok"], frames[0], FRAME_STATE_BYTES),
                              preload=preload, leds=[p for _, p in routes.leds])
@@ -149,8 +145,6 @@ class Hil:
         self._partial = b""
         self._asleep_ns = 0
         self._frames_ok = 0
-        #: each LED's (level, top + 1) as its pin shows it now (dark until its first level)
-        self.led_now: dict[int, tuple[int, int]] = {k: (0, 0) for k in range(len(self._leds))}
         self.divergence: Divergence | None = None
 
     # -- the emulator -----------------------------------------------------------------------
@@ -269,7 +263,7 @@ class Hil:
                 if kind == "adc":
                     served.append(self._answer(ev))
                 elif kind == "led":
-                    self.led_now[ev["led"]] = (ev["level"], ev["top"] + 1)
+                    self.camera.led(ev)
                 elif kind == "watch":
                     ok = int.from_bytes(bytes.fromhex(ev["data"])[:4], "little")  # frames_ok at offset 0
                     if ok > self._frames_ok:  # a good frame (not the parser's initialisation)
@@ -290,12 +284,12 @@ class Hil:
                         scalars.append(self._check_scalar(line, served, len(scalars)))
                     elif line.tag == "act":
                         if actions:
-                            actions[-1].leds_end = dict(self.led_now)
+                            actions[-1].leds_end = dict(self.camera.leds_shown)
                         current = Driven(line, ev["t_ns"], self._motors)
                         actions.append(current)
                     elif line.tag in ("step", "timeout"):
                         if actions:
-                            actions[-1].leds_end = dict(self.led_now)
+                            actions[-1].leds_end = dict(self.camera.leds_shown)
                         end = line
                     elif line.tag == "error":
                         raise HilError("--firmware", str(self.elf), f"halted: {ev['text']}")
@@ -327,14 +321,13 @@ class Hil:
     def _answer(self, ev: dict) -> tuple[int, int]:
         """An ADC conversion: the world's reading of the sensor on its channel, now, with the
         LEDs as their pins show them; the bridge completes the conversion with its counts."""
-        sensor = self._adc_sensor.get(ev["channel"])
-        if sensor is None:
+        try:
+            p = self.camera.adc(ev)
+        except KeyError:
             raise HilError("--firmware", str(self.elf), f"read ADC input {ev['channel']}, which no sensor of robot "
-                                                        f"{self.robot.name} is on")
-        leds = {k: level / top if level and top else 0.0 for k, (level, top) in self.led_now.items()}
-        p = self.camera.reading(sensor, ev["t_ns"], leds)
+                                                        f"{self.robot.name} is on") from None
         self.bridge.adc(p.value >> 16)
-        return sensor, p.value
+        return self.camera.adc_sensor[ev["channel"]], p.value
 
     def _check_scalar(self, line: LogLine, served: list[tuple[int, int]], k: int) -> ScalarPacket:
         """The k-th scalar line names the k-th reading the world gave the ADC; its packet."""

@@ -3,7 +3,8 @@
 A firmware in rp2040js has a clock of its own, slower or faster than the wall's. With
 ``tinydsm link --source sim --emulator SOCKET`` the link runs on that clock: it asks the
 board to run up to the next moment it has something to do (a frame due, the world at rest)
-or to the firmware's next line or motor edge, and sends its frames at exact emulated times.
+or to the firmware's next line, motor edge, LED level or ADC conversion, and sends its frames
+at exact emulated times and answers each conversion with the world's reading of that moment.
 The source is the HIL's camera (``tinydsm.sim.camera.SimCamera``: the same world, the same
 frames at the same rate, the world moved by what the pins drove, ``Driven``), so the link's
 trace is ``tinydsm hil``'s of the same seed (docs/link.md, "Against the real firmware").
@@ -50,6 +51,10 @@ class BoardClock:
         """Run the board until ``until_ns``, its next line or motor edge, once it has the
         first ``written`` bytes the host wrote to the port; its reply (t_ns, stop, tx, events)."""
         return self._request({"op": "run", "until_ns": int(until_ns), "written": written})
+
+    def adc(self, value: int) -> None:
+        """The 12-bit result of the ADC conversion the last run stopped at."""
+        self._request({"op": "adc", "value": int(value)})
 
     def _request(self, req: dict) -> dict:
         try:

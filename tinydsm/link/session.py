@@ -394,7 +394,7 @@ class LinkSession:
             what = next((e for e in r["events"] if e["type"] in ("break", "warning")), {})
             raise LinkError("--emulator", src.board.path, f"the emulated core stopped at {r['t_ns'] / 1e9:.6f} s: "
                                                           f"{what}")
-        events = [e for e in r["events"] if e["type"] in ("motor_on", "motor_off")]
+        events = [e for e in r["events"] if e["type"] in ("motor_on", "motor_off", "led", "adc")]
         data = b""
         deadline = self._clock() + 10.0
         while len(data) < r["tx"]:  # the board wrote them to the pty before it replied
@@ -453,7 +453,11 @@ class LinkSession:
                     cam.on_air(now + len(frame) * src.board.byte_ns)  # its last byte, and one more
                 horizon = now + HUNG_NS if current is not None else cam.horizon(now)
                 for ev in self._advance(min(horizon, last + HUNG_NS)):
-                    if ev["type"] != "line":
+                    if ev["type"] == "adc":  # a conversion waits for the world's reading of now
+                        src.board.adc(cam.adc(ev).value >> 16)
+                    elif ev["type"] == "led":
+                        cam.led(ev)
+                    elif ev["type"] != "line":
                         if current is not None:
                             current.record(ev)
                     else:

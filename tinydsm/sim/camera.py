@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 from tinydsm.sim.world import World
 from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.pins import ADC_PINS
 from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import LogLine
@@ -106,6 +107,10 @@ class SimCamera:
         kinds = dict(robot.kg_sensors)
         #: the body has a pose sensor: without one the camera sends nothing (a lighting robot)
         self.poses = any(kinds.get(s) == POSE_SENSOR for s in robot.sas_sensors)
+        #: ADC input (GPIO - 26) -> the [sas] index of the sensor on it
+        self.adc_sensor = {gpio - ADC_PINS[0]: robot.sas_sensors.index(n) for n, gpio in getattr(robot.pins, "adcs", ())}
+        #: each LED's (level, period) as its pin shows it (the bridge's "led" events), by LED
+        self.leds_shown: dict[int, tuple[int, int]] = {k: (0, 0) for k in range(len(getattr(robot.pins, "leds", ())))}
         self.period_ns = 1_000_000_000 // rate_hz
         self.ready_ns = 0  #: no frame before this: the robot is moving or settling
         self.next_ns = 0  #: no frame before this: the camera's period
@@ -136,14 +141,21 @@ class SimCamera:
         """The frame's bytes occupy the link until ``free_ns``: its last byte's time plus one."""
         self.on_air_ns = free_ns
 
-    def reading(self, sensor: int, now_ns: int, leds: dict[int, float]) -> ScalarPacket:
-        """A brightness reading of [sas] sensor ``sensor`` at ``now_ns`` on the link's clock,
-        the LEDs lit as their pins show them (``leds``: duty in [0, 1] by LED, the latch)."""
+    def led(self, ev: dict) -> None:
+        """An "led" event of the bridge: the LED's pin shows a new level (its latch)."""
+        self.leds_shown[ev["led"]] = (ev["level"], ev["top"] + 1)
+
+    def adc(self, ev: dict) -> ScalarPacket:
+        """An "adc" event of the bridge (a conversion started on its channel at its time): the
+        brightness reading of the sensor on that channel then, on the link's clock, the LEDs
+        lit as their pins show them (level / period). Raises KeyError for a channel no sensor
+        is on."""
+        sensor = self.adc_sensor[ev["channel"]]
         light = self.world.light
         assert light is not None  # built whenever there is a brightness sensor
-        for k, duty in leds.items():
-            light.latch(k, duty)
-        return self.world.read_scalar(sensor, at_ms=now_ns / 1e6)
+        for k, (level, period) in self.leds_shown.items():
+            light.latch(k, level / period if level and period else 0.0)
+        return self.world.read_scalar(sensor, at_ms=ev["t_ns"] / 1e6)
 
     def move(self, motion: Motion) -> int:
         """Run a driven motion in the world; returns the ms it took (World.drive)."""
