@@ -9,6 +9,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "docs" / "results" / "hil" / "bench_hil.json"
+#: The lighting robots' runs (bench_hil.py --configs examples/led-robot.toml,examples/millirobot-led.toml).
+LIGHT_RUNS = ROOT / "docs" / "results" / "hil" / "bench_hil_light.json"
 
 
 def _bench():
@@ -43,3 +45,28 @@ def test_the_loop_time_table_is_the_bench_s_runs():
     steps = sum(r["steps"] for r in runs)
     assert f"{steps:,} steps" in (ROOT / "docs" / "target.md").read_text()
     assert f"{steps:,} steps" in (ROOT / "docs" / "hil.md").read_text()
+
+
+def test_the_lighting_robots_table_is_the_bench_s_runs():
+    runs = json.loads(LIGHT_RUNS.read_text())
+    assert _table("hil.md", "| robot, run | steps | identical |") == [_bench().light_row(r) for r in runs]
+    text = (ROOT / "docs" / "hil.md").read_text()
+    assert "docs/results/hil/bench_hil_light.json" in text
+    assert f"{sum(r['steps'] for r in runs):,} steps" in text and all(r["identical"] for r in runs)
+
+
+def test_the_lighting_robots_awake_medians_are_the_bench_s():
+    """The medians docs/hil.md quotes for led-robot: every seed's steps of a skill merged per learner."""
+    import statistics
+
+    runs = [r for r in json.loads(LIGHT_RUNS.read_text()) if r["robot"] == "led_robot"]
+    median = {}
+    for lr in ("sa", "q"):
+        for skill in ("LB", "SHORT", "LONG", "SOS"):
+            median[lr, skill] = statistics.median([v for r in runs if r["learner"] == lr for v in r["awake_ms"][skill]])
+    pulses = [median[k] for k in median if k[1] != "SOS"]
+    text = " ".join((ROOT / "docs" / "hil.md").read_text().split())
+    assert (f"a median of {min(pulses):.3f} to {max(pulses):.3f} ms for LB, SHORT and LONG, and "
+            f"{median['sa', 'SOS']:.3f} ms (SA) and {median['q', 'SOS']:.3f} ms (Q) for SOS") in text
+    steps = [r["steps"] for r in runs]
+    assert f"makes {min(steps):,} to {max(steps):,} steps in 15 minutes" in text
