@@ -52,6 +52,9 @@ uint32_t frame_driver_pwm(uint32_t clk_hz, uint32_t pwm_hz, int32_t force, uint3
     return fw::duty_level(force, top);
 }
 
+// led_level(duty, top).
+uint32_t frame_driver_led(int32_t duty, uint32_t top) { return fw::led_level(duty, top); }
+
 }  // extern "C"
 
 #ifndef FRAME_DRIVER_LIBRARY

@@ -31,7 +31,7 @@ from tinydsm.protocol.frame import (
     encode_frame,
     frame_crc,
 )
-from tinydsm.protocol.pwm import PWM_DIV_MAX, PWM_TOP_MAX, duty_level, pwm_setup
+from tinydsm.protocol.pwm import PWM_DIV_MAX, PWM_TOP_MAX, duty_level, led_level, pwm_setup
 
 DRIVER = Path(__file__).with_name("frame_driver.cpp")
 HOST_FLAGS = ("-std=c++17", "-O1", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror",
@@ -107,6 +107,7 @@ def lib(parser_dir):
         uint32_t frame_driver_feed(const uint8_t *data, uint32_t n, frame_event *events, uint32_t cap,
                                    uint32_t *counters);
         uint32_t frame_driver_pwm(uint32_t clk_hz, uint32_t pwm_hz, int32_t force, uint32_t top, uint32_t *out);
+        uint32_t frame_driver_led(int32_t duty, uint32_t top);
     """)
     return ffi, ffi.dlopen(str(path))
 
@@ -267,6 +268,12 @@ def test_the_duty_level_is_the_model_s(lib, force, top):
     ffi, c = lib
     out = ffi.new("uint32_t[2]")
     assert c.frame_driver_pwm(125_000_000, 20_000, force, top, out) == duty_level(force, top)
+
+
+@given(I32, st.integers(2, PWM_TOP_MAX))
+def test_the_led_level_is_the_model_s(lib, duty, top):
+    ffi, c = lib
+    assert c.frame_driver_led(duty, top) == led_level(duty, top)
 
 
 def test_the_duty_level_s_endpoints():

@@ -19,7 +19,7 @@ from tinydsm.hil import bridge
 from tinydsm.hil.lockstep import Hil, HilError
 from tinydsm.model.kg import MOTOR
 from tinydsm.sim.world import LED
-from tinydsm.protocol.pwm import duty_level
+from tinydsm.protocol.pwm import led_level
 from tinydsm.toolchain import testfw
 
 LED_ROBOT = load_robot("examples/led-robot.toml")
@@ -46,7 +46,7 @@ def _led_levels(robot, h: Hil, steps) -> list[tuple[int, int]]:
     for st in steps:
         for action, pins in zip(st.result.actions, st.motions):
             for j in leds:
-                want = duty_level(action[j].value, h.pwm_top) if action[j].value > 0 else 0
+                want = led_level(action[j].value, h.pwm_top)
                 out.append((want, pins[str(j)]["level"]))
     return out
 

@@ -42,11 +42,11 @@ from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.replay import ReplayError, ReplayIO
 from tinydsm.model.agent import Agent, StepResult, memory_map
 from tinydsm.model.params import RobotConfig
-from tinydsm.model.sas import PosePacket, ScalarPacket
+from tinydsm.model.sas import Command, PosePacket, ScalarPacket
 from tinydsm.plan.report import budget_report
 from tinydsm.protocol.frame import FRAME_CODED, FRAME_STATE, FRAME_STATE_BYTES, cobs_decode
 from tinydsm.protocol.log import STORE_LINES, LogLine, LogLineError, boot_line, parse_line
-from tinydsm.protocol.pwm import duty_level
+from tinydsm.protocol.pwm import duty_level, led_level
 from tinydsm.sim.camera import DEFAULT_RATE_HZ, HUNG_NS, Driven, SimCamera
 from tinydsm.toolchain.verify import Divergence, image_divergence
 
@@ -408,7 +408,8 @@ class Hil:
                                   side=FIRMWARE)
             for j, (c, (force, tau, duty)) in enumerate(zip(full, logged)):
                 driver = self._drivers[j]
-                level = 0 if driver == "none" or (driver == "led" and c.value <= 0) else duty_level(c.value, top)
+                level = (duty_level(c.value, top) if driver == "motor" else led_level(c.value, top) if driver == "led"
+                         else 0)  # an actuator with no driver drives no level
                 got = {"force": force, "tau": tau, "duty": duty}
                 want = {"force": c.value, "tau": c.tau_ms, "duty": level}
                 for name in want:
@@ -421,7 +422,7 @@ class Hil:
                     return d
             if max((c.tau_ms for c in full), default=0) > 0:  # an action of no time may end before the wrap
                 for k, j in enumerate(self._leds):
-                    level = duty_level(full[j].value, top) if full[j].value > 0 else 0
+                    level = led_level(full[j].value, top)
                     shown, period = a.leds_end.get(k, (0, 0))
                     if shown != level or (level and period != top):
                         return Divergence(t, "actions", f"action {i} LED {j} pin: Python level {level} of {top}, "
@@ -429,7 +430,7 @@ class Hil:
                                           side=FIRMWARE)
         return None
 
-    def _compare_motor(self, t: int, i: int, k: int, j: int, c, a: Driven) -> Divergence | None:
+    def _compare_motor(self, t: int, i: int, k: int, j: int, c: Command, a: Driven) -> Divergence | None:
         """Action i's motor k ([sas] actuator j) against its command c: the pins drove
         its level at the period, in its direction, for its tau."""
         top = self.pwm_top

@@ -10,7 +10,7 @@ is ``top = wrap + 1`` counts and a level of ``top`` is always high.
 
 from __future__ import annotations
 
-__all__ = ["PWM_TOP_MAX", "PWM_DIV_MAX", "pwm_setup", "duty_level"]
+__all__ = ["PWM_TOP_MAX", "PWM_DIV_MAX", "pwm_setup", "duty_level", "led_level"]
 
 #: The level register is 16 bits, and a level of top (always high) must fit: top <= 65535.
 PWM_TOP_MAX = 65535
@@ -38,3 +38,9 @@ def duty_level(force: int, top: int) -> int:
     (0x10000) is ``top``, always high. The sign goes to the direction pin. O(1)."""
     magnitude = min(abs(force), 0x10000)
     return top if magnitude == 0x10000 else (magnitude * top) >> 16
+
+
+def led_level(duty: int, top: int) -> int:
+    """The PWM level of an LED's Q16.16 duty: duty_level of a positive duty, dark at <= 0 (an
+    LED has no direction pin). O(1)."""
+    return duty_level(duty, top) if duty > 0 else 0

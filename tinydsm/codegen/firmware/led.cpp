@@ -30,8 +30,7 @@ void leds_init(const PwmSetup& setup) {
 }
 
 void led_set(uint32_t k, int32_t duty) {
-    const uint32_t level = duty > 0 ? duty_level(duty, pwm_top) : 0u;
-    pwm_set_gpio_level(LEDS[k].pwm, static_cast<uint16_t>(level));
+    pwm_set_gpio_level(LEDS[k].pwm, static_cast<uint16_t>(led_level(duty, pwm_top)));
 }
 
 void leds_off() {

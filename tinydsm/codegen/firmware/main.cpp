@@ -101,10 +101,10 @@ uint8_t read_pose(void*, dsm_pose* out) {
 // returns when the action's longest tau is over.
 uint8_t execute(void*, const dsm_command* cmd) {
     for (uint32_t k = 0; k < fw::N_ACTUATORS; ++k) {
-        const fw::Driver d = fw::ACTUATORS[k].driver;
-        // led_set's level: an LED is dark at a duty <= 0; an actuator with no driver drives none
-        const bool driven = d == fw::Driver::MOTOR || (d == fw::Driver::LED && cmd[k].value > 0);
-        logged[k] = {cmd[k].value, cmd[k].tau_ms, driven ? fw::duty_level(cmd[k].value, pwm.top) : 0u};
+        const fw::Driver d = fw::ACTUATORS[k].driver;  // an actuator with no driver drives no level
+        const uint32_t level = d == fw::Driver::MOTOR ? fw::duty_level(cmd[k].value, pwm.top)
+                               : d == fw::Driver::LED ? fw::led_level(cmd[k].value, pwm.top) : 0u;
+        logged[k] = {cmd[k].value, cmd[k].tau_ms, level};
     }
     fw::log_act(step_now, step_line.actions++, logged.data(), fw::N_ACTUATORS);
     fw::actuate(cmd);

@@ -1,7 +1,7 @@
-// pwm.hpp: the motors' PWM period from the real clock and a force's duty level.
+// pwm.hpp: the PWM period from the real clock, a motor force's and an LED duty's level.
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
-// The integers are tinydsm/link/pwm.py's (pwm_setup, duty_level), checked on the host by
+// The integers are tinydsm/protocol/pwm.py's (pwm_setup, duty_level, led_level), checked on the host by
 // tests/codegen/test_generate_frame.py. No HAL: the firmware passes clock_get_hz(clk_sys).
 #ifndef TINYDSM_FIRMWARE_PWM_HPP
 #define TINYDSM_FIRMWARE_PWM_HPP
@@ -40,10 +40,15 @@ constexpr uint32_t duty_level(int32_t force, uint32_t top) {
     return magnitude >= 0x10000u ? top : (magnitude * top) >> 16;
 }
 
+// The PWM level of an LED's Q16.16 duty: duty_level of a positive duty, dark at <= 0 (an LED
+// has no direction pin). O(1).
+constexpr uint32_t led_level(int32_t duty, uint32_t top) { return duty > 0 ? duty_level(duty, top) : 0u; }
+
 static_assert(pwm_setup(125000000u, 20000u).div == 1u && pwm_setup(125000000u, 20000u).top == 6250u,
               "20 kHz at the RP2040's default 125 MHz: 6,250 steps");
 static_assert(duty_level(0x8000, 6250u) == 3125u && duty_level(-0x7FFFFFFF - 1, 6250u) == 6250u,
               "half duty at 0.5, saturation beyond 1");
+static_assert(led_level(0x8000, 6250u) == 3125u && led_level(-0x8000, 6250u) == 0u, "an LED is dark at a duty <= 0");
 
 }  // namespace tinydsm::firmware
 
