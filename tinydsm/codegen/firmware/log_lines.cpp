@@ -1,4 +1,4 @@
-// log_lines.cpp: the firmware's log lines (log_lines.hpp; formats from tinydsm/link/log.py).
+// log_lines.cpp: the firmware's log lines (log_lines.hpp; formats from tinydsm/protocol/log.py).
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
 // Every value is cast to long or unsigned long for %ld / %lu, so the same format strings

@@ -1,7 +1,7 @@
 // log_lines.hpp: the firmware's log lines, one function per line.
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
-// The formats are tinydsm/link/log.py's (LINES, c_format): a tag, then name=value integers in
+// The formats are tinydsm/protocol/log.py's (LINES, c_format): a tag, then name=value integers in
 // a fixed order. tests/codegen/test_generate_frame.py compiles this file on the host and
 // parses what it prints with that module. No HAL: the lines go to stdio, wherever the
 // firmware's [firmware] log points it.
@@ -41,7 +41,7 @@ struct StepLine {
     uint32_t n_cmd;
 };
 
-// The error line's `call` (tinydsm.link.log.CALLS).
+// The error line's `call` (tinydsm.protocol.log.CALLS).
 constexpr uint32_t CALL_INIT = 1u;
 constexpr uint32_t CALL_STEP = 2u;
 constexpr uint32_t CALL_PWM = 3u;  // pwm_setup: PWM_HZ is out of reach at this clk_sys

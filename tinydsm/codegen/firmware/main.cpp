@@ -5,8 +5,10 @@
 // the same dsm_io as on the host (csrc/include/tinydsm.h): read_pose sleeps until a good frame
 // arrives on the link, or gives up after LINK_TIMEOUT_MS; execute routes each command to its
 // actuator's driver (actuators.hpp: motors for their tau, LEDs latched); a scalar sensor's
-// reading is sensors.hpp's read_scalar (the ADC), logged. The log (tinydsm/link/log.py's lines) goes where the config's [firmware] log
-// says: USB, the link's TX, or nowhere. A hardware watchdog resets a loop that hangs. At
+// reading is sensors.hpp's read_scalar (the ADC), logged. The log (tinydsm/protocol/log.py's
+// lines) goes where the config's [firmware] log says: USB, the link's TX, or nowhere. Each
+// read and action is logged for the host: the pose's seq, the scalar's packet, the commands.
+// A hardware watchdog resets a loop that hangs. At
 // boot the flash store (store.hpp) restores the newest valid snapshot of the image, and
 // between steps, with the motors off, a snapshot is written as the policy says.
 #include <stdint.h>
