@@ -1,7 +1,7 @@
 // log_lines.hpp: the firmware's log lines, one function per line.
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
-// The formats are tinydsm/link/log.py's (LINES, c_format): a tag, then name=value integers in
+// The formats are tinydsm/protocol/log.py's (LINES, c_format): a tag, then name=value integers in
 // a fixed order. tests/codegen/test_generate_frame.py compiles this file on the host and
 // parses what it prints with that module. No HAL: the lines go to stdio, wherever the
 // firmware's [firmware] log points it.
@@ -12,11 +12,12 @@
 
 namespace tinydsm::firmware {
 
-// One motor's command as the log reports it: its dsm_command plus the PWM level it drove.
-struct LoggedMotor {
-    int32_t force;   // Q16.16
+// One actuator's command as the log reports it: its dsm_command plus the PWM level its driver
+// drove (the act and step lines' force<k> tau<k> duty<k>, one per [sas] actuator).
+struct LoggedCommand {
+    int32_t force;   // dsm_command.value, Q16.16: a motor's force, an LED's duty
     uint32_t tau_ms;
-    uint32_t duty;   // duty_level(force, top)
+    uint32_t duty;   // the PWM level: duty_level(value, top); 0 for an actuator with no driver
 };
 
 // The link's counters: the frame parser's and the receive ring's overruns.
@@ -36,10 +37,11 @@ struct StepLine {
     uint32_t learning;
     uint32_t accepted;
     uint32_t actions;
-    LoggedMotor cmd[2];
+    const LoggedCommand* cmd;  // the last action's commands, n_cmd of them (none: 0 each)
+    uint32_t n_cmd;
 };
 
-// The error line's `call` (tinydsm.link.log.CALLS).
+// The error line's `call` (tinydsm.protocol.log.CALLS).
 constexpr uint32_t CALL_INIT = 1u;
 constexpr uint32_t CALL_STEP = 2u;
 constexpr uint32_t CALL_PWM = 3u;  // pwm_setup: PWM_HZ is out of reach at this clk_sys
@@ -53,7 +55,8 @@ void log_boot(bool watchdog, uint32_t clk_sys_hz, uint32_t pwm_div, uint32_t pwm
 void log_restored(uint32_t generation, const char* slot);
 void log_clean(const char* reason);
 void log_pose(uint32_t step, uint32_t seq);
-void log_act(uint32_t step, uint32_t k, const LoggedMotor cmd[2]);
+void log_scalar(uint32_t step, uint32_t sensor, uint32_t seq, int32_t value);
+void log_act(uint32_t step, uint32_t k, const LoggedCommand* cmd, uint32_t n);
 void log_step(const StepLine& s, const LinkCounters& c);
 void log_timeout(uint32_t step, uint32_t ms, const LinkCounters& c);
 void log_error(uint32_t step, uint32_t call, uint32_t code);
