@@ -9,6 +9,7 @@ import json
 import math
 import sys
 
+from tests.results_doc import section_text, tables
 from tests.test_results_paper_robot import DOC, RESULTS, ROOT
 
 CALIBRATION = RESULTS / "calibration"
@@ -25,26 +26,8 @@ def _json(name: str) -> dict:
     return json.loads((CALIBRATION / name).read_text())
 
 
-def _text(heading: str) -> str:
-    """A section's text up to the next heading of its level or above, as single spaces."""
-    body = DOC.read_text().split(heading + "\n", 1)[1]
-    return " ".join(body.split("\n### ", 1)[0].split())
-
-
-def _tables(heading: str) -> list[list[list[str]]]:
-    body = DOC.read_text().split(heading + "\n", 1)[1].split("\n### ", 1)[0]
-    out, cur = [], []
-    for ln in body.splitlines() + [""]:
-        if ln.startswith("|"):
-            cur.append([c.strip() for c in ln.strip().strip("|").split("|")])
-        elif cur:
-            out.append(cur[2:])
-            cur = []
-    return out
-
-
 def test_the_stage_table_is_the_fits_cost():
-    rows = _tables("### The fit")[0]
+    rows = tables("### The fit")[0]
     assert len(rows) == 2
     for row, name, seeds, command in ((rows[0], "fit-10.json", "1–10", "--seeds 10 --passes 5 --start-fit "
                                        "docs/results/calibration/fit-first.json"),
@@ -57,12 +40,12 @@ def test_the_stage_table_is_the_fits_cost():
         assert row[1:] == [seeds, str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
                            f"{fit['loss']:.3f}"], name
         assert command in row[0], name
-        assert f"{c['cpu_s'] / c['runs']:.2f} CPU-s" in _text("### The fit")
-        assert f"({c['cpu_s']:.0f} CPU-s over {c['runs']:,} runs)" in _text("### The fit")
+        assert f"{c['cpu_s'] / c['runs']:.2f} CPU-s" in section_text("### The fit")
+        assert f"({c['cpu_s']:.0f} CPU-s over {c['runs']:,} runs)" in section_text("### The fit")
 
 
 def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
-    text = _text("### The fit")
+    text = section_text("### The fit")
     first = _json("fit-first.json")
     costs = [s["cost"] for s in first["stages"]]
     assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
@@ -88,7 +71,7 @@ def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
 def test_the_payload_resistance_line_is_the_fits_points():
     fit = _json("fit.json")
     seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
-    loss, w, stops = _tables("### The fit")[1]
+    loss, w, stops = tables("### The fit")[1]
     grid = fit["search"]["payload_resistance"]
     assert "| payload_resistance | " + " | ".join(f"{v:g}" for v in grid) + " |" in DOC.read_text()
     for k, v in enumerate(grid):
@@ -129,7 +112,7 @@ def test_the_fit_is_the_median_of_its_twenty_seeds():
 
 
 def test_the_timeline_text_quotes_the_seeds_as_measured():
-    text = _text("### The timeline on seeds the fit never saw")
+    text = section_text("### The timeline on seeds the fit never saw")
     cal = _bench()
     datas = [_json(name) for name in SETS]
     counts = [(sum(r["relearn_min"] is not None for r in d["runs"]), sum(r["relearn_min"] is None for r in d["runs"]))
@@ -181,7 +164,7 @@ def test_the_sweep_text_quotes_the_sweeps_as_measured():
     import csv
     import statistics
 
-    text = _text("### The IM sweep under the calibrated world")
+    text = section_text("### The IM sweep under the calibrated world")
     regress = []
     for folder in ("sweep", "sweep_paper_robot"):
         with open(RESULTS / folder / "runs.csv") as f:

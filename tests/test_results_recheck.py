@@ -11,6 +11,7 @@ import sys
 
 import pytest
 
+from tests import results_doc
 from tests.test_results_paper_robot import DOC, RESULTS, ROOT
 
 HEADING = "#### Relearning with the base re-assessment (an extension)"
@@ -35,20 +36,12 @@ def timeline(r: int | None, first: int = 1) -> dict:
 
 def section_text() -> str:
     """The section's text, its line breaks and indents as single spaces."""
-    return " ".join(DOC.read_text().split(HEADING + "\n", 1)[1].split("\n#### ", 1)[0].split())
+    return results_doc.section_text(HEADING, "\n#### ")
 
 
 def tables() -> list[list[list[str]]]:
     """Every table of the section, in order, cells stripped."""
-    text = DOC.read_text().split(HEADING + "\n", 1)[1].split("\n#### ", 1)[0]
-    out, cur = [], []
-    for ln in text.splitlines() + [""]:
-        if ln.startswith("|"):
-            cur.append([c.strip() for c in ln.strip().strip("|").split("|")])
-        elif cur:
-            out.append(cur[2:])
-            cur = []
-    return out
+    return results_doc.tables(HEADING, "\n#### ")
 
 
 def adapt_runs(folder: str) -> list[dict]:

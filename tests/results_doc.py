@@ -1,0 +1,30 @@
+"""docs/results.md as the docs-against-JSON tests read it: a section's text and its tables."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "results.md"
+
+
+def section(heading: str, until: str = "\n### ") -> str:
+    """The text under ``heading`` up to the next ``until`` (a heading of its level or above)."""
+    return DOC.read_text().split(heading + "\n", 1)[1].split(until, 1)[0]
+
+
+def section_text(heading: str, until: str = "\n### ") -> str:
+    """The section's text, its line breaks and indents as single spaces."""
+    return " ".join(section(heading, until).split())
+
+
+def tables(heading: str, until: str = "\n### ") -> list[list[list[str]]]:
+    """Every table of the section, in order: its rows below the header and rule, cells stripped."""
+    out, cur = [], []
+    for ln in section(heading, until).splitlines() + [""]:
+        if ln.startswith("|"):
+            cur.append([c.strip() for c in ln.strip().strip("|").split("|")])
+        elif cur:
+            out.append(cur[2:])
+            cur = []
+    return out
