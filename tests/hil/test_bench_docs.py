@@ -70,3 +70,17 @@ def test_the_lighting_robots_awake_medians_are_the_bench_s():
             f"{median['sa', 'SOS']:.3f} ms (SA) and {median['q', 'SOS']:.3f} ms (Q) for SOS") in text
     steps = [r["steps"] for r in runs]
     assert f"makes {min(steps):,} to {max(steps):,} steps in 15 minutes" in text
+
+
+def test_the_loop_time_table_s_dsm_step_is_the_step_table_s():
+    """Its last column quotes bench_target_step's sdk medians: the step table's of the same doc."""
+    step = {}
+    for row in _table("target.md", "| learner | skill | kind | steps | libgcc"):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        step[cells[0], cells[1]] = int(cells[5].split(" / ")[1].replace(",", ""))
+    assert len(step) == 10
+    for row in _table("target.md", "| learner | skill | steps | awake ms"):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        cycles, ms = cells[4].split(" → ")
+        assert int(cycles.replace(",", "")) == step[cells[0], cells[1]]
+        assert ms == f"{step[cells[0], cells[1]] / 125_000:.3f}"  # rp2040js's 125 MHz
