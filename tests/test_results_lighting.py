@@ -3,19 +3,17 @@ wrote (docs/results/lighting/), and the run's figures the prose quotes are its o
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
+
+from tests.bench_module import load_bench
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / "docs" / "results" / "lighting" / "lighting.json"
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_lighting", ROOT / "bench" / "bench_lighting.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench("bench_lighting")
 
 
 def _section() -> str:

@@ -3,10 +3,11 @@ run wrote (docs/results/robustness/), cell for cell: the figures are measured, n
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import re
 from pathlib import Path
+
+from tests.bench_module import load_bench
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results.md"
@@ -14,10 +15,7 @@ RUNS = ROOT / "docs" / "results" / "robustness"
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_robustness", ROOT / "bench" / "bench_robustness.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench("bench_robustness")
 
 
 def _section() -> str:

@@ -3,9 +3,10 @@ JSON that run wrote (docs/results/hil/bench_hil.json), cell for cell: measured, 
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
+
+from tests.bench_module import load_bench
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "docs" / "results" / "hil" / "bench_hil.json"
@@ -14,10 +15,7 @@ LIGHT_RUNS = ROOT / "docs" / "results" / "hil" / "bench_hil_light.json"
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_hil", ROOT / "bench" / "bench_hil.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench("bench_hil")
 
 
 def _table(doc: str, header: str) -> list[str]:

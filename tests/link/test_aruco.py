@@ -2,23 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tinydsm.model.errors import UsageError
 
-BENCH = Path(__file__).resolve().parents[2] / "bench" / "bench_aruco.py"
+from tests.bench_module import load_bench
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location("bench_aruco", BENCH)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_aruco")
 
 
 def test_without_opencv_the_source_says_how_to_install_it(monkeypatch):

@@ -3,7 +3,6 @@ firmware's own context) and docs/link.md's accuracy tables (from the bench)."""
 
 from __future__ import annotations
 
-import importlib.util
 import re
 from pathlib import Path
 
@@ -11,6 +10,8 @@ import pytest
 
 from tinydsm.codegen.pico import firmware_context
 from tinydsm.config.robot import load_robot
+
+from tests.bench_module import load_bench
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
@@ -73,8 +74,6 @@ def test_the_accuracy_tables_are_the_bench_s():
     version = re.search(r"measured with\s+OpenCV (\S+?):", LINK_MD).group(1)
     if cv2.__version__ != version:
         pytest.skip(f"docs/link.md was measured with OpenCV {version}; this is {cv2.__version__}")
-    spec = importlib.util.spec_from_file_location("bench_aruco", ROOT / "bench" / "bench_aruco.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_bench("bench_aruco")
     frames = int(re.search(r"--frames (\d+)", LINK_MD).group(1))
     assert bench.table(frames)[0] == _tables(LINK_MD)
