@@ -89,6 +89,22 @@ def first_difference(py: bytes, c: bytes) -> int | None:
     return next(i for i, (x, y) in enumerate(zip(py, c)) if x != y)
 
 
+def replay_alike(c, agent: Agent, res, k: int) -> None:
+    """Step ``k``'s packets replayed into the runtime: its return code, its whole image, its
+    step info, events and executed actions are the model's."""
+    rc = c.replay(res.poses)
+    assert rc == 0, f"step {k}: the runtime returned {rc}"
+    d = first_difference(bytes(agent.memory.sram), bytes(c.image))
+    assert d is None, (f"step {k}: images differ first at byte {d}, {where(agent, d)}: "
+                       f"Python {agent.memory.sram[d]}, C++ {c.image[d]}")
+    info = c.info
+    assert (info.step, info.selected, info.f_new, bool(info.learning), bool(info.accepted), info.n_poses,
+            info.pool_count) == (res.step, res.selected, res.f_new, res.learning, res.accepted,
+                                 len(res.poses), bin(res.pool).count("1")), f"step {k}"
+    assert info.n_events == len(res.codes) and c.events() == list(res.codes)[:64], f"step {k}"
+    assert c.executed() == [tuple((m.value, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
+
+
 def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict:
     """Run both agents for ``steps`` steps; fail at the first difference. Returns the count of
     each event code, and under ("selected", i) how often skill i was selected.
@@ -106,17 +122,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
             world.add_payload(payload[1])
         res = agent.step(world)
         world.reset_if_near_wall()
-        rc = c.replay(res.poses)
-        assert rc == 0, f"step {k}: the runtime returned {rc}"
-        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
-        assert d is None, (f"step {k}: images differ first at byte {d}, {where(agent, d)}: "
-                           f"Python {agent.memory.sram[d]}, C++ {c.image[d]}")
-        info = c.info
-        assert (info.step, info.selected, info.f_new, bool(info.learning), bool(info.accepted), info.n_poses,
-                info.pool_count) == (res.step, res.selected, res.f_new, res.learning, res.accepted,
-                                     len(res.poses), bin(res.pool).count("1")), f"step {k}"
-        assert info.n_events == len(res.codes) and c.events() == list(res.codes)[:64], f"step {k}"
-        assert c.executed() == [tuple((m.value, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
+        replay_alike(c, agent, res, k)
         for code, _ in res.codes:
             seen[code] = seen.get(code, 0) + 1
         seen["selected", res.selected] = seen.get(("selected", res.selected), 0) + 1
@@ -218,10 +224,8 @@ def test_the_pose_median_runs_alike(native):
         for j in range(0, len(res.poses), 5):
             psis = [p.psi for p in res.poses[j:j + 5]]
             straddled += max(psis) > (170 << 16) and min(psis) < -(170 << 16)
-        assert c.replay(res.poses) == 0, f"step {k}"
-        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
-        assert d is None, f"step {k}: images differ first at byte {d}, {where(agent, d)}"
-        assert (c.info.n_poses, c.info.f_new, c.events()) == (len(res.poses), res.f_new, list(res.codes))
+        replay_alike(c, agent, res, k)
+        assert c.events() == list(res.codes), f"step {k}"
         bad += any(code == 6 for code, _ in res.codes)
     assert bad and agent.state.get("bad_poses") >= bad  # refusals happened, counted once a reading
     assert straddled, "no reading crossed +-180 deg: the wrap went untested"
@@ -246,11 +250,8 @@ def test_the_assessment_options_run_alike(native, rule):
     for k in range(300):
         res = agent.step(world)
         world.reset_if_near_wall()
-        assert c.replay(res.poses) == 0, f"step {k}"
-        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
-        assert d is None, f"step {k}: images differ first at byte {d}, {where(agent, d)}"
-        assert (c.info.n_poses, c.info.n_actions, c.info.f_new, c.info.accepted, c.events()) == \
-            (len(res.poses), len(res.actions), res.f_new, int(res.accepted), list(res.codes))
+        replay_alike(c, agent, res, k)
+        assert c.info.n_actions == len(res.actions) and c.events() == list(res.codes), f"step {k}"
         again += res.learning and len(res.actions) == rule["candidate_executions"]
         regressed += any(code == 3 for code, _ in res.codes)
     assert again and regressed, (again, regressed)
@@ -284,11 +285,8 @@ def test_the_base_recheck_runs_alike(native, rule):
             world.add_payload(380.0)
         res = agent.step(world)
         world.reset_if_near_wall()
-        assert c.replay(res.poses) == 0, f"step {k}"
-        d = first_difference(bytes(agent.memory.sram), bytes(c.image))
-        assert d is None, f"step {k}: images differ first at byte {d}, {where(agent, d)}"
-        assert (c.info.n_poses, c.info.n_actions, c.info.f_new, c.info.accepted, c.events()) == \
-            (len(res.poses), len(res.actions), res.f_new, int(res.accepted), list(res.codes))
+        replay_alike(c, agent, res, k)
+        assert c.info.n_actions == len(res.actions) and c.events() == list(res.codes), f"step {k}"
         if res.selected in moves and res.learning and res.executed & ~(1 << res.selected):
             rechecked += 1
             base_regressed += any(code == 3 and i != res.selected for code, i in res.codes)
