@@ -75,6 +75,22 @@ def test_payload_resistance_brakes_only_the_payload():
     assert path(heavy, 380.0)[0] < path(WorldParams(), 380.0)[0]  # it drives along +x, less far
 
 
+def test_payload_cornering_slows_only_a_loaded_turn():
+    """At 0 (the default) a payload leaves the yaw damping alone (tests/golden); above it a loaded
+    robot turns less far on the same command, and an unloaded robot is not touched."""
+    from tinydsm.sim.world import World
+
+    def turn(params: WorldParams, grams: float) -> float:
+        w = World(params, seed=3)
+        w.add_payload(grams)
+        w.drive((-0.6, 0.6), (600.0, 600.0), 600.0)
+        return w.true_pose()[2]
+
+    cornering = WorldParams(payload_cornering=1.0)
+    assert turn(cornering, 0.0) == turn(WorldParams(), 0.0)
+    assert 0 < turn(cornering, 380.0) < turn(WorldParams(), 380.0)  # counter-clockwise, less far
+
+
 def _table(doc: Path, heading: str) -> list[list[str]]:
     """The rows of the first table under ``heading`` in ``doc``, cells stripped of backticks."""
     lines = doc.read_text().split(heading + "\n", 1)[1].splitlines()

@@ -19,7 +19,9 @@ Model (forces are re-applied every step: pymunk clears them after each step)
 * Rolling resistance: Coulomb friction with stiction at each wheel, total c_rr * M * g,
   solved as a two-wheel box-constrained impulse (Gauss-Seidel) so the robot truly stops.
 * Lateral friction, bounded by mu_lat * M * g, cancels sideways slip.
-* Yaw damping (the passive wheels' cornering), applied as a force couple at the wheels.
+* Yaw damping (the passive wheels' cornering), applied as a force couple at the wheels. A
+  payload scales it by (body + payload_cornering * payload) / body: the passive wheels'
+  cornering grows with the normal load on them.
 * Gearbox push: each driving motor stays on for an extra U(0, push_max) ms after its tau.
 * Camera: true pose + Gaussian noise, quantised, as Q16.16 integers.
 
@@ -158,12 +160,16 @@ class World:
         m_roll = (p.mass_g + p.payload_resistance * self._payload_g) / 1000.0
         self._mu_wheel = 0.5 * p.rolling_resistance * m_roll * GRAVITY_MM_S2
         self._mu_lat = p.lateral_friction * m * GRAVITY_MM_S2
+        # yaw torque -c*w applied as forces -+c*w/b, scaled by the passive wheels' normal load
+        # (a factor of exactly 1.0 without payload or at payload_cornering 0: the world unchanged)
+        corner = (p.mass_g + p.payload_cornering * self._payload_g) / p.mass_g
+        self._couple = p.yaw_damping / p.track_width_mm * corner
         if self._drive is not None:  # the constants _advance computes, for the compiled loop
             c = self._c_params
             c.mass, c.moment = self._body.mass, self._body.moment
             c.c_motor = p.stall_force_mn / p.free_speed_mm_s
             c.half_track = 0.5 * p.track_width_mm
-            c.couple = p.yaw_damping / p.track_width_mm
+            c.couple = self._couple
             c.mu_wheel, c.mu_lat = self._mu_wheel, self._mu_lat
             c.rest_speed, c.step_ms = p.rest_speed_mm_s, p.physics_step_ms
 
@@ -304,7 +310,7 @@ class World:
         inv_m, inv_i = 1.0 / m, 1.0 / body.moment
         c_motor = p.stall_force_mn / p.free_speed_mm_s  # back-EMF damping per wheel
         hb = 0.5 * p.track_width_mm
-        couple = p.yaw_damping / p.track_width_mm  # yaw torque -c*w as forces -+c*w/b
+        couple = self._couple
         mu, mu_lat = self._mu_wheel, self._mu_lat
         rest_v = p.rest_speed_mm_s
         dt = p.physics_step_ms
