@@ -24,7 +24,8 @@ skills' learned forces (load_stops): Sec. V-B says the load only lengthens tau
 
 ``search`` is a coordinate descent from the "kind" world (WorldParams' defaults), a preset
 (``--start``) or an earlier search's best (``--start-fit``) over a small grid of values per
-parameter (SEARCH), a few seeds per point, run on the process pool. Its loss is the sum of the
+parameter (SEARCH; the load's two parameters as one coordinate over their product, JOINT), a
+few seeds per point, run on the process pool. Its loss is the sum of the
 squared residuals (the targets' relative ones and load_stops). It prints every point it measured and
 the best one with its residuals, and writes OUT/fit.json. ``measure`` gives the targets'
 figures under a preset on more seeds (OUT/timeline-<preset>.json). ``check`` recomputes seed 1
@@ -48,6 +49,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -78,7 +80,7 @@ TARGETS: tuple[tuple[str, float, str, str], ...] = (
 #: Decimal places of each target's figure in the tables.
 DIGITS = {"ama_min": 2, "ama_interactions": 0, "basics_min": 2, "all_min": 2, "relearn_min": 2, "square_mm": 1}
 #: The search grid: the world's imperfections (motor gains, dead zone, friction, gearbox push,
-#: camera noise, the load's effect) and the turnaround per interaction, each over values a
+#: camera noise, the load's effect on rolling and on cornering) and the turnaround per interaction, each over values a
 #: millirobot can have; the first value is the "kind" world's. Camera noise is one coordinate:
 #: position and heading noise scaled together, as in bench/sweep_noise.py.
 SEARCH: dict[str, tuple[float, ...]] = {
@@ -90,9 +92,26 @@ SEARCH: dict[str, tuple[float, ...]] = {
     # finer where the load's effect turns from a slowdown into a stop (docs/results.md, "Why
     # relearning after the load is a step")
     "payload_resistance": (1.0, 1.1, 1.2, 1.3, 1.35, 1.4, 1.45, 1.5, 1.6, 2.0, 2.5, 3.0),
+    # the load's share of the passive wheels' cornering: 0 leaves the yaw damping alone, 1 makes it
+    # grow with the total mass (its bound, docs/world.md)
+    "payload_cornering": (0.0, 0.25, 0.5, 0.75, 1.0),
     # the turnaround per interaction: the paper's 50 interactions in 1.8 min are 2.16 s each
     "overhead_ms": (1000.0, 1250.0, 1500.0, 1750.0),
 }
+#: Parameters searched as one coordinate over the product of their grids: the load's two effects
+#: act only together, under the payload, and trade against each other (a cornering load needs less
+#: rolling resistance to give the same relearning), so one at a time the descent stops between them.
+JOINT: tuple[tuple[str, ...], ...] = (("payload_resistance", "payload_cornering"),)
+
+
+def coordinates() -> list[tuple[str, ...]]:
+    """The search's coordinates in SEARCH's order: each parameter alone, or its JOINT group."""
+    out: list[tuple[str, ...]] = []
+    for name in SEARCH:
+        group = next((g for g in JOINT if name in g), (name,))
+        if group not in out:
+            out.append(group)
+    return out
 #: The adaptation experiment of Sec. V-B: +380 g at 6.5 min, run to 30 min, so that 23.5 minutes
 #: after the load are seen (docs/paper-notes.md, "The calibration's reading of Sec. V-B").
 LOAD_G, LOAD_AT_MIN, ADAPT_MINUTES = 380.0, 6.5, 30.0
@@ -503,12 +522,12 @@ def search(args: argparse.Namespace) -> int:
         current = evaluate([best])[0]
         for n in range(args.passes):
             moved = False
-            for name, values in SEARCH.items():
-                cands = [{**best, name: v} for v in values]
+            for group in coordinates():
+                cands = [{**best, **dict(zip(group, vs))} for vs in itertools.product(*(SEARCH[g] for g in group))]
                 scored = evaluate(cands)
                 top = min(scored, key=lambda m: m["loss"])
                 if top["loss"] < current["loss"]:
-                    moved = moved or top["point"][name] != best[name]
+                    moved = moved or any(top["point"][g] != best[g] for g in group)
                     best, current = dict(top["point"]), top
             print(f"pass {n + 1}: loss {current['loss']:.3f}", flush=True)
             if not moved:
@@ -522,7 +541,7 @@ def search(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "fit.json").write_text(json.dumps({
-        "seeds": seeds, "start": args.start_fit or args.start, "passes": args.passes, "targets": [list(t) for t in TARGETS], "search": SEARCH, "best": best,
+        "seeds": seeds, "start": args.start_fit or args.start, "passes": args.passes, "targets": [list(t) for t in TARGETS], "search": SEARCH, "joint": JOINT, "best": best,
         "world_fields": fields, "figures": current["figures"], "residuals": current["residuals"],
         "loss": current["loss"], "cost": cost,
         "points": [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]}, indent=2) + "\n")
