@@ -4,6 +4,7 @@
     python bench/calibrate_world.py measure [--preset paper-robot] [--seeds 10] [--out DIR] [--assessment K=V]
     python bench/calibrate_world.py check [--json docs/results/calibration/timeline-paper-robot.json]
     python bench/calibrate_world.py table [--folder docs/results/calibration]
+    python bench/calibrate_world.py grid [--fit docs/results/calibration/fit.json]
     python bench/calibrate_world.py options JSON [JSON ...]
     python bench/calibrate_world.py seeds LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
@@ -33,7 +34,8 @@ of a measured JSON under the same preset and compares it figure for figure (the 
 deterministic, so they must agree exactly). ``table`` prints docs/results.md's side-by-side
 table of the "kind" and "paper-robot" timelines from their JSON. ``measure --assessment K=V``
 (repeatable) sets a robot-side ``[assessment]`` option on top of the built-in robot, and
-``options`` prints measured JSONs side by side, labelled by their options (docs/results.md,
+``grid`` prints a search's joint coordinate (the load's two parameters) as a table of loss, median W
+and load_stops at its best point. ``options`` prints measured JSONs side by side, labelled by their options (docs/results.md,
 "Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
 world instead of the preset's values (an earlier fit's, on seeds it never saw), and ``seeds``
 prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
@@ -593,6 +595,30 @@ def config(args: argparse.Namespace) -> int:
     return 0
 
 
+def joint_table(fit: dict) -> str:
+    """docs/results.md's table of a search's joint coordinate (JOINT's first group) at its best point:
+    each cell the point's loss, its median W ("never" when the median seed never relearns) and the
+    share of seeds whose load stops the robot."""
+    rows_of, cols_of = fit["joint"][0]
+    seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
+    cols = fit["search"][cols_of]
+    lines = [f"| {rows_of} ↓, {cols_of} → | " + " | ".join(f"{c:g}" for c in cols) + " |",
+             "|---|" + "---|" * len(cols)]
+    for r in fit["search"][rows_of]:
+        cells = []
+        for c in cols:
+            p = seen[tuple(sorted({**fit["best"], rows_of: r, cols_of: c}.items()))]
+            w = p["figures"]["relearn_min"]
+            cells.append(f"{p['loss']:.3f} · {'never' if w is None else f'{w:.2f}'} · {p['figures']['load_stops']:.2f}")
+        lines.append(f"| {r:g} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def grid(args: argparse.Namespace) -> int:
+    print(joint_table(json.loads(Path(args.fit).read_text())))
+    return 0
+
+
 def table(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
     kind, paper = (json.loads((folder / f"timeline-{p}.json").read_text()) for p in ("kind", "paper-robot"))
@@ -624,9 +650,10 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("seeds").add_argument("column", nargs="+", metavar="LABEL=JSON")
     sub.add_parser("check").add_argument("--json", default="docs/results/calibration/timeline-paper-robot.json")
     sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
+    sub.add_parser("grid").add_argument("--fit", default="docs/results/calibration/fit.json")
     sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     args = ap.parse_args(argv)
-    return {"search": search, "measure": measure, "check": check, "table": table, "config": config,
+    return {"search": search, "measure": measure, "check": check, "table": table, "grid": grid, "config": config,
             "options": options, "seeds": seed_sets}[args.mode](args)
 
 

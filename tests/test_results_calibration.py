@@ -1,7 +1,8 @@
 """docs/results.md, "The fit" and "The timeline on seeds the fit never saw": the refits' stages,
-the payload_resistance line and the figures the text quotes, as the calibration's JSON holds them
-(docs/results/calibration: fit.json, the 20-seed refit; fit-10.json, the 10-seed one, and its
-world's timelines in fit-10/; fit-first.json; timeline-*.json)."""
+the payload_resistance line, the load's joint grid and the figures the text quotes, as the
+calibration's JSON holds them (docs/results/calibration: fit.json, the load refit, the preset;
+fit-20.json, the 20-seed refit, and fit-10.json, the 10-seed one, with their worlds' timelines in
+fit-20/ and fit-10/; fit-first.json; timeline-*.json, the preset's)."""
 
 from __future__ import annotations
 
@@ -28,10 +29,11 @@ def _json(name: str) -> dict:
 
 def test_the_stage_table_is_the_fits_cost():
     rows = tables("### The fit")[0]
-    assert len(rows) == 2
+    assert len(rows) == 3
     for row, name, seeds, command in ((rows[0], "fit-10.json", "1–10", "--seeds 10 --passes 5 --start-fit "
                                        "docs/results/calibration/fit-first.json"),
-                                      (rows[1], "fit.json", "1–20", "--seeds 20 --passes 5 --start paper-robot")):
+                                      (rows[1], "fit-20.json", "1–20", "--seeds 20 --passes 5 --start paper-robot"),
+                                      (rows[2], "fit.json", "1–20", "--seeds 20 --passes 5 --start paper-robot")):
         fit = _json(name)
         (stage,) = fit["stages"]
         assert stage["best"] == fit["world_fields"] and stage["cost"] == fit["cost"], name
@@ -51,11 +53,12 @@ def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
     assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
             f"{sum(c['wall_s'] for c in costs) / 60:.1f} minutes") in text
     assert first["world_fields"]["payload_resistance"] == 2.5 and first["figures"]["relearn_min"] == 11.5
-    ten, twenty = _json("fit-10.json"), _json("fit.json")
-    for fit, started in ((ten, first), (twenty, ten)):  # each refit starts at the one before
+    ten, twenty, load = _json("fit-10.json"), _json("fit-20.json"), _json("fit.json")
+    for fit, started in ((ten, first), (twenty, ten), (load, twenty)):  # each refit starts at the one before
         start = fit["points"][0]
         assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
-            k: v for k, v in started["world_fields"].items() if not k.startswith("camera")}
+            k: v for k, v in started["world_fields"].items() if not k.startswith("camera")} | (
+            {"payload_cornering": 0.0} if fit is load else {})
     start = ten["points"][0]
     assert f"the first fit's preset scores {start['loss']:.2f} on seeds 1–10" in text
     assert start["residuals"]["relearn_min"] == _bench().NEVER_RELEARNED_RESIDUAL
@@ -69,7 +72,7 @@ def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
 
 
 def test_the_payload_resistance_line_is_the_fits_points():
-    fit = _json("fit.json")
+    fit = _json("fit-20.json")
     seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
     loss, w, stops = tables("### The fit")[1]
     grid = fit["search"]["payload_resistance"]
@@ -88,65 +91,83 @@ SETS = ("timeline-paper-robot.json", "seeds-11-20/timeline-paper-robot.json",
 
 def test_the_seed_tables_are_the_timelines_json():
     """Each fit's world on four sets of ten seeds, and the kind world on the new ones, as `seeds` prints them."""
-    from tinydsm.config.world import WorldParams
+    from tinydsm.config.world import PRESETS, WorldParams
 
     cal, doc = _bench(), DOC.read_text()
     for label, folder, fit in (("10-seed fit", CALIBRATION / "fit-10", "fit-10.json"),
-                               ("20-seed fit", CALIBRATION, "fit.json")):
+                               ("20-seed fit", CALIBRATION / "fit-20", "fit-20.json"),
+                               ("load refit", CALIBRATION, "fit.json")):
         world = WorldParams(**_json(fit)["world_fields"])
         datas = [json.loads((folder / name).read_text()) for name in SETS]
         for first, d in zip((1, 11, 21, 31), datas):
             assert d["seeds"] == list(range(first, first + 10)) and not d["assessment"], (label, first)
             assert WorldParams(**d["world_fields"]) == world, (label, first)
         assert cal.seeds_table([(label, d) for d in datas]) in doc, label
+    assert WorldParams(**_json("fit.json")["world_fields"]) == WorldParams(**PRESETS["paper-robot"])
     kind = [_json(f"seeds-{a}-{a + 9}/timeline-kind.json") for a in (21, 31)]
     assert all(d["world_fields"] == {} for d in kind)
     assert cal.seeds_table([("kind", d) for d in kind]) in doc
 
 
-def test_the_fit_is_the_median_of_its_twenty_seeds():
-    """fit.json's figures are those of seeds 1-10 and 11-20 measured again under the preset, together."""
+def test_each_20_seed_fit_is_the_median_of_its_twenty_seeds():
+    """A fit's figures are those of seeds 1-10 and 11-20 measured again under its world, together."""
     cal = _bench()
-    runs = [r for name in SETS[:2] for r in _json(name)["runs"]]
-    assert cal.aggregate(runs) == _json("fit.json")["figures"]
+    for fit, folder in (("fit.json", CALIBRATION), ("fit-20.json", CALIBRATION / "fit-20")):
+        runs = [r for name in SETS[:2] for r in json.loads((folder / name).read_text())["runs"]]
+        assert cal.aggregate(runs) == _json(fit)["figures"], fit
+
+
+def _sets(folder=CALIBRATION) -> list[dict]:
+    return [json.loads((folder / name).read_text()) for name in SETS]
 
 
 def test_the_timeline_text_quotes_the_seeds_as_measured():
     text = section_text("### The timeline on seeds the fit never saw")
     cal = _bench()
-    datas = [_json(name) for name in SETS]
-    counts = [(sum(r["relearn_min"] is not None for r in d["runs"]), sum(r["relearn_min"] is None for r in d["runs"]))
-              for d in datas]
-    words = {1: "one", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 9: "nine"}
-    assert (f"On seeds 1–10 {words[counts[0][0]]} seeds ended and {words[counts[0][1]]} never did, on 11–20 "
-            f"{words[counts[1][0]]} and {words[counts[1][1]]}, on 21–30 {words[counts[2][0]]} and "
-            f"{words[counts[2][1]]}, on 31–40 {words[counts[3][0]]} and {words[counts[3][1]]}") in text
-    runs = [r for d in datas for r in d["runs"]]
-    ended = sorted(r["relearn_min"] for r in runs if r["relearn_min"] is not None)
-    assert f"the longest that ended is {ended[-1]:.2f} minutes" in text
-    band = [r for r in runs if r["relearn_min"] is not None and abs(r["relearn_min"] / 9 - 1) <= cal.BAND]
-    assert f"only two seeds of forty ({band[0]['seed']} and {band[1]['seed']}, {band[0]['relearn_min']:.2f} and " \
-           f"{band[1]['relearn_min']:.2f}) lie within ±30 % of 9 minutes" in text and len(band) == 2
-    fitted = sorted(r["relearn_min"] for d in datas[:2] for r in d["runs"] if r["relearn_min"] is not None)
-    fit = _json("fit.json")["figures"]
-    assert math.isclose(fit["relearn_min"], (fitted[-2] + fitted[-1]) / 2) and len(fitted) == 11  # 10th and 11th of 20
-    assert f"the fit's {fit['relearn_min']:.2f} minutes over seeds 1–20 is the mean of the two longest ended ones " \
-           f"({fitted[-2]:.2f} and {fitted[-1]:.2f})" in text
-    stops = [d["figures"]["load_stops"] for d in datas]
-    old = [json.loads((CALIBRATION / "fit-10" / name).read_text())["figures"]["load_stops"] for name in SETS]
-    assert f"({min(stops):.1f}–{max(stops):.1f}), where the 10-seed fit's world stopped it in " \
-           f"{min(old):.1f}–{max(old):.1f}" in text
-    outside = [cal.within_band(d["residuals"]) for d in datas]
-    assert all("relearn_min" in o for o in outside)  # "the relearning misses on all four sets"
-    assert ["square_mm" in o for o in outside] == [False, True, True, True]
-    for name in ("timeline-kind.json", "seeds-11-20/timeline-kind.json"):  # the kind world never stops
-        assert not any(r["load_stops"] for r in _json(name)["runs"])
-    ten = json.loads((CALIBRATION / "fit-10" / SETS[0]).read_text())
-    ws = sorted(r["relearn_min"] if r["relearn_min"] is not None else math.inf for r in ten["runs"])
-    assert math.isclose(ten["figures"]["relearn_min"], (ws[4] + ws[5]) / 2)
-    assert f"({ten['figures']['relearn_min']:.2f} minutes on seeds 1–10, a median between {ws[4]:.2f} and " \
-           f"{ws[5]:.2f})" in text
-    assert min(p["loss"] for p in _json("fit.json")["points"]) == _json("fit.json")["loss"]  # "no point ... below"
+    new, old = _sets(), _sets(CALIBRATION / "fit-20")
+    outside = [cal.within_band(d["residuals"]) for d in new]
+    assert outside[0] == [] and all("relearn_min" in o and "square_mm" in o for o in outside[1:])
+    assert outside[3] == ["ama_interactions", "relearn_min", "square_mm"]
+    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
+    res = [d["residuals"] for d in new]
+    assert f"at the band's edge there ({new[0]['figures']['relearn_min']:.2f} minutes, {pct(res[0]['relearn_min'])})" in text
+    assert (f"(11–20 {pct(res[1]['relearn_min'])}, 21–30 {pct(res[2]['relearn_min'])}, "
+            f"31–40 {pct(res[3]['relearn_min'])})") in text
+    sq = sorted(r["square_mm"] for r in res[1:])
+    assert f"as does the square ({pct(sq[-1])[:-2]} to {pct(sq[0])})" in text
+    assert f"AMA's interactions on seeds 31–40 ({pct(res[3]['ama_interactions'])})" in text
+    # "without a load nothing changed": every figure but the load's is the 20-seed fit's
+    load_keys = {"relearn_min", "relearn_min_mean", "relearn_min_range", "relearn_min_reached", "never_relearned",
+                 "load_stops"}
+    for a, b in zip(new, old):
+        assert {k: v for k, v in a["figures"].items() if k not in load_keys} == {
+            k: v for k, v in b["figures"].items() if k not in load_keys}
+    runs, old_runs = [r for d in new for r in d["runs"]], [r for d in old for r in d["runs"]]
+    ws = [r["relearn_min"] for r in runs]
+    ended = sorted(w for w in ws if w)
+    assert (ws.count(0.0), ws.count(None), len(ended)) == (7, 7, 26)  # "0 in seven, never ends in seven, ... 26"
+    assert f"after {ended[0]:.2f} to {ended[-1]:.2f} minutes" in text
+    band = [r["seed"] for r in runs if r["relearn_min"] and abs(r["relearn_min"] / 9 - 1) <= cal.BAND]
+    assert band == [7, 10, 20, 29] and "four seeds (7, 10, 20 and 29) lie within ±30 % of 9 minutes" in text
+    old_ws = [r["relearn_min"] for r in old_runs]
+    old_band = [w for w in old_ws if w and abs(w / 9 - 1) <= cal.BAND]
+    assert old_ws.count(None) == 13 and len(old_band) == 2
+    assert f"the longest that did took {max(w for w in old_ws if w):.2f} minutes" in text
+    never = [r["seed"] for r in runs if r["relearn_min"] is None]
+    assert all(r["load_stops"] for r in runs if r["relearn_min"] is None)
+    assert "(seeds " + ", ".join(map(str, never[:-1])) + f" and {never[-1]})" in text
+    came_back = [(r["seed"], n["relearn_min"]) for r, n in zip(old_runs, runs)
+                 if r["relearn_min"] is None and not r["load_stops"]]
+    assert [s for s, _ in came_back] == [3, 7, 10, 11, 12, 17] and all(w for _, w in came_back)
+    assert (f"after {min(w for _, w in came_back):.2f} to {max(w for _, w in came_back):.2f} minutes") in text
+    stops = [r["seed"] for r in runs if r["load_stops"]]
+    assert stops == [r["seed"] for r in old_runs if r["load_stops"]] and len(stops) == 9  # "the same nine seeds"
+    shares = [d["figures"]["load_stops"] for d in new]
+    ten = [d["figures"]["load_stops"] for d in _sets(CALIBRATION / "fit-10")]
+    assert f"({min(shares):.1f}–{max(shares):.1f} of each set), where the 10-seed fit's world stopped it in " \
+           f"{min(ten):.1f}–{max(ten):.1f}" in text
+    meds = [d["figures"]["relearn_min"] for d in new]
+    assert f"lies between {min(meds):.1f} and {max(meds):.1f} minutes, against 9" in text
 
 
 def test_the_load_stop_seeds_the_text_names():
@@ -232,15 +253,61 @@ def test_the_squares_trace_is_the_bench_measured_again():
 def test_the_sections_summary_is_the_seed_tables():
     cal = _bench()
     doc = " ".join(DOC.read_text().split("In short, as measured below:", 1)[1].split("### The fit", 1)[0].split())
-    datas = [_json(name) for name in SETS]
+    datas = _sets()
     outside = [cal.within_band(d["residuals"]) for d in datas]
+    assert outside[0] == [] and all(o and "relearn_min" in o for o in outside[1:])
     ws = [d["figures"]["relearn_min"] for d in datas]
-    assert ws[0] is None and all(w is not None for w in ws[1:])
-    assert f"relearns in {min(ws[1:]):.1f}–{max(ws[1:]):.1f} minutes against the paper's 9" in doc
-    assert outside[0] == ["relearn_min"] and outside[2] == ["relearn_min", "square_mm"]
-    assert outside[3] == ["ama_interactions", "relearn_min", "square_mm"]
-    pct = f"{datas[3]['residuals']['ama_interactions']:+.0%}".replace("%", " %").replace("-", "−")
-    assert f"all but AMA's interactions ({pct})" in doc
-    ten = [json.loads((CALIBRATION / "fit-10" / name).read_text()) for name in SETS]
+    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
+    assert f"the relearning at the band's edge ({ws[0]:.2f} minutes, {pct(datas[0]['residuals']['relearn_min'])})" in doc
+    assert f"the relearning misses on each ({min(ws[1:]):.1f}–{max(ws[1:]):.1f} minutes against the paper's 9)" in doc
+    sq = [d["figures"]["square_mm"] for d in datas[1:]]
+    assert f"the square's error too ({min(sq):.1f}–{max(sq):.1f} mm against 7.5)" in doc
+    assert f"but AMA's interactions on seeds 31–40, {pct(datas[3]['residuals']['ama_interactions'])}" in doc
+    ended = [r["relearn_min"] for d in datas for r in d["runs"] if r["relearn_min"]]
+    assert round(max(ended)) == 18 and min(ended) < 1  # "from under a minute to 18 minutes"
+    ten = _sets(CALIBRATION / "fit-10")
     assert [bool(cal.within_band(d["residuals"])) for d in ten] == [False, True, True, True]
-    assert sum("square_mm" in o for o in outside) == 3  # "the square's error on three of four"
+
+
+def test_the_joint_grid_is_the_fits_points():
+    """The load refit's grid of payload_resistance x payload_cornering, and what the text reads off it."""
+    cal, fit = _bench(), _json("fit.json")
+    assert fit["joint"] == [["payload_resistance", "payload_cornering"]]
+    assert cal.joint_table(fit) in DOC.read_text()
+    text = section_text("### The fit")
+    seen = {(p["point"]["payload_resistance"], p["point"]["payload_cornering"]): p for p in fit["points"]
+            if all(p["point"][k] == v for k, v in fit["best"].items() if k not in fit["joint"][0])}
+    assert len(seen) == 60
+    fig = lambda p: p["figures"]  # noqa: E731
+    intact = [fig(p)["relearn_min"] for p in seen.values() if fig(p)["load_stops"] <= 0.15]
+    assert f"the median W is {min(intact):.2f}–{max(intact):.2f} minutes" in text
+    assert max(intact) == fit["figures"]["relearn_min"]  # "the refit's point has the longest"
+    longer = [p for p in seen.values() if (fig(p)["relearn_min"] or 0) > max(intact)]
+    assert min(fig(p)["load_stops"] for p in longer) == 0.7  # "load_stops of 0.70 or more"
+    alone = [seen[(1.35, k)]["loss"] for k in fit["search"]["payload_cornering"]]
+    assert alone[0] == min(alone) == _json("fit-20.json")["loss"]  # "every value above 0 raises the loss"
+    assert fit["points"][0]["loss"] == _json("fit-20.json")["loss"]
+    assert f"(loss {_json('fit-20.json')['loss']:.3f} → {fit['loss']:.3f})" in text
+
+
+def test_the_trace_of_a_cornering_load_that_stops_ama():
+    """The Fit's example: seed 4 with payload_resistance 1.3 and payload_cornering 1, measured again."""
+    import dataclasses
+
+    from tinydsm.config.experiment import Event, ExperimentConfig
+    from tinydsm.experiments.development import Development
+    from tinydsm.model.fixed import q16_to_float
+
+    cal, text = _bench(), section_text("### The fit")
+    world = {**_json("fit.json")["world_fields"], "payload_resistance": 1.3, "payload_cornering": 1.0}
+    robot = cal.robot_with(world)
+    adapt = cal._adaptation(robot, 4)
+    assert adapt["load_stops"] and f"turn the loaded robot {adapt['load_reach']['deg']:.1f}° in 8,000 ms" in text
+    assert f"W ends after {adapt['relearn_min']:.2f} minutes" in text
+    load_ms = round(cal.LOAD_AT_MIN * 60_000)
+    event = Event(at_ms=load_ms, kind="payload", grams=cal.LOAD_G)
+    dev = Development(robot, ExperimentConfig(minutes=cal.ADAPT_MINUTES, seed=4, events=(event,)))
+    thr = q16_to_float(next(s for s in robot.skills if s.name == "AMA").f_threshold)
+    fell = next(r["t_ms"] for r in dev.rows() if r["t_ms"] > load_ms and r["skills"]["AMA"]["f"] < thr)
+    assert f"AMA falls below f_thr {(fell - load_ms) / 60_000:.2f} minutes after the load" in text
+    assert dataclasses.replace(robot.world, payload_cornering=0.0) != robot.world
