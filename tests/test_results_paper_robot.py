@@ -107,3 +107,35 @@ def test_the_paper_robot_folders_ran_the_kind_commands_under_the_preset():
     kind, paper = load("adapt", "kind"), load("adapt", "paper-robot")
     assert [r["seed"] for r in kind["runs"]] == [r["seed"] for r in paper["runs"]]
     assert (kind["at_min"], kind["grams"]) == (paper["at_min"], paper["grams"])
+
+
+def test_the_20_seed_text_quotes_the_runs():
+    """"Adaptation under the preset, 20 seeds": the counts its text quotes, the seeds whose skill
+    stayed down, and the 30-minute run's seeds that never end (the calibration's timelines)."""
+    text = " ".join(DOC.read_text().split("#### Adaptation under the preset, 20 seeds\n", 1)[1]
+                    .split("\n#### ", 1)[0].split())
+    runs = load("adapt", "paper-robot, 20 seeds")["runs"]
+
+    def counts(name: str) -> tuple[int, int, float]:
+        a = [r["skills"][name] for r in runs if r["skills"][name]["fell_below_threshold"]]
+        rel = [x["relearn_min"] for x in a if x["relearn_min"] is not None]
+        return len(a), len(rel), statistics.fmean(rel)
+
+    (ml, ml_back, ml_min), (ma, ma_back, ma_min), (ms, ms_back, ms_min) = map(counts, ("ML", "MA", "MS"))
+    assert f"ML in {ml} of 20 runs, MA in {ma}," in text
+    assert f"AML in {counts('AML')[0]} of 20, AMA in {counts('AMA')[0]}" in text
+    assert f"ML comes back every time ({ml_back} of {ml}, in {ml_min:.2f} minutes on average)" in text and ml == ml_back
+    assert f"MA in {ma_back} of {ma} ({ma_min:.2f} minutes) and the square, MS, in {ms_back} of {ms} " \
+           f"({ms_min:.2f} minutes)" in text
+    down = {n: [r["seed"] for r in runs if r["skills"][n]["fell_below_threshold"] and r["skills"][n]["relearn_min"]
+                is None] for n in ("AML", "AMA", "ML", "MA", "MS")}
+    assert down == {"AML": [], "AMA": [], "ML": [], "MA": [2, 5, 18], "MS": [3, 18]}
+    assert "load is MA in seeds 2, 5 and 18 and MS in seeds 3 and 18" in text
+    long = json.loads((RESULTS / "adapt_paper_robot_30min" / "results.json").read_text())["runs"]
+    never = {r["seed"]: [n for n, a in r["skills"].items() if a["fell_below_threshold"] and a["relearn_min"] is None]
+             for r in long}
+    assert {s: n for s, n in never.items() if n} == {2: ["MA"], 5: ["MA"]}  # MS comes back; MA does not in 2, 5
+    for name, never in (("timeline-paper-robot.json", [2, 5]), ("seeds-11-20/timeline-paper-robot.json", [18])):
+        timeline = json.loads((RESULTS / "calibration" / name).read_text())["runs"]
+        assert [r["seed"] for r in timeline if r["relearn_min"] is None] == never
+        assert [r["seed"] for r in timeline if r["load_stops"]] == never
