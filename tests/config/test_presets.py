@@ -163,6 +163,12 @@ def test_docs_results_quote_the_one_at_a_time_study():
         assert r[:4] == [m["param"], f"{m['from']:g} → {m['to']:g}", f"{m['spread']:.3f}",
                          f"{m['delta']:+.3f} ± {m['delta_se']:.3f} ({noise})"]
         assert r[6] == f"{m['resolved']}/5"
+    # "The load's parameters change nothing, exactly": the sweep carries no payload
+    load = [m for m in data["moves"] if m["param"].startswith("payload_")]
+    assert {m["param"] for m in load} == {"payload_resistance", "payload_cornering"} and len(load) == 4
+    assert all(m["means"] == data["base"]["means"] and m["delta"] == 0 for m in load)
+    assert {(m["param"], m["from"]) for m in load} == {(k, PRESETS["paper-robot"][k]) for k in
+                                                        ("payload_resistance", "payload_cornering")}
 
 
 @pytest.mark.slow
