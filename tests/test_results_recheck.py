@@ -136,15 +136,23 @@ def _pct(v: float) -> str:
 def test_the_text_quotes_the_measured_figures():
     text = section_text()
     on, off = timeline(1), timeline(None)
-    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])})" in text
-    assert off["figures"]["relearn_min"] is None and "against never with the option off" in text
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])}), " \
+           f"against {off['figures']['relearn_min']:.2f} minutes with the option off" in text
+    assert f"The median seed relearns in {off['figures']['relearn_min']:.2f} minutes " \
+           f"({_pct(off['residuals']['relearn_min'])}), within ±30 %" in text
+    assert "relearn_min" not in _bench().within_band(off["residuals"])
+    off11 = timeline(None, 11)
+    assert f"on seeds 11–20 in {off11['figures']['relearn_min']:.2f} ({_pct(off11['residuals']['relearn_min'])})" in text
+    old = json.loads((CALIBRATION / "fit-20" / "timeline-paper-robot.json").read_text())  # the 20-seed fit's world
+    assert old["figures"]["relearn_min"] is None and old["world_fields"]["payload_resistance"] == 1.35
+    assert "payload_cornering" not in old["world_fields"]
     assert f"counted as longest, is {median_w_of_hit_seeds():.2f} minutes" in text
     hit = lambda d: sum(r["affected"] for r in d["runs"])  # noqa: E731
     assert f"{on['figures']['never_relearned']} of the {hit(on)} skills hit stayed down (off: " \
            f"{off['figures']['never_relearned']} of {hit(off)})" in text
-    words = {4: "four", 8: "Eight", 9: "nine", 10: "ten"}
+    words = {7: "Seven", 9: "nine"}
     assert f"{words[_ended(on['runs'])]} of the {words[_hit(on['runs'])]} hit seeds" in text
-    assert f"(off: {words[_ended(off['runs'])]} of {words[_hit(off['runs'])]})" in text
+    assert f"(off: {words[_ended(off['runs'])].lower()} of {words[_hit(off['runs'])]})" in text
     assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}, out of " \
            f"the band; off {off['figures']['basics_min']:.2f})" in text
     assert f"all five skills {on['figures']['all_min']:.2f} (off {off['figures']['all_min']:.2f})" in text
@@ -154,9 +162,13 @@ def test_the_text_quotes_the_measured_figures():
     mid = [timeline(r) for r in (2, 5, 10, 20)]
     ws = [d["figures"]["relearn_min"] for d in mid]
     hi, lo = (_pct(f(d["residuals"]["relearn_min"] for d in mid)) for f in (max, min))
-    assert f"at {min(ws):.1f}–{max(ws):.1f} minutes ({hi.removesuffix(' %')} to {lo})" in text
-    assert [d["figures"]["never_relearned"] for d in mid] == [6, 0, 2, 3]
-    assert f"({on['figures']['relearn_min']:.2f} to {max(ws):.2f} minutes, against the paper's 9)" in text
+    assert f"relearns in {min(ws):.1f}–{max(ws):.1f} minutes ({hi.removesuffix(' %')} to {lo}), sooner than with " \
+           f"the option off" in text and max(ws) < off["figures"]["relearn_min"]
+    assert [d["figures"]["never_relearned"] for d in mid] == [2, 0, 1, 1] and off["figures"]["never_relearned"] == 2
+    every = [on] + mid  # "every r from 1 to 20 shortens its relearning out of it"
+    assert all("relearn_min" in _bench().within_band(d["residuals"]) for d in every)
+    rel = [d["figures"]["relearn_min"] for d in every]
+    assert f"({min(rel):.2f} to {max(rel):.2f} minutes, against the paper's 9)" in text
     res = on["residuals"]
     assert [k for k in ("ama_min", "ama_interactions", "basics_min", "all_min", "relearn_min", "square_mm")
             if abs(res[k]) > 0.3] == ["basics_min", "relearn_min"]  # "also pushes the basics out of it"
@@ -174,12 +186,24 @@ def test_the_text_quotes_the_per_skill_counts():
     assert f"({aml[1]} of {aml[0]}," in text and f"AMA in {ama[1]} of {ama[0]}." in text
     runs = {r["seed"]: r for r in adapt_runs(off)}
     never = [s for s, r in runs.items() if segment_w(r)[1] is None and segment_w(r)[0]]
-    assert never == [2, 3, 5, 7, 10]
-    assert [s for s in never if "MS" in w_cell(runs[s])] == [3, 7, 10]
-    assert [s for s in never if w_cell(runs[s]) == "never (MA)"] == [2, 5]
+    assert never == [2, 5] and all(w_cell(runs[s]) == "never (MA)" for s in never)
+    assert "Two of the nine hit seeds never end, 2 and 5: MA stays down" in text
     stops = [r["seed"] for r in timeline(None)["runs"] if r["load_stops"]]
-    assert stops == [2, 5]  # "where the load stops the robot at AMA's forces"
+    assert stops == [2, 5]  # "in both the load stops the robot at AMA's forces"
     assert all("deg" in r["load_reach"] for r in timeline(None)["runs"] if r["seed"] in stops)
+    ms = _per_skill(off, "MS")
+    assert f"and the square in {ms[1]} of {ms[0]}," in text and ms[0] == ms[1]
+    # r = 1 in the seeds where the load stops the robot: AMA hit too, and every hit skill back
+    recheck = {r["seed"]: r for r in adapt_runs(on)}
+    for s in stops:
+        hit, w = segment_w(recheck[s])
+        assert "AMA" in hit.split(", ") and "MA" in hit.split(", ") and w is not None
+    assert f"comes back (W {segment_w(recheck[2])[1]:.2f} and {segment_w(recheck[5])[1]:.2f} minutes)" in text
+    stops_on = [r["seed"] for r in timeline(1)["runs"] if r["load_stops"]]
+    assert stops_on == [3] and segment_w(recheck[3])[0] == "AMA"
+    assert f"there AMA is back in {segment_w(recheck[3])[1]:.2f} minutes" in text
+    never_on = [s for s, r in recheck.items() if segment_w(r)[0] and segment_w(r)[1] is None]
+    assert never_on == [4, 9] and [w_cell(recheck[s]) for s in never_on] == ["never (ML, MS)", "never (AMA, MA)"]
 
 
 def test_the_text_quotes_the_unseen_seeds_as_measured():
