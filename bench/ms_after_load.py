@@ -1,5 +1,5 @@
-"""Why the square (MS) stays below f_thr after the +380 g load in the seeds that never relearn
-(docs/results.md, "Why the square stays down after the load").
+"""Why the square (MS) stays below f_thr after the +380 g load in the seeds that never relearn, and
+when it comes back where it does (docs/results.md, "Why the square stays down after the load").
 
     PYTHONPATH=. python bench/ms_after_load.py [--preset paper-robot | --fit FIT_JSON] [--seeds 3,7,10] [--table LABEL]
 
@@ -119,19 +119,22 @@ def report(fig: dict) -> list[str]:
 
 
 def table_rows(label: str, fig: dict) -> list[str]:
-    """docs/results.md's row of one seed whose square never came back (``label``: its world)."""
+    """docs/results.md's row of one seed whose square fell with its steps and they came back (``label``:
+    its world). The executions counted are those below f_thr, so one that brought MS back is not."""
     runs, ms_m, reg = fig["back_runs"], fig["ms_m"], fig["regressed"]
+    motivation = f"{statistics.median(a for a, _ in ms_m):.0f} · {statistics.median(b for _, b in ms_m):.0f}" \
+        if ms_m else "—"
     return [label, str(fig["seed"]), f"{fig['back']['ML']:.2f}", f"{fig['back']['MA']:.2f}", f"{fig['before']:.3f}",
-            f"{fig['in_pool_steps_back']} of {fig['steps']}", str(len(runs)), span(runs, 1),
-            f"{statistics.median(a for a, _ in ms_m):.0f} · {statistics.median(b for _, b in ms_m):.0f}",
-            f"{reg['ML']} · {reg['MA']}"]
+            f"{fig['in_pool_steps_back']} of {fig['steps']}", str(len(runs)), span(runs, 1) if runs else "—",
+            motivation, f"{reg['ML']} · {reg['MA']}",
+            f"{fig['back']['MS']:.2f}" if "MS" in fig["back"] else "never"]
 
 
 #: The table's columns (docs/results.md, "Why the square stays down after the load").
 TABLE_HEAD = ["world", "seed", "ML back (min)", "MA back (min)", "MS's f at the load",
               "steps MS was in the pool with ML and MA at f_thr, of its steps below f_thr",
               "MS executed then", "MS's f then", "motivation: MS · the next skill (median)",
-              "ML · MA regressed in MS's executions"]
+              "ML · MA regressed in MS's executions", "MS back (min)"]
 
 
 def main() -> None:

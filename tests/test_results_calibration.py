@@ -154,10 +154,16 @@ def test_the_load_stop_seeds_the_text_names():
                     .split("\n#### ", 1)[0].split())
     stops = lambda folder, names: [r["seed"] for n in names  # noqa: E731
                                    for r in json.loads((folder / n).read_text())["runs"] if r["load_stops"]]
-    assert stops(CALIBRATION, SETS[:2]) == [2, 5, 18]
+    assert stops(CALIBRATION, SETS[:2]) == stops(CALIBRATION / "fit-20", SETS[:2]) == [2, 5, 18]
     assert "in 6 of the 20 held-out seeds 21–40" in text and len(stops(CALIBRATION, SETS[2:])) == 6
-    assert f"(the 10-seed refit's, 1.3, in {20 - len(stops(CALIBRATION / 'fit-10', SETS[:2]))})" in text
-    assert f"in {20 - len(stops(CALIBRATION, SETS[:2]))} of them" in text
+    moving = {fit: 20 - len(stops(CALIBRATION / fit, SETS[:2])) for fit in ("fit-20", "fit-10")}
+    assert f"(the 20-seed refit's, 1.35 without a cornering load, in {moving['fit-20']} too; the 10-seed refit's, " \
+           f"1.3, in {moving['fit-10']})" in text
+    assert f"0.25) in {20 - len(stops(CALIBRATION, SETS[:2]))} of them" in text
+    assert _json("fit-20.json")["world_fields"]["payload_resistance"] == 1.35
+    never = [r["seed"] for n in SETS for r in _json(n)["runs"] if r["relearn_min"] is None]
+    every = stops(CALIBRATION, SETS)
+    assert set(never) <= set(every) and f"({len(never)} of the {len(every)})" in text
 
 
 def test_the_sweep_text_quotes_the_sweeps_as_measured():
@@ -195,7 +201,7 @@ def test_the_learners_text_names_the_run_sa_did_not_complete():
 
 def test_the_squares_trace_is_the_bench_measured_again():
     """docs/results.md, "Why the square stays down after the load": bench/ms_after_load.py's rows,
-    recomputed (six 30-minute runs), and the ranges its text quotes."""
+    recomputed (ten 30-minute runs), and the figures its text quotes."""
     import statistics
 
     sys.path.insert(0, str(ROOT / "bench"))
@@ -206,27 +212,58 @@ def test_the_squares_trace_is_the_bench_measured_again():
     body = DOC.read_text().split(heading + "\n", 1)[1].split("\n#### ", 1)[0]
     rows = [[c.strip() for c in ln.strip().strip("|").split("|")] for ln in body.splitlines() if ln.startswith("|")]
     assert rows[0] == m.TABLE_HEAD
-    figs = [m.trace(WorldParams(**PRESETS["paper-robot"]), s) for s in (3, 7, 10)]
-    figs += [m.trace(WorldParams(**_json("fit-10.json")["world_fields"]), s) for s in (1, 7, 9)]
-    labels = ["20-seed fit (preset)"] * 3 + ["10-seed fit"] * 3
-    assert rows[2:] == [m.table_rows(label, f) for label, f in zip(labels, figs)]
-    # the seeds are those whose W never ends because MS stays down
-    assert all("MS" in f["fell"] and "MS" not in f["back"] and {"ML", "MA"} <= set(f["back"]) for f in figs)
+    fit20 = WorldParams(**_json("fit-20.json")["world_fields"])
+    assert fit20.payload_resistance == 1.35 and fit20.payload_cornering == 0  # the 20-seed fit: no cornering load
+    old = [m.trace(fit20, s) for s in (3, 7, 10)]
+    old += [m.trace(WorldParams(**_json("fit-10.json")["world_fields"]), s) for s in (1, 7, 9)]
+    preset = WorldParams(**PRESETS["paper-robot"])
+    new = [m.trace(preset, s) for s in (3, 7, 10)]
+    labels = ["20-seed fit"] * 3 + ["10-seed fit"] * 3 + ["load refit (preset)"] * 3
+    assert rows[2:] == [m.table_rows(label, f) for label, f in zip(labels, old + new)]
+    # the earlier fits' seeds are those whose W never ends because MS stays down
+    assert all("MS" in f["fell"] and "MS" not in f["back"] and {"ML", "MA"} <= set(f["back"]) for f in old)
+    # under the preset none of seeds 1-20 is: those that never end are where MA never comes back
+    never = [r["seed"] for name in SETS[:2] for r in _json(name)["runs"] if r["relearn_min"] is None]
+    stops = [r["seed"] for name in SETS[:2] for r in _json(name)["runs"] if r["load_stops"]]
+    assert never == stops == [2, 5, 18]
+    adapt_runs = json.loads((RESULTS / "adapt_paper_robot_30min" / "results.json").read_text())["runs"]
+    adapt = {r["seed"]: r for r in adapt_runs}
+    assert all([n for n, a in adapt[s]["skills"].items() if a["fell_below_threshold"] and a["relearn_min"] is None]
+               == ["MA"] for s in (2, 5))
+    s18 = m.trace(preset, 18)
+    assert "MA" in s18["fell"] and "MA" not in s18["back"]
     text = " ".join(body.split())
-    runs = [r for f in figs for r in f["back_runs"]]
-    assert all(f["ranks"] and set(f["ranks"]) == {1} and len(f["back_runs"]) == f["in_pool_steps_back"] for f in figs)
+    assert "its seeds that never end, 2, 5 and 18, are those where the load stops the robot" in text
+    runs = [r for f in old for r in f["back_runs"]]
+    assert all(f["ranks"] and set(f["ranks"]) == {1} and len(f["back_runs"]) == f["in_pool_steps_back"] for f in old)
     lo = min(min(r[3], r[4]) for r in runs)
     hi = max(max(r[3], r[4]) for r in runs)
     assert f"fitness at those executions is {lo:.3f}–{hi:.3f}" in text
     assert f"It scores {min(r[1] for r in runs):.3f}–{max(r[1] for r in runs):.3f} each time" in text
-    assert f"at {min(f['before'] for f in figs):.3f}–{max(f['before'] for f in figs):.3f} when the" in text
-    share = [f["in_pool_steps_back"] / f["steps"] for f in figs]
+    assert f"at {min(f['before'] for f in old):.3f}–{max(f['before'] for f in old):.3f} when the" in text
+    share = [f["in_pool_steps_back"] / f["steps"] for f in old]
     assert f"on {min(share) * 100:.0f}–{max(share) * 100:.0f} % of" in text
-    med = [statistics.median(a for a, _ in f["ms_m"]) for f in figs]
+    med = [statistics.median(a for a, _ in f["ms_m"]) for f in old]
     assert f"(median {min(med):.0f}–{max(med):,.0f})" in text
-    reg = [f["regressed"] for f in figs]
+    reg = [f["regressed"] for f in old]
     assert f"ML regressed {min(r['ML'] for r in reg)}–{max(r['ML'] for r in reg)} times and MA " \
            f"{min(r['MA'] for r in reg)}–{max(r['MA'] for r in reg)} times" in text
+    # the preset's rows: the square comes back, W its return after the load
+    assert all({"ML", "MA", "MS"} <= set(f["back"]) for f in new)
+    ma = [f["back"]["MA"] for f in new]
+    ma_old = [f["back"]["MA"] for f in old[:3]]
+    assert f"({min(ma):.2f}–{max(ma):.2f} minutes of the run, against {min(ma_old):.2f}–{max(ma_old):.2f})" in text
+    assert f"at {new[0]['back']['MS']:.2f}, {new[1]['back']['MS']:.2f} and {new[2]['back']['MS']:.2f} minutes" in text
+    w = [f["back"]["MS"] - m.LOAD_MIN for f in new]
+    timeline = {r["seed"]: r["relearn_min"] for r in _json(SETS[0])["runs"]}
+    assert all(math.isclose(x, timeline[s], abs_tol=1e-3) for x, s in zip(w, (3, 7, 10)))
+    assert f"W is {w[0]:.2f}, {w[1]:.2f} and {w[2]:.2f} minutes" in text
+    assert sorted(x for x in timeline.values() if x is not None)[-3:] == sorted(timeline[s] for s in (3, 7, 10))
+    after = [f["back"]["MS"] - f["back"]["MA"] for f in new]
+    assert f"MS is back {after[1]:.2f} and {after[2]:.2f} minutes after MA, after {len(new[1]['back_runs'])} and " \
+           f"{len(new[2]['back_runs'])} executions" in text
+    assert f"executed {len(new[0]['back_runs'])} times at {m.span(new[0]['back_runs'], 1)}" in text
+    assert f"({m.span(old[0]['back_runs'], 1)}), and is back {after[0]:.2f} minutes after MA" in text
 
 
 def test_the_sections_summary_is_the_seed_tables():

@@ -142,7 +142,8 @@ def test_the_text_quotes_the_measured_figures():
            f"({_pct(off['residuals']['relearn_min'])}), within ±30 %" in text
     assert "relearn_min" not in _bench().within_band(off["residuals"])
     off11 = timeline(None, 11)
-    assert f"on seeds 11–20 in {off11['figures']['relearn_min']:.2f} ({_pct(off11['residuals']['relearn_min'])})" in text
+    assert f"on seeds 11–20 in {off11['figures']['relearn_min']:.2f} " \
+           f"({_pct(off11['residuals']['relearn_min'])})" in text
     old = json.loads((CALIBRATION / "fit-20" / "timeline-paper-robot.json").read_text())  # the 20-seed fit's world
     assert old["figures"]["relearn_min"] is None and old["world_fields"]["payload_resistance"] == 1.35
     assert "payload_cornering" not in old["world_fields"]
