@@ -9,7 +9,8 @@ layouts. The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tin
 module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
 checkout may not be written: ``tinydsm.toolchain.build_cache``), where ``key`` hashes every input: the
 sources, the rendered files, the flags, the compiler and cffi. Equal inputs reuse it; any
-change rebuilds.
+change rebuilds. Each runtime object is cached too (``tinydsm.toolchain.object_cache``): the
+builds of two robots compile only what their rendered files change.
 
 The sanitizer variant (``sanitize=True``) adds ``SANITIZE_FLAGS``. A plain Python cannot
 load it without libasan preloaded: run its users in a subprocess with
@@ -38,7 +39,7 @@ from tinydsm.codegen import render_all
 from tinydsm.codegen.abi import RUNTIME_ABI
 from tinydsm.model.params import RobotConfig
 
-from . import build_cache
+from . import build_cache, object_cache
 from .c_api import declarations
 from tinydsm.model.params import RobotConfig
 
@@ -152,8 +153,8 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         for src in [*sorted(csrc.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
             rel = src.relative_to(csrc) if src.is_relative_to(csrc) else Path("gen") / src.name
             obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
-            subprocess.run([_CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}", "-c", str(src),
-                            "-o", str(obj)], check=True, capture_output=True, text=True)
+            object_cache.compile_object([_CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}"], src, obj,
+                                        build_dir=tmp, cache=root / object_cache.FOLDER, tool_id=_compiler_id())
             objects.append(str(obj))
         ffi = cffi.FFI()
         ffi.cdef(cdef(csrc))

@@ -10,7 +10,9 @@ per-function sections), and the rendered startup, linked by the rendered linker 
 function added there is in the image with no change here. (The SDK firmware that
 ``tinydsm generate`` writes has no test hook: tinydsm/codegen/pico.py.) Heap functions are trapped at link time (``--wrap``): a
 reference to one fails the link, reported as a HeapError naming it. The image and its
-``-fstack-usage`` files land in ``build/target/<key>/``, ``key`` hashing every input.
+``-fstack-usage`` files land in ``build/target/<key>/``, ``key`` hashing every input; each runtime
+object is cached too (``tinydsm.toolchain.object_cache``), so another robot's image compiles only
+what its rendered files change.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from pathlib import Path
 from tinydsm.codegen import render_all, render_target
 from tinydsm.model.params import RobotConfig
 
-from . import build_cache
+from . import build_cache, object_cache
 from .c_api import HEADER, functions
 from tinydsm.model.params import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
@@ -131,11 +133,12 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
         sources = [*(p for p in runtime if p.suffix == ".cpp"), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"),
                    *extra]
         objects = []
+        tool = _compiler_id()
         for src in sources:
             stem = src.relative_to(src_root).as_posix() if src.is_relative_to(src_root) else src.name
             obj = tmp / (stem.replace("/", "_") + ".o")
-            subprocess.run([CXX, *TARGET_CXXFLAGS, *include_flags(src_root), f"-I{gen}", "-c", str(src), "-o", str(obj)],
-                           check=True, capture_output=True, text=True, cwd=tmp)
+            object_cache.compile_object([CXX, *TARGET_CXXFLAGS, *include_flags(src_root), f"-I{gen}"], src, obj,
+                                        build_dir=tmp, cache=root / object_cache.FOLDER, tool_id=tool, cwd=tmp)
             objects.append(str(obj))
         wraps = [f"-Wl,--wrap={name}" for name in HEAP_FUNCTIONS] if trap_heap else []
         link = [CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", f"-Wl,-Map={tmp / 'image.map'}",
