@@ -106,13 +106,13 @@ def _corner_bias(cam, tracker: ArucoTracker, img, pose, out: dict[str, list]) ->
             out[key].append(float(np.mean(np.sum((seen - truth) * out_dir, axis=1))))
 
 
-def table(frames: int, seed: int = 1) -> tuple[str, dict]:
+def table(frames: int, seed: int = 1, conditions: tuple = CONDITIONS) -> tuple[str, dict]:
     """The Markdown tables (the errors of every condition and mode; the corners' bias), and
-    the raw errors."""
+    the raw errors. ``conditions``: some of CONDITIONS only (their rows are the same)."""
     lines = ["| condition | world frame | frames | lost | position error mm: median / p95 / max "
              "| heading error deg: median / p95 / max |", "|---|---|---|---|---|---|"]
     raw = {}
-    for name, blur, noise in CONDITIONS:
+    for name, blur, noise in conditions:
         res = measure(frames, blur, noise, seed)
         raw[name] = res
         for mode, label in (("world", "world marker"), ("first", "first pose")):

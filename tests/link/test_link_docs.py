@@ -70,10 +70,23 @@ def test_the_prose_quotes_what_the_accuracy_table_holds():
 
 @pytest.mark.slow
 def test_the_accuracy_tables_are_the_bench_s():
+    """Both tables hold a row of every condition and world frame, in the bench's order, and the
+    rows of the sharp and the slightly blurred conditions (whose bias the prose quotes) are the
+    bench's, measured again. The heavy blur's rows, the costliest to measure (22 s of the
+    three conditions' 36), are held by the prose's bounds above and test_aruco.py's short run."""
     cv2 = pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
     version = re.search(r"measured with\s+OpenCV (\S+?):", LINK_MD).group(1)
     if cv2.__version__ != version:
         pytest.skip(f"docs/link.md was measured with OpenCV {version}; this is {cv2.__version__}")
     bench = load_bench("bench_aruco")
     frames = int(re.search(r"--frames (\d+)", LINK_MD).group(1))
-    assert bench.table(frames)[0] == _tables(LINK_MD)
+    docs = _tables(LINK_MD).splitlines()
+    names = [name for name, _, _ in bench.CONDITIONS]
+    cells = [r.split(" | ")[:3] for r in docs if r.startswith("| ") and r.count("|") == 7 and "| condition |" not in r]
+    assert cells == [[f"| {n}", mode, str(frames)] for n in names for mode in ("world marker", "first pose")]
+    assert [r.split(" | ")[0] for r in docs if r.startswith("| ") and r.count("|") == 3] == [
+        "| condition", *(f"| {n}" for n in names)]
+    measured = bench.CONDITIONS[:2]
+    again = bench.table(frames, conditions=measured)[0]
+    heavy = tuple(f"| {n} |" for n in names[2:])
+    assert "\n".join(r for r in docs if not r.startswith(heavy)) == again
