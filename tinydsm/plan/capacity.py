@@ -8,9 +8,16 @@ the plan of ``with_copies(robot, template, k)`` fits the budget, and at most
 what the representation holds (MAX_SKILLS skills in all; under ``paper``, a
 buddy heap of at most 2^15 minimum blocks). The search evaluates O(log k)
 whole plans, each O(n + k).
+
+The plan reads no robot field of UNPLANNED: robots that differ only there (another world, IM
+or name) have the same capacity, found once per process and then reused, as a config sweep
+or fuzz budgets many of them. tests/plan/test_capacity.py poisons those fields to show that
+no plan reads them.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from tinydsm.model.agent import plan_allocations
 from tinydsm.model.errors import BudgetError
@@ -23,7 +30,13 @@ from tinydsm.model.params import RobotConfig
 from .report import Capacity
 from .scale import with_copies
 
-__all__ = ["skill_capacity", "plan_total"]
+__all__ = ["UNPLANNED", "skill_capacity", "search", "plan_total"]
+
+#: The RobotConfig fields no plan reads (tinydsm.model.agent.plan_allocations).
+UNPLANNED = frozenset({"name", "im", "world", "initial_action", "pins", "firmware", "pose_samples", "persist"})
+#: The capacities found in this process, by everything else (at most _KEPT of them).
+_FOUND: dict[tuple, Capacity] = {}
+_KEPT = 64
 
 
 def plan_total(robot: RobotConfig, memory: MemoryConfig) -> int | None:
@@ -38,6 +51,17 @@ def plan_total(robot: RobotConfig, memory: MemoryConfig) -> int | None:
 
 def skill_capacity(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int) -> Capacity:
     """More skills like ``template`` that fit ``budget`` bytes, and what limits them."""
+    planned = tuple(getattr(robot, f.name) for f in dataclasses.fields(robot) if f.name not in UNPLANNED)
+    key = (planned, template, memory, budget)
+    if key not in _FOUND:
+        if len(_FOUND) >= _KEPT:
+            _FOUND.clear()
+        _FOUND[key] = search(robot, template, memory, budget)
+    return _FOUND[key]
+
+
+def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int) -> Capacity:
+    """skill_capacity without the cache: the search itself."""
     totals: dict[int, int | None] = {}
 
     def total(k: int) -> int | None:

@@ -1,0 +1,69 @@
+"""The capacity's cache (tinydsm/plan/capacity.py): no plan reads a field of UNPLANNED, so
+robots that differ only there may share one search."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from tinydsm.config.robot import load_robot
+from tinydsm.model.params import RobotConfig
+from tinydsm.plan.capacity import UNPLANNED, plan_total, search, skill_capacity
+from tinydsm.plan.scale import with_copies
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+ROBOTS = [load_robot(), load_robot(EXAMPLES / "millirobot-written.toml"), load_robot(EXAMPLES / "millirobot-led.toml")]
+
+
+class _Poison:
+    """Stands for a field no plan may read: any use of it fails, naming the field."""
+
+    def __init__(self, name: str) -> None:
+        object.__setattr__(self, "name", name)
+
+    def _read(self, *_args):
+        raise AssertionError(f"the plan read robot.{object.__getattribute__(self, 'name')}")
+
+    def __getattr__(self, attr):
+        self._read()
+
+    __eq__ = __ne__ = __lt__ = __le__ = __gt__ = __ge__ = __hash__ = __bool__ = __len__ = __iter__ = _read
+    __int__ = __index__ = __float__ = __contains__ = __getitem__ = __add__ = __radd__ = _read
+
+
+def _poisoned(robot: RobotConfig) -> RobotConfig:
+    out = copy.copy(robot)
+    for name in UNPLANNED:
+        object.__setattr__(out, name, _Poison(name))
+    return out
+
+
+def test_unplanned_names_fields_of_the_robot():
+    assert UNPLANNED < {f.name for f in dataclasses.fields(RobotConfig)}
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=[r.name for r in ROBOTS])
+@pytest.mark.parametrize("policy", ["compact", "paper"])
+def test_no_plan_reads_an_unplanned_field(robot, policy):
+    memory = dataclasses.replace(robot.memory, policy=policy)
+    template = robot.skills[-1].name
+    for k in (0, 7):
+        grown = with_copies(robot, template, k)
+        assert plan_total(_poisoned(grown), memory) == plan_total(grown, memory)
+    budget = plan_total(robot, memory) + 4000
+    assert search(_poisoned(robot), template, memory, budget) == search(robot, template, memory, budget)
+
+
+def test_a_robot_unlike_in_unplanned_fields_only_shares_the_search_and_others_do_not():
+    base = load_robot()
+    memory, budget = base.memory, base.memory.budget_bytes
+    other_world = dataclasses.replace(base, name="other", im=dataclasses.replace(base.im, beta=2 * base.im.beta),
+                                      world=dataclasses.replace(base.world, camera_sigma_mm=2.0))
+    assert skill_capacity(other_world, "ML", memory, budget) is skill_capacity(base, "ML", memory, budget)
+    fewer = dataclasses.replace(base, skills=base.skills[:-1])
+    assert skill_capacity(fewer, "ML", memory, budget) == search(fewer, "ML", memory, budget)
+    assert skill_capacity(fewer, "ML", memory, budget) != skill_capacity(base, "ML", memory, budget)
+    assert skill_capacity(base, "ML", memory, budget - 1000) == search(base, "ML", memory, budget - 1000)
