@@ -54,3 +54,20 @@ def test_a_source_that_does_not_compile_says_why_and_caches_nothing(tmp_path):
         _build(tmp_path, "a", "#define VALUE 7\n")
     assert "expected primary-expression" in exc.value.stderr
     assert not list((tmp_path / "objects").glob("*"))
+
+
+def test_an_image_of_cached_objects_is_the_image_compiled_afresh(tmp_path):
+    """The target image built again from another build's objects (another kept symbol makes
+    another key): the same stack usage per function and flash per object, whose .su files and
+    names the cached objects carry."""
+    from tinydsm.config.robot import load_robot
+    from tinydsm.toolchain import target_build as tb
+
+    if not tb.available():
+        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+    fresh = tb.build(load_robot(), root=tmp_path / "fresh")
+    tb.build(load_robot(), keep=("dsm_target_step",), trap_heap=False, root=tmp_path / "cached")
+    again = tb.build(load_robot(), root=tmp_path / "cached")
+    assert len(list((tmp_path / "cached" / "objects").glob("*.o"))) == len(list((tmp_path / "fresh" / "objects").glob("*.o")))
+    assert tb.stack_usage(again) == tb.stack_usage(fresh) and tb.stack_usage(again)
+    assert tb.flash_by_object(again) == tb.flash_by_object(fresh)
