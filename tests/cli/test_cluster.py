@@ -132,14 +132,17 @@ def test_a_worker_lost_mid_sweep_is_retried_and_the_sweep_is_identical(tmp_path,
                          ids=["Ctrl-C", "SIGTERM"])
 def test_a_stop_cancels_the_clusters_futures_one_line_nothing_written(tmp_path, sig, code, word):
     cluster, client = _cluster()  # its own: a job already running on a worker runs on to its end
+    proc = None
     try:
         proc = _start(["sweep", "--seeds", "2", "--minutes", "120", "--configs", "baseline,high_explore",
                        "--scheduler", client.scheduler.address, "--out", str(tmp_path / "out")], tmp_path)
         end = time.monotonic() + 60
-        while list(_states(client).values()).count("processing") < 2:  # both workers took a job
+        # both workers took a job and the sweep submitted all four (it submits one by one: on a
+        # busy machine the workers may start before the last is in)
+        while (states := list(_states(client).values())).count("processing") < 2 or len(states) < 4:
             assert proc.poll() is None and time.monotonic() < end, proc.communicate()
             time.sleep(0.05)
-        assert len(_states(client)) == 4
+        assert len(states) == 4
         proc.send_signal(sig)
         try:
             _, stderr = proc.communicate(timeout=10)
@@ -154,6 +157,9 @@ def test_a_stop_cancels_the_clusters_futures_one_line_nothing_written(tmp_path, 
             assert time.monotonic() < end, _states(client)
             time.sleep(0.05)
     finally:
+        if proc is not None and proc.poll() is None:  # a failure above: no sweep left to the next test
+            proc.kill()
+            proc.communicate()
         client.close()
         cluster.close()
 
