@@ -18,14 +18,7 @@ uint32_t pwm_top = 1u;
 void motors_init(const PwmSetup& setup) {
     pwm_top = setup.top;
     for (const MotorPins& m : MOTORS) {
-        gpio_set_function(m.pwm, GPIO_FUNC_PWM);
-        // pins are GPIO 0..29 (the config checks; dsm_firmware.hpp asserts): the mask says
-        // so to the compiler, which otherwise sees the RP2350's slices 8..11 and warns
-        const uint slice = pwm_gpio_to_slice_num(m.pwm & 31u);
-        pwm_set_clkdiv_int_frac(slice, static_cast<uint8_t>(setup.div), 0);
-        pwm_set_wrap(slice, static_cast<uint16_t>(setup.top - 1u));
-        pwm_set_gpio_level(m.pwm, 0);
-        pwm_set_enabled(slice, true);
+        pwm_output_init(m.pwm, setup);
         gpio_init(m.dir);
         gpio_set_dir(m.dir, GPIO_OUT);
         gpio_put(m.dir, false);
