@@ -2,13 +2,16 @@
 // src/log_lines.cpp), two ways:
 // - a program: with no argument it feeds stdin to dsm_frame_feed byte by byte and prints
 //   each result but MORE, then the counters; `layout` prints the parser's constants and
-//   state layout; `log` prints one line of each log function for fixed values;
+//   state layout; `log` prints one line of each log function for fixed values; `widest` the
+//   act and step lines of the robot's N_ACTUATORS commands with every field at its widest,
+//   then a step line of two commands more than the log's buffer is sized for;
 // - a shared library (-DFRAME_DRIVER_LIBRARY, loaded with cffi): frame_driver_feed parses a
 //   whole stream in one call, frame_driver_pwm gives pwm_setup and duty_level.
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "dsm_firmware.hpp"
 #include "log_lines.hpp"
 #include "pwm.hpp"
 #include "uart_frame.hpp"
@@ -97,6 +100,22 @@ void print_log() {
     fw::log_scalar(8000u, 8001u, 8002u, -8003);
 }
 
+// The longest lines the robot's log can print: every unsigned field 2^32 - 1, every signed one
+// -2^31; then a step line of N_ACTUATORS + 2 commands, longer than the buffer's bound: cut, not
+// overrun.
+void print_widest() {
+    constexpr uint32_t U = 0xFFFFFFFFu;
+    constexpr int32_t S = -0x7FFFFFFF - 1;
+    fw::LoggedCommand cmd[fw::N_ACTUATORS + 2];
+    for (fw::LoggedCommand& c : cmd) {
+        c = {S, U, U};
+    }
+    const fw::LinkCounters counters = {U, U, U, U, U};
+    fw::log_act(U, U, cmd, fw::N_ACTUATORS);
+    fw::log_step(fw::StepLine{U, S, S, U, U, U, cmd, fw::N_ACTUATORS}, counters);
+    fw::log_step(fw::StepLine{U, S, S, U, U, U, cmd, fw::N_ACTUATORS + 2u}, counters);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -106,6 +125,10 @@ int main(int argc, char** argv) {
     }
     if (argc > 1 && strcmp(argv[1], "log") == 0) {
         print_log();
+        return 0;
+    }
+    if (argc > 1 && strcmp(argv[1], "widest") == 0) {
+        print_widest();
         return 0;
     }
     dsm_frame_state state;

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tinydsm.codegen.pico import LINK_SOURCES, render_project
+from tinydsm.codegen.pico import LINK_SOURCES, firmware_routes, render_project
 from tinydsm.config.robot import load_robot
 from tinydsm.protocol import log
 from tinydsm.protocol.frame import (
@@ -71,13 +71,20 @@ def test_cobs_round_trips_without_a_zero(data):
     assert 0 not in coded and cobs_decode(coded) == data
 
 
+#: The robot the host driver is built for: three actuators (two motors and an LED), the
+#: number the log lines' buffer is sized by (dsm_firmware.hpp's N_ACTUATORS).
+DRIVER_ROBOT = Path(__file__).resolve().parents[2] / "examples" / "millirobot-led.toml"
+
+
 @pytest.fixture(scope="module")
 def parser_dir(tmp_path_factory) -> Path:
-    """The project's HAL-free sources, as generated."""
+    """The project's HAL-free sources and its generated headers, as generated."""
     folder = tmp_path_factory.mktemp("frame")
-    files = render_project(load_robot())
+    files = render_project(load_robot(DRIVER_ROBOT))
     for name in ("uart_frame.hpp", "pwm.hpp", "log_lines.hpp", *LINK_SOURCES):
         (folder / name).write_bytes(files[f"src/{name}"])
+    for name in (n for n in files if n.startswith("generated/") and n.endswith(".hpp")):
+        (folder / Path(name).name).write_bytes(files[name])
     return folder
 
 
@@ -85,8 +92,8 @@ def _compile(parser_dir: Path, out: Path, *extra: str) -> Path:
     if shutil.which("g++") is None:
         pytest.skip("no host g++")
     sources = [str(DRIVER), *(str(parser_dir / n) for n in LINK_SOURCES)]
-    subprocess.run(["g++", *HOST_FLAGS, *extra, f"-I{parser_dir}", f"-I{CSRC / 'include'}", *sources, "-o", str(out)],
-                   check=True, capture_output=True, text=True)
+    subprocess.run(["g++", *HOST_FLAGS, *extra, f"-I{parser_dir}", f"-I{CSRC / 'include'}", f"-I{CSRC / 'src'}",
+                    *sources, "-o", str(out)], check=True, capture_output=True, text=True)
     return out
 
 
@@ -310,6 +317,29 @@ def test_the_log_lines_are_the_log_module_s(driver):
         assert fmt in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
     assert log.parse_line(log.render_restored(7, "B2")) == log.LogLine("restored", {"generation": 7}, "B2")
     assert log.parse_line(log.render_clean("no snapshot in flash")).text == "no snapshot in flash"
+
+
+def test_the_longest_log_lines_fit_their_buffer_and_a_longer_one_is_cut(driver):
+    """The act and step lines of the robot's actuators with every field at its widest are
+    printed whole. The buffer holds the step line's formats at their widest (a %lu 10
+    digits, a %ld 11 characters, the command numbers too): a step line of two commands more
+    exceeds it and is cut at its end, its newline kept."""
+    n = len(firmware_routes(load_robot(DRIVER_ROBOT)).actuators)
+    assert n == 3
+    text = subprocess.run([str(driver), "widest"], capture_output=True, text=True, check=True).stdout
+    act, step, cut = text.split("\n")[:3]
+
+    def widest(tag: str, members: int) -> str:
+        fmt = log.LINES[tag]
+        names = fmt.names(members)
+        signed = {f for f in names if f in fmt.signed or (f not in fmt.fields and f.rstrip("0123456789") in fmt.signed)}
+        return log.render_line(tag, **{f: -(1 << 31) if f in signed else (1 << 32) - 1 for f in names})
+
+    assert act == widest("act", n) and step == widest("step", n)
+    head, group, tail = log.LINES["step"].c_formats()
+    bound = sum(len(part) + part.count("%lu") * 7 + part.count("%ld") * 8 for part in (head, *[group] * n, tail))
+    assert len(step) < bound < len(widest("step", n + 2))
+    assert cut == widest("step", n + 2)[:bound] and text.count("\n") == 3
 
 
 def _c_strings(source: str) -> str:

@@ -18,8 +18,8 @@ After the boot line, the flash store's line (docs/persistence.md), text like the
     clean start: no snapshot in flash
 
 and, first of all, the budget line (``tinydsm.codegen.pico.budget_line``, what ``tinydsm budget``
-reports), whose tag is ``tinydsm``. The firmware's printf formats (tinydsm/codegen/firmware/log_lines.cpp)
-are ``c_format`` of these; a test compiles them on the host and parses what they print.
+reports), whose tag is ``tinydsm``. The firmware's formats (tinydsm/codegen/firmware/log_lines.cpp)
+are ``c_format`` and ``c_formats`` of these; a test compiles them on the host and parses what they print.
 Forces are Q16.16, taus ms, f Q16.16; a duty is the PWM level (``tinydsm.protocol.pwm``).
 
 The act and step lines carry one command per actuator of the SAS, in ``[sas] actuators``
@@ -60,17 +60,17 @@ class LineFormat:
     def c_format(self) -> str:
         """The printf format the firmware prints a line without a group with: ``%ld`` for a
         signed field, ``%lu`` for an unsigned one (the C side casts to long / unsigned
-        long), then a newline. A line with a group is printed in three parts (c_formats)."""
+        long), then a newline. A line with a group is formatted in three parts (c_formats)."""
         if self.group:
-            raise ValueError(f"the {self.tag!r} line is printed in parts: c_formats")
+            raise ValueError(f"the {self.tag!r} line is formatted in parts: c_formats")
         return self.tag + self._c(self.fields) + "\n"
 
     def c_formats(self) -> tuple[str, str, str]:
-        """A line with a group as the firmware prints it: the head (tag and fields), each
-        group's fields with their number first (``%lu``, the member k), and the tail with
-        the newline."""
+        """A line with a group as the firmware formats it into one buffer: the head (tag and
+        fields), each group member's fields with its number first (``%lu``, the member k), and
+        the tail. The firmware then writes the buffer with its newline at once (puts)."""
         group = "".join(f" {f}%lu=%{'ld' if f in self.signed else 'lu'}" for f in self.group)
-        return self.tag + self._c(self.fields), group, self._c(self.tail) + "\n"
+        return self.tag + self._c(self.fields), group, self._c(self.tail)
 
     def _c(self, fields: tuple[str, ...]) -> str:
         return "".join(f" {f}=%{'ld' if f in self.signed else 'lu'}" for f in fields)
