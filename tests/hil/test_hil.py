@@ -158,6 +158,21 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png"}
 
 
+def test_a_run_in_which_no_step_completed_is_one_line_and_exit_1(tmp_path, capsys):
+    """The link silent for the whole run: every read times out and no step line comes. The run
+    compared nothing, so it proves nothing: not "identical: 0 steps"."""
+    out = tmp_path / "hil"
+    argv = ["hil", "--test-firmware", "--minutes", "0.03", "--link-silence", "0,600", "--seed", "2", "--model-only",
+            "--out", str(out)]
+    assert main(argv) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured
+    assert captured.err.startswith("tinydsm hil: no step completed in 2.0 emulated s (--minutes 0.03): the firmware "
+                                   "printed no step line, only 2 timeout lines (no pose within its 1,000 ms link "
+                                   "timeout); nothing was compared, nothing written"), captured.err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_sigterm_leaves_no_node_process(elf, tmp_path):
     code = (f"from tinydsm.hil.bridge import Bridge\n"
             f"b = Bridge({str(elf)!r}, motors=[(2, 3), (4, 5)], entry='vectors')\n"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -124,6 +125,16 @@ def run(args: argparse.Namespace) -> int:
                 rows.append(row)
         wall = time.perf_counter() - wall0
         steps = [r for r in rows if "selected" in r]
+        if not steps and run.divergence is None:
+            # a run that compared nothing proves nothing: a result, not bad input (exit 1, as
+            # `tinydsm link` ends a silent link); nothing staged: nothing written
+            timeouts = run.counts["timeouts"]
+            why = (f", only {timeouts} timeout line{'s' if timeouts != 1 else ''} (no pose within its "
+                   f"{robot.firmware.link_timeout_ms:,} ms link timeout)") if timeouts else ""
+            print(f"tinydsm hil: no step completed in {run.now_ns / 1e9:.1f} emulated s (--minutes "
+                  f"{experiment.minutes:g}): the firmware printed no step line{why}; nothing was compared, "
+                  "nothing written", file=sys.stderr)
+            return 1
         write_jsonl(stage / "trace.jsonl", rows)
         summary = summarise(robot, steps, seed=experiment.seed, minutes=experiment.minutes, health=experiment.health)
         per_skill: dict[str, list[float]] = {}
