@@ -50,7 +50,8 @@ constexpr size_t widest(const char* format) {
 // The longest act or step line of the robot's N_ACTUATORS commands, and its NUL: the step
 // line's (an act line's head is shorter than a step line's head and tail).
 constexpr size_t LINE_BYTES = widest(STEP_HEAD) + N_ACTUATORS * widest(COMMAND) + widest(STEP_TAIL) + 1u;
-static_assert(widest(ACT_HEAD) <= widest(STEP_HEAD) + widest(STEP_TAIL), "an act line is never longer than a step line");
+static_assert(widest(ACT_HEAD) <= widest(STEP_HEAD) + widest(STEP_TAIL),
+              "an act line is never longer than a step line");
 
 // One line being formatted, in the static buffer (no allocation: a line is written before the
 // next begins). A line longer than LINE_BYTES - 1, which only more than N_ACTUATORS commands
