@@ -82,3 +82,43 @@ def test_the_loop_time_table_s_dsm_step_is_the_step_table_s():
         cycles, ms = cells[4].split(" → ")
         assert int(cycles.replace(",", "")) == step[cells[0], cells[1]]
         assert ms == f"{step[cells[0], cells[1]] / 125_000:.3f}"  # rp2040js's 125 MHz
+
+
+def _medians(rows: list[str]) -> dict[tuple[str, str], float]:
+    """(learner, skill) -> the awake median of docs/target.md's loop-time rows (or loop_rows')."""
+    out = {}
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        out[cells[0], cells[1]] = float(cells[3].split(" / ")[1])
+    return out
+
+
+def test_the_loop_time_prose_is_the_tables():
+    """The figures docs/target.md reads off its loop-time table and docs/hil.md's runs, and the
+    log lines' cost, against the runs of the firmware that printed them in parts."""
+    text = " ".join((ROOT / "docs" / "target.md").read_text().split())
+    rows = _table("target.md", "| learner | skill | steps | awake ms")
+    awake, dsm, lo, hi = _medians(rows), {}, [], []
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        dsm[cells[0], cells[1]] = float(cells[4].split(" → ")[1])
+        lo.append(float(cells[3].split(" / ")[0]))
+        hi.append(float(cells[3].split(" / ")[2]))
+    share = [dsm[k] / awake[k] * 100 for k in awake]
+    assert f"The DSM step is {min(share):.0f} to {max(share):.0f} % of the firmware's loop time" in text
+    # MOVE SQUARE against the one-action skills: 7 more actions and readings
+    single = [k for k in awake if k[1] != "MS"]
+    more = {lr: (awake[lr, "MS"] - sum(awake[k] for k in single if k[0] == lr) / 4,
+                 dsm[lr, "MS"] - sum(dsm[k] for k in single if k[0] == lr) / 4) for lr in ("SA", "Q")}
+    assert {f"{loop:.1f}" for loop, _ in more.values()} == {"2.8"} and {f"{d:.1f}" for _, d in more.values()} == {"0.2"}
+    assert {f"{(loop - d) / 7:.2f}" for loop, d in more.values()} == {"0.37"}
+    assert "costs about 2.8 ms more, while its DSM step costs only about 0.2 ms more: about 0.37 ms" in text
+    assert f"a step's {min(lo):.1f} to {max(hi):.1f} ms of computing" in text
+    asleep = [100 * r["asleep"] for r in json.loads(RUNS.read_text())]
+    assert f"the core sleeps {min(asleep):.2f} % to {max(asleep):.2f} % of the time" in text
+    before = _medians(_bench().loop_rows(json.loads((RUNS.parent / "bench_hil_lines_in_parts.json").read_text())))
+    gain = {k: before[k] - awake[k] for k in awake}
+    one = [gain[k] for k in single]
+    ms = [gain[k] for k in gain if k[1] == "MS"]
+    assert (f"made the medians {min(one):.3f} to {max(one):.3f} ms longer for the atomic and move skills "
+            f"(one act and one step line) and {min(ms):.3f} to {max(ms):.3f} ms longer for MOVE SQUARE") in text
