@@ -28,3 +28,8 @@ def tables(heading: str, until: str = "\n### ") -> list[list[list[str]]]:
             out.append(cur[2:])
             cur = []
     return out
+
+
+def percent(v: float) -> str:
+    """A relative residual as the text prints it: signed whole percent, the minus sign a true one (−29 %)."""
+    return f"{v:+.0%}".replace("%", " %").replace("-", "−")

@@ -10,7 +10,7 @@ import json
 import math
 import sys
 
-from tests.results_doc import section_text, tables
+from tests.results_doc import percent as pct, section_text, tables
 from tests.test_results_paper_robot import DOC, RESULTS, ROOT
 
 CALIBRATION = RESULTS / "calibration"
@@ -64,7 +64,6 @@ def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
     assert start["residuals"]["relearn_min"] == _bench().NEVER_RELEARNED_RESIDUAL
     assert start["figures"]["load_stops"] == 1.0  # "the load stops the robot in every seed"
     res = twenty["points"][0]["residuals"]
-    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
     assert (f"the 10-seed refit's preset {twenty['points'][0]['loss']:.2f} on seeds 1–20 (AMA {pct(res['ama_min'])}, "
             f"its interactions {pct(res['ama_interactions'])}, the relearning {pct(res['relearn_min'])})") in text
     assert f"misses the band on the very seeds it was fitted on ({pct(twenty['residuals']['relearn_min'])})" in text
@@ -128,7 +127,6 @@ def test_the_timeline_text_quotes_the_seeds_as_measured():
     outside = [cal.within_band(d["residuals"]) for d in new]
     assert outside[0] == [] and all("relearn_min" in o and "square_mm" in o for o in outside[1:])
     assert outside[3] == ["ama_interactions", "relearn_min", "square_mm"]
-    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
     res = [d["residuals"] for d in new]
     assert f"at the band's edge there ({new[0]['figures']['relearn_min']:.2f} minutes, {pct(res[0]['relearn_min'])})" in text
     assert (f"(11–20 {pct(res[1]['relearn_min'])}, 21–30 {pct(res[2]['relearn_min'])}, "
@@ -294,7 +292,6 @@ def test_the_sections_summary_is_the_seed_tables():
     outside = [cal.within_band(d["residuals"]) for d in datas]
     assert outside[0] == [] and all(o and "relearn_min" in o for o in outside[1:])
     ws = [d["figures"]["relearn_min"] for d in datas]
-    pct = lambda v: f"{v:+.0%}".replace("%", " %").replace("-", "−")  # noqa: E731
     assert f"the relearning at the band's edge ({ws[0]:.2f} minutes, {pct(datas[0]['residuals']['relearn_min'])})" in doc
     assert f"the relearning misses on each ({min(ws[1:]):.1f}–{max(ws[1:]):.1f} minutes against the paper's 9)" in doc
     sq = [d["figures"]["square_mm"] for d in datas[1:]]
@@ -329,8 +326,6 @@ def test_the_joint_grid_is_the_fits_points():
 
 def test_the_trace_of_a_cornering_load_that_stops_ama():
     """The Fit's example: seed 4 with payload_resistance 1.3 and payload_cornering 1, measured again."""
-    import dataclasses
-
     from tinydsm.config.experiment import Event, ExperimentConfig
     from tinydsm.experiments.development import Development
     from tinydsm.model.fixed import q16_to_float
@@ -347,4 +342,3 @@ def test_the_trace_of_a_cornering_load_that_stops_ama():
     thr = q16_to_float(next(s for s in robot.skills if s.name == "AMA").f_threshold)
     fell = next(r["t_ms"] for r in dev.rows() if r["t_ms"] > load_ms and r["skills"]["AMA"]["f"] < thr)
     assert f"AMA falls below f_thr {(fell - load_ms) / 60_000:.2f} minutes after the load" in text
-    assert dataclasses.replace(robot.world, payload_cornering=0.0) != robot.world

@@ -129,21 +129,17 @@ def _per_skill(folder: str, name: str) -> tuple[int, int, int]:
     return len(fell), sum(x["relearn_min"] is not None for x in fell), len(a)
 
 
-def _pct(v: float) -> str:
-    return f"{v:+.0%}".replace("%", " %").replace("-", "−")
-
-
 def test_the_text_quotes_the_measured_figures():
     text = section_text()
     on, off = timeline(1), timeline(None)
-    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])}), " \
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({results_doc.percent(on['residuals']['relearn_min'])}), " \
            f"against {off['figures']['relearn_min']:.2f} minutes with the option off" in text
     assert f"The median seed relearns in {off['figures']['relearn_min']:.2f} minutes " \
-           f"({_pct(off['residuals']['relearn_min'])}), within ±30 %" in text
+           f"({results_doc.percent(off['residuals']['relearn_min'])}), within ±30 %" in text
     assert "relearn_min" not in _bench().within_band(off["residuals"])
     off11 = timeline(None, 11)
     assert f"on seeds 11–20 in {off11['figures']['relearn_min']:.2f} " \
-           f"({_pct(off11['residuals']['relearn_min'])})" in text
+           f"({results_doc.percent(off11['residuals']['relearn_min'])})" in text
     old = json.loads((CALIBRATION / "fit-20" / "timeline-paper-robot.json").read_text())  # the 20-seed fit's world
     assert old["figures"]["relearn_min"] is None and old["world_fields"]["payload_resistance"] == 1.35
     assert "payload_cornering" not in old["world_fields"]
@@ -154,15 +150,15 @@ def test_the_text_quotes_the_measured_figures():
     words = {7: "Seven", 9: "nine"}
     assert f"{words[_ended(on['runs'])]} of the {words[_hit(on['runs'])]} hit seeds" in text
     assert f"(off: {words[_ended(off['runs'])].lower()} of {words[_hit(off['runs'])]})" in text
-    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}, out of " \
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({results_doc.percent(on['residuals']['basics_min'])}, out of " \
            f"the band; off {off['figures']['basics_min']:.2f})" in text
     assert f"all five skills {on['figures']['all_min']:.2f} (off {off['figures']['all_min']:.2f})" in text
-    assert f"{on['figures']['square_mm']:.1f} mm ({_pct(on['residuals']['square_mm'])}; " \
+    assert f"{on['figures']['square_mm']:.1f} mm ({results_doc.percent(on['residuals']['square_mm'])}; " \
            f"off {off['figures']['square_mm']:.1f} mm)" in text
     assert timeline(50)["figures"] == off["figures"]  # "r = 50 changes nothing measurable"
     mid = [timeline(r) for r in (2, 5, 10, 20)]
     ws = [d["figures"]["relearn_min"] for d in mid]
-    hi, lo = (_pct(f(d["residuals"]["relearn_min"] for d in mid)) for f in (max, min))
+    hi, lo = (results_doc.percent(f(d["residuals"]["relearn_min"] for d in mid)) for f in (max, min))
     assert f"relearns in {min(ws):.1f}–{max(ws):.1f} minutes ({hi.removesuffix(' %')} to {lo}), sooner than with " \
            f"the option off" in text and max(ws) < off["figures"]["relearn_min"]
     assert [d["figures"]["never_relearned"] for d in mid] == [2, 0, 1, 1] and off["figures"]["never_relearned"] == 2
@@ -215,9 +211,9 @@ def test_the_text_quotes_the_unseen_seeds_as_measured():
     assert f"{_ended(on['runs'])} of the {len(hit_on)} hit seeds relearned everything by 30 minutes " \
            f"(off: {_ended(off['runs'])} of {len(hit_off)})" in text
     assert f"{on['figures']['never_relearned']} of {sum(r['affected'] for r in on['runs'])} skills hit" in text
-    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({_pct(on['residuals']['relearn_min'])}; " \
+    assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({results_doc.percent(on['residuals']['relearn_min'])}; " \
            f"off {off['figures']['relearn_min']:.2f})" in text
-    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({_pct(on['residuals']['basics_min'])}; " \
+    assert f"basics take {on['figures']['basics_min']:.2f} minutes ({results_doc.percent(on['residuals']['basics_min'])}; " \
            f"off {off['figures']['basics_min']:.2f})" in text
     assert f"{on['figures']['square_mm']:.1f} mm (off {off['figures']['square_mm']:.1f})" in text
     assert f"{off['figures']['ama_min']:.2f} → {on['figures']['ama_min']:.2f} min" in text
