@@ -34,9 +34,9 @@ of a measured JSON under the same preset and compares it figure for figure (the 
 deterministic, so they must agree exactly). ``table`` prints docs/results.md's side-by-side
 table of the "kind" and "paper-robot" timelines from their JSON. ``measure --assessment K=V``
 (repeatable) sets a robot-side ``[assessment]`` option on top of the built-in robot, and
-``grid`` prints a search's joint coordinate (the load's two parameters) as a table of loss, median W
-and load_stops at its best point. ``options`` prints measured JSONs side by side, labelled by their options (docs/results.md,
-"Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
+``grid`` prints a search's joint coordinate (the load's two parameters) as a table of loss,
+median W and load_stops at its best point. ``options`` prints measured JSONs side by side, labelled
+by their options (docs/results.md, "Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
 world instead of the preset's values (an earlier fit's, on seeds it never saw), and ``seeds``
 prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
 (docs/results.md, "The timeline on seeds the fit never saw"). ``config`` prints the built-in
@@ -82,9 +82,10 @@ TARGETS: tuple[tuple[str, float, str, str], ...] = (
 #: Decimal places of each target's figure in the tables.
 DIGITS = {"ama_min": 2, "ama_interactions": 0, "basics_min": 2, "all_min": 2, "relearn_min": 2, "square_mm": 1}
 #: The search grid: the world's imperfections (motor gains, dead zone, friction, gearbox push,
-#: camera noise, the load's effect on rolling and on cornering) and the turnaround per interaction, each over values a
-#: millirobot can have; the first value is the "kind" world's. Camera noise is one coordinate:
-#: position and heading noise scaled together, as in bench/sweep_noise.py.
+#: camera noise, the load's effect on rolling and on cornering) and the turnaround per
+#: interaction, each over values a millirobot can have; the first value is the "kind" world's.
+#: Camera noise is one coordinate: position and heading noise scaled together, as in
+#: bench/sweep_noise.py.
 SEARCH: dict[str, tuple[float, ...]] = {
     "gain_right": (0.92, 0.88, 0.84, 0.80, 0.76),
     "dead_zone": (0.12, 0.14, 0.16, 0.20),
