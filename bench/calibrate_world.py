@@ -7,6 +7,7 @@
     python bench/calibrate_world.py grid [--fit docs/results/calibration/fit.json]
     python bench/calibrate_world.py options JSON [JSON ...]
     python bench/calibrate_world.py seeds LABEL=JSON [LABEL=JSON ...]
+    python bench/calibrate_world.py readings LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
 
 (from the repository's root, with PYTHONPATH=.)
@@ -39,7 +40,9 @@ median W and load_stops at its best point. ``options`` prints measured JSONs sid
 by their options (docs/results.md, "Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
 world instead of the preset's values (an earlier fit's, on seeds it never saw), and ``seeds``
 prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
-(docs/results.md, "The timeline on seeds the fit never saw"). ``config`` prints the built-in
+(docs/results.md, "The timeline on seeds the fit never saw"). ``readings`` prints measured JSONs'
+W under its two readings, every hit skill back at f_thr and the experience back at its level
+(docs/paper-notes.md, "Two readings of W"). ``config`` prints the built-in
 robot's config under a preset, for ``tinydsm sweep --config`` and the other commands.
 
 The fit never looks at the IM sweep or at the learners' ranking: it runs only the default IM
@@ -259,7 +262,7 @@ def _adaptation(robot: RobotConfig, seed: int) -> dict:
     the atomic skills' forces, as learned when the load came, still move the loaded robot."""
     from types import SimpleNamespace
 
-    from tinydsm.cli.commands.adapt import analyse
+    from tinydsm.cli.commands.adapt import analyse, experience_back
     from tinydsm.experiments.development import Development
 
     load_ms = round(LOAD_AT_MIN * 60_000)
@@ -267,10 +270,11 @@ def _adaptation(robot: RobotConfig, seed: int) -> dict:
     dev = Development(robot, ExperimentConfig(minutes=ADAPT_MINUTES, seed=seed, events=(event,)))
     names = [s.name for s in robot.skills]
     thr = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
-    t_min, fit, mot = [], {n: [] for n in names}, {n: [] for n in names}
+    t_min, exp, fit, mot = [], [], {n: [] for n in names}, {n: [] for n in names}
     forces: dict[str, tuple[float, float]] = {}
     for row in dev.rows():
         t_min.append(row["t_ms"] / 60_000)
+        exp.append(row["E"])
         for n in names:
             s = row["skills"].get(n)
             fit[n].append(s["f"] if s else math.nan)
@@ -290,6 +294,7 @@ def _adaptation(robot: RobotConfig, seed: int) -> dict:
     spec = {s.name: s for s in robot.skills}
     target = {"mm": q16_to_float(spec["ML"].distance), "deg": q16_to_float(spec["MA"].angle)}
     return {"relearn_min": w if math.isfinite(w) else None, "affected": len(hit),
+            "relearn_e_min": experience_back(t_min, exp, LOAD_AT_MIN),
             "never_relearned": sum(r is None for r in hit), "load_reach": reach,
             "load_stops": load_stops(reach, target, thr["ML"])}
 
@@ -492,14 +497,48 @@ def seeds_table(columns: list[tuple[str, dict]]) -> str:
     return markdown_table(head, rows)
 
 
-def seed_sets(args: argparse.Namespace) -> int:
+def w_cell(ws: list[float | None]) -> str:
+    """The seeds' W (None: never ended) as the median, "never" if that seed never ended, and how
+    many seeds had W = 0 and W = inf."""
+    med, _, _ = relearn_figure([math.inf if w is None else w for w in ws])
+    return (f"{'never' if med is None else f'{med:.2f}'} "
+            f"({sum(w == 0 for w in ws)} at 0, {sum(w is None for w in ws)} never)")
+
+
+def readings_table(columns: list[tuple[str, dict]]) -> str:
+    """docs/results.md's two readings of W side by side, per labelled JSON: the median W until every
+    skill hit is back at f_thr (the calibration's, segment_w) and until the experience E_t is back
+    at its level before the load (experience_back), and the seeds where the two differ."""
+    from tinydsm.cli.commands.common import markdown_table
+
+    rows = []
+    for label, d in columns:
+        skill = [r["relearn_min"] for r in d["runs"]]
+        exp = [r["relearn_e_min"] for r in d["runs"]]
+        rows.append([f"{label}, seeds {d['seeds'][0]}–{d['seeds'][-1]}", w_cell(skill), w_cell(exp),
+                     str(sum(a != b for a, b in zip(skill, exp)))])
+    return markdown_table(["seeds", "W: every skill hit back at f_thr", "W: E_t back at its level",
+                           "seeds that differ"], rows)
+
+
+def labelled(items: list[str]) -> list[tuple[str, dict]]:
+    """``LABEL=JSON`` arguments as (label, the JSON's data)."""
     columns = []
-    for item in args.column:
+    for item in items:
         label, sep, path = item.rpartition("=")
         if not sep or not label:
             raise SystemExit(f"column {item!r}: must be LABEL=JSON")
         columns.append((label, json.loads(Path(path).read_text())))
-    print(seeds_table(columns))
+    return columns
+
+
+def seed_sets(args: argparse.Namespace) -> int:
+    print(seeds_table(labelled(args.column)))
+    return 0
+
+
+def readings(args: argparse.Namespace) -> int:
+    print(readings_table(labelled(args.column)))
     return 0
 
 
@@ -649,13 +688,14 @@ def main(argv: list[str] | None = None) -> int:
                                         help="an [assessment] option, e.g. recheck_base_after=1 (repeatable)")
     sub.add_parser("options").add_argument("json", nargs="+")
     sub.add_parser("seeds").add_argument("column", nargs="+", metavar="LABEL=JSON")
+    sub.add_parser("readings").add_argument("column", nargs="+", metavar="LABEL=JSON")
     sub.add_parser("check").add_argument("--json", default="docs/results/calibration/timeline-paper-robot.json")
     sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
     sub.add_parser("grid").add_argument("--fit", default="docs/results/calibration/fit.json")
     sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     args = ap.parse_args(argv)
     return {"search": search, "measure": measure, "check": check, "table": table, "grid": grid, "config": config,
-            "options": options, "seeds": seed_sets}[args.mode](args)
+            "options": options, "seeds": seed_sets, "readings": readings}[args.mode](args)
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "analyse"]
+__all__ = ["add_arguments", "run", "analyse", "experience_back"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -86,6 +86,18 @@ def analyse(r: RunRecord, at: float, thresholds: dict[str, float]) -> dict[str, 
             "m_after_max": max(m_after) if m_after else math.nan,
         }
     return out
+
+
+def experience_back(t_min: list[float], experience: list[int], at: float) -> float | None:
+    """Segment (W) read off the experience E_t (Appendix A): minutes from the load until E_t is
+    back at its level just before it, once it fell below that within RESPONSE_MIN. 0 if it did not
+    fall, None if it never came back within the run (docs/paper-notes.md, "Two readings of W")."""
+    before = _before(t_min, [float(e) for e in experience], at)
+    after = [(tt, e) for tt, e in zip(t_min, experience) if tt >= at]
+    first_low = next((tt for tt, e in after if e < before and tt < at + RESPONSE_MIN), None)
+    if first_low is None:
+        return 0.0
+    return next((tt - at for tt, e in after if tt > first_low and e >= before), None)
 
 
 def run(args: argparse.Namespace) -> int:
