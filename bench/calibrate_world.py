@@ -8,6 +8,7 @@
     python bench/calibrate_world.py options JSON [JSON ...]
     python bench/calibrate_world.py seeds LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py readings LABEL=JSON [LABEL=JSON ...]
+    python bench/calibrate_world.py chance LABEL=JSON[,JSON ...] [LABEL=JSON[,JSON ...] ...]
     python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
 
 (from the repository's root, with PYTHONPATH=.)
@@ -42,7 +43,9 @@ world instead of the preset's values (an earlier fit's, on seeds it never saw), 
 prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
 (docs/results.md, "The timeline on seeds the fit never saw"). ``readings`` prints measured JSONs'
 W under its two readings, every hit skill back at f_thr and the experience back at its level
-(docs/paper-notes.md, "Two readings of W"). ``config`` prints the built-in
+(docs/paper-notes.md, "Two readings of W"), and ``chance`` pools measured JSONs' runs per label
+and prints the share of sets of ten seeds drawn from them that meet each target's +-30 % and
+every one at once (docs/results.md, "How likely ten seeds meet the band"). ``config`` prints the built-in
 robot's config under a preset, for ``tinydsm sweep --config`` and the other commands.
 
 The fit never looks at the IM sweep or at the learners' ranking: it runs only the default IM
@@ -521,19 +524,61 @@ def readings_table(columns: list[tuple[str, dict]]) -> str:
                            "seeds that differ"], rows)
 
 
+def split_label(item: str) -> tuple[str, str]:
+    """A ``LABEL=JSON`` argument as (label, path)."""
+    label, sep, path = item.rpartition("=")
+    if not sep or not label:
+        raise SystemExit(f"column {item!r}: must be LABEL=JSON")
+    return label, path
+
+
 def labelled(items: list[str]) -> list[tuple[str, dict]]:
     """``LABEL=JSON`` arguments as (label, the JSON's data)."""
-    columns = []
-    for item in items:
-        label, sep, path = item.rpartition("=")
-        if not sep or not label:
-            raise SystemExit(f"column {item!r}: must be LABEL=JSON")
-        columns.append((label, json.loads(Path(path).read_text())))
-    return columns
+    return [(label, json.loads(Path(path).read_text())) for label, path in map(split_label, items)]
 
 
 def seed_sets(args: argparse.Namespace) -> int:
     print(seeds_table(labelled(args.column)))
+    return 0
+
+
+#: How many sets of ten seeds ``chance`` draws, and from which generator seed (fixed: the same
+#: runs give the same shares).
+DRAWS, DRAW_SEED = 2000, 1
+
+
+def chance(runs: list[dict], size: int = 10) -> dict[str, float]:
+    """The share of ``size``-seed sets drawn from ``runs`` (without replacement, DRAWS of them) on
+    which each target's median lies within +-BAND, and on which every one does ("all"): how likely
+    one set of ten seeds meets the band, given the seeds' scatter."""
+    import numpy as np
+
+    rng = np.random.default_rng(DRAW_SEED)
+    hits = {key: 0 for key, *_ in TARGETS} | {"all": 0}
+    for _ in range(DRAWS):
+        pick = [runs[i] for i in rng.choice(len(runs), size, replace=False)]
+        out = within_band(residuals(aggregate(pick)))
+        for key, *_ in TARGETS:
+            hits[key] += key not in out
+        hits["all"] += not out
+    return {k: v / DRAWS for k, v in hits.items()}
+
+
+def chance_table(columns: list[tuple[str, list[dict]]]) -> str:
+    """docs/results.md's chance of a set of ten seeds meeting each target, per labelled pool of runs."""
+    from tinydsm.cli.commands.common import markdown_table
+
+    shares = [(label, runs, chance(runs)) for label, runs in columns]
+    keys = [key for key, *_ in TARGETS] + ["all"]
+    rows = [[key if key != "all" else "every target"] + [f"{c[key]:.2f}" for _, _, c in shares] for key in keys]
+    return markdown_table(["target"] + [f"{label} ({len(runs)} seeds)" for label, runs, _ in shares], rows)
+
+
+def pooled(args: argparse.Namespace) -> int:
+    """``chance LABEL=JSON[,JSON...] ...``: the runs of each label's JSONs pooled."""
+    columns = [(label, [r for p in paths.split(",") for r in json.loads(Path(p).read_text())["runs"]])
+               for label, paths in map(split_label, args.column)]
+    print(chance_table(columns))
     return 0
 
 
@@ -689,13 +734,15 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("options").add_argument("json", nargs="+")
     sub.add_parser("seeds").add_argument("column", nargs="+", metavar="LABEL=JSON")
     sub.add_parser("readings").add_argument("column", nargs="+", metavar="LABEL=JSON")
+    sub.add_parser("chance").add_argument("column", nargs="+", metavar="LABEL=JSON[,JSON...]")
     sub.add_parser("check").add_argument("--json", default="docs/results/calibration/timeline-paper-robot.json")
     sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
     sub.add_parser("grid").add_argument("--fit", default="docs/results/calibration/fit.json")
     sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     args = ap.parse_args(argv)
     return {"search": search, "measure": measure, "check": check, "table": table, "grid": grid, "config": config,
-            "options": options, "seeds": seed_sets, "readings": readings}[args.mode](args)
+            "options": options, "seeds": seed_sets, "readings": readings,
+            "chance": pooled}[args.mode](args)
 
 
 if __name__ == "__main__":
