@@ -96,7 +96,7 @@ SEARCH: dict[str, tuple[float, ...]] = {
     "gain_right": (0.92, 0.88, 0.84, 0.80, 0.76),
     "dead_zone": (0.12, 0.14, 0.16, 0.20),
     "rolling_resistance": (0.0133, 0.017, 0.02, 0.03),
-    "push_max_ms": (15.0, 20.0, 25.0, 30.0, 35.0, 45.0),
+    "push_max_ms": (15.0, 20.0, 25.0, 30.0, 35.0, 45.0, 55.0, 65.0, 80.0),
     "camera_sigma": (0.3, 0.35, 0.4, 0.45, 0.5),
     # finer where the load's effect turns from a slowdown into a stop (docs/results.md, "Why
     # relearning after the load is a step")
@@ -105,7 +105,7 @@ SEARCH: dict[str, tuple[float, ...]] = {
     # grow with the total mass (its bound, docs/world.md)
     "payload_cornering": (0.0, 0.25, 0.5, 0.75, 1.0),
     # the turnaround per interaction: the paper's 50 interactions in 1.8 min are 2.16 s each
-    "overhead_ms": (1000.0, 1250.0, 1500.0, 1750.0),
+    "overhead_ms": (1000.0, 1250.0, 1500.0, 1750.0, 2000.0, 2250.0, 2500.0),
 }
 #: Parameters searched as one coordinate over the product of their grids: the load's two effects
 #: act only together, under the payload, and trade against each other (a cornering load needs less

@@ -222,8 +222,7 @@ _DEFAULTS = {f.name: f.default for f in fields(WorldParams)}
 #: every value and where it came from). Data only: no code path asks for a preset by name.
 PRESETS: dict[str, dict[str, float]] = {
     "kind": {},
-    "paper-robot": {"gain_right": 0.88, "push_max_ms": 45.0, "payload_resistance": 1.1, "payload_cornering": 0.25,
-                    "overhead_ms": 1750.0},
+    "paper-robot": {"gain_right": 0.88, "push_max_ms": 20.0, "payload_cornering": 0.25, "overhead_ms": 1750.0},
 }
 #: The preset of a config that names none: today's world, so default runs are unchanged.
 DEFAULT_PRESET = "kind"
