@@ -565,12 +565,14 @@ def chance(runs: list[dict], size: int = 10) -> dict[str, float]:
 
 
 def chance_table(columns: list[tuple[str, list[dict]]]) -> str:
-    """docs/results.md's chance of a set of ten seeds meeting each target, per labelled pool of runs."""
+    """docs/results.md's chance of a set of ten seeds meeting each target, per labelled pool of runs,
+    and the loss of the pool's median figures."""
     from tinydsm.cli.commands.common import markdown_table
 
     shares = [(label, runs, chance(runs)) for label, runs in columns]
     keys = [key for key, *_ in TARGETS] + ["all"]
     rows = [[key if key != "all" else "every target"] + [f"{c[key]:.2f}" for _, _, c in shares] for key in keys]
+    rows.append(["loss over all its seeds"] + [f"{loss(residuals(aggregate(runs))):.3f}" for _, runs, _ in shares])
     return markdown_table(["target"] + [f"{label} ({len(runs)} seeds)" for label, runs, _ in shares], rows)
 
 

@@ -1,8 +1,9 @@
-"""docs/results.md, "The fit" and "The timeline on seeds the fit never saw": the refits' stages,
-the payload_resistance line, the load's joint grid and the figures the text quotes, as the
-calibration's JSON holds them (docs/results/calibration: fit.json, the load refit, the preset;
-fit-20.json, the 20-seed refit, and fit-10.json, the 10-seed one, with their worlds' timelines in
-fit-20/ and fit-10/; fit-first.json; timeline-*.json, the preset's)."""
+"""docs/results.md, "The fit", "The timeline on seeds the fit never saw", "How likely ten seeds meet
+the band" and "Two readings of W": the refits' stages, the payload_resistance and push lines, the
+joint grids and the figures the text quotes, as the calibration's JSON holds them
+(docs/results/calibration: fit.json, the 40-seed fit, the preset, with its timelines on seeds 1-80;
+fit-load.json, the load refit, fit-20.json, the 20-seed refit, and fit-10.json, the 10-seed one,
+with their worlds' timelines in fit-load/, fit-20/ and fit-10/; fit-first.json)."""
 
 from __future__ import annotations
 
@@ -29,16 +30,17 @@ def _json(name: str) -> dict:
 
 def test_the_stage_table_is_the_fits_cost():
     rows = tables("### The fit")[0]
-    assert len(rows) == 3
-    for row, name, seeds, command in ((rows[0], "fit-10.json", "1–10", "--seeds 10 --passes 5 --start-fit "
-                                       "docs/results/calibration/fit-first.json"),
-                                      (rows[1], "fit-20.json", "1–20", "--seeds 20 --passes 5 --start paper-robot"),
-                                      (rows[2], "fit.json", "1–20", "--seeds 20 --passes 5 --start paper-robot")):
+    assert len(rows) == 4
+    for row, name, seeds, passes, command in (
+            (rows[0], "fit-10.json", "1–10", 5, "--seeds 10 --passes 5 --start-fit docs/results/calibration/fit-first.json"),
+            (rows[1], "fit-20.json", "1–20", 5, "--seeds 20 --passes 5 --start paper-robot"),
+            (rows[2], "fit-load.json", "1–20", 5, "--seeds 20 --passes 5 --start paper-robot"),
+            (rows[3], "fit.json", "1–40", 3, "--seeds 40 --passes 3 --start paper-robot")):
         fit = _json(name)
         (stage,) = fit["stages"]
         assert stage["best"] == fit["world_fields"] and stage["cost"] == fit["cost"], name
         c = fit["cost"]
-        assert fit["seeds"] == list(range(1, int(seeds.split("–")[1]) + 1)) and fit["passes"] == 5, name
+        assert fit["seeds"] == list(range(1, int(seeds.split("–")[1]) + 1)) and fit["passes"] == passes, name
         assert row[1:] == [seeds, str(c["points"]), f"{c['cpu_s']:.0f} CPU-s", f"{c['wall_s'] / 60:.1f} min",
                            f"{fit['loss']:.3f}"], name
         assert command in row[0], name
@@ -53,8 +55,8 @@ def test_the_text_quotes_the_first_fit_and_where_each_refit_started():
     assert (f"({sum(c['points'] for c in costs)} points, {sum(c['cpu_s'] for c in costs):.0f} CPU-s, "
             f"{sum(c['wall_s'] for c in costs) / 60:.1f} minutes") in text
     assert first["world_fields"]["payload_resistance"] == 2.5 and first["figures"]["relearn_min"] == 11.5
-    ten, twenty, load = _json("fit-10.json"), _json("fit-20.json"), _json("fit.json")
-    for fit, started in ((ten, first), (twenty, ten), (load, twenty)):  # each refit starts at the one before
+    ten, twenty, load, forty = _json("fit-10.json"), _json("fit-20.json"), _json("fit-load.json"), _json("fit.json")
+    for fit, started in ((ten, first), (twenty, ten), (load, twenty), (forty, load)):  # each starts at the one before
         start = fit["points"][0]
         assert {k: v for k, v in start["point"].items() if k != "camera_sigma"} == {
             k: v for k, v in started["world_fields"].items() if not k.startswith("camera")} | (
@@ -86,21 +88,27 @@ def test_the_payload_resistance_line_is_the_fits_points():
 
 SETS = ("timeline-paper-robot.json", "seeds-11-20/timeline-paper-robot.json",
         "seeds-21-30/timeline-paper-robot.json", "seeds-31-40/timeline-paper-robot.json")
+#: Seeds 41-80, which no fit saw.
+LATE = tuple(f"seeds-{a}-{a + 9}/timeline-paper-robot.json" for a in (41, 51, 61, 71))
 
 
 def test_the_seed_tables_are_the_timelines_json():
-    """Each fit's world on four sets of ten seeds, and the kind world on the new ones, as `seeds` prints them."""
+    """Each fit's world on sets of ten seeds, and the kind world on the new ones, as `seeds` prints them."""
     from tinydsm.config.world import PRESETS, WorldParams
 
     cal, doc = _bench(), DOC.read_text()
-    for label, folder, fit in (("10-seed fit", CALIBRATION / "fit-10", "fit-10.json"),
-                               ("20-seed fit", CALIBRATION / "fit-20", "fit-20.json"),
-                               ("load refit", CALIBRATION, "fit.json")):
+    for label, folder, fit, names in (("10-seed fit", CALIBRATION / "fit-10", "fit-10.json", SETS),
+                                      ("20-seed fit", CALIBRATION / "fit-20", "fit-20.json", SETS),
+                                      ("load refit", CALIBRATION / "fit-load", "fit-load.json", SETS),
+                                      ("load refit", CALIBRATION / "fit-load", "fit-load.json", LATE),
+                                      ("40-seed fit (preset)", CALIBRATION, "fit.json", SETS),
+                                      ("40-seed fit (preset)", CALIBRATION, "fit.json", LATE)):
         world = WorldParams(**_json(fit)["world_fields"])
-        datas = [json.loads((folder / name).read_text()) for name in SETS]
-        for first, d in zip((1, 11, 21, 31), datas):
-            assert d["seeds"] == list(range(first, first + 10)) and not d["assessment"], (label, first)
-            assert WorldParams(**d["world_fields"]) == world, (label, first)
+        datas = [json.loads((folder / name).read_text()) for name in names]
+        for d, name in zip(datas, names):
+            assert d["seeds"] == list(range(d["seeds"][0], d["seeds"][0] + 10)) and not d["assessment"], (label, name)
+            assert f"{d['seeds'][0]}-{d['seeds'][-1]}" in name or d["seeds"][0] == 1, (label, name)
+            assert WorldParams(**d["world_fields"]) == world, (label, name)
         assert cal.seeds_table([(label, d) for d in datas]) in doc, label
     assert WorldParams(**_json("fit.json")["world_fields"]) == WorldParams(**PRESETS["paper-robot"])
     kind = [_json(f"seeds-{a}-{a + 9}/timeline-kind.json") for a in (21, 31)]
@@ -108,64 +116,63 @@ def test_the_seed_tables_are_the_timelines_json():
     assert cal.seeds_table([("kind", d) for d in kind]) in doc
 
 
-def test_each_20_seed_fit_is_the_median_of_its_twenty_seeds():
-    """A fit's figures are those of seeds 1-10 and 11-20 measured again under its world, together."""
+def test_each_fit_is_the_median_of_its_seeds():
+    """A fit's figures are those of its seeds measured again under its world, together: seeds 1-20
+    for the 20-seed fit and the load refit, 1-40 for the 40-seed fit."""
     cal = _bench()
-    for fit, folder in (("fit.json", CALIBRATION), ("fit-20.json", CALIBRATION / "fit-20")):
-        runs = [r for name in SETS[:2] for r in json.loads((folder / name).read_text())["runs"]]
+    for fit, folder, names in (("fit-20.json", CALIBRATION / "fit-20", SETS[:2]),
+                               ("fit-load.json", CALIBRATION / "fit-load", SETS[:2]),
+                               ("fit.json", CALIBRATION, SETS)):
+        runs = [r for name in names for r in json.loads((folder / name).read_text())["runs"]]
         assert cal.aggregate(runs) == _json(fit)["figures"], fit
 
 
-def _sets(folder=CALIBRATION) -> list[dict]:
-    return [json.loads((folder / name).read_text()) for name in SETS]
+def _sets(folder=CALIBRATION, names=SETS) -> list[dict]:
+    return [json.loads((folder / name).read_text()) for name in names]
 
 
 def test_the_timeline_text_quotes_the_seeds_as_measured():
     text = section_text("### The timeline on seeds the fit never saw")
     cal = _bench()
-    new, old = _sets(), _sets(CALIBRATION / "fit-20")
+    new = _sets() + _sets(names=LATE)
     outside = [cal.within_band(d["residuals"]) for d in new]
-    assert outside[0] == [] and all("relearn_min" in o and "square_mm" in o for o in outside[1:])
-    assert outside[3] == ["ama_interactions", "relearn_min", "square_mm"]
-    res = [d["residuals"] for d in new]
-    assert f"at the band's edge there ({new[0]['figures']['relearn_min']:.2f} minutes, {pct(res[0]['relearn_min'])})" in text
-    assert (f"(11–20 {pct(res[1]['relearn_min'])}, 21–30 {pct(res[2]['relearn_min'])}, "
-            f"31–40 {pct(res[3]['relearn_min'])})") in text
-    sq = sorted(r["square_mm"] for r in res[1:])
-    assert f"as does the square ({pct(sq[-1])[:-2]} to {pct(sq[0])})" in text
-    assert f"AMA's interactions on seeds 31–40 ({pct(res[3]['ama_interactions'])})" in text
-    # "without a load nothing changed": every figure but the load's is the 20-seed fit's
-    load_keys = {"relearn_min", "relearn_min_mean", "relearn_min_range", "relearn_min_reached", "never_relearned",
-                 "load_stops"}
-    for a, b in zip(new, old):
-        assert {k: v for k, v in a["figures"].items() if k not in load_keys} == {
-            k: v for k, v in b["figures"].items() if k not in load_keys}
-    runs, old_runs = [r for d in new for r in d["runs"]], [r for d in old for r in d["runs"]]
+    assert all("relearn_min" in o for o in outside) and outside[4] == ["relearn_min"]
+    assert sorted(len(o) for o in outside[:4] + outside[5:]) == [2, 2, 3, 3, 3, 4, 4]  # "two to four"
+    res = [d["residuals"]["relearn_min"] for d in new]
+    assert f"all eight sets ({pct(max(res))} to {pct(min(res))})" in text
+    sq = [(d["seeds"][0], d["residuals"]["square_mm"]) for d in new]
+    missed = [r for _, r in sq if abs(r) > cal.BAND]
+    assert len(missed) == 5 and f"the square on five of them ({pct(max(missed))} to {pct(min(missed))}" in text
+    assert [a for a, r in sq if abs(r) <= cal.BAND] == [31, 41, 61]
+    assert sum("ama_min" in o and "ama_interactions" in o for o in outside) == 4
+    # pooled, seeds 41-80 against the fitted 1-40
+    early = cal.aggregate([r for d in new[:4] for r in d["runs"]])
+    late = cal.aggregate([r for d in new[4:] for r in d["runs"]])
+    assert all(abs(late[k] / early[k] - 1) <= 0.08 for k in ("ama_min", "ama_interactions", "basics_min", "all_min"))
+    assert (f"(the relearning {late['relearn_min']:.2f} against {early['relearn_min']:.2f} minutes, the square "
+            f"{late['square_mm']:.1f} against {early['square_mm']:.1f} mm") in text
+    runs = [r for d in new for r in d["runs"]]
+    stops = [r["seed"] for r in runs if r["load_stops"]]
+    assert stops == [6, 56, 71] and "it stops the robot in 3 of the 80 seeds (6, 56 and 71)" in text
+    load = [r for d in _sets(CALIBRATION / "fit-load") for r in d["runs"]]
+    load_late = _sets(CALIBRATION / "fit-load", LATE)
+    assert sum(r["load_stops"] for r in load) == 9
+    assert sum(r["load_stops"] for d in load_late for r in d["runs"]) == 19
+    shares = [d["figures"]["load_stops"] for d in load_late]
+    assert f"({min(shares):.1f}–{max(shares):.1f} of each of those sets)" in text
     ws = [r["relearn_min"] for r in runs]
     ended = sorted(w for w in ws if w)
-    assert (ws.count(0.0), ws.count(None), len(ended)) == (7, 7, 26)  # "0 in seven, never ends in seven, ... 26"
+    assert (ws.count(0.0), ws.count(None), len(ended)) == (14, 4, 62)
+    never = [r["seed"] for r in runs if r["relearn_min"] is None]
+    assert never == [6, 28, 49, 71] and [s for s in never if s not in stops] == [28, 49]
     assert f"after {ended[0]:.2f} to {ended[-1]:.2f} minutes" in text
     band = [r["seed"] for r in runs if r["relearn_min"] and abs(r["relearn_min"] / 9 - 1) <= cal.BAND]
-    assert band == [7, 10, 20, 29] and "four seeds (7, 10, 20 and 29) lie within ±30 % of 9 minutes" in text
-    old_ws = [r["relearn_min"] for r in old_runs]
-    old_band = [w for w in old_ws if w and abs(w / 9 - 1) <= cal.BAND]
-    assert old_ws.count(None) == 13 and len(old_band) == 2
-    assert f"the longest that did took {max(w for w in old_ws if w):.2f} minutes" in text
-    never = [r["seed"] for r in runs if r["relearn_min"] is None]
-    assert all(r["load_stops"] for r in runs if r["relearn_min"] is None)
-    assert "(seeds " + ", ".join(map(str, never[:-1])) + f" and {never[-1]})" in text
-    came_back = [(r["seed"], n["relearn_min"]) for r, n in zip(old_runs, runs)
-                 if r["relearn_min"] is None and not r["load_stops"]]
-    assert [s for s, _ in came_back] == [3, 7, 10, 11, 12, 17] and all(w for _, w in came_back)
-    assert (f"after {min(w for _, w in came_back):.2f} to {max(w for _, w in came_back):.2f} minutes") in text
-    stops = [r["seed"] for r in runs if r["load_stops"]]
-    assert stops == [r["seed"] for r in old_runs if r["load_stops"]] and len(stops) == 9  # "the same nine seeds"
-    shares = [d["figures"]["load_stops"] for d in new]
-    ten = [d["figures"]["load_stops"] for d in _sets(CALIBRATION / "fit-10")]
-    assert f"({min(shares):.1f}–{max(shares):.1f} of each set), where the 10-seed fit's world stopped it in " \
-           f"{min(ten):.1f}–{max(ten):.1f}" in text
-    meds = [d["figures"]["relearn_min"] for d in new]
-    assert f"lies between {min(meds):.1f} and {max(meds):.1f} minutes, against 9" in text
+    assert band == [3, 35, 36, 46] and "Four seeds (3, 35, 36 and 46) lie within ±30 % of 9 minutes" in text
+    old = [cal.within_band(d["residuals"]) for d in _sets(CALIBRATION / "fit-load") + load_late]
+    assert old[0] == [] and all(old[1:])
+    assert f"(the relearning {_sets(CALIBRATION / 'fit-load')[0]['figures']['relearn_min']:.2f} minutes" in text
+    ama = [d["residuals"]["ama_min"] for f in ("fit-20", "fit-load") for d in _sets(CALIBRATION / f)]
+    assert all(abs(r) <= cal.BAND for r in ama) and f"({pct(min(ama))} to {pct(max(ama))})" in text
 
 
 def test_the_load_stop_seeds_the_text_names():
@@ -288,50 +295,118 @@ def test_the_squares_trace_is_the_bench_measured_again():
 def test_the_sections_summary_is_the_seed_tables():
     cal = _bench()
     doc = " ".join(DOC.read_text().split("In short, as measured below:", 1)[1].split("### The fit", 1)[0].split())
-    datas = _sets()
-    outside = [cal.within_band(d["residuals"]) for d in datas]
-    assert outside[0] == [] and all(o and "relearn_min" in o for o in outside[1:])
-    ws = [d["figures"]["relearn_min"] for d in datas]
-    assert f"the relearning at the band's edge ({ws[0]:.2f} minutes, {pct(datas[0]['residuals']['relearn_min'])})" in doc
-    assert f"the relearning misses on each ({min(ws[1:]):.1f}–{max(ws[1:]):.1f} minutes against the paper's 9)" in doc
-    sq = [d["figures"]["square_mm"] for d in datas[1:]]
-    assert f"the square's error too ({min(sq):.1f}–{max(sq):.1f} mm against 7.5)" in doc
-    assert f"but AMA's interactions on seeds 31–40, {pct(datas[3]['residuals']['ama_interactions'])}" in doc
-    ended = [r["relearn_min"] for d in datas for r in d["runs"] if r["relearn_min"]]
-    assert round(max(ended)) == 18 and min(ended) < 1  # "from under a minute to 18 minutes"
-    ten = _sets(CALIBRATION / "fit-10")
-    assert [bool(cal.within_band(d["residuals"])) for d in ten] == [False, True, True, True]
+    fit = _json("fit.json")
+    fig, res = fit["figures"], fit["residuals"]
+    assert [k for k, *_ in cal.TARGETS if abs(res[k]) > cal.BAND] == ["relearn_min", "square_mm"]
+    assert (f"the relearning ({fig['relearn_min']:.2f} minutes, {pct(res['relearn_min'])}) and the square's "
+            f"error ({fig['square_mm']:.1f} mm, {pct(res['square_mm'])}) do not") in doc
+    assert round(fig["load_stops"] * 40) == 1 and "the load stops the robot in 1 seed of 40" in doc
+    late = cal.aggregate([r for d in _sets(names=LATE) for r in d["runs"]])
+    lres = cal.residuals(late)
+    assert [k for k, *_ in cal.TARGETS if abs(lres[k]) > cal.BAND] == ["relearn_min"]  # the square: -28 %
+    assert (f"(the relearning {late['relearn_min']:.2f} minutes, {pct(lres['relearn_min'])}; the square "
+            f"{late['square_mm']:.1f} mm, {pct(lres['square_mm'])})") in doc
+    load_late = cal.aggregate([r for d in _sets(CALIBRATION / "fit-load", LATE) for r in d["runs"]])
+    assert (f"with a loss of {cal.loss(lres):.3f} against the load refit's "
+            f"{cal.loss(cal.residuals(load_late)):.3f} there") in doc
+    assert round(load_late["load_stops"] * 40) == 19 and "stopped the robot in 19 of those 40 seeds" in doc
+    every = [cal.within_band(d["residuals"]) for d in _sets() + _sets(names=LATE)]
+    assert all(every)  # "No set of ten seeds meets every target under it"
+    pool = [r for d in _sets() + _sets(names=LATE) for r in d["runs"]]
+    shares = [cal.chance(pool[:40]), cal.chance(pool[40:])]
+    assert [c["all"] for c in shares] == [0.0, 0.0] and cal.DRAWS == 2000
+    assert round(sum(c["relearn_min"] for c in shares) * cal.DRAWS) == 1 and "in 1 of those 4,000" in doc
+    load = [r for d in _sets(CALIBRATION / "fit-load") for r in d["runs"]]
+    assert round(cal.chance(load)["all"] * 100) == 3 and "match 3 times in 100" in doc
+    ws = [r["relearn_min"] for r in pool if r["relearn_min"]]
+    assert min(ws) < 1 and f"to {max(ws):.2f} minutes over eighty seeds" in doc
+    both = [cal.relearn_figure([math.inf if r[k] is None else r[k] for r in pool[a:a + 40]])[0]
+            for a in (0, 40) for k in ("relearn_min", "relearn_e_min")]
+    assert f"its median over forty is at most {max(both):.2f} minutes under either" in doc
 
 
-def test_the_joint_grid_is_the_fits_points():
-    """The load refit's grid of payload_resistance x payload_cornering, and what the text reads off it."""
-    cal, fit = _bench(), _json("fit.json")
-    assert fit["joint"] == [["payload_resistance", "payload_cornering"]]
-    assert cal.joint_table(fit) in DOC.read_text()
-    text = section_text("### The fit")
+def _joint_cells(fit: dict) -> dict:
+    """A fit's joint coordinate at its best point: (payload_resistance, payload_cornering) -> point."""
     seen = {(p["point"]["payload_resistance"], p["point"]["payload_cornering"]): p for p in fit["points"]
             if all(p["point"][k] == v for k, v in fit["best"].items() if k not in fit["joint"][0])}
     assert len(seen) == 60
-    fig = lambda p: p["figures"]  # noqa: E731
-    intact = [fig(p)["relearn_min"] for p in seen.values() if fig(p)["load_stops"] <= 0.15]
-    assert f"the median W is {min(intact):.2f}–{max(intact):.2f} minutes" in text
-    assert max(intact) == fit["figures"]["relearn_min"]  # "the refit's point has the longest"
-    longer = [p for p in seen.values() if (fig(p)["relearn_min"] or 0) > max(intact)]
-    assert min(fig(p)["load_stops"] for p in longer) == 0.7  # "load_stops of 0.70 or more"
-    alone = [seen[(1.35, k)]["loss"] for k in fit["search"]["payload_cornering"]]
+    return seen
+
+
+def test_the_joint_grids_are_the_fits_points():
+    """The load refit's and the 40-seed fit's grids of payload_resistance x payload_cornering, and what
+    the text reads off them."""
+    cal, text = _bench(), section_text("### The fit")
+    load, forty = _json("fit-load.json"), _json("fit.json")
+    for fit, stop_floor in ((load, 0.7), (forty, 0.55)):
+        assert fit["joint"] == [["payload_resistance", "payload_cornering"]]
+        assert cal.joint_table(fit) in DOC.read_text()
+        fig = {k: p["figures"] for k, p in _joint_cells(fit).items()}
+        intact = [f["relearn_min"] for f in fig.values() if f["load_stops"] <= 0.15]
+        assert f"the median W is {min(intact):.2f}–{max(intact):.2f} minutes" in text
+        assert max(intact) == fit["figures"]["relearn_min"]  # "the refit's point has the longest"
+        longer = [f for f in fig.values() if (f["relearn_min"] or 0) > max(intact)]
+        assert min(f["load_stops"] for f in longer) == stop_floor
+    assert "load_stops of 0.70 or more" in text and "load_stops of 0.55 or more" in text
+    cells = _joint_cells(load)
+    alone = [cells[(1.35, k)]["loss"] for k in load["search"]["payload_cornering"]]
     assert alone[0] == min(alone) == _json("fit-20.json")["loss"]  # "every value above 0 raises the loss"
-    assert fit["points"][0]["loss"] == _json("fit-20.json")["loss"]
-    assert f"(loss {_json('fit-20.json')['loss']:.3f} → {fit['loss']:.3f})" in text
+    assert load["points"][0]["loss"] == _json("fit-20.json")["loss"]
+    assert f"(loss {_json('fit-20.json')['loss']:.3f} → {load['loss']:.3f})" in text
+    assert round(cells[(1.2, 0.25)]["figures"]["load_stops"] * 20) == 11 and "1.2 stops the robot in 11 of 20" in text
+
+
+def test_the_40_seed_refit_is_judged_on_seeds_it_never_saw():
+    cal, text = _bench(), section_text("### The fit")
+    load, forty = _json("fit-load.json"), _json("fit.json")
+    assert forty["points"][0]["point"]["push_max_ms"] == 45.0 and max(load["search"]["push_max_ms"]) == 45.0
+    assert max(load["search"]["overhead_ms"]) == load["best"]["overhead_ms"] == forty["best"]["overhead_ms"]
+    assert forty["search"]["push_max_ms"][-3:] == [55.0, 65.0, 80.0]
+    assert forty["search"]["overhead_ms"][-3:] == [2000.0, 2250.0, 2500.0]
+    old_early = cal.aggregate([r for d in _sets(CALIBRATION / "fit-load") for r in d["runs"]])
+    assert cal.loss(cal.residuals(old_early)) == forty["points"][0]["loss"]  # the same point, the same seeds
+    loss = lambda folder: cal.loss(cal.residuals(cal.aggregate(  # noqa: E731
+        [r for d in _sets(folder, LATE) for r in d["runs"]])))
+    assert loss(CALIBRATION) < loss(CALIBRATION / "fit-load")  # the rule it became the preset by
+    assert (f"scored a loss of {loss(CALIBRATION / 'fit-load'):.3f} there against "
+            f"{forty['points'][0]['loss']:.3f} on its seeds 1–40") in text
+    assert round(load["figures"]["load_stops"] * 20) == 3 and "against 3 of its twenty fitted" in text
+    assert (f"(loss on seeds 1–40 {forty['points'][0]['loss']:.3f} → {forty['loss']:.3f}; on seeds 41–80 "
+            f"{loss(CALIBRATION / 'fit-load'):.3f} → {loss(CALIBRATION):.3f})") in text
+    moved = {k: (load["world_fields"][k], v) for k, v in forty["world_fields"].items() if load["world_fields"][k] != v}
+    assert moved == {"push_max_ms": (45.0, 20.0), "payload_resistance": (1.1, 1.0)}
+
+
+def test_the_push_line_is_the_fits_points():
+    fit = _json("fit.json")
+    seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
+    rows = tables("### The fit")[3]
+    grid = fit["search"]["push_max_ms"]
+    assert "| push_max_ms | " + " | ".join(f"{v:g}" for v in grid) + " |" in DOC.read_text()
+    pts = [seen[tuple(sorted({**fit["best"], "push_max_ms": v}.items()))] for v in grid]
+    f = [p["figures"] for p in pts]
+    assert rows[0] == ["loss"] + [f"{p['loss']:.3f}" for p in pts]
+    assert rows[1] == ["relearn_min (median seed)"] + [f"{x['relearn_min']:.2f}" for x in f]
+    assert rows[2] == ["square_mm"] + [f"{x['square_mm']:.1f}" for x in f]
+    assert rows[3] == ["load_stops (share of seeds)"] + [f"{x['load_stops']:.2f}" for x in f]
+    text = section_text("### The fit")
+    ws = [x["relearn_min"] for x in f]
+    assert max(ws) == f[grid.index(fit["best"]["push_max_ms"])]["relearn_min"]
+    assert f"moves between {min(ws):.2f} and {max(ws):.2f} minutes" in text
+    sq = {v: x["square_mm"] for v, x in zip(grid, f)}
+    assert min(v for v in grid if sq[v] > 6) == 55.0 and all(sq[v] > 6 for v in grid if v >= 55)
+    assert f"only from 55 ms on ({sq[55.0]:.1f} mm)" in text
 
 
 def test_the_trace_of_a_cornering_load_that_stops_ama():
-    """The Fit's example: seed 4 with payload_resistance 1.3 and payload_cornering 1, measured again."""
+    """The Fit's example in the load refit's world: seed 4 with payload_resistance 1.3 and
+    payload_cornering 1, measured again."""
     from tinydsm.config.experiment import Event, ExperimentConfig
     from tinydsm.experiments.development import Development
     from tinydsm.model.fixed import q16_to_float
 
     cal, text = _bench(), section_text("### The fit")
-    world = {**_json("fit.json")["world_fields"], "payload_resistance": 1.3, "payload_cornering": 1.0}
+    world = {**_json("fit-load.json")["world_fields"], "payload_resistance": 1.3, "payload_cornering": 1.0}
     robot = cal.robot_with(world)
     adapt = cal._adaptation(robot, 4)
     assert adapt["load_stops"] and f"turn the loaded robot {adapt['load_reach']['deg']:.1f}° in 8,000 ms" in text
@@ -342,3 +417,63 @@ def test_the_trace_of_a_cornering_load_that_stops_ama():
     thr = q16_to_float(next(s for s in robot.skills if s.name == "AMA").f_threshold)
     fell = next(r["t_ms"] for r in dev.rows() if r["t_ms"] > load_ms and r["skills"]["AMA"]["f"] < thr)
     assert f"AMA falls below f_thr {(fell - load_ms) / 60_000:.2f} minutes after the load" in text
+
+
+def _pool(folder, names) -> list[dict]:
+    return [r for d in _sets(folder, names) for r in d["runs"]]
+
+
+def test_a_set_of_ten_drawn_from_ten_is_that_set():
+    """chance over exactly ten seeds draws that one set every time: its shares are the set's verdicts."""
+    cal = _bench()
+    for d in _sets(CALIBRATION / "fit-load")[:1] + _sets(names=LATE)[:1]:
+        out = cal.within_band(d["residuals"])
+        share = cal.chance(d["runs"])
+        assert share == {k: float(k not in out) for k, *_ in cal.TARGETS} | {"all": float(not out)}
+
+
+def test_the_chance_table_is_the_pools_drawn_again():
+    cal = _bench()
+    text = section_text("### How likely ten seeds meet the band")
+    kind = [n.replace("paper-robot", "kind") for n in SETS]
+    columns = [("kind, 1–40", _pool(CALIBRATION, kind)), ("10-seed fit, 1–40", _pool(CALIBRATION / "fit-10", SETS)),
+               ("20-seed fit, 1–40", _pool(CALIBRATION / "fit-20", SETS)),
+               ("load refit, 1–40", _pool(CALIBRATION / "fit-load", SETS)),
+               ("load refit, 41–80", _pool(CALIBRATION / "fit-load", LATE)),
+               ("40-seed fit, 1–40", _pool(CALIBRATION, SETS)), ("40-seed fit, 41–80", _pool(CALIBRATION, LATE))]
+    assert all(len(runs) == 40 for _, runs in columns)
+    assert cal.chance_table(columns) in DOC.read_text()
+    c = {label: cal.chance(runs) for label, runs in columns}
+    fits = [k for k in c if "fit" in k]
+    assert max(c[k]["all"] for k in fits) == c["load refit, 1–40"]["all"]
+    assert round(c["load refit, 1–40"]["all"], 2) == 0.03 and "at best 3 in 100" in text
+    assert c["40-seed fit, 1–40"]["all"] == c["40-seed fit, 41–80"]["all"] == 0.0
+    assert round(max(c[k]["relearn_min"] for k in fits), 2) == 0.08
+    assert round((c["40-seed fit, 1–40"]["relearn_min"] + c["40-seed fit, 41–80"]["relearn_min"]) * cal.DRAWS) == 1
+    sq = [v["square_mm"] for v in c.values()]
+    assert f"({min(sq):.2f}–{max(sq):.2f})" in text
+    old, new = c["load refit, 1–40"], c["load refit, 41–80"]
+    assert (f"falls from {old['ama_min']:.2f} and {old['ama_interactions']:.2f} to {new['ama_min']:.2f} and "
+            f"{new['ama_interactions']:.2f}") in text
+    lo = lambda label: cal.loss(cal.residuals(cal.aggregate(dict(columns)[label])))  # noqa: E731
+    assert round(lo("load refit, 41–80") / lo("load refit, 1–40")) == 2  # "its pool's loss doubles"
+    forty = [c["40-seed fit, 1–40"][k] for k in ("ama_min", "ama_interactions", "basics_min")] + [
+        c["40-seed fit, 41–80"][k] for k in ("ama_min", "ama_interactions", "basics_min")]
+    kinds = [c["kind, 1–40"][k] for k in ("ama_min", "ama_interactions", "basics_min")]
+    assert f"in {min(forty):.2f}–{max(forty):.2f} of the sets under the" in text
+    assert f"and in {min(kinds):.2f}–{max(kinds):.2f} under the kind world" in text
+
+
+def test_the_readings_table_is_the_presets_runs():
+    cal = _bench()
+    text = section_text("### Two readings of W")
+    datas = _sets() + _sets(names=LATE)
+    assert cal.readings_table([("preset", d) for d in datas]) in DOC.read_text()
+    med = lambda d, k: cal.relearn_figure([math.inf if r[k] is None else r[k] for r in d["runs"]])[0]  # noqa: E731
+    diff = [(d["seeds"][0], med(d, "relearn_e_min") - med(d, "relearn_min")) for d in datas]
+    longer = [x for _, x in diff if x > 0]
+    assert len(longer) == 7 and [a for a, x in diff if x <= 0] == [31]
+    assert f"on seven of the eight sets, by {min(longer):.2f}–{max(longer):.2f}" in text
+    assert f"(on seeds 31–40 {-dict(diff)[31]:.2f} minutes shorter)" in text
+    top = max(max(med(d, "relearn_min"), med(d, "relearn_e_min")) for d in datas)
+    assert f"at most {top:.2f} minutes on a set" in text

@@ -132,7 +132,7 @@ def test_docs_results_quote_the_calibration_json(heading, folder, first):
 
 
 def test_the_fit_json_ends_at_the_preset():
-    """(Its figures are the preset's seeds 1-20 measured again: tests/test_results_calibration.py.)"""
+    """(Its figures are the preset's seeds 1-40 measured again: tests/test_results_calibration.py.)"""
     fit = json.loads((CALIBRATION / "fit.json").read_text())
     assert WorldParams(**fit["world_fields"]) == WorldParams(**PRESETS["paper-robot"])
 
