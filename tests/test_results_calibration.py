@@ -369,7 +369,7 @@ def test_the_40_seed_refit_is_judged_on_seeds_it_never_saw():
         [r for d in _sets(folder, LATE) for r in d["runs"]])))
     assert loss(CALIBRATION) < loss(CALIBRATION / "fit-load")  # the rule it became the preset by
     assert (f"scored a loss of {loss(CALIBRATION / 'fit-load'):.3f} there against "
-            f"{forty['points'][0]['loss']:.3f} on its seeds 1–40") in text
+            f"{forty['points'][0]['loss']:.3f} on seeds 1–40") in text
     assert round(load["figures"]["load_stops"] * 20) == 3 and "against 3 of its twenty fitted" in text
     assert (f"(loss on seeds 1–40 {forty['points'][0]['loss']:.3f} → {forty['loss']:.3f}; on seeds 41–80 "
             f"{loss(CALIBRATION / 'fit-load'):.3f} → {loss(CALIBRATION):.3f})") in text
