@@ -11,8 +11,10 @@ below f_thr and when it was back; while MS was below f_thr, how many steps it sp
 how many of them after ML and MA were both back at f_thr, how often it was selected then and
 what those executions scored (and ML's and MA's own last fitness then), its motivation's rank
 in the pool on those steps (1: the highest, the one the IM selects when it exploits) against the
-next skill's motivation, and how often ML or MA regressed during MS's own executions. Seeded:
-the same output every time.
+next skill's motivation, and how often ML or MA regressed during MS's own executions. Where MS
+is never back, also every skill's regressions and relearnings after the load, and what the
+learning executions of a step that never came back after its last regression scored (their f
+and τ). Seeded: the same output every time.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import statistics
 from pathlib import Path
 
@@ -49,6 +52,9 @@ def trace(world: WorldParams, seed: int) -> dict:
     ms_m: list[tuple[float, float]] = []  # (MS's motivation, the next skill's) while it was in the pool
     regressed = {"ML": 0, "MA": 0}  # regressions of a step during MS's own executions
     before = None  # MS's fitness when the load came
+    changes: list[tuple[float, str]] = []  # (minute, "regressed:ML" / "learned:ML" ...) from the load on
+    learning: list[tuple[float, str, float, int, float]] = []  # each learning execution: (minute, skill, f_new,
+    # τ ms, the distance between its start and end readings, mm)
     for row in dev.rows():
         t = row["t_ms"] / 60_000
         for n, s in row["skills"].items():
@@ -56,6 +62,10 @@ def trace(world: WorldParams, seed: int) -> dict:
         if row["t_ms"] < load_ms:
             before = f_last["MS"]
             continue
+        changes += [(t, e) for e in row["events"] if e.split(":")[0] in ("regressed", "learned")]
+        if row["learning"]:
+            (x0, y0, _), (x1, y1, _) = row["pose_start"], row["pose_end"]
+            learning.append((t, row["selected"], row["f_new"], row["command"][0][0][1], math.hypot(x1 - x0, y1 - y0)))
         for n in WATCH:
             below = f_last[n] < thr[n]
             if below and n not in fell:
@@ -80,7 +90,24 @@ def trace(world: WorldParams, seed: int) -> dict:
     back_runs = [r for r in ms_runs if r[2]]
     return {"seed": seed, "thr": thr, "fell": fell, "back": back, "before": before, "steps": steps,
             "in_pool": in_pool, "in_pool_steps_back": in_pool_steps_back, "ranks": ranks, "ms_runs": ms_runs,
-            "back_runs": back_runs, "ms_m": ms_m, "regressed": regressed}
+            "back_runs": back_runs, "ms_m": ms_m, "regressed": regressed, "changes": changes,
+            "learning": learning, "f_end": dict(f_last)}
+
+
+def last_regression(fig: dict, name: str) -> float | None:
+    """The minute of ``name``'s last regression after the load, if it was not learned again after it."""
+    last = None
+    for t, e in fig["changes"]:
+        if e == f"regressed:{name}":
+            last = t
+        elif e == f"learned:{name}":
+            last = None
+    return last
+
+
+def learning_after(fig: dict, name: str, since: float) -> list[tuple[float, str, float, int, float]]:
+    """``name``'s learning executions from minute ``since`` on."""
+    return [r for r in fig["learning"] if r[1] == name and r[0] >= since]
 
 
 def span(runs: list[tuple], k: int) -> str:
@@ -115,6 +142,17 @@ def report(fig: dict) -> list[str]:
                    f"{statistics.median(a for a, _ in ms_m):.0f}, the next skill's "
                    f"{statistics.median(b for _, b in ms_m):.0f}; during MS's executions ML regressed "
                    f"{regressed['ML']} times and MA {regressed['MA']}")
+    if "MS" not in back:
+        out.append("  after the load: " + ", ".join(f"{e} {t:.2f}" for t, e in fig["changes"]))
+        for n, f in fig["f_end"].items():
+            since = last_regression(fig, n)
+            if since is None or n == "MS":  # MS has no learner
+                continue
+            runs = learning_after(fig, n, since)
+            out.append(f"  {n}: regressed at {since:.2f} min, not learned again by 30 min (f {f:.3f}); its {len(runs)} "
+                       f"learning executions since scored f {span(runs, 2)}, τ {min(r[3] for r in runs):,}–"
+                       f"{max(r[3] for r in runs):,} ms, moving the robot {min(r[4] for r in runs):.0f}–"
+                       f"{max(r[4] for r in runs):.0f} mm")
     return out
 
 
