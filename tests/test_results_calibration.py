@@ -173,16 +173,37 @@ def test_the_load_stop_seeds_the_text_names():
                     .split("\n#### ", 1)[0].split())
     stops = lambda folder, names: [r["seed"] for n in names  # noqa: E731
                                    for r in json.loads((folder / n).read_text())["runs"] if r["load_stops"]]
-    assert stops(CALIBRATION, SETS[:2]) == stops(CALIBRATION / "fit-20", SETS[:2]) == [2, 5, 18]
-    assert "in 6 of the 20 held-out seeds 21–40" in text and len(stops(CALIBRATION, SETS[2:])) == 6
+    never = lambda folder, names: [r["seed"] for n in names  # noqa: E731
+                                   for r in json.loads((folder / n).read_text())["runs"] if r["relearn_min"] is None]
     moving = {fit: 20 - len(stops(CALIBRATION / fit, SETS[:2])) for fit in ("fit-20", "fit-10")}
-    assert f"(the 20-seed refit's, 1.35 without a cornering load, in {moving['fit-20']} too; the 10-seed refit's, " \
-           f"1.3, in {moving['fit-10']})" in text
-    assert f"0.25) in {20 - len(stops(CALIBRATION, SETS[:2]))} of them" in text
+    assert f"(the 20-seed refit's, 1.35 without a cornering load, in {moving['fit-20']}; the 10-seed refit's, 1.3, " \
+           f"in {moving['fit-10']})" in text
     assert _json("fit-20.json")["world_fields"]["payload_resistance"] == 1.35
-    never = [r["seed"] for n in SETS for r in _json(n)["runs"] if r["relearn_min"] is None]
-    every = stops(CALIBRATION, SETS)
-    assert set(never) <= set(every) and f"({len(never)} of the {len(every)})" in text
+    assert _json("fit.json")["world_fields"]["payload_resistance"] == 1  # the preset's
+    assert f"0.25) in {20 - len(stops(CALIBRATION, SETS[:2]))} of them" in text
+    # the preset: the load stops the robot in seed 6 of 1-40 and in 56 and 71 of the held-out 41-80
+    held = tuple(f"seeds-{a}-{a + 9}/timeline-paper-robot.json" for a in (41, 51, 61, 71))
+    assert stops(CALIBRATION, SETS) == [6] and "seed 6 only of the 40 seeds its fit saw" in text
+    assert stops(CALIBRATION, held) == [56, 71] and "in 2 of the 40 held-out seeds 41–80 (56 and 71)" in text
+    assert never(CALIBRATION, SETS) == [6, 28] and never(CALIBRATION, held) == [49, 71]
+    assert "W never ends in 6 and in 28" in text and "of seeds 41–80, in 71 and in 49" in text
+    # seed 28: no step of the square hit; AMA regressed after the load and is not back by 30 minutes
+    sys.path.insert(0, str(ROOT / "bench"))
+    import ms_after_load as m
+    from tinydsm.config.world import PRESETS, WorldParams
+
+    s28 = m.trace(WorldParams(**PRESETS["paper-robot"]), 28)
+    since = m.last_regression(s28, "AMA")
+    assert not s28["fell"] and since is not None and s28["f_end"]["AMA"] < s28["thr"]["AMA"]
+    assert f"AMA, knocked below f_thr at {since:.2f} minutes of the run, is not back by 30" in text
+    # under the load refit's preset (fit-load/): 2, 5 and 18; 6 of 21-40; every never-ending seed one of them
+    load = CALIBRATION / "fit-load"
+    assert _json("fit-load.json")["world_fields"]["payload_resistance"] == 1.1
+    assert _json("fit-load.json")["world_fields"]["push_max_ms"] == 45
+    assert stops(load, SETS[:2]) == [2, 5, 18] and len(stops(load, SETS[2:])) == 6
+    assert "stopped the robot in seeds 2, 5 and 18 of 1–20 and in 6 of 21–40" in text
+    assert set(never(load, SETS)) <= set(stops(load, SETS))
+    assert f"({len(never(load, SETS))} of the {len(stops(load, SETS))})" in text
 
 
 def test_the_sweep_text_quotes_the_sweeps_as_measured():
@@ -236,23 +257,27 @@ def test_the_squares_trace_is_the_bench_measured_again():
     old = [m.trace(fit20, s) for s in (3, 7, 10)]
     old += [m.trace(WorldParams(**_json("fit-10.json")["world_fields"]), s) for s in (1, 7, 9)]
     preset = WorldParams(**PRESETS["paper-robot"])
-    new = [m.trace(preset, s) for s in (3, 7, 10)]
-    labels = ["20-seed fit"] * 3 + ["10-seed fit"] * 3 + ["load refit (preset)"] * 3
+    new = [m.trace(preset, s) for s in (3, 7, 10, 49)]
+    labels = ["20-seed fit"] * 3 + ["10-seed fit"] * 3 + ["preset"] * 4
     assert rows[2:] == [m.table_rows(label, f) for label, f in zip(labels, old + new)]
     # the earlier fits' seeds are those whose W never ends because MS stays down
     assert all("MS" in f["fell"] and "MS" not in f["back"] and {"ML", "MA"} <= set(f["back"]) for f in old)
-    # under the preset none of seeds 1-20 is: those that never end are where MA never comes back
-    never = [r["seed"] for name in SETS[:2] for r in _json(name)["runs"] if r["relearn_min"] is None]
-    stops = [r["seed"] for name in SETS[:2] for r in _json(name)["runs"] if r["load_stops"]]
-    assert never == stops == [2, 5, 18]
-    adapt_runs = json.loads((RESULTS / "adapt_paper_robot_30min" / "results.json").read_text())["runs"]
-    adapt = {r["seed"]: r for r in adapt_runs}
-    assert all([n for n, a in adapt[s]["skills"].items() if a["fell_below_threshold"] and a["relearn_min"] is None]
-               == ["MA"] for s in (2, 5))
-    s18 = m.trace(preset, 18)
-    assert "MA" in s18["fell"] and "MA" not in s18["back"]
+    # under the preset none of seeds 1-40 is: 6 is a load stop where MA never comes back, 28 hits no step
+    never = [r["seed"] for name in SETS for r in _json(name)["runs"] if r["relearn_min"] is None]
+    stops = [r["seed"] for name in SETS for r in _json(name)["runs"] if r["load_stops"]]
+    assert never == [6, 28] and stops == [6]
+    s6, s28 = m.trace(preset, 6), m.trace(preset, 28)
+    assert "MA" in s6["fell"] and "MA" not in s6["back"] and not s28["fell"]
+    # of the held-out seeds 41-80, 49 is one (71, the other that never ends, a load stop)
+    held = [f"seeds-{a}-{a + 9}/timeline-paper-robot.json" for a in (41, 51, 61, 71)]
+    assert [r["seed"] for name in held for r in _json(name)["runs"] if r["relearn_min"] is None] == [49, 71]
+    assert [r["seed"] for name in held for r in _json(name)["runs"] if r["load_stops"]] == [56, 71]
+    s49 = new[3]
+    assert "MS" in s49["fell"] and "MS" not in s49["back"] and {"ML", "MA"} <= set(s49["back"])
     text = " ".join(body.split())
-    assert "its seeds that never end, 2, 5 and 18, are those where the load stops the robot" in text
+    assert "of its two that never end, in seed 6 the load stops the robot at AMA's forces and MA never comes back, " \
+           "and in seed 28 no step of the square is hit" in text
+    assert "Of the 40 held-out seeds 41–80 one is: seed 49 (the other that never ends, 71, is a load stop)" in text
     runs = [r for f in old for r in f["back_runs"]]
     assert all(f["ranks"] and set(f["ranks"]) == {1} and len(f["back_runs"]) == f["in_pool_steps_back"] for f in old)
     lo = min(min(r[3], r[4]) for r in runs)
@@ -267,22 +292,45 @@ def test_the_squares_trace_is_the_bench_measured_again():
     reg = [f["regressed"] for f in old]
     assert f"ML regressed {min(r['ML'] for r in reg)}–{max(r['ML'] for r in reg)} times and MA " \
            f"{min(r['MA'] for r in reg)}–{max(r['MA'] for r in reg)} times" in text
-    # the preset's rows: the square comes back, W its return after the load
-    assert all({"ML", "MA", "MS"} <= set(f["back"]) for f in new)
+    # the preset's seeds 3, 7 and 10: the square comes back, W its return after the load
+    new, s49 = new[:3], new[3]
+    assert all({"ML", "MA", "MS"} <= set(f["back"]) and not f["back_runs"] for f in new)
     ma = [f["back"]["MA"] for f in new]
     ma_old = [f["back"]["MA"] for f in old[:3]]
-    assert f"({min(ma):.2f}–{max(ma):.2f} minutes of the run, against {min(ma_old):.2f}–{max(ma_old):.2f})" in text
+    assert f"MA is back at {min(ma):.2f}–{max(ma):.2f} minutes of the run (against {min(ma_old):.2f}–" \
+           f"{max(ma_old):.2f} under the 20-seed fit's world)" in text
     assert f"at {new[0]['back']['MS']:.2f}, {new[1]['back']['MS']:.2f} and {new[2]['back']['MS']:.2f} minutes" in text
+    after = [f["back"]["MS"] - f["back"]["MA"] for f in new]
+    assert f"{after[0]:.2f}, {after[1]:.2f} and {after[2]:.2f} minutes after MA" in text
     w = [f["back"]["MS"] - m.LOAD_MIN for f in new]
     timeline = {r["seed"]: r["relearn_min"] for r in _json(SETS[0])["runs"]}
     assert all(math.isclose(x, timeline[s], abs_tol=1e-3) for x, s in zip(w, (3, 7, 10)))
     assert f"W is {w[0]:.2f}, {w[1]:.2f} and {w[2]:.2f} minutes" in text
-    assert sorted(x for x in timeline.values() if x is not None)[-3:] == sorted(timeline[s] for s in (3, 7, 10))
-    after = [f["back"]["MS"] - f["back"]["MA"] for f in new]
-    assert f"MS is back {after[1]:.2f} and {after[2]:.2f} minutes after MA, after {len(new[1]['back_runs'])} and " \
-           f"{len(new[2]['back_runs'])} executions" in text
-    assert f"executed {len(new[0]['back_runs'])} times at {m.span(new[0]['back_runs'], 1)}" in text
-    assert f"({m.span(old[0]['back_runs'], 1)}), and is back {after[0]:.2f} minutes after MA" in text
+    assert max(x for x in timeline.values() if x is not None) == timeline[3]  # "the longest that ended"
+    # the load refit's preset (fit-load.json): seed 3's square back after failing 18 times
+    load3 = m.trace(WorldParams(**_json("fit-load.json")["world_fields"]), 3)
+    assert "MS" in load3["back"] and len(load3["back_runs"]) == 18
+    assert f"in seed 3 only after failing {len(load3['back_runs'])} times" in text
+    # seed 49: AML relearned after ML was, ML regressed in MS's next execution and never came back
+    ch = s49["changes"]
+    t = lambda e: [x for x, name in ch if name == e]  # noqa: E731
+    assert t("learned:ML")[0] < t("regressed:AML")[0] < t("learned:AML")[0] < t("learned:MA")[0]
+    assert f"AML, re-assessed at {t('regressed:AML')[0]:.2f} minutes, regressed and was learned again by " \
+           f"{t('learned:AML')[0]:.2f}" in text
+    last_ms = s49["ms_runs"][-1]
+    since = m.last_regression(s49, "ML")
+    assert since == last_ms[0] and last_ms[0] > s49["back"]["MA"]
+    assert f"In MS's next execution ({since:.2f} minutes, MS {last_ms[1]:.3f}) ML regressed" in text
+    ml = m.learning_after(s49, "ML", since)
+    assert all(r[2] == 0 for r in ml) and s49["f_end"]["ML"] < s49["thr"]["ML"]
+    assert f"its {len(ml)} learning executions from then to 30 minutes (τ {min(r[3] for r in ml):,}–" \
+           f"{max(r[3] for r in ml):,} ms) moved the robot {min(r[4] for r in ml):.0f}–{max(r[4] for r in ml):.0f} mm" in text
+    assert f"in it on {s49['in_pool']} of its {s49['steps']} steps below f_thr" in text
+    ama_since = m.last_regression(s49, "AMA")
+    ama = m.learning_after(s49, "AMA", ama_since)
+    assert f"AMA regressed as well, at {ama_since:.2f} minutes, and its {len(ama)} learning executions since end " \
+           f"at {s49['f_end']['AMA']:.3f}" in text and s49["f_end"]["AMA"] < s49["thr"]["AMA"]
+    assert f"ML's candidates stay at {min(r[3] for r in ml):,} ms and above" in text
 
 
 def test_the_sections_summary_is_the_seed_tables():
