@@ -134,7 +134,7 @@ def test_the_20_seed_text_quotes_the_runs():
     long = json.loads((RESULTS / "adapt_paper_robot_30min" / "results.json").read_text())["runs"]
     never = {r["seed"]: [n for n, a in r["skills"].items() if a["fell_below_threshold"] and a["relearn_min"] is None]
              for r in long}
-    assert {s: n for s, n in never.items() if n} == {2: ["MA"], 5: ["MA"]}  # MS comes back; MA does not in 2, 5
+    assert {s: n for s, n in never.items() if n} == {6: ["MA", "MS"]}  # seed 6: MA and the square stay down
     for name, never in (("timeline-paper-robot.json", [2, 5]), ("seeds-11-20/timeline-paper-robot.json", [18])):
         timeline = json.loads((RESULTS / "calibration" / name).read_text())["runs"]
         assert [r["seed"] for r in timeline if r["relearn_min"] is None] == never

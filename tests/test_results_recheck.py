@@ -135,11 +135,17 @@ def test_the_text_quotes_the_measured_figures():
     assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({results_doc.percent(on['residuals']['relearn_min'])}), " \
            f"against {off['figures']['relearn_min']:.2f} minutes with the option off" in text
     assert f"The median seed relearns in {off['figures']['relearn_min']:.2f} minutes " \
-           f"({results_doc.percent(off['residuals']['relearn_min'])}), within ±30 %" in text
-    assert "relearn_min" not in _bench().within_band(off["residuals"])
+           f"({results_doc.percent(off['residuals']['relearn_min'])}), out of the ±30 % band" in text
+    assert "relearn_min" in _bench().within_band(off["residuals"])  # the keys outside the band
     off11 = timeline(None, 11)
     assert f"on seeds 11–20 in {off11['figures']['relearn_min']:.2f} " \
            f"({results_doc.percent(off11['residuals']['relearn_min'])})" in text
+    # the load refit's preset (fit-load/): within the band
+    load = json.loads((CALIBRATION / "fit-load" / "timeline-paper-robot.json").read_text())
+    assert load["world_fields"]["push_max_ms"] == 45 and load["world_fields"]["payload_resistance"] == 1.1
+    assert "relearn_min" not in _bench().within_band(load["residuals"])
+    assert f"it was {load['figures']['relearn_min']:.2f} minutes, {results_doc.percent(load['residuals']['relearn_min'])}, " \
+           f"within the band" in text
     old = json.loads((CALIBRATION / "fit-20" / "timeline-paper-robot.json").read_text())  # the 20-seed fit's world
     assert old["figures"]["relearn_min"] is None and old["world_fields"]["payload_resistance"] == 1.35
     assert "payload_cornering" not in old["world_fields"]
@@ -147,28 +153,31 @@ def test_the_text_quotes_the_measured_figures():
     hit = lambda d: sum(r["affected"] for r in d["runs"])  # noqa: E731
     assert f"{on['figures']['never_relearned']} of the {hit(on)} skills hit stayed down (off: " \
            f"{off['figures']['never_relearned']} of {hit(off)})" in text
-    words = {7: "Seven", 9: "nine"}
-    assert f"{words[_ended(on['runs'])]} of the {words[_hit(on['runs'])]} hit seeds" in text
-    assert f"(off: {words[_ended(off['runs'])].lower()} of {words[_hit(off['runs'])]})" in text
+    words = {7: "seven", 8: "eight", 9: "nine"}
+    assert f"{words[_ended(on['runs'])].capitalize()} of the {words[_hit(on['runs'])]} hit seeds" in text
+    assert f"(off: {words[_ended(off['runs'])]} of {words[_hit(off['runs'])]})" in text
     assert f"basics take {on['figures']['basics_min']:.2f} minutes ({results_doc.percent(on['residuals']['basics_min'])}, out of " \
            f"the band; off {off['figures']['basics_min']:.2f})" in text
     assert f"all five skills {on['figures']['all_min']:.2f} (off {off['figures']['all_min']:.2f})" in text
-    assert f"{on['figures']['square_mm']:.1f} mm ({results_doc.percent(on['residuals']['square_mm'])}; " \
-           f"off {off['figures']['square_mm']:.1f} mm)" in text
+    assert f"error rises to {on['figures']['square_mm']:.1f} mm ({results_doc.percent(on['residuals']['square_mm'])}; " \
+           f"off {off['figures']['square_mm']:.1f} mm)" in text and on["figures"]["square_mm"] > off["figures"]["square_mm"]
     assert timeline(50)["figures"] == off["figures"]  # "r = 50 changes nothing measurable"
     mid = [timeline(r) for r in (2, 5, 10, 20)]
     ws = [d["figures"]["relearn_min"] for d in mid]
-    hi, lo = (results_doc.percent(f(d["residuals"]["relearn_min"] for d in mid)) for f in (max, min))
-    assert f"relearns in {min(ws):.1f}–{max(ws):.1f} minutes ({hi.removesuffix(' %')} to {lo}), sooner than with " \
-           f"the option off" in text and max(ws) < off["figures"]["relearn_min"]
-    assert [d["figures"]["never_relearned"] for d in mid] == [2, 0, 1, 1] and off["figures"]["never_relearned"] == 2
-    every = [on] + mid  # "every r from 1 to 20 shortens its relearning out of it"
+    lo, hi = (results_doc.percent(f(d["residuals"]["relearn_min"] for d in mid)) for f in (min, max))
+    assert f"relearns in {min(ws):.1f}–{max(ws):.1f} minutes ({lo.removesuffix(' %')} to {hi})" in text
+    w_off = off["figures"]["relearn_min"]
+    assert ws[0] < w_off < ws[1] and w_off < ws[2] and ws[3] == w_off  # r = 2 sooner, 5 and 10 later, 20 the same
+    assert f"r = 5 and 10 later ({ws[1]:.2f} and {ws[2]:.2f} minutes), r = 20 at the same {w_off:.2f}" in text
+    assert [d["figures"]["never_relearned"] for d in mid] == [0, 2, 2, 2] and off["figures"]["never_relearned"] == 2
+    assert _ended(mid[0]["runs"]) == _hit(mid[0]["runs"]) == 10  # "with r = 2 every one of the ten hit seeds"
+    every = [on] + mid  # "no r from 1 to 20 brings it into the band"
     assert all("relearn_min" in _bench().within_band(d["residuals"]) for d in every)
     rel = [d["figures"]["relearn_min"] for d in every]
-    assert f"({min(rel):.2f} to {max(rel):.2f} minutes, against the paper's 9)" in text
-    res = on["residuals"]
-    assert [k for k in ("ama_min", "ama_interactions", "basics_min", "all_min", "relearn_min", "square_mm")
-            if abs(res[k]) > 0.3] == ["basics_min", "relearn_min"]  # "also pushes the basics out of it"
+    assert f"({min(rel):.2f} to {max(rel):.2f} minutes)" in text
+    out = lambda d: set(_bench().within_band(d["residuals"])) - {"load_stops"}  # noqa: E731
+    assert out(on) - out(off) == {"basics_min"}  # "r = 1 also pushes the basics out"
+    assert f"relearns without the extension in {w_off:.2f} minutes" in text
 
 
 def test_the_text_quotes_the_per_skill_counts():
@@ -180,27 +189,28 @@ def test_the_text_quotes_the_per_skill_counts():
     aml, ama = _per_skill(on, "AML"), _per_skill(on, "AMA")
     assert f"AML below f_thr in {aml[0]} of {aml[2]} runs and AMA in {ama[0]}, against " \
            f"{_per_skill(off, 'AML')[0]} and {_per_skill(off, 'AMA')[0]} with the option off" in text
-    assert f"({aml[1]} of {aml[0]}," in text and f"AMA in {ama[1]} of {ama[0]}." in text
+    rel = [r["skills"]["AML"]["relearn_min"] for r in adapt_runs(on) if r["skills"]["AML"]["relearn_min"] is not None]
+    assert f"({aml[1]} of {aml[0]}, {statistics.fmean(rel):.2f} minutes" in text and f"AMA in {ama[1]} of {ama[0]}." in text
     runs = {r["seed"]: r for r in adapt_runs(off)}
     never = [s for s, r in runs.items() if segment_w(r)[1] is None and segment_w(r)[0]]
-    assert never == [2, 5] and all(w_cell(runs[s]) == "never (MA)" for s in never)
-    assert "Two of the nine hit seeds never end, 2 and 5: MA stays down" in text
+    assert never == [6] and w_cell(runs[6]) == "never (MA, MS)"
+    assert "One of the eight hit seeds never ends, 6: MA stays down, and the square with it" in text
+    assert sum(segment_w(r)[0] != "none" for r in runs.values()) == 8
     stops = [r["seed"] for r in timeline(None)["runs"] if r["load_stops"]]
-    assert stops == [2, 5]  # "in both the load stops the robot at AMA's forces"
-    assert all("deg" in r["load_reach"] for r in timeline(None)["runs"] if r["seed"] in stops)
+    assert stops == [6]  # "there the load stops the robot at AMA's forces"
+    assert "deg" in timeline(None)["runs"][5]["load_reach"]
     ms = _per_skill(off, "MS")
-    assert f"and the square in {ms[1]} of {ms[0]}," in text and ms[0] == ms[1]
-    # r = 1 in the seeds where the load stops the robot: AMA hit too, and every hit skill back
+    assert f"and the square in {ms[1]} of {ms[0]}," in text
+    # r = 1 in the seed where the load stops the robot: AMA hit too, and not back by 30 minutes
     recheck = {r["seed"]: r for r in adapt_runs(on)}
-    for s in stops:
-        hit, w = segment_w(recheck[s])
-        assert "AMA" in hit.split(", ") and "MA" in hit.split(", ") and w is not None
-    assert f"comes back (W {segment_w(recheck[2])[1]:.2f} and {segment_w(recheck[5])[1]:.2f} minutes)" in text
-    stops_on = [r["seed"] for r in timeline(1)["runs"] if r["load_stops"]]
-    assert stops_on == [3] and segment_w(recheck[3])[0] == "AMA"
-    assert f"there AMA is back in {segment_w(recheck[3])[1]:.2f} minutes" in text
+    hit, w = segment_w(recheck[6])
+    assert hit.split(", ") == ["AMA", "ML", "MA"] and w is None and w_cell(recheck[6]) == "never (AMA, MA)"
+    assert f"AMA falls below f_thr as well (to {recheck[6]['skills']['AMA']['f_min_after']:.3f}) but is not back" in text
+    assert [r["seed"] for r in timeline(1)["runs"] if r["load_stops"]] == []
+    reach = [timeline(r)["runs"][5]["load_reach"]["deg"] for r in (1, None)]
+    assert f"turn the loaded robot {reach[0]:.1f}°, against {reach[1]:.1f}° with the option off" in text
     never_on = [s for s, r in recheck.items() if segment_w(r)[0] and segment_w(r)[1] is None]
-    assert never_on == [4, 9] and [w_cell(recheck[s]) for s in never_on] == ["never (ML, MS)", "never (AMA, MA)"]
+    assert never_on == [6]
 
 
 def test_the_text_quotes_the_unseen_seeds_as_measured():
@@ -208,13 +218,15 @@ def test_the_text_quotes_the_unseen_seeds_as_measured():
     on, off = timeline(1, 11), timeline(None, 11)
     hit_on = [r for r in on["runs"] if r["affected"]]
     hit_off = [r for r in off["runs"] if r["affected"]]
-    assert f"{_ended(on['runs'])} of the {len(hit_on)} hit seeds relearned everything by 30 minutes " \
-           f"(off: {_ended(off['runs'])} of {len(hit_off)})" in text
-    assert f"{on['figures']['never_relearned']} of {sum(r['affected'] for r in on['runs'])} skills hit" in text
+    assert f"in {len(hit_on)} of them (off: {len(hit_off)}); {_ended(on['runs'])} of the {len(hit_on)} hit seeds " \
+           f"relearned everything by 30 minutes (off: {_ended(off['runs'])} of {len(hit_off)})" in text
+    assert f"{on['figures']['never_relearned']} of {sum(r['affected'] for r in on['runs'])} skills hit stayed down " \
+           f"(off: {off['figures']['never_relearned']} of {sum(r['affected'] for r in off['runs'])})" in text
     assert f"relearn_min is {on['figures']['relearn_min']:.2f} minutes ({results_doc.percent(on['residuals']['relearn_min'])}; " \
            f"off {off['figures']['relearn_min']:.2f})" in text
+    assert on["figures"]["relearn_min"] > off["figures"]["relearn_min"]  # "lengthens W"
     assert f"basics take {on['figures']['basics_min']:.2f} minutes ({results_doc.percent(on['residuals']['basics_min'])}; " \
            f"off {off['figures']['basics_min']:.2f})" in text
     assert f"{on['figures']['square_mm']:.1f} mm (off {off['figures']['square_mm']:.1f})" in text
     assert f"{off['figures']['ama_min']:.2f} → {on['figures']['ama_min']:.2f} min" in text
-    assert (on["figures"]["complete_by_15"], off["figures"]["complete_by_15"]) == (0.9, 1.0)
+    assert (on["figures"]["complete_by_15"], off["figures"]["complete_by_15"]) == (1.0, 0.9)
