@@ -205,17 +205,44 @@ def test_the_sweep_text_quotes_the_sweeps_as_measured():
     assert f"over seeds is {min(sds):.2f}–{max(sds):.2f}" in text
 
 
-def test_the_learners_text_names_the_run_sa_did_not_complete():
+def test_the_learners_text_quotes_the_runs():
+    """"Learners under both worlds": SA and Q complete every run under the preset, how far apart
+    their mean minutes are, and random search's counts."""
     import csv
 
     with open(RESULTS / "learners_paper_robot" / "runs.csv") as f:
-        sa = [r for r in csv.DictReader(f) if r["learner"] == "sa"]
-    short = [r for r in sa if not r["learned_min_MS"]]
-    assert [r["seed"] for r in short] == ["5"]
-    assert [k[len("learned_min_"):] for k, v in short[0].items() if k.startswith("learned_min_") and not v] == ["MS"]
+        runs = list(csv.DictReader(f))
+    skills = ("AML", "AMA", "ML", "MA", "MS")
+    assert all(r[f"learned_min_{s}"] for r in runs if r["learner"] in ("sa", "q") for s in skills)
     text = " ".join(DOC.read_text().split("#### Learners under both worlds\n", 1)[1].split("\n####", 1)[0].split())
-    assert f"in seed 5 MS is not at f_thr by 15 minutes (AML came at {float(short[0]['learned_min_AML']):.1f} " \
-           f"minutes; its final mean fitness {float(short[0]['final_mean_fitness']):.3f})" in text
+    assert "In the calibrated world SA and Q complete every run (10 of 10 at every skill)" in text
+    worlds = {w: json.loads((RESULTS / d / "results.json").read_text())["learners"]
+              for w, d in (("kind", "learners"), ("paper", "learners_paper_robot"))}
+
+    def mean(world, learner, skill):
+        return worlds[world][learner]["skills"][skill]["mean_time_to_f_thr_min"]
+
+    gap = max(abs(mean("paper", "sa", s) - mean("paper", "q", s)) for s in skills)
+    assert f"within {gap:.2f} minutes of each other at every skill" in text
+    assert mean("paper", "sa", "AML") < mean("paper", "q", "AML")
+    assert all(mean("paper", "q", s) < mean("paper", "sa", s) for s in ("AMA", "ML", "MA"))
+    sa, q = ({s: f"{mean('paper', n, s):.2f}" for s in skills} for n in ("sa", "q"))
+    assert (f"SA is sooner at AML ({sa['AML']} against {q['AML']} minutes), Q at AMA, ML and MA ({q['AMA']}, "
+            f"{q['ML']} and {q['MA']} against {sa['AMA']}, {sa['ML']} and {sa['MA']}), and both bring MS to f_thr "
+            f"in {(mean('paper', 'sa', 'MS') + mean('paper', 'q', 'MS')) / 2:.1f} minutes on average "
+            f"(SA {sa['MS']}, Q {q['MS']})") in text
+    assert (f"(SA {mean('kind', 'sa', 'MS'):.2f} → {sa['MS']} minutes, Q {mean('kind', 'q', 'MS'):.2f} → {q['MS']})"
+            in text)
+    fin = {(w, n): f"{worlds[w][n]['final_mean_fitness']['mean']:.3f}" for w in worlds for n in ("sa", "q", "random")}
+    assert (f"({fin['paper', 'sa']} and {fin['paper', 'q']} against {fin['kind', 'sa']} and {fin['kind', 'q']})"
+            in text)
+    reached = {w: [worlds[w]["random"]["skills"][s]["runs_reaching_f_thr"] for s in skills] for w in worlds}
+    assert reached["paper"][4] == reached["kind"][4] == 0
+    p, k = reached["paper"], reached["kind"]
+    assert (f"Random search reaches AML in {p[0]} of 10 runs here, AMA in {p[1]}, ML in {p[2]} and MA in {p[3]} "
+            f"(kind: {k[0]}, {k[1]}, {k[2]} and {k[3]} of 10)") in text
+    assert f"Its final mean fitness, {fin['paper', 'random']} against {fin['kind', 'random']}," in text
+    assert all(0.97 <= float(fin[w, n]) < 0.98 for w in worlds for n in ("sa", "q")) and "learners' 0.97–0.98" in text
 
 
 def test_the_squares_trace_is_the_bench_measured_again():
