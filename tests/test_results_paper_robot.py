@@ -150,7 +150,8 @@ def test_the_20_seed_text_quotes_the_runs():
     reach = json.loads((RESULTS / "calibration" / "timeline-paper-robot.json").read_text())["runs"][5]["load_reach"]
     least = threshold_reach(90.0, 0.95)
     assert reach["mm"] >= threshold_reach(50.0, 0.95) and reach["deg"] < least
-    assert f"AMA's forces turn the loaded robot {reach['deg']:.1f}°, short of the {least:.2f}° that scores MA's f_thr" in text
+    assert (f"AMA's forces turn the loaded robot at most {reach['deg']:.1f}°, short of the {least:.2f}° that "
+            "scores MA's f_thr") in text
 
 
 def _text(heading: str) -> str:
@@ -224,9 +225,10 @@ def test_the_envelope_text_quotes_the_settings():
     assert [n(paper, s, k) for s in ("mass 200 g", "mass 250 g") for k in ("complete_by_early", "complete_by_end")] \
         == [10, 10, 9, 10]
     m = "mass 250 g + dead zone 20 %"
-    assert (f"250 g completes {n(paper, m, 'complete_by_early')} of 10 by 15 minutes and {n(paper, m, 'complete_by_end')}"
-            f" of 10 by 30, in a median of {paper[m]['median_min']:.1f} minutes (kind {n(kind, m, 'complete_by_early')}"
-            f"/10 and {n(kind, m, 'complete_by_end')}/10, {kind[m]['median_min']:.1f})") in text
+    assert (f"250 g completes {n(paper, m, 'complete_by_early')} of 10 by 15 minutes and "
+            f"{n(paper, m, 'complete_by_end')} of 10 by 30, in a median of {paper[m]['median_min']:.1f} minutes "
+            f"(kind {n(kind, m, 'complete_by_early')}/10 and {n(kind, m, 'complete_by_end')}/10, "
+            f"{kind[m]['median_min']:.1f})") in text
     p30, p45 = paper["push 30 ms"], paper["push 45 ms"]
     assert (f"push 30 ms completes {n(paper, 'push 30 ms', 'complete_by_early')} of 10 by 15 minutes in a median of "
             f"{p30['median_min']:.1f} minutes, push 45 ms {n(paper, 'push 45 ms', 'complete_by_early')} of 10 in "
