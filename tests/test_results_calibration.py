@@ -203,6 +203,37 @@ def test_the_sweep_text_quotes_the_sweeps_as_measured():
     assert f"of ranking first are {paper['rank_odds'][paper['ranking'][0]]['first']:.2f}" in text
     sds = [v["score"]["sd"] for v in paper["configs"].values()]
     assert f"over seeds is {min(sds):.2f}–{max(sds):.2f}" in text
+    kind = json.loads((RESULTS / "sweep" / "results.json").read_text())
+    means = {c: v["score"]["mean"] for c, v in paper["configs"].items()}
+    spread = max(means.values()) - min(means.values())
+    kind_spread = max(v["score"]["mean"] for v in kind["configs"].values()) - min(
+        v["score"]["mean"] for v in kind["configs"].values())
+    assert 2 * kind_spread < spread < 3 * kind_spread and spread < 0.270 / 4
+    assert f"**The spread is {spread:.3f}**, under three times the kind world's {kind_spread:.3f}" in text
+    # the order against the paper's: where the paper's first, second and last come
+    place = ["first", "second", "third", "fourth", "fifth", "last"]
+    rank = paper["ranking"]
+    assert (f"the baseline, the paper's first, comes {place[rank.index('baseline')]} ({means['baseline']:.3f}); "
+            f"high_exploit, the paper's second, comes {place[rank.index('high_exploit')]} "
+            f"({means['high_exploit']:.3f}), and high_explore, the paper's last, "
+            f"{place[rank.index('high_explore')]} ({means['high_explore']:.3f})") in text
+    # the lowest configuration alone makes the spread, and its development does not fail
+    low = rank[-1]
+    conf = paper["configs"][low]
+    assert min(paper["configs"], key=lambda c: paper["configs"][c]["f"]["mean"]) == low
+    rest = [m for c, m in means.items() if c != low]
+    assert (f"The lowest mean, {low}'s {conf['score']['mean']:.3f} (sd {conf['score']['sd']:.3f}), comes with "
+            f"the lowest mean fitness (f̄ {conf['f']['mean']:.3f}) and alone makes the spread: the other five lie "
+            f"within {max(rest) - min(rest):.3f} of each other") in text
+    with open(RESULTS / "sweep_paper_robot" / "runs.csv") as f:
+        runs = sorted((r for r in csv.DictReader(f) if r["config"] == low), key=lambda r: float(r["im_score"]))
+    final = [float(r["final_mean_fitness"]) for r in runs]
+    worst = runs[:3]
+    assert (f"its final mean fitness is {min(final):.2f}–{max(final):.2f} in every seed, but in its three lowest "
+            f"seeds ({', '.join(sorted((r['seed'] for r in worst), key=int)[:2])} and "
+            f"{sorted((r['seed'] for r in worst), key=int)[2]}, IM Score {float(worst[0]['im_score']):.2f}–"
+            f"{float(worst[2]['im_score']):.2f}) the fitness averaged over the run is "
+            f"{min(float(r['f_bar']) for r in worst):.2f}–{max(float(r['f_bar']) for r in worst):.2f}") in text
 
 
 def test_the_learners_text_names_the_run_sa_did_not_complete():
