@@ -4,8 +4,9 @@
         [--params gain_right,dead_zone,...] [--out out/im-sensitivity]
 
 From the preset's world, it moves one coordinate of the calibration's grid (bench/calibrate_world.py
-SEARCH) at a time to the lowest and the highest value of its grid, writes the built-in robot's
-config with that [world] (preset plus the one field), runs `tinydsm sweep --config F` on it into
+SEARCH) at a time to the lowest and the highest value of its grid (only the other end where the
+preset's value, or the default where the preset lists none, is one of them), writes the built-in
+robot's config with that [world] (preset plus the one field), runs `tinydsm sweep --config F` on it into
 OUT/<param>-<value>/, and tabulates the spread of the IM Score (max - min of the six
 configurations' means, the paper's: 0.270) against the preset's own sweep on the same seeds.
 
@@ -18,6 +19,7 @@ and the figures to OUT/results.json.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 import sys
@@ -27,17 +29,25 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from calibrate_world import SEARCH, config_text, world_fields  # noqa: E402
 
-from tinydsm.config.world import PRESETS  # noqa: E402
+from tinydsm.config.world import PRESETS, WorldParams  # noqa: E402
 from tinydsm.cli import main as tinydsm  # noqa: E402
 from tinydsm.cli.commands.common import markdown_table  # noqa: E402
 
 
 def sweep_figures(folder: Path) -> dict:
+    """One sweep's spread and what tells a spread of orderings from one of failed development: each
+    configuration's IM Score sd over seeds, its mean fitness f̄, and its runs' lowest final mean fitness."""
     res = json.loads((folder / "results.json").read_text())
     means = {c: v["score"]["mean"] for c, v in res["configs"].items()}
     se = sum(v["score"]["sd"] for v in res["configs"].values()) / len(means) / math.sqrt(res["seeds"])
+    with open(folder / "runs.csv", newline="") as f:
+        runs = list(csv.DictReader(f))
     return {"spread": max(means.values()) - min(means.values()), "se_mean": se, "means": means,
-            "ranking": res["ranking"], "verdict": res["verdict"],
+            "sd": {c: v["score"]["sd"] for c, v in res["configs"].items()},
+            "f_bar": {c: v["f"]["mean"] for c, v in res["configs"].items()},
+            "final_fitness_min": {c: min(float(r["final_mean_fitness"]) for r in runs if r["config"] == c)
+                                  for c in means},
+            "ranking": res["ranking"], "verdict": res["verdict"], "paired": res["paired_vs_baseline"],
             "resolved": sum(p["resolved"] for p in res["paired_vs_baseline"].values())}
 
 
@@ -51,7 +61,7 @@ def main() -> int:
     args = ap.parse_args()
     out = Path(args.out)
     (out / "configs").mkdir(parents=True, exist_ok=True)
-    preset = PRESETS[args.preset]
+    world = WorldParams(**PRESETS[args.preset])  # a field the preset does not list is at its default
 
     def sweep(tag: str, fields: dict[str, float]) -> dict:
         cfg = out / "configs" / f"{tag}.toml"
@@ -69,7 +79,8 @@ def main() -> int:
                  f"{base['resolved']}/5"])
     for name in args.params.split(","):
         grid = SEARCH[name]
-        at = preset.get(next(iter(world_fields({name: grid[0]}))), grid[0])  # the camera: its mm field
+        at = getattr(world, next(iter(world_fields({name: grid[0]}))))  # the camera: its mm field
+        # a preset at one end of a grid moves one way only
         for value in sorted({min(grid), max(grid)} - {at}):
             fields = world_fields({name: value})
             fig = sweep(f"{name}-{value:g}", fields)

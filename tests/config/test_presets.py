@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 from importlib import resources
 from pathlib import Path
@@ -162,13 +163,92 @@ def test_docs_results_quote_the_one_at_a_time_study():
         noise = "within noise" if m["within_noise"] else "beyond 2 SE"
         assert r[:4] == [m["param"], f"{m['from']:g} → {m['to']:g}", f"{m['spread']:.3f}",
                          f"{m['delta']:+.3f} ± {m['delta_se']:.3f} ({noise})"]
-        assert r[6] == f"{m['resolved']}/5"
+        assert r[4:] == [m["ranking"][0], m["ranking"][-1], f"{m['resolved']}/5"]
+    # every move starts at the preset's world (a field it does not list at its default) and goes to
+    # the ends of the fit's grid other than that value: one way only where it is one of them
+    search, world = _bench().SEARCH, WorldParams(**PRESETS["paper-robot"])
+    moved, start = {}, {}
+    for m in data["moves"]:
+        moved.setdefault(m["param"], []).append(m["to"])
+        start[m["param"]] = m["from"]
+        assert m["from"] == getattr(world, "camera_sigma_mm" if m["param"] == "camera_sigma" else m["param"])
+    for name, grid in search.items():
+        assert moved[name] == sorted({min(grid), max(grid)} - {start[name]}), name
+    one_way = [n for n, to in moved.items() if len(to) == 1]
+    assert one_way == ["dead_zone", "rolling_resistance", "camera_sigma", "payload_resistance"]
     # "The load's parameters change nothing, exactly": the sweep carries no payload
     load = [m for m in data["moves"] if m["param"].startswith("payload_")]
-    assert {m["param"] for m in load} == {"payload_resistance", "payload_cornering"} and len(load) == 4
+    assert {m["param"] for m in load} == {"payload_resistance", "payload_cornering"} and len(load) == 3
     assert all(m["means"] == data["base"]["means"] and m["delta"] == 0 for m in load)
-    assert {(m["param"], m["from"]) for m in load} == {(k, PRESETS["paper-robot"][k]) for k in
-                                                        ("payload_resistance", "payload_cornering")}
+
+
+def test_docs_results_quote_the_one_at_a_time_findings():
+    """The figures the text under the study's table quotes, as its results.json holds them."""
+    data = json.loads((ROOT / "docs" / "results" / "im_sensitivity" / "results.json").read_text())
+    ten = json.loads((ROOT / "docs" / "results" / "sweep_paper_robot" / "results.json").read_text())
+    text = " ".join((ROOT / "docs" / "results.md").read_text().split(
+        "### The IM spread, one world parameter at a time\n", 1)[1].split("\n### ", 1)[0].split())
+    base, moves = data["base"], {(m["param"], m["to"]): m for m in data["moves"]}
+    assert "The dead zone is at its grid's lowest, 12 %, and payload_resistance at its grid's lowest, 1 " in text
+    ten_means = [v["score"]["mean"] for v in ten["configs"].values()]
+    assert (f"the preset's own spread is {base['spread']:.3f} ({max(ten_means) - min(ten_means):.3f} at 10 seeds"
+            in text)
+    ses = [m["delta_se"] for m in data["moves"]]
+    assert f"has a standard error of {min(ses):.3f}–{max(ses):.3f}" in text
+    (res,) = [c for c, p in base["paired"].items() if p["resolved"]]
+    p5, p10 = base["paired"][res], ten["paired_vs_baseline"][res]
+    assert not any(p["resolved"] for p in ten["paired_vs_baseline"].values())
+    assert (f"At 5 seeds {res} lies below the baseline beyond two standard errors "
+            f"({p5['mean']:+.3f} ± {p5['se']:.3f}".replace("-", "−") + f"); at 10 seeds it does not "
+            f"({p10['mean']:+.3f} ± {p10['se']:.3f})".replace("-", "−")) in text
+    # no move beyond 2 SE; the widest four and the narrowest two as quoted
+    assert all(m["within_noise"] for m in data["moves"])
+    by_spread = sorted(data["moves"], key=lambda m: m["spread"])
+    assert [(m["param"], m["to"]) for m in by_spread[-4:]] == [
+        ("dead_zone", 0.2), ("push_max_ms", 15.0), ("rolling_resistance", 0.03), ("camera_sigma", 0.5)]
+    assert [(m["param"], m["to"]) for m in by_spread[:2]] == [("gain_right", 0.92), ("gain_right", 0.76)]
+    cam, roll, dz, push = (moves[k] for k in (("camera_sigma", 0.5), ("rolling_resistance", 0.03),
+                                              ("dead_zone", 0.2), ("push_max_ms", 15.0)))
+    g92, g76 = moves[("gain_right", 0.92)], moves[("gain_right", 0.76)]
+    assert (f"camera noise 0.5 mm and ° ({cam['spread']:.3f}), the rolling resistance of 0.03 ({roll['spread']:.3f}), "
+            f"a push of 15 ms ({push['spread']:.3f}) and the dead zone of 20 % ({dz['spread']:.3f}), and the "
+            f"narrowest, at the right motor's gain 0.92 ({g92['spread']:.3f}) and 0.76 ({g76['spread']:.3f}), "
+            f"all lie within noise of the preset's {base['spread']:.3f}") in text
+
+    def rng(d: dict, digits: int = 2) -> str:
+        return f"{min(d.values()):.{digits}f}–{max(d.values()):.{digits}f}"
+
+    # the preset's own spread: its three lowest have the lowest f̄, and no run fails
+    low3 = base["ranking"][-3:]
+    assert sorted(base["f_bar"], key=base["f_bar"].get)[:3] == sorted(low3, key=base["f_bar"].get)
+    assert (f"{low3[0]} ({base['means'][low3[0]]:.3f}), {low3[1]} ({base['means'][low3[1]]:.3f}) and "
+            f"{low3[2]} ({base['means'][low3[2]]:.3f}), have the lowest mean fitness "
+            f"(f̄ {rng({c: base['f_bar'][c] for c in low3}, 3)}), but every run of the six ends at a final "
+            f"mean fitness of {math.floor(min(base['final_fitness_min'].values()) * 100) / 100:.2f} or more") in text
+    # a push of 15 ms: one configuration alone, no run fails
+    last = push["ranking"][-1]
+    rest = {c: v for c, v in push["means"].items() if c != last}
+    assert (f"the spread is {last}'s alone: {push['means'][last]:.3f} (sd {push['sd'][last]:.3f}), mean fitness "
+            f"{push['f_bar'][last]:.3f}, the others {rng(rest, 3)}, and every run ends at "
+            f"{math.floor(min(push['final_fitness_min'].values()) * 100) / 100:.2f} or more") in text
+    assert min(push["f_bar"], key=push["f_bar"].get) == last
+    # the camera, rolling resistance and dead zone: failed development in some run
+    assert (f"at camera noise 0.5 mm and ° the six configurations' mean fitness is {rng(cam['f_bar'])} "
+            f"(the preset: {rng(base['f_bar'])}) and their IM Scores' sds {rng(cam['sd'])} (the preset: "
+            f"{rng(base['sd'])}); at the rolling resistance of 0.03, {rng(roll['f_bar'])} (sds {rng(roll['sd'])}); "
+            f"at the dead zone of 20 %, {rng(dz['f_bar'])} (sds {rng(dz['sd'])})") in text
+    lows = [min(m["final_fitness_min"].values()) for m in (cam, roll, dz)]
+    assert all(v < 0.6 for v in lows) and min(base["final_fitness_min"].values()) >= 0.86
+    assert f"(the lowest {lows[0]:.2f}, {lows[1]:.2f} and {lows[2]:.2f}), where no run of the preset's ends below 0.86" in text
+    # the overhead: every configuration up at 1000 ms and down at 2500 ms, the spread within noise
+    fast, slow = moves[("overhead_ms", 1000.0)], moves[("overhead_ms", 2500.0)]
+    assert all(fast["means"][c] > v > slow["means"][c] for c, v in base["means"].items())
+    assert fast["within_noise"] and slow["within_noise"]
+    assert (f"({rng(fast['means'], 3)} against {rng(base['means'], 3)}), at 2500 ms every one is lower "
+            f"({rng(slow['means'], 3)}), and the spread stays within noise ({fast['spread']:.3f} and "
+            f"{slow['spread']:.3f})") in text
+    widest = max(m["spread"] for m in data["moves"])
+    assert widest < 0.270 and f"the widest ({widest:.3f}) comes with failed development in some runs" in text
 
 
 @pytest.mark.slow
