@@ -13,8 +13,9 @@ what those executions scored (and ML's and MA's own last fitness then), its moti
 in the pool on those steps (1: the highest, the one the IM selects when it exploits) against the
 next skill's motivation, and how often ML or MA regressed during MS's own executions. Where MS
 is never back, also every skill's regressions and relearnings after the load, and what the
-learning executions of a step that never came back after its last regression scored (their f
-and τ). Seeded: the same output every time.
+learning executions of a step that never came back after its last regression scored (their f, τ
+and how many were accepted), and the τ at which its base skill's forces of then score f > 0 from
+rest under the load (scoring_taus). Seeded: the same output every time.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from tinydsm.model.fixed import q16_to_float
 
 LOAD_G, LOAD_MIN, MINUTES = 380.0, 6.5, 30.0  # the calibration's adaptation run
 WATCH = ("ML", "MA", "MS")
+BASE = {"ML": "AML", "MA": "AMA"}  #: each move skill drives its base skill's forces (Sec. IV-C)
 
 
 def trace(world: WorldParams, seed: int) -> dict:
@@ -53,8 +55,10 @@ def trace(world: WorldParams, seed: int) -> dict:
     regressed = {"ML": 0, "MA": 0}  # regressions of a step during MS's own executions
     before = None  # MS's fitness when the load came
     changes: list[tuple[float, str]] = []  # (minute, "regressed:ML" / "learned:ML" ...) from the load on
-    learning: list[tuple[float, str, float, int, float]] = []  # each learning execution: (minute, skill, f_new,
-    # τ ms, the distance between its start and end readings, mm)
+    learning: list[tuple[float, str, float, int, float, bool]] = []  # each learning execution: (minute, skill,
+    # f_new, τ ms, the distance between its start and end readings in mm, accepted)
+    names = [s.name for s in robot.skills]
+    base_forces: dict[str, tuple[float, float]] = {}  # ML's and MA's base skill's forces at their last regression
     for row in dev.rows():
         t = row["t_ms"] / 60_000
         for n, s in row["skills"].items():
@@ -63,9 +67,14 @@ def trace(world: WorldParams, seed: int) -> dict:
             before = f_last["MS"]
             continue
         changes += [(t, e) for e in row["events"] if e.split(":")[0] in ("regressed", "learned")]
+        for n, base in BASE.items():
+            if f"regressed:{n}" in row["events"]:
+                f1, f2 = dev.agent.slots[names.index(base)].params()[:2]
+                base_forces[n] = (q16_to_float(f1), q16_to_float(f2))
         if row["learning"]:
             (x0, y0, _), (x1, y1, _) = row["pose_start"], row["pose_end"]
-            learning.append((t, row["selected"], row["f_new"], row["command"][0][0][1], math.hypot(x1 - x0, y1 - y0)))
+            learning.append((t, row["selected"], row["f_new"], row["command"][0][0][1], math.hypot(x1 - x0, y1 - y0),
+                             bool(row["accepted"])))
         for n in WATCH:
             below = f_last[n] < thr[n]
             if below and n not in fell:
@@ -88,10 +97,10 @@ def trace(world: WorldParams, seed: int) -> dict:
                 regressed[n] += f"regressed:{n}" in row["events"]
             ms_runs.append((t, row["skills"]["MS"]["f"], steps_back, f_last["ML"], f_last["MA"]))
     back_runs = [r for r in ms_runs if r[2]]
-    return {"seed": seed, "thr": thr, "fell": fell, "back": back, "before": before, "steps": steps,
+    return {"seed": seed, "world": world, "thr": thr, "fell": fell, "back": back, "before": before, "steps": steps,
             "in_pool": in_pool, "in_pool_steps_back": in_pool_steps_back, "ranks": ranks, "ms_runs": ms_runs,
             "back_runs": back_runs, "ms_m": ms_m, "regressed": regressed, "changes": changes,
-            "learning": learning, "f_end": dict(f_last)}
+            "learning": learning, "f_end": dict(f_last), "base_forces": base_forces}
 
 
 def last_regression(fig: dict, name: str) -> float | None:
@@ -108,6 +117,27 @@ def last_regression(fig: dict, name: str) -> float | None:
 def learning_after(fig: dict, name: str, since: float) -> list[tuple[float, str, float, int, float]]:
     """``name``'s learning executions from minute ``since`` on."""
     return [r for r in fig["learning"] if r[1] == name and r[0] >= since]
+
+
+def scoring_taus(world: WorldParams, seed: int, name: str, forces: tuple[float, float]) -> list[int]:
+    """The τ on a 50 ms grid up to ``name``'s ceiling at which ``forces``, driven once from rest with
+    the load on in a fresh world of ``seed`` (as calibrate_world.load_reach drives them), score
+    f > 0 for ML or MA: a motion within r = t / 2 of the target t (Sec. IV-C)."""
+    from tinydsm.sim.world import World
+
+    spec = {s.name: s for s in load_robot(None).skills}[name]
+    target = q16_to_float(spec.distance if name == "ML" else spec.angle)
+    out = []
+    for tau in range(50, spec.tau_max_ms + 1, 50):
+        w = World(world, seed=seed)
+        w.add_payload(LOAD_G)
+        x0, y0, h0 = w.true_pose()
+        w.drive(forces, (tau, tau), tau)
+        x, y, h = w.true_pose()
+        moved = math.hypot(x - x0, y - y0) if name == "ML" else abs((h - h0 + 180) % 360 - 180)
+        if abs(moved - target) < target / 2:
+            out.append(tau)
+    return out
 
 
 def span(runs: list[tuple], k: int) -> str:
@@ -152,7 +182,11 @@ def report(fig: dict) -> list[str]:
             out.append(f"  {n}: regressed at {since:.2f} min, not learned again by 30 min (f {f:.3f}); its {len(runs)} "
                        f"learning executions since scored f {span(runs, 2)}, τ {min(r[3] for r in runs):,}–"
                        f"{max(r[3] for r in runs):,} ms, moving the robot {min(r[4] for r in runs):.0f}–"
-                       f"{max(r[4] for r in runs):.0f} mm")
+                       f"{max(r[4] for r in runs):.0f} mm, {sum(r[5] for r in runs)} accepted")
+            if n in fig["base_forces"]:
+                ok = scoring_taus(fig["world"], seed, n, fig["base_forces"][n])
+                out.append(f"  {n}: its base's forces then score f > 0 from rest under the load at τ " +
+                           (f"{ok[0]:,}–{ok[-1]:,} ms" if ok else "nowhere in its range"))
     return out
 
 

@@ -395,7 +395,22 @@ def test_the_squares_trace_is_the_bench_measured_again():
     ama = m.learning_after(s49, "AMA", ama_since)
     assert f"AMA regressed as well, at {ama_since:.2f} minutes, and its {len(ama)} learning executions since end " \
            f"at {s49['f_end']['AMA']:.3f}" in text and s49["f_end"]["AMA"] < s49["thr"]["AMA"]
-    assert f"ML's candidates stay at {min(r[3] for r in ml):,} ms and above" in text
+    # why: every candidate at f = 0 accepted, a walk of +-2,000 ms steps that never entered the scoring band
+    from tinydsm.config.robot import load_robot
+    from tinydsm.model.learners.proposal import half_width
+    from tinydsm.model.params import SaParams
+
+    sa, spec = SaParams(), next(s for s in load_robot(None).skills if s.name == "ML")
+    assert all(r[5] for r in ml) and f"at f = 0 all {len(ml)} were accepted" in text
+    assert f"a quarter of τ's {spec.tau_min_ms}–{spec.tau_max_ms:,} ms range" in text
+    half = half_width(spec.tau_min_ms, spec.tau_max_ms, 0, sa.step_gain, sa.step_min)
+    assert f"by up to ±{half:,} ms a step" in text
+    top = sum(r[3] == spec.tau_max_ms for r in ml)
+    assert f"{top} times onto the range's top" in text
+    band = m.scoring_taus(preset, 49, "ML", s49["base_forces"]["ML"])
+    assert band == list(range(band[0], band[-1] + 1, 50))  # one band
+    assert f"only at τ of {band[0]:,}–{band[-1]:,} ms, which the walk never entered: its lowest τ was " \
+           f"{min(r[3] for r in ml):,} ms" in text and band[-1] < min(r[3] for r in ml)
 
 
 def test_the_sections_summary_is_the_seed_tables():
