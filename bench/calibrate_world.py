@@ -67,6 +67,7 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import NoReturn
 
 from tinydsm.config.world import PRESETS
 from tinydsm.config.experiment import Event, ExperimentConfig
@@ -524,17 +525,34 @@ def readings_table(columns: list[tuple[str, dict]]) -> str:
                            "seeds that differ"], rows)
 
 
+def refuse(what: str, why: str) -> NoReturn:
+    """Bad input: one line naming it, exit status 2."""
+    print(f"{what}: {why}", file=sys.stderr)
+    raise SystemExit(2)
+
+
 def split_label(item: str) -> tuple[str, str]:
     """A ``LABEL=JSON`` argument as (label, path)."""
     label, sep, path = item.rpartition("=")
     if not sep or not label:
-        raise SystemExit(f"column {item!r}: must be LABEL=JSON")
+        refuse(f"column {item!r}", "must be LABEL=JSON")
     return label, path
+
+
+def read_measured(path: str) -> dict:
+    """A JSON that ``measure`` wrote."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        refuse(path, f"cannot be read as a measured JSON ({e})")
+    if not isinstance(data, dict) or not isinstance(data.get("runs"), list):
+        refuse(path, "has no runs: not a JSON that `measure` wrote")
+    return data
 
 
 def labelled(items: list[str]) -> list[tuple[str, dict]]:
     """``LABEL=JSON`` arguments as (label, the JSON's data)."""
-    return [(label, json.loads(Path(path).read_text())) for label, path in map(split_label, items)]
+    return [(label, read_measured(path)) for label, path in map(split_label, items)]
 
 
 def seed_sets(args: argparse.Namespace) -> int:
@@ -578,14 +596,21 @@ def chance_table(columns: list[tuple[str, list[dict]]]) -> str:
 
 def pooled(args: argparse.Namespace) -> int:
     """``chance LABEL=JSON[,JSON...] ...``: the runs of each label's JSONs pooled."""
-    columns = [(label, [r for p in paths.split(",") for r in json.loads(Path(p).read_text())["runs"]])
+    columns = [(label, [r for p in paths.split(",") for r in read_measured(p)["runs"]])
                for label, paths in map(split_label, args.column)]
+    for label, runs in columns:
+        if len(runs) < 10:
+            refuse(f"column {label!r}", f"has {len(runs)} run(s); a set of ten seeds needs at least 10")
     print(chance_table(columns))
     return 0
 
 
 def readings(args: argparse.Namespace) -> int:
-    print(readings_table(labelled(args.column)))
+    columns = labelled(args.column)
+    for item, (_, d) in zip(args.column, columns):
+        if any("relearn_e_min" not in r for r in d["runs"]):
+            refuse(item, "has no experience reading of W (relearn_e_min): measured before it was recorded")
+    print(readings_table(columns))
     return 0
 
 

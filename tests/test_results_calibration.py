@@ -11,6 +11,8 @@ import json
 import math
 import sys
 
+import pytest
+
 from tests.results_doc import percent as pct, section_text, tables
 from tests.test_results_paper_robot import DOC, RESULTS, ROOT
 
@@ -598,3 +600,28 @@ def test_the_readings_table_is_the_presets_runs():
     assert f"(on seeds 31–40 {-dict(diff)[31]:.2f} minutes shorter)" in text
     top = max(max(med(d, "relearn_min"), med(d, "relearn_e_min")) for d in datas)
     assert f"at most {top:.2f} minutes on a set" in text
+
+
+@pytest.mark.parametrize("mode, column, says", [
+    ("chance", "no-label", "must be LABEL=JSON"),
+    ("chance", "a=/nonexistent/timeline.json", "cannot be read as a measured JSON"),
+    ("chance", "a=README.md", "cannot be read as a measured JSON"),
+    ("chance", "a=docs/results/calibration/fit.json", "has no runs"),
+    ("readings", "a=docs/results/calibration/fit-20/timeline-paper-robot.json", "has no experience reading of W"),
+    ("seeds", "a=/nonexistent/timeline.json", "cannot be read as a measured JSON")])
+def test_a_bad_column_is_refused_in_one_line(mode, column, says, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    with pytest.raises(SystemExit) as e:
+        _bench().main([mode, column])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_chance_needs_ten_runs(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    one = json.loads((CALIBRATION / "timeline-paper-robot.json").read_text())["runs"][:1]
+    cal = _bench()
+    monkeypatch.setattr(cal, "read_measured", lambda path: {"runs": one})
+    with pytest.raises(SystemExit) as e:
+        cal.main(["chance", "a=x.json"])
+    assert e.value.code == 2 and "has 1 run(s); a set of ten seeds needs at least 10" in capsys.readouterr().err
