@@ -570,7 +570,7 @@ def test_the_chance_table_is_the_pools_drawn_again():
     fits = [k for k in c if "fit" in k]
     assert max(c[k]["all"] for k in fits) == c["load refit, 1–40"]["all"]
     assert round(c["load refit, 1–40"]["all"], 2) == 0.03 and "at best 3 in 100" in text
-    assert c["40-seed fit, 1–40"]["all"] == c["40-seed fit, 41–80"]["all"] == 0.0
+    assert c["40-seed fit, 1–40"]["all"] == c["40-seed fit, 41–80"]["all"] == 0.0 and "none of the 4,000" in text
     assert round(max(c[k]["relearn_min"] for k in fits), 2) == 0.08
     assert round((c["40-seed fit, 1–40"]["relearn_min"] + c["40-seed fit, 41–80"]["relearn_min"]) * cal.DRAWS) == 1
     sq = [v["square_mm"] for v in c.values()]
