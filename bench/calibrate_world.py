@@ -69,6 +69,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import NoReturn
 
+from tinydsm.cli.commands.adapt import analyse, experience_back, relearn_figure, segment_w, w_cell
 from tinydsm.config.world import PRESETS
 from tinydsm.config.experiment import Event, ExperimentConfig
 from tinydsm.config.robot import load_robot
@@ -201,24 +202,6 @@ def _development(robot: RobotConfig, seed: int) -> dict:
             "interactions": interactions}
 
 
-def segment_w(relearn: list[float | None]) -> float:
-    """W of one run from the relearn times of the skills the load knocked below f_thr (None: never
-    back at f_thr within the run): 0 if none was hit, infinite if one never came back, else the
-    last one's time (docs/paper-notes.md, "The calibration's reading of Sec. V-B")."""
-    if any(r is None for r in relearn):
-        return math.inf
-    return max(relearn, default=0.0)  # type: ignore[type-var]
-
-
-def relearn_figure(ws: list[float]) -> tuple[float | None, float | None, list[float] | None]:
-    """The seeds' W as (median, mean, range): the median over every seed, None when it is
-    infinite (more than half never relearned); the mean and range over the seeds that ended."""
-    ended = [w for w in ws if math.isfinite(w)]
-    med = statistics.median(ws) if ws else math.inf
-    return (med if math.isfinite(med) else None, statistics.fmean(ended) if ended else None,
-            [min(ended), max(ended)] if ended else None)
-
-
 def threshold_reach(target: float, f_thr: float) -> float:
     """The least motion of ML or MA that scores f_thr: its fitness is 1 - |o - t| / r with
     r = t / 2 (Sec. IV-C, tinydsm/configs/millirobot.toml), so f >= f_thr needs o >= t - (1 - f_thr) r."""
@@ -266,7 +249,6 @@ def _adaptation(robot: RobotConfig, seed: int) -> dict:
     the atomic skills' forces, as learned when the load came, still move the loaded robot."""
     from types import SimpleNamespace
 
-    from tinydsm.cli.commands.adapt import analyse, experience_back
     from tinydsm.experiments.development import Development
 
     load_ms = round(LOAD_AT_MIN * 60_000)
@@ -499,14 +481,6 @@ def seeds_table(columns: list[tuple[str, dict]]) -> str:
     for label, d in columns:
         head += [f"{label}, seeds {d['seeds'][0]}–{d['seeds'][-1]}", "residual"]
     return markdown_table(head, rows)
-
-
-def w_cell(ws: list[float | None]) -> str:
-    """The seeds' W (None: never ended) as the median, "never" if that seed never ended, and how
-    many seeds had W = 0 and W = inf."""
-    med, _, _ = relearn_figure([math.inf if w is None else w for w in ws])
-    return (f"{'never' if med is None else f'{med:.2f}'} "
-            f"({sum(w == 0 for w in ws)} at 0, {sum(w is None for w in ws)} never)")
 
 
 def readings_table(columns: list[tuple[str, dict]]) -> str:

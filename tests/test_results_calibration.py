@@ -625,3 +625,25 @@ def test_chance_needs_ten_runs(capsys, monkeypatch):
     with pytest.raises(SystemExit) as e:
         cal.main(["chance", "a=x.json"])
     assert e.value.code == 2 and "has 1 run(s); a set of ten seeds needs at least 10" in capsys.readouterr().err
+
+
+def test_tinydsm_adapt_reads_w_as_the_calibration_does():
+    """`tinydsm adapt`'s segment W, both readings, per seed: the calibration's own on the same runs
+    (the preset, +380 g at 6.5 min, 30 minutes, seeds 1-10), and its summary line from its JSON."""
+    cal = _bench()
+    adapt = json.loads((RESULTS / "adapt_paper_robot_30min" / "results.json").read_text())["runs"]
+    timeline = _json("timeline-paper-robot.json")["runs"]
+    assert [r["seed"] for r in adapt] == [r["seed"] for r in timeline] == list(range(1, 11))
+    assert [(r["w_min"], r["w_experience_min"]) for r in adapt] == [
+        (r["relearn_min"], r["relearn_e_min"]) for r in timeline]
+    for folder in sorted(RESULTS.glob("adapt*")):
+        runs = json.loads((folder / "results.json").read_text())["runs"]
+        line = next(ln for ln in (folder / "summary.md").read_text().splitlines() if ln.startswith("Segment W"))
+        assert (f"{cal.w_cell([r['w_min'] for r in runs])} until every skill hit is back at f_thr; "
+                f"{cal.w_cell([r['w_experience_min'] for r in runs])} until the experience E_t") in line, folder
+    kind = json.loads((RESULTS / "adapt" / "results.json").read_text())["runs"]
+    text = section_text("## Adaptation (Sec. V-B, Fig. ex_adaption)")
+    med = [cal.relearn_figure([math.inf if r[k] is None else r[k] for r in kind])[0] for k in ("w_min", "w_experience_min")]
+    assert (f"the median seed's W is {med[0]:.2f} minutes until every skill hit is back at f_thr, and {med[1]:.2f} "
+            "minutes until the experience E_t is") in text
+    assert all(r["w_min"] and r["w_experience_min"] for r in kind)  # "in no seed is W 0, and in every one it ends"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 
 import numpy as np
 
@@ -33,7 +34,7 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "analyse", "experience_back"]
+__all__ = ["add_arguments", "run", "analyse", "experience_back", "segment_w", "relearn_figure", "w_cell"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -100,6 +101,32 @@ def experience_back(t_min: list[float], experience: list[int], at: float) -> flo
     return next((tt - at for tt, e in after if tt > first_low and e >= before), None)
 
 
+def segment_w(relearn: list[float | None]) -> float:
+    """W of one run from the relearn times of the skills the load knocked below f_thr (None: never
+    back at f_thr within the run): 0 if none was hit, infinite if one never came back, else the
+    last one's time (docs/paper-notes.md, "The calibration's reading of Sec. V-B")."""
+    if any(r is None for r in relearn):
+        return math.inf
+    return max(relearn, default=0.0)  # type: ignore[type-var]
+
+
+def relearn_figure(ws: list[float]) -> tuple[float | None, float | None, list[float] | None]:
+    """The seeds' W as (median, mean, range): the median over every seed, None when it is
+    infinite (more than half never relearned); the mean and range over the seeds that ended."""
+    ended = [w for w in ws if math.isfinite(w)]
+    med = statistics.median(ws) if ws else math.inf
+    return (med if math.isfinite(med) else None, statistics.fmean(ended) if ended else None,
+            [min(ended), max(ended)] if ended else None)
+
+
+def w_cell(ws: list[float | None]) -> str:
+    """The seeds' W (None: never ended) as the median, "never" if that seed never ended, and how
+    many seeds had W = 0 and W = inf."""
+    med, _, _ = relearn_figure([math.inf if w is None else w for w in ws])
+    return (f"{'never' if med is None else f'{med:.2f}'} "
+            f"({sum(w == 0 for w in ws)} at 0, {sum(w is None for w in ws)} never)")
+
+
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     if not math.isfinite(args.grams):
@@ -130,8 +157,16 @@ def run(args: argparse.Namespace) -> int:
                           f"{np.median(spike):.1f}×" if spike else "—"])
         md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
                              "relearned", "motivation spike (median)"], table)
+        # segment W under both readings (docs/paper-notes.md, "Two readings of W"); None: never ended
+        w = [segment_w([s["relearn_min"] for s in a.values() if s["fell_below_threshold"]]) for a in per_run]
+        w_skill = [None if math.isinf(x) else x for x in w]
+        w_exp = [experience_back(r.t_min, r.experience, args.at) for r in records]
+        w_line = (f"Segment W (Sec. V-B), the median seed's, in minutes from the load, with the seeds at 0 and "
+                  f"those not ended within the {args.minutes - args.at:g} minutes after it: {w_cell(w_skill)} until "
+                  f"every skill hit is back at f_thr; {w_cell(w_exp)} until the experience E_t is back at its level.")
         write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
-            {"seed": r.seed, "skills": a} for r, a in zip(records, per_run)]})
+            {"seed": r.seed, "w_min": ws, "w_experience_min": we, "skills": a}
+            for r, ws, we, a in zip(records, w_skill, w_exp, per_run)]})
 
         r0 = records[0]
         fig = plt.figure(figsize=(12, 6.5))
@@ -167,7 +202,8 @@ def run(args: argparse.Namespace) -> int:
         save_figure(fig, out / "adapt.png")
         (out / "summary.md").write_text(
             f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"
-            f"\n\n{md}\n\n![adaptation](adapt.png)\n")
+            f"\n\n{md}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
         print(md)
+        print(w_line)
     print(f"wrote {args.out}/summary.md, results.json, adapt.png")
     return 0
