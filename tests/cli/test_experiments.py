@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+from pathlib import Path
 
 import pytest
 
@@ -72,7 +74,24 @@ def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
     assert code == 0
     data = json.loads((tmp_path / "results.json").read_text())
     assert data["grams"] == 380.0 and set(data["runs"][0]["skills"]) == {"AML", "AMA", "ML", "MA", "MS"}
+    assert {"w_min", "w_experience_min"} <= set(data["runs"][0])
     assert (tmp_path / "adapt.png").exists()
+    summary = (tmp_path / "summary.md").read_text()
+    assert "`tinydsm adapt --seeds 1 --minutes 5 --at 3 --grams 380`" in summary  # the command that made it
+    assert "Segment W (Sec. V-B)" in summary and "within the 2 minutes after it" in summary
+
+
+def test_a_summary_names_the_config_and_learner_it_was_measured_with(tmp_path, capsys):
+    from tinydsm.cli.commands.common import body_flags
+
+    config = tmp_path / "robot.toml"
+    config.write_text((Path(__file__).resolve().parents[2] / "tinydsm" / "configs" / "millirobot.toml").read_text())
+    code, _, _ = _run(["square", "--runs", "1", "--minutes", "8", "--config", str(config), "--learner", "q",
+                       "--out", str(tmp_path / "sq")], capsys)
+    assert code == 0
+    assert f"`tinydsm square --seed 1 --minutes 8 --runs 1 --config {config} --learner q`" in (
+        tmp_path / "sq" / "summary.md").read_text()
+    assert body_flags(argparse.Namespace(config=None, learner=None)) == ""
 
 
 def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):

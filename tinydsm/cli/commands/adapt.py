@@ -23,6 +23,7 @@ from .common import (
     add_scheduler,
     add_seeds,
     add_workers,
+    body_flags,
     check_counts,
     fmt_min,
     markdown_table,
@@ -201,7 +202,8 @@ def run(args: argparse.Namespace) -> int:
         ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W = loaded), seed {r0.seed}")
         save_figure(fig, out / "adapt.png")
         (out / "summary.md").write_text(
-            f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --at {args.at:g} --grams {args.grams:g}`"
+            f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} --at {args.at:g} "
+            f"--grams {args.grams:g}{body_flags(args)}`"
             f"\n\n{md}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
         print(md)
         print(w_line)

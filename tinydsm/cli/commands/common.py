@@ -46,7 +46,7 @@ from tinydsm.model.params import LEARNER_KINDS, RobotConfig
 from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_signals
 from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
 
-__all__ = ["add_agent", "agent_from", "add_config", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
+__all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
@@ -459,6 +459,12 @@ def seeds_flag(args: argparse.Namespace) -> str:
     """The --seeds (and --first-seed) part of a command line, for the summaries."""
     first = "" if args.first_seed == 1 else f" --first-seed {args.first_seed}"
     return f"--seeds {args.seeds}{first}"
+
+
+def body_flags(args: argparse.Namespace) -> str:
+    """The --config and --learner part of a summary's command line, each where it was given, so
+    that a summary names the body it was measured on."""
+    return "".join(f" --{k} {getattr(args, k)}" for k in ("config", "learner") if getattr(args, k, None))
 
 
 def add_workers(p: argparse.ArgumentParser) -> None:

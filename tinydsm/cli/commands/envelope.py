@@ -33,12 +33,13 @@ from .common import (
     add_scheduler,
     add_seeds,
     add_workers,
+    body_flags,
     check_counts,
     fmt_min,
     markdown_table,
     output_folder,
-    run_all,
     robot_from,
+    run_all,
     seed_range,
     seeds_flag,
     write_json,
@@ -184,7 +185,7 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
               "they need)")
     (out / "summary.md").write_text(
         f"# The development envelope\n\n`tinydsm envelope {seeds_flag(args)} --minutes {args.minutes:g}"
-        + (f" --config {args.config}" if args.config else "")
+        + body_flags(args)
         + ("" if args.params == ",".join(GROUPS) else f" --params {args.params}") + "`\n\n"
         f"{md}\n\n"
         "A run completes development when its experience E_t reaches "

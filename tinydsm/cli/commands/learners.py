@@ -20,6 +20,7 @@ from .common import (
     add_scheduler,
     add_seeds,
     add_workers,
+    body_flags,
     check_counts,
     fmt_min,
     markdown_table,
@@ -96,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
         md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
                             table)
         (out / "summary.md").write_text(
-            f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}`\n\n"
+            f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}"
+            f"{body_flags(args)}`\n\n"
             f"{md}\n\n![mean fitness](learners.png)\n")
         print(md)
     print(f"wrote {args.out}/summary.md, results.json, runs.csv, learners.png")

@@ -26,6 +26,7 @@ from .common import (
     add_minutes,
     add_out,
     add_seed,
+    body_flags,
     check_counts,
     markdown_table,
     output_folder,
@@ -119,7 +120,8 @@ def run(args: argparse.Namespace) -> int:
         md = markdown_table(["run", "endpoint error [mm]", "camera's reading [mm]", "fitness"],
                             [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
                               f"{r['fitness']:.3f}"] for r in runs])
-        text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --runs {args.runs}`\n\n"
+        text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --minutes {args.minutes:g} "
+                f"--runs {args.runs}{body_flags(args)}`\n\n"
                 f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
                 f"{md}\n\n![squares](square.png)\n")
         (out / "summary.md").write_text(text)

@@ -26,6 +26,7 @@ from .common import (
     add_seeds,
     add_workers,
     agent_from,
+    body_flags,
     check_counts,
     health_from,
     markdown_table,
@@ -161,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
         md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
                              "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
         text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
-                f"--minutes {args.minutes:g}" + (f" --config {args.config}" if args.config else "")
+                f"--minutes {args.minutes:g}" + body_flags(args)
                 + (f" --health {health}" if health != DEFAULT_HEALTH else "")
                 + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
                 + f"`\n\nOur ranking: {' > '.join(order)}\n\n{verdict}\n\n"
