@@ -440,7 +440,7 @@ def test_the_sections_summary_is_the_seed_tables():
     assert [c["all"] for c in shares] == [0.0, 0.0] and cal.DRAWS == 2000
     assert round(sum(c["relearn_min"] for c in shares) * cal.DRAWS) == 1 and "in 1 of those 4,000" in doc
     load = [r for d in _sets(CALIBRATION / "fit-load") for r in d["runs"]]
-    assert round(cal.chance(load)["all"] * 100) == 3 and "match 3 times in 100" in doc
+    assert round(cal.chance(load)["all"] * 100) == 3 and "seeds 1–40 meet every target 3 times in 100" in doc
     ws = [r["relearn_min"] for r in pool if r["relearn_min"]]
     assert min(ws) < 1 and f"to {max(ws):.2f} minutes over eighty seeds" in doc
     both = [cal.relearn_figure([math.inf if r[k] is None else r[k] for r in pool[a:a + 40]])[0]
