@@ -108,7 +108,8 @@ def test_adapt_says_what_w_is_and_learners_say_the_band_is_min_max(tmp_path, cap
     assert main(["adapt", "--seeds", "1", "--minutes", "1", "--at", "0.5", "--workers", "1",
                  "--out", str(tmp_path / "a")]) == 0
     texts = _legend_texts(captured["adapt.png"])
-    assert any(t.startswith("W: with the +380 g payload") for t in texts), texts
+    assert "with the +380 g payload" in texts, texts
+    assert any(t.startswith("segment W: ") for t in texts) and any(t.startswith("E_t ") for t in texts), texts
     assert main(["learners", "--seeds", "1", "--minutes", "0.3", "--workers", "1",
                  "--out", str(tmp_path / "l")]) == 0
     fig = captured["learners.png"]

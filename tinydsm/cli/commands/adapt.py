@@ -169,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
             {"seed": r.seed, "w_min": ws, "w_experience_min": we, "skills": a}
             for r, ws, we, a in zip(records, w_skill, w_exp, per_run)]})
 
-        r0 = records[0]
+        r0, w0, we0 = records[0], w_skill[0], w_exp[0]
         fig = plt.figure(figsize=(12, 6.5))
         grid = fig.add_gridspec(2, 2, width_ratios=(6.0, 1.3))
         ax_m = fig.add_subplot(grid[0, 0])
@@ -181,8 +181,12 @@ def run(args: argparse.Namespace) -> int:
             ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
             handles.append(line)
         for ax in (ax_m, ax_f):
-            # W, as in the paper's Fig. ex_adaption: the span with the added weight (it stays on)
-            ax.axvspan(args.at, args.minutes, color="grey", alpha=0.15)
+            # the span with the added weight (it stays on), and in it segment W as the paper's Fig.
+            # ex_adaption shades it: from the load until the skills it hit are back (both readings)
+            ax.axvspan(args.at, args.minutes, color="grey", alpha=0.08)
+            ax.axvspan(args.at, args.minutes if w0 is None else args.at + w0, color="grey", alpha=0.22)
+            if we0 is not None:
+                ax.axvline(args.at + we0, color="k", ls="-.", lw=1.0)
             ax.axvline(args.at, color="tab:orange", ls="--")
             ax2 = ax.twinx()
             ax2.step(r0.t_min, r0.experience, where="post", color="k", ls=":", lw=1.1)
@@ -192,14 +196,20 @@ def run(args: argparse.Namespace) -> int:
         from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/plots.py)
         from matplotlib.patches import Patch
 
-        handles += [Patch(color="grey", alpha=0.3, label=f"W: with the +{args.grams:g} g payload"),
+        w_label = ("segment W: not ended within the run" if w0 is None else
+                   f"segment W: every skill hit back at f_thr ({w0:.2f} min)")
+        we_label = ("E_t not back at its level within the run" if we0 is None else
+                    f"E_t back at its level ({we0:.2f} min)")
+        handles += [Patch(color="grey", alpha=0.12, label=f"with the +{args.grams:g} g payload"),
+                    Patch(color="grey", alpha=0.35, label=w_label),
+                    Line2D([], [], color="k", ls="-.", label=we_label),
                     Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"),
                     Line2D([], [], color="k", ls=":", label="experience E_t (right axis)")]
         legend_column(fig, fig.add_subplot(grid[:, 1]), handles)
         ax_m.set_ylabel("motivation m")
         ax_f.set_ylabel("fitness f")
         ax_f.set_xlabel("simulated time [min]")
-        ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min (W = loaded), seed {r0.seed}")
+        ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min, seed {r0.seed}")
         save_figure(fig, out / "adapt.png")
         (out / "summary.md").write_text(
             f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} --at {args.at:g} "
