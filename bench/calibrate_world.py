@@ -70,7 +70,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from tinydsm.cli.commands.adapt import analyse, experience_back, relearn_figure, segment_w, w_cell
-from tinydsm.config.world import PRESETS
+from tinydsm.config.world import PRESETS, WorldParams
 from tinydsm.config.experiment import Event, ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.model.params import RobotConfig
@@ -216,32 +216,41 @@ def load_stops(reach: dict[str, float], target: dict[str, float], f_thr: float) 
     return any(reach[k] < threshold_reach(target[k], f_thr) for k in reach)
 
 
+def drive_from_rest(world: WorldParams, seed: int, forces: tuple[float, float], tau: float,
+                    grams: float) -> tuple[float, float]:
+    """``forces`` for ``tau`` ms, driven once from rest with ``grams`` of payload in a fresh world of
+    ``seed``: the distance in mm and the signed turn in degrees, read in [-180, 180)."""
+    from tinydsm.sim.world import World
+
+    w = World(world, seed=seed)
+    if grams:
+        w.add_payload(grams)
+    x0, y0, h0 = w.true_pose()
+    w.drive(forces, (tau, tau), tau)
+    x, y, h = w.true_pose()
+    return math.hypot(x - x0, y - y0), (h - h0 + 180) % 360 - 180
+
+
+def loaded_motion(world: WorldParams, seed: int, forces: tuple[float, float], tau: float, unit: str) -> float:
+    """How far ``forces`` for ``tau`` ms carry the robot with the load on (drive_from_rest): the
+    distance ("mm") or the turn's size ("deg", in [0, 180])."""
+    mm, deg = drive_from_rest(world, seed, forces, tau, LOAD_G)
+    return mm if unit == "mm" else abs(deg)
+
+
 def load_reach(robot: RobotConfig, forces: dict[str, tuple[float, float]], seed: int) -> dict[str, float]:
     """AML's forces' distance ("mm") and AMA's forces' turn ("deg") under the load: the farthest
     over tau = ceiling / 2**k (k = 0..5, the ceiling ML's or MA's tau_max_ms), each driven once from
-    rest with the load on, in a fresh world of ``seed`` (as bench/relearn_step.py drives them).
+    rest with the load on, in a fresh world of ``seed`` (loaded_motion, as bench/relearn_step.py
+    drives them).
 
     The ladder, not the ceiling alone, because a heading is read in [-180, 180): a turn past 272.25
     deg would read short of MA's 87.75. Doubling tau about doubles a turn, so the first rung past
     87.75 turns well below that, and a turn that reaches it at some tau is seen reaching it."""
-    from tinydsm.sim.world import World
-
     spec = {s.name: s for s in robot.skills}
-    out = {}
-    for base, move, unit in (("AML", "ML", "mm"), ("AMA", "MA", "deg")):
-        if base not in forces:
-            continue
-        reach = 0.0
-        for k in range(6):
-            tau = spec[move].tau_max_ms / 2**k
-            w = World(robot.world, seed=seed)
-            w.add_payload(LOAD_G)
-            x0, y0, h0 = w.true_pose()
-            w.drive(forces[base], (tau, tau), tau)
-            x, y, h = w.true_pose()
-            reach = max(reach, math.hypot(x - x0, y - y0) if unit == "mm" else abs((h - h0 + 180) % 360 - 180))
-        out[unit] = reach
-    return out
+    return {unit: max(loaded_motion(robot.world, seed, forces[base], spec[move].tau_max_ms / 2**k, unit)
+                      for k in range(6))
+            for base, move, unit in (("AML", "ML", "mm"), ("AMA", "MA", "deg")) if base in forces}
 
 
 def _adaptation(robot: RobotConfig, seed: int) -> dict:

@@ -27,15 +27,15 @@ import math
 import statistics
 from pathlib import Path
 
+from calibrate_world import ADAPT_MINUTES as MINUTES, LOAD_AT_MIN as LOAD_MIN, LOAD_G, loaded_motion
+
 from tinydsm.config.experiment import Event, ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.config.world import PRESETS, WorldParams
 from tinydsm.experiments.development import Development
 from tinydsm.model.fixed import q16_to_float
 
-LOAD_G, LOAD_MIN, MINUTES = 380.0, 6.5, 30.0  # the calibration's adaptation run
 WATCH = ("ML", "MA", "MS")
-BASE = {"ML": "AML", "MA": "AMA"}  #: each move skill drives its base skill's forces (Sec. IV-C)
 
 
 def trace(world: WorldParams, seed: int) -> dict:
@@ -59,6 +59,7 @@ def trace(world: WorldParams, seed: int) -> dict:
     # f_new, τ ms, the distance between its start and end readings in mm, accepted)
     names = [s.name for s in robot.skills]
     base_forces: dict[str, tuple[float, float]] = {}  # ML's and MA's base skill's forces at their last regression
+    base = {s.name: s.requires[0] for s in robot.skills if s.name in ("ML", "MA")}  # the KG's (Sec. IV-C)
     for row in dev.rows():
         t = row["t_ms"] / 60_000
         for n, s in row["skills"].items():
@@ -67,9 +68,9 @@ def trace(world: WorldParams, seed: int) -> dict:
             before = f_last["MS"]
             continue
         changes += [(t, e) for e in row["events"] if e.split(":")[0] in ("regressed", "learned")]
-        for n, base in BASE.items():
+        for n, b in base.items():
             if f"regressed:{n}" in row["events"]:
-                f1, f2 = dev.agent.slots[names.index(base)].params()[:2]
+                f1, f2 = dev.agent.slots[names.index(b)].params()[:2]
                 base_forces[n] = (q16_to_float(f1), q16_to_float(f2))
         if row["learning"]:
             (x0, y0, _), (x1, y1, _) = row["pose_start"], row["pose_end"]
@@ -121,23 +122,13 @@ def learning_after(fig: dict, name: str, since: float) -> list[tuple[float, str,
 
 def scoring_taus(world: WorldParams, seed: int, name: str, forces: tuple[float, float]) -> list[int]:
     """The τ on a 50 ms grid up to ``name``'s ceiling at which ``forces``, driven once from rest with
-    the load on in a fresh world of ``seed`` (as calibrate_world.load_reach drives them), score
-    f > 0 for ML or MA: a motion within r = t / 2 of the target t (Sec. IV-C)."""
-    from tinydsm.sim.world import World
-
+    the load on in a fresh world of ``seed`` (calibrate_world.loaded_motion), score f > 0 for ML or
+    MA: a motion within r = t / 2 of the target t (Sec. IV-C)."""
     spec = {s.name: s for s in load_robot(None).skills}[name]
     target = q16_to_float(spec.distance if name == "ML" else spec.angle)
-    out = []
-    for tau in range(50, spec.tau_max_ms + 1, 50):
-        w = World(world, seed=seed)
-        w.add_payload(LOAD_G)
-        x0, y0, h0 = w.true_pose()
-        w.drive(forces, (tau, tau), tau)
-        x, y, h = w.true_pose()
-        moved = math.hypot(x - x0, y - y0) if name == "ML" else abs((h - h0 + 180) % 360 - 180)
-        if abs(moved - target) < target / 2:
-            out.append(tau)
-    return out
+    unit = "mm" if name == "ML" else "deg"
+    return [tau for tau in range(50, spec.tau_max_ms + 1, 50)
+            if abs(loaded_motion(world, seed, forces, tau, unit) - target) < target / 2]
 
 
 def span(runs: list[tuple], k: int) -> str:

@@ -22,15 +22,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 from pathlib import Path
+
+from calibrate_world import drive_from_rest
 
 from tinydsm.config.experiment import Event, ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.config.world import WorldParams
 from tinydsm.experiments.development import Development
 from tinydsm.model.fixed import q16_to_float
-from tinydsm.sim.world import World
 
 LOAD_G, LOAD_MIN, MINUTES = 380.0, 6.5, 18.0
 #: the first fit's world, where the load stops the robot at the atomic skills' forces
@@ -43,13 +43,7 @@ COMMANDS = (("MA: AMA's forces (-0.393, 0.447), tau 2,235 ms", (-0.393, 0.447), 
 
 
 def drive(params: WorldParams, grams: float, duty: tuple[float, float], tau: int) -> tuple[float, float]:
-    w = World(params, seed=3)
-    if grams:
-        w.add_payload(grams)
-    x0, y0, h0 = w.true_pose()
-    w.drive(duty, (tau, tau), tau)
-    x, y, h = w.true_pose()
-    return math.hypot(x - x0, y - y0), (h - h0 + 180) % 360 - 180
+    return drive_from_rest(params, 3, duty, tau, grams)
 
 
 def drive_table(resistances: list[float]) -> None:
