@@ -24,7 +24,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from calibrate_world import drive_from_rest
+from calibrate_world import LOAD_AT_MIN as LOAD_MIN, LOAD_G, drive_from_rest
 
 from tinydsm.config.experiment import Event, ExperimentConfig
 from tinydsm.config.robot import load_robot
@@ -32,7 +32,7 @@ from tinydsm.config.world import WorldParams
 from tinydsm.experiments.development import Development
 from tinydsm.model.fixed import q16_to_float
 
-LOAD_G, LOAD_MIN, MINUTES = 380.0, 6.5, 18.0
+MINUTES = 18.0  # the first fit's adaptation run (docs/results.md, "The fit")
 #: the first fit's world, where the load stops the robot at the atomic skills' forces
 FIRST_FIT: dict[str, float] = json.loads(
     (Path(__file__).resolve().parents[1] / "docs/results/calibration/fit-first.json").read_text())["world_fields"]
