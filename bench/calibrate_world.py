@@ -20,7 +20,7 @@ square's cumulative error of about 7.5 mm. docs/paper-notes.md ("The calibration
 says how each is read off a simulated run.
 
 Segment W is read off a 30-minute adaptation run; a seed whose hit skill never comes back has
-W = inf (segment_w), and a median seed that never relearns costs NEVER_RELEARNED_RESIDUAL. A
+a W that never ended (segment_w's None, ranking above every W that did), and a median seed that never relearns costs NEVER_RELEARNED_RESIDUAL. A
 seventh residual, ``load_stops``, is the share of seeds whose load stops the robot at the atomic
 skills' learned forces (load_stops): Sec. V-B says the load only lengthens tau
 (docs/paper-notes.md, "The calibration's reading of Sec. V-B").
@@ -284,11 +284,10 @@ def _adaptation(robot: RobotConfig, seed: int) -> dict:
     rec = SimpleNamespace(t_min=t_min, fitness=fit, motivation=mot)
     per = analyse(rec, LOAD_AT_MIN, thr)  # type: ignore[arg-type]
     hit = [a["relearn_min"] for a in per.values() if a["fell_below_threshold"]]
-    w = segment_w(hit)
     reach = load_reach(robot, forces, seed)
     spec = {s.name: s for s in robot.skills}
     target = {"mm": q16_to_float(spec["ML"].distance), "deg": q16_to_float(spec["MA"].angle)}
-    return {"relearn_min": w if math.isfinite(w) else None, "affected": len(hit),
+    return {"relearn_min": segment_w(hit), "affected": len(hit),
             "relearn_e_min": experience_back(t_min, exp, LOAD_AT_MIN),
             "never_relearned": sum(r is None for r in hit), "load_reach": reach,
             "load_stops": load_stops(reach, target, thr["ML"])}
@@ -311,9 +310,8 @@ def aggregate(runs: list[dict]) -> dict:
     for key, _, _, _ in TARGETS:
         vals = [r[key] for r in runs]
         out[key + "_reached"] = sum(v is not None for v in vals)
-        if key == "relearn_min":  # a run whose relearning never ended has W = inf (segment_w)
-            out[key], out[key + "_mean"], out[key + "_range"] = relearn_figure(
-                [math.inf if v is None else v for v in vals])
+        if key == "relearn_min":  # a run whose relearning never ended ranks last (relearn_figure)
+            out[key], out[key + "_mean"], out[key + "_range"] = relearn_figure(vals)
             continue
         if key in ("ama_min", "basics_min", "all_min"):
             vals = [DEV_MINUTES if v is None else v for v in vals]

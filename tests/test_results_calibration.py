@@ -443,7 +443,7 @@ def test_the_sections_summary_is_the_seed_tables():
     assert round(cal.chance(load)["all"] * 100) == 3 and "seeds 1–40 meet every target 3 times in 100" in doc
     ws = [r["relearn_min"] for r in pool if r["relearn_min"]]
     assert min(ws) < 1 and f"to {max(ws):.2f} minutes over eighty seeds" in doc
-    both = [cal.relearn_figure([math.inf if r[k] is None else r[k] for r in pool[a:a + 40]])[0]
+    both = [cal.relearn_figure([r[k] for r in pool[a:a + 40]])[0]
             for a in (0, 40) for k in ("relearn_min", "relearn_e_min")]
     assert f"its median over forty is at most {max(both):.2f} minutes under either" in doc
 
@@ -592,7 +592,7 @@ def test_the_readings_table_is_the_presets_runs():
     text = section_text("### Two readings of W")
     datas = _sets() + _sets(names=LATE)
     assert cal.readings_table([("preset", d) for d in datas]) in DOC.read_text()
-    med = lambda d, k: cal.relearn_figure([math.inf if r[k] is None else r[k] for r in d["runs"]])[0]  # noqa: E731
+    med = lambda d, k: cal.relearn_figure([r[k] for r in d["runs"]])[0]  # noqa: E731
     diff = [(d["seeds"][0], med(d, "relearn_e_min") - med(d, "relearn_min")) for d in datas]
     longer = [x for _, x in diff if x > 0]
     assert len(longer) == 7 and [a for a, x in diff if x <= 0] == [31]
@@ -643,7 +643,7 @@ def test_tinydsm_adapt_reads_w_as_the_calibration_does():
                 f"{cal.w_cell([r['w_experience_min'] for r in runs])} until the experience E_t") in line, folder
     kind = json.loads((RESULTS / "adapt" / "results.json").read_text())["runs"]
     text = section_text("## Adaptation (Sec. V-B, Fig. ex_adaption)")
-    med = [cal.relearn_figure([math.inf if r[k] is None else r[k] for r in kind])[0] for k in ("w_min", "w_experience_min")]
+    med = [cal.relearn_figure([r[k] for r in kind])[0] for k in ("w_min", "w_experience_min")]
     assert (f"the median seed's W is {med[0]:.2f} minutes until every skill hit is back at f_thr, and {med[1]:.2f} "
             "minutes until the experience E_t is") in text
     assert all(r["w_min"] and r["w_experience_min"] for r in kind)  # "in no seed is W 0, and in every one it ends"

@@ -24,21 +24,21 @@ import calibrate_world as cal  # noqa: E402
 FIRST_FIT = json.loads((ROOT / "docs/results/calibration/fit-first.json").read_text())["world_fields"]
 
 
-def test_w_is_the_last_skill_back_zero_when_none_was_hit_and_infinite_when_one_never_is():
+def test_w_is_the_last_skill_back_zero_when_none_was_hit_and_never_ended_when_one_never_is():
     assert cal.segment_w([]) == 0.0
     assert cal.segment_w([1.5, 4.25]) == 4.25
-    assert cal.segment_w([1.5, None]) == math.inf
-    assert cal.segment_w([None]) == math.inf
+    assert cal.segment_w([1.5, None]) is None
+    assert cal.segment_w([None]) is None
 
 
-def test_the_median_w_is_infinite_when_most_seeds_never_relearn():
-    inf = math.inf
+def test_the_median_w_never_ends_when_most_seeds_never_relearn():
+    never = None
     assert cal.relearn_figure([0.0, 2.0, 9.0]) == (2.0, pytest.approx(11 / 3), [0.0, 9.0])
     # one seed in three never ends: the median still does, the mean is over the seeds that ended
-    assert cal.relearn_figure([2.0, 9.0, inf]) == (9.0, 5.5, [2.0, 9.0])
+    assert cal.relearn_figure([2.0, 9.0, never]) == (9.0, 5.5, [2.0, 9.0])
     # two of three never end: the median seed never relearns
-    assert cal.relearn_figure([2.0, inf, inf]) == (None, 2.0, [2.0, 2.0])
-    assert cal.relearn_figure([inf, inf]) == (None, None, None)
+    assert cal.relearn_figure([2.0, never, never]) == (None, 2.0, [2.0, 2.0])
+    assert cal.relearn_figure([never, never]) == (None, None, None)
 
 
 def _figures(relearn: float | None, stops: float = 0.0) -> dict:

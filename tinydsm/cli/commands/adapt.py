@@ -102,28 +102,29 @@ def experience_back(t_min: list[float], experience: list[int], at: float) -> flo
     return next((tt - at for tt, e in after if tt > first_low and e >= before), None)
 
 
-def segment_w(relearn: list[float | None]) -> float:
+def segment_w(relearn: list[float | None]) -> float | None:
     """W of one run from the relearn times of the skills the load knocked below f_thr (None: never
-    back at f_thr within the run): 0 if none was hit, infinite if one never came back, else the
-    last one's time (docs/paper-notes.md, "The calibration's reading of Sec. V-B")."""
+    back at f_thr within the run): 0 if none was hit, None (never ended) if one never came back,
+    else the last one's time (docs/paper-notes.md, "The calibration's reading of Sec. V-B")."""
     if any(r is None for r in relearn):
-        return math.inf
+        return None
     return max(relearn, default=0.0)  # type: ignore[type-var]
 
 
-def relearn_figure(ws: list[float]) -> tuple[float | None, float | None, list[float] | None]:
-    """The seeds' W as (median, mean, range): the median over every seed, None when it is
-    infinite (more than half never relearned); the mean and range over the seeds that ended."""
-    ended = [w for w in ws if math.isfinite(w)]
-    med = statistics.median(ws) if ws else math.inf
+def relearn_figure(ws: list[float | None]) -> tuple[float | None, float | None, list[float] | None]:
+    """The seeds' W (None: never ended) as (median, mean, range): the median over every seed, a
+    W that never ended ranking above every other, and None when the median seed's never ended
+    (more than half never relearned); the mean and range over the seeds that ended."""
+    ended = [w for w in ws if w is not None]
+    med = statistics.median(math.inf if w is None else w for w in ws) if ws else math.inf
     return (med if math.isfinite(med) else None, statistics.fmean(ended) if ended else None,
             [min(ended), max(ended)] if ended else None)
 
 
 def w_cell(ws: list[float | None]) -> str:
     """The seeds' W (None: never ended) as the median, "never" if that seed never ended, and how
-    many seeds had W = 0 and W = inf."""
-    med, _, _ = relearn_figure([math.inf if w is None else w for w in ws])
+    many seeds had W = 0 and never ended."""
+    med, _, _ = relearn_figure(ws)
     return (f"{'never' if med is None else f'{med:.2f}'} "
             f"({sum(w == 0 for w in ws)} at 0, {sum(w is None for w in ws)} never)")
 
@@ -159,8 +160,7 @@ def run(args: argparse.Namespace) -> int:
         md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
                              "relearned", "motivation spike (median)"], table)
         # segment W under both readings (docs/paper-notes.md, "Two readings of W"); None: never ended
-        w = [segment_w([s["relearn_min"] for s in a.values() if s["fell_below_threshold"]]) for a in per_run]
-        w_skill = [None if math.isinf(x) else x for x in w]
+        w_skill = [segment_w([s["relearn_min"] for s in a.values() if s["fell_below_threshold"]]) for a in per_run]
         w_exp = [experience_back(r.t_min, r.experience, args.at) for r in records]
         w_line = (f"Segment W (Sec. V-B), the median seed's, in minutes from the load, with the seeds at 0 and "
                   f"those not ended within the {args.minutes - args.at:g} minutes after it: {w_cell(w_skill)} until "
