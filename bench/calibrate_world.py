@@ -9,6 +9,8 @@
     python bench/calibrate_world.py seeds LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py readings LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py chance LABEL=JSON[,JSON ...] [LABEL=JSON[,JSON ...] ...]
+    python bench/calibrate_world.py profile [--fit FIT_JSON] [--first-seed 41] [--seeds 40] [--out DIR]
+    python bench/calibrate_world.py lines [--fit FIT_JSON] [--profile PROFILE_JSON] [--line PARAMETER]
     python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
 
 (from the repository's root, with PYTHONPATH=.)
@@ -45,7 +47,11 @@ prints measured JSONs side by side, one labelled column each, with the targets o
 W under its two readings, every hit skill back at f_thr and the experience back at its level
 (docs/paper-notes.md, "Two readings of W"), and ``chance`` pools measured JSONs' runs per label
 and prints the share of sets of ten seeds drawn from them that meet each target's +-30 % and
-every one at once (docs/results.md, "How likely ten seeds meet the band"). ``config`` prints the built-in
+every one at once (docs/results.md, "How likely ten seeds meet the band"). ``profile`` measures
+every grid value of each parameter through a search's best point, the others held, on seeds the
+search never saw (OUT/profile.json), and ``lines`` prints, per parameter, the value with the lowest
+loss on the fit's seeds and on those, or one parameter's whole line (docs/results.md, "The fit's
+lines on seeds it never saw"). ``config`` prints the built-in
 robot's config under a preset, for ``tinydsm sweep --config`` and the other commands.
 
 The fit never looks at the IM sweep or at the learners' ranking: it runs only the default IM
@@ -644,6 +650,99 @@ def search(args: argparse.Namespace) -> int:
     return 0
 
 
+def profile_points(fit: dict) -> list[dict[str, float]]:
+    """Every grid value of each coordinate through a search's best point, the others held at
+    their best: a joint coordinate's members one at a time (the lines through the best point,
+    not the product grid). The best point itself once, first."""
+    best = fit["best"]
+    points = [dict(best)]
+    for group in coordinates():
+        for name in group:
+            for v in fit["search"][name]:
+                p = {**best, name: v}
+                if p not in points:
+                    points.append(p)
+    return points
+
+
+def profile(args: argparse.Namespace) -> int:
+    fit = json.loads(Path(args.fit).read_text())
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    if set(seeds) & set(fit["seeds"]):
+        refuse(f"--first-seed {args.first_seed} --seeds {args.seeds}",
+               f"overlaps the seeds {fit['seeds'][0]}-{fit['seeds'][-1]} the fit saw")
+    points = profile_points(fit)
+    t0, c0 = time.time(), cpu_s()
+    with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        log = measure_point(pool, points, seeds)
+    cost = {"wall_s": time.time() - t0, "cpu_s": cpu_s() - c0, "points": len(log),
+            "runs": len(log) * len(seeds), "workers": args.workers}
+    data = {"fit": args.fit, "fit_seeds": fit["seeds"], "seeds": seeds, "best": fit["best"],
+            "search": fit["search"], "cost": cost,
+            "points": [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]}
+    print(lines_table(fit, data))
+    print(f"cost: {len(log)} points x {len(seeds)} seeds, {cost['cpu_s']:.0f} CPU-s, {cost['wall_s']:.0f} s wall")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "profile.json").write_text(json.dumps(data, indent=2) + "\n")
+    print(f"wrote {out / 'profile.json'}")
+    return 0
+
+
+def lines_table(fit: dict, prof: dict) -> str:
+    """docs/results.md's lines through the fit's best point, on the fit's seeds and on seeds it
+    never saw: per coordinate the grid, the value with the lowest loss on each set of seeds (with
+    that loss), and the held-out loss at the fit's own value."""
+    from tinydsm.cli.commands.common import markdown_table
+
+    def key(p: dict) -> tuple:
+        return tuple(sorted(p.items()))
+
+    inside = {key(p["point"]): p for p in fit["points"]}
+    outside = {key(p["point"]): p for p in prof["points"]}
+    best = fit["best"]
+    held = outside[key(best)]["loss"]
+    rows = []
+    for name, grid in fit["search"].items():
+        line = [{**best, name: v} for v in grid]
+        cells = [name, " / ".join(f"{v:g}" for v in grid), f"{best[name]:g}"]
+        for seen in (inside, outside):
+            scored = [(seen[key(p)]["loss"], p[name]) for p in line if key(p) in seen]
+            low, at = min(scored)
+            cells.append(f"{at:g} ({low:.3f})")
+        rows.append(cells + [f"{held:.3f}"])
+    f, g = fit["seeds"], prof["seeds"]
+    return markdown_table(["parameter", "grid", "fit", f"lowest loss, seeds {f[0]}–{f[-1]}",
+                           f"lowest loss, seeds {g[0]}–{g[-1]}", f"the fit's loss, seeds {g[0]}–{g[-1]}"], rows)
+
+
+def line_table(fit: dict, prof: dict, name: str) -> str:
+    """docs/results.md's line of one parameter through the fit's best point: its loss on the fit's
+    seeds and on the held-out ones, and the held-out median W and load_stops."""
+    def key(p: dict) -> tuple:
+        return tuple(sorted(p.items()))
+
+    inside = {key(p["point"]): p for p in fit["points"]}
+    outside = {key(p["point"]): p for p in prof["points"]}
+    grid = fit["search"][name]
+    line = [{**fit["best"], name: v} for v in grid]
+    f, g = fit["seeds"], prof["seeds"]
+    held = f"seeds {g[0]}–{g[-1]}"
+    rows = [(f"loss, seeds {f[0]}–{f[-1]}", lambda p: f"{inside[key(p)]['loss']:.3f}"),
+            (f"loss, {held}", lambda p: f"{outside[key(p)]['loss']:.3f}"),
+            (f"relearn_min (median seed), {held}", lambda p: figure_cell(outside[key(p)]["figures"], "relearn_min")),
+            (f"load_stops, {held}", lambda p: f"{outside[key(p)]['figures']['load_stops']:.2f}")]
+    out = [f"| {name} | " + " | ".join(f"{v:g}" for v in grid) + " |", "|---|" + "---|" * len(grid)]
+    out += [f"| {label} | " + " | ".join(cell(p) for p in line) + " |" for label, cell in rows]
+    return "\n".join(out)
+
+
+def lines(args: argparse.Namespace) -> int:
+    fit, prof = json.loads(Path(args.fit).read_text()), json.loads(Path(args.profile).read_text())
+    print(line_table(fit, prof, args.line) if args.line else lines_table(fit, prof))
+    return 0
+
+
 def measure(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     fields = json.loads(Path(args.fit).read_text())["world_fields"] if args.fit else PRESETS[args.preset]
@@ -747,10 +846,21 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
     sub.add_parser("grid").add_argument("--fit", default="docs/results/calibration/fit.json")
     sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
+    p = sub.add_parser("profile")
+    p.add_argument("--fit", default="docs/results/calibration/fit.json")
+    p.add_argument("--seeds", type=int, default=40)
+    p.add_argument("--first-seed", type=int, default=41)
+    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--out", default="out/calibrate")
+    p = sub.add_parser("lines")
+    p.add_argument("--fit", default="docs/results/calibration/fit.json")
+    p.add_argument("--profile", default="docs/results/calibration/profile/profile.json")
+    p.add_argument("--line", metavar="PARAMETER", choices=sorted(SEARCH),
+                   help="one parameter's whole line instead of the table of every line's lowest loss")
     args = ap.parse_args(argv)
     return {"search": search, "measure": measure, "check": check, "table": table, "grid": grid, "config": config,
             "options": options, "seeds": seed_sets, "readings": readings,
-            "chance": pooled}[args.mode](args)
+            "chance": pooled, "profile": profile, "lines": lines}[args.mode](args)
 
 
 if __name__ == "__main__":

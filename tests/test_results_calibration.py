@@ -1,9 +1,10 @@
 """docs/results.md, "The fit", "The timeline on seeds the fit never saw", "How likely ten seeds meet
-the band" and "Two readings of W": the refits' stages, the payload_resistance and push lines, the
+the band", "The fit's lines on seeds it never saw" and "Two readings of W": the refits' stages, the payload_resistance and push lines, the
 joint grids and the figures the text quotes, as the calibration's JSON holds them
 (docs/results/calibration: fit.json, the 40-seed fit, the preset, with its timelines on seeds 1-80;
 fit-load.json, the load refit, fit-20.json, the 20-seed refit, and fit-10.json, the 10-seed one,
-with their worlds' timelines in fit-load/, fit-20/ and fit-10/; fit-first.json)."""
+with their worlds' timelines in fit-load/, fit-20/ and fit-10/; fit-first.json; profile/, the 40-seed
+fit's lines measured on seeds 41-80)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import sys
 
 import pytest
 
-from tests.results_doc import percent as pct, section_text, tables
+from tests.results_doc import percent as pct, section, section_text, tables
 from tests.test_results_paper_robot import DOC, RESULTS, ROOT
 
 CALIBRATION = RESULTS / "calibration"
@@ -647,3 +648,68 @@ def test_tinydsm_adapt_reads_w_as_the_calibration_does():
     assert (f"the median seed's W is {med[0]:.2f} minutes until every skill hit is back at f_thr, and {med[1]:.2f} "
             "minutes until the experience E_t is") in text
     assert all(r["w_min"] and r["w_experience_min"] for r in kind)  # "in no seed is W 0, and in every one it ends"
+
+
+def _line(fit: dict, points: list[dict], name: str) -> list[dict]:
+    seen = {tuple(sorted(p["point"].items())): p for p in points}
+    return [seen[tuple(sorted({**fit["best"], name: v}.items()))] for v in fit["search"][name]]
+
+
+def test_the_fits_lines_on_new_seeds_are_the_profiles_points():
+    cal = _bench()
+    fit, prof = _json("fit.json"), _json("profile/profile.json")
+    heading = "### The fit's lines on seeds it never saw"
+    doc = section(heading)
+    # held out: no seed of the profile is one the fit saw, and it is the fit's best it went through
+    assert prof["best"] == fit["best"] and prof["fit_seeds"] == fit["seeds"]
+    assert not set(prof["seeds"]) & set(fit["seeds"]) and prof["seeds"] == list(range(41, 81))
+    assert cal.lines_table(fit, prof) in doc
+    assert cal.line_table(fit, prof, "push_max_ms") in doc
+    assert [tuple(sorted(p.items())) for p in cal.profile_points(fit)] == \
+        [tuple(sorted(p["point"].items())) for p in prof["points"]]
+    c = prof["cost"]
+    text = section_text(heading)
+    assert f"{c['points']} points × {len(prof['seeds'])} seeds, {c['cpu_s']:.0f} CPU-s, {c['wall_s'] / 60:.1f} min" in text
+
+    # six of eight lowest at the fit's value; the push's and the rolling load's elsewhere
+    lowest = {n: min(_line(fit, prof["points"], n), key=lambda p: p["loss"])["point"][n] for n in fit["search"]}
+    off = {n: v for n, v in lowest.items() if v != fit["best"][n]}
+    assert off == {"push_max_ms": 25.0, "payload_resistance": 1.2} and len(lowest) == 8
+
+    push_in, push_out = (_line(fit, pts, "push_max_ms") for pts in (fit["points"], prof["points"]))
+    grid = fit["search"]["push_max_ms"]
+    steps = [max(abs(a["loss"] - b["loss"]) for a, b in zip(line, line[1:])) for line in (push_in, push_out)]
+    assert f"by up to {steps[0]:.2f} between neighbouring pushes on seeds 1–40 and up to {steps[1]:.2f}" in text
+    rank = [sorted(grid, key=lambda v: line[grid.index(v)]["loss"]) for line in (push_in, push_out)]
+    assert rank[0].index(55.0) == 1 and rank[1].index(55.0) == 2
+    assert rank[1][0] == 25.0 and rank[0][-1] == 25.0
+    best = grid.index(fit["best"]["push_max_ms"])
+    assert all(abs(line[k]["loss"] - line[best]["loss"]) < 0.6 for line in (push_in, push_out) for k in range(len(grid)))
+
+    rolling = _line(fit, prof["points"], "payload_resistance")
+    assert "(" + ", ".join(f"{p['loss']:.3f}" for p in rolling[:3]) + ")" in text
+    assert ", ".join(f"{p['figures']['load_stops']:.2f}" for p in rolling[:2]) + \
+        f" and {rolling[2]['figures']['load_stops']:.2f} of the seeds" in text
+    later = rolling[4:]  # from 1.35 on
+    assert fit["search"]["payload_resistance"][4] == 1.35
+    assert min(p["figures"]["load_stops"] for p in later) == 0.675
+    ended = [(v, p["figures"]["relearn_min"]) for v, p in zip(fit["search"]["payload_resistance"][4:], later)
+             if p["figures"]["relearn_min"] is not None]
+    assert len(ended) == 1 and ended[0][0] == 1.6 and f"except at 1.6 ({ended[0][1]:.2f}" in text
+
+    kept = [p["figures"] for p in prof["points"] if p["figures"]["load_stops"] <= 0.20]
+    ws = [f["relearn_min"] for f in kept]
+    assert None not in ws
+    assert f"At the {len(kept)} points" in text and f"the median W is {min(ws):.2f}–{max(ws):.2f} minutes" in text
+    longer = [p["figures"]["load_stops"] for p in prof["points"]
+              if p["figures"]["relearn_min"] is None or p["figures"]["relearn_min"] > max(ws)]
+    assert f"has load_stops of {min(longer):.2f} or more" in text
+
+
+def test_a_profile_on_the_fits_own_seeds_is_refused(capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(ROOT)
+    with pytest.raises(SystemExit) as e:
+        _bench().main(["profile", "--first-seed", "38", "--seeds", "5", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "overlaps the seeds 1-40 the fit saw" in err and len(err.strip().splitlines()) == 1
+    assert not any(tmp_path.iterdir())
