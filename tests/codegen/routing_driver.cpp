@@ -24,10 +24,10 @@ absolute_time_t get_absolute_time() { return now_ms; }
 absolute_time_t delayed_by_ms(absolute_time_t t, uint32_t ms) { return t + ms; }
 
 namespace tinydsm::firmware {
-void motors_init(const PwmSetup&) {}
+void motors_init() {}
 void motors_stop() { printf("motors_stop\n"); }
 void motor_drive(uint32_t k, int32_t force) { printf("t=%llu motor %lu %ld\n", (unsigned long long)now_ms, (unsigned long)k, (long)force); }
-void leds_init(const PwmSetup&) {}
+void leds_init() {}
 void leds_off() { printf("leds_off\n"); }
 void led_set(uint32_t k, int32_t duty) { printf("t=%llu led %lu %ld\n", (unsigned long long)now_ms, (unsigned long)k, (long)duty); }
 void sleep_fed_until(absolute_time_t until) {

@@ -11,9 +11,9 @@
 
 namespace tinydsm::firmware {
 
-void actuators_init(const PwmSetup& setup) {
-    motors_init(setup);
-    leds_init(setup);
+void actuators_init() {
+    motors_init();
+    leds_init();
 }
 
 void actuate(const dsm_command* cmd) {

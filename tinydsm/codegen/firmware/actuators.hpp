@@ -8,13 +8,12 @@
 
 #include <stdint.h>
 
-#include "pwm.hpp"
 #include "tinydsm.h"
 
 namespace tinydsm::firmware {
 
-// Every motor and LED set up, at rest.
-void actuators_init(const PwmSetup& setup);
+// Every motor and LED set up at pwm_start's divider and period (pwm.hpp), at rest.
+void actuators_init();
 // Starts every command together, then waits out the action: a motor runs at its force for its
 // tau_ms and then rests (the motor type's pulse); an LED takes its duty and keeps it until its
 // next command (the led type's latch). Returns after the longest tau_ms, sleeping meanwhile.

@@ -8,21 +8,14 @@
 
 namespace tinydsm::firmware {
 
-namespace {
-
-uint32_t pwm_top = 1u;
-
-}  // namespace
-
-void leds_init(const PwmSetup& setup) {
-    pwm_top = setup.top;
+void leds_init() {
     for (const LedPins& led : LEDS) {
-        pwm_output_init(led.pwm, setup);
+        pwm_output_init(led.pwm);
     }
 }
 
 void led_set(uint32_t k, int32_t duty) {
-    pwm_set_gpio_level(LEDS[k].pwm, static_cast<uint16_t>(led_level(duty, pwm_top)));
+    pwm_set_gpio_level(LEDS[k].pwm, static_cast<uint16_t>(led_level(duty, pwm_top())));
 }
 
 void leds_off() {

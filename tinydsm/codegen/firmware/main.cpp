@@ -50,7 +50,6 @@ alignas(8) uint8_t dsm_image[fw::IMAGE_BYTES];
 dsm_frame_state link_frames;
 dsm_step_info step_info;
 dsm_persist store;
-fw::PwmSetup pwm;
 uint32_t step_now;                // the step in progress: the last finished one's + 1
 fw::StepLine step_line;           // the step in progress: its actions so far, its last
 std::array<fw::LoggedCommand, fw::N_ACTUATORS> logged;  // its last action, as its act line said
@@ -104,8 +103,8 @@ uint8_t read_pose(void*, dsm_pose* out) {
 uint8_t execute(void*, const dsm_command* cmd) {
     for (uint32_t k = 0; k < fw::N_ACTUATORS; ++k) {
         const fw::Driver d = fw::ACTUATORS[k].driver;  // an actuator with no driver drives no level
-        const uint32_t level = d == fw::Driver::MOTOR ? fw::duty_level(cmd[k].value, pwm.top)
-                               : d == fw::Driver::LED ? fw::led_level(cmd[k].value, pwm.top) : 0u;
+        const uint32_t level = d == fw::Driver::MOTOR ? fw::duty_level(cmd[k].value, fw::pwm_top())
+                               : d == fw::Driver::LED ? fw::led_level(cmd[k].value, fw::pwm_top()) : 0u;
         logged[k] = {cmd[k].value, cmd[k].tau_ms, level};
     }
     fw::log_act(step_now, step_line.actions++, logged.data(), fw::N_ACTUATORS);
@@ -151,13 +150,13 @@ int main() {
     log_init();
     fw::link_init();
     const uint32_t clk_sys_hz = clock_get_hz(clk_sys);
-    pwm = fw::pwm_setup(clk_sys_hz, fw::PWM_HZ);
+    const fw::PwmSetup pwm = fw::pwm_start(clk_sys_hz, fw::PWM_HZ);  // every motor's and LED's
     fw::log_budget(fw::BUDGET_LINE);
     fw::log_boot(watchdog_reset, clk_sys_hz, pwm.div, pwm.top, fw::LINK_TIMEOUT_MS, fw::WATCHDOG_MS);
     if (pwm.top == 0u) {
         halt(fw::CALL_PWM, 0);
     }
-    fw::actuators_init(pwm);
+    fw::actuators_init();
     fw::sensors_init();
     dsm_frame_init(&link_frames);
     uint8_t rc = dsm_init(dsm_image, sizeof dsm_image, fw::SEED);

@@ -9,16 +9,9 @@
 
 namespace tinydsm::firmware {
 
-namespace {
-
-uint32_t pwm_top = 1u;
-
-}  // namespace
-
-void motors_init(const PwmSetup& setup) {
-    pwm_top = setup.top;
+void motors_init() {
     for (const MotorPins& m : MOTORS) {
-        pwm_output_init(m.pwm, setup);
+        pwm_output_init(m.pwm);
         gpio_init(m.dir);
         gpio_set_dir(m.dir, GPIO_OUT);
         gpio_put(m.dir, false);
@@ -30,7 +23,7 @@ void motors_init(const PwmSetup& setup) {
 // to 0 and leaves the direction, so the slice's last pulse is not driven the other way.
 void motor_drive(uint32_t k, int32_t force) {
     if (k < N_MOTORS) {
-        const uint32_t level = duty_level(force, pwm_top);
+        const uint32_t level = duty_level(force, pwm_top());
         if (level != 0u) {
             gpio_put(MOTORS[k].dir, force < 0);
         }

@@ -1,10 +1,11 @@
-// pwm.hpp: the PWM period from the real clock, a motor force's and an LED duty's level, and
-// one PWM output's set-up.
+// pwm.hpp: the PWM period from the real clock, a motor force's and an LED duty's level, the
+// one set-up every PWM output runs at, and one output's set-up.
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
 // The integers are tinydsm/protocol/pwm.py's (pwm_setup, duty_level, led_level), checked on the host by
 // tests/codegen/test_generate_frame.py. No HAL here: the firmware passes clock_get_hz(clk_sys),
-// and pwm_output_init is pwm.cpp's (the SDK's hardware_pwm), which the host never links.
+// and pwm_start, pwm_top and pwm_output_init are pwm.cpp's (the SDK's hardware_pwm), which the
+// host never links.
 #ifndef TINYDSM_FIRMWARE_PWM_HPP
 #define TINYDSM_FIRMWARE_PWM_HPP
 
@@ -46,9 +47,17 @@ constexpr uint32_t duty_level(int32_t force, uint32_t top) {
 // has no direction pin). O(1).
 constexpr uint32_t led_level(int32_t duty, uint32_t top) { return duty > 0 ? duty_level(duty, top) : 0u; }
 
-// GPIO `gpio` as a PWM output at setup's divider and period, level 0, its slice running: what
-// every motor's and LED's pin needs (motors.cpp, led.cpp). pwm.cpp.
-void pwm_output_init(uint32_t gpio, const PwmSetup& setup);
+// The set-up of every PWM output, made once at boot: pwm_setup(clk_hz, pwm_hz), kept and
+// returned. The one home of the period: the motors' and LEDs' levels (motors.cpp, led.cpp) and
+// the log's (main.cpp) are all of pwm_top(), so a driver cannot drive another period than the
+// boot line reports. pwm.cpp.
+PwmSetup pwm_start(uint32_t clk_hz, uint32_t pwm_hz);
+// The kept set-up's period: the level of an always-high output; 0 before pwm_start (every
+// level then 0). pwm.cpp.
+uint32_t pwm_top();
+// GPIO `gpio` as a PWM output at the kept set-up's divider and period, level 0, its slice
+// running: what every motor's and LED's pin needs (motors.cpp, led.cpp). pwm.cpp.
+void pwm_output_init(uint32_t gpio);
 
 static_assert(pwm_setup(125000000u, 20000u).div == 1u && pwm_setup(125000000u, 20000u).top == 6250u,
               "20 kHz at the RP2040's default 125 MHz: 6,250 steps");

@@ -112,11 +112,11 @@ void put_u32(uint32_t v) {
 }
 
 uint32_t slice_of(uint32_t pin) { return (pin >> 1) & 7u; }
-fw::PwmSetup pwm;
+fw::PwmSetup pwm_kept = {0u, 0u};  // pwm_start's
 
 }  // namespace
 
-// -- the firmware's HAL interfaces (link.hpp, motors.hpp) on bare registers -------------------
+// -- the firmware's HAL interfaces (link.hpp, pwm.hpp's set-up, motors.hpp) on bare registers -
 namespace tinydsm::firmware {
 
 void link_init() {
@@ -155,12 +155,19 @@ bool link_ready() { return ring_tail != ring_head; }
 
 uint32_t link_overruns() { return ring_overruns; }
 
-void motors_init(const PwmSetup& setup) {
+PwmSetup pwm_start(uint32_t clk_hz, uint32_t pwm_hz) {
+    pwm_kept = pwm_setup(clk_hz, pwm_hz);
+    return pwm_kept;
+}
+
+uint32_t pwm_top() { return pwm_kept.top; }
+
+void motors_init() {
     for (const MotorPins& m : MOTORS) {
         const uint32_t slice = PWM + 0x14u * slice_of(m.pwm);
         reg(IO_BANK0 + 8u * m.pwm + 4u) = FUNC_PWM;
-        reg(slice + 0x10u) = setup.top - 1u;  // TOP: the wrap
-        reg(slice + 0x04u) = setup.div << 4;  // DIV, integer
+        reg(slice + 0x10u) = pwm_kept.top - 1u;  // TOP: the wrap
+        reg(slice + 0x04u) = pwm_kept.div << 4;  // DIV, integer
         reg(slice + 0x0cu) = 0u;              // CC
         reg(slice + 0x00u) = 1u;              // CSR: enabled
         reg(IO_BANK0 + 8u * m.dir + 4u) = FUNC_SIO;
@@ -171,7 +178,7 @@ void motors_init(const PwmSetup& setup) {
 
 void motor_drive(uint32_t k, int32_t force) {
     const MotorPins& m = MOTORS[k];
-    const uint32_t level = duty_level(force, pwm.top);
+    const uint32_t level = duty_level(force, pwm_top());
     if (level != 0u) {  // a stop leaves the direction (codegen/firmware/motors.cpp)
         reg(force < 0 ? SIO_GPIO_OUT_SET : SIO_GPIO_OUT_CLR) = 1u << m.dir;
     }
@@ -272,7 +279,7 @@ uint8_t execute(void*, const dsm_command* all) {
     }
     for (uint32_t j = 0; j < fw::N_ACTUATORS; ++j) {  // every command; only the motors are driven here
         const bool motor = fw::ACTUATORS[j].driver == fw::Driver::MOTOR;
-        logged[j] = {all[j].value, all[j].tau_ms, motor ? fw::duty_level(all[j].value, pwm.top) : 0u};
+        logged[j] = {all[j].value, all[j].tau_ms, motor ? fw::duty_level(all[j].value, fw::pwm_top()) : 0u};
     }
     fw::log_act(step_now, step_line.actions++, logged, fw::N_ACTUATORS);
     const uint32_t start = now_us();
@@ -334,13 +341,13 @@ extern "C" void hil_timer_irq() { reg(TIMER_INTR) = 1u; }
 
 int main() {
     fw::link_init();
-    pwm = fw::pwm_setup(CLK_SYS_HZ, fw::PWM_HZ);
+    const fw::PwmSetup pwm = fw::pwm_start(CLK_SYS_HZ, fw::PWM_HZ);
     fw::log_budget(fw::BUDGET_LINE);
     fw::log_boot(false, CLK_SYS_HZ, pwm.div, pwm.top, fw::LINK_TIMEOUT_MS, fw::WATCHDOG_MS);
     if (pwm.top == 0u) {
         halt(fw::CALL_PWM, 0);
     }
-    fw::motors_init(pwm);
+    fw::motors_init();
     dsm_frame_init(&link_frames);
     uint8_t rc = dsm_init(dsm_image, sizeof dsm_image, fw::SEED);
     if (rc != 0) {
