@@ -98,6 +98,8 @@ void print_log() {
     fw::log_step(fw::StepLine{0xFFFFFFFFu, -0x7FFFFFFF - 1, 0x7FFFFFFF, 0u, 0u, 0u, none, 1u},
                  fw::LinkCounters{0u, 0u, 0u, 0u, 0xFFFFFFFFu});
     fw::log_scalar(8000u, 8001u, 8002u, -8003);
+    fw::log_restored(9000u, "B2");
+    fw::log_clean("no snapshot in flash");
 }
 
 // The longest lines the robot's log can print: every unsigned field 2^32 - 1, every signed one

@@ -294,7 +294,7 @@ def test_the_log_lines_are_the_log_module_s(driver):
     text = subprocess.run([str(driver), "log"], capture_output=True, text=True, check=True).stdout
     lines = [log.parse_line(line) for line in text.splitlines()]
     assert [line.tag for line in lines] == [log.BUDGET_TAG, "boot", "act", "step", "timeout", "error", "pose", "step",
-                                            "scalar"]
+                                            "scalar", "restored", "clean"]
     assert lines[0].text.startswith("tinydsm probe: DSM image 1 B")
     assert lines[1].values == {"watchdog": 1, **{f: 1001 + i for i, f in enumerate(log.LINES["boot"].fields[1:])}}
     members = {"act": 3, "step": 2}  # the driver's actions: three commands, then two
@@ -309,6 +309,7 @@ def test_the_log_lines_are_the_log_module_s(driver):
     assert lines[7]["step"] == (1 << 32) - 1 and lines[7]["skill"] == -(1 << 31) and lines[7]["f"] == (1 << 31) - 1
     assert lines[7].commands == [(0, 0, 0)]
     assert lines[8].values == {"step": 8000, "sensor": 8001, "seq": 8002, "value": -8003}
+    assert text.splitlines()[9:] == [log.render_restored(9000, "B2"), log.render_clean("no snapshot in flash")]
     source = _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode())
     for tag, fmt in log.LINES.items():
         for part in (fmt.c_formats() if fmt.group else (fmt.c_format(),)):
@@ -317,6 +318,20 @@ def test_the_log_lines_are_the_log_module_s(driver):
         assert fmt in _c_strings(render_project(load_robot())["src/log_lines.cpp"].decode()), tag
     assert log.parse_line(log.render_restored(7, "B2")) == log.LogLine("restored", {"generation": 7}, "B2")
     assert log.parse_line(log.render_clean("no snapshot in flash")).text == "no snapshot in flash"
+
+
+def test_every_log_line_is_formatted_by_log_lines_cpp_and_written_by_puts(parser_dir, tmp_path):
+    """The file formats every line itself (one reading of its formats, one buffer) and writes
+    each with one puts: it calls no printf, whose formats the SDK's and the bare test firmware's
+    stdio would read in their own ways."""
+    if shutil.which("g++") is None or shutil.which("nm") is None:
+        pytest.skip("no host g++ or nm")
+    obj = tmp_path / "log_lines.o"
+    subprocess.run(["g++", *HOST_FLAGS, f"-I{parser_dir}", f"-I{CSRC / 'include'}", f"-I{CSRC / 'src'}", "-c",
+                    str(parser_dir / "log_lines.cpp"), "-o", str(obj)], check=True, capture_output=True, text=True)
+    undefined = subprocess.run(["nm", "-u", "-C", str(obj)], check=True, capture_output=True, text=True).stdout.split()
+    assert "puts" in undefined
+    assert not [name for name in undefined if "printf" in name or name in ("putchar", "fputs", "fwrite")]
 
 
 def test_the_longest_log_lines_fit_their_buffer_and_a_longer_one_is_cut(driver):

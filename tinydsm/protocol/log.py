@@ -19,7 +19,8 @@ After the boot line, the flash store's line (docs/persistence.md), text like the
 
 and, first of all, the budget line (``tinydsm.codegen.pico.budget_line``, what ``tinydsm budget``
 reports), whose tag is ``tinydsm``. The firmware's formats (tinydsm/codegen/firmware/log_lines.cpp)
-are ``c_format`` and ``c_formats`` of these; a test compiles them on the host and parses what they print.
+are ``c_format`` and ``c_formats`` of these, and ``STORE_LINES``' formats; it formats every line itself
+and writes it with its newline at once (puts). A test compiles it on the host and parses what it prints.
 Forces are Q16.16, taus ms, f Q16.16; a duty is the PWM level (``tinydsm.protocol.pwm``).
 
 The act and step lines carry one command per actuator of the SAS, in ``[sas] actuators``
@@ -58,12 +59,13 @@ class LineFormat:
     tail: tuple[str, ...] = ()
 
     def c_format(self) -> str:
-        """The printf format the firmware prints a line without a group with: ``%ld`` for a
-        signed field, ``%lu`` for an unsigned one (the C side casts to long / unsigned
-        long), then a newline. A line with a group is formatted in three parts (c_formats)."""
+        """The printf-style format the firmware formats a line without a group with: ``%ld``
+        for a signed field, ``%lu`` for an unsigned one (the C side casts to long / unsigned
+        long); the firmware writes it with its newline (puts). A line with a group is
+        formatted in three parts (c_formats)."""
         if self.group:
             raise ValueError(f"the {self.tag!r} line is formatted in parts: c_formats")
-        return self.tag + self._c(self.fields) + "\n"
+        return self.tag + self._c(self.fields)
 
     def c_formats(self) -> tuple[str, str, str]:
         """A line with a group as the firmware formats it into one buffer: the head (tag and
@@ -134,23 +136,23 @@ BUDGET_TAG = "tinydsm"
 CALLS = {1: "dsm_init", 2: "dsm_step", 3: "pwm_setup",  # 3: [firmware] pwm_hz out of reach at clk_sys
          4: "store_check",  # the snapshot store overlaps the firmware in flash (code: where it ends, KiB)
          5: "dsm_persist_boot", 6: "dsm_persist_save"}
-#: The store's boot line by tag: its printf format (the firmware's) and its pattern. The
-#: restored line names the generation and the slot (persist.StoreGeometry.slot_name), the
-#: clean one the reason (persist.BOOT_REASONS).
+#: The store's boot line by tag: its format (the firmware's, written with its newline) and its
+#: pattern. The restored line names the generation and the slot (persist.StoreGeometry.slot_name),
+#: the clean one the reason (persist.BOOT_REASONS).
 STORE_LINES = {
-    "restored": ("restored generation %lu from slot %s\n", re.compile(r"restored generation (\d{1,10}) from slot (\w+)")),
-    "clean": ("clean start: %s\n", re.compile(r"clean start: (.+)")),
+    "restored": ("restored generation %lu from slot %s", re.compile(r"restored generation (\d{1,10}) from slot (\w+)")),
+    "clean": ("clean start: %s", re.compile(r"clean start: (.+)")),
 }
 
 
 def render_restored(generation: int, slot: str) -> str:
     """The store's line after a restore, as the firmware prints it (without the newline)."""
-    return STORE_LINES["restored"][0].replace("%lu", str(generation)).replace("%s", slot).rstrip("\n")
+    return STORE_LINES["restored"][0].replace("%lu", str(generation)).replace("%s", slot)
 
 
 def render_clean(reason: str) -> str:
     """The store's line for a clean start (persist.BOOT_REASONS' reason)."""
-    return STORE_LINES["clean"][0].replace("%s", reason).rstrip("\n")
+    return STORE_LINES["clean"][0].replace("%s", reason)
 
 
 def boot_line(boot: Boot) -> str:
@@ -182,7 +184,7 @@ class LogLine:
 
 
 def c_format(tag: str) -> str:
-    """The printf format of ``tag``'s line (LineFormat.c_format)."""
+    """The firmware's format of ``tag``'s line (LineFormat.c_format)."""
     return LINES[tag].c_format()
 
 

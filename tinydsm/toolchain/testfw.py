@@ -35,8 +35,8 @@ SOURCES = (_HERE / "testfw" / "startup.cpp", _HERE / "testfw" / "main.cpp")
 #: The generated firmware files it shares with the Pico SDK project.
 _SHARED = ("generated/dsm_firmware.hpp", "src/uart_frame.hpp", "src/uart_frame.cpp", "src/log_lines.hpp",
            "src/log_lines.cpp", "src/pwm.hpp", "src/link.hpp", "src/motors.hpp")
-#: What log_lines.cpp's printf calls compile to; main.cpp implements them on the UART.
-_STDIO = ("printf", "puts", "putchar")
+#: What log_lines.cpp writes its lines with; main.cpp implements it on the UART.
+_STDIO = ("puts",)
 BUILD_ROOT = _HERE.parent.parent / "build" / "hil-testfw"
 
 

@@ -56,7 +56,7 @@ void log_restored(uint32_t generation, const char* slot);
 void log_clean(const char* reason);
 void log_pose(uint32_t step, uint32_t seq);
 void log_scalar(uint32_t step, uint32_t sensor, uint32_t seq, int32_t value);
-// The act and step lines are formatted into one buffer sized for dsm_firmware.hpp's
+// Every line is formatted into one buffer sized for the step line of dsm_firmware.hpp's
 // N_ACTUATORS commands and written at once: n (s.n_cmd) at most N_ACTUATORS, or the line is cut.
 void log_act(uint32_t step, uint32_t k, const LoggedCommand* cmd, uint32_t n);
 void log_step(const StepLine& s, const LinkCounters& c);

@@ -8,10 +8,11 @@
 //   - frames through the generated parser (uart_frame.cpp), poses into the DSM;
 //   - the motors: a PWM slice per motor at the config's wrap, a direction pin, each stopped
 //     after its tau (the timer's alarm 0 wakes the core);
-//   - the log on the link's TX, through the firmware's own log_lines.cpp (its printf is
-//     linked to __wrap_printf below with --wrap, so newlib's stdio, which allocates, is not).
-// The HAL implements the firmware's link.hpp and motors.hpp, so the loop below is main.cpp's.
-#include <stdarg.h>
+//   - the log on the link's TX, through the firmware's own log_lines.cpp, which formats every
+//     line itself (its puts is linked to __wrap_puts below with --wrap, so newlib's stdio,
+//     which allocates, is not).
+// The HAL implements the firmware's link.hpp, pwm.hpp's set-up (pwm_start, pwm_top) and
+// motors.hpp, so the loop below is main.cpp's.
 #include <stdint.h>
 
 #include "tinydsm.h"
@@ -99,18 +100,6 @@ void put_str(const char* s) {
     }
 }
 
-void put_u32(uint32_t v) {
-    char digits[10];
-    int n = 0;
-    do {
-        digits[n++] = static_cast<char>('0' + v % 10u);
-        v /= 10u;
-    } while (v != 0u);
-    while (n > 0) {
-        put_char(digits[--n]);
-    }
-}
-
 uint32_t slice_of(uint32_t pin) { return (pin >> 1) & 7u; }
 fw::PwmSetup pwm_kept = {0u, 0u};  // pwm_start's
 
@@ -194,44 +183,11 @@ void motors_stop() {
 
 }  // namespace tinydsm::firmware
 
-// The printf of log_lines.cpp: %s, %lu and %ld are all its formats use.
-extern "C" int __wrap_printf(const char* format, ...) {
-    va_list args;
-    va_start(args, format);
-    for (const char* p = format; *p != '\0'; ++p) {
-        if (*p != '%') {
-            put_char(*p);
-        } else if (p[1] == 's') {
-            put_str(va_arg(args, const char*));
-            ++p;
-        } else if (p[1] == 'l' && p[2] == 'u') {
-            put_u32(static_cast<uint32_t>(va_arg(args, unsigned long)));
-            p += 2;
-        } else if (p[1] == 'l' && p[2] == 'd') {
-            const long v = va_arg(args, long);
-            if (v < 0) {
-                put_char('-');
-            }
-            put_u32(v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v));
-            p += 2;
-        } else {
-            put_char(*p);
-        }
-    }
-    va_end(args);
-    return 0;
-}
-
-// gcc turns printf("%s\n", s) into puts(s), and a one-character printf into putchar.
+// The puts of log_lines.cpp: each line and its newline.
 extern "C" int __wrap_puts(const char* s) {
     put_str(s);
     put_char('\n');
     return 0;
-}
-
-extern "C" int __wrap_putchar(int c) {
-    put_char(static_cast<char>(c));
-    return c;
 }
 
 namespace {
