@@ -117,6 +117,21 @@ def test_the_readme_tables_the_pins(project):
         assert row in readme
 
 
+@pytest.mark.parametrize("example", [None, "led-robot.toml"])
+def test_the_readme_names_every_line_the_firmware_prints(example):
+    """The README's "What it prints" names each of tinydsm.protocol.log's lines the firmware
+    can print (the scalar line only for a body with an ADC sensor) and shows the budget line."""
+    from tinydsm.protocol import log
+
+    robot = load_robot(None if example is None else Path(__file__).resolve().parents[2] / "examples" / example)
+    readme = render_project(robot)["README.md"].decode()
+    prints = readme.split("## What it prints", 1)[1]
+    adc = bool(firmware_routes(robot).adcs)
+    for tag in (*log.LINES, *log.STORE_LINES):
+        assert (f"`{tag}" in prints) == (tag != "scalar" or adc), tag
+    assert f"\n{log.BUDGET_TAG} {robot.name}: DSM image " in prints
+
+
 @pytest.mark.parametrize("template", sorted(PROJECT_TEMPLATES))
 def test_a_missing_variable_is_an_error(template):
     context = firmware_context(load_robot())
