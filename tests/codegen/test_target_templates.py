@@ -41,6 +41,15 @@ def test_the_startup_includes_every_generated_header():
     assert included == ["tinydsm.h", *(n for n in GENERATED_FILES if n.endswith((".h", ".hpp")))]
 
 
+def test_the_mailbox_returns_the_c_api_s_codes_by_name():
+    """The mailbox's dsm_io says REPLAY_EXHAUSTED and ACTIONS_FULL as tinydsm.h names them:
+    no code is a number of its own that a renumbered enum would leave behind."""
+    mailbox = render_target(load_robot())["mailbox.cpp"]
+    assert re.findall(r"return (\w+);", mailbox).count("DSM_E_REPLAY_EXHAUSTED") == 2
+    assert "return DSM_E_ACTIONS_FULL;" in mailbox
+    assert not re.search(r"return [1-9]\d*[;u]", mailbox.split("uint8_t mailbox_read_pose", 1)[1].split("}  // namespace")[0])
+
+
 def test_a_missing_variable_is_an_error():
     context = target_context(load_robot())
     del context["stack_bytes"]
