@@ -110,6 +110,24 @@ def test_the_image_and_the_budget_line_are_the_reports():
     assert "uint8_t dsm_image[fw::IMAGE_BYTES];" in render_project(robot)["src/main.cpp"].decode()
 
 
+def test_the_budget_line_and_pwm_figures_docs_generate_md_quotes_are_computed():
+    """docs/generate.md's budget line is the built-in robot's, and its PWM figures are
+    tinydsm.protocol.pwm's: 6,250 and 10,000 steps at 20 kHz (125 and 200 MHz), and at least
+    120 anywhere in [firmware] pwm_hz's range at clk_sys 12 to 266 MHz."""
+    from tinydsm.codegen.pico import budget_line
+    from tinydsm.config.robot import FIRMWARE_RANGES
+    from tinydsm.protocol.pwm import pwm_setup
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "generate.md").read_text()
+    assert f"\n{budget_line(load_robot())}\n" in doc
+    assert pwm_setup(125_000_000, 20_000) == (1, 6250) and pwm_setup(200_000_000, 20_000) == (1, 10_000)
+    assert "20 kHz: divider 1, 6,250 steps; at SDK 2.x's optional 200 MHz: divider 1, 10,000 steps." in doc
+    lo, hi = FIRMWARE_RANGES["pwm_hz"]
+    steps = min(pwm_setup(clk, hz)[1] for clk in (12_000_000, 266_000_000) for hz in (lo, hi))
+    assert steps == 120 and all(pwm_setup(clk, hz)[0] for clk in (12_000_000, 266_000_000) for hz in (lo, hi))
+    assert f"{lo} Hz to {hi // 1000} kHz is" in doc and f"at least {steps} duty steps" in doc
+
+
 def test_the_readme_tables_the_pins(project):
     readme = (project / "README.md").read_text()
     for row in ("| motor `m1` PWM (duty) | 2 |", "| motor `m2` direction (high: negative force) | 5 |",
