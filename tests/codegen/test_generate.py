@@ -128,6 +128,38 @@ def test_the_budget_line_and_pwm_figures_docs_generate_md_quotes_are_computed():
     assert f"{lo} Hz to {hi // 1000} kHz is" in doc and f"at least {steps} duty steps" in doc
 
 
+def test_an_image_the_board_s_ram_cannot_hold_beside_the_firmware_is_refused():
+    """The plan fits the default budget (264 KiB - 16 KiB), but the SDK's linker puts the image,
+    .data, .bss and the heap in the 256 KiB main SRAM: the millirobot with 2,463 more ML skills
+    (a 253,912 B image) does not link with the USB log (region RAM overflowed, in an SDK build). The
+    generator refuses it, naming the reservation that would size the plan for the firmware."""
+    import dataclasses
+
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES, check_ram
+    from tinydsm.config import rp2040
+    from tinydsm.plan.scale import with_copies
+
+    robot = with_copies(load_robot(), "ML", 2463)
+    with pytest.raises(BudgetError) as e:
+        render_project(robot)
+    assert e.value.key == "memory.sdk_reserved_bytes" and e.value.value == 16_384
+    assert "DSM image of 253,912 B" in str(e.value) and "reserve 20,480 B or more" in str(e.value)
+    for log, room in FIRMWARE_RAM_BYTES.items():
+        body = dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log=log))
+        check_ram(body, rp2040.RAM_BYTES - room)  # the largest image that links
+        with pytest.raises(BudgetError):
+            check_ram(body, rp2040.RAM_BYTES - room + 1)
+    # the reservation it names sizes the budget to what links: the plan is then over budget
+    reserved = dataclasses.replace(robot, memory=dataclasses.replace(robot.memory, sdk_reserved_bytes=20_480))
+    assert reserved.memory.budget_bytes == rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES["usb"]
+    with pytest.raises(BudgetError, match="budget"):
+        render_project(reserved)
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "generate.md").read_text().split())
+    assert (f"{FIRMWARE_RAM_BYTES['usb']:,} B with the USB log, {FIRMWARE_RAM_BYTES['link']:,} B with the link's "
+            f"or none" in doc and FIRMWARE_RAM_BYTES["none"] == FIRMWARE_RAM_BYTES["link"])
+    assert "2,463 more ML skills (253,912 B)" in doc and "`reserve 20,480 B or more`" in doc
+
+
 def test_the_readme_tables_the_pins(project):
     readme = (project / "README.md").read_text()
     for row in ("| motor `m1` PWM (duty) | 2 |", "| motor `m2` direction (high: negative force) | 5 |",

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 from elftools.elf.elffile import ELFFile
 
-from tinydsm.codegen.pico import RUNTIME_CALLS, render_project
+from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES, RUNTIME_CALLS, render_project
 from tinydsm.codegen.render import GENERATOR
 from tinydsm.model.agent import memory_map
 from tinydsm.toolchain import target_build
@@ -122,6 +122,16 @@ def _flash_end(elf: Path) -> int:
         return symtab.get_symbol_by_name("__flash_binary_end")[0]["st_value"] - 0x1000_0000
 
 
+def _main_ram(elf: Path) -> int:
+    """The bytes the ELF's sections take in the RP2040's 256 KiB main SRAM (vector table, .data,
+    .bss, heap: what the SDK's linker script puts there; the stacks are in the scratch banks)."""
+    from tinydsm.config import rp2040
+
+    with elf.open("rb") as f:
+        return sum(s["sh_size"] for s in ELFFile(f).iter_sections()
+                   if s["sh_flags"] & 2 and rp2040.SRAM_BASE <= s["sh_addr"] < rp2040.SCRATCH_X_BASE)
+
+
 def _size(elf: Path) -> dict[str, int]:
     """arm-none-eabi-size's text, data and bss of ``elf``."""
     out = subprocess.run(["arm-none-eabi-size", str(elf)], capture_output=True, text=True, check=True).stdout
@@ -165,6 +175,8 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     assert symbols & set(unit_hooks()) == set(), "the firmware links a unit-test hook"
     measured = {**_size(elf), "dsm_image": _object_sizes(elf, "dsm_image")[0]}
     assert _object_sizes(elf, "dsm_image") == [budget_report(memory_map(robot)).total_bytes]
+    # the firmware's own RAM beside the image is within the bound generate refuses an image by
+    assert _main_ram(elf) - measured["dsm_image"] <= FIRMWARE_RAM_BYTES[log], _main_ram(elf) - measured["dsm_image"]
     # the snapshot store lies past the firmware in flash (the boot refuses otherwise)
     assert _flash_end(elf) <= robot.persist.offset, f"the firmware ends at {_flash_end(elf):#x}, past the store"
     quoted = [(doc, sizes) for doc, name, sizes in quoted_sizes() if name == build]

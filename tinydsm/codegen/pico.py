@@ -21,10 +21,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from tinydsm.config import rp2040
 from tinydsm.config.naming import c_identifier
 from tinydsm.config.pins import ADC_BITS, ADC_PINS
 from tinydsm.config.experiment import ExperimentConfig
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import BudgetError, ConfigError
 from tinydsm.model.kg import MOTOR, POSE_SENSOR
 from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.params import MotorPins, RobotConfig
@@ -47,7 +48,7 @@ from .render import GENERATED_FILES, GENERATOR, render, render_all
 
 __all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
            "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "RUNTIME_PARTS",
-           "RUNTIME_INCLUDE_DIRS", "RUNTIME_CALLS", "USB_CONNECT_WAIT_MS",
+           "RUNTIME_INCLUDE_DIRS", "RUNTIME_CALLS", "USB_CONNECT_WAIT_MS", "FIRMWARE_RAM_BYTES", "check_ram",
            "Routes", "firmware_routes", "DRIVER_NAMES", "SOURCE_NAMES", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
 #: Template (under tinydsm/codegen/templates/pico/) -> path in the project, in writing order.
@@ -73,6 +74,14 @@ RUNTIME_CALLS = ("dsm_init", "dsm_step", "dsm_persist_boot", "dsm_persist_save")
 #: With the USB log, how long the boot waits for a host to open the CDC port, so the budget
 #: and boot lines are not lost to a terminal opened a moment late.
 USB_CONNECT_WAIT_MS = 2_000
+#: The most RAM the SDK firmware takes beside the DSM image, by [firmware] log: the vector
+#: table, .data (with the SDK's RAM functions: tinyusb's too with the USB log), the rest of
+#: .bss and the SDK's 2 KiB heap. The SDK's linker script puts all of them and the image in
+#: the 256 KiB main SRAM (the two 4 KiB scratch banks hold the stacks), so an image larger than
+#: the rest does not link, whatever the [memory] budget says. The bounds are the SDK builds'
+#: figures with room for more actuators' log and routing buffers; tests/codegen/test_generate_sdk.py
+#: checks every build it makes is within its bound ("none" has the link's: no stdio driver).
+FIRMWARE_RAM_BYTES = {"usb": 12_288, "link": 6_144, "none": 6_144}
 _CSRC = Path(__file__).resolve().parents[2] / "csrc"
 #: The PWM figures the README quotes: at the RP2040's default clk_sys (the firmware derives
 #: its own from clock_get_hz at boot).
@@ -104,6 +113,21 @@ def budget_line(robot: RobotConfig, report: BudgetReport | None = None) -> str:
         parts.append(f"unallocated {report.unallocated_bytes}")
     return (f"tinydsm {robot.name}: DSM image {report.total_bytes} B = {' + '.join(parts)} "
             f"(budget {report.budget_bytes} B, policy {report.policy})")
+
+
+def check_ram(robot: RobotConfig, image_bytes: int) -> None:
+    """Raise BudgetError naming ``memory.sdk_reserved_bytes`` when a DSM image of
+    ``image_bytes`` and the firmware's own RAM (FIRMWARE_RAM_BYTES of its log) exceed the
+    RP2040's main SRAM: the project would not link. The reservation that sizes every plan
+    for the firmware is named. O(1)."""
+    need = image_bytes + FIRMWARE_RAM_BYTES[robot.firmware.log]
+    if need > rp2040.RAM_BYTES:
+        reserve = robot.memory.sram_bytes - (rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES[robot.firmware.log])
+        raise BudgetError("memory.sdk_reserved_bytes", robot.memory.sdk_reserved_bytes,
+                          f"leaves the firmware too little RAM: its DSM image of {image_bytes:,} B and the "
+                          f"firmware's own (at most {FIRMWARE_RAM_BYTES[robot.firmware.log]:,} B with [firmware] log "
+                          f"= '{robot.firmware.log}') need {need:,} B of the RP2040's {rp2040.RAM_BYTES:,} B main "
+                          f"SRAM, where the image must lie; reserve {reserve:,} B or more, or shrink the body")
 
 
 @dataclass(frozen=True)
@@ -181,7 +205,8 @@ def firmware_context(robot: RobotConfig, seed: int | None = None, memory: Memory
     here when not given. O(plan).
 
     Raises ConfigError for a name that is no C identifier or a body the firmware cannot
-    drive (firmware_routes), BudgetError for a plan over budget.
+    drive (firmware_routes), BudgetError for a plan over budget or an image the board's RAM
+    cannot hold beside the firmware (check_ram).
     """
     from tinydsm.model import persist
     from tinydsm.model.agent import EVENTS, memory_map
@@ -190,6 +215,7 @@ def firmware_context(robot: RobotConfig, seed: int | None = None, memory: Memory
     pins = robot.pins
     routes = firmware_routes(robot)
     report = budget_report(memory_map(robot) if memory is None else memory)
+    check_ram(robot, report.total_bytes)
     modules = [(row.name, row.used_bytes) for row in report.rows]
     if sum(b for _, b in modules) + report.unallocated_bytes != report.total_bytes:
         raise AssertionError("the budget report's rows do not add up to its total")  # a model defect
