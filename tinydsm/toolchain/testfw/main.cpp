@@ -1,6 +1,6 @@
 // main.cpp: the HIL test firmware: the generated firmware's DSM loop on bare registers.
 //
-// What the Pico SDK firmware (codegen/templates/pico/main.cpp.j2) does, with no SDK and no
+// What the Pico SDK firmware (tinydsm/codegen/firmware/main.cpp) does, with no SDK and no
 // ROM call, so the HIL's bridge, pacing, PWM and pin measurement and its lockstep with the
 // world and the model run wherever arm-none-eabi-g++ and node are (tinydsm's CI):
 //   - the link: the config's UART at its baud, received by interrupt into a ring buffer;
