@@ -334,6 +334,18 @@ def test_every_log_line_is_formatted_by_log_lines_cpp_and_written_by_puts(parser
     assert not [name for name in undefined if "printf" in name or name in ("putchar", "fputs", "fwrite")]
 
 
+def test_the_error_line_s_calls_are_the_log_module_s():
+    """log_lines.hpp's CALL_<X> is tinydsm.protocol.log.CALLS' code of the call named X (less
+    its dsm_ prefix), one for one: a host reads an error line's call by CALLS."""
+    import re
+
+    header = render_project(load_robot())["src/log_lines.hpp"].decode()
+    calls = {name: int(code) for name, code in re.findall(r"constexpr uint32_t CALL_(\w+) = (\d+)u;", header)}
+    assert len(calls) == len(log.CALLS)
+    for name, code in calls.items():
+        assert log.CALLS[code].removeprefix("dsm_").startswith(name.lower()), (name, code, log.CALLS[code])
+
+
 def test_the_longest_log_lines_fit_their_buffer_and_a_longer_one_is_cut(driver):
     """The act and step lines of the robot's actuators with every field at its widest are
     printed whole. The buffer holds the step line's formats at their widest (a %lu 10
