@@ -17,7 +17,9 @@ void gpio_set_function(uint gpio, gpio_function fn) { printf("function %u %d\n",
 void gpio_init(uint) {}
 void gpio_set_dir(uint, bool) {}
 void gpio_put(uint gpio, bool value) { printf("dir %u %d\n", gpio, value ? 1 : 0); }
-void pwm_set_clkdiv_int_frac(uint slice, uint8_t integer, uint8_t fract) { printf("div %u %u %u\n", slice, integer, fract); }
+void pwm_set_clkdiv_int_frac(uint slice, uint8_t integer, uint8_t fract) {
+    printf("div %u %u %u\n", slice, integer, fract);
+}
 void pwm_set_wrap(uint slice, uint16_t wrap) { printf("wrap %u %u\n", slice, wrap); }
 void pwm_set_gpio_level(uint gpio, uint16_t level) { printf("level %u %u\n", gpio, level); }
 void pwm_set_enabled(uint slice, bool on) { printf("enabled %u %d\n", slice, on ? 1 : 0); }

@@ -176,7 +176,8 @@ def test_the_firmware_builds_with_the_pico_sdk(tmp_path, build):
     measured = {**_size(elf), "dsm_image": _object_sizes(elf, "dsm_image")[0]}
     assert _object_sizes(elf, "dsm_image") == [budget_report(memory_map(robot)).total_bytes]
     # the firmware's own RAM beside the image is within the bound generate refuses an image by
-    assert _main_ram(elf) - measured["dsm_image"] <= FIRMWARE_RAM_BYTES[log], _main_ram(elf) - measured["dsm_image"]
+    own_ram = _main_ram(elf) - measured["dsm_image"]
+    assert own_ram <= FIRMWARE_RAM_BYTES[log], own_ram
     # the snapshot store lies past the firmware in flash (the boot refuses otherwise)
     assert _flash_end(elf) <= robot.persist.offset, f"the firmware ends at {_flash_end(elf):#x}, past the store"
     quoted = [(doc, sizes) for doc, name, sizes in quoted_sizes() if name == build]

@@ -47,7 +47,8 @@ def test_the_mailbox_returns_the_c_api_s_codes_by_name():
     mailbox = render_target(load_robot())["mailbox.cpp"]
     assert re.findall(r"return (\w+);", mailbox).count("DSM_E_REPLAY_EXHAUSTED") == 2
     assert "return DSM_E_ACTIONS_FULL;" in mailbox
-    assert not re.search(r"return [1-9]\d*[;u]", mailbox.split("uint8_t mailbox_read_pose", 1)[1].split("}  // namespace")[0])
+    io = mailbox.split("uint8_t mailbox_read_pose", 1)[1].split("}  // namespace")[0]
+    assert not re.search(r"return [1-9]\d*[;u]", io)
 
 
 def test_a_missing_variable_is_an_error():
