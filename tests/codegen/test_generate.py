@@ -110,11 +110,76 @@ def test_the_image_and_the_budget_line_are_the_reports():
     assert "uint8_t dsm_image[fw::IMAGE_BYTES];" in render_project(robot)["src/main.cpp"].decode()
 
 
+def test_the_budget_line_and_pwm_figures_docs_generate_md_quotes_are_computed():
+    """docs/generate.md's budget line is the built-in robot's, and its PWM figures are
+    tinydsm.protocol.pwm's: 6,250 and 10,000 steps at 20 kHz (125 and 200 MHz), and at least
+    120 anywhere in [firmware] pwm_hz's range at clk_sys 12 to 266 MHz."""
+    from tinydsm.codegen.pico import budget_line
+    from tinydsm.config.robot import FIRMWARE_RANGES
+    from tinydsm.protocol.pwm import pwm_setup
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "generate.md").read_text()
+    assert f"\n{budget_line(load_robot())}\n" in doc
+    assert pwm_setup(125_000_000, 20_000) == (1, 6250) and pwm_setup(200_000_000, 20_000) == (1, 10_000)
+    assert "20 kHz: divider 1, 6,250 steps; at SDK 2.x's optional 200 MHz: divider 1, 10,000 steps." in doc
+    lo, hi = FIRMWARE_RANGES["pwm_hz"]
+    steps = min(pwm_setup(clk, hz)[1] for clk in (12_000_000, 266_000_000) for hz in (lo, hi))
+    assert steps == 120 and all(pwm_setup(clk, hz)[0] for clk in (12_000_000, 266_000_000) for hz in (lo, hi))
+    assert f"{lo} Hz to {hi // 1000} kHz is" in doc and f"at least {steps} duty steps" in doc
+
+
+def test_an_image_the_board_s_ram_cannot_hold_beside_the_firmware_is_refused():
+    """The plan fits the default budget (264 KiB - 16 KiB), but the SDK's linker puts the image,
+    .data, .bss and the heap in the 256 KiB main SRAM: the millirobot with 2,463 more ML skills
+    (a 253,912 B image) does not link with the USB log (region RAM overflowed, in an SDK build). The
+    generator refuses it, naming the reservation that would size the plan for the firmware."""
+    import dataclasses
+
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES, check_ram
+    from tinydsm.config import rp2040
+    from tinydsm.plan.scale import with_copies
+
+    robot = with_copies(load_robot(), "ML", 2463)
+    with pytest.raises(BudgetError) as e:
+        render_project(robot)
+    assert e.value.key == "memory.sdk_reserved_bytes" and e.value.value == 16_384
+    assert "DSM image of 253,912 B" in str(e.value) and "reserve 20,480 B or more" in str(e.value)
+    for log, room in FIRMWARE_RAM_BYTES.items():
+        body = dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log=log))
+        check_ram(body, rp2040.RAM_BYTES - room)  # the largest image that links
+        with pytest.raises(BudgetError):
+            check_ram(body, rp2040.RAM_BYTES - room + 1)
+    # the reservation it names sizes the budget to what links: the plan is then over budget
+    reserved = dataclasses.replace(robot, memory=dataclasses.replace(robot.memory, sdk_reserved_bytes=20_480))
+    assert reserved.memory.budget_bytes == rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES["usb"]
+    with pytest.raises(BudgetError, match="budget"):
+        render_project(reserved)
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "generate.md").read_text().split())
+    assert (f"{FIRMWARE_RAM_BYTES['usb']:,} B with the USB log, {FIRMWARE_RAM_BYTES['link']:,} B with the link's "
+            f"or none" in doc and FIRMWARE_RAM_BYTES["none"] == FIRMWARE_RAM_BYTES["link"])
+    assert "2,463 more ML skills (253,912 B)" in doc and "`reserve 20,480 B or more`" in doc
+
+
 def test_the_readme_tables_the_pins(project):
     readme = (project / "README.md").read_text()
     for row in ("| motor `m1` PWM (duty) | 2 |", "| motor `m2` direction (high: negative force) | 5 |",
                 "| link UART0 TX (to the radio's RX) | 0 |", "| link UART0 RX (from the radio's TX) | 1 |"):
         assert row in readme
+
+
+@pytest.mark.parametrize("example", [None, "led-robot.toml"])
+def test_the_readme_names_every_line_the_firmware_prints(example):
+    """The README's "What it prints" names each of tinydsm.protocol.log's lines the firmware
+    can print (the scalar line only for a body with an ADC sensor) and shows the budget line."""
+    from tinydsm.protocol import log
+
+    robot = load_robot(None if example is None else Path(__file__).resolve().parents[2] / "examples" / example)
+    readme = render_project(robot)["README.md"].decode()
+    prints = readme.split("## What it prints", 1)[1]
+    adc = bool(firmware_routes(robot).adcs)
+    for tag in (*log.LINES, *log.STORE_LINES):
+        assert (f"`{tag}" in prints) == (tag != "scalar" or adc), tag
+    assert f"\n{log.BUDGET_TAG} {robot.name}: DSM image " in prints
 
 
 @pytest.mark.parametrize("template", sorted(PROJECT_TEMPLATES))

@@ -1,6 +1,6 @@
 // main.cpp: the HIL test firmware: the generated firmware's DSM loop on bare registers.
 //
-// What the Pico SDK firmware (codegen/templates/pico/main.cpp.j2) does, with no SDK and no
+// What the Pico SDK firmware (tinydsm/codegen/firmware/main.cpp) does, with no SDK and no
 // ROM call, so the HIL's bridge, pacing, PWM and pin measurement and its lockstep with the
 // world and the model run wherever arm-none-eabi-g++ and node are (tinydsm's CI):
 //   - the link: the config's UART at its baud, received by interrupt into a ring buffer;
@@ -8,10 +8,11 @@
 //   - frames through the generated parser (uart_frame.cpp), poses into the DSM;
 //   - the motors: a PWM slice per motor at the config's wrap, a direction pin, each stopped
 //     after its tau (the timer's alarm 0 wakes the core);
-//   - the log on the link's TX, through the firmware's own log_lines.cpp (its printf is
-//     linked to __wrap_printf below with --wrap, so newlib's stdio, which allocates, is not).
-// The HAL implements the firmware's link.hpp and motors.hpp, so the loop below is main.cpp's.
-#include <stdarg.h>
+//   - the log on the link's TX, through the firmware's own log_lines.cpp, which formats every
+//     line itself (its puts is linked to __wrap_puts below with --wrap, so newlib's stdio,
+//     which allocates, is not).
+// The HAL implements the firmware's link.hpp, pwm.hpp's set-up (pwm_start, pwm_top) and
+// motors.hpp, so the loop below is main.cpp's.
 #include <stdint.h>
 
 #include "tinydsm.h"
@@ -99,24 +100,12 @@ void put_str(const char* s) {
     }
 }
 
-void put_u32(uint32_t v) {
-    char digits[10];
-    int n = 0;
-    do {
-        digits[n++] = static_cast<char>('0' + v % 10u);
-        v /= 10u;
-    } while (v != 0u);
-    while (n > 0) {
-        put_char(digits[--n]);
-    }
-}
-
 uint32_t slice_of(uint32_t pin) { return (pin >> 1) & 7u; }
-fw::PwmSetup pwm;
+fw::PwmSetup pwm_kept = {0u, 0u};  // pwm_start's
 
 }  // namespace
 
-// -- the firmware's HAL interfaces (link.hpp, motors.hpp) on bare registers -------------------
+// -- the firmware's HAL interfaces (link.hpp, pwm.hpp's set-up, motors.hpp) on bare registers -
 namespace tinydsm::firmware {
 
 void link_init() {
@@ -155,12 +144,19 @@ bool link_ready() { return ring_tail != ring_head; }
 
 uint32_t link_overruns() { return ring_overruns; }
 
-void motors_init(const PwmSetup& setup) {
+PwmSetup pwm_start(uint32_t clk_hz, uint32_t pwm_hz) {
+    pwm_kept = pwm_setup(clk_hz, pwm_hz);
+    return pwm_kept;
+}
+
+uint32_t pwm_top() { return pwm_kept.top; }
+
+void motors_init() {
     for (const MotorPins& m : MOTORS) {
         const uint32_t slice = PWM + 0x14u * slice_of(m.pwm);
         reg(IO_BANK0 + 8u * m.pwm + 4u) = FUNC_PWM;
-        reg(slice + 0x10u) = setup.top - 1u;  // TOP: the wrap
-        reg(slice + 0x04u) = setup.div << 4;  // DIV, integer
+        reg(slice + 0x10u) = pwm_kept.top - 1u;  // TOP: the wrap
+        reg(slice + 0x04u) = pwm_kept.div << 4;  // DIV, integer
         reg(slice + 0x0cu) = 0u;              // CC
         reg(slice + 0x00u) = 1u;              // CSR: enabled
         reg(IO_BANK0 + 8u * m.dir + 4u) = FUNC_SIO;
@@ -171,7 +167,7 @@ void motors_init(const PwmSetup& setup) {
 
 void motor_drive(uint32_t k, int32_t force) {
     const MotorPins& m = MOTORS[k];
-    const uint32_t level = duty_level(force, pwm.top);
+    const uint32_t level = duty_level(force, pwm_top());
     if (level != 0u) {  // a stop leaves the direction (codegen/firmware/motors.cpp)
         reg(force < 0 ? SIO_GPIO_OUT_SET : SIO_GPIO_OUT_CLR) = 1u << m.dir;
     }
@@ -187,44 +183,11 @@ void motors_stop() {
 
 }  // namespace tinydsm::firmware
 
-// The printf of log_lines.cpp: %s, %lu and %ld are all its formats use.
-extern "C" int __wrap_printf(const char* format, ...) {
-    va_list args;
-    va_start(args, format);
-    for (const char* p = format; *p != '\0'; ++p) {
-        if (*p != '%') {
-            put_char(*p);
-        } else if (p[1] == 's') {
-            put_str(va_arg(args, const char*));
-            ++p;
-        } else if (p[1] == 'l' && p[2] == 'u') {
-            put_u32(static_cast<uint32_t>(va_arg(args, unsigned long)));
-            p += 2;
-        } else if (p[1] == 'l' && p[2] == 'd') {
-            const long v = va_arg(args, long);
-            if (v < 0) {
-                put_char('-');
-            }
-            put_u32(v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v));
-            p += 2;
-        } else {
-            put_char(*p);
-        }
-    }
-    va_end(args);
-    return 0;
-}
-
-// gcc turns printf("%s\n", s) into puts(s), and a one-character printf into putchar.
+// The puts of log_lines.cpp: each line and its newline.
 extern "C" int __wrap_puts(const char* s) {
     put_str(s);
     put_char('\n');
     return 0;
-}
-
-extern "C" int __wrap_putchar(int c) {
-    put_char(static_cast<char>(c));
-    return c;
 }
 
 namespace {
@@ -272,7 +235,7 @@ uint8_t execute(void*, const dsm_command* all) {
     }
     for (uint32_t j = 0; j < fw::N_ACTUATORS; ++j) {  // every command; only the motors are driven here
         const bool motor = fw::ACTUATORS[j].driver == fw::Driver::MOTOR;
-        logged[j] = {all[j].value, all[j].tau_ms, motor ? fw::duty_level(all[j].value, pwm.top) : 0u};
+        logged[j] = {all[j].value, all[j].tau_ms, motor ? fw::duty_level(all[j].value, fw::pwm_top()) : 0u};
     }
     fw::log_act(step_now, step_line.actions++, logged, fw::N_ACTUATORS);
     const uint32_t start = now_us();
@@ -334,13 +297,13 @@ extern "C" void hil_timer_irq() { reg(TIMER_INTR) = 1u; }
 
 int main() {
     fw::link_init();
-    pwm = fw::pwm_setup(CLK_SYS_HZ, fw::PWM_HZ);
+    const fw::PwmSetup pwm = fw::pwm_start(CLK_SYS_HZ, fw::PWM_HZ);
     fw::log_budget(fw::BUDGET_LINE);
     fw::log_boot(false, CLK_SYS_HZ, pwm.div, pwm.top, fw::LINK_TIMEOUT_MS, fw::WATCHDOG_MS);
     if (pwm.top == 0u) {
         halt(fw::CALL_PWM, 0);
     }
-    fw::motors_init(pwm);
+    fw::motors_init();
     dsm_frame_init(&link_frames);
     uint8_t rc = dsm_init(dsm_image, sizeof dsm_image, fw::SEED);
     if (rc != 0) {
