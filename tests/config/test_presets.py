@@ -92,6 +92,27 @@ def test_payload_cornering_slows_only_a_loaded_turn():
     assert 0 < turn(cornering, 380.0) < turn(WorldParams(), 380.0)  # counter-clockwise, less far
 
 
+def test_payload_drag_slows_a_loaded_robot_in_proportion_without_stopping_it():
+    """At 0 (the default) a payload adds no speed-proportional loss (tests/golden); at d the
+    loaded wheels' damping is (1 + d * payload / body) times the motors', so without Coulomb
+    friction a long drive's speed, and so its distance, falls by that factor at every force: a
+    pure slowdown. An unloaded robot is not touched."""
+    from tinydsm.sim.world import World
+
+    def reach(params: WorldParams, grams: float, duty: float) -> float:
+        w = World(params, seed=3)
+        w.add_payload(grams)
+        w.drive((duty, duty), (4000.0, 4000.0), 4000.0)
+        return w.true_pose()[0] - params.arena_width_mm / 2
+
+    smooth = WorldParams(rolling_resistance=1e-6, push_max_ms=0.0)
+    drag = dataclasses.replace(smooth, payload_drag=1.0)
+    assert reach(drag, 0.0, 0.6) == reach(smooth, 0.0, 0.6)
+    for duty in (0.6, 0.2):  # the same factor at a low force as at a high one
+        ratio = reach(drag, 380.0, duty) / reach(smooth, 380.0, duty)
+        assert ratio == pytest.approx(150.0 / (150.0 + 380.0), rel=0.03)
+
+
 def _table(doc: Path, heading: str) -> list[list[str]]:
     """The rows of the first table under ``heading`` in ``doc``, cells stripped of backticks."""
     lines = doc.read_text().split(heading + "\n", 1)[1].splitlines()

@@ -234,7 +234,8 @@ def _trajectory(world: World, actions, payload_at: int = -1) -> list:
 _PARAMS = {"default": P, "quiet": QUIET, "no settle": dataclasses.replace(P, max_settle_ms=1.0),
            "fine step": dataclasses.replace(P, physics_step_ms=1.3),
            "slippery": dataclasses.replace(P, lateral_friction=0.01, rolling_resistance=0.001),
-           "loaded cornering": dataclasses.replace(P, payload_cornering=1.0, payload_resistance=1.35)}
+           "loaded cornering": dataclasses.replace(P, payload_cornering=1.0, payload_resistance=1.35),
+           "loaded drag": dataclasses.replace(P, payload_drag=1.0, payload_cornering=0.25)}
 
 
 @pytest.mark.parametrize("name", list(_PARAMS))

@@ -56,6 +56,12 @@ class WorldParams:
     #: (1: in proportion to the total mass; 0: a load does not change it). At most 1, so that the
     #: loaded body's damping stays as stable as the unloaded body's (max_stable_step_ms).
     payload_cornering: float = 0.0
+    #: Speed-proportional rolling loss of a payload's mass, as a multiple of the motors' back-EMF
+    #: damping per body mass: a soft floor's loss grows with the speed and the normal load, so a
+    #: load slows the robot at every force, in proportion, without stopping it at low ones (the
+    #: damping is (1 + payload_drag * payload / body) times the motor's; 0: a load adds none). At
+    #: most 1, so that the loaded body's damping stays as stable as the unloaded body's.
+    payload_drag: float = 0.0
     #: Lateral (sideways) friction coefficient: slip force bound = coeff * mass * g.
     lateral_friction: float = 0.8
     #: Viscous yaw damping of the passive wheels' cornering, mN*mm per rad/s.
@@ -191,7 +197,7 @@ BOUNDS: dict[str, tuple[float, bool, float]] = {
     "gain_left": (0, True, 2), "gain_right": (0, True, 2), "dead_zone": (0, False, 1),
     "free_speed_mm_s": (0, True, 500), "stall_force_mn": (0, True, 10_000),
     "rolling_resistance": (0, True, 1), "payload_resistance": (0, False, 10),
-    "payload_cornering": (0, False, 1), "lateral_friction": (0, True, 5), "yaw_damping": (0, False, 1e6),
+    "payload_cornering": (0, False, 1), "payload_drag": (0, False, 1), "lateral_friction": (0, True, 5), "yaw_damping": (0, False, 1e6),
     "push_max_ms": (0, False, 1000), "camera_sigma_mm": (0, False, 20), "camera_sigma_deg": (0, False, 20),
     "camera_step_mm": (0, True, 10), "camera_step_deg": (0, True, 10), "camera_latency_ms": (0, False, 1000),
     "rest_speed_mm_s": (0, True, 100), "max_settle_ms": (0, True, 10_000),

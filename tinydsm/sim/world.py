@@ -22,6 +22,8 @@ Model (forces are re-applied every step: pymunk clears them after each step)
 * Yaw damping (the passive wheels' cornering), applied as a force couple at the wheels. A
   payload scales it by (body + payload_cornering * payload) / body: the passive wheels'
   cornering grows with the normal load on them.
+* Payload drag: a payload scales each wheel's speed-proportional damping (the back-EMF term) by
+  (body + payload_drag * payload) / body: a soft floor's rolling loss grows with the normal load.
 * Gearbox push: each driving motor stays on for an extra U(0, push_max) ms after its tau.
 * Camera: true pose + Gaussian noise, quantised, as Q16.16 integers.
 
@@ -164,10 +166,14 @@ class World:
         # (a factor of exactly 1.0 without payload or at payload_cornering 0: the world unchanged)
         corner = (p.mass_g + p.payload_cornering * self._payload_g) / p.mass_g
         self._couple = p.yaw_damping / p.track_width_mm * corner
+        # back-EMF damping per wheel, plus the payload's speed-proportional rolling loss (a factor
+        # of exactly 1.0 without payload or at payload_drag 0: the world unchanged)
+        drag = (p.mass_g + p.payload_drag * self._payload_g) / p.mass_g
+        self._c_motor = p.stall_force_mn / p.free_speed_mm_s * drag
         if self._drive is not None:  # the constants _advance computes, for the compiled loop
             c = self._c_params
             c.mass, c.moment = self._body.mass, self._body.moment
-            c.c_motor = p.stall_force_mn / p.free_speed_mm_s
+            c.c_motor = self._c_motor
             c.half_track = 0.5 * p.track_width_mm
             c.couple = self._couple
             c.mu_wheel, c.mu_lat = self._mu_wheel, self._mu_lat
@@ -308,7 +314,7 @@ class World:
         body, space = self._body, self._space
         m = body.mass
         inv_m, inv_i = 1.0 / m, 1.0 / body.moment
-        c_motor = p.stall_force_mn / p.free_speed_mm_s  # back-EMF damping per wheel
+        c_motor = self._c_motor  # back-EMF damping per wheel (and the payload's drag)
         hb = 0.5 * p.track_width_mm
         couple = self._couple
         mu, mu_lat = self._mu_wheel, self._mu_lat
