@@ -5,7 +5,7 @@ language's interpreter and the generated straight-line code (the bare RP2040 tes
 
 For each skill of the built-in robot: cycles per call, min / median / max (libgcc's
 division, and the median with the SDK's divider), of ``dsm_fitness_vectors`` (the kinds'
-``switch``, csrc/tinydsm/skills.cpp) and of ``dsm_program_fitness`` (its template's postfix
+``switch``, csrc/src/skills.cpp) and of ``dsm_program_fitness`` (its template's postfix
 table through csrc/src/program.cpp) and of the skill's generated ``fitness_<skill>``
 (dsm_skills.cpp, tinydsm/codegen/skill_code.py: what the agent calls) on the same drawn
 motions; every result is checked against the model on every call. Then the flash of each

@@ -1,4 +1,4 @@
-"""The C++ assessment units (csrc/tinydsm/assessment.hpp) are tinydsm/model/assessment.py bit for
+"""The C++ assessment units (csrc/src/assessment.hpp) are tinydsm/model/assessment.py bit for
 bit: the mastery history's push over every window, the m-of-n rule, the re-assessment test, the
 median of k fitnesses, and a move skill's count of failing executions and its base's recheck."""
 

@@ -45,7 +45,7 @@ __all__ = ["AssessmentConfig", "CANDIDATE_EXECUTIONS", "MASTERY_WINDOW_MAX", "hi
            "needs_reassessment", "median_fitness", "RECHECK_AFTER_MAX", "counts_fails", "fails_next", "needs_base_recheck"]
 
 #: Executions a candidate's assessment may take: odd, so the median is one of them, and at most
-#: 9, the C++ runtime's buffer (csrc/tinydsm/assessment.hpp), as for pose_samples.
+#: 9, the C++ runtime's buffer (csrc/src/assessment.hpp), as for pose_samples.
 CANDIDATE_EXECUTIONS = (1, 3, 5, 7, 9)
 #: The longest mastery window: the bits of the history word.
 MASTERY_WINDOW_MAX = 32

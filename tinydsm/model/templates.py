@@ -1,7 +1,7 @@
 """The paper's five skill kinds (Sec. IV-C) as templates of the skill language (program.py).
 
 ``kind = "atomic_linear"`` and the others expand here to the program a user could write
-(examples/written-skills.toml writes them out):
+(examples/millirobot-written.toml writes them out):
 
 - ATOMIC MOVE [LINEAR]: learns f1, f2 at constant tau;
   t = (max(dx, min_distance), 0, 0), r = (t0, t0 >> 2, psi_range), o = (dx, dy, dpsi);

@@ -18,7 +18,7 @@ from tinydsm.model.params import RobotConfig
 __all__ = ["SkillCycles", "StepCosts", "step_costs", "step_stack_bound", "IO_FUNCTIONS"]
 
 #: The dsm_io implementations an indirect call of a step can reach (csrc/api/agent.cpp,
-#: tinydsm/codegen/templates/target/mailbox.cpp), by a fragment of their (mangled) names.
+#: tinydsm/codegen/templates/target/mailbox.cpp.j2), by a fragment of their (mangled) names.
 IO_FUNCTIONS = ("replay_read_pose", "replay_execute", "callback_read_pose", "callback_execute",
                 "mailbox_read_pose", "mailbox_execute")
 

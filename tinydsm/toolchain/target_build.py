@@ -46,7 +46,7 @@ CXX = os.environ.get("ARM_CXX", "arm-none-eabi-g++")
 TARGET_CXXFLAGS = (*TARGET_FLAGS, "-ffunction-sections", "-fdata-sections", "-fstack-usage")
 #: The link: no crt0 (the startup is rendered), unreferenced sections dropped.
 LINK_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-nostartfiles", "-Wl,--gc-sections")
-#: The image's own entry points (tinydsm/codegen/templates/target/mailbox.cpp), kept like the C API.
+#: The image's own entry points (tinydsm/codegen/templates/target/mailbox.cpp.j2), kept like the C API.
 ENTRY_POINTS = ("dsm_target_init", "dsm_target_replay_step", "dsm_target_step")
 _UNDEFINED_WRAP = re.compile(r"undefined reference to `__wrap_(\w+)'")
 

@@ -4,7 +4,7 @@ The image is the runtime (``csrc/``), the robot's generated tables, the generate
 headers and frame parser (``tinydsm.codegen.pico``: ``dsm_firmware.hpp``, ``uart_frame.*``, the very
 files ``tinydsm generate`` writes) and ``testfw/startup.cpp`` + ``testfw/main.cpp``, compiled by
 arm-none-eabi-g++ with the runtime's strict target flags and linked by the bare image's
-linker script (``tinydsm/codegen/templates/target/link.ld``). rp2040js starts it at its reset vector,
+linker script (``tinydsm/codegen/templates/target/link.ld.j2``). rp2040js starts it at its reset vector,
 without the bootrom, so ``tinydsm hil``'s bridge, pacing, motor measurement and lockstep are
 tested wherever the ARM compiler and node are. Cached in ``build/hil-testfw/<key>/`` by the
 hash of every input, like tinydsm.toolchain.target_build.

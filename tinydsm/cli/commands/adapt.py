@@ -193,7 +193,7 @@ def run(args: argparse.Namespace) -> int:
             ax2.set_ylabel("experience E_t")
             ax2.set_ylim(0, len(names) + 0.5)
         ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
-        from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/plots.py)
+        from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/experiments/plots.py)
         from matplotlib.patches import Patch
 
         w_label = ("segment W: not ended within the run" if w0 is None else
