@@ -174,3 +174,32 @@ def test_every_diff_field_is_documented_in_docs_memory_md():
     fields = paths(diff_reports(a, b))
     documented = documented_fields("JSON diff")
     assert fields == documented, (sorted(fields - documented), sorted(documented - fields))
+
+
+def layout_rows() -> list[tuple[list[str], str]]:
+    """docs/memory.md's record table: each row's layout names (``{k}`` a number) and its C layout cell."""
+    section = DOCS.read_text().split("\n## Layouts", 1)[1].split("\n## ", 1)[0]
+    rows = [ln.strip("|").split("|") for ln in section.splitlines() if ln.startswith("| `")]
+    return [(re.findall(r"`([^`]+)`", r[0]), r[3].strip()) for r in rows]
+
+
+def test_the_record_table_names_every_layout_of_the_built_in_robot_with_its_fields_and_size():
+    """Every record the built-in robot's plan holds is a row, every field of it is named in the row,
+    and the row's size (`N B`, or `N + M B` for two names) is the layout's; a learner's record is
+    the robot's under that learner."""
+    plans = [plan_allocations(load_robot().with_learner(k)) for k in ("sa", "q", "random")]
+    layouts = {r.layout.name: r.layout for plan in plans for r in plan}
+    unnamed = {r.layout.name for r in plans[0]}
+    for names, cell in layout_rows():
+        size = re.search(r": ([\d +]+) B$", cell)
+        sizes = [int(v) for v in size.group(1).split("+")] if size else [None] * len(names)
+        assert len(sizes) == len(names), cell
+        for name, want in zip(names, sizes):
+            pattern = re.compile(re.sub(r"\\\{\w+\\\}", r"\\d+", re.escape(name)))
+            named = [v for k, v in layouts.items() if pattern.fullmatch(k)]
+            assert named, f"docs/memory.md names {name}, a record the robot does not hold"
+            for lay in named:
+                unnamed.discard(lay.name)
+                assert [f.name for f in lay if not re.search(rf"\b{f.name}\b", cell)] == [], (lay.name, cell)
+                assert want in (None, lay.size), (lay.name, lay.size, cell)
+    assert unnamed == set(), f"records of the plan with no row in docs/memory.md: {sorted(unnamed)}"
