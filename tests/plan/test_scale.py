@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import tomllib
 from importlib import resources
 
@@ -80,3 +81,22 @@ def test_a_thousand_skill_robot_budgets_and_develops(tmp_path, capsys):
     robot = load_robot(config)
     assert len(robot.skills) == 1004
     assert dataclasses.replace(robot, skills=robot.skills[:5]) == load_robot()
+
+
+def test_the_capacity_figures_docs_memory_md_quotes_are_the_built_in_robots():
+    """docs/memory.md: the capacity line's count and bytes for the built-in robot, and the two
+    generated robots around it (one fits with the bytes it says to spare, one more does not)."""
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "memory.md").read_text().split())
+    m = re.search(r"under `compact` the line says ([\d,]+) more ML skills \((\d+) B each\), a generated robot "
+                  r"with ([\d,]+) ML skills fits with (\d+) B to spare and one with ([\d,]+) does not", text)
+    assert m, "docs/memory.md no longer quotes the capacity line's figures"
+    count, each, fits_n, spare, over_n = (int(v.replace(",", "")) for v in m.groups())
+    robot = load_robot()
+    memory = robot.memory
+    cap = skill_capacity(robot, "ML", memory, memory.budget_bytes)
+    assert (cap.count, cap.instance_bytes) == (count, each)
+    assert (fits_n, over_n) == (count + 1, count + 2)  # the template ML and its copies
+    assert memory.budget_bytes - plan_total(with_copies(robot, "ML", count), memory) == spare
+    assert plan_total(with_copies(robot, "ML", count + 1), memory) > memory.budget_bytes
