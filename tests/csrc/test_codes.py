@@ -4,6 +4,9 @@ asserts the C++ enums at compile time), and dsm_strerror names each."""
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 from tinydsm.model.memory import AllocError, Invariant
 from tinydsm.toolchain.native import STEP_CODES
 
@@ -76,3 +79,20 @@ def test_every_code_returning_function_refuses_each_null_pointer(native):
                 buffers.append(ffi.new("uint64_t[1024]"))
                 args.append(ffi.cast(p.spelling, buffers[-1]))
         assert getattr(lib, f.name)(*args) == CODE["DSM_E_ARGUMENT"], (f.name, null_at)
+
+
+def test_docs_architecture_md_names_every_code_space_and_step_error():
+    """The code spaces and the agent's codes as docs/architecture.md lists them: every code of the
+    header lies in a listed space, each space holds a code, and the StepError names are the
+    runtime's (csrc/src/result.hpp), in its order."""
+    root = Path(__file__).resolve().parents[2]
+    text = " ".join((root / "docs" / "architecture.md").read_text().split())
+    spaces = [(int(a), int(b)) for a, b in re.findall(r"(\d+)–(\d+)", text.split("one-byte codes", 1)[1].split(";")[0])]
+    assert len(spaces) >= 5, spaces
+    codes = [v for v in CODE.values() if v]
+    assert [v for v in codes if not any(a <= v <= b for a, b in spaces)] == []
+    assert [s for s in spaces if not any(s[0] <= v <= s[1] for v in codes)] == []
+    listed = re.search(r"`StepError` 64–95 \(([^)]*)\)", text).group(1)
+    enum = (root / "csrc" / "src" / "result.hpp").read_text().split("enum class [[nodiscard]] StepError", 1)[1]
+    runtime = re.findall(r"^\s+([A-Z_]+) = \d+,", enum.split("};", 1)[0], re.M)
+    assert re.findall(r"`(\w+)`", listed) == [n for n in runtime if n != "OK"]
