@@ -18,6 +18,7 @@ The checker runs on source text, so the tests below also show it catching plante
 from __future__ import annotations
 
 import ast
+import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -251,3 +252,23 @@ def test_an_import_downwards_is_not_reported(module, source):
 def test_a_planted_cycle_is_found():
     assert cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a", "b", "c", "a"]
     assert cycle({"a": {"b"}, "b": set(), "c": {"a", "b"}}) is None
+
+
+def test_docs_architecture_md_names_every_module_of_every_layer():
+    """The layer table's "what it holds" names each module and subpackage of its packages, so a
+    newcomer finds every file there (cli/ names its commands/ folder, one module per subcommand)."""
+    rows = [ln.split("|")[1:3] for ln in (ROOT / "docs" / "architecture.md").read_text().splitlines()
+            if ln.startswith("| `tinydsm/")]
+    unnamed = []
+    for packages, holds in rows:
+        named = {n.removesuffix(".py") for n in re.findall(r"`([\w.]+)/?`", holds)}
+        for pkg in re.findall(r"`tinydsm/(\w+)/`", packages):
+            if pkg == "cli":
+                continue
+            for path in (PACKAGE / pkg).iterdir():
+                name = path.stem if path.suffix == ".py" else path.name
+                if path.name.startswith("__") or not (path.suffix == ".py" or (path / "__init__.py").exists()):
+                    continue
+                if name not in named:
+                    unnamed.append(f"{pkg}/{path.name}")
+    assert len(rows) == len(LAYERS) and unnamed == []

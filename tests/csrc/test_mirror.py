@@ -5,6 +5,7 @@ file from its path alone (docs/architecture.md)."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -73,3 +74,13 @@ def test_every_model_module_is_listed_and_every_listed_one_exists():
 
 def test_every_exception_gives_its_reason():
     assert all(len(reason.split()) >= 4 for reason in (*PYTHON_ONLY.values(), *CPP_ONLY.values()))
+
+
+def test_docs_architecture_md_names_every_file_without_a_twin():
+    """docs/architecture.md's mirror paragraph names every exception of the list above (a
+    package's ``__init__`` aside), so its list of the files without a partner is whole."""
+    text = " ".join((ROOT / "docs" / "architecture.md").read_text().split())
+    para = text.split("Files with no partner", 1)[1].split("checked mirror list", 1)[0]
+    named = set(re.findall(r"`([\w/]+)\.(?:py|hpp)`", para))
+    files = {f for f in (*PYTHON_ONLY, *CPP_ONLY) if not f.endswith("__init__")}
+    assert files - named == set() and named - files <= {"dsm_layouts"}  # the generated twin of layout.py
