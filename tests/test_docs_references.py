@@ -117,3 +117,23 @@ def test_every_option_the_docs_give_a_command_is_one_of_its_options():
                     stale += [f"{doc.name}: tinydsm {m.group(1)} {o}"
                               for o in re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", m.group(2)) if o not in options[m.group(1)]]
     assert stale == []
+
+
+def test_the_commands_the_readme_says_need_no_argument_parse_with_none():
+    """README.md: every command's --config defaults to the built-in robot; the commands it says
+    need no argument parse with none, and those it says need some refuse to."""
+    text = " ".join((ROOT / "README.md").read_text().split())
+    m = re.search(r"and ((?:`\w+`,? )+)and `(\w+)` need no argument at all \(([^)]*)\)", text)
+    assert m, "README.md no longer says which commands need no argument"
+    free = re.findall(r"`(\w+)`", m.group(1)) + [m.group(2)]
+    needy = re.findall(r"`(\w+)` (?:needs|its|a|what)", m.group(3))
+    options = _options()
+    assert set(free) | set(needy) == set(options) - {"link calibrate"}
+    for name in options:
+        assert "--config" in options[name] or name == "link calibrate", name
+    for name in free:
+        args = build_parser([name]).parse_args([name])
+        assert args.config is None, name  # None: the built-in millirobot
+    for name in ("generate", "scale"):
+        with contextlib.redirect_stderr(io.StringIO()), pytest.raises(SystemExit):
+            build_parser([name]).parse_args([name])
