@@ -243,3 +243,22 @@ def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path):
     assert proc.returncode == 130, stderr
     assert stderr.strip().splitlines() == ["tinydsm sweep: interrupted; nothing written"], stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_figures_docs_cluster_md_quotes_are_the_codes_and_dasks():
+    """docs/cluster.md: the retries, the connect timeout, the scheduler variable and Dask's
+    allowed-failures default, as the code (and the installed Dask) has them."""
+    import re
+
+    from tinydsm.cli.commands.common import CLUSTER_RETRIES
+
+    text = " ".join((ROOT / "docs" / "cluster.md").read_text().split())
+    assert f"`CLUSTER_RETRIES` ({CLUSTER_RETRIES})" in text
+    assert f"`CONNECT_TIMEOUT_S` ({CONNECT_TIMEOUT_S}) seconds" in text
+    assert f"export {SCHEDULER_ENV}=" in text
+    if importlib.util.find_spec("distributed") is not None:
+        import dask
+        import distributed  # noqa: F401  (registers the distributed.* config defaults)
+
+        failures = dask.config.get("distributed.scheduler.allowed-failures")
+        assert re.search(rf"`distributed\.scheduler\.allowed-failures`, {failures} by default", text)
