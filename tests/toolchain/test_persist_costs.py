@@ -1,0 +1,72 @@
+"""docs/persistence.md's costs of the snapshot store ("Costs" and "Why a minimal store"), as
+bench/bench_persist.py measures them now: the store's geometry, its code, RAM and cycles on the
+Cortex-M0+, an hour's wear over seeds 1-3, the interrupts-off windows and the pose link's bytes."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from tests.bench_module import load_bench
+from tinydsm.config.robot import load_robot
+from tinydsm.model.persist import robot_geometry
+
+ROOT = Path(__file__).resolve().parents[2]
+DOC = ROOT / "docs" / "persistence.md"
+BENCH = load_bench("bench_persist")
+
+
+def costs() -> dict[str, str]:
+    """The Costs table: what -> figure."""
+    section = DOC.read_text().split("\n## Costs", 1)[1].split("\n**", 1)[0]
+    return {r[0].strip(): r[1].strip() for r in (ln.strip("|").split("|") for ln in section.splitlines()
+                                                  if ln.startswith("| ") and not ln.startswith("| what"))}
+
+
+def numbers(text: str) -> list[float]:
+    return [float(v.replace(",", "")) for v in re.findall(r"\d[\d,]*(?:\.\d+)?", text)]
+
+
+def test_the_store_link_and_interrupt_figures_are_the_geometry_s():
+    store, table = BENCH.store_costs(load_robot()), costs()
+    assert numbers(table["snapshot"]) == [store["record_bytes"], 24, store["image_bytes"], store["slot_bytes"]]
+    sectors = store["store_flash_bytes"] // 4096
+    assert numbers(table["store"]) == [store["store_flash_bytes"], sectors, store["slots"]]
+    geo = robot_geometry(load_robot(), store["image_bytes"])
+    erase = BENCH.ERASE_MS * geo.group_bytes // 4096  # the bench's windows (its wear() has them too)
+    assert numbers(table["interrupts off"]) == [erase, BENCH.PROGRAM_MS, round(erase + BENCH.PROGRAM_MS * geo.pages, 1),
+                                                round(BENCH.PROGRAM_MS * geo.pages, 1)]
+    link = BENCH.link(load_robot(), erase)
+    text = " ".join(DOC.read_text().split())
+    assert (f"At {link['baud']:,} baud a {link['frame_bytes']}-byte frame (COBS between zero bytes) takes "
+            f"{link['frame_ms']:.2f} ms, and the UART's {link['fifo_bytes']}-byte RX FIFO holds one frame "
+            f"({link['fifo_ms']:.2f} ms). During an erase's {erase:.0f} ms up to "
+            f"{link['bytes_arriving_in_erase_window']} bytes can arrive") in text
+
+
+def test_the_code_ram_and_cycles_are_the_target_s(target_build):
+    store, table = BENCH.store_costs(load_robot()), costs()
+    assert numbers(table["code on the M0+"]) == [store["code_bytes"]]
+    assert numbers(table["RAM"]) == [store["ram_static_bytes"], store["ram_stack_bytes"]]
+    save, boot, *times = numbers(table["a save, a boot"])
+    assert (save, boot) == (store["save_cycles"], store["boot_cycles"])
+    assert times == [round(store["save_cycles"] / 133e6 * 1e3, 1), round(store["boot_cycles"] / 133e6 * 1e3, 1), 133]
+    text = " ".join(DOC.read_text().split())
+    assert (f"- {store['code_bytes']:,} bytes of code; - {store['ram_static_bytes']} bytes of static RAM and "
+            f"{store['ram_stack_bytes']} bytes of stack at most;") in text
+
+
+@pytest.mark.slow
+def test_an_hours_wear_is_the_bench_s():
+    """Three 60-minute developments without a cut (some 3 s)."""
+    wear, table = BENCH.wear(load_robot(), [1, 2, 3]), costs()
+    hours = wear["per_hour"]
+    span = lambda key, scale=1: [round(min(h[key] for h in hours) / scale), round(max(h[key] for h in hours) / scale)]  # noqa: E731
+    assert numbers(table["per development hour"]) == [*span("snapshots"), *span("bytes_programmed", 1000),
+                                                      *span("sectors_erased"), 1, 3]
+    worst, years = numbers(table["endurance"])[0], numbers(table["endurance"])[1]
+    assert worst == max(h["max_erases_one_sector"] for h in hours)
+    assert years == round(wear["years_to_endurance"], 1)
+    assert numbers(table["interrupts off"]) == [round(v, 1) for v in wear["interrupts_off_ms"].values()]
