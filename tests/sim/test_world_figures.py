@@ -1,0 +1,70 @@
+"""Every figure docs/world.md's table of the imperfections quotes (and docs/results.md repeats),
+measured again on the world: the veer of equal forces, the straight force ratio, the dead
+zone's plateau, the push's scatter, the camera's and the payload's effect."""
+
+from __future__ import annotations
+
+import math
+import re
+import statistics
+from pathlib import Path
+
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fitness import fitness
+from tinydsm.model.fixed import Q16_ONE
+from tinydsm.model.reasoner import Motion
+from tinydsm.model.skills import fitness_vectors
+
+from .test_world import QUIET, P, World, move, straight_f1
+
+ROOT = Path(__file__).resolve().parents[2]
+WORLD_MD = " ".join((ROOT / "docs" / "world.md").read_text().split())
+
+
+def row(name: str) -> str:
+    """The imperfections table's row ``name``: its default and effect cells."""
+    return re.search(rf"\| {re.escape(name)} \|([^\n]*?)\| \|", WORLD_MD + " | |").group(1)
+
+
+def test_equal_forces_veer_and_the_straight_ratio():
+    d, h = move(World(QUIET, 0), 1.0, 1.0, 600)
+    assert f"equal forces veer about {h:.1f}° over {d:.0f} mm".replace("-", "−") in row("unequal motor gains")
+    assert f"driving straight needs f1 ≈ {straight_f1():.2f}·f2" in row("unequal motor gains")
+
+
+def test_the_dead_zone_s_plateau_is_the_fitness_of_no_motion():
+    aml = next(s for s in load_robot().skills if s.kind == "atomic_linear")
+    f = fitness(*fitness_vectors(aml, Motion(0, 0, 0))) / Q16_ONE
+    assert f"plateau at f ≈ {f:.2f}" in row("dead zone")
+
+
+def test_the_push_scatters_a_move_and_a_turn_as_the_table_says():
+    seeds = range(1000)
+    moves = [move(World(P, s), straight_f1(), 1.0, 442)[0] for s in seeds]  # a 50 mm move
+    turns = [move(World(P, s), -straight_f1(), 1.0, 640)[1] for s in seeds]  # a 90° turn
+    assert round(statistics.mean(moves)) == 50 and round(statistics.mean(turns) / 10) == 9
+    cell = row('gearbox "push" on braking')
+    assert (f"a 50 mm move: σ {statistics.pstdev(moves):.2f} mm, {max(moves) - min(moves):.1f} mm from the "
+            f"shortest to the longest of 1,000 seeds; a 90° turn: σ {statistics.pstdev(turns):.2f}°, "
+            f"{max(turns) - min(turns):.1f}°") in cell
+    results = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    assert f"a 50 mm move has σ {statistics.pstdev(moves):.2f} mm at 15 ms" in results
+    assert f"the push (σ {statistics.pstdev(moves):.2f} mm)" in results
+
+
+def test_a_difference_of_two_readings_has_the_camera_s_noise_times_root_two():
+    cell = row("camera noise")
+    assert f"σ {P.camera_sigma_mm} mm per axis, σ {P.camera_sigma_deg}°" in cell
+    assert f"σ ≈ {P.camera_sigma_mm * math.sqrt(2):.2f} mm / {P.camera_sigma_deg * math.sqrt(2):.2f}°" in cell
+
+
+def test_the_payload_shortens_a_move_and_a_turn_as_the_table_says():
+    light, heavy = World(QUIET, 4), World(QUIET, 4)
+    heavy.add_payload(380.0)
+    d0, d1 = move(light, straight_f1(), 1.0, 500)[0], move(heavy, straight_f1(), 1.0, 500)[0]
+    light, heavy = World(QUIET, 4), World(QUIET, 4)
+    heavy.add_payload(380.0)
+    h0, h1 = move(light, -straight_f1(), 1.0, 600)[1], move(heavy, -straight_f1(), 1.0, 600)[1]
+    cell = row("payload (an event)")
+    assert (f"a 500 ms straight move goes {d0:.1f} → {d1:.1f} mm ({(d1 / d0 - 1) * 100:+.0f} %) and a 600 ms "
+            f"turn {h0:.1f}° → {h1:.1f}°").replace("-", "−") in cell
