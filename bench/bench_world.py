@@ -1,6 +1,6 @@
 """Benchmark the world alone: simulated seconds per CPU second over 500 interactions.
 
-A development run is ~300-600 interactions in 15 simulated minutes. The world steps with
+A development run is some 170-320 interactions of 330-460 actions in 15 simulated minutes. The world steps with
 its compiled drive (tinydsm/sim/drive.c) where it builds, else with its Python loop; both are
 measured, and they must reach the same poses bit for bit. CPU time (resource.getrusage),
 as other loads on the machine inflate wall time. Run: python bench/bench_world.py

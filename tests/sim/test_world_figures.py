@@ -9,6 +9,8 @@ import re
 import statistics
 from pathlib import Path
 
+import pytest
+
 from tinydsm.config.robot import load_robot
 from tinydsm.model.fitness import fitness
 from tinydsm.model.fixed import Q16_ONE
@@ -68,3 +70,31 @@ def test_the_payload_shortens_a_move_and_a_turn_as_the_table_says():
     cell = row("payload (an event)")
     assert (f"a 500 ms straight move goes {d0:.1f} → {d1:.1f} mm ({(d1 / d0 - 1) * 100:+.0f} %) and a 600 ms "
             f"turn {h0:.1f}° → {h1:.1f}°").replace("-", "−") in cell
+
+
+def test_the_time_section_s_costs_are_the_world_s():
+    cell = " ".join(WORLD_MD.split("## Time", 1)[1].split("## ", 1)[0].split())
+    assert f"(at most {P.max_settle_ms / 1000:g} s), then {P.overhead_ms / 1000:g} s of radio" in cell
+    assert f"within {P.wall_margin_mm:g} mm of a wall" in cell
+
+
+@pytest.mark.slow
+def test_fifteen_minutes_hold_the_interactions_and_actions_the_time_section_says():
+    """Seeds 1-3 of the built-in robot, 15 minutes each (some 5 s)."""
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.experiments.development import Development
+
+    robot = load_robot()
+    steps, actions, medians, square = [], [], [], set()
+    for seed in (1, 2, 3):
+        rows = list(Development(robot, ExperimentConfig(minutes=15.0, seed=seed)).rows())
+        steps.append(len(rows))
+        actions.append(sum(len(r["motor"]) for r in rows))
+        medians.append(statistics.median(r["t_end_ms"] - r["t_ms"] for r in rows if len(r["motor"]) == 1) / 1000)
+        square |= {len(r["motor"]) for r in rows if r["selected"] == "MS"}
+    text = " ".join(WORLD_MD.split("## Time", 1)[1].split("## ", 1)[0].split())
+    assert (f"a median of {min(medians):.1f} to {max(medians):.1f} s of simulated time, and 15 simulated minutes "
+            f"hold {min(steps)} to {max(steps)} interactions of {min(actions)} to {max(actions)} actions "
+            f"(seeds 1–3): a MOVE SQUARE's interaction executes eight") in text
+    assert square == {8}
+    assert f"against an interaction of {min(medians):.1f} to {max(medians):.1f} s" in WORLD_MD
