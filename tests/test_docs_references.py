@@ -137,3 +137,13 @@ def test_the_commands_the_readme_says_need_no_argument_parse_with_none():
     for name in ("generate", "scale"):
         with contextlib.redirect_stderr(io.StringIO()), pytest.raises(SystemExit):
             build_parser([name]).parse_args([name])
+
+
+def test_docs_hil_md_s_module_table_names_files_that_are_there():
+    """docs/hil.md's table of the loop's modules: each under tinydsm/hil/, or at the path it gives."""
+    section = (ROOT / "docs" / "hil.md").read_text().split("## How the loop runs", 1)[1].split("\n## ", 1)[0]
+    names = [n for ln in section.splitlines() if ln.startswith("| `") for n in re.findall(r"`([\w/]+\.\w+)`", ln.split("|")[1])]
+    assert len(names) >= 6
+    missing = [n for n in names if not (ROOT / "tinydsm" / ("hil/" + n if "/" not in n else n)).is_file()]
+    assert missing == []
+
