@@ -147,3 +147,8 @@ def test_docs_hil_md_s_module_table_names_files_that_are_there():
     missing = [n for n in names if not (ROOT / "tinydsm" / ("hil/" + n if "/" not in n else n)).is_file()]
     assert missing == []
 
+
+def test_every_test_the_docs_name_is_defined():
+    defined = {m for f in (ROOT / "tests").rglob("*.py") for m in re.findall(r"^def (test_\w+)", f.read_text(), re.M)}
+    named = {t for doc in DOCS for t in re.findall(r"`(test_\w+)`", doc.read_text())}
+    assert named and named - defined == set()
