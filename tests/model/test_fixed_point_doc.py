@@ -1,0 +1,45 @@
+"""docs/fixed-point.md's table of formats: each range and unit count it quotes is the model's
+constant or the built-in robot's parameter, as loaded."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from tinydsm.config.robot import load_robot
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, figures
+from tinydsm.model.fitness import E_CLAMP
+from tinydsm.model.fixed import DEG_180, Q16_ONE
+from tinydsm.model.sas import POSE_XY_MAX, TAU_MAX_MS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def rows() -> dict[str, list[str]]:
+    table = (ROOT / "docs" / "fixed-point.md").read_text().split("| quantity |", 1)[1].split("\n\n", 1)[0]
+    cells = ([c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", ln.strip("|"))] for ln in table.splitlines()[2:])
+    return {r[0]: r[1:] for r in cells}  # a cell's \| is a literal bar
+
+
+def test_the_ranges_are_the_model_s():
+    r = rows()
+    assert POSE_XY_MAX == (1 << 29) - 1 and "≤ 2²⁹ − 1" in r["pose x, y (packet)"][2]
+    assert f"360° = {2 * DEG_180:,}" in r["pose ψ (packet)"][3]
+    assert r["motor τ"][2] == f"0 … {TAU_MAX_MS:,} ms"
+    assert all(s.tau_max_ms <= TAU_MAX_MS for s in load_robot().skills)
+    assert r["error e_i"][0] == f"Q16.16, clamped to {E_CLAMP / Q16_ONE:.1f}"
+    n_limit = max(figures()["im"]["configs"][n]["N_limit"] for n in IM_CONFIG_NAMES)
+    assert r["novelty n"][2] == f"0 … N_limit ({n_limit:g} in high_Nlimit)"
+    im = load_robot().im
+    p_post_max = max(figures()["im"]["configs"][n]["p_post"] for n in IM_CONFIG_NAMES)
+    top = (im.p_scale + im.p_offset) / Q16_ONE  # a learning skill's progress at f = f_thr
+    assert r["progress p"][2] == f"{1 - p_post_max:g} … {top:g} (negative only with `literal`)".replace("-", "−")
+
+
+def test_the_parameters_units_are_the_loaded_robot_s():
+    r, robot = rows(), load_robot()
+    sa, q = robot.learner.sa, robot.learner.q
+    assert f"1e-3 is {sa.T_end} units, the step 3e-4 is {sa.T_step} units" in r["SA temperature T"][3]
+    assert f"α = 0.011 ({q.alpha} units)" in r["Q-values, α, ε"][2]
+    text = " ".join((ROOT / "docs" / "fixed-point.md").read_text().split())
+    assert f"γ = 0.003 becomes {robot.im.gamma}/65536 = {robot.im.gamma / 65536:.7f}" in text
