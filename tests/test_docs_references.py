@@ -152,3 +152,8 @@ def test_every_test_the_docs_name_is_defined():
     defined = {m for f in (ROOT / "tests").rglob("*.py") for m in re.findall(r"^def (test_\w+)", f.read_text(), re.M)}
     named = {t for doc in DOCS for t in re.findall(r"`(test_\w+)`", doc.read_text())}
     assert named and named - defined == set()
+
+
+def test_the_readme_lists_every_document():
+    listed = re.findall(r"^- `(docs/[\w-]+\.md)`:", (ROOT / "README.md").read_text().split("## Documentation", 1)[1], re.M)
+    assert sorted(listed) == sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))
