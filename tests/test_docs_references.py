@@ -157,3 +157,32 @@ def test_every_test_the_docs_name_is_defined():
 def test_the_readme_lists_every_document():
     listed = re.findall(r"^- `(docs/[\w-]+\.md)`:", (ROOT / "README.md").read_text().split("## Documentation", 1)[1], re.M)
     assert sorted(listed) == sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))
+
+
+def test_the_readme_names_every_example():
+    text = " ".join((ROOT / "README.md").read_text().split())
+    named = set(re.findall(r"`([\w-]+\.toml)`", text.split("`examples/` has", 1)[1].split("A bad config", 1)[0]))
+    assert named == {p.name for p in (ROOT / "examples").glob("*.toml")}
+
+
+def _example_commands() -> list[tuple[str, list[str]]]:
+    """The `tinydsm` command lines an example's opening comments give (what to run it with)."""
+    out = []
+    for f in sorted((ROOT / "examples").glob("*.toml")):
+        for line in f.read_text().splitlines():
+            m = re.match(r"#\s+(tinydsm .*?)(?:\s+->.*)?$", line)
+            if m:
+                out.append((f.name, shlex.split(m.group(1))[1:]))
+    return out
+
+
+@pytest.mark.parametrize("example, argv", _example_commands(), ids=lambda v: " ".join(v) if isinstance(v, list) else v)
+def test_every_command_an_example_gives_parses_and_names_an_existing_file(example, argv):
+    with contextlib.redirect_stderr(io.StringIO()) as err, contextlib.redirect_stdout(io.StringIO()):
+        try:
+            args = build_parser([argv[0]]).parse_args(argv)
+        except SystemExit as e:
+            assert e.code == 0, f"{example}: tinydsm {' '.join(argv)}: {err.getvalue().strip()}"
+    for key in ("config", "experiment"):
+        path = getattr(args, key, None)
+        assert path is None or (ROOT / path).is_file(), f"{example}: --{key} {path}"
