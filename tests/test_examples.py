@@ -70,3 +70,16 @@ def test_the_led_robot_develops_its_lighting_in_the_light_world(seed, tmp_path, 
     skills = {s["name"]: s for s in json.loads((out / "summary.json").read_text())["skills"]}
     lb, sos = skills["LB"]["learned_min"], skills["SOS"]["learned_min"]
     assert lb is not None and sos is not None and lb <= sos <= 5.0, (lb, sos)
+
+
+def test_the_led_and_motors_body_develops_its_two_motion_skills_and_its_led_stays_dark(tmp_path, capsys):
+    """examples/led-and-motors.toml's comment: AML and AMA develop, and no skill lights the LED."""
+    import json
+
+    assert main(["run", "--config", str(EXAMPLES / "led-and-motors.toml"), "--minutes", "5", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    rows = [json.loads(ln) for ln in (tmp_path / "trace.jsonl").read_text().splitlines()]
+    assert sorted(rows[-1]["skills"]) == ["AMA", "AML"]
+    assert any(rows[-1]["skills"][s]["f"] >= 0.95 for s in ("AML", "AMA")), summary
+    led = [action[0] for r in rows for action in r["motor"]]  # [sas] actuators = led, m1, m2
+    assert led and all(cmd == [0, 0] for cmd in led)
