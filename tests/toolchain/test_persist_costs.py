@@ -70,3 +70,22 @@ def test_an_hours_wear_is_the_bench_s():
     assert worst == max(h["max_erases_one_sector"] for h in hours)
     assert years == round(wear["years_to_endurance"], 1)
     assert numbers(table["interrupts off"]) == [round(v, 1) for v in wear["interrupts_off_ms"].values()]
+
+
+@pytest.mark.slow
+def test_the_power_cut_table_of_docs_results_md_is_the_bench_s():
+    """docs/results.md, "Power cuts": seeds 1-10, 20 cuts each, uninterrupted and cut (some 8 s)."""
+    from tests.results_doc import section_text, tables
+
+    pc = BENCH.power_cuts(load_robot(), list(range(1, 11)), 20)
+    heading = "## Power cuts (`tinydsm run --power-cuts 20`, docs/persistence.md)"
+    (rows,) = tables(heading, "\n## ")
+    assert rows == [[str(r["seed"]), f"{r['cuts']} ({r['writes']})", str(r["steps_lost"]), f"{r['with_cuts_min']:.2f} min",
+                     f"{r['uninterrupted_min']:.2f} min", f"{r['overtime_min']:.2f} min"] for r in pc["runs"]]
+    text = section_text(heading, "\n## ")
+    assert f"Development completes on {pc['completed']} of {pc['seeds']} seeds" in text
+    assert (f"The delay against the uninterrupted run is {pc['delay_min_median']:.2f} min (median) and "
+            f"{pc['delay_min_mean']:.2f} min (mean)") in text
+    late = [r for r in pc["runs"] if r["with_cuts_min"] > 15]
+    assert len(late) == 1 and f"Seed {late[0]['seed']} is the only one that needed time past its 15 minutes to learn " \
+        f"all five skills ({late[0]['with_cuts_min'] - 15:.2f} min past them)" in text
