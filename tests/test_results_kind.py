@@ -1,0 +1,42 @@
+"""docs/results.md's first sections, the kind world's development run and learners: their tables
+and figures as the JSON of docs/results/run and docs/results/learners holds them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tests.results_doc import section_text, tables
+
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
+
+
+def at(v: float | None) -> str:
+    return "never" if v is None else f"{v:.2f} min"
+
+
+def test_the_development_table_is_the_run_s_summary():
+    run = json.loads((RESULTS / "run" / "summary.json").read_text())
+    heading = "## Development (Sec. V-A, Fig. x_A_01)"
+    (rows,) = tables(heading, "\n## ")
+    assert rows == [[s["name"], at(s["discovered_min"]), at(s["learned_min"]), f"{s['final_fitness']:.3f}"]
+                    for s in run["skills"]]
+    assert f"Seed {run['seed']}, {run['learner'].upper()}:" in section_text(heading, "\n## ")
+
+
+def test_the_learners_table_and_the_development_sentence_are_the_learners_json():
+    data = json.loads((RESULTS / "learners" / "results.json").read_text())
+    (rows,) = tables("## Learners (Sec. V-E-1, Fig. sim_experience)", "\n## ")
+    want = []
+    for name in ("sa", "q", "random"):
+        res = data["learners"][name]
+        f = res["final_mean_fitness"]
+        skills = [("—" if s["mean_time_to_f_thr_min"] is None else f"{s['mean_time_to_f_thr_min']:.2f}")
+                  + f" ({s['runs_reaching_f_thr']}/{data['seeds']})" for s in res["skills"].values()]
+        want.append([name, f"{f['mean']:.3f}", f"{f['min']:.3f}–{f['max']:.3f}", *skills])
+    assert rows == want
+    sa = {k: v["mean_time_to_f_thr_min"] for k, v in data["learners"]["sa"]["skills"].items()}
+    basic = max(sa[k] for k in ("AML", "AMA", "ML", "MA"))
+    assert (f"Across seeds 1–{data['seeds']} (the learners experiment below), SA brings AMA to f_thr at "
+            f"{sa['AMA']:.1f} min on average and the four basic skills at {basic:.1f} min") in \
+        section_text("## Development (Sec. V-A, Fig. x_A_01)", "\n## ")
