@@ -40,3 +40,25 @@ def test_the_learners_table_and_the_development_sentence_are_the_learners_json()
     assert (f"Across seeds 1–{data['seeds']} (the learners experiment below), SA brings AMA to f_thr at "
             f"{sa['AMA']:.1f} min on average and the four basic skills at {basic:.1f} min") in \
         section_text("## Development (Sec. V-A, Fig. x_A_01)", "\n## ")
+
+
+def test_the_im_sweep_table_rankings_and_verdict_are_the_sweep_json():
+    from tinydsm.experiments.paper import figures
+
+    data, paper = json.loads((RESULTS / "sweep" / "results.json").read_text()), figures()["im"]["scores"]
+    heading = "## IM configurations (Sec. V-E-2, Tables im_configs and im_scores, Fig. im_health, Appendix D)"
+    rows = tables(heading, "\n## ")[0]
+    want = []
+    for name in data["ranking"]:
+        c, p, odds = data["configs"][name], paper[name], data["rank_odds"][name]
+        d = data["paired_vs_baseline"].get(name)
+        delta = "—" if d is None else f"{d['mean']:+.3f} ± {d['se']:.3f}" + ("" if d["resolved"] else " (within noise)")
+        want.append([name, f"{c['f']['mean']:.3f}", f"{c['H']['mean']:.3f}", f"{c['Nmax']['mean']:.2f}",
+                     f"{c['score']['mean']:.3f} ± {c['score']['sd']:.3f}", f"{p['f']:.3f}", f"{p['H']:.3f}",
+                     f"{p['Nmax']:.2f}", f"{p['score']:.3f} ± {p['score_sd']:.3f}", delta,
+                     f"{odds['first']:.2f} · {odds['last']:.2f}"])
+    assert rows == want
+    text = section_text(heading, "\n## ")
+    assert f"Our ranking: {' > '.join(data['ranking'])}." in text
+    assert f"The paper's: {' > '.join(data['paper_ranking'])}." in text
+    assert f'"{data["verdict"]}"' in text
