@@ -1,5 +1,6 @@
-"""docs/results.md's first sections, the kind world's development run and learners: their tables
-and figures as the JSON of docs/results/run and docs/results/learners holds them."""
+"""docs/results.md's first sections, the kind world's development run, learners, IM sweep and
+square: their tables and figures as the JSON of docs/results/run, learners, sweep and square
+holds them."""
 
 from __future__ import annotations
 
@@ -62,3 +63,14 @@ def test_the_im_sweep_table_rankings_and_verdict_are_the_sweep_json():
     assert f"Our ranking: {' > '.join(data['ranking'])}." in text
     assert f"The paper's: {' > '.join(data['paper_ranking'])}." in text
     assert f'"{data["verdict"]}"' in text
+
+
+def test_the_square_figures_are_the_square_json():
+    data = json.loads((RESULTS / "square" / "results.json").read_text())
+    text = section_text("## Square accuracy (Sec. V-C, Fig. x_f_s)", "\n## ")
+    steps = len(data["runs"][0]["path"]) - 1
+    assert (f"The mean cumulative endpoint error is **{data['mean_error_mm']:.2f} mm** over {len(data['runs'])} "
+            f"squares of {steps} movements each") in text
+    assert f"develop {data['minutes']:g} min with seed {data['seed']}, then execute o_{data['skill']} {len(data['runs'])} times" in text
+    gap = sum(abs(r["error_mm"] - r["camera_error_mm"]) for r in data["runs"]) / len(data["runs"])
+    assert "agrees to within about 0.5 mm" in text and gap <= 0.5
