@@ -1,6 +1,6 @@
-"""docs/results.md's first sections, the kind world's development run, learners, IM sweep and
-square: their tables and figures as the JSON of docs/results/run, learners, sweep and square
-holds them."""
+"""docs/results.md's kind-world sections (development run, learners, IM sweep, square, the
+development envelope and its median readings): their tables and figures as the JSON of
+docs/results/run, learners, sweep, square, envelope and envelope_median holds them."""
 
 from __future__ import annotations
 
@@ -74,3 +74,36 @@ def test_the_square_figures_are_the_square_json():
     assert f"develop {data['minutes']:g} min with seed {data['seed']}, then execute o_{data['skill']} {len(data['runs'])} times" in text
     gap = sum(abs(r["error_mm"] - r["camera_error_mm"]) for r in data["runs"]) / len(data["runs"])
     assert "agrees to within about 0.5 mm" in text and gap <= 0.5
+
+
+def _envelope(folder: str) -> dict[str, dict]:
+    return {s["label"]: s for s in json.loads((RESULTS / folder / "results.json").read_text())["settings"]}
+
+
+def _minutes(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2f}"
+
+
+def test_the_envelope_table_is_the_envelope_json():
+    settings = _envelope("envelope")
+    rows = tables("## The development envelope", "\n## ")[0]
+    assert [r[0] for r in rows] == list(settings)
+    for r in rows:
+        s = settings[r[0]]
+        held = " · ".join(f"{v['held']:.2f}" for v in s["skills"].values())
+        assert r[1:] == [f"{s['complete_by_early']:.1f}", f"{s['complete_by_end']:.1f}", _minutes(s["median_min"]),
+                         f"{s['every_skill_reached']:.1f}", f"{s['complete_at_end']:.1f}", held,
+                         f"{s['regressions_per_run']:.0f}"], r[0]
+
+
+def test_the_median_envelope_table_sets_each_body_before_and_after():
+    before, after = {**_envelope("envelope"), **_envelope("envelope_median")}, _envelope("envelope_median")
+    rows = tables("### Median readings: the envelope before and after", "\n## ")[0]  # its 10-seed table
+    for r in rows:
+        label = r[0].replace(", 8 frames charged", "")
+        a, b = after[label + (" + 8 frames" if "frames" in r[0] else "") + " · median 5"], before[label]
+        pair = lambda key, fmt: f"{fmt(b[key])} → {fmt(a[key])}"  # noqa: E731
+        one = lambda v: f"{v:.1f}"  # noqa: E731
+        held = [f"{b['skills'][k]['held']:.2f} → {a['skills'][k]['held']:.2f}" for k in ("AML", "ML", "MS")]
+        assert r[1:] == [pair("complete_by_early", one), pair("complete_by_end", one), pair("median_min", _minutes),
+                         *held, f"{b['regressions_per_run']:.0f} → {a['regressions_per_run']:.0f}"], r[0]
