@@ -1,0 +1,109 @@
+"""docs/results.md's kind-world sections (development run, learners, IM sweep, square, the
+development envelope and its median readings): their tables and figures as the JSON of
+docs/results/run, learners, sweep, square, envelope and envelope_median holds them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tests.results_doc import section_text, tables
+
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
+
+
+def at(v: float | None) -> str:
+    return "never" if v is None else f"{v:.2f} min"
+
+
+def test_the_development_table_is_the_run_s_summary():
+    run = json.loads((RESULTS / "run" / "summary.json").read_text())
+    heading = "## Development (Sec. V-A, Fig. x_A_01)"
+    (rows,) = tables(heading, "\n## ")
+    assert rows == [[s["name"], at(s["discovered_min"]), at(s["learned_min"]), f"{s['final_fitness']:.3f}"]
+                    for s in run["skills"]]
+    assert f"Seed {run['seed']}, {run['learner'].upper()}:" in section_text(heading, "\n## ")
+
+
+def test_the_learners_table_and_the_development_sentence_are_the_learners_json():
+    data = json.loads((RESULTS / "learners" / "results.json").read_text())
+    (rows,) = tables("## Learners (Sec. V-E-1, Fig. sim_experience)", "\n## ")
+    want = []
+    for name in ("sa", "q", "random"):
+        res = data["learners"][name]
+        f = res["final_mean_fitness"]
+        skills = [("—" if s["mean_time_to_f_thr_min"] is None else f"{s['mean_time_to_f_thr_min']:.2f}")
+                  + f" ({s['runs_reaching_f_thr']}/{data['seeds']})" for s in res["skills"].values()]
+        want.append([name, f"{f['mean']:.3f}", f"{f['min']:.3f}–{f['max']:.3f}", *skills])
+    assert rows == want
+    sa = {k: v["mean_time_to_f_thr_min"] for k, v in data["learners"]["sa"]["skills"].items()}
+    basic = max(sa[k] for k in ("AML", "AMA", "ML", "MA"))
+    assert (f"Across seeds 1–{data['seeds']} (the learners experiment below), SA brings AMA to f_thr at "
+            f"{sa['AMA']:.1f} min on average and the four basic skills at {basic:.1f} min") in \
+        section_text("## Development (Sec. V-A, Fig. x_A_01)", "\n## ")
+
+
+def test_the_im_sweep_table_rankings_and_verdict_are_the_sweep_json():
+    from tinydsm.experiments.paper import figures
+
+    data, paper = json.loads((RESULTS / "sweep" / "results.json").read_text()), figures()["im"]["scores"]
+    heading = "## IM configurations (Sec. V-E-2, Tables im_configs and im_scores, Fig. im_health, Appendix D)"
+    rows = tables(heading, "\n## ")[0]
+    want = []
+    for name in data["ranking"]:
+        c, p, odds = data["configs"][name], paper[name], data["rank_odds"][name]
+        d = data["paired_vs_baseline"].get(name)
+        delta = "—" if d is None else f"{d['mean']:+.3f} ± {d['se']:.3f}" + ("" if d["resolved"] else " (within noise)")
+        want.append([name, f"{c['f']['mean']:.3f}", f"{c['H']['mean']:.3f}", f"{c['Nmax']['mean']:.2f}",
+                     f"{c['score']['mean']:.3f} ± {c['score']['sd']:.3f}", f"{p['f']:.3f}", f"{p['H']:.3f}",
+                     f"{p['Nmax']:.2f}", f"{p['score']:.3f} ± {p['score_sd']:.3f}", delta,
+                     f"{odds['first']:.2f} · {odds['last']:.2f}"])
+    assert rows == want
+    text = section_text(heading, "\n## ")
+    assert f"Our ranking: {' > '.join(data['ranking'])}." in text
+    assert f"The paper's: {' > '.join(data['paper_ranking'])}." in text
+    assert f'"{data["verdict"]}"' in text
+
+
+def test_the_square_figures_are_the_square_json():
+    data = json.loads((RESULTS / "square" / "results.json").read_text())
+    text = section_text("## Square accuracy (Sec. V-C, Fig. x_f_s)", "\n## ")
+    steps = len(data["runs"][0]["path"]) - 1
+    assert (f"The mean cumulative endpoint error is **{data['mean_error_mm']:.2f} mm** over {len(data['runs'])} "
+            f"squares of {steps} movements each") in text
+    assert f"develop {data['minutes']:g} min with seed {data['seed']}, then execute o_{data['skill']} {len(data['runs'])} times" in text
+    gap = sum(abs(r["error_mm"] - r["camera_error_mm"]) for r in data["runs"]) / len(data["runs"])
+    assert "agrees to within about 0.5 mm" in text and gap <= 0.5
+
+
+def _envelope(folder: str) -> dict[str, dict]:
+    return {s["label"]: s for s in json.loads((RESULTS / folder / "results.json").read_text())["settings"]}
+
+
+def _minutes(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2f}"
+
+
+def test_the_envelope_table_is_the_envelope_json():
+    settings = _envelope("envelope")
+    rows = tables("## The development envelope", "\n## ")[0]
+    assert [r[0] for r in rows] == list(settings)
+    for r in rows:
+        s = settings[r[0]]
+        held = " · ".join(f"{v['held']:.2f}" for v in s["skills"].values())
+        assert r[1:] == [f"{s['complete_by_early']:.1f}", f"{s['complete_by_end']:.1f}", _minutes(s["median_min"]),
+                         f"{s['every_skill_reached']:.1f}", f"{s['complete_at_end']:.1f}", held,
+                         f"{s['regressions_per_run']:.0f}"], r[0]
+
+
+def test_the_median_envelope_table_sets_each_body_before_and_after():
+    before, after = {**_envelope("envelope"), **_envelope("envelope_median")}, _envelope("envelope_median")
+    rows = tables("### Median readings: the envelope before and after", "\n## ")[0]  # its 10-seed table
+    for r in rows:
+        label = r[0].replace(", 8 frames charged", "")
+        a, b = after[label + (" + 8 frames" if "frames" in r[0] else "") + " · median 5"], before[label]
+        pair = lambda key, fmt: f"{fmt(b[key])} → {fmt(a[key])}"  # noqa: E731
+        one = lambda v: f"{v:.1f}"  # noqa: E731
+        held = [f"{b['skills'][k]['held']:.2f} → {a['skills'][k]['held']:.2f}" for k in ("AML", "ML", "MS")]
+        assert r[1:] == [pair("complete_by_early", one), pair("complete_by_end", one), pair("median_min", _minutes),
+                         *held, f"{b['regressions_per_run']:.0f} → {a['regressions_per_run']:.0f}"], r[0]
