@@ -96,3 +96,23 @@ def test_a_mutant_runtime_is_caught_at_the_record_and_field_the_model_predicts(t
     assert locate(ref.memory, off) == d.where
     assert (d.python, d.native) == (field_value(a, d.where), field_value(m, d.where))  # C++ = the model's mutant
     assert d.line().startswith(f"diverged at step {t}: image byte")
+
+
+def test_the_experiment_is_read_as_run_reads_it_minutes_overridden_by_the_command_line(capsys, tmp_path):
+    """An event past the file's (default) 15 minutes is within a run that --minutes makes longer;
+    without --minutes the file's minutes are the run's."""
+    exp = tmp_path / "late.toml"
+    exp.write_text('[[events]]\nkind = "payload"\nat_min = 0.4\ngrams = 100\n')
+    short = tmp_path / "short.toml"
+    short.write_text("minutes = 0.5\n" + exp.read_text())
+    assert main(["verify", "--experiment", str(short), "--out", str(tmp_path / "v")]) == 0
+    assert "1 seed x 0.5 min" in capsys.readouterr().out
+    assert json.loads((tmp_path / "v" / "report.json").read_text())["minutes"] == 0.5
+    late = tmp_path / "later.toml"
+    late.write_text('[[events]]\nkind = "payload"\nat_min = 16\ngrams = 100\n')
+    assert main(["verify", "--experiment", str(late), "--minutes", "16.5", "--out", str(tmp_path / "w")]) == 0
+    assert "1 seed x 16.5 min" in capsys.readouterr().out
+    assert main(["verify", "--experiment", str(late), "--minutes", "1", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "events[0].at_min = 16" in err[0] and "(1.0 min)" in err[0]
+    assert not (tmp_path / "x").exists()

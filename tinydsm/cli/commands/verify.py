@@ -14,7 +14,7 @@ import argparse
 import dataclasses
 import sys
 
-from tinydsm.config.experiment import load_experiment
+from tinydsm.config.experiment import MAX_MINUTES, load_experiment
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 from tinydsm.model.errors import UsageError
 from tinydsm.model.memory.requests import POLICIES
@@ -26,6 +26,7 @@ from .common import (
     add_seeds,
     check_counts,
     check_out,
+    check_steps,
     output_folder,
     progress,
     robot_from,
@@ -43,13 +44,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
     add_seeds(p, default=1)
-    p.add_argument("--minutes", type=float, default=15.0, metavar="M",
-                   help="simulated minutes per seed (default: 15)")
+    p.add_argument("--minutes", type=float, metavar="M",
+                   help=f"simulated minutes per seed, at most {MAX_MINUTES:g} (default: the experiment's, else 15)")
     p.add_argument("--im-config", metavar="NAME", default=None,
                    help=f"an IM configuration of the paper's Table III: {', '.join(IM_CONFIG_NAMES)}")
     p.add_argument("--policy", choices=POLICIES, default=None,
                    help="memory policy (default: the config's memory.policy)")
-    p.add_argument("--experiment", metavar="F", help="experiment TOML whose [[events]] (a load change) apply")
+    p.add_argument("--experiment", metavar="F",
+                   help="experiment TOML whose minutes and [[events]] (a load change) apply; its seed and "
+                        "health do not (the seeds are --seeds and --first-seed)")
     p.add_argument("--out", metavar="DIR", default=None, help="also write report.json into DIR")
     p.add_argument("--target", action="store_true",
                    help="also replay every step on the Cortex-M0+ image in the emulator (needs arm-none-eabi-g++)")
@@ -67,19 +70,20 @@ def run(args: argparse.Namespace) -> int:
         robot = with_im_config(robot, args.im_config)
     if args.policy is not None:
         robot = dataclasses.replace(robot, memory=dataclasses.replace(robot.memory, policy=args.policy))
-    events = load_experiment(args.experiment).events if args.experiment else ()
-    if events and events[-1].at_ms >= args.minutes * 60_000:
-        raise UsageError("--minutes", args.minutes, "ends before the experiment's last event")
+    # as in `tinydsm run`: --minutes overrides the file's, and every event must fall within the run
+    experiment = load_experiment(args.experiment, minutes=args.minutes)
+    check_steps("--minutes" if args.minutes is not None else "minutes", experiment.minutes)
+    minutes, events = experiment.minutes, experiment.events
     from tinydsm.toolchain.native import module_for  # the runtime for this config: built now, before the runs
 
     module = module_for(robot)
     target = _target(robot) if args.target else None
     runs = []
-    total = args.seeds * args.minutes
+    total = args.seeds * minutes
     with progress(total, "verify", unit="min") as bar:
         for k, seed in enumerate(seed_range(args)):
-            done = k * args.minutes
-            run_ = lockstep(robot, seed, args.minutes, events, module=module, target=target,
+            done = k * minutes
+            run_ = lockstep(robot, seed, minutes, events, module=module, target=target,
                             on_step=lambda t: bar.update(done + t / 60_000 - bar.n))
             runs.append(run_)
             if run_.divergence is not None:
@@ -90,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         with output_folder(args.out) as out:
             write_json(out / "report.json", {
                 "robot": robot.name, "learner": robot.learner.kind, "policy": robot.memory.policy,
-                "im_config": args.im_config, "minutes": args.minutes, "seeds": [r.seed for r in runs],
+                "im_config": args.im_config, "minutes": minutes, "seeds": [r.seed for r in runs],
                 "sides": ["Python", *runs[0].sides],
                 "steps": steps, "identical": first is None, "runs": [r.as_json() for r in runs]})
     if first is not None:
@@ -98,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         return DIVERGED
     sides = " and ".join(["Python", *runs[0].sides])
     print(f"identical: {steps} steps, {runs[0].image_bytes}-byte image "
-          f"({sides}; {len(runs)} seed{'s' if len(runs) > 1 else ''} x {args.minutes:g} min, {robot.learner.kind}, "
+          f"({sides}; {len(runs)} seed{'s' if len(runs) > 1 else ''} x {minutes:g} min, {robot.learner.kind}, "
           f"{robot.memory.policy}{', ' + args.im_config if args.im_config else ''})")
     return 0
 
