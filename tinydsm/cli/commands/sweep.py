@@ -75,6 +75,9 @@ def run(args: argparse.Namespace) -> int:
     names = [c for c in args.configs.split(",") if c]
     if not names:
         raise UsageError("--configs", args.configs, "names no IM configuration")
+    twice = next((c for c in names if names.count(c) > 1), None)
+    if twice is not None:  # its runs would be counted twice in its mean, sd and odds
+        raise UsageError("--configs", args.configs, f"names {twice} twice")
     robots = {c: with_im_config(base, c, args.p_post) for c in names}  # validates before any run
     agent = agent_from(args, list(robots.values()))
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health), agent)
@@ -97,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         paper = figures()["im"]["scores"]
         paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
-        verdict = _verdict(paired, odds, order[0])
+        verdict = _verdict(paired, odds, order[0], names)
         with (out / "runs.csv").open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness",
@@ -209,11 +212,17 @@ def _plot_paired(paired: dict[str, dict], seeds: int, path) -> None:
     save_figure(fig, path)
 
 
-def _verdict(paired: dict[str, dict], odds: dict[str, dict] | None, leader: str) -> str:
-    """One sentence: does this many seeds order the configurations, or is the ranking noise?"""
+def _verdict(paired: dict[str, dict], odds: dict[str, dict] | None, leader: str, names: list[str]) -> str:
+    """One sentence: does this many seeds order the configurations (``names``, those run), or is
+    the ranking noise?"""
     lead = "" if odds is None else f"; P(first) of the leader, {leader}, is {odds[leader]['first']:.2f}"
-    if not paired:
+    if REFERENCE not in names:
         return f"Ranking not tested: {REFERENCE} was not run, so there are no paired differences{lead}."
+    if not paired:
+        return f"Ranking not tested: {REFERENCE} alone was run, so there is nothing to compare it with{lead}."
+    if all(d["se"] is None for d in paired.values()):
+        return (f"Ranking not tested: one seed gives the paired differences from {REFERENCE} "
+                f"no standard error{lead}.")
     within = sum(not d["resolved"] for d in paired.values())
     if within == 0:
         return f"Ranking resolved: every paired difference from {REFERENCE} lies beyond 2 SE{lead}."
