@@ -16,9 +16,10 @@ import numpy as np
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.experiments.development import Development
 from tinydsm.experiments.plots import plt, save_figure
-from tinydsm.model.errors import UsageError
+from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
-from tinydsm.model.sas import Action, PosePacket
+from tinydsm.model.kg import MOTOR
+from tinydsm.model.sas import Action, PosePacket, ScalarPacket
 
 from .common import (
     add_config,
@@ -48,6 +49,9 @@ class RecordingIO:
     def read_pose(self) -> PosePacket:
         return self.world.read_pose()
 
+    def read_scalar(self, sensor: int) -> ScalarPacket:
+        return self.world.read_scalar(sensor)
+
     def execute(self, action: Action) -> None:
         self.world.execute(action)
         self.path.append(self.world.true_pose())
@@ -59,7 +63,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_seed(p)
     add_minutes(p)
     p.add_argument("--runs", type=int, default=10, metavar="N", help="squares to execute (default: 10)")
-    p.add_argument("--skill", metavar="NAME", help="the sequence skill (default: the config's first)")
+    p.add_argument("--skill", metavar="NAME",
+                   help="the sequence skill, one that drives a motor (default: the config's first such)")
     add_out(p, "out/square")
 
 
@@ -75,10 +80,17 @@ def _projected(path: list[tuple[float, float, float]]) -> np.ndarray:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     robot = robot_from(args, develops=True)
-    seq = [s for s in robot.skills if s.is_sequence]
-    name = args.skill or (seq[0].name if seq else None)
-    if name is None or name not in [s.name for s in seq]:
-        raise UsageError("--skill", args.skill, "must name a sequence skill of the config")
+    # the error of a square is where the robot ends: a sequence that drives no motor has none
+    kinds = dict(robot.kg_actuators)
+    moving = [s.name for s in robot.skills if s.is_sequence and any(kinds.get(a) == MOTOR for a in s.actuators)]
+    if args.skill is None and not moving:
+        raise ConfigError("--config", args.config or "built-in",
+                          f"robot {robot.name} has no sequence skill that drives a motor: no square to execute")
+    name = args.skill or moving[0]
+    if name not in moving:
+        sequences = [s.name for s in robot.skills if s.is_sequence]
+        why = "drives no motor, so it has no endpoint error" if name in sequences else "is not a sequence skill"
+        raise UsageError("--skill", args.skill, f"{why}; choose one of {', '.join(moving)}")
     with output_folder(args.out) as out:
         dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=args.seed))
         with progress(args.minutes, f"develop seed {args.seed}") as bar:
