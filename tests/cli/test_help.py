@@ -39,6 +39,11 @@ def test_help_says_what_ctrl_c_leaves(command, capsys):
     assert "exit status 130 (SIGTERM: 143, the same way), and writes nothing" in text
 
 
+def test_scale_help_speaks_of_the_file_it_writes_not_of_a_folder(capsys):
+    text = " ".join(_help(capsys, "scale").split())
+    assert "the -o file is left as it was" in text and "folder" not in text
+
+
 
 @pytest.mark.parametrize(("argv", "absent"), [
     (["--help"], ("matplotlib", "numpy", "pymunk", "unicorn", "cffi")),

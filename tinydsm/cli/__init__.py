@@ -46,6 +46,9 @@ EPILOG = ("A bad config or argument is refused with one line naming the key, exi
           "Ctrl-C stops the command with one line, exit status 130 (SIGTERM: 143, the same way)")
 EPILOG_OUT = (", and writes nothing: the --out folder is left as it was (results are staged and "
               "moved into it only when the command completes).")
+#: The same for a command whose --out is one file (``tinydsm scale -o FILE``).
+EPILOG_FILE = (", and writes nothing: the -o file is left as it was (it is written under a temporary name "
+               "and renamed into place only when the command completes).")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -70,7 +73,8 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
             continue
         module = importlib.import_module(f"tinydsm.cli.commands.{name}")
         module.add_arguments(p)
-        p.epilog = EPILOG + (EPILOG_OUT if "--out" in p._option_string_actions else ".")
+        out = p._option_string_actions.get("--out")
+        p.epilog = EPILOG + ("." if out is None else EPILOG_FILE if out.metavar == "FILE" else EPILOG_OUT)
         p.set_defaults(_run=module.run)
     return parser
 
