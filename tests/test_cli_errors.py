@@ -16,6 +16,7 @@ from typing import Any, Callable
 import pytest
 
 from tinydsm.cli import main
+from tinydsm.cli.commands.stops import Terminated
 
 BUILTIN_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 BUILTIN = tomllib.loads(BUILTIN_TEXT)
@@ -651,6 +652,21 @@ def test_scale_writes_with_the_users_umask(umask, tmp_path, capsys):
         os.umask(old)
     assert (tmp_path / "s.toml").stat().st_mode & 0o777 == 0o666 & ~umask
     assert [p.name for p in tmp_path.iterdir()] == ["s.toml"]  # no temporary file left
+
+
+@pytest.mark.parametrize("stop, code", [(KeyboardInterrupt, 130), (Terminated, 143)], ids=["Ctrl-C", "SIGTERM"])
+def test_scale_stopped_before_its_rename_leaves_the_old_file_and_no_temporary_one(stop, code, tmp_path, capsys,
+                                                                                  monkeypatch):
+    out = tmp_path / "s.toml"
+    out.write_text("mine\n")
+
+    def replace(src, dst):
+        raise stop()
+
+    monkeypatch.setattr("tinydsm.cli.commands.scale.os.replace", replace)
+    assert main(["scale", "--skills", "2", "-o", str(out)]) == code
+    assert capsys.readouterr().err.endswith("; nothing written\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["s.toml"] and out.read_text() == "mine\n"
 
 
 # --- --diff: a report that contradicts itself -------------------------------------------------

@@ -82,11 +82,13 @@ def run(args: argparse.Namespace) -> int:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
         os.replace(tmp, out)
+        tmp = None
     except OSError as exc:
+        raise UsageError("-o", args.out, f"cannot be written ({os_reason(exc, args.out)})") from None
+    finally:  # an error, Ctrl-C or SIGTERM before the rename: the temporary file goes too
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
-        raise UsageError("-o", args.out, f"cannot be written ({os_reason(exc, args.out)})") from None
     print(f"{out}: {len(scaled.skills):,} skills, {args.skills:,} of them like {args.template}",
           file=sys.stderr)
     return 0
