@@ -51,8 +51,8 @@ def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error():
     assert info.value.key == "--capacity-skill"
 
 
-@pytest.mark.parametrize("budget", [0, -5])
-def test_a_budget_that_is_not_positive_is_a_budget_error(budget):
+@pytest.mark.parametrize("budget", [0, -5, 1 << 32, 10**20])
+def test_a_budget_that_is_not_positive_or_over_uint32_is_a_budget_error(budget):
     with pytest.raises(BudgetError) as info:
         budget_report(robot(), MemoryConfig(), budget=budget)
     assert info.value.key == "--budget"
@@ -69,6 +69,17 @@ def test_a_budget_below_the_startup_is_reported_in_full_and_the_line_naming_it_g
 
 
 # --- end to end, through the CLI (needs tinydsm.config.robot and tinydsm.model.agent) ------------------
+
+
+def test_cli_the_largest_budget_gives_a_report_that_diff_reads(tmp_path, capsys):
+    assert main(["budget", "--json", "--budget", str((1 << 32) - 1)]) == 0
+    (tmp_path / "a.json").write_text(capsys.readouterr().out)
+    assert main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "a.json")]) == 0
+    assert "Budget" in capsys.readouterr().out
+    assert main(["budget", "--json", "--budget", str(1 << 32)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err == ("tinydsm budget: error: --budget = 4294967296: must be a positive number of bytes, "
+                                 "at most 4294967295 (sizes and addresses are uint32)\n")
 
 
 def test_cli_budget_of_the_built_in_millirobot_fits(capsys):

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 from tinydsm.config.files import check_depth, read_input, unparsable
+from tinydsm.config.robot import MEMORY_INT_MAX
 from tinydsm.model.errors import BudgetError, UsageError
 from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
 from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
@@ -36,10 +37,12 @@ if TYPE_CHECKING:
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
            "read_trace", "read_report", "target_figures", "format_target", "DEFAULT_CAPACITY_SKILL",
-           "OVER_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES", "MAX_TRACE_BYTES"]
+           "OVER_BUDGET", "MAX_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES", "MAX_TRACE_BYTES"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
 DEFAULT_CAPACITY_SKILL = "ML"
+#: The largest --budget: the largest memory.sram_bytes, as sizes and addresses are uint32 on the target.
+MAX_BUDGET = MEMORY_INT_MAX["sram_bytes"]
 #: Exit status of a config that does not fit its budget: refused, like any bad input.
 OVER_BUDGET = 2
 #: Exit status when the target image's DSM array is not the report's total (a defect).
@@ -63,7 +66,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="allocation policy; default: the config's memory.policy (compact)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--budget", metavar="BYTES", type=int, default=None,
-                   help="budget in bytes; default: memory.sram_bytes - memory.sdk_reserved_bytes")
+                   help=f"budget in bytes, 1 to {MAX_BUDGET}; default: memory.sram_bytes - "
+                        "memory.sdk_reserved_bytes")
     p.add_argument("--sdk-reserved", metavar="BYTES", type=int, default=None,
                    help="bytes kept for the Pico SDK; default: memory.sdk_reserved_bytes (16384)")
     p.add_argument("--capacity-skill", metavar="NAME", default=None,
@@ -93,8 +97,9 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
     from tinydsm.model.agent import plan_allocations
     from tinydsm.plan.capacity import skill_capacity
 
-    if budget is not None and budget <= 0:
-        raise BudgetError("--budget", budget, "must be a positive number of bytes")
+    if budget is not None and not 0 < budget <= MAX_BUDGET:  # what a saved report (--diff) can hold
+        raise BudgetError("--budget", budget, f"must be a positive number of bytes, at most {MAX_BUDGET} "
+                                              "(sizes and addresses are uint32)")
     names = [s.name for s in robot.skills]
     name = capacity_skill or DEFAULT_CAPACITY_SKILL
     if name not in names and capacity_skill is not None:
