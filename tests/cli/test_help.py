@@ -57,3 +57,36 @@ def test_a_command_imports_only_what_it_uses(argv, absent):
             f"print('loaded:', *(m for m in {absent!r} if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code, *argv], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.splitlines()[-1] == "loaded:", out.stdout
+
+
+#: The README rows that show only some options: link's documents two commands (link, link calibrate)
+#: in one row, and hil's the options docs/hil.md explains.
+_README_SHOWS_SOME = {"link", "hil"}
+
+
+def _readme_rows() -> dict[str, str]:
+    """The command cell of each row of the README's table of commands, by command."""
+    rows = {}
+    for line in (ROOT / "README.md").read_text().splitlines():
+        cells = re.split(r"(?<!\\)\|", line)  # a cell's own bars are escaped: sa\|q\|random
+        m = re.match(r" `tinydsm (\w+)", cells[1]) if len(cells) > 2 else None
+        if m:
+            rows[m.group(1)] = cells[1]
+    return rows
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_the_readme_table_shows_the_options_the_command_has(command):
+    from tinydsm.cli import build_parser
+
+    rows = _readme_rows()
+    assert command in rows, f"the README's table has no row for {command}"
+    sub = next(a for a in build_parser([command])._actions if a.dest == "command").choices[command]
+    has = {a.option_strings[-1] for a in sub._actions if a.option_strings and a.option_strings[-1] != "--help"}
+    shown = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", rows[command]))
+    if re.search(r"(?<![\w-])-o ", rows[command]):  # scale, generate: -o FILE, i.e. --out
+        shown.add("--out")
+    if command != "link":  # link's row also shows `link calibrate`'s options
+        assert shown <= has, f"the README shows options {command} does not have: {sorted(shown - has)}"
+    if command not in _README_SHOWS_SOME:
+        assert has <= shown, f"the README's row of {command} lacks {sorted(has - shown)}"
