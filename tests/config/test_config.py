@@ -351,3 +351,15 @@ def test_bad_experiment_is_refused(data, key, value):
     with pytest.raises(ConfigError) as info:
         parse_experiment(data)
     assert_names(info.value, key, value)
+
+
+@pytest.mark.parametrize("mutate, key, words", [
+    (lambda d: d.update(name=5), "name", "must be a string"),
+    (lambda d: d.update(memory=[{"policy": "compact"}]), "memory", "must be a table"),
+    (lambda d: skill(d, "ML").update(requires="AML"), "skills[2].requires", "must be an array"),
+    (lambda d: skill(d, "MS").update(monitor_steps=1), "skills[4].monitor_steps", "must be true or false"),
+    (lambda d: d.setdefault("im", {}).update(beta="x"), "im.beta", "must be a number"),
+])
+def test_a_value_of_the_wrong_type_is_named_by_its_toml_type(mutate, key, words):
+    err = refused(mutate)
+    assert err.key == key and str(err).endswith(words), str(err)

@@ -47,7 +47,7 @@ def test_a_preset_is_a_table_of_world_fields_and_a_config_key_goes_on_top_of_it(
 
 
 @pytest.mark.parametrize("value, what", [('"paper"', "'paper': must be one of 'kind', 'paper-robot'"),
-                                         ("3", "3: must be str")])
+                                         ("3", "3: must be a string")])
 def test_a_bad_preset_is_refused_in_one_line_naming_the_field(tmp_path, capsys, value, what):
     cfg = tmp_path / "robot.toml"
     cfg.write_text(robot_toml(f"preset = {value}\n"))

@@ -39,6 +39,11 @@ def _range(lo: float | None, hi: float | None) -> str:
     return f"must be in [{lo:g}, {hi:g}]"
 
 
+#: What each Python type a key is read as is called in TOML, for the errors.
+_TOML_TYPES = {str: "a string", int: "an integer", float: "a float", bool: "true or false", list: "an array",
+               dict: "a table", object: "a value"}
+
+
 class Table:
     """A TOML table read with key paths for errors, refusing unknown keys at the end."""
 
@@ -58,7 +63,7 @@ class Table:
             return default
         v = self.data[k]
         if isinstance(v, bool) and bool not in types or not isinstance(v, types):
-            names = "/".join(t.__name__ for t in types)
+            names = "a number" if set(types) == {int, float} else " or ".join(_TOML_TYPES[t] for t in types)
             raise ConfigError(self.key(k), v, f"must be {names}")
         return v
 
