@@ -457,8 +457,9 @@ def test_cli_diff_refuses_the_options_of_a_single_report(tmp_path, capsys):
     good = tmp_path / "good.json"
     save_report(capsys, good)
     refused(capsys, ["budget", "--diff", str(good), str(good), "--policy", "paper"],
-            "--diff", "--policy do not apply")
-    refused(capsys, ["budget", "--diff", str(good), str(good), "--detail"], "--detail")
+            "--policy = 'paper': does not apply with --diff")
+    refused(capsys, ["budget", "--diff", str(good), str(good), "--detail", "--budget", "9"],
+            "--budget = 9: does not apply with --diff, which compares two saved reports")
     with pytest.raises(SystemExit) as info:  # argparse wants two files
         main(["budget", "--diff", str(good)])
     assert info.value.code == 2 and "--diff: expected 2 arguments" in capsys.readouterr().err

@@ -314,15 +314,14 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
 
 
 def _run_diff(args: argparse.Namespace) -> int:
-    given = [flag for flag, v in (("--config", args.config), ("--policy", args.policy),
-                                  ("--budget", args.budget), ("--sdk-reserved", args.sdk_reserved),
-                                  ("--capacity-skill", args.capacity_skill),
-                                  ("--trace", args.trace), ("--detail", args.detail or None),
-                                  ("--target", args.target or None))
+    given = [(flag, v) for flag, v in (("--config", args.config), ("--policy", args.policy),
+                                       ("--budget", args.budget), ("--sdk-reserved", args.sdk_reserved),
+                                       ("--capacity-skill", args.capacity_skill),
+                                       ("--trace", args.trace), ("--detail", "on" if args.detail else None),
+                                       ("--target", "on" if args.target else None))
              if v is not None]
-    if given:
-        raise UsageError("--diff", " ".join(args.diff),
-                         f"compares two saved reports; {', '.join(given)} do not apply")
+    if given:  # the first one given is named, with its value
+        raise UsageError(*given[0], "does not apply with --diff, which compares two saved reports")
     a_path, b_path = args.diff
     d = diff_reports(read_report(a_path), read_report(b_path), a_name=a_path, b_name=b_path)
     sys.stdout.write(json.dumps(d, indent=2) + "\n" if args.json else format_diff(d))
