@@ -163,3 +163,15 @@ def test_a_run_completes_when_every_developable_skill_is_at_f_thr():
     assert d["every_skill_reached"] == 1.0 and d["skills"]["CAM"] == {"reached": 0.0, "held": None}
     short = _setting_figures(SETTINGS[0], [run], names, thresholds, 10.0, ["A", "B"])
     assert short["complete_by_early"] is None  # the run ends before 15 min: unknown, not the run's share
+
+
+def test_the_summary_explains_every_column_of_its_table(tmp_path, capsys):
+    out = tmp_path / "e"
+    assert main(["envelope", "--seeds", "1", "--minutes", "0.5", "--params", "default", "--out", str(out)]) == 0
+    text = (out / "summary.md").read_text()
+    header = next(line for line in text.splitlines() if line.startswith("| setting"))
+    columns = [c.strip() for c in header.strip("|").split("|")][1:]
+    legend = text.split("\n\n")[3]  # the paragraph after the table
+    for c in columns:
+        term = {"by 0.5 min": "by 0.5", "median min": "median"}.get(c, c.split(" (")[0])
+        assert f"{term}: " in legend, c

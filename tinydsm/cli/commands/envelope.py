@@ -194,7 +194,8 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
         f"{_by_text(args.minutes)}: the share of seeds complete by then. median: over every seed, "
         "a seed that never completed counting as later than any (\"—\" when half never did). "
         "all skills reached: the share of seeds in which every skill reached f_thr at least once, not necessarily "
-        "together. held: the share of time a skill stayed at f_thr after first reaching it, mean over the "
+        "together. complete at end: the share of seeds complete after their last interaction, which may end past "
+        "the run (so a seed can be complete at the end and not by then). held: the share of time a skill stayed at f_thr after first reaching it, mean over the "
         "seeds that reached it. regressions: a skill at f_thr falling below it, per run.\n\n"
         "![envelope](envelope.png)\n")
     print(md)
