@@ -254,3 +254,12 @@ def test_byte_flips_give_exit_2_with_one_line_or_a_run(tmp_path_factory, saved_i
         assert not (tmp / "b").exists()
     else:
         assert rc == 0 and (tmp / "b" / "image.bin").exists()
+
+
+@pytest.mark.parametrize("cuts", ["0", "1"])
+def test_the_wrote_line_names_every_file_the_run_wrote(tmp_path, capsys, cuts):
+    out = tmp_path / "o"
+    assert main(["run", "--minutes", "0.5", "--power-cuts", cuts, "--out", str(out)]) == 0
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert line.startswith("wrote ")
+    assert sorted(line.removeprefix("wrote ").split(", ")) == sorted(str(p) for p in out.iterdir())

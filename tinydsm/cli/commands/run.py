@@ -101,5 +101,6 @@ def run(args: argparse.Namespace) -> int:
     print(format_summary(summary))
     if cuts is not None:
         print(format_cuts(cuts, rows))
-    print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}, {out / 'image.bin'}")
+    written = ["trace.jsonl", "summary.json", "development.png", "image.bin"] + (["power_cuts.json"] if cuts else [])
+    print("wrote " + ", ".join(str(out / name) for name in written))
     return 0
