@@ -97,7 +97,7 @@ def captured(monkeypatch):
     def keep(fig, path):
         figs[path.name] = fig
 
-    for module in ("adapt", "learners", "square"):
+    for module in ("adapt", "learners", "square", "envelope"):
         monkeypatch.setattr(f"tinydsm.cli.commands.{module}.save_figure", keep)
     yield figs
     for fig in figs.values():
@@ -121,6 +121,20 @@ def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
     assert main(["square", "--runs", "2", "--minutes", "8", "--out", str(tmp_path / "s")]) == 0
     texts = _legend_texts(captured["square.png"])
     assert any(t.startswith("start") for t in texts) and any("ended" in t for t in texts), texts
+
+
+@pytest.mark.parametrize("minutes", ["1", "16"])  # one share column (the narrowest panel), and two
+def test_the_envelope_panels_titles_do_not_run_into_each_other(tmp_path, captured, minutes):
+    assert main(["envelope", "--seeds", "1", "--minutes", minutes, "--params", "default", "--workers", "1",
+                 "--out", str(tmp_path / "e")]) == 0
+    fig = captured["envelope.png"]
+    fig.tight_layout()  # as save_figure lays it out
+    fig.canvas.draw()
+    boxes = [ax.title.get_window_extent() for ax in fig.axes if ax.get_title()]
+    assert len(boxes) == 3
+    gaps = [b.x0 - a.x1 for a, b in zip(boxes, boxes[1:])]  # pixels at save_figure's size
+    assert min(gaps) >= 10, gaps
+    assert "1 seed ×" in fig.texts[0].get_text()
 
 
 def test_a_robot_of_many_skills_shows_its_most_selected_and_their_groups():

@@ -266,9 +266,10 @@ def _plot(results: list[dict], names: list[str], args: argparse.Namespace, path)
     cmap_share = plt.get_cmap("RdYlGn").with_extremes(bad="0.85")
     cmap_time = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
     panels = (
+        # two lines: a panel of one column is too narrow for either title on one line
         (axes[0], shares, cmap_share, (0, 1), _share_columns(args.minutes),
-         "share of seeds complete", lambda v: f"{v:.1f}"),
-        (axes[1], median, cmap_time, (0, args.minutes), ["median"], "minutes to complete",
+         "share of seeds\ncomplete", lambda v: f"{v:.1f}"),
+        (axes[1], median, cmap_time, (0, args.minutes), ["median"], "minutes to\ncomplete",
          lambda v: f"{v:.1f}"),
         (axes[2], held, cmap_share, (0, 1), names, "share of time held at $f_{thr}$", lambda v: f"{v:.2f}"),
     )
@@ -285,6 +286,7 @@ def _plot(results: list[dict], names: list[str], args: argparse.Namespace, path)
             if groups[i] != groups[i - 1]:
                 ax.axhline(i - 0.5, color="k", lw=0.8)
     axes[0].set_yticks(range(n), labels, fontsize=8)
-    fig.suptitle(f"development envelope: {args.seeds} seeds × {args.minutes:g} simulated min per setting",
+    fig.suptitle(f"development envelope: {args.seeds} seed{'s' if args.seeds > 1 else ''} × {args.minutes:g} "
+                 "simulated min per setting",
                  fontsize=10)
     save_figure(fig, path)
