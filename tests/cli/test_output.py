@@ -82,3 +82,19 @@ def test_a_move_that_fails_into_a_new_folder_leaves_no_folder(tmp_path, capsys, 
     monkeypatch.setattr("tinydsm.cli.commands.common.os.replace", failing)
     assert main(["run", "--minutes", "0.05", "--out", str(tmp_path / "a" / "b")]) == 2
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("below", ["", "sub"])
+def test_an_out_through_a_dangling_symbolic_link_is_refused_before_any_work(tmp_path, capsys, monkeypatch, below):
+    link = tmp_path / "results"
+    link.symlink_to(tmp_path / "unmounted")
+
+    def no_work(*_args, **_kw):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr("tinydsm.cli.commands.run.progress", no_work)  # the run starts with its bar
+    assert main(["run", "--minutes", "0.05", "--out", str(link / below)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"tinydsm run: error: --out = '{link / below}': {link} is a symbolic link to "
+                   f"{tmp_path / 'unmounted'}, which does not exist"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]

@@ -190,6 +190,9 @@ def check_out(path: str, key: str = "--out") -> Path:
             st = os.stat(anchor)
             break
         except (FileNotFoundError, NotADirectoryError):
+            if os.path.islink(anchor):  # a dangling link: the folders could not be made through it
+                raise UsageError(key, path, f"{anchor} is a symbolic link to {os.readlink(anchor)}, "
+                                            "which does not exist") from None
             anchor = anchor.parent
         except OSError as exc:  # a path over PATH_MAX, a folder the user cannot search
             raise UsageError(key, path, f"cannot be used ({os_reason(exc, out)})") from None
