@@ -282,6 +282,19 @@ def traced_run(tmp_path_factory):
     return path, [json.loads(x) for x in path.read_text().splitlines()]
 
 
+def test_cli_a_run_with_another_learner_is_budgeted_with_the_same_learner(tmp_path, capsys):
+    out = tmp_path / "q"
+    assert main(["run", "--minutes", "1", "--learner", "q", "--out", str(out)]) == 0
+    capsys.readouterr()
+    trace = str(out / "trace.jsonl")
+    refused(capsys, ["budget", "--trace", trace], "summary.json has learner q, the config sa",
+            "budget it with --learner q")
+    data = budget_json(capsys, "--trace", trace, "--learner", "q")
+    assert data["run"]["peak_bytes"] <= data["total_bytes"]
+    assert data["total_bytes"] == budget_json(capsys, "--learner", "q")["total_bytes"] != budget_json(capsys)["total_bytes"]
+    refused(capsys, ["budget", "--learner", "ga"], "--learner = 'ga': unknown learner")
+
+
 def test_cli_trace_sets_the_runs_peak_and_final_beside_the_worst_case(capsys, traced_run):
     path, rows = traced_run
     data = budget_json(capsys, "--trace", str(path))

@@ -27,6 +27,7 @@ from tinydsm.config.files import check_depth, read_input, unparsable
 from tinydsm.config.robot import MEMORY_INT_MAX
 from tinydsm.model.errors import BudgetError, UsageError
 from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
+from tinydsm.model.params import LEARNER_KINDS
 from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
 from tinydsm.plan.replay import TraceMismatch, replay, trace_skills
 from tinydsm.plan.report import BudgetReport, RunUsage, format_table, to_json
@@ -62,6 +63,9 @@ _TRACE_FIELDS = {"step": int, "mem_in_use": int, "events": list, "selected": str
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="F", default=None,
                    help="robot config (TOML); default: the built-in millirobot")
+    p.add_argument("--learner", metavar="sa|q|random", default=None,
+                   help="the learner of every learnable skill, as `tinydsm run --learner` sets it "
+                        "(default: the config's)")
     p.add_argument("--policy", choices=POLICIES, default=None,
                    help="allocation policy; default: the config's memory.policy (compact)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -186,8 +190,9 @@ def run_usage(path: str, robot: "RobotConfig", report: BudgetReport,
     for key, mine in (("robot", robot.name), ("learner", robot.learner.kind)):
         theirs = summary.get(key)
         if isinstance(theirs, str) and theirs != mine:
+            hint = f" (a run with --learner {theirs}: budget it with --learner {theirs})" if key == "learner" else ""
             raise UsageError("--trace", path, f"{other}: its summary.json has {key} {theirs}, "
-                                              f"the config {mine}")
+                                              f"the config {mine}{hint}")
     names = {s.name for s in robot.skills}
     unknown = sorted(trace_skills(rows) - names)
     if unknown:
@@ -314,7 +319,8 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
 
 
 def _run_diff(args: argparse.Namespace) -> int:
-    given = [(flag, v) for flag, v in (("--config", args.config), ("--policy", args.policy),
+    given = [(flag, v) for flag, v in (("--config", args.config), ("--learner", args.learner),
+                                       ("--policy", args.policy),
                                        ("--budget", args.budget), ("--sdk-reserved", args.sdk_reserved),
                                        ("--capacity-skill", args.capacity_skill),
                                        ("--trace", args.trace), ("--detail", "on" if args.detail else None),
@@ -335,6 +341,10 @@ def run(args: argparse.Namespace) -> int:
     from tinydsm.experiments.development import has_masterable_skills
 
     robot = load_robot(args.config)
+    if args.learner is not None:
+        if args.learner not in LEARNER_KINDS:
+            raise UsageError("--learner", args.learner, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
+        robot = robot.with_learner(args.learner)
     if args.target and not has_masterable_skills(robot):
         raise UsageError("--target", "on", f"robot {robot.name} has no masterable skills (its skill pool is "
                                            "empty): the target has no step to measure")
