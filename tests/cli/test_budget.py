@@ -295,6 +295,18 @@ def test_cli_a_run_with_another_learner_is_budgeted_with_the_same_learner(tmp_pa
     refused(capsys, ["budget", "--learner", "ga"], "--learner = 'ga': unknown learner")
 
 
+@pytest.mark.parametrize("how", [["--resume", "{image}"], ["--power-cuts", "1"]], ids=["resumed", "power cuts"])
+def test_cli_a_trace_of_this_config_not_from_its_start_is_refused_for_what_it_is(tmp_path, capsys, traced_run, how):
+    image = traced_run[0].with_name("image.bin")
+    out = tmp_path / "o"
+    assert main(["run", "--minutes", "0.5", "--seed", "2", *[w.format(image=image) for w in how],
+                 "--out", str(out)]) == 0
+    capsys.readouterr()
+    err = refused(capsys, ["budget", "--trace", str(out / "trace.jsonl")], "--trace")
+    assert ("a resumed run" if how[0] == "--resume" else "the agent rebooted") in err
+    assert "another robot config" not in err
+
+
 def test_cli_trace_sets_the_runs_peak_and_final_beside_the_worst_case(capsys, traced_run):
     path, rows = traced_run
     data = budget_json(capsys, "--trace", str(path))

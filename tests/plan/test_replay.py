@@ -10,7 +10,7 @@ from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
 from tinydsm.model.layout import UINT8, Layout
 from tinydsm.model.memory import MemoryConfig, MemoryMap, Module, Request
-from tinydsm.plan.replay import TraceMismatch, replay, trace_skills
+from tinydsm.plan.replay import PartialTrace, TraceMismatch, replay, trace_skills
 from tinydsm.plan.report import budget_report
 
 B16 = Layout("B16", [("b", UINT8, 16)])
@@ -56,6 +56,15 @@ def test_a_release_without_resource_balancing_is_a_mismatch():
     rows = [row(0, 0, "discovered:X"), row(1, 0, "released:X")]
     with pytest.raises(TraceMismatch, match="resource balancing is off"):
         replay(records(), rows, balancing=False, check=False)
+
+
+@pytest.mark.parametrize("steps, words", [((5, 6), "starts at step 5: a resumed run (--resume)"),
+                                          ((0, 1, 2, 1), "step 2 is followed by step 1: the agent rebooted"),
+                                          ((0, 0), "step 0 is followed by step 0: the agent rebooted")])
+def test_a_trace_that_does_not_hold_the_run_from_its_start_is_partial_not_a_mismatch(steps, words):
+    rows = [row(s, 0) for s in steps]
+    with pytest.raises(PartialTrace, match=words.replace("(", r"\(").replace(")", r"\)")):
+        replay(records(), rows, balancing=True, check=False)
 
 
 def test_check_names_the_first_step_whose_bytes_differ():

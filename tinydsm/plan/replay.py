@@ -20,11 +20,29 @@ from typing import Any, Mapping, Sequence
 
 from .report import PlacedRecord
 
-__all__ = ["TraceMismatch", "Replay", "replay", "trace_skills"]
+__all__ = ["TraceMismatch", "PartialTrace", "Replay", "check_whole", "replay", "trace_skills"]
 
 
 class TraceMismatch(ValueError):
     """The trace is not a run of this plan; the message says where, in one line."""
+
+
+class PartialTrace(ValueError):
+    """The trace does not hold the run from its start: it resumed from an image (``run --resume``),
+    or the agent rebooted in it (``run --power-cuts``). What the agent held before is not in it,
+    so its memory cannot be replayed; the message says which, in one line."""
+
+
+def check_whole(rows: Sequence[Mapping[str, Any]]) -> None:
+    """Raise PartialTrace unless the rows start at step 0 and their steps only grow. O(rows)."""
+    if rows and rows[0]["step"] != 0:
+        raise PartialTrace(f"starts at step {rows[0]['step']:,}: a resumed run (--resume), whose memory "
+                           "before then is not in its trace; budget the trace of a run from its start")
+    for a, b in zip(rows, rows[1:]):
+        if b["step"] <= a["step"]:  # a boot starts again from the step of the image it restored
+            raise PartialTrace(f"step {a['step']:,} is followed by step {b['step']:,}: the agent rebooted "
+                               "(a run with --power-cuts), and what it held after the reboot is not in its "
+                               "trace; budget a run without power cuts")
 
 
 @dataclass(frozen=True)
@@ -55,8 +73,10 @@ def replay(records: Sequence[PlacedRecord], rows: Sequence[Mapping[str, Any]], *
 
     ``check`` compares every row's ``mem_in_use`` with the replay (use it with the
     records of the policy the run used). O(records + rows). Raises TraceMismatch
-    naming the first step that disagrees with the plan.
+    naming the first step that disagrees with the plan, PartialTrace for rows that do not
+    start at step 0 or skip back (check_whole).
     """
+    check_whole(rows)
     created: dict[str, int] = {}
     learner: dict[str, int] = {}
     in_use = 0

@@ -29,7 +29,7 @@ from tinydsm.model.errors import BudgetError, UsageError
 from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
 from tinydsm.model.params import LEARNER_KINDS
 from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
-from tinydsm.plan.replay import TraceMismatch, replay, trace_skills
+from tinydsm.plan.replay import PartialTrace, TraceMismatch, check_whole, replay, trace_skills
 from tinydsm.plan.report import BudgetReport, RunUsage, format_table, to_json
 from tinydsm.plan.report import budget_report as placed_report  # of a MemoryMap; budget_report here is of a robot
 
@@ -185,6 +185,10 @@ def run_usage(path: str, robot: "RobotConfig", report: BudgetReport,
     trace already read (``read_trace``), else it is read here.
     """
     rows = read_trace(path) if rows is None else rows
+    try:  # a trace of this config, but not from its start: said so, not taken for another config's
+        check_whole(rows)
+    except PartialTrace as exc:
+        raise UsageError("--trace", path, str(exc)) from None
     other = f"a trace of another robot config than {robot.name}"
     summary = _summary_beside(path)
     for key, mine in (("robot", robot.name), ("learner", robot.learner.kind)):
