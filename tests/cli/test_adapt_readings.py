@@ -32,3 +32,12 @@ def test_w_is_none_when_e_never_comes_back():
 def test_the_level_is_the_one_just_before_the_load_not_the_highest():
     # E was 5, fell to 4 before the load by itself, fell to 3 under it: back at 4 counts
     assert experience_back(T, series({4.0: 4, 7.0: 3, 10.0: 4}), AT) == 10.0 - AT
+
+
+def test_the_drop_column_says_the_window_the_run_had_after_a_late_load(tmp_path, capsys):
+    from tinydsm.cli import main
+
+    assert main(["adapt", "--seeds", "1", "--minutes", "1", "--at", "0.5", "--workers", "1",
+                 "--out", str(tmp_path / "a")]) == 0
+    header = capsys.readouterr().out.splitlines()[0]
+    assert "| mean drop within 0.5 min |" in header, header

@@ -157,7 +157,8 @@ def run(args: argparse.Namespace) -> int:
             table.append([n, fixed(float(np.mean(drops))) if drops else "—", f"{fell}/{len(per_run)}",
                           fmt_min(float(np.mean(rel))) if rel else "—", f"{len(rel)}/{fell}",
                           f"{np.median(spike):.1f}×" if spike else "—"])
-        md = markdown_table(["skill", f"mean drop within {RESPONSE_MIN:g} min", "runs below f_thr", "mean min to relearn",
+        window = min(RESPONSE_MIN, args.minutes - args.at)  # a load near the end has less of the run after it
+        md = markdown_table(["skill", f"mean drop within {window:g} min", "runs below f_thr", "mean min to relearn",
                              "relearned", "motivation spike (median)"], table)
         # segment W under both readings (docs/paper-notes.md, "Two readings of W"); None: never ended
         w_skill = [segment_w([s["relearn_min"] for s in a.values() if s["fell_below_threshold"]]) for a in per_run]
