@@ -25,9 +25,8 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 from tinydsm.config.files import check_depth, read_input, unparsable
 from tinydsm.config.robot import MEMORY_INT_MAX
-from tinydsm.model.errors import BudgetError, UsageError
+from tinydsm.model.errors import BudgetError, ConfigError, UsageError
 from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
-from tinydsm.model.params import LEARNER_KINDS
 from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
 from tinydsm.plan.replay import PartialTrace, TraceMismatch, check_whole, replay, trace_skills
 from tinydsm.plan.report import BudgetReport, RunUsage, format_table, to_json
@@ -346,9 +345,10 @@ def run(args: argparse.Namespace) -> int:
 
     robot = load_robot(args.config)
     if args.learner is not None:
-        if args.learner not in LEARNER_KINDS:
-            raise UsageError("--learner", args.learner, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
-        robot = robot.with_learner(args.learner)
+        try:
+            robot = robot.with_learner(args.learner)
+        except ConfigError as exc:  # an unknown learner: named as the option it came from
+            raise UsageError("--learner", args.learner, exc.problem) from None
     if args.target and not has_masterable_skills(robot):
         raise UsageError("--target", "on", f"robot {robot.name} has no masterable skills (its skill pool is "
                                            "empty): the target has no step to measure")
