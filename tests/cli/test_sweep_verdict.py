@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
 import pytest
 
@@ -68,3 +69,11 @@ def test_the_sweep_summary_states_its_verdict_and_the_runs_count_regressions(tmp
     assert data["verdict"].startswith(("Ranking resolved", "Ranking within noise"))
     with (out / "runs.csv").open() as fh:
         assert all(int(r["regressions"]) >= 0 for r in csv.DictReader(fh))
+
+
+def test_the_summary_names_the_papers_tables_by_number_not_by_latex_label(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["sweep", "--seeds", "1", "--minutes", "0.05", "--configs", "baseline", "--out", str(out)]) == 0
+    text = (out / "summary.md").read_text()
+    assert "Table V)" in text and "Table III" in text
+    assert not re.search(r"Table [a-z]+_[a-z_]+", text), text

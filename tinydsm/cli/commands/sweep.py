@@ -164,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
                          _paired_cell(paired.get(c)), _odds_cell(odds, c)])
         md = markdown_table(["IM", "f̄", "H̄", "N̄max", "IM Score", "paper f̄", "paper H̄", "paper N̄max",
                              "paper IM Score", f"Δ vs {REFERENCE} (paired)", "P(first) · P(last)"], rows)
-        text = (f"# IM configuration sweep (Table im_scores)\n\n`tinydsm sweep {seeds_flag(args)} "
+        text = (f"# IM configuration sweep (the paper's Table V)\n\n`tinydsm sweep {seeds_flag(args)} "
                 f"--minutes {args.minutes:g}" + body_flags(args)
                 + (f" --health {health}" if health != DEFAULT_HEALTH else "")
                 + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
@@ -175,7 +175,7 @@ def run(args: argparse.Namespace) -> int:
                 "of zero, which this many seeds cannot order. P(first) · P(last): how often the configuration "
                 "ranks first and last when the seeds are resampled with replacement (a paired bootstrap). "
                 f"H̄ and N̄max range over {_SCOPE_TEXT[health]} (`--health {health}`). "
-                f"The p_post column of Table im_configs sets {_P_POST_TEXT[args.p_post]} (`--p-post {args.p_post}`).\n\n"
+                f"The p_post column of Table III sets {_P_POST_TEXT[args.p_post]} (`--p-post {args.p_post}`).\n\n"
                 "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
                 + ("\n![Paired differences](paired.png)\n" if paired else ""))
         (out / "summary.md").write_text(text)
