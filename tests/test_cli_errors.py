@@ -197,6 +197,14 @@ def test_config_that_is_not_utf8_is_one_line_exit_2(data, tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_config_saved_with_a_byte_order_mark_is_told_so_in_one_line(tmp_path, capsys):
+    path = tmp_path / "robot.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + resources.files("tinydsm").joinpath("configs/millirobot.toml").read_bytes())
+    rc = run_cli(tmp_path, path)
+    one_line(capsys, rc, "--config", "starts with a byte-order mark (U+FEFF)", "UTF-8 without one")
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("table, key", [("memory", "alignment"), ("memory", "sram_bytes"),
                                         ("memory", "buddy_min_block"), ("world", "mass_g"),
                                         ("im", "N_init"), ("learner", "sa")])

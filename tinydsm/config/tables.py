@@ -145,6 +145,9 @@ def read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
     except UnicodeDecodeError as exc:
         raise ConfigError(key, str(path), f"is not UTF-8 text (byte {raw[exc.start]:#04x} at offset "
                                           f"{exc.start}); TOML files are UTF-8") from None
+    if text.startswith("\ufeff"):  # tomllib's own error would be "Invalid statement (at line 1, column 1)"
+        raise ConfigError(key, str(path), "starts with a byte-order mark (U+FEFF), which TOML does not allow; "
+                                          "save it as UTF-8 without one")
     _check_dotted_keys(key, str(path), text, words)
     try:
         data = tomllib.loads(text)
