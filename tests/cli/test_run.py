@@ -102,7 +102,7 @@ def test_an_image_of_another_size_or_version_is_refused_with_one_line(tmp_path, 
     capsys.readouterr()
     assert main(["run", "--resume", str(bad), "--out", str(tmp_path / "b")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"{key} = " in err[0]
+    assert len(err) == 1 and err[0].startswith(f"tinydsm run: error: --resume = '{bad}': {key} = ")
     assert not (tmp_path / "b").exists()
 
 

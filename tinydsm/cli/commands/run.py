@@ -72,7 +72,10 @@ def run(args: argparse.Namespace) -> int:
     if args.power_cuts and image is not None:
         raise UsageError("--power-cuts", args.power_cuts, "starts from a clean flash: not with --resume")
     cuts = PowerCutRun(robot, experiment, args.power_cuts, agent) if args.power_cuts else None
-    dev = cuts.dev if cuts else Development(robot, experiment, agent, image)  # refuses another config's image
+    try:
+        dev = cuts.dev if cuts else Development(robot, experiment, agent, image)  # refuses another config's image
+    except ImageError as exc:  # the image's field is named; so is the file it came from
+        raise ImageError("--resume", args.resume, str(exc)) from None
     out = Path(args.out)
     with output_folder(args.out) as stage:
         with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
