@@ -291,7 +291,8 @@ def test_cli_a_run_with_another_learner_is_budgeted_with_the_same_learner(tmp_pa
             "budget it with --learner q")
     data = budget_json(capsys, "--trace", trace, "--learner", "q")
     assert data["run"]["peak_bytes"] <= data["total_bytes"]
-    assert data["total_bytes"] == budget_json(capsys, "--learner", "q")["total_bytes"] != budget_json(capsys)["total_bytes"]
+    q_total = budget_json(capsys, "--learner", "q")["total_bytes"]
+    assert data["total_bytes"] == q_total != budget_json(capsys)["total_bytes"]  # the q learner's records differ
     refused(capsys, ["budget", "--learner", "ga"], "--learner = 'ga': unknown learner")
 
 
