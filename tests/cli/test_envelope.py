@@ -93,7 +93,7 @@ def test_the_command_writes_its_table_heatmap_and_sane_shares(tmp_path, capsys):
     (["--minutes", "-1"], "--minutes"),
     (["--minutes", "inf"], "--minutes"),
     (["--minutes", "1441"], "--minutes"),  # beyond a day of simulated time (config.MAX_MINUTES)
-    (["--first-seed", "0"], "--first-seed"),
+    (["--first-seed", "-1"], "--first-seed"),
     (["--workers", "0"], "--workers"),
 ])
 def test_bad_arguments_exit_2_with_one_line_and_write_nothing(tmp_path, capsys, args, key):

@@ -41,6 +41,14 @@ def test_sweep_results_do_not_depend_on_the_number_of_workers(tmp_path, capsys):
     assert "paper IM Score" in summary and "Paper's ranking" in summary
 
 
+def test_seed_0_which_run_takes_is_a_first_seed_too(tmp_path, capsys):
+    assert _run(["learners", "--seeds", "2", "--minutes", "0.3", "--first-seed", "0", "--workers", "1",
+                 "--out", str(tmp_path / "l")], capsys)[0] == 0
+    with (tmp_path / "l" / "runs.csv").open() as fh:
+        assert sorted({int(line.split(",")[1]) for line in list(fh)[1:]}) == [0, 1]
+    assert "--seeds 2 --first-seed 0" in (tmp_path / "l" / "summary.md").read_text()
+
+
 def test_first_seed_runs_the_later_seeds_and_the_summary_says_so(tmp_path, capsys):
     args = ["sweep", "--seeds", "2", "--minutes", "2", "--configs", "baseline,high_explore"]
     assert _run(args + ["--first-seed", "2", "--out", str(tmp_path / "a")], capsys)[0] == 0
@@ -107,7 +115,7 @@ def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):
     (["sweep", "--seeds", "-3"], "--seeds"),
     (["learners", "--minutes", "0"], "--minutes"),
     (["sweep", "--minutes", "-1"], "--minutes"),
-    (["sweep", "--first-seed", "0"], "--first-seed"),
+    (["sweep", "--first-seed", "-1"], "--first-seed"),
     (["learners", "--first-seed", str(2**64 - 5)], "--first-seed"),
     (["square", "--runs", "0"], "--runs"),
     (["sweep", "--configs", "baseline,warp_speed"], "--configs"),

@@ -451,7 +451,7 @@ def add_seeds(p: argparse.ArgumentParser, default: int = 10) -> None:
     p.add_argument("--seeds", type=int, default=default, metavar="N",
                    help=f"runs per group (default: {default})")
     p.add_argument("--first-seed", type=int, default=1, metavar="S",
-                   help="seeds S..S+N-1, to repeat an experiment on fresh seeds (default: 1)")
+                   help="seeds S..S+N-1, each 0 to 2**64 - 1, to repeat an experiment on fresh seeds (default: 1)")
 
 
 def seed_range(args: argparse.Namespace) -> range:
@@ -483,8 +483,9 @@ def add_scheduler(p: argparse.ArgumentParser) -> None:
 
 
 def check_counts(args: argparse.Namespace) -> None:
-    """--seeds, --first-seed, --runs, --workers and --minutes: positive and bounded where given."""
-    for name, hi in (("seeds", MAX_RUNS), ("first_seed", None), ("runs", MAX_RUNS), ("workers", MAX_WORKERS)):
+    """--seeds, --runs, --workers and --minutes: positive and bounded where given; --seed and the
+    seeds of --first-seed: in [0, 2**64), as every seed is."""
+    for name, hi in (("seeds", MAX_RUNS), ("runs", MAX_RUNS), ("workers", MAX_WORKERS)):
         v = getattr(args, name, None)
         if v is not None:
             flag = f"--{name.replace('_', '-')}"
@@ -498,6 +499,8 @@ def check_counts(args: argparse.Namespace) -> None:
     if seed is not None and not 0 <= seed < SEED_LIMIT:
         raise UsageError("--seed", seed, "must be in [0, 2**64)")
     first = getattr(args, "first_seed", None)
+    if first is not None and first < 0:
+        raise UsageError("--first-seed", first, "must be in [0, 2**64)")
     if first is not None and first + args.seeds > SEED_LIMIT:
         raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
 
