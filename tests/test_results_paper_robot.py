@@ -59,7 +59,7 @@ def adapt_rows(experiment: str, worlds: tuple[str, ...]) -> list[list[str]]:
     for name in names:
         for world in worlds:
             runs = [r["skills"][name] for r in load(experiment, world)["runs"]]
-            drops = [a["drop"] for a in runs if not math.isnan(a["drop"])]
+            drops = [a["drop"] for a in runs if a["drop"] is not None]
             fell = sum(a["fell_below_threshold"] for a in runs)
             rel = [a["relearn_min"] for a in runs if a["relearn_min"] is not None]
             rows.append([name, world, f"{statistics.fmean(drops):.3f}", f"{fell}/{len(runs)}",

@@ -84,7 +84,7 @@ def _adapt_rows_of(folder: str, label: str) -> list[list[str]]:
     rows = []
     for name in runs[0]["skills"]:
         a = [r["skills"][name] for r in runs]
-        drops = [x["drop"] for x in a if not math.isnan(x["drop"])]
+        drops = [x["drop"] for x in a if x["drop"] is not None]
         fell = sum(x["fell_below_threshold"] for x in a)
         rel = [x["relearn_min"] for x in a if x["relearn_min"] is not None]
         rows.append([name, label, f"{statistics.fmean(drops):.3f}", f"{fell}/{len(a)}",

@@ -77,11 +77,17 @@ def test_sweep_over_the_pool_says_so_and_counts_less_neglect(tmp_path, capsys):
     assert "range over every skill of the KG" in (tmp_path / "kg" / "summary.md").read_text()
 
 
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not JSON")
+
+
 def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
     code, out, _ = _run(["adapt", "--seeds", "1", "--minutes", "5", "--at", "3", "--out", str(tmp_path)], capsys)
     assert code == 0
-    data = json.loads((tmp_path / "results.json").read_text())
+    data = json.loads((tmp_path / "results.json").read_text(), parse_constant=_no_constant)  # strict JSON
     assert data["grams"] == 380.0 and set(data["runs"][0]["skills"]) == {"AML", "AMA", "ML", "MA", "MS"}
+    # a skill not yet discovered before the load has no fitness there: null, not NaN
+    assert any(s["f_before"] is None for r in data["runs"] for s in r["skills"].values())
     assert {"w_min", "w_experience_min"} <= set(data["runs"][0])
     assert (tmp_path / "adapt.png").exists()
     summary = (tmp_path / "summary.md").read_text()
@@ -142,3 +148,10 @@ def test_an_event_after_the_end_of_the_run_is_refused(tmp_path, capsys):
     code, _, err = _run(["run", "--experiment", str(exp), "--out", str(tmp_path / "o")], capsys)
     assert code == 2 and "events[0].at_min" in err and "7.5" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_every_committed_json_result_is_strict_json():
+    """No NaN or Infinity token (Python's json writes them, a strict parser refuses them)."""
+    results = Path(__file__).resolve().parents[2] / "docs" / "results"
+    for path in results.rglob("*.json"):
+        json.loads(path.read_text(), parse_constant=_no_constant)

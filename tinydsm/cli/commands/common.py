@@ -21,6 +21,7 @@ import argparse
 import asyncio
 import contextlib
 import json
+import math
 import multiprocessing
 import os
 import shutil
@@ -437,8 +438,20 @@ def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
         client.close()
 
 
+def strict(data: Any) -> Any:
+    """``data`` with every NaN or infinite float as None: JSON has no such number (a strict
+    parser refuses Python's NaN token), and null says "no value" (a skill not yet reached)."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: strict(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [strict(v) for v in data]
+    return data
+
+
 def write_json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(data, indent=2) + "\n")
+    path.write_text(json.dumps(strict(data), indent=2, allow_nan=False) + "\n")
 
 
 def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
