@@ -13,7 +13,7 @@ the unicorn Cortex-M0+ image's. Prints per run: the steps compared, identical or
 divergence, E reached and when, the emulated-to-wall ratio, the share of emulated time the core
 sleeps and the link's counts; then per learner and skill the firmware's loop time per step on
 the emulated clock (the core awake from one step line to the next: the DSM step, the SDK's
-divider and ROM routines, printf and the link's interrupts). Wall times are the machine's:
+divider and ROM routines, the log lines and the link's interrupts). Wall times are the machine's:
 other load slows them; the CPU time (this process and its Node emulator) does not depend on it.
 """
 
