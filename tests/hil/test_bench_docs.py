@@ -95,7 +95,8 @@ def _medians(rows: list[str]) -> dict[tuple[str, str], float]:
 
 def test_the_loop_time_prose_is_the_tables():
     """The figures docs/target.md reads off its loop-time table and docs/hil.md's runs, and the
-    log lines' cost, against the runs of the firmware that printed them in parts."""
+    log lines' cost: against the runs of the firmware whose pose line the SDK's printf formatted,
+    and theirs against the runs of the one before, which printed the act and step lines in parts."""
     text = " ".join((ROOT / "docs" / "target.md").read_text().split())
     rows = _table("target.md", "| learner | skill | steps | awake ms")
     awake, dsm, lo, hi = _medians(rows), {}, [], []
@@ -110,15 +111,32 @@ def test_the_loop_time_prose_is_the_tables():
     single = [k for k in awake if k[1] != "MS"]
     more = {lr: (awake[lr, "MS"] - sum(awake[k] for k in single if k[0] == lr) / 4,
                  dsm[lr, "MS"] - sum(dsm[k] for k in single if k[0] == lr) / 4) for lr in ("SA", "Q")}
-    assert {f"{loop:.1f}" for loop, _ in more.values()} == {"2.8"} and {f"{d:.1f}" for _, d in more.values()} == {"0.2"}
-    assert {f"{(loop - d) / 7:.2f}" for loop, d in more.values()} == {"0.37"}
-    assert "costs about 2.8 ms more, while its DSM step costs only about 0.2 ms more: about 0.37 ms" in text
+    loop_more = _about([loop for loop, _ in more.values()], ".1f")
+    each = _about([(loop - d) / 7 for loop, d in more.values()], ".2f")
+    assert (f"costs about {loop_more} ms more, while its DSM step costs only about "
+            f"{_about([d for _, d in more.values()], '.1f')} ms more: about {each} ms") in text
     assert f"a step's {min(lo):.1f} to {max(hi):.1f} ms of computing" in text
     asleep = [100 * r["asleep"] for r in json.loads(RUNS.read_text())]
     assert f"the core sleeps {min(asleep):.2f} % to {max(asleep):.2f} % of the time" in text
-    before = _medians(_bench().loop_rows(json.loads((RUNS.parent / "bench_hil_lines_in_parts.json").read_text())))
-    gain = {k: before[k] - awake[k] for k in awake}
+    # the pose line through the SDK's printf: the runs of the firmware before log_lines.cpp formatted it
+    printf_pose = _medians(_bench().loop_rows(json.loads((RUNS.parent / "bench_hil_pose_printf.json").read_text())))
+    gain = {k: printf_pose[k] - awake[k] for k in awake}
+    one = [abs(gain[k]) for k in single]
+    ms = [gain[k] for k in gain if k[1] == "MS"]
+    per_line = [(gain[lr, "MS"] - sum(gain[k] for k in single if k[0] == lr) / 4) / 7 * 1000 for lr in ("SA", "Q")]
+    assert (f"moved by {max(one):.3f} ms at most either way, and MOVE SQUARE's (nine) were {min(ms):.3f} to "
+            f"{max(ms):.3f} ms longer: about {min(per_line):.0f} to {max(per_line):.0f} µs for each of its seven "
+            f"extra pose lines") in text
+    # the act and step lines in parts, against those same runs (the act and step lines then written at once)
+    parts = _medians(_bench().loop_rows(json.loads((RUNS.parent / "bench_hil_lines_in_parts.json").read_text())))
+    gain = {k: parts[k] - printf_pose[k] for k in awake}
     one = [gain[k] for k in single]
     ms = [gain[k] for k in gain if k[1] == "MS"]
     assert (f"made the medians {min(one):.3f} to {max(one):.3f} ms longer for the atomic and move skills "
             f"(one act and one step line) and {min(ms):.3f} to {max(ms):.3f} ms longer for MOVE SQUARE") in text
+
+
+def _about(values: list[float], spec: str) -> str:
+    """The figures as the prose rounds them: one, or the lowest to the highest."""
+    lo, hi = format(min(values), spec), format(max(values), spec)
+    return lo if lo == hi else f"{lo} to {hi}"
