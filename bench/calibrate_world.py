@@ -1,7 +1,8 @@
 """Fit the world's imperfections to the physical timeline the paper reports (the "paper-robot" preset).
 
     python bench/calibrate_world.py search [--seeds 3] [--passes 2] [--start PRESET | --start-fit FIT_JSON] [--out DIR]
-    python bench/calibrate_world.py measure [--preset paper-robot] [--seeds 10] [--out DIR] [--assessment K=V]
+    python bench/calibrate_world.py measure [--preset paper-robot | --fit FIT_JSON] [--seeds 10] [--out DIR]
+        [--assessment K=V] [--world K=V]
     python bench/calibrate_world.py check [--json docs/results/calibration/timeline-paper-robot.json]
     python bench/calibrate_world.py table [--folder docs/results/calibration]
     python bench/calibrate_world.py grid [--fit docs/results/calibration/fit.json]
@@ -9,6 +10,7 @@
     python bench/calibrate_world.py seeds LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py readings LABEL=JSON [LABEL=JSON ...]
     python bench/calibrate_world.py chance LABEL=JSON[,JSON ...] [LABEL=JSON[,JSON ...] ...]
+    python bench/calibrate_world.py relearning LABEL=JSON[,JSON ...] [LABEL=JSON[,JSON ...] ...]
     python bench/calibrate_world.py profile [--fit FIT_JSON] [--first-seed 41] [--seeds 40] [--out DIR]
     python bench/calibrate_world.py lines [--fit FIT_JSON] [--profile PROFILE_JSON] [--line PARAMETER]
     python bench/calibrate_world.py config [--preset paper-robot] > robot.toml
@@ -29,7 +31,7 @@ skills' learned forces (load_stops): Sec. V-B says the load only lengthens tau
 
 ``search`` is a coordinate descent from the "kind" world (WorldParams' defaults), a preset
 (``--start``) or an earlier search's best (``--start-fit``) over a small grid of values per
-parameter (SEARCH; the load's two parameters as one coordinate over their product, JOINT), a
+parameter (SEARCH; the load's two speed-proportional parameters as one coordinate over their product, JOINT), a
 few seeds per point, run on the process pool. Its loss is the sum of the
 squared residuals (the targets' relative ones and load_stops). It prints every point it measured and
 the best one with its residuals, and writes OUT/fit.json. ``measure`` gives the targets'
@@ -38,8 +40,10 @@ of a measured JSON under the same preset and compares it figure for figure (the 
 deterministic, so they must agree exactly). ``table`` prints docs/results.md's side-by-side
 table of the "kind" and "paper-robot" timelines from their JSON. ``measure --assessment K=V``
 (repeatable) sets a robot-side ``[assessment]`` option on top of the built-in robot, and
-``grid`` prints a search's joint coordinate (the load's two parameters) as a table of loss,
-median W and load_stops at its best point. ``options`` prints measured JSONs side by side, labelled
+``grid`` prints a search's joint coordinate (two of the load's parameters) as a table of loss,
+median W and load_stops at its best point; ``measure --world K=V`` (repeatable) sets a world field
+on top of the preset's or the fit's, and ``relearning`` prints pooled JSONs' W, its zeros, the
+seeds never relearned and load_stops (docs/results.md, "A load that only slows the robot"). ``options`` prints measured JSONs side by side, labelled
 by their options (docs/results.md, "Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
 world instead of the preset's values (an earlier fit's, on seeds it never saw), and ``seeds``
 prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
@@ -112,13 +116,17 @@ SEARCH: dict[str, tuple[float, ...]] = {
     # the load's share of the passive wheels' cornering: 0 leaves the yaw damping alone, 1 makes it
     # grow with the total mass (its bound, docs/world.md)
     "payload_cornering": (0.0, 0.25, 0.5, 0.75, 1.0),
+    # the load's speed-proportional rolling loss: 0 adds none, 1 its bound (docs/world.md)
+    "payload_drag": (0.0, 0.25, 0.5, 0.75, 1.0),
     # the turnaround per interaction: the paper's 50 interactions in 1.8 min are 2.16 s each
     "overhead_ms": (1000.0, 1250.0, 1500.0, 1750.0, 2000.0, 2250.0, 2500.0),
 }
-#: Parameters searched as one coordinate over the product of their grids: the load's two effects
-#: act only together, under the payload, and trade against each other (a cornering load needs less
-#: rolling resistance to give the same relearning), so one at a time the descent stops between them.
-JOINT: tuple[tuple[str, ...], ...] = (("payload_resistance", "payload_cornering"),)
+#: Parameters searched as one coordinate over the product of their grids: the load's two
+#: speed-proportional effects, on the turn (cornering) and on every wheel (drag), act only together,
+#: under the payload, and trade against each other, so one at a time the descent stops between
+#: them. (Fits before the drag existed searched payload_resistance jointly with payload_cornering;
+#: each fit's JSON records its own.)
+JOINT: tuple[tuple[str, ...], ...] = (("payload_cornering", "payload_drag"),)
 
 
 def coordinates() -> list[tuple[str, ...]]:
@@ -428,6 +436,23 @@ def parse_option(text: str) -> tuple[str, int]:
     return key, int(value)
 
 
+def parse_world(text: str) -> tuple[str, float]:
+    """``K=V``: a ``[world]`` field set on top of the measured world; the key must be one of
+    WorldParams' and the value a number."""
+    key, _, value = text.partition("=")
+    if key not in {f.name for f in dataclasses.fields(WorldParams)}:
+        refuse(f"--world {text!r}", "must be KEY=NUMBER, KEY one of WorldParams' fields")
+    try:
+        number = float(value)
+    except ValueError:
+        refuse(f"--world {text!r}", "must be KEY=NUMBER, KEY one of WorldParams' fields")
+    try:
+        WorldParams(**{key: number})
+    except ValueError as e:
+        refuse(f"--world {text!r}", str(e))
+    return key, number
+
+
 def option_label(data: dict) -> str:
     """A measured JSON's column: its preset and its [assessment] options ("off": the paper's)."""
     opts = data.get("assessment") or {}
@@ -512,6 +537,35 @@ def readings_table(columns: list[tuple[str, dict]]) -> str:
                            "seeds that differ"], rows)
 
 
+def relearning_table(columns: list[tuple[str, list[dict]]]) -> str:
+    """docs/results.md's relearning per labelled pool of runs: the median seed's W (the
+    calibration's reading), the range of the Ws that ended, how many seeds the load hit nothing
+    in (W = 0) and never relearned, and load_stops."""
+    from tinydsm.cli.commands.common import markdown_table
+
+    rows = []
+    for label, runs in columns:
+        ws = [r["relearn_min"] for r in runs]
+        seeds = sorted(r["seed"] for r in runs)
+        med, _, span = relearn_figure(ws)
+        rows.append([f"{label}, seeds {seeds[0]}–{seeds[-1]}", "never" if med is None else f"{med:.2f}",
+                     "—" if span is None else f"{span[0]:.2f}–{span[1]:.2f}", str(sum(w == 0 for w in ws)),
+                     str(sum(w is None for w in ws)), f"{sum(r['load_stops'] for r in runs) / len(ws):.2f}"])
+    return markdown_table(["world", "median W", "W of the seeds that ended", "seeds at W = 0", "never relearned",
+                           "load_stops"], rows)
+
+
+def pools(items: list[str]) -> list[tuple[str, list[dict]]]:
+    """``LABEL=JSON[,JSON...]`` arguments as (label, the runs of its JSONs pooled)."""
+    return [(label, [r for p in paths.split(",") for r in read_measured(p)["runs"]])
+            for label, paths in map(split_label, items)]
+
+
+def relearning(args: argparse.Namespace) -> int:
+    print(relearning_table(pools(args.column)))
+    return 0
+
+
 def refuse(what: str, why: str) -> NoReturn:
     """Bad input: one line naming it, exit status 2."""
     print(f"{what}: {why}", file=sys.stderr)
@@ -583,8 +637,7 @@ def chance_table(columns: list[tuple[str, list[dict]]]) -> str:
 
 def pooled(args: argparse.Namespace) -> int:
     """``chance LABEL=JSON[,JSON...] ...``: the runs of each label's JSONs pooled."""
-    columns = [(label, [r for p in paths.split(",") for r in read_measured(p)["runs"]])
-               for label, paths in map(split_label, args.column)]
+    columns = pools(args.column)
     for label, runs in columns:
         if len(runs) < 10:
             refuse(f"column {label!r}", f"has {len(runs)} run(s); a set of ten seeds needs at least 10")
@@ -656,12 +709,11 @@ def profile_points(fit: dict) -> list[dict[str, float]]:
     not the product grid). The best point itself once, first."""
     best = fit["best"]
     points = [dict(best)]
-    for group in coordinates():
-        for name in group:
-            for v in fit["search"][name]:
-                p = {**best, name: v}
-                if p not in points:
-                    points.append(p)
+    for name in fit["search"]:
+        for v in fit["search"][name]:
+            p = {**best, name: v}
+            if p not in points:
+                points.append(p)
     return points
 
 
@@ -746,6 +798,8 @@ def lines(args: argparse.Namespace) -> int:
 def measure(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     fields = json.loads(Path(args.fit).read_text())["world_fields"] if args.fit else PRESETS[args.preset]
+    world = dict(parse_world(w) for w in args.world)
+    fields = {**fields, **world}
     options = dict(parse_option(o) for o in args.assessment)
     t0, c0 = time.time(), cpu_s()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -760,6 +814,7 @@ def measure(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"timeline-{args.preset}.json"
     path.write_text(json.dumps({"preset": args.preset, **({"fit": args.fit} if args.fit else {}),
+                                **({"world": world} if world else {}),
                                 "world_fields": fields, "assessment": options, "seeds": seeds,
                                 "targets": [list(t) for t in TARGETS], "figures": fig, "residuals": res,
                                 "runs": runs}, indent=2) + "\n")
@@ -769,7 +824,7 @@ def measure(args: argparse.Namespace) -> int:
 
 def check(args: argparse.Namespace) -> int:
     data = json.loads(Path(args.json).read_text())
-    if "fit" not in data and data["world_fields"] != PRESETS[data["preset"]]:
+    if "fit" not in data and data["world_fields"] != {**PRESETS[data["preset"]], **data.get("world", {})}:
         print(f"{args.json}: measured with other values than PRESETS[{data['preset']!r}]", file=sys.stderr)
         return 1
     run = data["runs"][0]
@@ -838,9 +893,13 @@ def main(argv: list[str] | None = None) -> int:
                                              "values; the JSON keeps --preset's name and records the fit")
     sub.choices["measure"].add_argument("--assessment", action="append", default=[], metavar="K=V",
                                         help="an [assessment] option, e.g. recheck_base_after=1 (repeatable)")
+    sub.choices["measure"].add_argument("--world", action="append", default=[], metavar="K=V",
+                                        help="a [world] field on top of the preset's or the fit's, e.g. "
+                                             "payload_drag=0.5 (repeatable; the JSON records the whole world)")
     sub.add_parser("options").add_argument("json", nargs="+")
     sub.add_parser("seeds").add_argument("column", nargs="+", metavar="LABEL=JSON")
     sub.add_parser("readings").add_argument("column", nargs="+", metavar="LABEL=JSON")
+    sub.add_parser("relearning").add_argument("column", nargs="+", metavar="LABEL=JSON[,JSON...]")
     sub.add_parser("chance").add_argument("column", nargs="+", metavar="LABEL=JSON[,JSON...]")
     sub.add_parser("check").add_argument("--json", default="docs/results/calibration/timeline-paper-robot.json")
     sub.add_parser("table").add_argument("--folder", default="docs/results/calibration")
@@ -860,7 +919,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     return {"search": search, "measure": measure, "check": check, "table": table, "grid": grid, "config": config,
             "options": options, "seeds": seed_sets, "readings": readings,
-            "chance": pooled, "profile": profile, "lines": lines}[args.mode](args)
+            "chance": pooled, "relearning": relearning, "profile": profile, "lines": lines}[args.mode](args)
 
 
 if __name__ == "__main__":

@@ -713,3 +713,64 @@ def test_a_profile_on_the_fits_own_seeds_is_refused(capsys, monkeypatch, tmp_pat
     err = capsys.readouterr().err
     assert e.value.code == 2 and "overlaps the seeds 1-40 the fit saw" in err and len(err.strip().splitlines()) == 1
     assert not any(tmp_path.iterdir())
+
+
+def test_the_drag_refit_and_the_pure_slowdown_are_the_jsons():
+    cal = _bench()
+    heading = "### A load that only slows the robot, and a refit with it"
+    doc, text = section(heading), section_text(heading)
+    sets = [f"{a}-{a + 9}" for a in range(11, 80, 10)]
+    runs = lambda names: [r for n in names for r in _json(n)["runs"]]  # noqa: E731
+    preset_in = runs(["timeline-paper-robot.json"] + [f"seeds-{s}/timeline-paper-robot.json" for s in sets[:3]])
+    preset_out = runs([f"seeds-{s}/timeline-paper-robot.json" for s in sets[3:]])
+    drag_in, drag_out = (_json(f"fit-drag/{p}timeline-paper-robot.json")["runs"] for p in ("", "seeds-41-80/"))
+    grid = (0, 0.25, 0.5, 0.75, 1)
+    slow = [_json(f"slowdown/drag-{d:g}/timeline-paper-robot.json") for d in grid]
+    for d, data in zip(grid, slow):  # the preset with the drag alone
+        assert data["world"] == {"payload_resistance": 0.0, "payload_cornering": 0.0, "payload_drag": float(d)}
+        assert data["seeds"] == list(range(1, 41))
+    columns = [("40-seed fit (the preset)", preset_in), ("40-seed fit (the preset)", preset_out),
+               ("drag refit", drag_in), ("drag refit", drag_out)]
+    columns += [(f"the preset, payload_drag {d:g}, no rolling or cornering load", data["runs"]) for d, data in zip(grid, slow)]
+    assert cal.relearning_table(columns) in doc
+
+    ws = [cal.relearn_figure([r["relearn_min"] for r in data["runs"]])[0] for data in slow]
+    assert ws == sorted(ws) and f"the median W is {ws[-1]:.2f} minutes; from 0 to 1 it grows from {ws[0]:.2f}" in text
+    assert all(r["load_stops"] is False for data in slow for r in data["runs"])
+
+    fit = _json("fit-drag.json")
+    c = fit["cost"]
+    assert f"{c['points']} points × {len(fit['seeds'])} seeds, {c['cpu_s']:,.0f} CPU-s, {c['wall_s'] / 60:.1f} min" in text
+    assert fit["search"]["payload_drag"] == list(grid) and fit["joint"] == [["payload_cornering", "payload_drag"]]
+    start = {**{k: v[0] for k, v in fit["search"].items()}, **cal.PRESETS["paper-robot"]}
+    moved = {k: (start[k], v) for k, v in fit["best"].items() if v != start.get(k)}
+    assert moved == {"gain_right": (0.88, 0.84), "push_max_ms": (20.0, 30.0), "payload_cornering": (0.25, 0.0),
+                     "payload_drag": (0.0, 1.0)}
+    assert _json("fit-drag/timeline-paper-robot.json")["figures"] == fit["figures"]  # measure agrees with the search
+    w = fit["figures"]["relearn_min"]
+    assert f"loss is {fit['loss']:.3f} against {_json('fit.json')['loss']:.3f}, with a median W of {w:.2f} minutes ({pct(w / 9 - 1)})" in text
+    held = _json("fit-drag/seeds-41-80/timeline-paper-robot.json")
+    assert held["figures"]["relearn_min"] is None and "the median seed never relearns" in text
+    assert f"stops the robot in {held['figures']['load_stops']:.2f} of the seeds, and the loss is {cal.loss(held['residuals']):.3f}" in text
+    assert f"{sum(r['relearn_min'] is None for r in drag_in)} of those 40 seeds never relearn" in text
+
+    assert cal.joint_table(fit) in doc
+    cells = [p["figures"] for p in fit["points"]
+             if all(p["point"][k] == v for k, v in fit["best"].items() if k not in ("payload_cornering", "payload_drag"))]
+    assert len(cells) == 25
+    short = max(f["relearn_min"] for f in cells if f["load_stops"] <= 0.25)
+    longer = [f["load_stops"] for f in cells if f["relearn_min"] is None or f["relearn_min"] > short]
+    assert f"at most 0.25 of the seeds the median W is at most {short:.2f} minutes" in text
+    assert f"every cell with a longer one has load_stops of {min(longer):.2f} or more" in text
+
+
+@pytest.mark.parametrize("world, says", [
+    ("payload_drag=2", "world.payload_drag must be in [0, 1], got 2.0"),
+    ("bogus=1", "must be KEY=NUMBER, KEY one of WorldParams' fields"),
+    ("payload_drag=x", "must be KEY=NUMBER")])
+def test_a_bad_world_field_is_refused_before_any_run(world, says, capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        _bench().main(["measure", "--seeds", "1", "--world", world, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "out").exists()

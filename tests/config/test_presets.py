@@ -196,10 +196,10 @@ def test_docs_results_quote_the_one_at_a_time_study():
     for name, grid in search.items():
         assert moved[name] == sorted({min(grid), max(grid)} - {start[name]}), name
     one_way = [n for n, to in moved.items() if len(to) == 1]
-    assert one_way == ["dead_zone", "rolling_resistance", "camera_sigma", "payload_resistance"]
+    assert one_way == ["dead_zone", "rolling_resistance", "camera_sigma", "payload_resistance", "payload_drag"]
     # "The load's parameters change nothing, exactly": the sweep carries no payload
     load = [m for m in data["moves"] if m["param"].startswith("payload_")]
-    assert {m["param"] for m in load} == {"payload_resistance", "payload_cornering"} and len(load) == 3
+    assert {m["param"] for m in load} == {"payload_resistance", "payload_cornering", "payload_drag"} and len(load) == 4
     assert all(m["means"] == data["base"]["means"] and m["delta"] == 0 for m in load)
 
 
@@ -277,3 +277,12 @@ def test_the_calibrated_timeline_of_seed_1_is_what_the_json_records():
     """The bench's check mode: seed 1 under the preset, measured again, figure for figure."""
     cal = _bench()
     assert cal.main(["check", "--json", str(CALIBRATION / "timeline-paper-robot.json")]) == 0
+
+
+@pytest.mark.slow
+def test_a_timeline_with_the_drag_is_what_its_json_records():
+    """check takes a measure --world JSON: the preset with its fields on top, seed 1 again."""
+    cal = _bench()
+    path = CALIBRATION / "slowdown" / "drag-1" / "timeline-paper-robot.json"
+    assert json.loads(path.read_text())["world"]["payload_drag"] == 1.0
+    assert cal.main(["check", "--json", str(path)]) == 0
