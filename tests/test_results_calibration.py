@@ -753,6 +753,9 @@ def test_the_drag_refit_and_the_pure_slowdown_are_the_jsons():
     assert held["figures"]["relearn_min"] is None and "the median seed never relearns" in text
     assert f"stops the robot in {held['figures']['load_stops']:.2f} of the seeds, and the loss is {cal.loss(held['residuals']):.3f}" in text
     assert f"{sum(r['relearn_min'] is None for r in drag_in)} of those 40 seeds never relearn" in text
+    odds = [cal.chance(r) for r in (drag_in, drag_out)]
+    assert (f"meets the relearning's band in {odds[0]['relearn_min']:.2f} of the draws and every band in "
+            f"{odds[0]['all']:.2f}; of its seeds 41–80, in {odds[1]['relearn_min']:.2f} and {odds[1]['all']:.2f}") in text
 
     assert cal.joint_table(fit) in doc
     cells = [p["figures"] for p in fit["points"]
