@@ -376,6 +376,16 @@ def measure_point(pool: ProcessPoolExecutor, points: list[dict[str, float]], see
     return out
 
 
+def point_key(point: dict[str, float]) -> tuple:
+    """A search point as a dict key: its (parameter, value) pairs in name order."""
+    return tuple(sorted(point.items()))
+
+
+def by_point(points: list[dict]) -> dict[tuple, dict]:
+    """A search's (or a profile's) measured points by their point_key."""
+    return {point_key(p["point"]): p for p in points}
+
+
 def cpu_s() -> float:
     own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
@@ -665,13 +675,13 @@ def search(args: argparse.Namespace) -> int:
     log = []
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         def evaluate(points: list[dict[str, float]]) -> list[dict]:
-            new = [p for p in points if tuple(sorted(p.items())) not in seen]
+            new = [p for p in points if point_key(p) not in seen]
             for m in measure_point(pool, new, seeds) if new else []:
-                seen[tuple(sorted(m["point"].items()))] = m
+                seen[point_key(m["point"])] = m
                 log.append(m)
                 print(f"  loss {m['loss']:.3f}  " + " ".join(f"{k}={v:g}" for k, v in m["point"].items()
                                                           if v != SEARCH[k][0]) or "  (kind)", flush=True)
-            return [seen[tuple(sorted(p.items()))] for p in points]
+            return [seen[point_key(p)] for p in points]
 
         current = evaluate([best])[0]
         for n in range(args.passes):
@@ -747,19 +757,15 @@ def lines_table(fit: dict, prof: dict) -> str:
     that loss), and the held-out loss at the fit's own value."""
     from tinydsm.cli.commands.common import markdown_table
 
-    def key(p: dict) -> tuple:
-        return tuple(sorted(p.items()))
-
-    inside = {key(p["point"]): p for p in fit["points"]}
-    outside = {key(p["point"]): p for p in prof["points"]}
+    inside, outside = by_point(fit["points"]), by_point(prof["points"])
     best = fit["best"]
-    held = outside[key(best)]["loss"]
+    held = outside[point_key(best)]["loss"]
     rows = []
     for name, grid in fit["search"].items():
         line = [{**best, name: v} for v in grid]
         cells = [name, " / ".join(f"{v:g}" for v in grid), f"{best[name]:g}"]
         for seen in (inside, outside):
-            scored = [(seen[key(p)]["loss"], p[name]) for p in line if key(p) in seen]
+            scored = [(seen[point_key(p)]["loss"], p[name]) for p in line if point_key(p) in seen]
             low, at = min(scored)
             cells.append(f"{at:g} ({low:.3f})")
         rows.append(cells + [f"{held:.3f}"])
@@ -771,13 +777,10 @@ def lines_table(fit: dict, prof: dict) -> str:
 def line_table(fit: dict, prof: dict, name: str) -> str:
     """docs/results.md's line of one parameter through the fit's best point: its loss on the fit's
     seeds and on the held-out ones, and the held-out median W and load_stops."""
-    def key(p: dict) -> tuple:
-        return tuple(sorted(p.items()))
-
-    inside = {key(p["point"]): p for p in fit["points"]}
-    outside = {key(p["point"]): p for p in prof["points"]}
+    inside, outside = by_point(fit["points"]), by_point(prof["points"])
     grid = fit["search"][name]
     line = [{**fit["best"], name: v} for v in grid]
+    key = point_key
     f, g = fit["seeds"], prof["seeds"]
     held = f"seeds {g[0]}–{g[-1]}"
     rows = [(f"loss, seeds {f[0]}–{f[-1]}", lambda p: f"{inside[key(p)]['loss']:.3f}"),
@@ -847,14 +850,14 @@ def joint_table(fit: dict) -> str:
     each cell the point's loss, its median W ("never" when the median seed never relearns) and the
     share of seeds whose load stops the robot."""
     rows_of, cols_of = fit["joint"][0]
-    seen = {tuple(sorted(p["point"].items())): p for p in fit["points"]}
+    seen = by_point(fit["points"])
     cols = fit["search"][cols_of]
     lines = [f"| {rows_of} ↓, {cols_of} → | " + " | ".join(f"{c:g}" for c in cols) + " |",
              "|---|" + "---|" * len(cols)]
     for r in fit["search"][rows_of]:
         cells = []
         for c in cols:
-            p = seen[tuple(sorted({**fit["best"], rows_of: r, cols_of: c}.items()))]
+            p = seen[point_key({**fit["best"], rows_of: r, cols_of: c})]
             w = p["figures"]["relearn_min"]
             cells.append(f"{p['loss']:.3f} · {'never' if w is None else f'{w:.2f}'} · {p['figures']['load_stops']:.2f}")
         lines.append(f"| {r:g} | " + " | ".join(cells) + " |")
