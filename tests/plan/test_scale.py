@@ -20,7 +20,7 @@ from tinydsm.plan.scale import scaled_toml, with_copies
 BASE_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 
 
-@pytest.mark.parametrize("template", ["ML", "MA", "AML", "AMA"])
+@pytest.mark.parametrize("template", ["ML", "MA", "AML", "AMA", "MS"])
 def test_the_written_config_is_the_robot_with_copies(template):
     robot = load_robot()
     parsed = parse_robot(tomllib.loads(scaled_toml(BASE_TEXT, robot, template, 40)))
@@ -63,6 +63,18 @@ def test_the_capacity_is_the_largest_count_whose_plan_fits(policy, budget):
     assert over is None or over > budget
     # every per-skill byte counted: the records and the growth of the agent's tables
     assert cap.instance_bytes * cap.count >= fits - plan_total(robot, memory) - cap.instance_bytes
+
+
+def test_the_capacity_of_a_sequence_skill_is_one_scale_writes():
+    """budget --capacity-skill MS counts copies of the square; scale writes that robot, and its plan
+    fits where the capacity says and not one copy later."""
+    robot, memory = load_robot(), MemoryConfig()
+    cap = skill_capacity(robot, "MS", memory, 253_952)
+    written = parse_robot(tomllib.loads(scaled_toml(BASE_TEXT, robot, "MS", cap.count + 1)))
+    assert written == with_copies(robot, "MS", cap.count)
+    assert plan_total(written, memory) <= 253_952
+    over = plan_total(with_copies(robot, "MS", cap.count + 1), memory)
+    assert over is None or over > 253_952
 
 
 def test_a_huge_budget_is_limited_by_the_representation_not_counted_forever():

@@ -55,7 +55,18 @@ _KEYS = {
                     ("tau_max_ms", "tau_max_ms", False)),
     "move_angular": (("angle_deg", "angle", True), ("tau_min_ms", "tau_min_ms", False),
                      ("tau_max_ms", "tau_max_ms", False)),
+    "sequence": (("steps", "steps", False), ("repeat", "repeat", False), ("range_mm", "range_mm", True),
+                 ("monitor_steps", "monitor_steps", False)),
 }
+
+
+def _toml_value(v: object) -> str:
+    """A plain (not Q16.16) field as TOML: a list of names, a boolean or an integer."""
+    if isinstance(v, tuple):
+        return _toml_list(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
 
 
 def _toml_list(names: tuple[str, ...]) -> str:
@@ -79,7 +90,7 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
     spec = robot.skill(template)
     if spec.kind not in _KEYS:
         raise UsageError("--template", template, f"a {spec.kind} skill cannot be copied; "
-                                                 f"choose an atomic or move skill")
+                                                 f"choose an atomic, move or sequence skill")
     head = base_text.rstrip("\n") + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
     blocks = [head]
     size = len(head.encode())
@@ -91,7 +102,7 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
                  f"f_threshold = {q16_to_float(c.f_threshold)!r}"]
         for key, name, q16 in _KEYS[c.kind]:  # floats print exactly: Q16.16 values are dyadic
             v = getattr(c, name)
-            lines.append(f"{key} = {q16_to_float(v)!r}" if q16 else f"{key} = {v}")
+            lines.append(f"{key} = {q16_to_float(v)!r}" if q16 else f"{key} = {_toml_value(v)}")
         block = "\n".join(lines) + "\n"
         size += len(block.encode())
         if size > MAX_CONFIG_BYTES:  # the loader's own limit: what is written can be read
