@@ -27,6 +27,14 @@ def test_the_written_config_is_the_robot_with_copies(template):
     assert parsed == with_copies(robot, template, 39)
 
 
+@pytest.mark.parametrize("template", ["ML", "MS", "AMA"])
+def test_a_written_robots_copies_are_its_own_tables_renamed(template):
+    text = (resources.files("tinydsm").joinpath("../examples/millirobot-written.toml")).read_text()
+    robot = parse_robot(tomllib.loads(text))
+    parsed = parse_robot(tomllib.loads(scaled_toml(text, robot, template, 12)))
+    assert parsed == with_copies(robot, template, 11)
+
+
 def test_copies_of_a_linear_move_share_its_atomic_skill():
     robot = with_copies(load_robot(), "ML", 100)
     copies = robot.skills[5:]

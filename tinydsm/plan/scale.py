@@ -12,6 +12,9 @@ of ML, nearly twice the built-in robot's capacity), so every config it writes lo
 from __future__ import annotations
 
 import dataclasses
+import json
+import re
+import tomllib
 
 from tinydsm.config.tables import MAX_CONFIG_BYTES
 from tinydsm.model.errors import UsageError
@@ -61,16 +64,21 @@ _KEYS = {
 
 
 def _toml_value(v: object) -> str:
-    """A plain (not Q16.16) field as TOML: a list of names, a boolean or an integer."""
-    if isinstance(v, tuple):
-        return _toml_list(v)
+    """A value as TOML, inline: a table, an array, a string, a boolean or a number. A float
+    prints exactly (repr), a string as a basic string (JSON's escapes are TOML's)."""
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, str):
+        return json.dumps(v)
     if isinstance(v, bool):
         return "true" if v else "false"
-    return str(v)
+    return repr(v)
 
 
-def _toml_list(names: tuple[str, ...]) -> str:
-    return "[" + ", ".join(f'"{n}"' for n in names) + "]"
+def _toml_key(k: str) -> str:
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
 
 
 def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: int) -> str:
@@ -88,26 +96,26 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
         raise UsageError("--skills", instances, f"gives {total:,} skills; skill indices are uint16, "
                                                 f"so at most {MAX_SKILLS:,}")
     spec = robot.skill(template)
-    if spec.kind not in _KEYS:
+    if spec.kind == "written":  # its own table of the config, under a new name
+        table = next(t for t in tomllib.loads(base_text)["skills"] if t.get("name") == template)
+    elif spec.kind not in _KEYS:
         raise UsageError("--template", template, f"a {spec.kind} skill cannot be copied; "
-                                                 f"choose an atomic, move or sequence skill")
+                                                 f"choose an atomic, move, sequence or written skill")
     head = base_text.rstrip("\n") + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
     blocks = [head]
     size = len(head.encode())
     for i in range(1, instances):
         c = _copy(spec, i)
-        lines = ["", "[[skills]]", f'name = "{c.name}"', f'kind = "{c.kind}"',
-                 f"requires = {_toml_list(c.requires)}", f"sensors = {_toml_list(c.sensors)}",
-                 f"actuators = {_toml_list(c.actuators)}", f'learner = "{c.learner}"',
-                 f"f_threshold = {q16_to_float(c.f_threshold)!r}"]
-        for key, name, q16 in _KEYS[c.kind]:  # floats print exactly: Q16.16 values are dyadic
-            v = getattr(c, name)
-            lines.append(f"{key} = {q16_to_float(v)!r}" if q16 else f"{key} = {_toml_value(v)}")
-        block = "\n".join(lines) + "\n"
+        if spec.kind == "written":  # the config's own table of it, renamed
+            items = [(k, c.name if k == "name" else v) for k, v in table.items()]
+        else:  # Q16.16 fields as floats: they print exactly, Q16.16 values being dyadic
+            items = [("name", c.name), ("kind", c.kind), ("requires", c.requires), ("sensors", c.sensors),
+                     ("actuators", c.actuators), ("learner", c.learner), ("f_threshold", q16_to_float(c.f_threshold))]
+            items += [(key, q16_to_float(getattr(c, name)) if q16 else getattr(c, name)) for key, name, q16 in _KEYS[c.kind]]
+        block = "\n".join(["", "[[skills]]"] + [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in items]) + "\n"
         size += len(block.encode())
         if size > MAX_CONFIG_BYTES:  # the loader's own limit: what is written can be read
-            raise UsageError("--skills", instances,
-                             f"gives a config larger than {MAX_CONFIG_BYTES >> 20} MiB, the most a config "
-                             f"may be; at most {i:,} instances of {template} fit")
+            raise UsageError("--skills", instances, f"gives a config larger than {MAX_CONFIG_BYTES >> 20} MiB, the most "
+                                                    f"a config may be; at most {i:,} instances of {template} fit")
         blocks.append(block)
     return "".join(blocks)
