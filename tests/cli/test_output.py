@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
+
 import pytest
 
 from tinydsm.cli import main
+from tinydsm.cli.commands.common import RESULTS_MANIFEST
 
 
 def test_a_completed_run_moves_its_files_in_and_leaves_no_staging_folder(tmp_path):
@@ -12,7 +15,8 @@ def test_a_completed_run_moves_its_files_in_and_leaves_no_staging_folder(tmp_pat
     out.mkdir()
     (out / "old.txt").write_text("kept")
     assert main(["run", "--minutes", "0.05", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["development.png", "image.bin", "old.txt", "summary.json", "trace.jsonl"]
+    assert sorted(p.name for p in out.iterdir()) == [RESULTS_MANIFEST, "development.png", "image.bin", "old.txt",
+                                                     "summary.json", "trace.jsonl"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
@@ -37,19 +41,63 @@ def _snapshot(folder):
     return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
 
 
-def test_a_folder_where_a_file_goes_is_refused_before_any_file_is_replaced(tmp_path, capsys):
+#: Each command with short arguments, and a function it calls once its work starts.
+STARTS = {
+    "run": (["run", "--minutes", "0.05"], "tinydsm.cli.commands.run.progress"),
+    "verify": (["verify", "--minutes", "0.05"], "tinydsm.toolchain.native.module_for"),
+    "learners": (["learners", "--seeds", "1", "--minutes", "0.05"], "tinydsm.cli.commands.learners.run_all"),
+    "sweep": (["sweep", "--seeds", "1", "--minutes", "0.05"], "tinydsm.cli.commands.sweep.run_all"),
+    "adapt": (["adapt", "--seeds", "1", "--minutes", "0.2", "--at", "0.1"], "tinydsm.cli.commands.adapt.run_all"),
+    "square": (["square", "--minutes", "0.05"], "tinydsm.cli.commands.square.Development"),
+    "envelope": (["envelope", "--seeds", "1", "--minutes", "0.05", "--params", "default"],
+                 "tinydsm.cli.commands.envelope.run_all"),
+    "link": (["link", "--port", "/dev/null", "--source", "sim"], "tinydsm.link.port.open_port"),
+    "hil": (["hil", "--minutes", "0.05"], "tinydsm.hil.bridge.why_unavailable"),
+}
+
+
+@pytest.mark.parametrize("command", sorted(STARTS))
+def test_a_folder_where_a_file_goes_is_refused_before_any_work(tmp_path, capsys, monkeypatch, command):
+    argv, start = STARTS[command]
+
+    def no_work(*_args, **_kw):
+        raise AssertionError("the work started")
+
+    monkeypatch.setattr(start, no_work)
+    files = importlib.import_module(f"tinydsm.cli.commands.{command}").FILES
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "mine.txt").write_text("kept")
+    (out / files[-1]).mkdir()  # the last: for run, power_cuts.json, which it writes only with --power-cuts
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.splitlines() == [f"tinydsm {command}: error: --out = '{out}': {out / files[-1]} is a folder "
+                                f"where the file {files[-1]} goes"]
+    assert sorted(p.name for p in out.iterdir()) == sorted([files[-1], "mine.txt"]) and not any((out / files[-1]).iterdir())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_folder_made_where_a_file_goes_while_the_command_ran_is_refused_before_any_file_is_replaced(
+        tmp_path, capsys, monkeypatch):
+    from tinydsm.cli.commands import run
+
     out = tmp_path / "run"
     assert main(["run", "--minutes", "0.05", "--out", str(out)]) == 0
-    (out / "trace.jsonl").unlink()
-    (out / "trace.jsonl").mkdir()
-    before = _snapshot(out)
+    real = run.plot_development
+
+    def racing(*args, **kw):  # the folder appears after the up-front check
+        (out / "trace.jsonl").unlink()
+        (out / "trace.jsonl").mkdir()
+        return real(*args, **kw)
+
+    monkeypatch.setattr(run, "plot_development", racing)
     capsys.readouterr()
     assert main(["run", "--minutes", "0.05", "--seed", "2", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "trace.jsonl is a folder" in err and "nothing written" in err
-    assert _snapshot(out) == before and (out / "trace.jsonl").is_dir()  # the other three kept, byte for byte
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"] and not any(
-        p.name.endswith(".partial") for p in out.iterdir())
+    assert sorted(p.name for p in out.iterdir()) == [RESULTS_MANIFEST, "development.png", "image.bin", "summary.json",
+                                                     "trace.jsonl"] and (out / "trace.jsonl").is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
 
 
 def test_a_move_that_fails_midway_puts_every_earlier_file_back(tmp_path, capsys, monkeypatch):
@@ -63,7 +111,7 @@ def test_a_move_that_fails_midway_puts_every_earlier_file_back(tmp_path, capsys,
 
     def failing(src, dst):
         moves.append(dst)
-        if len(moves) == 5:  # 4 files: 2 moves each (the old one aside, the new one in); fail in the third
+        if len(moves) == 5:  # the manifest and 4 files: 2 moves each (the old aside, the new in); fail in the third
             raise OSError(28, "No space left on device")
         return real(src, dst)
 

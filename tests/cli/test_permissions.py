@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import pytest
 
+from tinydsm.cli.commands.common import RESULTS_MANIFEST
 
 
 def _one_line(result, *words: str) -> str:
@@ -42,4 +43,5 @@ def test_the_unprivileged_user_can_run_where_it_may_write(nobody):
     out = nobody.folder("mine", 0o700) / "out"
     result = nobody.tinydsm("run", "--minutes", "0.05", "--out", str(out))
     assert result.returncode == 0, result.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["development.png", "image.bin", "summary.json", "trace.jsonl"]
+    assert sorted(p.name for p in out.iterdir()) == [RESULTS_MANIFEST, "development.png", "image.bin", "summary.json",
+                                                     "trace.jsonl"]

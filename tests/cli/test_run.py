@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tinydsm.cli import main
+from tinydsm.cli.commands.common import RESULTS_MANIFEST
 
 pytestmark = pytest.mark.slow
 
@@ -262,4 +263,5 @@ def test_the_wrote_line_names_every_file_the_run_wrote(tmp_path, capsys, cuts):
     assert main(["run", "--minutes", "0.5", "--power-cuts", cuts, "--out", str(out)]) == 0
     line = capsys.readouterr().out.splitlines()[-1]
     assert line.startswith("wrote ")
-    assert sorted(line.removeprefix("wrote ").split(", ")) == sorted(str(p) for p in out.iterdir())
+    assert sorted(line.removeprefix("wrote ").split(", ")) == sorted(
+        str(p) for p in out.iterdir() if p.name != RESULTS_MANIFEST)

@@ -35,7 +35,11 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "analyse", "experience_back", "segment_w", "relearn_figure", "w_cell"]
+__all__ = ["add_arguments", "run", "FILES", "analyse", "experience_back", "segment_w", "relearn_figure", "w_cell"]
+
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("results.json", "adapt.png", "summary.md")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -141,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
     event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
             for s in seed_range(args)]
-    with output_folder(args.out) as out:
+    with output_folder(args.out, "adapt", FILES) as out:
         records = run_all(jobs, args.workers, "adapt", args.scheduler)
         thresholds = {s.name: q16_to_float(s.f_threshold) for s in robot.skills}
         per_run = [analyse(r, args.at, thresholds) for r in records]

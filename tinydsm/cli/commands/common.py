@@ -5,6 +5,9 @@ Two mechanisms every command that writes results uses, defined here once:
 - ``output_folder``: the files are staged in a hidden folder beside ``--out`` and
   moved into it only when the command completes, so a refused input, an error or
   an interrupt (Ctrl-C, SIGTERM) leaves ``--out`` exactly as it was: nothing is written.
+  Each command declares the files it may write, so that a folder in the place of one is
+  refused before any work, and records what it wrote in ``--out`` (``RESULTS_MANIFEST``),
+  so that its next run removes the files it no longer writes, and only those.
 - ``run_all``: the runs of an experiment across worker processes that ignore
   SIGINT; on Ctrl-C or SIGTERM the parent terminates and joins them, so none is
   orphaned and a second signal cannot deadlock them. With ``--scheduler`` the runs
@@ -20,6 +23,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import hashlib
 import json
 import math
 import multiprocessing
@@ -51,8 +55,8 @@ __all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "ad
            "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
            "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
-           "check_out", "read_input", "read_image", "check_steps", "stop_signals", "Terminated", "INTERRUPTED",
-           "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
+           "check_out", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
+           "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
 #: The environment variable that stands for --scheduler when it is not given.
 SCHEDULER_ENV = "TINYDSM_SCHEDULER"
@@ -174,10 +178,12 @@ def progress(total: float, desc: str, unit: str = "min") -> tqdm:
                 bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
 
 
-def check_out(path: str, key: str = "--out") -> Path:
+def check_out(path: str, key: str = "--out", files: Sequence[str] = ()) -> Path:
     """``path`` as an output folder, checked before any work: it must not be empty or name
-    a file, and no component may be unusable (too long, unreadable). Returns the nearest
-    existing folder, where the staging folder goes. Raises UsageError naming ``key``."""
+    a file, and no component may be unusable (too long, unreadable). When it exists, none of
+    ``files`` (the names the command may write) may be a folder there, and its manifest
+    must be readable. Returns the nearest existing folder, where the staging folder goes.
+    Raises UsageError naming ``key``."""
     if not path:
         raise UsageError(key, path, "must name a folder")
     out = Path(path).absolute()
@@ -201,20 +207,42 @@ def check_out(path: str, key: str = "--out") -> Path:
         raise UsageError(key, path, "exists and is not a folder")
     if not stat.S_ISDIR(st.st_mode):
         raise UsageError(key, path, f"{anchor} is a file, not a folder")
+    if anchor == out and files:
+        _check_places(out, path, key, files)
     return anchor
 
 
+def _check_places(out: Path, path: str, key: str, files: Sequence[str]) -> None:
+    """Each of ``files`` and the manifest can be moved into ``out``: no folder stands in the
+    place of one, and the manifest, if there is one, can be read. Raises UsageError."""
+    for name in (*files, RESULTS_MANIFEST):
+        there = out / name
+        try:
+            mode = os.lstat(there).st_mode
+        except FileNotFoundError:
+            continue
+        except OSError as exc:  # a folder the user cannot search
+            raise UsageError(key, path, f"cannot be used ({os_reason(exc, there)})") from None
+        if stat.S_ISDIR(mode):
+            raise UsageError(key, path, f"{there} is a folder where the file {name} goes")
+    _read_manifest(out, path, key)
+
+
 @contextmanager
-def output_folder(path: str) -> Iterator[Path]:
+def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Path]:
     """Yield a staging folder for the files of ``--out path``; move them into ``path`` on success.
 
-    ``path`` is checked up front (``check_out``: a UsageError, nothing created): it must
-    not be empty or a file, and its nearest existing folder must be writable (the staging
-    folder, ``.<name>.*.partial``, is made there). On any exception, Ctrl-C and SIGTERM
-    included, the staging folder is removed and ``path`` is left as it was. The move is
-    all or nothing too (``_install``).
+    ``files``: every name ``command`` may write (a flat list; it raises RuntimeError, a bug,
+    when it stages another). ``path`` is checked up front (``check_out``: a UsageError,
+    nothing created): it must not be empty or a file, no folder may stand where one of
+    ``files`` goes, and its nearest existing folder must be writable (the staging folder,
+    ``.<name>.*.partial``, is made there). On success the staged files replace those of
+    the same name, and the files of the command's earlier run that this one did not write
+    are removed (``_record``); a file another command or the user wrote is kept. On any
+    exception, Ctrl-C and SIGTERM included, the staging folder is removed and ``path`` is
+    left as it was. The move is all or nothing too (``_install``).
     """
-    anchor = check_out(path)
+    anchor = check_out(path, files=files)
     out = Path(path)
     name = out.absolute().name[:64] or "out"  # the staging folder's name must fit in 255 bytes too
     try:
@@ -223,10 +251,15 @@ def output_folder(path: str) -> Iterator[Path]:
         raise UsageError("--out", path, f"cannot write in {anchor}: {os_reason(exc)}") from None
     try:
         yield stage
-        if not any(stage.iterdir()):  # the command wrote nothing: leave no empty folder either
+        written = sorted(f.name for f in stage.iterdir())
+        if not written:  # the command wrote nothing: leave no empty folder either
             return
+        undeclared = [n for n in written if n not in files or not (stage / n).is_file()]
+        if undeclared:  # the up-front check would have missed a folder in its place
+            raise RuntimeError(f"tinydsm {command} wrote {', '.join(undeclared)}, which it does not declare")
+        stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
         with _stops_ignored():  # the command has completed: a signal now must not split the move
-            _install(stage, out, path)
+            _install(stage, out, path, stale)
     except KeyboardInterrupt:
         _ignore_stops()
         raise
@@ -234,16 +267,75 @@ def output_folder(path: str) -> Iterator[Path]:
         shutil.rmtree(stage, ignore_errors=True)
 
 
+#: In --out: the files each command wrote there in its last run, one ``command  sha256  name`` a line.
+RESULTS_MANIFEST = ".tinydsm-results"
+_MANIFEST_HEADER = "tinydsm-results 1"
+
+
+def _read_manifest(out: Path, path: str, key: str = "--out") -> dict[str, dict[str, str]]:
+    """command -> name -> sha256 of the manifest in ``out``; empty when there is none, or when
+    it is not one (it is then replaced, and nothing is removed on its word). A manifest that
+    cannot be read is refused: its files could not be told from the user's. Raises UsageError."""
+    manifest = out / RESULTS_MANIFEST
+    try:
+        if not stat.S_ISREG(os.lstat(manifest).st_mode):
+            return {}
+        lines = manifest.read_bytes().decode("utf-8").splitlines()
+    except FileNotFoundError:
+        return {}
+    except UnicodeDecodeError:
+        return {}
+    except OSError as exc:
+        raise UsageError(key, path, f"cannot read {manifest} ({os_reason(exc)})") from None
+    if not lines or lines[0] != _MANIFEST_HEADER:
+        return {}
+    entries: dict[str, dict[str, str]] = {}
+    for line in lines[1:]:
+        command, digest, name = (line.split("  ", 2) + ["", ""])[:3]
+        if not command or len(digest) != 64 or name in ("", ".", "..") or "/" in name or "\0" in name:
+            return {}
+        entries.setdefault(command, {})[name] = digest
+    return entries
+
+
+def _digest(path: Path) -> str | None:
+    """The sha256 of the regular file at ``path``; None for anything else or a file that cannot be read."""
+    try:
+        if not stat.S_ISREG(os.lstat(path).st_mode):
+            return None
+        with open(path, "rb") as fh:
+            return hashlib.file_digest(fh, "sha256").hexdigest()
+    except OSError:
+        return None
+
+
+def _record(stage: Path, out: Path, path: str, command: str, files: Sequence[str], written: list[str]) -> list[str]:
+    """Stage the new manifest; return the stale files: those of ``command``'s last run in ``out``
+    that this one did not write. A file is stale only while it is one of ``files`` and has the
+    bytes the manifest recorded: one the user has since replaced or edited is theirs, kept and
+    forgotten. The entries of other commands are kept, but for the names this run takes over."""
+    old = _read_manifest(out, path) if out.is_dir() else {}
+    mine = old.pop(command, {})
+    stale = [n for n, d in sorted(mine.items()) if n in files and n not in written and _digest(out / n) == d]
+    entries = {c: {n: d for n, d in names.items() if n not in written and os.path.lexists(out / n)}
+               for c, names in old.items()}
+    entries[command] = {n: _digest(stage / n) for n in written}
+    lines = [_MANIFEST_HEADER] + [f"{c}  {d}  {n}" for c in sorted(entries) for n, d in sorted(entries[c].items())]
+    (stage / RESULTS_MANIFEST).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return stale
+
+
 #: Inside the staging folder: what the move replaced, kept until the move has completed.
 _REPLACED = ".replaced"
 
 
-def _install(stage: Path, out: Path, path: str) -> None:
-    """Move every staged entry into ``out``, all or nothing.
+def _install(stage: Path, out: Path, path: str, stale: Sequence[str] = ()) -> None:
+    """Move every staged entry into ``out`` and the ``stale`` files out of it, all or nothing.
 
-    An entry whose place holds another kind (a folder where a file goes) is refused
-    before anything moves. Each replaced entry is first moved aside into the stage,
-    so that a failure midway moves everything back. O(entries).
+    An entry whose place holds another kind (a folder where a file goes, made while the
+    command ran) is refused before anything moves. Each replaced or stale entry is moved
+    aside into the stage, so that a failure midway moves everything back, and is removed
+    with the stage. O(entries).
     """
     names = sorted(f.name for f in stage.iterdir())
     aside = stage / _REPLACED
@@ -262,6 +354,8 @@ def _install(stage: Path, out: Path, path: str) -> None:
                 os.replace(out / name, aside / name)
             os.replace(stage / name, out / name)
             moved.append(name)
+        for name in stale:
+            os.replace(out / name, aside / name)
     except OSError as exc:
         undo = [(out / n, stage / n) for n in reversed(moved)]  # the new entries back into the stage,
         undo += [(old, out / old.name) for old in (aside.iterdir() if aside.exists() else ())]  # the old back

@@ -46,7 +46,10 @@ from .common import (
 )
 from .envelope_stats import censored_median, completion_min, held_share, reached_all_min
 
-__all__ = ["add_arguments", "run", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN"]
+__all__ = ["add_arguments", "run", "FILES", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN"]
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("results.json", "envelope.png", "summary.md")
 
 EARLY_MIN = 15.0  #: the paper's "within 15 minutes" (abstract, Sec. VI)
 
@@ -159,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     robots = [_robot_of(base, s) for s in settings]  # every setting is checked before any run
     jobs = [Job(s.label, robot, ExperimentConfig(minutes=args.minutes, seed=seed))
             for s, robot in zip(settings, robots) for seed in seed_range(args)]
-    with output_folder(args.out) as out:
+    with output_folder(args.out, "envelope", FILES) as out:
         records = run_all(jobs, args.workers, "envelope", args.scheduler)
         _write(args, settings, base, records, out)
     print(f"wrote {args.out}/summary.md, results.json, envelope.png")

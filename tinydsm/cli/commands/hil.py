@@ -18,10 +18,14 @@ from tinydsm.experiments.summary import format_summary, summarise
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
 
-from .common import add_config, add_learner, add_out, check_counts, output_folder, progress, robot_from, write_json, \
-    write_jsonl
+from .common import add_config, add_learner, add_out, check_counts, check_out, output_folder, progress, robot_from, \
+    write_json, write_jsonl
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "FILES"]
+
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("trace.jsonl", "summary.json", "development.png")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -89,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.rate <= 500:
         raise UsageError("--rate", args.rate, "must be in [1, 500] frames/s (a frame takes 1.7 ms at 115200 baud)")
     faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence), args.link_burst)
+    check_out(args.out, files=FILES)  # before the firmware is built, not after the run
     why = why_unavailable()
     if why is not None:
         raise UsageError("--firmware", None, why)
@@ -106,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     rows: list[dict] = []
     wall0 = time.perf_counter()
     with Hil(robot, experiment, elf, bootrom=bootrom, entry=entry, faults=faults, rate_hz=args.rate,
-             sides=sides) as run, output_folder(args.out) as stage:
+             sides=sides) as run, output_folder(args.out, "hil", FILES) as stage:
         tracker = SelectionTracker(run.agent.kg.n, experiment.health)
         thresholds = [q16_to_float(s.f_threshold) for s in robot.skills]
         with progress(experiment.minutes, f"hil seed {experiment.seed}") as bar:

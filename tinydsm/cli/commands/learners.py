@@ -32,7 +32,10 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "FILES"]
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("learners.png", "runs.csv", "results.json", "summary.md")
 
 _COLOURS = {"sa": "tab:blue", "q": "tab:green", "random": "tab:red"}
 
@@ -51,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
     base = robot_from(args, develops=True)
     jobs = [Job(kind, base.with_learner(kind), ExperimentConfig(minutes=args.minutes, seed=seed))
             for kind in LEARNER_KINDS for seed in seed_range(args)]
-    with output_folder(args.out) as out:
+    with output_folder(args.out, "learners", FILES) as out:
         records = run_all(jobs, args.workers, "learners", args.scheduler)
         names = [s.name for s in base.skills]
 

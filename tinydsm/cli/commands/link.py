@@ -18,7 +18,10 @@ from tinydsm.model.fixed import q16_to_float
 
 from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "FILES"]
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("trace.jsonl", "summary.json", "development.png")
 
 DEFAULT_OUT = "out/link"
 
@@ -158,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     if args.port is None:
         raise UsageError("--port", None, "required: the serial port of the robot's pose link (e.g. /dev/ttyUSB0)")
     baud = args.baud if args.baud is not None else robot.pins.baud
-    with output_folder(args.out) as stage:  # --out is checked before the port is opened
+    with output_folder(args.out, "link", FILES) as stage:  # --out is checked before the port is opened
         source = make_source()
         port = open_port(args.port, baud)
         log_port = None if args.log_port in (None, args.port) else open_port(args.log_port, baud, "--log-port")

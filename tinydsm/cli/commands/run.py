@@ -31,7 +31,11 @@ from .common import (
     write_jsonl,
 )
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "FILES"]
+
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("trace.jsonl", "summary.json", "development.png", "image.bin", "power_cuts.json")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -77,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     except ImageError as exc:  # the image's field is named; so is the file it came from
         raise ImageError("--resume", args.resume, str(exc)) from None
     out = Path(args.out)
-    with output_folder(args.out) as stage:
+    with output_folder(args.out, "run", FILES) as stage:
         with progress(experiment.minutes, f"run seed {experiment.seed}") as bar:
             try:
                 tick = lambda t: bar.update(min(t / 60_000, experiment.minutes) - bar.n)  # noqa: E731

@@ -36,7 +36,11 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "RecordingIO"]
+__all__ = ["add_arguments", "run", "FILES", "RecordingIO"]
+
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("results.json", "square.png", "summary.md")
 
 
 class RecordingIO:
@@ -91,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         sequences = [s.name for s in robot.skills if s.is_sequence]
         why = "drives no motor, so it has no endpoint error" if name in sequences else "is not a sequence skill"
         raise UsageError("--skill", args.skill, f"{why}; choose one of {', '.join(moving)}")
-    with output_folder(args.out) as out:
+    with output_folder(args.out, "square", FILES) as out:
         dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=args.seed))
         with progress(args.minutes, f"develop seed {args.seed}") as bar:
             for _ in dev.rows(on_step=lambda t: bar.update(t / 60_000 - bar.n)):

@@ -39,7 +39,10 @@ from .common import (
 )
 from .sweep_stats import paired_against, rank, rank_odds
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "FILES"]
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("runs.csv", "results.json", "im_health.png", "pareto.png", "paired.png", "summary.md")
 
 REFERENCE = "baseline"  #: the configuration every other one is compared with, seed by seed
 _P_POST_TEXT = {"offset": "p_offset, in both branches of the progress",
@@ -82,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     agent = agent_from(args, list(robots.values()))
     jobs = [Job(c, robots[c], ExperimentConfig(minutes=args.minutes, seed=s, health=health), agent)
             for c in names for s in seed_range(args)]
-    with output_folder(args.out) as out:
+    with output_folder(args.out, "sweep", FILES) as out:
         records = run_all(jobs, args.workers, "sweep", args.scheduler)
 
         runs_of = {c: [r for r in records if r.label == c] for c in names}

@@ -34,7 +34,10 @@ from .common import (
     write_json,
 )
 
-__all__ = ["add_arguments", "run", "DIVERGED"]
+__all__ = ["add_arguments", "run", "FILES", "DIVERGED"]
+
+#: Every file the command may write into --out (commands/common.py output_folder).
+FILES = ("report.json",)
 
 #: Exit status when the two agents differ (bad input is 2, as everywhere).
 DIVERGED = 1
@@ -61,7 +64,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     if args.out is not None:
-        check_out(args.out)  # refused before the runs, not after them
+        check_out(args.out, files=FILES)  # refused before the runs, not after them
     robot = robot_from(args, develops=True)
     if args.im_config is not None:
         if args.im_config not in IM_CONFIG_NAMES:
@@ -91,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     steps = sum(r.steps for r in runs)
     first = next((r for r in runs if r.divergence is not None), None)
     if args.out is not None:
-        with output_folder(args.out) as out:
+        with output_folder(args.out, "verify", FILES) as out:
             write_json(out / "report.json", {
                 "robot": robot.name, "learner": robot.learner.kind, "policy": robot.memory.policy,
                 "im_config": args.im_config, "minutes": minutes, "seeds": [r.seed for r in runs],
