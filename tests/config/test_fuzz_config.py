@@ -29,6 +29,7 @@ import pytest
 
 from tinydsm.config.world import BOUNDS, WorldParams
 from tinydsm.cli import main
+from tinydsm.cli.commands.common import RESULTS_MANIFEST
 from tinydsm.config.robot import MEMORY_INT_MAX
 
 from tests.test_cli_errors import BUILTIN, BUILTIN_TEXT, to_toml
@@ -192,7 +193,8 @@ def _check(path: Path, tmp_path: Path, capsys, must_name: str | None, *, run: bo
             if rc == 2:
                 assert not out.exists()
             elif "no masterable skills" not in stdout:
-                assert sorted(p.name for p in out.iterdir()) == ["development.png", "image.bin", "summary.json", "trace.jsonl"]
+                assert sorted(p.name for p in out.iterdir()) == [RESULTS_MANIFEST, "development.png", "image.bin",
+                                                                 "summary.json", "trace.jsonl"]
     # budget refuses over-budget plans with 2 after its report; the config itself is read alike
     assert rcs[-1] == 2 or rcs[0] in (0, 2)
 

@@ -19,6 +19,7 @@ from tinydsm.toolchain import testfw
 from tinydsm.hil.faults import LinkFaults
 from tinydsm.hil.lockstep import Hil, byte_ns
 from tinydsm.cli import main
+from tinydsm.cli.commands.common import RESULTS_MANIFEST
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.protocol.frame import encode_frame
@@ -155,7 +156,7 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     assert main(["hil", "--test-firmware", "--minutes", "0.3", "--seed", "2", "--model-only", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "identical:" in text
-    assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png"}
+    assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png", RESULTS_MANIFEST}
 
 
 def test_a_run_in_which_no_step_completed_is_one_line_and_exit_1(tmp_path, capsys):
