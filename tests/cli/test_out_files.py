@@ -57,7 +57,7 @@ def test_a_command_writes_exactly_the_files_it_declares(tmp_path, command):
 
 def test_a_file_the_command_does_not_declare_is_refused_as_a_bug_and_nothing_is_written(tmp_path):
     out = tmp_path / "out"
-    with pytest.raises(RuntimeError, match="tinydsm run wrote extra.txt, which it does not declare"):
+    with pytest.raises(RuntimeError, match="tinydsm run wrote extra.txt, which is not a file it declares"):
         with output_folder(str(out), "run", ("trace.jsonl",)) as stage:
             (stage / "trace.jsonl").write_text("{}\n")
             (stage / "extra.txt").write_text("?")

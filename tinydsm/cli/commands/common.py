@@ -256,7 +256,7 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
             return
         undeclared = [n for n in written if n not in files or not (stage / n).is_file()]
         if undeclared:  # the up-front check would have missed a folder in its place
-            raise RuntimeError(f"tinydsm {command} wrote {', '.join(undeclared)}, which it does not declare")
+            raise RuntimeError(f"tinydsm {command} wrote {', '.join(undeclared)}, which is not a file it declares")
         stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
         with _stops_ignored():  # the command has completed: a signal now must not split the move
             _install(stage, out, path, stale)
@@ -281,9 +281,7 @@ def _read_manifest(out: Path, path: str, key: str = "--out") -> dict[str, dict[s
         if not stat.S_ISREG(os.lstat(manifest).st_mode):
             return {}
         lines = manifest.read_bytes().decode("utf-8").splitlines()
-    except FileNotFoundError:
-        return {}
-    except UnicodeDecodeError:
+    except (FileNotFoundError, UnicodeDecodeError):
         return {}
     except OSError as exc:
         raise UsageError(key, path, f"cannot read {manifest} ({os_reason(exc)})") from None
