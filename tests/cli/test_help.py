@@ -90,3 +90,23 @@ def test_the_readme_table_shows_the_options_the_command_has(command):
         assert shown <= has, f"the README shows options {command} does not have: {sorted(shown - has)}"
     if command not in _README_SHOWS_SOME:
         assert has <= shown, f"the README's row of {command} lacks {sorted(has - shown)}"
+
+
+@pytest.mark.parametrize("argv, prog", [(["run", "--bogus"], "tinydsm run"), (["budget", "--json", "x"], "tinydsm budget"),
+                                        (["--bogus"], "tinydsm")])
+def test_an_unknown_argument_is_named_by_the_command_it_was_given_to(argv, prog, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and len(err) == 1 and err[0].startswith(f"{prog}: error: unrecognized arguments: ")
+
+
+@pytest.mark.parametrize("unit, shown", [("runs", "10/18 runs"), ("views", "10/18 views"), ("min", "10.0/18.0 min")])
+def test_a_progress_bar_counts_runs_whole_and_minutes_to_a_tenth(unit, shown):
+    from tqdm import tqdm
+
+    from tinydsm.cli.commands.common import progress
+
+    with progress(18, "x", unit=unit) as bar:
+        line = tqdm.format_meter(10, 18, 1.0, bar_format=bar.bar_format, unit=unit)
+    assert shown in line

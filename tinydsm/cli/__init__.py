@@ -75,7 +75,7 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
         module.add_arguments(p)
         out = p._option_string_actions.get("--out")
         p.epilog = EPILOG + ("." if out is None else EPILOG_FILE if out.metavar == "FILE" else EPILOG_OUT)
-        p.set_defaults(_run=module.run)
+        p.set_defaults(_run=module.run, _parser=p)
     return parser
 
 
@@ -92,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
             argv = sys.argv[1:] if argv is None else argv
             # the top level has no option but --help, so the first word that is none names the command
             parser = build_parser([w for w in argv if not w.startswith("-")][:1])
-            args = parser.parse_args(argv)
+            args, extra = parser.parse_known_args(argv)
+            if extra:  # named by the command they were given to, not by the top level
+                getattr(args, "_parser", parser).error(f"unrecognized arguments: {' '.join(extra)}")
             if args.command is None:
                 parser.print_help()
                 return 2

@@ -173,9 +173,11 @@ def read_image(path: str, robot: RobotConfig) -> bytes:
 
 
 def progress(total: float, desc: str, unit: str = "min") -> tqdm:
-    """A progress bar on a terminal, silent otherwise (CI logs, tests)."""
+    """A progress bar on a terminal, silent otherwise (CI logs, tests). Simulated minutes are
+    counted to a tenth; runs and views, whole."""
+    counts = "{n:.1f}/{total:.1f}" if unit == "min" else "{n:.0f}/{total:.0f}"
     return tqdm(total=total, desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
-                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} {unit} [{elapsed}<{remaining}]")
+                bar_format="{l_bar}{bar}| " + counts + " {unit} [{elapsed}<{remaining}]")
 
 
 def check_out(path: str, key: str = "--out", files: Sequence[str] = ()) -> Path:
