@@ -105,8 +105,6 @@ def test_an_unknown_argument_is_named_by_the_command_it_was_given_to(argv, prog,
 def test_a_progress_bar_counts_runs_whole_and_minutes_to_a_tenth(unit, shown):
     from tqdm import tqdm
 
-    from tinydsm.cli.commands.common import progress
+    from tinydsm.cli.commands.common import bar_format
 
-    with progress(18, "x", unit=unit) as bar:
-        line = tqdm.format_meter(10, 18, 1.0, bar_format=bar.bar_format, unit=unit)
-    assert shown in line
+    assert shown in tqdm.format_meter(10, 18, 1.0, bar_format=bar_format(unit), unit=unit)

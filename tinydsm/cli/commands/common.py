@@ -172,12 +172,16 @@ def read_image(path: str, robot: RobotConfig) -> bytes:
                       too_large=f"is larger than this config's {size:,}-byte image; not an image of it")
 
 
-def progress(total: float, desc: str, unit: str = "min") -> tqdm:
-    """A progress bar on a terminal, silent otherwise (CI logs, tests). Simulated minutes are
-    counted to a tenth; runs and views, whole."""
+def bar_format(unit: str) -> str:
+    """A progress bar's tqdm format: simulated minutes counted to a tenth, runs and views whole."""
     counts = "{n:.1f}/{total:.1f}" if unit == "min" else "{n:.0f}/{total:.0f}"
+    return "{l_bar}{bar}| " + counts + " {unit} [{elapsed}<{remaining}]"
+
+
+def progress(total: float, desc: str, unit: str = "min") -> tqdm:
+    """A progress bar on a terminal, silent otherwise (CI logs, tests)."""
     return tqdm(total=total, desc=desc, unit=unit, disable=not sys.stderr.isatty(), leave=False,
-                bar_format="{l_bar}{bar}| " + counts + " {unit} [{elapsed}<{remaining}]")
+                bar_format=bar_format(unit))
 
 
 def check_out(path: str, key: str = "--out", files: Sequence[str] = ()) -> Path:
