@@ -53,8 +53,8 @@ from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignore
 
 __all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_scheduler",
-           "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress",
-           "positive", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
+           "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "bar_format",
+           "positive", "strict", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
            "check_out", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
            "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
