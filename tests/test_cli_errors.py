@@ -764,3 +764,16 @@ def test_an_out_below_a_folder_the_user_cannot_search_is_one_line(shared_tmp):
     assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
     assert len(done.stderr.splitlines()) == 1 and "--out" in done.stderr and "Permission denied" in done.stderr
     assert list(closed.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--experiment", "tinydsm/configs/millirobot.toml"], "belongs to a robot config, not an experiment: give this file as --config"),
+    (["--config", "examples/payload-experiment.toml"], "this file holds an experiment's keys (events, minutes): give it as --experiment")])
+def test_a_robot_config_and_an_experiment_given_the_other_way_round_are_told_so(argv, says, tmp_path, capsys, monkeypatch):
+    from tinydsm.cli import main
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    assert main(["run", *argv, "--minutes", "1", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0]
+    assert not (tmp_path / "out").exists()

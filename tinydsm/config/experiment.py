@@ -60,6 +60,10 @@ def check_minutes(key: str, minutes: float) -> None:
 
 def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
                      seed: int | None = None, health: str | None = None) -> ExperimentConfig:
+    robot = next((k for k in ("sas", "kg", "skills") if k in data), None)
+    if robot is not None:  # the two kinds of file given the other's way round
+        raise ConfigError(robot, data[robot], "belongs to a robot config, not an experiment: "
+                                              "give this file as --config")
     t = Table(data, "")
     m_file, s_file = t.number("minutes", 15.0, positive=True, hi=MAX_MINUTES), t.get("seed", 1, (int,))
     m = m_file

@@ -294,7 +294,9 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     top = Table(data, "")
     for k in _REQUIRED_TOP:
         if k not in top.data:
-            raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}")
+            hint = ("; this file holds an experiment's keys (events, minutes): give it as --experiment"
+                    if {"events", "minutes"} & set(top.data) else "")
+            raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}{hint}")
     name = check_name("name", top.get("name", ..., (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
     for tab, keys in ((sas, ("sensors", "actuators")), (kgt, ("sensors", "actuators"))):
