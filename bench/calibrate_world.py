@@ -24,15 +24,15 @@ square's cumulative error of about 7.5 mm. docs/paper-notes.md ("The calibration
 says how each is read off a simulated run.
 
 Segment W is read off a 30-minute adaptation run; a seed whose hit skill never comes back has
-a W that never ended (segment_w's None, ranking above every W that did), and a median seed that never relearns costs NEVER_RELEARNED_RESIDUAL. A
-seventh residual, ``load_stops``, is the share of seeds whose load stops the robot at the atomic
+a W that never ended (segment_w's None, ranking above every W that did), and a median seed that
+never relearns costs NEVER_RELEARNED_RESIDUAL. A seventh residual, ``load_stops``, is the share of seeds whose load stops the robot at the atomic
 skills' learned forces (load_stops): Sec. V-B says the load only lengthens tau
 (docs/paper-notes.md, "The calibration's reading of Sec. V-B").
 
 ``search`` is a coordinate descent from the "kind" world (WorldParams' defaults), a preset
 (``--start``) or an earlier search's best (``--start-fit``) over a small grid of values per
-parameter (SEARCH; the load's two speed-proportional parameters as one coordinate over their product, JOINT), a
-few seeds per point, run on the process pool. Its loss is the sum of the
+parameter (SEARCH; the load's two speed-proportional parameters as one coordinate over their
+product, JOINT), a few seeds per point, run on the process pool. Its loss is the sum of the
 squared residuals (the targets' relative ones and load_stops). It prints every point it measured and
 the best one with its residuals, and writes OUT/fit.json. ``measure`` gives the targets'
 figures under a preset on more seeds (OUT/timeline-<preset>.json). ``check`` recomputes seed 1
@@ -43,7 +43,8 @@ table of the "kind" and "paper-robot" timelines from their JSON. ``measure --ass
 ``grid`` prints a search's joint coordinate (two of the load's parameters) as a table of loss,
 median W and load_stops at its best point; ``measure --world K=V`` (repeatable) sets a world field
 on top of the preset's or the fit's, and ``relearning`` prints pooled JSONs' W, its zeros, the
-seeds never relearned and load_stops (docs/results.md, "A load that only slows the robot"). ``options`` prints measured JSONs side by side, labelled
+seeds never relearned and load_stops (docs/results.md, "A load that only slows the robot").
+``options`` prints measured JSONs side by side, labelled
 by their options (docs/results.md, "Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
 world instead of the preset's values (an earlier fit's, on seeds it never saw), and ``seeds``
 prints measured JSONs side by side, one labelled column each, with the targets outside +-30 %
