@@ -107,3 +107,43 @@ def test_the_median_envelope_table_sets_each_body_before_and_after():
         held = [f"{b['skills'][k]['held']:.2f} → {a['skills'][k]['held']:.2f}" for k in ("AML", "ML", "MS")]
         assert r[1:] == [pair("complete_by_early", one), pair("complete_by_end", one), pair("median_min", _minutes),
                          *held, f"{b['regressions_per_run']:.0f} → {a['regressions_per_run']:.0f}"], r[0]
+
+
+def test_the_30_seed_median_table_and_its_sentences_are_the_30_seed_json():
+    """The 30-seed table counts runs exactly (k/30): each camera body before (its single-packet
+    setting) and after (its "· median 5" setting), and the bodies measured only with the median."""
+    data = json.loads((RESULTS / "envelope_median_30" / "results.json").read_text())
+    settings, n = {s["label"]: s for s in data["settings"]}, data["seeds"]
+    heading = "### Median readings: the envelope before and after"
+    rows = tables(heading, "\n## ")[1]
+    count = lambda share: f"{round(share * n)}/{n}"  # noqa: E731
+    cells = lambda s: [count(s["complete_by_early"]), count(s["complete_by_end"]), _minutes(s["median_min"]),  # noqa: E731
+                       f"{s['skills']['ML']['held']:.2f}", f"{s['skills']['MS']['held']:.2f}"]
+    quoted = set()
+    for r in rows:
+        body = r[0]
+        if body.endswith(" · median 5 only"):
+            quoted.add(body.removesuffix(" only"))
+            assert r[1:] == cells(settings[body.removesuffix(" only")]), body
+            continue
+        charged = body.endswith(", 8 frames charged")
+        label = body.removesuffix(", 8 frames charged")
+        quoted |= {label, label + (" + 8 frames" if charged else "") + " · median 5"}
+        b, a = settings[label], settings[label + (" + 8 frames" if charged else "") + " · median 5"]
+        assert r[1:] == [f"{x} → {y}" for x, y in zip(cells(b), cells(a))], body
+    assert quoted == set(settings), "a setting of the run is not in the table"
+    text = section_text(heading, "\n## ")
+    assert f"--seeds {n} --out docs/results/envelope_median_30`, {len(data['settings']) * n} runs" in text
+    cameras = [s for s in data["settings"] if s["group"] == "camera"]
+    after = [settings[s["label"] + " · median 5"] for s in cameras]
+    assert all(round(s["complete_by_end"] * n) == n for s in after)
+    early_after = sorted({round(s["complete_by_early"] * n) for s in after})
+    early_before = [round(s["complete_by_early"] * n) for s in cameras]
+    assert f"within 15 minutes in {' or '.join(map(str, early_after))} of {n} (before: {min(early_before)}–{max(early_before)})" in text
+    one, charged = settings["camera 1 mm, 1° · median 5"], settings["camera 1 mm, 1° + 8 frames · median 5"]
+    assert f"reaches the 0.5 mm single-packet row's ({count(settings['camera 0.5 mm, 0.5°']['complete_by_early'])})" in text
+    assert f"({one['median_min']:.1f} minutes; {charged['median_min']:.1f} with the frames charged)" in text
+    assert (f"between the 0.5 mm and 0.7 mm rows' ({settings['camera 0.5 mm, 0.5°']['median_min']:.1f} and "
+            f"{settings['camera 0.7 mm, 0.7°']['median_min']:.1f})") in text
+    limit = settings["all at the limit · median 5"]
+    assert f"({count(limit['complete_by_early'])} by 15 minutes)".replace("/", " of ") in text
