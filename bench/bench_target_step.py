@@ -1,6 +1,6 @@
 """Cycles, instructions and stack of one DSM step on the Cortex-M0+, per selected skill.
 
-    python bench/bench_target_step.py [--minutes 15] [--seeds 3] [--learners sa,q] [--top 12] [--check]
+    python bench/bench_target_step.py [--minutes 15] [--seeds 3] [--learners sa,q] [--top 12] [--check] [--json F]
 
 For each learner, whole runs (seeds 1..N) replayed three ways (tinydsm/toolchain/step_costs.py:
 every measured step is checked against the model), each ``dsm_replay_step`` call on the
@@ -13,12 +13,16 @@ flash <= 24 KB, stack <= 1 KiB) with the margin, and the self-cost profile of th
 runs: the functions that dominate a step. With ``--check`` the exit status is 1 when a cycle
 median (sdk) or the stack misses its target (the flash target is the DSM core's, measured by
 bench/bench_core_flash.py, not this whole image's), so a short run can guard them:
-``--seeds 1 --minutes 15 --check``.
+``--seeds 1 --minutes 15 --check``. ``--json F`` writes the figures printed (per learner: each
+skill's libgcc and sdk cycles, the stack's mark, the self-cost profile's top) to F, so the docs
+that quote them can be checked against a run (tests/test_results_target.py).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
 
 from tinydsm.toolchain.step_costs import step_costs, step_stack_bound
 from tinydsm.toolchain.target import Target
@@ -39,9 +43,11 @@ def main() -> int:
     ap.add_argument("--learners", default="sa,q")
     ap.add_argument("--top", type=int, default=12)
     ap.add_argument("--check", action="store_true", help="exit 1 if a cycle median or the stack misses its target")
+    ap.add_argument("--json", metavar="F", help="also write the figures to F")
     args = ap.parse_args()
     seeds = tuple(range(1, args.seeds + 1))
     missed: list[str] = []
+    report: dict = {"seeds": args.seeds, "minutes": args.minutes, "learners": {}}
     for learner in args.learners.split(","):
         robot = load_robot().with_learner(learner)
         built = tb.build(robot)
@@ -78,9 +84,19 @@ def main() -> int:
               f"the whole image, startup and mailbox included) <= {FLASH_TARGET:,}: {_verdict(sizes.flash, FLASH_TARGET)}")
         total = sum(c for _, c in sdk_target.profile.values())
         print(f"self cycles (sdk), top {args.top} of {total:,} over {sdk.steps} steps:")
-        for name, (ins, cyc) in sorted(sdk_target.profile.items(), key=lambda kv: -kv[1][1])[:args.top]:
+        top = sorted(sdk_target.profile.items(), key=lambda kv: -kv[1][1])[:args.top]
+        for name, (ins, cyc) in top:
             print(f"  {cyc / total:6.1%} {cyc // max(sdk.steps, 1):>7,} cyc/step {ins // max(sdk.steps, 1):>7,} "
                   f"instr/step  {name}")
+        report["learners"][learner] = {
+            "steps": sdk.steps, "stack_bytes": sdk.stack_bytes, "flash_bytes": sizes.flash,
+            "skills": [{"kind": spec.kind, "libgcc": lib.of(spec.name).as_json(), "sdk": sdk.of(spec.name).as_json()}
+                       for spec in robot.skills if sdk.of(spec.name) is not None],
+            "profile_cycles": total,
+            "profile_top": [{"function": n, "cycles": cyc, "instructions": ins} for n, (ins, cyc) in top]}
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(report, indent=1) + "\n")
     if args.check:
         print("check: " + ("; ".join(missed) if missed else "every cycle median and the stack within target"))
         return 1 if missed else 0

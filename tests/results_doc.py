@@ -1,4 +1,5 @@
-"""docs/results.md as the docs-against-JSON tests read it: a section's text and its tables."""
+"""docs/results.md (or another doc, ``doc=``) as the docs-against-JSON tests read it: a section's
+text and its tables."""
 
 from __future__ import annotations
 
@@ -8,20 +9,20 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "results.md"
 
 
-def section(heading: str, until: str = "\n### ") -> str:
+def section(heading: str, until: str = "\n### ", doc: Path = DOC) -> str:
     """The text under ``heading`` up to the next ``until`` (a heading of its level or above)."""
-    return DOC.read_text().split(heading + "\n", 1)[1].split(until, 1)[0]
+    return doc.read_text().split(heading + "\n", 1)[1].split(until, 1)[0]
 
 
-def section_text(heading: str, until: str = "\n### ") -> str:
+def section_text(heading: str, until: str = "\n### ", doc: Path = DOC) -> str:
     """The section's text, its line breaks and indents as single spaces."""
-    return " ".join(section(heading, until).split())
+    return " ".join(section(heading, until, doc).split())
 
 
-def tables(heading: str, until: str = "\n### ") -> list[list[list[str]]]:
+def tables(heading: str, until: str = "\n### ", doc: Path = DOC) -> list[list[list[str]]]:
     """Every table of the section, in order: its rows below the header and rule, cells stripped."""
     out, cur = [], []
-    for ln in section(heading, until).splitlines() + [""]:
+    for ln in section(heading, until, doc).splitlines() + [""]:
         if ln.startswith("|"):
             cur.append([c.strip() for c in ln.strip().strip("|").split("|")])
         elif cur:
