@@ -199,8 +199,9 @@ def test_the_sweep_section_s_sentences_are_the_runs():
     by_h = sorted(c50, key=lambda k: c50[k]["H"]["mean"])
     assert by_h[:2] == ["high_exploit", "high_explore"]
     assert f"It is the second lowest ({h('high_explore')}, after high_exploit's {h('high_exploit')})" in text
-    runs40 = [r for f in ("minutes60", "minutes60_seeds30_from11") for r in _runs(READINGS / f)]
-    mean = lambda k: sum(float(r["Nmax_bar"]) for r in runs40 if r["config"] == k) / 40  # noqa: E731
+    seeds = [(_load(READINGS / f)["seeds"], c) for f, c in (("minutes60", m60[0]), ("minutes60_seeds30_from11", m60[1]))]
+    mean = lambda k: sum(n * c[k]["Nmax"]["mean"] for n, c in seeds) / sum(n for n, _ in seeds)  # noqa: E731
+    assert sum(n for n, _ in seeds) == 40
     assert f"60 minutes (seeds 1–40: N̄max {mean('high_exploit'):.2f} against {mean('baseline'):.2f})" in text
 
 
@@ -221,8 +222,14 @@ def test_the_p_post_section_s_figures_are_the_runs():
 
 def test_the_progress_floor_section_s_neglect_is_the_window_runs():
     text = section_text("### A perfectly assessed skill is never selected again: `im.progress_min`", doc=NOTES)
-    w = lambda name: json.loads((READINGS / "window" / f"{name}.json").read_text())["configs"]["baseline"]["Nmax"]["mean"]  # noqa: E731
-    assert f"N̄max is {w('baseline_30_60_seeds1-10'):.2f} over minutes 30–60 (seeds 1–10, `--health pool`)" in text
+    runs = {p.stem: json.loads(p.read_text()) for p in (READINGS / "window").glob("baseline_*.json")}
+    for name, d in runs.items():  # baseline_<from>_<to>_seeds<first>-<last>: what the name says is what ran
+        start, stop, seeds = name.removeprefix("baseline_").split("_")
+        first, last = map(int, seeds.removeprefix("seeds").split("-"))
+        assert (d["from_min"], d["minutes"], d["first_seed"], d["seeds"], d["health"], d["progress_min"]) == (
+            float(start), float(stop), first, last - first + 1, "pool", None), name
+    w = lambda name: runs[name]["configs"]["baseline"]["Nmax"]["mean"]  # noqa: E731
+    assert f"N̄max is {w('baseline_30_60_seeds1-10'):.2f} over minutes 30–60 (seeds 1–10, `--health pool`;" in text
     assert (f"For seeds 11–30 it is {w('baseline_30_60_seeds11-30'):.2f} over minutes 30–60 and "
             f"{w('baseline_60_90_seeds11-30'):.2f} over minutes 60–90") in text
     developed = json.loads((READINGS / "window" / "developed.json").read_text())["configs"]["baseline"]
