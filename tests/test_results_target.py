@@ -1,0 +1,77 @@
+"""docs/target.md's measured figures of the Cortex-M0+ image as the runs of docs/results/target/ hold
+them: the steps `bench/bench_verify_target.py` compares three ways (verify_target.json), and the
+cycles, instructions and stack of a step, per skill, from `bench/bench_target_step.py`
+(target_step.json). The targets themselves are the bench's (`--check`); these tests tie the
+quoted figures to a run, so a rerun that moves them fails here until the doc follows."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tests.results_doc import section_text, tables
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "target.md"
+RUNS = ROOT / "docs" / "results" / "target"
+VERIFY = "## `tinydsm verify --target`"
+STEP = "## A step's cost: `bench/bench_target_step.py`"
+CYCLE_TARGET, SEQUENCE_TARGET, STACK_TARGET = 13_300, 40_000, 1024  # bench/bench_target_step.py's
+
+
+def n(v: int) -> str:
+    return f"{v:,}"
+
+
+def test_the_three_way_step_counts_are_the_bench_s_runs():
+    data = json.loads((RUNS / "verify_target.json").read_text())
+    rows = tables(VERIFY, "\n## ", doc=DOC)[0]
+    steps = {k: sum(v.values()) for k, v in data["runs"].items()}
+    want = [[k.upper(), f"{data['seeds']} x {data['minutes']:g} min", n(steps[k])] for k in data["runs"]]
+    want.append(["total", str(data["seeds"] * len(steps)), f"{n(sum(steps.values()))}, every image identical"])
+    assert rows == want
+    text = section_text(VERIFY, "\n## ", doc=DOC)
+    assert (f"`bench/bench_verify_target.py` runs {data['minutes']:g}-minute runs for SA and Q on seeds 1 to "
+            f"{data['seeds']} ({data['wall_s']:.0f} s") in text
+    per_run = sum(steps.values()) / (data["seeds"] * len(steps))
+    assert f"A {data['minutes']:g}-minute run has about {round(per_run, -1):.0f} steps" in text
+
+
+def _step_rows(data: dict) -> list[list[str]]:
+    """The step-cost table as the bench's figures give it: the limit named on its first row."""
+    rows, named = [], set()
+    for learner, res in data["learners"].items():
+        for s in res["skills"]:
+            lib, sdk = s["libgcc"], s["sdk"]
+            limit = SEQUENCE_TARGET if s["kind"] == "sequence" else CYCLE_TARGET
+            margin = limit - sdk["cycles_median"]
+            verdict = (f"met, {n(margin)} under" if margin >= 0 else f"missed by {n(-margin)}")
+            if limit not in named:
+                verdict, named = f"≤ {n(limit)}: {verdict}", named | {limit}
+            rows.append([learner.upper(), sdk["skill"], s["kind"], str(sdk["steps"]),
+                         " / ".join(n(lib[k]) for k in ("cycles_min", "cycles_median", "cycles_max")),
+                         " / ".join(n(sdk[k]) for k in ("cycles_min", "cycles_median", "cycles_max")),
+                         n(sdk["instructions_median"]), f"{sdk['median_us']:.1f}", verdict])
+    return rows
+
+
+def test_the_step_cost_table_is_the_bench_s_run():
+    data = json.loads((RUNS / "target_step.json").read_text())
+    step_table, targets = tables(STEP, "\n## ", doc=DOC)[:2]
+    assert step_table == _step_rows(data)
+    skills = [s["sdk"] | {"kind": s["kind"]} for res in data["learners"].values() for s in res["skills"]]
+    plain = sorted(s["cycles_median"] for s in skills if s["kind"] != "sequence")
+    seq = sorted(s["cycles_median"] for s in skills if s["kind"] == "sequence")
+    stack = max(res["stack_bytes"] for res in data["learners"].values())
+    by_figure = {r[0]: r[2:] for r in targets}
+    assert by_figure["cycles of an atomic or move step (median, sdk)"] == [
+        f"{n(plain[0])} to {n(plain[-1])}", "met" if plain[-1] <= CYCLE_TARGET else "missed"]
+    assert by_figure["cycles of a MOVE SQUARE step (median, sdk)"] == [
+        f"{n(seq[0])} to {n(seq[-1])}", "met" if seq[-1] <= SEQUENCE_TARGET else "missed"]
+    assert by_figure["stack high-water mark of a step"] == [f"{stack} B painted", "met" if stack <= STACK_TARGET else "missed"]
+    us = sorted(s["median_us"] for s in skills if s["kind"] != "sequence")
+    us_seq = sorted(s["median_us"] for s in skills if s["kind"] == "sequence")
+    text = section_text(STEP, "\n## ", doc=DOC)
+    assert (f"A step is {us[0]:.0f} to {us[-1]:.0f} µs at 133 MHz (a MOVE SQUARE step {us_seq[0]:.0f} to "
+            f"{us_seq[-1]:.0f} µs)") in text
+    assert f"The default run ({data['seeds']} seeds × {data['minutes']:g} min, both learners" in text
