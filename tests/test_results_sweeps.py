@@ -250,6 +250,9 @@ def test_the_results_im_section_s_30_and_50_seed_rankings_are_the_runs():
     assert [c for c, v in d.items() if v["resolved"]] == [last]
     scores = [c["score"]["mean"] for c in s50["configs"].values()]
     assert f"({min(scores):.3f}–{max(scores):.3f} at 50 seeds, against 0.403–0.673)" in text
+    b = _load(RESULTS / "sweep")["configs"]["baseline"]
+    assert (f"The baseline's entropy is close to the paper's ({b['H']['mean']:.3f} against 0.834 at 10 seeds), and its "
+            f"neglect is higher ({b['Nmax']['mean']:.2f} against 1.38)") in text
 
 
 NOISE = RESULTS / "sweep_noise"
@@ -304,3 +307,12 @@ def test_the_noise_section_s_sentences_are_the_runs():
     low, high = sd(("0", "0.1", "0.3")), sd(("1",))
     assert f"(a configuration's sd over seeds is {low[0]:.2f}–{low[-1]:.2f} at σ ≤ 0.3)" in text
     assert f"a configuration's sd over seeds reaches {high[0]:.2f}–{high[-1]:.2f}" in text
+
+
+def test_the_time_average_sections_figures_are_the_runs():
+    text = section_text("### Time averages are over simulated time", doc=NOTES)
+    f15 = _load(READINGS / "minutes15")["configs"]["baseline"]["f"]["mean"]
+    assert f"(15 minutes gives f̄ ≈ {f15:.2f})" in text
+    text = section_text("### Short runs: no neglect is no bonus", doc=NOTES)
+    (seed1,) = [r for r in _runs(RESULTS / "sweep") if r["config"] == "baseline" and r["seed"] == "1"]
+    assert f"(seed 1: 0.4582 → {seed1['im_score']})" in text
