@@ -12,6 +12,8 @@ import json
 import re
 from pathlib import Path
 
+import pytest
+
 from tests.bench_module import load_bench
 from tests.results_doc import section_text, tables
 
@@ -316,3 +318,51 @@ def test_the_time_average_sections_figures_are_the_runs():
     text = section_text("### Short runs: no neglect is no bonus", doc=NOTES)
     (seed1,) = [r for r in _runs(RESULTS / "sweep") if r["config"] == "baseline" and r["seed"] == "1"]
     assert f"(seed 1: 0.4582 → {seed1['im_score']})" in text
+
+
+def _rerun(robot, name: str, data: dict, seed: int) -> dict[str, str]:
+    """One run of a committed sweep, made again, as its runs.csv row prints it."""
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.experiments.jobs import Job, execute_job
+    from tinydsm.experiments.paper import with_im_config
+
+    job = Job(name, with_im_config(robot, name, data["p_post"]),
+              ExperimentConfig(minutes=data["minutes"], seed=seed, health=data["health"]))
+    m = execute_job(job).metrics
+    return {"f_bar": f"{m.f_bar:.4f}", "H_bar": f"{m.h_bar:.4f}", "Nmax_bar": f"{m.nmax_bar:.4f}",
+            "im_score": f"{m.score:.4f}"}
+
+
+@pytest.mark.slow
+def test_the_committed_runs_are_what_the_code_runs_now(tmp_path):
+    """The first seed of high_postslope (the configuration every reading changes) in each committed
+    sweep, run again: a change of the model or the world that moves a figure fails here until the
+    runs are made again, so the JSON the tables are checked against cannot go stale."""
+    import dataclasses
+
+    from tinydsm.config.robot import load_robot
+
+    base = load_robot()
+    robots = {folder: base for folder in _sweeps().values()}
+    robots |= {READINGS / "progress_post" / k: dataclasses.replace(base, im=dataclasses.replace(base.im, progress_post=k))
+               for k in ("literal", "slope")}
+    noise = load_bench("sweep_noise")
+    for sigma, folder in _levels().items():
+        (tmp_path / f"{sigma}.toml").write_text(noise.config_text(float(sigma)))
+        robots[folder] = load_robot(tmp_path / f"{sigma}.toml")
+    for folder, robot in robots.items():
+        data = _load(folder)
+        (row,) = [r for r in _runs(folder) if r["config"] == "high_postslope" and int(r["seed"]) == data["first_seed"]]
+        assert _rerun(robot, "high_postslope", data, data["first_seed"]) == {k: row[k] for k in
+                                                                             ("f_bar", "H_bar", "Nmax_bar", "im_score")}, folder
+    window = load_bench("sweep_window")
+    developed = json.loads((READINGS / "window" / "developed.json").read_text())
+    floor = dataclasses.replace(base, im=dataclasses.replace(base.im, progress_min=window.q16_from_float(developed["progress_min"])))
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.experiments.jobs import Job
+    from tinydsm.experiments.paper import with_im_config
+
+    job = Job("high_exploit", with_im_config(floor, "high_exploit", developed["p_post"]),
+              ExperimentConfig(minutes=developed["minutes"], seed=1, health=developed["health"]))
+    (run,) = [r for r in developed["runs"] if r["config"] == "high_exploit" and r["seed"] == 1]
+    assert window.window_metrics(job, developed["from_min"] * 60_000) == run
