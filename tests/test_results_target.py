@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from tests.results_doc import section_text, tables
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,3 +77,26 @@ def test_the_step_cost_table_is_the_bench_s_run():
     assert (f"A step is {us[0]:.0f} to {us[-1]:.0f} µs at 133 MHz (a MOVE SQUARE step {us_seq[0]:.0f} to "
             f"{us_seq[-1]:.0f} µs)") in text
     assert f"The default run ({data['seeds']} seeds × {data['minutes']:g} min, both learners" in text
+
+
+@pytest.mark.slow
+def test_the_runs_step_counts_are_what_the_model_runs_now():
+    """The steps of each committed run, and which skill each step selected, are the model's: the
+    Python agent's development runs, made again (the images' identity three ways is the bench's to
+    show; a change that moves a run's steps fails here until the runs are made again)."""
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.config.robot import load_robot
+    from tinydsm.experiments.development import develop
+
+    def selected(learner: str, seed: int, minutes: float) -> list[str]:
+        robot = load_robot().with_learner(learner)
+        return [r["selected"] for r in develop(robot, ExperimentConfig(minutes=minutes, seed=seed))]
+
+    verify = json.loads((RUNS / "verify_target.json").read_text())
+    for learner, runs in verify["runs"].items():
+        assert {s: len(selected(learner, int(s), verify["minutes"])) for s in runs} == runs, learner
+    costs = json.loads((RUNS / "target_step.json").read_text())
+    for learner, res in costs["learners"].items():
+        picks = [k for seed in range(1, costs["seeds"] + 1) for k in selected(learner, seed, costs["minutes"])]
+        assert {s["sdk"]["skill"]: s["sdk"]["steps"] for s in res["skills"]} == {k: picks.count(k) for k in set(picks)}
+        assert res["steps"] == len(picks)
