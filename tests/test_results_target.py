@@ -77,6 +77,9 @@ def test_the_step_cost_table_is_the_bench_s_run():
     assert (f"A step is {us[0]:.0f} to {us[-1]:.0f} µs at 133 MHz (a MOVE SQUARE step {us_seq[0]:.0f} to "
             f"{us_seq[-1]:.0f} µs)") in text
     assert f"The default run ({data['seeds']} seeds × {data['minutes']:g} min, both learners" in text
+    ten = json.loads((RUNS / "verify_target.json").read_text())  # the same runs: seeds 1-10, 15 min
+    steps = {k: n(sum(v.values())) for k, v in ten["runs"].items()}
+    assert f"with `--seeds {ten['seeds']}` ({steps['sa']} SA and {steps['q']} Q steps)" in text
 
 
 @pytest.mark.slow
