@@ -17,6 +17,7 @@ import pytest
 
 from tinydsm.cli import main
 from tinydsm.cli.commands.stops import Terminated
+from tinydsm.config.tables import toml_value
 
 BUILTIN_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
 BUILTIN = tomllib.loads(BUILTIN_TEXT)
@@ -24,23 +25,14 @@ SKILL = {s["name"]: i for i, s in enumerate(BUILTIN["skills"])}
 
 
 def to_toml(d: dict) -> str:
-    """A small TOML writer for the robot document's shape (tables, arrays of tables, scalars)."""
-
-    def scalar(v: Any) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):  # JSON's escapes are TOML basic-string escapes (control characters too)
-            return json.dumps(v, ensure_ascii=False)
-        if isinstance(v, list):
-            return "[" + ", ".join(scalar(x) for x in v) + "]"
-        return repr(v)
-
+    """A small TOML writer for the robot document's shape (tables, arrays of tables, and the
+    values tinydsm's own writer writes inline)."""
     lines: list[str] = []
 
     def table(t: dict, path: str) -> None:
         for k, v in t.items():
             if not isinstance(v, dict) and not (isinstance(v, list) and v and isinstance(v[0], dict)):
-                lines.append(f"{k} = {scalar(v)}")
+                lines.append(f"{k} = {toml_value(v)}")
         for k, v in t.items():
             sub = f"{path}.{k}" if path else k
             if isinstance(v, dict):

@@ -7,6 +7,7 @@ are both read through here.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import tomllib
@@ -19,7 +20,7 @@ from tinydsm.model.fixed import Q16_MAX, Q16_MIN, q16_from_float, q16_to_float
 
 from .files import MAX_DEPTH, check_depth, read_input, unparsable
 
-__all__ = ["Table", "read_toml", "MAX_CONFIG_BYTES"]
+__all__ = ["Table", "read_toml", "toml_value", "toml_key", "MAX_CONFIG_BYTES"]
 
 #: A robot config is a few KiB; the largest ``tinydsm scale`` writes (and refuses beyond) is this:
 #: some 4,900 instances of ML, nearly twice the built-in robot's capacity (tinydsm/plan/scale.py).
@@ -157,3 +158,23 @@ def read_toml(path: str | Path | None, what: str) -> dict[str, Any]:
         raise unparsable(key, str(path), exc, words, ConfigError) from None
     check_depth(key, str(path), data, words, ConfigError)
     return data
+
+
+def toml_value(v: object) -> str:
+    """A value as TOML, inline: a table, an array, a string, a boolean or a number. A float
+    prints exactly (repr), a string as a basic string: JSON's escapes are TOML's, and with
+    every non-ASCII character escaped too, DEL and the control characters are, as TOML asks."""
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{toml_key(k)} = {toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return repr(v)
+
+
+def toml_key(k: str) -> str:
+    """A key as TOML: bare where it may be, else a basic string."""
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)

@@ -12,11 +12,9 @@ of ML, nearly twice the built-in robot's capacity), so every config it writes lo
 from __future__ import annotations
 
 import dataclasses
-import json
-import re
 import tomllib
 
-from tinydsm.config.tables import MAX_CONFIG_BYTES
+from tinydsm.config.tables import MAX_CONFIG_BYTES, toml_key, toml_value
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS
@@ -63,24 +61,6 @@ _KEYS = {
 }
 
 
-def _toml_value(v: object) -> str:
-    """A value as TOML, inline: a table, an array, a string, a boolean or a number. A float
-    prints exactly (repr), a string as a basic string (JSON's escapes are TOML's)."""
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    return repr(v)
-
-
-def _toml_key(k: str) -> str:
-    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
-
-
 def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: int) -> str:
     """The config text of ``robot`` (parsed from ``base_text``) with ``instances`` skills of
     the template's kind in all: the template itself and ``instances - 1`` copies. O(text).
@@ -112,7 +92,7 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
             items = [("name", c.name), ("kind", c.kind), ("requires", c.requires), ("sensors", c.sensors),
                      ("actuators", c.actuators), ("learner", c.learner), ("f_threshold", q16_to_float(c.f_threshold))]
             items += [(key, q16_to_float(getattr(c, name)) if q16 else getattr(c, name)) for key, name, q16 in _KEYS[c.kind]]
-        block = "\n".join(["", "[[skills]]"] + [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in items]) + "\n"
+        block = "\n".join(["", "[[skills]]"] + [f"{toml_key(k)} = {toml_value(v)}" for k, v in items]) + "\n"
         size += len(block.encode())
         if size > MAX_CONFIG_BYTES:  # the loader's own limit: what is written can be read
             raise UsageError("--skills", instances, f"gives a config larger than {MAX_CONFIG_BYTES >> 20} MiB, the most "
