@@ -387,6 +387,21 @@ def by_point(points: list[dict]) -> dict[tuple, dict]:
     return {point_key(p["point"]): p for p in points}
 
 
+def points_cost(t0: float, c0: float, log: list[dict], seeds: list[int], workers: int) -> dict:
+    """What measuring ``log``'s points on ``seeds`` cost since wall time t0 and CPU time c0."""
+    return {"wall_s": time.time() - t0, "cpu_s": cpu_s() - c0, "points": len(log), "runs": len(log) * len(seeds),
+            "workers": workers}
+
+
+def cost_line(cost: dict, seeds: list[int]) -> str:
+    return f"cost: {cost['points']} points x {len(seeds)} seeds, {cost['cpu_s']:.0f} CPU-s, {cost['wall_s']:.0f} s wall"
+
+
+def recorded(log: list[dict]) -> list[dict]:
+    """Measured points as a fit's or a profile's JSON keeps them: without their runs."""
+    return [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]
+
+
 def cpu_s() -> float:
     own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
@@ -697,19 +712,18 @@ def search(args: argparse.Namespace) -> int:
             print(f"pass {n + 1}: loss {current['loss']:.3f}", flush=True)
             if not moved:
                 break
-    cost = {"wall_s": time.time() - t0, "cpu_s": cpu_s() - c0, "points": len(log),
-            "runs": len(log) * len(seeds), "workers": args.workers}
+    cost = points_cost(t0, c0, log, seeds, args.workers)
     fields = {k: v for k, v in world_fields(best).items()}
     print(fit_table(current["figures"], current["residuals"]))
     print(f"best world: {json.dumps(fields)}")
-    print(f"cost: {len(log)} points x {len(seeds)} seeds, {cost['cpu_s']:.0f} CPU-s, {cost['wall_s']:.0f} s wall")
+    print(cost_line(cost, seeds))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "fit.json").write_text(json.dumps({
         "seeds": seeds, "start": args.start_fit or args.start, "passes": args.passes, "targets": [list(t) for t in TARGETS], "search": SEARCH, "joint": JOINT, "best": best,
         "world_fields": fields, "figures": current["figures"], "residuals": current["residuals"],
         "loss": current["loss"], "cost": cost,
-        "points": [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]}, indent=2) + "\n")
+        "points": recorded(log)}, indent=2) + "\n")
     print(f"wrote {out / 'fit.json'}")
     return 0
 
@@ -738,13 +752,12 @@ def profile(args: argparse.Namespace) -> int:
     t0, c0 = time.time(), cpu_s()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         log = measure_point(pool, points, seeds)
-    cost = {"wall_s": time.time() - t0, "cpu_s": cpu_s() - c0, "points": len(log),
-            "runs": len(log) * len(seeds), "workers": args.workers}
+    cost = points_cost(t0, c0, log, seeds, args.workers)
     data = {"fit": args.fit, "fit_seeds": fit["seeds"], "seeds": seeds, "best": fit["best"],
             "search": fit["search"], "cost": cost,
-            "points": [{k: m[k] for k in ("point", "figures", "residuals", "loss")} for m in log]}
+            "points": recorded(log)}
     print(lines_table(fit, data))
-    print(f"cost: {len(log)} points x {len(seeds)} seeds, {cost['cpu_s']:.0f} CPU-s, {cost['wall_s']:.0f} s wall")
+    print(cost_line(cost, seeds))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "profile.json").write_text(json.dumps(data, indent=2) + "\n")
