@@ -108,6 +108,6 @@ def run(args: argparse.Namespace) -> int:
     print(format_summary(summary))
     if cuts is not None:
         print(format_cuts(cuts, rows))
-    written = ["trace.jsonl", "summary.json", "development.png", "image.bin"] + (["power_cuts.json"] if cuts else [])
+    written = [name for name in FILES if cuts is not None or name != "power_cuts.json"]
     print("wrote " + ", ".join(str(out / name) for name in written))
     return 0
