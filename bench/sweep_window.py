@@ -25,28 +25,15 @@ from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import develop
 from tinydsm.experiments.jobs import Job, run_jobs
-from tinydsm.experiments.metrics import NMAX_FLOOR, im_score
+from tinydsm.experiments.metrics import NMAX_FLOOR, im_score, time_average
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
 from tinydsm.model.fixed import q16_from_float
-
-
-def window_average(values: list[float], t_end: list[float], start: float, until: float) -> float:
-    """Average of a step series over simulated time from ``start`` on: ``values[i]`` holds from
-    ``t_end[i]`` to ``t_end[i + 1]``, the last one until ``until``, as in metrics.time_average
-    (which this is for ``start`` 0: the step that ends past ``until`` counts to its end)."""
-    bounds = t_end[1:] + [max(until, t_end[-1])]
-    num = den = 0.0
-    for v, a, b in zip(values, t_end, bounds):
-        w = b - max(a, start)
-        if w > 0:
-            num, den = num + v * w, den + w
-    return num / den
 
 
 def window_metrics(job: Job, start_ms: float) -> dict[str, float]:
     rows = list(develop(job.robot, job.experiment))
     t_end, until = [r["t_end_ms"] for r in rows], job.experiment.minutes * 60_000
-    avg = lambda vals: window_average(vals, t_end, start_ms, until)  # noqa: E731
+    avg = lambda vals: time_average(vals, t_end, until, start=start_ms)  # noqa: E731
     f, h = avg([r["f_mean"] for r in rows]), avg([r["H"] for r in rows])
     n = avg([max(r["N_max"], NMAX_FLOOR) for r in rows])
     return {"config": job.label, "seed": job.experiment.seed, "f": f, "H": h, "Nmax": n, "score": im_score(f, n, h)}

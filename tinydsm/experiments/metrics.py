@@ -70,16 +70,16 @@ def im_score(f_bar: float, nmax_bar: float, h_bar: float) -> float:
     return f_bar - LAMBDA * nmax_bar + MU * h_bar
 
 
-def time_average(values: Sequence[float], t_end: Sequence[float], until: float) -> float:
-    """Average of a step series over simulated time.
+def time_average(values: Sequence[float], t_end: Sequence[float], until: float, start: float = 0.0) -> float:
+    """Average of a step series over simulated time from ``start`` (default: the run's start).
 
     ``values[i]`` holds from ``t_end[i]`` (when step i ended) to ``t_end[i + 1]``,
-    the last one until ``until``.
+    the last one until ``until``; a step that straddles ``start`` counts from there.
     """
     if not values:
         return 0.0
     bounds = list(t_end[1:]) + [max(until, t_end[-1])]
-    weights = [b - a for a, b in zip(t_end, bounds)]
+    weights = [max(0.0, b - max(a, start)) for a, b in zip(t_end, bounds)]
     total = sum(weights)
     if total <= 0:
         return values[-1]
