@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tinydsm.cli.commands.sweep_stats import paired_against, rank
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import develop
@@ -71,12 +72,12 @@ def main() -> None:
         cols = {k: np.array([r[k] for r in rs.values()]) for k in ("f", "H", "Nmax", "score")}
         configs[c] = {k: {"mean": float(v.mean()), "sd": float(v.std(ddof=1))} for k, v in cols.items()}
         configs[c]["score"]["se"] = float(cols["score"].std(ddof=1) / np.sqrt(len(rs)))
-    ranking = sorted(configs, key=lambda c: -configs[c]["score"]["mean"])
+    ranking = rank(configs)
     lead = None
-    if len(ranking) > 1:  # the leader's paired lead over the runner-up, seed by seed
-        d = np.array([by[ranking[0]][s]["score"] - by[ranking[1]][s]["score"] for s in seeds])
-        se = float(d.std(ddof=1) / np.sqrt(len(d)))
-        lead = {"over": ranking[1], "mean": float(d.mean()), "se": se, "resolved": bool(abs(d.mean()) > 2 * se)}
+    if len(ranking) > 1:  # the leader's paired lead over the runner-up, seed by seed, as the sweep pairs them
+        top = {c: {s: r["score"] for s, r in by[c].items()} for c in ranking[:2]}
+        d = paired_against(top, ranking[1])[ranking[0]]
+        lead = {"over": ranking[1], "mean": d["mean"], "se": d["se"], "resolved": d["resolved"]}
     out = {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes, "from_min": args.from_min,
            "health": args.health, "p_post": args.p_post, "progress_min": args.progress_min, "configs": configs,
            "ranking": ranking, "lead": lead, "runs": runs}
