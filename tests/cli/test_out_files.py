@@ -74,6 +74,25 @@ def test_a_file_the_last_run_wrote_and_this_one_does_not_is_removed(tmp_path, ca
     assert (out / "notes.txt").read_text() == "mine"
 
 
+def test_a_run_that_writes_nothing_removes_its_earlier_run_s_files(tmp_path, capsys):
+    """square writes nothing when MS was not discovered: the earlier seed's squares must not stay
+    in --out as if they were this run's. Another command's files and the user's stay."""
+    out = tmp_path / "out"
+    assert main(EVERY_FILE["square"] + ["--out", str(out)]) == 0
+    assert main(["verify", "--minutes", "0.05", "--out", str(out)]) == 0
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    assert main(["square", "--minutes", "0.05", "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "was not discovered" in err
+    assert f"tinydsm square: removed its earlier run's results.json, square.png, summary.md from {out}" in err
+    assert _visible(out) == ["notes.txt", "report.json"]
+    assert _manifest(out) == {"verify": ["report.json"]}
+    assert main(["square", "--minutes", "0.05", "--out", str(out)]) == 1  # nothing left to remove
+    assert "removed" not in capsys.readouterr().err
+    assert _visible(out) == ["notes.txt", "report.json"]
+
+
 def test_a_sweep_of_fewer_configs_removes_the_paired_figure_it_no_longer_draws(tmp_path):
     out = tmp_path / "sweep"
     argv = ["sweep", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--out", str(out)]

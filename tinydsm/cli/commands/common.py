@@ -244,7 +244,9 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
     ``files`` goes, and its nearest existing folder must be writable (the staging folder,
     ``.<name>.*.partial``, is made there). On success the staged files replace those of
     the same name, and the files of the command's earlier run that this one did not write
-    are removed (``_record``); a file another command or the user wrote is kept. On any
+    are removed (``_record``); a file another command or the user wrote is kept. A run that
+    completes and writes nothing makes no folder, and removes its earlier run's files all the
+    same (``_forget``). On any
     exception, Ctrl-C and SIGTERM included, the staging folder is removed and ``path`` is
     left as it was. The move is all or nothing too (``_install``).
     """
@@ -258,7 +260,8 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
     try:
         yield stage
         written = sorted(f.name for f in stage.iterdir())
-        if not written:  # the command wrote nothing: leave no empty folder either
+        if not written:  # the command wrote nothing: make no folder, but take its earlier results away
+            _forget(stage, out, path, command, files)
             return
         undeclared = [n for n in written if n not in files or not (stage / n).is_file()]
         if undeclared:  # the up-front check would have missed a folder in its place
@@ -323,10 +326,24 @@ def _record(stage: Path, out: Path, path: str, command: str, files: Sequence[str
     stale = [n for n, d in sorted(mine.items()) if n in files and n not in written and _digest(out / n) == d]
     entries = {c: {n: d for n, d in names.items() if n not in written and os.path.lexists(out / n)}
                for c, names in old.items()}
-    entries[command] = {n: _digest(stage / n) for n in written}
+    if written:
+        entries[command] = {n: _digest(stage / n) for n in written}
     lines = [_MANIFEST_HEADER] + [f"{c}  {d}  {n}" for c in sorted(entries) for n, d in sorted(entries[c].items())]
     (stage / RESULTS_MANIFEST).write_text("\n".join(lines) + "\n", encoding="utf-8")
     return stale
+
+
+def _forget(stage: Path, out: Path, path: str, command: str, files: Sequence[str]) -> None:
+    """After a run of ``command`` that completed and wrote nothing: remove the files its earlier
+    run left in ``out`` (``_record``'s stale files), so that they are not read as this run's,
+    and say so. Nothing else changes; with nothing recorded, not even the manifest."""
+    if not out.is_dir() or not _read_manifest(out, path).get(command):
+        return
+    stale = _record(stage, out, path, command, files, [])
+    with _stops_ignored():
+        _install(stage, out, path, stale)
+    if stale:
+        print(f"tinydsm {command}: removed its earlier run's {', '.join(stale)} from {path}", file=sys.stderr)
 
 
 #: Inside the staging folder: what the move replaced, kept until the move has completed.
