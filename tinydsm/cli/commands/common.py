@@ -46,7 +46,7 @@ from tinydsm.config.experiment import MAX_MINUTES, ExperimentConfig, check_minut
 from tinydsm.config.robot import load_robot
 from tinydsm.config.experiment import HEALTH_SCOPES
 from tinydsm.model.errors import ConfigError, UsageError
-from tinydsm.model.params import LEARNER_KINDS, RobotConfig
+from tinydsm.model.params import RobotConfig
 
 from .stops import INTERRUPTED, STOPS as _STOPS, TERMINATED, Terminated, stop_signals
 from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignored
@@ -148,12 +148,13 @@ def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConf
     from tinydsm.experiments.development import has_masterable_skills
 
     robot = load_robot(args.config)
-    memory_map(robot)
     learner = getattr(args, "learner", None)
     if learner is not None:
-        if learner not in LEARNER_KINDS:
-            raise UsageError("--learner", learner, f"unknown learner; choose one of {', '.join(LEARNER_KINDS)}")
-        robot = robot.with_learner(learner)
+        try:
+            robot = robot.with_learner(learner)
+        except ConfigError as exc:  # an unknown learner: named as the option it came from
+            raise UsageError("--learner", learner, exc.problem) from None
+    memory_map(robot)  # the plan of the learner that will run
     if develops and not has_masterable_skills(robot):
         raise ConfigError("--config", args.config or "built-in",
                           f"robot {robot.name} has no masterable skills (its body lacks what every skill "
