@@ -2,7 +2,7 @@
 
     python bench/calibrate_world.py search [--seeds 3] [--passes 2] [--start PRESET | --start-fit FIT_JSON] [--out DIR]
     python bench/calibrate_world.py measure [--preset paper-robot | --fit FIT_JSON] [--seeds 10] [--out DIR]
-        [--assessment K=V] [--world K=V]
+        [--assessment K=V] [--world K=V] [--sa K=V]
     python bench/calibrate_world.py check [--json docs/results/calibration/timeline-paper-robot.json]
     python bench/calibrate_world.py table [--folder docs/results/calibration]
     python bench/calibrate_world.py grid [--fit docs/results/calibration/fit.json]
@@ -42,7 +42,8 @@ table of the "kind" and "paper-robot" timelines from their JSON. ``measure --ass
 (repeatable) sets a robot-side ``[assessment]`` option on top of the built-in robot, and
 ``grid`` prints a search's joint coordinate (two of the load's parameters) as a table of loss,
 median W and load_stops at its best point; ``measure --world K=V`` (repeatable) sets a world field
-on top of the preset's or the fit's, and ``relearning`` prints pooled JSONs' W, its zeros, the
+on top of the preset's or the fit's, ``measure --sa K=V`` a ``[learner.sa]`` key of the robot (SA's
+proposal, which the paper leaves open: a method setting the fit never searches), and ``relearning`` prints pooled JSONs' W, its zeros, the
 seeds never relearned and load_stops (docs/results.md, "A load that only slows the robot").
 ``options`` prints measured JSONs side by side, labelled
 by their options (docs/results.md, "Relearning with the base re-assessment"). ``measure --fit FIT_JSON`` measures a search's best
@@ -76,14 +77,16 @@ import resource
 import statistics
 import sys
 import time
+import tomllib
 from concurrent.futures import ProcessPoolExecutor
+from importlib import resources
 from pathlib import Path
 from typing import NoReturn
 
 from tinydsm.cli.commands.adapt import analyse, experience_back, relearn_figure, segment_w, w_cell
 from tinydsm.config.world import PRESETS, WorldParams
 from tinydsm.config.experiment import Event, ExperimentConfig
-from tinydsm.config.robot import load_robot
+from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.fixed import q16_to_float
 
@@ -168,9 +171,16 @@ def config_text(preset: str, fields: dict[str, float] | None = None) -> str:
     return base + "\n[world]\n" + "\n".join(lines) + "\n"
 
 
-def robot_with(fields: dict[str, float], assessment: dict[str, int] | None = None) -> RobotConfig:
-    """The built-in robot in the world ``fields``, with the ``[assessment]`` options given."""
-    base = load_robot(None)
+def robot_with(fields: dict[str, float], assessment: dict[str, int] | None = None,
+               sa: dict[str, float] | None = None) -> RobotConfig:
+    """The built-in robot in the world ``fields``, with the ``[assessment]`` options given and SA's
+    ``[learner.sa]`` keys ``sa`` (read as a config file's, validated as one: a ConfigError)."""
+    if sa:
+        data = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
+        data.setdefault("learner", {}).setdefault("sa", {}).update(sa)
+        base = parse_robot(data)
+    else:
+        base = load_robot(None)
     robot = dataclasses.replace(base, world=dataclasses.replace(base.world, **fields))
     if assessment:
         robot = dataclasses.replace(robot, assessment=dataclasses.replace(robot.assessment, **assessment))
@@ -309,10 +319,10 @@ def _adaptation(robot: RobotConfig, seed: int) -> dict:
 
 
 def measure_seed(fields: tuple[tuple[str, float], ...], seed: int,
-                 assessment: tuple[tuple[str, int], ...] = ()) -> dict:
-    """Every target's figure of one seed under the world ``fields`` and the ``[assessment]``
-    options (for the process pool)."""
-    robot = robot_with(dict(fields), dict(assessment))
+                 assessment: tuple[tuple[str, int], ...] = (), sa: tuple[tuple[str, float], ...] = ()) -> dict:
+    """Every target's figure of one seed under the world ``fields``, the ``[assessment]``
+    options and SA's ``[learner.sa]`` keys (for the process pool)."""
+    robot = robot_with(dict(fields), dict(assessment), dict(sa))
     return {"seed": seed, **_development(robot, seed), **_adaptation(robot, seed)}
 
 
@@ -479,10 +489,31 @@ def parse_world(text: str) -> tuple[str, float]:
     return key, number
 
 
+def parse_sa(text: str) -> tuple[str, float]:
+    """``K=V``: a ``[learner.sa]`` key set on the built-in robot; refused as its config would be."""
+    from tinydsm.model.errors import ConfigError
+    from tinydsm.model.params import SaParams
+
+    key, _, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if key not in {f.name for f in dataclasses.fields(SaParams)} or not math.isfinite(number):
+        refuse(f"--sa {text!r}", "must be KEY=NUMBER, KEY one of SaParams' fields")
+    try:
+        robot_with({}, sa={key: number})
+    except ConfigError as e:
+        refuse(f"--sa {text!r}", str(e))
+    return key, number
+
+
 def option_label(data: dict) -> str:
-    """A measured JSON's column: its preset and its [assessment] options ("off": the paper's)."""
+    """A measured JSON's column: its preset, its [assessment] options ("off": the paper's) and its
+    [learner.sa] keys (none: the built-in robot's)."""
     opts = data.get("assessment") or {}
-    return data["preset"] + ", " + (", ".join(f"{k} = {v}" for k, v in sorted(opts.items())) or "options off")
+    sa = "".join(f", learner.sa.{k} = {v:g}" for k, v in sorted((data.get("sa") or {}).items()))
+    return data["preset"] + ", " + (", ".join(f"{k} = {v}" for k, v in sorted(opts.items())) or "options off") + sa
 
 
 def option_table(datas: list[dict]) -> str:
@@ -818,9 +849,11 @@ def measure(args: argparse.Namespace) -> int:
     world = dict(parse_world(w) for w in args.world)
     fields = {**fields, **world}
     options = dict(parse_option(o) for o in args.assessment)
+    sa = dict(parse_sa(o) for o in args.sa)
     t0, c0 = time.time(), cpu_s()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        futures = [pool.submit(measure_seed, tuple(sorted(fields.items())), s, tuple(sorted(options.items())))
+        futures = [pool.submit(measure_seed, tuple(sorted(fields.items())), s, tuple(sorted(options.items())),
+                               tuple(sorted(sa.items())))
                    for s in seeds]
         runs = [f.result() for f in futures]
     fig = aggregate(runs)
@@ -832,7 +865,8 @@ def measure(args: argparse.Namespace) -> int:
     path = out / f"timeline-{args.preset}.json"
     path.write_text(json.dumps({"preset": args.preset, **({"fit": args.fit} if args.fit else {}),
                                 **({"world": world} if world else {}),
-                                "world_fields": fields, "assessment": options, "seeds": seeds,
+                                "world_fields": fields, "assessment": options, **({"sa": sa} if sa else {}),
+                                "seeds": seeds,
                                 "targets": [list(t) for t in TARGETS], "figures": fig, "residuals": res,
                                 "runs": runs}, indent=2) + "\n")
     print(f"wrote {path}")
@@ -846,7 +880,7 @@ def check(args: argparse.Namespace) -> int:
         return 1
     run = data["runs"][0]
     again = measure_seed(tuple(sorted(data["world_fields"].items())), run["seed"],
-                         tuple(sorted(data.get("assessment", {}).items())))
+                         tuple(sorted(data.get("assessment", {}).items())), tuple(sorted(data.get("sa", {}).items())))
     bad = [k for k in run if run[k] != again[k]]
     for k in bad:
         print(f"seed {run['seed']} {k}: recorded {run[k]!r}, measured {again[k]!r}", file=sys.stderr)
@@ -913,6 +947,9 @@ def main(argv: list[str] | None = None) -> int:
     sub.choices["measure"].add_argument("--world", action="append", default=[], metavar="K=V",
                                         help="a [world] field on top of the preset's or the fit's, e.g. "
                                              "payload_drag=0.5 (repeatable; the JSON records the whole world)")
+    sub.choices["measure"].add_argument("--sa", action="append", default=[], metavar="K=V",
+                                        help="a [learner.sa] key of the built-in robot, e.g. step_gain=0.15 "
+                                             "(repeatable): a method setting, never searched by the fit")
     sub.add_parser("options").add_argument("json", nargs="+")
     sub.add_parser("seeds").add_argument("column", nargs="+", metavar="LABEL=JSON")
     sub.add_parser("readings").add_argument("column", nargs="+", metavar="LABEL=JSON")

@@ -777,3 +777,41 @@ def test_a_bad_world_field_is_refused_before_any_run(world, says, capsys, tmp_pa
     err = capsys.readouterr().err
     assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_relearning_against_sa_s_gain_is_the_jsons():
+    cal = _bench()
+    heading = "### The relearning against SA's proposal gain"
+    doc, text = section(heading), section_text(heading)
+    gains = (0.1, 0.15, 0.2, 0.25, 0.3, 0.4)
+    data = [_json(f"sa-gain/step_gain-{g:g}/timeline-paper-robot.json") for g in gains]
+    for g, d in zip(gains, data):  # the preset's world, the built-in robot but for its gain
+        assert d["sa"] == {"step_gain": g} and d["world_fields"] == cal.PRESETS["paper-robot"]
+        assert d["seeds"] == list(range(1, 41)) and d["assessment"] == {}
+    assert cal.seeds_table([(f"SA gain {g:g}", d) for g, d in zip(gains, data)]) in doc
+    preset = [r for n in ["timeline-paper-robot.json"] + [f"seeds-{s}-{s + 9}/timeline-paper-robot.json"
+                                                           for s in (11, 21, 31)] for r in _json(n)["runs"]]
+    assert data[gains.index(0.25)]["runs"] == sorted(preset, key=lambda r: r["seed"])  # the gain is the built-in one
+
+    w = {g: d["figures"]["relearn_min"] for g, d in zip(gains, data)}
+    assert max(w, key=w.get) == 0.25 and f"longest at the built-in gain 0.25 ({w[0.25]:.2f} minutes)" in text
+    assert all(abs(v / 9 - 1) > cal.BAND for v in w.values())
+    ratio = {g: d["figures"]["relearn_min"] / d["figures"]["basics_min"] for g, d in zip(gains, data)}
+    assert (f"{ratio[0.25]:.2f} of the basics' time at 0.25, {ratio[0.2]:.2f} at 0.2 and {ratio[0.15]:.2f} at 0.15, "
+            f"and {ratio[0.3]:.2f} at 0.3 and {ratio[0.4]:.2f} at 0.4") in text
+    slowest = data[0]["runs"]
+    assert data[0]["figures"]["basics_min"] == 15.0
+    assert not any(r["basics_min"] is not None and r["basics_min"] <= 6.5 for r in slowest)
+    assert f"in {sum(r['relearn_min'] == 0 for r in slowest)} of the 40 seeds the load hits nothing" in text
+
+
+@pytest.mark.parametrize("sa, says", [
+    ("step_gain=2", "learner.sa.step_gain = 2.0: must be in (0, 1]"),
+    ("bogus=1", "must be KEY=NUMBER, KEY one of SaParams' fields"),
+    ("step_gain=nan", "must be KEY=NUMBER")])
+def test_a_bad_sa_key_is_refused_before_any_run(sa, says, capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        _bench().main(["measure", "--seeds", "1", "--sa", sa, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "out").exists()

@@ -286,3 +286,12 @@ def test_a_timeline_with_the_drag_is_what_its_json_records():
     path = CALIBRATION / "slowdown" / "drag-1" / "timeline-paper-robot.json"
     assert json.loads(path.read_text())["world"]["payload_drag"] == 1.0
     assert cal.main(["check", "--json", str(path)]) == 0
+
+
+@pytest.mark.slow
+def test_a_timeline_with_another_sa_gain_is_what_its_json_records():
+    """check takes a measure --sa JSON: the built-in robot with its [learner.sa] key, seed 1 again."""
+    cal = _bench()
+    path = CALIBRATION / "sa-gain" / "step_gain-0.15" / "timeline-paper-robot.json"
+    assert json.loads(path.read_text())["sa"] == {"step_gain": 0.15}
+    assert cal.main(["check", "--json", str(path)]) == 0
