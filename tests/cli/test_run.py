@@ -45,6 +45,43 @@ def test_run_of_a_robot_without_motors_has_no_masterable_skills(tmp_path, capsys
     assert not (tmp_path / "o").exists()
 
 
+THREE_MOTORS = """name = "tribot"
+[sas]
+sensors = ["pose"]
+actuators = ["m1", "m2", "m3"]
+[kg.sensors]
+pose = "pose"
+[kg.actuators]
+m1 = "motor"
+m2 = "motor"
+m3 = "motor"
+[[skills]]
+name = "AML"
+kind = "atomic_linear"
+sensors = ["pose"]
+actuators = ["m1", "m2"]
+"""
+LAMP = THREE_MOTORS.replace('m3 = "motor"', 'm3 = "lamp"').replace("[sas]", """[types.actuators.lamp]
+hold = "latch"
+command = { duty = { format = "q16", range = [0.0, 1.0] }, tau_ms = { format = "int", range = [0, 8000] } }
+[sas]""")
+
+
+@pytest.mark.parametrize("text, problem", [
+    (THREE_MOTORS, "sas.actuators: the simulated body drives two wheels, so it takes at most 2 motors, got 3"),
+    (LAMP, "sas.actuators[2]: the simulated world has no model of type 'lamp' (it simulates motor, led)"),
+])
+@pytest.mark.parametrize("command", [["run", "--minutes", "1"], ["verify", "--minutes", "1"]])
+def test_a_body_the_world_cannot_simulate_is_refused_with_one_line(tmp_path, capsys, text, problem, command):
+    """A user's robot that generate builds firmware for (three motors, a type of its own) but the
+    simulated world cannot carry is bad input for the commands that run it in the world."""
+    cfg = tmp_path / "robot.toml"
+    cfg.write_text(text)
+    assert main([*command, "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err == f"tinydsm {command[0]}: error: {problem}\n"
+    assert not (tmp_path / "o").exists()
+
+
 def test_run_over_the_pool_says_so_and_records_the_scope(tmp_path, capsys):
     assert main(["run", "--minutes", "2", "--health", "pool", "--out", str(tmp_path / "pool")]) == 0
     assert "(Nmax over the pool, H over the skills discovered so far)" in capsys.readouterr().out

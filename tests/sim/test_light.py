@@ -12,6 +12,7 @@ import pytest
 
 from tinydsm.config.robot import parse_robot
 from tinydsm.config.world import WorldParams
+from tinydsm.model.errors import ConfigError
 from tinydsm.model.fixed import Q16_ONE
 from tinydsm.sim.light import ADC_MAX, Light, LedUnit, adc_counts, drift_slope_max, led_output
 from tinydsm.sim.world import SasLayout, World
@@ -219,9 +220,9 @@ def test_bad_actions_and_layouts_are_refused():
         w.execute([Cmd(-1, 0), Cmd(0, 0), Cmd(0, 0)])
     with pytest.raises(ValueError, match="not a brightness sensor"):
         w.read_scalar(0)
-    with pytest.raises(ValueError, match=r"sas.actuators\[1\]: .*'servo'"):
+    with pytest.raises(ConfigError, match=r"sas.actuators\[1\]: .*'servo'"):
         SasLayout(("motor", "servo"), ())
-    with pytest.raises(ValueError, match="at most 2 motors"):
+    with pytest.raises(ConfigError, match="at most 2 motors"):
         SasLayout(("motor", "led", "motor", "motor"), ())
 
 

@@ -49,6 +49,7 @@ from typing import Any
 import pymunk
 
 from tinydsm.config.world import GRAVITY_MM_S2, WorldParams
+from tinydsm.model.errors import ConfigError
 from tinydsm.model.fixed import Q16_ONE, q16_wrap_deg
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.rng import STREAM_WORLD, Rng
@@ -79,14 +80,15 @@ class SasLayout:
         return cls(tuple(acts[a] for a in robot.sas_actuators), tuple(sens[s] for s in robot.sas_sensors))
 
     def __post_init__(self) -> None:
+        # a ConfigError: a robot config's body that the world cannot simulate is bad input (one line, exit 2)
         for group, known in (("actuators", (MOTOR, LED)), ("sensors", (POSE, BRIGHTNESS))):
             for i, t in enumerate(getattr(self, group)):
                 if t not in known:
-                    raise ValueError(f"sas.{group}[{i}]: the simulated world has no model of type {t!r} "
-                                     f"(it simulates {', '.join(known)})")
+                    raise ConfigError(f"sas.{group}[{i}]", None, f"the simulated world has no model of type "
+                                      f"{t!r} (it simulates {', '.join(known)})")
         if self.actuators.count(MOTOR) > 2:
-            raise ValueError(f"sas.actuators: the simulated body drives two wheels, so it takes at most 2 "
-                             f"motors, got {self.actuators.count(MOTOR)}")
+            raise ConfigError("sas.actuators", None, f"the simulated body drives two wheels, so it takes at "
+                              f"most 2 motors, got {self.actuators.count(MOTOR)}")
 
 _EPS_MS = 1e-9  # event times are compared in float ms
 
