@@ -96,6 +96,23 @@ def test_without_the_sdk_configuring_stops_with_a_message(tmp_path):
     assert result.returncode != 0 and "PICO_SDK_PATH is not set" in result.stderr
 
 
+@pytest.mark.skipif(SDK is None or shutil.which("cmake") is None, reason="no PICO_SDK_PATH or no cmake")
+@pytest.mark.parametrize("how", ["config", "cmake"])
+def test_a_board_of_another_chip_stops_the_configure_with_a_message(tmp_path, how):
+    """The budget, the watchdog's range and the pins are the RP2040's: a Pico 2 (an RP2350
+    board), from [pins] board or from -DPICO_BOARD, must not build another chip's firmware."""
+    config = tmp_path / "robot.toml"
+    config.write_text((ROOT / "tinydsm" / "configs" / "millirobot.toml").read_text()
+                      + ('\n[pins]\nboard = "pico2"\n' if how == "config" else ""))
+    assert main(["generate", "--config", str(config), "-o", str(tmp_path / "fw")]) == 0
+    define = ["-DPICO_BOARD=pico2"] if how == "cmake" else []
+    result = subprocess.run(["cmake", "-S", str(tmp_path / "fw"), "-B", str(tmp_path / "build"), *define],
+                            capture_output=True, text=True, env={**os.environ, "PICO_SDK_PATH": SDK})
+    assert result.returncode != 0
+    assert "PICO_BOARD pico2 builds for PICO_PLATFORM rp2350-arm-s; this firmware is the RP2040's" in \
+        " ".join(result.stderr.split())
+
+
 def _store_for(robot):
     """The default [persist] store, or, for an image too large for it, two erase groups at the
     end of the flash (a snapshot of 1,000 skills takes whole sectors: 26 of them)."""
