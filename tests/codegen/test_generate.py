@@ -167,19 +167,24 @@ def test_the_readme_tables_the_pins(project):
         assert row in readme
 
 
-@pytest.mark.parametrize("example", [None, "led-robot.toml"])
+@pytest.mark.parametrize("example", [None, "led-robot.toml", "millirobot-led.toml"])
 def test_the_readme_names_every_line_the_firmware_prints(example):
     """The README's "What it prints" names each of tinydsm.protocol.log's lines the firmware
-    can print (the scalar line only for a body with an ADC sensor) and shows the budget line."""
+    can print (the scalar line only for a body with an ADC sensor; the pose and timeout lines,
+    and the pose link's frame, only for one with a sensor on the link) and shows the budget
+    line; a link timeout stops the motors only of a body that has them."""
     from tinydsm.protocol import log
 
     robot = load_robot(None if example is None else Path(__file__).resolve().parents[2] / "examples" / example)
     readme = render_project(robot)["README.md"].decode()
-    prints = readme.split("## What it prints", 1)[1]
-    adc = bool(firmware_routes(robot).adcs)
+    link, prints = readme.split("## The pose link", 1)[1].split("## What it prints", 1)
+    routes = firmware_routes(robot)
+    adc, pose = bool(routes.adcs), any(source == "link" for _, _, source, _ in routes.sensors)
     for tag in (*log.LINES, *log.STORE_LINES):
-        assert (f"`{tag}" in prints) == (tag != "scalar" or adc), tag
+        assert (f"`{tag}" in prints) == {"scalar": adc, "pose": pose, "timeout": pose}.get(tag, True), tag
     assert f"\n{log.BUDGET_TAG} {robot.name}: DSM image " in prints
+    assert ("CRC-16/CCITT-FALSE" in link) == pose and ("never asks for a pose" in link) == (not pose)
+    assert ("the motors stop" in link) == (pose and bool(routes.motors))
 
 
 @pytest.mark.parametrize("template", sorted(PROJECT_TEMPLATES))

@@ -231,6 +231,8 @@ def firmware_context(robot: RobotConfig, seed: int | None = None, memory: Memory
         "adcs": [{"name": n, "pin": p, "input": p - ADC_PINS[0]} for n, p in routes.adcs],
         "actuator_routes": [{"name": n, "type": t, "driver": d, "unit": u} for n, t, d, u in routes.actuators],
         "sensor_routes": [{"name": n, "type": t, "source": d, "unit": u} for n, t, d, u in routes.sensors],
+        # a body with no sensor on the link never reads a frame (nor times out waiting for one)
+        "pose_link": any(d == "link" for _, _, d, _ in routes.sensors),
         "driver_names": DRIVER_NAMES, "source_names": SOURCE_NAMES, "adc_bits": ADC_BITS,
         "left_out": [{"name": n, "type": t} for n, t in routes.left_out],
         "seed": ExperimentConfig().seed if seed is None else seed, "image_bytes": report.total_bytes, "modules": modules,
