@@ -120,3 +120,28 @@ def test_the_capacity_figures_docs_memory_md_quotes_are_the_built_in_robots():
     assert (fits_n, over_n) == (count + 1, count + 2)  # the template ML and its copies
     assert memory.budget_bytes - plan_total(with_copies(robot, "ML", count), memory) == spare
     assert plan_total(with_copies(robot, "ML", count + 1), memory) > memory.budget_bytes
+
+
+def test_copies_skip_the_names_the_robot_has_already(tmp_path, capsys):
+    """A config of its own may already name a skill ML_1: the copies are ML_2, ML_3, ... and the
+    written config loads, where it was refused as holding two skills ML_1."""
+    config = tmp_path / "robot.toml"
+    config.write_text(BASE_TEXT.replace('name = "ML"\n', 'name = "ML_1"\n', 1) + BASE_TEXT[BASE_TEXT.index(
+        "# MOVE [LINEAR]"):BASE_TEXT.index("# MOVE [ANGULAR]")])
+    robot = load_robot(config)
+    assert [s.name for s in robot.skills] == ["AML", "AMA", "ML_1", "MA", "MS", "ML"]
+    assert [s.name for s in with_copies(robot, "ML", 3).skills[6:]] == ["ML_2", "ML_3", "ML_4"]
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "4", "--config", str(config), "-o", str(out)]) == 0
+    assert load_robot(out) == with_copies(robot, "ML", 3)
+
+
+def test_a_template_whose_copies_names_are_too_long_is_refused_naming_it(tmp_path, capsys):
+    long = "M" * 30
+    config = tmp_path / "robot.toml"
+    config.write_text(BASE_TEXT.replace('"ML"', f'"{long}"'))
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "3", "--template", long, "--config", str(config), "-o", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm scale: error: --template = '{long}': its copies' names would reach "
+                                       f"32 characters ({long}_1); a name has at most 31: shorten it\n")
+    assert not out.exists()

@@ -14,18 +14,34 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 
+from tinydsm.config.naming import MAX_NAME_LEN
 from tinydsm.config.tables import MAX_CONFIG_BYTES, toml_key, toml_value
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.params import RobotConfig, SkillSpec
 
-__all__ = ["with_copies", "copy_name", "scaled_toml", "copy_distance_mm"]
+__all__ = ["with_copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm"]
 
 
 def copy_name(template: str, i: int) -> str:
-    """The name of copy ``i`` (1-based) of skill ``template``."""
+    """The name ``template_i``: copy ``i`` (1-based) of skill ``template``, when the robot has
+    no skill of that name already (copy_names)."""
     return f"{template}_{i}"
+
+
+def copy_names(robot: RobotConfig, template: str, k: int) -> list[str]:
+    """The names of ``k`` copies of skill ``template``: ``template_1``, ``template_2``, ...,
+    each name the robot already has skipped (a config with ``ML`` and ``ML_1`` gets ``ML_2``
+    first). O(n + k)."""
+    taken = {s.name for s in robot.skills}
+    names: list[str] = []
+    i = 0
+    while len(names) < k:
+        i += 1
+        if copy_name(template, i) not in taken:
+            names.append(copy_name(template, i))
+    return names
 
 
 def copy_distance_mm(i: int) -> int:
@@ -33,8 +49,8 @@ def copy_distance_mm(i: int) -> int:
     return 20 + (i - 1) % 81
 
 
-def _copy(spec: SkillSpec, i: int) -> SkillSpec:
-    changes: dict = {"name": copy_name(spec.name, i)}
+def _copy(spec: SkillSpec, i: int, name: str) -> SkillSpec:
+    changes: dict = {"name": name}
     if spec.kind == "move_linear":
         changes["distance"] = copy_distance_mm(i) * Q16_ONE
     return dataclasses.replace(spec, **changes)
@@ -43,7 +59,8 @@ def _copy(spec: SkillSpec, i: int) -> SkillSpec:
 def with_copies(robot: RobotConfig, template: str, k: int) -> RobotConfig:
     """``robot`` with ``k`` copies of skill ``template`` appended. O(n + k)."""
     spec = robot.skill(template)
-    return dataclasses.replace(robot, skills=robot.skills + tuple(_copy(spec, i) for i in range(1, k + 1)))
+    copies = (_copy(spec, i, name) for i, name in enumerate(copy_names(robot, template, k), 1))
+    return dataclasses.replace(robot, skills=robot.skills + tuple(copies))
 
 
 #: The config keys of each kind a copy writes: (key, SkillSpec field, Q16.16 or plain integer).
@@ -67,7 +84,8 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
 
     Raises UsageError (``--skills``) for fewer than 1 instance, more skills than the
     representation holds (MAX_SKILLS), or a text the loader would refuse: larger than
-    config.MAX_CONFIG_BYTES (the error says how many instances fit).
+    config.MAX_CONFIG_BYTES (the error says how many instances fit); (``--template``) for a
+    template whose copies' names would be longer than a name may be (MAX_NAME_LEN).
     """
     if instances < 1:
         raise UsageError("--skills", instances, "must be at least 1 (the template itself)")
@@ -81,11 +99,16 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
     elif spec.kind not in _KEYS:
         raise UsageError("--template", template, f"a {spec.kind} skill cannot be copied; "
                                                  f"choose an atomic, move, sequence or written skill")
+    names = copy_names(robot, template, instances - 1)
+    longest = max(names, key=len, default=template)
+    if len(longest) > MAX_NAME_LEN:
+        raise UsageError("--template", template, f"its copies' names would reach {len(longest)} characters "
+                                                 f"({longest}); a name has at most {MAX_NAME_LEN}: shorten it")
     head = base_text.rstrip("\n") + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
     blocks = [head]
     size = len(head.encode())
-    for i in range(1, instances):
-        c = _copy(spec, i)
+    for i, name in enumerate(names, 1):
+        c = _copy(spec, i, name)
         if spec.kind == "written":  # the config's own table of it, renamed
             items = [(k, c.name if k == "name" else v) for k, v in table.items()]
         else:  # Q16.16 fields as floats: they print exactly, Q16.16 values being dyadic
