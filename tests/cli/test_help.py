@@ -44,6 +44,16 @@ def test_scale_help_speaks_of_the_file_it_writes_not_of_a_folder(capsys):
     assert "the -o file is left as it was" in text and "folder" not in text
 
 
+def test_scale_help_names_every_kind_of_skill_it_copies(capsys):
+    """--template takes a skill of any kind scale can copy, a written one too (docs/skills.md)."""
+    from tinydsm.model.templates import TEMPLATES
+
+    text = " ".join(_help(capsys, "scale").split())
+    named = "atomic, move, sequence or written skill"
+    assert named in text
+    assert {kind.split("_")[0] for kind in TEMPLATES} | {"written"} == set(named.replace(",", "").split()) - {"or", "skill"}
+
+
 
 @pytest.mark.parametrize(("argv", "absent"), [
     (["--help"], ("matplotlib", "numpy", "pymunk", "unicorn", "cffi")),

@@ -30,7 +30,7 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--skills", type=int, required=True, metavar="N",
                    help="instances of the template skill in the output (the template and N-1 copies)")
-    p.add_argument("--template", metavar="NAME", default="ML", help="the skill to copy: an atomic, move or sequence skill (default: ML)")
+    p.add_argument("--template", metavar="NAME", default="ML", help="the skill to copy: an atomic, move, sequence or written skill (default: ML)")
     p.add_argument("--config", metavar="F", help="base robot config TOML (default: the built-in millirobot)")
     p.add_argument("-o", "--out", metavar="FILE", required=True, help="the robot config to write")
 
