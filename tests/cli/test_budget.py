@@ -153,6 +153,15 @@ def test_cli_bad_settings_exit_2_with_one_line(capsys):
     assert main(["budget", "--capacity-skill", "NOPE"]) == 2
 
 
+def test_the_budget_and_the_sdk_reservation_together_are_refused(capsys):
+    """--budget gives the budget itself, so an --sdk-reserved beside it would be ignored."""
+    assert main(["budget", "--budget", "5000", "--sdk-reserved", "5"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == (
+        "tinydsm budget: error: --sdk-reserved = 5: does not apply with --budget, which gives the budget itself "
+        "(the SRAM less the reservation otherwise)\n")
+
+
 def test_run_refuses_a_robot_whose_plan_exceeds_its_own_memory_budget(tmp_path, capsys):
     from importlib import resources
 

@@ -343,6 +343,9 @@ def run(args: argparse.Namespace) -> int:
     from tinydsm.config.robot import load_robot
     from tinydsm.experiments.development import has_masterable_skills
 
+    if args.budget is not None and args.sdk_reserved is not None:  # one would be ignored
+        raise UsageError("--sdk-reserved", args.sdk_reserved, "does not apply with --budget, which gives the "
+                                                              "budget itself (the SRAM less the reservation otherwise)")
     robot = load_robot(args.config)
     if args.learner is not None:
         try:
