@@ -109,7 +109,11 @@ def test_only_the_files_that_change_are_rewritten(tmp_path, out, capsys):
         os.utime(out / p, ns=(1, 1))  # an old stamp: a rewrite changes it
     capsys.readouterr()
     assert generate(out, "--config", edited_config(tmp_path)) == 0
-    assert f"(3 written, {len(project()) - 3} unchanged)" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert f"(3 written, {len(project()) - 3} unchanged)" in printed
+    # docs/generate.md quotes this line, for an -o of fw
+    quoted = printed.strip().replace(f" in {out} (", " in fw (")
+    assert f"\n{quoted}\n" in (ROOT / "docs" / "generate.md").read_text()
     # the two tables and the manifest; the rest keep their stamps, so a build need not redo them
     assert {p for p in tree(out) if (out / p).stat().st_mtime_ns != 1} == {
         "generated/dsm_config.cpp", "generated/dsm_config.hpp", MANIFEST}
