@@ -410,6 +410,17 @@ def test_three_motors_are_driven_each_on_its_pins(tmp_path, capsys):
     assert "constexpr uint32_t N_MOTORS = 3u;" in header
 
 
+@pytest.mark.parametrize("entry, missing", [("{ pwm = 10 }", "dir"), ("{ dir = 11 }", "pwm")])
+def test_a_motor_past_the_defaults_gets_no_pin_it_was_not_given(tmp_path, capsys, entry, missing):
+    """Only the first two motors have default pins: a third one's entry names both, rather than
+    wiring the missing one to a GPIO the user never chose (GPIO 6 or 7, the LEDs' defaults)."""
+    three = LED_AND_MOTORS.replace('led = "led"', 'led = "motor"')
+    path = config(tmp_path, three + f"\n[pins]\nm2 = {entry}\n")
+    rc, out = generate(tmp_path, "--config", path)
+    assert rc == 2 and capsys.readouterr().err == f"tinydsm generate: error: pins.m2.{missing}: is required\n"
+    assert not out.exists()
+
+
 def test_the_firmware_includes_the_runtime_as_the_host_build_does():
     """The project's include path under runtime/ is native_build's under csrc/ (codegen may not
     import the build, which imports codegen: the two are checked equal here)."""

@@ -144,9 +144,10 @@ def parse_pins(t: Table, actuators: tuple[tuple[str, str | None], ...],
         if kind not in DRIVERS or (name not in t.data and n >= defaulted):
             continue
         m = t.table(name)
-        if kind == "motor":
-            motors.append((name, MotorPins(pwm=claim_pwm(m.key("pwm"), _gpio(m, "pwm", 2 + 2 * n)),
-                                           dir=claim(m.key("dir"), _gpio(m, "dir", 3 + 2 * n)))))
+        if kind == "motor":  # past the defaults, both keys are required: no pin is chosen for the user
+            pwm, dir_ = (2 + 2 * n, 3 + 2 * n) if n < DEFAULT_MOTORS else (None, None)
+            motors.append((name, MotorPins(pwm=claim_pwm(m.key("pwm"), _gpio(m, "pwm", pwm)),
+                                           dir=claim(m.key("dir"), _gpio(m, "dir", dir_)))))
         else:
             default = LED_DEFAULT_PINS[n] if n < len(LED_DEFAULT_PINS) else None
             leds.append((name, claim_pwm(m.key("pwm"), _gpio(m, "pwm", default))))
