@@ -78,3 +78,22 @@ def test_a_lighting_robot_is_identical_three_ways(name):
     run = lockstep(robot, 1, 1.0, world=LedWorld(robot, 1), target=True)
     assert run.divergence is None, run.divergence
     assert run.sides == (HOST, TARGET) and run.steps > 30
+
+
+@pytest.mark.slow
+def test_the_built_in_and_the_written_millirobot_are_identical_on_the_image_as_docs_skills_md_says(capsys, tmp_path):
+    """docs/skills.md: `verify --target` of the built-in robot and of examples/millirobot-written.toml,
+    1 seed x 15 min (the defaults), identical on the image, with the step count it quotes."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    text = " ".join((root / "docs" / "skills.md").read_text().split())
+    quoted = "`tinydsm verify --target` and `tinydsm verify --config examples/millirobot-written.toml --target` " \
+             "are identical on the image too ("
+    assert quoted in text
+    steps, rest = text.split(quoted, 1)[1].split(" steps each, ", 1)
+    assert rest.startswith("1 seed x 15 min)")
+    for config in ([], ["--config", str(root / "examples" / "millirobot-written.toml")]):
+        assert main(["verify", "--target", *config, "--out", str(tmp_path / "v")]) == 0
+        out = capsys.readouterr().out
+        assert out.startswith(f"identical: {steps} steps, ") and "(Python and C++ and Cortex-M0+; 1 seed x 15 min" in out
