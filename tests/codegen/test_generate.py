@@ -546,3 +546,24 @@ def test_a_sensor_the_firmware_has_no_source_for_is_refused(tmp_path, capsys, ty
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1, err
     assert f"error: sas.sensors = 'light': has type '{kind}', which the firmware has no source for" in err
+
+
+def test_the_store_a_large_image_is_told_to_take_is_one_the_config_accepts(tmp_path, capsys):
+    """An image past 128 KiB needs more than 64 sectors for its two slots: the sectors the error
+    asks for are within [persist] sectors' range, and with them the project is generated. Any
+    image the RP2040's RAM can hold gets its two slots within that range."""
+    from tinydsm.config import rp2040
+    from tinydsm.model.params import PERSIST_MAX_SECTORS
+    from tinydsm.model.persist import SECTOR, geometry
+    from tinydsm.plan.scale import scaled_toml
+
+    assert geometry(0, PERSIST_MAX_SECTORS * SECTOR, rp2040.RAM_BYTES).groups >= 2
+    path = tmp_path / "big.toml"
+    path.write_text(scaled_toml(BUILTIN, load_robot(), "ML", 1300))
+    rc, out = generate(tmp_path, "--config", str(path))
+    err = capsys.readouterr().err
+    asked = re.fullmatch(r"tinydsm generate: error: persist\.sectors = 4: .* set \[persist\] sectors = (\d+) or more\n", err)
+    assert rc == 2 and asked and int(asked[1]) > 64 and not out.exists()
+    path.write_text(path.read_text() + f"\n[persist]\nsectors = {asked[1]}\n")
+    rc, out = generate(tmp_path, "--config", str(path))
+    assert rc == 0 and f"constexpr uint32_t PERSIST_SECTORS = {asked[1]}u;" in (out / "generated" / "dsm_config.hpp").read_text()

@@ -22,6 +22,7 @@ from tinydsm.model.params import (
     FLASH_BYTES,
     FLASH_SECTOR,
     LEARNER_KINDS,
+    PERSIST_MAX_SECTORS,
     PERSIST_SECTORS,
     PROGRESS_POST,
     SKILL_KINDS,
@@ -252,7 +253,7 @@ def _parse_memory(t: Table) -> MemoryConfig:
 
 def _parse_persist(t: Table) -> PersistConfig:
     """The ``[persist]`` table: whole sectors inside the 2 MiB flash, at least two of them."""
-    sectors = t.integer("sectors", PERSIST_SECTORS, lo=2, hi=64)
+    sectors = t.integer("sectors", PERSIST_SECTORS, lo=2, hi=PERSIST_MAX_SECTORS)
     offset = t.integer("offset", FLASH_BYTES - sectors * FLASH_SECTOR, lo=0, hi=FLASH_BYTES - FLASH_SECTOR)
     if offset % FLASH_SECTOR:
         raise ConfigError(t.key("offset"), offset, f"must be a multiple of {FLASH_SECTOR} (a flash sector)")

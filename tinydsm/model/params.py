@@ -25,7 +25,7 @@ __all__ = [
     "ImParams", "SkillSpec", "SaParams", "QParams", "LearnerParams", "RobotConfig",
     "SKILL_KINDS", "WRITTEN", "LEARNER_KINDS", "PROGRESS_POST", "MotorPins", "PinMap",
     "PersistConfig", "FLASH_BYTES", "FLASH_SECTOR", "ERASE_CYCLES", "WEAR_GOAL_YEARS",
-    "DESIGN_SNAPSHOTS_PER_HOUR", "PERSIST_SECTORS", "FirmwareConfig",
+    "DESIGN_SNAPSHOTS_PER_HOUR", "PERSIST_SECTORS", "PERSIST_MAX_SECTORS", "FirmwareConfig",
 ]
 
 #: The paper's skill kinds, templates of the skill language (templates.py), with the learned
@@ -171,6 +171,9 @@ DESIGN_SNAPSHOTS_PER_HOUR = 400
 #: WEAR_GOAL_YEARS when four snapshots share a sector (the built-in robot's 1 KiB slots):
 #: 400 / (4 x sectors) erases of a sector an hour <= 100,000 / (10 x 365), so sectors >= 3.65.
 PERSIST_SECTORS = 4
+#: The most sectors a store may take: half the flash, the other half left to the firmware. Two
+#: slots of the largest image the RP2040's 256 KiB main SRAM can hold need 130 (whole sectors each).
+PERSIST_MAX_SECTORS = FLASH_BYTES // FLASH_SECTOR // 2
 
 
 @dataclass(frozen=True, kw_only=True)
