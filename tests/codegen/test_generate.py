@@ -557,7 +557,10 @@ def test_the_store_a_large_image_is_told_to_take_is_one_the_config_accepts(tmp_p
     from tinydsm.model.persist import SECTOR, geometry
     from tinydsm.plan.scale import scaled_toml
 
-    assert geometry(0, PERSIST_MAX_SECTORS * SECTOR, rp2040.RAM_BYTES).groups >= 2
+    largest = geometry(0, PERSIST_MAX_SECTORS * SECTOR, rp2040.RAM_BYTES)
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text().split())
+    assert (f"at most {PERSIST_MAX_SECTORS}, half the flash, the other half left to the firmware: two slots of the "
+            f"largest image the RP2040's RAM can hold take {2 * largest.group_bytes // SECTOR})") in doc
     path = tmp_path / "big.toml"
     path.write_text(scaled_toml(BUILTIN, load_robot(), "ML", 1300))
     rc, out = generate(tmp_path, "--config", str(path))
