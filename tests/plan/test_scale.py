@@ -15,6 +15,7 @@ from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.memory.requests import MemoryConfig
+from tinydsm.config.tables import toml_value
 from tinydsm.plan.scale import scaled_toml, with_copies
 
 BASE_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
@@ -145,3 +146,18 @@ def test_a_template_whose_copies_names_are_too_long_is_refused_naming_it(tmp_pat
     assert capsys.readouterr().err == (f"tinydsm scale: error: --template = '{long}': its copies' names would reach "
                                        f"32 characters ({long}_1); a name has at most 31: shorten it\n")
     assert not out.exists()
+
+
+def test_a_config_whose_skills_are_one_inline_array_is_scaled(tmp_path, capsys):
+    """TOML lets a config give its skills as `skills = [{ ... }, ...]`, which appended [[skills]]
+    tables cannot extend: the config is written again with its skills as tables, the same robot."""
+    doc = tomllib.loads(BASE_TEXT)
+    skills = doc.pop("skills")
+    config = tmp_path / "inline.toml"
+    config.write_text("skills = [\n" + "".join(f"  {toml_value(s)},\n" for s in skills) + "]\n"
+                      + "".join(f"{k} = {toml_value(v)}\n" for k, v in doc.items()))
+    robot = load_robot(config)
+    assert robot == dataclasses.replace(load_robot(), name=robot.name)
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "3", "--config", str(config), "-o", str(out)]) == 0
+    assert load_robot(out) == with_copies(robot, "ML", 2)

@@ -78,6 +78,24 @@ _KEYS = {
 }
 
 
+def _extendable(base_text: str) -> str:
+    """``base_text`` (without its trailing newlines) when ``[[skills]]`` tables can be appended to
+    it; else the same config written again with its skills as such tables. A config may give its
+    skills as one inline array (``skills = [{ ... }, ...]``), which TOML does not let a later
+    ``[[skills]]`` extend; it is then written whole, each other key inline, its comments lost. O(text)."""
+    text = base_text.rstrip("\n")
+    try:
+        tomllib.loads(text + '\n\n[[skills]]\nname = "probe"\n')
+        return text
+    except tomllib.TOMLDecodeError:
+        pass
+    doc = tomllib.loads(base_text)
+    lines = [f"{toml_key(k)} = {toml_value(v)}" for k, v in doc.items() if k != "skills"]
+    for table in doc["skills"]:
+        lines += ["", "[[skills]]"] + [f"{toml_key(k)} = {toml_value(v)}" for k, v in table.items()]
+    return "\n".join(lines)
+
+
 def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: int) -> str:
     """The config text of ``robot`` (parsed from ``base_text``) with ``instances`` skills of
     the template's kind in all: the template itself and ``instances - 1`` copies. O(text).
@@ -104,7 +122,7 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
     if len(longest) > MAX_NAME_LEN:
         raise UsageError("--template", template, f"its copies' names would reach {len(longest)} characters "
                                                  f"({longest}); a name has at most {MAX_NAME_LEN}: shorten it")
-    head = base_text.rstrip("\n") + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
+    head = _extendable(base_text) + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
     blocks = [head]
     size = len(head.encode())
     for i, name in enumerate(names, 1):
