@@ -137,15 +137,28 @@ def test_copies_skip_the_names_the_robot_has_already(tmp_path, capsys):
     assert load_robot(out) == with_copies(robot, "ML", 3)
 
 
-def test_a_template_whose_copies_names_are_too_long_is_refused_naming_it(tmp_path, capsys):
-    long = "M" * 30
+@pytest.mark.parametrize("template, problem", [
+    ("M" * 30, f"its copy {'M' * 30}_1 is 32 characters; at most 31"),
+    ("ML_", "its copy ML__1 is reserved to the C implementation: a double underscore (or --), or _ (or -) and a capital"),
+])
+def test_a_template_whose_copies_names_break_the_naming_rule_is_refused_naming_it(tmp_path, capsys, template, problem):
     config = tmp_path / "robot.toml"
-    config.write_text(BASE_TEXT.replace('"ML"', f'"{long}"'))
+    config.write_text(BASE_TEXT.replace('"ML"', f'"{template}"'))
     out = tmp_path / "scaled.toml"
-    assert main(["scale", "--skills", "3", "--template", long, "--config", str(config), "-o", str(out)]) == 2
-    assert capsys.readouterr().err == (f"tinydsm scale: error: --template = '{long}': its copies' names would reach "
-                                       f"32 characters ({long}_1); a name has at most 31: shorten it\n")
+    assert main(["scale", "--skills", "3", "--template", template, "--config", str(config), "-o", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm scale: error: --template = '{template}': {problem}: "
+                                       "rename the template\n")
     assert not out.exists()
+
+
+def test_copies_skip_a_name_whose_c_identifier_the_robot_has(tmp_path, capsys):
+    """ML-1 and ML_1 are one C identifier, which generate refuses: the copies start at ML_2."""
+    config = tmp_path / "robot.toml"
+    config.write_text(BASE_TEXT.replace('"AMA"', '"ML-1"'))
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "3", "--config", str(config), "-o", str(out)]) == 0
+    assert [s.name for s in load_robot(out).skills][5:] == ["ML_2", "ML_3"]
+    assert main(["generate", "--config", str(out), "-o", str(tmp_path / "fw")]) == 0
 
 
 def test_a_config_whose_skills_are_one_inline_array_is_scaled(tmp_path, capsys):

@@ -14,9 +14,9 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 
-from tinydsm.config.naming import MAX_NAME_LEN
+from tinydsm.config.naming import c_identifier, check_name
 from tinydsm.config.tables import MAX_CONFIG_BYTES, toml_key, toml_value
-from tinydsm.model.errors import UsageError
+from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.params import RobotConfig, SkillSpec
@@ -32,14 +32,15 @@ def copy_name(template: str, i: int) -> str:
 
 def copy_names(robot: RobotConfig, template: str, k: int) -> list[str]:
     """The names of ``k`` copies of skill ``template``: ``template_1``, ``template_2``, ...,
-    each name the robot already has skipped (a config with ``ML`` and ``ML_1`` gets ``ML_2``
-    first). O(n + k)."""
-    taken = {s.name for s in robot.skills}
+    each one whose C identifier a skill of the robot has already skipped (a config with ``ML``
+    and ``ML_1``, or ``ML-1``, gets ``ML_2`` first), so generate takes the copies too. O(n + k)."""
+    taken = {c_identifier("skills", s.name) for s in robot.skills}
+    ident = c_identifier("skills", template)  # a copy's identifier is the template's, then _i
     names: list[str] = []
     i = 0
     while len(names) < k:
         i += 1
-        if copy_name(template, i) not in taken:
+        if copy_name(ident, i) not in taken:
             names.append(copy_name(template, i))
     return names
 
@@ -103,7 +104,7 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
     Raises UsageError (``--skills``) for fewer than 1 instance, more skills than the
     representation holds (MAX_SKILLS), or a text the loader would refuse: larger than
     config.MAX_CONFIG_BYTES (the error says how many instances fit); (``--template``) for a
-    template whose copies' names would be longer than a name may be (MAX_NAME_LEN).
+    template whose copies' names break the naming rule (too long, or reserved: ``a_`` gives ``a__1``).
     """
     if instances < 1:
         raise UsageError("--skills", instances, "must be at least 1 (the template itself)")
@@ -118,10 +119,11 @@ def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: in
         raise UsageError("--template", template, f"a {spec.kind} skill cannot be copied; "
                                                  f"choose an atomic, move, sequence or written skill")
     names = copy_names(robot, template, instances - 1)
-    longest = max(names, key=len, default=template)
-    if len(longest) > MAX_NAME_LEN:
-        raise UsageError("--template", template, f"its copies' names would reach {len(longest)} characters "
-                                                 f"({longest}); a name has at most {MAX_NAME_LEN}: shorten it")
+    for name in names[:1] + [max(names, key=len)] if names else []:  # the naming rule, as the loader applies it
+        try:
+            check_name("--template", name)
+        except ConfigError as exc:
+            raise UsageError("--template", template, f"its copy {name} {exc.problem}: rename the template") from None
     head = _extendable(base_text) + f"\n\n# {instances - 1} copies of {template}, written by tinydsm scale\n"
     blocks = [head]
     size = len(head.encode())
