@@ -167,19 +167,24 @@ def test_the_readme_tables_the_pins(project):
         assert row in readme
 
 
-@pytest.mark.parametrize("example", [None, "led-robot.toml"])
+@pytest.mark.parametrize("example", [None, "led-robot.toml", "millirobot-led.toml"])
 def test_the_readme_names_every_line_the_firmware_prints(example):
     """The README's "What it prints" names each of tinydsm.protocol.log's lines the firmware
-    can print (the scalar line only for a body with an ADC sensor) and shows the budget line."""
+    can print (the scalar line only for a body with an ADC sensor; the pose and timeout lines,
+    and the pose link's frame, only for one with a sensor on the link) and shows the budget
+    line; a link timeout stops the motors only of a body that has them."""
     from tinydsm.protocol import log
 
     robot = load_robot(None if example is None else Path(__file__).resolve().parents[2] / "examples" / example)
     readme = render_project(robot)["README.md"].decode()
-    prints = readme.split("## What it prints", 1)[1]
-    adc = bool(firmware_routes(robot).adcs)
+    link, prints = readme.split("## The pose link", 1)[1].split("## What it prints", 1)
+    routes = firmware_routes(robot)
+    adc, pose = bool(routes.adcs), any(source == "link" for _, _, source, _ in routes.sensors)
     for tag in (*log.LINES, *log.STORE_LINES):
-        assert (f"`{tag}" in prints) == (tag != "scalar" or adc), tag
+        assert (f"`{tag}" in prints) == {"scalar": adc, "pose": pose, "timeout": pose}.get(tag, True), tag
     assert f"\n{log.BUDGET_TAG} {robot.name}: DSM image " in prints
+    assert ("CRC-16/CCITT-FALSE" in link) == pose and ("never asks for a pose" in link) == (not pose)
+    assert ("the motors stop" in link) == (pose and bool(routes.motors))
 
 
 @pytest.mark.parametrize("template", sorted(PROJECT_TEMPLATES))
@@ -405,6 +410,17 @@ def test_three_motors_are_driven_each_on_its_pins(tmp_path, capsys):
     assert "constexpr uint32_t N_MOTORS = 3u;" in header
 
 
+@pytest.mark.parametrize("entry, missing", [("{ pwm = 10 }", "dir"), ("{ dir = 11 }", "pwm")])
+def test_a_motor_past_the_defaults_gets_no_pin_it_was_not_given(tmp_path, capsys, entry, missing):
+    """Only the first two motors have default pins: a third one's entry names both, rather than
+    wiring the missing one to a GPIO the user never chose (GPIO 6 or 7, the LEDs' defaults)."""
+    three = LED_AND_MOTORS.replace('led = "led"', 'led = "motor"')
+    path = config(tmp_path, three + f"\n[pins]\nm2 = {entry}\n")
+    rc, out = generate(tmp_path, "--config", path)
+    assert rc == 2 and capsys.readouterr().err == f"tinydsm generate: error: pins.m2.{missing}: is required\n"
+    assert not out.exists()
+
+
 def test_the_firmware_includes_the_runtime_as_the_host_build_does():
     """The project's include path under runtime/ is native_build's under csrc/ (codegen may not
     import the build, which imports codegen: the two are checked equal here)."""
@@ -530,3 +546,27 @@ def test_a_sensor_the_firmware_has_no_source_for_is_refused(tmp_path, capsys, ty
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1, err
     assert f"error: sas.sensors = 'light': has type '{kind}', which the firmware has no source for" in err
+
+
+def test_the_store_a_large_image_is_told_to_take_is_one_the_config_accepts(tmp_path, capsys):
+    """An image past 128 KiB needs more than 64 sectors for its two slots: the sectors the error
+    asks for are within [persist] sectors' range, and with them the project is generated. Any
+    image the RP2040's RAM can hold gets its two slots within that range."""
+    from tinydsm.config import rp2040
+    from tinydsm.model.params import PERSIST_MAX_SECTORS
+    from tinydsm.model.persist import SECTOR, geometry
+    from tinydsm.plan.scale import scaled_toml
+
+    largest = geometry(0, PERSIST_MAX_SECTORS * SECTOR, rp2040.RAM_BYTES)
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text().split())
+    assert (f"at most {PERSIST_MAX_SECTORS}, half the flash, the other half left to the firmware: two slots of the "
+            f"largest image the RP2040's RAM can hold take {2 * largest.group_bytes // SECTOR})") in doc
+    path = tmp_path / "big.toml"
+    path.write_text(scaled_toml(BUILTIN, load_robot(), "ML", 1300))
+    rc, out = generate(tmp_path, "--config", str(path))
+    err = capsys.readouterr().err
+    asked = re.fullmatch(r"tinydsm generate: error: persist\.sectors = 4: .* set \[persist\] sectors = (\d+) or more\n", err)
+    assert rc == 2 and asked and int(asked[1]) > 64 and not out.exists()
+    path.write_text(path.read_text() + f"\n[persist]\nsectors = {asked[1]}\n")
+    rc, out = generate(tmp_path, "--config", str(path))
+    assert rc == 0 and f"constexpr uint32_t PERSIST_SECTORS = {asked[1]}u;" in (out / "generated" / "dsm_config.hpp").read_text()

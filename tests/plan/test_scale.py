@@ -15,6 +15,7 @@ from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.memory.requests import MemoryConfig
+from tinydsm.config.tables import toml_value
 from tinydsm.plan.scale import scaled_toml, with_copies
 
 BASE_TEXT = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
@@ -120,3 +121,56 @@ def test_the_capacity_figures_docs_memory_md_quotes_are_the_built_in_robots():
     assert (fits_n, over_n) == (count + 1, count + 2)  # the template ML and its copies
     assert memory.budget_bytes - plan_total(with_copies(robot, "ML", count), memory) == spare
     assert plan_total(with_copies(robot, "ML", count + 1), memory) > memory.budget_bytes
+
+
+def test_copies_skip_the_names_the_robot_has_already(tmp_path, capsys):
+    """A config of its own may already name a skill ML_1: the copies are ML_2, ML_3, ... and the
+    written config loads, where it was refused as holding two skills ML_1."""
+    config = tmp_path / "robot.toml"
+    config.write_text(BASE_TEXT.replace('name = "ML"\n', 'name = "ML_1"\n', 1) + BASE_TEXT[BASE_TEXT.index(
+        "# MOVE [LINEAR]"):BASE_TEXT.index("# MOVE [ANGULAR]")])
+    robot = load_robot(config)
+    assert [s.name for s in robot.skills] == ["AML", "AMA", "ML_1", "MA", "MS", "ML"]
+    assert [s.name for s in with_copies(robot, "ML", 3).skills[6:]] == ["ML_2", "ML_3", "ML_4"]
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "4", "--config", str(config), "-o", str(out)]) == 0
+    assert load_robot(out) == with_copies(robot, "ML", 3)
+
+
+@pytest.mark.parametrize("template, problem", [
+    ("M" * 30, f"its copy {'M' * 30}_1 is 32 characters; at most 31"),
+    ("ML_", "its copy ML__1 is reserved to the C implementation: a double underscore (or --), or _ (or -) and a capital"),
+])
+def test_a_template_whose_copies_names_break_the_naming_rule_is_refused_naming_it(tmp_path, capsys, template, problem):
+    config = tmp_path / "robot.toml"
+    config.write_text(BASE_TEXT.replace('"ML"', f'"{template}"'))
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "3", "--template", template, "--config", str(config), "-o", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm scale: error: --template = '{template}': {problem}: "
+                                       "rename the template\n")
+    assert not out.exists()
+
+
+def test_copies_skip_a_name_whose_c_identifier_the_robot_has(tmp_path, capsys):
+    """ML-1 and ML_1 are one C identifier, which generate refuses: the copies start at ML_2."""
+    config = tmp_path / "robot.toml"
+    config.write_text(BASE_TEXT.replace('"AMA"', '"ML-1"'))
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "3", "--config", str(config), "-o", str(out)]) == 0
+    assert [s.name for s in load_robot(out).skills][5:] == ["ML_2", "ML_3"]
+    assert main(["generate", "--config", str(out), "-o", str(tmp_path / "fw")]) == 0
+
+
+def test_a_config_whose_skills_are_one_inline_array_is_scaled(tmp_path, capsys):
+    """TOML lets a config give its skills as `skills = [{ ... }, ...]`, which appended [[skills]]
+    tables cannot extend: the config is written again with its skills as tables, the same robot."""
+    doc = tomllib.loads(BASE_TEXT)
+    skills = doc.pop("skills")
+    config = tmp_path / "inline.toml"
+    config.write_text("skills = [\n" + "".join(f"  {toml_value(s)},\n" for s in skills) + "]\n"
+                      + "".join(f"{k} = {toml_value(v)}\n" for k, v in doc.items()))
+    robot = load_robot(config)
+    assert robot == dataclasses.replace(load_robot(), name=robot.name)
+    out = tmp_path / "scaled.toml"
+    assert main(["scale", "--skills", "3", "--config", str(config), "-o", str(out)]) == 0
+    assert load_robot(out) == with_copies(robot, "ML", 2)
