@@ -10,7 +10,9 @@ in answer to a line can arrive before it. Its taus take no time. Faults for the 
 ``budget`` (another firmware's line), ``silent_after`` (stop answering after that step),
 ``noise`` (garbage before the first line), ``started`` (no budget line: already running),
 ``answer_s`` (the time from a read to what follows it: a slow firmware, so the host sends
-another frame just as the firmware took the previous one).
+another frame just as the firmware took the previous one), ``after_step`` (step N, text: a
+line printed after that step's line, a restart's budget line or an error line, and then
+silence), ``unplug_after`` (the port goes away after that step: its pty is closed).
 """
 
 from __future__ import annotations
@@ -40,7 +42,8 @@ class _ReadTimeout(Exception):
 class FakeFirmware:
     def __init__(self, robot, seed: int = 1, *, link_timeout_ms: int = 1000, budget: str | None = None,
                  silent_after: int | None = None, noise: bytes = b"", started: bool = False,
-                 max_steps: int = 10_000, answer_s: float = 0.0) -> None:
+                 max_steps: int = 10_000, answer_s: float = 0.0, after_step: tuple[int, str] | None = None,
+                 unplug_after: int | None = None) -> None:
         self.robot, self.seed = robot, seed
         self.master, slave = os.openpty()
         self.path = os.ttyname(slave)
@@ -48,6 +51,8 @@ class FakeFirmware:
         self.link_timeout_ms, self.budget, self.silent_after = link_timeout_ms, budget, silent_after
         self.noise, self.started, self.max_steps = noise, started, max_steps
         self.answer_s = answer_s
+        self.after_step, self.unplug_after = after_step, unplug_after
+        self._closed = False
         self.counts = {"frames_ok": 0, "bad_crc": 0, "bad_length": 0, "skipped": 0, "overruns": 0}
         self.steps: list = []
         self.poses: list[PosePacket] = []
@@ -62,7 +67,8 @@ class FakeFirmware:
     def __exit__(self, *exc) -> None:
         self._stop.set()
         self._thread.join(5)
-        os.close(self.master)
+        if not self._closed:
+            os.close(self.master)
 
     def _wait_for_host(self) -> None:
         """Boot once the host has opened the port (and pyserial has flushed its input), as a
@@ -174,3 +180,11 @@ class FakeFirmware:
                 "step", step=res.step, skill=res.selected, f=res.f_new, learning=int(res.learning),
                 accepted=int(res.accepted), actions=len(res.actions),
                 **{f"{n}{i}": v for i in range(len(last)) for n, v in zip(("force", "tau", "duty"), last[i])}, **self.counts))
+            if self.after_step is not None and res.step == self.after_step[0]:
+                self._print(self.after_step[1])
+                self._stop.wait()
+                return
+            if self.unplug_after is not None and res.step == self.unplug_after:
+                self._closed = True  # the adapter pulled out: the host's end of the pty fails
+                os.close(self.master)
+                return

@@ -100,6 +100,23 @@ def test_a_firmware_that_stops_answering_keeps_what_it_did(tmp_path, capsys, fas
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["link"]["end"] == "silent"
 
 
+@pytest.mark.parametrize("line, end, said", [
+    (None, "restarted", "the firmware restarted after step 3 (a 'tinydsm' line): its DSM state is lost"),
+    ("error step=4 call=2 code=72", "halted", "the firmware halted at step 4: call 2 (dsm_step) returned code 72"),
+])
+def test_a_firmware_that_restarts_or_halts_keeps_what_it_did(tmp_path, capsys, fast, line, end, said):
+    from tinydsm.codegen.pico import budget_line
+
+    with FakeFirmware(ROBOT, after_step=(3, line or budget_line(ROBOT))) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr()
+    assert rc == 1, out.err
+    assert f"tinydsm link: {said}" in out.out
+    assert len(_rows(tmp_path / "o" / "trace.jsonl")) == 4
+    link = json.loads((tmp_path / "o" / "summary.json").read_text())["link"]
+    assert (link["end"], link["why"]) == (end, said)
+
+
 def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
     with FakeFirmware(ROBOT, seed=2) as fw:
         rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])

@@ -40,13 +40,13 @@ from tinydsm.model.fixed import q16_to_float
 from tinydsm.model.kg import MOTOR
 from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
-from tinydsm.protocol.log import BUDGET_TAG, LogLine, LogLineError, parse_line
+from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse_line
 
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
 from .sources import PoseSource, Reading
 
-__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
-           "budget_mismatch", "timeout_row"]
+__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded",
+           "FirmwareSilent", "FirmwareStopped", "PortLost", "budget_mismatch", "timeout_row"]
 
 
 class Port(Protocol):
@@ -62,13 +62,32 @@ class LinkError(TinyDsmError):
     """The firmware on the port cannot be linked (another config, no log, an error line)."""
 
 
-class FirmwareSilent(Exception):
+class SessionEnded(Exception):
+    """The session ended before its time for a reason of the robot's side: the steps made so
+    far are kept (``tinydsm link`` writes them, exit 1). ``end`` is summary.json's
+    ``link.end``."""
+
+    end = "ended"
+
+
+class FirmwareSilent(SessionEnded):
     """The firmware stopped answering: no line for longer than any step waits."""
+
+    end = "silent"
 
     def __init__(self, last_step: int | None, quiet_s: float) -> None:
         self.last_step, self.quiet_s = last_step, quiet_s
         last = "before its first step" if last_step is None else f"after step {last_step}"
         super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
+
+
+class FirmwareStopped(SessionEnded):
+    """The firmware restarted mid-session (a budget or boot line: its DSM state is lost,
+    ``end`` "restarted") or halted (an error line, ``end`` "halted")."""
+
+    def __init__(self, end: str, why: str) -> None:
+        self.end = end
+        super().__init__(why)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -268,7 +287,7 @@ class LinkSession:
                                             f"{line.tag!r} line of step {line['step']}): reset the board "
                                             "(RUN button or power) and start tinydsm link again")
         elif line.tag == "error":
-            raise LinkError("--port", None, f"the firmware halted: {line.text or line.values}")
+            raise LinkError("--port", None, str(_halted(line)))
         return False
 
     def wait_for_boot(self) -> None:
@@ -288,7 +307,8 @@ class LinkSession:
         """Link until ``minutes`` have passed on the session's clock ("time") or the source
         has no more readings ("ended"); returns which. Each completed step gives
         ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
-        FirmwareSilent, or LinkError (an error line, a restart). A source on an emulated
+        SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart), or
+        LinkError (another config's firmware, or none). A source on an emulated
         board's clock (``EmulatedSim``) is run on that clock (``_run_emulated``)."""
         if getattr(self.source, "board", None) is not None:
             return self._run_emulated(minutes, on_row)
@@ -343,9 +363,9 @@ class LinkSession:
                 elif tag in ("boot", BUDGET_TAG):
                     raise self._restarted(tag)
 
-    def _restarted(self, tag: str) -> LinkError:
-        return LinkError("--port", None, f"the firmware restarted after step {self.last_step} (a {tag!r} line): "
-                                         "its DSM state is lost")
+    def _restarted(self, tag: str) -> FirmwareStopped:
+        return FirmwareStopped("restarted", f"the firmware restarted after step {self.last_step} (a {tag!r} line): "
+                                            "its DSM state is lost")
 
     def _timeout_s(self) -> float:
         return (self.boot["link_timeout_ms"] if self.boot is not None else 1000) / 1000
@@ -495,7 +515,8 @@ def timeout_row(step: int, t0: int, t_end: int, read: int, events: list[str]) ->
     return {"step": step, "t_ms": t0, "t_end_ms": t_end, "events": [f"link-timeout:{read}", *events]}
 
 
-def _halted(line: LogLine) -> LinkError:
-    return LinkError("--port", None, f"the firmware halted at step {line['step']}: call {line['call']} returned "
-                                     f"code {line['code']}")
+def _halted(line: LogLine) -> FirmwareStopped:
+    call = CALLS.get(line["call"], "unknown")
+    return FirmwareStopped("halted", f"the firmware halted at step {line['step']}: call {line['call']} ({call}) "
+                                     f"returned code {line['code']}")
 

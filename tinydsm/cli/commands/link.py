@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     if args.link_action is not None:  # pragma: no cover - argparse routes calibrate to run_calibrate
         return run_calibrate(args)
     from tinydsm.link.port import open_port
-    from tinydsm.link.session import Divergence, FirmwareSilent, LinkSession, LinkSettings
+    from tinydsm.link.session import Divergence, LinkSession, LinkSettings, SessionEnded
     from tinydsm.experiments.plots import plot_development
     from tinydsm.experiments.summary import format_summary, summarise
 
@@ -183,8 +183,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"tinydsm link: stopped sending; the firmware stops the motors after its link timeout{timeout}",
                   flush=True)
             raise
-        except (FirmwareSilent, Divergence) as exc:
-            end, why = ("silent" if isinstance(exc, FirmwareSilent) else "diverged"), str(exc)
+        except (SessionEnded, Divergence) as exc:  # the steps so far are written, exit 1
+            end, why = ("diverged" if isinstance(exc, Divergence) else exc.end), str(exc)
         finally:
             source.close()
             port.close()
@@ -210,7 +210,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"link: {c.frames_sent} frames sent, {c.frames_accepted} accepted, {c.frames_rejected} rejected, "
           f"{c.lost} readings lost, {c.timeouts} link timeouts")
     print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}")
-    if end in ("silent", "diverged"):
+    if why:  # it ended early (SessionEnded, Divergence)
         print(f"tinydsm link: {why}")
         return 1
     return 0
