@@ -185,6 +185,7 @@ class FakeFirmware:
                 self._stop.wait()
                 return
             if self.unplug_after is not None and res.step == self.unplug_after:
-                self._closed = True  # the adapter pulled out: the host's end of the pty fails
-                os.close(self.master)
+                time.sleep(0.5)  # the step line reaches the host; then the adapter is pulled out
+                self._closed = True
+                os.close(self.master)  # the host's end of the pty fails
                 return

@@ -117,6 +117,18 @@ def test_a_firmware_that_restarts_or_halts_keeps_what_it_did(tmp_path, capsys, f
     assert (link["end"], link["why"]) == (end, said)
 
 
+def test_a_port_that_goes_away_keeps_what_it_did(tmp_path, capsys, fast):
+    """A USB adapter pulled out mid-session: one line saying so, the steps before it written."""
+    with FakeFirmware(ROBOT, unplug_after=3) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr()
+    assert rc == 1, out.err
+    assert "Traceback" not in out.err
+    assert f"tinydsm link: --port {fw.path} failed after step 3" in out.out and "was it unplugged?" in out.out
+    assert len(_rows(tmp_path / "o" / "trace.jsonl")) == 4
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["link"]["end"] == "port-lost"
+
+
 def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
     with FakeFirmware(ROBOT, seed=2) as fw:
         rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])

@@ -81,6 +81,16 @@ class FirmwareSilent(SessionEnded):
         super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
 
 
+class PortLost(SessionEnded):
+    """A port failed mid-session (a USB adapter or board pulled out): ``key`` --port or --log-port."""
+
+    end = "port-lost"
+
+    def __init__(self, key: str, name: object, last_step: int | None, exc: OSError) -> None:
+        last = "before its first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"{key} {name} failed {last} ({exc.strerror or exc}): was it unplugged?")
+
+
 class FirmwareStopped(SessionEnded):
     """The firmware restarted mid-session (a budget or boot line: its DSM state is lost,
     ``end`` "restarted") or halted (an error line, ``end`` "halted")."""
@@ -206,8 +216,11 @@ class LinkSession:
         deadline = self._clock() + wait_s
         out: list[LogLine] = []
         while True:
-            n = port.in_waiting
-            chunk = port.read(n if n else 1)
+            try:
+                n = port.in_waiting
+                chunk = port.read(n if n else 1)
+            except OSError as exc:  # pyserial's SerialException is one
+                raise self._lost(port, exc) from None
             if chunk:
                 self._buf += chunk
                 *lines, self._buf = self._buf.split(b"\n")
@@ -230,6 +243,18 @@ class LinkSession:
         if line is None and raw.strip():
             self.counts.noise_lines += 1
         return line
+
+    def _lost(self, port: Port, exc: OSError) -> PortLost:
+        key = "--port" if port is self.port else "--log-port"
+        return PortLost(key, getattr(port, "port", None) or "", self.last_step, exc)
+
+    def _write(self, frame: bytes) -> None:
+        try:
+            self.port.write(frame)
+        except OSError as exc:
+            raise self._lost(self.port, exc) from None
+        self._written += len(frame)
+        self.counts.frames_sent += 1
 
     # -- sending ----------------------------------------------------------------------------
 
@@ -256,10 +281,7 @@ class LinkSession:
             self.counts.lost += 1
             return "lost"
         p = reading.packet
-        frame = encode_frame(p.x, p.y, p.psi, p.seq)
-        self.port.write(frame)
-        self._written += len(frame)
-        self.counts.frames_sent += 1
+        self._write(encode_frame(p.x, p.y, p.psi, p.seq))
         self._sent.add(p)
         return "sent"
 
@@ -307,7 +329,7 @@ class LinkSession:
         """Link until ``minutes`` have passed on the session's clock ("time") or the source
         has no more readings ("ended"); returns which. Each completed step gives
         ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
-        SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart), or
+        SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart; PortLost), or
         LinkError (another config's firmware, or none). A source on an emulated
         board's clock (``EmulatedSim``) is run on that clock (``_run_emulated``)."""
         if getattr(self.source, "board", None) is not None:
@@ -420,7 +442,10 @@ class LinkSession:
         while len(data) < r["tx"]:  # the board wrote them to the pty before it replied
             if self._clock() > deadline:
                 raise LinkError("--port", None, f"the emulated board sent {r['tx']} bytes, {len(data)} arrived")
-            data += self.log_port.read(r["tx"] - len(data))
+            try:
+                data += self.log_port.read(r["tx"] - len(data))
+            except OSError as exc:
+                raise self._lost(self.log_port, exc) from None
         self._buf += data
         *lines, self._buf = self._buf.split(b"\n")
         for raw in lines:
@@ -466,9 +491,7 @@ class LinkSession:
                 now = src.now_ns
                 if cam.due(now, current is not None):
                     p, frame = cam.frame(now)
-                    self.port.write(frame)
-                    self._written += len(frame)
-                    self.counts.frames_sent += 1
+                    self._write(frame)
                     self._sent.add(p)
                     cam.on_air(now + len(frame) * src.board.byte_ns)  # its last byte, and one more
                 horizon = now + HUNG_NS if current is not None else cam.horizon(now)
