@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
 import serial
@@ -127,3 +128,29 @@ def test_a_frame_sent_as_a_slow_firmware_takes_the_last_one_is_not_the_one_it_re
         fw_steps = list(fw.steps)
     assert len(rows) > 3 and session.counts.frames_sent > session.counts.frames_accepted
     assert [r["step"] for r in rows] == [s.step for s in fw_steps[:len(rows)]]
+
+
+def test_a_camera_that_stops_giving_frames_ends_the_session_with_its_last_step():
+    """A live source (a camera) never runs out; when it does (unplugged: VideoCapture.read
+    fails), the session says so with its last step, not as a replay's normal end."""
+    from tinydsm.link.session import SessionEnded
+
+    class Camera(SimSource):  # the sim's poses, read as a camera's: live, and it stops
+        name, live = "aruco", True
+
+        def readings(self):
+            for i, reading in enumerate(super().readings()):
+                if i == 40:
+                    return
+                time.sleep(0.01)  # a camera's frame rate
+                yield reading
+
+    robot = load_robot(None)
+    with FakeFirmware(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, Camera(robot, 1), settings=FAST)
+        rows: list = []
+        with pytest.raises(SessionEnded, match=r"the aruco source gave no more readings after step \d+") as exc:
+            session.run(15, lambda row, s: rows.append(row))
+        port.close()
+    assert exc.value.end == "source-stopped" and rows and f"after step {rows[-1]['step']}" in str(exc.value)

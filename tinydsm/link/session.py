@@ -46,7 +46,7 @@ from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_s
 from .sources import PoseSource, Reading
 
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded",
-           "FirmwareSilent", "FirmwareStopped", "PortLost", "budget_mismatch", "timeout_row"]
+           "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "budget_mismatch", "timeout_row"]
 
 
 class Port(Protocol):
@@ -89,6 +89,17 @@ class PortLost(SessionEnded):
     def __init__(self, key: str, name: object, last_step: int | None, exc: OSError) -> None:
         last = "before its first step" if last_step is None else f"after step {last_step}"
         super().__init__(f"{key} {name} failed {last} ({exc.strerror or exc}): was it unplugged?")
+
+
+class SourceStopped(SessionEnded):
+    """A live source (a camera) gave no more readings mid-session: it was unplugged or
+    failed. A replay's last reading is no fault (``run`` returns "ended")."""
+
+    end = "source-stopped"
+
+    def __init__(self, name: str, last_step: int | None) -> None:
+        last = "before the firmware's first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"the {name} source gave no more readings {last} (the camera unplugged or failed?)")
 
 
 class FirmwareStopped(SessionEnded):
@@ -275,6 +286,8 @@ class LinkSession:
         """Send the next reading's frame: "sent", "lost" (the reading had no pose: nothing
         sent, counted) or "ended" (the source has no more readings)."""
         reading = self._next_reading()
+        if reading is None and self._live is not None:  # a camera never runs out of frames
+            raise SourceStopped(self.source.name, self.last_step)
         if reading is None:
             return "ended"
         if reading.packet is None:
@@ -329,7 +342,8 @@ class LinkSession:
         """Link until ``minutes`` have passed on the session's clock ("time") or the source
         has no more readings ("ended"); returns which. Each completed step gives
         ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
-        SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart; PortLost), or
+        SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart; PortLost;
+        SourceStopped: a camera that gives no more frames), or
         LinkError (another config's firmware, or none). A source on an emulated
         board's clock (``EmulatedSim``) is run on that clock (``_run_emulated``)."""
         if getattr(self.source, "board", None) is not None:
