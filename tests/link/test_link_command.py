@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+from pathlib import Path
 
 import pytest
 import serial
@@ -155,6 +156,16 @@ def test_bad_ports_and_bauds_are_one_line(tmp_path, capsys):
     (tmp_path / "file").write_text("")
     assert "is not a serial port" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path / "file"))
     assert not list(tmp_path.glob(".*partial"))
+
+
+def test_a_config_whose_firmware_prints_no_log_is_refused_before_the_port(tmp_path, capsys):
+    """[firmware] log = "none": the firmware prints nothing for the link to follow, so it is
+    refused at once, not after waiting 10 s for a budget line that never comes."""
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    config = tmp_path / "quiet.toml"
+    config.write_text((examples / "led-and-motors.toml").read_text() + '\n[firmware]\nlog = "none"\n')
+    err = _one_line(capsys, "--config", str(config), "--source", "sim", "--port", str(tmp_path / "ttyNONE"))
+    assert "firmware.log = 'none': the firmware prints no log" in err and "does not exist" not in err
 
 
 def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from tinydsm.config.experiment import MAX_MINUTES
-from tinydsm.model.errors import UsageError
+from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
 
 from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
@@ -157,6 +157,9 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.settle_ms <= 10_000:
         raise UsageError("--settle-ms", args.settle_ms, "must be from 0 to 10000")
     robot = robot_from(args, develops=True)
+    if robot.firmware.log == "none" and args.emulator is None:  # an emulated board's log is the HIL build's
+        raise ConfigError("firmware.log", "none", "the firmware prints no log, and tinydsm link follows its log: "
+                                                  "generate it with log = \"usb\" (with --log-port) or \"link\"")
     make_source = _source(args, robot)
     if args.port is None:
         raise UsageError("--port", None, "required: the serial port of the robot's pose link (e.g. /dev/ttyUSB0)")
