@@ -154,3 +154,28 @@ def test_a_camera_that_stops_giving_frames_ends_the_session_with_its_last_step()
             session.run(15, lambda row, s: rows.append(row))
         port.close()
     assert exc.value.end == "source-stopped" and rows and f"after step {rows[-1]['step']}" in str(exc.value)
+
+
+@pytest.mark.parametrize("tag", ["pose", "act", "step"])
+def test_a_garbled_firmware_line_ends_the_session_saying_so_not_as_a_divergence(tag):
+    """A corrupt byte in one of the firmware's lines (a noisy radio carrying the log): the
+    session ends naming the line, after the last step it saw whole, not with a divergence
+    of the model's that is none."""
+    from tinydsm.link.session import GarbledLine
+
+    class Noisy(FakeFirmware):
+        def _print(self, text):
+            if text.startswith(tag + " ") and len(self.steps) == 3 and not getattr(self, "garbled", False):
+                self.garbled, text = True, text.replace("=", "#", 1)
+            super()._print(text)
+
+    robot = load_robot(None)
+    with Noisy(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, SimSource(robot, 1), settings=FAST)
+        rows: list = []
+        last = 1 if tag == "step" else 2  # the fake counts a step made before it prints its line
+        with pytest.raises(GarbledLine, match=rf"garbled after step {last}: not a '{tag}' line .*'{tag} step#") as exc:
+            session.run(15, lambda row, s: rows.append(row))
+        port.close()
+    assert exc.value.end == "garbled" and len(rows) == last + 1 and session.counts.noise_lines == 1

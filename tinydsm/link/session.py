@@ -45,8 +45,11 @@ from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
 from .sources import PoseSource, Reading
 
+#: The tag ``_parse`` gives a firmware line that arrived garbled (no firmware tag is it).
+GARBLED = "garbled"
+
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded",
-           "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "budget_mismatch", "timeout_row"]
+           "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "GarbledLine", "budget_mismatch", "timeout_row"]
 
 
 class Port(Protocol):
@@ -100,6 +103,18 @@ class SourceStopped(SessionEnded):
     def __init__(self, name: str, last_step: int | None) -> None:
         last = "before the firmware's first step" if last_step is None else f"after step {last_step}"
         super().__init__(f"the {name} source gave no more readings {last} (the camera unplugged or failed?)")
+
+
+class GarbledLine(SessionEnded):
+    """A firmware line arrived garbled (a corrupt byte on the log): a step the host did not
+    see whole cannot be checked, nor the steps after it."""
+
+    end = "garbled"
+
+    def __init__(self, last_step: int | None, why: str) -> None:
+        last = "before its first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"a firmware line arrived garbled {last}: {why}; the model cannot follow a step it "
+                         "did not see whole (is the log's wiring or radio noisy?)")
 
 
 class FirmwareStopped(SessionEnded):
@@ -246,12 +261,16 @@ class LinkSession:
                 return out
 
     def _parse(self, raw: bytes) -> LogLine | None:
+        """The firmware line ``raw``, or None for other output (counted). A line with a
+        firmware tag whose fields are not that tag's, after the boot line, is a line the
+        firmware printed and the log garbled: a ``GARBLED`` line, which ends the session
+        (the model cannot follow a step it did not see whole)."""
+        text = raw.decode("ascii", "replace").rstrip("\r")
         try:
-            text = raw.decode("ascii").rstrip("\r")
-            line = parse_line(text)
-        except (UnicodeDecodeError, LogLineError):
-            line = None
-        if line is None and raw.strip():
+            line = parse_line(text)  # a byte that is no ASCII is U+FFFD: no field's digit
+        except LogLineError as exc:
+            line = LogLine(GARBLED, {}, str(exc)) if self.boot is not None else None
+        if (line is None or line.tag == GARBLED) and raw.strip():
             self.counts.noise_lines += 1
         return line
 
@@ -343,7 +362,7 @@ class LinkSession:
         has no more readings ("ended"); returns which. Each completed step gives
         ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
         SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart; PortLost;
-        SourceStopped: a camera that gives no more frames), or
+        SourceStopped: a camera that gives no more frames; GarbledLine), or
         LinkError (another config's firmware, or none). A source on an emulated
         board's clock (``EmulatedSim``) is run on that clock (``_run_emulated``)."""
         if getattr(self.source, "board", None) is not None:
@@ -398,6 +417,8 @@ class LinkSession:
                     raise _halted(line)
                 elif tag in ("boot", BUDGET_TAG):
                     raise self._restarted(tag)
+                elif tag == GARBLED:
+                    raise GarbledLine(self.last_step, line.text)
 
     def _restarted(self, tag: str) -> FirmwareStopped:
         return FirmwareStopped("restarted", f"the firmware restarted after step {self.last_step} (a {tag!r} line): "
@@ -532,6 +553,8 @@ class LinkSession:
                             raise _halted(line)
                         elif line.tag in ("boot", BUDGET_TAG):
                             raise self._restarted(line.tag)
+                        elif line.tag == GARBLED:
+                            raise GarbledLine(self.last_step, line.text)
                     if current is not None and current.done:
                         cam.move(current.motion())
                         current = None
