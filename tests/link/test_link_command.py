@@ -223,6 +223,22 @@ def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     assert "--squares = '7'" in _one_line(capsys, "calibrate", "--squares", "7")
 
 
+def test_link_calibrate_refuses_a_board_it_cannot_make(tmp_path, capsys):
+    """A board with more markers than its dictionary, one too large to print, a board file
+    OpenCV has no writer for: one line each, not OpenCV's traceback (or its memory error)."""
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    board = str(tmp_path / "board.png")
+    assert "--squares = '30x30': has 450 markers; DICT_5X5_100 holds 100" in _one_line(
+        capsys, "calibrate", "--squares", "30x30", "--print-board", board)
+    assert "--squares = '99999x99999'" in _one_line(capsys, "calibrate", "--squares", "99999x99999", "--print-board",
+                                                    board)
+    assert "--square-mm = 1000000.0: the board would be 7000000 x 5000000 mm; --print-board draws at most 1200 mm" in _one_line(
+        capsys, "calibrate", "--square-mm", "1e6", "--marker-mm", "10", "--print-board", board)
+    assert f"--print-board = '{tmp_path}/board.txt': cannot be written (a .png path?)" in _one_line(
+        capsys, "calibrate", "--print-board", str(tmp_path / "board.txt"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def test_a_port_the_user_may_not_open_is_one_line():
     """Root opens any port: run as nobody (setpriv) to see the permission error."""
     import os

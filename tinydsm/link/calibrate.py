@@ -23,11 +23,13 @@ from .aruco import require_cv2
 from .calibration import CameraCalibration
 
 __all__ = ["BoardSpec", "make_board", "board_image", "find_corners", "calibrate", "capture", "MIN_VIEWS",
-           "MIN_CORNERS"]
+           "MIN_CORNERS", "MAX_PRINT_MM"]
 
 #: Views a calibration needs, and the corners a view must show.
 MIN_VIEWS = 8
 MIN_CORNERS = 8
+#: The largest board ``board_image`` draws, mm a side (A0 is 1189 x 841 mm).
+MAX_PRINT_MM = 1200
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,12 +52,20 @@ def make_board(spec: BoardSpec, key: str = "--camera"):
     cv2 = require_cv2(key, "calibrate")
     spec.check()
     d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, spec.dictionary))
+    markers, held = spec.squares[0] * spec.squares[1] // 2, d.bytesList.shape[0]  # a marker per white square
+    if markers > held:
+        raise UsageError("--squares", "x".join(map(str, spec.squares)), f"has {markers} markers; {spec.dictionary} "
+                                                                       f"holds {held}")
     return cv2.aruco.CharucoBoard(spec.squares, spec.square_mm, spec.marker_mm, d)
 
 
 def board_image(spec: BoardSpec, px_per_mm: float = 10.0) -> np.ndarray:
     """The board to print, at ``px_per_mm`` (10 px/mm = 254 dpi), with a 10 mm white margin."""
     board = make_board(spec)
+    size_mm = [n * spec.square_mm for n in spec.squares]
+    if max(size_mm) > MAX_PRINT_MM:
+        raise UsageError("--square-mm", spec.square_mm, f"the board would be {size_mm[0]:.0f} x {size_mm[1]:.0f} mm; "
+                                                        f"--print-board draws at most {MAX_PRINT_MM} mm a side")
     margin = round(10 * px_per_mm)
     w, h = (round(n * spec.square_mm * px_per_mm) + 2 * margin for n in spec.squares)
     return board.generateImage((w, h), marginSize=margin, borderBits=1)

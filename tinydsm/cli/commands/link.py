@@ -240,7 +240,12 @@ def run_calibrate(args: argparse.Namespace) -> int:
     spec.check()
     if args.print_board:
         path = Path(args.print_board)
-        if not cv2.imwrite(str(path), board_image(spec)):
+        image = board_image(spec)
+        try:
+            written = cv2.imwrite(str(path), image)
+        except cv2.error:  # no writer for the file's extension
+            written = False
+        if not written:
             raise UsageError("--print-board", args.print_board, "cannot be written (a .png path?)")
         print(f"wrote {path}: print it at 254 dpi (10 px/mm), measure a square and a marker, and pass "
               "--square-mm and --marker-mm as measured")
