@@ -239,6 +239,19 @@ def test_link_calibrate_refuses_a_board_it_cannot_make(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, capsys):
+    """Taking the views takes minutes of showing the board: a calibration file that cannot be
+    written is refused before the camera is opened, and an existing file is left as it was."""
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    err = _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path / "none" / "cam.json"))
+    assert f"--out = '{tmp_path}/none/cam.json': cannot write" in err and "--camera" not in err
+    assert "Is a directory" in _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path))
+    (tmp_path / "cam.json").write_text("old")
+    assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97", "-o",
+                                                          str(tmp_path / "cam.json"))
+    assert [p.name for p in tmp_path.iterdir()] == ["cam.json"] and (tmp_path / "cam.json").read_text() == "old"
+
+
 def test_a_port_the_user_may_not_open_is_one_line():
     """Root opens any port: run as nobody (setpriv) to see the permission error."""
     import os

@@ -57,6 +57,21 @@ class CameraCalibration:
             tmp.unlink(missing_ok=True)
             raise UsageError("--out", str(path), f"cannot write: {exc.strerror or exc}") from None
 
+    @staticmethod
+    def check_writable(path: str | Path) -> None:
+        """UsageError, as ``save`` gives it, when ``path`` cannot be written: checked before
+        a calibration's views are taken, which takes minutes. The temporary file ``save``
+        writes is made and removed; ``path`` itself is left as it was."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.partial")
+        try:
+            if path.is_dir():
+                raise IsADirectoryError(21, "Is a directory")
+            tmp.touch()  # a stale one of a run that was killed: save would replace it too
+            tmp.unlink()
+        except OSError as exc:
+            raise UsageError("--out", str(path), f"cannot write: {exc.strerror or exc}") from None
+
     @classmethod
     def load(cls, path: str | Path, key: str = "--calibration") -> "CameraCalibration":
         """Read and check a calibration file; UsageError naming the field for a bad one."""

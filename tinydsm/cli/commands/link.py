@@ -225,6 +225,7 @@ def run(args: argparse.Namespace) -> int:
 def run_calibrate(args: argparse.Namespace) -> int:
     from tinydsm.link.aruco import require_cv2
     from tinydsm.link.calibrate import BoardSpec, board_image, calibrate, capture
+    from tinydsm.link.calibration import CameraCalibration
 
     cv2 = require_cv2("--camera", args.camera)
     try:
@@ -251,6 +252,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
               "--square-mm and --marker-mm as measured")
         return 0
     positive("--views", args.views)
+    CameraCalibration.check_writable(args.out)  # before the views, which take minutes to show
     if args.images:
         folder = Path(args.images)
         if not folder.is_dir():
