@@ -151,6 +151,26 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     assert "has no link_frames symbol" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
+def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
+    """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
+    one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""
+    from tinydsm.hil import board
+
+    rom = tmp_path / "zeros.bin"
+    rom.write_bytes(bytes(16384))
+    fake = tmp_path / "robot_firmware.elf"
+    fake.write_text("not an ELF\n")
+    assert main(["hil", "--bootrom", str(rom), "--firmware", str(fake), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"tinydsm hil: error: --firmware = '{fake}': is not an ELF file (the build's *_firmware.elf)\n"
+    assert board.main(["--firmware", str(fake), "--bootrom", str(rom)]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        f"python -m tinydsm.hil.board: error: --firmware = '{fake}': is not an ELF file (the build's *_firmware.elf)"]
+    assert board.main(["--firmware", str(tmp_path / "none.elf"), "--bootrom", str(rom)]) == 2
+    assert "cannot be read (No such file or directory)" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     out = tmp_path / "hil"
     assert main(["hil", "--test-firmware", "--minutes", "0.3", "--seed", "2", "--model-only", "--out", str(out)]) == 0

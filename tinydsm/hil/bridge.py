@@ -30,9 +30,12 @@ import json
 import os
 import shutil
 import subprocess
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterator
 
+from elftools.common.exceptions import ELFError
 from elftools.elf.elffile import ELFFile
 
 from tinydsm.config import rp2040
@@ -107,18 +110,31 @@ def load_bootrom(path: str | Path) -> bytes:
     raise BridgeError("--bootrom", str(p), f"is {len(data)} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES}")
 
 
+@contextmanager
+def _elf_file(elf: str | Path) -> Iterator[ELFFile]:
+    """``elf`` opened with pyelftools; BridgeError naming --firmware for a file that cannot be
+    read or is no ELF (a user's ``--firmware`` may name anything)."""
+    try:
+        with open(elf, "rb") as fh:
+            yield ELFFile(fh)
+    except OSError as exc:
+        raise BridgeError("--firmware", str(elf), f"cannot be read ({exc.strerror or exc})") from None
+    except ELFError:
+        raise BridgeError("--firmware", str(elf), "is not an ELF file (the build's *_firmware.elf)") from None
+
+
 def flash_segments(elf: str | Path) -> list[tuple[int, bytes]]:
     """The ELF's loadable bytes that live in flash: (load address, data), by pyelftools."""
-    with open(elf, "rb") as fh:
-        return [(seg["p_paddr"], seg.data()) for seg in ELFFile(fh).iter_segments()
+    with _elf_file(elf) as f:
+        return [(seg["p_paddr"], seg.data()) for seg in f.iter_segments()
                 if seg["p_type"] == "PT_LOAD" and seg["p_filesz"]
                 and rp2040.FLASH_BASE <= seg["p_paddr"] < rp2040.FLASH_BASE + rp2040.FLASH_BYTES]
 
 
 def symbol(elf: str | Path, name: str) -> tuple[int, int] | None:
     """(address, size) of the data object ``name``, plain or in a (anonymous) namespace, or None."""
-    with open(elf, "rb") as fh:
-        symtab = ELFFile(fh).get_section_by_name(".symtab")
+    with _elf_file(elf) as f:
+        symtab = f.get_section_by_name(".symtab")
         if symtab is None:
             return None
         for s in symtab.iter_symbols():
@@ -183,13 +199,14 @@ class Bridge:
         why = why_unavailable()
         if why is not None:
             raise BridgeError("hil", "node", why)
+        flash = [[a, d.hex()] for a, d in [*flash_segments(elf), *preload]]  # a bad ELF: before Node starts
         env = {**os.environ, "TINYDSM_RP2040JS": str(rp2040js_path())}
         # In this process's group, so a Ctrl-C reaches Node too; and killed if this process dies.
         self._proc = subprocess.Popen([node_path(), str(BRIDGE_JS)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                       env=env, text=True, bufsize=1, preexec_fn=_die_with_parent)
         _live.add(self._proc)
         self.elf = Path(elf)
-        self._request("load", flash=[[a, d.hex()] for a, d in [*flash_segments(elf), *preload]],
+        self._request("load", flash=flash,
                       bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
                       motors=[list(m) for m in motors], leds=list(leds), watch=list(watch) if watch else None)
 
