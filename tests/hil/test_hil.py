@@ -171,6 +171,17 @@ def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_the_emulated_board_refuses_a_seed_its_firmware_cannot_hold(capsys):
+    """The firmware's SEED is a uint64: -1 would build as 4294967295 (-1u) and a seed the
+    link then refuses; refused in one line before a build, as tinydsm link refuses it."""
+    from tinydsm.hil import board
+
+    for seed in ("-1", str(1 << 64)):
+        assert board.main(["--seed", seed, "--firmware", "unused.elf"]) == 2
+        assert capsys.readouterr().err.splitlines() == [
+            f"python -m tinydsm.hil.board: error: --seed = {seed}: must be in [0, 2**64)"]
+
+
 def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     out = tmp_path / "hil"
     assert main(["hil", "--test-firmware", "--minutes", "0.3", "--seed", "2", "--model-only", "--out", str(out)]) == 0

@@ -150,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
     import sys
 
+    from tinydsm.config.experiment import load_experiment
     from tinydsm.config.robot import load_robot
     from tinydsm.model.errors import TinyDsmError
 
@@ -164,6 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         robot = load_robot(args.config)
+        load_experiment(None, seed=args.seed)  # the seed's checks (a uint64), as tinydsm link makes them
         rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
         if not rom:
             raise BridgeError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
