@@ -202,6 +202,14 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
                     str(tmp_path / "cal.json"), "--out", str(tmp_path / "o"))
     assert "--camera = 97: cannot be opened" in err
     assert "--calibration: required" in _one_line(capsys, "--port", "x", "--source", "aruco")
+    # OpenCV crashes (SIGSEGV) on a negative index and raises on one beyond a C int: refused first
+    for index in ("-1", str(1 << 40)):
+        assert f"--camera = {index}: must be a camera's index, 0 or more" in _one_line(
+            capsys, "--port", "x", "--source", "aruco", "--camera", index, "--calibration", str(tmp_path / "cal.json"),
+            "--out", str(tmp_path / "o"))
+        assert f"--camera = {index}: must be a camera's index" in _one_line(
+            capsys, "calibrate", "--camera", index, "-o", str(tmp_path / "cam.json"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.json"]
 
 
 def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):

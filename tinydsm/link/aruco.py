@@ -39,7 +39,7 @@ from tinydsm.model.errors import UsageError
 from .calibration import CameraCalibration
 from .sources import PoseSource, Reading, pose_packet
 
-__all__ = ["require_cv2", "MarkerSetup", "ArucoTracker", "ArucoSource", "INSTALL_HINT"]
+__all__ = ["require_cv2", "open_camera", "MarkerSetup", "ArucoTracker", "ArucoSource", "INSTALL_HINT", "MAX_CAMERA"]
 
 INSTALL_HINT = "needs OpenCV's aruco module: pip install 'tinydsm[camera]' (opencv-contrib-python-headless)"
 
@@ -53,6 +53,24 @@ def require_cv2(key: str = "--source", value: object = "aruco"):
     if not hasattr(cv2, "aruco"):
         raise UsageError(key, value, INSTALL_HINT)
     return cv2
+
+
+#: The largest camera index: OpenCV takes a C int, and crashes on a negative one.
+MAX_CAMERA = (1 << 31) - 1
+
+
+def open_camera(camera: int, key: str = "--camera"):
+    """``cv2.VideoCapture(camera)``, opened, or a UsageError naming ``key``: an index that is
+    no camera's (a negative one makes OpenCV crash) or a camera that does not open."""
+    cv2 = require_cv2(key, camera)
+    if not 0 <= camera <= MAX_CAMERA:
+        raise UsageError(key, camera, "must be a camera's index, 0 or more (/dev/video0 is 0)")
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # a missing camera: our one line only
+    cap = cv2.VideoCapture(camera)
+    if not cap.isOpened():
+        cap.release()
+        raise UsageError(key, camera, "cannot be opened (no such camera, or it is in use)")
+    return cap
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -274,12 +292,8 @@ class ArucoSource(PoseSource):
 
     def __init__(self, camera: int, calibration: CameraCalibration, setup: MarkerSetup = MarkerSetup(),
                  capture=None) -> None:
-        cv2 = require_cv2()
         self.tracker = ArucoTracker(calibration, setup)
-        if capture is None:
-            cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # a missing camera: our one line only
-            capture = cv2.VideoCapture(camera)
-        self._cap = capture
+        self._cap = capture if capture is not None else open_camera(camera)
         if not self._cap.isOpened():
             raise UsageError("--camera", camera, "cannot be opened (no such camera, or it is in use)")
         w, h = calibration.image_size

@@ -19,7 +19,7 @@ import numpy as np
 
 from tinydsm.model.errors import UsageError
 
-from .aruco import require_cv2
+from .aruco import open_camera, require_cv2
 from .calibration import CameraCalibration
 
 __all__ = ["BoardSpec", "make_board", "board_image", "find_corners", "calibrate", "capture", "MIN_VIEWS",
@@ -118,9 +118,7 @@ def capture(camera: int, views: int, spec: BoardSpec = BoardSpec(), *, min_move_
     """
     cv2 = require_cv2("--camera", camera)
     board = make_board(spec)
-    if capture_device is None:
-        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # a missing camera: our one line only
-    cap = capture_device if capture_device is not None else cv2.VideoCapture(camera)
+    cap = capture_device if capture_device is not None else open_camera(camera)
     if not cap.isOpened():
         raise UsageError("--camera", camera, "cannot be opened (no such camera, or it is in use)")
     kept: list[np.ndarray] = []
