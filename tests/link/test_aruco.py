@@ -97,3 +97,20 @@ def test_a_camera_that_does_not_open_or_gives_another_size_is_refused():
     assert cap.released
     with pytest.raises(UsageError, match="gives no frame"):
         ArucoSource(0, cal, capture=_Capture([]))
+
+
+def test_a_marker_the_tracker_could_never_see_is_refused():
+    """An id outside the dictionary is never detected (every frame would be lost, silently),
+    and a world marker that is the robot's own would fix the arena to the robot."""
+    from tinydsm.link.aruco import ArucoTracker, MarkerSetup
+    from tinydsm.link.synthetic import overhead_camera
+
+    cal = overhead_camera().calibration()
+    for setup, match in ((MarkerSetup(robot_id=50), r"--marker-id = 50: is no marker of DICT_4X4_50 \(its ids are 0 "
+                                                    r"to 49\)"),
+                         (MarkerSetup(robot_id=-1), "--marker-id = -1: is no marker"),
+                         (MarkerSetup(dictionary="DICT_6X6_250", world_id=250), "--world-marker-id = 250: is no marker"),
+                         (MarkerSetup(robot_id=3, world_id=3), "--world-marker-id = 3: is the robot's marker")):
+        with pytest.raises(UsageError, match=match):
+            ArucoTracker(cal, setup)
+    ArucoTracker(cal, MarkerSetup(dictionary="DICT_6X6_250", robot_id=249, world_id=0))

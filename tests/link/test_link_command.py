@@ -212,6 +212,28 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.json"]
 
 
+@pytest.mark.parametrize("flag, value, said", [
+    ("--world-marker-at", "1,2,nan", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
+    ("--world-marker-at", "inf,2,3", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
+    ("--marker-height-mm", "nan", "must be a finite number (mm)"),
+    ("--marker-mm", "inf", "must be a finite number (mm)"),
+    ("--world-marker-mm", "nan", "must be a finite number (mm)"),
+    ("--marker-id", "50", "is no marker of DICT_4X4_50 (its ids are 0 to 49)"),
+    ("--world-marker-id", "0", "is the robot's marker (--marker-id)"),
+])
+def test_a_marker_setup_the_camera_could_not_track_is_one_line(tmp_path, capsys, flag, value, said):
+    """A NaN or an infinity would make every pose NaN (every frame lost), a marker outside the
+    dictionary is never seen: refused before the camera or the port is opened."""
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    from tinydsm.link.synthetic import overhead_camera
+
+    overhead_camera().calibration().save(tmp_path / "cal.json")
+    err = _one_line(capsys, "--port", str(tmp_path / "ttyNONE"), "--source", "aruco", "--camera", "97",
+                    "--calibration", str(tmp_path / "cal.json"), flag, value, "--out", str(tmp_path / "o"))
+    assert f"{flag} = " in err and said in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.json"]
+
+
 def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     cv2 = pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
     from .test_calibration import _views

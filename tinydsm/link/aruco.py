@@ -177,6 +177,13 @@ class ArucoTracker:
         params = cv2.aruco.DetectorParameters()
         params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
         dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, name))
+        held = dictionary.bytesList.shape[0]  # a marker of another id is never detected: every frame lost
+        for key, marker in (("--marker-id", setup.robot_id), ("--world-marker-id", setup.world_id)):
+            if marker is not None and not 0 <= marker < held:
+                raise UsageError(key, marker, f"is no marker of {name} (its ids are 0 to {held - 1})")
+        if setup.world_id == setup.robot_id:
+            raise UsageError("--world-marker-id", setup.world_id, "is the robot's marker (--marker-id): the world "
+                                                                  "marker lies on the floor, another id")
         self._detector = cv2.aruco.ArucoDetector(dictionary, params)
         self._bits = int(dictionary.markerSize)
         self._k = np.array(calibration.camera_matrix, dtype=np.float64)

@@ -10,6 +10,7 @@ it was). ``link calibrate`` writes the camera's calibration file from a ChArUco 
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from tinydsm.config.experiment import MAX_MINUTES
@@ -121,10 +122,15 @@ def _source(args: argparse.Namespace, robot):
         at = tuple(float(v) for v in args.world_marker_at.split(","))
     except ValueError:
         at = ()
-    if len(at) != 3:
-        raise UsageError("--world-marker-at", args.world_marker_at, "must be X,Y,PSI (mm, mm, deg)")
-    for name in ("marker_mm", "world_marker_mm"):
-        positive(f"--{name.replace('_', '-')}", getattr(args, name))
+    if len(at) != 3 or not all(math.isfinite(v) for v in at):
+        raise UsageError("--world-marker-at", args.world_marker_at, "must be X,Y,PSI (mm, mm, deg), three finite "
+                                                                    "numbers")
+    for name in ("marker_mm", "world_marker_mm", "marker_height_mm"):
+        value = getattr(args, name)
+        if value is not None and not math.isfinite(value):
+            raise UsageError(f"--{name.replace('_', '-')}", value, "must be a finite number (mm)")
+        if name != "marker_height_mm":
+            positive(f"--{name.replace('_', '-')}", value)
     setup = MarkerSetup(dictionary=args.dictionary, robot_id=args.marker_id, robot_mm=args.marker_mm,
                         world_id=args.world_marker_id, world_mm=args.world_marker_mm, world_pose=at,
                         height_mm=args.marker_height_mm)
