@@ -53,6 +53,20 @@ def test_a_trace_replays_every_packet_in_order_at_its_steps_time(tmp_path):
     assert [(r.t_ms, r.packet) for r in got] == [(0, PosePacket(*a)), (0, PosePacket(*b)), (1500, PosePacket(*c))]
 
 
+def test_a_link_trace_with_link_timeouts_replays_its_steps_packets(tmp_path):
+    """tinydsm link and tinydsm hil write a short row per link timeout (no packets): their
+    traces replay too, the timeouts' rows skipped; a row without packets otherwise is refused."""
+    from tinydsm.link.session import timeout_row
+
+    a, b = [1 << 16, 2 << 16, 0, 0], [3 << 16, 4 << 16, 5 << 16, 1]
+    rows = [{"step": 0, "t_ms": 0, "packets": [a]}, timeout_row(1, 900, 1900, 0, ["reset"]),
+            {"step": 1, "t_ms": 1900, "packets": [b]}]
+    got = list(ReplaySource(_trace(tmp_path, rows)).readings())
+    assert [(r.t_ms, r.packet) for r in got] == [(0, PosePacket(*a)), (1900, PosePacket(*b))]
+    with pytest.raises(UsageError, match="line 2, packets"):
+        ReplaySource(_trace(tmp_path, [rows[0], {"step": 1, "t_ms": 900, "events": ["reset"]}]))
+
+
 def test_a_real_run_trace_replays(tmp_path):
     from tinydsm.cli import main
 

@@ -43,7 +43,7 @@ from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse_line
 
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
-from .sources import PoseSource, Reading
+from .sources import TIMEOUT_EVENT, PoseSource, Reading
 
 #: The tag ``_parse`` gives a firmware line that arrived garbled (no firmware tag is it).
 GARBLED = "garbled"
@@ -572,7 +572,7 @@ def timeout_row(step: int, t0: int, t_end: int, read: int, events: list[str]) ->
     after ``read`` good frames, from ``t0`` to ``t_end`` ms: no step was made (the model's
     attempt ended at the same read), so only the event ``link-timeout:READ`` and what
     happened before the next attempt (``events``). ``tinydsm hil`` writes the same row."""
-    return {"step": step, "t_ms": t0, "t_end_ms": t_end, "events": [f"link-timeout:{read}", *events]}
+    return {"step": step, "t_ms": t0, "t_end_ms": t_end, "events": [f"{TIMEOUT_EVENT}{read}", *events]}
 
 
 def _halted(line: LogLine) -> FirmwareStopped:

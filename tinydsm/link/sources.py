@@ -25,12 +25,14 @@ from tinydsm.model.fixed import q16_from_float, q16_wrap_deg
 from tinydsm.model.sas import POSE_XY_MAX, Action, PosePacket, pose_in_domain
 
 __all__ = ["Reading", "PoseSource", "pose_packet", "ReplaySource", "read_trace", "read_csv",
-           "SOURCES", "CSV_HEADER"]
+           "SOURCES", "CSV_HEADER", "TIMEOUT_EVENT"]
 
 #: The source kinds ``tinydsm link --source`` knows.
 SOURCES = ("aruco", "replay", "sim")
 #: The CSV's optional header row (its columns, in this order, are required either way).
 CSV_HEADER = ("t", "x", "y", "psi")
+#: The first event of a link timeout's trace row (session.timeout_row), before its frames read.
+TIMEOUT_EVENT = "link-timeout:"
 _SEQ_MOD = 1 << 32
 
 
@@ -107,6 +109,9 @@ def _where(path: Path, line: int, field: str) -> str:
 
 def read_trace(path: Path) -> list[Reading]:
     """The pose packets of a ``tinydsm run`` trace.jsonl, in order, each at its row's t_ms.
+    A ``tinydsm link`` or ``tinydsm hil`` trace is one too: its link timeouts' short rows
+    (``session.timeout_row``: no ``packets``, the event ``link-timeout:READ`` first) are
+    skipped.
 
     Raises UsageError naming the line and the field for a row that is not JSON, lacks
     ``t_ms`` or ``packets``, or has a packet that is not four integers in the pose domain.
@@ -121,6 +126,9 @@ def read_trace(path: Path) -> list[Reading]:
             raise UsageError(_where(path, n, "row"), line.strip(), f"not JSON ({exc.msg})") from None
         if not isinstance(row, dict):
             raise UsageError(_where(path, n, "row"), line.strip(), "not a trace row (a JSON object)")
+        events = row.get("events")
+        if "packets" not in row and isinstance(events, list) and events and str(events[0]).startswith(TIMEOUT_EVENT):
+            continue  # a link timeout's row: the step it retried has its own row
         t = row.get("t_ms")
         if not _is_int(t) or t < 0:
             raise UsageError(_where(path, n, "t_ms"), t, "must be a non-negative integer (ms)")
