@@ -179,3 +179,28 @@ def test_a_garbled_firmware_line_ends_the_session_saying_so_not_as_a_divergence(
             session.run(15, lambda row, s: rows.append(row))
         port.close()
     assert exc.value.end == "garbled" and len(rows) == last + 1 and session.counts.noise_lines == 1
+
+
+def test_minutes_end_the_session_when_every_step_times_out():
+    """A robot out of the camera's view: every reading lost, every attempt a link timeout.
+    The session still ends when --minutes have passed, as on an emulated board's clock,
+    instead of running until Ctrl-C (which writes nothing)."""
+    from tinydsm.link.sources import PoseSource, Reading
+
+    class OutOfView(PoseSource):
+        def readings(self):
+            while True:
+                time.sleep(0.01)
+                yield Reading(0, None)
+
+    robot = load_robot(None)
+    with FakeFirmware(robot, link_timeout_ms=200) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, OutOfView(), settings=FAST)
+        rows: list = []
+        t0 = time.monotonic()
+        assert session.run(0.02, lambda row, s: rows.append(row)) == "time"  # 1.2 s
+        took = time.monotonic() - t0
+        port.close()
+    assert took < 5 and rows and all("selected" not in r for r in rows)
+    assert session.counts.timeouts == len(rows) and session.counts.frames_sent == 0

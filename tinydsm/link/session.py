@@ -413,6 +413,8 @@ class LinkSession:
                     attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms(),
                               n_actuators=len(self.robot.sas_actuators))
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
+                    if self.now_ms() >= minutes * 60_000:  # a robot out of view times out: time ends it too
+                        return "time"
                 elif tag == "error":
                     raise _halted(line)
                 elif tag in ("boot", BUDGET_TAG):
