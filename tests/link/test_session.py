@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import threading
 import time
 
 import pytest
@@ -204,3 +205,30 @@ def test_minutes_end_the_session_when_every_step_times_out():
         port.close()
     assert took < 5 and rows and all("selected" not in r for r in rows)
     assert session.counts.timeouts == len(rows) and session.counts.frames_sent == 0
+
+
+def test_a_camera_that_hangs_ends_the_session_with_its_last_step():
+    """A camera whose driver stops delivering frames without an error (a hung USB camera):
+    after stall_s without a reading the session ends saying so, instead of waiting forever."""
+    from tinydsm.link.session import SessionEnded
+
+    class Hung(SimSource):
+        name, live = "aruco", True
+
+        def readings(self):
+            for i, reading in enumerate(super().readings()):
+                if i == 40:
+                    threading.Event().wait()  # the driver's read never returns
+                time.sleep(0.01)
+                yield reading
+
+    robot = load_robot(None)
+    settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, boot_s=5.0, stall_s=0.5)
+    with FakeFirmware(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, Hung(robot, 1), settings=settings)
+        rows: list = []
+        with pytest.raises(SessionEnded, match=r"the aruco source gave no reading for 0.5 s after step \d+") as exc:
+            session.run(15, lambda row, s: rows.append(row))
+        port.close()
+    assert exc.value.end == "source-stopped" and rows

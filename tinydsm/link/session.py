@@ -95,14 +95,15 @@ class PortLost(SessionEnded):
 
 
 class SourceStopped(SessionEnded):
-    """A live source (a camera) gave no more readings mid-session: it was unplugged or
-    failed. A replay's last reading is no fault (``run`` returns "ended")."""
+    """A live source (a camera) gave no more readings mid-session, or none for ``stall_s``:
+    it was unplugged or failed. A replay's last reading is no fault (``run`` returns "ended")."""
 
     end = "source-stopped"
 
-    def __init__(self, name: str, last_step: int | None) -> None:
+    def __init__(self, name: str, last_step: int | None, stalled_s: float | None = None) -> None:
         last = "before the firmware's first step" if last_step is None else f"after step {last_step}"
-        super().__init__(f"the {name} source gave no more readings {last} (the camera unplugged or failed?)")
+        what = "no more readings" if stalled_s is None else f"no reading for {stalled_s:g} s"
+        super().__init__(f"the {name} source gave {what} {last} (the camera unplugged or failed?)")
 
 
 class GarbledLine(SessionEnded):
@@ -136,6 +137,7 @@ class LinkSettings:
     rate_hz: float = 30.0  #: a replayed source's frame rate (a live one has its own)
     boot_s: float = 10.0  #: how long to wait for the budget line
     quiet_s: float = 5.0  #: silence beyond every wait the firmware has, before it counts as stopped
+    stall_s: float = 5.0  #: a live source (a camera) without a reading this long has stopped
 
 
 @dataclass
@@ -190,10 +192,14 @@ class _LiveReader:
             self._ended = True
             self._cond.notify_all()
 
-    def next_after(self, t: float) -> Reading | None:
+    def next_after(self, t: float, stall_s: float) -> Reading | None:
+        """The first reading taken at ``t`` or later; None when the source has ended.
+        TimeoutError when none comes within ``stall_s`` (a camera whose driver hangs)."""
         with self._cond:
             while not (self._latest is not None and self._latest[0] >= t) and not self._ended:
-                self._cond.wait(0.5)
+                if self._clock() - t > stall_s:
+                    raise TimeoutError
+                self._cond.wait(min(0.5, stall_s))
             if self._error is not None:
                 raise self._error
             return None if self._ended else self._latest[1]  # type: ignore[index]
@@ -293,7 +299,10 @@ class LinkSession:
         after this call (never one from before the firmware asked); any other's, paced at
         rate_hz (0: unpaced)."""
         if self._live is not None:
-            return self._live.next_after(self._clock())
+            try:
+                return self._live.next_after(self._clock(), self.settings.stall_s)
+            except TimeoutError:
+                raise SourceStopped(self.source.name, self.last_step, self.settings.stall_s) from None
         if self.settings.rate_hz > 0:
             gap = self._last_read + 1.0 / self.settings.rate_hz - self._clock()
             if gap > 0:
