@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import time
+from pathlib import Path
 
 import pytest
 
@@ -22,6 +24,7 @@ from tinydsm.cli import main
 from tinydsm.config.robot import load_robot
 
 ROBOT = load_robot(None)
+LINK_MD = (Path(__file__).resolve().parents[2] / "docs" / "link.md").read_text()
 
 
 def _testfw_available() -> bool:
@@ -57,7 +60,8 @@ def hil_rows_as_link(path) -> list[str]:
 def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False,
           config: str | None = None) -> tuple[dict, dict, float]:
     """``tinydsm hil`` and ``tinydsm link --source sim --emulator`` of the same firmware and
-    seed: their traces (the HIL's as the link writes a row) and summaries, and the link's wall s."""
+    seed: their traces (the HIL's as the link writes a row) and summaries, each with its
+    wall s (``wall``; the builds are done first, so neither side's counts them)."""
     from tinydsm.toolchain import testfw
     from tinydsm.hil.board import EmulatedBoard
     from tinydsm.toolchain.sdk_build import build
@@ -70,16 +74,43 @@ def _both(tmp_path, minutes: float, seed: int = 1, test_firmware: bool = False,
     else:
         elf, entry = build(robot, seed), "boot2"
         rom, fw = bridge.load_bootrom(os.environ["RP2040_BOOTROM"]), ["--firmware", str(elf)]
+    t0 = time.perf_counter()
     assert main(["hil", *common, *fw, "--model-only", "--out", str(hil)]) == 0
+    hil_wall = time.perf_counter() - t0
     t0 = time.perf_counter()
     with EmulatedBoard(elf, robot, rom, entry=entry) as board:
         rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim", *common,
                    "--out", str(link)])
     wall = time.perf_counter() - t0
     assert rc == 0
-    return ({"rows": hil_rows_as_link(hil / "trace.jsonl"), **json.loads((hil / "summary.json").read_text())["hil"]},
-            {"rows": (link / "trace.jsonl").read_text().splitlines(),
+    return ({"rows": hil_rows_as_link(hil / "trace.jsonl"), "wall": hil_wall,
+             **json.loads((hil / "summary.json").read_text())["hil"]},
+            {"rows": (link / "trace.jsonl").read_text().splitlines(), "wall": wall,
              **json.loads((link / "summary.json").read_text())["link"]}, wall)
+
+
+def _documented(test: str) -> tuple[int, int, int]:
+    """docs/link.md's table row of ``test`` (its first cell's name, as the table shortens it):
+    the rows equal, the steps among them and the link timeouts. The emulated clock makes
+    them exact; the wall times beside them are a measurement, printed by the test."""
+    for row in LINK_MD.splitlines():
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        if len(cells) == 7 and cells[0].startswith(f"`{test}`"):
+            rows, steps = re.fullmatch(r"(\d+) \((\d+) steps\)", cells[3]).groups()
+            return int(rows), int(steps), int(cells[4])
+    raise AssertionError(f"docs/link.md has no row for {test}")
+
+
+def _counts(link: dict) -> tuple[int, int, int]:
+    steps = sum('"selected"' in r for r in link["rows"])
+    return len(link["rows"]), steps, link["timeouts"]
+
+
+def _report(capsys, what: str, hil: dict, link: dict) -> None:
+    rows, steps, timeouts = _counts(link)
+    with capsys.disabled():
+        print(f"\n{what}: {rows} rows equal ({steps} steps), {timeouts} link timeouts, link {link['wall']:.1f} s "
+              f"wall, the HIL {hil['wall']:.1f} s wall")
 
 
 def _assert_same(hil: dict, link: dict) -> None:
@@ -109,9 +140,8 @@ def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsy
     """The bare test firmware, half a simulated minute: what CI shows of the comparison."""
     hil, link, wall = _both(tmp_path, 0.5, test_firmware=True)
     _assert_same(hil, link)
-    assert hil["identical"] and len(link["rows"]) > 20
-    with capsys.disabled():
-        print(f"\ntest firmware, 0.5 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+    assert hil["identical"] and _counts(link) == _documented("test_link_on_the_emulated_test_firmware_...")
+    _report(capsys, "test firmware, 0.5 simulated minutes", hil, link)
 
 
 @sdk
@@ -119,9 +149,8 @@ def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsy
 def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_path, capsys):
     hil, link, wall = _both(tmp_path, 2)
     _assert_same(hil, link)
-    assert hil["identical"] and len(link["rows"]) > 100
-    with capsys.disabled():
-        print(f"\n2 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+    assert hil["identical"] and _counts(link) == _documented("..._for_2_minutes")
+    _report(capsys, "2 simulated minutes", hil, link)
 
 
 @sdk
@@ -132,9 +161,8 @@ def test_link_timeouts_are_the_hils_rows_too(tmp_path, capsys):
     hil, link, wall = _both(tmp_path, 1, seed=3)
     _assert_same(hil, link)
     assert link["timeouts"] > 0 and sum('"link-timeout:' in r for r in link["rows"]) == link["timeouts"]
-    with capsys.disabled():
-        print(f"\nseed 3, 1 simulated minute: {len(link['rows'])} rows equal ({link['timeouts']} link timeouts), "
-              f"link {wall:.1f} s wall")
+    assert _counts(link) == _documented("test_link_timeouts_are_the_hils_rows_too")
+    _report(capsys, "seed 3, 1 simulated minute", hil, link)
 
 
 @sdk
@@ -144,8 +172,12 @@ def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_15_minutes(tmp_
     hil, link, wall = _both(tmp_path, 15)
     _assert_same(hil, link)
     assert hil["identical"] and hil["emulated_s"] >= 900
-    with capsys.disabled():
-        print(f"\n15 simulated minutes: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+    assert _counts(link) == _documented("..._for_15_minutes")
+    # the bench's SA seed 1 of docs/hil.md, as the prose below the table says
+    steps, accepted = re.search(r"SA seed 1 of docs/hil.md \(([\d,]+) steps, ([\d,]+) frames accepted\)",
+                                LINK_MD.replace("\n", " ")).groups()
+    assert (_counts(link)[1], link["frames_accepted"]) == (int(steps.replace(",", "")), int(accepted.replace(",", "")))
+    _report(capsys, "15 simulated minutes", hil, link)
 
 
 @sdk
@@ -158,5 +190,7 @@ def test_the_lighting_robots_link_on_the_emulated_board_writes_the_hil_trace(tmp
     assert hil["identical"] and len(link["rows"]) > 40
     rows = [json.loads(r) for r in link["rows"]]
     assert sum(len(r.get("scalars", ())) for r in rows) >= 2 * len(rows) // (1 if "led-robot" in config else 4)
-    with capsys.disabled():
-        print(f"\n{config}, 1 simulated minute: {len(link['rows'])} rows equal, link {wall:.1f} s wall")
+    led, both = re.search(r"measured here: (\d+) rows for `led-robot`, (\d+) for `millirobot-led`",
+                          LINK_MD.replace("\n", " ")).groups()
+    assert len(rows) == int(led if "led-robot" in config else both)
+    _report(capsys, f"{config}, 1 simulated minute", hil, link)
