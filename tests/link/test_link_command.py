@@ -280,6 +280,9 @@ def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, ca
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97", "-o",
                                                           str(tmp_path / "cam.json"))
     assert [p.name for p in tmp_path.iterdir()] == ["cam.json"] and (tmp_path / "cam.json").read_text() == "old"
+    # fewer views than a calibration needs: refused before they are shown, not after
+    assert "--views = 5: must be at least 8" in _one_line(capsys, "calibrate", "--camera", "97", "--views", "5",
+                                                        "-o", str(tmp_path / "cam.json"))
 
 
 def test_a_port_the_user_may_not_open_is_one_line():

@@ -230,7 +230,7 @@ def run(args: argparse.Namespace) -> int:
 
 def run_calibrate(args: argparse.Namespace) -> int:
     from tinydsm.link.aruco import require_cv2
-    from tinydsm.link.calibrate import BoardSpec, board_image, calibrate, capture
+    from tinydsm.link.calibrate import MIN_VIEWS, BoardSpec, board_image, calibrate, capture
     from tinydsm.link.calibration import CameraCalibration
 
     cv2 = require_cv2("--camera", args.camera)
@@ -258,6 +258,8 @@ def run_calibrate(args: argparse.Namespace) -> int:
               "--square-mm and --marker-mm as measured")
         return 0
     positive("--views", args.views)
+    if not args.images and args.views < MIN_VIEWS:  # refused before the views are shown, not after
+        raise UsageError("--views", args.views, f"must be at least {MIN_VIEWS}: a calibration needs that many")
     CameraCalibration.check_writable(args.out)  # before the views, which take minutes to show
     if args.images:
         folder = Path(args.images)
