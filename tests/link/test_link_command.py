@@ -130,6 +130,31 @@ def test_a_port_that_goes_away_keeps_what_it_did(tmp_path, capsys, fast):
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["link"]["end"] == "port-lost"
 
 
+def test_a_session_in_which_every_step_timed_out_is_a_result_exit_1(tmp_path, capsys, fast, monkeypatch):
+    """The robot out of the camera's view for all of --minutes: every attempt ends in a
+    timeout line. Like tinydsm hil's run in which no step completed: one line, exit 1 (a
+    result, not bad input), nothing written."""
+    import time
+
+    from tinydsm.link.sim import SimSource
+    from tinydsm.link.sources import Reading
+
+    def out_of_view(self):
+        while True:
+            time.sleep(0.01)
+            yield Reading(0, None)
+
+    monkeypatch.setattr(SimSource, "readings", out_of_view)
+    monkeypatch.setattr(SimSource, "clock_ms", lambda self: None)  # the wall's clock, as a camera's
+    with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--minutes", "0.02", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 1 and len(err.splitlines()) == 1, err
+    assert err.startswith("tinydsm link: no step completed in 0.02 min: the firmware printed no step line, only ")
+    assert "timeout lines (" in err and err.endswith("0 frames accepted); nothing written\n")
+    assert not (tmp_path / "o").exists() and not list(tmp_path.iterdir())
+
+
 def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
     with FakeFirmware(ROBOT, seed=2) as fw:
         rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])

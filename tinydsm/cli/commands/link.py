@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from tinydsm.config.experiment import MAX_MINUTES
@@ -200,6 +201,12 @@ def run(args: argparse.Namespace) -> int:
             if log_port is not None:
                 log_port.close()
         steps = [r for r in rows if "selected" in r]  # the others: link timeouts
+        if not steps and end == "time":  # every attempt timed out (a robot out of view): a result, as hil says it
+            c = session.counts
+            print(f"tinydsm link: no step completed in {args.minutes:g} min: the firmware printed no step line, "
+                  f"only {c.timeouts} timeout line{'s' if c.timeouts != 1 else ''} ({c.lost} readings lost, "
+                  f"{c.frames_accepted} frames accepted); nothing written", file=sys.stderr)
+            return 1
         if not steps:
             from tinydsm.link.session import LinkError
 
