@@ -160,6 +160,7 @@ def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
         rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and "no step completed: step 0: the firmware's" in err and len(err.splitlines()) == 1
+    assert err.endswith("(a firmware of another --seed than 1, or of another config?)\n")
     assert not (tmp_path / "o").exists()
 
 
