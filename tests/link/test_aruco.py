@@ -109,7 +109,8 @@ def test_a_marker_the_tracker_could_never_see_is_refused():
     for setup, match in ((MarkerSetup(robot_id=50), r"--marker-id = 50: is no marker of DICT_4X4_50 \(its ids are 0 "
                                                     r"to 49\)"),
                          (MarkerSetup(robot_id=-1), "--marker-id = -1: is no marker"),
-                         (MarkerSetup(dictionary="DICT_6X6_250", world_id=250), "--world-marker-id = 250: is no marker"),
+                         (MarkerSetup(dictionary="DICT_6X6_250", world_id=250),
+                          "--world-marker-id = 250: is no marker"),
                          (MarkerSetup(robot_id=3, world_id=3), "--world-marker-id = 3: is the robot's marker")):
         with pytest.raises(UsageError, match=match):
             ArucoTracker(cal, setup)

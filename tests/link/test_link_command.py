@@ -288,8 +288,8 @@ def test_link_calibrate_refuses_a_board_it_cannot_make(tmp_path, capsys):
         capsys, "calibrate", "--squares", "30x30", "--print-board", board)
     assert "--squares = '99999x99999'" in _one_line(capsys, "calibrate", "--squares", "99999x99999", "--print-board",
                                                     board)
-    assert "--square-mm = 1000000.0: the board would be 7000000 x 5000000 mm; --print-board draws at most 1200 mm" in _one_line(
-        capsys, "calibrate", "--square-mm", "1e6", "--marker-mm", "10", "--print-board", board)
+    big = _one_line(capsys, "calibrate", "--square-mm", "1e6", "--marker-mm", "10", "--print-board", board)
+    assert "--square-mm = 1000000.0: the board would be 7000000 x 5000000 mm; --print-board draws at most 1200 mm" in big
     assert f"--print-board = '{tmp_path}/board.txt': cannot be written (a .png path?)" in _one_line(
         capsys, "calibrate", "--print-board", str(tmp_path / "board.txt"))
     assert sorted(p.name for p in tmp_path.iterdir()) == []

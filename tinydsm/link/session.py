@@ -45,11 +45,12 @@ from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
 from .sources import TIMEOUT_EVENT, PoseSource, Reading
 
-#: The tag ``_parse`` gives a firmware line that arrived garbled (no firmware tag is it).
+#: The tag ``_parse`` gives a firmware line that arrived garbled (no line of the firmware's has it).
 GARBLED = "garbled"
 
 __all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded",
-           "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "GarbledLine", "budget_mismatch", "timeout_row"]
+           "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "GarbledLine", "budget_mismatch",
+           "timeout_row"]
 
 
 class Port(Protocol):

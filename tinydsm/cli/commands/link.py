@@ -210,7 +210,8 @@ def run(args: argparse.Namespace) -> int:
         if not steps:
             from tinydsm.link.session import LinkError
 
-            hint = f" (a firmware of another --seed than {args.seed}, or of another config?)" if end == "diverged" else ""
+            hint = f" (a firmware of another --seed than {args.seed}, or of another config?)" \
+                if end == "diverged" else ""
             raise LinkError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}{hint}")
         write_jsonl(stage / "trace.jsonl", rows)
         summary = summarise(robot, steps, seed=args.seed, minutes=rows[-1]["t_end_ms"] / 60_000)
