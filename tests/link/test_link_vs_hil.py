@@ -134,6 +134,23 @@ def test_the_board_without_a_bootrom_is_one_line(tmp_path, capsys, monkeypatch):
     assert len(capsys.readouterr().err.splitlines()) == 1
 
 
+def test_the_board_prints_a_link_command_a_shell_runs_as_is(tmp_path):
+    """What python -m tinydsm.hil.board prints is for the user to paste: a config path with a
+    space in it must reach tinydsm link whole."""
+    import shlex
+
+    from tinydsm.cli import build_parser
+    from tinydsm.hil.board import link_command
+
+    config = str(tmp_path / "my robots" / "r.toml")
+    words = shlex.split(link_command(config, "/dev/pts/7", "/tmp/b/clock", 3))
+    assert words[:2] == ["tinydsm", "link"]
+    args, extra = build_parser(["link"]).parse_known_args(words[1:])
+    assert not extra and (args.config, args.port, args.emulator, args.source, args.seed) == \
+        (config, "/dev/pts/7", "/tmp/b/clock", "sim", 3)
+    assert "--config" not in link_command(None, "/dev/pts/7", "/tmp/b/clock", 1)
+
+
 @pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
 @pytest.mark.skipif(not _testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
 def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsys):

@@ -42,7 +42,7 @@ from pathlib import Path
 from .bridge import Bridge, BridgeError
 from .lockstep import byte_ns
 
-__all__ = ["EmulatedBoard", "STOPS"]
+__all__ = ["EmulatedBoard", "STOPS", "link_command"]
 
 #: What a run stops at, besides its end: what the host needs to pace the camera.
 STOPS = ("line", "motor", "led", "adc")
@@ -143,6 +143,16 @@ class EmulatedBoard:
             self.received += len(data)
 
 
+def link_command(config: str | None, port: str, socket_path: str, seed: int) -> str:
+    """The ``tinydsm link`` command that links to a board, quoted for a shell (a config's
+    path may hold spaces): what ``main`` prints for the user to copy."""
+    import shlex
+
+    words = ["tinydsm", "link", *(["--config", config] if config else []), "--port", port,
+             "--emulator", socket_path, "--source", "sim", "--seed", str(seed)]
+    return shlex.join(words)
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m tinydsm.hil.board``: the config's SDK firmware (built and cached, as
     ``tinydsm hil`` builds it) on an emulated board, until the host hangs up. Prints the
@@ -173,9 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         bootrom = load_bootrom(rom)
         elf = args.firmware or build(robot, args.seed)
         with EmulatedBoard(elf, robot, bootrom) as board:
-            config = f" --config {args.config}" if args.config else ""
-            print(f"tinydsm link{config} --port {board.path} --emulator {board.socket_path} --source sim "
-                  f"--seed {args.seed}", flush=True)
+            print(link_command(args.config, board.path, board.socket_path, args.seed), flush=True)
             while board._thread.is_alive():  # until the host hangs up (or Ctrl-C)
                 board._thread.join(0.5)
     except TinyDsmError as exc:
