@@ -151,8 +151,31 @@ def test_a_session_in_which_every_step_timed_out_is_a_result_exit_1(tmp_path, ca
     err = capsys.readouterr().err
     assert rc == 1 and len(err.splitlines()) == 1, err
     assert err.startswith("tinydsm link: no step completed in 0.02 min: the firmware printed no step line, only ")
-    assert "timeout lines (" in err and err.endswith("0 frames accepted); nothing written\n")
+    assert "timeout lines (0 frames sent, 0 accepted, 0 rejected, " in err and err.endswith("lost); nothing written\n")
     assert not (tmp_path / "o").exists() and not list(tmp_path.iterdir())
+
+
+def test_frames_the_firmware_rejects_every_one_of_ask_for_the_baud(tmp_path, capsys, fast, monkeypatch):
+    """Frames sent and every one bad (what a radio at another baud gives the firmware): the
+    line that no step completed asks whether --baud and --port are the firmware's."""
+    from tinydsm.protocol.frame import encode_frame
+
+    def garbled(*packet):
+        frame = bytearray(encode_frame(*packet))
+        frame[3] ^= 0x55  # a byte the CRC does not match
+        return bytes(frame)
+
+    from tinydsm.link.sim import SimSource
+
+    monkeypatch.setattr(session_mod, "encode_frame", garbled)
+    monkeypatch.setattr(SimSource, "clock_ms", lambda self: None)  # the wall's clock: the world never moves here
+    with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "20", "--minutes", "0.02",
+                   "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 1 and len(err.splitlines()) == 1, err
+    assert " 0 accepted, " in err and " 0 rejected" not in err
+    assert err.endswith("readings lost): is --baud the firmware's, and --port its radio?; nothing written\n")
 
 
 def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):

@@ -203,9 +203,12 @@ def run(args: argparse.Namespace) -> int:
         steps = [r for r in rows if "selected" in r]  # the others: link timeouts
         if not steps and end == "time":  # every attempt timed out (a robot out of view): a result, as hil says it
             c = session.counts
+            # frames sent and none good: what a radio at another baud than the firmware's gives
+            hint = ": is --baud the firmware's, and --port its radio?" if c.frames_sent and not c.frames_accepted else ""
             print(f"tinydsm link: no step completed in {args.minutes:g} min: the firmware printed no step line, "
-                  f"only {c.timeouts} timeout line{'s' if c.timeouts != 1 else ''} ({c.lost} readings lost, "
-                  f"{c.frames_accepted} frames accepted); nothing written", file=sys.stderr)
+                  f"only {c.timeouts} timeout line{'s' if c.timeouts != 1 else ''} ({c.frames_sent} frames sent, "
+                  f"{c.frames_accepted} accepted, {c.frames_rejected} rejected, {c.lost} readings lost){hint}; "
+                  "nothing written", file=sys.stderr)
             return 1
         if not steps:
             from tinydsm.link.session import LinkError
