@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+from pathlib import Path
 
 import pytest
 import serial
@@ -100,11 +101,89 @@ def test_a_firmware_that_stops_answering_keeps_what_it_did(tmp_path, capsys, fas
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["link"]["end"] == "silent"
 
 
+@pytest.mark.parametrize("line, end, said", [
+    (None, "restarted", "the firmware restarted after step 3 (a 'tinydsm' line): its DSM state is lost"),
+    ("error step=4 call=2 code=72", "halted", "the firmware halted at step 4: call 2 (dsm_step) returned code 72"),
+])
+def test_a_firmware_that_restarts_or_halts_keeps_what_it_did(tmp_path, capsys, fast, line, end, said):
+    from tinydsm.codegen.pico import budget_line
+
+    with FakeFirmware(ROBOT, after_step=(3, line or budget_line(ROBOT))) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr()
+    assert rc == 1, out.err
+    assert f"tinydsm link: {said}" in out.out
+    assert len(_rows(tmp_path / "o" / "trace.jsonl")) == 4
+    link = json.loads((tmp_path / "o" / "summary.json").read_text())["link"]
+    assert (link["end"], link["why"]) == (end, said)
+
+
+def test_a_port_that_goes_away_keeps_what_it_did(tmp_path, capsys, fast):
+    """A USB adapter pulled out mid-session: one line saying so, the steps before it written."""
+    with FakeFirmware(ROBOT, unplug_after=3) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr()
+    assert rc == 1, out.err
+    assert "Traceback" not in out.err
+    assert f"tinydsm link: --port {fw.path} failed after step 3" in out.out and "was it unplugged?" in out.out
+    assert len(_rows(tmp_path / "o" / "trace.jsonl")) == 4
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["link"]["end"] == "port-lost"
+
+
+def test_a_session_in_which_every_step_timed_out_is_a_result_exit_1(tmp_path, capsys, fast, monkeypatch):
+    """The robot out of the camera's view for all of --minutes: every attempt ends in a
+    timeout line. Like tinydsm hil's run in which no step completed: one line, exit 1 (a
+    result, not bad input), nothing written."""
+    import time
+
+    from tinydsm.link.sim import SimSource
+    from tinydsm.link.sources import Reading
+
+    def out_of_view(self):
+        while True:
+            time.sleep(0.01)
+            yield Reading(0, None)
+
+    monkeypatch.setattr(SimSource, "readings", out_of_view)
+    monkeypatch.setattr(SimSource, "clock_ms", lambda self: None)  # the wall's clock, as a camera's
+    with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--minutes", "0.02", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 1 and len(err.splitlines()) == 1, err
+    assert err.startswith("tinydsm link: no step completed in 0.02 min: the firmware printed no step line, only ")
+    assert "timeout lines (0 frames sent, 0 accepted, 0 rejected, " in err and err.endswith("lost); nothing written\n")
+    assert not (tmp_path / "o").exists() and not list(tmp_path.iterdir())
+
+
+def test_frames_the_firmware_rejects_every_one_of_ask_for_the_baud(tmp_path, capsys, fast, monkeypatch):
+    """Frames sent and every one bad (what a radio at another baud gives the firmware): the
+    line that no step completed asks whether --baud and --port are the firmware's."""
+    from tinydsm.protocol.frame import encode_frame
+
+    def garbled(*packet):
+        frame = bytearray(encode_frame(*packet))
+        frame[3] ^= 0x55  # a byte the CRC does not match
+        return bytes(frame)
+
+    from tinydsm.link.sim import SimSource
+
+    monkeypatch.setattr(session_mod, "encode_frame", garbled)
+    monkeypatch.setattr(SimSource, "clock_ms", lambda self: None)  # the wall's clock: the world never moves here
+    with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
+        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "20", "--minutes", "0.02",
+                   "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 1 and len(err.splitlines()) == 1, err
+    assert " 0 accepted, " in err and " 0 rejected" not in err
+    assert err.endswith("readings lost): is --baud the firmware's, and --port its radio?; nothing written\n")
+
+
 def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
     with FakeFirmware(ROBOT, seed=2) as fw:
         rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and "no step completed: step 0: the firmware's" in err and len(err.splitlines()) == 1
+    assert err.endswith("(a firmware of another --seed than 1, or of another config?)\n")
     assert not (tmp_path / "o").exists()
 
 
@@ -126,6 +205,16 @@ def test_bad_ports_and_bauds_are_one_line(tmp_path, capsys):
     (tmp_path / "file").write_text("")
     assert "is not a serial port" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path / "file"))
     assert not list(tmp_path.glob(".*partial"))
+
+
+def test_a_config_whose_firmware_prints_no_log_is_refused_before_the_port(tmp_path, capsys):
+    """[firmware] log = "none": the firmware prints nothing for the link to follow, so it is
+    refused at once, not after waiting 10 s for a budget line that never comes."""
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    config = tmp_path / "quiet.toml"
+    config.write_text((examples / "led-and-motors.toml").read_text() + '\n[firmware]\nlog = "none"\n')
+    err = _one_line(capsys, "--config", str(config), "--source", "sim", "--port", str(tmp_path / "ttyNONE"))
+    assert "firmware.log = 'none': the firmware prints no log" in err and "does not exist" not in err
 
 
 def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
@@ -162,6 +251,36 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
                     str(tmp_path / "cal.json"), "--out", str(tmp_path / "o"))
     assert "--camera = 97: cannot be opened" in err
     assert "--calibration: required" in _one_line(capsys, "--port", "x", "--source", "aruco")
+    # OpenCV crashes (SIGSEGV) on a negative index and raises on one beyond a C int: refused first
+    for index in ("-1", str(1 << 40)):
+        assert f"--camera = {index}: must be a camera's index, 0 or more" in _one_line(
+            capsys, "--port", "x", "--source", "aruco", "--camera", index, "--calibration", str(tmp_path / "cal.json"),
+            "--out", str(tmp_path / "o"))
+        assert f"--camera = {index}: must be a camera's index" in _one_line(
+            capsys, "calibrate", "--camera", index, "-o", str(tmp_path / "cam.json"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.json"]
+
+
+@pytest.mark.parametrize("flag, value, said", [
+    ("--world-marker-at", "1,2,nan", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
+    ("--world-marker-at", "inf,2,3", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
+    ("--marker-height-mm", "nan", "must be a finite number (mm)"),
+    ("--marker-mm", "inf", "must be a finite number (mm)"),
+    ("--world-marker-mm", "nan", "must be a finite number (mm)"),
+    ("--marker-id", "50", "is no marker of DICT_4X4_50 (its ids are 0 to 49)"),
+    ("--world-marker-id", "0", "is the robot's marker (--marker-id)"),
+])
+def test_a_marker_setup_the_camera_could_not_track_is_one_line(tmp_path, capsys, flag, value, said):
+    """A NaN or an infinity would make every pose NaN (every frame lost), a marker outside the
+    dictionary is never seen: refused before the camera or the port is opened."""
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    from tinydsm.link.synthetic import overhead_camera
+
+    overhead_camera().calibration().save(tmp_path / "cal.json")
+    err = _one_line(capsys, "--port", str(tmp_path / "ttyNONE"), "--source", "aruco", "--camera", "97",
+                    "--calibration", str(tmp_path / "cal.json"), flag, value, "--out", str(tmp_path / "o"))
+    assert f"{flag} = " in err and said in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.json"]
 
 
 def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
@@ -181,6 +300,38 @@ def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     assert cv2.imread(str(tmp_path / "board.png")).shape[:2] == (1700, 2300)
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97")
     assert "--squares = '7'" in _one_line(capsys, "calibrate", "--squares", "7")
+
+
+def test_link_calibrate_refuses_a_board_it_cannot_make(tmp_path, capsys):
+    """A board with more markers than its dictionary, one too large to print, a board file
+    OpenCV has no writer for: one line each, not OpenCV's traceback (or its memory error)."""
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    board = str(tmp_path / "board.png")
+    assert "--squares = '30x30': has 450 markers; DICT_5X5_100 holds 100" in _one_line(
+        capsys, "calibrate", "--squares", "30x30", "--print-board", board)
+    assert "--squares = '99999x99999'" in _one_line(capsys, "calibrate", "--squares", "99999x99999", "--print-board",
+                                                    board)
+    big = _one_line(capsys, "calibrate", "--square-mm", "1e6", "--marker-mm", "10", "--print-board", board)
+    assert "--square-mm = 1000000.0: the board would be 7000000 x 5000000 mm; --print-board draws at most 1200 mm" in big
+    assert f"--print-board = '{tmp_path}/board.txt': cannot be written (a .png path?)" in _one_line(
+        capsys, "calibrate", "--print-board", str(tmp_path / "board.txt"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, capsys):
+    """Taking the views takes minutes of showing the board: a calibration file that cannot be
+    written is refused before the camera is opened, and an existing file is left as it was."""
+    pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    err = _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path / "none" / "cam.json"))
+    assert f"--out = '{tmp_path}/none/cam.json': cannot write" in err and "--camera" not in err
+    assert "Is a directory" in _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path))
+    (tmp_path / "cam.json").write_text("old")
+    assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97", "-o",
+                                                          str(tmp_path / "cam.json"))
+    assert [p.name for p in tmp_path.iterdir()] == ["cam.json"] and (tmp_path / "cam.json").read_text() == "old"
+    # fewer views than a calibration needs: refused before they are shown, not after
+    assert "--views = 5: must be at least 8" in _one_line(capsys, "calibrate", "--camera", "97", "--views", "5",
+                                                        "-o", str(tmp_path / "cam.json"))
 
 
 def test_a_port_the_user_may_not_open_is_one_line():

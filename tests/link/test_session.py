@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import threading
+import time
 
 import pytest
 import serial
@@ -127,3 +129,106 @@ def test_a_frame_sent_as_a_slow_firmware_takes_the_last_one_is_not_the_one_it_re
         fw_steps = list(fw.steps)
     assert len(rows) > 3 and session.counts.frames_sent > session.counts.frames_accepted
     assert [r["step"] for r in rows] == [s.step for s in fw_steps[:len(rows)]]
+
+
+def test_a_camera_that_stops_giving_frames_ends_the_session_with_its_last_step():
+    """A live source (a camera) never runs out; when it does (unplugged: VideoCapture.read
+    fails), the session says so with its last step, not as a replay's normal end."""
+    from tinydsm.link.session import SessionEnded
+
+    class Camera(SimSource):  # the sim's poses, read as a camera's: live, and it stops
+        name, live = "aruco", True
+
+        def readings(self):
+            for i, reading in enumerate(super().readings()):
+                if i == 40:
+                    return
+                time.sleep(0.01)  # a camera's frame rate
+                yield reading
+
+    robot = load_robot(None)
+    with FakeFirmware(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, Camera(robot, 1), settings=FAST)
+        rows: list = []
+        with pytest.raises(SessionEnded, match=r"the aruco source gave no more readings after step \d+") as exc:
+            session.run(15, lambda row, s: rows.append(row))
+        port.close()
+    assert exc.value.end == "source-stopped" and rows and f"after step {rows[-1]['step']}" in str(exc.value)
+
+
+@pytest.mark.parametrize("tag", ["pose", "act", "step"])
+def test_a_garbled_firmware_line_ends_the_session_saying_so_not_as_a_divergence(tag):
+    """A corrupt byte in one of the firmware's lines (a noisy radio carrying the log): the
+    session ends naming the line, after the last step it saw whole, not with a divergence
+    of the model's that is none."""
+    from tinydsm.link.session import GarbledLine
+
+    class Noisy(FakeFirmware):
+        def _print(self, text):
+            if text.startswith(tag + " ") and len(self.steps) == 3 and not getattr(self, "garbled", False):
+                self.garbled, text = True, text.replace("=", "#", 1)
+            super()._print(text)
+
+    robot = load_robot(None)
+    with Noisy(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, SimSource(robot, 1), settings=FAST)
+        rows: list = []
+        last = 1 if tag == "step" else 2  # the fake counts a step made before it prints its line
+        with pytest.raises(GarbledLine, match=rf"garbled after step {last}: not a '{tag}' line .*'{tag} step#") as exc:
+            session.run(15, lambda row, s: rows.append(row))
+        port.close()
+    assert exc.value.end == "garbled" and len(rows) == last + 1 and session.counts.noise_lines == 1
+
+
+def test_minutes_end_the_session_when_every_step_times_out():
+    """A robot out of the camera's view: every reading lost, every attempt a link timeout.
+    The session still ends when --minutes have passed, as on an emulated board's clock,
+    instead of running until Ctrl-C (which writes nothing)."""
+    from tinydsm.link.sources import PoseSource, Reading
+
+    class OutOfView(PoseSource):
+        def readings(self):
+            while True:
+                time.sleep(0.01)
+                yield Reading(0, None)
+
+    robot = load_robot(None)
+    with FakeFirmware(robot, link_timeout_ms=200) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, OutOfView(), settings=FAST)
+        rows: list = []
+        t0 = time.monotonic()
+        assert session.run(0.02, lambda row, s: rows.append(row)) == "time"  # 1.2 s
+        took = time.monotonic() - t0
+        port.close()
+    assert took < 5 and rows and all("selected" not in r for r in rows)
+    assert session.counts.timeouts == len(rows) and session.counts.frames_sent == 0
+
+
+def test_a_camera_that_hangs_ends_the_session_with_its_last_step():
+    """A camera whose driver stops delivering frames without an error (a hung USB camera):
+    after stall_s without a reading the session ends saying so, instead of waiting forever."""
+    from tinydsm.link.session import SessionEnded
+
+    class Hung(SimSource):
+        name, live = "aruco", True
+
+        def readings(self):
+            for i, reading in enumerate(super().readings()):
+                if i == 40:
+                    threading.Event().wait()  # the driver's read never returns
+                time.sleep(0.01)
+                yield reading
+
+    robot = load_robot(None)
+    settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, boot_s=5.0, stall_s=0.5)
+    with FakeFirmware(robot) as fw:
+        port = _port(fw.path)
+        session = LinkSession(robot, port, Hung(robot, 1), settings=settings)
+        rows: list = []
+        with pytest.raises(SessionEnded, match=r"the aruco source gave no reading for 0.5 s after step \d+") as exc:
+            session.run(15, lambda row, s: rows.append(row))
+        port.close()
+    assert exc.value.end == "source-stopped" and rows

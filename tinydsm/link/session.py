@@ -40,13 +40,17 @@ from tinydsm.model.fixed import q16_to_float
 from tinydsm.model.kg import MOTOR
 from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
-from tinydsm.protocol.log import BUDGET_TAG, LogLine, LogLineError, parse_line
+from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse_line
 
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
-from .sources import PoseSource, Reading
+from .sources import TIMEOUT_EVENT, PoseSource, Reading
 
-__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "FirmwareSilent",
-           "budget_mismatch", "timeout_row"]
+#: The tag ``_parse`` gives a firmware line that arrived garbled (no line of the firmware's has it).
+GARBLED = "garbled"
+
+__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded",
+           "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "GarbledLine", "budget_mismatch",
+           "timeout_row"]
 
 
 class Port(Protocol):
@@ -62,13 +66,66 @@ class LinkError(TinyDsmError):
     """The firmware on the port cannot be linked (another config, no log, an error line)."""
 
 
-class FirmwareSilent(Exception):
+class SessionEnded(Exception):
+    """The session ended before its time for a reason of the robot's side: the steps made so
+    far are kept (``tinydsm link`` writes them, exit 1). ``end`` is summary.json's
+    ``link.end``."""
+
+    end = "ended"
+
+
+class FirmwareSilent(SessionEnded):
     """The firmware stopped answering: no line for longer than any step waits."""
+
+    end = "silent"
 
     def __init__(self, last_step: int | None, quiet_s: float) -> None:
         self.last_step, self.quiet_s = last_step, quiet_s
         last = "before its first step" if last_step is None else f"after step {last_step}"
         super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
+
+
+class PortLost(SessionEnded):
+    """A port failed mid-session (a USB adapter or board pulled out): ``key`` --port or --log-port."""
+
+    end = "port-lost"
+
+    def __init__(self, key: str, name: object, last_step: int | None, exc: OSError) -> None:
+        last = "before its first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"{key} {name} failed {last} ({exc.strerror or exc}): was it unplugged?")
+
+
+class SourceStopped(SessionEnded):
+    """A live source (a camera) gave no more readings mid-session, or none for ``stall_s``:
+    it was unplugged or failed. A replay's last reading is no fault (``run`` returns "ended")."""
+
+    end = "source-stopped"
+
+    def __init__(self, name: str, last_step: int | None, stalled_s: float | None = None) -> None:
+        last = "before the firmware's first step" if last_step is None else f"after step {last_step}"
+        what = "no more readings" if stalled_s is None else f"no reading for {stalled_s:g} s"
+        super().__init__(f"the {name} source gave {what} {last} (the camera unplugged or failed?)")
+
+
+class GarbledLine(SessionEnded):
+    """A firmware line arrived garbled (a corrupt byte on the log): a step the host did not
+    see whole cannot be checked, nor the steps after it."""
+
+    end = "garbled"
+
+    def __init__(self, last_step: int | None, why: str) -> None:
+        last = "before its first step" if last_step is None else f"after step {last_step}"
+        super().__init__(f"a firmware line arrived garbled {last}: {why}; the model cannot follow a step it "
+                         "did not see whole (is the log's wiring or radio noisy?)")
+
+
+class FirmwareStopped(SessionEnded):
+    """The firmware restarted mid-session (a budget or boot line: its DSM state is lost,
+    ``end`` "restarted") or halted (an error line, ``end`` "halted")."""
+
+    def __init__(self, end: str, why: str) -> None:
+        self.end = end
+        super().__init__(why)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -81,6 +138,7 @@ class LinkSettings:
     rate_hz: float = 30.0  #: a replayed source's frame rate (a live one has its own)
     boot_s: float = 10.0  #: how long to wait for the budget line
     quiet_s: float = 5.0  #: silence beyond every wait the firmware has, before it counts as stopped
+    stall_s: float = 5.0  #: a live source (a camera) without a reading this long has stopped
 
 
 @dataclass
@@ -135,10 +193,14 @@ class _LiveReader:
             self._ended = True
             self._cond.notify_all()
 
-    def next_after(self, t: float) -> Reading | None:
+    def next_after(self, t: float, stall_s: float) -> Reading | None:
+        """The first reading taken at ``t`` or later; None when the source has ended.
+        TimeoutError when none comes within ``stall_s`` (a camera whose driver hangs)."""
         with self._cond:
             while not (self._latest is not None and self._latest[0] >= t) and not self._ended:
-                self._cond.wait(0.5)
+                if self._clock() - t > stall_s:
+                    raise TimeoutError
+                self._cond.wait(min(0.5, stall_s))
             if self._error is not None:
                 raise self._error
             return None if self._ended else self._latest[1]  # type: ignore[index]
@@ -187,8 +249,11 @@ class LinkSession:
         deadline = self._clock() + wait_s
         out: list[LogLine] = []
         while True:
-            n = port.in_waiting
-            chunk = port.read(n if n else 1)
+            try:
+                n = port.in_waiting
+                chunk = port.read(n if n else 1)
+            except OSError as exc:  # pyserial's SerialException is one
+                raise self._lost(port, exc) from None
             if chunk:
                 self._buf += chunk
                 *lines, self._buf = self._buf.split(b"\n")
@@ -203,14 +268,30 @@ class LinkSession:
                 return out
 
     def _parse(self, raw: bytes) -> LogLine | None:
+        """The firmware line ``raw``, or None for other output (counted). A line with a
+        firmware tag whose fields are not that tag's, after the boot line, is a line the
+        firmware printed and the log garbled: a ``GARBLED`` line, which ends the session
+        (the model cannot follow a step it did not see whole)."""
+        text = raw.decode("ascii", "replace").rstrip("\r")
         try:
-            text = raw.decode("ascii").rstrip("\r")
-            line = parse_line(text)
-        except (UnicodeDecodeError, LogLineError):
-            line = None
-        if line is None and raw.strip():
+            line = parse_line(text)  # a byte that is no ASCII is U+FFFD: no field's digit
+        except LogLineError as exc:
+            line = LogLine(GARBLED, {}, str(exc)) if self.boot is not None else None
+        if (line is None or line.tag == GARBLED) and raw.strip():
             self.counts.noise_lines += 1
         return line
+
+    def _lost(self, port: Port, exc: OSError) -> PortLost:
+        key = "--port" if port is self.port else "--log-port"
+        return PortLost(key, getattr(port, "port", None) or "", self.last_step, exc)
+
+    def _write(self, frame: bytes) -> None:
+        try:
+            self.port.write(frame)
+        except OSError as exc:
+            raise self._lost(self.port, exc) from None
+        self._written += len(frame)
+        self.counts.frames_sent += 1
 
     # -- sending ----------------------------------------------------------------------------
 
@@ -219,7 +300,10 @@ class LinkSession:
         after this call (never one from before the firmware asked); any other's, paced at
         rate_hz (0: unpaced)."""
         if self._live is not None:
-            return self._live.next_after(self._clock())
+            try:
+                return self._live.next_after(self._clock(), self.settings.stall_s)
+            except TimeoutError:
+                raise SourceStopped(self.source.name, self.last_step, self.settings.stall_s) from None
         if self.settings.rate_hz > 0:
             gap = self._last_read + 1.0 / self.settings.rate_hz - self._clock()
             if gap > 0:
@@ -231,16 +315,15 @@ class LinkSession:
         """Send the next reading's frame: "sent", "lost" (the reading had no pose: nothing
         sent, counted) or "ended" (the source has no more readings)."""
         reading = self._next_reading()
+        if reading is None and self._live is not None:  # a camera never runs out of frames
+            raise SourceStopped(self.source.name, self.last_step)
         if reading is None:
             return "ended"
         if reading.packet is None:
             self.counts.lost += 1
             return "lost"
         p = reading.packet
-        frame = encode_frame(p.x, p.y, p.psi, p.seq)
-        self.port.write(frame)
-        self._written += len(frame)
-        self.counts.frames_sent += 1
+        self._write(encode_frame(p.x, p.y, p.psi, p.seq))
         self._sent.add(p)
         return "sent"
 
@@ -268,7 +351,7 @@ class LinkSession:
                                             f"{line.tag!r} line of step {line['step']}): reset the board "
                                             "(RUN button or power) and start tinydsm link again")
         elif line.tag == "error":
-            raise LinkError("--port", None, f"the firmware halted: {line.text or line.values}")
+            raise LinkError("--port", None, str(_halted(line)))
         return False
 
     def wait_for_boot(self) -> None:
@@ -288,7 +371,9 @@ class LinkSession:
         """Link until ``minutes`` have passed on the session's clock ("time") or the source
         has no more readings ("ended"); returns which. Each completed step gives
         ``on_row(row, self)``. Raises Divergence (the firmware's step is not the model's),
-        FirmwareSilent, or LinkError (an error line, a restart). A source on an emulated
+        SessionEnded (FirmwareSilent; FirmwareStopped: an error line, a restart; PortLost;
+        SourceStopped: a camera that gives no more frames; GarbledLine), or
+        LinkError (another config's firmware, or none). A source on an emulated
         board's clock (``EmulatedSim``) is run on that clock (``_run_emulated``)."""
         if getattr(self.source, "board", None) is not None:
             return self._run_emulated(minutes, on_row)
@@ -338,14 +423,18 @@ class LinkSession:
                     attempt = Attempt(frames_ok_at_start=self.counts.frames_accepted, t_start_ms=self.now_ms(),
                               n_actuators=len(self.robot.sas_actuators))
                     send_at, quiet = self._wall(), s.quiet_s + self._timeout_s()
+                    if self.now_ms() >= minutes * 60_000:  # a robot out of view times out: time ends it too
+                        return "time"
                 elif tag == "error":
                     raise _halted(line)
                 elif tag in ("boot", BUDGET_TAG):
                     raise self._restarted(tag)
+                elif tag == GARBLED:
+                    raise GarbledLine(self.last_step, line.text)
 
-    def _restarted(self, tag: str) -> LinkError:
-        return LinkError("--port", None, f"the firmware restarted after step {self.last_step} (a {tag!r} line): "
-                                         "its DSM state is lost")
+    def _restarted(self, tag: str) -> FirmwareStopped:
+        return FirmwareStopped("restarted", f"the firmware restarted after step {self.last_step} (a {tag!r} line): "
+                                            "its DSM state is lost")
 
     def _timeout_s(self) -> float:
         return (self.boot["link_timeout_ms"] if self.boot is not None else 1000) / 1000
@@ -400,7 +489,10 @@ class LinkSession:
         while len(data) < r["tx"]:  # the board wrote them to the pty before it replied
             if self._clock() > deadline:
                 raise LinkError("--port", None, f"the emulated board sent {r['tx']} bytes, {len(data)} arrived")
-            data += self.log_port.read(r["tx"] - len(data))
+            try:
+                data += self.log_port.read(r["tx"] - len(data))
+            except OSError as exc:
+                raise self._lost(self.log_port, exc) from None
         self._buf += data
         *lines, self._buf = self._buf.split(b"\n")
         for raw in lines:
@@ -446,9 +538,7 @@ class LinkSession:
                 now = src.now_ns
                 if cam.due(now, current is not None):
                     p, frame = cam.frame(now)
-                    self.port.write(frame)
-                    self._written += len(frame)
-                    self.counts.frames_sent += 1
+                    self._write(frame)
                     self._sent.add(p)
                     cam.on_air(now + len(frame) * src.board.byte_ns)  # its last byte, and one more
                 horizon = now + HUNG_NS if current is not None else cam.horizon(now)
@@ -475,6 +565,8 @@ class LinkSession:
                             raise _halted(line)
                         elif line.tag in ("boot", BUDGET_TAG):
                             raise self._restarted(line.tag)
+                        elif line.tag == GARBLED:
+                            raise GarbledLine(self.last_step, line.text)
                     if current is not None and current.done:
                         cam.move(current.motion())
                         current = None
@@ -492,10 +584,11 @@ def timeout_row(step: int, t0: int, t_end: int, read: int, events: list[str]) ->
     after ``read`` good frames, from ``t0`` to ``t_end`` ms: no step was made (the model's
     attempt ended at the same read), so only the event ``link-timeout:READ`` and what
     happened before the next attempt (``events``). ``tinydsm hil`` writes the same row."""
-    return {"step": step, "t_ms": t0, "t_end_ms": t_end, "events": [f"link-timeout:{read}", *events]}
+    return {"step": step, "t_ms": t0, "t_end_ms": t_end, "events": [f"{TIMEOUT_EVENT}{read}", *events]}
 
 
-def _halted(line: LogLine) -> LinkError:
-    return LinkError("--port", None, f"the firmware halted at step {line['step']}: call {line['call']} returned "
-                                     f"code {line['code']}")
+def _halted(line: LogLine) -> FirmwareStopped:
+    call = CALLS.get(line["call"], "unknown")
+    return FirmwareStopped("halted", f"the firmware halted at step {line['step']}: call {line['call']} ({call}) "
+                                     f"returned code {line['code']}")
 

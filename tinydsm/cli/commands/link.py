@@ -10,10 +10,12 @@ it was). ``link calibrate`` writes the camera's calibration file from a ChArUco 
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 from pathlib import Path
 
 from tinydsm.config.experiment import MAX_MINUTES
-from tinydsm.model.errors import UsageError
+from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
 
 from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
@@ -121,10 +123,15 @@ def _source(args: argparse.Namespace, robot):
         at = tuple(float(v) for v in args.world_marker_at.split(","))
     except ValueError:
         at = ()
-    if len(at) != 3:
-        raise UsageError("--world-marker-at", args.world_marker_at, "must be X,Y,PSI (mm, mm, deg)")
-    for name in ("marker_mm", "world_marker_mm"):
-        positive(f"--{name.replace('_', '-')}", getattr(args, name))
+    if len(at) != 3 or not all(math.isfinite(v) for v in at):
+        raise UsageError("--world-marker-at", args.world_marker_at, "must be X,Y,PSI (mm, mm, deg), three finite "
+                                                                    "numbers")
+    for name in ("marker_mm", "world_marker_mm", "marker_height_mm"):
+        value = getattr(args, name)
+        if value is not None and not math.isfinite(value):
+            raise UsageError(f"--{name.replace('_', '-')}", value, "must be a finite number (mm)")
+        if name != "marker_height_mm":
+            positive(f"--{name.replace('_', '-')}", value)
     setup = MarkerSetup(dictionary=args.dictionary, robot_id=args.marker_id, robot_mm=args.marker_mm,
                         world_id=args.world_marker_id, world_mm=args.world_marker_mm, world_pose=at,
                         height_mm=args.marker_height_mm)
@@ -141,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
     if args.link_action is not None:  # pragma: no cover - argparse routes calibrate to run_calibrate
         return run_calibrate(args)
     from tinydsm.link.port import open_port
-    from tinydsm.link.session import Divergence, FirmwareSilent, LinkSession, LinkSettings
+    from tinydsm.link.session import Divergence, LinkSession, LinkSettings, SessionEnded
     from tinydsm.experiments.plots import plot_development
     from tinydsm.experiments.summary import format_summary, summarise
 
@@ -157,6 +164,9 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.settle_ms <= 10_000:
         raise UsageError("--settle-ms", args.settle_ms, "must be from 0 to 10000")
     robot = robot_from(args, develops=True)
+    if robot.firmware.log == "none" and args.emulator is None:  # an emulated board's log is the HIL build's
+        raise ConfigError("firmware.log", "none", "the firmware prints no log, and tinydsm link follows its log: "
+                                                  "generate it with log = \"usb\" (with --log-port) or \"link\"")
     make_source = _source(args, robot)
     if args.port is None:
         raise UsageError("--port", None, "required: the serial port of the robot's pose link (e.g. /dev/ttyUSB0)")
@@ -183,18 +193,29 @@ def run(args: argparse.Namespace) -> int:
             print(f"tinydsm link: stopped sending; the firmware stops the motors after its link timeout{timeout}",
                   flush=True)
             raise
-        except (FirmwareSilent, Divergence) as exc:
-            end, why = ("silent" if isinstance(exc, FirmwareSilent) else "diverged"), str(exc)
+        except (SessionEnded, Divergence) as exc:  # the steps so far are written, exit 1
+            end, why = ("diverged" if isinstance(exc, Divergence) else exc.end), str(exc)
         finally:
             source.close()
             port.close()
             if log_port is not None:
                 log_port.close()
         steps = [r for r in rows if "selected" in r]  # the others: link timeouts
+        if not steps and end == "time":  # every attempt timed out (a robot out of view): a result, as hil says it
+            c = session.counts
+            # frames sent and none good: what a radio at another baud than the firmware's gives
+            hint = ": is --baud the firmware's, and --port its radio?" if c.frames_sent and not c.frames_accepted else ""
+            print(f"tinydsm link: no step completed in {args.minutes:g} min: the firmware printed no step line, "
+                  f"only {c.timeouts} timeout line{'s' if c.timeouts != 1 else ''} ({c.frames_sent} frames sent, "
+                  f"{c.frames_accepted} accepted, {c.frames_rejected} rejected, {c.lost} readings lost){hint}; "
+                  "nothing written", file=sys.stderr)
+            return 1
         if not steps:
             from tinydsm.link.session import LinkError
 
-            raise LinkError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}")
+            hint = f" (a firmware of another --seed than {args.seed}, or of another config?)" \
+                if end == "diverged" else ""
+            raise LinkError("--port", args.port, f"no step completed: {why or 'the source gave no pose'}{hint}")
         write_jsonl(stage / "trace.jsonl", rows)
         summary = summarise(robot, steps, seed=args.seed, minutes=rows[-1]["t_end_ms"] / 60_000)
         data = summary.to_json()
@@ -210,7 +231,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"link: {c.frames_sent} frames sent, {c.frames_accepted} accepted, {c.frames_rejected} rejected, "
           f"{c.lost} readings lost, {c.timeouts} link timeouts")
     print(f"wrote {out / 'trace.jsonl'}, {out / 'summary.json'}, {out / 'development.png'}")
-    if end in ("silent", "diverged"):
+    if why:  # it ended early (SessionEnded, Divergence)
         print(f"tinydsm link: {why}")
         return 1
     return 0
@@ -221,7 +242,8 @@ def run(args: argparse.Namespace) -> int:
 
 def run_calibrate(args: argparse.Namespace) -> int:
     from tinydsm.link.aruco import require_cv2
-    from tinydsm.link.calibrate import BoardSpec, board_image, calibrate, capture
+    from tinydsm.link.calibrate import MIN_VIEWS, BoardSpec, board_image, calibrate, capture
+    from tinydsm.link.calibration import CameraCalibration
 
     cv2 = require_cv2("--camera", args.camera)
     try:
@@ -237,12 +259,20 @@ def run_calibrate(args: argparse.Namespace) -> int:
     spec.check()
     if args.print_board:
         path = Path(args.print_board)
-        if not cv2.imwrite(str(path), board_image(spec)):
+        image = board_image(spec)
+        try:
+            written = cv2.imwrite(str(path), image)
+        except cv2.error:  # no writer for the file's extension
+            written = False
+        if not written:
             raise UsageError("--print-board", args.print_board, "cannot be written (a .png path?)")
         print(f"wrote {path}: print it at 254 dpi (10 px/mm), measure a square and a marker, and pass "
               "--square-mm and --marker-mm as measured")
         return 0
     positive("--views", args.views)
+    if not args.images and args.views < MIN_VIEWS:  # refused before the views are shown, not after
+        raise UsageError("--views", args.views, f"must be at least {MIN_VIEWS}: a calibration needs that many")
+    CameraCalibration.check_writable(args.out)  # before the views, which take minutes to show
     if args.images:
         folder = Path(args.images)
         if not folder.is_dir():
