@@ -102,3 +102,59 @@ def test_the_user_builds_in_its_own_cache_when_the_checkout_is_not_writable(nobo
         assert built.startswith(user_cache + "/"), built
     else:
         assert built.startswith((user_cache + "/", str(tb.BUILD_ROOT) + "/")), built
+
+
+def test_publish_leaves_an_entry_other_users_may_read(tmp_path):
+    """mkdtemp's folder is 0700; the entry it becomes has the umask's mode, as mkdir gives."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    tmp = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".build-"))
+    (tmp / "m.so").write_bytes(b"")
+    old = os.umask(0o022)
+    try:
+        build_cache.publish(tmp, tmp_path / "k", "m.so")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "k").stat().st_mode & 0o777 == 0o755
+    assert not tmp.exists()
+
+
+def test_publish_keeps_the_entry_of_a_concurrent_build_that_won(tmp_path):
+    import tempfile
+    from pathlib import Path
+
+    (tmp_path / "k").mkdir()
+    (tmp_path / "k" / "m.so").write_bytes(b"first")
+    tmp = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".build-"))
+    (tmp / "m.so").write_bytes(b"second")
+    build_cache.publish(tmp, tmp_path / "k", "m.so")  # the rename fails: the winner's entry stays
+    assert (tmp_path / "k" / "m.so").read_bytes() == b"first"
+    (tmp_path / "other" / "x").mkdir(parents=True)
+    again = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".build-"))
+    (again / "m.so").write_bytes(b"")
+    with pytest.raises(OSError):  # a folder there without the entry: the failure is real
+        build_cache.publish(again, tmp_path / "other", "m.so")
+
+
+def test_an_entry_the_user_may_not_read_is_passed_over_without_a_traceback(nobody):
+    """Another user's build that this one may not enter (a 0700 folder, as mkdtemp made every
+    entry before publish): the user builds its own in its cache instead."""
+    import os
+    import subprocess
+
+    shared = nobody.home / "shared"
+    (shared / "k").mkdir(parents=True)
+    (shared / "k" / "m.so").write_bytes(b"")
+    (shared / "k").chmod(0o700)  # owned by the test's user: to nobody, closed
+    code = (f"from pathlib import Path; from tinydsm.toolchain.build_cache import root_for; "
+            f"print(root_for('native', Path({str(shared)!r}), 'k/m.so'))")
+    env = {k: v for k, v in nobody.env.items() if k != build_cache.ENV}
+    env["XDG_CACHE_HOME"] = str(nobody.home / "xdg")
+    done = subprocess.run([*nobody.prefix, nobody.python, "-c", code], env=env, cwd=nobody.home, capture_output=True,
+                          text=True, timeout=120)
+    if not nobody.prefix and os.access(shared / "k" / "m.so", os.R_OK):
+        pytest.skip("the tests' user may read its own folder: the case needs root dropped to nobody")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == str(nobody.home / "xdg" / "tinydsm" / "native")

@@ -7,6 +7,10 @@ cache is then the user's own, ``$XDG_CACHE_HOME/tinydsm/<kind>`` or
 (``$TINYDSM_CACHE/<kind>``), and is then the only one tried. An entry already built in a
 folder the user may only read is reused. When no folder may be written, CacheError says
 so in one line.
+
+An entry is built in a temporary folder beside it and renamed into place (``publish``), so a
+failed or concurrent build never leaves half an entry; the folder is given the mode the user's
+umask gives a new one, so that another user may reuse what this one built.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from pathlib import Path
 
 from tinydsm.model.errors import TinyDsmError
 
-__all__ = ["ENV", "CacheError", "candidates", "root_for"]
+__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "shared_mode"]
 
 #: The environment variable that names the cache folder.
 ENV = "TINYDSM_CACHE"
@@ -53,12 +57,37 @@ def _unwritable(folder: Path) -> str | None:
     return None
 
 
+def readable(path: Path) -> bool:
+    """Whether ``path`` exists and this user may read it. Never raises: an entry another user
+    built in a folder this one may not enter is simply not there for it."""
+    return os.access(path, os.R_OK)
+
+
+def shared_mode(base: int = 0o777) -> int:
+    """``base`` less the user's umask: the mode ``mkdir`` (0o777) or ``open`` (0o666) gives."""
+    mask = os.umask(0o077)
+    os.umask(mask)
+    return base & ~mask
+
+
+def publish(tmp: Path, dest: Path, entry: str) -> None:
+    """Move the finished build ``tmp`` (a ``tempfile.mkdtemp`` folder, which is 0700) to
+    ``dest``, readable as the umask allows. When a concurrent build of the same key renamed
+    its folder there first, that one is kept (``entry``, a file below ``dest``, is its proof)."""
+    os.chmod(tmp, shared_mode())
+    try:
+        os.rename(tmp, dest)
+    except OSError:  # another build of the same key won the race: use that one
+        if not readable(dest / entry):
+            raise
+
+
 def root_for(kind: str, package_root: Path, entry: str) -> Path:
     """The cache folder that already holds ``entry`` (a path below it), else the first one
     the user may write. Raises CacheError naming every folder tried when there is none."""
     tried = candidates(kind, package_root)
     for folder in tried:
-        if (folder / entry).exists():
+        if readable(folder / entry):
             return folder
     reasons = []
     for folder in tried:

@@ -139,7 +139,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
     so_name = module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
     root = build_cache.root_for("native", BUILD_ROOT, f"{key[:16]}/{so_name}") if root is None else root
     out_dir = root / key[:16]
-    if (out_dir / so_name).exists():
+    if build_cache.readable(out_dir / so_name):
         return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
@@ -165,11 +165,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
         shutil.move(str(built), str(tmp / so_name))
         (tmp / "KEY").write_text(key + "\n")
-        try:
-            os.rename(tmp, out_dir)
-        except OSError:  # another build of the same key won the race: use that one
-            if not (out_dir / so_name).exists():
-                raise
+        build_cache.publish(tmp, out_dir, so_name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)

@@ -21,6 +21,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from .build_cache import readable, shared_mode
+
 __all__ = ["FOLDER", "compile_object"]
 
 #: The cache's folder under a build cache root (build_cache): beside the builds, whose folders
@@ -57,9 +59,9 @@ def compile_object(command: list[str], src: Path, obj: Path, *, build_dir: Path,
         return compile_()
     key = _key(command, pre.stdout, build_dir, tool_id)
     entry, usage = cache / f"{key}.o", cache / f"{key}.su"
-    if entry.exists():
+    if readable(entry):
         shutil.copyfile(entry, obj)
-        if usage.exists():
+        if readable(usage):
             shutil.copyfile(usage, obj.with_suffix(".su"))
         return
     compile_()
@@ -70,5 +72,6 @@ def compile_object(command: list[str], src: Path, obj: Path, *, build_dir: Path,
         if made.exists():
             fd, part = tempfile.mkstemp(dir=cache, prefix=".part-")
             os.close(fd)
+            os.chmod(part, shared_mode(0o666))  # mkstemp's 0600: another user may reuse the object
             shutil.copyfile(made, part)
             os.replace(part, dest)

@@ -121,7 +121,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     key = _key(files, extra, keep, trap_heap)
     root = build_cache.root_for("target", BUILD_ROOT, f"{key[:16]}/image.elf") if root is None else root
     out_dir = root / key[:16]
-    if (out_dir / "image.elf").exists():
+    if build_cache.readable(out_dir / "image.elf"):
         return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
@@ -150,11 +150,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
                 raise HeapError(f"{robot.name} target image", trapped)
             raise subprocess.CalledProcessError(result.returncode, link, result.stdout, result.stderr)
         (tmp / "KEY").write_text(key + "\n")
-        try:
-            os.rename(tmp, out_dir)
-        except OSError:  # another build of the same key won the race: use that one
-            if not (out_dir / "image.elf").exists():
-                raise
+        build_cache.publish(tmp, out_dir, "image.elf")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
