@@ -158,3 +158,27 @@ def test_an_entry_the_user_may_not_read_is_passed_over_without_a_traceback(nobod
         pytest.skip("the tests' user may read its own folder: the case needs root dropped to nobody")
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == str(nobody.home / "xdg" / "tinydsm" / "native")
+
+
+@pytest.mark.parametrize("kind", ["hil-testfw", "hil-sdk"])
+def test_the_emulated_boards_builds_use_the_cache_too(env, monkeypatch, kind):
+    """They once wrote the checkout's build/ whatever the user could write (a traceback as
+    nobody): TINYDSM_CACHE naming a file is now refused before anything is compiled."""
+    import os
+    import shutil
+
+    from tinydsm.config.robot import load_robot
+    from tinydsm.toolchain import sdk_build, target_build, testfw
+
+    monkeypatch.setenv(build_cache.ENV, str(env / "file"))
+    if kind == "hil-testfw":
+        if not target_build.available():
+            pytest.skip(f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
+        call = lambda: testfw.build(load_robot())  # noqa: E731
+    else:
+        sdk = os.environ.get("PICO_SDK_PATH", "")
+        if not os.path.isdir(sdk) or shutil.which("cmake") is None or shutil.which("arm-none-eabi-gcc") is None:
+            pytest.skip("needs a Pico SDK (PICO_SDK_PATH), cmake and arm-none-eabi-gcc")
+        call = lambda: sdk_build.build(load_robot(), 1, sdk)  # noqa: E731
+    with pytest.raises(CacheError, match=f"{env / 'file' / kind} \\(Not a directory\\)"):
+        call()

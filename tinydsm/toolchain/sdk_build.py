@@ -4,8 +4,9 @@ The project is ``tinydsm generate``'s (tinydsm.codegen.pico.render_project) for 
 run's seed, with its log on the link's TX (``[firmware] log = "link"``), so the HIL reads the
 budget, boot, act and step lines where a base station would. It is configured with the SDK at
 ``PICO_SDK_PATH`` (offline: ``-DPICO_NO_PICOTOOL=1`` when no picotool is installed) and built
-into ``build/hil-sdk/<key>/``, the key hashing every file of the project and the SDK's path,
-so an unchanged project is reused (a build takes about a minute; a cached one nothing).
+into ``build/hil-sdk/<key>/`` (or the user's cache: tinydsm.toolchain.build_cache), the key
+hashing every file of the project and the SDK's path, so an unchanged project is reused (a
+build takes about a minute; a cached one nothing).
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from pathlib import Path
 from tinydsm.codegen.pico import render_project
 from tinydsm.model.errors import UsageError
 from tinydsm.model.params import RobotConfig
+
+from . import build_cache
 
 __all__ = ["build", "hil_robot", "BUILD_ROOT"]
 
@@ -49,10 +52,11 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
     h = hashlib.sha256(str(Path(sdk).resolve()).encode() + repr(defines).encode())
     for name, data in files.items():
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
-    root = BUILD_ROOT if root is None else root
-    out = root / h.hexdigest()[:16]
-    elf = out / "build" / f"{robot.name}_firmware.elf"
-    if elf.exists():
+    key, entry = h.hexdigest()[:16], f"build/{robot.name}_firmware.elf"
+    root = build_cache.root_for("hil-sdk", BUILD_ROOT, f"{key}/{entry}") if root is None else root
+    out = root / key
+    elf = out / entry
+    if build_cache.readable(elf):
         return elf
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
@@ -69,14 +73,7 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             if r.returncode != 0:
                 raise subprocess.CalledProcessError(r.returncode, cmd, r.stdout, r.stderr)
         # only the ELF is used from here on (a changed project is a new key, built afresh)
-        try:
-            os.rename(tmp, out)
-        except OSError:
-            if not elf.exists():
-                raise
-            shutil.rmtree(tmp, ignore_errors=True)
-            return elf
-    except BaseException:
+        build_cache.publish(tmp, out, entry)
+    finally:  # gone when it was renamed; left when a concurrent build won or this one failed
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return elf

@@ -6,14 +6,14 @@ files ``tinydsm generate`` writes) and ``testfw/startup.cpp`` + ``testfw/main.cp
 arm-none-eabi-g++ with the runtime's strict target flags and linked by the bare image's
 linker script (``tinydsm/codegen/templates/target/link.ld.j2``). rp2040js starts it at its reset vector,
 without the bootrom, so ``tinydsm hil``'s bridge, pacing, motor measurement and lockstep are
-tested wherever the ARM compiler and node are. Cached in ``build/hil-testfw/<key>/`` by the
-hash of every input, like tinydsm.toolchain.target_build.
+tested wherever the ARM compiler and node are. Cached in ``build/hil-testfw/<key>/`` (or the
+user's cache: tinydsm.toolchain.build_cache) by the hash of every input, like
+tinydsm.toolchain.target_build.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import subprocess
 import tempfile
@@ -23,6 +23,7 @@ from tinydsm.codegen import render_all, render_target
 from tinydsm.codegen.pico import firmware_routes, render_project
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.params import RobotConfig
+from tinydsm.toolchain import build_cache
 from tinydsm.toolchain.elf import HEAP_FUNCTIONS
 from tinydsm.toolchain.native_build import CSRC, include_flags
 from tinydsm.toolchain.target_build import CXX, LINK_FLAGS, TARGET_CXXFLAGS, available
@@ -72,9 +73,10 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     h.update("\0".join(TARGET_CXXFLAGS + LINK_FLAGS).encode())
     h.update(subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True).stdout.encode())
-    root = BUILD_ROOT if root is None else root
-    out = root / h.hexdigest()[:16]
-    if (out / "firmware.elf").exists():
+    key = h.hexdigest()[:16]
+    root = build_cache.root_for("hil-testfw", BUILD_ROOT, f"{key}/firmware.elf") if root is None else root
+    out = root / key
+    if build_cache.readable(out / "firmware.elf"):
         return out / "firmware.elf"
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
@@ -93,11 +95,7 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
         _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS),
               *(f"-Wl,--wrap={n}" for n in _STDIO), *objects,
               "-o", str(tmp / "firmware.elf")])
-        try:
-            os.rename(tmp, out)
-        except OSError:  # a concurrent build of the same key won
-            if not (out / "firmware.elf").exists():
-                raise
+        build_cache.publish(tmp, out, "firmware.elf")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return out / "firmware.elf"
