@@ -50,7 +50,7 @@ class Divergence:
     detail: str  #: e.g. "selected: 2 vs 3"
     offset: int | None = None  #: the first differing byte (image only)
     where: Located | None = None
-    python: int | None = None  #: the field's value in each image
+    python: int | None = None  #: the field's value in each image (the byte's, in padding)
     native: int | None = None
     side: str = HOST  #: which side left the model: HOST or TARGET
 
@@ -106,6 +106,8 @@ def image_divergence(t: int, py: Agent, image: bytes, side: str = HOST) -> Diver
     if where is None:
         return Divergence(t, "image", f"byte {off:#x} outside every record: Python {a[off]}, {side} {b[off]}", off,
                           side=side)
+    if where.ctype is None:  # padding: no field holds the byte, so the byte's values are the report
+        return Divergence(t, "image", "", off, where, a[off], b[off], side=side)
     return Divergence(t, "image", "", off, where, field_value(a, where), field_value(b, where), side=side)
 
 
