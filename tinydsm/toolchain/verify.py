@@ -166,14 +166,18 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
 
     Stops at the first divergence. ``module``: a built runtime (default: built for ``robot``).
     ``world``: the world the Python agent develops in (default: the simulated one, World.for_robot).
-    A host step that returns a code raises NativeError; a target step that returns a code
-    or faults is a divergence of the target.
+    A C++ step (or ``dsm_init``) that returns a code where the model went on is a divergence
+    of that side, at that step; so is a target step that faults.
     """
-    from .native import NativeAgent  # here, not at import: it loads cffi and may build the runtime
+    from .native import NativeAgent, NativeError  # here, not at import: it loads cffi and may build the runtime
 
     py = Agent(robot, seed)
     world = world if world is not None else World.for_robot(robot, seed)
-    nat = NativeAgent(robot, seed, module=module)
+    try:
+        nat = NativeAgent(robot, seed, module=module)
+    except NativeError as exc:
+        return VerifyRun(seed, image_bytes=len(py.memory.sram),
+                         divergence=Divergence(-1, "result", f"the {HOST} init failed: {exc}"))
     tgt = None
     if target is not None and target is not False:
         from tinydsm.toolchain.target_agent import TargetAgent
@@ -191,8 +195,12 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
             world.add_payload(pending.pop(0).grams)
         res = py.step(world)
         world.reset_if_near_wall()  # as a development run does between interactions
-        got = nat.replay(res.poses, res.scalars)
         run.steps = t + 1
+        try:
+            got = nat.replay(res.poses, res.scalars)
+        except RuntimeError as exc:  # a code (NativeError), or an empty pool, where the model stepped
+            run.divergence = Divergence(t, "result", f"the {HOST} step failed: {exc}")
+            break
         run.divergence = _compare(t, py, res, nat.image, got)
         if run.divergence is None and tgt is not None:
             run.divergence = _target_step(t, py, res, tgt, run)
