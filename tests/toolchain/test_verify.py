@@ -1,11 +1,17 @@
-"""tinydsm/toolchain/verify.py's reports: where the first difference lies, and what it says.
+"""tinydsm/toolchain/verify.py's reports: where the first difference lies, and what it says;
+and ``assert_identical``, the entry point of a user's own tests, with docs/verify.md's example.
 
 The lockstep's identity on whole runs is in tests/cli/test_verify.py (two ways) and
 test_verify_target.py (three ways); here, the report of a difference the runs never make."""
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -13,7 +19,11 @@ from tinydsm.cli import main
 from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent
 from tinydsm.toolchain import native
-from tinydsm.toolchain.verify import HOST, image_divergence, locate, lockstep
+from tinydsm.toolchain.verify import HOST, Diverged, assert_identical, image_divergence, locate, lockstep
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+DOC = ROOT / "docs" / "verify.md"
 
 needs_gxx = pytest.mark.skipif(shutil.which("g++") is None, reason="g++ is not installed (scripts/toolchain)")
 
@@ -69,3 +79,43 @@ def test_verify_reports_a_cpp_step_s_code_in_one_line_and_exits_1(monkeypatch, c
     assert err == ["seed 1: diverged at step 2: result the C++ step failed: dsm_replay_step: runtime code 72 "
                    "(CORRUPT)"]
     assert '"identical": false' in (tmp_path / "v" / "report.json").read_text()
+
+
+# --- the entry point of a user's own tests (docs/verify.md) --------------------------------
+
+
+@needs_gxx
+def test_assert_identical_returns_the_run_of_a_config_or_its_file():
+    run = assert_identical(EXAMPLES / "millirobot-written.toml", 2, 0.5)
+    assert run.divergence is None and run.steps > 10 and run.sides == (HOST,)
+    assert assert_identical(load_robot(), 2, 0.5).steps > 10
+
+
+@needs_gxx
+def test_assert_identical_raises_an_assertion_naming_the_robot_seed_and_step(monkeypatch):
+    _failing_at(monkeypatch, 3, 74)
+    with pytest.raises(Diverged) as exc:
+        assert_identical(load_robot(), 5, 1.0)
+    assert isinstance(exc.value, AssertionError) and exc.value.divergence.step == 3 and exc.value.run.seed == 5
+    assert str(exc.value) == ("millirobot, seed 5: diverged at step 3: result the C++ step failed: dsm_replay_step: "
+                              "runtime code 74 (BOOKKEEPING)")
+
+
+def _blocks(kind: str) -> list[str]:
+    return re.findall(rf"```{kind}\n(.*?)```", DOC.read_text(), re.S)
+
+
+@pytest.mark.slow
+@needs_gxx
+def test_the_doc_s_example_runs_as_written_from_a_folder_outside_the_checkout(tmp_path):
+    """docs/verify.md's robot and test file, written into a fresh folder and run by pytest there
+    (against this checkout: PYTHONPATH); it builds three runtimes the first time (some 20 s)."""
+    (toml,), (test,) = _blocks("toml"), _blocks("python")
+    (tmp_path / "myrobot.toml").write_text(toml)
+    (tmp_path / "test_myrobot.py").write_text(test)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env.pop("HYPOTHESIS_PROFILE", None)  # the example's own settings, as a user runs it
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_myrobot.py"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert "3 passed" in done.stdout

@@ -8,15 +8,20 @@ every step each side's SRAM image must equal the model's byte for byte, and so
 must the step results and the motor commands. The first difference is reported
 as the step, the side, the record and the field it lies in (decoded through the
 model's layouts), with both values.
+
+``assert_identical`` is the entry point of a user's own tests (docs/verify.md): the lockstep
+of one robot config and seed, raising ``Diverged`` (an AssertionError) with that report.
 """
 
 from __future__ import annotations
 
 import struct
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Iterator
 
 from tinydsm.config.experiment import Event
+from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.memory.regions import MemoryMap
@@ -24,7 +29,8 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.plan.report import budget_report
 from tinydsm.sim.world import World
 
-__all__ = ["Divergence", "Located", "image_divergence", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
+__all__ = ["Divergence", "Located", "image_divergence", "locate", "lockstep", "field_value", "VerifyRun", "StepCost",
+           "HOST", "TARGET", "Diverged", "assert_identical"]
 
 #: The sides a divergence names.
 HOST, TARGET = "C++", "Cortex-M0+"
@@ -208,6 +214,30 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
             break
         if on_step is not None:
             on_step(world.time_ms)
+    return run
+
+
+class Diverged(AssertionError):
+    """A side left the model: the run (``run``, its ``divergence``), reported in one line."""
+
+    def __init__(self, robot: str, run: VerifyRun) -> None:
+        assert run.divergence is not None
+        self.run, self.divergence = run, run.divergence
+        super().__init__(f"{robot}, seed {run.seed}: {run.divergence.line()}")
+
+
+def assert_identical(robot: RobotConfig | str | Path, seed: int = 1, minutes: float = 1.0,
+                     events: tuple[Event, ...] = (), *, target: Any = False, world: Any = None) -> VerifyRun:
+    """``lockstep`` for a user's tests: the run when every step of ``robot`` (a config, or the
+    path of its TOML) is identical on every side, else Diverged, whose message names the seed,
+    the step, the side, the record and field, and both values. The runtime for the config is
+    built on the first call (a few seconds, then cached: docs/verify.md), and with ``target``
+    the Cortex-M0+ image too (it needs arm-none-eabi-g++)."""
+    if not isinstance(robot, RobotConfig):
+        robot = load_robot(robot)
+    run = lockstep(robot, seed, minutes, events, target=target, world=world)
+    if run.divergence is not None:
+        raise Diverged(robot.name, run)
     return run
 
 
