@@ -42,3 +42,67 @@ def test_the_cache_key_covers_sources_rendered_files_and_flags(monkeypatch):
 def test_the_module_exposes_exactly_the_api_header(native):
     declared = set(re.findall(r"\b(dsm_\w+)\s*\(", native_build.cdef()))
     assert declared and declared <= set(dir(native.lib))
+
+
+# --- a build that fails, as a command reports it --------------------------------------------
+
+
+def _config(tmp_path, name: str):
+    """The built-in robot under another name: a config no build of the session has made."""
+    from importlib import resources
+
+    text = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text.replace('name = "millirobot"', f'name = "{name}"', 1))
+    return str(path)
+
+
+def _compiler(tmp_path, real: str) -> str:
+    """A compiler that is ``real`` for ``--version`` and fails every compile, as a source it refused would."""
+    script = tmp_path / "refusing-cxx"
+    script.write_text(f'#!/bin/sh\nif [ "$1" = "--version" ]; then exec {real} --version; fi\n'
+                      'echo "agent.cpp:1:2: error: a refused line" >&2\nexit 1\n')
+    script.chmod(0o755)
+    return str(script)
+
+
+def _one_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_a_missing_host_compiler_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
+    from tinydsm.cli import main
+
+    monkeypatch.setattr(native_build, "CXX", str(tmp_path / "no-g++"))
+    monkeypatch.setattr(native_build, "_compiler_id", lambda: "none")
+    assert main(["verify", "--config", _config(tmp_path, "nocompiler"), "--minutes", "0.1"]) == 2
+    assert _one_line(capsys) == (f"tinydsm verify: error: runtime build: {tmp_path / 'no-g++'} is not installed "
+                                 "(scripts/toolchain installs the compilers; CXX and ARM_CXX name others)")
+
+
+def test_a_source_the_compiler_refuses_is_one_line_with_its_first_error(tmp_path, monkeypatch, capsys):
+    from tinydsm.cli import main
+
+    monkeypatch.setattr(native_build, "CXX", _compiler(tmp_path, "g++"))
+    out = tmp_path / "run"
+    assert main(["run", "--agent", "native", "--config", _config(tmp_path, "refused"), "--minutes", "0.1",
+                 "--out", str(out)]) == 2
+    line = _one_line(capsys)
+    assert line.startswith(f"tinydsm run: error: runtime build: refusing-cxx failed on {CSRC}/")
+    assert line.endswith(".cpp: agent.cpp:1:2: error: a refused line")
+    assert not out.exists()
+
+
+def test_a_target_image_the_arm_compiler_refuses_is_one_line(tmp_path, monkeypatch, capsys):
+    import pytest
+
+    from tinydsm.cli import main
+    from tinydsm.toolchain import target_build
+
+    if not target_build.available():
+        pytest.skip(f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
+    monkeypatch.setattr(target_build, "CXX", _compiler(tmp_path, target_build.CXX))
+    assert main(["verify", "--target", "--config", _config(tmp_path, "refused_arm"), "--minutes", "0.1"]) == 2
+    assert _one_line(capsys).endswith(".cpp: agent.cpp:1:2: error: a refused line")

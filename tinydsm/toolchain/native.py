@@ -23,7 +23,7 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.model.sas import Action, Command, PosePacket, ScalarPacket
 from tinydsm.model.skills import FLAG_LEARNER_LIVE
 
-from .native_build import build, load_path
+from .native_build import build, build_errors, load_path
 
 __all__ = ["NativeAgent", "NativeError", "AGENTS", "module_for", "STEP_CODES"]
 
@@ -236,8 +236,10 @@ _MODULES: dict[RobotConfig, Any] = {}
 
 
 def module_for(robot: RobotConfig) -> Any:
-    """The runtime built for ``robot``, imported once per process (a sweep's worker makes many runs)."""
+    """The runtime built for ``robot``, imported once per process (a sweep's worker makes many runs).
+    Raises BuildError (one line) when it cannot be built."""
     if robot not in _MODULES:
-        b = build(robot)
+        with build_errors():
+            b = build(robot)
         _MODULES[robot] = load_path(b.path, b.module)
     return _MODULES[robot]

@@ -19,6 +19,7 @@ load it without libasan preloaded: run its users in a subprocess with
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.machinery
@@ -32,6 +33,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
+from typing import Iterator
 
 import cffi
 
@@ -39,13 +41,13 @@ from tinydsm.codegen import render_all
 from tinydsm.codegen.abi import RUNTIME_ABI
 from tinydsm.model.params import RobotConfig
 
+from tinydsm.model.errors import TinyDsmError
+
 from . import build_cache, object_cache
 from .c_api import declarations
-from tinydsm.model.params import RobotConfig
 
 __all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS",
-           "NativeBuild", "build", "load",
-           "load_path", "sanitizer_env", "cdef"]
+           "CXX", "NativeBuild", "BuildError", "build_errors", "build", "load", "load_path", "sanitizer_env", "cdef"]
 
 _ROOT = Path(__file__).resolve().parents[2]  # the checkout: csrc/ and build/ beside tinydsm/
 #: The runtime's sources.
@@ -68,7 +70,8 @@ SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "
 _WRAPPER_FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti")
 #: The wrapper's preamble: the API, and the generated layouts (their static_asserts).
 _PREAMBLE = '#include "tinydsm_test.h"\n#include "dsm_layouts.hpp"\n'
-_CXX = os.environ.get("CXX", "g++")
+#: The host's C++ compiler.
+CXX = os.environ.get("CXX", "g++")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,6 +82,41 @@ class NativeBuild:
     module: str  #: its import name
     key: str  #: the content hash of every input
     sanitize: bool
+
+
+class BuildError(TinyDsmError):
+    """A runtime build failed where the user can act on it: no compiler, or a source it refuses.
+    ``output`` is the compiler's whole output (the message has its first error)."""
+
+    def __init__(self, problem: str, output: str = "") -> None:
+        super().__init__("runtime build", None, problem)
+        self.output = output
+
+
+def _first_error(output: str) -> str:
+    lines = [ln.strip() for ln in output.splitlines() if ln.strip()]
+    return next((ln for ln in lines if "error" in ln.lower()), lines[0] if lines else "no output")
+
+
+@contextlib.contextmanager
+def build_errors() -> Iterator[None]:
+    """Inside, a missing compiler or a compile or link that fails becomes a BuildError: one
+    line naming the source and the compiler's first error, which a command prints (exit 2)
+    where it would have been a traceback hiding the compiler's output."""
+    try:
+        yield
+    except FileNotFoundError as exc:  # a build reads only files it listed: what is missing is a tool
+        if not exc.filename:  # the build's own words (target_build: the ARM compiler is not installed)
+            raise BuildError(str(exc)) from exc
+        raise BuildError(f"{exc.filename} is not installed (scripts/toolchain installs the compilers; CXX and "
+                         f"ARM_CXX name others)") from exc
+    except subprocess.CalledProcessError as exc:
+        cmd = [str(c) for c in exc.cmd]
+        what = cmd[cmd.index("-c") + 1] if "-c" in cmd[:-1] else "the link"
+        output = (exc.stderr or "") + (exc.stdout or "")
+        raise BuildError(f"{Path(cmd[0]).name} failed on {what}: {_first_error(output)}", output) from exc
+    except cffi.VerificationError as exc:  # cffi's own wrapper source (its output went to the terminal)
+        raise BuildError(f"cffi's wrapper does not compile: {exc}") from exc
 
 
 def include_flags(csrc: Path = CSRC) -> list[str]:
@@ -98,7 +136,7 @@ def _sources(csrc: Path = CSRC) -> list[Path]:
 
 @functools.cache  # one process asks the compiler once
 def _compiler_id() -> str:
-    out = subprocess.run([_CXX, "--version"], capture_output=True, text=True, check=True)
+    out = subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True)
     return out.stdout.splitlines()[0]
 
 
@@ -153,7 +191,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         for src in [*sorted(csrc.rglob("*.cpp")), *(gen / n for n in rendered if n.endswith(".cpp"))]:
             rel = src.relative_to(csrc) if src.is_relative_to(csrc) else Path("gen") / src.name
             obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
-            object_cache.compile_object([_CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}"], src, obj,
+            object_cache.compile_object([CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}"], src, obj,
                                         build_dir=tmp, cache=root / object_cache.FOLDER, tool_id=_compiler_id())
             objects.append(str(obj))
         ffi = cffi.FFI()
@@ -204,7 +242,7 @@ def sanitizer_env(base: dict[str, str] | None = None) -> dict[str, str]:
     are not leak-checked (detect_leaks=0); any UB or memory error aborts the process.
     """
     env = dict(os.environ if base is None else base)
-    libasan = subprocess.run([_CXX, "-print-file-name=libasan.so"], capture_output=True, text=True,
+    libasan = subprocess.run([CXX, "-print-file-name=libasan.so"], capture_output=True, text=True,
                              check=True).stdout.strip()
     env["LD_PRELOAD"] = libasan
     env["ASAN_OPTIONS"] = "detect_leaks=0:abort_on_error=1"

@@ -56,12 +56,16 @@ _TARGETS: dict[tuple[RobotConfig, str], Target] = {}
 
 
 def target_for(robot: RobotConfig, *, divider: str = "libgcc") -> Target:
-    """The loaded target image of ``robot``, built once and loaded once per process."""
+    """The loaded target image of ``robot``, built once and loaded once per process. Raises
+    BuildError (one line) when it cannot be built: no ARM compiler, or a source it refuses."""
     key = (robot, divider)
     if key not in _TARGETS:
         from tinydsm.toolchain import target_build
+        from tinydsm.toolchain.native_build import build_errors
 
-        _TARGETS[key] = Target(target_build.build(robot).elf, divider=divider)
+        with build_errors():
+            elf = target_build.build(robot).elf
+        _TARGETS[key] = Target(elf, divider=divider)
     return _TARGETS[key]
 
 

@@ -251,10 +251,12 @@ def target_figures(robot: "RobotConfig", report: BudgetReport, *, seed: int = TA
     from tinydsm.config import rp2040
     from tinydsm.toolchain import target_build as tb
     from tinydsm.toolchain.elf import elf_sizes, elf_symbol_size
+    from tinydsm.toolchain.native_build import build_errors
 
     if not tb.available():
         raise UsageError("--target", "on", f"{tb.CXX} is not installed (scripts/toolchain installs it)")
-    built = tb.build(robot)
+    with build_errors():
+        built = tb.build(robot)
     sizes = elf_sizes(built.elf)
     image = elf_symbol_size(built.elf, "dsm_image")
     costs = step_costs(robot, seeds=(seed,), minutes=minutes, divider="sdk")

@@ -110,10 +110,11 @@ def agent_from(args: argparse.Namespace, robots: Sequence[RobotConfig] = ()) -> 
     if args.agent not in AGENTS:
         raise UsageError("--agent", args.agent, f"unknown agent; choose one of {', '.join(AGENTS)}")
     if args.agent == "native":
-        from tinydsm.toolchain.native_build import build
+        from tinydsm.toolchain.native_build import build, build_errors
 
         for robot in robots:
-            build(robot)
+            with build_errors():  # a missing compiler or a failed build: one line
+                build(robot)
     return args.agent
 
 
