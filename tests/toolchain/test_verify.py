@@ -18,6 +18,7 @@ import pytest
 from tinydsm.cli import main
 from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent
+from tinydsm.model.errors import ConfigError
 from tinydsm.toolchain import native
 from tinydsm.toolchain.verify import HOST, Diverged, assert_identical, image_divergence, locate, lockstep
 
@@ -119,3 +120,13 @@ def test_the_doc_s_example_runs_as_written_from_a_folder_outside_the_checkout(tm
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert "3 passed" in done.stdout
+
+
+@pytest.mark.parametrize("minutes, problem", [(float("nan"), "must be finite"), (-1.0, "must be in (0, 1440]"),
+                                              (0.0, "must be in (0, 1440]"),
+                                              (1e-7, "is under a millisecond of simulated time")])
+def test_a_run_of_no_step_is_refused_not_identical(minutes, problem):
+    """It was 'identical' over no step (or a ValueError of round(nan)): a draw of a test that
+    proved nothing."""
+    with pytest.raises(ConfigError, match=re.escape(f"minutes = {minutes!r}: {problem}")):
+        assert_identical(load_robot(), 1, minutes)

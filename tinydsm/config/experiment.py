@@ -11,12 +11,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import ConfigError, UsageError
 
 from .tables import Table, read_toml
 
 __all__ = ["Event", "ExperimentConfig", "load_experiment", "parse_experiment", "check_minutes",
-           "MAX_MINUTES", "MAX_PAYLOAD_G", "HEALTH_SCOPES", "DEFAULT_HEALTH"]
+           "check_steps", "MAX_MINUTES", "MAX_PAYLOAD_G", "HEALTH_SCOPES", "DEFAULT_HEALTH"]
 
 #: What a run can mean: at most a day of simulated time.
 MAX_MINUTES = 24 * 60.0
@@ -56,6 +56,15 @@ def check_minutes(key: str, minutes: float) -> None:
         raise ConfigError(key, minutes, "must be finite")
     if not 0 < minutes <= MAX_MINUTES:
         raise ConfigError(key, minutes, f"must be in (0, {MAX_MINUTES:g}] simulated minutes (a day)")
+
+
+def check_steps(key: str, minutes: float) -> None:
+    """A run of ``minutes`` has a step: its span (ExperimentConfig.duration_ms) is at least 1 ms.
+    A run with none measures nothing, so every command that runs one refuses it (a key given
+    as ``--x`` is the command line's: UsageError; else the file's: ConfigError)."""
+    if ExperimentConfig(minutes=minutes).duration_ms < 1:
+        error = UsageError if key.startswith("--") else ConfigError
+        raise error(key, minutes, "is under a millisecond of simulated time: the run would have no step")
 
 
 def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from tinydsm.config.experiment import Event
+from tinydsm.config.experiment import Event, check_minutes, check_steps
 from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.layout import CType, Layout
@@ -170,13 +170,16 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
     and with ``target`` (an emulator Target loaded from this config's image, or True to
     build one) the Cortex-M0+ image too; the target's cost of each step lands in ``costs``.
 
-    Stops at the first divergence. ``module``: a built runtime (default: built for ``robot``).
+    Stops at the first divergence; refuses (ConfigError) ``minutes`` that is not finite,
+    positive and at most a day, or is under one step's millisecond. ``module``: a built runtime (default: built for ``robot``).
     ``world``: the world the Python agent develops in (default: the simulated one, World.for_robot).
     A C++ step (or ``dsm_init``) that returns a code where the model went on is a divergence
     of that side, at that step; so is a target step that faults.
     """
     from .native import NativeAgent, NativeError  # here, not at import: it loads cffi and may build the runtime
 
+    check_minutes("minutes", minutes)  # a run of no step would be identical and prove nothing
+    check_steps("minutes", minutes)
     py = Agent(robot, seed)
     world = world if world is not None else World.for_robot(robot, seed)
     try:

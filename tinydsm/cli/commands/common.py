@@ -42,7 +42,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 from tqdm import tqdm
 
 from tinydsm.config.files import NAME_MAX, os_reason, read_input
-from tinydsm.config.experiment import MAX_MINUTES, ExperimentConfig, check_minutes
+from tinydsm.config.experiment import MAX_MINUTES, check_minutes, check_steps
 from tinydsm.config.robot import load_robot
 from tinydsm.config.experiment import HEALTH_SCOPES
 from tinydsm.model.errors import ConfigError, UsageError
@@ -615,14 +615,6 @@ def check_counts(args: argparse.Namespace) -> None:
         raise UsageError("--first-seed", first, "must be in [0, 2**64)")
     if first is not None and first + args.seeds > SEED_LIMIT:
         raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
-
-
-def check_steps(key: str, minutes: float) -> None:
-    """A run of ``minutes`` has a step: its span (ExperimentConfig.duration_ms) is at least 1 ms.
-    A run with none measures nothing, so every command that runs one refuses it."""
-    if ExperimentConfig(minutes=minutes).duration_ms < 1:
-        error = UsageError if key.startswith("--") else ConfigError
-        raise error(key, minutes, "is under a millisecond of simulated time: the run would have no step")
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
