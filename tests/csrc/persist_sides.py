@@ -133,7 +133,7 @@ def run_images(robot, n: int, every: int = 4, seed: int = 5) -> list[bytes]:
     from tinydsm.sim.world import World
     from tinydsm.model.agent import Agent
 
-    agent, world = Agent(robot, seed), World(robot.world, seed)
+    agent, world = Agent(robot, seed), World.for_robot(robot, seed)  # its body, and its light
     out = [bytes(agent.memory.sram)]
     while len(out) < n:
         for _ in range(every):
