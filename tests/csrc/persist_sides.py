@@ -1,5 +1,5 @@
-"""The snapshot store of the C++ runtime on the host (cffi) and on the Cortex-M0+ (unicorn),
-behind the model's ``Store`` interface, each on a ``tinydsm.model.persist.Flash``.
+"""The snapshot store of the C++ runtime on the Cortex-M0+ (unicorn) behind the model's ``Store``
+interface, on the target's own flash; the host's is tinydsm.toolchain.native_store.NativeStore.
 
 ``boot()`` returns the model's ``Boot``; ``save(image)`` returns the slot or raises
 ``PowerLost`` when the flash's armed cut stopped it (code FLASH), ``RuntimeError`` on any
@@ -13,11 +13,10 @@ import functools
 from tinydsm.config import rp2040
 from tinydsm.config.robot import load_robot
 from tinydsm.model.persist import BOOT_RESTORED, Boot, Flash, PowerLost, StoreGeometry
+from tinydsm.toolchain.native_store import FLASH_CODE, NativeStore
 
 __all__ = ["NativeStore", "TargetStore", "FLASH_CODE", "ROBOT", "images", "accepts"]
 
-#: dsm_persist_save's code for a failed flash callback (csrc/src/persist.hpp).
-FLASH_CODE = 96
 #: The robot the store tests run: the built-in millirobot.
 ROBOT = load_robot()
 
@@ -43,53 +42,6 @@ class _Sides:
             raise RuntimeError(f"dsm_persist_save: code {rc}")
         self.newest, self.generation = st["newest"], st["generation"]
         return self.newest
-
-
-class NativeStore(_Sides):
-    """dsm_persist_* of the host build on ``flash`` (a bytearray-backed Flash)."""
-
-    def __init__(self, native, flash: Flash, geo: StoreGeometry) -> None:
-        ffi, lib = native.ffi, native.lib
-        self.ffi, self.lib, self.flash, self.geo = ffi, lib, flash, geo
-        self._xip = ffi.from_buffer("uint8_t[]", flash.mem)
-
-        @ffi.callback("uint8_t(void *, uint32_t)")
-        def erase(_ctx, offset):
-            try:
-                flash.erase(offset)
-            except PowerLost:
-                return 1
-            return 0
-
-        @ffi.callback("uint8_t(void *, uint32_t, const uint8_t *)")
-        def program(_ctx, offset, page):
-            try:
-                flash.program(offset, bytes(ffi.buffer(page, 256)))
-            except PowerLost:
-                return 1
-            return 0
-
-        self._callbacks = (erase, program)
-        self._flash = ffi.new("dsm_flash *", {"ctx": ffi.NULL, "xip": self._xip, "offset": geo.offset,
-                                              "sectors": geo.store_bytes // 4096, "erase": erase,
-                                              "program": program})
-        self._st = ffi.new("dsm_persist *")
-        self.newest, self.generation = -1, 0
-
-    def _st_dict(self) -> dict:
-        s = self._st
-        return {"newest": s.newest, "generation": s.generation, "restored": s.restored, "outcome": s.outcome}
-
-    def boot(self) -> Boot:
-        image = bytearray(self.geo.image_bytes)
-        rc = self.lib.dsm_persist_boot(self._flash, self.ffi.from_buffer("uint8_t[]", image), len(image), self._st)
-        return self._boot(rc, self._st_dict(), bytes(image))
-
-    def save(self, image: bytes) -> int:
-        self._st.newest, self._st.generation = self.newest, self.generation
-        buf = bytearray(image)
-        rc = self.lib.dsm_persist_save(self._flash, self.ffi.from_buffer("uint8_t[]", buf), len(buf), self._st)
-        return self._saved(rc, self._st_dict())
 
 
 class TargetStore(_Sides):

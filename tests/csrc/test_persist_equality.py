@@ -45,7 +45,7 @@ def test_the_flash_is_identical_after_every_operation(native):
     for img in images() + images()[:4]:
         assert py.save(img) == cc.save(img)
     assert len(seen_py) == len(seen_cc) > 0 and seen_py == seen_cc
-    assert native.lib.dsm_persist_slots(cc._flash) == py.geo.slots
+    assert native.lib.dsm_persist_slots(cc.spec) == py.geo.slots
     same_boot(py, cc)
 
 
@@ -75,7 +75,7 @@ def test_a_refused_image_writes_nothing(native):
     bad = bytearray(images()[2])
     bad[0] ^= 1
     buf = bytearray(bad)
-    assert native.lib.dsm_persist_save(cc._flash, native.ffi.from_buffer("uint8_t[]", buf), len(buf), cc._st) == 98
+    assert native.lib.dsm_persist_save(cc.spec, native.ffi.from_buffer("uint8_t[]", buf), len(buf), cc.st) == 98
     assert region(cc) == b"\xff" * cc.geo.store_bytes
 
 
@@ -141,7 +141,7 @@ def test_another_robot_s_geometry_writes_the_same_flash_and_every_cut_recovers_a
     for img in imgs:
         assert py.save(img) == cc.save(img)
     assert len(seen_py) == len(seen_cc) > 0 and seen_py == seen_cc
-    assert native.lib.dsm_persist_slots(cc._flash) == geo.slots
+    assert native.lib.dsm_persist_slots(cc.spec) == geo.slots
     same_boot(py, cc)
 
     k = geo.per_group  # the write into the first slot of the second erase group: it erases

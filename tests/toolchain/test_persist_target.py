@@ -118,5 +118,5 @@ def test_the_targets_crc32_is_the_models_and_the_hosts(native, target, data, crc
 
 def test_the_targets_slot_count_is_the_models(native, target):
     py, host, tg = make_sides(native, target)
-    assert target.lib.dsm_persist_slots(bytearray(tg._flash)) == native.lib.dsm_persist_slots(host._flash) \
+    assert target.lib.dsm_persist_slots(bytearray(tg._flash)) == native.lib.dsm_persist_slots(host.spec) \
         == py.geo.slots
