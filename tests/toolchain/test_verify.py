@@ -119,7 +119,7 @@ def test_the_doc_s_example_runs_as_written_from_a_folder_outside_the_checkout(tm
     done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "test_myrobot.py"],
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert "3 passed" in done.stdout
+    assert "4 passed" in done.stdout
 
 
 @pytest.mark.parametrize("minutes, problem", [(float("nan"), "must be finite"), (-1.0, "must be in (0, 1440]"),
