@@ -82,17 +82,9 @@ class TargetStore(_Sides):
 
 def run_images(robot, n: int, every: int = 4, seed: int = 5) -> list[bytes]:
     """``n`` images of a development of ``robot``, one every ``every`` steps (the first fresh)."""
-    from tinydsm.sim.world import World
-    from tinydsm.model.agent import Agent
+    from tinydsm.experiments.store_lockstep import snapshots
 
-    agent, world = Agent(robot, seed), World.for_robot(robot, seed)  # its body, and its light
-    out = [bytes(agent.memory.sram)]
-    while len(out) < n:
-        for _ in range(every):
-            agent.step(world)
-            world.reset_if_near_wall()
-        out.append(bytes(agent.memory.sram))
-    return out
+    return snapshots(robot, n, seed, every)
 
 
 def recorder(flash: Flash, geo: StoreGeometry) -> list[bytes]:

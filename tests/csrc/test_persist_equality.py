@@ -112,13 +112,13 @@ def _other_robots() -> dict:
 def test_another_robot_s_geometry_writes_the_same_flash_and_every_cut_recovers_alike(name):
     """The built-in robot's slots are 1,024 B, four to a sector; a robot of your own has others
     (slots that leave the end of a sector unused, or span sectors): the store is the model's on
-    them too, after every operation, and at every erase point and every 61st byte of a cut write."""
+    them too (tinydsm/experiments/store_lockstep.py), after every operation once round the store
+    and on, and at every erase point and every 61st byte of a cut write that erases."""
     import os
     import shutil
 
     from tests.csrc.conftest import NATIVE_SO
-    from tests.csrc.persist_sides import run_images
-    from tinydsm.experiments.power_cuts import accepts_image
+    from tinydsm.experiments.store_lockstep import assert_store_identical
     from tinydsm.toolchain import native_build
 
     if os.environ.get(NATIVE_SO):
@@ -126,40 +126,15 @@ def test_another_robot_s_geometry_writes_the_same_flash_and_every_cut_recovers_a
     if shutil.which("g++") is None:
         pytest.skip("g++ is not installed (scripts/toolchain installs it)")
     robot = _other_robots()[name]()
-    native = native_build.load(robot)
+    module = native_build.load(robot)
     geo = robot_geometry(robot, len(Agent(robot, 1).memory.sram))
-    imgs = run_images(robot, geo.slots + 2, every=2)  # once round the store, and on
-    checks = {}
-
-    def pair_() -> tuple[Store, NativeStore]:
-        py = Store(Flash(), geo, Agent(robot, 1).state.get("plan_hash"),
-                   lambda im: checks.setdefault(im, accepts_image(robot, im)))
-        return py, NativeStore(native, Flash(), geo)
-
-    py, cc = pair_()
-    seen_py, seen_cc = recorder(py.flash, geo), recorder(cc.flash, geo)
-    for img in imgs:
-        assert py.save(img) == cc.save(img)
-    assert len(seen_py) == len(seen_cc) > 0 and seen_py == seen_cc
-    assert native.lib.dsm_persist_slots(cc.spec) == geo.slots
-    same_boot(py, cc)
-
+    assert assert_store_identical(robot, geo.slots + 2, module=module) > geo.slots
     k = geo.per_group  # the write into the first slot of the second erase group: it erases
-    py, cc = pair_()
-    for img in imgs[:k]:
-        py.save(img)
-        cc.save(img)
+    py = Store(Flash(), geo, 0)
+    for _ in range(k):
+        py.save(b"\0" * geo.image_bytes)
     assert geo.opens_group(py.target())
-    start = region(py)
     points = [(op, p) for op, p in save_points(py) if op < geo.group_bytes // 4096 or p % 61 == 0]
     assert len(points) > 10
     for op, point in points:
-        for s in (py, cc):
-            load_region(s, start)
-            s.boot()
-            s.flash.arm(PowerCut(op, point, seed=point))
-            with pytest.raises(PowerLost):
-                s.save(imgs[k])
-            s.flash.arm(None)
-        assert region(py) == region(cc), (name, op, point)
-        same_boot(py, cc)
+        assert_store_identical(robot, k, (op, point), module=module)
