@@ -100,3 +100,15 @@ def test_the_1000_skill_robot_runs_three_ways_as_docs_target_md_says(target_buil
     median = statistics.median(c.cycles for c in run.costs)
     assert {c.skill for c in run.costs} <= {"AML", "AMA"}  # the first steps: atomic
     assert round(median, -3) == int(cycles.replace(",", "")) and f"{median / 133e3:.1f}" == ms
+
+
+def test_a_step_beyond_the_mailbox_names_both_of_its_sizes(target):
+    """It named the poses' size for the two kinds of packet together."""
+    from tinydsm.model.sas import PosePacket
+    from tinydsm.toolchain.target_agent import TargetAgent
+
+    agent = TargetAgent(load_robot(), 1, target=target)
+    poses = [PosePacket(0, 0, 0, i) for i in range(agent.max_poses + 1)]
+    with pytest.raises(ValueError, match=rf"^{agent.max_poses + 1} pose and 0 scalar packets: the target mailbox "
+                                         rf"holds {agent.max_poses} and {agent.max_scalars}$"):
+        agent.replay(poses)

@@ -98,7 +98,8 @@ class TargetAgent:
         """One step on recorded packets. Raises TargetStepError on a code (ValueError when
         the step has more packets than the mailbox holds), TargetFault when the code faults."""
         if len(poses) > self.max_poses or len(scalars) > self.max_scalars:
-            raise ValueError(f"{len(poses)} + {len(scalars)} packets: the target mailbox holds {self.max_poses}")
+            raise ValueError(f"{len(poses)} pose and {len(scalars)} scalar packets: the target mailbox holds "
+                             f"{self.max_poses} and {self.max_scalars}")
         t = self.target
         t.write(self._poses_at, b"".join(pack("dsm_pose", x=p.x, y=p.y, psi=p.psi, seq=p.seq) for p in poses))
         t.write(self._n_poses_at, len(poses).to_bytes(4, "little"))
