@@ -182,3 +182,22 @@ def test_the_emulated_boards_builds_use_the_cache_too(env, monkeypatch, kind):
         call = lambda: sdk_build.build(load_robot(), 1, sdk)  # noqa: E731
     with pytest.raises(CacheError, match=f"{env / 'file' / kind} \\(Not a directory\\)"):
         call()
+
+
+def test_the_sdk_firmware_s_key_covers_the_sdk_s_version_and_the_tools(tmp_path, monkeypatch):
+    """An SDK updated in place, or another compiler, reused the firmware built before."""
+    from tinydsm.toolchain import sdk_build
+
+    sdk = tmp_path / "sdk"
+    sdk.mkdir()
+    (sdk / "pico_sdk_version.cmake").write_text("set(PICO_SDK_VERSION_MINOR 1)\n")
+    tools = {"arm-none-eabi-gcc": "arm-none-eabi-gcc 13.2.1", "cmake": "cmake version 3.28.3"}
+    monkeypatch.setattr(sdk_build, "_tool_id", lambda tool: tools[tool])
+    files = {"CMakeLists.txt": b"project(x)\n"}
+    base = sdk_build._key(files, str(sdk), {})
+    assert sdk_build._key(files, str(sdk), {}) == base
+    (sdk / "pico_sdk_version.cmake").write_text("set(PICO_SDK_VERSION_MINOR 2)\n")
+    newer = sdk_build._key(files, str(sdk), {})
+    assert newer != base
+    tools["arm-none-eabi-gcc"] = "arm-none-eabi-gcc 14.2.1"
+    assert sdk_build._key(files, str(sdk), {}) not in (base, newer)

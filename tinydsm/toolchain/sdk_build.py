@@ -5,8 +5,9 @@ run's seed, with its log on the link's TX (``[firmware] log = "link"``), so the 
 budget, boot, act and step lines where a base station would. It is configured with the SDK at
 ``PICO_SDK_PATH`` (offline: ``-DPICO_NO_PICOTOOL=1`` when no picotool is installed) and built
 into ``build/hil-sdk/<key>/`` (or the user's cache: tinydsm.toolchain.build_cache), the key
-hashing every file of the project and the SDK's path, so an unchanged project is reused (a
-build takes about a minute; a cached one nothing).
+hashing every file of the project, the SDK's path and version and the compiler's and cmake's
+versions, so an unchanged project is reused (a build takes about a minute; a cached one
+nothing) and an updated SDK or toolchain builds afresh.
 """
 
 from __future__ import annotations
@@ -35,6 +36,24 @@ def hil_robot(robot: RobotConfig) -> RobotConfig:
     return dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log="link"))
 
 
+def _tool_id(tool: str) -> str:
+    """The first line of ``tool --version``: another compiler or cmake is another build."""
+    return subprocess.run([tool, "--version"], capture_output=True, text=True, check=True).stdout.split("\n")[0]
+
+
+def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
+    """16 hex digits over the project's files, the -D options, the SDK (its path and its
+    version file, so an SDK updated in place is a new build) and the tools' versions."""
+    version = Path(sdk, "pico_sdk_version.cmake")
+    h = hashlib.sha256(str(Path(sdk).resolve()).encode() + repr(defines).encode())
+    for name, data in files.items():
+        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    for label, data in (("sdk version", version.read_bytes() if version.exists() else b""),
+                        ("tools", "\0".join(_tool_id(t) for t in ("arm-none-eabi-gcc", "cmake")).encode())):
+        h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    return h.hexdigest()[:16]
+
+
 def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None,
           defines: dict[str, str] | None = None) -> Path:
     """The firmware's ELF for ``robot`` seeded with ``seed``; ``defines`` are cmake -D options
@@ -49,10 +68,7 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             raise UsageError("--firmware", None, f"{tool} is not installed: the firmware cannot be built")
     files = render_project(hil_robot(robot), seed)
     defines = dict(sorted((defines or {}).items()))
-    h = hashlib.sha256(str(Path(sdk).resolve()).encode() + repr(defines).encode())
-    for name, data in files.items():
-        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
-    key, entry = h.hexdigest()[:16], f"build/{robot.name}_firmware.elf"
+    key, entry = _key(files, sdk, defines), f"build/{robot.name}_firmware.elf"
     root = build_cache.root_for("hil-sdk", BUILD_ROOT, f"{key}/{entry}") if root is None else root
     out = root / key
     elf = out / entry
