@@ -130,3 +130,11 @@ def test_a_run_of_no_step_is_refused_not_identical(minutes, problem):
     proved nothing."""
     with pytest.raises(ConfigError, match=re.escape(f"minutes = {minutes!r}: {problem}")):
         assert_identical(load_robot(), 1, minutes)
+
+
+def test_verify_s_help_says_what_its_seeds_are(capsys):
+    """It said "runs per group", the experiments' words: verify has no groups."""
+    with pytest.raises(SystemExit):
+        main(["verify", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--seeds N seeds, one lockstep run each, stopping at the first that diverges (default: 1)" in text

@@ -559,9 +559,9 @@ def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
             fh.write(json.dumps(r, separators=(",", ":")) + "\n")
 
 
-def add_seeds(p: argparse.ArgumentParser, default: int = 10) -> None:
+def add_seeds(p: argparse.ArgumentParser, default: int = 10, runs: str = "runs per group") -> None:
     p.add_argument("--seeds", type=int, default=default, metavar="N",
-                   help=f"runs per group (default: {default})")
+                   help=f"{runs} (default: {default})")
     p.add_argument("--first-seed", type=int, default=1, metavar="S",
                    help="seeds S..S+N-1, each 0 to 2**64 - 1, to repeat an experiment on fresh seeds (default: 1)")
 

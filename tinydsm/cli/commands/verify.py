@@ -46,7 +46,7 @@ DIVERGED = 1
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    add_seeds(p, default=1)
+    add_seeds(p, default=1, runs="seeds, one lockstep run each, stopping at the first that diverges")
     p.add_argument("--minutes", type=float, metavar="M",
                    help=f"simulated minutes per seed, at most {MAX_MINUTES:g} (default: the experiment's, else 15)")
     p.add_argument("--im-config", metavar="NAME", default=None,
