@@ -103,3 +103,29 @@ def test_the_runs_step_counts_are_what_the_model_runs_now():
         picks = [k for seed in range(1, costs["seeds"] + 1) for k in selected(learner, seed, costs["minutes"])]
         assert {s["sdk"]["skill"]: s["sdk"]["steps"] for s in res["skills"]} == {k: picks.count(k) for k in set(picks)}
         assert res["steps"] == len(picks)
+
+
+@pytest.mark.slow
+def test_the_1000_skill_robot_runs_three_ways_as_quoted():
+    """"(`lockstep(robot, 2, 0.3, target=True)`: N steps identical); its first steps (atomic) cost
+    about C cycles each (their median, T ms at 133 MHz ...)", and its B-byte dsm_image (some 20 s)."""
+    import re
+    import statistics
+
+    from tinydsm.config.robot import load_robot
+    from tinydsm.plan.scale import with_copies
+    from tinydsm.toolchain import target_build
+    from tinydsm.toolchain.verify import lockstep
+
+    if not target_build.available():
+        pytest.skip(f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
+    text = " ".join((ROOT / "docs" / "target.md").read_text().split())
+    (image,) = re.findall(r'with_copies\(load_robot\(\), "ML", 995\)`, a ([\d,]+)-byte `dsm_image`', text)
+    ((steps, cycles, ms),) = re.findall(r"`lockstep\(robot, 2, 0\.3, target=True\)`: (\d+) steps identical\); its "
+                                        r"first steps \(atomic\) cost about ([\d,]+) cycles each \(their median, "
+                                        r"([\d.]+) ms at 133 MHz", text)
+    run = lockstep(with_copies(load_robot(), "ML", 995), 2, 0.3, target=True)
+    assert run.divergence is None and run.steps == int(steps) and run.image_bytes == int(image.replace(",", ""))
+    median = statistics.median(c.cycles for c in run.costs)
+    assert {c.skill for c in run.costs} <= {"AML", "AMA"}  # the first steps: atomic
+    assert round(median, -3) == int(cycles.replace(",", "")) and f"{median / 133e3:.1f}" == ms

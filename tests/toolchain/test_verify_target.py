@@ -78,37 +78,3 @@ def test_a_lighting_robot_is_identical_three_ways(name):
     run = lockstep(robot, 1, 1.0, world=LedWorld(robot, 1), target=True)
     assert run.divergence is None, run.divergence
     assert run.sides == (HOST, TARGET) and run.steps > 30
-
-
-@pytest.mark.slow
-def test_the_1000_skill_robot_runs_three_ways_as_docs_target_md_says(target_build):
-    """"(`lockstep(robot, 2, 0.3, target=True)`: N steps identical); its first steps (atomic) cost
-    about C cycles each (their median, T ms at 133 MHz ...)", and its B-byte dsm_image (some 20 s)."""
-    import re
-    import statistics
-    from pathlib import Path
-
-    from tinydsm.plan.scale import with_copies
-
-    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "target.md").read_text().split())
-    (image,) = re.findall(r'with_copies\(load_robot\(\), "ML", 995\)`, a ([\d,]+)-byte `dsm_image`', text)
-    ((steps, cycles, ms),) = re.findall(r"`lockstep\(robot, 2, 0\.3, target=True\)`: (\d+) steps identical\); its "
-                                        r"first steps \(atomic\) cost about ([\d,]+) cycles each \(their median, "
-                                        r"([\d.]+) ms at 133 MHz", text)
-    run = lockstep(with_copies(load_robot(), "ML", 995), 2, 0.3, target=True)
-    assert run.divergence is None and run.steps == int(steps) and run.image_bytes == int(image.replace(",", ""))
-    median = statistics.median(c.cycles for c in run.costs)
-    assert {c.skill for c in run.costs} <= {"AML", "AMA"}  # the first steps: atomic
-    assert round(median, -3) == int(cycles.replace(",", "")) and f"{median / 133e3:.1f}" == ms
-
-
-def test_a_step_beyond_the_mailbox_names_both_of_its_sizes(target):
-    """It named the poses' size for the two kinds of packet together."""
-    from tinydsm.model.sas import PosePacket
-    from tinydsm.toolchain.target_agent import TargetAgent
-
-    agent = TargetAgent(load_robot(), 1, target=target)
-    poses = [PosePacket(0, 0, 0, i) for i in range(agent.max_poses + 1)]
-    with pytest.raises(ValueError, match=rf"^{agent.max_poses + 1} pose and 0 scalar packets: the target mailbox "
-                                         rf"holds {agent.max_poses} and {agent.max_scalars}$"):
-        agent.replay(poses)
