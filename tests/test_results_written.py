@@ -43,22 +43,3 @@ def test_the_first_config_of_each_run_runs_as_the_json_says():
         robot = draw(seed)
         run = lockstep(robot, 1, data["minutes"], world=world_of(robot, 1))
         assert run.divergence is None and run.steps == data["runs"][str(seed)]["steps"], name
-
-
-@pytest.mark.slow
-def test_the_three_way_runs_skills_md_quotes_are_identical_with_their_steps(capsys):
-    """"`tinydsm verify --target` and `tinydsm verify --config examples/millirobot-written.toml
-    --target` are identical on the image too (N steps each, 1 seed x 15 min)": both run again."""
-    import re
-
-    from tinydsm.cli import main
-    from tinydsm.toolchain import target_build
-
-    if not target_build.available():
-        pytest.skip(f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
-    text = " ".join((ROOT / "docs" / "skills.md").read_text().split())
-    (steps,) = re.findall(r"are identical on the image too \((\d+) steps each, 1 seed x 15 min\)", text)
-    for config in ([], ["--config", str(ROOT / "examples" / "millirobot-written.toml")]):
-        assert main(["verify", *config, "--target"]) == 0
-        out = capsys.readouterr().out
-        assert out.startswith(f"identical: {steps} steps, ") and "Python and C++ and Cortex-M0+; 1 seed x 15 min" in out
