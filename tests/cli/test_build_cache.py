@@ -11,8 +11,8 @@ import dataclasses
 import pytest
 
 from tests.cli.unprivileged import Nobody
-from tinydsm.toolchain import build_cache
-from tinydsm.toolchain.build_cache import CacheError, root_for
+from tinydsm.config import build_cache
+from tinydsm.config.build_cache import CacheError, root_for
 
 
 @pytest.fixture
@@ -148,7 +148,7 @@ def test_an_entry_the_user_may_not_read_is_passed_over_without_a_traceback(nobod
     (shared / "k").mkdir(parents=True)
     (shared / "k" / "m.so").write_bytes(b"")
     (shared / "k").chmod(0o700)  # owned by the test's user: to nobody, closed
-    code = (f"from pathlib import Path; from tinydsm.toolchain.build_cache import root_for; "
+    code = (f"from pathlib import Path; from tinydsm.config.build_cache import root_for; "
             f"print(root_for('native', Path({str(shared)!r}), 'k/m.so'))")
     env = {k: v for k, v in nobody.env.items() if k != build_cache.ENV}
     env["XDG_CACHE_HOME"] = str(nobody.home / "xdg")
@@ -201,3 +201,23 @@ def test_the_sdk_firmware_s_key_covers_the_sdk_s_version_and_the_tools(tmp_path,
     assert newer != base
     tools["arm-none-eabi-gcc"] = "arm-none-eabi-gcc 14.2.1"
     assert sdk_build._key(files, str(sdk), {}) not in (base, newer)
+
+
+
+def test_the_world_s_compiled_drive_is_built_in_the_user_s_cache_too(env, monkeypatch):
+    """It was built in the checkout's build/world only: for a user who may not write it the world
+    fell back to its Python loop, some 12 times slower, without a word."""
+    import shutil
+
+    from tinydsm.sim import drive
+
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler: the world runs its Python loop")
+    monkeypatch.setattr(drive, "BUILD_ROOT", env / "file" / "build" / "world")  # below a file: no folder, even for root
+    drive.load.cache_clear()
+    try:
+        module = drive.load()
+    finally:
+        drive.load.cache_clear()  # the next caller loads the checkout's own
+    assert module is not None
+    assert module.__file__.startswith(str(env / "xdg" / "tinydsm" / "world") + "/")

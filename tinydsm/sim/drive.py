@@ -7,9 +7,11 @@ trajectory bit for bit (tests/sim/test_world.py): the C is built with
 ``-ffp-contract=off`` (no fused multiply-add) and ``-fno-builtin`` (cos and sin are
 libm's calls, as Python's), and every expression keeps Python's order.
 
-The module lands in ``build/world/<key>/`` of the checkout, ``key`` hashing the sources,
-the flags, the compiler, cffi and Python. Without a C compiler ``load()`` returns None
-and the world runs its Python loop (same trajectories, about 10x slower).
+The module lands in ``build/world/<key>/`` of the checkout, or in the user's cache when the
+checkout may not be written (tinydsm.config.build_cache), ``key`` hashing the sources, the
+flags, the compiler, cffi and Python. Without a C compiler, or a folder to build in,
+``load()`` returns None and the world runs its Python loop (same trajectories, about 10x
+slower).
 """
 
 from __future__ import annotations
@@ -27,11 +29,13 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from tinydsm.config import build_cache
+
 __all__ = ["load", "chipmunk", "FLAGS", "BUILD_ROOT"]
 
 _HERE = Path(__file__).resolve().parent
 _SOURCES = (_HERE / "drive.h", _HERE / "drive.c")
-#: Where the module is cached (git-ignored).
+#: Where the module is cached (git-ignored), when the user may write it (build_cache).
 BUILD_ROOT = _HERE.parents[1] / "build" / "world"
 #: Exact IEEE double arithmetic in Python's order: no contraction, no builtin folding.
 FLAGS = ("-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math", "-std=c99")
@@ -54,11 +58,11 @@ def _key() -> str:
     return h.hexdigest()[:16]
 
 
-def _build(key: str, out_dir: Path, so_name: str, module: str) -> None:
+def _build(root: Path, out_dir: Path, so_name: str, module: str) -> None:
     import cffi
 
-    BUILD_ROOT.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=BUILD_ROOT, prefix=".build-"))
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
     try:
         ffi = cffi.FFI()
         ffi.cdef((_HERE / "drive.h").read_text())
@@ -66,11 +70,7 @@ def _build(key: str, out_dir: Path, so_name: str, module: str) -> None:
                        extra_compile_args=list(FLAGS), libraries=["m"])
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
         shutil.move(str(built), str(tmp / so_name))
-        try:
-            os.rename(tmp, out_dir)
-        except OSError:  # a concurrent build of the same key won the race: use that one
-            if not (out_dir / so_name).exists():
-                raise
+        build_cache.publish(tmp, out_dir, so_name)  # a concurrent build of the same key may have won
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -80,17 +80,18 @@ def load() -> ModuleType | None:
     """The compiled drive module (``ffi``, ``lib``), built on first use; None without a compiler."""
     key = _key()
     module = f"_tinydsm_drive_{key}"
-    out_dir = BUILD_ROOT / key
     so_name = module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
     try:
-        if not (out_dir / so_name).exists():
-            _build(key, out_dir, so_name, module)
+        root = build_cache.root_for("world", BUILD_ROOT, f"{key}/{so_name}")
+        out_dir = root / key
+        if not build_cache.readable(out_dir / so_name):
+            _build(root, out_dir, so_name, module)
         loader = importlib.machinery.ExtensionFileLoader(module, str(out_dir / so_name))
         spec = importlib.util.spec_from_file_location(module, out_dir / so_name, loader=loader)
         assert spec is not None
         mod = importlib.util.module_from_spec(spec)
         loader.exec_module(mod)
-    except Exception:  # no compiler, or an unwritable checkout: the Python loop does the same
+    except Exception:  # no compiler, or no cache folder to write: the Python loop does the same
         return None
     return mod
 

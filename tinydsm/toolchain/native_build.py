@@ -7,7 +7,7 @@ errors), plus the sources ``tinydsm/codegen/`` renders for the robot, whose stat
 layouts. The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
 ``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's. The
 module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
-checkout may not be written: ``tinydsm.toolchain.build_cache``), where ``key`` hashes every input: the
+checkout may not be written: ``tinydsm.config.build_cache``), where ``key`` hashes every input: the
 sources, the rendered files, the flags, the compiler and cffi. Equal inputs reuse it; any
 change rebuilds. Each runtime object is cached too (``tinydsm.toolchain.object_cache``): the
 builds of two robots compile only what their rendered files change.
@@ -43,7 +43,9 @@ from tinydsm.model.params import RobotConfig
 
 from tinydsm.model.errors import TinyDsmError
 
-from . import build_cache, object_cache
+from tinydsm.config import build_cache
+
+from . import object_cache
 from .c_api import declarations
 
 __all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS",

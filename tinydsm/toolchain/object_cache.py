@@ -21,7 +21,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from .build_cache import readable, shared_mode
+from tinydsm.config.build_cache import readable, shared_mode
 
 __all__ = ["FOLDER", "compile_object"]
 

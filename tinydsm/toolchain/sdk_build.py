@@ -4,7 +4,7 @@ The project is ``tinydsm generate``'s (tinydsm.codegen.pico.render_project) for 
 run's seed, with its log on the link's TX (``[firmware] log = "link"``), so the HIL reads the
 budget, boot, act and step lines where a base station would. It is configured with the SDK at
 ``PICO_SDK_PATH`` (offline: ``-DPICO_NO_PICOTOOL=1`` when no picotool is installed) and built
-into ``build/hil-sdk/<key>/`` (or the user's cache: tinydsm.toolchain.build_cache), the key
+into ``build/hil-sdk/<key>/`` (or the user's cache: tinydsm.config.build_cache), the key
 hashing every file of the project, the SDK's path and version and the compiler's and cmake's
 versions, so an unchanged project is reused (a build takes about a minute; a cached one
 nothing) and an updated SDK or toolchain builds afresh.
@@ -24,7 +24,7 @@ from tinydsm.codegen.pico import render_project
 from tinydsm.model.errors import UsageError
 from tinydsm.model.params import RobotConfig
 
-from . import build_cache
+from tinydsm.config import build_cache
 
 __all__ = ["build", "hil_robot", "BUILD_ROOT"]
 

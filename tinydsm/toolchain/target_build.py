@@ -29,7 +29,9 @@ from pathlib import Path
 from tinydsm.codegen import render_all, render_target
 from tinydsm.model.params import RobotConfig
 
-from . import build_cache, object_cache
+from tinydsm.config import build_cache
+
+from . import object_cache
 from .c_api import HEADER, functions
 from tinydsm.model.params import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError

@@ -7,7 +7,7 @@ arm-none-eabi-g++ with the runtime's strict target flags and linked by the bare 
 linker script (``tinydsm/codegen/templates/target/link.ld.j2``). rp2040js starts it at its reset vector,
 without the bootrom, so ``tinydsm hil``'s bridge, pacing, motor measurement and lockstep are
 tested wherever the ARM compiler and node are. Cached in ``build/hil-testfw/<key>/`` (or the
-user's cache: tinydsm.toolchain.build_cache) by the hash of every input, like
+user's cache: tinydsm.config.build_cache) by the hash of every input, like
 tinydsm.toolchain.target_build.
 """
 
@@ -23,7 +23,7 @@ from tinydsm.codegen import render_all, render_target
 from tinydsm.codegen.pico import firmware_routes, render_project
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.params import RobotConfig
-from tinydsm.toolchain import build_cache
+from tinydsm.config import build_cache
 from tinydsm.toolchain.elf import HEAP_FUNCTIONS
 from tinydsm.toolchain.native_build import CSRC, include_flags
 from tinydsm.toolchain.target_build import CXX, LINK_FLAGS, TARGET_CXXFLAGS, available
