@@ -63,6 +63,7 @@ def assert_store_identical(robot: RobotConfig | str | Path, writes: int, cut: tu
     (pages erased 0..16 of an erase, bytes programmed 0..255 of a program; an op past the
     write's last is no cut), boot, then write and boot once more (the store works after the
     cut); returns the flash operations compared. ``robot``: a config or its TOML's path;
+    ``seed``: the development's the snapshots come from, and the cut's half-written bits;
     ``module``: its built runtime (default: built, then cached). Raises StoreDiverged at the
     first difference, ConfigError for a ``writes`` or ``cut`` out of range."""
     from tinydsm.toolchain.native import module_for
