@@ -11,8 +11,8 @@ import dataclasses
 import pytest
 
 from tests.cli.unprivileged import Nobody
-from tinydsm.toolchain import build_cache
-from tinydsm.toolchain.build_cache import CacheError, root_for
+from tinydsm.config import build_cache
+from tinydsm.config.build_cache import CacheError, root_for
 
 
 @pytest.fixture
@@ -102,3 +102,122 @@ def test_the_user_builds_in_its_own_cache_when_the_checkout_is_not_writable(nobo
         assert built.startswith(user_cache + "/"), built
     else:
         assert built.startswith((user_cache + "/", str(tb.BUILD_ROOT) + "/")), built
+
+
+def test_publish_leaves_an_entry_other_users_may_read(tmp_path):
+    """mkdtemp's folder is 0700; the entry it becomes has the umask's mode, as mkdir gives."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    tmp = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".build-"))
+    (tmp / "m.so").write_bytes(b"")
+    old = os.umask(0o022)
+    try:
+        build_cache.publish(tmp, tmp_path / "k", "m.so")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "k").stat().st_mode & 0o777 == 0o755
+    assert not tmp.exists()
+
+
+def test_publish_keeps_the_entry_of_a_concurrent_build_that_won(tmp_path):
+    import tempfile
+    from pathlib import Path
+
+    (tmp_path / "k").mkdir()
+    (tmp_path / "k" / "m.so").write_bytes(b"first")
+    tmp = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".build-"))
+    (tmp / "m.so").write_bytes(b"second")
+    build_cache.publish(tmp, tmp_path / "k", "m.so")  # the rename fails: the winner's entry stays
+    assert (tmp_path / "k" / "m.so").read_bytes() == b"first"
+    (tmp_path / "other" / "x").mkdir(parents=True)
+    again = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".build-"))
+    (again / "m.so").write_bytes(b"")
+    with pytest.raises(OSError):  # a folder there without the entry: the failure is real
+        build_cache.publish(again, tmp_path / "other", "m.so")
+
+
+def test_an_entry_the_user_may_not_read_is_passed_over_without_a_traceback(nobody):
+    """Another user's build that this one may not enter (a 0700 folder, as mkdtemp made every
+    entry before publish): the user builds its own in its cache instead."""
+    import os
+    import subprocess
+
+    shared = nobody.home / "shared"
+    (shared / "k").mkdir(parents=True)
+    (shared / "k" / "m.so").write_bytes(b"")
+    (shared / "k").chmod(0o700)  # owned by the test's user: to nobody, closed
+    code = (f"from pathlib import Path; from tinydsm.config.build_cache import root_for; "
+            f"print(root_for('native', Path({str(shared)!r}), 'k/m.so'))")
+    env = {k: v for k, v in nobody.env.items() if k != build_cache.ENV}
+    env["XDG_CACHE_HOME"] = str(nobody.home / "xdg")
+    done = subprocess.run([*nobody.prefix, nobody.python, "-c", code], env=env, cwd=nobody.home, capture_output=True,
+                          text=True, timeout=120)
+    if not nobody.prefix and os.access(shared / "k" / "m.so", os.R_OK):
+        pytest.skip("the tests' user may read its own folder: the case needs root dropped to nobody")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == str(nobody.home / "xdg" / "tinydsm" / "native")
+
+
+@pytest.mark.parametrize("kind", ["hil-testfw", "hil-sdk"])
+def test_the_emulated_boards_builds_use_the_cache_too(env, monkeypatch, kind):
+    """They once wrote the checkout's build/ whatever the user could write (a traceback as
+    nobody): TINYDSM_CACHE naming a file is now refused before anything is compiled."""
+    import os
+    import shutil
+
+    from tinydsm.config.robot import load_robot
+    from tinydsm.toolchain import sdk_build, target_build, testfw
+
+    monkeypatch.setenv(build_cache.ENV, str(env / "file"))
+    if kind == "hil-testfw":
+        if not target_build.available():
+            pytest.skip(f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
+        call = lambda: testfw.build(load_robot())  # noqa: E731
+    else:
+        sdk = os.environ.get("PICO_SDK_PATH", "")
+        if not os.path.isdir(sdk) or shutil.which("cmake") is None or shutil.which("arm-none-eabi-gcc") is None:
+            pytest.skip("needs a Pico SDK (PICO_SDK_PATH), cmake and arm-none-eabi-gcc")
+        call = lambda: sdk_build.build(load_robot(), 1, sdk)  # noqa: E731
+    with pytest.raises(CacheError, match=f"{env / 'file' / kind} \\(Not a directory\\)"):
+        call()
+
+
+def test_the_sdk_firmware_s_key_covers_the_sdk_s_version_and_the_tools(tmp_path, monkeypatch):
+    """An SDK updated in place, or another compiler, reused the firmware built before."""
+    from tinydsm.toolchain import sdk_build
+
+    sdk = tmp_path / "sdk"
+    sdk.mkdir()
+    (sdk / "pico_sdk_version.cmake").write_text("set(PICO_SDK_VERSION_MINOR 1)\n")
+    tools = {"arm-none-eabi-gcc": "arm-none-eabi-gcc 13.2.1", "cmake": "cmake version 3.28.3"}
+    monkeypatch.setattr(sdk_build, "_tool_id", lambda tool: tools[tool])
+    files = {"CMakeLists.txt": b"project(x)\n"}
+    base = sdk_build._key(files, str(sdk), {})
+    assert sdk_build._key(files, str(sdk), {}) == base
+    (sdk / "pico_sdk_version.cmake").write_text("set(PICO_SDK_VERSION_MINOR 2)\n")
+    newer = sdk_build._key(files, str(sdk), {})
+    assert newer != base
+    tools["arm-none-eabi-gcc"] = "arm-none-eabi-gcc 14.2.1"
+    assert sdk_build._key(files, str(sdk), {}) not in (base, newer)
+
+
+
+def test_the_world_s_compiled_drive_is_built_in_the_user_s_cache_too(env, monkeypatch):
+    """It was built in the checkout's build/world only: for a user who may not write it the world
+    fell back to its Python loop, some 12 times slower, without a word."""
+    import shutil
+
+    from tinydsm.sim import drive
+
+    if shutil.which("cc") is None:
+        pytest.skip("no C compiler: the world runs its Python loop")
+    monkeypatch.setattr(drive, "BUILD_ROOT", env / "file" / "build" / "world")  # below a file: no folder, even for root
+    drive.load.cache_clear()
+    try:
+        module = drive.load()
+    finally:
+        drive.load.cache_clear()  # the next caller loads the checkout's own
+    assert module is not None
+    assert module.__file__.startswith(str(env / "xdg" / "tinydsm" / "world") + "/")

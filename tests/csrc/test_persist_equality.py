@@ -45,7 +45,7 @@ def test_the_flash_is_identical_after_every_operation(native):
     for img in images() + images()[:4]:
         assert py.save(img) == cc.save(img)
     assert len(seen_py) == len(seen_cc) > 0 and seen_py == seen_cc
-    assert native.lib.dsm_persist_slots(cc._flash) == py.geo.slots
+    assert native.lib.dsm_persist_slots(cc.spec) == py.geo.slots
     same_boot(py, cc)
 
 
@@ -75,7 +75,7 @@ def test_a_refused_image_writes_nothing(native):
     bad = bytearray(images()[2])
     bad[0] ^= 1
     buf = bytearray(bad)
-    assert native.lib.dsm_persist_save(cc._flash, native.ffi.from_buffer("uint8_t[]", buf), len(buf), cc._st) == 98
+    assert native.lib.dsm_persist_save(cc.spec, native.ffi.from_buffer("uint8_t[]", buf), len(buf), cc.st) == 98
     assert region(cc) == b"\xff" * cc.geo.store_bytes
 
 
@@ -90,3 +90,51 @@ def test_drawn_corruptions_boot_alike(native, writes, k):
         for at, v in writes:
             s.flash.mem[s.geo.offset + at] = v
     same_boot(py, cc)
+
+
+# --- other robots: other slot geometries ------------------------------------------------------
+
+
+def _other_robots() -> dict:
+    from pathlib import Path
+
+    from tinydsm.config.robot import load_robot
+    from tinydsm.plan.scale import with_copies
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    return {"led-and-motors": lambda: load_robot(examples / "led-and-motors.toml"),  # 768-B slots, 5 a sector
+            "millirobot-led": lambda: load_robot(examples / "millirobot-led.toml"),  # 1,536-B slots, 2 a sector
+            "40 copies of ML": lambda: with_copies(load_robot(), "ML", 40)}  # a slot of two sectors
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(_other_robots()))
+def test_another_robot_s_geometry_writes_the_same_flash_and_every_cut_recovers_alike(name):
+    """The built-in robot's slots are 1,024 B, four to a sector; a robot of your own has others
+    (slots that leave the end of a sector unused, or span sectors): the store is the model's on
+    them too (tinydsm/experiments/store_lockstep.py), after every operation once round the store
+    and on, and at every erase point and every 61st byte of a cut write that erases."""
+    import os
+    import shutil
+
+    from tests.csrc.conftest import NATIVE_SO
+    from tinydsm.experiments.store_lockstep import assert_store_identical
+    from tinydsm.toolchain import native_build
+
+    if os.environ.get(NATIVE_SO):
+        pytest.skip("the sanitizer rerun covers the built-in robot's build")
+    if shutil.which("g++") is None:
+        pytest.skip("g++ is not installed (scripts/toolchain installs it)")
+    robot = _other_robots()[name]()
+    module = native_build.load(robot)
+    geo = robot_geometry(robot, len(Agent(robot, 1).memory.sram))
+    assert assert_store_identical(robot, geo.slots + 2, module=module) > geo.slots
+    k = geo.per_group  # the write into the first slot of the second erase group: it erases
+    py = Store(Flash(), geo, 0)
+    for _ in range(k):
+        py.save(b"\0" * geo.image_bytes)
+    assert geo.opens_group(py.target())
+    points = [(op, p) for op, p in save_points(py) if op < geo.group_bytes // 4096 or p % 61 == 0]
+    assert len(points) > 10
+    for op, point in points:
+        assert_store_identical(robot, k, (op, point), module=module)

@@ -4,8 +4,10 @@ The project is ``tinydsm generate``'s (tinydsm.codegen.pico.render_project) for 
 run's seed, with its log on the link's TX (``[firmware] log = "link"``), so the HIL reads the
 budget, boot, act and step lines where a base station would. It is configured with the SDK at
 ``PICO_SDK_PATH`` (offline: ``-DPICO_NO_PICOTOOL=1`` when no picotool is installed) and built
-into ``build/hil-sdk/<key>/``, the key hashing every file of the project and the SDK's path,
-so an unchanged project is reused (a build takes about a minute; a cached one nothing).
+into ``build/hil-sdk/<key>/`` (or the user's cache: tinydsm.config.build_cache), the key
+hashing every file of the project, the SDK's path and version and the compiler's and cmake's
+versions, so an unchanged project is reused (a build takes about a minute; a cached one
+nothing) and an updated SDK or toolchain builds afresh.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from tinydsm.codegen.pico import render_project
 from tinydsm.model.errors import UsageError
 from tinydsm.model.params import RobotConfig
 
+from tinydsm.config import build_cache
+
 __all__ = ["build", "hil_robot", "BUILD_ROOT"]
 
 BUILD_ROOT = Path(__file__).resolve().parent.parent.parent / "build" / "hil-sdk"
@@ -30,6 +34,24 @@ BUILD_ROOT = Path(__file__).resolve().parent.parent.parent / "build" / "hil-sdk"
 def hil_robot(robot: RobotConfig) -> RobotConfig:
     """The robot as the HIL builds it: the same, with its log on the link."""
     return dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log="link"))
+
+
+def _tool_id(tool: str) -> str:
+    """The first line of ``tool --version``: another compiler or cmake is another build."""
+    return subprocess.run([tool, "--version"], capture_output=True, text=True, check=True).stdout.split("\n")[0]
+
+
+def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
+    """16 hex digits over the project's files, the -D options, the SDK (its path and its
+    version file, so an SDK updated in place is a new build) and the tools' versions."""
+    version = Path(sdk, "pico_sdk_version.cmake")
+    h = hashlib.sha256(str(Path(sdk).resolve()).encode() + repr(defines).encode())
+    for name, data in files.items():
+        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    for label, data in (("sdk version", version.read_bytes() if version.exists() else b""),
+                        ("tools", "\0".join(_tool_id(t) for t in ("arm-none-eabi-gcc", "cmake")).encode())):
+        h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    return h.hexdigest()[:16]
 
 
 def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None,
@@ -46,13 +68,11 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             raise UsageError("--firmware", None, f"{tool} is not installed: the firmware cannot be built")
     files = render_project(hil_robot(robot), seed)
     defines = dict(sorted((defines or {}).items()))
-    h = hashlib.sha256(str(Path(sdk).resolve()).encode() + repr(defines).encode())
-    for name, data in files.items():
-        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
-    root = BUILD_ROOT if root is None else root
-    out = root / h.hexdigest()[:16]
-    elf = out / "build" / f"{robot.name}_firmware.elf"
-    if elf.exists():
+    key, entry = _key(files, sdk, defines), f"build/{robot.name}_firmware.elf"
+    root = build_cache.root_for("hil-sdk", BUILD_ROOT, f"{key}/{entry}") if root is None else root
+    out = root / key
+    elf = out / entry
+    if build_cache.readable(elf):
         return elf
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
@@ -69,14 +89,7 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             if r.returncode != 0:
                 raise subprocess.CalledProcessError(r.returncode, cmd, r.stdout, r.stderr)
         # only the ELF is used from here on (a changed project is a new key, built afresh)
-        try:
-            os.rename(tmp, out)
-        except OSError:
-            if not elf.exists():
-                raise
-            shutil.rmtree(tmp, ignore_errors=True)
-            return elf
-    except BaseException:
+        build_cache.publish(tmp, out, entry)
+    finally:  # gone when it was renamed; left when a concurrent build won or this one failed
         shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return elf

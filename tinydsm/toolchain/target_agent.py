@@ -56,12 +56,16 @@ _TARGETS: dict[tuple[RobotConfig, str], Target] = {}
 
 
 def target_for(robot: RobotConfig, *, divider: str = "libgcc") -> Target:
-    """The loaded target image of ``robot``, built once and loaded once per process."""
+    """The loaded target image of ``robot``, built once and loaded once per process. Raises
+    BuildError (one line) when it cannot be built: no ARM compiler, or a source it refuses."""
     key = (robot, divider)
     if key not in _TARGETS:
         from tinydsm.toolchain import target_build
+        from tinydsm.toolchain.native_build import build_errors
 
-        _TARGETS[key] = Target(target_build.build(robot).elf, divider=divider)
+        with build_errors():
+            elf = target_build.build(robot).elf
+        _TARGETS[key] = Target(elf, divider=divider)
     return _TARGETS[key]
 
 
@@ -94,7 +98,8 @@ class TargetAgent:
         """One step on recorded packets. Raises TargetStepError on a code (ValueError when
         the step has more packets than the mailbox holds), TargetFault when the code faults."""
         if len(poses) > self.max_poses or len(scalars) > self.max_scalars:
-            raise ValueError(f"{len(poses)} + {len(scalars)} packets: the target mailbox holds {self.max_poses}")
+            raise ValueError(f"{len(poses)} pose and {len(scalars)} scalar packets: the target mailbox holds "
+                             f"{self.max_poses} and {self.max_scalars}")
         t = self.target
         t.write(self._poses_at, b"".join(pack("dsm_pose", x=p.x, y=p.y, psi=p.psi, seq=p.seq) for p in poses))
         t.write(self._n_poses_at, len(poses).to_bytes(4, "little"))

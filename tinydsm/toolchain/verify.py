@@ -8,15 +8,20 @@ every step each side's SRAM image must equal the model's byte for byte, and so
 must the step results and the motor commands. The first difference is reported
 as the step, the side, the record and the field it lies in (decoded through the
 model's layouts), with both values.
+
+``assert_identical`` is the entry point of a user's own tests (docs/verify.md): the lockstep
+of one robot config and seed, raising ``Diverged`` (an AssertionError) with that report.
 """
 
 from __future__ import annotations
 
 import struct
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from tinydsm.config.experiment import Event
+from tinydsm.config.experiment import Event, check_minutes, check_steps
+from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.memory.regions import MemoryMap
@@ -24,7 +29,8 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.plan.report import budget_report
 from tinydsm.sim.world import World
 
-__all__ = ["Divergence", "Located", "image_divergence", "locate", "lockstep", "field_value", "VerifyRun", "StepCost", "HOST", "TARGET"]
+__all__ = ["Divergence", "Located", "image_divergence", "locate", "lockstep", "field_value", "VerifyRun", "StepCost",
+           "HOST", "TARGET", "Diverged", "assert_identical"]
 
 #: The sides a divergence names.
 HOST, TARGET = "C++", "Cortex-M0+"
@@ -50,7 +56,7 @@ class Divergence:
     detail: str  #: e.g. "selected: 2 vs 3"
     offset: int | None = None  #: the first differing byte (image only)
     where: Located | None = None
-    python: int | None = None  #: the field's value in each image
+    python: int | None = None  #: the field's value in each image (the byte's, in padding)
     native: int | None = None
     side: str = HOST  #: which side left the model: HOST or TARGET
 
@@ -106,6 +112,8 @@ def image_divergence(t: int, py: Agent, image: bytes, side: str = HOST) -> Diver
     if where is None:
         return Divergence(t, "image", f"byte {off:#x} outside every record: Python {a[off]}, {side} {b[off]}", off,
                           side=side)
+    if where.ctype is None:  # padding: no field holds the byte, so the byte's values are the report
+        return Divergence(t, "image", "", off, where, a[off], b[off], side=side)
     return Divergence(t, "image", "", off, where, field_value(a, where), field_value(b, where), side=side)
 
 
@@ -162,16 +170,23 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
     and with ``target`` (an emulator Target loaded from this config's image, or True to
     build one) the Cortex-M0+ image too; the target's cost of each step lands in ``costs``.
 
-    Stops at the first divergence. ``module``: a built runtime (default: built for ``robot``).
+    Stops at the first divergence; refuses (ConfigError) ``minutes`` that is not finite,
+    positive and at most a day, or is under one step's millisecond. ``module``: a built runtime (default: built for ``robot``).
     ``world``: the world the Python agent develops in (default: the simulated one, World.for_robot).
-    A host step that returns a code raises NativeError; a target step that returns a code
-    or faults is a divergence of the target.
+    A C++ step (or ``dsm_init``) that returns a code where the model went on is a divergence
+    of that side, at that step; so is a target step that faults.
     """
-    from .native import NativeAgent  # here, not at import: it loads cffi and may build the runtime
+    from .native import NativeAgent, NativeError  # here, not at import: it loads cffi and may build the runtime
 
+    check_minutes("minutes", minutes)  # a run of no step would be identical and prove nothing
+    check_steps("minutes", minutes)
     py = Agent(robot, seed)
     world = world if world is not None else World.for_robot(robot, seed)
-    nat = NativeAgent(robot, seed, module=module)
+    try:
+        nat = NativeAgent(robot, seed, module=module)
+    except NativeError as exc:
+        return VerifyRun(seed, image_bytes=len(py.memory.sram),
+                         divergence=Divergence(-1, "result", f"the {HOST} init failed: {exc}"))
     tgt = None
     if target is not None and target is not False:
         from tinydsm.toolchain.target_agent import TargetAgent
@@ -189,8 +204,12 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
             world.add_payload(pending.pop(0).grams)
         res = py.step(world)
         world.reset_if_near_wall()  # as a development run does between interactions
-        got = nat.replay(res.poses, res.scalars)
         run.steps = t + 1
+        try:
+            got = nat.replay(res.poses, res.scalars)
+        except RuntimeError as exc:  # a code (NativeError), or an empty pool, where the model stepped
+            run.divergence = Divergence(t, "result", f"the {HOST} step failed: {exc}")
+            break
         run.divergence = _compare(t, py, res, nat.image, got)
         if run.divergence is None and tgt is not None:
             run.divergence = _target_step(t, py, res, tgt, run)
@@ -198,6 +217,30 @@ def lockstep(robot: RobotConfig, seed: int, minutes: float, events: tuple[Event,
             break
         if on_step is not None:
             on_step(world.time_ms)
+    return run
+
+
+class Diverged(AssertionError):
+    """A side left the model: the run (``run``, its ``divergence``), reported in one line."""
+
+    def __init__(self, robot: str, run: VerifyRun) -> None:
+        assert run.divergence is not None
+        self.run, self.divergence = run, run.divergence
+        super().__init__(f"{robot}, seed {run.seed}: {run.divergence.line()}")
+
+
+def assert_identical(robot: RobotConfig | str | Path, seed: int = 1, minutes: float = 1.0,
+                     events: tuple[Event, ...] = (), *, target: Any = False, world: Any = None) -> VerifyRun:
+    """``lockstep`` for a user's tests: the run when every step of ``robot`` (a config, or the
+    path of its TOML) is identical on every side, else Diverged, whose message names the seed,
+    the step, the side, the record and field, and both values. The runtime for the config is
+    built on the first call (a few seconds, then cached: docs/verify.md), and with ``target``
+    the Cortex-M0+ image too (it needs arm-none-eabi-g++)."""
+    if not isinstance(robot, RobotConfig):
+        robot = load_robot(robot)
+    run = lockstep(robot, seed, minutes, events, target=target, world=world)
+    if run.divergence is not None:
+        raise Diverged(robot.name, run)
     return run
 
 

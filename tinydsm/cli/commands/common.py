@@ -42,7 +42,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 from tqdm import tqdm
 
 from tinydsm.config.files import NAME_MAX, os_reason, read_input
-from tinydsm.config.experiment import MAX_MINUTES, ExperimentConfig, check_minutes
+from tinydsm.config.experiment import MAX_MINUTES, check_minutes, check_steps
 from tinydsm.config.robot import load_robot
 from tinydsm.config.experiment import HEALTH_SCOPES
 from tinydsm.model.errors import ConfigError, UsageError
@@ -110,10 +110,11 @@ def agent_from(args: argparse.Namespace, robots: Sequence[RobotConfig] = ()) -> 
     if args.agent not in AGENTS:
         raise UsageError("--agent", args.agent, f"unknown agent; choose one of {', '.join(AGENTS)}")
     if args.agent == "native":
-        from tinydsm.toolchain.native_build import build
+        from tinydsm.toolchain.native_build import build, build_errors
 
         for robot in robots:
-            build(robot)
+            with build_errors():  # a missing compiler or a failed build: one line
+                build(robot)
     return args.agent
 
 
@@ -576,9 +577,9 @@ def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
             fh.write(json.dumps(r, separators=(",", ":")) + "\n")
 
 
-def add_seeds(p: argparse.ArgumentParser, default: int = 10) -> None:
+def add_seeds(p: argparse.ArgumentParser, default: int = 10, runs: str = "runs per group") -> None:
     p.add_argument("--seeds", type=int, default=default, metavar="N",
-                   help=f"runs per group (default: {default})")
+                   help=f"{runs} (default: {default})")
     p.add_argument("--first-seed", type=int, default=1, metavar="S",
                    help="seeds S..S+N-1, each 0 to 2**64 - 1, to repeat an experiment on fresh seeds (default: 1)")
 
@@ -632,14 +633,6 @@ def check_counts(args: argparse.Namespace) -> None:
         raise UsageError("--first-seed", first, "must be in [0, 2**64)")
     if first is not None and first + args.seeds > SEED_LIMIT:
         raise UsageError("--first-seed", first, f"the last seed, {first + args.seeds - 1}, must be below 2**64")
-
-
-def check_steps(key: str, minutes: float) -> None:
-    """A run of ``minutes`` has a step: its span (ExperimentConfig.duration_ms) is at least 1 ms.
-    A run with none measures nothing, so every command that runs one refuses it."""
-    if ExperimentConfig(minutes=minutes).duration_ms < 1:
-        error = UsageError if key.startswith("--") else ConfigError
-        raise error(key, minutes, "is under a millisecond of simulated time: the run would have no step")
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
