@@ -165,10 +165,7 @@ def test_frames_the_firmware_rejects_every_one_of_ask_for_the_baud(tmp_path, cap
         frame[3] ^= 0x55  # a byte the CRC does not match
         return bytes(frame)
 
-    from tinydsm.link.sim import SimSource
-
     monkeypatch.setattr(session_mod, "encode_frame", garbled)
-    monkeypatch.setattr(SimSource, "clock_ms", lambda self: None)  # the wall's clock: the world never moves here
     with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
         rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "20", "--minutes", "0.02",
                    "--out", str(tmp_path / "o")])

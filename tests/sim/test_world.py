@@ -55,6 +55,20 @@ def test_same_seed_identical_and_other_seed_differs():
     assert [r[1] for r in a[1:]] != [r[1] for r in b[1:]]  # the push differs too
 
 
+def test_idle_time_passes_at_rest_and_draws_nothing():
+    """World.idle (a link timeout): only the clock moves for a robot at rest, and no random
+    draw is taken, so the interactions after it move exactly as they would have."""
+    a, b = World(P, 7), World(P, 7)
+    a.execute(act(0.93, 1.0, 450))
+    b.execute(act(0.93, 1.0, 450))
+    pose, t = a.true_pose(), a.time_ms
+    a.idle(1000)
+    assert a.true_pose() == pose and a.time_ms == t + 1000
+    a.execute(act(-0.93, 1.0, 640))
+    b.execute(act(-0.93, 1.0, 640))
+    assert a.true_pose() == b.true_pose() and a.time_ms == b.time_ms + 1000
+
+
 def test_bit_identical_across_processes():
     code = (f"import runpy; script = runpy.run_path({str(Path(__file__))!r})['script']\n"
             "from tinydsm.config.world import WorldParams\nfrom tinydsm.sim.world import World\n"

@@ -467,6 +467,7 @@ class LinkSession:
         if res is not None:
             raise Divergence(step, "step's reads (it timed out after)", read, "all of them")
         check_acts(step, attempt, actions)
+        self.source.waited(round(self._timeout_s() * 1000))
         events = self._pending_events + self.source.end_step(self.now_ms())
         self._pending_events = []
         return timeout_row(line["step"], attempt.t_start_ms, self.now_ms(), read, events)

@@ -31,6 +31,12 @@ class SimSource(PoseSource):
     def execute(self, action: Action) -> None:
         self.world.execute(action)
 
+    def waited(self, ms: int) -> None:
+        """A link timeout: the firmware stood, motors off, so the world's clock (the session's)
+        moves on by it; without this a firmware whose every step times out would never reach
+        --minutes."""
+        self.world.idle(ms)
+
     def end_step(self, now_ms: int) -> list[str]:
         return ["reset"] if self.world.reset_if_near_wall() else []
 

@@ -53,7 +53,8 @@ class PoseSource:
     is read when a frame is due. The rest serve ``sim``, whose world the firmware drives:
     ``execute`` gets each motor command the firmware reports, ``end_step`` is called after
     each step and each link timeout (what happened between the interactions, events of the
-    trace: ``reset`` when the robot was put back), ``clock_ms`` is the
+    trace: ``reset`` when the robot was put back), ``waited`` is told the time the firmware
+    stood waiting out a link timeout, ``clock_ms`` is the
     source's own time (None: the link's wall clock), ``true_pose`` and ``payload_g`` what
     the trace records of them (None: unknown, as for a real robot).
     """
@@ -69,6 +70,9 @@ class PoseSource:
 
     def end_step(self, now_ms: int) -> list[str]:
         return []
+
+    def waited(self, ms: int) -> None:
+        pass
 
     def clock_ms(self) -> int | None:
         return None

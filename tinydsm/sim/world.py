@@ -267,6 +267,18 @@ class World:
                        wait_ms)
         return self._time_ms - before
 
+    def idle(self, ms: float) -> None:
+        """``ms`` pass with both motors off and no command (a firmware waiting out its link
+        timeout): a robot still coasting settles within them; no push is drawn and no
+        overhead added, since no interaction took place."""
+        if self._moving:
+            rest, _ = self._advance(0.0, 0.0, 0.0, ms, stop_at_rest=True)
+            if rest:  # as _run: snap the sub-threshold remainder to rest
+                self._body.velocity = (0.0, 0.0)
+                self._body.angular_velocity = 0.0
+            self._moving = not rest
+        self._time_ms += math.ceil(ms - _EPS_MS)
+
     def _interact(self, u1: float, u2: float, on1: float, on2: float, wait_ms: float) -> None:
         """Motors at effective duties u1, u2 (past the dead zone) for on1, on2 ms."""
         p = self.params
