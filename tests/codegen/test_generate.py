@@ -570,3 +570,12 @@ def test_the_store_a_large_image_is_told_to_take_is_one_the_config_accepts(tmp_p
     path.write_text(path.read_text() + f"\n[persist]\nsectors = {asked[1]}\n")
     rc, out = generate(tmp_path, "--config", str(path))
     assert rc == 0 and f"constexpr uint32_t PERSIST_SECTORS = {asked[1]}u;" in (out / "generated" / "dsm_config.hpp").read_text()
+
+
+@pytest.mark.parametrize("seed", [-1, 1 << 64])
+def test_a_seed_the_firmware_s_uint64_cannot_hold_is_refused(seed):
+    """SEED is a uint64_t literal (`{{ seed }}u`): -1 would silently be 2**64 - 1."""
+    with pytest.raises(ConfigError, match=r"seed = .*must be in \[0, 2\*\*64\)"):
+        render_project(load_robot(None), seed=seed)
+    assert b"SEED = 18446744073709551615u;" in render_project(load_robot(None), seed=(1 << 64) - 1)[
+        "generated/dsm_firmware.hpp"]

@@ -204,7 +204,7 @@ def firmware_context(robot: RobotConfig, seed: int | None = None, memory: Memory
     default seed, as ``tinydsm run``); ``memory`` the robot's placed plan (memory_map), made
     here when not given. O(plan).
 
-    Raises ConfigError for a name that is no C identifier or a body the firmware cannot
+    Raises ConfigError for a name that is no C identifier, a seed outside uint64, or a body the firmware cannot
     drive (firmware_routes), BudgetError for a plan over budget or an image the board's RAM
     cannot hold beside the firmware (check_ram).
     """
@@ -212,6 +212,8 @@ def firmware_context(robot: RobotConfig, seed: int | None = None, memory: Memory
     from tinydsm.model.agent import EVENTS, memory_map
 
     name = c_identifier("name", robot.name)
+    if seed is not None and not 0 <= seed < 1 << 64:  # SEED is a uint64_t literal: -1 would be 2**64 - 1
+        raise ConfigError("seed", seed, "must be in [0, 2**64)")
     pins = robot.pins
     routes = firmware_routes(robot)
     report = budget_report(memory_map(robot) if memory is None else memory)
