@@ -363,3 +363,26 @@ def test_bad_experiment_is_refused(data, key, value):
 def test_a_value_of_the_wrong_type_is_named_by_its_toml_type(mutate, key, words):
     err = refused(mutate)
     assert err.key == key and str(err).endswith(words), str(err)
+
+
+@pytest.mark.parametrize("edit, says", [
+    # a misspelt required key is named beside the key it stands for
+    (lambda d: d["sas"].update(actuator=d["sas"].pop("actuators")),
+     "sas.actuators: is required (it may be empty) (is 'actuator' a typo of it?)"),
+    (lambda d: d["skills"][0].update(knd=d["skills"][0].pop("kind")), "skills[0].kind: is required: one of atomic_linear, atomic_angular, move_linear, move_angular, sequence, or the "
+     "skill written out in the skill language (a fitness table) (is 'knd' a typo of it?)"),
+    # an unknown key is told the known one it most likely misspells, in a Table and in a dataclass table
+    (lambda d: d["memory"].update(polcy=d["memory"].pop("policy")),
+     "memory.polcy = 'compact': is not a known key (did you mean 'policy'?)"),
+    (lambda d: d["learner"].update(knd=d["learner"].pop("kind")),
+     "learner.knd = 'sa': is not a known key (did you mean 'kind'?)"),
+    (lambda d: d["learner"].update(knd="sa"), "learner.knd = 'sa': is not a known key"),  # kind is given: no guess
+    # nothing close: no guess
+    (lambda d: d["memory"].update(colour="red"), "memory.colour = 'red': is not a known key"),
+])
+def test_a_misspelt_key_is_named_with_the_key_it_likely_means(edit, says):
+    data = copy.deepcopy(BUILTIN)
+    edit(data)
+    with pytest.raises(ConfigError) as e:
+        parse_robot(data)
+    assert str(e.value) == says

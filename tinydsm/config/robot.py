@@ -107,8 +107,8 @@ _SKILL_KEYS_BY_KIND = {
 def _parse_skill(t: Table, im: ImParams, default_learner: str, ctx: dict[str, Any]) -> SkillSpec:
     name = check_name(t.key("name"), t.get("name", ..., (str,)))
     if "kind" not in t.data and "fitness" not in t.data:
-        raise ConfigError(t.key("kind"), None, f"is required: one of {', '.join(SKILL_KINDS)}, or the skill "
-                                               f"written out in the skill language (a fitness table)")
+        raise t.missing("kind", f"is required: one of {', '.join(SKILL_KINDS)}, or the skill "
+                                "written out in the skill language (a fitness table)")
     if "kind" not in t.data:  # written in the skill language (skill_spec.py)
         foreign = sorted(set(t.data) & set().union(*_SKILL_KEYS_BY_KIND.values()) - set(WRITTEN_KEYS))
         if foreign:
@@ -219,9 +219,9 @@ def _parse_world(t: Table, cls: type) -> Any:
 def _parse_dataclass(cls: type, t: Table, prefix: str, base: Mapping[str, Any] | None = None) -> Any:
     """Build a frozen dataclass from a table, over ``base``'s values; its __post_init__ validates."""
     known = {f.name for f in fields(cls)}
-    for k, v in t.data.items():
+    for k in t.data:
         if k not in known:
-            raise ConfigError(t.key(k), v, "is not a known key")
+            raise t.unknown(k, known)
     base = base or {}
     try:
         return cls(**{**base, **t.data})
@@ -303,7 +303,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     for tab, keys in ((sas, ("sensors", "actuators")), (kgt, ("sensors", "actuators"))):
         for k in keys:
             if k not in tab.data:
-                raise ConfigError(tab.key(k), None, "is required (it may be empty)")
+                raise tab.missing(k, "is required (it may be empty)")
     pose_samples = sas.integer("pose_samples", 1)
     if pose_samples not in POSE_SAMPLES:
         raise ConfigError(sas.key("pose_samples"), pose_samples, "must be an odd number from 1 to 9")

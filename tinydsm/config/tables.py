@@ -7,13 +7,14 @@ are both read through here.
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 import re
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 from tinydsm.model.errors import ConfigError
 from tinydsm.model.fixed import Q16_MAX, Q16_MIN, q16_from_float, q16_to_float
@@ -60,7 +61,7 @@ class Table:
         self.used.add(k)
         if k not in self.data:
             if default is ...:
-                raise ConfigError(self.key(k), None, "is required")
+                raise self.missing(k)
             return default
         v = self.data[k]
         if isinstance(v, bool) and bool not in types or not isinstance(v, types):
@@ -114,7 +115,23 @@ class Table:
     def done(self) -> None:
         extra = sorted(set(self.data) - self.used)
         if extra:
-            raise ConfigError(self.key(extra[0]), self.data[extra[0]], "is not a known key")
+            raise self.unknown(extra[0], self.used)  # the keys read here are the table's known ones
+
+    def unknown(self, k: str, known: Iterable[str]) -> ConfigError:
+        """The error for the key ``k``, none of ``known``: it names the one ``k`` likely misspells."""
+        near = _close(k, set(known) - set(self.data))
+        return ConfigError(self.key(k), self.data[k], "is not a known key" + (f" (did you mean {near!r}?)" if near else ""))
+
+    def missing(self, k: str, problem: str = "is required") -> ConfigError:
+        """The error for the required key ``k``, absent: it names a key of the table that may misspell it."""
+        typo = _close(k, [x for x in self.data if x not in self.used])
+        return ConfigError(self.key(k), None, problem + (f" (is {typo!r} a typo of it?)" if typo else ""))
+
+
+def _close(key: str, names: Iterable[str]) -> str | None:
+    """The one of ``names`` that ``key`` most likely misspells (difflib's ratio at least 0.8), or None."""
+    match = difflib.get_close_matches(key, sorted(names), n=1, cutoff=0.8)
+    return match[0] if match else None
 
 
 #: One component of a dotted key (``a.b.c``), bare or quoted, with the spaces around it.
