@@ -680,7 +680,7 @@ def test_scale_stopped_before_its_rename_leaves_the_old_file_and_no_temporary_on
     (lambda d: d.update(headroom_bytes=-1), ("'headroom_bytes' = -1", "budget_bytes - total_bytes")),
     (lambda d: d.update(persistent_bytes=0), ("'persistent_bytes' = 0", "releasable_bytes")),
     (lambda d: d.update(budget_bytes=0), ("'budget_bytes' = 0", "[1, 4294967295]")),
-    (lambda d: d.update(fits=False), ("'fits' = False", "contradicts")),
+    (lambda d: d.update(fits=False), ("'fits' = false", "contradicts")),
     (lambda d: d.update(policy="heap"), ("'policy' = 'heap'", "paper, compact")),
     (lambda d: d["modules"][0].update(requested_bytes=10**6), ("modules[0].requested_bytes", "exceeds used_bytes")),
     (lambda d: d["capacity"].update(count=-3), ("'capacity.count' = -3", "[0, 65535]")),

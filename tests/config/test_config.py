@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from tinydsm.model.params import LEARNER_KINDS, RobotConfig
 from tinydsm.config.experiment import load_experiment, parse_experiment
 from tinydsm.config.robot import load_robot, parse_robot
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import ConfigError, shown
 from tinydsm.model.fixed import Q16_ONE, q16_from_float
 
 BUILTIN = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
@@ -42,7 +42,7 @@ def refused(mutate: Callable[[dict], Any]) -> ConfigError:
 
 def assert_names(err: ConfigError, key: str, value: Any) -> None:
     assert (err.key, err.value) == (key, value)
-    assert key in str(err) and repr(value) in str(err)  # the one line the CLI prints
+    assert key in str(err) and shown(value) in str(err)  # the one line the CLI prints
 
 
 # --- the built-in millirobot ------------------------------------------------------------------
@@ -386,3 +386,11 @@ def test_a_misspelt_key_is_named_with_the_key_it_likely_means(edit, says):
     with pytest.raises(ConfigError) as e:
         parse_robot(data)
     assert str(e.value) == says
+
+
+def test_a_boolean_is_shown_as_the_file_spells_it():
+    data = copy.deepcopy(BUILTIN)
+    data.setdefault("im", {})["beta"] = True
+    with pytest.raises(ConfigError) as e:
+        parse_robot(data)
+    assert str(e.value) == "im.beta = true: must be a number"

@@ -15,7 +15,7 @@ from tinydsm.sim.world import World
 from tinydsm.model import assessment as asm
 from tinydsm.model.agent import EV_LEARNED, EV_REGRESSED, Agent, memory_map, plan_hash
 from tinydsm.config.robot import load_robot, parse_robot
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import ConfigError, shown
 from tinydsm.model.skills import skill_state_layout
 from tinydsm.plan.report import budget_report
 
@@ -52,7 +52,7 @@ def test_the_default_is_the_papers_method_and_keeps_no_history():
 def test_a_bad_value_is_refused_naming_its_key(key, value):
     with pytest.raises(ConfigError) as err:
         robot_with(**{key: value})
-    assert err.value.key == f"assessment.{key}" and repr(value) in str(err.value)
+    assert err.value.key == f"assessment.{key}" and shown(value) in str(err.value)
 
 
 def test_the_default_plan_and_hash_are_as_before_the_options_existed():

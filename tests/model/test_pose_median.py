@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from tinydsm.sim.world import World
 from tinydsm.model.agent import EV_BAD_POSE, POSE_END, POSE_START, Agent, plan_hash
 from tinydsm.config.robot import load_robot, parse_robot
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import ConfigError, shown
 from tinydsm.model.fixed import DEG_180, Q16_ONE, q16_wrap_deg
 from tinydsm.experiments.replay import replay_step
 from tinydsm.model.sas import (
@@ -99,7 +99,7 @@ def test_the_default_is_the_papers_single_reading():
 def test_a_count_that_is_not_odd_from_1_to_9_is_refused_naming_its_key(value):
     with pytest.raises(ConfigError) as err:
         robot_with(pose_samples=value)
-    assert err.value.key == "sas.pose_samples" and repr(value) in str(err.value)
+    assert err.value.key == "sas.pose_samples" and shown(value) in str(err.value)
 
 
 def test_the_plan_hash_changes_with_the_count_and_not_for_the_default():

@@ -15,7 +15,10 @@ SHOWN_ARG_CHARS = 1000
 
 
 def shown(value: object, limit: int = SHOWN_CHARS) -> str:
-    """``repr(value)`` cut to ``limit`` characters (repr escapes control characters)."""
+    """``repr(value)`` cut to ``limit`` characters (repr escapes control characters); a boolean
+    as the config file spells it (``true``, not Python's ``True``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
     text = repr(value)
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
