@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import pytest
@@ -96,6 +97,7 @@ def run_fitness(native, p, obs):
     return got, (list(t), list(r), list(o))
 
 
+@functools.cache  # one strategy per n: built afresh on every draw, hypothesis re-validated it each time
 def _with_targets(n):
     leaf = st.one_of(st.sampled_from([("obs", 0), ("obs", 1), ("obs", 2)] + [("t", i) for i in range(n)]),
                      st.integers(-1000 << 16, 1000 << 16).map(lambda v: ("const", v)))
