@@ -64,8 +64,11 @@ TARGET_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-fno-exceptions", "-fn
 #: Added to every compile and the link of the sanitizer variant.
 SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g",
                   "-DTINYDSM_CHECK_ALIGNMENT")  # image.hpp: a misaligned word access traps
-#: The flags of cffi's own wrapper source.
-_WRAPPER_FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti")
+#: The flags of cffi's own wrapper source: unoptimised and without debug info (-g0 undoes the
+#: -g of Python's CFLAGS). It only converts arguments and calls the runtime, which is compiled
+#: with STRICT_FLAGS: a call costs the same either way, while optimising the 230 kB wrapper
+#: was over half of each robot's build once the runtime's objects are cached.
+_WRAPPER_FLAGS = ("-std=c++17", "-O0", "-g0", "-fno-exceptions", "-fno-rtti")
 #: The wrapper's preamble: the API, and the generated layouts (their static_asserts).
 _PREAMBLE = '#include "tinydsm_test.h"\n#include "dsm_layouts.hpp"\n'
 _CXX = os.environ.get("CXX", "g++")
