@@ -46,6 +46,7 @@ SAVED = (0, 1, 30, 90, 200)
 CASES = ("compact-sa", "paper-q")
 
 
+@functools.cache  # agree() asks for every edit: reading the config each time was half the edge test
 def robot_of(case: str) -> RobotConfig:
     policy, learner = case.split("-")
     r = load_robot()
