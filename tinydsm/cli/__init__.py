@@ -9,6 +9,7 @@ written (commands/common.py).
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import os
 import sys
@@ -79,6 +80,14 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     return parser
 
 
+@functools.lru_cache(maxsize=32)  # keyed by a word of argv, which may be anything
+def _parser_of(command: str | None) -> argparse.ArgumentParser:
+    """The parser ``main`` uses for ``tinydsm COMMAND``, built once per process: parsing leaves
+    it as it was, and building one takes argparse a few milliseconds, which a process that
+    runs many commands (the tests) pays on every one."""
+    return build_parser([] if command is None else [command])
+
+
 def command_name(argv: list[str] | None = None) -> str:
     """``tinydsm NAME`` for the subcommand of ``argv`` (default: sys.argv), before it is parsed."""
     words = sys.argv[1:] if argv is None else argv
@@ -91,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
             argv = sys.argv[1:] if argv is None else argv
             # the top level has no option but --help, so the first word that is none names the command
-            parser = build_parser([w for w in argv if not w.startswith("-")][:1])
+            parser = _parser_of(next((w for w in argv if not w.startswith("-")), None))
             args, extra = parser.parse_known_args(argv)
             if extra:  # named by the command they were given to, not by the top level
                 getattr(args, "_parser", parser).error(f"unrecognized arguments: {' '.join(extra)}")
