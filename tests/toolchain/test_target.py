@@ -5,6 +5,7 @@ faults, runaways); the cycle table weighs the M0+'s instructions; the stack is m
 
 from __future__ import annotations
 
+import shutil
 import struct
 import subprocess
 
@@ -161,25 +162,31 @@ def test_the_heap_check_fails_on_an_allocating_object(tmp_path, source, name):
         check_no_heap(obj)
 
 
+def _own_cache(tmp_path, target_build):
+    """A build cache of the test's own, holding the session image's runtime objects
+    (object_cache): a build there compiles only its rendered and extra sources."""
+    root, objects = tmp_path / "b", target_build.dir.parent / "objects"
+    if objects.is_dir():
+        shutil.copytree(objects, root / "objects")
+    return root
+
+
 @pytest.mark.parametrize("source, name", [(MALLOC, "malloc"), (NEW, "_Znwj")])
-def test_an_allocating_image_fails_to_link(tmp_path, source, name):
-    if not tb.available():
-        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+def test_an_allocating_image_fails_to_link(tmp_path, target_build, source, name):
     (tmp_path / "leak.cpp").write_text(source)
+    root = _own_cache(tmp_path, target_build)
     with pytest.raises(HeapError, match=name) as err:
-        tb.build(load_robot(), extra_sources=(tmp_path / "leak.cpp",), keep=("leak",), root=tmp_path / "b")
+        tb.build(load_robot(), extra_sources=(tmp_path / "leak.cpp",), keep=("leak",), root=root)
     assert name in err.value.names
-    assert not list((tmp_path / "b").glob("*/image.elf"))  # nothing half-built in the cache
+    assert not list(root.glob("*/image.elf"))  # nothing half-built in the cache
 
 
-def test_a_static_constructor_fails_the_link(tmp_path):
-    if not tb.available():
-        pytest.skip(f"{tb.CXX} is not installed (scripts/toolchain installs it)")
+def test_a_static_constructor_fails_the_link(tmp_path, target_build):
     src = tmp_path / "ctor.cpp"
     src.write_text('extern "C" unsigned probe_seed(void);\nunsigned g = probe_seed();\n'
                    'extern "C" unsigned probe_seed(void) { return g + 1; }\n')
     with pytest.raises(subprocess.CalledProcessError) as err:
-        tb.build(load_robot(), extra_sources=(src,), keep=("probe_seed", "g"), root=tmp_path / "b")
+        tb.build(load_robot(), extra_sources=(src,), keep=("probe_seed", "g"), root=_own_cache(tmp_path, target_build))
     assert "static constructor" in err.value.stderr
 
 
