@@ -489,3 +489,16 @@ def test_cli_diff_refuses_the_options_of_a_single_report(tmp_path, capsys):
     with pytest.raises(SystemExit) as info:  # argparse wants two files
         main(["budget", "--diff", str(good)])
     assert info.value.code == 2 and "--diff: expected 2 arguments" in capsys.readouterr().err
+
+
+def test_each_command_line_is_parsed_afresh(capsys):
+    """main keeps one parser per command for the process (tinydsm/cli/__init__.py): what one
+    command line gave is not the next one's default."""
+    from pathlib import Path
+
+    led = Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml"
+    assert main(["budget", "--config", str(led)]) == 0
+    first = capsys.readouterr().out
+    assert main(["budget"]) == 0
+    second = capsys.readouterr().out
+    assert "led_robot" in first and "led_robot" not in second and "millirobot" in second
