@@ -37,7 +37,7 @@ def test_a_saved_report_passes_the_check():
     (lambda d: dict(d, kind="other"), "not a budget report"),
     (lambda d: dict(d, kind="tinydsm.budget-diff"), "a budget diff"),
     (lambda d: dict(d, schema_version=2), "schema_version 2; this tinydsm reads 1"),
-    (lambda d: dict(d, schema_version=True), "schema_version True"),
+    (lambda d: dict(d, schema_version=True), "schema_version true"),
     (lambda d: dict(d, schema_version="1"), "schema_version '1'"),
     (lambda d: dict(d, headroom_bytes=None), "'headroom_bytes'"),
     (lambda d: dict(d, policy=3), "'policy'"),
