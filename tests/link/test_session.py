@@ -134,8 +134,6 @@ def test_a_frame_sent_as_a_slow_firmware_takes_the_last_one_is_not_the_one_it_re
 def test_a_camera_that_stops_giving_frames_ends_the_session_with_its_last_step():
     """A live source (a camera) never runs out; when it does (unplugged: VideoCapture.read
     fails), the session says so with its last step, not as a replay's normal end."""
-    from tinydsm.link.session import SessionEnded
-
     class Camera(SimSource):  # the sim's poses, read as a camera's: live, and it stops
         name, live = "aruco", True
 
@@ -146,15 +144,24 @@ def test_a_camera_that_stops_giving_frames_ends_the_session_with_its_last_step()
                 time.sleep(0.01)  # a camera's frame rate
                 yield reading
 
+    ended, rows = _run_until_ended(Camera, r"the aruco source gave no more readings after step \d+")
+    assert ended.end == "source-stopped" and rows and f"after step {rows[-1]['step']}" in str(ended)
+
+
+def _run_until_ended(source_class, match: str, settings=FAST):
+    """A session of ``source_class(robot, 1)`` on the fake firmware, run until it ends by a
+    SessionEnded whose message matches ``match``: that error and the rows before it."""
+    from tinydsm.link.session import SessionEnded
+
     robot = load_robot(None)
     with FakeFirmware(robot) as fw:
         port = _port(fw.path)
-        session = LinkSession(robot, port, Camera(robot, 1), settings=FAST)
+        session = LinkSession(robot, port, source_class(robot, 1), settings=settings)
         rows: list = []
-        with pytest.raises(SessionEnded, match=r"the aruco source gave no more readings after step \d+") as exc:
+        with pytest.raises(SessionEnded, match=match) as exc:
             session.run(15, lambda row, s: rows.append(row))
         port.close()
-    assert exc.value.end == "source-stopped" and rows and f"after step {rows[-1]['step']}" in str(exc.value)
+    return exc.value, rows
 
 
 @pytest.mark.parametrize("tag", ["pose", "act", "step"])
@@ -210,8 +217,6 @@ def test_minutes_end_the_session_when_every_step_times_out():
 def test_a_camera_that_hangs_ends_the_session_with_its_last_step():
     """A camera whose driver stops delivering frames without an error (a hung USB camera):
     after stall_s without a reading the session ends saying so, instead of waiting forever."""
-    from tinydsm.link.session import SessionEnded
-
     class Hung(SimSource):
         name, live = "aruco", True
 
@@ -222,13 +227,6 @@ def test_a_camera_that_hangs_ends_the_session_with_its_last_step():
                 time.sleep(0.01)
                 yield reading
 
-    robot = load_robot(None)
     settings = LinkSettings(settle_ms=0, tau_scale=0.0, resend_ms=5000, boot_s=5.0, stall_s=0.5)
-    with FakeFirmware(robot) as fw:
-        port = _port(fw.path)
-        session = LinkSession(robot, port, Hung(robot, 1), settings=settings)
-        rows: list = []
-        with pytest.raises(SessionEnded, match=r"the aruco source gave no reading for 0.5 s after step \d+") as exc:
-            session.run(15, lambda row, s: rows.append(row))
-        port.close()
-    assert exc.value.end == "source-stopped" and rows
+    ended, rows = _run_until_ended(Hung, r"the aruco source gave no reading for 0.5 s after step \d+", settings)
+    assert ended.end == "source-stopped" and rows
