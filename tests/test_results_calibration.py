@@ -767,13 +767,16 @@ def test_the_drag_refit_and_the_pure_slowdown_are_the_jsons():
     assert f"every cell with a longer one has load_stops of {min(longer):.2f} or more" in text
 
 
-@pytest.mark.parametrize("world, says", [
-    ("payload_drag=2", "world.payload_drag must be in [0, 1], got 2.0"),
-    ("bogus=1", "must be KEY=NUMBER, KEY one of WorldParams' fields"),
-    ("payload_drag=x", "must be KEY=NUMBER")])
-def test_a_bad_world_field_is_refused_before_any_run(world, says, capsys, tmp_path):
+@pytest.mark.parametrize("option, value, says", [
+    ("--world", "payload_drag=2", "world.payload_drag must be in [0, 1], got 2.0"),
+    ("--world", "bogus=1", "must be KEY=NUMBER, KEY one of WorldParams' fields"),
+    ("--world", "payload_drag=x", "must be KEY=NUMBER"),
+    ("--sa", "step_gain=2", "learner.sa.step_gain = 2.0: must be in (0, 1]"),
+    ("--sa", "bogus=1", "must be KEY=NUMBER, KEY one of SaParams' fields"),
+    ("--sa", "step_gain=nan", "must be KEY=NUMBER")])
+def test_a_bad_world_field_or_sa_key_is_refused_before_any_run(option, value, says, capsys, tmp_path):
     with pytest.raises(SystemExit) as e:
-        _bench().main(["measure", "--seeds", "1", "--world", world, "--out", str(tmp_path / "out")])
+        _bench().main(["measure", "--seeds", "1", option, value, "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "out").exists()
@@ -804,14 +807,3 @@ def test_the_relearning_against_sa_s_gain_is_the_jsons():
     assert not any(r["basics_min"] is not None and r["basics_min"] <= 6.5 for r in slowest)
     assert f"in {sum(r['relearn_min'] == 0 for r in slowest)} of the 40 seeds the load hits nothing" in text
 
-
-@pytest.mark.parametrize("sa, says", [
-    ("step_gain=2", "learner.sa.step_gain = 2.0: must be in (0, 1]"),
-    ("bogus=1", "must be KEY=NUMBER, KEY one of SaParams' fields"),
-    ("step_gain=nan", "must be KEY=NUMBER")])
-def test_a_bad_sa_key_is_refused_before_any_run(sa, says, capsys, tmp_path):
-    with pytest.raises(SystemExit) as e:
-        _bench().main(["measure", "--seeds", "1", "--sa", sa, "--out", str(tmp_path / "out")])
-    err = capsys.readouterr().err
-    assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
-    assert not (tmp_path / "out").exists()
