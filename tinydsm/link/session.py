@@ -74,6 +74,11 @@ class SessionEnded(Exception):
     end = "ended"
 
 
+def _when(last_step: int | None, before: str = "before its first step") -> str:
+    """Where in the session an end came, for its message."""
+    return before if last_step is None else f"after step {last_step}"
+
+
 class FirmwareSilent(SessionEnded):
     """The firmware stopped answering: no line for longer than any step waits."""
 
@@ -81,8 +86,7 @@ class FirmwareSilent(SessionEnded):
 
     def __init__(self, last_step: int | None, quiet_s: float) -> None:
         self.last_step, self.quiet_s = last_step, quiet_s
-        last = "before its first step" if last_step is None else f"after step {last_step}"
-        super().__init__(f"the firmware stopped answering {last}: no line for {quiet_s:.1f} s")
+        super().__init__(f"the firmware stopped answering {_when(last_step)}: no line for {quiet_s:.1f} s")
 
 
 class PortLost(SessionEnded):
@@ -91,8 +95,7 @@ class PortLost(SessionEnded):
     end = "port-lost"
 
     def __init__(self, key: str, name: object, last_step: int | None, exc: OSError) -> None:
-        last = "before its first step" if last_step is None else f"after step {last_step}"
-        super().__init__(f"{key} {name} failed {last} ({exc.strerror or exc}): was it unplugged?")
+        super().__init__(f"{key} {name} failed {_when(last_step)} ({exc.strerror or exc}): was it unplugged?")
 
 
 class SourceStopped(SessionEnded):
@@ -102,9 +105,9 @@ class SourceStopped(SessionEnded):
     end = "source-stopped"
 
     def __init__(self, name: str, last_step: int | None, stalled_s: float | None = None) -> None:
-        last = "before the firmware's first step" if last_step is None else f"after step {last_step}"
         what = "no more readings" if stalled_s is None else f"no reading for {stalled_s:g} s"
-        super().__init__(f"the {name} source gave {what} {last} (the camera unplugged or failed?)")
+        when = _when(last_step, before="before the firmware's first step")
+        super().__init__(f"the {name} source gave {what} {when} (the camera unplugged or failed?)")
 
 
 class GarbledLine(SessionEnded):
@@ -114,9 +117,8 @@ class GarbledLine(SessionEnded):
     end = "garbled"
 
     def __init__(self, last_step: int | None, why: str) -> None:
-        last = "before its first step" if last_step is None else f"after step {last_step}"
-        super().__init__(f"a firmware line arrived garbled {last}: {why}; the model cannot follow a step it "
-                         "did not see whole (is the log's wiring or radio noisy?)")
+        super().__init__(f"a firmware line arrived garbled {_when(last_step)}: {why}; the model cannot follow a "
+                         "step it did not see whole (is the log's wiring or radio noisy?)")
 
 
 class FirmwareStopped(SessionEnded):
