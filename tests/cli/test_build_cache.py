@@ -192,7 +192,7 @@ def test_the_sdk_firmware_s_key_covers_the_sdk_s_version_and_the_tools(tmp_path,
     sdk.mkdir()
     (sdk / "pico_sdk_version.cmake").write_text("set(PICO_SDK_VERSION_MINOR 1)\n")
     tools = {"arm-none-eabi-gcc": "arm-none-eabi-gcc 13.2.1", "cmake": "cmake version 3.28.3"}
-    monkeypatch.setattr(sdk_build, "_tool_id", lambda tool: tools[tool])
+    monkeypatch.setattr(sdk_build.build_cache, "tool_id", lambda tool: tools[tool])
     files = {"CMakeLists.txt": b"project(x)\n"}
     base = sdk_build._key(files, str(sdk), {})
     assert sdk_build._key(files, str(sdk), {}) == base

@@ -76,7 +76,7 @@ def test_a_missing_host_compiler_is_one_line_and_exit_2(tmp_path, monkeypatch, c
     from tinydsm.cli import main
 
     monkeypatch.setattr(native_build, "CXX", str(tmp_path / "no-g++"))
-    monkeypatch.setattr(native_build, "_compiler_id", lambda: "none")
+    monkeypatch.setattr(native_build.build_cache, "tool_id", lambda tool: "none")
     assert main(["verify", "--config", _config(tmp_path, "nocompiler"), "--minutes", "0.1"]) == 2
     assert _one_line(capsys) == (f"tinydsm verify: error: runtime build: {tmp_path / 'no-g++'} is not installed "
                                  "(scripts/toolchain installs the compilers; CXX and ARM_CXX name others)")

@@ -15,12 +15,18 @@ umask gives a new one, so that another user may reuse what this one built.
 
 from __future__ import annotations
 
+import functools
 import os
+import shutil
+import subprocess
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 from tinydsm.model.errors import TinyDsmError
 
-__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "shared_mode"]
+__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "staged", "shared_mode", "tool_id"]
 
 #: The environment variable that names the cache folder.
 ENV = "TINYDSM_CACHE"
@@ -80,6 +86,26 @@ def publish(tmp: Path, dest: Path, entry: str) -> None:
     except OSError:  # another build of the same key won the race: use that one
         if not readable(dest / entry):
             raise
+
+
+@contextmanager
+def staged(out: Path, entry: str) -> Iterator[Path]:
+    """A temporary folder beside ``out`` to build in; published as ``out`` (``publish``) when
+    the block completes, and removed in any case (a failed build leaves nothing)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=".build-"))
+    try:
+        yield tmp
+        publish(tmp, out, entry)
+    finally:  # gone when it was renamed; left when a concurrent build won or this one failed
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+@functools.cache  # one process asks each tool once
+def tool_id(tool: str) -> str:
+    """The first line of ``tool --version``: in a build's key, another compiler or cmake is
+    another build."""
+    return subprocess.run([tool, "--version"], capture_output=True, text=True, check=True).stdout.split("\n")[0]
 
 
 def root_for(kind: str, package_root: Path, entry: str) -> Path:

@@ -24,7 +24,6 @@ import os
 import shutil
 import sys
 import sysconfig
-import tempfile
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -58,21 +57,16 @@ def _key() -> str:
     return h.hexdigest()[:16]
 
 
-def _build(root: Path, out_dir: Path, so_name: str, module: str) -> None:
+def _build(out_dir: Path, so_name: str, module: str) -> None:
     import cffi
 
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
-    try:
+    with build_cache.staged(out_dir, so_name) as tmp:  # a concurrent build of the same key may win
         ffi = cffi.FFI()
         ffi.cdef((_HERE / "drive.h").read_text())
         ffi.set_source(module, '#include "drive.h"', sources=[str(_HERE / "drive.c")], include_dirs=[str(_HERE)],
                        extra_compile_args=list(FLAGS), libraries=["m"])
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
         shutil.move(str(built), str(tmp / so_name))
-        build_cache.publish(tmp, out_dir, so_name)  # a concurrent build of the same key may have won
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
 
 
 @functools.cache  # one build or look-up per process
@@ -85,7 +79,7 @@ def load() -> ModuleType | None:
         root = build_cache.root_for("world", BUILD_ROOT, f"{key}/{so_name}")
         out_dir = root / key
         if not build_cache.readable(out_dir / so_name):
-            _build(root, out_dir, so_name, module)
+            _build(out_dir, so_name, module)
         loader = importlib.machinery.ExtensionFileLoader(module, str(out_dir / so_name))
         spec = importlib.util.spec_from_file_location(module, out_dir / so_name, loader=loader)
         assert spec is not None

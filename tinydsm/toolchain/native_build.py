@@ -20,7 +20,6 @@ load it without libasan preloaded: run its users in a subprocess with
 from __future__ import annotations
 
 import contextlib
-import functools
 import hashlib
 import importlib.machinery
 import importlib.util
@@ -29,7 +28,6 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -139,12 +137,6 @@ def _sources(csrc: Path = CSRC) -> list[Path]:
     return sorted(p for p in csrc.rglob("*") if p.suffix in (".h", ".hpp", ".cpp"))
 
 
-@functools.cache  # one process asks the compiler once
-def _compiler_id() -> str:
-    out = subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True)
-    return out.stdout.splitlines()[0]
-
-
 def _key(rendered: dict[str, str], sanitize: bool, csrc: Path = CSRC) -> str:
     h = hashlib.sha256()
 
@@ -159,7 +151,7 @@ def _key(rendered: dict[str, str], sanitize: bool, csrc: Path = CSRC) -> str:
     part("flags", "\0".join(flags).encode())
     part("preamble", _PREAMBLE.encode())
     part("cdef", cdef(csrc).encode())
-    part("tools", "\0".join([_compiler_id(), cffi.__version__, sys.version,
+    part("tools", "\0".join([build_cache.tool_id(CXX), cffi.__version__, sys.version,
                              sysconfig.get_config_var("EXT_SUFFIX") or ""]).encode())
     return h.hexdigest()
 
@@ -184,9 +176,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
     out_dir = root / key[:16]
     if build_cache.readable(out_dir / so_name):
         return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
-    try:
+    with build_cache.staged(out_dir, so_name) as tmp:
         gen = tmp / "gen"
         gen.mkdir()
         for name, text in rendered.items():
@@ -197,7 +187,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
             rel = src.relative_to(csrc) if src.is_relative_to(csrc) else Path("gen") / src.name
             obj = tmp / (rel.as_posix().replace("/", "_") + ".o")
             object_cache.compile_object([CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}"], src, obj,
-                                        build_dir=tmp, cache=root / object_cache.FOLDER, tool_id=_compiler_id())
+                                        build_dir=tmp, cache=root / object_cache.FOLDER, tool_id=build_cache.tool_id(CXX))
             objects.append(str(obj))
         ffi = cffi.FFI()
         ffi.cdef(cdef(csrc))
@@ -208,9 +198,6 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
         shutil.move(str(built), str(tmp / so_name))
         (tmp / "KEY").write_text(key + "\n")
-        build_cache.publish(tmp, out_dir, so_name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
 
 

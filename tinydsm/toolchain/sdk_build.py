@@ -17,7 +17,6 @@ import hashlib
 import os
 import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 from tinydsm.codegen.pico import render_project
@@ -36,11 +35,6 @@ def hil_robot(robot: RobotConfig) -> RobotConfig:
     return dataclasses.replace(robot, firmware=dataclasses.replace(robot.firmware, log="link"))
 
 
-def _tool_id(tool: str) -> str:
-    """The first line of ``tool --version``: another compiler or cmake is another build."""
-    return subprocess.run([tool, "--version"], capture_output=True, text=True, check=True).stdout.split("\n")[0]
-
-
 def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
     """16 hex digits over the project's files, the -D options, the SDK (its path and its
     version file, so an SDK updated in place is a new build) and the tools' versions."""
@@ -49,7 +43,7 @@ def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
     for name, data in files.items():
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     for label, data in (("sdk version", version.read_bytes() if version.exists() else b""),
-                        ("tools", "\0".join(_tool_id(t) for t in ("arm-none-eabi-gcc", "cmake")).encode())):
+                        ("tools", "\0".join(build_cache.tool_id(t) for t in ("arm-none-eabi-gcc", "cmake")).encode())):
         h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     return h.hexdigest()[:16]
 
@@ -74,9 +68,7 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
     elf = out / entry
     if build_cache.readable(elf):
         return elf
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
-    try:
+    with build_cache.staged(out, entry) as tmp:
         for name, data in files.items():
             (tmp / "project" / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / "project" / name).write_bytes(data)
@@ -89,7 +81,4 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             if r.returncode != 0:
                 raise subprocess.CalledProcessError(r.returncode, cmd, r.stdout, r.stderr)
         # only the ELF is used from here on (a changed project is a new key, built afresh)
-        build_cache.publish(tmp, out, entry)
-    finally:  # gone when it was renamed; left when a concurrent build won or this one failed
-        shutil.rmtree(tmp, ignore_errors=True)
     return elf

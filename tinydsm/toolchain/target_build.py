@@ -22,7 +22,6 @@ import os
 import re
 import shutil
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,10 +66,6 @@ def available() -> bool:
     return shutil.which(CXX) is not None
 
 
-def _compiler_id() -> str:
-    return subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
-
-
 def _key(files: dict[str, bytes], extra: tuple[Path, ...], keep: tuple[str, ...], trap_heap: bool) -> str:
     h = hashlib.sha256()
 
@@ -83,7 +78,7 @@ def _key(files: dict[str, bytes], extra: tuple[Path, ...], keep: tuple[str, ...]
         part(f"extra:{p.name}", p.read_bytes())
     part("keep", "\0".join(keep).encode())
     part("flags", "\0".join(TARGET_CXXFLAGS + LINK_FLAGS + (("trap",) if trap_heap else ())).encode())
-    part("tools", _compiler_id().encode())
+    part("tools", build_cache.tool_id(CXX).encode())
     return h.hexdigest()
 
 
@@ -125,9 +120,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     out_dir = root / key[:16]
     if build_cache.readable(out_dir / "image.elf"):
         return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
-    try:
+    with build_cache.staged(out_dir, "image.elf") as tmp:
         gen = tmp / "gen"
         gen.mkdir()
         for name, text in {**generated, **target}.items():
@@ -135,7 +128,7 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
         sources = [*(p for p in runtime if p.suffix == ".cpp"), *sorted(p for p in gen.iterdir() if p.suffix == ".cpp"),
                    *extra]
         objects = []
-        tool = _compiler_id()
+        tool = build_cache.tool_id(CXX)
         for src in sources:
             stem = src.relative_to(src_root).as_posix() if src.is_relative_to(src_root) else src.name
             obj = tmp / (stem.replace("/", "_") + ".o")
@@ -152,9 +145,6 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
                 raise HeapError(f"{robot.name} target image", trapped)
             raise subprocess.CalledProcessError(result.returncode, link, result.stdout, result.stderr)
         (tmp / "KEY").write_text(key + "\n")
-        build_cache.publish(tmp, out_dir, "image.elf")
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
 
 

@@ -14,9 +14,7 @@ tinydsm.toolchain.target_build.
 from __future__ import annotations
 
 import hashlib
-import shutil
 import subprocess
-import tempfile
 from pathlib import Path
 
 from tinydsm.codegen import render_all, render_target
@@ -72,15 +70,13 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
     for name, data in sorted(files.items()):
         h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     h.update("\0".join(TARGET_CXXFLAGS + LINK_FLAGS).encode())
-    h.update(subprocess.run([CXX, "--version"], capture_output=True, text=True, check=True).stdout.encode())
+    h.update(build_cache.tool_id(CXX).encode())
     key = h.hexdigest()[:16]
     root = build_cache.root_for("hil-testfw", BUILD_ROOT, f"{key}/firmware.elf") if root is None else root
     out = root / key
     if build_cache.readable(out / "firmware.elf"):
         return out / "firmware.elf"
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
-    try:
+    with build_cache.staged(out, "firmware.elf") as tmp:
         gen = tmp / "gen"
         gen.mkdir()
         for name, data in files.items():
@@ -95,7 +91,4 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
         _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS),
               *(f"-Wl,--wrap={n}" for n in _STDIO), *objects,
               "-o", str(tmp / "firmware.elf")])
-        build_cache.publish(tmp, out, "firmware.elf")
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return out / "firmware.elf"
