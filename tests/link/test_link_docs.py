@@ -90,3 +90,18 @@ def test_the_accuracy_tables_are_the_bench_s():
     again = bench.table(frames, conditions=measured)[0]
     heavy = tuple(f"| {n} |" for n in names[2:])
     assert "\n".join(r for r in docs if not r.startswith(heavy)) == again
+
+
+def test_docs_name_every_way_a_session_ends():
+    """docs/link.md's list of summary.json's ``link.end`` values holds every SessionEnded's
+    ``end`` (and those ``FirmwareStopped`` is raised with), and no other."""
+    from tinydsm.link import session
+
+    src = (ROOT / "tinydsm" / "link" / "session.py").read_text()
+    ends = {c.end for c in vars(session).values()
+            if isinstance(c, type) and issubclass(c, session.SessionEnded) and c is not session.SessionEnded
+            and c is not session.FirmwareStopped}
+    ends |= set(re.findall(r'FirmwareStopped\("([a-z-]+)"', src))
+    listed = re.search(r"`link\.end` says how the session ended: (.*?); `link\.why`", LINK_MD, re.S).group(1)
+    documented = set(re.findall(r"`([a-z-]+)`", listed))
+    assert documented == ends | {"time", "ended", "diverged"}

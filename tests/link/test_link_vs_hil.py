@@ -161,6 +161,61 @@ def test_link_on_the_emulated_test_firmware_writes_the_hil_trace(tmp_path, capsy
     _report(capsys, "test firmware, 0.5 simulated minutes", hil, link)
 
 
+@pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
+@pytest.mark.skipif(not _testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
+def test_a_board_lost_mid_session_keeps_the_steps_made(tmp_path, capsys, monkeypatch):
+    """The emulated board's process killed after step 2: the steps so far are written, one
+    line names the cause, exit 1, as for a port lost on a real robot."""
+    from tinydsm.hil.board import EmulatedBoard
+    from tinydsm.link.session import LinkSession
+    from tinydsm.toolchain import testfw
+
+    elf, out = testfw.build(ROBOT, 1), tmp_path / "link"
+    with EmulatedBoard(elf, ROBOT, None, entry="vectors") as board:
+        on_step = LinkSession._on_step
+
+        def dies_after_step_2(self, line, attempt):
+            row = on_step(self, line, attempt)
+            if row["step"] == 2:
+                board.bridge.process.kill()
+                board.bridge.process.wait()
+            return row
+
+        monkeypatch.setattr(LinkSession, "_on_step", dies_after_step_2)
+        rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
+                   "--minutes", "0.5", "--seed", "1", "--out", str(out)])
+    out_text = capsys.readouterr().out
+    assert rc == 1 and "tinydsm link: the emulated board was lost after step 2" in out_text
+    link = json.loads((out / "summary.json").read_text())["link"]
+    assert link["end"] == "board-lost" and link["why"].startswith("the emulated board was lost after step 2")
+    assert [json.loads(r)["step"] for r in (out / "trace.jsonl").read_text().splitlines()] == [0, 1, 2]
+
+
+@pytest.mark.skipif(bridge.why_unavailable() is not None, reason=bridge.why_unavailable() or "")
+@pytest.mark.skipif(not _testfw_available(), reason="no arm-none-eabi-g++ for the test firmware (scripts/toolchain)")
+def test_a_core_fault_mid_session_keeps_the_steps_made(tmp_path, capsys, monkeypatch):
+    """The emulated core stopping at a fault after step 2 (as rp2040js reports a HardFault):
+    the steps so far are written, ``link.end`` "faulted", exit 1."""
+    from tinydsm.hil.board import EmulatedBoard
+    from tinydsm.link.emulated import BoardClock
+    from tinydsm.link.session import LinkSession
+    from tinydsm.toolchain import testfw
+
+    elf, out = testfw.build(ROBOT, 1), tmp_path / "link"
+    steps, run = [], BoardClock.run
+    on_step = LinkSession._on_step
+    monkeypatch.setattr(LinkSession, "_on_step", lambda self, *a: steps.append(1) or on_step(self, *a))
+    monkeypatch.setattr(BoardClock, "run", lambda self, *a: {**run(self, *a), "stop": "fault"} if len(steps) == 3
+                        else run(self, *a))
+    with EmulatedBoard(elf, ROBOT, None, entry="vectors") as board:
+        rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
+                   "--minutes", "0.5", "--seed", "1", "--out", str(out)])
+    assert rc == 1 and "tinydsm link: the emulated core stopped at" in capsys.readouterr().out
+    link = json.loads((out / "summary.json").read_text())["link"]
+    assert link["end"] == "faulted" and link["why"].endswith("after step 2")
+    assert len((out / "trace.jsonl").read_text().splitlines()) == 3
+
+
 @sdk
 @pytest.mark.slow
 def test_link_sim_on_the_emulated_board_writes_the_hil_trace_for_2_minutes(tmp_path, capsys):

@@ -42,13 +42,14 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse_line
 
+from .emulated import BoardClockError
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
 from .sources import TIMEOUT_EVENT, PoseSource, Reading
 
 #: The tag ``_parse`` gives a firmware line that arrived garbled (no line of the firmware's has it).
 GARBLED = "garbled"
 
-__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded",
+__all__ = ["Port", "LinkSettings", "LinkCounts", "LinkSession", "LinkError", "Divergence", "SessionEnded", "BoardLost",
            "FirmwareSilent", "FirmwareStopped", "PortLost", "SourceStopped", "GarbledLine", "budget_mismatch",
            "timeout_row"]
 
@@ -128,6 +129,16 @@ class FirmwareStopped(SessionEnded):
     def __init__(self, end: str, why: str) -> None:
         self.end = end
         super().__init__(why)
+
+
+class BoardLost(SessionEnded):
+    """The emulated board (``--emulator``) went away or refused a request mid-session: its
+    process stopped or was killed."""
+
+    end = "board-lost"
+
+    def __init__(self, last_step: int | None, why: str) -> None:
+        super().__init__(f"the emulated board was lost {_when(last_step)}: {why} (did its process stop?)")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -480,12 +491,14 @@ class LinkSession:
         """Run the emulated board until ``until_ns``, its next line or motor edge; the motors'
         events and the firmware's lines ({"type": "line", "t_ns", "line"}), in time order."""
         src = self.source
-        r = src.board.run(until_ns, self._written)
+        r = self._board(src.board.run, until_ns, self._written)
         src.now_ns = r["t_ns"]
         if r["stop"] in ("break", "fault"):
             what = next((e for e in r["events"] if e["type"] in ("break", "warning")), {})
-            raise LinkError("--emulator", src.board.path, f"the emulated core stopped at {r['t_ns'] / 1e9:.6f} s: "
-                                                          f"{what}")
+            why = f"the emulated core stopped at {r['t_ns'] / 1e9:.6f} s: {what}"
+            if self.boot is None:
+                raise LinkError("--emulator", src.board.path, why)
+            raise FirmwareStopped("faulted", f"{why} {_when(self.last_step)}")
         events = [e for e in r["events"] if e["type"] in ("motor_on", "motor_off", "led", "adc")]
         data = b""
         deadline = self._clock() + 10.0
@@ -503,6 +516,16 @@ class LinkSession:
             if line is not None:
                 events.append({"type": "line", "t_ns": r["t_ns"], "line": line})
         return sorted(events, key=lambda e: e["t_ns"]) if len(events) > 1 else events
+
+    def _board(self, request: Callable, *args):
+        """A side-channel request; once the firmware has booted, a board that went away ends
+        the session (BoardLost) and the steps so far are kept. Before, it is a usage error."""
+        try:
+            return request(*args)
+        except BoardClockError as exc:
+            if self.boot is None:
+                raise
+            raise BoardLost(self.last_step, exc.problem) from None
 
     def _boot_emulated(self) -> None:
         """Run the board to its budget and boot lines, and its store line if it has one
@@ -547,7 +570,7 @@ class LinkSession:
                 horizon = now + HUNG_NS if current is not None else cam.horizon(now)
                 for ev in self._advance(min(horizon, last + HUNG_NS)):
                     if ev["type"] == "adc":  # a conversion waits for the world's reading of now
-                        src.board.adc(cam.adc(ev).value >> 16)
+                        self._board(src.board.adc, cam.adc(ev).value >> 16)
                     elif ev["type"] == "led":
                         cam.led(ev)
                     elif ev["type"] != "line":
