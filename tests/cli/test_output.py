@@ -51,7 +51,7 @@ STARTS = {
     "square": (["square", "--minutes", "0.05"], "tinydsm.cli.commands.square.Development"),
     "envelope": (["envelope", "--seeds", "1", "--minutes", "0.05", "--params", "default"],
                  "tinydsm.cli.commands.envelope.run_all"),
-    "link": (["link", "--port", "/dev/null", "--source", "sim"], "tinydsm.link.port.open_port"),
+    "link": (["link", "--port", "/dev/null", "--log-port", "/dev/null", "--source", "sim"], "tinydsm.link.port.open_port"),
     "hil": (["hil", "--minutes", "0.05"], "tinydsm.hil.bridge.why_unavailable"),
 }
 

@@ -28,6 +28,12 @@ def fast(monkeypatch):
                         functools.partial(session_mod.LinkSettings, tau_scale=0.0, resend_ms=5000, boot_s=5.0))
 
 
+def _ports(path: str) -> list[str]:
+    """--port and --log-port on one pty: the built-in robot's firmware logs on USB
+    ([firmware] log = "usb"), and the fake firmware writes its log where it reads the frames."""
+    return ["--port", path, "--log-port", path]
+
+
 def _rows(path):
     return [json.loads(line) for line in path.read_text().splitlines()]
 
@@ -35,7 +41,7 @@ def _rows(path):
 def test_link_sim_writes_what_run_writes(tmp_path, capsys, fast):
     out = tmp_path / "out"
     with FakeFirmware(ROBOT) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--minutes", "0.5", "--rate", "0",
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--minutes", "0.5", "--rate", "0",
                    "--settle-ms", "0", "--out", str(out)])
     assert rc == 0, capsys.readouterr().err
     text = capsys.readouterr().out
@@ -54,7 +60,7 @@ def test_link_replay_of_a_run_makes_the_firmware_repeat_it(tmp_path, capsys, fas
     assert main(["run", "--minutes", "0.4", "--out", str(tmp_path / "run")]) == 0
     run_rows = _rows(tmp_path / "run" / "trace.jsonl")
     with FakeFirmware(ROBOT) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "replay", "--file", str(tmp_path / "run" / "trace.jsonl"),
+        rc = main(["link", *_ports(fw.path), "--source", "replay", "--file", str(tmp_path / "run" / "trace.jsonl"),
                    "--rate", "0", "--settle-ms", "0", "--minutes", "60", "--out", str(tmp_path / "link")])
     assert rc == 0, capsys.readouterr().err
     rows = _rows(tmp_path / "link" / "trace.jsonl")
@@ -81,7 +87,7 @@ def test_ctrl_c_sends_nothing_more_says_so_and_writes_nothing(tmp_path, capsys, 
     monkeypatch.setattr(SimSource, "readings", interrupted)
     out = tmp_path / "out"
     with FakeFirmware(ROBOT) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(out)])
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--rate", "0", "--out", str(out)])
         sent = fw.counts["frames_ok"]
     assert rc == 130
     err = capsys.readouterr()
@@ -94,7 +100,7 @@ def test_a_firmware_that_stops_answering_keeps_what_it_did(tmp_path, capsys, fas
     monkeypatch.setattr(session_mod, "LinkSettings", functools.partial(
         session_mod.LinkSettings, tau_scale=0.0, resend_ms=5000, quiet_s=0.5))
     with FakeFirmware(ROBOT, silent_after=4) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
     assert rc == 1
     assert "the firmware stopped answering after step 3" in capsys.readouterr().out
     assert len(_rows(tmp_path / "o" / "trace.jsonl")) == 4
@@ -109,7 +115,7 @@ def test_a_firmware_that_restarts_or_halts_keeps_what_it_did(tmp_path, capsys, f
     from tinydsm.codegen.pico import budget_line
 
     with FakeFirmware(ROBOT, after_step=(3, line or budget_line(ROBOT))) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
     out = capsys.readouterr()
     assert rc == 1, out.err
     assert f"tinydsm link: {said}" in out.out
@@ -121,7 +127,7 @@ def test_a_firmware_that_restarts_or_halts_keeps_what_it_did(tmp_path, capsys, f
 def test_a_port_that_goes_away_keeps_what_it_did(tmp_path, capsys, fast):
     """A USB adapter pulled out mid-session: one line saying so, the steps before it written."""
     with FakeFirmware(ROBOT, unplug_after=3) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
     out = capsys.readouterr()
     assert rc == 1, out.err
     assert "Traceback" not in out.err
@@ -147,7 +153,7 @@ def test_a_session_in_which_every_step_timed_out_is_a_result_exit_1(tmp_path, ca
     monkeypatch.setattr(SimSource, "readings", out_of_view)
     monkeypatch.setattr(SimSource, "clock_ms", lambda self: None)  # the wall's clock, as a camera's
     with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--minutes", "0.02", "--out", str(tmp_path / "o")])
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--minutes", "0.02", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 1 and len(err.splitlines()) == 1, err
     assert err.startswith("tinydsm link: no step completed in 0.02 min: the firmware printed no step line, only ")
@@ -167,7 +173,7 @@ def test_frames_the_firmware_rejects_every_one_of_ask_for_the_baud(tmp_path, cap
 
     monkeypatch.setattr(session_mod, "encode_frame", garbled)
     with FakeFirmware(ROBOT, link_timeout_ms=200) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "20", "--minutes", "0.02",
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--rate", "20", "--minutes", "0.02",
                    "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 1 and len(err.splitlines()) == 1, err
@@ -177,7 +183,7 @@ def test_frames_the_firmware_rejects_every_one_of_ask_for_the_baud(tmp_path, cap
 
 def test_a_firmware_of_another_seed_diverges_at_once(tmp_path, capsys, fast):
     with FakeFirmware(ROBOT, seed=2) as fw:
-        rc = main(["link", "--port", fw.path, "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
+        rc = main(["link", *_ports(fw.path), "--source", "sim", "--rate", "0", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and "no step completed: step 0: the firmware's" in err and len(err.splitlines()) == 1
     assert err.endswith("(a firmware of another --seed than 1, or of another config?)\n")
@@ -192,15 +198,16 @@ def _one_line(capsys, *argv):
 
 
 def test_bad_ports_and_bauds_are_one_line(tmp_path, capsys):
-    assert "does not exist" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path / "ttyNONE"))
-    assert "--baud = 1234: must be one of" in _one_line(capsys, "--source", "sim", "--port", "x", "--baud", "1234")
+    none = str(tmp_path / "ttyNONE")
+    assert "does not exist" in _one_line(capsys, "--source", "sim", *_ports(none))
+    assert "--baud = 1234: must be one of" in _one_line(capsys, "--source", "sim", *_ports("x"), "--baud", "1234")
     with FakeFirmware(ROBOT) as fw:
         held = serial.Serial(fw.path, 115200, exclusive=True)
-        assert "is busy" in _one_line(capsys, "--source", "sim", "--port", fw.path)
+        assert "is busy" in _one_line(capsys, "--source", "sim", *_ports(fw.path))
         held.close()
-    assert "is not a serial port" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path))
+    assert "is not a serial port" in _one_line(capsys, "--source", "sim", *_ports(str(tmp_path)))
     (tmp_path / "file").write_text("")
-    assert "is not a serial port" in _one_line(capsys, "--source", "sim", "--port", str(tmp_path / "file"))
+    assert "is not a serial port" in _one_line(capsys, "--source", "sim", *_ports(str(tmp_path / "file")))
     assert not list(tmp_path.glob(".*partial"))
 
 
@@ -212,6 +219,22 @@ def test_a_config_whose_firmware_prints_no_log_is_refused_before_the_port(tmp_pa
     config.write_text((examples / "led-and-motors.toml").read_text() + '\n[firmware]\nlog = "none"\n')
     err = _one_line(capsys, "--config", str(config), "--source", "sim", "--port", str(tmp_path / "ttyNONE"))
     assert "firmware.log = 'none': the firmware prints no log" in err and "does not exist" not in err
+
+
+def test_ports_not_where_the_firmware_logs_are_refused_before_they_open(tmp_path, capsys):
+    """log = "usb" (the default) prints on the board's USB port: without --log-port the host
+    would wait 10 s for a budget line on the radio. log = "link" prints on --port: a
+    --log-port beside it would never see a line."""
+    none = str(tmp_path / "ttyNONE")
+    err = _one_line(capsys, "--source", "sim", "--port", none)
+    assert "--log-port: required: [firmware] log = \"usb\" prints the log on the board's USB port" in err
+    config = tmp_path / "link.toml"
+    config.write_text((Path(__file__).resolve().parents[2] / "examples" / "led-and-motors.toml").read_text()
+                      + '\n[firmware]\nlog = "link"\n')
+    err = _one_line(capsys, "--config", str(config), "--source", "sim", "--port", none, "--log-port", "/dev/ttyACM0")
+    assert "--log-port = '/dev/ttyACM0': [firmware] log = \"link\" prints the log on --port" in err
+    assert "does not exist" in _one_line(capsys, "--config", str(config), "--source", "sim", "--port", none)
+    assert not list(tmp_path.glob(".*partial")) and not (tmp_path / "out").exists()
 
 
 def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
@@ -229,13 +252,13 @@ def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
 
 
 def test_sources_are_checked_before_the_port_is_opened(tmp_path, capsys, monkeypatch):
-    assert "--source: required" in _one_line(capsys, "--port", "x")
-    assert "--source = 'cam'" in _one_line(capsys, "--port", "x", "--source", "cam")
-    assert "--file: required" in _one_line(capsys, "--port", "x", "--source", "replay")
+    assert "--source: required" in _one_line(capsys, *_ports("x"))
+    assert "--source = 'cam'" in _one_line(capsys, *_ports("x"), "--source", "cam")
+    assert "--file: required" in _one_line(capsys, *_ports("x"), "--source", "replay")
     (tmp_path / "p.csv").write_text("0,1,2,3\n0.1,1,x,3\n")
-    assert "line 2, y" in _one_line(capsys, "--port", "x", "--source", "replay", "--file", str(tmp_path / "p.csv"))
+    assert "line 2, y" in _one_line(capsys, *_ports("x"), "--source", "replay", "--file", str(tmp_path / "p.csv"))
     monkeypatch.setitem(sys.modules, "cv2", None)
-    err = _one_line(capsys, "--port", "x", "--source", "aruco")
+    err = _one_line(capsys, *_ports("x"), "--source", "aruco")
     assert "pip install 'tinydsm[camera]'" in err
 
 
@@ -244,14 +267,14 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
     from tinydsm.link.synthetic import overhead_camera
 
     overhead_camera().calibration().save(tmp_path / "cal.json")
-    err = _one_line(capsys, "--port", "x", "--source", "aruco", "--camera", "97", "--calibration",
+    err = _one_line(capsys, *_ports("x"), "--source", "aruco", "--camera", "97", "--calibration",
                     str(tmp_path / "cal.json"), "--out", str(tmp_path / "o"))
     assert "--camera = 97: cannot be opened" in err
-    assert "--calibration: required" in _one_line(capsys, "--port", "x", "--source", "aruco")
+    assert "--calibration: required" in _one_line(capsys, *_ports("x"), "--source", "aruco")
     # OpenCV crashes (SIGSEGV) on a negative index and raises on one beyond a C int: refused first
     for index in ("-1", str(1 << 40)):
         assert f"--camera = {index}: must be a camera's index, 0 or more" in _one_line(
-            capsys, "--port", "x", "--source", "aruco", "--camera", index, "--calibration", str(tmp_path / "cal.json"),
+            capsys, *_ports("x"), "--source", "aruco", "--camera", index, "--calibration", str(tmp_path / "cal.json"),
             "--out", str(tmp_path / "o"))
         assert f"--camera = {index}: must be a camera's index" in _one_line(
             capsys, "calibrate", "--camera", index, "-o", str(tmp_path / "cam.json"))
@@ -274,7 +297,8 @@ def test_a_marker_setup_the_camera_could_not_track_is_one_line(tmp_path, capsys,
     from tinydsm.link.synthetic import overhead_camera
 
     overhead_camera().calibration().save(tmp_path / "cal.json")
-    err = _one_line(capsys, "--port", str(tmp_path / "ttyNONE"), "--source", "aruco", "--camera", "97",
+    none = str(tmp_path / "ttyNONE")
+    err = _one_line(capsys, *_ports(none), "--source", "aruco", "--camera", "97",
                     "--calibration", str(tmp_path / "cal.json"), flag, value, "--out", str(tmp_path / "o"))
     assert f"{flag} = " in err and said in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cal.json"]
@@ -349,7 +373,7 @@ def test_a_port_the_user_may_not_open_is_one_line():
         out = home / "out"
         env = dict(os.environ, HOME=str(home), MPLCONFIGDIR=str(home))
         r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", sys.executable, "-m",
-                            "tinydsm", "link", "--source", "sim", "--port", path, "--out", str(out)],
+                            "tinydsm", "link", "--source", "sim", *_ports(path), "--out", str(out)],
                            capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2], env=env)
     finally:
         os.close(master)
@@ -382,7 +406,7 @@ def test_link_sim_drives_the_generated_sdk_firmware_in_rp2040js_in_lockstep(tmp_
 
     elf = build(ROBOT, 1, sdk)
     with PtyBridge(elf, ROBOT, bridge.load_bootrom(rom)) as board:
-        rc = main(["link", "--port", board.path, "--source", "sim", "--minutes", "0.5", "--out", str(tmp_path)])
+        rc = main(["link", *_ports(board.path), "--source", "sim", "--minutes", "0.5", "--out", str(tmp_path)])
     out = capsys.readouterr()
     assert rc == 0, out.err + out.out
     rows = _rows(tmp_path / "trace.jsonl")

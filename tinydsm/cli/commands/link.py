@@ -170,6 +170,14 @@ def run(args: argparse.Namespace) -> int:
     make_source = _source(args, robot)
     if args.port is None:
         raise UsageError("--port", None, "required: the serial port of the robot's pose link (e.g. /dev/ttyUSB0)")
+    if args.emulator is None:  # the ports must be where the config's firmware writes its log
+        if robot.firmware.log == "usb" and args.log_port is None:
+            raise UsageError("--log-port", None, "required: [firmware] log = \"usb\" prints the log on the board's "
+                                                 "USB port (e.g. /dev/ttyACM0), not on --port; or generate the "
+                                                 "firmware with log = \"link\"")
+        if robot.firmware.log == "link" and args.log_port not in (None, args.port):
+            raise UsageError("--log-port", args.log_port, "[firmware] log = \"link\" prints the log on --port: "
+                                                          "leave --log-port out")
     baud = args.baud if args.baud is not None else robot.pins.baud
     with output_folder(args.out, "link", FILES) as stage:  # --out is checked before the port is opened
         source = make_source()
