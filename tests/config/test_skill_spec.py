@@ -102,6 +102,18 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
                    skill(d, "MS")["steps"].append("AML")),
         ("skills[4].steps", "skill MS", "observe its sensor")),
     "a sensor type with no source": (_no_source, ("types.sensors.thermo.source", "is required")),
+    "a misspelt [types] group": (lambda d: d.update(types={"sensorz": {}}),
+                                 ("types.sensorz", "is not a known key", "(did you mean 'sensors'?)")),
+    "a misspelt sensor type key": (
+        lambda d: (_no_source(d), d["types"]["sensors"]["thermo"].update(sorce="adc")),
+        ("types.sensors.thermo.sorce = 'adc'", "is not a known key (did you mean 'source'?)")),
+    "a misspelt packet field key": (
+        lambda d: d.update(types={"sensors": {"thermo": {"source": "adc", "reasoner": "scalar", "packet": {
+            "c": {"format": "q16", "rnge": [-40.0, 125.0]}}}}}),
+        ("types.sensors.thermo.packet.c.rnge", "is not a known key (did you mean 'range'?)")),
+    "a misspelt actuator type key": (
+        lambda d: d.update(types={"actuators": {"beam": {"comand": {}}}}),
+        ("types.actuators.beam.comand", "is not a known key (did you mean 'command'?)")),
     "a reused parameter of a skill not required": (
         lambda d: skill(d, "ML").update(requires=["AMA"]), ("skills[2].command.m1.force", "skill ML", "requires")),
     "a reused parameter the skill does not learn": (

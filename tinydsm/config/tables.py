@@ -7,7 +7,6 @@ are both read through here.
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import re
@@ -16,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import ConfigError, closest, did_you_mean
 from tinydsm.model.fixed import Q16_MAX, Q16_MIN, q16_from_float, q16_to_float
 
 from .files import MAX_DEPTH, check_depth, read_input, unparsable
@@ -119,19 +118,12 @@ class Table:
 
     def unknown(self, k: str, known: Iterable[str]) -> ConfigError:
         """The error for the key ``k``, none of ``known``: it names the one ``k`` likely misspells."""
-        near = _close(k, set(known) - set(self.data))
-        return ConfigError(self.key(k), self.data[k], "is not a known key" + (f" (did you mean {near!r}?)" if near else ""))
+        return ConfigError(self.key(k), self.data[k], "is not a known key" + did_you_mean(k, set(known) - set(self.data)))
 
     def missing(self, k: str, problem: str = "is required") -> ConfigError:
         """The error for the required key ``k``, absent: it names a key of the table that may misspell it."""
-        typo = _close(k, [x for x in self.data if x not in self.used])
+        typo = closest(k, [x for x in self.data if x not in self.used])
         return ConfigError(self.key(k), None, problem + (f" (is {typo!r} a typo of it?)" if typo else ""))
-
-
-def _close(key: str, names: Iterable[str]) -> str | None:
-    """The one of ``names`` that ``key`` most likely misspells (difflib's ratio at least 0.8), or None."""
-    match = difflib.get_close_matches(key, sorted(names), n=1, cutoff=0.8)
-    return match[0] if match else None
 
 
 #: One component of a dotted key (``a.b.c``), bare or quoted, with the spaces around it.

@@ -6,7 +6,10 @@ with no traceback and nothing written.
 
 from __future__ import annotations
 
-__all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError", "ImageError", "SHOWN_CHARS"]
+import difflib
+from typing import Iterable
+
+__all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError", "ImageError", "SHOWN_CHARS", "closest", "did_you_mean"]
 
 #: A value read from a file is cut to this many characters: the line must stay readable.
 SHOWN_CHARS = 60
@@ -21,6 +24,19 @@ def shown(value: object, limit: int = SHOWN_CHARS) -> str:
         return "true" if value else "false"
     text = repr(value)
     return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def closest(key: str, names: Iterable[str]) -> str | None:
+    """The one of ``names`` that ``key`` most likely misspells (difflib's ratio at least 0.8), or
+    None: what an unknown key's error suggests ("did you mean ...?")."""
+    match = difflib.get_close_matches(key, sorted(names), n=1, cutoff=0.8)
+    return match[0] if match else None
+
+
+def did_you_mean(key: str, names: Iterable[str]) -> str:
+    """" (did you mean 'NAME'?)" for the closest of ``names`` to ``key``, or ""."""
+    near = closest(key, names)
+    return f" (did you mean {near!r}?)" if near else ""
 
 
 class TinyDsmError(Exception):

@@ -23,7 +23,7 @@ import tomllib
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from .errors import ConfigError
+from .errors import ConfigError, did_you_mean
 from .fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float
 from .sas import TAU_MAX_MS
 
@@ -107,9 +107,22 @@ class ActuatorType:
         return next((f for f in self.command if f.name == name), None)
 
 
+def _keys(where: str, raw: Any, known: tuple[str, ...], required: tuple[str, ...], shape: str) -> None:
+    """``raw`` is a table of the ``known`` keys with the ``required`` ones (``shape`` says what it
+    should look like); an unknown key's error names the key it likely misspells."""
+    if not isinstance(raw, Mapping):
+        raise ConfigError(where, raw, f"must be a table {shape}")
+    extra = sorted(set(raw) - set(known))
+    if extra:
+        raise ConfigError(f"{where}.{extra[0]}", raw[extra[0]],
+                          "is not a known key" + did_you_mean(extra[0], set(known) - set(raw)))
+    for k in required:
+        if k not in raw:
+            raise ConfigError(f"{where}.{k}", None, f"is required: the table is {shape}")
+
+
 def _field(where: str, name: str, raw: Any) -> Field:
-    if not isinstance(raw, Mapping) or set(raw) != {"format", "range"}:
-        raise ConfigError(where, raw, "must be a table { format = \"q16\" | \"int\", range = [lo, hi] }")
+    _keys(where, raw, ("format", "range"), ("format", "range"), "{ format = \"q16\" | \"int\", range = [lo, hi] }")
     fmt, rng = raw["format"], raw["range"]
     if not isinstance(fmt, str) or fmt not in FORMATS:
         raise ConfigError(f"{where}.format", fmt, f"must be one of {', '.join(FORMATS)}")
@@ -143,7 +156,8 @@ def parse_types(data: Mapping[str, Any], prefix: str = "types",
     sensors, actuators = ({}, {}) if base is None else (dict(base[0]), dict(base[1]))
     for k in data:
         if k not in ("sensors", "actuators"):
-            raise ConfigError(f"{prefix}.{k}", data[k], "is not a known key (sensors, actuators)")
+            raise ConfigError(f"{prefix}.{k}", data[k], "is not a known key (sensors, actuators)"
+                              + did_you_mean(k, ("sensors", "actuators")))
     for group in ("sensors", "actuators"):
         if not isinstance(data.get(group, {}), Mapping):
             raise ConfigError(f"{prefix}.{group}", data[group], "must be a table of types")
@@ -151,11 +165,7 @@ def parse_types(data: Mapping[str, Any], prefix: str = "types",
         where = f"{prefix}.sensors.{name}"
         if name in sensors:
             raise ConfigError(where, None, "is a sensor type already (a built-in one cannot be redefined)")
-        if not isinstance(raw, Mapping):
-            raise ConfigError(where, raw, "must be a table")
-        extra = sorted(set(raw) - {"source", "reasoner", "packet"})
-        if extra:
-            raise ConfigError(f"{where}.{extra[0]}", raw[extra[0]], "is not a known key")
+        _keys(where, raw, ("source", "reasoner", "packet"), (), "{ source, reasoner, packet }")
         if "source" not in raw:
             raise ConfigError(f"{where}.source", None, f"is required: a sensor has no reading without "
                                                       f"one ({', '.join(SOURCES)})")
@@ -179,8 +189,7 @@ def parse_types(data: Mapping[str, Any], prefix: str = "types",
         where = f"{prefix}.actuators.{name}"
         if name in actuators:
             raise ConfigError(where, None, "is an actuator type already (a built-in one cannot be redefined)")
-        if not isinstance(raw, Mapping) or not set(raw) <= {"command", "hold"} or "command" not in raw:
-            raise ConfigError(where, raw, "must be a table with the keys command and hold")
+        _keys(where, raw, ("command", "hold"), ("command",), "{ command, hold }")
         hold = raw.get("hold", "pulse")
         if not isinstance(hold, str) or hold not in HOLDS:
             raise ConfigError(f"{where}.hold", hold, f"must be one of {', '.join(HOLDS)}")
