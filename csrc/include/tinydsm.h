@@ -4,7 +4,7 @@
  * (the PRNG, the allocators, fixed point, the learners ...) are in tinydsm_test.h, built for the
  * host and the bare test image only. The header is plain C11 and C++17; the preprocessor lines
  * are the guard, the includes and the extern "C" braces only, so Python hands cffi and pycparser
- * the rest as it is (tinydsm/c_api.py, declarations).
+ * the rest as it is (tinydsm/toolchain/c_api.py, declarations).
  *
  * State lives in a caller-owned image (uint8_t *image of image_bytes bytes) at the offsets
  * the memory model gives. The runtime keeps nothing between calls. The agent reads the
@@ -104,7 +104,7 @@ const char *dsm_strerror(int code);
 /* The ABI number the runtime was built with (TDSM_RUNTIME_ABI). O(1). */
 uint32_t dsm_runtime_abi(void);
 
-/* == the agent (tinydsm/agent.py) ======================================================== */
+/* == the agent (tinydsm/model/agent.py) ==================================================== */
 /* The whole DSM of the config the runtime was built with (generated dsm_config.cpp): its
  * image, one step at a time. The agent's codes are 64..95 (DSM_E_IO .. DSM_E_BOOKKEEPING);
  * a check may also return an allocator's invariant (DSM_E_INV_*). After a failed step the
@@ -204,7 +204,7 @@ uint8_t dsm_replay_step(uint8_t *image, uint32_t image_bytes, const dsm_pose *po
                         const dsm_scalar *scalars, uint32_t n_scalars, dsm_command *actions,
                         uint32_t max_actions, dsm_step_info *info);
 
-/* == persistence: snapshots of the image in flash (tinydsm/persist.py) ================== */
+/* == persistence: snapshots of the image in flash (tinydsm/model/persist.py) =============== */
 /* A snapshot is a SnapshotHeader (dsm_layouts.hpp) and the image; the store is `sectors`
  * 4 KiB sectors of flash from `offset`, in slots of the snapshot rounded up to 256-byte
  * pages (docs/persistence.md). The flash is read through `xip` (its offset 0) and written

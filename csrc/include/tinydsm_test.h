@@ -18,7 +18,7 @@
 extern "C" {
 #endif
 
-/* -- the PRNG (tinydsm/rng.py) ----------------------------------------------------------- */
+/* -- the PRNG (tinydsm/model/rng.py) ------------------------------------------------------- */
 
 /* xoshiro128** state: four uint32 words. */
 typedef struct dsm_rng {
@@ -53,7 +53,7 @@ int32_t dsm_rng_q16_unit(dsm_rng *rng);
 /* Uniform Q16.16 in [lo, hi] for lo <= hi, hi - lo <= 2^32 - 2; else lo, drawing nothing. */
 int32_t dsm_rng_q16_range(dsm_rng *rng, int32_t lo, int32_t hi);
 
-/* -- the arena allocator (tinydsm/memory/arena.py) ------------------------------------- */
+/* -- the arena allocator (tinydsm/model/memory/arena.py) ----------------------------------- */
 /* The allocators' calls return DSM_OK, a refusal (DSM_E_ZERO_SIZE .. DSM_E_HEAP_CORRUPT), a
  * settings code (DSM_E_ALIGNMENT .. DSM_E_PLACEMENT), or DSM_E_ARGUMENT for a null image,
  * spec or offset pointer. */
@@ -87,7 +87,7 @@ uint8_t dsm_arena_reset(uint8_t *image, uint32_t image_bytes, const dsm_arena_sp
 /* check_invariants(): DSM_OK, a DSM_E_INV_* or a settings code. O(1). Reads only. */
 uint8_t dsm_arena_check(uint8_t *image, uint32_t image_bytes, const dsm_arena_spec *spec);
 
-/* -- the buddy allocator (tinydsm/memory/buddy.py) ------------------------------------- */
+/* -- the buddy allocator (tinydsm/model/memory/buddy.py) ----------------------------------- */
 
 /* A buddy heap's settings: header at image offset `meta` (4-aligned), heap at image offset
  * `heap` (alignment-aligned, also the header's `heap` field) of `heap_bytes` bytes. */
@@ -123,7 +123,7 @@ uint8_t dsm_buddy_check(uint8_t *image, uint32_t image_bytes, const dsm_buddy_sp
 
 /* == the pure units of the decision path ================================================ */
 
-/* -- fixed point (tinydsm/fixed.py) ------------------------------------------------------- */
+/* -- fixed point (tinydsm/model/fixed.py) -------------------------------------------------- */
 
 int32_t dsm_q16_sat(int64_t x);
 int32_t dsm_q16_from_int(int32_t n);
@@ -151,7 +151,7 @@ void dsm_q16_rotate_deg(int32_t x, int32_t y, int32_t angle, int32_t *ox, int32_
  * entries to out and returns the table's length (0 for an unknown table). O(length). */
 uint32_t dsm_fixed_table(uint8_t which, int64_t *out, uint32_t cap);
 
-/* -- the sensor and actuator space, the reasoner (tinydsm/sas.py, tinydsm/reasoner.py) ---- */
+/* -- the sensor and actuator space, the reasoner (tinydsm/model/sas.py, tinydsm/model/reasoner.py) --- */
 
 /* dsm_pose is the agent's pose packet (tinydsm.h). */
 
@@ -175,7 +175,7 @@ uint32_t dsm_pose_in_domain(const dsm_pose *p);
  * when a packet is outside the pose domain (the model raises ValueError there). O(1). */
 uint8_t dsm_observe(const dsm_pose *start, const dsm_pose *end, dsm_motion *out);
 
-/* -- fitness (tinydsm/fitness.py) --------------------------------------------------------- */
+/* -- fitness (tinydsm/model/fitness.py) ---------------------------------------------------- */
 
 /* e = |o - t| / r in Q16.16, clamped to 16.0; r < 0 (outside the domain) gives 16.0. */
 int32_t dsm_fitness_error(int32_t t, int32_t r, int32_t o);
@@ -184,7 +184,7 @@ void dsm_error_vector(const int32_t *t, const int32_t *r, const int32_t *o, uint
 /* f in [0, Q16_ONE] for 1 <= n <= 16 observations; n = 0 gives 0. O(n). */
 int32_t dsm_fitness(const int32_t *t, const int32_t *r, const int32_t *o, uint32_t n);
 
-/* -- assessment (tinydsm/assessment.py) --------------------------------------------------- */
+/* -- assessment (tinydsm/model/assessment.py) ---------------------------------------------- */
 
 /* The mastery history after one more assessment: shifted up, passed (nonzero: 1) in bit 0,
  * the low window bits kept (window 0 keeps none, 32 and above all 32). O(1). */
@@ -201,7 +201,7 @@ uint32_t dsm_fails_next(uint32_t fails, int32_t f_new);
 /* 1 when that count re-assesses the base skill: after > 0 and fails >= after. O(1). */
 uint8_t dsm_needs_base_recheck(uint32_t fails, uint32_t after);
 
-/* -- motivation (tinydsm/motivation.py) --------------------------------------------------- */
+/* -- motivation (tinydsm/model/motivation.py) ---------------------------------------------- */
 
 /* tinydsm.config.ImParams; progress_post is the index in PROGRESS_POST. */
 typedef struct dsm_im_params {
@@ -225,7 +225,7 @@ int64_t dsm_motivation(int32_t n, int32_t p, int32_t d);
  * a tie; count = 0 returns 0xFFFF. O(count). */
 uint32_t dsm_select(const uint16_t *candidates, const int64_t *m, uint32_t count, dsm_rng *rng);
 
-/* -- skills (tinydsm/skills.py) ----------------------------------------------------------- */
+/* -- skills (tinydsm/model/skills.py) ------------------------------------------------------ */
 
 /* The integer fields of tinydsm.config.SkillSpec: kind is the index in SKILL_KINDS, learner
  * 0 none, 1 sa, 2 q, 3 random; base is the base skill's index or 0xFFFF. */
@@ -266,7 +266,7 @@ uint8_t dsm_actions(const dsm_skill_spec *spec, const int32_t *params, const int
 uint32_t dsm_fitness_vectors(const dsm_skill_spec *spec, const dsm_motion *m, int32_t *t, int32_t *r,
                              int32_t *o);
 
-/* -- the fitness language (tinydsm/model/expr.py) -------------------------------------------- */
+/* -- the fitness language (tinydsm/model/expr.py) ------------------------------------------ */
 
 /* One postfix instruction of an expression (tinydsm.model.expr.postfix): opcode, argument. */
 typedef struct dsm_program_op {
@@ -284,7 +284,7 @@ uint8_t dsm_program_eval(const dsm_program_op *code, uint32_t n, const int32_t *
 uint32_t dsm_program_fitness(const dsm_program_op *code, const uint8_t *lens, uint32_t n, const int32_t *obs,
                              uint32_t n_obs, int32_t *t, int32_t *r, int32_t *o);
 
-/* -- the learners (tinydsm/learners/) ----------------------------------------------------- */
+/* -- the learners (tinydsm/model/learners/) ------------------------------------------------ */
 
 /* tinydsm.config.SaParams and QParams. */
 typedef struct dsm_sa_params {

@@ -1,4 +1,4 @@
-// The agent loop of Sec. III-D (tinydsm/agent.py): query the KG, select by motivation, act,
+// The agent loop of Sec. III-D (tinydsm/model/agent.py): query the KG, select by motivation, act,
 // assess, learn, balance resources.
 //
 // All state is the caller's image; the runtime keeps nothing between calls. What a config

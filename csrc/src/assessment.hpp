@@ -1,4 +1,4 @@
-// How a skill's assessments decide (tinydsm/assessment.py, the [assessment] table): a promising
+// How a skill's assessments decide (tinydsm/model/assessment.py, the [assessment] table): a promising
 // candidate re-assessed as the median of k executions, mastery on m of the last n assessments
 // at f_thr, their history one bit mask in the skill's SkillStateH{k}, and a move skill's base
 // re-assessed after r f = 0 learning executions in a row, counted in its SkillStateF{k}. All

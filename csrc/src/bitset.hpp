@@ -1,5 +1,5 @@
 // Skill sets as bitsets of uint32 words in the image, sized by the config: ceil(n / 32) words
-// (tinydsm/bitset.py).
+// (tinydsm/model/bitset.py).
 //
 // The model computes with a Python int and stores it little-endian word by word; here a set is
 // the address of its first word in the image, read and written in place (an agent never holds

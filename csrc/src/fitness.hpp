@@ -1,4 +1,4 @@
-// Fitness F = (t, r, o, f(.), f_threshold) (Sec. III-A-2, Eq. Fitness; tinydsm/fitness.py).
+// Fitness F = (t, r, o, f(.), f_threshold) (Sec. III-A-2, Eq. Fitness; tinydsm/model/fitness.py).
 //
 //     e_i = |o_i - t_i| / r_i,    f = 1 - ||e|| / sqrt(n),   clamped to [0, 1]
 //

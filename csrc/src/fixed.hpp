@@ -1,4 +1,4 @@
-// Fixed-point arithmetic of the DSM decision path (tinydsm/fixed.py; docs/fixed-point.md).
+// Fixed-point arithmetic of the DSM decision path (tinydsm/model/fixed.py; docs/fixed-point.md).
 //
 // Bit for bit the model's functions, in int32_t and int64_t alone (no __int128): every
 // product that can leave int32 is formed in int64 (from 16x16 MULS, umul32_wide, on the step
@@ -29,7 +29,7 @@ constexpr int64_t Q48_MUL_PRODUCT_MAX = Q48_MAX - Q16_HALF;
 constexpr int32_t DEG_180 = 180 * Q16_ONE;
 constexpr int32_t DEG_360 = 360 * Q16_ONE;
 
-// The pinned tables: the integer literals of tinydsm/fixed.py (tests/csrc/test_fixed_equality.py
+// The pinned tables: the integer literals of tinydsm/model/fixed.py (tests/csrc/test_fixed_equality.py
 // reads them back through the C API and compares them with the model's).
 constexpr uint32_t EXP2_TABLE_LEN = 16;
 /// 2^(2^-j) in Q2.30 for j = 1..16.

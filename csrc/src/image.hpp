@@ -1,4 +1,4 @@
-// The SRAM image: little-endian loads and stores at byte offsets (tinydsm/layout.py's Record).
+// The SRAM image: little-endian loads and stores at byte offsets (tinydsm/model/layout.py's Record).
 //
 // Every record lives in a caller-owned byte image at the offset the memory model gives it.
 // The runtime never forms a typed pointer into the image: it assembles each value from its
@@ -7,7 +7,7 @@
 // host's byte order. GCC turns these into single loads on little-endian targets where it can.
 //
 // The `...a` forms are for addresses the caller has proven 4-byte aligned (2-byte for u16):
-// every layout aligns its fields naturally (tinydsm/layout.py), every plan places records at
+// every layout aligns its fields naturally (tinydsm/model/layout.py), every plan places records at
 // aligned offsets, the agent checks the image base when it binds, and every offset it reads
 // from the image is checked before use. On the Cortex-M0+ they are one LDR/STR (an unaligned
 // one would fault), where the byte forms take a call or seven instructions. Built with

@@ -1,4 +1,4 @@
-// The rules a saved image meets before a step may run on it (tinydsm/image_check.py).
+// The rules a saved image meets before a step may run on it (tinydsm/model/image_check.py).
 //
 // The model's check_image is the specification: the same rules, in the same order, and the
 // same images refused (tests/csrc/test_image_check_equality.py). An image that passes is one a

@@ -1,4 +1,4 @@
-// Knowledge graph queries on the KgTable / KgWork records (Sec. III-B; tinydsm/kg.py).
+// Knowledge graph queries on the KgTable / KgWork records (Sec. III-B; tinydsm/model/kg.py).
 //
 // The KG in the image holds only the direct skill edges as compressed rows
 // (edge_start[i] .. edge_start[i + 1] index edges), a topological order and the available set;

@@ -1,5 +1,5 @@
 // Intrinsic motivation m(o, t) = n(o, t) * p(o, t) * d(o, t) (Sec. III-C, Appendix A;
-// tinydsm/motivation.py). n, p, d are Q16.16 (int32); m is Q48.16 (int64).
+// tinydsm/model/motivation.py). n, p, d are Q16.16 (int32); m is Q48.16 (int64).
 #ifndef TINYDSM_MOTIVATION_HPP
 #define TINYDSM_MOTIVATION_HPP
 

@@ -1,4 +1,4 @@
-// The parameters of the decision path (tinydsm/config.py's ImParams, SaParams, QParams,
+// The parameters of the decision path (tinydsm/model/params.py's ImParams, SaParams, QParams,
 // LearnerParams).
 //
 // Field for field the model's frozen dataclasses, as the same Q16.16 integers (the generated

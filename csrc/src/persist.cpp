@@ -1,4 +1,4 @@
-// The snapshot store, as tinydsm/persist.py's Store: the same slots, the same operations in
+// The snapshot store, as tinydsm/model/persist.py's Store: the same slots, the same operations in
 // the same order, the same bytes.
 #include "persist.hpp"
 

@@ -1,4 +1,4 @@
-// Snapshots of the image in flash (tinydsm/persist.py): the format, the store's geometry, boot
+// Snapshots of the image in flash (tinydsm/model/persist.py): the format, the store's geometry, boot
 // and save. The flash is read through its XIP mapping and written through callbacks (the
 // SDK's flash_range_erase / flash_range_program on the firmware, a simulated chip in the
 // tests), one 4 KiB sector or one 256-byte page at a time.

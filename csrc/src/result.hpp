@@ -1,5 +1,5 @@
 // What an allocator operation returns: an offset, or the reason it failed
-// (tinydsm/memory/result.py).
+// (tinydsm/model/memory/result.py).
 //
 // The codes are the values of the Python enums (AllocError, Invariant); the equality tests
 // compare them as numbers after every operation. The code spaces never overlap, so any

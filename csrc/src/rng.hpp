@@ -1,4 +1,4 @@
-// The one PRNG of tinydsm: xoshiro128** seeded through SplitMix64 (tinydsm/rng.py).
+// The one PRNG of tinydsm: xoshiro128** seeded through SplitMix64 (tinydsm/model/rng.py).
 //
 // Bit for bit the Python stream: the same seeding, the same outputs, the same rejection in
 // `below`. Only 32-bit shifts, xors and small multiplies in the hot path; the 64-bit

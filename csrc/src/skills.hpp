@@ -1,4 +1,4 @@
-// The skill kinds of Sec. IV-C (tinydsm/skills.py): their learned parameters' ranges, action
+// The skill kinds of Sec. IV-C (tinydsm/model/skills.py): their learned parameters' ranges, action
 // sequence A and fitness vectors (t, r, o).
 //
 // - atomic_linear / atomic_angular: (f1, f2), Q16.16 forces, at constant tau;

@@ -84,3 +84,13 @@ def test_docs_architecture_md_names_every_file_without_a_twin():
     named = set(re.findall(r"`([\w/]+)\.(?:py|hpp)`", para))
     files = {f for f in (*PYTHON_ONLY, *CPP_ONLY) if not f.endswith("__init__")}
     assert files - named == set() and named - files <= {"dsm_layouts"}  # the generated twin of layout.py
+
+
+def test_every_python_path_a_csrc_comment_names_exists():
+    """A C++ file says which model module it mirrors (``tinydsm/model/kg.py``); every such
+    path in csrc/ names a file or folder of the tree, so a newcomer reading side by side
+    finds the twin where the comment says."""
+    named = {(p.relative_to(CSRC).as_posix(), m)
+             for p in CSRC.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
+             for m in re.findall(r"\btinydsm/[\w/]+(?:\.py|/)", p.read_text())}
+    assert named and {(f, m) for f, m in named if not (ROOT / m).exists()} == set()

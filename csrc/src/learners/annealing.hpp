@@ -1,4 +1,4 @@
-// Simulated annealing (Sec. IV-E; tinydsm/learners/annealing.py): T falls linearly from
+// Simulated annealing (Sec. IV-E; tinydsm/model/learners/annealing.py): T falls linearly from
 // T_start to T_end by T_step, once per update.
 //
 // One proposal per execution: every parameter moves uniformly within its neighbourhood

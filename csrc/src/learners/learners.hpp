@@ -1,4 +1,4 @@
-// The learners by kind (tinydsm/learners/__init__.py's LEARNERS): the same four calls of each
+// The learners by kind (tinydsm/model/learners/__init__.py's LEARNERS): the same four calls of each
 // learning routine, behind one table, so the agent dispatches once where the model looks up
 // learner_module(kind).
 //

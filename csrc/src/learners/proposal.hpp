@@ -1,5 +1,5 @@
 // The neighbourhood shared by the local learners, SA and the Q-table
-// (tinydsm/learners/proposal.py): the half-width of parameter j's step is
+// (tinydsm/model/learners/proposal.py): the half-width of parameter j's step is
 // span_j * max(gain * (1 - f_cur), step_min), at least one unit (docs/paper-notes.md).
 #ifndef TINYDSM_LEARNERS_PROPOSAL_HPP
 #define TINYDSM_LEARNERS_PROPOSAL_HPP

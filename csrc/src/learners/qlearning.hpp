@@ -1,4 +1,4 @@
-// A Q-table learner (Sec. IV-E; tinydsm/learners/qlearning.py): alpha = 0.011, single-step
+// A Q-table learner (Sec. IV-E; tinydsm/model/learners/qlearning.py): alpha = 0.011, single-step
 // updates, epsilon-greedy over the 3^k - 1 local moves of the k parameters, in one state.
 //
 // The reward of a move is the fitness change it brought, Q(a) += alpha * (r - Q(a)); a move

@@ -1,4 +1,4 @@
-// Random search (Sec. IV-E; tinydsm/learners/random.py): a uniform random action every time,
+// Random search (Sec. IV-E; tinydsm/model/learners/random.py): a uniform random action every time,
 // the lower-bound reference. Each candidate is drawn from the whole parameter range and
 // always becomes the skill's A.
 //

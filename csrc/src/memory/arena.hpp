@@ -1,5 +1,5 @@
 // Bump (arena) allocator: the paper's Skills allocator, and every region of `compact`
-// (tinydsm/memory/arena.py).
+// (tinydsm/model/memory/arena.py).
 //
 // Its whole state is the 16-byte header in the image, at the offset the memory model's MM
 // region gives it (layout ArenaAllocator: base, size, top, high_water, all uint32). The

@@ -1,5 +1,5 @@
 // Binary buddy allocator on the image's heap: the paper's MM, Sec. V-D
-// (tinydsm/memory/buddy.py).
+// (tinydsm/model/memory/buddy.py).
 //
 // The heap is min_block << top_order bytes; a block of order k is min_block << k bytes and
 // starts at a multiple of its size. The whole state is in the image: the header (layout

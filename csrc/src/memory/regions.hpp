@@ -1,6 +1,6 @@
-// Per-module memory regions on the image, under the two policies (tinydsm/memory/regions.py).
+// Per-module memory regions on the image, under the two policies (tinydsm/model/memory/regions.py).
 //
-// The region plan is fixed before the first step (tinydsm/memory/sizing.py sizes it; codegen
+// The region plan is fixed before the first step (tinydsm/model/memory/sizing.py sizes it; codegen
 // writes it into dsm_config.cpp): every planned record, each arena's header offset and span,
 // the buddy heap of `paper`, and where the LearnerSlots and MemoryStats records lie in MM.
 // MemoryMap writes into the image exactly what the model's MemoryMap writes: the allocators'
@@ -198,7 +198,7 @@ public:
     uint64_t worst_in_use() const;
 
     /// True when planned record `r` can lie at image offset `addr` as its allocator hands
-    /// blocks out (tinydsm/image_check.py, `placed`): a USED buddy block of exactly its size
+    /// blocks out (tinydsm/model/image_check.py, `placed`): a USED buddy block of exactly its size
     /// in the heap (the heap modules of `paper`), else a block at the arena's grain inside its
     /// arena's used part [base, base + top). O(log N). Reads only; for a map whose allocators'
     /// invariants hold (check_invariants).
