@@ -51,7 +51,7 @@ uint8_t callback_execute(void* ctx, const Command* cmd) {
     return io->execute(io->ctx, reinterpret_cast<const dsm_command*>(cmd));  // the same layout
 }
 
-/// tinydsm.replay.ReplayIO: the recorded packets in order, the commands into a buffer.
+/// tinydsm.experiments.replay.ReplayIO: the recorded packets in order, the commands into a buffer.
 struct ReplayIO {
     const dsm_pose* poses;
     uint32_t n_poses;

@@ -33,14 +33,14 @@ extern "C" {
 
 /* Every code a function of tinydsm.h or tinydsm_test.h returns. The values are the
  * runtime's enums (csrc/src/result.hpp, persist.hpp; checked by csrc/api/codes.cpp) and the
- * model's (tinydsm.memory.AllocError and Invariant; checked by tests/csrc/test_codes.py).
+ * model's (tinydsm.model.memory.AllocError and Invariant; checked by tests/csrc/test_codes.py).
  * Ranges: 1..15 an allocator's refusal, 16..31 settings, placement or an argument outside the
  * model's domain, 32..63 a broken invariant, 64..95 the agent, 96..127 the snapshot store,
  * 128..159 a malformed fitness-language program (csrc/src/program.hpp).
  * A code is an enum constant (an int in C); the functions return it as uint8_t. */
 enum dsm_code {
     DSM_OK = 0,
-    /* an allocator refused alloc or free (tinydsm.memory.AllocError); nothing changed */
+    /* an allocator refused alloc or free (tinydsm.model.memory.AllocError); nothing changed */
     DSM_E_ZERO_SIZE = 1,        /* a request of zero bytes */
     DSM_E_TOO_LARGE = 2,        /* the request exceeds the whole heap */
     DSM_E_OUT_OF_MEMORY = 3,    /* no free block is large enough */
@@ -56,7 +56,7 @@ enum dsm_code {
     DSM_E_PLACEMENT = 19,       /* a header, heap or record outside the image, misaligned, overlapping */
     DSM_E_SHAPE = 20,           /* a learner record's parameter count is none a skill kind has */
     DSM_E_DOMAIN = 21,          /* an argument outside the model's domain (the model raises ValueError) */
-    /* a rule of an allocator's state is broken (tinydsm.memory.Invariant) */
+    /* a rule of an allocator's state is broken (tinydsm.model.memory.Invariant) */
     DSM_E_INV_HEADER = 32,
     DSM_E_INV_UNUSED_TREE_BITS = 33,
     DSM_E_INV_NONE_UNDER_SPLIT = 34,
@@ -147,7 +147,7 @@ typedef struct dsm_io {
     uint8_t (*execute)(void *ctx, const dsm_command *cmd);
 } dsm_io;
 
-/* An event of a step: code = the position in tinydsm.agent.EVENTS, 1-based; the skill index. */
+/* An event of a step: code = the position in tinydsm.model.agent.EVENTS, 1-based; the skill index. */
 typedef struct dsm_event {
     uint8_t code;
     uint8_t reserved;
@@ -158,7 +158,7 @@ typedef struct dsm_event {
  * fixed underlying type in C). */
 static const uint32_t DSM_MAX_EVENTS = 64;
 
-/* What one step did (tinydsm.agent.StepResult). */
+/* What one step did (tinydsm.model.agent.StepResult). */
 typedef struct dsm_step_info {
     uint32_t step;
     int32_t selected;
@@ -174,7 +174,7 @@ typedef struct dsm_step_info {
     dsm_event events[64];
 } dsm_step_info;
 
-/* The config's image size, and its plan hash (tinydsm.agent.plan_hash). O(1). */
+/* The config's image size, and its plan hash (tinydsm.model.agent.plan_hash). O(1). */
 uint32_t dsm_image_bytes(void);
 uint32_t dsm_plan_hash(void);
 /* The config's [sas] actuators: the commands of every action (the generated DSM_N_ACTUATORS). */
@@ -194,7 +194,7 @@ uint8_t dsm_check_image(const uint8_t *image, uint32_t image_bytes);
  * plus the actions. DSM_OK or an agent code. */
 uint8_t dsm_step(uint8_t *image, uint32_t image_bytes, const dsm_io *io, dsm_step_info *info);
 
-/* One step on recorded packets (tinydsm.replay.ReplayIO), in one call: the replay dsm_io hands
+/* One step on recorded packets (tinydsm.experiments.replay.ReplayIO), in one call: the replay dsm_io hands
  * back poses[0 .. n_poses) and scalars[0 .. n_scalars) in order (whichever sensor asks) and
  * writes each executed action as dsm_n_actuators() dsm_command into
  * actions[0 .. dsm_n_actuators() * max_actions); info->n_actions of them. Fails with

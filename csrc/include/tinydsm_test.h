@@ -203,7 +203,7 @@ uint8_t dsm_needs_base_recheck(uint32_t fails, uint32_t after);
 
 /* -- motivation (tinydsm/model/motivation.py) ---------------------------------------------- */
 
-/* tinydsm.config.ImParams; progress_post is the index in PROGRESS_POST. */
+/* tinydsm.model.params.ImParams; progress_post is the index in PROGRESS_POST. */
 typedef struct dsm_im_params {
     int32_t N_init;
     int32_t N_limit;
@@ -227,7 +227,7 @@ uint32_t dsm_select(const uint16_t *candidates, const int64_t *m, uint32_t count
 
 /* -- skills (tinydsm/model/skills.py) ------------------------------------------------------ */
 
-/* The integer fields of tinydsm.config.SkillSpec: kind is the index in SKILL_KINDS, learner
+/* The integer fields of tinydsm.model.params.SkillSpec: kind is the index in SKILL_KINDS, learner
  * 0 none, 1 sa, 2 q, 3 random; base is the base skill's index or 0xFFFF. */
 typedef struct dsm_skill_spec {
     uint8_t kind;
@@ -286,7 +286,7 @@ uint32_t dsm_program_fitness(const dsm_program_op *code, const uint8_t *lens, ui
 
 /* -- the learners (tinydsm/model/learners/) ------------------------------------------------ */
 
-/* tinydsm.config.SaParams and QParams. */
+/* tinydsm.model.params.SaParams and QParams. */
 typedef struct dsm_sa_params {
     int32_t T_start;
     int32_t T_end;

@@ -25,16 +25,16 @@
 
 namespace tinydsm {
 
-/// The first word of every image ("TDSM" in memory); tinydsm.agent.IMAGE_MAGIC.
+/// The first word of every image ("TDSM" in memory); tinydsm.model.agent.IMAGE_MAGIC.
 constexpr uint32_t IMAGE_MAGIC = 0x4D534454u;
-/// A skill table entry for a record the skill does not hold (tinydsm.agent.NO_RECORD).
+/// A skill table entry for a record the skill does not hold (tinydsm.model.agent.NO_RECORD).
 constexpr uint32_t NO_RECORD = 0xFFFFFFFFu;
 /// PoseBuffer rows: the step's first reading, the latest (a sequence's segment), its last.
 constexpr uint32_t POSE_START = 0;
 constexpr uint32_t POSE_LAST = 1;
 constexpr uint32_t POSE_END = 2;
 
-/// Event codes of a step (tinydsm.agent.EVENTS, 1-based); 0 is no event.
+/// Event codes of a step (tinydsm.model.agent.EVENTS, 1-based); 0 is no event.
 enum class Event : uint8_t { discovered = 1, learned = 2, regressed = 3, released = 4, reacquired = 5, bad_pose = 6 };
 
 /// AgentState{W} field offsets.
@@ -133,7 +133,7 @@ constexpr StepError check_config(const AgentConfig& cfg) {
     return StepError::OK;
 }
 
-/// What the world gives and takes (tinydsm.agent.WorldIO): 0 from a callback is success.
+/// What the world gives and takes (tinydsm.model.agent.WorldIO): 0 from a callback is success.
 struct WorldIO {
     void* ctx;
     uint8_t (*read_pose)(void* ctx, Pose* out);
@@ -144,7 +144,7 @@ struct WorldIO {
 /// The maximum events a StepInfo keeps (all are counted).
 constexpr uint32_t MAX_EVENTS = 64;
 
-/// What one step did (tinydsm.agent.StepResult, in integers): the C API's dsm_step_info
+/// What one step did (tinydsm.model.agent.StepResult, in integers): the C API's dsm_step_info
 /// itself, so a step writes the caller's record directly, with no copy of it on the stack.
 using StepInfo = ::dsm_step_info;
 static_assert(DSM_MAX_EVENTS == MAX_EVENTS, "events");

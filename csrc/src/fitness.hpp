@@ -15,7 +15,7 @@ namespace tinydsm {
 
 /// e_i is clamped here: 16.0, so that 16 squares stay below 2^45.
 constexpr int32_t E_CLAMP = 16 * Q16_ONE;
-/// The longest vectors fitness takes (tinydsm.config.MAX_OBSERVATIONS).
+/// The longest vectors fitness takes (tinydsm.config.robot.MAX_OBSERVATIONS).
 constexpr uint32_t MAX_OBSERVATIONS = 16;
 
 /// e = |o - t| / r in Q16.16, rounded half away from zero, clamped to E_CLAMP. O(1).

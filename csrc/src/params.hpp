@@ -11,7 +11,7 @@
 
 namespace tinydsm {
 
-/// The post-threshold progress (tinydsm.config.PROGRESS_POST, in that order).
+/// The post-threshold progress (tinydsm.model.params.PROGRESS_POST, in that order).
 enum class ProgressPost : uint8_t { complement = 0, literal = 1, slope = 2 };
 
 /// Intrinsic motivation (Appendix A, Table im-param), all Q16.16 but progress_post.
@@ -48,7 +48,7 @@ struct QParams {
     int32_t step_min;   ///< (0, 1]
 };
 
-/// Every learner's parameters (tinydsm.config.LearnerParams; its kind is resolved into each
+/// Every learner's parameters (tinydsm.model.params.LearnerParams; its kind is resolved into each
 /// skill's SkillSpec.learner): each learner reads its own.
 struct LearnerParams {
     SaParams sa;

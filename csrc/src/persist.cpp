@@ -28,7 +28,7 @@ constexpr uint32_t CRC_NIBBLE[16] = {
 
 uint32_t word(const uint8_t* h, uint32_t at) { return load_u32(h + at); }
 
-/// True when the slot at `raw` holds a whole snapshot of `g`'s image size (tinydsm.persist.parse).
+/// True when the slot at `raw` holds a whole snapshot of `g`'s image size (tinydsm.model.persist.parse).
 bool whole(const uint8_t* raw, const Geometry& g) {
     const uint32_t length = word(raw, offsetof(Header, length));
     if (word(raw, offsetof(Header, magic)) != config::SNAPSHOT_MAGIC ||

@@ -25,10 +25,10 @@ enum class [[nodiscard]] PersistError : uint8_t {
     GENERATION = 100,    ///< the generation counter is at 2^32 - 1
 };
 
-/// Boot outcomes (tinydsm.persist.BOOT_*).
+/// Boot outcomes (tinydsm.model.persist.BOOT_*).
 enum class BootOutcome : uint8_t { RESTORED = 0, EMPTY = 1, PLAN_HASH = 2, CORRUPT = 3, IMAGE = 4 };
 
-/// Where the slots are (tinydsm.persist.StoreGeometry).
+/// Where the slots are (tinydsm.model.persist.StoreGeometry).
 struct Geometry {
     uint32_t offset;
     uint32_t image_bytes;

@@ -18,7 +18,7 @@
 
 namespace tinydsm {
 
-/// Why an allocator refused an operation (tinydsm.memory.AllocError).
+/// Why an allocator refused an operation (tinydsm.model.memory.AllocError).
 enum class [[nodiscard]] AllocError : uint8_t {
     OK = 0,              ///< success (no Python member: Python returns Ok)
     ZERO_SIZE = 1,       ///< a request of zero bytes
@@ -45,7 +45,7 @@ enum class [[nodiscard]] SpecError : uint8_t {
                      ///< ValueError): a pose outside the pose domain, a sequence's actions
 };
 
-/// Which rule of an allocator's state is broken (tinydsm.memory.Invariant).
+/// Which rule of an allocator's state is broken (tinydsm.model.memory.Invariant).
 enum class [[nodiscard]] Invariant : uint8_t {
     OK = 0,
     HEADER = 32,

@@ -51,7 +51,7 @@ public:
     int32_t q16_range(int32_t lo, int32_t hi);
 };
 
-/// The argmax of a sequence of values with the model's tie-break (tinydsm.rng.argmax), its one
+/// The argmax of a sequence of values with the model's tie-break (tinydsm.model.rng.argmax), its one
 /// form here (motivation's select, the Q-table's greedy move, the agent's selection): the
 /// largest value, the first when alone; on a tie of t > 1, one draw below(t) picks among them
 /// in sequence order. Streamed in two passes over the same sequence,

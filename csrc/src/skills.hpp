@@ -15,16 +15,16 @@
 
 namespace tinydsm {
 
-/// The skill kinds (tinydsm.config.SKILL_KINDS, in that order).
+/// The skill kinds (tinydsm.model.params.SKILL_KINDS, in that order).
 /// `written`: a skill written in the skill language (tinydsm.model.params.WRITTEN), which the
 /// generated tables alone describe.
 enum class SkillKind : uint8_t { atomic_linear = 0, atomic_angular = 1, move_linear = 2, move_angular = 3, sequence = 4,
                                  written = 5 };
 
-/// A skill's learning routine: none (sequences), then tinydsm.config.LEARNER_KINDS in order.
+/// A skill's learning routine: none (sequences), then tinydsm.model.params.LEARNER_KINDS in order.
 enum class LearnerKind : uint8_t { none = 0, sa = 1, q = 2, random = 3 };
 
-/// No skill (a uint16 skill index; tinydsm.config.MAX_SKILLS).
+/// No skill (a uint16 skill index; tinydsm.model.kg.NO_SKILL).
 constexpr uint16_t NO_SKILL = 0xFFFF;
 /// SkillState.flags bit: the learner's records are held (resource balancing).
 constexpr uint8_t FLAG_LEARNER_LIVE = 1;
@@ -51,7 +51,7 @@ using FitnessFn = uint32_t (*)(const int32_t* obs, int32_t* t, int32_t* r, int32
 /// base skill's (base_params), every command field from its source; returns 1. O(fields).
 using ActionsFn = uint32_t (*)(const int32_t* params, const int32_t* base_params, Action* out);
 
-/// The integer fields of tinydsm.config.SkillSpec, in its order (names and KG edges are the
+/// The integer fields of tinydsm.model.params.SkillSpec, in its order (names and KG edges are the
 /// tables' business; `base` is SkillSpec.base as an index). Lengths Q16.16 mm, angles Q16.16
 /// degrees, times ms.
 struct SkillSpec {

@@ -5,6 +5,7 @@ file from its path alone (docs/architecture.md)."""
 
 from __future__ import annotations
 
+import importlib
 import re
 from pathlib import Path
 
@@ -94,3 +95,29 @@ def test_every_python_path_a_csrc_comment_names_exists():
              for p in CSRC.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
              for m in re.findall(r"\btinydsm/[\w/]+(?:\.py|/)", p.read_text())}
     assert named and {(f, m) for f, m in named if not (ROOT / m).exists()} == set()
+
+
+def test_every_model_name_a_csrc_comment_names_exists():
+    """A C++ declaration names the model's twin by its dotted path
+    (``tinydsm.model.agent.NO_RECORD``, ``tinydsm.model.persist.BOOT_*``); each one imports."""
+    named = {(p.relative_to(CSRC).as_posix(), m)
+             for p in CSRC.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
+             for m in re.findall(r"\btinydsm(?:\.\w+)+", p.read_text()) if m != "tinydsm.h"}
+
+    def resolves(dotted: str) -> bool:
+        parts = dotted.split(".")
+        for i in range(len(parts), 0, -1):
+            try:
+                obj = importlib.import_module(".".join(parts[:i]))
+            except ImportError:
+                continue
+            for j, name in enumerate(parts[i:], i):
+                if name.endswith("_") and j == len(parts) - 1:  # a prefix: BOOT_*
+                    return any(a.startswith(name) for a in dir(obj))
+                if not hasattr(obj, name):
+                    return False
+                obj = getattr(obj, name)
+            return True
+        return False
+
+    assert named and {(f, m) for f, m in named if not resolves(m)} == set()

@@ -19,7 +19,7 @@
 
 namespace tinydsm {
 
-/// The modules a plan allocates in (tinydsm.memory.plan.PLAN_MODULES, in that order).
+/// The modules a plan allocates in (tinydsm.model.memory.requests.PLAN_MODULES, in that order).
 enum class Module : uint8_t { agent = 0, skills = 1, learners = 2, sas = 3, scheduler = 4 };
 constexpr uint32_t N_MODULES = 5;
 /// "No arena": the module lives in the buddy heap (paper policy).
@@ -29,14 +29,14 @@ constexpr uint16_t NO_SLOT = 0xFFFF;
 /// "No record" in a plan index.
 constexpr uint32_t NO_PLAN = 0xFFFFFFFFu;
 
-/// Which record a planned request is: the six startup records (tinydsm.agent.plan_allocations,
-/// in its order), then the parts of a skill's creation (tinydsm.agent.skill_requests).
+/// Which record a planned request is: the six startup records (tinydsm.model.agent.plan_allocations,
+/// in its order), then the parts of a skill's creation (tinydsm.model.agent.skill_requests).
 enum class RecordPart : uint8_t {
     agent_state = 0, kg = 1, kg_work = 2, skill_table = 3, pose_buffer = 4, command_buffer = 5,
     state = 6, fitness = 7, steps = 8, scheduler = 9, learner = 10,
 };
 
-/// One planned request (tinydsm.memory.plan.Request) as the runtime needs it.
+/// One planned request (tinydsm.model.memory.requests.Request) as the runtime needs it.
 struct PlannedRecord {
     uint32_t size;       ///< layout size, bytes
     Module module;       ///< the owning module
@@ -82,7 +82,7 @@ constexpr bool record_placed(const RegionPlan& plan, uint32_t r, uint32_t offset
     return a < plan.n_arenas && span_holds(plan.arenas[a].base, plan.arenas[a].size, offset, size);
 }
 
-/// MemoryStats field offsets (tinydsm.memory.sizing.MEMORY_STATS; pinned by dsm_config.hpp).
+/// MemoryStats field offsets (tinydsm.model.memory.sizing.MEMORY_STATS; pinned by dsm_config.hpp).
 constexpr uint32_t STATS_IN_USE = 0;
 constexpr uint32_t STATS_PEAK = 4;
 
