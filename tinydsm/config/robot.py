@@ -47,7 +47,7 @@ from .world import POSE_LIMIT_MM, WorldParams  # the world is configured here, n
 __all__ = ["load_robot", "parse_robot", "MAX_SKILLS", "IM_MAX", "MAX_OBSERVATIONS", "MEMORY_INT_MAX",
            "FIRMWARE_LOGS", "FIRMWARE_RANGES"]
 
-MAX_SKILLS = 0xFFFF  # skill indices are uint16 on the target (kg.MAX_SKILLS; 0xFFFF means none)
+MAX_SKILLS = kg.MAX_SKILLS  # skill indices are uint16 on the target; 0xFFFF means none
 #: Cap of every IM magnitude (N_init, N_limit, p_scale, p_offset, p_post, progress_min): 10x the
 #: paper's largest value (150), and small enough that n * p * d stays inside q48_mul's int64
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
