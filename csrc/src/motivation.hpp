@@ -12,7 +12,7 @@
 namespace tinydsm {
 
 /// n(o, t) from n(o, t-1): n * (1 - beta) when executed, else n + gamma * (N_limit - n).
-/// O(1). Domain: the config caps (n in [0, 10,000], beta, gamma in [0, 1]); saturating
+/// O(1). Domain: the config caps (n in [0, 1,000], beta, gamma in [0, 1]); saturating
 /// outside, never UB.
 int32_t novelty_next(int32_t n, bool executed, const ImParams& im);
 

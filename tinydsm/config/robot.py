@@ -48,8 +48,8 @@ __all__ = ["load_robot", "parse_robot", "MAX_SKILLS", "IM_MAX", "MAX_OBSERVATION
            "FIRMWARE_LOGS", "FIRMWARE_RANGES"]
 
 MAX_SKILLS = kg.MAX_SKILLS  # skill indices are uint16 on the target; 0xFFFF means none
-#: Cap of every IM magnitude (N_init, N_limit, p_scale, p_offset, p_post, progress_min): 10x the
-#: paper's largest value (150), and small enough that n * p * d stays inside q48_mul's int64
+#: Cap of every IM magnitude (N_init, N_limit, p_scale, p_offset, p_post, progress_min): over 6x
+#: the paper's largest value (N_limit = 150), and small enough that n * p * d stays inside q48_mul's int64
 #: domain for the largest KG (d < 16 for 65,535 skills; docs/fixed-point.md).
 IM_MAX = 1_000.0
 MAX_OBSERVATIONS = 16  # fitness.py's exact-clamp argument holds up to here
@@ -78,10 +78,10 @@ def _parse_im(t: Table) -> ImParams:
     post = t.get("progress_post", "complement", (str,))
     if post not in PROGRESS_POST:
         raise ConfigError(t.key("progress_post"), post, f"must be one of {', '.join(PROGRESS_POST)}")
-    # Each cap keeps the motivation n * p * d inside q48_mul's int64 domain: n <= 10,000,
-    # |p| <= p_scale + p_offset <= 20,000 and d <= log2(2 + 32) (at most MAX_SKILLS prerequisites,
-    # each f <= 1) give |n * p| < 2^60 and |n * p * d| < 2^62 in Q16.16 (docs/fixed-point.md). p_offset had
-    # no cap; 10,000 is the one of the other IM parameters (500 times the paper's 20).
+    # Each cap keeps the motivation n * p * d inside q48_mul's int64 domain: n <= IM_MAX = 1,000,
+    # |p| <= p_scale + p_offset <= 2,000 and d < 16 (at most MAX_SKILLS - 1 prerequisites, each
+    # f <= 1) give |n * p| < 2^54 and |n * p * d| < 2^58 as q48_mul forms them (docs/fixed-point.md).
+    # p_offset had no cap; it has the one of the other IM parameters.
     p_offset = t.q16("p_offset", 20.0, lo=0, hi=IM_MAX)
     im = ImParams(
         N_init=t.q16("N_init", 50.0, lo=0, hi=IM_MAX), N_limit=t.q16("N_limit", 100.0, positive=True, hi=IM_MAX),
