@@ -27,7 +27,7 @@ namespace tinydsm {
 
 /// The first word of every image ("TDSM" in memory); tinydsm.model.agent.IMAGE_MAGIC.
 constexpr uint32_t IMAGE_MAGIC = 0x4D534454u;
-/// A skill table entry for a record the skill does not hold (tinydsm.model.agent.NO_RECORD).
+/// A skill table entry for a record the skill does not hold (tinydsm.model.layout.NO_RECORD).
 constexpr uint32_t NO_RECORD = 0xFFFFFFFFu;
 /// PoseBuffer rows: the step's first reading, the latest (a sequence's segment), its last.
 constexpr uint32_t POSE_START = 0;

@@ -28,7 +28,7 @@ from . import fitness as fitness_mod
 from .errors import BudgetError, ImageError
 from .image_check import check_image
 from .kg import KnowledgeGraph
-from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
+from .layout import INT32, NO_RECORD, PTR, UINT8, UINT32, Layout, Record
 from .memory.regions import MemoryMap
 from .memory.requests import Module, Request
 from .memory.sizing import overflow_line, place_plan
@@ -43,8 +43,6 @@ __all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_al
 #: The first word of every image ("TDSM" in memory) and the version of its format.
 IMAGE_MAGIC = 0x4D53_4454
 IMAGE_VERSION = 1
-#: A skill table entry for a record the skill does not hold: no record starts at 2^32 - 1.
-NO_RECORD = 0xFFFF_FFFF
 #: Event codes of a step (StepResult.codes), with the skill they concern; 0 is no event.
 EVENTS = ("discovered", "learned", "regressed", "released", "reacquired", "bad_pose")
 EV_DISCOVERED, EV_LEARNED, EV_REGRESSED, EV_RELEASED, EV_REACQUIRED, EV_BAD_POSE = range(1, 7)

@@ -45,7 +45,7 @@ from . import assessment, bitset, skills
 from .errors import ImageError
 from .fixed import Q16_ONE
 from .kg import kg_layout
-from .layout import Record
+from .layout import NO_RECORD, Record
 from .learners import qlearning
 from .memory.buddy import NODE_SPLIT, NODE_USED
 from .memory.requests import HEAP_MODULES, Request
@@ -59,7 +59,6 @@ if TYPE_CHECKING:
 __all__ = ["check_image", "novelty_max", "PROGRESS_MIN", "PROGRESS_MAX", "DIFFICULTY_MIN", "DIFFICULTY_MAX",
            "MOTIVATION_MAX", "Q_MAX"]
 
-NO_RECORD = 0xFFFF_FFFF
 #: Scheduler domains (docs/fixed-point.md, "Bounds the callers guarantee"), by the config caps
 #: (config.IM_MAX = 1000): n in [0, max(N_init, N_limit)]; p in [1 - p_post, p_scale + p_offset]
 #: within [-999, 2000]; d = log2(2 + sum of pred fitness) in [1, 16); |m| <= 1000 * 2000 * 16.

@@ -23,7 +23,7 @@ assert sys.byteorder == "little", "tinydsm's SRAM image is little-endian, as the
 
 __all__ = [
     "CType", "INT8", "UINT8", "INT16", "UINT16", "INT32", "UINT32", "INT64", "UINT64",
-    "PTR", "Field", "Layout", "Record", "align_up",
+    "PTR", "NO_RECORD", "Field", "Layout", "Record", "align_up",
 ]
 
 
@@ -56,6 +56,9 @@ INT64 = CType("int64_t", 8, 8, "q", True)
 UINT64 = CType("uint64_t", 8, 8, "Q", False)
 #: A pointer on the target: 4 bytes. The model stores SRAM addresses in it.
 PTR = CType("uint32_t", 4, 4, "I", False)
+#: A PTR to no record (a skill table entry for a record the skill does not hold): no record
+#: starts at 2^32 - 1.
+NO_RECORD = 0xFFFF_FFFF
 
 
 def align_up(n: int, align: int) -> int:
