@@ -1,7 +1,9 @@
-"""How a skill's assessments decide: re-assessing a candidate and mastery on m of n (``[assessment]``).
+"""How a skill's assessments decide: re-assessing a candidate, mastery on m of n and re-assessing
+a failing move's base (``[assessment]``).
 
-Two robot-side options for noisy bodies, both off by default, neither changing a formula or
-f_thr of the paper (docs/paper-notes.md, "Assessment on noisy bodies"):
+Two robot-side options for noisy bodies and a third for a load that stops the robot at its
+atomic skills' forces, all off by default, none changing a formula or f_thr of the paper
+(docs/paper-notes.md, "Assessment on noisy bodies"):
 
 - **Re-assessing a candidate** (``candidate_executions = k``, odd, 1..9). A learner's
   candidate whose first assessment is at least the accepted A's fitness would be taken on
