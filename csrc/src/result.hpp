@@ -1,12 +1,13 @@
-// What an allocator operation returns: an offset, or the reason it failed
-// (tinydsm/model/memory/result.py).
+// The runtime's codes: what an allocator operation returns (an offset, or the reason it failed;
+// tinydsm/model/memory/result.py), an allocator's broken invariant, and why the agent refused
+// an image or a step.
 //
 // The codes are the values of the Python enums (AllocError, Invariant); the equality tests
 // compare them as numbers after every operation. The code spaces never overlap, so any
 // one-byte return of the C API names exactly one condition: AllocError 0..15, SpecError
-// 16..31, Invariant 32..63, StepError 64..95 (and persist.hpp's PersistError 96..127). The C
-// API names each value once more, as DSM_OK / DSM_E_* (csrc/include/tinydsm.h);
-// csrc/api/codes.cpp asserts the two agree.
+// 16..31, Invariant 32..63, StepError 64..95 (and persist.hpp's PersistError 96..127,
+// program.hpp's ProgramError 128..159). The C API names each value once more, as DSM_OK /
+// DSM_E_* (csrc/include/tinydsm.h); csrc/api/codes.cpp asserts the two agree.
 //
 // Every code type is [[nodiscard]], so no call that can fail is ignored unseen; a function
 // that returns a code as a plain uint8_t says [[nodiscard]] itself. A failure is passed up
