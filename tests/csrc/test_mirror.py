@@ -121,3 +121,13 @@ def test_every_model_name_a_csrc_comment_names_exists():
         return False
 
     assert named and {(f, m) for f, m in named if not resolves(m)} == set()
+
+
+def test_every_cpp_file_docs_architecture_md_names_exists():
+    """docs/architecture.md names the runtime's files by their path under csrc/src/ (as they
+    include each other: ``memory/regions.hpp``) or from the checkout's root; the generated
+    files (``dsm_*``) aside, each one is there."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    named = {m for m in re.findall(r"`\"?([\w/.]+\.(?:hpp|cpp|h))\"?`", text) if not m.startswith("dsm_")}
+    missing = {m for m in named if not (ROOT / m if m.startswith("csrc/") else SRC / m).is_file()}
+    assert named and missing == set()
