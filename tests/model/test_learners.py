@@ -93,3 +93,19 @@ def test_the_neighbourhood_shrinks_with_the_remaining_error_down_to_its_floor(f,
     scale = max(q16_mul(SA.step_gain, Q16_ONE - f), SA.step_min)
     assert w == max(1, q16_mul(span, scale))
     assert w <= proposal.half_width(0, span, max(0, f - 1000), SA.step_gain, SA.step_min)
+
+
+def test_every_learner_has_the_four_calls_the_package_docstring_lists():
+    """tinydsm/model/learners/__init__.py lists each learner's calls with their arguments; every
+    learner module has each call with exactly those arguments."""
+    import inspect
+    import re
+
+    from tinydsm.model import learners
+
+    listed = dict(re.findall(r"^    (\w+)\(([^)]*)\)", learners.__doc__, re.M))
+    assert set(listed) == {"layout", "init", "propose", "update"}
+    for kind, mod in learners.LEARNERS.items():
+        for call, args in listed.items():
+            params = list(inspect.signature(getattr(mod, call)).parameters)
+            assert params == [a.strip() for a in args.split(",")], (kind, call)

@@ -5,9 +5,12 @@ in the Learners region (``layout(k, params)``); the skill's own state holds the
 accepted parameters and their fitness, so a learner's memory can be released
 once the skill is learned and rebuilt from the skill on regression.
 
-    init(rec, params)                          fresh state
-    propose(rec, cur, f_cur, ranges, rng)  ->  candidate parameters (also in rec)
-    update(rec, f_new, f_cur, rng)         ->  True if the candidate replaces cur
+    layout(k, params)                              ->  its state record's Layout (k learned parameters)
+    init(rec, params)                                  fresh state
+    propose(rec, cur, f_cur, ranges, rng, params)  ->  candidate parameters (also in rec)
+    update(rec, f_new, f_cur, rng, params)         ->  True if the candidate replaces cur
+
+``params`` is the learner's parameters (``SaParams``, ``QParams``; None for random search).
 """
 
 from __future__ import annotations
