@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from tinydsm.config.robot import load_robot
 from tinydsm.model.fixed import Q16_MAX, Q16_ONE, q16_from_float, q16_log2, q16_to_float
+from tinydsm.model import motivation as motivation_module
 from tinydsm.model.motivation import difficulty, motivation, novelty_next, progress, select
 from tinydsm.model.rng import Rng
 
@@ -201,6 +202,7 @@ def test_motivation_exceeds_the_int32_q16_range_without_saturating():
     assert m > Q16_MAX
     assert abs(F(m) - F(n) * F(p) * F(d)) <= F(1) / 2  # n * p = 15000 is exact: one rounding
     assert abs(q16_to_float(m) - 150 * 100 * math.log2(6)) < 0.05  # about 38,774
+    assert f"is about {round(q16_to_float(m), -2):,.0f}" in " ".join(motivation_module.__doc__.split())
 
 
 def test_motivation_of_the_newborn_atomic_skills():

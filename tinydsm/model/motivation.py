@@ -3,7 +3,8 @@
 The scheduler keeps one ``SchedulerEntry`` per discovered skill. Formats:
 novelty, progress and difficulty are Q16.16 (int32); the motivation product is
 Q48.16 (int64), since n * p * d exceeds the int32 Q16.16 range (150 * 100 *
-log2(2 + #pred) is about 60,000 for the default graph).
+log2(2 + 4) is about 38,800: high_Nlimit's N_limit, a fresh skill's p and MS's four
+prerequisites in the default graph).
 """
 
 from __future__ import annotations
