@@ -9,7 +9,10 @@ from pathlib import Path
 from tinydsm.config.robot import load_robot
 from tinydsm.experiments.paper import IM_CONFIG_NAMES, figures
 from tinydsm.model.fitness import E_CLAMP
-from tinydsm.model.fixed import DEG_180, Q16_ONE
+from tinydsm.model.fixed import DEG_180, Q16_ONE, q16_from_float
+from tinydsm.model.image_check import MOTIVATION_MAX
+from tinydsm.model.kg import KnowledgeGraph
+from tinydsm.model.motivation import difficulty, motivation
 from tinydsm.model.sas import POSE_XY_MAX, TAU_MAX_MS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,6 +37,14 @@ def test_the_ranges_are_the_model_s():
     p_post_max = max(figures()["im"]["configs"][n]["p_post"] for n in IM_CONFIG_NAMES)
     top = (im.p_scale + im.p_offset) / Q16_ONE  # a learning skill's progress at f = f_thr
     assert r["progress p"][2] == f"{1 - p_post_max:g} … {top:g} (negative only with `literal`)".replace("-", "−")
+    # m over the paper's configurations: the largest n, the extreme p, the deepest skill's d (MS)
+    n_pred = max(bin(s).count("1") for s in KnowledgeGraph.from_robot(load_robot()).pred)  # MS: 4
+    d = difficulty([Q16_ONE] * n_pred)
+    p_lo, p_hi = q16_from_float(1 - p_post_max), im.p_scale + im.p_offset
+    m_lo, m_hi = (round(motivation(q16_from_float(n_limit), p, d) / Q16_ONE) for p in (p_lo, p_hi))
+    cell = r["motivation m = n·p·d"][2]
+    assert cell.startswith(f"{m_lo:,} … {m_hi:,} (high_Nlimit, MS)".replace("-", "−"))
+    assert f"at most {MOTIVATION_MAX // Q16_ONE:,} (an integer below 2⁴¹)" in cell and MOTIVATION_MAX < 1 << 41
 
 
 def test_the_parameters_units_are_the_loaded_robot_s():

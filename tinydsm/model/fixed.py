@@ -2,7 +2,7 @@
 
 Every quantity the agent decides on is an integer. Most are Q16.16 in an
 int32 (``q16_*``); the motivation product is Q16.16 in an int64 (``q48_*``)
-because n * p * d reaches about 60,000 for the default graph.
+because n * p * d reaches about 38,800 for the default graph (motivation.py).
 
 Every contract here is one that C on a Cortex-M0+ meets with int32 and int64
 alone (no __int128): each docstring names the C argument types and the domain,
