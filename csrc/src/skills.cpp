@@ -26,19 +26,6 @@ uint32_t n_params(const SkillSpec& spec) {
     }
 }
 
-uint32_t n_observations(const SkillSpec& spec) {
-    switch (spec.kind) {
-        case SkillKind::atomic_linear:
-        case SkillKind::atomic_angular:
-            return 3;
-        case SkillKind::move_linear:
-        case SkillKind::move_angular:
-            return 1;
-        default:
-            return 2;
-    }
-}
-
 uint32_t param_ranges(const SkillSpec& spec, Range* out) {
     if (spec.ranges != nullptr) {  // the generated table (program.py's params)
         if (spec.n_ranges > MAX_PARAMS) {

@@ -90,9 +90,6 @@ struct SkillSpec {
 /// The number of learned parameters k of the kind (SKILL_KINDS). O(1).
 uint32_t n_params(const SkillSpec& spec);
 
-/// The number of observations of the kind's fitness vectors. O(1).
-uint32_t n_observations(const SkillSpec& spec);
-
 /// The inclusive range of each learned parameter (forces Q16.16, tau ms) into out[0..k) (room
 /// for MAX_PARAMS); returns k: the spec's table's, else its kind's. O(1). Never fails (a table
 /// of more than MAX_PARAMS gives 0).
@@ -106,7 +103,8 @@ uint32_t param_ranges(const SkillSpec& spec, Range* out);
 uint32_t actions(const SkillSpec& spec, const int32_t* params, const int32_t* base_params, Action* out);
 
 /// (t, r, o) of one execution's motion, exactly as Sec. IV-C specifies each skill, into
-/// t, r, o (room for MAX_SKILL_OBSERVATIONS each); returns n_observations. O(1).
+/// t, r, o (room for MAX_SKILL_OBSERVATIONS each); returns their number (the model's
+/// n_observations: 3, 1 or 2 by kind). O(1).
 /// Domain: a motion of observe() on packets in the pose domain (|dx|, |dy| < 2^31).
 uint32_t fitness_vectors(const SkillSpec& spec, const Motion& m, int32_t* t, int32_t* r, int32_t* o);
 
