@@ -33,7 +33,8 @@ __all__ = [
 SKILL_KINDS = {"atomic_linear": 2, "atomic_angular": 2, "move_linear": 1, "move_angular": 1, "sequence": 0}
 WRITTEN = "written"
 LEARNER_KINDS = ("sa", "q", "random")
-#: Post-threshold progress: Appendix A literal, or (1 - f) * p_post (docs/paper-notes.md).
+#: Post-threshold progress (motivation.progress; docs/paper-notes.md): (1 - f) * p_post, Appendix A's
+#: 1 - f * p_post as printed, or 1 - (f - f_thr) * p_post.
 PROGRESS_POST = ("complement", "literal", "slope")
 
 
