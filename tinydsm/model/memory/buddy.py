@@ -28,9 +28,9 @@ min-block units), so the links cost no metadata. The cost is therefore, with
 
     metadata_bytes = align4(10 + 2 (L + 1) + ceil((2N - 1) / 4))
 
-The requested size of each live block is kept in ``ledger`` (a diagnostic the C
-side keeps only in its stats build) so that ``fragmentation()`` can report
-internal fragmentation; it is not part of the metadata count.
+The requested size of each live block is kept in ``ledger`` (a diagnostic of the model's;
+the C++ allocator has none) so that ``fragmentation()`` can report internal fragmentation;
+it is not part of the metadata count.
 """
 
 from __future__ import annotations
