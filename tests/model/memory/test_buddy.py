@@ -3,6 +3,8 @@ and a checker that catches corruption anywhere in the tree, the free lists or th
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from hypothesis import strategies as st
 from hypothesis.stateful import (
@@ -52,8 +54,12 @@ def test_metadata_bytes_follow_the_documented_formula(heap, block):
     assert a.metadata_bytes() == a.meta_layout.size == len(a.meta_buf)
 
 
-def test_a_256_kib_heap_costs_2084_bytes_of_metadata():
-    assert BuddyAllocator(1 << 18, 64).metadata_bytes() == 2084
+def test_the_metadata_docs_memory_md_quotes_is_the_allocators():
+    """docs/memory.md: "92 B for an 8 KiB heap, 2,084 B for 256 KiB" (64 B blocks)."""
+    small, large = BuddyAllocator(8 << 10, 64).metadata_bytes(), BuddyAllocator(256 << 10, 64).metadata_bytes()
+    assert large == 2084
+    text = " ".join((Path(__file__).resolve().parents[3] / "docs" / "memory.md").read_text().split())
+    assert f"{small:,} B for an 8 KiB heap, {large:,} B for 256 KiB" in text
 
 
 # --- allocation, splitting, coalescing --------------------------------------------------------
