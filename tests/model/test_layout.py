@@ -150,3 +150,24 @@ def test_sub_record_and_zero():
     assert rec.sub("in", 1).base == 8 and rec.sub("in", 1).get("x") == -5
     rec.zero()
     assert rec.bytes() == bytes(outer.size)
+
+
+def test_the_record_sizes_docs_memory_md_quotes_are_the_built_in_robots():
+    """docs/memory.md's table of layouts gives the built-in robot's startup records and its
+    SchedulerEntry in bytes; each is the size the plan allocates."""
+    import re
+    from pathlib import Path
+
+    from tinydsm.config.robot import load_robot
+    from tinydsm.model.agent import plan_allocations
+    from tinydsm.model.motivation import SCHEDULER_ENTRY
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "memory.md").read_text()
+    row = {m.group(1): m.group(2) for m in re.finditer(r"^\| `([^`]+)`.*: ([\d +]+) B \|$", text, re.M)}
+    size = {r.tag: r.layout.size for r in plan_allocations(load_robot())}
+    assert row["AgentState{w}"] == str(size["agent/state"])
+    assert row["KgTable{n}x{E}"] == str(size["agent/kg"])
+    assert row["KgWork{n}"] == str(size["agent/kg_work"])
+    assert row["SkillTable{n}"] == str(size["agent/skills"])
+    assert row["PoseBuffer"] == f"{size['sas/pose']} + {size['sas/command']}"
+    assert row["SchedulerEntry"] == str(SCHEDULER_ENTRY.size)
