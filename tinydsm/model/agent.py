@@ -357,6 +357,9 @@ class Agent:
     # --- the loop -----------------------------------------------------------------------
 
     def step(self, io: WorldIO) -> StepResult:
+        """One interaction with the world (Sec. III-D): re-query M_O (creating the skills that
+        enter it), score and select, execute and assess, balance, update every pool skill's
+        novelty. Raises RuntimeError when the pool is empty."""
         codes: list[tuple[int, int]] = []
         step = self.state.get("step")
         pool = kg_mod.query_pool(self.kg_rec, self.kg.n, self.learned_mask())
@@ -386,6 +389,8 @@ class Agent:
         return result
 
     def _create(self, i: int) -> None:
+        """Skill ``i`` enters the pool for the first time: its planned records, A initialised
+        (``initial_action``), novelty N_init, its learner acquired."""
         spec = self.robot.skills[i]
         name = self.kg.names[i]
         alloc = lambda part: self.memory.alloc(self._requests[f"skill:{name}/{part}"])  # noqa: E731
@@ -419,6 +424,7 @@ class Agent:
         created[i >> 5] |= 1 << (i & 31)
 
     def _acquire_learner(self, i: int, slot: SkillSlot, req: Request, *, again: bool = False) -> None:
+        """A fresh learner record (allocated, or reacquired on regression), its handle, the live flag."""
         rec = self.memory.reacquire(req) if again else self.memory.alloc(req)
         learners.learner_module(slot.spec.learner).init(rec, _learner_params(self.robot, slot.spec.learner))
         slot.learner = rec
@@ -426,6 +432,7 @@ class Agent:
         slot.state.set("flags", slot.state.get("flags") | skills.FLAG_LEARNER_LIVE)
 
     def _score(self, i: int) -> int:
+        """m(o, t) = n * p * d of pool skill ``i`` (Appendix A); p, d and m kept in its SchedulerEntry."""
         slot = self.slots[i]
         assert slot is not None
         f = slot.fitness
@@ -541,6 +548,9 @@ class Agent:
 
     def _execute(self, sel: int, slot: SkillSlot, io: WorldIO, step: int, pool: int,
                  codes: list[tuple[int, int]], learn: bool = True) -> StepResult:
+        """Execute skill ``sel``: the learner's candidate while it is below f_thr and not learned,
+        else its accepted A; read its sensor before and after (and after each step of a monitored
+        sequence), assess, and let the learner decide. A refused reading decides nothing."""
         spec = slot.spec
         f_cur = slot.fitness
         was = self._mastered(slot)
