@@ -1,5 +1,5 @@
 // The reasoners (Sec. IV-B; tinydsm/model/reasoner.py): what a skill observes between a start
-// and an end reading. `motion`: the kinematic reasoner of Eq. 1, the motion between two pose
+// and an end reading. `motion`: the kinematic reasoner of Eq. 2, the motion between two pose
 // readings, end minus start in the start pose's frame (docs/paper-notes.md). `scalar`: the
 // end value b and its change db of a one-field packet.
 #ifndef TINYDSM_REASONER_HPP

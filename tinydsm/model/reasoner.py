@@ -1,11 +1,11 @@
 """The reasoners (Sec. IV-B): what a skill observes between a start and an end reading.
 
-``motion`` (a pose sensor): the kinematic reasoner of Eq. 1, below. ``scalar`` (a brightness
+``motion`` (a pose sensor): the kinematic reasoner of Eq. 2, below. ``scalar`` (a brightness
 sensor, any one-field packet): the end value b and its change db = end - start
 (``observe_scalar``); both readings lie in the packet's range [lo, hi], which the sensor
 type bounds within +-2^29, so db is exact in int32.
 
-Kinematic reasoner (Eq. 1): the motion between two pose readings.
+Kinematic reasoner (Eq. 2, Sec. IV-B): the motion between two pose readings.
 
 The paper writes dx = x_t - x_{t+1} in arena coordinates. Here the displacement
 is end minus start, expressed in the start pose's frame (docs/paper-notes.md):

@@ -2,7 +2,7 @@
 
 A **sensor type** declares its packet (fields, Q-format, domain), its source (the UART
 pose link or an ADC pin) and its reasoner: what a skill observes between a start and an
-end reading. ``motion`` is Eq. 1 on a pose packet (dx, dy, dpsi in the start frame,
+end reading. ``motion`` is Eq. 2 on a pose packet (dx, dy, dpsi in the start frame,
 reasoner.py); ``scalar`` is a one-field packet's end value and its change.
 
 An **actuator type** declares its command fields, each with its format and range, and how
@@ -46,7 +46,7 @@ FORMATS = ("q16", "int")
 MOTION_XY_MAX = 1_518_501_000
 
 BUILTIN_TYPES = """
-# The pose sensor: the camera's packet over the UART link; motion in the start frame (Eq. 1).
+# The pose sensor: the camera's packet over the UART link; motion in the start frame (Eq. 2).
 [sensors.pose]
 source = "uart"
 reasoner = "motion"
