@@ -329,3 +329,17 @@ def test_cli_power_cuts(tmp_path, capsys):
     assert json.loads(trace[-1])["E"] == 5
     assert main(["run", "--power-cuts", "-1", "--out", str(tmp_path / "p")]) == 2
     assert "--power-cuts = -1" in capsys.readouterr().err
+
+
+def test_the_built_in_store_docs_persistence_md_describes_is_the_robots():
+    """docs/persistence.md: "The built-in robot's 864-byte snapshot takes 1,024 bytes, four to a
+    sector: ... 16 slots"; the built-in robot's geometry, measured."""
+    from pathlib import Path
+
+    from tinydsm.model.agent import memory_map
+
+    g = robot_geometry(ROBOT, len(memory_map(ROBOT).sram))
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text().split())
+    assert (f"The built-in robot's {g.record_bytes:,}-byte snapshot takes {g.slot_bytes:,} bytes, "
+            f"{['one', 'two', 'three', 'four'][g.per_group - 1]} to a sector") in text
+    assert f"in the {['one', 'two', 'three', 'four'][g.groups - 1]} sectors, {g.slots} slots" in text
