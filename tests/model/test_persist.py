@@ -343,3 +343,17 @@ def test_the_built_in_store_docs_persistence_md_describes_is_the_robots():
     assert (f"The built-in robot's {g.record_bytes:,}-byte snapshot takes {g.slot_bytes:,} bytes, "
             f"{['one', 'two', 'three', 'four'][g.per_group - 1]} to a sector") in text
     assert f"in the {['one', 'two', 'three', 'four'][g.groups - 1]} sectors, {g.slots} slots" in text
+
+
+def test_the_largest_store_docs_persistence_md_sizes_is_half_the_flash_and_holds_two_largest_slots():
+    """docs/persistence.md: "at most 256, half the flash, ...: two slots of the largest image the
+    RP2040's RAM can hold take 130"; an image of the 256 KiB main SRAM, measured."""
+    from pathlib import Path
+
+    from tinydsm.model.params import PERSIST_MAX_SECTORS
+
+    largest = geometry(0, PERSIST_MAX_SECTORS * SECTOR, 256 << 10)
+    two = 2 * largest.group_bytes // SECTOR
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text().split())
+    assert f"at most {PERSIST_MAX_SECTORS}, half the flash" in text and PERSIST_MAX_SECTORS * SECTOR * 2 == FLASH_BYTES
+    assert f"two slots of the largest image the RP2040's RAM can hold take {two})" in text and two == 130
