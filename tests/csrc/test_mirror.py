@@ -131,3 +131,17 @@ def test_every_cpp_file_docs_architecture_md_names_exists():
     named = {m for m in re.findall(r"`\"?([\w/.]+\.(?:hpp|cpp|h))\"?`", text) if not m.startswith("dsm_")}
     missing = {m for m in named if not (ROOT / m if m.startswith("csrc/") else SRC / m).is_file()}
     assert named and missing == set()
+
+
+def test_docs_architecture_md_names_every_file_that_implements_the_c_api():
+    """Each function of csrc/include/tinydsm.h is defined in csrc/api/ or in a file that
+    docs/architecture.md names beside it (the snapshot store's section: csrc/src/persist.cpp)."""
+    api = set(re.findall(r"^\w[\w\s*]*?\b(dsm_\w+)\(", (CSRC / "include" / "tinydsm.h").read_text(), re.M))
+    where = {}
+    for p in CSRC.rglob("*.cpp"):
+        for name in re.findall(r"^\w[\w\s*\"]*?\b(dsm_\w+)\([^;]*?\)\s*\{", p.read_text(), re.M | re.S):
+            where[name] = p.relative_to(ROOT).as_posix()
+    assert api - set(where) == set(), "a C API function has no definition"
+    outside = {where[n] for n in api if not where[n].startswith("csrc/api/")}
+    text = " ".join((ROOT / "docs" / "architecture.md").read_text().split())
+    assert {f for f in outside if f"`{f}`" not in text} == set()
