@@ -145,3 +145,16 @@ def test_docs_architecture_md_names_every_file_that_implements_the_c_api():
     outside = {where[n] for n in api if not where[n].startswith("csrc/api/")}
     text = " ".join((ROOT / "docs" / "architecture.md").read_text().split())
     assert {f for f in outside if f"`{f}`" not in text} == set()
+
+
+def test_the_agents_methods_come_in_the_same_order_in_both_languages():
+    """agent.py and agent.cpp read side by side: the methods they share by name (``_create`` and
+    ``Agent::create``) are defined in the same order in both files."""
+    import ast
+
+    tree = ast.parse((MODEL / "agent.py").read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Agent")
+    py = [n.name.lstrip("_") for n in cls.body if isinstance(n, ast.FunctionDef)]
+    cpp = re.findall(r"^(?:[\w:<>]+\s+)+Agent::(\w+)\(", (SRC / "agent.cpp").read_text(), re.M)
+    shared = set(py) & set(cpp)
+    assert len(shared) > 15 and [n for n in py if n in shared] == [n for n in cpp if n in shared]

@@ -350,6 +350,21 @@ class Agent:
                 mask |= 1 << i
         return mask
 
+    def _mastered(self, slot: SkillSlot) -> bool:
+        """Whether the skill counts as learned: f >= f_thr (Sec. III-A-2), or m of its last n
+        assessments at f_thr when the state keeps a history ([assessment])."""
+        if not self.robot.assessment.keeps_history:
+            return slot.fitness >= slot.spec.f_threshold
+        return assessment.mastered(slot.state.get("history"), self.robot.assessment.mastery_passes)
+
+    def _set_fitness(self, slot: SkillSlot, f: int) -> None:
+        """A new assessment of the skill's A: its fitness, and its bit of the mastery history."""
+        slot.state.set("fitness", f)
+        if self.robot.assessment.keeps_history:
+            h = assessment.history_push(slot.state.get("history"), f >= slot.spec.f_threshold,
+                                        self.robot.assessment.mastery_window)
+            slot.state.set("history", h)
+
     def fitness_of(self, i: int) -> int:
         slot = self.slots[i]
         return 0 if slot is None else slot.fitness
@@ -534,17 +549,19 @@ class Agent:
         """Whether the PoseBuffer row ``row`` holds an accepted reading."""
         return bool(self.pose_buf.get("valid", row))
 
-    def _run_segment(self, io: WorldIO, seg: list[Action], acts: list[Action]) -> None:
-        """One segment's actions to the motors, each buffered as the SAS's command first."""
-        for a in seg:
-            self._buffer_command(a)
-            io.execute(a)
-        acts.extend(seg)
-
     def _pose(self, row: int) -> PosePacket:
         """The PoseBuffer row ``row`` as a packet: what the reasoner reads."""
         b = self.pose_buf
         return PosePacket(b.get("x", row), b.get("y", row), b.get("psi", row), b.get("seq", row))
+
+    def _read_pose_copy(self, src: int, dst: int) -> None:
+        for name in ("x", "y", "psi", "seq", "valid"):
+            self.pose_buf.set(name, self.pose_buf.get(name, src), dst)
+
+    def _buffer_command(self, a: Action) -> None:
+        for j, c in enumerate(a):
+            self.cmd_buf.set("value", c.value, j)
+            self.cmd_buf.set("tau_ms", c.tau_ms, j)
 
     def _execute(self, sel: int, slot: SkillSlot, io: WorldIO, step: int, pool: int,
                  codes: list[tuple[int, int]], learn: bool = True) -> StepResult:
@@ -605,9 +622,12 @@ class Agent:
         return StepResult(step, sel, pool, learning, executed, accepted, f_new, acts, start, end,
                           poses, codes, self.kg.names, scalars)
 
-    def _read_pose_copy(self, src: int, dst: int) -> None:
-        for name in ("x", "y", "psi", "seq", "valid"):
-            self.pose_buf.set(name, self.pose_buf.get(name, src), dst)
+    def _run_segment(self, io: WorldIO, seg: list[Action], acts: list[Action]) -> None:
+        """One segment's actions to the motors, each buffered as the SAS's command first."""
+        for a in seg:
+            self._buffer_command(a)
+            io.execute(a)
+        acts.extend(seg)
 
     def _assess(self, slot: SkillSlot, start: PosePacket, end: PosePacket) -> int:
         """Reasoner and fitness of one execution; the vectors are kept in the skill's record.
@@ -646,6 +666,16 @@ class Agent:
                 codes.append((EV_BAD_POSE, i))
         return assessment.median_fitness(fs)
 
+    def _monitor(self, k: int, start: PosePacket, end: PosePacket, codes: list[tuple[int, int]]) -> None:
+        """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
+        step_slot = self.slots[k]
+        assert step_slot is not None
+        was = self._mastered(step_slot)
+        self._set_fitness(step_slot, self._assess(step_slot, start, end))
+        step_slot.state.set("executions", _sat_inc(step_slot.state.get("executions")))
+        self._threshold_events(k, step_slot, was, codes)
+        self._balance(k, step_slot, codes)
+
     def _recheck_base(self, io: WorldIO, slot: SkillSlot, f_new: int, acts: list[Action], poses: list[PosePacket],
                       codes: list[tuple[int, int]]) -> int:
         """``[assessment] recheck_base_after``: after that many f = 0 learning executions in a row,
@@ -668,31 +698,6 @@ class Agent:
         else:
             codes.append((EV_BAD_POSE, b))
         return 1 << b
-
-    def _mastered(self, slot: SkillSlot) -> bool:
-        """Whether the skill counts as learned: f >= f_thr (Sec. III-A-2), or m of its last n
-        assessments at f_thr when the state keeps a history ([assessment])."""
-        if not self.robot.assessment.keeps_history:
-            return slot.fitness >= slot.spec.f_threshold
-        return assessment.mastered(slot.state.get("history"), self.robot.assessment.mastery_passes)
-
-    def _set_fitness(self, slot: SkillSlot, f: int) -> None:
-        """A new assessment of the skill's A: its fitness, and its bit of the mastery history."""
-        slot.state.set("fitness", f)
-        if self.robot.assessment.keeps_history:
-            h = assessment.history_push(slot.state.get("history"), f >= slot.spec.f_threshold,
-                                        self.robot.assessment.mastery_window)
-            slot.state.set("history", h)
-
-    def _monitor(self, k: int, start: PosePacket, end: PosePacket, codes: list[tuple[int, int]]) -> None:
-        """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
-        step_slot = self.slots[k]
-        assert step_slot is not None
-        was = self._mastered(step_slot)
-        self._set_fitness(step_slot, self._assess(step_slot, start, end))
-        step_slot.state.set("executions", _sat_inc(step_slot.state.get("executions")))
-        self._threshold_events(k, step_slot, was, codes)
-        self._balance(k, step_slot, codes)
 
     def _threshold_events(self, i: int, slot: SkillSlot, was: bool, codes: list[tuple[int, int]]) -> None:
         """Learned or regressed: ``was``, the skill learned before its assessment, against now."""
@@ -717,8 +722,3 @@ class Agent:
         elif not learned and slot.learner is None:
             self._acquire_learner(i, slot, slot.learner_request, again=True)
             codes.append((EV_REACQUIRED, i))
-
-    def _buffer_command(self, a: Action) -> None:
-        for j, c in enumerate(a):
-            self.cmd_buf.set("value", c.value, j)
-            self.cmd_buf.set("tau_ms", c.tau_ms, j)
