@@ -1,4 +1,4 @@
-// The skill kinds of Sec. IV-C (tinydsm/skills.py): their learned parameters' ranges, action
+// The skill kinds of Sec. IV-C (tinydsm/model/skills.py): their learned parameters' ranges, action
 // sequence A and fitness vectors (t, r, o).
 //
 // - atomic_linear / atomic_angular: (f1, f2), Q16.16 forces, at constant tau;
@@ -15,16 +15,16 @@
 
 namespace tinydsm {
 
-/// The skill kinds (tinydsm.config.SKILL_KINDS, in that order).
+/// The skill kinds (tinydsm.model.params.SKILL_KINDS, in that order).
 /// `written`: a skill written in the skill language (tinydsm.model.params.WRITTEN), which the
 /// generated tables alone describe.
 enum class SkillKind : uint8_t { atomic_linear = 0, atomic_angular = 1, move_linear = 2, move_angular = 3, sequence = 4,
                                  written = 5 };
 
-/// A skill's learning routine: none (sequences), then tinydsm.config.LEARNER_KINDS in order.
+/// A skill's learning routine: none (sequences), then tinydsm.model.params.LEARNER_KINDS in order.
 enum class LearnerKind : uint8_t { none = 0, sa = 1, q = 2, random = 3 };
 
-/// No skill (a uint16 skill index; tinydsm.config.MAX_SKILLS).
+/// No skill (a uint16 skill index; tinydsm.model.kg.NO_SKILL).
 constexpr uint16_t NO_SKILL = 0xFFFF;
 /// SkillState.flags bit: the learner's records are held (resource balancing).
 constexpr uint8_t FLAG_LEARNER_LIVE = 1;
@@ -51,7 +51,7 @@ using FitnessFn = uint32_t (*)(const int32_t* obs, int32_t* t, int32_t* r, int32
 /// base skill's (base_params), every command field from its source; returns 1. O(fields).
 using ActionsFn = uint32_t (*)(const int32_t* params, const int32_t* base_params, Action* out);
 
-/// The integer fields of tinydsm.config.SkillSpec, in its order (names and KG edges are the
+/// The integer fields of tinydsm.model.params.SkillSpec, in its order (names and KG edges are the
 /// tables' business; `base` is SkillSpec.base as an index). Lengths Q16.16 mm, angles Q16.16
 /// degrees, times ms.
 struct SkillSpec {
@@ -90,9 +90,6 @@ struct SkillSpec {
 /// The number of learned parameters k of the kind (SKILL_KINDS). O(1).
 uint32_t n_params(const SkillSpec& spec);
 
-/// The number of observations of the kind's fitness vectors. O(1).
-uint32_t n_observations(const SkillSpec& spec);
-
 /// The inclusive range of each learned parameter (forces Q16.16, tau ms) into out[0..k) (room
 /// for MAX_PARAMS); returns k: the spec's table's, else its kind's. O(1). Never fails (a table
 /// of more than MAX_PARAMS gives 0).
@@ -106,7 +103,8 @@ uint32_t param_ranges(const SkillSpec& spec, Range* out);
 uint32_t actions(const SkillSpec& spec, const int32_t* params, const int32_t* base_params, Action* out);
 
 /// (t, r, o) of one execution's motion, exactly as Sec. IV-C specifies each skill, into
-/// t, r, o (room for MAX_SKILL_OBSERVATIONS each); returns n_observations. O(1).
+/// t, r, o (room for MAX_SKILL_OBSERVATIONS each); returns their number (the model's
+/// n_observations: 3, 1 or 2 by kind). O(1).
 /// Domain: a motion of observe() on packets in the pose domain (|dx|, |dy| < 2^31).
 uint32_t fitness_vectors(const SkillSpec& spec, const Motion& m, int32_t* t, int32_t* r, int32_t* o);
 

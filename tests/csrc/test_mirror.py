@@ -5,6 +5,7 @@ file from its path alone (docs/architecture.md)."""
 
 from __future__ import annotations
 
+import importlib
 import re
 from pathlib import Path
 
@@ -84,3 +85,76 @@ def test_docs_architecture_md_names_every_file_without_a_twin():
     named = set(re.findall(r"`([\w/]+)\.(?:py|hpp)`", para))
     files = {f for f in (*PYTHON_ONLY, *CPP_ONLY) if not f.endswith("__init__")}
     assert files - named == set() and named - files <= {"dsm_layouts"}  # the generated twin of layout.py
+
+
+def test_every_python_path_a_csrc_comment_names_exists():
+    """A C++ file says which model module it mirrors (``tinydsm/model/kg.py``); every such
+    path in csrc/ names a file or folder of the tree, so a newcomer reading side by side
+    finds the twin where the comment says."""
+    named = {(p.relative_to(CSRC).as_posix(), m)
+             for p in CSRC.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
+             for m in re.findall(r"\btinydsm/[\w/]+(?:\.py|/)", p.read_text())}
+    assert named and {(f, m) for f, m in named if not (ROOT / m).exists()} == set()
+
+
+def test_every_model_name_a_csrc_comment_names_exists():
+    """A C++ declaration names the model's twin by its dotted path
+    (``tinydsm.model.agent.NO_RECORD``, ``tinydsm.model.persist.BOOT_*``); each one imports."""
+    named = {(p.relative_to(CSRC).as_posix(), m)
+             for p in CSRC.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
+             for m in re.findall(r"\btinydsm(?:\.\w+)+", p.read_text()) if m != "tinydsm.h"}
+
+    def resolves(dotted: str) -> bool:
+        parts = dotted.split(".")
+        for i in range(len(parts), 0, -1):
+            try:
+                obj = importlib.import_module(".".join(parts[:i]))
+            except ImportError:
+                continue
+            for j, name in enumerate(parts[i:], i):
+                if name.endswith("_") and j == len(parts) - 1:  # a prefix: BOOT_*
+                    return any(a.startswith(name) for a in dir(obj))
+                if not hasattr(obj, name):
+                    return False
+                obj = getattr(obj, name)
+            return True
+        return False
+
+    assert named and {(f, m) for f, m in named if not resolves(m)} == set()
+
+
+def test_every_cpp_file_docs_architecture_md_names_exists():
+    """docs/architecture.md names the runtime's files by their path under csrc/src/ (as they
+    include each other: ``memory/regions.hpp``) or from the checkout's root; the generated
+    files (``dsm_*``) aside, each one is there."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    named = {m for m in re.findall(r"`\"?([\w/.]+\.(?:hpp|cpp|h))\"?`", text) if not m.startswith("dsm_")}
+    missing = {m for m in named if not (ROOT / m if m.startswith("csrc/") else SRC / m).is_file()}
+    assert named and missing == set()
+
+
+def test_docs_architecture_md_names_every_file_that_implements_the_c_api():
+    """Each function of csrc/include/tinydsm.h is defined in csrc/api/ or in a file that
+    docs/architecture.md names beside it (the snapshot store's section: csrc/src/persist.cpp)."""
+    api = set(re.findall(r"^\w[\w\s*]*?\b(dsm_\w+)\(", (CSRC / "include" / "tinydsm.h").read_text(), re.M))
+    where = {}
+    for p in CSRC.rglob("*.cpp"):
+        for name in re.findall(r"^\w[\w\s*\"]*?\b(dsm_\w+)\([^;]*?\)\s*\{", p.read_text(), re.M | re.S):
+            where[name] = p.relative_to(ROOT).as_posix()
+    assert api - set(where) == set(), "a C API function has no definition"
+    outside = {where[n] for n in api if not where[n].startswith("csrc/api/")}
+    text = " ".join((ROOT / "docs" / "architecture.md").read_text().split())
+    assert {f for f in outside if f"`{f}`" not in text} == set()
+
+
+def test_the_agents_methods_come_in_the_same_order_in_both_languages():
+    """agent.py and agent.cpp read side by side: the methods they share by name (``_create`` and
+    ``Agent::create``) are defined in the same order in both files."""
+    import ast
+
+    tree = ast.parse((MODEL / "agent.py").read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Agent")
+    py = [n.name.lstrip("_") for n in cls.body if isinstance(n, ast.FunctionDef)]
+    cpp = re.findall(r"^(?:[\w:<>]+\s+)+Agent::(\w+)\(", (SRC / "agent.cpp").read_text(), re.M)
+    shared = set(py) & set(cpp)
+    assert len(shared) > 15 and [n for n in py if n in shared] == [n for n in cpp if n in shared]

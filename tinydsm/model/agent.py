@@ -28,7 +28,7 @@ from . import fitness as fitness_mod
 from .errors import BudgetError, ImageError
 from .image_check import check_image
 from .kg import KnowledgeGraph
-from .layout import INT32, PTR, UINT8, UINT32, Layout, Record
+from .layout import INT32, NO_RECORD, PTR, UINT8, UINT32, Layout, Record
 from .memory.regions import MemoryMap
 from .memory.requests import Module, Request
 from .memory.sizing import overflow_line, place_plan
@@ -43,8 +43,6 @@ __all__ = ["Agent", "memory_map", "SkillSlot", "StepResult", "WorldIO", "plan_al
 #: The first word of every image ("TDSM" in memory) and the version of its format.
 IMAGE_MAGIC = 0x4D53_4454
 IMAGE_VERSION = 1
-#: A skill table entry for a record the skill does not hold: no record starts at 2^32 - 1.
-NO_RECORD = 0xFFFF_FFFF
 #: Event codes of a step (StepResult.codes), with the skill they concern; 0 is no event.
 EVENTS = ("discovered", "learned", "regressed", "released", "reacquired", "bad_pose")
 EV_DISCOVERED, EV_LEARNED, EV_REGRESSED, EV_RELEASED, EV_REACQUIRED, EV_BAD_POSE = range(1, 7)
@@ -352,6 +350,21 @@ class Agent:
                 mask |= 1 << i
         return mask
 
+    def _mastered(self, slot: SkillSlot) -> bool:
+        """Whether the skill counts as learned: f >= f_thr (Sec. III-A-2), or m of its last n
+        assessments at f_thr when the state keeps a history ([assessment])."""
+        if not self.robot.assessment.keeps_history:
+            return slot.fitness >= slot.spec.f_threshold
+        return assessment.mastered(slot.state.get("history"), self.robot.assessment.mastery_passes)
+
+    def _set_fitness(self, slot: SkillSlot, f: int) -> None:
+        """A new assessment of the skill's A: its fitness, and its bit of the mastery history."""
+        slot.state.set("fitness", f)
+        if self.robot.assessment.keeps_history:
+            h = assessment.history_push(slot.state.get("history"), f >= slot.spec.f_threshold,
+                                        self.robot.assessment.mastery_window)
+            slot.state.set("history", h)
+
     def fitness_of(self, i: int) -> int:
         slot = self.slots[i]
         return 0 if slot is None else slot.fitness
@@ -359,6 +372,9 @@ class Agent:
     # --- the loop -----------------------------------------------------------------------
 
     def step(self, io: WorldIO) -> StepResult:
+        """One interaction with the world (Sec. III-D): re-query M_O (creating the skills that
+        enter it), score and select, execute and assess, balance, update every pool skill's
+        novelty. Raises RuntimeError when the pool is empty."""
         codes: list[tuple[int, int]] = []
         step = self.state.get("step")
         pool = kg_mod.query_pool(self.kg_rec, self.kg.n, self.learned_mask())
@@ -388,6 +404,8 @@ class Agent:
         return result
 
     def _create(self, i: int) -> None:
+        """Skill ``i`` enters the pool for the first time: its planned records, A initialised
+        (``initial_action``), novelty N_init, its learner acquired."""
         spec = self.robot.skills[i]
         name = self.kg.names[i]
         alloc = lambda part: self.memory.alloc(self._requests[f"skill:{name}/{part}"])  # noqa: E731
@@ -421,6 +439,7 @@ class Agent:
         created[i >> 5] |= 1 << (i & 31)
 
     def _acquire_learner(self, i: int, slot: SkillSlot, req: Request, *, again: bool = False) -> None:
+        """A fresh learner record (allocated, or reacquired on regression), its handle, the live flag."""
         rec = self.memory.reacquire(req) if again else self.memory.alloc(req)
         learners.learner_module(slot.spec.learner).init(rec, _learner_params(self.robot, slot.spec.learner))
         slot.learner = rec
@@ -428,6 +447,7 @@ class Agent:
         slot.state.set("flags", slot.state.get("flags") | skills.FLAG_LEARNER_LIVE)
 
     def _score(self, i: int) -> int:
+        """m(o, t) = n * p * d of pool skill ``i`` (Appendix A); p, d and m kept in its SchedulerEntry."""
         slot = self.slots[i]
         assert slot is not None
         f = slot.fitness
@@ -529,20 +549,25 @@ class Agent:
         """Whether the PoseBuffer row ``row`` holds an accepted reading."""
         return bool(self.pose_buf.get("valid", row))
 
-    def _run_segment(self, io: WorldIO, seg: list[Action], acts: list[Action]) -> None:
-        """One segment's actions to the motors, each buffered as the SAS's command first."""
-        for a in seg:
-            self._buffer_command(a)
-            io.execute(a)
-        acts.extend(seg)
-
     def _pose(self, row: int) -> PosePacket:
         """The PoseBuffer row ``row`` as a packet: what the reasoner reads."""
         b = self.pose_buf
         return PosePacket(b.get("x", row), b.get("y", row), b.get("psi", row), b.get("seq", row))
 
+    def _read_pose_copy(self, src: int, dst: int) -> None:
+        for name in ("x", "y", "psi", "seq", "valid"):
+            self.pose_buf.set(name, self.pose_buf.get(name, src), dst)
+
+    def _buffer_command(self, a: Action) -> None:
+        for j, c in enumerate(a):
+            self.cmd_buf.set("value", c.value, j)
+            self.cmd_buf.set("tau_ms", c.tau_ms, j)
+
     def _execute(self, sel: int, slot: SkillSlot, io: WorldIO, step: int, pool: int,
                  codes: list[tuple[int, int]], learn: bool = True) -> StepResult:
+        """Execute skill ``sel``: the learner's candidate while it is below f_thr and not learned,
+        else its accepted A; read its sensor before and after (and after each step of a monitored
+        sequence), assess, and let the learner decide. A refused reading decides nothing."""
         spec = slot.spec
         f_cur = slot.fitness
         was = self._mastered(slot)
@@ -597,9 +622,12 @@ class Agent:
         return StepResult(step, sel, pool, learning, executed, accepted, f_new, acts, start, end,
                           poses, codes, self.kg.names, scalars)
 
-    def _read_pose_copy(self, src: int, dst: int) -> None:
-        for name in ("x", "y", "psi", "seq", "valid"):
-            self.pose_buf.set(name, self.pose_buf.get(name, src), dst)
+    def _run_segment(self, io: WorldIO, seg: list[Action], acts: list[Action]) -> None:
+        """One segment's actions to the motors, each buffered as the SAS's command first."""
+        for a in seg:
+            self._buffer_command(a)
+            io.execute(a)
+        acts.extend(seg)
 
     def _assess(self, slot: SkillSlot, start: PosePacket, end: PosePacket) -> int:
         """Reasoner and fitness of one execution; the vectors are kept in the skill's record.
@@ -638,6 +666,16 @@ class Agent:
                 codes.append((EV_BAD_POSE, i))
         return assessment.median_fitness(fs)
 
+    def _monitor(self, k: int, start: PosePacket, end: PosePacket, codes: list[tuple[int, int]]) -> None:
+        """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
+        step_slot = self.slots[k]
+        assert step_slot is not None
+        was = self._mastered(step_slot)
+        self._set_fitness(step_slot, self._assess(step_slot, start, end))
+        step_slot.state.set("executions", _sat_inc(step_slot.state.get("executions")))
+        self._threshold_events(k, step_slot, was, codes)
+        self._balance(k, step_slot, codes)
+
     def _recheck_base(self, io: WorldIO, slot: SkillSlot, f_new: int, acts: list[Action], poses: list[PosePacket],
                       codes: list[tuple[int, int]]) -> int:
         """``[assessment] recheck_base_after``: after that many f = 0 learning executions in a row,
@@ -660,31 +698,6 @@ class Agent:
         else:
             codes.append((EV_BAD_POSE, b))
         return 1 << b
-
-    def _mastered(self, slot: SkillSlot) -> bool:
-        """Whether the skill counts as learned: f >= f_thr (Sec. III-A-2), or m of its last n
-        assessments at f_thr when the state keeps a history ([assessment])."""
-        if not self.robot.assessment.keeps_history:
-            return slot.fitness >= slot.spec.f_threshold
-        return assessment.mastered(slot.state.get("history"), self.robot.assessment.mastery_passes)
-
-    def _set_fitness(self, slot: SkillSlot, f: int) -> None:
-        """A new assessment of the skill's A: its fitness, and its bit of the mastery history."""
-        slot.state.set("fitness", f)
-        if self.robot.assessment.keeps_history:
-            h = assessment.history_push(slot.state.get("history"), f >= slot.spec.f_threshold,
-                                        self.robot.assessment.mastery_window)
-            slot.state.set("history", h)
-
-    def _monitor(self, k: int, start: PosePacket, end: PosePacket, codes: list[tuple[int, int]]) -> None:
-        """Assess a step skill executed inside a sequence: its accepted A, so no learning."""
-        step_slot = self.slots[k]
-        assert step_slot is not None
-        was = self._mastered(step_slot)
-        self._set_fitness(step_slot, self._assess(step_slot, start, end))
-        step_slot.state.set("executions", _sat_inc(step_slot.state.get("executions")))
-        self._threshold_events(k, step_slot, was, codes)
-        self._balance(k, step_slot, codes)
 
     def _threshold_events(self, i: int, slot: SkillSlot, was: bool, codes: list[tuple[int, int]]) -> None:
         """Learned or regressed: ``was``, the skill learned before its assessment, against now."""
@@ -709,8 +722,3 @@ class Agent:
         elif not learned and slot.learner is None:
             self._acquire_learner(i, slot, slot.learner_request, again=True)
             codes.append((EV_REACQUIRED, i))
-
-    def _buffer_command(self, a: Action) -> None:
-        for j, c in enumerate(a):
-            self.cmd_buf.set("value", c.value, j)
-            self.cmd_buf.set("tau_ms", c.tau_ms, j)
