@@ -1,7 +1,7 @@
 // uart_frame.hpp: the pose link's frame parser.
 //
 // Part of the tinydsm firmware, copied into the project by `tinydsm generate`; do not edit.
-// The frame is tinydsm/link/frame.py's, which defines it once (the tests compare these
+// The frame is tinydsm/protocol/frame.py's, which defines it once (the tests compare these
 // constants and the state's layout with it). The camera and radio link delivers one pose
 // packet per frame, byte by byte:
 //
