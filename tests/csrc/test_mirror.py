@@ -89,10 +89,12 @@ def test_docs_architecture_md_names_every_file_without_a_twin():
 
 def test_every_python_path_a_csrc_comment_names_exists():
     """A C++ file says which model module it mirrors (``tinydsm/model/kg.py``); every such
-    path in csrc/ names a file or folder of the tree, so a newcomer reading side by side
-    finds the twin where the comment says."""
-    named = {(p.relative_to(CSRC).as_posix(), m)
-             for p in CSRC.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
+    path in csrc/ and in the firmware's own sources (tinydsm/codegen/firmware/) names a file
+    or folder of the tree, so a newcomer reading side by side finds the twin where the
+    comment says."""
+    named = {(p.relative_to(ROOT).as_posix(), m)
+             for folder in (CSRC, ROOT / "tinydsm" / "codegen" / "firmware")
+             for p in folder.rglob("*") if p.suffix in (".cpp", ".hpp", ".h")
              for m in re.findall(r"\btinydsm/[\w/]+(?:\.py|/)", p.read_text())}
     assert named and {(f, m) for f, m in named if not (ROOT / m).exists()} == set()
 
