@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, AssessmentConfig  # noqa: E402
 from tinydsm.cli.commands.common import run_all  # noqa: E402
-from tinydsm.cli.commands.envelope import EARLY_MIN, SETTINGS, _robot_of  # noqa: E402
+from tinydsm.cli.commands.envelope import EARLY_MIN, FRAME_MS, SETTINGS, _robot_of  # noqa: E402
 from tinydsm.cli.commands.envelope_stats import censored_median, completion_min  # noqa: E402
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.robot import load_robot
@@ -76,10 +76,6 @@ def parse_option(name: str) -> tuple[int, AssessmentConfig, int | None]:
             or (gain is not None and not 0 < gain <= Q16_ONE)):
         raise ValueError("a value outside what the config allows (docs/paper-notes.md)")
     return samples, rule, gain
-
-
-#: A real camera's frame period (an assumed 30 frames/s), as the envelope charges it (FRAME_MS).
-FRAME_MS = 1000 / 30
 
 
 def robot_for(base: RobotConfig, condition: str, option: str, charge_frames: bool = False) -> RobotConfig:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -12,6 +13,8 @@ from tinydsm.cli.commands.envelope import GROUPS, SETTINGS, Setting, _robot_of
 from tinydsm.cli.commands.envelope_stats import censored_median, completion_min, held_share, reached_all_min
 from tinydsm.config.robot import load_robot
 from tinydsm.model.errors import ConfigError
+
+BUILT_IN = Path(__file__).resolve().parents[2] / "tinydsm" / "configs" / "millirobot.toml"
 
 # A synthetic trace of five skills: interactions start every 2 s; E climbs to 5 at row 4,
 # drops back at row 5 (a regression) and returns at row 7.
@@ -118,8 +121,8 @@ def test_the_median_group_repeats_its_bodies_with_a_median_reading():
     bodies = {s.world: s for s in SETTINGS if s.group != "median"}
     assert "median" in GROUPS and len(median) >= 6
     assert {s.world for s in median} >= {s.world for s in SETTINGS if s.group == "camera"}
-    timed = [s for s in median if "overhead_ms" in dict(s.world)]  # the extra frames charged
-    assert len(timed) == 1 and dict(timed[0].world)["overhead_ms"] == 1267
+    timed = [s for s in median if s.frames]  # the extra frames charged
+    assert len(timed) == 1 and _robot_of(load_robot(), timed[0]).world.overhead_ms == 1267
     for s in median:
         if s in timed:
             continue
@@ -128,6 +131,26 @@ def test_the_median_group_repeats_its_bodies_with_a_median_reading():
         robot = _robot_of(load_robot(), s)
         assert robot.pose_samples == 5 and robot.world == _robot_of(load_robot(), twin).world
         assert _robot_of(load_robot(), twin).pose_samples == 1
+
+
+def test_the_frames_are_charged_on_top_of_the_config_s_own_turnaround(tmp_path):
+    """Under a config whose turnaround is not the default's (the paper-robot preset's 1,750 ms),
+    the charged row lengthens that one: it never shortens a slower robot's turnaround."""
+    import dataclasses
+
+    from tinydsm.cli.commands.envelope import FRAME_MS
+
+    config = tmp_path / "paper-robot.toml"
+    config.write_text(BUILT_IN.read_text() + '\n[world]\npreset = "paper-robot"\n')
+    base = load_robot(str(config))
+    (timed,) = [s for s in SETTINGS if s.frames]
+    charged = round(base.world.overhead_ms + timed.frames * FRAME_MS)
+    assert base.world.overhead_ms == 1750 and charged == 2017
+    assert _robot_of(base, timed).world.overhead_ms == charged
+    twin = dataclasses.replace(timed, frames=0)  # the same body and reading, no frames charged
+    assert _robot_of(base, twin).world.overhead_ms == 1750
+    # what results.json records of the setting: the fields as they were set
+    assert timed.world_fields(base.world) == {"camera_sigma_mm": 1.0, "camera_sigma_deg": 1.0, "overhead_ms": charged}
 
 
 # --- the share columns, and completion over the developable skills ---------------------------
@@ -158,10 +181,10 @@ def test_a_run_completes_when_every_developable_skill_is_at_f_thr():
                           learned_min={"A": 0.0, "B": 1.0, "CAM": None},
                           fitness={"A": [0.96] * 4, "B": [0.5, 0.96, 0.96, 0.96], "CAM": [nan] * 4})
     thresholds = dict.fromkeys(names, 0.95)
-    d = _setting_figures(SETTINGS[0], [run], names, thresholds, 30.0, ["A", "B"])
+    d = _setting_figures(SETTINGS[0], [run], names, thresholds, 30.0, ["A", "B"], load_robot().world)
     assert d["completion_min"] == {"1": 3.0} and d["complete_by_end"] == 1.0 and d["complete_at_end"] == 1.0
     assert d["every_skill_reached"] == 1.0 and d["skills"]["CAM"] == {"reached": 0.0, "held": None}
-    short = _setting_figures(SETTINGS[0], [run], names, thresholds, 10.0, ["A", "B"])
+    short = _setting_figures(SETTINGS[0], [run], names, thresholds, 10.0, ["A", "B"], load_robot().world)
     assert short["complete_by_early"] is None  # the run ends before 15 min: unknown, not the run's share
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tinydsm.config.experiment import ExperimentConfig
+from tinydsm.config.world import WorldParams
 from tinydsm.experiments.development import has_masterable_skills, never_developable
 from tinydsm.experiments.jobs import Job, RunRecord
 from tinydsm.experiments.plots import plt, save_figure
@@ -63,6 +64,17 @@ class Setting:
     label: str
     world: tuple[tuple[str, float], ...] = ()
     robot: tuple[tuple[str, int], ...] = ()
+    #: camera frames an execution waits for beyond the world's, each charged FRAME_MS on top of
+    #: the config's own turnaround (``overhead_ms``), whatever that is
+    frames: int = 0
+
+    def world_fields(self, base: WorldParams) -> dict[str, float]:
+        """The WorldParams fields this setting sets on ``base``: its own, and the turnaround
+        lengthened by its frames."""
+        fields = dict(self.world)
+        if self.frames:
+            fields["overhead_ms"] = round(base.overhead_ms + self.frames * FRAME_MS)
+        return fields
 
 
 def _one(group: str, label: str, **world: float) -> Setting:
@@ -112,10 +124,11 @@ SETTINGS += tuple(_median(s) for s in SETTINGS
 #: The world takes a reading in no time. A real camera gives a frame every 33 ms (an assumed
 #: 30 frames/s), so each extra packet costs one; this row charges an execution for the extra
 #: frames of two readings (an atomic skill's; a square's steps read about one each) by
-#: lengthening the default turnaround of 1,000 ms (docs/world.md, "Median readings").
+#: lengthening the config's turnaround, the default's 1,000 ms to 1,267 (docs/world.md, "Median readings").
 FRAME_MS = 1000 / 30
-SETTINGS += (_median(_one("median", f"camera 1 mm, 1° + {2 * (MEDIAN_SAMPLES - 1)} frames", camera_sigma_mm=1.0,
-                          camera_sigma_deg=1.0, overhead_ms=round(1000 + 2 * (MEDIAN_SAMPLES - 1) * FRAME_MS))),)
+_FRAMES = 2 * (MEDIAN_SAMPLES - 1)
+SETTINGS += (dataclasses.replace(_median(_one("median", f"camera 1 mm, 1° + {_FRAMES} frames", camera_sigma_mm=1.0,
+                                              camera_sigma_deg=1.0)), frames=_FRAMES),)
 GROUPS = tuple(dict.fromkeys(s.group for s in SETTINGS))
 
 
@@ -144,11 +157,12 @@ def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
     """The config's robot with the setting's world and robot fields; refused if WorldParams
     rejects the world."""
     try:
-        return dataclasses.replace(base, world=dataclasses.replace(base.world, **dict(s.world)), **dict(s.robot))
+        world = s.world_fields(base.world)
+        return dataclasses.replace(base, world=dataclasses.replace(base.world, **world), **dict(s.robot))
     except ValueError as exc:  # e.g. the config's physics step is too long for the new mass
         key, _, why = str(exc).partition(" ")
         field = key.rpartition(".")[2]
-        value = dict(s.world).get(field, getattr(base.world, field, None))
+        value = world.get(field, getattr(base.world, field, None))
         raise ConfigError(key, value, f"{why} (envelope setting {s.label!r})") from None
 
 
@@ -176,8 +190,8 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
     thresholds = {k.name: q16_to_float(k.f_threshold) for k in base.skills}
     never = never_developable(base)  # the settings change the world, never the body's SAS
     goal = [n for n in names if n not in never]
-    results = [_setting_figures(s, [r for r in records if r.label == s.label], names, thresholds, args.minutes, goal)
-               for s in settings]
+    results = [_setting_figures(s, [r for r in records if r.label == s.label], names, thresholds, args.minutes, goal,
+                                base.world) for s in settings]
     write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
                                       "early_min": EARLY_MIN, "skills": names, "never_developable": list(never),
                                       "settings": results})
@@ -215,16 +229,16 @@ def _by_text(minutes: float) -> str:
 
 
 def _setting_figures(s: Setting, runs: list[RunRecord], names: list[str], thresholds: dict[str, float],
-                     minutes: float, goal: list[str]) -> dict:
+                     minutes: float, goal: list[str], base: WorldParams) -> dict:
     """A setting's figures; ``goal``: the skills that make development complete, those the body
-    can develop (E_t never counts another)."""
+    can develop (E_t never counts another); ``base``: the config's world, the setting's on top."""
     done = [completion_min(r.t_min, r.experience, len(goal)) for r in runs]
     every = [reached_all_min({n: r.learned_min[n] for n in goal}) for r in runs]
     held = {n: [h for r in runs if (h := held_share(r.t_min, r.fitness[n], thresholds[n], minutes)) is not None]
             for n in names}
     share = lambda xs: sum(xs) / len(xs)  # noqa: E731
     return {
-        "label": s.label, "group": s.group, "world": dict(s.world), "robot": dict(s.robot),
+        "label": s.label, "group": s.group, "world": s.world_fields(base), "robot": dict(s.robot),
         # None when the run ends before EARLY_MIN: a seed may complete after the run's end
         "complete_by_early": share([t is not None and t <= EARLY_MIN for t in done]) if minutes >= EARLY_MIN else None,
         "complete_by_end": share([t is not None and t <= minutes for t in done]),
