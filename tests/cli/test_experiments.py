@@ -39,6 +39,8 @@ def test_sweep_results_do_not_depend_on_the_number_of_workers(tmp_path, capsys):
         assert (tmp_path / "w1" / f).exists()
     summary = (tmp_path / "w1" / "summary.md").read_text()
     assert "paper IM Score" in summary and "Paper's ranking" in summary
+    # the command that made it: two of the six configurations, not the whole sweep
+    assert "`tinydsm sweep --seeds 2 --minutes 2 --configs baseline,high_explore`" in summary
 
 
 def test_seed_0_which_run_takes_is_a_first_seed_too(tmp_path, capsys):
@@ -106,6 +108,10 @@ def test_a_summary_names_the_config_and_learner_it_was_measured_with(tmp_path, c
     assert f"`tinydsm square --seed 1 --minutes 8 --runs 1 --config {config} --learner q`" in (
         tmp_path / "sq" / "summary.md").read_text()
     assert body_flags(argparse.Namespace(config=None, learner=None)) == ""
+    code, _, _ = _run(["square", "--runs", "1", "--minutes", "8", "--skill", "MS", "--out", str(tmp_path / "ms")],
+                      capsys)
+    assert code == 0 and "`tinydsm square --seed 1 --minutes 8 --runs 1 --skill MS`" in (
+        tmp_path / "ms" / "summary.md").read_text()
 
 
 def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):

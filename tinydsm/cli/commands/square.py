@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
                             [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
                               f"{r['fitness']:.3f}"] for r in runs])
         text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --minutes {args.minutes:g} "
-                f"--runs {args.runs}{body_flags(args)}`\n\n"
+                f"--runs {args.runs}{body_flags(args)}" + (f" --skill {name}" if args.skill else "") + "`\n\n"
                 f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
                 f"{md}\n\n![squares](square.png)\n")
         (out / "summary.md").write_text(text)

@@ -171,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
                 f"--minutes {args.minutes:g}" + body_flags(args)
                 + (f" --health {health}" if health != DEFAULT_HEALTH else "")
                 + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
+                + (f" --configs {','.join(names)}" if names != list(IM_CONFIG_NAMES) else "")
                 + f"`\n\nOur ranking: {' > '.join(order)}\n\n{verdict}\n\n"
                 f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
                 f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
