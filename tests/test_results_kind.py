@@ -147,3 +147,44 @@ def test_the_30_seed_median_table_and_its_sentences_are_the_30_seed_json():
             f"{settings['camera 0.7 mm, 0.7°']['median_min']:.1f})") in text
     limit = settings["all at the limit · median 5"]
     assert f"({count(limit['complete_by_early'])} by 15 minutes)".replace("/", " of ") in text
+
+
+def _adapt_table(folder: str, spike: bool) -> list[list[str]]:
+    """`tinydsm adapt`'s table as its results.json holds it (commands/adapt.py); ``spike``: with the
+    relearned and motivation spike columns (the 5-seed table), else the first four."""
+    import statistics
+
+    runs = json.loads((RESULTS / folder / "results.json").read_text())["runs"]
+    rows = []
+    for name in runs[0]["skills"]:
+        a = [r["skills"][name] for r in runs]
+        drops = [x["drop"] for x in a if x["drop"] is not None]
+        fell = sum(x["fell_below_threshold"] for x in a)
+        rel = [x["relearn_min"] for x in a if x["relearn_min"] is not None]
+        row = [name, f"{statistics.fmean(drops):.3f}".replace("-0.000", "0.000") if drops else "—",
+               f"{fell}/{len(runs)}", f"{statistics.fmean(rel):.2f}" if rel else "—"]
+        if spike:
+            ratios = [x["m_after_max"] / x["m_before_mean"] for x in a
+                      if x["m_before_mean"] and x["m_after_max"] is not None]
+            row += [f"{len(rel)}/{fell}", f"{statistics.median(ratios):.1f}×" if ratios else "—"]
+        rows.append(row)
+    return rows
+
+
+def test_the_adaptation_tables_and_counts_are_the_adapt_json():
+    """The 5-seed table (docs/results/adapt), the 20-seed one (adapt_20) and the random start's
+    counts (adapt_20_random_start), each with the command that made its folder."""
+    heading = "## Adaptation (Sec. V-B, Fig. ex_adaption)"
+    five, twenty = tables(heading, "\n## ")
+    assert five == _adapt_table("adapt", spike=True)
+    assert twenty == _adapt_table("adapt_20", spike=False)
+    text = section_text(heading, "\n## ")
+    for folder, seeds, config in (("adapt", 5, ""), ("adapt_20", 20, ""),
+                                  ("adapt_20_random_start", 20, " --config random-start.toml")):
+        made = (RESULTS / folder / "summary.md").read_text()
+        assert f"`tinydsm adapt --seeds {seeds} --minutes 18 --at 6.5 --grams 380{config}`" in made, folder
+        if folder != "adapt":
+            assert f"`tinydsm adapt --seeds {seeds}{config} --out docs/results/{folder}`" in text, folder
+    random = {r[0]: r[2] for r in _adapt_table("adapt_20_random_start", spike=False)}
+    assert 'With `initial_action = "random"`' in text
+    assert f"AML and AMA fall below f_thr in {random['AML']} and {random['AMA']} runs" in text
