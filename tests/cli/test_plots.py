@@ -115,6 +115,15 @@ def test_adapt_says_what_w_is_and_learners_say_the_band_is_min_max(tmp_path, cap
     fig = captured["learners.png"]
     assert "min–max" in fig.axes[0].get_title()
     assert sum("min–max over runs" in t for t in _legend_texts(fig)) == 3
+    # the bands span the whole height (random's reaches 0): the legend lies outside the axes,
+    # beneath the time axis's label, and inside the saved figure
+    fig.tight_layout()  # as save_figure lays it out
+    fig.canvas.draw()
+    (ax,) = fig.axes
+    legend, frame = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    label = ax.xaxis.label.get_window_extent()
+    assert legend.y1 <= label.y0 and not legend.overlaps(frame), (legend, frame)
+    assert legend.y0 >= 0 and fig.bbox.x0 <= legend.x0 and legend.x1 <= fig.bbox.x1
 
 
 def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):

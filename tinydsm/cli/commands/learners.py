@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
 
         # Fig. sim_experience: mean fitness over time, min-max band across runs.
         grid = np.linspace(0, args.minutes, 301)
-        fig, ax = plt.subplots(figsize=(8, 4.5))
+        fig, ax = plt.subplots(figsize=(8, 5.2))
         for kind in LEARNER_KINDS:
             runs = [r for r in records if r.label == kind]
             mean, lo, hi, _ = band([(r.t_min, r.f_mean) for r in runs], grid)
@@ -70,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         ax.set_ylabel("mean skill fitness f̄")
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, ncol=3, loc="lower right")
+        # below the axes: inside, it would hide the bands (random's reaches 0, SA's and Q's 1)
+        ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.13), frameon=False)
         ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each; band = min–max")
         save_figure(fig, out / "learners.png")
 
