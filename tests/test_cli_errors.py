@@ -179,6 +179,14 @@ def test_robot_without_motors_is_refused_up_front_by_the_experiment_commands(com
     assert not (tmp_path / "o").exists()
 
 
+def test_adapt_refuses_a_robot_a_payload_cannot_touch(tmp_path, capsys):
+    """The LED robot develops only lighting skills: a payload changes nothing it does, and what
+    adapt would report as the load's effect is the light's noise."""
+    rc = main(["adapt", "--config", str(EXAMPLES / "led-robot.toml"), "--out", str(tmp_path / "o")])
+    one_line(capsys, rc, "--config", "led_robot develops no skill that drives a motor")
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("data", [b'name = "x\xff"\n', 'name = "x"\n'.encode("utf-16"), bytes(range(256)) * 4],
                          ids=["invalid byte", "utf-16", "binary junk"])
 def test_config_that_is_not_utf8_is_one_line_exit_2(data, tmp_path, capsys):
