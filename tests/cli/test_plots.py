@@ -59,6 +59,18 @@ def test_development_figure_breaks_lines_colours_markers_and_labels_everything()
     plots.plt.close(fig)
 
 
+def test_skills_discovered_at_one_point_each_show_their_marker():
+    """Two skills discovered on the same row at the same fitness (the atomic skills, at the start):
+    the marker drawn first is larger, so the one drawn on top of it leaves its colour showing."""
+    rows = [_row(0, {"A": 0.0, "B": 0.0, "C": 0.0}), _row(1, {"A": 1.0, "B": 2.0, "C": 3.0, "D": 1.0})]
+    fig = plots.development_figure(rows, ["A", "B", "C", "D"], "t", f_threshold=0.95)
+    ax_f = fig.axes[1]
+    size = {ln.get_label().split()[0]: ln.get_markersize() for ln in ax_f.get_lines()
+            if ln.get_label().endswith(" discovered")}
+    assert size["A"] > size["B"] > size["C"] and size["C"] == size["D"]  # D's point is its own
+    plots.plt.close(fig)
+
+
 def test_seven_skills_have_seven_colours():
     names = ["AML", "AMA", "ML", "MA", "MS", "X1", "X2"]
     assert len({mcolors.to_hex(plots.skill_colour(n, i)) for i, n in enumerate(names)}) == 7

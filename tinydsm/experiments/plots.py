@@ -188,13 +188,17 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         colours = {n: SKILL_COLOURS.get(n) or next(spare) for n in shown}
         colours.update({g: next(spare) for g in groups})
     series = development_series(rows, shown)
+    # skills discovered together at one fitness (the atomic ones at the start) share a point:
+    # each marker is drawn larger than the ones drawn after it on that point, so every colour shows
+    later = Counter(series[name]["discovered"] for name in shown)
     for name in shown:
         s = series[name]
         c = colours[name]
         (line,) = ax_m.plot(s["t"], s["m"], color=c, lw=1.2, label=name)
         ax_f.plot(s["t"], s["f"], color=c, lw=1.2, label=name)
-        ax_f.plot(*s["discovered"], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
-                  label=f"{name} discovered")
+        later[s["discovered"]] -= 1
+        ax_f.plot(*s["discovered"], marker="D", color=c, ms=7 + 4 * later[s["discovered"]], mec="k", zorder=5,
+                  ls="none", label=f"{name} discovered")
         handles.append(line)
     bands = _bands(rows, groups) if groups else {}
     for group, members in groups.items():
