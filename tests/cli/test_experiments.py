@@ -88,6 +88,8 @@ def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
     assert code == 0
     data = json.loads((tmp_path / "results.json").read_text(), parse_constant=_no_constant)  # strict JSON
     assert data["grams"] == 380.0 and set(data["runs"][0]["skills"]) == {"AML", "AMA", "ML", "MA", "MS"}
+    # what was run, as the other experiments' JSON says it: how many seeds from which, how long
+    assert (data["seeds"], data["first_seed"], data["minutes"], data["at_min"]) == (1, 1, 5.0, 3.0)
     # a skill not yet discovered before the load has no fitness there: null, not NaN
     assert any(s["f_before"] is None for r in data["runs"] for s in r["skills"].values())
     assert {"w_min", "w_experience_min"} <= set(data["runs"][0])

@@ -185,7 +185,9 @@ def run(args: argparse.Namespace) -> int:
         w_line = (f"Segment W (Sec. V-B), the median seed's, in minutes from the load, with the seeds at 0 and "
                   f"those not ended within the {args.minutes - args.at:g} minutes after it: {w_cell(w_skill)} until "
                   f"every skill hit is back at f_thr; {w_cell(w_exp)} until the experience E_t is back at its level.")
-        write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
+        # the run's length too: a W that never ended is censored at minutes - at_min
+        write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
+                                          "at_min": args.at, "grams": args.grams, "runs": [
             {"seed": r.seed, "w_min": ws, "w_experience_min": we, "skills": a}
             for r, ws, we, a in zip(records, w_skill, w_exp, per_run)]})
 
