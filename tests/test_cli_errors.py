@@ -172,7 +172,7 @@ def one_line(capsys, rc: int, *must_name: str, status: int = 2) -> str:
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.parametrize("command", ["learners", "sweep", "adapt", "square"])
+@pytest.mark.parametrize("command", ["learners", "sweep", "adapt", "square", "envelope"])
 def test_robot_without_motors_is_refused_up_front_by_the_experiment_commands(command, tmp_path, capsys):
     rc = main([command, "--config", str(EXAMPLES / "no-motors.toml"), "--out", str(tmp_path / "o")])
     one_line(capsys, rc, "--config", "no_motors has no masterable skills")

@@ -20,7 +20,7 @@ import numpy as np
 
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.world import WorldParams
-from tinydsm.experiments.development import has_masterable_skills, never_developable
+from tinydsm.experiments.development import never_developable
 from tinydsm.experiments.jobs import Job, RunRecord
 from tinydsm.experiments.plots import plt, save_figure
 from tinydsm.model.errors import ConfigError, UsageError
@@ -169,10 +169,7 @@ def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)  # --minutes finite and at most a day of simulated time, like every command
     settings = _chosen(args)
-    base = robot_from(args)
-    if not has_masterable_skills(base):
-        print(f"tinydsm envelope: robot {base.name} has no masterable skills (its skill pool is empty)")
-        return 0
+    base = robot_from(args, develops=True)  # no skill to master: no completion to measure
     robots = [_robot_of(base, s) for s in settings]  # every setting is checked before any run
     jobs = [Job(s.label, robot, ExperimentConfig(minutes=args.minutes, seed=seed))
             for s, robot in zip(settings, robots) for seed in seed_range(args)]
