@@ -118,3 +118,13 @@ def test_a_progress_bar_counts_runs_whole_and_minutes_to_a_tenth(unit, shown):
     from tinydsm.cli.commands.common import bar_format
 
     assert shown in tqdm.format_meter(10, 18, 1.0, bar_format=bar_format(unit), unit=unit)
+
+
+@pytest.mark.parametrize("command, runs", [("learners", "one run of each learner per seed"),
+                                           ("sweep", "one run of each IM configuration per seed"),
+                                           ("envelope", "one run of each setting per seed"),
+                                           ("adapt", "seeds, one run each")])
+def test_seeds_says_what_each_seed_runs(command, runs, capsys):
+    """--seeds counts seeds: an envelope group holds several settings, each run on every seed."""
+    text = " ".join(_help(capsys, command).split())
+    assert f"--seeds N seeds, {runs.removeprefix('seeds, ')}" in text, text

@@ -48,7 +48,7 @@ FILES = ("results.json", "adapt.png", "summary.md")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    add_seeds(p, default=5)
+    add_seeds(p, default=5, runs="seeds, one run each")
     add_minutes(p, default=18.0)
     p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
     p.add_argument("--grams", type=float, default=380.0, metavar="G", help=f"payload mass, at most {MAX_PAYLOAD_G:g} g (default: 380 g)")

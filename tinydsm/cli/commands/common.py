@@ -577,7 +577,7 @@ def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
             fh.write(json.dumps(r, separators=(",", ":")) + "\n")
 
 
-def add_seeds(p: argparse.ArgumentParser, default: int = 10, runs: str = "runs per group") -> None:
+def add_seeds(p: argparse.ArgumentParser, runs: str, default: int = 10) -> None:
     p.add_argument("--seeds", type=int, default=default, metavar="N",
                    help=f"{runs} (default: {default})")
     p.add_argument("--first-seed", type=int, default=1, metavar="S",

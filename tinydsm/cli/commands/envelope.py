@@ -134,7 +134,7 @@ GROUPS = tuple(dict.fromkeys(s.group for s in SETTINGS))
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
-    add_seeds(p)
+    add_seeds(p, runs="seeds, one run of each setting per seed")
     add_minutes(p, default=30.0)
     add_workers(p)
     add_scheduler(p)

@@ -42,7 +42,7 @@ _COLOURS = {"sa": "tab:blue", "q": "tab:green", "random": "tab:red"}
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
-    add_seeds(p)
+    add_seeds(p, runs="seeds, one run of each learner per seed")
     add_minutes(p)
     add_workers(p)
     add_scheduler(p)

@@ -53,7 +53,7 @@ _SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run",
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
-    add_seeds(p)
+    add_seeds(p, runs="seeds, one run of each IM configuration per seed")
     # 30 min: long enough that the developed regime, not the first minutes, dominates the
     # time averages, as the paper's f-bar of 0.90-0.98 implies (docs/paper-notes.md)
     add_minutes(p, default=30.0)
