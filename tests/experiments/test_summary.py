@@ -60,3 +60,18 @@ def test_developable_follows_the_prerequisites_through_the_kg(tmp_path):
     assert never_developable(robot) == ("AMC", "MC")
     assert developable(load_robot()) == (True,) * 5
     assert never_developable(load_robot("examples/no-motors.toml")) == ("AML", "AMA")
+
+
+def test_the_skill_table_keeps_its_columns_for_a_name_of_31_characters():
+    """A skill's name is the user's, up to 31 characters: the columns after it stay aligned."""
+    from tinydsm.experiments.metrics import RunMetrics
+    from tinydsm.experiments.summary import RunSummary, SkillSummary, format_summary
+
+    skills = (SkillSummary("ATOMIC_MOVE_LINEAR_OF_MY_ROBOT1", 0.0, 1.5, 0.96, 12), SkillSummary("MS", None, None, 0.0, 0))
+    assert len(skills[0].name) == 31
+    s = RunSummary("r", "sa", 1, 2.0, 12, 1, skills, RunMetrics(0.5, 0.5, 1.0, 0.48))
+    header, *rows = format_summary(s).splitlines()[1:4]
+    assert len({len(header), *map(len, rows)}) == 1  # every field right-aligned to one edge
+    end = header.index("discovered") + len("discovered")
+    for line, name, discovered in zip(rows, ("ATOMIC_MOVE_LINEAR_OF_MY_ROBOT1", "MS"), ("0.00 min", "never")):
+        assert line.startswith(name + " ") and line[:end].endswith(" " + discovered), line

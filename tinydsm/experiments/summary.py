@@ -100,13 +100,14 @@ def _minutes(v: float | None) -> str:
 
 
 def format_summary(s: RunSummary) -> str:
+    w = max([7, *(len(k.name) for k in s.skills)]) + 1  # the name column: a name may have 31 characters
     lines = [
         f"tinydsm run: robot {s.robot}, learner {s.learner}, seed {s.seed}, "
         f"{s.minutes:g} simulated min, {s.steps} interactions",
-        f"{'skill':<8}{'discovered':>14}{'reached f_thr':>16}{'final f':>10}{'runs':>7}",
+        f"{'skill':<{w}}{'discovered':>14}{'reached f_thr':>16}{'final f':>10}{'runs':>7}",
     ]
     for k in s.skills:
-        lines.append(f"{k.name:<8}{_minutes(k.discovered_min):>14}{_minutes(k.learned_min):>16}"
+        lines.append(f"{k.name:<{w}}{_minutes(k.discovered_min):>14}{_minutes(k.learned_min):>16}"
                      f"{fixed(k.final_fitness):>10}{k.executions:>7}")
     m = s.metrics
     lines.append(f"experience E = {experience_text(s)}; mean fitness {fixed(m.final_mean_fitness)}; "
