@@ -4,6 +4,7 @@ marker included), gaps where a skill was out of the pool, and a legend for every
 from __future__ import annotations
 
 import itertools
+import json
 import math
 
 import matplotlib.colors as mcolors
@@ -122,6 +123,8 @@ def test_adapt_says_what_w_is_and_learners_say_the_band_is_min_max(tmp_path, cap
     texts = _legend_texts(captured["adapt.png"])
     assert "with the +380 g payload" in texts, texts
     assert any(t.startswith("segment W: ") for t in texts) and any(t.startswith("E_t ") for t in texts), texts
+    # no skill was at f_thr by 0.5 min, so the load hit none: W is 0, and no segment is labelled
+    assert not [t for t in captured["adapt.png"].axes[0].texts if t.get_text() == "(W)"]
     assert main(["learners", "--seeds", "1", "--minutes", "0.3", "--workers", "1",
                  "--out", str(tmp_path / "l")]) == 0
     fig = captured["learners.png"]
@@ -136,6 +139,17 @@ def test_adapt_says_what_w_is_and_learners_say_the_band_is_min_max(tmp_path, cap
     label = ax.xaxis.label.get_window_extent()
     assert legend.y1 <= label.y0 and not legend.overlaps(frame), (legend, frame)
     assert legend.y0 >= 0 and fig.bbox.x0 <= legend.x0 and legend.x1 <= fig.bbox.x1
+
+
+def test_adapt_labels_segment_w_on_the_plot_as_the_paper_does(tmp_path, captured):
+    """Seed 1 loaded at 6.5 min: its W (1.34 min, docs/results.md) gets the paper's letter, in
+    the middle of its shaded span."""
+    assert main(["adapt", "--seeds", "1", "--minutes", "9", "--workers", "1", "--out", str(tmp_path / "a")]) == 0
+    w = json.loads((tmp_path / "a" / "results.json").read_text())["runs"][0]["w_min"]
+    assert w is not None and w > 0
+    ax_m = captured["adapt.png"].axes[0]
+    (label,) = [t for t in ax_m.texts if t.get_text() == "(W)"]
+    assert label.get_position()[0] == pytest.approx(6.5 + w / 2)
 
 
 def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):

@@ -215,6 +215,10 @@ def run(args: argparse.Namespace) -> int:
             ax2.set_ylabel("experience E_t")
             ax2.set_ylim(0, len(names) + 0.5)
         ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
+        w_end = args.minutes if w0 is None else args.at + w0
+        if w_end > args.at:  # the segment's letter on it, as the paper's Fig. ex_adaption labels it
+            ax_m.text((args.at + w_end) / 2, 0.97, "(W)", transform=ax_m.get_xaxis_transform(), ha="center",
+                      va="top", fontsize=10, fontweight="bold")
         from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/experiments/plots.py)
         from matplotlib.patches import Patch
 
