@@ -65,6 +65,21 @@ def test_the_im_sweep_table_rankings_and_verdict_are_the_sweep_json():
     assert f'"{data["verdict"]}"' in text
 
 
+def test_the_pareto_sentences_are_the_sweep_json():
+    from tinydsm.cli.commands.sweep_stats import pareto_efficient
+
+    configs = json.loads((RESULTS / "sweep" / "results.json").read_text())["configs"]
+    two, three = pareto_efficient(configs), pareto_efficient(configs, with_entropy=True)
+    named = lambda names: ", ".join(names[:-1]) + " and " + names[-1]  # noqa: E731
+    text = section_text("## IM configurations (Sec. V-E-2, Tables im_configs and im_scores, Fig. im_health, "
+                        "Appendix D)")
+    assert f"in both f̄ and N̄max: {named([c for c in configs if two[c]])}." in text
+    added = [c for c in configs if three[c] and not two[c]]
+    assert added == ["lower_fthr"] and max(configs, key=lambda c: configs[c]["H"]["mean"]) == "lower_fthr"
+    assert "adds lower_fthr, the highest H̄" in text
+    assert [c for c in configs if not three[c]] == ["high_explore"] and "Only high_explore is dominated" in text
+
+
 def test_the_square_figures_are_the_square_json():
     data = json.loads((RESULTS / "square" / "results.json").read_text())
     text = section_text("## Square accuracy (Sec. V-C, Fig. x_f_s)", "\n## ")

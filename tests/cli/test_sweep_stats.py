@@ -77,3 +77,16 @@ def test_rank_odds_keep_the_runs_of_a_seed_together():
     base = {s: 0.3 * (s % 5) for s in range(1, 11)}
     odds = rank_odds({"a": {s: v + 0.001 for s, v in base.items()}, "b": base})
     assert odds["a"]["first"] == 1.0 and odds["b"]["last"] == 1.0
+
+
+def test_pareto_efficiency_in_two_objectives_and_with_the_entropy():
+    from tinydsm.cli.commands.sweep_stats import pareto_efficient
+
+    def c(f, n, h):
+        return {"f": {"mean": f}, "Nmax": {"mean": n}, "H": {"mean": h}}
+
+    stats = {"a": c(0.9, 1.5, 0.8), "b": c(0.8, 1.4, 0.8), "c": c(0.8, 1.6, 0.9), "d": c(0.7, 1.7, 0.7),
+             "e": c(0.9, 1.5, 0.8)}  # e ties a: neither dominates the other
+    assert pareto_efficient(stats) == {"a": True, "b": True, "c": False, "d": False, "e": True}
+    # c has the highest H: efficient once H counts; d is beaten in every objective
+    assert pareto_efficient(stats, with_entropy=True) == {"a": True, "b": True, "c": True, "d": False, "e": True}

@@ -37,7 +37,7 @@ from .common import (
     seeds_flag,
     write_json,
 )
-from .sweep_stats import paired_against, rank, rank_odds
+from .sweep_stats import paired_against, pareto_efficient, rank, rank_odds
 
 __all__ = ["add_arguments", "run", "FILES"]
 
@@ -140,15 +140,15 @@ def run(args: argparse.Namespace) -> int:
         xs = [stats[c]["Nmax"]["mean"] for c in names]
         ys = [stats[c]["f"]["mean"] for c in names]
         hs = [stats[c]["H"]["mean"] for c in names]
-        efficient = [not any(x2 <= x and y2 >= y and (x2, y2) != (x, y) for x2, y2 in zip(xs, ys))
-                     for x, y in zip(xs, ys)]
+        efficient = [pareto_efficient(stats)[c] for c in names]  # in the two plotted axes
         sc = ax.scatter(xs, ys, c=hs, cmap="viridis", s=90, edgecolors=["red" if e else "k" for e in efficient],
                         linewidths=[2.5 if e else 0.8 for e in efficient])
         fig.colorbar(sc, label="$\\bar H$")
         ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
         ax.set_ylabel("$\\bar f$ (higher is better)")
         ax.margins(x=0.2, y=0.15)  # room for the labels
-        ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
+        ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient in $\\bar f$, $\\overline{N}_{max}$",
+                     fontsize=10)
         ax.grid(alpha=0.3)
         fig.tight_layout()  # final positions first: the labels are placed apart in display space
         annotate_apart(ax, names, xs, ys)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["rank", "paired_against", "rank_odds"]
+__all__ = ["rank", "paired_against", "rank_odds", "pareto_efficient"]
 
 
 def rank(stats: dict[str, dict]) -> list[str]:
@@ -61,3 +61,15 @@ def rank_odds(scores: dict[str, dict[int, float]], resamples: int = 2000) -> dic
         share = (hit / hit.sum(axis=0)).mean(axis=1)
         odds[key] = dict(zip(names, share.tolist()))
     return {c: {"first": odds["first"][c], "last": odds["last"][c]} for c in names}
+
+
+def pareto_efficient(stats: dict[str, dict], with_entropy: bool = False) -> dict[str, bool]:
+    """Per configuration: is it Pareto-efficient in its mean f-bar (higher is better) and mean
+    N-bar-max (lower), and with ``with_entropy`` in mean H-bar (higher) too? Efficient: no other
+    configuration is at least as good in each and differs in one (Appendix D). The sweep's
+    Pareto view marks the two plotted axes' (docs/paper-notes.md, "The Pareto view"). O(n^2)."""
+    keys = ("f", "Nmax", "H") if with_entropy else ("f", "Nmax")
+    sign = {"f": 1.0, "Nmax": -1.0, "H": 1.0}  # every objective as "higher is better"
+    point = {c: tuple(sign[k] * stats[c][k]["mean"] for k in keys) for c in stats}
+    return {c: not any(all(b >= a for a, b in zip(point[c], q)) and q != point[c] for q in point.values())
+            for c in stats}
