@@ -22,7 +22,8 @@ def on_grid(t: Sequence[float], y: Sequence[float], grid: np.ndarray) -> np.ndar
 
 def band(series: Sequence[tuple[Sequence[float], Sequence[float]]], grid: np.ndarray
          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(mean, min, max, sd) across runs at each grid time; NaN where no run has a value."""
+    """(mean, min, max, sd) across runs at each grid time; NaN where no run has a value. The sd is
+    the sample's (ddof 1), as the sweep's table gives it beside the mean: NaN where only one run has a value."""
     stack = np.vstack([on_grid(t, y, grid) for t, y in series])
     with np.errstate(all="ignore"):
         valid = ~np.isnan(stack).all(axis=0)
@@ -31,5 +32,6 @@ def band(series: Sequence[tuple[Sequence[float], Sequence[float]]], grid: np.nda
         mean[valid] = np.nanmean(stack[:, valid], axis=0)
         lo[valid] = np.nanmin(stack[:, valid], axis=0)
         hi[valid] = np.nanmax(stack[:, valid], axis=0)
-        sd[valid] = np.nanstd(stack[:, valid], axis=0)
+        spread = (~np.isnan(stack)).sum(axis=0) > 1  # a sample sd needs two runs' values
+        sd[spread] = np.nanstd(stack[:, spread], axis=0, ddof=1)
     return mean, lo, hi, sd
