@@ -41,3 +41,15 @@ def test_the_drop_column_says_the_window_the_run_had_after_a_late_load(tmp_path,
                  "--out", str(tmp_path / "a")]) == 0
     header = capsys.readouterr().out.splitlines()[0]
     assert "| mean drop within 0.5 min |" in header, header
+
+
+def test_the_summary_explains_every_column_of_its_table(tmp_path, capsys):
+    from tinydsm.cli import main
+
+    out = tmp_path / "a"
+    assert main(["adapt", "--seeds", "1", "--minutes", "1", "--at", "0.5", "--workers", "1", "--out", str(out)]) == 0
+    text = (out / "summary.md").read_text()
+    header = next(line for line in text.splitlines() if line.startswith("| skill"))
+    legend = text.split("\n\n")[3]  # the paragraph after the table
+    for c in [c.strip() for c in header.strip("|").split("|")][1:]:
+        assert f"{c}: " in legend, c

@@ -144,6 +144,17 @@ def w_cell(ws: list[float | None]) -> str:
             f"({sum(w == 0 for w in ws)} at 0, {sum(w is None for w in ws)} never)")
 
 
+def _legend(window: float) -> str:
+    """What each column of the table is (analyse), for a reader of summary.md."""
+    return (f"mean drop within {window:g} min: the fitness just before the load minus its lowest in the "
+            f"{window:g} minutes after it, mean over the seeds in which the skill was in the pool then. "
+            f"runs below f_thr: the seeds in which the skill was at f_thr before the load and fell below "
+            f"it within those {window:g} minutes. mean min to relearn: minutes from the load until such a "
+            "skill was back at f_thr, mean over those that came back. relearned: how many of them came back "
+            "within the run. motivation spike (median): the skill's highest motivation in the 2 minutes "
+            "after the load over its mean in the minute before, the median over the seeds.")
+
+
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     if not math.isfinite(args.grams):
@@ -240,7 +251,7 @@ def run(args: argparse.Namespace) -> int:
         (out / "summary.md").write_text(
             f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} --at {args.at:g} "
             f"--grams {args.grams:g}{body_flags(args)}`"
-            f"\n\n{md}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
+            f"\n\n{md}\n\n{_legend(window)}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
         print(md)
         print(w_line)
     print(f"wrote {args.out}/summary.md, results.json, adapt.png")
