@@ -67,7 +67,8 @@ def test_the_skill_table_keeps_its_columns_for_a_name_of_31_characters():
     from tinydsm.experiments.metrics import RunMetrics
     from tinydsm.experiments.summary import RunSummary, SkillSummary, format_summary
 
-    skills = (SkillSummary("ATOMIC_MOVE_LINEAR_OF_MY_ROBOT1", 0.0, 1.5, 0.96, 12), SkillSummary("MS", None, None, 0.0, 0))
+    skills = (SkillSummary("ATOMIC_MOVE_LINEAR_OF_MY_ROBOT1", 0.0, 1.5, 0.96, 12),
+              SkillSummary("MS", None, None, 0.0, 0))
     assert len(skills[0].name) == 31
     s = RunSummary("r", "sa", 1, 2.0, 12, 1, skills, RunMetrics(0.5, 0.5, 1.0, 0.48))
     header, *rows = format_summary(s).splitlines()[1:4]
