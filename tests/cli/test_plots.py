@@ -158,10 +158,15 @@ def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
     assert any(t.startswith("start") for t in texts) and any("ended" in t for t in texts), texts
 
 
-@pytest.mark.parametrize("minutes", ["1", "16"])  # one share column (the narrowest panel), and two
-def test_the_envelope_panels_titles_do_not_run_into_each_other(tmp_path, captured, minutes):
+@pytest.mark.parametrize("minutes, skills", [("1", 0), ("16", 0), ("1", 12)])  # one share column (the
+# narrowest panel), and two; a robot of 16 skills, whose held panel has 16 columns
+def test_the_envelope_panels_titles_do_not_run_into_each_other(tmp_path, captured, minutes, skills):
+    config = []
+    if skills:
+        assert main(["scale", "--skills", str(skills), "-o", str(tmp_path / "robot.toml")]) == 0
+        config = ["--config", str(tmp_path / "robot.toml")]
     assert main(["envelope", "--seeds", "1", "--minutes", minutes, "--params", "default", "--workers", "1",
-                 "--out", str(tmp_path / "e")]) == 0
+                 *config, "--out", str(tmp_path / "e")]) == 0
     fig = captured["envelope.png"]
     fig.tight_layout()  # as save_figure lays it out
     fig.canvas.draw()

@@ -274,8 +274,12 @@ def _plot(results: list[dict], names: list[str], args: argparse.Namespace, path)
     median = np.array([[np.nan if d["median_min"] is None else d["median_min"]] for d in results])
     held = np.array([[np.nan if d["skills"][k]["held"] is None else d["skills"][k]["held"] for k in names]
                      for d in results])
-    fig, axes = plt.subplots(1, 3, figsize=(11, 0.34 * n + 2.2), sharey=True,
-                             gridspec_kw={"width_ratios": [shares.shape[1], 1, len(names)]})
+    # panel widths in inches: a column of the first two panels 1.1 (room for their two-line titles),
+    # a skill's column of the third as much up to 5 skills, then narrower down to 0.45 (its name)
+    cell = 1.1 if len(names) <= 5 else max(0.45, 5.5 / len(names))
+    widths = [1.1 * shares.shape[1], 1.1, cell * len(names)]
+    fig, axes = plt.subplots(1, 3, figsize=(min(40.0, max(11.0, 2.2 + sum(widths))), 0.34 * n + 2.2), sharey=True,
+                             gridspec_kw={"width_ratios": widths})
     # grey: no value (never completed, never reached)
     cmap_share = plt.get_cmap("RdYlGn").with_extremes(bad="0.85")
     cmap_time = plt.get_cmap("viridis_r").with_extremes(bad="0.85")
