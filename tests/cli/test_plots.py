@@ -199,3 +199,27 @@ def test_the_experience_label_says_how_many_skills_the_body_can_develop():
         fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=developable)
         assert "experience E_t (right axis)" in _legend_texts(fig)
         plots.plt.close(fig)
+
+
+def test_the_experience_range_holds_each_bin_s_lowest_and_highest_value():
+    # rows at 0, 1, 2, 3, 4 min; E held from each row's time to the next: two bins of 2 minutes
+    edges, lo, hi = plots.experience_range([0, 1, 2, 3, 4], [1, 3, 2, 2, 5], bins=2)
+    assert edges.tolist() == [0, 2, 4]
+    assert lo.tolist() == [1, 2] and hi.tolist() == [3, 5]  # bin 2..4: the 3 held into it, 2, 2 and 5
+    # a bin no row starts in holds the value before it; the last row's time closes the last bin
+    edges, lo, hi = plots.experience_range([0, 0.1, 3.9, 4], [4, 2, 5, 5], bins=4)
+    assert lo.tolist() == [2, 2, 2, 2] and hi.tolist() == [4, 2, 2, 5]
+
+
+def test_a_run_of_hours_draws_e_t_as_a_band_not_a_block_of_steps():
+    """A day's run toggles E_t thousands of times; as a step line it covers the skills' lines."""
+    n = plots.DENSE_ROWS + 1
+    rows = [{**_row(k / 10, {"A": 5.0}), "E": 1 + k % 2} for k in range(n)]
+    fig = plots.development_figure(rows, ["A"], "t", f_threshold=0.95)
+    twins = [ax for ax in fig.axes if ax.get_ylabel().startswith("experience")]
+    assert len(twins) == 2 and all(not ax.get_lines() and ax.collections for ax in twins)
+    assert "experience E_t, its range per time bin (right axis)" in _legend_texts(fig)
+    plots.plt.close(fig)
+    short = plots.development_figure(rows[:plots.DENSE_ROWS], ["A"], "t", f_threshold=0.95)  # the step line
+    assert all(len(ax.get_lines()) == 1 for ax in short.axes if ax.get_ylabel().startswith("experience"))
+    plots.plt.close(short)

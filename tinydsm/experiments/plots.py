@@ -22,7 +22,8 @@ from typing import TYPE_CHECKING, Any, Sequence
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["plot_development", "development_figure", "development_series", "save_figure", "SKILL_COLOURS",
+__all__ = ["plot_development", "development_figure", "development_series", "experience_range", "save_figure",
+           "SKILL_COLOURS",
            "skill_colour", "skill_group", "annotate_apart", "legend_column", "pyplot", "plt"]
 
 SKILL_COLOURS = {"AML": "tab:green", "AMA": "tab:red", "ML": "tab:olive", "MA": "tab:purple", "MS": "tab:blue"}
@@ -154,6 +155,31 @@ def _bands(rows: Sequence[dict], groups: dict[str, list[str]]) -> dict[tuple[str
     return out
 
 
+#: Past this many rows (a run of hours) the E_t step line has more steps than the axes have
+#: pixels, and its toggling paints a solid block over the skills' lines: E_t is then drawn as its
+#: range (lowest to highest) in each of E_BINS time bins, a band the lines show through.
+DENSE_ROWS = 2000
+E_BINS = 400
+
+
+def experience_range(t: Sequence[float], experience: Sequence[int], bins: int = E_BINS
+                     ) -> tuple["np.ndarray", "np.ndarray", "np.ndarray"]:
+    """The bin edges from the first row's time to the last one's, and per bin the lowest and the
+    highest E_t held in it: the values of the rows that start in it and the one held into it
+    (E_t is a step function). O(rows + bins)."""
+    import numpy as np
+
+    tt, e = np.asarray(t, dtype=float), np.asarray(experience, dtype=float)
+    edges = np.linspace(tt[0], tt[-1], bins + 1)
+    k = np.clip(np.searchsorted(edges, tt, side="right") - 1, 0, bins - 1)
+    lo, hi = np.full(bins, np.nan), np.full(bins, np.nan)
+    np.fmin.at(lo, k, e)
+    np.fmax.at(hi, k, e)
+    ends = np.searchsorted(k, np.arange(bins), side="right") - 1  # each bin's last row (-1: none yet)
+    held = np.concatenate(([e[0]], e[np.maximum(ends[:-1], 0)]))  # the value held into each bin
+    return edges, np.fmin(lo, held), np.fmax(hi, held)
+
+
 def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
                        f_threshold: float, developable: int | None = None) -> "plt.Figure":
     """Fig. x_A_01: motivation (top) and fitness (bottom) per skill, experience E_t on a second
@@ -221,15 +247,24 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     # a body that lacks what some skills need: E_t can reach only the developable ones
     some = "" if developable is None or developable >= len(names) else \
         f"; {developable} of {len(names)} skills developable"
+    dense = len(rows) > DENSE_ROWS
+    if dense:
+        edges, e_lo, e_hi = experience_range(t, [r["E"] for r in rows])
     for ax in (ax_m, ax_f):
         ax2 = ax.twinx()
-        ax2.step(t, [r["E"] for r in rows], where="post", color="k", ls=":", lw=1.2)
+        if dense:
+            ax2.fill_between(edges, [*e_lo, e_lo[-1]], [*e_hi, e_hi[-1]], step="post", color="k", alpha=0.18,
+                             lw=0)
+        else:
+            ax2.step(t, [r["E"] for r in rows], where="post", color="k", ls=":", lw=1.2)
         ax2.set_ylabel("experience E_t (skills at f_thr)")
         # out of every skill; for a scaled robot out of the most reached, or E_t would be a flat line
         top_e = max(len(names), 1) if not groups else max(r["E"] for r in rows) + 1
         ax2.set_ylim(0, top_e + 0.5)
     ax_f.axhline(f_threshold, color="grey", ls="--", lw=0.8)
     handles += [
+        Patch(facecolor="k", alpha=0.18, label=f"experience E_t, its range per time bin (right axis{some})")
+        if dense else
         Line2D([], [], color="k", ls=":", lw=1.2, label=f"experience E_t (right axis{some})"),
         Line2D([], [], color="grey", ls="--", lw=0.8, label=f"f_thr = {f_threshold:.3g}"),
         Line2D([], [], color="w", marker="D", mfc="0.6", mec="k", ms=7,
