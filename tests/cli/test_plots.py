@@ -36,7 +36,8 @@ def test_series_hold_nan_while_a_skill_is_out_of_the_pool():
 
 
 def _legend_texts(fig) -> list[str]:
-    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    """The legend's labels, a wrapped one as one line."""
+    return [" ".join(t.get_text().split()) for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
 
 
 def test_development_figure_breaks_lines_colours_markers_and_labels_everything():
@@ -188,6 +189,18 @@ def test_a_robot_of_many_skills_shows_its_most_selected_and_their_groups():
     assert any(t.startswith(f"ML ×{41 - plots.TOP_SKILLS}") for t in texts), texts
     (band,) = [ln for ln in fig.axes[1].get_lines() if ln.get_label() == "ML"]
     assert math.isnan(band.get_ydata()[0]) and not math.isnan(band.get_ydata()[-1])  # no member in the pool yet
+    plots.plt.close(fig)
+
+
+def test_a_long_legend_label_wraps_inside_the_figure():
+    """The E_t label of a body that cannot develop every skill is longer than the legend's column:
+    it wraps, and the legend stays inside the saved figure."""
+    fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", f_threshold=0.95, developable=2)
+    fig.canvas.draw()
+    (ax,) = [ax for ax in fig.axes if ax.get_legend()]
+    texts = ax.get_legend().get_texts()
+    assert any("\n" in t.get_text() for t in texts)
+    assert max(t.get_window_extent().x1 for t in texts) <= fig.bbox.x1
     plots.plt.close(fig)
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import math
 import re
+import textwrap
 from collections import Counter
 from pathlib import Path
 from types import ModuleType
@@ -155,6 +156,10 @@ def _bands(rows: Sequence[dict], groups: dict[str, list[str]]) -> dict[tuple[str
     return out
 
 
+#: Characters of a legend line in the development figure's column (its 2.4 inches at 8 pt, less the
+#: handle), where a longer label wraps.
+LEGEND_CHARS = 34
+
 #: Past this many rows (a run of hours) the E_t step line has more steps than the axes have
 #: pixels, and its toggling paints a solid block over the skills' lines: E_t is then drawn as its
 #: range (lowest to highest) in each of E_BINS time bins, a band the lines show through.
@@ -274,6 +279,8 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     if payload:
         handles.append(Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"))
     title_ = None if not groups else f"{len(shown)} most selected of {found:,} skills"
+    for h in handles:  # the layout is fixed: a label longer than the column would run off the figure
+        h.set_label(textwrap.fill(h.get_label(), LEGEND_CHARS, subsequent_indent="  "))
     legend_column(fig, ax_legend, handles, title_)
     ax_m.set_ylabel("motivation m")
     ax_f.set_ylabel("fitness f")
