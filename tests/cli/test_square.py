@@ -38,6 +38,24 @@ def test_a_skill_that_is_no_sequence_is_refused_naming_it(capsys, tmp_path, skil
     _refused(capsys, tmp_path, ["--skill", skill], f"--skill = '{skill}'", "is not a sequence skill")
 
 
+def _square_on_the_camera(tmp_path) -> str:
+    """The camera-less body (tests/cli/bodies.py) with its square requiring MC, the skill built on
+    the camera it lacks: the square can never be discovered."""
+    from tests.cli.bodies import camera_less
+
+    path = camera_less(tmp_path)
+    text = path.read_text()
+    assert 'requires = ["ML", "MA"]' in text
+    path.write_text(text.replace('requires = ["ML", "MA"]', 'requires = ["ML", "MA", "MC"]', 1))
+    return str(path)
+
+
+def test_a_square_the_body_can_never_develop_is_refused_up_front(capsys, tmp_path):
+    config = _square_on_the_camera(tmp_path)
+    _refused(capsys, tmp_path, ["--config", config], f"--config = '{config}'", "can never develop MS")
+    _refused(capsys, tmp_path, ["--config", config, "--skill", "MS"], "--skill = 'MS'", "can never develop MS")
+
+
 def test_recording_io_is_a_whole_world_io_scalar_sensors_included():
     robot = load_robot(EXAMPLES / "millirobot-led.toml")
     plain, recorded = World.for_robot(robot, 1), World.for_robot(robot, 1)

@@ -14,7 +14,7 @@ import sys
 import numpy as np
 
 from tinydsm.config.experiment import ExperimentConfig
-from tinydsm.experiments.development import Development
+from tinydsm.experiments.development import Development, never_developable
 from tinydsm.experiments.plots import plt, save_figure
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
@@ -90,11 +90,18 @@ def run(args: argparse.Namespace) -> int:
     if args.skill is None and not moving:
         raise ConfigError("--config", args.config or "built-in",
                           f"robot {robot.name} has no sequence skill that drives a motor: no square to execute")
-    name = args.skill or moving[0]
+    never = never_developable(robot)
+    name = args.skill or next((m for m in moving if m not in never), moving[0])
     if name not in moving:
         sequences = [s.name for s in robot.skills if s.is_sequence]
         why = "drives no motor, so it has no endpoint error" if name in sequences else "is not a sequence skill"
         raise UsageError("--skill", args.skill, f"{why}; choose one of {', '.join(moving)}")
+    if name in never:  # it would never be discovered: the run would only end saying so
+        why = (f"robot {robot.name} can never develop {name} (the body lacks what it or a skill it requires "
+               "needs): no square to execute")
+        if args.skill is not None:
+            raise UsageError("--skill", args.skill, why)
+        raise ConfigError("--config", args.config or "built-in", why)
     with output_folder(args.out, "square", FILES) as out:
         dev = Development(robot, ExperimentConfig(minutes=args.minutes, seed=args.seed))
         with progress(args.minutes, f"develop seed {args.seed}") as bar:
