@@ -47,7 +47,7 @@ from .common import (
 )
 from .envelope_stats import censored_median, completion_min, held_share, reached_all_min
 
-__all__ = ["add_arguments", "run", "FILES", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN"]
+__all__ = ["add_arguments", "run", "FILES", "Setting", "SETTINGS", "GROUPS", "EARLY_MIN", "FRAME_MS"]
 
 #: Every file the command may write into --out (commands/common.py output_folder).
 FILES = ("results.json", "envelope.png", "summary.md")
