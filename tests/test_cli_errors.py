@@ -172,10 +172,18 @@ def one_line(capsys, rc: int, *must_name: str, status: int = 2) -> str:
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.parametrize("command", ["learners", "sweep", "adapt", "square"])
+@pytest.mark.parametrize("command", ["learners", "sweep", "adapt", "square", "envelope"])
 def test_robot_without_motors_is_refused_up_front_by_the_experiment_commands(command, tmp_path, capsys):
     rc = main([command, "--config", str(EXAMPLES / "no-motors.toml"), "--out", str(tmp_path / "o")])
     one_line(capsys, rc, "--config", "no_motors has no masterable skills")
+    assert not (tmp_path / "o").exists()
+
+
+def test_adapt_refuses_a_robot_a_payload_cannot_touch(tmp_path, capsys):
+    """The LED robot develops only lighting skills: a payload changes nothing it does, and what
+    adapt would report as the load's effect is the light's noise."""
+    rc = main(["adapt", "--config", str(EXAMPLES / "led-robot.toml"), "--out", str(tmp_path / "o")])
+    one_line(capsys, rc, "--config", "led_robot develops no skill that drives a motor")
     assert not (tmp_path / "o").exists()
 
 

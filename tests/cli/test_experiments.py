@@ -39,6 +39,8 @@ def test_sweep_results_do_not_depend_on_the_number_of_workers(tmp_path, capsys):
         assert (tmp_path / "w1" / f).exists()
     summary = (tmp_path / "w1" / "summary.md").read_text()
     assert "paper IM Score" in summary and "Paper's ranking" in summary
+    # the command that made it: two of the six configurations, not the whole sweep
+    assert "`tinydsm sweep --seeds 2 --minutes 2 --configs baseline,high_explore`" in summary
 
 
 def test_seed_0_which_run_takes_is_a_first_seed_too(tmp_path, capsys):
@@ -86,6 +88,8 @@ def test_adapt_reports_the_drop_and_the_relearning(tmp_path, capsys):
     assert code == 0
     data = json.loads((tmp_path / "results.json").read_text(), parse_constant=_no_constant)  # strict JSON
     assert data["grams"] == 380.0 and set(data["runs"][0]["skills"]) == {"AML", "AMA", "ML", "MA", "MS"}
+    # what was run, as the other experiments' JSON says it: how many seeds from which, how long
+    assert (data["seeds"], data["first_seed"], data["minutes"], data["at_min"]) == (1, 1, 5.0, 3.0)
     # a skill not yet discovered before the load has no fitness there: null, not NaN
     assert any(s["f_before"] is None for r in data["runs"] for s in r["skills"].values())
     assert {"w_min", "w_experience_min"} <= set(data["runs"][0])
@@ -106,6 +110,10 @@ def test_a_summary_names_the_config_and_learner_it_was_measured_with(tmp_path, c
     assert f"`tinydsm square --seed 1 --minutes 8 --runs 1 --config {config} --learner q`" in (
         tmp_path / "sq" / "summary.md").read_text()
     assert body_flags(argparse.Namespace(config=None, learner=None)) == ""
+    code, _, _ = _run(["square", "--runs", "1", "--minutes", "8", "--skill", "MS", "--out", str(tmp_path / "ms")],
+                      capsys)
+    assert code == 0 and "`tinydsm square --seed 1 --minutes 8 --runs 1 --skill MS`" in (
+        tmp_path / "ms" / "summary.md").read_text()
 
 
 def test_square_measures_the_endpoint_error_of_each_run(tmp_path, capsys):

@@ -4,6 +4,7 @@ marker included), gaps where a skill was out of the pool, and a legend for every
 from __future__ import annotations
 
 import itertools
+import json
 import math
 
 import matplotlib.colors as mcolors
@@ -35,7 +36,8 @@ def test_series_hold_nan_while_a_skill_is_out_of_the_pool():
 
 
 def _legend_texts(fig) -> list[str]:
-    return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    """The legend's labels, a wrapped one as one line."""
+    return [" ".join(t.get_text().split()) for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
 
 
 def test_development_figure_breaks_lines_colours_markers_and_labels_everything():
@@ -56,6 +58,18 @@ def test_development_figure_breaks_lines_colours_markers_and_labels_everything()
     # the legend lives in its own axes, which holds no data
     (legend_ax,) = [ax for ax in fig.axes if ax.get_legend()]
     assert legend_ax not in (ax_m, ax_f) and not legend_ax.get_lines()
+    plots.plt.close(fig)
+
+
+def test_skills_discovered_at_one_point_each_show_their_marker():
+    """Two skills discovered on the same row at the same fitness (the atomic skills, at the start):
+    the marker drawn first is larger, so the one drawn on top of it leaves its colour showing."""
+    rows = [_row(0, {"A": 0.0, "B": 0.0, "C": 0.0}), _row(1, {"A": 1.0, "B": 2.0, "C": 3.0, "D": 1.0})]
+    fig = plots.development_figure(rows, ["A", "B", "C", "D"], "t", f_threshold=0.95)
+    ax_f = fig.axes[1]
+    size = {ln.get_label().split()[0]: ln.get_markersize() for ln in ax_f.get_lines()
+            if ln.get_label().endswith(" discovered")}
+    assert size["A"] > size["B"] > size["C"] and size["C"] == size["D"]  # D's point is its own
     plots.plt.close(fig)
 
 
@@ -110,11 +124,33 @@ def test_adapt_says_what_w_is_and_learners_say_the_band_is_min_max(tmp_path, cap
     texts = _legend_texts(captured["adapt.png"])
     assert "with the +380 g payload" in texts, texts
     assert any(t.startswith("segment W: ") for t in texts) and any(t.startswith("E_t ") for t in texts), texts
+    # no skill was at f_thr by 0.5 min, so the load hit none: W is 0, and no segment is labelled
+    assert not [t for t in captured["adapt.png"].axes[0].texts if t.get_text() == "(W)"]
     assert main(["learners", "--seeds", "1", "--minutes", "0.3", "--workers", "1",
                  "--out", str(tmp_path / "l")]) == 0
     fig = captured["learners.png"]
     assert "min–max" in fig.axes[0].get_title()
     assert sum("min–max over runs" in t for t in _legend_texts(fig)) == 3
+    # the bands span the whole height (random's reaches 0): the legend lies outside the axes,
+    # beneath the time axis's label, and inside the saved figure
+    fig.tight_layout()  # as save_figure lays it out
+    fig.canvas.draw()
+    (ax,) = fig.axes
+    legend, frame = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    label = ax.xaxis.label.get_window_extent()
+    assert legend.y1 <= label.y0 and not legend.overlaps(frame), (legend, frame)
+    assert legend.y0 >= 0 and fig.bbox.x0 <= legend.x0 and legend.x1 <= fig.bbox.x1
+
+
+def test_adapt_labels_segment_w_on_the_plot_as_the_paper_does(tmp_path, captured):
+    """Seed 1 loaded at 6.5 min: its W (1.34 min, docs/results.md) gets the paper's letter, in
+    the middle of its shaded span."""
+    assert main(["adapt", "--seeds", "1", "--minutes", "9", "--workers", "1", "--out", str(tmp_path / "a")]) == 0
+    w = json.loads((tmp_path / "a" / "results.json").read_text())["runs"][0]["w_min"]
+    assert w is not None and w > 0
+    ax_m = captured["adapt.png"].axes[0]
+    (label,) = [t for t in ax_m.texts if t.get_text() == "(W)"]
+    assert label.get_position()[0] == pytest.approx(6.5 + w / 2)
 
 
 def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
@@ -123,10 +159,15 @@ def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):
     assert any(t.startswith("start") for t in texts) and any("ended" in t for t in texts), texts
 
 
-@pytest.mark.parametrize("minutes", ["1", "16"])  # one share column (the narrowest panel), and two
-def test_the_envelope_panels_titles_do_not_run_into_each_other(tmp_path, captured, minutes):
+@pytest.mark.parametrize("minutes, skills", [("1", 0), ("16", 0), ("1", 12)])  # one share column (the
+# narrowest panel), and two; a robot of 16 skills, whose held panel has 16 columns
+def test_the_envelope_panels_titles_do_not_run_into_each_other(tmp_path, captured, minutes, skills):
+    config = []
+    if skills:
+        assert main(["scale", "--skills", str(skills), "-o", str(tmp_path / "robot.toml")]) == 0
+        config = ["--config", str(tmp_path / "robot.toml")]
     assert main(["envelope", "--seeds", "1", "--minutes", minutes, "--params", "default", "--workers", "1",
-                 "--out", str(tmp_path / "e")]) == 0
+                 *config, "--out", str(tmp_path / "e")]) == 0
     fig = captured["envelope.png"]
     fig.tight_layout()  # as save_figure lays it out
     fig.canvas.draw()
@@ -151,6 +192,18 @@ def test_a_robot_of_many_skills_shows_its_most_selected_and_their_groups():
     plots.plt.close(fig)
 
 
+def test_a_long_legend_label_wraps_inside_the_figure():
+    """The E_t label of a body that cannot develop every skill is longer than the legend's column:
+    it wraps, and the legend stays inside the saved figure."""
+    fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", f_threshold=0.95, developable=2)
+    fig.canvas.draw()
+    (ax,) = [ax for ax in fig.axes if ax.get_legend()]
+    texts = ax.get_legend().get_texts()
+    assert any("\n" in t.get_text() for t in texts)
+    assert max(t.get_window_extent().x1 for t in texts) <= fig.bbox.x1
+    plots.plt.close(fig)
+
+
 def test_the_experience_label_says_how_many_skills_the_body_can_develop():
     fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=2)
     assert "experience E_t (right axis; 2 of 3 skills developable)" in _legend_texts(fig)
@@ -159,3 +212,27 @@ def test_the_experience_label_says_how_many_skills_the_body_can_develop():
         fig = plots.development_figure(ROWS, ["A", "B", "C"], "t", 0.95, developable=developable)
         assert "experience E_t (right axis)" in _legend_texts(fig)
         plots.plt.close(fig)
+
+
+def test_the_experience_range_holds_each_bin_s_lowest_and_highest_value():
+    # rows at 0, 1, 2, 3, 4 min; E held from each row's time to the next: two bins of 2 minutes
+    edges, lo, hi = plots.experience_range([0, 1, 2, 3, 4], [1, 3, 2, 2, 5], bins=2)
+    assert edges.tolist() == [0, 2, 4]
+    assert lo.tolist() == [1, 2] and hi.tolist() == [3, 5]  # bin 2..4: the 3 held into it, 2, 2 and 5
+    # a bin no row starts in holds the value before it; the last row's time closes the last bin
+    edges, lo, hi = plots.experience_range([0, 0.1, 3.9, 4], [4, 2, 5, 5], bins=4)
+    assert lo.tolist() == [2, 2, 2, 2] and hi.tolist() == [4, 2, 2, 5]
+
+
+def test_a_run_of_hours_draws_e_t_as_a_band_not_a_block_of_steps():
+    """A day's run toggles E_t thousands of times; as a step line it covers the skills' lines."""
+    n = plots.DENSE_ROWS + 1
+    rows = [{**_row(k / 10, {"A": 5.0}), "E": 1 + k % 2} for k in range(n)]
+    fig = plots.development_figure(rows, ["A"], "t", f_threshold=0.95)
+    twins = [ax for ax in fig.axes if ax.get_ylabel().startswith("experience")]
+    assert len(twins) == 2 and all(not ax.get_lines() and ax.collections for ax in twins)
+    assert "experience E_t, its range per time bin (right axis)" in _legend_texts(fig)
+    plots.plt.close(fig)
+    short = plots.development_figure(rows[:plots.DENSE_ROWS], ["A"], "t", f_threshold=0.95)  # the step line
+    assert all(len(ax.get_lines()) == 1 for ax in short.axes if ax.get_ylabel().startswith("experience"))
+    plots.plt.close(short)

@@ -9,11 +9,14 @@ import statistics
 import numpy as np
 
 from tinydsm.config.experiment import MAX_PAYLOAD_G, Event, ExperimentConfig
+from tinydsm.experiments.development import developable
 from tinydsm.experiments.jobs import Job, RunRecord
 from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
 from tinydsm.experiments.summary import fixed
-from tinydsm.model.errors import UsageError
+from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
+from tinydsm.model.kg import MOTOR
+from tinydsm.model.params import RobotConfig
 
 from .common import (
     add_config,
@@ -45,13 +48,21 @@ FILES = ("results.json", "adapt.png", "summary.md")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    add_seeds(p, default=5)
+    add_seeds(p, default=5, runs="seeds, one run each")
     add_minutes(p, default=18.0)
     p.add_argument("--at", type=float, default=6.5, metavar="MIN", help="payload time, minutes (default: 6.5)")
     p.add_argument("--grams", type=float, default=380.0, metavar="G", help=f"payload mass, at most {MAX_PAYLOAD_G:g} g (default: 380 g)")
     add_workers(p)
     add_scheduler(p)
     add_out(p, "out/adapt")
+
+
+def _moves(robot: RobotConfig) -> bool:
+    """Whether the body can develop a skill that drives a motor: the one kind a payload acts on
+    (the world's physics; the light world knows no mass)."""
+    kinds = dict(robot.kg_actuators)
+    return any(ok and any(kinds.get(a) == MOTOR for a in s.actuators)
+               for s, ok in zip(robot.skills, developable(robot)))
 
 
 def _before(t: list[float], y: list[float], at: float) -> float:
@@ -133,6 +144,17 @@ def w_cell(ws: list[float | None]) -> str:
             f"({sum(w == 0 for w in ws)} at 0, {sum(w is None for w in ws)} never)")
 
 
+def _legend(window: float) -> str:
+    """What each column of the table is (analyse), for a reader of summary.md."""
+    return (f"mean drop within {window:g} min: the fitness just before the load minus its lowest in the "
+            f"{window:g} minutes after it, mean over the seeds in which the skill was in the pool then. "
+            f"runs below f_thr: the seeds in which the skill was at f_thr before the load and fell below "
+            f"it within those {window:g} minutes. mean min to relearn: minutes from the load until such a "
+            "skill was back at f_thr, mean over those that came back. relearned: how many of them came back "
+            "within the run. motivation spike (median): the skill's highest motivation in the 2 minutes "
+            "after the load over its mean in the minute before, the median over the seeds.")
+
+
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     if not math.isfinite(args.grams):
@@ -142,6 +164,10 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.at < args.minutes:  # NaN fails too
         raise UsageError("--at", args.at, f"must be within the run (0 <= at < {args.minutes:g} min)")
     robot = robot_from(args, develops=True)
+    if not _moves(robot):  # a payload acts only on the motion physics: it would measure noise
+        raise ConfigError("--config", args.config or "built-in",
+                          f"robot {robot.name} develops no skill that drives a motor: a payload changes "
+                          "nothing it does, so there is no adaptation to measure")
     event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
             for s in seed_range(args)]
@@ -170,7 +196,9 @@ def run(args: argparse.Namespace) -> int:
         w_line = (f"Segment W (Sec. V-B), the median seed's, in minutes from the load, with the seeds at 0 and "
                   f"those not ended within the {args.minutes - args.at:g} minutes after it: {w_cell(w_skill)} until "
                   f"every skill hit is back at f_thr; {w_cell(w_exp)} until the experience E_t is back at its level.")
-        write_json(out / "results.json", {"at_min": args.at, "grams": args.grams, "runs": [
+        # the run's length too: a W that never ended is censored at minutes - at_min
+        write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,
+                                          "at_min": args.at, "grams": args.grams, "runs": [
             {"seed": r.seed, "w_min": ws, "w_experience_min": we, "skills": a}
             for r, ws, we, a in zip(records, w_skill, w_exp, per_run)]})
 
@@ -198,6 +226,10 @@ def run(args: argparse.Namespace) -> int:
             ax2.set_ylabel("experience E_t")
             ax2.set_ylim(0, len(names) + 0.5)
         ax_f.plot(args.at, 0.02, marker="D", color="tab:orange", ms=9, mec="k")
+        w_end = args.minutes if w0 is None else args.at + w0
+        if w_end > args.at:  # the segment's letter on it, as the paper's Fig. ex_adaption labels it
+            ax_m.text((args.at + w_end) / 2, 0.97, "(W)", transform=ax_m.get_xaxis_transform(), ha="center",
+                      va="top", fontsize=10, fontweight="bold")
         from matplotlib.lines import Line2D  # matplotlib only once a plot is drawn (tinydsm/experiments/plots.py)
         from matplotlib.patches import Patch
 
@@ -219,7 +251,7 @@ def run(args: argparse.Namespace) -> int:
         (out / "summary.md").write_text(
             f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} --at {args.at:g} "
             f"--grams {args.grams:g}{body_flags(args)}`"
-            f"\n\n{md}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
+            f"\n\n{md}\n\n{_legend(window)}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
         print(md)
         print(w_line)
     print(f"wrote {args.out}/summary.md, results.json, adapt.png")

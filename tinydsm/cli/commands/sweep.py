@@ -37,7 +37,7 @@ from .common import (
     seeds_flag,
     write_json,
 )
-from .sweep_stats import paired_against, rank, rank_odds
+from .sweep_stats import paired_against, pareto_efficient, rank, rank_odds
 
 __all__ = ["add_arguments", "run", "FILES"]
 
@@ -53,7 +53,7 @@ _SCOPE_TEXT = {"kg": "every skill of the KG from the start of the run",
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
-    add_seeds(p)
+    add_seeds(p, runs="seeds, one run of each IM configuration per seed")
     # 30 min: long enough that the developed regime, not the first minutes, dominates the
     # time averages, as the paper's f-bar of 0.90-0.98 implies (docs/paper-notes.md)
     add_minutes(p, default=30.0)
@@ -140,15 +140,15 @@ def run(args: argparse.Namespace) -> int:
         xs = [stats[c]["Nmax"]["mean"] for c in names]
         ys = [stats[c]["f"]["mean"] for c in names]
         hs = [stats[c]["H"]["mean"] for c in names]
-        efficient = [not any(x2 <= x and y2 >= y and (x2, y2) != (x, y) for x2, y2 in zip(xs, ys))
-                     for x, y in zip(xs, ys)]
+        efficient = [pareto_efficient(stats)[c] for c in names]  # in the two plotted axes
         sc = ax.scatter(xs, ys, c=hs, cmap="viridis", s=90, edgecolors=["red" if e else "k" for e in efficient],
                         linewidths=[2.5 if e else 0.8 for e in efficient])
         fig.colorbar(sc, label="$\\bar H$")
         ax.set_xlabel("$\\overline{N}_{max}$ (lower is better)")
         ax.set_ylabel("$\\bar f$ (higher is better)")
         ax.margins(x=0.2, y=0.15)  # room for the labels
-        ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient")
+        ax.set_title("Pareto view (Appendix D); red outline = Pareto-efficient in $\\bar f$, $\\overline{N}_{max}$",
+                     fontsize=10)
         ax.grid(alpha=0.3)
         fig.tight_layout()  # final positions first: the labels are placed apart in display space
         annotate_apart(ax, names, xs, ys)
@@ -171,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
                 f"--minutes {args.minutes:g}" + body_flags(args)
                 + (f" --health {health}" if health != DEFAULT_HEALTH else "")
                 + (f" --p-post {args.p_post}" if args.p_post != P_POST_ROLES[0] else "")
+                + (f" --configs {','.join(names)}" if names != list(IM_CONFIG_NAMES) else "")
                 + f"`\n\nOur ranking: {' > '.join(order)}\n\n{verdict}\n\n"
                 f"Paper's ranking: {' > '.join(paper_order)}\n\n{md}\n\n"
                 f"IM Score: mean ± sd over runs. Δ vs {REFERENCE}: the mean seed-by-seed difference of the IM "
