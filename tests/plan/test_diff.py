@@ -83,3 +83,30 @@ def test_the_diff_table_is_aligned_and_signs_the_deltas():
     headroom = next(x.split() for x in lines if x.startswith("Headroom"))
     assert headroom[-1] == f"{d['headroom_bytes']['delta']:+,}" and headroom[-1].startswith("-")
 
+
+
+def test_the_used_column_adds_up_to_the_total_with_the_unallocated_heap():
+    """Under paper the buddy heap's free part is a share of the total (millirobot-led: 448 B):
+    the diff shows it as the report does, so each side's used bytes add up to its total."""
+    from tinydsm.plan.report import budget_report as placed
+
+    led = load_robot("examples/millirobot-led.toml")
+    a = saved("compact")
+    b = to_json(placed(MemoryMap(plan_allocations(led), MemoryConfig(policy="paper"))))
+    assert b["unallocated_bytes"] > 0
+    d = diff_reports(a, b)
+    for side, report in (("a", a), ("b", b)):
+        assert d["unallocated_bytes"][side] == report["unallocated_bytes"]
+        assert (sum(m["used"][side] for m in d["modules"]) + d["unallocated_bytes"][side]
+                == d["total_bytes"][side])
+    row = next(x.split() for x in format_diff(d).splitlines() if x.startswith("(unallocated)"))
+    assert row == ["(unallocated)", "-", "-", "-", "0", f"{b['unallocated_bytes']:,}",
+                   f"{b['unallocated_bytes']:+,}"]
+    del b["unallocated_bytes"]  # a report without the field: the total less the modules'
+    assert diff_reports(a, b)["unallocated_bytes"]["b"] == d["unallocated_bytes"]["b"]
+
+
+def test_the_diff_has_no_unallocated_row_when_neither_report_has_any():
+    d = diff_reports(saved("compact"), saved("compact"))
+    assert d["unallocated_bytes"] == {"a": 0, "b": 0, "delta": 0}
+    assert "(unallocated)" not in format_diff(d)

@@ -142,11 +142,19 @@ def _triple(a: int, b: int) -> dict[str, int]:
     return {"a": a, "b": b, "delta": b - a}
 
 
+def _unallocated(data: Mapping[str, Any]) -> int:
+    """A checked report's unallocated bytes (a report without the field: total - the modules')."""
+    if "unallocated_bytes" in data:
+        return data["unallocated_bytes"]
+    return data["total_bytes"] - sum(m["used_bytes"] for m in data["modules"])
+
+
 def diff_reports(a: Mapping[str, Any], b: Mapping[str, Any], *, a_name: str = "A",
                  b_name: str = "B") -> dict[str, Any]:
     """B - A of two checked reports (``check_report``), as JSON-ready data. O(modules).
 
     Modules are A's in order, then any only B has; a module one report lacks counts 0.
+    With the unallocated bytes, the modules' used bytes add up to the total on each side.
     The capacity delta is null unless both count the same skill kind.
     """
     rows_a = {m["name"]: m for m in a["modules"]}
@@ -173,6 +181,7 @@ def diff_reports(a: Mapping[str, Any], b: Mapping[str, Any], *, a_name: str = "A
         "modules": modules,
         "requested_bytes": _triple(sum(m["requested"]["a"] for m in modules),
                                    sum(m["requested"]["b"] for m in modules)),
+        "unallocated_bytes": _triple(_unallocated(a), _unallocated(b)),
     }
     out.update({key: _triple(a[key], b[key]) for key in _TOTALS})
     out["capacity"] = capacity
@@ -198,6 +207,9 @@ def format_diff(d: Mapping[str, Any]) -> str:
     out = [f"RAM budget diff: A = {_side(d['a'])}, B = {_side(d['b'])}", line(head), rule]
     for m in d["modules"]:
         out.append(line((m["name"], *nums(m["requested"]), *nums(m["used"]))))
+    unallocated = d["unallocated_bytes"]
+    if unallocated["a"] or unallocated["b"]:  # as the report shows it: the used column adds up to the total
+        out.append(line(("(unallocated)", "-", "-", "-", *nums(unallocated))))
     out.append(rule)
     out.append(line(("Total", *nums(d["requested_bytes"]), *nums(d["total_bytes"]))))
     for key, label in (("budget_bytes", "Budget"), ("headroom_bytes", "Headroom"),
