@@ -67,3 +67,18 @@ def test_a_robot_unlike_in_unplanned_fields_only_shares_the_search_and_others_do
     assert skill_capacity(fewer, "ML", memory, budget) == search(fewer, "ML", memory, budget)
     assert skill_capacity(fewer, "ML", memory, budget) != skill_capacity(base, "ML", memory, budget)
     assert skill_capacity(base, "ML", memory, budget - 1000) == search(base, "ML", memory, budget - 1000)
+
+
+@pytest.mark.parametrize("heap, count", [(1024, 0), (4096, 19)])
+def test_a_buddy_heap_the_config_fixes_is_named_as_the_limit(heap, count):
+    """The built-in robot's heap records fill 1 KiB exactly: no more ML fits the fixed heap, and
+    it is the config's memory.buddy_heap_bytes that says so, not the heap's 2^15 blocks."""
+    robot = load_robot()
+    memory = dataclasses.replace(robot.memory, policy="paper", buddy_heap_bytes=heap)
+    cap = search(robot, "ML", memory, memory.budget_bytes)
+    assert cap.count == count
+    assert cap.limited_by == f"memory.buddy_heap_bytes: a heap of {heap:,} B"
+    assert plan_total(with_copies(robot, "ML", count), memory) is not None
+    assert plan_total(with_copies(robot, "ML", count + 1), memory) is None
+    auto = dataclasses.replace(memory, buddy_heap_bytes=None, buddy_min_block=8)  # at most 256 KiB
+    assert search(robot, "ML", auto, 1 << 20).limited_by == "the buddy heap: at most 2^15 minimum blocks"

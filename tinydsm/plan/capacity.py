@@ -6,8 +6,8 @@ skill table entry, a bit in every skill set, a slot in the KG work buffer.
 So the capacity for more skills like ``template`` is the largest k for which
 the plan of ``with_copies(robot, template, k)`` fits the budget, and at most
 what the representation holds (MAX_SKILLS skills in all; under ``paper``, a
-buddy heap of at most 2^15 minimum blocks). The search evaluates O(log k)
-whole plans, each O(n + k).
+buddy heap of at most 2^15 minimum blocks, or of the config's ``memory.buddy_heap_bytes``).
+The search evaluates O(log k) whole plans, each O(n + k).
 
 The plan reads no robot field of UNPLANNED: robots that differ only there (another world, IM
 or name) have the same capacity, found once per process and then reused, as a config sweep
@@ -78,14 +78,14 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int)
     assert t0 is not None  # the robot's own plan was placed before capacity is asked for
     probe = min(kmax, 64)
     t_probe = total(probe)
-    if t_probe is None or probe == 0:
-        per = 1
+    if t_probe is None:  # a heap of fixed size (memory.buddy_heap_bytes) full before: the count is below
+        guess = probe
     else:
-        per = max(1, (t_probe - t0) // probe)
-    reach = budget
-    if memory.policy == "paper":  # the heap is at most 2^15 minimum blocks: start the search below that
-        reach = min(budget, t0 + MAX_LEAVES * memory.buddy_min_block)
-    guess = max(0, min(kmax, (reach - t0) // per))
+        per = max(1, (t_probe - t0) // probe) if probe else 1
+        reach = budget
+        if memory.policy == "paper":  # the heap is at most 2^15 minimum blocks: start the search below that
+            reach = min(budget, t0 + MAX_LEAVES * memory.buddy_min_block)
+        guess = max(0, min(kmax, (reach - t0) // per))
     # gallop from the guess to a bracket lo (fits) < hi (does not), then bisect
     if fits(guess):
         lo, step = guess, max(1, guess // 64)
@@ -107,8 +107,15 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int)
     while hi - lo > 1:
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if fits(mid) else (lo, mid)
-    limited = "memory" if total(hi) is not None else "the buddy heap: at most 2^15 minimum blocks"
+    limited = "memory" if total(hi) is not None else _heap_limit(memory)
     return Capacity(skill=template, count=lo, instance_bytes=_unit(totals, max(lo, 1)), limited_by=limited)
+
+
+def _heap_limit(memory: MemoryConfig) -> str:
+    """What caps the buddy heap that could not hold more: the config's fixed size, or the 2^15 blocks."""
+    if memory.buddy_heap_bytes is not None:
+        return f"memory.buddy_heap_bytes: a heap of {memory.buddy_heap_bytes:,} B"
+    return "the buddy heap: at most 2^15 minimum blocks"
 
 
 def _unit(totals: dict[int, int | None], k: int) -> int:
