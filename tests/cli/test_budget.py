@@ -511,3 +511,54 @@ def test_each_command_line_is_parsed_afresh(capsys):
     assert main(["budget"]) == 0
     second = capsys.readouterr().out
     assert "led_robot" in first and "led_robot" not in second and "millirobot" in second
+
+
+def test_cli_the_firmware_line_says_what_the_generated_firmware_leaves_of_main_sram(capsys):
+    from tests.plan.test_report import documented_fields, paths
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES
+    from tinydsm.config import rp2040
+
+    assert main(["budget", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    f = data["firmware"]
+    assert paths(f) == documented_fields("JSON firmware")
+    assert f == {"log": "usb", "own_ram_bytes": FIRMWARE_RAM_BYTES["usb"], "main_sram_bytes": rp2040.RAM_BYTES,
+                 "spare_bytes": rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES["usb"] - data["total_bytes"], "fits": True}
+    assert main(["budget"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    at = next(i for i, x in enumerate(lines) if x.startswith("Firmware"))
+    assert lines[at - 1].startswith("Headroom") and lines[at].split()[1] == f"{f['spare_bytes']:,}"
+    assert lines[at].endswith(f"spare in the 262,144 B main SRAM beside the firmware's own 12,288 B "
+                              f"([firmware] log = 'usb')")
+
+
+def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_as_generate_refuses_it(
+        tmp_path, capsys):
+    """docs/memory.md: the robot with 2,464 ML skills fits its budget with 40 B to spare, but its image
+    and the USB log's firmware need more than the main SRAM: budget says so before generate is run,
+    with generate's own line; with the link's log (6,144 B) the same image links."""
+    from tinydsm.codegen.pico import render_project
+
+    config = tmp_path / "s2464.toml"
+    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
+    capsys.readouterr()
+    assert main(["budget", "--config", str(config), "--json"]) == 2
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["fits"] and data["headroom_bytes"] == 40
+    assert data["firmware"]["spare_bytes"] == -4_056 and data["firmware"]["fits"] is False
+    with pytest.raises(BudgetError) as refused:
+        render_project(load_robot(config))
+    assert captured.err == f"tinydsm budget: error: {refused.value}\n"
+    assert main(["budget", "--config", str(config)]) == 2
+    captured = capsys.readouterr()
+    firmware = next(x for x in captured.out.splitlines() if x.startswith("Firmware"))
+    assert firmware.split()[1] == "-4,056" and firmware.endswith(": tinydsm generate refuses the image")
+    assert captured.err.startswith("tinydsm budget: error: memory.sdk_reserved_bytes = 16384: leaves the "
+                                   "firmware too little RAM") and captured.err.count("\n") == 1
+    assert main(["budget", "--config", str(config), "--sdk-reserved", "10000"]) == 2
+    assert capsys.readouterr().err.startswith("tinydsm budget: error: --sdk-reserved = 10000: leaves the firmware")
+    linked = tmp_path / "link.toml"
+    linked.write_text(config.read_text() + '\n[firmware]\nlog = "link"\n')
+    assert main(["budget", "--config", str(linked), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["firmware"]["spare_bytes"] == 262_144 - 6_144 - 253_912

@@ -48,7 +48,7 @@ from .render import GENERATED_FILES, GENERATOR, render, render_all
 
 __all__ = ["FRAME_DELIMITER", "FRAME_CODED", "FRAME_PAYLOAD", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE", "FRAME_STATE_BYTES",
            "PROJECT_TEMPLATES", "FIRMWARE_DIR", "FIRMWARE_SOURCES", "LINK_SOURCES", "RUNTIME_DIR", "RUNTIME_PARTS",
-           "RUNTIME_INCLUDE_DIRS", "RUNTIME_CALLS", "USB_CONNECT_WAIT_MS", "FIRMWARE_RAM_BYTES", "check_ram",
+           "RUNTIME_INCLUDE_DIRS", "RUNTIME_CALLS", "USB_CONNECT_WAIT_MS", "FIRMWARE_RAM_BYTES", "ram_spare", "check_ram",
            "Routes", "firmware_routes", "DRIVER_NAMES", "SOURCE_NAMES", "firmware_context", "firmware_files", "encode_frame", "frame_crc", "render_project", "budget_line"]
 
 #: Template (under tinydsm/codegen/templates/pico/) -> path in the project, in writing order.
@@ -115,13 +115,20 @@ def budget_line(robot: RobotConfig, report: BudgetReport | None = None) -> str:
             f"(budget {report.budget_bytes} B, policy {report.policy})")
 
 
+def ram_spare(robot: RobotConfig, image_bytes: int) -> int:
+    """Bytes of the RP2040's main SRAM left beside a DSM image of ``image_bytes`` and the
+    firmware's own RAM (FIRMWARE_RAM_BYTES of its log); negative when the project would not
+    link (``tinydsm budget`` reports it, check_ram refuses it). O(1)."""
+    return rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES[robot.firmware.log] - image_bytes
+
+
 def check_ram(robot: RobotConfig, image_bytes: int) -> None:
     """Raise BudgetError naming ``memory.sdk_reserved_bytes`` when a DSM image of
     ``image_bytes`` and the firmware's own RAM (FIRMWARE_RAM_BYTES of its log) exceed the
     RP2040's main SRAM: the project would not link. The reservation that sizes every plan
     for the firmware is named. O(1)."""
     need = image_bytes + FIRMWARE_RAM_BYTES[robot.firmware.log]
-    if need > rp2040.RAM_BYTES:
+    if ram_spare(robot, image_bytes) < 0:
         reserve = robot.memory.sram_bytes - (rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES[robot.firmware.log])
         raise BudgetError("memory.sdk_reserved_bytes", robot.memory.sdk_reserved_bytes,
                           f"leaves the firmware too little RAM: its DSM image of {image_bytes:,} B and the "

@@ -355,6 +355,7 @@ def to_json(report: BudgetReport, *, detail: bool = False) -> dict[str, Any]:
         "overflow_region": None if report.overflow is None else report.overflow.name,
         "overflow_bytes": 0 if report.overflow is None
         else report.overflow.end - report.budget_bytes,
+        "firmware": None,  # filled by `tinydsm budget` (tinydsm/cli/commands/budget.py): codegen's bound
         "target": None,  # filled by `tinydsm budget --target` (tinydsm/cli/commands/budget.py)
     }
     if detail:

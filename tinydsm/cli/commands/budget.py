@@ -9,9 +9,11 @@ plan, ``--diff A B`` compares two saved ``--json`` reports, and ``--target`` add
 the Cortex-M0+ image of the config (flash and static RAM from its ELF, the DSM
 image's static array checked equal to the report's total, and from a short
 replayed run in the emulator the cycles per step of each selected skill and the
-stack's high-water mark). Exit 0 when the plan fits; a budget too small for the config is refused with exit 2 after the
-report (one line on stderr names the region that overflows), as are bad settings, and ``--target`` for a robot
-that has no step to measure (no masterable skill).
+stack's high-water mark). The ``Firmware`` line says what the generated Pico SDK firmware (tinydsm
+generate) leaves of the RP2040's main SRAM beside the image. Exit 0 when the plan fits; a budget too
+small for the config is refused with exit 2 after the report (one line on stderr names the region
+that overflows), and so is an image the firmware cannot hold (the line generate refuses it with), as are bad
+settings, and ``--target`` for a robot that has no step to measure (no masterable skill).
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ if TYPE_CHECKING:
     from tinydsm.model.params import RobotConfig
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
-           "read_trace", "read_report", "target_figures", "format_target", "DEFAULT_CAPACITY_SKILL",
+           "read_trace", "read_report", "target_figures", "format_target", "firmware_figures",
+           "format_firmware", "DEFAULT_CAPACITY_SKILL",
            "OVER_BUDGET", "MAX_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES", "MAX_TRACE_BYTES"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
@@ -291,31 +294,69 @@ def format_target(t: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def firmware_figures(robot: "RobotConfig", report: BudgetReport) -> tuple[dict[str, Any], BudgetError | None]:
+    """What the generated Pico SDK firmware (``tinydsm generate``) leaves of the RP2040's main
+    SRAM beside the report's image, as the report's JSON ``firmware`` object (docs/memory.md),
+    and the error generate refuses the image with (None when it links). ``robot``'s memory is
+    the report's. The bound is generate's own (tinydsm.codegen.pico.check_ram). O(1)."""
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES, check_ram, ram_spare
+    from tinydsm.config import rp2040
+
+    spare = ram_spare(robot, report.total_bytes)
+    figures = {"log": robot.firmware.log, "own_ram_bytes": FIRMWARE_RAM_BYTES[robot.firmware.log],
+               "main_sram_bytes": rp2040.RAM_BYTES, "spare_bytes": spare, "fits": spare >= 0}
+    try:
+        check_ram(robot, report.total_bytes)
+    except BudgetError as exc:
+        return figures, exc
+    return figures, None
+
+
+def format_firmware(f: dict[str, Any]) -> str:
+    """The human line of ``firmware_figures``, aligned with the report's summary lines."""
+    words = (f"{'spare' if f['fits'] else 'short'} in the {f['main_sram_bytes']:,} B main SRAM beside the "
+             f"firmware's own {f['own_ram_bytes']:,} B ([firmware] log = '{f['log']}')"
+             f"{'' if f['fits'] else ': tinydsm generate refuses the image'}")
+    return f"{'Firmware':<13} {'':>10} {f['spare_bytes']:>10,}  {words}\n"
+
+
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
          err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None,
-         budget_key: tuple[str, object] | None = None) -> int:
+         budget_key: tuple[str, object] | None = None,
+         firmware: tuple[dict[str, Any], BudgetError | None] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
     Over budget, the whole report is printed and then, on stderr as every refusal,
     one line naming the region that does not fit (the table leaves it out), after
     ``budget_key``, the setting and value the budget comes from, when given.
+    ``firmware`` (``firmware_figures``) adds the firmware's line; a plan within its
+    budget whose image the firmware cannot hold is refused the same way, with the
+    line generate gives.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     line = report.overflow_line()
+    figures, refusal = (None, None) if firmware is None else firmware
     if as_json:
         data = to_json(report, detail=detail)
+        data["firmware"] = figures
         data["target"] = target
         out.write(json.dumps(data, indent=2) + "\n")
     else:
         table = format_table(report, detail=detail)
         if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
             table = table.removesuffix(line[0].upper() + line[1:] + "\n")
+        if figures is not None:  # after the headroom, the other room the image must fit
+            at = table.index("\nPersistent ") + 1
+            table = table[:at] + format_firmware(figures) + table[at:]
         out.write(table)
         if target is not None:
             out.write(format_target(target))
     if line is not None:
         err.write(f"tinydsm budget: error: {line if budget_key is None else BudgetError(*budget_key, line)}\n")
+    elif refusal is not None:
+        err.write(f"tinydsm budget: error: {refusal}\n")
+        return OVER_BUDGET
     if target is not None and not target["dsm_image_equals_total"]:
         err.write(f"tinydsm budget: dsm_image is {target['dsm_image_bytes']} B in the ELF, the report's total "
                   f"{report.total_bytes} B\n")
@@ -374,10 +415,15 @@ def run(args: argparse.Namespace) -> int:
                                  never_developable=never_developable(robot))
     if args.trace is not None:
         report = dataclasses.replace(report, run=run_usage(args.trace, robot, report, rows))
+    budgeted = dataclasses.replace(robot, memory=memory)
+    figures, refusal = firmware_figures(budgeted, report)
+    if refusal is not None and args.sdk_reserved is not None:  # named as the option it came from
+        refusal = BudgetError("--sdk-reserved", refusal.value, refusal.problem)
     target = None
-    if args.target and report.fits:  # an image over budget is refused before it is built
-        target = target_figures(dataclasses.replace(robot, memory=memory), report)
+    if args.target and report.fits and refusal is None:  # an image that does not fit is refused before it is built
+        target = target_figures(budgeted, report)
     budget_key = (("--budget", args.budget) if args.budget is not None else
                   ("--sdk-reserved", args.sdk_reserved) if args.sdk_reserved is not None else
                   ("memory.sram_bytes", memory.sram_bytes))  # as tinydsm run names an overflow
-    return emit(report, args.json, detail=args.detail, target=target, budget_key=budget_key)
+    return emit(report, args.json, detail=args.detail, target=target, budget_key=budget_key,
+                firmware=(figures, refusal))
