@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 
 import pytest
 
@@ -562,3 +563,20 @@ def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_a
     linked.write_text(config.read_text() + '\n[firmware]\nlog = "link"\n')
     assert main(["budget", "--config", str(linked), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["firmware"]["spare_bytes"] == 262_144 - 6_144 - 253_912
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full to write to")
+@pytest.mark.parametrize("argv", [["--json", "--detail"], []], ids=["json", "table"])
+@pytest.mark.parametrize("unbuffered", ["1", ""], ids=["unbuffered", "buffered"])
+def test_a_report_that_finds_no_room_is_one_line_and_exit_2(argv, unbuffered):
+    """`tinydsm budget --json > report.json` on a full disk: one line, no traceback, whether the write
+    fails in the command (unbuffered) or at its last flush (a block-buffered stdout)."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONUNBUFFERED=unbuffered)
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "tinydsm", "budget", *argv], stdout=full,
+                              stderr=subprocess.PIPE, text=True, env=env, timeout=120)
+    assert (done.returncode, done.stderr) == (2, "tinydsm budget: error: cannot write its output "
+                                                 "(No space left on device)\n")

@@ -3,12 +3,13 @@
 Each subcommand lives in ``tinydsm.cli.commands.<name>`` with ``add_arguments`` and
 ``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
 Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
-written (commands/common.py).
+written (commands/common.py); output that finds no room (a full disk) one line and exit 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import functools
 import importlib
 import os
@@ -108,16 +109,34 @@ def main(argv: list[str] | None = None) -> int:
                 parser.print_help()
                 return 2
             command = f"tinydsm {args.command}"
-            return int(args._run(args))
+            code = int(args._run(args))
+            sys.stdout.flush()  # here, where output that finds no room is refused, not at the interpreter's exit
+            return code
     except TinyDsmError as exc:
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: workers terminated, staged files removed
         return report_stop(exc, command)
     except BrokenPipeError:  # the reader went away (`tinydsm run | head`): stop quietly
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        _drop_stdout()
         return 1
+    except OSError as exc:
+        if exc.errno not in _NO_ROOM:  # any other failure is a defect: shown as one
+            raise
+        # the output's disk is full (`tinydsm budget --json > report.json`): one line, as a refusal
+        print(f"{command}: error: cannot write its output ({os.strerror(exc.errno)})", file=sys.stderr)
+        _drop_stdout()
+        return 2
+
+
+#: The errors of a write that found no room: a full disk or device, a quota, a file size limit.
+_NO_ROOM = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG})
+
+
+def _drop_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's last flush of what it still buffers cannot fail again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
 
 
 if __name__ == "__main__":  # pragma: no cover
