@@ -45,11 +45,13 @@ def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
     assert "does not fit: region" in err.getvalue()
 
 
-def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error():
+@pytest.mark.parametrize("name", ["NOPE", ""])
+def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error(name):
+    """An empty name is no skill either: refused, not taken for the default ML."""
     assert budget_report(robot(), MemoryConfig(), capacity_skill="MA").capacity.skill == "MA"
     with pytest.raises(UsageError) as info:
-        budget_report(robot(), MemoryConfig(), capacity_skill="NOPE")
-    assert info.value.key == "--capacity-skill"
+        budget_report(robot(), MemoryConfig(), capacity_skill=name)
+    assert (info.value.key, info.value.value) == ("--capacity-skill", name)
 
 
 @pytest.mark.parametrize("budget", [0, -5, 1 << 32, 10**20])

@@ -107,7 +107,7 @@ def budget_report(robot: "RobotConfig", memory: MemoryConfig, *, budget: int | N
         raise BudgetError("--budget", budget, f"must be a positive number of bytes, at most {MAX_BUDGET} "
                                               "(sizes and addresses are uint32)")
     names = [s.name for s in robot.skills]
-    name = capacity_skill or DEFAULT_CAPACITY_SKILL
+    name = DEFAULT_CAPACITY_SKILL if capacity_skill is None else capacity_skill  # "" is no skill: refused
     if name not in names and capacity_skill is not None:
         raise UsageError("--capacity-skill", capacity_skill,
                          f"no such skill in the config (known: {', '.join(names) or 'none'})")
