@@ -565,6 +565,17 @@ def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_a
     linked.write_text(config.read_text() + '\n[firmware]\nlog = "link"\n')
     assert main(["budget", "--config", str(linked), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["firmware"]["spare_bytes"] == 262_144 - 6_144 - 253_912
+    # the figures docs/memory.md quotes are these
+    from pathlib import Path
+
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES
+
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "memory.md").read_text().split())
+    assert (f"at most {FIRMWARE_RAM_BYTES['usb']:,} B with `[firmware] log = \"usb\"`, "
+            f"{FIRMWARE_RAM_BYTES['link']:,} B with the link's or none") in doc
+    assert f"(The first is {-data['firmware']['spare_bytes']:,} B short of the USB-logged firmware's RAM" in doc
+    within = data["budget_bytes"] - (data["firmware"]["main_sram_bytes"] - FIRMWARE_RAM_BYTES["usb"])
+    assert f"so with the USB log an image within {within:,} B of the default budget is short here" in doc
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full to write to")
