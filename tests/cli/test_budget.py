@@ -107,6 +107,21 @@ def test_cli_budget_too_small_for_the_config_exits_2_naming_the_region(capsys):
     assert capsys.readouterr().err.startswith(f"tinydsm budget: error: --budget = {total - 1}: does not fit: region ")
 
 
+@pytest.mark.parametrize("budget", [800, 616, 100])
+def test_cli_the_refusal_says_how_far_the_whole_image_is_over_when_regions_follow_the_one_named(capsys, budget):
+    """The first region past the budget may be far from the end: a plan of 840 B in 616 B has its
+    Scheduler region end 128 B past, but must lose 224 B; the line says both, as the headroom does."""
+    assert main(["budget", "--json", "--budget", str(budget)]) == 2
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    region = next(r for r in data["regions"] if r["name"] == data["overflow_region"])
+    past = region["base"] + region["size"] - budget
+    assert f"ends {past:,} B past the {budget:,} B budget" in captured.err
+    whole = f"; the whole image of {data['total_bytes']:,} B is {-data['headroom_bytes']:,} B over"
+    assert (whole in captured.err) == (region["name"] != "MM")  # MM, the last region, ends where the image does
+    assert past == data["overflow_bytes"] and (past < -data["headroom_bytes"]) == (region["name"] != "MM")
+
+
 def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
     assert main(["budget", "--budget", "10"]) == 2
     captured = capsys.readouterr()

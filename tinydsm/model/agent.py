@@ -186,7 +186,8 @@ def memory_map(robot: RobotConfig) -> MemoryMap:
     if placement.total > budget:  # regions in address order, MM last
         over = next(r for r in placement.regions if r.end > budget)
         startup = place_plan([r for r in plan if r.phase == "startup"], robot.memory).total
-        raise BudgetError("memory.sram_bytes", robot.memory.sram_bytes, overflow_line(over, budget, startup))
+        line = overflow_line(over, budget, startup, placement.total)
+        raise BudgetError("memory.sram_bytes", robot.memory.sram_bytes, line)
     return MemoryMap(plan, robot.memory, placement)
 
 

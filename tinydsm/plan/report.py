@@ -137,7 +137,7 @@ class BudgetReport:
         """One line naming the region that does not fit, or None when it all fits."""
         if self.overflow is None:
             return None
-        return overflow_line(self.overflow, self.budget_bytes, self.startup_bytes)
+        return overflow_line(self.overflow, self.budget_bytes, self.startup_bytes, self.total_bytes)
 
 
 def budget_report(memory: MemoryMap, capacity: Capacity | None = None,

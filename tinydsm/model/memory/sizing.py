@@ -40,10 +40,16 @@ class RegionSpan:
         return self.base + self.size
 
 
-def overflow_line(region: RegionSpan, budget_bytes: int, startup_bytes: int) -> str:
-    """One line naming the region that does not fit the budget (the agent's refusal, the report's line)."""
+def overflow_line(region: RegionSpan, budget_bytes: int, startup_bytes: int, total_bytes: int) -> str:
+    """One line naming the region that does not fit the budget (the agent's refusal, the report's line).
+
+    When regions follow it, the whole image is further over than the region: the line says how far,
+    which is what the plan must lose to fit.
+    """
     line = (f"does not fit: region {region.name} [{region.base:#07x}, {region.end:#07x}) ends "
             f"{region.end - budget_bytes:,} B past the {budget_bytes:,} B budget")
+    if total_bytes > region.end:
+        line += f"; the whole image of {total_bytes:,} B is {total_bytes - budget_bytes:,} B over"
     if startup_bytes > budget_bytes:
         line += f" (the startup allocations alone need {startup_bytes:,} B)"
     return line
