@@ -271,11 +271,12 @@ def _record_table(report: BudgetReport) -> list[str]:
             *(line(c) for c in cells), rule, line(total)]
 
 
-def format_table(report: BudgetReport, *, detail: bool = False) -> str:
+def format_table(report: BudgetReport, *, detail: bool = False, after_headroom: tuple[str, ...] = ()) -> str:
     """The report as an aligned text table (one trailing line per summary item).
 
     ``detail`` adds the per-record table. Over budget, the last line names the
-    region that does not fit.
+    region that does not fit. ``after_headroom``: lines the caller adds there (the
+    command's ``Firmware`` line: codegen's bound, which this layer does not know).
     """
     head = ("Module", "Requested", "Used", "Count", "Share")
     rule = ("-" * 13, "-" * 10, "-" * 10, "-" * 6, "-" * 7)
@@ -299,6 +300,7 @@ def format_table(report: BudgetReport, *, detail: bool = False) -> str:
     out.append(_summary_line("Budget", report.budget_bytes, report.budget_source))
     out.append(_summary_line("Headroom", report.headroom_bytes,
                              f"{_pct(report.headroom_bytes, report.budget_bytes)} of the budget"))
+    out += after_headroom
     out.append(_summary_line("Persistent", report.persistent_bytes,
                              "held from allocation to the end (MM included)"))
     out.append(_summary_line("Releasable", report.releasable_bytes, _releasable_words(report)))

@@ -317,7 +317,7 @@ def format_firmware(f: dict[str, Any]) -> str:
     words = (f"{'spare' if f['fits'] else 'short'} in the {f['main_sram_bytes']:,} B main SRAM beside the "
              f"firmware's own {f['own_ram_bytes']:,} B ([firmware] log = '{f['log']}')"
              f"{'' if f['fits'] else ': tinydsm generate refuses the image'}")
-    return f"{'Firmware':<13} {'':>10} {f['spare_bytes']:>10,}  {words}\n"
+    return f"{'Firmware':<13} {'':>10} {f['spare_bytes']:>10,}  {words}"
 
 
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
@@ -343,12 +343,10 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
         data["target"] = target
         out.write(json.dumps(data, indent=2) + "\n")
     else:
-        table = format_table(report, detail=detail)
+        room = () if figures is None else (format_firmware(figures),)  # the other room the image must fit
+        table = format_table(report, detail=detail, after_headroom=room)
         if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
             table = table.removesuffix(line[0].upper() + line[1:] + "\n")
-        if figures is not None:  # after the headroom, the other room the image must fit
-            at = table.index("\nPersistent ") + 1
-            table = table[:at] + format_firmware(figures) + table[at:]
         out.write(table)
         if target is not None:
             out.write(format_target(target))
