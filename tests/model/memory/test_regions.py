@@ -309,6 +309,9 @@ def test_a_budget_below_the_startup_is_an_over_budget_report_and_a_non_positive_
     ({"buddy_min_block": 48}, "memory.buddy_min_block"),
     ({"buddy_min_block": 0}, "memory.buddy_min_block"),
     ({"buddy_heap_bytes": 1000}, "memory.buddy_heap_bytes"),
+    # a heap the SRAM cannot hold is refused before sizing allocates its bytes (2 GiB: a MemoryError)
+    ({"policy": "paper", "buddy_heap_bytes": 1 << 31, "buddy_min_block": 1 << 20}, "memory.buddy_heap_bytes"),
+    ({"policy": "paper", "buddy_heap_bytes": 1 << 19}, "memory.buddy_heap_bytes"),  # 512 KiB > 264 KiB
     ({"sram_bytes": 0}, "memory.sram_bytes"),
     ({"sdk_reserved_bytes": 270_336}, "memory.sdk_reserved_bytes"),
     ({"sdk_reserved_bytes": -1}, "memory.sdk_reserved_bytes"),

@@ -108,6 +108,10 @@ class MemoryConfig:
         if self.sdk_reserved_bytes >= self.sram_bytes:
             raise BudgetError("memory.sdk_reserved_bytes", self.sdk_reserved_bytes,
                               f"leaves nothing of the {self.sram_bytes} B SRAM")
+        if self.policy == "paper" and self.buddy_heap_bytes is not None and self.buddy_heap_bytes > self.sram_bytes:
+            # it could never fit, and sizing it would allocate its every byte (the scratch heap, the image)
+            raise BudgetError("memory.buddy_heap_bytes", self.buddy_heap_bytes,
+                              f"is larger than the {self.sram_bytes} B SRAM (memory.sram_bytes) the heap lies in")
         if not isinstance(self.resource_balancing, bool):
             raise BudgetError("memory.resource_balancing", self.resource_balancing,
                               "must be true or false")
