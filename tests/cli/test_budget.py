@@ -608,3 +608,15 @@ def test_a_report_that_finds_no_room_is_one_line_and_exit_2(argv, unbuffered):
                               stderr=subprocess.PIPE, text=True, env=env, timeout=120)
     assert (done.returncode, done.stderr) == (2, "tinydsm budget: error: cannot write its output "
                                                  "(No space left on device)\n")
+
+
+def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_building(tmp_path, monkeypatch, capsys):
+    from tinydsm.toolchain import target_build as tb
+
+    monkeypatch.setattr(tb, "build", lambda *a, **k: pytest.fail("built an image the firmware cannot hold"))
+    config = tmp_path / "s2464.toml"
+    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
+    capsys.readouterr()
+    assert main(["budget", "--config", str(config), "--target"]) == 2
+    captured = capsys.readouterr()
+    assert "Cortex-M0+" not in captured.out and "leaves the firmware too little RAM" in captured.err
