@@ -620,3 +620,14 @@ def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_build
     assert main(["budget", "--config", str(config), "--target"]) == 2
     captured = capsys.readouterr()
     assert "Cortex-M0+" not in captured.out and "leaves the firmware too little RAM" in captured.err
+
+
+def test_cli_an_experiment_given_as_the_config_is_told_which_commands_take_one(capsys):
+    """budget has no --experiment: the refusal says which commands take the file it holds."""
+    assert main(["budget", "--config", "examples/payload-experiment.toml"]) == 2
+    assert capsys.readouterr().err.endswith(": give it as --experiment (of run or verify, the commands that "
+                                            "take one)\n")
+    for name, takes in (("run", True), ("verify", True), ("budget", False)):
+        with pytest.raises(SystemExit):
+            main([name, "--help"])
+        assert ("--experiment" in capsys.readouterr().out) == takes, name

@@ -295,8 +295,8 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     top = Table(data, "")
     for k in _REQUIRED_TOP:
         if k not in top.data:
-            hint = ("; this file holds an experiment's keys (events, minutes): give it as --experiment"
-                    if {"events", "minutes"} & set(top.data) else "")
+            hint = ("; this file holds an experiment's keys (events, minutes): give it as --experiment "
+                    "(of run or verify, the commands that take one)" if {"events", "minutes"} & set(top.data) else "")
             raise ConfigError(k, None, f"is required: a robot config needs {_REQUIRED_TEXT}{hint}")
     name = check_name("name", top.get("name", ..., (str,)))
     sas, kgt = top.table("sas"), top.table("kg")
