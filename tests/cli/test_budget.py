@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 
 import pytest
 
@@ -44,11 +45,13 @@ def test_json_stays_pure_and_the_overflow_line_goes_to_stderr():
     assert "does not fit: region" in err.getvalue()
 
 
-def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error():
+@pytest.mark.parametrize("name", ["NOPE", ""])
+def test_capacity_skill_selects_the_kind_and_an_unknown_one_is_a_usage_error(name):
+    """An empty name is no skill either: refused, not taken for the default ML."""
     assert budget_report(robot(), MemoryConfig(), capacity_skill="MA").capacity.skill == "MA"
     with pytest.raises(UsageError) as info:
-        budget_report(robot(), MemoryConfig(), capacity_skill="NOPE")
-    assert info.value.key == "--capacity-skill"
+        budget_report(robot(), MemoryConfig(), capacity_skill=name)
+    assert (info.value.key, info.value.value) == ("--capacity-skill", name)
 
 
 @pytest.mark.parametrize("budget", [0, -5, 1 << 32, 10**20])
@@ -102,6 +105,21 @@ def test_cli_budget_too_small_for_the_config_exits_2_naming_the_region(capsys):
     total = json.loads(capsys.readouterr().out)["total_bytes"]
     assert main(["budget", "--budget", str(total - 1)]) == 2
     assert capsys.readouterr().err.startswith(f"tinydsm budget: error: --budget = {total - 1}: does not fit: region ")
+
+
+@pytest.mark.parametrize("budget", [800, 616, 100])
+def test_cli_the_refusal_says_how_far_the_whole_image_is_over_when_regions_follow_the_one_named(capsys, budget):
+    """The first region past the budget may be far from the end: a plan of 840 B in 616 B has its
+    Scheduler region end 128 B past, but must lose 224 B; the line says both, as the headroom does."""
+    assert main(["budget", "--json", "--budget", str(budget)]) == 2
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    region = next(r for r in data["regions"] if r["name"] == data["overflow_region"])
+    past = region["base"] + region["size"] - budget
+    assert f"ends {past:,} B past the {budget:,} B budget" in captured.err
+    whole = f"; the whole image of {data['total_bytes']:,} B is {-data['headroom_bytes']:,} B over"
+    assert (whole in captured.err) == (region["name"] != "MM")  # MM, the last region, ends where the image does
+    assert past == data["overflow_bytes"] and (past < -data["headroom_bytes"]) == (region["name"] != "MM")
 
 
 def test_cli_a_budget_below_the_startup_prints_the_report_then_exits_2(capsys):
@@ -511,3 +529,105 @@ def test_each_command_line_is_parsed_afresh(capsys):
     assert main(["budget"]) == 0
     second = capsys.readouterr().out
     assert "led_robot" in first and "led_robot" not in second and "millirobot" in second
+
+
+def test_cli_the_firmware_line_says_what_the_generated_firmware_leaves_of_main_sram(capsys):
+    from tests.plan.test_report import documented_fields, paths
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES
+    from tinydsm.config import rp2040
+
+    assert main(["budget", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    f = data["firmware"]
+    assert paths(f) == documented_fields("JSON firmware")
+    assert f == {"log": "usb", "own_ram_bytes": FIRMWARE_RAM_BYTES["usb"], "main_sram_bytes": rp2040.RAM_BYTES,
+                 "spare_bytes": rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES["usb"] - data["total_bytes"], "fits": True}
+    assert main(["budget"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    at = next(i for i, x in enumerate(lines) if x.startswith("Firmware"))
+    assert lines[at - 1].startswith("Headroom") and lines[at].split()[1] == f"{f['spare_bytes']:,}"
+    assert lines[at].endswith(f"spare in the 262,144 B main SRAM beside the firmware's own 12,288 B "
+                              f"([firmware] log = 'usb')")
+
+
+def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_as_generate_refuses_it(
+        tmp_path, capsys):
+    """docs/memory.md: the robot with 2,464 ML skills fits its budget with 40 B to spare, but its image
+    and the USB log's firmware need more than the main SRAM: budget says so before generate is run,
+    with generate's own line; with the link's log (6,144 B) the same image links."""
+    from tinydsm.codegen.pico import render_project
+
+    config = tmp_path / "s2464.toml"
+    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
+    capsys.readouterr()
+    assert main(["budget", "--config", str(config), "--json"]) == 2
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["fits"] and data["headroom_bytes"] == 40
+    assert data["firmware"]["spare_bytes"] == -4_056 and data["firmware"]["fits"] is False
+    with pytest.raises(BudgetError) as refused:
+        render_project(load_robot(config))
+    assert captured.err == f"tinydsm budget: error: {refused.value}\n"
+    assert main(["budget", "--config", str(config)]) == 2
+    captured = capsys.readouterr()
+    firmware = next(x for x in captured.out.splitlines() if x.startswith("Firmware"))
+    assert firmware.split()[1] == "-4,056" and firmware.endswith(": tinydsm generate refuses the image")
+    assert captured.err.startswith("tinydsm budget: error: memory.sdk_reserved_bytes = 16384: leaves the "
+                                   "firmware too little RAM") and captured.err.count("\n") == 1
+    assert main(["budget", "--config", str(config), "--sdk-reserved", "10000"]) == 2
+    assert capsys.readouterr().err.startswith("tinydsm budget: error: --sdk-reserved = 10000: leaves the firmware")
+    linked = tmp_path / "link.toml"
+    linked.write_text(config.read_text() + '\n[firmware]\nlog = "link"\n')
+    assert main(["budget", "--config", str(linked), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["firmware"]["spare_bytes"] == 262_144 - 6_144 - 253_912
+    # the figures docs/memory.md quotes are these
+    from pathlib import Path
+
+    from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES
+
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "memory.md").read_text().split())
+    assert (f"at most {FIRMWARE_RAM_BYTES['usb']:,} B with `[firmware] log = \"usb\"`, "
+            f"{FIRMWARE_RAM_BYTES['link']:,} B with the link's or none") in doc
+    assert f"(The first is {-data['firmware']['spare_bytes']:,} B short of the USB-logged firmware's RAM" in doc
+    within = data["budget_bytes"] - (data["firmware"]["main_sram_bytes"] - FIRMWARE_RAM_BYTES["usb"])
+    assert f"so with the USB log an image within {within:,} B of the default budget is short here" in doc
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full to write to")
+@pytest.mark.parametrize("argv", [["--json", "--detail"], []], ids=["json", "table"])
+@pytest.mark.parametrize("unbuffered", ["1", ""], ids=["unbuffered", "buffered"])
+def test_a_report_that_finds_no_room_is_one_line_and_exit_2(argv, unbuffered):
+    """`tinydsm budget --json > report.json` on a full disk: one line, no traceback, whether the write
+    fails in the command (unbuffered) or at its last flush (a block-buffered stdout)."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONUNBUFFERED=unbuffered)
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "tinydsm", "budget", *argv], stdout=full,
+                              stderr=subprocess.PIPE, text=True, env=env, timeout=120)
+    assert (done.returncode, done.stderr) == (2, "tinydsm budget: error: cannot write its output "
+                                                 "(No space left on device)\n")
+
+
+def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_building(tmp_path, monkeypatch, capsys):
+    from tinydsm.toolchain import target_build as tb
+
+    monkeypatch.setattr(tb, "build", lambda *a, **k: pytest.fail("built an image the firmware cannot hold"))
+    config = tmp_path / "s2464.toml"
+    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
+    capsys.readouterr()
+    assert main(["budget", "--config", str(config), "--target"]) == 2
+    captured = capsys.readouterr()
+    assert "Cortex-M0+" not in captured.out and "leaves the firmware too little RAM" in captured.err
+
+
+def test_cli_an_experiment_given_as_the_config_is_told_which_commands_take_one(capsys):
+    """budget has no --experiment: the refusal says which commands take the file it holds."""
+    assert main(["budget", "--config", "examples/payload-experiment.toml"]) == 2
+    assert capsys.readouterr().err.endswith(": give it as --experiment (of run or verify, the commands that "
+                                            "take one)\n")
+    for name, takes in (("run", True), ("verify", True), ("budget", False)):
+        with pytest.raises(SystemExit):
+            main([name, "--help"])
+        assert ("--experiment" in capsys.readouterr().out) == takes, name
