@@ -77,3 +77,14 @@ def test_the_summary_names_the_papers_tables_by_number_not_by_latex_label(tmp_pa
     text = (out / "summary.md").read_text()
     assert "Table V)" in text and "Table III" in text
     assert not re.search(r"Table [a-z]+_[a-z_]+", text), text
+
+
+def test_one_seed_gives_no_spread_and_says_so(tmp_path, capsys):
+    """A sample sd needs two runs: with one, the table says "(one seed)" and the JSON has no
+    sd, rather than a spread of 0.000 that no run measured."""
+    out = tmp_path / "s"
+    assert main(["sweep", "--seeds", "1", "--minutes", "0.05", "--configs", "baseline", "--out", str(out)]) == 0
+    row = next(line for line in (out / "summary.md").read_text().splitlines() if line.startswith("| baseline"))
+    assert row.split("|")[5].strip().endswith("(one seed)") and "± 0.000" not in row
+    data = json.loads((out / "results.json").read_text())
+    assert data["configs"]["baseline"]["score"]["sd"] is None

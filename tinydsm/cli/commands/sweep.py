@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
             runs = runs_of[c]
             cols = {"f": [r.metrics.f_bar for r in runs], "H": [r.metrics.h_bar for r in runs],
                     "Nmax": [r.metrics.nmax_bar for r in runs], "score": [r.metrics.score for r in runs]}
-            stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else 0.0}
+            stats[c] = {k: {"mean": float(np.mean(v)), "sd": float(np.std(v, ddof=1)) if len(v) > 1 else None}
                         for k, v in cols.items()}
         order = rank(stats)
         scores = {c: {r.seed: r.metrics.score for r in runs_of[c]} for c in names}
@@ -133,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         ax_n.legend(fontsize=8, ncol=3)
         for ax in (ax_n, ax_h):
             ax.grid(alpha=0.3)
-        ax_n.set_title(f"IM health: mean ± sd over {args.seeds} runs")
+        ax_n.set_title(f"IM health: mean ± sd over {args.seeds} run{'s' if args.seeds != 1 else ''}")
         save_figure(fig, out / "im_health.png")
 
         fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -160,7 +160,8 @@ def run(args: argparse.Namespace) -> int:
         for c in order:
             s, p = stats[c], paper.get(c, {})
             rows.append([c, fixed(s['f']['mean']), fixed(s['H']['mean']), fixed(s['Nmax']['mean'], 2),
-                         f"{fixed(s['score']['mean'])} ± {s['score']['sd']:.3f}",
+                         fixed(s['score']['mean']) + (" (one seed)" if s['score']['sd'] is None
+                                                      else f" ± {s['score']['sd']:.3f}"),
                          f"{p.get('f', float('nan')):.3f}", f"{p.get('H', float('nan')):.3f}",
                          f"{p.get('Nmax', float('nan')):.2f}",
                          f"{p.get('score', float('nan')):.3f} ± {p.get('score_sd', float('nan')):.3f}",
@@ -211,7 +212,7 @@ def _plot_paired(paired: dict[str, dict], seeds: int, path) -> None:
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(range(len(names)), names)
     ax.set_xlabel(f"IM Score − {REFERENCE} (same seeds), ± 2 SE")
-    ax.set_title(f"paired differences over {seeds} seeds; red = resolved")
+    ax.set_title(f"paired differences over {seeds} seed{'s' if seeds != 1 else ''}; red = resolved")
     ax.grid(alpha=0.3, axis="x")
     save_figure(fig, path)
 
