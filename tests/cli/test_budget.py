@@ -577,7 +577,7 @@ def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_a
     assert main(["budget", "--config", str(config), "--sdk-reserved", "10000"]) == 2
     assert capsys.readouterr().err.startswith("tinydsm budget: error: --sdk-reserved = 10000: leaves the firmware")
     linked = tmp_path / "link.toml"
-    linked.write_text(config.read_text() + '\n[firmware]\nlog = "link"\n')
+    linked.write_text(config.read_text() + '\n[firmware]\nlog = "link"\n')  # scale's [persist] holds two snapshots
     assert main(["budget", "--config", str(linked), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["firmware"]["spare_bytes"] == 262_144 - 6_144 - 253_912
     # the figures docs/memory.md quotes are these
@@ -631,3 +631,27 @@ def test_cli_an_experiment_given_as_the_config_is_told_which_commands_take_one(c
         with pytest.raises(SystemExit):
             main([name, "--help"])
         assert ("--experiment" in capsys.readouterr().out) == takes, name
+
+
+def test_cli_the_flash_store_line_and_a_store_too_small_refused_as_generate_refuses_it(tmp_path, capsys):
+    """The Flash store line gives the slots [persist] holds for the image's snapshot (the
+    built-in robot's 16 of 1,024 B, docs/persistence.md); a store that cannot hold two
+    snapshots is refused with generate's line, before the firmware is ever generated."""
+    from tinydsm.model import persist
+
+    assert main(["budget"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("Flash store"))
+    assert line.split()[2:9] == ["16", "slots", "of", "1,024", "B", "for", "the"] and "sectors = 4" in line
+    cfg = tmp_path / "s50.toml"
+    assert main(["scale", "--skills", "50", "-o", str(cfg)]) == 0
+    cfg.write_text(cfg.read_text() + "\n[persist]\nsectors = 2\n")  # a snapshot over a sector: one group
+    capsys.readouterr()
+    assert main(["budget", "--config", str(cfg), "--json"]) == 2
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["fits"] and data["store"] is None
+    snapshot = persist.SNAPSHOT_HEADER.size + data["total_bytes"]
+    assert captured.err == ("tinydsm budget: error: persist.sectors = 2: 2 sectors hold 1 erase group of 2 "
+                            f"sectors; a {snapshot}-byte snapshot needs two: set [persist] sectors = 4 or more\n")
+    assert main(["generate", "--config", str(cfg), "-o", str(tmp_path / "fw")]) == 2
+    assert captured.err.split("error: ")[1] in capsys.readouterr().err and not (tmp_path / "fw").exists()

@@ -101,7 +101,8 @@ def test_a_thousand_skill_robot_budgets_and_develops(tmp_path, capsys):
     assert (tmp_path / "run" / "summary.json").exists()
     robot = load_robot(config)
     assert len(robot.skills) == 1004
-    assert dataclasses.replace(robot, skills=robot.skills[:5]) == load_robot()
+    assert robot.persist.sectors == 52  # its store holds two snapshots (scale's [persist])
+    assert dataclasses.replace(robot, skills=robot.skills[:5], persist=load_robot().persist) == load_robot()
 
 
 def test_the_capacity_figures_docs_memory_md_quotes_are_the_built_in_robots():
@@ -174,3 +175,33 @@ def test_a_config_whose_skills_are_one_inline_array_is_scaled(tmp_path, capsys):
     out = tmp_path / "scaled.toml"
     assert main(["scale", "--skills", "3", "--config", str(config), "-o", str(out)]) == 0
     assert load_robot(out) == with_copies(robot, "ML", 2)
+
+
+def test_scale_writes_a_store_for_two_snapshots_so_budget_and_generate_take_it(tmp_path, capsys):
+    """The default four sectors hold two snapshots up to a 8,168 B image: a larger robot gets
+    the [persist] sectors two of its snapshots need (the fewest), and budget takes it; a base
+    with a [persist] table of its own keeps it, and budget names what it needs."""
+    from tinydsm.model import persist
+    from tinydsm.model.agent import memory_map
+    from tinydsm.plan.report import budget_report
+    from tinydsm.plan.scale import store_sectors
+
+    config = tmp_path / "s100.toml"
+    assert main(["scale", "--skills", "100", "-o", str(config)]) == 0
+    robot = load_robot(config)
+    image = budget_report(memory_map(robot)).total_bytes
+    need = store_sectors(image)
+    assert robot.persist.sectors == need > 4 and config.read_text().endswith(f"sectors = {need}\n")
+    persist.geometry(0, need * persist.SECTOR, image)  # two snapshots fit
+    with pytest.raises(ValueError, match="needs two"):
+        persist.geometry(0, (need - 1) * persist.SECTOR, image)  # and one sector less does not
+    assert main(["budget", "--config", str(config)]) == 0
+    small = tmp_path / "s10.toml"
+    assert main(["scale", "--skills", "10", "-o", str(small)]) == 0 and "[persist]" not in small.read_text()
+    own = tmp_path / "own.toml"
+    own.write_text(config.read_text().replace(f"sectors = {need}", "sectors = 4"))
+    assert main(["scale", "--config", str(own), "--skills", "1", "-o", str(tmp_path / "s.toml")]) == 0
+    assert load_robot(tmp_path / "s.toml").persist.sectors == 4
+    capsys.readouterr()
+    assert main(["budget", "--config", str(tmp_path / "s.toml")]) == 2
+    assert f"set [persist] sectors = {need} or more" in capsys.readouterr().err

@@ -357,6 +357,7 @@ def to_json(report: BudgetReport, *, detail: bool = False) -> dict[str, Any]:
         "overflow_region": None if report.overflow is None else report.overflow.name,
         "overflow_bytes": 0 if report.overflow is None
         else report.overflow.end - report.budget_bytes,
+        "store": None,  # filled by `tinydsm budget` as firmware is: the flash store of [persist]
         "firmware": None,  # filled by `tinydsm budget` (tinydsm/cli/commands/budget.py): codegen's bound
         "target": None,  # filled by `tinydsm budget --target` (tinydsm/cli/commands/budget.py)
     }

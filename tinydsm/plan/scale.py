@@ -19,9 +19,10 @@ from tinydsm.config.tables import MAX_CONFIG_BYTES, toml_key, toml_value
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS
-from tinydsm.model.params import RobotConfig, SkillSpec
+from tinydsm.model.params import PERSIST_MAX_SECTORS, RobotConfig, SkillSpec
+from tinydsm.model.persist import SECTOR, SNAPSHOT_HEADER
 
-__all__ = ["with_copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm"]
+__all__ = ["with_copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm", "store_sectors", "with_store"]
 
 
 def copy_name(template: str, i: int) -> str:
@@ -95,6 +96,25 @@ def _extendable(base_text: str) -> str:
     for table in doc["skills"]:
         lines += ["", "[[skills]]"] + [f"{toml_key(k)} = {toml_value(v)}" for k, v in table.items()]
     return "\n".join(lines)
+
+
+def store_sectors(image_bytes: int) -> int:
+    """The fewest ``[persist] sectors`` whose store holds two snapshots of an image of
+    ``image_bytes`` (tinydsm.model.persist.geometry's rule: two erase groups). O(1)."""
+    record = SNAPSHOT_HEADER.size + image_bytes
+    return 2 * max(1, -(-record // SECTOR))
+
+
+def with_store(text: str, robot: RobotConfig, image_bytes: int) -> str:
+    """``text`` (the config of ``robot``) with a ``[persist]`` table of ``store_sectors`` when
+    its store cannot hold two snapshots of the image and the config gives no ``[persist]``
+    of its own (which the user set, and which stays): so budget and generate take what scale
+    writes. The store stays at the flash's end. O(text)."""
+    need = store_sectors(image_bytes)
+    if need <= robot.persist.sectors or need > PERSIST_MAX_SECTORS or "persist" in tomllib.loads(text):
+        return text
+    return text + (f"\n[persist]  # two snapshots of the {image_bytes:,} B image (docs/persistence.md)\n"
+                   f"sectors = {need}\n")
 
 
 def scaled_toml(base_text: str, robot: RobotConfig, template: str, instances: int) -> str:

@@ -39,7 +39,7 @@ if TYPE_CHECKING:
 
 __all__ = ["add_arguments", "run", "budget_report", "emit", "never_developable", "run_usage",
            "read_trace", "read_report", "target_figures", "format_target", "firmware_figures",
-           "format_firmware", "DEFAULT_CAPACITY_SKILL",
+           "format_firmware", "store_figures", "format_store", "DEFAULT_CAPACITY_SKILL",
            "OVER_BUDGET", "MAX_BUDGET", "IMAGE_MISMATCH", "TARGET_SEED", "TARGET_MINUTES", "MAX_TRACE_BYTES"]
 
 #: The skill kind capacity is counted for, as in Sec. V-D (the linear move).
@@ -320,10 +320,31 @@ def format_firmware(f: dict[str, Any]) -> str:
     return f"{'Firmware':<13} {'':>10} {f['spare_bytes']:>10,}  {words}"
 
 
+def store_figures(robot: "RobotConfig", report: BudgetReport) -> tuple[dict[str, Any] | None, ConfigError | None]:
+    """The flash store ``[persist]`` gives the report's image (docs/persistence.md), as the
+    report's JSON ``store`` object, and the error generate refuses it with when its sectors
+    cannot hold two snapshots (the figures are then None). O(1)."""
+    from tinydsm.model import persist
+
+    try:
+        geo = persist.robot_geometry(robot, report.total_bytes)
+    except ConfigError as exc:
+        return None, exc
+    return {"sectors": robot.persist.sectors, "offset": geo.offset, "snapshot_bytes": geo.record_bytes,
+            "slot_bytes": geo.slot_bytes, "slots": geo.groups * geo.per_group}, None
+
+
+def format_store(f: dict[str, Any]) -> str:
+    """The human line of ``store_figures``, aligned with the report's summary lines."""
+    return (f"{'Flash store':<13} {'':>10} {f['slots']:>10,}  slots of {f['slot_bytes']:,} B for the "
+            f"{f['snapshot_bytes']:,} B snapshot in [persist] sectors = {f['sectors']} at {f['offset']:#x}")
+
+
 def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
          err: TextIO | None = None, *, detail: bool = False, target: dict[str, Any] | None = None,
          budget_key: tuple[str, object] | None = None,
-         firmware: tuple[dict[str, Any], BudgetError | None] | None = None) -> int:
+         firmware: tuple[dict[str, Any], BudgetError | None] | None = None,
+         store: tuple[dict[str, Any] | None, ConfigError | None] | None = None) -> int:
     """Print the report (default: stdout); return the exit status: 0 fits, 2 over budget.
 
     Over budget, the whole report is printed and then, on stderr as every refusal,
@@ -332,18 +353,25 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
     ``firmware`` (``firmware_figures``) adds the firmware's line; a plan within its
     budget whose image the firmware cannot hold is refused the same way, with the
     line generate gives.
+    ``store`` (``store_figures``) adds the flash store's line, and a store
+    too small for two snapshots is refused as generate refuses it.
     """
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
     line = report.overflow_line()
     figures, refusal = (None, None) if firmware is None else firmware
+    slots, store_refusal = (None, None) if store is None else store
+    refusal = refusal or store_refusal
     if as_json:
         data = to_json(report, detail=detail)
         data["firmware"] = figures
+        data["store"] = slots
         data["target"] = target
         out.write(json.dumps(data, indent=2) + "\n")
     else:
-        room = () if figures is None else (format_firmware(figures),)  # the other room the image must fit
+        # the other rooms the image must fit: the firmware's RAM, the flash store
+        room = tuple(([] if figures is None else [format_firmware(figures)])
+                     + ([] if slots is None else [format_store(slots)]))
         table = format_table(report, detail=detail, after_headroom=room)
         if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
             table = table.removesuffix(line[0].upper() + line[1:] + "\n")
@@ -417,11 +445,12 @@ def run(args: argparse.Namespace) -> int:
     figures, refusal = firmware_figures(budgeted, report)
     if refusal is not None and args.sdk_reserved is not None:  # named as the option it came from
         refusal = BudgetError("--sdk-reserved", refusal.value, refusal.problem)
+    store = store_figures(budgeted, report)
     target = None
-    if args.target and report.fits and refusal is None:  # an image that does not fit is refused before it is built
+    if args.target and report.fits and refusal is None and store[1] is None:  # refused before it is built
         target = target_figures(budgeted, report)
     budget_key = (("--budget", args.budget) if args.budget is not None else
                   ("--sdk-reserved", args.sdk_reserved) if args.sdk_reserved is not None else
                   ("memory.sram_bytes", memory.sram_bytes))  # as tinydsm run names an overflow
     return emit(report, args.json, detail=args.detail, target=target, budget_key=budget_key,
-                firmware=(figures, refusal))
+                firmware=(figures, refusal), store=store)

@@ -2,9 +2,10 @@
 
 It writes the base config (default: the built-in millirobot) with copies of a
 template skill (default ML, the linear move on the shared AML) appended, so
-that it holds ``--skills`` instances of it. The result is validated before it
-is written (at most the loader's MAX_CONFIG_BYTES, so it can be read back), and
-written whole or not at all, with the user's umask.
+that it holds ``--skills`` instances of it, and a ``[persist]`` table whose flash store
+holds two snapshots of its image when the base's does not (plan.scale.with_store). The
+result is validated before it is written (at most the loader's MAX_CONFIG_BYTES, so it can
+be read back), and written whole or not at all, with the user's umask.
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ from pathlib import Path
 from tinydsm.config.files import os_reason, read_input
 from tinydsm.config.tables import MAX_CONFIG_BYTES
 from tinydsm.config.robot import load_robot, parse_robot
-from tinydsm.model.errors import ConfigError, UsageError
-from tinydsm.plan.scale import scaled_toml
+from tinydsm.model.errors import BudgetError, ConfigError, UsageError
+from tinydsm.model.agent import memory_map
+from tinydsm.plan.report import budget_report
+from tinydsm.plan.scale import scaled_toml, with_store
 
 __all__ = ["add_arguments", "run"]
 
@@ -75,6 +78,10 @@ def run(args: argparse.Namespace) -> int:
             if args.config else resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
     text = scaled_toml(base, robot, args.template, args.skills)
     scaled = parse_robot(tomllib.loads(text))  # refuse before writing anything
+    try:  # a store for two snapshots of its image; a robot over its budget is written as it is
+        text = with_store(text, scaled, budget_report(memory_map(scaled)).total_bytes)
+    except BudgetError:
+        pass
     tmp = None
     try:  # written whole or not at all, with the mode a plain write would give (the umask's)
         fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=".scale-")
