@@ -117,12 +117,12 @@ def _store_for(robot):
     """The default [persist] store, or, for an image too large for it, two erase groups at the
     end of the flash (a snapshot of 1,000 skills takes whole sectors: 26 of them)."""
     from tinydsm.model.params import FLASH_BYTES, PersistConfig
-    from tinydsm.model.persist import SECTOR, SNAPSHOT_HEADER
+    from tinydsm.model.persist import SECTOR
+    from tinydsm.plan.scale import store_sectors
 
-    record = SNAPSHOT_HEADER.size + budget_report(memory_map(robot)).total_bytes
-    if record <= SECTOR:
+    sectors = store_sectors(budget_report(memory_map(robot)).total_bytes)  # as tinydsm scale writes it
+    if sectors <= robot.persist.sectors:
         return robot.persist
-    sectors = 2 * -(-record // SECTOR)
     return PersistConfig(offset=FLASH_BYTES - sectors * SECTOR, sectors=sectors, every_steps=robot.persist.every_steps)
 
 
