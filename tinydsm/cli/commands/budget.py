@@ -75,7 +75,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"budget in bytes, 1 to {MAX_BUDGET}; default: memory.sram_bytes - "
                         "memory.sdk_reserved_bytes")
     p.add_argument("--sdk-reserved", metavar="BYTES", type=int, default=None,
-                   help="bytes kept for the Pico SDK; default: the config's memory.sdk_reserved_bytes (built in: 16384, the paper's 16 KB)")
+                   help="bytes kept for the Pico SDK; default: the config's memory.sdk_reserved_bytes "
+                        "(built in: 16384, the paper's 16 KB)")
     p.add_argument("--capacity-skill", metavar="NAME", default=None,
                    help=f"count how many more skills of this kind fit "
                         f"(default: {DEFAULT_CAPACITY_SKILL})")
