@@ -227,6 +227,74 @@ def test_sigterm_leaves_no_node_process(elf, tmp_path):
         pytest.fail(f"node {node} outlived its parent")
 
 
+def test_an_emulator_that_dies_or_hangs_is_named_and_killed(elf):
+    """rp2040js's process killed, or stopped (it answers nothing): a BridgeError that says so
+    and where the emulated clock was, within reply_s for a hang, and no Node process left."""
+    pins = ROBOT.pins
+    for sig, said in ((signal.SIGKILL, "was killed by SIGKILL during its 'run' request, at 0.010000 s emulated"),
+                      (signal.SIGSTOP, "answered nothing and its clock stood still for 2 s of wall time during its "
+                                       "'run' request, at 0.010000 s emulated: it was killed")):
+        b = bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, entry="vectors",
+                          reply_s=2.0)
+        b.run(10_000_000)
+        os.kill(b.process.pid, sig)
+        t0 = time.monotonic()
+        with pytest.raises(bridge.BridgeError) as err:
+            b.run(20_000_000)
+        assert str(err.value) == f"hil = 'node': the emulator (rp2040js in node) {said}"
+        assert time.monotonic() - t0 < 10 and b.process.poll() is not None
+
+
+def test_a_slow_run_beats_and_is_no_hang(elf):
+    """A run that takes longer than reply_s of wall time is no hang while its clock moves."""
+    pins = ROBOT.pins
+    with bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, entry="vectors",
+                       reply_s=1.5) as b:
+        t0 = time.monotonic()
+        r = b.run(120_000_000_000, stop=())  # 2 emulated minutes of an idle firmware: a few wall s
+        assert r.stop == "until" and time.monotonic() - t0 > 1.5
+
+
+def test_an_emulator_whose_clock_stands_still_is_taken_for_hung(elf, tmp_path, monkeypatch):
+    """An emulator that beats but whose clock does not move (an alarm firing again and again at
+    one instant) is hung too."""
+    fake = tmp_path / "stuck.mjs"
+    fake.write_text("import { writeSync } from 'node:fs';\n"
+                    "import { createInterface } from 'node:readline';\n"
+                    "createInterface({ input: process.stdin }).on('line', (line) => {\n"
+                    "  if (JSON.parse(line).op !== 'run') { writeSync(1, '{\"ok\": true}\\n'); return; }\n"
+                    "  for (;;) { writeSync(1, '{\"beat\": 7000}\\n'); const t = Date.now(); "
+                    "while (Date.now() - t < 200); }\n"
+                    "});\n")
+    monkeypatch.setattr(bridge, "BRIDGE_JS", fake)
+    b = bridge.Bridge(elf, motors=[], entry="vectors", reply_s=1.5)
+    with pytest.raises(bridge.BridgeError, match="its clock stood still for 2 s of wall time during its 'run' "
+                                                 "request, at 0.000007 s emulated: it was killed"):
+        b.run(10_000_000)
+    assert b.process.poll() is not None
+
+
+def test_an_emulator_that_dies_mid_run_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch):
+    """tinydsm hil with its emulated board killed after a few steps: one line naming the
+    cause, exit 2, no traceback, nothing written."""
+    real, calls = bridge.Bridge.run, []
+
+    def dies(self, until_ns, stop=()):
+        calls.append(until_ns)
+        if len(calls) == 40:
+            os.kill(self.process.pid, signal.SIGKILL)
+        return real(self, until_ns, stop)
+
+    monkeypatch.setattr(bridge.Bridge, "run", dies)
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.3", "--model-only", "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert len(calls) == 40 and captured.out == ""
+    assert captured.err.startswith("tinydsm hil: error: hil = 'node': the emulator (rp2040js in node) was killed by "
+                                   "SIGKILL during its 'run' request, at ") and captured.err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
                     reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
                            "(docs/hil.md)")

@@ -1,7 +1,8 @@
 // bridge.mjs: an emulated RP2040 (rp2040js) driven over stdin/stdout by emulator/hil/bridge.py.
 //
 // One JSON object per line each way: a request {"op": ...} gets exactly one reply, {"ok": true, ...}
-// or {"ok": false, "error": "..."}. The emulated clock is rp2040js's virtual one: it runs only
+// or {"ok": false, "error": "..."}. A long run also writes {"beat": t_ns} once a wall second
+// before its reply, so the host tells a slow run from a hung emulator (bridge.py REPLY_S). The emulated clock is rp2040js's virtual one: it runs only
 // inside "run", and skips ahead while the core sleeps (WFI/WFE) to the next alarm, so a run is
 // deterministic and the same requests give the same replies, byte for byte.
 //
@@ -27,6 +28,7 @@
 //   read   address, length: hex of the emulated memory
 //   time   the emulated clock; core: PC, sleeping, pending and enabled IRQs (for debugging)
 //   quit
+import { writeSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { createInterface } from 'node:readline';
 
@@ -37,6 +39,7 @@ const FLASH_BASE = 0x10000000;
 const NS_PER_CYCLE = 8; // rp2040js's core runs at 125 MHz of virtual clock
 const BATCH = 256; // instructions between checks of the stop flag
 const WATCHDOG = 0x40058; // rp2040js's key of the watchdog's peripheral (0x40058000)
+const BEAT_MS = 1000; // wall time between a run's beats
 
 let mcu = null;
 let loaded = null; // the load request: a watchdog reset boots it again
@@ -342,8 +345,13 @@ function run(req) {
   stopReason = null;
   events = [];
   tx = [];
+  let beat = Date.now();
   while (stopReason === null) {
     const t = clock.nanos;
+    if (Date.now() - beat >= BEAT_MS) {
+      beat = Date.now();
+      writeSync(1, `{"beat": ${t}}\n`); // at once: the run blocks the event loop
+    }
     if (t >= until) {
       stopReason = 'until';
       break;

@@ -20,7 +20,10 @@ a "watchdog_reset" event says when.
 
 The emulated clock is rp2040js's virtual one, so everything is deterministic. The Node
 process is a child of this one: ``close()`` (or leaving the ``with`` block, or the
-interpreter's exit) ends it, and it exits by itself when its stdin closes.
+interpreter's exit) ends it, and it exits by itself when its stdin closes. An emulator that
+exits, or that answers nothing and whose clock stands still for ``reply_s`` wall seconds (a
+long run beats once a wall second with its emulated time, so a slow run is no hang), is
+killed and named in a BridgeError: what it was asked, and where the emulated clock was.
 """
 
 from __future__ import annotations
@@ -28,8 +31,11 @@ from __future__ import annotations
 import atexit
 import json
 import os
+import select
 import shutil
+import signal
 import subprocess
+import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,7 +48,7 @@ from tinydsm.config import rp2040
 from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["Bridge", "BridgeError", "RunResult", "node_path", "rp2040js_path", "available", "why_unavailable",
-           "load_bootrom", "flash_segments", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION"]
+           "load_bootrom", "flash_segments", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION", "REPLY_S"]
 
 _HERE = Path(__file__).resolve().parent
 #: The Node side.
@@ -50,6 +56,9 @@ BRIDGE_JS = _HERE / "bridge.mjs"
 _ROOT = _HERE.parent.parent
 #: The RP2040 B1 bootrom's size: 4,096 little-endian words.
 BOOTROM_BYTES = 16 * 1024
+#: Wall seconds the emulator may answer nothing with its clock standing still before it is
+#: taken for hung (a run beats every wall second: bridge.mjs BEAT_MS).
+REPLY_S = 60.0
 #: The rp2040js version package.json pins (checked against the installed one).
 RP2040JS_VERSION = json.loads((_ROOT / "package.json").read_text())["dependencies"]["rp2040js"] \
     if (_ROOT / "package.json").exists() else None
@@ -185,7 +194,8 @@ class Bridge:
 
     def __init__(self, elf: str | Path, *, motors: list[tuple[int, int]], uart: int = 0,
                  bootrom: bytes | None = None, entry: str = "boot2", watch: tuple[int, int, int] | None = None,
-                 preload: tuple[tuple[int, bytes], ...] = (), leds: list[int] = ()) -> None:
+                 preload: tuple[tuple[int, bytes], ...] = (), leds: list[int] = (),
+                 reply_s: float = REPLY_S) -> None:
         """``motors``: (PWM pin, direction pin) per motor; ``leds``: the PWM pin per LED
         (each level change an "led" event: level, top); ``entry``: "boot2" for an SDK build
         (needs ``bootrom``), "vectors" for a bare image with its vector table at the flash base;
@@ -193,7 +203,8 @@ class Bridge:
         at ``address`` as a "watch" event (the frame parser's state at each good frame);
         ``preload``: (XIP address, bytes) written into the flash after the ELF's segments (a
         snapshot store: rp2040js drops the firmware's own flash writes, so a restore is shown
-        by loading the store's bytes before the boot).
+        by loading the store's bytes before the boot); ``reply_s``: how long (wall s) the
+        emulator may say nothing with its clock standing still before it is taken for hung.
 
         Raises BridgeError when node or rp2040js is missing or the load fails."""
         why = why_unavailable()
@@ -203,9 +214,12 @@ class Bridge:
         env = {**os.environ, "TINYDSM_RP2040JS": str(rp2040js_path())}
         # In this process's group, so a Ctrl-C reaches Node too; and killed if this process dies.
         self._proc = subprocess.Popen([node_path(), str(BRIDGE_JS)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                      env=env, text=True, bufsize=1, preexec_fn=_die_with_parent)
+                                      env=env, preexec_fn=_die_with_parent)
         _live.add(self._proc)
         self.elf = Path(elf)
+        self.reply_s = reply_s
+        self._pending = b""  # the emulator's output past the last whole line read
+        self._t_ns = 0  # the emulated clock as last reported (a reply's or a beat's)
         self._request("load", flash=flash,
                       bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
                       motors=[list(m) for m in motors], leds=list(leds), watch=list(watch) if watch else None)
@@ -213,16 +227,58 @@ class Bridge:
     def _request(self, op: str, **args) -> dict:
         proc = self._proc
         if proc.poll() is not None:
-            raise BridgeError("hil", "node", f"the emulator exited with status {proc.returncode}")
-        assert proc.stdin is not None and proc.stdout is not None
-        proc.stdin.write(json.dumps({"op": op, **args}) + "\n")
-        line = proc.stdout.readline()
-        if not line:
-            raise BridgeError("hil", "node", f"the emulator exited with status {proc.wait()}")
-        reply = json.loads(line)
+            self._gone(op)
+        assert proc.stdin is not None
+        try:
+            proc.stdin.write(json.dumps({"op": op, **args}).encode() + b"\n")
+            proc.stdin.flush()
+        except OSError:  # the pipe's other end is gone: the emulator died
+            self._gone(op)
+        reply = self._reply(op)
         if not reply.pop("ok"):
             raise BridgeError("hil", op, reply["error"])
+        if "t_ns" in reply:
+            self._t_ns = reply["t_ns"]
         return reply
+
+    def _reply(self, op: str) -> dict:
+        """The reply to ``op``: the next line that is no beat. Kills the emulator and raises
+        BridgeError when it exits first, or when for ``reply_s`` wall seconds it says
+        nothing, or beats with its clock standing still."""
+        assert self._proc.stdout is not None
+        fd = self._proc.stdout.fileno()
+        since = time.monotonic()  # when the emulator last showed progress
+        while True:
+            while b"\n" not in self._pending:
+                left = since + self.reply_s - time.monotonic()
+                if left <= 0 or not select.select([fd], [], [], left)[0]:
+                    self._hung(op, time.monotonic() - since)
+                chunk = os.read(fd, 1 << 16)
+                if not chunk:
+                    self._gone(op)
+                self._pending += chunk
+            line, _, self._pending = self._pending.partition(b"\n")
+            message = json.loads(line)
+            if "beat" not in message:
+                return message
+            if message["beat"] != self._t_ns:  # a run going on: its clock moved
+                self._t_ns, since = message["beat"], time.monotonic()
+
+    def _where(self, op: str) -> str:
+        return f"during its {op!r} request, at {self._t_ns / 1e9:.6f} s emulated"
+
+    def _gone(self, op: str) -> None:
+        code = self._proc.wait()
+        how = (f"was killed by {signal.Signals(-code).name}" if code < 0 and -code in signal.valid_signals()
+               else f"exited with status {code}")
+        self.close()
+        raise BridgeError("hil", "node", f"the emulator (rp2040js in node) {how} {self._where(op)}")
+
+    def _hung(self, op: str, waited: float) -> None:
+        self._proc.kill()
+        self.close()
+        raise BridgeError("hil", "node", f"the emulator (rp2040js in node) answered nothing and its clock stood "
+                                         f"still for {waited:.0f} s of wall time {self._where(op)}: it was killed")
 
     def send(self, data: bytes, *, at_ns: int | None = None, gap_ns: int) -> tuple[int, int]:
         """Queue ``data`` for the link's RX: the first byte at ``at_ns`` (or right after the
@@ -264,7 +320,10 @@ class Bridge:
                 proc.wait()
         for pipe in (proc.stdin, proc.stdout):
             if pipe is not None and not pipe.closed:
-                pipe.close()
+                try:
+                    pipe.close()
+                except OSError:  # a request left unsent to an emulator that died
+                    pass
         _live.discard(proc)
 
     def __enter__(self) -> "Bridge":
