@@ -126,6 +126,35 @@ def test_a_mutant_firmware_is_caught(elf, monkeypatch):
         assert h.divergence is not None and h.divergence.step == 2 and "image byte 0x64" in h.divergence.line()
 
 
+def _rom_like(tmp_path):
+    """16 KiB with the bootrom's magic at 0x10 and nothing else: what load_bootrom checks."""
+    rom = tmp_path / "rom-like.bin"
+    rom.write_bytes(bytes(16) + b"Mu\x01\x02" + bytes(16384 - 20))
+    return rom
+
+
+def test_a_bootrom_that_is_none_is_one_line_before_the_firmware_runs(tmp_path, capsys):
+    """A file of the bootrom's size that is no bootrom (zeros, a flash dump) would let the SDK
+    firmware fault at its first ROM call, at 0.000001 s, blamed on --firmware: it is refused,
+    naming --bootrom; rp2040js's bootrom.ts form is read and checked the same way."""
+    for name, data in (("zeros.bin", bytes(16384)), ("flash.bin", bytes(range(256)) * 64)):
+        rom = tmp_path / name
+        rom.write_bytes(data)
+        magic = data[16:19].hex(" ")
+        assert main(["hil", "--bootrom", str(rom), "--firmware", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+        assert capsys.readouterr().err == (f"tinydsm hil: error: --bootrom = '{rom}': is no RP2040 bootrom: its bytes "
+                                           f"at 0x10 are {magic}, not the ROM's magic 4d 75 01 ('Mu', 1)\n")
+    good = _rom_like(tmp_path).read_bytes()
+    words = ",\n".join(f"0x{int.from_bytes(good[i:i + 4], 'little'):08x}" for i in range(0, 16384, 4))
+    ts = tmp_path / "bootrom.ts"
+    ts.write_text(f"export const bootromB1 = new Uint32Array([\n{words}\n]);\n")
+    assert bridge.load_bootrom(ts) == good
+    ts.write_text(ts.read_text().replace("0x0201754d", "0x00000000"))
+    with pytest.raises(bridge.BridgeError, match="is no RP2040 bootrom"):
+        bridge.load_bootrom(ts)
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsys):
     assert main(["hil", "--test-firmware", "--link-faults", "2", "--out", str(tmp_path / "o")]) == 2
     assert "--link-faults" in capsys.readouterr().err
@@ -140,8 +169,7 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     from tinydsm.plan.scale import with_copies
 
     bigger = testfw.build(with_copies(ROBOT, "ML", 3), 1)
-    rom = tmp_path / "zeros.bin"  # the right size: the firmware is refused before it would run
-    rom.write_bytes(bytes(16384))
+    rom = _rom_like(tmp_path)  # a bootrom to the checks: the firmware is refused before it would run
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
     assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
     from tinydsm.toolchain import target_build
@@ -156,8 +184,7 @@ def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""
     from tinydsm.hil import board
 
-    rom = tmp_path / "zeros.bin"
-    rom.write_bytes(bytes(16384))
+    rom = _rom_like(tmp_path)
     fake = tmp_path / "robot_firmware.elf"
     fake.write_text("not an ELF\n")
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(fake), "--out", str(tmp_path / "o")]) == 2

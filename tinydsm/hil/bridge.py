@@ -56,6 +56,9 @@ BRIDGE_JS = _HERE / "bridge.mjs"
 _ROOT = _HERE.parent.parent
 #: The RP2040 B1 bootrom's size: 4,096 little-endian words.
 BOOTROM_BYTES = 16 * 1024
+#: Where every RP2040 bootrom holds its magic, "M", "u", 1 (the datasheet's "Bootrom Contents";
+#: the byte after it is the ROM's version, 2 for B1): the SDK's ROM lookups start there.
+BOOTROM_MAGIC_AT, BOOTROM_MAGIC = 0x10, b"Mu\x01"
 #: Wall seconds the emulator may answer nothing with its clock standing still before it is
 #: taken for hung (a run beats every wall second: bridge.mjs BEAT_MS).
 REPLY_S = 60.0
@@ -101,22 +104,27 @@ def available() -> bool:
 
 def load_bootrom(path: str | Path) -> bytes:
     """The B1 bootrom from ``path``: the raw 16 KiB binary, or rp2040js's ``demo/bootrom.ts``
-    (4,096 ``0x...`` words in a Uint32Array). Raises BridgeError naming the file otherwise."""
+    (4,096 ``0x...`` words in a Uint32Array), with the ROM's magic at 0x10. Raises BridgeError
+    naming the file otherwise."""
     p = Path(path)
     try:
         data = p.read_bytes()
     except OSError as e:
         raise BridgeError("--bootrom", str(p), f"cannot be read ({e.strerror})") from None
-    if len(data) == BOOTROM_BYTES:
-        return data
-    if p.suffix == ".ts" or data.lstrip().startswith((b"export", b"//", b"/*")):
+    if len(data) != BOOTROM_BYTES and (p.suffix == ".ts" or data.lstrip().startswith((b"export", b"//", b"/*"))):
         import re
 
         words = [int(w, 16) for w in re.findall(rb"0x([0-9a-fA-F]{1,8})", data)]
-        if len(words) == BOOTROM_BYTES // 4:
-            return b"".join(w.to_bytes(4, "little") for w in words)
-        raise BridgeError("--bootrom", str(p), f"holds {len(words)} words, not the bootrom's 4096")
-    raise BridgeError("--bootrom", str(p), f"is {len(data)} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES}")
+        if len(words) != BOOTROM_BYTES // 4:
+            raise BridgeError("--bootrom", str(p), f"holds {len(words)} words, not the bootrom's 4096")
+        data = b"".join(w.to_bytes(4, "little") for w in words)
+    if len(data) != BOOTROM_BYTES:
+        raise BridgeError("--bootrom", str(p), f"is {len(data)} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES}")
+    magic = data[BOOTROM_MAGIC_AT:BOOTROM_MAGIC_AT + len(BOOTROM_MAGIC)]
+    if magic != BOOTROM_MAGIC:  # the firmware would fault at its first ROM call, blamed on it
+        raise BridgeError("--bootrom", str(p), f"is no RP2040 bootrom: its bytes at 0x{BOOTROM_MAGIC_AT:x} are "
+                                               f"{magic.hex(' ')}, not the ROM's magic 4d 75 01 ('Mu', 1)")
+    return data
 
 
 @contextmanager
