@@ -7,6 +7,7 @@ full Pico SDK firmware's run needs PICO_SDK_PATH and RP2040_BOOTROM too, and ski
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -177,6 +178,43 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     bare = target_build.build(ROBOT).elf  # the runtime's test image: a dsm_image, no link
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bare), "--out", str(tmp_path / "o")]) == 2
     assert "has no link_frames symbol" in capsys.readouterr().err and not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(not (shutil.which("cmake") and shutil.which("arm-none-eabi-gcc")), reason="no cmake or ARM gcc")
+def test_an_sdk_the_firmware_cannot_be_built_with_is_one_line(tmp_path, capsys, monkeypatch):
+    """PICO_SDK_PATH at an SDK 1.x (the project's CMakeLists refuses it): cmake's own message
+    in one line naming PICO_SDK_PATH, exit 2, no CalledProcessError trace, nothing left
+    behind (no --out, no build folder)."""
+    from tinydsm.toolchain import sdk_build
+
+    sdk = tmp_path / "pico-sdk-1.5.1"
+    (sdk / "external").mkdir(parents=True)
+    (sdk / "external" / "pico_sdk_import.cmake").write_text(
+        "set(PICO_PLATFORM rp2040)\nset(PICO_SDK_VERSION_MAJOR 1)\nset(PICO_SDK_VERSION_STRING 1.5.1)\n"
+        "macro(pico_sdk_init)\nendmacro()\n")
+    monkeypatch.setenv("PICO_SDK_PATH", str(sdk))
+    root = tmp_path / "cache"
+    monkeypatch.setattr(sdk_build, "BUILD_ROOT", root)
+    out = tmp_path / "o"
+    assert main(["hil", "--bootrom", str(_rom_like(tmp_path)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tinydsm hil: error: PICO_SDK_PATH = ") and err.count("\n") == 1, err
+    assert err.endswith(f": the firmware's cmake configure failed (exit 1): the Pico SDK at {sdk} is 1.5.1; this "
+                        "project needs 2.x\n"), err
+    assert not out.exists() and list(root.iterdir()) == []
+
+
+def test_the_first_error_of_a_failed_build_is_its_cause():
+    from tinydsm.toolchain.sdk_build import first_error
+
+    cmake = ("-- Configuring\nCMake Error at /sdk/external/pico_sdk_import.cmake:1 (message):\n  SDK location was not "
+             "specified.\n  Please set PICO_SDK_PATH\nCall Stack (most recent call first):\n  CMakeLists.txt:17 (include)"
+             "\n\n-- Configuring incomplete, errors occurred!\n")
+    assert first_error(cmake) == "SDK location was not specified. Please set PICO_SDK_PATH"
+    gcc = "[ 10%] Building CXX object\n/p/src/main.cpp:3:10: fatal error: pico/stdlib.h: No such file\ncompilation\n"
+    assert first_error(gcc) == "/p/src/main.cpp:3:10: fatal error: pico/stdlib.h: No such file"
+    assert first_error("make: *** [all] Killed\n") == "make: *** [all] Killed"
+    assert first_error("") == "no output"
 
 
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):

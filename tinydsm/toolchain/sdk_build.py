@@ -25,7 +25,7 @@ from tinydsm.model.params import RobotConfig
 
 from tinydsm.config import build_cache
 
-__all__ = ["build", "hil_robot", "BUILD_ROOT"]
+__all__ = ["build", "hil_robot", "first_error", "BUILD_ROOT"]
 
 BUILD_ROOT = Path(__file__).resolve().parent.parent.parent / "build" / "hil-sdk"
 
@@ -48,11 +48,30 @@ def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
     return h.hexdigest()[:16]
 
 
+def first_error(output: str) -> str:
+    """cmake's or the compiler's first error in ``output``, on one line: a ``CMake Error``'s
+    message (its indented lines after the heading), else the first line that says ``error``,
+    else the last line."""
+    lines = output.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("CMake Error"):
+            message = []
+            for more in lines[i + 1:]:  # indented, up to a blank or an unindented line (a call stack)
+                if (more.strip() == "" and message) or (more.strip() and not more[0].isspace()):
+                    break
+                if more.strip():
+                    message.append(more.strip())
+            return " ".join(message) or line.strip()
+    said = [line.strip() for line in lines if line.strip()]
+    return next((line for line in said if "error" in line.lower()), said[-1] if said else "no output")
+
+
 def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None,
           defines: dict[str, str] | None = None) -> Path:
     """The firmware's ELF for ``robot`` seeded with ``seed``; ``defines`` are cmake -D options
-    (the test build's ``TINYDSM_HANG_AT_STEP``). Raises UsageError without an SDK
-    or a toolchain, subprocess.CalledProcessError with cmake's output when the build fails."""
+    (the test build's ``TINYDSM_HANG_AT_STEP``). Raises UsageError without an SDK or a
+    toolchain, and naming PICO_SDK_PATH with cmake's first error when the build fails (the
+    user's SDK: one of 1.x, or for another chip, or with a broken toolchain)."""
     sdk = sdk or os.environ.get("PICO_SDK_PATH")
     if not sdk or not Path(sdk, "external", "pico_sdk_import.cmake").exists():
         raise UsageError("PICO_SDK_PATH", sdk, "is not a Pico SDK 2.x checkout: set it, or give --firmware "
@@ -74,11 +93,12 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             (tmp / "project" / name).write_bytes(data)
         picotool = [] if shutil.which("picotool") else ["-DPICO_NO_PICOTOOL=1"]
         env = {**os.environ, "PICO_SDK_PATH": sdk}
-        for cmd in (["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool,
-                     *(f"-D{k}={v}" for k, v in defines.items())],
-                    ["cmake", "--build", str(tmp / "build"), "-j2"]):
+        for stage, cmd in (("configure", ["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool,
+                                          *(f"-D{k}={v}" for k, v in defines.items())]),
+                           ("build", ["cmake", "--build", str(tmp / "build"), "-j2"])):
             r = subprocess.run(cmd, capture_output=True, text=True, env=env)
             if r.returncode != 0:
-                raise subprocess.CalledProcessError(r.returncode, cmd, r.stdout, r.stderr)
+                raise UsageError("PICO_SDK_PATH", sdk, f"the firmware's cmake {stage} failed (exit "
+                                                       f"{r.returncode}): {first_error(r.stderr + r.stdout)}")
         # only the ELF is used from here on (a changed project is a new key, built afresh)
     return elf
