@@ -217,6 +217,16 @@ def test_the_first_error_of_a_failed_build_is_its_cause():
     assert first_error("") == "no output"
 
 
+def test_the_bare_test_firmware_given_as_an_sdk_build_is_one_line(elf, tmp_path, capsys):
+    """--firmware with the bare test firmware (no boot2): refused naming what it is, before
+    it would run into rp2040js's warnings at the flash base."""
+    assert main(["hil", "--bootrom", str(_rom_like(tmp_path)), "--firmware", str(elf), "--out",
+                 str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err == (f"tinydsm hil: error: --firmware = '{elf}': has no .boot2 section: not a Pico "
+                                       "SDK build (the bare test firmware runs with --test-firmware)\n")
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""

@@ -48,7 +48,7 @@ from tinydsm.config import rp2040
 from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["Bridge", "BridgeError", "RunResult", "node_path", "rp2040js_path", "available", "why_unavailable",
-           "load_bootrom", "flash_segments", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION", "REPLY_S"]
+           "load_bootrom", "flash_segments", "section_names", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION", "REPLY_S"]
 
 _HERE = Path(__file__).resolve().parent
 #: The Node side.
@@ -148,6 +148,11 @@ def flash_segments(elf: str | Path) -> list[tuple[int, bytes]]:
                 and rp2040.FLASH_BASE <= seg["p_paddr"] < rp2040.FLASH_BASE + rp2040.FLASH_BYTES]
 
 
+def section_names(elf: str | Path) -> set[str]:
+    with _elf_file(elf) as f:
+        return {sec.name for sec in f.iter_sections()}
+
+
 def symbol(elf: str | Path, name: str) -> tuple[int, int] | None:
     """(address, size) of the data object ``name``, plain or in a (anonymous) namespace, or None."""
     with _elf_file(elf) as f:
@@ -218,6 +223,9 @@ class Bridge:
         why = why_unavailable()
         if why is not None:
             raise BridgeError("hil", "node", why)
+        if entry == "boot2" and ".boot2" not in section_names(elf):  # it would fault at the flash base
+            raise BridgeError("--firmware", str(elf), "has no .boot2 section: not a Pico SDK build (the bare test "
+                                                      "firmware runs with --test-firmware)")
         flash = [[a, d.hex()] for a, d in [*flash_segments(elf), *preload]]  # a bad ELF: before Node starts
         env = {**os.environ, "TINYDSM_RP2040JS": str(rp2040js_path())}
         # In this process's group, so a Ctrl-C reaches Node too; and killed if this process dies.
