@@ -227,6 +227,35 @@ def test_the_bare_test_firmware_given_as_an_sdk_build_is_one_line(elf, tmp_path,
     assert not (tmp_path / "o").exists()
 
 
+def test_a_firmware_that_faults_says_how_in_words(elf, tmp_path):
+    """A BKPT at the reset handler: the HilError says what the core hit, where, in words (no
+    event dict); rp2040js's warnings, the first and how many, and what stopped the core."""
+    from elftools.elf.elffile import ELFFile
+
+    from tinydsm.hil.lockstep import HilError, stop_cause
+
+    data = bytearray(elf.read_bytes())
+    with open(elf, "rb") as fh:
+        segments = [(s["p_paddr"], s["p_offset"], s["p_filesz"]) for s in ELFFile(fh).iter_segments()
+                    if s["p_type"] == "PT_LOAD"]
+    at = lambda address: next(off + address - base for base, off, size in segments  # noqa: E731
+                              if base <= address < base + size)
+    reset = int.from_bytes(data[at(0x1000_0004):at(0x1000_0004) + 4], "little") & ~1
+    data[at(reset):at(reset) + 2] = b"\x42\xbe"  # BKPT #0x42
+    patched = tmp_path / "bkpt.elf"
+    patched.write_bytes(bytes(data))
+    with Hil(ROBOT, ExperimentConfig(minutes=0.1, seed=1), patched, entry="vectors") as h:
+        with pytest.raises(HilError) as err:
+            h.start()
+    assert str(err.value) == (f"--firmware = '{patched}': stopped at 0.000000 s emulated: a BKPT or UDF instruction "
+                              f"(code 66) at pc 0x{reset:08x}")
+    warned = [{"type": "warning", "t_ns": 8, "text": f"[RP2040] Write to undefined address: {a:x}"} for a in (4, 8)]
+    stopped = {"type": "warning", "t_ns": 9, "text": "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!"}
+    assert stop_cause([*warned, stopped]) == ("[RP2040] Write to undefined address: 4 (the first of 3 warnings), then "
+                                              "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!")
+    assert stop_cause([]) == "rp2040js said no cause"
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""

@@ -261,7 +261,8 @@ function boot(req, clock, flash) {
     error(component, message) { warning(component, message); throw new Error(`[${component}] ${message}`); },
   };
   mcu.onBreak = (code) => {
-    events.push({ type: 'break', t_ns: now(), code, pc: mcu.core.PC });
+    // rp2040js calls it with the PC past the instruction's first halfword: its address is 2 less
+    events.push({ type: 'break', t_ns: now(), code, pc: mcu.core.PC - 2 });
     stopReason = 'break';
   };
   // rp2040js leaves the watchdog's reset to its user, and its alarm fires again and again at

@@ -53,7 +53,7 @@ from tinydsm.toolchain.verify import Divergence, image_divergence
 from .bridge import Bridge, BridgeError, symbol
 from .faults import LinkFaults
 
-__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
+__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns", "stop_cause"]
 
 #: The side a divergence of the firmware names.
 FIRMWARE = "firmware"
@@ -62,6 +62,20 @@ _OFFSETS = {name.split("[")[0]: off for name, _, off in FRAME_STATE}
 
 class HilError(BridgeError):
     """The firmware cannot be run: a missing symbol, a firmware of another config, a hang."""
+
+
+def stop_cause(events: list[dict]) -> str:
+    """What stopped a run at a "break" or "fault", in words: rp2040js's first warning (an access
+    to no memory, often the cause), how many there were, and what stopped the core (an
+    instruction rp2040js does not implement, or a BKPT or UDF)."""
+    warnings = [e["text"] for e in events if e["type"] == "warning"]
+    said = [warnings[0] + (f" (the first of {len(warnings)} warnings)" if len(warnings) > 1 else "")] if warnings else []
+    fatal = next((w for w in warnings if "not implemented" in w), None)
+    if fatal is not None and fatal != warnings[0]:
+        said.append(fatal)
+    said += [f"a BKPT or UDF instruction (code {e['code']}) at pc 0x{e['pc']:08x}" for e in events
+             if e["type"] == "break"][:1]
+    return ", then ".join(said) or "rp2040js said no cause"
 
 
 def byte_ns(baud: int) -> int:
@@ -155,8 +169,8 @@ class Hil:
         self.counts["rx_dropped"] = r.rx_dropped
         self.counts["watchdog_resets"] = r.watchdog_resets
         if r.stop in ("break", "fault"):
-            what = next((e for e in r.events if e["type"] in ("break", "warning")), {})
-            raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: {what}")
+            raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: "
+                                                        f"{stop_cause(r.events)}")
         events = list(r.events)
         if r.tx:
             data = self._partial + r.tx
