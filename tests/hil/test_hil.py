@@ -292,6 +292,18 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "identical:" in text
     assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png", RESULTS_MANIFEST}
+    # what ran and how fast: the firmware, and its awake time per step as the trace has it
+    assert text.startswith("tinydsm hil: robot millirobot, learner sa, seed 2, 0.3 emulated min, ")
+    import json
+    import statistics
+
+    awake = [r["firmware"]["awake_us"] for r in map(json.loads, (out / "trace.jsonl").read_text().splitlines())
+             if "selected" in r]
+    median, top = statistics.median(awake), max(awake)
+    line = next(t for t in text.splitlines() if t.startswith("firmware: "))
+    assert line == (f"firmware: {testfw.build(ROBOT, 2)} (the bare test firmware); awake per step {median / 1e3:.3f} ms "
+                    f"median, {top / 1e3:.3f} ms max ({median * 1e3 / 8:,.0f} and {top * 1e3 / 8:,.0f} cycles at "
+                    "125 MHz), against the paper's 10 to 30 ms a learning step")
 
 
 def test_a_run_in_which_no_step_completed_is_one_line_and_exit_1(tmp_path, capsys):

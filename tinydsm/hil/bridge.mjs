@@ -11,7 +11,7 @@
 //          "vectors" (SP and PC from a vector table at the flash base: a bare image);
 //          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; leds: [pwm_pin, ...];
 //          watch: [word, address, bytes] or null: every 32-bit store to `word` reports the
-//          bytes at address, as "watch" events
+//          bytes at address, as "watch" events. Replies with ns_per_cycle, the core's clock
 //   send   data: hex bytes for the link's RX, the first at at_ns (or when the previous send
 //          ends), one every gap_ns: the baud's pace. A byte that finds the 32-entry FIFO full is
 //          dropped, as the hardware drops it, and counted.
@@ -295,7 +295,7 @@ function load(req) {
   loaded = req;
   rxQueue = [];
   boot(req);
-  return {};
+  return { ns_per_cycle: NS_PER_CYCLE };
 }
 
 // The watchdog's reset, as the RP2040 does it (datasheet 4.7): everything but the oscillators

@@ -236,9 +236,11 @@ class Bridge:
         self.reply_s = reply_s
         self._pending = b""  # the emulator's output past the last whole line read
         self._t_ns = 0  # the emulated clock as last reported (a reply's or a beat's)
-        self._request("load", flash=flash,
-                      bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
-                      motors=[list(m) for m in motors], leds=list(leds), watch=list(watch) if watch else None)
+        loaded = self._request("load", flash=flash,
+                               bootrom=bootrom.hex() if bootrom else None, entry=entry, uart=uart,
+                               motors=[list(m) for m in motors], leds=list(leds), watch=list(watch) if watch else None)
+        #: emulated ns per core cycle: rp2040js's virtual clock (8: 125 MHz), whatever clk_sys the firmware sets
+        self.ns_per_cycle: int = loaded["ns_per_cycle"]
 
     def _request(self, op: str, **args) -> dict:
         proc = self._proc

@@ -13,6 +13,7 @@ from pathlib import Path
 from tinydsm.config.experiment import MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import has_masterable_skills, step_row
 from tinydsm.experiments.metrics import SelectionTracker
+from tinydsm.experiments.paper import figures
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.summary import format_summary, summarise
 from tinydsm.model.errors import UsageError
@@ -74,6 +75,19 @@ def _silence(text: str | None) -> tuple[float, float] | None:
     if not (at >= 0 and length > 0):
         raise UsageError("--link-silence", text, "needs AT >= 0 and SECONDS > 0")
     return at, length
+
+
+def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
+    """The core's awake time per step (what the firmware computed: step line to step line, its
+    sleeps left out), in ms and cycles, beside the paper's time of a learning step."""
+    low, high = figures()["results"]["step_time_ms"]
+    awake_ns = [r["firmware"]["awake_us"] * 1e3 for r in steps]
+    if not awake_ns:  # the first step diverged before it completed
+        return "no step completed, so no awake time per step"
+    median, top = statistics.median(awake_ns), max(awake_ns)
+    return (f"awake per step {median / 1e6:.3f} ms median, {top / 1e6:.3f} ms max ({median / ns_per_cycle:,.0f} and "
+            f"{top / ns_per_cycle:,.0f} cycles at {1e3 / ns_per_cycle:g} MHz), against the paper's {low} to {high} ms "
+            "a learning step")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -159,12 +173,15 @@ def run(args: argparse.Namespace) -> int:
             plot_development(steps, [s.name for s in robot.skills], stage / "development.png",
                              f"{robot.name} in the loop: {robot.learner.kind}, seed {experiment.seed}",
                              f_threshold=q16_to_float(robot.im.f_threshold))
-    print(format_summary(summary))
+    print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1).replace(" simulated min", " emulated min", 1))
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
           f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
           f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
           f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B, reversed stop pulses "
           f"{run.counts['reversed_tails']}")
+    what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
+            else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
+    print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
     if run.divergence is not None:
         print(run.divergence.line())
         return 1
