@@ -208,8 +208,8 @@ def test_the_first_error_of_a_failed_build_is_its_cause():
     from tinydsm.toolchain.sdk_build import first_error
 
     cmake = ("-- Configuring\nCMake Error at /sdk/external/pico_sdk_import.cmake:1 (message):\n  SDK location was not "
-             "specified.\n  Please set PICO_SDK_PATH\nCall Stack (most recent call first):\n  CMakeLists.txt:17 (include)"
-             "\n\n-- Configuring incomplete, errors occurred!\n")
+             "specified.\n  Please set PICO_SDK_PATH\nCall Stack (most recent call first):\n"
+             "  CMakeLists.txt:17 (include)\n\n-- Configuring incomplete, errors occurred!\n")
     assert first_error(cmake) == "SDK location was not specified. Please set PICO_SDK_PATH"
     gcc = "[ 10%] Building CXX object\n/p/src/main.cpp:3:10: fatal error: pico/stdlib.h: No such file\ncompilation\n"
     assert first_error(gcc) == "/p/src/main.cpp:3:10: fatal error: pico/stdlib.h: No such file"
@@ -250,7 +250,8 @@ def test_a_firmware_that_faults_says_how_in_words(elf, tmp_path):
     assert str(err.value) == (f"--firmware = '{patched}': stopped at 0.000000 s emulated: a BKPT or UDF instruction "
                               f"(code 66) at pc 0x{reset:08x}")
     warned = [{"type": "warning", "t_ns": 8, "text": f"[RP2040] Write to undefined address: {a:x}"} for a in (4, 8)]
-    stopped = {"type": "warning", "t_ns": 9, "text": "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!"}
+    stopped = {"type": "warning", "t_ns": 9,
+               "text": "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!"}
     assert stop_cause([*warned, stopped]) == ("[RP2040] Write to undefined address: 4 (the first of 3 warnings), then "
                                               "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!")
     assert stop_cause([]) == "rp2040js said no cause"
@@ -301,9 +302,9 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
              if "selected" in r]
     median, top = statistics.median(awake), max(awake)
     line = next(t for t in text.splitlines() if t.startswith("firmware: "))
-    assert line == (f"firmware: {testfw.build(ROBOT, 2)} (the bare test firmware); awake per step {median / 1e3:.3f} ms "
-                    f"median, {top / 1e3:.3f} ms max ({median * 1e3 / 8:,.0f} and {top * 1e3 / 8:,.0f} cycles at "
-                    "125 MHz), against the paper's 10 to 30 ms a learning step")
+    assert line == (f"firmware: {testfw.build(ROBOT, 2)} (the bare test firmware); awake per step "
+                    f"{median / 1e3:.3f} ms median, {top / 1e3:.3f} ms max ({median * 1e3 / 8:,.0f} and "
+                    f"{top * 1e3 / 8:,.0f} cycles at 125 MHz), against the paper's 10 to 30 ms a learning step")
 
 
 def test_a_run_in_which_no_step_completed_is_one_line_and_exit_1(tmp_path, capsys):
@@ -378,7 +379,10 @@ def test_an_emulator_whose_clock_stands_still_is_taken_for_hung(elf, tmp_path, m
     fake.write_text("import { writeSync } from 'node:fs';\n"
                     "import { createInterface } from 'node:readline';\n"
                     "createInterface({ input: process.stdin }).on('line', (line) => {\n"
-                    "  if (JSON.parse(line).op !== 'run') { writeSync(1, '{\"ok\": true}\\n'); return; }\n"
+                    "  if (JSON.parse(line).op !== 'run') {\n"
+                    "    writeSync(1, '{\"ok\": true, \"ns_per_cycle\": 8}\\n');\n"
+                    "    return;\n"
+                    "  }\n"
                     "  for (;;) { writeSync(1, '{\"beat\": 7000}\\n'); const t = Date.now(); "
                     "while (Date.now() - t < 200); }\n"
                     "});\n")

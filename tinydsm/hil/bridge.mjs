@@ -2,9 +2,10 @@
 //
 // One JSON object per line each way: a request {"op": ...} gets exactly one reply, {"ok": true, ...}
 // or {"ok": false, "error": "..."}. A long run also writes {"beat": t_ns} once a wall second
-// before its reply, so the host tells a slow run from a hung emulator (bridge.py REPLY_S). The emulated clock is rp2040js's virtual one: it runs only
-// inside "run", and skips ahead while the core sleeps (WFI/WFE) to the next alarm, so a run is
-// deterministic and the same requests give the same replies, byte for byte.
+// before its reply, so the host tells a slow run from a hung emulator (bridge.py REPLY_S).
+// The emulated clock is rp2040js's virtual one: it runs only inside "run", and skips ahead
+// while the core sleeps (WFI/WFE) to the next alarm, so a run is deterministic and the same
+// requests give the same replies, byte for byte.
 //
 //   load   flash: [[address, hex], ...] written to XIP flash; bootrom: hex of the 16 KiB B1 ROM
 //          or null; entry: "boot2" (PC at the flash base, as after the ROM: an SDK build) or

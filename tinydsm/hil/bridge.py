@@ -48,7 +48,8 @@ from tinydsm.config import rp2040
 from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["Bridge", "BridgeError", "RunResult", "node_path", "rp2040js_path", "available", "why_unavailable",
-           "load_bootrom", "flash_segments", "section_names", "symbol", "BRIDGE_JS", "BOOTROM_BYTES", "RP2040JS_VERSION", "REPLY_S"]
+           "load_bootrom", "flash_segments", "section_names", "symbol", "BRIDGE_JS", "BOOTROM_BYTES",
+           "RP2040JS_VERSION", "REPLY_S"]
 
 _HERE = Path(__file__).resolve().parent
 #: The Node side.

@@ -69,7 +69,9 @@ def stop_cause(events: list[dict]) -> str:
     to no memory, often the cause), how many there were, and what stopped the core (an
     instruction rp2040js does not implement, or a BKPT or UDF)."""
     warnings = [e["text"] for e in events if e["type"] == "warning"]
-    said = [warnings[0] + (f" (the first of {len(warnings)} warnings)" if len(warnings) > 1 else "")] if warnings else []
+    said = []
+    if warnings:
+        said.append(warnings[0] + (f" (the first of {len(warnings)} warnings)" if len(warnings) > 1 else ""))
     fatal = next((w for w in warnings if "not implemented" in w), None)
     if fatal is not None and fatal != warnings[0]:
         said.append(fatal)

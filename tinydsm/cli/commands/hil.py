@@ -173,7 +173,8 @@ def run(args: argparse.Namespace) -> int:
             plot_development(steps, [s.name for s in robot.skills], stage / "development.png",
                              f"{robot.name} in the loop: {robot.learner.kind}, seed {experiment.seed}",
                              f_threshold=q16_to_float(robot.im.f_threshold))
-    print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1).replace(" simulated min", " emulated min", 1))
+    print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1)
+          .replace(" simulated min", " emulated min", 1))
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
           f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
           f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
