@@ -127,6 +127,29 @@ def test_a_mutant_firmware_is_caught(elf, monkeypatch):
         assert h.divergence is not None and h.divergence.step == 2 and "image byte 0x64" in h.divergence.line()
 
 
+def test_a_side_whose_step_fails_where_the_model_stepped_is_a_divergence(elf, tmp_path, capsys, monkeypatch):
+    """The host build (or the unicorn image) refusing a step the model and the firmware
+    completed is that side's divergence at that step, as tinydsm verify reports it: exit 1
+    with the line, no NativeError trace."""
+    from tinydsm.toolchain.native import NativeAgent, NativeError
+
+    real = NativeAgent.replay
+
+    def refuses(self, poses, scalars=()):
+        if self.step_count == 3:
+            raise NativeError(7, "dsm_replay_step")
+        return real(self, poses, scalars)
+
+    monkeypatch.setattr(NativeAgent, "replay", refuses)
+    with Hil(ROBOT, ExperimentConfig(minutes=0.2, seed=1), elf, entry="vectors", sides=("C++",)) as h:
+        steps = list(h.steps())
+    assert h.divergence is not None and h.divergence.side == "C++" and steps[-1].line["step"] == 3
+    assert h.divergence.line().startswith("diverged at step 3: result the C++ step failed: dsm_replay_step")
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.2", "--out", str(out)]) == 1
+    assert "diverged at step 3: result the C++ step failed: dsm_replay_step" in capsys.readouterr().out
+
+
 def _rom_like(tmp_path):
     """16 KiB with the bootrom's magic at 0x10 and nothing else: what load_bootrom checks."""
     rom = tmp_path / "rom-like.bin"

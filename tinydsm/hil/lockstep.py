@@ -383,11 +383,15 @@ class Hil:
             res = None
         step.result = res
         for side, other in self.others:
+            from tinydsm.toolchain.target import TargetFault  # only with the other sides: unicorn
+
             try:
                 other.replay(step.accepted, step.scalars)
-            except Exception:  # a step that ran out of packets, as the model's did
-                if res is not None:
-                    raise
+            except (RuntimeError, TargetFault, ValueError) as exc:  # a code, a fault, a full mailbox
+                if res is not None:  # where the model stepped: that side left it (as verify.lockstep says)
+                    self.divergence = Divergence(t, "result", f"the {side} step failed: {exc}", side=side)
+                    return
+                # else it ran out of the packets, as the model did
         if timed_out:
             self.counts["timeouts"] += 1
         if (res is None) != timed_out:
