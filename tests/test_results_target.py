@@ -129,3 +129,29 @@ def test_the_1000_skill_robot_runs_three_ways_as_quoted():
     median = statistics.median(c.cycles for c in run.costs)
     assert {c.skill for c in run.costs} <= {"AML", "AMA"}  # the first steps: atomic
     assert round(median, -3) == int(cycles.replace(",", "")) and f"{median / 133e3:.1f}" == ms
+
+
+def test_the_stack_prose_is_the_bench_s_run_and_the_image_s_frames():
+    """"The stack: the painted mark of every step is M B. gcc's -fstack-usage frames on the path
+    are dsm_replay_step A, step_with B and agent_step C B ... gives D B": the mark is the
+    bench's run, the frames and the bound the built image's (bench_target_step prints both)."""
+    import re
+
+    from tinydsm.config.robot import load_robot
+    from tinydsm.toolchain import target_build
+    from tinydsm.toolchain.step_costs import step_stack_bound
+
+    if not target_build.available():
+        pytest.skip(f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
+    text = " ".join(DOC.read_text().split())
+    ((mark, replay, step_with, agent_step, bound),) = re.findall(
+        r"The stack: the painted mark of every step is (\d+) B\. gcc's `-fstack-usage` frames on the path are "
+        r"`dsm_replay_step` (\d+), `step_with` (\d+) and `agent_step` (\d+) B\..*? of the image and gives "
+        r"([\d,]+) B, an over-approximation", text)
+    data = json.loads((RUNS / "target_step.json").read_text())
+    assert {res["stack_bytes"] for res in data["learners"].values()} == {int(mark)}
+    built = target_build.build(load_robot())
+    frames = target_build.stack_usage(built)
+    assert (frames["dsm_replay_step"], frames["{anonymous}::step_with"], frames["tinydsm::agent_step"]) == (
+        int(replay), int(step_with), int(agent_step))
+    assert step_stack_bound(built.elf) == int(bound.replace(",", ""))
