@@ -455,6 +455,28 @@ def test_the_pico_sdk_firmware_develops_image_for_image_with_the_model():
 @pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
                     reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
                            "(docs/hil.md)")
+def test_a_firmware_of_another_seed_is_one_line_at_boot(tmp_path, capsys):
+    """The seed is built into the firmware: one built with seed 1, run with --seed 2, would
+    diverge at step 0 on a skill or a fitness with no word of why; its image after boot says it."""
+    from tinydsm.toolchain.sdk_build import build
+
+    elf, rom = build(ROBOT, 1), os.environ["RP2040_BOOTROM"]
+    argv = ["hil", "--firmware", str(elf), "--bootrom", rom, "--minutes", "0.1", "--model-only", "--out",
+            str(tmp_path / "o")]
+    assert main([*argv, "--seed", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"tinydsm hil: error: --firmware = '{elf}': is built with another seed: its image after "
+                          "boot holds another random state than seed 2's (agent/state.rng[0]: Python "), err
+    assert err.endswith("); give the --seed it was built with\n") and err.count("\n") == 1, err
+    assert not (tmp_path / "o").exists()
+    with Hil(ROBOT, ExperimentConfig(minutes=0.1, seed=1), elf, bootrom=bridge.load_bootrom(rom)) as h:
+        h.start()
+        assert h.divergence is None  # its own seed: the images after boot are equal
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
 def test_the_pico_sdk_firmware_restores_a_preloaded_snapshot_and_decides_as_the_restored_model():
     """rp2040js drops the firmware's flash writes, so the restore is shown the other way round:
     a snapshot of a developed image is pre-loaded into the emulated flash; the firmware's boot

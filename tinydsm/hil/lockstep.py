@@ -223,6 +223,17 @@ class Hil:
             if text != self.store_want:
                 raise HilError("--firmware", str(self.elf), f"booted its store to {text!r}; the model's store "
                                                             f"says {self.store_want!r} ({said})")
+        if self.store_line is None:  # the bare test firmware: its dsm_init comes after its boot line
+            return
+        # the images before the first step (the store's boot: dsm_init's, or the restored one), as
+        # verify's step -1; the firmware's seed is built in, and another one's shows in its random state
+        d = self._compare_image(-1)
+        if d is not None and d.side == FIRMWARE and d.where is not None and d.where.field.startswith("rng"):
+            raise HilError("--firmware", str(self.elf), f"is built with another seed: its image after boot holds "
+                                                        f"another random state than seed {self.experiment.seed}'s "
+                                                        f"({d.where.tag}.{d.where.field}: Python {d.python}, firmware "
+                                                        f"{d.native}); give the --seed it was built with")
+        self.divergence = d
 
     # -- the camera -------------------------------------------------------------------------
 
