@@ -280,6 +280,20 @@ def test_a_firmware_that_faults_says_how_in_words(elf, tmp_path):
     assert stop_cause([]) == "rp2040js said no cause"
 
 
+def test_a_firmware_folder_with_two_builds_is_one_line(elf, tmp_path, capsys):
+    """--firmware DIR holding two robots' (or two seeds') builds: which one runs is not a guess
+    (the first in name order, before): refused naming them."""
+    for name in ("a/build/millirobot_firmware.elf", "b/build/millirobot_firmware.elf"):
+        (tmp_path / name).parent.mkdir(parents=True)
+        (tmp_path / name).write_bytes(elf.read_bytes())
+    out = tmp_path / "o"
+    assert main(["hil", "--bootrom", str(_rom_like(tmp_path)), "--firmware", str(tmp_path), "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm hil: error: --firmware = '{tmp_path}': holds 2 firmware ELFs "
+                                       "(a/build/millirobot_firmware.elf, b/build/millirobot_firmware.elf): name the "
+                                       "one to run\n")
+    assert not out.exists()
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""

@@ -59,6 +59,9 @@ def _elf_of(path: str) -> Path:
         elves = sorted(p.rglob("*_firmware.elf")) or sorted(p.rglob("*.elf"))
         if not elves:
             raise UsageError("--firmware", path, "holds no .elf: build the generated project first")
+        if len(elves) > 1:  # another robot's build beside it: which one runs must not be a guess
+            shown = ", ".join(str(e.relative_to(p)) for e in elves[:4]) + (", ..." if len(elves) > 4 else "")
+            raise UsageError("--firmware", path, f"holds {len(elves)} firmware ELFs ({shown}): name the one to run")
         return elves[0]
     if not p.is_file():
         raise UsageError("--firmware", path, "does not exist")
