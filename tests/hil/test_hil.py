@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -397,6 +398,8 @@ def test_an_emulator_that_dies_or_hangs_is_named_and_killed(elf):
             b.run(20_000_000)
         assert str(err.value) == f"hil = 'node': the emulator (rp2040js in node) {said}"
         assert time.monotonic() - t0 < 10 and b.process.poll() is not None
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "hil.md").read_text().split())
+    assert f"`bridge.REPLY_S` ({bridge.REPLY_S:g}) wall seconds" in doc
 
 
 def test_a_slow_run_beats_and_is_no_hang(elf):
