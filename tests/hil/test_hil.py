@@ -295,6 +295,21 @@ def test_a_firmware_folder_with_two_builds_is_one_line(elf, tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("fault, said", [
+    (["--link-burst", "-1"], "--link-burst = -1.0: must be in [0, 3) emulated s: within the run"),
+    (["--link-burst", "nan"], "--link-burst = nan: must be in [0, 3) emulated s: within the run"),
+    (["--link-burst", "3"], "--link-burst = 3.0: must be in [0, 3) emulated s: within the run"),
+    (["--link-silence", "1e9,1"], "--link-silence = '1e9,1': starts at or after the run's end (3 emulated s)"),
+])
+def test_a_link_fault_outside_the_run_is_one_line(fault, said, tmp_path, capsys):
+    """A fault asked for must happen: a burst at nan went out at once, one at -1 at the first
+    frame, and a burst or silence past the run's end never (the run said identical, untested)."""
+    out = tmp_path / "o"
+    assert main(["hil", "--test-firmware", "--minutes", "0.05", *fault, "--out", str(out)]) == 2
+    assert capsys.readouterr().err == f"tinydsm hil: error: {said}\n"
+    assert not out.exists()
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""

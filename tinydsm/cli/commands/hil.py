@@ -68,7 +68,7 @@ def _elf_of(path: str) -> Path:
     return p
 
 
-def _silence(text: str | None) -> tuple[float, float] | None:
+def _silence(text: str | None, run_s: float) -> tuple[float, float] | None:
     if text is None:
         return None
     try:
@@ -77,7 +77,15 @@ def _silence(text: str | None) -> tuple[float, float] | None:
         raise UsageError("--link-silence", text, "must be AT,SECONDS (two numbers)") from None
     if not (at >= 0 and length > 0):
         raise UsageError("--link-silence", text, "needs AT >= 0 and SECONDS > 0")
+    if not at < run_s:  # a fault asked for must happen: past the run's end it would not
+        raise UsageError("--link-silence", text, f"starts at or after the run's end ({run_s:g} emulated s)")
     return at, length
+
+
+def _burst(at: float | None, run_s: float) -> float | None:
+    if at is not None and not 0 <= at < run_s:  # nan too: it would burst at once
+        raise UsageError("--link-burst", at, f"must be in [0, {run_s:g}) emulated s: within the run")
+    return at
 
 
 def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
@@ -109,7 +117,9 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--link-faults", args.link_faults, "must be in [0, 0.5)")
     if not 1 <= args.rate <= 500:
         raise UsageError("--rate", args.rate, "must be in [1, 500] frames/s (a frame takes 1.7 ms at 115200 baud)")
-    faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence), args.link_burst)
+    run_s = experiment.duration_ms / 1000
+    faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence, run_s),
+                        _burst(args.link_burst, run_s))
     check_out(args.out, files=FILES)  # before the firmware is built, not after the run
     why = why_unavailable()
     if why is not None:
