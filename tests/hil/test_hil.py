@@ -310,6 +310,33 @@ def test_a_link_fault_outside_the_run_is_one_line(fault, said, tmp_path, capsys)
     assert not out.exists()
 
 
+def test_an_emulator_install_named_wrong_is_one_line(tmp_path, capsys, monkeypatch):
+    """TINYDSM_NODE or TINYDSM_RP2040JS naming no node or no rp2040js (or another version of
+    it) is refused in one line: not a FileNotFoundError trace from Popen, not the default
+    install taken silently instead, not Node's stack trace from its require."""
+    out = tmp_path / "o"
+    argv = ["hil", "--test-firmware", "--minutes", "0.05", "--model-only", "--out", str(out)]
+    fake = tmp_path / "other"
+    fake.mkdir()
+    (fake / "package.json").write_text('{"name": "rp2040js", "version": "1.3.0"}')
+    (tmp_path / "left-pad").mkdir()
+    (tmp_path / "left-pad" / "package.json").write_text('{"name": "left-pad", "version": "1.3.0"}')
+    for var, value, said in (
+            ("TINYDSM_NODE", str(tmp_path / "node"), f"TINYDSM_NODE = '{tmp_path / 'node'}' is no executable file (it "
+                                                      "names the node that runs the emulated RP2040)"),
+            ("TINYDSM_RP2040JS", str(tmp_path), f"TINYDSM_RP2040JS = '{tmp_path}' holds no package.json: it names the "
+                                                 "rp2040js package's folder"),
+            ("TINYDSM_RP2040JS", str(tmp_path / "left-pad"), f"{tmp_path / 'left-pad'} is the package 'left-pad', not "
+                                                              "rp2040js"),
+            ("TINYDSM_RP2040JS", str(fake), f"{fake} is rp2040js 1.3.0; the loop runs on {bridge.RP2040JS_VERSION}, "
+                                            "which package.json pins: run npm ci at the project's root")):
+        with monkeypatch.context() as m:
+            m.setenv(var, value)
+            assert main(argv) == 2
+        assert capsys.readouterr().err == f"tinydsm hil: error: --firmware: {said}\n"
+    assert not out.exists()
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""

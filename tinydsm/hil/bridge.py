@@ -81,21 +81,39 @@ def node_path() -> str | None:
 
 
 def rp2040js_path() -> Path | None:
-    """The installed rp2040js package folder: ``TINYDSM_RP2040JS``, or node_modules/ at the
-    project's root (``npm ci`` there, as scripts/setup does). None when absent."""
+    """The installed rp2040js package folder: ``TINYDSM_RP2040JS`` when set (another install of
+    it), else node_modules/ at the project's root (``npm ci`` there, as scripts/setup does).
+    None when absent."""
     env = os.environ.get("TINYDSM_RP2040JS")
-    for p in ([Path(env)] if env else []) + [_ROOT / "node_modules" / "rp2040js"]:
-        if (p / "package.json").exists():
-            return p
-    return None
+    p = Path(env) if env else _ROOT / "node_modules" / "rp2040js"
+    return p if (p / "package.json").exists() else None
 
 
 def why_unavailable() -> str | None:
-    """None when node and rp2040js are both there, else what is missing (a sentence)."""
+    """None when node and the rp2040js that package.json pins are both there, else what is
+    missing or wrong (a sentence): a variable that names no node or no rp2040js is not
+    passed over for the default, and another rp2040js version is not taken for it (its
+    timing is part of every run: the same seed, the same trace)."""
+    env = os.environ.get("TINYDSM_NODE")
+    if env and not (os.path.isfile(env) and os.access(env, os.X_OK)):
+        return f"TINYDSM_NODE = {env!r} is no executable file (it names the node that runs the emulated RP2040)"
     if node_path() is None:
         return "node is not installed (Node.js 18 or later runs the emulated RP2040)"
-    if rp2040js_path() is None:
-        return "rp2040js is not installed: run npm ci at the project's root (scripts/setup does)"
+    path = rp2040js_path()
+    if path is None:
+        env = os.environ.get("TINYDSM_RP2040JS")
+        return (f"TINYDSM_RP2040JS = {env!r} holds no package.json: it names the rp2040js package's folder" if env
+                else "rp2040js is not installed: run npm ci at the project's root (scripts/setup does)")
+    try:
+        meta = json.loads((path / "package.json").read_text())
+    except (OSError, ValueError) as exc:
+        return f"{path / 'package.json'} cannot be read ({exc})"
+    name, version = (meta.get("name"), meta.get("version")) if isinstance(meta, dict) else (None, None)
+    if name != "rp2040js":
+        return f"{path} is the package {name!r}, not rp2040js"
+    if RP2040JS_VERSION is not None and version != RP2040JS_VERSION:
+        return (f"{path} is rp2040js {version}; the loop runs on {RP2040JS_VERSION}, which package.json pins: "
+                "run npm ci at the project's root")
     return None
 
 
