@@ -476,6 +476,23 @@ def test_an_emulator_whose_clock_stands_still_is_taken_for_hung(elf, tmp_path, m
     assert b.process.poll() is not None
 
 
+def test_an_emulator_that_throws_is_one_line_with_its_error(tmp_path, capfd, monkeypatch):
+    """An uncaught exception in Node: its error named in the one line, and Node's stack trace
+    kept off the terminal (fd 2 holds that line alone)."""
+    crash = tmp_path / "crash.mjs"
+    crash.write_text("import { createInterface } from 'node:readline';\n"
+                     "createInterface({ input: process.stdin }).on('line', () => {\n"
+                     "  throw new TypeError('mcu.flash is undefined');\n"
+                     "});\n")
+    monkeypatch.setattr(bridge, "BRIDGE_JS", crash)
+    out = tmp_path / "o"
+    assert main(["hil", "--test-firmware", "--minutes", "0.05", "--model-only", "--out", str(out)]) == 2
+    assert capfd.readouterr().err == ("tinydsm hil: error: hil = 'node': the emulator (rp2040js in node) exited with "
+                                      "status 1 during its 'load' request, at 0.000000 s emulated; node said: "
+                                      "TypeError: mcu.flash is undefined\n")
+    assert not out.exists()
+
+
 def test_an_emulator_that_dies_mid_run_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch):
     """tinydsm hil with its emulated board killed after a few steps: one line naming the
     cause, exit 2, no traceback, nothing written."""

@@ -35,6 +35,7 @@ import select
 import shutil
 import signal
 import subprocess
+import tempfile
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -247,9 +248,12 @@ class Bridge:
                                                       "firmware runs with --test-firmware)")
         flash = [[a, d.hex()] for a, d in [*flash_segments(elf), *preload]]  # a bad ELF: before Node starts
         env = {**os.environ, "TINYDSM_RP2040JS": str(rp2040js_path())}
+        # Node's stderr kept aside (a file: a pipe no one reads could fill and stop it), so that
+        # its last words go into the one line that says it died, not onto the user's terminal.
+        self._stderr = tempfile.TemporaryFile()
         # In this process's group, so a Ctrl-C reaches Node too; and killed if this process dies.
         self._proc = subprocess.Popen([node_path(), str(BRIDGE_JS)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                      env=env, preexec_fn=_die_with_parent)
+                                      stderr=self._stderr, env=env, preexec_fn=_die_with_parent)
         _live.add(self._proc)
         self.elf = Path(elf)
         self.reply_s = reply_s
@@ -308,8 +312,20 @@ class Bridge:
         code = self._proc.wait()
         how = (f"was killed by {signal.Signals(-code).name}" if code < 0 and -code in signal.valid_signals()
                else f"exited with status {code}")
+        said = self._last_words()
         self.close()
-        raise BridgeError("hil", "node", f"the emulator (rp2040js in node) {how} {self._where(op)}")
+        raise BridgeError("hil", "node", f"the emulator (rp2040js in node) {how} {self._where(op)}"
+                                         + (f"; node said: {said}" if said else ""))
+
+    def _last_words(self) -> str:
+        """The line of Node's stderr that names its uncaught exception ("TypeError: ..."), else
+        its last line; "" when it said nothing."""
+        import re
+
+        self._stderr.seek(0)
+        lines = [line.strip() for line in self._stderr.read()[-8192:].decode(errors="replace").splitlines()]
+        lines = [line for line in lines if line]
+        return next((line for line in lines if re.match(r"[A-Z]\w*Error\b", line)), lines[-1] if lines else "")
 
     def _hung(self, op: str, waited: float) -> None:
         self._proc.kill()
@@ -361,6 +377,7 @@ class Bridge:
                     pipe.close()
                 except OSError:  # a request left unsent to an emulator that died
                     pass
+        self._stderr.close()
         _live.discard(proc)
 
     def __enter__(self) -> "Bridge":
