@@ -158,3 +158,15 @@ def test_the_hil_prose_is_the_bench_s_runs():
     assert f"where the millirobot makes {min(steps)} to {max(steps)}" in text
     assert (f"{len(light)} runs, {sum(r['steps'] for r in light):,} steps, every one identical, "
             f"{sum(r['adc_reads'] for r in light):,} ADC reads answered by the light world") in text
+
+
+def test_the_sdk_tests_docs_hil_counts_are_the_ones_that_skip_without_the_sdk():
+    """"The five that run the Pico SDK firmware ... need PICO_SDK_PATH and RP2040_BOOTROM":
+    test_hil.py's tests that skip without them."""
+    import re
+
+    numbers = {"three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8}
+    text = " ".join((ROOT / "docs" / "hil.md").read_text().split())
+    (word,) = re.findall(r"The (\w+) that run the Pico SDK firmware", text)
+    source = (ROOT / "tests" / "hil" / "test_hil.py").read_text()
+    assert source.count('reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set') == numbers[word]
