@@ -337,6 +337,17 @@ def test_an_emulator_install_named_wrong_is_one_line(tmp_path, capsys, monkeypat
     assert not out.exists()
 
 
+def test_the_test_firmware_without_its_compiler_is_one_line(tmp_path, capsys, monkeypatch):
+    """--test-firmware needs arm-none-eabi-g++ (not the SDK): without it one line that names
+    it, not testfw's FileNotFoundError trace."""
+    monkeypatch.setattr(testfw, "available", lambda: False)
+    out = tmp_path / "o"
+    assert main(["hil", "--test-firmware", "--minutes", "0.05", "--model-only", "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm hil: error: runtime build: {testfw.CXX} is not installed "
+                                       "(scripts/toolchain installs it)\n")
+    assert not out.exists()
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""

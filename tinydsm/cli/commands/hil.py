@@ -125,7 +125,11 @@ def run(args: argparse.Namespace) -> int:
     if why is not None:
         raise UsageError("--firmware", None, why)
     if args.test_firmware:
-        elf, bootrom, entry = testfw.build(robot, experiment.seed), None, "vectors"
+        from tinydsm.toolchain.native_build import build_errors
+
+        with build_errors():  # no ARM compiler: one line, as the target image's build says it
+            elf = testfw.build(robot, experiment.seed)
+        bootrom, entry = None, "vectors"
     else:
         rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
         if not rom:
