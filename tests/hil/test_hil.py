@@ -229,7 +229,7 @@ def test_an_sdk_the_firmware_cannot_be_built_with_is_one_line(tmp_path, capsys, 
 
 
 def test_the_first_error_of_a_failed_build_is_its_cause():
-    from tinydsm.toolchain.sdk_build import first_error
+    from tinydsm.toolchain.native_build import first_error
 
     cmake = ("-- Configuring\nCMake Error at /sdk/external/pico_sdk_import.cmake:1 (message):\n  SDK location was not "
              "specified.\n  Please set PICO_SDK_PATH\nCall Stack (most recent call first):\n"

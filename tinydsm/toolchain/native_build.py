@@ -47,7 +47,8 @@ from . import object_cache
 from .c_api import declarations
 
 __all__ = ["CSRC", "INCLUDE_DIRS", "include_flags", "BUILD_ROOT", "STRICT_FLAGS", "TARGET_FLAGS", "SANITIZE_FLAGS",
-           "CXX", "NativeBuild", "BuildError", "build_errors", "build", "load", "load_path", "sanitizer_env", "cdef"]
+           "CXX", "NativeBuild", "BuildError", "build_errors", "first_error", "build", "load", "load_path",
+           "sanitizer_env", "cdef"]
 
 _ROOT = Path(__file__).resolve().parents[2]  # the checkout: csrc/ and build/ beside tinydsm/
 #: The runtime's sources.
@@ -96,9 +97,22 @@ class BuildError(TinyDsmError):
         self.output = output
 
 
-def _first_error(output: str) -> str:
-    lines = [ln.strip() for ln in output.splitlines() if ln.strip()]
-    return next((ln for ln in lines if "error" in ln.lower()), lines[0] if lines else "no output")
+def first_error(output: str) -> str:
+    """A build's first error in ``output``, on one line (a compiler's, cmake's, the linker's): a
+    ``CMake Error``'s message (its indented lines after the heading), else the first line that
+    says ``error``, else the first line."""
+    lines = output.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("CMake Error"):
+            message = []
+            for more in lines[i + 1:]:  # indented, up to a blank or an unindented line (a call stack)
+                if (more.strip() == "" and message) or (more.strip() and not more[0].isspace()):
+                    break
+                if more.strip():
+                    message.append(more.strip())
+            return " ".join(message) or line.strip()
+    said = [line.strip() for line in lines if line.strip()]
+    return next((line for line in said if "error" in line.lower()), said[0] if said else "no output")
 
 
 @contextlib.contextmanager
@@ -117,7 +131,7 @@ def build_errors() -> Iterator[None]:
         cmd = [str(c) for c in exc.cmd]
         what = cmd[cmd.index("-c") + 1] if "-c" in cmd[:-1] else "the link"
         output = (exc.stderr or "") + (exc.stdout or "")
-        raise BuildError(f"{Path(cmd[0]).name} failed on {what}: {_first_error(output)}", output) from exc
+        raise BuildError(f"{Path(cmd[0]).name} failed on {what}: {first_error(output)}", output) from exc
     except cffi.VerificationError as exc:  # cffi's own wrapper source (its output went to the terminal)
         raise BuildError(f"cffi's wrapper does not compile: {exc}") from exc
 

@@ -24,8 +24,9 @@ from tinydsm.model.errors import UsageError
 from tinydsm.model.params import RobotConfig
 
 from tinydsm.config import build_cache
+from tinydsm.toolchain.native_build import first_error
 
-__all__ = ["build", "hil_robot", "first_error", "BUILD_ROOT"]
+__all__ = ["build", "hil_robot", "BUILD_ROOT"]
 
 BUILD_ROOT = Path(__file__).resolve().parent.parent.parent / "build" / "hil-sdk"
 
@@ -46,24 +47,6 @@ def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
                         ("tools", "\0".join(build_cache.tool_id(t) for t in ("arm-none-eabi-gcc", "cmake")).encode())):
         h.update(label.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
     return h.hexdigest()[:16]
-
-
-def first_error(output: str) -> str:
-    """cmake's or the compiler's first error in ``output``, on one line: a ``CMake Error``'s
-    message (its indented lines after the heading), else the first line that says ``error``,
-    else the last line."""
-    lines = output.splitlines()
-    for i, line in enumerate(lines):
-        if line.startswith("CMake Error"):
-            message = []
-            for more in lines[i + 1:]:  # indented, up to a blank or an unindented line (a call stack)
-                if (more.strip() == "" and message) or (more.strip() and not more[0].isspace()):
-                    break
-                if more.strip():
-                    message.append(more.strip())
-            return " ".join(message) or line.strip()
-    said = [line.strip() for line in lines if line.strip()]
-    return next((line for line in said if "error" in line.lower()), said[-1] if said else "no output")
 
 
 def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None,
