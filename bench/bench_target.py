@@ -89,6 +89,8 @@ PROBES: dict[str, Probe] = {
     "dsm_arena_alloc": _arena_alloc,
     "dsm_buddy_alloc": _buddy(free=False),
     "dsm_buddy_free": _buddy(free=True),
+    # 3^k - 1 by k multiplications: a k drawn over uint32 would run for minutes; the skills' k is 1 or 2
+    "dsm_q_n_actions": lambda t, r: t.lib.dsm_q_n_actions(1 + r.below(2)),
 }
 
 
@@ -117,6 +119,16 @@ def measure(t: Target, name: str, probe: Probe, calls: int, seed: int) -> dict[s
                 instructions=statistics.median(instructions), stack=max(stack))
 
 
+def probes_for(t: Target) -> tuple[dict[str, Probe], list[str]]:
+    """Every function the bench measures on ``t``'s image, with its probe: the set-ups above,
+    and every other function of integers only on drawn arguments (their names, the second)."""
+    probes = {n: p for n, p in PROBES.items() if hasattr(t.lib, n)}
+    drawn = [fn.name for fn in functions() if fn.name not in probes and fn.params and hasattr(t.lib, fn.name)
+             and all(p.kind == "int" for p in fn.params)]
+    probes |= {name: _scalar_probe(next(f for f in functions() if f.name == name)) for name in drawn}
+    return probes, drawn
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=200)
@@ -125,10 +137,7 @@ def main() -> None:
     built = tb.build(load_robot())
     t = Target(built.elf)
     t_sdk = Target(built.elf, divider="sdk")
-    probes = {n: p for n, p in PROBES.items() if hasattr(t.lib, n)}
-    drawn = [fn.name for fn in functions() if fn.name not in probes and fn.params and hasattr(t.lib, fn.name)
-             and all(p.kind == "int" for p in fn.params)]
-    probes |= {name: _scalar_probe(next(f for f in functions() if f.name == name)) for name in drawn}
+    probes, drawn = probes_for(t)
     print(f"image {built.elf}; {args.calls} calls each, seed {args.seed}")
     graph = stack_graph(built.elf)
     print(f"{'function':<24} {'min':>7} {'median':>7} {'max':>7} {'sdk÷':>7} {'instr':>7} {'stack B':>7} "
