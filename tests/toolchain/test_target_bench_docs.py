@@ -19,3 +19,43 @@ def test_every_probe_of_the_bench_returns(target):
     for name, probe in probes.items():
         probe(target, bench.Rng(1))
         assert target.last.function == name and target.last.instructions < 1_000_000, (name, target.last)
+
+
+def _rows(bench, target, sdk_target) -> dict[str, list[str]]:
+    """The bench's figures of each function docs/target.md's table names, as its cells."""
+    from tinydsm.config import rp2040
+    from tinydsm.toolchain.stack_bound import stack_graph
+
+    probes, _ = bench.probes_for(target)
+    graph = stack_graph(target.elf)
+    rows = {}
+    for line in DOC.read_text().split("| function | min | median | max | sdk÷ |", 1)[1].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        name = line.strip("|").split("|")[0].split()[0]
+        m = bench.measure(target, name, probes[name], 200, 1)
+        sdk = bench.measure(sdk_target, name, probes[name], 200, 1)["median"]
+        rows[name] = [f"{m['min']:,}", f"{m['median']:,g}", f"{m['max']:,}", f"{sdk:,g}", f"{m['instructions']:,g}",
+                      str(m["stack"]), str(graph.bound(name)), f"{sdk / rp2040.CLOCK_HZ * 1e6:.2f}"]
+    return rows
+
+
+def test_the_bench_s_table_is_what_it_measures_now(target_build, target):
+    """docs/target.md's table of bench_target.py (200 calls, seed 1), cell for cell."""
+    from tinydsm.toolchain.target import Target
+
+    bench = load_bench("bench_target")
+    rows = _rows(bench, target, Target(target_build.elf, divider="sdk"))
+    quoted = {}
+    for line in DOC.read_text().split("| function | min | median | max | sdk÷ |", 1)[1].splitlines()[2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        quoted[cells[0].split()[0]] = cells[1:]
+    assert len(quoted) == 7 and quoted == rows
+    # "the mark reaches the bound on the PRNG and arena calls, and comes within 8 B of it on the buddy heap's"
+    assert all(rows[n][5] == rows[n][6] for n in rows if not n.startswith("dsm_buddy"))
+    (gap,) = {int(rows[n][6]) - int(rows[n][5]) for n in rows if n.startswith("dsm_buddy")}
+    text = " ".join(DOC.read_text().split())
+    assert (f"the mark reaches the bound on the PRNG and arena calls, and comes within {gap} B of it on the buddy "
+            "heap's") in text
