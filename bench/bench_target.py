@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import struct
+import time
 from typing import Callable
 
 from tinydsm.toolchain.target import Target
@@ -159,6 +160,27 @@ def main() -> None:
     core = elf_sizes(tb.build(load_robot(), unit_hooks=False, api=RUNTIME_CALLS).elf)
     print(f"the DSM core, as the firmware links the runtime (no unit-test hook, the C API it calls): flash "
           f"{core.flash} B (text {core.text}, rodata {core.rodata}); by file: bench/bench_core_flash.py")
+    per_call, per_instruction = emulator_cost(t)
+    print(f"the emulator's own cost (wall time, this machine, median): {per_call:.0f} us a call (stack paint and "
+          f"mark included) + {per_instruction:.3f} us an instruction (the block hook's cycle count included)")
+
+
+def emulator_cost(t: Target, repeats: int = 30) -> tuple[float, float]:
+    """unicorn's cost in wall µs: a call of 2 instructions (dsm_runtime_abi), and each instruction
+    more (dsm_crc32 over 8 KiB against 64 B: its instructions grow with the bytes)."""
+    def median_us(call: Callable[[], object]) -> tuple[float, int]:
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            call()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times) * 1e6, t.last.instructions
+
+    call_us, _ = median_us(t.lib.dsm_runtime_abi)
+    small, big = bytearray(64), bytearray(8192)
+    short_us, short_n = median_us(lambda: t.lib.dsm_crc32(small, len(small), 0))
+    long_us, long_n = median_us(lambda: t.lib.dsm_crc32(big, len(big), 0))
+    return call_us, (long_us - short_us) / (long_n - short_n)
 
 
 if __name__ == "__main__":

@@ -330,9 +330,11 @@ class Target:
             raise TargetFault(f"{name}: more than {self.max_instructions} instructions (pc={pc:#010x})")
         if pc & ~1 != SENTINEL:
             raise TargetFault(f"{name}: stopped at pc={pc:#010x} without returning")
-        stack = self.read(_PAINT_BASE, painted)
-        pattern = STACK_PAINT.to_bytes(4, "little")
-        low = next((i for i in range(0, painted, 4) if stack[i:i + 4] != pattern), painted)
+        # the lowest word the call changed: the lowest set bit of the painted area XOR the paint
+        # (one pass in C; a Python loop over the ~2,000 words cost 0.25 ms a call)
+        changed = (int.from_bytes(self.read(_PAINT_BASE, painted), "little")
+                   ^ int.from_bytes(STACK_PAINT.to_bytes(4, "little") * (painted // 4), "little"))
+        low = ((changed & -changed).bit_length() - 1) // 32 * 4 if changed else painted
         if low == 0:
             raise TargetFault(f"{name}: the stack overflowed the painted {painted} bytes")
         self.last = CallStats(function=name, instructions=self._instructions, cycles=self._cycles,
