@@ -621,6 +621,27 @@ def test_a_store_that_overlaps_the_firmware_is_refused_at_boot():
 @pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
                     reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
                            "(docs/hil.md)")
+def test_a_watchdog_reset_mid_run_stops_the_loop_saying_so():
+    """The hanging build in the loop: steps 0 to 2 identical, then the watchdog resets the chip;
+    the run stops there naming the reset and the step, not at the fresh boot's "step 0" as a
+    divergence of the step counter ("step: Python 3, firmware 0")."""
+    from tinydsm.hil.lockstep import HilError
+    from tinydsm.toolchain.sdk_build import build
+
+    elf = build(ROBOT, 1, defines={"TINYDSM_HANG_AT_STEP": "3"})  # the watchdog test's build
+    rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])
+    done = []
+    with Hil(ROBOT, ExperimentConfig(minutes=0.3, seed=1), elf, bootrom=rom) as h:
+        with pytest.raises(HilError, match=r"was reset by its watchdog at \d+\.\d{3} s emulated, in step 3: it stopped "
+                                           r"feeding it for \[firmware\] watchdog_ms = 2,000 ms \(a hang\)"):
+            for st in h.steps():
+                done.append(st.line["step"])
+        assert done == [0, 1, 2] and h.divergence is None and h.counts["watchdog_resets"] == 1
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
 def test_a_hung_loop_is_reset_by_the_watchdog_and_the_next_boot_says_so():
     """The test build TINYDSM_HANG_AT_STEP=3 steps 0 to 2, then hangs; the watchdog resets the
     chip WATCHDOG_MS after its last feed, keeping flash, REASON and the scratch registers;

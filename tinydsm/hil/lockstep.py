@@ -285,8 +285,14 @@ class Hil:
             moving = current is not None
             self._maybe_send(moving)
             horizon = self.now_ns + HUNG_NS if moving else self.camera.horizon(self.now_ns)
-            for ev in self._run(min(horizon, last_progress + HUNG_NS), ("line", "motor", "watch", "led", "adc")):
+            for ev in self._run(min(horizon, last_progress + HUNG_NS),
+                                ("line", "motor", "watch", "led", "adc", "reset")):
                 kind = ev["type"]
+                if kind == "watchdog_reset":  # the chip boots afresh: every step after would differ, unexplained
+                    raise HilError("--firmware", str(self.elf), f"was reset by its watchdog at {ev['t_ns'] / 1e9:.3f} s "
+                                                                f"emulated, in step {self.agent.step_count}: it stopped "
+                                                                f"feeding it for [firmware] watchdog_ms = "
+                                                                f"{self.robot.firmware.watchdog_ms:,} ms (a hang)")
                 if kind == "adc":
                     served.append(self._answer(ev))
                 elif kind == "led":
