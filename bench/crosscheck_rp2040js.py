@@ -127,7 +127,10 @@ def run_steps(t: Target, steps: int = 12, seed: int = 3) -> None:
         target.replay(res.poses)
 
 
-def compare(built, lib: str, verbose: bool) -> None:
+def compare(built, lib: str) -> list[dict]:
+    """Every call recorded in unicorn and replayed in rp2040js: its name, instruction count, and
+    both cycle counts (``cycles``, ``js``). Raises AssertionError where a result or an
+    instruction count differs (then the cycles compare nothing)."""
     t = Recording(built.elf)
     t.calls.clear()  # the startup's call is not compared
     run_calls(t)
@@ -140,23 +143,24 @@ def compare(built, lib: str, verbose: bool) -> None:
         driver.write_text(DRIVER)
         js = json.loads(subprocess.run(["node", str(driver), str(job)], capture_output=True, text=True, check=True,
                                        env={**os.environ, "RP2040JS": str(Path(lib).resolve())}).stdout)
-    if verbose:
-        print(f"{'call':<22} {'instr':>6} {'js':>6} {'cycles':>7} {'js':>7} {'dev %':>6}")
-    worst = 0.0
-    total_u = total_js = 0
+    rows = []
     for c, j in zip(t.calls, js):
         assert j["r0"] == c["r0"], (c["name"], j, c["r0"])
-        dev = 100.0 * (c["cycles"] - j["cycles"]) / j["cycles"]
-        worst = max(worst, abs(dev))
-        total_u += c["cycles"]
-        total_js += j["cycles"]
         assert j["instructions"] == c["instructions"], (c["name"], j, c["instructions"])
-        if verbose:
-            print(f"{c['name']:<22} {c['instructions']:>6} {j['instructions']:>6} {c['cycles']:>7} {j['cycles']:>7} "
-                  f"{dev:>6.2f}")
-    print(f"PUSH_LR_CYCLES = {cycles.PUSH_LR_CYCLES}: {len(js)} calls, same results and instruction counts; cycles "
-          f"{total_u} vs {total_js} in all ({100.0 * (total_u - total_js) / total_js:+.2f} %); largest deviation "
-          f"{worst:.2f} %")
+        rows.append({"name": c["name"], "instructions": c["instructions"], "cycles": c["cycles"], "js": j["cycles"]})
+    return rows
+
+
+def deviation(row: dict) -> float:
+    """How far unicorn's estimate is from rp2040js's, in % of rp2040js's."""
+    return 100.0 * (row["cycles"] - row["js"]) / row["js"]
+
+
+def summary(rows: list[dict]) -> str:
+    total_u, total_js = sum(r["cycles"] for r in rows), sum(r["js"] for r in rows)
+    return (f"PUSH_LR_CYCLES = {cycles.PUSH_LR_CYCLES}: {len(rows)} calls, same results and instruction counts; "
+            f"cycles {total_u} vs {total_js} in all ({100.0 * (total_u - total_js) / total_js:+.2f} %); largest "
+            f"deviation {max(abs(deviation(r)) for r in rows):.2f} %")
 
 
 def main() -> None:
@@ -166,9 +170,14 @@ def main() -> None:
     if not lib or not Path(lib, "package.json").exists():
         sys.exit("no rp2040js: run npm ci at the project's root (scripts/setup does), or set RP2040JS")
     built = tb.build(load_robot())
-    compare(built, lib, verbose=True)
+    rows = compare(built, lib)
+    print(f"{'call':<22} {'instr':>6} {'js':>6} {'cycles':>7} {'js':>7} {'dev %':>6}")
+    for r in rows:
+        print(f"{r['name']:<22} {r['instructions']:>6} {r['instructions']:>6} {r['cycles']:>7} {r['js']:>7} "
+              f"{deviation(r):>6.2f}")
+    print(summary(rows))
     cycles.PUSH_LR_CYCLES = 0
-    compare(built, lib, verbose=False)
+    print(summary(compare(built, lib)))
 
 
 if __name__ == "__main__":

@@ -59,3 +59,29 @@ def test_the_bench_s_table_is_what_it_measures_now(target_build, target):
     text = " ".join(DOC.read_text().split())
     assert (f"the mark reaches the bound on the PRNG and arena calls, and comes within {gap} B of it on the buddy "
             "heap's") in text
+
+
+def test_the_cross_check_s_figures_are_what_it_measures_now(target_build, monkeypatch):
+    """docs/target.md's "Cross-check against rp2040js": bench/crosscheck_rp2040js.py's calls
+    replayed in rp2040js, their totals, the steps' deviation, the largest one, and none with
+    PUSH's LR cycle counted as rp2040js counts it."""
+    import pytest
+
+    from tinydsm.hil import bridge
+    from tinydsm.toolchain import cycles
+
+    if not bridge.available():
+        pytest.skip(bridge.why_unavailable())
+    bench = load_bench("crosscheck_rp2040js")
+    rows = bench.compare(target_build, str(bridge.rp2040js_path()))
+    text = " ".join(DOC.read_text().split())
+    total, js = sum(r["cycles"] for r in rows), sum(r["js"] for r in rows)
+    steps = [bench.deviation(r) for r in rows if r["name"] == "dsm_target_replay_step"]
+    worst = max(rows, key=lambda r: abs(bench.deviation(r)))
+    assert f"It records {len(rows)} C API calls" in text and len(steps) == 12
+    assert (f"**Cycles:** {total:,} against rp2040js's {js:,} in all, or {100 * (total - js) / js:+.2f} %. A whole "
+            f"DSM step deviates by {min(steps):.2f} % to {max(steps):.2f} %. The largest deviation on one call is "
+            f"{bench.deviation(worst):+.2f} %, on `{worst['name']}`: {worst['cycles']} against {worst['js']} "
+            "cycles.") in text
+    monkeypatch.setattr(cycles, "PUSH_LR_CYCLES", 0)
+    assert all(r["cycles"] == r["js"] for r in bench.compare(target_build, str(bridge.rp2040js_path())))
