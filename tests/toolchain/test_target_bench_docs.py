@@ -83,5 +83,6 @@ def test_the_cross_check_s_figures_are_what_it_measures_now(target_build, monkey
             f"DSM step deviates by {min(steps):.2f} % to {max(steps):.2f} %. The largest deviation on one call is "
             f"{bench.deviation(worst):+.2f} %, on `{worst['name']}`: {worst['cycles']} against {worst['js']} "
             "cycles.") in text
+    assert f"agrees with unicorn's to within {max(steps):.2f} % on the DSM step (the cross-check above)" in text
     monkeypatch.setattr(cycles, "PUSH_LR_CYCLES", 0)
     assert all(r["cycles"] == r["js"] for r in bench.compare(target_build, str(bridge.rp2040js_path())))
