@@ -504,6 +504,29 @@ def test_an_emulator_that_throws_is_one_line_with_its_error(tmp_path, capfd, mon
     assert not out.exists()
 
 
+def test_an_emulator_that_prints_no_reply_or_warns_on_and_on_is_handled(elf, tmp_path, monkeypatch):
+    """A line on the protocol's stdout that is no JSON is one BridgeError naming it, not a
+    JSONDecodeError trace; Node's stderr (rp2040js's console.warn of every bad SIO access) is
+    emptied past 1 MiB rather than left to fill the disk."""
+    noisy = tmp_path / "noisy.mjs"
+    noisy.write_text("import { writeSync } from 'node:fs';\n"
+                     "import { createInterface } from 'node:readline';\n"
+                     "createInterface({ input: process.stdin }).on('line', (line) => {\n"
+                     "  if (JSON.parse(line).op === 'run') { writeSync(1, 'Read from invalid SIO address: 40\\n'); "
+                     "return; }\n"
+                     "  writeSync(2, 'x'.repeat(3 << 20));\n"
+                     "  writeSync(1, '{\"ok\": true, \"ns_per_cycle\": 8}\\n');\n"
+                     "});\n")
+    monkeypatch.setattr(bridge, "BRIDGE_JS", noisy)
+    b = bridge.Bridge(elf, motors=[], entry="vectors")
+    assert os.fstat(b._stderr.fileno()).st_size == 0
+    with pytest.raises(bridge.BridgeError) as err:
+        b.run(10_000_000)
+    assert str(err.value) == ("hil = 'node': the emulator printed what is no reply during its 'run' request, at "
+                              "0.000000 s emulated: 'Read from invalid SIO address: 40'")
+    assert b.process.poll() is not None
+
+
 def test_an_emulator_that_dies_mid_run_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch):
     """tinydsm hil with its emulated board killed after a few steps: one line naming the
     cause, exit 2, no traceback, nothing written."""

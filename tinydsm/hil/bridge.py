@@ -201,6 +201,9 @@ class RunResult:
 
 
 _live: set[subprocess.Popen] = set()
+#: Node's stderr is emptied past this (rp2040js's console.warn of each bad SIO access could fill
+#: a disk in a runaway); only its last words, when it dies, are read.
+_STDERR_KEPT = 1 << 20
 _PR_SET_PDEATHSIG = 1
 
 
@@ -299,8 +302,17 @@ class Bridge:
                     self._gone(op)
                 self._pending += chunk
             line, _, self._pending = self._pending.partition(b"\n")
-            message = json.loads(line)
+            try:
+                message = json.loads(line)
+            except ValueError:
+                self._proc.kill()
+                self.close()
+                raise BridgeError("hil", "node", f"the emulator printed what is no reply {self._where(op)}: "
+                                                 f"{line[:200].decode(errors='replace')!r}") from None
             if "beat" not in message:
+                if os.fstat(self._stderr.fileno()).st_size > _STDERR_KEPT:  # a firmware's warnings, on and on
+                    self._stderr.seek(0)  # the offset is Node's too: it writes from the start again
+                    self._stderr.truncate()
                 return message
             if message["beat"] != self._t_ns:  # a run going on: its clock moved
                 self._t_ns, since = message["beat"], time.monotonic()
