@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import struct
+import time
 from typing import Callable
 
 from tinydsm.toolchain.target import Target
@@ -89,6 +90,8 @@ PROBES: dict[str, Probe] = {
     "dsm_arena_alloc": _arena_alloc,
     "dsm_buddy_alloc": _buddy(free=False),
     "dsm_buddy_free": _buddy(free=True),
+    # 3^k - 1 by k multiplications: a k drawn over uint32 would run for minutes; the skills' k is 1 or 2
+    "dsm_q_n_actions": lambda t, r: t.lib.dsm_q_n_actions(1 + r.below(2)),
 }
 
 
@@ -117,6 +120,16 @@ def measure(t: Target, name: str, probe: Probe, calls: int, seed: int) -> dict[s
                 instructions=statistics.median(instructions), stack=max(stack))
 
 
+def probes_for(t: Target) -> tuple[dict[str, Probe], list[str]]:
+    """Every function the bench measures on ``t``'s image, with its probe: the set-ups above,
+    and every other function of integers only on drawn arguments (their names, the second)."""
+    probes = {n: p for n, p in PROBES.items() if hasattr(t.lib, n)}
+    drawn = [fn.name for fn in functions() if fn.name not in probes and fn.params and hasattr(t.lib, fn.name)
+             and all(p.kind == "int" for p in fn.params)]
+    probes |= {name: _scalar_probe(next(f for f in functions() if f.name == name)) for name in drawn}
+    return probes, drawn
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=200)
@@ -125,10 +138,7 @@ def main() -> None:
     built = tb.build(load_robot())
     t = Target(built.elf)
     t_sdk = Target(built.elf, divider="sdk")
-    probes = {n: p for n, p in PROBES.items() if hasattr(t.lib, n)}
-    drawn = [fn.name for fn in functions() if fn.name not in probes and fn.params and hasattr(t.lib, fn.name)
-             and all(p.kind == "int" for p in fn.params)]
-    probes |= {name: _scalar_probe(next(f for f in functions() if f.name == name)) for name in drawn}
+    probes, drawn = probes_for(t)
     print(f"image {built.elf}; {args.calls} calls each, seed {args.seed}")
     graph = stack_graph(built.elf)
     print(f"{'function':<24} {'min':>7} {'median':>7} {'max':>7} {'sdk÷':>7} {'instr':>7} {'stack B':>7} "
@@ -150,6 +160,27 @@ def main() -> None:
     core = elf_sizes(tb.build(load_robot(), unit_hooks=False, api=RUNTIME_CALLS).elf)
     print(f"the DSM core, as the firmware links the runtime (no unit-test hook, the C API it calls): flash "
           f"{core.flash} B (text {core.text}, rodata {core.rodata}); by file: bench/bench_core_flash.py")
+    per_call, per_instruction = emulator_cost(t)
+    print(f"the emulator's own cost (wall time, this machine, median): {per_call:.0f} us a call (stack paint and "
+          f"mark included) + {per_instruction:.3f} us an instruction (the block hook's cycle count included)")
+
+
+def emulator_cost(t: Target, repeats: int = 30) -> tuple[float, float]:
+    """unicorn's cost in wall µs: a call of 2 instructions (dsm_runtime_abi), and each instruction
+    more (dsm_crc32 over 8 KiB against 64 B: its instructions grow with the bytes)."""
+    def median_us(call: Callable[[], object]) -> tuple[float, int]:
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            call()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times) * 1e6, t.last.instructions
+
+    call_us, _ = median_us(t.lib.dsm_runtime_abi)
+    small, big = bytearray(64), bytearray(8192)
+    short_us, short_n = median_us(lambda: t.lib.dsm_crc32(small, len(small), 0))
+    long_us, long_n = median_us(lambda: t.lib.dsm_crc32(big, len(big), 0))
+    return call_us, (long_us - short_us) / (long_n - short_n)
 
 
 if __name__ == "__main__":

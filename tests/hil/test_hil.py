@@ -7,10 +7,12 @@ full Pico SDK firmware's run needs PICO_SDK_PATH and RP2040_BOOTROM too, and ski
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -126,6 +128,58 @@ def test_a_mutant_firmware_is_caught(elf, monkeypatch):
         assert h.divergence is not None and h.divergence.step == 2 and "image byte 0x64" in h.divergence.line()
 
 
+def test_a_side_whose_step_fails_where_the_model_stepped_is_a_divergence(elf, tmp_path, capsys, monkeypatch):
+    """The host build (or the unicorn image) refusing a step the model and the firmware
+    completed is that side's divergence at that step, as tinydsm verify reports it: exit 1
+    with the line, no NativeError trace."""
+    from tinydsm.toolchain.native import NativeAgent, NativeError
+
+    real = NativeAgent.replay
+
+    def refuses(self, poses, scalars=()):
+        if self.step_count == 3:
+            raise NativeError(7, "dsm_replay_step")
+        return real(self, poses, scalars)
+
+    monkeypatch.setattr(NativeAgent, "replay", refuses)
+    with Hil(ROBOT, ExperimentConfig(minutes=0.2, seed=1), elf, entry="vectors", sides=("C++",)) as h:
+        steps = list(h.steps())
+    assert h.divergence is not None and h.divergence.side == "C++" and steps[-1].line["step"] == 3
+    assert h.divergence.line().startswith("diverged at step 3: result the C++ step failed: dsm_replay_step")
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.2", "--out", str(out)]) == 1
+    assert "diverged at step 3: result the C++ step failed: dsm_replay_step" in capsys.readouterr().out
+
+
+def _rom_like(tmp_path):
+    """16 KiB with the bootrom's magic at 0x10 and nothing else: what load_bootrom checks."""
+    rom = tmp_path / "rom-like.bin"
+    rom.write_bytes(bytes(16) + b"Mu\x01\x02" + bytes(16384 - 20))
+    return rom
+
+
+def test_a_bootrom_that_is_none_is_one_line_before_the_firmware_runs(tmp_path, capsys):
+    """A file of the bootrom's size that is no bootrom (zeros, a flash dump) would let the SDK
+    firmware fault at its first ROM call, at 0.000001 s, blamed on --firmware: it is refused,
+    naming --bootrom; rp2040js's bootrom.ts form is read and checked the same way."""
+    for name, data in (("zeros.bin", bytes(16384)), ("flash.bin", bytes(range(256)) * 64)):
+        rom = tmp_path / name
+        rom.write_bytes(data)
+        magic = data[16:19].hex(" ")
+        assert main(["hil", "--bootrom", str(rom), "--firmware", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+        assert capsys.readouterr().err == (f"tinydsm hil: error: --bootrom = '{rom}': is no RP2040 bootrom: its bytes "
+                                           f"at 0x10 are {magic}, not the ROM's magic 4d 75 01 ('Mu', 1)\n")
+    good = _rom_like(tmp_path).read_bytes()
+    words = ",\n".join(f"0x{int.from_bytes(good[i:i + 4], 'little'):08x}" for i in range(0, 16384, 4))
+    ts = tmp_path / "bootrom.ts"
+    ts.write_text(f"export const bootromB1 = new Uint32Array([\n{words}\n]);\n")
+    assert bridge.load_bootrom(ts) == good
+    ts.write_text(ts.read_text().replace("0x0201754d", "0x00000000"))
+    with pytest.raises(bridge.BridgeError, match="is no RP2040 bootrom"):
+        bridge.load_bootrom(ts)
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsys):
     assert main(["hil", "--test-firmware", "--link-faults", "2", "--out", str(tmp_path / "o")]) == 2
     assert "--link-faults" in capsys.readouterr().err
@@ -140,8 +194,7 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     from tinydsm.plan.scale import with_copies
 
     bigger = testfw.build(with_copies(ROBOT, "ML", 3), 1)
-    rom = tmp_path / "zeros.bin"  # the right size: the firmware is refused before it would run
-    rom.write_bytes(bytes(16384))
+    rom = _rom_like(tmp_path)  # a bootrom to the checks: the firmware is refused before it would run
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
     assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
     from tinydsm.toolchain import target_build
@@ -151,13 +204,156 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     assert "has no link_frames symbol" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
+@pytest.mark.skipif(not (shutil.which("cmake") and shutil.which("arm-none-eabi-gcc")), reason="no cmake or ARM gcc")
+def test_an_sdk_the_firmware_cannot_be_built_with_is_one_line(tmp_path, capsys, monkeypatch):
+    """PICO_SDK_PATH at an SDK 1.x (the project's CMakeLists refuses it): cmake's own message
+    in one line naming PICO_SDK_PATH, exit 2, no CalledProcessError trace, nothing left
+    behind (no --out, no build folder)."""
+    from tinydsm.toolchain import sdk_build
+
+    sdk = tmp_path / "pico-sdk-1.5.1"
+    (sdk / "external").mkdir(parents=True)
+    (sdk / "external" / "pico_sdk_import.cmake").write_text(
+        "set(PICO_PLATFORM rp2040)\nset(PICO_SDK_VERSION_MAJOR 1)\nset(PICO_SDK_VERSION_STRING 1.5.1)\n"
+        "macro(pico_sdk_init)\nendmacro()\n")
+    monkeypatch.setenv("PICO_SDK_PATH", str(sdk))
+    root = tmp_path / "cache"
+    monkeypatch.setattr(sdk_build, "BUILD_ROOT", root)
+    out = tmp_path / "o"
+    assert main(["hil", "--bootrom", str(_rom_like(tmp_path)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tinydsm hil: error: PICO_SDK_PATH = ") and err.count("\n") == 1, err
+    assert err.endswith(f": the firmware's cmake configure failed (exit 1): the Pico SDK at {sdk} is 1.5.1; this "
+                        "project needs 2.x\n"), err
+    assert not out.exists() and list(root.iterdir()) == []
+
+
+def test_the_first_error_of_a_failed_build_is_its_cause():
+    from tinydsm.toolchain.native_build import first_error
+
+    cmake = ("-- Configuring\nCMake Error at /sdk/external/pico_sdk_import.cmake:1 (message):\n  SDK location was not "
+             "specified.\n  Please set PICO_SDK_PATH\nCall Stack (most recent call first):\n"
+             "  CMakeLists.txt:17 (include)\n\n-- Configuring incomplete, errors occurred!\n")
+    assert first_error(cmake) == "SDK location was not specified. Please set PICO_SDK_PATH"
+    gcc = "[ 10%] Building CXX object\n/p/src/main.cpp:3:10: fatal error: pico/stdlib.h: No such file\ncompilation\n"
+    assert first_error(gcc) == "/p/src/main.cpp:3:10: fatal error: pico/stdlib.h: No such file"
+    assert first_error("make: *** [all] Killed\n") == "make: *** [all] Killed"
+    assert first_error("") == "no output"
+
+
+def test_the_bare_test_firmware_given_as_an_sdk_build_is_one_line(elf, tmp_path, capsys):
+    """--firmware with the bare test firmware (no boot2): refused naming what it is, before
+    it would run into rp2040js's warnings at the flash base."""
+    assert main(["hil", "--bootrom", str(_rom_like(tmp_path)), "--firmware", str(elf), "--out",
+                 str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err == (f"tinydsm hil: error: --firmware = '{elf}': has no .boot2 section: not a Pico "
+                                       "SDK build (the bare test firmware runs with --test-firmware)\n")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_firmware_that_faults_says_how_in_words(elf, tmp_path):
+    """A BKPT at the reset handler: the HilError says what the core hit, where, in words (no
+    event dict); rp2040js's warnings, the first and how many, and what stopped the core."""
+    from elftools.elf.elffile import ELFFile
+
+    from tinydsm.hil.lockstep import HilError, stop_cause
+
+    data = bytearray(elf.read_bytes())
+    with open(elf, "rb") as fh:
+        segments = [(s["p_paddr"], s["p_offset"], s["p_filesz"]) for s in ELFFile(fh).iter_segments()
+                    if s["p_type"] == "PT_LOAD"]
+    at = lambda address: next(off + address - base for base, off, size in segments  # noqa: E731
+                              if base <= address < base + size)
+    reset = int.from_bytes(data[at(0x1000_0004):at(0x1000_0004) + 4], "little") & ~1
+    data[at(reset):at(reset) + 2] = b"\x42\xbe"  # BKPT #0x42
+    patched = tmp_path / "bkpt.elf"
+    patched.write_bytes(bytes(data))
+    with Hil(ROBOT, ExperimentConfig(minutes=0.1, seed=1), patched, entry="vectors") as h:
+        with pytest.raises(HilError) as err:
+            h.start()
+    assert str(err.value) == (f"--firmware = '{patched}': stopped at 0.000000 s emulated: a BKPT or UDF instruction "
+                              f"(code 66) at pc 0x{reset:08x}")
+    warned = [{"type": "warning", "t_ns": 8, "text": f"[RP2040] Write to undefined address: {a:x}"} for a in (4, 8)]
+    stopped = {"type": "warning", "t_ns": 9,
+               "text": "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!"}
+    assert stop_cause([*warned, stopped]) == ("[RP2040] Write to undefined address: 4 (the first of 3 warnings), then "
+                                              "[CortexM0Core] Warning: Instruction at -2 is not implemented yet!")
+    assert stop_cause([]) == "rp2040js said no cause"
+
+
+def test_a_firmware_folder_with_two_builds_is_one_line(elf, tmp_path, capsys):
+    """--firmware DIR holding two robots' (or two seeds') builds: which one runs is not a guess
+    (the first in name order, before): refused naming them."""
+    for name in ("a/build/millirobot_firmware.elf", "b/build/millirobot_firmware.elf"):
+        (tmp_path / name).parent.mkdir(parents=True)
+        (tmp_path / name).write_bytes(elf.read_bytes())
+    out = tmp_path / "o"
+    assert main(["hil", "--bootrom", str(_rom_like(tmp_path)), "--firmware", str(tmp_path), "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm hil: error: --firmware = '{tmp_path}': holds 2 firmware ELFs "
+                                       "(a/build/millirobot_firmware.elf, b/build/millirobot_firmware.elf): name the "
+                                       "one to run\n")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("fault, said", [
+    (["--link-burst", "-1"], "--link-burst = -1.0: must be in [0, 3) emulated s: within the run"),
+    (["--link-burst", "nan"], "--link-burst = nan: must be in [0, 3) emulated s: within the run"),
+    (["--link-burst", "3"], "--link-burst = 3.0: must be in [0, 3) emulated s: within the run"),
+    (["--link-silence", "1e9,1"], "--link-silence = '1e9,1': starts at or after the run's end (3 emulated s)"),
+])
+def test_a_link_fault_outside_the_run_is_one_line(fault, said, tmp_path, capsys):
+    """A fault asked for must happen: a burst at nan went out at once, one at -1 at the first
+    frame, and a burst or silence past the run's end never (the run said identical, untested)."""
+    out = tmp_path / "o"
+    assert main(["hil", "--test-firmware", "--minutes", "0.05", *fault, "--out", str(out)]) == 2
+    assert capsys.readouterr().err == f"tinydsm hil: error: {said}\n"
+    assert not out.exists()
+
+
+def test_an_emulator_install_named_wrong_is_one_line(tmp_path, capsys, monkeypatch):
+    """TINYDSM_NODE or TINYDSM_RP2040JS naming no node or no rp2040js (or another version of
+    it) is refused in one line: not a FileNotFoundError trace from Popen, not the default
+    install taken silently instead, not Node's stack trace from its require."""
+    out = tmp_path / "o"
+    argv = ["hil", "--test-firmware", "--minutes", "0.05", "--model-only", "--out", str(out)]
+    fake = tmp_path / "other"
+    fake.mkdir()
+    (fake / "package.json").write_text('{"name": "rp2040js", "version": "1.3.0"}')
+    (tmp_path / "left-pad").mkdir()
+    (tmp_path / "left-pad" / "package.json").write_text('{"name": "left-pad", "version": "1.3.0"}')
+    for var, value, said in (
+            ("TINYDSM_NODE", str(tmp_path / "node"), f"TINYDSM_NODE = '{tmp_path / 'node'}' is no executable file (it "
+                                                      "names the node that runs the emulated RP2040)"),
+            ("TINYDSM_RP2040JS", str(tmp_path), f"TINYDSM_RP2040JS = '{tmp_path}' holds no package.json: it names the "
+                                                 "rp2040js package's folder"),
+            ("TINYDSM_RP2040JS", str(tmp_path / "left-pad"), f"{tmp_path / 'left-pad'} is the package 'left-pad', not "
+                                                              "rp2040js"),
+            ("TINYDSM_RP2040JS", str(fake), f"{fake} is rp2040js 1.3.0; the loop runs on {bridge.RP2040JS_VERSION}, "
+                                            "which package.json pins: run npm ci at the project's root")):
+        with monkeypatch.context() as m:
+            m.setenv(var, value)
+            assert main(argv) == 2
+        assert capsys.readouterr().err == f"tinydsm hil: error: --firmware: {said}\n"
+    assert not out.exists()
+
+
+def test_the_test_firmware_without_its_compiler_is_one_line(tmp_path, capsys, monkeypatch):
+    """--test-firmware needs arm-none-eabi-g++ (not the SDK): without it one line that names
+    it, not testfw's FileNotFoundError trace."""
+    monkeypatch.setattr(testfw, "available", lambda: False)
+    out = tmp_path / "o"
+    assert main(["hil", "--test-firmware", "--minutes", "0.05", "--model-only", "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (f"tinydsm hil: error: runtime build: {testfw.CXX} is not installed "
+                                       "(scripts/toolchain installs it)\n")
+    assert not out.exists()
+
+
 def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     """--firmware names a user's file: one that is no ELF (or cannot be read) is refused in
     one line by tinydsm hil and by the emulated board the link talks to, no pyelftools trace."""
     from tinydsm.hil import board
 
-    rom = tmp_path / "zeros.bin"
-    rom.write_bytes(bytes(16384))
+    rom = _rom_like(tmp_path)
     fake = tmp_path / "robot_firmware.elf"
     fake.write_text("not an ELF\n")
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(fake), "--out", str(tmp_path / "o")]) == 2
@@ -188,6 +384,18 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "identical:" in text
     assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png", RESULTS_MANIFEST}
+    # what ran and how fast: the firmware, and its awake time per step as the trace has it
+    assert text.startswith("tinydsm hil: robot millirobot, learner sa, seed 2, 0.3 emulated min, ")
+    import json
+    import statistics
+
+    awake = [r["firmware"]["awake_us"] for r in map(json.loads, (out / "trace.jsonl").read_text().splitlines())
+             if "selected" in r]
+    median, top = statistics.median(awake), max(awake)
+    line = next(t for t in text.splitlines() if t.startswith("firmware: "))
+    assert line == (f"firmware: {testfw.build(ROBOT, 2)} (the bare test firmware); awake per step "
+                    f"{median / 1e3:.3f} ms median, {top / 1e3:.3f} ms max ({median * 1e3 / 8:,.0f} and "
+                    f"{top * 1e3 / 8:,.0f} cycles at 125 MHz), against the paper's 10 to 30 ms a learning step")
 
 
 def test_a_run_in_which_no_step_completed_is_one_line_and_exit_1(tmp_path, capsys):
@@ -227,6 +435,119 @@ def test_sigterm_leaves_no_node_process(elf, tmp_path):
         pytest.fail(f"node {node} outlived its parent")
 
 
+def test_an_emulator_that_dies_or_hangs_is_named_and_killed(elf):
+    """rp2040js's process killed, or stopped (it answers nothing): a BridgeError that says so
+    and where the emulated clock was, within reply_s for a hang, and no Node process left."""
+    pins = ROBOT.pins
+    for sig, said in ((signal.SIGKILL, "was killed by SIGKILL during its 'run' request, at 0.010000 s emulated"),
+                      (signal.SIGSTOP, "answered nothing and its clock stood still for 2 s of wall time during its "
+                                       "'run' request, at 0.010000 s emulated: it was killed")):
+        b = bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, entry="vectors",
+                          reply_s=2.0)
+        b.run(10_000_000)
+        os.kill(b.process.pid, sig)
+        t0 = time.monotonic()
+        with pytest.raises(bridge.BridgeError) as err:
+            b.run(20_000_000)
+        assert str(err.value) == f"hil = 'node': the emulator (rp2040js in node) {said}"
+        assert time.monotonic() - t0 < 10 and b.process.poll() is not None
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "hil.md").read_text().split())
+    assert f"`bridge.REPLY_S` ({bridge.REPLY_S:g}) wall seconds" in doc
+
+
+def test_a_slow_run_beats_and_is_no_hang(elf):
+    """A run that takes longer than reply_s of wall time is no hang while its clock moves."""
+    pins = ROBOT.pins
+    with bridge.Bridge(elf, motors=[(m.pwm, m.dir) for _, m in pins.motors], uart=pins.uart, entry="vectors",
+                       reply_s=1.5) as b:
+        t0 = time.monotonic()
+        r = b.run(120_000_000_000, stop=())  # 2 emulated minutes of an idle firmware: a few wall s
+        assert r.stop == "until" and time.monotonic() - t0 > 1.5
+
+
+def test_an_emulator_whose_clock_stands_still_is_taken_for_hung(elf, tmp_path, monkeypatch):
+    """An emulator that beats but whose clock does not move (an alarm firing again and again at
+    one instant) is hung too."""
+    fake = tmp_path / "stuck.mjs"
+    fake.write_text("import { writeSync } from 'node:fs';\n"
+                    "import { createInterface } from 'node:readline';\n"
+                    "createInterface({ input: process.stdin }).on('line', (line) => {\n"
+                    "  if (JSON.parse(line).op !== 'run') {\n"
+                    "    writeSync(1, '{\"ok\": true, \"ns_per_cycle\": 8}\\n');\n"
+                    "    return;\n"
+                    "  }\n"
+                    "  for (;;) { writeSync(1, '{\"beat\": 7000}\\n'); const t = Date.now(); "
+                    "while (Date.now() - t < 200); }\n"
+                    "});\n")
+    monkeypatch.setattr(bridge, "BRIDGE_JS", fake)
+    b = bridge.Bridge(elf, motors=[], entry="vectors", reply_s=1.5)
+    with pytest.raises(bridge.BridgeError, match="its clock stood still for 2 s of wall time during its 'run' "
+                                                 "request, at 0.000007 s emulated: it was killed"):
+        b.run(10_000_000)
+    assert b.process.poll() is not None
+
+
+def test_an_emulator_that_throws_is_one_line_with_its_error(tmp_path, capfd, monkeypatch):
+    """An uncaught exception in Node: its error named in the one line, and Node's stack trace
+    kept off the terminal (fd 2 holds that line alone)."""
+    crash = tmp_path / "crash.mjs"
+    crash.write_text("import { createInterface } from 'node:readline';\n"
+                     "createInterface({ input: process.stdin }).on('line', () => {\n"
+                     "  throw new TypeError('mcu.flash is undefined');\n"
+                     "});\n")
+    monkeypatch.setattr(bridge, "BRIDGE_JS", crash)
+    out = tmp_path / "o"
+    assert main(["hil", "--test-firmware", "--minutes", "0.05", "--model-only", "--out", str(out)]) == 2
+    assert capfd.readouterr().err == ("tinydsm hil: error: hil = 'node': the emulator (rp2040js in node) exited with "
+                                      "status 1 during its 'load' request, at 0.000000 s emulated; node said: "
+                                      "TypeError: mcu.flash is undefined\n")
+    assert not out.exists()
+
+
+def test_an_emulator_that_prints_no_reply_or_warns_on_and_on_is_handled(elf, tmp_path, monkeypatch):
+    """A line on the protocol's stdout that is no JSON is one BridgeError naming it, not a
+    JSONDecodeError trace; Node's stderr (rp2040js's console.warn of every bad SIO access) is
+    emptied past 1 MiB rather than left to fill the disk."""
+    noisy = tmp_path / "noisy.mjs"
+    noisy.write_text("import { writeSync } from 'node:fs';\n"
+                     "import { createInterface } from 'node:readline';\n"
+                     "createInterface({ input: process.stdin }).on('line', (line) => {\n"
+                     "  if (JSON.parse(line).op === 'run') { writeSync(1, 'Read from invalid SIO address: 40\\n'); "
+                     "return; }\n"
+                     "  writeSync(2, 'x'.repeat(3 << 20));\n"
+                     "  writeSync(1, '{\"ok\": true, \"ns_per_cycle\": 8}\\n');\n"
+                     "});\n")
+    monkeypatch.setattr(bridge, "BRIDGE_JS", noisy)
+    b = bridge.Bridge(elf, motors=[], entry="vectors")
+    assert os.fstat(b._stderr.fileno()).st_size == 0
+    with pytest.raises(bridge.BridgeError) as err:
+        b.run(10_000_000)
+    assert str(err.value) == ("hil = 'node': the emulator printed what is no reply during its 'run' request, at "
+                              "0.000000 s emulated: 'Read from invalid SIO address: 40'")
+    assert b.process.poll() is not None
+
+
+def test_an_emulator_that_dies_mid_run_is_one_line_and_nothing_written(tmp_path, capsys, monkeypatch):
+    """tinydsm hil with its emulated board killed after a few steps: one line naming the
+    cause, exit 2, no traceback, nothing written."""
+    real, calls = bridge.Bridge.run, []
+
+    def dies(self, until_ns, stop=()):
+        calls.append(until_ns)
+        if len(calls) == 40:
+            os.kill(self.process.pid, signal.SIGKILL)
+        return real(self, until_ns, stop)
+
+    monkeypatch.setattr(bridge.Bridge, "run", dies)
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.3", "--model-only", "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert len(calls) == 40 and captured.out == ""
+    assert captured.err.startswith("tinydsm hil: error: hil = 'node': the emulator (rp2040js in node) was killed by "
+                                   "SIGKILL during its 'run' request, at ") and captured.err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
                     reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
                            "(docs/hil.md)")
@@ -239,6 +560,28 @@ def test_the_pico_sdk_firmware_develops_image_for_image_with_the_model():
         steps = list(h.steps())
         assert h.divergence is None, h.divergence.line()
         assert len(steps) >= 15 and h.boot["clk_sys_hz"] == 125_000_000
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
+def test_a_firmware_of_another_seed_is_one_line_at_boot(tmp_path, capsys):
+    """The seed is built into the firmware: one built with seed 1, run with --seed 2, would
+    diverge at step 0 on a skill or a fitness with no word of why; its image after boot says it."""
+    from tinydsm.toolchain.sdk_build import build
+
+    elf, rom = build(ROBOT, 1), os.environ["RP2040_BOOTROM"]
+    argv = ["hil", "--firmware", str(elf), "--bootrom", rom, "--minutes", "0.1", "--model-only", "--out",
+            str(tmp_path / "o")]
+    assert main([*argv, "--seed", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"tinydsm hil: error: --firmware = '{elf}': is built with another seed: its image after "
+                          "boot holds another random state than seed 2's (agent/state.rng[0]: Python "), err
+    assert err.endswith("); give the --seed it was built with\n") and err.count("\n") == 1, err
+    assert not (tmp_path / "o").exists()
+    with Hil(ROBOT, ExperimentConfig(minutes=0.1, seed=1), elf, bootrom=bridge.load_bootrom(rom)) as h:
+        h.start()
+        assert h.divergence is None  # its own seed: the images after boot are equal
 
 
 @pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
@@ -296,6 +639,27 @@ def test_a_store_that_overlaps_the_firmware_is_refused_at_boot():
     errors = [ln for ln in lines if ln is not None and ln.tag == "error"]
     assert [(e["call"], e["code"]) for e in errors] == [(4, end >> 10)]
     assert not any(ln is not None and ln.tag in log.STORE_LINES for ln in lines)
+
+
+@pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),
+                    reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set: no Pico SDK firmware to run "
+                           "(docs/hil.md)")
+def test_a_watchdog_reset_mid_run_stops_the_loop_saying_so():
+    """The hanging build in the loop: steps 0 to 2 identical, then the watchdog resets the chip;
+    the run stops there naming the reset and the step, not at the fresh boot's "step 0" as a
+    divergence of the step counter ("step: Python 3, firmware 0")."""
+    from tinydsm.hil.lockstep import HilError
+    from tinydsm.toolchain.sdk_build import build
+
+    elf = build(ROBOT, 1, defines={"TINYDSM_HANG_AT_STEP": "3"})  # the watchdog test's build
+    rom = bridge.load_bootrom(os.environ["RP2040_BOOTROM"])
+    done = []
+    with Hil(ROBOT, ExperimentConfig(minutes=0.3, seed=1), elf, bootrom=rom) as h:
+        with pytest.raises(HilError, match=r"was reset by its watchdog at \d+\.\d{3} s emulated, in step 3: it stopped "
+                                           r"feeding it for \[firmware\] watchdog_ms = 2,000 ms \(a hang\)"):
+            for st in h.steps():
+                done.append(st.line["step"])
+        assert done == [0, 1, 2] and h.divergence is None and h.counts["watchdog_resets"] == 1
 
 
 @pytest.mark.skipif(not (os.environ.get("PICO_SDK_PATH") and os.environ.get("RP2040_BOOTROM")),

@@ -1,16 +1,18 @@
 // bridge.mjs: an emulated RP2040 (rp2040js) driven over stdin/stdout by emulator/hil/bridge.py.
 //
 // One JSON object per line each way: a request {"op": ...} gets exactly one reply, {"ok": true, ...}
-// or {"ok": false, "error": "..."}. The emulated clock is rp2040js's virtual one: it runs only
-// inside "run", and skips ahead while the core sleeps (WFI/WFE) to the next alarm, so a run is
-// deterministic and the same requests give the same replies, byte for byte.
+// or {"ok": false, "error": "..."}. A long run also writes {"beat": t_ns} once a wall second
+// before its reply, so the host tells a slow run from a hung emulator (bridge.py REPLY_S).
+// The emulated clock is rp2040js's virtual one: it runs only inside "run", and skips ahead
+// while the core sleeps (WFI/WFE) to the next alarm, so a run is deterministic and the same
+// requests give the same replies, byte for byte.
 //
 //   load   flash: [[address, hex], ...] written to XIP flash; bootrom: hex of the 16 KiB B1 ROM
 //          or null; entry: "boot2" (PC at the flash base, as after the ROM: an SDK build) or
 //          "vectors" (SP and PC from a vector table at the flash base: a bare image);
 //          uart: the link's UART; motors: [[pwm_pin, dir_pin], ...]; leds: [pwm_pin, ...];
 //          watch: [word, address, bytes] or null: every 32-bit store to `word` reports the
-//          bytes at address, as "watch" events
+//          bytes at address, as "watch" events. Replies with ns_per_cycle, the core's clock
 //   send   data: hex bytes for the link's RX, the first at at_ns (or when the previous send
 //          ends), one every gap_ns: the baud's pace. A byte that finds the 32-entry FIFO full is
 //          dropped, as the hardware drops it, and counted.
@@ -27,6 +29,7 @@
 //   read   address, length: hex of the emulated memory
 //   time   the emulated clock; core: PC, sleeping, pending and enabled IRQs (for debugging)
 //   quit
+import { writeSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { createInterface } from 'node:readline';
 
@@ -37,6 +40,7 @@ const FLASH_BASE = 0x10000000;
 const NS_PER_CYCLE = 8; // rp2040js's core runs at 125 MHz of virtual clock
 const BATCH = 256; // instructions between checks of the stop flag
 const WATCHDOG = 0x40058; // rp2040js's key of the watchdog's peripheral (0x40058000)
+const BEAT_MS = 1000; // wall time between a run's beats
 
 let mcu = null;
 let loaded = null; // the load request: a watchdog reset boots it again
@@ -258,7 +262,8 @@ function boot(req, clock, flash) {
     error(component, message) { warning(component, message); throw new Error(`[${component}] ${message}`); },
   };
   mcu.onBreak = (code) => {
-    events.push({ type: 'break', t_ns: now(), code, pc: mcu.core.PC });
+    // rp2040js calls it with the PC past the instruction's first halfword: its address is 2 less
+    events.push({ type: 'break', t_ns: now(), code, pc: mcu.core.PC - 2 });
     stopReason = 'break';
   };
   // rp2040js leaves the watchdog's reset to its user, and its alarm fires again and again at
@@ -291,7 +296,7 @@ function load(req) {
   loaded = req;
   rxQueue = [];
   boot(req);
-  return {};
+  return { ns_per_cycle: NS_PER_CYCLE };
 }
 
 // The watchdog's reset, as the RP2040 does it (datasheet 4.7): everything but the oscillators
@@ -342,8 +347,13 @@ function run(req) {
   stopReason = null;
   events = [];
   tx = [];
+  let beat = Date.now();
   while (stopReason === null) {
     const t = clock.nanos;
+    if (Date.now() - beat >= BEAT_MS) {
+      beat = Date.now();
+      writeSync(1, `{"beat": ${t}}\n`); // at once: the run blocks the event loop
+    }
     if (t >= until) {
       stopReason = 'until';
       break;

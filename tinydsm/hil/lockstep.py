@@ -53,7 +53,7 @@ from tinydsm.toolchain.verify import Divergence, image_divergence
 from .bridge import Bridge, BridgeError, symbol
 from .faults import LinkFaults
 
-__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns"]
+__all__ = ["Hil", "HilStep", "HilError", "FIRMWARE", "byte_ns", "stop_cause"]
 
 #: The side a divergence of the firmware names.
 FIRMWARE = "firmware"
@@ -62,6 +62,22 @@ _OFFSETS = {name.split("[")[0]: off for name, _, off in FRAME_STATE}
 
 class HilError(BridgeError):
     """The firmware cannot be run: a missing symbol, a firmware of another config, a hang."""
+
+
+def stop_cause(events: list[dict]) -> str:
+    """What stopped a run at a "break" or "fault", in words: rp2040js's first warning (an access
+    to no memory, often the cause), how many there were, and what stopped the core (an
+    instruction rp2040js does not implement, or a BKPT or UDF)."""
+    warnings = [e["text"] for e in events if e["type"] == "warning"]
+    said = []
+    if warnings:
+        said.append(warnings[0] + (f" (the first of {len(warnings)} warnings)" if len(warnings) > 1 else ""))
+    fatal = next((w for w in warnings if "not implemented" in w), None)
+    if fatal is not None and fatal != warnings[0]:
+        said.append(fatal)
+    said += [f"a BKPT or UDF instruction (code {e['code']}) at pc 0x{e['pc']:08x}" for e in events
+             if e["type"] == "break"][:1]
+    return ", then ".join(said) or "rp2040js said no cause"
 
 
 def byte_ns(baud: int) -> int:
@@ -155,8 +171,8 @@ class Hil:
         self.counts["rx_dropped"] = r.rx_dropped
         self.counts["watchdog_resets"] = r.watchdog_resets
         if r.stop in ("break", "fault"):
-            what = next((e for e in r.events if e["type"] in ("break", "warning")), {})
-            raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: {what}")
+            raise HilError("--firmware", str(self.elf), f"stopped at {r.t_ns / 1e9:.6f} s emulated: "
+                                                        f"{stop_cause(r.events)}")
         events = list(r.events)
         if r.tx:
             data = self._partial + r.tx
@@ -207,6 +223,17 @@ class Hil:
             if text != self.store_want:
                 raise HilError("--firmware", str(self.elf), f"booted its store to {text!r}; the model's store "
                                                             f"says {self.store_want!r} ({said})")
+        if self.store_line is None:  # the bare test firmware: its dsm_init comes after its boot line
+            return
+        # the images before the first step (the store's boot: dsm_init's, or the restored one), as
+        # verify's step -1; the firmware's seed is built in, and another one's shows in its random state
+        d = self._compare_image(-1)
+        if d is not None and d.side == FIRMWARE and d.where is not None and d.where.field.startswith("rng"):
+            raise HilError("--firmware", str(self.elf), f"is built with another seed: its image after boot holds "
+                                                        f"another random state than seed {self.experiment.seed}'s "
+                                                        f"({d.where.tag}.{d.where.field}: Python {d.python}, firmware "
+                                                        f"{d.native}); give the --seed it was built with")
+        self.divergence = d
 
     # -- the camera -------------------------------------------------------------------------
 
@@ -258,8 +285,14 @@ class Hil:
             moving = current is not None
             self._maybe_send(moving)
             horizon = self.now_ns + HUNG_NS if moving else self.camera.horizon(self.now_ns)
-            for ev in self._run(min(horizon, last_progress + HUNG_NS), ("line", "motor", "watch", "led", "adc")):
+            for ev in self._run(min(horizon, last_progress + HUNG_NS),
+                                ("line", "motor", "watch", "led", "adc", "reset")):
                 kind = ev["type"]
+                if kind == "watchdog_reset":  # the chip boots afresh: every step after would differ, unexplained
+                    raise HilError("--firmware", str(self.elf), f"was reset by its watchdog at {ev['t_ns'] / 1e9:.3f} s "
+                                                                f"emulated, in step {self.agent.step_count}: it stopped "
+                                                                f"feeding it for [firmware] watchdog_ms = "
+                                                                f"{self.robot.firmware.watchdog_ms:,} ms (a hang)")
                 if kind == "adc":
                     served.append(self._answer(ev))
                 elif kind == "led":
@@ -367,11 +400,15 @@ class Hil:
             res = None
         step.result = res
         for side, other in self.others:
+            from tinydsm.toolchain.target import TargetFault  # only with the other sides: unicorn
+
             try:
                 other.replay(step.accepted, step.scalars)
-            except Exception:  # a step that ran out of packets, as the model's did
-                if res is not None:
-                    raise
+            except (RuntimeError, TargetFault, ValueError) as exc:  # a code, a fault, a full mailbox
+                if res is not None:  # where the model stepped: that side left it (as verify.lockstep says)
+                    self.divergence = Divergence(t, "result", f"the {side} step failed: {exc}", side=side)
+                    return
+                # else it ran out of the packets, as the model did
         if timed_out:
             self.counts["timeouts"] += 1
         if (res is None) != timed_out:

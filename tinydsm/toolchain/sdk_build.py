@@ -24,6 +24,7 @@ from tinydsm.model.errors import UsageError
 from tinydsm.model.params import RobotConfig
 
 from tinydsm.config import build_cache
+from tinydsm.toolchain.native_build import first_error
 
 __all__ = ["build", "hil_robot", "BUILD_ROOT"]
 
@@ -51,8 +52,9 @@ def _key(files: dict[str, bytes], sdk: str, defines: dict[str, str]) -> str:
 def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path | None = None,
           defines: dict[str, str] | None = None) -> Path:
     """The firmware's ELF for ``robot`` seeded with ``seed``; ``defines`` are cmake -D options
-    (the test build's ``TINYDSM_HANG_AT_STEP``). Raises UsageError without an SDK
-    or a toolchain, subprocess.CalledProcessError with cmake's output when the build fails."""
+    (the test build's ``TINYDSM_HANG_AT_STEP``). Raises UsageError without an SDK or a
+    toolchain, and naming PICO_SDK_PATH with cmake's first error when the build fails (the
+    user's SDK: one of 1.x, or for another chip, or with a broken toolchain)."""
     sdk = sdk or os.environ.get("PICO_SDK_PATH")
     if not sdk or not Path(sdk, "external", "pico_sdk_import.cmake").exists():
         raise UsageError("PICO_SDK_PATH", sdk, "is not a Pico SDK 2.x checkout: set it, or give --firmware "
@@ -74,11 +76,12 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
             (tmp / "project" / name).write_bytes(data)
         picotool = [] if shutil.which("picotool") else ["-DPICO_NO_PICOTOOL=1"]
         env = {**os.environ, "PICO_SDK_PATH": sdk}
-        for cmd in (["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool,
-                     *(f"-D{k}={v}" for k, v in defines.items())],
-                    ["cmake", "--build", str(tmp / "build"), "-j2"]):
+        for stage, cmd in (("configure", ["cmake", "-S", str(tmp / "project"), "-B", str(tmp / "build"), *picotool,
+                                          *(f"-D{k}={v}" for k, v in defines.items())]),
+                           ("build", ["cmake", "--build", str(tmp / "build"), "-j2"])):
             r = subprocess.run(cmd, capture_output=True, text=True, env=env)
             if r.returncode != 0:
-                raise subprocess.CalledProcessError(r.returncode, cmd, r.stdout, r.stderr)
+                raise UsageError("PICO_SDK_PATH", sdk, f"the firmware's cmake {stage} failed (exit "
+                                                       f"{r.returncode}): {first_error(r.stderr + r.stdout)}")
         # only the ELF is used from here on (a changed project is a new key, built afresh)
     return elf

@@ -13,6 +13,7 @@ from pathlib import Path
 from tinydsm.config.experiment import MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import has_masterable_skills, step_row
 from tinydsm.experiments.metrics import SelectionTracker
+from tinydsm.experiments.paper import figures
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.summary import format_summary, summarise
 from tinydsm.model.errors import UsageError
@@ -58,13 +59,16 @@ def _elf_of(path: str) -> Path:
         elves = sorted(p.rglob("*_firmware.elf")) or sorted(p.rglob("*.elf"))
         if not elves:
             raise UsageError("--firmware", path, "holds no .elf: build the generated project first")
+        if len(elves) > 1:  # another robot's build beside it: which one runs must not be a guess
+            shown = ", ".join(str(e.relative_to(p)) for e in elves[:4]) + (", ..." if len(elves) > 4 else "")
+            raise UsageError("--firmware", path, f"holds {len(elves)} firmware ELFs ({shown}): name the one to run")
         return elves[0]
     if not p.is_file():
         raise UsageError("--firmware", path, "does not exist")
     return p
 
 
-def _silence(text: str | None) -> tuple[float, float] | None:
+def _silence(text: str | None, run_s: float) -> tuple[float, float] | None:
     if text is None:
         return None
     try:
@@ -73,7 +77,28 @@ def _silence(text: str | None) -> tuple[float, float] | None:
         raise UsageError("--link-silence", text, "must be AT,SECONDS (two numbers)") from None
     if not (at >= 0 and length > 0):
         raise UsageError("--link-silence", text, "needs AT >= 0 and SECONDS > 0")
+    if not at < run_s:  # a fault asked for must happen: past the run's end it would not
+        raise UsageError("--link-silence", text, f"starts at or after the run's end ({run_s:g} emulated s)")
     return at, length
+
+
+def _burst(at: float | None, run_s: float) -> float | None:
+    if at is not None and not 0 <= at < run_s:  # nan too: it would burst at once
+        raise UsageError("--link-burst", at, f"must be in [0, {run_s:g}) emulated s: within the run")
+    return at
+
+
+def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
+    """The core's awake time per step (what the firmware computed: step line to step line, its
+    sleeps left out), in ms and cycles, beside the paper's time of a learning step."""
+    low, high = figures()["results"]["step_time_ms"]
+    awake_ns = [r["firmware"]["awake_us"] * 1e3 for r in steps]
+    if not awake_ns:  # the first step diverged before it completed
+        return "no step completed, so no awake time per step"
+    median, top = statistics.median(awake_ns), max(awake_ns)
+    return (f"awake per step {median / 1e6:.3f} ms median, {top / 1e6:.3f} ms max ({median / ns_per_cycle:,.0f} and "
+            f"{top / ns_per_cycle:,.0f} cycles at {1e3 / ns_per_cycle:g} MHz), against the paper's {low} to {high} ms "
+            "a learning step")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -92,13 +117,19 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--link-faults", args.link_faults, "must be in [0, 0.5)")
     if not 1 <= args.rate <= 500:
         raise UsageError("--rate", args.rate, "must be in [1, 500] frames/s (a frame takes 1.7 ms at 115200 baud)")
-    faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence), args.link_burst)
+    run_s = experiment.duration_ms / 1000
+    faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence, run_s),
+                        _burst(args.link_burst, run_s))
     check_out(args.out, files=FILES)  # before the firmware is built, not after the run
     why = why_unavailable()
     if why is not None:
         raise UsageError("--firmware", None, why)
     if args.test_firmware:
-        elf, bootrom, entry = testfw.build(robot, experiment.seed), None, "vectors"
+        from tinydsm.toolchain.native_build import build_errors
+
+        with build_errors():  # no ARM compiler: one line, as the target image's build says it
+            elf = testfw.build(robot, experiment.seed)
+        bootrom, entry = None, "vectors"
     else:
         rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
         if not rom:
@@ -159,12 +190,16 @@ def run(args: argparse.Namespace) -> int:
             plot_development(steps, [s.name for s in robot.skills], stage / "development.png",
                              f"{robot.name} in the loop: {robot.learner.kind}, seed {experiment.seed}",
                              f_threshold=q16_to_float(robot.im.f_threshold))
-    print(format_summary(summary))
+    print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1)
+          .replace(" simulated min", " emulated min", 1))
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
           f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
           f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
           f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B, reversed stop pulses "
           f"{run.counts['reversed_tails']}")
+    what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
+            else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
+    print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
     if run.divergence is not None:
         print(run.divergence.line())
         return 1
