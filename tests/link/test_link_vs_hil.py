@@ -205,12 +205,14 @@ def test_a_core_fault_mid_session_keeps_the_steps_made(tmp_path, capsys, monkeyp
     steps, run = [], BoardClock.run
     on_step = LinkSession._on_step
     monkeypatch.setattr(LinkSession, "_on_step", lambda self, *a: steps.append(1) or on_step(self, *a))
-    monkeypatch.setattr(BoardClock, "run", lambda self, *a: {**run(self, *a), "stop": "fault"} if len(steps) == 3
-                        else run(self, *a))
+    cause = "a BKPT or UDF instruction (code 0) at pc 0x20000100"  # as the board words it (stop_cause)
+    monkeypatch.setattr(BoardClock, "run", lambda self, *a: {**run(self, *a), "stop": "fault", "cause": cause}
+                        if len(steps) == 3 else run(self, *a))
     with EmulatedBoard(elf, ROBOT, None, entry="vectors") as board:
         rc = main(["link", "--port", board.path, "--emulator", board.socket_path, "--source", "sim",
                    "--minutes", "0.5", "--seed", "1", "--out", str(out)])
-    assert rc == 1 and "tinydsm link: the emulated core stopped at" in capsys.readouterr().out
+    said = next(line for line in capsys.readouterr().out.splitlines() if "emulated core stopped" in line)
+    assert rc == 1 and said.startswith("tinydsm link: the emulated core stopped at ") and f"s: {cause} after" in said
     link = json.loads((out / "summary.json").read_text())["link"]
     assert link["end"] == "faulted" and link["why"].endswith("after step 2")
     assert len((out / "trace.jsonl").read_text().splitlines()) == 3

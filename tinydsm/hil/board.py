@@ -8,7 +8,8 @@ JSON object a line each way. The emulated clock stands still until the host asks
 
     {"op": "hello"} -> {"ok": true, "byte_ns": G, "store": S}
     {"op": "run", "until_ns": U, "written": W}
-    -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | "led" | "adc" | ..., "tx": N, "events": [...]}
+    -> {"ok": true, "t_ns": T, "stop": "until" | "line" | "motor" | "led" | "adc" | ..., "tx": N, "events": [...],
+        "cause": C}
     {"op": "adc", "value": V} -> {"ok": true}
 
 ``hello`` says how long a byte takes on the link (10 bits at its baud) and whether the firmware prints its flash store's line after
@@ -20,7 +21,8 @@ frames it wrote before asking: a pty may hand them over late, the count makes it
 queues them for the UART's RX from the current emulated time at the baud's pace, as ``tinydsm
 hil`` feeds its frames. Then it runs until U, a TX line or a motor switched on or off,
 writes the firmware's TX (N bytes) to the pty, and replies with the emulated time and the
-motors' and LEDs' events (bridge.mjs: level, period, direction pin, on-time). A run that stops
+motors' and LEDs' events (bridge.mjs: level, period, direction pin, on-time), and for a run
+the core stopped at ("break" or "fault") what stopped it in words (lockstep.stop_cause; else null). A run that stops
 at an ADC conversion (an "adc" event, its channel) waits for the host's ``adc`` request, the
 reading's 12-bit counts, before the firmware goes on. So the host sends each
 frame at an exact emulated time and sees the pins a simulated robot's motors would feel,
@@ -40,7 +42,7 @@ import threading
 from pathlib import Path
 
 from .bridge import Bridge, BridgeError
-from .lockstep import byte_ns
+from .lockstep import byte_ns, stop_cause
 
 __all__ = ["EmulatedBoard", "STOPS", "link_command"]
 
@@ -131,7 +133,8 @@ class EmulatedBoard:
         while data:
             data = data[os.write(self.master, data):]
         return {"t_ns": r.t_ns, "stop": r.stop, "tx": len(r.tx),
-                "events": [e for e in r.events if e["type"] in _EVENTS]}
+                "events": [e for e in r.events if e["type"] in _EVENTS],
+                "cause": stop_cause(r.events) if r.stop in ("break", "fault") else None}
 
     def _take(self, written: int) -> None:
         """The host's bytes up to the ``written``-th into the RX queue, at the baud's pace."""

@@ -494,8 +494,7 @@ class LinkSession:
         r = self._board(src.board.run, until_ns, self._written)
         src.now_ns = r["t_ns"]
         if r["stop"] in ("break", "fault"):
-            what = next((e for e in r["events"] if e["type"] in ("break", "warning")), {})
-            why = f"the emulated core stopped at {r['t_ns'] / 1e9:.6f} s: {what}"
+            why = f"the emulated core stopped at {r['t_ns'] / 1e9:.6f} s: {r.get('cause') or 'the board said no cause'}"
             if self.boot is None:
                 raise LinkError("--emulator", src.board.path, why)
             raise FirmwareStopped("faulted", f"{why} {_when(self.last_step)}")
