@@ -343,6 +343,8 @@ def test_experiment_events_are_sorted_and_converted():
     ({"minutes": 5, "events": [{"kind": "payload", "at_min": 5, "grams": 10}]}, "events[0].at_min", 5),
     ({"events": [{"kind": "payload", "at_min": 1, "grams": 0}]}, "events[0].grams", 0),
     ({"events": [{"kind": "payload", "at_min": 1, "grams": 5, "colour": "red"}]}, "events[0].colour", "red"),
+    ({"events": [{"kind": "payload", "at_min": 1, "grams": 6000}, {"kind": "payload", "at_min": 2, "grams": 5000}]},
+     "events[1].grams", 5000.0),  # each within 10 kg, together over it
     ({"speed": 2}, "speed", 2),
     ({"health": "all"}, "health", "all"),
     ({"health": 1}, "health", 1),

@@ -20,7 +20,7 @@ __all__ = ["Event", "ExperimentConfig", "load_experiment", "parse_experiment", "
 
 #: What a run can mean: at most a day of simulated time.
 MAX_MINUTES = 24 * 60.0
-#: A payload at most this heavy, g (the body itself is at most world.mass_g's bound).
+#: The payloads at most this heavy in all, g (the body itself is at most world.mass_g's bound).
 MAX_PAYLOAD_G = 10_000.0
 #: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
 #: "kg": every skill of the KG from t0 (a skill not yet selected has R_k = t), and H
@@ -88,6 +88,7 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
         if value not in HEALTH_SCOPES:
             raise ConfigError("health", value, f"must be one of {', '.join(HEALTH_SCOPES)}")
     events = []
+    carried = 0.0  # the payloads add up: the load they make is bounded, not each alone
     for i, raw in enumerate(t.get("events", [], (list,))):
         e = Table(raw, f"events[{i}]")
         kind = e.get("kind", ..., (str,))
@@ -96,8 +97,12 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
         at = e.number("at_min", ..., lo=0, hi=MAX_MINUTES)
         if at >= m:
             raise ConfigError(e.key("at_min"), at, f"is not before the end of the run ({m} min)")
-        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=float(e.number("grams", ..., positive=True,
-                                                                                   hi=MAX_PAYLOAD_G))))
+        grams = float(e.number("grams", ..., positive=True, hi=MAX_PAYLOAD_G))
+        carried += grams
+        if carried > MAX_PAYLOAD_G:
+            raise ConfigError(e.key("grams"), grams, f"brings the payloads to {carried:,.0f} g in all, more than "
+                                                     f"{MAX_PAYLOAD_G:,.0f} g")
+        events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=grams))
         e.done()
     t.done()
     return ExperimentConfig(minutes=float(m), seed=s, events=tuple(sorted(events, key=lambda ev: ev.at_ms)),
