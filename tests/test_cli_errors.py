@@ -179,11 +179,14 @@ def test_robot_without_motors_is_refused_up_front_by_the_experiment_commands(com
     assert not (tmp_path / "o").exists()
 
 
-def test_adapt_refuses_a_robot_a_payload_cannot_touch(tmp_path, capsys):
-    """The LED robot develops only lighting skills: a payload changes nothing it does, and what
-    adapt would report as the load's effect is the light's noise."""
-    rc = main(["adapt", "--config", str(EXAMPLES / "led-robot.toml"), "--out", str(tmp_path / "o")])
-    one_line(capsys, rc, "--config", "led_robot develops no skill that drives a motor")
+@pytest.mark.parametrize("command, why", [("adapt", "a payload changes nothing it does"),
+                                          ("envelope", "the envelope's settings (the motors, the camera")])
+def test_commands_of_the_motion_world_refuse_a_robot_it_cannot_touch(command, why, tmp_path, capsys):
+    """The LED robot develops only lighting skills: a payload, or the envelope's motor, camera,
+    mass and push settings, change nothing it does; what adapt would report as the load's effect
+    is the light's noise, and every envelope row would be the same."""
+    rc = main([command, "--config", str(EXAMPLES / "led-robot.toml"), "--out", str(tmp_path / "o")])
+    one_line(capsys, rc, "--config", f"led_robot develops no skill that drives a motor: {why}")
     assert not (tmp_path / "o").exists()
 
 

@@ -13,7 +13,7 @@ from typing import Callable, Iterator
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.model.agent import Agent, StepResult
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
-from tinydsm.model.kg import KnowledgeGraph
+from tinydsm.model.kg import MOTOR, KnowledgeGraph
 from tinydsm.model.layout import CType, Layout, Record
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.sas import PosePacket
@@ -41,6 +41,15 @@ def developable(robot: RobotConfig) -> tuple[bool, ...]:
     """
     kg = KnowledgeGraph.from_robot(robot)
     return tuple(not (kg.pred[i] | 1 << i) & ~kg.available for i in range(kg.n))
+
+
+def develops_motion(robot: RobotConfig) -> bool:
+    """Whether the body can develop a skill that drives a motor: the skills the world's motion
+    physics (its motors, mass, payload, camera on the pose) acts on; the light world knows none
+    of them. O(skills)."""
+    kinds = dict(robot.kg_actuators)
+    return any(ok and any(kinds.get(a) == MOTOR for a in s.actuators)
+               for s, ok in zip(robot.skills, developable(robot)))
 
 
 def never_developable(robot: RobotConfig) -> tuple[str, ...]:

@@ -9,14 +9,11 @@ import statistics
 import numpy as np
 
 from tinydsm.config.experiment import MAX_PAYLOAD_G, Event, ExperimentConfig
-from tinydsm.experiments.development import developable
 from tinydsm.experiments.jobs import Job, RunRecord
 from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
 from tinydsm.experiments.summary import fixed
-from tinydsm.model.errors import ConfigError, UsageError
+from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
-from tinydsm.model.kg import MOTOR
-from tinydsm.model.params import RobotConfig
 
 from .common import (
     add_config,
@@ -55,14 +52,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_workers(p)
     add_scheduler(p)
     add_out(p, "out/adapt")
-
-
-def _moves(robot: RobotConfig) -> bool:
-    """Whether the body can develop a skill that drives a motor: the one kind a payload acts on
-    (the world's physics; the light world knows no mass)."""
-    kinds = dict(robot.kg_actuators)
-    return any(ok and any(kinds.get(a) == MOTOR for a in s.actuators)
-               for s, ok in zip(robot.skills, developable(robot)))
 
 
 def _before(t: list[float], y: list[float], at: float) -> float:
@@ -163,11 +152,9 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--grams", args.grams, f"must be in (0, {MAX_PAYLOAD_G:g}] g")
     if not 0 <= args.at < args.minutes:  # NaN fails too
         raise UsageError("--at", args.at, f"must be within the run (0 <= at < {args.minutes:g} min)")
-    robot = robot_from(args, develops=True)
-    if not _moves(robot):  # a payload acts only on the motion physics: it would measure noise
-        raise ConfigError("--config", args.config or "built-in",
-                          f"robot {robot.name} develops no skill that drives a motor: a payload changes "
-                          "nothing it does, so there is no adaptation to measure")
+    # a payload acts only on the motion physics: on another body it would measure noise
+    robot = robot_from(args, develops=True, moves="a payload changes nothing it does, so there is no "
+                                                  "adaptation to measure")
     event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
             for s in seed_range(args)]

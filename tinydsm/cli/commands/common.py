@@ -139,14 +139,16 @@ def positive(name: str, value: float | int) -> None:
         raise UsageError(name, value, "must be positive")
 
 
-def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConfig:
+def robot_from(args: argparse.Namespace, *, develops: bool = False, moves: str | None = None) -> RobotConfig:
     """The robot of --config (and --learner), refused here if its plan exceeds its budget.
 
     ``develops``: the command compares or measures development, so a robot whose
     skill pool is empty from the start (no motors, say) is refused, naming --config.
+    ``moves``: the command measures what the motion world does, so a body that develops no
+    skill driving a motor (the LED robot) is refused, naming --config, with these words why.
     """
     from tinydsm.model.agent import memory_map
-    from tinydsm.experiments.development import has_masterable_skills
+    from tinydsm.experiments.development import develops_motion, has_masterable_skills
 
     robot = load_robot(args.config)
     learner = getattr(args, "learner", None)
@@ -160,6 +162,9 @@ def robot_from(args: argparse.Namespace, *, develops: bool = False) -> RobotConf
         raise ConfigError("--config", args.config or "built-in",
                           f"robot {robot.name} has no masterable skills (its body lacks what every skill "
                           "needs, so its skill pool is empty): there is no development to measure")
+    if moves is not None and not develops_motion(robot):
+        raise ConfigError("--config", args.config or "built-in",
+                          f"robot {robot.name} develops no skill that drives a motor: {moves}")
     return robot
 
 

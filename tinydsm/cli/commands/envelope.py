@@ -169,7 +169,9 @@ def _robot_of(base: RobotConfig, s: Setting) -> RobotConfig:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)  # --minutes finite and at most a day of simulated time, like every command
     settings = _chosen(args)
-    base = robot_from(args, develops=True)  # no skill to master: no completion to measure
+    # no skill to master: no completion to measure; no motor skill: no setting acts on the body
+    base = robot_from(args, develops=True, moves="the envelope's settings (the motors, the camera on the pose, "
+                                                 "the mass, the push) change nothing it does")
     robots = [_robot_of(base, s) for s in settings]  # every setting is checked before any run
     jobs = [Job(s.label, robot, ExperimentConfig(minutes=args.minutes, seed=seed))
             for s, robot in zip(settings, robots) for seed in seed_range(args)]
