@@ -34,3 +34,13 @@ def tables(heading: str, until: str = "\n### ", doc: Path = DOC) -> list[list[li
 def percent(v: float) -> str:
     """A relative residual as the text prints it: signed whole percent, the minus sign a true one (−29 %)."""
     return f"{v:+.0%}".replace("%", " %").replace("-", "−")
+
+
+def adapt_skills(runs: list[dict]):
+    """Per skill of `tinydsm adapt`'s results.json ``runs`` (commands/adapt.py): its name, the
+    drops measured, how many runs it fell below f_thr in, the relearn minutes of those that came
+    back, and its per-run records."""
+    for name in runs[0]["skills"]:
+        a = [r["skills"][name] for r in runs]
+        yield (name, [x["drop"] for x in a if x["drop"] is not None], sum(x["fell_below_threshold"] for x in a),
+               [x["relearn_min"] for x in a if x["relearn_min"] is not None], a)

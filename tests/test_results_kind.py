@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from tests.results_doc import section_text, tables
+from tests.results_doc import adapt_skills, section_text, tables
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
 
@@ -171,11 +171,7 @@ def _adapt_table(folder: str, spike: bool) -> list[list[str]]:
 
     runs = json.loads((RESULTS / folder / "results.json").read_text())["runs"]
     rows = []
-    for name in runs[0]["skills"]:
-        a = [r["skills"][name] for r in runs]
-        drops = [x["drop"] for x in a if x["drop"] is not None]
-        fell = sum(x["fell_below_threshold"] for x in a)
-        rel = [x["relearn_min"] for x in a if x["relearn_min"] is not None]
+    for name, drops, fell, rel, a in adapt_skills(runs):
         row = [name, f"{statistics.fmean(drops):.3f}".replace("-0.000", "0.000") if drops else "—",
                f"{fell}/{len(runs)}", f"{statistics.fmean(rel):.2f}" if rel else "—"]
         if spike:

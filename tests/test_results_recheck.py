@@ -80,13 +80,8 @@ def adapt_table_rows() -> list[list[str]]:
 
 
 def _adapt_rows_of(folder: str, label: str) -> list[list[str]]:
-    runs = adapt_runs(folder)
     rows = []
-    for name in runs[0]["skills"]:
-        a = [r["skills"][name] for r in runs]
-        drops = [x["drop"] for x in a if x["drop"] is not None]
-        fell = sum(x["fell_below_threshold"] for x in a)
-        rel = [x["relearn_min"] for x in a if x["relearn_min"] is not None]
+    for name, drops, fell, rel, a in results_doc.adapt_skills(adapt_runs(folder)):
         rows.append([name, label, f"{statistics.fmean(drops):.3f}", f"{fell}/{len(a)}",
                      f"{statistics.fmean(rel):.2f}" if rel else "—", f"{len(rel)}/{fell}"])
     return rows
