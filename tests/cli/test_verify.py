@@ -34,6 +34,7 @@ def test_verify_is_identical_on_the_built_in_robot(capsys, tmp_path):
     assert out.startswith("identical: ") and "-byte image" in out
     report = json.loads((tmp_path / "v" / "report.json").read_text())
     assert report["identical"] and report["steps"] > 50
+    assert report["target_cycles"] is None  # no target, no cycles
 
 
 @pytest.mark.parametrize("args, key", [(["--im-config", "nope"], "--im-config"), (["--minutes", "inf"], "--minutes"),

@@ -30,6 +30,38 @@ def test_a_short_run_is_identical_three_ways(target_build, learner, capsys, tmp_
     assert report["runs"][0]["sides"] == [HOST, TARGET]
 
 
+def test_verify_target_prints_and_writes_each_skill_s_cycles_per_step(target_build, capsys, tmp_path):
+    """docs/verify.md: with --target, each skill's median and max cycles per step (the SDK's
+    divider charged, as the firmware divides) and their ms at the firmware's 125 MHz, printed
+    beside the paper's 10 to 30 ms and written to report.json; measured here again from the
+    same run's lockstep."""
+    import statistics
+
+    from tinydsm.toolchain.target_agent import target_for
+
+    assert main(["verify", "--target", "--minutes", "1", "--first-seed", "2", "--out", str(tmp_path / "v")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    cycles = json.loads((tmp_path / "v" / "report.json").read_text())["target_cycles"]
+    robot = load_robot()
+    run = lockstep(robot, 2, 1.0, target=target_for(robot, divider="sdk"))
+    by_skill: dict[str, list[int]] = {}
+    for c in run.costs:
+        by_skill.setdefault(c.skill, []).append(c.cycles)
+    assert cycles["divider"] == "sdk" and cycles["clock_hz"] == 125_000_000 and cycles["paper_step_ms"] == [10, 30]
+    assert [s["skill"] for s in cycles["skills"]] == [s.name for s in robot.skills if s.name in by_skill]
+    assert out[1] == ("cycles per step on the Cortex-M0+ (sdk divider), ms at 125 MHz against the paper's 10 to 30 ms "
+                      "a learning step:")
+    assert len(out) == 2 + len(by_skill)
+    for s, line in zip(cycles["skills"], out[2:]):
+        got = sorted(by_skill[s["skill"]])
+        median = statistics.median_low(got)
+        assert (s["steps"], s["cycles_min"], s["cycles_median"], s["cycles_max"]) == (len(got), got[0], median, got[-1])
+        assert s["ms_median"] == pytest.approx(median / 125_000)
+        assert s["ms_max"] == pytest.approx(got[-1] / 125_000)
+        assert line.split() == [s["skill"], str(len(got)), "steps:", "median", f"{median:,}", f"({median / 125_000:.3f}",
+                                "ms),", "max", f"{got[-1]:,}", f"({got[-1] / 125_000:.3f}", "ms)"]
+
+
 def test_the_costs_of_every_target_step_are_kept(target, target_build):
     run = lockstep(load_robot(), 2, 0.5, target=target)
     assert run.divergence is None and len(run.costs) == run.steps > 10

@@ -85,7 +85,7 @@ FIRMWARE_RAM_BYTES = {"usb": 12_288, "link": 6_144, "none": 6_144}
 _CSRC = Path(__file__).resolve().parents[2] / "csrc"
 #: The PWM figures the README quotes: at the RP2040's default clk_sys (the firmware derives
 #: its own from clock_get_hz at boot).
-_DEFAULT_CLK_SYS_HZ = 125_000_000
+_DEFAULT_CLK_SYS_HZ = rp2040.SDK_CLOCK_HZ
 
 
 def firmware_files() -> dict[str, bytes]:

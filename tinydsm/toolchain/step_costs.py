@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from tinydsm.config import rp2040
 from tinydsm.model.params import RobotConfig
 
-__all__ = ["SkillCycles", "StepCosts", "step_costs", "step_stack_bound", "IO_FUNCTIONS"]
+__all__ = ["SkillCycles", "StepCosts", "step_costs", "skill_cycles", "step_stack_bound", "IO_FUNCTIONS"]
 
 #: The dsm_io implementations an indirect call of a step can reach (csrc/api/agent.cpp,
 #: tinydsm/codegen/templates/target/mailbox.cpp.j2), by a fragment of their (mangled) names.
@@ -93,16 +93,25 @@ def step_costs(robot: RobotConfig, *, seeds: tuple[int, ...] = (1,), minutes: fl
     from .target_agent import target_for
 
     tgt = target if target is not None else target_for(robot, divider=divider)
-    by_skill: dict[str, list] = {}
-    steps, stack = 0, 0
+    costs: list = []
+    steps = 0
     for seed in seeds:
         run = lockstep(robot, seed, minutes, module=module_for(robot), target=tgt)
         if run.divergence is not None:
             raise RuntimeError(f"seed {seed}: {run.divergence.line()}")
         steps += run.steps
-        stack = max([stack, *(c.stack_bytes for c in run.costs)])
-        for c in run.costs:
-            by_skill.setdefault(c.skill, []).append(c)
+        costs += run.costs
+    return StepCosts(divider=tgt.divider, seeds=tuple(seeds), minutes=minutes, steps=steps,
+                     skills=skill_cycles(robot, costs), stack_bytes=max((c.stack_bytes for c in costs), default=0))
+
+
+def skill_cycles(robot: RobotConfig, costs) -> tuple[SkillCycles, ...]:
+    """``costs`` (tinydsm.toolchain.verify.StepCost, each target step's) grouped by the skill
+    the step selected, in the robot's skill order; a skill no step selected has no row. The
+    median is the lower one (a step's cycles, never a mean of two)."""
+    by_skill: dict[str, list] = {}
+    for c in costs:
+        by_skill.setdefault(c.skill, []).append(c)
     rows = []
     for spec in robot.skills:
         cs = by_skill.get(spec.name)
@@ -112,5 +121,4 @@ def step_costs(robot: RobotConfig, *, seeds: tuple[int, ...] = (1,), minutes: fl
         rows.append(SkillCycles(skill=spec.name, steps=len(cs), min=cycles[0], median=int(statistics.median_low(cycles)),
                                 max=cycles[-1],
                                 median_instructions=int(statistics.median_low(c.instructions for c in cs))))
-    return StepCosts(divider=tgt.divider, seeds=tuple(seeds), minutes=minutes, steps=steps, skills=tuple(rows),
-                     stack_bytes=stack)
+    return tuple(rows)

@@ -5,7 +5,9 @@ C++ runtime built for the same config replays each step's pose packets; with
 ``--target`` the Cortex-M0+ image of the same config replays them too, in the
 emulator (three ways). It prints "identical: N steps, B-byte image" when every
 step's image, results and actions agree on every side, else the first divergence
-(step, side, record, field, both values) and exits 1.
+(step, side, record, field, both values) and exits 1. With ``--target`` it also prints each
+skill's cycles per step on the Cortex-M0+ (the SDK's divider charged, as the firmware divides)
+and their ms at the firmware's clock, beside the paper's time of a learning step.
 """
 
 from __future__ import annotations
@@ -14,8 +16,9 @@ import argparse
 import dataclasses
 import sys
 
+from tinydsm.config import rp2040
 from tinydsm.config.experiment import MAX_MINUTES, load_experiment
-from tinydsm.experiments.paper import IM_CONFIG_NAMES, with_im_config
+from tinydsm.experiments.paper import IM_CONFIG_NAMES, figures, with_im_config
 from tinydsm.model.errors import UsageError
 from tinydsm.model.memory.requests import POLICIES
 from tinydsm.toolchain.verify import lockstep
@@ -93,13 +96,16 @@ def run(args: argparse.Namespace) -> int:
                 break
     steps = sum(r.steps for r in runs)
     first = next((r for r in runs if r.divergence is not None), None)
+    # a cost is the target's only where the target decided as the model did: none after a divergence
+    cycles = _cycles(robot, runs, target.divider) if target is not None and first is None else None
     if args.out is not None:
         with output_folder(args.out, "verify", FILES) as out:
             write_json(out / "report.json", {
                 "robot": robot.name, "learner": robot.learner.kind, "policy": robot.memory.policy,
                 "im_config": args.im_config, "minutes": minutes, "seeds": [r.seed for r in runs],
                 "sides": ["Python", *runs[0].sides],
-                "steps": steps, "identical": first is None, "runs": [r.as_json() for r in runs]})
+                "steps": steps, "identical": first is None, "target_cycles": cycles,
+                "runs": [r.as_json() for r in runs]})
     if first is not None:
         print(f"seed {first.seed}: {first.divergence.line()}", file=sys.stderr)
         return DIVERGED
@@ -107,7 +113,35 @@ def run(args: argparse.Namespace) -> int:
     print(f"identical: {steps} steps, {runs[0].image_bytes}-byte image "
           f"({sides}; {len(runs)} seed{'s' if len(runs) > 1 else ''} x {minutes:g} min, {robot.learner.kind}, "
           f"{robot.memory.policy}{', ' + args.im_config if args.im_config else ''})")
+    if cycles is not None:
+        print(_format_cycles(cycles), end="")
     return 0
+
+
+def _cycles(robot, runs, divider: str) -> dict:
+    """Each skill's cycles per step on the Cortex-M0+ over every seed's run (report.json's
+    ``target_cycles``, docs/verify.md), and their ms at the clock the generated firmware runs at."""
+    from tinydsm.toolchain.step_costs import skill_cycles
+
+    hz = rp2040.SDK_CLOCK_HZ
+    rows = skill_cycles(robot, [c for r in runs for c in r.costs])
+    return {"divider": divider, "clock_hz": hz, "paper_step_ms": list(figures()["results"]["step_time_ms"]),
+            "skills": [{"skill": s.skill, "steps": s.steps, "cycles_min": s.min, "cycles_median": s.median,
+                        "cycles_max": s.max, "instructions_median": s.median_instructions,
+                        "ms_median": s.median * 1e3 / hz, "ms_max": s.max * 1e3 / hz}
+                       for s in rows]}
+
+
+def _format_cycles(cycles: dict) -> str:
+    """The printed lines of ``_cycles``: one per skill, median and max, cycles and ms."""
+    low, high = cycles["paper_step_ms"]
+    lines = [f"cycles per step on the Cortex-M0+ ({cycles['divider']} divider), ms at "
+             f"{cycles['clock_hz'] / 1e6:g} MHz against the paper's {low} to {high} ms a learning step:"]
+    width = max((len(s["skill"]) for s in cycles["skills"]), default=0)
+    for s in cycles["skills"]:
+        lines.append(f"  {s['skill']:<{width}} {s['steps']:>6,} steps: median {s['cycles_median']:,} "
+                     f"({s['ms_median']:.3f} ms), max {s['cycles_max']:,} ({s['ms_max']:.3f} ms)")
+    return "\n".join(lines) + "\n"
 
 
 def _target(robot):
@@ -119,4 +153,4 @@ def _target(robot):
         raise UsageError("--target", "on", f"{target_build.CXX} is not installed (scripts/toolchain installs it)")
     from tinydsm.toolchain.target_agent import target_for
 
-    return target_for(robot)
+    return target_for(robot, divider="sdk")  # the firmware links the SDK's divider: its cycles are the device's
