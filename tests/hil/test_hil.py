@@ -6,6 +6,8 @@ full Pico SDK firmware's run needs PICO_SDK_PATH and RP2040_BOOTROM too, and ski
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import os
 import shutil
 import signal
@@ -109,6 +111,33 @@ def test_faults_on_the_link_never_reach_the_dsm():
         assert h.counts["corrupt_accepted"] == 0
         assert h.counts["timeouts"] >= 1 and h.counts["rx_dropped"] > 0
         assert faults.counts["noise"] and faults.counts["flips"] and faults.counts["drops"]
+
+
+def test_a_corrupt_frame_the_firmware_accepts_fails_the_run(tmp_path, capsys, monkeypatch):
+    """docs/hil.md: corrupt_accepted must stay 0. The model is fed what the parser accepted, so
+    the sides still agree on a corrupt pose; the count alone sees it, and the run says so and
+    exits 1. Here the camera's record of frame 5 differs from the frame it put on the link."""
+    from tinydsm.sim.camera import SimCamera
+
+    real = SimCamera.frame
+
+    def misrecorded(self, now_ns):
+        p, frame = real(self, now_ns)
+        if p.seq == 5:
+            self.sent[p.seq] = dataclasses.replace(p, x=p.x + 1)
+        return p, frame
+
+    monkeypatch.setattr(SimCamera, "frame", misrecorded)
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.2", "--model-only", "--out", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "identical:" not in text and ", corrupt accepted 1, " in text
+    last = text.splitlines()[-1]
+    assert last.startswith("corrupt frames accepted: 1 (must be 0: the link let a pose the camera did not send "
+                           "reach the DSM); the first in step "), last
+    assert ": seq 5, (x, y, psi) = (" in last and "the camera sent (x, y, psi) = (" in last
+    summary = json.loads((out / "summary.json").read_text())["hil"]
+    assert summary["link"]["corrupt_accepted"] == 1
 
 
 def test_a_mutant_firmware_is_caught(elf, monkeypatch):

@@ -162,6 +162,9 @@ class Hil:
         self._asleep_ns = 0
         self._frames_ok = 0
         self.divergence: Divergence | None = None
+        #: the first frame the parser accepted that the camera did not send: (step, that packet,
+        #: the camera's packet of its seq, None when it sent none); the CLI fails the run on it
+        self.first_corrupt: tuple[int, PosePacket, PosePacket | None] | None = None
 
     # -- the emulator -----------------------------------------------------------------------
 
@@ -263,8 +266,11 @@ class Hil:
             raise HilError("--firmware", str(self.elf), f"accepted a frame that is no COBS: {state_hex}")
         p = PosePacket(*struct.unpack_from("<iiiI", decoded))
         self.counts["frames_accepted"] += 1
-        if self.camera.sent.get(p.seq) != p:
+        sent = self.camera.sent.get(p.seq)
+        if sent != p:  # the model is fed it too, so the images agree: only this count sees it
             self.counts["corrupt_accepted"] += 1
+            if self.first_corrupt is None:
+                self.first_corrupt = (self.agent.step_count, p, sent)
         return p
 
     # -- one step ---------------------------------------------------------------------------

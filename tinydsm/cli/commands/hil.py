@@ -101,6 +101,15 @@ def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
             "a learning step")
 
 
+def _corrupt_text(count: int, step: int, got, sent) -> str:
+    """The frames the firmware's parser accepted that the camera never sent (docs/hil.md: the
+    count must stay 0), and the first of them."""
+    was = "the camera sent no frame of that seq" if sent is None else \
+        f"the camera sent (x, y, psi) = ({sent.x}, {sent.y}, {sent.psi})"
+    return (f"corrupt frames accepted: {count:,} (must be 0: the link let a pose the camera did not send reach "
+            f"the DSM); the first in step {step}: seq {got.seq}, (x, y, psi) = ({got.x}, {got.y}, {got.psi}), {was}")
+
+
 def run(args: argparse.Namespace) -> int:
     from tinydsm.toolchain import testfw
     from tinydsm.hil.bridge import load_bootrom, why_unavailable
@@ -202,6 +211,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
     if run.divergence is not None:
         print(run.divergence.line())
+        return 1
+    if run.first_corrupt is not None:  # a corrupt pose reached the DSM: every side agreeing on it proves nothing
+        print(_corrupt_text(run.counts["corrupt_accepted"], *run.first_corrupt))
         return 1
     print(f"identical: {len(steps)} steps ({' = '.join(report['sides'])}), {run.image_bytes}-byte image")
     return 0
