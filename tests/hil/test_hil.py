@@ -209,6 +209,23 @@ def test_a_bootrom_that_is_none_is_one_line_before_the_firmware_runs(tmp_path, c
     assert not (tmp_path / "o").exists()
 
 
+def test_a_rate_the_config_s_link_cannot_carry_is_one_line_naming_its_baud(tmp_path, capsys):
+    """--rate's bound and its message are the config's baud's: a 21-byte frame of 10-bit bytes
+    takes 1.82 ms at 115,200 baud (500 frames/s the camera's bound) and 21.87 ms at 9,600 (45)."""
+    from importlib import resources
+
+    slow = tmp_path / "slow.toml"
+    builtin = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    slow.write_text(builtin + "\n[pins]\nbaud = 9600\n")
+    for config, rate, said in (
+            ([], "501", "must be in [1, 500] frames/s (a 21-byte frame takes 1.82 ms at the config's 115,200 baud)"),
+            (["--config", str(slow)], "46",
+             "must be in [1, 45] frames/s (a 21-byte frame takes 21.87 ms at the config's 9,600 baud)")):
+        assert main(["hil", "--test-firmware", *config, "--rate", rate, "--out", str(tmp_path / "o")]) == 2
+        assert capsys.readouterr().err == f"tinydsm hil: error: --rate = {rate}: {said}\n"
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsys):
     assert main(["hil", "--test-firmware", "--link-faults", "2", "--out", str(tmp_path / "o")]) == 2
     assert "--link-faults" in capsys.readouterr().err

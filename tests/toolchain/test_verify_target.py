@@ -58,8 +58,9 @@ def test_verify_target_prints_and_writes_each_skill_s_cycles_per_step(target_bui
         assert (s["steps"], s["cycles_min"], s["cycles_median"], s["cycles_max"]) == (len(got), got[0], median, got[-1])
         assert s["ms_median"] == pytest.approx(median / 125_000)
         assert s["ms_max"] == pytest.approx(got[-1] / 125_000)
-        assert line.split() == [s["skill"], str(len(got)), "steps:", "median", f"{median:,}", f"({median / 125_000:.3f}",
-                                "ms),", "max", f"{got[-1]:,}", f"({got[-1] / 125_000:.3f}", "ms)"]
+        assert line.split() == [s["skill"], str(len(got)), "steps:", "median", f"{median:,}",
+                                f"({median / 125_000:.3f}", "ms),", "max", f"{got[-1]:,}", f"({got[-1] / 125_000:.3f}",
+                                "ms)"]
 
 
 def test_the_costs_of_every_target_step_are_kept(target, target_build):
