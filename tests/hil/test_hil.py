@@ -432,6 +432,7 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png", RESULTS_MANIFEST}
     # what ran and how fast: the firmware, and its awake time per step as the trace has it
     assert text.startswith("tinydsm hil: robot millirobot, learner sa, seed 2, 0.3 emulated min, ")
+    assert "ADC reads" not in text  # no sensor on an ADC pin: no count of conversions
     import json
     import statistics
 

@@ -90,6 +90,25 @@ def test_the_millirobot_with_an_led_develops_image_for_image_with_the_model(lear
 
 @needs_node
 @needs_sdk
+def test_the_command_counts_the_led_robot_s_adc_reads(tmp_path, capsys):
+    """tinydsm hil's link line shows, for a body with a sensor on an ADC pin, the conversions
+    the light world answered: every scalar packet of the trace, as the summary counts them."""
+    import json
+
+    out = tmp_path / "hil"
+    argv = ["hil", "--config", "examples/led-robot.toml", "--minutes", "0.3", "--model-only", "--out", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    rows = [json.loads(r) for r in (out / "trace.jsonl").read_text().splitlines()]
+    reads = sum(len(r.get("scalars", ())) for r in rows)
+    assert reads >= 2 * sum("selected" in r for r in rows) > 0  # two a lighting step
+    assert json.loads((out / "summary.json").read_text())["hil"]["link"]["adc_reads"] == reads
+    (line,) = [t for t in text.splitlines() if t.startswith("emulated ")]
+    assert line.endswith(f", reversed stop pulses 0, ADC reads {reads:,}"), line
+
+
+@needs_node
+@needs_sdk
 def test_a_reading_the_firmware_did_not_get_is_caught(monkeypatch):
     """The ADC is answered one count off the world's reading from step 3: the firmware's scalar
     line no longer carries the world's value, and the run stops there."""

@@ -156,7 +156,7 @@ class Hil:
         self.budget_text = ""
         self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
                        "rx_dropped": 0, "reversed_tails": 0,
-                       "watchdog_resets": 0}
+                       "watchdog_resets": 0, "adc_reads": 0}
         self._lines: list[LogLine] = []
         self._partial = b""
         self._asleep_ns = 0
@@ -366,6 +366,7 @@ class Hil:
             raise HilError("--firmware", str(self.elf), f"read ADC input {ev['channel']}, which no sensor of robot "
                                                         f"{self.robot.name} is on") from None
         self.bridge.adc(p.value >> 16)
+        self.counts["adc_reads"] += 1
         return self.camera.adc_sensor[ev["channel"]], p.value
 
     def _check_scalar(self, line: LogLine, served: list[tuple[int, int]], k: int) -> ScalarPacket:

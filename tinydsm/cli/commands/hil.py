@@ -217,11 +217,13 @@ def run(args: argparse.Namespace) -> int:
                              f_threshold=q16_to_float(robot.im.f_threshold))
     print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1)
           .replace(" simulated min", " emulated min", 1))
+    # the conversions the light world answered, for a body with a sensor on an ADC pin
+    adc = f", ADC reads {run.counts['adc_reads']:,}" if run.camera.adc_sensor else ""
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
           f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
           f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
           f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B, reversed stop pulses "
-          f"{run.counts['reversed_tails']}")
+          f"{run.counts['reversed_tails']}{adc}")
     what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
             else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
     print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
