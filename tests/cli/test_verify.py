@@ -37,6 +37,13 @@ def test_verify_is_identical_on_the_built_in_robot(capsys, tmp_path):
     assert report["target_cycles"] is None  # no target, no cycles
 
 
+def test_verify_writes_sizes_and_counts_with_thousands_separators(capsys):
+    """As the rest of the tool writes them: millirobot-led's image is 1,360 bytes."""
+    assert main(["verify", "--config", "examples/millirobot-led.toml", "--minutes", "0.3"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("identical: ") and out.split(" steps, ", 1)[1].startswith("1,360-byte image ("), out
+
+
 @pytest.mark.parametrize("args, key", [(["--im-config", "nope"], "--im-config"), (["--minutes", "inf"], "--minutes"),
                                        (["--seeds", "0"], "--seeds")])
 def test_bad_arguments_exit_2_with_one_line(args, key, capsys, tmp_path):

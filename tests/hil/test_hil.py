@@ -236,13 +236,17 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     bad = tmp_path / "rom.bin"
     bad.write_bytes(bytes(100))
     assert main(["hil", "--bootrom", str(bad), "--firmware", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
-    assert "16384" in capsys.readouterr().err
+    assert capsys.readouterr().err.endswith(f": is 100 bytes, not the RP2040 B1 bootrom's 16,384\n")
+    from tinydsm.model.agent import Agent
     from tinydsm.plan.scale import with_copies
 
     bigger = testfw.build(with_copies(ROBOT, "ML", 3), 1)
     rom = _rom_like(tmp_path)  # a bootrom to the checks: the firmware is refused before it would run
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
-    assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    err = capsys.readouterr().err
+    assert "another config" in err and not (tmp_path / "o").exists()
+    big = len(Agent(with_copies(ROBOT, "ML", 3), 1).memory.sram)
+    assert big >= 1000 and f"has a {big:,}-byte dsm_image; robot millirobot's is 840 B: " in err, err
     from tinydsm.toolchain import target_build
 
     bare = target_build.build(ROBOT).elf  # the runtime's test image: a dsm_image, no link

@@ -90,21 +90,30 @@ def test_the_millirobot_with_an_led_develops_image_for_image_with_the_model(lear
 
 @needs_node
 @needs_sdk
-def test_the_command_counts_the_led_robot_s_adc_reads(tmp_path, capsys):
+@pytest.mark.parametrize("robot", [LED_ROBOT, MILLIROBOT_LED], ids=["led-robot", "millirobot-led"])
+def test_the_command_counts_the_adc_reads_of_a_lighting_robot(robot, tmp_path, capsys):
     """tinydsm hil's link line shows, for a body with a sensor on an ADC pin, the conversions
-    the light world answered: every scalar packet of the trace, as the summary counts them."""
+    the light world answered: every scalar packet of the trace, as the summary counts them;
+    sizes and counts with thousands separators (millirobot-led's image is 1,360 bytes)."""
     import json
 
+    from tinydsm.model.agent import Agent
+
     out = tmp_path / "hil"
-    argv = ["hil", "--config", "examples/led-robot.toml", "--minutes", "0.3", "--model-only", "--out", str(out)]
+    config = f"examples/{robot.name.replace('_', '-')}.toml"
+    argv = ["hil", "--config", config, "--minutes", "0.3", "--model-only", "--out", str(out)]
     assert main(argv) == 0
     text = capsys.readouterr().out
     rows = [json.loads(r) for r in (out / "trace.jsonl").read_text().splitlines()]
     reads = sum(len(r.get("scalars", ())) for r in rows)
-    assert reads >= 2 * sum("selected" in r for r in rows) > 0  # two a lighting step
+    steps = sum("selected" in r for r in rows)
+    assert reads > 0 and (reads >= 2 * steps or robot is MILLIROBOT_LED)  # two a lighting step
     assert json.loads((out / "summary.json").read_text())["hil"]["link"]["adc_reads"] == reads
     (line,) = [t for t in text.splitlines() if t.startswith("emulated ")]
     assert line.endswith(f", reversed stop pulses 0, ADC reads {reads:,}"), line
+    image = len(Agent(robot, 1).memory.sram)
+    assert text.splitlines()[-1] == (f"identical: {steps:,} steps (Python = firmware), {image:,}-byte image")
+    assert robot is LED_ROBOT or image >= 1000
 
 
 @needs_node

@@ -136,10 +136,10 @@ def load_bootrom(path: str | Path) -> bytes:
 
         words = [int(w, 16) for w in re.findall(rb"0x([0-9a-fA-F]{1,8})", data)]
         if len(words) != BOOTROM_BYTES // 4:
-            raise BridgeError("--bootrom", str(p), f"holds {len(words)} words, not the bootrom's 4096")
+            raise BridgeError("--bootrom", str(p), f"holds {len(words):,} words, not the bootrom's {BOOTROM_BYTES // 4:,}")
         data = b"".join(w.to_bytes(4, "little") for w in words)
     if len(data) != BOOTROM_BYTES:
-        raise BridgeError("--bootrom", str(p), f"is {len(data)} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES}")
+        raise BridgeError("--bootrom", str(p), f"is {len(data):,} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES:,}")
     magic = data[BOOTROM_MAGIC_AT:BOOTROM_MAGIC_AT + len(BOOTROM_MAGIC)]
     if magic != BOOTROM_MAGIC:  # the firmware would fault at its first ROM call, blamed on it
         raise BridgeError("--bootrom", str(p), f"is no RP2040 bootrom: its bytes at 0x{BOOTROM_MAGIC_AT:x} are "

@@ -122,8 +122,8 @@ class Hil:
                 raise HilError("--firmware", str(elf), f"has no {name} symbol: not a tinydsm firmware")
         assert image is not None and frames is not None
         if image[1] != self.image_bytes:
-            raise HilError("--firmware", str(elf), f"has a {image[1]}-byte dsm_image; robot {robot.name}'s is "
-                                                   f"{self.image_bytes} B: a firmware of another config")
+            raise HilError("--firmware", str(elf), f"has a {image[1]:,}-byte dsm_image; robot {robot.name}'s is "
+                                                   f"{self.image_bytes:,} B: a firmware of another config")
         if frames[1] != FRAME_STATE_BYTES:
             raise HilError("--firmware", str(elf), f"has a {frames[1]}-byte link_frames, not {FRAME_STATE_BYTES}")
         self._image_at, self._frames_at = image[0], frames[0]

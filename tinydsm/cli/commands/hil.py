@@ -220,10 +220,10 @@ def run(args: argparse.Namespace) -> int:
     # the conversions the light world answered, for a body with a sensor on an ADC pin
     adc = f", ADC reads {run.counts['adc_reads']:,}" if run.camera.adc_sensor else ""
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
-          f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
-          f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
-          f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B, reversed stop pulses "
-          f"{run.counts['reversed_tails']}{adc}")
+          f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']:,}, accepted "
+          f"{run.counts['frames_accepted']:,}, corrupt accepted {run.counts['corrupt_accepted']:,}, link timeouts "
+          f"{run.counts['timeouts']:,}, FIFO overruns {run.counts['rx_dropped']:,} B, reversed stop pulses "
+          f"{run.counts['reversed_tails']:,}{adc}")
     what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
             else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
     print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
@@ -233,5 +233,5 @@ def run(args: argparse.Namespace) -> int:
     if run.first_corrupt is not None:  # a corrupt pose reached the DSM: every side agreeing on it proves nothing
         print(_corrupt_text(run.counts["corrupt_accepted"], *run.first_corrupt))
         return 1
-    print(f"identical: {len(steps)} steps ({' = '.join(report['sides'])}), {run.image_bytes}-byte image")
+    print(f"identical: {len(steps):,} steps ({' = '.join(report['sides'])}), {run.image_bytes:,}-byte image")
     return 0

@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"seed {first.seed}: {first.divergence.line()}", file=sys.stderr)
         return DIVERGED
     sides = " and ".join(["Python", *runs[0].sides])
-    print(f"identical: {steps} steps, {runs[0].image_bytes}-byte image "
+    print(f"identical: {steps:,} steps, {runs[0].image_bytes:,}-byte image "
           f"({sides}; {len(runs)} seed{'s' if len(runs) > 1 else ''} x {minutes:g} min, {robot.learner.kind}, "
           f"{robot.memory.policy}{', ' + args.im_config if args.im_config else ''})")
     if cycles is not None:
