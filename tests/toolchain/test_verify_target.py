@@ -63,6 +63,26 @@ def test_verify_target_prints_and_writes_each_skill_s_cycles_per_step(target_bui
                                 "ms)"]
 
 
+def test_after_a_divergence_no_cycles_are_printed_or_written(target_build, capsys, tmp_path, monkeypatch):
+    """docs/verify.md: a cost is the target's only where it decided as the model did."""
+    from tinydsm.toolchain.target_agent import TargetAgent, TargetStepError
+
+    real, calls = TargetAgent.replay, []
+
+    def refuses(self, poses, scalars=()):
+        calls.append(1)
+        if len(calls) == 4:  # step 3
+            raise TargetStepError(7, "dsm_replay_step")
+        return real(self, poses, scalars)
+
+    monkeypatch.setattr(TargetAgent, "replay", refuses)
+    assert main(["verify", "--target", "--minutes", "1", "--out", str(tmp_path / "v")]) == 1
+    captured = capsys.readouterr()
+    assert captured.out == "" and "diverged at step 3: result the Cortex-M0+ step failed" in captured.err
+    report = json.loads((tmp_path / "v" / "report.json").read_text())
+    assert not report["identical"] and report["target_cycles"] is None
+
+
 def test_the_costs_of_every_target_step_are_kept(target, target_build):
     run = lockstep(load_robot(), 2, 0.5, target=target)
     assert run.divergence is None and len(run.costs) == run.steps > 10
