@@ -6,6 +6,8 @@ full Pico SDK firmware's run needs PICO_SDK_PATH and RP2040_BOOTROM too, and ski
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import os
 import shutil
 import signal
@@ -111,6 +113,33 @@ def test_faults_on_the_link_never_reach_the_dsm():
         assert faults.counts["noise"] and faults.counts["flips"] and faults.counts["drops"]
 
 
+def test_a_corrupt_frame_the_firmware_accepts_fails_the_run(tmp_path, capsys, monkeypatch):
+    """docs/hil.md: corrupt_accepted must stay 0. The model is fed what the parser accepted, so
+    the sides still agree on a corrupt pose; the count alone sees it, and the run says so and
+    exits 1. Here the camera's record of frame 5 differs from the frame it put on the link."""
+    from tinydsm.sim.camera import SimCamera
+
+    real = SimCamera.frame
+
+    def misrecorded(self, now_ns):
+        p, frame = real(self, now_ns)
+        if p.seq == 5:
+            self.sent[p.seq] = dataclasses.replace(p, x=p.x + 1)
+        return p, frame
+
+    monkeypatch.setattr(SimCamera, "frame", misrecorded)
+    out = tmp_path / "hil"
+    assert main(["hil", "--test-firmware", "--minutes", "0.2", "--model-only", "--out", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "identical:" not in text and ", corrupt accepted 1, " in text
+    last = text.splitlines()[-1]
+    assert last.startswith("corrupt frames accepted: 1 (must be 0: the link let a pose the camera did not send "
+                           "reach the DSM); the first in step "), last
+    assert ": seq 5, (x, y, psi) = (" in last and "the camera sent (x, y, psi) = (" in last
+    summary = json.loads((out / "summary.json").read_text())["hil"]
+    assert summary["link"]["corrupt_accepted"] == 1
+
+
 def test_a_mutant_firmware_is_caught(elf, monkeypatch):
     """The model is fed the firmware's packets: a firmware whose image differs is a divergence."""
     exp = ExperimentConfig(minutes=0.2, seed=1)
@@ -180,6 +209,23 @@ def test_a_bootrom_that_is_none_is_one_line_before_the_firmware_runs(tmp_path, c
     assert not (tmp_path / "o").exists()
 
 
+def test_a_rate_the_config_s_link_cannot_carry_is_one_line_naming_its_baud(tmp_path, capsys):
+    """--rate's bound and its message are the config's baud's: a 21-byte frame of 10-bit bytes
+    takes 1.82 ms at 115,200 baud (500 frames/s the camera's bound) and 21.87 ms at 9,600 (45)."""
+    from importlib import resources
+
+    slow = tmp_path / "slow.toml"
+    builtin = resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text()
+    slow.write_text(builtin + "\n[pins]\nbaud = 9600\n")
+    for config, rate, said in (
+            ([], "501", "must be in [1, 500] frames/s (a 21-byte frame takes 1.82 ms at the config's 115,200 baud)"),
+            (["--config", str(slow)], "46",
+             "must be in [1, 45] frames/s (a 21-byte frame takes 21.87 ms at the config's 9,600 baud)")):
+        assert main(["hil", "--test-firmware", *config, "--rate", rate, "--out", str(tmp_path / "o")]) == 2
+        assert capsys.readouterr().err == f"tinydsm hil: error: --rate = {rate}: {said}\n"
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsys):
     assert main(["hil", "--test-firmware", "--link-faults", "2", "--out", str(tmp_path / "o")]) == 2
     assert "--link-faults" in capsys.readouterr().err
@@ -190,13 +236,17 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     bad = tmp_path / "rom.bin"
     bad.write_bytes(bytes(100))
     assert main(["hil", "--bootrom", str(bad), "--firmware", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
-    assert "16384" in capsys.readouterr().err
+    assert capsys.readouterr().err.endswith(f": is 100 bytes, not the RP2040 B1 bootrom's 16,384\n")
+    from tinydsm.model.agent import Agent
     from tinydsm.plan.scale import with_copies
 
     bigger = testfw.build(with_copies(ROBOT, "ML", 3), 1)
     rom = _rom_like(tmp_path)  # a bootrom to the checks: the firmware is refused before it would run
     assert main(["hil", "--bootrom", str(rom), "--firmware", str(bigger), "--out", str(tmp_path / "o")]) == 2
-    assert "another config" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    err = capsys.readouterr().err
+    assert "another config" in err and not (tmp_path / "o").exists()
+    big = len(Agent(with_copies(ROBOT, "ML", 3), 1).memory.sram)
+    assert big >= 1000 and f"has a {big:,}-byte dsm_image; robot millirobot's is 840 B: " in err, err
     from tinydsm.toolchain import target_build
 
     bare = target_build.build(ROBOT).elf  # the runtime's test image: a dsm_image, no link
@@ -386,6 +436,7 @@ def test_the_command_writes_the_run_and_says_identical(tmp_path, capsys):
     assert {p.name for p in out.iterdir()} == {"trace.jsonl", "summary.json", "development.png", RESULTS_MANIFEST}
     # what ran and how fast: the firmware, and its awake time per step as the trace has it
     assert text.startswith("tinydsm hil: robot millirobot, learner sa, seed 2, 0.3 emulated min, ")
+    assert "ADC reads" not in text  # no sensor on an ADC pin: no count of conversions
     import json
     import statistics
 

@@ -122,8 +122,8 @@ class Hil:
                 raise HilError("--firmware", str(elf), f"has no {name} symbol: not a tinydsm firmware")
         assert image is not None and frames is not None
         if image[1] != self.image_bytes:
-            raise HilError("--firmware", str(elf), f"has a {image[1]}-byte dsm_image; robot {robot.name}'s is "
-                                                   f"{self.image_bytes} B: a firmware of another config")
+            raise HilError("--firmware", str(elf), f"has a {image[1]:,}-byte dsm_image; robot {robot.name}'s is "
+                                                   f"{self.image_bytes:,} B: a firmware of another config")
         if frames[1] != FRAME_STATE_BYTES:
             raise HilError("--firmware", str(elf), f"has a {frames[1]}-byte link_frames, not {FRAME_STATE_BYTES}")
         self._image_at, self._frames_at = image[0], frames[0]
@@ -156,12 +156,15 @@ class Hil:
         self.budget_text = ""
         self.counts = {"frames_sent": 0, "frames_accepted": 0, "corrupt_accepted": 0, "timeouts": 0,
                        "rx_dropped": 0, "reversed_tails": 0,
-                       "watchdog_resets": 0}
+                       "watchdog_resets": 0, "adc_reads": 0}
         self._lines: list[LogLine] = []
         self._partial = b""
         self._asleep_ns = 0
         self._frames_ok = 0
         self.divergence: Divergence | None = None
+        #: the first frame the parser accepted that the camera did not send: (step, that packet,
+        #: the camera's packet of its seq, None when it sent none); the CLI fails the run on it
+        self.first_corrupt: tuple[int, PosePacket, PosePacket | None] | None = None
 
     # -- the emulator -----------------------------------------------------------------------
 
@@ -263,8 +266,11 @@ class Hil:
             raise HilError("--firmware", str(self.elf), f"accepted a frame that is no COBS: {state_hex}")
         p = PosePacket(*struct.unpack_from("<iiiI", decoded))
         self.counts["frames_accepted"] += 1
-        if self.camera.sent.get(p.seq) != p:
+        sent = self.camera.sent.get(p.seq)
+        if sent != p:  # the model is fed it too, so the images agree: only this count sees it
             self.counts["corrupt_accepted"] += 1
+            if self.first_corrupt is None:
+                self.first_corrupt = (self.agent.step_count, p, sent)
         return p
 
     # -- one step ---------------------------------------------------------------------------
@@ -360,6 +366,7 @@ class Hil:
             raise HilError("--firmware", str(self.elf), f"read ADC input {ev['channel']}, which no sensor of robot "
                                                         f"{self.robot.name} is on") from None
         self.bridge.adc(p.value >> 16)
+        self.counts["adc_reads"] += 1
         return self.camera.adc_sensor[ev["channel"]], p.value
 
     def _check_scalar(self, line: LogLine, served: list[tuple[int, int]], k: int) -> ScalarPacket:

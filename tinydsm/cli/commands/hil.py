@@ -88,6 +88,23 @@ def _burst(at: float | None, run_s: float) -> float | None:
     return at
 
 
+#: The highest --rate: a camera's, far above any; the link's baud may carry fewer (_check_rate).
+MAX_RATE_HZ = 500
+
+
+def _check_rate(rate: int, baud: int) -> None:
+    """--rate within [1, 500] frames/s and no faster than the config's link carries whole frames
+    (10 bits a byte), as the camera sends none before the previous one's bytes are out."""
+    from tinydsm.hil.lockstep import byte_ns
+    from tinydsm.protocol.frame import FRAME_BYTES
+
+    frame_ns = FRAME_BYTES * byte_ns(baud)
+    top = min(MAX_RATE_HZ, 1_000_000_000 // frame_ns)
+    if not 1 <= rate <= top:
+        raise UsageError("--rate", rate, f"must be in [1, {top}] frames/s (a {FRAME_BYTES}-byte frame takes "
+                                         f"{frame_ns / 1e6:.2f} ms at the config's {baud:,} baud)")
+
+
 def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
     """The core's awake time per step (what the firmware computed: step line to step line, its
     sleeps left out), in ms and cycles, beside the paper's time of a learning step."""
@@ -99,6 +116,15 @@ def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
     return (f"awake per step {median / 1e6:.3f} ms median, {top / 1e6:.3f} ms max ({median / ns_per_cycle:,.0f} and "
             f"{top / ns_per_cycle:,.0f} cycles at {1e3 / ns_per_cycle:g} MHz), against the paper's {low} to {high} ms "
             "a learning step")
+
+
+def _corrupt_text(count: int, step: int, got, sent) -> str:
+    """The frames the firmware's parser accepted that the camera never sent (docs/hil.md: the
+    count must stay 0), and the first of them."""
+    was = "the camera sent no frame of that seq" if sent is None else \
+        f"the camera sent (x, y, psi) = ({sent.x}, {sent.y}, {sent.psi})"
+    return (f"corrupt frames accepted: {count:,} (must be 0: the link let a pose the camera did not send reach "
+            f"the DSM); the first in step {step}: seq {got.seq}, (x, y, psi) = ({got.x}, {got.y}, {got.psi}), {was}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -115,8 +141,7 @@ def run(args: argparse.Namespace) -> int:
     experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
     if not 0.0 <= args.link_faults < 0.5:
         raise UsageError("--link-faults", args.link_faults, "must be in [0, 0.5)")
-    if not 1 <= args.rate <= 500:
-        raise UsageError("--rate", args.rate, "must be in [1, 500] frames/s (a frame takes 1.7 ms at 115200 baud)")
+    _check_rate(args.rate, robot.pins.baud)
     run_s = experiment.duration_ms / 1000
     faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence, run_s),
                         _burst(args.link_burst, run_s))
@@ -192,16 +217,21 @@ def run(args: argparse.Namespace) -> int:
                              f_threshold=q16_to_float(robot.im.f_threshold))
     print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1)
           .replace(" simulated min", " emulated min", 1))
+    # the conversions the light world answered, for a body with a sensor on an ADC pin
+    adc = f", ADC reads {run.counts['adc_reads']:,}" if run.camera.adc_sensor else ""
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "
-          f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']}, accepted "
-          f"{run.counts['frames_accepted']}, corrupt accepted {run.counts['corrupt_accepted']}, link timeouts "
-          f"{run.counts['timeouts']}, FIFO overruns {run.counts['rx_dropped']} B, reversed stop pulses "
-          f"{run.counts['reversed_tails']}")
+          f"{100 * run.asleep_share:.2f} %; frames sent {run.counts['frames_sent']:,}, accepted "
+          f"{run.counts['frames_accepted']:,}, corrupt accepted {run.counts['corrupt_accepted']:,}, link timeouts "
+          f"{run.counts['timeouts']:,}, FIFO overruns {run.counts['rx_dropped']:,} B, reversed stop pulses "
+          f"{run.counts['reversed_tails']:,}{adc}")
     what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
             else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
     print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
     if run.divergence is not None:
         print(run.divergence.line())
         return 1
-    print(f"identical: {len(steps)} steps ({' = '.join(report['sides'])}), {run.image_bytes}-byte image")
+    if run.first_corrupt is not None:  # a corrupt pose reached the DSM: every side agreeing on it proves nothing
+        print(_corrupt_text(run.counts["corrupt_accepted"], *run.first_corrupt))
+        return 1
+    print(f"identical: {len(steps):,} steps ({' = '.join(report['sides'])}), {run.image_bytes:,}-byte image")
     return 0
