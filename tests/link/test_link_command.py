@@ -242,8 +242,16 @@ def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
     (tmp_path / "t.csv").write_text("0,1,2,3\n")
     assert "--emulator = 'x': goes with --source sim only" in _one_line(
         capsys, "--source", "replay", "--file", str(tmp_path / "t.csv"), "--emulator", "x", "--port", "p", "--out", out)
-    assert "--rate = 0.0: with --emulator, must be a whole number from 1 to 500" in _one_line(
-        capsys, "--source", "sim", "--emulator", "x", "--rate", "0", "--port", "p", "--out", out)
+    assert "--rate = 0: must be in [1, 500] frames/s (a 21-byte frame takes 1.82 ms at the config's 115,200 " \
+           "baud)" in _one_line(capsys, "--source", "sim", "--emulator", "x", "--rate", "0", "--port", "p", "--out", out)
+    assert "--rate = 2.5: with --emulator, must be a whole number of frames/s" in _one_line(
+        capsys, "--source", "sim", "--emulator", "x", "--rate", "2.5", "--port", "p", "--out", out)
+    slow = tmp_path / "slow.toml"  # hil's bound: what the config's baud carries
+    slow.write_text((Path(__file__).resolve().parents[2] / "examples" / "led-and-motors.toml").read_text()
+                    + "\n[pins]\nbaud = 9600\n")
+    assert "--rate = 100: must be in [1, 45] frames/s (a 21-byte frame takes 21.87 ms at the config's 9,600 baud)" \
+        in _one_line(capsys, "--config", str(slow), "--source", "sim", "--emulator", "x", "--rate", "100", "--port",
+                     "p", "--out", out)
     assert "--log-port = 'q': an emulated board's log is on its link" in _one_line(
         capsys, "--source", "sim", "--emulator", "x", "--log-port", "q", "--port", "p", "--out", out)
     assert f"--emulator = '{tmp_path}/none': is no emulated board's side channel" in _one_line(

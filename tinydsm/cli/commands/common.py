@@ -139,6 +139,24 @@ def positive(name: str, value: float | int) -> None:
         raise UsageError(name, value, "must be positive")
 
 
+#: The highest --rate: a camera's, far above any; the link's baud may carry fewer (check_frame_rate).
+MAX_RATE_HZ = 500
+
+
+def check_frame_rate(rate: int, baud: int) -> None:
+    """--rate of the HIL's camera (tinydsm hil, and tinydsm link on an emulated board) within
+    [1, 500] frames/s and no faster than the config's link carries whole frames (10 bits a
+    byte), as the camera sends none before the previous one's bytes are out."""
+    from tinydsm.hil.lockstep import byte_ns
+    from tinydsm.protocol.frame import FRAME_BYTES
+
+    frame_ns = FRAME_BYTES * byte_ns(baud)
+    top = min(MAX_RATE_HZ, 1_000_000_000 // frame_ns)
+    if not 1 <= rate <= top:
+        raise UsageError("--rate", rate, f"must be in [1, {top}] frames/s (a {FRAME_BYTES}-byte frame takes "
+                                         f"{frame_ns / 1e6:.2f} ms at the config's {baud:,} baud)")
+
+
 def robot_from(args: argparse.Namespace, *, develops: bool = False, moves: str | None = None) -> RobotConfig:
     """The robot of --config (and --learner), refused here if its plan exceeds its budget.
 

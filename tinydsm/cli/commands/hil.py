@@ -19,8 +19,8 @@ from tinydsm.experiments.summary import format_summary, summarise
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
 
-from .common import add_config, add_learner, add_out, check_counts, check_out, output_folder, progress, robot_from, \
-    write_json, write_jsonl
+from .common import add_config, add_learner, add_out, check_counts, check_frame_rate, check_out, output_folder, progress, \
+    robot_from, write_json, write_jsonl
 
 __all__ = ["add_arguments", "run", "FILES"]
 
@@ -88,23 +88,6 @@ def _burst(at: float | None, run_s: float) -> float | None:
     return at
 
 
-#: The highest --rate: a camera's, far above any; the link's baud may carry fewer (_check_rate).
-MAX_RATE_HZ = 500
-
-
-def _check_rate(rate: int, baud: int) -> None:
-    """--rate within [1, 500] frames/s and no faster than the config's link carries whole frames
-    (10 bits a byte), as the camera sends none before the previous one's bytes are out."""
-    from tinydsm.hil.lockstep import byte_ns
-    from tinydsm.protocol.frame import FRAME_BYTES
-
-    frame_ns = FRAME_BYTES * byte_ns(baud)
-    top = min(MAX_RATE_HZ, 1_000_000_000 // frame_ns)
-    if not 1 <= rate <= top:
-        raise UsageError("--rate", rate, f"must be in [1, {top}] frames/s (a {FRAME_BYTES}-byte frame takes "
-                                         f"{frame_ns / 1e6:.2f} ms at the config's {baud:,} baud)")
-
-
 def _awake_text(steps: list[dict], ns_per_cycle: int) -> str:
     """The core's awake time per step (what the firmware computed: step line to step line, its
     sleeps left out), in ms and cycles, beside the paper's time of a learning step."""
@@ -141,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
     if not 0.0 <= args.link_faults < 0.5:
         raise UsageError("--link-faults", args.link_faults, "must be in [0, 0.5)")
-    _check_rate(args.rate, robot.pins.baud)
+    check_frame_rate(args.rate, robot.pins.baud)
     run_s = experiment.duration_ms / 1000
     faults = LinkFaults(args.link_faults, experiment.seed, _silence(args.link_silence, run_s),
                         _burst(args.link_burst, run_s))

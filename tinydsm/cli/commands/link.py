@@ -18,7 +18,8 @@ from tinydsm.config.experiment import MAX_MINUTES
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
 
-from .common import add_config, add_out, check_counts, output_folder, positive, progress, robot_from, write_json, write_jsonl
+from .common import add_config, add_out, check_counts, check_frame_rate, output_folder, positive, progress, robot_from, \
+    write_json, write_jsonl
 
 __all__ = ["add_arguments", "run", "FILES"]
 
@@ -103,9 +104,10 @@ def _source(args: argparse.Namespace, robot):
 
         if args.log_port not in (None, args.port):
             raise UsageError("--log-port", args.log_port, "an emulated board's log is on its link (--port)")
-        if args.rate != int(args.rate) or not 1 <= args.rate <= 500:
-            raise UsageError("--rate", args.rate, "with --emulator, must be a whole number from 1 to 500 frames/s "
+        if args.rate != int(args.rate):
+            raise UsageError("--rate", args.rate, "with --emulator, must be a whole number of frames/s "
                                                   "(tinydsm hil's --rate)")
+        check_frame_rate(int(args.rate), robot.pins.baud)  # as tinydsm hil bounds it
         experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
         return lambda: EmulatedSim(robot, experiment, int(args.rate), BoardClock(args.emulator))
     if args.source == "sim":
