@@ -13,6 +13,34 @@ const int32_t CORDIC_ATAN_Q24[CORDIC_N] = {
     14668,     7334,      3667,      1833,      917,      458,      229,      115,
 };
 
+int32_t q16_sat(int64_t x) {
+    return x > Q16_MAX ? Q16_MAX : x < Q16_MIN ? Q16_MIN : static_cast<int32_t>(x);
+}
+
+int32_t q16_from_int(int32_t n) { return q16_sat(static_cast<int64_t>(n) * Q16_ONE); }
+
+// q16_sat of the int64 sum (difference), in 32 bits: the sum wrapped modulo 2^32 differs
+// from the true one exactly when it overflowed, and then its sign differs from both
+// operands' (from a's and -b's for the difference); the true value is then beyond the bound
+// on a's side.
+int32_t q16_add(int32_t a, int32_t b) {
+    const int32_t s = static_cast<int32_t>(static_cast<uint32_t>(a) + static_cast<uint32_t>(b));
+    if (((a ^ s) & (b ^ s)) < 0) {
+        return a < 0 ? Q16_MIN : Q16_MAX;
+    }
+    return s;
+}
+
+int32_t q16_sub(int32_t a, int32_t b) {
+    const int32_t s = static_cast<int32_t>(static_cast<uint32_t>(a) - static_cast<uint32_t>(b));
+    if (((a ^ b) & (a ^ s)) < 0) {  // a, b of different signs and s not of a's
+        return a < 0 ? Q16_MIN : Q16_MAX;
+    }
+    return s;
+}
+
+int32_t q16_abs(int32_t a) { return q16_sat(a < 0 ? -static_cast<int64_t>(a) : static_cast<int64_t>(a)); }
+
 namespace {
 
 constexpr int32_t DEG_90 = 90 * Q16_ONE;
@@ -158,36 +186,21 @@ uint32_t divlu(uint32_t u1, uint32_t u0, uint32_t v, uint32_t* rem) {
 
 uint64_t umul32_wide(uint32_t a, uint32_t b) { return umul32_parts(a, b); }
 
-int32_t q16_sat(int64_t x) {
-    return x > Q16_MAX ? Q16_MAX : x < Q16_MIN ? Q16_MIN : static_cast<int32_t>(x);
-}
-
-// q16_sat of the int64 sum (difference), in 32 bits: the sum wrapped modulo 2^32 differs
-// from the true one exactly when it overflowed, and then its sign differs from both
-// operands' (from a's and -b's for the difference); the true value is then beyond the bound
-// on a's side.
-int32_t q16_add(int32_t a, int32_t b) {
-    const int32_t s = static_cast<int32_t>(static_cast<uint32_t>(a) + static_cast<uint32_t>(b));
-    if (((a ^ s) & (b ^ s)) < 0) {
-        return a < 0 ? Q16_MIN : Q16_MAX;
-    }
-    return s;
-}
-
-int32_t q16_sub(int32_t a, int32_t b) {
-    const int32_t s = static_cast<int32_t>(static_cast<uint32_t>(a) - static_cast<uint32_t>(b));
-    if (((a ^ b) & (a ^ s)) < 0) {  // a, b of different signs and s not of a's
-        return a < 0 ? Q16_MIN : Q16_MAX;
-    }
-    return s;
-}
-
-int32_t q16_from_int(int32_t n) { return q16_sat(static_cast<int64_t>(n) * Q16_ONE); }
-
-int32_t q16_abs(int32_t a) { return q16_sat(a < 0 ? -static_cast<int64_t>(a) : static_cast<int64_t>(a)); }
-
 int32_t q16_mul(int32_t a, int32_t b) {
     return q16_sat(shift_round_half_up(smul32_wide(a, b)));  // |a*b| <= 2^62
+}
+
+int64_t q48_mul(int64_t a, int64_t b) {
+    // Both int32 values (every Q16.16 operand, most Q48.16 ones): |a*b| <= 2^62, inside the
+    // domain, so the check's 64-bit division (a libgcc call on the M0+) is skipped.
+    if (a == static_cast<int32_t>(a) && b == static_cast<int32_t>(b)) {
+        return shift_round_half_up(smul32_wide(static_cast<int32_t>(a), static_cast<int32_t>(b)));
+    }
+    const uint64_t ua = magnitude(a), ub = magnitude(b);
+    if (ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
+        return ((a < 0) == (b < 0)) ? Q48_MAX : Q48_MIN;  // outside the domain: the model raises
+    }
+    return shift_round_half_up(a * b);  // |a*b| <= Q48_MUL_PRODUCT_MAX: no overflow
 }
 
 uint64_t udivmod64_32(uint64_t n, uint32_t d, uint32_t* rem) {
@@ -263,19 +276,6 @@ int32_t q16_muldiv(int32_t a, int32_t b, int32_t c) {
         return n == 0 ? 0 : (n > 0 ? Q16_MAX : Q16_MIN);
     }
     return q16_sat(div_round_away(n, c));
-}
-
-int64_t q48_mul(int64_t a, int64_t b) {
-    // Both int32 values (every Q16.16 operand, most Q48.16 ones): |a*b| <= 2^62, inside the
-    // domain, so the check's 64-bit division (a libgcc call on the M0+) is skipped.
-    if (a == static_cast<int32_t>(a) && b == static_cast<int32_t>(b)) {
-        return shift_round_half_up(smul32_wide(static_cast<int32_t>(a), static_cast<int32_t>(b)));
-    }
-    const uint64_t ua = magnitude(a), ub = magnitude(b);
-    if (ua != 0 && ub != 0 && ua > static_cast<uint64_t>(Q48_MUL_PRODUCT_MAX) / ub) {
-        return ((a < 0) == (b < 0)) ? Q48_MAX : Q48_MIN;  // outside the domain: the model raises
-    }
-    return shift_round_half_up(a * b);  // |a*b| <= Q48_MUL_PRODUCT_MAX: no overflow
 }
 
 uint64_t isqrt64(uint64_t n) {

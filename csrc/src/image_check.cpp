@@ -90,6 +90,23 @@ private:
     MemoryMap mem_;
 };
 
+uint8_t Checker::run() {
+    TINYDSM_TRY(allocators());
+    if (!agent_state() || !kg() || !sas()) {
+        return CORRUPT;
+    }
+    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
+        if (!skill(i)) {
+            return CORRUPT;
+        }
+    }
+    uint64_t in_use = 0;
+    if (!overlaps(&in_use)) {
+        return CORRUPT;
+    }
+    return bookkeeping(in_use);
+}
+
 // 1. every arena's, then the buddy heap's invariants (MemoryMap.check_invariants' allocators)
 uint8_t Checker::allocators() const { return mem_.check_invariants(); }
 
@@ -379,23 +396,6 @@ uint8_t Checker::bookkeeping(uint64_t in_use) const {
         }
     }
     return 0;
-}
-
-uint8_t Checker::run() {
-    TINYDSM_TRY(allocators());
-    if (!agent_state() || !kg() || !sas()) {
-        return CORRUPT;
-    }
-    for (uint32_t i = 0; i < cfg_.n_skills; ++i) {
-        if (!skill(i)) {
-            return CORRUPT;
-        }
-    }
-    uint64_t in_use = 0;
-    if (!overlaps(&in_use)) {
-        return CORRUPT;
-    }
-    return bookkeeping(in_use);
 }
 
 }  // namespace

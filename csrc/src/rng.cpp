@@ -4,12 +4,6 @@
 
 namespace tinydsm {
 
-namespace {
-
-inline uint32_t rotl(uint32_t x, unsigned k) { return (x << k) | (x >> (32u - k)); }
-
-}  // namespace
-
 uint64_t splitmix64(uint64_t& state) {
     state += 0x9E3779B97F4A7C15ull;
     uint64_t z = state;
@@ -17,6 +11,12 @@ uint64_t splitmix64(uint64_t& state) {
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
 }
+
+namespace {
+
+inline uint32_t rotl(uint32_t x, unsigned k) { return (x << k) | (x >> (32u - k)); }
+
+}  // namespace
 
 Rng Rng::seeded(uint64_t seed, uint32_t stream) {
     uint64_t sm = seed ^ (static_cast<uint64_t>(stream) * 0xD1B54A32D192ED03ull);

@@ -100,6 +100,19 @@ def _shift_round_half_up(p: int) -> int:
     return (p + Q16_HALF) >> Q16_SHIFT
 
 
+def _gain(v: int) -> int:
+    """round_half_up(v * CORDIC_GAIN_Q30 / 2^36) for |v| < 2^39, every intermediate in int64.
+
+    v * G itself would need 69 bits, so v is split as hi * 2^32 + lo with
+    hi = v >> 32 (arithmetic, |hi| < 2^7) and lo = v & (2^32 - 1) (a uint32):
+    lo * G + 2^35 < 2^62 (one 32x32->64 multiply), hi * G < 2^37, and
+    floor((v*G + 2^35) / 2^36) = (hi*G + ((lo*G + 2^35) >> 32)) >> 4 exactly.
+    """
+    hi, lo = v >> 32, v & 0xFFFF_FFFF
+    low = lo * CORDIC_GAIN_Q30 + (1 << (_GAIN_SHIFT - 1))
+    return (hi * CORDIC_GAIN_Q30 + (low >> 32)) >> (_GAIN_SHIFT - 32)
+
+
 def q16_mul(a: int, b: int) -> int:
     """Q16.16 product of int32 a, b, rounded half up, saturated. Exact to 0.5 ulp.
 
@@ -280,19 +293,6 @@ CORDIC_GAIN_Q30 = 652032874
 _CORDIC_N = len(CORDIC_ATAN_Q24)
 _CORDIC_GUARD = 6  # extra fraction bits carried through the iterations
 _GAIN_SHIFT = 30 + _CORDIC_GUARD
-
-
-def _gain(v: int) -> int:
-    """round_half_up(v * CORDIC_GAIN_Q30 / 2^36) for |v| < 2^39, every intermediate in int64.
-
-    v * G itself would need 69 bits, so v is split as hi * 2^32 + lo with
-    hi = v >> 32 (arithmetic, |hi| < 2^7) and lo = v & (2^32 - 1) (a uint32):
-    lo * G + 2^35 < 2^62 (one 32x32->64 multiply), hi * G < 2^37, and
-    floor((v*G + 2^35) / 2^36) = (hi*G + ((lo*G + 2^35) >> 32)) >> 4 exactly.
-    """
-    hi, lo = v >> 32, v & 0xFFFF_FFFF
-    low = lo * CORDIC_GAIN_Q30 + (1 << (_GAIN_SHIFT - 1))
-    return (hi * CORDIC_GAIN_Q30 + (low >> 32)) >> (_GAIN_SHIFT - 32)
 
 
 def q16_rotate_deg(x: int, y: int, angle: int) -> tuple[int, int]:

@@ -9,6 +9,14 @@
 
 namespace tinydsm::qlearning {
 
+uint32_t n_actions(uint32_t k) {
+    uint32_t p = 1;
+    for (uint32_t i = 0; i < k; ++i) {
+        p *= 3u;
+    }
+    return p - 1u;
+}
+
 namespace {
 
 struct Fields {
@@ -55,14 +63,6 @@ uint32_t greedy(const uint8_t* rec, const Fields& f, uint32_t n, Rng& rng) {
 }
 
 }  // namespace
-
-uint32_t n_actions(uint32_t k) {
-    uint32_t p = 1;
-    for (uint32_t i = 0; i < k; ++i) {
-        p *= 3u;
-    }
-    return p - 1u;
-}
 
 uint32_t record_bytes(uint32_t k) { return fields(k).bytes; }
 

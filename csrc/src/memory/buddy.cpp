@@ -40,6 +40,16 @@ SpecError BuddyAllocator::init(Image image, const BuddySpec& spec, BuddyAllocato
     return SpecError::OK;
 }
 
+uint8_t BuddyAllocator::order_for(uint32_t nbytes) const {
+    // The smallest k with min_block << k >= nbytes (Python: bit_length(nbytes - 1) - min_shift),
+    // capped at top_order so that no request can shift past the heap size.
+    uint8_t k = 0;
+    while (k < top_ && (spec_.min_block << k) < nbytes) {
+        ++k;
+    }
+    return k;
+}
+
 // -- raw state --------------------------------------------------------------------------
 
 uint8_t BuddyAllocator::node_state(uint32_t node) const {
@@ -59,16 +69,6 @@ uint16_t BuddyAllocator::free_head(uint32_t order) const {
 
 void BuddyAllocator::set_free_head(uint32_t order, uint16_t index) {
     store_u16(meta_ + BUDDY_FREE_HEAD + 2u * order, index);
-}
-
-uint8_t BuddyAllocator::order_for(uint32_t nbytes) const {
-    // The smallest k with min_block << k >= nbytes (Python: bit_length(nbytes - 1) - min_shift),
-    // capped at top_order so that no request can shift past the heap size.
-    uint8_t k = 0;
-    while (k < top_ && (spec_.min_block << k) < nbytes) {
-        ++k;
-    }
-    return k;
 }
 
 uint32_t BuddyAllocator::node_of(uint32_t index, uint32_t order) const {

@@ -20,6 +20,16 @@ StepError MemoryMap::init() {
     return StepError::OK;
 }
 
+// MemoryMap._set_slot: compact keeps a live bit per learner slot; paper has none.
+void MemoryMap::set_slot(const PlannedRecord& r, bool live) {
+    if (plan_->slots == NO_PLAN || r.slot == NO_SLOT || r.slot >= plan_->n_slots) {
+        return;
+    }
+    uint8_t* word = image_.data + plan_->slots + 4u * (r.slot / 32u);
+    const uint32_t bit = 1u << (r.slot % 32u);
+    store_u32(word, live ? (load_u32(word) | bit) : (load_u32(word) & ~bit));
+}
+
 uint32_t MemoryMap::used_bytes(const PlannedRecord& r) const {
     const uint8_t a = plan_->arena_of[static_cast<uint8_t>(r.module)];
     if (a == NO_ARENA) {
@@ -58,16 +68,6 @@ StepError MemoryMap::take(const PlannedRecord& r, uint32_t* addr, uint32_t* used
     *addr = base + res.offset;
     *used = used_bytes(r);
     return StepError::OK;
-}
-
-// MemoryMap._set_slot: compact keeps a live bit per learner slot; paper has none.
-void MemoryMap::set_slot(const PlannedRecord& r, bool live) {
-    if (plan_->slots == NO_PLAN || r.slot == NO_SLOT || r.slot >= plan_->n_slots) {
-        return;
-    }
-    uint8_t* word = image_.data + plan_->slots + 4u * (r.slot / 32u);
-    const uint32_t bit = 1u << (r.slot % 32u);
-    store_u32(word, live ? (load_u32(word) | bit) : (load_u32(word) & ~bit));
 }
 
 // MemoryMap._hold: the record is zeroed, its bytes as allocated counted, the peak kept.

@@ -41,13 +41,13 @@ def layout(k: int, params: QParams) -> Layout:
     ])
 
 
+def _greedy(rec: Record, n: int, rng: Rng) -> int:
+    return argmax([rec.get("q", a) for a in range(n)], rng)
+
+
 def init(rec: Record, params: QParams) -> None:
     rec.zero()
     rec.set("epsilon", params.eps_start)
-
-
-def _greedy(rec: Record, n: int, rng: Rng) -> int:
-    return argmax([rec.get("q", a) for a in range(n)], rng)
 
 
 def _digits(a: int, k: int) -> list[int]:
