@@ -26,13 +26,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tinydsm.codegen import render_all, render_target
-from tinydsm.model.params import RobotConfig
-
 from tinydsm.config import build_cache
+from tinydsm.model.params import RobotConfig
 
 from . import object_cache
 from .c_api import HEADER, functions
-from tinydsm.model.params import RobotConfig
 from .elf import HEAP_FUNCTIONS, HeapError
 from .native_build import CSRC, TARGET_FLAGS, include_flags
 
