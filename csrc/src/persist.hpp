@@ -53,6 +53,35 @@ bool geometry(uint32_t offset, uint32_t sectors, uint32_t image_bytes, Geometry&
 /// CRC-32 of p[0..n) continuing from `crc`, by a 16-entry table (64 bytes of flash). O(n).
 uint32_t crc32(const uint8_t* p, uint32_t n, uint32_t crc);
 
+/// The snapshot store on `flash` (tinydsm.model.persist.Store): `boot` finds the newest valid
+/// snapshot, `save` writes the next. The flash's store is `geo` and the images are this
+/// config's; the store's RAM is the caller's dsm_persist (the newest slot and generation, as
+/// the model's Store keeps them, and what the boot restored). The C API checks the pointers,
+/// the image size and the geometry before it makes one.
+class Store {
+public:
+    Store(const dsm_flash& flash, const Geometry& geo, dsm_persist& st) : flash_(flash), geo_(geo), st_(st) {}
+
+    /// Scan every slot; the valid snapshot of this plan with the highest generation that the
+    /// image check accepts is copied into image[0..geo.image_bytes) (else the image is
+    /// untouched: a clean start). st.restored and st.outcome say which. O(store).
+    BootOutcome boot(uint8_t* image);
+    /// The slot the next snapshot goes to: after the newest, skipping any that is not blank,
+    /// up to the next slot that opens an erase group (never the newest's group).
+    uint32_t target() const;
+    /// Write `image` as the next generation into target(); then st.newest and st.generation
+    /// name it. IMAGE_REFUSED or GENERATION before any write, FLASH when a callback fails.
+    PersistError save(const uint8_t* image);
+
+private:
+    const uint8_t* slot(uint32_t i) const { return flash_.xip + geo_.slot_offset(i); }
+    bool blank(uint32_t i) const;
+
+    const dsm_flash& flash_;
+    const Geometry geo_;
+    dsm_persist& st_;
+};
+
 }  // namespace tinydsm::persist
 
 #endif

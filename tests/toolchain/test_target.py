@@ -404,8 +404,8 @@ def test_the_flash_docs_target_md_quotes_is_the_images(target_build):
     assert f"image: {sizes.flash:,} B of flash and {sizes.bss:,} B of .bss" in doc
     assert f"without them {every.flash:,} B,\nand keeping only the C API functions the firmware calls {core.flash:,} B" in doc
     skills = (docs / "skills.md").read_text()
-    assert f"unsigned (now) | {core.flash:,} B |" in skills
-    assert f"28,460 and {every.flash:,} B: the difference" in skills.replace("\n", " ")
+    assert f"`persist::Store` (now) | {core.flash:,} B |" in skills
+    assert f"28,000 and {every.flash:,} B: the difference" in skills.replace("\n", " ")
     assert f"≤ 25,942 B met, +{(core.flash / 23_584 - 1) * 100:.1f} %" in doc
     assert f"Now that is +{(core.flash / 23_584 - 1) * 100:.1f} % over" in skills
     assert f"{24 * 1024 - core.flash} B under 24 KB" in doc
