@@ -149,14 +149,88 @@ def test_docs_architecture_md_names_every_file_that_implements_the_c_api():
     assert {f for f in outside if f"`{f}`" not in text} == set()
 
 
-def test_the_agents_methods_come_in_the_same_order_in_both_languages():
-    """agent.py and agent.cpp read side by side: the methods they share by name (``_create`` and
-    ``Agent::create``) are defined in the same order in both files."""
+def _python_functions(path: Path) -> list[str]:
+    """The functions and methods a model module defines, in order, without their leading and
+    trailing underscores (``_create`` and ``__init__`` read as C++'s ``create`` and ``init``).
+    A ``Protocol``'s methods are declarations (C++ has them as a struct of callbacks): skipped."""
     import ast
 
-    tree = ast.parse((MODEL / "agent.py").read_text())
-    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Agent")
-    py = [n.name.lstrip("_") for n in cls.body if isinstance(n, ast.FunctionDef)]
-    cpp = re.findall(r"^(?:[\w:<>]+\s+)+Agent::(\w+)\(", (SRC / "agent.cpp").read_text(), re.M)
-    shared = set(py) & set(cpp)
-    assert len(shared) > 15 and [n for n in py if n in shared] == [n for n in cpp if n in shared]
+    out: list[str] = []
+
+    def walk(body: list[ast.stmt]) -> None:
+        for node in body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                out.append(node.name.strip("_"))
+            elif isinstance(node, ast.ClassDef) and not any(
+                    getattr(b, "id", getattr(b, "attr", None)) == "Protocol" for b in node.bases):
+                walk(node.body)
+
+    walk(ast.parse(path.read_text()).body)
+    return out
+
+
+#: Comments, string and character literals, and preprocessor lines: blanked before C++ is scanned.
+_CPP_NOISE = re.compile(r"""//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\\n])*"|'(?:\\.|[^'\\\n])*'|^[ \t]*#[^\n]*""", re.S | re.M)
+
+
+def _cpp_functions(path: Path) -> list[str]:
+    """The functions a C++ file defines at namespace scope, in order: free functions and
+    out-of-line members (``Agent::create`` reads as ``create``). A class body's inline
+    accessors are its declaration, not its definitions, and are not counted. Each ``{`` is
+    classified by the text since the last ``{``, ``}`` or ``;``: a namespace or ``extern "C"``
+    (entered), a class (entered), a function (its name kept, its body skipped) or anything
+    else (an initializer, an enum: skipped)."""
+    text = _CPP_NOISE.sub(" ", path.read_text())
+    out: list[str] = []
+    scopes: list[str] = []  # "ns" or "class", outermost first
+    skip, start = 0, 0
+    for m in re.finditer(r"[{};]", text):
+        brace, head, start = m.group(), text[start:m.start()].strip(), m.end()
+        if skip:
+            skip += {"{": 1, "}": -1}.get(brace, 0)
+            continue
+        if brace == "}":
+            if scopes:
+                scopes.pop()
+            continue
+        if brace == ";":
+            continue
+        head = re.sub(r"^template\s*<[^{}]*?>\s*", "", head)
+        if re.match(r"namespace\b|extern\s*$", head):
+            scopes.append("ns")
+        elif re.match(r"(?:\w+\s+)*(?:class|struct|union)\b", head) and "(" not in head:
+            scopes.append("class")
+        else:
+            paren = head.find("(")
+            name = re.search(r"(~?\w+)\s*$", head[:paren]) if paren > 0 else None
+            if name and "=" not in head[:paren] and not head.startswith("enum") and "class" not in scopes:
+                out.append(name.group(1))
+            skip = 1
+    return out
+
+
+@pytest.mark.parametrize("stem", MIRROR)
+def test_each_pair_defines_the_functions_it_shares_in_the_same_order(stem):
+    """A model module and its C++ twin read side by side: the functions and methods both define
+    by name (``_create`` and ``Agent::create``, ``crc32`` and ``crc32``) come in the same order
+    in the .py as in each of its .hpp and .cpp. A name either side defines twice is ambiguous
+    and not compared."""
+    py = _python_functions(MODEL / f"{stem}.py")
+    for cpp_file in (SRC / f"{stem}{suffix}" for suffix in (".hpp", ".cpp")):
+        if not cpp_file.is_file():
+            continue
+        cpp = _cpp_functions(cpp_file)
+        shared = {n for n in set(py) & set(cpp) if py.count(n) == 1 and cpp.count(n) == 1}
+        assert [n for n in py if n in shared] == [n for n in cpp if n in shared], cpp_file.name
+
+
+def test_the_order_test_reads_both_languages():
+    """The scanners behind the order test find what a reader finds: the agent's step methods
+    and its file-local helper on both sides, the snapshot store's twins, an allocator's members."""
+    agent_py, agent_cpp = _python_functions(MODEL / "agent.py"), _cpp_functions(SRC / "agent.cpp")
+    assert len(set(agent_py) & set(agent_cpp)) > 20 and "sat_inc" in agent_cpp
+    assert "pose_valid" in agent_py and "pose_valid" not in agent_cpp  # an inline accessor of the class
+    assert "read_scalar" not in agent_py  # WorldIO is a Protocol; Agent has no read_scalar of its own
+    store = [n for n in _cpp_functions(SRC / "persist.cpp") if n in ("boot", "blank", "target", "save")]
+    assert store == ["boot", "blank", "target", "save"]
+    assert {"alloc", "free", "check_invariants"} <= set(_cpp_functions(SRC / "memory" / "buddy.cpp"))
