@@ -150,8 +150,7 @@ def test_the_hil_prose_is_the_bench_s_runs():
     text = " ".join((ROOT / "docs" / "hil.md").read_text().split())
     wall, cpu, steps = ([r[k] for r in runs] for k in ("wall_s", "cpu_s", "steps"))
     assert all(r["E"] == r["skills"] for r in runs) and "every run completes its development (E = 5)" in text
-    assert (f"A 15-minute development in the loop took {min(wall):.0f} to {max(wall):.0f} s of wall time on the "
-            f"loaded machine") in text
+    assert f"A 15-minute development in the loop took {min(wall):.0f} to {max(wall):.0f} s of wall time" in text
     assert f"the CPU time, which load does not change, was {min(cpu):.0f} to {max(cpu):.0f} s" in text
     assert f"The {sum(r['link']['timeouts'] for r in runs)} link timeouts came from motions" in text
     assert f"({min(steps)} to {max(steps)} steps here" in text
