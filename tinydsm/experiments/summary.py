@@ -99,11 +99,13 @@ def _minutes(v: float | None) -> str:
     return "never" if v is None else f"{v:6.2f} min"
 
 
-def format_summary(s: RunSummary) -> str:
+def format_summary(s: RunSummary, command: str = "run", clock: str = "simulated") -> str:
+    """The run's summary as ``tinydsm COMMAND`` prints it; ``clock``: whose minutes they are
+    (``tinydsm hil``'s are emulated)."""
     w = max([7, *(len(k.name) for k in s.skills)]) + 1  # the name column: a name may have 31 characters
     lines = [
-        f"tinydsm run: robot {s.robot}, learner {s.learner}, seed {s.seed}, "
-        f"{s.minutes:g} simulated min, {s.steps} interactions",
+        f"tinydsm {command}: robot {s.robot}, learner {s.learner}, seed {s.seed}, "
+        f"{s.minutes:g} {clock} min, {s.steps} interactions",
         f"{'skill':<{w}}{'discovered':>14}{'reached f_thr':>16}{'final f':>10}{'runs':>7}",
     ]
     for k in s.skills:

@@ -198,8 +198,7 @@ def run(args: argparse.Namespace) -> int:
             plot_development(steps, [s.name for s in robot.skills], stage / "development.png",
                              f"{robot.name} in the loop: {robot.learner.kind}, seed {experiment.seed}",
                              f_threshold=q16_to_float(robot.im.f_threshold))
-    print(format_summary(summary).replace("tinydsm run:", "tinydsm hil:", 1)
-          .replace(" simulated min", " emulated min", 1))
+    print(format_summary(summary, "hil", clock="emulated"))
     # the conversions the light world answered, for a body with a sensor on an ADC pin
     adc = f", ADC reads {run.counts['adc_reads']:,}" if run.camera.adc_sensor else ""
     print(f"emulated {run.now_ns / 1e9:.1f} s in {wall:.1f} s wall ({report['emulated_per_wall']:.1f}x), core asleep "

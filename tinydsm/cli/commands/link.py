@@ -236,7 +236,7 @@ def run(args: argparse.Namespace) -> int:
                          f"{robot.name}: {robot.learner.kind}, linked ({args.source})",
                          f_threshold=q16_to_float(robot.im.f_threshold))
     out = Path(args.out)
-    print(format_summary(summary).replace("tinydsm run:", "tinydsm link:", 1))
+    print(format_summary(summary, "link"))
     c = session.counts
     print(f"link: {c.frames_sent} frames sent, {c.frames_accepted} accepted, {c.frames_rejected} rejected, "
           f"{c.lost} readings lost, {c.timeouts} link timeouts")
