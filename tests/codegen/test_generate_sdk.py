@@ -118,9 +118,9 @@ def _store_for(robot):
     end of the flash (a snapshot of 1,000 skills takes whole sectors: 26 of them)."""
     from tinydsm.model.params import FLASH_BYTES, PersistConfig
     from tinydsm.model.persist import SECTOR
-    from tinydsm.plan.scale import store_sectors
+    from tinydsm.model.persist import min_sectors
 
-    sectors = store_sectors(budget_report(memory_map(robot)).total_bytes)  # as tinydsm scale writes it
+    sectors = min_sectors(budget_report(memory_map(robot)).total_bytes)  # as tinydsm scale writes it
     if sectors <= robot.persist.sectors:
         return robot.persist
     return PersistConfig(offset=FLASH_BYTES - sectors * SECTOR, sectors=sectors, every_steps=robot.persist.every_steps)

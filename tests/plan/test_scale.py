@@ -184,13 +184,13 @@ def test_scale_writes_a_store_for_two_snapshots_so_budget_and_generate_take_it(t
     from tinydsm.model import persist
     from tinydsm.model.agent import memory_map
     from tinydsm.plan.report import budget_report
-    from tinydsm.plan.scale import store_sectors
+    from tinydsm.model.persist import min_sectors
 
     config = tmp_path / "s100.toml"
     assert main(["scale", "--skills", "100", "-o", str(config)]) == 0
     robot = load_robot(config)
     image = budget_report(memory_map(robot)).total_bytes
-    need = store_sectors(image)
+    need = min_sectors(image)
     assert robot.persist.sectors == need > 4 and config.read_text().endswith(f"sectors = {need}\n")
     persist.geometry(0, need * persist.SECTOR, image)  # two snapshots fit
     with pytest.raises(ValueError, match="needs two"):

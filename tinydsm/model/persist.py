@@ -32,7 +32,7 @@ from .layout import UINT32, Layout, align_up
 from .params import FLASH_BYTES, FLASH_SECTOR, RobotConfig
 
 __all__ = ["SNAPSHOT_HEADER", "SNAPSHOT_MAGIC", "SNAPSHOT_VERSION", "PAGE", "SECTOR", "ERASE_POINTS",
-           "Flash", "PowerCut", "PowerLost", "StoreGeometry", "geometry", "robot_geometry", "encode", "parse", "crc32",
+           "Flash", "PowerCut", "PowerLost", "StoreGeometry", "geometry", "min_sectors", "robot_geometry", "encode", "parse", "crc32",
            "Snapshot", "Boot", "Store", "SnapshotPolicy", "BOOT_RESTORED", "BOOT_EMPTY", "BOOT_PLAN_HASH",
            "BOOT_CORRUPT", "BOOT_IMAGE", "BOOT_REASONS", "LEARNING_EVENTS", "save_points"]
 
@@ -221,6 +221,14 @@ def geometry(offset: int, store_bytes: int, image_bytes: int) -> StoreGeometry:
                          f"{2 * group // SECTOR} or more")
     return StoreGeometry(offset=offset, image_bytes=image_bytes, record_bytes=record, slot_bytes=slot,
                          group_bytes=group, per_group=group // slot, groups=groups)
+
+
+def min_sectors(image_bytes: int) -> int:
+    """The fewest sectors whose store holds two snapshots of images of ``image_bytes``: two of
+    geometry's erase groups (a store of two sectors per started sector of the record always
+    holds them, so geometry does not raise here)."""
+    record = SNAPSHOT_HEADER.size + image_bytes
+    return 2 * geometry(0, 2 * align_up(record, SECTOR), image_bytes).group_bytes // SECTOR
 
 
 def robot_geometry(robot: RobotConfig, image_bytes: int) -> StoreGeometry:

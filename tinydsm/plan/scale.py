@@ -20,9 +20,9 @@ from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import Q16_ONE, q16_to_float
 from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.params import PERSIST_MAX_SECTORS, RobotConfig, SkillSpec
-from tinydsm.model.persist import SECTOR, SNAPSHOT_HEADER
+from tinydsm.model.persist import min_sectors
 
-__all__ = ["with_copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm", "store_sectors", "with_store"]
+__all__ = ["with_copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm", "with_store"]
 
 
 def copy_name(template: str, i: int) -> str:
@@ -98,20 +98,13 @@ def _extendable(base_text: str) -> str:
     return "\n".join(lines)
 
 
-def store_sectors(image_bytes: int) -> int:
-    """The fewest ``[persist] sectors`` whose store holds two snapshots of an image of
-    ``image_bytes`` (tinydsm.model.persist.geometry's rule: two erase groups). O(1)."""
-    record = SNAPSHOT_HEADER.size + image_bytes
-    return 2 * max(1, -(-record // SECTOR))
-
-
-def with_store(text: str, robot: RobotConfig, image_bytes: int) -> str:
-    """``text`` (the config of ``robot``) with a ``[persist]`` table of ``store_sectors`` when
-    its store cannot hold two snapshots of the image and the config gives no ``[persist]``
-    of its own (which the user set, and which stays): so budget and generate take what scale
-    writes. The store stays at the flash's end. O(text)."""
-    need = store_sectors(image_bytes)
-    if need <= robot.persist.sectors or need > PERSIST_MAX_SECTORS or "persist" in tomllib.loads(text):
+def with_store(text: str, robot: RobotConfig, image_bytes: int, *, own: bool) -> str:
+    """``text`` (the config of ``robot``) with a ``[persist]`` table of the sectors two snapshots
+    of the image need (persist.min_sectors) when its store cannot hold them and the config
+    gives no ``[persist]`` of its own (``own``: the user set it, and it stays): so budget and
+    generate take what scale writes. The store stays at the flash's end. O(1)."""
+    need = min_sectors(image_bytes)
+    if own or need <= robot.persist.sectors or need > PERSIST_MAX_SECTORS:
         return text
     return text + (f"\n[persist]  # two snapshots of the {image_bytes:,} B image (docs/persistence.md)\n"
                    f"sectors = {need}\n")

@@ -77,9 +77,10 @@ def run(args: argparse.Namespace) -> int:
     base = (read_input("--config", args.config, MAX_CONFIG_BYTES, "a robot config", ConfigError).decode()
             if args.config else resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
     text = scaled_toml(base, robot, args.template, args.skills)
-    scaled = parse_robot(tomllib.loads(text))  # refuse before writing anything
+    doc = tomllib.loads(text)
+    scaled = parse_robot(doc)  # refuse before writing anything
     try:  # a store for two snapshots of its image; a robot over its budget is written as it is
-        text = with_store(text, scaled, budget_report(memory_map(scaled)).total_bytes)
+        text = with_store(text, scaled, budget_report(memory_map(scaled)).total_bytes, own="persist" in doc)
     except BudgetError:
         pass
     tmp = None
