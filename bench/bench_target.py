@@ -5,8 +5,8 @@
 For each C API function measured: cycles per call as min / median / max (the estimate of
 tinydsm/toolchain/cycles.py, libgcc's division as the bare image runs it), the median with the Pico
 SDK's hardware divider charged instead (``sdk÷``), the median instruction count, the stack high-water mark and the
-static bound of tinydsm.toolchain.stack_bound, and the median time at 133 MHz (with the SDK divider,
-as on the device). The PRNG's and the allocators' functions have set-ups below; any
+static bound of tinydsm.toolchain.stack_bound, and the median time at the firmware's 125 MHz (with the SDK
+divider, as on the device). The PRNG's and the allocators' functions have set-ups below; any
 function of csrc/include/tinydsm.h that takes only integers (the fixed-point units, as they land)
 is measured on drawn arguments with no change here. Then the image's flash and static RAM
 from the ELF. Inputs come from tinydsm's own PRNG, so a run is repeatable.
@@ -142,11 +142,11 @@ def main() -> None:
     print(f"image {built.elf}; {args.calls} calls each, seed {args.seed}")
     graph = stack_graph(built.elf)
     print(f"{'function':<24} {'min':>7} {'median':>7} {'max':>7} {'sdk÷':>7} {'instr':>7} {'stack B':>7} "
-          f"{'bound B':>7} {'us@133MHz':>9}")
+          f"{'bound B':>7} {'us@125MHz':>9}")
     for name, probe in probes.items():
         m = measure(t, name, probe, args.calls, args.seed)
         sdk = measure(t_sdk, name, probe, args.calls, args.seed)["median"]
-        us = sdk / rp2040.CLOCK_HZ * 1e6
+        us = sdk / rp2040.SDK_CLOCK_HZ * 1e6
         bound = graph.bound(name)
         print(f"{name + ('*' if name in drawn else ''):<24} {m['min']:>7} {m['median']:>7g} {m['max']:>7} {sdk:>7g} {m['instructions']:>7g} {m['stack']:>7} "
               f"{'?' if bound is None else bound:>7} {us:>9.2f}")

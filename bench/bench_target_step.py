@@ -6,7 +6,7 @@ For each learner, whole runs (seeds 1..N) replayed three ways (tinydsm/toolchain
 every measured step is checked against the model), each ``dsm_replay_step`` call on the
 target image measured: cycles min / median / max with libgcc's division (the bare image)
 and with the Pico SDK's hardware divider charged (``sdk``, as on the device), the median
-instruction count and the median time at 133 MHz (sdk). Then the stack's painted mark
+instruction count and the median time at the firmware's 125 MHz (sdk). Then the stack's painted mark
 against -fstack-usage and the static bound, the image's flash, the issue's targets
 (median <= 13,300 cycles for atomic and move skills, <= 40,000 for a MOVE SQUARE step,
 flash <= 24 KB, stack <= 1 KiB) with the margin, and the self-cost profile of the sdk

@@ -74,7 +74,7 @@ def test_the_step_cost_table_is_the_bench_s_run():
     us = sorted(s["median_us"] for s in skills if s["kind"] != "sequence")
     us_seq = sorted(s["median_us"] for s in skills if s["kind"] == "sequence")
     text = section_text(STEP, "\n## ", doc=DOC)
-    assert (f"A step is {us[0]:.0f} to {us[-1]:.0f} µs at 133 MHz (a MOVE SQUARE step {us_seq[0]:.0f} to "
+    assert (f"A step is {us[0]:.0f} to {us[-1]:.0f} µs at 125 MHz (a MOVE SQUARE step {us_seq[0]:.0f} to "
             f"{us_seq[-1]:.0f} µs)") in text
     assert f"The default run ({data['seeds']} seeds × {data['minutes']:g} min, both learners" in text
     ten = json.loads((RUNS / "verify_target.json").read_text())  # the same runs: seeds 1-10, 15 min
@@ -108,7 +108,7 @@ def test_the_runs_step_counts_are_what_the_model_runs_now():
 @pytest.mark.slow
 def test_the_1000_skill_robot_runs_three_ways_as_quoted():
     """"(`lockstep(robot, 2, 0.3, target=True)`: N steps identical); its first steps (atomic) cost
-    about C cycles each (their median, T ms at 133 MHz ...)", and its B-byte dsm_image (some 20 s)."""
+    about C cycles each (their median, T ms at 125 MHz ...)", and its B-byte dsm_image (some 20 s)."""
     import re
     import statistics
 
@@ -123,12 +123,12 @@ def test_the_1000_skill_robot_runs_three_ways_as_quoted():
     (image,) = re.findall(r'with_copies\(load_robot\(\), "ML", 995\)`, a ([\d,]+)-byte `dsm_image`', text)
     ((steps, cycles, ms),) = re.findall(r"`lockstep\(robot, 2, 0\.3, target=True\)`: (\d+) steps identical\); its "
                                         r"first steps \(atomic\) cost about ([\d,]+) cycles each \(their median, "
-                                        r"([\d.]+) ms at 133 MHz", text)
+                                        r"([\d.]+) ms at 125 MHz", text)
     run = lockstep(with_copies(load_robot(), "ML", 995), 2, 0.3, target=True)
     assert run.divergence is None and run.steps == int(steps) and run.image_bytes == int(image.replace(",", ""))
     median = statistics.median(c.cycles for c in run.costs)
     assert {c.skill for c in run.costs} <= {"AML", "AMA"}  # the first steps: atomic
-    assert round(median, -3) == int(cycles.replace(",", "")) and f"{median / 133e3:.1f}" == ms
+    assert round(median, -3) == int(cycles.replace(",", "")) and f"{median / 125e3:.1f}" == ms
 
 
 def test_the_stack_prose_is_the_bench_s_run_and_the_image_s_frames():

@@ -47,7 +47,7 @@ def test_budget_target_json_is_complete_and_documented(target_build, capsys):
     assert t["steps"] == sum(s["steps"] for s in t["skills"]) > 50
     for s in t["skills"]:
         assert s["cycles_min"] <= s["cycles_median"] <= s["cycles_max"]
-        assert s["median_us"] == round(s["cycles_median"] / 133, 2)
+        assert s["median_us"] == round(s["cycles_median"] / 125, 2)
     assert {s["skill"] for s in t["skills"]} <= {s.name for s in load_robot().skills}
     assert paths(t) == documented_fields("JSON target")
 

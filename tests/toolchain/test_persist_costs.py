@@ -52,7 +52,7 @@ def test_the_code_ram_and_cycles_are_the_target_s(target_build):
     assert numbers(table["RAM"]) == [store["ram_static_bytes"], store["ram_stack_bytes"]]
     save, boot, *times = numbers(table["a save, a boot"])
     assert (save, boot) == (store["save_cycles"], store["boot_cycles"])
-    assert times == [round(store["save_cycles"] / 133e6 * 1e3, 1), round(store["boot_cycles"] / 133e6 * 1e3, 1), 133]
+    assert times == [round(store["save_cycles"] / 125e6 * 1e3, 1), round(store["boot_cycles"] / 125e6 * 1e3, 1), 125]
     text = " ".join(DOC.read_text().split())
     assert (f"- {store['code_bytes']:,} bytes of code; - {store['ram_static_bytes']} bytes of static RAM and "
             f"{store['ram_stack_bytes']} bytes of stack at most;") in text

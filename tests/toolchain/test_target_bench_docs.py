@@ -36,7 +36,7 @@ def _rows(bench, target, sdk_target) -> dict[str, list[str]]:
         m = bench.measure(target, name, probes[name], 200, 1)
         sdk = bench.measure(sdk_target, name, probes[name], 200, 1)["median"]
         rows[name] = [f"{m['min']:,}", f"{m['median']:,g}", f"{m['max']:,}", f"{sdk:,g}", f"{m['instructions']:,g}",
-                      str(m["stack"]), str(graph.bound(name)), f"{sdk / rp2040.CLOCK_HZ * 1e6:.2f}"]
+                      str(m["stack"]), str(graph.bound(name)), f"{sdk / rp2040.SDK_CLOCK_HZ * 1e6:.2f}"]
     return rows
 
 

@@ -9,7 +9,7 @@ Pico SDK's default linker script (memmap_default.ld, PICO_STACK_SIZE).
 from __future__ import annotations
 
 __all__ = ["ROM_BASE", "ROM_BYTES", "FLASH_BASE", "FLASH_BYTES", "SRAM_BASE", "RAM_BYTES", "SCRATCH_X_BASE",
-           "SCRATCH_Y_BASE", "SCRATCH_BYTES", "SRAM_END", "STACK_TOP", "STACK_BYTES", "CPU", "CLOCK_HZ",
+           "SCRATCH_Y_BASE", "SCRATCH_BYTES", "SRAM_END", "STACK_TOP", "STACK_BYTES", "CPU",
            "SDK_CLOCK_HZ"]
 
 #: The bootrom (16 KiB at 0); the emulator parks its return sentinel there.
@@ -31,8 +31,7 @@ STACK_TOP = SRAM_END
 STACK_BYTES = 0x800
 #: The compiler's name of the core.
 CPU = "cortex-m0plus"
-#: The RP2040's rated system clock (datasheet §1.2): the clock step times are quoted at.
-CLOCK_HZ = 133_000_000
 #: clk_sys as the Pico SDK 2.x sets it at boot on the RP2040 (SYS_CLK_HZ, platform_defs.h): the
-#: clock the generated firmware runs at, and rp2040js's virtual clock (8 ns a cycle).
+#: clock the generated firmware runs at, every step time tinydsm quotes is at, and rp2040js's
+#: virtual clock (8 ns a cycle). The RP2040 is rated for up to 133 MHz (datasheet §1.2).
 SDK_CLOCK_HZ = 125_000_000

@@ -36,8 +36,8 @@ class SkillCycles:
 
     @property
     def median_us(self) -> float:
-        """The median step's time at the RP2040's clock (rp2040.CLOCK_HZ), in µs."""
-        return self.median * 1e6 / rp2040.CLOCK_HZ
+        """The median step's time at the firmware's clock (rp2040.SDK_CLOCK_HZ), in µs."""
+        return self.median * 1e6 / rp2040.SDK_CLOCK_HZ
 
     def as_json(self) -> dict:
         return {"skill": self.skill, "steps": self.steps, "cycles_min": self.min, "cycles_median": self.median,

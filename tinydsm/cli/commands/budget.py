@@ -269,7 +269,7 @@ def target_figures(robot: "RobotConfig", report: BudgetReport, *, seed: int = TA
         "bss_bytes": sizes.bss, "flash_bytes": sizes.text + sizes.rodata, "static_ram_bytes": sizes.static_ram,
         "dsm_image_bytes": image, "dsm_image_equals_total": image == report.total_bytes,
         "stack_bytes": costs.stack_bytes, "stack_bound_bytes": step_stack_bound(built.elf),
-        "clock_hz": rp2040.CLOCK_HZ, "divider": costs.divider, "seed": seed, "minutes": minutes,
+        "clock_hz": rp2040.SDK_CLOCK_HZ, "divider": costs.divider, "seed": seed, "minutes": minutes,
         "steps": costs.steps, "skills": [c.as_json() for c in costs.skills],
     }
 
