@@ -541,7 +541,8 @@ def test_cli_the_firmware_line_says_what_the_generated_firmware_leaves_of_main_s
     f = data["firmware"]
     assert paths(f) == documented_fields("JSON firmware")
     assert f == {"log": "usb", "own_ram_bytes": FIRMWARE_RAM_BYTES["usb"], "main_sram_bytes": rp2040.RAM_BYTES,
-                 "spare_bytes": rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES["usb"] - data["total_bytes"], "fits": True}
+                 "spare_bytes": rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES["usb"] - data["total_bytes"], "fits": True,
+                 "capacity": 2_423}
     assert main(["budget"]) == 0
     lines = capsys.readouterr().out.splitlines()
     at = next(i for i, x in enumerate(lines) if x.startswith("Firmware"))
@@ -591,6 +592,39 @@ def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_a
     assert f"(The first is {-data['firmware']['spare_bytes']:,} B short of the USB-logged firmware's RAM" in doc
     within = data["budget_bytes"] - (data["firmware"]["main_sram_bytes"] - FIRMWARE_RAM_BYTES["usb"])
     assert f"so with the USB log an image within {within:,} B of the default budget is short here" in doc
+
+
+def test_cli_the_capacity_beside_the_firmware_is_what_generate_builds(tmp_path, capsys):
+    """docs/memory.md: under the Capacity line, the count that fits beside the USB-logged
+    firmware: the robot with 2,424 ML skills is budgeted and generated, the one with 2,425 is
+    refused by both; with the link's log, or under paper's heap, the budget binds: no such line."""
+    from pathlib import Path
+
+    from tinydsm.codegen.pico import render_project
+
+    assert main(["budget"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    at = next(i for i, x in enumerate(lines) if x.startswith("Capacity"))
+    assert lines[at + 1] == (f"{'':<13} 2,423 more ML skills beside the generated firmware (its own 12,288 B "
+                             "of the main SRAM with [firmware] log = 'usb')")
+    for n, status in ((2424, 0), (2425, 2)):
+        config = tmp_path / f"s{n}.toml"
+        assert main(["scale", "--skills", str(n), "-o", str(config)]) == 0
+        assert main(["budget", "--config", str(config)]) == status
+        capsys.readouterr()
+        if status == 0:
+            render_project(load_robot(config))
+        else:
+            with pytest.raises(BudgetError):
+                render_project(load_robot(config))
+    linked = tmp_path / "link.toml"
+    builtin = Path(__file__).resolve().parents[2] / "tinydsm" / "configs" / "millirobot.toml"
+    linked.write_text(builtin.read_text() + '\n[firmware]\nlog = "link"\n')
+    for argv in (["--config", str(linked)], ["--policy", "paper"]):
+        assert main(["budget", "--json", *argv]) == 0
+        assert json.loads(capsys.readouterr().out)["firmware"]["capacity"] is None
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "memory.md").read_text().split())
+    assert "2,423 more ML skills with the USB log, so the robot with 2,424 ML skills is the largest" in doc
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full to write to")

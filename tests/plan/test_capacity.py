@@ -82,3 +82,33 @@ def test_a_buddy_heap_the_config_fixes_is_named_as_the_limit(heap, count):
     assert plan_total(with_copies(robot, "ML", count + 1), memory) is None
     auto = dataclasses.replace(memory, buddy_heap_bytes=None, buddy_min_block=8)  # at most 256 KiB
     assert search(robot, "ML", auto, 1 << 20).limited_by == "the buddy heap: at most 2^15 minimum blocks"
+
+
+@pytest.mark.parametrize("memory", [{}, {"policy": "paper"}, {"policy": "paper", "buddy_heap_bytes": 4096}],
+                         ids=["compact", "paper", "paper-4KiB-heap"])
+def test_a_search_that_starts_from_another_budget_s_plans_finds_what_a_fresh_one_finds(memory):
+    """The budget command searches twice (its budget, then the firmware's RAM beside it) over the
+    same plans: the answer, its unit and its limit must not depend on which budget came first."""
+    import random
+
+    robot = load_robot()
+    mem = dataclasses.replace(robot.memory, **memory)
+    budgets = [253_952, 249_856, 123_457, 50_000, 10_000, 2_000, 1_000, 900]
+    fresh = {b: search(robot, "ML", mem, b) for b in budgets}
+    rng = random.Random(7)
+    for _ in range(3):
+        rng.shuffle(budgets)
+        shared: dict = {}
+        assert {b: search(robot, "ML", mem, b, shared) for b in budgets} == fresh
+
+
+def test_the_second_search_near_the_first_places_few_plans(monkeypatch):
+    """From the plans of the budget's search, the firmware's (4,096 B less) places at most 3."""
+    import tinydsm.plan.capacity as capacity
+
+    robot, shared = load_robot(), {}
+    search(robot, "ML", robot.memory, 253_952, shared)
+    placed = []
+    real = capacity.plan_total
+    monkeypatch.setattr(capacity, "plan_total", lambda *a: placed.append(1) or real(*a))
+    assert search(robot, "ML", robot.memory, 249_856, shared).count == 2_423 and len(placed) <= 3

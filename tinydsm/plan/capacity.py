@@ -36,6 +36,9 @@ __all__ = ["UNPLANNED", "skill_capacity", "search", "plan_total"]
 UNPLANNED = frozenset({"name", "im", "world", "initial_action", "pins", "firmware", "pose_samples", "persist"})
 #: The capacities found in this process, by everything else (at most _KEPT of them).
 _FOUND: dict[tuple, Capacity] = {}
+#: The plans' totals placed in this process, by robot, template and memory: a search for
+#: another budget (the firmware's RAM beside the [memory] budget) starts from them.
+_TOTALS: dict[tuple, dict[int, int | None]] = {}
 _KEPT = 64
 
 
@@ -56,13 +59,17 @@ def skill_capacity(robot: RobotConfig, template: str, memory: MemoryConfig, budg
     if key not in _FOUND:
         if len(_FOUND) >= _KEPT:
             _FOUND.clear()
-        _FOUND[key] = search(robot, template, memory, budget)
+            _TOTALS.clear()
+        _FOUND[key] = search(robot, template, memory, budget, _TOTALS.setdefault(key[:3], {}))
     return _FOUND[key]
 
 
-def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int) -> Capacity:
-    """skill_capacity without the cache: the search itself."""
-    totals: dict[int, int | None] = {}
+def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int,
+           totals: dict[int, int | None] | None = None) -> Capacity:
+    """skill_capacity without the cache: the search itself. ``totals`` holds the plans placed
+    so far for this robot, template and memory (k more skills: the total, or None), and gains
+    this search's."""
+    totals = {} if totals is None else totals
 
     def total(k: int) -> int | None:
         if k not in totals:
@@ -73,42 +80,53 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int)
         t = total(k)
         return t is not None and t <= budget
 
+    def unit(k: int) -> int:
+        """Mean bytes per added skill over the first k (ceil); 0 when the heap cannot hold k."""
+        t = total(k)
+        return 0 if t is None else -(-(t - t0) // k)
+
     kmax = MAX_SKILLS - len(robot.skills)
     t0 = total(0)
     assert t0 is not None  # the robot's own plan was placed before capacity is asked for
     probe = min(kmax, 64)
     t_probe = total(probe)
     if t_probe is None:  # a heap of fixed size (memory.buddy_heap_bytes) full before: the count is below
-        guess = probe
+        guess, base = probe, 0
     else:
-        per = max(1, (t_probe - t0) // probe) if probe else 1
         reach = budget
         if memory.policy == "paper":  # the heap is at most 2^15 minimum blocks: start the search below that
             reach = min(budget, t0 + MAX_LEAVES * memory.buddy_min_block)
-        guess = max(0, min(kmax, (reach - t0) // per))
+        # extrapolate from the largest plan placed: the probe, or a plan near this answer that a
+        # search for another budget placed (the gallop's first step is then small)
+        base = max(k for k, t in totals.items() if t is not None)
+        guess = max(0, min(kmax, (reach - t0) * base // max(1, totals[base] - t0))) if base else 0
+    lo = max((k for k in totals if fits(k)), default=0)
+    hi = min((k for k in totals if k > lo and not fits(k)), default=None)
+    if hi is not None and fits(lo) and hi - lo <= max(1, lo // 64):
+        pass  # plans already placed on both sides of the answer, close: bisect between them
     # gallop from the guess to a bracket lo (fits) < hi (does not), then bisect
-    if fits(guess):
-        lo, step = guess, max(1, guess // 64)
+    elif fits(guess):
+        lo, step = guess, max(1, abs(guess - base) // 64)
         hi = min(kmax, lo + step)
         while hi > lo and fits(hi):
             lo, step = hi, step * 2
             hi = min(kmax, lo + step)
         if hi == lo:  # everything up to kmax fits
-            return Capacity(skill=template, count=kmax, instance_bytes=_unit(totals, kmax),
+            return Capacity(skill=template, count=kmax, instance_bytes=unit(kmax),
                             limited_by=f"representation: at most {MAX_SKILLS:,} skills (uint16 indices)")
     else:
-        hi, step = guess, max(1, guess // 64)
+        hi, step = guess, max(1, abs(guess - base) // 64)
         lo = max(0, hi - step)
         while lo > 0 and not fits(lo):
             hi, step = lo, step * 2
             lo = max(0, hi - step)
         if lo == 0 and not fits(0):
-            return Capacity(skill=template, count=0, instance_bytes=_unit(totals, 1), limited_by="memory")
+            return Capacity(skill=template, count=0, instance_bytes=unit(1), limited_by="memory")
     while hi - lo > 1:
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if fits(mid) else (lo, mid)
     limited = "memory" if total(hi) is not None else _heap_limit(memory)
-    return Capacity(skill=template, count=lo, instance_bytes=_unit(totals, max(lo, 1)), limited_by=limited)
+    return Capacity(skill=template, count=lo, instance_bytes=unit(max(lo, 1)), limited_by=limited)
 
 
 def _heap_limit(memory: MemoryConfig) -> str:
@@ -116,13 +134,3 @@ def _heap_limit(memory: MemoryConfig) -> str:
     if memory.buddy_heap_bytes is not None:
         return f"memory.buddy_heap_bytes: a heap of {memory.buddy_heap_bytes:,} B"
     return "the buddy heap: at most 2^15 minimum blocks"
-
-
-def _unit(totals: dict[int, int | None], k: int) -> int:
-    """Average bytes per added skill over the first k, from the plans already placed (ceil)."""
-    t0 = totals[0]
-    known = [(j, t) for j, t in totals.items() if 0 < j <= k and t is not None]
-    if not known or t0 is None:
-        return 0
-    j, t = max(known)
-    return -(-(t - t0) // j)

@@ -271,12 +271,13 @@ def _record_table(report: BudgetReport) -> list[str]:
             *(line(c) for c in cells), rule, line(total)]
 
 
-def format_table(report: BudgetReport, *, detail: bool = False, after_headroom: tuple[str, ...] = ()) -> str:
+def format_table(report: BudgetReport, *, detail: bool = False, after_headroom: tuple[str, ...] = (),
+                 after_capacity: tuple[str, ...] = ()) -> str:
     """The report as an aligned text table (one trailing line per summary item).
 
     ``detail`` adds the per-record table. Over budget, the last line names the
-    region that does not fit. ``after_headroom``: lines the caller adds there (the
-    command's ``Firmware`` line: codegen's bound, which this layer does not know).
+    region that does not fit. ``after_headroom``, ``after_capacity``: lines the caller adds
+    there (the command's ``Firmware`` lines: codegen's bound, which this layer does not know).
     """
     head = ("Module", "Requested", "Used", "Count", "Share")
     rule = ("-" * 13, "-" * 10, "-" * 10, "-" * 6, "-" * 7)
@@ -310,6 +311,7 @@ def format_table(report: BudgetReport, *, detail: bool = False, after_headroom: 
         each = f"; {c.instance_bytes:,} B each as allocated" if c.instance_bytes else ""
         out.append(f"{'Capacity':<13} {c.count:,} more {c.skill} skills "
                    f"(limited by {c.limited_by}{each})")
+        out += after_capacity
     if report.never_developable:
         out.append(f"{'Undevelopable':<13} {', '.join(report.never_developable)}: this body can "
                    f"never develop them (billed all the same: the firmware holds their records)")

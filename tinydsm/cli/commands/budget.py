@@ -299,13 +299,22 @@ def firmware_figures(robot: "RobotConfig", report: BudgetReport) -> tuple[dict[s
     """What the generated Pico SDK firmware (``tinydsm generate``) leaves of the RP2040's main
     SRAM beside the report's image, as the report's JSON ``firmware`` object (docs/memory.md),
     and the error generate refuses the image with (None when it links). ``robot``'s memory is
-    the report's. The bound is generate's own (tinydsm.codegen.pico.check_ram). O(1)."""
+    the report's. The bound is generate's own (tinydsm.codegen.pico.check_ram). ``capacity``
+    is the report's capacity count where the firmware's RAM, not the budget, is the tighter
+    bound (a search as the report's: O(log k) plans); None when it is the same or there is none."""
     from tinydsm.codegen.pico import FIRMWARE_RAM_BYTES, check_ram, ram_spare
     from tinydsm.config import rp2040
+    from tinydsm.plan.capacity import skill_capacity
 
     spare = ram_spare(robot, report.total_bytes)
+    room = rp2040.RAM_BYTES - FIRMWARE_RAM_BYTES[robot.firmware.log]  # the largest image that links
+    beside = None
+    if report.capacity is not None and room < report.budget_bytes:
+        count = skill_capacity(robot, report.capacity.skill, robot.memory, room).count
+        beside = count if count < report.capacity.count else None
     figures = {"log": robot.firmware.log, "own_ram_bytes": FIRMWARE_RAM_BYTES[robot.firmware.log],
-               "main_sram_bytes": rp2040.RAM_BYTES, "spare_bytes": spare, "fits": spare >= 0}
+               "main_sram_bytes": rp2040.RAM_BYTES, "spare_bytes": spare, "fits": spare >= 0,
+               "capacity": beside}
     try:
         check_ram(robot, report.total_bytes)
     except BudgetError as exc:
@@ -319,6 +328,12 @@ def format_firmware(f: dict[str, Any]) -> str:
              f"firmware's own {f['own_ram_bytes']:,} B ([firmware] log = '{f['log']}')"
              f"{'' if f['fits'] else ': tinydsm generate refuses the image'}")
     return f"{'Firmware':<13} {'':>10} {f['spare_bytes']:>10,}  {words}"
+
+
+def format_firmware_capacity(f: dict[str, Any], skill: str) -> str:
+    """The line under ``Capacity`` when the firmware holds fewer of them than the budget."""
+    return (f"{'':<13} {f['capacity']:,} more {skill} skills beside the generated firmware "
+            f"(its own {f['own_ram_bytes']:,} B of the main SRAM with [firmware] log = '{f['log']}')")
 
 
 def store_figures(robot: "RobotConfig", report: BudgetReport) -> tuple[dict[str, Any] | None, ConfigError | None]:
@@ -373,7 +388,9 @@ def emit(report: BudgetReport, as_json: bool, out: TextIO | None = None,
         # the other rooms the image must fit: the firmware's RAM, the flash store
         room = tuple(([] if figures is None else [format_firmware(figures)])
                      + ([] if slots is None else [format_store(slots)]))
-        table = format_table(report, detail=detail, after_headroom=room)
+        beside = (() if figures is None or figures["capacity"] is None or report.capacity is None
+                  else (format_firmware_capacity(figures, report.capacity.skill),))
+        table = format_table(report, detail=detail, after_headroom=room, after_capacity=beside)
         if line is not None:  # format_table ends with the line, capitalised: it goes to stderr alone
             table = table.removesuffix(line[0].upper() + line[1:] + "\n")
         out.write(table)
