@@ -64,13 +64,18 @@ def test_an_empty_arena_refuses_everything():
     a.check_invariants()
 
 
-@pytest.mark.parametrize("size, align, key", [(64, 3, "memory.alignment"),
-                                              (64, 0, "memory.alignment"),
-                                              (-1, 8, "memory.arena_bytes")])
-def test_bad_settings_raise_budget_error(size, align, key):
+@pytest.mark.parametrize("size, align", [(64, 3), (64, 0)])
+def test_a_bad_alignment_is_the_config_key_s_error(size, align):
     with pytest.raises(BudgetError) as info:
         ArenaAllocator(size, align)
-    assert info.value.key == key
+    assert info.value.key == "memory.alignment"
+
+
+@pytest.mark.parametrize("size", [-1, 2**32, 64.0])
+def test_a_size_outside_uint32_is_a_defect_of_the_caller_not_a_config_error(size):
+    """The plan sizes every arena; no config key does, so none is named."""
+    with pytest.raises(ValueError, match="arena size"):
+        ArenaAllocator(size)
 
 
 @pytest.mark.parametrize("field, value, match", [

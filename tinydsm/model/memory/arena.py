@@ -36,8 +36,8 @@ class ArenaAllocator:
     ``meta`` is the buffer holding the 16-byte header (default: a fresh
     bytearray); ``base_address`` is the region's address, which must itself be
     ``alignment``-aligned for the blocks' addresses to be. Raises BudgetError
-    (``memory.alignment``) unless alignment is a power of two, and
-    (``memory.arena_bytes``) unless size is a non-negative uint32.
+    (``memory.alignment``) unless alignment is a power of two; ValueError unless size is a
+    non-negative uint32 (the plan sizes every region: no config key sets it).
     """
 
     def __init__(self, size: int, alignment: int = 8, *,
@@ -45,7 +45,7 @@ class ArenaAllocator:
         if not (isinstance(alignment, int) and alignment > 0 and alignment & (alignment - 1) == 0):
             raise BudgetError("memory.alignment", alignment, "must be a power of two")
         if not (isinstance(size, int) and 0 <= size <= UINT32.max):
-            raise BudgetError("memory.arena_bytes", size, "must be an integer in [0, 2**32)")
+            raise ValueError(f"arena size {size!r} is not an integer in [0, 2**32)")
         if base_address < 0 or base_address % alignment:
             raise ValueError(f"arena base {base_address:#x} is not {alignment}-aligned")
         self.size = size
