@@ -186,3 +186,14 @@ def test_every_command_an_example_gives_parses_and_names_an_existing_file(exampl
     for key in ("config", "experiment"):
         path = getattr(args, key, None)
         assert path is None or (ROOT / path).is_file(), f"{example}: --{key} {path}"
+
+
+def test_every_path_the_compiled_drive_s_comments_name_exists():
+    """The world's C sources (tinydsm/sim/drive.c, drive.h) point a reader at the Python they
+    mirror: every `folder/file.py|.c|.h` their comments name is a file of the tree."""
+    named = re.compile(r"(?<![\w./-])((?:[\w-]+/)+[\w-]+\.(?:py|c|h))\b")
+    files = sorted((ROOT / "tinydsm" / "sim").glob("*.[ch]"))
+    assert files
+    missing = [f"{f.relative_to(ROOT)}: {p}" for f in files for p in named.findall(f.read_text())
+               if not (ROOT / p).exists()]
+    assert missing == []

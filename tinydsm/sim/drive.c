@@ -1,8 +1,8 @@
 /* The world's motor and wheel-friction model, stepped with pymunk's own chipmunk.
  *
- * drive_advance is World._advance (emulator/world.py) line for line: the same double
+ * drive_advance is World._advance (tinydsm/sim/world.py) line for line: the same double
  * operations in the same order, so a trajectory is bit-identical to the Python loop's.
- * Built without floating-point contraction or builtins (emulator/drive.py), so no FMA
+ * Built without floating-point contraction or builtins (tinydsm/sim/drive.py), so no FMA
  * fuses a product into a sum and cos/sin are libm's calls, as Python's math module makes.
  * Chipmunk is reached through function pointers taken from pymunk's module: the rigid
  * body is still integrated by cpSpaceStep, only the Python per-step loop is gone.

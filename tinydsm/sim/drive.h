@@ -1,4 +1,4 @@
-/* drive.c's interface; also the cffi cdef of its module (emulator/drive.py), so it has no # lines. */
+/* drive.c's interface; also the cffi cdef of its module (tinydsm/sim/drive.py), so it has no # lines. */
 
 typedef struct { double x, y; } drive_vec; /* chipmunk's cpVect (cpFloat = double) */
 
