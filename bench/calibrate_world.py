@@ -17,6 +17,10 @@
 
 (from the repository's root, with PYTHONPATH=.)
 
+A bad argument, a JSON that cannot be read or is not of the kind a mode reads (a measured
+timeline, a fit.json, a profile.json) is refused in one line naming it, exit status 2, before any
+run and with nothing written.
+
 The targets (TARGETS below) are the paper's own figures of its physical robot:
 AMA at f_thr after about 1.8 min and about 50 interactions, the basic movements after about
 4.5 min, all patterns within 15 min, about 9 min of relearning after the +380 g load, and the
@@ -468,7 +472,7 @@ def parse_option(text: str) -> tuple[str, int]:
 
     key, _, value = text.partition("=")
     if key not in {f.name for f in dataclasses.fields(AssessmentConfig)} or not value.isdigit():
-        raise SystemExit(f"--assessment {text!r}: must be KEY=INTEGER, KEY one of AssessmentConfig's fields")
+        refuse(f"--assessment {text!r}", "must be KEY=INTEGER, KEY one of AssessmentConfig's fields")
     return key, int(value)
 
 
@@ -542,7 +546,7 @@ def option_table(datas: list[dict]) -> str:
 
 
 def options(args: argparse.Namespace) -> int:
-    print(option_table([json.loads(Path(j).read_text()) for j in args.json]))
+    print(option_table([read_measured(j) for j in args.json]))
     return 0
 
 
@@ -632,20 +636,69 @@ def refuse(what: str, why: str) -> NoReturn:
 def split_label(item: str) -> tuple[str, str]:
     """A ``LABEL=JSON`` argument as (label, path)."""
     label, sep, path = item.rpartition("=")
-    if not sep or not label:
+    if not sep or not label or not path:
         refuse(f"column {item!r}", "must be LABEL=JSON")
     return label, path
 
 
-def read_measured(path: str) -> dict:
-    """A JSON that ``measure`` wrote."""
+#: What the commands read of each JSON the calibration writes: ``measure``'s timeline (and each of
+#: its runs, measure_seed's figures of one seed), ``search``'s fit and ``profile``'s lines.
+MEASURED_KEYS = ("preset", "world_fields", "seeds", "figures", "residuals")
+RUN_KEYS = ("seed", "interactions", *(key for key, *_ in TARGETS), "affected", "never_relearned", "load_stops")
+FIT_KEYS = ("seeds", "search", "best", "world_fields", "points")
+PROFILE_KEYS = ("seeds", "best", "points")
+
+
+def read_json(path: str, what: str, keys: tuple[str, ...]) -> dict:
+    """The JSON object at ``path`` that holds ``keys``; refused in one line (exit 2) when it cannot
+    be read, is no JSON object, or lacks one of them: ``what`` names the kind of JSON expected."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, ValueError) as e:
-        refuse(path, f"cannot be read as a measured JSON ({e})")
-    if not isinstance(data, dict) or not isinstance(data.get("runs"), list):
-        refuse(path, "has no runs: not a JSON that `measure` wrote")
+        refuse(path, f"cannot be read as {what} ({e})")
+    if not isinstance(data, dict):
+        refuse(path, f"holds no JSON object: not {what}")
+    require(path, data, keys, what)
     return data
+
+
+def require(path: str, data: dict, keys: tuple[str, ...], what: str) -> None:
+    """Refuse ``data`` read from ``path``, in one line, if it lacks one of ``keys``."""
+    missing = [k for k in keys if k not in data]
+    if missing:
+        refuse(path, f"has no {missing[0]}: not {what}")
+
+
+def read_measured(path: str) -> dict:
+    """A JSON that ``measure`` wrote: its figures, and runs that hold every figure of a seed."""
+    what = "a measured JSON (one `measure` wrote)"
+    data = read_json(path, what, ())
+    runs = data.get("runs")
+    if not isinstance(runs, list) or not runs:
+        refuse(path, f"has no runs: not {what}")
+    require(path, data, MEASURED_KEYS, what)
+    for i, run in enumerate(runs):
+        missing = [k for k in RUN_KEYS if k not in run] if isinstance(run, dict) else ["figures"]
+        if missing:
+            refuse(path, f"runs[{i}] has no {missing[0]}: not {what}")
+    if not isinstance(data["seeds"], list) or len(data["seeds"]) != len(runs):
+        refuse(path, f"seeds does not list its {len(runs)} runs' seeds: not {what}")
+    return data
+
+
+def read_fit(path: str) -> dict:
+    """A fit.json that ``search`` wrote."""
+    return read_json(path, "a fit.json that `search` wrote", FIT_KEYS)
+
+
+def fit_world(path: str) -> dict[str, float]:
+    """A fit.json's best world, refused in one line when WorldParams refuses one of its fields."""
+    fields = read_fit(path)["world_fields"]
+    try:
+        WorldParams(**fields)
+    except (TypeError, ValueError) as e:
+        refuse(path, f"world_fields: {e}")
+    return fields
 
 
 def labelled(items: list[str]) -> list[tuple[str, dict]]:
@@ -715,7 +768,7 @@ def search(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     t0, c0 = time.time(), cpu_s()
     best = {k: v[0] for k, v in SEARCH.items()}  # the "kind" world
-    start = json.loads(Path(args.start_fit).read_text())["world_fields"] if args.start_fit else PRESETS[args.start]
+    start = fit_world(args.start_fit) if args.start_fit else PRESETS[args.start]
     for k in best:  # or a preset's values (its camera noise is its mm field)
         best[k] = start.get("camera_sigma_mm" if k == "camera_sigma" else k, best[k])
     seen: dict[tuple, dict] = {}
@@ -774,7 +827,7 @@ def profile_points(fit: dict) -> list[dict[str, float]]:
 
 
 def profile(args: argparse.Namespace) -> int:
-    fit = json.loads(Path(args.fit).read_text())
+    fit = read_fit(args.fit)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     if set(seeds) & set(fit["seeds"]):
         refuse(f"--first-seed {args.first_seed} --seeds {args.seeds}",
@@ -838,14 +891,17 @@ def line_table(fit: dict, prof: dict, name: str) -> str:
 
 
 def lines(args: argparse.Namespace) -> int:
-    fit, prof = json.loads(Path(args.fit).read_text()), json.loads(Path(args.profile).read_text())
+    fit, prof = read_fit(args.fit), read_json(args.profile, "a profile.json that `profile` wrote", PROFILE_KEYS)
+    if prof["best"] != fit["best"]:  # its lines run through another fit's best point
+        refuse(args.profile, f"was measured through the best point of {prof.get('fit', 'another fit')}, "
+                             f"not of {args.fit}")
     print(line_table(fit, prof, args.line) if args.line else lines_table(fit, prof))
     return 0
 
 
 def measure(args: argparse.Namespace) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    fields = json.loads(Path(args.fit).read_text())["world_fields"] if args.fit else PRESETS[args.preset]
+    fields = fit_world(args.fit) if args.fit else PRESETS[args.preset]
     world = dict(parse_world(w) for w in args.world)
     fields = {**fields, **world}
     options = dict(parse_option(o) for o in args.assessment)
@@ -874,7 +930,9 @@ def measure(args: argparse.Namespace) -> int:
 
 
 def check(args: argparse.Namespace) -> int:
-    data = json.loads(Path(args.json).read_text())
+    data = read_measured(args.json)
+    if data["preset"] not in PRESETS:
+        refuse(args.json, f"preset {data['preset']!r} is none of {', '.join(map(repr, PRESETS))}")
     if "fit" not in data and data["world_fields"] != {**PRESETS[data["preset"]], **data.get("world", {})}:
         print(f"{args.json}: measured with other values than PRESETS[{data['preset']!r}]", file=sys.stderr)
         return 1
@@ -913,27 +971,49 @@ def joint_table(fit: dict) -> str:
 
 
 def grid(args: argparse.Namespace) -> int:
-    print(joint_table(json.loads(Path(args.fit).read_text())))
+    fit = read_json(args.fit, "a fit.json that `search` wrote with a joint coordinate", (*FIT_KEYS, "joint"))
+    print(joint_table(fit))
     return 0
 
 
 def table(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
-    kind, paper = (json.loads((folder / f"timeline-{p}.json").read_text()) for p in ("kind", "paper-robot"))
+    kind, paper = (read_measured(str(folder / f"timeline-{p}.json")) for p in ("kind", "paper-robot"))
     print(side_by_side(kind, paper))
     return 0
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that refuses a bad argument in one line, exit status 2, as refuse() does."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def count(text: str) -> int:
+    """A positive integer argument (seeds, workers, passes)."""
+    if not text.strip().isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
+    return int(text)
+
+
+def first_seed(text: str) -> int:
+    """A seed: an integer, 0 or more."""
+    if not text.strip().isdigit():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a seed (an integer, 0 or more)")
+    return int(text)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="mode", required=True)
+    ap = OneLineParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="mode", required=True, parser_class=OneLineParser)
     for name, seeds in (("search", 3), ("measure", 10)):
         p = sub.add_parser(name)
-        p.add_argument("--seeds", type=int, default=seeds)
-        p.add_argument("--first-seed", type=int, default=1)
-        p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+        p.add_argument("--seeds", type=count, default=seeds)
+        p.add_argument("--first-seed", type=first_seed, default=1)
+        p.add_argument("--workers", type=count, default=min(2, os.cpu_count() or 1))
         p.add_argument("--out", default="out/calibrate")
-    sub.choices["search"].add_argument("--passes", type=int, default=2)
+    sub.choices["search"].add_argument("--passes", type=count, default=2)
     sub.choices["search"].add_argument("--start", default="kind", choices=sorted(PRESETS),
                                        help="the world the descent starts from (default: kind)")
     sub.choices["search"].add_argument("--start-fit", metavar="FIT_JSON",
@@ -961,9 +1041,9 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("config").add_argument("--preset", default="paper-robot", choices=sorted(PRESETS))
     p = sub.add_parser("profile")
     p.add_argument("--fit", default="docs/results/calibration/fit.json")
-    p.add_argument("--seeds", type=int, default=40)
-    p.add_argument("--first-seed", type=int, default=41)
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--seeds", type=count, default=40)
+    p.add_argument("--first-seed", type=first_seed, default=41)
+    p.add_argument("--workers", type=count, default=min(2, os.cpu_count() or 1))
     p.add_argument("--out", default="out/calibrate")
     p = sub.add_parser("lines")
     p.add_argument("--fit", default="docs/results/calibration/fit.json")

@@ -618,6 +618,63 @@ def test_a_bad_column_is_refused_in_one_line(mode, column, says, capsys, monkeyp
     assert e.value.code == 2 and says in err and len(err.strip().splitlines()) == 1, err
 
 
+#: Bad arguments and JSONs of every mode that reads one: ``{bad}`` is a JSON object of none of
+#: the calibration's kinds, ``{broken}`` no JSON at all, ``{none}`` a file that does not exist.
+BAD_INPUT = [
+    (["measure", "--seeds", "0"], "argument --seeds: '0' is not a positive integer"),
+    (["measure", "--seeds", "x"], "argument --seeds: 'x' is not a positive integer"),
+    (["measure", "--workers", "0"], "argument --workers: '0' is not a positive integer"),
+    (["measure", "--first-seed", "-1"], "argument --first-seed: '-1' is not a seed"),
+    (["search", "--passes", "0"], "argument --passes: '0' is not a positive integer"),
+    (["measure", "--assessment", "bogus=1"], "--assessment 'bogus=1': must be KEY=INTEGER"),
+    (["measure", "--fit", "{none}"], "{none}: cannot be read as a fit.json that `search` wrote"),
+    (["measure", "--fit", "{broken}"], "{broken}: cannot be read as a fit.json that `search` wrote"),
+    (["measure", "--fit", "docs/results/calibration/timeline-paper-robot.json"], "has no search: not a fit.json"),
+    (["measure", "--fit", "{badworld}"], "{badworld}: world_fields: world.mass_g must be in [1, 5000]"),
+    (["search", "--start-fit", "{none}"], "{none}: cannot be read as a fit.json"),
+    (["profile", "--fit", "{bad}"], "{bad}: has no seeds: not a fit.json"),
+    (["lines", "--fit", "{none}"], "{none}: cannot be read as a fit.json"),
+    (["lines", "--profile", "{bad}"], "{bad}: has no seeds: not a profile.json"),
+    (["lines", "--fit", "docs/results/calibration/fit-20.json"], "was measured through the best point of"),
+    (["grid", "--fit", "docs/results/calibration/fit-20.json"], "has no joint: not a fit.json"),
+    (["check", "--json", "{none}"], "{none}: cannot be read as a measured JSON"),
+    (["check", "--json", "docs/results/calibration/fit.json"], "has no runs: not a measured JSON"),
+    (["table", "--folder", "{dir}"], "timeline-kind.json: cannot be read as a measured JSON"),
+    (["options", "{bad}"], "{bad}: has no runs: not a measured JSON"),
+    (["options", "{runless}"], "{runless}: runs[0] has no seed: not a measured JSON"),
+    (["seeds", "a={runless}"], "{runless}: runs[0] has no seed: not a measured JSON"),
+    (["seeds", "a="], "column 'a=': must be LABEL=JSON"),
+    (["readings", "a={bad}"], "{bad}: has no runs"),
+    (["relearning", "a={runless}"], "runs[0] has no seed"),
+    (["chance", "a={broken}"], "{broken}: cannot be read as a measured JSON"),
+]
+
+
+@pytest.mark.parametrize("argv, says", BAD_INPUT)
+def test_a_bad_argument_or_json_is_refused_in_one_line(argv, says, capsys, monkeypatch, tmp_path):
+    """Every mode, with what it reads: one line naming the argument or the file, exit status 2,
+    before any run and with nothing written."""
+    monkeypatch.chdir(ROOT)
+    files = {"bad": tmp_path / "bad.json", "broken": tmp_path / "broken.json", "none": tmp_path / "none.json",
+             "runless": tmp_path / "runless.json", "badworld": tmp_path / "badworld.json", "dir": tmp_path}
+    files["bad"].write_text('{"runs": 3}')
+    files["broken"].write_text("{")
+    measured = _json("timeline-paper-robot.json")
+    files["runless"].write_text(json.dumps({**measured, "runs": [{"ama_min": 1.0}] * len(measured["seeds"])}))
+    fit = _json("fit.json")
+    files["badworld"].write_text(json.dumps({**fit, "world_fields": {**fit["world_fields"], "mass_g": -1.0}}))
+    out = tmp_path / "out"
+    names = {k: str(v) for k, v in files.items()}
+    argv = [a.format(**names) for a in argv]
+    if argv[0] in ("measure", "search", "profile"):
+        argv += ["--out", str(out)]
+    with pytest.raises(SystemExit) as e:
+        _bench().main(argv)
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and says.format(**names) in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+
+
 def test_chance_needs_ten_runs(capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
     one = json.loads((CALIBRATION / "timeline-paper-robot.json").read_text())["runs"][:1]
