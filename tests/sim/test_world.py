@@ -78,6 +78,28 @@ def test_bit_identical_across_processes():
     assert out == repr(script(World(P, 7)))
 
 
+@pytest.mark.parametrize("compiled", [False, None])
+def test_a_pickled_or_copied_world_continues_the_same_trajectory(compiled):
+    """Mid-run, still coasting (a settle phase that ran out), with a payload: a deep copy, and a
+    pickle loaded in another process, step on exactly as the original does."""
+    import copy
+    import pickle
+
+    world = World(dataclasses.replace(P, max_settle_ms=1.0), 7, compiled=compiled)
+    world.execute(act(0.93, 1.0, 450))
+    world.add_payload(380.0)
+    world.execute(act(1.0, 1.0, 300))
+    assert world._moving
+    clone, blob = copy.deepcopy(world), pickle.dumps(world)
+    code = ("import pickle, runpy, sys\n"
+            f"script = runpy.run_path({str(Path(__file__))!r})['script']\n"
+            "print(repr(script(pickle.loads(sys.stdin.buffer.read()))))")
+    there = subprocess.run([sys.executable, "-c", code], cwd=ROOT, input=blob, capture_output=True,
+                           check=True).stdout.decode().strip()
+    here = script(world)
+    assert script(clone) == here and there == repr(here)
+
+
 # (2) straight vs curve
 def test_compensated_gains_drive_straight_equal_forces_curve():
     straight = [move(World(P, s), straight_f1(), 1.0, 600) for s in range(8)]

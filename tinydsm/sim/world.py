@@ -119,6 +119,11 @@ class World:
         self._payload_g = 0.0
         self._seq = 0
         self._moving = False  # True only if a settle phase ran out before rest
+        self._bind_drive(compiled)
+
+    def _bind_drive(self, compiled: bool | None) -> None:
+        """Take the compiled drive (or, where it does not build or ``compiled`` is False, the
+        Python loop) and point it at this world's pymunk space and body."""
         self._drive = drive.load() if compiled is not False else None
         if compiled and self._drive is None:
             raise RuntimeError("the compiled drive (tinydsm/sim/drive.c) could not be built")
@@ -130,6 +135,22 @@ class World:
             self._c_params = ffi.new("drive_params *")
             self._c_rest = ffi.new("int *")
         self._set_mass()
+
+    # A pickle (or a copy) of the world holds its state, pymunk's body and space included, but not
+    # the compiled drive's pointers into them: those are taken again from the restored body, so the
+    # copy continues the trajectory the original would have, bit for bit (tests/sim/test_world.py).
+    _DRIVE_STATE = ("_drive", "_cp", "_c_space", "_c_body", "_c_params", "_c_rest")
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._DRIVE_STATE}
+        state["_compiled"] = self._drive is not None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        compiled = state.pop("_compiled")
+        self.__dict__.update(state)
+        self._bind_drive(None if compiled else False)
 
     @classmethod
     def for_robot(cls, robot: RobotConfig, seed: int, *, compiled: bool | None = None) -> "World":
