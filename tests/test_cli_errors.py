@@ -276,6 +276,15 @@ def test_argument_out_of_its_documented_range_is_one_line(argv, names, tmp_path,
     assert not (tmp_path / "o").exists()
 
 
+def test_a_payload_the_motors_cannot_move_is_refused(tmp_path, capsys):
+    exp = tmp_path / "exp.toml"
+    exp.write_text('minutes = 1.0\n[[events]]\nkind = "payload"\nat_min = 0.5\ngrams = 4000\n')
+    rc = main(["run", "--experiment", str(exp), "--out", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "events[0].grams = 4000.0", "no command could move the robot")
+    rc = main(["adapt", "--grams", "4000", "--seeds", "1", "--minutes", "1", "--at", "0.5", "--out", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "--grams = 4000.0", "no command could move the robot")
+
+
 def test_experiment_of_a_billion_minutes_is_refused(tmp_path, capsys):
     exp = tmp_path / "exp.toml"
     exp.write_text("minutes = 1e30\n")

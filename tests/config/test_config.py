@@ -334,6 +334,23 @@ def test_experiment_events_are_sorted_and_converted():
     assert [(ev.at_ms, ev.grams) for ev in e.events] == [(390_000, 380.0), (600_000, 100.0)]
 
 
+@pytest.mark.parametrize("events, key, value", [
+    ([{"kind": "payload", "at_min": 1, "grams": 3000}], "events[0].grams", 3000.0),
+    ([{"kind": "payload", "at_min": 1, "grams": 2000}, {"kind": "payload", "at_min": 2, "grams": 1000}],
+     "events[1].grams", 1000.0),  # each one movable, together not
+])
+def test_a_payload_the_motors_cannot_move_is_refused_for_the_robots_world(events, key, value):
+    from tinydsm.config.world import WorldParams
+
+    assert parse_experiment({"events": events}).events  # without a robot: only the 10 kg bound
+    with pytest.raises(ConfigError) as info:
+        parse_experiment({"events": events}, world=WorldParams())
+    assert_names(info.value, key, value)
+    assert "no command could move the robot" in str(info.value)
+    light = WorldParams(rolling_resistance=0.004)  # a smoother floor carries it
+    assert parse_experiment({"events": events}, world=light).events
+
+
 @pytest.mark.parametrize("data, key, value", [
     ({"minutes": 0}, "minutes", 0),
     ({"minutes": -1.0}, "minutes", -1.0),

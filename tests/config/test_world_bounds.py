@@ -39,3 +39,53 @@ def test_a_light_body_blames_the_mass_not_the_physics_step_it_never_set():
         WorldParams(mass_g=5.0)
     with pytest.raises(ValueError, match=r"world\.physics_step_ms must be <="):
         WorldParams(mass_g=5.0, physics_step_ms=4.0)
+
+
+@pytest.mark.parametrize("fields, blamed", [({"mass_g": 5000.0}, "mass_g"),
+                                            ({"rolling_resistance": 0.3}, "rolling_resistance"),
+                                            ({"stall_force_mn": 9.0}, "stall_force_mn"),
+                                            ({"gain_left": 0.04, "gain_right": 0.04}, "gain_left")])
+def test_a_world_no_command_can_move_is_refused_naming_what_the_config_changed(fields, blamed):
+    with pytest.raises(ValueError, match=rf"world\.{blamed} leaves the motors at full duty .* no command could move"):
+        WorldParams(**fields)
+
+
+def test_the_stall_bound_is_where_the_world_stops_moving():
+    """Just inside the bound a full-duty command drives the robot; just past it the wheels' Coulomb
+    friction holds it (up to the friction solve's sub-millimetre creep), with or without a payload."""
+    from tinydsm.model.sas import FORCE_MAX, Command
+    from tinydsm.sim.world import World
+
+    def travel(p: WorldParams, payload_g: float = 0.0) -> float:
+        """mm driven plus degrees turned by 8 s at full duty (the weaker motor may stay held)."""
+        world = World(p, 1)
+        world.add_payload(payload_g)
+        x0, y0, psi0 = world.true_pose()
+        world.execute((Command(FORCE_MAX, 8000), Command(FORCE_MAX, 8000)))
+        x, y, psi = world.true_pose()
+        return ((x - x0) ** 2 + (y - y0) ** 2) ** 0.5 + abs((psi - psi0 + 180) % 360 - 180)
+
+    p = WorldParams()
+    bound = p.wheel_drive_mn() / p.wheel_rolling_mn()  # the rolling resistance's factor to the stall
+    assert travel(WorldParams(rolling_resistance=p.rolling_resistance * bound * 0.97)) > 20
+    with pytest.raises(ValueError, match="no command could move"):
+        WorldParams(rolling_resistance=p.rolling_resistance * bound * 1.01)
+    heavy = next(g for g in range(0, 10_001, 10) if p.stalls(g))  # the default robot's heaviest load + 10 g
+    assert p.stall_reason(heavy).endswith(f"with {heavy:g} g on board: no command could move the robot")
+    assert travel(p, heavy - 100) > 20 and travel(p, heavy + 100) < 0.5
+
+
+def test_docs_world_quotes_the_stall_limits():
+    """docs/world.md's figures of the default robot's stall: its forces, the heaviest body and load."""
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "world.md").read_text().split())
+    p = WorldParams()
+    heaviest = p.wheel_drive_mn() / p.wheel_rolling_mn() * p.mass_g  # the body at which drive == rolling
+    assert (f"The default robot's {p.wheel_drive_mn():g} mN stand against {p.wheel_rolling_mn():.2f} mN, so it "
+            f"stalls only under a body of more than {heaviest:,.0f} g") in text
+    with pytest.raises(ValueError) as info:
+        WorldParams(mass_g=5000.0)
+    assert f"`{str(info.value).replace('world.mass_g ', 'world.mass_g = 5000: ').rsplit('; change', 1)[0]}`" in text
+    assert f"past the robot's limit, {heaviest - p.mass_g:,.0f} g for the default robot" in text
+    assert not p.stalls(heaviest - p.mass_g - 1) and p.stalls(heaviest - p.mass_g + 1)

@@ -14,6 +14,7 @@ from typing import Any, Mapping
 from tinydsm.model.errors import ConfigError, UsageError
 
 from .tables import Table, read_toml
+from .world import WorldParams
 
 __all__ = ["Event", "ExperimentConfig", "load_experiment", "parse_experiment", "check_minutes",
            "check_steps", "MAX_MINUTES", "MAX_PAYLOAD_G", "HEALTH_SCOPES", "DEFAULT_HEALTH"]
@@ -68,7 +69,9 @@ def check_steps(key: str, minutes: float) -> None:
 
 
 def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
-                     seed: int | None = None, health: str | None = None) -> ExperimentConfig:
+                     seed: int | None = None, health: str | None = None,
+                     world: WorldParams | None = None) -> ExperimentConfig:
+    """``world``: the robot's, when known; a payload under which it could never move is refused."""
     robot = next((k for k in ("sas", "kg", "skills") if k in data), None)
     if robot is not None:  # the two kinds of file given the other's way round
         raise ConfigError(robot, data[robot], "belongs to a robot config, not an experiment: "
@@ -102,6 +105,9 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
         if carried > MAX_PAYLOAD_G:
             raise ConfigError(e.key("grams"), grams, f"brings the payloads to {carried:,.0f} g in all, more than "
                                                      f"{MAX_PAYLOAD_G:,.0f} g")
+        if world is not None and world.stalls(carried):
+            raise ConfigError(e.key("grams"), grams, f"brings the payloads to {carried:g} g, which "
+                                                     + world.stall_reason(carried))
         events.append(Event(at_ms=round(at * 60_000), kind=kind, grams=grams))
         e.done()
     t.done()

@@ -142,6 +142,11 @@ class WorldParams:
                 if getattr(self, spread) == _DEFAULTS[spread]:
                     _check(self, base, False, f">= {spread} ({getattr(self, spread):g}), or it draws {what}")
                 _check(self, spread, False, f"<= {base} ({getattr(self, base):g}), or it draws {what}")
+        if self.stalls():
+            # a robot that no command can move: name what the user changed, as the stable step does
+            changed = [n for n in _TRACTION_KEYS if getattr(self, n) != _DEFAULTS[n]] or ["rolling_resistance"]
+            name = changed[0]
+            raise ValueError(f"world.{name} {self.stall_reason()}; change {name}, got {_shown(getattr(self, name))}")
         stable = self.max_stable_step_ms()
         if self.physics_step_ms > stable:
             # name what the user changed: a light body shortens the stable step, not the step itself
@@ -163,6 +168,29 @@ class WorldParams:
         v = max(self.gain_left, self.gain_right) * self.free_speed_mm_s
         return (max(self.arena_width_mm, self.arena_height_mm)
                 + v * (TAU_MAX_MS + self.push_max_ms + self.max_settle_ms) / 1000.0)
+
+    def wheel_drive_mn(self) -> float:
+        """The most force a wheel's motor pushes with, at stall and full duty (the stronger motor), mN."""
+        return max(self.gain_left, self.gain_right) * self.stall_force_mn
+
+    def wheel_rolling_mn(self, payload_g: float = 0.0) -> float:
+        """The rolling resistance's Coulomb bound at each wheel, mN, with ``payload_g`` on board
+        (World._set_mass: half of coeff * (body + payload_resistance * payload) * g)."""
+        m_roll = (self.mass_g + self.payload_resistance * payload_g) / 1000.0  # kg
+        return 0.5 * self.rolling_resistance * m_roll * GRAVITY_MM_S2
+
+    def stalls(self, payload_g: float = 0.0) -> bool:
+        """Whether no command can move the robot with ``payload_g`` on board: held at rest, each wheel's
+        friction cancels its motor's force whenever that force is within the Coulomb bound, and at full
+        duty the stronger motor is within it."""
+        return self.wheel_drive_mn() <= self.wheel_rolling_mn(payload_g)
+
+    def stall_reason(self, payload_g: float = 0.0) -> str:
+        """What a refusal of a world (or a payload) that stalls() says."""
+        load = f" with {payload_g:g} g on board" if payload_g else ""
+        return (f"leaves the motors at full duty {self.wheel_drive_mn():.2f} mN a wheel at most, no more than "
+                f"the rolling resistance's {self.wheel_rolling_mn(payload_g):.2f} mN{load}: no command could "
+                f"move the robot")
 
     def max_stable_step_ms(self) -> float:
         """Largest physics step for which the explicit velocity damping stays well-behaved.
@@ -218,6 +246,8 @@ POSE_LIMIT_MM = 32767
 #: The fields max_stable_step_ms depends on.
 _STABILITY_KEYS = ("mass_g", "body_length_mm", "body_width_mm", "stall_force_mn", "free_speed_mm_s",
                    "track_width_mm", "yaw_damping")
+#: The fields stalls() depends on without a payload.
+_TRACTION_KEYS = ("rolling_resistance", "mass_g", "stall_force_mn", "gain_left", "gain_right")
 _DEFAULTS = {f.name: f.default for f in fields(WorldParams)}
 
 

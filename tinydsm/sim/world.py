@@ -182,8 +182,7 @@ class World:
         self._body.moment = m * (p.body_length_mm**2 + p.body_width_mm**2) / 12.0
         # the payload's share of the rolling resistance scaled by payload_resistance; at 1 (and
         # without payload) this is exactly the body's mass m, so the default world is unchanged
-        m_roll = (p.mass_g + p.payload_resistance * self._payload_g) / 1000.0
-        self._mu_wheel = 0.5 * p.rolling_resistance * m_roll * GRAVITY_MM_S2
+        self._mu_wheel = p.wheel_rolling_mn(self._payload_g)
         self._mu_lat = p.lateral_friction * m * GRAVITY_MM_S2
         # yaw torque -c*w applied as forces -+c*w/b, scaled by the passive wheels' normal load
         # (a factor of exactly 1.0 without payload or at payload_cornering 0: the world unchanged)

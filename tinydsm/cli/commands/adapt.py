@@ -155,6 +155,8 @@ def run(args: argparse.Namespace) -> int:
     # a payload acts only on the motion physics: on another body it would measure noise
     robot = robot_from(args, develops=True, moves="a payload changes nothing it does, so there is no "
                                                   "adaptation to measure")
+    if robot.world.stalls(args.grams):
+        raise UsageError("--grams", args.grams, robot.world.stall_reason(args.grams))
     event = Event(at_ms=round(args.at * 60_000), kind="payload", grams=args.grams)
     jobs = [Job("adapt", robot, ExperimentConfig(minutes=args.minutes, seed=s, events=(event,)))
             for s in seed_range(args)]

@@ -62,7 +62,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     robot = robot_from(args)
-    experiment = load_experiment(args.experiment, minutes=args.minutes, seed=args.seed, health=health_from(args))
+    experiment = load_experiment(args.experiment, minutes=args.minutes, seed=args.seed, health=health_from(args),
+                                 world=robot.world)
     check_steps("--minutes" if args.minutes is not None else "minutes", experiment.minutes)
     if not has_masterable_skills(robot):
         print(f"tinydsm run: robot {robot.name} has no masterable skills (its skill pool is empty)")

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.policy is not None:
         robot = dataclasses.replace(robot, memory=dataclasses.replace(robot.memory, policy=args.policy))
     # as in `tinydsm run`: --minutes overrides the file's, and every event must fall within the run
-    experiment = load_experiment(args.experiment, minutes=args.minutes)
+    experiment = load_experiment(args.experiment, minutes=args.minutes, world=robot.world)
     check_steps("--minutes" if args.minutes is not None else "minutes", experiment.minutes)
     minutes, events = experiment.minutes, experiment.events
     from tinydsm.toolchain.native import module_for  # the runtime for this config: built now, before the runs
