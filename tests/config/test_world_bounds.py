@@ -89,3 +89,42 @@ def test_docs_world_quotes_the_stall_limits():
     assert f"`{str(info.value).replace('world.mass_g ', 'world.mass_g = 5000: ').rsplit('; change', 1)[0]}`" in text
     assert f"past the robot's limit, {heaviest - p.mass_g:,.0f} g for the default robot" in text
     assert not p.stalls(heaviest - p.mass_g - 1) and p.stalls(heaviest - p.mass_g + 1)
+
+
+def test_docs_world_quotes_the_bounds_figures():
+    """docs/world.md's "What a config may set": the farthest reach, the sequences' reach and their
+    refusal, the default robot's stable step and a light body's refusal, as the code makes them."""
+    import copy
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from tinydsm.config.robot import parse_robot
+    from tinydsm.model.errors import ConfigError
+    from tinydsm.model.sas import TAU_MAX_MS
+
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "world.md").read_text().split())
+    p = _extreme()
+    v = max(p.gain_left, p.gain_right) * p.free_speed_mm_s
+    s = (TAU_MAX_MS + p.push_max_ms + p.max_settle_ms) / 1000
+    assert (f"`WorldParams.reach_mm()` is at most {p.arena_width_mm:,.0f} + {max(p.gain_left, p.gain_right):g} × "
+            f"{p.free_speed_mm_s:g} mm/s × {s:g} s = {p.reach_mm():,.0f} mm") in text
+    assert p.reach_mm() == p.arena_width_mm + v * s
+
+    builtin = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
+    square = next(k for k in builtin["skills"] if k["kind"] == "sequence")
+    robot = parse_robot(builtin)
+    ml = next(k for k in robot.skills if k.kind == "move_linear")
+    arena = max(robot.world.arena_width_mm, robot.world.arena_height_mm)
+    assert f"the default square reaches {arena + square['repeat'] * 1.5 * ml.distance / 65536:,.0f} mm" in text
+    far = copy.deepcopy(builtin)
+    next(k for k in far["skills"] if k["kind"] == "move_linear")["distance_mm"] = 1000.0
+    next(k for k in far["skills"] if k["kind"] == "sequence")["repeat"] = 64
+    with pytest.raises(ConfigError) as info:
+        parse_robot(far)
+    assert f"(`{str(info.value).split(', beyond')[0]}` for 1 m moves;" in text
+
+    assert f"({WorldParams().max_stable_step_ms():.0f} ms for the default robot)" in text
+    with pytest.raises(ValueError) as info:
+        WorldParams(mass_g=5.0)
+    assert f"(`{str(info.value).replace('world.mass_g ', 'world.mass_g = 5: ').split('; change')[0]}`)" in text

@@ -98,3 +98,39 @@ def test_fifteen_minutes_hold_the_interactions_and_actions_the_time_section_says
             f"(seeds 1–3): a MOVE SQUARE's interaction executes eight") in text
     assert square == {8}
     assert f"against an interaction of {min(medians):.1f} to {max(medians):.1f} s" in WORLD_MD
+
+
+@pytest.mark.slow
+def test_a_fifteen_minute_run_takes_the_physics_steps_the_stepping_section_says(monkeypatch):
+    """Seeds 1-3 of the built-in robot on the Python loop, whose steps can be counted (some 10 s);
+    the compiled drive takes the same steps (tests/sim/test_world.py)."""
+    import pymunk
+
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.experiments.development import Development
+    from tinydsm.sim import drive
+
+    count = {"all": 0, "driving": 0}
+    driving = [False]
+    step, advance = pymunk.Space.step, World._advance
+
+    def counted_step(space, dt):
+        count["all"] += 1
+        count["driving"] += driving[0]
+        return step(space, dt)
+
+    def counted_advance(world, e1, e2, *args, **kwargs):
+        driving[0] = bool(e1 or e2)
+        return advance(world, e1, e2, *args, **kwargs)
+
+    monkeypatch.setattr(drive, "load", lambda: None)
+    monkeypatch.setattr(pymunk.Space, "step", counted_step)
+    monkeypatch.setattr(World, "_advance", counted_advance)
+    steps, shares = [], []
+    for seed in (1, 2, 3):
+        count.update(all=0, driving=0)
+        list(Development(load_robot(), ExperimentConfig(minutes=15.0, seed=seed)).rows())
+        steps.append(count["all"])
+        shares.append(count["driving"] / count["all"])
+    assert (f"A 15-minute run of the built-in robot takes {min(steps):,} to {max(steps):,} such steps (seeds 1–3), "
+            f"{round(100 * min(shares))} to {round(100 * max(shares))} % of them with a motor driving") in WORLD_MD
