@@ -904,6 +904,10 @@ def measure(args: argparse.Namespace) -> int:
     fields = fit_world(args.fit) if args.fit else PRESETS[args.preset]
     world = dict(parse_world(w) for w in args.world)
     fields = {**fields, **world}
+    try:  # each --world field alone may be fine, and the world they make with the others not
+        WorldParams(**world_fields(fields))
+    except ValueError as e:
+        refuse(" ".join(f"--world {k}={v:g}" for k, v in world.items()) or "the measured world", str(e))
     options = dict(parse_option(o) for o in args.assessment)
     sa = dict(parse_sa(o) for o in args.sa)
     t0, c0 = time.time(), cpu_s()

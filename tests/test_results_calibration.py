@@ -631,6 +631,8 @@ BAD_INPUT = [
     (["measure", "--fit", "{broken}"], "{broken}: cannot be read as a fit.json that `search` wrote"),
     (["measure", "--fit", "docs/results/calibration/timeline-paper-robot.json"], "has no search: not a fit.json"),
     (["measure", "--fit", "{badworld}"], "{badworld}: world_fields: world.mass_g must be in [1, 5000]"),
+    (["measure", "--fit", "{rough}", "--world", "stall_force_mn=20"],
+     "--world stall_force_mn=20: world.rolling_resistance leaves the motors at full duty 20.00 mN"),
     (["search", "--start-fit", "{none}"], "{none}: cannot be read as a fit.json"),
     (["profile", "--fit", "{bad}"], "{bad}: has no seeds: not a fit.json"),
     (["lines", "--fit", "{none}"], "{none}: cannot be read as a fit.json"),
@@ -656,13 +658,15 @@ def test_a_bad_argument_or_json_is_refused_in_one_line(argv, says, capsys, monke
     before any run and with nothing written."""
     monkeypatch.chdir(ROOT)
     files = {"bad": tmp_path / "bad.json", "broken": tmp_path / "broken.json", "none": tmp_path / "none.json",
-             "runless": tmp_path / "runless.json", "badworld": tmp_path / "badworld.json", "dir": tmp_path}
+             "runless": tmp_path / "runless.json", "badworld": tmp_path / "badworld.json", "dir": tmp_path,
+             "rough": tmp_path / "rough.json"}
     files["bad"].write_text('{"runs": 3}')
     files["broken"].write_text("{")
     measured = _json("timeline-paper-robot.json")
     files["runless"].write_text(json.dumps({**measured, "runs": [{"ama_min": 1.0}] * len(measured["seeds"])}))
     fit = _json("fit.json")
     files["badworld"].write_text(json.dumps({**fit, "world_fields": {**fit["world_fields"], "mass_g": -1.0}}))
+    files["rough"].write_text(json.dumps({**fit, "world_fields": {**fit["world_fields"], "rolling_resistance": 0.03}}))
     out = tmp_path / "out"
     names = {k: str(v) for k, v in files.items()}
     argv = [a.format(**names) for a in argv]
