@@ -47,6 +47,8 @@ def test_a_preset_is_a_table_of_world_fields_and_a_config_key_goes_on_top_of_it(
 
 
 @pytest.mark.parametrize("value, what", [('"paper"', "'paper': must be one of 'kind', 'paper-robot'"),
+                                         ('"paper_robot"', "'paper_robot': must be one of 'kind', 'paper-robot' "
+                                                           "(did you mean 'paper-robot'?)"),
                                          ("3", "3: must be a string")])
 def test_a_bad_preset_is_refused_in_one_line_naming_the_field(tmp_path, capsys, value, what):
     cfg = tmp_path / "robot.toml"
@@ -56,6 +58,8 @@ def test_a_bad_preset_is_refused_in_one_line_naming_the_field(tmp_path, capsys, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"world.preset = {what}" in err[0], err
     assert not out.exists()
+    if value != "3":  # docs/world.md quotes both refusals of a name
+        assert f"`world.preset = {what}`" in " ".join((ROOT / "docs" / "world.md").read_text().split())
 
 
 def test_payload_resistance_brakes_only_the_payload():

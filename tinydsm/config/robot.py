@@ -15,7 +15,7 @@ from typing import Any, Mapping
 
 from tinydsm.model import kg
 from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, RECHECK_AFTER_MAX, AssessmentConfig
-from tinydsm.model.errors import ConfigError
+from tinydsm.model.errors import ConfigError, did_you_mean
 from tinydsm.model.fixed import Q16_MIN, Q16_ONE, q16_from_float, q16_to_float
 from tinydsm.model.memory.requests import MemoryConfig
 from tinydsm.model.params import (
@@ -211,7 +211,8 @@ def _parse_world(t: Table, cls: type) -> Any:
 
     name = t.get("preset", DEFAULT_PRESET, (str,))
     if name not in PRESETS:
-        raise ConfigError(t.key("preset"), name, f"must be one of {', '.join(map(repr, PRESETS))}")
+        raise ConfigError(t.key("preset"), name, f"must be one of {', '.join(map(repr, PRESETS))}"
+                                                 + did_you_mean(name, PRESETS))
     own = Table({k: v for k, v in t.data.items() if k != "preset"}, t.path)
     return _parse_dataclass(cls, own, "world", base=PRESETS[name])
 
