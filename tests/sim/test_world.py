@@ -297,3 +297,9 @@ def test_the_compiled_drive_matches_on_any_commands(cmds, seed):
     half = len(actions) // 2
     py, c = World(P, seed, compiled=False), World(P, seed, compiled=True)
     assert _trajectory(py, actions, payload_at=half) == _trajectory(c, actions, payload_at=half)
+
+
+def test_docs_world_counts_the_variants_both_loops_are_checked_on():
+    text = " ".join((ROOT / "docs" / "world.md").read_text().split())
+    words = {5: "five", 6: "six", 7: "seven", 8: "eight", 9: "nine"}
+    assert f"over fixed and random commands, {words[len(_PARAMS)]} world variants and a payload change" in text
