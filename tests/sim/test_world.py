@@ -184,6 +184,17 @@ def test_wall_reset_moves_robot_to_middle_keeping_heading():
     assert not w.reset_if_near_wall()
 
 
+def test_the_walls_do_not_stop_a_long_move_the_reset_comes_after_it():
+    """docs/world.md, "Time": from the middle, one 8 s straight move ends past the wall, its
+    reading sees the robot there, and it is carried back only between interactions."""
+    w = World(P, 5)
+    w.execute(act(straight_f1(), 1.0, 8000))
+    x, _, _ = w.true_pose()
+    assert x > P.arena_width_mm and w.read_pose().x / 65536 > P.arena_width_mm
+    assert x < P.reach_mm()
+    assert w.reset_if_near_wall()
+
+
 # (9) camera packet
 def test_read_pose_encodes_q16_within_noise():
     w = World(P, 6)
