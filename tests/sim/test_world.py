@@ -100,6 +100,28 @@ def test_a_pickled_or_copied_world_continues_the_same_trajectory(compiled):
     assert script(clone) == here and there == repr(here)
 
 
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork on this platform")
+def test_a_forked_world_continues_the_same_trajectory():
+    """A process pool's fork: the child's copy of a compiled world (its drive's pointers into the
+    inherited body) steps on exactly as the parent's does."""
+    import os
+
+    world = World(dataclasses.replace(P, max_settle_ms=1.0), 7)
+    world.execute(act(0.93, 1.0, 450))
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: its trajectory down the pipe, then out without pytest's teardown
+        try:
+            os.write(write, repr(script(world)).encode())
+        finally:
+            os._exit(0)
+    os.close(write)
+    with os.fdopen(read, "rb") as pipe:
+        child = pipe.read().decode()
+    os.waitpid(pid, 0)
+    assert child == repr(script(world))
+
+
 # (2) straight vs curve
 def test_compensated_gains_drive_straight_equal_forces_curve():
     straight = [move(World(P, s), straight_f1(), 1.0, 600) for s in range(8)]
