@@ -128,3 +128,15 @@ def test_docs_world_quotes_the_bounds_figures():
     with pytest.raises(ValueError) as info:
         WorldParams(mass_g=5.0)
     assert f"(`{str(info.value).replace('world.mass_g ', 'world.mass_g = 5: ').split('; change')[0]}`)" in text
+
+
+def test_a_body_no_allowed_physics_step_keeps_stable_is_blamed_not_the_step():
+    """A tiny, light body whose stable step lies below physics_step_ms's least (0.1 ms): lowering
+    the step cannot help, so the error names the body's field and does not advise it."""
+    tiny = {"track_width_mm": 5.0, "body_length_mm": 10.0, "body_width_mm": 8.0, "mass_g": 5.0}
+    for step in ({}, {"physics_step_ms": BOUNDS["physics_step_ms"][0]}):
+        with pytest.raises(ValueError) as info:
+            WorldParams(**tiny, **step)
+        text = str(info.value)
+        assert text.startswith("world.mass_g makes the stable physics step 0.0518 ms"), text
+        assert "physics_step_ms is at least 0.1 ms" in text and "lower physics_step_ms" not in text

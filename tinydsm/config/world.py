@@ -151,12 +151,15 @@ class WorldParams:
         if self.physics_step_ms > stable:
             # name what the user changed: a light body shortens the stable step, not the step itself
             changed = [n for n in _STABILITY_KEYS if getattr(self, n) != _DEFAULTS[n]]
-            if self.physics_step_ms != _DEFAULTS["physics_step_ms"] or not changed:
+            shortest = BOUNDS["physics_step_ms"][0]
+            # a step the config set is to blame, unless no step it may set would be stable
+            if (self.physics_step_ms != _DEFAULTS["physics_step_ms"] and stable >= shortest) or not changed:
                 _check(self, "physics_step_ms", False, f"<= {stable:.3g} (explicit damping stability)")
             name = changed[0]
+            fix = (f"change {name} or lower physics_step_ms" if stable >= shortest else
+                   f"change {name}: physics_step_ms is at least {shortest:g} ms")
             raise ValueError(f"world.{name} makes the stable physics step {stable:.3g} ms, shorter than "
-                             f"physics_step_ms ({self.physics_step_ms:g} ms); change {name} or lower "
-                             f"physics_step_ms, got {_shown(getattr(self, name))}")
+                             f"physics_step_ms ({self.physics_step_ms:g} ms); {fix}, got {_shown(getattr(self, name))}")
 
     def reach_mm(self) -> float:
         """The farthest from the arena's origin one interaction can carry the robot, mm.
