@@ -633,6 +633,19 @@ def refuse(what: str, why: str) -> NoReturn:
     raise SystemExit(2)
 
 
+def check_out_folder(path: str) -> None:
+    """--out checked before any run (as tinydsm's commands check theirs): a folder, or one that
+    can be made; refused in one line, not after the runs."""
+    from tinydsm.cli.commands.common import check_out
+    from tinydsm.model.errors import TinyDsmError
+
+    try:
+        check_out(path)
+    except TinyDsmError as e:
+        print(e, file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def split_label(item: str) -> tuple[str, str]:
     """A ``LABEL=JSON`` argument as (label, path)."""
     label, sep, path = item.rpartition("=")
@@ -765,6 +778,7 @@ def readings(args: argparse.Namespace) -> int:
 
 
 def search(args: argparse.Namespace) -> int:
+    check_out_folder(args.out)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     t0, c0 = time.time(), cpu_s()
     best = {k: v[0] for k, v in SEARCH.items()}  # the "kind" world
@@ -827,6 +841,7 @@ def profile_points(fit: dict) -> list[dict[str, float]]:
 
 
 def profile(args: argparse.Namespace) -> int:
+    check_out_folder(args.out)
     fit = read_fit(args.fit)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     if set(seeds) & set(fit["seeds"]):
@@ -900,6 +915,7 @@ def lines(args: argparse.Namespace) -> int:
 
 
 def measure(args: argparse.Namespace) -> int:
+    check_out_folder(args.out)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     fields = fit_world(args.fit) if args.fit else PRESETS[args.preset]
     world = dict(parse_world(w) for w in args.world)

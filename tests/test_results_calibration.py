@@ -649,6 +649,9 @@ BAD_INPUT = [
     (["readings", "a={bad}"], "{bad}: has no runs"),
     (["relearning", "a={runless}"], "runs[0] has no seed"),
     (["chance", "a={broken}"], "{broken}: cannot be read as a measured JSON"),
+    (["measure", "--out", "{broken}"], "--out = '{broken}': exists and is not a folder"),
+    (["search", "--out", "{broken}/x"], "{broken} is a file, not a folder"),
+    (["profile", "--first-seed", "41", "--out", "{broken}"], "exists and is not a folder"),
 ]
 
 
@@ -670,7 +673,7 @@ def test_a_bad_argument_or_json_is_refused_in_one_line(argv, says, capsys, monke
     out = tmp_path / "out"
     names = {k: str(v) for k, v in files.items()}
     argv = [a.format(**names) for a in argv]
-    if argv[0] in ("measure", "search", "profile"):
+    if argv[0] in ("measure", "search", "profile") and "--out" not in argv:
         argv += ["--out", str(out)]
     with pytest.raises(SystemExit) as e:
         _bench().main(argv)
