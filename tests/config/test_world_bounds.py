@@ -140,3 +140,31 @@ def test_a_body_no_allowed_physics_step_keeps_stable_is_blamed_not_the_step():
         text = str(info.value)
         assert text.startswith("world.mass_g makes the stable physics step 0.0518 ms"), text
         assert "physics_step_ms is at least 0.1 ms" in text and "lower physics_step_ms" not in text
+
+
+def test_docs_world_s_table_of_ranges_is_bounds():
+    """docs/world.md's "What a config may set" gives every field's range as BOUNDS holds it (and
+    dead_zone's open top, which __post_init__ adds)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "world.md").read_text()
+    section = text.split("## What a config may set", 1)[1].split("\n## ", 1)[0]
+    prose = {"body length, width, track": ["body_length_mm", "body_width_mm", "track_width_mm"],
+             "arena width, height": ["arena_width_mm", "arena_height_mm"]}
+
+    def number(t: str) -> float:
+        return float(t.replace(",", "").replace("−", "-").replace("10^6", "1e6"))
+
+    quoted = {}
+    for line in section.splitlines():
+        if not line.startswith("| ") or line.startswith("| field "):
+            continue
+        field, ranges = [c.strip() for c in line.strip("|").split("|")][:2]
+        names = re.findall(r"`(\w+)`", field) or prose[field]
+        found = re.findall(r"([\[(])\s*([−\d.,^]+)\s*,\s*([−\d.,^]+)\s*([\])])", ranges)
+        found = found * len(names) if len(found) == 1 else found
+        assert len(found) == len(names), line
+        for name, (left, lo, hi, right) in zip(names, found):
+            quoted[name] = (number(lo), left == "(", number(hi), right == ")")
+    assert quoted == {n: (*b, n == "dead_zone") for n, b in BOUNDS.items()}
