@@ -910,6 +910,8 @@ def lines(args: argparse.Namespace) -> int:
     if prof["best"] != fit["best"]:  # its lines run through another fit's best point
         refuse(args.profile, f"was measured through the best point of {prof.get('fit', 'another fit')}, "
                              f"not of {args.fit}")
+    if args.line and args.line not in fit["search"]:  # an older fit searched fewer parameters
+        refuse(f"--line {args.line}", f"is not a parameter {args.fit} searched ({', '.join(fit['search'])})")
     print(line_table(fit, prof, args.line) if args.line else lines_table(fit, prof))
     return 0
 

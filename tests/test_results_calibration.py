@@ -638,6 +638,7 @@ BAD_INPUT = [
     (["lines", "--fit", "{none}"], "{none}: cannot be read as a fit.json"),
     (["lines", "--profile", "{bad}"], "{bad}: has no seeds: not a profile.json"),
     (["lines", "--fit", "docs/results/calibration/fit-20.json"], "was measured through the best point of"),
+    (["lines", "--line", "payload_drag"], "--line payload_drag: is not a parameter docs/results/calibration/fit.json"),
     (["grid", "--fit", "docs/results/calibration/fit-20.json"], "has no joint: not a fit.json"),
     (["check", "--json", "{none}"], "{none}: cannot be read as a measured JSON"),
     (["check", "--json", "docs/results/calibration/fit.json"], "has no runs: not a measured JSON"),
