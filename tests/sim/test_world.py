@@ -78,6 +78,50 @@ def test_bit_identical_across_processes():
     assert out == repr(script(World(P, 7)))
 
 
+@pytest.mark.parametrize("compiled", [False, None])
+def test_a_pickled_or_copied_world_continues_the_same_trajectory(compiled):
+    """Mid-run, still coasting (a settle phase that ran out), with a payload: a deep copy, and a
+    pickle loaded in another process, step on exactly as the original does."""
+    import copy
+    import pickle
+
+    world = World(dataclasses.replace(P, max_settle_ms=1.0), 7, compiled=compiled)
+    world.execute(act(0.93, 1.0, 450))
+    world.add_payload(380.0)
+    world.execute(act(1.0, 1.0, 300))
+    assert world._moving
+    clone, blob = copy.deepcopy(world), pickle.dumps(world)
+    code = ("import pickle, runpy, sys\n"
+            f"script = runpy.run_path({str(Path(__file__))!r})['script']\n"
+            "print(repr(script(pickle.loads(sys.stdin.buffer.read()))))")
+    there = subprocess.run([sys.executable, "-c", code], cwd=ROOT, input=blob, capture_output=True,
+                           check=True).stdout.decode().strip()
+    here = script(world)
+    assert script(clone) == here and there == repr(here)
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no fork on this platform")
+def test_a_forked_world_continues_the_same_trajectory():
+    """A process pool's fork: the child's copy of a compiled world (its drive's pointers into the
+    inherited body) steps on exactly as the parent's does."""
+    import os
+
+    world = World(dataclasses.replace(P, max_settle_ms=1.0), 7)
+    world.execute(act(0.93, 1.0, 450))
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: its trajectory down the pipe, then out without pytest's teardown
+        try:
+            os.write(write, repr(script(world)).encode())
+        finally:
+            os._exit(0)
+    os.close(write)
+    with os.fdopen(read, "rb") as pipe:
+        child = pipe.read().decode()
+    os.waitpid(pid, 0)
+    assert child == repr(script(world))
+
+
 # (2) straight vs curve
 def test_compensated_gains_drive_straight_equal_forces_curve():
     straight = [move(World(P, s), straight_f1(), 1.0, 600) for s in range(8)]
@@ -160,6 +204,17 @@ def test_wall_reset_moves_robot_to_middle_keeping_heading():
     assert (x, y) == (P.arena_width_mm / 2, P.arena_height_mm / 2)
     assert psi2 == psi
     assert not w.reset_if_near_wall()
+
+
+def test_the_walls_do_not_stop_a_long_move_the_reset_comes_after_it():
+    """docs/world.md, "Time": from the middle, one 8 s straight move ends past the wall, its
+    reading sees the robot there, and it is carried back only between interactions."""
+    w = World(P, 5)
+    w.execute(act(straight_f1(), 1.0, 8000))
+    x, _, _ = w.true_pose()
+    assert x > P.arena_width_mm and w.read_pose().x / 65536 > P.arena_width_mm
+    assert x < P.reach_mm()
+    assert w.reset_if_near_wall()
 
 
 # (9) camera packet
@@ -275,3 +330,9 @@ def test_the_compiled_drive_matches_on_any_commands(cmds, seed):
     half = len(actions) // 2
     py, c = World(P, seed, compiled=False), World(P, seed, compiled=True)
     assert _trajectory(py, actions, payload_at=half) == _trajectory(c, actions, payload_at=half)
+
+
+def test_docs_world_counts_the_variants_both_loops_are_checked_on():
+    text = " ".join((ROOT / "docs" / "world.md").read_text().split())
+    words = {5: "five", 6: "six", 7: "seven", 8: "eight", 9: "nine"}
+    assert f"over fixed and random commands, {words[len(_PARAMS)]} world variants and a payload change" in text

@@ -119,6 +119,11 @@ class World:
         self._payload_g = 0.0
         self._seq = 0
         self._moving = False  # True only if a settle phase ran out before rest
+        self._bind_drive(compiled)
+
+    def _bind_drive(self, compiled: bool | None) -> None:
+        """Take the compiled drive (or, where it does not build or ``compiled`` is False, the
+        Python loop) and point it at this world's pymunk space and body."""
         self._drive = drive.load() if compiled is not False else None
         if compiled and self._drive is None:
             raise RuntimeError("the compiled drive (tinydsm/sim/drive.c) could not be built")
@@ -130,6 +135,22 @@ class World:
             self._c_params = ffi.new("drive_params *")
             self._c_rest = ffi.new("int *")
         self._set_mass()
+
+    # A pickle (or a copy) of the world holds its state, pymunk's body and space included, but not
+    # the compiled drive's pointers into them: those are taken again from the restored body, so the
+    # copy continues the trajectory the original would have, bit for bit (tests/sim/test_world.py).
+    _DRIVE_STATE = ("_drive", "_cp", "_c_space", "_c_body", "_c_params", "_c_rest")
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._DRIVE_STATE}
+        state["_compiled"] = self._drive is not None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        compiled = state.pop("_compiled")
+        self.__dict__.update(state)
+        self._bind_drive(None if compiled else False)
 
     @classmethod
     def for_robot(cls, robot: RobotConfig, seed: int, *, compiled: bool | None = None) -> "World":
@@ -161,8 +182,7 @@ class World:
         self._body.moment = m * (p.body_length_mm**2 + p.body_width_mm**2) / 12.0
         # the payload's share of the rolling resistance scaled by payload_resistance; at 1 (and
         # without payload) this is exactly the body's mass m, so the default world is unchanged
-        m_roll = (p.mass_g + p.payload_resistance * self._payload_g) / 1000.0
-        self._mu_wheel = 0.5 * p.rolling_resistance * m_roll * GRAVITY_MM_S2
+        self._mu_wheel = p.wheel_rolling_mn(self._payload_g)
         self._mu_lat = p.lateral_friction * m * GRAVITY_MM_S2
         # yaw torque -c*w applied as forces -+c*w/b, scaled by the passive wheels' normal load
         # (a factor of exactly 1.0 without payload or at payload_cornering 0: the world unchanged)
