@@ -561,6 +561,8 @@ def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp
     trace = (tmp_path / "r" / "trace.jsonl").read_text().splitlines()
     day = len(trace) * MAX_MINUTES * (sum(map(len, trace[-10:])) / 10 + 1)  # the late rows: a full pool
     assert 40e6 < day < 65e6 and day < MAX_TRACE_BYTES / 4, day
+    memory_md = " ".join((Path(__file__).resolve().parent.parent / "docs" / "memory.md").read_text().split())
+    assert f"a day's run of the built-in robot is some {round(day, -7) / 1e6:.0f} MB" in memory_md, day
 
     def detailed(robot):
         return len(json.dumps(to_json(budget_report(robot, robot.memory, capacity_skill="ML"), detail=True),
@@ -570,6 +572,7 @@ def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp
     per_skill = (detailed(with_copies(robot, "ML", 100)) - detailed(robot)) / 100
     assert 1.0 * 1024 < per_skill < 1.4 * 1024, per_skill
     assert 25_000 * per_skill < MAX_REPORT_BYTES / 2  # the skills a config of MAX_CONFIG_BYTES can hold
+    assert f"a `--detail` report is about {per_skill / 1024:.1f} KiB per skill" in memory_md, per_skill
 
 
 def _nested(depth: int, kind: str) -> str:
@@ -661,6 +664,9 @@ def test_scale_refuses_a_config_the_loader_would_refuse_and_the_largest_it_write
     # the docs' claim: some 4,900 instances, nearly twice what the built-in robot's budget holds
     holds = json.loads(builtin_report())["capacity"]["count"] + 1  # the template and the copies that fit
     assert 4_850 <= most and most >= 1.9 * holds
+    memory_md = " ".join((Path(__file__).resolve().parent.parent / "docs" / "memory.md").read_text().split())
+    assert (f"what the config loader reads ({MAX_CONFIG_BYTES >> 20} MiB, some {round(most, -2):,} ML skills, "
+            "nearly twice that capacity)") in memory_md, most
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
