@@ -462,6 +462,8 @@ def test_a_run_in_which_no_step_completed_is_one_line_and_exit_1(tmp_path, capsy
                                    "printed no step line, only 2 timeout lines (no pose within its 1,000 ms link "
                                    "timeout); nothing was compared, nothing written"), captured.err
     assert list(tmp_path.iterdir()) == []
+    doc = " ".join((Path(__file__).resolve().parents[2] / "docs" / "hil.md").read_text().split())
+    assert f"(`{captured.err.strip()}`)" in doc  # the line docs/hil.md quotes
 
 
 def test_sigterm_leaves_no_node_process(elf, tmp_path):
