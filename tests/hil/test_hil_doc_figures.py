@@ -70,3 +70,35 @@ def test_the_adc_s_channel_and_sample_time_are_the_bridge_s():
     assert f"(channel = the config's GPIO − {ADC_PINS[0]})" in TEXT
     assert "ADC's 2 us sample time" in (ROOT / "tinydsm" / "hil" / "bridge.mjs").read_text()
     assert "after rp2040js's 2 µs sample time" in TEXT
+
+
+def test_a_burst_is_the_faults_bytes_and_the_fifo_keeps_32():
+    from tinydsm.hil.faults import BURST_BYTES
+
+    assert f"a burst that overruns the FIFO (32 bytes kept of {BURST_BYTES})" in TEXT
+    assert f"**`--link-burst AT`:** {BURST_BYTES} noise bytes arrive at once" in TEXT
+
+
+def test_the_count_of_tests_that_run_the_sdk_firmware_is_test_hil_s():
+    source = (ROOT / "tests" / "hil" / "test_hil.py").read_text()
+    needs = len(re.findall(r'@pytest\.mark\.skipif\(not \(os\.environ\.get\("PICO_SDK_PATH"\) and '
+                           r'os\.environ\.get\("RP2040_BOOTROM"\)\)', source))
+    words = {5: "five", 6: "six", 7: "seven", 8: "eight"}
+    assert f"The {words[needs]} that run the Pico SDK firmware" in TEXT
+
+
+def test_a_stop_s_last_pulse_is_one_period_of_the_default_pwm():
+    from tinydsm.model.params import FirmwareConfig
+
+    hz = FirmwareConfig().pwm_hz
+    assert f"(up to one PWM period, {1e6 / hz:g} µs at {hz // 1000} kHz)" in TEXT
+
+
+def test_the_bench_s_defaults_are_the_ones_the_text_gives():
+    source = (ROOT / "bench" / "bench_hil.py").read_text()
+    default = dict(re.findall(r'ap\.add_argument\("--(\w+)", (?:type=\w+, )?default="?([\w.,]+)"?\)', source))
+    minutes, seeds, learners = float(default["minutes"]), int(default["seeds"]), default["learners"].split(",")
+    assert (f"bench/bench_hil.py [--minutes {minutes:g}] [--seeds {seeds}] [--learners {default['learners']}] "
+            f"[--workers {default['workers']}]") in TEXT
+    assert (f"The bench runs {' and '.join(x.upper() for x in learners)} on seeds 1 to {seeds} for {minutes:g} "
+            "emulated minutes each") in TEXT
