@@ -169,3 +169,29 @@ def test_the_sdk_tests_docs_hil_counts_are_the_ones_that_skip_without_the_sdk():
     (word,) = re.findall(r"The (\w+) that run the Pico SDK firmware", text)
     source = (ROOT / "tests" / "hil" / "test_hil.py").read_text()
     assert source.count('reason="PICO_SDK_PATH and RP2040_BOOTROM are not both set') == numbers[word]
+
+
+def test_the_hil_prose_is_the_bench_s_runs():
+    """docs/hil.md's figures read off the millirobot's runs and the lighting robots': the ranges of
+    wall and CPU time and of steps, the link timeouts, and the ADC reads."""
+    from tinydsm.model.params import FirmwareConfig
+
+    words = {6: "six", 12: "12"}
+    runs, light = json.loads(RUNS.read_text()), json.loads(LIGHT_RUNS.read_text())
+    text = " ".join((ROOT / "docs" / "hil.md").read_text().split())
+
+    def span(key, rs=runs, fmt=".0f"):
+        return f"{min(r[key] for r in rs):{fmt}} to {max(r[key] for r in rs):{fmt}}"
+
+    assert f"The {words[len(runs)]} runs took" in text and all(r["E"] == r["skills"] for r in runs)
+    assert (f"A 15-minute development in the loop took {span('wall_s')} s of wall time on the unloaded machine"
+            in text and f"the CPU time, which load does not change, was {span('cpu_s')} s" in text)
+    steps = span("steps", fmt=",")
+    assert f"the developments ({steps} steps here," in text and f"where the millirobot makes {steps}" in text
+    timeouts = sum(r["link"]["timeouts"] for r in runs)
+    assert (f"The {timeouts} link timeouts came from motions whose push and settle ran past the firmware's "
+            f"{FirmwareConfig().link_timeout_ms:,} ms `link_timeout_ms`") in text
+    adc = sum(r["link"]["adc_reads"] for r in light)
+    assert (f"{words[len(light)]} runs, {sum(r['steps'] for r in light):,} steps, every one identical, "
+            f"{adc:,} ADC reads answered by the light world") in text
+    assert f"all {words[len(light)]} runs in" in text and all(r["identical"] for r in runs + light)
