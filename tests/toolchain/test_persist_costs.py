@@ -89,3 +89,63 @@ def test_the_power_cut_table_of_docs_results_md_is_the_bench_s():
     late = [r for r in pc["runs"] if r["with_cuts_min"] > 15]
     assert len(late) == 1 and f"Seed {late[0]['seed']} is the only one that needed time past its 15 minutes to learn " \
         f"all five skills ({late[0]['with_cuts_min'] - 15:.2f} min past them)" in text
+
+
+def test_the_store_s_sizing_is_the_wear_goal_s():
+    """"Sizing the store": the erases an hour the goal allows, the sectors the design rate needs,
+    and what three sectors would carry, from the params' one definition of each."""
+    from tinydsm.model.params import DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, PERSIST_SECTORS, WEAR_GOAL_YEARS
+
+    text = " ".join(DOC.read_text().split())
+    hours = WEAR_GOAL_YEARS * 365  # one development hour a day
+    allowed = ERASE_CYCLES / hours
+    per_sector = robot_geometry(load_robot(), BENCH.store_costs(load_robot())["image_bytes"]).per_group
+    needs = DESIGN_SNAPSHOTS_PER_HOUR / (per_sector * allowed)
+    assert (f"The goal is {WEAR_GOAL_YEARS} years (`WEAR_GOAL_YEARS`) to the W25Q16JV's {ERASE_CYCLES:,} erase cycles "
+            f"at one development hour a day: at most {ERASE_CYCLES:,} / {hours:,} = {allowed:.1f} erases of one "
+            f"sector an hour. The store is sized for {DESIGN_SNAPSHOTS_PER_HOUR} snapshots an hour") in text
+    words = {3: "three", 4: "four"}
+    assert (f"With {words[per_sector]} snapshots to a sector, S sectors see {DESIGN_SNAPSHOTS_PER_HOUR} / "
+            f"({per_sector} S) erases of each an hour, so S >= {needs:.2f}: the default is {PERSIST_SECTORS} "
+            "sectors") in text and PERSIST_SECTORS == int(needs) + 1
+    assert f"three would carry {allowed * per_sector * 3:.0f} snapshots an hour" in text
+
+
+@pytest.mark.slow
+def test_two_sectors_wear_as_quoted():
+    """"Two sectors measured 9.4 years, short of the goal": the bench's wear of the built-in robot
+    on a store of two sectors, seeds 1-3 (some 3 s)."""
+    import dataclasses
+
+    from tinydsm.model.params import FLASH_BYTES, FLASH_SECTOR, WEAR_GOAL_YEARS, PersistConfig
+
+    robot = load_robot()
+    robot = dataclasses.replace(robot, persist=PersistConfig(offset=FLASH_BYTES - 2 * FLASH_SECTOR, sectors=2))
+    years = BENCH.wear(robot, [1, 2, 3])["years_to_endurance"]
+    assert years < WEAR_GOAL_YEARS
+    assert f"Two sectors measured {years:.1f} years, short of the goal" in " ".join(DOC.read_text().split())
+
+
+def test_the_1000_skill_build_s_store_is_the_one_its_snapshot_needs():
+    """"The 1,000-skill build's 103 KB snapshot takes 26 sectors a slot; that build sets a
+    52-sector store": its geometry, as the SDK build test (test_generate_sdk._store_for) sets it."""
+    from tinydsm.model.agent import memory_map
+    from tinydsm.model.persist import SECTOR, geometry, min_sectors
+    from tinydsm.plan.scale import with_copies
+
+    robot = with_copies(load_robot(), "ML", 995)
+    image = len(memory_map(robot).sram)
+    sectors = min_sectors(image)
+    g = geometry(0, sectors * SECTOR, image)
+    assert g.groups == 2 and sectors > robot.persist.sectors
+    assert (f"The {len(robot.skills):,}-skill build's {g.record_bytes / 1000:.0f} KB snapshot takes "
+            f"{g.group_bytes // SECTOR} sectors a slot; that build sets a {sectors}-sector store, because the default "
+            f"{robot.persist.sectors} sectors cannot hold two such slots") in " ".join(DOC.read_text().split())
+
+
+def test_the_power_cut_run_s_gaps_and_overtime_are_its_own():
+    from tinydsm.experiments.power_cuts import MAX_GAP, OVERTIME_MINUTES
+
+    text = " ".join(DOC.read_text().split())
+    assert f"each cut comes after a gap of 1 to {MAX_GAP} writes" in text
+    assert f"at most {OVERTIME_MINUTES:g} minutes more (`OVERTIME_MINUTES`)" in text
