@@ -114,3 +114,10 @@ def test_the_cycle_table_s_pops_and_wide_instructions_are_the_cycle_model_s():
     for row, encodings in WIDE.items():
         for hw1, hw2 in encodings:
             assert _wide(hw1, hw2) == int(table[row]), (row, hex(hw1), hex(hw2))
+
+
+def test_the_step_info_s_event_array_is_the_header_s():
+    from tinydsm.toolchain.structs import c_struct
+
+    events = c_struct("dsm_step_info").field("events")
+    assert f"not its {events.size * events.count}-byte event array (events past `n_events` are not part of the result)" in TEXT
