@@ -1,0 +1,60 @@
+"""The parameters and sizes docs/paper-notes.md quotes in "Learners" and "Resources", read from the
+built-in robot and the budget report (the experiments' figures: tests/test_results_*.py)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tinydsm.config.robot import load_robot
+from tinydsm.model.fixed import q16_from_float
+
+ROOT = Path(__file__).resolve().parents[2]
+DOC = (ROOT / "docs" / "paper-notes.md").read_text()
+
+
+def _section(heading: str) -> str:
+    return " ".join(DOC.split(f"\n{heading}\n", 1)[1].split("\n## ", 1)[0].split())
+
+
+def _q(v: float) -> int:
+    return q16_from_float(v)
+
+
+def test_the_learners_parameters_are_the_built_in_robot_s():
+    text = _section("## Learners (Sec. IV-E)")
+    sa, q = load_robot().learner.sa, load_robot().learner.q
+    assert (sa.T_start, sa.T_end, sa.T_step) == (_q(1), _q(1e-3), _q(3e-4))
+    assert "T falls linearly from 1 to 1e-3 by 3e-4 per update" in text
+    assert sa.energy_scale == _q(100) and "We use E = 100 (`learner.sa.energy_scale`)" in text
+    for learner in (sa, q):
+        assert (learner.step_gain, learner.step_min) == (_q(0.25), _q(0.004))
+    assert "within ±span·max(0.25·(1 − f), 0.004)" in text and "The built-in robot keeps 0.25." in text
+    assert (q.alpha, q.eps_start, q.eps_end, q.eps_decay) == (_q(0.011), _q(1), _q(1e-3), _q(0.98))
+    assert "The paper gives α = 0.011, single-step updates and ε-greedy from 1 to 1e-3" in text
+    assert "ε decays geometrically by 0.98 per update down to 1e-3" in text
+
+
+def test_the_noisy_body_s_gain_is_its_config_s():
+    noisy = load_robot(ROOT / "examples" / "noisy-body.toml").learner
+    assert noisy.sa.step_gain == noisy.q.step_gain == _q(0.4)
+    assert "`examples/noisy-body.toml` sets 0.4 for both learners" in _section("## Learners (Sec. IV-E)")
+
+
+def test_the_resources_figures_are_the_budget_s():
+    import dataclasses
+
+    from tinydsm.model.agent import memory_map, plan_allocations
+    from tinydsm.model.memory.requests import MemoryConfig
+    from tinydsm.plan.report import budget_report
+
+    text = _section("## Resources (Sec. V-D)")
+    robot = load_robot()
+    learners = [r.layout.size for r in plan_allocations(robot) if r.tag.endswith("/learner")]
+    paper = dataclasses.replace(robot, memory=MemoryConfig(policy="paper"))
+    row = next(m for m in budget_report(memory_map(paper)).rows if m.name == "Learners")
+    assert row.requested_bytes == sum(learners)
+    assert (f"Our learner records are {min(learners)}–{max(learners)} B each, so under `--policy paper` they "
+            f"inflate {row.requested_bytes} → {row.used_bytes} B ({row.used_bytes / row.requested_bytes:.1f}×)") in text
+    budget = robot.memory.budget_bytes
+    largest = 1 << (budget.bit_length() - 1)
+    assert f"one power-of-two buddy heap within {budget:,} B, whose largest is {largest // 1024} KiB" in text
