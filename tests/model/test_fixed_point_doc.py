@@ -54,3 +54,41 @@ def test_the_parameters_units_are_the_loaded_robot_s():
     assert f"α = 0.011 ({q.alpha} units)" in r["Q-values, α, ε"][2]
     text = " ".join((ROOT / "docs" / "fixed-point.md").read_text().split())
     assert f"γ = 0.003 becomes {robot.im.gamma}/65536 = {robot.im.gamma / 65536:.7f}" in text
+
+
+def test_the_callers_bounds_are_the_config_caps():
+    """"Bounds the callers guarantee": the IM cap against the paper's largest value, the deepest
+    KG, τ's span and the Q-table's actions, from their one definition each."""
+    from tinydsm.config.robot import IM_MAX, MAX_SKILLS
+    from tinydsm.model.program import RUNTIME_LIMITS
+
+    text = " ".join((ROOT / "docs" / "fixed-point.md").read_text().split())
+    n_limit = max(figures()["im"]["configs"][n]["N_limit"] for n in IM_CONFIG_NAMES)
+    assert IM_MAX / n_limit > 6
+    assert (f"≤ {IM_MAX:,.0f} (`IM_MAX`, over six times the paper's largest value, N_limit = {n_limit:g})") in text
+    assert f"(and progress_min ≤ {IM_MAX:,.0f})" in text
+    assert f"at most MAX_SKILLS − 1 = {MAX_SKILLS - 1:,} prerequisites of f ≤ 1" in text
+    assert f"τ spans at most {TAU_MAX_MS:,} ms" in text
+    assert f"the Q-table's `below(n_actions)` ≤ {3 ** RUNTIME_LIMITS['params'] - 1}" in text
+
+
+def test_the_cordic_s_single_product_overflows_where_the_text_says():
+    """"One int64 product overflows once |v| exceeds about 2,048 mm": xs is |v| widened by 64
+    and grown by the iterations' gain K, and xs · G + 2³⁵ must stay below 2⁶³."""
+    import math
+
+    from tinydsm.model.fixed import CORDIC_ATAN_Q24, CORDIC_GAIN_Q30
+
+    gain = math.prod(math.sqrt(1 + 2.0 ** (-2 * i)) for i in range(len(CORDIC_ATAN_Q24)))
+    v_mm = ((1 << 63) - 1 - (1 << 35)) / CORDIC_GAIN_Q30 / (64 * gain) / Q16_ONE
+    text = " ".join((ROOT / "docs" / "fixed-point.md").read_text().split())
+    assert f"After the {len(CORDIC_ATAN_Q24)} iterations xs" in text
+    assert f"once \\|v\\| exceeds about {round(v_mm):,} mm (2²⁷ in Q16.16" in text and round(v_mm * Q16_ONE) == 1 << 27
+    assert "(`(int64_t)x * 64`)" in text
+
+
+def test_the_sdk_division_cost_is_the_cycle_model_s():
+    from tinydsm.toolchain.cycles import SDK_DIVIDE_CYCLES
+
+    text = " ".join((ROOT / "docs" / "fixed-point.md").read_text().split())
+    assert f"the SIO divider (about {SDK_DIVIDE_CYCLES} cycles, docs/target.md, \"Division\")" in text
