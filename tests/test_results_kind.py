@@ -199,3 +199,37 @@ def test_the_adaptation_tables_and_counts_are_the_adapt_json():
     random = {r[0]: r[2] for r in _adapt_table("adapt_20_random_start", spike=False)}
     assert 'With `initial_action = "random"`' in text
     assert f"AML and AMA fall below f_thr in {random['AML']} and {random['AMA']} runs" in text
+
+
+def test_the_adaptation_s_account_of_the_atomic_skills_is_the_robot_s_and_the_world_s():
+    """"AML's target is max(Δx, 20 mm), and SA stops at the first A whose fitness reaches 0.95
+    ... The load shortens a low-duty move by about half, against 25 % at full force": the
+    built-in skills' parameters, and the world's move of AML's minimum with and without the
+    adaptation's 380 g (the full-force move is docs/world.md's payload row)."""
+    from tinydsm.config.robot import load_robot
+    from tinydsm.model.fixed import Q16_ONE
+
+    from tests.sim.test_world import QUIET, P, World, move, straight_f1
+
+    skills = {s.name: s for s in load_robot().skills}
+    aml, ama = skills["AML"], skills["AMA"]
+    text = section_text("## Adaptation (Sec. V-B, Fig. ex_adaption)", "\n## ")
+    assert (f"AML's target is max(Δx, {aml.min_distance / Q16_ONE:g} mm), and SA stops at the first A whose "
+            f"fitness reaches {aml.f_threshold / Q16_ONE:.2f}") in text
+    assert f"AMA's {ama.min_angle / Q16_ONE:g}° minimum turn fails in the same way" in text
+
+    def shrink(scale: float) -> tuple[float, float]:
+        """The loaded move's loss and the unloaded move's mm, at duties scaled above the dead
+        zone (1: full force, straight), for AML's tau."""
+        light, heavy = World(QUIET, 4), World(QUIET, 4)
+        heavy.add_payload(380.0)
+        f1 = P.dead_zone + (straight_f1() - P.dead_zone) * scale
+        f2 = P.dead_zone + (1.0 - P.dead_zone) * scale
+        d0 = move(light, f1, f2, aml.tau_ms)[0]
+        return 1 - move(heavy, f1, f2, aml.tau_ms)[0] / d0, d0
+
+    low = next(s / 100 for s in range(20, 101) if shrink(s / 100)[1] >= aml.min_distance / Q16_ONE)
+    loss, _ = shrink(low)
+    assert 0.4 <= loss <= 0.6, loss  # "about half"
+    full, _ = shrink(1.0)
+    assert f"by about half, against {full:.0%} at full force".replace("%", " %") in text
