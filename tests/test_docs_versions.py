@@ -1,8 +1,8 @@
 """The versions the docs quote, each that of the tool it names: rp2040js as package.json pins it,
 unicorn as pyproject.toml requires it, the Pico SDK 2.x as the generated CMakeLists requires it,
 and the Pico SDK and arm-none-eabi-gcc the firmware's sizes were measured with, as installed
-(skipped without PICO_SDK_PATH, like the SDK build test that measures those sizes). OpenCV's
-is tests/link/test_link_docs.py's."""
+(skipped without PICO_SDK_PATH, like the SDK build test that measures those sizes), and that
+SDK's heap and stack reservations. OpenCV's is tests/link/test_link_docs.py's."""
 
 from __future__ import annotations
 
@@ -67,3 +67,18 @@ def test_the_sdk_and_compiler_the_sizes_were_measured_with_are_these():
     gcc = subprocess.run(["arm-none-eabi-gcc", "-dumpversion"], capture_output=True, text=True, check=True).stdout
     quoted = _quoted(r"arm-none-eabi-gcc (\d+\.\d+)")
     assert quoted and {v for _, v in quoted} == {".".join(gcc.strip().split(".")[:2])}, (gcc, quoted)
+
+
+@pytest.mark.skipif(SDK is None, reason="PICO_SDK_PATH is not set: the SDK's reservations cannot be read")
+def test_the_sdk_s_heap_and_stack_are_the_ones_quoted():
+    """docs/generate.md's "the 2 KiB heap and 2 KiB stack reservations" are the RP2040 platform's
+    defaults in this SDK; the stack's is tinydsm.config.rp2040.STACK_BYTES too."""
+    from tinydsm.config import rp2040
+
+    platform = (Path(SDK) / "src" / "rp2040" / "pico_platform" / "include" / "pico" / "platform.h").read_text()
+    size = {k: int(re.search(rf"#define PICO_{k}_SIZE _u\((0x[0-9a-fA-F]+)\)", platform).group(1), 16)
+            for k in ("HEAP", "STACK")}
+    assert size["STACK"] == rp2040.STACK_BYTES
+    text = " ".join((ROOT / "docs" / "generate.md").read_text().split())
+    assert (f"the {size['HEAP'] // 1024} KiB heap and {size['STACK'] // 1024} KiB stack reservations come on top"
+            in text and f".bss` and the {size['HEAP'] // 1024} KiB heap in the RP2040's" in text)

@@ -145,3 +145,35 @@ def test_the_firmware_table_s_defaults_and_ranges_are_the_config_s():
     assert f"the watchdog counts at most {hi:,} ms on the RP2040" in section
     assert f"and at least {lo // 1000} s leaves room for a log line blocked on USB" in section
     assert f"a motion's tau (up to {TAU_MAX_MS // 1000} s) are not bound by it" in section
+
+
+def test_the_pins_refusals_the_text_shows_are_the_loader_s(tmp_path):
+    """An LED on GPIO 18 beside m1's PWM on GPIO 2, and a brightness sensor on GPIO 5."""
+    import pytest
+
+    from tinydsm.model.errors import ConfigError
+
+    section = " ".join(_section("## The `[pins]` table").split())
+    assert pins.pwm_channel(18) == pins.pwm_channel(2)
+    for example, entry, quoted in (("millirobot-led.toml", "led = { pwm = 18 }", "GPIO 18 is PWM output 1A, "),
+                                   ("led-robot.toml", "light = { adc = 5 }", "GPIO 5 has no ADC input: ")):
+        config = tmp_path / example
+        config.write_text((ROOT / "examples" / example).read_text() + f"\n[pins]\n{entry}\n")
+        with pytest.raises(ConfigError) as e:
+            load_robot(config)
+        problem = str(e.value).split(": ", 1)[1].split(": GPIO n and n + 16", 1)[0]
+        assert problem.startswith(quoted) and f"(`{problem}`" in section, problem
+
+
+def test_the_rules_figures_are_the_memory_map_s():
+    from tinydsm.config import rp2040
+    from tinydsm.config.files import NAME_MAX
+    from tinydsm.model.memory.requests import MemoryConfig
+
+    rules = " ".join(_section("## The rules").split())
+    kib, memory = 1024, MemoryConfig()
+    assert (f"the 2 KiB heap in the RP2040's {rp2040.RAM_BYTES // kib} KiB main SRAM "  # the SDK's: test_docs_versions.py
+            f"(the two {rp2040.SCRATCH_BYTES // kib} KiB scratch banks hold the stacks), and the default `[memory]` "
+            f"budget, {memory.sram_bytes // kib} KiB less {memory.sdk_reserved_bytes // kib} KiB") in rules
+    assert f"A path component over {NAME_MAX} bytes, or any other OS error, is one line naming `-o`" in rules
+    assert f"`N_init` {load_robot().im.N_init / 65536:g} -> 40 changes the `c.im.N_init` line" in rules
