@@ -117,3 +117,17 @@ def test_the_physics_step_and_the_light_stream_are_the_world_s():
 
     assert f"is stepped at `physics_step_ms` ({P.physics_step_ms:g} ms)" in TEXT
     assert f"its light model from a stream of its own (`Rng(seed, {STREAM_LIGHT})`" in TEXT
+
+
+def test_the_light_s_streams_and_drift_weights_are_the_models():
+    from tinydsm.hil.faults import STREAM_LINK
+    from tinydsm.model.rng import STREAM_WORLD
+    from tinydsm.sim.light import DRIFT_WEIGHTS, STREAM_LIGHT
+
+    light = _section("## Light: an LED, the room and a brightness sensor")
+    assert (f"the light's own stream of the seed (`Rng(seed, {STREAM_LIGHT})`, beside the world's stream "
+            f"{STREAM_WORLD} and the link faults' {STREAM_LINK})") in light
+    a, b = DRIFT_WEIGHTS
+    assert f"`light_ambient_counts + light_drift_counts · ({a:g} sin(2πt/P + a) + {b:g} sin(2πt/(φP) + b))`" in light
+    assert f"2π · drift · ({a:g} + {b:g}/φ) / P counts per second" in light
+    assert "`Rng(seed, STREAM_WORLD)`" in TEXT
