@@ -96,3 +96,10 @@ def test_the_equality_tests_draw_as_many_as_the_text_says():
     written = (ROOT / "tests" / "csrc" / "test_written_verify.py").read_text()
     (n,) = set(re.findall(r"@settings\(max_examples=(\d+)", written))
     assert f"runs drawn written robots in lockstep ({n} here, and the written millirobot)" in TEXT
+
+
+def test_the_written_skill_shown_is_the_written_millirobot_s():
+    block = DOC.split("## A written skill", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0]
+    (shown,) = tomllib.loads(block)["skills"]
+    written = tomllib.loads((ROOT / "examples" / "millirobot-written.toml").read_text())["skills"]
+    assert shown == next(s for s in written if s["name"] == shown["name"])
