@@ -177,3 +177,14 @@ def test_the_rules_figures_are_the_memory_map_s():
             f"budget, {memory.sram_bytes // kib} KiB less {memory.sdk_reserved_bytes // kib} KiB") in rules
     assert f"A path component over {NAME_MAX} bytes, or any other OS error, is one line naming `-o`" in rules
     assert f"`N_init` {load_robot().im.N_init / 65536:g} -> 40 changes the `c.im.N_init` line" in rules
+
+
+def test_the_motors_default_pins_and_uart1_s_clash_are_the_config_s():
+    motors = [(2 + 2 * k, 3 + 2 * k) for k in range(pins.DEFAULT_MOTORS)]
+    text = " ".join(DOC.split())
+    words = {2: "two", 3: "three"}
+    assert (f"{words[pins.DEFAULT_MOTORS]} motors get default pins, "
+            f"GPIO {' and '.join(f'{p}/{d}' for p, d in motors)}") in text
+    uart1_tx = pins.UART_PINS[1]["tx"][0]
+    assert uart1_tx == motors[1][0]
+    assert f"UART1's default TX, GPIO {uart1_tx}, is m2's default PWM" in text

@@ -58,3 +58,31 @@ def test_the_resources_figures_are_the_budget_s():
     budget = robot.memory.budget_bytes
     largest = 1 << (budget.bit_length() - 1)
     assert f"one power-of-two buddy heap within {budget:,} B, whose largest is {largest // 1024} KiB" in text
+
+
+def _text() -> str:
+    return " ".join(DOC.split())
+
+
+def test_the_progress_parameters_default_is_the_built_in_robot_s():
+    im = load_robot().im
+    assert im.p_post == im.p_offset
+    assert f"(whose default is p_offset = {im.p_offset / 65536:g}, as in Table im-param)" in _text()
+
+
+def test_the_robot_side_options_ranges_and_defaults_are_the_model_s():
+    from tinydsm.model.assessment import (CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, RECHECK_AFTER_MAX,
+                                          AssessmentConfig)
+    from tinydsm.model.sas import POSE_SAMPLES
+
+    text, robot, a = _text(), load_robot(), AssessmentConfig()
+    odd = lambda values: values == tuple(range(1, max(values) + 1, 2))  # noqa: E731
+    assert odd(POSE_SAMPLES) and odd(CANDIDATE_EXECUTIONS) and robot.pose_samples == 1
+    assert f"`[sas] pose_samples = k` (odd, up to {max(POSE_SAMPLES)}; default {robot.pose_samples})" in text
+    assert robot.assessment == a
+    assert (f"the defaults (`candidate_executions = {a.candidate_executions}`, `mastery_passes = {a.mastery_passes}`, "
+            f"`mastery_window = {a.mastery_window}`, `recheck_base_after = {a.recheck_base_after}`) are the paper's "
+            "method") in text
+    assert f"(`candidate_executions = k`, odd, 1 to {max(CANDIDATE_EXECUTIONS)})" in text
+    assert f"1 ≤ m ≤ n ≤ {MASTERY_WINDOW_MAX})" in text
+    assert f"default; 1 to {RECHECK_AFTER_MAX}): an *extension*" in text

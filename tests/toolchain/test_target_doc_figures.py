@@ -121,3 +121,13 @@ def test_the_step_info_s_event_array_is_the_header_s():
 
     events = c_struct("dsm_step_info").field("events")
     assert f"not its {events.size * events.count}-byte event array (events past `n_events` are not part of the result)" in TEXT
+
+
+def test_the_step_bench_s_defaults_are_the_ones_the_text_gives():
+    source = (ROOT / "bench" / "bench_target_step.py").read_text()
+    default = dict(re.findall(r'ap\.add_argument\("--(\w+)", (?:type=\w+, )?default="?([\w.,]+)"?\)', source))
+    minutes, seeds = float(default["minutes"]), int(default["seeds"])
+    assert (f"bench/bench_target_step.py [--minutes {minutes:g}] [--seeds {seeds}] [--learners {default['learners']}] "
+            f"[--top {default['top']}] [--check]") in TEXT
+    both = {"sa,q": "both learners"}[default["learners"]]
+    assert f"The default run ({seeds} seeds × {minutes:g} min, {both};" in TEXT
