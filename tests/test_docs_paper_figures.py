@@ -31,11 +31,9 @@ def test_the_paper_s_step_time_is_the_paper_s(doc):
     assert f"the paper's {low} to {high} ms a learning step" in _text(doc)
 
 
-def test_the_target_s_clock_is_the_paper_s():
-    from tinydsm.config import rp2040
-
-    assert rp2040.CLOCK_HZ == PAPER["target"]["frequency_hz"]
-    assert f"at up to {PAPER['target']['frequency_hz'] // 1_000_000} MHz" in _text("docs/target.md")
+def test_the_rated_clock_is_the_paper_s():
+    assert (f"a Cortex-M0+ (ARMv6-M) rated for up to {PAPER['target']['frequency_hz'] // 1_000_000} MHz"
+            in _text("docs/target.md"))
 
 
 def test_the_calibration_targets_are_the_paper_s():

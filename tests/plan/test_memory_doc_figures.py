@@ -65,9 +65,10 @@ def test_the_capacity_s_representation_limits_are_the_models():
 def test_the_target_run_and_its_clock_are_budget_s():
     from tinydsm.cli.commands.budget import TARGET_MINUTES, TARGET_SEED
 
+    mhz = rp2040.SDK_CLOCK_HZ // 1_000_000
     assert f"from a {TARGET_MINUTES:g}-sim-minute replayed run (seed {TARGET_SEED}," in TEXT
-    assert f"the time of the median step at {rp2040.CLOCK_HZ // 1_000_000} MHz" in TEXT
-    assert f"| `clock_hz` | integer | the clock the times are at ({rp2040.CLOCK_HZ // 1_000_000} MHz) |" in TEXT
+    assert f"the time of the median step at the firmware's {mhz} MHz" in TEXT
+    assert f"| `clock_hz` | integer | the clock the times are at: the firmware's clk_sys, {mhz} MHz |" in TEXT
 
 
 def test_the_report_file_limits_are_the_readers():

@@ -18,8 +18,9 @@ DOC = (ROOT / "docs" / "target.md").read_text()
 TEXT = " ".join(DOC.split())
 
 
-def test_the_clock_is_the_rp2040_s():
-    assert f"a Cortex-M0+ (ARMv6-M) at up to {rp2040.CLOCK_HZ // 1_000_000} MHz" in TEXT
+def test_the_clock_is_the_sdk_s():
+    """(The rated 133 MHz beside it is the paper's: tests/test_docs_paper_figures.py.)"""
+    assert f"at the Pico SDK's {rp2040.SDK_CLOCK_HZ // 1_000_000} MHz, the clock every time on this page is given at" in TEXT
 
 
 def test_the_memory_map_is_rp2040_py_s():
