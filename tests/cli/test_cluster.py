@@ -262,3 +262,10 @@ def test_the_figures_docs_cluster_md_quotes_are_the_codes_and_dasks():
 
         failures = dask.config.get("distributed.scheduler.allowed-failures")
         assert re.search(rf"`distributed\.scheduler\.allowed-failures`, {failures} by default", text)
+        from distributed.scheduler import Scheduler
+
+        port = Scheduler.default_port  # what `dask scheduler` listens on
+        assert f"the scheduler, which listens on port {port}:" in text
+        assert text.count(f"tcp://HOST:{port}") >= 3
+        readme = " ".join((ROOT / "README.md").read_text().split())
+        assert f"with `--scheduler tcp://HOST:{port}` (or `TINYDSM_SCHEDULER`)" in readme

@@ -188,3 +188,12 @@ def test_the_motors_default_pins_and_uart1_s_clash_are_the_config_s():
     uart1_tx = pins.UART_PINS[1]["tx"][0]
     assert uart1_tx == motors[1][0]
     assert f"UART1's default TX, GPIO {uart1_tx}, is m2's default PWM" in text
+
+
+def test_the_log_buffer_s_widest_fields_are_32_bit_longs():
+    """"a `%lu` 10 digits, a `%ld` 11 characters": a long is 32 bits on the M0+ (and the formats
+    cast each value to it), as log_lines.cpp's bound counts them."""
+    widest_u, widest_d = len(str((1 << 32) - 1)), len(str(-(1 << 31)))
+    source = (FIRMWARE / "log_lines.cpp").read_text()
+    assert f"at most {widest_u} digits\n// ({(1 << 32) - 1})" in source and f"a %ld {widest_d} characters" in source
+    assert f"(a `%lu` {widest_u} digits, a `%ld` {widest_d} characters)" in TEXT
