@@ -86,3 +86,45 @@ def test_the_robot_side_options_ranges_and_defaults_are_the_model_s():
     assert f"(`candidate_executions = k`, odd, 1 to {max(CANDIDATE_EXECUTIONS)})" in text
     assert f"1 ≤ m ≤ n ≤ {MASTERY_WINDOW_MAX})" in text
     assert f"default; 1 to {RECHECK_AFTER_MAX}): an *extension*" in text
+
+
+def test_the_skills_readings_are_the_built_in_robot_s():
+    from tinydsm.model.fixed import Q16_ONE
+    from tinydsm.model.sas import TAU_MAX_MS
+
+    text = _section("## Skills (Sec. IV-C)")
+    skills = {s.name: s for s in load_robot().skills}
+    aml, ama, ms = skills["AML"], skills["AMA"], skills["MS"]
+    assert aml.tau_ms == ama.tau_ms and f"we use {aml.tau_ms} ms (`tau_ms`)" in text
+    dist, angle = aml.min_distance / Q16_ONE, ama.min_angle / Q16_ONE
+    speed = 1000 / aml.tau_ms
+    assert (f"AML's and AMA's minimum targets ({dist:g} mm, {angle:g}°) then need at least {dist * speed:g} mm/s "
+            f"or {angle * speed:g}°/s") in text
+    assert all(skills[n].tau_max_ms == TAU_MAX_MS for n in ("ML", "MA"))
+    assert f"learn τ in [0, {TAU_MAX_MS:,}] ms" in text
+    assert ms.steps == ("ML", "MA") and f"A = (ML, MA) × {ms.repeat}" in text
+    assert f"r = {ms.range_mm / Q16_ONE:g} mm. With `monitor_steps = true` (default)" in text and ms.monitor_steps
+
+
+def test_the_lighting_skills_readings_are_the_led_robot_s():
+    import tomllib
+
+    text = _section("### Lighting skills (Sec. III-A-2's LED example): `examples/led-robot.toml`")
+    skills = {s["name"]: s for s in tomllib.loads((ROOT / "examples" / "led-robot.toml").read_text())["skills"]}
+    robot = load_robot(ROOT / "examples" / "led-robot.toml")
+    lb = skills["LB"]
+    target, rng = lb["constants"]["target"], lb["constants"]["range"]
+    f_thr = {s.name: s.f_threshold for s in robot.skills}["LB"] / 65536
+    assert (f"t = {target:,.0f} ADC counts (about half the 12-bit scale), r = {rng:,.0f} counts; f_thr stays "
+            f"{f_thr:.2f}, so LB is learned within ±{round((1 - f_thr) * rng):.0f} counts") in text
+    dot = lb["command"]["led"]["tau_ms"]
+    assert f"τ is a constant, as the atomic skills' C_τ: {dot} ms" in text
+    tau = {n: skills[n]["command"]["led"]["tau_ms"] for n in ("SHORT", "LONG", "DARK")}
+    assert tau == {"SHORT": dot, "LONG": 3 * dot, "DARK": dot} and skills["DARK"]["command"]["led"]["duty"] == 0
+    assert "SHORT one dot, LONG three dots, DARK a gap of one dot at duty 0" in text
+    steps = skills["SOS"]["steps"]
+    pattern = ["SHORT", "DARK"] * 3 + ["LONG", "DARK"] * 3 + ["SHORT", "DARK"] * 3
+    assert steps == pattern and "steps SHORT, DARK × 3, LONG, DARK × 3, SHORT, DARK × 3" in text
+    assert sum(tau[s] for s in steps) < 10_000 and f"an SOS of {len(steps)} steps to stay under 10 s" in text
+    dark = skills["DARK"]["constants"]["dark"]
+    assert f"r = {rng:,.0f}, o = b with dark = {dark:,.0f} counts" in text
