@@ -115,3 +115,21 @@ def test_the_markers_are_link_s_defaults():
             f"{_default('link', '--marker-mm'):g} mm)") in TEXT
     assert f"a world marker (id 1, {_default('link', '--world-marker-mm'):g} mm)" in TEXT
     assert "--world-marker-id 1" in TEXT  # the id the command line gives it (no default)
+
+
+def test_the_naming_rule_s_examples_are_the_rule_s():
+    """The names the README gives for the rule: one's C identifier, three refused, two that collide."""
+    from tinydsm.config.naming import c_identifier, c_identifiers
+    from tinydsm.model.errors import ConfigError
+
+    m = re.search(r"\(`([\w-]+)` becomes `(\w+)`\), so a name whose identifier would be a C keyword or "
+                  r"reserved \(`([\w-]+)`, `([\w-]+)`, `([\w-]+)`\) is refused, and so are two skills whose "
+                  r"identifiers are equal \(`([\w-]+)` and `([\w-]+)`\)", TEXT)
+    assert m, "README.md no longer gives the naming rule's examples"
+    name, ident, *refused, a, b = m.groups()
+    assert c_identifier("name", name) == ident
+    for bad in refused:
+        with pytest.raises(ConfigError):
+            c_identifier("name", bad)
+    with pytest.raises(ConfigError, match="gives the C identifier"):
+        c_identifiers([("skills[0].name", a), ("skills[1].name", b)])
