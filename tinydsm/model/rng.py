@@ -15,6 +15,7 @@ signed sum (docs/fixed-point.md).
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 __all__ = ["Rng", "splitmix64", "argmax", "STREAM_AGENT", "STREAM_WORLD", "BELOW_MAX"]
@@ -105,6 +106,12 @@ class Rng:
     def unit_float(self) -> float:
         """Uniform float in [0, 1); for the world and metrics only, never the DSM."""
         return self.next_u32() / 4294967296.0
+
+    def gauss(self) -> float:
+        """Standard normal float by Box-Muller (two draws each); for the world only, never the DSM."""
+        u1 = 1.0 - self.unit_float()  # (0, 1]: log stays finite
+        u2 = self.unit_float()
+        return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
     def state_words(self) -> tuple[int, int, int, int]:
         """The four state words, for equality checks against C++."""

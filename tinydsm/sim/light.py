@@ -127,10 +127,5 @@ class Light:
 
     def read(self, time_ms: float, heading_rad: float) -> int:
         """One brightness reading: ADC counts 0..4095, noise drawn fresh (two draws, always)."""
-        return adc_counts(self.expected(time_ms, heading_rad) + self.params.light_sigma_counts * self._gauss())
+        return adc_counts(self.expected(time_ms, heading_rad) + self.params.light_sigma_counts * self._rng.gauss())
 
-    def _gauss(self) -> float:
-        """Standard normal draw by Box-Muller from the light stream (as World._gauss)."""
-        u1 = 1.0 - self._rng.unit_float()  # (0, 1]: log stays finite
-        u2 = self._rng.unit_float()
-        return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)

@@ -216,19 +216,13 @@ class World:
             lag = p.camera_latency_ms / 1000.0
             vx, vy = b.velocity
             x, y, a = x - vx * lag, y - vy * lag, a - b.angular_velocity * lag
-        x += p.camera_sigma_mm * self._gauss()
-        y += p.camera_sigma_mm * self._gauss()
-        psi = math.degrees(a) + p.camera_sigma_deg * self._gauss()
+        x += p.camera_sigma_mm * self._rng.gauss()
+        y += p.camera_sigma_mm * self._rng.gauss()
+        psi = math.degrees(a) + p.camera_sigma_deg * self._rng.gauss()
         q_psi = q16_wrap_deg(_q16(psi, p.camera_step_deg))
         seq = self._seq
         self._seq = (seq + 1) & 0xFFFF_FFFF
         return PosePacket(_q16(x, p.camera_step_mm), _q16(y, p.camera_step_mm), q_psi, seq)
-
-    def _gauss(self) -> float:
-        """Standard normal draw by Box-Muller from the world stream (two draws each)."""
-        u1 = 1.0 - self._rng.unit_float()  # (0, 1]: log stays finite
-        u2 = self._rng.unit_float()
-        return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
     def reset_if_near_wall(self) -> bool:
         """Carry the robot back to the arena centre, heading kept, if it nears a wall."""
