@@ -125,6 +125,34 @@ def test_skill_listing_only_a_sensor_of_the_wrong_type_is_refused():
     assert_names(refused(imu_only), "skills[3].sensors", ["imu"])
 
 
+def _light(d: dict) -> None:
+    d["kg"]["sensors"]["light"] = "brightness"
+    d["kg"]["actuators"]["lamp"] = "led"
+    d["sas"]["sensors"].append("light")
+    d["sas"]["actuators"].append("lamp")
+
+
+def test_a_kind_whose_first_sensor_is_not_the_pose_it_observes_is_refused():
+    # the skill observes its first sensor: a motion fitness over a brightness reading crashed the run
+    def light_first(d: dict) -> None:
+        _light(d)
+        skill(d, "AML")["sensors"] = ["light", "pose"]
+
+    assert_names(refused(light_first), "skills[0].sensors", ["light", "pose"])
+    assert "observes its first sensor" in str(refused(light_first))
+    parse_robot(doc(lambda d: (_light(d), skill(d, "AML").update(sensors=["pose", "light"]))))
+
+
+def test_a_kind_whose_first_two_actuators_are_not_its_motors_is_refused():
+    # the template commands its first two actuators: f1 went to the LED as a duty, m2 rested
+    def lamp_first(d: dict) -> None:
+        _light(d)
+        skill(d, "AML")["actuators"] = ["lamp", "m1", "m2"]
+
+    assert_names(refused(lamp_first), "skills[0].actuators", ["lamp", "m1", "m2"])
+    parse_robot(doc(lambda d: (_light(d), skill(d, "AML").update(actuators=["m1", "m2", "lamp"]))))
+
+
 def test_move_skill_on_the_wrong_atomic_base_is_refused():
     assert_names(refused(lambda d: skill(d, "ML").update(requires=["AMA"])), "skills[2].requires", "AMA")
 

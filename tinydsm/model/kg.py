@@ -229,12 +229,16 @@ def validate(robot: "RobotConfig") -> None:
         if s.kind not in _NEEDS:  # a written skill: its program was checked against its entities' types
             continue
         sensor_type, motors = _NEEDS[s.kind]
-        if not any(sensors[n] == sensor_type for n in s.sensors):
+        # a skill observes its first sensor (RobotConfig.sensor_index) and a template commands its
+        # first two actuators (templates.expand): those are the ones its kind needs
+        if not s.sensors or sensors[s.sensors[0]] != sensor_type:
             raise ConfigError(f"skills[{i}].sensors", list(s.sensors),
-                              f"kind {s.kind} needs a sensor of type '{sensor_type}'")
-        if sum(actuators[n] == MOTOR for n in s.actuators) != motors:
+                              f"kind {s.kind} observes its first sensor, which must be of type '{sensor_type}'")
+        if (sum(actuators[n] == MOTOR for n in s.actuators) != motors
+                or any(actuators[n] != MOTOR for n in s.actuators[:motors])):
             raise ConfigError(f"skills[{i}].actuators", list(s.actuators),
-                              f"kind {s.kind} drives exactly {motors} actuators of type '{MOTOR}'")
+                              f"kind {s.kind} drives its first {motors} actuators, which must be its "
+                              f"{motors} actuators of type '{MOTOR}'")
     _check_acyclic(robot, skills)
     requires = tuple(tuple(skills[r] for r in s.requires) for s in robot.skills)
     for i, s in enumerate(robot.skills):
