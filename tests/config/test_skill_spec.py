@@ -101,6 +101,14 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
         lambda d: (_brightness(d), skill(d, "AML")["fitness"].update(t=["b"], r=[1.0], o=["b"]),
                    skill(d, "MS")["steps"].append("AML")),
         ("skills[4].steps", "skill MS", "observe its sensor")),
+    "a sequence step written after it observing another sensor": (
+        lambda d: (_brightness(d), d["kg"]["actuators"].update(lamp="led"), d["skills"].append(
+            {"name": "GLOW", "sensors": ["eye"], "actuators": ["lamp"], "learn": {"duty": [0.0, 1.0]},
+             "constants": {"r": 1000.0}, "command": {"lamp": {"duty": "duty", "tau_ms": 200}},
+             "fitness": {"t": ["2000"], "r": ["r"], "o": ["b"]}}),
+                   skill(d, "AML").update(sensors=["pose"]), skill(d, "MS")["requires"].append("GLOW"),
+                   skill(d, "MS")["steps"].append("GLOW")),
+        ("skills[4].steps", "'GLOW'", "skill MS", "step GLOW observes eye, the sequence pose", "observe its sensor")),
     "a sensor type with no source": (_no_source, ("types.sensors.thermo.source", "is required")),
     "a misspelt [types] group": (lambda d: d.update(types={"sensorz": {}}),
                                  ("types.sensorz", "is not a known key", "(did you mean 'sensors'?)")),

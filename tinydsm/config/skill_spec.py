@@ -168,11 +168,6 @@ def parse_written(t: Any, where: str, common: dict[str, Any], sensors: Mapping[s
                 raise ConfigError(f"{where}.{k}", t.data[k], f"skill {name}: a sequence's A is its steps'")
         if name in steps:
             raise ConfigError(f"{where}.steps", name, f"skill {name}: a sequence cannot contain itself")
-        for s in steps:  # a step is read with the sequence's own sensor (the monitored readings)
-            if s in earlier and tuple(earlier[s].sensors[:1]) != (sensor,):
-                raise ConfigError(f"{where}.steps", s, f"skill {name}: step {s} observes "
-                                                       f"{', '.join(earlier[s].sensors) or 'nothing'}, the sequence "
-                                                       f"{sensor}; a sequence's steps observe its sensor")
         repeat = t.integer("repeat", 1, positive=True, hi=64)
         monitor = t.get("monitor_steps", True, (bool,))
         cmds, fields_of, base = [], {}, None

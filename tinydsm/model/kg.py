@@ -256,6 +256,12 @@ def validate(robot: "RobotConfig") -> None:
             if robot.skills[skills[step]].is_sequence:  # its A is composed of commands, one level deep
                 raise ConfigError(f"skills[{i}].steps", step, f"skill {s.name}: a sequence step must be a "
                                                               f"skill with commands, not a sequence")
+            own = robot.skills[skills[step]].sensors
+            if own[:1] != s.sensors[:1]:  # a step is assessed on the sequence's readings (the monitored ones)
+                raise ConfigError(f"skills[{i}].steps", step, f"skill {s.name}: step {step} observes "
+                                                              f"{', '.join(own) or 'nothing'}, the sequence "
+                                                              f"{', '.join(s.sensors[:1]) or 'nothing'}; a "
+                                                              f"sequence's steps observe its sensor")
 
 
 def _check_acyclic(robot: "RobotConfig", skills: dict[str, int]) -> None:
