@@ -84,6 +84,9 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
                                   ("skills[0].learn.f1", "skill AML", "force range")),
     "overflow-capable expression": (lambda d: skill(d, "AML")["fitness"]["r"].__setitem__(1, "t0 << 4"),
                                     ("skills[0].fitness.r[1]", "skill AML", "(t0 << 4)", "outside int32")),
+    "a term nested deeper than Python recurses": (
+        lambda d: skill(d, "AML")["fitness"]["o"].__setitem__(0, "(" * 3000 + "dx" + ")" * 3000),
+        ("skills[0].fitness.o[0]", "skill AML", "nested more than 32 levels deep")),
     "overflow in a sum": (lambda d: skill(d, "MS")["fitness"]["o"].__setitem__(0, "abs(dx) + abs(dy)"),
                           ("skills[4].fitness.o[0]", "skill MS", "outside int32")),
     "a range that can be negative": (lambda d: skill(d, "ML")["fitness"]["r"].__setitem__(0, "dx"),

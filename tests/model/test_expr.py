@@ -39,11 +39,24 @@ def test_shifts_bind_loosest_as_in_c_and_products_tightest():
     ("dx >> 1.5", "0..31"), ("dz", "unknown name 'dz'"), ("max(dx)", "takes 2 arguments"),
     ("dx +", "expected more"), ("(dx", "expected )"), ("dx $ 1", "cannot read"), ("40000", "beyond Q16.16"),
     ("+".join(["dx"] * 20), "more than 32 operations"),
+    # a config of 1 MiB can hold a term far deeper than Python's recursion: refused, never a traceback
+    ("+".join(["dx"] * 5000), "more than 32 operations"), ("(" * 5000 + "dx" + ")" * 5000, "nested more than 32"),
+    ("abs(" * 5000 + "dx" + ")" * 5000, "nested more than 32"), ("-" * 5000 + "dx", "nested more than 32"),
+    ("(" * 33 + "dx" + ")" * 33, "nested more than 32 levels deep"),
 ])
 def test_a_malformed_term_is_refused_naming_its_key(text, problem):
     with pytest.raises(ConfigError) as info:
         p(text)
     assert info.value.key == "f" and problem in info.value.problem
+
+
+def test_a_term_nested_32_levels_deep_is_read():
+    assert p("(" * 32 + "dx" + ")" * 32) == ("obs", 0)
+    e = p("abs(" * 31 + "dx" + ")" * 31)  # 32 nodes, 31 levels
+    for _ in range(31):
+        assert e[0] == "abs"
+        e = e[1]
+    assert e == ("obs", 0)
 
 
 def ev(text: str, *obs: int, t: tuple[int, ...] = ()) -> int:

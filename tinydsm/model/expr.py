@@ -60,6 +60,13 @@ class _Parser:
             self.tokens.append((kind, m.group(kind)))
             pos = m.end()
         self.i = 0
+        self.depth = 0  #: the nesting of the parse: parentheses, calls and unary minuses
+
+    def nest(self) -> None:
+        """One level deeper; refused past MAX_NODES levels, so a parse's recursion stays bounded."""
+        self.depth += 1
+        if self.depth > MAX_NODES:
+            self.fail(f"is nested more than {MAX_NODES} levels deep")
 
     def fail(self, problem: str) -> None:
         raise ConfigError(self.where, self.text, problem)
@@ -114,7 +121,9 @@ class _Parser:
         tok = self.peek()
         if tok is not None and tok[1] == "-":
             self.take()
+            self.nest()
             a = self.unary()
+            self.depth -= 1
             return ("const", -a[1]) if a[0] == "const" else ("neg", a)
         return self.atom()
 
@@ -125,18 +134,22 @@ class _Parser:
                 self.fail(f"the number {text} is beyond Q16.16")
             return ("const", q16_from_float(float(text)))
         if text == "(":
+            self.nest()
             e = self.shift()
             self.take(")")
+            self.depth -= 1
             return e
         if kind != "name":
             self.fail(f"unexpected {text!r}")
         if text in _FUNCS:
             self.take("(")
+            self.nest()
             args = [self.shift()]
             while self.peek() is not None and self.peek()[1] == ",":  # type: ignore[index]
                 self.take()
                 args.append(self.shift())
             self.take(")")
+            self.depth -= 1
             if len(args) != _FUNCS[text]:
                 self.fail(f"{text}() takes {_FUNCS[text]} argument{'s' * (_FUNCS[text] > 1)}")
             return (text, *args)
@@ -146,14 +159,21 @@ class _Parser:
 
 
 def _count(e: Expr) -> int:
-    return 1 + sum(_count(a) for a in e[1:] if isinstance(a, tuple))
+    """The nodes of ``e``, iteratively: a chain of sums parses into a tree as deep as it is long."""
+    n, stack = 0, [e]
+    while stack:
+        node = stack.pop()
+        n += 1
+        stack.extend(a for a in node[1:] if isinstance(a, tuple))
+    return n
 
 
 def parse(text: str, names: Mapping[str, Expr], where: str) -> Expr:
     """The expression ``text``; ``names`` maps each name it may use to its node. O(len(text)).
 
     Raises ConfigError(where, text, ...) for a syntax error, an unknown name, a product or
-    quotient by a non-constant, a shift by anything but 0..31, or more than MAX_NODES nodes.
+    quotient by a non-constant, a shift by anything but 0..31, more than MAX_NODES nodes or
+    nesting more than MAX_NODES levels deep.
     """
     if not isinstance(text, str):
         if isinstance(text, (int, float)) and not isinstance(text, bool):
