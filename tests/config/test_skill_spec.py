@@ -79,7 +79,7 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
     "missing command field": (lambda d: skill(d, "AML")["command"]["m1"].pop("tau_ms"),
                               ("skills[0].command.m1.tau_ms", "skill AML", "is required")),
     "learned parameter without a range": (lambda d: skill(d, "AML")["learn"].pop("f2"),
-                                          ("skills[0].command", "'f2'", "skill AML", "no range")),
+                                          ("skills[0].command.m2.force = 'f2'", "skill AML", "no range")),
     "range outside the field's": (lambda d: skill(d, "AML")["learn"].update(f1=[-2.0, 1.0]),
                                   ("skills[0].learn.f1", "skill AML", "force range")),
     "overflow-capable expression": (lambda d: skill(d, "AML")["fitness"]["r"].__setitem__(1, "t0 << 4"),

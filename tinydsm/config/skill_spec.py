@@ -185,11 +185,11 @@ def parse_written(t: Any, where: str, common: dict[str, Any], sensors: Mapping[s
                               f"(its actuators: {', '.join(own) or 'none'})")
     params = () if steps else _learned(t, name, fields_of, where)
     pnames = [p.name for p in params]
-    for _, srcs in cmds:
+    for act, srcs in cmds:
         for kind, v, f in srcs:
             if kind == PARAM and v not in pnames:
-                raise ConfigError(f"{where}.command", v, f"skill {name}: the learned parameter {v!r} has no "
-                                                         f"range in learn")
+                raise ConfigError(f"{where}.command.{act}.{f.name}", v, f"skill {name}: the learned parameter "
+                                                                        f"{v!r} has no range in learn")
     order = {a: i for i, a in enumerate(common["actuators"])}
     rows = sorted(cmds, key=lambda c: order[c[0]])
     commands = tuple(tuple((k, pnames.index(v) if k == PARAM else v) for k, v, _ in srcs) for _, srcs in rows)
