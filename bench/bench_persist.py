@@ -8,7 +8,8 @@ Prints, for the built-in robot:
   ARM compiler);
 - wear, from 60-minute developments with no cut: snapshots, bytes programmed and sectors
   erased per hour, and the years until a sector reaches the W25Q16JV's 100,000 erase cycles at
-  one development hour a day (goal: >= 10);
+  one development hour a day (goal: >= 10), and the sizing behind the default 4 sectors: the
+  same developments in stores of 2 and 3 sectors;
 - the time interrupts are off, from the datasheet's typical 45 ms per sector erase and 0.4 ms
   per page program, and what the pose link's UART FIFO holds meanwhile;
 - ``tinydsm run --power-cuts N`` on ``--seeds`` seeds: whether each completes development
@@ -24,13 +25,14 @@ from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import json
 import statistics
 import sys
 import time
 
 from tinydsm.model.agent import Agent
-from tinydsm.model.params import DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, WEAR_GOAL_YEARS
+from tinydsm.model.params import DESIGN_SNAPSHOTS_PER_HOUR, ERASE_CYCLES, FLASH_BYTES, WEAR_GOAL_YEARS
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import Development
@@ -101,6 +103,27 @@ def wear(robot, seeds: list[int]) -> dict:
                                   "snapshot_without_erase": PROGRAM_MS * geo.pages}}
 
 
+def with_sectors(robot, sectors: int):
+    """``robot`` with a store of ``sectors`` sectors at the end of the flash (its default place)."""
+    return dataclasses.replace(robot, persist=dataclasses.replace(robot.persist, sectors=sectors,
+                                                                  offset=FLASH_BYTES - sectors * SECTOR))
+
+
+def sizing(robot, seeds: list[int], sizes: tuple[int, ...] = (2, 3)) -> dict:
+    """The store's sizing (docs/persistence.md, "Sizing the store"): the erases of one sector an
+    hour the wear goal allows, the fewest sectors that carry the design rate, and for each of the
+    smaller ``sizes`` the years the same developments measure and the snapshots an hour it
+    would carry within the goal."""
+    allowed = ERASE_CYCLES / (WEAR_GOAL_YEARS * 365)  # erases of one sector an hour
+    per_sector = robot_geometry(robot, len(Agent(robot, 1).memory.sram)).per_group
+    out = {"allowed_erases_per_hour": allowed, "sectors_needed": DESIGN_SNAPSHOTS_PER_HOUR / (per_sector * allowed),
+           "sizes": {}}
+    for n in sizes:
+        out["sizes"][n] = {"years_to_endurance": wear(with_sectors(robot, n), seeds)["years_to_endurance"],
+                           "snapshots_per_hour_within_goal": allowed * per_sector * n}
+    return out
+
+
 def link(robot, erase_window_ms: float) -> dict:
     bytes_per_ms = robot.pins.baud / 10 / 1000  # 8N1: ten bits a byte
     return {"baud": robot.pins.baud, "frame_bytes": FRAME_BYTES, "frame_ms": FRAME_BYTES / bytes_per_ms,
@@ -144,9 +167,10 @@ def main() -> None:
     t0 = time.process_time()
     store = store_costs(robot)
     w = wear(robot, list(range(1, args.wear_seeds + 1)))
+    size = sizing(robot, list(range(1, args.wear_seeds + 1)))
     ln = link(robot, w["interrupts_off_ms"]["erase_window"])
     pc = power_cuts(robot, list(range(1, args.seeds + 1)), args.cuts)
-    report = {"store": store, "wear": w, "link": ln, "power_cuts": pc, "cpu_s": time.process_time() - t0,
+    report = {"store": store, "wear": w, "sizing": size, "link": ln, "power_cuts": pc, "cpu_s": time.process_time() - t0,
               "misses": misses(w, pc, args.cuts)}
     if args.json:
         print(json.dumps(report, indent=1))
@@ -166,6 +190,10 @@ def main() -> None:
     print(f"  years to {ERASE_CYCLES:,} erase cycles at one development hour a day: "
           f"{w['years_to_endurance']:.1f} (goal >= {WEAR_GOAL_YEARS}; sized for {DESIGN_SNAPSHOTS_PER_HOUR} "
           f"snapshots an hour)")
+    print(f"  sizing: at most {size['allowed_erases_per_hour']:.1f} erases of one sector an hour; "
+          f"{DESIGN_SNAPSHOTS_PER_HOUR} snapshots an hour need {size['sectors_needed']:.2f} sectors; "
+          + "; ".join(f"{n} sectors: {v['years_to_endurance']:.1f} years, within the goal up to "
+                      f"{v['snapshots_per_hour_within_goal']:.0f} snapshots an hour" for n, v in size["sizes"].items()))
     off = w["interrupts_off_ms"]
     print(f"interrupts off: {off['erase_window']:.1f} ms per sector erase, {off['page_window']:.1f} ms per page; "
           f"a snapshot {off['snapshot_with_erase']:.1f} ms with its erase, {off['snapshot_without_erase']:.1f} ms "

@@ -89,3 +89,21 @@ def test_the_power_cut_table_of_docs_results_md_is_the_bench_s():
     late = [r for r in pc["runs"] if r["with_cuts_min"] > 15]
     assert len(late) == 1 and f"Seed {late[0]['seed']} is the only one that needed time past its 15 minutes to learn " \
         f"all five skills ({late[0]['with_cuts_min'] - 15:.2f} min past them)" in text
+
+
+@pytest.mark.slow
+def test_the_store_s_sizing_is_the_bench_s():
+    """docs/persistence.md, "Sizing the store": the wear goal's erases an hour, the sectors the
+    design rate needs, two sectors' measured years and three's rate (some 10 s: the hour's
+    developments of seeds 1-3 in stores of 2 and 3 sectors); docs/results.md quotes the 2 too."""
+    size = BENCH.sizing(load_robot(), [1, 2, 3])
+    two, three = size["sizes"][2], size["sizes"][3]
+    assert two["years_to_endurance"] < BENCH.WEAR_GOAL_YEARS <= three["years_to_endurance"]
+    text = " ".join(DOC.read_text().split())
+    assert (f"at most 100,000 / 3,650 = {size['allowed_erases_per_hour']:.1f} erases of one sector an hour"
+            in text)
+    assert f"so S >= {size['sectors_needed']:.2f}: the default is 4 sectors" in text
+    assert (f"Two sectors measured {two['years_to_endurance']:.1f} years (seeds 1-3), short of the goal; "
+            f"three would carry {three['snapshots_per_hour_within_goal']:.0f} snapshots an hour") in text
+    results = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    assert f"(seeds 1-3; 2 sectors gave {two['years_to_endurance']:.1f})" in results
