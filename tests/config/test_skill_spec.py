@@ -66,6 +66,16 @@ def _brightness(d: dict) -> None:
     skill(d, "AML")["sensors"] = ["eye"]
 
 
+def _wide_servo(d: dict) -> None:
+    """A servo of the user's type with a field 40,000 degrees wide, learned over all of it."""
+    d["types"] = {"actuators": {"servo": {"hold": "latch", "command": {
+        "angle": {"format": "q16", "range": [-20000.0, 20000.0]}, "tau_ms": {"format": "int", "range": [0, 2000]}}}}}
+    d["kg"]["actuators"]["joint"] = "servo"
+    skill(d, "AML")["actuators"].append("joint")
+    skill(d, "AML")["command"]["joint"] = {"angle": "a", "tau_ms": 300}
+    skill(d, "AML")["learn"]["a"] = [-20000.0, 20000.0]
+
+
 def _no_source(d: dict) -> None:
     d["types"] = {"sensors": {"thermo": {"reasoner": "scalar", "packet": {"c": {"format": "q16",
                                                                               "range": [-40.0, 125.0]}}}}}
@@ -80,6 +90,10 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
                               ("skills[0].command.m1.tau_ms", "skill AML", "is required")),
     "learned parameter without a range": (lambda d: skill(d, "AML")["learn"].pop("f2"),
                                           ("skills[0].command.m2.force = 'f2'", "skill AML", "no range")),
+    # the learners' step width takes hi - lo as an int32: wider, the C++ runtime's (saturated) and
+    # the model's (exact) widths differ
+    "a learned range wider than an int32": (_wide_servo, ("skills[0].learn.a = [-20000.0, 20000.0]", "skill AML",
+                                                          "span at most 32768")),
     "range outside the field's": (lambda d: skill(d, "AML")["learn"].update(f1=[-2.0, 1.0]),
                                   ("skills[0].learn.f1", "skill AML", "force range")),
     "overflow-capable expression": (lambda d: skill(d, "AML")["fitness"]["r"].__setitem__(1, "t0 << 4"),

@@ -7,7 +7,7 @@ image, unknown shapes and a corrupt Q action get an error code, and nothing chan
 
 from __future__ import annotations
 
-from hypothesis import example, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from tinydsm.model.params import QParams, SaParams
@@ -148,10 +148,14 @@ def test_a_sequence_of_steps_stays_identical(native):
                 cur, f_cur = (cand, f_new) if f_new >= f_cur else (cur, f_cur)
 
 
-@given(st.integers(0, 200), st.integers(0, 200), unit_pos, fitness, unit_pos, unit_pos)
+@given(st.integers(0, 200) | st.integers(-Q16_MAX, Q16_MAX), st.integers(0, 200) | st.integers(0, Q16_MAX),
+       unit_pos, fitness, unit_pos, unit_pos)
 @example(0, 0, Q16_ONE, Q16_ONE, Q16_ONE, 1)
 @example(-FORCE_MAX, FORCE_MAX, Q16_ONE, 0, Q16_ONE, Q16_ONE)
+@example(-(1 << 30), Q16_MAX, Q16_ONE, 0, Q16_ONE // 4, 1)  # the widest learned range a config admits
 def test_half_width(native, lo, span, _, f_cur, gain, step_min):
+    """Over every range a written skill may learn: hi - lo at most an int32 (skill_spec)."""
+    assume(lo + span <= Q16_MAX)
     assert native.lib.dsm_half_width(lo, lo + span, f_cur, gain, step_min) == half_width(lo, lo + span, f_cur, gain,
                                                                                         step_min)
 

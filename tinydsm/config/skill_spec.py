@@ -25,7 +25,7 @@ from typing import Any, Mapping
 
 from tinydsm.model import expr
 from tinydsm.model.errors import ConfigError
-from tinydsm.model.fixed import Q16_ONE, q16_from_float
+from tinydsm.model.fixed import Q16_MAX, Q16_ONE, q16_from_float
 from tinydsm.model.params import WRITTEN, SkillSpec
 from tinydsm.model.program import BASE, CONST, PARAM, Param, SkillProgram, check_program
 from tinydsm.model.sas_types import ActuatorType, Field, SensorType
@@ -71,6 +71,8 @@ def _learned(t: Any, name: str, fields_of: dict[str, list[Field]], where: str) -
         lo, hi = (_value(f"{key}[{j}]", v, fs[0]) for j, v in enumerate(rng))
         if lo > hi:
             raise ConfigError(key, rng, f"skill {name}: must have lo <= hi")
+        if hi - lo > Q16_MAX:  # the learners' step widths take hi - lo as an int32 (proposal.half_width)
+            raise ConfigError(key, rng, f"skill {name}: must span at most {_shown(fs[0], Q16_MAX)} (an int32)")
         for f in fs:
             if lo < f.lo or hi > f.hi:
                 raise ConfigError(key, rng, f"skill {name}: must lie in the {f.name} range "

@@ -75,9 +75,9 @@ class Rng:
 
         C: uint32_t below(uint32_t n), all in uint32: threshold = (0u - n) % n is
         2^32 mod n. The result is below n <= 2^32 - 1; every caller's n comes from
-        config-bounded ranges and is at most 2^18 + 1 (docs/fixed-point.md), so it
-        also fits an int32, and the callers convert it to int32 before mixing it
-        with signed values (``cur + (int32_t)below(2w + 1) - w``).
+        config-bounded ranges: at most 2^18 + 1 on the built-in types, at most 2^32 - 1
+        for a user's type, whose learned span the config holds to an int32
+        (docs/fixed-point.md); the callers mix it with signed values in int64.
         Other n raise ValueError (in C, n = 0 would divide by zero).
         """
         if not 1 <= n <= BELOW_MAX:
