@@ -143,6 +143,16 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
         lambda d: skill(d, "ML").update(requires=["AMA"]), ("skills[2].command.m1.force", "skill ML", "requires")),
     "a reused parameter the skill does not learn": (
         lambda d: skill(d, "ML")["command"]["m1"].update(force="AML.g"), ("skills[2].command.m1.force", "'AML.g'")),
+    # ML's tau is a whole number of ms: as a Q16.16 force, 500 ms would be 0.0076 (its range,
+    # [0, 8000] raw, lies inside the force's [-65536, 65536], so only the format tells them apart)
+    "a reused parameter of another format": (
+        lambda d: d["skills"].append({
+            "name": "CREEP", "requires": ["ML"], "sensors": ["pose"], "actuators": ["m1", "m2"],
+            "constants": {"d": 10.0},
+            "command": {"m1": {"force": "ML.tau", "tau_ms": 300}, "m2": {"force": "ML.tau", "tau_ms": 300}},
+            "fitness": {"t": ["d"], "r": ["d"], "o": ["dx"]}}),
+        ("skills[5].command.m1.force = 'ML.tau'", "skill CREEP", "learned in format int",
+         "the force field's format is q16")),
     "a kind's key on a written skill": (lambda d: skill(d, "ML").update(distance_mm=50.0),
                                         ("skills[2].distance_mm", "skill ML")),
 }

@@ -81,6 +81,18 @@ def _learned(t: Any, name: str, fields_of: dict[str, list[Field]], where: str) -
     return tuple(params)
 
 
+def _param_format(spec: SkillSpec, index: int, actuators: Mapping[str, str],
+                  atypes: Mapping[str, ActuatorType]) -> str | None:
+    """The format of the fields the ``index``-th learned parameter of ``spec`` sets (one format:
+    _learned refuses two), or None if none of its actuators' types is declared."""
+    for act, row in zip(spec.program.actuators, spec.program.commands):
+        at = atypes.get(actuators.get(act, ""))
+        for (kind, v), f in zip(row, at.command if at is not None else ()):
+            if kind == PARAM and v == index:
+                return f.format
+    return None
+
+
 def _commands(t: Any, name: str, where: str, actuators: Mapping[str, str], atypes: Mapping[str, ActuatorType],
               skill_actuators: tuple[str, ...], earlier: Mapping[str, SkillSpec], requires: tuple[str, ...]):
     """The command table: per actuator, per field of its type, the raw source; the base skill."""
@@ -124,6 +136,10 @@ def _commands(t: Any, name: str, where: str, actuators: Mapping[str, str], atype
                     raise ConfigError(fkey, v, f"skill {name}: {skill} learns no {param!r} "
                                                f"({', '.join(names) or 'nothing'})")
                 bp = earlier[skill].program.params[names.index(param)]
+                fmt = _param_format(earlier[skill], names.index(param), actuators, atypes)
+                if fmt not in (None, f.format):  # a tau in ms is no Q16.16 duty, nor the other way
+                    raise ConfigError(fkey, v, f"skill {name}: {v} is learned in format {fmt}, the {f.name} "
+                                               f"field's format is {f.format}")
                 if bp.lo < f.lo or bp.hi > f.hi:
                     raise ConfigError(fkey, v, f"skill {name}: {v}'s range leaves the {f.name} range")
                 base = skill
