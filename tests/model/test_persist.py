@@ -120,6 +120,31 @@ def test_persist_table_is_validated(table, key):
     assert exc.value.key == key
 
 
+def test_the_persist_table_docs_persistence_md_shows_is_the_defaults_with_the_parser_s_ranges():
+    """docs/persistence.md's [persist] block: its values are the defaults, and each range in its
+    comments is what the parser admits (each end taken, one past it refused naming the key)."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text()
+    block = re.search(r"```toml\n(\[persist\]\n.*?)```", doc, re.S).group(1)
+    data = read_toml(None, "config")
+    data["persist"] = tomllib.loads(block)["persist"]
+    assert parse_robot(data).persist == ROBOT.persist
+    ranges = {k: (int(lo), int(hi)) for k, lo, hi in re.findall(r"^(\w+) = .*# (\d+)\.\.(\d+)", block, re.M)}
+    assert set(ranges) == {"sectors", "every_steps"}
+    for key, (lo, hi) in ranges.items():
+        for v, ok in ((lo, True), (hi, True), (lo - 1, False), (hi + 1, False)):
+            data["persist"] = {key: v}
+            if ok:
+                assert getattr(parse_robot(data).persist, key) == v
+            else:
+                with pytest.raises(ConfigError) as exc:
+                    parse_robot(data)
+                assert (exc.value.key, exc.value.value) == (f"persist.{key}", v)
+
+
 def test_persist_defaults_are_the_last_sectors_sized_for_the_wear_goal():
     assert ROBOT.persist == PersistConfig(offset=FLASH_BYTES - PERSIST_SECTORS * SECTOR, sectors=PERSIST_SECTORS,
                                           every_steps=20)
