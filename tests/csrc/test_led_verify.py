@@ -61,3 +61,82 @@ def test_an_led_command_outside_its_duty_range_is_refused_in_both(value, ok):
     else:
         with pytest.raises(ImageError, match="sas/command.value"):
             Agent.from_image(robot, image)
+
+
+SERVO = """name = "arm"
+
+[types.actuators.servo]
+hold = "latch"
+command = { angle = { format = "q16", range = [-180.0, 180.0] }, tau_ms = { format = "int", range = [0, 2000] } }
+
+[sas]
+sensors = ["light"]
+actuators = ["joint"]
+
+[kg.sensors]
+light = "brightness"
+
+[kg.actuators]
+joint = "servo"
+
+[[skills]]
+name = "REACH"
+sensors = ["light"]
+actuators = ["joint"]
+learn = { a = [-90.0, 90.0] }
+constants = { target = 2800.0, range = 1000.0 }
+command = { joint = { angle = "a", tau_ms = 300 } }
+fitness = { t = ["target"], r = ["range"], o = ["b"] }
+"""
+
+
+class ServoWorld:
+    """A world of the user's own (docs/skills.md, "A type of your own"): an arm on a servo turns a
+    light sensor towards a lamp at -30 degrees; the sensor reads 3000 (1 - |angle + 30| / 180)
+    counts, give or take 2. The angle latches, as the servo type says."""
+
+    def __init__(self, seed: int) -> None:
+        from tinydsm.model.rng import STREAM_WORLD, Rng
+
+        self.angle, self.time_ms, self._seq, self._rng = 0, 0, 0, Rng(seed, STREAM_WORLD)
+
+    def read_scalar(self, sensor: int):
+        from tinydsm.model.sas import ScalarPacket
+
+        b = int(3000 * max(0.0, 1 - abs(self.angle / 65536 + 30) / 180)) + self._rng.below(5) - 2
+        self._seq += 1
+        return ScalarPacket(max(0, min(4095, b)) << 16, self._seq - 1)
+
+    def read_pose(self):
+        raise RuntimeError("no pose sensor")
+
+    def execute(self, action) -> None:
+        self.angle = action[0].value
+        self.time_ms += max(c.tau_ms for c in action) + 50
+
+    def reset_if_near_wall(self) -> bool:
+        return False
+
+    def add_payload(self, grams: float) -> None:
+        pass
+
+
+@pytest.mark.parametrize("learner", ["sa", "q", "random"])
+def test_a_users_actuator_type_in_a_world_of_its_own_is_identical_in_cpp(tmp_path, learner):
+    """The simulated world refuses the type (docs/skills.md); assert_identical takes the user's world."""
+    from tinydsm.model.errors import ConfigError
+    from tinydsm.sim.world import World
+    from tinydsm.toolchain.verify import assert_identical
+
+    path = tmp_path / "arm.toml"
+    path.write_text(SERVO)
+    robot = load_robot(path).with_learner(learner)
+    with pytest.raises(ConfigError, match="no model of type 'servo'"):
+        World.for_robot(robot, 1)
+    world = ServoWorld(2)
+    angles: list[int] = []
+    execute = world.execute
+    world.execute = lambda action: (angles.append(action[0].value), execute(action))
+    run = assert_identical(robot, seed=2, minutes=2.0, world=world)
+    assert run.steps > 100
+    assert min(angles) < 0  # negative Q16.16 commands of a type of its own
