@@ -49,3 +49,32 @@ def test_the_fitness_cycles_and_flash_are_the_bench_s(target_build):
 
     tables = sum(8 * int(r[1]) + 3 * len(s.program.t) for r, s in zip(rows.values(), load_robot().skills))
     assert f"(8 B an operation and 1 B a term: {tables} B for the built-in robot)" in prose
+
+
+def test_the_ranges_table_and_a_copys_fitness_are_the_sizes_docs_skills_md_gives(target_build):
+    """docs/skills.md: "plus the 24-byte `RANGES`" of the built-in robot, and the copies of ML that
+    `tinydsm scale` makes share ML's A, each with "its own 22-byte fitness" (its own distance);
+    measured on the bare image of the built-in robot and of one with three copies of ML."""
+    from tinydsm.config.robot import load_robot
+    from tinydsm.plan.scale import with_copies
+    from tinydsm.toolchain import target_build as tb
+    from tinydsm.toolchain.target import Target
+
+    def generated(elf) -> dict[str, int]:
+        """The sizes of tinydsm::config's symbols by their own names (the mangled name's
+        length-prefixed last part: _ZN7tinydsm6config[12_GLOBAL__N_1L]<n><name>E...)."""
+        out = {}
+        for n, size in Target(elf).sizes.items():
+            m = re.match(r"_ZN7tinydsm6config(?:12_GLOBAL__N_1L)?(\d+)", n)
+            if m:
+                out[n[m.end():m.end() + int(m.group(1))]] = size
+        return out
+
+    builtin = generated(target_build.elf)
+    copies = generated(tb.build(with_copies(load_robot(), "ML", 3)).elf)
+    text = " ".join((ROOT / "docs" / "skills.md").read_text().split())
+    assert f"plus the {builtin['RANGES']}-byte `RANGES`" in text
+    fits = {n: s for n, s in copies.items() if n.startswith("fitness_ML")}
+    assert len(fits) == 4 and len(set(fits.values())) == 1  # ML and ML_1..ML_3, each its own
+    assert not any(n.startswith("actions_ML_") for n in copies)  # the copies share ML's A
+    assert f"each has its own {builtin['fitness_ML']}-byte fitness" in text and builtin["fitness_ML"] in fits.values()
