@@ -339,6 +339,26 @@ def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_com
     assert "past its 1 min, until every cut was made and E = 5" in format_cuts(run, rows)
 
 
+def test_a_run_done_by_its_minutes_says_its_overtime_is_only_the_step_under_way():
+    """Every cut made and E complete long before the minutes: the last step still ends past them,
+    as a run without cuts does, and the report does not put it down to the cuts."""
+    from pathlib import Path
+
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.experiments.development import Development
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    exp = ExperimentConfig(minutes=2.0, seed=1)
+    run = PowerCutRun(robot, exp, cuts=3)
+    rows = run.rows()
+    assert len(run.done) == 3 and run.done[-1].at_ms < exp.duration_ms and rows[-1]["E"] == len(robot.skills)
+    plain = list(Development(robot, exp).rows())
+    assert 0 < run.overtime_ms and plain[-1]["t_end_ms"] > exp.duration_ms  # both end in the step under way
+    text = format_cuts(run, rows)
+    assert "past its 2 min, in the step under way at them, as a run without cuts does (every cut made and E = 5" \
+        in text and "until" not in text
+
+
 def test_cli_power_cuts(tmp_path, capsys):
     from tinydsm.cli import main
 

@@ -89,6 +89,8 @@ class PowerCutRun:
         cap = min(self.experiment.minutes + OVERTIME_MINUTES, MAX_MINUTES) if self.cuts else self.experiment.minutes
         self.dev = Development(self.robot, replace(self.experiment, minutes=cap), self.agent)
         self.end_ms = 0  #: world time of the last step run (past the minutes when cuts or E were due)
+        #: the end of the step under way at the minutes, where a run without cuts stops too
+        self.minutes_end_ms: int | None = None
         image = bytes(self.dev.agent.memory.sram)
         self.flash = Flash()
         self.store = Store(self.flash, robot_geometry(self.robot, len(image)), self.dev.agent.state.get("plan_hash"),
@@ -110,6 +112,8 @@ class PowerCutRun:
         for row in self.dev.rows(on_step):
             out.append(row)
             self.end_ms = row["t_end_ms"]
+            if self.minutes_end_ms is None and self.end_ms >= self.experiment.duration_ms:
+                self.minutes_end_ms = self.end_ms
             if (self.end_ms >= self.experiment.duration_ms and len(self.done) >= self.cuts
                     and row["E"] == n):
                 break
@@ -193,9 +197,13 @@ def format_cuts(run: PowerCutRun, rows: list[Row]) -> str:
     done = completed_ms(run.robot, rows)
     n = len(run.robot.skills)
     if run.overtime_ms:
-        why = (f"every cut was made and E = {n}" if len(run.done) >= run.cuts and rows and rows[-1]["E"] == n
-               else f"its cap of {OVERTIME_MINUTES:g} min more")
-        lines.append(f"ran {run.overtime_ms / 60_000:.2f} min past its {run.experiment.minutes:g} min, until {why}")
+        complete = len(run.done) >= run.cuts and rows and rows[-1]["E"] == n
+        if complete and run.end_ms == run.minutes_end_ms:  # nothing was due: the minutes' last step ran over
+            why = f"in the step under way at them, as a run without cuts does (every cut made and E = {n} by then)"
+        else:
+            why = (f"until every cut was made and E = {n}" if complete
+                   else f"until its cap of {OVERTIME_MINUTES:g} min more")
+        lines.append(f"ran {run.overtime_ms / 60_000:.2f} min past its {run.experiment.minutes:g} min, {why}")
     lines.append(f"development completed (E = {n}) at {done / 60_000:.2f} min with what was kept" if done is not None
                  else f"development did not complete (E = {rows[-1]['E'] if rows else 0} of {n})")
     return "\n".join(lines)
