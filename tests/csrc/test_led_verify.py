@@ -65,6 +65,11 @@ def test_an_led_command_outside_its_duty_range_is_refused_in_both(value, ok):
 
 SERVO = """name = "arm"
 
+[types.sensors.lux]
+source = "adc"
+reasoner = "scalar"
+packet = { b = { format = "q16", range = [0.0, 4095.0] } }
+
 [types.actuators.servo]
 hold = "latch"
 command = { angle = { format = "q16", range = [-180.0, 180.0] }, tau_ms = { format = "int", range = [0, 2000] } }
@@ -74,7 +79,7 @@ sensors = ["light"]
 actuators = ["joint"]
 
 [kg.sensors]
-light = "brightness"
+light = "lux"
 
 [kg.actuators]
 joint = "servo"
@@ -121,16 +126,22 @@ class ServoWorld:
         pass
 
 
+def _servo(tmp_path):
+    path = tmp_path / "arm.toml"
+    path.write_text(SERVO)
+    return load_robot(path)
+
+
 @pytest.mark.parametrize("learner", ["sa", "q", "random"])
-def test_a_users_actuator_type_in_a_world_of_its_own_is_identical_in_cpp(tmp_path, learner):
-    """The simulated world refuses the type (docs/skills.md); assert_identical takes the user's world."""
+def test_users_types_in_a_world_of_their_own_are_identical_in_cpp(tmp_path, learner):
+    """A sensor and an actuator of the user's types: the simulated world refuses them
+    (docs/skills.md); assert_identical takes the user's world. The sensor is read as its type's
+    reasoner says (a scalar), never as the pose."""
     from tinydsm.model.errors import ConfigError
     from tinydsm.sim.world import World
     from tinydsm.toolchain.verify import assert_identical
 
-    path = tmp_path / "arm.toml"
-    path.write_text(SERVO)
-    robot = load_robot(path).with_learner(learner)
+    robot = _servo(tmp_path).with_learner(learner)
     with pytest.raises(ConfigError, match="no model of type 'servo'"):
         World.for_robot(robot, 1)
     world = ServoWorld(2)
@@ -140,3 +151,19 @@ def test_a_users_actuator_type_in_a_world_of_its_own_is_identical_in_cpp(tmp_pat
     run = assert_identical(robot, seed=2, minutes=2.0, world=world)
     assert run.steps > 100
     assert min(angles) < 0  # negative Q16.16 commands of a type of its own
+
+
+def test_the_image_of_a_users_actuator_type_is_checked_against_its_own_range(tmp_path):
+    """A servo's -30 degrees lies outside a motor's [-1, 1]: the image check of both sides holds the
+    CommandBuffer to the servo's [-180, 180], so the image resumes and a snapshot of it is written."""
+    from tinydsm.experiments.power_cuts import accepts_image
+    from tinydsm.toolchain import native_build
+
+    robot = _servo(tmp_path)
+    agent, world = Agent(robot, 2), ServoWorld(2)
+    while world.angle > -(1 << 16):
+        agent.step(world)
+    image = bytes(agent.memory.sram)
+    assert Agent.from_image(robot, image).step_count == agent.step_count and accepts_image(robot, image)
+    native = native_build.load(robot)
+    assert native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0

@@ -348,6 +348,9 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
         firmware=_parse_firmware(top.table("firmware")),
         pose_samples=pose_samples, persist=_parse_persist(top.table("persist")),
         assessment=_parse_assessment(top.table("assessment")),
+        # the built-in types and the [types] table's: how the agent reads each sensor and what
+        # range each actuator's command holds (image_check, the generated tables)
+        sensor_types=tuple(types[0].values()), actuator_types=tuple(types[1].values()),
     )
     sas.done()
     top.done()
