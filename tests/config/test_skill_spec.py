@@ -126,6 +126,15 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
                    skill(d, "AML").update(sensors=["pose"]), skill(d, "MS")["requires"].append("GLOW"),
                    skill(d, "MS")["steps"].append("GLOW")),
         ("skills[4].steps", "'GLOW'", "skill MS", "step GLOW observes eye, the sequence pose", "observe its sensor")),
+    # a scalar's field and its change are names of the fitness language
+    "a scalar field named as a target": (
+        lambda d: d.update(types={"sensors": {"thermo": {"source": "adc", "reasoner": "scalar", "packet": {
+            "t1": {"format": "q16", "range": [-40.0, 125.0]}}}}}),
+        ("types.sensors.thermo.packet = 't1'", "the observation 't1'")),
+    "a scalar field whose change is named as a function": (
+        lambda d: d.update(types={"sensors": {"thermo": {"source": "adc", "reasoner": "scalar", "packet": {
+            "max": {"format": "q16", "range": [-40.0, 125.0]}}}}}),
+        ("types.sensors.thermo.packet = 'max'", "the observation 'max'")),
     "a sensor type with no source": (_no_source, ("types.sensors.thermo.source", "is required")),
     "a misspelt [types] group": (lambda d: d.update(types={"sensorz": {}}),
                                  ("types.sensorz", "is not a known key", "(did you mean 'sensors'?)")),
@@ -156,6 +165,22 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
     "a kind's key on a written skill": (lambda d: skill(d, "ML").update(distance_mm=50.0),
                                         ("skills[2].distance_mm", "skill ML")),
 }
+
+
+def test_a_field_name_cannot_write_a_line_of_its_own_into_the_generated_cpp(tmp_path, capsys):
+    """A newline in a command field's name ended the generated comment it is written into
+    (``// lamp du`` and then ``#error`` as a line of dsm_skills.cpp)."""
+    from tinydsm.cli import main
+
+    path = tmp_path / "robot.toml"
+    path.write_text(WRITTEN_PATH.read_text().replace("[sas]", '''[types.actuators.lamp]
+hold = "latch"
+command = { "du\\n#error" = { format = "q16", range = [0.0, 1.0] }, tau_ms = { format = "int", range = [0, 100] } }
+
+[sas]''', 1))
+    rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
+    err = assert_one_line_error(capsys, tmp_path, rc, "types.actuators.lamp.command = 'du\\n#error'")
+    assert "ASCII letters, digits and _" in err
 
 
 @pytest.mark.parametrize("case", BAD_SPECS)

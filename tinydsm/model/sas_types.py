@@ -19,6 +19,7 @@ The built-in types are ``BUILTIN_TYPES``, written in the TOML form a robot confi
 
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import dataclass
 from typing import Any, Mapping
@@ -107,6 +108,12 @@ class ActuatorType:
         return next((f for f in self.command if f.name == name), None)
 
 
+#: A packet or command field's name: a name the fitness language reads (expr's names) and C++ can hold.
+_FIELD_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,30}")
+#: Names the fitness language keeps for itself: its functions and the targets t0, t1, ...
+_RESERVED = re.compile(r"min|max|abs|t\d+")
+
+
 def _keys(where: str, raw: Any, known: tuple[str, ...], required: tuple[str, ...], shape: str) -> None:
     """``raw`` is a table of the ``known`` keys with the ``required`` ones (``shape`` says what it
     should look like); an unknown key's error names the key it likely misspells."""
@@ -145,6 +152,10 @@ def _field(where: str, name: str, raw: Any) -> Field:
 def _fields(where: str, raw: Any) -> tuple[Field, ...]:
     if not isinstance(raw, Mapping) or not raw:
         raise ConfigError(where, raw, "must be a table of at least one field")
+    for k in raw:  # a field's name is a fitness term's name and is written into the generated C++
+        if not _FIELD_NAME.fullmatch(k):
+            raise ConfigError(where, k, "a field's name must be ASCII letters, digits and _, not starting "
+                                        "with a digit, at most 31 characters")
     return tuple(_field(f"{where}.{k}", k, v) for k, v in raw.items())
 
 
@@ -181,6 +192,10 @@ def parse_types(data: Mapping[str, Any], prefix: str = "types",
                                                                       f"{', '.join(need)}")
         if need is None and (len(packet) != 1 or packet[0].format != "q16"):
             raise ConfigError(f"{where}.packet", list(raw["packet"]), "a scalar reasoner reads one q16 field")
+        taken = [n for n in (packet[0].name, "d" + packet[0].name) if need is None and _RESERVED.fullmatch(n)]
+        if taken:  # the observation is the field and its change, named by it
+            raise ConfigError(f"{where}.packet", packet[0].name, f"the observation {taken[0]!r} would be a name "
+                                                                "of the fitness language (min, max, abs, t0, t1, ...)")
         if need is None and not -SCALAR_MAX <= packet[0].lo <= packet[0].hi <= SCALAR_MAX:
             raise ConfigError(f"{where}.packet.{packet[0].name}.range", raw["packet"][packet[0].name]["range"],
                               "must lie within [-8192, 8192) (the SAS's reading buffer)")
