@@ -70,3 +70,25 @@ def test_the_lb_reading_sees_the_led_still_lit():
             (cmd,) = res.actions[-1]
             b = agent.slots[res.selected].fit.get("o", 0) >> 16
             assert abs(b - world.ambient - world.span * cmd.value ** 2 // (1 << 32)) <= 2
+
+
+def test_an_sos_lasts_what_docs_paper_notes_md_says():
+    """docs/paper-notes.md, "Lighting skills": the 18 pulses and gaps of SOS last 7.2 s of light
+    and dark, and one SOS takes 25.2 s in the simulated world (each step adds its turnaround)."""
+    from tinydsm.config.experiment import load_experiment
+    from tinydsm.experiments.development import Development
+    from tinydsm.model.program import CONST
+
+    taus = {s.name: s.program.commands[0][1] for s in LED_ROBOT.skills if s.program.commands}
+    assert all(kind == CONST for kind, _ in taus.values())
+    sos = LED_ROBOT.skill("SOS")
+    signal_ms = sum(taus[step][1] for step in sos.steps) * sos.repeat
+    rows = [r for r in Development(LED_ROBOT, load_experiment(minutes=2.0, seed=1)).rows() if r["selected"] == "SOS"]
+    took = {r["t_end_ms"] - r["t_ms"] for r in rows}
+    assert len(sos.steps) == 18 and len(took) == 1
+    overhead = LED_ROBOT.world.overhead_ms
+    assert took == {signal_ms + len(sos.steps) * overhead}
+    text = " ".join((EXAMPLES.parent / "docs" / "paper-notes.md").read_text().split())
+    assert (f"short enough for the {len(sos.steps)} pulses and gaps of an SOS to last {signal_ms / 1000:.1f} s of "
+            f"light and dark") in text
+    assert (f"(`overhead_ms`, {overhead:,.0f} ms), so one SOS there takes {took.pop() / 1000:.1f} s") in text
