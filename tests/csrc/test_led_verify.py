@@ -167,3 +167,13 @@ def test_the_image_of_a_users_actuator_type_is_checked_against_its_own_range(tmp
     assert Agent.from_image(robot, image).step_count == agent.step_count and accepts_image(robot, image)
     native = native_build.load(robot)
     assert native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
+
+
+def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
+    """assert_store_identical takes the user's world as assert_identical does: the servo robot's
+    snapshots (servo commands beyond a motor's range among them) go through both stores, a cut one too."""
+    from tinydsm.experiments.store_lockstep import assert_store_identical
+
+    robot = _servo(tmp_path)
+    for writes, cut in ((3, None), (5, (1, 17)), (4, (0, 8))):
+        assert assert_store_identical(robot, writes, cut, world=ServoWorld(3)) > writes

@@ -35,10 +35,11 @@ class StoreDiverged(AssertionError):
     """The C++ store left the model's; the message says where."""
 
 
-def snapshots(robot: RobotConfig, n: int, seed: int = 1, every: int = 2) -> list[bytes]:
-    """``n`` images of a development of ``robot`` in its world, one every ``every`` steps, the
-    first the fresh image. O(n * every) steps."""
-    agent, world = Agent(robot, seed), World.for_robot(robot, seed)
+def snapshots(robot: RobotConfig, n: int, seed: int = 1, every: int = 2, world: Any = None) -> list[bytes]:
+    """``n`` images of a development of ``robot`` in ``world`` (default: the simulated one), one
+    every ``every`` steps, the first the fresh image. O(n * every) steps."""
+    agent = Agent(robot, seed)
+    world = world if world is not None else World.for_robot(robot, seed)
     out = [bytes(agent.memory.sram)]
     while len(out) < n:
         for _ in range(every):
@@ -58,13 +59,15 @@ def _first_byte(a: bytes, b: bytes, base: int, what: str = "flash") -> str:
 
 
 def assert_store_identical(robot: RobotConfig | str | Path, writes: int, cut: tuple[int, int] | None = None, *,
-                           seed: int = 1, module: Any = None) -> int:
+                           seed: int = 1, module: Any = None, world: Any = None) -> int:
     """Write ``writes`` snapshots on both stores, then one more cut at ``cut`` = (op, point)
     (pages erased 0..16 of an erase, bytes programmed 0..255 of a program; an op past the
     write's last is no cut), boot, then write and boot once more (the store works after the
     cut); returns the flash operations compared. ``robot``: a config or its TOML's path;
     ``seed``: the development's the snapshots come from, and the cut's half-written bits;
-    ``module``: its built runtime (default: built, then cached). Raises StoreDiverged at the
+    ``module``: its built runtime (default: built, then cached); ``world``: the world the
+    snapshots' development runs in (default: the simulated one; a robot with a type of its own
+    needs its own, as verify.assert_identical does). Raises StoreDiverged at the
     first difference, ConfigError for a ``writes`` or ``cut`` out of range."""
     from tinydsm.toolchain.native import module_for
     from tinydsm.toolchain.native_store import NativeStore
@@ -75,7 +78,7 @@ def assert_store_identical(robot: RobotConfig | str | Path, writes: int, cut: tu
         raise ConfigError("writes", writes, f"must be in [0, {MAX_WRITES}]")
     if cut is not None and (cut[0] < 0 or not 0 <= cut[1] <= 255):
         raise ConfigError("cut", cut, "must be (op >= 0, point in [0, 255])")
-    images = snapshots(robot, min(writes, 16) + 2, seed)  # the writes cycle through a few images
+    images = snapshots(robot, min(writes, 16) + 2, seed, world=world)  # the writes cycle through a few images
     geo = robot_geometry(robot, len(images[0]))
     module = module or module_for(robot)
     plan_hash = Agent(robot, seed).state.get("plan_hash")
