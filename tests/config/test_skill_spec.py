@@ -213,7 +213,15 @@ def test_generate_refuses_a_written_skill_beyond_the_runtimes_buffers_with_one_l
     path.write_text(to_toml(d))
     assert parse_robot(d).skills[0].program.params[2].name == "tau"  # the model runs it
     rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
-    assert_one_line_error(capsys, tmp_path, rc, "skills[0]", "skill AML", "at most 2 learned parameters")
+    assert_one_line_error(capsys, tmp_path, rc, "skills[0].learn = ['f1', 'f2', 'tau']", "skill AML",
+                          "at most 2 learned parameters")
+    d = copy.deepcopy(WRITTEN)
+    skill(d, "ML")["fitness"] = {"t": ["d", "0", "0", "0"], "r": ["d >> 1", "1", "1", "1"], "o": ["dx", "0", "0", "0"]}
+    path.write_text(to_toml(d))
+    assert len(parse_robot(d).skills[2].program.o) == 4  # the model runs it
+    rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "skills[2].fitness = '4 terms'", "skill ML",
+                          "at most 3 observations o (and as many t and r)")
 
 
 def test_a_skill_commanding_an_led_loads_and_its_action_commands_every_actuator():

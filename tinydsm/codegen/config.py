@@ -114,10 +114,15 @@ def _spec_fields(robot: RobotConfig, spec: SkillSpec, index: dict[str, int], fns
     if len(robot.sas_actuators) > MAX_ACTUATORS:
         raise ConfigError("sas.actuators", list(robot.sas_actuators),
                           f"the C++ runtime's action holds at most {MAX_ACTUATORS} actuators")
-    if len(p.params) > MAX_PARAMS or len(p.o) > MAX_OBSERVATIONS:  # the runtime's fixed buffers
-        raise ConfigError(f"skills[{index[spec.name]}]", None,
-                          f"skill {spec.name}: the C++ runtime holds at most {MAX_PARAMS} learned parameters and "
-                          f"{MAX_OBSERVATIONS} observations a skill (this one: {len(p.params)} and {len(p.o)})")
+    where = f"skills[{index[spec.name]}]"
+    if len(p.params) > MAX_PARAMS:  # the runtime's fixed buffers
+        raise ConfigError(f"{where}.learn", [q.name for q in p.params],
+                          f"skill {spec.name}: the C++ runtime holds at most {MAX_PARAMS} learned parameters a skill "
+                          f"(this one: {len(p.params)})")
+    if len(p.o) > MAX_OBSERVATIONS:
+        raise ConfigError(f"{where}.fitness", f"{len(p.o)} terms", f"skill {spec.name}: the C++ runtime holds at most "
+                          f"{MAX_OBSERVATIONS} observations o (and as many t and r) a skill, though the model "
+                          f"takes up to 16")
     learner = 0 if spec.learner == "none" else 1 + LEARNER_KINDS.index(spec.learner)
     base = NO_SKILL if spec.base is None else index[spec.base]
     return Fields(items=(
