@@ -177,3 +177,24 @@ def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
     robot = _servo(tmp_path)
     for writes, cut in ((3, None), (5, (1, 17)), (4, (0, 8))):
         assert assert_store_identical(robot, writes, cut, world=ServoWorld(3)) > writes
+
+
+def test_a_sequence_of_more_actions_than_the_default_buffers_is_identical_in_cpp():
+    """SOS repeated 15 times: 270 actions in one step. The C++ side's replay buffer is sized
+    from the robot (render.target_mailbox, as the target image's mailbox is), not a fixed 256
+    that made the step fail with ACTIONS_FULL, a divergence the runtime never had."""
+    import tomllib
+
+    from tinydsm.codegen.render import target_mailbox
+    from tinydsm.config.experiment import load_experiment
+    from tinydsm.config.robot import parse_robot
+    from tinydsm.experiments.development import Development
+
+    doc = tomllib.loads((EXAMPLES / "led-robot.toml").read_text())
+    next(s for s in doc["skills"] if s["name"] == "SOS")["repeat"] = 15
+    robot = parse_robot(doc)
+    assert target_mailbox(robot)[1] == 270
+    rows = Development(robot, load_experiment(minutes=3.0, seed=1)).rows()
+    assert [len(r["command"]) for r in rows if r["selected"] == "SOS"][:1] == [270]
+    run = lockstep(robot, 1, 3.0)
+    assert run.divergence is None, run.divergence

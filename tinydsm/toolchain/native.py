@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
+from tinydsm.codegen.render import target_mailbox
 from tinydsm.model import bitset
 from tinydsm.model.agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, StepResult, WorldIO
 from tinydsm.model.errors import ImageError
@@ -34,8 +35,6 @@ STEP_CODES = {64: "IO", 65: "REPLAY_EXHAUSTED", 66: "ACTIONS_FULL", 67: "IMAGE_S
               69: "IMAGE_VERSION", 70: "PLAN_HASH", 71: "POOL_EMPTY", 72: "CORRUPT", 73: "ARGUMENT",
               74: "BOOKKEEPING", **{int(c): c.name for c in Invariant}}
 _POOL_EMPTY = 71
-#: Actions one replayed step may execute (a sequence of 9 segments has 8; room to spare).
-MAX_ACTIONS = 256
 
 
 class NativeError(RuntimeError):
@@ -74,7 +73,10 @@ class NativeAgent:
                                  f"the runtime refuses it (dsm_check_image code {code})")
         self._info = self.ffi.new("dsm_step_info *")
         self._n = self.lib.dsm_n_actuators()  # the commands of one action
-        self._actions = self.ffi.new("dsm_command[]", max(self._n, 1) * MAX_ACTIONS)
+        # the most actions one step of this robot executes (a written sequence's steps x repeat
+        # among them), as the target image's mailbox is sized
+        self._max_actions = target_mailbox(robot)[1]
+        self._actions = self.ffi.new("dsm_command[]", max(self._n, 1) * self._max_actions)
         self._known = 0  # the skills _refresh has given views
         self._refresh()
 
@@ -160,7 +162,7 @@ class NativeAgent:
         rec = self.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in poses] or 1)
         sc = self.ffi.new("dsm_scalar[]", [(p.value, p.seq) for p in scalars] or 1)
         code = self.lib.dsm_replay_step(self._buf, len(self.image), rec, len(poses), sc, len(scalars),
-                                        self._actions, MAX_ACTIONS, self._info)
+                                        self._actions, self._max_actions, self._info)
         self._check(code, "dsm_replay_step")
 
     # --- helpers ---------------------------------------------------------------------------
