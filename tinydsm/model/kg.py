@@ -257,7 +257,7 @@ def validate(robot: "RobotConfig") -> None:
                 raise ConfigError(f"skills[{i}].steps", step, f"skill {s.name}: a sequence step must be a "
                                                               f"skill with commands, not a sequence")
             own = robot.skills[skills[step]].sensors
-            if own[:1] != s.sensors[:1]:  # a step is assessed on the sequence's readings (the monitored ones)
+            if tuple(own[:1]) != tuple(s.sensors[:1]):  # assessed on the sequence's readings
                 raise ConfigError(f"skills[{i}].steps", step, f"skill {s.name}: step {step} observes "
                                                               f"{', '.join(own) or 'nothing'}, the sequence "
                                                               f"{', '.join(s.sensors[:1]) or 'nothing'}; a "
