@@ -101,6 +101,8 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
     "a term nested deeper than Python recurses": (
         lambda d: skill(d, "AML")["fitness"]["o"].__setitem__(0, "(" * 3000 + "dx" + ")" * 3000),
         ("skills[0].fitness.o[0]", "skill AML", "nested more than 32 levels deep")),
+    "a boolean as a fitness term": (lambda d: skill(d, "ML")["fitness"]["r"].__setitem__(0, True),
+                                    ("skills[2].fitness.r[0] = true", "skill ML", "a string or a finite number")),
     "overflow in a sum": (lambda d: skill(d, "MS")["fitness"]["o"].__setitem__(0, "abs(dx) + abs(dy)"),
                           ("skills[4].fitness.o[0]", "skill MS", "outside int32")),
     "a range that can be negative": (lambda d: skill(d, "ML")["fitness"]["r"].__setitem__(0, "dx"),

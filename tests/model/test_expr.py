@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from tinydsm.model import expr
 from tinydsm.model.errors import ConfigError
-from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE
+from tinydsm.model.fixed import Q16_MAX, Q16_MIN, Q16_ONE, q16_from_float
 from tinydsm.model.sas_types import MOTION_XY_MAX
 
 NAMES = {"dx": ("obs", 0), "dy": ("obs", 1), "dpsi": ("obs", 2), "t0": ("t", 0), "k": ("const", 3 * Q16_ONE)}
@@ -143,3 +143,19 @@ def test_folding_constants_keeps_the_value_and_never_adds_operations(e, obs):
     assert expr.evaluate(folded, obs) == expr.evaluate(e, obs)
     assert len(expr.postfix(folded)) <= len(expr.postfix(e))
     assert expr.fold(("shr", ("const", 50 * Q16_ONE), 1)) == ("const", 25 * Q16_ONE)
+
+
+@pytest.mark.parametrize("x", [20, 20.0, 0.5, -0.25, 1e-3, 1e-05, 7.62939453125e-06, 2.5e-300, 32767.5])
+def test_a_toml_number_for_a_term_is_its_q16_value_exponent_or_not(x):
+    """A TOML float such as 1e-05 was read as the text '1e-05', which the language has no
+    exponent for ("unexpected 'e'")."""
+    assert p(x) == ("const", q16_from_float(float(x)))
+
+
+@pytest.mark.parametrize("x, problem", [(True, "a string or a finite number"), (float("inf"), "finite number"),
+                                        (float("nan"), "finite number"), (1e40, "beyond Q16.16"),
+                                        (-32768.0, "beyond Q16.16"), ([1], "a string or a finite number")])
+def test_a_term_that_is_no_string_nor_finite_number_is_refused_as_written(x, problem):
+    with pytest.raises(ConfigError) as info:
+        p(x)
+    assert info.value.key == "f" and info.value.value is x and problem in info.value.problem

@@ -245,7 +245,8 @@ def _fitness(t: Any, where: str, names: dict[str, expr.Expr], program: SkillProg
     vectors: dict[str, list[str]] = {}
     for v in ("t", "r", "o"):
         raw = fit.get(v, ..., (list,))
-        vectors[v] = [x if isinstance(x, str) else repr(x) for x in raw]
+        vectors[v] = [x if isinstance(x, str) else expr.number_text(x, f"{where}.fitness.{v}[{i}]")
+                      for i, x in enumerate(raw)]
     fit.done()
     n = len(vectors["t"])
     t_names = {**names, **{f"t{i}": ("t", i) for i in range(n)}}

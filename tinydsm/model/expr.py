@@ -23,12 +23,14 @@ An expression is a tuple tree, ``(op, *operands)``; ``postfix`` flattens it for 
 from __future__ import annotations
 
 import re
+from decimal import Decimal
 from typing import Mapping, Sequence
 
 from .errors import ConfigError
 from .fixed import Q16_MAX, Q16_MIN, Q16_ONE, div_round_away, q16_from_float
 
-__all__ = ["Expr", "parse", "evaluate", "bounds", "check", "fold", "postfix", "OPS", "unparse", "MAX_NODES"]
+__all__ = ["Expr", "parse", "number_text", "evaluate", "bounds", "check", "fold", "postfix", "OPS", "unparse",
+           "MAX_NODES"]
 
 #: An expression node: ("obs", i) an observation field, ("t", i) the target t_i (in r and o),
 #: ("const", q), ("neg", a), ("add", a, b), ("sub", a, b), ("mul", a, q), ("div", a, q),
@@ -168,6 +170,19 @@ def _count(e: Expr) -> int:
     return n
 
 
+def number_text(x: object, where: str) -> str:
+    """A TOML number given where an expression goes, as the literal the parser reads: positional,
+    never an exponent (1e-05 is the float's exact decimal, 0.0000100000000000000008180305...,
+    so the literal is the float itself). Raises ConfigError for anything else."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or x != x or x in (float("inf"), float("-inf")):
+        raise ConfigError(where, x, "must be an expression (a string or a finite number)")
+    if abs(x) >= Q16_MAX / Q16_ONE:  # as the parser's literals, named as written
+        raise ConfigError(where, x, "the number is beyond Q16.16")
+    if isinstance(x, int) or "e" not in repr(x):
+        return repr(x)
+    return format(Decimal(x), "f")
+
+
 def parse(text: str, names: Mapping[str, Expr], where: str) -> Expr:
     """The expression ``text``; ``names`` maps each name it may use to its node. O(len(text)).
 
@@ -176,10 +191,7 @@ def parse(text: str, names: Mapping[str, Expr], where: str) -> Expr:
     nesting more than MAX_NODES levels deep.
     """
     if not isinstance(text, str):
-        if isinstance(text, (int, float)) and not isinstance(text, bool):
-            text = repr(text)
-        else:
-            raise ConfigError(where, text, "must be an expression (a string or a number)")
+        text = number_text(text, where)
     e = _Parser(text, names, where).whole()
     if _count(e) > MAX_NODES:
         raise ConfigError(where, text, f"has more than {MAX_NODES} operations")
