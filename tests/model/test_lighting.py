@@ -74,7 +74,8 @@ def test_the_lb_reading_sees_the_led_still_lit():
 
 def test_an_sos_lasts_what_docs_paper_notes_md_says():
     """docs/paper-notes.md, "Lighting skills": the 18 pulses and gaps of SOS last 7.2 s of light
-    and dark, and one SOS takes 25.2 s in the simulated world (each step adds its turnaround)."""
+    and dark (under 10 s), and one SOS takes 25.2 s in the simulated world (each step adds its
+    turnaround)."""
     from tinydsm.config.experiment import load_experiment
     from tinydsm.experiments.development import Development
     from tinydsm.model.program import CONST
@@ -89,6 +90,5 @@ def test_an_sos_lasts_what_docs_paper_notes_md_says():
     overhead = LED_ROBOT.world.overhead_ms
     assert took == {signal_ms + len(sos.steps) * overhead}
     text = " ".join((EXAMPLES.parent / "docs" / "paper-notes.md").read_text().split())
-    assert (f"short enough for the {len(sos.steps)} pulses and gaps of an SOS to last {signal_ms / 1000:.1f} s of "
-            f"light and dark") in text
+    assert f"an SOS of {len(sos.steps)} steps to stay under 10 s: {signal_ms / 1000:.1f} s of light and dark" in text
     assert (f"(`overhead_ms`, {overhead:,.0f} ms), so one SOS there takes {took.pop() / 1000:.1f} s") in text

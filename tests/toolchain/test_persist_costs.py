@@ -103,7 +103,7 @@ def test_the_store_s_sizing_is_the_bench_s():
     assert (f"at most 100,000 / 3,650 = {size['allowed_erases_per_hour']:.1f} erases of one sector an hour"
             in text)
     assert f"so S >= {size['sectors_needed']:.2f}: the default is 4 sectors" in text
-    assert (f"Two sectors measured {two['years_to_endurance']:.1f} years (seeds 1-3), short of the goal; "
-            f"three would carry {three['snapshots_per_hour_within_goal']:.0f} snapshots an hour") in text
+    assert (f"Two sectors measured {two['years_to_endurance']:.1f} years, short of the goal; "
+            f"three would carry {three['snapshots_per_hour_within_goal']:.0f} snapshots an hour (seeds 1-3") in text
     results = " ".join((ROOT / "docs" / "results.md").read_text().split())
     assert f"(seeds 1-3; 2 sectors gave {two['years_to_endurance']:.1f})" in results
