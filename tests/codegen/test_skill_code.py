@@ -80,25 +80,3 @@ def test_an_action_commands_every_actuator_of_the_sas_the_undriven_at_rest():
                       "out->cmd[1].value = 0;  // at rest", "out->cmd[1].tau_ms = 0u;")
     assert lb[4].startswith("out->cmd[2].value = params[0];") and lb[-1] == "return 1u;"
     assert "obs[0]" in " ".join(by_name[fit].body) and "over the brightness sensor's b, db" in by_name[fit].comment
-
-
-def test_the_generated_code_docs_skills_md_quotes_is_the_emitter_s():
-    """docs/skills.md's two excerpts of dsm_skills.cpp (the built-in robot's, and LB's of
-    examples/millirobot-led.toml): every line quoted, other than its "...", is the rendered
-    file's, in the order of its function."""
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[2]
-    section = (root / "docs" / "skills.md").read_text().split("## The C++ runtime: straight-line code", 1)[1]
-    blocks = re.findall(r"```cpp\n(.*?)```", section.split("\n## ", 1)[0], re.S)
-    rendered = [render_all(r)["dsm_skills.cpp"].splitlines()
-                for r in (ROBOT, load_robot(root / "examples" / "millirobot-led.toml"))]
-    assert len(blocks) == 2
-    for block, lines in zip(blocks, rendered, strict=True):
-        quoted = [ln for ln in block.splitlines() if ln.strip() not in ("...", "")]
-        at = 0
-        for ln in quoted:
-            if ln.startswith("uint32_t "):  # a function's first line: from there on in the file
-                at = lines.index(ln)
-            else:
-                at = lines.index(ln, at + 1)

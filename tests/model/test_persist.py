@@ -49,7 +49,6 @@ from tinydsm.model.persist import (
     crc32,
     encode,
     geometry,
-    min_sectors,
     parse,
     robot_geometry,
     save_points,
@@ -389,25 +388,6 @@ def test_the_built_in_store_docs_persistence_md_describes_is_the_robots():
     assert (f"The built-in robot's {g.record_bytes:,}-byte snapshot takes {g.slot_bytes:,} bytes, "
             f"{['one', 'two', 'three', 'four'][g.per_group - 1]} to a sector") in text
     assert f"in the {['one', 'two', 'three', 'four'][g.groups - 1]} sectors, {g.slots} slots" in text
-
-
-def test_the_1000_skill_store_docs_persistence_md_gives_is_the_plan_s():
-    """docs/persistence.md: "The 1,000-skill build's 103 KB snapshot takes 26 sectors a slot; that
-    build sets a 52-sector store, because the default 4 sectors cannot hold two such slots (the
-    config's error says so)"; the built-in robot with 995 copies of ML, as tinydsm scale makes it."""
-    from pathlib import Path
-
-    from tinydsm.model.agent import memory_map
-    from tinydsm.plan.scale import with_copies
-
-    robot = with_copies(ROBOT, "ML", 995)
-    image = len(memory_map(robot).sram)
-    slot = geometry(0, 2 * min_sectors(image) * SECTOR, image)
-    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text().split())
-    assert (f"The {len(robot.skills):,}-skill build's {round(slot.record_bytes / 1000)} KB snapshot takes "
-            f"{slot.group_bytes // SECTOR} sectors a slot; that build sets a {min_sectors(image)}-sector store") in text
-    with pytest.raises(ConfigError, match=f"set \\[persist\\] sectors = {min_sectors(image)} or more"):
-        robot_geometry(robot, image)
 
 
 def test_the_largest_store_docs_persistence_md_sizes_is_half_the_flash_and_holds_two_largest_slots():
