@@ -66,6 +66,16 @@ def _brightness(d: dict) -> None:
     skill(d, "AML")["sensors"] = ["eye"]
 
 
+def _wide_servo(d: dict) -> None:
+    """A servo of the user's type with a field 40,000 degrees wide, learned over all of it."""
+    d["types"] = {"actuators": {"servo": {"hold": "latch", "command": {
+        "angle": {"format": "q16", "range": [-20000.0, 20000.0]}, "tau_ms": {"format": "int", "range": [0, 2000]}}}}}
+    d["kg"]["actuators"]["joint"] = "servo"
+    skill(d, "AML")["actuators"].append("joint")
+    skill(d, "AML")["command"]["joint"] = {"angle": "a", "tau_ms": 300}
+    skill(d, "AML")["learn"]["a"] = [-20000.0, 20000.0]
+
+
 def _no_source(d: dict) -> None:
     d["types"] = {"sensors": {"thermo": {"reasoner": "scalar", "packet": {"c": {"format": "q16",
                                                                               "range": [-40.0, 125.0]}}}}}
@@ -79,11 +89,20 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
     "missing command field": (lambda d: skill(d, "AML")["command"]["m1"].pop("tau_ms"),
                               ("skills[0].command.m1.tau_ms", "skill AML", "is required")),
     "learned parameter without a range": (lambda d: skill(d, "AML")["learn"].pop("f2"),
-                                          ("skills[0].command", "'f2'", "skill AML", "no range")),
+                                          ("skills[0].command.m2.force = 'f2'", "skill AML", "no range")),
+    # the learners' step width takes hi - lo as an int32: wider, the C++ runtime's (saturated) and
+    # the model's (exact) widths differ
+    "a learned range wider than an int32": (_wide_servo, ("skills[0].learn.a = [-20000.0, 20000.0]", "skill AML",
+                                                          "span at most 32768")),
     "range outside the field's": (lambda d: skill(d, "AML")["learn"].update(f1=[-2.0, 1.0]),
                                   ("skills[0].learn.f1", "skill AML", "force range")),
     "overflow-capable expression": (lambda d: skill(d, "AML")["fitness"]["r"].__setitem__(1, "t0 << 4"),
                                     ("skills[0].fitness.r[1]", "skill AML", "(t0 << 4)", "outside int32")),
+    "a term nested deeper than Python recurses": (
+        lambda d: skill(d, "AML")["fitness"]["o"].__setitem__(0, "(" * 3000 + "dx" + ")" * 3000),
+        ("skills[0].fitness.o[0]", "skill AML", "nested more than 32 levels deep")),
+    "a boolean as a fitness term": (lambda d: skill(d, "ML")["fitness"]["r"].__setitem__(0, True),
+                                    ("skills[2].fitness.r[0] = true", "skill ML", "a string or a finite number")),
     "overflow in a sum": (lambda d: skill(d, "MS")["fitness"]["o"].__setitem__(0, "abs(dx) + abs(dy)"),
                           ("skills[4].fitness.o[0]", "skill MS", "outside int32")),
     "a range that can be negative": (lambda d: skill(d, "ML")["fitness"]["r"].__setitem__(0, "dx"),
@@ -101,6 +120,23 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
         lambda d: (_brightness(d), skill(d, "AML")["fitness"].update(t=["b"], r=[1.0], o=["b"]),
                    skill(d, "MS")["steps"].append("AML")),
         ("skills[4].steps", "skill MS", "observe its sensor")),
+    "a sequence step written after it observing another sensor": (
+        lambda d: (_brightness(d), d["kg"]["actuators"].update(lamp="led"), d["skills"].append(
+            {"name": "GLOW", "sensors": ["eye"], "actuators": ["lamp"], "learn": {"duty": [0.0, 1.0]},
+             "constants": {"r": 1000.0}, "command": {"lamp": {"duty": "duty", "tau_ms": 200}},
+             "fitness": {"t": ["2000"], "r": ["r"], "o": ["b"]}}),
+                   skill(d, "AML").update(sensors=["pose"]), skill(d, "MS")["requires"].append("GLOW"),
+                   skill(d, "MS")["steps"].append("GLOW")),
+        ("skills[4].steps", "'GLOW'", "skill MS", "step GLOW observes eye, the sequence pose", "observe its sensor")),
+    # a scalar's field and its change are names of the fitness language
+    "a scalar field named as a target": (
+        lambda d: d.update(types={"sensors": {"thermo": {"source": "adc", "reasoner": "scalar", "packet": {
+            "t1": {"format": "q16", "range": [-40.0, 125.0]}}}}}),
+        ("types.sensors.thermo.packet = 't1'", "the observation 't1'")),
+    "a scalar field whose change is named as a function": (
+        lambda d: d.update(types={"sensors": {"thermo": {"source": "adc", "reasoner": "scalar", "packet": {
+            "max": {"format": "q16", "range": [-40.0, 125.0]}}}}}),
+        ("types.sensors.thermo.packet = 'max'", "the observation 'max'")),
     "a sensor type with no source": (_no_source, ("types.sensors.thermo.source", "is required")),
     "a misspelt [types] group": (lambda d: d.update(types={"sensorz": {}}),
                                  ("types.sensorz", "is not a known key", "(did you mean 'sensors'?)")),
@@ -118,9 +154,35 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
         lambda d: skill(d, "ML").update(requires=["AMA"]), ("skills[2].command.m1.force", "skill ML", "requires")),
     "a reused parameter the skill does not learn": (
         lambda d: skill(d, "ML")["command"]["m1"].update(force="AML.g"), ("skills[2].command.m1.force", "'AML.g'")),
+    # ML's tau is a whole number of ms: as a Q16.16 force, 500 ms would be 0.0076 (its range,
+    # [0, 8000] raw, lies inside the force's [-65536, 65536], so only the format tells them apart)
+    "a reused parameter of another format": (
+        lambda d: d["skills"].append({
+            "name": "CREEP", "requires": ["ML"], "sensors": ["pose"], "actuators": ["m1", "m2"],
+            "constants": {"d": 10.0},
+            "command": {"m1": {"force": "ML.tau", "tau_ms": 300}, "m2": {"force": "ML.tau", "tau_ms": 300}},
+            "fitness": {"t": ["d"], "r": ["d"], "o": ["dx"]}}),
+        ("skills[5].command.m1.force = 'ML.tau'", "skill CREEP", "learned in format int",
+         "the force field's format is q16")),
     "a kind's key on a written skill": (lambda d: skill(d, "ML").update(distance_mm=50.0),
                                         ("skills[2].distance_mm", "skill ML")),
 }
+
+
+def test_a_field_name_cannot_write_a_line_of_its_own_into_the_generated_cpp(tmp_path, capsys):
+    """A newline in a command field's name ended the generated comment it is written into
+    (``// lamp du`` and then ``#error`` as a line of dsm_skills.cpp)."""
+    from tinydsm.cli import main
+
+    path = tmp_path / "robot.toml"
+    path.write_text(WRITTEN_PATH.read_text().replace("[sas]", '''[types.actuators.lamp]
+hold = "latch"
+command = { "du\\n#error" = { format = "q16", range = [0.0, 1.0] }, tau_ms = { format = "int", range = [0, 100] } }
+
+[sas]''', 1))
+    rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
+    err = assert_one_line_error(capsys, tmp_path, rc, "types.actuators.lamp.command = 'du\\n#error'")
+    assert "ASCII letters, digits and _" in err
 
 
 @pytest.mark.parametrize("case", BAD_SPECS)
@@ -153,7 +215,15 @@ def test_generate_refuses_a_written_skill_beyond_the_runtimes_buffers_with_one_l
     path.write_text(to_toml(d))
     assert parse_robot(d).skills[0].program.params[2].name == "tau"  # the model runs it
     rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
-    assert_one_line_error(capsys, tmp_path, rc, "skills[0]", "skill AML", "at most 2 learned parameters")
+    assert_one_line_error(capsys, tmp_path, rc, "skills[0].learn = ['f1', 'f2', 'tau']", "skill AML",
+                          "at most 2 learned parameters")
+    d = copy.deepcopy(WRITTEN)
+    skill(d, "ML")["fitness"] = {"t": ["d", "0", "0", "0"], "r": ["d >> 1", "1", "1", "1"], "o": ["dx", "0", "0", "0"]}
+    path.write_text(to_toml(d))
+    assert len(parse_robot(d).skills[2].program.o) == 4  # the model runs it
+    rc = main(["generate", "--config", str(path), "-o", str(tmp_path / "o")])
+    assert_one_line_error(capsys, tmp_path, rc, "skills[2].fitness = '4 terms'", "skill ML",
+                          "at most 3 observations o (and as many t and r)")
 
 
 def test_a_skill_commanding_an_led_loads_and_its_action_commands_every_actuator():

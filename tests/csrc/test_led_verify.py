@@ -61,3 +61,140 @@ def test_an_led_command_outside_its_duty_range_is_refused_in_both(value, ok):
     else:
         with pytest.raises(ImageError, match="sas/command.value"):
             Agent.from_image(robot, image)
+
+
+SERVO = """name = "arm"
+
+[types.sensors.lux]
+source = "adc"
+reasoner = "scalar"
+packet = { b = { format = "q16", range = [0.0, 4095.0] } }
+
+[types.actuators.servo]
+hold = "latch"
+command = { angle = { format = "q16", range = [-180.0, 180.0] }, tau_ms = { format = "int", range = [0, 2000] } }
+
+[sas]
+sensors = ["light"]
+actuators = ["joint"]
+
+[kg.sensors]
+light = "lux"
+
+[kg.actuators]
+joint = "servo"
+
+[[skills]]
+name = "REACH"
+sensors = ["light"]
+actuators = ["joint"]
+learn = { a = [-90.0, 90.0] }
+constants = { target = 2800.0, range = 1000.0 }
+command = { joint = { angle = "a", tau_ms = 300 } }
+fitness = { t = ["target"], r = ["range"], o = ["b"] }
+"""
+
+
+class ServoWorld:
+    """A world of the user's own (docs/skills.md, "A type of your own"): an arm on a servo turns a
+    light sensor towards a lamp at -30 degrees; the sensor reads 3000 (1 - |angle + 30| / 180)
+    counts, give or take 2. The angle latches, as the servo type says."""
+
+    def __init__(self, seed: int) -> None:
+        from tinydsm.model.rng import STREAM_WORLD, Rng
+
+        self.angle, self.time_ms, self._seq, self._rng = 0, 0, 0, Rng(seed, STREAM_WORLD)
+
+    def read_scalar(self, sensor: int):
+        from tinydsm.model.sas import ScalarPacket
+
+        b = int(3000 * max(0.0, 1 - abs(self.angle / 65536 + 30) / 180)) + self._rng.below(5) - 2
+        self._seq += 1
+        return ScalarPacket(max(0, min(4095, b)) << 16, self._seq - 1)
+
+    def read_pose(self):
+        raise RuntimeError("no pose sensor")
+
+    def execute(self, action) -> None:
+        self.angle = action[0].value
+        self.time_ms += max(c.tau_ms for c in action) + 50
+
+    def reset_if_near_wall(self) -> bool:
+        return False
+
+    def add_payload(self, grams: float) -> None:
+        pass
+
+
+def _servo(tmp_path):
+    path = tmp_path / "arm.toml"
+    path.write_text(SERVO)
+    return load_robot(path)
+
+
+@pytest.mark.parametrize("learner", ["sa", "q", "random"])
+def test_users_types_in_a_world_of_their_own_are_identical_in_cpp(tmp_path, learner):
+    """A sensor and an actuator of the user's types: the simulated world refuses them
+    (docs/skills.md); assert_identical takes the user's world. The sensor is read as its type's
+    reasoner says (a scalar), never as the pose."""
+    from tinydsm.model.errors import ConfigError
+    from tinydsm.sim.world import World
+    from tinydsm.toolchain.verify import assert_identical
+
+    robot = _servo(tmp_path).with_learner(learner)
+    with pytest.raises(ConfigError, match="no model of type 'servo'"):
+        World.for_robot(robot, 1)
+    world = ServoWorld(2)
+    angles: list[int] = []
+    execute = world.execute
+    world.execute = lambda action: (angles.append(action[0].value), execute(action))
+    run = assert_identical(robot, seed=2, minutes=2.0, world=world)
+    assert run.steps > 100
+    assert min(angles) < 0  # negative Q16.16 commands of a type of its own
+
+
+def test_the_image_of_a_users_actuator_type_is_checked_against_its_own_range(tmp_path):
+    """A servo's -30 degrees lies outside a motor's [-1, 1]: the image check of both sides holds the
+    CommandBuffer to the servo's [-180, 180], so the image resumes and a snapshot of it is written."""
+    from tinydsm.experiments.power_cuts import accepts_image
+    from tinydsm.toolchain import native_build
+
+    robot = _servo(tmp_path)
+    agent, world = Agent(robot, 2), ServoWorld(2)
+    while world.angle > -(1 << 16):
+        agent.step(world)
+    image = bytes(agent.memory.sram)
+    assert Agent.from_image(robot, image).step_count == agent.step_count and accepts_image(robot, image)
+    native = native_build.load(robot)
+    assert native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
+
+
+def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
+    """assert_store_identical takes the user's world as assert_identical does: the servo robot's
+    snapshots (servo commands beyond a motor's range among them) go through both stores, a cut one too."""
+    from tinydsm.experiments.store_lockstep import assert_store_identical
+
+    robot = _servo(tmp_path)
+    for writes, cut in ((3, None), (5, (1, 17)), (4, (0, 8))):
+        assert assert_store_identical(robot, writes, cut, world=ServoWorld(3)) > writes
+
+
+def test_a_sequence_of_more_actions_than_the_default_buffers_is_identical_in_cpp():
+    """SOS repeated 15 times: 270 actions in one step. The C++ side's replay buffer is sized
+    from the robot (render.target_mailbox, as the target image's mailbox is), not a fixed 256
+    that made the step fail with ACTIONS_FULL, a divergence the runtime never had."""
+    import tomllib
+
+    from tinydsm.codegen.render import target_mailbox
+    from tinydsm.config.experiment import load_experiment
+    from tinydsm.config.robot import parse_robot
+    from tinydsm.experiments.development import Development
+
+    doc = tomllib.loads((EXAMPLES / "led-robot.toml").read_text())
+    next(s for s in doc["skills"] if s["name"] == "SOS")["repeat"] = 15
+    robot = parse_robot(doc)
+    assert target_mailbox(robot)[1] == 270
+    rows = Development(robot, load_experiment(minutes=3.0, seed=1)).rows()
+    assert [len(r["command"]) for r in rows if r["selected"] == "SOS"][:1] == [270]
+    run = lockstep(robot, 1, 3.0)
+    assert run.divergence is None, run.divergence

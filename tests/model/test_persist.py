@@ -120,6 +120,31 @@ def test_persist_table_is_validated(table, key):
     assert exc.value.key == key
 
 
+def test_the_persist_table_docs_persistence_md_shows_is_the_defaults_with_the_parser_s_ranges():
+    """docs/persistence.md's [persist] block: its values are the defaults, and each range in its
+    comments is what the parser admits (each end taken, one past it refused naming the key)."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "persistence.md").read_text()
+    block = re.search(r"```toml\n(\[persist\]\n.*?)```", doc, re.S).group(1)
+    data = read_toml(None, "config")
+    data["persist"] = tomllib.loads(block)["persist"]
+    assert parse_robot(data).persist == ROBOT.persist
+    ranges = {k: (int(lo), int(hi)) for k, lo, hi in re.findall(r"^(\w+) = .*# (\d+)\.\.(\d+)", block, re.M)}
+    assert set(ranges) == {"sectors", "every_steps"}
+    for key, (lo, hi) in ranges.items():
+        for v, ok in ((lo, True), (hi, True), (lo - 1, False), (hi + 1, False)):
+            data["persist"] = {key: v}
+            if ok:
+                assert getattr(parse_robot(data).persist, key) == v
+            else:
+                with pytest.raises(ConfigError) as exc:
+                    parse_robot(data)
+                assert (exc.value.key, exc.value.value) == (f"persist.{key}", v)
+
+
 def test_persist_defaults_are_the_last_sectors_sized_for_the_wear_goal():
     assert ROBOT.persist == PersistConfig(offset=FLASH_BYTES - PERSIST_SECTORS * SECTOR, sectors=PERSIST_SECTORS,
                                           every_steps=20)
@@ -312,6 +337,26 @@ def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_com
     assert len(run.done) == 6 and rows[-1]["E"] == len(ROBOT.skills)
     assert run.overtime_ms == rows[-1]["t_end_ms"] - exp.duration_ms > 0
     assert "past its 1 min, until every cut was made and E = 5" in format_cuts(run, rows)
+
+
+def test_a_run_done_by_its_minutes_says_its_overtime_is_only_the_step_under_way():
+    """Every cut made and E complete long before the minutes: the last step still ends past them,
+    as a run without cuts does, and the report does not put it down to the cuts."""
+    from pathlib import Path
+
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.experiments.development import Development
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    exp = ExperimentConfig(minutes=2.0, seed=1)
+    run = PowerCutRun(robot, exp, cuts=3)
+    rows = run.rows()
+    assert len(run.done) == 3 and run.done[-1].at_ms < exp.duration_ms and rows[-1]["E"] == len(robot.skills)
+    plain = list(Development(robot, exp).rows())
+    assert 0 < run.overtime_ms and plain[-1]["t_end_ms"] > exp.duration_ms  # both end in the step under way
+    text = format_cuts(run, rows)
+    assert "past its 2 min, in the step under way at them, as a run without cuts does (every cut made and E = 5" \
+        in text and "until" not in text
 
 
 def test_cli_power_cuts(tmp_path, capsys):

@@ -124,6 +124,8 @@ def test_two_sectors_wear_as_quoted():
     years = BENCH.wear(robot, [1, 2, 3])["years_to_endurance"]
     assert years < WEAR_GOAL_YEARS
     assert f"Two sectors measured {years:.1f} years, short of the goal" in " ".join(DOC.read_text().split())
+    results = " ".join((ROOT / "docs" / "results.md").read_text().split())
+    assert f"(seeds 1-3; 2 sectors gave {years:.1f})" in results
 
 
 def test_the_1000_skill_build_s_store_is_the_one_its_snapshot_needs():

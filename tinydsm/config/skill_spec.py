@@ -25,7 +25,7 @@ from typing import Any, Mapping
 
 from tinydsm.model import expr
 from tinydsm.model.errors import ConfigError
-from tinydsm.model.fixed import Q16_ONE, q16_from_float
+from tinydsm.model.fixed import Q16_MAX, Q16_ONE, q16_from_float
 from tinydsm.model.params import WRITTEN, SkillSpec
 from tinydsm.model.program import BASE, CONST, PARAM, Param, SkillProgram, check_program
 from tinydsm.model.sas_types import ActuatorType, Field, SensorType
@@ -71,12 +71,26 @@ def _learned(t: Any, name: str, fields_of: dict[str, list[Field]], where: str) -
         lo, hi = (_value(f"{key}[{j}]", v, fs[0]) for j, v in enumerate(rng))
         if lo > hi:
             raise ConfigError(key, rng, f"skill {name}: must have lo <= hi")
+        if hi - lo > Q16_MAX:  # the learners' step widths take hi - lo as an int32 (proposal.half_width)
+            raise ConfigError(key, rng, f"skill {name}: must span at most {_shown(fs[0], Q16_MAX)} (an int32)")
         for f in fs:
             if lo < f.lo or hi > f.hi:
                 raise ConfigError(key, rng, f"skill {name}: must lie in the {f.name} range "
                                             f"[{_shown(f, f.lo)}, {_shown(f, f.hi)}]")
         params.append(Param(k, lo, hi))
     return tuple(params)
+
+
+def _param_format(spec: SkillSpec, index: int, actuators: Mapping[str, str],
+                  atypes: Mapping[str, ActuatorType]) -> str | None:
+    """The format of the fields the ``index``-th learned parameter of ``spec`` sets (one format:
+    _learned refuses two), or None if none of its actuators' types is declared."""
+    for act, row in zip(spec.program.actuators, spec.program.commands):
+        at = atypes.get(actuators.get(act, ""))
+        for (kind, v), f in zip(row, at.command if at is not None else ()):
+            if kind == PARAM and v == index:
+                return f.format
+    return None
 
 
 def _commands(t: Any, name: str, where: str, actuators: Mapping[str, str], atypes: Mapping[str, ActuatorType],
@@ -122,6 +136,10 @@ def _commands(t: Any, name: str, where: str, actuators: Mapping[str, str], atype
                     raise ConfigError(fkey, v, f"skill {name}: {skill} learns no {param!r} "
                                                f"({', '.join(names) or 'nothing'})")
                 bp = earlier[skill].program.params[names.index(param)]
+                fmt = _param_format(earlier[skill], names.index(param), actuators, atypes)
+                if fmt not in (None, f.format):  # a tau in ms is no Q16.16 duty, nor the other way
+                    raise ConfigError(fkey, v, f"skill {name}: {v} is learned in format {fmt}, the {f.name} "
+                                               f"field's format is {f.format}")
                 if bp.lo < f.lo or bp.hi > f.hi:
                     raise ConfigError(fkey, v, f"skill {name}: {v}'s range leaves the {f.name} range")
                 base = skill
@@ -168,11 +186,6 @@ def parse_written(t: Any, where: str, common: dict[str, Any], sensors: Mapping[s
                 raise ConfigError(f"{where}.{k}", t.data[k], f"skill {name}: a sequence's A is its steps'")
         if name in steps:
             raise ConfigError(f"{where}.steps", name, f"skill {name}: a sequence cannot contain itself")
-        for s in steps:  # a step is read with the sequence's own sensor (the monitored readings)
-            if s in earlier and tuple(earlier[s].sensors[:1]) != (sensor,):
-                raise ConfigError(f"{where}.steps", s, f"skill {name}: step {s} observes "
-                                                       f"{', '.join(earlier[s].sensors) or 'nothing'}, the sequence "
-                                                       f"{sensor}; a sequence's steps observe its sensor")
         repeat = t.integer("repeat", 1, positive=True, hi=64)
         monitor = t.get("monitor_steps", True, (bool,))
         cmds, fields_of, base = [], {}, None
@@ -190,11 +203,11 @@ def parse_written(t: Any, where: str, common: dict[str, Any], sensors: Mapping[s
                               f"(its actuators: {', '.join(own) or 'none'})")
     params = () if steps else _learned(t, name, fields_of, where)
     pnames = [p.name for p in params]
-    for _, srcs in cmds:
+    for act, srcs in cmds:
         for kind, v, f in srcs:
             if kind == PARAM and v not in pnames:
-                raise ConfigError(f"{where}.command", v, f"skill {name}: the learned parameter {v!r} has no "
-                                                         f"range in learn")
+                raise ConfigError(f"{where}.command.{act}.{f.name}", v, f"skill {name}: the learned parameter "
+                                                                        f"{v!r} has no range in learn")
     order = {a: i for i, a in enumerate(common["actuators"])}
     rows = sorted(cmds, key=lambda c: order[c[0]])
     commands = tuple(tuple((k, pnames.index(v) if k == PARAM else v) for k, v, _ in srcs) for _, srcs in rows)
@@ -232,7 +245,8 @@ def _fitness(t: Any, where: str, names: dict[str, expr.Expr], program: SkillProg
     vectors: dict[str, list[str]] = {}
     for v in ("t", "r", "o"):
         raw = fit.get(v, ..., (list,))
-        vectors[v] = [x if isinstance(x, str) else repr(x) for x in raw]
+        vectors[v] = [x if isinstance(x, str) else expr.number_text(x, f"{where}.fitness.{v}[{i}]")
+                      for i, x in enumerate(raw)]
     fit.done()
     n = len(vectors["t"])
     t_names = {**names, **{f"t{i}": ("t", i) for i in range(n)}}
