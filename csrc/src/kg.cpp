@@ -69,39 +69,31 @@ StepError query_pred(const KgTable& kg, const KgWork& work, uint32_t i, uint32_t
         return StepError::CORRUPT;
     }
     uint32_t top = 0;
-    for (uint32_t e = lo; e < hi; ++e) {
-        if (top >= cap) {
-            return StepError::CORRUPT;
-        }
-        store_u16a(work.stack + 2u * top, edge(kg, e));
-        ++top;
-    }
-    while (top != 0) {
-        --top;
-        const uint32_t j = load_u16a(work.stack + 2u * top);
-        if (j >= kg.n || !row(kg, j, &lo, &hi)) {
-            return StepError::CORRUPT;
-        }
-        if (bitset::test(work.visited, j)) {
-            continue;
-        }
-        bitset::set(work.visited, j);
-        ++*found;
-        for (uint32_t e = lo; e < hi; ++e) {
+    for (;;) {
+        for (uint32_t e = lo; e < hi; ++e) {  // the row's skills not yet marked: marked and pushed
             const uint32_t k = edge(kg, e);
             if (k >= kg.n) {
                 return StepError::CORRUPT;
             }
             if (!bitset::test(work.visited, k)) {
-                if (top >= cap) {
+                if (top >= cap) {  // a defence: each skill enters the stack once, so n entries hold the walk
                     return StepError::CORRUPT;
                 }
+                bitset::set(work.visited, k);
                 store_u16a(work.stack + 2u * top, static_cast<uint16_t>(k));
                 ++top;
             }
         }
+        if (top == 0) {
+            return StepError::OK;
+        }
+        --top;
+        const uint32_t j = load_u16a(work.stack + 2u * top);
+        ++*found;
+        if (!row(kg, j, &lo, &hi)) {
+            return StepError::CORRUPT;
+        }
     }
-    return StepError::OK;
 }
 
 void release_pred(const KgWork& work) { bitset::zero(work.visited, bitset::words(work.n)); }

@@ -53,9 +53,10 @@ StepError query_pool(const KgTable& kg, const uint8_t* learned, uint8_t* pool);
 /// edges with the work buffer (query_pred). The model returns the skills in the order the
 /// walk finds them and the agent sorts them; here the walk leaves them marked in
 /// `work.visited`, whose members read in ascending order are that sorted list, and `*found`
-/// their number. The caller reads the set, then calls `release_pred`. O(|pred| + its edges).
-/// Returns CORRUPT for an index out of range or a stack beyond its n entries (the model's
-/// IndexError); `work.visited` is then still to be released.
+/// their number. A skill is marked when it is pushed, so it enters the stack once and the n
+/// entries hold any walk. The caller reads the set, then calls `release_pred`. O(|pred| + its
+/// edges). Returns CORRUPT for an index out of range (the model's IndexError); `work.visited`
+/// is then still to be released.
 StepError query_pred(const KgTable& kg, const KgWork& work, uint32_t i, uint32_t* found);
 
 /// Empty `work.visited` again after a query_pred (the model clears what the walk marked, the

@@ -158,6 +158,17 @@ def test_a_robot_with_only_atomic_skills(native):
     lockstep(module_for(robot, native), robot, seed=5, steps=100)
 
 
+def test_prerequisites_reached_by_several_paths_run_alike(native):
+    """ML requiring AML, AMA and MA, MS all four: pred(MS)'s walk meets AML, AMA and MA twice
+    each, and its stack of n entries must still hold it (kg.query_pred) on both sides."""
+    base = load_robot()
+    requires = {"ML": ("AML", "AMA", "MA"), "MS": ("AML", "AMA", "MA", "ML")}
+    robot = dataclasses.replace(base, name="redundant", skills=tuple(
+        dataclasses.replace(s, requires=requires.get(s.name, s.requires)) for s in base.skills))
+    seen = lockstep(module_for(robot, native), robot, seed=2, steps=80)
+    assert seen.get(1) == 5  # every skill discovered: MS was scored, its pred walked, in the pool
+
+
 def test_the_thousand_skill_robot(native):
     robot = with_copies(load_robot(), "ML", 995)
     assert len(robot.skills) == 1000

@@ -10,7 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tinydsm.config.robot import parse_robot
-from tinydsm.model.kg import KnowledgeGraph
+from tinydsm.model.kg import KnowledgeGraph, kg_layout, kg_work_layout, query_pool, query_pred
+from tinydsm.model.layout import Record
 
 #: The built-in millirobot as a parsed TOML document: tests derive their robots from it.
 BUILTIN = tomllib.loads(resources.files("tinydsm").joinpath("configs/millirobot.toml").read_text())
@@ -169,3 +170,36 @@ def test_skills_without_prerequisites_are_always_in_the_pool(dag):
     roots = {s for s, r in zip(order, requires) if not r}
     assert names_of(kg.pool(0), kg) == roots
     assert kg.pool((1 << kg.n) - 1) == (1 << kg.n) - 1
+
+
+def records_of(kg: KnowledgeGraph) -> tuple[Record, Record]:
+    """The KgTable and KgWork records the agent queries, written from ``kg``."""
+    table, work = kg_layout(kg.n, kg.n_edges), kg_work_layout(kg.n)
+    rec = Record(bytearray(table.size), 0, table)
+    kg.write(rec)
+    return rec, Record(bytearray(work.size), 0, work)
+
+
+@given(dags(), st.data())
+def test_the_agents_queries_on_the_record_are_the_reference_pool_and_pred(dag, data):
+    # Dense DAGs reach a prerequisite by many paths (S3 requiring S0, S1, S2 and S2 requiring
+    # S0, S1): the walk's stack of n entries must still hold it, and leave visited empty.
+    order, requires = dag
+    kg = robot_of(order, requires)
+    rec, work = records_of(kg)
+    learned = data.draw(st.integers(0, (1 << kg.n) - 1))
+    assert query_pool(rec, kg.n, learned) == kg.pool(learned)
+    for i in range(kg.n):
+        found = query_pred(rec, work, i)
+        assert sorted(found) == kg.members(kg.pred[i]) and len(found) == len(set(found))
+        assert not any(work.view("visited"))
+
+
+def test_a_prerequisite_required_directly_and_through_another_fits_the_stack():
+    # S4 requires S0..S3 and S3 requires S0..S2: a walk that pushes a skill once per path
+    # would need 3 + 3 = 6 > 5 entries
+    order = [f"S{i}" for i in range(5)]
+    requires = [set(), set(), set(), {"S0", "S1", "S2"}, {"S0", "S1", "S2", "S3"}]
+    kg = robot_of(order, requires)
+    rec, work = records_of(kg)
+    assert sorted(query_pred(rec, work, 4)) == [0, 1, 2, 3]

@@ -142,8 +142,10 @@ def query_pool(kg: Record, n: int, learned: int) -> int:
 def query_pred(kg: Record, work: Record, i: int) -> list[int]:
     """pred(o_i) from the KG record, in the order the walk finds it. O(|pred| + its edges).
 
-    The walk marks skills in ``work.visited`` and keeps its frontier in
-    ``work.stack``; both are cleared of what it used before it returns.
+    The walk marks a skill in ``work.visited`` when it pushes it onto ``work.stack``, so
+    each skill enters the stack once and its n entries always suffice, however many paths
+    lead to a prerequisite (``MS`` requiring ``ML`` and ``AML`` both, ``ML`` requiring
+    ``AML``). The visited bits are cleared again before it returns.
     """
     start = kg.view("edge_start")
     edges = kg.view("edges")
@@ -151,20 +153,19 @@ def query_pred(kg: Record, work: Record, i: int) -> list[int]:
     stack = work.view("stack")
     found: list[int] = []
     top = 0
-    for j in edges[start[i]:start[i + 1]]:
-        stack[top] = j
-        top += 1
-    while top:
-        top -= 1
-        j = stack[top]
-        if visited[j >> 5] >> (j & 31) & 1:
-            continue
-        visited[j >> 5] |= 1 << (j & 31)
-        found.append(j)
-        for k in edges[start[j]:start[j + 1]]:
+    row = edges[start[i]:start[i + 1]]
+    while True:
+        for k in row:  # the row's skills not yet marked: marked and pushed
             if not visited[k >> 5] >> (k & 31) & 1:
+                visited[k >> 5] |= 1 << (k & 31)
                 stack[top] = k
                 top += 1
+        if not top:
+            break
+        top -= 1
+        j = stack[top]
+        found.append(j)
+        row = edges[start[j]:start[j + 1]]
     for j in found:
         visited[j >> 5] &= ~(1 << (j & 31)) & 0xFFFF_FFFF
     return found
