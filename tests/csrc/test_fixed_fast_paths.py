@@ -2,7 +2,8 @@
 values at and around each of their borders: the int32 CORDIC below |x|, |y| = 2^23, the
 uint32 square root below 2^32, the 64/32 division by 16-bit digits (its digit corrections,
 divisors at every normalisation shift, exact halves), the int32 operands of q48_mul, the
-32-bit saturation of q16_add and q16_sub, and fitness's early 0 at sum e^2 = n * 2^32."""
+32-bit saturation of q16_add and q16_sub, fitness's early 0 at sum e^2 = n * 2^32, and log2's
+squaring from three 16x16 products where a unit of its error would flip a result bit."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from hypothesis import strategies as st
 from tinydsm.model import fixed
 from tinydsm.model.fitness import fitness
 from tinydsm.model.fixed import DEG_180, Q16_MAX, Q16_MIN, Q16_ONE
+
+from tests.model.test_fixed import EXACT_HALF_POWERS, log2_steps
 
 SMALL = 1 << 23  # the int32 CORDIC's bound on |x|, |y|
 _DEG_90 = 90 * Q16_ONE
@@ -106,3 +109,9 @@ def test_fitness_at_the_early_zero(native):
         t, r, o = [0] * n, [one] * n, list(e)
         ct, cr, co = (native.ffi.new("int32_t[]", v) for v in (t, r, o))
         assert native.lib.dsm_fitness(ct, cr, co, n) == fitness(t, r, o), e
+
+
+def test_log2_where_its_result_steps_and_a_squaring_lands_on_two(native):
+    # square_shr30's (y*y) >> 30 from h*h, h*l and l*l >> 17: off by a unit, it moves these results
+    for a in [*log2_steps(4096), *(a for a, _ in EXACT_HALF_POWERS)]:
+        assert native.lib.dsm_q16_log2(a) == fixed.q16_log2(a), a

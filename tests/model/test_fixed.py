@@ -345,6 +345,31 @@ def test_log2_of_powers_of_two_is_exact(k):
     assert q16_log2(1 << k) == (k - 16) * Q16_ONE
 
 
+#: 2^14.5 and 2^13.5 in Q16.16, rounded up: their mantissa 1518500250 (Q1.30) squares to exactly
+#: 2^31, 2.0, at log2's first fraction bit, which is set at 2.0 (y >= 2), so log2 is k + 0.5.
+EXACT_HALF_POWERS = ((1518500250, 14 * Q16_ONE + Q16_HALF), (759250125, 13 * Q16_ONE + Q16_HALF))
+
+
+@pytest.mark.parametrize("a, expected", EXACT_HALF_POWERS)
+def test_log2_sets_a_bit_whose_squaring_lands_exactly_on_two(a, expected):
+    assert math.floor(math.log2(a / Q16_ONE) * Q16_ONE) == expected  # exact: the result is its floor
+    assert q16_log2(a) == c_q16_log2(a) == expected
+
+
+def log2_steps(count: int) -> list[int]:
+    """Inputs beside ``count`` of the points where log2's result steps by one ulp, in the top octave
+    (the mantissa is the input itself): there a unit of error in a squaring flips a result bit."""
+    out = []
+    for r in range(14 * Q16_ONE, 15 * Q16_ONE, Q16_ONE // count):
+        a = math.ceil(2.0 ** (r / Q16_ONE) * Q16_ONE)
+        out += [a - 1, a]
+    return out
+
+
+def test_log2_equals_its_c_port_where_its_result_steps():
+    assert all(q16_log2(a) == c_q16_log2(a) for a in log2_steps(1024))
+
+
 def test_log2_of_non_positive_is_q16_min():
     assert q16_log2(0) == Q16_MIN
     assert q16_log2(-Q16_ONE) == Q16_MIN
