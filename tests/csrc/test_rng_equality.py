@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 from tinydsm.model import rng as rng_module
 from tinydsm.model.rng import STREAM_AGENT, STREAM_WORLD, Rng, splitmix64
 
+from tests.model.test_rng import REJECTING_NS, rng_whose_next_draw_is
+
 M32 = (1 << 32) - 1
 M64 = (1 << 64) - 1
 seeds = st.integers(0, M64)
@@ -73,6 +75,15 @@ def test_below_is_identical_over_its_whole_domain(native, seed, n):
     assert list(out) == [py.below(n) for _ in range(32)]
     assert words(c) == py.state_words()  # the same number of rejections
     assert native.lib.dsm_rng_below(c, n) == py.below(n)
+
+
+def test_below_takes_the_draw_at_its_threshold_and_rejects_the_one_under_it(native):
+    for n in REJECTING_NS:
+        for first in ((1 << 32) % n, (1 << 32) % n - 1):  # the threshold, the largest rejected draw
+            py = rng_whose_next_draw_is(first)
+            c = native.ffi.new("dsm_rng *", {"s": list(py.state_words())})
+            assert native.lib.dsm_rng_below(c, n) == py.below(n), (n, first)
+            assert words(c) == py.state_words()
 
 
 def test_below_0_is_outside_the_domain_returns_0_and_draws_nothing(native):

@@ -138,6 +138,36 @@ def test_below_of_the_largest_n_rejects_only_the_top_word():
     assert all(0 <= r.below(BELOW_MAX) < BELOW_MAX for _ in range(100))
 
 
+def rng_whose_next_draw_is(r: int) -> Rng:
+    """A generator whose next output is ``r``: xoshiro128**'s output reads s[1] alone,
+    rotl(s1 * 5, 7) * 9 mod 2^32, which is inverted here (9 and 5 are odd)."""
+    m32 = (1 << 32) - 1
+    x = r * pow(9, -1, 1 << 32) & m32
+    x = (x >> 7 | x << 25) & m32
+    g = Rng(0)
+    g.s = [0x1234_5678, x * pow(5, -1, 1 << 32) & m32, 0x9ABC_DEF0, 0x0F1E_2D3C]
+    return g
+
+
+#: n whose rejection threshold 2^32 mod n is not 0, from the smallest to the largest.
+REJECTING_NS = (3, 7, 1000, (1 << 31) + 1, BELOW_MAX)
+
+
+@pytest.mark.parametrize("n", REJECTING_NS)
+def test_below_takes_the_draw_at_its_threshold_and_rejects_the_one_under_it(n):
+    low = (1 << 32) % n  # the draws below it are rejected, so each residue is left 2^32 // n times
+    g = rng_whose_next_draw_is(low)
+    assert g.next_u32() == low
+    g, twin = rng_whose_next_draw_is(low), rng_whose_next_draw_is(low)
+    assert g.below(n) == low % n
+    twin.next_u32()
+    assert g.state_words() == twin.state_words()  # one draw
+    g, twin = rng_whose_next_draw_is(low - 1), rng_whose_next_draw_is(low - 1)
+    twin.next_u32()  # rejected
+    assert g.below(n) == c_below(n, twin.next_u32)
+    assert g.state_words() == twin.state_words()
+
+
 def test_below_1_is_always_0():
     r = Rng(3)
     assert {r.below(1) for _ in range(100)} == {0}
