@@ -11,12 +11,15 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from tinydsm.model.params import QParams, SaParams
-from tinydsm.model.fixed import Q16_MAX, Q16_ONE
+from tinydsm.model.fixed import Q16_MAX, Q16_ONE, q16_exp, q16_muldiv
 from tinydsm.model.layout import Record
 from tinydsm.model.learners import annealing, qlearning, random
 from tinydsm.model.learners.proposal import half_width
 from tinydsm.model.rng import Rng
 from tinydsm.model.sas import FORCE_MAX, TAU_MAX_MS
+
+from tests.model.test_learners import Q_BEST, Q_EPSILON, SA_DROP
+from tests.model.test_rng import rng_whose_next_draw_is
 
 from .units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
 
@@ -146,6 +149,29 @@ def test_a_sequence_of_steps_stays_identical(native):
                 run(native, name, case, cur, f_cur, ranges, f_new)
                 cand = [case.rec.get("cand", j) for j in range(k)]
                 cur, f_cur = (cand, f_new) if f_new >= f_cur else (cur, f_cur)
+
+
+def test_a_draw_at_the_acceptance_or_exploration_bound_decides_alike(native):
+    """A worse SA candidate is taken only on a unit draw below its probability, and the Q-table
+    explores only on one below epsilon: from draws at each bound and one under it
+    (tests/model/test_learners.py), both sides decide and leave their records alike."""
+    f_cur, f_new = SA_DROP
+    e = q16_exp(q16_muldiv(f_new - f_cur, SaParams().energy_scale, SaParams().T_start))
+    for unit in (e, e - 1):
+        words = rng_whose_next_draw_is(unit << 16).state_words()
+        case = Case(native, annealing, 1, SaParams(), {"temperature": SaParams().T_start}, words)
+        accepted = native.ffi.new("uint8_t *", 7)
+        assert native.lib.dsm_sa_update(case.c_image, len(case.py_image), OFFSET, 1, f_new, f_cur, case.c_rng,
+                                        sa_params(native, SaParams()), accepted) == 0
+        assert accepted[0] == int(annealing.update(case.rec, f_new, f_cur, case.py_rng, SaParams())) == (unit < e)
+        assert case.same()
+    q = [0] * qlearning.n_actions(2)
+    q[Q_BEST] = 1000
+    for unit in (Q_EPSILON, Q_EPSILON - 1):
+        fields = {"q": q, "epsilon": Q_EPSILON, "action": 0, "rejections": 0}
+        case = Case(native, qlearning, 2, QParams(), fields, rng_whose_next_draw_is(unit << 16).state_words())
+        run(native, "q", case, [0, 0], 0, [(-FORCE_MAX, FORCE_MAX)] * 2, 0)
+        assert (case.rec.get("action") == Q_BEST) == (unit == Q_EPSILON)
 
 
 @given(st.integers(0, 200), st.integers(0, 200), unit_pos, fitness, unit_pos, unit_pos)

@@ -14,6 +14,8 @@ from tinydsm.model.learners import annealing, proposal, qlearning
 from tinydsm.model.learners import random as rand
 from tinydsm.model.rng import Rng
 
+from tests.model.test_rng import rng_whose_next_draw_is
+
 SA = SaParams()
 Q = QParams()
 
@@ -44,6 +46,20 @@ def test_sa_accepts_a_better_candidate_without_drawing_and_a_worse_one_by_metrop
     assert not any(annealing.update(rec, 0, Q16_ONE // 2, rng, SA) for _ in range(200))
 
 
+#: A worse candidate's drop at T = 1: exp(100 * -1000 / 2^16), about 0.22, is strictly inside (0, 1).
+SA_DROP = (30_000, 29_000)
+
+
+def test_sa_accepts_a_worse_candidate_only_on_a_draw_below_its_probability():
+    f_cur, f_new = SA_DROP
+    e = q16_exp(q16_muldiv(f_new - f_cur, SA.energy_scale, SA.T_start))
+    assert 0 < e < Q16_ONE
+    for unit, accepted in ((e, False), (e - 1, True)):  # the draw's top 16 bits are the Q16.16 unit
+        rec = _rec(annealing.layout(1, SA))
+        annealing.init(rec, SA)
+        assert annealing.update(rec, f_new, f_cur, rng_whose_next_draw_is(unit << 16), SA) is accepted
+
+
 @given(st.integers(1, 20_000), st.integers(66, Q16_ONE))
 def test_sa_acceptance_probability_is_exp_of_energy_over_temperature(drop, t):
     x = q16_muldiv(-drop, SA.energy_scale, t)
@@ -64,6 +80,31 @@ def test_q_update_is_alpha_times_the_error_and_epsilon_decays_to_its_floor():
     for _ in range(1000):
         qlearning.update(rec, 0, 0, rng, Q)
     assert rec.get("epsilon") == Q.eps_end
+
+
+#: An epsilon strictly inside (0, 1), and the one best move of a 2-parameter table.
+Q_EPSILON, Q_BEST = Q16_ONE // 4, 5
+
+
+def q_at_epsilon(unit: int) -> tuple[Record, Rng]:
+    """A 2-parameter Q record at Q_EPSILON whose best move is Q_BEST, and an rng whose next
+    unit draw is ``unit``."""
+    rec = _rec(qlearning.layout(2, Q))
+    qlearning.init(rec, Q)
+    rec.set("epsilon", Q_EPSILON)
+    rec.set("q", 1000, Q_BEST)
+    return rec, rng_whose_next_draw_is(unit << 16)
+
+
+def test_q_explores_only_on_a_draw_below_epsilon():
+    for unit, explores in ((Q_EPSILON, False), (Q_EPSILON - 1, True)):
+        rec, rng = q_at_epsilon(unit)
+        _, twin = q_at_epsilon(unit)
+        twin.next_u32()
+        move = twin.below(qlearning.n_actions(2))  # what exploring would draw: another move
+        assert move != Q_BEST
+        qlearning.propose(rec, [0, 0], 0, [(-Q16_ONE, Q16_ONE)] * 2, rng, Q)
+        assert rec.get("action") == (move if explores else Q_BEST)
 
 
 def test_q_reassesses_the_current_action_after_a_full_round_of_rejections():
