@@ -4,6 +4,8 @@ packets in the domain, its corners included; a packet outside is refused on both
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
@@ -36,6 +38,14 @@ def c_pose(native, p: PosePacket):
 @example(CORNER)
 def test_pose_in_domain(native, p):
     assert native.lib.dsm_pose_in_domain(c_pose(native, p)) == int(pose_in_domain(p))
+
+
+def test_pose_in_domain_at_both_bounds_of_every_field(native):
+    for field, (lo, hi) in {"x": (-POSE_XY_MAX, POSE_XY_MAX), "y": (-POSE_XY_MAX, POSE_XY_MAX),
+                            "psi": (PSI_MIN, PSI_MAX)}.items():
+        for v in (lo - 1, lo, hi, hi + 1):
+            p = dataclasses.replace(PosePacket(0, 0, 0, 0), **{field: v})
+            assert native.lib.dsm_pose_in_domain(c_pose(native, p)) == int(pose_in_domain(p)) == int(lo <= v <= hi), p
 
 
 @given(poses, poses)
