@@ -169,6 +169,28 @@ def test_prerequisites_reached_by_several_paths_run_alike(native):
     assert seen.get(1) == 5  # every skill discovered: MS was scored, its pred walked, in the pool
 
 
+def test_counters_at_the_uint32_top_stay_there_alike(native):
+    """The step count, each created skill's executions and scheduler count at 2^32 - 1 (136
+    years of steps at 1 Hz): a step leaves them there (agent._sat_inc), on both sides."""
+    robot, top = load_robot(), 0xFFFF_FFFF
+    agent, world = Agent(robot, 11), World(robot.world, 11)
+    for _ in range(20):
+        agent.step(world)
+        world.reset_if_near_wall()
+    agent.state.set("step", top)
+    for slot in agent.slots:
+        if slot is not None:
+            slot.state.set("executions", top)
+            slot.sched.set("count", top)
+    agent = Agent.from_image(robot, bytes(agent.memory.sram))  # the image check accepts it
+    c = CAgent(native, 0)
+    c.image[:] = agent.memory.sram
+    res = agent.step(world)
+    replay_alike(c, agent, res, 0)
+    slot = agent.slots[res.selected]
+    assert (agent.step_count, slot.state.get("executions"), slot.sched.get("count")) == (top, top, top)
+
+
 def test_the_thousand_skill_robot(native):
     robot = with_copies(load_robot(), "ML", 995)
     assert len(robot.skills) == 1000
