@@ -14,7 +14,9 @@ from hypothesis import strategies as st
 
 from tests.csrc.persist_sides import ROBOT, NativeStore, accepts, images, load_region, recorder
 from tinydsm.model.agent import Agent
-from tinydsm.model.persist import Flash, PowerCut, PowerLost, Store, robot_geometry, save_points
+from tinydsm.model.errors import ImageError
+from tinydsm.model.persist import SECTOR, Flash, PowerCut, PowerLost, Store, encode, geometry, robot_geometry, save_points
+from tinydsm.toolchain.native_store import NativeError
 
 
 def pair(native):
@@ -68,6 +70,34 @@ def test_every_cut_gives_the_same_flash_and_the_same_boot(native, k):
         b = py.boot()
         assert b.generation in (k, k + 1) and b.image == images()[k - (b.generation == k)]
         same_boot(py, cc)
+
+
+def test_a_store_of_fewer_than_two_erase_groups_is_refused_alike(native):
+    # a snapshot could not be written without erasing the newest: the model's geometry raises,
+    # the runtime's store has no slot (its flash comes as a dsm_flash at run time, not the config)
+    _, cc = pair(native)
+    for sectors in range(5):
+        try:
+            want = geometry(cc.geo.offset, sectors * SECTOR, cc.geo.image_bytes).slots
+        except ValueError:
+            want = 0
+        cc.spec.sectors = sectors
+        assert native.lib.dsm_persist_slots(cc.spec) == want == (0 if sectors < 2 else want), sectors
+
+
+def test_the_spent_generation_counter_refuses_the_save_after_it_alike(native):
+    py, cc = pair(native)
+    for s in (py, cc):  # a snapshot two generations from the top, as a long life would leave it
+        record = encode(images()[1], py.plan_hash, 0xFFFF_FFFE)
+        s.flash.mem[s.geo.offset:s.geo.offset + len(record)] = record
+    same_boot(py, cc)
+    assert py.save(images()[2]) == cc.save(images()[2]) and py.generation == cc.generation == 0xFFFF_FFFF
+    with pytest.raises(ImageError, match="generation"):
+        py.save(images()[3])
+    with pytest.raises(NativeError):
+        cc.save(images()[3])
+    assert region(py) == region(cc)
+    same_boot(py, cc)
 
 
 def test_a_refused_image_writes_nothing(native):
