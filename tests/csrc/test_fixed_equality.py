@@ -259,6 +259,17 @@ def test_wrap_deg(native, a):
     assert native.lib.dsm_q16_wrap_deg(a) == fixed.q16_wrap_deg(a)
 
 
+def test_wrap_deg_at_every_half_turn_its_int32_range_holds(native):
+    # the remainder's sign fix meets +-180 itself at a = 180 + 360 k for every k, each side:
+    # -540 has the remainder -180, which is already in [-180, 180)
+    k_max = Q16_MAX // DEG_360 + 1
+    for k in range(-k_max, k_max + 1):
+        for a in (DEG_180 + k * DEG_360 + d for d in (-1, 0, 1)):
+            if Q16_MIN <= a <= Q16_MAX:
+                got = native.lib.dsm_q16_wrap_deg(a)
+                assert got == fixed.q16_wrap_deg(a) and -DEG_180 <= got < DEG_180, a
+
+
 def test_every_function_of_one_argument_agrees_on_a_stride_over_int32(native):
     lib = native.lib
     for a in range(Q16_MIN, Q16_MAX, 104_729 * 41):  # about 1,000 points, a prime stride
