@@ -174,6 +174,19 @@ def test_a_draw_at_the_acceptance_or_exploration_bound_decides_alike(native):
         assert (case.rec.get("action") == Q_BEST) == (unit == Q_EPSILON)
 
 
+def test_the_rejection_count_saturates_at_255_alike(native):
+    """A rejected move counts up to the uint8's 255 and stays there (the agent's propose
+    re-evaluates from n on, so only a record written so reaches it; update takes it as it is)."""
+    for rejections in (253, 254, 255):
+        fields = {"q": [0] * qlearning.n_actions(2), "epsilon": 0, "action": 1, "rejections": rejections}
+        case = Case(native, qlearning, 2, QParams(), fields, (1, 2, 3, 4))
+        accepted = native.ffi.new("uint8_t *", 7)
+        assert native.lib.dsm_q_update(case.c_image, len(case.py_image), OFFSET, 2, 0, Q16_ONE, case.c_rng,
+                                       q_params(native, QParams()), accepted) == 0
+        assert not qlearning.update(case.rec, 0, Q16_ONE, case.py_rng, QParams()) and accepted[0] == 0
+        assert case.same() and case.rec.get("rejections") == min(rejections + 1, 255)
+
+
 @given(st.integers(0, 200), st.integers(0, 200), unit_pos, fitness, unit_pos, unit_pos)
 @example(0, 0, Q16_ONE, Q16_ONE, Q16_ONE, 1)
 @example(-FORCE_MAX, FORCE_MAX, Q16_ONE, 0, Q16_ONE, Q16_ONE)
