@@ -136,6 +136,26 @@ def test_the_neighbourhood_shrinks_with_the_remaining_error_down_to_its_floor(f,
     assert w <= proposal.half_width(0, span, max(0, f - 1000), SA.step_gain, SA.step_min)
 
 
+def test_the_neighbourhood_keeps_its_floor_near_f_1():
+    # gain (1 - f) falls below step_min once f > 1 - 0.004 / 0.25 = 0.984: the floor holds the step
+    for f in (Q16_ONE, Q16_ONE - 1, q16_from_float(0.99)):
+        assert proposal.half_width(0, 10_000, f, SA.step_gain, SA.step_min) == q16_mul(10_000, SA.step_min) == 40
+    assert proposal.half_width(0, 10_000, q16_from_float(0.9), SA.step_gain, SA.step_min) == 250  # 10,000 * 0.025
+
+
+@given(st.integers(0, 2**32 - 1), st.booleans())
+def test_a_local_learner_s_candidate_stays_in_its_range_from_either_end(seed, at_top):
+    # a span of 4 has the half-width 1: from an end, a third of the moves step past it
+    ranges = [(0, 4)]
+    for mod, params in ((annealing, SA), (qlearning, Q)):
+        rec, rng = _rec(mod.layout(1, params)), Rng(seed)
+        mod.init(rec, params)
+        cur = [4 if at_top else 0]
+        for _ in range(12):
+            assert 0 <= mod.propose(rec, cur, 0, ranges, rng, params)[0] <= 4
+    assert [proposal.clamp(v, 0, 4) for v in (-1, 0, 4, 5)] == [0, 0, 4, 4]
+
+
 def test_every_learner_has_the_four_calls_the_package_docstring_lists():
     """tinydsm/model/learners/__init__.py lists each learner's calls with their arguments; every
     learner module has each call with exactly those arguments."""
