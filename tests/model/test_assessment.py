@@ -167,6 +167,24 @@ def test_with_a_window_a_skill_is_learned_on_its_history_and_the_image_resumes()
     assert Agent.from_image(robot, image).learned_mask() == mask  # check_image accepts the history
 
 
+def test_a_skill_at_f_thr_but_not_yet_mastered_is_reassessed_not_learned():
+    # 2 of 3: a skill whose fitness reached f_thr waits for a second pass with its accepted A,
+    # its learner proposing nothing meanwhile
+    robot = with_rule(load_robot(), mastery_passes=2, mastery_window=3)
+    agent, world = Agent(robot, 1), World(robot.world, 1)
+    confirmations = 0
+    for _ in range(300):
+        before = [(s.fitness, s.params()) if s is not None else None for s in agent.slots]
+        learned = agent.learned_mask()
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        f, params = before[res.selected] or (0, [])
+        if f >= robot.skills[res.selected].f_threshold and not learned >> res.selected & 1:
+            confirmations += 1
+            assert not res.learning and agent.slots[res.selected].params() == params
+    assert confirmations > 0
+
+
 def test_a_window_of_one_is_the_papers_rule():
     base = load_robot()
     plain = [(r.selected, r.f_new, r.codes) for _, r in _develop(base, 4, 150)]
