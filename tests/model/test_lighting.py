@@ -10,7 +10,7 @@ from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import has_masterable_skills
 from tinydsm.model.agent import Agent
 from tinydsm.model.reasoner import observe_scalar
-from tinydsm.model.sas import Command
+from tinydsm.model.sas import Command, ScalarPacket
 
 from tests.led_world import LedWorld
 
@@ -70,3 +70,23 @@ def test_the_lb_reading_sees_the_led_still_lit():
             (cmd,) = res.actions[-1]
             b = agent.slots[res.selected].fit.get("o", 0) >> 16
             assert abs(b - world.ambient - world.span * cmd.value ** 2 // (1 << 32)) <= 2
+
+
+class FixedReading(LedWorld):
+    """The LED double, every brightness packet replaced by ``value``."""
+
+    def __init__(self, robot, seed: int, value: int) -> None:
+        super().__init__(robot, seed)
+        self.value = value
+
+    def read_scalar(self, sensor: int) -> ScalarPacket:
+        return ScalarPacket(self.value, super().read_scalar(sensor).seq)
+
+
+def test_a_scalar_packet_is_taken_up_to_both_ends_of_its_range_and_refused_past_them():
+    field = LED_ROBOT.sensor_type("light").packet[0]
+    for value, ok in ((field.lo - 1, False), (field.lo, True), (field.hi, True), (field.hi + 1, False)):
+        agent = Agent(LED_ROBOT, 3)
+        res = agent.step(FixedReading(LED_ROBOT, 3, value))
+        assert (agent.state.get("bad_poses") == 0) == ok and (f"bad_pose:{res.names[res.selected]}" in res.events) != ok
+        assert [agent.pose_buf.get("valid", row) for row in (0, 2)] == [int(ok)] * 2, value
