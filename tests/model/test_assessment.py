@@ -20,6 +20,7 @@ from tinydsm.model.skills import skill_state_layout
 from tinydsm.plan.report import budget_report
 
 from tests.config.test_config import BUILTIN
+from tests.model.test_agent import CorruptCamera, IdealWorld
 
 
 def robot_with(**table) -> object:
@@ -146,6 +147,17 @@ def test_a_promising_candidate_is_executed_k_times_and_the_learner_sees_their_me
         else:
             assert len(res.actions) == 1 or slot.steps is not None
     assert seen > 10
+
+
+def test_a_re_execution_whose_reading_is_refused_counts_as_fitness_0():
+    # k = 3 on a fresh skill: packets 1, 2 are the execution's, 3 ends the first re-execution
+    # (refused), and the second starts from that refused row: the median of (f, 0, 0) is 0
+    robot = with_rule(load_robot(), candidate_executions=3)
+    clean = Agent(robot, 6).step(IdealWorld())
+    assert clean.f_new > 0  # the candidate scores on good packets
+    res = Agent(robot, 6).step(CorruptCamera(bad_at=3))
+    assert res.selected == clean.selected and res.f_new == 0
+    assert res.events.count(f"bad_pose:{res.names[res.selected]}") == 2
 
 
 def test_with_a_window_a_skill_is_learned_on_its_history_and_the_image_resumes():
