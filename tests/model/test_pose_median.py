@@ -106,7 +106,9 @@ def test_the_plan_hash_changes_with_the_count_and_not_for_the_default():
     base = load_robot()
     plan = list(Agent(base, 0).memory.requests)
     assert plan_hash(dataclasses.replace(base, pose_samples=1), plan) == plan_hash(base, plan)
-    assert plan_hash(dataclasses.replace(base, pose_samples=5), plan) != plan_hash(base, plan)
+    # every count its own hash: an image read on 3 packets never resumes under 1, 5, 7 or 9
+    hashes = {plan_hash(dataclasses.replace(base, pose_samples=k), plan) for k in POSE_SAMPLES}
+    assert len(hashes) == len(POSE_SAMPLES)
 
 
 # --- the agent's readings -------------------------------------------------------------------------
