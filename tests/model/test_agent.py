@@ -152,6 +152,26 @@ def test_a_sequence_monitors_each_step_skill_and_counts_it_as_executed():
     assert ml.fitness > q16_from_float(0.95)
 
 
+def test_a_step_skill_after_a_refused_reading_is_not_assessed_from_it():
+    """MS's first segment (ML) ends on a refused packet: ML is not assessed, and neither is the
+    MA after it, whose start would be that refused row; the six segments after are."""
+    agent = Agent(_robot(), seed=3)
+    world = CorruptCamera(bad_at=0)
+    agent.step(world)
+    for name in ("AML", "AMA"):
+        _learned(agent, name)
+    agent.step(world)
+    for name in ("ML", "MA"):
+        _learned(agent, name)
+    agent.step(world)  # creates MS
+    ml, ma = (agent.slots[agent.kg.names.index(n)] for n in ("ML", "MA"))
+    before = ml.state.get("executions"), ma.state.get("executions")
+    world.bad_at = world.seq + 2  # the start reading, then the one after ML
+    agent.perform("MS", world)
+    assert agent.state.get("bad_poses") == 1
+    assert (ml.state.get("executions") - before[0], ma.state.get("executions") - before[1]) == (3, 3)
+
+
 def test_a_skill_whose_prerequisite_regresses_leaves_the_pool():
     robot = dataclasses.replace(_robot(), initial_action="empty")
     agent = Agent(robot, seed=4)
