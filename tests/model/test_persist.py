@@ -97,6 +97,20 @@ def test_header_is_six_words_and_crc_is_zlibs():
     assert parse(rec, 3).ok and not parse(rec, 4).ok
 
 
+@pytest.mark.parametrize("point", [0, 1, ERASE_POINTS - 2, ERASE_POINTS - 1])
+def test_an_erase_cut_after_k_pages_leaves_those_erased_and_the_rest_part_way(point):
+    flash = Flash(3 * SECTOR)
+    flash.mem[:] = bytes(3 * SECTOR)  # every bit programmed: what is 1 afterwards the erase set
+    cut = PowerCut(0, point, seed=7)
+    flash.arm(cut)
+    with pytest.raises(PowerLost):
+        flash.erase(SECTOR)
+    done = point * PAGE  # the last point: all 16 pages, the whole sector erased
+    assert flash.read(SECTOR, done) == b"\xff" * done
+    assert flash.read(SECTOR + done, SECTOR - done) == cut.noise(SECTOR - done)  # 0 | noise
+    assert flash.read(0, SECTOR) == flash.read(2 * SECTOR, SECTOR) == bytes(SECTOR)  # its neighbours untouched
+
+
 def test_geometry_packs_small_snapshots_and_gives_large_ones_whole_sectors():
     g = geometry(0x1F_E000, 2 * SECTOR, 840)
     assert (g.slot_bytes, g.per_group, g.slots, g.pages) == (1024, 4, 8, 4)
