@@ -32,6 +32,14 @@ def test_an_arena_of_exactly_the_aligned_sizes_is_filled_exactly():
     assert a.alloc(1) == Err(AllocError.OUT_OF_MEMORY)
 
 
+@pytest.mark.parametrize("size", [15, 16])
+def test_a_block_ending_one_byte_past_an_unaligned_size_is_refused(size):
+    a = ArenaAllocator(size, 8)
+    assert a.alloc(8) == Ok(0)
+    assert a.alloc(8) == (Err(AllocError.OUT_OF_MEMORY) if size == 15 else Ok(8))
+    assert a.top <= a.size
+
+
 def test_reset_empties_the_arena_and_keeps_the_high_water_mark():
     a = ArenaAllocator(64)
     a.alloc(40)
