@@ -158,6 +158,39 @@ def test_a_robot_with_only_atomic_skills(native):
     lockstep(module_for(robot, native), robot, seed=5, steps=100)
 
 
+def test_prerequisites_reached_by_several_paths_run_alike(native):
+    """ML requiring AML, AMA and MA, MS all four: pred(MS)'s walk meets AML, AMA and MA twice
+    each, and its stack of n entries must still hold it (kg.query_pred) on both sides."""
+    base = load_robot()
+    requires = {"ML": ("AML", "AMA", "MA"), "MS": ("AML", "AMA", "MA", "ML")}
+    robot = dataclasses.replace(base, name="redundant", skills=tuple(
+        dataclasses.replace(s, requires=requires.get(s.name, s.requires)) for s in base.skills))
+    seen = lockstep(module_for(robot, native), robot, seed=2, steps=80)
+    assert seen.get(1) == 5  # every skill discovered: MS was scored, its pred walked, in the pool
+
+
+def test_counters_at_the_uint32_top_stay_there_alike(native):
+    """The step count, each created skill's executions and scheduler count at 2^32 - 1 (136
+    years of steps at 1 Hz): a step leaves them there (agent._sat_inc), on both sides."""
+    robot, top = load_robot(), 0xFFFF_FFFF
+    agent, world = Agent(robot, 11), World(robot.world, 11)
+    for _ in range(20):
+        agent.step(world)
+        world.reset_if_near_wall()
+    agent.state.set("step", top)
+    for slot in agent.slots:
+        if slot is not None:
+            slot.state.set("executions", top)
+            slot.sched.set("count", top)
+    agent = Agent.from_image(robot, bytes(agent.memory.sram))  # the image check accepts it
+    c = CAgent(native, 0)
+    c.image[:] = agent.memory.sram
+    res = agent.step(world)
+    replay_alike(c, agent, res, 0)
+    slot = agent.slots[res.selected]
+    assert (agent.step_count, slot.state.get("executions"), slot.sched.get("count")) == (top, top, top)
+
+
 def test_the_thousand_skill_robot(native):
     robot = with_copies(load_robot(), "ML", 995)
     assert len(robot.skills) == 1000

@@ -11,12 +11,15 @@ from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 from tinydsm.model.params import QParams, SaParams
-from tinydsm.model.fixed import Q16_MAX, Q16_ONE
+from tinydsm.model.fixed import Q16_MAX, Q16_ONE, q16_exp, q16_muldiv
 from tinydsm.model.layout import Record
 from tinydsm.model.learners import annealing, qlearning, random
 from tinydsm.model.learners.proposal import half_width
 from tinydsm.model.rng import Rng
 from tinydsm.model.sas import FORCE_MAX, TAU_MAX_MS
+
+from tests.model.test_learners import Q_BEST, Q_EPSILON, SA_DROP
+from tests.model.test_rng import rng_whose_next_draw_is
 
 from .units import LEARNER_CODE, learner_image, q_params, ranges_of, rng_of, sa_params
 
@@ -146,6 +149,42 @@ def test_a_sequence_of_steps_stays_identical(native):
                 run(native, name, case, cur, f_cur, ranges, f_new)
                 cand = [case.rec.get("cand", j) for j in range(k)]
                 cur, f_cur = (cand, f_new) if f_new >= f_cur else (cur, f_cur)
+
+
+def test_a_draw_at_the_acceptance_or_exploration_bound_decides_alike(native):
+    """A worse SA candidate is taken only on a unit draw below its probability, and the Q-table
+    explores only on one below epsilon: from draws at each bound and one under it
+    (tests/model/test_learners.py), both sides decide and leave their records alike."""
+    f_cur, f_new = SA_DROP
+    e = q16_exp(q16_muldiv(f_new - f_cur, SaParams().energy_scale, SaParams().T_start))
+    for unit in (e, e - 1):
+        words = rng_whose_next_draw_is(unit << 16).state_words()
+        case = Case(native, annealing, 1, SaParams(), {"temperature": SaParams().T_start}, words)
+        accepted = native.ffi.new("uint8_t *", 7)
+        assert native.lib.dsm_sa_update(case.c_image, len(case.py_image), OFFSET, 1, f_new, f_cur, case.c_rng,
+                                        sa_params(native, SaParams()), accepted) == 0
+        assert accepted[0] == int(annealing.update(case.rec, f_new, f_cur, case.py_rng, SaParams())) == (unit < e)
+        assert case.same()
+    q = [0] * qlearning.n_actions(2)
+    q[Q_BEST] = 1000
+    for unit in (Q_EPSILON, Q_EPSILON - 1):
+        fields = {"q": q, "epsilon": Q_EPSILON, "action": 0, "rejections": 0}
+        case = Case(native, qlearning, 2, QParams(), fields, rng_whose_next_draw_is(unit << 16).state_words())
+        run(native, "q", case, [0, 0], 0, [(-FORCE_MAX, FORCE_MAX)] * 2, 0)
+        assert (case.rec.get("action") == Q_BEST) == (unit == Q_EPSILON)
+
+
+def test_the_rejection_count_saturates_at_255_alike(native):
+    """A rejected move counts up to the uint8's 255 and stays there (the agent's propose
+    re-evaluates from n on, so only a record written so reaches it; update takes it as it is)."""
+    for rejections in (253, 254, 255):
+        fields = {"q": [0] * qlearning.n_actions(2), "epsilon": 0, "action": 1, "rejections": rejections}
+        case = Case(native, qlearning, 2, QParams(), fields, (1, 2, 3, 4))
+        accepted = native.ffi.new("uint8_t *", 7)
+        assert native.lib.dsm_q_update(case.c_image, len(case.py_image), OFFSET, 2, 0, Q16_ONE, case.c_rng,
+                                       q_params(native, QParams()), accepted) == 0
+        assert not qlearning.update(case.rec, 0, Q16_ONE, case.py_rng, QParams()) and accepted[0] == 0
+        assert case.same() and case.rec.get("rejections") == min(rejections + 1, 255)
 
 
 @given(st.integers(0, 200) | st.integers(-Q16_MAX, Q16_MAX), st.integers(0, 200) | st.integers(0, Q16_MAX),

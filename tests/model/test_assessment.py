@@ -20,6 +20,7 @@ from tinydsm.model.skills import skill_state_layout
 from tinydsm.plan.report import budget_report
 
 from tests.config.test_config import BUILTIN
+from tests.model.test_agent import CorruptCamera, IdealWorld
 
 
 def robot_with(**table) -> object:
@@ -148,6 +149,17 @@ def test_a_promising_candidate_is_executed_k_times_and_the_learner_sees_their_me
     assert seen > 10
 
 
+def test_a_re_execution_whose_reading_is_refused_counts_as_fitness_0():
+    # k = 3 on a fresh skill: packets 1, 2 are the execution's, 3 ends the first re-execution
+    # (refused), and the second starts from that refused row: the median of (f, 0, 0) is 0
+    robot = with_rule(load_robot(), candidate_executions=3)
+    clean = Agent(robot, 6).step(IdealWorld())
+    assert clean.f_new > 0  # the candidate scores on good packets
+    res = Agent(robot, 6).step(CorruptCamera(bad_at=3))
+    assert res.selected == clean.selected and res.f_new == 0
+    assert res.events.count(f"bad_pose:{res.names[res.selected]}") == 2
+
+
 def test_with_a_window_a_skill_is_learned_on_its_history_and_the_image_resumes():
     robot = with_rule(load_robot(), mastery_passes=1, mastery_window=3)
     saved = None
@@ -165,6 +177,24 @@ def test_with_a_window_a_skill_is_learned_on_its_history_and_the_image_resumes()
     assert saved is not None  # ... three in a row are
     image, mask = saved
     assert Agent.from_image(robot, image).learned_mask() == mask  # check_image accepts the history
+
+
+def test_a_skill_at_f_thr_but_not_yet_mastered_is_reassessed_not_learned():
+    # 2 of 3: a skill whose fitness reached f_thr waits for a second pass with its accepted A,
+    # its learner proposing nothing meanwhile
+    robot = with_rule(load_robot(), mastery_passes=2, mastery_window=3)
+    agent, world = Agent(robot, 1), World(robot.world, 1)
+    confirmations = 0
+    for _ in range(300):
+        before = [(s.fitness, s.params()) if s is not None else None for s in agent.slots]
+        learned = agent.learned_mask()
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        f, params = before[res.selected] or (0, [])
+        if f >= robot.skills[res.selected].f_threshold and not learned >> res.selected & 1:
+            confirmations += 1
+            assert not res.learning and agent.slots[res.selected].params() == params
+    assert confirmations > 0
 
 
 def test_a_window_of_one_is_the_papers_rule():
