@@ -433,7 +433,27 @@ FILE_OPTIONS = {
                            "--out", "{o}"], "--config"),
     "scale --config": (["scale", "--skills", "2", "--config", "{f}", "-o", "{o}.toml"], "--config"),
     "generate --config": (["generate", "--config", "{f}", "-o", "{o}"], "--config"),
+    "link --calibration": (["link", "--source", "aruco", "--port", "x", "--log-port", "y", "--calibration", "{f}",
+                            "--out", "{o}"], "--calibration"),
+    "hil --bootrom": (["hil", "--bootrom", "{f}", "--out", "{o}"], "--bootrom"),
 }
+
+
+def _missing(case: str) -> str | None:
+    """Why FILE_OPTIONS[case] cannot run here (its command refuses first, for want of OpenCV or node), or None."""
+    if case.startswith("link"):
+        from tinydsm.link.aruco import require_cv2
+        from tinydsm.model.errors import TinyDsmError
+
+        try:
+            require_cv2()
+        except TinyDsmError as exc:
+            return str(exc)
+    if case.startswith("hil"):
+        from tinydsm.hil.bridge import why_unavailable
+
+        return why_unavailable()
+    return None
 SECONDS = 30  #: a FIFO that blocks fails the case under this alarm, not the suite
 
 
@@ -454,6 +474,8 @@ def refused_in_time(capsys, tmp_path: Path, case: str, path: str, *words: str) -
     import signal
 
     argv, key = FILE_OPTIONS[case]
+    if _missing(case):
+        pytest.skip(_missing(case))
     report = tmp_path / "report.json"
     if "{report}" in argv:
         report.write_text(builtin_report())
@@ -522,6 +544,8 @@ def test_a_missing_or_empty_path_is_refused(case, tmp_path, capsys):
     ("run --resume", 840, "is larger than this config's 840-byte image"),
     ("budget --trace", 256 << 20, "is larger than 256 MiB"),
     ("budget --diff B", 64 << 20, "is larger than 64 MiB"),
+    ("link --calibration", 1 << 20, "is larger than 1 MiB"),
+    ("hil --bootrom", 1 << 20, "is larger than 1 MiB"),
 ])
 def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tmp_path, capsys):
     big = tmp_path / "big"
@@ -533,9 +557,12 @@ def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tm
 def test_the_bounds_are_the_ones_the_code_uses():
     from tinydsm.cli.commands.budget import MAX_TRACE_BYTES
     from tinydsm.config.tables import MAX_CONFIG_BYTES
+    from tinydsm.hil.bridge import MAX_BOOTROM_FILE_BYTES
+    from tinydsm.link.calibration import MAX_CALIBRATION_BYTES
     from tinydsm.plan.diff import MAX_REPORT_BYTES
 
     assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
+    assert MAX_CALIBRATION_BYTES == MAX_BOOTROM_FILE_BYTES == 1 << 20
 
 
 def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp_path, capsys, monkeypatch):
@@ -578,6 +605,7 @@ def _nested(depth: int, kind: str) -> str:
     ("budget --config", "toml dotted key"), ("budget --config", "toml table header"),
     ("run --experiment", "toml array"), ("budget --diff B", "json"), ("budget --diff A", "json object"),
     ("budget --trace", "json"), ("budget --trace", "json object"),
+    ("link --calibration", "json"), ("link --calibration", "json object"),
 ])
 def test_a_document_nested_deeply_is_one_line(case, kind, depth, tmp_path, capsys):
     path = tmp_path / "deep"
@@ -590,6 +618,7 @@ def test_a_document_nested_deeply_is_one_line(case, kind, depth, tmp_path, capsy
     ("run --experiment", "minutes = " + "9" * 5000 + "\n"),
     ("budget --trace", '{"step": ' + "9" * 5000 + "}\n"),
     ("budget --diff A", '{"kind": "tinydsm.budget", "total_bytes": ' + "9" * 5000 + "}"),
+    ("link --calibration", '{"format": "tinydsm-camera-calibration", "views": ' + "9" * 5000 + "}"),
 ])
 def test_a_number_too_long_to_parse_is_one_line(case, text, tmp_path, capsys):
     path = tmp_path / "long"

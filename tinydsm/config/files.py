@@ -1,7 +1,7 @@
 """Reading a file the user names: bounded, never blocking, every failure one line naming the option.
 
 Every file option of every command (``--config``, ``--experiment``, ``--resume``,
-``--trace``, ``--diff``) reads through ``read_input``:
+``--trace``, ``--diff``, ``link --calibration``, ``hil --bootrom``) reads through ``read_input``:
 
 - the path must be a regular file. A FIFO would block the open or the read forever
   and ``/dev/zero`` would fill memory, so the type is checked with ``os.stat``

@@ -46,6 +46,7 @@ from elftools.common.exceptions import ELFError
 from elftools.elf.elffile import ELFFile
 
 from tinydsm.config import rp2040
+from tinydsm.config.files import read_input
 from tinydsm.model.errors import TinyDsmError
 
 __all__ = ["Bridge", "BridgeError", "RunResult", "node_path", "rp2040js_path", "available", "why_unavailable",
@@ -58,6 +59,8 @@ BRIDGE_JS = _HERE / "bridge.mjs"
 _ROOT = _HERE.parent.parent
 #: The RP2040 B1 bootrom's size: 4,096 little-endian words.
 BOOTROM_BYTES = 16 * 1024
+#: The largest --bootrom file read: rp2040js's demo/bootrom.ts spells the 16 KiB in some 50 KB of text.
+MAX_BOOTROM_FILE_BYTES = 1 << 20
 #: Where every RP2040 bootrom holds its magic, "M", "u", 1 (the datasheet's "Bootrom Contents";
 #: the byte after it is the ROM's version, 2 for B1): the SDK's ROM lookups start there.
 BOOTROM_MAGIC_AT, BOOTROM_MAGIC = 0x10, b"Mu\x01"
@@ -127,10 +130,8 @@ def load_bootrom(path: str | Path) -> bytes:
     (4,096 ``0x...`` words in a Uint32Array), with the ROM's magic at 0x10. Raises BridgeError
     naming the file otherwise."""
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise BridgeError("--bootrom", str(p), f"cannot be read ({e.strerror})") from None
+    # a regular file only, bounded: a FIFO or /dev/zero is refused, never waited on or read forever
+    data = read_input("--bootrom", path, MAX_BOOTROM_FILE_BYTES, "the RP2040 bootrom", BridgeError)
     if len(data) != BOOTROM_BYTES and (p.suffix == ".ts" or data.lstrip().startswith((b"export", b"//", b"/*"))):
         import re
 

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tinydsm.config.files import check_depth, read_input, unparsable
 from tinydsm.model.errors import UsageError
 
 __all__ = ["CameraCalibration", "FORMAT", "VERSION"]
@@ -28,6 +29,8 @@ __all__ = ["CameraCalibration", "FORMAT", "VERSION"]
 FORMAT = "tinydsm-camera-calibration"
 VERSION = 1
 _DIST_TERMS = (4, 5, 8, 12, 14)  # the lengths OpenCV's distortion model accepts
+#: The largest calibration file read: one with 14 coefficients and a long board record is ~1 KB.
+MAX_CALIBRATION_BYTES = 1 << 20
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,12 +78,16 @@ class CameraCalibration:
     @classmethod
     def load(cls, path: str | Path, key: str = "--calibration") -> "CameraCalibration":
         """Read and check a calibration file; UsageError naming the field for a bad one."""
+        what = "a calibration file"
+        # a regular file only, bounded: a FIFO or /dev/zero is refused, never waited on or read forever
+        raw = read_input(key, path, MAX_CALIBRATION_BYTES, what)
         try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise UsageError(key, str(path), exc.strerror or "cannot be read") from None
+            data = json.loads(raw.decode("utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError):
             raise UsageError(key, str(path), "is not a JSON calibration file (tinydsm link calibrate writes one)") from None
+        except (RecursionError, ValueError) as exc:  # nested beyond the parser, a number of 5,000 digits
+            raise unparsable(key, str(path), exc, what) from None
+        check_depth(key, str(path), data, what)
         where = f"{key} {path}"
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise UsageError(f"{where}: format", data.get("format") if isinstance(data, dict) else None,
