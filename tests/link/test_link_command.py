@@ -354,6 +354,7 @@ def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, ca
     err = _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path / "none" / "cam.json"))
     assert f"--out = '{tmp_path}/none/cam.json': cannot write" in err and "--camera" not in err
     assert "Is a directory" in _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path))
+    assert "--out = '': must name a file" in _one_line(capsys, "calibrate", "--camera", "97", "-o", "")
     (tmp_path / "cam.json").write_text("old")
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97", "-o",
                                                           str(tmp_path / "cam.json"))

@@ -65,6 +65,8 @@ class CameraCalibration:
         """UsageError, as ``save`` gives it, when ``path`` cannot be written: checked before
         a calibration's views are taken, which takes minutes. The temporary file ``save``
         writes is made and removed; ``path`` itself is left as it was."""
+        if not str(path):  # Path("") is ".", the current folder: named as what it is, not written into
+            raise UsageError("--out", "", "must name a file")
         path = Path(path)
         tmp = path.with_name(f".{path.name}.partial")
         try:
