@@ -254,6 +254,22 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     assert "has no link_frames symbol" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
+def test_an_empty_firmware_or_bootrom_is_refused_not_taken_for_none(tmp_path, capsys, monkeypatch):
+    """--firmware "" is not "build the config's" (nor the current folder searched for ELFs), and
+    --bootrom "" is not "take RP2040_BOOTROM": each is refused naming it; a device is no ELF."""
+    monkeypatch.delenv("PICO_SDK_PATH", raising=False)  # a build would be refused naming it instead
+    monkeypatch.setenv("RP2040_BOOTROM", str(_rom_like(tmp_path)))
+    noelf = tmp_path / "noelf"
+    noelf.write_bytes(bytes(100))
+    for argv, said in ((["--firmware", ""], "--firmware = '': must name a firmware ELF or the folder it is in"),
+                       (["--bootrom", "", "--firmware", str(noelf)], "--bootrom = '': must name a file"),
+                       (["--firmware", "/dev/null"], "--firmware = '/dev/null': is not a regular file")):
+        assert main(["hil", *argv, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and said in err, err
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.skipif(not (shutil.which("cmake") and shutil.which("arm-none-eabi-gcc")), reason="no cmake or ARM gcc")
 def test_an_sdk_the_firmware_cannot_be_built_with_is_one_line(tmp_path, capsys, monkeypatch):
     """PICO_SDK_PATH at an SDK 1.x (the project's CMakeLists refuses it): cmake's own message

@@ -54,6 +54,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _elf_of(path: str) -> Path:
+    if not path:  # Path("") is the current folder, searched for ELFs: refused, as every empty path is
+        raise UsageError("--firmware", path, "must name a firmware ELF or the folder it is in")
     p = Path(path)
     if p.is_dir():
         elves = sorted(p.rglob("*_firmware.elf")) or sorted(p.rglob("*.elf"))
@@ -63,8 +65,10 @@ def _elf_of(path: str) -> Path:
             shown = ", ".join(str(e.relative_to(p)) for e in elves[:4]) + (", ..." if len(elves) > 4 else "")
             raise UsageError("--firmware", path, f"holds {len(elves)} firmware ELFs ({shown}): name the one to run")
         return elves[0]
-    if not p.is_file():
+    if not p.exists():
         raise UsageError("--firmware", path, "does not exist")
+    if not p.is_file():  # a FIFO or a device: no ELF, and it would be waited on or read forever
+        raise UsageError("--firmware", path, "is not a regular file (the build's *_firmware.elf)")
     return p
 
 
@@ -139,12 +143,13 @@ def run(args: argparse.Namespace) -> int:
             elf = testfw.build(robot, experiment.seed)
         bootrom, entry = None, "vectors"
     else:
-        rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
-        if not rom:
+        # an empty --bootrom is refused by load_bootrom, not taken for no --bootrom; an empty variable is unset
+        rom = args.bootrom if args.bootrom is not None else os.environ.get("RP2040_BOOTROM") or None
+        if rom is None:
             raise UsageError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
                                                 "set RP2040_BOOTROM (docs/hil.md says where it is published)")
         bootrom = load_bootrom(rom)
-        elf = _elf_of(args.firmware) if args.firmware else build(robot, experiment.seed)
+        elf = _elf_of(args.firmware) if args.firmware is not None else build(robot, experiment.seed)
         entry = "boot2"
     sides = () if args.model_only else (HOST, TARGET)
     rows: list[dict] = []
@@ -206,7 +211,7 @@ def run(args: argparse.Namespace) -> int:
           f"{run.counts['frames_accepted']:,}, corrupt accepted {run.counts['corrupt_accepted']:,}, link timeouts "
           f"{run.counts['timeouts']:,}, FIFO overruns {run.counts['rx_dropped']:,} B, reversed stop pulses "
           f"{run.counts['reversed_tails']:,}{adc}")
-    what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
+    what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware is not None
             else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
     print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
     if run.divergence is not None:
