@@ -33,7 +33,7 @@ def test_a_sequence_that_drives_no_motor_is_refused_naming_the_skill(capsys, tmp
              "--skill = 'SOS'", "drives no motor", "choose one of MS")
 
 
-@pytest.mark.parametrize("skill", ["ML", "XX"])
+@pytest.mark.parametrize("skill", ["ML", "XX", ""])  # "" is a name too, not "the default"
 def test_a_skill_that_is_no_sequence_is_refused_naming_it(capsys, tmp_path, skill):
     _refused(capsys, tmp_path, ["--skill", skill], f"--skill = '{skill}'", "is not a sequence skill")
 

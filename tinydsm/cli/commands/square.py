@@ -91,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--config", args.config or "built-in",
                           f"robot {robot.name} has no sequence skill that drives a motor: no square to execute")
     never = never_developable(robot)
-    name = args.skill or next((m for m in moving if m not in never), moving[0])
+    # an empty --skill is refused below, as any other name that is no moving sequence: not taken for none
+    name = args.skill if args.skill is not None else next((m for m in moving if m not in never), moving[0])
     if name not in moving:
         sequences = [s.name for s in robot.skills if s.is_sequence]
         why = "drives no motor, so it has no endpoint error" if name in sequences else "is not a sequence skill"
@@ -144,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
                             [[str(r["run"]), f"{r['error_mm']:.2f}", f"{r['camera_error_mm']:.2f}",
                               f"{r['fitness']:.3f}"] for r in runs])
         text = (f"# Square accuracy (Sec. V-C)\n\n`tinydsm square --seed {args.seed} --minutes {args.minutes:g} "
-                f"--runs {args.runs}{body_flags(args)}" + (f" --skill {name}" if args.skill else "") + "`\n\n"
+                f"--runs {args.runs}{body_flags(args)}" + (f" --skill {name}" if args.skill is not None else "") + "`\n\n"
                 f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
                 f"{md}\n\n![squares](square.png)\n")
         (out / "summary.md").write_text(text)
