@@ -329,6 +329,12 @@ def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     assert cv2.imread(str(tmp_path / "board.png")).shape[:2] == (1700, 2300)
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97")
     assert "--squares = '7'" in _one_line(capsys, "calibrate", "--squares", "7")
+    # an empty path is no path: not the camera (nor the images of the current folder), not a calibration
+    assert "--images = '': is not a folder" in _one_line(capsys, "calibrate", "--camera", "97", "--images", "",
+                                                          "-o", str(tmp_path / "cam2.json"))
+    assert "--print-board = '': must name a file" in _one_line(capsys, "calibrate", "--camera", "97",
+                                                                "--print-board", "")
+    assert not (tmp_path / "cam2.json").exists()
 
 
 def test_link_calibrate_refuses_a_board_it_cannot_make(tmp_path, capsys):

@@ -267,7 +267,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
     spec = BoardSpec(squares=(cols, rows), square_mm=args.square_mm, marker_mm=args.marker_mm,
                      dictionary=args.dictionary)
     spec.check()
-    if args.print_board:
+    if args.print_board is not None:  # an empty one is refused, not taken for none (a calibration)
+        if not args.print_board:
+            raise UsageError("--print-board", args.print_board, "must name a file (a .png path)")
         path = Path(args.print_board)
         image = board_image(spec)
         try:
@@ -280,12 +282,12 @@ def run_calibrate(args: argparse.Namespace) -> int:
               "--square-mm and --marker-mm as measured")
         return 0
     positive("--views", args.views)
-    if not args.images and args.views < MIN_VIEWS:  # refused before the views are shown, not after
+    if args.images is None and args.views < MIN_VIEWS:  # refused before the views are shown, not after
         raise UsageError("--views", args.views, f"must be at least {MIN_VIEWS}: a calibration needs that many")
     CameraCalibration.check_writable(args.out)  # before the views, which take minutes to show
-    if args.images:
+    if args.images is not None:  # an empty one is refused, not taken for none (the camera) nor for "."
         folder = Path(args.images)
-        if not folder.is_dir():
+        if not args.images or not folder.is_dir():
             raise UsageError("--images", args.images, "is not a folder")
         files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
         frames = [cv2.imread(str(f), cv2.IMREAD_GRAYSCALE) for f in files]
