@@ -128,3 +128,39 @@ def test_seeds_says_what_each_seed_runs(command, runs, capsys):
     """--seeds counts seeds: an envelope group holds several settings, each run on every seed."""
     text = " ".join(_help(capsys, command).split())
     assert f"--seeds N seeds, {runs.removeprefix('seeds, ')}" in text, text
+
+
+def _value_options():
+    """(command, option, action) of every option that takes a value, of every command and subcommand."""
+    import argparse
+
+    from tinydsm.cli import build_parser
+
+    def walk(name, parser):
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub_name, sub in a.choices.items():
+                    yield from walk(f"{name} {sub_name}".strip(), sub)
+            elif a.option_strings and a.nargs != 0:
+                yield name, a.option_strings[-1], a
+
+    return list(walk("", build_parser()))
+
+
+#: Options whose absence is not "nothing" but a value the help must name (the config's, say).
+_MEANS_A_DEFAULT = {("verify", "--im-config"), ("verify", "--policy"), ("budget", "--policy"), ("run", "--seed"),
+                    ("hil", "--seed"), ("hil", "--minutes"), ("run", "--minutes"), ("link", "--rate")}
+
+
+def test_every_option_with_a_default_states_it_in_its_help():
+    """A value taken when the option is not given is said in --help: an option with a default
+    (--link-faults 0, link's --seed 1), and one whose absence means the config's value."""
+    missing = [f"{command} {option}" for command, option, a in _value_options()
+               if (a.default is not None or (command, option) in _MEANS_A_DEFAULT) and "default" not in (a.help or "")]
+    assert not missing, f"--help states no default for {missing}"
+
+
+def test_every_seed_option_states_its_range():
+    seeds = [(c, o, a) for c, o, a in _value_options() if o == "--seed"]
+    assert {c for c, _, _ in seeds} >= {"run", "square", "hil", "link"}
+    assert all("0 to 2**64 - 1" in a.help for _, _, a in seeds), [(c, a.help) for c, _, a in seeds]

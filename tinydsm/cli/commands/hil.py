@@ -32,7 +32,7 @@ FILES = ("trace.jsonl", "summary.json", "development.png")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    p.add_argument("--seed", type=int, metavar="N", help="random seed (default 1); the firmware is built with it")
+    p.add_argument("--seed", type=int, metavar="N", help="random seed, 0 to 2**64 - 1 (default 1); the firmware is built with it")
     p.add_argument("--minutes", type=float, metavar="M",
                    help=f"emulated minutes, at most {MAX_MINUTES:g} (default 15)")
     fw = p.add_mutually_exclusive_group()
@@ -45,7 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the RP2040 B1 bootrom, raw 16 KiB or rp2040js's demo/bootrom.ts (default: RP2040_BOOTROM)")
     p.add_argument("--rate", type=int, default=100, metavar="HZ", help="camera frames per second (default 100)")
     p.add_argument("--link-faults", type=float, default=0.0, metavar="RATE",
-                   help="per byte, each of noise, a bit flip and a drop (e.g. 0.01)")
+                   help="per byte, each of noise, a bit flip and a drop, in [0, 0.5) (e.g. 0.01; default: 0, a clean link)")
     p.add_argument("--link-silence", metavar="AT,SECONDS", help="the link carries nothing from AT s for SECONDS")
     p.add_argument("--link-burst", type=float, metavar="AT", help="an unpaced burst of noise at AT s (FIFO overrun)")
     p.add_argument("--model-only", action="store_true",

@@ -48,7 +48,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--minutes", type=float, default=15.0, metavar="M",
                    help=f"how long to develop, at most {MAX_MINUTES:g} (default 15; sim: simulated minutes)")
     p.add_argument("--seed", type=int, default=1, metavar="N",
-                   help="the firmware's DSM seed (the generated firmware's is 1) and the sim world's")
+                   help="the firmware's DSM seed and the sim world's, 0 to 2**64 - 1 (default 1, the generated "
+                        "firmware's)")
     p.add_argument("--emulator", metavar="SOCKET",
                    help="sim: the side channel of an emulated board (tinydsm/hil/board.py) whose link is --port: "
                         "the link runs on its emulated clock and the world moves by its motor pins, as in "

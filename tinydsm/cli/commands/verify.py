@@ -53,7 +53,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--minutes", type=float, metavar="M",
                    help=f"simulated minutes per seed, at most {MAX_MINUTES:g} (default: the experiment's, else 15)")
     p.add_argument("--im-config", metavar="NAME", default=None,
-                   help=f"an IM configuration of the paper's Table III: {', '.join(IM_CONFIG_NAMES)}")
+                   help=f"an IM configuration of the paper's Table III: {', '.join(IM_CONFIG_NAMES)} "
+                        "(default: the config's own [im])")
     p.add_argument("--policy", choices=POLICIES, default=None,
                    help="memory policy (default: the config's memory.policy)")
     p.add_argument("--experiment", metavar="F",
