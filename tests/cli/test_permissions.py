@@ -109,3 +109,19 @@ def test_a_stale_file_the_user_may_not_remove_undoes_the_whole_move(nobody):
     result = nobody.tinydsm("run", "--minutes", "0.05", "--seed", "2", "--out", str(shared))
     _one_line(result, "tinydsm run: error: --out = ", "Operation not permitted", "nothing written")
     assert _files(shared) == before and sorted(p.name for p in shared.iterdir()) == sorted(before)
+
+
+@pytest.mark.parametrize("argv", [["link", "calibrate", "--print-board", "{d}/board.png"],
+                                  ["link", "calibrate", "--camera", "97", "-o", "{d}/cam.json"],
+                                  ["scale", "--skills", "2", "-o", "{d}/s.toml"]],
+                         ids=["print-board", "calibrate -o", "scale -o"])
+def test_a_file_in_a_read_only_folder_is_one_line_with_the_reason(nobody, argv):
+    """A single file a command writes (config/files.py write_whole): the system's reason in one
+    line, not OpenCV's warning beside a guess at the extension; nothing left in the folder."""
+    if argv[0] == "link":
+        pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
+    locked = nobody.folder(f"read-only-{argv[0]}-{len(argv)}", 0o500)
+    result = nobody.tinydsm(*[a.format(d=locked) for a in argv])
+    _one_line(result, "cannot be written (Permission denied)")
+    locked.chmod(0o700)
+    assert list(locked.iterdir()) == []

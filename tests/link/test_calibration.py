@@ -95,3 +95,29 @@ def test_too_few_views_are_refused():
     _, frames = _views(3)
     with pytest.raises(UsageError, match="at least 8"):
         calibrate(frames)
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, OSError])
+def test_a_save_stopped_before_its_rename_leaves_the_old_file_and_no_temporary_one(tmp_path, monkeypatch, stop):
+    path = tmp_path / "cal.json"
+    path.write_text("old\n")
+
+    def replace(src, dst):
+        raise stop(28, "No space left on device")
+
+    monkeypatch.setattr("os.replace", replace)
+    with pytest.raises(KeyboardInterrupt if stop is KeyboardInterrupt else UsageError):
+        CAL.save(path)
+    assert [p.name for p in tmp_path.iterdir()] == ["cal.json"] and path.read_text() == "old\n"
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_a_saved_file_has_the_mode_a_plain_write_gives(tmp_path, umask):
+    import os
+
+    old = os.umask(umask)
+    try:
+        CAL.save(tmp_path / "cal.json")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "cal.json").stat().st_mode & 0o777 == 0o666 & ~umask

@@ -358,7 +358,7 @@ def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, ca
     written is refused before the camera is opened, and an existing file is left as it was."""
     pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
     err = _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path / "none" / "cam.json"))
-    assert f"--out = '{tmp_path}/none/cam.json': cannot write" in err and "--camera" not in err
+    assert f"--out = '{tmp_path}/none/cam.json': cannot be written (No such file" in err and "--camera" not in err
     assert "Is a directory" in _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path))
     assert "--out = '': must name a file" in _one_line(capsys, "calibrate", "--camera", "97", "-o", "")
     (tmp_path / "cam.json").write_text("old")

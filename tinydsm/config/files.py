@@ -1,4 +1,5 @@
-"""Reading a file the user names: bounded, never blocking, every failure one line naming the option.
+"""Reading a file the user names: bounded, never blocking, every failure one line naming the option;
+and writing one whole (``write_whole``).
 
 Every file option of every command (``--config``, ``--experiment``, ``--resume``,
 ``--trace``, ``--diff``, ``link --calibration``, ``hil --bootrom``) reads through ``read_input``:
@@ -17,19 +18,26 @@ budget report nests a few levels, and a document nested 50,000 deep would otherw
 end in a ``RecursionError`` in the parser or in the repr of an error message. A parser
 that fails otherwise than by the format's own error (its stack, a number of more than
 4,300 digits) is one line too (``unparsable``).
+
+A single file a command writes where the user says (``scale -o``, ``link calibrate -o`` and
+``--print-board``) is written by ``write_whole``: under a temporary name beside it, renamed
+over it only when whole, so an error, Ctrl-C or SIGTERM leaves the old file as it was and no
+temporary one. (A command's results folder is staged as a whole: cli/commands/common.py.)
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import stat
 import sys
+import tempfile
 from typing import Any
 
 from tinydsm.model.errors import TinyDsmError, UsageError
 
-__all__ = ["read_input", "check_depth", "nesting_depth", "unparsable", "os_reason", "MAX_DEPTH", "NAME_MAX",
+__all__ = ["read_input", "write_whole", "check_depth", "nesting_depth", "unparsable", "os_reason", "MAX_DEPTH", "NAME_MAX",
            "PATH_MAX"]
 
 #: The longest file name (one path component) and path, in bytes, Linux file systems take.
@@ -107,6 +115,36 @@ def read_input(key: str, path: str | os.PathLike[str], limit: int, what: str,
     if n > limit:
         raise big
     return b"".join(chunks)
+
+
+def write_whole(key: str, path: str | os.PathLike[str], data: bytes, error: type[TinyDsmError] = UsageError) -> None:
+    """Write ``data`` to ``path`` whole or not at all, with the mode a plain write would give
+    (0o666 less the umask): to a temporary file in its folder, renamed over it. On any failure,
+    Ctrl-C and SIGTERM included, the temporary file is removed and ``path`` is left as it was.
+    Raises ``error`` naming ``key`` and the path, with the system's reason. O(len(data))."""
+    text = os.fspath(path)
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(text) or ".", prefix=f".{os.path.basename(text)[:64]}.",
+                                   suffix=".partial")
+        os.fchmod(fd, 0o666 & ~_umask())
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, text)
+        tmp = None
+    except OSError as exc:
+        raise error(key, text, f"cannot be written ({os_reason(exc, text)})") from None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def _umask() -> int:
+    """The process's umask (reading it means setting it; it is set back at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def nesting_depth(data: Any, limit: int = MAX_DEPTH) -> int:

@@ -16,12 +16,15 @@ calibration of another camera or resolution is caught before a frame is sent.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tinydsm.config.files import check_depth, read_input, unparsable
+from tinydsm.config.files import check_depth, os_reason, read_input, unparsable, write_whole
 from tinydsm.model.errors import UsageError
 
 __all__ = ["CameraCalibration", "FORMAT", "VERSION"]
@@ -50,32 +53,25 @@ class CameraCalibration:
                 "rms_px": self.rms_px, "views": self.views, "board": self.board}
 
     def save(self, path: str | Path) -> None:
-        """Write the file whole: to a temporary file beside it, then renamed over it."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.partial")
-        try:
-            tmp.write_text(json.dumps(self.to_json(), indent=2) + "\n")
-            tmp.replace(path)
-        except OSError as exc:
-            tmp.unlink(missing_ok=True)
-            raise UsageError("--out", str(path), f"cannot write: {exc.strerror or exc}") from None
+        """Write the file whole: to a temporary file beside it, then renamed over it (write_whole)."""
+        write_whole("--out", path, (json.dumps(self.to_json(), indent=2) + "\n").encode("utf-8"))
 
     @staticmethod
     def check_writable(path: str | Path) -> None:
         """UsageError, as ``save`` gives it, when ``path`` cannot be written: checked before
-        a calibration's views are taken, which takes minutes. The temporary file ``save``
-        writes is made and removed; ``path`` itself is left as it was."""
+        a calibration's views are taken, which takes minutes. A temporary file is made in its
+        folder, as ``save`` makes one, and removed; ``path`` itself is left as it was."""
         if not str(path):  # Path("") is ".", the current folder: named as what it is, not written into
             raise UsageError("--out", "", "must name a file")
         path = Path(path)
-        tmp = path.with_name(f".{path.name}.partial")
         try:
             if path.is_dir():
-                raise IsADirectoryError(21, "Is a directory")
-            tmp.touch()  # a stale one of a run that was killed: save would replace it too
-            tmp.unlink()
+                raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR))
+            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:64]}.", suffix=".partial")
+            os.close(fd)
+            os.unlink(tmp)
         except OSError as exc:
-            raise UsageError("--out", str(path), f"cannot write: {exc.strerror or exc}") from None
+            raise UsageError("--out", str(path), f"cannot be written ({os_reason(exc, path)})") from None
 
     @classmethod
     def load(cls, path: str | Path, key: str = "--calibration") -> "CameraCalibration":

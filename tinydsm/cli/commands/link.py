@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from tinydsm.config.experiment import MAX_MINUTES
+from tinydsm.config.files import write_whole
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
 
@@ -273,12 +274,13 @@ def run_calibrate(args: argparse.Namespace) -> int:
             raise UsageError("--print-board", args.print_board, "must name a file (a .png path)")
         path = Path(args.print_board)
         image = board_image(spec)
-        try:
-            written = cv2.imwrite(str(path), image)
+        try:  # encoded here, written below: a file OpenCV cannot open is one line with its reason, not its warning
+            encoded, data = cv2.imencode(path.suffix, image)
         except cv2.error:  # no writer for the file's extension
-            written = False
-        if not written:
+            encoded = False
+        if not encoded:
             raise UsageError("--print-board", args.print_board, "cannot be written (a .png path?)")
+        write_whole("--print-board", args.print_board, data.tobytes())
         print(f"wrote {path}: print it at 254 dpi (10 px/mm), measure a square and a marker, and pass "
               "--square-mm and --marker-mm as measured")
         return 0

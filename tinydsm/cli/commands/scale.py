@@ -11,15 +11,13 @@ be read back), and written whole or not at all, with the user's umask.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 import stat
 import sys
-import tempfile
 from importlib import resources
 from pathlib import Path
 
-from tinydsm.config.files import os_reason, read_input
+from tinydsm.config.files import os_reason, read_input, write_whole
 from tinydsm.config.tables import MAX_CONFIG_BYTES
 from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import BudgetError, ConfigError, UsageError
@@ -36,13 +34,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--template", metavar="NAME", default="ML", help="the skill to copy: an atomic, move, sequence or written skill (default: ML)")
     p.add_argument("--config", metavar="F", help="base robot config TOML (default: the built-in millirobot)")
     p.add_argument("-o", "--out", metavar="FILE", required=True, help="the robot config to write")
-
-
-def _umask() -> int:
-    """The process's umask (reading it means setting it; it is set back at once)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def _check_out(path: str) -> Path:
@@ -83,20 +74,7 @@ def run(args: argparse.Namespace) -> int:
         text = with_store(text, scaled, budget_report(memory_map(scaled)).total_bytes, own="persist" in doc)
     except BudgetError:
         pass
-    tmp = None
-    try:  # written whole or not at all, with the mode a plain write would give (the umask's)
-        fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=".scale-")
-        os.fchmod(fd, 0o666 & ~_umask())
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, out)
-        tmp = None
-    except OSError as exc:
-        raise UsageError("-o", args.out, f"cannot be written ({os_reason(exc, args.out)})") from None
-    finally:  # an error, Ctrl-C or SIGTERM before the rename: the temporary file goes too
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
+    write_whole("-o", args.out, text.encode("utf-8"))  # whole or not at all, with the umask's mode
     print(f"{out}: {len(scaled.skills):,} skills, {args.skills:,} of them like {args.template}",
           file=sys.stderr)
     return 0
