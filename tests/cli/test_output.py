@@ -146,3 +146,52 @@ def test_an_out_through_a_dangling_symbolic_link_is_refused_before_any_work(tmp_
     assert err == [f"tinydsm run: error: --out = '{link / below}': {link} is a symbolic link to "
                    f"{tmp_path / 'unmounted'}, which does not exist"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+#: A command's move, slowed down: it pauses after each file it moves into OUT, and says when it first did.
+_SLOW_MOVE = """
+import os, sys, time
+from pathlib import Path
+from tinydsm.cli.commands import common
+
+out, flag = sys.argv[1], sys.argv[2]
+real = os.replace
+def slow(src, dst):
+    real(src, dst)
+    if os.path.dirname(os.path.abspath(dst)) == out:
+        Path(flag).touch()
+        time.sleep(0.4)
+os.replace = slow
+with common.output_folder(out, "run", ("a", "b", "c")) as stage:
+    for name in "abc":
+        (stage / name).write_text("first")
+"""
+
+
+def test_two_commands_moving_into_the_same_out_at_once_take_turns(tmp_path):
+    """Two runs into one --out that complete at the same moment: the second's move waits for the
+    first's, so --out holds one run's files whole, and a manifest that matches them."""
+    import hashlib
+    import subprocess
+    import sys
+    import time
+
+    from tinydsm.cli.commands.common import output_folder
+
+    out, flag = tmp_path / "out", tmp_path / "moving"
+    first = subprocess.Popen([sys.executable, "-c", _SLOW_MOVE, str(out), str(flag)])
+    try:
+        deadline = time.monotonic() + 60
+        while not flag.exists():  # the first is midway through its move
+            assert first.poll() is None and time.monotonic() < deadline, "the first command never moved a file"
+            time.sleep(0.01)
+        with output_folder(str(out), "run", ("a", "b", "c")) as stage:
+            for name in "abc":
+                (stage / name).write_text("second")
+    finally:
+        assert first.wait(timeout=60) == 0
+    texts = {name: (out / name).read_text() for name in "abc"}
+    assert len(set(texts.values())) == 1, texts  # one run's files, not a mix
+    manifest = (out / RESULTS_MANIFEST).read_text().splitlines()[1:]
+    assert sorted(manifest) == [f"run  {hashlib.sha256(texts[n].encode()).hexdigest()}  {n}" for n in "abc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["moving", "out"]  # no staging folder left

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import fcntl
 import hashlib
 import json
 import math
@@ -277,6 +278,9 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
     """
     anchor = check_out(path, files=files)
     out = Path(path)
+    lock_at = out.absolute().parent  # the same folder for every command moving into this --out
+    while not lock_at.is_dir():
+        lock_at = lock_at.parent
     name = out.absolute().name[:64] or "out"  # the staging folder's name must fit in 255 bytes too
     try:
         stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=anchor))
@@ -286,19 +290,43 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
         yield stage
         written = sorted(f.name for f in stage.iterdir())
         if not written:  # the command wrote nothing: make no folder, but take its earlier results away
-            _forget(stage, out, path, command, files)
+            with _moving_into(lock_at):
+                _forget(stage, out, path, command, files)
             return
         undeclared = [n for n in written if n not in files or not (stage / n).is_file()]
         if undeclared:  # the up-front check would have missed a folder in its place
             raise RuntimeError(f"tinydsm {command} wrote {', '.join(undeclared)}, which is not a file it declares")
-        stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
-        with _stops_ignored():  # the command has completed: a signal now must not split the move
-            _install(stage, out, path, stale)
+        with _moving_into(lock_at):  # another command completing into the same --out waits for this one
+            stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
+            with _stops_ignored():  # the command has completed: a signal now must not split the move
+                _install(stage, out, path, stale)
     except KeyboardInterrupt:
         _ignore_stops()
         raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+@contextmanager
+def _moving_into(folder: Path) -> Iterator[None]:
+    """Hold the move into an --out whose parent is ``folder`` (or, when that does not exist yet,
+    the nearest existing folder above it, as found when the command started) for this process
+    alone: two commands that complete into the same --out at once (a second sweep started
+    beside the first) take turns, so that neither moves its files and its manifest in between
+    the other's. An exclusive ``flock``, released when the move is done or the process ends;
+    waiting for it stays interruptible. A folder that cannot be opened or locked (no read
+    permission, a file system without locks) is moved into unlocked, as before."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except OSError:
+        yield
+        return
+    try:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 #: In --out: the files each command wrote there in its last run, one ``command  sha256  name`` a line.
