@@ -92,6 +92,7 @@ def test_the_command_writes_its_table_heatmap_and_sane_shares(tmp_path, capsys):
 @pytest.mark.parametrize("args, key", [
     (["--params", "warp_drive"], "--params"),
     (["--params", ","], "--params"),
+    (["--params", "default,camera,default"], "--params = 'default,camera,default': names default twice"),
     (["--seeds", "0"], "--seeds"),
     (["--minutes", "-1"], "--minutes"),
     (["--minutes", "inf"], "--minutes"),

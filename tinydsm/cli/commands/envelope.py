@@ -150,6 +150,9 @@ def _chosen(args: argparse.Namespace) -> list[Setting]:
     for g in groups:
         if g not in GROUPS:
             raise UsageError("--params", g, f"unknown group; choose from {', '.join(GROUPS)}")
+    twice = next((g for g in groups if groups.count(g) > 1), None)
+    if twice is not None:  # as sweep --configs refuses one: it would run once, the command line says twice
+        raise UsageError("--params", args.params, f"names {twice} twice")
     return [s for s in SETTINGS if s.group in groups]
 
 
