@@ -207,7 +207,8 @@ def test_a_malformed_address_from_the_environment_is_one_line_exit_2(tmp_path, m
     monkeypatch.setenv(SCHEDULER_ENV, address)
     assert main(["learners", "--seeds", "1", "--minutes", "1", "--out", str(tmp_path / "out")]) == 2
     line = _one_line(capsys)
-    assert line.startswith(f"tinydsm learners: error: --scheduler = {address!r}: ") and why in line, line
+    # named as the variable it came from: the user gave no --scheduler
+    assert line.startswith(f"tinydsm learners: error: {SCHEDULER_ENV} = {address!r}: ") and why in line, line
     assert list(tmp_path.iterdir()) == []
 
 

@@ -494,8 +494,8 @@ def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | Non
     from tinydsm.experiments.jobs import default_workers, run_jobs
 
     address = scheduler if scheduler is not None else os.environ.get(SCHEDULER_ENV) or None
-    if address is not None:
-        return _run_on_cluster(jobs, address, desc)
+    if address is not None:  # a bad address is named as where it came from: the option or the variable
+        return _run_on_cluster(jobs, address, desc, "--scheduler" if scheduler is not None else SCHEDULER_ENV)
     n = min(workers or default_workers(), max(len(jobs), 1))
     with progress(len(jobs), desc, unit="runs") as bar:
         if n == 1:
@@ -512,45 +512,46 @@ def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | Non
         return records
 
 
-def _connect(address: str) -> Any:
+def _connect(address: str, key: str = "--scheduler") -> Any:
     """A Dask client of the scheduler at ``address``, whose workers run this tinydsm.
-    Raises UsageError: distributed not installed, no scheduler there, another version."""
+    Raises UsageError naming ``key`` (--scheduler, or the variable it came from): distributed not
+    installed, no scheduler there, another version."""
     from tinydsm import __version__
 
     if not address.strip():
-        raise UsageError("--scheduler", address, "must name a scheduler, e.g. tcp://HOST:8786")
+        raise UsageError(key, address, "must name a scheduler, e.g. tcp://HOST:8786")
     try:
         from distributed import Client
         from distributed.comm.addressing import get_address_host_port
     except ImportError:
-        raise UsageError("--scheduler", address,
+        raise UsageError(key, address,
                          "needs Dask distributed: pip install 'tinydsm[cluster]'") from None
     # Checked before a Client exists: one stopped while it connects (a bad address, Ctrl-C)
     # would hang the exit for seconds closing itself.
     try:
         host, port = get_address_host_port(address)
     except ValueError as exc:  # an unknown protocol, no port, a malformed host:port
-        raise UsageError("--scheduler", address, f"is not a scheduler address ({exc})") from None
+        raise UsageError(key, address, f"is not a scheduler address ({exc})") from None
     silent = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s"
     if not address.startswith("ucx://"):  # every other scheme runs over TCP: is anything there?
         try:
             socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
         except TimeoutError:
-            raise UsageError("--scheduler", address, silent) from None
+            raise UsageError(key, address, silent) from None
         except OSError as exc:  # refused, no route, an unknown host
-            raise UsageError("--scheduler", address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
+            raise UsageError(key, address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
     try:  # a listener that never answers would hang a Client: ask it who it is, within the timeout
         identity = asyncio.run(asyncio.wait_for(_identity(address), CONNECT_TIMEOUT_S))
     except (OSError, TimeoutError, asyncio.TimeoutError):
-        raise UsageError("--scheduler", address, silent) from None
+        raise UsageError(key, address, silent) from None
     except Exception as exc:  # it answered, in another protocol
-        raise UsageError("--scheduler", address, f"is not a Dask scheduler ({type(exc).__name__})") from None
+        raise UsageError(key, address, f"is not a Dask scheduler ({type(exc).__name__})") from None
     if not isinstance(identity, dict) or identity.get("type") != "Scheduler":
-        raise UsageError("--scheduler", address, "is not a Dask scheduler")
+        raise UsageError(key, address, "is not a Dask scheduler")
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
     except (OSError, TimeoutError):  # it has just stopped
-        raise UsageError("--scheduler", address, silent) from None
+        raise UsageError(key, address, silent) from None
     try:  # a worker of another version would give other results; a worker joining later is not checked
         from importlib.metadata import version
 
@@ -559,12 +560,12 @@ def _connect(address: str) -> Any:
         client.close()
         if isinstance(exc, KeyboardInterrupt):
             raise
-        raise UsageError("--scheduler", address, f"a worker cannot run tinydsm ({type(exc).__name__}: {exc}); "
+        raise UsageError(key, address, f"a worker cannot run tinydsm ({type(exc).__name__}: {exc}); "
                          f"install tinydsm {__version__} on every worker") from None
     for worker, v in sorted(versions.items()):
         if v != __version__:
             client.close()
-            raise UsageError("--scheduler", address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
+            raise UsageError(key, address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
                              "every worker needs the same version")
     return client
 
@@ -581,17 +582,18 @@ async def _identity(address: str) -> object:
         comm.abort()
 
 
-def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
+def _run_on_cluster(jobs: Sequence, address: str, desc: str, key: str = "--scheduler") -> list:
     """The jobs on the cluster at ``address``, through the same ``concurrent.futures`` interface.
 
     ``pure=False``: every job is its own task, even two equal ones (Dask would otherwise key
     them by their arguments and run one). Records are ordered by job (run_jobs), so neither
     the number of workers nor the order of completion changes them. On Ctrl-C, SIGTERM or any
-    error the cluster's futures are cancelled before the exception goes on.
+    error the cluster's futures are cancelled before the exception goes on. ``key``: what a bad
+    address is named as (``_connect``).
     """
     from tinydsm.experiments.jobs import run_jobs
 
-    client = _connect(address)
+    client = _connect(address, key)
     try:
         pool = client.get_executor(pure=False, retries=CLUSTER_RETRIES)
         with progress(len(jobs), desc, unit="runs") as bar:
