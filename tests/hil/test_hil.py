@@ -267,6 +267,12 @@ def test_an_empty_firmware_or_bootrom_is_refused_not_taken_for_none(tmp_path, ca
         assert main(["hil", *argv, "--out", str(tmp_path / "o")]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and said in err, err
+    # a bootrom that came from the environment is named as the variable, not as a --bootrom never given
+    monkeypatch.setenv("RP2040_BOOTROM", str(noelf))
+    assert main(["hil", "--firmware", str(noelf), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tinydsm hil: error: RP2040_BOOTROM = ") and err.endswith(": is 100 bytes, not the RP2040 "
+                                                                                     "B1 bootrom's 16,384\n"), err
     assert not (tmp_path / "o").exists()
 
 

@@ -179,11 +179,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         robot = load_robot(args.config)
         load_experiment(None, seed=args.seed)  # the seed's checks (a uint64), as tinydsm link makes them
-        rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
-        if not rom:
+        # an empty --bootrom is refused by load_bootrom, not taken for none; an empty variable is unset
+        rom = args.bootrom if args.bootrom is not None else os.environ.get("RP2040_BOOTROM") or None
+        if rom is None:
             raise BridgeError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
                                                  "set RP2040_BOOTROM")
-        bootrom = load_bootrom(rom)
+        bootrom = load_bootrom(rom, "--bootrom" if args.bootrom is not None else "RP2040_BOOTROM")
         elf = args.firmware or build(robot, args.seed)
         with EmulatedBoard(elf, robot, bootrom) as board:
             print(link_command(args.config, board.path, board.socket_path, args.seed), flush=True)

@@ -125,25 +125,25 @@ def available() -> bool:
     return why_unavailable() is None
 
 
-def load_bootrom(path: str | Path) -> bytes:
+def load_bootrom(path: str | Path, key: str = "--bootrom") -> bytes:
     """The B1 bootrom from ``path``: the raw 16 KiB binary, or rp2040js's ``demo/bootrom.ts``
     (4,096 ``0x...`` words in a Uint32Array), with the ROM's magic at 0x10. Raises BridgeError
-    naming the file otherwise."""
+    naming ``key`` (the option, or RP2040_BOOTROM when the path came from it) and the file otherwise."""
     p = Path(path)
     # a regular file only, bounded: a FIFO or /dev/zero is refused, never waited on or read forever
-    data = read_input("--bootrom", path, MAX_BOOTROM_FILE_BYTES, "the RP2040 bootrom", BridgeError)
+    data = read_input(key, path, MAX_BOOTROM_FILE_BYTES, "the RP2040 bootrom", BridgeError)
     if len(data) != BOOTROM_BYTES and (p.suffix == ".ts" or data.lstrip().startswith((b"export", b"//", b"/*"))):
         import re
 
         words = [int(w, 16) for w in re.findall(rb"0x([0-9a-fA-F]{1,8})", data)]
         if len(words) != BOOTROM_BYTES // 4:
-            raise BridgeError("--bootrom", str(p), f"holds {len(words):,} words, not the bootrom's {BOOTROM_BYTES // 4:,}")
+            raise BridgeError(key, str(p), f"holds {len(words):,} words, not the bootrom's {BOOTROM_BYTES // 4:,}")
         data = b"".join(w.to_bytes(4, "little") for w in words)
     if len(data) != BOOTROM_BYTES:
-        raise BridgeError("--bootrom", str(p), f"is {len(data):,} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES:,}")
+        raise BridgeError(key, str(p), f"is {len(data):,} bytes, not the RP2040 B1 bootrom's {BOOTROM_BYTES:,}")
     magic = data[BOOTROM_MAGIC_AT:BOOTROM_MAGIC_AT + len(BOOTROM_MAGIC)]
     if magic != BOOTROM_MAGIC:  # the firmware would fault at its first ROM call, blamed on it
-        raise BridgeError("--bootrom", str(p), f"is no RP2040 bootrom: its bytes at 0x{BOOTROM_MAGIC_AT:x} are "
+        raise BridgeError(key, str(p), f"is no RP2040 bootrom: its bytes at 0x{BOOTROM_MAGIC_AT:x} are "
                                                f"{magic.hex(' ')}, not the ROM's magic 4d 75 01 ('Mu', 1)")
     return data
 

@@ -148,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
         if rom is None:
             raise UsageError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
                                                 "set RP2040_BOOTROM (docs/hil.md says where it is published)")
-        bootrom = load_bootrom(rom)
+        bootrom = load_bootrom(rom, "--bootrom" if args.bootrom is not None else "RP2040_BOOTROM")
         elf = _elf_of(args.firmware) if args.firmware is not None else build(robot, experiment.seed)
         entry = "boot2"
     sides = () if args.model_only else (HOST, TARGET)
