@@ -436,6 +436,8 @@ def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
         f"python -m tinydsm.hil.board: error: --firmware = '{fake}': is not an ELF file (the build's *_firmware.elf)"]
     assert board.main(["--firmware", str(tmp_path / "none.elf"), "--bootrom", str(rom)]) == 2
     assert "cannot be read (No such file or directory)" in capsys.readouterr().err
+    assert board.main(["--firmware", str(fake), "--bootrom", ""]) == 2  # not taken for RP2040_BOOTROM
+    assert capsys.readouterr().err.splitlines() == ["python -m tinydsm.hil.board: error: --bootrom = '': must name a file"]
     assert not (tmp_path / "o").exists()
 
 
