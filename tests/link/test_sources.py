@@ -96,6 +96,17 @@ def test_a_bad_trace_row_is_refused_naming_its_line_and_field(tmp_path, line, fi
     assert f"line 2, {field}" in str(exc.value)
 
 
+@pytest.mark.parametrize("line, said", [("[" * 100_000 + "]" * 100_000, "nests too deeply to be parsed"),
+                                        ('{"t_ms": ' + "9" * 5000 + "}", "holds a number of more than 4,300 digits")])
+def test_a_trace_row_its_parser_cannot_take_is_refused_naming_its_line(tmp_path, line, said):
+    """A RecursionError or the int digit limit's ValueError of json.loads: one line, not a traceback."""
+    path = tmp_path / "t.jsonl"
+    path.write_text('{"t_ms": 0, "packets": [[0, 0, 0, 0]]}\n' + line + "\n")
+    with pytest.raises(UsageError) as exc:
+        ReplaySource(path)
+    assert "line 2, row" in str(exc.value) and said in str(exc.value)
+
+
 def test_a_csv_replays_in_mm_and_degrees_with_lost_frames(tmp_path):
     path = tmp_path / "poses.csv"
     path.write_text("t,x,y,psi\n0.0,440,290,0\n0.033,,,\n0.066,441.5,290.25,-90.5\n")

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
+from tinydsm.config.files import unparsable
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_from_float, q16_wrap_deg
 from tinydsm.model.sas import POSE_XY_MAX, Action, PosePacket, pose_in_domain
@@ -128,6 +129,8 @@ def read_trace(path: Path) -> list[Reading]:
             row = json.loads(line)
         except json.JSONDecodeError as exc:
             raise UsageError(_where(path, n, "row"), line.strip(), f"not JSON ({exc.msg})") from None
+        except (RecursionError, ValueError) as exc:  # nested beyond the parser, a number of 5,000 digits
+            raise unparsable(_where(path, n, "row"), line.strip(), exc, "a trace row") from None
         if not isinstance(row, dict):
             raise UsageError(_where(path, n, "row"), line.strip(), "not a trace row (a JSON object)")
         events = row.get("events")
