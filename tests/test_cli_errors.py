@@ -809,3 +809,35 @@ def test_a_robot_config_and_an_experiment_given_the_other_way_round_are_told_so(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0]
     assert not (tmp_path / "out").exists()
+
+
+# --- a standard stream the caller closed -------------------------------------------------------
+
+
+def _with_closed(fd: int, *argv: str) -> "subprocess.CompletedProcess[str]":
+    """``python -m tinydsm ARGV`` started with descriptor ``fd`` closed (a shell's ``>&-``); the other two piped."""
+    import subprocess
+    import sys
+
+    pipe = {f: subprocess.PIPE for f in (1, 2) if f != fd}
+    return subprocess.run([sys.executable, "-m", "tinydsm", *argv], cwd=Path(__file__).resolve().parents[1],
+                          stdout=pipe.get(1), stderr=pipe.get(2), text=True, timeout=300,
+                          preexec_fn=lambda: os.close(fd))
+
+
+def test_a_closed_stdout_is_refused_up_front_in_one_line(tmp_path):
+    """`tinydsm run >&-`: what it prints has nowhere to go; refused before any work, not a traceback after it."""
+    r = _with_closed(1, "run", "--minutes", "0.05", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2
+    assert r.stderr == "tinydsm run: error: cannot write its output (standard output is closed)\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_closed_stderr_swallows_the_messages_and_the_command_still_completes(tmp_path):
+    """`tinydsm run 2>&-`: the progress bar and any message go nowhere; the run and its files are whole."""
+    r = _with_closed(2, "run", "--minutes", "0.05", "--out", str(tmp_path / "o"))
+    assert r.returncode == 0, r.stdout
+    assert "wrote" in r.stdout
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [".tinydsm-results", "development.png", "image.bin",
+                                                                  "summary.json", "trace.jsonl"]
+    assert _with_closed(2, "run", "--minutes", "0", "--out", str(tmp_path / "p")).returncode == 2

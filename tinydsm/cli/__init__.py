@@ -3,7 +3,8 @@
 Each subcommand lives in ``tinydsm.cli.commands.<name>`` with ``add_arguments`` and
 ``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
 Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
-written (commands/common.py); output that finds no room (a full disk) one line and exit 2.
+written (commands/common.py); output that finds no room (a full disk) one line and exit 2,
+and so does a closed stdout, before any work.
 """
 
 from __future__ import annotations
@@ -97,6 +98,9 @@ def command_name(argv: list[str] | None = None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     command = command_name(argv)  # before the parser is built (it imports every command)
+    if not _standard_streams():  # `tinydsm budget >&-`: what it prints has nowhere to go
+        print(f"{command}: error: cannot write its output (standard output is closed)", file=sys.stderr)
+        return 2
     try:
         with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
             argv = sys.argv[1:] if argv is None else argv
@@ -127,6 +131,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{command}: error: cannot write its output ({os.strerror(exc.errno)})", file=sys.stderr)
         _drop_stdout()
         return 2
+
+
+def _standard_streams() -> bool:
+    """Give each standard stream the caller closed (``>&-``, ``2>&-``) /dev/null, so that the
+    next file opened cannot take its descriptor: a result file that a child process (the
+    compiler, node) or a C library would then write its output into. A closed stderr swallows
+    the messages (the exit status still tells); returns False when stdout was closed."""
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            os.open(os.devnull, os.O_RDWR)  # the lowest free descriptor: this one
+    if sys.stderr is None:  # Python found fd 2 closed at its start
+        sys.stderr = open(os.devnull, "w")
+    return sys.stdout is not None
 
 
 #: The errors of a write that found no room: a full disk or device, a quota, a file size limit.
