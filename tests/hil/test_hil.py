@@ -267,6 +267,9 @@ def test_an_empty_firmware_or_bootrom_is_refused_not_taken_for_none(tmp_path, ca
         assert main(["hil", *argv, "--out", str(tmp_path / "o")]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and said in err, err
+    # the test firmware runs without a bootrom: one given beside it is refused, not ignored
+    assert main(["hil", "--test-firmware", "--bootrom", str(noelf), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.endswith(": goes with the SDK firmware only: --test-firmware runs without one\n")
     # a bootrom that came from the environment is named as the variable, not as a --bootrom never given
     monkeypatch.setenv("RP2040_BOOTROM", str(noelf))
     assert main(["hil", "--firmware", str(noelf), "--out", str(tmp_path / "o")]) == 2

@@ -237,6 +237,18 @@ def test_ports_not_where_the_firmware_logs_are_refused_before_they_open(tmp_path
     assert not list(tmp_path.glob(".*partial")) and not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("source, option, value, goes", [
+    ("sim", "--file", "t.csv", "replay"), ("replay", "--calibration", "cal.json", "aruco"),
+    ("aruco", "--rate", "10", "replay or sim"), ("sim", "--world-marker-id", "1", "aruco"),
+    ("replay", "--marker-height-mm", "12", "aruco")])
+def test_an_option_of_another_source_is_refused_not_ignored(tmp_path, capsys, source, option, value, goes):
+    """A --file beside --source sim would replay nothing; the camera paces itself (--rate): each
+    is refused naming the source it goes with, before the port, the file or the camera is opened."""
+    err = _one_line(capsys, "--source", source, option, value, "--port", "p", "--out", str(tmp_path / "out"))
+    assert f"{option} = " in err and f"goes with --source {goes} only" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
     out = str(tmp_path / "out")
     (tmp_path / "t.csv").write_text("0,1,2,3\n")

@@ -124,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
     from tinydsm.toolchain.verify import HOST, TARGET
 
     check_counts(args)
+    if args.test_firmware and args.bootrom is not None:  # it would do nothing: refused, not ignored
+        raise UsageError("--bootrom", args.bootrom, "goes with the SDK firmware only: --test-firmware runs without one")
     robot = robot_from(args, develops=True)
     experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
     if not 0.0 <= args.link_faults < 0.5:

@@ -87,15 +87,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 # -- tinydsm link -------------------------------------------------------------------------------
 
 
-def _source(args: argparse.Namespace, robot):
-    from tinydsm.link.sources import SOURCES, ReplaySource
+def _check_source(args: argparse.Namespace) -> None:
+    """--source is one of SOURCES, and no option of another source is given: it would do nothing
+    (a --file beside --source sim is no replay), so it is refused, as budget refuses one that
+    does not apply."""
+    from tinydsm.link.sources import SOURCES
 
     if args.source is None:
         raise UsageError("--source", None, f"required: one of {', '.join(SOURCES)}")
     if args.source not in SOURCES:
         raise UsageError("--source", args.source, f"unknown source; choose one of {', '.join(SOURCES)}")
-    if args.emulator is not None and args.source != "sim":
-        raise UsageError("--emulator", args.emulator, "goes with --source sim only")
+    for option, value, goes in (("--emulator", args.emulator, ("sim",)), ("--file", args.file, ("replay",)),
+                                ("--rate", args.rate, ("replay", "sim")), ("--calibration", args.calibration, ("aruco",)),
+                                ("--world-marker-id", args.world_marker_id, ("aruco",)),
+                                ("--marker-height-mm", args.marker_height_mm, ("aruco",))):
+        if value is not None and args.source not in goes:
+            raise UsageError(option, value, f"goes with --source {' or '.join(goes)} only")
+
+
+def _source(args: argparse.Namespace, robot):
+    """What makes the pose source of --source (its options checked by _check_source), and checks the rest of them."""
+    from tinydsm.link.sources import ReplaySource
+
     if args.source == "replay":
         if args.file is None:
             raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
@@ -157,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
     from tinydsm.experiments.summary import format_summary, summarise
 
     check_counts(args)
+    _check_source(args)  # before --rate takes its default
     if args.rate is None and args.emulator is not None:
         from tinydsm.sim.camera import DEFAULT_RATE_HZ
 
