@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 
 import pytest
 
@@ -195,3 +196,23 @@ def test_two_commands_moving_into_the_same_out_at_once_take_turns(tmp_path):
     manifest = (out / RESULTS_MANIFEST).read_text().splitlines()[1:]
     assert sorted(manifest) == [f"run  {hashlib.sha256(texts[n].encode()).hexdigest()}  {n}" for n in "abc"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["moving", "out"]  # no staging folder left
+
+
+def test_an_ascii_locale_writes_the_same_files_and_escapes_what_it_prints(tmp_path):
+    """LANG unset and no locale coercion: Python's locale encoding is ASCII. The files are UTF-8
+    whatever the locale (the same bytes as in a UTF-8 one), and the table printed escapes its
+    "–" rather than end the command in a UnicodeEncodeError after its runs, with nothing written."""
+    import os
+    import subprocess
+    import sys
+
+    argv = ["learners", "--seeds", "1", "--minutes", "0.05", "--workers", "1"]
+    assert main([*argv, "--out", str(tmp_path / "utf8")]) == 0
+    env = dict(os.environ, LC_ALL="C", PYTHONCOERCECLOCALE="0", PYTHONUTF8="0")
+    r = subprocess.run([sys.executable, "-m", "tinydsm", *argv, "--out", str(tmp_path / "ascii")], env=env,
+                       capture_output=True, cwd=Path(__file__).resolve().parents[2], timeout=300)
+    assert r.returncode == 0, r.stderr.decode(errors="replace")
+    assert b"min\\u2013max" in r.stdout
+    for name in ("summary.md", "results.json", "runs.csv"):
+        assert (tmp_path / "ascii" / name).read_bytes() == (tmp_path / "utf8" / name).read_bytes(), name
+    assert "–" in (tmp_path / "ascii" / "summary.md").read_text(encoding="utf-8")

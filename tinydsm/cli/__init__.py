@@ -10,6 +10,7 @@ and so does a closed stdout, before any work.
 from __future__ import annotations
 
 import argparse
+import codecs
 import errno
 import functools
 import importlib
@@ -137,7 +138,8 @@ def _standard_streams() -> bool:
     """Give each standard stream the caller closed (``>&-``, ``2>&-``) /dev/null, so that the
     next file opened cannot take its descriptor: a result file that a child process (the
     compiler, node) or a C library would then write its output into. A closed stderr swallows
-    the messages (the exit status still tells); returns False when stdout was closed."""
+    the messages (the exit status still tells); returns False when stdout was closed. A stdout
+    whose encoding is not UTF-8 escapes what it cannot encode, rather than fail after the work."""
     for fd in (0, 1, 2):
         try:
             os.fstat(fd)
@@ -145,7 +147,11 @@ def _standard_streams() -> bool:
             os.open(os.devnull, os.O_RDWR)  # the lowest free descriptor: this one
     if sys.stderr is None:  # Python found fd 2 closed at its start
         sys.stderr = open(os.devnull, "w")
-    return sys.stdout is not None
+    if sys.stdout is None:
+        return False
+    if codecs.lookup(sys.stdout.encoding).name != "utf-8":  # an ASCII or Latin-1 locale: a table's "—" as \u2014
+        sys.stdout.reconfigure(errors="backslashreplace")
+    return True
 
 
 #: The errors of a write that found no room: a full disk or device, a quota, a file size limit.

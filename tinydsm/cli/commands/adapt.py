@@ -33,6 +33,7 @@ from .common import (
     seed_range,
     seeds_flag,
     write_json,
+    write_text,
 )
 
 __all__ = ["add_arguments", "run", "FILES", "analyse", "experience_back", "segment_w", "relearn_figure", "w_cell"]
@@ -235,7 +236,7 @@ def run(args: argparse.Namespace) -> int:
         ax_f.set_xlabel("simulated time [min]")
         ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min, seed {r0.seed}")
         save_figure(fig, out / "adapt.png")
-        (out / "summary.md").write_text(
+        write_text(out / "summary.md",
             f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} --at {args.at:g} "
             f"--grams {args.grams:g}{body_flags(args)}`"
             f"\n\n{md}\n\n{_legend(window)}\n\n{w_line}\n\n![adaptation](adapt.png)\n")

@@ -55,7 +55,7 @@ from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignore
 __all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "bar_format",
-           "positive", "strict", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
+           "positive", "strict", "write_json", "write_jsonl", "write_text", "output_folder", "run_all", "markdown_table", "fmt_min",
            "check_out", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
            "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
@@ -620,12 +620,18 @@ def strict(data: Any) -> Any:
     return data
 
 
+def write_text(path: Path, text: str) -> None:
+    """A result file's text in UTF-8, whatever the locale: its bytes are no more the machine's than
+    the seed's, and an ASCII locale (LANG unset, no coercion) cannot refuse its "—" after the run."""
+    path.write_text(text, encoding="utf-8")
+
+
 def write_json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(strict(data), indent=2, allow_nan=False) + "\n")
+    write_text(path, json.dumps(strict(data), indent=2, allow_nan=False) + "\n")
 
 
 def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
-    with path.open("w") as fh:
+    with path.open("w", encoding="utf-8") as fh:
         for r in rows:
             fh.write(json.dumps(r, separators=(",", ":")) + "\n")
 

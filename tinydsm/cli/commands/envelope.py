@@ -44,6 +44,7 @@ from .common import (
     seed_range,
     seeds_flag,
     write_json,
+    write_text,
 )
 from .envelope_stats import censored_median, completion_min, held_share, reached_all_min
 
@@ -202,7 +203,7 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
     skills = (f"{len(goal)}: every skill of the KG" if not never else
               f"{len(goal)}, the skills this body can develop ({', '.join(never)} never can: it lacks what "
               "they need)")
-    (out / "summary.md").write_text(
+    write_text(out / "summary.md",
         f"# The development envelope\n\n`tinydsm envelope {seeds_flag(args)} --minutes {args.minutes:g}"
         + body_flags(args)
         + ("" if args.params == ",".join(GROUPS) else f" --params {args.params}") + "`\n\n"

@@ -30,6 +30,7 @@ from .common import (
     seed_range,
     seeds_flag,
     write_json,
+    write_text,
 )
 
 __all__ = ["add_arguments", "run", "FILES"]
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         ax.set_title(f"learners: mean fitness of {len(names)} skills, {args.seeds} runs each; band = min–max")
         save_figure(fig, out / "learners.png")
 
-        with (out / "runs.csv").open("w", newline="") as fh:
+        with (out / "runs.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["learner", "seed", "final_mean_fitness", "f_bar"] + [f"learned_min_{n}" for n in names])
             for r in records:
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
                                           "minutes": args.minutes, "learners": data})
         md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
                             table)
-        (out / "summary.md").write_text(
+        write_text(out / "summary.md",
             f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}"
             f"{body_flags(args)}`\n\n"
             f"{md}\n\n![mean fitness](learners.png)\n")

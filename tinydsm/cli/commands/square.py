@@ -34,6 +34,7 @@ from .common import (
     progress,
     robot_from,
     write_json,
+    write_text,
 )
 
 __all__ = ["add_arguments", "run", "FILES", "RecordingIO"]
@@ -148,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
                 f"--runs {args.runs}{body_flags(args)}" + (f" --skill {name}" if args.skill is not None else "") + "`\n\n"
                 f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
                 f"{md}\n\n![squares](square.png)\n")
-        (out / "summary.md").write_text(text)
+        write_text(out / "summary.md", text)
         print(md)
         print(f"mean cumulative endpoint error {np.mean(errors):.2f} mm over {args.runs} squares (paper: ~7.5 mm)")
     print(f"wrote {args.out}/summary.md, results.json, square.png")

@@ -36,6 +36,7 @@ from .common import (
     seed_range,
     seeds_flag,
     write_json,
+    write_text,
 )
 from .sweep_stats import paired_against, pareto_efficient, rank, rank_odds
 
@@ -104,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         paper_order = sorted(paper, key=lambda c: -paper[c]["score"])
 
         verdict = _verdict(paired, odds, order[0], names)
-        with (out / "runs.csv").open("w", newline="") as fh:
+        with (out / "runs.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["config", "seed", "f_bar", "H_bar", "Nmax_bar", "im_score", "final_mean_fitness",
                         "regressions"])
@@ -183,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
                 f"The p_post column of Table III sets {_P_POST_TEXT[args.p_post]} (`--p-post {args.p_post}`).\n\n"
                 "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
                 + ("\n![Paired differences](paired.png)\n" if paired else ""))
-        (out / "summary.md").write_text(text)
+        write_text(out / "summary.md", text)
         print(md)
         print("ranking:", " > ".join(order))
         print(verdict)
