@@ -11,6 +11,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from importlib import resources
 from pathlib import Path
 
@@ -443,3 +444,45 @@ def test_an_output_in_a_folder_the_user_cannot_write_is_staged_inside_it(unprivi
     assert f"(3 written, {len(project()) - 3} unchanged)" in done.stdout
     assert "c.im.N_init = 2621440;" in (base / "fw" / "generated" / "dsm_config.cpp").read_text()
     assert set(tree(base / "fw")) == set(project())  # no staging folder left inside
+
+
+#: generate of another robot into OUT, its install slowed: it pauses after each file it moves into OUT.
+_SLOW_GENERATE = """
+import os, sys, time
+from pathlib import Path
+
+out, flag, config = sys.argv[1], sys.argv[2], sys.argv[3]
+real = os.replace
+def slow(src, dst):
+    real(src, dst)
+    if os.path.abspath(dst).startswith(out + os.sep):
+        Path(flag).touch()
+        time.sleep(0.05)
+os.replace = slow
+from tinydsm.cli import main
+sys.exit(main(["generate", "--config", config, "-o", out]))
+"""
+
+
+def test_two_generates_into_one_folder_at_once_take_turns(tmp_path, capsys):
+    """A generate that starts while another is installing into the same folder waits for it:
+    the folder holds one robot's project whole, every file as its manifest says."""
+    out, flag = tmp_path / "fw", tmp_path / "moving"
+    assert main(["generate", "-o", str(out)]) == 0
+    led = str(Path(__file__).resolve().parent / "led-robot.toml")
+    first = subprocess.Popen([sys.executable, "-c", _SLOW_GENERATE, str(out), str(flag), led],
+                             stdout=subprocess.DEVNULL, cwd=Path(__file__).resolve().parents[2])
+    try:
+        deadline = time.monotonic() + 120
+        while not flag.exists():  # the first is midway through its install
+            assert first.poll() is None and time.monotonic() < deadline, "the first generate never moved a file"
+            time.sleep(0.01)
+        assert main(["generate", "-o", str(out)]) == 0
+    finally:
+        assert first.wait(timeout=120) == 0
+    capsys.readouterr()
+    entries = read_manifest(out)
+    assert entries is not None
+    for path, digest in entries.items():
+        assert hashlib.sha256((out / path).read_bytes()).hexdigest() == digest, path
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fw", "moving"]

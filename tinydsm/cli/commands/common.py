@@ -56,7 +56,7 @@ __all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "ad
            "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "bar_format",
            "positive", "strict", "write_json", "write_jsonl", "write_text", "output_folder", "run_all", "markdown_table", "fmt_min",
-           "check_out", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
+           "check_out", "lock_folder", "moving_into", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
            "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
 #: The environment variable that stands for --scheduler when it is not given.
@@ -278,9 +278,7 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
     """
     anchor = check_out(path, files=files)
     out = Path(path)
-    lock_at = out.absolute().parent  # the same folder for every command moving into this --out
-    while not lock_at.is_dir():
-        lock_at = lock_at.parent
+    lock_at = lock_folder(out)  # found now: the same folder for every command moving into this --out
     name = out.absolute().name[:64] or "out"  # the staging folder's name must fit in 255 bytes too
     try:
         stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=anchor))
@@ -290,13 +288,13 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
         yield stage
         written = sorted(f.name for f in stage.iterdir())
         if not written:  # the command wrote nothing: make no folder, but take its earlier results away
-            with _moving_into(lock_at):
+            with moving_into(lock_at):
                 _forget(stage, out, path, command, files)
             return
         undeclared = [n for n in written if n not in files or not (stage / n).is_file()]
         if undeclared:  # the up-front check would have missed a folder in its place
             raise RuntimeError(f"tinydsm {command} wrote {', '.join(undeclared)}, which is not a file it declares")
-        with _moving_into(lock_at):  # another command completing into the same --out waits for this one
+        with moving_into(lock_at):  # another command completing into the same --out waits for this one
             stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
             with _stops_ignored():  # the command has completed: a signal now must not split the move
                 _install(stage, out, path, stale)
@@ -307,15 +305,25 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
         shutil.rmtree(stage, ignore_errors=True)
 
 
+def lock_folder(out: Path) -> Path:
+    """The folder ``moving_into`` locks for a move into ``out``: its parent, or, when that does
+    not exist yet, the nearest existing folder above it. Found when the command starts, so that
+    a command that makes the parent meanwhile does not lead the next one to another lock."""
+    folder = out.absolute().parent
+    while not folder.is_dir():
+        folder = folder.parent
+    return folder
+
+
 @contextmanager
-def _moving_into(folder: Path) -> Iterator[None]:
-    """Hold the move into an --out whose parent is ``folder`` (or, when that does not exist yet,
-    the nearest existing folder above it, as found when the command started) for this process
+def moving_into(folder: Path) -> Iterator[None]:
+    """Hold the move into an output folder whose ``lock_folder`` is ``folder`` for this process
     alone: two commands that complete into the same --out at once (a second sweep started
-    beside the first) take turns, so that neither moves its files and its manifest in between
-    the other's. An exclusive ``flock``, released when the move is done or the process ends;
-    waiting for it stays interruptible. A folder that cannot be opened or locked (no read
-    permission, a file system without locks) is moved into unlocked, as before."""
+    beside the first, two generates) take turns, so that neither moves its files and its
+    manifest in between the other's, nor reads a folder the other is halfway through. An
+    exclusive ``flock``, released when the move is done or the process ends; waiting for it
+    stays interruptible. A folder that cannot be opened or locked (no read permission, a file
+    system without locks) is moved into unlocked, as before."""
     try:
         fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     except OSError:

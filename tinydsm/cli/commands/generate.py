@@ -39,7 +39,7 @@ from pathlib import Path, PurePosixPath
 
 from tinydsm.model.errors import UsageError
 
-from .common import add_config, robot_from
+from .common import add_config, lock_folder, moving_into, robot_from
 from .stops import ignore_stops, stops_ignored
 
 __all__ = ["add_arguments", "run", "MANIFEST", "ORIG", "manifest_text", "read_manifest", "destination",
@@ -236,26 +236,28 @@ def write_project(files: dict[str, bytes], out: Path, *, force: bool = False) ->
 
     Raises UsageError naming -o when ``out`` or a file in it is refused or cannot be
     written; then, and on Ctrl-C, ``out`` is left as it was and the staging folder removed.
+    Planned and installed under ``moving_into``: a generate into ``out`` at the same time waits.
     """
-    try:
-        plan = plan_project(files, out, force=force)
-    except OSError as exc:
-        raise _cannot(out, exc) from None
-    stage = _staging_folder(out)
-    try:
-        for path in plan.write:
-            target = stage / "project" / path
-            target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(files[path])
-        with stops_ignored():  # complete: a Ctrl-C or SIGTERM now must not split the install
-            _install(plan, stage)
-    except KeyboardInterrupt:
-        ignore_stops()
-        raise
-    except OSError as exc:
-        raise _cannot(out, exc) from None
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    with moving_into(lock_folder(out)):  # another generate into ``out`` plans after this one's install
+        try:
+            plan = plan_project(files, out, force=force)
+        except OSError as exc:
+            raise _cannot(out, exc) from None
+        stage = _staging_folder(out)
+        try:
+            for path in plan.write:
+                target = stage / "project" / path
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_bytes(files[path])
+            with stops_ignored():  # complete: a Ctrl-C or SIGTERM now must not split the install
+                _install(plan, stage)
+        except KeyboardInterrupt:
+            ignore_stops()
+            raise
+        except OSError as exc:
+            raise _cannot(out, exc) from None
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
     return plan
 
 
