@@ -408,7 +408,7 @@ def test_an_emulator_install_named_wrong_is_one_line(tmp_path, capsys, monkeypat
         with monkeypatch.context() as m:
             m.setenv(var, value)
             assert main(argv) == 2
-        assert capsys.readouterr().err == f"tinydsm hil: error: --firmware: {said}\n"
+        assert capsys.readouterr().err == f"tinydsm hil: error: emulator: {said}\n"  # not --firmware, never given
     assert not out.exists()
 
 

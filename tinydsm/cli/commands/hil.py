@@ -136,8 +136,8 @@ def run(args: argparse.Namespace) -> int:
                         _burst(args.link_burst, run_s))
     check_out(args.out, files=FILES)  # before the firmware is built, not after the run
     why = why_unavailable()
-    if why is not None:
-        raise UsageError("--firmware", None, why)
+    if why is not None:  # node or rp2040js (or the variable naming it): no option the user gave
+        raise UsageError("emulator", None, why)
     if args.test_firmware:
         from tinydsm.toolchain.native_build import build_errors
 
