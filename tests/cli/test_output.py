@@ -216,3 +216,34 @@ def test_an_ascii_locale_writes_the_same_files_and_escapes_what_it_prints(tmp_pa
     for name in ("summary.md", "results.json", "runs.csv"):
         assert (tmp_path / "ascii" / name).read_bytes() == (tmp_path / "utf8" / name).read_bytes(), name
     assert "–" in (tmp_path / "ascii" / "summary.md").read_text(encoding="utf-8")
+
+
+#: Each command that prints its table, with short arguments (square: long enough to develop its square).
+PRINTS = {
+    "learners": ["learners", "--seeds", "1", "--minutes", "0.05", "--workers", "1"],
+    "sweep": ["sweep", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--configs", "baseline"],
+    "adapt": ["adapt", "--seeds", "1", "--minutes", "0.2", "--at", "0.1", "--workers", "1"],
+    "envelope": ["envelope", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--params", "default"],
+    "square": ["square", "--runs", "2"],
+}
+
+
+@pytest.mark.parametrize("command", sorted(PRINTS))
+def test_a_reader_gone_before_the_table_is_printed_takes_no_result_away(tmp_path, command):
+    """`tinydsm sweep | head -1`: the reader may be gone when the table is printed. The files are
+    in --out by then; the command ends quietly (exit 1, as any command whose reader went away)."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the first line
+    try:
+        r = subprocess.run([sys.executable, "-m", "tinydsm", *PRINTS[command], "--out", str(tmp_path / "o")],
+                           stdout=write, stderr=subprocess.PIPE, text=True, timeout=300,
+                           env=dict(os.environ, PYTHONUNBUFFERED="1"),  # every print reaches the pipe at once
+                           cwd=Path(__file__).resolve().parents[2])
+    finally:
+        os.close(write)
+    assert r.returncode == 1 and r.stderr == "", r.stderr
+    assert (tmp_path / "o" / "summary.md").is_file() and (tmp_path / "o" / "results.json").is_file()

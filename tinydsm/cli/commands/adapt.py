@@ -237,10 +237,10 @@ def run(args: argparse.Namespace) -> int:
         ax_m.set_title(f"adaptation: +{args.grams:g} g at {args.at:g} min, seed {r0.seed}")
         save_figure(fig, out / "adapt.png")
         write_text(out / "summary.md",
-            f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} --at {args.at:g} "
-            f"--grams {args.grams:g}{body_flags(args)}`"
-            f"\n\n{md}\n\n{_legend(window)}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
-        print(md)
-        print(w_line)
+                   f"# Adaptation (Sec. V-B)\n\n`tinydsm adapt {seeds_flag(args)} --minutes {args.minutes:g} "
+                   f"--at {args.at:g} --grams {args.grams:g}{body_flags(args)}`"
+                   f"\n\n{md}\n\n{_legend(window)}\n\n{w_line}\n\n![adaptation](adapt.png)\n")
+    print(md)  # once the files are in --out: a reader gone (`| head`) cannot take them away
+    print(w_line)
     print(f"wrote {args.out}/summary.md, results.json, adapt.png")
     return 0

@@ -181,14 +181,15 @@ def run(args: argparse.Namespace) -> int:
             for s, robot in zip(settings, robots) for seed in seed_range(args)]
     with output_folder(args.out, "envelope", FILES) as out:
         records = run_all(jobs, args.workers, "envelope", args.scheduler)
-        _write(args, settings, base, records, out)
+        md = _write(args, settings, base, records, out)
+    print(md)  # once the files are in --out: a reader gone (`| head`) cannot take them away
     print(f"wrote {args.out}/summary.md, results.json, envelope.png")
     return 0
 
 
 def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig, records: list[RunRecord],
-           out: Path) -> None:
-    """The figures, the table, the heatmap and the summary, into the staged folder."""
+           out: Path) -> str:
+    """The figures, the table, the heatmap and the summary, into the staged folder; returns the table."""
     names = [k.name for k in base.skills]
     thresholds = {k.name: q16_to_float(k.f_threshold) for k in base.skills}
     never = never_developable(base)  # the settings change the world, never the body's SAS
@@ -203,7 +204,8 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
     skills = (f"{len(goal)}: every skill of the KG" if not never else
               f"{len(goal)}, the skills this body can develop ({', '.join(never)} never can: it lacks what "
               "they need)")
-    write_text(out / "summary.md",
+    write_text(
+        out / "summary.md",
         f"# The development envelope\n\n`tinydsm envelope {seeds_flag(args)} --minutes {args.minutes:g}"
         + body_flags(args)
         + ("" if args.params == ",".join(GROUPS) else f" --params {args.params}") + "`\n\n"
@@ -218,7 +220,7 @@ def _write(args: argparse.Namespace, settings: list[Setting], base: RobotConfig,
         "the run (so a seed can be complete at the end and not by then). held: the share of time a skill stayed at f_thr after first reaching it, mean over the "
         "seeds that reached it. regressions: a skill at f_thr falling below it, per run.\n\n"
         "![envelope](envelope.png)\n")
-    print(md)
+    return md
 
 
 def _early(minutes: float) -> bool:

@@ -102,9 +102,9 @@ def run(args: argparse.Namespace) -> int:
         md = markdown_table(["learner", "final mean f", "min–max"] + [f"{n}: min to f_thr (runs)" for n in names],
                             table)
         write_text(out / "summary.md",
-            f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}"
-            f"{body_flags(args)}`\n\n"
-            f"{md}\n\n![mean fitness](learners.png)\n")
-        print(md)
+                   f"# Learners (Sec. V-E-1)\n\n`tinydsm learners {seeds_flag(args)} --minutes {args.minutes:g}"
+                   f"{body_flags(args)}`\n\n"
+                   f"{md}\n\n![mean fitness](learners.png)\n")
+    print(md)  # once the files are in --out: a reader gone (`| head`) cannot take them away
     print(f"wrote {args.out}/summary.md, results.json, runs.csv, learners.png")
     return 0

@@ -150,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
                 f"Mean cumulative endpoint error: **{np.mean(errors):.2f} mm** (paper: about 7.5 mm)\n\n"
                 f"{md}\n\n![squares](square.png)\n")
         write_text(out / "summary.md", text)
-        print(md)
-        print(f"mean cumulative endpoint error {np.mean(errors):.2f} mm over {args.runs} squares (paper: ~7.5 mm)")
+    print(md)  # once the files are in --out: a reader gone (`| head`) cannot take them away
+    print(f"mean cumulative endpoint error {np.mean(errors):.2f} mm over {args.runs} squares (paper: ~7.5 mm)")
     print(f"wrote {args.out}/summary.md, results.json, square.png")
     return 0

@@ -185,18 +185,18 @@ def run(args: argparse.Namespace) -> int:
                 "![IM health](im_health.png)\n\n![Pareto](pareto.png)\n"
                 + ("\n![Paired differences](paired.png)\n" if paired else ""))
         write_text(out / "summary.md", text)
-        print(md)
-        print("ranking:", " > ".join(order))
-        print(verdict)
-        unresolved = [c for c, d in paired.items() if not d["resolved"]]
-        if unresolved:
-            seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
-            print(f"not resolved from {REFERENCE} by {seeds}: {', '.join(unresolved)}")
-        if odds:
-            for key in ("first", "last"):
-                likely = sorted(odds, key=lambda c: -odds[c][key])
-                print(f"odds of ranking {key} (bootstrap over seeds): "
-                      + ", ".join(f"{c} {odds[c][key]:.2f}" for c in likely if odds[c][key] >= 0.005))
+    print(md)  # once the files are in --out: a reader gone (`| head`) cannot take them away
+    print("ranking:", " > ".join(order))
+    print(verdict)
+    unresolved = [c for c, d in paired.items() if not d["resolved"]]
+    if unresolved:
+        seeds = f"{args.seeds} seed" + ("s" if args.seeds > 1 else "")
+        print(f"not resolved from {REFERENCE} by {seeds}: {', '.join(unresolved)}")
+    if odds:
+        for key in ("first", "last"):
+            likely = sorted(odds, key=lambda c: -odds[c][key])
+            print(f"odds of ranking {key} (bootstrap over seeds): "
+                  + ", ".join(f"{c} {odds[c][key]:.2f}" for c in likely if odds[c][key] >= 0.005))
     print(f"wrote {args.out}/summary.md, results.json, runs.csv, im_health.png, pareto.png"
           + (", paired.png" if paired else ""))
     return 0
