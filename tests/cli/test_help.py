@@ -164,3 +164,14 @@ def test_every_seed_option_states_its_range():
     seeds = [(c, o, a) for c, o, a in _value_options() if o == "--seed"]
     assert {c for c, _, _ in seeds} >= {"run", "square", "hil", "link"}
     assert all("0 to 2**64 - 1" in a.help for _, _, a in seeds), [(c, a.help) for c, _, a in seeds]
+
+
+@pytest.mark.parametrize("argv, unknown", [(["verify", "--seed", "3"], "--seed 3"), (["learners", "--seed", "2"], "--seed 2"),
+                                           (["run", "--min", "5"], "--min 5"), (["sweep", "--first", "4"], "--first 4")])
+def test_an_option_is_taken_by_its_whole_name_only(argv, unknown, capsys):
+    """argparse would take a prefix for the option it abbreviates: `verify --seed 3` as
+    --seeds 3, three seeds where seed 3 was meant. Refused instead, naming it."""
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and err == [f"tinydsm {argv[0]}: error: unrecognized arguments: {unknown}"], err

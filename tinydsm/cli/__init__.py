@@ -56,7 +56,13 @@ EPILOG_FILE = (", and writes nothing: the -o file is left as it was (it is writt
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits 2 with one line, as every other user error does."""
+    """argparse that exits 2 with one line, as every other user error does, and takes an option
+    by its whole name only: with abbreviations, ``verify --seed 3`` would be ``--seeds 3`` (three
+    seeds, not seed 3) and ``learners --seed 2`` two seeds, silently."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
