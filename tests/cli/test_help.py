@@ -175,3 +175,18 @@ def test_an_option_is_taken_by_its_whole_name_only(argv, unknown, capsys):
         main(argv)
     err = capsys.readouterr().err.strip().splitlines()
     assert e.value.code == 2 and err == [f"tinydsm {argv[0]}: error: unrecognized arguments: {unknown}"], err
+
+
+def test_a_value_that_starts_with_a_minus_sign_is_a_value():
+    """argparse takes "-5,0,-90" for an option ("expected one argument"): a marker at x = -5 mm
+    could not be given but as --world-marker-at=-5,0,-90. A negative number, one in e-notation
+    and a list of numbers whose first is negative are values; a word after a minus is not."""
+    from tinydsm.cli import build_parser
+
+    parser = build_parser(["link", "hil", "run"])
+    sub = next(a for a in parser._actions if a.dest == "command").choices
+    assert sub["link"].parse_args(["--world-marker-at", "-5,0,-90"]).world_marker_at == "-5,0,-90"
+    assert sub["hil"].parse_args(["--link-silence", "-1.5,2"]).link_silence == "-1.5,2"
+    assert sub["run"].parse_args(["--minutes", "-1e-3"]).minutes == -0.001
+    with pytest.raises(SystemExit):
+        sub["run"].parse_args(["--minutes", "-x"])

@@ -15,6 +15,7 @@ import errno
 import functools
 import importlib
 import os
+import re
 import sys
 from typing import Iterable
 
@@ -55,6 +56,10 @@ EPILOG_FILE = (", and writes nothing: the -o file is left as it was (it is writt
                "and renamed into place only when the command completes).")
 
 
+#: A negative number or a comma-separated list of numbers whose first is negative (-5, -.5, -1e3, -5,0,0).
+_NEGATIVE_NUMBERS = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d+(e[-+]?\d+)?)*$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that exits 2 with one line, as every other user error does, and takes an option
     by its whole name only: with abbreviations, ``verify --seed 3`` would be ``--seeds 3`` (three
@@ -63,6 +68,9 @@ class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs) -> None:
         kwargs.setdefault("allow_abbrev", False)
         super().__init__(*args, **kwargs)
+        # what argparse takes for a negative number, not an option: also a list of numbers that starts
+        # with one (--world-marker-at -5,0,0, refused as "expected one argument" otherwise) and 1e-3's form
+        self._negative_number_matcher = _NEGATIVE_NUMBERS
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
