@@ -124,3 +124,17 @@ def test_the_experiment_is_read_as_run_reads_it_minutes_overridden_by_the_comman
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "events[0].at_min = 16" in err[0] and "(1.0 min)" in err[0]
     assert not (tmp_path / "x").exists()
+
+
+def test_an_out_it_cannot_write_in_is_refused_before_the_runs(monkeypatch, capsys):
+    """--out under /proc passes the up-front check (its parent is a folder) but no folder can
+    be made there: refused when the staging folder is made, before the first seed runs, not
+    after every one of them."""
+    def no_run(*_args, **_kwargs):
+        raise AssertionError("a seed ran before --out was refused")
+
+    monkeypatch.setattr("tinydsm.cli.commands.verify.lockstep", no_run)
+    assert main(["verify", "--minutes", "0.05", "--out", "/proc/tinydsm-verify-out"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tinydsm verify: error: --out = '/proc/tinydsm-verify-out': cannot write in /proc") and \
+        err.count("\n") == 1, err

@@ -13,6 +13,7 @@ and their ms at the firmware's clock, beside the paper's time of a learning step
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import sys
 
@@ -68,7 +69,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     check_counts(args)
     if args.out is not None:
-        check_out(args.out, files=FILES)  # refused before the runs, not after them
+        check_out(args.out, files=FILES)  # refused before the runtime is built
     robot = robot_from(args, develops=True)
     if args.im_config is not None:
         if args.im_config not in IM_CONFIG_NAMES:
@@ -85,22 +86,23 @@ def run(args: argparse.Namespace) -> int:
 
     module = module_for(robot)
     target = _target(robot) if args.target else None
-    runs = []
-    total = args.seeds * minutes
-    with progress(total, "verify", unit="min") as bar:
-        for k, seed in enumerate(seed_range(args)):
-            done = k * minutes
-            run_ = lockstep(robot, seed, minutes, events, module=module, target=target,
-                            on_step=lambda t: bar.update(done + t / 60_000 - bar.n))
-            runs.append(run_)
-            if run_.divergence is not None:
-                break
-    steps = sum(r.steps for r in runs)
-    first = next((r for r in runs if r.divergence is not None), None)
-    # a cost is the target's only where the target decided as the model did: none after a divergence
-    cycles = _cycles(robot, runs, target.divider) if target is not None and first is None else None
-    if args.out is not None:
-        with output_folder(args.out, "verify", FILES) as out:
+    with contextlib.ExitStack() as stack:  # --out staged now: a folder it cannot write in is refused before the runs
+        out = None if args.out is None else stack.enter_context(output_folder(args.out, "verify", FILES))
+        runs = []
+        total = args.seeds * minutes
+        with progress(total, "verify", unit="min") as bar:
+            for k, seed in enumerate(seed_range(args)):
+                done = k * minutes
+                run_ = lockstep(robot, seed, minutes, events, module=module, target=target,
+                                on_step=lambda t: bar.update(done + t / 60_000 - bar.n))
+                runs.append(run_)
+                if run_.divergence is not None:
+                    break
+        steps = sum(r.steps for r in runs)
+        first = next((r for r in runs if r.divergence is not None), None)
+        # a cost is the target's only where the target decided as the model did: none after a divergence
+        cycles = _cycles(robot, runs, target.divider) if target is not None and first is None else None
+        if out is not None:
             write_json(out / "report.json", {
                 "robot": robot.name, "learner": robot.learner.kind, "policy": robot.memory.policy,
                 "im_config": args.im_config, "minutes": minutes, "seeds": [r.seed for r in runs],
