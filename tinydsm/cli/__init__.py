@@ -163,9 +163,21 @@ def _standard_streams() -> bool:
         sys.stderr = open(os.devnull, "w")
     if sys.stdout is None:
         return False
-    if codecs.lookup(sys.stdout.encoding).name != "utf-8":  # an ASCII or Latin-1 locale: a table's "—" as \u2014
+    if _encodes_all(sys.stdout) is False:  # an ASCII or Latin-1 locale: a table's "—" as \u2014
         sys.stdout.reconfigure(errors="backslashreplace")
     return True
+
+
+def _encodes_all(stream) -> bool | None:
+    """Whether ``stream`` encodes every character (UTF-8); None for a stream that cannot say or
+    be reconfigured (a StringIO a caller redirected stdout to)."""
+    encoding = getattr(stream, "encoding", None)
+    if not encoding or not hasattr(stream, "reconfigure"):
+        return None
+    try:
+        return codecs.lookup(encoding).name in ("utf-8", "utf-16", "utf-32")
+    except LookupError:
+        return None
 
 
 #: The errors of a write that found no room: a full disk or device, a quota, a file size limit.
