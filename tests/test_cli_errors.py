@@ -442,7 +442,27 @@ FILE_OPTIONS = {
                            "--out", "{o}"], "--config"),
     "scale --config": (["scale", "--skills", "2", "--config", "{f}", "-o", "{o}.toml"], "--config"),
     "generate --config": (["generate", "--config", "{f}", "-o", "{o}"], "--config"),
+    "link --calibration": (["link", "--source", "aruco", "--port", "x", "--log-port", "y", "--calibration", "{f}",
+                            "--out", "{o}"], "--calibration"),
+    "hil --bootrom": (["hil", "--bootrom", "{f}", "--out", "{o}"], "--bootrom"),
 }
+
+
+def _missing(case: str) -> str | None:
+    """Why FILE_OPTIONS[case] cannot run here (its command refuses first, for want of OpenCV or node), or None."""
+    if case.startswith("link"):
+        from tinydsm.link.aruco import require_cv2
+        from tinydsm.model.errors import TinyDsmError
+
+        try:
+            require_cv2()
+        except TinyDsmError as exc:
+            return str(exc)
+    if case.startswith("hil"):
+        from tinydsm.hil.bridge import why_unavailable
+
+        return why_unavailable()
+    return None
 SECONDS = 30  #: a FIFO that blocks fails the case under this alarm, not the suite
 
 
@@ -463,6 +483,8 @@ def refused_in_time(capsys, tmp_path: Path, case: str, path: str, *words: str) -
     import signal
 
     argv, key = FILE_OPTIONS[case]
+    if _missing(case):
+        pytest.skip(_missing(case))
     report = tmp_path / "report.json"
     if "{report}" in argv:
         report.write_text(builtin_report())
@@ -531,6 +553,8 @@ def test_a_missing_or_empty_path_is_refused(case, tmp_path, capsys):
     ("run --resume", 840, "is larger than this config's 840-byte image"),
     ("budget --trace", 256 << 20, "is larger than 256 MiB"),
     ("budget --diff B", 64 << 20, "is larger than 64 MiB"),
+    ("link --calibration", 1 << 20, "is larger than 1 MiB"),
+    ("hil --bootrom", 1 << 20, "is larger than 1 MiB"),
 ])
 def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tmp_path, capsys):
     big = tmp_path / "big"
@@ -542,9 +566,12 @@ def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tm
 def test_the_bounds_are_the_ones_the_code_uses():
     from tinydsm.cli.commands.budget import MAX_TRACE_BYTES
     from tinydsm.config.tables import MAX_CONFIG_BYTES
+    from tinydsm.hil.bridge import MAX_BOOTROM_FILE_BYTES
+    from tinydsm.link.calibration import MAX_CALIBRATION_BYTES
     from tinydsm.plan.diff import MAX_REPORT_BYTES
 
     assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
+    assert MAX_CALIBRATION_BYTES == MAX_BOOTROM_FILE_BYTES == 1 << 20
 
 
 def test_a_days_trace_and_a_detailed_report_fit_their_bounds_as_the_docs_say(tmp_path, capsys, monkeypatch):
@@ -590,6 +617,7 @@ def _nested(depth: int, kind: str) -> str:
     ("budget --config", "toml dotted key"), ("budget --config", "toml table header"),
     ("run --experiment", "toml array"), ("budget --diff B", "json"), ("budget --diff A", "json object"),
     ("budget --trace", "json"), ("budget --trace", "json object"),
+    ("link --calibration", "json"), ("link --calibration", "json object"),
 ])
 def test_a_document_nested_deeply_is_one_line(case, kind, depth, tmp_path, capsys):
     path = tmp_path / "deep"
@@ -602,6 +630,7 @@ def test_a_document_nested_deeply_is_one_line(case, kind, depth, tmp_path, capsy
     ("run --experiment", "minutes = " + "9" * 5000 + "\n"),
     ("budget --trace", '{"step": ' + "9" * 5000 + "}\n"),
     ("budget --diff A", '{"kind": "tinydsm.budget", "total_bytes": ' + "9" * 5000 + "}"),
+    ("link --calibration", '{"format": "tinydsm-camera-calibration", "views": ' + "9" * 5000 + "}"),
 ])
 def test_a_number_too_long_to_parse_is_one_line(case, text, tmp_path, capsys):
     path = tmp_path / "long"
@@ -795,3 +824,35 @@ def test_a_robot_config_and_an_experiment_given_the_other_way_round_are_told_so(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0]
     assert not (tmp_path / "out").exists()
+
+
+# --- a standard stream the caller closed -------------------------------------------------------
+
+
+def _with_closed(fd: int, *argv: str) -> "subprocess.CompletedProcess[str]":
+    """``python -m tinydsm ARGV`` started with descriptor ``fd`` closed (a shell's ``>&-``); the other two piped."""
+    import subprocess
+    import sys
+
+    pipe = {f: subprocess.PIPE for f in (1, 2) if f != fd}
+    return subprocess.run([sys.executable, "-m", "tinydsm", *argv], cwd=Path(__file__).resolve().parents[1],
+                          stdout=pipe.get(1), stderr=pipe.get(2), text=True, timeout=300,
+                          preexec_fn=lambda: os.close(fd))
+
+
+def test_a_closed_stdout_is_refused_up_front_in_one_line(tmp_path):
+    """`tinydsm run >&-`: what it prints has nowhere to go; refused before any work, not a traceback after it."""
+    r = _with_closed(1, "run", "--minutes", "0.05", "--out", str(tmp_path / "o"))
+    assert r.returncode == 2
+    assert r.stderr == "tinydsm run: error: cannot write its output (standard output is closed)\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_closed_stderr_swallows_the_messages_and_the_command_still_completes(tmp_path):
+    """`tinydsm run 2>&-`: the progress bar and any message go nowhere; the run and its files are whole."""
+    r = _with_closed(2, "run", "--minutes", "0.05", "--out", str(tmp_path / "o"))
+    assert r.returncode == 0, r.stdout
+    assert "wrote" in r.stdout
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == [".tinydsm-results", "development.png", "image.bin",
+                                                                  "summary.json", "trace.jsonl"]
+    assert _with_closed(2, "run", "--minutes", "0", "--out", str(tmp_path / "p")).returncode == 2

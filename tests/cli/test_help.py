@@ -128,3 +128,65 @@ def test_seeds_says_what_each_seed_runs(command, runs, capsys):
     """--seeds counts seeds: an envelope group holds several settings, each run on every seed."""
     text = " ".join(_help(capsys, command).split())
     assert f"--seeds N seeds, {runs.removeprefix('seeds, ')}" in text, text
+
+
+def _value_options():
+    """(command, option, action) of every option that takes a value, of every command and subcommand."""
+    import argparse
+
+    from tinydsm.cli import build_parser
+
+    def walk(name, parser):
+        for a in parser._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for sub_name, sub in a.choices.items():
+                    yield from walk(f"{name} {sub_name}".strip(), sub)
+            elif a.option_strings and a.nargs != 0:
+                yield name, a.option_strings[-1], a
+
+    return list(walk("", build_parser()))
+
+
+#: Options whose absence is not "nothing" but a value the help must name (the config's, say).
+_MEANS_A_DEFAULT = {("verify", "--im-config"), ("verify", "--policy"), ("budget", "--policy"), ("run", "--seed"),
+                    ("hil", "--seed"), ("hil", "--minutes"), ("run", "--minutes"), ("link", "--rate")}
+
+
+def test_every_option_with_a_default_states_it_in_its_help():
+    """A value taken when the option is not given is said in --help: an option with a default
+    (--link-faults 0, link's --seed 1), and one whose absence means the config's value."""
+    missing = [f"{command} {option}" for command, option, a in _value_options()
+               if (a.default is not None or (command, option) in _MEANS_A_DEFAULT) and "default" not in (a.help or "")]
+    assert not missing, f"--help states no default for {missing}"
+
+
+def test_every_seed_option_states_its_range():
+    seeds = [(c, o, a) for c, o, a in _value_options() if o == "--seed"]
+    assert {c for c, _, _ in seeds} >= {"run", "square", "hil", "link"}
+    assert all("0 to 2**64 - 1" in a.help for _, _, a in seeds), [(c, a.help) for c, _, a in seeds]
+
+
+@pytest.mark.parametrize("argv, unknown", [(["verify", "--seed", "3"], "--seed 3"), (["learners", "--seed", "2"], "--seed 2"),
+                                           (["run", "--min", "5"], "--min 5"), (["sweep", "--first", "4"], "--first 4")])
+def test_an_option_is_taken_by_its_whole_name_only(argv, unknown, capsys):
+    """argparse would take a prefix for the option it abbreviates: `verify --seed 3` as
+    --seeds 3, three seeds where seed 3 was meant. Refused instead, naming it."""
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and err == [f"tinydsm {argv[0]}: error: unrecognized arguments: {unknown}"], err
+
+
+def test_a_value_that_starts_with_a_minus_sign_is_a_value():
+    """argparse takes "-5,0,-90" for an option ("expected one argument"): a marker at x = -5 mm
+    could not be given but as --world-marker-at=-5,0,-90. A negative number, one in e-notation
+    and a list of numbers whose first is negative are values; a word after a minus is not."""
+    from tinydsm.cli import build_parser
+
+    parser = build_parser(["link", "hil", "run"])
+    sub = next(a for a in parser._actions if a.dest == "command").choices
+    assert sub["link"].parse_args(["--world-marker-at", "-5,0,-90"]).world_marker_at == "-5,0,-90"
+    assert sub["hil"].parse_args(["--link-silence", "-1.5,2"]).link_silence == "-1.5,2"
+    assert sub["run"].parse_args(["--minutes", "-1e-3"]).minutes == -0.001
+    with pytest.raises(SystemExit):
+        sub["run"].parse_args(["--minutes", "-x"])

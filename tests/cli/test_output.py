@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 
 import pytest
 
@@ -146,3 +147,103 @@ def test_an_out_through_a_dangling_symbolic_link_is_refused_before_any_work(tmp_
     assert err == [f"tinydsm run: error: --out = '{link / below}': {link} is a symbolic link to "
                    f"{tmp_path / 'unmounted'}, which does not exist"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+#: A command's move, slowed down: it pauses after each file it moves into OUT, and says when it first did.
+_SLOW_MOVE = """
+import os, sys, time
+from pathlib import Path
+from tinydsm.cli.commands import common
+
+out, flag = sys.argv[1], sys.argv[2]
+real = os.replace
+def slow(src, dst):
+    real(src, dst)
+    if os.path.dirname(os.path.abspath(dst)) == out:
+        Path(flag).touch()
+        time.sleep(0.4)
+os.replace = slow
+with common.output_folder(out, "run", ("a", "b", "c")) as stage:
+    for name in "abc":
+        (stage / name).write_text("first")
+"""
+
+
+def test_two_commands_moving_into_the_same_out_at_once_take_turns(tmp_path):
+    """Two runs into one --out that complete at the same moment: the second's move waits for the
+    first's, so --out holds one run's files whole, and a manifest that matches them."""
+    import hashlib
+    import subprocess
+    import sys
+    import time
+
+    from tinydsm.cli.commands.common import output_folder
+
+    out, flag = tmp_path / "out", tmp_path / "moving"
+    first = subprocess.Popen([sys.executable, "-c", _SLOW_MOVE, str(out), str(flag)])
+    try:
+        deadline = time.monotonic() + 60
+        while not flag.exists():  # the first is midway through its move
+            assert first.poll() is None and time.monotonic() < deadline, "the first command never moved a file"
+            time.sleep(0.01)
+        with output_folder(str(out), "run", ("a", "b", "c")) as stage:
+            for name in "abc":
+                (stage / name).write_text("second")
+    finally:
+        assert first.wait(timeout=60) == 0
+    texts = {name: (out / name).read_text() for name in "abc"}
+    assert len(set(texts.values())) == 1, texts  # one run's files, not a mix
+    manifest = (out / RESULTS_MANIFEST).read_text().splitlines()[1:]
+    assert sorted(manifest) == [f"run  {hashlib.sha256(texts[n].encode()).hexdigest()}  {n}" for n in "abc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["moving", "out"]  # no staging folder left
+
+
+def test_an_ascii_locale_writes_the_same_files_and_escapes_what_it_prints(tmp_path):
+    """LANG unset and no locale coercion: Python's locale encoding is ASCII. The files are UTF-8
+    whatever the locale (the same bytes as in a UTF-8 one), and the table printed escapes its
+    "–" rather than end the command in a UnicodeEncodeError after its runs, with nothing written."""
+    import os
+    import subprocess
+    import sys
+
+    argv = ["learners", "--seeds", "1", "--minutes", "0.05", "--workers", "1"]
+    assert main([*argv, "--out", str(tmp_path / "utf8")]) == 0
+    env = dict(os.environ, LC_ALL="C", PYTHONCOERCECLOCALE="0", PYTHONUTF8="0")
+    r = subprocess.run([sys.executable, "-m", "tinydsm", *argv, "--out", str(tmp_path / "ascii")], env=env,
+                       capture_output=True, cwd=Path(__file__).resolve().parents[2], timeout=300)
+    assert r.returncode == 0, r.stderr.decode(errors="replace")
+    assert b"min\\u2013max" in r.stdout
+    for name in ("summary.md", "results.json", "runs.csv"):
+        assert (tmp_path / "ascii" / name).read_bytes() == (tmp_path / "utf8" / name).read_bytes(), name
+    assert "–" in (tmp_path / "ascii" / "summary.md").read_text(encoding="utf-8")
+
+
+#: Each command that prints its table, with short arguments (square: long enough to develop its square).
+PRINTS = {
+    "learners": ["learners", "--seeds", "1", "--minutes", "0.05", "--workers", "1"],
+    "sweep": ["sweep", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--configs", "baseline"],
+    "adapt": ["adapt", "--seeds", "1", "--minutes", "0.2", "--at", "0.1", "--workers", "1"],
+    "envelope": ["envelope", "--seeds", "1", "--minutes", "0.05", "--workers", "1", "--params", "default"],
+    "square": ["square", "--runs", "2"],
+}
+
+
+@pytest.mark.parametrize("command", sorted(PRINTS))
+def test_a_reader_gone_before_the_table_is_printed_takes_no_result_away(tmp_path, command):
+    """`tinydsm sweep | head -1`: the reader may be gone when the table is printed. The files are
+    in --out by then; the command ends quietly (exit 1, as any command whose reader went away)."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the first line
+    try:
+        r = subprocess.run([sys.executable, "-m", "tinydsm", *PRINTS[command], "--out", str(tmp_path / "o")],
+                           stdout=write, stderr=subprocess.PIPE, text=True, timeout=300,
+                           env=dict(os.environ, PYTHONUNBUFFERED="1"),  # every print reaches the pipe at once
+                           cwd=Path(__file__).resolve().parents[2])
+    finally:
+        os.close(write)
+    assert r.returncode == 1 and r.stderr == "", r.stderr
+    assert (tmp_path / "o" / "summary.md").is_file() and (tmp_path / "o" / "results.json").is_file()

@@ -254,6 +254,31 @@ def test_a_firmware_of_another_config_and_bad_input_are_one_line(tmp_path, capsy
     assert "has no link_frames symbol" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
+def test_an_empty_firmware_or_bootrom_is_refused_not_taken_for_none(tmp_path, capsys, monkeypatch):
+    """--firmware "" is not "build the config's" (nor the current folder searched for ELFs), and
+    --bootrom "" is not "take RP2040_BOOTROM": each is refused naming it; a device is no ELF."""
+    monkeypatch.delenv("PICO_SDK_PATH", raising=False)  # a build would be refused naming it instead
+    monkeypatch.setenv("RP2040_BOOTROM", str(_rom_like(tmp_path)))
+    noelf = tmp_path / "noelf"
+    noelf.write_bytes(bytes(100))
+    for argv, said in ((["--firmware", ""], "--firmware = '': must name a firmware ELF or the folder it is in"),
+                       (["--bootrom", "", "--firmware", str(noelf)], "--bootrom = '': must name a file"),
+                       (["--firmware", "/dev/null"], "--firmware = '/dev/null': is not a regular file")):
+        assert main(["hil", *argv, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and said in err, err
+    # the test firmware runs without a bootrom: one given beside it is refused, not ignored
+    assert main(["hil", "--test-firmware", "--bootrom", str(noelf), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.endswith(": goes with the SDK firmware only: --test-firmware runs without one\n")
+    # a bootrom that came from the environment is named as the variable, not as a --bootrom never given
+    monkeypatch.setenv("RP2040_BOOTROM", str(noelf))
+    assert main(["hil", "--firmware", str(noelf), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tinydsm hil: error: RP2040_BOOTROM = ") and err.endswith(": is 100 bytes, not the RP2040 "
+                                                                                     "B1 bootrom's 16,384\n"), err
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.skipif(not (shutil.which("cmake") and shutil.which("arm-none-eabi-gcc")), reason="no cmake or ARM gcc")
 def test_an_sdk_the_firmware_cannot_be_built_with_is_one_line(tmp_path, capsys, monkeypatch):
     """PICO_SDK_PATH at an SDK 1.x (the project's CMakeLists refuses it): cmake's own message
@@ -383,7 +408,7 @@ def test_an_emulator_install_named_wrong_is_one_line(tmp_path, capsys, monkeypat
         with monkeypatch.context() as m:
             m.setenv(var, value)
             assert main(argv) == 2
-        assert capsys.readouterr().err == f"tinydsm hil: error: --firmware: {said}\n"
+        assert capsys.readouterr().err == f"tinydsm hil: error: emulator: {said}\n"  # not --firmware, never given
     assert not out.exists()
 
 
@@ -414,6 +439,8 @@ def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
         f"python -m tinydsm.hil.board: error: --firmware = '{fake}': is not an ELF file (the build's *_firmware.elf)"]
     assert board.main(["--firmware", str(tmp_path / "none.elf"), "--bootrom", str(rom)]) == 2
     assert "cannot be read (No such file or directory)" in capsys.readouterr().err
+    assert board.main(["--firmware", str(fake), "--bootrom", ""]) == 2  # not taken for RP2040_BOOTROM
+    assert capsys.readouterr().err.splitlines() == ["python -m tinydsm.hil.board: error: --bootrom = '': must name a file"]
     assert not (tmp_path / "o").exists()
 
 

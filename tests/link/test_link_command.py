@@ -237,6 +237,18 @@ def test_ports_not_where_the_firmware_logs_are_refused_before_they_open(tmp_path
     assert not list(tmp_path.glob(".*partial")) and not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("source, option, value, goes", [
+    ("sim", "--file", "t.csv", "replay"), ("replay", "--calibration", "cal.json", "aruco"),
+    ("aruco", "--rate", "10", "replay or sim"), ("sim", "--world-marker-id", "1", "aruco"),
+    ("replay", "--marker-height-mm", "12", "aruco")])
+def test_an_option_of_another_source_is_refused_not_ignored(tmp_path, capsys, source, option, value, goes):
+    """A --file beside --source sim would replay nothing; the camera paces itself (--rate): each
+    is refused naming the source it goes with, before the port, the file or the camera is opened."""
+    err = _one_line(capsys, "--source", source, option, value, "--port", "p", "--out", str(tmp_path / "out"))
+    assert f"{option} = " in err and f"goes with --source {goes} only" in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_bad_emulator_option_is_one_line(tmp_path, capsys):
     out = str(tmp_path / "out")
     (tmp_path / "t.csv").write_text("0,1,2,3\n")
@@ -329,6 +341,12 @@ def test_link_calibrate_from_images_and_the_printed_board(tmp_path, capsys):
     assert cv2.imread(str(tmp_path / "board.png")).shape[:2] == (1700, 2300)
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97")
     assert "--squares = '7'" in _one_line(capsys, "calibrate", "--squares", "7")
+    # an empty path is no path: not the camera (nor the images of the current folder), not a calibration
+    assert "--images = '': is not a folder" in _one_line(capsys, "calibrate", "--camera", "97", "--images", "",
+                                                          "-o", str(tmp_path / "cam2.json"))
+    assert "--print-board = '': must name a file" in _one_line(capsys, "calibrate", "--camera", "97",
+                                                                "--print-board", "")
+    assert not (tmp_path / "cam2.json").exists()
 
 
 def test_link_calibrate_refuses_a_board_it_cannot_make(tmp_path, capsys):
@@ -352,8 +370,9 @@ def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, ca
     written is refused before the camera is opened, and an existing file is left as it was."""
     pytest.importorskip("cv2", reason="OpenCV (the [camera] extra) is not installed")
     err = _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path / "none" / "cam.json"))
-    assert f"--out = '{tmp_path}/none/cam.json': cannot write" in err and "--camera" not in err
+    assert f"--out = '{tmp_path}/none/cam.json': cannot be written (No such file" in err and "--camera" not in err
     assert "Is a directory" in _one_line(capsys, "calibrate", "--camera", "97", "-o", str(tmp_path))
+    assert "--out = '': must name a file" in _one_line(capsys, "calibrate", "--camera", "97", "-o", "")
     (tmp_path / "cam.json").write_text("old")
     assert "--camera = 97: cannot be opened" in _one_line(capsys, "calibrate", "--camera", "97", "-o",
                                                           str(tmp_path / "cam.json"))

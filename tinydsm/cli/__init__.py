@@ -3,16 +3,19 @@
 Each subcommand lives in ``tinydsm.cli.commands.<name>`` with ``add_arguments`` and
 ``run``. User errors (``TinyDsmError``) become one line on stderr and exit 2;
 Ctrl-C becomes one line and exit 130, SIGTERM one line and exit 143, with nothing
-written (commands/common.py); output that finds no room (a full disk) one line and exit 2.
+written (commands/common.py); output that finds no room (a full disk) one line and exit 2,
+and so does a closed stdout, before any work.
 """
 
 from __future__ import annotations
 
 import argparse
+import codecs
 import errno
 import functools
 import importlib
 import os
+import re
 import sys
 from typing import Iterable
 
@@ -53,8 +56,21 @@ EPILOG_FILE = (", and writes nothing: the -o file is left as it was (it is writt
                "and renamed into place only when the command completes).")
 
 
+#: A negative number or a comma-separated list of numbers whose first is negative (-5, -.5, -1e3, -5,0,0).
+_NEGATIVE_NUMBERS = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d+(e[-+]?\d+)?)*$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits 2 with one line, as every other user error does."""
+    """argparse that exits 2 with one line, as every other user error does, and takes an option
+    by its whole name only: with abbreviations, ``verify --seed 3`` would be ``--seeds 3`` (three
+    seeds, not seed 3) and ``learners --seed 2`` two seeds, silently."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+        # what argparse takes for a negative number, not an option: also a list of numbers that starts
+        # with one (--world-marker-at -5,0,0, refused as "expected one argument" otherwise) and 1e-3's form
+        self._negative_number_matcher = _NEGATIVE_NUMBERS
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -97,6 +113,9 @@ def command_name(argv: list[str] | None = None) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     command = command_name(argv)  # before the parser is built (it imports every command)
+    if not _standard_streams():  # `tinydsm budget >&-`: what it prints has nowhere to go
+        print(f"{command}: error: cannot write its output (standard output is closed)", file=sys.stderr)
+        return 2
     try:
         with stop_signals():  # SIGTERM stops a command as Ctrl-C does; a second one is ignored
             argv = sys.argv[1:] if argv is None else argv
@@ -127,6 +146,38 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{command}: error: cannot write its output ({os.strerror(exc.errno)})", file=sys.stderr)
         _drop_stdout()
         return 2
+
+
+def _standard_streams() -> bool:
+    """Give each standard stream the caller closed (``>&-``, ``2>&-``) /dev/null, so that the
+    next file opened cannot take its descriptor: a result file that a child process (the
+    compiler, node) or a C library would then write its output into. A closed stderr swallows
+    the messages (the exit status still tells); returns False when stdout was closed. A stdout
+    whose encoding is not UTF-8 escapes what it cannot encode, rather than fail after the work."""
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            os.open(os.devnull, os.O_RDWR)  # the lowest free descriptor: this one
+    if sys.stderr is None:  # Python found fd 2 closed at its start
+        sys.stderr = open(os.devnull, "w")
+    if sys.stdout is None:
+        return False
+    if _encodes_all(sys.stdout) is False:  # an ASCII or Latin-1 locale: a table's "—" as \u2014
+        sys.stdout.reconfigure(errors="backslashreplace")
+    return True
+
+
+def _encodes_all(stream) -> bool | None:
+    """Whether ``stream`` encodes every character (UTF-8); None for a stream that cannot say or
+    be reconfigured (a StringIO a caller redirected stdout to)."""
+    encoding = getattr(stream, "encoding", None)
+    if not encoding or not hasattr(stream, "reconfigure"):
+        return None
+    try:
+        return codecs.lookup(encoding).name in ("utf-8", "utf-16", "utf-32")
+    except LookupError:
+        return None
 
 
 #: The errors of a write that found no room: a full disk or device, a quota, a file size limit.

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import fcntl
 import hashlib
 import json
 import math
@@ -54,8 +55,8 @@ from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignore
 __all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "bar_format",
-           "positive", "strict", "write_json", "write_jsonl", "output_folder", "run_all", "markdown_table", "fmt_min",
-           "check_out", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
+           "positive", "strict", "write_json", "write_jsonl", "write_text", "output_folder", "run_all", "markdown_table", "fmt_min",
+           "check_out", "lock_folder", "moving_into", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
            "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
 #: The environment variable that stands for --scheduler when it is not given.
@@ -277,6 +278,7 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
     """
     anchor = check_out(path, files=files)
     out = Path(path)
+    lock_at = lock_folder(out)  # found now: the same folder for every command moving into this --out
     name = out.absolute().name[:64] or "out"  # the staging folder's name must fit in 255 bytes too
     try:
         stage = Path(tempfile.mkdtemp(prefix=f".{name}.", suffix=".partial", dir=anchor))
@@ -286,19 +288,53 @@ def output_folder(path: str, command: str, files: Sequence[str]) -> Iterator[Pat
         yield stage
         written = sorted(f.name for f in stage.iterdir())
         if not written:  # the command wrote nothing: make no folder, but take its earlier results away
-            _forget(stage, out, path, command, files)
+            with moving_into(lock_at):
+                _forget(stage, out, path, command, files)
             return
         undeclared = [n for n in written if n not in files or not (stage / n).is_file()]
         if undeclared:  # the up-front check would have missed a folder in its place
             raise RuntimeError(f"tinydsm {command} wrote {', '.join(undeclared)}, which is not a file it declares")
-        stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
-        with _stops_ignored():  # the command has completed: a signal now must not split the move
-            _install(stage, out, path, stale)
+        with moving_into(lock_at):  # another command completing into the same --out waits for this one
+            stale = _record(stage, out, path, command, files, written)  # reads and hashes: still interruptible
+            with _stops_ignored():  # the command has completed: a signal now must not split the move
+                _install(stage, out, path, stale)
     except KeyboardInterrupt:
         _ignore_stops()
         raise
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def lock_folder(out: Path) -> Path:
+    """The folder ``moving_into`` locks for a move into ``out``: its parent, or, when that does
+    not exist yet, the nearest existing folder above it. Found when the command starts, so that
+    a command that makes the parent meanwhile does not lead the next one to another lock."""
+    folder = out.absolute().parent
+    while not folder.is_dir():
+        folder = folder.parent
+    return folder
+
+
+@contextmanager
+def moving_into(folder: Path) -> Iterator[None]:
+    """Hold the move into an output folder whose ``lock_folder`` is ``folder`` for this process
+    alone: two commands that complete into the same --out at once (a second sweep started
+    beside the first, two generates) take turns, so that neither moves its files and its
+    manifest in between the other's, nor reads a folder the other is halfway through. An
+    exclusive ``flock``, released when the move is done or the process ends; waiting for it
+    stays interruptible. A folder that cannot be opened or locked (no read permission, a file
+    system without locks) is moved into unlocked, as before."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except OSError:
+        yield
+        return
+    try:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 #: In --out: the files each command wrote there in its last run, one ``command  sha256  name`` a line.
@@ -466,8 +502,8 @@ def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | Non
     from tinydsm.experiments.jobs import default_workers, run_jobs
 
     address = scheduler if scheduler is not None else os.environ.get(SCHEDULER_ENV) or None
-    if address is not None:
-        return _run_on_cluster(jobs, address, desc)
+    if address is not None:  # a bad address is named as where it came from: the option or the variable
+        return _run_on_cluster(jobs, address, desc, "--scheduler" if scheduler is not None else SCHEDULER_ENV)
     n = min(workers or default_workers(), max(len(jobs), 1))
     with progress(len(jobs), desc, unit="runs") as bar:
         if n == 1:
@@ -484,45 +520,46 @@ def run_all(jobs: Sequence, workers: int | None, desc: str, scheduler: str | Non
         return records
 
 
-def _connect(address: str) -> Any:
+def _connect(address: str, key: str = "--scheduler") -> Any:
     """A Dask client of the scheduler at ``address``, whose workers run this tinydsm.
-    Raises UsageError: distributed not installed, no scheduler there, another version."""
+    Raises UsageError naming ``key`` (--scheduler, or the variable it came from): distributed not
+    installed, no scheduler there, another version."""
     from tinydsm import __version__
 
     if not address.strip():
-        raise UsageError("--scheduler", address, "must name a scheduler, e.g. tcp://HOST:8786")
+        raise UsageError(key, address, "must name a scheduler, e.g. tcp://HOST:8786")
     try:
         from distributed import Client
         from distributed.comm.addressing import get_address_host_port
     except ImportError:
-        raise UsageError("--scheduler", address,
+        raise UsageError(key, address,
                          "needs Dask distributed: pip install 'tinydsm[cluster]'") from None
     # Checked before a Client exists: one stopped while it connects (a bad address, Ctrl-C)
     # would hang the exit for seconds closing itself.
     try:
         host, port = get_address_host_port(address)
     except ValueError as exc:  # an unknown protocol, no port, a malformed host:port
-        raise UsageError("--scheduler", address, f"is not a scheduler address ({exc})") from None
+        raise UsageError(key, address, f"is not a scheduler address ({exc})") from None
     silent = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s"
     if not address.startswith("ucx://"):  # every other scheme runs over TCP: is anything there?
         try:
             socket.create_connection((host, port), timeout=CONNECT_TIMEOUT_S).close()
         except TimeoutError:
-            raise UsageError("--scheduler", address, silent) from None
+            raise UsageError(key, address, silent) from None
         except OSError as exc:  # refused, no route, an unknown host
-            raise UsageError("--scheduler", address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
+            raise UsageError(key, address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
     try:  # a listener that never answers would hang a Client: ask it who it is, within the timeout
         identity = asyncio.run(asyncio.wait_for(_identity(address), CONNECT_TIMEOUT_S))
     except (OSError, TimeoutError, asyncio.TimeoutError):
-        raise UsageError("--scheduler", address, silent) from None
+        raise UsageError(key, address, silent) from None
     except Exception as exc:  # it answered, in another protocol
-        raise UsageError("--scheduler", address, f"is not a Dask scheduler ({type(exc).__name__})") from None
+        raise UsageError(key, address, f"is not a Dask scheduler ({type(exc).__name__})") from None
     if not isinstance(identity, dict) or identity.get("type") != "Scheduler":
-        raise UsageError("--scheduler", address, "is not a Dask scheduler")
+        raise UsageError(key, address, "is not a Dask scheduler")
     try:
         client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
     except (OSError, TimeoutError):  # it has just stopped
-        raise UsageError("--scheduler", address, silent) from None
+        raise UsageError(key, address, silent) from None
     try:  # a worker of another version would give other results; a worker joining later is not checked
         from importlib.metadata import version
 
@@ -531,12 +568,12 @@ def _connect(address: str) -> Any:
         client.close()
         if isinstance(exc, KeyboardInterrupt):
             raise
-        raise UsageError("--scheduler", address, f"a worker cannot run tinydsm ({type(exc).__name__}: {exc}); "
+        raise UsageError(key, address, f"a worker cannot run tinydsm ({type(exc).__name__}: {exc}); "
                          f"install tinydsm {__version__} on every worker") from None
     for worker, v in sorted(versions.items()):
         if v != __version__:
             client.close()
-            raise UsageError("--scheduler", address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
+            raise UsageError(key, address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
                              "every worker needs the same version")
     return client
 
@@ -553,17 +590,18 @@ async def _identity(address: str) -> object:
         comm.abort()
 
 
-def _run_on_cluster(jobs: Sequence, address: str, desc: str) -> list:
+def _run_on_cluster(jobs: Sequence, address: str, desc: str, key: str = "--scheduler") -> list:
     """The jobs on the cluster at ``address``, through the same ``concurrent.futures`` interface.
 
     ``pure=False``: every job is its own task, even two equal ones (Dask would otherwise key
     them by their arguments and run one). Records are ordered by job (run_jobs), so neither
     the number of workers nor the order of completion changes them. On Ctrl-C, SIGTERM or any
-    error the cluster's futures are cancelled before the exception goes on.
+    error the cluster's futures are cancelled before the exception goes on. ``key``: what a bad
+    address is named as (``_connect``).
     """
     from tinydsm.experiments.jobs import run_jobs
 
-    client = _connect(address)
+    client = _connect(address, key)
     try:
         pool = client.get_executor(pure=False, retries=CLUSTER_RETRIES)
         with progress(len(jobs), desc, unit="runs") as bar:
@@ -590,12 +628,18 @@ def strict(data: Any) -> Any:
     return data
 
 
+def write_text(path: Path, text: str) -> None:
+    """A result file's text in UTF-8, whatever the locale: its bytes are no more the machine's than
+    the seed's, and an ASCII locale (LANG unset, no coercion) cannot refuse its "—" after the run."""
+    path.write_text(text, encoding="utf-8")
+
+
 def write_json(path: Path, data: Any) -> None:
-    path.write_text(json.dumps(strict(data), indent=2, allow_nan=False) + "\n")
+    write_text(path, json.dumps(strict(data), indent=2, allow_nan=False) + "\n")
 
 
 def write_jsonl(path: Path, rows: Iterable[dict]) -> None:
-    with path.open("w") as fh:
+    with path.open("w", encoding="utf-8") as fh:
         for r in rows:
             fh.write(json.dumps(r, separators=(",", ":")) + "\n")
 

@@ -32,7 +32,7 @@ FILES = ("trace.jsonl", "summary.json", "development.png")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    p.add_argument("--seed", type=int, metavar="N", help="random seed (default 1); the firmware is built with it")
+    p.add_argument("--seed", type=int, metavar="N", help="random seed, 0 to 2**64 - 1 (default 1); the firmware is built with it")
     p.add_argument("--minutes", type=float, metavar="M",
                    help=f"emulated minutes, at most {MAX_MINUTES:g} (default 15)")
     fw = p.add_mutually_exclusive_group()
@@ -45,7 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the RP2040 B1 bootrom, raw 16 KiB or rp2040js's demo/bootrom.ts (default: RP2040_BOOTROM)")
     p.add_argument("--rate", type=int, default=100, metavar="HZ", help="camera frames per second (default 100)")
     p.add_argument("--link-faults", type=float, default=0.0, metavar="RATE",
-                   help="per byte, each of noise, a bit flip and a drop (e.g. 0.01)")
+                   help="per byte, each of noise, a bit flip and a drop, in [0, 0.5) (e.g. 0.01; default: 0, a clean link)")
     p.add_argument("--link-silence", metavar="AT,SECONDS", help="the link carries nothing from AT s for SECONDS")
     p.add_argument("--link-burst", type=float, metavar="AT", help="an unpaced burst of noise at AT s (FIFO overrun)")
     p.add_argument("--model-only", action="store_true",
@@ -54,6 +54,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _elf_of(path: str) -> Path:
+    if not path:  # Path("") is the current folder, searched for ELFs: refused, as every empty path is
+        raise UsageError("--firmware", path, "must name a firmware ELF or the folder it is in")
     p = Path(path)
     if p.is_dir():
         elves = sorted(p.rglob("*_firmware.elf")) or sorted(p.rglob("*.elf"))
@@ -63,8 +65,10 @@ def _elf_of(path: str) -> Path:
             shown = ", ".join(str(e.relative_to(p)) for e in elves[:4]) + (", ..." if len(elves) > 4 else "")
             raise UsageError("--firmware", path, f"holds {len(elves)} firmware ELFs ({shown}): name the one to run")
         return elves[0]
-    if not p.is_file():
+    if not p.exists():
         raise UsageError("--firmware", path, "does not exist")
+    if not p.is_file():  # a FIFO or a device: no ELF, and it would be waited on or read forever
+        raise UsageError("--firmware", path, "is not a regular file (the build's *_firmware.elf)")
     return p
 
 
@@ -120,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
     from tinydsm.toolchain.verify import HOST, TARGET
 
     check_counts(args)
+    if args.test_firmware and args.bootrom is not None:  # it would do nothing: refused, not ignored
+        raise UsageError("--bootrom", args.bootrom, "goes with the SDK firmware only: --test-firmware runs without one")
     robot = robot_from(args, develops=True)
     experiment = load_experiment(None, minutes=args.minutes, seed=args.seed)
     if not 0.0 <= args.link_faults < 0.5:
@@ -130,8 +136,8 @@ def run(args: argparse.Namespace) -> int:
                         _burst(args.link_burst, run_s))
     check_out(args.out, files=FILES)  # before the firmware is built, not after the run
     why = why_unavailable()
-    if why is not None:
-        raise UsageError("--firmware", None, why)
+    if why is not None:  # node or rp2040js (or the variable naming it): no option the user gave
+        raise UsageError("emulator", None, why)
     if args.test_firmware:
         from tinydsm.toolchain.native_build import build_errors
 
@@ -139,12 +145,13 @@ def run(args: argparse.Namespace) -> int:
             elf = testfw.build(robot, experiment.seed)
         bootrom, entry = None, "vectors"
     else:
-        rom = args.bootrom or os.environ.get("RP2040_BOOTROM")
-        if not rom:
+        # an empty --bootrom is refused by load_bootrom, not taken for no --bootrom; an empty variable is unset
+        rom = args.bootrom if args.bootrom is not None else os.environ.get("RP2040_BOOTROM") or None
+        if rom is None:
             raise UsageError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
                                                 "set RP2040_BOOTROM (docs/hil.md says where it is published)")
-        bootrom = load_bootrom(rom)
-        elf = _elf_of(args.firmware) if args.firmware else build(robot, experiment.seed)
+        bootrom = load_bootrom(rom, "--bootrom" if args.bootrom is not None else "RP2040_BOOTROM")
+        elf = _elf_of(args.firmware) if args.firmware is not None else build(robot, experiment.seed)
         entry = "boot2"
     sides = () if args.model_only else (HOST, TARGET)
     rows: list[dict] = []
@@ -206,7 +213,7 @@ def run(args: argparse.Namespace) -> int:
           f"{run.counts['frames_accepted']:,}, corrupt accepted {run.counts['corrupt_accepted']:,}, link timeouts "
           f"{run.counts['timeouts']:,}, FIFO overruns {run.counts['rx_dropped']:,} B, reversed stop pulses "
           f"{run.counts['reversed_tails']:,}{adc}")
-    what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware
+    what = ("the bare test firmware" if args.test_firmware else "--firmware" if args.firmware is not None
             else f"the Pico SDK build of {robot.name}, seed {experiment.seed}")
     print(f"firmware: {elf} ({what}); {_awake_text(steps, run.bridge.ns_per_cycle)}")
     if run.divergence is not None:

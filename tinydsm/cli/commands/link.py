@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from tinydsm.config.experiment import MAX_MINUTES
+from tinydsm.config.files import write_whole
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
 
@@ -48,7 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--minutes", type=float, default=15.0, metavar="M",
                    help=f"how long to develop, at most {MAX_MINUTES:g} (default 15; sim: simulated minutes)")
     p.add_argument("--seed", type=int, default=1, metavar="N",
-                   help="the firmware's DSM seed (the generated firmware's is 1) and the sim world's")
+                   help="the firmware's DSM seed and the sim world's, 0 to 2**64 - 1 (default 1, the generated "
+                        "firmware's)")
     p.add_argument("--emulator", metavar="SOCKET",
                    help="sim: the side channel of an emulated board (tinydsm/hil/board.py) whose link is --port: "
                         "the link runs on its emulated clock and the world moves by its motor pins, as in "
@@ -85,15 +87,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 # -- tinydsm link -------------------------------------------------------------------------------
 
 
-def _source(args: argparse.Namespace, robot):
-    from tinydsm.link.sources import SOURCES, ReplaySource
+def _check_source(args: argparse.Namespace) -> None:
+    """--source is one of SOURCES, and no option of another source is given: it would do nothing
+    (a --file beside --source sim is no replay), so it is refused, as budget refuses one that
+    does not apply."""
+    from tinydsm.link.sources import SOURCES
 
     if args.source is None:
         raise UsageError("--source", None, f"required: one of {', '.join(SOURCES)}")
     if args.source not in SOURCES:
         raise UsageError("--source", args.source, f"unknown source; choose one of {', '.join(SOURCES)}")
-    if args.emulator is not None and args.source != "sim":
-        raise UsageError("--emulator", args.emulator, "goes with --source sim only")
+    for option, value, goes in (("--emulator", args.emulator, ("sim",)), ("--file", args.file, ("replay",)),
+                                ("--rate", args.rate, ("replay", "sim")), ("--calibration", args.calibration, ("aruco",)),
+                                ("--world-marker-id", args.world_marker_id, ("aruco",)),
+                                ("--marker-height-mm", args.marker_height_mm, ("aruco",))):
+        if value is not None and args.source not in goes:
+            raise UsageError(option, value, f"goes with --source {' or '.join(goes)} only")
+
+
+def _source(args: argparse.Namespace, robot):
+    """What makes the pose source of --source (its options checked by _check_source), and checks the rest of them."""
+    from tinydsm.link.sources import ReplaySource
+
     if args.source == "replay":
         if args.file is None:
             raise UsageError("--file", None, "required with --source replay: a trace.jsonl or a CSV of t, x, y, psi")
@@ -155,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
     from tinydsm.experiments.summary import format_summary, summarise
 
     check_counts(args)
+    _check_source(args)  # before --rate takes its default
     if args.rate is None and args.emulator is not None:
         from tinydsm.sim.camera import DEFAULT_RATE_HZ
 
@@ -267,25 +283,28 @@ def run_calibrate(args: argparse.Namespace) -> int:
     spec = BoardSpec(squares=(cols, rows), square_mm=args.square_mm, marker_mm=args.marker_mm,
                      dictionary=args.dictionary)
     spec.check()
-    if args.print_board:
+    if args.print_board is not None:  # an empty one is refused, not taken for none (a calibration)
+        if not args.print_board:
+            raise UsageError("--print-board", args.print_board, "must name a file (a .png path)")
         path = Path(args.print_board)
         image = board_image(spec)
-        try:
-            written = cv2.imwrite(str(path), image)
+        try:  # encoded here, written below: a file OpenCV cannot open is one line with its reason, not its warning
+            encoded, data = cv2.imencode(path.suffix, image)
         except cv2.error:  # no writer for the file's extension
-            written = False
-        if not written:
+            encoded = False
+        if not encoded:
             raise UsageError("--print-board", args.print_board, "cannot be written (a .png path?)")
+        write_whole("--print-board", args.print_board, data.tobytes())
         print(f"wrote {path}: print it at 254 dpi (10 px/mm), measure a square and a marker, and pass "
               "--square-mm and --marker-mm as measured")
         return 0
     positive("--views", args.views)
-    if not args.images and args.views < MIN_VIEWS:  # refused before the views are shown, not after
+    if args.images is None and args.views < MIN_VIEWS:  # refused before the views are shown, not after
         raise UsageError("--views", args.views, f"must be at least {MIN_VIEWS}: a calibration needs that many")
     CameraCalibration.check_writable(args.out)  # before the views, which take minutes to show
-    if args.images:
+    if args.images is not None:  # an empty one is refused, not taken for none (the camera) nor for "."
         folder = Path(args.images)
-        if not folder.is_dir():
+        if not args.images or not folder.is_dir():
             raise UsageError("--images", args.images, "is not a folder")
         files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp"))
         frames = [cv2.imread(str(f), cv2.IMREAD_GRAYSCALE) for f in files]
