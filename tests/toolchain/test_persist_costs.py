@@ -112,20 +112,21 @@ def test_the_store_s_sizing_is_the_wear_goal_s():
 
 
 @pytest.mark.slow
-def test_two_sectors_wear_as_quoted():
-    """"Two sectors measured 9.4 years, short of the goal": the bench's wear of the built-in robot
-    on a store of two sectors, seeds 1-3 (some 3 s)."""
-    import dataclasses
-
-    from tinydsm.model.params import FLASH_BYTES, FLASH_SECTOR, WEAR_GOAL_YEARS, PersistConfig
-
-    robot = load_robot()
-    robot = dataclasses.replace(robot, persist=PersistConfig(offset=FLASH_BYTES - 2 * FLASH_SECTOR, sectors=2))
-    years = BENCH.wear(robot, [1, 2, 3])["years_to_endurance"]
-    assert years < WEAR_GOAL_YEARS
-    assert f"Two sectors measured {years:.1f} years, short of the goal" in " ".join(DOC.read_text().split())
+def test_the_store_s_sizing_is_the_bench_s():
+    """docs/persistence.md, "Sizing the store": the wear goal's erases an hour, the sectors the
+    design rate needs, two sectors' measured years and three's rate (some 10 s: the hour's
+    developments of seeds 1-3 in stores of 2 and 3 sectors); docs/results.md quotes the 2 too."""
+    size = BENCH.sizing(load_robot(), [1, 2, 3])
+    two, three = size["sizes"][2], size["sizes"][3]
+    assert two["years_to_endurance"] < BENCH.WEAR_GOAL_YEARS <= three["years_to_endurance"]
+    text = " ".join(DOC.read_text().split())
+    assert (f"at most 100,000 / 3,650 = {size['allowed_erases_per_hour']:.1f} erases of one sector an hour"
+            in text)
+    assert f"so S >= {size['sectors_needed']:.2f}: the default is 4 sectors" in text
+    assert (f"Two sectors measured {two['years_to_endurance']:.1f} years, short of the goal; "
+            f"three would carry {three['snapshots_per_hour_within_goal']:.0f} snapshots an hour (seeds 1-3") in text
     results = " ".join((ROOT / "docs" / "results.md").read_text().split())
-    assert f"(seeds 1-3; 2 sectors gave {years:.1f})" in results
+    assert f"(seeds 1-3; 2 sectors gave {two['years_to_endurance']:.1f})" in results
 
 
 def test_the_1000_skill_build_s_store_is_the_one_its_snapshot_needs():
