@@ -58,7 +58,7 @@ def main() -> int:
         print(f"\n== {learner}: {sdk.steps} steps ({len(seeds)} seeds x {args.minutes:g} min), every one identical "
               f"three ways ==")
         print(f"{'skill':<8} {'kind':<15} {'steps':>5} {'libgcc min/med/max':>24} {'sdk min/med/max':>24} "
-              f"{'instr':>7} {'us@133':>7}  target")
+              f"{'instr':>7} {'us@125':>7}  target")
         for spec in robot.skills:
             a, b = lib.of(spec.name), sdk.of(spec.name)
             if b is None:

@@ -155,3 +155,20 @@ def test_the_stack_prose_is_the_bench_s_run_and_the_image_s_frames():
     assert (frames["dsm_replay_step"], frames["{anonymous}::step_with"], frames["tinydsm::agent_step"]) == (
         int(replay), int(step_with), int(agent_step))
     assert step_stack_bound(built.elf) == int(bound.replace(",", ""))
+
+
+def test_the_step_medians_against_the_kinds_switches_are_as_quoted():
+    """"each median 1.8 to 1.9 % above those (... SA 10,998 / ... and Q 11,491 / ... for AML / AMA
+    / ML / MA / MS)": the bench's sdk medians over the switches' figures the text gives."""
+    import re
+
+    text = " ".join(DOC.read_text().split())
+    ((low, high),) = re.findall(r"switch`es before the skill language, each median ([\d.]+) to ([\d.]+) % above", text)
+    ((sa, q),) = re.findall(r"\(SA ([\d, /]+) and Q ([\d, /]+) for AML / AMA / ML / MA / MS\)", text)
+    data = json.loads((RUNS / "target_step.json").read_text())
+    ratios = []
+    for learner, quoted in (("sa", sa), ("q", q)):
+        old = [int(v.replace(",", "")) for v in quoted.split(" / ")]
+        new = [s["sdk"]["cycles_median"] for s in data["learners"][learner]["skills"]]
+        ratios += [100 * (b / a - 1) for a, b in zip(old, new, strict=True)]
+    assert (f"{min(ratios):.1f}", f"{max(ratios):.1f}") == (low, high)
