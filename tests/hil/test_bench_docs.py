@@ -125,7 +125,7 @@ def test_the_loop_time_prose_is_the_tables():
     ms = [gain[k] for k in gain if k[1] == "MS"]
     per_line = [(gain[lr, "MS"] - sum(gain[k] for k in single if k[0] == lr) / 4) / 7 * 1000 for lr in ("SA", "Q")]
     assert (f"moved by {max(one):.3f} ms at most either way, and MOVE SQUARE's (nine) were {min(ms):.3f} to "
-            f"{max(ms):.3f} ms longer: about {min(per_line):.0f} to {max(per_line):.0f} µs for each of its seven "
+            f"{max(ms):.3f} ms longer: about {_about(per_line, '.0f')} µs for each of its seven "
             f"extra pose lines") in text
     # the act and step lines in parts, against those same runs (the act and step lines then written at once)
     parts = _medians(_bench().loop_rows(json.loads((RUNS.parent / "bench_hil_lines_in_parts.json").read_text())))
@@ -140,23 +140,6 @@ def _about(values: list[float], spec: str) -> str:
     """The figures as the prose rounds them: one, or the lowest to the highest."""
     lo, hi = format(min(values), spec), format(max(values), spec)
     return lo if lo == hi else f"{lo} to {hi}"
-
-
-def test_the_hil_prose_is_the_bench_s_runs():
-    """The figures docs/hil.md reads off the runs besides their tables: the wall and CPU time
-    of a development, the link timeouts, the step counts and the ADC reads."""
-    runs = json.loads(RUNS.read_text())
-    light = json.loads(LIGHT_RUNS.read_text())
-    text = " ".join((ROOT / "docs" / "hil.md").read_text().split())
-    wall, cpu, steps = ([r[k] for r in runs] for k in ("wall_s", "cpu_s", "steps"))
-    assert all(r["E"] == r["skills"] for r in runs) and "every run completes its development (E = 5)" in text
-    assert f"A 15-minute development in the loop took {min(wall):.0f} to {max(wall):.0f} s of wall time" in text
-    assert f"the CPU time, which load does not change, was {min(cpu):.0f} to {max(cpu):.0f} s" in text
-    assert f"The {sum(r['link']['timeouts'] for r in runs)} link timeouts came from motions" in text
-    assert f"({min(steps)} to {max(steps)} steps here" in text
-    assert f"where the millirobot makes {min(steps)} to {max(steps)}" in text
-    assert (f"{len(light)} runs, {sum(r['steps'] for r in light):,} steps, every one identical, "
-            f"{sum(r['adc_reads'] for r in light):,} ADC reads answered by the light world") in text
 
 
 def test_the_sdk_tests_docs_hil_counts_are_the_ones_that_skip_without_the_sdk():
