@@ -129,9 +129,9 @@ def test_the_move_skills_are_discovered_once_their_base_skills_are_learned():
     assert {"discovered:ML", "discovered:MA"} <= set(res.events)
 
 
-def test_a_sequence_monitors_each_step_skill_and_counts_it_as_executed():
+def _with_ms(world) -> Agent:
+    """The agent (seed 3) once its square exists: AML and AMA, then ML and MA, set learned."""
     agent = Agent(_robot(), seed=3)
-    world = IdealWorld()
     agent.step(world)
     for name in ("AML", "AMA"):
         _learned(agent, name)
@@ -139,6 +139,12 @@ def test_a_sequence_monitors_each_step_skill_and_counts_it_as_executed():
     for name in ("ML", "MA"):
         _learned(agent, name)
     agent.step(world)  # creates MS
+    return agent
+
+
+def test_a_sequence_monitors_each_step_skill_and_counts_it_as_executed():
+    world = IdealWorld()
+    agent = _with_ms(world)
     ms = agent.slots[agent.kg.names.index("MS")]
     assert ms is not None
     ml = agent.slots[agent.kg.names.index("ML")]
@@ -155,15 +161,8 @@ def test_a_sequence_monitors_each_step_skill_and_counts_it_as_executed():
 def test_a_step_skill_after_a_refused_reading_is_not_assessed_from_it():
     """MS's first segment (ML) ends on a refused packet: ML is not assessed, and neither is the
     MA after it, whose start would be that refused row; the six segments after are."""
-    agent = Agent(_robot(), seed=3)
     world = CorruptCamera(bad_at=0)
-    agent.step(world)
-    for name in ("AML", "AMA"):
-        _learned(agent, name)
-    agent.step(world)
-    for name in ("ML", "MA"):
-        _learned(agent, name)
-    agent.step(world)  # creates MS
+    agent = _with_ms(world)
     ml, ma = (agent.slots[agent.kg.names.index(n)] for n in ("ML", "MA"))
     before = ml.state.get("executions"), ma.state.get("executions")
     world.bad_at = world.seq + 2  # the start reading, then the one after ML
