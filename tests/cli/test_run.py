@@ -65,11 +65,34 @@ LAMP = THREE_MOTORS.replace('m3 = "motor"', 'm3 = "lamp"').replace("[sas]", """[
 hold = "latch"
 command = { duty = { format = "q16", range = [0.0, 1.0] }, tau_ms = { format = "int", range = [0, 8000] } }
 [sas]""")
+SONAR = """name = "sonarbot"
+[types.sensors.sonar]
+source = "adc"
+reasoner = "scalar"
+packet = { d = { format = "q16", range = [0.0, 4095.0] } }
+[sas]
+sensors = ["pose", "range"]
+actuators = ["m1", "m2"]
+[kg.sensors]
+pose = "pose"
+range = "sonar"
+[kg.actuators]
+m1 = "motor"
+m2 = "motor"
+[[skills]]
+name = "AML"
+kind = "atomic_linear"
+sensors = ["pose"]
+actuators = ["m1", "m2"]
+"""
 
 
 @pytest.mark.parametrize("text, problem", [
     (THREE_MOTORS, "sas.actuators: the simulated body drives two wheels, so it takes at most 2 motors, got 3"),
-    (LAMP, "sas.actuators[2]: the simulated world has no model of type 'lamp' (it simulates motor, led)"),
+    (LAMP, "sas.actuators[2] = 'm3': actuator m3 is of type 'lamp' (kg.actuators), which the simulated world "
+           "has no model of (it simulates motor, led)"),
+    (SONAR, "sas.sensors[1] = 'range': sensor range is of type 'sonar' (kg.sensors), which the simulated world "
+            "has no model of (it simulates pose, brightness)"),
 ])
 @pytest.mark.parametrize("command", [["run", "--minutes", "1"], ["verify", "--minutes", "1"]])
 def test_a_body_the_world_cannot_simulate_is_refused_with_one_line(tmp_path, capsys, text, problem, command):

@@ -77,18 +77,32 @@ class SasLayout:
     def of(cls, robot: RobotConfig) -> "SasLayout":
         """The layout of a robot config: its [sas] entities' types from [kg.sensors] / [kg.actuators]."""
         acts, sens = dict(robot.kg_actuators), dict(robot.kg_sensors)
-        return cls(tuple(acts[a] for a in robot.sas_actuators), tuple(sens[s] for s in robot.sas_sensors))
+        layout = (tuple(acts[a] for a in robot.sas_actuators), tuple(sens[s] for s in robot.sas_sensors))
+        # refused here first, so that the line names the user's entity, not only its index
+        _refuse_unsimulated(layout, (robot.sas_actuators, robot.sas_sensors))
+        return cls(*layout)
 
     def __post_init__(self) -> None:
-        # a ConfigError: a robot config's body that the world cannot simulate is bad input (one line, exit 2)
-        for group, known in (("actuators", (MOTOR, LED)), ("sensors", (POSE, BRIGHTNESS))):
-            for i, t in enumerate(getattr(self, group)):
-                if t not in known:
-                    raise ConfigError(f"sas.{group}[{i}]", None, f"the simulated world has no model of type "
-                                      f"{t!r} (it simulates {', '.join(known)})")
-        if self.actuators.count(MOTOR) > 2:
-            raise ConfigError("sas.actuators", None, f"the simulated body drives two wheels, so it takes at "
-                              f"most 2 motors, got {self.actuators.count(MOTOR)}")
+        _refuse_unsimulated((self.actuators, self.sensors), None)
+
+
+def _refuse_unsimulated(layout: tuple[tuple[str, ...], tuple[str, ...]],
+                        names: tuple[tuple[str, ...], tuple[str, ...]] | None) -> None:
+    """A ConfigError for a body the world cannot simulate: a robot config's body is bad input
+    (one line, exit 2). ``names`` are the [sas] entities of ``layout``'s types, when known."""
+    for g, (group, known) in enumerate((("actuators", (MOTOR, LED)), ("sensors", (POSE, BRIGHTNESS)))):
+        for i, t in enumerate(layout[g]):
+            if t in known:
+                continue
+            simulates = f"(it simulates {', '.join(known)})"
+            if names is None:
+                raise ConfigError(f"sas.{group}[{i}]", None, f"the simulated world has no model of type {t!r} {simulates}")
+            raise ConfigError(f"sas.{group}[{i}]", names[g][i], f"{group[:-1]} {names[g][i]} is of type {t!r} "
+                              f"(kg.{group}), which the simulated world has no model of {simulates}")
+    if layout[0].count(MOTOR) > 2:
+        raise ConfigError("sas.actuators", None, f"the simulated body drives two wheels, so it takes at "
+                          f"most 2 motors, got {layout[0].count(MOTOR)}")
+
 
 _EPS_MS = 1e-9  # event times are compared in float ms
 
