@@ -3,8 +3,11 @@ the RP2040 map of tinydsm/config/rp2040.py written once, and every generated hea
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import re
+import tomllib
+from pathlib import Path
 
 import jinja2
 import pytest
@@ -12,8 +15,11 @@ import pytest
 from tinydsm.codegen import GENERATED_FILES, TARGET_FILES, render_target
 from tinydsm.codegen.render import render, target_context
 from tinydsm.config import rp2040
-from tinydsm.config.robot import load_robot
+from tinydsm.config.robot import load_robot, parse_robot
 from tinydsm.model.errors import ConfigError
+from tinydsm.model.sas import COMMAND_BYTES, POSE_PACKET_BYTES, SCALAR_PACKET_BYTES
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def test_the_files_are_deterministic():
@@ -61,3 +67,44 @@ def test_a_missing_variable_is_an_error():
 def test_a_robot_name_that_is_no_c_identifier_is_refused():
     with pytest.raises(ConfigError, match="name"):
         render_target(dataclasses.replace(load_robot(), name="two words"))
+
+
+def _mailbox_bytes(robot) -> int:
+    """The bare image's step mailbox as the rendered mailbox.cpp declares its arrays."""
+    c = target_context(robot)
+    return (c["mailbox_poses"] * POSE_PACKET_BYTES + c["mailbox_scalars"] * SCALAR_PACKET_BYTES
+            + max(len(robot.sas_actuators), 1) * c["mailbox_actions"] * COMMAND_BYTES)
+
+
+@pytest.mark.parametrize("example, name, step", [("millirobot-written", "MS", "MA"), ("led-robot", "SOS", "DARK")])
+@pytest.mark.parametrize("pose_samples", [1, 9])
+@pytest.mark.parametrize("monitor", [True, False])
+def test_a_sequence_whose_mailbox_cannot_fit_the_rp2040_ram_is_refused_at_its_config(example, name, step, pose_samples,
+                                                                                     monitor):
+    """A sequence's len(steps) x repeat actions of one step all sit in the image's mailbox (with
+    a scalar packet beside each pose packet on the lit robot): the config refuses the first
+    length whose mailbox is larger than the RAM, and no shorter one."""
+    d = tomllib.loads((EXAMPLES / f"{example}.toml").read_text())
+    d["sas"]["pose_samples"] = pose_samples
+    i = next(i for i, s in enumerate(d["skills"]) if s["name"] == name)
+    seq = d["skills"][i]
+    seq.update(steps=[step] * 1_000_000, repeat=1, monitor_steps=monitor)
+    with pytest.raises(ConfigError) as info:
+        parse_robot(d)
+    assert (info.value.key, info.value.value) == (f"skills[{i}].steps", 1_000_000)
+    bound = int(str(info.value).rsplit("at most ", 1)[1].replace(",", ""))
+    assert f"skill {name}: 1,000,000 steps x 1 = 1,000,000 actions in one step" in str(info.value)
+    assert f"in the RP2040's {rp2040.RAM_BYTES:,} B of RAM, which takes at most {bound:,}" in str(info.value)
+    seq["steps"] = [step] * bound
+    robot = parse_robot(d)
+    assert _mailbox_bytes(robot) <= rp2040.RAM_BYTES
+    longer = dataclasses.replace(robot.skills[i], steps=robot.skills[i].steps + (step,))
+    assert _mailbox_bytes(dataclasses.replace(robot, skills=robot.skills[:i] + (longer,) + robot.skills[i + 1:])) \
+        > rp2040.RAM_BYTES
+    seq["steps"] = [step] * (bound + 1)
+    with pytest.raises(ConfigError, match=rf"^skills\[{i}\]\.steps = {bound + 1}: skill {name}: "):
+        parse_robot(d)
+    # repeat is blamed when the sequence repeats its steps
+    seq.update(steps=[step] * (bound // 32 + 1), repeat=32)
+    with pytest.raises(ConfigError, match=rf"^skills\[{i}\]\.repeat = 32: skill {name}: {bound // 32 + 1:,} steps x 32 "):
+        parse_robot(d)

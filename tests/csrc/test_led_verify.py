@@ -181,11 +181,11 @@ def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
 
 def test_a_sequence_of_more_actions_than_the_default_buffers_is_identical_in_cpp():
     """SOS repeated 15 times: 270 actions in one step. The C++ side's replay buffer is sized
-    from the robot (render.target_mailbox, as the target image's mailbox is), not a fixed 256
+    from the robot (config.mailbox.target_mailbox, as the target image's mailbox is), not a fixed 256
     that made the step fail with ACTIONS_FULL, a divergence the runtime never had."""
     import tomllib
 
-    from tinydsm.codegen.render import target_mailbox
+    from tinydsm.config.mailbox import target_mailbox
     from tinydsm.config.experiment import load_experiment
     from tinydsm.config.robot import parse_robot
     from tinydsm.experiments.development import Development

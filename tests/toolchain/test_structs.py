@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from tinydsm.toolchain.structs import c_structs, pack, unpack
+from tinydsm.model.sas import COMMAND_BYTES, POSE_PACKET_BYTES, SCALAR_PACKET_BYTES
+from tinydsm.toolchain.structs import c_struct, c_structs, pack, unpack
 
 
 @pytest.mark.parametrize("name", sorted(c_structs()))
@@ -19,6 +20,12 @@ def test_every_struct_has_the_compilers_layout(native, name):
     assert s.size == ffi.sizeof(name)
     for f in s.fields:
         assert f.offset == ffi.offsetof(name, f.name), (name, f.name)
+
+
+def test_the_models_packet_and_command_sizes_are_the_headers():
+    """What the config's mailbox bound (config.robot) charges for each packet and command."""
+    assert (c_struct("dsm_pose").size, c_struct("dsm_scalar").size, c_struct("dsm_command").size) == \
+           (POSE_PACKET_BYTES, SCALAR_PACKET_BYTES, COMMAND_BYTES)
 
 
 def test_pack_and_unpack_are_inverse_and_refuse_unknown_fields():

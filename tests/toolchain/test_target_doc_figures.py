@@ -41,7 +41,7 @@ def test_the_firmware_s_calls_are_the_generator_s():
 
 
 def test_the_mailbox_is_the_renderer_s():
-    from tinydsm.codegen.render import TARGET_MAILBOX_ACTIONS, TARGET_MAILBOX_POSES
+    from tinydsm.config.mailbox import TARGET_MAILBOX_ACTIONS, TARGET_MAILBOX_POSES
     from tinydsm.config.robot import load_robot
 
     actuators = len(load_robot().sas_actuators)

@@ -15,8 +15,8 @@ import jinja2
 
 import tinydsm
 from tinydsm.config import rp2040
+from tinydsm.config.mailbox import mailbox_scalars, target_mailbox
 from tinydsm.config.naming import c_identifier
-from tinydsm.model import assessment
 from tinydsm.model.agent import memory_map
 from tinydsm.model.memory.regions import MemoryMap
 from tinydsm.model.params import RobotConfig
@@ -32,31 +32,6 @@ __all__ = ["GENERATED_FILES", "TARGET_FILES", "GENERATOR", "environment", "layou
 GENERATED_FILES = ("dsm_layouts.hpp", "dsm_config.hpp", "dsm_config.cpp", "dsm_skills.cpp")
 #: The files of the bare test image render_target produces (templates/target/), in order.
 TARGET_FILES = ("link.ld", "startup.cpp", "mailbox.cpp")
-#: The bare test image's step mailbox: the most packets one step reads (a sequence reads
-#: one after each of its segments) and the most actions it executes; at least these, more for
-#: a robot whose step may need more (target_mailbox: median readings, re-assessed candidates).
-TARGET_MAILBOX_POSES = 64
-TARGET_MAILBOX_ACTIONS = 32
-
-
-def target_mailbox(robot: RobotConfig) -> tuple[int, int]:
-    """(packets, actions) one step of ``robot`` may read and execute, at least the defaults.
-
-    A sequence reads once at its start and once after each segment (or once at its end), an
-    atomic or move skill once per execution, k + 1 readings when a candidate is re-assessed,
-    and one reading and action more when a move skill's base is re-assessed after it
-    (``recheck_base_after``); each reading is ``pose_samples`` packets.
-    """
-    k = robot.assessment.candidate_executions
-    readings, actions = 2, 1
-    for s in robot.skills:
-        if s.is_sequence:  # a template's or a written one
-            n = len(s.steps) * s.repeat
-            readings, actions = max(readings, 1 + (n if s.monitor_steps else 1)), max(actions, n)
-        elif s.learner != "none":
-            base = int(assessment.counts_fails(robot.assessment, s))
-            readings, actions = max(readings, 1 + k + base), max(actions, k + base)
-    return max(TARGET_MAILBOX_POSES, readings * robot.pose_samples), max(TARGET_MAILBOX_ACTIONS, actions)
 #: The banner's name of the generator.
 GENERATOR = f"codegen (tinydsm {tinydsm.__version__})"
 
@@ -152,9 +127,7 @@ def target_context(robot: RobotConfig) -> dict[str, object]:
         "stack_bytes": rp2040.STACK_BYTES,
         "mailbox_poses": target_mailbox(robot)[0],
         "mailbox_actions": target_mailbox(robot)[1],
-        # scalar packets: as many as pose packets when a sensor is scalar, else a one-entry array
-        "mailbox_scalars": target_mailbox(robot)[0] if any(
-            (t := robot.sensor_type(s)) is not None and t.reasoner == "scalar" for s in robot.sas_sensors) else 1,
+        "mailbox_scalars": mailbox_scalars(robot, target_mailbox(robot)[0]),
     }
 
 

@@ -38,6 +38,7 @@ from tinydsm.model.params import (
 from tinydsm.model.sas import POSE_SAMPLES
 from tinydsm.model.sas_types import builtin_types, parse_types
 
+from .mailbox import refuse_oversized_sequences
 from .naming import check_name
 from .skill_spec import WRITTEN_KEYS, parse_written
 from .pins import parse_pins
@@ -357,6 +358,7 @@ def parse_robot(data: Mapping[str, Any]) -> RobotConfig:
     top.done()
     kg.validate(robot)
     _check_sequence_reach(robot)
+    refuse_oversized_sequences(robot)
     return robot
 
 
@@ -375,7 +377,6 @@ def _check_sequence_reach(robot: RobotConfig) -> None:
             raise ConfigError(f"skills[{i}].repeat", s.repeat,
                               f"{s.repeat} rounds of {', '.join(s.steps)} can carry the robot {reach:.0f} mm, "
                               f"beyond the pose packet's {POSE_LIMIT_MM} mm")
-
 
 
 def load_robot(path: str | Path | None = None) -> RobotConfig:

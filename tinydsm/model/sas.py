@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from .fixed import DEG_180, q16_wrap_deg
 
 __all__ = ["PosePacket", "ScalarPacket", "Command", "Action", "FORCE_MAX", "TAU_MAX_MS", "POSE_XY_MAX",
-           "PSI_MIN", "PSI_MAX", "REST", "pose_in_domain", "POSE_SAMPLES", "pose_median"]
+           "PSI_MIN", "PSI_MAX", "REST", "pose_in_domain", "POSE_SAMPLES", "pose_median", "POSE_PACKET_BYTES", "SCALAR_PACKET_BYTES",
+           "COMMAND_BYTES"]
 
 #: Full-scale motor force, Q16.16 (1.0 = full PWM duty).
 FORCE_MAX = 1 << 16
@@ -31,6 +32,10 @@ POSE_XY_MAX = (1 << 29) - 1
 PSI_MIN = -DEG_180
 PSI_MAX = DEG_180 - 1
 _SEQ_MAX = 0xFFFF_FFFF
+#: The bytes of a pose packet, a scalar packet and a command as the C API holds them (dsm_pose,
+#: dsm_scalar, dsm_command: 32-bit words; tests/toolchain/test_structs.py checks them against
+#: tinydsm.h): what a buffer of them costs on the target.
+POSE_PACKET_BYTES, SCALAR_PACKET_BYTES, COMMAND_BYTES = 16, 8, 8
 
 
 @dataclass(frozen=True, slots=True)

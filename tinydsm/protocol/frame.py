@@ -19,13 +19,15 @@ from __future__ import annotations
 import binascii
 import struct
 
+from tinydsm.model.sas import POSE_PACKET_BYTES
+
 __all__ = ["FRAME_DELIMITER", "FRAME_PAYLOAD", "FRAME_CODED", "FRAME_BYTES", "FRAME_RESULTS", "FRAME_STATE",
            "FRAME_STATE_BYTES", "frame_crc", "cobs_encode", "cobs_decode", "encode_frame"]
 
 #: The byte before and after every frame; no other byte of a frame is zero.
 FRAME_DELIMITER = 0x00
 #: The packet's bytes: dsm_pose's four 32-bit words.
-FRAME_PAYLOAD = 16
+FRAME_PAYLOAD = POSE_PACKET_BYTES
 #: COBS of the payload and its CRC: one code byte more than the 18 bytes.
 FRAME_CODED = FRAME_PAYLOAD + 2 + 1
 #: delimiter + coded + delimiter.

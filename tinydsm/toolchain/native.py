@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-from tinydsm.codegen.render import target_mailbox
+from tinydsm.config.mailbox import target_mailbox
 from tinydsm.model import bitset
 from tinydsm.model.agent import EVENTS, NO_RECORD, POSE_END, POSE_START, Agent, SkillSlot, StepResult, WorldIO
 from tinydsm.model.errors import ImageError
