@@ -97,9 +97,11 @@ bool erased(const uint8_t* p, uint32_t n) {
 
 BootOutcome Store::boot(uint8_t* image) {
     st_ = dsm_persist{-1, 0u, -1, 0u, {0u, 0u, 0u}};
+    using O = BootOutcome;
     int32_t best = -1;
     uint32_t best_generation = 0;
-    bool other_plan = false, refused = false, bad = false;
+    O newest_verdict = O::EMPTY;
+    bool bad = false;
     for (uint32_t i = 0; i < geo_.slots(); ++i) {
         const uint8_t* raw = slot(i);
         if (!whole(raw, geo_)) {
@@ -107,21 +109,21 @@ BootOutcome Store::boot(uint8_t* image) {
             continue;
         }
         const uint32_t generation = word(raw, offsetof(Header, generation));
+        const O verdict = word(raw, offsetof(Header, plan_hash)) != config::PLAN_HASH ? O::PLAN_HASH
+                          : dsm_check_image(raw + HEADER_BYTES, geo_.image_bytes) != 0u ? O::IMAGE
+                                                                                          : O::RESTORED;
         if (st_.newest < 0 || generation > st_.generation) {
             st_.newest = static_cast<int32_t>(i);
             st_.generation = generation;
+            newest_verdict = verdict;
         }
-        if (word(raw, offsetof(Header, plan_hash)) != config::PLAN_HASH) {
-            other_plan = true;
-        } else if (dsm_check_image(raw + HEADER_BYTES, geo_.image_bytes) != 0u) {
-            refused = true;
-        } else if (best < 0 || generation > best_generation) {
+        if (verdict == O::RESTORED && (best < 0 || generation > best_generation)) {
             best = static_cast<int32_t>(i);
             best_generation = generation;
         }
     }
-    using O = BootOutcome;
-    O outcome = other_plan ? O::PLAN_HASH : refused ? O::IMAGE : bad ? O::CORRUPT : O::EMPTY;
+    // failing a restore, the newest valid snapshot's reason (persist.py: Store.boot)
+    O outcome = st_.newest >= 0 ? newest_verdict : bad ? O::CORRUPT : O::EMPTY;
     if (best >= 0) {
         memcpy(image, slot(static_cast<uint32_t>(best)) + HEADER_BYTES, geo_.image_bytes);
         outcome = O::RESTORED;

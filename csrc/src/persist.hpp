@@ -64,7 +64,8 @@ public:
 
     /// Scan every slot; the valid snapshot of this plan with the highest generation that the
     /// image check accepts is copied into image[0..geo.image_bytes) (else the image is
-    /// untouched: a clean start). st.restored and st.outcome say which. O(store).
+    /// untouched: a clean start). st.restored and st.outcome say which; a clean start's reason
+    /// is the newest valid snapshot's (PLAN_HASH or IMAGE), else CORRUPT or EMPTY. O(store).
     BootOutcome boot(uint8_t* image);
     /// The slot the next snapshot goes to: after the newest, skipping any that is not blank,
     /// up to the next slot that opens an erase group (never the newest's group).

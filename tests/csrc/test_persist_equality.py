@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from tests.csrc.persist_sides import ROBOT, NativeStore, accepts, images, load_region, recorder
 from tinydsm.model.agent import Agent
 from tinydsm.model.errors import ImageError
-from tinydsm.model.persist import SECTOR, Flash, PowerCut, PowerLost, Store, encode, geometry, robot_geometry, save_points
+from tinydsm.model.persist import BOOT_IMAGE, BOOT_PLAN_HASH, SECTOR, Flash, PowerCut, PowerLost, Store, encode, geometry, robot_geometry, save_points
 from tinydsm.toolchain.native_store import NativeError
 
 
@@ -120,6 +120,23 @@ def test_drawn_corruptions_boot_alike(native, writes, k):
         for at, v in writes:
             s.flash.mem[s.geo.offset + at] = v
     same_boot(py, cc)
+
+
+@pytest.mark.parametrize("newest_other_plan", [True, False])
+def test_a_clean_start_gives_the_newest_snapshot_s_reason_alike(native, newest_other_plan):
+    """Neither snapshot restores (one of another plan, one whose image the check refuses): both
+    sides give the newer one's reason."""
+    py, cc = pair(native)
+    refused = bytearray(images()[0])
+    refused[4] ^= 0xFF  # the image's own version
+    plan = py.plan_hash
+    other, mine = (7, 6) if newest_other_plan else (6, 7)
+    for s in (py, cc):
+        for slot, record in ((0, encode(images()[0], plan ^ 1, other)), (1, encode(bytes(refused), plan, mine))):
+            at = s.geo.slot_offset(slot)
+            s.flash.mem[at:at + len(record)] = record
+    same_boot(py, cc)
+    assert py.boot().outcome == (BOOT_PLAN_HASH if newest_other_plan else BOOT_IMAGE)
 
 
 # --- other robots: other slot geometries ------------------------------------------------------

@@ -309,6 +309,25 @@ def test_an_image_the_check_refuses_is_a_clean_start():
     assert s.boot().outcome == BOOT_IMAGE
 
 
+def mixed(s: Store, newest_other_plan: bool) -> Store:
+    """Two valid snapshots neither of which restores: one of another plan, one of this plan whose
+    image the check refuses; the newer (generation 7 against 6) is the other plan's if asked."""
+    refused = bytearray(images()[0])
+    refused[4] ^= 0xFF  # the image's own version: a whole snapshot of an image no run writes
+    other, mine = (7, 6) if newest_other_plan else (6, 7)
+    _corrupt(s, 0, 0, encode(images()[0], plan_hash() ^ 1, other))
+    _corrupt(s, 1, 0, encode(bytes(refused), plan_hash(), mine))
+    return s
+
+
+@pytest.mark.parametrize("newest_other_plan, outcome", [(True, BOOT_PLAN_HASH), (False, BOOT_IMAGE)])
+def test_a_clean_start_gives_the_newest_snapshot_s_reason(newest_other_plan, outcome):
+    """docs/persistence.md: "the newest valid snapshot's plan hash is not this firmware's", not any
+    snapshot's: an older one of another plan does not hide that the newest was refused."""
+    b = mixed(filled(2), newest_other_plan).boot()
+    assert (b.outcome, b.image) == (outcome, None)
+
+
 @given(st.lists(st.tuples(st.integers(0, 2 * SECTOR - 1), st.integers(0, 255)), min_size=1, max_size=40))
 def test_drawn_corruptions_never_crash_and_never_restore_a_corrupt_image(writes):
     s = filled(6)

@@ -312,29 +312,28 @@ class Store:
 
     def boot(self) -> Boot:
         """Scan every slot; the valid snapshot of this plan with the highest generation that the
-        image check accepts wins. O(store)."""
+        image check accepts wins. Failing that, the reason is the newest valid snapshot's (another
+        plan's, or refused by the check), else whether any slot holds more than a blank header.
+        O(store)."""
         g = self.geo
         self.newest, self.generation = -1, 0
         best: tuple[int, int, bytes] | None = None
-        seen_other_plan = seen_refused = seen_bad = False
+        newest_verdict, seen_bad = BOOT_EMPTY, False
         for i in range(g.slots):
             raw = self._slot(i)
             snap = parse(raw, g.image_bytes)
             if not snap.ok:
                 seen_bad = seen_bad or raw[:SNAPSHOT_HEADER.size] != b"\xff" * SNAPSHOT_HEADER.size
                 continue
+            verdict = (BOOT_PLAN_HASH if snap.plan_hash != self.plan_hash
+                       else BOOT_IMAGE if not self.check(snap.image) else BOOT_RESTORED)
             if self.newest < 0 or snap.generation > self.generation:
-                self.newest, self.generation = i, snap.generation
-            if snap.plan_hash != self.plan_hash:
-                seen_other_plan = True
-            elif not self.check(snap.image):
-                seen_refused = True
-            elif best is None or snap.generation > best[1]:
+                self.newest, self.generation, newest_verdict = i, snap.generation, verdict
+            if verdict == BOOT_RESTORED and (best is None or snap.generation > best[1]):
                 best = (i, snap.generation, snap.image)
         if best is not None:
             return Boot(BOOT_RESTORED, best[0], best[1], best[2], g.slot_name(best[0]))
-        outcome = (BOOT_PLAN_HASH if seen_other_plan else BOOT_IMAGE if seen_refused
-                   else BOOT_CORRUPT if seen_bad else BOOT_EMPTY)
+        outcome = newest_verdict if self.newest >= 0 else BOOT_CORRUPT if seen_bad else BOOT_EMPTY
         return Boot(outcome, -1, 0, None)
 
     def _blank(self, i: int) -> bool:
