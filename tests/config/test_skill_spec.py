@@ -154,6 +154,10 @@ BAD_SPECS: dict[str, tuple[Callable[[dict], Any], tuple[str, ...]]] = {
         lambda d: skill(d, "ML").update(requires=["AMA"]), ("skills[2].command.m1.force", "skill ML", "requires")),
     "a reused parameter the skill does not learn": (
         lambda d: skill(d, "ML")["command"]["m1"].update(force="AML.g"), ("skills[2].command.m1.force", "'AML.g'")),
+    **{f"a reused parameter written {v!r}": (
+        lambda d, v=v: skill(d, "ML")["command"]["m1"].update(force=v),
+        (f"skills[2].command.m1.force = {v!r}", "skill ML: SKILL.param names both a skill written before this one "
+                                                "and a parameter it learns")) for v in (".", "AML.", ".f1")},
     # ML's tau is a whole number of ms: as a Q16.16 force, 500 ms would be 0.0076 (its range,
     # [0, 8000] raw, lies inside the force's [-65536, 65536], so only the format tells them apart)
     "a reused parameter of another format": (

@@ -125,6 +125,9 @@ def _commands(t: Any, name: str, where: str, actuators: Mapping[str, str], atype
             v = row[f.name]
             if isinstance(v, str) and "." in v:
                 skill, _, param = v.partition(".")
+                if not skill or not param:  # ".", "LB." or ".duty": the line would name nothing
+                    raise ConfigError(fkey, v, f"skill {name}: SKILL.param names both a skill written before "
+                                               f"this one and a parameter it learns (as ML's force = 'AML.f1')")
                 if skill not in earlier:
                     raise ConfigError(fkey, v, f"skill {name}: {skill} is no skill written before this one")
                 if skill not in requires:
