@@ -361,6 +361,28 @@ def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
     assert rows[-1]["E"] >= 1
 
 
+def test_the_cut_table_names_the_page_of_a_programmed_byte_and_no_negative_zero():
+    """"program page P byte B": P is the slot's page the cut write was programming, in the store's
+    order (1, 2, ..., then the header's page 0), counted from the writes the flash logged."""
+    from tinydsm.config.experiment import ExperimentConfig
+
+    run = PowerCutRun(ROBOT, ExperimentConfig(minutes=3.0, seed=4), cuts=8)
+    logs, boot = [], run.store.boot
+    run.store.boot = lambda: (logs.append(list(run.flash.log)), boot())[1]  # the cut write's operations
+    rows = run.rows()
+    assert len(logs) == len(run.done) == 8
+    order = [*range(1, run.store.geo.pages), 0]
+    programs = [sum(op == "program" for op, _ in log) for log in logs]
+    assert [c.page for c in run.done if c.op == "program"] == [order[n - 1] for c, n in zip(run.done, programs)
+                                                             if c.op == "program"]
+    assert {c.page for c in run.done if c.op == "program"} - {0}  # not only the header's page
+    text = format_cuts(run, rows)
+    assert all(f"program page {c.page} byte {c.point} " in text for c in run.done if c.op == "program")
+    run.done[:] = [dataclasses.replace(run.done[0], fitness_lost=-0.0004)]
+    line = format_cuts(run, rows).splitlines()[2]
+    assert line.endswith(" 0.000") and "-0.000" not in line
+
+
 def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_completes():
     from tinydsm.config.experiment import ExperimentConfig
 

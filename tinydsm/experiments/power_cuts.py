@@ -24,6 +24,8 @@ from tinydsm.model.errors import ImageError
 from tinydsm.model.fixed import q16_to_float
 from tinydsm.model.params import RobotConfig
 from tinydsm.model.persist import (
+    PAGE,
+    SECTOR,
     Flash,
     PowerCut,
     PowerLost,
@@ -66,6 +68,8 @@ class Cut:
     write: int  #: which snapshot write (0-based) was cut
     op: str  #: "erase" or "program"
     point: int  #: pages erased, or the byte programmed, when it went
+    #: the page of the slot (0 holds the header, programmed last) the cut operation began at
+    page: int
     boot: str  #: the boot line
     restored_step: int  #: the step count of the image booted (0 for a clean start)
     steps_lost: int
@@ -129,7 +133,7 @@ class PowerCutRun:
             return
         agent = self.dev.agent
         image = bytes(agent.memory.sram)
-        cut = None
+        cut, slot = None, self.store.target()  # the slot this save writes
         if self.writes == self._next_cut and len(self.done) < self.cuts:
             points = save_points(self.store)
             op, point = points[self._rng.randrange(len(points))]
@@ -140,7 +144,8 @@ class PowerCutRun:
         try:
             self.store.save(image)
         except PowerLost:
-            self._reboot(res, cut, self.flash.log[-1][0])
+            op, offset = self.flash.log[-1]
+            self._reboot(res, cut, op, (offset - self.store.geo.slot_offset(slot)) // PAGE)
             self._next_cut = self._gap()
             return
         finally:
@@ -148,7 +153,7 @@ class PowerCutRun:
         self.saved += 1
         self.policy.saved()
 
-    def _reboot(self, res: StepResult, cut: PowerCut, op: str) -> None:
+    def _reboot(self, res: StepResult, cut: PowerCut, op: str, page: int) -> None:
         before = self.dev.agent
         f_before = mean_fitness([q16_to_float(before.fitness_of(i)) for i in range(before.kg.n)])
         boot = self.store.boot()
@@ -160,7 +165,7 @@ class PowerCutRun:
         self.policy.saved()  # the booted image is the one in flash
         f_after = mean_fitness([q16_to_float(after.fitness_of(i)) for i in range(after.kg.n)])
         self.done.append(Cut(at_ms=self.dev.world.time_ms, step=before.step_count, write=self.writes - 1, op=op,
-                             point=cut.point, boot=boot_line(boot), restored_step=after.step_count,
+                             point=cut.point, page=page, boot=boot_line(boot), restored_step=after.step_count,
                              steps_lost=before.step_count - after.step_count, fitness_lost=f_before - f_after))
 
     def report(self) -> dict:
@@ -187,13 +192,16 @@ def completed_ms(robot: RobotConfig, rows: list[Row]) -> int | None:
 
 def format_cuts(run: PowerCutRun, rows: list[Row]) -> str:
     """The cuts as a table, and whether development completed with what was kept."""
+    boot_width = max([40, *(len(c.boot) for c in run.done)])
     lines = [f"power cuts: {len(run.done)} of {run.cuts} during {run.writes} snapshot writes "
              f"({run.saved} completed; {run.store.geo.slots} slots of {run.store.geo.slot_bytes} B)",
-             "   t min  step  write  cut at              boot                                     steps lost  f lost"]
+             f"   t min  step  write  {'cut at':<23}  {'boot':<{boot_width}} steps lost  f lost"]
     for c in run.done:
-        where = f"{c.op} {'page' if c.op == 'erase' else 'byte'} {c.point}"
-        lines.append(f"  {c.at_ms / 60_000:6.2f} {c.step:5d} {c.write:6d}  {where:<18}  {c.boot:<40} "
-                     f"{c.steps_lost:10d}  {c.fitness_lost:6.3f}")
+        where = (f"erased {c.point} of {SECTOR // PAGE} pages" if c.op == "erase"
+                 else f"program page {c.page} byte {c.point}")
+        f_lost = round(c.fitness_lost, 3) + 0.0  # -0.0004 rounds to 0.000, shown without a sign
+        lines.append(f"  {c.at_ms / 60_000:6.2f} {c.step:5d} {c.write:6d}  {where:<23}  {c.boot:<{boot_width}} "
+                     f"{c.steps_lost:10d}  {f_lost:6.3f}")
     done = completed_ms(run.robot, rows)
     n = len(run.robot.skills)
     if run.overtime_ms:
