@@ -146,7 +146,11 @@ def power_cuts(robot, seeds: list[int], cuts: int) -> dict:
                      "overtime_min": run.overtime_ms / 60_000, "writes": run.writes,
                      "uninterrupted_min": None if base is None else base / 60_000,
                      "with_cuts_min": None if done is None else done / 60_000,
-                     "steps_lost": sum(c.steps_lost for c in run.done)})
+                     "steps_lost": sum(c.steps_lost for c in run.done),
+                     "last_cut_min": run.done[-1].at_ms / 60_000 if run.done else None,
+                     # past the minutes only in the step under way at them, as a run without cuts is
+                     "overtime_only_last_step": ok and run.end_ms == run.minutes_end_ms,
+                     "e_at_minutes": next((r["E"] for r in trace if r["t_end_ms"] == run.minutes_end_ms), None)})
     delays = [r["with_cuts_min"] - r["uninterrupted_min"] for r in rows
               if r["with_cuts_min"] is not None and r["uninterrupted_min"] is not None]
     return {"runs": rows, "completed": sum(r["completed"] for r in rows), "seeds": len(rows),
@@ -205,7 +209,9 @@ def main() -> None:
         at = lambda v: "n/a" if v is None else f"{v:.2f}"  # noqa: E731
         print(f"power cuts, seed {r['seed']:2d}: {r['cuts']} cuts in {r['writes']} writes, {r['steps_lost']:3d} steps "
               f"lost, E = 5 at {at(r['with_cuts_min'])} min (uninterrupted {at(r['uninterrupted_min'])} min), "
-              f"{r['overtime_min']:.2f} min past the 15 min")
+              f"last cut at {at(r['last_cut_min'])} min, {r['overtime_min']:.2f} min past the 15 min"
+              + (" (the step under way at them)" if r["overtime_only_last_step"] else
+                 f" (E = {r['e_at_minutes']} at them)"))
     med, mean = pc["delay_min_median"], pc["delay_min_mean"]
     fmt = lambda v: "n/a" if v is None else f"{v:+.2f}"  # noqa: E731
     print(f"  completed {pc['completed']} of {pc['seeds']} ({pc['overtime_runs']} went past their 15 min, "

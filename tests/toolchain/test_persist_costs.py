@@ -89,6 +89,21 @@ def test_the_power_cut_table_of_docs_results_md_is_the_bench_s():
     late = [r for r in pc["runs"] if r["with_cuts_min"] > 15]
     assert len(late) == 1 and f"Seed {late[0]['seed']} is the only one that needed time past its 15 minutes to learn " \
         f"all five skills ({late[0]['with_cuts_min'] - 15:.2f} min past them)" in text
+    # why each run went past its 15 minutes: only in the step under way, for its cuts, or to learn again
+    def words(values: list) -> str:
+        return ", ".join(values[:-1]) + f" and {values[-1]}"
+
+    step = [r for r in pc["runs"] if r["overtime_only_last_step"]]
+    seeds, last_cuts = words([str(r["seed"]) for r in step]), words([f"{r['last_cut_min']:.2f}" for r in step])
+    assert (f"Seeds {seeds} made their last cut at {last_cuts} min and had E = 5 at their 15 minutes: they went "
+            f"past them only in the step under way at them") in text
+    cutting = [r for r in pc["runs"] if r["last_cut_min"] > 15]
+    assert (f"Seeds {words([str(r['seed']) for r in cutting])} went past their 15 minutes to make their cuts, the last "
+            f"at {min(r['last_cut_min'] for r in cutting):.2f} to {max(r['last_cut_min'] for r in cutting):.2f} min") in text
+    (relearn,) = [r for r in pc["runs"] if r not in step and r not in cutting]
+    assert relearn["with_cuts_min"] < 15 and relearn["e_at_minutes"] < 5 and (
+        f"Seed {relearn['seed']} made its last cut at {relearn['last_cut_min']:.2f} min and went past its 15 minutes "
+        f"to learn again a skill it had lost (E = {relearn['e_at_minutes']} at them)") in text
 
 
 def test_the_store_s_sizing_is_the_wear_goal_s():
