@@ -309,6 +309,25 @@ def test_an_image_the_check_refuses_is_a_clean_start():
     assert s.boot().outcome == BOOT_IMAGE
 
 
+def mixed(s: Store, newest_other_plan: bool) -> Store:
+    """Two valid snapshots neither of which restores: one of another plan, one of this plan whose
+    image the check refuses; the newer (generation 7 against 6) is the other plan's if asked."""
+    refused = bytearray(images()[0])
+    refused[4] ^= 0xFF  # the image's own version: a whole snapshot of an image no run writes
+    other, mine = (7, 6) if newest_other_plan else (6, 7)
+    _corrupt(s, 0, 0, encode(images()[0], plan_hash() ^ 1, other))
+    _corrupt(s, 1, 0, encode(bytes(refused), plan_hash(), mine))
+    return s
+
+
+@pytest.mark.parametrize("newest_other_plan, outcome", [(True, BOOT_PLAN_HASH), (False, BOOT_IMAGE)])
+def test_a_clean_start_gives_the_newest_snapshot_s_reason(newest_other_plan, outcome):
+    """docs/persistence.md: "the newest valid snapshot's plan hash is not this firmware's", not any
+    snapshot's: an older one of another plan does not hide that the newest was refused."""
+    b = mixed(filled(2), newest_other_plan).boot()
+    assert (b.outcome, b.image) == (outcome, None)
+
+
 @given(st.lists(st.tuples(st.integers(0, 2 * SECTOR - 1), st.integers(0, 255)), min_size=1, max_size=40))
 def test_drawn_corruptions_never_crash_and_never_restore_a_corrupt_image(writes):
     s = filled(6)
@@ -340,6 +359,28 @@ def test_a_run_with_power_cuts_reports_each_cut_and_keeps_learning():
         assert c.steps_lost == c.step - c.restored_step >= 0
         assert c.boot.startswith(("restored generation", "clean start"))
     assert rows[-1]["E"] >= 1
+
+
+def test_the_cut_table_names_the_page_of_a_programmed_byte_and_no_negative_zero():
+    """"program page P byte B": P is the slot's page the cut write was programming, in the store's
+    order (1, 2, ..., then the header's page 0), counted from the writes the flash logged."""
+    from tinydsm.config.experiment import ExperimentConfig
+
+    run = PowerCutRun(ROBOT, ExperimentConfig(minutes=3.0, seed=4), cuts=8)
+    logs, boot = [], run.store.boot
+    run.store.boot = lambda: (logs.append(list(run.flash.log)), boot())[1]  # the cut write's operations
+    rows = run.rows()
+    assert len(logs) == len(run.done) == 8
+    order = [*range(1, run.store.geo.pages), 0]
+    programs = [sum(op == "program" for op, _ in log) for log in logs]
+    assert [c.page for c in run.done if c.op == "program"] == [order[n - 1] for c, n in zip(run.done, programs)
+                                                             if c.op == "program"]
+    assert {c.page for c in run.done if c.op == "program"} - {0}  # not only the header's page
+    text = format_cuts(run, rows)
+    assert all(f"program page {c.page} byte {c.point} " in text for c in run.done if c.op == "program")
+    run.done[:] = [dataclasses.replace(run.done[0], fitness_lost=-0.0004)]
+    line = format_cuts(run, rows).splitlines()[2]
+    assert line.endswith(" 0.000") and "-0.000" not in line
 
 
 def test_a_run_goes_past_its_minutes_until_every_cut_is_made_and_development_completes():
