@@ -7,14 +7,18 @@ with no traceback and nothing written.
 from __future__ import annotations
 
 import difflib
+import re
 from typing import Iterable
 
 __all__ = ["TinyDsmError", "ConfigError", "UsageError", "BudgetError", "ImageError", "SHOWN_CHARS", "closest", "did_you_mean"]
 
 #: A value read from a file is cut to this many characters: the line must stay readable.
 SHOWN_CHARS = 60
-#: A command-line argument (key ``--x``, e.g. a path) is echoed as typed, up to this.
+#: A command-line argument (a key that is exactly an option name, ``--out`` or ``-o``: the
+#: value is what was typed, e.g. a path) is echoed up to this.
 SHOWN_ARG_CHARS = 1000
+#: An option name: a key such as ``--file X, line 3, packets`` names a value read from a file.
+_OPTION = re.compile(r"--?[A-Za-z0-9][A-Za-z0-9-]*")
 
 
 def shown(value: object, limit: int = SHOWN_CHARS) -> str:
@@ -50,7 +54,7 @@ class TinyDsmError(Exception):
         self.key = key
         self.value = value
         self.problem = problem
-        limit = SHOWN_ARG_CHARS if key.startswith("--") else SHOWN_CHARS
+        limit = SHOWN_ARG_CHARS if _OPTION.fullmatch(key) else SHOWN_CHARS
         where = key if value is None else f"{key} = {shown(value, limit)}"
         super().__init__(f"{where}: {problem}")
 
