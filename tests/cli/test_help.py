@@ -111,6 +111,20 @@ def test_an_unknown_argument_is_named_by_the_command_it_was_given_to(argv, prog,
     assert e.value.code == 2 and len(err) == 1 and err[0].startswith(f"{prog}: error: unrecognized arguments: ")
 
 
+@pytest.mark.parametrize("argv, unknown", [(["link", "--learner", "sa"], "--learner sa"), (["link", "sa"], "sa"),
+                                           (["link", "calibrate", "sa"], "sa")])
+def test_a_word_that_names_no_subcommand_is_an_unrecognized_argument(argv, unknown, capsys):
+    """Not argparse's "argument calibrate: invalid choice: 'sa'", which blames calibrate for the
+    value of an unknown option or a stray word; a mistyped command keeps its list of commands."""
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and err == [f"tinydsm link: error: unrecognized arguments: {unknown}"], err
+    with pytest.raises(SystemExit) as e:
+        main(["lnik"])
+    assert e.value.code == 2 and "invalid choice: 'lnik' (choose from 'run', " in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("unit, shown", [("runs", "10/18 runs"), ("views", "10/18 views"), ("min", "10.0/18.0 min")])
 def test_a_progress_bar_counts_runs_whole_and_minutes_to_a_tenth(unit, shown):
     from tqdm import tqdm

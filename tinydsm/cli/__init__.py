@@ -60,6 +60,20 @@ EPILOG_FILE = (", and writes nothing: the -o file is left as it was (it is writt
 _NEGATIVE_NUMBERS = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d+(e[-+]?\d+)?)*$", re.IGNORECASE)
 
 
+class _Subcommands(argparse._SubParsersAction):
+    """A command's own subcommands (``link calibrate``). A word that names none of them is an
+    unrecognized argument, as it is to a command that has none (``run sa``); argparse would
+    report "argument calibrate: invalid choice: 'sa'", blaming calibrate for a stray word or for
+    the value of an unknown option before it (``link --learner sa``: unrecognized arguments:
+    --learner sa). The top level keeps argparse's own, which lists the commands."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        if values[0] in self.choices:
+            super().__call__(parser, namespace, values, option_string)
+        else:  # where argparse keeps the words a subcommand's parser left, for main to name
+            vars(namespace).setdefault(argparse._UNRECOGNIZED_ARGS_ATTR, []).extend(values)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that exits 2 with one line, as every other user error does, and takes an option
     by its whole name only: with abbreviations, ``verify --seed 3`` would be ``--seeds 3`` (three
@@ -71,6 +85,11 @@ class _Parser(argparse.ArgumentParser):
         # what argparse takes for a negative number, not an option: also a list of numbers that starts
         # with one (--world-marker-at -5,0,0, refused as "expected one argument" otherwise) and 1e-3's form
         self._negative_number_matcher = _NEGATIVE_NUMBERS
+        self.register("action", "parsers", _Subcommands)  # add_subparsers' (build_parser's own excepted)
+
+    def _check_value(self, action, value) -> None:
+        if not isinstance(action, _Subcommands):  # it tells a stray word from a subcommand itself
+            super()._check_value(action, value)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -84,7 +103,8 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     """
     wanted = set(COMMANDS if commands is None else commands)
     parser = _Parser(prog="tinydsm", description=DESCRIPTION)
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
+                                action=argparse._SubParsersAction)  # a mistyped command: "invalid choice", listed
     for name, help_ in COMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)
         if name not in wanted:
