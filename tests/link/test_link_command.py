@@ -382,6 +382,16 @@ def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, ca
                                                         "-o", str(tmp_path / "cam.json"))
 
 
+@pytest.mark.parametrize("before", [["--source", "sim"], ["--camera", "2"], ["--marker-mm", "22"], ["--out", "o"]])
+def test_an_option_of_link_before_calibrate_is_refused_not_ignored(tmp_path, capsys, before):
+    """Before the word calibrate an option is link's: calibrate has its own --camera, --marker-mm,
+    --dictionary and --out, and would take its default (the value given equal to it or not)."""
+    board = tmp_path / "board.png"
+    err = _one_line(capsys, *before, "calibrate", "--print-board", str(board))
+    assert err.startswith(f"tinydsm link: error: {before[0]} = ") and "given before calibrate" in err, err
+    assert not board.exists()
+
+
 def test_a_port_the_user_may_not_open_is_one_line():
     """Root opens any port: run as nobody (setpriv) to see the permission error."""
     import os

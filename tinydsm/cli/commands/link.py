@@ -30,7 +30,19 @@ FILES = ("trace.jsonl", "summary.json", "development.png")
 DEFAULT_OUT = "out/link"
 
 
+class _Given(argparse.Action):
+    """An option of link itself: stored as argparse stores one, and noted as given, for link
+    calibrate to refuse (one before the word calibrate is link's, which calibrate would ignore:
+    ``link --camera 2 calibrate`` would calibrate camera 0)."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        setattr(namespace, self.dest, values)
+        namespace.link_options = [*namespace.link_options, (option_string, values)]
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.register("action", None, _Given)  # every option below (calibrate's parser has its own, argparse's)
+    p.set_defaults(link_options=[])
     add_config(p)
     p.add_argument("--port", metavar="PORT", help="the serial port of the pose link: the radio or USB-serial adapter "
                                                   "wired to the firmware's link UART (e.g. /dev/ttyUSB0)")
@@ -271,6 +283,10 @@ def run_calibrate(args: argparse.Namespace) -> int:
     from tinydsm.link.calibrate import MIN_VIEWS, BoardSpec, board_image, calibrate, capture
     from tinydsm.link.calibration import CameraCalibration
 
+    if args.link_options:
+        option, value = args.link_options[0]
+        raise UsageError(option, value, "is an option of tinydsm link, given before calibrate, which ignores it: "
+                                        "link calibrate's options follow the word calibrate")
     cv2 = require_cv2("--camera", args.camera)
     try:
         cols, rows = (int(v) for v in args.squares.lower().split("x"))
