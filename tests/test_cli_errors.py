@@ -444,13 +444,15 @@ FILE_OPTIONS = {
     "generate --config": (["generate", "--config", "{f}", "-o", "{o}"], "--config"),
     "link --calibration": (["link", "--source", "aruco", "--port", "x", "--log-port", "y", "--calibration", "{f}",
                             "--out", "{o}"], "--calibration"),
+    "link --file": (["link", "--source", "replay", "--port", "x", "--log-port", "y", "--file", "{f}", "--out", "{o}"],
+                    "--file"),
     "hil --bootrom": (["hil", "--bootrom", "{f}", "--out", "{o}"], "--bootrom"),
 }
 
 
 def _missing(case: str) -> str | None:
     """Why FILE_OPTIONS[case] cannot run here (its command refuses first, for want of OpenCV or node), or None."""
-    if case.startswith("link"):
+    if case == "link --calibration":
         from tinydsm.link.aruco import require_cv2
         from tinydsm.model.errors import TinyDsmError
 
@@ -554,6 +556,7 @@ def test_a_missing_or_empty_path_is_refused(case, tmp_path, capsys):
     ("budget --trace", 256 << 20, "is larger than 256 MiB"),
     ("budget --diff B", 64 << 20, "is larger than 64 MiB"),
     ("link --calibration", 1 << 20, "is larger than 1 MiB"),
+    ("link --file", 256 << 20, "is larger than 256 MiB"),
     ("hil --bootrom", 1 << 20, "is larger than 1 MiB"),
 ])
 def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tmp_path, capsys):
@@ -566,11 +569,13 @@ def test_a_file_larger_than_it_can_mean_is_refused_unread(case, limit, words, tm
 def test_the_bounds_are_the_ones_the_code_uses():
     from tinydsm.cli.commands.budget import MAX_TRACE_BYTES
     from tinydsm.config.tables import MAX_CONFIG_BYTES
+    from tinydsm.experiments.development import MAX_TRACE_BYTES as read_back
     from tinydsm.hil.bridge import MAX_BOOTROM_FILE_BYTES
     from tinydsm.link.calibration import MAX_CALIBRATION_BYTES
     from tinydsm.plan.diff import MAX_REPORT_BYTES
 
     assert (MAX_CONFIG_BYTES, MAX_REPORT_BYTES, MAX_TRACE_BYTES) == (1 << 20, 64 << 20, 256 << 20)
+    assert MAX_TRACE_BYTES is read_back  # budget --trace's and link --file's: one definition
     assert MAX_CALIBRATION_BYTES == MAX_BOOTROM_FILE_BYTES == 1 << 20
 
 

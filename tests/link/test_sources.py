@@ -136,7 +136,7 @@ def test_a_bad_csv_row_is_refused_naming_its_line_and_field(tmp_path, row, field
 
 
 def test_a_missing_empty_or_binary_file_is_refused(tmp_path):
-    with pytest.raises(UsageError, match="no such file"):
+    with pytest.raises(UsageError, match="No such file"):
         ReplaySource(tmp_path / "none.csv")
     (tmp_path / "empty.csv").write_text("t,x,y,psi\n")
     with pytest.raises(UsageError, match="holds no pose"):

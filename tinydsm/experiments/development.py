@@ -21,9 +21,16 @@ from tinydsm.model.sas import PosePacket
 from .metrics import SelectionTracker, experience, mean_fitness
 from .replay import action_ints, image_digest, packet
 
-__all__ = ["Development", "develop", "has_masterable_skills", "developable", "never_developable", "Row", "step_row"]
+__all__ = ["Development", "develop", "has_masterable_skills", "developable", "never_developable", "Row", "step_row",
+           "MAX_TRACE_BYTES"]
 
 Row = dict
+
+#: The largest trace.jsonl read back (``budget --trace``, ``link --file``). A day's run
+#: (config.MAX_MINUTES) of the built-in robot is some 50 MB (56,000 steps of about 0.9 KB;
+#: tests/test_cli_errors.py measures it), 256 MiB a day of a robot with a few dozen skills in its
+#: pool; what is read is held in memory, so a larger file is refused unread.
+MAX_TRACE_BYTES = 256 << 20
 
 
 def has_masterable_skills(robot: RobotConfig) -> bool:

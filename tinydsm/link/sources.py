@@ -14,13 +14,15 @@ sources: a ``tinydsm run`` trace (its ``packets``, docs/image.md) or a CSV of
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
 
-from tinydsm.config.files import unparsable
+from tinydsm.config.files import read_input, unparsable
+from tinydsm.experiments.development import MAX_TRACE_BYTES
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_from_float, q16_wrap_deg
 from tinydsm.model.sas import POSE_XY_MAX, Action, PosePacket, pose_in_domain
@@ -108,11 +110,11 @@ class _Refused(Exception):
     """A bad field of a row: (field, value, problem)."""
 
 
-def _where(path: Path, line: int, field: str) -> str:
+def _where(path: str | Path, line: int, field: str) -> str:
     return f"--file {path}, line {line}, {field}"
 
 
-def read_trace(path: Path) -> list[Reading]:
+def read_trace(path: str | Path) -> list[Reading]:
     """The pose packets of a ``tinydsm run`` trace.jsonl, in order, each at its row's t_ms.
     A ``tinydsm link`` or ``tinydsm hil`` trace is one too: its link timeouts' short rows
     (``session.timeout_row``: no ``packets``, the event ``link-timeout:READ`` first) are
@@ -154,7 +156,7 @@ def read_trace(path: Path) -> list[Reading]:
     return out
 
 
-def read_csv(path: Path) -> list[Reading]:
+def read_csv(path: str | Path) -> list[Reading]:
     """The readings of a CSV of ``t, x, y, psi``: seconds, mm, mm, degrees, floats.
 
     An optional first row ``t,x,y,psi`` is the header. A row whose x, y and psi are all
@@ -213,21 +215,15 @@ def _is_int(v: object) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def _open(path: Path):
+def _lines(path: str | Path) -> list[str]:
+    """The file's lines, ends kept as a file opened with newline="" gives them (csv's reading).
+    A regular file of at most MAX_TRACE_BYTES (tinydsm.config.files.read_input: a FIFO or a
+    device is refused, never waited on or read forever), read whole and closed at once."""
+    raw = read_input("--file", path, MAX_TRACE_BYTES, "a trace.jsonl or a CSV of poses")
     try:
-        return path.open(newline="", encoding="utf-8")
-    except OSError as exc:
-        raise UsageError("--file", str(path), exc.strerror or "cannot be read") from None
-
-
-def _lines(path: Path) -> list[str]:
-    """The file's lines, read whole and the file closed at once: a row refused later leaves
-    no open file behind for the garbage collector."""
-    with _open(path) as fh:
-        try:
-            return fh.readlines()
-        except UnicodeDecodeError:
-            raise UsageError("--file", str(path), "is not a text file") from None
+        return io.StringIO(raw.decode("utf-8"), newline="").readlines()
+    except UnicodeDecodeError:
+        raise UsageError("--file", str(path), "is not a text file") from None
 
 
 class ReplaySource(PoseSource):
@@ -241,10 +237,8 @@ class ReplaySource(PoseSource):
     name = "replay"
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-        if not self.path.is_file():
-            raise UsageError("--file", str(path), "no such file" if not self.path.exists() else "is not a file")
-        self._readings = read_trace(self.path) if self.path.suffix == ".jsonl" else read_csv(self.path)
+        self.path = Path(path)  # as given, read: Path("") would be "."
+        self._readings = read_trace(path) if self.path.suffix == ".jsonl" else read_csv(path)
         if not self._readings:
             raise UsageError("--file", str(path), "holds no pose")
 

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 from tinydsm.config.files import check_depth, read_input, unparsable
 from tinydsm.config.robot import MEMORY_INT_MAX
+from tinydsm.experiments.development import MAX_TRACE_BYTES
 from tinydsm.model.errors import BudgetError, ConfigError, UsageError
 from tinydsm.model.memory import POLICIES, MemoryConfig, MemoryMap
 from tinydsm.plan.diff import MAX_REPORT_BYTES, NotAReport, check_report, diff_reports, format_diff
@@ -52,11 +53,6 @@ OVER_BUDGET = 2
 IMAGE_MISMATCH = 1
 #: The replayed run ``--target`` measures steps on: seed and simulated minutes.
 TARGET_SEED, TARGET_MINUTES = 1, 3.0
-#: The largest trace.jsonl read. A day's run (config.MAX_MINUTES) of the built-in robot is some
-#: 50 MB (56,000 steps of about 0.9 KB; tests/test_cli_errors.py measures it), 256 MiB a day of a
-#: robot with a few dozen skills in its pool; every row is held in memory for the replay, so a
-#: larger file is refused unread.
-MAX_TRACE_BYTES = 256 << 20
 #: What a row of ``tinydsm run``'s trace.jsonl must carry for the replay, and its type.
 _TRACE_FIELDS = {"step": int, "mem_in_use": int, "events": list, "selected": str,
                  "pool": list, "skills": dict}
