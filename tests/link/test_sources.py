@@ -144,3 +144,12 @@ def test_a_missing_empty_or_binary_file_is_refused(tmp_path):
     (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00\x81")
     with pytest.raises(UsageError, match="not a text file"):
         ReplaySource(tmp_path / "bin.csv")
+
+
+def test_a_csv_row_csv_cannot_split_is_refused_naming_its_line(tmp_path):
+    """A field over csv's own limit (128 KiB) raised csv.Error, a traceback."""
+    path = tmp_path / "p.csv"
+    path.write_text("0.05,1,2,3\n0.1," + "1" * 200_000 + ",2,3\n")
+    with pytest.raises(UsageError) as exc:
+        ReplaySource(path)
+    assert str(exc.value).startswith(f"--file {path}, line 2, row: is not a CSV row (field larger than")

@@ -166,9 +166,7 @@ def read_csv(path: str | Path) -> list[Reading]:
     """
     out: list[Reading] = []
     seq, last_t = 0, 0.0
-    reader = csv.reader(_lines(path))
-    for row in reader:
-        n = reader.line_num
+    for n, row in _csv_rows(path):
         if not row or all(not c.strip() for c in row):
             continue
         cells = [c.strip() for c in row]
@@ -213,6 +211,17 @@ def _float(cell: str, field: str) -> float:
 
 def _is_int(v: object) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _csv_rows(path: str | Path) -> Iterator[tuple[int, list[str]]]:
+    """(line, cells) of each CSV row; a row csv cannot split (a field over its 128 KiB limit,
+    say) is refused naming its line."""
+    reader = csv.reader(_lines(path))
+    try:
+        for row in reader:
+            yield reader.line_num, row
+    except csv.Error as exc:
+        raise UsageError(_where(path, reader.line_num, "row"), None, f"is not a CSV row ({exc})") from None
 
 
 def _lines(path: str | Path) -> list[str]:
