@@ -305,6 +305,8 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
     ("--world-marker-at", "1,2,nan", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
     ("--world-marker-at", "inf,2,3", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
     ("--marker-height-mm", "nan", "must be a finite number (mm)"),
+    ("--marker-height-mm", "-1", "must be positive"),
+    ("--marker-height-mm", "0", "must be positive"),
     ("--marker-mm", "inf", "must be a finite number (mm)"),
     ("--world-marker-mm", "nan", "must be a finite number (mm)"),
     ("--marker-id", "50", "is no marker of DICT_4X4_50 (its ids are 0 to 49)"),

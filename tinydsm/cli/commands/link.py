@@ -159,7 +159,7 @@ def _source(args: argparse.Namespace, robot):
         value = getattr(args, name)
         if value is not None and not math.isfinite(value):
             raise UsageError(f"--{name.replace('_', '-')}", value, "must be a finite number (mm)")
-        if name != "marker_height_mm":
+        if value is not None:  # a height too: the robot's marker rides above the floor's
             positive(f"--{name.replace('_', '-')}", value)
     setup = MarkerSetup(dictionary=args.dictionary, robot_id=args.marker_id, robot_mm=args.marker_mm,
                         world_id=args.world_marker_id, world_mm=args.world_marker_mm, world_pose=at,
