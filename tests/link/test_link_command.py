@@ -311,6 +311,7 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
     ("--world-marker-mm", "nan", "must be a finite number (mm)"),
     ("--marker-id", "50", "is no marker of DICT_4X4_50 (its ids are 0 to 49)"),
     ("--world-marker-id", "0", "is the robot's marker (--marker-id)"),
+    ("--marker-height-mm", "12", "goes with --world-marker-id only"),  # the first pose's plane: height 0
 ])
 def test_a_marker_setup_the_camera_could_not_track_is_one_line(tmp_path, capsys, flag, value, said):
     """A NaN or an infinity would make every pose NaN (every frame lost), a marker outside the

@@ -161,6 +161,9 @@ def _source(args: argparse.Namespace, robot):
             raise UsageError(f"--{name.replace('_', '-')}", value, "must be a finite number (mm)")
         if value is not None:  # a height too: the robot's marker rides above the floor's
             positive(f"--{name.replace('_', '-')}", value)
+    if args.marker_height_mm is not None and args.world_marker_id is None:  # the first pose's plane is the world's
+        raise UsageError("--marker-height-mm", args.marker_height_mm, "goes with --world-marker-id only: without a "
+                         "world marker the robot marker's own plane is the world's, at height 0")
     setup = MarkerSetup(dictionary=args.dictionary, robot_id=args.marker_id, robot_mm=args.marker_mm,
                         world_id=args.world_marker_id, world_mm=args.world_marker_mm, world_pose=at,
                         height_mm=args.marker_height_mm)
