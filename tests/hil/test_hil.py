@@ -441,6 +441,9 @@ def test_a_firmware_that_is_no_elf_is_one_line(tmp_path, capsys):
     assert "cannot be read (No such file or directory)" in capsys.readouterr().err
     assert board.main(["--firmware", str(fake), "--bootrom", ""]) == 2  # not taken for RP2040_BOOTROM
     assert capsys.readouterr().err.splitlines() == ["python -m tinydsm.hil.board: error: --bootrom = '': must name a file"]
+    assert board.main(["--firmware", "", "--bootrom", str(rom)]) == 2  # not taken for none: no build
+    assert capsys.readouterr().err.splitlines() == [
+        "python -m tinydsm.hil.board: error: --firmware = '': must name a firmware ELF"]
     assert not (tmp_path / "o").exists()
 
 

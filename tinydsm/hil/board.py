@@ -179,13 +179,15 @@ def main(argv: list[str] | None = None) -> int:
     try:
         robot = load_robot(args.config)
         load_experiment(None, seed=args.seed)  # the seed's checks (a uint64), as tinydsm link makes them
+        if args.firmware == "":  # refused, as tinydsm hil refuses it, not taken for none (a build)
+            raise BridgeError("--firmware", args.firmware, "must name a firmware ELF")
         # an empty --bootrom is refused by load_bootrom, not taken for none; an empty variable is unset
         rom = args.bootrom if args.bootrom is not None else os.environ.get("RP2040_BOOTROM") or None
         if rom is None:
             raise BridgeError("--bootrom", None, "the SDK firmware needs the RP2040 B1 bootrom: give --bootrom F or "
                                                  "set RP2040_BOOTROM")
         bootrom = load_bootrom(rom, "--bootrom" if args.bootrom is not None else "RP2040_BOOTROM")
-        elf = args.firmware or build(robot, args.seed)
+        elf = build(robot, args.seed) if args.firmware is None else args.firmware
         with EmulatedBoard(elf, robot, bootrom) as board:
             print(link_command(args.config, board.path, board.socket_path, args.seed), flush=True)
             while board._thread.is_alive():  # until the host hangs up (or Ctrl-C)
