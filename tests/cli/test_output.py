@@ -38,6 +38,14 @@ def test_a_command_that_writes_nothing_creates_no_folder(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_one_minute_is_said_in_the_singular(tmp_path, capsys):
+    from tinydsm.cli.commands.common import minutes_text
+
+    assert main(["square", "--minutes", "1", "--out", str(tmp_path / "s")]) == 1  # MS undiscovered by then
+    assert "MS was not discovered within 1 simulated minute; nothing written" in capsys.readouterr().err
+    assert [minutes_text(m) for m in (1, 0.5, 2, 1.5)] == ["1 minute", "0.5 minutes", "2 minutes", "1.5 minutes"]
+
+
 def _snapshot(folder):
     return {p.name: p.read_bytes() for p in folder.iterdir() if p.is_file()}
 

@@ -27,6 +27,7 @@ from .common import (
     check_counts,
     fmt_min,
     markdown_table,
+    minutes_text,
     output_folder,
     robot_from,
     run_all,
@@ -137,9 +138,9 @@ def w_cell(ws: list[float | None]) -> str:
 def _legend(window: float) -> str:
     """What each column of the table is (analyse), for a reader of summary.md."""
     return (f"mean drop within {window:g} min: the fitness just before the load minus its lowest in the "
-            f"{window:g} minutes after it, mean over the seeds in which the skill was in the pool then. "
+            f"{minutes_text(window)} after it, mean over the seeds in which the skill was in the pool then. "
             f"runs below f_thr: the seeds in which the skill was at f_thr before the load and fell below "
-            f"it within those {window:g} minutes. mean min to relearn: minutes from the load until such a "
+            f"it within those {minutes_text(window)}. mean min to relearn: minutes from the load until such a "
             "skill was back at f_thr, mean over those that came back. relearned: how many of them came back "
             "within the run. motivation spike (median): the skill's highest motivation in the 2 minutes "
             "after the load over its mean in the minute before, the median over the seeds.")
@@ -184,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
         w_skill = [segment_w([s["relearn_min"] for s in a.values() if s["fell_below_threshold"]]) for a in per_run]
         w_exp = [experience_back(r.t_min, r.experience, args.at) for r in records]
         w_line = (f"Segment W (Sec. V-B), the median seed's, in minutes from the load, with the seeds at 0 and "
-                  f"those not ended within the {args.minutes - args.at:g} minutes after it: {w_cell(w_skill)} until "
+                  f"those not ended within the {minutes_text(args.minutes - args.at)} after it: {w_cell(w_skill)} until "
                   f"every skill hit is back at f_thr; {w_cell(w_exp)} until the experience E_t is back at its level.")
         # the run's length too: a W that never ended is censored at minutes - at_min
         write_json(out / "results.json", {"seeds": args.seeds, "first_seed": args.first_seed, "minutes": args.minutes,

@@ -55,7 +55,7 @@ from .stops import ignore_stops as _ignore_stops, stops_ignored as _stops_ignore
 __all__ = ["add_agent", "agent_from", "add_config", "body_flags", "add_out", "add_seed", "add_seeds", "add_minutes", "add_learner", "add_workers",
            "add_scheduler",
            "add_health", "health_from", "seed_range", "seeds_flag", "check_counts", "robot_from", "progress", "bar_format",
-           "positive", "strict", "write_json", "write_jsonl", "write_text", "output_folder", "run_all", "markdown_table", "fmt_min",
+           "positive", "strict", "write_json", "write_jsonl", "write_text", "output_folder", "run_all", "markdown_table", "fmt_min", "minutes_text",
            "check_out", "lock_folder", "moving_into", "RESULTS_MANIFEST", "read_input", "read_image", "check_steps", "stop_signals", "Terminated",
            "INTERRUPTED", "TERMINATED", "MAX_RUNS", "MAX_WORKERS", "SEED_LIMIT"]
 
@@ -710,3 +710,8 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
 
 def fmt_min(v: float | None) -> str:
     return "—" if v is None else f"{v:.2f}"
+
+
+def minutes_text(minutes: float, kind: str = "") -> str:
+    """``minutes`` in words, one minute singular: "1 simulated minute", "0.5 minutes"."""
+    return f"{minutes:g} {kind + ' ' if kind else ''}minute{'' if minutes == 1 else 's'}"

@@ -30,6 +30,7 @@ from .common import (
     body_flags,
     check_counts,
     markdown_table,
+    minutes_text,
     output_folder,
     progress,
     robot_from,
@@ -112,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         agent, world = dev.agent, dev.world
         i = agent.kg.names.index(name)
         if agent.slots[i] is None:
-            print(f"tinydsm square: {name} was not discovered within {args.minutes:g} simulated minutes; "
+            print(f"tinydsm square: {name} was not discovered within {minutes_text(args.minutes, 'simulated')}; "
                   "nothing written", file=sys.stderr)
             return 1  # a result, not bad input; nothing staged: nothing written
         runs = []
