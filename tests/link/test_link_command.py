@@ -305,10 +305,13 @@ def test_a_camera_that_does_not_open_is_one_line(tmp_path, capsys):
     ("--world-marker-at", "1,2,nan", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
     ("--world-marker-at", "inf,2,3", "must be X,Y,PSI (mm, mm, deg), three finite numbers"),
     ("--marker-height-mm", "nan", "must be a finite number (mm)"),
+    ("--marker-height-mm", "-1", "must be positive"),
+    ("--marker-height-mm", "0", "must be positive"),
     ("--marker-mm", "inf", "must be a finite number (mm)"),
     ("--world-marker-mm", "nan", "must be a finite number (mm)"),
     ("--marker-id", "50", "is no marker of DICT_4X4_50 (its ids are 0 to 49)"),
     ("--world-marker-id", "0", "is the robot's marker (--marker-id)"),
+    ("--marker-height-mm", "12", "goes with --world-marker-id only"),  # the first pose's plane: height 0
 ])
 def test_a_marker_setup_the_camera_could_not_track_is_one_line(tmp_path, capsys, flag, value, said):
     """A NaN or an infinity would make every pose NaN (every frame lost), a marker outside the
@@ -380,6 +383,16 @@ def test_link_calibrate_checks_its_file_before_the_camera_is_opened(tmp_path, ca
     # fewer views than a calibration needs: refused before they are shown, not after
     assert "--views = 5: must be at least 8" in _one_line(capsys, "calibrate", "--camera", "97", "--views", "5",
                                                         "-o", str(tmp_path / "cam.json"))
+
+
+@pytest.mark.parametrize("before", [["--source", "sim"], ["--camera", "2"], ["--marker-mm", "22"], ["--out", "o"]])
+def test_an_option_of_link_before_calibrate_is_refused_not_ignored(tmp_path, capsys, before):
+    """Before the word calibrate an option is link's: calibrate has its own --camera, --marker-mm,
+    --dictionary and --out, and would take its default (the value given equal to it or not)."""
+    board = tmp_path / "board.png"
+    err = _one_line(capsys, *before, "calibrate", "--print-board", str(board))
+    assert err.startswith(f"tinydsm link: error: {before[0]} = ") and "given before calibrate" in err, err
+    assert not board.exists()
 
 
 def test_a_port_the_user_may_not_open_is_one_line():
