@@ -409,6 +409,12 @@ def test_the_flash_docs_target_md_quotes_is_the_images(target_build):
     assert f"≤ 25,942 B met, +{(core.flash / 23_584 - 1) * 100:.1f} %" in doc
     assert f"Now that is +{(core.flash / 23_584 - 1) * 100:.1f} % over" in skills
     assert f"{24 * 1024 - core.flash} B under 24 KB" in doc
+    # the by-file shares the row names: bench/bench_core_flash.py's split of the same image
+    by_object = tb.flash_by_object(tb.build(load_robot(), unit_hooks=False, api=RUNTIME_CALLS))
+    assert (f"the full image check (`dsm_check_image`, {by_object['src_image_check.cpp.o']:,} B), the flash "
+            f"snapshots (`dsm_persist_*` and `persist::Store`, {by_object['src_persist.cpp.o']:,} B), the "
+            f"`[assessment]` options and the skills' generated fitness and A ({by_object['dsm_skills.cpp.o']:,} B)"
+            ) in doc
 
 
 def test_the_core_s_flash_by_object_adds_up_to_the_image_s():
