@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from tinydsm.sim.world import World
 from tinydsm.model.agent import Agent
+from tinydsm.model.errors import ImageError
 from tinydsm.config.robot import load_robot
 from tinydsm.plan.scale import with_copies
 from tinydsm.plan.report import budget_report
@@ -29,7 +30,7 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of tinydsm.h (DSM_E_*; csrc/src/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
-BOOKKEEPING, ARGUMENT = 74, 73
+BOOKKEEPING, ARGUMENT, CORRUPT = 74, 73, 72
 MAX_ACTIONS = 128
 
 
@@ -453,6 +454,35 @@ def test_a_handle_pointed_at_the_table_or_the_skill_sets_gives_a_code_never_a_cr
                     assert 0 <= rc <= 95, (i, part, target)
                     if rc != 0:
                         break
+
+
+@pytest.mark.parametrize("edit", ["past-the-table", "backwards"])
+def test_a_corrupt_kg_row_is_refused_by_both_checks_and_by_the_step(native, mid_run, edit):
+    """A KG row that ends past the edge table (edge_start[n] = E + 1, the slot there, KgTable's
+    padding, holding a valid skill index), or one that starts after it ends (edge_start[1] =
+    edge_start[2] + 1). Both image checks refuse it, naming the field; a step on it unchecked
+    stops with CORRUPT (kg.cpp row(): lo <= hi <= E) rather than read the padding as an edge or
+    take the row as empty."""
+    image, poses = mid_run
+    agent = Agent.from_image(load_robot(), image)
+    kg, n, n_edges = agent.kg_rec, agent.kg.n, agent.kg.n_edges
+    bad = bytearray(image)
+    if edit == "past-the-table":
+        past = kg.base + kg.layout.field("edges").offset + 2 * n_edges  # the u16 after the last edge
+        assert past + 2 <= kg.base + kg.layout.size, "the built-in robot's KgTable has padding after its edges"
+        bad[past:past + 2] = (n - 1).to_bytes(2, "little")  # the row's own skill
+        j, value = n, n_edges + 1
+    else:
+        j, value = 1, kg.get("edge_start", 2) + 1
+        assert value <= n_edges, "row 0 still ends inside the table"
+    at = kg.base + kg.layout.field("edge_start").offset + 4 * j
+    bad[at:at + 4] = value.to_bytes(4, "little")
+    with pytest.raises(ImageError, match=rf"agent/kg\.edge_start\[{j}\]"):
+        Agent.from_image(load_robot(), bytes(bad))
+    c = CAgent(native, 0)
+    c.image[:] = bad
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) == CORRUPT
+    assert c.replay(poses) == CORRUPT
 
 
 def test_dsm_step_with_python_callbacks_is_the_replay(native):

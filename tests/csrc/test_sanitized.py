@@ -32,7 +32,8 @@ EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equali
                 "test_packets_outside_the_pose_domain_are_refused_alike",
                 "test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash",
                 "test_offsets_written_into_an_image_give_a_code_or_a_step_never_a_crash",
-                "test_a_handle_pointed_at_the_table_or_the_skill_sets_gives_a_code_never_a_crash")),
+                "test_a_handle_pointed_at_the_table_or_the_skill_sets_gives_a_code_never_a_crash",
+                "test_a_corrupt_kg_row_is_refused_by_both_checks_and_by_the_step")),
             # the image check against the model's, on corrupted images of the built-in robot
             *(f"test_image_check_equality.py::{t}[compact-sa]" for t in (
                 "test_aimed_edits_are_judged_alike", "test_byte_flips_are_judged_alike",
