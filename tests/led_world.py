@@ -72,3 +72,14 @@ class LedWorld:
     def add_payload(self, grams: float) -> None:
         if self.body is not None:
             self.body.add_payload(grams)
+
+
+class FixedReading(LedWorld):
+    """The LED double, every brightness packet replaced by ``value``."""
+
+    def __init__(self, robot, seed: int, value: int) -> None:
+        super().__init__(robot, seed)
+        self.value = value
+
+    def read_scalar(self, sensor: int) -> ScalarPacket:
+        return ScalarPacket(self.value, super().read_scalar(sensor).seq)

@@ -13,7 +13,7 @@ from tinydsm.config.robot import load_robot
 from tinydsm.model.agent import Agent
 from tinydsm.toolchain.verify import lockstep
 
-from tests.led_world import LedWorld
+from tests.led_world import FixedReading, LedWorld
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -41,6 +41,21 @@ def test_a_bad_brightness_reading_is_refused_in_both():
     agent, world = Agent(robot, 4), Glare(robot, 4)
     events = [e for _ in range(40) for e in agent.step(world).events]
     assert "bad_pose:LB" in events and agent.state.get("bad_poses") > 0
+
+
+@pytest.mark.parametrize("end, by", [("lo", -1), ("lo", 0), ("hi", 0), ("hi", 1)])
+def test_a_scalar_packet_is_taken_up_to_both_ends_of_its_range_and_refused_past_them_in_both(end, by):
+    """agent.cpp read_scalar's lo <= value <= hi is the model's: every packet at an end of the
+    brightness type's range, or one past it, in lockstep (the model's side of it:
+    tests/model/test_lighting.py)."""
+    robot = load_robot(EXAMPLES / "led-robot.toml")
+    field = robot.sensor_type("light").packet[0]
+    value = getattr(field, end) + by
+    run = lockstep(robot, 3, 0.2, world=FixedReading(robot, 3, value))
+    assert run.divergence is None, run.divergence
+    agent = Agent(robot, 3)
+    agent.step(FixedReading(robot, 3, value))
+    assert (agent.state.get("bad_poses") == 0) == (by == 0) and run.steps > 1
 
 
 @pytest.mark.parametrize("value, ok", [(1 << 16, True), (0, True), (-1, False), ((1 << 16) + 1, False)])

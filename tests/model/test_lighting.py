@@ -10,9 +10,9 @@ from tinydsm.config.robot import load_robot
 from tinydsm.experiments.development import has_masterable_skills
 from tinydsm.model.agent import Agent
 from tinydsm.model.reasoner import observe_scalar
-from tinydsm.model.sas import Command, ScalarPacket
+from tinydsm.model.sas import Command
 
-from tests.led_world import LedWorld
+from tests.led_world import FixedReading, LedWorld
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 LED_ROBOT = load_robot(EXAMPLES / "led-robot.toml")
@@ -92,17 +92,6 @@ def test_an_sos_lasts_what_docs_paper_notes_md_says():
     text = " ".join((EXAMPLES.parent / "docs" / "paper-notes.md").read_text().split())
     assert f"an SOS of {len(sos.steps)} steps to stay under 10 s: {signal_ms / 1000:.1f} s of light and dark" in text
     assert (f"(`overhead_ms`, {overhead:,.0f} ms), so one SOS there takes {took.pop() / 1000:.1f} s") in text
-
-
-class FixedReading(LedWorld):
-    """The LED double, every brightness packet replaced by ``value``."""
-
-    def __init__(self, robot, seed: int, value: int) -> None:
-        super().__init__(robot, seed)
-        self.value = value
-
-    def read_scalar(self, sensor: int) -> ScalarPacket:
-        return ScalarPacket(self.value, super().read_scalar(sensor).seq)
 
 
 def test_a_scalar_packet_is_taken_up_to_both_ends_of_its_range_and_refused_past_them():
