@@ -31,6 +31,8 @@ from tinydsm.model.errors import ImageError
 from tinydsm.model.fixed import Q16_ONE
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
+from tinydsm.model import bitset
+from tinydsm.plan.scale import with_copies
 
 from tests.csrc.conftest import NATIVE_SO
 from tests.csrc.test_agent_equality import CAgent, module_for
@@ -256,3 +258,64 @@ def test_every_domain_edge_of_every_field_is_judged_alike(runtimes, case):
                     agree(runtimes, case, bytes(image), steps=0)
                 except AssertionError as exc:
                     raise AssertionError(f"{label} = {v}: {exc}") from None
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_prng_is_refused_only_when_all_four_words_are_zero(runtimes, case):
+    """Rule 2: a PRNG state of one nonzero word, whichever, is a state both checks accept (the
+    aimed edits change at most three words, so they never leave a single one); all four zero,
+    both refuse."""
+    robot, image = robot_of(case), saved(case)[-1]
+    rng = Agent.from_image(robot, image).state
+    at = rng.base + rng.layout.field("rng").offset
+    for j in range(5):  # j = 4: every word zero
+        bad = bytearray(image)
+        bad[at:at + 16] = b"".join(int(i == j).to_bytes(4, "little") for i in range(4))
+        agree(runtimes, case, bytes(bad), steps=1)
+        if j == 4:
+            with pytest.raises(ImageError, match=r"agent/state\.rng"):
+                Agent.from_image(robot, bytes(bad))
+        else:
+            Agent.from_image(robot, bytes(bad))
+
+
+def test_skill_sets_that_fill_their_last_word_are_accepted_by_both(native):
+    """32 skills: the skill sets' one word has no bit past n, and the check's mask of it is all
+    ones (no 1 << 32). A run's image, with skill 31 created, is accepted by both checks;
+    ``selected`` = 32, the first index past the skills, is refused by both."""
+    robot = with_copies(load_robot(), "ML", 27)
+    assert len(robot.skills) == 32
+    agent, world = Agent(robot, 2), World(robot.world, 2)
+    while not bitset.load(agent.state, "created") >> 31 & 1:
+        agent.step(world)
+        world.reset_if_near_wall()
+    c = CAgent(module_for(robot, native), 0)
+    c.image[:] = agent.memory.sram
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
+    Agent.from_image(robot, bytes(agent.memory.sram))
+    agent.state.set("selected", 32)
+    c.image[:] = agent.memory.sram
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+    with pytest.raises(ImageError, match=r"agent/state\.selected"):
+        Agent.from_image(robot, bytes(agent.memory.sram))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_selected_is_refused_unless_a_created_skill(runtimes, case):
+    """Rule 2: after the first step ``selected`` names a created skill. Each index of a saved
+    image with skills not yet created: the created ones accepted by both checks, the others
+    refused by both."""
+    robot, image = robot_of(case), saved(case)[SAVED.index(90)]
+    state = Agent.from_image(robot, image).state
+    created = bitset.load(state, "created")
+    assert 0 < created < (1 << len(robot.skills)) - 1
+    at = state.base + state.layout.field("selected").offset
+    for i in range(len(robot.skills)):
+        bad = bytearray(image)
+        bad[at:at + 4] = i.to_bytes(4, "little")
+        agree(runtimes, case, bytes(bad), steps=1)
+        if created >> i & 1:
+            Agent.from_image(robot, bytes(bad))
+        else:
+            with pytest.raises(ImageError, match=r"agent/state\.selected"):
+                Agent.from_image(robot, bytes(bad))
