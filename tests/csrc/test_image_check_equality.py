@@ -31,7 +31,8 @@ from tinydsm.model.errors import ImageError
 from tinydsm.model.fixed import Q16_ONE
 from tinydsm.model.layout import CType, Layout
 from tinydsm.model.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
-from tinydsm.model import bitset
+from tinydsm.model import bitset, skills
+from tinydsm.plan.report import budget_report
 from tinydsm.plan.scale import with_copies
 
 from tests.csrc.conftest import NATIVE_SO
@@ -240,16 +241,15 @@ def test_word_writes_are_judged_alike(runtimes, case, data):
 @pytest.mark.parametrize("case", CASES)
 def test_every_domain_edge_of_every_field_is_judged_alike(runtimes, case):
     """Each scalar of the last saved image set to each edge value in turn: the bounds of the
-    two checks are the same numbers."""
+    two checks are the same numbers. Of an array (or a field of each record of a table), its
+    first and its last element: one rule for all, but a loop over them may stop one short."""
     robot, k = robot_of(case), len(SAVED) - 1
     base = saved(case)[k]
     values = edges(robot)
-    seen: set[str] = set()
+    by_rule: dict[str, list[tuple[str, CType, int]]] = {}
     for label, t, at in targets(case, k):
-        rule = re.sub(r"\[\d+\]", "[]", label)  # one element of an array: its rule is the same
-        if rule in seen:
-            continue
-        seen.add(rule)
+        by_rule.setdefault(re.sub(r"\[\d+\]", "[]", label), []).append((label, t, at))
+    for label, t, at in (e for elements in by_rule.values() for e in (elements[:1] + elements[1:][-1:])):
         for v in values:
             if t.min <= v <= t.max or (v >= 0 and v < 1 << 8 * t.size):
                 image = bytearray(base)
@@ -319,3 +319,31 @@ def test_selected_is_refused_unless_a_created_skill(runtimes, case):
         else:
             with pytest.raises(ImageError, match=r"agent/state\.selected"):
                 Agent.from_image(robot, bytes(bad))
+
+
+def test_a_learner_released_without_resource_balancing_is_refused_by_both(native):
+    """Rule 5: without resource balancing nothing releases a learner, so a created skill's
+    learner not live is no image a run could have written, even with MemoryStats.in_use
+    counting it released; both checks refuse it (CASES balance, so their images never show it)."""
+    base = load_robot()
+    robot = dataclasses.replace(base, memory=dataclasses.replace(base.memory, resource_balancing=False))
+    agent, world = Agent(robot, SEED), World(robot.world, SEED)
+    for _ in range(30):
+        agent.step(world)
+        world.reset_if_near_wall()
+    c = CAgent(module_for(robot, native), 0)
+    image = bytearray(agent.memory.sram)
+    c.image[:] = image
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
+    slot = next(s for s in agent.slots if s is not None and s.learner is not None)
+    at = slot.state.base + slot.state.layout.field("flags").offset
+    image[at] &= ~skills.FLAG_LEARNER_LIVE & 0xFF
+    used = next(r.allocated_bytes for r in budget_report(agent.memory).records
+                if r.tag == f"skill:{slot.spec.name}/learner")
+    stats = next(addr for what, _, addr in agent.memory.placement.meta if what == "memory stats")
+    in_use = int.from_bytes(image[stats:stats + 4], "little") - used  # as a release would leave it
+    image[stats:stats + 4] = in_use.to_bytes(4, "little")
+    c.image[:] = image
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+    with pytest.raises(ImageError, match=rf"skill:{slot.spec.name}/state\.flags"):
+        Agent.from_image(robot, bytes(image))
