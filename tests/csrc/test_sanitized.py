@@ -37,7 +37,8 @@ EQUALITY = ["test_rng_equality.py", "test_arena_equality.py", "test_buddy_equali
             # the image check against the model's, on corrupted images of the built-in robot
             *(f"test_image_check_equality.py::{t}[compact-sa]" for t in (
                 "test_aimed_edits_are_judged_alike", "test_byte_flips_are_judged_alike",
-                "test_word_writes_are_judged_alike")),
+                "test_word_writes_are_judged_alike", "test_the_prng_is_refused_only_when_all_four_words_are_zero",
+                "test_selected_is_refused_unless_a_created_skill")),
             "test_image_check_equality.py::test_every_saved_image_is_accepted_by_both"]
 
 
