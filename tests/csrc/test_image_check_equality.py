@@ -242,22 +242,31 @@ def test_word_writes_are_judged_alike(runtimes, case, data):
 def test_every_domain_edge_of_every_field_is_judged_alike(runtimes, case):
     """Each scalar of the last saved image set to each edge value in turn: the bounds of the
     two checks are the same numbers. Of an array (or a field of each record of a table), its
-    first and its last element: one rule for all, but a loop over them may stop one short."""
-    robot, k = robot_of(case), len(SAVED) - 1
-    base = saved(case)[k]
-    values = edges(robot)
-    by_rule: dict[str, list[tuple[str, CType, int]]] = {}
-    for label, t, at in targets(case, k):
-        by_rule.setdefault(re.sub(r"\[\d+\]", "[]", label), []).append((label, t, at))
-    for label, t, at in (e for elements in by_rule.values() for e in (elements[:1] + elements[1:][-1:])):
-        for v in values:
-            if t.min <= v <= t.max or (v >= 0 and v < 1 << 8 * t.size):
-                image = bytearray(base)
-                _put(image, t, at, v)
-                try:
-                    agree(runtimes, case, bytes(image), steps=0)
-                except AssertionError as exc:
-                    raise AssertionError(f"{label} = {v}: {exc}") from None
+    first and its last element: one rule for all, but a loop over them may stop one short.
+    The last image's learners are mostly released (paper: all of them), so the records it
+    lacks are taken from the image at step 90, which holds some."""
+    robot, values = robot_of(case), edges(robot_of(case))
+    seen: set[str] = set()
+    for k in (len(SAVED) - 1, SAVED.index(90)):
+        base = saved(case)[k]
+        by_rule: dict[str, list[tuple[str, CType, int]]] = {}
+        for label, t, at in targets(case, k):
+            by_rule.setdefault(re.sub(r"\[\d+\]", "[]", label), []).append((label, t, at))
+        for rule, elements in by_rule.items():
+            if rule in seen:
+                continue
+            seen.add(rule)
+            for label, t, at in elements[:1] + elements[1:][-1:]:
+                for v in values:
+                    if t.min <= v <= t.max or (v >= 0 and v < 1 << 8 * t.size):
+                        image = bytearray(base)
+                        _put(image, t, at, v)
+                        try:
+                            agree(runtimes, case, bytes(image), steps=0)
+                        except AssertionError as exc:
+                            raise AssertionError(f"image {k}, {label} = {v}: {exc}") from None
+    held = {"sa": "/learner.temperature", "q": "/learner.q[]"}[robot.learner.kind]
+    assert any(rule.endswith(held) for rule in seen), "no held learner's fields were set"
 
 
 @pytest.mark.parametrize("case", CASES)
