@@ -29,7 +29,7 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.model.errors import ImageError
 from tinydsm.model.fixed import Q16_ONE
-from tinydsm.model.layout import CType, Layout
+from tinydsm.model.layout import CType, Layout, Record
 from tinydsm.model.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
 from tinydsm.model import bitset, skills
 from tinydsm.plan.report import budget_report
@@ -356,3 +356,49 @@ def test_a_learner_released_without_resource_balancing_is_refused_by_both(native
     assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
     with pytest.raises(ImageError, match=rf"skill:{slot.spec.name}/state\.flags"):
         Agent.from_image(robot, bytes(image))
+
+
+@pytest.mark.parametrize("window", [4, 32])
+def test_the_assessment_records_are_judged_alike_at_their_edges(native, window):
+    """Rule 5 under [assessment]: the mastery history (window 32: every bit of it counts), its
+    bits past the window, a learned bit the history does not give (however fit the skill),
+    and a move skill's count of failing executions below recheck_base_after = r: both checks
+    accept or refuse alike."""
+    from tinydsm.model.assessment import AssessmentConfig
+
+    base = load_robot()
+    robot = dataclasses.replace(base, assessment=AssessmentConfig(mastery_window=window, mastery_passes=2,
+                                                                  recheck_base_after=3))
+    agent, world = Agent(robot, SEED), World(robot.world, SEED)
+    c = CAgent(module_for(robot, native), 0)
+
+    def judged(image: bytes) -> bool:
+        c.image[:] = image
+        rc = c.lib.dsm_check_image(c.buf, len(c.image))
+        try:
+            Agent.from_image(robot, image)
+        except ImageError as exc:
+            assert rc != 0, f"the model refuses ({exc}), the runtime accepts"
+            return False
+        assert rc == 0, f"the model accepts, the runtime refuses with code {rc}"
+        return True
+
+    def edited(rec: Record, name: str, value: int) -> bytes:
+        image = bytearray(agent.memory.sram)
+        Record(image, rec.base, rec.layout).set(name, value)
+        return bytes(image)
+
+    while not any(s is not None and s.state.get("history") >> 1 for s in agent.slots) or agent.slots[2] is None:
+        agent.step(world)
+        world.reset_if_near_wall()
+    assert judged(bytes(agent.memory.sram))
+    slot = next(s for s in agent.slots if s is not None and s.state.get("history"))
+    if window < 32:
+        assert not judged(edited(slot.state, "history", slot.state.get("history") | 1 << window))
+    fails = next(s for s in agent.slots if s is not None and any(f.name == "fails" for f in s.state.layout)).state
+    assert judged(edited(fails, "fails", 2)) and not judged(edited(fails, "fails", 3))
+    # fit beyond f_thr, learned, on a history of no pass: the history decides, not the fitness
+    slot.state.set("fitness", Q16_ONE)
+    slot.state.set("history", 0)
+    bitset.store(agent.state, "learned", bitset.load(agent.state, "learned") | 1 << slot.state.get("id"))
+    assert not judged(bytes(agent.memory.sram))
