@@ -32,6 +32,7 @@ from tinydsm.model.fixed import Q16_ONE
 from tinydsm.model.layout import CType, Layout, Record
 from tinydsm.model.sas import FORCE_MAX, POSE_XY_MAX, PSI_MAX, PSI_MIN, TAU_MAX_MS
 from tinydsm.model import bitset, skills
+from tinydsm.model.learners import qlearning
 from tinydsm.plan.report import budget_report
 from tinydsm.plan.scale import with_copies
 
@@ -112,7 +113,7 @@ def edges(robot: RobotConfig) -> list[int]:
               image_check.PROGRESS_MIN, image_check.PROGRESS_MAX, image_check.DIFFICULTY_MIN,
               image_check.DIFFICULTY_MAX, image_check.MOTIVATION_MAX, -image_check.MOTIVATION_MAX,
               image_check.novelty_max(im), sa.T_start, sa.T_end, q.eps_start, q.eps_end, 255, 0xFFFF, NO_RECORD,
-              len(robot.skills)]
+              len(robot.skills), *(qlearning.n_actions(k) for k in (1, 2))]  # a Q record's action, rejections
     for s in robot.skills:
         bounds += [s.tau_min_ms, s.tau_max_ms, s.repeat, s.f_threshold]
     return sorted({b + d for b in bounds for d in (-1, 0, 1)})
@@ -402,3 +403,51 @@ def test_the_assessment_records_are_judged_alike_at_their_edges(native, window):
     slot.state.set("history", 0)
     bitset.store(agent.state, "learned", bitset.load(agent.state, "learned") | 1 << slot.state.get("id"))
     assert not judged(bytes(agent.memory.sram))
+
+
+def judged_alike(runtimes, case: str, image: bytes) -> bool:
+    """Whether both checks accept ``image`` (they must agree)."""
+    c = CAgent(runtimes[case], 0)
+    c.image[:] = image
+    rc = c.lib.dsm_check_image(c.buf, len(c.image))
+    try:
+        Agent.from_image(robot_of(case), image)
+    except ImageError as exc:
+        assert rc != 0, f"the model refuses ({exc}), the runtime accepts"
+        return False
+    assert rc == 0, f"the model accepts, the runtime refuses with code {rc}"
+    return True
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_a_handle_aliasing_another_record_is_refused_by_both(runtimes, case):
+    """Rule 6: each created skill's state, fitness and scheduler handle pointed at every other
+    record a skill holds (each a place its allocator could have put it: rule 5 passes); every
+    such image has two records overlapping, and both checks refuse it."""
+    if case not in runtimes:
+        pytest.skip("the sanitizer rerun covers the built-in robot's build")
+    robot, image = robot_of(case), saved(case)[-1]
+    agent = Agent.from_image(robot, image)
+    handles = [agent.table.sub("skill", i) for i, s in enumerate(agent.slots) if s is not None]
+    addrs = sorted({h.get(p) for h in handles for p in ("state", "fitness", "sched")})
+    for h in handles:
+        for part in ("state", "fitness", "sched"):
+            for addr in addrs:
+                if addr != h.get(part):
+                    bad = bytearray(image)
+                    Record(bad, h.base, h.layout).set(part, addr)
+                    assert not judged_alike(runtimes, case, bytes(bad)), (h.base, part, addr)
+
+
+def test_a_buddy_block_no_record_holds_is_refused_by_both(runtimes):
+    """Rule 6: one more block taken from the buddy heap by the allocator itself (its own
+    invariants hold), a USED block that no record is: both checks refuse it. (The arenas are
+    planned to the byte: none has a spare block to take.)"""
+    case = "paper-q"
+    if case not in runtimes:
+        pytest.skip("the sanitizer rerun covers the built-in robot's build")
+    agent = Agent.from_image(robot_of(case), saved(case)[-1])
+    buddy = agent.memory.buddy
+    assert buddy is not None and buddy.alloc(8).ok
+    buddy.check_invariants()
+    assert not judged_alike(runtimes, case, bytes(agent.memory.sram))
