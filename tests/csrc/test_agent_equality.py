@@ -374,6 +374,46 @@ def test_a_replay_that_runs_short_says_so(native):
     assert c.replay(res.poses, max_actions=len(res.actions) - 1) == ACTIONS_FULL
 
 
+def test_a_replay_of_scalars_that_runs_short_says_so(native):
+    """The replay dsm_io hands back the recorded scalar packets and no more (api/agent.cpp,
+    replay_read_scalar): one short, the step stops with REPLAY_EXHAUSTED."""
+    from pathlib import Path
+
+    from tests.led_world import LedWorld
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    agent, world = Agent(robot, 4), LedWorld(robot, 4)
+    res = agent.step(world)
+    assert res.scalars
+    c = CAgent(module_for(robot, native), 4)
+    sc = c.ffi.new("dsm_scalar[]", [(p.value, p.seq) for p in res.scalars[:-1]] + [(0, 0)])  # a spare slot
+    assert c.lib.dsm_replay_step(c.buf, len(c.image), c.ffi.NULL, 0, sc, len(res.scalars) - 1, c.actions,
+                                 MAX_ACTIONS, c.info) == REPLAY_EXHAUSTED
+
+
+@pytest.mark.parametrize("missing", ["read_pose", "execute"])
+def test_dsm_step_refuses_a_dsm_io_without_a_callback_it_needs(native, missing):
+    """tinydsm.h: dsm_step needs read_pose and execute (read_scalar only for a scalar sensor):
+    a dsm_io without one is DSM_E_ARGUMENT before the step starts, the image untouched."""
+    ffi, lib = native.ffi, native.lib
+    c = CAgent(native, 3)
+    before = bytes(c.image)
+
+    @ffi.callback("uint8_t(void *, dsm_pose *)")
+    def read_pose(ctx, out):
+        return 64
+
+    @ffi.callback("uint8_t(void *, const dsm_command *)")
+    def execute(ctx, cmd):
+        return 0
+
+    callbacks = dict(ctx=ffi.NULL, read_pose=read_pose, execute=execute)
+    callbacks[missing] = ffi.NULL
+    io = ffi.new("dsm_io *", callbacks)
+    assert lib.dsm_step(c.buf, len(c.image), io, c.info) == ARGUMENT
+    assert bytes(c.image) == before
+
+
 @pytest.fixture(scope="module")
 def mid_run(native):
     """A mid-run image of the built-in robot and the packets of its next step."""
