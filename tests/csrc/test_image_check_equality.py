@@ -451,3 +451,17 @@ def test_a_buddy_block_no_record_holds_is_refused_by_both(runtimes):
     assert buddy is not None and buddy.alloc(8).ok
     buddy.check_invariants()
     assert not judged_alike(runtimes, case, bytes(agent.memory.sram))
+
+
+def test_a_live_bit_past_the_last_learner_slot_is_refused_by_both(runtimes):
+    """Rule 7: LearnerSlots holds no bit past its last slot; each bit of its word past the
+    slots set in turn (the first one past them included), both checks refuse it."""
+    case = "compact-sa"
+    agent = Agent.from_image(robot_of(case), saved(case)[-1])
+    at = next(addr for what, _, addr in agent.memory.placement.meta if what == "learner slots")
+    n_slots = sum(spec.learner != "none" for spec in robot_of(case).skills)  # one slot a learner
+    assert 0 < n_slots < 32
+    for bit in range(n_slots, 32):
+        bad = bytearray(saved(case)[-1])
+        bad[at + bit // 8] |= 1 << bit % 8
+        assert not judged_alike(runtimes, case, bytes(bad)), bit
