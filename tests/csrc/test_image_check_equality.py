@@ -465,3 +465,21 @@ def test_a_live_bit_past_the_last_learner_slot_is_refused_by_both(runtimes):
         bad = bytearray(saved(case)[-1])
         bad[at + bit // 8] |= 1 << bit % 8
         assert not judged_alike(runtimes, case, bytes(bad)), bit
+
+
+def test_a_released_compact_learner_slot_outside_its_arena_is_refused_by_both(runtimes):
+    """Rule 5, compact: a released learner's slot stays reserved where its arena put it. Its
+    handle moved past every record (the image's end, the Learners arena's end, a misaligned
+    address there): no overlap to catch, and both checks refuse it."""
+    case = "compact-sa"
+    image = saved(case)[-1]
+    agent = Agent.from_image(robot_of(case), image)
+    released = [i for i, s in enumerate(agent.slots) if s is not None and s.learner is None and s.learner_request]
+    assert released
+    arena_end = max(a.base_address + a.top for a in agent.memory.arenas.values())
+    for i in released:
+        for addr in (len(image), arena_end, arena_end + 1):
+            bad = bytearray(image)
+            h = agent.table.sub("skill", i)
+            Record(bad, h.base, h.layout).set("learner", addr)
+            assert not judged_alike(runtimes, case, bytes(bad)), (i, addr)
