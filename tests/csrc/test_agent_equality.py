@@ -414,6 +414,28 @@ def test_dsm_step_refuses_a_dsm_io_without_a_callback_it_needs(native, missing):
     assert bytes(c.image) == before
 
 
+def test_dsm_step_without_read_scalar_on_a_scalar_sensor_is_an_io_error(native):
+    """tinydsm.h: read_scalar may be null on a robot without a scalar sensor; the LED robot's
+    step, which reads one, then fails with DSM_E_IO (api/agent.cpp, callback_read_scalar)."""
+    from pathlib import Path
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    c = CAgent(module_for(robot, native), 4)
+    ffi, poses_read = c.ffi, []
+
+    @ffi.callback("uint8_t(void *, dsm_pose *)")
+    def read_pose(ctx, out):
+        poses_read.append(1)
+        return 64
+
+    @ffi.callback("uint8_t(void *, const dsm_command *)")
+    def execute(ctx, cmd):
+        return 0
+
+    io = ffi.new("dsm_io *", dict(ctx=ffi.NULL, read_pose=read_pose, read_scalar=ffi.NULL, execute=execute))
+    assert c.lib.dsm_step(c.buf, len(c.image), io, c.info) == 64 and not poses_read  # IO, from the scalar read
+
+
 @pytest.fixture(scope="module")
 def mid_run(native):
     """A mid-run image of the built-in robot and the packets of its next step."""
