@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from tinydsm.sim.world import World
 from tinydsm.model.agent import Agent
+from tinydsm.model.errors import ImageError
 from tinydsm.config.robot import load_robot
 from tinydsm.plan.scale import with_copies
 from tinydsm.plan.report import budget_report
@@ -29,7 +30,7 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of tinydsm.h (DSM_E_*; csrc/src/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
-BOOKKEEPING, ARGUMENT = 74, 73
+BOOKKEEPING, ARGUMENT, CORRUPT = 74, 73, 72
 MAX_ACTIONS = 128
 
 
@@ -373,6 +374,68 @@ def test_a_replay_that_runs_short_says_so(native):
     assert c.replay(res.poses, max_actions=len(res.actions) - 1) == ACTIONS_FULL
 
 
+def test_a_replay_of_scalars_that_runs_short_says_so(native):
+    """The replay dsm_io hands back the recorded scalar packets and no more (api/agent.cpp,
+    replay_read_scalar): one short, the step stops with REPLAY_EXHAUSTED."""
+    from pathlib import Path
+
+    from tests.led_world import LedWorld
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    agent, world = Agent(robot, 4), LedWorld(robot, 4)
+    res = agent.step(world)
+    assert res.scalars
+    c = CAgent(module_for(robot, native), 4)
+    sc = c.ffi.new("dsm_scalar[]", [(p.value, p.seq) for p in res.scalars[:-1]] + [(0, 0)])  # a spare slot
+    assert c.lib.dsm_replay_step(c.buf, len(c.image), c.ffi.NULL, 0, sc, len(res.scalars) - 1, c.actions,
+                                 MAX_ACTIONS, c.info) == REPLAY_EXHAUSTED
+
+
+@pytest.mark.parametrize("missing", ["read_pose", "execute"])
+def test_dsm_step_refuses_a_dsm_io_without_a_callback_it_needs(native, missing):
+    """tinydsm.h: dsm_step needs read_pose and execute (read_scalar only for a scalar sensor):
+    a dsm_io without one is DSM_E_ARGUMENT before the step starts, the image untouched."""
+    ffi, lib = native.ffi, native.lib
+    c = CAgent(native, 3)
+    before = bytes(c.image)
+
+    @ffi.callback("uint8_t(void *, dsm_pose *)")
+    def read_pose(ctx, out):
+        return 64
+
+    @ffi.callback("uint8_t(void *, const dsm_command *)")
+    def execute(ctx, cmd):
+        return 0
+
+    callbacks = dict(ctx=ffi.NULL, read_pose=read_pose, execute=execute)
+    callbacks[missing] = ffi.NULL
+    io = ffi.new("dsm_io *", callbacks)
+    assert lib.dsm_step(c.buf, len(c.image), io, c.info) == ARGUMENT
+    assert bytes(c.image) == before
+
+
+def test_dsm_step_without_read_scalar_on_a_scalar_sensor_is_an_io_error(native):
+    """tinydsm.h: read_scalar may be null on a robot without a scalar sensor; the LED robot's
+    step, which reads one, then fails with DSM_E_IO (api/agent.cpp, callback_read_scalar)."""
+    from pathlib import Path
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    c = CAgent(module_for(robot, native), 4)
+    ffi, poses_read = c.ffi, []
+
+    @ffi.callback("uint8_t(void *, dsm_pose *)")
+    def read_pose(ctx, out):
+        poses_read.append(1)
+        return 64
+
+    @ffi.callback("uint8_t(void *, const dsm_command *)")
+    def execute(ctx, cmd):
+        return 0
+
+    io = ffi.new("dsm_io *", dict(ctx=ffi.NULL, read_pose=read_pose, read_scalar=ffi.NULL, execute=execute))
+    assert c.lib.dsm_step(c.buf, len(c.image), io, c.info) == 64 and not poses_read  # IO, from the scalar read
+
+
 @pytest.fixture(scope="module")
 def mid_run(native):
     """A mid-run image of the built-in robot and the packets of its next step."""
@@ -453,6 +516,35 @@ def test_a_handle_pointed_at_the_table_or_the_skill_sets_gives_a_code_never_a_cr
                     assert 0 <= rc <= 95, (i, part, target)
                     if rc != 0:
                         break
+
+
+@pytest.mark.parametrize("edit", ["past-the-table", "backwards"])
+def test_a_corrupt_kg_row_is_refused_by_both_checks_and_by_the_step(native, mid_run, edit):
+    """A KG row that ends past the edge table (edge_start[n] = E + 1, the slot there, KgTable's
+    padding, holding a valid skill index), or one that starts after it ends (edge_start[1] =
+    edge_start[2] + 1). Both image checks refuse it, naming the field; a step on it unchecked
+    stops with CORRUPT (kg.cpp row(): lo <= hi <= E) rather than read the padding as an edge or
+    take the row as empty."""
+    image, poses = mid_run
+    agent = Agent.from_image(load_robot(), image)
+    kg, n, n_edges = agent.kg_rec, agent.kg.n, agent.kg.n_edges
+    bad = bytearray(image)
+    if edit == "past-the-table":
+        past = kg.base + kg.layout.field("edges").offset + 2 * n_edges  # the u16 after the last edge
+        assert past + 2 <= kg.base + kg.layout.size, "the built-in robot's KgTable has padding after its edges"
+        bad[past:past + 2] = (n - 1).to_bytes(2, "little")  # the row's own skill
+        j, value = n, n_edges + 1
+    else:
+        j, value = 1, kg.get("edge_start", 2) + 1
+        assert value <= n_edges, "row 0 still ends inside the table"
+    at = kg.base + kg.layout.field("edge_start").offset + 4 * j
+    bad[at:at + 4] = value.to_bytes(4, "little")
+    with pytest.raises(ImageError, match=rf"agent/kg\.edge_start\[{j}\]"):
+        Agent.from_image(load_robot(), bytes(bad))
+    c = CAgent(native, 0)
+    c.image[:] = bad
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) == CORRUPT
+    assert c.replay(poses) == CORRUPT
 
 
 def test_dsm_step_with_python_callbacks_is_the_replay(native):
