@@ -157,7 +157,7 @@ def test_users_types_in_a_world_of_their_own_are_identical_in_cpp(tmp_path, lear
     from tinydsm.toolchain.verify import assert_identical
 
     robot = _servo(tmp_path).with_learner(learner)
-    with pytest.raises(ConfigError, match="no model of type 'servo'"):
+    with pytest.raises(ConfigError, match="of type 'servo' .*which the simulated world has no model of"):
         World.for_robot(robot, 1)
     world = ServoWorld(2)
     angles: list[int] = []
