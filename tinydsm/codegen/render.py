@@ -113,6 +113,7 @@ def target_context(robot: RobotConfig) -> dict[str, object]:
     one added to the generator compiles for the target with no change here. Raises
     ConfigError when the robot's name is no C identifier.
     """
+    poses, actions = target_mailbox(robot)
     return {
         "generator": GENERATOR,
         "robot": c_identifier("name", robot.name),
@@ -125,9 +126,9 @@ def target_context(robot: RobotConfig) -> dict[str, object]:
         "scratch_y_base": rp2040.SCRATCH_Y_BASE,
         "scratch_bytes": rp2040.SCRATCH_BYTES,
         "stack_bytes": rp2040.STACK_BYTES,
-        "mailbox_poses": target_mailbox(robot)[0],
-        "mailbox_actions": target_mailbox(robot)[1],
-        "mailbox_scalars": mailbox_scalars(robot, target_mailbox(robot)[0]),
+        "mailbox_poses": poses,
+        "mailbox_actions": actions,
+        "mailbox_scalars": mailbox_scalars(robot, poses),
     }
 
 
