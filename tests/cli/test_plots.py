@@ -61,6 +61,29 @@ def test_development_figure_breaks_lines_colours_markers_and_labels_everything()
     plots.plt.close(fig)
 
 
+def test_a_step_in_the_pool_between_gaps_is_a_dot_a_line_could_not_show():
+    nan = math.nan
+    assert plots.lone_points([nan, 1.0, nan, 2.0, 3.0, nan, 4.0]) == [1, 6]
+    assert plots.lone_points([5.0]) == [0] and plots.lone_points([nan, nan]) == [] and plots.lone_points([]) == []
+    assert plots.lone_points([1.0, 2.0]) == []
+    # A is back in the pool for the last row only (ROWS): its dot, in its colour, on both axes
+    fig = plots.development_figure(ROWS, ["A", "B"], "t", f_threshold=0.95)
+    for ax, value in ((fig.axes[0], 3.0), (fig.axes[1], 0.3)):
+        (line,) = [ln for ln in ax.get_lines() if ln.get_label() == "A"]
+        (dots,) = [ln for ln in ax.get_lines() if ln.get_label() == "A: one step in the pool"]
+        assert list(dots.get_xdata()) == [4.0] and list(dots.get_ydata()) == [value]
+        assert mcolors.same_color(dots.get_color(), line.get_color())
+        assert not [ln for ln in ax.get_lines() if ln.get_label() == "B: one step in the pool"]
+    assert any("one step in the pool" in t for t in _legend_texts(fig))
+    plots.plt.close(fig)
+    # no lone step, no dot and no legend entry for it
+    both = [_row(0, {"A": 1.0, "B": 4.0}), _row(1, {"A": 2.0, "B": 5.0})]
+    fig = plots.development_figure(both, ["A", "B"], "t", f_threshold=0.95)
+    assert not any("one step in the pool" in ln.get_label() for ax in fig.axes for ln in ax.get_lines())
+    assert not any("one step in the pool" in t for t in _legend_texts(fig))
+    plots.plt.close(fig)
+
+
 def test_skills_discovered_at_one_point_each_show_their_marker():
     """Two skills discovered on the same row at the same fitness (the atomic skills, at the start):
     the marker drawn first is larger, so the one drawn on top of it leaves its colour showing."""

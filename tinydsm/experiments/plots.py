@@ -6,7 +6,8 @@ for it, and the backend is chosen once, here.
 
 What a reader needs to trust them: each skill has one colour, used for its lines and its
 discovery marker; a skill's lines break (NaN) while it is out of the pool instead of
-bridging the gap; every mark has a legend entry, kept in its own column beside the data.
+bridging the gap, and a step in the pool between two gaps, which a line cannot show, is a dot;
+every mark has a legend entry, kept in its own column beside the data.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 __all__ = ["plot_development", "development_figure", "development_series", "experience_range", "save_figure",
-           "SKILL_COLOURS",
+           "SKILL_COLOURS", "lone_points",
            "skill_colour", "skill_group", "annotate_apart", "legend_column", "pyplot", "plt"]
 
 SKILL_COLOURS = {"AML": "tab:green", "AMA": "tab:red", "ML": "tab:olive", "MA": "tab:purple", "MS": "tab:blue"}
@@ -87,6 +88,23 @@ def development_series(rows: Sequence[dict], names: Sequence[str]) -> dict[str, 
             if s["discovered"] is None:
                 s["discovered"] = (t[k], v["f"])
     return out
+
+
+def lone_points(values: Sequence[float]) -> list[int]:
+    """The indices of the values (not NaN) whose neighbours are both NaN or past the ends: a
+    line through them draws nothing, so the figure marks them as dots."""
+    def gap(k: int) -> bool:
+        return k < 0 or k >= len(values) or math.isnan(values[k])
+    return [k for k, v in enumerate(values) if not math.isnan(v) and gap(k - 1) and gap(k + 1)]
+
+
+def _dots(ax: "plt.Axes", t: Sequence[float], values: Sequence[float], colour: str, label: str) -> bool:
+    """Draw lone_points(values) as dots in ``colour``; whether there were any."""
+    ks = lone_points(values)
+    if ks:
+        ax.plot([t[k] for k in ks], [values[k] for k in ks], ls="none", marker="o", ms=3.5, color=colour,
+                label=label)
+    return bool(ks)
 
 
 def legend_column(fig: "plt.Figure", ax_legend: "plt.Axes", handles: list, title: str | None = None) -> None:
@@ -222,11 +240,14 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
     # skills discovered together at one fitness (the atomic ones at the start) share a point:
     # each marker is drawn larger than the ones drawn after it on that point, so every colour shows
     later = Counter(series[name]["discovered"] for name in shown)
+    lone = False
     for name in shown:
         s = series[name]
         c = colours[name]
         (line,) = ax_m.plot(s["t"], s["m"], color=c, lw=1.2, label=name)
         ax_f.plot(s["t"], s["f"], color=c, lw=1.2, label=name)
+        for ax, key in ((ax_m, "m"), (ax_f, "f")):
+            lone |= _dots(ax, s["t"], s[key], c, f"{name}: one step in the pool")
         later[s["discovered"]] -= 1
         ax_f.plot(*s["discovered"], marker="D", color=c, ms=7 + 4 * later[s["discovered"]], mec="k", zorder=5,
                   ls="none", label=f"{name} discovered")
@@ -238,6 +259,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
             lo, mid, hi = bands[group, key]
             ax.fill_between(t, lo, hi, color=c, alpha=0.3, lw=0)
             ax.plot(t, mid, color=c, lw=1.2, label=group)
+            lone |= _dots(ax, t, mid, c, f"{group}: one step in the pool")
         k = min(first[n] for n in members)
         ax_f.plot(t[k], mid[k], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
                   label=f"{group} discovered")
@@ -276,6 +298,9 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
                label="discovery (in the skill's colour)"),
         Line2D([], [], color="w", label="gap: skill out of the pool"),
     ]
+    if lone:
+        handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=3.5,
+                              label="dot: one step in the pool between gaps"))
     if payload:
         handles.append(Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"))
     title_ = None if not groups else f"{len(shown)} most selected of {found:,} skills"
