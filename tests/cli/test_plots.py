@@ -174,6 +174,15 @@ def test_adapt_labels_segment_w_on_the_plot_as_the_paper_does(tmp_path, captured
     ax_m = captured["adapt.png"].axes[0]
     (label,) = [t for t in ax_m.texts if t.get_text() == "(W)"]
     assert label.get_position()[0] == pytest.approx(6.5 + w / 2)
+    # a skill in the pool for one step between gaps is a dot, as in the development figure (MS here)
+    lone = 0
+    for ax in captured["adapt.png"].axes[:2]:
+        for line in [ln for ln in ax.get_lines() if ln.get_label() in ("AML", "AMA", "ML", "MA", "MS")]:
+            ks = plots.lone_points(list(line.get_ydata()))
+            dots = [ln for ln in ax.get_lines() if ln.get_label() == f"{line.get_label()}: one step in the pool"]
+            assert [list(d.get_xdata()) for d in dots] == ([[line.get_xdata()[k] for k in ks]] if ks else [])
+            lone += len(ks)
+    assert lone and plots.LONE_POINT_LABEL in _legend_texts(captured["adapt.png"])
 
 
 def test_square_has_a_legend_for_its_start_and_end_marks(tmp_path, captured):

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 __all__ = ["plot_development", "development_figure", "development_series", "experience_range", "save_figure",
-           "SKILL_COLOURS", "lone_points",
+           "SKILL_COLOURS", "lone_points", "dot_lone_points", "LONE_POINT_LABEL",
            "skill_colour", "skill_group", "annotate_apart", "legend_column", "pyplot", "plt"]
 
 SKILL_COLOURS = {"AML": "tab:green", "AMA": "tab:red", "ML": "tab:olive", "MA": "tab:purple", "MS": "tab:blue"}
@@ -90,6 +90,10 @@ def development_series(rows: Sequence[dict], names: Sequence[str]) -> dict[str, 
     return out
 
 
+#: The legend's entry for dot_lone_points' dots.
+LONE_POINT_LABEL = "dot: one step in the pool between gaps"
+
+
 def lone_points(values: Sequence[float]) -> list[int]:
     """The indices of the values (not NaN) whose neighbours are both NaN or past the ends: a
     line through them draws nothing, so the figure marks them as dots."""
@@ -98,7 +102,7 @@ def lone_points(values: Sequence[float]) -> list[int]:
     return [k for k, v in enumerate(values) if not math.isnan(v) and gap(k - 1) and gap(k + 1)]
 
 
-def _dots(ax: "plt.Axes", t: Sequence[float], values: Sequence[float], colour: str, label: str) -> bool:
+def dot_lone_points(ax: "plt.Axes", t: Sequence[float], values: Sequence[float], colour: str, label: str) -> bool:
     """Draw lone_points(values) as dots in ``colour``; whether there were any."""
     ks = lone_points(values)
     if ks:
@@ -247,7 +251,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         (line,) = ax_m.plot(s["t"], s["m"], color=c, lw=1.2, label=name)
         ax_f.plot(s["t"], s["f"], color=c, lw=1.2, label=name)
         for ax, key in ((ax_m, "m"), (ax_f, "f")):
-            lone |= _dots(ax, s["t"], s[key], c, f"{name}: one step in the pool")
+            lone |= dot_lone_points(ax, s["t"], s[key], c, f"{name}: one step in the pool")
         later[s["discovered"]] -= 1
         ax_f.plot(*s["discovered"], marker="D", color=c, ms=7 + 4 * later[s["discovered"]], mec="k", zorder=5,
                   ls="none", label=f"{name} discovered")
@@ -259,7 +263,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
             lo, mid, hi = bands[group, key]
             ax.fill_between(t, lo, hi, color=c, alpha=0.3, lw=0)
             ax.plot(t, mid, color=c, lw=1.2, label=group)
-            lone |= _dots(ax, t, mid, c, f"{group}: one step in the pool")
+            lone |= dot_lone_points(ax, t, mid, c, f"{group}: one step in the pool")
         k = min(first[n] for n in members)
         ax_f.plot(t[k], mid[k], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
                   label=f"{group} discovered")
@@ -299,8 +303,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         Line2D([], [], color="w", label="gap: skill out of the pool"),
     ]
     if lone:
-        handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=3.5,
-                              label="dot: one step in the pool between gaps"))
+        handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=3.5, label=LONE_POINT_LABEL))
     if payload:
         handles.append(Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"))
     title_ = None if not groups else f"{len(shown)} most selected of {found:,} skills"

@@ -10,7 +10,8 @@ import numpy as np
 
 from tinydsm.config.experiment import MAX_PAYLOAD_G, Event, ExperimentConfig
 from tinydsm.experiments.jobs import Job, RunRecord
-from tinydsm.experiments.plots import legend_column, plt, save_figure, skill_colour
+from tinydsm.experiments.plots import (LONE_POINT_LABEL, dot_lone_points, legend_column, plt, save_figure,
+                                      skill_colour)
 from tinydsm.experiments.summary import fixed
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
@@ -198,11 +199,13 @@ def run(args: argparse.Namespace) -> int:
         grid = fig.add_gridspec(2, 2, width_ratios=(6.0, 1.3))
         ax_m = fig.add_subplot(grid[0, 0])
         ax_f = fig.add_subplot(grid[1, 0], sharex=ax_m)
-        handles = []
+        handles, lone = [], False
         for i, n in enumerate(names):
             c = skill_colour(n, i)
             (line,) = ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
             ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
+            for ax, series in ((ax_m, r0.motivation[n]), (ax_f, r0.fitness[n])):
+                lone |= dot_lone_points(ax, r0.t_min, series, c, f"{n}: one step in the pool")
             handles.append(line)
         for ax in (ax_m, ax_f):
             # the span with the added weight (it stays on), and in it segment W as the paper's Fig.
@@ -233,6 +236,8 @@ def run(args: argparse.Namespace) -> int:
                     Line2D([], [], color="k", ls="-.", label=we_label),
                     Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"),
                     Line2D([], [], color="k", ls=":", label="experience E_t (right axis)")]
+        if lone:
+            handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=3.5, label=LONE_POINT_LABEL))
         legend_column(fig, fig.add_subplot(grid[:, 1]), handles)
         ax_m.set_ylabel("motivation m")
         ax_f.set_ylabel("fitness f")
