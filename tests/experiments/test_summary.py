@@ -76,3 +76,32 @@ def test_the_skill_table_keeps_its_columns_for_a_name_of_31_characters():
     end = header.index("discovered") + len("discovered")
     for line, name, discovered in zip(rows, ("ATOMIC_MOVE_LINEAR_OF_MY_ROBOT1", "MS"), ("0.00 min", "never")):
         assert line.startswith(name + " ") and line[:end].endswith(" " + discovered), line
+
+
+def test_a_learned_time_is_its_interaction_s_start_and_paper_notes_give_how_long_it_lasts():
+    """docs/paper-notes.md ("The physical timeline"): a "reached f_thr" time is the start of the
+    interaction whose assessment first reads f_thr; how long each of those lasts in seed 1."""
+    import re
+    from pathlib import Path
+
+    from tinydsm.config.experiment import ExperimentConfig
+    from tinydsm.config.robot import load_robot
+    from tinydsm.experiments.development import develop
+    from tinydsm.experiments.summary import summarise
+
+    robot = load_robot()
+    rows = list(develop(robot, ExperimentConfig(minutes=7.0, seed=1)))
+    learned = {k.name: k.learned_min for k in summarise(robot, rows, seed=1, minutes=7.0).skills}
+    lasts = {}
+    for r in rows:
+        for name, s in r["skills"].items():
+            if name not in lasts and s["f"] >= 0.95:
+                assert learned[name] == r["t_ms"] / 60_000  # the start, not the end
+                lasts[name] = (r["t_end_ms"] - r["t_ms"]) / 1000
+    assert set(lasts) == {"AML", "AMA", "ML", "MA", "MS"}
+    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "paper-notes.md").read_text(encoding="utf-8").split())
+    said = re.search(r"\(seed 1, SA\) ([\d.]+) s later for AMA, ([\d.]+) s for AML, ([\d.]+) s for ML, "
+                     r"([\d.]+) s for MA and ([\d.]+) s for MS", text)
+    assert said, "the paragraph on learned times moved"
+    for name, figure in zip(("AMA", "AML", "ML", "MA", "MS"), said.groups()):
+        assert f"{lasts[name]:.{len(figure.split('.')[1])}f}" == figure, (name, lasts[name], figure)
