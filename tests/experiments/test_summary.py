@@ -99,7 +99,8 @@ def test_a_learned_time_is_its_interaction_s_start_and_paper_notes_give_how_long
                 assert learned[name] == r["t_ms"] / 60_000  # the start, not the end
                 lasts[name] = (r["t_end_ms"] - r["t_ms"]) / 1000
     assert set(lasts) == {"AML", "AMA", "ML", "MA", "MS"}
-    text = " ".join((Path(__file__).resolve().parents[2] / "docs" / "paper-notes.md").read_text(encoding="utf-8").split())
+    notes = Path(__file__).resolve().parents[2] / "docs" / "paper-notes.md"
+    text = " ".join(notes.read_text(encoding="utf-8").split())
     said = re.search(r"\(seed 1, SA\) ([\d.]+) s later for AMA, ([\d.]+) s for AML, ([\d.]+) s for ML, "
                      r"([\d.]+) s for MA and ([\d.]+) s for MS", text)
     assert said, "the paragraph on learned times moved"
