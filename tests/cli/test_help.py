@@ -61,6 +61,10 @@ def test_scale_help_names_every_kind_of_skill_it_copies(capsys):
     (["verify", "--help"], ("matplotlib", "unicorn", "cffi")),
     (["generate", "--help"], ("matplotlib", "pymunk", "unicorn")),
     (["run", "--help"], ("matplotlib", "unicorn")),
+    # their defaults are the dataclasses' (tests/cli/test_defaults.py), read from modules that import none of these
+    (["link", "--help"], ("numpy", "pymunk", "serial", "cv2", "matplotlib", "unicorn")),
+    (["link", "calibrate", "--help"], ("numpy", "pymunk", "serial", "cv2", "matplotlib", "unicorn")),
+    (["hil", "--help"], ("numpy", "pymunk", "serial", "matplotlib", "unicorn")),
 ])
 def test_a_command_imports_only_what_it_uses(argv, absent):
     code = ("import sys\nfrom tinydsm.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"

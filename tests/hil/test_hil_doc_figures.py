@@ -1,13 +1,13 @@
 """The figures docs/hil.md quotes of what `tinydsm hil` needs and how its loop paces the link, each
-read from the one definition it quotes. (The bench's runs and tables: test_bench_docs.py; the
-emulator's reply timeout: test_hil.py; rp2040js's version: tests/test_docs_versions.py.)"""
+read from the one definition it quotes. (That --rate's default is the camera's:
+tests/cli/test_defaults.py; the bench's runs and tables: test_bench_docs.py; the emulator's reply
+timeout: test_hil.py; rp2040js's version: tests/test_docs_versions.py.)"""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-from tinydsm.cli import build_parser
 from tinydsm.config import rp2040
 from tinydsm.hil import bridge
 
@@ -50,10 +50,8 @@ def test_the_link_s_pacing_is_the_camera_s_and_the_frame_s():
     from tinydsm.hil.lockstep import byte_ns
     from tinydsm.model.params import PinMap
     from tinydsm.protocol.frame import FRAME_BYTES
-    from tinydsm.sim.camera import DEFAULT_RATE_HZ
+    from tinydsm.sim.defaults import DEFAULT_RATE_HZ
 
-    hil = next(a for a in build_parser(["hil"])._actions if a.dest == "command").choices["hil"]
-    assert next(a.default for a in hil._actions if "--rate" in a.option_strings) == DEFAULT_RATE_HZ
     fast, slow = PinMap().baud, 9_600
     frame_ms = {b: FRAME_BYTES * byte_ns(b) / 1e6 for b in (fast, slow)}
     assert (f"(default {DEFAULT_RATE_HZ} frames/s; at most {MAX_RATE_HZ}, and no more than the config's `[pins] baud` "

@@ -1,6 +1,7 @@
 """The figures docs/link.md quotes of the pose sources, the markers, the calibration and the
 session's timing, each read from the one definition it quotes (the parser's defaults, the link's
-settings and constants). (The accuracy tables and the README's wiring: test_link_docs.py.)"""
+settings and constants). (That the parser's defaults are the dataclasses': tests/cli/test_defaults.py;
+the accuracy tables and the README's wiring: test_link_docs.py.)"""
 
 from __future__ import annotations
 
@@ -29,9 +30,7 @@ def test_the_pose_domain_is_the_model_s():
 def test_the_markers_defaults_are_link_s():
     from tinydsm.link.aruco import MarkerSetup
 
-    d, m = _defaults("link"), MarkerSetup()
-    assert (d["--marker-id"], d["--marker-mm"], d["--dictionary"], d["--world-marker-mm"]) == (
-        m.robot_id, m.robot_mm, m.dictionary, m.world_mm)
+    m = MarkerSetup()
     assert (f"(`--marker-id`, default {m.robot_id}, `--marker-mm` its black square's side, default "
             f"{m.robot_mm:g} mm, from `--dictionary`, default `{m.dictionary}`)") in TEXT
     assert f"`--world-marker-mm` default {m.world_mm:g}," in TEXT
@@ -66,7 +65,6 @@ def test_the_session_s_timing_is_its_settings():
     from tinydsm.codegen.pico import USB_CONNECT_WAIT_MS
 
     s = LinkSettings()
-    assert _defaults("link")["--settle-ms"] == s.settle_ms
     assert f"`--settle-ms` (default {s.settle_ms} ms, so the robot rests)" in TEXT
     assert f"when no line follows a frame within {s.resend_ms} ms (it was lost or early)" in TEXT
     assert f"a baud that is not the firmware's shows as no firmware line within {s.boot_s:g} s" in TEXT
@@ -81,6 +79,6 @@ def test_a_stalled_camera_is_given_the_settings_seconds():
 
 
 def test_an_emulated_board_s_rate_is_hil_s():
-    from tinydsm.sim.camera import DEFAULT_RATE_HZ
+    from tinydsm.sim.defaults import DEFAULT_RATE_HZ
 
     assert f"`1 / --rate` (default {DEFAULT_RATE_HZ}, `tinydsm hil`'s)" in TEXT

@@ -17,10 +17,15 @@ from .tables import Table, read_toml
 from .world import WorldParams
 
 __all__ = ["Event", "ExperimentConfig", "load_experiment", "parse_experiment", "check_minutes",
-           "check_steps", "MAX_MINUTES", "MAX_PAYLOAD_G", "HEALTH_SCOPES", "DEFAULT_HEALTH"]
+           "check_steps", "MAX_MINUTES", "MAX_PAYLOAD_G", "HEALTH_SCOPES", "DEFAULT_HEALTH", "DEFAULT_MINUTES",
+           "DEFAULT_SEED"]
 
 #: What a run can mean: at most a day of simulated time.
 MAX_MINUTES = 24 * 60.0
+#: A run's length and seed when neither the experiment file nor the command line gives one (the
+#: generated firmware's seed too: tinydsm.codegen.pico.firmware_context).
+DEFAULT_MINUTES = 15.0
+DEFAULT_SEED = 1
 #: The payloads at most this heavy in all, g (the body itself is at most world.mass_g's bound).
 MAX_PAYLOAD_G = 10_000.0
 #: Which skills the health metrics of Appendix C range over (docs/paper-notes.md):
@@ -41,8 +46,8 @@ class Event:
 
 @dataclass(frozen=True, kw_only=True)
 class ExperimentConfig:
-    minutes: float = 15.0
-    seed: int = 1
+    minutes: float = DEFAULT_MINUTES
+    seed: int = DEFAULT_SEED
     events: tuple[Event, ...] = ()
     health: str = DEFAULT_HEALTH  #: which skills the metrics of Appendix C range over (metrics.HEALTH_SCOPES)
 
@@ -77,7 +82,8 @@ def parse_experiment(data: Mapping[str, Any], *, minutes: float | None = None,
         raise ConfigError(robot, data[robot], "belongs to a robot config, not an experiment: "
                                               "give this file as --config")
     t = Table(data, "")
-    m_file, s_file = t.number("minutes", 15.0, positive=True, hi=MAX_MINUTES), t.get("seed", 1, (int,))
+    m_file = t.number("minutes", DEFAULT_MINUTES, positive=True, hi=MAX_MINUTES)
+    s_file = t.get("seed", DEFAULT_SEED, (int,))
     m = m_file
     if minutes is not None:  # the command line overrides the file
         check_minutes("--minutes", minutes)

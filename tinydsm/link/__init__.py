@@ -7,5 +7,6 @@ timestamped pose packets in the pose domain, or "lost" when it has none; the ses
 (``session``) sends them to the firmware as frames over a serial port (``port``) and
 follows its log with the model in lockstep (``lockstep``). ``calibration`` is the camera's calibration
 file, ``calibrate`` makes it from a ChArUco board, and ``synthetic`` renders markers and
-boards through a known camera, for the tests and the accuracy bench.
+boards through a known camera, for the tests and the accuracy bench. ``defaults`` holds the
+session's, the markers' and the board's defaults, for them and for the parser.
 """

@@ -36,6 +36,7 @@ import numpy as np
 
 from tinydsm.model.errors import UsageError
 
+from . import defaults
 from .calibration import CameraCalibration
 from .sources import PoseSource, Reading, pose_packet
 
@@ -77,12 +78,12 @@ def open_camera(camera: int, key: str = "--camera"):
 class MarkerSetup:
     """The markers the camera sees."""
 
-    dictionary: str = "DICT_4X4_50"  #: a cv2.aruco predefined dictionary
-    robot_id: int = 0  #: the robot's marker
-    robot_mm: float = 25.0  #: its side: the black square's edge, mm
+    dictionary: str = defaults.MARKER_DICTIONARY  #: a cv2.aruco predefined dictionary
+    robot_id: int = defaults.MARKER_ID  #: the robot's marker
+    robot_mm: float = defaults.MARKER_MM  #: its side: the black square's edge, mm
     world_id: int | None = None  #: the world marker; None: the world frame from the first pose
-    world_mm: float = 120.0  #: its side, mm (a large one fixes the frame well: docs/link.md)
-    world_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: the world marker in the arena: x, y mm, psi deg
+    world_mm: float = defaults.WORLD_MARKER_MM  #: its side, mm (a large one fixes the frame well: docs/link.md)
+    world_pose: tuple[float, float, float] = defaults.WORLD_MARKER_POSE  #: the world marker's place: x, y mm, psi deg
     height_mm: float | None = None  #: robot marker over the world marker's plane; None: measured
     origin: tuple[float, float] = (440.0, 290.0)  #: first-pose mode: where the first pose is put, mm
     world_frames: int = 10  #: frames the world marker's (and height's) estimate averages

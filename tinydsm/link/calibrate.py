@@ -19,6 +19,7 @@ import numpy as np
 
 from tinydsm.model.errors import UsageError
 
+from . import defaults
 from .aruco import open_camera, require_cv2
 from .calibration import CameraCalibration
 
@@ -36,10 +37,10 @@ MAX_PRINT_MM = 1200
 class BoardSpec:
     """A ChArUco board: squares across and down, the square's and the marker's sides in mm."""
 
-    squares: tuple[int, int] = (7, 5)
-    square_mm: float = 30.0
-    marker_mm: float = 22.0
-    dictionary: str = "DICT_5X5_100"
+    squares: tuple[int, int] = defaults.BOARD_SQUARES
+    square_mm: float = defaults.BOARD_SQUARE_MM
+    marker_mm: float = defaults.BOARD_MARKER_MM
+    dictionary: str = defaults.BOARD_DICTIONARY
 
     def check(self) -> None:
         if not (self.squares[0] >= 3 and self.squares[1] >= 3):

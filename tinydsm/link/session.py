@@ -42,6 +42,7 @@ from tinydsm.model.params import RobotConfig
 from tinydsm.protocol.frame import encode_frame
 from tinydsm.protocol.log import BUDGET_TAG, CALLS, LogLine, LogLineError, parse_line
 
+from . import defaults
 from .emulated import BoardClockError
 from .lockstep import Attempt, Divergence, Sent, check_acts, check_step, model_step
 from .sources import TIMEOUT_EVENT, PoseSource, Reading
@@ -145,10 +146,10 @@ class BoardLost(SessionEnded):
 class LinkSettings:
     """The session's timing (docs/link.md, "Pacing")."""
 
-    settle_ms: int = 150  #: after an action's tau (and the boot), before a pose is sent: the robot rests
+    settle_ms: int = defaults.SETTLE_MS  #: after an action's tau (and the boot), before a pose is sent: the robot rests
     tau_scale: float = 1.0  #: the wait is tau x this: 0 for a firmware that does not run in real time
     resend_ms: int = 250  #: a sent frame with no line after it this long is replaced
-    rate_hz: float = 30.0  #: a replayed source's frame rate (a live one has its own)
+    rate_hz: float = defaults.REPLAY_RATE_HZ  #: a replayed source's frame rate (a live one has its own)
     boot_s: float = 10.0  #: how long to wait for the budget line
     quiet_s: float = 5.0  #: silence beyond every wait the firmware has, before it counts as stopped
     stall_s: float = 5.0  #: a live source (a camera) without a reading this long has stopped

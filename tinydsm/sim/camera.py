@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from tinydsm.sim.defaults import DEFAULT_RATE_HZ
 from tinydsm.sim.world import World
 from tinydsm.config.experiment import ExperimentConfig
 from tinydsm.config.pins import ADC_PINS
@@ -35,9 +36,6 @@ from tinydsm.model.sas import PosePacket, ScalarPacket
 
 __all__ = ["Motion", "Driven", "SimCamera", "DEFAULT_RATE_HZ", "HUNG_NS"]
 
-#: Frames per second while the robot rests: a camera's rate, well under the link's capacity
-#: (a 21-byte frame takes 1.82 ms at 115,200 baud).
-DEFAULT_RATE_HZ = 100
 #: How long a firmware may stay silent before a run on the emulated clock (the HIL's, or the
 #: link's on an emulated board) calls it hung (emulated ns): longer than a step's longest
 #: motion and the link's timeout.

@@ -43,7 +43,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 from tqdm import tqdm
 
 from tinydsm.config.files import NAME_MAX, os_reason, read_input
-from tinydsm.config.experiment import MAX_MINUTES, check_minutes, check_steps
+from tinydsm.config.experiment import DEFAULT_MINUTES, DEFAULT_SEED, MAX_MINUTES, check_minutes, check_steps
 from tinydsm.config.robot import load_robot
 from tinydsm.config.experiment import HEALTH_SCOPES
 from tinydsm.model.errors import ConfigError, UsageError
@@ -82,12 +82,12 @@ def add_out(p: argparse.ArgumentParser, default: str) -> None:
     p.add_argument("--out", metavar="DIR", default=default, help=f"results folder (default: {default})")
 
 
-def add_seed(p: argparse.ArgumentParser, default: int = 1) -> None:
+def add_seed(p: argparse.ArgumentParser, default: int = DEFAULT_SEED) -> None:
     p.add_argument("--seed", type=int, default=default, metavar="N",
                    help=f"random seed, 0 to 2**64 - 1 (default: {default})")
 
 
-def add_minutes(p: argparse.ArgumentParser, default: float = 15.0) -> None:
+def add_minutes(p: argparse.ArgumentParser, default: float = DEFAULT_MINUTES) -> None:
     p.add_argument("--minutes", type=float, default=default, metavar="M",
                    help=f"simulated minutes per run, at most {MAX_MINUTES:g} (default: {default:g})")
 

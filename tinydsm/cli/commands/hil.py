@@ -10,14 +10,16 @@ import sys
 import time
 from pathlib import Path
 
-from tinydsm.config.experiment import MAX_MINUTES, load_experiment
+from tinydsm.config.experiment import DEFAULT_MINUTES, DEFAULT_SEED, MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import has_masterable_skills, step_row
 from tinydsm.experiments.metrics import SelectionTracker
 from tinydsm.experiments.paper import figures
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.summary import format_summary, summarise
+from tinydsm.hil.faults import LinkFaults
 from tinydsm.model.errors import UsageError
 from tinydsm.model.fixed import q16_to_float
+from tinydsm.sim.defaults import DEFAULT_RATE_HZ
 
 from .common import add_config, add_learner, add_out, check_counts, check_frame_rate, check_out, output_folder, progress, \
     robot_from, write_json, write_jsonl
@@ -32,9 +34,10 @@ FILES = ("trace.jsonl", "summary.json", "development.png")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
-    p.add_argument("--seed", type=int, metavar="N", help="random seed, 0 to 2**64 - 1 (default 1); the firmware is built with it")
+    p.add_argument("--seed", type=int, metavar="N",
+                   help=f"random seed, 0 to 2**64 - 1 (default {DEFAULT_SEED}); the firmware is built with it")
     p.add_argument("--minutes", type=float, metavar="M",
-                   help=f"emulated minutes, at most {MAX_MINUTES:g} (default 15)")
+                   help=f"emulated minutes, at most {MAX_MINUTES:g} (default {DEFAULT_MINUTES:g})")
     fw = p.add_mutually_exclusive_group()
     fw.add_argument("--firmware", metavar="DIR",
                     help="a built firmware: its ELF, or the folder it is in (default: build the config's with "
@@ -43,9 +46,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                     help="the bare test firmware (tinydsm/toolchain/testfw/: no SDK, no bootrom)")
     p.add_argument("--bootrom", metavar="F",
                    help="the RP2040 B1 bootrom, raw 16 KiB or rp2040js's demo/bootrom.ts (default: RP2040_BOOTROM)")
-    p.add_argument("--rate", type=int, default=100, metavar="HZ", help="camera frames per second (default 100)")
-    p.add_argument("--link-faults", type=float, default=0.0, metavar="RATE",
-                   help="per byte, each of noise, a bit flip and a drop, in [0, 0.5) (e.g. 0.01; default: 0, a clean link)")
+    p.add_argument("--rate", type=int, default=DEFAULT_RATE_HZ, metavar="HZ",
+                   help=f"camera frames per second (default {DEFAULT_RATE_HZ})")
+    p.add_argument("--link-faults", type=float, default=LinkFaults.rate, metavar="RATE",  # faults.py is light
+                   help=f"per byte, each of noise, a bit flip and a drop, in [0, 0.5) (e.g. 0.01; default: "
+                        f"{LinkFaults.rate:g}, a clean link)")
     p.add_argument("--link-silence", metavar="AT,SECONDS", help="the link carries nothing from AT s for SECONDS")
     p.add_argument("--link-burst", type=float, metavar="AT", help="an unpaced burst of noise at AT s (FIFO overrun)")
     p.add_argument("--model-only", action="store_true",
@@ -117,7 +122,6 @@ def _corrupt_text(count: int, step: int, got, sent) -> str:
 def run(args: argparse.Namespace) -> int:
     from tinydsm.toolchain import testfw
     from tinydsm.hil.bridge import load_bootrom, why_unavailable
-    from tinydsm.hil.faults import LinkFaults
     from tinydsm.hil.lockstep import Hil
     from tinydsm.toolchain.sdk_build import build
     from tinydsm.link.session import timeout_row

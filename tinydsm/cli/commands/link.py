@@ -14,10 +14,12 @@ import math
 import sys
 from pathlib import Path
 
-from tinydsm.config.experiment import MAX_MINUTES
+from tinydsm.config.experiment import DEFAULT_MINUTES, DEFAULT_SEED, MAX_MINUTES
 from tinydsm.config.files import write_whole
+from tinydsm.link import defaults
 from tinydsm.model.errors import ConfigError, UsageError
 from tinydsm.model.fixed import q16_to_float
+from tinydsm.sim.defaults import DEFAULT_RATE_HZ
 
 from .common import add_config, add_out, check_counts, check_frame_rate, output_folder, positive, progress, robot_from, \
     write_json, write_jsonl
@@ -55,31 +57,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--calibration", metavar="F", help="aruco: the calibration file (tinydsm link calibrate)")
     p.add_argument("--file", metavar="F", help="replay: a trace.jsonl of tinydsm run, or a CSV of t, x, y, psi "
                                                "(s, mm, mm, deg)")
-    p.add_argument("--rate", type=float, metavar="HZ",
-                   help="replay and sim: frames per second (default 30, a camera's; 0: as fast as the link goes; "
-                        "with --emulator 100, tinydsm hil's)")
-    p.add_argument("--minutes", type=float, default=15.0, metavar="M",
-                   help=f"how long to develop, at most {MAX_MINUTES:g} (default 15; sim: simulated minutes)")
-    p.add_argument("--seed", type=int, default=1, metavar="N",
-                   help="the firmware's DSM seed and the sim world's, 0 to 2**64 - 1 (default 1, the generated "
-                        "firmware's)")
+    p.add_argument("--rate", type=float, metavar="HZ",  # its default depends on --emulator: run() gives it
+                   help=f"replay and sim: frames per second (default {defaults.REPLAY_RATE_HZ:g}, a camera's; 0: as "
+                        f"fast as the link goes; with --emulator {DEFAULT_RATE_HZ}, tinydsm hil's)")
+    p.add_argument("--minutes", type=float, default=DEFAULT_MINUTES, metavar="M",
+                   help=f"how long to develop, at most {MAX_MINUTES:g} (default {DEFAULT_MINUTES:g}; sim: simulated "
+                        "minutes)")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, metavar="N",
+                   help=f"the firmware's DSM seed and the sim world's, 0 to 2**64 - 1 (default {DEFAULT_SEED}, the "
+                        "generated firmware's)")
     p.add_argument("--emulator", metavar="SOCKET",
                    help="sim: the side channel of an emulated board (tinydsm/hil/board.py) whose link is --port: "
                         "the link runs on its emulated clock and the world moves by its motor pins, as in "
                         "tinydsm hil")
-    p.add_argument("--settle-ms", type=int, default=150, metavar="MS",
-                   help="after an action's tau, wait this long before sending its pose (default 150)")
+    p.add_argument("--settle-ms", type=int, default=defaults.SETTLE_MS, metavar="MS",
+                   help=f"after an action's tau, wait this long before sending its pose (default {defaults.SETTLE_MS})")
     g = p.add_argument_group("aruco markers")
-    g.add_argument("--dictionary", default="DICT_4X4_50", metavar="NAME", help="cv2.aruco dictionary (default DICT_4X4_50)")
-    g.add_argument("--marker-id", type=int, default=0, metavar="ID", help="the robot's marker (default 0)")
-    g.add_argument("--marker-mm", type=float, default=25.0, metavar="MM", help="its black square's side (default 25)")
+    g.add_argument("--dictionary", default=defaults.MARKER_DICTIONARY, metavar="NAME",
+                   help=f"cv2.aruco dictionary (default {defaults.MARKER_DICTIONARY})")
+    g.add_argument("--marker-id", type=int, default=defaults.MARKER_ID, metavar="ID",
+                   help=f"the robot's marker (default {defaults.MARKER_ID})")
+    g.add_argument("--marker-mm", type=float, default=defaults.MARKER_MM, metavar="MM",
+                   help=f"its black square's side (default {defaults.MARKER_MM:g})")
     g.add_argument("--marker-height-mm", type=float, metavar="MM",
                    help="its height over the world marker's plane (default: measured over the first frames)")
     g.add_argument("--world-marker-id", type=int, metavar="ID",
                    help="a marker flat on the floor that fixes the arena frame (default: none, the first pose does)")
-    g.add_argument("--world-marker-mm", type=float, default=120.0, metavar="MM", help="its side (default 120)")
-    g.add_argument("--world-marker-at", default="0,0,0", metavar="X,Y,PSI",
-                   help="where the world marker lies in the arena, mm, mm, deg (default 0,0,0)")
+    g.add_argument("--world-marker-mm", type=float, default=defaults.WORLD_MARKER_MM, metavar="MM",
+                   help=f"its side (default {defaults.WORLD_MARKER_MM:g})")
+    at = ",".join(f"{v:g}" for v in defaults.WORLD_MARKER_POSE)  # as the option is written: X,Y,PSI
+    g.add_argument("--world-marker-at", default=at, metavar="X,Y,PSI",
+                   help=f"where the world marker lies in the arena, mm, mm, deg (default {at})")
     add_out(p, DEFAULT_OUT)
     sub = p.add_subparsers(dest="link_action", metavar="calibrate", parser_class=type(p))
     c = sub.add_parser("calibrate", help="calibrate the camera from a ChArUco board: the file --calibration reads",
@@ -87,10 +95,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     c.add_argument("--camera", type=int, default=0, metavar="N", help="the camera's index (default 0)")
     c.add_argument("--images", metavar="DIR", help="calibrate from these images of the board instead of a camera")
     c.add_argument("--views", type=int, default=20, metavar="N", help="views of the board to take (default 20)")
-    c.add_argument("--squares", default="7x5", metavar="CxR", help="the board's squares across x down (default 7x5)")
-    c.add_argument("--square-mm", type=float, default=30.0, metavar="MM", help="a square's side, measured (default 30)")
-    c.add_argument("--marker-mm", type=float, default=22.0, metavar="MM", help="a marker's side, measured (default 22)")
-    c.add_argument("--dictionary", default="DICT_5X5_100", metavar="NAME", help="the board's markers (default DICT_5X5_100)")
+    squares = "x".join(map(str, defaults.BOARD_SQUARES))  # as the option is written: CxR
+    c.add_argument("--squares", default=squares, metavar="CxR",
+                   help=f"the board's squares across x down (default {squares})")
+    c.add_argument("--square-mm", type=float, default=defaults.BOARD_SQUARE_MM, metavar="MM",
+                   help=f"a square's side, measured (default {defaults.BOARD_SQUARE_MM:g})")
+    c.add_argument("--marker-mm", type=float, default=defaults.BOARD_MARKER_MM, metavar="MM",
+                   help=f"a marker's side, measured (default {defaults.BOARD_MARKER_MM:g})")
+    c.add_argument("--dictionary", default=defaults.BOARD_DICTIONARY, metavar="NAME",
+                   help=f"the board's markers (default {defaults.BOARD_DICTIONARY})")
     c.add_argument("--print-board", metavar="PNG", help="write the board to print (10 px/mm) and stop")
     c.add_argument("-o", "--out", default="camera.json", metavar="F", help="the calibration file (default camera.json)")
     c.set_defaults(_run=run_calibrate)
@@ -186,12 +199,8 @@ def run(args: argparse.Namespace) -> int:
 
     check_counts(args)
     _check_source(args)  # before --rate takes its default
-    if args.rate is None and args.emulator is not None:
-        from tinydsm.sim.camera import DEFAULT_RATE_HZ
-
-        args.rate = float(DEFAULT_RATE_HZ)
-    elif args.rate is None:
-        args.rate = 30.0
+    if args.rate is None:  # an emulated board's is tinydsm hil's, any other source's a camera's
+        args.rate = float(DEFAULT_RATE_HZ if args.emulator is not None else defaults.REPLAY_RATE_HZ)
     if not 0 <= args.rate <= 1000 or args.rate != args.rate:
         raise UsageError("--rate", args.rate, "must be from 0 to 1000 frames per second")
     if not 0 <= args.settle_ms <= 10_000:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tinydsm.config.experiment import MAX_MINUTES, load_experiment
+from tinydsm.config.experiment import DEFAULT_MINUTES, DEFAULT_SEED, MAX_MINUTES, load_experiment
 from tinydsm.experiments.development import Development, has_masterable_skills
 from tinydsm.experiments.plots import plot_development
 from tinydsm.experiments.power_cuts import MAX_POWER_CUTS, OVERTIME_MINUTES, PowerCutRun, format_cuts
@@ -42,9 +42,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_config(p)
     add_learner(p)
     p.add_argument("--seed", type=int, metavar="N",
-                   help="random seed, 0 to 2**64 - 1 (default: the experiment's, else 1)")
+                   help=f"random seed, 0 to 2**64 - 1 (default: the experiment's, else {DEFAULT_SEED})")
     p.add_argument("--minutes", type=float, metavar="M",
-                   help=f"simulated minutes, at most {MAX_MINUTES:g} (default: the experiment's, else 15)")
+                   help=f"simulated minutes, at most {MAX_MINUTES:g} (default: the experiment's, else "
+                        f"{DEFAULT_MINUTES:g})")
     p.add_argument("--experiment", metavar="F", help="experiment TOML: minutes, seed, health, [[events]]")
     add_health(p)
     add_agent(p)
