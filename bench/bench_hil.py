@@ -55,13 +55,13 @@ def one(job: tuple[str, int, float, bool, bool, str | None]) -> dict:
     t0, cpu0 = time.perf_counter(), time.process_time()
     node0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     awake: dict[str, list[float]] = {}
-    steps, e_max, e5_at, reads = 0, 0, None, 0
+    steps, e_max, e5_at, scalars = 0, 0, None, 0
     with Hil(robot, exp, elf, bootrom=rom, entry=entry, sides=() if model_only else (HOST, TARGET)) as h:
         for st in h.steps():
             if st.result is None:
                 continue
             steps += 1
-            reads += len(st.scalars)
+            scalars += len(st.scalars)
             name = h.agent.kg.names[st.result.selected]
             awake.setdefault(name, []).append(st.awake_ns / 1e6)
             pool = h.agent.kg.members(st.result.pool)
@@ -73,7 +73,9 @@ def one(job: tuple[str, int, float, bool, bool, str | None]) -> dict:
     node = resource.getrusage(resource.RUSAGE_CHILDREN)  # the emulator, reaped when Hil closed it
     wall = time.perf_counter() - t0
     cpu = time.process_time() - cpu0 + (node.ru_utime - node0.ru_utime) + (node.ru_stime - node0.ru_stime)
-    return {"robot": robot.name, "config": config, "skills": len(robot.skills), "adc_reads": reads,
+    # step_scalars: the scalar packets the steps with a result took (a timed-out step's are left out);
+    # link.adc_reads: every ADC conversion the light world answered, the figure docs/hil.md quotes
+    return {"robot": robot.name, "config": config, "skills": len(robot.skills), "step_scalars": scalars,
             "learner": learner, "seed": seed, "steps": steps, "identical": h.divergence is None,
             "divergence": None if h.divergence is None else h.divergence.line(), "E": e_max, "E5_min": e5_at,
             "emulated_s": h.now_ns / 1e9, "wall_s": wall, "cpu_s": cpu, "asleep": h.asleep_share, "link": h.counts,
@@ -99,7 +101,7 @@ def light_row(r: dict) -> str:
     return (f"| {r['robot']}, {r['learner'].upper()}, seed {r['seed']} | {r['steps']:,} "
             f"| {'yes' if r['identical'] else 'no'} | {r['E']} of {r['skills']} | {e_all} | {r['emulated_s']:.0f} "
             f"| {r['wall_s']:.0f} | {r['emulated_s'] / r['wall_s']:.1f} | {r['cpu_s']:.0f} "
-            f"| {100 * r['asleep']:.3f} % | {r['adc_reads']:,} | {r['link']['frames_accepted']:,} "
+            f"| {100 * r['asleep']:.3f} % | {r['link']['adc_reads']:,} | {r['link']['frames_accepted']:,} "
             f"| {r['link']['timeouts']} |")
 
 
@@ -154,7 +156,7 @@ def main() -> None:
         print(f"{r['robot']:<16} {r['learner']} s{r['seed']:<4} {r['steps']:>5} {'yes' if r['identical'] else 'NO':>5} "
               f"{r['E']:>2}/{r['skills']:<2} {e5:>8} {r['emulated_s']:>6.0f} {r['wall_s']:>7.0f} "
               f"{r['emulated_s'] / r['wall_s']:>8.2f} {r['cpu_s']:>6.0f} {r['emulated_s'] / r['cpu_s']:>7.2f} "
-              f"{100 * r['asleep']:>7.3f}% {r['adc_reads']:>6} {r['link']['frames_accepted']:>7} "
+              f"{100 * r['asleep']:>7.3f}% {r['link']['adc_reads']:>6} {r['link']['frames_accepted']:>7} "
               f"{r['link']['timeouts']:>8}")
         if r["divergence"]:
             print("   ", r["divergence"])
