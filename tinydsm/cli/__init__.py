@@ -58,6 +58,15 @@ EPILOG_FILE = (", and writes nothing: the -o file is left as it was (it is writt
 
 #: A negative number or a comma-separated list of numbers whose first is negative (-5, -.5, -1e3, -5,0,0).
 _NEGATIVE_NUMBERS = re.compile(r"^-\d*\.?\d+(e[-+]?\d+)?(,[-+]?\d*\.?\d+(e[-+]?\d+)?)*$", re.IGNORECASE)
+#: Where _Subcommands keeps the words that name no subcommand, until _Parser.parse_known_args returns them.
+_STRAY = "stray_words"
+#: A command's output option as its usage shows it, with its metavar: ``[--out DIR]``, ``-o FILE``.
+_OUT_USAGE = re.compile(r"(?<![\w-])(?:-o|--out) ([A-Z]+)")
+
+# argparse (3.11, the floor) has no public API for three things below, which use its private
+# names, here only: the class of add_subparsers' action (_SubParsersAction), subclassed by
+# _Subcommands; the check of a subcommand's word against the choices (_check_value), which
+# _Subcommands makes itself; and the pattern of a negative number (_negative_number_matcher).
 
 
 class _Subcommands(argparse._SubParsersAction):
@@ -70,8 +79,8 @@ class _Subcommands(argparse._SubParsersAction):
     def __call__(self, parser, namespace, values, option_string=None) -> None:
         if values[0] in self.choices:
             super().__call__(parser, namespace, values, option_string)
-        else:  # where argparse keeps the words a subcommand's parser left, for main to name
-            vars(namespace).setdefault(argparse._UNRECOGNIZED_ARGS_ATTR, []).extend(values)
+        else:  # kept for the command's parse_known_args to return after its own unrecognized words
+            vars(namespace).setdefault(_STRAY, []).extend(values)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -85,7 +94,11 @@ class _Parser(argparse.ArgumentParser):
         # what argparse takes for a negative number, not an option: also a list of numbers that starts
         # with one (--world-marker-at -5,0,0, refused as "expected one argument" otherwise) and 1e-3's form
         self._negative_number_matcher = _NEGATIVE_NUMBERS
-        self.register("action", "parsers", _Subcommands)  # add_subparsers' (build_parser's own excepted)
+
+    def parse_known_args(self, args=None, namespace=None):
+        """argparse's, with the words _Subcommands kept as unrecognized ones (parse_args refuses them)."""
+        namespace, extras = super().parse_known_args(args, namespace)
+        return namespace, [*extras, *vars(namespace).pop(_STRAY, [])]
 
     def _check_value(self, action, value) -> None:
         if not isinstance(action, _Subcommands):  # it tells a stray word from a subcommand itself
@@ -93,6 +106,14 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+class _CommandParser(_Parser):
+    """A command's parser: a command's own subcommands (``link calibrate``) are _Subcommands."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", "parsers", _Subcommands)  # what add_subparsers makes
 
 
 def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentParser:
@@ -103,16 +124,16 @@ def build_parser(commands: Iterable[str] | None = None) -> argparse.ArgumentPars
     """
     wanted = set(COMMANDS if commands is None else commands)
     parser = _Parser(prog="tinydsm", description=DESCRIPTION)
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
-                                action=argparse._SubParsersAction)  # a mistyped command: "invalid choice", listed
+    # argparse's own action: a mistyped command is an "invalid choice", and the commands are listed
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_CommandParser)
     for name, help_ in COMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)
         if name not in wanted:
             continue
         module = importlib.import_module(f"tinydsm.cli.commands.{name}")
         module.add_arguments(p)
-        out = p._option_string_actions.get("--out")
-        p.epilog = EPILOG + ("." if out is None else EPILOG_FILE if out.metavar == "FILE" else EPILOG_OUT)
+        out = _OUT_USAGE.search(p.format_usage())  # no command writes more than one output
+        p.epilog = EPILOG + ("." if out is None else EPILOG_FILE if out.group(1) == "FILE" else EPILOG_OUT)
         p.set_defaults(_run=module.run, _parser=p)
     return parser
 
