@@ -77,14 +77,37 @@ def test_the_templates_through_the_interpreter_are_the_cpp_kinds(native, spec, m
 
 
 def test_a_malformed_program_is_refused_with_its_code(native):
-    cases = {128: [], 129: [(2, 1), (7, 0)], 130: [(4, 0)], 131: [(0, 3)], 132: [(2, 0)] * 33}
-    cases[130] = [(2, 1), (2, 1)]  # two values left
-    for code, prog in cases.items():
+    cases = [(128, []), (129, [(2, 1), (7, 0)]), (130, [(4, 0)]), (131, [(0, 3)]), (132, [(2, 0)] * 33),
+             (130, [(2, 1), (2, 1)]),  # two values left
+             (130, [(2, 1), (4, 0), (2, 1)]),  # a binary operation on one value (then one value left)
+             (131, [(1, 0)]),  # t0 where no target is given
+             (129, [(2, 1), (11, 32)]), (129, [(2, 1), (12, 32)]),  # a shift past 31
+             (129, [(2, 1), (13, 0)])]  # an opcode past OPS
+    for code, prog in cases:
         ops = native.ffi.new("dsm_program_op[]", [{"op": a, "arg": b} for a, b in prog] or [{"op": 0, "arg": 0}])
         out = native.ffi.new("int32_t *", 7)
         obs = native.ffi.new("int32_t[3]")
         assert native.lib.dsm_program_eval(ops, len(prog), obs, 3, obs, 0, out) == code, prog
         assert out[0] == 7
+
+
+def test_an_expression_of_max_nodes_runs_and_one_node_more_is_refused(native):
+    """MAX_NODES is the most the model admits (expr.parse refuses more), so a program of exactly
+    that many runs to the model's value; the shifts at 31, the largest the model admits, too."""
+    leaves = [("obs", i % 3) if i % 2 else ("const", i << 16) for i in range(16)]
+    total = leaves[0]
+    for leaf in leaves[1:]:
+        total = ("add", total, leaf)
+    e = ("abs", total)  # 16 leaves, 15 sums and the abs
+    assert len(expr.postfix(e)) == expr.MAX_NODES
+    obs = [-5 << 16, 7 << 16, -(3 << 16)]
+    expr.check(e, [(v, v) for v in obs], [], "f", "e")
+    assert run(native, e, obs) == (0, expr.evaluate(e, obs))
+    assert run(native, ("neg", e), obs)[0] == 132
+    for shift in ("shr", "shl"):
+        e = (shift, ("const", -1 if shift == "shl" else -(1 << 30)), 31)
+        expr.check(e, [], [], "f", "e")
+        assert run(native, e, obs) == (0, expr.evaluate(e, obs))
 
 
 def run_fitness(native, p, obs):
@@ -95,6 +118,33 @@ def run_fitness(native, p, obs):
     got = native.lib.dsm_program_fitness(ops, native.ffi.new("uint8_t[]", lens), n, native.ffi.new("int32_t[]", obs),
                                          len(obs), t, r, o)
     return got, (list(t), list(r), list(o))
+
+
+def test_a_fitness_of_sixteen_terms_runs_and_seventeen_or_a_malformed_table_give_0(native):
+    """1..16 terms each is what check_program admits: sixteen give the model's vectors; a
+    seventeenth, a t term reading a target (t reads the observation only) or a one-leaf term
+    past its fields is a malformed table (the model has no such expression): 0."""
+    from tinydsm.model.program import MOTION_OBSERVATION, SkillProgram, check_program
+
+    obs = [3 << 16, -(2 << 16), 45 << 16]
+    for n in (16, 17):
+        p = SkillProgram(sensor="pose", observation=MOTION_OBSERVATION, t=tuple(("const", i << 16) for i in range(n)),
+                         r=tuple(("abs", ("obs", i % 3)) for i in range(n)), o=tuple(("t", i) for i in range(n)))
+        if n == 16:
+            check_program(p, [(v, v) for v in obs], "s")
+            assert run_fitness(native, p, obs) == (16, tuple(p.fitness_vectors(obs)))
+        else:
+            with pytest.raises(ConfigError):
+                check_program(p, [(v, v) for v in obs], "s")
+            assert run_fitness(native, p, obs)[0] == 0
+    one = SkillProgram(sensor="pose", observation=MOTION_OBSERVATION, t=(("const", 1 << 16),), r=(("const", 1 << 16),),
+                       o=(("obs", 0),))
+    for bad in (dict(t=(("t", 0),)),  # one leaf reading t in t
+                dict(t=(("neg", ("t", 0)),)),  # a longer program reading t in t
+                dict(o=(("obs", 3),)),  # one leaf past the observation
+                dict(o=(("t", 1),))):  # one leaf past the targets
+        assert run_fitness(native, dataclasses.replace(one, **bad), obs)[0] == 0, bad
+    assert run_fitness(native, one, obs) == (1, tuple(one.fitness_vectors(obs)))
 
 
 @functools.cache  # one strategy per n: built afresh on every draw, hypothesis re-validated it each time
