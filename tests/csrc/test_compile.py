@@ -17,7 +17,9 @@ import pytest
 from tinydsm.codegen.layouts import structs_of
 from tinydsm.codegen.render import layouts_context, render, write_all
 from tinydsm.config.robot import load_robot
+from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, RECHECK_AFTER_MAX
 from tinydsm.model.layout import INT64, UINT8, UINT16, UINT32, Layout
+from tinydsm.model.sas import POSE_SAMPLES
 from tinydsm.toolchain.native_build import CSRC, INCLUDE_DIRS, STRICT_FLAGS, TARGET_FLAGS
 
 COMPILERS = {"host": ("g++", STRICT_FLAGS), "arm": ("arm-none-eabi-g++", TARGET_FLAGS)}
@@ -66,6 +68,53 @@ def test_the_generated_config_compiles_without_a_warning(tmp_path, which, policy
     write_all(robot(policy), tmp_path)
     result = compile_cpp(which, tmp_path / "dsm_config.cpp", [*RUNTIME_INCLUDE, tmp_path], tmp_path / "config.o")
     assert result.returncode == 0, result.stderr
+
+
+def _with_config_fields(config: Path, fields: dict[str, int]) -> None:
+    """Set the rendered dsm_config.cpp's scalar config fields (c.<name> = <value>u;)."""
+    text = config.read_text()
+    for name, value in fields.items():
+        line = re.search(rf"c\.{re.escape(name)} = \d+u;", text)
+        assert line, f"the rendered config sets {name}"
+        text = text.replace(line.group(0), f"c.{name} = {value}u;")
+    config.write_text(text)
+
+
+@pytest.mark.parametrize("edge", [dict(pose_samples=max(POSE_SAMPLES)),
+                                  dict(candidate_executions=max(CANDIDATE_EXECUTIONS), mastery_passes=MASTERY_WINDOW_MAX,
+                                       mastery_window=MASTERY_WINDOW_MAX, recheck_base_after=RECHECK_AFTER_MAX),
+                                  dict(mastery_passes=1, mastery_window=MASTERY_WINDOW_MAX),
+                                  dict(mastery_passes=2, mastery_window=2)], ids=str)
+def test_a_config_at_the_edges_the_model_allows_builds(tmp_path, edge):
+    """The step's config check (check_config, a static_assert of dsm_config.cpp) takes every
+    pose_samples and [assessment] the model's config takes, up to each bound."""
+    base = load_robot()
+    rule = {k: v for k, v in edge.items() if k != "pose_samples"}
+    robot = dataclasses.replace(base, pose_samples=edge.get("pose_samples", base.pose_samples),
+                                assessment=dataclasses.replace(base.assessment, **rule))
+    write_all(robot, tmp_path)
+    cmd = [*compiler("host"), "-fsyntax-only", *(f"-I{d}" for d in [*RUNTIME_INCLUDE, tmp_path]),
+           str(tmp_path / "dsm_config.cpp")]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+@pytest.mark.parametrize("fields", [{"pose_samples": 0}, {"pose_samples": 2}, {"pose_samples": max(POSE_SAMPLES) + 2},
+                                    {"assessment.candidate_executions": 0}, {"assessment.candidate_executions": 2},
+                                    {"assessment.candidate_executions": max(CANDIDATE_EXECUTIONS) + 2},
+                                    {"assessment.mastery_window": 0, "assessment.mastery_passes": 0},
+                                    {"assessment.mastery_passes": 0},
+                                    {"assessment.mastery_passes": 2},  # m > n = 1
+                                    {"assessment.mastery_window": MASTERY_WINDOW_MAX + 1}], ids=str)
+def test_a_sampling_or_assessment_the_model_refuses_fails_the_build(tmp_path, fields):
+    """The same check refuses each value one past what the model allows (a generator bug)."""
+    write_all(load_robot(), tmp_path)
+    config = tmp_path / "dsm_config.cpp"
+    _with_config_fields(config, fields)
+    cmd = [*compiler("host"), "-fsyntax-only", *(f"-I{d}" for d in [*RUNTIME_INCLUDE, tmp_path]), str(config)]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    assert result.returncode != 0
+    assert "static assertion failed" in result.stderr and "check_config" in result.stderr
 
 
 @pytest.mark.parametrize("policy", ["paper", "compact"])
