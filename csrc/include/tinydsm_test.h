@@ -175,6 +175,13 @@ uint32_t dsm_pose_in_domain(const dsm_pose *p);
  * when a packet is outside the pose domain (the model raises ValueError there). O(1). */
 uint8_t dsm_observe(const dsm_pose *start, const dsm_pose *end, dsm_motion *out);
 
+/* One pose reading of n camera packets p[0..n) (sas.pose_median): x and y their medians, psi
+ * the median of the wrapped differences to p[0].psi added back and wrapped, seq the last
+ * packet's, into *out: DSM_OK, or DSM_E_DOMAIN (and *out untouched) for n not in
+ * pose_samples' range (odd, 1..9; the model raises) or a packet outside the pose domain.
+ * O(n^2). */
+uint8_t dsm_pose_median(const dsm_pose *p, uint32_t n, dsm_pose *out);
+
 /* -- fitness (tinydsm/model/fitness.py) ---------------------------------------------------- */
 
 /* e = |o - t| / r in Q16.16, clamped to 16.0; r < 0 (outside the domain) gives 16.0. */

@@ -234,6 +234,25 @@ uint8_t dsm_observe(const dsm_pose* start, const dsm_pose* end, dsm_motion* out)
     return 0;
 }
 
+uint8_t dsm_pose_median(const dsm_pose* p, uint32_t n, dsm_pose* out) {
+    if (null(p, out)) {
+        return DSM_E_ARGUMENT;
+    }
+    if (!td::pose_samples_valid(n)) {
+        return code(td::SpecError::DOMAIN);
+    }
+    td::Pose ps[td::POSE_SAMPLES_MAX];
+    for (uint32_t i = 0; i < n; ++i) {
+        ps[i] = pose(p + i);
+        if (!td::pose_in_domain(ps[i])) {
+            return code(td::SpecError::DOMAIN);
+        }
+    }
+    const td::Pose m = td::pose_median(ps, n);
+    *out = dsm_pose{m.x, m.y, m.psi, m.seq};
+    return DSM_OK;
+}
+
 // -- fitness --------------------------------------------------------------------------------
 
 int32_t dsm_fitness_error(int32_t t, int32_t r, int32_t o) { return td::error(t, r, o); }

@@ -39,7 +39,7 @@ IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = (CODE[f"DSM_E_{n}"] for n in
 q16_sat = fixed.q16_sat
 rotate_deg = fixed.q16_rotate_deg
 __all__ = ["fixed", "q16_sat", "rotate_deg", "div_round_away", "q48_mul", "motivation", "fixed_table", "observe",
-           "pose_in_domain", "fitness_error", "fitness", "select", "actions", "half_width", "learner_record_bytes",
+           "pose_in_domain", "pose_median", "fitness_error", "fitness", "select", "actions", "half_width", "learner_record_bytes",
            "learner_placement", "record", "check_image", "image_plan_hash", "NO_SKILL"]
 
 
@@ -76,6 +76,16 @@ def observe(start: PosePacket, end: PosePacket) -> Motion | None:
     if not (pose_in_domain(start) and pose_in_domain(end)):
         return None
     return _observe(start, end)
+
+
+def pose_median(packets: list[PosePacket]) -> PosePacket | None:
+    """sas.pose_median, or None (DSM_E_DOMAIN) for a count pose_samples does not allow (the
+    model raises for an even one) or a packet outside the pose domain."""
+    from tinydsm.model.sas import POSE_SAMPLES, pose_median as _median
+
+    if len(packets) not in POSE_SAMPLES or not all(pose_in_domain(q) for q in packets):
+        return None
+    return _median(packets)
 
 
 def fitness_error(t: int, r: int, o: int) -> int:

@@ -136,6 +136,21 @@ def _observe(start, end, out):
     return 0
 
 
+def _pose_median(packets, n, out):
+    got = cm.pose_median([packet(bytes(packets[16 * i:16 * i + 16])) for i in range(n)])
+    if got is None:
+        return cm.DOMAIN
+    out[:] = pose(got)
+    return 0
+
+
+def _packets(draw_k=st.sampled_from([1, 3, 5, 7, 9]) | st.integers(0, 11)):
+    """dsm_pose_median's arguments: k packets (room for 11), k, the out pose."""
+    return draw_k.flatmap(lambda k: st.tuples(
+        st.lists(rs.poses | rs.median_poses, min_size=11, max_size=11).map(lambda ps: bytearray(b"".join(map(pose, ps)))),
+        st.just(k), st.just(pose(PosePacket(7, 7, 7, 7)))))
+
+
 def _vectors(draw_n=st.integers(0, MAX_OBSERVATIONS)):
     return draw_n.flatmap(lambda n: st.tuples(*(st.lists(v, min_size=n, max_size=n)
                                                 for v in (fit.values, fit.ranges, fit.values))))
@@ -167,6 +182,9 @@ UNIT_CASES += [
          examples=[(pose(rs.CORNER), pose(rs.OPPOSITE), bytearray(12)),
                    (pose(rs.OPPOSITE), pose(rs.CORNER), bytearray(12)),
                    (pose(PosePacket(rs.POSE_XY_MAX + 1, 0, 0, 0)), pose(rs.CORNER), bytearray(12))]),
+    Case(name="dsm_pose_median", args=_packets(), model=_pose_median,
+         examples=[(bytearray(b"".join(pose(q) for q in rs.ACROSS_180)) + bytearray(16 * 8), 3, bytearray(16)),
+                   (bytearray(16 * 11), 2, bytearray(16)), (bytearray(16 * 11), 11, bytearray(16))]),
     Case(name="dsm_fitness_error", args=st.tuples(fit.values, fit.ranges | st.integers(Q16_MIN, -1), fit.values),
          model=cm.fitness_error,
          examples=[(0, 0, 0), (0, 0, 1), (Q16_MIN, 1, Q16_MAX), (0, 2 * _M, 1), (0, 1, 16), (0, 1, 15), (0, -1, 5)]),
