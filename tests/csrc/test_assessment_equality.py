@@ -26,6 +26,7 @@ def test_history_push(native, history, passed, window):
 
 @given(u32, st.integers(0, 40))
 @example(0, 1)
+@example(1, 1)  # one pass, in bit 0
 @example(0xFFFF_FFFF, 32)
 @example(0xFFFF_FFFF, 33)
 def test_mastered(native, history, passes):
