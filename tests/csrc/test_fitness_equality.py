@@ -45,6 +45,9 @@ vectors = st.integers(1, MAX_OBSERVATIONS).flatmap(lambda n: st.tuples(
 @given(vectors)
 @example(([0] * 16, [1] * 16, [Q16_MAX] * 16))  # every error at the clamp: the largest sum
 @example(([0], [Q16_ONE], [0]))  # f = 1 exactly
+@example(([0], [Q16_ONE], [Q16_ONE]))  # the norm at 1.0 exactly: f = 0
+@example(([0], [Q16_ONE], [6 * Q16_ONE // 5]))  # 1.2: beyond 1.0, the mean square below 2 (1 + 1/n)
+@example(([0] * 16, [Q16_ONE] * 16, [Q16_ONE + 1] * 16))  # every error one ulp past 1.0
 @example(([10 * Q16_ONE, 0, 0], [10 * Q16_ONE, 5 * Q16_ONE // 2, 10 * Q16_ONE], [11 * Q16_ONE, -Q16_ONE, 0]))
 def test_fitness_of_1_to_16_observations(native, tro):
     t, r, o = tro
