@@ -327,6 +327,83 @@ def test_the_base_recheck_runs_alike(native, rule):
     assert rechecked and base_regressed, (rechecked, base_regressed)
 
 
+def test_a_refused_reading_leaves_the_failing_count_alike(native):
+    """recheck_base_after = 1 with a refused packet now and then: a move skill's execution whose
+    reading is refused is not assessed, so it neither counts as failing nor re-assesses the base,
+    even at f = 0. Every step starts from the image with each move skill not learned at f = 0,
+    in both agents; the runtime's image and events are the model's."""
+    import json
+    from pathlib import Path
+
+    from tinydsm.config.world import WorldParams
+    from tinydsm.model.assessment import AssessmentConfig
+
+    fit = Path(__file__).resolve().parents[2] / "docs/results/calibration/fit-first.json"
+    robot = dataclasses.replace(load_robot(), assessment=AssessmentConfig(recheck_base_after=1),
+                                world=WorldParams(**json.loads(fit.read_text())["world_fields"]))
+    seed = 3
+    agent, world = Agent(robot, seed), TurnedCamera(World(robot.world, seed), every=23)
+    c = CAgent(module_for(robot, native), seed)
+    moves = {agent.kg.names.index(n) for n in ("ML", "MA")}
+    refused = 0
+    for k in range(300):
+        image = bytearray(agent.memory.sram)
+        learned = agent.learned_mask()
+        for i in moves:
+            s = agent.slots[i]
+            if s is not None and not learned >> i & 1:
+                at = s.state.base + s.state.layout.field("fitness").offset
+                image[at:at + 4] = bytes(4)
+        agent = Agent.from_image(robot, bytes(image))
+        c.image[:] = image
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        replay_alike(c, agent, res, k)
+        refused += res.selected in moves and res.learning and (6, res.selected) in res.codes
+    assert refused, "no refused reading of a learning move skill: the count's guard went untested"
+
+
+def test_a_skill_at_f_thr_not_yet_mastered_executes_its_a_alike(native):
+    """m of n: a skill whose fitness is f_thr exactly but whose history has fewer than m passes
+    executes its accepted A, its learner idle (a skill learns while f < f_thr). Every step
+    starts from the image with each created skill not learned set to f_thr, in both agents."""
+    from tinydsm.model.assessment import AssessmentConfig
+
+    base = load_robot()
+    robot = dataclasses.replace(base, assessment=AssessmentConfig(candidate_executions=5, mastery_passes=3,
+                                                                  mastery_window=4),
+                                world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+    seed = 1
+    agent, world = Agent(robot, seed), World(robot.world, seed)
+    c = CAgent(module_for(robot, native), seed)
+    at_thr = 0
+    for k in range(120):
+        image = bytearray(agent.memory.sram)
+        learned = agent.learned_mask()
+        edited = set()
+        for i, s in enumerate(agent.slots):
+            if s is not None and s.learner is not None and not learned >> i & 1:
+                at = s.state.base + s.state.layout.field("fitness").offset
+                image[at:at + 4] = robot.skills[i].f_threshold.to_bytes(4, "little", signed=True)
+                edited.add(i)
+        agent = Agent.from_image(robot, bytes(image))
+        c.image[:] = image
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        replay_alike(c, agent, res, k)
+        at_thr += res.selected in edited and not res.learning
+    assert at_thr, "no step selected a skill at f_thr that was not learned"
+
+
+def test_without_resource_balancing_no_learner_is_released_alike(native):
+    """resource_balancing = false: a learned skill keeps its learner's records; the runtime's
+    image and events are the model's through learning and regressing."""
+    base = load_robot()
+    robot = dataclasses.replace(base, memory=dataclasses.replace(base.memory, resource_balancing=False))
+    seen = lockstep(module_for(robot, native), robot, seed=3, steps=150)
+    assert seen.get(2) and not seen.get(4), "nothing was learned, or a learner was released"
+
+
 # --- refusals ------------------------------------------------------------------------------
 
 
