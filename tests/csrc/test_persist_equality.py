@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from tests.csrc.persist_sides import ROBOT, NativeStore, accepts, images, load_region, recorder
 from tinydsm.model.agent import Agent
 from tinydsm.model.errors import ImageError
-from tinydsm.model.persist import BOOT_IMAGE, BOOT_PLAN_HASH, SECTOR, Flash, PowerCut, PowerLost, Store, encode, geometry, robot_geometry, save_points
+from tinydsm.model.persist import BOOT_CORRUPT, BOOT_IMAGE, BOOT_PLAN_HASH, SECTOR, Flash, PowerCut, PowerLost, Store, encode, geometry, robot_geometry, save_points
 from tinydsm.toolchain.native_store import NativeError
 
 
@@ -137,6 +137,64 @@ def test_a_clean_start_gives_the_newest_snapshot_s_reason_alike(native, newest_o
             s.flash.mem[at:at + len(record)] = record
     same_boot(py, cc)
     assert py.boot().outcome == (BOOT_PLAN_HASH if newest_other_plan else BOOT_IMAGE)
+
+
+@pytest.mark.parametrize("slots", [(0, 1), (1, 0), (0, 3)])
+def test_two_snapshots_of_one_generation_boot_alike(native, slots):
+    """Two whole snapshots of this plan with the same generation (a store no save writes, but a
+    flash may hold): both sides take the first slot's, as newest and as restored."""
+    py, cc = pair(native)
+    plan = py.plan_hash
+    for s in (py, cc):
+        for slot, img in zip(slots, images()[:2]):
+            record = encode(img, plan, 7)
+            at = s.geo.slot_offset(slot)
+            s.flash.mem[at:at + len(record)] = record
+    same_boot(py, cc)
+    assert py.boot().slot == min(slots)
+
+
+def test_a_snapshot_of_another_length_is_no_valid_slot_alike(native):
+    """A header whose length is not this config's image size (4 bytes short, 4 over), its CRC
+    right for that length: both sides count the slot invalid (a clean start, CORRUPT)."""
+    py, cc = pair(native)
+    img = images()[0]
+    for short in (True, False):
+        for s in (py, cc):
+            s.flash.mem[s.geo.offset:s.geo.offset + s.geo.store_bytes] = b"\xff" * s.geo.store_bytes
+            record = encode(img[:-4] if short else img + bytes(4), py.plan_hash, 5)
+            at = s.geo.slot_offset(0)
+            s.flash.mem[at:at + len(record)] = record
+        same_boot(py, cc)
+        assert py.boot().outcome == BOOT_CORRUPT
+
+
+def test_a_torn_slot_beside_the_newest_snapshot_gives_its_reason_alike(native):
+    """A slot neither blank nor whole beside a snapshot of another plan: the boot's reason is
+    the snapshot's (PLAN_HASH), not the torn slot's (CORRUPT), on both sides."""
+    py, cc = pair(native)
+    for s in (py, cc):
+        record = encode(images()[0], py.plan_hash ^ 1, 3)
+        at = s.geo.slot_offset(0)
+        s.flash.mem[at:at + len(record)] = record
+        s.flash.mem[s.geo.slot_offset(1)] = 0  # a header byte programmed, the rest erased
+    same_boot(py, cc)
+    assert py.boot().outcome == BOOT_PLAN_HASH
+
+
+def test_a_store_not_at_a_sector_is_refused(native):
+    """The config takes only a sector-aligned [persist] offset; a dsm_flash at another offset
+    (a sector erase there would take bytes before the store) has no slot, and neither boot nor
+    save touches it."""
+    _, cc = pair(native)
+    aligned = cc.spec.offset
+    for offset in (aligned + 1, aligned + 256, aligned - 2048):
+        cc.spec.offset = offset
+        assert native.lib.dsm_persist_slots(cc.spec) == 0, offset
+        with pytest.raises(NativeError):
+            cc.boot()
+    cc.spec.offset = aligned
+    assert native.lib.dsm_persist_slots(cc.spec) == cc.geo.slots
 
 
 # --- other robots: other slot geometries ------------------------------------------------------
