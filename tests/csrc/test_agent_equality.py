@@ -624,6 +624,31 @@ def test_a_corrupt_kg_row_is_refused_by_both_checks_and_by_the_step(native, mid_
     assert c.replay(poses) == CORRUPT
 
 
+def test_a_sequence_whose_repeat_is_0_stops_the_step_with_corrupt(native):
+    """A sequence's repeat of 0 (both image checks refuse it: the config's repeat is 1..64) gives
+    no segment to end on, where the model's segments[-1] fails: the step that selects the
+    sequence stops with CORRUPT instead of assessing a reading no execution preceded."""
+    robot = load_robot()
+    seq = next(i for i, s in enumerate(robot.skills) if s.kind == "sequence")
+    agent, world = Agent(robot, 3), World(robot.world, 3)
+    c = CAgent(native, 3)
+    for k in range(400):
+        before = bytearray(agent.memory.sram)
+        slot = agent.slots[seq]
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        if res.selected == seq and slot is not None:
+            before[slot.steps.base + slot.steps.layout.field("repeat").offset] = 0
+            c.image[:] = before
+            assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+            with pytest.raises(ImageError, match="repeat"):
+                Agent.from_image(robot, bytes(before))
+            assert c.replay(res.poses) == CORRUPT
+            return
+        replay_alike(c, agent, res, k)
+    pytest.fail("the sequence was never selected")
+
+
 def test_dsm_step_with_python_callbacks_is_the_replay(native):
     """The callback dsm_io (the world in Python) drives the same step as the replay one."""
     robot = load_robot()
