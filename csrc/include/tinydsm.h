@@ -84,7 +84,7 @@ enum dsm_code {
     DSM_E_BOOKKEEPING = 74,      /* the in-use bytes or a learner slot's live bit disagree with the records */
     /* the snapshot store refused a boot or a save */
     DSM_E_FLASH = 96,            /* a flash callback failed (the power was lost): the call stopped there */
-    DSM_E_GEOMETRY = 97,         /* the store is misaligned or holds fewer than two erase groups */
+    DSM_E_GEOMETRY = 97,         /* the store is off a sector, over 0xFFFFF sectors or under two erase groups */
     DSM_E_IMAGE_REFUSED = 98,    /* dsm_check_image refuses the image to save: nothing was written */
     DSM_E_GENERATION = 100,      /* the generation counter is spent (2^32 - 1) */
     /* a fitness-language program refused (the unit hooks only; the generator never writes one) */

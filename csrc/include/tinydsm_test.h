@@ -347,6 +347,15 @@ uint8_t dsm_random_propose(uint8_t *image, uint32_t image_bytes, uint32_t offset
 uint8_t dsm_random_update(uint8_t *image, uint32_t image_bytes, uint32_t offset, uint32_t k, int32_t f_new,
                           int32_t f_cur, dsm_rng *rng, uint8_t *accepted);
 
+/* -- the flash store (tinydsm/model/persist.py) ------------------------------------------- */
+
+/* The slots of a store of `sectors` 4 KiB sectors at flash `offset` for images of `image_bytes`
+ * (persist.geometry) into out[0..7): offset, image_bytes, record_bytes, slot_bytes,
+ * group_bytes, per_group, groups: DSM_OK, or DSM_E_GEOMETRY (out untouched) where the store
+ * holds fewer than two erase groups (the model raises) or where the runtime refuses what no
+ * config gives: an offset off a sector, more than 0xFFFFF sectors, an image over 16 MiB. O(1). */
+uint8_t dsm_persist_geometry(uint32_t offset, uint32_t sectors, uint32_t image_bytes, uint32_t *out);
+
 #ifdef __cplusplus
 }
 #endif

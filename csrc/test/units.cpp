@@ -1,5 +1,5 @@
 // The pure units of tinydsm_test.h: thin wrappers around the PRNG, fixed, sas/reasoner,
-// fitness, motivation, skills and the learners, for the equality tests (host and bare test
+// fitness, motivation, skills, the learners and the flash store's geometry, for the equality tests (host and bare test
 // image only).
 #include "tinydsm_test.h"
 
@@ -14,6 +14,7 @@
 #include "learners/random.hpp"
 #include "motivation.hpp"
 #include "params.hpp"
+#include "persist.hpp"
 #include "reasoner.hpp"
 #include "result.hpp"
 #include "rng.hpp"
@@ -460,6 +461,24 @@ uint8_t dsm_random_update(uint8_t* image, uint32_t image_bytes, uint32_t offset,
     return on_record(image, image_bytes, offset, td::random::record_bytes(k), rng, [&](td::Rng& g) {
         *accepted = td::random::update(image + offset, k, f_new, f_cur, g, td::random::RandomParams{}) ? 1 : 0;
     });
+}
+
+// -- the flash store ------------------------------------------------------------------------
+
+uint8_t dsm_persist_geometry(uint32_t offset, uint32_t sectors, uint32_t image_bytes, uint32_t* out) {
+    td::persist::Geometry g{};
+    if (null(out)) {
+        return DSM_E_ARGUMENT;
+    }
+    if (!td::persist::geometry(offset, sectors, image_bytes, g)) {
+        return DSM_E_GEOMETRY;
+    }
+    const uint32_t fields[7] = {g.offset, g.image_bytes, g.record_bytes, g.slot_bytes, g.group_bytes, g.per_group,
+                                g.groups};
+    for (uint32_t i = 0; i < 7; ++i) {
+        out[i] = fields[i];
+    }
+    return DSM_OK;
 }
 
 }  // extern "C"

@@ -32,6 +32,8 @@ from .units import NO_SKILL
 INT64_MIN, INT64_MAX = -(1 << 63), (1 << 63) - 1
 #: A record outside the image, a k without a record; an argument outside the model's domain.
 PLACEMENT, SHAPE, DOMAIN = CODE["DSM_E_PLACEMENT"], CODE["DSM_E_SHAPE"], CODE["DSM_E_DOMAIN"]
+#: A store the runtime has no slots in.
+GEOMETRY = CODE["DSM_E_GEOMETRY"]
 #: The image's size, magic, version and plan hash.
 IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = (CODE[f"DSM_E_{n}"] for n in ("IMAGE_SIZE", "IMAGE_MAGIC",
                                                                                   "IMAGE_VERSION", "PLAN_HASH"))
@@ -39,7 +41,7 @@ IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = (CODE[f"DSM_E_{n}"] for n in
 q16_sat = fixed.q16_sat
 rotate_deg = fixed.q16_rotate_deg
 __all__ = ["fixed", "q16_sat", "rotate_deg", "div_round_away", "q48_mul", "motivation", "fixed_table", "observe",
-           "pose_in_domain", "pose_median", "fitness_error", "fitness", "select", "actions", "half_width", "learner_record_bytes",
+           "pose_in_domain", "pose_median", "persist_geometry", "fitness_error", "fitness", "select", "actions", "half_width", "learner_record_bytes",
            "learner_placement", "record", "check_image", "image_plan_hash", "NO_SKILL"]
 
 
@@ -86,6 +88,21 @@ def pose_median(packets: list[PosePacket]) -> PosePacket | None:
     if len(packets) not in POSE_SAMPLES or not all(pose_in_domain(q) for q in packets):
         return None
     return _median(packets)
+
+
+def persist_geometry(offset: int, sectors: int, image_bytes: int) -> tuple[int, ...] | None:
+    """persist.geometry's fields in dsm_persist_geometry's order, or None (DSM_E_GEOMETRY) where the model
+    raises (fewer than two erase groups) or the runtime refuses what the config never gives:
+    an offset off a sector, more than 0xFFFFF sectors, an image over 16 MiB."""
+    from tinydsm.model.persist import SECTOR, geometry
+
+    if offset % SECTOR or sectors > 0xFFFFF or image_bytes > 1 << 24:
+        return None
+    try:
+        g = geometry(offset, sectors * SECTOR, image_bytes)
+    except ValueError:
+        return None
+    return (g.offset, g.image_bytes, g.record_bytes, g.slot_bytes, g.group_bytes, g.per_group, g.groups)
 
 
 def fitness_error(t: int, r: int, o: int) -> int:

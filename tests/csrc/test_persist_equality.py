@@ -9,9 +9,10 @@ from __future__ import annotations
 import zlib
 
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
+from tests.csrc import c_models as cm
 from tests.csrc.persist_sides import ROBOT, NativeStore, accepts, images, load_region, recorder
 from tinydsm.model.agent import Agent
 from tinydsm.model.errors import ImageError
@@ -38,6 +39,34 @@ def same_boot(py, cc) -> None:
 @given(st.binary(max_size=600), st.integers(0, 2**32 - 1))
 def test_crc32_is_zlibs(native, data, crc):
     assert native.lib.dsm_crc32(data, len(data), crc) == zlib.crc32(data, crc)
+
+
+#: Store geometries: sector-aligned offsets and a few stores of sectors, images whose record
+#: (header + image) is a whole number of pages or one byte past, and any words at all.
+GEO_OFFSETS = st.integers(0, 511).map(lambda k: k * SECTOR) | st.integers(0, 2**32 - 1)
+GEO_SECTORS = st.integers(0, 64) | st.sampled_from([0xFFFFF, 0x100000]) | st.integers(0, 2**32 - 1)
+GEO_IMAGES = (st.integers(1, 48).map(lambda k: k * 256 - 24) | st.integers(1, 48).map(lambda k: k * 256 - 23)
+              | st.integers(0, 20_000) | st.sampled_from([1 << 24, (1 << 24) + 1]) | st.integers(0, 2**32 - 1))
+
+
+@example(0, 4, 232)
+@example(0, 4, 233)
+@example(0, 4, 744)
+@example(0, 2, 4072)
+@example(0, 2, 4073)
+@example(0, 8, 8168)
+@example(SECTOR, 0xFFFFF, 1 << 24)
+@example(1, 4, 232)
+@given(GEO_OFFSETS, GEO_SECTORS, GEO_IMAGES)
+def test_the_store_s_geometry_is_the_model_s(native, offset, sectors, image_bytes):
+    """Slots of a record that fills its pages exactly (232 B images: 256-B records) or spans
+    sectors; the built-in robot's image never gives such a record, another robot's may."""
+    out = native.ffi.new("uint32_t[7]", [7] * 7)
+    rc = native.lib.dsm_persist_geometry(offset, sectors, image_bytes, out)
+    want = cm.persist_geometry(offset, sectors, image_bytes)
+    assert rc in (0, cm.GEOMETRY) and (tuple(out) if rc == 0 else None) == want
+    if rc:
+        assert tuple(out) == (7,) * 7
 
 
 def test_the_flash_is_identical_after_every_operation(native):

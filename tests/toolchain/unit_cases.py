@@ -20,6 +20,7 @@ from tests.csrc import test_fitness_equality as fit
 from tests.csrc import test_fixed_equality as fx
 from tests.csrc import test_learners_equality as le
 from tests.csrc import test_motivation_equality as mo
+from tests.csrc import test_persist_equality as pst
 from tests.csrc import test_program_equality as pe
 from tests.csrc import test_reasoner_equality as rs
 from tests.csrc import test_skills_equality as sk
@@ -596,6 +597,24 @@ UNIT_CASES += [
     *[Case(name=f"dsm_{name}_{op}", args=learner_args(name, op), model=_learner_call(name, op),
            examples=_refusals(name, op))
       for name in ("sa", "q", "random") for op in ("init", "propose", "update")],
+]
+
+
+# -- the flash store's geometry ----------------------------------------------------------------
+
+def _persist_geometry(offset, sectors, image_bytes, out):
+    got = cm.persist_geometry(offset, sectors, image_bytes)
+    if got is not None:
+        out[:] = struct.pack("<7I", *got)
+    return 0 if got is not None else cm.GEOMETRY
+
+
+UNIT_CASES += [
+    Case(name="dsm_persist_geometry",
+         args=st.tuples(pst.GEO_OFFSETS, pst.GEO_SECTORS, pst.GEO_IMAGES, st.just(bytearray(28))),
+         model=_persist_geometry,
+         examples=[(0, 4, 232, bytearray(28)), (0, 2, 4072, bytearray(28)), (0, 8, 8168, bytearray(28)),
+                   (1, 4, 232, bytearray(28)), (0, 1, 232, bytearray(28))]),
 ]
 
 
