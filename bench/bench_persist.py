@@ -59,9 +59,12 @@ def store_costs(robot) -> dict:
 
         if not target_build.available():
             raise FileNotFoundError(target_build.CXX)
+        from tinydsm.toolchain.c_api import unit_hooks
+
         t = Target(target_build.build(robot).elf)
+        hooks = set(unit_hooks())  # the test image's unit hooks (dsm_persist_geometry): no firmware links them
         code = {n: s for n, s in t.sizes.items() if ("persist" in n or "crc32" in n) and s and n in t.symbols
-                and t.symbols[n] < 0x2000_0000}
+                and t.symbols[n] < 0x2000_0000 and n not in hooks}
         ts = TargetStore(t, geo)
         ts.flash.mem[geo.offset:geo.offset + geo.store_bytes] = b"\xff" * geo.store_bytes
         stacks = {}
