@@ -28,7 +28,7 @@ from tinydsm.model.memory.sizing import place_plan
 from tinydsm.model.params import RobotConfig
 
 from .report import Capacity
-from .scale import with_copies
+from .scale import copies
 
 __all__ = ["UNPLANNED", "skill_capacity", "search", "plan_total"]
 
@@ -70,10 +70,15 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int,
     so far for this robot, template and memory (k more skills: the total, or None), and gains
     this search's."""
     totals = {} if totals is None else totals
+    made: tuple = ()  # the most copies made so far: a plan of k copies takes the first k
 
     def total(k: int) -> int | None:
+        nonlocal made
         if k not in totals:
-            totals[k] = plan_total(with_copies(robot, template, k), memory)
+            if k > len(made):
+                made = copies(robot, template, k)
+            # with_copies(robot, template, k), its copies made once per search, not once per plan
+            totals[k] = plan_total(dataclasses.replace(robot, skills=robot.skills + made[:k]), memory)
         return totals[k]
 
     def fits(k: int) -> bool:

@@ -22,7 +22,7 @@ from tinydsm.model.kg import MAX_SKILLS
 from tinydsm.model.params import PERSIST_MAX_SECTORS, RobotConfig, SkillSpec
 from tinydsm.model.persist import min_sectors
 
-__all__ = ["with_copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm", "with_store"]
+__all__ = ["with_copies", "copies", "copy_name", "copy_names", "scaled_toml", "copy_distance_mm", "with_store"]
 
 
 def copy_name(template: str, i: int) -> str:
@@ -60,9 +60,14 @@ def _copy(spec: SkillSpec, i: int, name: str) -> SkillSpec:
 
 def with_copies(robot: RobotConfig, template: str, k: int) -> RobotConfig:
     """``robot`` with ``k`` copies of skill ``template`` appended. O(n + k)."""
+    return dataclasses.replace(robot, skills=robot.skills + copies(robot, template, k))
+
+
+def copies(robot: RobotConfig, template: str, k: int) -> tuple[SkillSpec, ...]:
+    """The ``k`` skills with_copies appends. The first j of them are the ``j`` copies, so a
+    search over many k (plan.capacity) makes them once, not once per plan. O(n + k)."""
     spec = robot.skill(template)
-    copies = (_copy(spec, i, name) for i, name in enumerate(copy_names(robot, template, k), 1))
-    return dataclasses.replace(robot, skills=robot.skills + tuple(copies))
+    return tuple(_copy(spec, i, name) for i, name in enumerate(copy_names(robot, template, k), 1))
 
 
 #: The config keys of each kind a copy writes: (key, SkillSpec field, Q16.16 or plain integer).
