@@ -81,16 +81,27 @@ def test_a_buddy_heap_the_config_fixes_is_named_as_the_limit(heap, count):
     assert plan_total(with_copies(robot, "ML", count), memory) is not None
     assert plan_total(with_copies(robot, "ML", count + 1), memory) is None
     auto = dataclasses.replace(memory, buddy_heap_bytes=None, buddy_min_block=8)  # at most 256 KiB
-    assert search(robot, "ML", auto, 1 << 20).limited_by == "the buddy heap: at most 2^15 minimum blocks"
+    # the same search for both heaps (auto drops the heap's size): skill_capacity, the search
+    # kept for the process, runs it once (the test above holds it to a fresh search)
+    assert skill_capacity(robot, "ML", auto, 1 << 20).limited_by == "the buddy heap: at most 2^15 minimum blocks"
 
 
 @pytest.mark.parametrize("memory", [{}, {"policy": "paper"}, {"policy": "paper", "buddy_heap_bytes": 4096}],
                          ids=["compact", "paper", "paper-4KiB-heap"])
-def test_a_search_that_starts_from_another_budget_s_plans_finds_what_a_fresh_one_finds(memory):
+def test_a_search_that_starts_from_another_budget_s_plans_finds_what_a_fresh_one_finds(memory, monkeypatch):
     """The budget command searches twice (its budget, then the firmware's RAM beside it) over the
     same plans: the answer, its unit and its limit must not depend on which budget came first."""
     import random
 
+    import tinydsm.plan.capacity as capacity
+
+    # Every search here plans the built-in robot with k more ML: each k's total is placed once
+    # for the whole test. Which k a search asks for, and so its answer, is its own: a fresh
+    # search still starts from no plans (its totals dict is empty), a shared one from others'.
+    placed: dict = {}
+    real = capacity.plan_total
+    monkeypatch.setattr(capacity, "plan_total", lambda r, m: placed[len(r.skills)] if len(r.skills) in placed
+                        else placed.setdefault(len(r.skills), real(r, m)))
     robot = load_robot()
     mem = dataclasses.replace(robot.memory, **memory)
     budgets = [253_952, 249_856, 123_457, 50_000, 10_000, 2_000, 1_000, 900]
