@@ -4,6 +4,7 @@ measured again with the bench's own seeds (one per case and camera of its defaul
 
 from __future__ import annotations
 
+import functools
 import re
 from pathlib import Path
 
@@ -18,6 +19,7 @@ SIGMAS = (0.0, 0.1, 0.3, 0.5, 0.7, 1.0)  #: the bench's default --sigmas, whose 
 SKILLS = {s.name: s for s in load_robot().skills}
 
 
+@functools.cache  # the prose's one-packet shares are cells of the table: measured once a process
 def cell(label: str, sigma: float, k: int = 1, samples: int = 4000) -> tuple[float, float]:
     """The bench's cell: (share at f_thr, mean f) of the perfect execution ``label`` at ``sigma``."""
     i, (_, name, forward, turn) = next((i, c) for i, c in enumerate(BENCH.CASES) if c[0] == label)
