@@ -37,11 +37,3 @@ with warnings.catch_warnings():
         import libcst  # noqa: F401
     except ImportError:  # pragma: no cover - libcst is optional
         pass
-
-
-def pytest_collection_modifyitems(items):
-    """The tests marked slow (seconds each) run first. pytest-xdist's worksteal gives each worker
-    a contiguous share and the idle one steals the tail of the other's: with the long tests at
-    the front, the last ones left are short, and neither core waits long for the other at the end.
-    A stable sort: the order is otherwise the collection's, the same on every worker."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

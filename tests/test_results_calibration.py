@@ -307,7 +307,6 @@ def test_the_learners_text_quotes_the_runs():
     assert all(0.97 <= float(fin[w, n]) < 0.98 for w in worlds for n in ("sa", "q")) and "learners' 0.97–0.98" in text
 
 
-@pytest.mark.slow
 def test_the_squares_trace_is_the_bench_measured_again():
     """docs/results.md, "Why the square stays down after the load": bench/ms_after_load.py's rows,
     recomputed (ten 30-minute runs), and the figures its text quotes."""
@@ -557,7 +556,6 @@ def test_a_set_of_ten_drawn_from_ten_is_that_set():
         assert share == {k: float(k not in out) for k, *_ in cal.TARGETS} | {"all": float(not out)}
 
 
-@pytest.mark.slow
 def test_the_chance_table_is_the_pools_drawn_again():
     cal = _bench()
     text = section_text("### How likely ten seeds meet the band")

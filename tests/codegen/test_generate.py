@@ -308,7 +308,6 @@ def _includes(project: Path) -> list[str]:
     return [f"-I{project / d}" for d in ("runtime/include", "runtime/src", "generated", "src")]
 
 
-@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("g++") is None, reason="no host g++")
 def test_the_core_and_the_parser_compile_for_the_host(project, tmp_path):
     probe = tmp_path / "firmware_header.cpp"  # the firmware header's static_asserts, too
@@ -318,7 +317,6 @@ def test_the_core_and_the_parser_compile_for_the_host(project, tmp_path):
                        check=True, capture_output=True, text=True)
 
 
-@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("arm-none-eabi-g++") is None, reason="no arm-none-eabi-g++ (scripts/toolchain)")
 def test_the_core_and_the_parser_cross_compile_for_the_m0plus(project, tmp_path):
     flags = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-Wall", "-Wextra", "-Werror", "-fno-exceptions", "-fno-rtti",

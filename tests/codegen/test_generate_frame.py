@@ -233,7 +233,6 @@ def _is_subsequence(wanted: list, got: list) -> bool:
     return all(any(w == g for g in it) for w in wanted)
 
 
-@pytest.mark.slow
 @settings(max_examples=10_000, deadline=None)
 @given(st.binary(max_size=320))
 def test_noise_between_frames_loses_no_frame(lib, script):

@@ -159,7 +159,6 @@ def test_a_robot_with_only_atomic_skills(native):
     lockstep(module_for(robot, native), robot, seed=5, steps=100)
 
 
-@pytest.mark.slow
 def test_prerequisites_reached_by_several_paths_run_alike(native):
     """ML requiring AML, AMA and MA, MS all four: pred(MS)'s walk meets AML, AMA and MA twice
     each, and its stack of n entries must still hold it (kg.query_pred) on both sides."""
@@ -193,7 +192,6 @@ def test_counters_at_the_uint32_top_stay_there_alike(native):
     assert (agent.step_count, slot.state.get("executions"), slot.sched.get("count")) == (top, top, top)
 
 
-@pytest.mark.slow
 def test_the_thousand_skill_robot(native):
     robot = with_copies(load_robot(), "ML", 995)
     assert len(robot.skills) == 1000
@@ -267,7 +265,6 @@ def test_the_pose_median_runs_alike(native):
     assert straddled, "no reading crossed +-180 deg: the wrap went untested"
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("rule", [dict(candidate_executions=3, mastery_passes=1, mastery_window=3),
                                   dict(candidate_executions=5, mastery_passes=3, mastery_window=4)])
 def test_the_assessment_options_run_alike(native, rule):

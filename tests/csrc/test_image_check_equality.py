@@ -239,7 +239,6 @@ def test_word_writes_are_judged_alike(runtimes, case, data):
     agree(runtimes, case, data.draw(words(case)))
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("case", CASES)
 def test_every_domain_edge_of_every_field_is_judged_alike(runtimes, case):
     """Each scalar of the last saved image set to each edge value in turn: the bounds of the

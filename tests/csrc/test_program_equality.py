@@ -130,7 +130,6 @@ def programs(draw):
     return p, dom
 
 
-@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(programs(), st.lists(st.floats(0, 1), min_size=3, max_size=3))
 def test_a_drawn_skill_fitness_has_the_models_vectors_in_cpp(native, pd, where):
@@ -225,7 +224,6 @@ def _vectors(lib, ffi, i, obs):
     return n, (list(t)[:n], list(r)[:n], list(o)[:n])
 
 
-@pytest.mark.slow
 def test_drawn_fitnesses_as_straight_line_code_have_the_models_vectors(straight):
     lib, ffi, drawn = straight
     assert len(drawn) == DRAWN

@@ -55,7 +55,6 @@ def run_sanitized(sanitized, argv: list[str]) -> subprocess.CompletedProcess:
                           text=True, timeout=900)
 
 
-@pytest.mark.slow
 def test_the_equality_tests_pass_under_the_sanitizers(sanitized):
     result = run_sanitized(sanitized, ["-m", "pytest", "-q", "-p", "no:cacheprovider",
                                        *(str(HERE / f) for f in EQUALITY)])
@@ -63,7 +62,6 @@ def test_the_equality_tests_pass_under_the_sanitizers(sanitized):
     assert " passed" in result.stdout and "skipped" not in result.stdout
 
 
-@pytest.mark.slow
 def test_the_sanitizers_catch_an_overrun(sanitized):
     code = (f"from tinydsm.toolchain.native_build import load_path\n"
             f"m = load_path({str(sanitized.path)!r})\n"

@@ -57,7 +57,6 @@ def test_no_plan_reads_an_unplanned_field(robot, policy):
     assert search(_poisoned(robot), template, memory, budget) == search(robot, template, memory, budget)
 
 
-@pytest.mark.slow
 def test_a_robot_unlike_in_unplanned_fields_only_shares_the_search_and_others_do_not():
     base = load_robot()
     memory, budget = base.memory, base.memory.budget_bytes
@@ -70,7 +69,6 @@ def test_a_robot_unlike_in_unplanned_fields_only_shares_the_search_and_others_do
     assert skill_capacity(base, "ML", memory, budget - 1000) == search(base, "ML", memory, budget - 1000)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("heap, count", [(1024, 0), (4096, 19)])
 def test_a_buddy_heap_the_config_fixes_is_named_as_the_limit(heap, count):
     """The built-in robot's heap records fill 1 KiB exactly: no more ML fits the fixed heap, and
@@ -88,7 +86,6 @@ def test_a_buddy_heap_the_config_fixes_is_named_as_the_limit(heap, count):
     assert skill_capacity(robot, "ML", auto, 1 << 20).limited_by == "the buddy heap: at most 2^15 minimum blocks"
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("memory", [{}, {"policy": "paper"}, {"policy": "paper", "buddy_heap_bytes": 4096}],
                          ids=["compact", "paper", "paper-4KiB-heap"])
 def test_a_search_that_starts_from_another_budget_s_plans_finds_what_a_fresh_one_finds(memory, monkeypatch):

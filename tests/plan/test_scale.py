@@ -74,7 +74,6 @@ def test_the_capacity_is_the_largest_count_whose_plan_fits(policy, budget):
     assert cap.instance_bytes * cap.count >= fits - plan_total(robot, memory) - cap.instance_bytes
 
 
-@pytest.mark.slow
 def test_the_capacity_of_a_sequence_skill_is_one_scale_writes():
     """budget --capacity-skill MS counts copies of the square; scale writes that robot, and its plan
     fits where the capacity says and not one copy later."""
@@ -87,7 +86,6 @@ def test_the_capacity_of_a_sequence_skill_is_one_scale_writes():
     assert over is None or over > 253_952
 
 
-@pytest.mark.slow
 def test_a_huge_budget_is_limited_by_the_representation_not_counted_forever():
     robot = load_robot()
     cap = skill_capacity(robot, "ML", MemoryConfig(), 10 ** 30)
@@ -95,7 +93,6 @@ def test_a_huge_budget_is_limited_by_the_representation_not_counted_forever():
     assert cap.limited_by.startswith("representation")
 
 
-@pytest.mark.slow
 def test_a_thousand_skill_robot_budgets_and_develops(tmp_path, capsys):
     config = tmp_path / "s1000.toml"
     assert main(["scale", "--skills", "1000", "-o", str(config)]) == 0
@@ -180,7 +177,6 @@ def test_a_config_whose_skills_are_one_inline_array_is_scaled(tmp_path, capsys):
     assert load_robot(out) == with_copies(robot, "ML", 2)
 
 
-@pytest.mark.slow
 def test_scale_writes_a_store_for_two_snapshots_so_budget_and_generate_take_it(tmp_path, capsys):
     """The default four sectors hold two snapshots up to a 8,168 B image: a larger robot gets
     the [persist] sectors two of its snapshots need (the fewest), and budget takes it; a base

@@ -25,7 +25,6 @@ def _with_policy(robot, policy):
     return dataclasses.replace(robot, memory=dataclasses.replace(robot.memory, policy=policy))
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("robot", [_with_policy(load_robot(), "compact"), _with_policy(load_robot(), "paper"),
                                    with_copies(load_robot(), "ML", 995)], ids=["compact", "paper", "1000-skills"])
 def test_the_dsm_image_in_the_elf_is_the_reports_total(target_build, robot):
@@ -53,7 +52,6 @@ def test_budget_target_json_is_complete_and_documented(target_build, capsys):
     assert paths(t) == documented_fields("JSON target")
 
 
-@pytest.mark.slow
 def test_budget_target_table(target_build, capsys):
     assert main(["budget", "--target", "--policy", "paper"]) == 0
     out = capsys.readouterr().out

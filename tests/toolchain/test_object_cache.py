@@ -56,7 +56,6 @@ def test_a_source_that_does_not_compile_says_why_and_caches_nothing(tmp_path):
     assert not list((tmp_path / "objects").glob("*"))
 
 
-@pytest.mark.slow
 def test_an_image_of_cached_objects_is_the_image_compiled_afresh(tmp_path):
     """The target image built again from another build's objects (another kept symbol makes
     another key): the same stack usage per function and flash per object, whose .su files and

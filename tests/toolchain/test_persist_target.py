@@ -75,7 +75,6 @@ def _prepared(sides, k: int) -> bytes:
     return region(sides[0])
 
 
-@pytest.mark.slow
 def test_cuts_across_a_write_that_erases(sides):
     k = 4  # slot B opens its sector
     start = _prepared(sides, k)

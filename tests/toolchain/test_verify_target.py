@@ -89,7 +89,6 @@ def test_the_costs_of_every_target_step_are_kept(target, target_build):
     assert all(c.instructions > 1000 and c.cycles > c.instructions and c.stack_bytes > 0 for c in run.costs)
 
 
-@pytest.mark.slow
 def test_a_mutant_target_image_is_named_as_the_target_s_divergence(target_build, tmp_path):
     from tinydsm.toolchain.target import Target
     from tinydsm.toolchain import target_build as tb
