@@ -105,13 +105,20 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int,
         # search for another budget placed (the gallop's first step is then small)
         base = max(k for k, t in totals.items() if t is not None)
         guess = max(0, min(kmax, (reach - t0) * base // max(1, totals[base] - t0))) if base else 0
+    # the gallop's first step: a 64th of the way the guess extrapolated; from the probe, no more
+    # than the guess moves when extrapolated from half the probe (a small plan), an estimate of
+    # its error: a few skills where each costs about the same
+    step0 = max(1, abs(guess - base) // 64)
+    if base == probe > 1 and total(probe // 2) is not None:
+        half = probe // 2
+        step0 = max(1, min(step0, abs(guess - (reach - t0) * half // max(1, total(half) - t0))))
     lo = max((k for k in totals if fits(k)), default=0)
     hi = min((k for k in totals if k > lo and not fits(k)), default=None)
     if hi is not None and fits(lo) and hi - lo <= max(1, lo // 64):
         pass  # plans already placed on both sides of the answer, close: bisect between them
     # gallop from the guess to a bracket lo (fits) < hi (does not), then bisect
     elif fits(guess):
-        lo, step = guess, max(1, abs(guess - base) // 64)
+        lo, step = guess, step0
         hi = min(kmax, lo + step)
         while hi > lo and fits(hi):
             lo, step = hi, step * 2
@@ -120,7 +127,7 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int,
             return Capacity(skill=template, count=kmax, instance_bytes=unit(kmax),
                             limited_by=f"representation: at most {MAX_SKILLS:,} skills (uint16 indices)")
     else:
-        hi, step = guess, max(1, abs(guess - base) // 64)
+        hi, step = guess, step0
         lo = max(0, hi - step)
         while lo > 0 and not fits(lo):
             hi, step = lo, step * 2
