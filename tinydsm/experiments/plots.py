@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     import numpy as np
 
 __all__ = ["plot_development", "development_figure", "development_series", "experience_range", "save_figure",
-           "SKILL_COLOURS", "lone_points", "dot_lone_points", "LONE_POINT_LABEL",
+           "SKILL_COLOURS", "lone_points", "dot_lone_points", "lone_point_handle", "LONE_POINT_LABEL",
            "skill_colour", "skill_group", "annotate_apart", "legend_column", "pyplot", "plt"]
 
 SKILL_COLOURS = {"AML": "tab:green", "AMA": "tab:red", "ML": "tab:olive", "MA": "tab:purple", "MS": "tab:blue"}
@@ -90,8 +90,9 @@ def development_series(rows: Sequence[dict], names: Sequence[str]) -> dict[str, 
     return out
 
 
-#: The legend's entry for dot_lone_points' dots.
+#: The legend's entry for dot_lone_points' dots, and how they are drawn.
 LONE_POINT_LABEL = "dot: one step in the pool between gaps"
+_DOT = {"ls": "none", "marker": "o", "ms": 3.5}
 
 
 def lone_points(values: Sequence[float]) -> list[int]:
@@ -102,13 +103,21 @@ def lone_points(values: Sequence[float]) -> list[int]:
     return [k for k, v in enumerate(values) if not math.isnan(v) and gap(k - 1) and gap(k + 1)]
 
 
-def dot_lone_points(ax: "plt.Axes", t: Sequence[float], values: Sequence[float], colour: str, label: str) -> bool:
-    """Draw lone_points(values) as dots in ``colour``; whether there were any."""
+def dot_lone_points(ax: "plt.Axes", t: Sequence[float], values: Sequence[float], colour: str, name: str) -> bool:
+    """Draw lone_points(values) of skill (or group) ``name`` as dots in ``colour``, labelled
+    "``name``: one step in the pool"; whether there were any."""
     ks = lone_points(values)
     if ks:
-        ax.plot([t[k] for k in ks], [values[k] for k in ks], ls="none", marker="o", ms=3.5, color=colour,
-                label=label)
+        ax.plot([t[k] for k in ks], [values[k] for k in ks], color=colour, label=f"{name}: one step in the pool",
+                **_DOT)
     return bool(ks)
+
+
+def lone_point_handle() -> Any:
+    """The legend's entry for dot_lone_points' dots, in grey (each skill's are in its colour)."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color="0.4", label=LONE_POINT_LABEL, **_DOT)
 
 
 def legend_column(fig: "plt.Figure", ax_legend: "plt.Axes", handles: list, title: str | None = None) -> None:
@@ -251,7 +260,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         (line,) = ax_m.plot(s["t"], s["m"], color=c, lw=1.2, label=name)
         ax_f.plot(s["t"], s["f"], color=c, lw=1.2, label=name)
         for ax, key in ((ax_m, "m"), (ax_f, "f")):
-            lone |= dot_lone_points(ax, s["t"], s[key], c, f"{name}: one step in the pool")
+            lone |= dot_lone_points(ax, s["t"], s[key], c, name)
         later[s["discovered"]] -= 1
         ax_f.plot(*s["discovered"], marker="D", color=c, ms=7 + 4 * later[s["discovered"]], mec="k", zorder=5,
                   ls="none", label=f"{name} discovered")
@@ -263,7 +272,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
             lo, mid, hi = bands[group, key]
             ax.fill_between(t, lo, hi, color=c, alpha=0.3, lw=0)
             ax.plot(t, mid, color=c, lw=1.2, label=group)
-            lone |= dot_lone_points(ax, t, mid, c, f"{group}: one step in the pool")
+            lone |= dot_lone_points(ax, t, mid, c, group)
         k = min(first[n] for n in members)
         ax_f.plot(t[k], mid[k], marker="D", color=c, ms=7, mec="k", zorder=5, ls="none",
                   label=f"{group} discovered")
@@ -303,7 +312,7 @@ def development_figure(rows: Sequence[dict], names: Sequence[str], title: str,
         Line2D([], [], color="w", label="gap: skill out of the pool"),
     ]
     if lone:
-        handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=3.5, label=LONE_POINT_LABEL))
+        handles.append(lone_point_handle())
     if payload:
         handles.append(Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"))
     title_ = None if not groups else f"{len(shown)} most selected of {found:,} skills"

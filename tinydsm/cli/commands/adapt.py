@@ -10,7 +10,7 @@ import numpy as np
 
 from tinydsm.config.experiment import MAX_PAYLOAD_G, Event, ExperimentConfig
 from tinydsm.experiments.jobs import Job, RunRecord
-from tinydsm.experiments.plots import (LONE_POINT_LABEL, dot_lone_points, legend_column, plt, save_figure,
+from tinydsm.experiments.plots import (dot_lone_points, legend_column, lone_point_handle, plt, save_figure,
                                       skill_colour)
 from tinydsm.experiments.summary import fixed
 from tinydsm.model.errors import UsageError
@@ -205,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
             (line,) = ax_m.plot(r0.t_min, r0.motivation[n], color=c, lw=1.1, label=n)
             ax_f.plot(r0.t_min, r0.fitness[n], color=c, lw=1.1, label=n)
             for ax, series in ((ax_m, r0.motivation[n]), (ax_f, r0.fitness[n])):
-                lone |= dot_lone_points(ax, r0.t_min, series, c, f"{n}: one step in the pool")
+                lone |= dot_lone_points(ax, r0.t_min, series, c, n)
             handles.append(line)
         for ax in (ax_m, ax_f):
             # the span with the added weight (it stays on), and in it segment W as the paper's Fig.
@@ -237,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
                     Line2D([], [], color="tab:orange", ls="--", marker="D", mec="k", label="payload added"),
                     Line2D([], [], color="k", ls=":", label="experience E_t (right axis)")]
         if lone:
-            handles.append(Line2D([], [], color="0.4", ls="none", marker="o", ms=3.5, label=LONE_POINT_LABEL))
+            handles.append(lone_point_handle())
         legend_column(fig, fig.add_subplot(grid[:, 1]), handles)
         ax_m.set_ylabel("motivation m")
         ax_f.set_ylabel("fitness f")
