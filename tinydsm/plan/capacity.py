@@ -108,9 +108,8 @@ def search(robot: RobotConfig, template: str, memory: MemoryConfig, budget: int,
     # the gallop's first step: a 64th of the way the guess extrapolated; from the probe, no more
     # than the guess moves when extrapolated from half the probe (a small plan), an estimate of
     # its error: a few skills where each costs about the same
-    step0 = max(1, abs(guess - base) // 64)
-    if base == probe > 1 and total(probe // 2) is not None:
-        half = probe // 2
+    step0, half = max(1, abs(guess - base) // 64), probe // 2
+    if base == probe > 1 and total(half) is not None:
         step0 = max(1, min(step0, abs(guess - (reach - t0) * half // max(1, total(half) - t0))))
     lo = max((k for k in totals if fits(k)), default=0)
     hi = min((k for k in totals if k > lo and not fits(k)), default=None)
