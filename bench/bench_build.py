@@ -4,8 +4,8 @@
 
 Three builds into an empty temporary cache, each timed: the built-in robot from nothing (every
 runtime source compiled, and cffi's wrapper), the same robot again (the entry reused), and the
-robot under the paper's policy (other rendered headers: a new entry, for which every runtime
-object whose preprocessed text did not change comes from the object cache,
+robot under the paper's policy (other rendered headers: a new entry, for which the wrapper and
+every runtime object whose files read the same come from the object cache,
 tinydsm/toolchain/object_cache.py). The last is what a changed config costs, as a user's tests
 that draw configs pay it (docs/verify.md). Best of ``--repeats``
 (the machine is shared).

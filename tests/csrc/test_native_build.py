@@ -106,3 +106,32 @@ def test_a_target_image_the_arm_compiler_refuses_is_one_line(tmp_path, monkeypat
     monkeypatch.setattr(target_build, "CXX", _compiler(tmp_path, target_build.CXX))
     assert main(["verify", "--target", "--config", _config(tmp_path, "refused_arm"), "--minutes", "0.1"]) == 2
     assert _one_line(capsys).endswith(".cpp: agent.cpp:1:2: error: a refused line")
+
+
+def test_every_robot_s_module_enters_one_wrapper_and_runs_its_own_runtime(tmp_path, monkeypatch):
+    """The cffi wrapper declares no robot's layout: it is compiled once and then taken from the
+    object cache, and each robot's module, entered under its own name, still runs its own
+    runtime and tables (two loaded in one process keep their own plan)."""
+    import subprocess
+    from pathlib import Path
+
+    from tinydsm.model.agent import Agent
+    from tinydsm.toolchain import object_cache
+
+    (tmp_path / object_cache.FOLDER).symlink_to(native_build.BUILD_ROOT / object_cache.FOLDER)
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    robots = [load_robot(examples / name) for name in ("led-robot.toml", "no-motors.toml")]
+    first = native_build.load_path(native_build.build(robots[0], root=tmp_path).path)
+    compiled: list[str] = []
+    real = subprocess.run
+
+    def run(cmd, *args, **kwargs):
+        if "-c" in cmd:
+            compiled.append(Path(cmd[cmd.index("-c") + 1]).name)
+        return real(cmd, *args, **kwargs)
+
+    monkeypatch.setattr(subprocess, "run", run)
+    second = native_build.load_path(native_build.build(robots[1], root=tmp_path).path)
+    assert "module_entry.cpp" in compiled and f"{native_build._WRAPPER_MODULE}.cpp" not in compiled
+    hashes = [m.lib.dsm_plan_hash() for m in (first, second)]
+    assert hashes == [Agent(r, 1).state.get("plan_hash") for r in robots] and hashes[0] != hashes[1]

@@ -5,8 +5,9 @@ source (``src/``, ``api/`` and ``test/``, with ``include/`` and ``src/`` on the 
 path: ``INCLUDE_DIRS``), compiled with the strict flags (``STRICT_FLAGS``; warnings are
 errors), plus the sources ``tinydsm/codegen/`` renders for the robot, whose static_asserts pin the
 layouts. The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
-``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's. The
-module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
+``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's; it
+declares no robot's layout, so it is one object for every robot, and each robot's module enters
+it through a stub of its own name. The module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
 checkout may not be written: ``tinydsm.config.build_cache``), where ``key`` hashes every input: the
 sources, the rendered files, the flags, the compiler and cffi. Equal inputs reuse it; any
 change rebuilds. Each runtime object is cached too (``tinydsm.toolchain.object_cache``): the
@@ -23,6 +24,7 @@ import contextlib
 import hashlib
 import importlib.machinery
 import importlib.util
+import io
 import os
 import shutil
 import subprocess
@@ -72,8 +74,22 @@ SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "
 #: with STRICT_FLAGS: a call costs the same either way, while optimising the 230 kB wrapper
 #: was over half of each robot's build once the runtime's objects are cached.
 _WRAPPER_FLAGS = ("-std=c++17", "-O0", "-g0", "-fno-exceptions", "-fno-rtti")
-#: The wrapper's preamble: the API, and the generated layouts (their static_asserts).
-_PREAMBLE = '#include "tinydsm_test.h"\n#include "dsm_layouts.hpp"\n'
+#: The wrapper's preamble: the API alone. The layouts' static_asserts are compiled with the
+#: runtime sources that include dsm_layouts.hpp, so the wrapper is the same for every robot.
+_PREAMBLE = '#include "tinydsm_test.h"\n'
+#: The wrapper's module name, fixed so that its text (and object) is one for every robot. Its
+#: entry point is renamed to _WRAPPER_INIT, which each robot's stub (_STUB) calls from an entry
+#: named after the robot's module: Python finds a module's entry by the name it imports.
+_WRAPPER_MODULE = "_tinydsm_native"
+_WRAPPER_INIT = "dsm_cffi_module_init"
+#: The stub, without Python.h (which would cost more than the rest of the stub's compile):
+#: ``struct _object`` is CPython's PyObject, and the attributes are PyMODINIT_FUNC's.
+_STUB = ('struct _object;\n'
+         'extern "C" _object *{init}(void);\n'
+         'extern "C" __attribute__((visibility("default"))) _object *PyInit_{module}(void) {{ return {init}(); }}\n')
+#: The link of a robot's module: -Bsymbolic binds the module's calls to its own runtime, even if
+#: another robot's module were loaded with RTLD_GLOBAL.
+_LINK_FLAGS = ("-shared", "-Wl,-Bsymbolic")
 #: The host's C++ compiler.
 CXX = os.environ.get("CXX", "g++")
 
@@ -132,8 +148,6 @@ def build_errors() -> Iterator[None]:
         what = cmd[cmd.index("-c") + 1] if "-c" in cmd[:-1] else "the link"
         output = (exc.stderr or "") + (exc.stdout or "")
         raise BuildError(f"{Path(cmd[0]).name} failed on {what}: {first_error(output)}", output) from exc
-    except cffi.VerificationError as exc:  # cffi's own wrapper source (its output went to the terminal)
-        raise BuildError(f"cffi's wrapper does not compile: {exc}") from exc
 
 
 def include_flags(csrc: Path = CSRC) -> list[str]:
@@ -161,9 +175,9 @@ def _key(rendered: dict[str, str], sanitize: bool, csrc: Path = CSRC) -> str:
         part(f"src:{p.relative_to(csrc).as_posix()}", p.read_bytes())
     for name, text in rendered.items():
         part(f"gen:{name}", text.encode())
-    flags = STRICT_FLAGS + _WRAPPER_FLAGS + (SANITIZE_FLAGS if sanitize else ())
+    flags = STRICT_FLAGS + _WRAPPER_FLAGS + _LINK_FLAGS + (SANITIZE_FLAGS if sanitize else ())
     part("flags", "\0".join(flags).encode())
-    part("preamble", _PREAMBLE.encode())
+    part("preamble", "\0".join([_PREAMBLE, _WRAPPER_MODULE, _WRAPPER_INIT, _STUB]).encode())
     part("cdef", cdef(csrc).encode())
     part("tools", "\0".join([build_cache.tool_id(CXX), cffi.__version__, sys.version,
                              sysconfig.get_config_var("EXT_SUFFIX") or ""]).encode())
@@ -176,8 +190,8 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
 
     ``csrc``: another copy of the runtime's sources (a test's deliberate mutant).
 
-    Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source
-    does not compile cleanly, cffi's VerificationError when the wrapper does not, and
+    Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source or
+    the wrapper does not compile cleanly or the module does not link, and
     build_cache.CacheError when no cache folder may be written.
     The build happens in a temporary folder renamed into place, so a failed or concurrent
     build never leaves a half-written module in the cache.
@@ -203,16 +217,30 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
             object_cache.compile_object([CXX, *STRICT_FLAGS, *extra, *include_flags(csrc), f"-I{gen}"], src, obj,
                                         build_dir=tmp, cache=root / object_cache.FOLDER, tool_id=build_cache.tool_id(CXX))
             objects.append(str(obj))
-        ffi = cffi.FFI()
-        ffi.cdef(cdef(csrc))
-        ffi.set_source(module, _PREAMBLE, source_extension=".cpp",
-                       include_dirs=[*(str(csrc / d) for d in INCLUDE_DIRS), str(gen)],
-                       extra_objects=objects, extra_compile_args=[*_WRAPPER_FLAGS, *extra],
-                       extra_link_args=extra)
-        built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
-        shutil.move(str(built), str(tmp / so_name))
+        objects.append(str(_wrapper(tmp, csrc, extra, cache=root / object_cache.FOLDER)))
+        stub = tmp / "module_entry.cpp"
+        stub.write_text(_STUB.format(init=_WRAPPER_INIT, module=module))
+        subprocess.run([CXX, *_WRAPPER_FLAGS, "-fPIC", *extra, "-c", str(stub), "-o", str(stub.with_suffix(".o"))],
+                       check=True, capture_output=True, text=True)
+        subprocess.run([CXX, *_LINK_FLAGS, *extra, *objects, str(stub.with_suffix(".o")), "-o", str(tmp / so_name)],
+                       check=True, capture_output=True, text=True)
         (tmp / "KEY").write_text(key + "\n")
     return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
+
+
+def _wrapper(tmp: Path, csrc: Path, extra: list[str], *, cache: Path) -> Path:
+    """The cffi wrapper's object, compiled in ``tmp`` or taken from the object cache."""
+    ffi = cffi.FFI()
+    ffi.cdef(cdef(csrc))
+    ffi.set_source(_WRAPPER_MODULE, _PREAMBLE, source_extension=".cpp")
+    src, obj = tmp / f"{_WRAPPER_MODULE}.cpp", tmp / f"{_WRAPPER_MODULE}.o"
+    with contextlib.redirect_stdout(io.StringIO()):  # cffi says "generating <file>"
+        ffi.emit_c_code(str(src))
+    command = [CXX, *_WRAPPER_FLAGS, "-fPIC", *extra, f"-DPyInit_{_WRAPPER_MODULE}={_WRAPPER_INIT}",
+               f"-I{sysconfig.get_paths()['include']}", *include_flags(csrc)]
+    object_cache.compile_object(command, src, obj, build_dir=tmp, cache=cache, tool_id=build_cache.tool_id(CXX),
+                                shared=True)
+    return obj
 
 
 def load_path(path: str | Path, module: str | None = None) -> ModuleType:
