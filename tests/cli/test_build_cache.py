@@ -138,6 +138,39 @@ def test_publish_keeps_the_entry_of_a_concurrent_build_that_won(tmp_path):
         build_cache.publish(again, tmp_path / "other", "m.so")
 
 
+def test_two_concurrent_builds_of_one_entry_build_it_once(tmp_path):
+    """The second waits on the first's lock and finds the entry built; a failed build leaves
+    the next one to build it."""
+    import threading
+    import time
+
+    started, made = threading.Barrier(2), []
+
+    def make(folder):
+        made.append(folder)
+        time.sleep(0.3)  # long enough that an unlocked second build would start its own
+        (folder / "m.so").write_bytes(b"built")
+
+    def build():
+        started.wait()
+        build_cache.build_once(tmp_path / "k", "m.so", make)
+
+    threads = [threading.Thread(target=build) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(made) == 1 and (tmp_path / "k" / "m.so").read_bytes() == b"built"
+
+    def refused(folder):
+        raise RuntimeError("a source the compiler refused")
+
+    with pytest.raises(RuntimeError):
+        build_cache.build_once(tmp_path / "j", "m.so", refused)
+    build_cache.build_once(tmp_path / "j", "m.so", make)
+    assert len(made) == 2 and (tmp_path / "j" / "m.so").read_bytes() == b"built"
+
+
 def test_an_entry_the_user_may_not_read_is_passed_over_without_a_traceback(nobody):
     """Another user's build that this one may not enter (a 0700 folder, as mkdtemp made every
     entry before publish): the user builds its own in its cache instead."""

@@ -10,11 +10,14 @@ so in one line.
 
 An entry is built in a temporary folder beside it and renamed into place (``publish``), so a
 failed or concurrent build never leaves half an entry; the folder is given the mode the user's
-umask gives a new one, so that another user may reuse what this one built.
+umask gives a new one, so that another user may reuse what this one built. A build of an entry
+holds a lock file beside it (``build_once``), so a concurrent build of the same entry (another
+test worker, a second command) waits and reuses it instead of compiling it too.
 """
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import os
 import shutil
@@ -22,11 +25,11 @@ import subprocess
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 from tinydsm.model.errors import TinyDsmError
 
-__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "staged", "shared_mode", "tool_id"]
+__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "staged", "build_once", "shared_mode", "tool_id"]
 
 #: The environment variable that names the cache folder.
 ENV = "TINYDSM_CACHE"
@@ -99,6 +102,36 @@ def staged(out: Path, entry: str) -> Iterator[Path]:
         publish(tmp, out, entry)
     finally:  # gone when it was renamed; left when a concurrent build won or this one failed
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+@contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """An exclusive lock on ``out``'s lock file while the block runs; none where the lock file
+    may not be made or opened (a folder of another user, whose entries this one only reads)."""
+    try:
+        fd = os.open(out.parent / f".{out.name}.lock", os.O_RDONLY | os.O_CREAT, shared_mode(0o666))
+    except OSError:
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # released when the file is closed
+        yield
+    finally:
+        os.close(fd)
+
+
+def build_once(out: Path, entry: str, make: Callable[[Path], None]) -> None:
+    """Build ``out`` (its proof ``entry``, a file below it) by ``make(folder)`` in a staged
+    folder, unless it is there. A concurrent build of the same entry waits for this one and then
+    finds it built."""
+    if readable(out / entry):
+        return
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with _locked(out):
+        if readable(out / entry):  # built while this one waited
+            return
+        with staged(out, entry) as tmp:
+            make(tmp)
 
 
 @functools.cache  # one process asks each tool once

@@ -60,13 +60,15 @@ def _key() -> str:
 def _build(out_dir: Path, so_name: str, module: str) -> None:
     import cffi
 
-    with build_cache.staged(out_dir, so_name) as tmp:  # a concurrent build of the same key may win
+    def make(tmp: Path) -> None:
         ffi = cffi.FFI()
         ffi.cdef((_HERE / "drive.h").read_text())
         ffi.set_source(module, '#include "drive.h"', sources=[str(_HERE / "drive.c")], include_dirs=[str(_HERE)],
                        extra_compile_args=list(FLAGS), libraries=["m"])
         built = Path(ffi.compile(tmpdir=str(tmp), verbose=False))
         shutil.move(str(built), str(tmp / so_name))
+
+    build_cache.build_once(out_dir, so_name, make)  # a concurrent build of the same key waits
 
 
 @functools.cache  # one build or look-up per process
@@ -78,8 +80,7 @@ def load() -> ModuleType | None:
     try:
         root = build_cache.root_for("world", BUILD_ROOT, f"{key}/{so_name}")
         out_dir = root / key
-        if not build_cache.readable(out_dir / so_name):
-            _build(out_dir, so_name, module)
+        _build(out_dir, so_name, module)
         loader = importlib.machinery.ExtensionFileLoader(module, str(out_dir / so_name))
         spec = importlib.util.spec_from_file_location(module, out_dir / so_name, loader=loader)
         assert spec is not None

@@ -193,8 +193,9 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
     Raises subprocess.CalledProcessError (with the compiler's output) when a runtime source or
     the wrapper does not compile cleanly or the module does not link, and
     build_cache.CacheError when no cache folder may be written.
-    The build happens in a temporary folder renamed into place, so a failed or concurrent
-    build never leaves a half-written module in the cache.
+    The build happens in a temporary folder renamed into place, so a failed build never leaves
+    a half-written module in the cache, and a concurrent one of the same module waits for it
+    (build_cache.build_once).
     """
     rendered = render_all(robot)
     key = _key(rendered, sanitize, csrc)
@@ -202,9 +203,8 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
     so_name = module + (sysconfig.get_config_var("EXT_SUFFIX") or ".so")
     root = build_cache.root_for("native", BUILD_ROOT, f"{key[:16]}/{so_name}") if root is None else root
     out_dir = root / key[:16]
-    if build_cache.readable(out_dir / so_name):
-        return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
-    with build_cache.staged(out_dir, so_name) as tmp:
+
+    def make(tmp: Path) -> None:
         gen = tmp / "gen"
         gen.mkdir()
         for name, text in rendered.items():
@@ -225,6 +225,8 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         subprocess.run([CXX, *_LINK_FLAGS, *extra, *objects, str(stub.with_suffix(".o")), "-o", str(tmp / so_name)],
                        check=True, capture_output=True, text=True)
         (tmp / "KEY").write_text(key + "\n")
+
+    build_cache.build_once(out_dir, so_name, make)
     return NativeBuild(path=out_dir / so_name, module=module, key=key, sanitize=sanitize)
 
 

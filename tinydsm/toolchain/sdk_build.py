@@ -68,9 +68,8 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
     root = build_cache.root_for("hil-sdk", BUILD_ROOT, f"{key}/{entry}") if root is None else root
     out = root / key
     elf = out / entry
-    if build_cache.readable(elf):
-        return elf
-    with build_cache.staged(out, entry) as tmp:
+
+    def make(tmp: Path) -> None:
         for name, data in files.items():
             (tmp / "project" / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / "project" / name).write_bytes(data)
@@ -84,4 +83,6 @@ def build(robot: RobotConfig, seed: int, sdk: str | None = None, *, root: Path |
                 raise UsageError("PICO_SDK_PATH", sdk, f"the firmware's cmake {stage} failed (exit "
                                                        f"{r.returncode}): {first_error(r.stderr + r.stdout)}")
         # only the ELF is used from here on (a changed project is a new key, built afresh)
+
+    build_cache.build_once(out, entry, make)
     return elf

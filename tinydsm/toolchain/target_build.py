@@ -116,9 +116,8 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
     key = _key(files, extra, keep, trap_heap)
     root = build_cache.root_for("target", BUILD_ROOT, f"{key[:16]}/image.elf") if root is None else root
     out_dir = root / key[:16]
-    if build_cache.readable(out_dir / "image.elf"):
-        return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
-    with build_cache.staged(out_dir, "image.elf") as tmp:
+
+    def make(tmp: Path) -> None:
         gen = tmp / "gen"
         gen.mkdir()
         for name, text in {**generated, **target}.items():
@@ -143,6 +142,8 @@ def build(robot: RobotConfig, *, extra_sources: tuple[Path, ...] = (), keep: tup
                 raise HeapError(f"{robot.name} target image", trapped)
             raise subprocess.CalledProcessError(result.returncode, link, result.stdout, result.stderr)
         (tmp / "KEY").write_text(key + "\n")
+
+    build_cache.build_once(out_dir, "image.elf", make)
     return TargetBuild(elf=out_dir / "image.elf", dir=out_dir, key=key)
 
 

@@ -74,9 +74,8 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
     key = h.hexdigest()[:16]
     root = build_cache.root_for("hil-testfw", BUILD_ROOT, f"{key}/firmware.elf") if root is None else root
     out = root / key
-    if build_cache.readable(out / "firmware.elf"):
-        return out / "firmware.elf"
-    with build_cache.staged(out, "firmware.elf") as tmp:
+
+    def make(tmp: Path) -> None:
         gen = tmp / "gen"
         gen.mkdir()
         for name, data in files.items():
@@ -91,4 +90,6 @@ def build(robot: RobotConfig, seed: int | None = None, *, root: Path | None = No
         _run([CXX, *LINK_FLAGS, f"-T{gen / 'link.ld'}", *(f"-Wl,--wrap={n}" for n in HEAP_FUNCTIONS),
               *(f"-Wl,--wrap={n}" for n in _STDIO), *objects,
               "-o", str(tmp / "firmware.elf")])
+
+    build_cache.build_once(out, "firmware.elf", make)
     return out / "firmware.elf"
