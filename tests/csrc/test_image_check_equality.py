@@ -176,6 +176,29 @@ def words(case: str):
     return strategy()
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _plans_placed_once():
+    """``Agent.from_image`` sizes the robot's whole plan before it reads the image
+    (agent.memory_map): the same plan for every image of a case, and most of the cost of
+    judging one (the domain-edge test judges 14,000). A placement is a pure function of the
+    plan's records and the [memory] settings (tests/model/memory holds it to them), frozen and
+    only read: each one is placed once here; everything else from_image does runs as it is."""
+    from tinydsm.model import agent as agent_mod
+
+    place, placed = agent_mod.place_plan, {}
+
+    def place_once(plan, cfg):
+        key = (cfg, tuple((r.module, r.tag, r.phase, r.releasable, r.layout.name, r.layout.size, r.layout.align)
+                          for r in plan))
+        if key not in placed:
+            placed[key] = place(plan, cfg)
+        return placed[key]
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(agent_mod, "place_plan", place_once)
+        yield
+
+
 @pytest.fixture(scope="module")
 def runtimes(native):
     return {case: module_for(robot_of(case), native) for case in CASES
