@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from tinydsm.cli import main
+from tinydsm.cli.commands import common
 from tinydsm.cli.commands.common import CONNECT_TIMEOUT_S, SCHEDULER_ENV
 
 TINYDSM = [sys.executable, "-m", "tinydsm"]
@@ -68,6 +69,16 @@ def _cluster():
                            scheduler_port=0, dashboard_address=None, worker_dashboard_address=None,
                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     return cluster, Client(cluster, set_as_default=False)
+
+
+def _close_at_once(cluster, client) -> None:
+    """Close a cluster whose workers may still run a job: a worker runs its job on to its end,
+    and closing waits seconds for it; the test is done with them, so they are killed first."""
+    client.close()
+    for nanny in cluster.workers.values():
+        if nanny.process is not None and nanny.process.process is not None:
+            os.kill(nanny.process.process.pid, signal.SIGKILL)
+    cluster.close()
 
 
 @pytest.fixture(scope="module")
@@ -160,8 +171,7 @@ def test_a_stop_cancels_the_clusters_futures_one_line_nothing_written(tmp_path, 
         if proc is not None and proc.poll() is None:  # a failure above: no sweep left to the next test
             proc.kill()
             proc.communicate()
-        client.close()
-        cluster.close()
+        _close_at_once(cluster, client)
 
 
 def _one_line(capsys) -> str:
@@ -182,7 +192,13 @@ def test_without_distributed_the_scheduler_says_how_to_install_it(tmp_path, monk
 
 @needs_distributed
 @pytest.mark.parametrize("listening", [False, True], ids=["nothing there", "silent listener"])
-def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_within_seconds(tmp_path, capsys, listening):
+def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_within_seconds(tmp_path, monkeypatch, capsys, listening):
+    # the silent listener is waited for the whole timeout: 1 s here (the line says the timeout
+    # the command waited; test_the_figures_docs_cluster_md_quotes... holds the real one to the docs)
+    import distributed  # noqa: F401  (imported before the clock starts)
+
+    monkeypatch.setattr(common, "CONNECT_TIMEOUT_S", 1)
+    timeout = common.CONNECT_TIMEOUT_S
     with socket.socket() as s:  # a port that refuses, or one that accepts and never answers
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -193,8 +209,8 @@ def test_a_scheduler_that_does_not_answer_is_one_line_exit_2_within_seconds(tmp_
         t0 = time.monotonic()
         assert main(["envelope", "--seeds", "1", "--minutes", "1", "--params", "default",
                      "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "out")]) == 2
-        assert time.monotonic() - t0 < CONNECT_TIMEOUT_S + 5
-    why = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S} s" if listening else \
+        assert time.monotonic() - t0 < timeout + 3
+    why = f"no Dask scheduler answered within {timeout} s" if listening else \
         "no Dask scheduler answers there (Connection refused)"
     assert _one_line(capsys) == f"tinydsm envelope: error: --scheduler = 'tcp://127.0.0.1:{port}': {why}"
     assert list(tmp_path.iterdir()) == []
@@ -230,10 +246,15 @@ def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path):
     with socket.socket() as s:  # a listener that never answers: the command waits on it
         s.bind(("127.0.0.1", 0))
         s.listen()
+        s.settimeout(60)
         address = f"tcp://127.0.0.1:{s.getsockname()[1]}"
         proc = _start(["sweep", "--seeds", "1", "--minutes", "1", "--scheduler", address,
                        "--out", str(tmp_path / "out")], tmp_path)
-        time.sleep(2.5)  # started, and connecting
+        # started, and connecting: it tried the port, then connected to ask who listens
+        # (commands/common.py _connect); a second on, it waits for the answer
+        probe, _ = s.accept()
+        asked, _ = s.accept()
+        time.sleep(1.0)
         assert proc.poll() is None
         proc.send_signal(signal.SIGINT)
         try:
@@ -241,6 +262,8 @@ def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path):
         except subprocess.TimeoutExpired:
             proc.kill()
             pytest.fail("sweep did not stop at once")
+        probe.close()
+        asked.close()
     assert proc.returncode == 130, stderr
     assert stderr.strip().splitlines() == ["tinydsm sweep: interrupted; nothing written"], stderr
     assert list(tmp_path.iterdir()) == []
