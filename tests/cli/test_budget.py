@@ -551,15 +551,23 @@ def test_cli_the_firmware_line_says_what_the_generated_firmware_leaves_of_main_s
                               f"([firmware] log = 'usb')")
 
 
+@pytest.fixture(scope="module")
+def s2464(tmp_path_factory):
+    """`tinydsm scale --skills 2464`: the robot whose image the firmware cannot hold, written once
+    for the tests that budget it (its 2,468 skills take a second to scale)."""
+    path = tmp_path_factory.mktemp("scaled") / "s2464.toml"
+    assert main(["scale", "--skills", "2464", "-o", str(path)]) == 0
+    return path
+
+
 def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_as_generate_refuses_it(
-        tmp_path, capsys):
+        tmp_path, capsys, s2464):
     """docs/memory.md: the robot with 2,464 ML skills fits its budget with 40 B to spare, but its image
     and the USB log's firmware need more than the main SRAM: budget says so before generate is run,
     with generate's own line; with the link's log (6,144 B) the same image links."""
     from tinydsm.codegen.pico import render_project
 
-    config = tmp_path / "s2464.toml"
-    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
+    config = s2464
     capsys.readouterr()
     assert main(["budget", "--config", str(config), "--json"]) == 2
     captured = capsys.readouterr()
@@ -644,14 +652,12 @@ def test_a_report_that_finds_no_room_is_one_line_and_exit_2(argv, unbuffered):
                                                  "(No space left on device)\n")
 
 
-def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_building(tmp_path, monkeypatch, capsys):
+def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_building(monkeypatch, capsys, s2464):
     from tinydsm.toolchain import target_build as tb
 
     monkeypatch.setattr(tb, "build", lambda *a, **k: pytest.fail("built an image the firmware cannot hold"))
-    config = tmp_path / "s2464.toml"
-    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
     capsys.readouterr()
-    assert main(["budget", "--config", str(config), "--target"]) == 2
+    assert main(["budget", "--config", str(s2464), "--target"]) == 2
     captured = capsys.readouterr()
     assert "Cortex-M0+" not in captured.out and "leaves the firmware too little RAM" in captured.err
 
