@@ -75,6 +75,12 @@ def test_a_budget_below_the_startup_is_reported_in_full_and_the_line_naming_it_g
 
 
 def test_cli_the_largest_budget_gives_a_report_that_diff_reads(tmp_path, capsys):
+    """Its capacity is the representation's, as it is at a budget only the API takes (10^30):
+    the plan of MAX_SKILLS skills fits both, and is placed once (a search reuses the plans the
+    last one placed, tinydsm/plan/capacity.py): one test, as placing it takes seconds."""
+    from tinydsm.model.kg import MAX_SKILLS
+    from tinydsm.plan.capacity import skill_capacity
+
     assert main(["budget", "--json", "--budget", str((1 << 32) - 1)]) == 0
     (tmp_path / "a.json").write_text(capsys.readouterr().out)
     assert main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "a.json")]) == 0
@@ -83,6 +89,12 @@ def test_cli_the_largest_budget_gives_a_report_that_diff_reads(tmp_path, capsys)
     out, err = capsys.readouterr()
     assert out == "" and err == ("tinydsm budget: error: --budget = 4294967296: must be a positive number of bytes, "
                                  "at most 4294967295 (sizes and addresses are uint32)\n")
+    robot = load_robot()
+    capacity = json.loads((tmp_path / "a.json").read_text())["capacity"]
+    assert capacity["count"] == MAX_SKILLS - len(robot.skills) and capacity["limited_by"].startswith("representation")
+    cap = skill_capacity(robot, "ML", MemoryConfig(), 10 ** 30)
+    assert cap.count == MAX_SKILLS - len(robot.skills)
+    assert cap.limited_by.startswith("representation")
 
 
 def test_cli_budget_of_the_built_in_millirobot_fits(capsys):

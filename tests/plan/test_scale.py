@@ -86,13 +86,6 @@ def test_the_capacity_of_a_sequence_skill_is_one_scale_writes():
     assert over is None or over > 253_952
 
 
-def test_a_huge_budget_is_limited_by_the_representation_not_counted_forever():
-    robot = load_robot()
-    cap = skill_capacity(robot, "ML", MemoryConfig(), 10 ** 30)
-    assert cap.count == MAX_SKILLS - len(robot.skills)
-    assert cap.limited_by.startswith("representation")
-
-
 def test_a_thousand_skill_robot_budgets_and_develops(tmp_path, capsys):
     config = tmp_path / "s1000.toml"
     assert main(["scale", "--skills", "1000", "-o", str(config)]) == 0
