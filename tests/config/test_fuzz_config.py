@@ -206,21 +206,6 @@ def _no_drawing(monkeypatch):
     monkeypatch.setattr("tinydsm.cli.commands.run.plot_development", lambda rows, names, path, *a, **k: path.touch())
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _templates_compiled_once():
-    """generate's Jinja2 environment kept for the module: codegen/render.py makes one per file it
-    renders, and compiling the same templates again was three quarters of generate's time here. The
-    environment is the same (its loader still reloads a template whose file changed); the
-    files rendered are the same."""
-    import functools
-
-    from tinydsm.codegen import render
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(render, "environment", functools.cache(render.environment))
-        yield
-
-
 DOC_CASES = _doc_cases()
 TEXT_CASES = _text_cases()
 
