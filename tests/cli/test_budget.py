@@ -75,6 +75,12 @@ def test_a_budget_below_the_startup_is_reported_in_full_and_the_line_naming_it_g
 
 
 def test_cli_the_largest_budget_gives_a_report_that_diff_reads(tmp_path, capsys):
+    """Its capacity is the representation's, as it is at a budget only the API takes (10^30):
+    the plan of MAX_SKILLS skills fits both, and is placed once (a search reuses the plans the
+    last one placed, tinydsm/plan/capacity.py): one test, as placing it takes seconds."""
+    from tinydsm.model.kg import MAX_SKILLS
+    from tinydsm.plan.capacity import skill_capacity
+
     assert main(["budget", "--json", "--budget", str((1 << 32) - 1)]) == 0
     (tmp_path / "a.json").write_text(capsys.readouterr().out)
     assert main(["budget", "--diff", str(tmp_path / "a.json"), str(tmp_path / "a.json")]) == 0
@@ -83,6 +89,12 @@ def test_cli_the_largest_budget_gives_a_report_that_diff_reads(tmp_path, capsys)
     out, err = capsys.readouterr()
     assert out == "" and err == ("tinydsm budget: error: --budget = 4294967296: must be a positive number of bytes, "
                                  "at most 4294967295 (sizes and addresses are uint32)\n")
+    robot = load_robot()
+    capacity = json.loads((tmp_path / "a.json").read_text())["capacity"]
+    assert capacity["count"] == MAX_SKILLS - len(robot.skills) and capacity["limited_by"].startswith("representation")
+    cap = skill_capacity(robot, "ML", MemoryConfig(), 10 ** 30)
+    assert cap.count == MAX_SKILLS - len(robot.skills)
+    assert cap.limited_by.startswith("representation")
 
 
 def test_cli_budget_of_the_built_in_millirobot_fits(capsys):
@@ -551,15 +563,23 @@ def test_cli_the_firmware_line_says_what_the_generated_firmware_leaves_of_main_s
                               f"([firmware] log = 'usb')")
 
 
+@pytest.fixture(scope="module")
+def s2464(tmp_path_factory):
+    """`tinydsm scale --skills 2464`: the robot whose image the firmware cannot hold, written once
+    for the tests that budget it (its 2,468 skills take a second to scale)."""
+    path = tmp_path_factory.mktemp("scaled") / "s2464.toml"
+    assert main(["scale", "--skills", "2464", "-o", str(path)]) == 0
+    return path
+
+
 def test_cli_a_plan_within_its_budget_that_the_firmware_cannot_hold_is_refused_as_generate_refuses_it(
-        tmp_path, capsys):
+        tmp_path, capsys, s2464):
     """docs/memory.md: the robot with 2,464 ML skills fits its budget with 40 B to spare, but its image
     and the USB log's firmware need more than the main SRAM: budget says so before generate is run,
     with generate's own line; with the link's log (6,144 B) the same image links."""
     from tinydsm.codegen.pico import render_project
 
-    config = tmp_path / "s2464.toml"
-    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
+    config = s2464
     capsys.readouterr()
     assert main(["budget", "--config", str(config), "--json"]) == 2
     captured = capsys.readouterr()
@@ -644,14 +664,12 @@ def test_a_report_that_finds_no_room_is_one_line_and_exit_2(argv, unbuffered):
                                                  "(No space left on device)\n")
 
 
-def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_building(tmp_path, monkeypatch, capsys):
+def test_cli_target_of_an_image_the_firmware_cannot_hold_is_refused_before_building(monkeypatch, capsys, s2464):
     from tinydsm.toolchain import target_build as tb
 
     monkeypatch.setattr(tb, "build", lambda *a, **k: pytest.fail("built an image the firmware cannot hold"))
-    config = tmp_path / "s2464.toml"
-    assert main(["scale", "--skills", "2464", "-o", str(config)]) == 0
     capsys.readouterr()
-    assert main(["budget", "--config", str(config), "--target"]) == 2
+    assert main(["budget", "--config", str(s2464), "--target"]) == 2
     captured = capsys.readouterr()
     assert "Cortex-M0+" not in captured.out and "leaves the firmware too little RAM" in captured.err
 
