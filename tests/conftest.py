@@ -7,11 +7,9 @@ and prints the reproduction blob on failure; ``dev`` (the default) is quicker;
 
 from __future__ import annotations
 
-import functools
 import os
 import warnings
 
-import pytest
 from hypothesis import settings
 
 # A user's TINYDSM_SCHEDULER would send every sweep of the tests to their cluster (the tests
@@ -39,17 +37,3 @@ with warnings.catch_warnings():
         import libcst  # noqa: F401
     except ImportError:  # pragma: no cover - libcst is optional
         pass
-
-
-@pytest.fixture(autouse=True, scope="session")
-def _templates_compiled_once():
-    """The generator's Jinja2 environment kept for the session: tinydsm/codegen/render.py makes a
-    new one for every file it renders, and compiling the same templates again was three quarters
-    of generate's time (14 s of the config fuzz's 105 s profiled; some 900 environments in
-    tests/codegen). The environment is the same one (its loader still reloads a template whose
-    file changed), so every rendered file is the same."""
-    from tinydsm.codegen import render
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(render, "environment", functools.cache(render.environment))
-        yield

@@ -7,6 +7,7 @@ empty string) and whitespace-exact (``trim_blocks``, ``lstrip_blocks``,
 
 from __future__ import annotations
 
+import functools
 import os
 import tempfile
 from pathlib import Path
@@ -44,8 +45,10 @@ def _hex(value: object, digits: int = 0) -> str:
     return f"0x{int(value):0{digits}x}"  # type: ignore[call-overload]
 
 
+@functools.cache  # compiling the templates again for every file was three quarters of generate's time
 def environment() -> jinja2.Environment:
-    """The one Jinja2 environment of the generator."""
+    """The one Jinja2 environment of the generator, made once per process (its loader still
+    reads a template again whose file changed)."""
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(_TEMPLATES),
         undefined=jinja2.StrictUndefined,
