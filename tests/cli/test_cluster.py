@@ -242,7 +242,8 @@ def test_workers_of_another_tinydsm_version_are_refused(tmp_path, cluster, monke
 
 
 @needs_distributed
-def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path):
+@pytest.mark.parametrize("wait_s", [0.0, 1.0])  # as the identity is asked, and while its answer is awaited
+def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path, wait_s):
     with socket.socket() as s:  # a listener that never answers: the command waits on it
         s.bind(("127.0.0.1", 0))
         s.listen()
@@ -251,10 +252,10 @@ def test_ctrl_c_while_connecting_is_one_line_130_at_once(tmp_path):
         proc = _start(["sweep", "--seeds", "1", "--minutes", "1", "--scheduler", address,
                        "--out", str(tmp_path / "out")], tmp_path)
         # started, and connecting: it tried the port, then connected to ask who listens
-        # (commands/common.py _connect); a second on, it waits for the answer
+        # (commands/common.py _connect), and waits for the answer
         probe, _ = s.accept()
         asked, _ = s.accept()
-        time.sleep(1.0)
+        time.sleep(wait_s)
         assert proc.poll() is None
         proc.send_signal(signal.SIGINT)
         try:

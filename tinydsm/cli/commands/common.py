@@ -35,6 +35,7 @@ import socket
 import stat
 import sys
 import tempfile
+import threading
 from concurrent.futures import Executor, Future
 from contextlib import contextmanager
 from pathlib import Path
@@ -549,7 +550,7 @@ def _connect(address: str, key: str = "--scheduler") -> Any:
         except OSError as exc:  # refused, no route, an unknown host
             raise UsageError(key, address, f"no Dask scheduler answers there ({os_reason(exc)})") from None
     try:  # a listener that never answers would hang a Client: ask it who it is, within the timeout
-        identity = asyncio.run(asyncio.wait_for(_identity(address), CONNECT_TIMEOUT_S))
+        identity = _asked(address)
     except (OSError, TimeoutError, asyncio.TimeoutError):
         raise UsageError(key, address, silent) from None
     except Exception as exc:  # it answered, in another protocol
@@ -576,6 +577,27 @@ def _connect(address: str, key: str = "--scheduler") -> Any:
             raise UsageError(key, address, f"worker {worker} runs tinydsm {v}, this is {__version__}; "
                              "every worker needs the same version")
     return client
+
+
+def _asked(address: str) -> object:
+    """``_identity(address)`` within CONNECT_TIMEOUT_S, its event loop in a thread of its own: a
+    Ctrl-C (or SIGTERM) interrupts the wait here, in this thread, and so never lands inside one
+    of the loop's tasks, whose stored KeyboardInterrupt asyncio would report at exit as a task
+    exception never retrieved. The thread ends within the timeout; it does not hold the exit."""
+    outcome: dict[str, Any] = {}
+
+    def ask() -> None:
+        try:
+            outcome["identity"] = asyncio.run(asyncio.wait_for(_identity(address), CONNECT_TIMEOUT_S))
+        except BaseException as exc:  # re-raised in the caller's thread
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=ask, name="tinydsm-identity", daemon=True)
+    thread.start()
+    thread.join()
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["identity"]
 
 
 async def _identity(address: str) -> object:
