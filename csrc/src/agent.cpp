@@ -19,6 +19,14 @@ constexpr uint32_t M32 = 0xFFFFFFFFu;
 /// A uint32 counter's next value: it saturates at 2^32 - 1 (_sat_inc).
 uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
 
+/// The code a step ends with when a dsm_io callback returns rc != 0 (tinydsm.h, dsm_io): rc
+/// itself when it is REPLAY_EXHAUSTED or ACTIONS_FULL, whichever callback returned it, else IO.
+StepError callback_error(uint8_t rc) {
+    const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
+                     rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
+    return own ? static_cast<StepError>(rc) : StepError::IO;
+}
+
 /// The views of one created skill's records (SkillSlot), read from its SkillHandle. A cache
 /// for one use only: creation and resource balancing move records within a step.
 ///
@@ -623,9 +631,7 @@ StepError Agent::read_scalar(uint8_t sensor, const SensorSpec& ss, uint32_t row,
     ScalarPacket p{0, 0};
     const uint8_t rc = io_->read_scalar(io_->ctx, sensor, &p);
     if (rc != 0u) {
-        const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
-                         rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
-        return own ? static_cast<StepError>(rc) : StepError::IO;
+        return callback_error(rc);
     }
     ++info_->n_scalars;
     *ok = ss.lo <= p.value && p.value <= ss.hi;
@@ -652,9 +658,7 @@ StepError Agent::read_pose(uint32_t row, bool* ok) {
     do {  // n >= 1 (check_config, static_asserted for the config), so ps[0] is always read
         const uint8_t rc = io_->read_pose(io_->ctx, &ps[i]);
         if (rc != 0u) {
-            const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
-                             rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
-            return own ? static_cast<StepError>(rc) : StepError::IO;
+            return callback_error(rc);
         }
         ++info_->n_poses;
         *ok = pose_in_domain(ps[i]) && *ok;
@@ -699,7 +703,7 @@ StepError Agent::run(const Action& a) {
     buffer_command(a);
     const uint8_t rc = io_->execute(io_->ctx, a.cmd);
     if (rc != 0u) {
-        return rc == static_cast<uint8_t>(StepError::ACTIONS_FULL) ? StepError::ACTIONS_FULL : StepError::IO;
+        return callback_error(rc);
     }
     ++info_->n_actions;
     return StepError::OK;
