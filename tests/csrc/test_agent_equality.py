@@ -513,6 +513,65 @@ def test_dsm_step_without_read_scalar_on_a_scalar_sensor_is_an_io_error(native):
     assert c.lib.dsm_step(c.buf, len(c.image), io, c.info) == 64 and not poses_read  # IO, from the scalar read
 
 
+@pytest.mark.parametrize("rc", [REPLAY_EXHAUSTED, ACTIONS_FULL, 7])
+@pytest.mark.parametrize("callback", ["read_pose", "read_scalar", "execute"])
+def test_a_callback_s_refusal_ends_the_step_with_its_code_or_io(native, callback, rc):
+    """tinydsm.h, dsm_io: a callback's nonzero return ends the step with DSM_E_IO, or with that
+    value when it is DSM_E_REPLAY_EXHAUSTED or DSM_E_ACTIONS_FULL, whichever callback returns
+    it (the LED robot's first reading is its brightness sensor's; the built-in robot reads
+    poses, then executes)."""
+    from pathlib import Path
+
+    from tests.led_world import LedWorld
+
+    led = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    robot = led if callback == "read_scalar" else load_robot()
+    world = LedWorld(robot, 4) if callback == "read_scalar" else World(robot.world, 4)
+    res = Agent(robot, 4).step(world)
+    c = CAgent(module_for(robot, native), 4)
+    ffi, packets, calls = c.ffi, list(res.poses), {}
+
+    def answer(name: str) -> int:
+        calls[name] = calls.get(name, 0) + 1
+        return rc if name == callback else 0
+
+    @ffi.callback("uint8_t(void *, dsm_pose *)")
+    def read_pose(ctx, out):
+        code = answer("read_pose")
+        if code == 0:
+            p = packets.pop(0)
+            out.x, out.y, out.psi, out.seq = p.x, p.y, p.psi, p.seq
+        return code
+
+    @ffi.callback("uint8_t(void *, uint8_t, dsm_scalar *)")
+    def read_scalar(ctx, sensor, out):
+        return answer("read_scalar")
+
+    @ffi.callback("uint8_t(void *, const dsm_command *)")
+    def execute(ctx, cmd):
+        return answer("execute")
+
+    io = ffi.new("dsm_io *", dict(ctx=ffi.NULL, read_pose=read_pose, read_scalar=read_scalar, execute=execute))
+    want = rc if rc in (REPLAY_EXHAUSTED, ACTIONS_FULL) else 64  # IO
+    assert c.lib.dsm_step(c.buf, len(c.image), io, c.info) == want
+    assert calls.get(callback, 0) >= 1
+
+
+def test_a_step_that_fails_leaves_no_result_of_an_earlier_step(native):
+    """agent_step: a step's results start afresh, so a step refused before it selects reports
+    none (selected -1, no event, packet or action) even in the dsm_step_info of a step that did."""
+    robot = load_robot()
+    agent, world = Agent(robot, 5), World(robot.world, 5)
+    c = CAgent(native, 5)
+    replay_alike(c, agent, agent.step(world), 0)
+    assert c.info.selected >= 0 and c.info.n_poses > 0 and c.info.n_actions > 0 and c.info.n_events > 0
+    c.image[agent.state.base + agent.state.layout.offset("magic")] ^= 0xFF
+    assert c.replay([]) == IMAGE_MAGIC
+    info = c.info
+    assert (info.step, info.selected, info.f_new, info.learning, info.accepted, info.n_events, info.n_poses,
+            info.n_scalars, info.n_actions, info.pool_count) == (0, -1, 0, 0, 0, 0, 0, 0, 0, 0)
+
+
 @pytest.fixture(scope="module")
 def mid_run(native):
     """A mid-run image of the built-in robot and the packets of its next step."""
