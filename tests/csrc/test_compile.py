@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from tinydsm.codegen.layouts import structs_of
-from tinydsm.codegen.render import layouts_context, render, write_all
+from tinydsm.codegen.render import configs_context, layouts_context, render, write_all
 from tinydsm.config.robot import load_robot
 from tinydsm.model.assessment import CANDIDATE_EXECUTIONS, MASTERY_WINDOW_MAX, RECHECK_AFTER_MAX
 from tinydsm.model.layout import INT64, UINT8, UINT16, UINT32, Layout
@@ -188,6 +188,105 @@ def test_a_layout_that_disagrees_with_the_compiler_fails_the_build(tmp_path):
     result = _compile_context(tmp_path, context)
     assert result.returncode != 0
     assert f"offsetof {first.name}.{first.fields[1].name}" in result.stderr
+
+
+def _assert_failed(result: subprocess.CompletedProcess, message: str) -> bool:
+    """The compile failed on the static_assert whose message is ``message`` (whole)."""
+    return re.search(rf"static assertion failed: {re.escape(message)}$", result.stderr, re.M) is not None
+
+
+def _renamed(struct, a: str, b: str):
+    """``struct`` with fields ``a`` and ``b`` (of one type) trading names: a layout the compiler
+    agrees with, whose members the runtime would read at each other's offsets."""
+    names = {a: b, b: a}
+    return dataclasses.replace(struct, fields=tuple(dataclasses.replace(f, name=names.get(f.name, f.name))
+                                                    for f in struct.fields))
+
+
+@pytest.mark.parametrize("struct, a, b, messages", [
+    ("ArenaAllocator", "base", "size", ("arena base", "arena size")),
+    ("ArenaAllocator", "top", "high_water", ("arena top", "arena high_water")),
+    ("BuddyAllocator", "heap", "heap_bytes", ("buddy heap", "buddy heap_bytes")),
+    ("BuddyAllocator", "min_shift", "top_order", ("buddy min_shift", "buddy top_order")),
+    ("BuddyFreeLink", "next", "prev", ("free link next", "free link prev"))], ids=lambda v: str(v))
+def test_an_allocator_header_the_runtime_reads_elsewhere_fails_the_build(tmp_path, struct, a, b, messages):
+    """dsm_layouts.hpp pins the allocators' headers, which the runtime reads by its own offsets
+    (memory/arena.hpp, buddy.hpp), to the model's layouts: two members trading places fail."""
+    context = layouts_context(robot("paper"))
+    context["structs"] = tuple(_renamed(s, a, b) if s.name == struct else s for s in context["structs"])
+    result = _compile_context(tmp_path, context)
+    assert result.returncode != 0
+    for message in messages:
+        assert _assert_failed(result, message), message
+
+
+@pytest.mark.parametrize("change", ["size", "align", "arena header", "buddy order"])
+def test_a_struct_or_header_size_that_disagrees_fails_the_build(tmp_path, change):
+    """The size and alignment of every struct, the arena header's size and the buddy header's
+    shape (its tree's place and its size, from top_order) are each pinned."""
+    context = layouts_context(robot("paper"))
+    structs = list(context["structs"])
+    if change in ("size", "align"):
+        first = structs[0]
+        structs[0] = dataclasses.replace(first, **({"size": first.size + 4} if change == "size" else
+                                                   {"align": first.align * 2}))
+        messages = (f"{'sizeof' if change == 'size' else 'alignof'} {first.name}",)
+    elif change == "arena header":
+        at = next(j for j, s in enumerate(structs) if s.name == "ArenaAllocator")
+        arena = structs[at]
+        extra = dataclasses.replace(arena.fields[-1], name="spare", offset=arena.size)
+        structs[at] = dataclasses.replace(arena, size=arena.size + 4, fields=(*arena.fields, extra))
+        messages = ("arena header",)
+    else:
+        context["buddy_top_order"] += 1
+        messages = ("buddy header", "buddy tree")
+    context["structs"] = tuple(structs)
+    result = _compile_context(tmp_path, context)
+    assert result.returncode != 0
+    for message in messages:
+        assert _assert_failed(result, message), message
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(max_actuators=5), "the runtime's limits are the model's (program.RUNTIME_LIMITS)"),
+    (dict(max_params=3), "the runtime's limits are the model's (program.RUNTIME_LIMITS)"),
+    (dict(max_observations=4), "the runtime's limits are the model's (program.RUNTIME_LIMITS)"),
+    (dict(n_actuators=5), "the runtime's limits are the model's (program.RUNTIME_LIMITS)"),
+    (dict(candidate_executions_max=11), "the runtime's assessment and pose-sample bounds are the model's"),
+    (dict(mastery_window_max=31), "the runtime's assessment and pose-sample bounds are the model's"),
+    (dict(pose_samples_max=7), "the runtime's assessment and pose-sample bounds are the model's"),
+    (dict(recheck_after_max=254), "the runtime's assessment and pose-sample bounds are the model's"),
+    (dict(image_magic=0x4D53_4454 ^ 1), "image magic"),
+    (dict(n_skills=6), "skill table"),
+    ("stats swapped", "memory stats"), ("stats peak moved", "memory stats")], ids=str)
+def test_a_config_header_whose_numbers_are_not_the_runtime_s_fails_the_build(tmp_path, change, message):
+    """dsm_config.hpp holds the runtime's own limits, magic and record shapes equal to the
+    model's (program.RUNTIME_LIMITS, the assessment bounds, AgentState, MemoryStats): a
+    generator or runtime on its own side of any of them fails the build, naming it."""
+    r = robot("paper")
+    write_all(r, tmp_path)
+    context = configs_context(r)
+    if isinstance(change, str):  # MemoryStats' two words trade places, or peak alone moves (a u16 at 6)
+        layouts = layouts_context(r)
+
+        def moved(s):
+            in_use, peak = s.fields
+            spare = dataclasses.replace(peak, name="spare", ctype="uint16_t", offset=4)
+            return dataclasses.replace(s, fields=(in_use, spare, dataclasses.replace(peak, ctype="uint16_t", offset=6)))
+
+        layouts["structs"] = tuple(s if s.name != "MemoryStats" else _renamed(s, "in_use", "peak")
+                                   if change == "stats swapped" else moved(s) for s in layouts["structs"])
+        (tmp_path / "dsm_layouts.hpp").write_text(render("dsm_layouts.hpp", layouts))
+    else:
+        assert all(context[k] != v for k, v in change.items()), "each change is a change"
+        context.update(change)
+    (tmp_path / "dsm_config.hpp").write_text(render("dsm_config.hpp", context))
+    tu = tmp_path / "tu.cpp"
+    tu.write_text('#include "dsm_config.hpp"\n')
+    cmd = [*compiler("host"), "-fsyntax-only", *(f"-I{d}" for d in [*RUNTIME_INCLUDE, tmp_path]), str(tu)]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    assert result.returncode != 0
+    assert _assert_failed(result, message), result.stderr[-2000:]
 
 
 def test_a_header_for_another_runtime_abi_asks_to_be_regenerated(tmp_path):
