@@ -32,6 +32,8 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
 BOOKKEEPING, ARGUMENT, CORRUPT = 74, 73, 72
 MAX_ACTIONS = 128
+#: The bytes CAgent keeps after its dsm_step_info, which no step may write.
+GUARD = bytes(range(0xA0, 0xC0))
 
 
 def robot_of(policy: str = "compact", learner: str = "sa"):
@@ -58,7 +60,11 @@ class CAgent:
         self.ffi, self.lib = native.ffi, native.lib
         self.image = bytearray(self.lib.dsm_image_bytes())
         self.buf = self.ffi.from_buffer("uint8_t[]", self.image)
-        self.info = self.ffi.new("dsm_step_info *")
+        # the step info with a guard after it: no step writes past its DSM_MAX_EVENTS events
+        size = self.ffi.sizeof("dsm_step_info")
+        self._info = self.ffi.new("uint8_t[]", size + len(GUARD))
+        self.ffi.memmove(self._info + size, GUARD, len(GUARD))
+        self.info = self.ffi.cast("dsm_step_info *", self._info)
         self.actions = self.ffi.new("dsm_command[]", 2 * MAX_ACTIONS)
         self.rc_init = self.lib.dsm_init(self.buf, len(self.image), seed)
 
@@ -66,6 +72,9 @@ class CAgent:
         poses = self.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in packets] or 1)
         return self.lib.dsm_replay_step(self.buf, len(self.image), poses, len(packets), self.ffi.NULL, 0,
                                         self.actions, max_actions, self.info)
+
+    def guard_intact(self) -> bool:
+        return bytes(self.ffi.buffer(self._info))[-len(GUARD):] == GUARD
 
     def events(self) -> list[tuple[int, int]]:
         return [(self.info.events[j].code, self.info.events[j].skill) for j in range(min(self.info.n_events, 64))]
@@ -104,6 +113,7 @@ def replay_alike(c, agent: Agent, res, k: int) -> None:
                                  len(res.poses), bin(res.pool).count("1")), f"step {k}"
     assert info.n_events == len(res.codes) and c.events() == list(res.codes)[:64], f"step {k}"
     assert c.executed() == [tuple((m.value, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
+    assert c.guard_intact(), f"step {k}: the step wrote past its dsm_step_info ({info.n_events} events)"
 
 
 def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict:
@@ -127,6 +137,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
         for code, _ in res.codes:
             seen[code] = seen.get(code, 0) + 1
         seen["selected", res.selected] = seen.get(("selected", res.selected), 0) + 1
+        seen["most events"] = max(seen.get("most events", 0), len(res.codes))
     assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
     return seen
 
@@ -197,6 +208,7 @@ def test_the_thousand_skill_robot(native):
     assert len(robot.skills) == 1000
     seen = lockstep(module_for(robot, native), robot, seed=2, steps=200)
     assert seen.get(1, 0) > 900  # ML was learned and its copies entered the pool
+    assert seen["most events"] > 64  # a step with more events than dsm_step_info stores (its guard held)
 
 
 def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
