@@ -596,6 +596,32 @@ def mid_run(native):
     return image, agent.step(world).poses
 
 
+def test_a_created_bit_past_the_last_skill_is_refused_by_the_check_and_ignored_by_the_step(native, mid_run):
+    """AgentState.created's last word has bits past the n skills: the image check refuses one
+    set (Agent.from_image), and a step, which reads no record of it, is the model's step with
+    that bit left as it was (agent.cpp, learned_mask skips every bit i >= n)."""
+    from tinydsm.experiments.replay import replay_step
+
+    image, poses = mid_run
+    robot = load_robot()
+    agent = Agent.from_image(robot, image)
+    n = len(robot.skills)
+    assert n % 32 != 0, "the built-in robot's created set has a spare bit"
+    at = agent.state.base + agent.state.layout.offset("created") + n // 8
+    bad = bytearray(image)
+    bad[at] |= 1 << n % 8
+    with pytest.raises(ImageError):
+        Agent.from_image(robot, bytes(bad))
+    c = CAgent(native, 0)
+    c.image[:] = bad
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+    assert c.replay(poses) == 0
+    replay_step(agent, poses)
+    want = bytearray(agent.memory.sram)
+    want[at] |= 1 << n % 8
+    assert bytes(c.image) == bytes(want)
+
+
 @given(flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(1, 255)), min_size=1, max_size=8))
 def test_a_corrupt_image_gives_a_code_or_a_step_never_a_crash(native, mid_run, flips):
     image, poses = mid_run
