@@ -213,3 +213,24 @@ def test_a_sequence_of_more_actions_than_the_default_buffers_is_identical_in_cpp
     assert [len(r["command"]) for r in rows if r["selected"] == "SOS"][:1] == [270]
     run = lockstep(robot, 1, 3.0)
     assert run.divergence is None, run.divergence
+
+
+def test_an_assessment_at_f_thr_exactly_is_a_pass_of_the_mastery_history_in_both():
+    """m of n: an assessment at f = f_thr counts as a pass (assessment.history_push's f >= f_thr).
+    The LED double's readings are whole ADC counts, so its lighting skills' fitnesses repeat
+    exactly: with f_thr set to one of them (65012 of 65536, from this world's own run), such
+    assessments occur, and the two sides' histories, masks and images stay equal."""
+    import dataclasses
+
+    from tinydsm.model.assessment import AssessmentConfig
+
+    base = load_robot(EXAMPLES / "led-robot.toml")
+    f_thr = 65012
+    robot = dataclasses.replace(base, assessment=AssessmentConfig(mastery_passes=2, mastery_window=3),
+                                skills=tuple(dataclasses.replace(s, f_threshold=f_thr) for s in base.skills))
+    agent, world = Agent(robot, 1), LedWorld(robot, 1)
+    at_thr = sum(res.accepted and res.f_new == f_thr for res in (agent.step(world) for _ in range(100)))
+    assert at_thr, "no assessment at f_thr exactly"
+    run = lockstep(robot, 1, 1.0, world=LedWorld(robot, 1))
+    assert run.divergence is None, run.divergence
+    assert run.steps >= 100
