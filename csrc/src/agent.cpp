@@ -21,7 +21,8 @@ uint32_t sat_inc(uint32_t n) { return n < M32 ? n + 1u : n; }
 
 /// The code a step ends with when a dsm_io callback returns rc != 0 (tinydsm.h, dsm_io): rc
 /// itself when it is REPLAY_EXHAUSTED or ACTIONS_FULL, whichever callback returned it, else IO.
-StepError callback_error(uint8_t rc) {
+/// Out of line: the three callers' failure paths share it (inlined, the core is 8 B larger).
+__attribute__((noinline)) StepError callback_error(uint8_t rc) {
     const bool own = rc == static_cast<uint8_t>(StepError::REPLAY_EXHAUSTED) ||
                      rc == static_cast<uint8_t>(StepError::ACTIONS_FULL);
     return own ? static_cast<StepError>(rc) : StepError::IO;
