@@ -294,6 +294,19 @@ def test_a_header_for_another_runtime_abi_asks_to_be_regenerated(tmp_path):
     assert result.returncode != 0 and "regenerate" in result.stderr
 
 
+def test_a_config_header_for_another_runtime_abi_asks_to_be_regenerated_beside_current_layouts(tmp_path):
+    """dsm_config.hpp has its own guard: a stale one beside a regenerated dsm_layouts.hpp fails too."""
+    r = robot("paper")
+    write_all(r, tmp_path)
+    (tmp_path / "dsm_config.hpp").write_text(render("dsm_config.hpp", configs_context(r, abi=999)))
+    tu = tmp_path / "tu.cpp"
+    tu.write_text('#include "dsm_config.hpp"\n')
+    cmd = [*compiler("host"), "-fsyntax-only", *(f"-I{d}" for d in [*RUNTIME_INCLUDE, tmp_path]), str(tu)]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    assert result.returncode != 0
+    assert "regenerate: dsm_config.hpp was generated for runtime ABI 999" in result.stderr
+
+
 # --- the device's constraints, in the sources ----------------------------------------------
 
 RUNTIME_FILES = sorted(p for p in CSRC.rglob("*") if p.suffix in (".h", ".hpp", ".cpp"))
