@@ -30,7 +30,7 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of tinydsm.h (DSM_E_*; csrc/src/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
-BOOKKEEPING, ARGUMENT, CORRUPT = 74, 73, 72
+BOOKKEEPING, ARGUMENT, CORRUPT, POOL_EMPTY = 74, 73, 72, 71
 MAX_ACTIONS = 128
 #: The bytes CAgent keeps after its dsm_step_info, which no step may write.
 GUARD = bytes(range(0xA0, 0xC0))
@@ -424,13 +424,28 @@ def test_the_image_check_refuses_what_from_image_refuses(native):
     c = CAgent(native, 1)
     assert lib.dsm_check_image(c.buf, len(c.image)) == 0
     assert lib.dsm_check_image(c.buf, len(c.image) - 1) == IMAGE_SIZE
-    for offset, code in ((0, IMAGE_MAGIC), (4, IMAGE_VERSION), (12, PLAN_HASH)):
+    for offset, code in ((0, IMAGE_MAGIC), (4, IMAGE_VERSION), (8, IMAGE_SIZE), (12, PLAN_HASH)):
         bad = bytearray(c.image)
         bad[offset] ^= 0x01
         assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bad), len(bad)) == code
         assert lib.dsm_replay_step(ffi.from_buffer("uint8_t[]", bad), len(bad), ffi.NULL, 0, ffi.NULL, 0, c.actions, 1,
                                    c.info) == code
     assert lib.dsm_init(c.buf, len(c.image) + 8, 1) == IMAGE_SIZE
+
+
+def test_a_step_whose_pool_is_empty_stops_with_pool_empty_in_both(native):
+    """No skill available in the image's KG (its available words zeroed): the model's step raises
+    that the pool is empty, and the runtime's stops with POOL_EMPTY, scoring and selecting none."""
+    robot = load_robot()
+    agent, c = Agent(robot, 2), CAgent(native, 2)
+    at = agent.kg_rec.base + agent.kg_rec.layout.offset("available")
+    n = 4 * agent.kg_rec.layout.field("available").count
+    agent.memory.sram[at:at + n] = bytes(n)
+    c.image[at:at + n] = bytes(n)
+    with pytest.raises(RuntimeError, match="the skill pool is empty"):
+        agent.step(World(robot.world, 2))
+    assert c.replay([]) == POOL_EMPTY
+    assert (c.info.pool_count, c.info.selected, c.info.n_poses) == (0, -1, 0)
 
 
 def test_a_misaligned_image_is_refused_and_left_as_it_is(native):
