@@ -611,6 +611,31 @@ def mid_run(native):
     return image, agent.step(world).poses
 
 
+def test_a_released_learner_handle_moved_off_its_alignment_stops_the_reacquiring_step_with_corrupt(native):
+    """The built-in robot (compact) at seed 3 regresses skill 2 at step 111 and reacquires its
+    released learner slot at the address its SkillHandle kept (MemoryMap.reacquire, which checks
+    that the image holds it): that handle 2 bytes off gives CORRUPT before the learner record is
+    written (agent.cpp, acquire_learner's placed), where the step is otherwise the model's."""
+    robot = load_robot()
+    agent, world = Agent(robot, 3), World(robot.world, 3)
+    for _ in range(111):
+        agent.step(world)
+        world.reset_if_near_wall()
+    image = bytes(agent.memory.sram)
+    res = agent.step(world)
+    assert (5, 2) in res.codes, "step 111 reacquires skill 2's learner"
+    c = CAgent(native, 3)
+    c.image[:] = image
+    assert c.replay(res.poses) == 0 and bytes(c.image) == bytes(agent.memory.sram)
+    handle = agent.table.layout.field("skill").type
+    at = agent.table.base + agent.table.layout.offset("skill") + 2 * handle.size + handle.offset("learner")
+    bad = bytearray(image)
+    bad[at:at + 4] = (int.from_bytes(bad[at:at + 4], "little") + 2).to_bytes(4, "little")
+    c.image[:] = bad
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+    assert c.replay(res.poses) == CORRUPT
+
+
 def test_a_created_bit_past_the_last_skill_is_refused_by_the_check_and_ignored_by_the_step(native, mid_run):
     """AgentState.created's last word has bits past the n skills: the image check refuses one
     set (Agent.from_image), and a step, which reads no record of it, is the model's step with
