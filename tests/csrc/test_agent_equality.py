@@ -636,6 +636,23 @@ def test_a_released_learner_handle_moved_off_its_alignment_stops_the_reacquiring
     assert c.replay(res.poses) == CORRUPT
 
 
+def test_two_pool_skills_on_one_scheduler_entry_stop_the_step_with_corrupt(native, mid_run):
+    """select's second pass looks for the argmax among the m stored in the members' entries:
+    when skill 1's handle names skill 0's SchedulerEntry, skill 1's m overwrites skill 0's
+    and no member holds the argmax, so the step stops with CORRUPT rather than select anyone."""
+    image, poses = mid_run
+    agent = Agent.from_image(load_robot(), image)
+    assert agent.state.get("pool") & 0b11 == 0b11, "skills 0 and 1 are in the pool"
+    handle = agent.table.layout.field("skill").type
+    at = [agent.table.base + agent.table.layout.offset("skill") + i * handle.size + handle.offset("sched")
+          for i in (0, 1)]
+    bad = bytearray(image)
+    bad[at[1]:at[1] + 4] = bad[at[0]:at[0] + 4]
+    c = CAgent(native, 0)
+    c.image[:] = bad
+    assert c.replay(poses) == CORRUPT and c.info.selected == -1
+
+
 def test_a_created_bit_past_the_last_skill_is_refused_by_the_check_and_ignored_by_the_step(native, mid_run):
     """AgentState.created's last word has bits past the n skills: the image check refuses one
     set (Agent.from_image), and a step, which reads no record of it, is the model's step with
