@@ -77,3 +77,17 @@ def test_a_skill_name_that_is_no_identifier_is_refused_naming_its_key(name):
     with pytest.raises(ConfigError) as err:
         render_all(bad)
     assert str(err.value).startswith(f"skills[{last}].name = ")
+
+
+def test_the_store_s_constants_are_the_config_s_and_the_model_s():
+    """dsm_config.hpp's flash store: [persist] offset, sectors and every_steps as the config gives
+    them (the firmware's store.cpp reads nothing else), the snapshot's magic and version the model's."""
+    from tinydsm.model import persist
+
+    base = load_robot()
+    for p in (base.persist, dataclasses.replace(base.persist, offset=base.persist.offset + 3 * 4096,
+                                                sectors=base.persist.sectors + 2, every_steps=base.persist.every_steps + 7)):
+        header = render_all(dataclasses.replace(base, persist=p))["dsm_config.hpp"]
+        assert [constant(header, k) for k in ("PERSIST_OFFSET", "PERSIST_SECTORS", "PERSIST_EVERY_STEPS",
+                                              "SNAPSHOT_MAGIC", "SNAPSHOT_VERSION")] == [
+            p.offset, p.sectors, p.every_steps, persist.SNAPSHOT_MAGIC, persist.SNAPSHOT_VERSION]
