@@ -495,6 +495,29 @@ def test_a_replay_of_scalars_that_runs_short_says_so(native):
                                  MAX_ACTIONS, c.info) == REPLAY_EXHAUSTED
 
 
+def test_a_replay_of_scalars_counts_each_packet_it_reads(native):
+    """dsm_step_info.n_scalars is the scalar packets the step read, the model's res.scalars, on
+    the LED robot's steps (which read its brightness sensor and, some, poses)."""
+    from pathlib import Path
+
+    from tests.led_world import LedWorld
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    agent, world = Agent(robot, 4), LedWorld(robot, 4)
+    c = CAgent(module_for(robot, native), 4)
+    counts = set()
+    for k in range(20):
+        res = agent.step(world)
+        sc = c.ffi.new("dsm_scalar[]", [(p.value, p.seq) for p in res.scalars] or 1)
+        poses = c.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in res.poses] or 1)
+        assert c.lib.dsm_replay_step(c.buf, len(c.image), poses, len(res.poses), sc, len(res.scalars), c.actions,
+                                     MAX_ACTIONS, c.info) == 0, f"step {k}"
+        assert (c.info.n_scalars, c.info.n_poses) == (len(res.scalars), len(res.poses)), f"step {k}"
+        assert bytes(c.image) == bytes(agent.memory.sram), f"step {k}"
+        counts.add(len(res.scalars))
+    assert max(counts) > 0
+
+
 @pytest.mark.parametrize("missing", ["read_pose", "execute"])
 def test_dsm_step_refuses_a_dsm_io_without_a_callback_it_needs(native, missing):
     """tinydsm.h: dsm_step needs read_pose and execute (read_scalar only for a scalar sensor):
