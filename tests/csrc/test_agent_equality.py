@@ -30,8 +30,10 @@ pytestmark = pytest.mark.skipif(shutil.which("g++") is None and not os.environ.g
 
 #: Agent codes of tinydsm.h (DSM_E_*; csrc/src/result.hpp, StepError).
 REPLAY_EXHAUSTED, ACTIONS_FULL, IMAGE_SIZE, IMAGE_MAGIC, IMAGE_VERSION, PLAN_HASH = 65, 66, 67, 68, 69, 70
-BOOKKEEPING, ARGUMENT, CORRUPT = 74, 73, 72
+BOOKKEEPING, ARGUMENT, CORRUPT, POOL_EMPTY = 74, 73, 72, 71
 MAX_ACTIONS = 128
+#: The bytes CAgent keeps after its dsm_step_info, which no step may write.
+GUARD = bytes(range(0xA0, 0xC0))
 
 
 def robot_of(policy: str = "compact", learner: str = "sa"):
@@ -58,7 +60,11 @@ class CAgent:
         self.ffi, self.lib = native.ffi, native.lib
         self.image = bytearray(self.lib.dsm_image_bytes())
         self.buf = self.ffi.from_buffer("uint8_t[]", self.image)
-        self.info = self.ffi.new("dsm_step_info *")
+        # the step info with a guard after it: no step writes past its DSM_MAX_EVENTS events
+        size = self.ffi.sizeof("dsm_step_info")
+        self._info = self.ffi.new("uint8_t[]", size + len(GUARD))
+        self.ffi.memmove(self._info + size, GUARD, len(GUARD))
+        self.info = self.ffi.cast("dsm_step_info *", self._info)
         self.actions = self.ffi.new("dsm_command[]", 2 * MAX_ACTIONS)
         self.rc_init = self.lib.dsm_init(self.buf, len(self.image), seed)
 
@@ -66,6 +72,9 @@ class CAgent:
         poses = self.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in packets] or 1)
         return self.lib.dsm_replay_step(self.buf, len(self.image), poses, len(packets), self.ffi.NULL, 0,
                                         self.actions, max_actions, self.info)
+
+    def guard_intact(self) -> bool:
+        return bytes(self.ffi.buffer(self._info))[-len(GUARD):] == GUARD
 
     def events(self) -> list[tuple[int, int]]:
         return [(self.info.events[j].code, self.info.events[j].skill) for j in range(min(self.info.n_events, 64))]
@@ -104,6 +113,7 @@ def replay_alike(c, agent: Agent, res, k: int) -> None:
                                  len(res.poses), bin(res.pool).count("1")), f"step {k}"
     assert info.n_events == len(res.codes) and c.events() == list(res.codes)[:64], f"step {k}"
     assert c.executed() == [tuple((m.value, m.tau_ms) for m in a) for a in res.actions], f"step {k}"
+    assert c.guard_intact(), f"step {k}: the step wrote past its dsm_step_info ({info.n_events} events)"
 
 
 def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | None = None) -> dict:
@@ -127,6 +137,7 @@ def lockstep(native, robot, seed: int, steps: int, payload: tuple[int, float] | 
         for code, _ in res.codes:
             seen[code] = seen.get(code, 0) + 1
         seen["selected", res.selected] = seen.get(("selected", res.selected), 0) + 1
+        seen["most events"] = max(seen.get("most events", 0), len(res.codes))
     assert c.lib.dsm_check_image(c.buf, len(c.image)) == 0
     return seen
 
@@ -197,6 +208,7 @@ def test_the_thousand_skill_robot(native):
     assert len(robot.skills) == 1000
     seen = lockstep(module_for(robot, native), robot, seed=2, steps=200)
     assert seen.get(1, 0) > 900  # ML was learned and its copies entered the pool
+    assert seen["most events"] > 64  # a step with more events than dsm_step_info stores (its guard held)
 
 
 def test_changed_parameters_change_the_runtime_as_they_change_the_model(native):
@@ -412,13 +424,28 @@ def test_the_image_check_refuses_what_from_image_refuses(native):
     c = CAgent(native, 1)
     assert lib.dsm_check_image(c.buf, len(c.image)) == 0
     assert lib.dsm_check_image(c.buf, len(c.image) - 1) == IMAGE_SIZE
-    for offset, code in ((0, IMAGE_MAGIC), (4, IMAGE_VERSION), (12, PLAN_HASH)):
+    for offset, code in ((0, IMAGE_MAGIC), (4, IMAGE_VERSION), (8, IMAGE_SIZE), (12, PLAN_HASH)):
         bad = bytearray(c.image)
         bad[offset] ^= 0x01
         assert lib.dsm_check_image(ffi.from_buffer("uint8_t[]", bad), len(bad)) == code
         assert lib.dsm_replay_step(ffi.from_buffer("uint8_t[]", bad), len(bad), ffi.NULL, 0, ffi.NULL, 0, c.actions, 1,
                                    c.info) == code
     assert lib.dsm_init(c.buf, len(c.image) + 8, 1) == IMAGE_SIZE
+
+
+def test_a_step_whose_pool_is_empty_stops_with_pool_empty_in_both(native):
+    """No skill available in the image's KG (its available words zeroed): the model's step raises
+    that the pool is empty, and the runtime's stops with POOL_EMPTY, scoring and selecting none."""
+    robot = load_robot()
+    agent, c = Agent(robot, 2), CAgent(native, 2)
+    at = agent.kg_rec.base + agent.kg_rec.layout.offset("available")
+    n = 4 * agent.kg_rec.layout.field("available").count
+    agent.memory.sram[at:at + n] = bytes(n)
+    c.image[at:at + n] = bytes(n)
+    with pytest.raises(RuntimeError, match="the skill pool is empty"):
+        agent.step(World(robot.world, 2))
+    assert c.replay([]) == POOL_EMPTY
+    assert (c.info.pool_count, c.info.selected, c.info.n_poses) == (0, -1, 0)
 
 
 def test_a_misaligned_image_is_refused_and_left_as_it_is(native):
@@ -468,6 +495,29 @@ def test_a_replay_of_scalars_that_runs_short_says_so(native):
                                  MAX_ACTIONS, c.info) == REPLAY_EXHAUSTED
 
 
+def test_a_replay_of_scalars_counts_each_packet_it_reads(native):
+    """dsm_step_info.n_scalars is the scalar packets the step read, the model's res.scalars, on
+    the LED robot's steps (which read its brightness sensor and, some, poses)."""
+    from pathlib import Path
+
+    from tests.led_world import LedWorld
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    agent, world = Agent(robot, 4), LedWorld(robot, 4)
+    c = CAgent(module_for(robot, native), 4)
+    counts = set()
+    for k in range(20):
+        res = agent.step(world)
+        sc = c.ffi.new("dsm_scalar[]", [(p.value, p.seq) for p in res.scalars] or 1)
+        poses = c.ffi.new("dsm_pose[]", [(p.x, p.y, p.psi, p.seq) for p in res.poses] or 1)
+        assert c.lib.dsm_replay_step(c.buf, len(c.image), poses, len(res.poses), sc, len(res.scalars), c.actions,
+                                     MAX_ACTIONS, c.info) == 0, f"step {k}"
+        assert (c.info.n_scalars, c.info.n_poses) == (len(res.scalars), len(res.poses)), f"step {k}"
+        assert bytes(c.image) == bytes(agent.memory.sram), f"step {k}"
+        counts.add(len(res.scalars))
+    assert max(counts) > 0
+
+
 @pytest.mark.parametrize("missing", ["read_pose", "execute"])
 def test_dsm_step_refuses_a_dsm_io_without_a_callback_it_needs(native, missing):
     """tinydsm.h: dsm_step needs read_pose and execute (read_scalar only for a scalar sensor):
@@ -513,6 +563,65 @@ def test_dsm_step_without_read_scalar_on_a_scalar_sensor_is_an_io_error(native):
     assert c.lib.dsm_step(c.buf, len(c.image), io, c.info) == 64 and not poses_read  # IO, from the scalar read
 
 
+@pytest.mark.parametrize("rc", [REPLAY_EXHAUSTED, ACTIONS_FULL, 7])
+@pytest.mark.parametrize("callback", ["read_pose", "read_scalar", "execute"])
+def test_a_callback_s_refusal_ends_the_step_with_its_code_or_io(native, callback, rc):
+    """tinydsm.h, dsm_io: a callback's nonzero return ends the step with DSM_E_IO, or with that
+    value when it is DSM_E_REPLAY_EXHAUSTED or DSM_E_ACTIONS_FULL, whichever callback returns
+    it (the LED robot's first reading is its brightness sensor's; the built-in robot reads
+    poses, then executes)."""
+    from pathlib import Path
+
+    from tests.led_world import LedWorld
+
+    led = load_robot(Path(__file__).resolve().parents[2] / "examples" / "led-robot.toml")
+    robot = led if callback == "read_scalar" else load_robot()
+    world = LedWorld(robot, 4) if callback == "read_scalar" else World(robot.world, 4)
+    res = Agent(robot, 4).step(world)
+    c = CAgent(module_for(robot, native), 4)
+    ffi, packets, calls = c.ffi, list(res.poses), {}
+
+    def answer(name: str) -> int:
+        calls[name] = calls.get(name, 0) + 1
+        return rc if name == callback else 0
+
+    @ffi.callback("uint8_t(void *, dsm_pose *)")
+    def read_pose(ctx, out):
+        code = answer("read_pose")
+        if code == 0:
+            p = packets.pop(0)
+            out.x, out.y, out.psi, out.seq = p.x, p.y, p.psi, p.seq
+        return code
+
+    @ffi.callback("uint8_t(void *, uint8_t, dsm_scalar *)")
+    def read_scalar(ctx, sensor, out):
+        return answer("read_scalar")
+
+    @ffi.callback("uint8_t(void *, const dsm_command *)")
+    def execute(ctx, cmd):
+        return answer("execute")
+
+    io = ffi.new("dsm_io *", dict(ctx=ffi.NULL, read_pose=read_pose, read_scalar=read_scalar, execute=execute))
+    want = rc if rc in (REPLAY_EXHAUSTED, ACTIONS_FULL) else 64  # IO
+    assert c.lib.dsm_step(c.buf, len(c.image), io, c.info) == want
+    assert calls.get(callback, 0) >= 1
+
+
+def test_a_step_that_fails_leaves_no_result_of_an_earlier_step(native):
+    """agent_step: a step's results start afresh, so a step refused before it selects reports
+    none (selected -1, no event, packet or action) even in the dsm_step_info of a step that did."""
+    robot = load_robot()
+    agent, world = Agent(robot, 5), World(robot.world, 5)
+    c = CAgent(native, 5)
+    replay_alike(c, agent, agent.step(world), 0)
+    assert c.info.selected >= 0 and c.info.n_poses > 0 and c.info.n_actions > 0 and c.info.n_events > 0
+    c.image[agent.state.base + agent.state.layout.offset("magic")] ^= 0xFF
+    assert c.replay([]) == IMAGE_MAGIC
+    info = c.info
+    assert (info.step, info.selected, info.f_new, info.learning, info.accepted, info.n_events, info.n_poses,
+            info.n_scalars, info.n_actions, info.pool_count) == (0, -1, 0, 0, 0, 0, 0, 0, 0, 0)
+
+
 @pytest.fixture(scope="module")
 def mid_run(native):
     """A mid-run image of the built-in robot and the packets of its next step."""
@@ -523,6 +632,74 @@ def mid_run(native):
         world.reset_if_near_wall()
     image = bytes(agent.memory.sram)
     return image, agent.step(world).poses
+
+
+def test_a_released_learner_handle_moved_off_its_alignment_stops_the_reacquiring_step_with_corrupt(native):
+    """The built-in robot (compact) at seed 3 regresses skill 2 at step 111 and reacquires its
+    released learner slot at the address its SkillHandle kept (MemoryMap.reacquire, which checks
+    that the image holds it): that handle 2 bytes off gives CORRUPT before the learner record is
+    written (agent.cpp, acquire_learner's placed), where the step is otherwise the model's."""
+    robot = load_robot()
+    agent, world = Agent(robot, 3), World(robot.world, 3)
+    for _ in range(111):
+        agent.step(world)
+        world.reset_if_near_wall()
+    image = bytes(agent.memory.sram)
+    res = agent.step(world)
+    assert (5, 2) in res.codes, "step 111 reacquires skill 2's learner"
+    c = CAgent(native, 3)
+    c.image[:] = image
+    assert c.replay(res.poses) == 0 and bytes(c.image) == bytes(agent.memory.sram)
+    handle = agent.table.layout.field("skill").type
+    at = agent.table.base + agent.table.layout.offset("skill") + 2 * handle.size + handle.offset("learner")
+    bad = bytearray(image)
+    bad[at:at + 4] = (int.from_bytes(bad[at:at + 4], "little") + 2).to_bytes(4, "little")
+    c.image[:] = bad
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+    assert c.replay(res.poses) == CORRUPT
+
+
+def test_two_pool_skills_on_one_scheduler_entry_stop_the_step_with_corrupt(native, mid_run):
+    """select's second pass looks for the argmax among the m stored in the members' entries:
+    when skill 1's handle names skill 0's SchedulerEntry, skill 1's m overwrites skill 0's
+    and no member holds the argmax, so the step stops with CORRUPT rather than select anyone."""
+    image, poses = mid_run
+    agent = Agent.from_image(load_robot(), image)
+    assert agent.state.get("pool") & 0b11 == 0b11, "skills 0 and 1 are in the pool"
+    handle = agent.table.layout.field("skill").type
+    at = [agent.table.base + agent.table.layout.offset("skill") + i * handle.size + handle.offset("sched")
+          for i in (0, 1)]
+    bad = bytearray(image)
+    bad[at[1]:at[1] + 4] = bad[at[0]:at[0] + 4]
+    c = CAgent(native, 0)
+    c.image[:] = bad
+    assert c.replay(poses) == CORRUPT and c.info.selected == -1
+
+
+def test_a_created_bit_past_the_last_skill_is_refused_by_the_check_and_ignored_by_the_step(native, mid_run):
+    """AgentState.created's last word has bits past the n skills: the image check refuses one
+    set (Agent.from_image), and a step, which reads no record of it, is the model's step with
+    that bit left as it was (agent.cpp, learned_mask skips every bit i >= n)."""
+    from tinydsm.experiments.replay import replay_step
+
+    image, poses = mid_run
+    robot = load_robot()
+    agent = Agent.from_image(robot, image)
+    n = len(robot.skills)
+    assert n % 32 != 0, "the built-in robot's created set has a spare bit"
+    at = agent.state.base + agent.state.layout.offset("created") + n // 8
+    bad = bytearray(image)
+    bad[at] |= 1 << n % 8
+    with pytest.raises(ImageError):
+        Agent.from_image(robot, bytes(bad))
+    c = CAgent(native, 0)
+    c.image[:] = bad
+    assert c.lib.dsm_check_image(c.buf, len(c.image)) != 0
+    assert c.replay(poses) == 0
+    replay_step(agent, poses)
+    want = bytearray(agent.memory.sram)
+    want[at] |= 1 << n % 8
+    assert bytes(c.image) == bytes(want)
 
 
 @given(flips=st.lists(st.tuples(st.integers(0, 10**6), st.integers(1, 255)), min_size=1, max_size=8))
