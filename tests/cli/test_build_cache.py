@@ -140,7 +140,7 @@ def test_publish_keeps_the_entry_of_a_concurrent_build_that_won(tmp_path):
 
 def test_two_concurrent_builds_of_one_entry_build_it_once(tmp_path):
     """The second waits on the first's lock and finds the entry built; a failed build leaves
-    the next one to build it."""
+    the next one to build it; neither leaves its lock file."""
     import threading
     import time
 
@@ -161,14 +161,45 @@ def test_two_concurrent_builds_of_one_entry_build_it_once(tmp_path):
     for t in threads:
         t.join()
     assert len(made) == 1 and (tmp_path / "k" / "m.so").read_bytes() == b"built"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k"]  # no lock file left
 
     def refused(folder):
         raise RuntimeError("a source the compiler refused")
 
     with pytest.raises(RuntimeError):
         build_cache.build_once(tmp_path / "j", "m.so", refused)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k"]  # nor of the failed build
     build_cache.build_once(tmp_path / "j", "m.so", make)
     assert len(made) == 2 and (tmp_path / "j" / "m.so").read_bytes() == b"built"
+
+
+def test_builds_of_one_entry_never_overlap_while_each_removes_its_lock(tmp_path):
+    """Builds that all fail take the lock in turn: each removes the lock file as it releases it,
+    and one that waited on the removed file locks the new one instead, so two never run at once."""
+    import threading
+    import time
+
+    inside, overlaps, runs = [0], [], []
+
+    def failing(folder):
+        inside[0] += 1
+        overlaps.append(inside[0] > 1)
+        time.sleep(0.002)
+        inside[0] -= 1
+        runs.append(1)
+        raise RuntimeError("refused")
+
+    def build():
+        for _ in range(25):
+            with pytest.raises(RuntimeError):
+                build_cache.build_once(tmp_path / "k", "m.so", failing)
+
+    threads = [threading.Thread(target=build) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(runs) == 100 and not any(overlaps) and list(tmp_path.iterdir()) == []
 
 
 def test_an_entry_the_user_may_not_read_is_passed_over_without_a_traceback(nobody):

@@ -23,7 +23,7 @@ import os
 import shutil
 import subprocess
 import tempfile
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -106,17 +106,28 @@ def staged(out: Path, entry: str) -> Iterator[Path]:
 
 @contextmanager
 def _locked(out: Path) -> Iterator[None]:
-    """An exclusive lock on ``out``'s lock file while the block runs; none where the lock file
-    may not be made or opened (a folder of another user, whose entries this one only reads)."""
-    try:
-        fd = os.open(out.parent / f".{out.name}.lock", os.O_RDONLY | os.O_CREAT, shared_mode(0o666))
-    except OSError:
-        yield
-        return
-    try:
+    """An exclusive lock on ``out``'s lock file while the block runs, the file removed after it
+    (a cache holds entries, not locks); none where the lock file may not be made (a folder of
+    another user, whose entries this one only reads)."""
+    lock = out.parent / f".{out.name}.lock"
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDONLY | os.O_CREAT, shared_mode(0o666))
+        except OSError:
+            yield
+            return
         fcntl.flock(fd, fcntl.LOCK_EX)  # released when the file is closed
+        try:  # the file locked is still the lock, not one its last holder removed meanwhile
+            if os.stat(lock).st_ino == os.fstat(fd).st_ino:
+                break
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+    try:
         yield
     finally:
+        with suppress(OSError):
+            os.unlink(lock)  # before the close: whoever waits on it then locks a removed file, and retries
         os.close(fd)
 
 
