@@ -895,3 +895,29 @@ def test_packets_outside_the_pose_domain_are_refused_alike(native, mid_run, data
     assert bytes(c.image) == bytes(agent.memory.sram)
     assert (c.info.selected, c.info.f_new, bool(c.info.accepted), c.events()) == (
         res.selected, res.f_new, res.accepted, list(res.codes))
+
+
+def test_a_skill_learned_on_its_history_below_f_thr_keeps_its_learner_idle_alike(native):
+    """m of n without resource balancing: a skill learned on its history whose last assessment
+    fell below f_thr keeps its learner, which stays idle (a skill learns only while below f_thr
+    and not learned); the runtime's image, results and events are the model's."""
+    from tinydsm.model.assessment import AssessmentConfig
+
+    base = load_robot()
+    robot = dataclasses.replace(base, assessment=AssessmentConfig(candidate_executions=5, mastery_passes=3,
+                                                                  mastery_window=4),
+                                memory=dataclasses.replace(base.memory, resource_balancing=False),
+                                world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+    seed = 1
+    agent, world = Agent(robot, seed), World(robot.world, seed)
+    c = CAgent(module_for(robot, native), seed)
+    idle = 0
+    for k in range(200):
+        learned = agent.learned_mask()
+        below = {i for i, s in enumerate(robot.skills) if agent.fitness_of(i) < s.f_threshold}
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        replay_alike(c, agent, res, k)
+        sel = res.selected
+        idle += bool(learned >> sel & 1) and sel in below and agent.slots[sel].learner is not None
+    assert idle, "no step selected a learned skill below f_thr"
