@@ -184,6 +184,31 @@ def test_the_image_of_a_users_actuator_type_is_checked_against_its_own_range(tmp
     assert native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
 
 
+@pytest.mark.parametrize("value, ok", [(0, True), (5 << 16, True), (-1, False), ((170 << 16) + 1, False)])
+def test_a_users_actuator_whose_range_excludes_0_holds_0_and_its_range_in_both(tmp_path, value, ok):
+    """A servo whose angle range is [10, 170] degrees: its CommandBuffer entry starts at 0 (the
+    zeroed image), so both image checks take [min(lo, 0), max(hi, 0)], 0 up to 170 degrees
+    (image_check.sas; the generator's ActuatorSpec row, codegen/config.py)."""
+    from tinydsm.model.errors import ImageError
+    from tinydsm.toolchain import native_build
+
+    path = tmp_path / "arm.toml"
+    path.write_text(SERVO.replace("range = [-180.0, 180.0]", "range = [10.0, 170.0]")
+                    .replace("learn = { a = [-90.0, 90.0] }", "learn = { a = [20.0, 160.0] }"))
+    robot = load_robot(path)
+    assert robot.actuator_type("joint").command[0].lo == 10 << 16
+    agent = Agent(robot, 1)
+    agent.cmd_buf.set("value", value, 0)
+    image = bytes(agent.memory.sram)
+    native = native_build.load(robot)
+    assert (native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0) == ok
+    if ok:
+        Agent.from_image(robot, image)
+    else:
+        with pytest.raises(ImageError, match="sas/command.value"):
+            Agent.from_image(robot, image)
+
+
 def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
     """assert_store_identical takes the user's world as assert_identical does: the servo robot's
     snapshots (servo commands beyond a motor's range among them) go through both stores, a cut one too."""
