@@ -91,3 +91,22 @@ def test_the_store_s_constants_are_the_config_s_and_the_model_s():
         assert [constant(header, k) for k in ("PERSIST_OFFSET", "PERSIST_SECTORS", "PERSIST_EVERY_STEPS",
                                               "SNAPSHOT_MAGIC", "SNAPSHOT_VERSION")] == [
             p.offset, p.sectors, p.every_steps, persist.SNAPSHOT_MAGIC, persist.SNAPSHOT_VERSION]
+
+
+def test_copies_of_a_skill_share_its_ranges_row():
+    """RANGES holds each distinct set of learned ranges once: 995 copies of ML point at ML's
+    rows, so the table is as long as the built-in robot's (flash the copies do not take)."""
+    from tinydsm.plan.scale import with_copies
+
+    def ranges(r):
+        source = render_all(r)["dsm_config.cpp"]
+        at = re.findall(r"s\.ranges = RANGES \+ (\d+);", source)
+        return int(re.search(r"constexpr Range RANGES\[(\d+)\]", source).group(1)), [int(a) for a in at]
+
+    base = load_robot()
+    many = with_copies(base, "ML", 995)
+    (n_base, at_base), (n_many, at_many) = ranges(base), ranges(many)
+    ml = [s.name for s in base.skills].index("ML")
+    assert n_many == n_base and len(at_many) == len(many.skills)
+    copies = [i for i, s in enumerate(many.skills) if s.program.params == base.skills[ml].program.params]
+    assert len(copies) >= 996 and {at_many[i] for i in copies} == {at_base[ml]}
