@@ -478,6 +478,33 @@ def test_a_replay_that_runs_short_says_so(native):
     assert c.replay(res.poses, max_actions=len(res.actions) - 1) == ACTIONS_FULL
 
 
+def test_a_step_that_runs_short_keeps_its_draws_in_the_image_alike(native):
+    """The PRNG is the image's four words (the model's Agent.rng is a view of them): a learning
+    step stopped by a replay one packet short has drawn its candidate, and the image keeps
+    those draws, in the runtime as in the model (agent.cpp stores the words on every return)."""
+    from tinydsm.experiments.replay import ReplayError, replay_step
+
+    robot = load_robot()
+    agent, world = Agent(robot, 4), World(robot.world, 4)
+    for _ in range(100):
+        image = bytes(agent.memory.sram)
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        if res.learning and len(res.poses) > 1:
+            break
+    assert res.learning, "no step learned"
+    model = Agent.from_image(robot, image)
+    with pytest.raises(ReplayError):
+        replay_step(model, res.poses[:-1])
+    c = CAgent(native, 0)
+    c.image[:] = image
+    assert c.replay(res.poses[:-1]) == REPLAY_EXHAUSTED
+    rng = model.state.base + model.state.layout.offset("rng")
+    words = slice(rng, rng + 16)
+    assert image[words] != bytes(model.memory.sram[words]), "the step drew nothing"
+    assert bytes(c.image[words]) == bytes(model.memory.sram[words])
+
+
 def test_a_replay_of_scalars_that_runs_short_says_so(native):
     """The replay dsm_io hands back the recorded scalar packets and no more (api/agent.cpp,
     replay_read_scalar): one short, the step stops with REPLAY_EXHAUSTED."""
