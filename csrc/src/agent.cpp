@@ -896,8 +896,9 @@ TINYDSM_INLINE StepError Agent::monitor(const Slot& s, const Pose& start, const 
 
 // _recheck_base: [assessment] recheck_base_after: after that many f = 0 learning executions in
 // a row, a move skill's base skill executes its accepted A once, from where the move ended, and
-// is assessed as a monitored step (assessment.hpp). Called only for a skill that keeps the count
-// (st_fails != 0); `s` is the move skill's view, read again after the base's balancing.
+// is assessed as a monitored step (assessment.hpp), its end read by the move skill's sensor as
+// its start was. Called only for a skill that keeps the count (st_fails != 0); `s` is the move
+// skill's view, read again after the base's balancing.
 StepError Agent::recheck_base(Slot& s, int32_t f_new) {
     uint8_t* count = s.state + s.shape->st_fails;
     const uint32_t fails = fails_next(load_u8(count), f_new);
@@ -919,7 +920,7 @@ StepError Agent::recheck_base(Slot& s, int32_t f_new) {
     }
     TINYDSM_TRY(run_segment(bs, bp));
     bool ok = false;
-    TINYDSM_TRY(read_pose(POSE_END, &ok));
+    TINYDSM_TRY(read(s, POSE_END, &ok));
     if (pose_valid(POSE_START) && pose_valid(POSE_END)) {
         TINYDSM_TRY(monitor(bs, pose(POSE_START), pose(POSE_END)));
     } else {

@@ -219,6 +219,45 @@ def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
         assert assert_store_identical(robot, writes, cut, world=ServoWorld(3)) > writes
 
 
+class Blackout(LedWorld):
+    """The LED double until its ``after``-th brightness packet, every packet 0 from then on."""
+
+    def __init__(self, robot, seed: int, after: int) -> None:
+        super().__init__(robot, seed)
+        self.after, self.reads = after, 0
+
+    def read_scalar(self, sensor: int):
+        p = super().read_scalar(sensor)
+        self.reads += 1
+        return type(p)(0, p.seq) if self.reads > self.after else p
+
+
+def test_a_base_recheck_of_a_scalar_skill_reads_its_sensor_in_both(tmp_path):
+    """recheck_base_after = 1 on the LED robot whose SHORT learns its tau on LB's duty (a base
+    skill and a learner, as a move skill has): once the light fails, SHORT's f = 0 execution
+    re-assesses LB, the end read by SHORT's brightness sensor as the start was (the robot has
+    no pose sensor; agent.py and agent.cpp, _recheck_base), in lockstep."""
+    text = (EXAMPLES / "led-robot.toml").read_text()
+    short = 'command = { led = { duty = "LB.duty", tau_ms = 300 } }'
+    assert text.count(short) == 1
+    path = tmp_path / "led-recheck.toml"
+    path.write_text(text.replace(short, 'learn = { tau = [100, 900] }\ncommand = { led = { duty = "LB.duty", tau_ms = "tau" } }')
+                    + "\n[assessment]\nrecheck_base_after = 1\n")
+    robot = load_robot(path)
+    names = [s.name for s in robot.skills]
+    lb, short_i = names.index("LB"), names.index("SHORT")
+    assert robot.skills[short_i].base == "LB" and robot.skills[short_i].learner != "none"
+    agent, world = Agent(robot, 3), Blackout(robot, 3, 600)
+    for _ in range(400):
+        res = agent.step(world)
+        if res.selected == short_i and res.executed >> lb & 1:
+            break
+    assert res.selected == short_i and res.executed >> lb & 1, "SHORT never re-assessed LB"
+    run = lockstep(robot, 3, 20.0, world=Blackout(robot, 3, 600))
+    assert run.divergence is None, run.divergence
+    assert run.steps > agent.step_count
+
+
 def test_a_sequence_of_more_actions_than_the_default_buffers_is_identical_in_cpp():
     """SOS repeated 15 times: 270 actions in one step. The C++ side's replay buffer is sized
     from the robot (config.mailbox.target_mailbox, as the target image's mailbox is), not a fixed 256

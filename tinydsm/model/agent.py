@@ -616,7 +616,7 @@ class Agent:
         self._threshold_events(sel, slot, was, codes)
         executed = 1 << sel
         if learning and assessed:
-            executed |= self._recheck_base(io, slot, f_new, acts, poses, codes)
+            executed |= self._recheck_base(io, sel, slot, f_new, acts, poses, scalars, codes)
         if slot.steps is not None:
             for j in range(slot.steps.layout.field("step").count):
                 executed |= 1 << slot.steps.get("step", j)
@@ -677,11 +677,13 @@ class Agent:
         self._threshold_events(k, step_slot, was, codes)
         self._balance(k, step_slot, codes)
 
-    def _recheck_base(self, io: WorldIO, slot: SkillSlot, f_new: int, acts: list[Action], poses: list[PosePacket],
-                      codes: list[tuple[int, int]]) -> int:
+    def _recheck_base(self, io: WorldIO, sel: int, slot: SkillSlot, f_new: int, acts: list[Action],
+                      poses: list[PosePacket], scalars: list[ScalarPacket], codes: list[tuple[int, int]]) -> int:
         """``[assessment] recheck_base_after``: after that many f = 0 learning executions in a row,
         a move skill's base skill's accepted A is executed once, from where the move ended, and
-        assessed as a monitored step (tinydsm/model/assessment.py). The base's executed bit, or 0."""
+        assessed as a monitored step (tinydsm/model/assessment.py): its end read by skill ``sel``'s
+        sensor, as its start was (a sequence's steps are read by the sequence's). The base's
+        executed bit, or 0."""
         if not assessment.counts_fails(self.robot.assessment, slot.spec):
             return 0
         fails = assessment.fails_next(slot.state.get("fails"), f_new)
@@ -693,7 +695,7 @@ class Agent:
         assert self.slots[b] is not None  # the base is required: learned, so created, before its dependant
         self._read_pose_copy(POSE_END, POSE_START)
         self._run_segment(io, self._actions_of(b), acts)
-        self._read_pose(io, POSE_END, poses)
+        self._read(io, sel, POSE_END, poses, scalars)
         if self._pose_valid(POSE_START) and self._pose_valid(POSE_END):
             self._monitor(b, self._pose(POSE_START), self._pose(POSE_END), codes)
         else:
