@@ -919,7 +919,7 @@ StepError Agent::recheck_base(Slot& s, int32_t f_new) {
         bp[q] = param(bs, q);
     }
     TINYDSM_TRY(run_segment(bs, bp));
-    bool ok = false;
+    bool ok;  // written by read(); the rows' valid flags decide below
     TINYDSM_TRY(read(s, POSE_END, &ok));
     if (pose_valid(POSE_START) && pose_valid(POSE_END)) {
         TINYDSM_TRY(monitor(bs, pose(POSE_START), pose(POSE_END)));
