@@ -478,6 +478,33 @@ def test_a_replay_that_runs_short_says_so(native):
     assert c.replay(res.poses, max_actions=len(res.actions) - 1) == ACTIONS_FULL
 
 
+def test_a_step_that_runs_short_keeps_its_draws_in_the_image_alike(native):
+    """The PRNG is the image's four words (the model's Agent.rng is a view of them): a learning
+    step stopped by a replay one packet short has drawn its candidate, and the image keeps
+    those draws, in the runtime as in the model (agent.cpp stores the words on every return)."""
+    from tinydsm.experiments.replay import ReplayError, replay_step
+
+    robot = load_robot()
+    agent, world = Agent(robot, 4), World(robot.world, 4)
+    for _ in range(100):
+        image = bytes(agent.memory.sram)
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        if res.learning and len(res.poses) > 1:
+            break
+    assert res.learning, "no step learned"
+    model = Agent.from_image(robot, image)
+    with pytest.raises(ReplayError):
+        replay_step(model, res.poses[:-1])
+    c = CAgent(native, 0)
+    c.image[:] = image
+    assert c.replay(res.poses[:-1]) == REPLAY_EXHAUSTED
+    rng = model.state.base + model.state.layout.offset("rng")
+    words = slice(rng, rng + 16)
+    assert image[words] != bytes(model.memory.sram[words]), "the step drew nothing"
+    assert bytes(c.image[words]) == bytes(model.memory.sram[words])
+
+
 def test_a_replay_of_scalars_that_runs_short_says_so(native):
     """The replay dsm_io hands back the recorded scalar packets and no more (api/agent.cpp,
     replay_read_scalar): one short, the step stops with REPLAY_EXHAUSTED."""
@@ -895,3 +922,29 @@ def test_packets_outside_the_pose_domain_are_refused_alike(native, mid_run, data
     assert bytes(c.image) == bytes(agent.memory.sram)
     assert (c.info.selected, c.info.f_new, bool(c.info.accepted), c.events()) == (
         res.selected, res.f_new, res.accepted, list(res.codes))
+
+
+def test_a_skill_learned_on_its_history_below_f_thr_keeps_its_learner_idle_alike(native):
+    """m of n without resource balancing: a skill learned on its history whose last assessment
+    fell below f_thr keeps its learner, which stays idle (a skill learns only while below f_thr
+    and not learned); the runtime's image, results and events are the model's."""
+    from tinydsm.model.assessment import AssessmentConfig
+
+    base = load_robot()
+    robot = dataclasses.replace(base, assessment=AssessmentConfig(candidate_executions=5, mastery_passes=3,
+                                                                  mastery_window=4),
+                                memory=dataclasses.replace(base.memory, resource_balancing=False),
+                                world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+    seed = 1
+    agent, world = Agent(robot, seed), World(robot.world, seed)
+    c = CAgent(module_for(robot, native), seed)
+    idle = 0
+    for k in range(200):
+        learned = agent.learned_mask()
+        below = {i for i, s in enumerate(robot.skills) if agent.fitness_of(i) < s.f_threshold}
+        res = agent.step(world)
+        world.reset_if_near_wall()
+        replay_alike(c, agent, res, k)
+        sel = res.selected
+        idle += bool(learned >> sel & 1) and sel in below and agent.slots[sel].learner is not None
+    assert idle, "no step selected a learned skill below f_thr"

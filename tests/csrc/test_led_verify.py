@@ -184,6 +184,31 @@ def test_the_image_of_a_users_actuator_type_is_checked_against_its_own_range(tmp
     assert native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0
 
 
+@pytest.mark.parametrize("value, ok", [(0, True), (5 << 16, True), (-1, False), ((170 << 16) + 1, False)])
+def test_a_users_actuator_whose_range_excludes_0_holds_0_and_its_range_in_both(tmp_path, value, ok):
+    """A servo whose angle range is [10, 170] degrees: its CommandBuffer entry starts at 0 (the
+    zeroed image), so both image checks take [min(lo, 0), max(hi, 0)], 0 up to 170 degrees
+    (image_check.sas; the generator's ActuatorSpec row, codegen/config.py)."""
+    from tinydsm.model.errors import ImageError
+    from tinydsm.toolchain import native_build
+
+    path = tmp_path / "arm.toml"
+    path.write_text(SERVO.replace("range = [-180.0, 180.0]", "range = [10.0, 170.0]")
+                    .replace("learn = { a = [-90.0, 90.0] }", "learn = { a = [20.0, 160.0] }"))
+    robot = load_robot(path)
+    assert robot.actuator_type("joint").command[0].lo == 10 << 16
+    agent = Agent(robot, 1)
+    agent.cmd_buf.set("value", value, 0)
+    image = bytes(agent.memory.sram)
+    native = native_build.load(robot)
+    assert (native.lib.dsm_check_image(native.ffi.from_buffer("uint8_t[]", bytearray(image)), len(image)) == 0) == ok
+    if ok:
+        Agent.from_image(robot, image)
+    else:
+        with pytest.raises(ImageError, match="sas/command.value"):
+            Agent.from_image(robot, image)
+
+
 def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
     """assert_store_identical takes the user's world as assert_identical does: the servo robot's
     snapshots (servo commands beyond a motor's range among them) go through both stores, a cut one too."""
@@ -192,6 +217,45 @@ def test_the_store_of_a_robot_with_users_types_is_identical_in_cpp(tmp_path):
     robot = _servo(tmp_path)
     for writes, cut in ((3, None), (5, (1, 17)), (4, (0, 8))):
         assert assert_store_identical(robot, writes, cut, world=ServoWorld(3)) > writes
+
+
+class Blackout(LedWorld):
+    """The LED double until its ``after``-th brightness packet, every packet 0 from then on."""
+
+    def __init__(self, robot, seed: int, after: int) -> None:
+        super().__init__(robot, seed)
+        self.after, self.reads = after, 0
+
+    def read_scalar(self, sensor: int):
+        p = super().read_scalar(sensor)
+        self.reads += 1
+        return type(p)(0, p.seq) if self.reads > self.after else p
+
+
+def test_a_base_recheck_of_a_scalar_skill_reads_its_sensor_in_both(tmp_path):
+    """recheck_base_after = 1 on the LED robot whose SHORT learns its tau on LB's duty (a base
+    skill and a learner, as a move skill has): once the light fails, SHORT's f = 0 execution
+    re-assesses LB, the end read by SHORT's brightness sensor as the start was (the robot has
+    no pose sensor; agent.py and agent.cpp, _recheck_base), in lockstep."""
+    text = (EXAMPLES / "led-robot.toml").read_text()
+    short = 'command = { led = { duty = "LB.duty", tau_ms = 300 } }'
+    assert text.count(short) == 1
+    path = tmp_path / "led-recheck.toml"
+    path.write_text(text.replace(short, 'learn = { tau = [100, 900] }\ncommand = { led = { duty = "LB.duty", tau_ms = "tau" } }')
+                    + "\n[assessment]\nrecheck_base_after = 1\n")
+    robot = load_robot(path)
+    names = [s.name for s in robot.skills]
+    lb, short_i = names.index("LB"), names.index("SHORT")
+    assert robot.skills[short_i].base == "LB" and robot.skills[short_i].learner != "none"
+    agent, world = Agent(robot, 3), Blackout(robot, 3, 600)
+    for _ in range(400):
+        res = agent.step(world)
+        if res.selected == short_i and res.executed >> lb & 1:
+            break
+    assert res.selected == short_i and res.executed >> lb & 1, "SHORT never re-assessed LB"
+    run = lockstep(robot, 3, 20.0, world=Blackout(robot, 3, 600))
+    assert run.divergence is None, run.divergence
+    assert run.steps > agent.step_count
 
 
 def test_a_sequence_of_more_actions_than_the_default_buffers_is_identical_in_cpp():
