@@ -168,7 +168,7 @@ def test_the_hil_prose_is_the_bench_s_runs():
 
     assert f"The {words[len(runs)]} runs took" in text and all(r["E"] == r["skills"] for r in runs)
     assert (f"A 15-minute development in the loop took {span('wall_s')} s of wall time on the unloaded machine"
-            in text and f"the CPU time, which load does not change, was {span('cpu_s')} s" in text)
+            in text and f"the CPU time was {span('cpu_s')} s" in text)
     steps = span("steps", fmt=",")
     assert f"the developments ({steps} steps here," in text and f"where the millirobot makes {steps}" in text
     timeouts = sum(r["link"]["timeouts"] for r in runs)
