@@ -138,6 +138,17 @@ def test_publish_keeps_the_entry_of_a_concurrent_build_that_won(tmp_path):
         build_cache.publish(again, tmp_path / "other", "m.so")
 
 
+def _in_threads(target, n: int) -> None:
+    """``target`` run in ``n`` threads at once, until each returns."""
+    import threading
+
+    threads = [threading.Thread(target=target) for _ in range(n)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+
+
 def test_two_concurrent_builds_of_one_entry_build_it_once(tmp_path):
     """The second waits on the first's lock and finds the entry built; a failed build leaves
     the next one to build it; neither leaves its lock file."""
@@ -155,11 +166,7 @@ def test_two_concurrent_builds_of_one_entry_build_it_once(tmp_path):
         started.wait()
         build_cache.build_once(tmp_path / "k", "m.so", make)
 
-    threads = [threading.Thread(target=build) for _ in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    _in_threads(build, 2)
     assert len(made) == 1 and (tmp_path / "k" / "m.so").read_bytes() == b"built"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["k"]  # no lock file left
 
@@ -176,7 +183,6 @@ def test_two_concurrent_builds_of_one_entry_build_it_once(tmp_path):
 def test_builds_of_one_entry_never_overlap_while_each_removes_its_lock(tmp_path):
     """Builds that all fail take the lock in turn: each removes the lock file as it releases it,
     and one that waited on the removed file locks the new one instead, so two never run at once."""
-    import threading
     import time
 
     inside, overlaps, runs = [0], [], []
@@ -194,11 +200,7 @@ def test_builds_of_one_entry_never_overlap_while_each_removes_its_lock(tmp_path)
             with pytest.raises(RuntimeError):
                 build_cache.build_once(tmp_path / "k", "m.so", failing)
 
-    threads = [threading.Thread(target=build) for _ in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    _in_threads(build, 4)
     assert len(runs) == 100 and not any(overlaps) and list(tmp_path.iterdir()) == []
 
 

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from tinydsm.sim.world import World
 from tinydsm.model.agent import Agent
 from tinydsm.model.errors import ImageError
+from tinydsm.model.params import RobotConfig
 from tinydsm.config.robot import load_robot
 from tinydsm.plan.scale import with_copies
 from tinydsm.plan.report import budget_report
@@ -379,12 +380,7 @@ def test_a_skill_at_f_thr_not_yet_mastered_executes_its_a_alike(native):
     """m of n: a skill whose fitness is f_thr exactly but whose history has fewer than m passes
     executes its accepted A, its learner idle (a skill learns while f < f_thr). Every step
     starts from the image with each created skill not learned set to f_thr, in both agents."""
-    from tinydsm.model.assessment import AssessmentConfig
-
-    base = load_robot()
-    robot = dataclasses.replace(base, assessment=AssessmentConfig(candidate_executions=5, mastery_passes=3,
-                                                                  mastery_window=4),
-                                world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+    robot = _mastered_on_history()
     seed = 1
     agent, world = Agent(robot, seed), World(robot.world, seed)
     c = CAgent(module_for(robot, native), seed)
@@ -649,15 +645,32 @@ def test_a_step_that_fails_leaves_no_result_of_an_earlier_step(native):
             info.n_scalars, info.n_actions, info.pool_count) == (0, -1, 0, 0, 0, 0, 0, 0, 0, 0)
 
 
+def _mastered_on_history(*, resource_balancing: bool = True) -> RobotConfig:
+    """The built-in robot re-assessing each candidate 5 times and mastering a skill on 3 passes of
+    its last 4 assessments, on a camera noisy enough (0.5 mm, 0.5°) that its fitness crosses f_thr."""
+    from tinydsm.model.assessment import AssessmentConfig
+
+    base = load_robot()
+    return dataclasses.replace(base, assessment=AssessmentConfig(candidate_executions=5, mastery_passes=3,
+                                                                 mastery_window=4),
+                               memory=dataclasses.replace(base.memory, resource_balancing=resource_balancing),
+                               world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+
+
+def _after(seed: int, steps: int) -> tuple[Agent, World, bytes]:
+    """The built-in robot's model and world after ``steps`` steps of ``seed``, and its image."""
+    robot = load_robot()
+    agent, world = Agent(robot, seed), World(robot.world, seed)
+    for _ in range(steps):
+        agent.step(world)
+        world.reset_if_near_wall()
+    return agent, world, bytes(agent.memory.sram)
+
+
 @pytest.fixture(scope="module")
 def mid_run(native):
     """A mid-run image of the built-in robot and the packets of its next step."""
-    robot = load_robot()
-    agent, world = Agent(robot, 11), World(robot.world, 11)
-    for _ in range(60):
-        agent.step(world)
-        world.reset_if_near_wall()
-    image = bytes(agent.memory.sram)
+    agent, world, image = _after(11, 60)
     return image, agent.step(world).poses
 
 
@@ -666,12 +679,7 @@ def test_a_released_learner_handle_moved_off_its_alignment_stops_the_reacquiring
     released learner slot at the address its SkillHandle kept (MemoryMap.reacquire, which checks
     that the image holds it): that handle 2 bytes off gives CORRUPT before the learner record is
     written (agent.cpp, acquire_learner's placed), where the step is otherwise the model's."""
-    robot = load_robot()
-    agent, world = Agent(robot, 3), World(robot.world, 3)
-    for _ in range(111):
-        agent.step(world)
-        world.reset_if_near_wall()
-    image = bytes(agent.memory.sram)
+    agent, world, image = _after(3, 111)
     res = agent.step(world)
     assert (5, 2) in res.codes, "step 111 reacquires skill 2's learner"
     c = CAgent(native, 3)
@@ -928,13 +936,7 @@ def test_a_skill_learned_on_its_history_below_f_thr_keeps_its_learner_idle_alike
     """m of n without resource balancing: a skill learned on its history whose last assessment
     fell below f_thr keeps its learner, which stays idle (a skill learns only while below f_thr
     and not learned); the runtime's image, results and events are the model's."""
-    from tinydsm.model.assessment import AssessmentConfig
-
-    base = load_robot()
-    robot = dataclasses.replace(base, assessment=AssessmentConfig(candidate_executions=5, mastery_passes=3,
-                                                                  mastery_window=4),
-                                memory=dataclasses.replace(base.memory, resource_balancing=False),
-                                world=dataclasses.replace(base.world, camera_sigma_mm=0.5, camera_sigma_deg=0.5))
+    robot = _mastered_on_history(resource_balancing=False)
     seed = 1
     agent, world = Agent(robot, seed), World(robot.world, seed)
     c = CAgent(module_for(robot, native), seed)
