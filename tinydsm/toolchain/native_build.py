@@ -69,8 +69,8 @@ TARGET_FLAGS = ("-mcpu=cortex-m0plus", "-mthumb", "-Os", "-fno-exceptions", "-fn
 #: Added to every compile and the link of the sanitizer variant.
 SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g",
                   "-DTINYDSM_CHECK_ALIGNMENT")  # image.hpp: a misaligned word access traps
-#: The flags of cffi's own wrapper source: unoptimised and without debug info (-g0 undoes the
-#: -g of Python's CFLAGS). It only converts arguments and calls the runtime, which is compiled
+#: The flags of cffi's own wrapper source: unoptimised and without debug info. It only
+#: converts arguments and calls the runtime, which is compiled
 #: with STRICT_FLAGS: a call costs the same either way, while optimising the 230 kB wrapper
 #: was over half of each robot's build once the runtime's objects are cached.
 _WRAPPER_FLAGS = ("-std=c++17", "-O0", "-g0", "-fno-exceptions", "-fno-rtti")
@@ -79,7 +79,8 @@ _WRAPPER_FLAGS = ("-std=c++17", "-O0", "-g0", "-fno-exceptions", "-fno-rtti")
 _PREAMBLE = '#include "tinydsm_test.h"\n'
 #: The wrapper's module name, fixed so that its text (and object) is one for every robot. Its
 #: entry point is renamed to _WRAPPER_INIT, which each robot's stub (_STUB) calls from an entry
-#: named after the robot's module: Python finds a module's entry by the name it imports.
+#: named after the robot's module: Python finds a module's entry by the name it imports. (cffi
+#: gives every robot's module object this ``__name__``; load_path keeps each under its own.)
 _WRAPPER_MODULE = "_tinydsm_native"
 _WRAPPER_INIT = "dsm_cffi_module_init"
 #: The stub, without Python.h (which would cost more than the rest of the stub's compile):
