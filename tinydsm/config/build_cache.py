@@ -29,7 +29,8 @@ from typing import Callable, Iterator
 
 from tinydsm.model.errors import TinyDsmError
 
-__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "staged", "build_once", "shared_mode", "tool_id"]
+__all__ = ["ENV", "CacheError", "candidates", "root_for", "readable", "publish", "staged", "build_once", "shared_mode",
+           "tool_id"]
 
 #: The environment variable that names the cache folder.
 ENV = "TINYDSM_CACHE"

@@ -7,10 +7,10 @@ errors), plus the sources ``tinydsm/codegen/`` renders for the robot, whose stat
 layouts. The cffi wrapper (API mode, C++, the declarations of ``csrc/include/tinydsm.h`` and
 ``tinydsm_test.h`` as its cdef) is compiled with plain flags, since its code is cffi's; it
 declares no robot's layout, so it is one object for every robot, and each robot's module enters
-it through a stub of its own name. The module lands in ``build/native/<key>/`` of the checkout (or in the user's cache when the
-checkout may not be written: ``tinydsm.config.build_cache``), where ``key`` hashes every input: the
-sources, the rendered files, the flags, the compiler and cffi. Equal inputs reuse it; any
-change rebuilds. Each runtime object is cached too (``tinydsm.toolchain.object_cache``): the
+it through a stub of its own name. The module lands in ``build/native/<key>/`` of the checkout
+(or in the user's cache when the checkout may not be written: ``tinydsm.config.build_cache``),
+where ``key`` hashes every input: the sources, the rendered files, the flags, the compiler
+and cffi. Equal inputs reuse it; any change rebuilds. Each runtime object is cached too (``tinydsm.toolchain.object_cache``): the
 builds of two robots compile only what their rendered files change.
 
 The sanitizer variant (``sanitize=True``) adds ``SANITIZE_FLAGS``. A plain Python cannot
@@ -26,7 +26,6 @@ import importlib.machinery
 import importlib.util
 import io
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -73,7 +72,7 @@ SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=all", "
 #: converts arguments and calls the runtime, which is compiled
 #: with STRICT_FLAGS: a call costs the same either way, while optimising the 230 kB wrapper
 #: was over half of each robot's build once the runtime's objects are cached.
-_WRAPPER_FLAGS = ("-std=c++17", "-O0", "-g0", "-fno-exceptions", "-fno-rtti")
+_WRAPPER_FLAGS = ("-std=c++17", "-O0", "-g0", "-fno-exceptions", "-fno-rtti", "-fPIC")
 #: The wrapper's preamble: the API alone. The layouts' static_asserts are compiled with the
 #: runtime sources that include dsm_layouts.hpp, so the wrapper is the same for every robot.
 _PREAMBLE = '#include "tinydsm_test.h"\n'
@@ -221,7 +220,7 @@ def build(robot: RobotConfig, *, sanitize: bool = False, root: Path | None = Non
         objects.append(str(_wrapper(tmp, csrc, extra, cache=root / object_cache.FOLDER)))
         stub = tmp / "module_entry.cpp"
         stub.write_text(_STUB.format(init=_WRAPPER_INIT, module=module))
-        subprocess.run([CXX, *_WRAPPER_FLAGS, "-fPIC", *extra, "-c", str(stub), "-o", str(stub.with_suffix(".o"))],
+        subprocess.run([CXX, *_WRAPPER_FLAGS, *extra, "-c", str(stub), "-o", str(stub.with_suffix(".o"))],
                        check=True, capture_output=True, text=True)
         subprocess.run([CXX, *_LINK_FLAGS, *extra, *objects, str(stub.with_suffix(".o")), "-o", str(tmp / so_name)],
                        check=True, capture_output=True, text=True)
@@ -239,7 +238,7 @@ def _wrapper(tmp: Path, csrc: Path, extra: list[str], *, cache: Path) -> Path:
     src, obj = tmp / f"{_WRAPPER_MODULE}.cpp", tmp / f"{_WRAPPER_MODULE}.o"
     with contextlib.redirect_stdout(io.StringIO()):  # cffi says "generating <file>"
         ffi.emit_c_code(str(src))
-    command = [CXX, *_WRAPPER_FLAGS, "-fPIC", *extra, f"-DPyInit_{_WRAPPER_MODULE}={_WRAPPER_INIT}",
+    command = [CXX, *_WRAPPER_FLAGS, *extra, f"-DPyInit_{_WRAPPER_MODULE}={_WRAPPER_INIT}",
                f"-I{sysconfig.get_paths()['include']}", *include_flags(csrc)]
     object_cache.compile_object(command, src, obj, build_dir=tmp, cache=cache, tool_id=build_cache.tool_id(CXX),
                                 shared=True)
